@@ -1,0 +1,85 @@
+/* Phase-shift resonator (eq. 12 of the paper) with exact discrete poles, and phase schedules.
+ *
+ * Continuous form:  U(s)/E(s) = eps (s cos th - w0 sin th) / (s^2 + w0^2)
+ * It is the real part of a complex integrator rotating at w0:
+ *     dz/dt = j w0 z + eps e^{j th} e,    u = Re z
+ * Discretization: impulse invariance of that complex pole, which puts the discrete poles
+ * exactly at exp(+-j w0 Ts) for every w0 Ts < pi (no frequency warping, unlike plain Tustin):
+ *     z[n] = e^{j w0 Ts} z[n-1] + Ts eps f e^{j th} e[n],    u[n] = f Re z[n]
+ * i.e. U(z)/E(z) = eps Ts [cos th - cos(th - w0 Ts) z^-1] / (1 - 2 cos(w0 Ts) z^-1 + z^-2)
+ * for a constant phase and fade f = 1. The phase enters at the input, so w0, th, eps and f
+ * may change at every sample without a bump in u: the stored state keeps its output.
+ *
+ * Why the rotation (coupled) form and not a biquad: with a1 = -2 cos(w0 Ts) in float32 the
+ * pole angle is lost at small w0 Ts (cos rounds to 1). Here the rotation is applied as an
+ * increment, z + (e^{j w0 Ts} - 1) z, with cos(w0 Ts) - 1 = -2 sin^2(w0 Ts / 2) computed from
+ * the half angle, so both the angle and the radius of the pole are kept to float32 precision
+ * down to w0 Ts = 1e-4.
+ *
+ * Cost per sample: 6 multiplies and 8 additions (2 multiplies for the input term,
+ * 4 for the rotation), plus 1 multiply for the fade at the output; 2 more multiplies
+ * and an addition while the anti-windup hold is active. */
+#ifndef MPRC_RESONATOR_H
+#define MPRC_RESONATOR_H
+
+#include <stdbool.h>
+#include "mprc/real.h"
+
+#define MPRC_SCHEDULE_MAX 48
+
+/* Rotation by one sample of the resonant frequency: e^{j w0 Ts} = (1 + cm1) + j sn. */
+typedef struct {
+    mprc_real cm1;   /* cos(w0 Ts) - 1 */
+    mprc_real sn;    /* sin(w0 Ts) */
+} mprc_rotation;
+
+typedef struct {
+    /* coefficients, set by mprc_resonator_tune */
+    mprc_rotation rot;
+    mprc_real gc;    /* Ts eps f cos(th) [output unit / input unit] */
+    mprc_real gs;    /* Ts eps f sin(th) */
+    mprc_real fade;  /* f, output weight in [0, 1] */
+    /* state: z = x + j y [output unit] */
+    mprc_real x;
+    mprc_real y;
+} mprc_resonator;
+
+/* Phase schedule theta(w0): a table over the resonant frequency.
+ * Piecewise constant: theta[i] for w[i] <= w0 < w[i+1], theta[0] below w[0], theta[n-1] above.
+ * Interpolated: linear between points, clamped at the ends. */
+typedef struct {
+    int n;                                /* points used, 1..MPRC_SCHEDULE_MAX */
+    int interpolate;                      /* 0: piecewise constant, 1: linear */
+    mprc_real w_rad_s[MPRC_SCHEDULE_MAX]; /* resonant frequencies, strictly increasing [rad/s] */
+    mprc_real theta_rad[MPRC_SCHEDULE_MAX];
+} mprc_schedule;
+
+/* Rotation for the angle phi = w0 Ts [rad], from one sin/cos of phi/2. */
+mprc_rotation mprc_rotation_of(mprc_real phi_rad);
+
+/* Rotation by twice the angle of r, without trigonometry:
+ * cos 2a - 1 = 2 (cos a - 1)(cos a + 1),  sin 2a = 2 sin a cos a. */
+mprc_rotation mprc_rotation_double(mprc_rotation r);
+
+/* MPRC_OK, or MPRC_ERR_SCHEDULE when n is out of 1..MPRC_SCHEDULE_MAX, a value is not
+ * finite or the frequencies are not strictly increasing. */
+mprc_status mprc_schedule_check(const mprc_schedule *s);
+
+/* theta(w0) [rad]. */
+mprc_real mprc_schedule_eval(const mprc_schedule *s, mprc_real w_rad_s);
+
+/* Clear the state (coefficients stay). */
+void mprc_resonator_reset(mprc_resonator *r);
+
+/* Set the coefficients for rotation rot, phase theta [rad], gain eps, period ts [s] and
+ * fade f in [0, 1]. Costs one sin/cos of theta: call it when the frequency or phase changes
+ * (at the speed-loop rate), not necessarily every sample. */
+void mprc_resonator_tune(mprc_resonator *r, mprc_rotation rot, mprc_real theta_rad,
+                         mprc_real eps, mprc_real ts, mprc_real fade);
+
+/* One sample: returns u[n] for the error e[n].
+ * hold: the output this resonator feeds was saturated at the last sample; then the input
+ * term is taken only if it does not grow |z| (anti-windup: the state stops growing). */
+mprc_real mprc_resonator_step(mprc_resonator *r, mprc_real e, bool hold);
+
+#endif

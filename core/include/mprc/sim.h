@@ -1,0 +1,87 @@
+/* Closed-loop simulation kernel: plant, sensors, inverter and the servo controller,
+ * multirate, for a whole run in C. The structure and timing are those of
+ * docs/loop-structure.md. Deterministic: the same inputs give the same bits. */
+#ifndef MPRC_SIM_H
+#define MPRC_SIM_H
+
+#include <stddef.h>
+#include "mprc/plant.h"
+#include "mprc/servo.h"
+
+typedef enum {
+    MPRC_SPEED_SAMPLE = 0,              /* omega(t_k) itself */
+    MPRC_SPEED_POSITION_DIFFERENCE = 1, /* (theta_m[k] - theta_m[k-M]) / Tv */
+    MPRC_SPEED_TRACKING_OBSERVER = 2    /* type-II tracking loop on theta_m at the current rate */
+} mprc_speed_chain;
+
+/* Recorded channels, in this order in the output array (channel-major). */
+enum {
+    MPRC_CH_T = 0,          /* t_k [s] */
+    MPRC_CH_OMEGA,          /* true gimbal speed [rad/s] */
+    MPRC_CH_THETA,          /* true gimbal angle [rad] */
+    MPRC_CH_ID,             /* true i_d [A] */
+    MPRC_CH_IQ,             /* true i_q [A] */
+    MPRC_CH_UD,             /* applied u_d over [t_k, t_k+1) [V] */
+    MPRC_CH_UQ,             /* applied u_q [V] */
+    MPRC_CH_IQ_REF,         /* iq_ref used at tick k [A] */
+    MPRC_CH_OMEGA_MEAS,     /* last measured speed [rad/s] */
+    MPRC_CH_OMEGA_REF,      /* speed reference [rad/s] */
+    MPRC_CH_ROTOR_SPEED,    /* high-speed rotor speed Omega [rad/s] */
+    MPRC_CH_TE,             /* electromagnetic torque [N m] */
+    MPRC_CH_TD,             /* periodic disturbance torque [N m] */
+    MPRC_N_CH
+};
+
+typedef struct {
+    mprc_plant_params plant;
+    mprc_servo_params servo;
+    double ts_s;                 /* current-loop period Ti [s] */
+    int speed_divider;           /* M: current ticks per speed sample, >= 1 */
+    int speed_delay_ticks;       /* iq_ref is used from tick k + this, 0..M */
+    int rk4_substeps;            /* >= 1 */
+    int inverter_delay;          /* PWM periods of voltage delay, 0..2 */
+    double current_lsb_A;        /* ADC step [A]; <= 0: no quantization */
+    double current_range_A;      /* ADC full scale +-[A] */
+    double resolver_lsb_rad;     /* resolver step [rad]; <= 0: no quantization */
+    int speed_chain;             /* mprc_speed_chain */
+    double observer_bw_rad_s;    /* tracking observer bandwidth [rad/s] */
+    double current_mprc_on_s;    /* time the current resonators switch on [s] (INFINITY: never) */
+    double speed_mprc_on_s;      /* time the speed resonators switch on [s] */
+} mprc_sim_config;
+
+typedef struct {
+    mprc_sim_config cfg;
+    mprc_servo servo;
+    mprc_plant_state x;
+    long tick;                   /* next tick to run */
+    double u_cmd[3][2];          /* voltage commands of ticks k, k-1, k-2 [V] */
+    double iq_ref_A;             /* iq_ref in use */
+    double iq_ref_pending_A;     /* iq_ref waiting for its delay */
+    int pending_ticks;           /* ticks until iq_ref_pending is used; 0: none */
+    double theta_m_prev_rad;     /* resolver angle one speed period ago */
+    double theta_hat_rad, omega_hat_rad_s; /* tracking observer */
+    double omega_meas_rad_s;     /* last speed measurement */
+} mprc_sim;
+
+/* Sizes of the structs, so that bindings can allocate and check their mirrors. */
+size_t mprc_sim_size(void);
+size_t mprc_sim_config_size(void);
+size_t mprc_servo_size(void);
+size_t mprc_real_size(void);
+
+/* Set up a run from the plant state x0 with the controller preloaded to iq0_A, ud0_V, uq0_V
+ * (the voltage delay line holds ud0, uq0). Returns the servo's init status. */
+mprc_status mprc_sim_init(mprc_sim *sim, const mprc_sim_config *cfg, const mprc_plant_state *x0,
+                          double iq0_A, double ud0_V, double uq0_V);
+
+/* Run n ticks from sim->tick. omega_ref[i] is the speed reference at tick sim->tick + i,
+ * rotor_speed[i] the rotor speed at that tick's start (n + 1 entries).
+ * Tick k (global) with k % record_every == 0 is written to out[ch * stride + k / record_every].
+ * Returns the ticks run: fewer than n when the plant state stopped being finite. */
+long mprc_sim_run(mprc_sim *sim, long n, const double *omega_ref_rad_s,
+                  const double *rotor_speed_rad_s, double *out, long stride, long record_every);
+
+/* The controller's fault flags (MPRC_FAULT_* bits) after a run. */
+uint32_t mprc_sim_fault(const mprc_sim *sim);
+
+#endif

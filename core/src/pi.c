@@ -1,0 +1,32 @@
+#include "mprc/pi.h"
+
+static bool finite_nonneg(mprc_real v) { return isfinite(v) && v >= MPRC_R(0.0); }
+
+mprc_status mprc_pi_init(mprc_pi *pi, mprc_real kp, mprc_real ki, mprc_real ts)
+{
+    if (!pi) return MPRC_ERR_NULL;
+    if (!finite_nonneg(kp) || !finite_nonneg(ki)) return MPRC_ERR_GAIN;
+    if (!isfinite(ts) || ts <= MPRC_R(0.0)) return MPRC_ERR_PERIOD;
+    pi->kp = kp;
+    pi->ki = ki;
+    pi->ts = ts;
+    pi->ki_ts = ki * ts;
+    mprc_pi_reset(pi);
+    return MPRC_OK;
+}
+
+void mprc_pi_reset(mprc_pi *pi) { pi->x = pi->x_prev = MPRC_R(0.0); }
+
+mprc_real mprc_pi_step(mprc_pi *pi, mprc_real e)
+{
+    /* x[n] = x[n-1] + ki Ts e[n];  u[n] = kp e[n] + x[n] */
+    pi->x_prev = pi->x;
+    pi->x += pi->ki_ts * e;
+    return pi->kp * e + pi->x;
+}
+
+void mprc_pi_undo(mprc_pi *pi)
+{
+    /* x[n] = x[n-1] */
+    pi->x = pi->x_prev;
+}

@@ -1,0 +1,114 @@
+#include "mprc/plant.h"
+
+#include <math.h>
+#include <stddef.h>
+
+/* PM flux linkage and its derivative in the electrical angle, dq frame. */
+typedef struct {
+    double pd, pq;     /* psi_pd, psi_pq [Wb] */
+    double dpd, dpq;   /* d psi_pd / d theta_e, d psi_pq / d theta_e [Wb/rad] */
+} flux_t;
+
+static flux_t flux_at(const mprc_plant_params *p, double theta_e)
+{
+    const double c6 = cos(6.0 * theta_e), s6 = sin(6.0 * theta_e);
+    const double c12 = 2.0 * c6 * c6 - 1.0, s12 = 2.0 * s6 * c6;
+    flux_t f;
+    f.pd = p->psi_f_Wb + p->psi_d6_Wb * c6 + p->psi_d12_Wb * c12;
+    f.pq = p->psi_q6_Wb * s6 + p->psi_q12_Wb * s12;
+    f.dpd = -6.0 * p->psi_d6_Wb * s6 - 12.0 * p->psi_d12_Wb * s12;
+    f.dpq = 6.0 * p->psi_q6_Wb * c6 + 12.0 * p->psi_q12_Wb * c12;
+    return f;
+}
+
+static mprc_plant_torques torques(const mprc_plant_params *p, const mprc_plant_state *x,
+                                  double rotor_speed_rad_s, flux_t f)
+{
+    double cog = 0.0;
+    int n;
+    mprc_plant_torques t;
+    for (n = 0; n < p->n_cogging_harmonics; ++n)
+        cog += p->cogging_T_Nm[n] *
+               sin((double)(n + 1) * p->n_cogging * x->theta_rad + p->cogging_phase_rad[n]);
+    /* T_e = 1.5 p [(dpsi_pd/dth_e - psi_pq) i_d + (dpsi_pq/dth_e + psi_pd) i_q + (L_d - L_q) i_d i_q] */
+    t.T_e_Nm = 1.5 * p->pole_pairs *
+               ((f.dpd - f.pq) * x->i_d_A + (f.dpq + f.pd) * x->i_q_A +
+                (p->L_d_H - p->L_q_H) * x->i_d_A * x->i_q_A);
+    /* T_d = sum T_n sin(n Nco theta + phase_n) - J_r A_r Omega^2 sin(phi_r + phase)   (eqs. 4, 5) */
+    t.T_d_Nm = cog - p->JrAr_kgm2 * rotor_speed_rad_s * rotor_speed_rad_s *
+                         sin(x->rotor_angle_rad + p->rotor_phase_rad);
+    t.T_f_Nm = p->B_Nms_per_rad * x->omega_rad_s +
+               p->T_coulomb_Nm * tanh(x->omega_rad_s / p->omega_coulomb_rad_s);
+    return t;
+}
+
+mprc_plant_torques mprc_plant_torques_at(const mprc_plant_params *p, const mprc_plant_state *x,
+                                         double rotor_speed_rad_s)
+{
+    return torques(p, x, rotor_speed_rad_s, flux_at(p, p->pole_pairs * x->theta_rad));
+}
+
+void mprc_plant_derivative(const mprc_plant_params *p, const mprc_plant_state *x, double u_d_V,
+                           double u_q_V, double rotor_speed_rad_s, mprc_plant_state *dx)
+{
+    const double we = p->pole_pairs * x->omega_rad_s;
+    const flux_t f = flux_at(p, p->pole_pairs * x->theta_rad);
+    const mprc_plant_torques t = torques(p, x, rotor_speed_rad_s, f);
+    const double e_d = we * (f.dpd - f.pq); /* back-EMF d psi_p/dt in dq */
+    const double e_q = we * (f.dpq + f.pd);
+    dx->i_d_A = (u_d_V - p->R_s_ohm * x->i_d_A + we * p->L_q_H * x->i_q_A - e_d) / p->L_d_H;
+    dx->i_q_A = (u_q_V - p->R_s_ohm * x->i_q_A - we * p->L_d_H * x->i_d_A - e_q) / p->L_q_H;
+    dx->omega_rad_s = (t.T_e_Nm - p->T_load_Nm - t.T_d_Nm - t.T_f_Nm) / p->J_kgm2;
+    dx->theta_rad = x->omega_rad_s;
+    dx->rotor_angle_rad = rotor_speed_rad_s;
+}
+
+static void axpy(mprc_plant_state *out, const mprc_plant_state *x, double a, const mprc_plant_state *d)
+{
+    out->i_d_A = x->i_d_A + a * d->i_d_A;
+    out->i_q_A = x->i_q_A + a * d->i_q_A;
+    out->omega_rad_s = x->omega_rad_s + a * d->omega_rad_s;
+    out->theta_rad = x->theta_rad + a * d->theta_rad;
+    out->rotor_angle_rad = x->rotor_angle_rad + a * d->rotor_angle_rad;
+}
+
+void mprc_plant_step(const mprc_plant_params *p, mprc_plant_state *x, double u_d_V, double u_q_V,
+                     double rotor_speed0_rad_s, double rotor_speed1_rad_s, double dt_s, int n)
+{
+    /* classic RK4: x += h/6 (k1 + 2 k2 + 2 k3 + k4), Omega(t) linear over dt */
+    const double h = dt_s / n;
+    const double dW = (rotor_speed1_rad_s - rotor_speed0_rad_s) / n;
+    mprc_plant_state k1, k2, k3, k4, tmp;
+    int i;
+    for (i = 0; i < n; ++i) {
+        const double W0 = rotor_speed0_rad_s + dW * i;
+        mprc_plant_derivative(p, x, u_d_V, u_q_V, W0, &k1);
+        axpy(&tmp, x, 0.5 * h, &k1);
+        mprc_plant_derivative(p, &tmp, u_d_V, u_q_V, W0 + 0.5 * dW, &k2);
+        axpy(&tmp, x, 0.5 * h, &k2);
+        mprc_plant_derivative(p, &tmp, u_d_V, u_q_V, W0 + 0.5 * dW, &k3);
+        axpy(&tmp, x, h, &k3);
+        mprc_plant_derivative(p, &tmp, u_d_V, u_q_V, W0 + dW, &k4);
+        axpy(x, x, h / 6.0, &k1);
+        axpy(x, x, h / 3.0, &k2);
+        axpy(x, x, h / 3.0, &k3);
+        axpy(x, x, h / 6.0, &k4);
+    }
+}
+
+void mprc_plant_run(const mprc_plant_params *p, mprc_plant_state *x, const double *u_d_V,
+                    const double *u_q_V, const double *rotor_speed_rad_s, long n, double dt_s,
+                    int substeps, double *i_d_A, double *i_q_A, double *omega_rad_s,
+                    double *theta_rad, double *rotor_angle_rad)
+{
+    long k;
+    for (k = 0; k < n; ++k) {
+        mprc_plant_step(p, x, u_d_V[k], u_q_V[k], rotor_speed_rad_s[k], rotor_speed_rad_s[k + 1],
+                        dt_s, substeps);
+        if (i_d_A) i_d_A[k] = x->i_d_A;
+        if (i_q_A) i_q_A[k] = x->i_q_A;
+        if (omega_rad_s) omega_rad_s[k] = x->omega_rad_s;
+        if (theta_rad) theta_rad[k] = x->theta_rad;
+        if (rotor_angle_rad) rotor_angle_rad[k] = x->rotor_angle_rad;
+    }
+}

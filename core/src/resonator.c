@@ -1,0 +1,73 @@
+#include "mprc/resonator.h"
+
+mprc_rotation mprc_rotation_of(mprc_real phi_rad)
+{
+    const mprc_real sh = mprc_sin(MPRC_R(0.5) * phi_rad);
+    const mprc_real ch = mprc_cos(MPRC_R(0.5) * phi_rad);
+    mprc_rotation r;
+    r.cm1 = MPRC_R(-2.0) * sh * sh; /* cos phi - 1 = -2 sin^2(phi/2) */
+    r.sn = MPRC_R(2.0) * sh * ch;   /* sin phi = 2 sin(phi/2) cos(phi/2) */
+    return r;
+}
+
+mprc_rotation mprc_rotation_double(mprc_rotation r)
+{
+    mprc_rotation d;
+    d.cm1 = MPRC_R(2.0) * r.cm1 * (r.cm1 + MPRC_R(2.0));
+    d.sn = MPRC_R(2.0) * r.sn * (r.cm1 + MPRC_R(1.0));
+    return d;
+}
+
+mprc_status mprc_schedule_check(const mprc_schedule *s)
+{
+    int i;
+    if (!s) return MPRC_ERR_NULL;
+    if (s->n < 1 || s->n > MPRC_SCHEDULE_MAX) return MPRC_ERR_SCHEDULE;
+    for (i = 0; i < s->n; ++i) {
+        if (!isfinite(s->w_rad_s[i]) || !isfinite(s->theta_rad[i])) return MPRC_ERR_SCHEDULE;
+        if (i > 0 && !(s->w_rad_s[i] > s->w_rad_s[i - 1])) return MPRC_ERR_SCHEDULE;
+    }
+    return MPRC_OK;
+}
+
+mprc_real mprc_schedule_eval(const mprc_schedule *s, mprc_real w)
+{
+    int i = 0;
+    const int last = s->n - 1;
+    if (w < s->w_rad_s[0]) return s->theta_rad[0];
+    if (w >= s->w_rad_s[last]) return s->theta_rad[last];
+    while (i + 1 < last && w >= s->w_rad_s[i + 1]) ++i; /* w[i] <= w < w[i+1] */
+    if (!s->interpolate) return s->theta_rad[i];
+    return s->theta_rad[i] + (s->theta_rad[i + 1] - s->theta_rad[i]) *
+                                 ((w - s->w_rad_s[i]) / (s->w_rad_s[i + 1] - s->w_rad_s[i]));
+}
+
+void mprc_resonator_reset(mprc_resonator *r) { r->x = r->y = MPRC_R(0.0); }
+
+void mprc_resonator_tune(mprc_resonator *r, mprc_rotation rot, mprc_real theta_rad,
+                         mprc_real eps, mprc_real ts, mprc_real fade)
+{
+    const mprc_real g = ts * eps * fade;
+    r->rot = rot;
+    r->gc = g * mprc_cos(theta_rad);
+    r->gs = g * mprc_sin(theta_rad);
+    r->fade = fade;
+}
+
+mprc_real mprc_resonator_step(mprc_resonator *r, mprc_real e, bool hold)
+{
+    /* rotated state: e^{j w0 Ts} z[n-1] = z + (cm1 z + j sn z) */
+    const mprc_real xr = r->x + (r->rot.cm1 * r->x - r->rot.sn * r->y);
+    const mprc_real yr = r->y + (r->rot.sn * r->x + r->rot.cm1 * r->y);
+    /* input term: Ts eps f e^{j th} e[n] */
+    const mprc_real dx = r->gc * e;
+    const mprc_real dy = r->gs * e;
+    if (hold && (xr * dx + yr * dy) > MPRC_R(0.0)) {
+        r->x = xr; /* saturated: do not let |z| grow */
+        r->y = yr;
+    } else {
+        r->x = xr + dx;
+        r->y = yr + dy;
+    }
+    return r->fade * r->x;
+}

@@ -1,0 +1,172 @@
+#include "mprc/sim.h"
+
+#include <math.h>
+
+static const double TWO_PI = 6.283185307179586;
+static const double SQRT3 = 1.7320508075688772;
+
+size_t mprc_sim_size(void) { return sizeof(mprc_sim); }
+size_t mprc_sim_config_size(void) { return sizeof(mprc_sim_config); }
+size_t mprc_servo_size(void) { return sizeof(mprc_servo); }
+size_t mprc_real_size(void) { return sizeof(mprc_real); }
+uint32_t mprc_sim_fault(const mprc_sim *sim) { return sim->servo.fault; }
+
+static double wrap(double a) { return a - TWO_PI * nearbyint(a / TWO_PI); }
+
+static double quantize(double v, double lsb) { return lsb > 0.0 ? lsb * nearbyint(v / lsb) : v; }
+
+static double resolver(const mprc_sim_config *c, double theta)
+{
+    return c->resolver_lsb_rad > 0.0 ? quantize(theta - TWO_PI * floor(theta / TWO_PI), c->resolver_lsb_rad)
+                                     : theta;
+}
+
+static double adc(const mprc_sim_config *c, double i)
+{
+    const double r = c->current_range_A;
+    const double q = quantize(i, c->current_lsb_A);
+    return q > r ? r : (q < -r ? -r : q);
+}
+
+mprc_status mprc_sim_init(mprc_sim *sim, const mprc_sim_config *cfg, const mprc_plant_state *x0,
+                          double iq0_A, double ud0_V, double uq0_V)
+{
+    const mprc_status st = mprc_servo_init(&sim->servo, &cfg->servo);
+    const double tv = cfg->ts_s * cfg->speed_divider;
+    int i;
+    if (st != MPRC_OK) return st;
+    sim->cfg = *cfg;
+    sim->x = *x0;
+    sim->tick = 0;
+    for (i = 0; i < 3; ++i) {
+        sim->u_cmd[i][0] = ud0_V;
+        sim->u_cmd[i][1] = uq0_V;
+    }
+    mprc_servo_preload(&sim->servo, (mprc_real)iq0_A, (mprc_real)ud0_V, (mprc_real)uq0_V);
+    sim->iq_ref_A = sim->iq_ref_pending_A = iq0_A;
+    sim->pending_ticks = 0;
+    sim->theta_m_prev_rad = resolver(cfg, x0->theta_rad - x0->omega_rad_s * tv);
+    sim->theta_hat_rad = resolver(cfg, x0->theta_rad);
+    sim->omega_hat_rad_s = x0->omega_rad_s;
+    sim->omega_meas_rad_s = x0->omega_rad_s;
+    return MPRC_OK;
+}
+
+/* Measured dq currents: phase currents at the true angle, ADC, back to dq at the measured angle. */
+static void measure_currents(const mprc_sim *sim, double theta_e, double theta_e_m, double i_m[2])
+{
+    const double c = cos(theta_e), s = sin(theta_e);
+    const double i_al = c * sim->x.i_d_A - s * sim->x.i_q_A;
+    const double i_be = s * sim->x.i_d_A + c * sim->x.i_q_A;
+    const double ia = adc(&sim->cfg, i_al);
+    const double ib = adc(&sim->cfg, -0.5 * i_al + 0.5 * SQRT3 * i_be);
+    const double al = ia, be = (ia + 2.0 * ib) / SQRT3;
+    const double cm = cos(theta_e_m), sm = sin(theta_e_m);
+    i_m[0] = cm * al + sm * be;
+    i_m[1] = -sm * al + cm * be;
+}
+
+static double measure_speed(mprc_sim *sim, double theta_m)
+{
+    const mprc_sim_config *c = &sim->cfg;
+    double w = sim->x.omega_rad_s;
+    if (c->speed_chain == MPRC_SPEED_POSITION_DIFFERENCE)
+        w = wrap(theta_m - sim->theta_m_prev_rad) / (c->ts_s * c->speed_divider);
+    else if (c->speed_chain == MPRC_SPEED_TRACKING_OBSERVER)
+        w = sim->omega_hat_rad_s;
+    sim->theta_m_prev_rad = theta_m;
+    return w;
+}
+
+static void observe(mprc_sim *sim, double theta_m)
+{
+    /* type-II tracking loop, poles at -b:  e = wrap(th_m - th^)
+     *   th^[n+1] = th^[n] + Ti (w^[n] + 2 b e[n]),   w^[n+1] = w^[n] + Ti b^2 e[n] */
+    const double b = sim->cfg.observer_bw_rad_s, ti = sim->cfg.ts_s;
+    const double e = wrap(theta_m - sim->theta_hat_rad);
+    sim->theta_hat_rad = wrap(sim->theta_hat_rad + ti * (sim->omega_hat_rad_s + 2.0 * b * e));
+    sim->omega_hat_rad_s += ti * b * b * e;
+}
+
+long mprc_sim_run(mprc_sim *sim, long n, const double *omega_ref_rad_s,
+                  const double *rotor_speed_rad_s, double *out, long stride, long record_every)
+{
+    const mprc_sim_config *c = &sim->cfg;
+    const mprc_plant_params *pp = &c->plant;
+    const int quantized = c->current_lsb_A > 0.0 || c->resolver_lsb_rad > 0.0;
+    long i;
+    for (i = 0; i < n; ++i) {
+        const long k = sim->tick;
+        const double t = (double)k * c->ts_s;
+        const double theta_m = resolver(c, sim->x.theta_rad);
+        double i_m[2] = {sim->x.i_d_A, sim->x.i_q_A};
+        double th_err = 0.0;
+        mprc_real u[2];
+        const double *u_app;
+
+        if (!isfinite(sim->x.omega_rad_s) || !isfinite(sim->x.i_q_A) || !isfinite(sim->x.i_d_A))
+            return i;
+        mprc_servo_enable(&sim->servo, t >= c->current_mprc_on_s, t >= c->speed_mprc_on_s);
+        if (quantized) {
+            th_err = wrap(pp->pole_pairs * (theta_m - sim->x.theta_rad));
+            measure_currents(sim, pp->pole_pairs * sim->x.theta_rad, pp->pole_pairs * theta_m, i_m);
+        }
+        /* 1. a delayed iq_ref comes into use */
+        if (sim->pending_ticks > 0 && --sim->pending_ticks == 0) sim->iq_ref_A = sim->iq_ref_pending_A;
+        /* 2. speed task */
+        if (k % c->speed_divider == 0) {
+            double iq_new;
+            sim->omega_meas_rad_s = measure_speed(sim, theta_m);
+            mprc_servo_set_rotor_speed(&sim->servo, (mprc_real)rotor_speed_rad_s[i]);
+            iq_new = (double)mprc_servo_speed_step(&sim->servo, (mprc_real)omega_ref_rad_s[i],
+                                                   (mprc_real)sim->omega_meas_rad_s);
+            if (c->speed_delay_ticks == 0) {
+                sim->iq_ref_A = iq_new;
+            } else {
+                sim->iq_ref_pending_A = iq_new;
+                sim->pending_ticks = c->speed_delay_ticks;
+            }
+        }
+        if (c->speed_chain == MPRC_SPEED_TRACKING_OBSERVER) observe(sim, theta_m);
+        /* 3. current task, the command rotated from the measured into the true frame */
+        mprc_servo_current_step(&sim->servo, (mprc_real)sim->iq_ref_A, (mprc_real)i_m[0],
+                                (mprc_real)i_m[1], u);
+        sim->u_cmd[2][0] = sim->u_cmd[1][0];
+        sim->u_cmd[2][1] = sim->u_cmd[1][1];
+        sim->u_cmd[1][0] = sim->u_cmd[0][0];
+        sim->u_cmd[1][1] = sim->u_cmd[0][1];
+        if (quantized) {
+            const double ce = cos(th_err), se = sin(th_err);
+            sim->u_cmd[0][0] = ce * u[0] - se * u[1];
+            sim->u_cmd[0][1] = se * u[0] + ce * u[1];
+        } else {
+            sim->u_cmd[0][0] = u[0];
+            sim->u_cmd[0][1] = u[1];
+        }
+        /* 4. inverter: the command of tick k - delay */
+        u_app = sim->u_cmd[c->inverter_delay];
+        /* 6. record the state at t_k */
+        if (out && k % record_every == 0) {
+            const long j = k / record_every;
+            const mprc_plant_torques tq = mprc_plant_torques_at(pp, &sim->x, rotor_speed_rad_s[i]);
+            out[MPRC_CH_T * stride + j] = t;
+            out[MPRC_CH_OMEGA * stride + j] = sim->x.omega_rad_s;
+            out[MPRC_CH_THETA * stride + j] = sim->x.theta_rad;
+            out[MPRC_CH_ID * stride + j] = sim->x.i_d_A;
+            out[MPRC_CH_IQ * stride + j] = sim->x.i_q_A;
+            out[MPRC_CH_UD * stride + j] = u_app[0];
+            out[MPRC_CH_UQ * stride + j] = u_app[1];
+            out[MPRC_CH_IQ_REF * stride + j] = sim->iq_ref_A;
+            out[MPRC_CH_OMEGA_MEAS * stride + j] = sim->omega_meas_rad_s;
+            out[MPRC_CH_OMEGA_REF * stride + j] = omega_ref_rad_s[i];
+            out[MPRC_CH_ROTOR_SPEED * stride + j] = rotor_speed_rad_s[i];
+            out[MPRC_CH_TE * stride + j] = tq.T_e_Nm;
+            out[MPRC_CH_TD * stride + j] = tq.T_d_Nm;
+        }
+        /* 5. plant over [t_k, t_k+1) */
+        mprc_plant_step(pp, &sim->x, u_app[0], u_app[1], rotor_speed_rad_s[i], rotor_speed_rad_s[i + 1],
+                        c->ts_s, c->rk4_substeps);
+        sim->tick = k + 1;
+    }
+    return n;
+}

@@ -1,0 +1,177 @@
+/* C unit tests of the core: analytical checks that fail when the arithmetic is wrong.
+ * Prints one line per failure and "N passed, N failed" at the end; exit code 1 on failure. */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "mprc/pi.h"
+#include "mprc/plant.h"
+#include "mprc/resonator.h"
+#include "mprc/servo.h"
+#include "mprc/sim.h"
+
+static int passed, failed;
+
+#define CHECK(cond, ...)                                                        \
+    do {                                                                        \
+        if (cond) {                                                             \
+            ++passed;                                                           \
+        } else {                                                                \
+            ++failed;                                                           \
+            printf("FAIL %s:%d: ", __FILE__, __LINE__);                         \
+            printf(__VA_ARGS__);                                                \
+            printf("\n");                                                       \
+        }                                                                       \
+    } while (0)
+
+#ifdef MPRC_USE_FLOAT
+static const double TOL = 1e-5;
+#else
+static const double TOL = 1e-12;
+#endif
+
+static void test_pi(void)
+{
+    mprc_pi pi;
+    mprc_real u;
+    CHECK(mprc_pi_init(&pi, MPRC_R(-1.0), MPRC_R(1.0), MPRC_R(1e-3)) == MPRC_ERR_GAIN, "negative kp");
+    CHECK(mprc_pi_init(&pi, MPRC_R(1.0), MPRC_R(1.0), MPRC_R(0.0)) == MPRC_ERR_PERIOD, "zero period");
+    CHECK(mprc_pi_init(&pi, MPRC_R(2.0), MPRC_R(100.0), MPRC_R(1e-3)) == MPRC_OK, "init");
+    /* constant error 1 for 10 samples: u[n] = 2 + 0.1 n (backward Euler includes sample n) */
+    for (int n = 1; n <= 10; ++n) u = mprc_pi_step(&pi, MPRC_R(1.0));
+    CHECK(fabs((double)u - 3.0) < 1e-5, "PI ramp: u = %g, expected 3", (double)u);
+    mprc_pi_undo(&pi);
+    CHECK(fabs((double)pi.x - 0.9) < 1e-5, "undo restores x[n-1] = 0.9, got %g", (double)pi.x);
+}
+
+static void test_rotation(void)
+{
+    const double phis[] = {1e-4, 2.4e-3, 0.3, 1.05, 2.0};
+    for (int i = 0; i < 5; ++i) {
+        const mprc_rotation r = mprc_rotation_of((mprc_real)phis[i]);
+        const mprc_rotation d = mprc_rotation_double(r);
+        CHECK(fabs((double)r.sn - sin(phis[i])) < TOL, "sin of %g", phis[i]);
+        CHECK(fabs((double)r.cm1 - (cos(phis[i]) - 1.0)) < TOL * (1.0 - cos(phis[i])) + 1e-15,
+              "cos - 1 of %g relative to itself", phis[i]);
+        CHECK(fabs((double)d.sn - sin(2.0 * phis[i])) < 4 * TOL, "sin of 2 x %g", phis[i]);
+    }
+}
+
+static void test_resonator_gain(void)
+{
+    /* Driven at its own frequency with theta = 0, eq. (12) integrates: the amplitude of u
+     * grows by Ts eps / 2 per sample (the resonant mode is a pole on the unit circle). */
+    const double w0 = 60.0, ts = 1e-3, eps = 1.0;
+    mprc_resonator r;
+    double amp;
+    const int n = 20000;
+    mprc_resonator_reset(&r);
+    mprc_resonator_tune(&r, mprc_rotation_of((mprc_real)(w0 * ts)), MPRC_R(0.0), (mprc_real)eps,
+                        (mprc_real)ts, MPRC_R(1.0));
+    for (int k = 0; k < n; ++k) mprc_resonator_step(&r, (mprc_real)cos(w0 * ts * k), false);
+    /* |z[n]| = Ts eps n / 2 + a bounded term below Ts eps / (2 sin(w0 Ts)) */
+    amp = hypot((double)r.x, (double)r.y);
+    CHECK(fabs(amp - 0.5 * eps * ts * n) < 1e-3 * 0.5 * eps * ts * n,
+          "resonant growth: |z| = %g, expected %g", amp, 0.5 * eps * ts * n);
+}
+
+static void test_schedule(void)
+{
+    mprc_schedule s;
+    memset(&s, 0, sizeof s);
+    s.n = 3;
+    s.w_rad_s[0] = MPRC_R(1.0);
+    s.w_rad_s[1] = MPRC_R(382.0);
+    s.w_rad_s[2] = MPRC_R(910.0);
+    s.theta_rad[0] = MPRC_R(-1.5);
+    s.theta_rad[1] = MPRC_R(0.0);
+    s.theta_rad[2] = MPRC_R(1.5);
+    CHECK(mprc_schedule_check(&s) == MPRC_OK, "valid schedule");
+    CHECK(mprc_schedule_eval(&s, MPRC_R(0.5)) == MPRC_R(-1.5), "below the table");
+    CHECK(mprc_schedule_eval(&s, MPRC_R(381.0)) == MPRC_R(-1.5), "first segment");
+    CHECK(mprc_schedule_eval(&s, MPRC_R(382.0)) == MPRC_R(0.0), "breakpoint belongs right");
+    CHECK(mprc_schedule_eval(&s, MPRC_R(2000.0)) == MPRC_R(1.5), "above the table");
+    s.interpolate = 1;
+    CHECK(fabs((double)mprc_schedule_eval(&s, MPRC_R(646.0)) - 0.75) < 1e-6, "interpolated midpoint");
+    s.w_rad_s[2] = MPRC_R(100.0);
+    CHECK(mprc_schedule_check(&s) == MPRC_ERR_SCHEDULE, "unsorted schedule rejected");
+}
+
+static mprc_plant_params paper_plant(void)
+{
+    mprc_plant_params p;
+    memset(&p, 0, sizeof p);
+    p.pole_pairs = 10;
+    p.R_s_ohm = 7.4;
+    p.L_d_H = p.L_q_H = 6e-3;
+    p.psi_f_Wb = 1.1 / 15.0;
+    p.J_kgm2 = 0.024;
+    p.omega_coulomb_rad_s = 1e-3;
+    p.n_cogging = 60;
+    return p;
+}
+
+static void test_plant_balance(void)
+{
+    /* Torque balance: with no disturbance and u_q = R i_q + p omega psi_f, the steady state
+     * i_q = B omega / K_T holds (all derivatives zero). */
+    mprc_plant_params p = paper_plant();
+    mprc_plant_state x = {0.0, 0.0, 1.0, 0.0, 0.0}, dx;
+    p.B_Nms_per_rad = 0.011;
+    x.i_q_A = 0.011 * 1.0 / 1.1;
+    mprc_plant_derivative(&p, &x, -10.0 * 1.0 * 6e-3 * x.i_q_A, 7.4 * x.i_q_A + 10.0 * 1.0 * p.psi_f_Wb,
+                          0.0, &dx);
+    CHECK(fabs(dx.i_d_A) < 1e-12 && fabs(dx.i_q_A) < 1e-12 && fabs(dx.omega_rad_s) < 1e-12,
+          "steady state: di_d %g di_q %g domega %g", dx.i_d_A, dx.i_q_A, dx.omega_rad_s);
+    /* the gyro torque is -J_r A_r Omega^2 sin(phi_r): at phi_r = pi/2 it is -J_r A_r Omega^2 */
+    p.JrAr_kgm2 = 1.5e-7;
+    x.rotor_angle_rad = 0.5 * 3.141592653589793;
+    CHECK(fabs(mprc_plant_torques_at(&p, &x, 1047.0).T_d_Nm + 1.5e-7 * 1047.0 * 1047.0) < 1e-12,
+          "gyro torque amplitude");
+}
+
+static void test_servo_faults(void)
+{
+    mprc_servo_params par;
+    mprc_servo s;
+    mprc_real u[2];
+    memset(&par, 0, sizeof par);
+    par.ts_current_s = MPRC_R(5e-5);
+    par.ts_speed_s = MPRC_R(1e-3);
+    par.kp_current_V_per_A = MPRC_R(38.0);
+    par.ki_current_V_per_As = MPRC_R(42000.0);
+    par.kp_speed_As_per_rad = MPRC_R(13.0);
+    par.ki_speed_A_per_rad = MPRC_R(8900.0);
+    par.v_max_V = MPRC_R(16.0);
+    par.iq_max_A = MPRC_R(3.0);
+    par.pole_pairs = MPRC_R(10.0);
+    par.fade_low_rad_s = MPRC_R(0.08);
+    par.fade_high_rad_s = MPRC_R(0.1);
+    for (int i = 0; i < MPRC_N_RES; ++i) par.schedule[i].n = 1;
+    CHECK(mprc_servo_init(NULL, &par) == MPRC_ERR_NULL, "null instance");
+    par.iq_max_A = MPRC_R(0.0);
+    CHECK(mprc_servo_init(&s, &par) == MPRC_ERR_LIMIT, "zero current limit");
+    par.iq_max_A = MPRC_R(3.0);
+    par.schedule[2].n = 0;
+    CHECK(mprc_servo_init(&s, &par) == MPRC_ERR_SCHEDULE, "empty schedule");
+    par.schedule[2].n = 1;
+    CHECK(mprc_servo_init(&s, &par) == MPRC_OK, "valid parameters");
+    mprc_servo_current_step(&s, MPRC_R(0.1), (mprc_real)NAN, MPRC_R(0.0), u);
+    CHECK(s.fault == MPRC_FAULT_CURRENT_INPUT && u[0] == MPRC_R(0.0), "NaN current raises a fault");
+    CHECK(isfinite(s.pi_d.x) && isfinite(s.pi_q.x), "states stay finite");
+    /* the circular voltage limit holds */
+    mprc_servo_current_step(&s, MPRC_R(3.0), MPRC_R(0.0), MPRC_R(0.0), u);
+    CHECK(sqrt((double)(u[0] * u[0] + u[1] * u[1])) <= 16.0 * (1 + 1e-6), "voltage limit");
+}
+
+int main(void)
+{
+    test_pi();
+    test_rotation();
+    test_resonator_gain();
+    test_schedule();
+    test_plant_balance();
+    test_servo_faults();
+    printf("%d passed, %d failed\n", passed, failed);
+    return failed ? 1 : 0;
+}

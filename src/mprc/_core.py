@@ -1,0 +1,159 @@
+"""ctypes binding of the C core: struct mirrors, library loading and size checks."""
+
+from __future__ import annotations
+
+import ctypes as C
+import sysconfig
+from functools import cache
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["Core", "core", "N_CH", "CHANNELS", "SPEED_CHAIN_CODES", "SCHEDULE_MAX", "RESONATORS"]
+
+COGGING_MAX = 4
+SCHEDULE_MAX = 48
+#: resonator names in the order of the C enum MPRC_RES_*
+RESONATORS = ("current_6p", "current_12p", "speed_60", "speed_rotor")
+#: recorded channels in the order of the C enum MPRC_CH_*: (name, unit, meaning)
+CHANNELS = (
+    ("t_s", "s", "time t_k"),
+    ("omega_rad_s", "rad/s", "true gimbal speed"),
+    ("theta_rad", "rad", "true gimbal angle"),
+    ("i_d_A", "A", "true d-axis current"),
+    ("i_q_A", "A", "true q-axis current"),
+    ("u_d_V", "V", "applied d-axis voltage over [t_k, t_k+1)"),
+    ("u_q_V", "V", "applied q-axis voltage over [t_k, t_k+1)"),
+    ("i_q_ref_A", "A", "q-axis current reference in use"),
+    ("omega_meas_rad_s", "rad/s", "last measured gimbal speed (speed-loop rate)"),
+    ("omega_ref_rad_s", "rad/s", "speed reference"),
+    ("rotor_speed_rad_s", "rad/s", "high-speed rotor speed Omega"),
+    ("T_e_Nm", "N m", "electromagnetic torque"),
+    ("T_d_Nm", "N m", "periodic disturbance torque (cogging + gyro)"),
+)
+N_CH = len(CHANNELS)
+SPEED_CHAIN_CODES = {"sample": 0, "position_difference": 1, "tracking_observer": 2}
+
+
+class PlantParams(C.Structure):
+    _fields_ = [(name, C.c_double) for name in (
+        "pole_pairs", "R_s_ohm", "L_d_H", "L_q_H", "psi_f_Wb", "psi_d6_Wb", "psi_q6_Wb",
+        "psi_d12_Wb", "psi_q12_Wb", "J_kgm2", "B_Nms_per_rad", "T_coulomb_Nm",
+        "omega_coulomb_rad_s", "T_load_Nm", "n_cogging")] + [
+        ("n_cogging_harmonics", C.c_int),
+        ("cogging_T_Nm", C.c_double * COGGING_MAX),
+        ("cogging_phase_rad", C.c_double * COGGING_MAX),
+        ("JrAr_kgm2", C.c_double),
+        ("rotor_phase_rad", C.c_double),
+    ]
+
+
+class PlantState(C.Structure):
+    _fields_ = [(name, C.c_double) for name in (
+        "i_d_A", "i_q_A", "omega_rad_s", "theta_rad", "rotor_angle_rad")]
+
+
+def _servo_structs(real):
+    class Schedule(C.Structure):
+        _fields_ = [("n", C.c_int), ("interpolate", C.c_int),
+                    ("w_rad_s", real * SCHEDULE_MAX), ("theta_rad", real * SCHEDULE_MAX)]
+
+    class ServoParams(C.Structure):
+        _fields_ = [(name, real) for name in (
+            "ts_current_s", "ts_speed_s", "kp_current_V_per_A", "ki_current_V_per_As",
+            "kp_speed_As_per_rad", "ki_speed_A_per_rad", "v_max_V", "iq_max_A", "pole_pairs",
+            "eps_i", "eps_v", "eps_rotor", "fade_low_rad_s", "fade_high_rad_s")] + [
+            ("enable_mask", C.c_uint32), ("current_q", C.c_bool), ("current_d", C.c_bool),
+            ("schedule", Schedule * len(RESONATORS)),
+        ]
+
+    class SimConfig(C.Structure):
+        _fields_ = [
+            ("plant", PlantParams), ("servo", ServoParams), ("ts_s", C.c_double),
+            ("speed_divider", C.c_int), ("speed_delay_ticks", C.c_int), ("rk4_substeps", C.c_int),
+            ("inverter_delay", C.c_int), ("current_lsb_A", C.c_double),
+            ("current_range_A", C.c_double), ("resolver_lsb_rad", C.c_double),
+            ("speed_chain", C.c_int), ("observer_bw_rad_s", C.c_double),
+            ("current_mprc_on_s", C.c_double), ("speed_mprc_on_s", C.c_double),
+        ]
+
+    return Schedule, ServoParams, SimConfig
+
+
+_DP = np.ctypeslib.ndpointer(dtype=np.float64, flags="C_CONTIGUOUS")
+
+
+class Core:
+    """One build of the C core (``precision`` ``"double"`` or ``"float"`` for the controllers)."""
+
+    def __init__(self, precision: str):
+        if precision not in ("double", "float"):
+            raise ValueError(f"precision = {precision!r} is invalid: expected 'double' or 'float'")
+        self.precision = precision
+        self.real = C.c_double if precision == "double" else C.c_float
+        self.real_dtype = np.float64 if precision == "double" else np.float32
+        self.Schedule, self.ServoParams, self.SimConfig = _servo_structs(self.real)
+        suffix = "f64" if precision == "double" else "f32"
+        self.lib = C.CDLL(str(_library_path(f"mprc_core_{suffix}")))
+        self._declare()
+        self._check_layout()
+
+    def _declare(self) -> None:
+        lib, real = self.lib, self.real
+        for name in ("mprc_sim_size", "mprc_sim_config_size", "mprc_servo_size", "mprc_real_size"):
+            getattr(lib, name).restype = C.c_size_t
+            getattr(lib, name).argtypes = []
+        lib.mprc_sim_init.restype = C.c_int
+        lib.mprc_sim_init.argtypes = [C.c_void_p, C.POINTER(self.SimConfig), C.POINTER(PlantState),
+                                      C.c_double, C.c_double, C.c_double]
+        lib.mprc_sim_fault.restype = C.c_uint32
+        lib.mprc_sim_fault.argtypes = [C.c_void_p]
+        lib.mprc_sim_run.restype = C.c_long
+        lib.mprc_sim_run.argtypes = [C.c_void_p, C.c_long, C.c_void_p, C.c_void_p, C.c_void_p,
+                                     C.c_long, C.c_long]
+        lib.mprc_plant_run.restype = None
+        lib.mprc_plant_run.argtypes = [C.POINTER(PlantParams), C.POINTER(PlantState), _DP, _DP, _DP,
+                                       C.c_long, C.c_double, C.c_int] + [_DP] * 5
+        lib.mprc_servo_init.restype = C.c_int
+        lib.mprc_servo_init.argtypes = [C.c_void_p, C.POINTER(self.ServoParams)]
+        lib.mprc_servo_preload.argtypes = [C.c_void_p, real, real, real]
+        lib.mprc_servo_enable.argtypes = [C.c_void_p, C.c_bool, C.c_bool]
+        lib.mprc_servo_set_rotor_speed.argtypes = [C.c_void_p, real]
+        lib.mprc_servo_speed_step.restype = real
+        lib.mprc_servo_speed_step.argtypes = [C.c_void_p, real, real]
+        lib.mprc_servo_current_step.argtypes = [C.c_void_p, real, real, real, C.POINTER(real)]
+
+    def _check_layout(self) -> None:
+        checks = {
+            "mprc_real_size": C.sizeof(self.real),
+            "mprc_sim_config_size": C.sizeof(self.SimConfig),
+        }
+        for fn, size in checks.items():
+            c_size = getattr(self.lib, fn)()
+            if c_size != size:
+                raise RuntimeError(f"mprc build mismatch: {fn}() = {c_size}, Python mirror {size}")
+
+    def new_sim(self):
+        return C.create_string_buffer(self.lib.mprc_sim_size())
+
+    def new_servo(self):
+        return C.create_string_buffer(self.lib.mprc_servo_size())
+
+
+def _library_path(stem: str) -> Path:
+    # beside this file in an installed wheel; in site-packages for an editable install
+    here = Path(__file__).parent
+    paths = sysconfig.get_paths()
+    folders = [here] + [Path(paths[key]) / "mprc" for key in ("platlib", "purelib")]
+    for folder in folders:
+        for pattern in (f"lib{stem}.so", f"lib{stem}.dylib", f"{stem}.dll"):
+            if (folder / pattern).is_file():
+                return folder / pattern
+    raise ImportError(f"the compiled mprc core {stem} is missing from {here}: install mprc with "
+                      f"`pip install .` so that its build compiles the C core")
+
+
+@cache
+def core(precision: str = "double") -> Core:
+    """The loaded C core for ``precision`` (cached)."""
+    return Core(precision)

@@ -1,0 +1,37 @@
+"""The ``mprc`` command line: one subcommand per module in ``mprc.commands``."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from mprc.errors import InputError
+
+__all__ = ["main"]
+
+COMMANDS = ("simulate", "analyze", "params")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="mprc",
+        description="Gimbal servo speed control with multiple phase-shift resonant controllers.")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for name in COMMANDS:
+        importlib.import_module(f"mprc.commands.{name}").register(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except InputError as exc:
+        print(f"mprc {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

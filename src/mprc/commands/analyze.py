@@ -1,0 +1,139 @@
+"""``mprc analyze``: amplitude and phase of given harmonics in one column of a CSV file."""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from mprc.errors import InputError
+from mprc.harmonics import fit_harmonics
+
+__all__ = ["register", "run"]
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``analyze`` parser to the CLI's subparsers.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        What ``ArgumentParser.add_subparsers`` returned.
+    """
+    parser = subparsers.add_parser(
+        "analyze", help="fit harmonics to a column of a CSV file",
+        description="Fit a constant plus one sinusoid A sin(w t + phase) per given frequency, "
+                    "jointly by least squares, to one column of a CSV file with a header row.")
+    parser.add_argument("file", type=Path, metavar="FILE.csv", help="CSV file with a header row")
+    parser.add_argument("--column", required=True, metavar="NAME", help="column to analyze")
+    parser.add_argument("--time-column", metavar="NAME",
+                        help="column of sample times [s], any spacing (or give --rate)")
+    parser.add_argument("--rate", metavar="HZ",
+                        help="sample rate [Hz] of equally spaced rows, the first at t = 0 "
+                             "(or give --time-column)")
+    parser.add_argument("--harmonics", required=True, metavar="F1,F2,...",
+                        help="angular frequencies to fit [rad/s], comma-separated")
+    parser.add_argument("--window", metavar="T0,T1",
+                        help="fit only samples with T0 <= t <= T1 [s] "
+                             "(default: the second half of the record, the steady state)")
+    parser.add_argument("--json", action="store_true",
+                        help='print a JSON list of {"frequency_rad_s", "amplitude", "phase_rad"}')
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Fit the harmonics and print a table, or JSON with ``--json``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed ``analyze`` arguments.
+
+    Returns
+    -------
+    int
+        Exit code 0.
+
+    Raises
+    ------
+    InputError
+        For an unreadable file, unknown column, non-numeric cell, bad option value, or any
+        input ``fit_harmonics`` rejects.
+    """
+    if (args.time_column is None) == (args.rate is None):
+        raise InputError("give exactly one of --time-column NAME and --rate HZ")
+    freqs_rad_s = _numbers("--harmonics", args.harmonics)
+    names = [args.column] + ([args.time_column] if args.time_column else [])
+    columns = _read_columns(args.file, names)
+    x = columns[args.column]
+    if args.time_column:
+        t_s = columns[args.time_column]
+    else:
+        (rate_hz,) = _numbers("--rate", args.rate, count=1)
+        if not (math.isfinite(rate_hz) and rate_hz > 0):
+            raise InputError(f"--rate must be a positive number of Hz, got {args.rate!r}")
+        t_s = np.arange(x.size) / rate_hz
+    if args.window:
+        window = tuple(_numbers("--window", args.window, count=2))
+    else:
+        window = (0.5 * (t_s.min() + t_s.max()), t_s.max())
+
+    fit = fit_harmonics(t_s, x, freqs_rad_s, window=window)
+    if args.json:
+        print(json.dumps([h.as_dict() for h in fit], indent=2))
+        return 0
+    print(f"column {args.column!r}, window {window[0]:g} s to {window[1]:g} s")
+    print(f"{'frequency_rad_s':>16} {'amplitude':>14} {'phase_deg':>10}")
+    for h in fit:
+        print(f"{h.frequency_rad_s:>16.6g} {h.amplitude:>14.6g} {math.degrees(h.phase_rad):>10.2f}")
+    return 0
+
+
+def _numbers(option: str, text: str, count: int | None = None) -> list[float]:
+    """Parse a comma-separated list of numbers given to ``option``."""
+    try:
+        values = [float(item) for item in text.split(",")]
+    except ValueError:
+        raise InputError(f"{option} {text!r} is not a comma-separated list of numbers") from None
+    if count is not None and len(values) != count:
+        raise InputError(f"{option} {text!r} needs {count} comma-separated number(s), "
+                         f"got {len(values)}")
+    return values
+
+
+def _read_columns(path: Path, names: list[str]) -> dict[str, np.ndarray]:
+    """Read the named columns of a CSV file with a header row as float arrays."""
+    try:
+        with open(path, newline="") as file:
+            rows = [(line, row) for line, row in enumerate(csv.reader(file), start=1) if row]
+    except OSError as exc:
+        raise InputError(f"cannot read {path}: {exc.strerror}") from None
+    except (csv.Error, UnicodeDecodeError) as exc:
+        raise InputError(f"{path} is not a readable CSV file: {exc}") from None
+    if len(rows) < 2:
+        raise InputError(f"{path} has no data rows: expected a header row, then data rows")
+    header = [name.strip() for name in rows[0][1]]
+    columns = {}
+    for name in names:
+        if name not in header:
+            raise InputError(f"{path} has no column {name!r}; available columns: "
+                             f"{', '.join(header)}")
+        j = header.index(name)
+        columns[name] = np.array([_cell(path, line, row, j, name) for line, row in rows[1:]])
+    return columns
+
+
+def _cell(path: Path, line: int, row: list[str], j: int, name: str) -> float:
+    """Return cell ``j`` of a CSV row as a finite float, or raise InputError naming it."""
+    text = row[j].strip() if j < len(row) else ""
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not math.isfinite(value):
+        raise InputError(f"{path} line {line}, column {name!r}: {text!r} is not a finite number")
+    return value

@@ -1,0 +1,137 @@
+"""Harmonic analysis: amplitude and phase of given frequencies by a joint least-squares fit."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from mprc.errors import InputError
+
+__all__ = ["Harmonic", "fit_harmonics", "SAMPLES_PER_PARAMETER"]
+
+SAMPLES_PER_PARAMETER = 3
+"""Fewest samples in the window per fitted parameter."""
+
+
+@dataclass(frozen=True)
+class Harmonic:
+    """One fitted component ``amplitude * sin(frequency_rad_s * t + phase_rad)``.
+
+    Attributes
+    ----------
+    frequency_rad_s : float
+        Angular frequency [rad/s].
+    amplitude : float
+        Peak amplitude, in the unit of the fitted signal.
+    phase_rad : float
+        Phase in [-pi, pi] [rad], referred to t = 0 (not to the start of the window).
+    """
+
+    frequency_rad_s: float
+    amplitude: float
+    phase_rad: float
+
+    def as_dict(self, unit: str = "") -> dict[str, float]:
+        """Return the fields as a JSON-ready dict.
+
+        Parameters
+        ----------
+        unit : str, optional
+            Unit suffix of the amplitude key: ``"rad_s"`` gives ``"amplitude_rad_s"``. Empty
+            (the default, for a signal of unknown unit) gives ``"amplitude"``.
+
+        Returns
+        -------
+        dict
+            ``{"frequency_rad_s": ..., "amplitude[_unit]": ..., "phase_rad": ...}``
+        """
+        key = f"amplitude_{unit}" if unit else "amplitude"
+        return {"frequency_rad_s": self.frequency_rad_s, key: self.amplitude,
+                "phase_rad": self.phase_rad}
+
+
+def fit_harmonics(t_s: ArrayLike, x: ArrayLike, freqs_rad_s: ArrayLike,
+                  window: Sequence[float] | None = None, detrend: bool = False) -> list[Harmonic]:
+    """Fit sinusoids of known frequencies to samples, jointly, by linear least squares.
+
+    The model is ``x(t) = c [+ d t] + sum_k a_k cos(w_k t) + b_k sin(w_k t)``; each pair is
+    reported as ``A_k sin(w_k t + phi_k)`` with ``A_k = hypot(a_k, b_k)`` and
+    ``phi_k = atan2(a_k, b_k)``, so a pure ``sin(w t)`` has phase 0 and ``cos(w t)`` has
+    phase pi/2. Time stamps may be in any order and spacing.
+
+    Parameters
+    ----------
+    t_s : array_like, shape (n,)
+        Sample times [s].
+    x : array_like, shape (n,)
+        Samples, any unit.
+    freqs_rad_s : array_like, shape (m,)
+        Distinct, positive angular frequencies [rad/s]. The constant is always fitted, so
+        0 is not allowed.
+    window : (float, float), optional
+        ``(t0, t1)`` [s]: fit only the samples with ``t0 <= t <= t1``. Default: all.
+    detrend : bool, optional
+        Also fit a linear trend ``d t`` (default False).
+
+    Returns
+    -------
+    list of Harmonic
+        One per frequency, in the order given.
+
+    Raises
+    ------
+    InputError
+        For empty, mismatched or non-finite samples; non-positive, non-finite or repeated
+        frequencies; a window with fewer than ``SAMPLES_PER_PARAMETER`` samples per fitted
+        parameter or shorter than the period of a frequency; frequencies the samples cannot
+        tell apart (aliases).
+    """
+    t, x, w = _vector("t_s", t_s), _vector("x", x), _vector("freqs_rad_s", freqs_rad_s)
+    if t.size != x.size:
+        raise InputError(f"t_s and x differ in length: {t.size} vs {x.size} samples")
+    if np.any(w <= 0):
+        raise InputError(f"harmonic frequency {w[w <= 0][0]:g} rad/s is not positive "
+                         "(the constant is always fitted)")
+    values, counts = np.unique(w, return_counts=True)
+    if np.any(counts > 1):
+        raise InputError(f"harmonic frequency {values[counts > 1][0]:g} rad/s is listed twice")
+    if window is not None:
+        t0, t1 = window
+        if not t0 < t1:
+            raise InputError(f"window ({t0:g}, {t1:g}) s is empty: it needs t0 < t1")
+        inside = (t >= t0) & (t <= t1)
+        t, x = t[inside], x[inside]
+    n_params = 1 + bool(detrend) + 2 * w.size
+    if t.size < SAMPLES_PER_PARAMETER * n_params:
+        raise InputError(f"{t.size} samples in the window, need at least "
+                         f"{SAMPLES_PER_PARAMETER * n_params} to fit {n_params} parameters")
+    span_s = float(t.max() - t.min())
+    if 2 * math.pi / w.min() > span_s:
+        raise InputError(f"harmonic {w.min():g} rad/s has period {2 * math.pi / w.min():.4g} s, "
+                         f"longer than the {span_s:.4g} s window: it cannot be resolved")
+
+    trend = [(t - 0.5 * (t.min() + t.max())) / span_s] if detrend else []
+    wt = np.outer(t, w)
+    design = np.column_stack([np.ones_like(t), *trend, np.cos(wt), np.sin(wt)])
+    coef, _, rank, _ = np.linalg.lstsq(design, x, rcond=None)
+    if rank < n_params:
+        raise InputError(f"harmonics {', '.join(f'{f:g}' for f in w)} rad/s cannot be told "
+                         "apart on these samples (aliases of each other or of the constant)")
+    a, b = coef[-2 * w.size:-w.size], coef[-w.size:]
+    return [Harmonic(float(f), float(math.hypot(ak, bk)), float(math.atan2(ak, bk)))
+            for f, ak, bk in zip(w, a, b)]
+
+
+def _vector(name: str, values: ArrayLike) -> np.ndarray:
+    """Return ``values`` as a non-empty, finite 1-D float array, or raise InputError."""
+    array = np.asarray(values, dtype=float)
+    if array.ndim != 1 or array.size == 0:
+        raise InputError(f"{name} must be a non-empty 1-D array, got shape {array.shape}")
+    bad = np.flatnonzero(~np.isfinite(array))
+    if bad.size:
+        raise InputError(f"{name}[{bad[0]}] is {array[bad[0]]}, not a finite number")
+    return array

@@ -1,0 +1,204 @@
+"""From a Config to the C kernel's structs, and a whole run of the kernel with no Python per tick."""
+
+from __future__ import annotations
+
+import ctypes as C
+import math
+import sys
+from dataclasses import dataclass
+
+import numpy as np
+
+from mprc._core import COGGING_MAX, N_CH, RESONATORS, SCHEDULE_MAX, SPEED_CHAIN_CODES, core
+from mprc.config import Config, ConfigError
+from mprc.scenario import Scenario
+from mprc.schedules import Schedule, paper_schedule
+
+__all__ = ["plant_params", "servo_params", "sim_config", "steady_state", "run_kernel", "KernelRun",
+           "paper_schedules"]
+
+#: C status codes (mprc_status) and what they mean
+STATUS = {1: "a NULL pointer", 2: "a sampling period", 3: "a gain", 4: "a limit",
+          5: "a phase schedule", 6: "a parameter"}
+
+
+def paper_schedules(cfg: Config) -> dict[str, Schedule]:
+    """The paper's schedules (34)-(36) for every resonator."""
+    return {name: paper_schedule(name, cfg["motor.pole_pairs"]) for name in RESONATORS}
+
+
+def plant_params(cfg: Config):
+    """The C plant parameters, with the disturbances that are switched off set to zero."""
+    from mprc._core import PlantParams
+
+    p = PlantParams()
+    flux = cfg["disturbance.flux"]
+    friction = cfg["disturbance.friction"]
+    p.pole_pairs = cfg["motor.pole_pairs"]
+    p.R_s_ohm = cfg["motor.R_s_ohm"]
+    p.L_d_H, p.L_q_H = cfg["motor.L_d_H"], cfg["motor.L_q_H"]
+    p.psi_f_Wb = cfg.psi_f_Wb
+    for name in ("psi_d6_Wb", "psi_q6_Wb", "psi_d12_Wb", "psi_q12_Wb"):
+        setattr(p, name, cfg[f"flux.{name}"] if flux else 0.0)
+    p.J_kgm2 = cfg["gimbal.J_kgm2"]
+    p.B_Nms_per_rad = cfg["gimbal.B_Nms_per_rad"] if friction else 0.0
+    p.T_coulomb_Nm = cfg["gimbal.T_coulomb_Nm"] if friction else 0.0
+    p.omega_coulomb_rad_s = cfg["gimbal.omega_coulomb_rad_s"]
+    p.T_load_Nm = cfg["gimbal.T_load_Nm"]
+    p.n_cogging = cfg.n_cogging
+    amplitudes = cfg["cogging.T_Nm"] if cfg["disturbance.cogging"] else []
+    phases = cfg["cogging.phase_rad"] or [0.0] * len(amplitudes)
+    p.n_cogging_harmonics = len(amplitudes)
+    for i in range(min(len(amplitudes), COGGING_MAX)):
+        p.cogging_T_Nm[i] = amplitudes[i]
+        p.cogging_phase_rad[i] = phases[i]
+    p.JrAr_kgm2 = cfg["rotor.JrAr_kgm2"] if cfg["disturbance.gyro"] else 0.0
+    p.rotor_phase_rad = cfg["rotor.phase_rad"]
+    return p
+
+
+def v_max_V(cfg: Config) -> float:
+    """Largest |u_dq| of the average-value inverter, V_dc/sqrt(3) [V]; 0 when unlimited."""
+    return cfg["inverter.V_dc_V"] / math.sqrt(3.0) if cfg["inverter.limit"] else 0.0
+
+
+def servo_params(cfg: Config, schedules: dict[str, Schedule] | None = None, precision: str = "double"):
+    """The C servo controller parameters (gains, limits, MPRC gains and schedules)."""
+    k = core(precision)
+    s = k.ServoParams()
+    s.ts_current_s, s.ts_speed_s = cfg.T_current_s, cfg.T_speed_s
+    s.kp_current_V_per_A, s.ki_current_V_per_As = cfg["current.K_p_V_per_A"], cfg["current.K_i_V_per_As"]
+    s.kp_speed_As_per_rad, s.ki_speed_A_per_rad = cfg["speed.K_p_As_per_rad"], cfg["speed.K_i_A_per_rad"]
+    s.v_max_V = v_max_V(cfg)
+    s.iq_max_A = cfg["speed.i_q_max_A"]
+    s.pole_pairs = cfg["motor.pole_pairs"]
+    s.eps_i, s.eps_v, s.eps_rotor = cfg["mprc.eps_i"], cfg["mprc.eps_v"], cfg["mprc.eps_Omega"]
+    s.fade_low_rad_s, s.fade_high_rad_s = cfg["mprc.fade_low_rad_s"], cfg["mprc.fade_high_rad_s"]
+    s.enable_mask = sum(1 << i for i, name in enumerate(RESONATORS) if _resonator_on(cfg, name))
+    s.current_q, s.current_d = cfg["mprc.current_q"], cfg["mprc.current_d"]
+    schedules = schedules or paper_schedules(cfg)
+    for i, name in enumerate(RESONATORS):
+        sched = schedules[name]
+        if len(sched.frequency_rad_s) > SCHEDULE_MAX:
+            raise ConfigError(f"schedule {name} has {len(sched.frequency_rad_s)} points: expected at "
+                              f"most {SCHEDULE_MAX}")
+        dst = s.schedule[i]
+        dst.n = len(sched.frequency_rad_s)
+        dst.interpolate = int(sched.interpolate)
+        for j, (w, th) in enumerate(zip(sched.frequency_rad_s, sched.theta_rad)):
+            dst.w_rad_s[j], dst.theta_rad[j] = w, th
+    return s
+
+
+def _resonator_on(cfg: Config, name: str) -> bool:
+    return {"current_6p": True, "current_12p": cfg["mprc.current_12p"],
+            "speed_60": cfg["mprc.speed_60"], "speed_rotor": cfg["mprc.speed_rotor"]}[name]
+
+
+def sim_config(cfg: Config, scenario: Scenario, schedules=None, precision: str = "double"):
+    """The C simulation configuration for a run."""
+    k = core(precision)
+    c = k.SimConfig()
+    c.plant = plant_params(cfg)
+    c.servo = servo_params(cfg, schedules, precision)
+    c.ts_s = cfg.T_current_s
+    c.speed_divider = cfg.speed_divider
+    c.speed_delay_ticks = cfg["sampling.speed_delay_ticks"]
+    c.rk4_substeps = cfg["sampling.rk4_substeps"]
+    c.inverter_delay = cfg["inverter.delay_periods"]
+    full_scale = cfg["sensors.current_range_A"]
+    c.current_lsb_A = 2 * full_scale / 2 ** cfg["sensors.current_adc_bits"] if cfg["sensors.current_quantization"] else 0.0
+    c.current_range_A = full_scale
+    c.resolver_lsb_rad = 2 * math.pi / 2 ** cfg["sensors.resolver_bits"] if cfg["sensors.resolver_quantization"] else 0.0
+    c.speed_chain = SPEED_CHAIN_CODES[cfg["sensors.speed_chain"]]
+    c.observer_bw_rad_s = cfg["sensors.observer_bandwidth_rad_s"]
+    c.current_mprc_on_s = scenario.current_mprc_on_s
+    c.speed_mprc_on_s = scenario.speed_mprc_on_s
+    return c
+
+
+@dataclass(frozen=True)
+class SteadyState:
+    """The PI loop's steady state at constant speed, used as the initial state of a run."""
+
+    omega_rad_s: float
+    i_q_A: float
+    u_d_V: float
+    u_q_V: float
+
+
+def steady_state(cfg: Config, omega_rad_s: float) -> SteadyState:
+    """Currents and voltages that hold ``omega_rad_s`` against friction and load (no ripple)."""
+    friction = cfg["disturbance.friction"]
+    torque = cfg["gimbal.T_load_Nm"]
+    if friction:
+        torque += cfg["gimbal.B_Nms_per_rad"] * omega_rad_s + cfg["gimbal.T_coulomb_Nm"] * math.tanh(
+            omega_rad_s / cfg["gimbal.omega_coulomb_rad_s"])
+    i_q = torque / cfg["motor.K_T_Nm_per_A"]
+    we = cfg["motor.pole_pairs"] * omega_rad_s
+    return SteadyState(omega_rad_s, i_q, -we * cfg["motor.L_q_H"] * i_q,
+                       cfg["motor.R_s_ohm"] * i_q + we * cfg.psi_f_Wb)
+
+
+@dataclass
+class KernelRun:
+    """Raw output of a kernel run: ``data`` has one row per channel of ``mprc._core.CHANNELS``."""
+
+    data: np.ndarray
+    ticks_run: int
+    ticks_asked: int
+    fault: int
+
+
+def run_kernel(cfg: Config, scenario: Scenario, schedules=None, precision: str = "double",
+               progress: bool | None = None) -> KernelRun:
+    """Run the whole closed loop in C, in chunks (for a progress bar), and return the records."""
+    k = core(precision)
+    ti = cfg.T_current_s
+    n = int(round(scenario.duration_s / ti))
+    every = scenario.record_every
+    t = np.arange(n + 1) * ti
+    omega_ref = np.ascontiguousarray(scenario.speed_ref(t[:n]), dtype=np.float64)
+    rotor = np.ascontiguousarray(scenario.rotor_speed(t), dtype=np.float64)
+    ss = steady_state(cfg, float(omega_ref[0]))
+    x0 = _plant_state(ss.omega_rad_s, ss.i_q_A)
+    sim = k.new_sim()
+    config = sim_config(cfg, scenario, schedules, precision)
+    status = k.lib.mprc_sim_init(sim, C.byref(config), C.byref(x0), ss.i_q_A, ss.u_d_V, ss.u_q_V)
+    if status:
+        raise ConfigError(f"the controller rejected {STATUS.get(status, 'its parameters')} (status {status})")
+    n_rec = (n + every - 1) // every
+    out = np.zeros((N_CH, n_rec))
+    chunk = max(cfg.speed_divider, 20000)
+    bar = _progress_bar(n, progress)
+    done = 0
+    while done < n:
+        m = min(chunk, n - done)
+        ran = k.lib.mprc_sim_run(sim, m, omega_ref[done:].ctypes.data, rotor[done:].ctypes.data,
+                                 out.ctypes.data, n_rec, every)
+        done += ran
+        if bar:
+            bar.update(ran)
+        if ran < m:
+            break
+    if bar:
+        bar.close()
+    fault = k.lib.mprc_sim_fault(sim)
+    kept = (done + every - 1) // every
+    return KernelRun(out[:, :kept], done, n, fault)
+
+
+def _plant_state(omega_rad_s: float, i_q_A: float):
+    from mprc._core import PlantState
+
+    return PlantState(0.0, i_q_A, omega_rad_s, 0.0, 0.0)
+
+
+def _progress_bar(n_ticks: int, progress: bool | None):
+    if progress is None:
+        progress = sys.stdout.isatty() and n_ticks > 200000
+    if not progress:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=n_ticks, unit="tick", unit_scale=True, desc="simulating", leave=False)

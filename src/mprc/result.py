@@ -1,0 +1,133 @@
+"""The result of a simulation: named arrays with units, metadata, harmonics, summary, export, plot."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from mprc._core import CHANNELS
+from mprc.harmonics import Harmonic, fit_harmonics
+
+__all__ = ["Result", "UNITS"]
+
+#: channel name -> unit
+UNITS = {name: unit for name, unit, _ in CHANNELS}
+_FAULTS = {1: "non-finite current input", 2: "non-finite speed input", 4: "non-finite rotor speed input"}
+
+
+@dataclass
+class Result:
+    """Time series of one run and what was run.
+
+    Attributes
+    ----------
+    signals : dict of str -> ndarray
+        One array per channel of ``mprc._core.CHANNELS`` (``t_s``, ``omega_rad_s``, ``i_q_A``...),
+        the unit in the name; sampled every ``record_every`` current-loop ticks.
+    metadata : dict
+        The configuration (flat dict), the scenario, the precision and the run status.
+    steady_window_s : (float, float)
+        Default window of summaries [s].
+    """
+
+    signals: dict[str, np.ndarray]
+    metadata: dict[str, Any] = field(default_factory=dict)
+    steady_window_s: tuple[float, float] = (0.0, math.inf)
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        if name not in self.signals:
+            raise KeyError(f"no signal {name!r}: expected one of {', '.join(self.signals)}")
+        return self.signals[name]
+
+    @property
+    def t_s(self) -> np.ndarray:
+        return self.signals["t_s"]
+
+    @property
+    def completed(self) -> bool:
+        """False when the run stopped early because the plant state stopped being finite."""
+        return self.metadata.get("ticks_run") == self.metadata.get("ticks_asked")
+
+    @property
+    def faults(self) -> list[str]:
+        """The controller's fault flags, in words."""
+        bits = self.metadata.get("fault", 0)
+        return [text for bit, text in _FAULTS.items() if bits & bit]
+
+    def window(self, window_s: tuple[float, float] | None = None) -> tuple[float, float]:
+        return tuple(window_s) if window_s is not None else self.steady_window_s
+
+    def harmonics(self, signal: str, freqs_rad_s, window_s=None) -> list[Harmonic]:
+        """Amplitude and phase of ``signal`` at ``freqs_rad_s`` over ``window_s`` (default steady state)."""
+        return fit_harmonics(self.t_s, self[signal], freqs_rad_s, window=self.window(window_s))
+
+    def summary(self, freqs_rad_s, window_s=None) -> dict[str, Any]:
+        """The JSON summary: mean speed, speed range and the speed and current harmonics."""
+        t0, t1 = self.window(window_s)
+        mask = (self.t_s >= t0) & (self.t_s <= t1)
+        omega = self["omega_rad_s"][mask]
+        freqs = list(freqs_rad_s)
+        out = {
+            "window_s": [t0, min(t1, float(self.t_s[-1]))],
+            "completed": self.completed,
+            "faults": self.faults,
+            "mean_speed_rad_s": float(omega.mean()),
+            "speed_range_rad_s": [float(omega.min()), float(omega.max())],
+            "max_tracking_error_rad_s": float(np.max(np.abs(omega - self["omega_ref_rad_s"][mask]))),
+        }
+        for key, signal, unit in (("speed_harmonics", "omega_rad_s", "rad_s"),
+                                  ("id_harmonics", "i_d_A", "A"), ("iq_harmonics", "i_q_A", "A")):
+            out[key] = [h.as_dict(unit) for h in self.harmonics(signal, freqs, (t0, t1))] if freqs else []
+        return out
+
+    def to_csv(self, path: str | Path) -> Path:
+        """Write every signal as a column, the unit in its name."""
+        path = Path(path)
+        with path.open("w", newline="") as fh:
+            writer = csv.writer(fh)
+            writer.writerow(self.signals)
+            writer.writerows(np.column_stack(list(self.signals.values())).tolist())
+        return path
+
+    def to_npz(self, path: str | Path) -> Path:
+        """Write every signal and the metadata (as JSON) into a NumPy archive."""
+        path = Path(path)
+        np.savez_compressed(path, metadata=json.dumps(self.metadata, default=str), **self.signals)
+        return path
+
+    def plot(self, path: str | Path | None = None, title: str = ""):
+        """Speed (true, measured, reference) and currents; saved as PNG when ``path`` is given."""
+        import matplotlib
+
+        if path is not None:
+            matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, (ax_w, ax_i) = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+        t = self.t_s
+        ax_w.plot(t, self["omega_rad_s"], lw=0.8, label="omega (true)")
+        ax_w.plot(t, self["omega_meas_rad_s"], lw=0.6, alpha=0.7, label="omega (measured)")
+        ax_w.plot(t, self["omega_ref_rad_s"], "k--", lw=0.8, label="omega_ref")
+        ax_w.set_ylabel("speed [rad/s]")
+        ax_w.legend(loc="upper right", fontsize=8)
+        ax_i.plot(t, self["i_q_A"], lw=0.8, label="i_q")
+        ax_i.plot(t, self["i_q_ref_A"], lw=0.6, alpha=0.8, label="i_q_ref")
+        ax_i.plot(t, self["i_d_A"], lw=0.8, label="i_d")
+        ax_i.set_ylabel("current [A]")
+        ax_i.set_xlabel("t [s]")
+        ax_i.legend(loc="upper right", fontsize=8)
+        for ax in (ax_w, ax_i):
+            ax.grid(alpha=0.3)
+        if title:
+            fig.suptitle(title)
+        fig.tight_layout()
+        if path is not None:
+            fig.savefig(path, dpi=110)
+            plt.close(fig)
+        return fig

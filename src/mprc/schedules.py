@@ -1,0 +1,110 @@
+"""Phase-shift schedules theta(w0): resonator phase as a function of its resonant frequency."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["Schedule", "PAPER_SCHEDULE_NAMES", "paper_schedule"]
+
+
+@dataclass(frozen=True)
+class Schedule:
+    """A phase-shift angle tabulated against the resonant frequency.
+
+    Attributes
+    ----------
+    frequency_rad_s : tuple of float
+        Strictly increasing breakpoints in resonant frequency w0 [rad/s].
+    theta_rad : tuple of float
+        Phase-shift angle theta of eq. (12) at each breakpoint [rad].
+    interpolate : bool
+        False: piecewise constant, ``theta_rad[i]`` for
+        ``frequency_rad_s[i] <= w0 < frequency_rad_s[i + 1]``, the first value below the
+        first breakpoint and the last value above the last one.
+        True: linear between breakpoints, clamped to the end values outside them.
+    """
+
+    frequency_rad_s: tuple[float, ...]
+    theta_rad: tuple[float, ...]
+    interpolate: bool = False
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "frequency_rad_s", tuple(float(w) for w in self.frequency_rad_s))
+        object.__setattr__(self, "theta_rad", tuple(float(t) for t in self.theta_rad))
+        f = np.asarray(self.frequency_rad_s)
+        if f.ndim != 1 or f.size == 0 or f.size != len(self.theta_rad):
+            raise ValueError(
+                f"Schedule needs as many frequencies as angles, at least one: got "
+                f"{f.size} frequencies and {len(self.theta_rad)} angles")
+        if np.any(np.diff(f) <= 0) or not np.all(np.isfinite(f)):
+            raise ValueError(f"Schedule frequencies must be finite and strictly increasing: {self.frequency_rad_s}")
+
+    def theta(self, w_rad_s):
+        """Phase-shift angle at resonant frequency ``w_rad_s``.
+
+        Parameters
+        ----------
+        w_rad_s : float or array_like
+            Resonant frequency w0 [rad/s].
+
+        Returns
+        -------
+        float or ndarray
+            theta [rad], the shape of ``w_rad_s``.
+        """
+        w = np.asarray(w_rad_s, dtype=float)
+        f = np.asarray(self.frequency_rad_s, dtype=float)
+        th = np.asarray(self.theta_rad, dtype=float)
+        if self.interpolate:
+            out = np.interp(w, f, th)
+        else:
+            index = np.clip(np.searchsorted(f, w, side="right") - 1, 0, f.size - 1)
+            out = th[index]
+        return out if out.ndim else float(out)
+
+
+_HALF_PI = math.pi / 2
+
+# name: (breakpoints [rad/s], angles [rad], resonant frequency per unit breakpoint in units of
+# p, or None when the breakpoints are already resonant frequencies). Below 0.1 rad/s the paper
+# switches the gimbal-speed resonators off; a Schedule only gives their phase, so the tables
+# start at 0 and the switch-off is the simulator's fade.
+_PAPER: dict[str, tuple[tuple[float, ...], tuple[float, ...], int | None]] = {
+    "current_6p": ((0.0, 6.5), (-_HALF_PI, 0.0), 6),      # eq. (34), in omega; at 6 p omega
+    "current_12p": ((0.0, 6.5), (-_HALF_PI, 0.0), 12),    # eq. (34), in omega; at 12 p omega
+    "speed_60": ((0.0, 6.3), (-_HALF_PI, 0.0), 6),        # eq. (35), in omega; at 6 p omega
+    "speed_rotor": ((0.0, 382.0, 910.0), (-_HALF_PI, 0.0, _HALF_PI), None),  # eq. (36), in Omega
+}
+
+PAPER_SCHEDULE_NAMES: tuple[str, ...] = tuple(_PAPER)
+
+
+def paper_schedule(name: str, pole_pairs: int = 10) -> Schedule:
+    """One of the paper's phase schedules, eqs. (34)-(36), in resonant frequency.
+
+    The paper states eqs. (34) and (35) in gimbal speed omega; the current resonators run at
+    6 p omega and 12 p omega and the 60 omega speed resonator at 6 p omega, so the breakpoints
+    are scaled to resonant frequency (6.5 rad/s -> 390 and 780 rad/s for p = 10). Eq. (36) is
+    already in rotor speed Omega, the resonant frequency. At a breakpoint the new value holds
+    (eq. 36 puts 382 and 910 rad/s in the lower segment; a single point, immaterial).
+
+    Parameters
+    ----------
+    name : str
+        ``current_6p``, ``current_12p``, ``speed_60`` or ``speed_rotor``.
+    pole_pairs : int
+        p, pole pairs (``motor.pole_pairs``; the paper's motor has 10).
+
+    Returns
+    -------
+    Schedule
+        Piecewise-constant theta [rad] against resonant frequency [rad/s].
+    """
+    if name not in _PAPER:
+        raise ValueError(f"schedule {name!r} is unknown: expected one of {', '.join(_PAPER)}")
+    speeds, angles, multiple = _PAPER[name]
+    scale = 1 if multiple is None else multiple * pole_pairs
+    return Schedule(tuple(scale * w for w in speeds), angles, interpolate=False)

@@ -1,0 +1,222 @@
+"""Tests of mprc.harmonics.fit_harmonics and the ``mprc analyze`` subcommand."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import re
+import sys
+
+import numpy as np
+import pytest
+
+from mprc.commands import analyze
+from mprc.errors import InputError
+from mprc.harmonics import Harmonic, fit_harmonics
+
+# (frequency rad/s, amplitude, phase rad): two close frequencies (3 rad/s apart over a 10 s
+# record, i.e. about 5 cycles of the beat) and a phase in every quadrant.
+COMPONENTS = [(100.0, 1.5, 0.3), (103.0, 0.7, -2.0), (250.0, 0.2, 2.9), (40.0, 3.0, -0.9)]
+DC = 4.25
+
+
+def signal(t_s, components=COMPONENTS, dc=DC):
+    return dc + sum(a * np.sin(w * t_s + p) for w, a, p in components)
+
+
+def uniform_times(n=5000, duration_s=10.0):
+    return np.arange(n) * (duration_s / n)
+
+
+def random_times(n=5000, duration_s=10.0, seed=1):
+    return np.sort(np.random.default_rng(seed).uniform(0.0, duration_s, n))
+
+
+def assert_fit(fit, components, atol_amplitude, atol_phase):
+    assert [h.frequency_rad_s for h in fit] == [w for w, _, _ in components]
+    for h, (_, amplitude, phase) in zip(fit, components):
+        assert h.amplitude == pytest.approx(amplitude, abs=atol_amplitude)
+        assert math.remainder(h.phase_rad - phase, 2 * math.pi) == pytest.approx(0, abs=atol_phase)
+
+
+@pytest.mark.parametrize("times", [uniform_times, random_times], ids=["uniform", "non-uniform"])
+def test_noise_free_fit_is_exact(times):
+    t = times()
+    fit = fit_harmonics(t, signal(t), [w for w, _, _ in COMPONENTS])
+    assert_fit(fit, COMPONENTS, 1e-10, 1e-10)
+
+
+def test_phase_convention_is_sine_referenced_to_t_zero():
+    t = uniform_times()
+    sine, cosine, minus_sine = fit_harmonics(
+        t, np.sin(5 * t) + 2 * np.cos(7 * t) - 3 * np.sin(11 * t), [5, 7, 11])
+    assert (sine.amplitude, sine.phase_rad) == pytest.approx((1, 0), abs=1e-10)
+    assert (cosine.amplitude, cosine.phase_rad) == pytest.approx((2, math.pi / 2), abs=1e-10)
+    assert minus_sine.amplitude == pytest.approx(3, abs=1e-10)
+    assert abs(minus_sine.phase_rad) == pytest.approx(math.pi, abs=1e-10)
+
+
+def test_noise_error_within_five_standard_errors():
+    t = random_times(n=20000)
+    sigma = 0.5
+    x = signal(t) + np.random.default_rng(7).normal(0, sigma, t.size)
+    fit = fit_harmonics(t, x, [w for w, _, _ in COMPONENTS])
+    # Standard error of each cos/sin coefficient: sigma * sqrt(2 / n).
+    se = sigma * math.sqrt(2 / t.size)
+    for h, component in zip(fit, COMPONENTS):
+        assert_fit([h], [component], 5 * se, 5 * se / component[1])
+    # The errors are not all negligible: the tolerance is not trivially loose.
+    assert max(abs(h.amplitude - a) for h, (_, a, _) in zip(fit, COMPONENTS)) > 0.2 * se
+
+
+def test_window_selects_samples_and_keeps_t_zero_phase_reference():
+    t = uniform_times()
+    late = [(60.0, 2.0, 1.0)]
+    x = np.where(t >= 5.0, signal(t, late, 0.0), signal(t, [(60.0, 9.0, -1.0)], 3.0))
+    (h,) = fit_harmonics(t, x, [60.0], window=(5.0, 20.0))
+    assert_fit([h], late, 1e-10, 1e-10)
+
+
+def test_detrend_removes_a_linear_trend():
+    t = random_times()
+    x = signal(t) + 0.8 * t
+    freqs = [w for w, _, _ in COMPONENTS]
+    assert_fit(fit_harmonics(t, x, freqs, detrend=True), COMPONENTS, 1e-10, 1e-10)
+    without = fit_harmonics(t, x, freqs)
+    assert max(abs(h.amplitude - a) for h, (_, a, _) in zip(without, COMPONENTS)) > 1e-3
+
+
+def test_as_dict_names_the_amplitude_unit():
+    h = Harmonic(10.0, 2.0, 0.5)
+    assert h.as_dict() == {"frequency_rad_s": 10.0, "amplitude": 2.0, "phase_rad": 0.5}
+    assert h.as_dict("rad_s") == {"frequency_rad_s": 10.0, "amplitude_rad_s": 2.0,
+                                  "phase_rad": 0.5}
+
+
+T = uniform_times(n=1000)
+X = signal(T)
+
+
+@pytest.mark.parametrize("args, kwargs, message", [
+    (([], [], [100.0]), {}, r"t_s must be a non-empty.*shape \(0,\)"),
+    ((T, X[:-1], [100.0]), {}, r"differ in length: 1000 vs 999"),
+    ((T, np.where(T == T[17], np.nan, X), [100.0]), {}, r"x\[17\] is nan"),
+    ((np.where(T == T[3], np.inf, T), X, [100.0]), {}, r"t_s\[3\] is inf"),
+    ((T, X, [100.0, 0.0]), {}, r"frequency 0 rad/s is not positive"),
+    ((T, X, [-5.0]), {}, r"frequency -5 rad/s is not positive"),
+    ((T, X, [math.nan]), {}, r"freqs_rad_s\[0\] is nan"),
+    ((T, X, []), {}, r"freqs_rad_s must be a non-empty"),
+    ((T, X, [100.0, 40.0, 100.0]), {}, r"frequency 100 rad/s is listed twice"),
+    ((T, X, [100.0]), {"window": (5.0, 5.0)}, r"window \(5, 5\) s is empty"),
+    ((T, X, [0.5]), {}, r"harmonic 0.5 rad/s has period 12.57 s, longer than the 9.99 s window"),
+    ((T, X, [1.0, 1.0 + 2 * math.pi / (T[1] - T[0])]), {}, r"harmonics 1, 629.319 rad/s cannot"),
+])
+def test_bad_input_raises_input_error_naming_the_value(args, kwargs, message):
+    with pytest.raises(InputError, match=message):
+        fit_harmonics(*args, **kwargs)
+
+
+def test_too_few_samples_names_count_and_need():
+    with pytest.raises(InputError, match=r"^14 samples in the window, need at least 15 to fit 5"):
+        fit_harmonics(T, X, [1000.0, 1030.0], window=(0.0, 0.135))
+
+
+# --- CLI -----------------------------------------------------------------------------------
+
+def run_cli(argv):
+    """Run ``mprc`` like ``mprc.cli.main``; only ``analyze`` if other subcommands are missing."""
+    try:
+        from mprc import cli
+        cli.build_parser()
+    except ImportError:
+        parser = argparse.ArgumentParser(prog="mprc")
+        analyze.register(parser.add_subparsers(dest="command", required=True))
+        args = parser.parse_args(argv)
+        try:
+            return int(args.func(args) or 0)
+        except InputError as exc:
+            print(f"mprc {args.command}: error: {exc}", file=sys.stderr)
+            return 2
+    return cli.main(argv)
+
+
+@pytest.fixture
+def record(tmp_path):
+    """CSV sampled at 500 Hz for 10 s: junk in the first half, COMPONENTS in the second."""
+    t = np.arange(5000) / 500.0
+    speed = np.where(t >= 5.0, signal(t), signal(t, [(100.0, 8.0, 0.0)], -1.0))
+    path = tmp_path / "run.csv"
+    np.savetxt(path, np.column_stack([t, speed, 2 * speed]), delimiter=",",
+               header="t_s,speed_rad_s,other", comments="", fmt="%.17g")
+    return path
+
+
+HARMONICS = ",".join(f"{w:g}" for w, _, _ in COMPONENTS)
+
+
+@pytest.mark.parametrize("timing", [["--rate", "500"], ["--time-column", "t_s"]])
+def test_cli_json_default_window_is_second_half(record, capsys, timing):
+    code = run_cli(["analyze", str(record), "--column", "speed_rad_s", *timing,
+                    "--harmonics", HARMONICS, "--json"])
+    out = capsys.readouterr().out
+    assert code == 0
+    rows = json.loads(out)
+    assert [set(r) for r in rows] == [{"frequency_rad_s", "amplitude", "phase_rad"}] * 4
+    fit = [Harmonic(**r) for r in rows]
+    assert_fit(fit, COMPONENTS, 1e-9, 1e-9)
+
+
+def test_cli_non_uniform_time_column_and_window(tmp_path, capsys):
+    t = random_times()
+    path = tmp_path / "irregular.csv"
+    path.write_text("time, x\n" + "".join(f"{a:.17g},{b:.17g}\n" for a, b in zip(t, signal(t))))
+    code = run_cli(["analyze", str(path), "--column", "x", "--time-column", "time",
+                    "--harmonics", HARMONICS, "--window", "0,10", "--json"])
+    assert code == 0
+    assert_fit([Harmonic(**r) for r in json.loads(capsys.readouterr().out)],
+               COMPONENTS, 1e-9, 1e-9)
+
+
+def test_cli_table(record, capsys):
+    code = run_cli(["analyze", str(record), "--column", "speed_rad_s", "--rate", "500",
+                    "--harmonics", HARMONICS])
+    lines = capsys.readouterr().out.splitlines()
+    assert code == 0
+    assert lines[0] == "column 'speed_rad_s', window 4.999 s to 9.998 s"
+    assert lines[1].split() == ["frequency_rad_s", "amplitude", "phase_deg"]
+    table = [[float(v) for v in line.split()] for line in lines[2:]]
+    assert table == [pytest.approx([w, a, math.degrees(p)], abs=5e-3) for w, a, p in COMPONENTS]
+    assert len({len(line) for line in lines[1:]}) == 1
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--column", "speed_rad_s", "--rate", "500", "FILE=missing.csv"], "cannot read .*missing.csv"),
+    (["--column", "speed", "--rate", "500"],
+     r"no column 'speed'; available columns: t_s, speed_rad_s, other"),
+    (["--column", "speed_rad_s", "--time-column", "t", "--rate", "500"], "exactly one of"),
+    (["--column", "speed_rad_s"], "exactly one of"),
+    (["--column", "speed_rad_s", "--rate", "fast"], r"--rate 'fast' is not"),
+    (["--column", "speed_rad_s", "--rate", "-3"], r"--rate must be a positive .* '-3'"),
+    (["--column", "speed_rad_s", "--rate", "500", "--harmonics=100,,3"],
+     r"--harmonics '100,,3' is not a comma-separated list"),
+    (["--column", "speed_rad_s", "--rate", "500", "--harmonics=100,0"],
+     r"frequency 0 rad/s is not positive"),
+    (["--column", "speed_rad_s", "--rate", "500", "--window", "1"],
+     r"--window '1' needs 2 comma-separated"),
+    (["--column", "speed_rad_s", "--rate", "500", "FILE=bad.csv"],
+     r"bad.csv line 3, column 'speed_rad_s': 'oops' is not a finite number"),
+])
+def test_cli_errors_are_one_line_with_exit_code_2(record, capsys, argv, message):
+    (record.parent / "bad.csv").write_text("t_s,speed_rad_s\n0,1\n0.1,oops\n")
+    file = next((a[5:] for a in argv if a.startswith("FILE=")), record.name)
+    options = [a for a in argv if not a.startswith("FILE=")]
+    if not any(a.startswith("--harmonics") for a in options):
+        options += ["--harmonics", "100"]
+    code = run_cli(["analyze", str(record.parent / file), *options])
+    captured = capsys.readouterr()
+    assert code == 2
+    assert captured.out == ""
+    assert captured.err.count("\n") == 1
+    assert captured.err.startswith("mprc analyze: error: ")
+    assert re.search(message, captured.err)
