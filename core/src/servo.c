@@ -179,3 +179,5 @@ void mprc_servo_current_step(mprc_servo *s, mprc_real iq_ref_A, mprc_real id_A, 
     u_V[0] = ud;
     u_V[1] = uq;
 }
+
+uint32_t mprc_servo_fault(const mprc_servo *s) { return s->fault; }

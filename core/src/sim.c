@@ -9,7 +9,7 @@ size_t mprc_sim_size(void) { return sizeof(mprc_sim); }
 size_t mprc_sim_config_size(void) { return sizeof(mprc_sim_config); }
 size_t mprc_servo_size(void) { return sizeof(mprc_servo); }
 size_t mprc_real_size(void) { return sizeof(mprc_real); }
-uint32_t mprc_sim_fault(const mprc_sim *sim) { return sim->servo.fault; }
+uint32_t mprc_sim_fault(const mprc_sim *sim) { return mprc_servo_fault(&sim->servo); }
 
 static double wrap(double a) { return a - TWO_PI * nearbyint(a / TWO_PI); }
 

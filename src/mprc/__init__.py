@@ -2,21 +2,10 @@
 
 from mprc.config import Config, ConfigError, load_config, preset
 from mprc.errors import InputError
+from mprc.plant import Plant
 from mprc.scenario import Profile, Scenario
+from mprc.simulation import simulate
 
-__all__ = ["Config", "ConfigError", "InputError", "Profile", "Scenario", "load_config", "preset",
-           "simulate", "Plant"]
+__all__ = ["Config", "ConfigError", "InputError", "Plant", "Profile", "Scenario", "load_config", "preset",
+           "simulate"]
 __version__ = "0.1.0"
-
-
-def __getattr__(name):
-    # the compiled core loads on first use, so that `mprc --help` and config work without it
-    if name == "simulate":
-        from mprc.simulate import simulate
-
-        return simulate
-    if name == "Plant":
-        from mprc.plant import Plant
-
-        return Plant
-    raise AttributeError(f"module 'mprc' has no attribute {name!r}")

@@ -9,12 +9,12 @@ from pathlib import Path
 
 import numpy as np
 
+from mprc.twin import RESONATORS
+
 __all__ = ["Core", "core", "N_CH", "CHANNELS", "SPEED_CHAIN_CODES", "SCHEDULE_MAX", "RESONATORS"]
 
 COGGING_MAX = 4
 SCHEDULE_MAX = 48
-#: resonator names in the order of the C enum MPRC_RES_*
-RESONATORS = ("current_6p", "current_12p", "speed_60", "speed_rotor")
 #: recorded channels in the order of the C enum MPRC_CH_*: (name, unit, meaning)
 CHANNELS = (
     ("t_s", "s", "time t_k"),
@@ -106,8 +106,9 @@ class Core:
         lib.mprc_sim_init.restype = C.c_int
         lib.mprc_sim_init.argtypes = [C.c_void_p, C.POINTER(self.SimConfig), C.POINTER(PlantState),
                                       C.c_double, C.c_double, C.c_double]
-        lib.mprc_sim_fault.restype = C.c_uint32
-        lib.mprc_sim_fault.argtypes = [C.c_void_p]
+        for name in ("mprc_sim_fault", "mprc_servo_fault"):
+            getattr(lib, name).restype = C.c_uint32
+            getattr(lib, name).argtypes = [C.c_void_p]
         lib.mprc_sim_run.restype = C.c_long
         lib.mprc_sim_run.argtypes = [C.c_void_p, C.c_long, C.c_void_p, C.c_void_p, C.c_void_p,
                                      C.c_long, C.c_long]

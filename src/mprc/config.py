@@ -181,8 +181,9 @@ SCHEMA: tuple[Field, ...] = (
        "speed measurement: sample (true speed at the speed-loop instant), position_difference "
        "(resolver angle difference over one speed period), tracking_observer (type-II tracking loop "
        "on the resolver angle at the current-loop rate, as a resolver-to-digital converter)", SPEED_CHAINS),
-    _f("sensors.observer_bandwidth_rad_s", 3000.0,
-       "tracking observer bandwidth [rad/s] (both poles at -bandwidth)", 0, 1e6, lo_open=True),
+    _f("sensors.observer_bandwidth_rad_s", 10000.0,
+       "tracking observer bandwidth [rad/s] (both poles at -bandwidth; below about 5000 its lag "
+       "takes the paper's speed loop close to instability at 1 kHz)", 0, 1e6, lo_open=True),
     # --- sampling ------------------------------------------------------------------------------
     _f("sampling.f_current_Hz", 20000.0, "current loop and PWM rate [Hz] (paper: 20 kHz, Tpwm = 50 us)", 100, 1e6),
     _f("sampling.f_speed_Hz", 1000.0, "speed loop rate [Hz] (paper: 1 kHz); must divide f_current", 1, 1e6),
@@ -335,6 +336,7 @@ def load_config(path: str | Path, base: Config | None = None) -> Config:
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"config file {str(path)!r} is not valid TOML: {exc}") from None
     flat: dict[str, Any] = {}
+    data.pop("schedules", None)  # phase schedules: mprc.schedules.load_schedules reads them
     for section, table in data.items():
         if not isinstance(table, dict):
             raise ConfigError(f"config file {str(path)!r}: top-level key {section!r} must be a [table]")

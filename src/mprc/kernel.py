@@ -13,8 +13,9 @@ from mprc._core import COGGING_MAX, N_CH, RESONATORS, SCHEDULE_MAX, SPEED_CHAIN_
 from mprc.config import Config, ConfigError
 from mprc.scenario import Scenario
 from mprc.schedules import Schedule, paper_schedule
+from mprc.twin import ServoParams
 
-__all__ = ["plant_params", "servo_params", "sim_config", "steady_state", "run_kernel", "KernelRun",
+__all__ = ["plant_params", "controller_params", "c_servo_params", "sim_config", "steady_state", "run_kernel", "KernelRun",
            "paper_schedules"]
 
 #: C status codes (mprc_status) and what they mean
@@ -62,27 +63,39 @@ def v_max_V(cfg: Config) -> float:
     return cfg["inverter.V_dc_V"] / math.sqrt(3.0) if cfg["inverter.limit"] else 0.0
 
 
-def servo_params(cfg: Config, schedules: dict[str, Schedule] | None = None, precision: str = "double"):
-    """The C servo controller parameters (gains, limits, MPRC gains and schedules)."""
-    k = core(precision)
-    s = k.ServoParams()
-    s.ts_current_s, s.ts_speed_s = cfg.T_current_s, cfg.T_speed_s
-    s.kp_current_V_per_A, s.ki_current_V_per_As = cfg["current.K_p_V_per_A"], cfg["current.K_i_V_per_As"]
-    s.kp_speed_As_per_rad, s.ki_speed_A_per_rad = cfg["speed.K_p_As_per_rad"], cfg["speed.K_i_A_per_rad"]
-    s.v_max_V = v_max_V(cfg)
-    s.iq_max_A = cfg["speed.i_q_max_A"]
-    s.pole_pairs = cfg["motor.pole_pairs"]
-    s.eps_i, s.eps_v, s.eps_rotor = cfg["mprc.eps_i"], cfg["mprc.eps_v"], cfg["mprc.eps_Omega"]
-    s.fade_low_rad_s, s.fade_high_rad_s = cfg["mprc.fade_low_rad_s"], cfg["mprc.fade_high_rad_s"]
-    s.enable_mask = sum(1 << i for i, name in enumerate(RESONATORS) if _resonator_on(cfg, name))
-    s.current_q, s.current_d = cfg["mprc.current_q"], cfg["mprc.current_d"]
+def controller_params(cfg: Config, schedules: dict[str, Schedule] | None = None) -> ServoParams:
+    """The servo controller's parameters (gains, limits, MPRC gains and schedules) from ``cfg``."""
     schedules = schedules or paper_schedules(cfg)
+    missing = [name for name in RESONATORS if name not in schedules]
+    if missing:
+        raise ConfigError(f"schedules = {sorted(schedules)} is invalid: expected one for each of "
+                          f"{', '.join(RESONATORS)}")
+    for name in RESONATORS:
+        if len(schedules[name].frequency_rad_s) > SCHEDULE_MAX:
+            raise ConfigError(f"schedule {name} has {len(schedules[name].frequency_rad_s)} points: "
+                              f"expected at most {SCHEDULE_MAX}")
+    return ServoParams(
+        ts_current_s=cfg.T_current_s, ts_speed_s=cfg.T_speed_s,
+        kp_current_V_per_A=cfg["current.K_p_V_per_A"], ki_current_V_per_As=cfg["current.K_i_V_per_As"],
+        kp_speed_As_per_rad=cfg["speed.K_p_As_per_rad"], ki_speed_A_per_rad=cfg["speed.K_i_A_per_rad"],
+        v_max_V=v_max_V(cfg), iq_max_A=cfg["speed.i_q_max_A"], pole_pairs=float(cfg["motor.pole_pairs"]),
+        eps_i=cfg["mprc.eps_i"], eps_v=cfg["mprc.eps_v"], eps_rotor=cfg["mprc.eps_Omega"],
+        fade_low_rad_s=cfg["mprc.fade_low_rad_s"], fade_high_rad_s=cfg["mprc.fade_high_rad_s"],
+        enable_mask=sum(1 << i for i, name in enumerate(RESONATORS) if _resonator_on(cfg, name)),
+        current_q=cfg["mprc.current_q"], current_d=cfg["mprc.current_d"],
+        schedules={name: schedules[name] for name in RESONATORS})
+
+
+def c_servo_params(p: ServoParams, precision: str = "double"):
+    """The C struct ``mprc_servo_params`` holding ``p``."""
+    s = core(precision).ServoParams()
+    for name in ("ts_current_s", "ts_speed_s", "kp_current_V_per_A", "ki_current_V_per_As",
+                 "kp_speed_As_per_rad", "ki_speed_A_per_rad", "v_max_V", "iq_max_A", "pole_pairs",
+                 "eps_i", "eps_v", "eps_rotor", "fade_low_rad_s", "fade_high_rad_s", "enable_mask",
+                 "current_q", "current_d"):
+        setattr(s, name, getattr(p, name))
     for i, name in enumerate(RESONATORS):
-        sched = schedules[name]
-        if len(sched.frequency_rad_s) > SCHEDULE_MAX:
-            raise ConfigError(f"schedule {name} has {len(sched.frequency_rad_s)} points: expected at "
-                              f"most {SCHEDULE_MAX}")
-        dst = s.schedule[i]
+        sched, dst = p.schedules[name], s.schedule[i]
         dst.n = len(sched.frequency_rad_s)
         dst.interpolate = int(sched.interpolate)
         for j, (w, th) in enumerate(zip(sched.frequency_rad_s, sched.theta_rad)):
@@ -100,7 +113,7 @@ def sim_config(cfg: Config, scenario: Scenario, schedules=None, precision: str =
     k = core(precision)
     c = k.SimConfig()
     c.plant = plant_params(cfg)
-    c.servo = servo_params(cfg, schedules, precision)
+    c.servo = c_servo_params(controller_params(cfg, schedules), precision)
     c.ts_s = cfg.T_current_s
     c.speed_divider = cfg.speed_divider
     c.speed_delay_ticks = cfg["sampling.speed_delay_ticks"]

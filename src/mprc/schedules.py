@@ -3,11 +3,16 @@
 from __future__ import annotations
 
 import math
+import tomllib
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
+import tomli_w
 
-__all__ = ["Schedule", "PAPER_SCHEDULE_NAMES", "paper_schedule"]
+from mprc.errors import InputError
+
+__all__ = ["Schedule", "PAPER_SCHEDULE_NAMES", "paper_schedule", "load_schedules", "save_schedules"]
 
 
 @dataclass(frozen=True)
@@ -108,3 +113,37 @@ def paper_schedule(name: str, pole_pairs: int = 10) -> Schedule:
     speeds, angles, multiple = _PAPER[name]
     scale = 1 if multiple is None else multiple * pole_pairs
     return Schedule(tuple(scale * w for w in speeds), angles, interpolate=False)
+
+
+def load_schedules(path, pole_pairs: int = 10) -> dict[str, Schedule]:
+    """Schedules from the ``[schedules.<name>]`` tables of a TOML file (a config file may hold them).
+
+    Each table has ``frequency_rad_s`` and ``theta_rad`` (lists of one length) and optionally
+    ``interpolate`` (default false). Resonators without a table keep the paper's schedule.
+    """
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise InputError(f"schedule file {str(path)!r} does not exist") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"schedule file {str(path)!r} is not valid TOML: {exc}") from None
+    tables = data.get("schedules", {})
+    unknown = sorted(set(tables) - set(PAPER_SCHEDULE_NAMES))
+    if unknown:
+        raise InputError(f"schedule file {str(path)!r}: unknown schedule {unknown[0]!r}, expected "
+                         f"{', '.join(PAPER_SCHEDULE_NAMES)}")
+    out = {name: paper_schedule(name, pole_pairs) for name in PAPER_SCHEDULE_NAMES}
+    for name, table in tables.items():
+        try:
+            out[name] = Schedule(table["frequency_rad_s"], table["theta_rad"], bool(table.get("interpolate", False)))
+        except (KeyError, TypeError, ValueError) as exc:
+            raise InputError(f"schedule file {str(path)!r}: [schedules.{name}] is invalid: {exc}") from None
+    return out
+
+
+def save_schedules(schedules: dict[str, Schedule], path) -> None:
+    """Write ``schedules`` as ``[schedules.<name>]`` tables (the format of ``load_schedules``)."""
+    tables = {name: {"frequency_rad_s": list(s.frequency_rad_s), "theta_rad": list(s.theta_rad),
+                     "interpolate": s.interpolate} for name, s in schedules.items()}
+    Path(path).write_text(tomli_w.dumps({"schedules": tables}))

@@ -97,4 +97,7 @@ mprc_real mprc_servo_speed_step(mprc_servo *s, mprc_real omega_ref_rad_s,
 void mprc_servo_current_step(mprc_servo *s, mprc_real iq_ref_A, mprc_real id_A,
                              mprc_real iq_A, mprc_real u_V[2]);
 
+/* Fault flags (MPRC_FAULT_* bits) raised since the last reset. */
+uint32_t mprc_servo_fault(const mprc_servo *s);
+
 #endif

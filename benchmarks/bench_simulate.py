@@ -1,0 +1,270 @@
+"""Time mprc's simulated loop against a plain Python/SciPy loop and a bare hand-written C loop.
+
+    python benchmarks/bench_simulate.py [--repeat N] [--scipy-duration S]
+
+The run: 1 s of the ``paper`` preset, PI only, every disturbance on (cogging, flux harmonics,
+gyro torque at a rotor speed of 10000 rpm, friction), speed reference 1 rad/s.
+
+1. mprc: ``mprc.simulate(preset("paper"), Scenario(duration_s=1.0,
+   rotor_speed=Profile.constant(10000 * RPM)))``, best of N.
+2. SciPy: the same loop written in plain Python (docs/loop-structure.md): the plant's
+   right-hand side in Python, integrated with ``scipy.integrate.solve_ivp`` (RK45) once per
+   50 us current-loop sample with the voltages held, the same PI cascade in Python (current
+   PI at 20 kHz with the circular voltage limit, speed PI at 1 kHz, one PWM period of voltage
+   delay, ideal speed sample). It is slow, so it simulates ``--scipy-duration`` seconds
+   (default 0.05) and its time is scaled linearly to 1 s. Its speed trajectory is compared
+   with mprc's over the common span, so that both are known to run the same loop.
+3. bare C: ``benchmarks/bare_loop.c``, compiled here with the system ``cc -O2`` in a
+   temporary folder and run N times; its speed is compared with mprc's too.
+
+Prints the seconds of each and the ratios scipy/mprc (target >= 250) and mprc/bare_c
+(target <= 2). Timing claims live only here: no test asserts on time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from mprc import Profile, Scenario, preset
+from mprc.scenario import RPM
+from mprc.kernel import run_kernel
+from mprc.simulate import simulate  # the function; `mprc.simulate` may resolve to the module
+
+HERE = Path(__file__).resolve().parent
+TARGET_SCIPY = 250.0
+TARGET_BARE = 2.0
+
+
+def bench_scenario(duration_s: float = 1.0) -> Scenario:
+    return Scenario(duration_s=duration_s, rotor_speed=Profile.constant(10000 * RPM))
+
+
+def best_of(fn, repeat: int) -> tuple[float, object]:
+    best, out = math.inf, None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - t0)
+    return best, out
+
+
+# --------------------------------------------------------------------------------------------
+# The loop in plain Python + SciPy
+# --------------------------------------------------------------------------------------------
+
+def scipy_loop(cfg, scenario: Scenario, rtol: float = 1e-8, atol: float = 1e-10) -> np.ndarray:
+    """Run ``scenario`` with solve_ivp per current-loop sample; the speed at every t_k."""
+    if (cfg["sensors.current_quantization"] or cfg["sensors.resolver_quantization"]
+            or cfg["sensors.speed_chain"] != "sample" or cfg["sampling.speed_delay_ticks"] != 0):
+        raise ValueError("the SciPy loop implements the ideal sensors and no iq_ref delay only")
+    # plant parameters, the switched-off disturbances at zero (as mprc.kernel.plant_params)
+    flux, fric = cfg["disturbance.flux"], cfg["disturbance.friction"]
+    p = float(cfg["motor.pole_pairs"])
+    R, Ld, Lq = cfg["motor.R_s_ohm"], cfg["motor.L_d_H"], cfg["motor.L_q_H"]
+    psi_f = cfg.psi_f_Wb
+    d6, q6, d12, q12 = (cfg[f"flux.{n}"] if flux else 0.0
+                        for n in ("psi_d6_Wb", "psi_q6_Wb", "psi_d12_Wb", "psi_q12_Wb"))
+    J = cfg["gimbal.J_kgm2"]
+    B = cfg["gimbal.B_Nms_per_rad"] if fric else 0.0
+    Tc = cfg["gimbal.T_coulomb_Nm"] if fric else 0.0
+    wc, TL = cfg["gimbal.omega_coulomb_rad_s"], cfg["gimbal.T_load_Nm"]
+    nco = float(cfg.n_cogging)
+    cog_T = list(cfg["cogging.T_Nm"]) if cfg["disturbance.cogging"] else []
+    cog = [((n + 1) * nco, T, ph) for n, (T, ph) in
+           enumerate(zip(cog_T, cfg["cogging.phase_rad"] or [0.0] * len(cog_T)))]
+    JrAr = cfg["rotor.JrAr_kgm2"] if cfg["disturbance.gyro"] else 0.0
+    rph = cfg["rotor.phase_rad"]
+    sin, cos, tanh = math.sin, math.cos, math.tanh
+
+    def rhs(t, y, ud, uq, W0, dWdt, t0):
+        i_d, i_q, w, th, phr = y
+        W = W0 + dWdt * (t - t0)                       # Omega(t), linear over the tick
+        we, the = p * w, p * th
+        c6, s6, c12, s12 = cos(6 * the), sin(6 * the), cos(12 * the), sin(12 * the)
+        pd = psi_f + d6 * c6 + d12 * c12
+        pq = q6 * s6 + q12 * s12
+        dpd = -6 * d6 * s6 - 12 * d12 * s12
+        dpq = 6 * q6 * c6 + 12 * q12 * c12
+        Te = 1.5 * p * ((dpd - pq) * i_d + (dpq + pd) * i_q + (Ld - Lq) * i_d * i_q)
+        Td = sum(T * sin(k * th + ph) for k, T, ph in cog) - JrAr * W * W * sin(phr + rph)
+        Tf = B * w + Tc * tanh(w / wc)
+        return [(ud - R * i_d + we * Lq * i_q - we * (dpd - pq)) / Ld,
+                (uq - R * i_q - we * Ld * i_d - we * (dpq + pd)) / Lq,
+                (Te - TL - Td - Tf) / J,
+                w,
+                W]
+
+    # controller
+    ti, m = cfg.T_current_s, cfg.speed_divider
+    tv = m * ti
+    kp_i, ki_i = cfg["current.K_p_V_per_A"], cfg["current.K_i_V_per_As"]
+    kp_v, ki_v = cfg["speed.K_p_As_per_rad"], cfg["speed.K_i_A_per_rad"]
+    iq_max = cfg["speed.i_q_max_A"]
+    vmax = cfg["inverter.V_dc_V"] / math.sqrt(3.0) if cfg["inverter.limit"] else 0.0
+    delay = cfg["inverter.delay_periods"]
+    n = int(round(scenario.duration_s / ti))
+    t = np.arange(n + 1) * ti
+    omega_ref = scenario.speed_ref(t[:n])
+    rotor = scenario.rotor_speed(t)
+
+    # initial state: the PI loop's steady state at omega_ref(0)
+    w0 = float(omega_ref[0])
+    iq0 = (TL + B * w0 + Tc * math.tanh(w0 / wc)) / cfg["motor.K_T_Nm_per_A"]
+    ud0, uq0 = -p * w0 * Lq * iq0, R * iq0 + p * w0 * psi_f
+    y = np.array([0.0, iq0, w0, 0.0, 0.0])
+    xv, xd, xq = iq0, ud0, uq0
+    iq_ref = iq0
+    ucmd = [(ud0, uq0)] * 3
+    omega = np.empty(n)
+    for k in range(n):
+        i_d, i_q, w = y[0], y[1], y[2]
+        omega[k] = w
+        if k % m == 0:                                  # speed task, ideal speed sample
+            e = omega_ref[k] - w
+            xv_prev, xv = xv, xv + ki_v * tv * e
+            u = kp_v * e + xv
+            out = min(max(u, -iq_max), iq_max)
+            if out != u and e * u > 0:
+                xv = xv_prev
+            iq_ref = out
+        ed, eq = -i_d, iq_ref - i_q                      # current task, id_ref = 0
+        xd_prev, xd = xd, xd + ki_i * ti * ed
+        xq_prev, xq = xq, xq + ki_i * ti * eq
+        ud, uq = kp_i * ed + xd, kp_i * eq + xq
+        mag = math.hypot(ud, uq)
+        if vmax > 0 and mag > vmax:                      # circular limit, conditional integration
+            if ed * ud > 0:
+                xd = xd_prev
+            if eq * uq > 0:
+                xq = xq_prev
+            ud, uq = ud * vmax / mag, uq * vmax / mag
+        ucmd = [(ud, uq)] + ucmd[:2]                      # inverter: command of tick k - delay
+        ua, ub = ucmd[delay]
+        t0 = k * ti
+        sol = solve_ivp(rhs, (t0, t0 + ti), y, method="RK45", rtol=rtol, atol=atol,
+                        args=(ua, ub, rotor[k], (rotor[k + 1] - rotor[k]) / ti, t0))
+        y = sol.y[:, -1]
+    return omega
+
+
+# --------------------------------------------------------------------------------------------
+# The bare C loop
+# --------------------------------------------------------------------------------------------
+
+def bare_args(cfg, scenario: Scenario) -> list[str]:
+    """The parameters of the run for bare_loop.c, as name=value (all passed: nothing folds)."""
+    flux, fric = cfg["disturbance.flux"], cfg["disturbance.friction"]
+    cog_T = list(cfg["cogging.T_Nm"]) if cfg["disturbance.cogging"] else []
+    cog_ph = list(cfg["cogging.phase_rad"] or [0.0] * len(cog_T))
+    rotor = scenario.rotor_speed(np.array([0.0]))[0]
+    v = {
+        "pole_pairs": cfg["motor.pole_pairs"], "R_s": cfg["motor.R_s_ohm"],
+        "L_d": cfg["motor.L_d_H"], "L_q": cfg["motor.L_q_H"], "psi_f": cfg.psi_f_Wb,
+        "K_T": cfg["motor.K_T_Nm_per_A"],
+        "J": cfg["gimbal.J_kgm2"], "B": cfg["gimbal.B_Nms_per_rad"] if fric else 0.0,
+        "T_c": cfg["gimbal.T_coulomb_Nm"] if fric else 0.0,
+        "omega_c": cfg["gimbal.omega_coulomb_rad_s"], "T_load": cfg["gimbal.T_load_Nm"],
+        "n_cogging": cfg.n_cogging, "n_cog_harm": len(cog_T),
+        "JrAr": cfg["rotor.JrAr_kgm2"] if cfg["disturbance.gyro"] else 0.0,
+        "rotor_phase": cfg["rotor.phase_rad"],
+        "ts": cfg.T_current_s, "speed_divider": cfg.speed_divider,
+        "inverter_delay": cfg["inverter.delay_periods"],
+        "ticks": int(round(scenario.duration_s / cfg.T_current_s)),
+        "kp_i": cfg["current.K_p_V_per_A"], "ki_i": cfg["current.K_i_V_per_As"],
+        "kp_v": cfg["speed.K_p_As_per_rad"], "ki_v": cfg["speed.K_i_A_per_rad"],
+        "iq_max": cfg["speed.i_q_max_A"],
+        "v_max": cfg["inverter.V_dc_V"] / math.sqrt(3.0) if cfg["inverter.limit"] else 0.0,
+        "omega_ref": scenario.speed_ref(np.array([0.0]))[0], "rotor_speed": rotor,
+    }
+    for name in ("psi_d6_Wb", "psi_q6_Wb", "psi_d12_Wb", "psi_q12_Wb"):
+        v[name[:-3]] = cfg[f"flux.{name}"] if flux else 0.0
+    for i, (T, ph) in enumerate(zip(cog_T, cog_ph)):
+        v[f"cog_T{i}"], v[f"cog_phase{i}"] = T, ph
+    return [f"{k}={float(x)!r}" for k, x in v.items()]
+
+
+def run_bare(cfg, scenario: Scenario, repeat: int) -> dict[str, float]:
+    cc = os.environ.get("CC", "cc")
+    if shutil.which(cc) is None:
+        raise RuntimeError(f"no C compiler {cc!r} on PATH")
+    with tempfile.TemporaryDirectory() as tmp:
+        exe = Path(tmp) / "bare_loop"
+        # -ffp-contract=off as mprc's own build (core/CMakeLists.txt): the same arithmetic
+        cmd = [cc, "-O2", "-ffp-contract=off", "-std=c99", str(HERE / "bare_loop.c"), "-lm", "-o", str(exe)]
+        subprocess.run(cmd, check=True)
+        out = subprocess.run([str(exe), str(repeat)] + bare_args(cfg, scenario), check=True,
+                             capture_output=True, text=True).stdout
+    vals = dict(line.split() for line in out.splitlines() if line.strip())
+    return {k: float(x) for k, x in vals.items()}
+
+
+# --------------------------------------------------------------------------------------------
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--repeat", type=int, default=20, help="runs of mprc and of the bare C loop (best is kept)")
+    ap.add_argument("--scipy-duration", type=float, default=0.05,
+                    help="simulated seconds of the SciPy loop (its time is scaled to 1 s)")
+    args = ap.parse_args(argv)
+    if args.repeat < 1 or not 0 < args.scipy_duration <= 1.0:
+        ap.error("expected --repeat >= 1 and 0 < --scipy-duration <= 1")
+
+    cfg = preset("paper")
+    scenario = bench_scenario(1.0)
+    print(f"python {sys.version.split()[0]}, numpy {np.__version__}, {os.cpu_count()} CPUs")
+    print("run: preset 'paper', PI only, cogging + flux + gyro (10000 rpm) + friction, 1 s = "
+          f"{round(1.0 / cfg.T_current_s)} ticks\n")
+
+    # 1. mprc
+    simulate(cfg, scenario)  # warm up: load the core, first-touch pages
+    t_mprc, res = best_of(lambda: simulate(cfg, scenario), args.repeat)
+    t_kernel, _ = best_of(lambda: run_kernel(cfg, scenario), args.repeat)
+    omega_mprc = res["omega_rad_s"]
+
+    # 2. SciPy loop, on a shorter span, scaled to 1 s
+    d = args.scipy_duration
+    t0 = time.perf_counter()
+    omega_sp = scipy_loop(cfg, bench_scenario(d))
+    t_sp_run = time.perf_counter() - t0
+    t_sp = t_sp_run * (1.0 / d)
+    dw_sp = float(np.max(np.abs(omega_sp - omega_mprc[:len(omega_sp)])))
+
+    # 3. bare C loop
+    bare = run_bare(cfg, scenario, args.repeat)
+    t_bare = bare["best_s"]
+    dw_bare = abs(bare["omega_last_tick_rad_s"] - float(omega_mprc[-1]))
+
+    print(f"SciPy loop: simulated {d:g} s ({len(omega_sp)} solve_ivp calls, RK45 rtol 1e-8) in "
+          f"{t_sp_run:.3f} s, scaled linearly to 1 s: {t_sp:.2f} s")
+    print(f"  max |omega_scipy - omega_mprc| over the common {d:g} s: {dw_sp:.3e} rad/s "
+          f"(speed {omega_mprc[:len(omega_sp)].min():.6f}..{omega_mprc[:len(omega_sp)].max():.6f} rad/s)")
+    print(f"bare C: best of {int(bare['runs'])} runs; |omega_bare - omega_mprc| at the last tick: "
+          f"{dw_bare:.3e} rad/s ({'bit-identical' if dw_bare == 0 else 'differs'})\n")
+
+    rows = [("mprc.simulate (best of %d)" % args.repeat, t_mprc),
+            ("  of which run_kernel (best of %d)" % args.repeat, t_kernel),
+            ("SciPy loop (scaled to 1 s)", t_sp),
+            ("bare C loop (best of %d)" % int(bare["runs"]), t_bare)]
+    print(f"{'1 s simulated':<36}{'seconds':>12}")
+    for name, sec in rows:
+        print(f"{name:<36}{sec:>12.6f}")
+    r_sp, r_bare = t_sp / t_mprc, t_mprc / t_bare
+    print()
+    print(f"scipy/mprc  = {r_sp:8.1f}   target >= {TARGET_SCIPY:g}: {'met' if r_sp >= TARGET_SCIPY else 'NOT met'}")
+    print(f"mprc/bare_c = {r_bare:8.2f}   target <= {TARGET_BARE:g}: {'met' if r_bare <= TARGET_BARE else 'NOT met'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,40 @@
+"""Options shared by the subcommands: choosing the configuration, parsing number lists."""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+from mprc.config import Config, ConfigError, load_config, parse_overrides, preset, PRESETS
+from mprc.errors import InputError
+
+__all__ = ["add_config_args", "config_from_args", "parse_floats"]
+
+
+def add_config_args(parser: argparse.ArgumentParser) -> None:
+    group = parser.add_argument_group("configuration")
+    choice = group.add_mutually_exclusive_group()
+    choice.add_argument("--preset", default="paper", help=f"built-in configuration: {', '.join(PRESETS)} "
+                        "(default: paper)")
+    choice.add_argument("--config", metavar="FILE", help="TOML file of [section] key = value over the paper preset")
+    group.add_argument("--set", metavar="KEY=VALUE", action="append", default=[],
+                       help="override one field, e.g. --set mprc.eps_Omega=0.05 (repeatable; "
+                            "`mprc params` lists the keys)")
+
+
+def config_from_args(args: argparse.Namespace) -> Config:
+    """The Config that --preset/--config and --set describe (raises ConfigError)."""
+    base = load_config(args.config) if args.config else preset(args.preset)
+    return base.replace(parse_overrides(args.set))
+
+
+def parse_floats(text: str, option: str, positive: bool = False) -> list[float]:
+    """``"60,120"`` -> [60.0, 120.0]; InputError naming ``option`` on bad input."""
+    try:
+        values = [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise InputError(f"{option} {text!r} is invalid: expected numbers separated by commas") from None
+    if not values or not all(math.isfinite(v) and (v > 0 or not positive) for v in values):
+        raise InputError(f"{option} {text!r} is invalid: expected {'positive ' if positive else ''}finite "
+                         f"numbers separated by commas")
+    return values

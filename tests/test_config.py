@@ -1,0 +1,90 @@
+"""Configuration: schema, presets, TOML round trip, and one-line errors before any simulation."""
+
+import json
+import math
+
+import pytest
+
+from mprc.cli import main
+from mprc.config import SCHEMA, Config, ConfigError, load_config, preset, save_config
+
+
+def test_paper_preset_holds_tables_1_and_2():
+    cfg = preset("paper")
+    table = {"motor.pole_pairs": 10, "motor.slots": 60, "motor.K_T_Nm_per_A": 1.1, "motor.R_s_ohm": 7.4,
+             "motor.L_d_H": 6e-3, "motor.L_q_H": 6e-3, "gimbal.J_kgm2": 0.024, "current.K_p_V_per_A": 38,
+             "current.K_i_V_per_As": 42000, "speed.K_p_As_per_rad": 13, "speed.K_i_A_per_rad": 8900,
+             "mprc.eps_i": 10000, "mprc.eps_v": 8000, "mprc.eps_Omega": 0.6,
+             "sampling.f_current_Hz": 20000, "sampling.f_speed_Hz": 1000}
+    for key, value in table.items():
+        assert cfg[key] == value, key
+    assert cfg.n_cogging == 60 and cfg.psi_f_Wb == pytest.approx(0.0733, abs=1e-4)
+    assert cfg.T_speed_s == pytest.approx(1e-3) and cfg.speed_divider == 20
+
+
+def test_every_field_has_unit_doc_and_a_valid_default():
+    for f in SCHEMA:
+        assert f.doc and f.name.count(".") == 1
+        assert f.check(f.default) == f.default
+
+
+@pytest.mark.parametrize("values, words", [
+    ({"nope.x": 1}, "unknown configuration key 'nope.x'"),
+    ({"motor.L_d_H": -6e-3}, "motor.L_d_H = -0.006 is invalid: expected a number in (0, 10]"),
+    ({"motor.R_s_ohm": math.nan}, "motor.R_s_ohm = nan is invalid"),
+    ({"motor.pole_pairs": 2.5}, "expected an integer"),
+    ({"sensors.speed_chain": "magic"}, "one of sample, position_difference, tracking_observer"),
+    ({"sampling.f_speed_Hz": 3000}, "divides sampling.f_current_Hz"),
+    ({"inverter.limit": "maybe"}, "true or false"),
+    ({"cogging.T_Nm": [1, 2, 3, 4, 5]}, "at most 4 numbers"),
+    ({"mprc.fade_high_rad_s": 0.01}, "above mprc.fade_low_rad_s"),
+])
+def test_invalid_values_name_field_value_and_range(values, words):
+    with pytest.raises(ConfigError) as err:
+        Config(values)
+    assert words in str(err.value)
+
+
+def test_toml_round_trip(tmp_path):
+    cfg = preset("paper").replace({"mprc.eps_Omega": 0.05, "sensors.speed_chain": "tracking_observer",
+                                   "cogging.T_Nm": [1.0, 0.2], "cogging.phase_rad": [0.0, 0.5]})
+    save_config(cfg, tmp_path / "c.toml")
+    assert load_config(tmp_path / "c.toml") == cfg
+    (tmp_path / "bad.toml").write_text("[motor]\nR_s_ohm = -1\n")
+    with pytest.raises(ConfigError, match="motor.R_s_ohm = -1"):
+        load_config(tmp_path / "bad.toml")
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["simulate", "--set", "motor.L_q_H=-1"], "motor.L_q_H"),
+    (["simulate", "--set", "gimbal.J_kgm2"], "expected KEY=VALUE"),
+    (["simulate", "--config", "/no/such.toml"], "does not exist"),
+    (["simulate", "--harmonics", "60,abc"], "--harmonics"),
+    (["simulate", "--duration", "-1"], "duration"),
+    (["simulate", "--speed", "nan"], "--speed"),
+    (["params", "--preset", "none"], "preset"),
+])
+def test_cli_errors_are_one_line_with_exit_code_2(argv, words, capsys, tmp_path):
+    assert main(argv + ["--out", str(tmp_path)] if argv[0] == "simulate" else argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert words in err and "\n" not in err and "Traceback" not in err
+
+
+def test_cli_simulate_writes_files_and_prints_summary(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main(["simulate", "--rotor-rpm", "6000", "--duration", "0.5", "--set", "mprc.eps_Omega=0.05",
+                 "--out", str(out), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert {"mean_speed_rad_s", "speed_range_rad_s", "speed_harmonics", "id_harmonics", "iq_harmonics"} <= set(summary)
+    freqs = [h["frequency_rad_s"] for h in summary["speed_harmonics"]]
+    assert freqs == pytest.approx([60.0, 120.0, 6000 * 2 * math.pi / 60])
+    assert json.loads((out / "summary.json").read_text()) == summary
+    assert (out / "timeseries.csv").stat().st_size > 1e5 and (out / "speed_currents.png").exists()
+
+
+def test_cli_params_lists_and_saves(tmp_path, capsys):
+    assert main(["params", "--set", "mprc.eps_v=100", "--json"]) == 0
+    rows = {r["name"]: r for r in json.loads(capsys.readouterr().out)}
+    assert rows["mprc.eps_v"]["value"] == 100 and rows["mprc.eps_v"]["default"] == 8000
+    assert main(["params", "--save", str(tmp_path / "p.toml")]) == 0
+    assert load_config(tmp_path / "p.toml") == preset("paper")

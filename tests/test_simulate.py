@@ -1,0 +1,103 @@
+"""Closed-loop runs of the C kernel: analytical limits, determinism, precision, results and export."""
+
+import json
+
+import numpy as np
+import pytest
+
+import mprc
+from mprc.analysis import speed_loop
+from mprc.config import preset
+from mprc.scenario import RPM, Profile, Scenario
+
+ONLY_COGGING = {"disturbance.flux": False, "disturbance.gyro": False, "disturbance.friction": False,
+                "cogging.T_Nm": [1.0]}
+
+
+def test_pi_speed_ripple_from_1_Nm_at_60_omega_matches_gcv0():
+    """PI only, 1 rad/s, rotor at rest, 1 N m at 60 omega: |omega(60)| = |Gcv0(j60)| x 1 N m."""
+    cfg = preset("paper").replace(ONLY_COGGING)
+    result = mprc.simulate(cfg, Scenario(duration_s=1.0))
+    simulated = result.harmonics("omega_rad_s", [60.0])[0].amplitude
+    predicted = abs(speed_loop(cfg).Gcv0(60j)) * 1.0
+    assert predicted == pytest.approx(6.2e-3, rel=0.02)
+    assert simulated == pytest.approx(predicted, rel=0.10)
+
+
+def test_steady_state_speed_and_torque_balance():
+    """No ripple: the speed settles on the reference and T_e balances the friction."""
+    cfg = preset("paper").replace({"disturbance.cogging": False, "disturbance.flux": False,
+                                   "disturbance.gyro": False, "gimbal.T_load_Nm": 0.3})
+    r = mprc.simulate(cfg, Scenario(duration_s=0.5, speed_ref=Profile.constant(1.5)))
+    last = slice(-2000, None)
+    assert np.max(np.abs(r["omega_rad_s"][last] - 1.5)) < 1e-6
+    friction = 1e-3 * 1.5 + 0.02 * np.tanh(1.5 / 1e-3) + 0.3
+    assert np.mean(r["T_e_Nm"][last]) == pytest.approx(friction, rel=1e-5)
+
+
+def test_speed_step_response_is_bounded_by_the_current_limit():
+    cfg = preset("paper")
+    r = mprc.simulate(cfg, Scenario(duration_s=0.4, speed_ref=Profile.steps([(0, 0.5), (0.1, 2.0)])))
+    assert np.max(np.abs(r["i_q_ref_A"])) <= cfg["speed.i_q_max_A"] + 1e-12
+    assert np.all(np.hypot(r["u_d_V"], r["u_q_V"]) <= 28 / np.sqrt(3) + 1e-9)
+    assert abs(np.mean(r["omega_rad_s"][-2000:]) - 2.0) < 0.01  # reaches the new speed without windup
+
+
+def test_runs_are_deterministic_to_the_bit():
+    scenario = Scenario(duration_s=0.3, rotor_speed=Profile.constant(10000 * RPM), speed_mprc_on_s=0.1,
+                        current_mprc_on_s=0.1)
+    cfg = preset("realistic")
+    a, b = mprc.simulate(cfg, scenario), mprc.simulate(cfg, scenario)
+    for name in a.signals:
+        assert np.array_equal(a[name], b[name]), name
+
+
+def test_float_controllers_follow_the_double_ones_in_closed_loop():
+    scenario = Scenario(duration_s=0.5, rotor_speed=Profile.constant(10000 * RPM))
+    d = mprc.simulate("paper", scenario, precision="double")
+    f = mprc.simulate("paper", scenario, precision="float")
+    assert np.max(np.abs(f["omega_rad_s"] - d["omega_rad_s"])) < 1e-5
+    assert not np.array_equal(f["omega_rad_s"], d["omega_rad_s"])  # it is another build
+
+
+def test_chunked_run_equals_record_every_subsampling():
+    scenario = Scenario(duration_s=0.05, rotor_speed=Profile.constant(6000 * RPM))
+    full = mprc.simulate("paper", scenario)
+    every = mprc.simulate("paper", Scenario(duration_s=0.05, rotor_speed=Profile.constant(6000 * RPM),
+                                            record_every=7))
+    assert np.array_equal(every["omega_rad_s"], full["omega_rad_s"][::7])
+
+
+def test_speed_measurement_chain_and_delay_decide_stability():
+    """DOMAIN.md: the paper's speed gains hold at 1 kHz with the speed sampled and used at once;
+    one more speed period of computation delay makes the loop unstable (here: a limit cycle
+    held by the current limit). A fast tracking observer changes little."""
+    scenario = Scenario(duration_s=1.0)
+    base = preset("paper").replace({"disturbance.gyro": False})
+
+    def ripple(result):
+        return np.ptp(result["omega_rad_s"][result.t_s > 0.5])
+
+    sample = mprc.simulate(base, scenario)
+    obs = mprc.simulate(base.replace({"sensors.speed_chain": "tracking_observer"}), scenario)
+    late = mprc.simulate(base.replace({"sampling.speed_delay_ticks": 20}), scenario)
+    a60 = sample.harmonics("omega_rad_s", [60.0])[0].amplitude
+    assert obs.harmonics("omega_rad_s", [60.0])[0].amplitude == pytest.approx(a60, rel=0.05)
+    assert ripple(obs) < 1.1 * ripple(sample)
+    assert ripple(late) > 20 * ripple(sample)
+
+
+def test_result_summary_and_export(tmp_path):
+    r = mprc.simulate("paper", Scenario(duration_s=0.4, rotor_speed=Profile.constant(6000 * RPM)))
+    s = r.summary([60.0, 6000 * RPM])
+    assert s["window_s"][0] == pytest.approx(0.2)
+    assert s["speed_range_rad_s"][0] <= s["mean_speed_rad_s"] <= s["speed_range_rad_s"][1]
+    assert [h["frequency_rad_s"] for h in s["speed_harmonics"]] == [60.0, 6000 * RPM]
+    assert set(s["iq_harmonics"][0]) == {"frequency_rad_s", "amplitude_A", "phase_rad"}
+    csv = np.genfromtxt(r.to_csv(tmp_path / "r.csv"), delimiter=",", names=True)
+    np.testing.assert_allclose(csv["omega_rad_s"], r["omega_rad_s"], rtol=1e-15)
+    npz = np.load(r.to_npz(tmp_path / "r.npz"))
+    assert np.array_equal(npz["i_q_A"], r["i_q_A"])
+    assert json.loads(str(npz["metadata"]))["config"]["motor.pole_pairs"] == 10
+    r.plot(tmp_path / "r.png")
+    assert (tmp_path / "r.png").stat().st_size > 10000

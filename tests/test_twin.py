@@ -1,0 +1,135 @@
+"""The C controllers equal their pure-Python twins sample for sample (random gains and inputs)."""
+
+import ctypes as C
+import math
+
+import numpy as np
+import pytest
+
+from mprc._core import core
+from mprc.config import preset
+from mprc.kernel import c_servo_params, controller_params
+from mprc.schedules import Schedule
+from mprc.twin import Rotation, Resonator, Servo, schedule_eval
+
+
+def random_params(rng):
+    cfg = preset("paper").replace({
+        "current.K_p_V_per_A": rng.uniform(5, 60), "current.K_i_V_per_As": rng.uniform(1e3, 8e4),
+        "speed.K_p_As_per_rad": rng.uniform(1, 20), "speed.K_i_A_per_rad": rng.uniform(100, 9000),
+        "speed.i_q_max_A": rng.uniform(0.5, 3), "inverter.V_dc_V": rng.uniform(5, 40),
+        "mprc.eps_i": rng.uniform(0, 2e4), "mprc.eps_v": rng.uniform(0, 1e4), "mprc.eps_Omega": rng.uniform(0, 1),
+        "mprc.current_d": bool(rng.integers(2)), "mprc.current_12p": bool(rng.integers(2)),
+    })
+    w = np.sort(rng.uniform(0, 2000, 5))
+    schedules = {
+        "current_6p": Schedule(tuple(w), tuple(rng.uniform(-3, 3, 5)), interpolate=True),
+        "current_12p": Schedule((0.0, 780.0), (-math.pi / 2, 0.0)),
+        "speed_60": Schedule(tuple(w), tuple(rng.uniform(-3, 3, 5)), interpolate=False),
+        "speed_rotor": Schedule((0.0, 382.0, 910.0), (-math.pi / 2, 0.0, math.pi / 2)),
+    }
+    return controller_params(cfg, schedules)
+
+
+class CServo:
+    """The C servo through ctypes, with the twin's method names."""
+
+    def __init__(self, params, precision="double"):
+        self.k = core(precision)
+        self.buf = self.k.new_servo()
+        self.c_params = c_servo_params(params, precision)
+        assert self.k.lib.mprc_servo_init(self.buf, C.byref(self.c_params)) == 0
+        self.u = (self.k.real * 2)()
+
+    def preload(self, iq, ud, uq):
+        self.k.lib.mprc_servo_preload(self.buf, iq, ud, uq)
+
+    def enable(self, cur, spd):
+        self.k.lib.mprc_servo_enable(self.buf, cur, spd)
+
+    def set_rotor_speed(self, w):
+        self.k.lib.mprc_servo_set_rotor_speed(self.buf, w)
+
+    def speed_step(self, ref, meas):
+        return self.k.lib.mprc_servo_speed_step(self.buf, ref, meas)
+
+    def current_step(self, iq_ref, i_d, i_q):
+        self.k.lib.mprc_servo_current_step(self.buf, iq_ref, i_d, i_q, self.u)
+        return self.u[0], self.u[1]
+
+    @property
+    def fault(self):
+        return self.k.lib.mprc_servo_fault(self.buf)
+
+
+def drive(servo, rng_inputs, n_speed=300):
+    """A random multirate input sequence (with speed sweeps, reversals, saturation, switch-on)."""
+    out = []
+    servo.preload(0.1, -0.2, 1.0)
+    for k in range(n_speed):
+        r = rng_inputs[k]
+        servo.enable(k >= 20, k >= 40)
+        servo.set_rotor_speed(r[0])
+        iq_ref = servo.speed_step(r[1], r[2])
+        out.append(iq_ref)
+        for j in range(20):
+            out.extend(servo.current_step(iq_ref, r[3 + j % 3] * 0.1, r[4 + j % 3]))
+    return np.array(out)
+
+
+def inputs(rng, n_speed=300):
+    omega = 2.0 * np.sin(np.linspace(0, 6 * np.pi, n_speed))  # reversals, through the fade band
+    cols = [rng.choice([0.0, 628.3, 1047.2, 5000.0], n_speed),
+            omega + rng.normal(0, 0.3, n_speed), omega + rng.normal(0, 0.01, n_speed)]
+    cols += [rng.normal(0, 2.0, n_speed) for _ in range(5)]
+    return np.column_stack(cols)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_c_servo_equals_python_twin_in_double(seed):
+    rng = np.random.default_rng(seed)
+    params = random_params(rng)
+    u = inputs(rng)
+    c_out = drive(CServo(params), u)
+    py_out = drive(Servo(params), u)
+    assert np.all(np.isfinite(c_out))
+    # the same operations in the same order in IEEE double: equal to round-off of libm at most
+    np.testing.assert_allclose(c_out, py_out, rtol=1e-12, atol=1e-12)
+    assert np.ptp(c_out) > 0.1  # the sequence did exercise the controller
+
+
+def test_non_finite_inputs_raise_fault_and_keep_states_finite():
+    params = random_params(np.random.default_rng(3))
+    for servo in (CServo(params), Servo(params)):
+        assert servo.fault == 0
+        servo.enable(True, True)
+        servo.set_rotor_speed(1047.0)
+        servo.speed_step(1.0, float("nan"))
+        assert servo.current_step(0.5, float("inf"), 0.0) == (0.0, 0.0)
+        servo.set_rotor_speed(float("nan"))
+        assert math.isfinite(servo.speed_step(1.0, 0.9))
+        assert all(math.isfinite(v) for v in servo.current_step(0.5, 0.0, 0.1))
+        assert servo.fault == 1 | 2 | 4  # current, speed and rotor-speed input faults
+
+
+def test_twin_resonator_has_its_pole_on_the_unit_circle():
+    # free response after one impulse: |z| stays constant and z turns by w0 Ts per sample
+    for phi in (1e-4, 0.3, 2.0):
+        r = Resonator()
+        r.tune(Rotation.of(phi), 0.0, 1.0, 1.0, 1.0)
+        r.step(1.0, False)
+        z0 = complex(r.x, r.y)
+        for _ in range(1000):
+            r.step(0.0, False)
+        z = complex(r.x, r.y)
+        assert abs(abs(z) - abs(z0)) < 1e-12
+        assert abs(np.angle(z / z0) - math.remainder(1000 * phi, 2 * math.pi)) < 1e-9
+
+
+def test_schedule_eval_matches_schedule_theta():
+    s = Schedule((0.0, 382.0, 910.0), (-1.0, 0.0, 1.0))
+    for w in (0.0, 100.0, 382.0, 500.0, 910.0, 2000.0, -1.0):
+        assert schedule_eval(s, w) == s.theta(w)
+    si = Schedule((0.0, 100.0, 300.0), (0.0, 1.0, -1.0), interpolate=True)
+    for w in (-5.0, 0.0, 50.0, 100.0, 200.0, 300.0, 400.0):
+        assert schedule_eval(si, w) == pytest.approx(si.theta(w), abs=1e-15)
