@@ -36,10 +36,14 @@ from pathlib import Path
 import numpy as np
 from scipy.integrate import solve_ivp
 
+import mprc
 from mprc import Profile, Scenario, preset
-from mprc.scenario import RPM
 from mprc.kernel import run_kernel
-from mprc.simulate import simulate  # the function; `mprc.simulate` may resolve to the module
+from mprc.scenario import RPM
+
+simulate = mprc.simulate
+if not callable(simulate):  # a tree where the submodule mprc/simulate.py shadows the function
+    simulate = simulate.simulate
 
 HERE = Path(__file__).resolve().parent
 TARGET_SCIPY = 250.0
@@ -63,8 +67,10 @@ def best_of(fn, repeat: int) -> tuple[float, object]:
 # The loop in plain Python + SciPy
 # --------------------------------------------------------------------------------------------
 
-def scipy_loop(cfg, scenario: Scenario, rtol: float = 1e-8, atol: float = 1e-10) -> np.ndarray:
-    """Run ``scenario`` with solve_ivp per current-loop sample; the speed at every t_k."""
+def scipy_loop(cfg, scenario: Scenario, rtol: float = 1e-8, atol: float = 1e-10):
+    """Run ``scenario`` with solve_ivp per current-loop sample.
+
+    Returns the speed at every t_k, and the total right-hand-side evaluations and RK45 steps."""
     if (cfg["sensors.current_quantization"] or cfg["sensors.resolver_quantization"]
             or cfg["sensors.speed_chain"] != "sample" or cfg["sampling.speed_delay_ticks"] != 0):
         raise ValueError("the SciPy loop implements the ideal sensors and no iq_ref delay only")
@@ -127,6 +133,7 @@ def scipy_loop(cfg, scenario: Scenario, rtol: float = 1e-8, atol: float = 1e-10)
     iq_ref = iq0
     ucmd = [(ud0, uq0)] * 3
     omega = np.empty(n)
+    nfev = nstep = 0
     for k in range(n):
         i_d, i_q, w = y[0], y[1], y[2]
         omega[k] = w
@@ -155,7 +162,9 @@ def scipy_loop(cfg, scenario: Scenario, rtol: float = 1e-8, atol: float = 1e-10)
         sol = solve_ivp(rhs, (t0, t0 + ti), y, method="RK45", rtol=rtol, atol=atol,
                         args=(ua, ub, rotor[k], (rotor[k + 1] - rotor[k]) / ti, t0))
         y = sol.y[:, -1]
-    return omega
+        nfev += sol.nfev
+        nstep += len(sol.t) - 1
+    return omega, nfev, nstep
 
 
 # --------------------------------------------------------------------------------------------
@@ -194,17 +203,21 @@ def bare_args(cfg, scenario: Scenario) -> list[str]:
     return [f"{k}={float(x)!r}" for k, x in v.items()]
 
 
-def run_bare(cfg, scenario: Scenario, repeat: int) -> dict[str, float]:
+def compile_bare(folder: str) -> Path:
+    """bare_loop.c compiled with the system C compiler into ``folder``."""
     cc = os.environ.get("CC", "cc")
     if shutil.which(cc) is None:
         raise RuntimeError(f"no C compiler {cc!r} on PATH")
-    with tempfile.TemporaryDirectory() as tmp:
-        exe = Path(tmp) / "bare_loop"
-        # -ffp-contract=off as mprc's own build (core/CMakeLists.txt): the same arithmetic
-        cmd = [cc, "-O2", "-ffp-contract=off", "-std=c99", str(HERE / "bare_loop.c"), "-lm", "-o", str(exe)]
-        subprocess.run(cmd, check=True)
-        out = subprocess.run([str(exe), str(repeat)] + bare_args(cfg, scenario), check=True,
-                             capture_output=True, text=True).stdout
+    exe = Path(folder) / "bare_loop"
+    # -ffp-contract=off as mprc's own build (core/CMakeLists.txt): the same arithmetic
+    cmd = [cc, "-O2", "-ffp-contract=off", "-std=c99", str(HERE / "bare_loop.c"), "-lm", "-o", str(exe)]
+    subprocess.run(cmd, check=True)
+    return exe
+
+
+def run_bare(exe: Path, cfg, scenario: Scenario, repeat: int) -> dict[str, float]:
+    out = subprocess.run([str(exe), str(repeat)] + bare_args(cfg, scenario), check=True,
+                         capture_output=True, text=True).stdout
     vals = dict(line.split() for line in out.splitlines() if line.strip())
     return {k: float(x) for k, x in vals.items()}
 
@@ -213,12 +226,14 @@ def run_bare(cfg, scenario: Scenario, repeat: int) -> dict[str, float]:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--repeat", type=int, default=20, help="runs of mprc and of the bare C loop (best is kept)")
+    ap.add_argument("--repeat", type=int, default=10, help="runs of mprc and of the bare C loop (best is kept)")
     ap.add_argument("--scipy-duration", type=float, default=0.05,
                     help="simulated seconds of the SciPy loop (its time is scaled to 1 s)")
+    ap.add_argument("--rounds", type=int, default=10,
+                    help="alternating rounds of mprc and bare C timing (best of all is kept)")
     args = ap.parse_args(argv)
-    if args.repeat < 1 or not 0 < args.scipy_duration <= 1.0:
-        ap.error("expected --repeat >= 1 and 0 < --scipy-duration <= 1")
+    if args.repeat < 1 or args.rounds < 1 or not 0 < args.scipy_duration <= 1.0:
+        ap.error("expected --repeat >= 1, --rounds >= 1 and 0 < --scipy-duration <= 1")
 
     cfg = preset("paper")
     scenario = bench_scenario(1.0)
@@ -226,39 +241,47 @@ def main(argv=None) -> int:
     print("run: preset 'paper', PI only, cogging + flux + gyro (10000 rpm) + friction, 1 s = "
           f"{round(1.0 / cfg.T_current_s)} ticks\n")
 
-    # 1. mprc
+    # mprc and the bare C loop are timed in alternating rounds (best of all): the machine's
+    # speed drifts by tens of percent over seconds, and a ratio of two timings taken far
+    # apart would show that drift
     simulate(cfg, scenario)  # warm up: load the core, first-touch pages
-    t_mprc, res = best_of(lambda: simulate(cfg, scenario), args.repeat)
-    t_kernel, _ = best_of(lambda: run_kernel(cfg, scenario), args.repeat)
+    t_mprc = t_kernel = t_bare = math.inf
+    with tempfile.TemporaryDirectory() as tmp:
+        exe = compile_bare(tmp)
+        for _ in range(args.rounds):
+            t, res = best_of(lambda: simulate(cfg, scenario), args.repeat)
+            t_mprc = min(t_mprc, t)
+            t_kernel = min(t_kernel, best_of(lambda: run_kernel(cfg, scenario), args.repeat)[0])
+            bare = run_bare(exe, cfg, scenario, args.repeat)
+            t_bare = min(t_bare, bare["best_s"])
     omega_mprc = res["omega_rad_s"]
+    dw_bare = abs(bare["omega_last_tick_rad_s"] - float(omega_mprc[-1]))
 
-    # 2. SciPy loop, on a shorter span, scaled to 1 s
+    # the SciPy loop, on a shorter span, scaled to 1 s
     d = args.scipy_duration
     t0 = time.perf_counter()
-    omega_sp = scipy_loop(cfg, bench_scenario(d))
+    omega_sp, nfev, nstep = scipy_loop(cfg, bench_scenario(d))
     t_sp_run = time.perf_counter() - t0
     t_sp = t_sp_run * (1.0 / d)
     dw_sp = float(np.max(np.abs(omega_sp - omega_mprc[:len(omega_sp)])))
 
-    # 3. bare C loop
-    bare = run_bare(cfg, scenario, args.repeat)
-    t_bare = bare["best_s"]
-    dw_bare = abs(bare["omega_last_tick_rad_s"] - float(omega_mprc[-1]))
-
-    print(f"SciPy loop: simulated {d:g} s ({len(omega_sp)} solve_ivp calls, RK45 rtol 1e-8) in "
-          f"{t_sp_run:.3f} s, scaled linearly to 1 s: {t_sp:.2f} s")
+    print(f"SciPy loop: simulated {d:g} s ({len(omega_sp)} solve_ivp calls, RK45 rtol 1e-8: "
+          f"{nstep / len(omega_sp):.2f} steps, {nfev / len(omega_sp):.1f} evaluations per call) in "
+          f"{t_sp_run:.3f} s" + (f", scaled linearly to 1 s: {t_sp:.2f} s" if d != 1.0 else ""))
     print(f"  max |omega_scipy - omega_mprc| over the common {d:g} s: {dw_sp:.3e} rad/s "
           f"(speed {omega_mprc[:len(omega_sp)].min():.6f}..{omega_mprc[:len(omega_sp)].max():.6f} rad/s)")
-    print(f"bare C: best of {int(bare['runs'])} runs; |omega_bare - omega_mprc| at the last tick: "
+    print(f"bare C: {exe.name} (cc -O2), records nothing (mprc records 13 channels per tick); "
+          f"|omega_bare - omega_mprc| at the last tick: "
           f"{dw_bare:.3e} rad/s ({'bit-identical' if dw_bare == 0 else 'differs'})\n")
 
-    rows = [("mprc.simulate (best of %d)" % args.repeat, t_mprc),
-            ("  of which run_kernel (best of %d)" % args.repeat, t_kernel),
-            ("SciPy loop (scaled to 1 s)", t_sp),
-            ("bare C loop (best of %d)" % int(bare["runs"]), t_bare)]
-    print(f"{'1 s simulated':<36}{'seconds':>12}")
+    best = f"best of {args.rounds} x {args.repeat}"
+    rows = [(f"mprc.simulate ({best})", t_mprc),
+            (f"  of which run_kernel ({best})", t_kernel),
+            (f"SciPy loop ({d:g} s scaled to 1 s)" if d != 1.0 else "SciPy loop (1 s)", t_sp),
+            (f"bare C loop ({best})", t_bare)]
+    print(f"{'1 s simulated':<40}{'seconds':>12}")
     for name, sec in rows:
-        print(f"{name:<36}{sec:>12.6f}")
+        print(f"{name:<40}{sec:>12.6f}")
     r_sp, r_bare = t_sp / t_mprc, t_mprc / t_bare
     print()
     print(f"scipy/mprc  = {r_sp:8.1f}   target >= {TARGET_SCIPY:g}: {'met' if r_sp >= TARGET_SCIPY else 'NOT met'}")

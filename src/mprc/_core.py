@@ -54,6 +54,12 @@ class PlantState(C.Structure):
 
 
 def _servo_structs(real):
+    class Rotation(C.Structure):
+        _fields_ = [("cm1", real), ("sn", real)]
+
+    class Resonator(C.Structure):
+        _fields_ = [("rot", Rotation), ("gc", real), ("gs", real), ("fade", real), ("x", real), ("y", real)]
+
     class Schedule(C.Structure):
         _fields_ = [("n", C.c_int), ("interpolate", C.c_int),
                     ("w_rad_s", real * SCHEDULE_MAX), ("theta_rad", real * SCHEDULE_MAX)]
@@ -77,7 +83,7 @@ def _servo_structs(real):
             ("current_mprc_on_s", C.c_double), ("speed_mprc_on_s", C.c_double),
         ]
 
-    return Schedule, ServoParams, SimConfig
+    return Rotation, Resonator, Schedule, ServoParams, SimConfig
 
 
 _DP = np.ctypeslib.ndpointer(dtype=np.float64, flags="C_CONTIGUOUS")
@@ -92,7 +98,7 @@ class Core:
         self.precision = precision
         self.real = C.c_double if precision == "double" else C.c_float
         self.real_dtype = np.float64 if precision == "double" else np.float32
-        self.Schedule, self.ServoParams, self.SimConfig = _servo_structs(self.real)
+        self.Rotation, self.Resonator, self.Schedule, self.ServoParams, self.SimConfig = _servo_structs(self.real)
         suffix = "f64" if precision == "double" else "f32"
         self.lib = C.CDLL(str(_library_path(f"mprc_core_{suffix}")))
         self._declare()
@@ -115,6 +121,11 @@ class Core:
         lib.mprc_plant_run.restype = None
         lib.mprc_plant_run.argtypes = [C.POINTER(PlantParams), C.POINTER(PlantState), _DP, _DP, _DP,
                                        C.c_long, C.c_double, C.c_int] + [_DP] * 5
+        lib.mprc_rotation_of.restype = self.Rotation
+        lib.mprc_rotation_of.argtypes = [real]
+        lib.mprc_resonator_tune.argtypes = [C.POINTER(self.Resonator), self.Rotation, real, real, real, real]
+        lib.mprc_resonator_step.restype = real
+        lib.mprc_resonator_step.argtypes = [C.POINTER(self.Resonator), real, C.c_bool]
         lib.mprc_servo_init.restype = C.c_int
         lib.mprc_servo_init.argtypes = [C.c_void_p, C.POINTER(self.ServoParams)]
         lib.mprc_servo_preload.argtypes = [C.c_void_p, real, real, real]

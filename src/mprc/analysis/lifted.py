@@ -11,7 +11,7 @@ from scipy.linalg import expm
 from mprc.config import Config
 from mprc.kernel import steady_state
 
-__all__ = ["Resonator", "linear_plant", "PeriodicLoop"]
+__all__ = ["FrozenResonator", "linear_plant", "PeriodicLoop"]
 
 #: plant states of the linear model, in order (theta is only integrated into the speed chain)
 PLANT_STATES = ("i_d", "i_q", "omega", "theta")
@@ -22,7 +22,7 @@ _TEMPS = ("omega_m", "e_v", "iq_new", "e_d", "e_q", "u_d", "u_q", "ua_d", "ua_q"
 
 
 @dataclass(frozen=True)
-class Resonator:
+class FrozenResonator:
     """One phase-shift resonator frozen at its resonant frequency (core/include/mprc/resonator.h).
 
     ``z[n] = e^{j w0 T} z[n-1] + T gain e^{j theta} e[n]``, output ``Re z[n]``, with ``T`` the
@@ -50,7 +50,7 @@ class Resonator:
 
     def __post_init__(self) -> None:
         if self.site not in ("speed", "current_q", "current_d"):
-            raise ValueError(f"Resonator site = {self.site!r} is invalid: expected speed, current_q or current_d")
+            raise ValueError(f"FrozenResonator site = {self.site!r} is invalid: expected speed, current_q or current_d")
 
 
 def linear_plant(cfg: Config, omega_rad_s: float):
@@ -130,7 +130,7 @@ class PeriodicLoop:
         Gains, rates, delays and the speed chain.
     omega_rad_s : float
         Operating gimbal speed [rad/s] (see `linear_plant`).
-    resonators : sequence of Resonator
+    resonators : sequence of FrozenResonator
         Resonators in the loop, frozen.
     speed_pi : bool
         False leaves the speed PI out of iq_ref (the speed loop broken at the PI's output).

@@ -1,0 +1,234 @@
+"""Discrete-time loop model with the simulator's structure: G'cv0, G'cq0, torque to speed and eigenvalues."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import control as ct
+import numpy as np
+
+from mprc.analysis.lifted import INPUTS, FrozenResonator, PeriodicLoop
+from mprc.config import Config
+from mprc.schedules import Schedule, paper_schedule
+from mprc.twin import RESONATORS
+
+__all__ = ["DiscreteLoop", "FrozenResonator", "frozen_resonators"]
+
+# config switch of each resonator (current_6p has none)
+_SWITCH = {"current_12p": "mprc.current_12p", "speed_60": "mprc.speed_60", "speed_rotor": "mprc.speed_rotor"}
+
+
+def frozen_resonators(cfg: Config, omega_rad_s: float, rotor_speed_rad_s: float = 0.0,
+                      names: Sequence[str] = RESONATORS,
+                      schedules: dict[str, Schedule] | None = None) -> list[FrozenResonator]:
+    """The resonators ``names`` as the servo tunes them at constant speeds (core/src/servo.c).
+
+    Frequencies 6 p |omega|, 12 p |omega| (current, on the axes ``mprc.current_q`` /
+    ``mprc.current_d``), 6 p |omega| and |Omega| (speed); phases from ``schedules``; gains
+    eps_i, eps_v and eps_v eps_Omega times the square of the low-speed fade. Resonators
+    switched off in ``cfg``, faded out or at or above the Nyquist frequency are left out.
+
+    Parameters
+    ----------
+    cfg : Config
+        Gains, fade band, switches and sampling rates.
+    omega_rad_s : float
+        Gimbal speed [rad/s].
+    rotor_speed_rad_s : float
+        High-speed rotor speed Omega [rad/s].
+    names : sequence of str
+        Which of ``mprc.twin.RESONATORS`` run (default: all).
+    schedules : dict of str -> Schedule, optional
+        Phase schedule per name; default the paper's (34)-(36).
+
+    Returns
+    -------
+    list of FrozenResonator
+    """
+    unknown = set(names) - set(RESONATORS)
+    if unknown:
+        raise ValueError(f"resonator {sorted(unknown)[0]!r} is unknown: expected one of {', '.join(RESONATORS)}")
+    w6 = 6 * cfg["motor.pole_pairs"] * abs(omega_rad_s)
+    lo, hi = cfg["mprc.fade_low_rad_s"], cfg["mprc.fade_high_rad_s"]
+    fade = min(1.0, max(0.0, (abs(omega_rad_s) - lo) / (hi - lo)))
+    spec = {  # name: (w0, loop period, gain, sites)
+        "current_6p": (w6, cfg.T_current_s, cfg["mprc.eps_i"] * fade**2, ("current_q", "current_d")),
+        "current_12p": (2 * w6, cfg.T_current_s, cfg["mprc.eps_i"] * fade**2, ("current_q", "current_d")),
+        "speed_60": (w6, cfg.T_speed_s, cfg["mprc.eps_v"] * fade**2, ("speed",)),
+        "speed_rotor": (abs(rotor_speed_rad_s), cfg.T_speed_s, cfg["mprc.eps_v"] * cfg["mprc.eps_Omega"], ("speed",)),
+    }
+    axis_on = {"current_q": cfg["mprc.current_q"], "current_d": cfg["mprc.current_d"], "speed": True}
+    out = []
+    for name in names:
+        w0, T, gain, sites = spec[name]
+        if (name in _SWITCH and not cfg[_SWITCH[name]]) or gain == 0 or w0 * T >= math.pi:
+            continue
+        schedule = (schedules or {}).get(name) or paper_schedule(name, cfg["motor.pole_pairs"])
+        theta = float(schedule.theta(w0))
+        out += [FrozenResonator(site, w0, theta, gain) for site in sites if axis_on[site]]
+    return out
+
+
+class DiscreteLoop:
+    """The linear loop of docs/loop-structure.md at an operating point, exact at the sampling instants.
+
+    The plant, linearized at gimbal speed omega0 (back-EMF and dq cross-coupling included,
+    Coulomb friction by its slope, flux harmonics and cogging left out), is discretized
+    exactly with a zero-order hold at the current-loop period Ti; the 20 kHz current PIs,
+    the inverter delay, the speed PI at every M-th tick, the speed-command delay and the
+    speed chain follow the simulator tick by tick, and one speed period is lifted into an
+    exact LTI model at Tv = M Ti. Voltage and current limits, anti-windup and quantization
+    are left out. Resonators, if any, are frozen at their frequencies.
+
+    Parameters
+    ----------
+    cfg : Config
+        The configuration (``sensors.speed_chain``, ``sampling.speed_delay_ticks``,
+        ``inverter.delay_periods``, gains, motor and gimbal).
+    omega_rad_s : float
+        Operating gimbal speed omega0 [rad/s].
+    rotor_speed_rad_s : float
+        High-speed rotor speed Omega0 [rad/s]; it only sets the ``speed_rotor`` resonator.
+    resonators : sequence of str or FrozenResonator
+        Resonators in the loop besides PI: names of ``mprc.twin.RESONATORS`` (tuned by
+        `frozen_resonators` at omega0 and Omega0) or explicit `FrozenResonator` objects. Default
+        none: the PI baseline. For the G' of one resonator, pass the others.
+    schedules : dict of str -> Schedule, optional
+        Phase schedules for named resonators (default the paper's).
+    """
+
+    def __init__(self, cfg: Config, omega_rad_s: float, rotor_speed_rad_s: float = 0.0,
+                 resonators: Sequence[str | FrozenResonator] = (), schedules: dict[str, Schedule] | None = None):
+        names = [r for r in resonators if isinstance(r, str)]
+        self.cfg = cfg
+        self.omega_rad_s = float(omega_rad_s)
+        self.resonators = tuple(r for r in resonators if isinstance(r, FrozenResonator)) + tuple(
+            frozen_resonators(cfg, omega_rad_s, rotor_speed_rad_s, names, schedules))
+        self.loop = PeriodicLoop(cfg, omega_rad_s, self.resonators)
+        self._monodromy = self.loop.monodromy()
+
+    @property
+    def T_speed_s(self) -> float:
+        """Speed-loop period Tv, the sampling period of the lifted model [s]."""
+        return self.loop.T_speed_s
+
+    # --- the lifted 1 kHz model --------------------------------------------------------------
+    def eigenvalues(self) -> np.ndarray:
+        """Closed-loop eigenvalues of the lifted model (z-plane, per speed period Tv) [-]."""
+        return np.linalg.eigvals(self._monodromy)
+
+    def spectral_radius(self) -> float:
+        """Largest eigenvalue magnitude of the lifted model; below 1 when the loop is stable [-]."""
+        return float(np.abs(self.eigenvalues()).max())
+
+    def is_stable(self) -> bool:
+        """True when every eigenvalue of the lifted model lies inside the unit circle."""
+        return self.spectral_radius() < 1.0
+
+    def speed_prime_ss(self) -> ct.StateSpace:
+        """Discrete G'cv0 as a state-space model with ``dt = Tv``.
+
+        Input: current added to iq_ref at the speed instants (the speed resonators' output)
+        [A]; output: the measured speed omega_m at the speed instants [rad/s].
+        """
+        return _lifted_ss(self.loop, self._monodromy)
+
+    def speed_prime(self, w_rad_s) -> np.ndarray:
+        """Discrete G'cv0(e^{j w Tv}): iq_ref injection [A] -> measured speed omega_m [rad/s].
+
+        Every loop other than the injection closed (PI and the given resonators). The speed
+        resonators see ``e = omega_ref - omega_m``, so their loop is ``1 + R(z) G'cv0(z)``
+        as in eq. (29), and the emergence condition (33) applies to ``arg G'cv0``.
+
+        Parameters
+        ----------
+        w_rad_s : float or array_like
+            Frequency [rad/s], below the speed-loop Nyquist frequency pi/Tv.
+
+        Returns
+        -------
+        complex ndarray, the shape of ``w_rad_s``
+            [rad/s per A].
+        """
+        sys = self.speed_prime_ss()
+        return _over(w_rad_s, lambda w: complex(sys(np.exp(1j * w * self.T_speed_s))))
+
+    def speed_open_loop_ss(self) -> ct.StateSpace:
+        """The speed loop broken at the PI's output, ``Gv(z) P(z)``, with ``dt = Tv``, for margins.
+
+        ``P``: iq_ref [A] -> omega_m [rad/s] with the speed PI out of the loop (all else as
+        in the closed loop); ``Gv(z) = Kvp + Kvi Tv z/(z - 1)`` (backward Euler). Negative
+        feedback: the closed loop is ``1 + Gv P = 0``, so `control.margin` applies.
+        """
+        plant = PeriodicLoop(self.cfg, self.omega_rad_s, self.resonators, speed_pi=False)
+        Tv, Kvi = self.T_speed_s, self.cfg["speed.K_i_A_per_rad"]
+        pi = ct.ss([[1.0]], [[1.0]], [[Kvi * Tv]], [[self.cfg["speed.K_p_As_per_rad"] + Kvi * Tv]], Tv)
+        return pi * _lifted_ss(plant, plant.monodromy())
+
+    # --- periodic 20 kHz responses -----------------------------------------------------------
+    def current_prime(self, w_rad_s) -> np.ndarray:
+        """Discrete G'cq0: voltage added to u_q at every tick [V] -> measured i_q [A], fundamental.
+
+        All other loops closed, the speed loop too (its back-EMF and iq_ref reaction), unlike
+        the paper's eq. (19), which leaves the mechanics out. The q current resonators see
+        ``e = iq_ref - i_q``: with iq_ref's own reaction inside this model, their loop is
+        ``1 + R(z) G'cq0`` and condition (23) applies to ``arg G'cq0``. The loop is periodic
+        in Tv, so the response to ``exp(j w n Ti)`` holds images at ``w + 2 pi m / Tv``; this
+        returns the coefficient at ``w`` itself (`PeriodicLoop.fundamental`).
+
+        Parameters
+        ----------
+        w_rad_s : float or array_like
+            Frequency [rad/s], below pi/Ti.
+
+        Returns
+        -------
+        complex ndarray, the shape of ``w_rad_s``
+            [A per V].
+        """
+        inputs = np.zeros((self.loop.M, len(INPUTS)), dtype=complex)
+        inputs[:, INPUTS.index("v_uq")] = 1.0
+        return _over(w_rad_s, lambda w: self.loop.fundamental(w, inputs, self._state_row("i_q")))
+
+    def torque_to_speed(self, w_rad_s) -> np.ndarray:
+        """True speed (every tick) per disturbance torque ``T_d = sin(w t)`` [N m], fundamental.
+
+        ``J domega/dt = ... - T_d``; the sinusoid is discretized exactly over each tick (no
+        hold). The result ``G`` means ``omega = |G| sin(w t + arg G)``: the harmonic that
+        ``Result.harmonics("omega_rad_s", [w])`` fits, cogging ``T_1 sin(Nco theta)`` giving
+        ``T_1 G`` and the gyro torque ``-JrAr Omega^2 sin(Omega t)`` giving ``-JrAr Omega^2 G``.
+        Valid for a stable loop.
+
+        Parameters
+        ----------
+        w_rad_s : float or array_like
+            Frequency [rad/s].
+
+        Returns
+        -------
+        complex ndarray, the shape of ``w_rad_s``
+            [rad/s per N m].
+        """
+        def one(w):
+            inputs = np.zeros((self.loop.M, len(INPUTS)), dtype=complex)
+            inputs[:, INPUTS.index("d_i_d"):] = self.loop.disturbance_increment(w)
+            return self.loop.fundamental(w, inputs, self._state_row("omega"))
+        return _over(w_rad_s, one)
+
+    def _state_row(self, name: str) -> np.ndarray:
+        row = np.zeros(len(self.loop.states))
+        row[self.loop.index(name)] = 1.0
+        return row
+
+
+def _lifted_ss(loop: PeriodicLoop, monodromy: np.ndarray) -> ct.StateSpace:
+    """iq_ref injection at the speed instants -> omega_m, as a StateSpace with dt = Tv."""
+    return ct.ss(monodromy, loop.lifted_input("r_iq")[:, None], loop.omega_m_row()[None, :], [[0.0]],
+                 loop.T_speed_s)
+
+
+def _over(w_rad_s, fn) -> np.ndarray:
+    """``fn`` at each frequency, as a complex array of the shape of ``w_rad_s``."""
+    w = np.asarray(w_rad_s, dtype=float)
+    return np.array([fn(float(x)) for x in w.ravel()], dtype=complex).reshape(w.shape)
