@@ -12,7 +12,7 @@ gyro torque at a rotor speed of 10000 rpm, friction), speed reference 1 rad/s.
    50 us current-loop sample with the voltages held, the same PI cascade in Python (current
    PI at 20 kHz with the circular voltage limit, speed PI at 1 kHz, one PWM period of voltage
    delay, ideal speed sample). It is slow, so it simulates ``--scipy-duration`` seconds
-   (default 0.05) and its time is scaled linearly to 1 s. Its speed trajectory is compared
+   (default 0.05; best of 3) and its time is scaled linearly to 1 s. Its speed trajectory is compared
    with mprc's over the common span, so that both are known to run the same loop.
 3. bare C: ``benchmarks/bare_loop.c``, compiled here with the system ``cc -O2`` in a
    temporary folder and run N times; its speed is compared with mprc's too.
@@ -259,15 +259,14 @@ def main(argv=None) -> int:
 
     # the SciPy loop, on a shorter span, scaled to 1 s
     d = args.scipy_duration
-    t0 = time.perf_counter()
-    omega_sp, nfev, nstep = scipy_loop(cfg, bench_scenario(d))
-    t_sp_run = time.perf_counter() - t0
+    n_sp = min(3, args.repeat)
+    t_sp_run, (omega_sp, nfev, nstep) = best_of(lambda: scipy_loop(cfg, bench_scenario(d)), n_sp)
     t_sp = t_sp_run * (1.0 / d)
     dw_sp = float(np.max(np.abs(omega_sp - omega_mprc[:len(omega_sp)])))
 
     print(f"SciPy loop: simulated {d:g} s ({len(omega_sp)} solve_ivp calls, RK45 rtol 1e-8: "
           f"{nstep / len(omega_sp):.2f} steps, {nfev / len(omega_sp):.1f} evaluations per call) in "
-          f"{t_sp_run:.3f} s" + (f", scaled linearly to 1 s: {t_sp:.2f} s" if d != 1.0 else ""))
+          f"{t_sp_run:.3f} s (best of {n_sp})" + (f", scaled linearly to 1 s: {t_sp:.2f} s" if d != 1.0 else ""))
     print(f"  max |omega_scipy - omega_mprc| over the common {d:g} s: {dw_sp:.3e} rad/s "
           f"(speed {omega_mprc[:len(omega_sp)].min():.6f}..{omega_mprc[:len(omega_sp)].max():.6f} rad/s)")
     print(f"bare C: {exe.name} (cc -O2), records nothing (mprc records 13 channels per tick); "

@@ -162,6 +162,7 @@ long mprc_sim_run(mprc_sim *sim, long n, const double *omega_ref_rad_s,
             out[MPRC_CH_ROTOR_SPEED * stride + j] = rotor_speed_rad_s[i];
             out[MPRC_CH_TE * stride + j] = tq.T_e_Nm;
             out[MPRC_CH_TD * stride + j] = tq.T_d_Nm;
+            out[MPRC_CH_ROTOR_ANGLE * stride + j] = sim->x.rotor_angle_rad;
         }
         /* 5. plant over [t_k, t_k+1) */
         mprc_plant_step(pp, &sim->x, u_app[0], u_app[1], rotor_speed_rad_s[i], rotor_speed_rad_s[i + 1],

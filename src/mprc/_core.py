@@ -30,6 +30,7 @@ CHANNELS = (
     ("rotor_speed_rad_s", "rad/s", "high-speed rotor speed Omega"),
     ("T_e_Nm", "N m", "electromagnetic torque"),
     ("T_d_Nm", "N m", "periodic disturbance torque (cogging + gyro)"),
+    ("rotor_angle_rad", "rad", "high-speed rotor angle phi_r"),
 )
 N_CH = len(CHANNELS)
 SPEED_CHAIN_CODES = {"sample": 0, "position_difference": 1, "tracking_observer": 2}

@@ -308,10 +308,14 @@ def _suggest(key: str) -> str:
 
 PRESETS: dict[str, dict[str, Any]] = {
     "paper": {},
+    # the paper's gains made safe for the 1 kHz discrete speed loop: eps_Omega = 0.6 is
+    # marginal at 10000 rpm (twice it diverges); 0.2 keeps a gain margin of about 4
+    "corrected": {"mprc.eps_Omega": 0.2},
     "ideal": {
         "disturbance.friction": False,
     },
     "realistic": {
+        "mprc.eps_Omega": 0.2,
         "sensors.current_quantization": True,
         "sensors.resolver_quantization": True,
         "sensors.speed_chain": "tracking_observer",

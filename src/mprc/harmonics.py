@@ -11,7 +11,7 @@ from numpy.typing import ArrayLike
 
 from mprc.errors import InputError
 
-__all__ = ["Harmonic", "fit_harmonics", "SAMPLES_PER_PARAMETER"]
+__all__ = ["Harmonic", "fit_harmonics", "fit_angle_harmonics", "SAMPLES_PER_PARAMETER"]
 
 SAMPLES_PER_PARAMETER = 3
 """Fewest samples in the window per fitted parameter."""
@@ -114,16 +114,61 @@ def fit_harmonics(t_s: ArrayLike, x: ArrayLike, freqs_rad_s: ArrayLike,
         raise InputError(f"harmonic {w.min():g} rad/s has period {2 * math.pi / w.min():.4g} s, "
                          f"longer than the {span_s:.4g} s window: it cannot be resolved")
 
-    trend = [(t - 0.5 * (t.min() + t.max())) / span_s] if detrend else []
-    wt = np.outer(t, w)
-    design = np.column_stack([np.ones_like(t), *trend, np.cos(wt), np.sin(wt)])
+    trend = (t - 0.5 * (t.min() + t.max())) / span_s if detrend else None
+    return _fit(x, np.outer(t, w), w, trend)
+
+
+def fit_angle_harmonics(t_s: ArrayLike, x: ArrayLike, angles_rad: Sequence[ArrayLike],
+                        window: Sequence[float] | None = None) -> list[Harmonic]:
+    """Fit components periodic in given angles (order tracking), jointly, by least squares.
+
+    For ripple periodic in a rotating angle whose speed varies (cogging in 60 theta, the gyro
+    torque in the rotor angle): ``x = c + d t + sum_k A_k sin(angle_k(t) + phi_k)``.
+
+    Parameters
+    ----------
+    t_s : array_like, shape (n,)
+        Sample times [s].
+    x : array_like, shape (n,)
+        Samples, any unit.
+    angles_rad : sequence of array_like, each shape (n,)
+        The angle track of each component [rad], e.g. ``60 * theta`` or the rotor angle.
+    window : (float, float), optional
+        ``(t0, t1)`` [s]: fit only the samples with ``t0 <= t <= t1``.
+
+    Returns
+    -------
+    list of Harmonic
+        One per angle; ``frequency_rad_s`` is the angle's mean rate over the window.
+    """
+    t, x = _vector("t_s", t_s), _vector("x", x)
+    angles = np.column_stack([_vector(f"angles_rad[{i}]", a) for i, a in enumerate(angles_rad)])
+    if angles.shape[0] != t.size or x.size != t.size:
+        raise InputError(f"t_s, x and the angle tracks differ in length: {t.size}, {x.size}, {angles.shape[0]}")
+    if window is not None:
+        inside = (t >= window[0]) & (t <= window[1])
+        t, x, angles = t[inside], x[inside], angles[inside]
+    if t.size < SAMPLES_PER_PARAMETER * (2 + 2 * angles.shape[1]):
+        raise InputError(f"{t.size} samples in the window are too few for {angles.shape[1]} angle tracks")
+    span_s = float(t.max() - t.min())
+    rates = (angles[-1] - angles[0]) / span_s
+    if np.any(np.abs(angles[-1] - angles[0]) < 2 * math.pi):
+        raise InputError("an angle track turns less than one period in the window: it cannot be resolved")
+    return _fit(x, angles, rates, (t - 0.5 * (t.min() + t.max())) / span_s)
+
+
+def _fit(x: np.ndarray, angles: np.ndarray, freqs: np.ndarray, trend: np.ndarray | None) -> list[Harmonic]:
+    """Least squares of x on a constant, the optional trend and cos/sin of each angle column."""
+    design = np.column_stack([np.ones(x.size), *([] if trend is None else [trend]),
+                              np.cos(angles), np.sin(angles)])
     coef, _, rank, _ = np.linalg.lstsq(design, x, rcond=None)
-    if rank < n_params:
-        raise InputError(f"harmonics {', '.join(f'{f:g}' for f in w)} rad/s cannot be told "
+    m = angles.shape[1]
+    if rank < design.shape[1]:
+        raise InputError(f"harmonics {', '.join(f'{f:g}' for f in freqs)} rad/s cannot be told "
                          "apart on these samples (aliases of each other or of the constant)")
-    a, b = coef[-2 * w.size:-w.size], coef[-w.size:]
+    a, b = coef[-2 * m:-m], coef[-m:]
     return [Harmonic(float(f), float(math.hypot(ak, bk)), float(math.atan2(ak, bk)))
-            for f, ak, bk in zip(w, a, b)]
+            for f, ak, bk in zip(freqs, a, b)]
 
 
 def _vector(name: str, values: ArrayLike) -> np.ndarray:

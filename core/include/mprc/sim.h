@@ -29,6 +29,7 @@ enum {
     MPRC_CH_ROTOR_SPEED,    /* high-speed rotor speed Omega [rad/s] */
     MPRC_CH_TE,             /* electromagnetic torque [N m] */
     MPRC_CH_TD,             /* periodic disturbance torque [N m] */
+    MPRC_CH_ROTOR_ANGLE,    /* high-speed rotor angle phi_r [rad] */
     MPRC_N_CH
 };
 
