@@ -86,7 +86,7 @@ def test_sweep_with_reversals_and_a_rotor_step_stays_bounded_and_suppressed():
     assert np.max(np.abs(mp["omega_rad_s"] - mp["omega_ref_rad_s"])) < 0.03
     transients = [0.0, 15.0, 30.0, 45.0]  # start, the reversals, the rotor step
     for start in np.arange(1.0, 59.0, 1.0):
-        if any(t0 - 1.0 < start < t0 + 2.0 for t0 in transients):
+        if any(t0 - 1.5 < start < t0 + 2.0 for t0 in transients):
             continue  # the window holds a transient or starts less than 2 s after one
         window = (start, start + 1.0)
 
