@@ -77,7 +77,7 @@ def test_cli_simulate_writes_files_and_prints_summary(tmp_path, capsys):
     summary = json.loads(capsys.readouterr().out)
     assert {"mean_speed_rad_s", "speed_range_rad_s", "speed_harmonics", "id_harmonics", "iq_harmonics"} <= set(summary)
     freqs = [h["frequency_rad_s"] for h in summary["speed_harmonics"]]
-    assert freqs == pytest.approx([60.0, 120.0, 6000 * 2 * math.pi / 60])
+    assert freqs == pytest.approx([60.0, 120.0, 180.0, 240.0, 6000 * 2 * math.pi / 60])
     assert json.loads((out / "summary.json").read_text()) == summary
     assert (out / "timeseries.csv").stat().st_size > 1e5 and (out / "speed_currents.png").exists()
 

@@ -42,8 +42,10 @@ def register(sub) -> None:
 
 
 def default_harmonics(pole_pairs: int, omega_rad_s: float, rotor_speed_rad_s: float) -> list[float]:
-    """6p|omega|, 12p|omega| and |Omega|, the frequencies the resonators target (non-zero ones)."""
-    freqs = [6 * pole_pairs * abs(omega_rad_s), 12 * pole_pairs * abs(omega_rad_s), abs(rotor_speed_rad_s)]
+    """The frequencies the resonators target, 6p|omega|, 12p|omega| and |Omega|, and 18p|omega|,
+    24p|omega| (the cogging's further multiples: fitted too, so that they do not leak into the
+    others), the non-zero ones."""
+    freqs = [6 * n * pole_pairs * abs(omega_rad_s) for n in (1, 2, 3, 4)] + [abs(rotor_speed_rad_s)]
     return sorted({f for f in freqs if f > 0})
 
 
