@@ -23,9 +23,10 @@
  *     integration; d and q current PI at 20 kHz with the circular limit |u| <= V_dc/sqrt(3),
  *     each axis whose error pushes outward takes its integrator step back; one PWM period of
  *     voltage delay (the delay line of sim.c).
- * Not done here, and done by mprc: recording. mprc writes 13 channels per tick (t, the state,
- * the applied voltages, iq_ref, omega_m, omega_ref, Omega, T_e, T_d) into its output array;
- * this loop records nothing. mprc also runs the (switched-off) resonators' arithmetic, retunes
+ * Not done here, and done by mprc: recording. mprc writes every channel of
+ * mprc._core.CHANNELS (14 when this was written: t, the plant state, the applied voltages,
+ * iq_ref, omega_m, omega_ref, Omega, T_e, T_d) per tick into its output array, T_e and T_d
+ * from one more evaluation of the torques; this loop records nothing. mprc also runs the (switched-off) resonators' arithmetic, retunes
  * them at every speed sample, and checks its inputs for finiteness; this loop does not.
  *
  * The operations are written in mprc's order, so with the same flags (-ffp-contract=off) and

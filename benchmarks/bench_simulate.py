@@ -1,21 +1,22 @@
 """Time mprc's simulated loop against a plain Python/SciPy loop and a bare hand-written C loop.
 
-    python benchmarks/bench_simulate.py [--repeat N] [--scipy-duration S]
+    python benchmarks/bench_simulate.py [--repeat N] [--rounds R] [--scipy-duration S] [--bare-opt O2|O3]
 
 The run: 1 s of the ``paper`` preset, PI only, every disturbance on (cogging, flux harmonics,
 gyro torque at a rotor speed of 10000 rpm, friction), speed reference 1 rad/s.
 
 1. mprc: ``mprc.simulate(preset("paper"), Scenario(duration_s=1.0,
-   rotor_speed=Profile.constant(10000 * RPM)))``, best of N.
+   rotor_speed=Profile.constant(10000 * RPM)))``, best of R x N.
 2. SciPy: the same loop written in plain Python (docs/loop-structure.md): the plant's
    right-hand side in Python, integrated with ``scipy.integrate.solve_ivp`` (RK45) once per
    50 us current-loop sample with the voltages held, the same PI cascade in Python (current
    PI at 20 kHz with the circular voltage limit, speed PI at 1 kHz, one PWM period of voltage
    delay, ideal speed sample). It is slow, so it simulates ``--scipy-duration`` seconds
-   (default 0.05; best of 3) and its time is scaled linearly to 1 s. Its speed trajectory is compared
-   with mprc's over the common span, so that both are known to run the same loop.
-3. bare C: ``benchmarks/bare_loop.c``, compiled here with the system ``cc -O2`` in a
-   temporary folder and run N times; its speed is compared with mprc's too.
+   (default 0.05; best of 3) and its time is scaled linearly to 1 s. Its speed trajectory is
+   compared with mprc's over the common span, so that both are known to run the same loop.
+3. bare C: ``benchmarks/bare_loop.c``, compiled here with the system ``cc -O2`` (``--bare-opt``)
+   in a temporary folder and run N times; its speed is compared with mprc's too.
+mprc and the bare loop are timed in ``--rounds`` alternating rounds of N runs each.
 
 Prints the seconds of each and the ratios scipy/mprc (target >= 250) and mprc/bare_c
 (target <= 2). Timing claims live only here: no test asserts on time.
@@ -38,6 +39,7 @@ from scipy.integrate import solve_ivp
 
 import mprc
 from mprc import Profile, Scenario, preset
+from mprc._core import N_CH
 from mprc.kernel import run_kernel
 from mprc.scenario import RPM
 
@@ -203,14 +205,14 @@ def bare_args(cfg, scenario: Scenario) -> list[str]:
     return [f"{k}={float(x)!r}" for k, x in v.items()]
 
 
-def compile_bare(folder: str) -> Path:
+def compile_bare(folder: str, opt: str = "-O2") -> Path:
     """bare_loop.c compiled with the system C compiler into ``folder``."""
     cc = os.environ.get("CC", "cc")
     if shutil.which(cc) is None:
         raise RuntimeError(f"no C compiler {cc!r} on PATH")
     exe = Path(folder) / "bare_loop"
     # -ffp-contract=off as mprc's own build (core/CMakeLists.txt): the same arithmetic
-    cmd = [cc, "-O2", "-ffp-contract=off", "-std=c99", str(HERE / "bare_loop.c"), "-lm", "-o", str(exe)]
+    cmd = [cc, opt, "-ffp-contract=off", "-std=c99", str(HERE / "bare_loop.c"), "-lm", "-o", str(exe)]
     subprocess.run(cmd, check=True)
     return exe
 
@@ -229,6 +231,8 @@ def main(argv=None) -> int:
     ap.add_argument("--repeat", type=int, default=10, help="runs of mprc and of the bare C loop (best is kept)")
     ap.add_argument("--scipy-duration", type=float, default=0.05,
                     help="simulated seconds of the SciPy loop (its time is scaled to 1 s)")
+    ap.add_argument("--bare-opt", default="O2", choices=("O2", "O3"),
+                    help="optimization of the bare C loop (mprc's own build is CMake Release, -O3)")
     ap.add_argument("--rounds", type=int, default=10,
                     help="alternating rounds of mprc and bare C timing (best of all is kept)")
     args = ap.parse_args(argv)
@@ -247,7 +251,7 @@ def main(argv=None) -> int:
     simulate(cfg, scenario)  # warm up: load the core, first-touch pages
     t_mprc = t_kernel = t_bare = math.inf
     with tempfile.TemporaryDirectory() as tmp:
-        exe = compile_bare(tmp)
+        exe = compile_bare(tmp, "-" + args.bare_opt)
         for _ in range(args.rounds):
             t, res = best_of(lambda: simulate(cfg, scenario), args.repeat)
             t_mprc = min(t_mprc, t)
@@ -269,7 +273,8 @@ def main(argv=None) -> int:
           f"{t_sp_run:.3f} s (best of {n_sp})" + (f", scaled linearly to 1 s: {t_sp:.2f} s" if d != 1.0 else ""))
     print(f"  max |omega_scipy - omega_mprc| over the common {d:g} s: {dw_sp:.3e} rad/s "
           f"(speed {omega_mprc[:len(omega_sp)].min():.6f}..{omega_mprc[:len(omega_sp)].max():.6f} rad/s)")
-    print(f"bare C: {exe.name} (cc -O2), records nothing (mprc records 13 channels per tick); "
+    print(f"bare C: {exe.name} (cc -{args.bare_opt}), records nothing (mprc records {N_CH} channels "
+          f"per tick); "
           f"|omega_bare - omega_mprc| at the last tick: "
           f"{dw_bare:.3e} rad/s ({'bit-identical' if dw_bare == 0 else 'differs'})\n")
 
@@ -277,7 +282,7 @@ def main(argv=None) -> int:
     rows = [(f"mprc.simulate ({best})", t_mprc),
             (f"  of which run_kernel ({best})", t_kernel),
             (f"SciPy loop ({d:g} s scaled to 1 s)" if d != 1.0 else "SciPy loop (1 s)", t_sp),
-            (f"bare C loop ({best})", t_bare)]
+            (f"bare C loop, cc -{args.bare_opt} ({best})", t_bare)]
     print(f"{'1 s simulated':<40}{'seconds':>12}")
     for name, sec in rows:
         print(f"{name:<40}{sec:>12.6f}")

@@ -9,7 +9,7 @@ typedef struct {
     double dpd, dpq;   /* d psi_pd / d theta_e, d psi_pq / d theta_e [Wb/rad] */
 } flux_t;
 
-static flux_t flux_at(const mprc_plant_params *p, double theta_e)
+static inline flux_t flux_at(const mprc_plant_params *p, double theta_e)
 {
     const double c6 = cos(6.0 * theta_e), s6 = sin(6.0 * theta_e);
     const double c12 = 2.0 * c6 * c6 - 1.0, s12 = 2.0 * s6 * c6;
@@ -21,7 +21,7 @@ static flux_t flux_at(const mprc_plant_params *p, double theta_e)
     return f;
 }
 
-static mprc_plant_torques torques(const mprc_plant_params *p, const mprc_plant_state *x,
+static inline mprc_plant_torques torques(const mprc_plant_params *p, const mprc_plant_state *x,
                                   double rotor_speed_rad_s, flux_t f)
 {
     double cog = 0.0;
@@ -48,12 +48,15 @@ mprc_plant_torques mprc_plant_torques_at(const mprc_plant_params *p, const mprc_
     return torques(p, x, rotor_speed_rad_s, flux_at(p, p->pole_pairs * x->theta_rad));
 }
 
-void mprc_plant_derivative(const mprc_plant_params *p, const mprc_plant_state *x, double u_d_V,
-                           double u_q_V, double rotor_speed_rad_s, mprc_plant_state *dx)
+/* dx at x, and the torques at x into *t_out */
+static inline void derivative(const mprc_plant_params *p, const mprc_plant_state *x, double u_d_V,
+                       double u_q_V, double rotor_speed_rad_s, mprc_plant_state *dx,
+                       mprc_plant_torques *t_out)
 {
     const double we = p->pole_pairs * x->omega_rad_s;
     const flux_t f = flux_at(p, p->pole_pairs * x->theta_rad);
     const mprc_plant_torques t = torques(p, x, rotor_speed_rad_s, f);
+    *t_out = t;
     const double e_d = we * (f.dpd - f.pq); /* back-EMF d psi_p/dt in dq */
     const double e_q = we * (f.dpq + f.pd);
     dx->i_d_A = (u_d_V - p->R_s_ohm * x->i_d_A + we * p->L_q_H * x->i_q_A - e_d) / p->L_d_H;
@@ -61,6 +64,13 @@ void mprc_plant_derivative(const mprc_plant_params *p, const mprc_plant_state *x
     dx->omega_rad_s = (t.T_e_Nm - p->T_load_Nm - t.T_d_Nm - t.T_f_Nm) / p->J_kgm2;
     dx->theta_rad = x->omega_rad_s;
     dx->rotor_angle_rad = rotor_speed_rad_s;
+}
+
+void mprc_plant_derivative(const mprc_plant_params *p, const mprc_plant_state *x, double u_d_V,
+                           double u_q_V, double rotor_speed_rad_s, mprc_plant_state *dx)
+{
+    mprc_plant_torques t;
+    derivative(p, x, u_d_V, u_q_V, rotor_speed_rad_s, dx, &t);
 }
 
 static void axpy(mprc_plant_state *out, const mprc_plant_state *x, double a, const mprc_plant_state *d)
@@ -72,28 +82,38 @@ static void axpy(mprc_plant_state *out, const mprc_plant_state *x, double a, con
     out->rotor_angle_rad = x->rotor_angle_rad + a * d->rotor_angle_rad;
 }
 
-void mprc_plant_step(const mprc_plant_params *p, mprc_plant_state *x, double u_d_V, double u_q_V,
-                     double rotor_speed0_rad_s, double rotor_speed1_rad_s, double dt_s, int n)
+void mprc_plant_step_torques(const mprc_plant_params *p, mprc_plant_state *x, double u_d_V,
+                             double u_q_V, double rotor_speed0_rad_s, double rotor_speed1_rad_s,
+                             double dt_s, int n, mprc_plant_torques *t0)
 {
     /* classic RK4: x += h/6 (k1 + 2 k2 + 2 k3 + k4), Omega(t) linear over dt */
     const double h = dt_s / n;
     const double dW = (rotor_speed1_rad_s - rotor_speed0_rad_s) / n;
     mprc_plant_state k1, k2, k3, k4, tmp;
+    mprc_plant_torques t, t_first;
     int i;
     for (i = 0; i < n; ++i) {
         const double W0 = rotor_speed0_rad_s + dW * i;
-        mprc_plant_derivative(p, x, u_d_V, u_q_V, W0, &k1);
+        derivative(p, x, u_d_V, u_q_V, W0, &k1, &t);
+        if (i == 0) t_first = t; /* the first stage is at x(t0), Omega0: the torques at t0 */
         axpy(&tmp, x, 0.5 * h, &k1);
-        mprc_plant_derivative(p, &tmp, u_d_V, u_q_V, W0 + 0.5 * dW, &k2);
+        derivative(p, &tmp, u_d_V, u_q_V, W0 + 0.5 * dW, &k2, &t);
         axpy(&tmp, x, 0.5 * h, &k2);
-        mprc_plant_derivative(p, &tmp, u_d_V, u_q_V, W0 + 0.5 * dW, &k3);
+        derivative(p, &tmp, u_d_V, u_q_V, W0 + 0.5 * dW, &k3, &t);
         axpy(&tmp, x, h, &k3);
-        mprc_plant_derivative(p, &tmp, u_d_V, u_q_V, W0 + dW, &k4);
+        derivative(p, &tmp, u_d_V, u_q_V, W0 + dW, &k4, &t);
         axpy(x, x, h / 6.0, &k1);
         axpy(x, x, h / 3.0, &k2);
         axpy(x, x, h / 3.0, &k3);
         axpy(x, x, h / 6.0, &k4);
     }
+    if (t0 && n > 0) *t0 = t_first;
+}
+
+void mprc_plant_step(const mprc_plant_params *p, mprc_plant_state *x, double u_d_V, double u_q_V,
+                     double rotor_speed0_rad_s, double rotor_speed1_rad_s, double dt_s, int n)
+{
+    mprc_plant_step_torques(p, x, u_d_V, u_q_V, rotor_speed0_rad_s, rotor_speed1_rad_s, dt_s, n, NULL);
 }
 
 void mprc_plant_run(const mprc_plant_params *p, mprc_plant_state *x, const double *u_d_V,

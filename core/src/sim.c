@@ -103,6 +103,8 @@ long mprc_sim_run(mprc_sim *sim, long n, const double *omega_ref_rad_s,
         double th_err = 0.0;
         mprc_real u[2];
         const double *u_app;
+        mprc_plant_torques tq;
+        int rec;
 
         if (!isfinite(sim->x.omega_rad_s) || !isfinite(sim->x.i_q_A) || !isfinite(sim->x.i_d_A))
             return i;
@@ -145,10 +147,10 @@ long mprc_sim_run(mprc_sim *sim, long n, const double *omega_ref_rad_s,
         }
         /* 4. inverter: the command of tick k - delay */
         u_app = sim->u_cmd[c->inverter_delay];
-        /* 6. record the state at t_k */
-        if (out && k % record_every == 0) {
+        /* 6. record the state at t_k (T_e, T_d after step 5: from its first RK4 stage, at t_k) */
+        rec = out && k % record_every == 0;
+        if (rec) {
             const long j = k / record_every;
-            const mprc_plant_torques tq = mprc_plant_torques_at(pp, &sim->x, rotor_speed_rad_s[i]);
             out[MPRC_CH_T * stride + j] = t;
             out[MPRC_CH_OMEGA * stride + j] = sim->x.omega_rad_s;
             out[MPRC_CH_THETA * stride + j] = sim->x.theta_rad;
@@ -160,13 +162,15 @@ long mprc_sim_run(mprc_sim *sim, long n, const double *omega_ref_rad_s,
             out[MPRC_CH_OMEGA_MEAS * stride + j] = sim->omega_meas_rad_s;
             out[MPRC_CH_OMEGA_REF * stride + j] = omega_ref_rad_s[i];
             out[MPRC_CH_ROTOR_SPEED * stride + j] = rotor_speed_rad_s[i];
-            out[MPRC_CH_TE * stride + j] = tq.T_e_Nm;
-            out[MPRC_CH_TD * stride + j] = tq.T_d_Nm;
             out[MPRC_CH_ROTOR_ANGLE * stride + j] = sim->x.rotor_angle_rad;
         }
         /* 5. plant over [t_k, t_k+1) */
-        mprc_plant_step(pp, &sim->x, u_app[0], u_app[1], rotor_speed_rad_s[i], rotor_speed_rad_s[i + 1],
-                        c->ts_s, c->rk4_substeps);
+        mprc_plant_step_torques(pp, &sim->x, u_app[0], u_app[1], rotor_speed_rad_s[i],
+                                rotor_speed_rad_s[i + 1], c->ts_s, c->rk4_substeps, rec ? &tq : NULL);
+        if (rec) {
+            out[MPRC_CH_TE * stride + k / record_every] = tq.T_e_Nm;
+            out[MPRC_CH_TD * stride + k / record_every] = tq.T_d_Nm;
+        }
         sim->tick = k + 1;
     }
     return n;

@@ -50,6 +50,12 @@ void mprc_plant_derivative(const mprc_plant_params *p, const mprc_plant_state *x
 void mprc_plant_step(const mprc_plant_params *p, mprc_plant_state *x, double u_d_V, double u_q_V,
                      double rotor_speed0_rad_s, double rotor_speed1_rad_s, double dt_s, int n);
 
+/* As mprc_plant_step, and writes the torques at the start state (x before the step, Omega0)
+ * to *t0 when not NULL, taken from the first RK4 stage: no extra evaluation. */
+void mprc_plant_step_torques(const mprc_plant_params *p, mprc_plant_state *x, double u_d_V,
+                             double u_q_V, double rotor_speed0_rad_s, double rotor_speed1_rad_s,
+                             double dt_s, int n, mprc_plant_torques *t0);
+
 /* Run n periods of dt [s]: u_d[k], u_q[k] held over period k, Omega[k] at its start
  * (Omega has n + 1 entries). Writes the state at the end of each period into the five
  * arrays of length n (any may be NULL). For hardware-in-the-loop style use. */
