@@ -13,14 +13,18 @@ from mprc.analysis.continuous import (
     speed_loop,
     stability_margin,
 )
+from mprc.analysis.discrete import DiscreteLoop, FrozenResonator, frozen_resonators
 
 __all__ = [
     "CURRENT_MODELS",
     "CurrentLoop",
+    "DiscreteLoop",
+    "FrozenResonator",
     "SpeedLoop",
     "auto_schedule_continuous",
     "current_loop",
     "emergence_angle",
+    "frozen_resonators",
     "largest_stable_gain",
     "phase_shift_resonator",
     "root_locus",

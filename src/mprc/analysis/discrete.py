@@ -56,7 +56,8 @@ def frozen_resonators(cfg: Config, omega_rad_s: float, rotor_speed_rad_s: float 
         "current_6p": (w6, cfg.T_current_s, cfg["mprc.eps_i"] * fade**2, ("current_q", "current_d")),
         "current_12p": (2 * w6, cfg.T_current_s, cfg["mprc.eps_i"] * fade**2, ("current_q", "current_d")),
         "speed_60": (w6, cfg.T_speed_s, cfg["mprc.eps_v"] * fade**2, ("speed",)),
-        "speed_rotor": (abs(rotor_speed_rad_s), cfg.T_speed_s, cfg["mprc.eps_v"] * cfg["mprc.eps_Omega"], ("speed",)),
+        "speed_rotor": (abs(rotor_speed_rad_s), cfg.T_speed_s, cfg["mprc.eps_v"] * cfg["mprc.eps_Omega"],
+                        ("speed",)),
     }
     axis_on = {"current_q": cfg["mprc.current_q"], "current_d": cfg["mprc.current_d"], "speed": True}
     out = []
@@ -167,29 +168,39 @@ class DiscreteLoop:
         return pi * _lifted_ss(plant, plant.monodromy())
 
     # --- periodic 20 kHz responses -----------------------------------------------------------
-    def current_prime(self, w_rad_s) -> np.ndarray:
-        """Discrete G'cq0: voltage added to u_q at every tick [V] -> measured i_q [A], fundamental.
+    def current_prime(self, w_rad_s, output: str = "error") -> np.ndarray:
+        """Discrete G'cq0: voltage added to u_q at every tick [V] -> q current, fundamental.
 
-        All other loops closed, the speed loop too (its back-EMF and iq_ref reaction), unlike
-        the paper's eq. (19), which leaves the mechanics out. The q current resonators see
-        ``e = iq_ref - i_q``: with iq_ref's own reaction inside this model, their loop is
-        ``1 + R(z) G'cq0`` and condition (23) applies to ``arg G'cq0``. The loop is periodic
-        in Tv, so the response to ``exp(j w n Ti)`` holds images at ``w + 2 pi m / Tv``; this
-        returns the coefficient at ``w`` itself (`PeriodicLoop.fundamental`).
+        All other loops closed, the speed loop too (its reaction through the back-EMF and
+        iq_ref), unlike the paper's eq. (19), which leaves the mechanics out. The q current
+        resonators see ``e_q = iq_ref - i_q``, so the G' of their loop ``1 + R(z) G' = 0``
+        (condition 23) is the transfer to ``-e_q = i_q - iq_ref`` (``output="error"``). It
+        equals the transfer to i_q only while iq_ref holds still, as in eq. (19); with the
+        speed loop closed iq_ref follows the injection below the speed-loop bandwidth, and
+        ``output="i_q"`` (the measured current) is much smaller there and says nothing about
+        the resonator's stability. The loop is periodic in Tv, so the response to
+        ``exp(j w n Ti)`` holds images at ``w + 2 pi m / Tv``; this is the coefficient at
+        ``w`` itself (`PeriodicLoop.fundamental`).
 
         Parameters
         ----------
         w_rad_s : float or array_like
             Frequency [rad/s], below pi/Ti.
+        output : {"error", "i_q"}
+            ``error``: ``i_q - iq_ref`` as the current task sees it; ``i_q``: the measured current.
 
         Returns
         -------
         complex ndarray, the shape of ``w_rad_s``
             [A per V].
         """
+        if output not in ("error", "i_q"):
+            raise ValueError(f"output = {output!r} is invalid: expected error or i_q")
         inputs = np.zeros((self.loop.M, len(INPUTS)), dtype=complex)
         inputs[:, INPUTS.index("v_uq")] = 1.0
-        return _over(w_rad_s, lambda w: self.loop.fundamental(w, inputs, self._state_row("i_q")))
+        if output == "i_q":
+            return _over(w_rad_s, lambda w: self.loop.fundamental(w, inputs, "i_q"))
+        return _over(w_rad_s, lambda w: -self.loop.fundamental(w, inputs, "e_q"))
 
     def torque_to_speed(self, w_rad_s) -> np.ndarray:
         """True speed (every tick) per disturbance torque ``T_d = sin(w t)`` [N m], fundamental.
@@ -213,13 +224,8 @@ class DiscreteLoop:
         def one(w):
             inputs = np.zeros((self.loop.M, len(INPUTS)), dtype=complex)
             inputs[:, INPUTS.index("d_i_d"):] = self.loop.disturbance_increment(w)
-            return self.loop.fundamental(w, inputs, self._state_row("omega"))
+            return self.loop.fundamental(w, inputs, "omega")
         return _over(w_rad_s, one)
-
-    def _state_row(self, name: str) -> np.ndarray:
-        row = np.zeros(len(self.loop.states))
-        row[self.loop.index(name)] = 1.0
-        return row
 
 
 def _lifted_ss(loop: PeriodicLoop, monodromy: np.ndarray) -> ct.StateSpace:

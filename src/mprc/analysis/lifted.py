@@ -11,13 +11,17 @@ from scipy.linalg import expm
 from mprc.config import Config
 from mprc.kernel import steady_state
 
-__all__ = ["FrozenResonator", "linear_plant", "PeriodicLoop"]
+__all__ = ["INPUTS", "PLANT_STATES", "FrozenResonator", "linear_plant", "PeriodicLoop"]
 
 #: plant states of the linear model, in order (theta is only integrated into the speed chain)
 PLANT_STATES = ("i_d", "i_q", "omega", "theta")
 #: inputs of the periodic model: speed-rate injection into iq_ref [A], current-rate injection
 #: into u_q [V], and per-tick increments of the four plant states (a discretized disturbance)
 INPUTS = ("r_iq", "v_uq", "d_i_d", "d_i_q", "d_omega", "d_theta")
+#: per speed chain: its states (the first one integrates theta) and the state it reads as omega_m
+#: (phi, the angle since the last speed sample, is read as phi / Tv; eps = theta - theta_hat)
+_CHAINS = {"sample": ((), "omega"), "position_difference": (("phi",), "phi"),
+           "tracking_observer": (("eps", "omega_hat"), "omega_hat")}
 _TEMPS = ("omega_m", "e_v", "iq_new", "e_d", "e_q", "u_d", "u_q", "ua_d", "ua_q")
 
 
@@ -50,7 +54,8 @@ class FrozenResonator:
 
     def __post_init__(self) -> None:
         if self.site not in ("speed", "current_q", "current_d"):
-            raise ValueError(f"FrozenResonator site = {self.site!r} is invalid: expected speed, current_q or current_d")
+            raise ValueError(f"FrozenResonator site = {self.site!r} is invalid: "
+                             "expected speed, current_q or current_d")
 
 
 def linear_plant(cfg: Config, omega_rad_s: float):
@@ -81,7 +86,8 @@ def linear_plant(cfg: Config, omega_rad_s: float):
     B_eff = 0.0
     if cfg["disturbance.friction"]:
         w_c = cfg["gimbal.omega_coulomb_rad_s"]
-        B_eff = cfg["gimbal.B_Nms_per_rad"] + cfg["gimbal.T_coulomb_Nm"] / w_c * (1 - math.tanh(omega_rad_s / w_c) ** 2)
+        slope = (1 - math.tanh(omega_rad_s / w_c) ** 2) / w_c
+        B_eff = cfg["gimbal.B_Nms_per_rad"] + cfg["gimbal.T_coulomb_Nm"] * slope
     w_e = p * omega_rad_s
     A = np.array([
         [-R / L_d, w_e * L_q / L_d, p * L_q * i_q0 / L_d, 0.0],
@@ -141,18 +147,14 @@ class PeriodicLoop:
         self.A_c, B_c, self.E_c = linear_plant(cfg, omega_rad_s)
         self.Phi, self.Gamma = _expm_block(self.A_c, B_c, np.zeros((2, 2)), self.T_current_s)
         self.chain = cfg["sensors.speed_chain"]
-        self.states = ["i_d", "i_q", "omega", *self._chain_states(), "x_d", "x_q",
+        self.states = ["i_d", "i_q", "omega", *_CHAINS[self.chain][0], "x_d", "x_q",
                        *[f"u_{ax}_{k}" for k in range(1, cfg["inverter.delay_periods"] + 1) for ax in "dq"],
                        "iq_ref", *(["iq_pending"] if cfg["sampling.speed_delay_ticks"] else []),
                        *(["x_v"] if speed_pi else []),
                        *[f"z{i}{c}" for i in range(len(resonators)) for c in "xy"]]
         self.resonators = tuple(resonators)
         self._cfg, self._speed_pi = cfg, speed_pi
-        self.A, self.B = zip(*(self._tick(j) for j in range(self.M)))
-
-    def _chain_states(self) -> list[str]:
-        # position_difference: angle since the last speed sample; observer: theta - theta_hat, omega_hat
-        return {"sample": [], "position_difference": ["phi"], "tracking_observer": ["eps", "omega_hat"]}[self.chain]
+        self.A, self.B, self._error_q = zip(*(self._tick(j) for j in range(self.M)))
 
     def index(self, name: str) -> int:
         """Position of state ``name`` in ``X``."""
@@ -161,9 +163,8 @@ class PeriodicLoop:
     def omega_m_row(self) -> np.ndarray:
         """Row C with ``omega_m = C X`` at the speed instant (the measured speed) [rad/s per state unit]."""
         row = np.zeros(len(self.states))
-        name, scale = {"sample": ("omega", 1.0), "position_difference": ("phi", 1 / self.T_speed_s),
-                       "tracking_observer": ("omega_hat", 1.0)}[self.chain]
-        row[self.index(name)] = scale
+        name = _CHAINS[self.chain][1]
+        row[self.index(name)] = 1 / self.T_speed_s if name == "phi" else 1.0
         return row
 
     def _resonator_step(self, k: int, error: str, T: float) -> dict[str, dict[str, float]]:
@@ -177,7 +178,8 @@ class PeriodicLoop:
     def _resonators_at(self, site: str) -> list[int]:
         return [k for k, r in enumerate(self.resonators) if r.site == site]
 
-    def _tick(self, j: int) -> tuple[np.ndarray, np.ndarray]:
+    def _tick(self, j: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``A_j``, ``B_j`` and the row of the q current error ``e_q`` over (states, inputs)."""
         cfg, Ti, Tv = self._cfg, self.T_current_s, self.T_speed_s
         prog = _Program(self.states + list(_TEMPS) + list(INPUTS))
         delay = cfg["sampling.speed_delay_ticks"]
@@ -203,10 +205,12 @@ class PeriodicLoop:
         # tracking observer, on theta - theta_hat: th^ += Ti (w^ + 2 b e), w^ += Ti b^2 e
         if self.chain == "tracking_observer":
             b = cfg["sensors.observer_bandwidth_rad_s"]
-            prog.let({"eps": {"eps": 1 - 2 * b * Ti, "omega_hat": -Ti}, "omega_hat": {"omega_hat": 1.0, "eps": Ti * b * b}})
+            prog.let({"eps": {"eps": 1 - 2 * b * Ti, "omega_hat": -Ti},
+                      "omega_hat": {"omega_hat": 1.0, "eps": Ti * b * b}})
         # 3. current task, PI plus resonators on each axis (id_ref = 0), u_q injection
         kp, ki_ti = cfg["current.K_p_V_per_A"], cfg["current.K_i_V_per_As"] * Ti
         prog.let({"e_d": {"i_d": -1.0}, "e_q": {"iq_ref": 1.0, "i_q": -1.0}})
+        error_q = prog.rows[prog.at["e_q"]].copy()
         prog.let({"x_d": {"x_d": 1.0, "e_d": ki_ti}, "x_q": {"x_q": 1.0, "e_q": ki_ti}})
         u = {"u_d": {"e_d": kp, "x_d": 1.0}, "u_q": {"e_q": kp, "x_q": 1.0, "v_uq": 1.0}}
         for ax in "dq":
@@ -226,16 +230,14 @@ class PeriodicLoop:
             terms |= {"ua_d": self.Gamma[i, 0], "ua_q": self.Gamma[i, 1], f"d_{name}": 1.0}
             if name != "theta":
                 plant[name] = terms
-            else:
-                for angle in {"position_difference": ["phi"], "tracking_observer": ["eps"]}.get(self.chain, []):
-                    plant[angle] = terms | {angle: 1.0}
+            elif _CHAINS[self.chain][0]:
+                angle = _CHAINS[self.chain][0][0]
+                plant[angle] = terms | {angle: 1.0}
         prog.let(plant)
-        S = [prog.at[s] for s in self.states]
-        U = [prog.at[s] for s in INPUTS]
+        S, U = [prog.at[s] for s in self.states], [prog.at[s] for s in INPUTS]
         rows = prog.rows[S]
-        temps = [prog.at[s] for s in _TEMPS]
-        assert not rows[:, temps].any(), "a temporary was read before it was written"
-        return rows[:, S], rows[:, U]
+        assert not rows[:, [prog.at[s] for s in _TEMPS]].any(), "a temporary was read before it was written"
+        return rows[:, S], rows[:, U], error_q[S + U]
 
     def monodromy(self) -> np.ndarray:
         """``Phi_L = A_{M-1} ... A_0``: the state transition over one speed period (the lifted model)."""
@@ -261,12 +263,12 @@ class PeriodicLoop:
                            np.array([[1j * w_rad_s]]), self.T_current_s)
         return g[:, 0]
 
-    def fundamental(self, w_rad_s: float, inputs: np.ndarray, output: np.ndarray) -> complex:
+    def fundamental(self, w_rad_s: float, inputs: np.ndarray, output: str) -> complex:
         """Fundamental response at ``w`` of the periodic loop, sampled every tick.
 
         The input at tick ``n = k M + j`` is ``inputs[j] exp(j w n Ti)`` (a vector over
-        `INPUTS`); the steady-state output ``output @ X[n]`` is periodic times
-        ``exp(j w n Ti)``, and its mean over the ``M`` phases is the coefficient of
+        `INPUTS`); the steady-state output is ``Y_j exp(j w n Ti)`` with ``Y`` periodic in
+        ``j``, and the mean of ``Y`` over the ``M`` phases is the coefficient of
         ``exp(j w t)`` (the images at ``w + 2 pi m / Tv`` average out).
 
         Parameters
@@ -275,8 +277,9 @@ class PeriodicLoop:
             Frequency [rad/s].
         inputs : ndarray, shape (M, len(INPUTS))
             Complex input amplitude at each tick of the period.
-        output : ndarray, shape (n_states,)
-            Output row over the states.
+        output : str
+            A state (e.g. ``omega``, ``i_q``) at ``t_n``, or ``e_q``: the q current error
+            ``iq_ref - i_q`` that the current task sees at tick ``n``.
 
         Returns
         -------
@@ -286,9 +289,11 @@ class PeriodicLoop:
         mu = np.exp(1j * w_rad_s * self.T_current_s)
         n = len(self.states)
         P, q = np.eye(n, dtype=complex), np.zeros(n, dtype=complex)
+        rows = self._error_q if output == "e_q" else [np.eye(n + len(INPUTS))[self.index(output)]] * self.M
         phases = []
         for A, B, u in zip(self.A, self.B, inputs):
             phases.append((P, q))
             P, q = A @ P / mu, (A @ q + B @ u) / mu
         x0 = np.linalg.solve(np.eye(n) - P, q)
-        return complex(np.mean([output @ (Pj @ x0 + qj) for Pj, qj in phases]))
+        Y = [row @ np.concatenate([Pj @ x0 + qj, u]) for (Pj, qj), row, u in zip(phases, rows, inputs)]
+        return complex(np.mean(Y))
