@@ -162,6 +162,10 @@ SCHEMA: tuple[Field, ...] = (
     _f("rotor.JrAr_kgm2", 1.5e-7,
        "J_r A_r, high-speed rotor inertia times unbalance coefficient of eq. (4) [kg m^2] (calibrated: "
        "the paper's PI-only p-p 0.018 rad/s at 10000 rpm)", 0, 1),
+    _f("rotor.J_r_kgm2", 0.045,
+       "J_r, high-speed rotor inertia about its spin axis [kg m^2] (assumed: not in the paper; "
+       "H = J_r Omega is 47 N m s at 10000 rpm), for the CMG output torque M = H x omega", 0, 1e3,
+       lo_open=True),
     _f("rotor.phase_rad", 0.0, "phi, phase of the gyro torque -J_r Omega^2 A_r sin(Omega t + phi) [rad]", -10, 10),
     _b("disturbance.cogging", True, "cogging torque on"),
     _b("disturbance.flux", True, "flux harmonics on"),
@@ -314,11 +318,19 @@ PRESETS: dict[str, dict[str, Any]] = {
     "ideal": {
         "disturbance.friction": False,
     },
+    # the paper's sensors (16-bit ADC, 20-bit resolver) and a resolver-to-digital tracking
+    # observer: at 6000 rad/s it leaves a 15 degree speed-loop margin and differentiates the
+    # resolver's 6 urad steps into a few mrad/s of speed noise (faster: more noise, slower: less
+    # margin). A 48 V bus: the experiment's 60 omega ripple (Table 3) takes about 2.1 N m of
+    # cogging, whose cancelling current needs about 14 V of R i alone; a 28 V bus (16.2 V in dq)
+    # would saturate the inverter 14% of the time, which the paper's waveforms do not show.
     "realistic": {
+        "inverter.V_dc_V": 48.0,
         "mprc.eps_Omega": 0.2,
         "sensors.current_quantization": True,
         "sensors.resolver_quantization": True,
         "sensors.speed_chain": "tracking_observer",
+        "sensors.observer_bandwidth_rad_s": 6000.0,
     },
 }
 

@@ -1,0 +1,41 @@
+"""``mprc reproduce``: cases 1-4, Figures 8-12 and Tables 3-4 beside the paper's numbers, in one report."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "reproduce", help="reproduce the paper's section 4 and write the report (the main job)",
+        description="Run the paper's four cases on the built-in configuration (the paper's parameters, "
+                    "eps_Omega made safe for the 1 kHz loop, disturbances calibrated to the paper's PI "
+                    "results), the design analysis, and write report.html, summary.md and the figures.")
+    p.add_argument("--out", default="mprc-out/reproduce", metavar="DIR", help="output folder (default mprc-out/reproduce)")
+    p.add_argument("--quick", action="store_true", help="shorter runs (a smoke test; the tables are less settled)")
+    p.add_argument("--json", action="store_true", help="print the JSON summary to stdout")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from mprc.report import write_report
+    from mprc.reproduce import reproduce
+
+    out = Path(args.out)
+    rep = reproduce(out, quick=args.quick)
+    paths = write_report(rep, out)
+    summary = rep.summary(paths["html"].resolve())
+    (out / "summary.json").write_text(json.dumps(summary, indent=1))
+    if args.json:
+        print(json.dumps(summary, indent=1))
+    else:
+        for row in summary["table3"]:
+            amps = ", ".join(f"{w} rad/s: {a:.2e}" for w, a in row["harmonics"].items())
+            print(f"case 2  {row['method']:8s} {row['rotor_rpm']:5d} rpm  {amps}")
+        c4 = summary["case4"]
+        print(f"case 4  max tracking error: PI {c4['pi_max_error_rad_s']:.4f}, "
+              f"MPRC+PI {c4['mprc_max_error_rad_s']:.4f} rad/s (paper's experiment: 0.036, 0.007)")
+        print(f"report: {paths['html'].resolve()}  (and {paths['markdown']}, figures, summary.json) "
+              f"in {rep.seconds:.1f} s")
+    return 0

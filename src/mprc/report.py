@@ -1,0 +1,234 @@
+"""The reproduction report: one self-contained HTML page and a Markdown summary beside the PNGs."""
+
+from __future__ import annotations
+
+import base64
+import html
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from mprc.paper import CONTRADICTIONS, EXPERIMENT, SIMULATION, TABLE3, TABLE4
+from mprc.reproduce import PAPER_SIM, Reproduction
+from mprc.scenario import RPM
+
+__all__ = ["Table", "write_report", "tables"]
+
+
+@dataclass
+class Table:
+    """A titled table of text cells, rendered as HTML or Markdown."""
+
+    title: str
+    header: list[str]
+    rows: list[list[str]]
+    note: str = ""
+
+    def html(self) -> str:
+        head = "".join(f"<th>{html.escape(h)}</th>" for h in self.header)
+        body = "".join("<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in row) + "</tr>" for row in self.rows)
+        note = f"<p class='note'>{html.escape(self.note)}</p>" if self.note else ""
+        return f"<h3>{html.escape(self.title)}</h3><table><tr>{head}</tr>{body}</table>{note}"
+
+    def markdown(self) -> str:
+        lines = [f"### {self.title}", "", "| " + " | ".join(self.header) + " |",
+                 "|" + "---|" * len(self.header)]
+        lines += ["| " + " | ".join(row) + " |" for row in self.rows]
+        return "\n".join(lines + ([""] + [self.note] if self.note else []) + [""])
+
+
+def _v(x: float | None, digits: int = 2) -> str:
+    if x is None or (isinstance(x, float) and math.isnan(x)):
+        return "-"
+    return f"{x:.{digits}e}" if abs(x) < 1e-2 or abs(x) >= 1e3 else f"{x:.{digits + 2}f}"
+
+
+def _db(after: float, before: float) -> str:
+    return f"{20 * math.log10(after / before):+.1f} dB"
+
+
+def _harmonic_table(rep: Reproduction, number: int) -> Table:
+    case, paper_rows = ("case2", TABLE3) if number == 3 else ("case3", TABLE4)
+    ideal = rep.case2 if number == 3 else rep.case3
+    real = rep.realistic[case]
+    rows = []
+    pi_exp = {rpm: list(amps.values()) for method, rpm, amps in paper_rows if method == "PI"}
+    for method, rpm, exp_amps in paper_rows:
+        for i, (w, a_exp) in enumerate(zip(ideal[rpm].freqs_rad_s, exp_amps.values())):
+            a_ideal, a_real = ideal[rpm].harmonics[method][i], real[rpm].harmonics[method][i]
+            paper_sim = PAPER_SIM[(case, (60.0 if case == "case2" else 0.6) if i == 0 else rpm)]
+            cells = [method, f"{rpm}", f"{w:.4g}", _v(a_ideal), _v(paper_sim) if method == "PI" else "~0",
+                     _v(a_real), _v(a_exp)]
+            if method == "MPRC+PI":
+                cells += [_db(a_ideal, ideal[rpm].harmonics["PI"][i]), _db(a_real, real[rpm].harmonics["PI"][i]),
+                          _db(a_exp, pi_exp[rpm][i])]
+            else:
+                cells += ["", "", ""]
+            rows.append(cells)
+    title = (f"Table {number}: speed harmonics, case {2 if number == 3 else 3} "
+             f"(omega = {1.0 if number == 3 else 0.01:g} rad/s) [rad/s]")
+    return Table(title, ["method", "rotor rpm", "frequency rad/s", "mprc (ideal)", "paper sim.",
+                         "mprc (realistic)", "paper exp.", "mprc dB", "mprc realistic dB", "paper exp. dB"],
+                 rows, "Amplitudes of the plant's true speed. mprc (ideal): ideal sensors, disturbances "
+                       "calibrated to the paper's simulation; mprc (realistic): 16-bit ADC, 20-bit resolver, "
+                       "tracking observer, disturbances calibrated to Table 3. The paper's simulation gives "
+                       "peak-to-peak values (halved here) and says MPRC reduces them 'almost to zero'.")
+
+
+def _ranges_table(rep: Reproduction) -> Table:
+    rows = []
+    for case, runs, sim_key, real_runs in (("case 2", rep.case2, "case2_range", rep.realistic["case2"]),
+                                           ("case 3", rep.case3, "case3_range", rep.realistic["case3"])):
+        for rpm in (10000, 6000):
+            lo, hi = runs[rpm].extra["PI"]["speed_range_rad_s"]
+            rlo, rhi = real_runs[rpm].extra["PI"]["speed_range_rad_s"]
+            exp = EXPERIMENT["case2_range"].get(rpm) if case == "case 2" else None
+            rows.append([case, f"{rpm}", "%.4f-%.4f" % SIMULATION[sim_key][rpm], f"{lo:.4f}-{hi:.4f}",
+                         "%.3f-%.3f" % exp if exp else "-", f"{rlo:.4f}-{rhi:.4f}"])
+    return Table("Speed ranges under PI [rad/s]", ["case", "rotor rpm", "paper sim.", "mprc (ideal)",
+                                                   "paper exp.", "mprc (realistic)"], rows,
+                 "The paper's case 3 ranges look like typos (see below): 0.0009-0.0191 and 0.0049-0.0151 "
+                 "would match its own harmonic amplitudes.")
+
+
+def _case1_table(rep: Reproduction) -> Table:
+    e = rep.case1.extra
+    rows = []
+    for quantity, key in (("i_d", "id_A"), ("i_q_ref - i_q", "iq_error_A"), ("i_q", "iq_A")):
+        for i, w in enumerate(rep.case1.freqs_rad_s):
+            rows.append([quantity, f"{w:g}", _v(e["PI"][key][i]), _v(e["MPRC+PI"][key][i]),
+                         _db(e["MPRC+PI"][key][i], e["PI"][key][i])])
+    pp_pi = 2 * e["PI"]["id_A"][0]
+    return Table("Case 1: current harmonics [A], current PI against current MPRC+PI", ["signal", "frequency rad/s",
+                 "current PI", "current MPRC+PI", "change"], rows,
+                 f"i_q keeps the 60 omega current that the speed loop asks for against the cogging torque; "
+                 f"the current MPRC removes the tracking error. The paper quotes an i_d ripple of "
+                 f"{SIMULATION['case1_id_pp_A']} A p-p (simulation) and {EXPERIMENT['case1_id_pp_A']} A p-p "
+                 f"(experiment); mprc's flux harmonics give {pp_pi:.1e} A p-p (see the contradictions). "
+                 f"Speed p-p: paper {SIMULATION['case1_speed_pp']['PI']} / {SIMULATION['case1_speed_pp']['MPRC+PI']}, "
+                 f"mprc {e['PI']['speed_pp_rad_s']:.4f} / {e['MPRC+PI']['speed_pp_rad_s']:.4f} rad/s.")
+
+
+def _case4_table(rep: Reproduction) -> Table:
+    e = rep.case4.extra
+    return Table("Case 4: maximum tracking error [rad/s]", ["controller", "mprc (ideal)", "paper exp."],
+                 [["PI", _v(e["PI"]["max_error_rad_s"]), _v(EXPERIMENT["case4_max_error"]["PI"])],
+                  ["MPRC+PI", _v(e["MPRC+PI"]["max_error_rad_s"]), _v(EXPERIMENT["case4_max_error"]["MPRC+PI"])]],
+                 "Over the steady window after the MPRC has converged. The paper's experiment has the "
+                 "larger, experiment-calibrated disturbances and real sensors.")
+
+
+def _torque_table(rep: Reproduction) -> Table:
+    jr = rep.config["rotor.J_r_kgm2"]
+    rows = []
+    for rpm, run in sorted(rep.case2.items()):
+        h = jr * rpm * RPM
+        for label in ("PI", "MPRC+PI"):
+            amps = run.harmonics[label]
+            rows.append([f"{rpm}", label, f"{h:.1f}", _v(h * amps[0]), _v(h * amps[1]),
+                         _v(h * run.extra[label]["max_error_rad_s"])])
+    return Table("CMG output-torque error M = H x omega, case 2 [N m]", ["rotor rpm", "controller", "H [N m s]",
+                 "at 60 omega", "at Omega", "max |H (omega - omega_ref)|"], rows,
+                 f"H = J_r Omega with J_r = {jr} kg m^2 (assumed, rotor.J_r_kgm2).")
+
+
+def _calibration_table(rep: Reproduction) -> Table:
+    rows = []
+    for name, cal in rep.calibrations.items():
+        rows.append([name, f"{cal.cogging_T_Nm:.3f}", f"{cal.JrAr_kgm2[6000]:.3e}", f"{cal.JrAr_kgm2[10000]:.3e}",
+                     ", ".join(f"{k}: {v:g}" for k, v in cal.targets_rad_s.items())])
+    return Table("Calibrated disturbances", ["calibrated to", "60 omega torque [N m]", "J_r A_r at 6000 rpm [kg m^2]",
+                 "J_r A_r at 10000 rpm [kg m^2]", "PI speed amplitudes targeted [rad/s]"], rows,
+                 "Each amplitude is a paper PI ripple divided by the discrete loop's |torque -> true speed| "
+                 "(mprc.calibration). The simulation calibration runs on ideal sensors, the experiment's on "
+                 "the realistic ones.")
+
+
+def _design_tables(rep: Reproduction) -> list[Table]:
+    d = rep.design
+    if not d:
+        return []
+    rows = []
+    for name in ("current_6p", "current_12p", "speed_60", "speed_rotor"):
+        r = d.get(name, {})
+        if not r:
+            continue
+        rows.append([name, f"{min(r['margin_paper_deg']):.1f}", f"{min(r['margin_auto_deg']):.1f}",
+                     _v(r.get("largest_stable_eps"), 2) if isinstance(r.get("largest_stable_eps"), float) else
+                     str(r.get("largest_stable_eps", "-"))])
+    worst = d.get("worst", {})
+    verdict = "stable" if d.get("stable") else "UNSTABLE"
+    return [Table(f"Stability (discrete model): the loop is {verdict} over the envelope",
+                  ["resonator", "least margin, paper schedule [deg]", "least margin, auto schedule [deg]",
+                   "largest stable eps"], rows, f"Worst point of the frozen-frequency eigenvalue scan: {worst}.")]
+
+
+def _realistic_text(rep: Reproduction) -> str:
+    run, ideal = rep.realistic["case2"][10000], rep.case2[10000]
+    m = run.mprc.t_s >= run.mprc.steady_window_s[0]
+    noise = float(np.std(run.mprc["omega_rad_s"][m] - 1.0))
+    sup = run.suppression_db()
+    return (f"With the paper's sensors (16-bit current ADC, 20-bit resolver, speed from a tracking "
+            f"observer at {rep.realistic_config['sensors.observer_bandwidth_rad_s']:g} rad/s) the MPRC still "
+            f"lowers the 60 rad/s and 1047 rad/s harmonics by {-sup[0]:.0f} and {-sup[1]:.0f} dB (ideal sensors: "
+            f"{-ideal.suppression_db()[0]:.0f} and {-ideal.suppression_db()[1]:.0f} dB), but the speed keeps a "
+            f"broadband error of {noise:.1e} rad/s rms: the resolver's 6 urad steps, differentiated by the "
+            f"observer, enter the speed loop as noise that no resonator removes. The paper's experiment "
+            f"shows a smaller floor (+-{EXPERIMENT['case2_mprc_error']} rad/s under MPRC+PI): its "
+            f"twin-channel resolver's speed must be finer than 20 bits per turn differentiated at this "
+            f"bandwidth (with sensors.resolver_bits = 23, mprc's floor is about "
+            f"1.5e-03 rad/s rms, +-0.005 rad/s at most, as in the experiment).")
+
+
+def tables(rep: Reproduction) -> list[Table]:
+    return [_calibration_table(rep), _harmonic_table(rep, 3), _harmonic_table(rep, 4), _ranges_table(rep),
+            _case1_table(rep), _case4_table(rep), _torque_table(rep), *_design_tables(rep)]
+
+
+_CSS = """body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222}
+table{border-collapse:collapse;margin:0.5em 0;font-size:0.9em}td,th{border:1px solid #bbb;padding:3px 8px}
+th{background:#eee}.note{font-size:0.85em;color:#555;max-width:1000px}img{max-width:100%;border:1px solid #ddd}
+figure{margin:1em 0}figcaption{font-size:0.9em;color:#444}"""
+
+_CAPTIONS = {
+    "fig8_bode": "Figure 8: Bode plots of G'cq0 and G'cv0, continuous and discrete.",
+    "schedules": "Phase schedules against the plant phase, with the +-90 degree admissible band.",
+    "stability_map": "Spectral radius of the complete discrete loop over (omega, Omega).",
+    "fig9_case1": "Figure 9: case 1, current PI then current MPRC+PI.",
+    "fig10_case2": "Figure 10: case 2, 1 rad/s.",
+    "fig11_case3": "Figure 11: case 3, 0.01 rad/s.",
+    "fig12_case4": "Figure 12: case 4, 3 Hz reference.",
+    "realistic": "Case 2 at 10000 rpm with ideal and with realistic sensors.",
+}
+
+
+def write_report(rep: Reproduction, out_dir: str | Path) -> dict[str, Path]:
+    """Write ``report.html`` (figures embedded) and ``summary.md`` into ``out_dir``."""
+    out = Path(out_dir)
+    tabs = tables(rep)
+    realistic = _realistic_text(rep)
+    intro = (f"Generated by `mprc reproduce{' --quick' if rep.quick else ''}` in {rep.seconds:.1f} s. "
+             f"Configuration: the paper's Tables 1-2 with eps_Omega = {rep.config['mprc.eps_Omega']:g} "
+             f"(the paper's 0.6 is marginal in the 1 kHz loop: see the stability table), ideal sensors.")
+    figs = "".join(
+        f"<figure><img alt='{html.escape(name)}' src='data:image/png;base64,"
+        f"{base64.b64encode(Path(path).read_bytes()).decode()}'><figcaption>{html.escape(_CAPTIONS.get(name, name))}"
+        f"</figcaption></figure>" for name, path in rep.figures.items())
+    contradictions = "".join(f"<li>{html.escape(c)}</li>" for c in CONTRADICTIONS)
+    page = (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>mprc: reproduction of Cui et al. 2018"
+            f"</title><style>{_CSS}</style></head><body><h1>mprc: the paper's section 4, reproduced</h1>"
+            f"<p>{html.escape(intro)}</p><h2>Tables</h2>{''.join(t.html() for t in tabs)}"
+            f"<h2>Realistic sensors</h2><p>{html.escape(realistic)}</p>"
+            f"<h2>Where the paper's numbers disagree</h2><ul>{contradictions}</ul>"
+            f"<h2>Figures</h2>{figs}</body></html>")
+    html_path = out / "report.html"
+    html_path.write_text(page)
+    md = [f"# mprc: the paper's section 4, reproduced", "", intro, ""] + [t.markdown() for t in tabs]
+    md += ["## Realistic sensors", "", realistic, "", "## Where the paper's numbers disagree", ""]
+    md += [f"- {c}" for c in CONTRADICTIONS] + ["", "## Figures", ""]
+    md += [f"![{_CAPTIONS.get(name, name)}]({Path(path).name})" for name, path in rep.figures.items()]
+    md_path = out / "summary.md"
+    md_path.write_text("\n".join(md) + "\n")
+    return {"html": html_path, "markdown": md_path}

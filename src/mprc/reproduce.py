@@ -1,0 +1,125 @@
+"""``mprc reproduce``: the paper's section 4 (cases 1-4, Figures 8-12, Tables 3-4) beside its numbers."""
+
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from mprc import figures
+from mprc.calibration import ROTOR_RPMS, Calibration, calibrate
+from mprc.cases import CaseRun, run_case1, run_case4, run_steady_case
+from mprc.config import Config, preset
+from mprc.paper import SIMULATION, TABLE3, TABLE4
+
+__all__ = ["Reproduction", "reproduce", "PAPER_SIM"]
+
+#: Section 4.2's simulated PI amplitudes (half its peak-to-peak values), in the tables' layout
+PAPER_SIM = {
+    ("case2", 60.0): SIMULATION["pp_60_at_1"] / 2,
+    ("case3", 0.6): SIMULATION["pp_60_at_0.01"] / 2,
+    **{(case, rpm): SIMULATION["pp_rotor"][rpm] / 2 for case in ("case2", "case3") for rpm in ROTOR_RPMS},
+}
+
+
+@dataclass
+class Reproduction:
+    """Every run of the reproduction and what they give."""
+
+    config: Config
+    realistic_config: Config
+    quick: bool
+    calibrations: dict[str, Calibration]
+    case1: CaseRun
+    case2: dict[int, CaseRun]
+    case3: dict[int, CaseRun]
+    case4: CaseRun
+    realistic: dict[str, dict[int, CaseRun]]  # "case2"/"case3" -> rpm -> run
+    design: dict = field(default_factory=dict)
+    figures: dict[str, Path] = field(default_factory=dict)
+    seconds: float = 0.0
+
+    def table(self, number: int, runs: dict[int, CaseRun] | None = None) -> list[dict]:
+        """Table 3 (case 2) or 4 (case 3) in the paper's layout, from ``runs`` (default: ideal)."""
+        case, paper_rows = ("case2", TABLE3) if number == 3 else ("case3", TABLE4)
+        runs = runs or (self.case2 if number == 3 else self.case3)
+        rows = []
+        for method, rpm, _ in paper_rows:
+            run = runs[rpm]
+            rows.append({"method": method, "rotor_rpm": rpm, "gimbal_speed_rad_s": run.extra["omega_rad_s"],
+                         "harmonics": {f"{w:.4g}": a for w, a in zip(run.freqs_rad_s, run.harmonics[method])}})
+        return rows
+
+    def summary(self, report_path: Path | None = None) -> dict:
+        """The JSON summary of ``mprc reproduce --json``."""
+        c1 = self.case1.extra
+        return {
+            "table3": self.table(3),
+            "table4": self.table(4),
+            "table3_realistic": self.table(3, self.realistic["case2"]),
+            "table4_realistic": self.table(4, self.realistic["case3"]),
+            "case1": {label: {"frequency_rad_s": self.case1.freqs_rad_s, "id_A": c1[label]["id_A"],
+                              "iq_A": c1[label]["iq_A"], "iq_error_A": c1[label]["iq_error_A"]}
+                      for label in ("PI", "MPRC+PI")},
+            "case4": {"pi_max_error_rad_s": self.case4.extra["PI"]["max_error_rad_s"],
+                      "mprc_max_error_rad_s": self.case4.extra["MPRC+PI"]["max_error_rad_s"]},
+            "calibration": {k: v.as_dict() for k, v in self.calibrations.items()},
+            "design": self.design,
+            "quick": self.quick,
+            "seconds": round(self.seconds, 2),
+            "report": str(report_path) if report_path else None,
+        }
+
+
+def _progress(step: int, total: int, text: str) -> None:
+    print(f"[{step}/{total}] {text}", file=sys.stderr, flush=True)
+
+
+def reproduce(out_dir: str | Path = "mprc-out/reproduce", config: Config | None = None,
+              realistic_config: Config | None = None, quick: bool = False, progress=_progress) -> Reproduction:
+    """Run the whole of section 4 and write its figures into ``out_dir``.
+
+    ``config`` (default: the ``corrected`` preset, the paper's parameters with eps_Omega made
+    safe for the 1 kHz loop) runs with ideal sensors and the disturbances calibrated to the
+    paper's simulation section; ``realistic_config`` (default: ``realistic``) with the paper's
+    sensors and the disturbances calibrated to its experiment.
+    """
+    from mprc.design import design
+
+    start = time.perf_counter()
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    cfg = config or preset("corrected")
+    real = realistic_config or preset("realistic")
+    total = 8
+    progress(1, total, "calibrating the disturbances to the paper's PI results")
+    cal = {"simulation": calibrate(cfg, "simulation"), "experiment": calibrate(real, "experiment")}
+    sim = cal["simulation"]
+    progress(2, total, "case 1: current MPRC, rotor at rest")
+    case1 = run_case1(sim.config(cfg, 0), quick=quick)
+    progress(3, total, "case 2: 1 rad/s at 6000 and 10000 rpm")
+    case2 = {rpm: run_steady_case("case2", sim.config(cfg, rpm), 1.0, rpm, quick=quick) for rpm in ROTOR_RPMS}
+    progress(4, total, "case 3: 0.01 rad/s at 6000 and 10000 rpm")
+    case3 = {rpm: run_steady_case("case3", sim.config(cfg, rpm), 0.01, rpm, quick=quick) for rpm in ROTOR_RPMS}
+    progress(5, total, "case 4: 3 Hz, 1 rad/s reference at 10000 rpm")
+    case4 = run_case4(sim.config(cfg, 10000), quick=quick)
+    progress(6, total, "cases 2 and 3 with realistic sensors")
+    exp = cal["experiment"]
+    realistic = {case: {rpm: run_steady_case(case, exp.config(real, rpm), speed, rpm, quick=quick)
+                        for rpm in ROTOR_RPMS} for case, speed in (("case2", 1.0), ("case3", 0.01))}
+    progress(7, total, "design and stability analysis (Figure 8, schedules, stability map)")
+    result = design(cfg)
+    rep = Reproduction(cfg, real, quick, cal, case1, case2, case3, case4, realistic, result.summary())
+    rep.figures.update(result.figures(out))
+    progress(8, total, "figures 9-12")
+    rep.figures["fig9_case1"] = figures.fig9_case1(case1, out / "fig9_case1.png")
+    rep.figures["fig10_case2"] = figures.fig_speed_cases(
+        [case2[10000], case2[6000]], out / "fig10_case2.png", "Case 2: 1 rad/s, MPRC+PI from 0.25 s")
+    rep.figures["fig11_case3"] = figures.fig_speed_cases(
+        [case3[10000], case3[6000]], out / "fig11_case3.png", "Case 3: 0.01 rad/s, MPRC+PI from 0.25 s")
+    rep.figures["fig12_case4"] = figures.fig12_case4(case4, out / "fig12_case4.png")
+    rep.figures["realistic"] = figures.fig_realistic(case2[10000], realistic["case2"][10000],
+                                                     out / "realistic_case2.png")
+    rep.seconds = time.perf_counter() - start
+    return rep
