@@ -2,16 +2,14 @@
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import re
-import sys
 
 import numpy as np
 import pytest
 
-from mprc.commands import analyze
+from mprc.cli import main
 from mprc.errors import InputError
 from mprc.harmonics import Harmonic, fit_harmonics
 
@@ -125,20 +123,7 @@ def test_too_few_samples_names_count_and_need():
 # --- CLI -----------------------------------------------------------------------------------
 
 def run_cli(argv):
-    """Run ``mprc`` like ``mprc.cli.main``; only ``analyze`` if other subcommands are missing."""
-    try:
-        from mprc import cli
-        cli.build_parser()
-    except ImportError:
-        parser = argparse.ArgumentParser(prog="mprc")
-        analyze.register(parser.add_subparsers(dest="command", required=True))
-        args = parser.parse_args(argv)
-        try:
-            return int(args.func(args) or 0)
-        except InputError as exc:
-            print(f"mprc {args.command}: error: {exc}", file=sys.stderr)
-            return 2
-    return cli.main(argv)
+    return main(argv)
 
 
 @pytest.fixture

@@ -12,7 +12,6 @@ are the torques that make the paper's PI-only simulation ripple come out of this
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -20,6 +19,7 @@ from typing import Any
 import tomli_w
 
 from mprc.errors import InputError
+from mprc.toml_io import read_toml
 
 __all__ = [
     "ConfigError",
@@ -344,13 +344,7 @@ def preset(name: str) -> Config:
 
 def load_config(path: str | Path, base: Config | None = None) -> Config:
     """Read a TOML file of ``[section] symbol_unit = value`` tables over ``base`` (or ``paper``)."""
-    path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise ConfigError(f"config file {str(path)!r} does not exist") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"config file {str(path)!r} is not valid TOML: {exc}") from None
+    data = read_toml(path, "config")
     flat: dict[str, Any] = {}
     data.pop("schedules", None)  # phase schedules: mprc.schedules.load_schedules reads them
     for section, table in data.items():

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -11,6 +10,7 @@ import numpy as np
 import tomli_w
 
 from mprc.errors import InputError
+from mprc.toml_io import read_toml
 
 __all__ = ["Schedule", "PAPER_SCHEDULE_NAMES", "paper_schedule", "load_schedules", "save_schedules"]
 
@@ -121,13 +121,7 @@ def load_schedules(path, pole_pairs: int = 10) -> dict[str, Schedule]:
     Each table has ``frequency_rad_s`` and ``theta_rad`` (lists of one length) and optionally
     ``interpolate`` (default false). Resonators without a table keep the paper's schedule.
     """
-    path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise InputError(f"schedule file {str(path)!r} does not exist") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"schedule file {str(path)!r} is not valid TOML: {exc}") from None
+    data = read_toml(path, "schedule")
     tables = data.get("schedules", {})
     unknown = sorted(set(tables) - set(PAPER_SCHEDULE_NAMES))
     if unknown:
