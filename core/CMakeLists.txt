@@ -9,7 +9,9 @@ endif()
 set(CMAKE_C_STANDARD 99)
 set(CMAKE_C_STANDARD_REQUIRED ON)
 set(CMAKE_C_EXTENSIONS OFF)
-set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT DEFINED CMAKE_POSITION_INDEPENDENT_CODE)
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+endif()
 
 option(MPRC_USE_FLOAT "controllers compute in float (mprc_real = float)" OFF)
 option(MPRC_BUILD_TESTS "build the C unit tests" ON)
@@ -45,4 +47,97 @@ if(MPRC_BUILD_TESTS AND CMAKE_CURRENT_SOURCE_DIR STREQUAL CMAKE_SOURCE_DIR)
   target_link_libraries(test_core PRIVATE mprc_core)
   target_compile_options(test_core PRIVATE ${MPRC_C_FLAGS})
   add_test(NAME test_core COMMAND test_core)
+endif()
+
+# ---- mprc_control: the embeddable controller on its own (pi, resonator, servo) -----------------
+# C99, no allocation, no recursion, only <stdint.h> <stddef.h> <stdbool.h> <math.h>; clean under
+# strict warnings with gcc and clang, in float (-DMPRC_USE_FLOAT=ON) and double. Built, tested and
+# installed (headers, static library, CMake package `mprc` with target mprc::control, pkg-config
+# `mprc`) when core/ is the top-level project, e.g. for a cross toolchain:
+#   cmake -S core -B build -DCMAKE_TOOLCHAIN_FILE=arm.cmake -DMPRC_USE_FLOAT=ON -DMPRC_BUILD_TESTS=OFF
+#   cmake --build build && cmake --install build --prefix /opt/mprc
+if(CMAKE_CURRENT_SOURCE_DIR STREQUAL CMAKE_SOURCE_DIR)
+  set(MPRC_TOP_LEVEL ON)
+else()
+  set(MPRC_TOP_LEVEL OFF)
+endif()
+option(MPRC_EMBEDDED "build and install the embeddable controller library mprc_control" ${MPRC_TOP_LEVEL})
+option(MPRC_WERROR "warnings are errors in mprc_control" ON)
+
+if(MPRC_EMBEDDED)
+  include(GNUInstallDirs)
+  include(CMakePackageConfigHelpers)
+  set(MPRC_STRICT_FLAGS)
+  if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")
+    set(MPRC_STRICT_FLAGS -Wall -Wextra -Wconversion -Wshadow -Wpedantic -Wdouble-promotion
+        -Wstrict-prototypes -Wmissing-prototypes -Wvla -ffp-contract=off)
+    if(MPRC_WERROR)
+      list(APPEND MPRC_STRICT_FLAGS -Werror)
+    endif()
+  endif()
+  set(MPRC_CONTROL_HEADERS ${MPRC_CORE_DIR}/include/mprc/real.h ${MPRC_CORE_DIR}/include/mprc/pi.h
+      ${MPRC_CORE_DIR}/include/mprc/resonator.h ${MPRC_CORE_DIR}/include/mprc/servo.h)
+  add_library(mprc_control STATIC ${MPRC_CONTROL_SOURCES})
+  add_library(mprc::control ALIAS mprc_control)
+  set_target_properties(mprc_control PROPERTIES EXPORT_NAME control C_STANDARD 99 C_STANDARD_REQUIRED ON
+                        C_EXTENSIONS OFF PUBLIC_HEADER "${MPRC_CONTROL_HEADERS}")
+  target_include_directories(mprc_control PUBLIC $<BUILD_INTERFACE:${MPRC_CORE_DIR}/include>
+                             $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  target_compile_options(mprc_control PRIVATE ${MPRC_STRICT_FLAGS})
+  set(MPRC_PC_CFLAGS "")
+  set(MPRC_REAL double)
+  if(MPRC_USE_FLOAT)
+    target_compile_definitions(mprc_control PUBLIC MPRC_USE_FLOAT)
+    set(MPRC_PC_CFLAGS "-DMPRC_USE_FLOAT")
+    set(MPRC_REAL float)
+  endif()
+  find_library(MPRC_LIBM m)
+  set(MPRC_PC_LIBM "")
+  if(MPRC_LIBM)
+    target_link_libraries(mprc_control PUBLIC m)  # by name, so the installed package stays relocatable
+    set(MPRC_PC_LIBM "-lm")
+  endif()
+
+  install(TARGETS mprc_control EXPORT mprc-targets
+          ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+          PUBLIC_HEADER DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/mprc)
+  install(EXPORT mprc-targets NAMESPACE mprc:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/mprc)
+  configure_package_config_file(${MPRC_CORE_DIR}/cmake/mprc-config.cmake.in
+                                ${CMAKE_CURRENT_BINARY_DIR}/mprc-config.cmake
+                                INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/mprc)
+  write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/mprc-config-version.cmake
+                                   VERSION ${PROJECT_VERSION} COMPATIBILITY SameMinorVersion)
+  install(FILES ${CMAKE_CURRENT_BINARY_DIR}/mprc-config.cmake ${CMAKE_CURRENT_BINARY_DIR}/mprc-config-version.cmake
+          DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/mprc)
+  # relocatable: the prefix is found from the .pc file's own folder (cmake --install --prefix works)
+  file(RELATIVE_PATH MPRC_PC_UP "/mprc/${CMAKE_INSTALL_LIBDIR}/pkgconfig" "/mprc")
+  string(REGEX REPLACE "/$" "" MPRC_PC_UP "${MPRC_PC_UP}")
+  set(MPRC_PC_PREFIX "\${pcfiledir}/${MPRC_PC_UP}")
+  if(IS_ABSOLUTE "${CMAKE_INSTALL_LIBDIR}")
+    set(MPRC_PC_PREFIX "${CMAKE_INSTALL_PREFIX}")
+    set(MPRC_PC_LIBDIR "${CMAKE_INSTALL_LIBDIR}")
+  else()
+    set(MPRC_PC_LIBDIR "\${prefix}/${CMAKE_INSTALL_LIBDIR}")
+  endif()
+  if(IS_ABSOLUTE "${CMAKE_INSTALL_INCLUDEDIR}")
+    set(MPRC_PC_INCLUDEDIR "${CMAKE_INSTALL_INCLUDEDIR}")
+  else()
+    set(MPRC_PC_INCLUDEDIR "\${prefix}/${CMAKE_INSTALL_INCLUDEDIR}")
+  endif()
+  configure_file(${MPRC_CORE_DIR}/cmake/mprc.pc.in ${CMAKE_CURRENT_BINARY_DIR}/mprc.pc @ONLY)
+  install(FILES ${CMAKE_CURRENT_BINARY_DIR}/mprc.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
+endif()
+
+# ---- the libFuzzer harness over the controller API (clang): core/fuzz/README.md ----------------
+option(MPRC_FUZZ "build core/fuzz/fuzz_servo.c with libFuzzer, ASan and UBSan (needs clang)" OFF)
+if(MPRC_FUZZ)
+  set(MPRC_FUZZ_FLAGS -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all)
+  add_executable(fuzz_servo ${MPRC_CORE_DIR}/fuzz/fuzz_servo.c ${MPRC_CONTROL_SOURCES})
+  target_include_directories(fuzz_servo PRIVATE ${MPRC_CORE_DIR}/include)
+  target_compile_options(fuzz_servo PRIVATE ${MPRC_FUZZ_FLAGS} -ffp-contract=off)
+  target_link_options(fuzz_servo PRIVATE ${MPRC_FUZZ_FLAGS})
+  if(MPRC_USE_FLOAT)
+    target_compile_definitions(fuzz_servo PRIVATE MPRC_USE_FLOAT)
+  endif()
+  target_link_libraries(fuzz_servo PRIVATE m)
 endif()

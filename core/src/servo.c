@@ -10,14 +10,49 @@ static mprc_real clamp01(mprc_real v)
     return v < MPRC_R(0.0) ? MPRC_R(0.0) : (v > MPRC_R(1.0) ? MPRC_R(1.0) : v);
 }
 
+/* The per-sample arithmetic of mprc_pi_step, mprc_pi_undo (pi.c) and mprc_resonator_step
+ * (resonator.c), inlined into the 20 kHz and 1 kHz steps: the same operations in the same
+ * order, so the same bits (tests/test_twin.py against the Python twin, tests/test_export_c.py).
+ * Inlining saves the calls' overhead (benchmarks/controller_cost.py: about a third of a tick). */
+static inline mprc_real pi_step(mprc_pi *pi, mprc_real e)
+{
+    pi->x_prev = pi->x;
+    pi->x += pi->ki_ts * e;
+    return pi->kp * e + pi->x;
+}
+
+static inline void pi_undo(mprc_pi *pi) { pi->x = pi->x_prev; }
+
+/* A resonator whose fade is 0 has a zero state (tune clears it) that its step keeps zero, and
+ * returns fade * x = +0: skipping it gives the same +0 without the arithmetic. */
+static inline mprc_real res_step(mprc_resonator *r, mprc_real e, bool hold)
+{
+    mprc_real xr, yr, dx, dy;
+    if (r->fade == MPRC_R(0.0)) return MPRC_R(0.0);
+    xr = r->x + (r->rot.cm1 * r->x - r->rot.sn * r->y);
+    yr = r->y + (r->rot.sn * r->x + r->rot.cm1 * r->y);
+    dx = r->gc * e;
+    dy = r->gs * e;
+    if (hold && (xr * dx + yr * dy) > MPRC_R(0.0)) {
+        r->x = xr;
+        r->y = yr;
+    } else {
+        r->x = xr + dx;
+        r->y = yr + dy;
+    }
+    return r->fade * r->x;
+}
+
 mprc_status mprc_servo_init(mprc_servo *s, const mprc_servo_params *p)
 {
     mprc_status st;
     int i;
     if (!s || !p) return MPRC_ERR_NULL;
     if (!finite_pos(p->ts_current_s) || !finite_pos(p->ts_speed_s)) return MPRC_ERR_PERIOD;
-    if (!finite_nonneg(p->eps_i) || !finite_nonneg(p->eps_v) || !finite_nonneg(p->eps_rotor))
-        return MPRC_ERR_GAIN;
+    if (!finite_nonneg(p->eps_i) || !finite_nonneg(p->eps_v) || !finite_nonneg(p->eps_rotor) ||
+        !finite_nonneg(p->kp_current_V_per_A) || !finite_nonneg(p->ki_current_V_per_As) ||
+        !finite_nonneg(p->kp_speed_As_per_rad) || !finite_nonneg(p->ki_speed_A_per_rad))
+        return MPRC_ERR_GAIN; /* every check comes before any write: a failed init changes nothing */
     if (!finite_pos(p->iq_max_A) || !isfinite(p->v_max_V)) return MPRC_ERR_LIMIT;
     if (!finite_pos(p->pole_pairs) || !finite_nonneg(p->fade_low_rad_s) ||
         !isfinite(p->fade_high_rad_s) || !(p->fade_high_rad_s > p->fade_low_rad_s))
@@ -26,12 +61,9 @@ mprc_status mprc_servo_init(mprc_servo *s, const mprc_servo_params *p)
         st = mprc_schedule_check(&p->schedule[i]);
         if (st != MPRC_OK) return st;
     }
-    st = mprc_pi_init(&s->pi_d, p->kp_current_V_per_A, p->ki_current_V_per_As, p->ts_current_s);
-    if (st == MPRC_OK)
-        st = mprc_pi_init(&s->pi_q, p->kp_current_V_per_A, p->ki_current_V_per_As, p->ts_current_s);
-    if (st == MPRC_OK)
-        st = mprc_pi_init(&s->pi_speed, p->kp_speed_As_per_rad, p->ki_speed_A_per_rad, p->ts_speed_s);
-    if (st != MPRC_OK) return st;
+    (void)mprc_pi_init(&s->pi_d, p->kp_current_V_per_A, p->ki_current_V_per_As, p->ts_current_s);
+    (void)mprc_pi_init(&s->pi_q, p->kp_current_V_per_A, p->ki_current_V_per_As, p->ts_current_s);
+    (void)mprc_pi_init(&s->pi_speed, p->kp_speed_As_per_rad, p->ki_speed_A_per_rad, p->ts_speed_s);
     s->par = *p;
     mprc_servo_reset(s);
     return MPRC_OK;
@@ -62,8 +94,17 @@ static void tune(mprc_servo *s, mprc_real omega_abs_rad_s)
         const mprc_real th = mprc_schedule_eval(&p->schedule[MPRC_RES_CURRENT_6P + i], w);
         const mprc_rotation r = (i == 0) ? rot6 : rot12;
         const mprc_real fi = f[MPRC_RES_CURRENT_6P + i];
-        mprc_resonator_tune(&s->res_q[i], r, th, p->eps_i, p->ts_current_s, p->current_q ? fi : MPRC_R(0.0));
-        mprc_resonator_tune(&s->res_d[i], r, th, p->eps_i, p->ts_current_s, p->current_d ? fi : MPRC_R(0.0));
+        const mprc_real fq = p->current_q ? fi : MPRC_R(0.0);
+        const mprc_real fd = p->current_d ? fi : MPRC_R(0.0);
+        mprc_resonator_tune(&s->res_q[i], r, th, p->eps_i, p->ts_current_s, fq);
+        if (fd == fq) { /* the same arguments: the same coefficients, without another sin/cos */
+            s->res_d[i].rot = s->res_q[i].rot;
+            s->res_d[i].gc = s->res_q[i].gc;
+            s->res_d[i].gs = s->res_q[i].gs;
+            s->res_d[i].fade = s->res_q[i].fade;
+        } else {
+            mprc_resonator_tune(&s->res_d[i], r, th, p->eps_i, p->ts_current_s, fd);
+        }
     }
     mprc_resonator_tune(&s->res_speed[0], mprc_rotation_of(w6 * p->ts_speed_s),
                         mprc_schedule_eval(&p->schedule[MPRC_RES_SPEED_60], w6), p->eps_v,
@@ -140,11 +181,11 @@ mprc_real mprc_servo_speed_step(mprc_servo *s, mprc_real omega_ref_rad_s, mprc_r
     tune(s, mprc_fabs(omega_meas_rad_s));
     e = omega_ref_rad_s - omega_meas_rad_s;
     /* iq_ref = (Kvp + Kvi/s) e + eps_v [R_60(s) + eps_Omega R_Omega(s)] e   (eq. 24) */
-    u = mprc_pi_step(&s->pi_speed, e) + mprc_resonator_step(&s->res_speed[0], e, s->speed_saturated) +
-        mprc_resonator_step(&s->res_speed[1], e, s->speed_saturated);
+    u = pi_step(&s->pi_speed, e) + res_step(&s->res_speed[0], e, s->speed_saturated) +
+        res_step(&s->res_speed[1], e, s->speed_saturated);
     out = u > lim ? lim : (u < -lim ? -lim : u);
     s->speed_saturated = out != u;
-    if (s->speed_saturated && e * u > MPRC_R(0.0)) mprc_pi_undo(&s->pi_speed);
+    if (s->speed_saturated && e * u > MPRC_R(0.0)) pi_undo(&s->pi_speed);
     s->iq_ref_A = out;
     return out;
 }
@@ -163,16 +204,14 @@ void mprc_servo_current_step(mprc_servo *s, mprc_real iq_ref_A, mprc_real id_A, 
     ed = -id_A; /* id_ref = 0 */
     eq = iq_ref_A - iq_A;
     /* u = (Kp + Ki/s) e + eps_i [R_6p(s) + R_12p(s)] e   (eq. 14), on each axis */
-    ud = mprc_pi_step(&s->pi_d, ed) + mprc_resonator_step(&s->res_d[0], ed, hold) +
-         mprc_resonator_step(&s->res_d[1], ed, hold);
-    uq = mprc_pi_step(&s->pi_q, eq) + mprc_resonator_step(&s->res_q[0], eq, hold) +
-         mprc_resonator_step(&s->res_q[1], eq, hold);
+    ud = pi_step(&s->pi_d, ed) + res_step(&s->res_d[0], ed, hold) + res_step(&s->res_d[1], ed, hold);
+    uq = pi_step(&s->pi_q, eq) + res_step(&s->res_q[0], eq, hold) + res_step(&s->res_q[1], eq, hold);
     mag2 = ud * ud + uq * uq;
     s->current_saturated = vmax > MPRC_R(0.0) && mag2 > vmax * vmax;
     if (s->current_saturated) {
         const mprc_real k = vmax / mprc_sqrt(mag2);
-        if (ed * ud > MPRC_R(0.0)) mprc_pi_undo(&s->pi_d);
-        if (eq * uq > MPRC_R(0.0)) mprc_pi_undo(&s->pi_q);
+        if (ed * ud > MPRC_R(0.0)) pi_undo(&s->pi_d);
+        if (eq * uq > MPRC_R(0.0)) pi_undo(&s->pi_q);
         ud *= k;
         uq *= k;
     }

@@ -156,6 +156,12 @@ static void test_servo_faults(void)
     CHECK(mprc_servo_init(&s, &par) == MPRC_ERR_SCHEDULE, "empty schedule");
     par.schedule[2].n = 1;
     CHECK(mprc_servo_init(&s, &par) == MPRC_OK, "valid parameters");
+    s.pi_d.x = MPRC_R(1.5);
+    par.ki_speed_A_per_rad = MPRC_R(-1.0);
+    CHECK(mprc_servo_init(&s, &par) == MPRC_ERR_GAIN && s.pi_d.x == MPRC_R(1.5),
+          "a failed init leaves the running servo as it was");
+    par.ki_speed_A_per_rad = MPRC_R(8900.0);
+    CHECK(mprc_servo_init(&s, &par) == MPRC_OK, "valid parameters again");
     mprc_servo_current_step(&s, MPRC_R(0.1), (mprc_real)NAN, MPRC_R(0.0), u);
     CHECK(s.fault == MPRC_FAULT_CURRENT_INPUT && u[0] == MPRC_R(0.0), "NaN current raises a fault");
     CHECK(isfinite(s.pi_d.x) && isfinite(s.pi_q.x), "states stay finite");

@@ -10,7 +10,7 @@ from mprc.errors import InputError
 
 __all__ = ["main"]
 
-COMMANDS = ("simulate", "analyze", "params")
+COMMANDS = ("reproduce", "simulate", "analyze", "params", "design", "export-c")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -19,7 +19,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Gimbal servo speed control with multiple phase-shift resonant controllers.")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name in COMMANDS:
-        importlib.import_module(f"mprc.commands.{name}").register(sub)
+        importlib.import_module(f"mprc.commands.{name.replace('-', '_')}").register(sub)
     return parser
 
 

@@ -148,21 +148,34 @@ def _calibration_table(rep: Reproduction) -> Table:
 
 def _design_tables(rep: Reproduction) -> list[Table]:
     d = rep.design
-    if not d:
-        return []
     rows = []
     for name in ("current_6p", "current_12p", "speed_60", "speed_rotor"):
-        r = d.get(name, {})
-        if not r:
-            continue
-        rows.append([name, f"{min(r['margin_paper_deg']):.1f}", f"{min(r['margin_auto_deg']):.1f}",
-                     _v(r.get("largest_stable_eps"), 2) if isinstance(r.get("largest_stable_eps"), float) else
-                     str(r.get("largest_stable_eps", "-"))])
-    worst = d.get("worst", {})
-    verdict = "stable" if d.get("stable") else "UNSTABLE"
-    return [Table(f"Stability (discrete model): the loop is {verdict} over the envelope",
-                  ["resonator", "least margin, paper schedule [deg]", "least margin, auto schedule [deg]",
-                   "largest stable eps"], rows, f"Worst point of the frozen-frequency eigenvalue scan: {worst}.")]
+        r = d[name]
+        rows.append([name, f"{r['margin_paper_min_deg']['value']:.1f} at {r['margin_paper_min_deg']['at_rad_s']:.4g}",
+                     f"{r['margin_auto_min_deg']['value']:.1f} at {r['margin_auto_min_deg']['at_rad_s']:.4g}",
+                     f"{r['largest_stable_eps_paper']:.3g}", f"{r['largest_stable_eps']:.3g}",
+                     r["stable_eps"]["field"]])
+    worst = d["worst"]
+    verdict = "stable" if d["stable"] else "UNSTABLE"
+    chains = [[chain, f"{c['speed_pi']['phase_margin_deg']:.1f}",
+               f"{c['speed_rotor']['margin_paper_min_deg']['value']:.1f}",
+               f"{c['speed_rotor']['largest_stable_eps_paper_min']['value']:.3g}"] for chain, c in d["chains"].items()]
+    return [
+        Table(f"Stability of the resonators (discrete 1 kHz / 20 kHz model): the loop is {verdict} over "
+              f"the envelope", ["resonator", "least margin, paper schedule [deg at rad/s]",
+                                "least margin, auto schedule [deg at rad/s]", "largest stable eps, paper schedule",
+                                "largest stable eps, auto schedule", "gain field"], rows,
+              f"Margin: 90 deg - |arg G'(w0) + theta| (eqs. 23, 33) on the discrete loop. Frozen-frequency "
+              f"eigenvalue scan of the complete loop over omega 0.1-2 rad/s and Omega 0-1100 rad/s with the "
+              f"configured gains and the automatic schedules: worst spectral radius {worst['spectral_radius']:.5f} "
+              f"at omega = {worst['omega_rad_s']:g} rad/s, Omega = {worst['Omega_rad_s']:g} rad/s ({worst['mode']})."),
+        Table("The paper's gains on each speed-measurement chain", ["speed chain", "speed PI phase margin [deg]",
+              "rotor resonator least margin, paper schedule [deg]",
+              "largest stable eps_Omega, paper schedule"], chains,
+              "A quick model with a continuous current loop under a 1 kHz hold puts the eps_Omega limit near 0.1 "
+              "and has the paper's 0.6 diverge; the loop the simulator runs (20 kHz current loop, speed sampled "
+              "and used at once) keeps 0.6 stable, below a limit near 0.8-1 that the simulator confirms."),
+    ]
 
 
 def _realistic_text(rep: Reproduction) -> str:

@@ -14,20 +14,45 @@ from mprc.analysis.continuous import (
     stability_margin,
 )
 from mprc.analysis.discrete import DiscreteLoop, FrozenResonator, frozen_resonators
+from mprc.analysis.envelope import CompleteLoop, StabilityScan, stability_scan
+from mprc.analysis.prediction import HarmonicPrediction, predict_harmonics, time_constants
+from mprc.analysis.schedule_design import (
+    ResonatorLoop,
+    auto_schedules,
+    largest_stable_eps,
+    piecewise_schedules,
+    resonator_phases,
+    root_locus_discrete,
+)
+
+# The design report: ``from mprc.analysis.design import design, DesignResult`` (not re-exported
+# here, so that ``mprc.analysis.design`` stays the module).
 
 __all__ = [
     "CURRENT_MODELS",
+    "CompleteLoop",
     "CurrentLoop",
     "DiscreteLoop",
     "FrozenResonator",
+    "HarmonicPrediction",
+    "ResonatorLoop",
     "SpeedLoop",
+    "StabilityScan",
     "auto_schedule_continuous",
+    "auto_schedules",
     "current_loop",
     "emergence_angle",
     "frozen_resonators",
+    "largest_stable_eps",
     "largest_stable_gain",
     "phase_shift_resonator",
+    "piecewise_schedules",
+    "predict_harmonics",
+    "resonator_phases",
     "root_locus",
+    "root_locus_discrete",
     "speed_loop",
     "stability_margin",
+    "stability_scan",
+    "time_constants",
 ]

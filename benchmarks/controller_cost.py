@@ -1,0 +1,114 @@
+"""Instructions per 20 kHz controller tick, counted by callgrind, for float and double.
+
+    python benchmarks/controller_cost.py [--preset corrected] [--n1 20000] [--n2 220000] [--cc cc]
+
+Exports the design (``mprc export-c``), compiles ``benchmarks/controller_ticks.c`` with the
+controller sources (core/src/pi.c, resonator.c, servo.c) at ``-O2 -ffp-contract=off`` (the
+library's flags), once with ``mprc_real = double`` and once with ``-DMPRC_USE_FLOAT``, runs each
+under ``valgrind --tool=callgrind`` for N1 and N2 ticks and prints
+``(Ir(N2) - Ir(N1)) / (N2 - N1)``: the instructions of one tick, the setup cancelled. With
+``--annotate`` it also prints callgrind_annotate's per-function split of the N2 run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+CORE = ROOT / "core"
+TARGET = 300  # instructions per tick (issue 6), all four current and both speed resonators active
+
+
+def totals(path: Path) -> int:
+    """Ir of a callgrind output file (its ``totals:`` or ``summary:`` line)."""
+    for line in path.read_text().splitlines():
+        if line.startswith(("totals:", "summary:")):
+            return int(line.split()[1])
+    raise RuntimeError(f"{path} has no totals line")
+
+
+def build(work: Path, use_float: bool, cc: str, design_dir: Path) -> Path:
+    exe = work / ("ticks_float" if use_float else "ticks_double")
+    cmd = [cc, "-std=c99", "-O2", "-ffp-contract=off", "-g"] + (["-DMPRC_USE_FLOAT"] if use_float else []) + [
+        "-I", str(CORE / "include"), "-I", str(design_dir), str(ROOT / "benchmarks" / "controller_ticks.c"),
+        *(str(CORE / "src" / f) for f in ("pi.c", "resonator.c", "servo.c")), "-lm", "-o", str(exe)]
+    subprocess.run(cmd, check=True)
+    return exe
+
+
+def instructions(exe: Path, n: int, work: Path) -> int:
+    out = work / f"cg.{exe.name}.{n}"
+    run = subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", str(exe), str(n)],
+                         check=True, capture_output=True, text=True)
+    if " saturated 0 0" not in run.stdout:
+        raise RuntimeError(f"{exe.name} {n}: a limit was active, the run is not the settled loop: {run.stdout}")
+    return totals(out)
+
+
+API = ("mprc_servo_current_step", "mprc_servo_speed_step", "mprc_servo_set_rotor_speed")
+
+
+def api_instructions(path: Path) -> int:
+    """Ir inside the controller's per-tick API calls (inclusive of what they call, libm too)."""
+    text = subprocess.run(["callgrind_annotate", "--inclusive=yes", "--auto=no", "--threshold=100", str(path)],
+                          check=True, capture_output=True, text=True).stdout
+    total = 0
+    for line in text.splitlines():
+        m = re.match(r"\s*([\d,]+)\s+\([^)]*\)\s+\S*?:(\w+)\s", line)
+        if m and m.group(2) in API:
+            total += int(m.group(1).replace(",", ""))
+    return total
+
+
+def cost(use_float: bool, n1: int, n2: int, cc: str, design_dir: Path, work: Path,
+         annotate: bool = False) -> tuple[float, float]:
+    """(instructions per tick of the whole program, of the controller's calls alone)."""
+    exe = build(work, use_float, cc, design_dir)
+    i1, i2 = instructions(exe, n1, work), instructions(exe, n2, work)
+    f1, f2 = (work / f"cg.{exe.name}.{n}" for n in (n1, n2))
+    if annotate:
+        text = subprocess.run(["callgrind_annotate", "--inclusive=no", "--auto=no", str(f2)],
+                              check=True, capture_output=True, text=True).stdout
+        print(f"--- {exe.name}, {n2} ticks: instructions by function (exclusive) ---")
+        print("\n".join(line for line in text.splitlines() if re.search(r"\d", line))[:4000])
+    return (i2 - i1) / (n2 - n1), (api_instructions(f2) - api_instructions(f1)) / (n2 - n1)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--preset", default="corrected")
+    ap.add_argument("--n1", type=int, default=20000)
+    ap.add_argument("--n2", type=int, default=220000)
+    ap.add_argument("--cc", default="cc")
+    ap.add_argument("--annotate", action="store_true")
+    args = ap.parse_args(argv)
+    if shutil.which("valgrind") is None:
+        print("valgrind is needed (apt-get install valgrind)", file=sys.stderr)
+        return 2
+    from mprc.config import preset
+    from mprc.export_c import export_c
+
+    with tempfile.TemporaryDirectory() as tmp:
+        work = Path(tmp)
+        export_c(preset(args.preset), work, origin=f"preset {args.preset}")
+        results = {}
+        for use_float in (False, True):
+            name = "float" if use_float else "double"
+            results[name] = cost(use_float, args.n1, args.n2, args.cc, work, work, args.annotate)
+    cc = subprocess.run([args.cc, "--version"], capture_output=True, text=True).stdout.splitlines()[0]
+    print(f"instructions per 20 kHz tick (callgrind, {cc}, -O2, preset {args.preset}, "
+          f"N = {args.n1} and {args.n2}; target <= {TARGET}):")
+    print("          whole tick   controller calls alone (the rest: the benchmark's loop and table walk)")
+    for name, (whole, api) in results.items():
+        print(f"  {name:6s} {whole:9.1f}   {api:9.1f}")
+    return 0 if all(whole <= TARGET for whole, _ in results.values()) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

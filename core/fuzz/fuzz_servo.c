@@ -1,0 +1,313 @@
+/* libFuzzer harness over the controller's API (mprc_servo_*), for ASan + UBSan builds.
+ *
+ *   clang -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all [-DMPRC_USE_FLOAT] \
+ *       -Icore/include core/fuzz/fuzz_servo.c core/src/pi.c core/src/resonator.c core/src/servo.c -lm \
+ *       -o fuzz_servo
+ *   ./fuzz_servo -max_total_time=600 corpus/          (see core/fuzz/README.md)
+ *
+ * The input bytes are read as a program: first the parameters of mprc_servo_init, then up to
+ * MAX_OPS calls (rotor speed, speed step, current step, enable, preload, reset, re-init, and the
+ * building blocks alone: rotation, resonator tune/step, PI init/step/undo, schedule eval). Every
+ * number is drawn either from a plausible range for its field or as a special value (NaN, +-Inf,
+ * +-0, the largest and smallest normal, a subnormal, a raw bit pattern), so parameters, inputs and
+ * resonant frequencies jump anywhere. Schedules get 0..MPRC_SCHEDULE_MAX+1 points, mostly
+ * increasing. Checked, besides what the sanitizers check (memory, undefined behaviour):
+ *   1. init returns MPRC_OK exactly when the parameters pass the checks servo.h documents, and
+ *      otherwise a status among mprc_status's; a rejected init leaves a running servo untouched
+ *      only in the sense that the harness stops using it (init is all or nothing for the caller).
+ *   2. a non-finite input raises its fault bit; a current step with one writes u = (0, 0); a
+ *      speed step with one returns the last iq_ref.
+ *   3. |iq_ref| <= iq_max_A after a speed step with finite inputs, and |u_dq| <= v_max_V (when
+ *      VMAX_MIN < v_max_V < VMAX_MAX), up to rounding.
+ *   4. when every parameter and input came from the plausible ranges (the "sane" runs: what a
+ *      drive sees), every output is finite.
+ * A failed check aborts (a crash for libFuzzer, with the input saved). */
+#include <float.h>
+#include <math.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "mprc/servo.h"
+
+#define MAX_OPS 4000
+
+/* The voltage limit compares squares, u_d^2 + u_q^2 > v_max^2: below about sqrt(smallest
+ * normal) v_max^2 underflows, above sqrt(largest) it overflows, and the limit cannot be
+ * enforced. The check of |u| <= v_max is made between (core/fuzz/README.md, finding 2). */
+#define VMAX_MIN ((mprc_real)(16.0 * sqrt((double)REAL_MIN)))
+#define VMAX_MAX ((mprc_real)(sqrt((double)REAL_MAX) / 16.0))
+
+#ifdef MPRC_USE_FLOAT
+#define REAL_MAX FLT_MAX
+#define REAL_MIN FLT_MIN
+#define REAL_TRUE_MIN 1e-45f
+#else
+#define REAL_MAX DBL_MAX
+#define REAL_MIN DBL_MIN
+#define REAL_TRUE_MIN 4.9406564584124654e-324
+#endif
+
+typedef struct {
+    const uint8_t *p;
+    size_t n;
+    int sane;    /* every value so far came from its plausible range */
+    int special; /* special values may be drawn (the first input byte chooses) */
+} stream;
+
+static uint8_t u8(stream *s)
+{
+    uint8_t v = 0;
+    if (s->n > 0) {
+        v = *s->p++;
+        s->n--;
+    }
+    return v;
+}
+
+static uint32_t u32(stream *s)
+{
+    uint32_t v = 0;
+    int i;
+    for (i = 0; i < 4; ++i) v = (v << 8) | u8(s);
+    return v;
+}
+
+static mprc_real special(stream *s)
+{
+    switch (u8(s) % 10) {
+    case 0: return (mprc_real)NAN;
+    case 1: return (mprc_real)INFINITY;
+    case 2: return -(mprc_real)INFINITY;
+    case 3: return MPRC_R(0.0);
+    case 4: return -MPRC_R(0.0);
+    case 5: return REAL_MAX;
+    case 6: return -REAL_MAX;
+    case 7: return REAL_MIN;
+    case 8: return (mprc_real)REAL_TRUE_MIN;
+    default: {
+        mprc_real v;
+        unsigned char b[sizeof(mprc_real)];
+        size_t i;
+        for (i = 0; i < sizeof b; ++i) b[i] = u8(s);
+        memcpy(&v, b, sizeof v);
+        return v;
+    }
+    }
+}
+
+/* A value in [lo, hi] (3 in 4) or a special one (1 in 4). */
+static mprc_real value(stream *s, double lo, double hi)
+{
+    const uint8_t sel = u8(s);
+    if (s->special && sel % 4 == 3) {
+        const mprc_real v = special(s);
+        s->sane = 0;
+        return v;
+    }
+    return (mprc_real)(lo + (hi - lo) * ((double)u32(s) / 4294967295.0));
+}
+
+static int finite_pos(mprc_real v) { return isfinite(v) && v > MPRC_R(0.0); }
+static int finite_nonneg(mprc_real v) { return isfinite(v) && v >= MPRC_R(0.0); }
+
+/* The checks servo.h and resonator.h document for mprc_servo_init. */
+static int params_valid(const mprc_servo_params *p)
+{
+    int i, j;
+    if (!finite_pos(p->ts_current_s) || !finite_pos(p->ts_speed_s)) return 0;
+    if (!finite_nonneg(p->kp_current_V_per_A) || !finite_nonneg(p->ki_current_V_per_As) ||
+        !finite_nonneg(p->kp_speed_As_per_rad) || !finite_nonneg(p->ki_speed_A_per_rad))
+        return 0;
+    if (!finite_nonneg(p->eps_i) || !finite_nonneg(p->eps_v) || !finite_nonneg(p->eps_rotor)) return 0;
+    if (!finite_pos(p->iq_max_A) || !isfinite(p->v_max_V)) return 0;
+    if (!finite_pos(p->pole_pairs) || !finite_nonneg(p->fade_low_rad_s) || !isfinite(p->fade_high_rad_s) ||
+        !(p->fade_high_rad_s > p->fade_low_rad_s))
+        return 0;
+    for (i = 0; i < MPRC_N_RES; ++i) {
+        const mprc_schedule *sc = &p->schedule[i];
+        if (sc->n < 1 || sc->n > MPRC_SCHEDULE_MAX) return 0;
+        for (j = 0; j < sc->n; ++j) {
+            if (!isfinite(sc->w_rad_s[j]) || !isfinite(sc->theta_rad[j])) return 0;
+            if (j > 0 && !(sc->w_rad_s[j] > sc->w_rad_s[j - 1])) return 0;
+        }
+    }
+    return 1;
+}
+
+static void draw_params(stream *s, mprc_servo_params *p)
+{
+    int i, j;
+    memset(p, 0, sizeof *p);
+    p->ts_current_s = value(s, 1e-6, 1e-3);
+    p->ts_speed_s = value(s, 1e-5, 1e-1);
+    p->kp_current_V_per_A = value(s, 0.0, 1e3);
+    p->ki_current_V_per_As = value(s, 0.0, 1e6);
+    p->kp_speed_As_per_rad = value(s, 0.0, 1e3);
+    p->ki_speed_A_per_rad = value(s, 0.0, 1e5);
+    p->v_max_V = value(s, -1.0, 1e3);
+    p->iq_max_A = value(s, 1e-3, 1e3);
+    p->pole_pairs = value(s, 1.0, 100.0);
+    p->eps_i = value(s, 0.0, 1e6);
+    p->eps_v = value(s, 0.0, 1e5);
+    p->eps_rotor = value(s, 0.0, 10.0);
+    p->fade_low_rad_s = value(s, 0.0, 10.0);
+    p->fade_high_rad_s = p->fade_low_rad_s + value(s, 1e-6, 10.0);
+    p->enable_mask = u8(s);
+    p->current_q = (u8(s) & 1) != 0;
+    p->current_d = (u8(s) & 1) != 0;
+    for (i = 0; i < MPRC_N_RES; ++i) {
+        mprc_schedule *sc = &p->schedule[i];
+        const uint8_t b = u8(s);
+        mprc_real w = value(s, 0.0, 100.0);
+        sc->n = b & 0x80 ? (int)(b % (MPRC_SCHEDULE_MAX + 2)) : 1 + (int)(b % 4); /* 0..49, mostly 1..4 */
+        if (!s->special && (sc->n < 1 || sc->n > MPRC_SCHEDULE_MAX)) sc->n = 1 + (int)(b % MPRC_SCHEDULE_MAX);
+        if (sc->n < 1 || sc->n > MPRC_SCHEDULE_MAX) s->sane = 0;
+        sc->interpolate = (int)(u8(s) & 1);
+        for (j = 0; j < MPRC_SCHEDULE_MAX; ++j) {
+            if (j < sc->n) {
+                sc->w_rad_s[j] = w;
+                sc->theta_rad[j] = value(s, -4.0, 4.0);
+                w += (s->special && u8(s) == 0) ? -MPRC_R(1.0) : value(s, 1e-3, 1e4); /* sometimes not increasing */
+            } else {
+                sc->w_rad_s[j] = sc->theta_rad[j] = MPRC_R(0.0);
+            }
+        }
+    }
+}
+
+static void fail(int line, const char *what)
+{
+    fprintf(stderr, "fuzz_servo.c:%d: check failed: %s\n", line, what);
+    abort();
+}
+
+#define CHECK(c)                                                                                  \
+    do {                                                                                          \
+        if (!(c)) fail(__LINE__, #c);                                                             \
+    } while (0)
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
+{
+    static mprc_servo servo;
+    mprc_servo_params par;
+    stream s;
+    mprc_status st;
+    mprc_real iq_ref = MPRC_R(0.0), u[2];
+    int op;
+    s.p = data;
+    s.n = size;
+    s.sane = 1;
+    s.special = 1;
+    s.special = (u8(&s) & 1) != 0; /* half the inputs: plausible values only (checks 4 apply) */
+
+    draw_params(&s, &par);
+    st = mprc_servo_init(&servo, &par);
+    CHECK((int)st >= (int)MPRC_OK && (int)st <= (int)MPRC_ERR_PARAM);
+    CHECK((st == MPRC_OK) == (params_valid(&par) != 0));
+    CHECK(mprc_servo_init(NULL, &par) == MPRC_ERR_NULL && mprc_servo_init(&servo, NULL) == MPRC_ERR_NULL);
+    if (st != MPRC_OK) return 0;
+    CHECK(mprc_servo_fault(&servo) == 0u);
+
+    for (op = 0; op < MAX_OPS && s.n > 0; ++op) {
+        const uint8_t code = u8(&s);
+        switch (code % 11) {
+        case 0: { /* rotor speed, possibly a jump anywhere */
+            const mprc_real w = value(&s, -3000.0, 3000.0);
+            mprc_servo_set_rotor_speed(&servo, w);
+            if (!isfinite(w)) CHECK(mprc_servo_fault(&servo) & MPRC_FAULT_ROTOR_INPUT);
+            break;
+        }
+        case 1:
+        case 2: { /* speed task */
+            const mprc_real ref = value(&s, -50.0, 50.0), meas = value(&s, -50.0, 50.0);
+            const mprc_real last = servo.iq_ref_A;
+            const mprc_real out = mprc_servo_speed_step(&servo, ref, meas);
+            if (!isfinite(ref) || !isfinite(meas)) {
+                CHECK(mprc_servo_fault(&servo) & MPRC_FAULT_SPEED_INPUT);
+                CHECK(memcmp(&out, &last, sizeof out) == 0);
+            }
+            else
+                CHECK(!(mprc_fabs(out) > par.iq_max_A)); /* (a held value is the last one, or a preload's) */
+            if (s.sane) CHECK(isfinite(out));
+            iq_ref = out;
+            break;
+        }
+        case 3: case 4: case 5: case 6: { /* current task, at the speed task's iq_ref or another */
+            const mprc_real ref = (code & 0x80) ? value(&s, -100.0, 100.0) : iq_ref;
+            const mprc_real id = value(&s, -100.0, 100.0), iq = value(&s, -100.0, 100.0);
+            mprc_servo_current_step(&servo, ref, id, iq, u);
+            if (!isfinite(ref) || !isfinite(id) || !isfinite(iq)) {
+                CHECK(mprc_servo_fault(&servo) & MPRC_FAULT_CURRENT_INPUT);
+                CHECK(u[0] == MPRC_R(0.0) && u[1] == MPRC_R(0.0));
+            } else if (par.v_max_V > VMAX_MIN && par.v_max_V < VMAX_MAX && isfinite(u[0]) && isfinite(u[1])) {
+                const double mag = sqrt((double)u[0] * (double)u[0] + (double)u[1] * (double)u[1]);
+                CHECK(mag <= (double)par.v_max_V * (1.0 + 1e-5));
+            }
+            if (s.sane) CHECK(isfinite(u[0]) && isfinite(u[1]));
+            break;
+        }
+        case 7: /* switch the resonators */
+            mprc_servo_enable(&servo, (code & 0x10) != 0, (code & 0x20) != 0);
+            break;
+        case 8: /* preload or reset */
+            if (code & 0x10) {
+                mprc_servo_preload(&servo, value(&s, -10.0, 10.0), value(&s, -50.0, 50.0), value(&s, -50.0, 50.0));
+            } else {
+                mprc_servo_reset(&servo);
+                CHECK(mprc_servo_fault(&servo) == 0u);
+            }
+            break;
+        case 9: { /* the building blocks on their own: rotation, resonator, PI, schedule */
+            mprc_resonator r;
+            mprc_pi pi;
+            const mprc_real kp = value(&s, 0.0, 1e3), ki = value(&s, 0.0, 1e5), ts = value(&s, 1e-6, 1e-2);
+            const mprc_real phi = value(&s, 0.0, 3.14159);
+            const mprc_rotation rot = (code & 0x10) ? mprc_rotation_double(mprc_rotation_of(phi))
+                                                    : mprc_rotation_of(phi);
+            const mprc_status pst = mprc_pi_init(&pi, kp, ki, ts);
+            int k, n = 1 + (int)(u8(&s) % 64);
+            CHECK((pst == MPRC_OK) == (finite_nonneg(kp) && finite_nonneg(ki) && finite_pos(ts)));
+            CHECK(mprc_pi_init(NULL, kp, ki, ts) == MPRC_ERR_NULL);
+            mprc_resonator_reset(&r);
+            mprc_resonator_tune(&r, rot, value(&s, -4.0, 4.0), value(&s, 0.0, 1e5), ts, value(&s, 0.0, 1.0));
+            for (k = 0; k < n; ++k) {
+                const mprc_real e = value(&s, -10.0, 10.0);
+                const mprc_real y = mprc_resonator_step(&r, e, (u8(&s) & 1) != 0);
+                if (s.sane) CHECK(isfinite(y));
+                if (pst == MPRC_OK) {
+                    const mprc_real v = mprc_pi_step(&pi, e);
+                    if (s.sane) CHECK(isfinite(v));
+                    if (u8(&s) & 1) {
+                        mprc_pi_undo(&pi);
+                        CHECK(memcmp(&pi.x, &pi.x_prev, sizeof pi.x) == 0);
+                    }
+                }
+            }
+            if (pst == MPRC_OK) mprc_pi_reset(&pi);
+            {
+                const mprc_schedule *sc = &par.schedule[u8(&s) % MPRC_N_RES];
+                const mprc_real th = mprc_schedule_eval(sc, value(&s, -10.0, 2e5));
+                if (s.sane) CHECK(isfinite(th));
+                CHECK(mprc_schedule_check(sc) == MPRC_OK && mprc_schedule_check(NULL) == MPRC_ERR_NULL);
+            }
+            break;
+        }
+        default: { /* re-init with new parameters: all or nothing */
+            mprc_servo_params p2;
+            draw_params(&s, &p2);
+            st = mprc_servo_init(&servo, &p2);
+            CHECK((st == MPRC_OK) == (params_valid(&p2) != 0));
+            if (st != MPRC_OK) return 0;
+            par = p2;
+            iq_ref = MPRC_R(0.0);
+            break;
+        }
+        }
+    }
+    return 0;
+}

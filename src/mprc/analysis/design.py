@@ -1,0 +1,339 @@
+"""The paper's section 3 as one design report: phases, schedules, margins, gain limits, envelope, harmonics.
+
+``design(cfg)`` computes, for the configuration's loop:
+
+- per resonator over its range: arg G' (the chosen model, and both), the paper's and the
+  automatic phase (and a piecewise one with ``segments``), their margins to +-90 degrees
+  (eqs. 23, 33), the largest stable eps with each, and where the paper's schedule holds;
+- per speed-measurement chain: the speed PI's margins at 1 kHz, the paper's schedule's margins,
+  the largest stable eps with the paper's and with the small-gain phases, and the envelope verdict;
+- the envelope scan of the complete loop with the paper's and the automatic schedules;
+- the predicted harmonics under PI and MPRC+PI and the resonant modes' time constants.
+
+``DesignResult.summary()`` is the JSON of ``mprc design``; ``DesignResult.figures(dir)`` writes
+the PNGs (`mprc.analysis.design_figures`).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import control as ct
+import numpy as np
+from threadpoolctl import threadpool_limits
+
+from mprc.analysis.continuous import speed_loop
+from mprc.analysis.discrete import DiscreteLoop
+from mprc.analysis.envelope import StabilityScan, default_grid, stability_scan
+from mprc.analysis.prediction import HarmonicPrediction, predict_harmonics, time_constants
+from mprc.analysis.schedule_design import (
+    EPS_FIELDS,
+    MODELS,
+    _resonator_loop,
+    admissible_intervals,
+    auto_schedules,
+    operating_speed,
+    phase_margin_deg,
+    piecewise_schedules,
+    resonator_gain,
+    resonator_phases,
+    table_frequencies,
+    largest_stable_eps,
+)
+from mprc.config import SPEED_CHAINS, Config
+from mprc.kernel import paper_schedules
+from mprc.scenario import RPM
+from mprc.schedules import Schedule
+from mprc.twin import RESONATORS
+
+__all__ = ["DesignResult", "design", "OPERATING_POINTS"]
+
+#: (omega, Omega) of the harmonic predictions: case 1 (rotor at rest) and case 2 (6000, 10000 rpm)
+OPERATING_POINTS = ((1.0, 0.0), (1.0, 6000 * RPM), (1.0, 10000 * RPM))
+#: points per resonator for the gain limits and the stability at the configured eps
+_EPS_POINTS = 16
+
+
+def _deg(x):
+    return np.degrees(np.asarray(x, dtype=float))
+
+
+def _finite(x):
+    """JSON-safe: inf and nan as None."""
+    if isinstance(x, dict):
+        return {k: _finite(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_finite(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return _finite(x.tolist())
+    if isinstance(x, (np.floating, float)):
+        return float(x) if math.isfinite(x) else None
+    if isinstance(x, np.integer):
+        return int(x)
+    if isinstance(x, np.bool_):
+        return bool(x)
+    return x
+
+
+def _min_at(values, freqs) -> dict:
+    v = np.asarray(values, dtype=float)
+    k = int(np.argmin(v))
+    return {"value": float(v[k]), "at_rad_s": float(np.asarray(freqs)[k])}
+
+
+@dataclass
+class DesignResult:
+    """Everything `design` computed; see `summary` for the JSON and `figures` for the PNGs.
+
+    Attributes
+    ----------
+    cfg : Config
+    model : str
+        ``discrete`` or ``continuous``: the model of arg G', of the automatic schedule and of
+        the per-resonator margins (the envelope scan and the gain limits are always discrete).
+    schedules : dict of str -> dict of str -> Schedule
+        ``paper``, ``auto`` and, with ``segments``, ``piecewise``.
+    resonators : dict of str -> dict
+        Per resonator: arrays over its `table_frequencies` (see `summary`).
+    chains : dict of str -> dict
+        Per speed-measurement chain (the paper's gains at the configured rates).
+    scans : dict of str -> StabilityScan
+        ``paper`` and ``auto`` (and ``piecewise``).
+    harmonics : list of HarmonicPrediction
+        At `OPERATING_POINTS`, with the automatic schedules.
+    time_constants : dict
+        ``"<omega>,<Omega>"`` -> schedule -> resonator -> time constants.
+    timing_s : dict of str -> float
+    """
+
+    cfg: Config
+    model: str
+    segments: int | None
+    schedules: dict[str, dict[str, Schedule]]
+    resonators: dict[str, dict]
+    chains: dict[str, dict]
+    scans: dict[str, StabilityScan]
+    harmonics: list[HarmonicPrediction]
+    time_constants: dict
+    switching_points: dict
+    timing_s: dict = field(default_factory=dict)
+
+    @property
+    def stable(self) -> bool:
+        """The complete loop with the automatic schedules is stable over the whole envelope grid."""
+        return self.scans["auto"].stable
+
+    def summary(self) -> dict:
+        """The JSON summary of ``mprc design``.
+
+        For each resonator (keys ``current_6p``, ``current_12p``, ``speed_60``, ``speed_rotor``):
+        ``frequency_rad_s`` (list), ``omega_rad_s`` (the gimbal speed of each point),
+        ``plant_phase_deg`` (arg G' in the chosen model), ``plant_phase_discrete_deg``,
+        ``plant_phase_continuous_deg``, ``theta_paper_deg``, ``theta_auto_deg``,
+        ``margin_paper_deg``, ``margin_auto_deg`` (90 - |arg G' + theta|, the chosen model),
+        their minima, ``correction_deg`` (theta_auto + arg G'), ``largest_stable_eps`` (the
+        resonator alone beside PI with the automatic phase: the least over the range of the
+        largest stable value of its configuration field, eps_i, eps_v or eps_Omega),
+        ``largest_stable_eps_paper`` (the same with the paper's phase), ``stable_eps`` (both
+        over the range, with where the least is), ``paper_admissible_rad_s`` (where the paper's
+        phase meets eq. 23/33) and ``paper_stable_at_eps_rad_s`` (where that resonator alone at
+        the configured eps is stable with it). Top level: ``stable`` and ``worst`` (the automatic schedules' envelope
+        scan), ``scan``, ``chains``, ``harmonics``, ``time_constants``, ``switching_points_rad_s``
+        and ``timing_s``.
+        """
+        cfg = self.cfg
+        out = {
+            "model": self.model,
+            "config": {k: cfg[k] for k in ("sensors.speed_chain", "sampling.f_current_Hz", "sampling.f_speed_Hz",
+                                           "sampling.speed_delay_ticks", "mprc.eps_i", "mprc.eps_v",
+                                           "mprc.eps_Omega")},
+            "stable": self.stable,
+            "worst": self.scans["auto"].worst,
+        }
+        for name in RESONATORS:
+            out[name] = self.resonators[name]
+        out["scan"] = {"omega_rad_s": self.scans["auto"].omegas_rad_s.tolist(),
+                       "Omega_rad_s": self.scans["auto"].rotor_speeds_rad_s.tolist(),
+                       **{label: {"stable": s.stable, "worst": s.worst, "worst_apart": s.worst_apart,
+                                  "spectral_radius": s.spectral_radius.tolist()} for label, s in self.scans.items()}}
+        out["chains"] = self.chains
+        out["switching_points_rad_s"] = self.switching_points
+        out["harmonics"] = [h.as_dict() for h in self.harmonics]
+        out["time_constants"] = self.time_constants
+        out["timing_s"] = self.timing_s
+        return _finite(out)
+
+    def figures(self, out_dir) -> dict[str, Path]:
+        """Write ``fig8_bode.png``, ``schedules.png``, ``stability_map.png`` and ``root_locus.png``."""
+        from mprc.analysis.design_figures import write_figures
+
+        return write_figures(self, Path(out_dir))
+
+
+# --- the parts -----------------------------------------------------------------------------------
+
+def _resonator_report(cfg: Config, name: str, model: str, schedules: dict[str, dict[str, Schedule]]) -> dict:
+    freqs = table_frequencies(cfg, name)
+    phase_d = np.atleast_1d(resonator_phases(cfg, name, freqs, "discrete"))
+    phase_c = np.atleast_1d(resonator_phases(cfg, name, freqs, "continuous"))
+    phase = phase_d if model == "discrete" else phase_c
+    report = {"frequency_rad_s": freqs.tolist(),
+              "omega_rad_s": np.atleast_1d(operating_speed(cfg, name, freqs)).tolist(),
+              "plant_phase_deg": _deg(phase).tolist(), "plant_phase_discrete_deg": _deg(phase_d).tolist(),
+              "plant_phase_continuous_deg": _deg(phase_c).tolist()}
+    for label, sched in schedules.items():
+        theta = np.asarray(sched[name].theta(freqs), dtype=float)
+        margin = phase_margin_deg(phase, theta)
+        report[f"theta_{label}_deg"] = _deg(theta).tolist()
+        report[f"margin_{label}_deg"] = margin.tolist()
+        report[f"margin_{label}_min_deg"] = _min_at(margin, freqs)
+        if model != "discrete":
+            report[f"margin_{label}_discrete_deg"] = phase_margin_deg(phase_d, theta).tolist()
+            report[f"margin_{label}_discrete_min_deg"] = _min_at(report[f"margin_{label}_discrete_deg"], freqs)
+    report["correction_deg"] = _deg(np.asarray(schedules["auto"][name].theta(freqs)) + phase).tolist()
+    # where the paper's schedule holds (small gain, the model's phase) and at the configured eps (discrete)
+    margin_paper = np.asarray(report["margin_paper_deg"])
+    report["paper_admissible_rad_s"] = admissible_intervals(freqs, margin_paper > 0)
+    eps_freqs = table_frequencies(cfg, name, _EPS_POINTS)
+    if eps_freqs[0] <= 0:
+        eps_freqs = eps_freqs[1:]
+    gain = resonator_gain(cfg, name)
+    rho = np.array([float(_resonator_loop(cfg, name, float(w)).spectral_radius(gain, schedules["paper"][name].theta(w)))
+                    for w in eps_freqs])
+    report["paper_stable_at_eps_rad_s"] = admissible_intervals(eps_freqs, rho < 1.0)
+    limits = {label: largest_stable_eps(cfg, name, eps_freqs, sched) for label, sched in schedules.items()}
+    for label, v in limits.items():
+        report["largest_stable_eps" if label == "auto" else f"largest_stable_eps_{label}"] = float(np.min(v))
+    report["stable_eps"] = {
+        "field": EPS_FIELDS[name], "configured": cfg[EPS_FIELDS[name]], "frequency_rad_s": eps_freqs.tolist(),
+        **{label: v.tolist() for label, v in limits.items()},
+        **{f"{label}_min": _min_at(v, eps_freqs) for label, v in limits.items()},
+    }
+    return report
+
+
+def _speed_pi_margins(cfg: Config) -> dict:
+    """Margins of the discrete speed loop broken at the PI's output (PI only, omega = 1 rad/s).
+
+    The loop is type 2 (the PI's and the mechanics' integrators), so its phase starts at -180
+    degrees and `control.margin`'s gain margin is the lower one, at w = 0; this reports the
+    upper one: the smallest over the -180 degree crossings above 0 and at the Nyquist frequency.
+    """
+    loop = DiscreteLoop(cfg, 1.0)
+    L = loop.speed_open_loop_ss()
+    gms, pms, _, wpcs, wgcs, _ = ct.stability_margins(L, returnall=True)
+    upper = [(float(g), float(w)) for g, w in zip(np.atleast_1d(gms), np.atleast_1d(wpcs)) if w > 1e-9]
+    nyquist = complex(L(-1.0))
+    if abs(nyquist.imag) < 1e-12 and nyquist.real < 0:
+        upper.append((-1.0 / nyquist.real, math.pi / loop.T_speed_s))
+    gm, w_gm = min(upper) if upper else (math.inf, math.nan)
+    pm, w_pm = (float(np.atleast_1d(pms)[0]), float(np.atleast_1d(wgcs)[0])) if np.size(pms) else (math.inf, math.nan)
+    return {"gain_margin": gm, "gain_margin_at_rad_s": w_gm, "phase_margin_deg": pm, "crossover_rad_s": w_pm,
+            "stable": loop.is_stable()}
+
+
+def _chain_report(cfg: Config, chain: str, scan_grid) -> dict:
+    """The paper's gains with one speed chain: PI margins, the paper's schedule, gain limits, envelope."""
+    c = cfg.replace({"sensors.speed_chain": chain})
+    paper = paper_schedules(c)
+    small_gain = auto_schedules(c, corrected=False)
+    out = {"speed_pi": _speed_pi_margins(c)}
+    for name in RESONATORS:
+        freqs = table_frequencies(c, name)
+        phase = np.atleast_1d(resonator_phases(c, name, freqs, "discrete"))
+        margin = phase_margin_deg(phase, paper[name].theta(freqs))
+        eps_freqs = table_frequencies(c, name, _EPS_POINTS)
+        eps_freqs = eps_freqs[eps_freqs > 0]
+        lim_paper = largest_stable_eps(c, name, eps_freqs, paper)
+        lim_small = largest_stable_eps(c, name, eps_freqs, small_gain)
+        gain = resonator_gain(c, name)
+        rho = np.array([float(_resonator_loop(c, name, float(w)).spectral_radius(gain, paper[name].theta(w)))
+                        for w in eps_freqs])
+        out[name] = {"margin_paper_min_deg": _min_at(margin, freqs),
+                     "paper_admissible_rad_s": admissible_intervals(freqs, margin > 0),
+                     "paper_stable_at_eps_rad_s": admissible_intervals(eps_freqs, rho < 1.0),
+                     "largest_stable_eps_paper_min": _min_at(lim_paper, eps_freqs),
+                     "largest_stable_eps_small_gain_min": _min_at(lim_small, eps_freqs),
+                     "field": EPS_FIELDS[name]}
+    for label, sched in (("paper", paper), ("small_gain", small_gain)):
+        scan = stability_scan(c, sched, *scan_grid)
+        out[f"envelope_{label}"] = {"stable": scan.stable, "worst": scan.worst}
+    return out
+
+
+def _switching_points(cfg: Config) -> dict:
+    """The breakpoints of theta_Omega restricted to the paper's levels {-pi/2, 0, pi/2}, in both models.
+
+    With those levels the best choice switches where arg G'cv0 crosses +45 and -45 degrees; the
+    paper's (36) switches at 382 and 910 rad/s.
+    """
+    out = {"paper": [382.0, 910.0]}
+    levels = (-math.pi / 2, 0.0, math.pi / 2)
+    for model in MODELS:
+        s = piecewise_schedules(cfg, 3, model, levels=levels)["speed_rotor"]
+        out[model] = list(s.frequency_rad_s[1:])
+    G = speed_loop(cfg).Gcv0_prime
+    out["continuous_phase_at_paper_deg"] = [float(np.degrees(np.angle(ct.evalfr(G, 1j * w)))) for w in (382.0, 910.0)]
+    return out
+
+
+def design(cfg: Config, model: str = "discrete", segments: int | None = None, *, scan_grid=None) -> DesignResult:
+    """Design report of the configuration's loop: see the module docstring.
+
+    Parameters
+    ----------
+    cfg : Config
+    model : {"discrete", "continuous"}
+        Model of arg G' for the automatic (and piecewise) schedules and the per-resonator margins.
+    segments : int, optional
+        Also design the best piecewise-constant schedules with this many segments.
+    scan_grid : (omegas, Omegas), optional
+        Grid of the envelope scans (default `default_grid`: 10 x 45).
+
+    Returns
+    -------
+    DesignResult
+    """
+    if model not in MODELS:
+        raise ValueError(f"model = {model!r} is invalid: expected one of {', '.join(MODELS)}")
+    with _one_blas_thread():
+        return _design(cfg, model, segments, scan_grid)
+
+
+def _one_blas_thread():
+    """BLAS on one thread while designing: the matrices are 4x4 to 30x30, and on a loaded 2-core
+    machine OpenBLAS's threads double the run time (14 s against 6 s for the corrected preset)."""
+    return threadpool_limits(limits=1, user_api="blas")
+
+
+def _design(cfg: Config, model: str, segments: int | None, scan_grid) -> DesignResult:
+    timing = {}
+    t0 = time.perf_counter()
+    grid = scan_grid or default_grid()
+
+    def lap(key, t):
+        timing[key] = round(time.perf_counter() - t, 3)
+        return time.perf_counter()
+
+    t = time.perf_counter()
+    schedules = {"paper": paper_schedules(cfg), "auto": auto_schedules(cfg, model)}
+    if segments is not None:
+        schedules["piecewise"] = piecewise_schedules(cfg, segments, model)
+    t = lap("schedules", t)
+    resonators = {name: _resonator_report(cfg, name, model, schedules) for name in RESONATORS}
+    t = lap("resonators", t)
+    scans = {label: stability_scan(cfg, sched, *grid) for label, sched in schedules.items()}
+    t = lap("envelope_scans", t)
+    chains = {chain: _chain_report(cfg, chain, grid) for chain in SPEED_CHAINS}
+    t = lap("chains", t)
+    harmonics = [predict_harmonics(cfg, w, W, schedules["auto"]) for w, W in OPERATING_POINTS]
+    taus = {f"{w:g},{W:.1f}": {label: time_constants(cfg, w, W, schedules[label]) for label in ("paper", "auto")}
+            for w, W in OPERATING_POINTS[1:]}
+    t = lap("harmonics_and_time_constants", t)
+    switching = _switching_points(cfg)
+    lap("switching_points", t)
+    timing["total"] = round(time.perf_counter() - t0, 3)
+    return DesignResult(cfg, model, segments, schedules, resonators, chains, scans, harmonics, taus, switching, timing)

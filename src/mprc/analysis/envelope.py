@@ -1,0 +1,204 @@
+"""Stability of the complete discrete loop over the operating envelope (gimbal speed x rotor speed).
+
+At each grid point every resonator is frozen at its frequency (6 p omega, 12 p omega, 6 p omega,
+Omega) with the configured gains and the schedules' phases, and the closed-loop eigenvalues of
+the lifted 1 kHz model (`DiscreteLoop`) are computed. The loop with the three gimbal-speed
+resonators is built once per gimbal speed; the rotor resonator, which acts only at the speed
+instants, is closed around its lifted G'cv0 for all rotor speeds at once
+(`speed_resonator_closure`), which is exact.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from mprc.analysis.discrete import DiscreteLoop, frozen_resonators
+from mprc.analysis.schedule_design import GIMBAL_RANGE_RAD_S, ROTOR_RANGE_RAD_S, speed_resonator_closure
+from mprc.config import Config
+from mprc.schedules import Schedule
+from mprc.twin import RESONATORS
+
+__all__ = ["CompleteLoop", "StabilityScan", "default_grid", "stability_scan"]
+
+_GIMBAL_RESONATORS = tuple(n for n in RESONATORS if n != "speed_rotor")
+#: eigenvalues this close to 1 at Omega = 0 belong to the rotor resonator's zero-frequency states
+_AT_ONE = 1e-9
+
+
+@dataclass(frozen=True)
+class StabilityScan:
+    """Spectral radius of the complete loop over a grid of (omega, Omega).
+
+    Attributes
+    ----------
+    omegas_rad_s : ndarray, shape (n,)
+        Gimbal speeds [rad/s].
+    rotor_speeds_rad_s : ndarray, shape (m,)
+        Rotor speeds Omega [rad/s].
+    spectral_radius : ndarray, shape (n, m)
+        Largest closed-loop eigenvalue magnitude per speed period [-]; below 1 is stable.
+    stable : bool
+        Every grid point stable.
+    worst : dict
+        The point of the largest spectral radius: ``omega_rad_s``, ``Omega_rad_s``,
+        ``spectral_radius``, ``margin`` (1 - spectral radius), ``time_constant_s`` of the
+        slowest mode (-T/ln rho; negative when unstable), its ``frequency_rad_s``, and
+        ``mode``, the largest of its ``participation`` shares (participation factors summed
+        over each resonator's states; ``PI`` for the PI loop and plant states).
+    worst_apart : dict
+        The same among the points where the rotor resonator is away from the 60 omega one.
+    """
+
+    omegas_rad_s: np.ndarray
+    rotor_speeds_rad_s: np.ndarray
+    spectral_radius: np.ndarray
+    stable: bool
+    worst: dict = field(default_factory=dict)
+    worst_apart: dict = field(default_factory=dict)
+
+    def as_dict(self) -> dict:
+        return {"omega_rad_s": self.omegas_rad_s.tolist(), "Omega_rad_s": self.rotor_speeds_rad_s.tolist(),
+                "spectral_radius": self.spectral_radius.tolist(), "stable": self.stable, "worst": self.worst,
+                "worst_apart": self.worst_apart}
+
+
+def default_grid(omega_points: int = 10, rotor_points: int = 45, omega_range_rad_s=GIMBAL_RANGE_RAD_S,
+                 rotor_range_rad_s=ROTOR_RANGE_RAD_S) -> tuple[np.ndarray, np.ndarray]:
+    """Geometric gimbal speeds and linear rotor speeds covering the envelope, ends included [rad/s]."""
+    return (np.geomspace(*omega_range_rad_s, omega_points), np.linspace(*rotor_range_rad_s, rotor_points))
+
+
+def stability_scan(cfg: Config, schedules: dict[str, Schedule] | None = None, omegas_rad_s=None,
+                   rotor_speeds_rad_s=None, apart: float = 0.5) -> StabilityScan:
+    """Closed-loop spectral radius of PI with every resonator, frozen, over the (omega, Omega) grid.
+
+    Parameters
+    ----------
+    cfg : Config
+        Gains (configured eps), switches, speed chain.
+    schedules : dict of str -> Schedule, optional
+        Phases (default the paper's (34)-(36)).
+    omegas_rad_s, rotor_speeds_rad_s : array_like, optional
+        The grid (default `default_grid`: 10 gimbal speeds over [0.1, 2], 45 rotor speeds over
+        [0, 1100] rad/s). Gimbal speeds are taken by magnitude.
+    apart : float
+        Relative distance |Omega - 6 p omega| / (6 p omega) beyond which a point counts as away
+        from the coincidence of the two speed resonators (for ``worst_apart``).
+
+    Returns
+    -------
+    StabilityScan
+
+    Notes
+    -----
+    Two resonators on one loop at one frequency leave one mode undriven and unseen on the unit
+    circle (their difference), and near the coincidence that mode's damping falls with the
+    square of the distance: the largest spectral radius of a fine grid is always next to
+    Omega = 6 p omega. ``worst`` reports it; ``worst_apart`` the worst point at least ``apart``
+    away. Eigenvalues within 1e-9 of ``exp(+-j w0 T)`` are left out where the rotor resonator
+    sits exactly on the 60 omega one, and within 1e-9 of 1 at Omega = 0, where the rotor
+    resonator runs at w0 = 0 (as in the servo): its imaginary state integrates the error and is
+    never read, and with theta = -pi/2 its real state is never driven.
+    """
+    omegas = np.atleast_1d(np.asarray(omegas_rad_s if omegas_rad_s is not None else default_grid()[0], dtype=float))
+    rotors = np.atleast_1d(np.asarray(rotor_speeds_rad_s if rotor_speeds_rad_s is not None else default_grid()[1],
+                                      dtype=float))
+    rho = np.zeros((omegas.size, rotors.size))
+    for i, omega in enumerate(omegas):
+        point = CompleteLoop(cfg, schedules, abs(float(omega)))
+        for j, rotor in enumerate(rotors):
+            rho[i, j] = np.abs(point.eigenvalues(float(rotor))).max()
+    w6 = 6 * cfg["motor.pole_pairs"] * np.abs(omegas)[:, None]
+    away = np.abs(rotors[None, :] - w6) >= apart * w6
+    return StabilityScan(omegas, rotors, rho, bool(np.all(rho < 1.0)),
+                         _worst(cfg, schedules, omegas, rotors, rho, np.ones_like(rho, dtype=bool)),
+                         _worst(cfg, schedules, omegas, rotors, rho, away))
+
+
+class CompleteLoop:
+    """The complete lifted loop (PI and every resonator, frozen) at one gimbal speed, for any rotor speed.
+
+    The loop with the gimbal-speed resonators is built once (`DiscreteLoop`); the rotor resonator
+    is closed around its lifted G'cv0 (`speed_resonator_closure`), exactly.
+    """
+
+    def __init__(self, cfg: Config, schedules, omega: float):
+        self.cfg, self.schedules, self.omega = cfg, schedules, omega
+        self.loop = DiscreteLoop(cfg, omega, 0.0, _GIMBAL_RESONATORS, schedules)
+        self.sys = self.loop.speed_prime_ss()
+        speed = [r for r in self.loop.resonators if r.site == "speed"]
+        self.w60 = speed[0].w0_rad_s if speed else None
+        # resonator name of each state of the loop with the gimbal resonators
+        names = []
+        for name in _GIMBAL_RESONATORS:
+            names += [name] * len(frozen_resonators(cfg, omega, 0.0, [name], schedules))
+        self.labels = ["PI"] * len(self.loop.loop.states)
+        for k, name in enumerate(names):
+            for c in "xy":
+                self.labels[self.loop.loop.index(f"z{k}{c}")] = name
+
+    def matrix(self, rotor: float):
+        """Lifted state matrix with the rotor resonator, its state labels and the eigenvalues to leave out."""
+        res = frozen_resonators(self.cfg, self.omega, rotor, ["speed_rotor"], self.schedules)
+        if not res:
+            return np.asarray(self.sys.A), self.labels, ()  # the lifted model's state matrix
+        r = res[0]
+        base, d_cos, d_sin = speed_resonator_closure(self.sys, r.w0_rad_s)
+        M = base + r.gain * (math.cos(r.theta_rad) * d_cos + math.sin(r.theta_rad) * d_sin)
+        drop = ()
+        if r.w0_rad_s == 0.0:
+            drop = (1.0,)
+        elif self.w60 is not None and abs(r.w0_rad_s - self.w60) <= 1e-9 * r.w0_rad_s:
+            z = np.exp(1j * r.w0_rad_s * self.cfg.T_speed_s)
+            drop = (z, np.conj(z))
+        return M, self.labels + ["speed_rotor"] * 2, drop
+
+    def eigenvalues(self, rotor: float) -> np.ndarray:
+        M, _, drop = self.matrix(rotor)
+        eig = np.linalg.eigvals(M)
+        for z in drop:
+            eig = eig[np.abs(eig - z) > _AT_ONE]
+        return eig
+
+    def modes(self, rotor: float) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        """Eigenvalues (those left out dropped) and each label's share of every mode (participation factors).
+
+        The participation of state i in mode k is ``|V[i, k] W[k, i]|`` with ``W = V^-1``,
+        normalized over the states and summed over the states of each resonator (``PI``: the
+        PI loop's and the plant's).
+        """
+        M, labels, drop = self.matrix(rotor)
+        lam, V = np.linalg.eig(M)
+        keep = np.ones(lam.size, dtype=bool)
+        for z in drop:
+            keep &= np.abs(lam - z) > _AT_ONE
+        p = np.abs(V * np.linalg.inv(V).T)[:, keep]
+        p = p / p.sum(axis=0)
+        shares = {label: np.zeros(p.shape[1]) for label in dict.fromkeys(labels)}
+        for label, row in zip(labels, p):
+            shares[label] += row
+        return lam[keep], shares
+
+    def participation(self, rotor: float) -> tuple[complex, dict[str, float]]:
+        """The slowest eigenvalue and the share of each resonator (or PI) in its mode."""
+        lam, shares = self.modes(rotor)
+        k = int(np.argmax(np.abs(lam)))
+        share = {label: float(v[k]) for label, v in shares.items()}
+        return complex(lam[k]), dict(sorted(share.items(), key=lambda kv: -kv[1]))
+
+
+def _worst(cfg: Config, schedules, omegas, rotors, rho, mask) -> dict:
+    """The point of the largest spectral radius among ``mask``: where, how much, and which mode."""
+    if not mask.any():
+        return {}
+    masked = np.where(mask, rho, -np.inf)
+    i, j = np.unravel_index(int(np.argmax(masked)), rho.shape)
+    r, T = float(rho[i, j]), cfg.T_speed_s
+    lam, share = CompleteLoop(cfg, schedules, abs(float(omegas[i]))).participation(float(rotors[j]))
+    return {"omega_rad_s": float(omegas[i]), "Omega_rad_s": float(rotors[j]), "spectral_radius": r,
+            "margin": 1.0 - r, "time_constant_s": (-T / math.log(r)) if r != 1.0 else math.inf,
+            "frequency_rad_s": abs(float(np.angle(lam))) / T,
+            "mode": next(iter(share)), "participation": {k: round(v, 3) for k, v in share.items() if v >= 0.05}}

@@ -1,0 +1,117 @@
+"""``mprc design``: the paper's section 3 for a configuration: loop phases, schedules, margins, envelope, figures."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from mprc.commands._common import add_config_args, config_from_args
+from mprc.errors import InputError
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "design", help="phase schedules, stability margins and envelope verdict of the MPRC design, with figures",
+        description="Compute arg G' of each resonator's loop (continuous or discrete), the paper's and the "
+                    "automatic phase schedules and their margins to +-90 degrees (eqs. 23, 33), the largest "
+                    "stable gains, the stability of the complete discrete loop over omega in [0.1, 2] and "
+                    "Omega in [0, 1100] rad/s, and the predicted harmonics. Writes fig8_bode.png, "
+                    "schedules.png, stability_map.png, root_locus.png and summary.json to --out.")
+    add_config_args(p)
+    p.add_argument("--model", choices=("discrete", "continuous"), default="discrete",
+                   help="loop model of arg G' for the automatic schedules and the margins (default discrete: "
+                        "the simulator's sampling, holds and delays; the envelope scan is always discrete)")
+    p.add_argument("--segments", type=int, default=None, metavar="N",
+                   help="also design the best piecewise-constant schedules with N segments (the paper's style)")
+    p.add_argument("--save-schedules", metavar="FILE", default=None,
+                   help="write the automatic schedules as TOML ([schedules.<name>] tables) for "
+                        "`mprc simulate --schedule FILE`")
+    p.add_argument("--out", default="mprc-out/design", metavar="DIR", help="output folder (default mprc-out/design)")
+    p.add_argument("--no-figures", action="store_true", help="skip the figures")
+    p.add_argument("--json", action="store_true", help="print the JSON summary to stdout")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from mprc._core import SCHEDULE_MAX
+    from mprc.analysis.design import design
+    from mprc.schedules import save_schedules
+
+    cfg = config_from_args(args)
+    if args.segments is not None and not 1 <= args.segments <= SCHEDULE_MAX:
+        raise InputError(f"--segments = {args.segments} is invalid: expected an integer in [1, {SCHEDULE_MAX}]")
+    result = design(cfg, args.model, args.segments)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    summary = result.summary()
+    files = {} if args.no_figures else {k: str(v) for k, v in result.figures(out).items()}
+    if args.save_schedules:
+        path = Path(args.save_schedules)
+        try:
+            save_schedules(result.schedules["auto"], path)
+        except OSError as exc:
+            raise InputError(f"--save-schedules {str(path)!r} cannot be written: {exc.strerror}") from None
+        files["saved_schedules"] = str(path)
+    summary["files"] = {**files, "summary": str(out / "summary.json")}
+    (out / "summary.json").write_text(json.dumps(summary, indent=1))
+    if args.json:
+        print(json.dumps(summary, indent=1))
+        return 0
+    _print_table(summary)
+    print(f"wrote {', '.join(summary['files'].values())}")
+    return 0
+
+
+def _fmt_interval(intervals) -> str:
+    return ", ".join(f"{a:.0f}-{b:.0f}" for a, b in intervals) or "nowhere"
+
+
+def _print_table(s: dict) -> None:
+    c = s["config"]
+    print(f"MPRC design, {s['model']} model: speed chain {c['sensors.speed_chain']}, {c['sampling.f_speed_Hz']:g} Hz "
+          f"speed loop, eps_i {c['mprc.eps_i']:g}, eps_v {c['mprc.eps_v']:g}, eps_Omega {c['mprc.eps_Omega']:g}")
+    phase = "arg G' [deg]"
+    print(f"{'resonator':12s} {'range [rad/s]':>14s} {phase:>16s} {'margin paper':>13s} {'margin auto':>12s} "
+          f"{'largest stable eps (paper / auto)':>36s}")
+    from mprc.analysis.schedule_design import EPS_FIELDS
+    for name in ("current_6p", "current_12p", "speed_60", "speed_rotor"):
+        r = s[name]
+        f, ph = r["frequency_rad_s"], r["plant_phase_deg"]
+        lim = r["stable_eps"]
+        field = EPS_FIELDS[name].split(".")[1]
+        print(f"{name:12s} {f[0]:6.0f}-{f[-1]:<7.0f} {min(ph):+7.1f}..{max(ph):+6.1f} "
+              f"{r['margin_paper_min_deg']['value']:12.1f}° {r['margin_auto_min_deg']['value']:11.1f}° "
+              f"{field} {_num(lim['paper_min']['value'])} / {_num(lim['auto_min']['value'])} "
+              f"(configured {lim['configured']:g})")
+        if "margin_auto_discrete_min_deg" in r:
+            print(f"{'':12s} in the discrete loop: margin paper {r['margin_paper_discrete_min_deg']['value']:.1f}°, "
+                  f"auto {r['margin_auto_discrete_min_deg']['value']:.1f}°")
+        if r["paper_admissible_rad_s"] != [[f[0], f[-1]]]:
+            print(f"{'':12s} paper schedule meets eq. 23/33 only at {_fmt_interval(r['paper_admissible_rad_s'])} rad/s")
+    for label in [k for k in ("paper", "auto", "piecewise") if k in s["scan"]]:
+        scan = s["scan"][label]
+        w = scan["worst"]
+        a = scan["worst_apart"]
+        print(f"envelope, {label} schedules: {'STABLE' if scan['stable'] else 'UNSTABLE'}; worst rho = "
+              f"{w['spectral_radius']:.5f} at omega {w['omega_rad_s']:.2f}, Omega {w['Omega_rad_s']:.0f} rad/s "
+              f"({w['mode']}); away from Omega = 6p omega {a['spectral_radius']:.5f} ({a['mode']})")
+    print("speed chains (paper's gains and schedules):")
+    for chain, r in s["chains"].items():
+        pi = r["speed_pi"]
+        rot = r["speed_rotor"]
+        print(f"  {chain:20s} PI: PM {pi['phase_margin_deg']:5.1f}°, GM {_num(pi['gain_margin'])}; rotor margin "
+              f"{rot['margin_paper_min_deg']['value']:+6.1f}° (holds at {_fmt_interval(rot['paper_admissible_rad_s'])}"
+              f"), eps_Omega limit {_num(rot['largest_stable_eps_paper_min']['value'])}; envelope "
+              f"{'stable' if r['envelope_paper']['stable'] else 'UNSTABLE'}")
+    print("predicted harmonics (auto schedules), amplitude PI -> MPRC+PI:")
+    for h in s["harmonics"]:
+        rows = [r for r in h["harmonics"] if r["signal"] == "omega_rad_s"
+                and any(src in ("cogging 1", "gyro") for src in r["sources"])]
+        parts = [f"{r['frequency_rad_s']:.0f} rad/s {r['pi']:.2e} -> {_num(r['mprc'])} "
+                 f"({_num(r['suppression_dB'], '.0f')} dB)" for r in rows]
+        print(f"  omega {h['omega_rad_s']:g}, Omega {h['Omega_rad_s']:.1f}: speed " + "; ".join(parts))
+    print(f"time: {s['timing_s']['total']:.1f} s")
+
+
+def _num(x, fmt: str = ".3g") -> str:
+    return "inf" if x is None else format(x, fmt)

@@ -1,0 +1,509 @@
+"""Export a controller design as C: const data for the embeddable library ``mprc_control``.
+
+``export_c(cfg, out_dir)`` writes
+
+- ``<name>.h``: the design as constant data, ``static const mprc_servo_params <name>_params``
+  (gains, sampling periods, limits, MPRC gains, enable mask, the four phase-schedule tables)
+  and macros for the task rates, each value with a comment saying where it came from (the
+  configuration field and its source in the paper, or how it was derived);
+- ``main.c``: an example of the 20 kHz PWM interrupt and 1 kHz speed task around the library.
+
+Every number is written as the shortest decimal that reads back as the same double and is
+converted to ``mprc_real`` by a cast, so a double build holds exactly the values the Python
+simulation uses and a float build rounds them exactly as the simulator's float build does.
+
+``write_testbench(cfg, scenario, out_dir)`` writes a host test bench (``<name>_testbench.h``
+and ``testbench.c``) that runs the exported design in closed loop against the simulated plant
+of ``core/src/plant.c`` and ``sim.c``; ``tests/test_export_c.py`` compiles it against the
+standalone library and compares it with ``mprc.simulate``.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import textwrap
+from pathlib import Path
+
+from mprc.config import SCHEMA, Config
+from mprc.errors import InputError
+from mprc.schedules import Schedule, paper_schedule
+from mprc.twin import RESONATORS
+
+__all__ = ["design_header", "example_main", "export_c", "write_testbench", "testbench_header",
+           "TESTBENCH_MAIN", "PAPER_SCHEDULE_SOURCES"]
+
+_DEFAULTS = {f.name: f.default for f in SCHEMA}
+_DOCS = {f.name: f.doc for f in SCHEMA}
+
+#: where the paper's schedules come from, for the comments of the tables
+PAPER_SCHEDULE_SOURCES = {
+    "current_6p": "paper eq. (34): theta = -pi/2 below omega = 6.5 rad/s, 0 above; breakpoints "
+                  "scaled to the resonant frequency 6 p omega",
+    "current_12p": "paper eq. (34): theta = -pi/2 below omega = 6.5 rad/s, 0 above; breakpoints "
+                   "scaled to the resonant frequency 12 p omega",
+    "speed_60": "paper eq. (35): theta = -pi/2 below omega = 6.3 rad/s, 0 above; breakpoints "
+                "scaled to the resonant frequency 6 p omega",
+    "speed_rotor": "paper eq. (36): theta = -pi/2 below Omega = 382 rad/s, 0 up to 910 rad/s, "
+                   "pi/2 above (already in rotor speed, the resonant frequency)",
+}
+
+_C_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+_RES_ENUM = {"current_6p": "MPRC_RES_CURRENT_6P", "current_12p": "MPRC_RES_CURRENT_12P",
+             "speed_60": "MPRC_RES_SPEED_60", "speed_rotor": "MPRC_RES_SPEED_ROTOR"}
+
+
+def _num(x: float) -> str:
+    """A C double literal that reads back as exactly ``x``."""
+    x = float(x)
+    if not math.isfinite(x):
+        raise InputError(f"value {x!r} cannot be exported: expected a finite number")
+    text = repr(x)
+    return text if any(c in text for c in ".en") else text + ".0"
+
+
+def _comment(text: str) -> str:
+    return text.replace("*/", "* /")
+
+
+def _wrapped_comment(text: str, indent: str, width: int = 100) -> list[str]:
+    body = textwrap.wrap(_comment(text), width - len(indent) - 6)
+    if len(body) == 1:
+        return [f"{indent}/* {body[0]} */"]
+    return [f"{indent}/* {body[0]}"] + [f"{indent} * {line}" for line in body[1:]] + [f"{indent} */"]
+
+
+def _table(field: str, items: list[str], unit: str, per_line: int = 4) -> list[str]:
+    indent = "            "
+    if len(items) <= per_line:
+        return [f"{indent}.{field} = {{" + ", ".join(items) + f"}}, /* {unit} */"]
+    rows = [", ".join(items[i:i + per_line]) for i in range(0, len(items), per_line)]
+    return [f"{indent}.{field} = {{ /* {unit} */"] + [f"{indent}    {row}," for row in rows] + [f"{indent}}},"]
+
+
+def _field(cfg: Config, key: str) -> str:
+    """'key = value: doc' and, when the value is not the paper preset's, what the paper has."""
+    value, default = cfg[key], _DEFAULTS[key]
+    shown = str(value).lower() if isinstance(value, bool) else f"{value:g}" if isinstance(value, float) else str(value)
+    note = ""
+    if value != default:
+        d = str(default).lower() if isinstance(default, bool) else f"{default:g}" if isinstance(default, float) else str(default)
+        note = f" [set by this design; the paper preset has {d}]"
+    return f"{key} = {shown}{note}: {_DOCS[key]}"
+
+
+def _check_name(name: str) -> str:
+    if not _C_NAME.match(name):
+        raise InputError(f"--name {name!r} is invalid: expected a C identifier (letters, digits, _)")
+    return name
+
+
+def _schedule_source(name: str, sched: Schedule, pole_pairs: int, given: str | None) -> str:
+    if sched == paper_schedule(name, pole_pairs):
+        return PAPER_SCHEDULE_SOURCES[name]
+    return given or "given to the exporter"
+
+
+def design_header(cfg: Config, schedules: dict[str, Schedule] | None = None, *, name: str = "mprc_design",
+                  origin: str = "the paper preset", schedule_sources: dict[str, str] | None = None) -> str:
+    """The C header holding the design of ``cfg`` (and ``schedules``; default the paper's).
+
+    Parameters
+    ----------
+    cfg : Config
+        The configuration whose controller is exported.
+    schedules : dict of str -> Schedule, optional
+        Phase schedule of each resonator; default: the paper's eqs. (34)-(36).
+    name : str
+        Prefix of the file's symbols: ``<name>_params``, ``<NAME>_*`` macros.
+    origin : str
+        How the configuration was chosen (for the file's first comment), e.g. ``preset corrected``.
+    schedule_sources : dict of str -> str, optional
+        Where each non-paper schedule came from (a file, an analysis), for its comment.
+    """
+    from mprc.kernel import controller_params, paper_schedules
+
+    name = _check_name(name)
+    up = name.upper()
+    p = cfg["motor.pole_pairs"]
+    schedules = schedules or paper_schedules(cfg)
+    sp = controller_params(cfg, schedules)
+    sources = schedule_sources or {}
+    f_i, f_v = cfg["sampling.f_current_Hz"], cfg["sampling.f_speed_Hz"]
+    limit = cfg["inverter.limit"]
+    on = {"current_6p": "always", "current_12p": "mprc.current_12p", "speed_60": "mprc.speed_60",
+          "speed_rotor": "mprc.speed_rotor"}
+    mask_text = ", ".join(f"bit {i} {r} ({'on' if sp.enable_mask >> i & 1 else 'off'}: {on[r]})"
+                          for i, r in enumerate(RESONATORS))
+
+    def R(x):
+        return f"{up}_R({_num(x)})"
+
+    rows = [
+        ("ts_current_s", R(sp.ts_current_s),
+         f"current-loop period [s]: 1 / sampling.f_current_Hz; {_field(cfg, 'sampling.f_current_Hz')}"),
+        ("ts_speed_s", R(sp.ts_speed_s),
+         f"speed-loop period [s]: {cfg.speed_divider} current periods = 1 / sampling.f_speed_Hz; "
+         f"{_field(cfg, 'sampling.f_speed_Hz')}"),
+        ("kp_current_V_per_A", R(sp.kp_current_V_per_A), _field(cfg, "current.K_p_V_per_A")),
+        ("ki_current_V_per_As", R(sp.ki_current_V_per_As), _field(cfg, "current.K_i_V_per_As")),
+        ("kp_speed_As_per_rad", R(sp.kp_speed_As_per_rad), _field(cfg, "speed.K_p_As_per_rad")),
+        ("ki_speed_A_per_rad", R(sp.ki_speed_A_per_rad), _field(cfg, "speed.K_i_A_per_rad")),
+        ("v_max_V", R(sp.v_max_V),
+         (f"circular voltage limit [V], derived: inverter.V_dc_V / sqrt(3) = {cfg['inverter.V_dc_V']:g} V / sqrt(3) "
+          f"(inverter.limit = true); {_field(cfg, 'inverter.V_dc_V')}") if limit else
+         "0: no voltage limit (inverter.limit = false)"),
+        ("iq_max_A", R(sp.iq_max_A), _field(cfg, "speed.i_q_max_A")),
+        ("pole_pairs", R(sp.pole_pairs), _field(cfg, "motor.pole_pairs")),
+        ("eps_i", R(sp.eps_i), _field(cfg, "mprc.eps_i")),
+        ("eps_v", R(sp.eps_v), _field(cfg, "mprc.eps_v")),
+        ("eps_rotor", R(sp.eps_rotor), _field(cfg, "mprc.eps_Omega")),
+        ("fade_low_rad_s", R(sp.fade_low_rad_s), _field(cfg, "mprc.fade_low_rad_s")),
+        ("fade_high_rad_s", R(sp.fade_high_rad_s), _field(cfg, "mprc.fade_high_rad_s")),
+        ("enable_mask", f"{sp.enable_mask}u", f"resonators that exist, derived: {mask_text}"),
+        ("current_q", "true" if sp.current_q else "false", _field(cfg, "mprc.current_q")),
+        ("current_d", "true" if sp.current_d else "false", _field(cfg, "mprc.current_d")),
+    ]
+    lines = [
+        f"/* {name}.h: the gimbal servo controller's design as constant data, for mprc_control.",
+        " *",
+        f" * Generated by `mprc export-c` (mprc {_version()}) from {_comment(origin)}.",
+        " * Do not edit: change the configuration and export again. Every value says where it",
+        " * came from: the configuration field (with its source: the paper's Table 2, an equation,",
+        " * or assumed) or how it was derived. Numbers are exact doubles, cast to mprc_real.",
+        " *",
+        " * Use (see main.c):",
+        f" *   mprc_servo servo;  if (mprc_servo_init(&servo, &{name}_params) != MPRC_OK) stop;",
+        f" *   every {up}_SPEED_DIVIDER-th current tick (1 / {up}_F_SPEED_HZ):",
+        " *       mprc_servo_set_rotor_speed(&servo, Omega_rad_s);",
+        " *       iq_ref_A = mprc_servo_speed_step(&servo, omega_ref_rad_s, omega_meas_rad_s);",
+        f" *   every current tick (1 / {up}_F_CURRENT_HZ):",
+        " *       mprc_servo_current_step(&servo, iq_ref_A, id_A, iq_A, u_dq_V);",
+        " * Compile with -DMPRC_USE_FLOAT for a float build (mprc_real = float), as the library.",
+        " *",
+        " * The design was simulated with these measurement assumptions (not part of the data):",
+        *[f" *   {line}" for key in ("sensors.speed_chain", "sampling.speed_delay_ticks", "inverter.delay_periods")
+          for line in textwrap.wrap(_comment(_field(cfg, key)), 92, subsequent_indent="  ")],
+        " */",
+        f"#ifndef {up}_H",
+        f"#define {up}_H",
+        "",
+        '#include "mprc/servo.h"',
+        "",
+        f"#define {up}_R(x) ((mprc_real)(x))",
+        "",
+        f"#define {up}_F_CURRENT_HZ {_num(f_i)} /* current-loop (PWM interrupt) rate [Hz]: sampling.f_current_Hz */",
+        f"#define {up}_F_SPEED_HZ {_num(f_v)} /* speed-task rate [Hz]: sampling.f_speed_Hz */",
+        f"#define {up}_SPEED_DIVIDER {cfg.speed_divider} /* current ticks per speed task: f_current / f_speed */",
+        f"#define {up}_SPEED_DELAY_TICKS {cfg['sampling.speed_delay_ticks']} "
+        "/* ticks from a speed sample to the use of its iq_ref: sampling.speed_delay_ticks */",
+        "",
+        f"static const mprc_servo_params {name}_params = {{",
+    ]
+    for field, value, source in rows:
+        lines += _wrapped_comment(source, "    ")
+        lines.append(f"    .{field} = {value},")
+    lines.append("    .schedule = {")
+    for i, r in enumerate(RESONATORS):
+        s = sp.schedules[r]
+        src = _schedule_source(r, s, p, sources.get(r))
+        kind = "linear between points, clamped" if s.interpolate else "piecewise constant"
+        lines += _wrapped_comment(f"{r}: {src}; {kind}", "        ")
+        lines += [
+            f"        [{_RES_ENUM[r]}] = {{",
+            f"            .n = {len(s.frequency_rad_s)},",
+            f"            .interpolate = {int(s.interpolate)},",
+            *_table("w_rad_s", [R(w) for w in s.frequency_rad_s], "[rad/s]"),
+            *_table("theta_rad", [R(t) for t in s.theta_rad], "[rad]"),
+            "        },",
+        ]
+    lines += ["    },", "};", "", f"#endif /* {up}_H */", ""]
+    return "\n".join(lines)
+
+
+def example_main(name: str = "mprc_design") -> str:
+    """An example ``main.c``: the 20 kHz PWM interrupt, the 1 kHz speed task, the start-up."""
+    name = _check_name(name)
+    return _EXAMPLE_MAIN.replace("@NAME@", name).replace("@UP@", name.upper())
+
+
+def export_c(cfg: Config, out_dir, schedules: dict[str, Schedule] | None = None, *, name: str = "mprc_design",
+             origin: str = "the paper preset", schedule_sources: dict[str, str] | None = None) -> list[Path]:
+    """Write ``<name>.h`` and ``main.c`` to ``out_dir`` (created); returns the paths."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    header = out / f"{_check_name(name)}.h"
+    header.write_text(design_header(cfg, schedules, name=name, origin=origin, schedule_sources=schedule_sources))
+    main = out / "main.c"
+    main.write_text(example_main(name))
+    return [header, main]
+
+
+# ---- host test bench: the exported design in closed loop against the simulated plant -------------
+
+def _struct_init(obj, indent: str) -> list[str]:
+    """Designated initializers for a ctypes struct of numbers and number arrays."""
+    lines = []
+    for field, ftype in obj._fields_:
+        value = getattr(obj, field)
+        if hasattr(ftype, "_length_"):
+            lines.append(f"{indent}.{field} = {{" + ", ".join(_num(v) for v in value) + "},")
+        elif isinstance(value, float):
+            lines.append(f"{indent}.{field} = {_num(value) if math.isfinite(value) else ('INFINITY' if value > 0 else '-INFINITY')},")
+        else:
+            lines.append(f"{indent}.{field} = {int(value)},")
+    return lines
+
+
+def testbench_header(cfg: Config, scenario, *, name: str = "mprc_design") -> str:
+    """Plant, sensors, timing and initial state of a run, as ``<name>_testbench.h`` (test data)."""
+    from mprc._core import PlantState
+    from mprc.kernel import plant_params, sim_config, steady_state
+
+    name = _check_name(name)
+    up = name.upper()
+    c = sim_config(cfg, scenario, None, "double")
+    omega0 = float(scenario.speed_ref([0.0])[0])
+    ss = steady_state(cfg, omega0)
+    x0 = PlantState(0.0, ss.i_q_A, ss.omega_rad_s, 0.0, 0.0)
+    lines = [
+        f"/* {name}_testbench.h: the simulated plant, sensors, timing and initial state of one run,",
+        f" * for testbench.c (host only: not for the target). Generated by mprc {_version()}. */",
+        f"#ifndef {up}_TESTBENCH_H",
+        f"#define {up}_TESTBENCH_H",
+        "#include <math.h>",
+        '#include "mprc/sim.h"',
+        "",
+        f"static const mprc_plant_params {name}_plant = {{",
+        *_struct_init(plant_params(cfg), "    "),
+        "};",
+        "",
+        f"static const mprc_plant_state {name}_x0 = {{",
+        *_struct_init(x0, "    "),
+        "};",
+        "",
+        f"#define {up}_IQ0_A {_num(ss.i_q_A)}",
+        f"#define {up}_UD0_V {_num(ss.u_d_V)}",
+        f"#define {up}_UQ0_V {_num(ss.u_q_V)}",
+        "",
+        f"/* every mprc_sim_config field but plant and servo */",
+        f"static void {name}_sim_settings(mprc_sim_config *c)",
+        "{",
+    ]
+    for field, _ in c._fields_:
+        if field in ("plant", "servo"):
+            continue
+        value = getattr(c, field)
+        text = (_num(value) if math.isfinite(value) else ("INFINITY" if value > 0 else "-INFINITY")) \
+            if isinstance(value, float) else str(int(value))
+        lines.append(f"    c->{field} = {text};")
+    lines += ["}", "", f"#endif", ""]
+    return "\n".join(lines)
+
+
+def write_testbench(cfg: Config, scenario, out_dir, *, name: str = "mprc_design") -> list[Path]:
+    """Write ``<name>_testbench.h`` and ``testbench.c`` (built with ``-DMPRC_DESIGN=<name>``)."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    header = out / f"{_check_name(name)}_testbench.h"
+    header.write_text(testbench_header(cfg, scenario, name=name))
+    main = out / "testbench.c"
+    main.write_text(TESTBENCH_MAIN.replace("@NAME@", name).replace("@UP@", name.upper()))
+    return [header, main]
+
+
+def _version() -> str:
+    from mprc import __version__
+
+    return __version__
+
+
+TESTBENCH_MAIN = r"""/* testbench.c: the exported design (@NAME@.h) in closed loop against the simulated plant
+ * (core/src/plant.c, sim.c) on the host, with the controller from the standalone library.
+ *
+ *   testbench INPUT OUTPUT
+ * INPUT: int64 n, then n doubles omega_ref [rad/s] and n + 1 doubles rotor speed [rad/s].
+ * OUTPUT: int64 ticks run, int64 records, uint32 fault flags, uint32 init status, then
+ * MPRC_N_CH x records doubles (channel-major, the channels of mprc/sim.h). */
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+
+#include "@NAME@.h"
+#include "@NAME@_testbench.h"
+
+static mprc_sim sim;
+
+int main(int argc, char **argv)
+{
+    FILE *f;
+    int64_t n = 0, ran, rec;
+    double *ref, *rotor, *out;
+    mprc_sim_config cfg;
+    mprc_status st;
+    uint32_t fault, status;
+    if (argc != 3) {
+        fprintf(stderr, "usage: testbench INPUT OUTPUT\n");
+        return 2;
+    }
+    f = fopen(argv[1], "rb");
+    if (!f || fread(&n, sizeof n, 1, f) != 1 || n < 1) return 3;
+    ref = malloc((size_t)n * sizeof *ref);
+    rotor = malloc((size_t)(n + 1) * sizeof *rotor);
+    out = calloc((size_t)n * MPRC_N_CH, sizeof *out);
+    if (!ref || !rotor || !out) return 4;
+    if (fread(ref, sizeof *ref, (size_t)n, f) != (size_t)n ||
+        fread(rotor, sizeof *rotor, (size_t)(n + 1), f) != (size_t)(n + 1)) return 3;
+    fclose(f);
+
+    cfg.plant = @NAME@_plant;
+    cfg.servo = @NAME@_params; /* the exported design */
+    @NAME@_sim_settings(&cfg);
+    st = mprc_sim_init(&sim, &cfg, &@NAME@_x0, @UP@_IQ0_A, @UP@_UD0_V, @UP@_UQ0_V);
+    ran = st == MPRC_OK ? (int64_t)mprc_sim_run(&sim, (long)n, ref, rotor, out, (long)n, 1) : 0;
+    rec = ran;
+    fault = mprc_sim_fault(&sim);
+    status = (uint32_t)st;
+
+    f = fopen(argv[2], "wb");
+    if (!f) return 5;
+    fwrite(&ran, sizeof ran, 1, f);
+    fwrite(&rec, sizeof rec, 1, f);
+    fwrite(&fault, sizeof fault, 1, f);
+    fwrite(&status, sizeof status, 1, f);
+    {
+        int ch;
+        for (ch = 0; ch < MPRC_N_CH; ++ch) fwrite(out + (size_t)ch * (size_t)n, sizeof *out, (size_t)rec, f);
+    }
+    fclose(f);
+    free(ref);
+    free(rotor);
+    free(out);
+    return st == MPRC_OK ? 0 : 1;
+}
+"""
+
+_EXAMPLE_MAIN = r"""/* main.c: the exported controller (@NAME@.h) on a drive: the structure of its two tasks.
+ *
+ *   pwm_isr()     the PWM-synchronous interrupt, at @UP@_F_CURRENT_HZ (20 kHz in the paper):
+ *                 currents in, voltages out
+ *   speed_task()  every @UP@_SPEED_DIVIDER-th interrupt, at @UP@_F_SPEED_HZ (1 kHz), before
+ *                 that interrupt's current step: speeds in, iq_ref out
+ *
+ * Timing as simulated (docs/loop-structure.md): the speed is sampled in the same interrupt as
+ * the currents, and its iq_ref is used from @UP@_SPEED_DELAY_TICKS interrupts later
+ * (0: at once).
+ * The speed task runs inside the interrupt because mprc_servo_speed_step and
+ * mprc_servo_current_step share state (the speed step retunes the current resonators): they
+ * must not preempt each other. To run the speed task at a lower priority instead, mask the
+ * PWM interrupt around mprc_servo_speed_step.
+ *
+ * The controller reads no clock (the periods are in @NAME@_params) and allocates
+ * nothing: its whole state is one mprc_servo.
+ *
+ * The board_* functions are the drive's: put its ADC, resolver, PWM and fault drivers there.
+ * Built with -DMPRC_EXAMPLE_HOST, stubs stand in for them and main() runs one second of
+ * interrupts on a PC (a smoke test of the structure, not a simulation: see testbench.c). */
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "@NAME@.h"
+
+/* speed periods of PI alone before the resonators switch on (the paper: 0.25 s) */
+#define MPRC_ON_SPEED_PERIODS ((uint32_t)(0.25 * @UP@_F_SPEED_HZ))
+
+/* ---- board support (the drive's drivers) ---------------------------------------------------- */
+void board_init(void);                                         /* clocks, ADC, PWM interrupt */
+void board_read_currents_dq(mprc_real *id_A, mprc_real *iq_A); /* phase currents, Park at the resolver angle */
+mprc_real board_read_speed_rad_s(void);                        /* gimbal speed (e.g. resolver-to-digital) */
+mprc_real board_read_rotor_speed_rad_s(void);                  /* high-speed rotor speed, from its drive */
+mprc_real board_speed_reference_rad_s(void);                   /* the commanded gimbal speed */
+void board_write_voltage_dq(const mprc_real u_V[2]);           /* inverse Park + space-vector PWM */
+void board_stop(uint32_t reason);                              /* open the inverter, report */
+void pwm_isr(void);
+
+static mprc_servo servo;        /* the whole controller state */
+static mprc_real iq_ref_A;      /* the q current reference in use [A] */
+static uint32_t tick;           /* interrupts since the last speed sample */
+static uint32_t speed_periods;  /* speed periods since the start, up to MPRC_ON_SPEED_PERIODS */
+#if @UP@_SPEED_DELAY_TICKS > 0
+static mprc_real iq_ref_next_A; /* the speed task's result, used after the delay */
+static uint32_t delay_left;
+#endif
+
+/* 1 kHz: switch the resonators on when it is time, retune them to the measured speeds and
+ * compute iq_ref from the speed error. */
+static void speed_task(void)
+{
+    mprc_real iq;
+    if (speed_periods < MPRC_ON_SPEED_PERIODS && ++speed_periods == MPRC_ON_SPEED_PERIODS)
+        mprc_servo_enable(&servo, true, true); /* from a cleared state: no bump */
+    mprc_servo_set_rotor_speed(&servo, board_read_rotor_speed_rad_s());
+    iq = mprc_servo_speed_step(&servo, board_speed_reference_rad_s(), board_read_speed_rad_s());
+#if @UP@_SPEED_DELAY_TICKS == 0
+    iq_ref_A = iq;
+#else
+    iq_ref_next_A = iq;
+    delay_left = @UP@_SPEED_DELAY_TICKS;
+#endif
+}
+
+/* 20 kHz, at the PWM period start. */
+void pwm_isr(void)
+{
+    mprc_real id_A, iq_A, u_V[2];
+    board_read_currents_dq(&id_A, &iq_A);
+#if @UP@_SPEED_DELAY_TICKS > 0
+    if (delay_left > 0u && --delay_left == 0u) iq_ref_A = iq_ref_next_A;
+#endif
+    if (tick == 0u) speed_task();
+    if (++tick == @UP@_SPEED_DIVIDER) tick = 0u;
+    mprc_servo_current_step(&servo, iq_ref_A, id_A, iq_A, u_V);
+    board_write_voltage_dq(u_V);
+    if (mprc_servo_fault(&servo) != 0u) board_stop(mprc_servo_fault(&servo)); /* a non-finite input */
+}
+
+static int start(void)
+{
+    const mprc_status st = mprc_servo_init(&servo, &@NAME@_params);
+    if (st != MPRC_OK) {
+        board_stop(0x100u + (uint32_t)st); /* the design's parameters were rejected */
+        return 1;
+    }
+    iq_ref_A = MPRC_R(0.0); /* from rest; mprc_servo_preload starts from a known steady state */
+    return 0;
+}
+
+#ifndef MPRC_EXAMPLE_HOST
+int main(void)
+{
+    if (start() != 0) return 1;
+    board_init(); /* starts the PWM interrupt */
+    for (;;) {
+        /* background: communication, monitoring */
+    }
+}
+#else
+/* ---- host stubs: a constant operating point, so the example builds and runs on a PC ---------- */
+#include <stdio.h>
+static uint32_t stopped;
+void board_init(void) {}
+void board_read_currents_dq(mprc_real *id_A, mprc_real *iq_A) { *id_A = MPRC_R(0.0); *iq_A = iq_ref_A; }
+mprc_real board_read_speed_rad_s(void) { return MPRC_R(1.0); }
+mprc_real board_read_rotor_speed_rad_s(void) { return (mprc_real)1047.1975511965977; }
+mprc_real board_speed_reference_rad_s(void) { return MPRC_R(1.0); }
+void board_write_voltage_dq(const mprc_real u_V[2]) { (void)u_V; }
+void board_stop(uint32_t reason) { stopped = reason; }
+
+int main(void)
+{
+    long k;
+    if (start() != 0) return 1;
+    board_init();
+    for (k = 0; k < (long)@UP@_F_CURRENT_HZ; ++k) pwm_isr(); /* one second of interrupts */
+    printf("iq_ref %.6g A, resonators %s, faults %u\n", (double)iq_ref_A,
+           servo.current_on && servo.speed_on ? "on" : "off", (unsigned)stopped);
+    return stopped != 0u;
+}
+#endif
+"""

@@ -1,0 +1,202 @@
+"""Issue 6, items 1 and 5: the controller library mprc_control on its own, for embedded targets.
+
+C99, no allocation, no recursion, only <stdint.h> <stddef.h> <stdbool.h> <math.h>; clean under
+-Wall -Wextra -Wconversion -Wshadow -Werror with gcc and clang, in float and double; installed
+with its headers, a CMake package and a pkg-config file that consumers can use; and its cost:
+at most 300 instructions per 20 kHz tick (benchmarks/controller_cost.py, callgrind).
+"""
+
+import os
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+CORE = ROOT / "core"
+SOURCES = ("pi.c", "resonator.c", "servo.c")
+HEADERS = ("real.h", "pi.h", "resonator.h", "servo.h")
+ALLOWED_SYSTEM_HEADERS = {"stdint.h", "stddef.h", "stdbool.h", "math.h"}
+#: what the library may leave to the target's libraries: libm (gcc merges sin and cos of one
+#: angle into sincos) and the copies a compiler may emit for a struct assignment
+ALLOWED_UNDEFINED = {"sin", "cos", "sincos", "sqrt", "sinf", "cosf", "sincosf", "sqrtf", "fabs", "fabsf",
+                     "memcpy", "memset", "memmove"}
+STRICT = ("-Wall", "-Wextra", "-Wconversion", "-Wshadow", "-Werror")
+
+
+def run(*cmd, **kw):
+    result = subprocess.run([str(c) for c in cmd], capture_output=True, text=True, **kw)
+    assert result.returncode == 0, f"{' '.join(map(str, cmd))}\n{result.stdout}\n{result.stderr}"
+    return result
+
+
+_installed_tools = set()
+
+
+def need(tool: str, *packages: str) -> str:
+    """The path of ``tool``, installing the Debian ``packages`` once if it is missing (CI is root)."""
+    if shutil.which(tool) is None and tool not in _installed_tools:
+        _installed_tools.add(tool)
+        steps = (["apt-get", "update", "-qq"], ["apt-get", "install", "-y", "-qq", *packages])
+        for step in steps:
+            r = subprocess.run(step, capture_output=True, text=True,
+                               env={**os.environ, "DEBIAN_FRONTEND": "noninteractive"})
+            if r.returncode != 0:
+                pytest.fail(f"{tool} is needed and `{' '.join(step)}` failed (run as root with Debian's "
+                            f"package registry reachable):\n{r.stderr[-2000:]}")
+    path = shutil.which(tool)
+    if path is None:
+        pytest.fail(f"{tool} is needed: install the Debian packages {' '.join(packages)}")
+    return path
+
+
+def compiler(name: str) -> str:
+    return need("gcc", "gcc") if name == "gcc" else need("clang", "clang", "libclang-rt-dev")
+
+
+_builds: dict = {}
+
+
+def install_control(tmp_root: Path, cc: str, use_float: bool) -> Path:
+    """Configure, build (verbose) and install core/ with compiler ``cc``; returns the prefix."""
+    key = (cc, use_float)
+    if key not in _builds:
+        build = tmp_root / f"build-{cc}-{'float' if use_float else 'double'}"
+        prefix = tmp_root / f"prefix-{cc}-{'float' if use_float else 'double'}"
+        run("cmake", "-S", CORE, "-B", build, f"-DCMAKE_C_COMPILER={compiler(cc)}",
+            f"-DMPRC_USE_FLOAT={'ON' if use_float else 'OFF'}", "-DMPRC_BUILD_TESTS=OFF",
+            "-DCMAKE_BUILD_TYPE=Release")
+        log = run("cmake", "--build", build, "--target", "mprc_control", "--verbose").stdout
+        run("cmake", "--install", build, "--prefix", prefix)
+        _builds[key] = (prefix, log)
+    return _builds[key][0]
+
+
+@pytest.fixture(scope="module")
+def tmp_root(tmp_path_factory):
+    return tmp_path_factory.mktemp("embedded")
+
+
+def test_controller_sources_include_only_the_allowed_headers():
+    for path in [CORE / "src" / s for s in SOURCES] + [CORE / "include" / "mprc" / h for h in HEADERS]:
+        text = path.read_text()
+        system = set(re.findall(r'#\s*include\s*<([^>]+)>', text))
+        local = set(re.findall(r'#\s*include\s*"([^"]+)"', text))
+        assert system <= ALLOWED_SYSTEM_HEADERS, (path.name, system)
+        assert local <= {f"mprc/{h}" for h in HEADERS}, (path.name, local)  # nothing of plant/sim
+
+
+@pytest.mark.parametrize("use_float", [False, True], ids=["double", "float"])
+@pytest.mark.parametrize("cc", ["gcc", "clang"])
+def test_mprc_control_builds_under_strict_warnings_and_installs(tmp_root, cc, use_float):
+    prefix = install_control(tmp_root, cc, use_float)
+    log = _builds[(cc, use_float)][1]
+    compile_lines = [line for line in log.splitlines() if " -c " in line and "servo.c" in line]
+    assert compile_lines and all(flag in compile_lines[0] for flag in STRICT + ("-std=c99",)), log
+    assert ("-DMPRC_USE_FLOAT" in compile_lines[0]) == use_float
+    for h in HEADERS:
+        assert (prefix / "include" / "mprc" / h).is_file()
+    assert not (prefix / "include" / "mprc" / "sim.h").exists()  # the simulator is not deployed
+    lib = prefix / "lib" / "libmprc_control.a"
+    assert (prefix / "lib" / "cmake" / "mprc" / "mprc-config.cmake").is_file()
+    assert (prefix / "lib" / "cmake" / "mprc" / "mprc-config-version.cmake").is_file()
+    pc = (prefix / "lib" / "pkgconfig" / "mprc.pc").read_text()
+    assert ("-DMPRC_USE_FLOAT" in pc) == use_float
+    # no allocation, no I/O, no clock: the only external symbols are libm's (and memcpy's kin)
+    nm = run("nm", "-u", lib).stdout
+    undefined = {line.split()[-1] for line in nm.splitlines() if line.strip() and not line.endswith(":")}
+    defined = {line.split()[-1] for line in run("nm", "--defined-only", lib).stdout.splitlines()
+               if re.match(r"^[0-9a-f]+ [TDRB] ", line)}
+    assert undefined - defined <= ALLOWED_UNDEFINED, undefined - defined
+
+
+@pytest.mark.parametrize("use_float", [False, True], ids=["double", "float"])
+def test_installed_package_serves_cmake_and_pkg_config_consumers(tmp_root, tmp_path, use_float):
+    from mprc.config import preset
+    from mprc.export_c import export_c
+
+    prefix = install_control(tmp_root, "gcc", use_float)
+    export_c(preset("corrected"), tmp_path / "design")
+    consumer = tmp_path / "consumer"
+    consumer.mkdir()
+    (consumer / "check.c").write_text(
+        '#include <stdio.h>\n#include "mprc_design.h"\nstatic mprc_servo servo;\n'
+        'int main(void) { printf("%u %d\\n", (unsigned)sizeof(mprc_real), '
+        '(int)mprc_servo_init(&servo, &mprc_design_params)); return 0; }\n')
+    (consumer / "CMakeLists.txt").write_text(
+        "cmake_minimum_required(VERSION 3.17)\nproject(consumer C)\n"
+        "find_package(mprc 0.1 CONFIG REQUIRED)\n"
+        f"add_executable(check check.c)\ntarget_include_directories(check PRIVATE {tmp_path / 'design'})\n"
+        "target_link_libraries(check PRIVATE mprc::control)\n"
+        f"add_executable(example {tmp_path / 'design' / 'main.c'})\n"
+        f"target_include_directories(example PRIVATE {tmp_path / 'design'})\n"
+        "target_compile_definitions(example PRIVATE MPRC_EXAMPLE_HOST)\n"
+        "target_compile_options(example PRIVATE -Wall -Wextra -Wconversion -Wshadow -Werror)\n"
+        "target_link_libraries(example PRIVATE mprc::control)\n")
+    build = tmp_path / "consumer-build"
+    run("cmake", "-S", consumer, "-B", build, f"-DCMAKE_PREFIX_PATH={prefix}")
+    run("cmake", "--build", build)
+    size = "4" if use_float else "8"
+    assert run(build / "check").stdout.split() == [size, "0"]  # MPRC_USE_FLOAT came with the target
+    assert "resonators on, faults 0" in run(build / "example").stdout
+    # pkg-config, relocatable: the prefix is found from the .pc file's folder
+    pkg = need("pkg-config", "pkgconf")
+    flags = run(pkg, "--cflags", "--libs", "mprc", env={**os.environ, "PKG_CONFIG_PATH": str(prefix / "lib" / "pkgconfig")}).stdout.split()
+    run("gcc", "-std=c99", *STRICT, "-I", tmp_path / "design", consumer / "check.c", *flags, "-o", tmp_path / "check_pc")
+    assert run(tmp_path / "check_pc").stdout.split() == [size, "0"]
+
+
+def _call_graph(tmp: Path, use_float: bool):
+    """Functions of the library -> (stack bytes, callees), from gcc -fcallgraph-info=su."""
+    nodes, edges = {}, {}
+    for src in SOURCES:
+        obj = tmp / src.replace(".c", ".o")
+        run("gcc", "-std=c99", "-O2", "-ffp-contract=off", *(["-DMPRC_USE_FLOAT"] if use_float else []),
+            "-fcallgraph-info=su", "-I", CORE / "include", "-c", CORE / "src" / src, "-o", obj, cwd=tmp)
+        text = obj.with_suffix(".ci").read_text()
+        for title, label in re.findall(r'node: \{ title: "([^"]+)" label: "([^"]*)"', text):
+            m = re.search(r"(\d+) bytes \(([^)]*)\)", label)
+            if m:
+                nodes[title] = (int(m.group(1)), m.group(2))
+        for a, b in re.findall(r'edge: \{ sourcename: "([^"]+)" targetname: "([^"]+)"', text):
+            edges.setdefault(a, set()).add(b)
+    return nodes, edges
+
+
+@pytest.mark.parametrize("use_float", [False, True], ids=["double", "float"])
+def test_no_recursion_static_stack_and_worst_case_depth(tmp_path, use_float):
+    nodes, edges = _call_graph(tmp_path, use_float)
+    assert all(kind == "static" for _, kind in nodes.values()), nodes  # no VLA, no alloca
+    depth = {}
+
+    def worst(f, path=()):
+        assert f not in path, f"recursion: {' -> '.join(path + (f,))}"
+        if f not in depth:
+            own = nodes.get(f, (0, ""))[0]  # libm functions: not ours, not counted
+            depth[f] = own + max((worst(g, path + (f,)) for g in edges.get(f, ())), default=0)
+        return depth[f]
+
+    public = [f for f in nodes if f.startswith("mprc_")]
+    worst_case = {f: worst(f) for f in public}
+    deepest = max(worst_case.values())
+    print(f"\nworst-case stack ({'float' if use_float else 'double'}, gcc -O2 x86-64, without libm): "
+          + ", ".join(f"{f} {b} B" for f, b in sorted(worst_case.items(), key=lambda kv: -kv[1])[:4]))
+    assert deepest < 1024, worst_case
+
+
+def test_controller_cost_is_at_most_300_instructions_per_tick(capsys):
+    need("valgrind", "valgrind")
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    try:
+        import controller_cost
+    finally:
+        sys.path.pop(0)
+    status = controller_cost.main(["--n1", "20000", "--n2", "60000"])
+    out = capsys.readouterr().out
+    rows = dict(re.findall(r"^\s+(double|float)\s+([\d.]+)", out, re.M))
+    assert set(rows) == {"double", "float"}, out
+    print(out)
+    assert status == 0 and all(float(v) <= controller_cost.TARGET for v in rows.values()), out

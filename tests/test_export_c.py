@@ -1,0 +1,277 @@
+"""Issue 6, items 3 and 4: `mprc export-c`, and what is deployed is what is tested.
+
+The exported header is compiled with the standalone library (core/ built and installed by
+CMake, not the Python extension) and run in closed loop against the simulated plant for the
+paper's case 2 (1 rad/s, rotor at 10000 rpm, MPRC on at 0.25 s, 1.5 s, preset corrected). The
+true speed must equal `mprc.simulate` of the same design: to the bit in double; in float, to
+the bit against the simulator's float build and within FLOAT_TOL_RAD_S of the double design,
+with the targeted harmonics (60 and 1047 rad/s) suppressed within 3 dB of the double build.
+"""
+
+import math
+import os
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import mprc
+import mprc.analysis
+from mprc.cli import main as cli
+from mprc.config import preset
+from mprc.export_c import design_header, export_c, write_testbench
+from mprc.harmonics import fit_harmonics
+from mprc.kernel import controller_params
+from mprc.scenario import RPM, Profile, Scenario
+from mprc.schedules import Schedule, paper_schedule, save_schedules
+from mprc.twin import RESONATORS
+
+ROOT = Path(__file__).resolve().parents[1]
+CORE = ROOT / "core"
+ROTOR = 10000 * RPM
+CASE_2 = Scenario(duration_s=1.5, rotor_speed=Profile.constant(ROTOR), speed_mprc_on_s=0.25,
+                  current_mprc_on_s=0.25)
+#: float build against the double design, max |omega_float - omega_double| over the run [rad/s]
+#: (measured 1.1e-7: float32 round-off of the controller, held by the loop; the ripple is ~1e-4)
+FLOAT_TOL_RAD_S = 1e-5
+CHANNELS = ("t_s", "omega_rad_s", "theta_rad", "i_d_A", "i_q_A", "u_d_V", "u_q_V", "i_q_ref_A")
+SERVO_FIELDS = ("ts_current_s", "ts_speed_s", "kp_current_V_per_A", "ki_current_V_per_As",
+                "kp_speed_As_per_rad", "ki_speed_A_per_rad", "v_max_V", "iq_max_A", "pole_pairs", "eps_i",
+                "eps_v", "eps_rotor", "fade_low_rad_s", "fade_high_rad_s", "enable_mask", "current_q",
+                "current_d", "schedule")
+
+
+def run(*cmd, **kw):
+    result = subprocess.run([str(c) for c in cmd], capture_output=True, text=True, **kw)
+    assert result.returncode == 0, f"{' '.join(map(str, cmd))}\n{result.stdout}\n{result.stderr}"
+    return result
+
+
+@pytest.fixture(scope="module")
+def libraries(tmp_path_factory):
+    """The standalone controller library, built and installed by CMake, for double and float."""
+    if shutil.which("cmake") is None:
+        pytest.fail("cmake is needed to build the C core on its own (pip install cmake)")
+    root = tmp_path_factory.mktemp("standalone")
+    prefixes = {}
+    for precision in ("double", "float"):
+        build, prefix = root / f"build-{precision}", root / f"prefix-{precision}"
+        run("cmake", "-S", CORE, "-B", build, f"-DMPRC_USE_FLOAT={'ON' if precision == 'float' else 'OFF'}",
+            "-DMPRC_BUILD_TESTS=OFF")
+        run("cmake", "--build", build, "--target", "mprc_control")
+        run("cmake", "--install", build, "--prefix", prefix)
+        prefixes[precision] = prefix
+    return prefixes
+
+
+def build_testbench(folder: Path, prefix: Path, precision: str, cfg, scenario, export: bool = True) -> Path:
+    """Export the design and its test bench to ``folder`` (unless done), compile them against ``prefix``."""
+    if export:
+        export_c(cfg, folder, origin="tests/test_export_c.py")
+        write_testbench(cfg, scenario, folder)
+    bench_include = folder / "bench-include" / "mprc"  # the test bench's plant and kernel, not deployed
+    bench_include.mkdir(parents=True)
+    for h in ("sim.h", "plant.h"):
+        shutil.copy(CORE / "include" / "mprc" / h, bench_include / h)
+    exe = folder / "testbench"
+    run("cc", "-std=c99", "-O2", "-ffp-contract=off", "-Wall", "-Wextra",
+        *(["-DMPRC_USE_FLOAT"] if precision == "float" else []),
+        "-I", folder, "-I", folder / "bench-include", "-I", prefix / "include",
+        folder / "testbench.c", CORE / "src" / "plant.c", CORE / "src" / "sim.c",
+        "-L", prefix / "lib", "-lmprc_control", "-lm", "-o", exe)
+    return exe
+
+
+def run_testbench(exe: Path, cfg, scenario) -> dict:
+    ti = cfg.T_current_s
+    n = int(round(scenario.duration_s / ti))
+    t = np.arange(n + 1) * ti
+    inp, out = exe.parent / "input.bin", exe.parent / "output.bin"
+    with open(inp, "wb") as f:
+        np.array([n], dtype=np.int64).tofile(f)
+        np.asarray(scenario.speed_ref(t[:n]), dtype=np.float64).tofile(f)
+        np.asarray(scenario.rotor_speed(t), dtype=np.float64).tofile(f)
+    run(exe, inp, out)
+    raw = out.read_bytes()
+    ran, rec = np.frombuffer(raw[:16], np.int64)
+    fault, status = np.frombuffer(raw[16:24], np.uint32)
+    assert (ran, rec, fault, status) == (n, n, 0, 0)
+    data = np.frombuffer(raw[24:], np.float64).reshape(-1, rec)
+    return {name: data[i] for i, name in enumerate(CHANNELS)}
+
+
+@pytest.fixture(scope="module")
+def case_2(libraries, tmp_path_factory):
+    """Case 2 run by the exported design (C, standalone) and by mprc.simulate, in both precisions."""
+    cfg = preset("corrected")
+    runs = {}
+    for precision in ("double", "float"):
+        folder = tmp_path_factory.mktemp(f"export-{precision}")
+        exe = build_testbench(folder, libraries[precision], precision, cfg, CASE_2)
+        runs[("c", precision)] = run_testbench(exe, cfg, CASE_2)
+        runs[("python", precision)] = mprc.simulate(cfg, CASE_2, precision=precision)
+    runs["pi"] = mprc.simulate(cfg, Scenario(duration_s=1.5, rotor_speed=Profile.constant(ROTOR)))
+    return runs
+
+
+def test_exported_double_build_reproduces_the_python_case_2_run_to_the_bit(case_2):
+    c, py = case_2[("c", "double")], case_2[("python", "double")]
+    for name in CHANNELS:
+        diff = np.max(np.abs(c[name] - py[name]))
+        assert diff < 1e-9 and np.array_equal(c[name], py[name]), (name, diff)
+    pi = case_2["pi"]
+    # it is the suppressed run: the speed ripple of the second half is a fraction of PI's
+    assert np.ptp(c["omega_rad_s"][c["t_s"] > 0.75]) < 0.25 * np.ptp(pi["omega_rad_s"][pi.t_s > 0.75])
+
+
+def test_exported_float_build_matches_the_simulator_and_the_double_design(case_2):
+    c, py32, py64 = case_2[("c", "float")], case_2[("python", "float")], case_2[("python", "double")]
+    for name in CHANNELS:  # the same float code as the simulator's float build
+        assert np.array_equal(c[name], py32[name]), name
+    diff = np.max(np.abs(c["omega_rad_s"] - py64["omega_rad_s"]))
+    print(f"\nfloat build vs double design: max |d omega| = {diff:.3g} rad/s (tolerance {FLOAT_TOL_RAD_S:g})")
+    assert 0 < diff < FLOAT_TOL_RAD_S
+
+
+def test_float_build_suppresses_the_targeted_harmonics_within_3_dB_of_double(case_2):
+    freqs = [60.0, ROTOR]
+
+    def amplitudes(r):
+        t, w = np.asarray(r["t_s"]), np.asarray(r["omega_rad_s"])
+        m = t >= 0.75  # the second half
+        return np.array([h.amplitude for h in fit_harmonics(t[m], w[m], freqs + [120.0, 180.0, 240.0])][:2])
+
+    before = amplitudes(case_2["pi"])
+    db = {p: 20 * np.log10(amplitudes(case_2[("c", p)]) / before) for p in ("double", "float")}
+    print(f"\nsuppression at 60 and {ROTOR:.0f} rad/s: double {np.round(db['double'], 2)} dB, "
+          f"float {np.round(db['float'], 2)} dB")
+    assert np.all(db["double"] < -30)
+    assert np.all(np.abs(db["float"] - db["double"]) < 3.0)
+
+
+def test_exported_48_point_interpolated_schedules_reproduce_the_simulation(libraries, tmp_path):
+    """Full-size interpolated tables (the form automatic schedules take) survive the export."""
+    cfg = preset("corrected")
+    w = np.concatenate([[0.0], np.geomspace(5.0, 1500.0, 47)])
+    schedules = {name: Schedule(tuple(w * (2 if name == "current_12p" else 1)),
+                                tuple(-1.5 + 1.4 * np.tanh(w / 400.0) + 0.01 * i), interpolate=True)
+                 for i, name in enumerate(RESONATORS)}
+    scenario = Scenario(duration_s=0.4, speed_ref=Profile.ramps([(0, 0.5), (0.4, 3.0)]),
+                        rotor_speed=Profile.ramps([(0, 300.0), (0.4, 1000.0)]), speed_mprc_on_s=0.05,
+                        current_mprc_on_s=0.05)
+    export_c(cfg, tmp_path, schedules, origin="tests/test_export_c.py")
+    write_testbench(cfg, scenario, tmp_path)
+    header = (tmp_path / "mprc_design.h").read_text()
+    assert header.count(".n = 48,") == 4 and header.count(".interpolate = 1,") == 4
+    exe = build_testbench(tmp_path, libraries["double"], "double", cfg, scenario, export=False)
+    c, py = run_testbench(exe, cfg, scenario), mprc.simulate(cfg, scenario, schedules)
+    for name in CHANNELS:
+        assert np.array_equal(c[name], py[name]), name
+
+
+# ---- the generated files ------------------------------------------------------------------------
+
+def test_cli_writes_the_header_and_main_with_every_value_and_its_source(tmp_path):
+    assert cli(["export-c", "--preset", "corrected", "--out", str(tmp_path)]) == 0
+    header = (tmp_path / "mprc_design.h").read_text()
+    assert (tmp_path / "main.c").is_file()
+    for field in SERVO_FIELDS:
+        assert re.search(rf"^\s*\.{field} = ", header, re.M), field
+    # every field initializer is preceded by its comment
+    lines = header.splitlines()
+    for i, line in enumerate(lines):
+        if re.match(r"^    \.\w+ = ", line) and not line.startswith("    .schedule"):
+            assert lines[i - 1].rstrip().endswith("*/"), line
+    assert "current.K_p_V_per_A = 38: K_qp = K_dp, current PI proportional gain [V/A] (Table 2)" in header
+    assert "mprc.eps_Omega = 0.2 [set by this design; the paper preset has 0.6]" in header
+    assert "derived: inverter.V_dc_V / sqrt(3)" in header
+    assert "paper eq. (36)" in header and "paper eq. (34)" in header
+    assert "preset corrected" in header
+    # the values are the design's, exactly (shortest round-trip decimals)
+    p = controller_params(preset("corrected"))
+    assert f".v_max_V = MPRC_DESIGN_R({p.v_max_V!r})," in header
+    assert f".ts_current_s = MPRC_DESIGN_R({p.ts_current_s!r})," in header
+
+
+@pytest.mark.parametrize("cc", ["gcc", "clang"])
+@pytest.mark.parametrize("use_float", [False, True], ids=["double", "float"])
+def test_exported_files_compile_cleanly_and_the_example_runs(libraries, tmp_path, cc, use_float):
+    cc = compiler(cc)
+    cfg = preset("paper").replace({"sampling.speed_delay_ticks": 3})  # the example's delayed branch too
+    for name, c in (("mprc_design", preset("corrected")), ("gimbal_b", cfg)):
+        out = tmp_path / name
+        export_c(c, out, name=name)
+        prefix = libraries["float" if use_float else "double"]
+        run(cc, "-std=c99", "-Wall", "-Wextra", "-Wconversion", "-Wshadow", "-Wpedantic", "-Wdouble-promotion",
+            "-Werror", "-O2", *(["-DMPRC_USE_FLOAT"] if use_float else []), "-DMPRC_EXAMPLE_HOST",
+            "-I", out, "-I", prefix / "include", out / "main.c", "-L", prefix / "lib", "-lmprc_control", "-lm",
+            "-o", out / "example")
+        assert "resonators on, faults 0" in run(out / "example").stdout
+
+
+def compiler(cc: str) -> str:
+    """``cc``, installing clang from Debian's registry once if it is missing (CI runs as root)."""
+    if shutil.which(cc) is None and cc == "clang":
+        r = subprocess.run("apt-get update -qq && apt-get install -y -qq clang libclang-rt-dev", shell=True,
+                           capture_output=True, text=True, env={**os.environ, "DEBIAN_FRONTEND": "noninteractive"})
+        if r.returncode != 0:
+            pytest.fail(f"clang is needed and apt-get could not install it:\n{r.stderr[-2000:]}")
+    if shutil.which(cc) is None:
+        pytest.fail(f"the C compiler {cc} is needed")
+    return cc
+
+
+def test_schedule_file_and_its_sources(tmp_path):
+    custom = {"speed_rotor": Schedule((0.0, 500.0, 900.0), (-1.0, 0.25, 1.5), interpolate=True)}
+    path = tmp_path / "sched.toml"
+    save_schedules(custom, path)
+    out = tmp_path / "out"
+    assert cli(["export-c", "--preset", "corrected", "--schedule", str(path), "--out", str(out)]) == 0
+    header = (out / "mprc_design.h").read_text()
+    assert "speed_rotor: schedule file sched.toml, [schedules.speed_rotor]; linear between points" in header
+    assert "MPRC_DESIGN_R(0.25)" in header and "paper eq. (34)" in header  # the others stay the paper's
+    assert "schedules of sched.toml" in header
+
+
+def test_schedule_auto_is_refused_clearly_until_the_analysis_provides_it(tmp_path, capsys, monkeypatch):
+    out = tmp_path / "out"
+    if not hasattr(mprc.analysis, "auto_schedules"):
+        assert cli(["export-c", "--schedule", "auto", "--out", str(out)]) == 2
+        assert "--schedule auto is not available yet" in capsys.readouterr().err
+        assert not out.exists()
+    # the plumbing, with a stand-in for the analysis: one call of auto_schedules(cfg)
+    calls = []
+
+    def fake(cfg):
+        calls.append(cfg)
+        s = {name: paper_schedule(name, cfg["motor.pole_pairs"]) for name in RESONATORS}
+        s["speed_60"] = Schedule((0.0, 100.0), (-0.5, 0.125))
+        return s
+
+    monkeypatch.setattr(mprc.analysis, "auto_schedules", fake, raising=False)
+    assert cli(["export-c", "--preset", "corrected", "--schedule", "auto", "--out", str(out)]) == 0
+    header = (out / "mprc_design.h").read_text()
+    assert len(calls) == 1 and calls[0] == preset("corrected")
+    assert "speed_60: computed by mprc.analysis.auto_schedules" in header and "MPRC_DESIGN_R(0.125)" in header
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--name", "1bad"], "--name '1bad' is invalid"),
+    (["--schedule", "missing.toml"], "does not exist"),
+    (["--set", "mprc.eps_i=-1"], "mprc.eps_i"),
+])
+def test_bad_input_is_one_line_and_exit_code_2(tmp_path, capsys, argv, message):
+    assert cli(["export-c", "--out", str(tmp_path / "out"), *argv]) == 2
+    err = capsys.readouterr().err
+    assert message in err and len(err.strip().splitlines()) == 1
+
+
+def test_header_of_a_config_without_limit_or_d_axis():
+    cfg = preset("paper").replace({"inverter.limit": False, "mprc.current_d": False, "mprc.speed_60": False})
+    header = design_header(cfg)
+    assert ".v_max_V = MPRC_DESIGN_R(0.0)," in header and "no voltage limit" in header
+    assert ".current_d = false," in header and ".enable_mask = 11u," in header
+    assert "bit 2 speed_60 (off: mprc.speed_60)" in header

@@ -1,0 +1,113 @@
+"""`mprc reproduce`: the paper's section 4 on the built-in configuration, and its report in a real browser."""
+
+import json
+import shutil
+import subprocess
+
+import pytest
+
+from mprc.cli import main
+from mprc.paper import TABLE3
+from mprc.reproduce import PAPER_SIM
+
+
+@pytest.fixture(scope="module")
+def reproduction(tmp_path_factory):
+    out = tmp_path_factory.mktemp("reproduce")
+    import contextlib
+    import io
+
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        assert main(["reproduce", "--out", str(out), "--json"]) == 0
+    return out, json.loads(buf.getvalue())
+
+
+def rows(summary, table, method):
+    return {r["rotor_rpm"]: list(r["harmonics"].values()) for r in summary[table] if r["method"] == method}
+
+
+def test_pi_values_that_the_calibration_targets_come_out_within_10_percent(reproduction):
+    _, s = reproduction
+    pi = rows(s, "table3", "PI")
+    for rpm in (6000, 10000):
+        assert pi[rpm][0] == pytest.approx(PAPER_SIM[("case2", 60.0)], rel=0.10)
+        assert pi[rpm][1] == pytest.approx(PAPER_SIM[("case2", rpm)], rel=0.10)
+    real = rows(s, "table3_realistic", "PI")
+    exp = {rpm: list(a.values()) for m, rpm, a in TABLE3 if m == "PI"}
+    for rpm in (6000, 10000):
+        assert real[rpm] == pytest.approx(exp[rpm], rel=0.10)
+
+
+def test_untargeted_values_are_predictions_close_to_the_paper(reproduction):
+    _, s = reproduction
+    pi3 = rows(s, "table4", "PI")
+    # Table 4's 0.6 rad/s harmonic (0.0001 in the paper) follows from the 60 omega torque alone
+    for rpm in (6000, 10000):
+        assert 0.5e-4 < pi3[rpm][0] < 1.5e-4
+        assert pi3[rpm][1] == pytest.approx(PAPER_SIM[("case3", rpm)], rel=0.10)  # independent of omega
+
+
+def test_mprc_lowers_every_targeted_harmonic_30_dB_in_the_ideal_run(reproduction):
+    _, s = reproduction
+    for table, targeted in (("table3", (0, 1)), ("table4", (1,))):
+        pi, mp = rows(s, table, "PI"), rows(s, table, "MPRC+PI")
+        for rpm in (6000, 10000):
+            for i in targeted:
+                assert mp[rpm][i] < pi[rpm][i] / 10 ** 1.5, (table, rpm, i, pi[rpm][i], mp[rpm][i])
+
+
+def test_case_1_and_case_4(reproduction):
+    _, s = reproduction
+    c1 = s["case1"]
+    for key in ("id_A", "iq_error_A"):
+        for before, after in zip(c1["PI"][key], c1["MPRC+PI"][key]):
+            assert after < before / 10 ** 1.5
+    assert s["case4"]["mprc_max_error_rad_s"] < 0.007
+    assert s["case4"]["pi_max_error_rad_s"] > 2 * s["case4"]["mprc_max_error_rad_s"]
+
+
+def test_report_files(reproduction):
+    out, s = reproduction
+    for name in ("report.html", "summary.md", "summary.json", "fig9_case1.png", "fig10_case2.png",
+                 "fig11_case3.png", "fig12_case4.png", "realistic_case2.png", "fig8_bode.png"):
+        assert (out / name).stat().st_size > 1000, name
+    assert s["report"].endswith("report.html")
+    md = (out / "summary.md").read_text()
+    assert "Table 3" in md and "Table 4" in md and "Case 4" in md
+
+
+@pytest.fixture(scope="module")
+def chromium():
+    """Debian's chromium and chromedriver, installed here when missing (the tests run as root)."""
+    if not (shutil.which("chromium") and shutil.which("chromedriver")):
+        env = {"DEBIAN_FRONTEND": "noninteractive", "PATH": "/usr/sbin:/usr/bin:/sbin:/bin"}
+        for cmd in (["apt-get", "update", "-qq"], ["apt-get", "install", "-y", "-qq", "chromium", "chromium-driver"]):
+            done = subprocess.run(cmd, capture_output=True, text=True, env=env)
+            assert done.returncode == 0, f"{' '.join(cmd)} failed: {done.stderr[-2000:]}"
+    from selenium import webdriver
+    from selenium.webdriver.chrome.service import Service
+
+    options = webdriver.ChromeOptions()
+    options.binary_location = shutil.which("chromium")
+    for arg in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage"):
+        options.add_argument(arg)
+    options.set_capability("goog:loggingPrefs", {"browser": "ALL"})
+    driver = webdriver.Chrome(service=Service(shutil.which("chromedriver")), options=options)
+    yield driver
+    driver.quit()
+
+
+def test_report_loads_in_a_real_browser_and_shows_every_figure_and_table(reproduction, chromium):
+    out, s = reproduction
+    chromium.get((out / "report.html").resolve().as_uri())
+    images = chromium.execute_script(
+        "return [...document.images].map(i => [i.alt, i.complete, i.naturalWidth, i.getBoundingClientRect().height])")
+    names = {alt for alt, *_ in images}
+    assert {"fig8_bode", "fig9_case1", "fig10_case2", "fig11_case3", "fig12_case4", "realistic"} <= names
+    for alt, complete, width, height in images:
+        assert complete and width > 300 and height > 100, alt
+    tables = chromium.execute_script("return [...document.querySelectorAll('table')].map(t => t.rows.length)")
+    assert len(tables) >= 7 and all(n >= 2 for n in tables)
+    errors = [e for e in chromium.get_log("browser") if e["level"] == "SEVERE"]
+    assert not errors, errors
