@@ -65,6 +65,8 @@ def test_case_1_and_case_4(reproduction):
             assert after < before / 10 ** 1.5
     assert s["case4"]["mprc_max_error_rad_s"] < 0.007
     assert s["case4"]["pi_max_error_rad_s"] > 2 * s["case4"]["mprc_max_error_rad_s"]
+    g = s["paper_gains"]  # the paper's eps_Omega = 0.6 diverges somewhere in the envelope; the corrected one does not
+    assert not g["stable"] and g["config_stable"] and g["simulated_pp_rad_s"] > 10 * g["config_pp_rad_s"]
 
 
 def test_report_files(reproduction):

@@ -7,11 +7,17 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+
 from mprc import figures
+from mprc.analysis.envelope import stability_scan
 from mprc.calibration import ROTOR_RPMS, Calibration, calibrate
 from mprc.cases import CaseRun, run_case1, run_case4, run_steady_case
 from mprc.config import Config, preset
+from mprc.kernel import paper_schedules
 from mprc.paper import SIMULATION, TABLE3, TABLE4
+from mprc.scenario import Profile, Scenario
+from mprc.simulation import simulate
 
 __all__ = ["Reproduction", "reproduce", "PAPER_SIM"]
 
@@ -37,6 +43,7 @@ class Reproduction:
     case4: CaseRun
     realistic: dict[str, dict[int, CaseRun]]  # "case2"/"case3" -> rpm -> run
     design: dict = field(default_factory=dict)
+    paper_gains: dict = field(default_factory=dict)
     figures: dict[str, Path] = field(default_factory=dict)
     seconds: float = 0.0
 
@@ -66,10 +73,29 @@ class Reproduction:
                       "mprc_max_error_rad_s": self.case4.extra["MPRC+PI"]["max_error_rad_s"]},
             "calibration": {k: v.as_dict() for k, v in self.calibrations.items()},
             "design": self.design,
+            "paper_gains": self.paper_gains,
             "quick": self.quick,
             "seconds": round(self.seconds, 2),
             "report": str(report_path) if report_path else None,
         }
+
+
+def paper_gains(cfg: Config) -> dict:
+    """The paper's own gains and schedules (the ``paper`` preset) over the envelope: the frozen
+    eigenvalue scan, and the simulator at its worst point beside ``cfg`` there."""
+    paper = preset("paper")
+    scan = stability_scan(paper, paper_schedules(paper))
+    worst = scan.worst
+    scenario = Scenario(duration_s=3.0, speed_ref=Profile.constant(worst["omega_rad_s"]),
+                        rotor_speed=Profile.constant(worst["Omega_rad_s"]), speed_mprc_on_s=0.25,
+                        current_mprc_on_s=0.25)
+
+    def ripple(c: Config) -> float:
+        r = simulate(c, scenario)
+        return float(np.ptp(r["omega_rad_s"][r.t_s >= 2.0]))
+
+    return {"stable": scan.stable, "worst": worst, "simulated_pp_rad_s": ripple(paper),
+            "config_stable": stability_scan(cfg, paper_schedules(cfg)).stable, "config_pp_rad_s": ripple(cfg)}
 
 
 def _progress(step: int, total: int, text: str) -> None:
@@ -110,7 +136,8 @@ def reproduce(out_dir: str | Path = "mprc-out/reproduce", config: Config | None 
                         for rpm in ROTOR_RPMS} for case, speed in (("case2", 1.0), ("case3", 0.01))}
     progress(7, total, "design and stability analysis (Figure 8, schedules, stability map)")
     result = design(cfg)
-    rep = Reproduction(cfg, real, quick, cal, case1, case2, case3, case4, realistic, result.summary())
+    rep = Reproduction(cfg, real, quick, cal, case1, case2, case3, case4, realistic, result.summary(),
+                       paper_gains(cfg))
     rep.figures.update(result.figures(out))
     progress(8, total, "figures 9-12")
     rep.figures["fig9_case1"] = figures.fig9_case1(case1, out / "fig9_case1.png")
