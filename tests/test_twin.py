@@ -133,3 +133,19 @@ def test_schedule_eval_matches_schedule_theta():
     si = Schedule((0.0, 100.0, 300.0), (0.0, 1.0, -1.0), interpolate=True)
     for w in (-5.0, 0.0, 50.0, 100.0, 200.0, 300.0, 400.0):
         assert schedule_eval(si, w) == pytest.approx(si.theta(w), abs=1e-15)
+
+
+@pytest.mark.parametrize("make", [CServo, Servo])
+def test_switching_the_resonators_off_acts_at_once(make):
+    """Disabled between two speed steps, the current resonators give nothing from the next tick:
+    the servo then runs exactly like one that never switched them on."""
+    params = random_params(np.random.default_rng(5))
+    on_then_off, never = make(params), make(params)
+    for servo, sequence in ((on_then_off, (True, False)), (never, (False, False))):
+        servo.set_rotor_speed(628.3)
+        servo.enable(sequence[0], sequence[0])
+        servo.speed_step(1.0, 0.99)  # tunes the resonators while they are on
+        servo.enable(sequence[1], sequence[1])
+    a = [on_then_off.current_step(0.5, 0.01 * k, 0.4) for k in range(19)]
+    b = [never.current_step(0.5, 0.01 * k, 0.4) for k in range(19)]
+    assert a == b

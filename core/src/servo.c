@@ -147,15 +147,23 @@ void mprc_servo_preload(mprc_servo *s, mprc_real iq_A, mprc_real ud_V, mprc_real
     s->iq_ref_A = iq_A;
 }
 
+/* Switched off at once: state and gains to zero, so that it stays silent until it is switched
+ * on again and the next speed step retunes it. */
+static void silence(mprc_resonator *r)
+{
+    mprc_resonator_reset(r);
+    r->gc = r->gs = r->fade = MPRC_R(0.0);
+}
+
 void mprc_servo_enable(mprc_servo *s, bool current_on, bool speed_on)
 {
     int i;
     for (i = 0; i < 2; ++i) {
         if (current_on != s->current_on) {
-            mprc_resonator_reset(&s->res_q[i]);
-            mprc_resonator_reset(&s->res_d[i]);
+            silence(&s->res_q[i]);
+            silence(&s->res_d[i]);
         }
-        if (speed_on != s->speed_on) mprc_resonator_reset(&s->res_speed[i]);
+        if (speed_on != s->speed_on) silence(&s->res_speed[i]);
     }
     s->current_on = current_on;
     s->speed_on = speed_on;

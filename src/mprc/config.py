@@ -313,8 +313,8 @@ def _suggest(key: str) -> str:
 PRESETS: dict[str, dict[str, Any]] = {
     "paper": {},
     # the paper's gains made safe for the 1 kHz discrete speed loop: eps_Omega = 0.6 is
-    # marginal at 10000 rpm (twice it diverges) and unstable with schedule (36) for Omega of
-    # about 925-950 rad/s; 0.2 keeps the whole envelope stable, with a gain margin of about 4
+    # marginal at 10000 rpm (twice it diverges) and unstable with schedule (36) for Omega from
+    # 910 to about 955 rad/s; 0.2 keeps the whole envelope stable, with a gain margin of about 4
     "corrected": {"mprc.eps_Omega": 0.2},
     "ideal": {
         "disturbance.friction": False,

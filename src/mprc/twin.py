@@ -154,12 +154,12 @@ class Servo:
         self.iq_ref_A = iq_A
 
     def enable(self, current_on: bool, speed_on: bool) -> None:
-        if current_on != self.current_on:
-            for r in self.res_q + self.res_d:
-                r.reset()
-        if speed_on != self.speed_on:
-            for r in self.res_speed:
-                r.reset()
+        """A switched resonator starts silent: state and gains zero until the next retune."""
+        switched = (self.res_q + self.res_d if current_on != self.current_on else []) + (
+            self.res_speed if speed_on != self.speed_on else [])
+        for r in switched:
+            r.reset()
+            r.gc = r.gs = r.fade = 0.0
         self.current_on, self.speed_on = current_on, speed_on
 
     def set_rotor_speed(self, w: float) -> None:

@@ -16,7 +16,7 @@
  * the half angle, so both the angle and the radius of the pole are kept to float32 precision
  * down to w0 Ts = 1e-4.
  *
- * Cost per sample: 6 multiplies and 8 additions (2 multiplies for the input term,
+ * Cost per sample: 6 multiplies and 6 additions (2 multiplies for the input term,
  * 4 for the rotation), plus 1 multiply for the fade at the output; 2 more multiplies
  * and an addition while the anti-windup hold is active. */
 #ifndef MPRC_RESONATOR_H
