@@ -38,6 +38,7 @@ def test_every_field_has_unit_doc_and_a_valid_default():
     ({"inverter.limit": "maybe"}, "true or false"),
     ({"cogging.T_Nm": [1, 2, 3, 4, 5]}, "at most 4 numbers"),
     ({"mprc.fade_high_rad_s": 0.01}, "above mprc.fade_low_rad_s"),
+    ({"sampling.f_current_Hz": 100, "sampling.f_speed_Hz": 100}, "electrical time constant"),
 ])
 def test_invalid_values_name_field_value_and_range(values, words):
     with pytest.raises(ConfigError) as err:
@@ -63,6 +64,11 @@ def test_toml_round_trip(tmp_path):
     (["simulate", "--duration", "-1"], "duration"),
     (["simulate", "--speed", "nan"], "--speed"),
     (["params", "--preset", "none"], "preset"),
+    (["simulate", "--duration", "1e5"], "GiB"),
+    (["simulate", "--duration", "0.2", "--harmonics", "60"], "steady window"),
+    (["simulate", "--speed", "1e300"], "--speed"),
+    (["simulate", "--config", "/"], "cannot be read"),
+    (["params", "--save", "/"], "Is a directory"),
 ])
 def test_cli_errors_are_one_line_with_exit_code_2(argv, words, capsys, tmp_path):
     assert main(argv + ["--out", str(tmp_path)] if argv[0] == "simulate" else argv) == 2

@@ -108,7 +108,7 @@ X = signal(T)
     ((T, X, [100.0, 40.0, 100.0]), {}, r"frequency 100 rad/s is listed twice"),
     ((T, X, [100.0]), {"window": (5.0, 5.0)}, r"window \(5, 5\) s is empty"),
     ((T, X, [0.5]), {}, r"harmonic 0.5 rad/s has period 12.57 s, longer than the 9.99 s window"),
-    ((T, X, [1.0, 1.0 + 2 * math.pi / (T[1] - T[0])]), {}, r"harmonics 1, 629.319 rad/s cannot"),
+    ((T, X, [1.0, 1.0 + 2 * math.pi / (T[1] - T[0])]), {}, r"harmonic 629.319 rad/s is at or above the Nyquist"),
 ])
 def test_bad_input_raises_input_error_naming_the_value(args, kwargs, message):
     with pytest.raises(InputError, match=message):

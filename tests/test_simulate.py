@@ -61,11 +61,14 @@ def test_float_controllers_follow_the_double_ones_in_closed_loop():
 
 
 def test_chunked_run_equals_record_every_subsampling():
-    scenario = Scenario(duration_s=0.05, rotor_speed=Profile.constant(6000 * RPM))
-    full = mprc.simulate("paper", scenario)
-    every = mprc.simulate("paper", Scenario(duration_s=0.05, rotor_speed=Profile.constant(6000 * RPM),
-                                            record_every=7))
-    assert np.array_equal(every["omega_rad_s"], full["omega_rad_s"][::7])
+    """1.1 s = 22000 ticks crosses the kernel's 20000-tick chunks; every record_every-th tick matches."""
+    scenario = dict(duration_s=1.1, rotor_speed=Profile.ramps([(0, 6000 * RPM), (1.1, 7000 * RPM)]),
+                    speed_ref=Profile.sinusoid(0.5, 3.0, 1.0), speed_mprc_on_s=0.3)
+    full = mprc.simulate("corrected", Scenario(**scenario))
+    every = mprc.simulate("corrected", Scenario(**scenario, record_every=7))
+    assert full.t_s.size == 22000
+    for name in ("omega_rad_s", "i_q_A", "omega_ref_rad_s", "rotor_speed_rad_s"):
+        assert np.array_equal(every[name], full[name][::7]), name
 
 
 def test_speed_measurement_chain_and_delay_decide_stability():

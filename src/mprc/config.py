@@ -288,6 +288,13 @@ class Config:
             raise ConfigError(
                 f"sampling.f_speed_Hz = {f_v:g} is invalid: expected a number that divides "
                 f"sampling.f_current_Hz = {f_i:g} (e.g. {f_i / 20:g})")
+        tau_e = min(self["motor.L_d_H"], self["motor.L_q_H"]) / self["motor.R_s_ohm"]
+        step = self.T_current_s / self["sampling.rk4_substeps"]
+        if step > tau_e:  # RK4 is accurate for h/tau well below 1 and unstable above 2.8
+            raise ConfigError(
+                f"sampling.f_current_Hz = {f_i:g} with sampling.rk4_substeps = {self['sampling.rk4_substeps']} "
+                f"is invalid: the plant step {step:.3g} s must not exceed the electrical time constant "
+                f"L/R = {tau_e:.3g} s (raise sampling.rk4_substeps to at least {math.ceil(self.T_current_s / tau_e)})")
         if self["sampling.speed_delay_ticks"] > self.speed_divider:
             raise ConfigError(
                 f"sampling.speed_delay_ticks = {self['sampling.speed_delay_ticks']} is invalid: "

@@ -114,6 +114,10 @@ def fit_harmonics(t_s: ArrayLike, x: ArrayLike, freqs_rad_s: ArrayLike,
         raise InputError(f"harmonic {w.min():g} rad/s has period {2 * math.pi / w.min():.4g} s, "
                          f"longer than the {span_s:.4g} s window: it cannot be resolved")
 
+    nyquist = math.pi / float(np.median(np.diff(np.sort(t))))
+    if w.max() >= nyquist:
+        raise InputError(f"harmonic {w.max():g} rad/s is at or above the Nyquist frequency {nyquist:.6g} rad/s "
+                         "of these samples: it would alias")
     trend = (t - 0.5 * (t.min() + t.max())) / span_s if detrend else None
     return _fit(x, np.outer(t, w), w, trend)
 

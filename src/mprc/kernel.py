@@ -11,6 +11,7 @@ import numpy as np
 
 from mprc._core import COGGING_MAX, N_CH, RESONATORS, SCHEDULE_MAX, SPEED_CHAIN_CODES, core
 from mprc.config import Config, ConfigError
+from mprc.errors import InputError
 from mprc.scenario import Scenario
 from mprc.schedules import Schedule, paper_schedule
 from mprc.twin import ServoParams
@@ -163,32 +164,45 @@ class KernelRun:
     fault: int
 
 
+#: the most memory the recorded channels of one run may take [bytes]
+MAX_RECORD_BYTES = 4 * 2 ** 30
+
+
 def run_kernel(cfg: Config, scenario: Scenario, schedules=None, precision: str = "double",
                progress: bool | None = None) -> KernelRun:
-    """Run the whole closed loop in C, in chunks (for a progress bar), and return the records."""
+    """Run the whole closed loop in C, in chunks (for a progress bar), and return the records.
+
+    The inputs are sampled chunk by chunk, so memory grows with the records only."""
     k = core(precision)
     ti = cfg.T_current_s
     n = int(round(scenario.duration_s / ti))
     every = scenario.record_every
-    t = np.arange(n + 1) * ti
-    omega_ref = np.ascontiguousarray(scenario.speed_ref(t[:n]), dtype=np.float64)
-    rotor = np.ascontiguousarray(scenario.rotor_speed(t), dtype=np.float64)
-    ss = steady_state(cfg, float(omega_ref[0]))
+    if n < cfg.speed_divider:
+        raise InputError(f"duration = {scenario.duration_s:g} s is invalid: expected at least one speed "
+                         f"period, {cfg.T_speed_s:g} s")
+    n_rec = (n + every - 1) // every
+    if N_CH * n_rec * 8 > MAX_RECORD_BYTES:
+        raise InputError(f"a {scenario.duration_s:g} s run recording every {every} tick(s) would take "
+                         f"{N_CH * n_rec * 8 / 2 ** 30:.1f} GiB: expected at most {MAX_RECORD_BYTES / 2 ** 30:g} GiB "
+                         f"(record fewer ticks with record_every / --record-every)")
+    omega0 = float(scenario.speed_ref(np.array([0.0]))[0])
+    ss = steady_state(cfg, omega0)
     x0 = _plant_state(ss.omega_rad_s, ss.i_q_A)
     sim = k.new_sim()
     config = sim_config(cfg, scenario, schedules, precision)
     status = k.lib.mprc_sim_init(sim, C.byref(config), C.byref(x0), ss.i_q_A, ss.u_d_V, ss.u_q_V)
     if status:
         raise ConfigError(f"the controller rejected {STATUS.get(status, 'its parameters')} (status {status})")
-    n_rec = (n + every - 1) // every
     out = np.zeros((N_CH, n_rec))
     chunk = max(cfg.speed_divider, 20000)
     bar = _progress_bar(n, progress)
     done = 0
     while done < n:
         m = min(chunk, n - done)
-        ran = k.lib.mprc_sim_run(sim, m, omega_ref[done:].ctypes.data, rotor[done:].ctypes.data,
-                                 out.ctypes.data, n_rec, every)
+        t = (done + np.arange(m + 1)) * ti
+        omega_ref = np.ascontiguousarray(scenario.speed_ref(t[:m]), dtype=np.float64)
+        rotor = np.ascontiguousarray(scenario.rotor_speed(t), dtype=np.float64)
+        ran = k.lib.mprc_sim_run(sim, m, omega_ref.ctypes.data, rotor.ctypes.data, out.ctypes.data, n_rec, every)
         done += ran
         if bar:
             bar.update(ran)

@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from mprc._core import CHANNELS
+from mprc.errors import InputError
 from mprc.harmonics import Harmonic, fit_harmonics
 
 __all__ = ["Result", "UNITS"]
@@ -73,6 +74,14 @@ class Result:
         mask = (self.t_s >= t0) & (self.t_s <= t1)
         omega = self["omega_rad_s"][mask]
         freqs = list(freqs_rad_s)
+        if omega.size < 2:
+            if self.completed:
+                raise InputError(f"window {t0:g}-{t1:g} s holds {omega.size} recorded sample(s): record more "
+                                 f"often (record_every) or widen the window")
+            return {"window_s": [t0, t1], "completed": False, "faults": self.faults,
+                    "stopped_at_s": float(self.t_s[-1]) if self.t_s.size else 0.0,
+                    "mean_speed_rad_s": None, "speed_range_rad_s": None, "max_tracking_error_rad_s": None,
+                    "speed_harmonics": [], "id_harmonics": [], "iq_harmonics": []}
         out = {
             "window_s": [t0, min(t1, float(self.t_s[-1]))],
             "completed": self.completed,

@@ -18,5 +18,7 @@ def read_toml(path: str | Path, kind: str) -> dict[str, Any]:
         return tomllib.loads(path.read_text())
     except FileNotFoundError:
         raise InputError(f"{kind} file {str(path)!r} does not exist") from None
-    except tomllib.TOMLDecodeError as exc:
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise InputError(f"{kind} file {str(path)!r} is not valid TOML: {exc}") from None
+    except OSError as exc:
+        raise InputError(f"{kind} file {str(path)!r} cannot be read: {exc.strerror}") from None

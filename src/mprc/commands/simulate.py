@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import sys
 from pathlib import Path
 
 from mprc.commands._common import add_config_args, config_from_args, parse_floats
@@ -53,9 +54,12 @@ def run(args) -> int:
     from mprc.simulation import simulate
 
     cfg = config_from_args(args)
-    for name in ("speed", "rotor_rpm", "duration", "mprc_on"):
-        if not math.isfinite(getattr(args, name)):
-            raise InputError(f"--{name.replace('_', '-')} = {getattr(args, name)!r} is invalid: expected a finite number")
+    for name, lo, hi in (("speed", -100.0, 100.0), ("rotor_rpm", 0.0, 1e5), ("duration", 0.0, math.inf),
+                         ("mprc_on", 0.0, math.inf)):
+        value = getattr(args, name)
+        if not (math.isfinite(value) and lo <= value <= hi):
+            raise InputError(f"--{name.replace('_', '-')} = {value!r} is invalid: expected a finite number "
+                             f"in [{lo:g}, {hi:g}]")
     on = args.mprc_on if args.controller == "mprc" else math.inf
     scenario = Scenario(duration_s=args.duration, speed_ref=Profile.constant(args.speed),
                         rotor_speed=Profile.constant(args.rotor_rpm * RPM), current_mprc_on_s=on,
@@ -63,8 +67,19 @@ def run(args) -> int:
     schedule_file = args.schedule if args.schedule not in (None, "paper") else (
         args.config if args.schedule is None else None)
     schedules = load_schedules(schedule_file, cfg["motor.pole_pairs"]) if schedule_file else None
-    freqs = (parse_floats(args.harmonics, "--harmonics", positive=True) if args.harmonics else
-             default_harmonics(cfg["motor.pole_pairs"], args.speed, args.rotor_rpm * RPM))
+    t0, t1 = scenario.steady_window_s
+    if args.harmonics:
+        freqs = parse_floats(args.harmonics, "--harmonics", positive=True)
+        short = [f for f in freqs if 2 * math.pi / f > t1 - t0]
+        if short:
+            raise InputError(f"--harmonics {short[0]:g} rad/s has a period longer than the {t1 - t0:g} s "
+                             f"steady window: lengthen --duration or move --steady-from")
+    else:
+        candidates = default_harmonics(cfg["motor.pole_pairs"], args.speed, args.rotor_rpm * RPM)
+        freqs = [f for f in candidates if 2 * math.pi / f <= t1 - t0]
+        if len(freqs) < len(candidates):
+            print(f"note: {', '.join(f'{f:g}' for f in candidates if f not in freqs)} rad/s left out of the "
+                  f"summary: longer in period than the {t1 - t0:g} s steady window", file=sys.stderr)
     result = simulate(cfg, scenario, schedules, precision=args.precision)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -77,10 +92,14 @@ def run(args) -> int:
     (out / "summary.json").write_text(json.dumps(summary, indent=1))
     if args.json:
         print(json.dumps(summary, indent=1))
+    if not result.completed:
+        print(f"mprc simulate: the run diverged (the plant state stopped being finite at "
+              f"t = {result.t_s[-1]:.4g} s); the records up to there are in {out}", file=sys.stderr)
+        return 1
+    if args.json:
         return 0
     lo, hi = summary["speed_range_rad_s"]
-    print(f"{args.controller.upper()} at {args.speed:g} rad/s, rotor {args.rotor_rpm:g} rpm, "
-          f"{args.duration:g} s{'' if result.completed else ' (STOPPED EARLY: the state diverged)'}")
+    print(f"{args.controller.upper()} at {args.speed:g} rad/s, rotor {args.rotor_rpm:g} rpm, {args.duration:g} s")
     print(f"  mean speed {summary['mean_speed_rad_s']:.6f} rad/s, range [{lo:.6f}, {hi:.6f}] over "
           f"{summary['window_s'][0]:g}-{summary['window_s'][1]:g} s")
     for h in summary["speed_harmonics"]:
