@@ -94,3 +94,15 @@ def test_cli_params_lists_and_saves(tmp_path, capsys):
     assert rows["mprc.eps_v"]["value"] == 100 and rows["mprc.eps_v"]["default"] == 8000
     assert main(["params", "--save", str(tmp_path / "p.toml")]) == 0
     assert load_config(tmp_path / "p.toml") == preset("paper")
+
+
+@pytest.mark.parametrize("table, words", [
+    ('[schedules.speed_rotor]\nfrequency_rad_s = [0, 382]\ntheta_rad = [0, 1]\ninterpolate = "no"\n', "true or false"),
+    ('[schedules.speed_rotor]\nfrequency_rad_s = [0, 382]\ntheta = [0, 1]\n', "has keys"),
+    ('[schedules.speed_rotor]\nfrequency_rad_s = [382, 0]\ntheta_rad = [0, 1]\n', "strictly increasing"),
+    ('[schedules.rotor]\nfrequency_rad_s = [0]\ntheta_rad = [0]\n', "unknown schedule 'rotor'"),
+])
+def test_schedule_files_are_checked(table, words, tmp_path, capsys):
+    (tmp_path / "s.toml").write_text(table)
+    assert main(["simulate", "--schedule", str(tmp_path / "s.toml"), "--out", str(tmp_path)]) == 2
+    assert words in capsys.readouterr().err

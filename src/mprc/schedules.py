@@ -121,18 +121,26 @@ def load_schedules(path, pole_pairs: int = 10) -> dict[str, Schedule]:
     Each table has ``frequency_rad_s`` and ``theta_rad`` (lists of one length) and optionally
     ``interpolate`` (default false). Resonators without a table keep the paper's schedule.
     """
-    data = read_toml(path, "schedule")
-    tables = data.get("schedules", {})
+    where = f"schedule file {str(path)!r}"
+    tables = read_toml(path, "schedule").get("schedules", {})
+    if not isinstance(tables, dict) or not all(isinstance(t, dict) for t in tables.values()):
+        raise InputError(f"{where}: expected [schedules.<name>] tables")
     unknown = sorted(set(tables) - set(PAPER_SCHEDULE_NAMES))
     if unknown:
-        raise InputError(f"schedule file {str(path)!r}: unknown schedule {unknown[0]!r}, expected "
-                         f"{', '.join(PAPER_SCHEDULE_NAMES)}")
+        raise InputError(f"{where}: unknown schedule {unknown[0]!r}, expected {', '.join(PAPER_SCHEDULE_NAMES)}")
     out = {name: paper_schedule(name, pole_pairs) for name in PAPER_SCHEDULE_NAMES}
+    keys = {"frequency_rad_s", "theta_rad", "interpolate"}
     for name, table in tables.items():
+        section = f"{where}: [schedules.{name}]"
+        if set(table) - keys or not {"frequency_rad_s", "theta_rad"} <= set(table):
+            raise InputError(f"{section} has keys {sorted(table)}: expected frequency_rad_s, theta_rad and "
+                             f"optionally interpolate")
+        if not isinstance(table.get("interpolate", False), bool):
+            raise InputError(f"{section}: interpolate = {table['interpolate']!r} is invalid: expected true or false")
         try:
-            out[name] = Schedule(table["frequency_rad_s"], table["theta_rad"], bool(table.get("interpolate", False)))
-        except (KeyError, TypeError, ValueError) as exc:
-            raise InputError(f"schedule file {str(path)!r}: [schedules.{name}] is invalid: {exc}") from None
+            out[name] = Schedule(table["frequency_rad_s"], table["theta_rad"], table.get("interpolate", False))
+        except (TypeError, ValueError) as exc:
+            raise InputError(f"{section} is invalid: {exc}") from None
     return out
 
 
