@@ -9,6 +9,11 @@ amplitudes; dividing by |G| gives the torques:
 - J_r A_r of the gyro torque J_r A_r Omega^2 sin(Omega t) from the ripple at Omega, separately
   at 6000 and 10000 rpm (the paper's numbers do not follow Omega^2 through the 1 kHz loop).
 
+The linear inversion leaves out what the flux harmonics add at 60 omega (their torque through the
+60 omega current the speed loop sets against the cogging, about 3%); two fixed-point passes with
+the full prediction (`mprc.analysis.predict_harmonics`, every configured disturbance and its
+second-order products) take that out.
+
 One calibration targets the simulation section (4.2: peak-to-peak values, halved), the other
 the experiment's Tables 3-4, on the loop of the ``realistic`` sensors.
 """
@@ -17,7 +22,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from mprc.analysis import DiscreteLoop
+from mprc.analysis import DiscreteLoop, predict_harmonics
 from mprc.config import Config
 from mprc.paper import SIMULATION, TABLE3
 from mprc.scenario import RPM
@@ -67,7 +72,7 @@ def _targets(source: str) -> dict[str, float]:
     raise ValueError(f"source = {source!r} is invalid: expected 'simulation' or 'experiment'")
 
 
-def calibrate(cfg: Config, source: str) -> Calibration:
+def calibrate(cfg: Config, source: str, passes: int = 2) -> Calibration:
     """Invert the predicted PI amplitudes of ``cfg``'s loop at omega = 1 rad/s onto ``source``'s values."""
     targets = _targets(source)
     gains: dict[str, float] = {}
@@ -78,4 +83,14 @@ def calibrate(cfg: Config, source: str) -> Calibration:
         gains["60"] = float(abs(loop.torque_to_speed(60.0)))
         gains[str(rpm)] = float(abs(loop.torque_to_speed(w_rotor)))
         jrar[rpm] = targets[str(rpm)] / (gains[str(rpm)] * w_rotor ** 2)
-    return Calibration(source, targets["60"] / gains["60"], jrar, targets, gains)
+    cal = Calibration(source, targets["60"] / gains["60"], jrar, targets, gains)
+    w60 = 6.0 * cfg["motor.pole_pairs"]
+    for _ in range(passes):
+        scale60 = []
+        for rpm in ROTOR_RPMS:
+            w_rotor = rpm * RPM
+            pred = predict_harmonics(cal.config(cfg, rpm), 1.0, w_rotor, signals=("omega_rad_s",))
+            scale60.append(targets["60"] / pred.amplitude("omega_rad_s", w60))
+            jrar[rpm] *= targets[str(rpm)] / pred.amplitude("omega_rad_s", w_rotor)
+        cal = Calibration(source, cal.cogging_T_Nm * sum(scale60) / len(scale60), jrar, targets, gains)
+    return cal
