@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from mprc import figures
-from mprc.analysis.envelope import stability_scan
+from mprc.analysis.envelope import default_grid, stability_scan
 from mprc.calibration import ROTOR_RPMS, Calibration, calibrate
 from mprc.cases import CaseRun, run_case1, run_case4, run_steady_case
 from mprc.config import Config, preset
@@ -135,7 +135,7 @@ def reproduce(out_dir: str | Path = "mprc-out/reproduce", config: Config | None 
     realistic = {case: {rpm: run_steady_case(case, exp.config(real, rpm), speed, rpm, quick=quick)
                         for rpm in ROTOR_RPMS} for case, speed in (("case2", 1.0), ("case3", 0.01))}
     progress(7, total, "design and stability analysis (Figure 8, schedules, stability map)")
-    result = design(cfg)
+    result = design(cfg, scan_grid=default_grid(5, 15) if quick else None)
     rep = Reproduction(cfg, real, quick, cal, case1, case2, case3, case4, realistic, result.summary(),
                        paper_gains(cfg))
     rep.figures.update(result.figures(out))
