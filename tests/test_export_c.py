@@ -8,7 +8,6 @@ the bit against the simulator's float build and within FLOAT_TOL_RAD_S of the do
 with the targeted harmonics (60 and 1047 rad/s) suppressed within 3 dB of the double build.
 """
 
-import math
 import os
 import re
 import shutil

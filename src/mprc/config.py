@@ -12,7 +12,7 @@ are the torques that make the paper's PI-only simulation ripple come out of this
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 

@@ -286,7 +286,7 @@ def testbench_header(cfg: Config, scenario, *, name: str = "mprc_design") -> str
         f"#define {up}_UD0_V {_num(ss.u_d_V)}",
         f"#define {up}_UQ0_V {_num(ss.u_q_V)}",
         "",
-        f"/* every mprc_sim_config field but plant and servo */",
+        "/* every mprc_sim_config field but plant and servo */",
         f"static void {name}_sim_settings(mprc_sim_config *c)",
         "{",
     ]
@@ -297,7 +297,7 @@ def testbench_header(cfg: Config, scenario, *, name: str = "mprc_design") -> str
         text = (_num(value) if math.isfinite(value) else ("INFINITY" if value > 0 else "-INFINITY")) \
             if isinstance(value, float) else str(int(value))
         lines.append(f"    c->{field} = {text};")
-    lines += ["}", "", f"#endif", ""]
+    lines += ["}", "", "#endif", ""]
     return "\n".join(lines)
 
 

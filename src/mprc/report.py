@@ -256,7 +256,7 @@ def write_report(rep: Reproduction, out_dir: str | Path) -> dict[str, Path]:
             f"<h2>Figures</h2>{figs}</body></html>")
     html_path = out / "report.html"
     html_path.write_text(page)
-    md = [f"# mprc: the paper's section 4, reproduced", "", intro, ""] + [t.markdown() for t in tabs]
+    md = ["# mprc: the paper's section 4, reproduced", "", intro, ""] + [t.markdown() for t in tabs]
     md += ["## Realistic sensors", "", realistic, "", "## Where the paper's numbers disagree", ""]
     md += [f"- {c}" for c in CONTRADICTIONS] + ["", "## Figures", ""]
     md += [f"![{_CAPTIONS.get(name, name)}]({Path(path).name})" for name, path in rep.figures.items()]

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 
-from mprc.config import Config, ConfigError, load_config, parse_overrides, preset, PRESETS
+from mprc.config import PRESETS, Config, load_config, parse_overrides, preset
 from mprc.errors import InputError
 
 __all__ = ["add_config_args", "config_from_args", "parse_floats"]
