@@ -17,16 +17,6 @@ mprc_status mprc_pi_init(mprc_pi *pi, mprc_real kp, mprc_real ki, mprc_real ts)
 
 void mprc_pi_reset(mprc_pi *pi) { pi->x = pi->x_prev = MPRC_R(0.0); }
 
-mprc_real mprc_pi_step(mprc_pi *pi, mprc_real e)
-{
-    /* x[n] = x[n-1] + ki Ts e[n];  u[n] = kp e[n] + x[n] */
-    pi->x_prev = pi->x;
-    pi->x += pi->ki_ts * e;
-    return pi->kp * e + pi->x;
-}
+mprc_real mprc_pi_step(mprc_pi *pi, mprc_real e) { return mprc_pi_step_inline(pi, e); }
 
-void mprc_pi_undo(mprc_pi *pi)
-{
-    /* x[n] = x[n-1] */
-    pi->x = pi->x_prev;
-}
+void mprc_pi_undo(mprc_pi *pi) { mprc_pi_undo_inline(pi); }

@@ -10,37 +10,13 @@ static mprc_real clamp01(mprc_real v)
     return v < MPRC_R(0.0) ? MPRC_R(0.0) : (v > MPRC_R(1.0) ? MPRC_R(1.0) : v);
 }
 
-/* The per-sample arithmetic of mprc_pi_step, mprc_pi_undo (pi.c) and mprc_resonator_step
- * (resonator.c), inlined into the 20 kHz and 1 kHz steps: the same operations in the same
- * order, so the same bits (tests/test_twin.py against the Python twin, tests/test_export_c.py).
- * Inlining saves the calls' overhead (benchmarks/controller_cost.py: about a third of a tick). */
-static inline mprc_real pi_step(mprc_pi *pi, mprc_real e)
-{
-    pi->x_prev = pi->x;
-    pi->x += pi->ki_ts * e;
-    return pi->kp * e + pi->x;
-}
-
-static inline void pi_undo(mprc_pi *pi) { pi->x = pi->x_prev; }
-
-/* A resonator whose fade is 0 has a zero state (tune clears it) that its step keeps zero, and
- * returns fade * x = +0: skipping it gives the same +0 without the arithmetic. */
+/* The per-sample steps are the inline bodies of pi.h and resonator.h (benchmarks/controller_cost.py:
+ * inlining saves about a third of a tick). A resonator whose fade is 0 has a zero state (tune
+ * clears it) that its step keeps zero, and returns fade * x = +0: skipping it gives the same +0
+ * without the arithmetic. */
 static inline mprc_real res_step(mprc_resonator *r, mprc_real e, bool hold)
 {
-    mprc_real xr, yr, dx, dy;
-    if (r->fade == MPRC_R(0.0)) return MPRC_R(0.0);
-    xr = r->x + (r->rot.cm1 * r->x - r->rot.sn * r->y);
-    yr = r->y + (r->rot.sn * r->x + r->rot.cm1 * r->y);
-    dx = r->gc * e;
-    dy = r->gs * e;
-    if (hold && (xr * dx + yr * dy) > MPRC_R(0.0)) {
-        r->x = xr;
-        r->y = yr;
-    } else {
-        r->x = xr + dx;
-        r->y = yr + dy;
-    }
-    return r->fade * r->x;
+    return r->fade == MPRC_R(0.0) ? MPRC_R(0.0) : mprc_resonator_step_inline(r, e, hold);
 }
 
 mprc_status mprc_servo_init(mprc_servo *s, const mprc_servo_params *p)
@@ -189,11 +165,11 @@ mprc_real mprc_servo_speed_step(mprc_servo *s, mprc_real omega_ref_rad_s, mprc_r
     tune(s, mprc_fabs(omega_meas_rad_s));
     e = omega_ref_rad_s - omega_meas_rad_s;
     /* iq_ref = (Kvp + Kvi/s) e + eps_v [R_60(s) + eps_Omega R_Omega(s)] e   (eq. 24) */
-    u = pi_step(&s->pi_speed, e) + res_step(&s->res_speed[0], e, s->speed_saturated) +
+    u = mprc_pi_step_inline(&s->pi_speed, e) + res_step(&s->res_speed[0], e, s->speed_saturated) +
         res_step(&s->res_speed[1], e, s->speed_saturated);
     out = u > lim ? lim : (u < -lim ? -lim : u);
     s->speed_saturated = out != u;
-    if (s->speed_saturated && e * u > MPRC_R(0.0)) pi_undo(&s->pi_speed);
+    if (s->speed_saturated && e * u > MPRC_R(0.0)) mprc_pi_undo_inline(&s->pi_speed);
     s->iq_ref_A = out;
     return out;
 }
@@ -212,14 +188,14 @@ void mprc_servo_current_step(mprc_servo *s, mprc_real iq_ref_A, mprc_real id_A, 
     ed = -id_A; /* id_ref = 0 */
     eq = iq_ref_A - iq_A;
     /* u = (Kp + Ki/s) e + eps_i [R_6p(s) + R_12p(s)] e   (eq. 14), on each axis */
-    ud = pi_step(&s->pi_d, ed) + res_step(&s->res_d[0], ed, hold) + res_step(&s->res_d[1], ed, hold);
-    uq = pi_step(&s->pi_q, eq) + res_step(&s->res_q[0], eq, hold) + res_step(&s->res_q[1], eq, hold);
+    ud = mprc_pi_step_inline(&s->pi_d, ed) + res_step(&s->res_d[0], ed, hold) + res_step(&s->res_d[1], ed, hold);
+    uq = mprc_pi_step_inline(&s->pi_q, eq) + res_step(&s->res_q[0], eq, hold) + res_step(&s->res_q[1], eq, hold);
     mag2 = ud * ud + uq * uq;
     s->current_saturated = vmax > MPRC_R(0.0) && mag2 > vmax * vmax;
     if (s->current_saturated) {
         const mprc_real k = vmax / mprc_sqrt(mag2);
-        if (ed * ud > MPRC_R(0.0)) pi_undo(&s->pi_d);
-        if (eq * uq > MPRC_R(0.0)) pi_undo(&s->pi_q);
+        if (ed * ud > MPRC_R(0.0)) mprc_pi_undo_inline(&s->pi_d);
+        if (eq * uq > MPRC_R(0.0)) mprc_pi_undo_inline(&s->pi_q);
         ud *= k;
         uq *= k;
     }

@@ -30,7 +30,22 @@ void mprc_pi_reset(mprc_pi *pi);
  * active and e pushed further into it, calls mprc_pi_undo to take the step back. */
 mprc_real mprc_pi_step(mprc_pi *pi, mprc_real e);
 
+/* The same, inline, for the controller's own sample loops (one body for both). */
+static inline mprc_real mprc_pi_step_inline(mprc_pi *pi, mprc_real e)
+{
+    /* x[n] = x[n-1] + ki Ts e[n];  u[n] = kp e[n] + x[n] */
+    pi->x_prev = pi->x;
+    pi->x += pi->ki_ts * e;
+    return pi->kp * e + pi->x;
+}
+
 /* Anti-windup (conditional integration): x[n] = x[n-1]. */
 void mprc_pi_undo(mprc_pi *pi);
+
+static inline void mprc_pi_undo_inline(mprc_pi *pi)
+{
+    /* x[n] = x[n-1] */
+    pi->x = pi->x_prev;
+}
 
 #endif

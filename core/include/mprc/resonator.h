@@ -82,4 +82,23 @@ void mprc_resonator_tune(mprc_resonator *r, mprc_rotation rot, mprc_real theta_r
  * term is taken only if it does not grow |z| (anti-windup: the state stops growing). */
 mprc_real mprc_resonator_step(mprc_resonator *r, mprc_real e, bool hold);
 
+/* The same, inline, for the controller's own sample loops (one body for both). */
+static inline mprc_real mprc_resonator_step_inline(mprc_resonator *r, mprc_real e, bool hold)
+{
+    /* rotated state: e^{j w0 Ts} z[n-1] = z + (cm1 z + j sn z) */
+    const mprc_real xr = r->x + (r->rot.cm1 * r->x - r->rot.sn * r->y);
+    const mprc_real yr = r->y + (r->rot.sn * r->x + r->rot.cm1 * r->y);
+    /* input term: Ts eps f e^{j th} e[n] */
+    const mprc_real dx = r->gc * e;
+    const mprc_real dy = r->gs * e;
+    if (hold && (xr * dx + yr * dy) > MPRC_R(0.0)) {
+        r->x = xr; /* saturated: do not let |z| grow */
+        r->y = yr;
+    } else {
+        r->x = xr + dx;
+        r->y = yr + dy;
+    }
+    return r->fade * r->x;
+}
+
 #endif
