@@ -51,17 +51,16 @@ def instructions(exe: Path, n: int, work: Path) -> int:
     return totals(out)
 
 
-API = ("mprc_servo_current_step", "mprc_servo_speed_step", "mprc_servo_set_rotor_speed")
-
-
-def api_instructions(path: Path) -> int:
-    """Ir inside the controller's per-tick API calls (inclusive of what they call, libm too)."""
-    text = subprocess.run(["callgrind_annotate", "--inclusive=yes", "--auto=no", "--threshold=100", str(path)],
+def main_instructions(path: Path) -> int:
+    """Ir of the benchmark's own loop: the exclusive cost of ``main`` (the rest of a tick is the
+    controller's calls, libm included; code inlined from the headers is listed per header, so
+    summing the controller's entries would be fragile)."""
+    text = subprocess.run(["callgrind_annotate", "--inclusive=no", "--auto=no", "--threshold=100", str(path)],
                           check=True, capture_output=True, text=True).stdout
     total = 0
     for line in text.splitlines():
-        m = re.match(r"\s*([\d,]+)\s+\([^)]*\)\s+\S*?:(\w+)\s", line)
-        if m and m.group(2) in API:
+        m = re.match(r"\s*([\d,]+)\s+\([^)]*\)\s+\S*?:(\w+)(?:\s|$)", line)
+        if m and m.group(2) == "main":
             total += int(m.group(1).replace(",", ""))
     return total
 
@@ -77,7 +76,9 @@ def cost(use_float: bool, n1: int, n2: int, cc: str, design_dir: Path, work: Pat
                               check=True, capture_output=True, text=True).stdout
         print(f"--- {exe.name}, {n2} ticks: instructions by function (exclusive) ---")
         print("\n".join(line for line in text.splitlines() if re.search(r"\d", line))[:4000])
-    return (i2 - i1) / (n2 - n1), (api_instructions(f2) - api_instructions(f1)) / (n2 - n1)
+    loop = (main_instructions(f2) - main_instructions(f1)) / (n2 - n1)
+    whole = (i2 - i1) / (n2 - n1)
+    return whole, whole - loop
 
 
 def main(argv=None) -> int:
