@@ -230,18 +230,15 @@ def test_schedule_file_and_its_sources(tmp_path):
     out = tmp_path / "out"
     assert cli(["export-c", "--preset", "corrected", "--schedule", str(path), "--out", str(out)]) == 0
     header = (out / "mprc_design.h").read_text()
-    assert "speed_rotor: schedule file sched.toml, [schedules.speed_rotor]; linear between points" in header
+    assert "speed_rotor: schedule file sched.toml; linear between points" in header
     assert "MPRC_DESIGN_R(0.25)" in header and "paper eq. (34)" in header  # the others stay the paper's
-    assert "schedules of sched.toml" in header
+    assert "schedule file sched.toml" in header.split("\n\n")[0]  # in the origin line too
 
 
-def test_schedule_auto_is_refused_clearly_until_the_analysis_provides_it(tmp_path, capsys, monkeypatch):
+def test_schedule_auto_exports_the_automatic_schedules(tmp_path, monkeypatch):
+    """--schedule auto calls mprc.analysis.auto_schedules(cfg) once (a stand-in here: the real one
+    takes seconds and has tests of its own) and exports its tables with their source."""
     out = tmp_path / "out"
-    if not hasattr(mprc.analysis, "auto_schedules"):
-        assert cli(["export-c", "--schedule", "auto", "--out", str(out)]) == 2
-        assert "--schedule auto is not available yet" in capsys.readouterr().err
-        assert not out.exists()
-    # the plumbing, with a stand-in for the analysis: one call of auto_schedules(cfg)
     calls = []
 
     def fake(cfg):
@@ -250,11 +247,11 @@ def test_schedule_auto_is_refused_clearly_until_the_analysis_provides_it(tmp_pat
         s["speed_60"] = Schedule((0.0, 100.0), (-0.5, 0.125))
         return s
 
-    monkeypatch.setattr(mprc.analysis, "auto_schedules", fake, raising=False)
+    monkeypatch.setattr(mprc.analysis, "auto_schedules", fake)
     assert cli(["export-c", "--preset", "corrected", "--schedule", "auto", "--out", str(out)]) == 0
     header = (out / "mprc_design.h").read_text()
     assert len(calls) == 1 and calls[0] == preset("corrected")
-    assert "speed_60: computed by mprc.analysis.auto_schedules" in header and "MPRC_DESIGN_R(0.125)" in header
+    assert "speed_60: automatic schedules" in header and "MPRC_DESIGN_R(0.125)" in header
 
 
 @pytest.mark.parametrize("argv, message", [

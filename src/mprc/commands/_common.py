@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import argparse
 import math
+from pathlib import Path
 
 from mprc.config import PRESETS, Config, load_config, parse_overrides, preset
 from mprc.errors import InputError
+from mprc.schedules import Schedule, load_schedules
 
-__all__ = ["add_config_args", "config_from_args", "parse_floats"]
+__all__ = ["add_config_args", "config_from_args", "parse_floats", "schedules_from_args"]
 
 
 def add_config_args(parser: argparse.ArgumentParser) -> None:
@@ -38,3 +40,17 @@ def parse_floats(text: str, option: str, positive: bool = False) -> list[float]:
         raise InputError(f"{option} {text!r} is invalid: expected {'positive ' if positive else ''}finite "
                          f"numbers separated by commas")
     return values
+
+
+def schedules_from_args(args: argparse.Namespace, cfg: Config) -> tuple[dict[str, Schedule] | None, str]:
+    """The schedules that ``--schedule paper|auto|FILE`` names (default: the ``--config`` file's
+    ``[schedules.*]`` tables, else the paper's), and where they came from. None: the paper's."""
+    choice = args.schedule
+    if choice == "paper" or (choice is None and not args.config):
+        return None, "the paper's schedules (34)-(36)"
+    if choice == "auto":
+        from mprc.analysis import auto_schedules
+
+        return auto_schedules(cfg), "automatic schedules (mprc design, on the discrete loop)"
+    path = Path(choice if choice is not None else args.config)
+    return load_schedules(path, cfg["motor.pole_pairs"]), f"schedule file {path.name}"

@@ -4,9 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from mprc.commands._common import add_config_args, config_from_args
-from mprc.errors import InputError
-from mprc.schedules import PAPER_SCHEDULE_NAMES, load_schedules
+from mprc.commands._common import add_config_args, config_from_args, schedules_from_args
 
 
 def register(sub) -> None:
@@ -27,41 +25,12 @@ def register(sub) -> None:
     p.set_defaults(func=run)
 
 
-def auto_schedules_function():
-    """``mprc.analysis.auto_schedules`` when the analysis provides it, else None."""
-    import mprc.analysis
-
-    return getattr(mprc.analysis, "auto_schedules", None)
-
-
-def choose_schedules(args, cfg):
-    """(schedules or None for the paper's, {name: source text}, origin text) for --schedule."""
-    choice = args.schedule
-    if choice == "paper" or (choice is None and not args.config):
-        return None, {}, "the paper's schedules (34)-(36)"
-    if choice == "auto":
-        auto = auto_schedules_function()
-        if auto is None:
-            raise InputError("--schedule auto is not available yet: mprc.analysis has no auto_schedules(cfg); "
-                             "use --schedule paper or a schedule FILE")
-        schedules = auto(cfg)
-        return schedules, {name: "computed by mprc.analysis.auto_schedules(cfg) from this configuration"
-                           for name in schedules}, "automatic schedules (mprc.analysis.auto_schedules)"
-    path = Path(choice if choice is not None else args.config)
-    schedules = load_schedules(path, cfg["motor.pole_pairs"])
-    import tomllib
-
-    in_file = set(tomllib.loads(path.read_text()).get("schedules", {}))
-    sources = {name: f"schedule file {path.name}, [schedules.{name}]" for name in PAPER_SCHEDULE_NAMES
-               if name in in_file}
-    return schedules, sources, f"schedules of {path.name}"
-
-
 def run(args) -> int:
     from mprc.export_c import export_c
 
     cfg = config_from_args(args)
-    schedules, sources, schedule_text = choose_schedules(args, cfg)
+    schedules, schedule_text = schedules_from_args(args, cfg)
+    sources = {name: schedule_text for name in schedules or {}}  # tables equal to the paper's say so
     origin = f"preset {args.preset}" if not args.config else f"config file {Path(args.config).name}"
     if args.set:
         origin += " with " + ", ".join(f"--set {item}" for item in args.set)

@@ -7,10 +7,9 @@ import math
 import sys
 from pathlib import Path
 
-from mprc.commands._common import add_config_args, config_from_args, parse_floats
+from mprc.commands._common import add_config_args, config_from_args, parse_floats, schedules_from_args
 from mprc.errors import InputError
 from mprc.scenario import RPM, Profile, Scenario
-from mprc.schedules import load_schedules
 
 
 def register(sub) -> None:
@@ -26,9 +25,10 @@ def register(sub) -> None:
                    help="pi: PI cascade only; mprc: resonators in both loops beside PI (default pi)")
     p.add_argument("--mprc-on", type=float, default=0.0, metavar="SECONDS",
                    help="with --controller mprc: time the resonators switch on [s] (default 0)")
-    p.add_argument("--schedule", default=None, metavar="paper|FILE",
-                   help="phase schedules: paper (eqs. 34-36) or a TOML file with [schedules.<name>] "
-                        "tables (default: the --config file's, else paper)")
+    p.add_argument("--schedule", default=None, metavar="paper|auto|FILE",
+                   help="phase schedules: paper (eqs. 34-36), auto (computed on the discrete loop, as "
+                        "`mprc design`) or a TOML file with [schedules.<name>] tables (default: the "
+                        "--config file's, else paper)")
     p.add_argument("--harmonics", metavar="F1,F2,...", help="frequencies to analyse [rad/s] "
                    "(default: 6p omega, 12p omega and Omega)")
     p.add_argument("--steady-from", type=float, metavar="S", help="start of the steady-state window [s] "
@@ -64,9 +64,7 @@ def run(args) -> int:
     scenario = Scenario(duration_s=args.duration, speed_ref=Profile.constant(args.speed),
                         rotor_speed=Profile.constant(args.rotor_rpm * RPM), current_mprc_on_s=on,
                         speed_mprc_on_s=on, record_every=args.record_every, steady_from_s=args.steady_from)
-    schedule_file = args.schedule if args.schedule not in (None, "paper") else (
-        args.config if args.schedule is None else None)
-    schedules = load_schedules(schedule_file, cfg["motor.pole_pairs"]) if schedule_file else None
+    schedules, _ = schedules_from_args(args, cfg)
     t0, t1 = scenario.steady_window_s
     if args.harmonics:
         freqs = parse_floats(args.harmonics, "--harmonics", positive=True)
