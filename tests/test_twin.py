@@ -149,3 +149,15 @@ def test_switching_the_resonators_off_acts_at_once(make):
     a = [on_then_off.current_step(0.5, 0.01 * k, 0.4) for k in range(19)]
     b = [never.current_step(0.5, 0.01 * k, 0.4) for k in range(19)]
     assert a == b
+
+
+def test_an_absurd_finite_speed_reading_gives_the_same_finite_outputs_in_c_and_twin():
+    """6p omega overflows to inf: every gimbal-speed resonator fades out (above Nyquist) and is skipped."""
+    params = random_params(np.random.default_rng(1))
+    outs = []
+    for servo in (CServo(params), Servo(params)):
+        servo.enable(True, True)
+        servo.set_rotor_speed(1047.0)
+        outs.append([servo.speed_step(1.0, 1e307), *servo.current_step(0.5, 0.0, 0.1),
+                     servo.speed_step(1.0, 0.99), *servo.current_step(0.5, 0.0, 0.1)])
+    assert all(math.isfinite(v) for v in outs[0]) and outs[0] == outs[1]

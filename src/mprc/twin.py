@@ -46,6 +46,8 @@ class Rotation:
 
     @classmethod
     def of(cls, phi_rad: float) -> "Rotation":
+        if not math.isfinite(phi_rad):  # C's sin and cos give NaN here; Python's raise
+            return cls(math.nan, math.nan)
         sh, ch = math.sin(0.5 * phi_rad), math.cos(0.5 * phi_rad)
         return cls(-2.0 * sh * sh, 2.0 * sh * ch)
 
@@ -96,6 +98,11 @@ def schedule_eval(s: Schedule, w: float) -> float:
     if not s.interpolate:
         return th[i]
     return th[i] + (th[i + 1] - th[i]) * ((w - f[i]) / (f[i + 1] - f[i]))
+
+
+def _res_step(r: Resonator, e: float, hold: bool) -> float:
+    """As servo.c: a faded-out resonator (zero state and gains) is skipped and gives +0."""
+    return 0.0 if r.fade == 0.0 else r.step(e, hold)
 
 
 @dataclass
@@ -203,8 +210,8 @@ class Servo:
             return self.iq_ref_A
         self._tune(abs(omega_meas))
         e = omega_ref - omega_meas
-        u = (self.pi_speed.step(e) + self.res_speed[0].step(e, self.speed_saturated)
-             + self.res_speed[1].step(e, self.speed_saturated))
+        u = (self.pi_speed.step(e) + _res_step(self.res_speed[0], e, self.speed_saturated)
+             + _res_step(self.res_speed[1], e, self.speed_saturated))
         out = lim if u > lim else (-lim if u < -lim else u)
         self.speed_saturated = out != u
         if self.speed_saturated and e * u > 0.0:
@@ -219,8 +226,8 @@ class Servo:
             self.fault |= 1
             return 0.0, 0.0
         ed, eq = -i_d, iq_ref - i_q
-        ud = self.pi_d.step(ed) + self.res_d[0].step(ed, hold) + self.res_d[1].step(ed, hold)
-        uq = self.pi_q.step(eq) + self.res_q[0].step(eq, hold) + self.res_q[1].step(eq, hold)
+        ud = self.pi_d.step(ed) + _res_step(self.res_d[0], ed, hold) + _res_step(self.res_d[1], ed, hold)
+        uq = self.pi_q.step(eq) + _res_step(self.res_q[0], eq, hold) + _res_step(self.res_q[1], eq, hold)
         mag2 = ud * ud + uq * uq
         self.current_saturated = vmax > 0.0 and mag2 > vmax * vmax
         if self.current_saturated:
