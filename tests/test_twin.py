@@ -42,7 +42,7 @@ class CServo:
         self.u = (self.k.real * 2)()
 
     def preload(self, iq, ud, uq):
-        self.k.lib.mprc_servo_preload(self.buf, iq, ud, uq)
+        return self.k.lib.mprc_servo_preload(self.buf, iq, ud, uq)
 
     def enable(self, cur, spd):
         self.k.lib.mprc_servo_enable(self.buf, cur, spd)
@@ -161,3 +161,14 @@ def test_an_absurd_finite_speed_reading_gives_the_same_finite_outputs_in_c_and_t
         outs.append([servo.speed_step(1.0, 1e307), *servo.current_step(0.5, 0.0, 0.1),
                      servo.speed_step(1.0, 0.99), *servo.current_step(0.5, 0.0, 0.1)])
     assert all(math.isfinite(v) for v in outs[0]) and outs[0] == outs[1]
+
+
+@pytest.mark.parametrize("make", [CServo, Servo])
+def test_preload_outside_the_limits_is_refused_and_changes_nothing(make):
+    params = random_params(np.random.default_rng(2))
+    servo, fresh = make(params), make(params)
+    for bad in ((math.nan, 0.0, 0.0), (10 * params.iq_max_A, 0.0, 0.0), (0.0, 0.0, 10 * params.v_max_V)):
+        assert servo.preload(*bad) == 6
+    assert servo.preload(0.1, -0.2, 1.0) == 0 and fresh.preload(0.1, -0.2, 1.0) == 0
+    assert servo.speed_step(1.0, 0.9) == fresh.speed_step(1.0, 0.9)
+    assert servo.current_step(0.3, 0.0, 0.2) == fresh.current_step(0.3, 0.0, 0.2)

@@ -115,12 +115,17 @@ void mprc_servo_reset(mprc_servo *s)
     tune(s, MPRC_R(0.0));
 }
 
-void mprc_servo_preload(mprc_servo *s, mprc_real iq_A, mprc_real ud_V, mprc_real uq_V)
+mprc_status mprc_servo_preload(mprc_servo *s, mprc_real iq_A, mprc_real ud_V, mprc_real uq_V)
 {
+    const mprc_real vmax = s->par.v_max_V;
+    if (!isfinite(iq_A) || !isfinite(ud_V) || !isfinite(uq_V) || mprc_fabs(iq_A) > s->par.iq_max_A ||
+        (vmax > MPRC_R(0.0) && ud_V * ud_V + uq_V * uq_V > vmax * vmax))
+        return MPRC_ERR_PARAM; /* outside the limits the controller could hold: nothing changes */
     s->pi_speed.x = s->pi_speed.x_prev = iq_A;
     s->pi_d.x = s->pi_d.x_prev = ud_V;
     s->pi_q.x = s->pi_q.x_prev = uq_V;
     s->iq_ref_A = iq_A;
+    return MPRC_OK;
 }
 
 /* Switched off at once: state and gains to zero, so that it stays silent until it is switched

@@ -31,9 +31,10 @@ static double adc(const mprc_sim_config *c, double i)
 mprc_status mprc_sim_init(mprc_sim *sim, const mprc_sim_config *cfg, const mprc_plant_state *x0,
                           double iq0_A, double ud0_V, double uq0_V)
 {
-    const mprc_status st = mprc_servo_init(&sim->servo, &cfg->servo);
     const double tv = cfg->ts_s * cfg->speed_divider;
+    mprc_status st = mprc_servo_init(&sim->servo, &cfg->servo);
     int i;
+    if (st == MPRC_OK) st = mprc_servo_preload(&sim->servo, (mprc_real)iq0_A, (mprc_real)ud0_V, (mprc_real)uq0_V);
     if (st != MPRC_OK) return st;
     sim->cfg = *cfg;
     sim->x = *x0;
@@ -42,7 +43,6 @@ mprc_status mprc_sim_init(mprc_sim *sim, const mprc_sim_config *cfg, const mprc_
         sim->u_cmd[i][0] = ud0_V;
         sim->u_cmd[i][1] = uq0_V;
     }
-    mprc_servo_preload(&sim->servo, (mprc_real)iq0_A, (mprc_real)ud0_V, (mprc_real)uq0_V);
     sim->iq_ref_A = sim->iq_ref_pending_A = iq0_A;
     sim->pending_ticks = 0;
     sim->theta_m_prev_rad = resolver(cfg, x0->theta_rad - x0->omega_rad_s * tv);

@@ -129,6 +129,7 @@ class Core:
         lib.mprc_resonator_step.argtypes = [C.POINTER(self.Resonator), real, C.c_bool]
         lib.mprc_servo_init.restype = C.c_int
         lib.mprc_servo_init.argtypes = [C.c_void_p, C.POINTER(self.ServoParams)]
+        lib.mprc_servo_preload.restype = C.c_int
         lib.mprc_servo_preload.argtypes = [C.c_void_p, real, real, real]
         lib.mprc_servo_enable.argtypes = [C.c_void_p, C.c_bool, C.c_bool]
         lib.mprc_servo_set_rotor_speed.argtypes = [C.c_void_p, real]

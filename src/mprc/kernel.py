@@ -187,6 +187,10 @@ def run_kernel(cfg: Config, scenario: Scenario, schedules=None, precision: str =
                          f"(record fewer ticks with record_every / --record-every)")
     omega0 = float(scenario.speed_ref(np.array([0.0]))[0])
     ss = steady_state(cfg, omega0)
+    if abs(ss.i_q_A) > cfg["speed.i_q_max_A"] or (v_max_V(cfg) and math.hypot(ss.u_d_V, ss.u_q_V) > v_max_V(cfg)):
+        raise InputError(f"holding omega_ref(0) = {omega0:g} rad/s takes i_q = {ss.i_q_A:.3g} A and "
+                         f"|u| = {math.hypot(ss.u_d_V, ss.u_q_V):.3g} V: expected at most speed.i_q_max_A = "
+                         f"{cfg['speed.i_q_max_A']:g} A and V_dc/sqrt(3) = {v_max_V(cfg):.3g} V")
     x0 = _plant_state(ss.omega_rad_s, ss.i_q_A)
     sim = k.new_sim()
     config = sim_config(cfg, scenario, schedules, precision)

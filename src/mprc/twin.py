@@ -154,11 +154,17 @@ class Servo:
         self.fault = 0
         self._tune(0.0)
 
-    def preload(self, iq_A: float, ud_V: float, uq_V: float) -> None:
+    def preload(self, iq_A: float, ud_V: float, uq_V: float) -> int:
+        """0, or 6 (MPRC_ERR_PARAM) leaving everything as it was, as ``mprc_servo_preload``."""
+        vmax = self.p.v_max_V
+        if (not all(math.isfinite(v) for v in (iq_A, ud_V, uq_V)) or abs(iq_A) > self.p.iq_max_A
+                or (vmax > 0.0 and ud_V * ud_V + uq_V * uq_V > vmax * vmax)):
+            return 6
         self.pi_speed.x = self.pi_speed.x_prev = iq_A
         self.pi_d.x = self.pi_d.x_prev = ud_V
         self.pi_q.x = self.pi_q.x_prev = uq_V
         self.iq_ref_A = iq_A
+        return 0
 
     def enable(self, current_on: bool, speed_on: bool) -> None:
         """A switched resonator starts silent: state and gains zero until the next retune."""

@@ -77,8 +77,9 @@ mprc_status mprc_servo_init(mprc_servo *s, const mprc_servo_params *p);
 void mprc_servo_reset(mprc_servo *s);
 
 /* Start from a steady state: the speed integrator holds iq_A, the current integrators
- * hold ud_V and uq_V (so that zero error gives those outputs). */
-void mprc_servo_preload(mprc_servo *s, mprc_real iq_A, mprc_real ud_V, mprc_real uq_V);
+ * hold ud_V and uq_V (so that zero error gives those outputs). MPRC_ERR_PARAM, and nothing
+ * changes, when a value is not finite, |iq_A| exceeds iq_max_A or |u| exceeds v_max_V. */
+mprc_status mprc_servo_preload(mprc_servo *s, mprc_real iq_A, mprc_real ud_V, mprc_real uq_V);
 
 /* Switch the current-loop and speed-loop resonators on or off. Switching on starts from
  * a cleared state (no bump); switching off clears it. */
