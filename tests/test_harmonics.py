@@ -147,8 +147,9 @@ def test_cli_json_default_window_is_second_half(record, capsys, timing):
     out = capsys.readouterr().out
     assert code == 0
     rows = json.loads(out)
-    assert [set(r) for r in rows] == [{"frequency_rad_s", "amplitude", "phase_rad"}] * 4
-    fit = [Harmonic(**r) for r in rows]
+    # the unit comes from the column name, as in the simulation summary
+    assert [set(r) for r in rows] == [{"frequency_rad_s", "amplitude_rad_s", "phase_rad"}] * 4
+    fit = [Harmonic(r["frequency_rad_s"], r["amplitude_rad_s"], r["phase_rad"]) for r in rows]
     assert_fit(fit, COMPONENTS, 1e-9, 1e-9)
 
 

@@ -41,8 +41,18 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         help="fit only samples with T0 <= t <= T1 [s] "
                              "(default: the second half of the record, the steady state)")
     parser.add_argument("--json", action="store_true",
-                        help='print a JSON list of {"frequency_rad_s", "amplitude", "phase_rad"}')
+                        help='print a JSON list of {"frequency_rad_s", "amplitude[_UNIT]", "phase_rad"}, as the '
+                             'simulation summary (UNIT from the column name, e.g. omega_rad_s -> amplitude_rad_s)')
     parser.set_defaults(func=run)
+
+
+#: units that a column name may end in (mprc's own time series name every column so)
+UNITS = ("rad_s", "rad", "A", "V", "Nm", "s")
+
+
+def unit_of(column: str) -> str:
+    """The unit suffix of a column name (``omega_rad_s`` -> ``rad_s``), or "" when it has none."""
+    return next((u for u in UNITS if column.endswith("_" + u)), "")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -84,7 +94,7 @@ def run(args: argparse.Namespace) -> int:
 
     fit = fit_harmonics(t_s, x, freqs_rad_s, window=window)
     if args.json:
-        print(json.dumps([h.as_dict() for h in fit], indent=2))
+        print(json.dumps([h.as_dict(unit_of(args.column)) for h in fit], indent=2))
         return 0
     print(f"column {args.column!r}, window {window[0]:g} s to {window[1]:g} s")
     print(f"{'frequency_rad_s':>16} {'amplitude':>14} {'phase_deg':>10}")
