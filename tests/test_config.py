@@ -121,3 +121,18 @@ def test_analyze_on_a_simulated_time_series_gives_the_summary_s_harmonics(tmp_pa
     assert [set(h) for h in measured] == [set(h) for h in summary["speed_harmonics"]]
     for m, s in zip(measured, summary["speed_harmonics"]):
         assert m["amplitude_rad_s"] == pytest.approx(s["amplitude_rad_s"], rel=1e-9)
+
+
+def test_cli_speed_profiles_track_the_ripple_by_angle(tmp_path, capsys):
+    """--speed and --rotor-rpm take profiles; the summary then tracks the ripple by angle (orders)."""
+    assert main(["simulate", "--speed", "ramps:0=0.5,1=1.5", "--rotor-rpm", "steps:0=6000,0.5=10000",
+                 "--duration", "1", "--out", str(tmp_path), "--json"]) == 0
+    s = json.loads(capsys.readouterr().out)
+    assert s["speed_harmonics"] == []  # moving frequencies: no fixed-frequency fit by default
+    orders = {o["order"]: o for o in s["speed_orders"]}
+    assert orders["rotor angle"]["mean_frequency_rad_s"] == pytest.approx(10000 * 2 * math.pi / 60, rel=1e-6)
+    # the 60 omega ripple tracks the speed: |Gcv0| x 1.11 N m at about 60 x 1.25 rad/s
+    assert 4e-3 < orders["6p theta"]["amplitude_rad_s"] < 1e-2
+    for bad, words in (("sine:1", "sine:AMP,HZ"), ("steps:0=1,0.5", "steps:T=V"), ("ramps:0=150,1=0", "reaches 150")):
+        assert main(["simulate", "--speed", bad, "--out", str(tmp_path)]) == 2
+        assert words in capsys.readouterr().err

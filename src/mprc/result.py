@@ -13,7 +13,7 @@ import numpy as np
 
 from mprc._core import CHANNELS
 from mprc.errors import InputError
-from mprc.harmonics import Harmonic, fit_harmonics
+from mprc.harmonics import Harmonic, fit_angle_harmonics, fit_harmonics
 
 __all__ = ["Result", "UNITS"]
 
@@ -67,6 +67,23 @@ class Result:
     def harmonics(self, signal: str, freqs_rad_s, window_s=None) -> list[Harmonic]:
         """Amplitude and phase of ``signal`` at ``freqs_rad_s`` over ``window_s`` (default steady state)."""
         return fit_harmonics(self.t_s, self[signal], freqs_rad_s, window=self.window(window_s))
+
+    def orders(self, signal: str = "omega_rad_s", window_s=None) -> list[dict[str, Any]]:
+        """Components of ``signal`` periodic in 6p theta, 12p theta and the rotor angle (order
+        tracking: right when the speeds vary, as in case 4 or a sweep); tracks that turn less
+        than a period in the window are left out."""
+        t0, t1 = self.window(window_s)
+        m = (self.t_s >= t0) & (self.t_s <= t1)
+        p = self.metadata["config"]["motor.pole_pairs"]
+        tracks = {"6p theta": 6 * p * self["theta_rad"], "12p theta": 12 * p * self["theta_rad"],
+                  "rotor angle": self["rotor_angle_rad"]}
+        tracks = {k: v for k, v in tracks.items() if m.sum() > 1 and abs(v[m][-1] - v[m][0]) >= 2 * np.pi}
+        if not tracks:
+            return []
+        fit = fit_angle_harmonics(self.t_s, self[signal], list(tracks.values()), (t0, t1))
+        unit = UNITS[signal].replace("/", "_").replace(" ", "")
+        return [{"order": name, "mean_frequency_rad_s": abs(h.frequency_rad_s), f"amplitude_{unit}": h.amplitude}
+                for name, h in zip(tracks, fit)]
 
     def summary(self, freqs_rad_s, window_s=None) -> dict[str, Any]:
         """The JSON summary: mean speed, speed range and the speed and current harmonics."""

@@ -60,6 +60,32 @@ class Profile:
                  phase_rad: float = 0.0) -> "Profile":
         return cls(((0.0, offset),), True, amplitude, frequency_Hz, phase_rad)
 
+    @classmethod
+    def parse(cls, spec: str, option: str, scale: float = 1.0) -> "Profile":
+        """A profile from text: ``V`` (constant), ``sine:AMP,HZ[,OFFSET]``, ``steps:T=V,T=V,...``
+        (V from time T on) or ``ramps:T=V,T=V,...`` (linear between), values times ``scale``."""
+        kind, sep, rest = spec.partition(":")
+        bad = InputError(f"{option} {spec!r} is invalid: expected a number, sine:AMP,HZ[,OFFSET], "
+                         f"steps:T=V,T=V,... or ramps:T=V,T=V,...")
+        try:
+            if not sep:
+                return cls.constant(float(spec) * scale)
+            if kind == "sine":
+                amp, hz, *offset = (float(v) for v in rest.split(","))
+                if len(offset) > 1:
+                    raise ValueError
+                return cls.sinusoid(amp * scale, hz, (offset[0] if offset else 0.0) * scale)
+            if kind in ("steps", "ramps"):
+                points = [(float(t), float(v) * scale) for t, v in (item.split("=") for item in rest.split(","))]
+                return cls(tuple(points), hold=kind == "steps")
+        except ValueError:
+            raise bad from None
+        raise bad
+
+    @property
+    def is_constant(self) -> bool:
+        return self.sine_amplitude == 0.0 and len({v for _, v in self.points}) == 1
+
     def __call__(self, t_s: np.ndarray) -> np.ndarray:
         t = np.asarray(t_s, dtype=float)
         times = np.array([p[0] for p in self.points])

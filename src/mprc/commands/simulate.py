@@ -5,6 +5,8 @@ from __future__ import annotations
 import json
 import math
 import sys
+
+import numpy as np
 from pathlib import Path
 
 from mprc.commands._common import add_config_args, config_from_args, parse_floats, schedules_from_args
@@ -18,8 +20,11 @@ def register(sub) -> None:
         description="Simulate the gimbal servo in closed loop (C kernel). Writes timeseries.csv "
                     "(or .npz), speed_currents.png and summary.json to --out.")
     add_config_args(p)
-    p.add_argument("--speed", type=float, default=1.0, metavar="RAD_S", help="gimbal speed reference [rad/s] (default 1)")
-    p.add_argument("--rotor-rpm", type=float, default=0.0, metavar="RPM", help="high-speed rotor speed [rpm] (default 0)")
+    p.add_argument("--speed", default="1", metavar="RAD_S|PROFILE",
+                   help="gimbal speed reference [rad/s] (default 1), or a profile: sine:AMP,HZ[,OFFSET] "
+                        "(case 4: sine:1,3), steps:T=V,T=V,... or ramps:T=V,T=V,... (T in s)")
+    p.add_argument("--rotor-rpm", default="0", metavar="RPM|PROFILE",
+                   help="high-speed rotor speed [rpm] (default 0), or a profile as for --speed")
     p.add_argument("--duration", type=float, default=1.0, metavar="S", help="simulated time [s] (default 1)")
     p.add_argument("--controller", choices=("pi", "mprc"), default="pi",
                    help="pi: PI cascade only; mprc: resonators in both loops beside PI (default pi)")
@@ -54,15 +59,20 @@ def run(args) -> int:
     from mprc.simulation import simulate
 
     cfg = config_from_args(args)
-    for name, lo, hi in (("speed", -100.0, 100.0), ("rotor_rpm", 0.0, 1e5), ("duration", 0.0, math.inf),
-                         ("mprc_on", 0.0, math.inf)):
+    for name in ("duration", "mprc_on"):
         value = getattr(args, name)
-        if not (math.isfinite(value) and lo <= value <= hi):
-            raise InputError(f"--{name.replace('_', '-')} = {value!r} is invalid: expected a finite number "
-                             f"in [{lo:g}, {hi:g}]")
+        if not (math.isfinite(value) and value >= 0):
+            raise InputError(f"--{name.replace('_', '-')} = {value!r} is invalid: expected a finite number >= 0")
+    speed = Profile.parse(args.speed, "--speed")
+    rotor = Profile.parse(args.rotor_rpm, "--rotor-rpm", RPM)
+    grid = np.linspace(0.0, args.duration, 10001)
+    for option, profile, lo, hi, unit in (("--speed", speed, -100.0, 100.0, 1.0), ("--rotor-rpm", rotor, 0.0, 1e5, RPM)):
+        values = profile(grid) / unit
+        if values.min() < lo or values.max() > hi:
+            raise InputError(f"{option} {getattr(args, option[2:].replace('-', '_'))!r} is invalid: it reaches "
+                             f"{values.min() if values.min() < lo else values.max():g}, expected values in [{lo:g}, {hi:g}]")
     on = args.mprc_on if args.controller == "mprc" else math.inf
-    scenario = Scenario(duration_s=args.duration, speed_ref=Profile.constant(args.speed),
-                        rotor_speed=Profile.constant(args.rotor_rpm * RPM), current_mprc_on_s=on,
+    scenario = Scenario(duration_s=args.duration, speed_ref=speed, rotor_speed=rotor, current_mprc_on_s=on,
                         speed_mprc_on_s=on, record_every=args.record_every, steady_from_s=args.steady_from)
     schedules, _ = schedules_from_args(args, cfg)
     t0, t1 = scenario.steady_window_s
@@ -72,8 +82,10 @@ def run(args) -> int:
         if short:
             raise InputError(f"--harmonics {short[0]:g} rad/s has a period longer than the {t1 - t0:g} s "
                              f"steady window: lengthen --duration or move --steady-from")
+    elif not (speed.is_constant and rotor.is_constant):
+        freqs = []  # the frequencies move: the summary's speed_orders track them instead
     else:
-        candidates = default_harmonics(cfg["motor.pole_pairs"], args.speed, args.rotor_rpm * RPM)
+        candidates = default_harmonics(cfg["motor.pole_pairs"], speed.points[0][1], rotor.points[0][1])
         freqs = [f for f in candidates if 2 * math.pi / f <= t1 - t0]
         if len(freqs) < len(candidates):
             print(f"note: {', '.join(f'{f:g}' for f in candidates if f not in freqs)} rad/s left out of the "
@@ -83,10 +95,11 @@ def run(args) -> int:
     out.mkdir(parents=True, exist_ok=True)
     series = result.to_csv(out / "timeseries.csv") if args.format == "csv" else result.to_npz(out / "timeseries.npz")
     figure = out / "speed_currents.png"
-    result.plot(figure, title=f"{args.controller.upper()}: omega_ref = {args.speed:g} rad/s, "
-                              f"rotor {args.rotor_rpm:g} rpm")
-    summary = {"controller": args.controller, "speed_ref_rad_s": args.speed, "rotor_rpm": args.rotor_rpm,
+    result.plot(figure, title=f"{args.controller.upper()}: omega_ref {args.speed} rad/s, rotor {args.rotor_rpm} rpm")
+    summary = {"controller": args.controller, "speed_ref": args.speed, "rotor_rpm": args.rotor_rpm,
                **result.summary(freqs), "files": {"timeseries": str(series), "figure": str(figure)}}
+    if result.completed:
+        summary["speed_orders"] = result.orders()
     (out / "summary.json").write_text(json.dumps(summary, indent=1))
     if args.json:
         print(json.dumps(summary, indent=1))
@@ -97,11 +110,14 @@ def run(args) -> int:
     if args.json:
         return 0
     lo, hi = summary["speed_range_rad_s"]
-    print(f"{args.controller.upper()} at {args.speed:g} rad/s, rotor {args.rotor_rpm:g} rpm, {args.duration:g} s")
+    print(f"{args.controller.upper()}: omega_ref {args.speed} rad/s, rotor {args.rotor_rpm} rpm, {args.duration:g} s")
     print(f"  mean speed {summary['mean_speed_rad_s']:.6f} rad/s, range [{lo:.6f}, {hi:.6f}] over "
           f"{summary['window_s'][0]:g}-{summary['window_s'][1]:g} s")
     for h in summary["speed_harmonics"]:
         print(f"  speed harmonic {h['frequency_rad_s']:9.2f} rad/s: {h['amplitude_rad_s']:.3e} rad/s")
+    for o in summary["speed_orders"]:
+        print(f"  speed ripple in {o['order']:11s} (mean {o['mean_frequency_rad_s']:8.2f} rad/s): "
+              f"{o['amplitude_rad_s']:.3e} rad/s")
     if result.faults:
         print(f"  controller faults: {', '.join(result.faults)}")
     print(f"wrote {series}, {figure}, {out / 'summary.json'}")
