@@ -9,7 +9,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mprc._core import COGGING_MAX, N_CH, RESONATORS, SCHEDULE_MAX, SPEED_CHAIN_CODES, core
+from mprc._core import (COGGING_MAX, N_CH, RESONATORS, SCHEDULE_MAX, SPEED_CHAIN_CODES, PlantParams,
+                        PlantState, core)
 from mprc.config import Config, ConfigError
 from mprc.errors import InputError
 from mprc.scenario import Scenario
@@ -31,8 +32,6 @@ def paper_schedules(cfg: Config) -> dict[str, Schedule]:
 
 def plant_params(cfg: Config):
     """The C plant parameters, with the disturbances that are switched off set to zero."""
-    from mprc._core import PlantParams
-
     p = PlantParams()
     flux = cfg["disturbance.flux"]
     friction = cfg["disturbance.friction"]
@@ -187,11 +186,12 @@ def run_kernel(cfg: Config, scenario: Scenario, schedules=None, precision: str =
                          f"(record fewer ticks with record_every / --record-every)")
     omega0 = float(scenario.speed_ref(np.array([0.0]))[0])
     ss = steady_state(cfg, omega0)
-    if abs(ss.i_q_A) > cfg["speed.i_q_max_A"] or (v_max_V(cfg) and math.hypot(ss.u_d_V, ss.u_q_V) > v_max_V(cfg)):
+    vmax, u0 = v_max_V(cfg), math.hypot(ss.u_d_V, ss.u_q_V)
+    if abs(ss.i_q_A) > cfg["speed.i_q_max_A"] or (vmax and u0 > vmax):
         raise InputError(f"holding omega_ref(0) = {omega0:g} rad/s takes i_q = {ss.i_q_A:.3g} A and "
-                         f"|u| = {math.hypot(ss.u_d_V, ss.u_q_V):.3g} V: expected at most speed.i_q_max_A = "
-                         f"{cfg['speed.i_q_max_A']:g} A and V_dc/sqrt(3) = {v_max_V(cfg):.3g} V")
-    x0 = _plant_state(ss.omega_rad_s, ss.i_q_A)
+                         f"|u| = {u0:.3g} V: expected at most speed.i_q_max_A = "
+                         f"{cfg['speed.i_q_max_A']:g} A and V_dc/sqrt(3) = {vmax:.3g} V")
+    x0 = PlantState(0.0, ss.i_q_A, ss.omega_rad_s, 0.0, 0.0)
     sim = k.new_sim()
     config = sim_config(cfg, scenario, schedules, precision)
     status = k.lib.mprc_sim_init(sim, C.byref(config), C.byref(x0), ss.i_q_A, ss.u_d_V, ss.u_q_V)
@@ -217,12 +217,6 @@ def run_kernel(cfg: Config, scenario: Scenario, schedules=None, precision: str =
     fault = k.lib.mprc_sim_fault(sim)
     kept = (done + every - 1) // every
     return KernelRun(out[:, :kept], done, n, fault)
-
-
-def _plant_state(omega_rad_s: float, i_q_A: float):
-    from mprc._core import PlantState
-
-    return PlantState(0.0, i_q_A, omega_rad_s, 0.0, 0.0)
 
 
 def _progress_bar(n_ticks: int, progress: bool | None):

@@ -10,7 +10,7 @@ from mprc.config import PRESETS, Config, load_config, parse_overrides, preset
 from mprc.errors import InputError
 from mprc.schedules import Schedule, load_schedules
 
-__all__ = ["add_config_args", "config_from_args", "parse_floats", "schedules_from_args"]
+__all__ = ["add_config_args", "config_from_args", "parse_floats", "add_schedule_arg", "schedules_from_args"]
 
 
 def add_config_args(parser: argparse.ArgumentParser) -> None:
@@ -40,6 +40,14 @@ def parse_floats(text: str, option: str, positive: bool = False) -> list[float]:
         raise InputError(f"{option} {text!r} is invalid: expected {'positive ' if positive else ''}finite "
                          f"numbers separated by commas")
     return values
+
+
+def add_schedule_arg(parser: argparse.ArgumentParser) -> None:
+    """The ``--schedule paper|auto|FILE`` option that `schedules_from_args` resolves."""
+    parser.add_argument("--schedule", default=None, metavar="paper|auto|FILE",
+                        help="phase schedules: paper (eqs. 34-36), auto (computed on the discrete loop, as "
+                             "`mprc design`) or a TOML file with [schedules.<name>] tables (default: the "
+                             "--config file's, else paper)")
 
 
 def schedules_from_args(args: argparse.Namespace, cfg: Config) -> tuple[dict[str, Schedule] | None, str]:

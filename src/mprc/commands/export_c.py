@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from mprc.commands._common import add_config_args, config_from_args, schedules_from_args
+from mprc.commands._common import add_config_args, add_schedule_arg, config_from_args, schedules_from_args
 
 
 def register(sub) -> None:
@@ -15,10 +15,7 @@ def register(sub) -> None:
                     "periods, limits, MPRC gains, phase-schedule tables), each value commented with its "
                     "source; main.c shows the 20 kHz interrupt and 1 kHz speed task around it.")
     add_config_args(p)
-    p.add_argument("--schedule", default=None, metavar="paper|auto|FILE",
-                   help="phase schedules: paper (eqs. 34-36), auto (computed by mprc.analysis.auto_schedules(cfg), "
-                        "where the analysis provides it) or a TOML file with [schedules.<name>] tables "
-                        "(default: the --config file's, else paper)")
+    add_schedule_arg(p)
     p.add_argument("--name", default="mprc_design", help="file and symbol prefix: NAME.h, NAME_params "
                    "(default mprc_design)")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (created)")

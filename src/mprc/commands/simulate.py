@@ -9,7 +9,7 @@ import sys
 import numpy as np
 from pathlib import Path
 
-from mprc.commands._common import add_config_args, config_from_args, parse_floats, schedules_from_args
+from mprc.commands._common import add_config_args, add_schedule_arg, config_from_args, parse_floats, schedules_from_args
 from mprc.errors import InputError
 from mprc.scenario import RPM, Profile, Scenario
 
@@ -30,12 +30,10 @@ def register(sub) -> None:
                    help="pi: PI cascade only; mprc: resonators in both loops beside PI (default pi)")
     p.add_argument("--mprc-on", type=float, default=0.0, metavar="SECONDS",
                    help="with --controller mprc: time the resonators switch on [s] (default 0)")
-    p.add_argument("--schedule", default=None, metavar="paper|auto|FILE",
-                   help="phase schedules: paper (eqs. 34-36), auto (computed on the discrete loop, as "
-                        "`mprc design`) or a TOML file with [schedules.<name>] tables (default: the "
-                        "--config file's, else paper)")
+    add_schedule_arg(p)
     p.add_argument("--harmonics", metavar="F1,F2,...", help="frequencies to analyse [rad/s] "
-                   "(default: 6p omega, 12p omega and Omega)")
+                   "(default at constant speeds: 6p omega and its multiples up to 24p omega, and Omega; "
+                   "with a profile: none, the summary's speed_orders track the ripple by angle)")
     p.add_argument("--steady-from", type=float, metavar="S", help="start of the steady-state window [s] "
                    "(default: half the duration)")
     p.add_argument("--record-every", type=int, default=1, metavar="N", help="keep every N-th 20 kHz tick (default 1)")
