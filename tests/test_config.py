@@ -6,7 +6,7 @@ import math
 import pytest
 
 from mprc.cli import main
-from mprc.config import SCHEMA, Config, ConfigError, load_config, preset, save_config
+from mprc.config import DEFAULT_PRESET, SCHEMA, Config, ConfigError, load_config, preset, save_config
 
 
 def test_paper_preset_holds_tables_1_and_2():
@@ -68,7 +68,8 @@ def test_toml_round_trip(tmp_path):
     (["simulate", "--duration", "0.2", "--harmonics", "60"], "steady window"),
     (["simulate", "--speed", "1e300"], "--speed"),
     (["simulate", "--config", "/"], "cannot be read"),
-    (["params", "--save", "/"], "Is a directory"),
+    (["params", "--save", "/", "--force"], "is a directory"),
+    (["params", "--save", "/no/such/folder/p.toml"], "No such file or directory"),
 ])
 def test_cli_errors_are_one_line_with_exit_code_2(argv, words, capsys, tmp_path):
     assert main(argv + ["--out", str(tmp_path)] if argv[0] == "simulate" else argv) == 2
@@ -93,6 +94,9 @@ def test_cli_params_lists_and_saves(tmp_path, capsys):
     rows = {r["name"]: r for r in json.loads(capsys.readouterr().out)}
     assert rows["mprc.eps_v"]["value"] == 100 and rows["mprc.eps_v"]["default"] == 8000
     assert main(["params", "--save", str(tmp_path / "p.toml")]) == 0
+    assert load_config(tmp_path / "p.toml") == preset(DEFAULT_PRESET)
+    assert main(["params", "--save", str(tmp_path / "p.toml")]) == 2  # no overwrite without --force
+    assert main(["params", "--preset", "paper", "--save", str(tmp_path / "p.toml"), "--force"]) == 0
     assert load_config(tmp_path / "p.toml") == preset("paper")
 
 

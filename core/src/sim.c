@@ -11,6 +11,12 @@ size_t mprc_servo_size(void) { return sizeof(mprc_servo); }
 size_t mprc_real_size(void) { return sizeof(mprc_real); }
 uint32_t mprc_sim_fault(const mprc_sim *sim) { return mprc_servo_fault(&sim->servo); }
 
+void mprc_sim_saturation(const mprc_sim *sim, long *voltage_limited_ticks, long *current_limited_samples)
+{
+    *voltage_limited_ticks = sim->voltage_limited_ticks;
+    *current_limited_samples = sim->current_limited_samples;
+}
+
 static double wrap(double a) { return a - TWO_PI * nearbyint(a / TWO_PI); }
 
 static double quantize(double v, double lsb) { return lsb > 0.0 ? lsb * nearbyint(v / lsb) : v; }
@@ -49,6 +55,7 @@ mprc_status mprc_sim_init(mprc_sim *sim, const mprc_sim_config *cfg, const mprc_
     sim->theta_hat_rad = resolver(cfg, x0->theta_rad);
     sim->omega_hat_rad_s = x0->omega_rad_s;
     sim->omega_meas_rad_s = x0->omega_rad_s;
+    sim->voltage_limited_ticks = sim->current_limited_samples = 0;
     return MPRC_OK;
 }
 
@@ -94,6 +101,7 @@ long mprc_sim_run(mprc_sim *sim, long n, const double *omega_ref_rad_s,
     const mprc_sim_config *c = &sim->cfg;
     const mprc_plant_params *pp = &c->plant;
     const int quantized = c->current_lsb_A > 0.0 || c->resolver_lsb_rad > 0.0;
+    const long first_record = (sim->tick + record_every - 1) / record_every; /* r = 0 of this call */
     long i;
     for (i = 0; i < n; ++i) {
         const long k = sim->tick;
@@ -122,6 +130,7 @@ long mprc_sim_run(mprc_sim *sim, long n, const double *omega_ref_rad_s,
             mprc_servo_set_rotor_speed(&sim->servo, (mprc_real)rotor_speed_rad_s[i]);
             iq_new = (double)mprc_servo_speed_step(&sim->servo, (mprc_real)omega_ref_rad_s[i],
                                                    (mprc_real)sim->omega_meas_rad_s);
+            sim->current_limited_samples += sim->servo.speed_saturated;
             if (c->speed_delay_ticks == 0) {
                 sim->iq_ref_A = iq_new;
             } else {
@@ -133,6 +142,7 @@ long mprc_sim_run(mprc_sim *sim, long n, const double *omega_ref_rad_s,
         /* 3. current task, the command rotated from the measured into the true frame */
         mprc_servo_current_step(&sim->servo, (mprc_real)sim->iq_ref_A, (mprc_real)i_m[0],
                                 (mprc_real)i_m[1], u);
+        sim->voltage_limited_ticks += sim->servo.current_saturated;
         sim->u_cmd[2][0] = sim->u_cmd[1][0];
         sim->u_cmd[2][1] = sim->u_cmd[1][1];
         sim->u_cmd[1][0] = sim->u_cmd[0][0];
@@ -150,7 +160,7 @@ long mprc_sim_run(mprc_sim *sim, long n, const double *omega_ref_rad_s,
         /* 6. record the state at t_k (T_e, T_d after step 5: from its first RK4 stage, at t_k) */
         rec = out && k % record_every == 0;
         if (rec) {
-            const long j = k / record_every;
+            const long j = k / record_every - first_record;
             out[MPRC_CH_T * stride + j] = t;
             out[MPRC_CH_OMEGA * stride + j] = sim->x.omega_rad_s;
             out[MPRC_CH_THETA * stride + j] = sim->x.theta_rad;
@@ -168,8 +178,8 @@ long mprc_sim_run(mprc_sim *sim, long n, const double *omega_ref_rad_s,
         mprc_plant_step_torques(pp, &sim->x, u_app[0], u_app[1], rotor_speed_rad_s[i],
                                 rotor_speed_rad_s[i + 1], c->ts_s, c->rk4_substeps, rec ? &tq : NULL);
         if (rec) {
-            out[MPRC_CH_TE * stride + k / record_every] = tq.T_e_Nm;
-            out[MPRC_CH_TD * stride + k / record_every] = tq.T_d_Nm;
+            out[MPRC_CH_TE * stride + k / record_every - first_record] = tq.T_e_Nm;
+            out[MPRC_CH_TD * stride + k / record_every - first_record] = tq.T_d_Nm;
         }
         sim->tick = k + 1;
     }

@@ -119,6 +119,8 @@ class Core:
         lib.mprc_sim_run.restype = C.c_long
         lib.mprc_sim_run.argtypes = [C.c_void_p, C.c_long, C.c_void_p, C.c_void_p, C.c_void_p,
                                      C.c_long, C.c_long]
+        lib.mprc_sim_saturation.restype = None
+        lib.mprc_sim_saturation.argtypes = [C.c_void_p, C.POINTER(C.c_long), C.POINTER(C.c_long)]
         lib.mprc_plant_run.restype = None
         lib.mprc_plant_run.argtypes = [C.POINTER(PlantParams), C.POINTER(PlantState), _DP, _DP, _DP,
                                        C.c_long, C.c_double, C.c_int] + [_DP] * 5

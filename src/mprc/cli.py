@@ -31,6 +31,9 @@ def main(argv: list[str] | None = None) -> int:
     except InputError as exc:
         print(f"mprc {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print(f"mprc {args.command}: interrupted", file=sys.stderr)
+        return 130
     except OSError as exc:  # an output folder that is a file, a file that cannot be written, ...
         where = f" {exc.filename!r}" if exc.filename else ""
         print(f"mprc {args.command}: error:{where} {exc.strerror or exc}", file=sys.stderr)

@@ -19,6 +19,7 @@ from typing import Any
 import tomli_w
 
 from mprc.errors import InputError
+from mprc.outputs import write_text_atomic
 from mprc.toml_io import read_toml
 
 __all__ = [
@@ -343,6 +344,11 @@ PRESETS: dict[str, dict[str, Any]] = {
 }
 
 
+#: the preset every command and API uses when none is named: the paper's servo with the gain
+#: that `mprc design` finds stable over the whole envelope (tests/test_presets.py checks it)
+DEFAULT_PRESET = "corrected"
+
+
 def preset(name: str) -> Config:
     """The built-in configuration ``name`` (one of PRESETS)."""
     if name not in PRESETS:
@@ -351,7 +357,8 @@ def preset(name: str) -> Config:
 
 
 def load_config(path: str | Path, base: Config | None = None) -> Config:
-    """Read a TOML file of ``[section] symbol_unit = value`` tables over ``base`` (or ``paper``)."""
+    """Read a TOML file of ``[section] symbol_unit = value`` tables over ``base`` (default: the
+    ``DEFAULT_PRESET``)."""
     data = read_toml(path, "config")
     flat: dict[str, Any] = {}
     data.pop("schedules", None)  # phase schedules: mprc.schedules.load_schedules reads them
@@ -360,16 +367,17 @@ def load_config(path: str | Path, base: Config | None = None) -> Config:
             raise ConfigError(f"config file {str(path)!r}: top-level key {section!r} must be a [table]")
         for key, value in table.items():
             flat[f"{section}.{key}"] = value
-    return (base or preset("paper")).replace(flat)
+    return (base or preset(DEFAULT_PRESET)).replace(flat)
 
 
 def save_config(config: Config, path: str | Path) -> None:
-    """Write ``config`` as TOML, one table per section."""
+    """Write ``config`` as TOML, one table per section (complete or not at all: through a
+    temporary file in the same folder, renamed)."""
     tables: dict[str, dict[str, Any]] = {}
     for key, value in config.as_dict().items():
         section, name = key.split(".", 1)
         tables.setdefault(section, {})[name] = value
-    Path(path).write_text(tomli_w.dumps(tables))
+    write_text_atomic(path, tomli_w.dumps(tables))
 
 
 def parse_overrides(items: list[str]) -> dict[str, Any]:
@@ -383,4 +391,4 @@ def parse_overrides(items: list[str]) -> dict[str, Any]:
     return out
 
 
-__all__ += ["save_config", "parse_overrides", "SPEED_CHAINS"]
+__all__ += ["save_config", "parse_overrides", "SPEED_CHAINS", "DEFAULT_PRESET"]

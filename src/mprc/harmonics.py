@@ -104,7 +104,8 @@ def fit_harmonics(t_s: ArrayLike, x: ArrayLike, freqs_rad_s: ArrayLike,
         if not t0 < t1:
             raise InputError(f"window ({t0:g}, {t1:g}) s is empty: it needs t0 < t1")
         inside = (t >= t0) & (t <= t1)
-        t, x = t[inside], x[inside]
+        if not inside.all():  # (a window that holds every sample needs no copies)
+            t, x = t[inside], x[inside]
     n_params = 1 + bool(detrend) + 2 * w.size
     if t.size < SAMPLES_PER_PARAMETER * n_params:
         raise InputError(f"{t.size} samples in the window, need at least "
@@ -119,7 +120,7 @@ def fit_harmonics(t_s: ArrayLike, x: ArrayLike, freqs_rad_s: ArrayLike,
         raise InputError(f"harmonic {w.max():g} rad/s is at or above the Nyquist frequency {nyquist:.6g} rad/s "
                          "of these samples: it would alias")
     trend = (t - 0.5 * (t.min() + t.max())) / span_s if detrend else None
-    return _fit(x, np.outer(t, w), w, trend)
+    return _fit(x, lambda rows: np.outer(t[rows], w), w, trend)
 
 
 def fit_angle_harmonics(t_s: ArrayLike, x: ArrayLike, angles_rad: Sequence[ArrayLike],
@@ -146,30 +147,55 @@ def fit_angle_harmonics(t_s: ArrayLike, x: ArrayLike, angles_rad: Sequence[Array
         One per angle; ``frequency_rad_s`` is the angle's mean rate over the window.
     """
     t, x = _vector("t_s", t_s), _vector("x", x)
-    angles = np.column_stack([_vector(f"angles_rad[{i}]", a) for i, a in enumerate(angles_rad)])
-    if angles.shape[0] != t.size or x.size != t.size:
-        raise InputError(f"t_s, x and the angle tracks differ in length: {t.size}, {x.size}, {angles.shape[0]}")
+    angles = [_vector(f"angles_rad[{i}]", a) for i, a in enumerate(angles_rad)]
+    if any(a.size != t.size for a in angles) or x.size != t.size:
+        raise InputError(f"t_s, x and the angle tracks differ in length: {t.size}, {x.size}, "
+                         f"{', '.join(str(a.size) for a in angles)}")
     if window is not None:
         inside = (t >= window[0]) & (t <= window[1])
-        t, x, angles = t[inside], x[inside], angles[inside]
-    if t.size < SAMPLES_PER_PARAMETER * (2 + 2 * angles.shape[1]):
-        raise InputError(f"{t.size} samples in the window are too few for {angles.shape[1]} angle tracks")
+        if not inside.all():  # (a window that holds every sample needs no copies)
+            t, x, angles = t[inside], x[inside], [a[inside] for a in angles]
+    if t.size < SAMPLES_PER_PARAMETER * (2 + 2 * len(angles)):
+        raise InputError(f"{t.size} samples in the window are too few for {len(angles)} angle tracks")
     span_s = float(t.max() - t.min())
-    rates = (angles[-1] - angles[0]) / span_s
-    if np.any(np.abs(angles[-1] - angles[0]) < 2 * math.pi):
+    turns = np.array([a[-1] - a[0] for a in angles])
+    if np.any(np.abs(turns) < 2 * math.pi):
         raise InputError("an angle track turns less than one period in the window: it cannot be resolved")
-    return _fit(x, angles, rates, (t - 0.5 * (t.min() + t.max())) / span_s)
+    return _fit(x, lambda rows: np.column_stack([a[rows] for a in angles]), turns / span_s,
+                (t - 0.5 * (t.min() + t.max())) / span_s)
 
 
-def _fit(x: np.ndarray, angles: np.ndarray, freqs: np.ndarray, trend: np.ndarray | None) -> list[Harmonic]:
-    """Least squares of x on a constant, the optional trend and cos/sin of each angle column."""
-    design = np.column_stack([np.ones(x.size), *([] if trend is None else [trend]),
-                              np.cos(angles), np.sin(angles)])
-    coef, _, rank, _ = np.linalg.lstsq(design, x, rcond=None)
-    m = angles.shape[1]
-    if rank < design.shape[1]:
+#: rows of the design matrix formed at once (the fit's memory does not grow with the samples)
+_BLOCK_ROWS = 1 << 16
+#: the largest condition number of the design matrix for which harmonics count as told apart
+MAX_CONDITION = 1e6
+
+
+def _fit(x: np.ndarray, angles, freqs: np.ndarray, trend: np.ndarray | None) -> list[Harmonic]:
+    """Least squares of x on a constant, the optional trend and cos/sin of each angle column.
+
+    ``angles(rows)`` gives the angle columns of a slice of the samples. The normal equations
+    ``D^T D c = D^T x`` of the design matrix ``D = [1, trend, cos(angles), sin(angles)]`` are
+    summed block by block, so memory does not grow with the samples. Sinusoids over whole
+    periods are nearly orthogonal (cond(D) of a few); a condition number above
+    ``MAX_CONDITION`` (its square for D^T D) means components the samples cannot tell apart.
+    """
+    m = len(freqs)
+    n_cols = 1 + (trend is not None) + 2 * m
+    gram, rhs = np.zeros((n_cols, n_cols)), np.zeros(n_cols)
+    for start in range(0, x.size, _BLOCK_ROWS):
+        rows = slice(start, start + _BLOCK_ROWS)
+        a = angles(rows)
+        block = np.column_stack([np.ones(a.shape[0]), *([] if trend is None else [trend[rows]]),
+                                 np.cos(a), np.sin(a)])
+        gram += block.T @ block
+        rhs += block.T @ x[rows]
+    scale = 1.0 / np.sqrt(np.diag(gram))  # equilibrate, so the condition is that of the columns' shapes
+    eig = np.linalg.eigvalsh(gram * np.outer(scale, scale))
+    if not eig[0] > eig[-1] / MAX_CONDITION ** 2:
         raise InputError(f"harmonics {', '.join(f'{f:g}' for f in freqs)} rad/s cannot be told "
                          "apart on these samples (aliases of each other or of the constant)")
+    coef = scale * np.linalg.solve(gram * np.outer(scale, scale), rhs * scale)
     a, b = coef[-2 * m:-m], coef[-m:]
     return [Harmonic(float(f), float(math.hypot(ak, bk)), float(math.atan2(ak, bk)))
             for f, ak, bk in zip(freqs, a, b)]

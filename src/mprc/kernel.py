@@ -5,6 +5,7 @@ from __future__ import annotations
 import ctypes as C
 import math
 import sys
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -16,9 +17,10 @@ from mprc.errors import InputError
 from mprc.scenario import Scenario
 from mprc.schedules import Schedule, paper_schedule
 from mprc.twin import ServoParams
+from mprc.verdict import WindowRecorder, Windows
 
 __all__ = ["plant_params", "controller_params", "c_servo_params", "sim_config", "steady_state", "run_kernel", "KernelRun",
-           "paper_schedules"]
+           "paper_schedules", "Sink", "WINDOW_SPEED_PERIODS"]
 
 #: C status codes (mprc_status) and what they mean
 STATUS = {1: "a NULL pointer", 2: "a sampling period", 3: "a gain", 4: "a limit",
@@ -155,23 +157,52 @@ def steady_state(cfg: Config, omega_rad_s: float) -> SteadyState:
 
 @dataclass
 class KernelRun:
-    """Raw output of a kernel run: ``data`` has one row per channel of ``mprc._core.CHANNELS``."""
+    """Raw output of a kernel run.
+
+    Attributes
+    ----------
+    data : ndarray, shape (N_CH, n)
+        The records kept in memory (every ``record_every``-th tick), one row per channel of
+        ``mprc._core.CHANNELS``; empty when the records went to ``sinks`` only.
+    ticks_run, ticks_asked : int
+        Current-loop ticks simulated, and asked for.
+    fault : int
+        The controller's fault bits.
+    windows : Windows
+        Per-stretch statistics of every tick, for the verdict (`mprc.verdict`).
+    interrupted : bool
+        The run was stopped by Ctrl-C (KeyboardInterrupt) after ``ticks_run`` ticks.
+    """
 
     data: np.ndarray
     ticks_run: int
     ticks_asked: int
     fault: int
+    windows: Windows
+    interrupted: bool = False
 
 
 #: the most memory the recorded channels of one run may take [bytes]
 MAX_RECORD_BYTES = 4 * 2 ** 30
+#: speed periods per kernel call: the stretch of each verdict window (50 ms at 1 kHz)
+WINDOW_SPEED_PERIODS = 50
+
+#: a consumer of the run: called with the index of the block's first tick and the block of
+#: every tick's records, shape (N_CH, m)
+Sink = Callable[[int, np.ndarray], None]
 
 
 def run_kernel(cfg: Config, scenario: Scenario, schedules=None, precision: str = "double",
-               progress: bool | None = None) -> KernelRun:
-    """Run the whole closed loop in C, in chunks (for a progress bar), and return the records.
+               progress: bool | None = None, sinks: Sequence[Sink] = (), keep: bool = True) -> KernelRun:
+    """Run the whole closed loop in C, a window at a time, and return the records.
 
-    The inputs are sampled chunk by chunk, so memory grows with the records only."""
+    Each call of the C kernel runs one window (``WINDOW_SPEED_PERIODS`` speed periods) and
+    records every tick into a buffer of that window: its statistics go to the verdict, every
+    ``scenario.record_every``-th tick is kept in memory (``keep``), and the whole block goes
+    to each of ``sinks`` (streaming to disk, say). The inputs are sampled window by window, so
+    memory grows only with what ``keep`` holds. Ctrl-C stops the run at a window boundary;
+    what ran is returned with ``interrupted`` set.
+    """
     k = core(precision)
     ti = cfg.T_current_s
     n = int(round(scenario.duration_s / ti))
@@ -179,7 +210,7 @@ def run_kernel(cfg: Config, scenario: Scenario, schedules=None, precision: str =
     if n < cfg.speed_divider:
         raise InputError(f"duration = {scenario.duration_s:g} s is invalid: expected at least one speed "
                          f"period, {cfg.T_speed_s:g} s")
-    n_rec = (n + every - 1) // every
+    n_rec = (n + every - 1) // every if keep else 0
     if N_CH * n_rec * 8 > MAX_RECORD_BYTES:
         raise InputError(f"a {scenario.duration_s:g} s run recording every {every} tick(s) would take "
                          f"{N_CH * n_rec * 8 / 2 ** 30:.1f} GiB: expected at most {MAX_RECORD_BYTES / 2 ** 30:g} GiB "
@@ -198,32 +229,51 @@ def run_kernel(cfg: Config, scenario: Scenario, schedules=None, precision: str =
     if status:
         raise ConfigError(f"the controller rejected {STATUS.get(status, 'its parameters')} (status {status})")
     out = np.zeros((N_CH, n_rec))
-    chunk = max(cfg.speed_divider, 20000)
+    chunk = WINDOW_SPEED_PERIODS * cfg.speed_divider
+    block = np.zeros((N_CH, chunk))
+    windows = WindowRecorder(cfg.speed_divider)
+    counts = (C.c_long(), C.c_long())
     bar = _progress_bar(n, progress)
-    done = 0
-    while done < n:
-        m = min(chunk, n - done)
-        t = (done + np.arange(m + 1)) * ti
-        omega_ref = np.ascontiguousarray(scenario.speed_ref(t[:m]), dtype=np.float64)
-        rotor = np.ascontiguousarray(scenario.rotor_speed(t), dtype=np.float64)
-        ran = k.lib.mprc_sim_run(sim, m, omega_ref.ctypes.data, rotor.ctypes.data, out.ctypes.data, n_rec, every)
-        done += ran
+    done, interrupted = 0, False
+    try:
+        while done < n:
+            m = min(chunk, n - done)
+            t = (done + np.arange(m + 1)) * ti
+            omega_ref = np.ascontiguousarray(scenario.speed_ref(t[:m]), dtype=np.float64)
+            rotor = np.ascontiguousarray(scenario.rotor_speed(t), dtype=np.float64)
+            ran = k.lib.mprc_sim_run(sim, m, omega_ref.ctypes.data, rotor.ctypes.data, block.ctypes.data, chunk, 1)
+            k.lib.mprc_sim_saturation(sim, C.byref(counts[0]), C.byref(counts[1]))
+            rows = block[:, :ran]
+            windows.add(rows, counts[0].value, counts[1].value)
+            if keep:
+                first = -done % every  # the first tick of this block that is recorded
+                kept = rows[:, first::every]
+                start = (done + every - 1) // every
+                out[:, start:start + kept.shape[1]] = kept
+            for sink in sinks:
+                sink(done, rows)
+            done += ran
+            if bar:
+                bar.update(ran)
+            if ran < m:
+                break
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
         if bar:
-            bar.update(ran)
-        if ran < m:
-            break
-    if bar:
-        bar.close()
+            bar.close()
     fault = k.lib.mprc_sim_fault(sim)
-    kept = (done + every - 1) // every
-    return KernelRun(out[:, :kept], done, n, fault)
+    kept = (done + every - 1) // every if keep else 0
+    return KernelRun(out[:, :kept], done, n, fault, windows.result(), interrupted)
 
 
 def _progress_bar(n_ticks: int, progress: bool | None):
+    """A tqdm bar on stderr that appears once the run has taken 2 s (None: when stderr is a terminal)."""
     if progress is None:
-        progress = sys.stdout.isatty() and n_ticks > 200000
+        progress = sys.stderr.isatty()
     if not progress:
         return None
     from tqdm import tqdm
 
-    return tqdm(total=n_ticks, unit="tick", unit_scale=True, desc="simulating", leave=False)
+    return tqdm(total=n_ticks, unit="tick", unit_scale=True, desc="simulating", leave=False, delay=2.0,
+                file=sys.stderr)

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from mprc._core import PlantState, core
-from mprc.config import Config, preset
+from mprc.config import Config, DEFAULT_PRESET, preset
 from mprc.errors import InputError
 from mprc.kernel import plant_params
 
@@ -36,7 +36,7 @@ class Plant:
     i_d_A, i_q_A, omega_rad_s, theta_rad, rotor_angle_rad : float - initial state
     """
 
-    def __init__(self, config: Config | str = "paper", i_d_A=0.0, i_q_A=0.0, omega_rad_s=0.0,
+    def __init__(self, config: Config | str = DEFAULT_PRESET, i_d_A=0.0, i_q_A=0.0, omega_rad_s=0.0,
                  theta_rad=0.0, rotor_angle_rad=0.0):
         self.config = preset(config) if isinstance(config, str) else config
         self._params = plant_params(self.config)

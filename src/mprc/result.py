@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import csv
-import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -13,7 +11,9 @@ import numpy as np
 
 from mprc._core import CHANNELS
 from mprc.errors import InputError
+from mprc.recording import write_series
 from mprc.harmonics import Harmonic, fit_angle_harmonics, fit_harmonics
+from mprc.verdict import Verdict, Windows, assess
 
 __all__ = ["Result", "UNITS"]
 
@@ -35,11 +35,15 @@ class Result:
         The configuration (flat dict), the scenario, the precision and the run status.
     steady_window_s : (float, float)
         Default window of summaries [s].
+    windows : Windows, optional
+        The kernel's statistics of every tick, window by window (`mprc.verdict`), from which
+        `verdict` is decided whatever ``record_every`` was.
     """
 
     signals: dict[str, np.ndarray]
     metadata: dict[str, Any] = field(default_factory=dict)
     steady_window_s: tuple[float, float] = (0.0, math.inf)
+    windows: Windows | None = None
 
     def __getitem__(self, name: str) -> np.ndarray:
         if name not in self.signals:
@@ -52,8 +56,36 @@ class Result:
 
     @property
     def completed(self) -> bool:
-        """False when the run stopped early because the plant state stopped being finite."""
+        """False when the run stopped early: the plant state stopped being finite, or Ctrl-C."""
         return self.metadata.get("ticks_run") == self.metadata.get("ticks_asked")
+
+    @property
+    def interrupted(self) -> bool:
+        """True when Ctrl-C stopped the run (the records are kept up to there)."""
+        return bool(self.metadata.get("interrupted", False))
+
+    @property
+    def assessment(self) -> Verdict | None:
+        """The verdict with its message and saturated fractions (None without ``windows``)."""
+        if self.windows is None:
+            return None
+        stopped = float(self.windows.t_end_s[-1]) if len(self.windows) else 0.0
+        sc = self.metadata.get("scenario", {})
+        on = min(sc.get("current_mprc_on_s", math.inf), sc.get("speed_mprc_on_s", math.inf))
+        return assess(self.windows, self.steady_window_s[0], self.completed or self.interrupted, stopped, on)
+
+    @property
+    def verdict(self) -> str | None:
+        """``settled``, ``limit_cycle``, ``diverging`` or ``diverged`` (`mprc.verdict`)."""
+        a = self.assessment
+        return a.verdict if a else None
+
+    @property
+    def saturated_fraction(self) -> dict[str, float] | None:
+        """Shares of the steady window that the limits cut: ``voltage`` (current-loop ticks at
+        V_dc/sqrt(3)) and ``current`` (speed samples at i_q_max)."""
+        a = self.assessment
+        return a.saturated_fraction if a else None
 
     @property
     def faults(self) -> list[str]:
@@ -85,8 +117,16 @@ class Result:
         return [{"order": name, "mean_frequency_rad_s": abs(h.frequency_rad_s), f"amplitude_{unit}": h.amplitude}
                 for name, h in zip(tracks, fit)]
 
+    def _status(self) -> dict[str, Any]:
+        a = self.assessment
+        status = {"completed": self.completed, "interrupted": self.interrupted, "faults": self.faults}
+        if a is not None:
+            status.update(verdict=a.verdict, verdict_message=a.message,
+                          saturated_fraction=a.saturated_fraction)
+        return status
+
     def summary(self, freqs_rad_s, window_s=None) -> dict[str, Any]:
-        """The JSON summary: mean speed, speed range and the speed and current harmonics."""
+        """The JSON summary: the verdict, mean speed, speed range and the speed and current harmonics."""
         t0, t1 = self.window(window_s)
         mask = (self.t_s >= t0) & (self.t_s <= t1)
         omega = self["omega_rad_s"][mask]
@@ -95,14 +135,13 @@ class Result:
             if self.completed:
                 raise InputError(f"window {t0:g}-{t1:g} s holds {omega.size} recorded sample(s): record more "
                                  f"often (record_every) or widen the window")
-            return {"window_s": [t0, t1], "completed": False, "faults": self.faults,
+            return {"window_s": [t0, t1], **self._status(),
                     "stopped_at_s": float(self.t_s[-1]) if self.t_s.size else 0.0,
                     "mean_speed_rad_s": None, "speed_range_rad_s": None, "max_tracking_error_rad_s": None,
                     "speed_harmonics": [], "id_harmonics": [], "iq_harmonics": []}
         out = {
             "window_s": [t0, min(t1, float(self.t_s[-1]))],
-            "completed": self.completed,
-            "faults": self.faults,
+            **self._status(),
             "mean_speed_rad_s": float(omega.mean()),
             "speed_range_rad_s": [float(omega.min()), float(omega.max())],
             "max_tracking_error_rad_s": float(np.max(np.abs(omega - self["omega_ref_rad_s"][mask]))),
@@ -114,18 +153,16 @@ class Result:
 
     def to_csv(self, path: str | Path) -> Path:
         """Write every signal as a column, the unit in its name."""
-        path = Path(path)
-        with path.open("w", newline="") as fh:
-            writer = csv.writer(fh)
-            writer.writerow(self.signals)
-            writer.writerows(np.column_stack(list(self.signals.values())).tolist())
-        return path
+        return write_series(path, self.signals, self.metadata, "csv")
 
     def to_npz(self, path: str | Path) -> Path:
-        """Write every signal and the metadata (as JSON) into a NumPy archive."""
-        path = Path(path)
-        np.savez_compressed(path, metadata=json.dumps(self.metadata, default=str), **self.signals)
-        return path
+        """Write every signal and the metadata (as JSON, key ``metadata``) into a NumPy archive."""
+        return write_series(path, self.signals, self.metadata, "npz")
+
+    def to_parquet(self, path: str | Path) -> Path:
+        """Write every signal as a Parquet column, with the units and the metadata (as JSON) in
+        the schema's metadata (keys ``units`` and ``metadata``)."""
+        return write_series(path, self.signals, self.metadata, "parquet")
 
     def plot(self, path: str | Path | None = None, title: str = ""):
         """Speed (true, measured, reference) and currents; saved as PNG when ``path`` is given."""

@@ -12,7 +12,13 @@ import tomli_w
 from mprc.errors import InputError
 from mprc.toml_io import read_toml
 
-__all__ = ["Schedule", "PAPER_SCHEDULE_NAMES", "paper_schedule", "load_schedules", "save_schedules"]
+__all__ = ["Schedule", "PAPER_SCHEDULE_NAMES", "paper_schedule", "load_schedules", "save_schedules",
+           "GIMBAL_RANGE_RAD_S", "ROTOR_RANGE_RAD_S"]
+
+#: gimbal speed range |omega| of a design [rad/s]: the gimbal resonators fade out below 0.1 rad/s
+GIMBAL_RANGE_RAD_S = (0.1, 2.0)
+#: rotor speed range Omega of a design [rad/s] (0 to about 10500 rpm)
+ROTOR_RANGE_RAD_S = (0.0, 1100.0)
 
 
 @dataclass(frozen=True)

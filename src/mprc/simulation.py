@@ -5,22 +5,23 @@ from __future__ import annotations
 import dataclasses
 
 from mprc._core import CHANNELS
-from mprc.config import Config, preset
-from mprc.kernel import run_kernel
+from mprc.config import DEFAULT_PRESET, Config, preset
+from mprc.kernel import KernelRun, run_kernel
 from mprc.result import Result
 from mprc.scenario import Scenario
 
-__all__ = ["simulate"]
+__all__ = ["simulate", "run_metadata"]
 
 
-def simulate(config: Config | str = "paper", scenario: Scenario | None = None, schedules=None,
+def simulate(config: Config | str = DEFAULT_PRESET, scenario: Scenario | None = None, schedules=None,
              precision: str = "double", progress: bool | None = None) -> Result:
     """Simulate ``scenario`` on the servo of ``config``.
 
     Parameters
     ----------
     config : Config or str
-        The configuration, or the name of a preset (``"paper"``).
+        The configuration, or the name of a preset (default ``"corrected"``, the paper's servo
+        with the gain that keeps the whole envelope stable; ``"paper"`` has the paper's own).
     scenario : Scenario, optional
         Inputs of the run; default: 1 s at 1 rad/s, rotor at rest, PI only.
     schedules : dict of str -> Schedule, optional
@@ -29,19 +30,27 @@ def simulate(config: Config | str = "paper", scenario: Scenario | None = None, s
     precision : {"double", "float"}
         Scalar type of the controllers (the plant always integrates in double).
     progress : bool, optional
-        Show a progress bar; default: when stdout is a terminal and the run is long.
+        Show a progress bar on stderr once the run has taken 2 s; default: when stderr is a
+        terminal.
 
     Returns
     -------
     Result
-        The recorded signals and the metadata of the run. ``Result.completed`` is False when
-        the plant state stopped being finite (the run is kept up to there).
+        The recorded signals and the metadata of the run. ``Result.verdict`` says whether it
+        settled; ``Result.completed`` is False when the plant state stopped being finite or the
+        run was interrupted (Ctrl-C), and the run is kept up to there.
     """
     cfg = preset(config) if isinstance(config, str) else config
     scenario = scenario or Scenario()
     run = run_kernel(cfg, scenario, schedules, precision, progress)
     signals = {name: run.data[i] for i, (name, _, _) in enumerate(CHANNELS)}
-    metadata = {
+    return Result(signals, run_metadata(cfg, scenario, schedules, precision, run), scenario.steady_window_s,
+                  run.windows)
+
+
+def run_metadata(cfg: Config, scenario: Scenario, schedules, precision: str, run: KernelRun) -> dict:
+    """What was run and how it ended, for `Result.metadata` and the files' metadata."""
+    return {
         "config": cfg.as_dict(),
         "scenario": dataclasses.asdict(scenario),
         "schedules": {k: dataclasses.asdict(v) for k, v in (schedules or {}).items()} or "paper",
@@ -50,5 +59,5 @@ def simulate(config: Config | str = "paper", scenario: Scenario | None = None, s
         "ticks_asked": run.ticks_asked,
         "fault": run.fault,
         "record_every": scenario.record_every,
+        "interrupted": run.interrupted,
     }
-    return Result(signals, metadata, scenario.steady_window_s)

@@ -62,6 +62,8 @@ typedef struct {
     double theta_m_prev_rad;     /* resolver angle one speed period ago */
     double theta_hat_rad, omega_hat_rad_s; /* tracking observer */
     double omega_meas_rad_s;     /* last speed measurement */
+    long voltage_limited_ticks;  /* current-loop ticks whose voltage command the limit V_dc/sqrt(3) cut */
+    long current_limited_samples; /* speed samples whose iq_ref the limit iq_max cut */
 } mprc_sim;
 
 /* Sizes of the structs, so that bindings can allocate and check their mirrors. */
@@ -77,12 +79,18 @@ mprc_status mprc_sim_init(mprc_sim *sim, const mprc_sim_config *cfg, const mprc_
 
 /* Run n ticks from sim->tick. omega_ref[i] is the speed reference at tick sim->tick + i,
  * rotor_speed[i] the rotor speed at that tick's start (n + 1 entries).
- * Tick k (global) with k % record_every == 0 is written to out[ch * stride + k / record_every].
- * Returns the ticks run: fewer than n when the plant state stopped being finite. */
+ * The ticks k (global) with k % record_every == 0 are recorded, the r-th of this call at
+ * out[ch * stride + r] (so a run in chunks fills one buffer per chunk; from tick 0 in one call,
+ * r = k / record_every). Returns the ticks run: fewer than n when the plant state stopped
+ * being finite. */
 long mprc_sim_run(mprc_sim *sim, long n, const double *omega_ref_rad_s,
                   const double *rotor_speed_rad_s, double *out, long stride, long record_every);
 
 /* The controller's fault flags (MPRC_FAULT_* bits) after a run. */
 uint32_t mprc_sim_fault(const mprc_sim *sim);
+
+/* Since init: the current-loop ticks whose voltage was limited and the speed samples whose
+ * iq_ref was limited (the saturated fractions of a run are their differences over ticks). */
+void mprc_sim_saturation(const mprc_sim *sim, long *voltage_limited_ticks, long *current_limited_samples);
 
 #endif

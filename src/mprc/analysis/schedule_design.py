@@ -25,7 +25,7 @@ from mprc.analysis.continuous import current_loop, speed_loop
 from mprc.analysis.discrete import DiscreteLoop
 from mprc.analysis.lifted import FrozenResonator, PeriodicLoop
 from mprc.config import Config
-from mprc.schedules import Schedule, paper_schedule
+from mprc.schedules import GIMBAL_RANGE_RAD_S, ROTOR_RANGE_RAD_S, Schedule, paper_schedule
 from mprc.twin import RESONATORS
 
 __all__ = [
@@ -49,10 +49,6 @@ __all__ = [
     "root_locus_discrete",
 ]
 
-#: gimbal speed range of the design [rad/s]: the gimbal resonators fade out below 0.1 rad/s
-GIMBAL_RANGE_RAD_S = (0.1, 2.0)
-#: rotor speed range of the design [rad/s] (0 to about 10500 rpm)
-ROTOR_RANGE_RAD_S = (0.0, 1100.0)
 #: the loop models a design can use
 MODELS = ("discrete", "continuous")
 #: gimbal speed at which the rotor resonator's G' is evaluated [rad/s]

@@ -6,19 +6,22 @@ import argparse
 import math
 from pathlib import Path
 
-from mprc.config import PRESETS, Config, load_config, parse_overrides, preset
+from mprc.config import DEFAULT_PRESET, PRESETS, Config, load_config, parse_overrides, preset
 from mprc.errors import InputError
 from mprc.schedules import Schedule, load_schedules
 
-__all__ = ["add_config_args", "config_from_args", "parse_floats", "add_schedule_arg", "schedules_from_args"]
+__all__ = ["add_config_args", "config_from_args", "parse_floats", "add_schedule_arg", "schedules_from_args",
+           "design_envelope"]
 
 
 def add_config_args(parser: argparse.ArgumentParser) -> None:
     group = parser.add_argument_group("configuration")
     choice = group.add_mutually_exclusive_group()
-    choice.add_argument("--preset", default="paper", help=f"built-in configuration: {', '.join(PRESETS)} "
-                        "(default: paper)")
-    choice.add_argument("--config", metavar="FILE", help="TOML file of [section] key = value over the paper preset")
+    choice.add_argument("--preset", default=DEFAULT_PRESET, help=f"built-in configuration: {', '.join(PRESETS)} "
+                        f"(default: {DEFAULT_PRESET}, stable over the whole design envelope; paper: the "
+                        f"paper's own gains, for reproduction)")
+    choice.add_argument("--config", metavar="FILE", help=f"TOML file of [section] key = value over the "
+                        f"{DEFAULT_PRESET} preset")
     group.add_argument("--set", metavar="KEY=VALUE", action="append", default=[],
                        help="override one field, e.g. --set mprc.eps_Omega=0.05 (repeatable; "
                             "`mprc params` lists the keys)")
@@ -62,3 +65,11 @@ def schedules_from_args(args: argparse.Namespace, cfg: Config) -> tuple[dict[str
         return auto_schedules(cfg), "automatic schedules (mprc design, on the discrete loop)"
     path = Path(choice if choice is not None else args.config)
     return load_schedules(path, cfg["motor.pole_pairs"]), f"schedule file {path.name}"
+
+
+def design_envelope(args: argparse.Namespace) -> tuple[tuple[float, float], tuple[float, float]]:
+    """The (|omega|, Omega) ranges [rad/s] the chosen schedules were designed for: those of
+    `mprc design`'s envelope (the paper's schedules and ``auto`` alike)."""
+    from mprc.schedules import GIMBAL_RANGE_RAD_S, ROTOR_RANGE_RAD_S
+
+    return tuple(GIMBAL_RANGE_RAD_S), tuple(ROTOR_RANGE_RAD_S)

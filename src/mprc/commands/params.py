@@ -5,26 +5,37 @@ from __future__ import annotations
 import json
 
 from mprc.commands._common import add_config_args, config_from_args
-from mprc.config import SCHEMA, save_config
+from pathlib import Path
+
+from mprc.config import DEFAULT_PRESET, SCHEMA, preset, save_config
+from mprc.errors import InputError
 
 
 def register(sub) -> None:
     p = sub.add_parser("params", help="list the configuration fields (name, value, range, meaning)",
                        description="List every configuration field with its value in the chosen "
-                                   "configuration, its valid range and its meaning.")
+                                   f"configuration, its value in the default configuration ({DEFAULT_PRESET}), "
+                                   "its valid range and its meaning.")
     add_config_args(p)
     p.add_argument("--json", action="store_true", help="print the fields as JSON")
     p.add_argument("--save", metavar="FILE", help="write the configuration as a TOML file")
+    p.add_argument("--force", action="store_true", help="with --save: replace an existing FILE")
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
     cfg = config_from_args(args)
     if args.save:
-        save_config(cfg, args.save)
+        path = Path(args.save)
+        if path.is_dir():
+            raise InputError(f"--save {str(path)!r} is a directory: expected a file name")
+        if path.exists() and not args.force:
+            raise InputError(f"--save {str(path)!r} exists: expected a new file (--force replaces it)")
+        save_config(cfg, path)
         print(f"wrote {args.save}")
         return 0
-    rows = [{"name": f.name, "value": cfg[f.name], "default": f.default, "range": f.range_text(),
+    default = preset(DEFAULT_PRESET)
+    rows = [{"name": f.name, "value": cfg[f.name], "default": default[f.name], "range": f.range_text(),
              "doc": f.doc} for f in SCHEMA]
     if args.json:
         print(json.dumps(rows, indent=1))

@@ -9,16 +9,31 @@ import sys
 import numpy as np
 from pathlib import Path
 
-from mprc.commands._common import add_config_args, add_schedule_arg, config_from_args, parse_floats, schedules_from_args
+from mprc.commands._common import (add_config_args, add_schedule_arg, config_from_args, design_envelope, parse_floats,
+                                   schedules_from_args)
 from mprc.errors import InputError
+from mprc.guards import scenario_warnings
+from mprc.outputs import Staging
+from mprc.recording import FORMATS, Recorder, SeriesWriter
+from mprc.result import Result
 from mprc.scenario import RPM, Profile, Scenario
+
+#: runs longer than this [s] record every speed period by default instead of every tick
+LONG_RUN_S = 5.0
+#: about the most points per line of the figure
+PLOT_POINTS = 100_000
+#: the channels the summary reads (`Result.summary`, `Result.orders`)
+SUMMARY_CHANNELS = ("t_s", "omega_rad_s", "omega_ref_rad_s", "theta_rad", "i_d_A", "i_q_A", "rotor_angle_rad")
 
 
 def register(sub) -> None:
     p = sub.add_parser(
         "simulate", help="simulate the servo at constant speed and write time series, figure, summary",
         description="Simulate the gimbal servo in closed loop (C kernel). Writes timeseries.csv "
-                    "(or .npz), speed_currents.png and summary.json to --out.")
+                    "(or .npz, .parquet), speed_currents.png and summary.json to --out, each complete: they "
+                    "appear together when the run ends (Ctrl-C keeps what ran, exit code 130). The summary's "
+                    "verdict (settled, limit_cycle, diverging, diverged) decides the exit code: 0 settled, "
+                    "1 otherwise (unless --allow-unsettled), 2 bad input.")
     add_config_args(p)
     p.add_argument("--speed", default="1", metavar="RAD_S|PROFILE",
                    help="gimbal speed reference [rad/s] (default 1), or a profile: sine:AMP,HZ[,OFFSET] "
@@ -36,10 +51,16 @@ def register(sub) -> None:
                    "with a profile: none, the summary's speed_orders track the ripple by angle)")
     p.add_argument("--steady-from", type=float, metavar="S", help="start of the steady-state window [s] "
                    "(default: half the duration)")
-    p.add_argument("--record-every", type=int, default=1, metavar="N", help="keep every N-th 20 kHz tick (default 1)")
+    p.add_argument("--record-every", type=int, default=None, metavar="N",
+                   help=f"keep every N-th 20 kHz tick in the time-series file (default: every tick for runs up "
+                        f"to {LONG_RUN_S:g} s, every speed period (1 kHz) beyond; the summary and the verdict "
+                        f"use every tick whatever N is)")
     p.add_argument("--precision", choices=("double", "float"), default="double",
                    help="scalar type of the controllers (default double)")
-    p.add_argument("--format", choices=("csv", "npz"), default="csv", help="time-series file format (default csv)")
+    p.add_argument("--format", choices=FORMATS, default="csv",
+                   help="time-series file format (default csv; parquet and npz keep the metadata too)")
+    p.add_argument("--allow-unsettled", action="store_true",
+                   help="exit 0 even when the run does not settle (a limit cycle or a growing error)")
     p.add_argument("--out", default="mprc-out/simulate", metavar="DIR", help="output folder (default mprc-out/simulate)")
     p.add_argument("--json", action="store_true", help="print the JSON summary to stdout")
     p.set_defaults(func=run)
@@ -54,13 +75,13 @@ def default_harmonics(pole_pairs: int, omega_rad_s: float, rotor_speed_rad_s: fl
 
 
 def run(args) -> int:
-    from mprc.simulation import simulate
-
     cfg = config_from_args(args)
     for name in ("duration", "mprc_on"):
         value = getattr(args, name)
         if not (math.isfinite(value) and value >= 0):
             raise InputError(f"--{name.replace('_', '-')} = {value!r} is invalid: expected a finite number >= 0")
+    if args.record_every is not None and args.record_every < 1:
+        raise InputError(f"--record-every = {args.record_every} is invalid: expected an integer >= 1")
     speed = Profile.parse(args.speed, "--speed")
     rotor = Profile.parse(args.rotor_rpm, "--rotor-rpm", RPM)
     grid = np.linspace(0.0, args.duration, 10001)
@@ -70,8 +91,9 @@ def run(args) -> int:
             raise InputError(f"{option} {getattr(args, option[2:].replace('-', '_'))!r} is invalid: it reaches "
                              f"{values.min() if values.min() < lo else values.max():g}, expected values in [{lo:g}, {hi:g}]")
     on = args.mprc_on if args.controller == "mprc" else math.inf
+    every = args.record_every or (1 if args.duration <= LONG_RUN_S else cfg.speed_divider)
     scenario = Scenario(duration_s=args.duration, speed_ref=speed, rotor_speed=rotor, current_mprc_on_s=on,
-                        speed_mprc_on_s=on, record_every=args.record_every, steady_from_s=args.steady_from)
+                        speed_mprc_on_s=on, record_every=every, steady_from_s=args.steady_from)
     schedules, _ = schedules_from_args(args, cfg)
     t0, t1 = scenario.steady_window_s
     if args.harmonics:
@@ -88,27 +110,79 @@ def run(args) -> int:
         if len(freqs) < len(candidates):
             print(f"note: {', '.join(f'{f:g}' for f in candidates if f not in freqs)} rad/s left out of the "
                   f"summary: longer in period than the {t1 - t0:g} s steady window", file=sys.stderr)
-    result = simulate(cfg, scenario, schedules, precision=args.precision)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    series = result.to_csv(out / "timeseries.csv") if args.format == "csv" else result.to_npz(out / "timeseries.npz")
-    figure = out / "speed_currents.png"
-    result.plot(figure, title=f"{args.controller.upper()}: omega_ref {args.speed} rad/s, rotor {args.rotor_rpm} rpm")
-    summary = {"controller": args.controller, "speed_ref": args.speed, "rotor_rpm": args.rotor_rpm,
-               **result.summary(freqs), "files": {"timeseries": str(series), "figure": str(figure)}}
-    if result.completed:
-        summary["speed_orders"] = result.orders()
-    (out / "summary.json").write_text(json.dumps(summary, indent=1))
+    warnings = scenario_warnings(cfg, scenario, schedules, args.controller == "mprc", design_envelope(args))
+    for w in warnings:
+        print(f"mprc simulate: warning: {w}", file=sys.stderr)
+    with Staging(args.out, [f"timeseries.{f}" for f in FORMATS] + ["speed_currents.png", "summary.json"]) as stage:
+        result, trace, series = _run(cfg, scenario, schedules, args, stage, every)
+        figure = stage.path / "speed_currents.png"
+        trace.plot(figure, title=f"{args.controller.upper()}: omega_ref {args.speed} rad/s, rotor {args.rotor_rpm} rpm")
+        out = stage.out_dir
+        summary = {"controller": args.controller, "speed_ref": args.speed, "rotor_rpm": args.rotor_rpm,
+                   **result.summary(freqs if result.completed else []), "warnings": warnings,
+                   "record_every": every, "files": {"timeseries": str(out / series.name),
+                                                    "figure": str(out / figure.name)}}
+        if result.completed:
+            summary["speed_orders"] = result.orders()
+        (stage.path / "summary.json").write_text(json.dumps(summary, indent=1))
+        stage.commit()
     if args.json:
         print(json.dumps(summary, indent=1))
-    if not result.completed:
-        print(f"mprc simulate: the run diverged (the plant state stopped being finite at "
-              f"t = {result.t_s[-1]:.4g} s); the records up to there are in {out}", file=sys.stderr)
+    if result.interrupted:
+        print(f"mprc simulate: interrupted at t = {result.metadata['ticks_run'] * cfg.T_current_s:.4g} s; what ran "
+              f"is in {out} (completed: false)", file=sys.stderr)
+        return 130
+    if summary["verdict"] == "diverged":
+        print(f"mprc simulate: the run {summary['verdict_message']}; the records up to there are in {out}",
+              file=sys.stderr)
         return 1
-    if args.json:
-        return 0
+    if not args.json:
+        _print_summary(args, summary, result)
+        print(f"wrote {', '.join(summary['files'].values())}, {out / 'summary.json'}")
+    if summary["verdict"] != "settled" and not args.allow_unsettled:
+        print(f"mprc simulate: the run did not settle: {summary['verdict_message']} (--allow-unsettled to accept)",
+              file=sys.stderr)
+        return 1
+    return 0
+
+
+def _run(cfg, scenario, schedules, args, stage, every):
+    """Simulate, streaming every ``every``-th tick to the time-series file; returns the Result
+    of the steady window (every tick) for the summary, one of the whole run with at most about
+    ``PLOT_POINTS`` samples for the figure, and the file's path."""
+    from mprc.kernel import MAX_RECORD_BYTES, run_kernel
+    from mprc.simulation import run_metadata
+
+    ticks = int(round(scenario.duration_s / cfg.T_current_s))
+    t_from = scenario.steady_window_s[0] - 0.5 * cfg.T_current_s
+    window_ticks = ticks - int(t_from / cfg.T_current_s)
+    if len(SUMMARY_CHANNELS) * window_ticks * 8 > MAX_RECORD_BYTES:
+        raise InputError(f"the {scenario.duration_s - scenario.steady_window_s[0]:g} s steady window, which the "
+                         f"summary reads at every tick, would take {len(SUMMARY_CHANNELS) * window_ticks * 8 / 2 ** 30:.1f}"
+                         f" GiB: expected at most {MAX_RECORD_BYTES / 2 ** 30:g} GiB (shorten it with --steady-from)")
+    writer = SeriesWriter(stage.path / f"timeseries.{args.format}", every)
+    window = Recorder(window_ticks, 1, t_from, SUMMARY_CHANNELS)
+    plot_every = max(every, ticks // PLOT_POINTS)
+    trace = Recorder(ticks // plot_every + 1, plot_every)
+    try:
+        run = run_kernel(cfg, scenario, schedules, args.precision, sinks=(writer, window, trace), keep=False)
+        metadata = run_metadata(cfg, scenario, schedules, args.precision, run)
+        series = writer.close(metadata)
+    except BaseException:
+        writer.discard()
+        raise
+    return (Result(window.signals(), metadata, scenario.steady_window_s, run.windows),
+            Result(trace.signals(), metadata), series)
+
+
+def _print_summary(args, summary: dict, result) -> None:
+    print(f"{args.controller.upper()}: omega_ref {args.speed} rad/s, rotor {args.rotor_rpm} rpm, {args.duration:g} s: "
+          f"{summary['verdict_message']}")
+    sat = summary["saturated_fraction"]
+    if sat["voltage"] or sat["current"]:
+        print(f"  limits acting: voltage {100 * sat['voltage']:.2g}% of the ticks, current {100 * sat['current']:.2g}% "
+              f"of the speed samples")
     lo, hi = summary["speed_range_rad_s"]
-    print(f"{args.controller.upper()}: omega_ref {args.speed} rad/s, rotor {args.rotor_rpm} rpm, {args.duration:g} s")
     print(f"  mean speed {summary['mean_speed_rad_s']:.6f} rad/s, range [{lo:.6f}, {hi:.6f}] over "
           f"{summary['window_s'][0]:g}-{summary['window_s'][1]:g} s")
     for h in summary["speed_harmonics"]:
@@ -118,5 +192,3 @@ def run(args) -> int:
               f"{o['amplitude_rad_s']:.3e} rad/s")
     if result.faults:
         print(f"  controller faults: {', '.join(result.faults)}")
-    print(f"wrote {series}, {figure}, {out / 'summary.json'}")
-    return 0

@@ -1,0 +1,72 @@
+"""Where a scenario leaves what its design covers: warnings before a run is simulated."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from mprc.config import Config
+from mprc.scenario import Scenario
+
+__all__ = ["scenario_warnings"]
+
+#: speeds of a profile sampled for the checks
+_SAMPLES = 2001
+#: gimbal and rotor speeds at which the loop's stability is checked, at most, for a profile
+_STABILITY_POINTS = 6
+
+
+def scenario_warnings(cfg: Config, scenario: Scenario, schedules, mprc: bool,
+                      envelope: tuple[tuple[float, float], tuple[float, float]]) -> list[str]:
+    """One line for each way ``scenario`` leaves what the design of ``cfg`` covers.
+
+    Parameters
+    ----------
+    cfg, scenario, schedules
+        The run (schedules None: the paper's).
+    mprc : bool
+        The resonators run in the scenario.
+    envelope : ((float, float), (float, float))
+        The |omega| and Omega ranges [rad/s] the schedules were designed for.
+
+    Returns
+    -------
+    list of str
+        Where the reference has content above the speed loop's Nyquist frequency; with the
+        resonators: where the speeds leave the envelope, and where the frozen-frequency analysis
+        (`mprc.analysis.envelope.stability_scan`) finds the loop unstable at the scenario's speeds.
+    """
+    out = []
+    nyquist_hz = 0.5 / cfg.T_speed_s
+    if scenario.speed_ref.sine_frequency_Hz > nyquist_hz:
+        f = scenario.speed_ref.sine_frequency_Hz
+        alias = abs(f - round(f / (2 * nyquist_hz)) * 2 * nyquist_hz)
+        out.append(f"the speed reference's {f:g} Hz sine is above the speed loop's Nyquist frequency "
+                   f"{nyquist_hz:g} Hz: the loop samples it as {alias:g} Hz")
+    if not mprc:
+        return out
+    t = np.linspace(0.0, scenario.duration_s, _SAMPLES)
+    on = t >= min(scenario.speed_mprc_on_s, scenario.current_mprc_on_s)
+    omega = np.abs(scenario.speed_ref(t[on]))
+    rotor = np.abs(scenario.rotor_speed(t[on]))
+    (w_lo, w_hi), (r_lo, r_hi) = envelope
+    if omega.max() > w_hi * (1 + 1e-9):
+        out.append(f"the gimbal speed reaches {omega.max():g} rad/s, above the {w_lo:g}-{w_hi:g} rad/s the "
+                   f"schedules were designed for")
+    if rotor.max() > r_hi * (1 + 1e-9) or rotor.min() < r_lo * (1 - 1e-9):
+        worst = rotor.max() if rotor.max() > r_hi else rotor.min()
+        out.append(f"the rotor speed reaches {worst:g} rad/s ({worst * 30 / math.pi:.0f} rpm), outside the "
+                   f"{r_lo:g}-{r_hi:g} rad/s the schedules were designed for (a table holds its end value beyond)")
+    from mprc.analysis.envelope import stability_scan
+
+    fade = cfg["mprc.fade_high_rad_s"]
+    omegas = np.unique(np.linspace(max(omega.min(), fade), max(omega.max(), fade), _STABILITY_POINTS))
+    rotors = np.unique(np.linspace(rotor.min(), rotor.max(), _STABILITY_POINTS))
+    scan = stability_scan(cfg, schedules, omegas, rotors)
+    if not scan.stable:
+        w = scan.worst
+        out.append(f"the loop is unstable at the scenario's speeds by the frozen-frequency analysis: spectral "
+                   f"radius {w['spectral_radius']:.4f} at omega {w['omega_rad_s']:.3g} rad/s, Omega "
+                   f"{w['Omega_rad_s']:.4g} rad/s (mprc design)")
+    return out

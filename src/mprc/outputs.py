@@ -1,0 +1,69 @@
+"""Output folders that never mix runs: files are built in a staging folder and moved in at the end."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import tempfile
+from pathlib import Path
+
+__all__ = ["Staging", "write_text_atomic"]
+
+
+class Staging:
+    """A staging folder inside ``out_dir`` for one run's output files.
+
+    Creating it creates ``out_dir`` and checks that it can be written, before any work. The
+    files written into `path` appear in ``out_dir`` only at `commit`, each by a rename, and the
+    files a previous run left there under one of the ``owned`` names, which this run did not
+    write, are removed then, so the folder holds one run's outputs. `discard` drops them all.
+
+    Parameters
+    ----------
+    out_dir : path
+        The output folder.
+    owned : iterable of str
+        The file names this command writes in some run (e.g. every time-series format).
+    """
+
+    def __init__(self, out_dir: str | Path, owned=()):
+        self.out_dir = Path(out_dir)
+        self.out_dir.mkdir(parents=True, exist_ok=True)
+        self.path = Path(tempfile.mkdtemp(prefix=".mprc-staging-", dir=self.out_dir))
+        self.owned = set(owned)
+
+    def commit(self) -> list[Path]:
+        """Move the staged files into ``out_dir``; returns their final paths."""
+        staged = sorted(p for p in self.path.iterdir() if p.is_file())
+        for name in self.owned - {p.name for p in staged}:
+            (self.out_dir / name).unlink(missing_ok=True)
+        done = []
+        for p in staged:
+            os.replace(p, self.out_dir / p.name)
+            done.append(self.out_dir / p.name)
+        shutil.rmtree(self.path, ignore_errors=True)
+        return done
+
+    def discard(self) -> None:
+        shutil.rmtree(self.path, ignore_errors=True)
+
+    def __enter__(self) -> "Staging":
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        self.discard()  # after a commit there is nothing left to drop
+
+
+def write_text_atomic(path: str | Path, text: str) -> Path:
+    """Write ``text`` to ``path`` through a temporary file in the same folder, renamed: the file
+    is either the old one or the complete new one, never a part."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path

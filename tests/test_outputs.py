@@ -1,0 +1,111 @@
+"""Outputs that scale and never mix runs: streamed CSV/NPZ/Parquet, default recording, staging, Ctrl-C."""
+
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+
+import mprc
+from mprc._core import CHANNELS
+from mprc.cli import main
+from mprc.scenario import RPM, Profile, Scenario
+
+NAMES = [c[0] for c in CHANNELS]
+
+
+def _read(path):
+    if path.suffix == ".csv":
+        with path.open() as fh:
+            rows = list(csv.reader(fh))
+        assert rows[0] == NAMES
+        return {name: np.array([float(r[i]) for r in rows[1:]]) for i, name in enumerate(NAMES)}
+    if path.suffix == ".npz":
+        with np.load(path) as z:
+            assert json.loads(str(z["metadata"]))["ticks_run"] > 0
+            return {name: z[name] for name in NAMES}
+    table = pq.read_table(path)
+    assert json.loads(table.schema.metadata[b"units"])["omega_rad_s"] == "rad/s"
+    return {name: table.column(name).to_numpy() for name in NAMES}
+
+
+@pytest.mark.parametrize("fmt", ["csv", "npz", "parquet"])
+def test_streamed_file_equals_the_run_to_the_bit(tmp_path, fmt):
+    """The CLI streams the run window by window; the file holds exactly what mprc.simulate records."""
+    assert main(["simulate", "--controller", "mprc", "--mprc-on", "0.05", "--rotor-rpm", "10000", "--duration",
+                 "0.13", "--record-every", "3", "--format", fmt, "--out", str(tmp_path)]) == 0
+    got = _read(tmp_path / f"timeseries.{fmt}")
+    ref = mprc.simulate("corrected", Scenario(duration_s=0.13, rotor_speed=Profile.constant(10000 * RPM),
+                                             speed_mprc_on_s=0.05, current_mprc_on_s=0.05, record_every=3))
+    for name in NAMES:
+        np.testing.assert_array_equal(got[name], ref[name], err_msg=name)
+    assert getattr(ref, f"to_{fmt}")(tmp_path / f"api.{fmt}").exists()
+    np.testing.assert_array_equal(_read(tmp_path / f"api.{fmt}")["omega_rad_s"], ref["omega_rad_s"])
+
+
+def test_default_recording_and_a_summary_that_ignores_it(tmp_path):
+    base = ["simulate", "--rotor-rpm", "6000", "--duration", "5.5", "--json"]
+    s20 = _summary(tmp_path / "a", base)
+    s1 = _summary(tmp_path / "b", base + ["--record-every", "1"])
+    assert s20["record_every"] == 20 and s1["record_every"] == 1  # beyond 5 s: the speed-loop rate
+    assert _rows(tmp_path / "a" / "timeseries.csv") == 5500 and _rows(tmp_path / "b" / "timeseries.csv") == 110000
+    for key in ("speed_harmonics", "id_harmonics", "verdict_message", "speed_range_rad_s", "speed_orders"):
+        assert s20[key] == s1[key], key
+    assert _summary(tmp_path / "c", ["simulate", "--duration", "0.2", "--json"])["record_every"] == 1
+
+
+def _summary(out, argv):
+    assert main(argv + ["--out", str(out)]) == 0
+    return json.loads((out / "summary.json").read_text())
+
+
+def _rows(path):
+    with path.open() as fh:
+        return sum(1 for _ in fh) - 1
+
+
+def test_a_new_run_replaces_the_old_runs_files(tmp_path):
+    assert main(["simulate", "--duration", "0.1", "--format", "npz", "--out", str(tmp_path)]) == 0
+    (tmp_path / "mine.txt").write_text("a user's file")
+    assert main(["simulate", "--duration", "0.1", "--out", str(tmp_path)]) == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["mine.txt", "speed_currents.png", "summary.json",
+                                                         "timeseries.csv"]
+
+
+def test_an_output_path_that_cannot_be_written_stops_before_simulating(tmp_path, capsys):
+    (tmp_path / "file").write_text("")
+    started = time.perf_counter()
+    assert main(["simulate", "--duration", "50", "--out", str(tmp_path / "file" / "run")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "Not a directory" in err and "\n" not in err
+    assert time.perf_counter() - started < 30  # (a 50 s run would have been simulated first)
+
+
+def test_ctrl_c_keeps_what_ran_as_complete_files(tmp_path):
+    """A real SIGINT to `mprc simulate`: one line, exit 130, a valid time series with completed false."""
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / "timeseries.npz").write_text("an old run's")
+    proc = subprocess.Popen([sys.executable, "-m", "mprc.cli", "simulate", "--duration", "2000", "--out", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 60
+    while not any(p.name.startswith(".mprc-staging") for p in out.iterdir()) and time.time() < deadline:
+        time.sleep(0.05)
+    time.sleep(1.0)
+    proc.send_signal(signal.SIGINT)
+    stdout, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 130, stderr
+    (line,) = stderr.strip().splitlines()
+    assert line.startswith("mprc simulate: interrupted at t = ") and "Traceback" not in stderr
+    assert sorted(p.name for p in out.iterdir()) == ["speed_currents.png", "summary.json", "timeseries.csv"]
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["completed"] is False and summary["interrupted"] is True
+    series = _read(out / "timeseries.csv")
+    assert 0 < series["t_s"][-1] < 2000 and np.all(np.isfinite(series["omega_rad_s"]))
+    assert os.path.getsize(out / "speed_currents.png") > 1000

@@ -1,0 +1,119 @@
+"""The verdict of a run: settled, limit cycle, diverging, diverged; from the run, whatever is recorded."""
+
+import json
+
+import numpy as np
+import pytest
+
+import mprc
+from mprc.cli import main
+from mprc.guards import scenario_warnings
+from mprc.scenario import RPM, Profile, Scenario
+from mprc.schedules import GIMBAL_RANGE_RAD_S, ROTOR_RANGE_RAD_S
+from mprc.verdict import GROWTH, Windows, assess
+
+ON = dict(speed_mprc_on_s=0.25, current_mprc_on_s=0.25)
+CASE2 = Scenario(duration_s=1.0, rotor_speed=Profile.constant(10000 * RPM), **ON)
+#: the paper's eps_Omega = 0.6 with schedule (36) just above its switch to +pi/2 at 910 rad/s
+PAPER_UNSTABLE = Scenario(duration_s=2.0, speed_ref=Profile.constant(2.0), rotor_speed=Profile.constant(8900 * RPM),
+                          speed_mprc_on_s=0.0, current_mprc_on_s=0.0)
+NO_LIMITS = {"inverter.limit": False, "speed.i_q_max_A": 1e4}
+
+
+def _windows(error_pp, voltage=0.0, current=0.0, span=0.0, width_s=0.05):
+    n = len(error_pp)
+    t0 = np.arange(n) * width_s
+    pp = np.asarray(error_pp, dtype=float)
+    full = np.full(n, 1.0)
+    return Windows(t0, t0 + width_s, -pp / 2, pp / 2, voltage * full, current * full, span * full)
+
+
+def test_assess_on_windows_with_known_answers():
+    """The decision itself, on windows whose answer is known (and the first rule each misses)."""
+    flat = _windows([0.01] * 40)
+    assert assess(flat, 1.0, True, 2.0).verdict == "settled"
+    grow = _windows(0.01 * np.exp(np.linspace(0, 3, 40)))  # e^3 = 20 times over the run
+    assert assess(grow, 1.0, True, 2.0).verdict == "diverging"
+    assert assess(_windows(0.01 * np.exp(np.linspace(0, 0.5, 40))), 1.0, True, 2.0).verdict == "settled"
+    # growing by 3 while the inputs vary is a ripple that follows the speeds, not a divergence
+    assert assess(_windows(0.01 * np.exp(np.linspace(0, 1.1, 40)), span=0.1), 1.0, True, 2.0).verdict == "settled"
+    held = _windows([0.3] * 40, current=0.05)
+    v = assess(held, 1.0, True, 2.0)
+    assert v.verdict == "limit_cycle" and "current limit" in v.message and v.saturated_fraction["current"] == pytest.approx(0.05)
+    # the voltage limit touched briefly (the 1 kHz steps of i_q_ref) is not a limit cycle; held is
+    assert assess(_windows([0.04] * 40, voltage=0.02), 1.0, True, 2.0).verdict == "settled"
+    assert assess(_windows([0.04] * 40, voltage=0.3), 1.0, True, 2.0).verdict == "limit_cycle"
+    # larger than under PI alone, before the resonators switched on at 0.25 s
+    worse = _windows([0.01] * 5 + [GROWTH * 0.011] * 35)
+    assert assess(worse, 1.0, True, 2.0, resonators_on_s=0.25).verdict == "limit_cycle"
+    assert assess(worse, 1.0, True, 2.0).verdict == "settled"
+    assert assess(flat, 1.0, False, 1.3).verdict == "diverged"
+
+
+def test_case2_settles_without_limits():
+    r = mprc.simulate("corrected", CASE2)
+    assert r.verdict == "settled"
+    assert r.saturated_fraction == {"voltage": 0.0, "current": 0.0}
+    assert r.summary([60.0])["verdict"] == "settled"
+
+
+def test_paper_gains_limit_cycle_above_910_rad_s():
+    r = mprc.simulate("paper", PAPER_UNSTABLE)
+    a = r.assessment
+    assert a.verdict == "limit_cycle" and a.error_pp_rad_s > 0.2  # measured 0.35 rad/s p-p
+    assert "limit cycle" in a.message and "p-p from t =" in a.message
+    assert a.saturated_fraction["current"] > 0.01
+    assert mprc.simulate("corrected", PAPER_UNSTABLE).verdict == "settled"  # eps_Omega 0.2 there
+
+
+def test_unstable_pi_loop_is_a_limit_cycle():
+    """One whole speed period of delay makes the paper's PI loop unstable (DOMAIN.md)."""
+    cfg = mprc.preset("corrected")
+    assert mprc.simulate(cfg.replace({"sampling.speed_delay_ticks": 20}), Scenario(duration_s=1.0)).verdict \
+        == "limit_cycle"
+    assert mprc.simulate(cfg, Scenario(duration_s=1.0)).verdict == "settled"
+
+
+def test_without_limits_an_unstable_gain_is_caught():
+    cfg = mprc.preset("corrected").replace(NO_LIMITS)
+    sc = Scenario(duration_s=2.0, rotor_speed=Profile.constant(10000 * RPM), **ON)
+    # eps_Omega 0.9 is just above the largest stable 0.89 at 1047 rad/s: hundreds of rad/s p-p
+    assert mprc.simulate(cfg.replace({"mprc.eps_Omega": 0.9}), sc).verdict == "diverging"  # still growing at 2 s
+    assert mprc.simulate(cfg, sc).verdict == "settled"
+    r = mprc.simulate(cfg.replace({"mprc.eps_Omega": 1000.0}), sc)
+    assert r.verdict == "diverged" and not r.completed and "stopped being finite" in r.assessment.message
+
+
+def test_verdict_does_not_depend_on_what_is_recorded():
+    a = mprc.simulate("paper", PAPER_UNSTABLE)
+    b = mprc.simulate("paper", Scenario(**{**PAPER_UNSTABLE.__dict__, "record_every": 37}))
+    assert a.assessment == b.assessment
+
+
+def test_cli_exit_code_follows_the_verdict(tmp_path, capsys):
+    argv = ["simulate", "--preset", "paper", "--controller", "mprc", "--speed", "2", "--rotor-rpm", "8900",
+            "--duration", "2", "--out", str(tmp_path)]
+    assert main(argv) == 1
+    err = capsys.readouterr().err
+    line = [x for x in err.splitlines() if "did not settle" in x]
+    assert len(line) == 1 and "limit cycle" in line[0]
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["verdict"] == "limit_cycle" and summary["saturated_fraction"]["current"] > 0.01
+    assert any("unstable at the scenario's speeds" in w for w in summary["warnings"])
+    assert main(argv + ["--allow-unsettled"]) == 0
+    assert main(["simulate", "--duration", "0.5", "--out", str(tmp_path)]) == 0  # the default preset settles
+
+
+def test_warnings_where_the_scenario_leaves_the_design():
+    cfg = mprc.preset("corrected")
+    envelope = (GIMBAL_RANGE_RAD_S, ROTOR_RANGE_RAD_S)
+    inside = Scenario(duration_s=1.0, rotor_speed=Profile.constant(10000 * RPM), **ON)
+    assert scenario_warnings(cfg, inside, None, True, envelope) == []
+    fast = Scenario(duration_s=1.0, rotor_speed=Profile.constant(20000 * RPM), **ON)
+    (w,) = scenario_warnings(cfg, fast, None, True, envelope)
+    assert "2094.4 rad/s (20000 rpm), outside the 0-1100 rad/s" in w
+    alias = Scenario(duration_s=1.0, speed_ref=Profile.sinusoid(1.0, 3000.0))
+    (w,) = scenario_warnings(cfg, alias, None, False, envelope)
+    assert "3000 Hz sine is above the speed loop's Nyquist frequency 500 Hz" in w
+    assert scenario_warnings(cfg, Scenario(duration_s=1.0, speed_ref=Profile.sinusoid(1.0, 3.0)), None, False,
+                             envelope) == []
