@@ -161,8 +161,10 @@ SCHEMA: tuple[Field, ...] = (
     _f("flux.psi_d12_Wb", 3.7e-4, "12th harmonic of the d-axis PM flux, cos(12 theta_e) [Wb] (assumed 0.5%)", -1, 1),
     _f("flux.psi_q12_Wb", 3.7e-4, "12th harmonic of the q-axis PM flux, sin(12 theta_e) [Wb] (assumed 0.5%)", -1, 1),
     _f("rotor.JrAr_kgm2", 1.5e-7,
-       "J_r A_r, high-speed rotor inertia times unbalance coefficient of eq. (4) [kg m^2] (calibrated: "
-       "the paper's PI-only p-p 0.018 rad/s at 10000 rpm)", 0, 1),
+       "J_r A_r, high-speed rotor inertia times unbalance coefficient of eq. (4) [kg m^2] (estimated from "
+       "the paper's PI-only ripple with the continuous loop model; in the discrete loop it gives PI-only "
+       "p-p 0.0089 rad/s at 6000 rpm and 0.026 at 10000 rpm against the paper's 0.010 and 0.018, which "
+       "no single value fits: `mprc reproduce` calibrates it per rotor speed)", 0, 1),
     _f("rotor.J_r_kgm2", 0.045,
        "J_r, high-speed rotor inertia about its spin axis [kg m^2] (assumed: not in the paper; "
        "H = J_r Omega is 47 N m s at 10000 rpm), for the CMG output torque M = H x omega", 0, 1e3,
