@@ -222,7 +222,8 @@ def test_frozen_resonators_are_tuned_like_the_servo():
     assert by_site["speed", W_ROTOR].theta_rad == pytest.approx(math.pi / 2)  # eq. (36) above 910
     assert by_site["speed", W_ROTOR].gain == pytest.approx(4800.0)
     half = frozen_resonators(PAPER, 0.09, 0.0, ["speed_60", "current_6p"])  # halfway through the fade
-    assert [r.gain for r in half] == pytest.approx([2000.0, 2500.0, 2500.0])
+    # the speed handover weighs only the input (eps_v f); the current fade input and output (eps_i f^2)
+    assert [r.gain for r in half] == pytest.approx([4000.0, 2500.0, 2500.0])
     q_only = PAPER.replace({"mprc.current_d": False, "mprc.speed_60": False})
     assert frozen_resonators(q_only, 1.0, 0.0, ["current_6p", "speed_60"]) == [
         FrozenResonator("current_q", 60.0, -math.pi / 2, 10000.0)]

@@ -39,7 +39,7 @@ FLOAT_TOL_RAD_S = 1e-5
 CHANNELS = ("t_s", "omega_rad_s", "theta_rad", "i_d_A", "i_q_A", "u_d_V", "u_q_V", "i_q_ref_A")
 SERVO_FIELDS = ("ts_current_s", "ts_speed_s", "kp_current_V_per_A", "ki_current_V_per_As",
                 "kp_speed_As_per_rad", "ki_speed_A_per_rad", "v_max_V", "iq_max_A", "pole_pairs", "eps_i",
-                "eps_v", "eps_rotor", "fade_low_rad_s", "fade_high_rad_s", "enable_mask", "current_q",
+                "eps_v", "eps_rotor", "fade_low_rad_s", "fade_high_rad_s", "hold_decay_s", "enable_mask", "current_q",
                 "current_d", "schedule")
 
 

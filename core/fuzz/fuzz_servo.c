@@ -124,7 +124,7 @@ static int params_valid(const mprc_servo_params *p)
     if (!finite_nonneg(p->eps_i) || !finite_nonneg(p->eps_v) || !finite_nonneg(p->eps_rotor)) return 0;
     if (!finite_pos(p->iq_max_A) || !isfinite(p->v_max_V)) return 0;
     if (!finite_pos(p->pole_pairs) || !finite_nonneg(p->fade_low_rad_s) || !isfinite(p->fade_high_rad_s) ||
-        !(p->fade_high_rad_s > p->fade_low_rad_s))
+        !(p->fade_high_rad_s > p->fade_low_rad_s) || !(p->hold_decay_s > MPRC_R(0.0)))
         return 0;
     for (i = 0; i < MPRC_N_RES; ++i) {
         const mprc_schedule *sc = &p->schedule[i];
@@ -155,6 +155,7 @@ static void draw_params(stream *s, mprc_servo_params *p)
     p->eps_rotor = value(s, 0.0, 10.0);
     p->fade_low_rad_s = value(s, 0.0, 10.0);
     p->fade_high_rad_s = p->fade_low_rad_s + value(s, 1e-6, 10.0);
+    p->hold_decay_s = value(s, -1.0, 100.0); /* <= 0 is refused; +inf (a special) is no decay */
     p->enable_mask = u8(s);
     p->current_q = (u8(s) & 1) != 0;
     p->current_d = (u8(s) & 1) != 0;

@@ -31,7 +31,8 @@ mprc_status mprc_servo_init(mprc_servo *s, const mprc_servo_params *p)
         return MPRC_ERR_GAIN; /* every check comes before any write: a failed init changes nothing */
     if (!finite_pos(p->iq_max_A) || !isfinite(p->v_max_V)) return MPRC_ERR_LIMIT;
     if (!finite_pos(p->pole_pairs) || !finite_nonneg(p->fade_low_rad_s) ||
-        !isfinite(p->fade_high_rad_s) || !(p->fade_high_rad_s > p->fade_low_rad_s))
+        !isfinite(p->fade_high_rad_s) || !(p->fade_high_rad_s > p->fade_low_rad_s) ||
+        !(p->hold_decay_s > MPRC_R(0.0))) /* > 0 or +inf; NaN fails */
         return MPRC_ERR_PARAM;
     for (i = 0; i < MPRC_N_RES; ++i) {
         st = mprc_schedule_check(&p->schedule[i]);
@@ -41,13 +42,17 @@ mprc_status mprc_servo_init(mprc_servo *s, const mprc_servo_params *p)
     (void)mprc_pi_init(&s->pi_q, p->kp_current_V_per_A, p->ki_current_V_per_As, p->ts_current_s);
     (void)mprc_pi_init(&s->pi_speed, p->kp_speed_As_per_rad, p->ki_speed_A_per_rad, p->ts_speed_s);
     s->par = *p;
+    /* decay of the held phasor per speed sample: |z[n]| = exp(-Ts / tau) |z[n-1]| */
+    s->hold_rm1 = mprc_expm1(-p->ts_speed_s / p->hold_decay_s);
     mprc_servo_reset(s);
     return MPRC_OK;
 }
 
-static void tune(mprc_servo *s, mprc_real omega_abs_rad_s)
+/* Retune every resonator to the measured gimbal speed omega [rad/s] (signed) and rotor speed. */
+static void tune(mprc_servo *s, mprc_real omega_rad_s)
 {
     const mprc_servo_params *p = &s->par;
+    const mprc_real omega_abs_rad_s = mprc_fabs(omega_rad_s);
     const mprc_real w6 = MPRC_R(6.0) * p->pole_pairs * omega_abs_rad_s;
     const mprc_real wr = s->rotor_speed_rad_s;
     const mprc_real fade = clamp01((omega_abs_rad_s - p->fade_low_rad_s) /
@@ -56,11 +61,12 @@ static void tune(mprc_servo *s, mprc_real omega_abs_rad_s)
     mprc_rotation rot6 = mprc_rotation_of(w6 * p->ts_current_s);
     mprc_rotation rot12 = mprc_rotation_double(rot6);
     int i;
-    /* f: the fade of each resonator; 0 when switched off, absent or above Nyquist */
+    /* f: the output weight of each resonator; 0 when switched off, absent or above Nyquist;
+     * else the fade, except for the 6p omega speed resonator (1: its input fades instead) */
     f[MPRC_RES_CURRENT_6P] = (s->current_on && w6 * p->ts_current_s < MPRC_PI_R) ? fade : MPRC_R(0.0);
     f[MPRC_RES_CURRENT_12P] =
         (s->current_on && MPRC_R(2.0) * w6 * p->ts_current_s < MPRC_PI_R) ? fade : MPRC_R(0.0);
-    f[MPRC_RES_SPEED_60] = (s->speed_on && w6 * p->ts_speed_s < MPRC_PI_R) ? fade : MPRC_R(0.0);
+    f[MPRC_RES_SPEED_60] = (s->speed_on && w6 * p->ts_speed_s < MPRC_PI_R) ? MPRC_R(1.0) : MPRC_R(0.0);
     f[MPRC_RES_SPEED_ROTOR] = (s->speed_on && wr * p->ts_speed_s < MPRC_PI_R) ? MPRC_R(1.0) : MPRC_R(0.0);
     for (i = 0; i < MPRC_N_RES; ++i)
         if (!(p->enable_mask & (1u << i))) f[i] = MPRC_R(0.0);
@@ -82,13 +88,37 @@ static void tune(mprc_servo *s, mprc_real omega_abs_rad_s)
             mprc_resonator_tune(&s->res_d[i], r, th, p->eps_i, p->ts_current_s, fd);
         }
     }
-    mprc_resonator_tune(&s->res_speed[0], mprc_rotation_of(w6 * p->ts_speed_s),
-                        mprc_schedule_eval(&p->schedule[MPRC_RES_SPEED_60], w6), p->eps_v,
-                        p->ts_speed_s, f[MPRC_RES_SPEED_60]);
+    /* 6p omega speed resonator: the low-speed handover. on60: it exists, is switched on and
+     * is below the Nyquist frequency (else it is cleared). Its phasor turns by the
+     * signed angle, phi = 6p omega Ts (omega < 0: phi < 0), so z is the phasor of the
+     * cancelling current in the gimbal angle 6p theta. Re z is unchanged by the sign
+     * convention: for omega < 0 the phase shift enters conjugated (e^{-j th}), which gives
+     * sample for sample the real part of the |omega| form, z mirrored (y -> -y).
+     *   fade > 0:  z[n] = e^{j phi} z[n-1] + Ts eps_v fade e^{+-j th} e[n],  u[n] = Re z[n]
+     *              (the input fades, the output never: no cancelling current is dumped)
+     *   fade = 0:  z[n] = (1 + rm1) e^{j phi} z[n-1],  u[n] = Re z[n]   (held in angle)
+     *              continuous form dz/dt = (j 6p omega - 1/tau) z, exact: 1 + rm1 = exp(-Ts/tau);
+     *              (1 + rm1) e^{j phi} - 1 = cm1 + rm1 (1 + cm1) + j sn (1 + rm1). */
+    {
+        const bool on60 = f[MPRC_RES_SPEED_60] != MPRC_R(0.0);
+        const mprc_real th60 = mprc_schedule_eval(&p->schedule[MPRC_RES_SPEED_60], w6);
+        mprc_rotation rot60 = mprc_rotation_of(MPRC_R(6.0) * p->pole_pairs * omega_rad_s * p->ts_speed_s);
+        if (!on60) {
+            mprc_resonator_tune(&s->res_speed[0], rot60, th60, p->eps_v, p->ts_speed_s, MPRC_R(0.0));
+        } else {
+            if (fade == MPRC_R(0.0)) {
+                rot60.cm1 = rot60.cm1 + s->hold_rm1 * (MPRC_R(1.0) + rot60.cm1);
+                rot60.sn = rot60.sn * (MPRC_R(1.0) + s->hold_rm1);
+            }
+            mprc_resonator_tune(&s->res_speed[0], rot60, omega_rad_s < MPRC_R(0.0) ? -th60 : th60,
+                                p->eps_v * fade, p->ts_speed_s, MPRC_R(1.0));
+        }
+    }
     mprc_resonator_tune(&s->res_speed[1], mprc_rotation_of(wr * p->ts_speed_s),
                         mprc_schedule_eval(&p->schedule[MPRC_RES_SPEED_ROTOR], wr),
                         p->eps_v * p->eps_rotor, p->ts_speed_s, f[MPRC_RES_SPEED_ROTOR]);
-    /* a resonator faded out to zero forgets its state, so it restarts without a bump */
+    /* a resonator faded out to zero (or off) forgets its state, so it restarts without a bump;
+     * the held 6p omega speed resonator keeps its output weight 1 and with it its state */
     for (i = 0; i < 2; ++i) {
         if (s->res_q[i].fade == MPRC_R(0.0)) mprc_resonator_reset(&s->res_q[i]);
         if (s->res_d[i].fade == MPRC_R(0.0)) mprc_resonator_reset(&s->res_d[i]);
@@ -167,7 +197,7 @@ mprc_real mprc_servo_speed_step(mprc_servo *s, mprc_real omega_ref_rad_s, mprc_r
         s->fault |= MPRC_FAULT_SPEED_INPUT;
         return s->iq_ref_A; /* hold the last command */
     }
-    tune(s, mprc_fabs(omega_meas_rad_s));
+    tune(s, omega_meas_rad_s);
     e = omega_ref_rad_s - omega_meas_rad_s;
     /* iq_ref = (Kvp + Kvi/s) e + eps_v [R_60(s) + eps_Omega R_Omega(s)] e   (eq. 24) */
     u = mprc_pi_step_inline(&s->pi_speed, e) + res_step(&s->res_speed[0], e, s->speed_saturated) +

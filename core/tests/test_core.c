@@ -147,6 +147,7 @@ static void test_servo_faults(void)
     par.pole_pairs = MPRC_R(10.0);
     par.fade_low_rad_s = MPRC_R(0.08);
     par.fade_high_rad_s = MPRC_R(0.1);
+    par.hold_decay_s = MPRC_R(5.0);
     for (int i = 0; i < MPRC_N_RES; ++i) par.schedule[i].n = 1;
     CHECK(mprc_servo_init(NULL, &par) == MPRC_ERR_NULL, "null instance");
     par.iq_max_A = MPRC_R(0.0);
@@ -161,6 +162,13 @@ static void test_servo_faults(void)
     CHECK(mprc_servo_init(&s, &par) == MPRC_ERR_GAIN && s.pi_d.x == MPRC_R(1.5),
           "a failed init leaves the running servo as it was");
     par.ki_speed_A_per_rad = MPRC_R(8900.0);
+    par.hold_decay_s = MPRC_R(0.0);
+    CHECK(mprc_servo_init(&s, &par) == MPRC_ERR_PARAM && s.pi_d.x == MPRC_R(1.5), "zero hold decay refused");
+    par.hold_decay_s = (mprc_real)NAN;
+    CHECK(mprc_servo_init(&s, &par) == MPRC_ERR_PARAM, "NaN hold decay refused");
+    par.hold_decay_s = (mprc_real)INFINITY;
+    CHECK(mprc_servo_init(&s, &par) == MPRC_OK && s.hold_rm1 == MPRC_R(0.0), "infinite hold decay: none");
+    par.hold_decay_s = MPRC_R(5.0);
     CHECK(mprc_servo_init(&s, &par) == MPRC_OK, "valid parameters again");
     mprc_servo_current_step(&s, MPRC_R(0.1), (mprc_real)NAN, MPRC_R(0.0), u);
     CHECK(s.fault == MPRC_FAULT_CURRENT_INPUT && u[0] == MPRC_R(0.0), "NaN current raises a fault");
@@ -168,6 +176,42 @@ static void test_servo_faults(void)
     /* the circular voltage limit holds */
     mprc_servo_current_step(&s, MPRC_R(3.0), MPRC_R(0.0), MPRC_R(0.0), u);
     CHECK(sqrt((double)(u[0] * u[0] + u[1] * u[1])) <= 16.0 * (1 + 1e-6), "voltage limit");
+}
+
+/* The 6p omega speed resonator's low-speed handover: below fade_low its phasor is held (no
+ * input), turns with the signed angle and decays by exp(-Ts/tau) per sample; its output is
+ * never weighted, so nothing is dumped when the speed enters the band. */
+static void test_speed_handover(void)
+{
+    mprc_servo_params par;
+    mprc_servo s;
+    double mag0, mag1;
+    int k;
+    memset(&par, 0, sizeof par);
+    par.ts_current_s = MPRC_R(5e-5);
+    par.ts_speed_s = MPRC_R(1e-3);
+    par.iq_max_A = MPRC_R(3.0);
+    par.pole_pairs = MPRC_R(10.0);
+    par.eps_v = MPRC_R(8000.0);
+    par.fade_low_rad_s = MPRC_R(0.08);
+    par.fade_high_rad_s = MPRC_R(0.1);
+    par.hold_decay_s = MPRC_R(0.5);
+    par.enable_mask = 1u << MPRC_RES_SPEED_60;
+    for (int i = 0; i < MPRC_N_RES; ++i) par.schedule[i].n = 1;
+    par.schedule[MPRC_RES_SPEED_60].theta_rad[0] = MPRC_R(-1.5707963267948966);
+    CHECK(mprc_servo_init(&s, &par) == MPRC_OK, "handover parameters");
+    mprc_servo_enable(&s, false, true);
+    (void)mprc_servo_speed_step(&s, MPRC_R(0.5), MPRC_R(0.5)); /* tune at full weight */
+    s.res_speed[0].x = MPRC_R(1.0);
+    s.res_speed[0].y = MPRC_R(0.0);
+    (void)mprc_servo_speed_step(&s, MPRC_R(0.09), MPRC_R(0.09)); /* in the band: e = 0 */
+    CHECK(s.res_speed[0].fade == MPRC_R(1.0), "output weight 1 in the band");
+    mag0 = hypot((double)s.res_speed[0].x, (double)s.res_speed[0].y);
+    CHECK(fabs(mag0 - 1.0) < 1e-6, "the band does not shrink the phasor");
+    for (k = 0; k < 500; ++k) (void)mprc_servo_speed_step(&s, MPRC_R(0.05), MPRC_R(-0.01)); /* held */
+    mag1 = hypot((double)s.res_speed[0].x, (double)s.res_speed[0].y);
+    CHECK(s.res_speed[0].gc == MPRC_R(0.0) && s.res_speed[0].gs == MPRC_R(0.0), "held: no input");
+    CHECK(fabs(mag1 / mag0 - exp(-1.0)) < 1e-4, "held: decays with tau (500 samples of 1 ms, tau 0.5 s)");
 }
 
 int main(void)
@@ -178,6 +222,7 @@ int main(void)
     test_schedule();
     test_plant_balance();
     test_servo_faults();
+    test_speed_handover();
     printf("%d passed, %d failed\n", passed, failed);
     return failed ? 1 : 0;
 }

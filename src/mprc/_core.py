@@ -69,7 +69,7 @@ def _servo_structs(real):
         _fields_ = [(name, real) for name in (
             "ts_current_s", "ts_speed_s", "kp_current_V_per_A", "ki_current_V_per_As",
             "kp_speed_As_per_rad", "ki_speed_A_per_rad", "v_max_V", "iq_max_A", "pole_pairs",
-            "eps_i", "eps_v", "eps_rotor", "fade_low_rad_s", "fade_high_rad_s")] + [
+            "eps_i", "eps_v", "eps_rotor", "fade_low_rad_s", "fade_high_rad_s", "hold_decay_s")] + [
             ("enable_mask", C.c_uint32), ("current_q", C.c_bool), ("current_d", C.c_bool),
             ("schedule", Schedule * len(RESONATORS)),
         ]

@@ -213,9 +213,16 @@ SCHEMA: tuple[Field, ...] = (
     _b("mprc.speed_60", True, "the 6p omega (60 omega) speed resonator"),
     _b("mprc.speed_rotor", True, "the rotor-speed (Omega) speed resonator"),
     _f("mprc.fade_low_rad_s", 0.08,
-       "below this |omega| the gimbal-speed resonators are off (the paper's 0.1 rad/s rule, "
-       "with a linear fade up to mprc.fade_high_rad_s instead of a hard switch) [rad/s]", 0, 100),
+       "below this |omega| the gimbal-speed resonators stop adapting (the paper's 0.1 rad/s rule, "
+       "with a band up to mprc.fade_high_rad_s instead of a hard switch): the current resonators "
+       "fade out (input and output weighted by the fade) and are cleared; the 6p omega speed "
+       "resonator hands over instead, only its input fades, and below this speed its phasor is "
+       "held, turning with the signed gimbal angle and decaying with mprc.hold_decay_s [rad/s]", 0, 100),
     _f("mprc.fade_high_rad_s", 0.1, "above this |omega| the gimbal-speed resonators run fully [rad/s]", 0, 100),
+    _f("mprc.hold_decay_s", 5.0,
+       "time constant tau of the held 6p omega speed phasor below mprc.fade_low_rad_s: the "
+       "cancelling current it keeps giving (as a function of the gimbal angle) decays as "
+       "exp(-t/tau), so that a phasor held for long is forgotten [s]", 0, 1e9, lo_open=True),
 )
 
 _BY_NAME = {f.name: f for f in SCHEMA}

@@ -81,6 +81,7 @@ def controller_params(cfg: Config, schedules: dict[str, Schedule] | None = None)
         v_max_V=v_max_V(cfg), iq_max_A=cfg["speed.i_q_max_A"], pole_pairs=float(cfg["motor.pole_pairs"]),
         eps_i=cfg["mprc.eps_i"], eps_v=cfg["mprc.eps_v"], eps_rotor=cfg["mprc.eps_Omega"],
         fade_low_rad_s=cfg["mprc.fade_low_rad_s"], fade_high_rad_s=cfg["mprc.fade_high_rad_s"],
+        hold_decay_s=cfg["mprc.hold_decay_s"],
         enable_mask=sum(1 << i for i, name in enumerate(RESONATORS) if _resonator_on(cfg, name)),
         current_q=cfg["mprc.current_q"], current_d=cfg["mprc.current_d"],
         schedules={name: schedules[name] for name in RESONATORS})
@@ -91,7 +92,7 @@ def c_servo_params(p: ServoParams, precision: str = "double"):
     s = core(precision).ServoParams()
     for name in ("ts_current_s", "ts_speed_s", "kp_current_V_per_A", "ki_current_V_per_As",
                  "kp_speed_As_per_rad", "ki_speed_A_per_rad", "v_max_V", "iq_max_A", "pole_pairs",
-                 "eps_i", "eps_v", "eps_rotor", "fade_low_rad_s", "fade_high_rad_s", "enable_mask",
+                 "eps_i", "eps_v", "eps_rotor", "fade_low_rad_s", "fade_high_rad_s", "hold_decay_s", "enable_mask",
                  "current_q", "current_d"):
         setattr(s, name, getattr(p, name))
     for i, name in enumerate(RESONATORS):

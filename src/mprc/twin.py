@@ -123,6 +123,7 @@ class ServoParams:
     eps_rotor: float
     fade_low_rad_s: float
     fade_high_rad_s: float
+    hold_decay_s: float
     enable_mask: int
     current_q: bool
     current_d: bool
@@ -140,6 +141,7 @@ class Servo:
         self.res_d = [Resonator(), Resonator()]
         self.res_q = [Resonator(), Resonator()]
         self.res_speed = [Resonator(), Resonator()]
+        self.hold_rm1 = math.expm1(-p.ts_speed_s / p.hold_decay_s)  # held phasor: exp(-Ts/tau) - 1
         self.reset()
 
     def reset(self) -> None:
@@ -181,17 +183,19 @@ class Servo:
             return
         self.rotor_speed_rad_s = abs(w)
 
-    def _tune(self, omega_abs: float) -> None:
+    def _tune(self, omega: float) -> None:
+        """As servo.c ``tune``: ``omega`` is the signed measured gimbal speed [rad/s]."""
         p = self.p
+        omega_abs = abs(omega)
         w6 = 6.0 * p.pole_pairs * omega_abs
         wr = self.rotor_speed_rad_s
         fade = min(1.0, max(0.0, (omega_abs - p.fade_low_rad_s) / (p.fade_high_rad_s - p.fade_low_rad_s)))
         rot6 = Rotation.of(w6 * p.ts_current_s)
         rot12 = rot6.doubled()
-        f = [
+        f = [  # output weights; the 6p omega speed resonator's input fades instead
             fade if self.current_on and w6 * p.ts_current_s < math.pi else 0.0,
             fade if self.current_on and 2.0 * w6 * p.ts_current_s < math.pi else 0.0,
-            fade if self.speed_on and w6 * p.ts_speed_s < math.pi else 0.0,
+            1.0 if self.speed_on and w6 * p.ts_speed_s < math.pi else 0.0,
             1.0 if self.speed_on and wr * p.ts_speed_s < math.pi else 0.0,
         ]
         f = [fi if p.enable_mask & (1 << i) else 0.0 for i, fi in enumerate(f)]
@@ -201,8 +205,16 @@ class Servo:
             rot = rot6 if i == 0 else rot12
             self.res_q[i].tune(rot, th, p.eps_i, p.ts_current_s, f[i] if p.current_q else 0.0)
             self.res_d[i].tune(rot, th, p.eps_i, p.ts_current_s, f[i] if p.current_d else 0.0)
-        self.res_speed[0].tune(Rotation.of(w6 * p.ts_speed_s), schedule_eval(p.schedules["speed_60"], w6),
-                               p.eps_v, p.ts_speed_s, f[2])
+        # the 6p omega speed handover: the phasor turns with the signed angle; below fade_low it
+        # is held (no input) and decays by exp(-Ts/tau) per sample
+        th60 = schedule_eval(p.schedules["speed_60"], w6)
+        rot60 = Rotation.of(6.0 * p.pole_pairs * omega * p.ts_speed_s)
+        if f[2] == 0.0:
+            self.res_speed[0].tune(rot60, th60, p.eps_v, p.ts_speed_s, 0.0)
+        else:
+            if fade == 0.0:
+                rot60 = Rotation(rot60.cm1 + self.hold_rm1 * (1.0 + rot60.cm1), rot60.sn * (1.0 + self.hold_rm1))
+            self.res_speed[0].tune(rot60, -th60 if omega < 0.0 else th60, p.eps_v * fade, p.ts_speed_s, 1.0)
         self.res_speed[1].tune(Rotation.of(wr * p.ts_speed_s), schedule_eval(p.schedules["speed_rotor"], wr),
                                p.eps_v * p.eps_rotor, p.ts_speed_s, f[3])
         for r in self.res_q + self.res_d + self.res_speed:
@@ -214,7 +226,7 @@ class Servo:
         if not (math.isfinite(omega_ref) and math.isfinite(omega_meas)):
             self.fault |= 2
             return self.iq_ref_A
-        self._tune(abs(omega_meas))
+        self._tune(omega_meas)
         e = omega_ref - omega_meas
         u = (self.pi_speed.step(e) + _res_step(self.res_speed[0], e, self.speed_saturated)
              + _res_step(self.res_speed[1], e, self.speed_saturated))

@@ -16,6 +16,7 @@ typedef float mprc_real;
 #define mprc_cos cosf
 #define mprc_fabs fabsf
 #define mprc_sqrt sqrtf
+#define mprc_expm1 expm1f
 #else
 typedef double mprc_real;
 #define MPRC_R(x) x
@@ -23,6 +24,7 @@ typedef double mprc_real;
 #define mprc_cos cos
 #define mprc_fabs fabs
 #define mprc_sqrt sqrt
+#define mprc_expm1 expm1
 #endif
 
 /* Status codes returned by every init function. */

@@ -11,9 +11,16 @@
  * Resonant frequencies follow the measured speeds at the speed-loop rate:
  *   current loop  6p|omega| and 12p|omega| (electrical 6th and 12th),
  *   speed loop    6p|omega| (60 omega for p = 10) and |Omega|.
- * The gimbal-speed resonators fade out linearly between fade_high and fade_low [rad/s]
- * (the paper's rule that below 0.1 rad/s only the rotor-speed resonator runs); at zero
- * fade their state is cleared. */
+ * Low gimbal speed (the paper's rule that below 0.1 rad/s only the rotor-speed resonator
+ * adapts), with f = clamp((|omega| - fade_low) / (fade_high - fade_low), 0, 1):
+ *   current resonators   input and output weighted by f (gain eps_i f^2); cleared at f = 0.
+ *   6p omega speed       a handover, not a fade: its output is never weighted, only its
+ *                        input (gain eps_v f), so the cancelling current is not dumped. Its
+ *                        phasor turns with the signed gimbal angle (6p omega Ts per sample,
+ *                        omega signed), so that below fade_low, where it no longer adapts, it
+ *                        keeps giving the cancelling current of the cogging and flux-harmonic
+ *                        torque as a function of the angle, through a reversal too; there it
+ *                        decays with the time constant hold_decay_s. */
 #ifndef MPRC_SERVO_H
 #define MPRC_SERVO_H
 
@@ -49,8 +56,11 @@ typedef struct {
     mprc_real eps_i;                /* current resonator gain [V/(A s)] */
     mprc_real eps_v;                /* speed resonator gain [A/rad] */
     mprc_real eps_rotor;            /* eps_Omega: the rotor resonator runs at eps_v eps_Omega */
-    mprc_real fade_low_rad_s;       /* |omega| below which gimbal-speed resonators are off */
-    mprc_real fade_high_rad_s;      /* |omega| above which they run fully */
+    mprc_real fade_low_rad_s;       /* |omega| below which gimbal-speed resonators stop adapting
+                                       (current: off; 6p omega speed: held) [rad/s], >= 0 */
+    mprc_real fade_high_rad_s;      /* |omega| above which they run fully [rad/s], > fade_low */
+    mprc_real hold_decay_s;         /* time constant of the held 6p omega speed phasor below
+                                       fade_low [s], > 0; +inf: no decay */
     uint32_t enable_mask;           /* bit MPRC_RES_* set: that resonator exists */
     bool current_q;                 /* current resonators on the q axis */
     bool current_d;                 /* current resonators on the d axis */
@@ -62,6 +72,7 @@ typedef struct {
     mprc_pi pi_d, pi_q, pi_speed;
     mprc_resonator res_d[2], res_q[2]; /* current loop: [0] 6p, [1] 12p */
     mprc_resonator res_speed[2];       /* speed loop: [0] 6p omega, [1] Omega */
+    mprc_real hold_rm1;                /* exp(-ts_speed / hold_decay) - 1, from init */
     mprc_real rotor_speed_rad_s;       /* last |Omega| set */
     mprc_real iq_ref_A;                /* last iq_ref output */
     bool current_on, speed_on;         /* resonators switched on (runtime) */

@@ -26,8 +26,11 @@ def frozen_resonators(cfg: Config, omega_rad_s: float, rotor_speed_rad_s: float 
 
     Frequencies 6 p |omega|, 12 p |omega| (current, on the axes ``mprc.current_q`` /
     ``mprc.current_d``), 6 p |omega| and |Omega| (speed); phases from ``schedules``; gains
-    eps_i, eps_v and eps_v eps_Omega times the square of the low-speed fade. Resonators
-    switched off in ``cfg``, faded out or at or above the Nyquist frequency are left out.
+    eps_i times the square of the low-speed fade f (input and output weighted), eps_v f (the
+    6p omega speed resonator's handover weighs only its input) and eps_v eps_Omega. Resonators
+    switched off in ``cfg``, faded out or at or above the Nyquist frequency are left out; so is
+    the 6p omega speed resonator held below ``mprc.fade_low_rad_s`` (no input: its phasor is
+    an autonomous, decaying mode that the loop does not feed back).
 
     Parameters
     ----------
@@ -55,7 +58,7 @@ def frozen_resonators(cfg: Config, omega_rad_s: float, rotor_speed_rad_s: float 
     spec = {  # name: (w0, loop period, gain, sites)
         "current_6p": (w6, cfg.T_current_s, cfg["mprc.eps_i"] * fade**2, ("current_q", "current_d")),
         "current_12p": (2 * w6, cfg.T_current_s, cfg["mprc.eps_i"] * fade**2, ("current_q", "current_d")),
-        "speed_60": (w6, cfg.T_speed_s, cfg["mprc.eps_v"] * fade**2, ("speed",)),
+        "speed_60": (w6, cfg.T_speed_s, cfg["mprc.eps_v"] * fade, ("speed",)),
         "speed_rotor": (abs(rotor_speed_rad_s), cfg.T_speed_s, cfg["mprc.eps_v"] * cfg["mprc.eps_Omega"],
                         ("speed",)),
     }

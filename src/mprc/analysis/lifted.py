@@ -43,8 +43,9 @@ class FrozenResonator:
     theta_rad : float
         Phase shift theta [rad].
     gain : float
-        eps f^2, the gain times the square of the fade (the C form weighs input and output
-        by f) [A/rad for speed, V/(A s) for current].
+        The effective gain: eps f^2 for the current resonators (the C form weighs input and
+        output by the fade f), eps f for the 6p omega speed resonator (only its input fades)
+        [A/rad for speed, V/(A s) for current].
     """
 
     site: str

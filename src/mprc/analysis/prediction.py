@@ -319,7 +319,7 @@ def time_constants(cfg: Config, omega_rad_s: float, rotor_speed_rad_s: float,
     Returns
     -------
     dict of str -> dict
-        Per running resonator: ``w0_rad_s``, ``theta_rad``, ``eps`` (gain times fade^2),
+        Per running resonator: ``w0_rad_s``, ``theta_rad``, ``eps`` (the effective gain, see ``FrozenResonator.gain``),
         the three time constants [s] (inf when undamped, negative when unstable) and ``share``.
     """
     omega, rotor = float(omega_rad_s), float(rotor_speed_rad_s)
