@@ -130,25 +130,31 @@ static void test_plant_balance(void)
           "gyro torque amplitude");
 }
 
+/* The paper's Table 2 loop gains, no resonator gains, one-point schedules at theta = 0. */
+static void table2_params(mprc_servo_params *par)
+{
+    memset(par, 0, sizeof *par);
+    par->ts_current_s = MPRC_R(5e-5);
+    par->ts_speed_s = MPRC_R(1e-3);
+    par->kp_current_V_per_A = MPRC_R(38.0);
+    par->ki_current_V_per_As = MPRC_R(42000.0);
+    par->kp_speed_As_per_rad = MPRC_R(13.0);
+    par->ki_speed_A_per_rad = MPRC_R(8900.0);
+    par->v_max_V = MPRC_R(16.0);
+    par->iq_max_A = MPRC_R(3.0);
+    par->pole_pairs = MPRC_R(10.0);
+    par->fade_low_rad_s = MPRC_R(0.08);
+    par->fade_high_rad_s = MPRC_R(0.1);
+    par->hold_decay_s = MPRC_R(5.0);
+    for (int i = 0; i < MPRC_N_RES; ++i) par->schedule[i].n = 1;
+}
+
 static void test_servo_faults(void)
 {
     mprc_servo_params par;
     mprc_servo s;
     mprc_real u[2];
-    memset(&par, 0, sizeof par);
-    par.ts_current_s = MPRC_R(5e-5);
-    par.ts_speed_s = MPRC_R(1e-3);
-    par.kp_current_V_per_A = MPRC_R(38.0);
-    par.ki_current_V_per_As = MPRC_R(42000.0);
-    par.kp_speed_As_per_rad = MPRC_R(13.0);
-    par.ki_speed_A_per_rad = MPRC_R(8900.0);
-    par.v_max_V = MPRC_R(16.0);
-    par.iq_max_A = MPRC_R(3.0);
-    par.pole_pairs = MPRC_R(10.0);
-    par.fade_low_rad_s = MPRC_R(0.08);
-    par.fade_high_rad_s = MPRC_R(0.1);
-    par.hold_decay_s = MPRC_R(5.0);
-    for (int i = 0; i < MPRC_N_RES; ++i) par.schedule[i].n = 1;
+    table2_params(&par);
     CHECK(mprc_servo_init(NULL, &par) == MPRC_ERR_NULL, "null instance");
     par.iq_max_A = MPRC_R(0.0);
     CHECK(mprc_servo_init(&s, &par) == MPRC_ERR_LIMIT, "zero current limit");
@@ -187,17 +193,10 @@ static void test_speed_handover(void)
     mprc_servo s;
     double mag0, mag1;
     int k;
-    memset(&par, 0, sizeof par);
-    par.ts_current_s = MPRC_R(5e-5);
-    par.ts_speed_s = MPRC_R(1e-3);
-    par.iq_max_A = MPRC_R(3.0);
-    par.pole_pairs = MPRC_R(10.0);
+    table2_params(&par);
     par.eps_v = MPRC_R(8000.0);
-    par.fade_low_rad_s = MPRC_R(0.08);
-    par.fade_high_rad_s = MPRC_R(0.1);
     par.hold_decay_s = MPRC_R(0.5);
     par.enable_mask = 1u << MPRC_RES_SPEED_60;
-    for (int i = 0; i < MPRC_N_RES; ++i) par.schedule[i].n = 1;
     par.schedule[MPRC_RES_SPEED_60].theta_rad[0] = MPRC_R(-1.5707963267948966);
     CHECK(mprc_servo_init(&s, &par) == MPRC_OK, "handover parameters");
     mprc_servo_enable(&s, false, true);
