@@ -5,7 +5,7 @@ Slow reversal: omega_ref ramps -2 -> 2 rad/s over 20 s from t0, rotor 10000 rpm,
 dropped cancelling current pushed the measured speed further into the 0.08-0.1 rad/s band: the
 fade fell from 1 to 0 within 6 ms and the largest error of the run came from there
 (t0 = 1 s: 0.0327 rad/s, t0 = 3.3 s: 0.0431 rad/s, against 0.0280 under PI alone at 2 rad/s and
-0.0164 near the reversal).
+0.0164 near the reversal; every test here failed on that code).
 """
 
 import math
@@ -78,7 +78,7 @@ def test_c_equals_twin_through_the_reversal_and_the_speed_resonator_output_is_co
     """The C servo inside the closed loop and the twin agree through the reversal (measured: to the
     last bit); the 6p omega output moves by at most 0.0102 A per speed sample while
     |omega| < 0.2 rad/s (bound 0.015 A: its rotation alone allows 1.05 A x 6p x 0.2 rad/s x 1 ms
-    = 0.0126 A). The old fade dumped 0.26 A in one sample."""
+    = 0.0126 A). The old fade jumped by 0.28 / 0.49 A in one sample (t0 = 1 / 3.3 s)."""
     _, mp = runs
     iq, u60 = replay(mp)
     np.testing.assert_allclose(iq, mp["i_q_ref_A"], rtol=0, atol=1e-12)
@@ -111,7 +111,7 @@ def test_the_held_phasor_keeps_cancelling_the_cogging_as_a_function_of_the_angle
 
 def test_case_4_keeps_its_tracking():
     """Case 4 (1 rad/s, 3 Hz sine: a reversal every 0.17 s). Measured max error (quick run):
-    PI 0.0218, MPRC+PI 0.0022 rad/s; 0.0045 before the handover."""
+    PI 0.0218, MPRC+PI 0.0022 rad/s; 0.0044 before the handover."""
     c = run_case4(CFG, quick=True)
     assert c.extra["MPRC+PI"]["max_error_rad_s"] < 0.0035
     assert c.extra["PI"]["max_error_rad_s"] > 5 * c.extra["MPRC+PI"]["max_error_rad_s"]
