@@ -26,13 +26,13 @@ ON_S = 0.25
 LOW_RAD_S = 0.25
 
 
-def reversal(t0_s, on_s):
+def reversal(t0_s, on_s, cfg=CFG):
     """The slow reversal, recorded at the speed-loop rate (every 20th current tick, the tick of
     each speed step, so that the speed task can be replayed sample for sample)."""
-    return mprc.simulate(CFG, Scenario(
+    return mprc.simulate(cfg, Scenario(
         duration_s=t0_s + 21.0, speed_ref=Profile.ramps([(t0_s, -2.0), (t0_s + 20.0, 2.0)]),
         rotor_speed=Profile.constant(10000 * RPM), speed_mprc_on_s=on_s, current_mprc_on_s=on_s,
-        record_every=CFG.speed_divider, steady_from_s=1.0))
+        record_every=cfg.speed_divider, steady_from_s=1.0))
 
 
 @pytest.fixture(scope="module", params=[1.0, 3.3], ids=["t0=1s", "t0=3.3s"])
@@ -57,6 +57,16 @@ def test_slow_reversal_largest_error_under_mprc_is_below_pi_alone(runs):
     low_pi = np.abs(pi["omega_ref_rad_s"]) < LOW_RAD_S
     low_mp = np.abs(mp["omega_ref_rad_s"]) < LOW_RAD_S
     assert np.max(np.abs(errors(mp)[low_mp])) < 0.2 * np.max(np.abs(errors(pi)[low_pi]))
+
+
+def test_slow_reversal_with_the_realistic_sensors():
+    """The same with the ``realistic`` preset (16-bit ADC, 20-bit resolver, tracking observer,
+    48 V bus). Measured (t0 = 1 s): MPRC+PI 0.0354 rad/s against PI 0.0555; the old fade made
+    it 0.0573, worse than PI."""
+    cfg = preset("realistic")
+    pi, mp = reversal(1.0, math.inf, cfg), reversal(1.0, ON_S, cfg)
+    m = pi.t_s > 1.0
+    assert np.max(np.abs(errors(mp)[m])) < 0.8 * np.max(np.abs(errors(pi)[m]))
 
 
 def replay(r):

@@ -9,6 +9,8 @@
  * i.e. U(z)/E(z) = eps Ts [cos th - cos(th - w0 Ts) z^-1] / (1 - 2 cos(w0 Ts) z^-1 + z^-2)
  * for a constant phase and fade f = 1. The phase enters at the input, so w0, th, eps and f
  * may change at every sample without a bump in u: the stored state keeps its output.
+ * (The servo's 6p omega speed resonator is tuned with f = 1 and its low-speed weight in eps,
+ * and with a signed, possibly decaying rotation: see servo.c, tune.)
  *
  * Why the rotation (coupled) form and not a biquad: with a1 = -2 cos(w0 Ts) in float32 the
  * pole angle is lost at small w0 Ts (cos rounds to 1). Here the rotation is applied as an
