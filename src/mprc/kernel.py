@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import contextlib
 import ctypes as C
 import math
+import signal
 import sys
+import threading
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -172,7 +175,7 @@ class KernelRun:
     windows : Windows
         Per-stretch statistics of every tick, for the verdict (`mprc.verdict`).
     interrupted : bool
-        The run was stopped by Ctrl-C (KeyboardInterrupt) after ``ticks_run`` ticks.
+        The run was stopped by Ctrl-C (SIGINT) after ``ticks_run`` ticks.
     """
 
     data: np.ndarray
@@ -201,8 +204,8 @@ def run_kernel(cfg: Config, scenario: Scenario, schedules=None, precision: str =
     records every tick into a buffer of that window: its statistics go to the verdict, every
     ``scenario.record_every``-th tick is kept in memory (``keep``), and the whole block goes
     to each of ``sinks`` (streaming to disk, say). The inputs are sampled window by window, so
-    memory grows only with what ``keep`` holds. Ctrl-C stops the run at a window boundary;
-    what ran is returned with ``interrupted`` set.
+    memory grows only with what ``keep`` holds. Ctrl-C stops the run at the next window
+    boundary; what ran is returned with ``interrupted`` set.
     """
     k = core(precision)
     ti = cfg.T_current_s
@@ -235,9 +238,9 @@ def run_kernel(cfg: Config, scenario: Scenario, schedules=None, precision: str =
     windows = WindowRecorder(cfg.speed_divider)
     counts = (C.c_long(), C.c_long())
     bar = _progress_bar(n, progress)
-    done, interrupted = 0, False
-    try:
-        while done < n:
+    done = 0
+    with _deferred_interrupt() as interrupted:
+        while done < n and not interrupted:
             m = min(chunk, n - done)
             t = (done + np.arange(m + 1)) * ti
             omega_ref = np.ascontiguousarray(scenario.speed_ref(t[:m]), dtype=np.float64)
@@ -258,14 +261,35 @@ def run_kernel(cfg: Config, scenario: Scenario, schedules=None, precision: str =
                 bar.update(ran)
             if ran < m:
                 break
-    except KeyboardInterrupt:
-        interrupted = True
-    finally:
-        if bar:
-            bar.close()
+    if bar:
+        bar.close()
     fault = k.lib.mprc_sim_fault(sim)
     kept = (done + every - 1) // every if keep else 0
-    return KernelRun(out[:, :kept], done, n, fault, windows.result(), interrupted)
+    return KernelRun(out[:, :kept], done, n, fault, windows.result(), bool(interrupted))
+
+
+class _Flag:
+    def __init__(self):
+        self.set = False
+
+    def __bool__(self) -> bool:
+        return self.set
+
+
+@contextlib.contextmanager
+def _deferred_interrupt():
+    """Ctrl-C (SIGINT) sets a flag, read between windows, instead of raising wherever the run
+    is (in a sink half-way through a write, say); in a thread other than the main one, where
+    Python delivers no signals, nothing changes. The previous handler comes back afterwards."""
+    flag = _Flag()
+    if threading.current_thread() is not threading.main_thread():
+        yield flag
+        return
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: setattr(flag, "set", True))
+    try:
+        yield flag
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def _progress_bar(n_ticks: int, progress: bool | None):
