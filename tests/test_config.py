@@ -112,14 +112,15 @@ def test_schedule_files_are_checked(table, words, tmp_path, capsys):
     assert words in capsys.readouterr().err
 
 
-def test_analyze_on_a_simulated_time_series_gives_the_summary_s_harmonics(tmp_path, capsys):
-    """The rig path: `mprc analyze` on mprc's own CSV reproduces the simulation summary's list."""
+@pytest.mark.parametrize("fmt", ["csv", "npz", "parquet"])
+def test_analyze_on_a_simulated_time_series_gives_the_summary_s_harmonics(tmp_path, capsys, fmt):
+    """The rig path: `mprc analyze` on mprc's own time series reproduces the simulation summary's list."""
     out = tmp_path / "run"
     assert main(["simulate", "--rotor-rpm", "6000", "--duration", "0.5", "--harmonics", "60,628.3185307179587",
-                 "--out", str(out), "--json"]) == 0
+                 "--format", fmt, "--out", str(out), "--json"]) == 0
     summary = json.loads(capsys.readouterr().out)
     lo, hi = summary["window_s"]
-    assert main(["analyze", str(out / "timeseries.csv"), "--column", "omega_rad_s", "--time-column", "t_s",
+    assert main(["analyze", str(out / f"timeseries.{fmt}"), "--column", "omega_rad_s", "--time-column", "t_s",
                  "--harmonics", "60,628.3185307179587", "--window", f"{lo},{hi}", "--json"]) == 0
     measured = json.loads(capsys.readouterr().out)
     assert [set(h) for h in measured] == [set(h) for h in summary["speed_harmonics"]]

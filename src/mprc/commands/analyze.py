@@ -25,10 +25,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         What ``ArgumentParser.add_subparsers`` returned.
     """
     parser = subparsers.add_parser(
-        "analyze", help="fit harmonics to a column of a CSV file",
+        "analyze", help="fit harmonics to a column of a CSV file (or an .npz or .parquet time series)",
         description="Fit a constant plus one sinusoid A sin(w t + phase) per given frequency, "
                     "jointly by least squares, to one column of a CSV file with a header row.")
-    parser.add_argument("file", type=Path, metavar="FILE.csv", help="CSV file with a header row")
+    parser.add_argument("file", type=Path, metavar="FILE", help="CSV file with a header row, or the .npz or "
+                        ".parquet time series of `mprc simulate --format`")
     parser.add_argument("--column", required=True, metavar="NAME", help="column to analyze")
     parser.add_argument("--time-column", metavar="NAME",
                         help="column of sample times [s], any spacing (or give --rate)")
@@ -116,7 +117,10 @@ def _numbers(option: str, text: str, count: int | None = None) -> list[float]:
 
 
 def _read_columns(path: Path, names: list[str]) -> dict[str, np.ndarray]:
-    """Read the named columns of a CSV file with a header row as float arrays."""
+    """Read the named columns of a CSV file with a header row (or of mprc's own .npz and
+    .parquet time series) as float arrays."""
+    if path.suffix in (".npz", ".parquet"):
+        return _read_binary(path, names)
     try:
         with open(path, newline="") as file:
             rows = [(line, row) for line, row in enumerate(csv.reader(file), start=1) if row]
@@ -134,6 +138,32 @@ def _read_columns(path: Path, names: list[str]) -> dict[str, np.ndarray]:
                              f"{', '.join(header)}")
         j = header.index(name)
         columns[name] = np.array([_cell(path, line, row, j, name) for line, row in rows[1:]])
+    return columns
+
+
+def _read_binary(path: Path, names: list[str]) -> dict[str, np.ndarray]:
+    """The named columns of an .npz archive or a Parquet file (as `mprc simulate --format` writes)."""
+    try:
+        if path.suffix == ".npz":
+            with np.load(path) as archive:
+                available = {name: archive[name] for name in archive.files if name != "metadata"}
+        else:
+            import pyarrow.parquet as pq
+
+            table = pq.read_table(path)
+            available = {name: table.column(name).to_numpy() for name in table.column_names}
+    except OSError as exc:
+        raise InputError(f"cannot read {path}: {exc.strerror or exc}") from None
+    except Exception as exc:  # noqa: BLE001 - a damaged or foreign file: say so in one line
+        raise InputError(f"{path} is not a readable {path.suffix[1:]} file: {exc}") from None
+    missing = [name for name in names if name not in available]
+    if missing:
+        raise InputError(f"{path} has no column {missing[0]!r}; available columns: {', '.join(available)}")
+    columns = {name: np.asarray(available[name], dtype=float) for name in names}
+    for name, values in columns.items():
+        bad = np.flatnonzero(~np.isfinite(values))
+        if bad.size:
+            raise InputError(f"{path} row {bad[0]}, column {name!r}: {values[bad[0]]} is not a finite number")
     return columns
 
 
