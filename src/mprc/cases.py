@@ -24,7 +24,8 @@ from mprc.result import Result
 from mprc.scenario import RPM, Profile, Scenario
 from mprc.simulation import simulate
 
-__all__ = ["CaseRun", "run_case1", "run_steady_case", "run_case4", "DURATIONS"]
+__all__ = ["CaseRun", "run_case1", "run_steady_case", "run_case4", "run_floor_check", "DURATIONS", "FLOOR_DURATIONS",
+           "FLOOR_BAND_RAD_S"]
 
 #: run lengths [s] and steady windows: (duration, steady from) per case, full and --quick
 DURATIONS = {
@@ -107,3 +108,75 @@ def run_case4(cfg: Config, schedules=None, quick: bool = False, precision: str =
         run.extra[label] = {"max_error_rad_s": float(np.max(np.abs(r["omega_rad_s"][m] - r["omega_ref_rad_s"][m])))}
         run.harmonics[label] = [h.amplitude for h in r.harmonics("omega_rad_s", [w_rotor])]
     return run
+
+
+#: the resolver-noise check of the realistic Table 4 row: (run length, quantization-off run length) [s]
+FLOOR_DURATIONS = {False: (240.0, 60.0), True: (120.0, 36.0)}
+#: band of the low-frequency speed wander [rad/s] around case 3's 0.6 rad/s component
+FLOOR_BAND_RAD_S = (0.1, 5.0)
+
+
+def _band(t_s: np.ndarray, x: np.ndarray, band_rad_s: tuple[float, float]) -> np.ndarray:
+    """``x`` (uniformly sampled) with only the frequencies inside ``band_rad_s`` kept (FFT mask)."""
+    w = 2 * math.pi * np.fft.rfftfreq(x.size, float(t_s[1] - t_s[0]))
+    spectrum = np.fft.rfft(x - x.mean())
+    return np.fft.irfft(np.where((w > band_rad_s[0]) & (w < band_rad_s[1]), spectrum, 0), x.size)
+
+
+def run_floor_check(cfg: Config, omega_rad_s: float, rotor_rpm: float, schedules=None, quick: bool = False,
+                    precision: str = "double") -> dict:
+    """Case 3's 60 omega component with the configured sensors: how much of its fit is noise.
+
+    The case 3 runs are repeated, longer, with the resolver quantization as configured and
+    switched off. Each run's 60 omega component is fitted in consecutive windows of the table's
+    length (the first is the table's own window, so it gives the table's number) and over the
+    whole run after the table's start; the spread of the window estimates is the fit's
+    run-to-run noise. The low-frequency wander of the true speed (less the fitted components) and
+    of the speed chain's error (measured minus true speed), both band-passed to ``FLOOR_BAND_RAD_S``, say where that noise
+    comes from.
+
+    Parameters
+    ----------
+    cfg : Config - the realistic-sensor configuration, disturbances calibrated
+    omega_rad_s : float - gimbal speed [rad/s] (case 3: 0.01)
+    rotor_rpm : float - rotor speed [rpm]
+    schedules, precision : as for ``mprc.simulation.simulate``
+    quick : bool - shorter runs
+
+    Returns
+    -------
+    dict
+        ``{"frequency_rad_s": w, "window_s": length, "resolver_quantization": {"on"/"off": {method: {...}}}}``
+        with, per method (``PI``, ``MPRC+PI``): ``table_window`` (the fit over the table's window
+        [rad/s]), ``windows`` (every window's fit [rad/s]), ``mean`` and ``sd`` of those, ``whole``
+        (the fit over the whole run after the table's start [rad/s]), ``lf_true_rms`` (rms in the
+        band of the true speed less the whole run's fitted components [rad/s]),
+        ``lf_sensor_error_rms`` (rms in the band of the speed chain's error [rad/s]) and
+        ``lf_correlation`` (of the two).
+    """
+    duration, steady = DURATIONS[quick]["case3"]
+    length = duration - steady
+    w_rotor = rotor_rpm * RPM
+    w60 = 6.0 * cfg["motor.pole_pairs"] * omega_rad_s
+    out = {"frequency_rad_s": w60, "window_s": length, "band_rad_s": list(FLOOR_BAND_RAD_S), "resolver_quantization": {}}
+    for state, run_s in zip(("on", "off"), FLOOR_DURATIONS[quick]):
+        c = cfg.replace({"sensors.resolver_quantization": state == "on" and cfg["sensors.resolver_quantization"]})
+        pi, mp = _pair(c, schedules, precision, 0.25, "both", duration_s=run_s, steady_from_s=steady,
+                       speed_ref=Profile.constant(omega_rad_s), rotor_speed=Profile.constant(w_rotor), record_every=10)
+        by_method = {}
+        for label, r in (("PI", pi), ("MPRC+PI", mp)):
+            t, w = r.t_s, r["omega_rad_s"]
+            starts = np.arange(steady, run_s - length + 1e-9, length)
+            windows = [fit_harmonics(t, w, [w60, w_rotor], window=(a, a + length))[0].amplitude for a in starts]
+            m = t >= steady
+            whole = fit_harmonics(t, w, [w60, w_rotor], window=(steady, run_s))
+            residual = w[m] - sum(h.amplitude * np.sin(h.frequency_rad_s * t[m] + h.phase_rad) for h in whole)
+            lf_true = _band(t[m], residual, FLOOR_BAND_RAD_S)
+            lf_err = _band(t[m], r["omega_meas_rad_s"][m] - w[m], FLOOR_BAND_RAD_S)
+            by_method[label] = {
+                "table_window": windows[0], "windows": windows, "mean": float(np.mean(windows)),
+                "sd": float(np.std(windows, ddof=1)), "whole": whole[0].amplitude,
+                "lf_true_rms": float(np.std(lf_true)), "lf_sensor_error_rms": float(np.std(lf_err)),
+                "lf_correlation": float(np.corrcoef(lf_true, lf_err)[0, 1])}
+        out["resolver_quantization"][state] = by_method
+    return out

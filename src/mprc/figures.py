@@ -1,19 +1,160 @@
-"""Figures of the paper's section 4 (Figures 9-12) and of the realistic-sensor run, as PNG files."""
+"""Figures of the paper's section 4 (Figures 9-12) and of the realistic-sensor run, as PNG files.
+
+Figures 9-11 show what the adjacent tables measure: the amplitude spectrum of the tables' signal
+over the tables' steady window, PI-only run against the run with the resonators on, with the
+tables' fitted amplitudes marked. The spectrum is computed independently of the fit (a Hann
+window, no model of which frequencies are present), so the figure checks the table.
+"""
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
 from pathlib import Path
 
 import matplotlib
+import numpy as np
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from mprc.cases import CaseRun  # noqa: E402
 
-__all__ = ["fig9_case1", "fig_speed_cases", "fig12_case4", "fig_realistic"]
+__all__ = ["SpectrumPanel", "PlottedFigure", "amplitude_spectrum", "amplitude_at", "fig9_case1",
+           "fig_speed_cases", "fig12_case4", "fig_realistic"]
 
 DPI = 100
+METHODS = ("PI", "MPRC+PI")
+ZERO_PAD = 8
+"""Zero padding of the plotted spectrum (points per FFT bin), so its peaks are drawn at their height."""
+
+
+@dataclass
+class SpectrumPanel:
+    """What one spectrum panel plots, beside the table entries it illustrates.
+
+    Attributes
+    ----------
+    label : str - the panel's signal and run
+    signal : str - the result column the spectrum is taken of (``i_q_error_A`` is i_q_ref - i_q)
+    window_s : (float, float) - the steady window of the spectrum and of the table [s]
+    freqs_rad_s : list of float - the table's frequencies marked on the panel [rad/s]
+    plotted : dict of str -> list of float - the spectrum at ``freqs_rad_s``, by method
+    table : dict of str -> list of float - the table's fitted amplitudes there, by method
+    """
+
+    label: str
+    signal: str
+    window_s: tuple[float, float]
+    freqs_rad_s: list[float]
+    plotted: dict[str, list[float]]
+    table: dict[str, list[float]]
+
+    def as_dict(self) -> dict:
+        return {"label": self.label, "signal": self.signal, "window_s": list(self.window_s),
+                "frequency_rad_s": self.freqs_rad_s, "plotted": self.plotted, "table": self.table}
+
+
+@dataclass
+class PlottedFigure:
+    """A written figure and the spectrum panels it plots (empty for the time-domain figures).
+
+    Attributes
+    ----------
+    path : Path - the PNG file
+    panels : list of SpectrumPanel - what the figure shows beside the tables' numbers
+    """
+
+    path: Path
+    panels: list[SpectrumPanel]
+
+    def as_dict(self) -> dict:
+        return {"path": str(self.path), "panels": [p.as_dict() for p in self.panels]}
+
+
+def _windowed(t_s: np.ndarray, x: np.ndarray, window_s: tuple[float, float]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Samples in ``window_s`` with their linear trend removed, and the Hann window over them."""
+    m = (t_s >= window_s[0]) & (t_s <= window_s[1])
+    t, x = t_s[m], x[m]
+    x = x - np.polyval(np.polyfit(t - t[0], x, 1), t - t[0])
+    return t, x, np.hanning(t.size)
+
+
+def amplitude_spectrum(t_s: np.ndarray, x: np.ndarray, window_s: tuple[float, float],
+                       max_rad_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """Hann-windowed amplitude spectrum of uniformly sampled ``x`` over ``window_s``.
+
+    Parameters
+    ----------
+    t_s : ndarray - sample times [s], uniformly spaced
+    x : ndarray - samples, any unit
+    window_s : (float, float) - the window [s]; the linear trend in it is removed first
+    max_rad_s : float - highest frequency returned [rad/s]
+
+    Returns
+    -------
+    freqs_rad_s : ndarray - frequencies [rad/s], ``ZERO_PAD`` points per FFT bin
+    amplitude : ndarray - peak amplitude, in the unit of ``x``: a sinusoid of amplitude A on a
+        frequency of the grid reads A
+    """
+    t, x, h = _windowed(t_s, x, window_s)
+    n = ZERO_PAD * t.size
+    w = 2 * math.pi * np.fft.rfftfreq(n, float(t[1] - t[0]))
+    keep = w <= max_rad_s
+    return w[keep], 2 * np.abs(np.fft.rfft(h * x, n))[keep] / h.sum()
+
+
+def amplitude_at(t_s: np.ndarray, x: np.ndarray, window_s: tuple[float, float], freqs_rad_s) -> list[float]:
+    """The Hann-windowed spectrum of ``x`` over ``window_s`` exactly at ``freqs_rad_s`` (the
+    curve ``amplitude_spectrum`` draws, evaluated off its grid) [unit of x]."""
+    t, x, h = _windowed(t_s, x, window_s)
+    return [float(2 * abs(np.sum(h * x * np.exp(-1j * w * t))) / h.sum()) for w in freqs_rad_s]
+
+
+def _peak_hold(w: np.ndarray, a: np.ndarray, lo_rad_s: float, cells: int = 600) -> tuple[np.ndarray, np.ndarray]:
+    """The largest amplitude in each of ``cells`` log-spaced frequency cells from ``lo_rad_s`` up
+    (a spectrum analyser's peak detector: on a log axis the sidelobes would fill the plot)."""
+    edges = np.unique(np.searchsorted(w, np.geomspace(lo_rad_s, w[-1], cells + 1)))
+    edges = edges[edges < w.size]
+    return w[edges], np.maximum.reduceat(a, edges)
+
+
+def _signal(run: CaseRun, method: str, signal: str) -> np.ndarray:
+    r = run.pi if method == "PI" else run.mprc
+    return r["i_q_ref_A"] - r["i_q_A"] if signal == "i_q_error_A" else r[signal]
+
+
+def _spectrum_panel(ax, run: CaseRun, signal: str, label: str, freqs: list[float], table: dict[str, list[float]],
+                    max_rad_s: float, unit: str, log_from_rad_s: float | None = None) -> SpectrumPanel:
+    """Draw the PI and MPRC+PI spectra of ``signal`` over the run's steady window, the table's
+    amplitudes at ``freqs`` as markers, and the change in dB by the spectrum and by the table;
+    with ``log_from_rad_s`` on a log frequency axis from there, drawn by peak hold."""
+    window = run.mprc.steady_window_s
+    plotted = {}
+    for method, color in zip(METHODS, ("0.55", "C3")):
+        r = run.pi if method == "PI" else run.mprc
+        x = _signal(run, method, signal)
+        w, a = amplitude_spectrum(r.t_s, x, window, max_rad_s)
+        if log_from_rad_s is not None:
+            w, a = _peak_hold(w, a, log_from_rad_s)
+        ax.semilogy(w, a, lw=0.7, color=color, label=f"{method} (spectrum)")
+        plotted[method] = amplitude_at(r.t_s, x, window, freqs)
+        ax.plot(freqs, table[method], "o" if method == "PI" else "x", color="k" if method == "PI" else "C3",
+                ms=6, mfc="none", label=f"{method} (table: fitted)")
+    for i, w0 in enumerate(freqs):
+        by_spectrum = 20 * math.log10(plotted["MPRC+PI"][i] / plotted["PI"][i])
+        by_table = 20 * math.log10(table["MPRC+PI"][i] / table["PI"][i])
+        ax.annotate(f"{w0:.4g} rad/s\ntable {by_table:+.1f} dB\nspectrum {by_spectrum:+.1f} dB", (w0, table["PI"][i]),
+                    xytext=(-70 if log_from_rad_s is not None else 6, -34), textcoords="offset points", fontsize=7)
+    if log_from_rad_s is not None:
+        ax.set_xscale("log")
+        ax.set_xlim(log_from_rad_s, max_rad_s)
+    ax.set_ylim(bottom=0.03 * min(min(v) for v in (*plotted.values(), *table.values())))
+    ax.set_ylabel(f"amplitude [{unit}]")
+    ax.set_title(f"{label}, {window[0]:g}-{window[1]:g} s", fontsize=9)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="lower left", ncol=2)
+    return SpectrumPanel(label, signal, tuple(window), list(freqs), plotted, {k: list(v) for k, v in table.items()})
 
 
 def _switch(ax, t_on: float) -> None:
@@ -29,45 +170,62 @@ def _save(fig, path: Path) -> Path:
     return path
 
 
-def fig9_case1(run: CaseRun, path: Path, t_on: float = 0.25, span_s: float = 0.6) -> Path:
-    """Figure 9: i_d, i_q and i_q_ref, speed; current MPRC switched on at t_on."""
-    r = run.mprc
-    m = r.t_s <= span_s
-    t = r.t_s[m]
-    fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
-    axes[0].plot(t, 1e3 * r["i_d_A"][m], lw=0.8)
-    axes[0].set_ylabel("i_d [mA]")
-    axes[1].plot(t, r["i_q_ref_A"][m], lw=0.8, label="i_q_ref")
-    axes[1].plot(t, r["i_q_A"][m], lw=0.8, label="i_q")
-    axes[1].plot(t, 10 * (r["i_q_ref_A"][m] - r["i_q_A"][m]), lw=0.8, label="10 x (i_q_ref - i_q)")
-    axes[1].set_ylabel("current [A]")
-    axes[1].legend(fontsize=8, loc="upper right")
-    axes[2].plot(t, r["omega_rad_s"][m], lw=0.8)
-    axes[2].set_ylabel("speed [rad/s]")
-    axes[2].set_xlabel("t [s]")
-    for ax in axes:
-        ax.grid(alpha=0.3)
-        _switch(ax, t_on)
-    fig.suptitle("Case 1: 1 rad/s, rotor at rest; current PI, then current MPRC+PI")
-    return _save(fig, path)
+def fig9_case1(run: CaseRun, path: Path) -> PlottedFigure:
+    """Figure 9: the spectra of i_d and of the q tracking error i_q_ref - i_q that case 1's table
+    fits, current PI against current MPRC+PI, over the table's steady window.
+
+    Parameters
+    ----------
+    run : CaseRun - case 1 (``mprc.cases.run_case1``)
+    path : Path - the PNG to write
+
+    Returns
+    -------
+    PlottedFigure - the file and the spectra at 6p omega and 12p omega beside the table's values
+    """
+    fig, axes = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
+    panels = []
+    for ax, (signal, key, label) in zip(axes, (("i_d_A", "id_A", "i_d"), ("i_q_error_A", "iq_error_A", "i_q_ref - i_q"))):
+        table = {m: run.extra[m][key] for m in METHODS}
+        panels.append(_spectrum_panel(ax, run, signal, label, run.freqs_rad_s, table, 400.0, "A"))
+    axes[-1].set_xlabel("frequency [rad/s]")
+    fig.suptitle("Case 1: 1 rad/s, rotor at rest; current PI against current MPRC+PI")
+    return PlottedFigure(_save(fig, path), panels)
 
 
-def fig_speed_cases(runs: list[CaseRun], path: Path, title: str, t_on: float = 0.25, span_s: float = 1.0) -> Path:
-    """Figures 10 and 11: the true speed at each rotor speed, MPRC+PI switched on at t_on."""
-    fig, axes = plt.subplots(len(runs), 1, figsize=(8, 3 * len(runs)), sharex=True, squeeze=False)
+def fig_speed_cases(runs: list[CaseRun], path: Path, title: str, min_rad_s: float) -> PlottedFigure:
+    """Figures 10 and 11: the spectrum of the true speed at each rotor speed, PI against
+    MPRC+PI, over the steady window of Tables 3 and 4, the tables' harmonics marked.
+
+    Parameters
+    ----------
+    runs : list of CaseRun - case 2 or case 3 runs (``mprc.cases.run_steady_case``)
+    path : Path - the PNG to write
+    title : str - the figure's title
+    min_rad_s : float - lowest plotted frequency [rad/s]; the tables' harmonics below it (case 3's
+        0.6 rad/s, 1.1 periods in the window: below the spectrum's resolution) are listed in the
+        panel's title with their fitted values, not drawn
+
+    Returns
+    -------
+    PlottedFigure - the file and the spectra at the drawn harmonics beside the tables' values
+    """
+    fig, axes = plt.subplots(len(runs), 1, figsize=(8, 3.5 * len(runs)), squeeze=False)
+    panels = []
     for ax, run in zip(axes[:, 0], runs):
-        r = run.mprc
-        m = r.t_s <= span_s
-        ax.plot(r.t_s[m], r["omega_rad_s"][m], lw=0.7, label="omega (true)")
-        ax.plot(r.t_s[m], r["omega_meas_rad_s"][m], lw=0.6, alpha=0.6, label="omega (measured, 1 kHz)")
-        ax.set_ylabel("speed [rad/s]")
-        ax.set_title(f"rotor {run.extra['rotor_rpm']:g} rpm", fontsize=9)
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8, loc="lower right")
-        _switch(ax, t_on)
-    axes[-1, 0].set_xlabel("t [s]")
+        drawn = [i for i, w in enumerate(run.freqs_rad_s) if w >= min_rad_s]
+        table = {m: [run.harmonics[m][i] for i in drawn] for m in METHODS}
+        label = f"true speed, rotor {run.extra['rotor_rpm']:g} rpm"
+        panels.append(_spectrum_panel(ax, run, "omega_rad_s", label, [run.freqs_rad_s[i] for i in drawn], table,
+                                      1.5 * max(run.freqs_rad_s), "rad/s", min_rad_s))
+        below = [i for i in range(len(run.freqs_rad_s)) if i not in drawn]
+        if below:
+            ax.set_title(ax.get_title() + "; fitted, not drawn: " + ", ".join(
+                f"{run.freqs_rad_s[i]:.4g} rad/s PI {run.harmonics['PI'][i]:.2e}, MPRC+PI {run.harmonics['MPRC+PI'][i]:.2e}"
+                for i in below), fontsize=8)
+        ax.set_xlabel("frequency [rad/s]")
     fig.suptitle(title)
-    return _save(fig, path)
+    return PlottedFigure(_save(fig, path), panels)
 
 
 def fig12_case4(run: CaseRun, path: Path, t_on: float = 0.5) -> Path:

@@ -10,9 +10,10 @@ from pathlib import Path
 import numpy as np
 
 from mprc import figures
+from mprc.figures import PlottedFigure
 from mprc.analysis.envelope import default_grid, stability_scan
 from mprc.calibration import ROTOR_RPMS, Calibration, calibrate
-from mprc.cases import CaseRun, run_case1, run_case4, run_steady_case
+from mprc.cases import CaseRun, run_case1, run_case4, run_floor_check, run_steady_case
 from mprc.config import Config, preset
 from mprc.kernel import paper_schedules
 from mprc.paper import SIMULATION, TABLE3, TABLE4
@@ -44,7 +45,9 @@ class Reproduction:
     realistic: dict[str, dict[int, CaseRun]]  # "case2"/"case3" -> rpm -> run
     design: dict = field(default_factory=dict)
     paper_gains: dict = field(default_factory=dict)
+    floor: dict[int, dict] = field(default_factory=dict)  # rpm -> run_floor_check of the realistic case 3
     figures: dict[str, Path] = field(default_factory=dict)
+    spectra: dict[str, PlottedFigure] = field(default_factory=dict)  # what Figures 9-11 plot
     seconds: float = 0.0
 
     def table(self, number: int, runs: dict[int, CaseRun] | None = None) -> list[dict]:
@@ -66,6 +69,8 @@ class Reproduction:
             "table4": self.table(4),
             "table3_realistic": self.table(3, self.realistic["case2"]),
             "table4_realistic": self.table(4, self.realistic["case3"]),
+            "table4_realistic_floor": {str(rpm): check for rpm, check in self.floor.items()},
+            "figures": {name: f.as_dict() for name, f in self.spectra.items()},
             "case1": {label: {"frequency_rad_s": self.case1.freqs_rad_s, "id_A": c1[label]["id_A"],
                               "iq_A": c1[label]["iq_A"], "iq_error_A": c1[label]["iq_error_A"]}
                       for label in ("PI", "MPRC+PI")},
@@ -134,17 +139,19 @@ def reproduce(out_dir: str | Path = "mprc-out/reproduce", config: Config | None 
     exp = cal["experiment"]
     realistic = {case: {rpm: run_steady_case(case, exp.config(real, rpm), speed, rpm, quick=quick)
                         for rpm in ROTOR_RPMS} for case, speed in (("case2", 1.0), ("case3", 0.01))}
+    floor = {rpm: run_floor_check(exp.config(real, rpm), 0.01, rpm, quick=quick) for rpm in ROTOR_RPMS}
     progress(7, total, "design and stability analysis (Figure 8, schedules, stability map)")
     result = design(cfg, scan_grid=default_grid(5, 15) if quick else None)
     rep = Reproduction(cfg, real, quick, cal, case1, case2, case3, case4, realistic, result.summary(),
-                       paper_gains(cfg))
+                       paper_gains(cfg), floor)
     rep.figures.update(result.figures(out))
     progress(8, total, "figures 9-12")
-    rep.figures["fig9_case1"] = figures.fig9_case1(case1, out / "fig9_case1.png")
-    rep.figures["fig10_case2"] = figures.fig_speed_cases(
-        [case2[10000], case2[6000]], out / "fig10_case2.png", "Case 2: 1 rad/s, MPRC+PI from 0.25 s")
-    rep.figures["fig11_case3"] = figures.fig_speed_cases(
-        [case3[10000], case3[6000]], out / "fig11_case3.png", "Case 3: 0.01 rad/s, MPRC+PI from 0.25 s")
+    rep.spectra["fig9_case1"] = figures.fig9_case1(case1, out / "fig9_case1.png")
+    rep.spectra["fig10_case2"] = figures.fig_speed_cases(
+        [case2[10000], case2[6000]], out / "fig10_case2.png", "Case 2: 1 rad/s, PI against MPRC+PI (Table 3)", 10.0)
+    rep.spectra["fig11_case3"] = figures.fig_speed_cases(
+        [case3[10000], case3[6000]], out / "fig11_case3.png", "Case 3: 0.01 rad/s, PI against MPRC+PI (Table 4)", 5.0)
+    rep.figures.update({name: f.path for name, f in rep.spectra.items()})
     rep.figures["fig12_case4"] = figures.fig12_case4(case4, out / "fig12_case4.png")
     rep.figures["realistic"] = figures.fig_realistic(case2[10000], realistic["case2"][10000],
                                                      out / "realistic_case2.png")
