@@ -1,11 +1,13 @@
 """`mprc reproduce`: the paper's section 4 on the built-in configuration, and its report in a real browser."""
 
 import json
+import math
 import shutil
 import subprocess
 
 import pytest
 
+from mprc.cases import DURATIONS
 from mprc.cli import main
 from mprc.paper import TABLE3
 from mprc.reproduce import PAPER_SIM
@@ -113,3 +115,56 @@ def test_report_loads_in_a_real_browser_and_shows_every_figure_and_table(reprodu
     assert len(tables) >= 7 and all(n >= 2 for n in tables)
     errors = [e for e in chromium.get_log("browser") if e["level"] == "SEVERE"]
     assert not errors, errors
+
+
+def test_figures_9_to_11_plot_what_the_tables_measure(reproduction):
+    """The spectra the figures draw, taken at the tables' frequencies over the tables' windows, give the
+    tables' PI amplitudes and their suppression (Figure 9: at least the table's, whose rectangular fit
+    reads the 1 kHz staircase's leakage under MPRC+PI)."""
+    _, s = reproduction
+    methods = ("PI", "MPRC+PI")
+    c1, freqs1 = s["case1"], [f"{w:.4g}" for w in s["case1"]["PI"]["frequency_rad_s"]]
+    tables = {"fig9_case1": {"i_d": {m: dict(zip(freqs1, c1[m]["id_A"])) for m in methods},
+                             "i_q_ref - i_q": {m: dict(zip(freqs1, c1[m]["iq_error_A"])) for m in methods}}}
+    for fig, table in (("fig10_case2", "table3"), ("fig11_case3", "table4")):
+        tables[fig] = {f"true speed, rotor {r['rotor_rpm']} rpm": {} for r in s[table]}
+        for r in s[table]:
+            tables[fig][f"true speed, rotor {r['rotor_rpm']} rpm"][r["method"]] = r["harmonics"]
+    checked = 0
+    for fig, case in (("fig9_case1", "case1"), ("fig10_case2", "case2"), ("fig11_case3", "case3")):
+        duration, steady = DURATIONS[False][case]
+        drawn = {p["label"]: p for p in s["figures"][fig]["panels"]}
+        assert set(drawn) == set(tables[fig]), fig
+        for label, table in tables[fig].items():
+            p = drawn[label]
+            assert p["window_s"] == pytest.approx([steady, duration], abs=1e-3), (fig, label)
+            for i, w in enumerate(p["frequency_rad_s"]):
+                pi, mp = table["PI"][f"{w:.4g}"], table["MPRC+PI"][f"{w:.4g}"]
+                assert p["table"]["PI"][i] == pi and p["table"]["MPRC+PI"][i] == mp, (fig, label, w)
+                assert p["plotted"]["PI"][i] == pytest.approx(pi, rel=0.06), (fig, label, w)
+                by_table = 20 * math.log10(mp / pi)
+                by_figure = 20 * math.log10(p["plotted"]["MPRC+PI"][i] / p["plotted"]["PI"][i])
+                if fig == "fig9_case1":
+                    assert by_figure < by_table + 1.5, (fig, label, w, by_figure, by_table)
+                else:
+                    assert by_figure == pytest.approx(by_table, abs=1.5), (fig, label, w, by_figure, by_table)
+                checked += 1
+    assert checked == 10
+
+
+def test_realistic_table_4_change_at_60_omega_is_fit_noise_from_the_resolver(reproduction):
+    """The realistic case 3's 0.6 rad/s change comes from the resolver quantization's low-frequency speed
+    error, not from the rotor resonator: without the quantization PI and MPRC+PI agree and the fit is
+    steady; with it one window's fit scatters by a quarter or more of the component."""
+    _, s = reproduction
+    real = {m: rows(s, "table4_realistic", m) for m in ("PI", "MPRC+PI")}
+    for rpm in (6000, 10000):
+        check = s["table4_realistic_floor"][str(rpm)]["resolver_quantization"]
+        on, off = check["on"], check["off"]
+        for m in ("PI", "MPRC+PI"):
+            assert on[m]["table_window"] == pytest.approx(real[m][rpm][0], rel=1e-9)  # the table's own window
+            assert on[m]["sd"] > 0.25 * on[m]["mean"] and off[m]["sd"] < 0.01 * off[m]["mean"]
+            assert on[m]["lf_sensor_error_rms"] > 50 * off[m]["lf_sensor_error_rms"]
+            assert on[m]["lf_correlation"] < -0.9
+            assert on[m]["lf_true_rms"] > on[m]["whole"]  # the wander exceeds the component's amplitude
+        assert abs(20 * math.log10(off["MPRC+PI"]["mean"] / off["PI"]["mean"])) < 0.5

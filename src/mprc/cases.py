@@ -167,7 +167,9 @@ def run_floor_check(cfg: Config, omega_rad_s: float, rotor_rpm: float, schedules
         for label, r in (("PI", pi), ("MPRC+PI", mp)):
             t, w = r.t_s, r["omega_rad_s"]
             starts = np.arange(steady, run_s - length + 1e-9, length)
-            windows = [fit_harmonics(t, w, [w60, w_rotor], window=(a, a + length))[0].amplitude for a in starts]
+            half_step = 0.5 * float(t[1] - t[0])  # windows [a, a + length): the samples a run of the table's length has
+            windows = [fit_harmonics(t, w, [w60, w_rotor], window=(a, a + length - half_step))[0].amplitude
+                       for a in starts]
             m = t >= steady
             whole = fit_harmonics(t, w, [w60, w_rotor], window=(steady, run_s))
             residual = w[m] - sum(h.amplitude * np.sin(h.frequency_rad_s * t[m] + h.phase_rad) for h in whole)

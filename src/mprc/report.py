@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from mprc.harmonics import fit_harmonics
 from mprc.paper import CONTRADICTIONS, EXPERIMENT, SIMULATION, TABLE3, TABLE4
 from mprc.reproduce import PAPER_SIM, Reproduction
 from mprc.scenario import RPM
@@ -62,8 +63,10 @@ def _harmonic_table(rep: Reproduction, number: int) -> Table:
             cells = [method, f"{rpm}", f"{w:.4g}", _v(a_ideal), _v(paper_sim) if method == "PI" else "~0",
                      _v(a_real), _v(a_exp)]
             if method == "MPRC+PI":
-                cells += [_db(a_ideal, ideal[rpm].harmonics["PI"][i]), _db(a_real, real[rpm].harmonics["PI"][i]),
-                          _db(a_exp, pi_exp[rpm][i])]
+                real_db = _db(a_real, real[rpm].harmonics["PI"][i])
+                if case == "case3" and i == 0 and _within_noise(rep.floor[rpm]):
+                    real_db += " (fit noise: see below)"
+                cells += [_db(a_ideal, ideal[rpm].harmonics["PI"][i]), real_db, _db(a_exp, pi_exp[rpm][i])]
             else:
                 cells += ["", "", ""]
             rows.append(cells)
@@ -75,6 +78,61 @@ def _harmonic_table(rep: Reproduction, number: int) -> Table:
                        "calibrated to the paper's simulation; mprc (realistic): 16-bit ADC, 20-bit resolver, "
                        "tracking observer, disturbances calibrated to Table 3. The paper's simulation gives "
                        "peak-to-peak values (halved here) and says MPRC reduces them 'almost to zero'.")
+
+
+def _within_noise(check: dict) -> bool:
+    """Whether the realistic case 3's PI and MPRC+PI fits in the table's window differ by less than
+    twice the spread of that difference (``mprc.cases.run_floor_check``, resolver quantization on)."""
+    on = check["resolver_quantization"]["on"]
+    spread = math.hypot(on["PI"]["sd"], on["MPRC+PI"]["sd"])
+    return abs(on["MPRC+PI"]["table_window"] - on["PI"]["table_window"]) < 2 * spread
+
+
+def _floor_table(rep: Reproduction) -> Table:
+    rows = []
+    for rpm, check in sorted(rep.floor.items()):
+        for state in ("on", "off"):
+            for method, v in check["resolver_quantization"][state].items():
+                rows.append([f"{rpm}", state, method, _v(v["table_window"]),
+                             f"{_v(v['mean'])} +- {_v(v['sd'])} ({len(v['windows'])})", _v(v["whole"]),
+                             _v(v["lf_true_rms"]), _v(v["lf_sensor_error_rms"]), f"{v['lf_correlation']:+.2f}"])
+    check = next(iter(rep.floor.values()))
+    lo, hi = check["band_rad_s"]
+    return Table(f"Table 4's {check['frequency_rad_s']:g} rad/s component with the paper's sensors: the fit and the "
+                 f"noise under it [rad/s]", ["rotor rpm", "resolver quantization", "method",
+                 f"fit, table's window", f"mean +- sd of {check['window_s']:g} s windows (count)", "fit, whole run",
+                 f"true speed wander rms, {lo:g}-{hi:g} rad/s", f"speed chain error rms, {lo:g}-{hi:g} rad/s",
+                 "correlation"], rows,
+                 "Case 3 with realistic sensors rerun longer (mprc.cases.run_floor_check); its first window is the "
+                 "table's. Wander: the true speed less its fitted components, band-passed; speed chain error: "
+                 "the measured speed the loop uses less the true speed, band-passed.")
+
+
+def _floor_text(rep: Reproduction) -> str:
+    """What the realistic Table 4 row's 0.6 rad/s change is made of, from ``rep.floor``."""
+    parts = []
+    for rpm, check in sorted(rep.floor.items()):
+        on, off = check["resolver_quantization"]["on"], check["resolver_quantization"]["off"]
+        parts.append(
+            f"at {rpm} rpm the table's change is {_db(on['MPRC+PI']['table_window'], on['PI']['table_window'])}; "
+            f"without the resolver quantization the component is {_v(off['PI']['mean'])} (PI) and "
+            f"{_v(off['MPRC+PI']['mean'])} (MPRC+PI), {_db(off['MPRC+PI']['mean'], off['PI']['mean'])}, its "
+            f"{check['window_s']:g} s estimate steady to {_v(max(off['PI']['sd'], off['MPRC+PI']['sd']))}; with it the "
+            f"estimate scatters with sd {_v(on['PI']['sd'])} and {_v(on['MPRC+PI']['sd'])} from window to window "
+            f"(from {_v(min(on['PI']['windows'] + on['MPRC+PI']['windows']))} to "
+            f"{_v(max(on['PI']['windows'] + on['MPRC+PI']['windows']))}), and the speed chain's error in "
+            f"{check['band_rad_s'][0]:g}-{check['band_rad_s'][1]:g} rad/s is {_v(on['PI']['lf_sensor_error_rms'])} and "
+            f"{_v(on['MPRC+PI']['lf_sensor_error_rms'])} rad/s rms (without: {_v(off['PI']['lf_sensor_error_rms'])}), "
+            f"correlated {on['PI']['lf_correlation']:+.2f} and {on['MPRC+PI']['lf_correlation']:+.2f} with the true "
+            f"speed's wander there")
+    w = next(iter(rep.floor.values()))["frequency_rad_s"]
+    return (f"Table 4's {w:g} rad/s row with the paper's sensors: no resonator runs at {w:g} rad/s (at 0.01 rad/s the "
+            f"gimbal-speed resonators are faded out), and the MPRC+PI-against-PI change there is noise of the fit, "
+            f"not a loop effect: " + "; ".join(parts) + ". So the 20-bit resolver's quantization, through the "
+            f"tracking observer, puts a low-frequency error into the measured speed; the loop holds the measured speed "
+            f"at its reference and so moves the true speed by minus that error. This wander is broadband, larger than "
+            f"the component, and about the same under PI and MPRC+PI, so one window's fit is a draw from it. Without it the rotor resonator leaves the component unchanged: it "
+            f"converts nothing into {w:g} rad/s.")
 
 
 def _ranges_table(rep: Reproduction) -> Table:
@@ -213,7 +271,8 @@ def _realistic_text(rep: Reproduction) -> str:
 
 
 def tables(rep: Reproduction) -> list[Table]:
-    return [_calibration_table(rep), _harmonic_table(rep, 3), _harmonic_table(rep, 4), _ranges_table(rep),
+    return [_calibration_table(rep), _harmonic_table(rep, 3), _harmonic_table(rep, 4), _floor_table(rep),
+            _ranges_table(rep),
             _case1_table(rep), _case4_table(rep), _torque_table(rep), *_design_tables(rep)]
 
 
@@ -226,40 +285,72 @@ _CAPTIONS = {
     "fig8_bode": "Figure 8: Bode plots of G'cq0 and G'cv0, continuous and discrete.",
     "schedules": "Phase schedules against the plant phase, with the +-90 degree admissible band.",
     "stability_map": "Spectral radius of the complete discrete loop over (omega, Omega).",
-    "fig9_case1": "Figure 9: case 1, current PI then current MPRC+PI.",
-    "fig10_case2": "Figure 10: case 2, 1 rad/s.",
-    "fig11_case3": "Figure 11: case 3, 0.01 rad/s.",
     "fig12_case4": "Figure 12: case 4, 3 Hz reference.",
     "realistic": "Case 2 at 10000 rpm with ideal and with realistic sensors.",
 }
+
+
+def _captions(rep: Reproduction) -> dict[str, str]:
+    """The figures' captions; those of Figures 9-11 say what their spectra show beside the tables."""
+    run = rep.case1
+    t0, t1 = run.mprc.steady_window_s
+    t1 = min(t1, float(run.mprc.t_s[-1]))
+    short = (t0, t1 - 0.1 * (t1 - t0))
+    freqs = [run.freqs_rad_s[0] * n for n in (1, 2, 3, 4)]  # as the table's fit (run_case1)
+    err = run.mprc["i_q_ref_A"] - run.mprc["i_q_A"]
+    refit = [h.amplitude for h in fit_harmonics(run.mprc.t_s, err, freqs, window=short)][:2]
+    panel = next(p for p in rep.spectra["fig9_case1"].panels if p.signal == "i_q_error_A")
+    at = " and ".join(f"{w:g}" for w in panel.freqs_rad_s)
+    case3 = rep.case3[min(rep.case3)]
+    w60, (c0, c1) = case3.freqs_rad_s[0], case3.mprc.steady_window_s
+    periods = (min(c1, float(case3.mprc.t_s[-1])) - c0) * w60 / (2 * math.pi)
+    return {**_CAPTIONS,
+            "fig9_case1": f"Figure 9: case 1, the amplitude spectra (Hann window) of i_d and of the q tracking error "
+                          f"i_q_ref - i_q over the table's window, current PI (grey) against current MPRC+PI (red); "
+                          f"markers: the table's fitted amplitudes. Under MPRC+PI the table's rectangular-window fit "
+                          f"reads the leakage of the 1 kHz staircase of i_q_ref, not the component: at {at} rad/s it "
+                          f"gives {_v(panel.table['MPRC+PI'][0])} and {_v(panel.table['MPRC+PI'][1])} A over "
+                          f"{t0:g}-{t1:g} s and {_v(refit[0])} and {_v(refit[1])} A over {short[0]:g}-{short[1]:g} s, "
+                          f"where the spectrum reads {_v(panel.plotted['MPRC+PI'][0])} and "
+                          f"{_v(panel.plotted['MPRC+PI'][1])} A: the suppression is at least the table's.",
+            "fig10_case2": "Figure 10: case 2, the amplitude spectra of the true speed over Table 3's window, PI against "
+                           "MPRC+PI, Table 3's amplitudes marked. What MPRC+PI leaves is at the further multiples of "
+                           "60 omega, which no resonator targets, and beside the rotor frequency.",
+            "fig11_case3": f"Figure 11: case 3, the amplitude spectra of the true speed over Table 4's window, PI "
+                           f"against MPRC+PI, Table 4's amplitudes marked. The {w60:g} rad/s component turns "
+                           f"{periods:.1f} times in the window, below the spectrum's resolution: its fitted values "
+                           f"are in the panels' titles.",
+            }
 
 
 def write_report(rep: Reproduction, out_dir: str | Path) -> dict[str, Path]:
     """Write ``report.html`` (figures embedded) and ``summary.md`` into ``out_dir``."""
     out = Path(out_dir)
     tabs = tables(rep)
+    captions = _captions(rep)
     realistic = _realistic_text(rep)
+    floor = _floor_text(rep)
     intro = (f"Generated by `mprc reproduce{' --quick' if rep.quick else ''}` in {rep.seconds:.1f} s. "
              f"Configuration: the paper's Tables 1-2 with eps_Omega = {rep.config['mprc.eps_Omega']:g} "
              f"(with the paper's 0.6 and its schedules the 1 kHz loop is unstable in a band above 910 rad/s: see the "
              f"stability tables), ideal sensors.")
     figs = "".join(
         f"<figure><img alt='{html.escape(name)}' src='data:image/png;base64,"
-        f"{base64.b64encode(Path(path).read_bytes()).decode()}'><figcaption>{html.escape(_CAPTIONS.get(name, name))}"
+        f"{base64.b64encode(Path(path).read_bytes()).decode()}'><figcaption>{html.escape(captions.get(name, name))}"
         f"</figcaption></figure>" for name, path in rep.figures.items())
     contradictions = "".join(f"<li>{html.escape(c)}</li>" for c in CONTRADICTIONS)
     page = (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>mprc: reproduction of Cui et al. 2018"
             f"</title><style>{_CSS}</style></head><body><h1>mprc: the paper's section 4, reproduced</h1>"
             f"<p>{html.escape(intro)}</p><h2>Tables</h2>{''.join(t.html() for t in tabs)}"
-            f"<h2>Realistic sensors</h2><p>{html.escape(realistic)}</p>"
+            f"<h2>Realistic sensors</h2><p>{html.escape(realistic)}</p><p>{html.escape(floor)}</p>"
             f"<h2>Where the paper's numbers disagree</h2><ul>{contradictions}</ul>"
             f"<h2>Figures</h2>{figs}</body></html>")
     html_path = out / "report.html"
     html_path.write_text(page)
     md = ["# mprc: the paper's section 4, reproduced", "", intro, ""] + [t.markdown() for t in tabs]
-    md += ["## Realistic sensors", "", realistic, "", "## Where the paper's numbers disagree", ""]
+    md += ["## Realistic sensors", "", realistic, "", floor, "", "## Where the paper's numbers disagree", ""]
     md += [f"- {c}" for c in CONTRADICTIONS] + ["", "## Figures", ""]
-    md += [f"![{_CAPTIONS.get(name, name)}]({Path(path).name})" for name, path in rep.figures.items()]
+    md += [f"![{captions.get(name, name)}]({Path(path).name})" for name, path in rep.figures.items()]
     md_path = out / "summary.md"
     md_path.write_text("\n".join(md) + "\n")
     return {"html": html_path, "markdown": md_path}
