@@ -122,7 +122,9 @@ def _floor_text(rep: Reproduction) -> str:
             f"(from {_v(min(on['PI']['windows'] + on['MPRC+PI']['windows']))} to "
             f"{_v(max(on['PI']['windows'] + on['MPRC+PI']['windows']))}), and the speed chain's error in "
             f"{check['band_rad_s'][0]:g}-{check['band_rad_s'][1]:g} rad/s is {_v(on['PI']['lf_sensor_error_rms'])} and "
-            f"{_v(on['MPRC+PI']['lf_sensor_error_rms'])} rad/s rms (without: {_v(off['PI']['lf_sensor_error_rms'])}), "
+            f"{_v(on['MPRC+PI']['lf_sensor_error_rms'])} rad/s rms "
+            f"({_db(on['MPRC+PI']['lf_sensor_error_rms'], on['PI']['lf_sensor_error_rms'])}; without the quantization: "
+            f"{_v(off['PI']['lf_sensor_error_rms'])}), "
             f"correlated {on['PI']['lf_correlation']:+.2f} and {on['MPRC+PI']['lf_correlation']:+.2f} with the true "
             f"speed's wander there")
     w = next(iter(rep.floor.values()))["frequency_rad_s"]
