@@ -8,7 +8,8 @@
 
 Harmonic amplitudes are those of the plant's true speed in a steady window of a PI-only run and of
 a run with the resonators switched on; in case 3 the 60 omega component is at 0.6 rad/s, so its
-runs last long enough to resolve it.
+runs last long enough to resolve it. ``run_floor_check`` measures how much of that fit is noise
+when the sensors are realistic.
 """
 
 from __future__ import annotations

@@ -51,6 +51,7 @@ class SpectrumPanel:
     table: dict[str, list[float]]
 
     def as_dict(self) -> dict:
+        """The fields as a JSON-ready dict (the window as a list)."""
         return {"label": self.label, "signal": self.signal, "window_s": list(self.window_s),
                 "frequency_rad_s": self.freqs_rad_s, "plotted": self.plotted, "table": self.table}
 
@@ -69,6 +70,7 @@ class PlottedFigure:
     panels: list[SpectrumPanel]
 
     def as_dict(self) -> dict:
+        """The path and the panels as a JSON-ready dict."""
         return {"path": str(self.path), "panels": [p.as_dict() for p in self.panels]}
 
 
@@ -105,8 +107,20 @@ def amplitude_spectrum(t_s: np.ndarray, x: np.ndarray, window_s: tuple[float, fl
 
 
 def amplitude_at(t_s: np.ndarray, x: np.ndarray, window_s: tuple[float, float], freqs_rad_s) -> list[float]:
-    """The Hann-windowed spectrum of ``x`` over ``window_s`` exactly at ``freqs_rad_s`` (the
-    curve ``amplitude_spectrum`` draws, evaluated off its grid) [unit of x]."""
+    """The Hann-windowed amplitude spectrum of ``x`` over ``window_s`` at given frequencies.
+
+    Parameters
+    ----------
+    t_s : ndarray - sample times [s]
+    x : ndarray - samples, any unit
+    window_s : (float, float) - the window [s]; the linear trend in it is removed first
+    freqs_rad_s : sequence of float - where to evaluate the spectrum [rad/s]
+
+    Returns
+    -------
+    list of float - the curve ``amplitude_spectrum`` draws, evaluated exactly at ``freqs_rad_s``
+        (off its grid) [unit of x]
+    """
     t, x, h = _windowed(t_s, x, window_s)
     return [float(2 * abs(np.sum(h * x * np.exp(-1j * w * t))) / h.sum()) for w in freqs_rad_s]
 
@@ -119,8 +133,8 @@ def _peak_hold(w: np.ndarray, a: np.ndarray, lo_rad_s: float, cells: int = 600) 
     return w[edges], np.maximum.reduceat(a, edges)
 
 
-def _signal(run: CaseRun, method: str, signal: str) -> np.ndarray:
-    r = run.pi if method == "PI" else run.mprc
+def _signal(r, signal: str) -> np.ndarray:
+    """Column ``signal`` of result ``r``; ``i_q_error_A`` is the q tracking error i_q_ref - i_q."""
     return r["i_q_ref_A"] - r["i_q_A"] if signal == "i_q_error_A" else r[signal]
 
 
@@ -133,7 +147,7 @@ def _spectrum_panel(ax, run: CaseRun, signal: str, label: str, freqs: list[float
     plotted = {}
     for method, color in zip(METHODS, ("0.55", "C3")):
         r = run.pi if method == "PI" else run.mprc
-        x = _signal(run, method, signal)
+        x = _signal(r, signal)
         w, a = amplitude_spectrum(r.t_s, x, window, max_rad_s)
         if log_from_rad_s is not None:
             w, a = _peak_hold(w, a, log_from_rad_s)

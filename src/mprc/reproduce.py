@@ -135,7 +135,7 @@ def reproduce(out_dir: str | Path = "mprc-out/reproduce", config: Config | None 
     case3 = {rpm: run_steady_case("case3", sim.config(cfg, rpm), 0.01, rpm, quick=quick) for rpm in ROTOR_RPMS}
     progress(5, total, "case 4: 3 Hz, 1 rad/s reference at 10000 rpm")
     case4 = run_case4(sim.config(cfg, 10000), quick=quick)
-    progress(6, total, "cases 2 and 3 with realistic sensors")
+    progress(6, total, "cases 2 and 3 with realistic sensors, and the noise under case 3's 60 omega fit")
     exp = cal["experiment"]
     realistic = {case: {rpm: run_steady_case(case, exp.config(real, rpm), speed, rpm, quick=quick)
                         for rpm in ROTOR_RPMS} for case, speed in (("case2", 1.0), ("case3", 0.01))}
