@@ -139,18 +139,17 @@ def _signal(r, signal: str) -> np.ndarray:
 
 
 def _spectrum_panel(ax, run: CaseRun, signal: str, label: str, freqs: list[float], table: dict[str, list[float]],
-                    max_rad_s: float, unit: str, log_from_rad_s: float | None = None) -> SpectrumPanel:
+                    xlim_rad_s: tuple[float, float], unit: str, log_x: bool = False) -> SpectrumPanel:
     """Draw the PI and MPRC+PI spectra of ``signal`` over the run's steady window, the table's
     amplitudes at ``freqs`` as markers, and the change in dB by the spectrum and by the table;
-    with ``log_from_rad_s`` on a log frequency axis from there, drawn by peak hold."""
+    over ``xlim_rad_s``, with ``log_x`` on a log frequency axis drawn by peak hold."""
     window = run.mprc.steady_window_s
     plotted = {}
     for method, color in zip(METHODS, ("0.55", "C3")):
         r = run.pi if method == "PI" else run.mprc
         x = _signal(r, signal)
-        w, a = amplitude_spectrum(r.t_s, x, window, max_rad_s)
-        if log_from_rad_s is not None:
-            w, a = _peak_hold(w, a, log_from_rad_s)
+        w, a = amplitude_spectrum(r.t_s, x, window, xlim_rad_s[1])
+        w, a = _peak_hold(w, a, xlim_rad_s[0]) if log_x else (w[w >= xlim_rad_s[0]], a[w >= xlim_rad_s[0]])
         ax.semilogy(w, a, lw=0.7, color=color, label=f"{method} (spectrum)")
         plotted[method] = amplitude_at(r.t_s, x, window, freqs)
         ax.plot(freqs, table[method], "o" if method == "PI" else "x", color="k" if method == "PI" else "C3",
@@ -159,10 +158,10 @@ def _spectrum_panel(ax, run: CaseRun, signal: str, label: str, freqs: list[float
         by_spectrum = 20 * math.log10(plotted["MPRC+PI"][i] / plotted["PI"][i])
         by_table = 20 * math.log10(table["MPRC+PI"][i] / table["PI"][i])
         ax.annotate(f"{w0:.4g} rad/s\ntable {by_table:+.1f} dB\nspectrum {by_spectrum:+.1f} dB", (w0, table["PI"][i]),
-                    xytext=(-70 if log_from_rad_s is not None else 6, -34), textcoords="offset points", fontsize=7)
-    if log_from_rad_s is not None:
+                    xytext=(-70 if log_x else 6, -34), textcoords="offset points", fontsize=7)
+    if log_x:
         ax.set_xscale("log")
-        ax.set_xlim(log_from_rad_s, max_rad_s)
+    ax.set_xlim(*xlim_rad_s)
     ax.set_ylim(bottom=0.03 * min(min(v) for v in (*plotted.values(), *table.values())))
     ax.set_ylabel(f"amplitude [{unit}]")
     ax.set_title(f"{label}, {window[0]:g}-{window[1]:g} s", fontsize=9)
@@ -201,13 +200,14 @@ def fig9_case1(run: CaseRun, path: Path) -> PlottedFigure:
     panels = []
     for ax, (signal, key, label) in zip(axes, (("i_d_A", "id_A", "i_d"), ("i_q_error_A", "iq_error_A", "i_q_ref - i_q"))):
         table = {m: run.extra[m][key] for m in METHODS}
-        panels.append(_spectrum_panel(ax, run, signal, label, run.freqs_rad_s, table, 400.0, "A"))
+        panels.append(_spectrum_panel(ax, run, signal, label, run.freqs_rad_s, table, (0.0, 400.0), "A"))
     axes[-1].set_xlabel("frequency [rad/s]")
     fig.suptitle("Case 1: 1 rad/s, rotor at rest; current PI against current MPRC+PI")
     return PlottedFigure(_save(fig, path), panels)
 
 
-def fig_speed_cases(runs: list[CaseRun], path: Path, title: str, min_rad_s: float) -> PlottedFigure:
+def fig_speed_cases(runs: list[CaseRun], path: Path, title: str, min_rad_s: float,
+                    zoom_rad_s: float | None = None) -> PlottedFigure:
     """Figures 10 and 11: the spectrum of the true speed at each rotor speed, PI against
     MPRC+PI, over the steady window of Tables 3 and 4, the tables' harmonics marked.
 
@@ -216,9 +216,11 @@ def fig_speed_cases(runs: list[CaseRun], path: Path, title: str, min_rad_s: floa
     runs : list of CaseRun - case 2 or case 3 runs (``mprc.cases.run_steady_case``)
     path : Path - the PNG to write
     title : str - the figure's title
-    min_rad_s : float - lowest plotted frequency [rad/s]; the tables' harmonics below it (case 3's
-        0.6 rad/s, 1.1 periods in the window: below the spectrum's resolution) are listed in the
-        panel's title with their fitted values, not drawn
+    min_rad_s : float - lowest plotted frequency [rad/s] (case 3's 0.6 rad/s, 1.1 periods in the
+        window, is below the spectrum's resolution); the tables' harmonics outside the plotted
+        range are listed in the panel's title with their fitted values, not drawn
+    zoom_rad_s : float, optional - draw only +-zoom_rad_s around the highest harmonic (the rotor
+        frequency), on a linear axis [rad/s]; default: a log axis from ``min_rad_s`` on
 
     Returns
     -------
@@ -227,11 +229,13 @@ def fig_speed_cases(runs: list[CaseRun], path: Path, title: str, min_rad_s: floa
     fig, axes = plt.subplots(len(runs), 1, figsize=(8, 3.5 * len(runs)), squeeze=False)
     panels = []
     for ax, run in zip(axes[:, 0], runs):
-        drawn = [i for i, w in enumerate(run.freqs_rad_s) if w >= min_rad_s]
+        top = max(run.freqs_rad_s)
+        xlim = (top - zoom_rad_s, top + zoom_rad_s) if zoom_rad_s else (min_rad_s, 1.5 * top)
+        drawn = [i for i, w in enumerate(run.freqs_rad_s) if xlim[0] <= w <= xlim[1]]
         table = {m: [run.harmonics[m][i] for i in drawn] for m in METHODS}
         label = f"true speed, rotor {run.extra['rotor_rpm']:g} rpm"
         panels.append(_spectrum_panel(ax, run, "omega_rad_s", label, [run.freqs_rad_s[i] for i in drawn], table,
-                                      1.5 * max(run.freqs_rad_s), "rad/s", min_rad_s))
+                                      xlim, "rad/s", log_x=not zoom_rad_s))
         below = [i for i in range(len(run.freqs_rad_s)) if i not in drawn]
         if below:
             ax.set_title(ax.get_title() + "; fitted, not drawn: " + ", ".join(

@@ -318,7 +318,8 @@ def _captions(rep: Reproduction) -> dict[str, str]:
             "fig10_case2": "Figure 10: case 2, the amplitude spectra of the true speed over Table 3's window, PI against "
                            "MPRC+PI, Table 3's amplitudes marked. What MPRC+PI leaves is at the further multiples of "
                            "60 omega, which no resonator targets, and beside the rotor frequency.",
-            "fig11_case3": f"Figure 11: case 3, the amplitude spectra of the true speed over Table 4's window, PI "
+            "fig11_case3": f"Figure 11: case 3, the amplitude spectra of the true speed around the rotor frequency over "
+                           f"Table 4's window, PI "
                            f"against MPRC+PI, Table 4's amplitudes marked. The {w60:g} rad/s component turns "
                            f"{periods:.1f} times in the window, below the spectrum's resolution: its fitted values "
                            f"are in the panels' titles.",
