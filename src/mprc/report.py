@@ -312,7 +312,7 @@ def _captions(rep: Reproduction) -> dict[str, str]:
                           f"markers: the table's fitted amplitudes. Under MPRC+PI the table's rectangular-window fit "
                           f"reads the leakage of the 1 kHz staircase of i_q_ref, not the component: at {at} rad/s it "
                           f"gives {_v(panel.table['MPRC+PI'][0])} and {_v(panel.table['MPRC+PI'][1])} A over "
-                          f"{t0:g}-{t1:g} s and {_v(refit[0])} and {_v(refit[1])} A over {short[0]:g}-{short[1]:g} s, "
+                          f"{t0:.2f}-{t1:.2f} s and {_v(refit[0])} and {_v(refit[1])} A over {short[0]:.2f}-{short[1]:.2f} s, "
                           f"where the spectrum reads {_v(panel.plotted['MPRC+PI'][0])} and "
                           f"{_v(panel.plotted['MPRC+PI'][1])} A: the suppression is at least the table's.",
             "fig10_case2": "Figure 10: case 2, the amplitude spectra of the true speed over Table 3's window, PI against "
