@@ -202,7 +202,7 @@ def test_exported_files_compile_cleanly_and_the_example_runs(libraries, tmp_path
     cfg = preset("paper").replace({"sampling.speed_delay_ticks": 3})  # the example's delayed branch too
     for name, c in (("mprc_design", preset("corrected")), ("gimbal_b", cfg)):
         out = tmp_path / name
-        export_c(c, out, name=name)
+        export_c(c, out, name=name, allow_unstable=True)  # the paper's gains: unstable at 910-955 rad/s
         prefix = libraries["float" if use_float else "double"]
         run(cc, "-std=c99", "-Wall", "-Wextra", "-Wconversion", "-Wshadow", "-Wpedantic", "-Wdouble-promotion",
             "-Werror", "-O2", *(["-DMPRC_USE_FLOAT"] if use_float else []), "-DMPRC_EXAMPLE_HOST",

@@ -355,6 +355,7 @@ def load_config(path: str | Path, base: Config | None = None) -> Config:
     data = read_toml(path, "config")
     flat: dict[str, Any] = {}
     data.pop("schedules", None)  # phase schedules: mprc.schedules.load_schedules reads them
+    data.pop("design", None)  # the design's record: mprc.schedules.load_design_record reads it
     for section, table in data.items():
         if not isinstance(table, dict):
             raise ConfigError(f"config file {str(path)!r}: top-level key {section!r} must be a [table]")

@@ -8,6 +8,11 @@
   configuration field and its source in the paper, or how it was derived);
 - ``main.c``: an example of the 20 kHz PWM interrupt and 1 kHz speed task around the library.
 
+Before writing, ``export_c`` scans the complete discrete loop over the design's envelope
+(`mprc.analysis.envelope.stability_scan`, 10 x 45 points, about 0.2 s) and refuses a design
+unstable anywhere in it unless ``allow_unstable``; the header records the verdict, the
+envelope and the worst point (``<NAME>_ENVELOPE_STABLE``, ``<NAME>_WORST_SPECTRAL_RADIUS``).
+
 Every number is written as the shortest decimal that reads back as the same double and is
 converted to ``mprc_real`` by a cast, so a double build holds exactly the values the Python
 simulation uses and a float build rounds them exactly as the simulator's float build does.
@@ -30,7 +35,7 @@ from mprc.errors import InputError
 from mprc.schedules import Schedule, paper_schedule
 from mprc.twin import RESONATORS
 
-__all__ = ["design_header", "example_main", "export_c", "write_testbench", "testbench_header",
+__all__ = ["design_header", "envelope_scan", "example_main", "export_c", "write_testbench", "testbench_header",
            "TESTBENCH_MAIN", "PAPER_SCHEDULE_SOURCES"]
 
 _DEFAULTS = {f.name: f.default for f in SCHEMA}
@@ -105,7 +110,8 @@ def _schedule_source(name: str, sched: Schedule, pole_pairs: int, given: str | N
 
 
 def design_header(cfg: Config, schedules: dict[str, Schedule] | None = None, *, name: str = "mprc_design",
-                  origin: str = "the paper preset", schedule_sources: dict[str, str] | None = None) -> str:
+                  origin: str = "the paper preset", schedule_sources: dict[str, str] | None = None,
+                  scan=None, saturates: bool | None = None) -> str:
     """The C header holding the design of ``cfg`` (and ``schedules``; default the paper's).
 
     Parameters
@@ -120,6 +126,12 @@ def design_header(cfg: Config, schedules: dict[str, Schedule] | None = None, *, 
         How the configuration was chosen (for the file's first comment), e.g. ``preset corrected``.
     schedule_sources : dict of str -> str, optional
         Where each non-paper schedule came from (a file, an analysis), for its comment.
+    scan : mprc.analysis.envelope.StabilityScan, optional
+        The envelope scan of this design: its verdict, envelope and worst point go into the
+        header (UNSTABLE in capitals when it is); None: the header says it was not analysed.
+    saturates : bool, optional
+        ``mprc design``'s saturation verdict over the envelope (a schedule file's ``[design]``),
+        when known.
     """
     from mprc.kernel import controller_params, paper_schedules
 
@@ -181,6 +193,8 @@ def design_header(cfg: Config, schedules: dict[str, Schedule] | None = None, *, 
         " *       mprc_servo_current_step(&servo, iq_ref_A, id_A, iq_A, u_dq_V);",
         " * Compile with -DMPRC_USE_FLOAT for a float build (mprc_real = float), as the library.",
         " *",
+        *_verdict_comment(scan, saturates),
+        " *",
         " * The design was simulated with these measurement assumptions (not part of the data):",
         *[f" *   {line}" for key in ("sensors.speed_chain", "sampling.speed_delay_ticks", "inverter.delay_periods")
           for line in textwrap.wrap(_comment(_field(cfg, key)), 92, subsequent_indent="  ")],
@@ -197,6 +211,7 @@ def design_header(cfg: Config, schedules: dict[str, Schedule] | None = None, *, 
         f"#define {up}_SPEED_DIVIDER {cfg.speed_divider} /* current ticks per speed task: f_current / f_speed */",
         f"#define {up}_SPEED_DELAY_TICKS {cfg['sampling.speed_delay_ticks']} "
         "/* ticks from a speed sample to the use of its iq_ref: sampling.speed_delay_ticks */",
+        *_verdict_macros(up, scan),
         "",
         f"static const mprc_servo_params {name}_params = {{",
     ]
@@ -221,6 +236,76 @@ def design_header(cfg: Config, schedules: dict[str, Schedule] | None = None, *, 
     return "\n".join(lines)
 
 
+def _verdict_comment(scan, saturates: bool | None) -> list[str]:
+    """The header's lines on the envelope scan's verdict (loud when unstable)."""
+    if scan is None:
+        return [" * Envelope verdict: not analysed (mprc export-c scans the envelope before it writes)."]
+    w, env = scan.worst, _envelope_text(scan)
+    where = (f"worst spectral radius {w['spectral_radius']:.6f} (margin 1 - rho = {w['margin']:.2e}) at "
+             f"omega {w['omega_rad_s']:.3g} rad/s, Omega {w['Omega_rad_s']:.0f} rad/s ({w['mode']})")
+    sat = {None: "not predicted here (mprc design predicts it)", True: "PREDICTED by mprc design at some "
+           "envelope points: the inverter or the current limit clips the MPRC there", False: "none predicted by "
+           "mprc design"}[saturates]
+    if scan.stable:
+        text = [" * Envelope verdict: STABLE. The complete discrete loop (PI and every resonator, frozen) is",
+                f" * stable at all {scan.spectral_radius.size} points of {env};", f" * {where}."]
+    else:
+        bad = int((scan.spectral_radius >= 1.0).sum())
+        text = [" * " + "!" * 88,
+                " * !!! UNSTABLE DESIGN, exported with --allow-unstable: the complete discrete loop is",
+                f" * !!! UNSTABLE at {bad} of {scan.spectral_radius.size} points of {env};",
+                f" * !!! {where}.",
+                " * !!! Do not fly this design: its resonators diverge where it is unstable.",
+                " * " + "!" * 88]
+    return text + [f" * Saturation: {sat}."]
+
+
+def _envelope_text(scan) -> str:
+    w, W = scan.omegas_rad_s, scan.rotor_speeds_rad_s
+    return f"the envelope |omega| {w.min():g}-{w.max():g} rad/s x Omega {W.min():g}-{W.max():g} rad/s"
+
+
+def _verdict_macros(up: str, scan) -> list[str]:
+    if scan is None:
+        return []
+    w, W = scan.omegas_rad_s, scan.rotor_speeds_rad_s
+    return [
+        f"#define {up}_ENVELOPE_STABLE {int(scan.stable)} /* 1: stable over the whole envelope scan; 0: UNSTABLE */",
+        f"#define {up}_WORST_SPECTRAL_RADIUS {_num(scan.worst['spectral_radius'])} /* largest closed-loop "
+        "|eigenvalue| per speed period over the envelope (below 1: stable) */",
+        f"#define {up}_ENVELOPE_OMEGA_MIN_RAD_S {_num(w.min())} /* the envelope: gimbal speed |omega| [rad/s] */",
+        f"#define {up}_ENVELOPE_OMEGA_MAX_RAD_S {_num(w.max())}",
+        f"#define {up}_ENVELOPE_ROTOR_MIN_RAD_S {_num(W.min())} /* rotor speed Omega [rad/s] */",
+        f"#define {up}_ENVELOPE_ROTOR_MAX_RAD_S {_num(W.max())}",
+    ]
+
+
+def envelope_scan(cfg: Config, schedules: dict[str, Schedule] | None = None, omega_range_rad_s=None,
+                  rotor_range_rad_s=None):
+    """The stability scan `export_c` makes of a design over its envelope (default the design defaults').
+
+    Parameters
+    ----------
+    cfg : Config
+    schedules : dict of str -> Schedule, optional
+        The design's phases (default the paper's).
+    omega_range_rad_s, rotor_range_rad_s : (float, float), optional
+        The envelope (e.g. a schedule file's `mprc.schedules.DesignRecord`); default
+        ``GIMBAL_RANGE_RAD_S`` and ``ROTOR_RANGE_RAD_S``.
+
+    Returns
+    -------
+    mprc.analysis.envelope.StabilityScan
+        On `mprc.analysis.envelope.default_grid` over the envelope.
+    """
+    from mprc.analysis.envelope import default_grid, stability_scan
+    from mprc.analysis.schedule_design import GIMBAL_RANGE_RAD_S, ROTOR_RANGE_RAD_S
+
+    grid = default_grid(omega_range_rad_s=omega_range_rad_s or GIMBAL_RANGE_RAD_S,
+                        rotor_range_rad_s=rotor_range_rad_s or ROTOR_RANGE_RAD_S)
+    return stability_scan(cfg, schedules, *grid)
+
+
 def example_main(name: str = "mprc_design") -> str:
     """An example ``main.c``: the 20 kHz PWM interrupt, the 1 kHz speed task, the start-up."""
     name = _check_name(name)
@@ -228,12 +313,43 @@ def example_main(name: str = "mprc_design") -> str:
 
 
 def export_c(cfg: Config, out_dir, schedules: dict[str, Schedule] | None = None, *, name: str = "mprc_design",
-             origin: str = "the paper preset", schedule_sources: dict[str, str] | None = None) -> list[Path]:
-    """Write ``<name>.h`` and ``main.c`` to ``out_dir`` (created); returns the paths."""
+             origin: str = "the paper preset", schedule_sources: dict[str, str] | None = None,
+             record=None, allow_unstable: bool = False) -> list[Path]:
+    """Write ``<name>.h`` and ``main.c`` to ``out_dir`` (created) if the design is stable; returns the paths.
+
+    Parameters
+    ----------
+    cfg, schedules, name, origin, schedule_sources
+        As `design_header`.
+    record : mprc.schedules.DesignRecord, optional
+        The ``[design]`` table the schedules came with: its envelope is scanned (default the
+        design defaults') and its saturation verdict is written.
+    allow_unstable : bool
+        Write a design unstable somewhere in its envelope (the header says so), instead of
+        raising InputError.
+
+    Raises
+    ------
+    InputError
+        The design is unstable in its envelope (naming the worst point), and not ``allow_unstable``;
+        nothing is written.
+    """
+    _check_name(name)
+    envelope = {} if record is None else {"omega_range_rad_s": record.omega_range_rad_s,
+                                          "rotor_range_rad_s": record.rotor_range_rad_s}
+    scan = envelope_scan(cfg, schedules, **envelope)
+    if not scan.stable and not allow_unstable:
+        w = scan.worst
+        raise InputError(f"the design is unstable in its envelope: spectral radius {w['spectral_radius']:.6f} at "
+                         f"omega {w['omega_rad_s']:.3g} rad/s, Omega {w['Omega_rad_s']:.0f} rad/s (the worst of "
+                         f"{int((scan.spectral_radius >= 1).sum())} unstable points of {scan.spectral_radius.size}); "
+                         "--allow-unstable exports it anyway")
+    text = design_header(cfg, schedules, name=name, origin=origin, schedule_sources=schedule_sources, scan=scan,
+                         saturates=None if record is None else record.saturates)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    header = out / f"{_check_name(name)}.h"
-    header.write_text(design_header(cfg, schedules, name=name, origin=origin, schedule_sources=schedule_sources))
+    header = out / f"{name}.h"
+    header.write_text(text)
     main = out / "main.c"
     main.write_text(example_main(name))
     return [header, main]

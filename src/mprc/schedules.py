@@ -12,7 +12,8 @@ import tomli_w
 from mprc.errors import InputError
 from mprc.toml_io import read_toml
 
-__all__ = ["Schedule", "PAPER_SCHEDULE_NAMES", "paper_schedule", "load_schedules", "save_schedules"]
+__all__ = ["Schedule", "PAPER_SCHEDULE_NAMES", "paper_schedule", "load_schedules", "save_schedules", "DesignRecord",
+           "load_design_record"]
 
 
 @dataclass(frozen=True)
@@ -118,7 +119,8 @@ def paper_schedule(name: str, pole_pairs: int = 10) -> Schedule:
 def load_schedules(path, pole_pairs: int = 10) -> dict[str, Schedule]:
     """Schedules from the ``[schedules.<name>]`` tables of a TOML file (a config file may hold them).
 
-    Each table has ``frequency_rad_s`` and ``theta_rad`` (lists of one length) and optionally
+    Other tables (the ``[design]`` record, a configuration's sections) are not read. Each table
+    has ``frequency_rad_s`` and ``theta_rad`` (lists of one length) and optionally
     ``interpolate`` (default false). Resonators without a table keep the paper's schedule.
     """
     where = f"schedule file {str(path)!r}"
@@ -144,8 +146,75 @@ def load_schedules(path, pole_pairs: int = 10) -> dict[str, Schedule]:
     return out
 
 
-def save_schedules(schedules: dict[str, Schedule], path) -> None:
-    """Write ``schedules`` as ``[schedules.<name>]`` tables (the format of ``load_schedules``)."""
+@dataclass(frozen=True)
+class DesignRecord:
+    """What a design was computed for and what its analysis found: the ``[design]`` table of a schedule file.
+
+    Attributes
+    ----------
+    omega_range_rad_s : (float, float)
+        The gimbal-speed envelope |omega| the design was computed for [rad/s].
+    rotor_range_rad_s : (float, float)
+        The rotor-speed envelope Omega [rad/s].
+    stable : bool
+        The envelope scan's verdict on the complete discrete loop (`mprc.analysis.envelope`).
+    worst_spectral_radius : float
+        Its largest closed-loop spectral radius over the envelope [-] (below 1: stable).
+    saturates : bool
+        Some envelope point is predicted to need more voltage or current than the drive's limits
+        (`mprc.analysis.limits`).
+    """
+
+    omega_range_rad_s: tuple[float, float]
+    rotor_range_rad_s: tuple[float, float]
+    stable: bool
+    worst_spectral_radius: float
+    saturates: bool
+
+    def as_dict(self) -> dict:
+        """The ``[design]`` table (and ``mprc design --json``'s ``envelope``)."""
+        return {"omega_range_rad_s": list(self.omega_range_rad_s), "rotor_range_rad_s": list(self.rotor_range_rad_s),
+                "stable": self.stable, "worst_spectral_radius": self.worst_spectral_radius,
+                "saturates": self.saturates}
+
+
+def load_design_record(path) -> DesignRecord | None:
+    """The ``[design]`` table of a schedule or configuration TOML file, None if it has none."""
+    where = f"file {str(path)!r}: [design]"
+    table = read_toml(path, "schedule").get("design")
+    if table is None:
+        return None
+    kinds = {"omega_range_rad_s": "range", "rotor_range_rad_s": "range", "stable": bool,
+             "worst_spectral_radius": float, "saturates": bool}
+    if not isinstance(table, dict) or set(table) != set(kinds):
+        keys = sorted(table) if isinstance(table, dict) else table
+        raise InputError(f"{where} has keys {keys}: expected {', '.join(kinds)}")
+    for key, kind in kinds.items():
+        value = table[key]
+        if kind == "range":
+            ok = (isinstance(value, list) and len(value) == 2 and all(_is_number(v) for v in value)
+                  and 0 <= value[0] <= value[1])
+        elif kind is float:
+            ok = _is_number(value) and value >= 0
+        else:
+            ok = isinstance(value, bool)
+        if not ok:
+            expected = {"range": "[low, high] with 0 <= low <= high", float: "a finite number >= 0",
+                        bool: "true or false"}[kind]
+            raise InputError(f"{where}: {key} = {value!r} is invalid: expected {expected}")
+    return DesignRecord((float(table["omega_range_rad_s"][0]), float(table["omega_range_rad_s"][1])),
+                        (float(table["rotor_range_rad_s"][0]), float(table["rotor_range_rad_s"][1])),
+                        table["stable"], float(table["worst_spectral_radius"]), table["saturates"])
+
+
+def _is_number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def save_schedules(schedules: dict[str, Schedule], path, record: DesignRecord | None = None) -> None:
+    """Write ``schedules`` as ``[schedules.<name>]`` tables (the format of ``load_schedules``) and,
+    given, the ``record`` of their design as the ``[design]`` table (`load_design_record`)."""
     tables = {name: {"frequency_rad_s": list(s.frequency_rad_s), "theta_rad": list(s.theta_rad),
                      "interpolate": s.interpolate} for name, s in schedules.items()}
-    Path(path).write_text(tomli_w.dumps({"schedules": tables}))
+    data = {"schedules": tables} | ({"design": record.as_dict()} if record is not None else {})
+    Path(path).write_text(tomli_w.dumps(data))

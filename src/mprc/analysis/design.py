@@ -8,6 +8,8 @@
 - per speed-measurement chain: the speed PI's margins at 1 kHz, the paper's schedule's margins,
   the largest stable eps with the paper's and with the small-gain phases, and the envelope verdict;
 - the envelope scan of the complete loop with the paper's and the automatic schedules;
+- the voltage and current the automatic design needs over the envelope against the drive's
+  limits, and where it saturates (`mprc.analysis.limits`);
 - the predicted harmonics under PI and MPRC+PI and the resonant modes' time constants.
 
 ``DesignResult.summary()`` is the JSON of ``mprc design``; ``DesignResult.figures(dir)`` writes
@@ -28,10 +30,13 @@ from threadpoolctl import threadpool_limits
 from mprc.analysis.continuous import speed_loop
 from mprc.analysis.discrete import DiscreteLoop
 from mprc.analysis.envelope import StabilityScan, default_grid, stability_scan
+from mprc.analysis.limits import LimitScan, limit_scan
 from mprc.analysis.prediction import HarmonicPrediction, predict_harmonics, time_constants
 from mprc.analysis.schedule_design import (
     EPS_FIELDS,
+    GIMBAL_RANGE_RAD_S,
     MODELS,
+    ROTOR_RANGE_RAD_S,
     _resonator_loop,
     admissible_intervals,
     auto_schedules,
@@ -46,15 +51,21 @@ from mprc.analysis.schedule_design import (
 from mprc.config import SPEED_CHAINS, Config
 from mprc.kernel import paper_schedules
 from mprc.scenario import RPM
-from mprc.schedules import Schedule
+from mprc.schedules import DesignRecord, Schedule
 from mprc.twin import RESONATORS
 
-__all__ = ["DesignResult", "design", "OPERATING_POINTS"]
+__all__ = ["DesignResult", "design", "OPERATING_POINTS", "STAGES", "LIMIT_ROTOR_POINTS"]
 
 #: (omega, Omega) of the harmonic predictions: case 1 (rotor at rest) and case 2 (6000, 10000 rpm)
 OPERATING_POINTS = ((1.0, 0.0), (1.0, 6000 * RPM), (1.0, 10000 * RPM))
 #: points per resonator for the gain limits and the stability at the configured eps
 _EPS_POINTS = 16
+#: the saturation prediction takes every gimbal speed of the envelope scan's grid and this many of
+#: its rotor speeds, evenly spread, ends included (every 4th of the default 45): 0.03 s a point
+LIMIT_ROTOR_POINTS = 12
+#: the stages of `design`, in order, each reported to ``progress`` when done
+STAGES = ("schedules", "resonators", "envelope_scans", "chains", "harmonics_and_time_constants",
+          "switching_points", "saturation")
 
 
 def _deg(x):
@@ -106,6 +117,12 @@ class DesignResult:
         At `OPERATING_POINTS`, with the automatic schedules.
     time_constants : dict
         ``"<omega>,<Omega>"`` -> schedule -> resonator -> time constants.
+    switching_points : dict
+        See `_switching_points`.
+    limits : LimitScan
+        The voltage and current the automatic schedules' MPRC+PI needs over the envelope.
+    omega_range_rad_s, rotor_range_rad_s : (float, float)
+        The envelope the design was computed for [rad/s].
     timing_s : dict of str -> float
     """
 
@@ -119,12 +136,21 @@ class DesignResult:
     harmonics: list[HarmonicPrediction]
     time_constants: dict
     switching_points: dict
+    limits: LimitScan
+    omega_range_rad_s: tuple[float, float] = GIMBAL_RANGE_RAD_S
+    rotor_range_rad_s: tuple[float, float] = ROTOR_RANGE_RAD_S
     timing_s: dict = field(default_factory=dict)
 
     @property
     def stable(self) -> bool:
         """The complete loop with the automatic schedules is stable over the whole envelope grid."""
         return self.scans["auto"].stable
+
+    def record(self) -> DesignRecord:
+        """The envelope, the verdict and the saturation of the automatic schedules (a schedule file's ``[design]``)."""
+        scan = self.scans["auto"]
+        return DesignRecord(tuple(map(float, self.omega_range_rad_s)), tuple(map(float, self.rotor_range_rad_s)),
+                            scan.stable, float(scan.worst["spectral_radius"]), bool(self.limits.saturates.any()))
 
     def summary(self) -> dict:
         """The JSON summary of ``mprc design``.
@@ -142,7 +168,9 @@ class DesignResult:
         phase meets eq. 23/33) and ``paper_stable_at_eps_rad_s`` (where that resonator alone at
         the configured eps is stable with it). Top level: ``stable`` and ``worst`` (the automatic schedules' envelope
         scan), ``scan``, ``chains``, ``harmonics``, ``time_constants``, ``switching_points_rad_s``
-        and ``timing_s``.
+        and ``timing_s``; ``envelope`` (`record`: the envelope, the verdict, the worst spectral
+        radius and ``saturates``), ``saturates`` (some envelope point is predicted to saturate)
+        and ``saturation`` (`LimitScan.as_dict`: the needed peak voltage and current per point).
         """
         cfg = self.cfg
         out = {
@@ -163,6 +191,9 @@ class DesignResult:
         out["switching_points_rad_s"] = self.switching_points
         out["harmonics"] = [h.as_dict() for h in self.harmonics]
         out["time_constants"] = self.time_constants
+        out["envelope"] = self.record().as_dict()
+        out["saturates"] = out["envelope"]["saturates"]
+        out["saturation"] = self.limits.as_dict()
         out["timing_s"] = self.timing_s
         return _finite(out)
 
@@ -175,8 +206,9 @@ class DesignResult:
 
 # --- the parts -----------------------------------------------------------------------------------
 
-def _resonator_report(cfg: Config, name: str, model: str, schedules: dict[str, dict[str, Schedule]]) -> dict:
-    freqs = table_frequencies(cfg, name)
+def _resonator_report(cfg: Config, name: str, model: str, schedules: dict[str, dict[str, Schedule]],
+                      ranges: dict) -> dict:
+    freqs = table_frequencies(cfg, name, **ranges)
     phase_d = np.atleast_1d(resonator_phases(cfg, name, freqs, "discrete"))
     phase_c = np.atleast_1d(resonator_phases(cfg, name, freqs, "continuous"))
     phase = phase_d if model == "discrete" else phase_c
@@ -197,7 +229,7 @@ def _resonator_report(cfg: Config, name: str, model: str, schedules: dict[str, d
     # where the paper's schedule holds (small gain, the model's phase) and at the configured eps (discrete)
     margin_paper = np.asarray(report["margin_paper_deg"])
     report["paper_admissible_rad_s"] = admissible_intervals(freqs, margin_paper > 0)
-    eps_freqs = table_frequencies(cfg, name, _EPS_POINTS)
+    eps_freqs = table_frequencies(cfg, name, _EPS_POINTS, **ranges)
     if eps_freqs[0] <= 0:
         eps_freqs = eps_freqs[1:]
     gain = resonator_gain(cfg, name)
@@ -235,17 +267,17 @@ def _speed_pi_margins(cfg: Config) -> dict:
             "stable": loop.is_stable()}
 
 
-def _chain_report(cfg: Config, chain: str, scan_grid) -> dict:
+def _chain_report(cfg: Config, chain: str, scan_grid, ranges: dict) -> dict:
     """The paper's gains with one speed chain: PI margins, the paper's schedule, gain limits, envelope."""
     c = cfg.replace({"sensors.speed_chain": chain})
     paper = paper_schedules(c)
-    small_gain = auto_schedules(c, corrected=False)
+    small_gain = auto_schedules(c, corrected=False, **ranges)
     out = {"speed_pi": _speed_pi_margins(c)}
     for name in RESONATORS:
-        freqs = table_frequencies(c, name)
+        freqs = table_frequencies(c, name, **ranges)
         phase = np.atleast_1d(resonator_phases(c, name, freqs, "discrete"))
         margin = phase_margin_deg(phase, paper[name].theta(freqs))
-        eps_freqs = table_frequencies(c, name, _EPS_POINTS)
+        eps_freqs = table_frequencies(c, name, _EPS_POINTS, **ranges)
         eps_freqs = eps_freqs[eps_freqs > 0]
         lim_paper = largest_stable_eps(c, name, eps_freqs, paper)
         lim_small = largest_stable_eps(c, name, eps_freqs, small_gain)
@@ -280,7 +312,9 @@ def _switching_points(cfg: Config) -> dict:
     return out
 
 
-def design(cfg: Config, model: str = "discrete", segments: int | None = None, *, scan_grid=None) -> DesignResult:
+def design(cfg: Config, model: str = "discrete", segments: int | None = None, *, scan_grid=None,
+           omega_range_rad_s=GIMBAL_RANGE_RAD_S, rotor_range_rad_s=ROTOR_RANGE_RAD_S,
+           progress=None) -> DesignResult:
     """Design report of the configuration's loop: see the module docstring.
 
     Parameters
@@ -291,7 +325,14 @@ def design(cfg: Config, model: str = "discrete", segments: int | None = None, *,
     segments : int, optional
         Also design the best piecewise-constant schedules with this many segments.
     scan_grid : (omegas, Omegas), optional
-        Grid of the envelope scans (default `default_grid`: 10 x 45).
+        Grid of the envelope scans (default `default_grid` over the envelope: 10 x 45).
+    omega_range_rad_s : (float, float)
+        Gimbal-speed envelope |omega| [rad/s] (default 0.1 to 2): the schedules' tables, the
+        margins, the scans and the saturation prediction cover it.
+    rotor_range_rad_s : (float, float)
+        Rotor-speed envelope Omega [rad/s] (default 0 to 1100).
+    progress : callable, optional
+        Called with the name of each of `STAGES` when it is done (a progress bar).
 
     Returns
     -------
@@ -299,8 +340,9 @@ def design(cfg: Config, model: str = "discrete", segments: int | None = None, *,
     """
     if model not in MODELS:
         raise ValueError(f"model = {model!r} is invalid: expected one of {', '.join(MODELS)}")
+    ranges = {"omega_range_rad_s": tuple(omega_range_rad_s), "rotor_range_rad_s": tuple(rotor_range_rad_s)}
     with _one_blas_thread():
-        return _design(cfg, model, segments, scan_grid)
+        return _design(cfg, model, segments, scan_grid, ranges, progress or (lambda stage: None))
 
 
 def _one_blas_thread():
@@ -309,31 +351,37 @@ def _one_blas_thread():
     return threadpool_limits(limits=1, user_api="blas")
 
 
-def _design(cfg: Config, model: str, segments: int | None, scan_grid) -> DesignResult:
+def _design(cfg: Config, model: str, segments: int | None, scan_grid, ranges: dict, progress) -> DesignResult:
     timing = {}
     t0 = time.perf_counter()
-    grid = scan_grid or default_grid()
+    grid = scan_grid or default_grid(**ranges)
 
     def lap(key, t):
         timing[key] = round(time.perf_counter() - t, 3)
+        progress(key)
         return time.perf_counter()
 
     t = time.perf_counter()
-    schedules = {"paper": paper_schedules(cfg), "auto": auto_schedules(cfg, model)}
+    schedules = {"paper": paper_schedules(cfg), "auto": auto_schedules(cfg, model, **ranges)}
     if segments is not None:
-        schedules["piecewise"] = piecewise_schedules(cfg, segments, model)
+        schedules["piecewise"] = piecewise_schedules(cfg, segments, model, **ranges)
     t = lap("schedules", t)
-    resonators = {name: _resonator_report(cfg, name, model, schedules) for name in RESONATORS}
+    resonators = {name: _resonator_report(cfg, name, model, schedules, ranges) for name in RESONATORS}
     t = lap("resonators", t)
     scans = {label: stability_scan(cfg, sched, *grid) for label, sched in schedules.items()}
     t = lap("envelope_scans", t)
-    chains = {chain: _chain_report(cfg, chain, grid) for chain in SPEED_CHAINS}
+    chains = {chain: _chain_report(cfg, chain, grid, ranges) for chain in SPEED_CHAINS}
     t = lap("chains", t)
     harmonics = [predict_harmonics(cfg, w, W, schedules["auto"]) for w, W in OPERATING_POINTS]
     taus = {f"{w:g},{W:.1f}": {label: time_constants(cfg, w, W, schedules[label]) for label in ("paper", "auto")}
             for w, W in OPERATING_POINTS[1:]}
     t = lap("harmonics_and_time_constants", t)
     switching = _switching_points(cfg)
-    lap("switching_points", t)
+    t = lap("switching_points", t)
+    rotors = np.asarray(grid[1])
+    pick = np.unique(np.round(np.linspace(0, rotors.size - 1, min(rotors.size, LIMIT_ROTOR_POINTS))).astype(int))
+    limits = limit_scan(cfg, schedules["auto"], grid[0], rotors[pick])
+    lap("saturation", t)
     timing["total"] = round(time.perf_counter() - t0, 3)
-    return DesignResult(cfg, model, segments, schedules, resonators, chains, scans, harmonics, taus, switching, timing)
+    return DesignResult(cfg, model, segments, schedules, resonators, chains, scans, harmonics, taus, switching,
+                        limits, ranges["omega_range_rad_s"], ranges["rotor_range_rad_s"], timing)

@@ -184,6 +184,11 @@ def stability_map_figure(result):
         ax.set_xlabel("rotor speed $\\Omega$ [rad/s]")
         worst, apart = scan.worst, scan.worst_apart
         ax.plot(worst["Omega_rad_s"], worst["omega_rad_s"], "wx", ms=10, mew=2, clip_on=False)
+        if label == "auto" and result.limits.saturates.any():  # the saturation prediction is the auto design's
+            lim = result.limits
+            i, j = np.nonzero(lim.saturates)
+            ax.plot(lim.rotor_speeds_rad_s[j], lim.omegas_rad_s[i], "o", mfc="none", mec="magenta", ms=7, mew=1.5,
+                    label="predicted to saturate", clip_on=False)
         verdict = "STABLE" if scan.stable else f"UNSTABLE at {np.count_nonzero(rho >= 1)} of {rho.size} points"
         ax.set_title(f"{label} schedules: {verdict}\nworst (x): $\\rho$ = {worst['spectral_radius']:.5f} at "
                      f"$\\omega$ = {worst['omega_rad_s']:.2f}, $\\Omega$ = {worst['Omega_rad_s']:.0f} ({worst['mode']})"

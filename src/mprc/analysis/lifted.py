@@ -11,7 +11,7 @@ from scipy.linalg import expm
 from mprc.config import Config
 from mprc.kernel import steady_state
 
-__all__ = ["INPUTS", "PLANT_STATES", "FrozenResonator", "linear_plant", "PeriodicLoop"]
+__all__ = ["INPUTS", "PLANT_STATES", "TEMP_OUTPUTS", "FrozenResonator", "linear_plant", "PeriodicLoop"]
 
 #: plant states of the linear model, in order (theta is only integrated into the speed chain)
 PLANT_STATES = ("i_d", "i_q", "omega", "theta")
@@ -23,6 +23,10 @@ INPUTS = ("r_iq", "v_uq", "d_i_d", "d_i_q", "d_omega", "d_theta")
 _CHAINS = {"sample": ((), "omega"), "position_difference": (("phi",), "phi"),
            "tracking_observer": (("eps", "omega_hat"), "omega_hat")}
 _TEMPS = ("omega_m", "e_v", "iq_new", "e_d", "e_q", "u_d", "u_q", "ua_d", "ua_q")
+#: temporaries of the current task that `PeriodicLoop.fundamental` can give besides the states:
+#: the q current error ``iq_ref - i_q`` and the voltage commands (before the inverter's delay
+#: and limit) [A, V]
+TEMP_OUTPUTS = ("e_q", "u_d", "u_q")
 
 
 @dataclass(frozen=True)
@@ -154,7 +158,8 @@ class PeriodicLoop:
                        *[f"z{i}{c}" for i in range(len(resonators)) for c in "xy"]]
         self.resonators = tuple(resonators)
         self._cfg, self._speed_pi = cfg, speed_pi
-        self.A, self.B, self._error_q = zip(*(self._tick(j) for j in range(self.M)))
+        self.A, self.B, rows = zip(*(self._tick(j) for j in range(self.M)))
+        self._temp_rows = {name: [r[name] for r in rows] for name in TEMP_OUTPUTS}
 
     def index(self, name: str) -> int:
         """Position of state ``name`` in ``X``."""
@@ -179,7 +184,7 @@ class PeriodicLoop:
         return [k for k, r in enumerate(self.resonators) if r.site == site]
 
     def _tick(self, j: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``A_j``, ``B_j`` and the row of the q current error ``e_q`` over (states, inputs)."""
+        """``A_j``, ``B_j`` and the rows of `TEMP_OUTPUTS` (``e_q``, ``u_d``, ``u_q``) over (states, inputs)."""
         cfg, Ti, Tv = self._cfg, self.T_current_s, self.T_speed_s
         prog = _Program(self.states + list(_TEMPS) + list(INPUTS))
         delay = cfg["sampling.speed_delay_ticks"]
@@ -218,6 +223,7 @@ class PeriodicLoop:
                 prog.let(self._resonator_step(k, f"e_{ax}", Ti))
                 u[f"u_{ax}"][f"z{k}x"] = 1.0
         prog.let(u)
+        commands = {ax: prog.rows[prog.at[ax]].copy() for ax in ("u_d", "u_q")}
         # 4. inverter: the command of tick k - delay_periods
         for ax in "dq":
             line = [f"u_{ax}", *(f"u_{ax}_{k}" for k in range(1, cfg["inverter.delay_periods"] + 1))]
@@ -237,7 +243,7 @@ class PeriodicLoop:
         S, U = [prog.at[s] for s in self.states], [prog.at[s] for s in INPUTS]
         rows = prog.rows[S]
         assert not rows[:, [prog.at[s] for s in _TEMPS]].any(), "a temporary was read before it was written"
-        return rows[:, S], rows[:, U], error_q[S + U]
+        return rows[:, S], rows[:, U], {"e_q": error_q[S + U], **{k: v[S + U] for k, v in commands.items()}}
 
     def monodromy(self) -> np.ndarray:
         """``Phi_L = A_{M-1} ... A_0``: the state transition over one speed period (the lifted model)."""
@@ -268,8 +274,8 @@ class PeriodicLoop:
 
         The input at tick ``n = k M + j`` is ``inputs[j] exp(j w n Ti)`` (a vector over
         `INPUTS`); the steady-state output is ``Y_j exp(j w n Ti)`` with ``Y`` periodic in
-        ``j``, and the mean of ``Y`` over the ``M`` phases is the coefficient of
-        ``exp(j w t)`` (the images at ``w + 2 pi m / Tv`` average out).
+        ``j`` (`periodic_responses`), and the mean of ``Y`` over the ``M`` phases is the
+        coefficient of ``exp(j w t)`` (the images at ``w + 2 pi m / Tv`` average out).
 
         Parameters
         ----------
@@ -278,22 +284,50 @@ class PeriodicLoop:
         inputs : ndarray, shape (M, len(INPUTS))
             Complex input amplitude at each tick of the period.
         output : str
-            A state (e.g. ``omega``, ``i_q``) at ``t_n``, or ``e_q``: the q current error
-            ``iq_ref - i_q`` that the current task sees at tick ``n``.
+            See `periodic_responses`.
 
         Returns
         -------
         complex
             Output per unit input, the phase relative to the input [output unit per input unit].
         """
+        return complex(np.mean(self.periodic_responses(w_rad_s, inputs, (output,))[output]))
+
+    def periodic_responses(self, w_rad_s: float, inputs: np.ndarray, outputs) -> dict[str, np.ndarray]:
+        """``Y_j`` of each output: the steady state at tick ``n = k M + j`` is ``Y_j exp(j w n Ti)``.
+
+        The periodic steady state is solved once for all the outputs. ``max_j |Y_j|`` is the
+        output's amplitude with the images at ``w + 2 pi m / Tv`` that the speed task's hold adds
+        (the steps of iq_ref, which the current PI's proportional gain turns into voltage steps).
+
+        Parameters
+        ----------
+        w_rad_s : float
+            Frequency [rad/s].
+        inputs : ndarray, shape (M, len(INPUTS))
+            Complex input amplitude at each tick of the period.
+        outputs : sequence of str
+            States (e.g. ``omega``, ``i_q``, ``iq_ref``) at ``t_n``, or `TEMP_OUTPUTS`: the q
+            current error ``iq_ref - i_q`` (``e_q``) or the voltage commands ``u_d``, ``u_q``
+            the current task computes at tick ``n``.
+
+        Returns
+        -------
+        dict of str -> ndarray of complex, shape (M,)
+            Per output, ``Y_j`` per unit input [output unit per input unit].
+        """
         mu = np.exp(1j * w_rad_s * self.T_current_s)
         n = len(self.states)
         P, q = np.eye(n, dtype=complex), np.zeros(n, dtype=complex)
-        rows = self._error_q if output == "e_q" else [np.eye(n + len(INPUTS))[self.index(output)]] * self.M
         phases = []
         for A, B, u in zip(self.A, self.B, inputs):
             phases.append((P, q))
             P, q = A @ P / mu, (A @ q + B @ u) / mu
         x0 = np.linalg.solve(np.eye(n) - P, q)
-        Y = [row @ np.concatenate([Pj @ x0 + qj, u]) for (Pj, qj), row, u in zip(phases, rows, inputs)]
-        return complex(np.mean(Y))
+        X = [np.concatenate([Pj @ x0 + qj, u]) for (Pj, qj), u in zip(phases, inputs)]
+        out = {}
+        for output in outputs:
+            rows = self._temp_rows[output] if output in TEMP_OUTPUTS else \
+                [np.eye(n + len(INPUTS))[self.index(output)]] * self.M
+            out[output] = np.array([row @ x for row, x in zip(rows, X)])
+        return out

@@ -26,12 +26,16 @@ from mprc.kernel import steady_state
 from mprc.schedules import Schedule
 from mprc.twin import RESONATORS
 
-__all__ = ["SIGNALS", "Source", "disturbance_sources", "HarmonicPrediction", "predict_harmonics",
-           "time_constants"]
+__all__ = ["SIGNALS", "RIPPLE_SIGNALS", "Source", "disturbance_sources", "HarmonicPrediction", "predict_harmonics",
+           "mprc_loop", "tick_responses", "time_constants"]
 
 #: predicted signals: Result channel name -> output of the periodic loop
-#: (``i_q_error_A`` is ``i_q_ref_A - i_q_A``, the q current tracking error)
-SIGNALS = {"omega_rad_s": "omega", "i_d_A": "i_d", "i_q_A": "i_q", "i_q_error_A": "e_q"}
+#: (``i_q_error_A`` is ``i_q_ref_A - i_q_A``, the q current tracking error; ``u_d_V``, ``u_q_V``
+#: the voltage commands before the inverter's limit, ``i_q_ref_A`` the speed loop's output)
+SIGNALS = {"omega_rad_s": "omega", "i_d_A": "i_d", "i_q_A": "i_q", "i_q_error_A": "e_q",
+           "u_d_V": "u_d", "u_q_V": "u_q", "i_q_ref_A": "iq_ref"}
+#: the signals `predict_harmonics` gives by default (those of ``mprc design``'s harmonics)
+RIPPLE_SIGNALS = ("omega_rad_s", "i_d_A", "i_q_A", "i_q_error_A")
 
 
 @dataclass(frozen=True)
@@ -151,10 +155,69 @@ def _forcing(cfg: Config, src_sum: tuple[complex, complex, complex]) -> np.ndarr
     return np.array([vd / cfg["motor.L_d_H"], vq / cfg["motor.L_q_H"], -T / cfg["gimbal.J_kgm2"], 0.0], dtype=complex)
 
 
-def _response(loop: DiscreteLoop, w: float, forcing: np.ndarray, output: str) -> complex:
+def _responses(loop: DiscreteLoop, w: float, forcing: np.ndarray, signals) -> dict[str, np.ndarray]:
+    """``Y_j`` (`PeriodicLoop.periodic_responses`) of each of ``signals`` (keys of `SIGNALS`) at ``w``."""
     inputs = np.zeros((loop.loop.M, len(INPUTS)), dtype=complex)
     inputs[:, INPUTS.index("d_i_d"):] = _increment(loop, w, forcing)
-    return loop.loop.fundamental(w, inputs, output)
+    out = loop.loop.periodic_responses(w, inputs, {SIGNALS[s] for s in signals})
+    return {s: out[SIGNALS[s]] for s in signals}
+
+
+def _by_frequency(sources: list[Source]) -> dict[float, list[Source]]:
+    """``sources`` grouped by frequency (equal to 1e-9)."""
+    groups: dict[float, list[Source]] = {}
+    for src in sources:
+        key = next((w for w in groups if math.isclose(w, src.frequency_rad_s, rel_tol=1e-9)), src.frequency_rad_s)
+        groups.setdefault(key, []).append(src)
+    return groups
+
+
+def _sums(groups: dict[float, list[Source]]) -> dict[float, tuple[complex, complex, complex]]:
+    """Per frequency, the sum of the sources' torques and voltages."""
+    return {w: tuple(sum((getattr(s, a) for s in groups[w]), 0j) for a in ("torque_Nm", "v_d_V", "v_q_V"))
+            for w in sorted(groups)}
+
+
+def mprc_loop(cfg: Config, omega_rad_s: float, rotor_speed_rad_s: float,
+              schedules: dict[str, Schedule] | None = None) -> DiscreteLoop:
+    """The MPRC+PI loop at constant speeds, every resonator frozen, as `predict_harmonics` solves it.
+
+    At rest (Omega = 0) the rotor resonator runs at w0 = 0 with theta = -pi/2 in both the paper's
+    and the automatic schedules: its output stays zero and its states sit at eigenvalue 1, so it
+    is left out.
+    """
+    running = [n for n in RESONATORS if n != "speed_rotor" or rotor_speed_rad_s != 0]
+    return DiscreteLoop(cfg, omega_rad_s, rotor_speed_rad_s, running, schedules)
+
+
+def tick_responses(cfg: Config, omega_rad_s: float, rotor_speed_rad_s: float,
+                   schedules: dict[str, Schedule] | None = None, signals=RIPPLE_SIGNALS):
+    """The configured disturbances' steady-state response of MPRC+PI at every tick of a speed period.
+
+    First order (`disturbance_sources`, sources at one frequency added).
+
+    Parameters
+    ----------
+    cfg : Config
+    omega_rad_s, rotor_speed_rad_s : float
+        Constant gimbal speed and rotor speed [rad/s].
+    schedules : dict of str -> Schedule, optional
+        Phases of the resonators (default the paper's).
+    signals : sequence of str
+        Keys of `SIGNALS`.
+
+    Returns
+    -------
+    dict of float -> dict of str -> ndarray, or None
+        Per disturbance frequency [rad/s] and signal, ``Y_j`` of
+        `PeriodicLoop.periodic_responses` (shape ``(M,)``, the signal's unit); None when the
+        loop is unstable.
+    """
+    loop = mprc_loop(cfg, omega_rad_s, rotor_speed_rad_s, schedules)
+    if not loop.is_stable():
+        return None
+    sums = _sums(_by_frequency(disturbance_sources(cfg, omega_rad_s, rotor_speed_rad_s)))
+    return {w: _responses(loop, w, _forcing(cfg, f), signals) for w, f in sums.items()}
 
 
 def _flux_factors(cfg: Config, omega_rad_s: float) -> list[tuple[float, complex, complex]]:
@@ -198,7 +261,7 @@ def _product(a: float, A: complex, b: float, B: complex) -> list[tuple[float, co
 
 def predict_harmonics(cfg: Config, omega_rad_s: float, rotor_speed_rad_s: float,
                       schedules: dict[str, Schedule] | None = None, torques: dict[float, complex] | None = None,
-                      sources: list[Source] | None = None, signals=tuple(SIGNALS),
+                      sources: list[Source] | None = None, signals=RIPPLE_SIGNALS,
                       second_order: bool = True) -> HarmonicPrediction:
     """Steady-state harmonic amplitudes of speed and currents under PI and under MPRC+PI.
 
@@ -217,7 +280,7 @@ def predict_harmonics(cfg: Config, omega_rad_s: float, rotor_speed_rad_s: float,
     sources : list of Source, optional
         Disturbances instead of the configured ones (see `disturbance_sources`).
     signals : sequence of str
-        Keys of `SIGNALS`.
+        Keys of `SIGNALS` (default `RIPPLE_SIGNALS`).
     second_order : bool
         Add the torque of the flux harmonics times the current ripple (``1.5 p F_q i_q``, with
         the 60 omega current the speed loop sets against the cogging this is 3% of the
@@ -238,10 +301,7 @@ def predict_harmonics(cfg: Config, omega_rad_s: float, rotor_speed_rad_s: float,
     unknown = [s for s in signals if s not in SIGNALS]
     if unknown:
         raise ValueError(f"signal {unknown[0]!r} is unknown: expected one of {', '.join(SIGNALS)}")
-    groups: dict[float, list[Source]] = {}
-    for src in sources:
-        key = next((w for w in groups if math.isclose(w, src.frequency_rad_s, rel_tol=1e-9)), src.frequency_rad_s)
-        groups.setdefault(key, []).append(src)
+    groups = _by_frequency(sources)
     factors = _flux_factors(cfg, omega_rad_s) if (second_order and configured) else []
     cogging = _cogging_factors(cfg, omega_rad_s) if (second_order and configured) else []
     p = cfg["motor.pole_pairs"]
@@ -251,8 +311,7 @@ def predict_harmonics(cfg: Config, omega_rad_s: float, rotor_speed_rad_s: float,
             if not any(math.isclose(w, x, rel_tol=1e-9) for x in groups):
                 groups[w] = []
     freqs = sorted(groups)
-    first = {w: tuple(sum((getattr(s, a) for s in groups[w]), 0j) for a in ("torque_Nm", "v_d_V", "v_q_V"))
-             for w in freqs}
+    first = _sums(groups)
 
     def solve(loop: DiscreteLoop) -> dict[float, dict[str, complex]]:
         extra = {w: 0j for w in freqs}  # second-order torque T_d at each frequency
@@ -261,8 +320,8 @@ def predict_harmonics(cfg: Config, omega_rad_s: float, rotor_speed_rad_s: float,
             for w in freqs:
                 T, vd, vq = first[w]
                 forcing = _forcing(cfg, (T + extra[w], vd, vq))
-                out[w] = {sig: _response(loop, w, forcing, SIGNALS[sig])
-                          for sig in set(signals) | {"i_d_A", "i_q_A", "omega_rad_s"}}
+                out[w] = {sig: complex(np.mean(y)) for sig, y in
+                          _responses(loop, w, forcing, set(signals) | {"i_d_A", "i_q_A", "omega_rad_s"}).items()}
             if not (factors or cogging):
                 break
             extra = {w: 0j for w in freqs}
@@ -283,10 +342,7 @@ def predict_harmonics(cfg: Config, omega_rad_s: float, rotor_speed_rad_s: float,
         return out
 
     pi = DiscreteLoop(cfg, omega_rad_s, rotor_speed_rad_s)
-    # at rest (Omega = 0) the rotor resonator runs at w0 = 0 with theta = -pi/2 in both the paper's
-    # and the automatic schedules: its output stays zero and its states sit at eigenvalue 1
-    running = [n for n in RESONATORS if n != "speed_rotor" or rotor_speed_rad_s != 0]
-    mp = DiscreteLoop(cfg, omega_rad_s, rotor_speed_rad_s, running, schedules)
+    mp = mprc_loop(cfg, omega_rad_s, rotor_speed_rad_s, schedules)
     stable = mp.is_stable()
     res_pi = solve(pi)
     res_mp = solve(mp) if stable else None

@@ -3,10 +3,14 @@
 from __future__ import annotations
 
 import json
+import math
+import sys
 from pathlib import Path
 
+from mprc.analysis.schedule_design import GIMBAL_RANGE_RAD_S, ROTOR_RANGE_RAD_S
 from mprc.commands._common import add_config_args, config_from_args
 from mprc.errors import InputError
+from mprc.scenario import RPM
 
 
 def register(sub) -> None:
@@ -14,18 +18,27 @@ def register(sub) -> None:
         "design", help="phase schedules, stability margins and envelope verdict of the MPRC design, with figures",
         description="Compute arg G' of each resonator's loop (continuous or discrete), the paper's and the "
                     "automatic phase schedules and their margins to +-90 degrees (eqs. 23, 33), the largest "
-                    "stable gains, the stability of the complete discrete loop over omega in [0.1, 2] and "
-                    "Omega in [0, 1100] rad/s, and the predicted harmonics. Writes fig8_bode.png, "
-                    "schedules.png, stability_map.png, root_locus.png and summary.json to --out.")
+                    "stable gains, the stability of the complete discrete loop over the envelope (default "
+                    "omega in [0.1, 2] and Omega in [0, 1100] rad/s), the predicted harmonics, and where "
+                    "the design needs more voltage or current than the inverter and speed.i_q_max_A give "
+                    "(saturates). Writes fig8_bode.png, schedules.png, stability_map.png, root_locus.png "
+                    "and summary.json to --out.")
     add_config_args(p)
     p.add_argument("--model", choices=("discrete", "continuous"), default="discrete",
                    help="loop model of arg G' for the automatic schedules and the margins (default discrete: "
                         "the simulator's sampling, holds and delays; the envelope scan is always discrete)")
     p.add_argument("--segments", type=int, default=None, metavar="N",
                    help="also design the best piecewise-constant schedules with N segments (the paper's style)")
+    p.add_argument("--omega-max", type=float, default=GIMBAL_RANGE_RAD_S[1], metavar="RAD_S",
+                   help=f"largest gimbal speed |omega| of the envelope [rad/s] (default {GIMBAL_RANGE_RAD_S[1]:g}; "
+                        f"it starts at {GIMBAL_RANGE_RAD_S[0]:g}, where the gimbal resonators fade out)")
+    p.add_argument("--rotor-rpm-max", type=float, default=ROTOR_RANGE_RAD_S[1] / RPM, metavar="RPM",
+                   help=f"largest rotor speed Omega of the envelope [rpm] (default {ROTOR_RANGE_RAD_S[1] / RPM:.0f}, "
+                        f"{ROTOR_RANGE_RAD_S[1]:g} rad/s; it starts at 0)")
     p.add_argument("--save-schedules", metavar="FILE", default=None,
                    help="write the automatic schedules as TOML ([schedules.<name>] tables) for "
-                        "`mprc simulate --schedule FILE`")
+                        "`mprc simulate --schedule FILE`, with the [design] table: the envelope, the "
+                        "stability verdict, the worst spectral radius and saturates")
     p.add_argument("--out", default="mprc-out/design", metavar="DIR", help="output folder (default mprc-out/design)")
     p.add_argument("--no-figures", action="store_true", help="skip the figures")
     p.add_argument("--json", action="store_true", help="print the JSON summary to stdout")
@@ -40,7 +53,13 @@ def run(args) -> int:
     cfg = config_from_args(args)
     if args.segments is not None and not 1 <= args.segments <= SCHEDULE_MAX:
         raise InputError(f"--segments = {args.segments} is invalid: expected an integer in [1, {SCHEDULE_MAX}]")
-    result = design(cfg, args.model, args.segments)
+    ranges = _envelope(cfg, args)
+    bar = _progress_bar(args)
+    try:
+        result = design(cfg, args.model, args.segments, progress=bar and (lambda stage: bar.update()), **ranges)
+    finally:
+        if bar is not None:
+            bar.close()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     summary = result.summary()
@@ -48,7 +67,7 @@ def run(args) -> int:
     if args.save_schedules:
         path = Path(args.save_schedules)
         try:
-            save_schedules(result.schedules["auto"], path)
+            save_schedules(result.schedules["auto"], path, result.record())
         except OSError as exc:
             raise InputError(f"--save-schedules {str(path)!r} cannot be written: {exc.strerror}") from None
         files["saved_schedules"] = str(path)
@@ -60,6 +79,31 @@ def run(args) -> int:
     _print_table(summary)
     print(f"wrote {', '.join(summary['files'].values())}")
     return 0
+
+
+def _envelope(cfg, args) -> dict:
+    """The envelope of --omega-max and --rotor-rpm-max, each checked against its loop's Nyquist frequency."""
+    lo = GIMBAL_RANGE_RAD_S[0]
+    nyquist = math.pi / cfg.T_speed_s  # the speed loop's; the 60 omega resonator runs at 6 p omega
+    omega_top = nyquist / (6 * cfg["motor.pole_pairs"])
+    if not (math.isfinite(args.omega_max) and lo < args.omega_max < omega_top):
+        raise InputError(f"--omega-max {args.omega_max:g} is invalid: expected a gimbal speed above {lo:g} and "
+                         f"below {omega_top:.3g} rad/s (where 6 p omega reaches the speed loop's Nyquist frequency)")
+    if not (math.isfinite(args.rotor_rpm_max) and 0 < args.rotor_rpm_max * RPM < nyquist):
+        raise InputError(f"--rotor-rpm-max {args.rotor_rpm_max:g} is invalid: expected a rotor speed above 0 and "
+                         f"below {nyquist / RPM:.0f} rpm (the speed loop's Nyquist frequency)")
+    return {"omega_range_rad_s": (lo, args.omega_max), "rotor_range_rad_s": (0.0, args.rotor_rpm_max * RPM)}
+
+
+def _progress_bar(args):
+    """A bar over the design's stages on stderr, when stderr is a terminal and the output is not --json."""
+    if args.json or not sys.stderr.isatty():
+        return None
+    from tqdm import tqdm
+
+    from mprc.analysis.design import STAGES
+
+    return tqdm(total=len(STAGES), desc="designing", unit="stage", file=sys.stderr, leave=False)
 
 
 def _fmt_interval(intervals) -> str:
@@ -103,6 +147,15 @@ def _print_table(s: dict) -> None:
               f"{rot['margin_paper_min_deg']['value']:+6.1f}° (holds at {_fmt_interval(rot['paper_admissible_rad_s'])}"
               f"), eps_Omega limit {_num(rot['largest_stable_eps_paper_min']['value'])}; envelope "
               f"{'stable' if r['envelope_paper']['stable'] else 'UNSTABLE'}")
+    env, sat = s["envelope"], s["saturation"]
+    big = sat["largest_voltage"]
+    print(f"envelope omega {env['omega_range_rad_s'][0]:g}-{env['omega_range_rad_s'][1]:g} rad/s, Omega "
+          f"{env['rotor_range_rad_s'][0]:g}-{env['rotor_range_rad_s'][1]:.0f} rad/s: "
+          + (f"SATURATES at {sat['points_saturating']} of {sat['points']} points" if env["saturates"] else
+             "within the limits")
+          + f" (needs up to {_num(big['voltage_V'])} V of {_num(sat['voltage_limit_V'])} V and "
+          f"{_num(big['current_A'])} A of {sat['current_limit_A']:g} A, at omega {big['omega_rad_s']:.2f}, "
+          f"Omega {big['Omega_rad_s']:.0f} rad/s)")
     print("predicted harmonics (auto schedules), amplitude PI -> MPRC+PI:")
     for h in s["harmonics"]:
         rows = [r for r in h["harmonics"] if r["signal"] == "omega_rad_s"
