@@ -211,6 +211,20 @@ def test_exported_files_compile_cleanly_and_the_example_runs(libraries, tmp_path
         assert "resonators on, faults 0" in run(out / "example").stdout
 
 
+@pytest.mark.parametrize("design_float", [False, True], ids=["double-design", "float-design"])
+def test_a_design_built_for_the_other_precision_fails_to_link(libraries, tmp_path, design_float):
+    """main.c compiled in one precision against the library of the other: an undefined reference to
+    the precision's link names (MPRC_SYMBOL), never a binary that reads doubles as floats."""
+    export_c(preset("corrected"), tmp_path)
+    prefix = libraries["double" if design_float else "float"]
+    result = subprocess.run(["cc", "-std=c99", *(["-DMPRC_USE_FLOAT"] if design_float else []), "-DMPRC_EXAMPLE_HOST",
+                             "-I", str(tmp_path), "-I", str(prefix / "include"), str(tmp_path / "main.c"),
+                             "-L", str(prefix / "lib"), "-lmprc_control", "-lm", "-o", str(tmp_path / "example")],
+                            capture_output=True, text=True)
+    assert result.returncode != 0 and not (tmp_path / "example").exists()
+    assert f"mprc_servo_init_{'f32' if design_float else 'f64'}" in result.stderr, result.stderr
+
+
 def compiler(cc: str) -> str:
     """``cc``, installing clang from Debian's registry once if it is missing (CI runs as root)."""
     if shutil.which(cc) is None and cc == "clang":
@@ -228,7 +242,9 @@ def test_schedule_file_and_its_sources(tmp_path):
     path = tmp_path / "sched.toml"
     save_schedules(custom, path)
     out = tmp_path / "out"
-    assert cli(["export-c", "--preset", "corrected", "--schedule", str(path), "--out", str(out)]) == 0
+    # this made-up rotor schedule is unstable at 925 rad/s: the guard is tested in test_design_guard.py
+    assert cli(["export-c", "--preset", "corrected", "--schedule", str(path), "--out", str(out),
+                "--allow-unstable"]) == 0
     header = (out / "mprc_design.h").read_text()
     assert "speed_rotor: schedule file sched.toml; linear between points" in header
     assert "MPRC_DESIGN_R(0.25)" in header and "paper eq. (34)" in header  # the others stay the paper's
@@ -248,7 +264,8 @@ def test_schedule_auto_exports_the_automatic_schedules(tmp_path, monkeypatch):
         return s
 
     monkeypatch.setattr(mprc.analysis, "auto_schedules", fake)
-    assert cli(["export-c", "--preset", "corrected", "--schedule", "auto", "--out", str(out)]) == 0
+    assert cli(["export-c", "--preset", "corrected", "--schedule", "auto", "--out", str(out),
+                "--allow-unstable"]) == 0  # the stand-in's speed_60 phase is unstable
     header = (out / "mprc_design.h").read_text()
     assert len(calls) == 1 and calls[0] == preset("corrected")
     assert "speed_60: automatic schedules" in header and "MPRC_DESIGN_R(0.125)" in header

@@ -11,7 +11,7 @@ import numpy as np
 
 from mprc.twin import RESONATORS
 
-__all__ = ["Core", "core", "N_CH", "CHANNELS", "SPEED_CHAIN_CODES", "SCHEDULE_MAX", "RESONATORS"]
+__all__ = ["Core", "core", "N_CH", "CHANNELS", "SPEED_CHAIN_CODES", "SCHEDULE_MAX", "RESONATORS", "CONTROL_FUNCTIONS"]
 
 COGGING_MAX = 4
 SCHEDULE_MAX = 48
@@ -34,6 +34,13 @@ CHANNELS = (
 )
 N_CH = len(CHANNELS)
 SPEED_CHAIN_CODES = {"sample": 0, "position_difference": 1, "tracking_observer": 2}
+#: the controller functions (pi.h, resonator.h, servo.h) whose link names carry the precision,
+#: ``<name>_f64`` or ``<name>_f32`` (MPRC_SYMBOL in core/include/mprc/real.h)
+CONTROL_FUNCTIONS = ("mprc_pi_init", "mprc_pi_reset", "mprc_pi_step", "mprc_pi_undo", "mprc_rotation_of",
+                     "mprc_rotation_double", "mprc_schedule_check", "mprc_schedule_eval", "mprc_resonator_reset",
+                     "mprc_resonator_tune", "mprc_resonator_step", "mprc_servo_init", "mprc_servo_reset",
+                     "mprc_servo_preload", "mprc_servo_enable", "mprc_servo_set_rotor_speed",
+                     "mprc_servo_speed_step", "mprc_servo_current_step", "mprc_servo_fault")
 
 
 class PlantParams(C.Structure):
@@ -102,6 +109,8 @@ class Core:
         self.Rotation, self.Resonator, self.Schedule, self.ServoParams, self.SimConfig = _servo_structs(self.real)
         suffix = "f64" if precision == "double" else "f32"
         self.lib = C.CDLL(str(_library_path(f"mprc_core_{suffix}")))
+        for name in CONTROL_FUNCTIONS:  # reachable by their source names, lib.mprc_servo_init
+            setattr(self.lib, name, getattr(self.lib, f"{name}_{suffix}"))
         self._declare()
         self._check_layout()
 

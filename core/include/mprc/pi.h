@@ -5,6 +5,12 @@
 #include <stdbool.h>
 #include "mprc/real.h"
 
+/* link names carry the precision (MPRC_SYMBOL in mprc/real.h) */
+#define mprc_pi_init MPRC_SYMBOL(mprc_pi_init)
+#define mprc_pi_reset MPRC_SYMBOL(mprc_pi_reset)
+#define mprc_pi_step MPRC_SYMBOL(mprc_pi_step)
+#define mprc_pi_undo MPRC_SYMBOL(mprc_pi_undo)
+
 typedef struct {
     /* user parameters */
     mprc_real kp;      /* proportional gain [output unit / input unit] */

@@ -9,8 +9,15 @@
 
 #include <math.h>
 
+/* MPRC_SYMBOL(name): the link name of a controller function, name_f32 in a float build and
+ * name_f64 in a double one. pi.h, resonator.h and servo.h map each function's name through it,
+ * so code compiled for one precision (an exported design's main.c, a test bench) does not link
+ * against a library built for the other: the mismatch is an undefined reference to, e.g.,
+ * mprc_servo_init_f32 at link time, not a servo reading doubles as floats at run time. Sources
+ * keep writing mprc_servo_init(...). */
 #ifdef MPRC_USE_FLOAT
 typedef float mprc_real;
+#define MPRC_SYMBOL(name) name##_f32
 #define MPRC_R(x) x##f
 #define mprc_sin sinf
 #define mprc_cos cosf
@@ -18,6 +25,7 @@ typedef float mprc_real;
 #define mprc_sqrt sqrtf
 #else
 typedef double mprc_real;
+#define MPRC_SYMBOL(name) name##_f64
 #define MPRC_R(x) x
 #define mprc_sin sin
 #define mprc_cos cos

@@ -25,6 +25,15 @@
 #include <stdbool.h>
 #include "mprc/real.h"
 
+/* link names carry the precision (MPRC_SYMBOL in mprc/real.h) */
+#define mprc_rotation_of MPRC_SYMBOL(mprc_rotation_of)
+#define mprc_rotation_double MPRC_SYMBOL(mprc_rotation_double)
+#define mprc_schedule_check MPRC_SYMBOL(mprc_schedule_check)
+#define mprc_schedule_eval MPRC_SYMBOL(mprc_schedule_eval)
+#define mprc_resonator_reset MPRC_SYMBOL(mprc_resonator_reset)
+#define mprc_resonator_tune MPRC_SYMBOL(mprc_resonator_tune)
+#define mprc_resonator_step MPRC_SYMBOL(mprc_resonator_step)
+
 #define MPRC_SCHEDULE_MAX 48
 
 /* Rotation by one sample of the resonant frequency: e^{j w0 Ts} = (1 + cm1) + j sn. */

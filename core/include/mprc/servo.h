@@ -22,6 +22,16 @@
 #include "mprc/pi.h"
 #include "mprc/resonator.h"
 
+/* link names carry the precision (MPRC_SYMBOL in mprc/real.h) */
+#define mprc_servo_init MPRC_SYMBOL(mprc_servo_init)
+#define mprc_servo_reset MPRC_SYMBOL(mprc_servo_reset)
+#define mprc_servo_preload MPRC_SYMBOL(mprc_servo_preload)
+#define mprc_servo_enable MPRC_SYMBOL(mprc_servo_enable)
+#define mprc_servo_set_rotor_speed MPRC_SYMBOL(mprc_servo_set_rotor_speed)
+#define mprc_servo_speed_step MPRC_SYMBOL(mprc_servo_speed_step)
+#define mprc_servo_current_step MPRC_SYMBOL(mprc_servo_current_step)
+#define mprc_servo_fault MPRC_SYMBOL(mprc_servo_fault)
+
 /* Resonator indices (also the schedule indices). */
 enum {
     MPRC_RES_CURRENT_6P = 0, /* current loop, 6p omega */
