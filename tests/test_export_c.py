@@ -225,6 +225,27 @@ def test_a_design_built_for_the_other_precision_fails_to_link(libraries, tmp_pat
     assert f"mprc_servo_init_{'f32' if design_float else 'f64'}" in result.stderr, result.stderr
 
 
+def test_the_exported_files_reference_only_files_that_exist(tmp_path):
+    export_c(preset("corrected"), tmp_path)
+    for path in (tmp_path / "mprc_design.h", tmp_path / "main.c"):
+        names = set(re.findall(r"(?<![<\w/.-])[\w/.-]+\.(?:c|h|md)\b", path.read_text()))  # not <stdint.h>
+        assert names, path
+        for name in names:
+            assert any((folder / name).is_file() for folder in (tmp_path, CORE / "include", ROOT)), (path.name, name)
+
+
+def test_the_readme_compile_line_builds_the_exported_main(libraries, tmp_path):
+    """The README's line that builds firmware/main.c, run as written against the installed library
+    (its /opt/mprc and firmware/ replaced by this test's folders), in both precisions."""
+    line = next(x for x in (ROOT / "README.md").read_text().splitlines() if x.startswith("cc ") and "main.c" in x)
+    for precision, prefix in libraries.items():
+        folder = tmp_path / precision / "firmware"
+        export_c(preset("corrected"), folder)
+        command = line.replace("/opt/mprc", str(prefix))
+        run("sh", "-c", command, cwd=folder.parent)
+        assert "resonators on, faults 0" in run(folder / "example").stdout
+
+
 def compiler(cc: str) -> str:
     """``cc``, installing clang from Debian's registry once if it is missing (CI runs as root)."""
     if shutil.which(cc) is None and cc == "clang":

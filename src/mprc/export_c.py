@@ -191,7 +191,8 @@ def design_header(cfg: Config, schedules: dict[str, Schedule] | None = None, *, 
         " *       iq_ref_A = mprc_servo_speed_step(&servo, omega_ref_rad_s, omega_meas_rad_s);",
         f" *   every current tick (1 / {up}_F_CURRENT_HZ):",
         " *       mprc_servo_current_step(&servo, iq_ref_A, id_A, iq_A, u_dq_V);",
-        " * Compile with -DMPRC_USE_FLOAT for a float build (mprc_real = float), as the library.",
+        " * Compile with -DMPRC_USE_FLOAT for a float build (mprc_real = float), as the library:",
+        " * a mismatch fails to link (the library's link names carry the precision, mprc/real.h).",
         " *",
         *_verdict_comment(scan, saturates),
         " *",
@@ -506,7 +507,7 @@ _EXAMPLE_MAIN = r"""/* main.c: the exported controller (@NAME@.h) on a drive: th
  *   speed_task()  every @UP@_SPEED_DIVIDER-th interrupt, at @UP@_F_SPEED_HZ (1 kHz), before
  *                 that interrupt's current step: speeds in, iq_ref out
  *
- * Timing as simulated (docs/loop-structure.md): the speed is sampled in the same interrupt as
+ * Timing as simulated (mprc's docs/loop-structure.md): the speed is sampled in the same interrupt as
  * the currents, and its iq_ref is used from @UP@_SPEED_DELAY_TICKS interrupts later
  * (0: at once).
  * The speed task runs inside the interrupt because mprc_servo_speed_step and
@@ -519,7 +520,14 @@ _EXAMPLE_MAIN = r"""/* main.c: the exported controller (@NAME@.h) on a drive: th
  *
  * The board_* functions are the drive's: put its ADC, resolver, PWM and fault drivers there.
  * Built with -DMPRC_EXAMPLE_HOST, stubs stand in for them and main() runs one second of
- * interrupts on a PC (a smoke test of the structure, not a simulation: see testbench.c). */
+ * interrupts on a PC (a smoke test of the structure, not a simulation; the closed-loop host
+ * test bench is mprc.export_c.write_testbench's).
+ *
+ * Build against the library installed by `cmake --install` to PREFIX (its pkg-config file
+ * carries -DMPRC_USE_FLOAT when the library is float):
+ *   cc -std=c99 -O2 -DMPRC_EXAMPLE_HOST -I. main.c $(pkg-config --cflags --libs PREFIX/lib/pkgconfig/mprc.pc)
+ * A float/double mismatch between this file and the library fails to link (undefined
+ * mprc_servo_init_f32 or mprc_servo_init_f64): the link names carry the precision. */
 #include <stdbool.h>
 #include <stdint.h>
 
