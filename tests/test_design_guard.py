@@ -12,8 +12,10 @@
   verdict, envelope and worst spectral radius in the header of a stable one.
 """
 
+import argparse
 import json
 import math
+import sys
 
 import numpy as np
 import pytest
@@ -150,3 +152,32 @@ def test_export_c_checks_the_envelope_the_schedule_file_records(tmp_path, correc
     assert f"#define MPRC_DESIGN_ENVELOPE_ROTOR_MAX_RAD_S {15000 * RPM!r}" in header
     assert "#define MPRC_DESIGN_ENVELOPE_OMEGA_MAX_RAD_S 1.0" in header
     assert "Saturation: PREDICTED by mprc design" in header
+
+
+def test_progress_bar_only_on_a_terminal_and_never_with_json(monkeypatch, capsys):
+    from mprc.analysis.design import STAGES
+    from mprc.commands import design as command
+
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True)
+    bar = command._progress_bar(argparse.Namespace(json=False))
+    assert bar is not None and bar.total == len(STAGES)
+    bar.update()
+    bar.close()
+    captured = capsys.readouterr()
+    assert "designing" in captured.err and captured.out == ""
+    assert command._progress_bar(argparse.Namespace(json=True)) is None
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: False)
+    assert command._progress_bar(argparse.Namespace(json=False)) is None
+
+
+def test_design_reports_each_stage_and_records_its_envelope(corrected):
+    from mprc.analysis.design import STAGES, design
+
+    seen = []
+    result = design(corrected, scan_grid=(np.array([1.0]), np.array([0.0, 500.0])), progress=seen.append,
+                    omega_range_rad_s=(0.1, 1.0), rotor_range_rad_s=(0.0, 500.0))
+    assert seen == list(STAGES)
+    record = result.record()
+    assert record.omega_range_rad_s == (0.1, 1.0) and record.rotor_range_rad_s == (0.0, 500.0)
+    assert record.stable and not record.saturates
+    assert result.resonators["speed_rotor"]["frequency_rad_s"][-1] == 500.0  # the tables cover the envelope

@@ -276,15 +276,7 @@ class PeriodicLoop:
         `INPUTS`); the steady-state output is ``Y_j exp(j w n Ti)`` with ``Y`` periodic in
         ``j`` (`periodic_responses`), and the mean of ``Y`` over the ``M`` phases is the
         coefficient of ``exp(j w t)`` (the images at ``w + 2 pi m / Tv`` average out).
-
-        Parameters
-        ----------
-        w_rad_s : float
-            Frequency [rad/s].
-        inputs : ndarray, shape (M, len(INPUTS))
-            Complex input amplitude at each tick of the period.
-        output : str
-            See `periodic_responses`.
+        ``w_rad_s`` and ``inputs`` as `periodic_responses`, ``output`` one of its outputs.
 
         Returns
         -------

@@ -71,10 +71,8 @@ class LimitScan:
 
     Attributes
     ----------
-    omegas_rad_s : ndarray, shape (n,)
-        Gimbal speeds [rad/s].
-    rotor_speeds_rad_s : ndarray, shape (m,)
-        Rotor speeds Omega [rad/s].
+    omegas_rad_s, rotor_speeds_rad_s : ndarray, shapes (n,) and (m,)
+        The grid of gimbal speeds and rotor speeds Omega [rad/s].
     voltage_V : ndarray, shape (n, m)
         Predicted peak ``|u_dq|`` [V] (nan where MPRC+PI is unstable).
     current_A : ndarray, shape (n, m)
