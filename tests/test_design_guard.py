@@ -102,16 +102,17 @@ def test_design_bad_envelope_is_one_line_and_exit_code_2(tmp_path, capsys, argv,
     assert not (tmp_path / "out").exists()
 
 
-def test_design_record_absent_or_malformed(tmp_path, capsys):
+@pytest.mark.parametrize("omega_range", ["[2.0, 0.1]", "[0.0, 2.0]"])
+def test_design_record_absent_or_malformed(tmp_path, capsys, omega_range):
     plain = tmp_path / "plain.toml"
     save_schedules({"speed_60": paper_schedule("speed_60")}, plain)
     assert load_design_record(plain) is None
     bad = tmp_path / "bad.toml"
-    bad.write_text(plain.read_text() + '\n[design]\nomega_range_rad_s = [2.0, 0.1]\nrotor_range_rad_s = [0.0, 1.0]\n'
+    bad.write_text(plain.read_text() + f'\n[design]\nomega_range_rad_s = {omega_range}\nrotor_range_rad_s = [0.0, 1.0]\n'
                    'stable = true\nworst_spectral_radius = 0.9\nsaturates = false\n')
     assert cli(["export-c", "--preset", "corrected", "--schedule", str(bad), "--out", str(tmp_path / "out")]) == 2
     err = capsys.readouterr().err
-    assert "omega_range_rad_s = [2.0, 0.1] is invalid" in err and len(err.strip().splitlines()) == 1
+    assert f"omega_range_rad_s = {omega_range} is invalid" in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "out").exists()
 
 
@@ -125,7 +126,8 @@ def test_export_c_refuses_an_unstable_design_and_names_its_worst_point(tmp_path,
     assert "--allow-unstable" in err and not out.exists()
     assert cli(["export-c", "--preset", "paper", "--allow-unstable", "--out", str(out)]) == 0
     header = (out / "mprc_design.h").read_text()
-    assert "!!! UNSTABLE DESIGN, exported with --allow-unstable" in header
+    assert " * !!! UNSTABLE DESIGN, exported with --allow-unstable" in header
+    assert "Omega 925 rad/s" in _comment_text(header)
     assert "#define MPRC_DESIGN_ENVELOPE_STABLE 0" in header
 
 
@@ -134,7 +136,8 @@ def test_export_c_writes_verdict_envelope_and_worst_margin_of_a_stable_design(tm
     header = (tmp_path / "mprc_design.h").read_text()
     assert "Envelope verdict: STABLE" in header and "UNSTABLE DESIGN" not in header
     assert "#define MPRC_DESIGN_ENVELOPE_STABLE 1" in header
-    assert "the envelope |omega| 0.1-2 rad/s x Omega 0-1100 rad/s" in header
+    assert "the envelope |omega| 0.1-2 rad/s x Omega 0-1100 rad/s" in _comment_text(header)
+    assert all(len(line) <= 100 for line in header.split(" */\n#ifndef")[0].splitlines())
     rho = float(header.split("#define MPRC_DESIGN_WORST_SPECTRAL_RADIUS ")[1].split()[0])
     assert 0.99 < rho < 1.0
     assert "#define MPRC_DESIGN_ENVELOPE_ROTOR_MAX_RAD_S 1100.0" in header
@@ -151,7 +154,12 @@ def test_export_c_checks_the_envelope_the_schedule_file_records(tmp_path, correc
     header = (out / "mprc_design.h").read_text()
     assert f"#define MPRC_DESIGN_ENVELOPE_ROTOR_MAX_RAD_S {15000 * RPM!r}" in header
     assert "#define MPRC_DESIGN_ENVELOPE_OMEGA_MAX_RAD_S 1.0" in header
-    assert "Saturation: PREDICTED by mprc design" in header
+    assert "Saturation: PREDICTED by mprc design" in _comment_text(header)
+
+
+def _comment_text(header: str) -> str:
+    """The header's first comment as one line of text."""
+    return " ".join(line.lstrip(" *!") for line in header.split(" */\n#ifndef")[0].splitlines())
 
 
 def test_progress_bar_only_on_a_terminal_and_never_with_json(monkeypatch, capsys):

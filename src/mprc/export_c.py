@@ -248,17 +248,18 @@ def _verdict_comment(scan, saturates: bool | None) -> list[str]:
            "envelope points: the inverter or the current limit clips the MPRC there", False: "none predicted by "
            "mprc design"}[saturates]
     if scan.stable:
-        text = [" * Envelope verdict: STABLE. The complete discrete loop (PI and every resonator, frozen) is",
-                f" * stable at all {scan.spectral_radius.size} points of {env};", f" * {where}."]
+        prefix = " * "
+        body = (f"Envelope verdict: STABLE. The complete discrete loop (PI and every resonator, frozen) is stable "
+                f"at all {scan.spectral_radius.size} points of {env}; {where}.")
+        banner = []
     else:
-        bad = int((scan.spectral_radius >= 1.0).sum())
-        text = [" * " + "!" * 88,
-                " * !!! UNSTABLE DESIGN, exported with --allow-unstable: the complete discrete loop is",
-                f" * !!! UNSTABLE at {bad} of {scan.spectral_radius.size} points of {env};",
-                f" * !!! {where}.",
-                " * !!! Do not fly this design: its resonators diverge where it is unstable.",
-                " * " + "!" * 88]
-    return text + [f" * Saturation: {sat}."]
+        prefix = " * !!! "
+        body = (f"UNSTABLE DESIGN, exported with --allow-unstable: the complete discrete loop is UNSTABLE at "
+                f"{int((scan.spectral_radius >= 1.0).sum())} of {scan.spectral_radius.size} points of {env}; "
+                f"{where}. Do not fly this design: its resonators diverge where it is unstable.")
+        banner = [" * " + "!" * 88]
+    lines = [prefix + line for line in textwrap.wrap(_comment(body), 96 - len(prefix))]
+    return banner + lines + banner + [f" * {line}" for line in textwrap.wrap(f"Saturation: {sat}.", 92)]
 
 
 def _envelope_text(scan) -> str:

@@ -184,23 +184,23 @@ def load_design_record(path) -> DesignRecord | None:
     table = read_toml(path, "schedule").get("design")
     if table is None:
         return None
-    kinds = {"omega_range_rad_s": "range", "rotor_range_rad_s": "range", "stable": bool,
+    kinds = {"omega_range_rad_s": "positive range", "rotor_range_rad_s": "range", "stable": bool,
              "worst_spectral_radius": float, "saturates": bool}
     if not isinstance(table, dict) or set(table) != set(kinds):
         keys = sorted(table) if isinstance(table, dict) else table
         raise InputError(f"{where} has keys {keys}: expected {', '.join(kinds)}")
     for key, kind in kinds.items():
         value = table[key]
-        if kind == "range":
+        if kind in ("range", "positive range"):  # the gimbal speeds are spaced geometrically: above 0
             ok = (isinstance(value, list) and len(value) == 2 and all(_is_number(v) for v in value)
-                  and 0 <= value[0] <= value[1])
+                  and 0 <= value[0] <= value[1] and (value[0] > 0 or kind == "range"))
         elif kind is float:
             ok = _is_number(value) and value >= 0
         else:
             ok = isinstance(value, bool)
         if not ok:
-            expected = {"range": "[low, high] with 0 <= low <= high", float: "a finite number >= 0",
-                        bool: "true or false"}[kind]
+            expected = {"range": "[low, high] with 0 <= low <= high", "positive range": "[low, high] with "
+                        "0 < low <= high", float: "a finite number >= 0", bool: "true or false"}[kind]
             raise InputError(f"{where}: {key} = {value!r} is invalid: expected {expected}")
     return DesignRecord((float(table["omega_range_rad_s"][0]), float(table["omega_range_rad_s"][1])),
                         (float(table["rotor_range_rad_s"][0]), float(table["rotor_range_rad_s"][1])),
