@@ -9,7 +9,7 @@
 - ``main.c``: an example of the 20 kHz PWM interrupt and 1 kHz speed task around the library.
 
 Before writing, ``export_c`` scans the complete discrete loop over the design's envelope
-(`mprc.analysis.envelope.stability_scan`, 10 x 45 points, about 0.2 s) and refuses a design
+(`mprc.analysis.envelope.stability_scan`, 10 x 45 points, 0.4 s warm) and refuses a design
 unstable anywhere in it unless ``allow_unstable``; the header records the verdict, the
 envelope and the worst point (``<NAME>_ENVELOPE_STABLE``, ``<NAME>_WORST_SPECTRAL_RADIUS``).
 

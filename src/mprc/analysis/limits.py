@@ -13,6 +13,13 @@ the 10 V the harmonics need). The peak is bounded by adding the responses in pha
   circular limit ``V_dc / sqrt(3)`` (``inverter.V_dc_V``, when ``inverter.limit``);
 - current: ``|i_q_ref| <= |i_q0| + sum_w max_j |I_qref,j(w)|``, against ``speed.i_q_max_A``.
 
+Measured against the simulator (corrected preset, 28 V bus, paper schedules; peak |u_dq| after
+the resonators have converged): 14.90 V predicted against 14.87 V simulated at 1 rad/s and
+10000 rpm; at 2 rad/s and 9000 rpm 15.19 V against 16.13 V: the bound leaves out the
+second-order lines (the flux harmonics times the current ripple, the cogging times the angle
+ripple, at 12 p omega and up), about 0.7 V of mean amplitude there, which `predict_harmonics`
+with ``second_order`` has but at five times the cost. Near the limit, keep a margin.
+
 A point whose need exceeds either limit saturates: the servo clips its command there, the
 resonators no longer see the loop they were designed for, and the ripple can grow (at
 20000 rpm on the 28 V bus the MPRC doubles the PI's ripple). A point where MPRC+PI is unstable
