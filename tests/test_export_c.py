@@ -202,13 +202,48 @@ def test_exported_files_compile_cleanly_and_the_example_runs(libraries, tmp_path
     cfg = preset("paper").replace({"sampling.speed_delay_ticks": 3})  # the example's delayed branch too
     for name, c in (("mprc_design", preset("corrected")), ("gimbal_b", cfg)):
         out = tmp_path / name
-        export_c(c, out, name=name)
+        export_c(c, out, name=name, allow_unstable=True)  # the paper's gains: unstable at 910-955 rad/s
         prefix = libraries["float" if use_float else "double"]
         run(cc, "-std=c99", "-Wall", "-Wextra", "-Wconversion", "-Wshadow", "-Wpedantic", "-Wdouble-promotion",
             "-Werror", "-O2", *(["-DMPRC_USE_FLOAT"] if use_float else []), "-DMPRC_EXAMPLE_HOST",
             "-I", out, "-I", prefix / "include", out / "main.c", "-L", prefix / "lib", "-lmprc_control", "-lm",
             "-o", out / "example")
         assert "resonators on, faults 0" in run(out / "example").stdout
+
+
+@pytest.mark.parametrize("design_float", [False, True], ids=["double-design", "float-design"])
+def test_a_design_built_for_the_other_precision_fails_to_link(libraries, tmp_path, design_float):
+    """main.c compiled in one precision against the library of the other: an undefined reference to
+    the precision's link names (MPRC_SYMBOL), never a binary that reads doubles as floats."""
+    export_c(preset("corrected"), tmp_path)
+    prefix = libraries["double" if design_float else "float"]
+    result = subprocess.run(["cc", "-std=c99", *(["-DMPRC_USE_FLOAT"] if design_float else []), "-DMPRC_EXAMPLE_HOST",
+                             "-I", str(tmp_path), "-I", str(prefix / "include"), str(tmp_path / "main.c"),
+                             "-L", str(prefix / "lib"), "-lmprc_control", "-lm", "-o", str(tmp_path / "example")],
+                            capture_output=True, text=True)
+    assert result.returncode != 0 and not (tmp_path / "example").exists()
+    assert f"mprc_servo_init_{'f32' if design_float else 'f64'}" in result.stderr, result.stderr
+
+
+def test_the_exported_files_reference_only_files_that_exist(tmp_path):
+    export_c(preset("corrected"), tmp_path)
+    for path in (tmp_path / "mprc_design.h", tmp_path / "main.c"):
+        names = set(re.findall(r"(?<![<\w/.-])[\w/.-]+\.(?:c|h|md)\b", path.read_text()))  # not <stdint.h>
+        assert names, path
+        for name in names:
+            assert any((folder / name).is_file() for folder in (tmp_path, CORE / "include", ROOT)), (path.name, name)
+
+
+def test_the_readme_compile_line_builds_the_exported_main(libraries, tmp_path):
+    """The README's line that builds firmware/main.c, run as written against the installed library
+    (its /opt/mprc and firmware/ replaced by this test's folders), in both precisions."""
+    line = next(x for x in (ROOT / "README.md").read_text().splitlines() if x.startswith("cc ") and "main.c" in x)
+    for precision, prefix in libraries.items():
+        folder = tmp_path / precision / "firmware"
+        export_c(preset("corrected"), folder)
+        command = line.replace("/opt/mprc", str(prefix))
+        run("sh", "-c", command, cwd=folder.parent)
+        assert "resonators on, faults 0" in run(folder / "example").stdout
 
 
 def compiler(cc: str) -> str:
@@ -228,7 +263,9 @@ def test_schedule_file_and_its_sources(tmp_path):
     path = tmp_path / "sched.toml"
     save_schedules(custom, path)
     out = tmp_path / "out"
-    assert cli(["export-c", "--preset", "corrected", "--schedule", str(path), "--out", str(out)]) == 0
+    # this made-up rotor schedule is unstable at 925 rad/s: the guard is tested in test_design_guard.py
+    assert cli(["export-c", "--preset", "corrected", "--schedule", str(path), "--out", str(out),
+                "--allow-unstable"]) == 0
     header = (out / "mprc_design.h").read_text()
     assert "speed_rotor: schedule file sched.toml; linear between points" in header
     assert "MPRC_DESIGN_R(0.25)" in header and "paper eq. (34)" in header  # the others stay the paper's
@@ -248,7 +285,8 @@ def test_schedule_auto_exports_the_automatic_schedules(tmp_path, monkeypatch):
         return s
 
     monkeypatch.setattr(mprc.analysis, "auto_schedules", fake)
-    assert cli(["export-c", "--preset", "corrected", "--schedule", "auto", "--out", str(out)]) == 0
+    assert cli(["export-c", "--preset", "corrected", "--schedule", "auto", "--out", str(out),
+                "--allow-unstable"]) == 0  # the stand-in's speed_60 phase is unstable
     header = (out / "mprc_design.h").read_text()
     assert len(calls) == 1 and calls[0] == preset("corrected")
     assert "speed_60: automatic schedules" in header and "MPRC_DESIGN_R(0.125)" in header

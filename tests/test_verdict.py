@@ -9,7 +9,7 @@ import mprc
 from mprc.cli import main
 from mprc.guards import scenario_warnings
 from mprc.scenario import RPM, Profile, Scenario
-from mprc.schedules import GIMBAL_RANGE_RAD_S, ROTOR_RANGE_RAD_S
+from mprc.schedules import DesignRecord, save_schedules
 from mprc.verdict import GROWTH, Windows, assess
 
 ON = dict(speed_mprc_on_s=0.25, current_mprc_on_s=0.25)
@@ -106,14 +106,28 @@ def test_cli_exit_code_follows_the_verdict(tmp_path, capsys):
 
 def test_warnings_where_the_scenario_leaves_the_design():
     cfg = mprc.preset("corrected")
-    envelope = (GIMBAL_RANGE_RAD_S, ROTOR_RANGE_RAD_S)
     inside = Scenario(duration_s=1.0, rotor_speed=Profile.constant(10000 * RPM), **ON)
-    assert scenario_warnings(cfg, inside, None, True, envelope) == []
+    assert scenario_warnings(cfg, inside, None, True) == []
     fast = Scenario(duration_s=1.0, rotor_speed=Profile.constant(20000 * RPM), **ON)
-    (w,) = scenario_warnings(cfg, fast, None, True, envelope)
-    assert "2094.4 rad/s (20000 rpm), outside the 0-1100 rad/s" in w
+    outside, saturates = scenario_warnings(cfg, fast, None, True)
+    assert "2094.4 rad/s (20000 rpm), outside the 0-1100 rad/s" in outside
+    assert "V against V_dc/sqrt(3) = 16.2 V: it will saturate" in saturates
+    record = DesignRecord((0.1, 2.0), (0.0, 2200.0), True, 0.999, True)  # a design made for 21000 rpm
+    (saturates,) = scenario_warnings(cfg, fast, None, True, record)
+    assert "it will saturate" in saturates
+    assert "unstable in its own envelope" in scenario_warnings(cfg, inside, None, True,
+                                                               DesignRecord((0.1, 2.0), (0.0, 1100.0), False,
+                                                                            1.01, False))[0]
     alias = Scenario(duration_s=1.0, speed_ref=Profile.sinusoid(1.0, 3000.0))
-    (w,) = scenario_warnings(cfg, alias, None, False, envelope)
+    (w,) = scenario_warnings(cfg, alias, None, False)
     assert "3000 Hz sine is above the speed loop's Nyquist frequency 500 Hz" in w
-    assert scenario_warnings(cfg, Scenario(duration_s=1.0, speed_ref=Profile.sinusoid(1.0, 3.0)), None, False,
-                             envelope) == []
+    assert scenario_warnings(cfg, Scenario(duration_s=1.0, speed_ref=Profile.sinusoid(1.0, 3.0)), None, False) == []
+
+
+def test_simulate_reads_the_envelope_of_a_saved_design(tmp_path, capsys):
+    """A schedule file from `mprc design --save-schedules` carries its envelope to `mprc simulate`."""
+    path = tmp_path / "s.toml"
+    save_schedules({}, path, DesignRecord((0.1, 2.0), (0.0, 500.0), True, 0.99, False))
+    assert main(["simulate", "--controller", "mprc", "--schedule", str(path), "--rotor-rpm", "6000",
+                 "--duration", "0.6", "--mprc-on", "0.1", "--out", str(tmp_path / "run")]) == 0
+    assert "outside the 0-500 rad/s the schedules were designed for" in capsys.readouterr().err

@@ -8,6 +8,7 @@ import numpy as np
 
 from mprc.config import Config
 from mprc.scenario import Scenario
+from mprc.schedules import GIMBAL_RANGE_RAD_S, ROTOR_RANGE_RAD_S, DesignRecord
 
 __all__ = ["scenario_warnings"]
 
@@ -18,7 +19,7 @@ _STABILITY_POINTS = 6
 
 
 def scenario_warnings(cfg: Config, scenario: Scenario, schedules, mprc: bool,
-                      envelope: tuple[tuple[float, float], tuple[float, float]]) -> list[str]:
+                      record: DesignRecord | None = None) -> list[str]:
     """One line for each way ``scenario`` leaves what the design of ``cfg`` covers.
 
     Parameters
@@ -27,15 +28,19 @@ def scenario_warnings(cfg: Config, scenario: Scenario, schedules, mprc: bool,
         The run (schedules None: the paper's).
     mprc : bool
         The resonators run in the scenario.
-    envelope : ((float, float), (float, float))
-        The |omega| and Omega ranges [rad/s] the schedules were designed for.
+    record : DesignRecord, optional
+        What the schedules were designed for (a schedule file's ``[design]`` table); None: the
+        default envelope of `mprc design`.
 
     Returns
     -------
     list of str
         Where the reference has content above the speed loop's Nyquist frequency; with the
-        resonators: where the speeds leave the envelope, and where the frozen-frequency analysis
-        (`mprc.analysis.envelope.stability_scan`) finds the loop unstable at the scenario's speeds.
+        resonators: a recorded design that its analysis found unstable or saturating, where the
+        speeds leave the envelope, where the frozen-frequency analysis
+        (`mprc.analysis.envelope.stability_scan`) finds the loop unstable at the scenario's
+        speeds, and where the MPRC will need more voltage or current than the limits
+        (`mprc.analysis.limits.needed_peaks`).
     """
     out = []
     nyquist_hz = 0.5 / cfg.T_speed_s
@@ -50,7 +55,11 @@ def scenario_warnings(cfg: Config, scenario: Scenario, schedules, mprc: bool,
     on = t >= min(scenario.speed_mprc_on_s, scenario.current_mprc_on_s)
     omega = np.abs(scenario.speed_ref(t[on]))
     rotor = np.abs(scenario.rotor_speed(t[on]))
-    (w_lo, w_hi), (r_lo, r_hi) = envelope
+    if record is not None and not record.stable:
+        out.append(f"the design was found unstable in its own envelope (spectral radius "
+                   f"{record.worst_spectral_radius:.4f})")
+    (w_lo, w_hi), (r_lo, r_hi) = ((record.omega_range_rad_s, record.rotor_range_rad_s) if record
+                                  else (GIMBAL_RANGE_RAD_S, ROTOR_RANGE_RAD_S))
     if omega.max() > w_hi * (1 + 1e-9):
         out.append(f"the gimbal speed reaches {omega.max():g} rad/s, above the {w_lo:g}-{w_hi:g} rad/s the "
                    f"schedules were designed for")
@@ -59,6 +68,8 @@ def scenario_warnings(cfg: Config, scenario: Scenario, schedules, mprc: bool,
         out.append(f"the rotor speed reaches {worst:g} rad/s ({worst * 30 / math.pi:.0f} rpm), outside the "
                    f"{r_lo:g}-{r_hi:g} rad/s the schedules were designed for (a table holds its end value beyond)")
     from mprc.analysis.envelope import stability_scan
+    from mprc.analysis.limits import needed_peaks
+    from mprc.kernel import v_max_V
 
     fade = cfg["mprc.fade_high_rad_s"]
     omegas = np.unique(np.linspace(max(omega.min(), fade), max(omega.max(), fade), _STABILITY_POINTS))
@@ -69,4 +80,17 @@ def scenario_warnings(cfg: Config, scenario: Scenario, schedules, mprc: bool,
         out.append(f"the loop is unstable at the scenario's speeds by the frozen-frequency analysis: spectral "
                    f"radius {w['spectral_radius']:.4f} at omega {w['omega_rad_s']:.3g} rad/s, Omega "
                    f"{w['Omega_rad_s']:.4g} rad/s (mprc design)")
+        return out
+    # the fastest speeds need the most: the gimbal's and the rotor's largest together
+    u_V, i_A = needed_peaks(cfg, float(omegas[-1]), float(rotors[-1]), schedules)
+    vmax, imax = v_max_V(cfg), cfg["speed.i_q_max_A"]
+    need = []
+    if vmax and u_V > vmax:
+        need.append(f"|u_dq| = {u_V:.3g} V against V_dc/sqrt(3) = {vmax:.3g} V")
+    if i_A > imax:
+        need.append(f"|i_q_ref| = {i_A:.3g} A against i_q_max = {imax:.3g} A")
+    if need:
+        out.append(f"at omega {omegas[-1]:.3g} rad/s and Omega {rotors[-1]:.4g} rad/s the MPRC needs "
+                   f"{' and '.join(need)}: it will saturate, and may leave more ripple than PI alone "
+                   f"(mprc design --rotor-rpm-max shows where)")
     return out

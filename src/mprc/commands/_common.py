@@ -11,7 +11,7 @@ from mprc.errors import InputError
 from mprc.schedules import Schedule, load_schedules
 
 __all__ = ["add_config_args", "config_from_args", "parse_floats", "add_schedule_arg", "schedules_from_args",
-           "design_envelope"]
+           "design_record"]
 
 
 def add_config_args(parser: argparse.ArgumentParser) -> None:
@@ -67,9 +67,13 @@ def schedules_from_args(args: argparse.Namespace, cfg: Config) -> tuple[dict[str
     return load_schedules(path, cfg["motor.pole_pairs"]), f"schedule file {path.name}"
 
 
-def design_envelope(args: argparse.Namespace) -> tuple[tuple[float, float], tuple[float, float]]:
-    """The (|omega|, Omega) ranges [rad/s] the chosen schedules were designed for: those of
-    `mprc design`'s envelope (the paper's schedules and ``auto`` alike)."""
-    from mprc.schedules import GIMBAL_RANGE_RAD_S, ROTOR_RANGE_RAD_S
+def design_record(args: argparse.Namespace):
+    """The `DesignRecord` of the ``--schedule`` file (else of the ``--config`` file), if it has a
+    ``[design]`` table; None otherwise (the paper's and the ``auto`` schedules are designed for
+    `mprc.schedules`' default envelope)."""
+    from mprc.schedules import load_design_record
 
-    return tuple(GIMBAL_RANGE_RAD_S), tuple(ROTOR_RANGE_RAD_S)
+    choice = args.schedule
+    if choice in ("paper", "auto") or (choice is None and not args.config):
+        return None
+    return load_design_record(Path(choice if choice is not None else args.config))

@@ -9,7 +9,7 @@ import sys
 import numpy as np
 from pathlib import Path
 
-from mprc.commands._common import (add_config_args, add_schedule_arg, config_from_args, design_envelope, parse_floats,
+from mprc.commands._common import (add_config_args, add_schedule_arg, config_from_args, design_record, parse_floats,
                                    schedules_from_args)
 from mprc.errors import InputError
 from mprc.guards import scenario_warnings
@@ -110,7 +110,7 @@ def run(args) -> int:
         if len(freqs) < len(candidates):
             print(f"note: {', '.join(f'{f:g}' for f in candidates if f not in freqs)} rad/s left out of the "
                   f"summary: longer in period than the {t1 - t0:g} s steady window", file=sys.stderr)
-    warnings = scenario_warnings(cfg, scenario, schedules, args.controller == "mprc", design_envelope(args))
+    warnings = scenario_warnings(cfg, scenario, schedules, args.controller == "mprc", design_record(args))
     for w in warnings:
         print(f"mprc simulate: warning: {w}", file=sys.stderr)
     with Staging(args.out, [f"timeseries.{f}" for f in FORMATS] + ["speed_currents.png", "summary.json"]) as stage:
