@@ -109,3 +109,23 @@ def test_ctrl_c_keeps_what_ran_as_complete_files(tmp_path):
     series = _read(out / "timeseries.csv")
     assert 0 < series["t_s"][-1] < 2000 and np.all(np.isfinite(series["omega_rad_s"]))
     assert os.path.getsize(out / "speed_currents.png") > 1000
+
+
+def test_staging_leaves_the_folder_as_it_was_when_the_work_fails(tmp_path):
+    """design, reproduce and export-c stage their files: a failure part-way changes nothing."""
+    from mprc.outputs import Staging
+
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "summary.json").write_text("old")
+    with pytest.raises(RuntimeError), Staging(out, ["summary.json", "fig.png"]) as stage:
+        (stage.path / "summary.json").write_text("new")
+        raise RuntimeError("the work failed")
+    assert [p.name for p in out.iterdir()] == ["summary.json"] and (out / "summary.json").read_text() == "old"
+    with pytest.raises(RuntimeError), Staging(tmp_path / "new" / "deeper"):
+        raise RuntimeError
+    assert not (tmp_path / "new" / "deeper").exists()
+    with Staging(out, ["summary.json", "fig.png"]) as stage:
+        (stage.path / "fig.png").write_text("new figure")
+        stage.commit()
+    assert [p.name for p in out.iterdir()] == ["fig.png"]  # the old run's summary went with it

@@ -16,7 +16,8 @@ class Staging:
     Creating it creates ``out_dir`` and checks that it can be written, before any work. The
     files written into `path` appear in ``out_dir`` only at `commit`, each by a rename, and the
     files a previous run left there under one of the ``owned`` names, which this run did not
-    write, are removed then, so the folder holds one run's outputs. `discard` drops them all.
+    write, are removed then, so the folder holds one run's outputs. `discard` drops them all
+    (leaving the folder as it was: one that it made goes again).
 
     Parameters
     ----------
@@ -28,6 +29,7 @@ class Staging:
 
     def __init__(self, out_dir: str | Path, owned=()):
         self.out_dir = Path(out_dir)
+        self._made = not self.out_dir.exists()
         self.out_dir.mkdir(parents=True, exist_ok=True)
         self.path = Path(tempfile.mkdtemp(prefix=".mprc-staging-", dir=self.out_dir))
         self.owned = set(owned)
@@ -45,7 +47,10 @@ class Staging:
         return done
 
     def discard(self) -> None:
+        """Drop the staged files; a folder this run made and left empty goes too."""
         shutil.rmtree(self.path, ignore_errors=True)
+        if self._made and not any(self.out_dir.iterdir()):
+            self.out_dir.rmdir()
 
     def __enter__(self) -> "Staging":
         return self

@@ -10,6 +10,7 @@ from pathlib import Path
 from mprc.analysis.schedule_design import GIMBAL_RANGE_RAD_S, ROTOR_RANGE_RAD_S
 from mprc.commands._common import add_config_args, config_from_args
 from mprc.errors import InputError
+from mprc.outputs import Staging
 from mprc.scenario import RPM
 
 
@@ -45,6 +46,10 @@ def register(sub) -> None:
     p.set_defaults(func=run)
 
 
+#: the files `mprc design` writes into --out (a run replaces all of them: figures it skips are removed)
+FILES = ("fig8_bode.png", "schedules.png", "stability_map.png", "root_locus.png", "summary.json")
+
+
 def run(args) -> int:
     from mprc._core import SCHEDULE_MAX
     from mprc.analysis.design import design
@@ -54,25 +59,27 @@ def run(args) -> int:
     if args.segments is not None and not 1 <= args.segments <= SCHEDULE_MAX:
         raise InputError(f"--segments = {args.segments} is invalid: expected an integer in [1, {SCHEDULE_MAX}]")
     ranges = _envelope(cfg, args)
-    bar = _progress_bar(args)
-    try:
-        result = design(cfg, args.model, args.segments, progress=bar and (lambda stage: bar.update()), **ranges)
-    finally:
-        if bar is not None:
-            bar.close()
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    summary = result.summary()
-    files = {} if args.no_figures else {k: str(v) for k, v in result.figures(out).items()}
-    if args.save_schedules:
-        path = Path(args.save_schedules)
+    with Staging(args.out, FILES) as stage:  # the folder is checked (and made) before the work
+        bar = _progress_bar(args)
         try:
-            save_schedules(result.schedules["auto"], path, result.record())
-        except OSError as exc:
-            raise InputError(f"--save-schedules {str(path)!r} cannot be written: {exc.strerror}") from None
-        files["saved_schedules"] = str(path)
-    summary["files"] = {**files, "summary": str(out / "summary.json")}
-    (out / "summary.json").write_text(json.dumps(summary, indent=1))
+            result = design(cfg, args.model, args.segments, progress=bar and (lambda stage: bar.update()),
+                            **ranges)
+        finally:
+            if bar is not None:
+                bar.close()
+        out = stage.out_dir
+        summary = result.summary()
+        files = {} if args.no_figures else {k: str(out / Path(v).name) for k, v in result.figures(stage.path).items()}
+        if args.save_schedules:
+            path = Path(args.save_schedules)
+            try:
+                save_schedules(result.schedules["auto"], path, result.record())
+            except OSError as exc:
+                raise InputError(f"--save-schedules {str(path)!r} cannot be written: {exc.strerror}") from None
+            files["saved_schedules"] = str(path)
+        summary["files"] = {**files, "summary": str(out / "summary.json")}
+        (stage.path / "summary.json").write_text(json.dumps(summary, indent=1))
+        stage.commit()
     if args.json:
         print(json.dumps(summary, indent=1))
         return 0

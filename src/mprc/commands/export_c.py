@@ -4,7 +4,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from mprc.commands._common import add_config_args, add_schedule_arg, config_from_args, schedules_from_args
+from mprc.commands._common import (add_config_args, add_schedule_arg, config_from_args, design_record,
+                                   schedules_from_args)
+from mprc.outputs import Staging
 
 
 def register(sub) -> None:
@@ -29,7 +31,6 @@ def register(sub) -> None:
 
 def run(args) -> int:
     from mprc.export_c import export_c
-    from mprc.schedules import load_design_record
 
     cfg = config_from_args(args)
     schedules, schedule_text = schedules_from_args(args, cfg)
@@ -38,10 +39,10 @@ def run(args) -> int:
     if args.set:
         origin += " with " + ", ".join(f"--set {item}" for item in args.set)
     origin += f", {schedule_text}"
-    # the [design] table of the file the schedules came from (its envelope is the one to check)
-    schedule_file = {"paper": None, "auto": None, None: args.config}.get(args.schedule, args.schedule)
-    record = load_design_record(schedule_file) if schedule_file else None
-    paths = export_c(cfg, args.out, schedules, name=args.name, origin=origin, schedule_sources=sources,
-                     record=record, allow_unstable=args.allow_unstable)
-    print("wrote " + ", ".join(str(p) for p in paths))
+    record = design_record(args)  # the [design] table of the schedules' file: its envelope is checked
+    with Staging(args.out) as stage:  # both files appear together, or neither
+        staged = export_c(cfg, stage.path, schedules, name=args.name, origin=origin, schedule_sources=sources,
+                          record=record, allow_unstable=args.allow_unstable)
+        stage.commit()
+    print("wrote " + ", ".join(str(stage.out_dir / p.name) for p in staged))
     return 0

@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import json
-from pathlib import Path
+
+from mprc.outputs import Staging
 
 
 def register(sub) -> None:
@@ -22,11 +23,13 @@ def run(args) -> int:
     from mprc.report import write_report
     from mprc.reproduce import reproduce
 
-    out = Path(args.out)
-    rep = reproduce(out, quick=args.quick)
-    paths = write_report(rep, out)
-    summary = rep.summary(paths["html"].resolve())
-    (out / "summary.json").write_text(json.dumps(summary, indent=1))
+    with Staging(args.out) as stage:  # the folder is checked (and made) before the work
+        rep = reproduce(stage.path, quick=args.quick)
+        staged = write_report(rep, stage.path)
+        paths = {key: stage.out_dir / p.name for key, p in staged.items()}
+        summary = rep.summary(paths["html"].resolve())
+        (stage.path / "summary.json").write_text(json.dumps(summary, indent=1))
+        stage.commit()
     if args.json:
         print(json.dumps(summary, indent=1))
     else:
