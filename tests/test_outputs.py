@@ -129,3 +129,11 @@ def test_staging_leaves_the_folder_as_it_was_when_the_work_fails(tmp_path):
         (stage.path / "fig.png").write_text("new figure")
         stage.commit()
     assert [p.name for p in out.iterdir()] == ["fig.png"]  # the old run's summary went with it
+
+
+def test_the_command_line_starts_without_the_analysis_stack():
+    """Every `mprc` call parses all subcommands; none may import python-control (2 s) to do so."""
+    code = ("import sys, mprc.cli; mprc.cli.build_parser(); "
+            "print(sorted(m for m in ('control', 'scipy.signal', 'mprc.analysis') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"

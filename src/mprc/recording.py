@@ -46,7 +46,7 @@ class Recorder:
 
     def __call__(self, first_tick: int, block: np.ndarray) -> None:
         rows = _decimate(first_tick, block, self.every)
-        rows = rows[:, rows[0] >= self.t_from_s]
+        rows = rows[:, np.searchsorted(rows[0], self.t_from_s):]  # (times increase)
         m = min(rows.shape[1], self._data.shape[1] - self._n)
         self._data[:, self._n:self._n + m] = rows[self._rows, :m]
         self._n += m

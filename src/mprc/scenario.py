@@ -88,6 +88,8 @@ class Profile:
 
     def __call__(self, t_s: np.ndarray) -> np.ndarray:
         t = np.asarray(t_s, dtype=float)
+        if self.is_constant:  # (the kernel samples the profiles every window: keep this one cheap)
+            return np.full(t.shape, self.points[0][1])
         times = np.array([p[0] for p in self.points])
         values = np.array([p[1] for p in self.points])
         if self.hold:

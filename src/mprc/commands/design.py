@@ -7,11 +7,11 @@ import math
 import sys
 from pathlib import Path
 
-from mprc.analysis.schedule_design import GIMBAL_RANGE_RAD_S, ROTOR_RANGE_RAD_S
 from mprc.commands._common import add_config_args, config_from_args
 from mprc.errors import InputError
 from mprc.outputs import Staging
 from mprc.scenario import RPM
+from mprc.schedules import GIMBAL_RANGE_RAD_S, ROTOR_RANGE_RAD_S
 
 
 def register(sub) -> None:
