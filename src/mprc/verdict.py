@@ -30,6 +30,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from mprc._core import CHANNELS
+
 __all__ = ["VERDICTS", "GROWTH", "GROWTH_VARYING", "SATURATION_SHARE", "Windows", "WindowRecorder", "Verdict", "assess"]
 
 VERDICTS = ("settled", "limit_cycle", "diverging", "diverged")
@@ -85,6 +87,8 @@ class WindowRecorder:
     """Collects `Windows` from the kernel's blocks of every tick (``mprc.kernel.run_kernel``)."""
 
     def __init__(self, speed_divider: int):
+        names = [c[0] for c in CHANNELS]
+        self._rows_of = [names.index(n) for n in ("t_s", "omega_rad_s", "omega_ref_rad_s", "rotor_speed_rad_s")]
         self._divider = speed_divider
         self._rows: list[tuple[float, ...]] = []
         self._counts = (0, 0)
@@ -92,14 +96,10 @@ class WindowRecorder:
     def add(self, block: np.ndarray, voltage_limited_ticks: int, current_limited_samples: int) -> None:
         """One block of records (channel-major, every tick), with the kernel's running totals of
         limited ticks and samples after it."""
-        from mprc._core import CHANNELS
-
-        names = [c[0] for c in CHANNELS]
         if block.shape[1] == 0:
             return
-        t = block[names.index("t_s")]
-        ref, rotor = block[names.index("omega_ref_rad_s")], block[names.index("rotor_speed_rad_s")]
-        err = block[names.index("omega_rad_s")] - ref
+        t, omega, ref, rotor = block[self._rows_of]
+        err = omega - ref
         dv, dc = voltage_limited_ticks - self._counts[0], current_limited_samples - self._counts[1]
         self._counts = (voltage_limited_ticks, current_limited_samples)
         samples = max(1, math.ceil(block.shape[1] / self._divider))
