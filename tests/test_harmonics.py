@@ -180,8 +180,8 @@ def test_cli_table(record, capsys):
     (["--column", "speed_rad_s", "--rate", "500", "FILE=missing.csv"], "cannot read .*missing.csv"),
     (["--column", "speed", "--rate", "500"],
      r"no column 'speed'; available columns: t_s, speed_rad_s, other"),
-    (["--column", "speed_rad_s", "--time-column", "t", "--rate", "500"], "exactly one of"),
-    (["--column", "speed_rad_s"], "exactly one of"),
+    (["--column", "speed_rad_s", "--time-column", "t", "--rate", "500"], "not both"),
+    (["--column", "speed_rad_s", "FILE=notime.csv"], "has no t_s column: give --time-column NAME or --rate HZ"),
     (["--column", "speed_rad_s", "--rate", "fast"], r"--rate 'fast' is not"),
     (["--column", "speed_rad_s", "--rate", "-3"], r"--rate must be a positive .* '-3'"),
     (["--column", "speed_rad_s", "--rate", "500", "--harmonics=100,,3"],
@@ -195,6 +195,7 @@ def test_cli_table(record, capsys):
 ])
 def test_cli_errors_are_one_line_with_exit_code_2(record, capsys, argv, message):
     (record.parent / "bad.csv").write_text("t_s,speed_rad_s\n0,1\n0.1,oops\n")
+    (record.parent / "notime.csv").write_text("time,speed_rad_s\n0,1\n0.1,2\n")
     file = next((a[5:] for a in argv if a.startswith("FILE=")), record.name)
     options = [a for a in argv if not a.startswith("FILE=")]
     if not any(a.startswith("--harmonics") for a in options):

@@ -137,3 +137,50 @@ def test_the_command_line_starts_without_the_analysis_stack():
             "print(sorted(m for m in ('control', 'scipy.signal', 'mprc.analysis') if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]"
+
+
+def test_ctrl_c_while_the_files_are_written_still_finishes_them(tmp_path, monkeypatch, capsys):
+    """SIGINT after the simulation, in the figure: the files are finished all the same, exit 130."""
+    import mprc.result
+
+    plot = mprc.result.Result.plot
+
+    def interrupted_plot(self, *args, **kwargs):
+        os.kill(os.getpid(), signal.SIGINT)
+        return plot(self, *args, **kwargs)
+
+    monkeypatch.setattr(mprc.result.Result, "plot", interrupted_plot)
+    assert main(["simulate", "--duration", "0.3", "--out", str(tmp_path)]) == 130
+    (line,) = capsys.readouterr().err.strip().splitlines()
+    assert "the whole run (Ctrl-C came as its files were written)" in line and "completed: true" in line
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["completed"] is True and summary["verdict"] == "settled"
+    assert _rows(tmp_path / "timeseries.csv") == 6000
+
+
+def test_cli_usage_errors_are_one_line_and_a_closed_pipe_is_not_an_error(tmp_path, capsys):
+    for argv in (["simulate", "--duration", "abc"], ["simulate", "--format", "xls"], ["export-c"]):
+        with pytest.raises(SystemExit) as exit_:
+            main(argv)
+        err = capsys.readouterr().err.strip()
+        assert exit_.value.code == 2 and "\n" not in err and err.startswith("mprc ") and "--help" in err
+    (tmp_path / "file").write_text("")
+    for argv, words in ((["simulate", "--out", str(tmp_path / "file")], "is a file: expected a folder"),
+                        (["simulate", "--controller", "mprc", "--mprc-on", "5", "--duration", "1"], "within the run"),
+                        (["simulate", "--duration", "0"], "expected a finite number > 0")):
+        assert main(argv) == 2
+        assert words in capsys.readouterr().err
+    proc = subprocess.Popen([sys.executable, "-m", "mprc.cli", "params"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    proc.stdout.readline()
+    proc.stdout.close()  # as `mprc params | head -1` does
+    assert proc.wait(timeout=60) == 0 and proc.stderr.read() == ""
+
+
+def test_saved_files_get_the_usual_permissions(tmp_path):
+    old = os.umask(0o022)
+    try:
+        assert main(["params", "--save", str(tmp_path / "p.toml")]) == 0
+    finally:
+        os.umask(old)
+    assert (tmp_path / "p.toml").stat().st_mode & 0o777 == 0o644

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 
 from mprc.errors import InputError
@@ -13,8 +14,15 @@ __all__ = ["main"]
 COMMANDS = ("reproduce", "simulate", "analyze", "params", "design", "export-c")
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with its errors in one line (exit code 2), as every other error of mprc."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="mprc",
         description="Gimbal servo speed control with multiple phase-shift resonant controllers.")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
@@ -24,10 +32,16 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = build_parser().parse_args(argv)
+    except KeyboardInterrupt:
+        print("mprc: interrupted", file=sys.stderr)
+        return 130
     try:
         return int(args.func(args) or 0)
+    except BrokenPipeError:  # the reader of stdout left (`| head`): not an error of this command
+        sys.stdout = open(os.devnull, "w")
+        return 0
     except InputError as exc:
         print(f"mprc {args.command}: error: {exc}", file=sys.stderr)
         return 2

@@ -53,6 +53,10 @@ def scenario_warnings(cfg: Config, scenario: Scenario, schedules, mprc: bool,
         return out
     t = np.linspace(0.0, scenario.duration_s, _SAMPLES)
     on = t >= min(scenario.speed_mprc_on_s, scenario.current_mprc_on_s)
+    if not on.any():
+        out.append(f"the resonators switch on at {min(scenario.speed_mprc_on_s, scenario.current_mprc_on_s):g} s, "
+                   f"after the run's {scenario.duration_s:g} s: the run is PI alone")
+        return out
     omega = np.abs(scenario.speed_ref(t[on]))
     rotor = np.abs(scenario.rotor_speed(t[on]))
     if record is not None and not record.stable:

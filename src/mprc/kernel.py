@@ -2,12 +2,9 @@
 
 from __future__ import annotations
 
-import contextlib
 import ctypes as C
 import math
-import signal
 import sys
-import threading
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -17,6 +14,7 @@ from mprc._core import (COGGING_MAX, N_CH, RESONATORS, SCHEDULE_MAX, SPEED_CHAIN
                         PlantState, core)
 from mprc.config import Config, ConfigError
 from mprc.errors import InputError
+from mprc.interrupts import deferred_interrupt
 from mprc.scenario import Scenario
 from mprc.schedules import Schedule, paper_schedule
 from mprc.twin import ServoParams
@@ -239,7 +237,7 @@ def run_kernel(cfg: Config, scenario: Scenario, schedules=None, precision: str =
     counts = (C.c_long(), C.c_long())
     bar = _progress_bar(n, progress)
     done = 0
-    with _deferred_interrupt() as interrupted:
+    with deferred_interrupt() as interrupted:
         while done < n and not interrupted:
             m = min(chunk, n - done)
             t = (done + np.arange(m + 1)) * ti
@@ -267,29 +265,6 @@ def run_kernel(cfg: Config, scenario: Scenario, schedules=None, precision: str =
     kept = (done + every - 1) // every if keep else 0
     return KernelRun(out[:, :kept], done, n, fault, windows.result(), bool(interrupted))
 
-
-class _Flag:
-    def __init__(self):
-        self.set = False
-
-    def __bool__(self) -> bool:
-        return self.set
-
-
-@contextlib.contextmanager
-def _deferred_interrupt():
-    """Ctrl-C (SIGINT) sets a flag, read between windows, instead of raising wherever the run
-    is (in a sink half-way through a write, say); in a thread other than the main one, where
-    Python delivers no signals, nothing changes. The previous handler comes back afterwards."""
-    flag = _Flag()
-    if threading.current_thread() is not threading.main_thread():
-        yield flag
-        return
-    previous = signal.signal(signal.SIGINT, lambda signum, frame: setattr(flag, "set", True))
-    try:
-        yield flag
-    finally:
-        signal.signal(signal.SIGINT, previous)
 
 
 def _progress_bar(n_ticks: int, progress: bool | None):

@@ -7,6 +7,8 @@ import shutil
 import tempfile
 from pathlib import Path
 
+from mprc.errors import InputError
+
 __all__ = ["Staging", "write_text_atomic"]
 
 
@@ -29,6 +31,8 @@ class Staging:
 
     def __init__(self, out_dir: str | Path, owned=()):
         self.out_dir = Path(out_dir)
+        if self.out_dir.exists() and not self.out_dir.is_dir():
+            raise InputError(f"output folder {str(self.out_dir)!r} is a file: expected a folder")
         self._made = not self.out_dir.exists()
         self.out_dir.mkdir(parents=True, exist_ok=True)
         self.path = Path(tempfile.mkdtemp(prefix=".mprc-staging-", dir=self.out_dir))
@@ -67,6 +71,9 @@ def write_text_atomic(path: str | Path, text: str) -> Path:
     try:
         with os.fdopen(fd, "w") as fh:
             fh.write(text)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # as open() would make it (mkstemp makes 0600)
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)

@@ -32,7 +32,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         ".parquet time series of `mprc simulate --format`")
     parser.add_argument("--column", required=True, metavar="NAME", help="column to analyze")
     parser.add_argument("--time-column", metavar="NAME",
-                        help="column of sample times [s], any spacing (or give --rate)")
+                        help="column of sample times [s], any spacing (or give --rate; default t_s when the "
+                             "file has it, as mprc's own time series do)")
     parser.add_argument("--rate", metavar="HZ",
                         help="sample rate [Hz] of equally spaced rows, the first at t = 0 "
                              "(or give --time-column)")
@@ -75,8 +76,12 @@ def run(args: argparse.Namespace) -> int:
         For an unreadable file, unknown column, non-numeric cell, bad option value, or any
         input ``fit_harmonics`` rejects.
     """
-    if (args.time_column is None) == (args.rate is None):
-        raise InputError("give exactly one of --time-column NAME and --rate HZ")
+    if args.time_column is not None and args.rate is not None:
+        raise InputError("give one of --time-column NAME and --rate HZ, not both")
+    if args.time_column is None and args.rate is None:
+        if "t_s" not in _column_names(args.file):
+            raise InputError(f"{args.file} has no t_s column: give --time-column NAME or --rate HZ")
+        args.time_column = "t_s"  # mprc's own time series
     freqs_rad_s = _numbers("--harmonics", args.harmonics)
     names = [args.column] + ([args.time_column] if args.time_column else [])
     columns = _read_columns(args.file, names)
@@ -139,6 +144,23 @@ def _read_columns(path: Path, names: list[str]) -> dict[str, np.ndarray]:
         j = header.index(name)
         columns[name] = np.array([_cell(path, line, row, j, name) for line, row in rows[1:]])
     return columns
+
+
+def _column_names(path: Path) -> list[str]:
+    """The column names of a CSV header row, an .npz archive or a Parquet file ([] if unreadable:
+    the read that follows says why)."""
+    try:
+        if path.suffix == ".npz":
+            with np.load(path) as archive:
+                return list(archive.files)
+        if path.suffix == ".parquet":
+            import pyarrow.parquet as pq
+
+            return list(pq.read_schema(path).names)
+        with open(path, newline="") as file:
+            return [name.strip() for name in next(csv.reader(file), [])]
+    except Exception:  # noqa: BLE001 - reported by the read itself
+        return []
 
 
 def _read_binary(path: Path, names: list[str]) -> dict[str, np.ndarray]:

@@ -13,6 +13,7 @@ from mprc.commands._common import (add_config_args, add_schedule_arg, config_fro
                                    schedules_from_args)
 from mprc.errors import InputError
 from mprc.guards import scenario_warnings
+from mprc.interrupts import deferred_interrupt
 from mprc.outputs import Staging
 from mprc.recording import FORMATS, Recorder, SeriesWriter
 from mprc.result import Result
@@ -76,10 +77,11 @@ def default_harmonics(pole_pairs: int, omega_rad_s: float, rotor_speed_rad_s: fl
 
 def run(args) -> int:
     cfg = config_from_args(args)
-    for name in ("duration", "mprc_on"):
-        value = getattr(args, name)
-        if not (math.isfinite(value) and value >= 0):
-            raise InputError(f"--{name.replace('_', '-')} = {value!r} is invalid: expected a finite number >= 0")
+    if not (math.isfinite(args.duration) and args.duration > 0):
+        raise InputError(f"--duration = {args.duration!r} is invalid: expected a finite number > 0")
+    if not (math.isfinite(args.mprc_on) and 0 <= args.mprc_on < args.duration):
+        raise InputError(f"--mprc-on = {args.mprc_on!r} is invalid: expected a time in [0, {args.duration:g}) s, "
+                         f"within the run")
     if args.record_every is not None and args.record_every < 1:
         raise InputError(f"--record-every = {args.record_every} is invalid: expected an integer >= 1")
     speed = Profile.parse(args.speed, "--speed")
@@ -113,24 +115,31 @@ def run(args) -> int:
     warnings = scenario_warnings(cfg, scenario, schedules, args.controller == "mprc", design_record(args))
     for w in warnings:
         print(f"mprc simulate: warning: {w}", file=sys.stderr)
-    with Staging(args.out, [f"timeseries.{f}" for f in FORMATS] + ["speed_currents.png", "summary.json"]) as stage:
+    # Ctrl-C stops the simulation at its next window, and the files of what ran are finished
+    with deferred_interrupt() as interrupted, \
+            Staging(args.out, [f"timeseries.{f}" for f in FORMATS] + ["speed_currents.png", "summary.json"]) as stage:
         result, trace, series = _run(cfg, scenario, schedules, args, stage, every)
         figure = stage.path / "speed_currents.png"
         trace.plot(figure, title=f"{args.controller.upper()}: omega_ref {args.speed} rad/s, rotor {args.rotor_rpm} rpm")
         out = stage.out_dir
+        if not result.completed:  # the frequencies that the part of the window that ran resolves
+            span = result.t_s[-1] - t0 if result.t_s.size else 0.0
+            freqs = [f for f in freqs if 2 * math.pi / f <= span]
         summary = {"controller": args.controller, "speed_ref": args.speed, "rotor_rpm": args.rotor_rpm,
-                   **result.summary(freqs if result.completed else []), "warnings": warnings,
+                   **result.summary(freqs), "warnings": warnings,
                    "record_every": every, "files": {"timeseries": str(out / series.name),
                                                     "figure": str(out / figure.name)}}
-        if result.completed:
+        if result.t_s.size > 1:
             summary["speed_orders"] = result.orders()
         (stage.path / "summary.json").write_text(json.dumps(summary, indent=1))
         stage.commit()
     if args.json:
         print(json.dumps(summary, indent=1))
-    if result.interrupted:
-        print(f"mprc simulate: interrupted at t = {result.metadata['ticks_run'] * cfg.T_current_s:.4g} s; what ran "
-              f"is in {out} (completed: false)", file=sys.stderr)
+    if interrupted:
+        stop_s = result.metadata["ticks_run"] * cfg.T_current_s
+        ran = "what ran" if result.interrupted else "the whole run (Ctrl-C came as its files were written)"
+        print(f"mprc simulate: interrupted at t = {stop_s:.4g} s; {ran} is in {out} "
+              f"(completed: {str(result.completed).lower()})", file=sys.stderr)
         return 130
     if summary["verdict"] == "diverged":
         print(f"mprc simulate: the run {summary['verdict_message']}; the records up to there are in {out}",

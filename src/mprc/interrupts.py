@@ -1,0 +1,45 @@
+"""Ctrl-C at a safe point: SIGINT sets a flag that long work reads between its steps."""
+
+from __future__ import annotations
+
+import contextlib
+import signal
+import threading
+
+__all__ = ["deferred_interrupt"]
+
+
+class _Flag:
+    """True once SIGINT has arrived."""
+
+    def __init__(self):
+        self.set = False
+
+    def __bool__(self) -> bool:
+        return self.set
+
+
+_active: list[_Flag] = []
+
+
+@contextlib.contextmanager
+def deferred_interrupt():
+    """Within the block, Ctrl-C (SIGINT) sets the yielded flag instead of raising wherever the
+    work is (half-way through writing a file, say); the work reads the flag at its safe points.
+    Nested blocks share the outermost flag, so a command can keep finishing its files after the
+    simulation inside it has stopped. In a thread other than the main one, where Python delivers
+    no signals, nothing changes. The previous handler comes back afterwards."""
+    if _active:
+        yield _active[0]
+        return
+    flag = _Flag()
+    if threading.current_thread() is not threading.main_thread():
+        yield flag
+        return
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: setattr(flag, "set", True))
+    _active.append(flag)
+    try:
+        yield flag
+    finally:
+        _active.pop()
+        signal.signal(signal.SIGINT, previous)
