@@ -81,31 +81,29 @@ def scipy_loop(cfg, scenario: Scenario, rtol: float = 1e-8, atol: float = 1e-10)
     p = float(cfg["motor.pole_pairs"])
     R, Ld, Lq = cfg["motor.R_s_ohm"], cfg["motor.L_d_H"], cfg["motor.L_q_H"]
     psi_f = cfg.psi_f_Wb
-    d6, q6, d12, q12 = (cfg[f"flux.{n}"] if flux else 0.0
-                        for n in ("psi_d6_Wb", "psi_q6_Wb", "psi_d12_Wb", "psi_q12_Wb"))
+    harmonics = [(float(r["order"]), r["psi_d_Wb"], r["psi_q_Wb"]) for r in cfg["flux"]] if flux else []
     J = cfg["gimbal.J_kgm2"]
     B = cfg["gimbal.B_Nms_per_rad"] if fric else 0.0
     Tc = cfg["gimbal.T_coulomb_Nm"] if fric else 0.0
     wc, TL = cfg["gimbal.omega_coulomb_rad_s"], cfg["gimbal.T_load_Nm"]
     nco = float(cfg.n_cogging)
-    cog_T = list(cfg["cogging.T_Nm"]) if cfg["disturbance.cogging"] else []
-    cog = [((n + 1) * nco, T, ph) for n, (T, ph) in
-           enumerate(zip(cog_T, cfg["cogging.phase_rad"] or [0.0] * len(cog_T)))]
-    JrAr = cfg["rotor.JrAr_kgm2"] if cfg["disturbance.gyro"] else 0.0
-    rph = cfg["rotor.phase_rad"]
+    cog = [(r["n"] * nco, r["T_Nm"], r["phase_rad"]) for r in cfg["cogging"]] if cfg["disturbance.cogging"] else []
+    cog += [(float(r["order"]), r["T_Nm"], r["phase_rad"]) for r in cfg["load"]] if cfg["disturbance.load"] else []
+    rotor_torques = [(float(r["order"]), r["JrAr_kgm2"], r["T_Nm"], r["phase_rad"])
+                     for r in cfg.rotor_torques] if cfg["disturbance.gyro"] else []
     sin, cos, tanh = math.sin, math.cos, math.tanh
 
     def rhs(t, y, ud, uq, W0, dWdt, t0):
         i_d, i_q, w, th, phr = y
         W = W0 + dWdt * (t - t0)                       # Omega(t), linear over the tick
         we, the = p * w, p * th
-        c6, s6, c12, s12 = cos(6 * the), sin(6 * the), cos(12 * the), sin(12 * the)
-        pd = psi_f + d6 * c6 + d12 * c12
-        pq = q6 * s6 + q12 * s12
-        dpd = -6 * d6 * s6 - 12 * d12 * s12
-        dpq = 6 * q6 * c6 + 12 * q12 * c12
+        pd, pq, dpd, dpq = psi_f, 0.0, 0.0, 0.0
+        for k, d, q in harmonics:
+            ck, sk = cos(k * the), sin(k * the)
+            pd, pq, dpd, dpq = pd + d * ck, pq + q * sk, dpd - k * d * sk, dpq + k * q * ck
         Te = 1.5 * p * ((dpd - pq) * i_d + (dpq + pd) * i_q + (Ld - Lq) * i_d * i_q)
-        Td = sum(T * sin(k * th + ph) for k, T, ph in cog) - JrAr * W * W * sin(phr + rph)
+        Td = (sum(T * sin(k * th + ph) for k, T, ph in cog)
+              - sum((a * W * W + T) * sin(m * phr + ph) for m, a, T, ph in rotor_torques))
         Tf = B * w + Tc * tanh(w / wc)
         return [(ud - R * i_d + we * Lq * i_q - we * (dpd - pq)) / Ld,
                 (uq - R * i_q - we * Ld * i_d - we * (dpq + pd)) / Lq,
@@ -174,10 +172,21 @@ def scipy_loop(cfg, scenario: Scenario, rtol: float = 1e-8, atol: float = 1e-10)
 # --------------------------------------------------------------------------------------------
 
 def bare_args(cfg, scenario: Scenario) -> list[str]:
-    """The parameters of the run for bare_loop.c, as name=value (all passed: nothing folds)."""
+    """The parameters of the run for bare_loop.c, as name=value (all passed: nothing folds).
+
+    bare_loop.c is the plant of the built-in presets written out by hand: flux harmonics at the
+    electrical orders 6 and 12, cogging harmonics n = 1, 2, ..., the rotor unbalance; a
+    configuration with other rows is refused."""
     flux, fric = cfg["disturbance.flux"], cfg["disturbance.friction"]
-    cog_T = list(cfg["cogging.T_Nm"]) if cfg["disturbance.cogging"] else []
-    cog_ph = list(cfg["cogging.phase_rad"] or [0.0] * len(cog_T))
+    orders = [r["order"] for r in cfg["flux"]]
+    cog = cfg["cogging"] if cfg["disturbance.cogging"] else ()
+    if (orders not in ([], [6], [6, 12]) or [r["n"] for r in cog] != list(range(1, len(cog) + 1))
+            or (cfg["load"] and cfg["disturbance.load"]) or cfg["rotor_torque"]):
+        raise ValueError("bare_loop.c models the flux orders 6 and 12, cogging rows n = 1, 2, ... and the "
+                         "rotor unbalance only")
+    psi = {(axis, r["order"]): r[f"psi_{axis}_Wb"] for r in cfg["flux"] for axis in "dq"}
+    cog_T = [r["T_Nm"] for r in cog]
+    cog_ph = [r["phase_rad"] for r in cog]
     rotor = scenario.rotor_speed(np.array([0.0]))[0]
     v = {
         "pole_pairs": cfg["motor.pole_pairs"], "R_s": cfg["motor.R_s_ohm"],
@@ -198,8 +207,9 @@ def bare_args(cfg, scenario: Scenario) -> list[str]:
         "v_max": cfg["inverter.V_dc_V"] / math.sqrt(3.0) if cfg["inverter.limit"] else 0.0,
         "omega_ref": scenario.speed_ref(np.array([0.0]))[0], "rotor_speed": rotor,
     }
-    for name in ("psi_d6_Wb", "psi_q6_Wb", "psi_d12_Wb", "psi_q12_Wb"):
-        v[name[:-3]] = cfg[f"flux.{name}"] if flux else 0.0
+    for axis in "dq":
+        for k in (6, 12):
+            v[f"psi_{axis}{k}"] = psi.get((axis, k), 0.0) if flux else 0.0
     for i, (T, ph) in enumerate(zip(cog_T, cog_ph)):
         v[f"cog_T{i}"], v[f"cog_phase{i}"] = T, ph
     return [f"{k}={float(x)!r}" for k, x in v.items()]

@@ -24,8 +24,10 @@ def test_paper_preset_holds_tables_1_and_2():
 
 def test_every_field_has_unit_doc_and_a_valid_default():
     for f in SCHEMA:
-        assert f.doc and f.name.count(".") == 1
+        assert f.doc and f.name.count(".") == (0 if f.kind == "table" else 1)
         assert f.check(f.default) == f.default
+        for col in f.columns:
+            assert col.doc and col.name.count(".") == 0 and ("[" in col.doc or col.kind == "int")
 
 
 @pytest.mark.parametrize("values, words", [
@@ -36,7 +38,7 @@ def test_every_field_has_unit_doc_and_a_valid_default():
     ({"sensors.speed_chain": "magic"}, "one of sample, position_difference, tracking_observer"),
     ({"sampling.f_speed_Hz": 3000}, "divides sampling.f_current_Hz"),
     ({"inverter.limit": "maybe"}, "true or false"),
-    ({"cogging.T_Nm": [1, 2, 3, 4, 5]}, "at most 4 numbers"),
+    ({"cogging.T_Nm": list(range(1, 10))}, "cogging has 9 rows: expected at most 8"),
     ({"mprc.fade_high_rad_s": 0.01}, "above mprc.fade_low_rad_s"),
     ({"sampling.f_current_Hz": 100, "sampling.f_speed_Hz": 100}, "electrical time constant"),
 ])
@@ -48,8 +50,13 @@ def test_invalid_values_name_field_value_and_range(values, words):
 
 def test_toml_round_trip(tmp_path):
     cfg = preset("paper").replace({"mprc.eps_Omega": 0.05, "sensors.speed_chain": "tracking_observer",
-                                   "cogging.T_Nm": [1.0, 0.2], "cogging.phase_rad": [0.0, 0.5]})
+                                   "cogging.T_Nm": [1.0, 0.2], "cogging.phase_rad": [0.0, 0.5],
+                                   "load": [{"order": 2, "T_Nm": 0.1}],
+                                   "rotor_torque": [{"order": 2, "T_Nm": 0.01, "phase_rad": 1.0}]})
+    assert cfg["cogging"] == ({"n": 1, "T_Nm": 1.0, "phase_rad": 0.0}, {"n": 2, "T_Nm": 0.2, "phase_rad": 0.5})
     save_config(cfg, tmp_path / "c.toml")
+    text = (tmp_path / "c.toml").read_text()
+    assert "[[cogging]]" in text and "[[flux]]" in text and "[[load]]" in text
     assert load_config(tmp_path / "c.toml") == cfg
     (tmp_path / "bad.toml").write_text("[motor]\nR_s_ohm = -1\n")
     with pytest.raises(ConfigError, match="motor.R_s_ohm = -1"):
@@ -141,3 +148,81 @@ def test_cli_speed_profiles_track_the_ripple_by_angle(tmp_path, capsys):
     for bad, words in (("sine:1", "sine:AMP,HZ"), ("steps:0=1,0.5", "steps:T=V"), ("ramps:0=150,1=0", "reaches 150")):
         assert main(["simulate", "--speed", bad, "--out", str(tmp_path)]) == 2
         assert words in capsys.readouterr().err
+
+
+#: the paper preset as the previous version's `mprc params --save` wrote its disturbances
+OLD_DISTURBANCES = """
+[cogging]
+T_Nm = [1.13]
+phase_rad = [0.0]
+
+[flux]
+psi_d6_Wb = 0.00073
+psi_q6_Wb = 0.00073
+psi_d12_Wb = 0.00037
+psi_q12_Wb = 0.00037
+
+[rotor]
+JrAr_kgm2 = 1.5e-07
+J_r_kgm2 = 0.045
+phase_rad = 0.0
+"""
+
+
+def test_previous_version_configs_load_to_the_same_config(tmp_path):
+    (tmp_path / "old.toml").write_text("[mprc]\neps_Omega = 0.6\n" + OLD_DISTURBANCES)
+    assert load_config(tmp_path / "old.toml") == preset("paper")
+    changed = OLD_DISTURBANCES.replace("psi_d12_Wb = 0.00037", "psi_d12_Wb = 0.002").replace(
+        "T_Nm = [1.13]\nphase_rad = [0.0]", "T_Nm = [1.0, 0.3]\nphase_rad = [0.1, 0.2]")
+    (tmp_path / "old2.toml").write_text(changed)
+    cfg = load_config(tmp_path / "old2.toml")
+    assert cfg["flux"][1] == {"order": 12, "psi_d_Wb": 0.002, "psi_q_Wb": 0.00037}
+    assert cfg["cogging"] == ({"n": 1, "T_Nm": 1.0, "phase_rad": 0.1}, {"n": 2, "T_Nm": 0.3, "phase_rad": 0.2})
+    # the scalar keys of the previous version still work with --set and Config.replace
+    assert preset("paper").replace({"flux.psi_q6_Wb": "0.001"})["flux"][0]["psi_q_Wb"] == 0.001
+
+
+def test_new_tables_load_and_cells_set(tmp_path):
+    (tmp_path / "new.toml").write_text(
+        "[motor]\npole_pairs = 5\nslots = 12\n"
+        "[[cogging]]\nn = 1\nT_Nm = 0.5\nphase_rad = 0.0\n[[cogging]]\nn = 2\nT_Nm = 0.1\n"
+        "[[flux]]\norder = 6\npsi_d_Wb = 7.3e-4\npsi_q_Wb = 7.3e-4\n[[flux]]\norder = 2\npsi_q_Wb = 1e-4\n"
+        "[[load]]\norder = 1\nT_Nm = 0.05\n[[rotor_torque]]\norder = 2\nJrAr_kgm2 = 1e-8\n")
+    cfg = load_config(tmp_path / "new.toml")
+    assert cfg.n_cogging == 60 and [r["n"] for r in cfg["cogging"]] == [1, 2]
+    assert cfg["flux"][1] == {"order": 2, "psi_d_Wb": 0.0, "psi_q_Wb": 1e-4}
+    assert [r["order"] for r in cfg.rotor_torques] == [1, 2]
+    assert cfg.replace({"disturbance.cogging_order": 72}).n_cogging == 72
+    cfg2 = cfg.replace({"flux[2].psi_d_Wb": "2e-4", "load[2].order": 2, "load[2].T_Nm": 0.01})
+    assert cfg2["flux"][1]["psi_d_Wb"] == 2e-4 and len(cfg2["load"]) == 2
+
+
+@pytest.mark.parametrize("rows, words", [
+    ("[[cogging]]\nn = 1.5\nT_Nm = 1\n", "cogging[1].n = 1.5 is invalid: expected an integer in [1, 1000]"),
+    ("[[cogging]]\nn = 0\nT_Nm = 1\n", "cogging[1].n = 0 is invalid: expected an integer in [1, 1000]"),
+    ("[[flux]]\norder = 6\n[[flux]]\norder = 2.5\n", "flux[2].order = 2.5 is invalid: expected an integer"),
+    ("[[flux]]\norder = 6\n[[flux]]\norder = 6\n", "flux[2].order = 6 is invalid: flux[1] has it already"),
+    ("[[flux]]\norder = 6\npsi_d = 1e-3\n", "flux[1].psi_d is unknown: expected keys order, psi_d_Wb, psi_q_Wb"),
+    ("[[load]]\norder = 1\nT_Nm = nan\n", "load[1].T_Nm = nan is invalid: expected a number in [-1000, 1000]"),
+    ("[[load]]\nT_Nm = 1\n", "load[1].order is missing: expected an integer"),
+    ("".join(f"[[rotor_torque]]\norder = {m}\nT_Nm = 1\n" for m in range(2, 6)),
+     "rotor_torque has 4 rows: expected at most 3"),
+    ("[flux]\npsi_d18_Wb = 1e-3\n", "flux.psi_d18_Wb is unknown: flux is now a list of [[flux]] rows"),
+    ("[disturbance]\ncogging_order = -60\n", "disturbance.cogging_order = -60 is invalid"),
+])
+def test_bad_rows_exit_2_with_one_line_naming_the_row(rows, words, tmp_path, capsys):
+    (tmp_path / "bad.toml").write_text(rows)
+    assert main(["simulate", "--config", str(tmp_path / "bad.toml"), "--out", str(tmp_path / "run")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert words in err and "\n" not in err and "Traceback" not in err
+    assert not (tmp_path / "run").exists()  # nothing simulated
+
+
+def test_params_lists_the_tables(capsys):
+    assert main(["params", "--set", "flux[1].psi_d_Wb=1e-3", "--json"]) == 0
+    rows = {r["name"]: r for r in json.loads(capsys.readouterr().out)}
+    assert rows["flux"]["value"][0] == {"order": 6, "psi_d_Wb": 1e-3, "psi_q_Wb": 7.3e-4}
+    assert "at most 8 [[flux]] rows" in rows["flux"]["range"]
+    assert main(["params"]) == 0
+    text = capsys.readouterr().out
+    assert "order=6 psi_d_Wb=0.00073 psi_q_Wb=0.00073" in text

@@ -1,5 +1,6 @@
 """The C plant against a tight SciPy solve_ivp integration of the same equations, written again here."""
 
+import ctypes
 import math
 
 import numpy as np
@@ -13,24 +14,29 @@ from mprc.scenario import RPM
 
 
 def reference_derivative(cfg, rotor_speed):
-    """docs/loop-structure.md, eq. (1) with flux harmonics, cogging, gyro torque and friction."""
+    """docs/loop-structure.md, eq. (1) with the flux harmonics, cogging, load harmonics, rotor-angle
+    torques and friction of the configuration's lists (cos/sin of every order evaluated directly)."""
     p = cfg["motor.pole_pairs"]
     R, Ld, Lq, psi_f = cfg["motor.R_s_ohm"], cfg["motor.L_d_H"], cfg["motor.L_q_H"], cfg.psi_f_Wb
-    d6, q6, d12, q12 = (cfg[f"flux.{k}"] for k in ("psi_d6_Wb", "psi_q6_Wb", "psi_d12_Wb", "psi_q12_Wb"))
+    flux = [(r["order"], r["psi_d_Wb"], r["psi_q_Wb"]) for r in cfg["flux"]]
     J, B, Tc, wc = (cfg[k] for k in ("gimbal.J_kgm2", "gimbal.B_Nms_per_rad", "gimbal.T_coulomb_Nm",
                                      "gimbal.omega_coulomb_rad_s"))
-    Nco, T1, JrAr = cfg.n_cogging, cfg["cogging.T_Nm"][0], cfg["rotor.JrAr_kgm2"]
+    Nco = cfg.n_cogging
+    cogging = [(r["n"] * Nco, r["T_Nm"], r["phase_rad"]) for r in cfg["cogging"]]
+    load = [(r["order"], r["T_Nm"], r["phase_rad"]) for r in cfg["load"]]
+    rotor_torques = [(r["order"], r["JrAr_kgm2"], r["T_Nm"], r["phase_rad"]) for r in cfg.rotor_torques]
 
     def f(t, x, ud, uq):
         i_d, i_q, w, th, phi = x
         te = p * th
-        psi_d = psi_f + d6 * np.cos(6 * te) + d12 * np.cos(12 * te)
-        psi_q = q6 * np.sin(6 * te) + q12 * np.sin(12 * te)
-        dpsi_d = -6 * d6 * np.sin(6 * te) - 12 * d12 * np.sin(12 * te)
-        dpsi_q = 6 * q6 * np.cos(6 * te) + 12 * q12 * np.cos(12 * te)
+        psi_d = psi_f + sum(d * np.cos(k * te) for k, d, _ in flux)
+        psi_q = sum(q * np.sin(k * te) for k, _, q in flux)
+        dpsi_d = sum(-k * d * np.sin(k * te) for k, d, _ in flux)
+        dpsi_q = sum(k * q * np.cos(k * te) for k, _, q in flux)
         W = rotor_speed(t)
         Te = 1.5 * p * ((dpsi_d - psi_q) * i_d + (dpsi_q + psi_d) * i_q + (Ld - Lq) * i_d * i_q)
-        Td = T1 * np.sin(Nco * th) - JrAr * W ** 2 * np.sin(phi)
+        Td = (sum(T * np.sin(m * th + ph) for m, T, ph in cogging + load)
+              - sum((a * W ** 2 + T) * np.sin(m * phi + ph) for m, a, T, ph in rotor_torques))
         we = p * w
         return [(ud - R * i_d + we * Lq * i_q - we * (dpsi_d - psi_q)) / Ld,
                 (uq - R * i_q - we * Ld * i_d - we * (dpsi_q + psi_d)) / Lq,
@@ -39,8 +45,21 @@ def reference_derivative(cfg, rotor_speed):
     return f
 
 
-def test_plant_matches_solve_ivp_to_1e_6_over_1_s():
-    cfg = preset("paper")
+#: beside the paper's disturbances: flux harmonics at electrical orders 2 and 18 (an unbalanced
+#: machine, and 18 twice no other row's order: cos/sin evaluated directly), a second cogging
+#: harmonic, load harmonics at mechanical orders 1 and 2, a torque at twice the rotor angle
+GENERAL = {
+    "flux": [{"order": 6, "psi_d_Wb": 7.3e-4, "psi_q_Wb": 7.3e-4}, {"order": 12, "psi_d_Wb": 3.7e-4, "psi_q_Wb": 3.7e-4},
+             {"order": 2, "psi_d_Wb": 1.5e-3, "psi_q_Wb": -8e-4}, {"order": 18, "psi_d_Wb": 2e-4, "psi_q_Wb": 3e-4}],
+    "cogging": [{"n": 1, "T_Nm": 1.13}, {"n": 2, "T_Nm": 0.3, "phase_rad": 0.4}],
+    "load": [{"order": 1, "T_Nm": 0.2, "phase_rad": 0.3}, {"order": 2, "T_Nm": 0.1, "phase_rad": -1.0}],
+    "rotor_torque": [{"order": 2, "JrAr_kgm2": 4e-8, "T_Nm": 0.05, "phase_rad": 0.7}],
+}
+
+
+@pytest.mark.parametrize("changes", [{}, GENERAL], ids=["paper", "general lists"])
+def test_plant_matches_solve_ivp_to_1e_6_over_1_s(changes):
+    cfg = preset("paper").replace(changes)
     dt, hold, duration = 5e-5, 20, 1.0  # voltage sequence changes every 1 ms, plant step 50 us
     n = int(round(duration / dt))
     k = np.arange(n) // hold
@@ -68,6 +87,35 @@ def test_plant_matches_solve_ivp_to_1e_6_over_1_s():
     scale = np.max(np.abs(ref), axis=0)
     rel = np.max(np.abs(got - ref), axis=0) / scale
     assert np.all(rel < 1e-6), f"relative errors (i_d, i_q, omega, theta, phi_r): {rel}"
+
+
+def test_each_listed_disturbance_enters_the_torque_it_describes():
+    """One row at a time, T_d at a state is the row's formula (the C plant, not the reference above)."""
+    from mprc._core import PlantState, core
+    from mprc.kernel import plant_params
+
+    lib = core("double").lib
+    lib.mprc_plant_torques_at.restype = _Torques
+    lib.mprc_plant_torques_at.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_double]
+    off = {"disturbance.flux": False, "disturbance.cogging": False, "disturbance.gyro": False}
+    th, phi, W = 0.37, 2.1, 900.0
+    x = PlantState(0.0, 0.0, 0.0, th, phi)
+    cases = [
+        ({"disturbance.cogging": True, "cogging": [{"n": 3, "T_Nm": 0.4, "phase_rad": 0.2}],
+          "disturbance.cogging_order": 72}, 0.4 * math.sin(3 * 72 * th + 0.2)),
+        ({"load": [{"order": 2, "T_Nm": 0.1, "phase_rad": -0.5}]}, 0.1 * math.sin(2 * th - 0.5)),
+        ({"disturbance.gyro": True, "rotor.JrAr_kgm2": 0.0,
+          "rotor_torque": [{"order": 2, "JrAr_kgm2": 1e-8, "T_Nm": 0.02, "phase_rad": 0.1}]},
+         -(1e-8 * W**2 + 0.02) * math.sin(2 * phi + 0.1)),
+    ]
+    for changes, expected in cases:
+        p = plant_params(preset("paper").replace(off | changes))
+        got = lib.mprc_plant_torques_at(ctypes.byref(p), ctypes.byref(x), W).T_d_Nm
+        assert got == pytest.approx(expected, rel=1e-12), changes
+
+
+class _Torques(ctypes.Structure):
+    _fields_ = [("T_e_Nm", ctypes.c_double), ("T_d_Nm", ctypes.c_double), ("T_f_Nm", ctypes.c_double)]
 
 
 def test_plant_state_carries_over_and_torque_balance_holds():

@@ -27,7 +27,7 @@ def _pi_pp(rpm):
 
 def test_disturbance_amplitudes_give_the_ripple_their_docs_state():
     p6000, p10000 = _pi_pp(6000), _pi_pp(10000)
-    assert "p-p 0.014 rad/s at omega = 1 rad/s" in DOCS["cogging.T_Nm"]
+    assert "p-p 0.014 rad/s at omega = 1 rad/s" in DOCS["cogging"]
     assert p6000[0] == pytest.approx(0.014, rel=0.02) and p10000[0] == pytest.approx(0.014, rel=0.02)
     assert "p-p 0.0089 rad/s at 6000 rpm and 0.026 at 10000 rpm" in DOCS["rotor.JrAr_kgm2"]
     assert p6000[1] == pytest.approx(0.0089, rel=0.01) and p10000[1] == pytest.approx(0.026, rel=0.02)

@@ -11,32 +11,57 @@ typedef struct {
 
 static inline flux_t flux_at(const mprc_plant_params *p, double theta_e)
 {
-    const double c6 = cos(6.0 * theta_e), s6 = sin(6.0 * theta_e);
-    const double c12 = 2.0 * c6 * c6 - 1.0, s12 = 2.0 * s6 * c6;
+    /* psi_pd = psi_f + sum psi_d,i cos(k_i th_e), psi_pq = sum psi_q,i sin(k_i th_e), and
+     * d/dth_e of both. An order twice an earlier row's takes cos and sin from that row by the
+     * double-angle formulas (one cos/sin pair fewer per row; the 6th/12th plant always did this,
+     * so its runs stay bit-identical). */
+    double c[MPRC_FLUX_MAX], s[MPRC_FLUX_MAX];
     flux_t f;
-    f.pd = p->psi_f_Wb + p->psi_d6_Wb * c6 + p->psi_d12_Wb * c12;
-    f.pq = p->psi_q6_Wb * s6 + p->psi_q12_Wb * s12;
-    f.dpd = -6.0 * p->psi_d6_Wb * s6 - 12.0 * p->psi_d12_Wb * s12;
-    f.dpq = 6.0 * p->psi_q6_Wb * c6 + 12.0 * p->psi_q12_Wb * c12;
+    int i, j;
+    f.pd = p->psi_f_Wb;
+    f.pq = 0.0;
+    f.dpd = 0.0;
+    f.dpq = 0.0;
+    for (i = 0; i < p->n_flux; ++i) {
+        const double k = p->flux_order[i];
+        for (j = 0; j < i && 2.0 * p->flux_order[j] != k; ++j) {
+        }
+        if (j < i) {
+            c[i] = 2.0 * c[j] * c[j] - 1.0; /* cos 2x = 2 cos^2 x - 1 */
+            s[i] = 2.0 * s[j] * c[j];       /* sin 2x = 2 sin x cos x */
+        } else {
+            c[i] = cos(k * theta_e);
+            s[i] = sin(k * theta_e);
+        }
+        f.pd += p->flux_d_Wb[i] * c[i];
+        f.pq += p->flux_q_Wb[i] * s[i];
+        f.dpd -= k * p->flux_d_Wb[i] * s[i];
+        f.dpq += k * p->flux_q_Wb[i] * c[i];
+    }
     return f;
 }
 
 static inline mprc_plant_torques torques(const mprc_plant_params *p, const mprc_plant_state *x,
                                   double rotor_speed_rad_s, flux_t f)
 {
-    double cog = 0.0;
-    int n;
+    double td = 0.0;
+    int i;
     mprc_plant_torques t;
-    for (n = 0; n < p->n_cogging_harmonics; ++n)
-        cog += p->cogging_T_Nm[n] *
-               sin((double)(n + 1) * p->n_cogging * x->theta_rad + p->cogging_phase_rad[n]);
+    /* cogging sum T_i sin(n_i Nco theta + phase_i), then the load harmonics T_i sin(m_i theta + phase_i) */
+    for (i = 0; i < p->n_cogging_harmonics; ++i)
+        td += p->cogging_T_Nm[i] *
+              sin(p->cogging_n[i] * p->n_cogging * x->theta_rad + p->cogging_phase_rad[i]);
+    for (i = 0; i < p->n_load; ++i)
+        td += p->load_T_Nm[i] * sin(p->load_order[i] * x->theta_rad + p->load_phase_rad[i]);
+    /* rotor-angle torques -(J_r A_r,i Omega^2 + T_i) sin(m_i phi_r + phase_i)   (eqs. 4, 5) */
+    for (i = 0; i < p->n_rotor_torque; ++i)
+        td -= (p->rotor_torque_JrAr_kgm2[i] * rotor_speed_rad_s * rotor_speed_rad_s + p->rotor_torque_T_Nm[i]) *
+              sin(p->rotor_torque_order[i] * x->rotor_angle_rad + p->rotor_torque_phase_rad[i]);
     /* T_e = 1.5 p [(dpsi_pd/dth_e - psi_pq) i_d + (dpsi_pq/dth_e + psi_pd) i_q + (L_d - L_q) i_d i_q] */
     t.T_e_Nm = 1.5 * p->pole_pairs *
                ((f.dpd - f.pq) * x->i_d_A + (f.dpq + f.pd) * x->i_q_A +
                 (p->L_d_H - p->L_q_H) * x->i_d_A * x->i_q_A);
-    /* T_d = sum T_n sin(n Nco theta + phase_n) - J_r A_r Omega^2 sin(phi_r + phase)   (eqs. 4, 5) */
-    t.T_d_Nm = cog - p->JrAr_kgm2 * rotor_speed_rad_s * rotor_speed_rad_s *
-                         sin(x->rotor_angle_rad + p->rotor_phase_rad);
+    t.T_d_Nm = td;
     t.T_f_Nm = p->B_Nms_per_rad * x->omega_rad_s +
                p->T_coulomb_Nm * tanh(x->omega_rad_s / p->omega_coulomb_rad_s);
     return t;

@@ -124,7 +124,9 @@ static void test_plant_balance(void)
     CHECK(fabs(dx.i_d_A) < 1e-12 && fabs(dx.i_q_A) < 1e-12 && fabs(dx.omega_rad_s) < 1e-12,
           "steady state: di_d %g di_q %g domega %g", dx.i_d_A, dx.i_q_A, dx.omega_rad_s);
     /* the gyro torque is -J_r A_r Omega^2 sin(phi_r): at phi_r = pi/2 it is -J_r A_r Omega^2 */
-    p.JrAr_kgm2 = 1.5e-7;
+    p.n_rotor_torque = 1;
+    p.rotor_torque_order[0] = 1.0;
+    p.rotor_torque_JrAr_kgm2[0] = 1.5e-7;
     x.rotor_angle_rad = 0.5 * 3.141592653589793;
     CHECK(fabs(mprc_plant_torques_at(&p, &x, 1047.0).T_d_Nm + 1.5e-7 * 1047.0 * 1047.0) < 1e-12,
           "gyro torque amplitude");

@@ -11,9 +11,13 @@ import numpy as np
 
 from mprc.twin import RESONATORS
 
-__all__ = ["Core", "core", "N_CH", "CHANNELS", "SPEED_CHAIN_CODES", "SCHEDULE_MAX", "RESONATORS", "CONTROL_FUNCTIONS"]
+__all__ = ["Core", "core", "N_CH", "CHANNELS", "SPEED_CHAIN_CODES", "SCHEDULE_MAX", "COGGING_MAX", "FLUX_MAX", "LOAD_MAX", "ROTOR_TORQUE_MAX", "RESONATORS", "CONTROL_FUNCTIONS"]
 
-COGGING_MAX = 4
+#: row capacities of the plant's disturbance lists (MPRC_*_MAX in core/include/mprc/plant.h)
+COGGING_MAX = 8
+FLUX_MAX = 8
+LOAD_MAX = 4
+ROTOR_TORQUE_MAX = 4
 SCHEDULE_MAX = 48
 #: recorded channels in the order of the C enum MPRC_CH_*: (name, unit, meaning)
 CHANNELS = (
@@ -29,7 +33,7 @@ CHANNELS = (
     ("omega_ref_rad_s", "rad/s", "speed reference"),
     ("rotor_speed_rad_s", "rad/s", "high-speed rotor speed Omega"),
     ("T_e_Nm", "N m", "electromagnetic torque"),
-    ("T_d_Nm", "N m", "periodic disturbance torque (cogging + gyro)"),
+    ("T_d_Nm", "N m", "periodic disturbance torque (cogging, load harmonics, rotor torques)"),
     ("rotor_angle_rad", "rad", "high-speed rotor angle phi_r"),
 )
 N_CH = len(CHANNELS)
@@ -44,15 +48,27 @@ CONTROL_FUNCTIONS = ("mprc_pi_init", "mprc_pi_reset", "mprc_pi_step", "mprc_pi_u
 
 
 class PlantParams(C.Structure):
-    _fields_ = [(name, C.c_double) for name in (
-        "pole_pairs", "R_s_ohm", "L_d_H", "L_q_H", "psi_f_Wb", "psi_d6_Wb", "psi_q6_Wb",
-        "psi_d12_Wb", "psi_q12_Wb", "J_kgm2", "B_Nms_per_rad", "T_coulomb_Nm",
-        "omega_coulomb_rad_s", "T_load_Nm", "n_cogging")] + [
+    """Mirror of mprc_plant_params (core/include/mprc/plant.h)."""
+
+    _fields_ = [(name, C.c_double) for name in ("pole_pairs", "R_s_ohm", "L_d_H", "L_q_H", "psi_f_Wb")] + [
+        ("n_flux", C.c_int),
+        ("flux_order", C.c_double * FLUX_MAX),
+        ("flux_d_Wb", C.c_double * FLUX_MAX),
+        ("flux_q_Wb", C.c_double * FLUX_MAX)] + [(name, C.c_double) for name in (
+        "J_kgm2", "B_Nms_per_rad", "T_coulomb_Nm", "omega_coulomb_rad_s", "T_load_Nm", "n_cogging")] + [
         ("n_cogging_harmonics", C.c_int),
+        ("cogging_n", C.c_double * COGGING_MAX),
         ("cogging_T_Nm", C.c_double * COGGING_MAX),
         ("cogging_phase_rad", C.c_double * COGGING_MAX),
-        ("JrAr_kgm2", C.c_double),
-        ("rotor_phase_rad", C.c_double),
+        ("n_load", C.c_int),
+        ("load_order", C.c_double * LOAD_MAX),
+        ("load_T_Nm", C.c_double * LOAD_MAX),
+        ("load_phase_rad", C.c_double * LOAD_MAX),
+        ("n_rotor_torque", C.c_int),
+        ("rotor_torque_order", C.c_double * ROTOR_TORQUE_MAX),
+        ("rotor_torque_JrAr_kgm2", C.c_double * ROTOR_TORQUE_MAX),
+        ("rotor_torque_T_Nm", C.c_double * ROTOR_TORQUE_MAX),
+        ("rotor_torque_phase_rad", C.c_double * ROTOR_TORQUE_MAX),
     ]
 
 

@@ -54,7 +54,7 @@ class Calibration:
     def config(self, cfg: Config, rotor_rpm: float) -> Config:
         """``cfg`` with these amplitudes (J_r A_r of the nearest calibrated rotor speed)."""
         rpm = min(self.JrAr_kgm2, key=lambda r: abs(r - rotor_rpm))
-        return cfg.replace({"cogging.T_Nm": [self.cogging_T_Nm], "rotor.JrAr_kgm2": self.JrAr_kgm2[rpm]})
+        return cfg.replace({"cogging[1].T_Nm": self.cogging_T_Nm, "rotor.JrAr_kgm2": self.JrAr_kgm2[rpm]})
 
     def as_dict(self) -> dict:
         return {"source": self.source, "cogging_T_Nm": self.cogging_T_Nm,

@@ -12,12 +12,14 @@ are the torques that make the paper's PI-only simulation ripple come out of this
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import tomli_w
 
+from mprc._core import COGGING_MAX, FLUX_MAX, LOAD_MAX, ROTOR_TORQUE_MAX
 from mprc.errors import InputError
 from mprc.outputs import write_text_atomic
 from mprc.toml_io import read_toml
@@ -45,12 +47,16 @@ class Field:
     ----------
     name : str - dotted key, ``section.symbol_unit``
     default : value of the ``paper`` preset
-    kind : one of ``float``, ``int``, ``bool``, ``choice``, ``floats`` (a list of floats)
+    kind : one of ``float``, ``int``, ``bool``, ``choice``, ``floats`` (a list of floats),
+        ``table`` (a list of rows, each a dict of the ``columns``: a TOML ``[[name]]`` array)
     lo, hi : float - inclusive valid range for numbers (list entries too)
     doc : str - meaning, unit and source
     choices : tuple of str - for ``choice`` fields
-    max_len : int - for ``floats`` fields
+    max_len : int - for ``floats`` fields, and the most rows of a ``table`` (its C capacity)
     lo_open : bool - True when ``lo`` itself is not allowed (a strictly positive quantity)
+    columns : tuple of Field - for ``table`` fields: one per column (its default is used when a
+        row leaves it out; None: the row must give it)
+    key : str - for ``table`` fields: the column no two rows may share
     """
 
     name: str
@@ -62,12 +68,18 @@ class Field:
     choices: tuple[str, ...] = ()
     max_len: int = 0
     lo_open: bool = False
+    columns: tuple["Field", ...] = ()
+    key: str = ""
 
     def range_text(self) -> str:
         if self.kind == "bool":
             return "true or false"
         if self.kind == "choice":
             return "one of " + ", ".join(self.choices)
+        if self.kind == "table":
+            cols = "; ".join(f"{col.name}{'' if col.default is None else f' (default {col.default:g})'}: "
+                             f"{col.range_text()}" for col in self.columns)
+            return f"at most {self.max_len} [[{self.name}]] rows of {cols}"
         left = "(" if self.lo_open else "["
         rng = f"{left}{self.lo:g}, {self.hi:g}]"
         if self.kind == "floats":
@@ -87,6 +99,8 @@ class Field:
             if isinstance(value, str) and value in self.choices:
                 return value
             raise bad
+        if self.kind == "table":
+            return self._rows(value)
         if self.kind == "floats":
             if isinstance(value, str):
                 value = [v for v in value.strip("[] ").split(",") if v.strip()]
@@ -94,6 +108,46 @@ class Field:
                 raise bad
             return [self._number(v, bad, as_int=False) for v in value]
         return self._number(value, bad, as_int=self.kind == "int")
+
+    def _rows(self, value: Any) -> tuple["Row", ...]:
+        """A table's rows, checked: each names its row as ``name[i]`` (counted from 1, as in the file)."""
+        if isinstance(value, str):
+            raise ConfigError(f"{self.name} = {value!r} is invalid: expected [[{self.name}]] rows in a "
+                              f"config file, or one cell as --set '{self.name}[1].{self.columns[0].name}=...'")
+        if isinstance(value, dict) or not isinstance(value, (list, tuple)):
+            raise ConfigError(f"{self.name} = {value!r} is invalid: expected a list of rows ([[{self.name}]] "
+                              f"tables) with keys {', '.join(c.name for c in self.columns)}")
+        if len(value) > self.max_len:
+            raise ConfigError(f"{self.name} has {len(value)} rows: expected at most {self.max_len} (the C "
+                              f"plant's capacity, core/include/mprc/plant.h)")
+        names = [col.name for col in self.columns]
+        rows, seen = [], {}
+        for i, row in enumerate(value, start=1):
+            where = f"{self.name}[{i}]"
+            if not isinstance(row, dict):
+                raise ConfigError(f"{where} = {row!r} is invalid: expected a row with keys {', '.join(names)}")
+            for k in row:
+                if k not in names:
+                    raise ConfigError(f"{where}.{k} is unknown: expected keys {', '.join(names)}")
+            checked = {}
+            for col in self.columns:
+                if col.name not in row:
+                    if col.default is None:
+                        raise ConfigError(f"{where}.{col.name} is missing: expected {col.range_text()}")
+                    checked[col.name] = col.default
+                    continue
+                try:
+                    checked[col.name] = col.check(row[col.name])
+                except ConfigError:
+                    raise ConfigError(f"{where}.{col.name} = {row[col.name]!r} is invalid: expected "
+                                      f"{col.range_text()}") from None
+            k = checked[self.key]
+            if k in seen:
+                raise ConfigError(f"{where}.{self.key} = {k!r} is invalid: {self.name}[{seen[k]}] has it "
+                                  f"already (expected one row per {self.key}; add the amplitudes)")
+            seen[k] = i
+            rows.append(Row(checked))
+        return tuple(rows)
 
     def _number(self, value: Any, bad: ConfigError, as_int: bool) -> float | int:
         if isinstance(value, bool):
@@ -111,6 +165,23 @@ class Field:
                 raise bad
             return int(number)
         return number
+
+
+class Row(dict):
+    """One row of a ``table`` field: a read-only, hashable dict of its columns."""
+
+    def __hash__(self):
+        return hash(tuple(self.items()))
+
+    def _readonly(self, *args, **kwargs):
+        raise TypeError("a configuration row is read-only: use Config.replace")
+
+    __setitem__ = __delitem__ = update = pop = popitem = clear = setdefault = _readonly
+
+
+def _t(name, default, doc, columns, key, max_len):
+    return Field(name, tuple(Row(r) for r in default), "table", doc, max_len=max_len, columns=tuple(columns),
+                 key=key)
 
 
 def _f(name, default, doc, lo=-math.inf, hi=math.inf, lo_open=False):
@@ -152,14 +223,36 @@ SCHEMA: tuple[Field, ...] = (
        0, 10, lo_open=True),
     _f("gimbal.T_load_Nm", 0.0, "T_L, constant load torque [N m]", -1e3, 1e3),
     # --- periodic disturbances -------------------------------------------------------------
-    _l("cogging.T_Nm", [1.13],
-       "T_n, cogging amplitudes of sin(n Nco theta), n = 1.. [N m] (calibrated: the 60 omega "
-       "torque that gives the paper's PI-only p-p 0.014 rad/s at omega = 1 rad/s)", 0, 1e3, 4),
-    _l("cogging.phase_rad", [0.0], "phase of each cogging harmonic [rad]", -10, 10, 4),
-    _f("flux.psi_d6_Wb", 7.3e-4, "6th harmonic of the d-axis PM flux, cos(6 theta_e) [Wb] (assumed 1% of psi_f)", -1, 1),
-    _f("flux.psi_q6_Wb", 7.3e-4, "6th harmonic of the q-axis PM flux, sin(6 theta_e) [Wb] (assumed 1% of psi_f)", -1, 1),
-    _f("flux.psi_d12_Wb", 3.7e-4, "12th harmonic of the d-axis PM flux, cos(12 theta_e) [Wb] (assumed 0.5%)", -1, 1),
-    _f("flux.psi_q12_Wb", 3.7e-4, "12th harmonic of the q-axis PM flux, sin(12 theta_e) [Wb] (assumed 0.5%)", -1, 1),
+    # (tables: a list of rows, a TOML [[name]] array; the row capacities are the C plant's)
+    _t("cogging", [{"n": 1, "T_Nm": 1.13, "phase_rad": 0.0}],
+       "cogging torque harmonics T sin(n Nco theta + phase) of the mechanical angle theta, Nco = "
+       "disturbance.cogging_order (row 1 is calibrated: the 60 omega torque that gives the paper's PI-only "
+       "p-p 0.014 rad/s at omega = 1 rad/s)",
+       (_i("n", None, "harmonic number: the torque is at n Nco times the mechanical angle", 1, 1000),
+        _f("T_Nm", None, "amplitude T [N m]", 0, 1e3),
+        _f("phase_rad", 0.0, "phase [rad]", -10, 10)), "n", COGGING_MAX),
+    _t("flux", [{"order": 6, "psi_d_Wb": 7.3e-4, "psi_q_Wb": 7.3e-4},
+                {"order": 12, "psi_d_Wb": 3.7e-4, "psi_q_Wb": 3.7e-4}],
+       "PM flux-linkage harmonics at an electrical order k: psi_d cos(k theta_e) on d, psi_q sin(k theta_e) "
+       "on q, in back-EMF and torque alike (6 and 12: 6th/12th of a surface PMSM, assumed 1% and 0.5% of "
+       "psi_f; 2, 4: an unbalanced machine)",
+       (_i("order", None, "electrical order k (of theta_e = p theta)", 1, 1000),
+        _f("psi_d_Wb", 0.0, "d-axis amplitude, cos(k theta_e) [Wb]", -1, 1),
+        _f("psi_q_Wb", 0.0, "q-axis amplitude, sin(k theta_e) [Wb]", -1, 1)), "order", FLUX_MAX),
+    _t("load", [],
+       "load-torque harmonics T sin(m theta + phase) of the mechanical angle theta (eccentricity: m = 1; "
+       "gimbal imbalance: m = 1, 2), in T_d with the cogging",
+       (_i("order", None, "mechanical order m", 1, 10000),
+        _f("T_Nm", None, "amplitude T [N m]", -1e3, 1e3),
+        _f("phase_rad", 0.0, "phase [rad]", -10, 10)), "order", LOAD_MAX),
+    _t("rotor_torque", [],
+       "further periodic torques -(J_r A_r Omega^2 + T) sin(m phi_r + phase) at orders m of the high-speed "
+       "rotor angle phi_r (e.g. m = 2), beside the unbalance rotor.JrAr_kgm2 at m = 1; amplitude as "
+       "J_r A_r Omega^2 (JrAr_kgm2), as a plain torque (T_Nm), or both added",
+       (_i("order", None, "order m of the rotor angle", 1, 1000),
+        _f("JrAr_kgm2", 0.0, "J_r A_r of an amplitude J_r A_r Omega^2 [kg m^2]", -1, 1),
+        _f("T_Nm", 0.0, "plain amplitude T [N m]", -1e3, 1e3),
+        _f("phase_rad", 0.0, "phase [rad]", -10, 10)), "order", ROTOR_TORQUE_MAX - 1),
     _f("rotor.JrAr_kgm2", 1.5e-7,
        "J_r A_r, high-speed rotor inertia times unbalance coefficient of eq. (4) [kg m^2] (estimated from "
        "the paper's PI-only ripple with the continuous loop model; in the discrete loop it gives PI-only "
@@ -170,9 +263,12 @@ SCHEMA: tuple[Field, ...] = (
        "H = J_r Omega is 47 N m s at 10000 rpm), for the CMG output torque M = H x omega", 0, 1e3,
        lo_open=True),
     _f("rotor.phase_rad", 0.0, "phi, phase of the gyro torque -J_r Omega^2 A_r sin(Omega t + phi) [rad]", -10, 10),
+    _i("disturbance.cogging_order", 0,
+       "Nco, cogging periods per mechanical turn; 0: derived, lcm(2 motor.pole_pairs, motor.slots)", 0, 100000),
     _b("disturbance.cogging", True, "cogging torque on"),
     _b("disturbance.flux", True, "flux harmonics on"),
-    _b("disturbance.gyro", True, "gyro torque from the high-speed rotor's unbalance on"),
+    _b("disturbance.gyro", True, "gyro torque from the high-speed rotor's unbalance on, and the [[rotor_torque]] rows"),
+    _b("disturbance.load", True, "load-torque harmonics ([[load]] rows) on"),
     _b("disturbance.friction", True, "viscous and Coulomb friction on"),
     # --- inverter ----------------------------------------------------------------------------
     _f("inverter.V_dc_V", 28.0, "DC bus voltage [V] (assumed: a common spacecraft bus); |u_dq| <= V_dc/sqrt(3)", 0, 1e4, lo_open=True),
@@ -240,10 +336,22 @@ class Config:
 
     def __init__(self, values: dict[str, Any] | None = None):
         merged = {f.name: f.default for f in SCHEMA}
+        legacy, cells = {}, {}
         for key, value in (values or {}).items():
+            if key in _LEGACY:
+                legacy[key] = value
+                continue
+            cell = _CELL.fullmatch(key)
+            if cell and cell[1] in _BY_NAME and _BY_NAME[cell[1]].kind == "table":
+                cells[key] = (cell[1], int(cell[2]), cell[3], value)
+                continue
             if key not in _BY_NAME:
                 raise ConfigError(f"unknown configuration key {key!r}{_suggest(key)}")
             merged[key] = _BY_NAME[key].check(value)
+        if legacy:
+            _apply_legacy(merged, legacy)
+        if cells:
+            _set_cells(merged, cells)
         self._values = merged
         self._check_consistency()
 
@@ -273,8 +381,19 @@ class Config:
 
     @property
     def n_cogging(self) -> int:
-        """Nco = lcm(2p, slots): cogging periods per mechanical turn."""
-        return math.lcm(2 * self["motor.pole_pairs"], self["motor.slots"])
+        """Nco, cogging periods per mechanical turn: ``disturbance.cogging_order``, or when that is 0
+        lcm(2p, slots)."""
+        return self["disturbance.cogging_order"] or math.lcm(2 * self["motor.pole_pairs"], self["motor.slots"])
+
+    @property
+    def rotor_torques(self) -> tuple[Row, ...]:
+        """Every periodic torque at an order of the rotor angle, rows of ``order``, ``JrAr_kgm2``,
+        ``T_Nm``, ``phase_rad`` (the torque is ``-(JrAr Omega^2 + T) sin(order phi_r + phase)``): first
+        the unbalance of eq. (4) from ``rotor.JrAr_kgm2`` and ``rotor.phase_rad``, then the
+        ``rotor_torque`` rows. Switched off with ``disturbance.gyro`` this is still the list."""
+        first = Row({"order": 1, "JrAr_kgm2": self["rotor.JrAr_kgm2"], "T_Nm": 0.0,
+                     "phase_rad": self["rotor.phase_rad"]})
+        return (first,) + tuple(self["rotor_torque"])
 
     @property
     def T_current_s(self) -> float:
@@ -313,10 +432,83 @@ class Config:
             raise ConfigError(
                 f"mprc.fade_high_rad_s = {self['mprc.fade_high_rad_s']:g} is invalid: expected a number "
                 f"above mprc.fade_low_rad_s = {self['mprc.fade_low_rad_s']:g}")
-        if len(self["cogging.phase_rad"]) not in (0, len(self["cogging.T_Nm"])):
-            raise ConfigError(
-                f"cogging.phase_rad = {self['cogging.phase_rad']} is invalid: expected as many "
-                f"entries as cogging.T_Nm ({len(self['cogging.T_Nm'])}) or none")
+
+
+#: ``name[i].column`` of a table cell (``--set flux[1].psi_d_Wb=1e-3``), rows counted from 1
+_CELL = re.compile(r"([a-z_]+)\[(\d+)\]\.([A-Za-z_0-9]+)")
+
+#: keys of the previous version's disturbances (one scalar or list per key), which still load:
+#: `_apply_legacy` writes them into the tables
+_LEGACY = ("cogging.T_Nm", "cogging.phase_rad", "flux.psi_d6_Wb", "flux.psi_q6_Wb", "flux.psi_d12_Wb",
+           "flux.psi_q12_Wb")
+
+
+def _apply_legacy(merged: dict[str, Any], legacy: dict[str, Any]) -> None:
+    """The previous version's keys onto the tables in ``merged``: ``cogging.T_Nm = [T1, T2, ...]``
+    (with ``cogging.phase_rad``) are the cogging rows n = 1, 2, ...; ``flux.psi_d6_Wb`` is the
+    ``psi_d_Wb`` of the flux row of order 6 (added when there is none), and so on."""
+    old = {r["n"]: r for r in merged["cogging"]}
+    amplitudes = legacy.get("cogging.T_Nm")
+    phases = legacy.get("cogging.phase_rad")
+    if amplitudes is not None or phases is not None:
+        lists = {}
+        for key, value in (("cogging.T_Nm", amplitudes), ("cogging.phase_rad", phases)):
+            if value is None:
+                continue
+            if isinstance(value, str):
+                value = [v for v in value.strip("[] ").split(",") if v.strip()]
+            if not isinstance(value, (list, tuple)):
+                raise ConfigError(f"{key} = {value!r} is invalid: expected a list of numbers (better: write "
+                                  f"[[cogging]] rows of n, T_Nm, phase_rad)")
+            lists[key] = list(value)
+        if amplitudes is None:
+            lists["cogging.T_Nm"] = [old[n]["T_Nm"] if n in old else 0.0 for n in range(1, len(phases) + 1)]
+        T = lists["cogging.T_Nm"]
+        ph = lists.get("cogging.phase_rad") or []
+        if ph and len(ph) != len(T):
+            raise ConfigError(f"cogging.phase_rad = {ph} is invalid: expected as many entries as cogging.T_Nm "
+                              f"({len(T)}) or none (better: write [[cogging]] rows of n, T_Nm, phase_rad)")
+        rows = [{"n": n, "T_Nm": t, "phase_rad": ph[n - 1] if ph else old[n]["phase_rad"] if n in old else 0.0}
+                for n, t in enumerate(T, start=1)]
+        merged["cogging"] = _BY_NAME["cogging"].check(rows)
+    rows = [dict(r) for r in merged["flux"]]
+    changed = False
+    for k in (6, 12):
+        for axis in ("d", "q"):
+            key = f"flux.psi_{axis}{k}_Wb"
+            if key not in legacy:
+                continue
+            value = legacy[key]
+            try:
+                value = _BY_NAME["flux"].columns[1].check(value)
+            except ConfigError:
+                raise ConfigError(f"{key} = {value!r} is invalid: expected a number in [-1, 1] (better: write "
+                                  f"a [[flux]] row with order = {k}, psi_{axis}_Wb = ...)") from None
+            row = next((r for r in rows if r["order"] == k), None)
+            if row is None:
+                row = {"order": k, "psi_d_Wb": 0.0, "psi_q_Wb": 0.0}
+                rows.append(row)
+            row[f"psi_{axis}_Wb"] = value
+            changed = True
+    if changed:
+        merged["flux"] = _BY_NAME["flux"].check(rows)
+
+
+def _set_cells(merged: dict[str, Any], cells: dict[str, tuple[str, int, str, Any]]) -> None:
+    """``name[index].column = value`` cells into the tables of ``merged`` (rows counted from 1; an
+    index past the last row adds rows), each table checked once all its cells are in."""
+    tables: dict[str, list[dict[str, Any]]] = {}
+    for key, (name, index, column, value) in cells.items():
+        rows = tables.setdefault(name, [dict(r) for r in merged[name]])
+        field = _BY_NAME[name]
+        if not 1 <= index <= field.max_len:
+            raise ConfigError(f"{key} is invalid: expected a row from 1 to {field.max_len} (rows are "
+                              f"counted from 1; {name} has {len(merged[name])})")
+        while len(rows) < index:
+            rows.append({})
+        rows[index - 1][column] = value
+    for name, rows in tables.items():
+        merged[name] = _BY_NAME[name].check(rows)
 
 
 def _suggest(key: str) -> str:
@@ -366,15 +558,27 @@ def preset(name: str) -> Config:
 
 
 def load_config(path: str | Path, base: Config | None = None) -> Config:
-    """Read a TOML file of ``[section] symbol_unit = value`` tables over ``base`` (default: the
-    ``DEFAULT_PRESET``)."""
+    """Read a TOML file of ``[section] symbol_unit = value`` tables and ``[[name]]`` rows over ``base``
+    (default: the ``DEFAULT_PRESET``). A table given replaces the base's rows as a whole. The
+    previous version's ``[cogging] T_Nm, phase_rad`` and ``[flux] psi_d6_Wb, ...`` still load (into
+    the rows: `_apply_legacy`)."""
     data = read_toml(path, "config")
     flat: dict[str, Any] = {}
     data.pop("schedules", None)  # phase schedules: mprc.schedules.load_schedules reads them
     data.pop("design", None)  # the design's record: mprc.schedules.load_design_record reads it
     for section, table in data.items():
+        field = _BY_NAME.get(section)
+        if field is not None and field.kind == "table" and not isinstance(table, dict):
+            flat[section] = table  # [[section]] rows
+            continue
         if not isinstance(table, dict):
             raise ConfigError(f"config file {str(path)!r}: top-level key {section!r} must be a [table]")
+        if field is not None:  # [cogging] / [flux] of the previous version
+            for key in table:
+                if f"{section}.{key}" not in _LEGACY:
+                    raise ConfigError(f"config file {str(path)!r}: {section}.{key} is unknown: {section} is now "
+                                      f"a list of [[{section}]] rows with keys "
+                                      f"{', '.join(c.name for c in field.columns)}")
         for key, value in table.items():
             flat[f"{section}.{key}"] = value
     return (base or preset(DEFAULT_PRESET)).replace(flat)
@@ -384,10 +588,18 @@ def save_config(config: Config, path: str | Path) -> None:
     """Write ``config`` as TOML, one table per section (complete or not at all: through a
     temporary file in the same folder, renamed)."""
     tables: dict[str, dict[str, Any]] = {}
+    empty, rows = {}, []
     for key, value in config.as_dict().items():
+        if _BY_NAME[key].kind == "table":  # [[key]] rows at the end; `key = []` at the top when none
+            if value:
+                rows += [f"\n[[{key}]]\n" + tomli_w.dumps(dict(row)) for row in value]
+            else:
+                empty[key] = []
+            continue
         section, name = key.split(".", 1)
         tables.setdefault(section, {})[name] = value
-    write_text_atomic(path, tomli_w.dumps(tables))
+    text = (tomli_w.dumps(empty) + "\n" if empty else "") + tomli_w.dumps(tables) + "".join(rows)
+    write_text_atomic(path, text)
 
 
 def parse_overrides(items: list[str]) -> dict[str, Any]:
@@ -401,4 +613,4 @@ def parse_overrides(items: list[str]) -> dict[str, Any]:
     return out
 
 
-__all__ += ["save_config", "parse_overrides", "SPEED_CHAINS", "DEFAULT_PRESET"]
+__all__ += ["save_config", "parse_overrides", "SPEED_CHAINS", "DEFAULT_PRESET", "Row"]

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mprc._core import (COGGING_MAX, N_CH, RESONATORS, SCHEDULE_MAX, SPEED_CHAIN_CODES, PlantParams,
+from mprc._core import (N_CH, RESONATORS, SCHEDULE_MAX, SPEED_CHAIN_CODES, PlantParams,
                         PlantState, core)
 from mprc.config import Config, ConfigError
 from mprc.errors import InputError
@@ -44,22 +44,34 @@ def plant_params(cfg: Config):
     p.R_s_ohm = cfg["motor.R_s_ohm"]
     p.L_d_H, p.L_q_H = cfg["motor.L_d_H"], cfg["motor.L_q_H"]
     p.psi_f_Wb = cfg.psi_f_Wb
-    for name in ("psi_d6_Wb", "psi_q6_Wb", "psi_d12_Wb", "psi_q12_Wb"):
-        setattr(p, name, cfg[f"flux.{name}"] if flux else 0.0)
+    rows = cfg["flux"]
+    p.n_flux = len(rows)
+    for i, row in enumerate(rows):  # switched off: the rows with zero amplitudes (as before the lists)
+        p.flux_order[i] = row["order"]
+        p.flux_d_Wb[i] = row["psi_d_Wb"] if flux else 0.0
+        p.flux_q_Wb[i] = row["psi_q_Wb"] if flux else 0.0
     p.J_kgm2 = cfg["gimbal.J_kgm2"]
     p.B_Nms_per_rad = cfg["gimbal.B_Nms_per_rad"] if friction else 0.0
     p.T_coulomb_Nm = cfg["gimbal.T_coulomb_Nm"] if friction else 0.0
     p.omega_coulomb_rad_s = cfg["gimbal.omega_coulomb_rad_s"]
     p.T_load_Nm = cfg["gimbal.T_load_Nm"]
     p.n_cogging = cfg.n_cogging
-    amplitudes = cfg["cogging.T_Nm"] if cfg["disturbance.cogging"] else []
-    phases = cfg["cogging.phase_rad"] or [0.0] * len(amplitudes)
-    p.n_cogging_harmonics = len(amplitudes)
-    for i in range(min(len(amplitudes), COGGING_MAX)):
-        p.cogging_T_Nm[i] = amplitudes[i]
-        p.cogging_phase_rad[i] = phases[i]
-    p.JrAr_kgm2 = cfg["rotor.JrAr_kgm2"] if cfg["disturbance.gyro"] else 0.0
-    p.rotor_phase_rad = cfg["rotor.phase_rad"]
+    rows = cfg["cogging"] if cfg["disturbance.cogging"] else ()
+    p.n_cogging_harmonics = len(rows)
+    for i, row in enumerate(rows):
+        p.cogging_n[i], p.cogging_T_Nm[i], p.cogging_phase_rad[i] = row["n"], row["T_Nm"], row["phase_rad"]
+    rows = cfg["load"] if cfg["disturbance.load"] else ()
+    p.n_load = len(rows)
+    for i, row in enumerate(rows):
+        p.load_order[i], p.load_T_Nm[i], p.load_phase_rad[i] = row["order"], row["T_Nm"], row["phase_rad"]
+    gyro = cfg["disturbance.gyro"]
+    rows = cfg.rotor_torques  # the unbalance of eq. (4) first
+    p.n_rotor_torque = len(rows)
+    for i, row in enumerate(rows):
+        p.rotor_torque_order[i] = row["order"]
+        p.rotor_torque_JrAr_kgm2[i] = row["JrAr_kgm2"] if gyro else 0.0
+        p.rotor_torque_T_Nm[i] = row["T_Nm"] if gyro else 0.0
+        p.rotor_torque_phase_rad[i] = row["phase_rad"]
     return p
 
 

@@ -3,26 +3,46 @@
 #ifndef MPRC_PLANT_H
 #define MPRC_PLANT_H
 
-#define MPRC_COGGING_MAX 4
+/* Row capacities of the disturbance lists (src/mprc/_core.py mirrors them). */
+#define MPRC_COGGING_MAX 8      /* cogging harmonics */
+#define MPRC_FLUX_MAX 8         /* flux-linkage harmonics */
+#define MPRC_LOAD_MAX 4         /* load-torque harmonics of the mechanical angle */
+#define MPRC_ROTOR_TORQUE_MAX 4 /* periodic torques at orders of the high-speed rotor angle */
 
 typedef struct {
     double pole_pairs;          /* p */
     double R_s_ohm;             /* stator resistance [ohm] */
     double L_d_H, L_q_H;        /* inductances [H] */
     double psi_f_Wb;            /* PM flux linkage [Wb] */
-    double psi_d6_Wb, psi_q6_Wb;   /* 6th flux harmonics: cos(6 th_e) on d, sin(6 th_e) on q [Wb] */
-    double psi_d12_Wb, psi_q12_Wb; /* 12th flux harmonics [Wb] */
+    /* flux-linkage harmonics, row i of n_flux at electrical order k_i:
+     * psi_pd = psi_f + sum psi_d,i cos(k_i th_e), psi_pq = sum psi_q,i sin(k_i th_e) */
+    int n_flux;                             /* rows used, 0..MPRC_FLUX_MAX */
+    double flux_order[MPRC_FLUX_MAX];       /* k_i, electrical order (a positive integer) */
+    double flux_d_Wb[MPRC_FLUX_MAX];        /* psi_d,i [Wb] */
+    double flux_q_Wb[MPRC_FLUX_MAX];        /* psi_q,i [Wb] */
     double J_kgm2;              /* gimbal inertia [kg m^2] */
     double B_Nms_per_rad;       /* viscous friction [N m s/rad] */
     double T_coulomb_Nm;        /* Coulomb friction [N m] */
     double omega_coulomb_rad_s; /* smooth sign: tanh(omega / omega_c) */
     double T_load_Nm;           /* constant load torque [N m] */
-    double n_cogging;           /* Nco = lcm(2p, slots) */
-    int n_cogging_harmonics;    /* entries used in cogging_T_Nm, 0..MPRC_COGGING_MAX */
-    double cogging_T_Nm[MPRC_COGGING_MAX];      /* T_n of sin(n Nco theta + phase_n) [N m] */
-    double cogging_phase_rad[MPRC_COGGING_MAX];
-    double JrAr_kgm2;           /* J_r A_r of the gyro torque -J_r A_r Omega^2 sin(phi_r + phase) */
-    double rotor_phase_rad;
+    double n_cogging;           /* Nco, cogging periods per mechanical turn (lcm(2p, slots) by default) */
+    int n_cogging_harmonics;    /* rows used in the cogging arrays, 0..MPRC_COGGING_MAX */
+    double cogging_n[MPRC_COGGING_MAX];         /* n_i of T_i sin(n_i Nco theta + phase_i) (a positive integer) */
+    double cogging_T_Nm[MPRC_COGGING_MAX];      /* T_i [N m] */
+    double cogging_phase_rad[MPRC_COGGING_MAX]; /* phase_i [rad] */
+    /* load-torque harmonics of the mechanical angle: T_i sin(m_i theta + phase_i) */
+    int n_load;                             /* rows used, 0..MPRC_LOAD_MAX */
+    double load_order[MPRC_LOAD_MAX];       /* m_i (a positive integer) */
+    double load_T_Nm[MPRC_LOAD_MAX];        /* T_i [N m] */
+    double load_phase_rad[MPRC_LOAD_MAX];   /* phase_i [rad] */
+    /* periodic torques at orders of the rotor angle phi_r:
+     * -(J_r A_r,i Omega^2 + T_i) sin(m_i phi_r + phase_i); row 0 of the default configuration
+     * is the paper's eq. (4), the gyro torque of the rotor's unbalance (m = 1, T = 0) */
+    int n_rotor_torque;                             /* rows used, 0..MPRC_ROTOR_TORQUE_MAX */
+    double rotor_torque_order[MPRC_ROTOR_TORQUE_MAX]; /* m_i (a positive integer) */
+    double rotor_torque_JrAr_kgm2[MPRC_ROTOR_TORQUE_MAX]; /* J_r A_r,i: amplitude J_r A_r Omega^2 [kg m^2] */
+    double rotor_torque_T_Nm[MPRC_ROTOR_TORQUE_MAX];  /* T_i: a plain amplitude [N m] */
+    double rotor_torque_phase_rad[MPRC_ROTOR_TORQUE_MAX]; /* phase_i [rad] */
 } mprc_plant_params;
 
 typedef struct {
@@ -35,7 +55,7 @@ typedef struct {
 /* Torques at a state [N m]. */
 typedef struct {
     double T_e_Nm;              /* electromagnetic */
-    double T_d_Nm;              /* periodic disturbance T_d (cogging + gyro) */
+    double T_d_Nm;              /* periodic disturbance T_d (cogging, load harmonics, rotor torques) */
     double T_f_Nm;              /* friction */
 } mprc_plant_torques;
 

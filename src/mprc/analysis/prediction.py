@@ -62,28 +62,38 @@ class Source:
 def disturbance_sources(cfg: Config, omega_rad_s: float, rotor_speed_rad_s: float) -> list[Source]:
     """The configured disturbances at constant gimbal speed ``omega`` and rotor speed ``Omega``, first order.
 
-    Cogging harmonic n at ``n Nco omega``; the gyro torque at ``Omega``; the flux harmonics at
-    6 p omega and 12 p omega (theta_e = p omega t): back-EMF voltages
-    ``-e_d = w_e (6 psi_d6 + psi_q6) sin 6 theta_e``, ``-e_q = -w_e (6 psi_q6 + psi_d6) cos 6 theta_e``
-    (and the same at 12) and the torque ``1.5 p i_q0 (6 psi_q6 + psi_d6) cos 6 theta_e`` with the
-    steady-state current ``i_q0``. Products of ripples (second order) are left out; runs start
+    Cogging row n at ``n Nco omega``; a load harmonic of order m at ``m omega``; the rotor-angle
+    torques (`Config.rotor_torques`: the gyro torque first) at ``m Omega``; a flux harmonic of
+    electrical order k at k p omega (theta_e = p omega t): back-EMF voltages
+    ``-e_d = w_e (k psi_dk + psi_qk) sin k theta_e``, ``-e_q = -w_e (k psi_qk + psi_dk) cos k theta_e``
+    and the torque ``1.5 p i_q0 (k psi_qk + psi_dk) cos k theta_e`` with the steady-state current
+    ``i_q0``. Products of ripples (second order) are left out; runs start
     at theta = 0 and rotor angle 0, which fixes the phases.
     """
     omega, rotor = float(omega_rad_s), float(rotor_speed_rad_s)
     out = []
     if cfg["disturbance.cogging"] and omega != 0:
-        phases = cfg["cogging.phase_rad"] or [0.0] * len(cfg["cogging.T_Nm"])
-        for n, (T, ph) in enumerate(zip(cfg["cogging.T_Nm"], phases), start=1):
+        for row in cfg["cogging"]:
+            n, T, ph = row["n"], row["T_Nm"], row["phase_rad"]
             if T:
-                out.append(Source(f"cogging {n}", abs(n * cfg.n_cogging * omega), _sin_phasor(T, ph, omega)))
-    if cfg["disturbance.gyro"] and rotor != 0 and cfg["rotor.JrAr_kgm2"]:
-        out.append(Source("gyro", abs(rotor), _sin_phasor(-cfg["rotor.JrAr_kgm2"] * rotor**2,
-                                                          cfg["rotor.phase_rad"], rotor)))
+                out.append(Source(f"cogging {n}", abs(n * cfg.n_cogging * omega),
+                                  _sin_phasor(T, ph, n * omega)))
+    if cfg["disturbance.load"] and omega != 0:
+        for row in cfg["load"]:
+            m, T, ph = row["order"], row["T_Nm"], row["phase_rad"]
+            if T:
+                out.append(Source(f"load {m}", abs(m * omega), _sin_phasor(T, ph, m * omega)))
+    if cfg["disturbance.gyro"] and rotor != 0:
+        for i, row in enumerate(cfg.rotor_torques):
+            m, A = row["order"], row["JrAr_kgm2"] * rotor**2 + row["T_Nm"]
+            if A:
+                name = "gyro" if i == 0 else f"rotor torque {m}"
+                out.append(Source(name, abs(m * rotor), _sin_phasor(-A, row["phase_rad"], m * rotor)))
     if cfg["disturbance.flux"] and omega != 0:
         p = cfg["motor.pole_pairs"]
         we, i_q0 = p * omega, steady_state(cfg, omega).i_q_A
-        for k in (6, 12):
-            d, q = cfg[f"flux.psi_d{k}_Wb"], cfg[f"flux.psi_q{k}_Wb"]
+        for row in cfg["flux"]:
+            k, d, q = row["order"], row["psi_d_Wb"], row["psi_q_Wb"]
             if not (d or q):
                 continue
             # sin(k theta_e) -> phasor 1, cos(k theta_e) -> phasor j (for omega > 0)
@@ -227,8 +237,8 @@ def _flux_factors(cfg: Config, omega_rad_s: float) -> list[tuple[float, complex,
     if not cfg["disturbance.flux"] or omega_rad_s == 0:
         return []
     p, out = cfg["motor.pole_pairs"], []
-    for k in (6, 12):
-        d, q = cfg[f"flux.psi_d{k}_Wb"], cfg[f"flux.psi_q{k}_Wb"]
+    for row in cfg["flux"]:
+        k, d, q = row["order"], row["psi_d_Wb"], row["psi_q_Wb"]
         fd, fq = -(k * d + q) + 0j, 1j * (k * q + d)
         if omega_rad_s < 0:
             fd, fq = -np.conj(fd), -np.conj(fq)
@@ -242,9 +252,9 @@ def _cogging_factors(cfg: Config, omega_rad_s: float) -> list[tuple[float, compl
     the cogging torque the angle ripple adds."""
     if not cfg["disturbance.cogging"] or omega_rad_s == 0:
         return []
-    phases = cfg["cogging.phase_rad"] or [0.0] * len(cfg["cogging.T_Nm"])
     out = []
-    for n, (T, ph) in enumerate(zip(cfg["cogging.T_Nm"], phases), start=1):
+    for row in cfg["cogging"]:
+        n, T, ph = row["n"], row["T_Nm"], row["phase_rad"]
         z = 1j * n * cfg.n_cogging * T * complex(math.cos(ph), math.sin(ph))  # cos -> j
         out.append((abs(n * cfg.n_cogging * omega_rad_s), z if omega_rad_s > 0 else -np.conj(z)))
     return out

@@ -1,4 +1,4 @@
-"""``mprc params``: every configuration field with its default, valid range and meaning."""
+"""``mprc params``: every configuration field with its default, valid range and meaning (tables row by row)."""
 
 from __future__ import annotations
 
@@ -42,5 +42,12 @@ def run(args) -> int:
         return 0
     width = max(len(r["name"]) for r in rows)
     for r in rows:
+        if isinstance(r["value"], tuple):  # a table: its doc, then one line per row
+            print(f"{r['name']:<{width}}  {len(r['value'])} rows  {r['doc']}  [{r['range']}]")
+            for i, row in enumerate(r["value"], start=1):
+                cells = " ".join(f"{k}={v:g}" for k, v in row.items())
+                label = f"{r['name']}[{i}]"
+                print(f"{label:<{width}}  {cells}")
+            continue
         print(f"{r['name']:<{width}}  {r['value']!s:<10}  {r['doc']}  [{r['range']}]")
     return 0
