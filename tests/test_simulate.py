@@ -24,6 +24,41 @@ def test_pi_speed_ripple_from_1_Nm_at_60_omega_matches_gcv0():
     assert simulated == pytest.approx(predicted, rel=0.10)
 
 
+@pytest.mark.parametrize("changes, w", [
+    ({"cogging": [{"n": 2, "T_Nm": 0.5, "phase_rad": 0.3}]}, 120.0),               # 2 Nco omega
+    ({"cogging": [{"n": 1, "T_Nm": 0.5}], "disturbance.cogging_order": 72}, 72.0),  # Nco overridden
+    ({"cogging": [], "load": [{"order": 90, "T_Nm": 0.5, "phase_rad": -1.0}]}, 90.0),  # a load harmonic
+])
+def test_listed_torque_rows_ripple_at_their_frequency_as_predicted(changes, w):
+    """PI only, 1 rad/s: one torque row of 0.5 N m gives |omega(w)| = |Gcv0(jw)| x 0.5 N m at its
+    frequency, nothing at 60 omega, and the harmonic prediction (disturbance_sources) agrees."""
+    from mprc.analysis.prediction import disturbance_sources, predict_harmonics
+
+    cfg = preset("paper").replace({"disturbance.flux": False, "disturbance.gyro": False,
+                                   "disturbance.friction": False} | changes)
+    result = mprc.simulate(cfg, Scenario(duration_s=1.0))
+    at_w, at_60 = (h.amplitude for h in result.harmonics("omega_rad_s", [w, 60.0]))
+    assert at_w == pytest.approx(abs(speed_loop(cfg).Gcv0(1j * w)) * 0.5, rel=0.10)
+    assert at_60 < 0.01 * at_w
+    assert [s.frequency_rad_s for s in disturbance_sources(cfg, 1.0, 0.0)] == [w]
+    assert predict_harmonics(cfg, 1.0, 0.0).amplitude("omega_rad_s", w) == pytest.approx(at_w, rel=0.03)
+
+
+def test_a_torque_at_twice_the_rotor_angle_ripples_at_2_omega_as_predicted():
+    """A [[rotor_torque]] row of order 2 (beside no unbalance): ripple at 2 Omega, |Gcv0| x amplitude."""
+    from mprc.analysis.prediction import predict_harmonics
+
+    W = 3000 * RPM
+    cfg = preset("paper").replace({"disturbance.flux": False, "disturbance.cogging": False,
+                                   "disturbance.friction": False, "rotor.JrAr_kgm2": 0.0,
+                                   "rotor_torque": [{"order": 2, "JrAr_kgm2": 2e-8, "T_Nm": 0.01}]})
+    result = mprc.simulate(cfg, Scenario(duration_s=1.0, rotor_speed=Profile.constant(W)))
+    amplitude = 2e-8 * W**2 + 0.01
+    simulated = result.harmonics("omega_rad_s", [2 * W])[0].amplitude
+    assert simulated == pytest.approx(abs(speed_loop(cfg).Gcv0(2j * W)) * amplitude, rel=0.10)
+    assert predict_harmonics(cfg, 1.0, W).amplitude("omega_rad_s", 2 * W) == pytest.approx(simulated, rel=0.03)
+
+
 def test_steady_state_speed_and_torque_balance():
     """No ripple: the speed settles on the reference and T_e balances the friction."""
     cfg = preset("paper").replace({"disturbance.cogging": False, "disturbance.flux": False,
@@ -104,3 +139,16 @@ def test_result_summary_and_export(tmp_path):
     assert json.loads(str(npz["metadata"]))["config"]["motor.pole_pairs"] == 10
     r.plot(tmp_path / "r.png")
     assert (tmp_path / "r.png").stat().st_size > 10000
+
+
+def test_default_harmonics_and_order_tracks_follow_the_configured_orders():
+    from mprc.commands.simulate import default_harmonics
+    from mprc.result import disturbance_orders
+
+    assert default_harmonics(preset("paper"), 1.0, 100.0) == [60.0, 100.0, 120.0, 180.0, 240.0]
+    # 8 poles / 9 slots: Nco = 72, 6p = 24; a 2nd electrical flux harmonic (8 omega), a torque at 2 Omega
+    cfg = preset("paper").replace({"motor.pole_pairs": 4, "motor.slots": 9,
+                                   "flux": [{"order": 2, "psi_d_Wb": 1e-3}],
+                                   "rotor_torque": [{"order": 2, "T_Nm": 0.01}]})
+    assert disturbance_orders(cfg.as_dict()) == ([8, 72], [1, 2])
+    assert default_harmonics(cfg, -1.0, 100.0) == [8.0, 24.0, 48.0, 72.0, 100.0, 144.0, 200.0, 216.0, 288.0]

@@ -334,9 +334,13 @@ class Config:
     Derived quantities (``psi_f_Wb``, ``n_cogging``, sampling periods) are properties.
     """
 
-    def __init__(self, values: dict[str, Any] | None = None):
-        merged = {f.name: f.default for f in SCHEMA}
+    def __init__(self, values: dict[str, Any] | None = None, _base: dict[str, Any] | None = None):
+        merged = dict(_base) if _base is not None else {f.name: f.default for f in SCHEMA}
         legacy, cells = {}, {}
+        for key in values or {}:
+            if key in _LEGACY and key.split(".")[0] in (values or {}):
+                table = key.split(".")[0]
+                raise ConfigError(f"{key} and {table} are both given: expected one of them (write [[{table}]] rows)")
         for key, value in (values or {}).items():
             if key in _LEGACY:
                 legacy[key] = value
@@ -364,7 +368,8 @@ class Config:
         return dict(self._values)
 
     def replace(self, values: dict[str, Any]) -> "Config":
-        return Config({**self._values, **values})
+        """A new Config: ``values`` over these (a table given replaces its rows as a whole)."""
+        return Config(values, _base=self._values)
 
     def __eq__(self, other: object) -> bool:
         return isinstance(other, Config) and other._values == self._values

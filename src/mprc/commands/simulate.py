@@ -15,7 +15,7 @@ from mprc.errors import InputError
 from mprc.guards import scenario_warnings
 from mprc.outputs import Staging
 from mprc.recording import FORMATS, Recorder, SeriesWriter
-from mprc.result import Result
+from mprc.result import Result, disturbance_orders
 from mprc.scenario import RPM, Profile, Scenario
 
 #: runs longer than this [s] record every speed period by default instead of every tick
@@ -66,12 +66,21 @@ def register(sub) -> None:
     p.set_defaults(func=run)
 
 
-def default_harmonics(pole_pairs: int, omega_rad_s: float, rotor_speed_rad_s: float) -> list[float]:
-    """The frequencies the resonators target, 6p|omega|, 12p|omega| and |Omega|, and 18p|omega|,
-    24p|omega| (the cogging's further multiples: fitted too, so that they do not leak into the
-    others), the non-zero ones."""
-    freqs = [6 * n * pole_pairs * abs(omega_rad_s) for n in (1, 2, 3, 4)] + [abs(rotor_speed_rad_s)]
-    return sorted({f for f in freqs if f > 0})
+def default_harmonics(cfg, omega_rad_s: float, rotor_speed_rad_s: float) -> list[float]:
+    """The frequencies the resonators target, 6p|omega|, 12p|omega| and |Omega|; the cogging's
+    first four multiples n Nco |omega| (fitted too, so that they do not leak into the others);
+    and those of every configured disturbance row (`mprc.result.disturbance_orders`); the
+    non-zero ones, sorted, without repeats (for the paper's motor Nco = 6p: 60, 120, 180, 240
+    times |omega| and |Omega|)."""
+    p, w, W = cfg["motor.pole_pairs"], abs(omega_rad_s), abs(rotor_speed_rad_s)
+    theta_orders, rotor_orders = disturbance_orders(cfg.as_dict())
+    freqs = ([6 * n * p * w for n in (1, 2)] + [n * cfg.n_cogging * w for n in (1, 2, 3, 4)]
+             + [k * w for k in theta_orders] + [W] + [k * W for k in rotor_orders])
+    out: list[float] = []
+    for f in sorted(f for f in freqs if f > 0):
+        if not out or f > out[-1] * (1 + 1e-9):
+            out.append(f)
+    return out
 
 
 def run(args) -> int:
@@ -105,7 +114,7 @@ def run(args) -> int:
     elif not (speed.is_constant and rotor.is_constant):
         freqs = []  # the frequencies move: the summary's speed_orders track them instead
     else:
-        candidates = default_harmonics(cfg["motor.pole_pairs"], speed.points[0][1], rotor.points[0][1])
+        candidates = default_harmonics(cfg, speed.points[0][1], rotor.points[0][1])
         freqs = [f for f in candidates if 2 * math.pi / f <= t1 - t0]
         if len(freqs) < len(candidates):
             print(f"note: {', '.join(f'{f:g}' for f in candidates if f not in freqs)} rad/s left out of the "
