@@ -581,7 +581,8 @@ def load_config(path: str | Path, base: Config | None = None) -> Config:
         if field is not None:  # [cogging] / [flux] of the previous version
             for key in table:
                 if f"{section}.{key}" not in _LEGACY:
-                    raise ConfigError(f"config file {str(path)!r}: {section}.{key} is unknown: {section} is now "
+                    now = " now" if f"{section}.{key}".split(".")[0] in ("cogging", "flux") else ""
+                    raise ConfigError(f"config file {str(path)!r}: {section}.{key} is unknown: {section} is{now} "
                                       f"a list of [[{section}]] rows with keys "
                                       f"{', '.join(c.name for c in field.columns)}")
         for key, value in table.items():
