@@ -11,7 +11,7 @@ import pytest
 
 from mprc.cli import main
 from mprc.errors import InputError
-from mprc.harmonics import Harmonic, fit_harmonics
+from mprc.harmonics import Harmonic, fit_angle_harmonics, fit_harmonics
 
 # (frequency rad/s, amplitude, phase rad): two close frequencies (3 rad/s apart over a 10 s
 # record, i.e. about 5 cycles of the beat) and a phase in every quadrant.
@@ -207,3 +207,16 @@ def test_cli_errors_are_one_line_with_exit_code_2(record, capsys, argv, message)
     assert captured.err.count("\n") == 1
     assert captured.err.startswith("mprc analyze: error: ")
     assert re.search(message, captured.err)
+
+
+def test_angle_fit_resolves_a_reversing_angle():
+    """Case 4's gimbal angle swings back and forth: a track that covers a whole period is fitted,
+    its rate reported as the mean absolute rate; one that covers less is refused."""
+    t = np.linspace(0.0, 2.0, 20001)
+    theta = 0.06 * np.sin(2 * np.pi * 3 * t)            # +-0.06 rad: 60 theta covers +-3.6 rad
+    x = 1e-3 * np.sin(60 * theta + 0.4) + 0.5
+    (h,) = fit_angle_harmonics(t, x, [60 * theta])
+    assert h.amplitude == pytest.approx(1e-3, rel=1e-9) and h.phase_rad == pytest.approx(0.4, abs=1e-9)
+    assert h.frequency_rad_s == pytest.approx(60 * 0.06 * 4 * 3, rel=1e-3)  # 4 a f per period of travel
+    with pytest.raises(InputError, match="covers less than one period"):
+        fit_angle_harmonics(t, x, [20 * theta])

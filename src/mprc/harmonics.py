@@ -144,7 +144,9 @@ def fit_angle_harmonics(t_s: ArrayLike, x: ArrayLike, angles_rad: Sequence[Array
     Returns
     -------
     list of Harmonic
-        One per angle; ``frequency_rad_s`` is the angle's mean rate over the window.
+        One per angle; ``frequency_rad_s`` is the angle's mean absolute rate over the window (the
+        angle it travels, back and forth, per second). An angle that reverses (case 4's sine) is
+        resolved as long as it covers a whole period.
     """
     t, x = _vector("t_s", t_s), _vector("x", x)
     angles = [_vector(f"angles_rad[{i}]", a) for i, a in enumerate(angles_rad)]
@@ -158,10 +160,10 @@ def fit_angle_harmonics(t_s: ArrayLike, x: ArrayLike, angles_rad: Sequence[Array
     if t.size < SAMPLES_PER_PARAMETER * (2 + 2 * len(angles)):
         raise InputError(f"{t.size} samples in the window are too few for {len(angles)} angle tracks")
     span_s = float(t.max() - t.min())
-    turns = np.array([a[-1] - a[0] for a in angles])
-    if np.any(np.abs(turns) < 2 * math.pi):
-        raise InputError("an angle track turns less than one period in the window: it cannot be resolved")
-    return _fit(x, lambda rows: np.column_stack([a[rows] for a in angles]), turns / span_s,
+    if any(np.ptp(a) < 2 * math.pi for a in angles):
+        raise InputError("an angle track covers less than one period in the window: it cannot be resolved")
+    travel = np.array([np.abs(np.diff(a)).sum() for a in angles])  # = |net turn| while it never reverses
+    return _fit(x, lambda rows: np.column_stack([a[rows] for a in angles]), travel / span_s,
                 (t - 0.5 * (t.min() + t.max())) / span_s)
 
 

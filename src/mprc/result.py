@@ -132,8 +132,8 @@ class Result:
         """Components of ``signal`` periodic in 6p theta, 12p theta and the rotor angle (the
         resonators' orders) and in the further orders of the configured disturbances
         (`disturbance_orders`: ``"72 theta"``, ``"2 rotor angle"``), by order tracking: right when
-        the speeds vary, as in case 4 or a sweep; tracks that turn less than a period in the
-        window are left out."""
+        the speeds vary or reverse, as in case 4 or a sweep; tracks that cover less than a period
+        in the window are left out."""
         t0, t1 = self.window(window_s)
         m = (self.t_s >= t0) & (self.t_s <= t1)
         config = self.metadata["config"]
@@ -143,7 +143,7 @@ class Result:
         theta_orders, rotor_orders = disturbance_orders(config)
         tracks |= {f"{k} theta": k * self["theta_rad"] for k in theta_orders if k not in (6 * p, 12 * p)}
         tracks |= {f"{k} rotor angle": k * self["rotor_angle_rad"] for k in rotor_orders if k != 1}
-        tracks = {k: v for k, v in tracks.items() if m.sum() > 1 and abs(v[m][-1] - v[m][0]) >= 2 * np.pi}
+        tracks = {k: v for k, v in tracks.items() if m.sum() > 1 and np.ptp(v[m]) >= 2 * np.pi}
         if not tracks:
             return []
         fit = fit_angle_harmonics(self.t_s, self[signal], list(tracks.values()), (t0, t1))
