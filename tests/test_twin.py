@@ -1,6 +1,7 @@
 """The C controllers equal their pure-Python twins sample for sample (random gains and inputs)."""
 
 import ctypes as C
+import dataclasses
 import math
 
 import numpy as np
@@ -10,7 +11,7 @@ from mprc._core import core
 from mprc.config import preset
 from mprc.kernel import c_servo_params, controller_params
 from mprc.schedules import Schedule
-from mprc.twin import Rotation, Resonator, Servo, schedule_eval
+from mprc.twin import PI, Rotation, Resonator, Servo, schedule_eval
 
 
 def random_params(rng):
@@ -172,3 +173,66 @@ def test_preload_outside_the_limits_is_refused_and_changes_nothing(make):
     assert servo.preload(0.1, -0.2, 1.0) == 0 and fresh.preload(0.1, -0.2, 1.0) == 0
     assert servo.speed_step(1.0, 0.9) == fresh.speed_step(1.0, 0.9)
     assert servo.current_step(0.3, 0.0, 0.2) == fresh.current_step(0.3, 0.0, 0.2)
+
+
+# --- the PI forms (core/include/mprc/pi.h): each one in C equals its twin ------------------------
+
+@pytest.mark.parametrize("current_form,speed_form,seed", [
+    ("forward", "forward", 0), ("tustin", "tustin", 1), ("tustin", "forward", 2), ("backward", "tustin", 3)])
+def test_c_servo_equals_python_twin_in_each_pi_form(current_form, speed_form, seed):
+    rng = np.random.default_rng(seed)
+    params = dataclasses.replace(random_params(rng), current_form=current_form, speed_form=speed_form)
+    u = inputs(rng)
+    c_servo = CServo(params)
+    c_out = drive(c_servo, u)
+    py_out = drive(Servo(params), u)
+    assert np.all(np.isfinite(c_out))
+    np.testing.assert_allclose(c_out, py_out, rtol=1e-12, atol=1e-12)
+    # and the form did change the run: the default form gives other numbers
+    back = drive(CServo(dataclasses.replace(params, current_form="backward", speed_form="backward")), u)
+    assert np.abs(back - c_out).max() > 1e-6
+
+
+def test_pi_forms_difference_equations():
+    """A unit step (e[0] = 0): backward 2 + 0.1 n, forward 2 + 0.1 (n - 1), Tustin 2 + 0.1 (n - 1/2);
+    forward is sample for sample backward with Kp - Ki Ts; an undo takes the integration back."""
+    kp, ki, ts = 2.0, 100.0, 1e-3
+    e = [0.0] + [1.0] * 10
+    for form, lag in (("backward", 0.0), ("forward", 1.0), ("tustin", 0.5)):
+        pi = PI(kp, ki, ts, form)
+        u = [pi.step(x) for x in e]
+        assert u[-1] == pytest.approx(kp + ki * ts * (10 - lag), rel=1e-12)
+        x = pi.x
+        pi.step(3.0)
+        pi.undo()
+        assert pi.x == x
+    rng = np.random.default_rng(0)
+    fwd, back = PI(kp, ki, ts, "forward"), PI(kp - ki * ts, ki, ts, "backward")
+    errs = rng.normal(size=200)
+    np.testing.assert_allclose([fwd.step(x) for x in errs], [back.step(x) for x in errs], rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("form", ["backward", "forward", "tustin"])
+@pytest.mark.parametrize("make", [CServo, Servo])
+def test_preload_holds_its_outputs_in_each_pi_form(make, form):
+    params = dataclasses.replace(random_params(np.random.default_rng(4)), current_form=form, speed_form=form,
+                                 eps_i=0.0, eps_v=0.0)
+    servo = make(params)
+    servo.speed_step(0.7, 0.2)  # leaves an e[n-1] that the preload must clear (Tustin)
+    servo.current_step(0.3, 0.1, 0.0)
+    assert servo.preload(0.2, -0.3, 0.5) == 0
+    for _ in range(3):
+        iq = servo.speed_step(1.0, 1.0)
+        assert iq == 0.2
+        assert servo.current_step(iq, 0.0, iq) == (-0.3, 0.5)
+
+
+def test_an_unknown_pi_form_is_refused_by_c_and_twin():
+    params = random_params(np.random.default_rng(0))
+    k = core("double")
+    for field_name in ("current_form", "speed_form"):
+        c_params = c_servo_params(params)
+        setattr(c_params, field_name, 3)
+        assert k.lib.mprc_servo_init(k.new_servo(), C.byref(c_params)) == 6  # MPRC_ERR_PARAM
+        with pytest.raises(ValueError, match="PI form 'trapezoid' is invalid"):
+            Servo(dataclasses.replace(params, **{field_name: "trapezoid"}))

@@ -21,6 +21,10 @@
  *      VMAX_MIN < v_max_V < VMAX_MAX), up to rounding.
  *   4. when every parameter and input came from the plausible ranges (the "sane" runs: what a
  *      drive sees), every output is finite.
+ *   5. the PI forms (pi.h; current_form and speed_form drawn among the three, and with specials
+ *      sometimes an unknown value that init must refuse): a PI undo restores x[n-1]; forward
+ *      Euler outputs kp e[n] + x[n-1]; Tustin keeps e[n] for the next step; a preload leaves
+ *      e[n-1] = 0 in every PI.
  * A failed check aborts (a crash for libFuzzer, with the input saved). */
 #include <float.h>
 #include <math.h>
@@ -113,6 +117,17 @@ static mprc_real value(stream *s, double lo, double hi)
 static int finite_pos(mprc_real v) { return isfinite(v) && v > MPRC_R(0.0); }
 static int finite_nonneg(mprc_real v) { return isfinite(v) && v >= MPRC_R(0.0); }
 
+/* The PI forms pi.h documents (written out here, not mprc_pi_form_valid: the check is the test). */
+static int form_known(int f) { return f == MPRC_PI_BACKWARD || f == MPRC_PI_FORWARD || f == MPRC_PI_TUSTIN; }
+
+/* A PI form: one of the three, or (with specials, 1 in 16) an unknown value, which init refuses. */
+static mprc_pi_form draw_form(stream *s)
+{
+    const uint8_t b = u8(s);
+    if (s->special && b % 16 == 15) return (mprc_pi_form)(3 + b % 7);
+    return (mprc_pi_form)(b % 3);
+}
+
 /* The checks servo.h and resonator.h document for mprc_servo_init. */
 static int params_valid(const mprc_servo_params *p)
 {
@@ -126,6 +141,7 @@ static int params_valid(const mprc_servo_params *p)
     if (!finite_pos(p->pole_pairs) || !finite_nonneg(p->fade_low_rad_s) || !isfinite(p->fade_high_rad_s) ||
         !(p->fade_high_rad_s > p->fade_low_rad_s) || !(p->hold_decay_s > MPRC_R(0.0)))
         return 0;
+    if (!form_known((int)p->current_form) || !form_known((int)p->speed_form)) return 0;
     for (i = 0; i < MPRC_N_RES; ++i) {
         const mprc_schedule *sc = &p->schedule[i];
         if (sc->n < 1 || sc->n > MPRC_SCHEDULE_MAX) return 0;
@@ -156,6 +172,8 @@ static void draw_params(stream *s, mprc_servo_params *p)
     p->fade_low_rad_s = value(s, 0.0, 10.0);
     p->fade_high_rad_s = p->fade_low_rad_s + value(s, 1e-6, 10.0);
     p->hold_decay_s = value(s, -1.0, 100.0); /* <= 0 is refused; +inf (a special) is no decay */
+    p->current_form = draw_form(s);
+    p->speed_form = draw_form(s);
     p->enable_mask = u8(s);
     p->current_q = (u8(s) & 1) != 0;
     p->current_d = (u8(s) & 1) != 0;
@@ -257,7 +275,10 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             break;
         case 8: /* preload or reset */
             if (code & 0x10) {
-                mprc_servo_preload(&servo, value(&s, -10.0, 10.0), value(&s, -50.0, 50.0), value(&s, -50.0, 50.0));
+                if (mprc_servo_preload(&servo, value(&s, -10.0, 10.0), value(&s, -50.0, 50.0),
+                                       value(&s, -50.0, 50.0)) == MPRC_OK) /* every form: e[n-1] = 0 */
+                    CHECK(servo.pi_d.e_prev == MPRC_R(0.0) && servo.pi_q.e_prev == MPRC_R(0.0) &&
+                          servo.pi_speed.e_prev == MPRC_R(0.0));
             } else {
                 mprc_servo_reset(&servo);
                 CHECK(mprc_servo_fault(&servo) == 0u);
@@ -270,10 +291,12 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             const mprc_real phi = value(&s, 0.0, 3.14159);
             const mprc_rotation rot = (code & 0x10) ? mprc_rotation_double(mprc_rotation_of(phi))
                                                     : mprc_rotation_of(phi);
-            const mprc_status pst = mprc_pi_init(&pi, kp, ki, ts);
+            const mprc_pi_form form = draw_form(&s);
+            const mprc_status pst = mprc_pi_init(&pi, kp, ki, ts, form);
             int k, n = 1 + (int)(u8(&s) % 64);
-            CHECK((pst == MPRC_OK) == (finite_nonneg(kp) && finite_nonneg(ki) && finite_pos(ts)));
-            CHECK(mprc_pi_init(NULL, kp, ki, ts) == MPRC_ERR_NULL);
+            CHECK((pst == MPRC_OK) ==
+                  (finite_nonneg(kp) && finite_nonneg(ki) && finite_pos(ts) && form_known((int)form)));
+            CHECK(mprc_pi_init(NULL, kp, ki, ts, form) == MPRC_ERR_NULL);
             mprc_resonator_reset(&r);
             mprc_resonator_tune(&r, rot, value(&s, -4.0, 4.0), value(&s, 0.0, 1e5), ts, value(&s, 0.0, 1.0));
             for (k = 0; k < n; ++k) {
@@ -281,11 +304,16 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
                 const mprc_real y = mprc_resonator_step(&r, e, (u8(&s) & 1) != 0);
                 if (s.sane) CHECK(isfinite(y));
                 if (pst == MPRC_OK) {
+                    const mprc_real x0 = pi.x;
                     const mprc_real v = mprc_pi_step(&pi, e);
                     if (s.sane) CHECK(isfinite(v));
+                    /* forward Euler outputs before it integrates: u[n] = kp e[n] + x[n-1] */
+                    if (form == MPRC_PI_FORWARD && s.sane) CHECK(v == pi.kp * e + x0);
+                    if (form == MPRC_PI_TUSTIN) CHECK(memcmp(&pi.e_prev, &e, sizeof e) == 0);
                     if (u8(&s) & 1) {
                         mprc_pi_undo(&pi);
                         CHECK(memcmp(&pi.x, &pi.x_prev, sizeof pi.x) == 0);
+                        CHECK(memcmp(&pi.x, &x0, sizeof x0) == 0);
                     }
                 }
             }

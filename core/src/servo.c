@@ -34,13 +34,17 @@ mprc_status mprc_servo_init(mprc_servo *s, const mprc_servo_params *p)
         !isfinite(p->fade_high_rad_s) || !(p->fade_high_rad_s > p->fade_low_rad_s) ||
         !(p->hold_decay_s > MPRC_R(0.0))) /* > 0 or +inf; NaN fails */
         return MPRC_ERR_PARAM;
+    if (!mprc_pi_form_valid((int)p->current_form) || !mprc_pi_form_valid((int)p->speed_form))
+        return MPRC_ERR_PARAM;
     for (i = 0; i < MPRC_N_RES; ++i) {
         st = mprc_schedule_check(&p->schedule[i]);
         if (st != MPRC_OK) return st;
     }
-    (void)mprc_pi_init(&s->pi_d, p->kp_current_V_per_A, p->ki_current_V_per_As, p->ts_current_s);
-    (void)mprc_pi_init(&s->pi_q, p->kp_current_V_per_A, p->ki_current_V_per_As, p->ts_current_s);
-    (void)mprc_pi_init(&s->pi_speed, p->kp_speed_As_per_rad, p->ki_speed_A_per_rad, p->ts_speed_s);
+    (void)mprc_pi_init(&s->pi_d, p->kp_current_V_per_A, p->ki_current_V_per_As, p->ts_current_s,
+                       p->current_form);
+    (void)mprc_pi_init(&s->pi_q, p->kp_current_V_per_A, p->ki_current_V_per_As, p->ts_current_s,
+                       p->current_form);
+    (void)mprc_pi_init(&s->pi_speed, p->kp_speed_As_per_rad, p->ki_speed_A_per_rad, p->ts_speed_s, p->speed_form);
     s->par = *p;
     /* decay of the held phasor per speed sample: |z[n]| = exp(-Ts / tau) |z[n-1]| */
     s->hold_rm1 = mprc_expm1(-p->ts_speed_s / p->hold_decay_s);
@@ -151,9 +155,11 @@ mprc_status mprc_servo_preload(mprc_servo *s, mprc_real iq_A, mprc_real ud_V, mp
     if (!isfinite(iq_A) || !isfinite(ud_V) || !isfinite(uq_V) || mprc_fabs(iq_A) > s->par.iq_max_A ||
         (vmax > MPRC_R(0.0) && ud_V * ud_V + uq_V * uq_V > vmax * vmax))
         return MPRC_ERR_PARAM; /* outside the limits the controller could hold: nothing changes */
+    /* zero error then holds the outputs in every form (servo.h) */
     s->pi_speed.x = s->pi_speed.x_prev = iq_A;
     s->pi_d.x = s->pi_d.x_prev = ud_V;
     s->pi_q.x = s->pi_q.x_prev = uq_V;
+    s->pi_speed.e_prev = s->pi_d.e_prev = s->pi_q.e_prev = MPRC_R(0.0);
     s->iq_ref_A = iq_A;
     return MPRC_OK;
 }

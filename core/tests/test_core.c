@@ -34,14 +34,76 @@ static void test_pi(void)
 {
     mprc_pi pi;
     mprc_real u;
-    CHECK(mprc_pi_init(&pi, MPRC_R(-1.0), MPRC_R(1.0), MPRC_R(1e-3)) == MPRC_ERR_GAIN, "negative kp");
-    CHECK(mprc_pi_init(&pi, MPRC_R(1.0), MPRC_R(1.0), MPRC_R(0.0)) == MPRC_ERR_PERIOD, "zero period");
-    CHECK(mprc_pi_init(&pi, MPRC_R(2.0), MPRC_R(100.0), MPRC_R(1e-3)) == MPRC_OK, "init");
+    CHECK(mprc_pi_init(&pi, MPRC_R(-1.0), MPRC_R(1.0), MPRC_R(1e-3), MPRC_PI_BACKWARD) == MPRC_ERR_GAIN,
+          "negative kp");
+    CHECK(mprc_pi_init(&pi, MPRC_R(1.0), MPRC_R(1.0), MPRC_R(0.0), MPRC_PI_BACKWARD) == MPRC_ERR_PERIOD,
+          "zero period");
+    CHECK(mprc_pi_init(&pi, MPRC_R(1.0), MPRC_R(1.0), MPRC_R(1e-3), (mprc_pi_form)3) == MPRC_ERR_PARAM,
+          "unknown form");
+    CHECK(mprc_pi_init(&pi, MPRC_R(2.0), MPRC_R(100.0), MPRC_R(1e-3), MPRC_PI_BACKWARD) == MPRC_OK, "init");
     /* constant error 1 for 10 samples: u[n] = 2 + 0.1 n (backward Euler includes sample n) */
     for (int n = 1; n <= 10; ++n) u = mprc_pi_step(&pi, MPRC_R(1.0));
     CHECK(fabs((double)u - 3.0) < 1e-5, "PI ramp: u = %g, expected 3", (double)u);
     mprc_pi_undo(&pi);
     CHECK(fabs((double)pi.x - 0.9) < 1e-5, "undo restores x[n-1] = 0.9, got %g", (double)pi.x);
+}
+
+/* The three forms on a unit step e[n] = 1 (n >= 1; e[0] = 0) with kp = 2, ki Ts = 0.1:
+ *   backward  u[n] = 2 + 0.1 n        forward  u[n] = 2 + 0.1 (n - 1)
+ *   Tustin    u[n] = 2 + 0.1 (n - 1/2)  (the first trapezoid is (0 + 1)/2) */
+static void test_pi_forms(void)
+{
+    const mprc_pi_form forms[3] = {MPRC_PI_BACKWARD, MPRC_PI_FORWARD, MPRC_PI_TUSTIN};
+    const double lag[3] = {0.0, 1.0, 0.5};
+    for (int f = 0; f < 3; ++f) {
+        mprc_pi pi;
+        mprc_real u = MPRC_R(0.0);
+        CHECK(mprc_pi_init(&pi, MPRC_R(2.0), MPRC_R(100.0), MPRC_R(1e-3), forms[f]) == MPRC_OK, "init form %d", f);
+        (void)mprc_pi_step(&pi, MPRC_R(0.0));
+        for (int n = 1; n <= 10; ++n) u = mprc_pi_step(&pi, MPRC_R(1.0));
+        CHECK(fabs((double)u - (2.0 + 0.1 * (10.0 - lag[f]))) < 1e-5, "form %d step: u[10] = %g", f, (double)u);
+        mprc_pi_undo(&pi);
+        u = mprc_pi_step(&pi, MPRC_R(1.0)); /* the undone step again: the same output */
+        CHECK(fabs((double)u - (2.0 + 0.1 * (10.0 - lag[f]))) < 1e-5, "form %d after undo: u = %g", f, (double)u);
+        mprc_pi_reset(&pi);
+        CHECK(pi.x == MPRC_R(0.0) && pi.e_prev == MPRC_R(0.0), "form %d reset", f);
+    }
+}
+
+static void table2_params(mprc_servo_params *par);
+
+/* A preload holds its outputs at zero error in every form, and an unknown form is refused. */
+static void test_servo_forms(void)
+{
+    for (int f = 0; f < 3; ++f) {
+        mprc_servo_params par;
+        mprc_servo s;
+        mprc_real u[2], iq = MPRC_R(0.0);
+        table2_params(&par);
+        par.current_form = par.speed_form = (mprc_pi_form)f;
+        CHECK(mprc_servo_init(&s, &par) == MPRC_OK, "form %d init", f);
+        (void)mprc_servo_speed_step(&s, MPRC_R(0.5), MPRC_R(0.0)); /* leaves e[n-1] != 0 */
+        mprc_servo_current_step(&s, MPRC_R(0.5), MPRC_R(0.2), MPRC_R(0.0), u);
+        CHECK(mprc_servo_preload(&s, MPRC_R(1.25), MPRC_R(-2.0), MPRC_R(3.5)) == MPRC_OK, "form %d preload", f);
+        for (int k = 0; k < 3; ++k) {
+            iq = mprc_servo_speed_step(&s, MPRC_R(1.0), MPRC_R(1.0));
+            mprc_servo_current_step(&s, iq, MPRC_R(0.0), iq, u);
+        }
+        CHECK(iq == MPRC_R(1.25) && u[0] == MPRC_R(-2.0) && u[1] == MPRC_R(3.5),
+              "form %d preload holds: iq %g, u %g %g", f, (double)iq, (double)u[0], (double)u[1]);
+    }
+    {
+        mprc_servo_params par;
+        mprc_servo s;
+        table2_params(&par);
+        CHECK(mprc_servo_init(&s, &par) == MPRC_OK, "backward init");
+        s.pi_d.x = MPRC_R(1.5);
+        par.speed_form = (mprc_pi_form)7;
+        CHECK(mprc_servo_init(&s, &par) == MPRC_ERR_PARAM && s.pi_d.x == MPRC_R(1.5), "unknown speed form refused");
+        par.speed_form = MPRC_PI_BACKWARD;
+        par.current_form = (mprc_pi_form)-1;
+        CHECK(mprc_servo_init(&s, &par) == MPRC_ERR_PARAM, "unknown current form refused");
+    }
 }
 
 static void test_rotation(void)
@@ -216,11 +278,13 @@ static void test_speed_handover(void)
 int main(void)
 {
     test_pi();
+    test_pi_forms();
     test_rotation();
     test_resonator_gain();
     test_schedule();
     test_plant_balance();
     test_servo_faults();
+    test_servo_forms();
     test_speed_handover();
     printf("%d passed, %d failed\n", passed, failed);
     return failed ? 1 : 0;

@@ -9,9 +9,10 @@ from pathlib import Path
 
 import numpy as np
 
+from mprc.config import PI_FORMS
 from mprc.twin import RESONATORS
 
-__all__ = ["Core", "core", "N_CH", "CHANNELS", "SPEED_CHAIN_CODES", "SCHEDULE_MAX", "RESONATORS", "CONTROL_FUNCTIONS"]
+__all__ = ["Core", "core", "N_CH", "CHANNELS", "SPEED_CHAIN_CODES", "PI_FORM_CODES", "SCHEDULE_MAX", "RESONATORS", "CONTROL_FUNCTIONS"]
 
 COGGING_MAX = 4
 SCHEDULE_MAX = 48
@@ -34,6 +35,8 @@ CHANNELS = (
 )
 N_CH = len(CHANNELS)
 SPEED_CHAIN_CODES = {"sample": 0, "position_difference": 1, "tracking_observer": 2}
+#: the PI forms of the configuration's current.form / speed.form as the C enum mprc_pi_form (pi.h)
+PI_FORM_CODES = {form: code for code, form in enumerate(PI_FORMS)}
 #: the controller functions (pi.h, resonator.h, servo.h) whose link names carry the precision,
 #: ``<name>_f64`` or ``<name>_f32`` (MPRC_SYMBOL in core/include/mprc/real.h)
 CONTROL_FUNCTIONS = ("mprc_pi_init", "mprc_pi_reset", "mprc_pi_step", "mprc_pi_undo", "mprc_rotation_of",
@@ -77,6 +80,7 @@ def _servo_structs(real):
             "ts_current_s", "ts_speed_s", "kp_current_V_per_A", "ki_current_V_per_As",
             "kp_speed_As_per_rad", "ki_speed_A_per_rad", "v_max_V", "iq_max_A", "pole_pairs",
             "eps_i", "eps_v", "eps_rotor", "fade_low_rad_s", "fade_high_rad_s", "hold_decay_s")] + [
+            ("current_form", C.c_int), ("speed_form", C.c_int),  # mprc_pi_form (an enum: int)
             ("enable_mask", C.c_uint32), ("current_q", C.c_bool), ("current_d", C.c_bool),
             ("schedule", Schedule * len(RESONATORS)),
         ]

@@ -134,6 +134,15 @@ def _l(name, default, doc, lo, hi, max_len):
 
 
 SPEED_CHAINS = ("sample", "position_difference", "tracking_observer")
+#: discretizations of the PIs C(s) = Kp + Ki/s (mprc.twin.PI_FORMS, the C enum mprc_pi_form)
+PI_FORMS = ("backward", "forward", "tustin")
+_PI_FORM_DOC = ("C(s) = Kp + Ki/s at its loop's period Ts, integrator x: backward "
+                "(backward Euler, integrator updated, then output: x[n] = x[n-1] + Ki Ts e[n], "
+                "u[n] = Kp e[n] + x[n]), forward (forward Euler, output, then update: u[n] = Kp e[n] + "
+                "x[n-1], x[n] = x[n-1] + Ki Ts e[n]) or tustin (x[n] = x[n-1] + Ki Ts (e[n] + e[n-1])/2, "
+                "u[n] = Kp e[n] + x[n]). The paper does not say which its DSP used, and the verdict on "
+                "its eps_Omega = 0.6 depends on it (mprc reproduce tabulates the largest stable "
+                "eps_Omega per form)")
 
 SCHEMA: tuple[Field, ...] = (
     # --- Table 1: the gimbal PMSM --------------------------------------------------------
@@ -201,8 +210,10 @@ SCHEMA: tuple[Field, ...] = (
     # --- Table 2: PI cascade -----------------------------------------------------------------
     _f("current.K_p_V_per_A", 38.0, "K_qp = K_dp, current PI proportional gain [V/A] (Table 2)", 0, 1e6),
     _f("current.K_i_V_per_As", 42000.0, "K_qi = K_di, current PI integral gain [V/(A s)] (Table 2)", 0, 1e9),
+    _c("current.form", "backward", "discretization of the d and q current PIs " + _PI_FORM_DOC, PI_FORMS),
     _f("speed.K_p_As_per_rad", 13.0, "K_vp, speed PI proportional gain [A s/rad] (Table 2)", 0, 1e6),
     _f("speed.K_i_A_per_rad", 8900.0, "K_vi, speed PI integral gain [A/rad] (Table 2)", 0, 1e9),
+    _c("speed.form", "backward", "discretization of the speed PI " + _PI_FORM_DOC, PI_FORMS),
     _f("speed.i_q_max_A", 3.0, "current limit on iq_ref [A] (assumed)", 0, 1e4, lo_open=True),
     # --- Table 2 and eqs. (14), (24): multiple phase-shift resonant controllers ---------------
     _f("mprc.eps_i", 10000.0, "eps_i, gain of the current resonators [V/(A s)] (Table 2)", 0, 1e9),
@@ -401,4 +412,4 @@ def parse_overrides(items: list[str]) -> dict[str, Any]:
     return out
 
 
-__all__ += ["save_config", "parse_overrides", "SPEED_CHAINS", "DEFAULT_PRESET"]
+__all__ += ["save_config", "parse_overrides", "SPEED_CHAINS", "PI_FORMS", "DEFAULT_PRESET"]

@@ -13,8 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mprc._core import (COGGING_MAX, N_CH, RESONATORS, SCHEDULE_MAX, SPEED_CHAIN_CODES, PlantParams,
-                        PlantState, core)
+from mprc._core import (COGGING_MAX, N_CH, PI_FORM_CODES, RESONATORS, SCHEDULE_MAX, SPEED_CHAIN_CODES,
+                        PlantParams, PlantState, core)
 from mprc.config import Config, ConfigError
 from mprc.errors import InputError
 from mprc.scenario import Scenario
@@ -89,7 +89,8 @@ def controller_params(cfg: Config, schedules: dict[str, Schedule] | None = None)
         hold_decay_s=cfg["mprc.hold_decay_s"],
         enable_mask=sum(1 << i for i, name in enumerate(RESONATORS) if _resonator_on(cfg, name)),
         current_q=cfg["mprc.current_q"], current_d=cfg["mprc.current_d"],
-        schedules={name: schedules[name] for name in RESONATORS})
+        schedules={name: schedules[name] for name in RESONATORS},
+        current_form=cfg["current.form"], speed_form=cfg["speed.form"])
 
 
 def c_servo_params(p: ServoParams, precision: str = "double"):
@@ -100,6 +101,7 @@ def c_servo_params(p: ServoParams, precision: str = "double"):
                  "eps_i", "eps_v", "eps_rotor", "fade_low_rad_s", "fade_high_rad_s", "hold_decay_s", "enable_mask",
                  "current_q", "current_d"):
         setattr(s, name, getattr(p, name))
+    s.current_form, s.speed_form = PI_FORM_CODES[p.current_form], PI_FORM_CODES[p.speed_form]
     for i, name in enumerate(RESONATORS):
         sched, dst = p.schedules[name], s.schedule[i]
         dst.n = len(sched.frequency_rad_s)

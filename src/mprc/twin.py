@@ -10,30 +10,50 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from mprc.config import PI_FORMS  # the discretizations, in the order of the C enum mprc_pi_form
 from mprc.schedules import Schedule
 
-__all__ = ["PI", "Rotation", "Resonator", "schedule_eval", "Servo", "ServoParams", "RESONATORS"]
+__all__ = ["PI", "PI_FORMS", "Rotation", "Resonator", "schedule_eval", "Servo", "ServoParams", "RESONATORS"]
 
 #: resonator names in the order of the C enum MPRC_RES_* (and of ``enable_mask`` bits)
 RESONATORS = ("current_6p", "current_12p", "speed_60", "speed_rotor")
 
 
+
+
 @dataclass
 class PI:
-    """x[n] = x[n-1] + Ki Ts e[n];  u[n] = Kp e[n] + x[n]  (backward Euler), with undo."""
+    """The PI ``C(s) = Kp + Ki/s`` in one of `PI_FORMS`, with undo (core/include/mprc/pi.h).
+
+    - ``backward``: x[n] = x[n-1] + Ki Ts e[n];  u[n] = Kp e[n] + x[n]
+    - ``forward``:  u[n] = Kp e[n] + x[n-1];  x[n] = x[n-1] + Ki Ts e[n]
+    - ``tustin``:   x[n] = x[n-1] + Ki Ts (e[n] + e[n-1]) / 2;  u[n] = Kp e[n] + x[n]
+    """
 
     kp: float
     ki: float
     ts: float
+    form: str = "backward"
     x: float = 0.0
     x_prev: float = 0.0
+    e_prev: float = 0.0
 
     def step(self, e: float) -> float:
+        ki_ts = self.ki * self.ts
         self.x_prev = self.x
-        self.x = self.x + (self.ki * self.ts) * e
+        if self.form == "backward":
+            self.x = self.x + ki_ts * e
+            return self.kp * e + self.x
+        if self.form == "forward":
+            u = self.kp * e + self.x
+            self.x = self.x + ki_ts * e
+            return u
+        self.x = self.x + ki_ts * (0.5 * (e + self.e_prev))
+        self.e_prev = e
         return self.kp * e + self.x
 
     def undo(self) -> None:
+        """x[n] = x[n-1]; e[n-1] stays (the next trapezoid is the next interval's)."""
         self.x = self.x_prev
 
 
@@ -128,6 +148,8 @@ class ServoParams:
     current_q: bool
     current_d: bool
     schedules: dict[str, Schedule] = field(default_factory=dict)
+    current_form: str = "backward"  # one of PI_FORMS (mprc_pi_form in C)
+    speed_form: str = "backward"
 
 
 class Servo:
@@ -135,9 +157,12 @@ class Servo:
 
     def __init__(self, p: ServoParams):
         self.p = p
-        self.pi_d = PI(p.kp_current_V_per_A, p.ki_current_V_per_As, p.ts_current_s)
-        self.pi_q = PI(p.kp_current_V_per_A, p.ki_current_V_per_As, p.ts_current_s)
-        self.pi_speed = PI(p.kp_speed_As_per_rad, p.ki_speed_A_per_rad, p.ts_speed_s)
+        for form in (p.current_form, p.speed_form):
+            if form not in PI_FORMS:
+                raise ValueError(f"PI form {form!r} is invalid: expected one of {', '.join(PI_FORMS)}")
+        self.pi_d = PI(p.kp_current_V_per_A, p.ki_current_V_per_As, p.ts_current_s, p.current_form)
+        self.pi_q = PI(p.kp_current_V_per_A, p.ki_current_V_per_As, p.ts_current_s, p.current_form)
+        self.pi_speed = PI(p.kp_speed_As_per_rad, p.ki_speed_A_per_rad, p.ts_speed_s, p.speed_form)
         self.res_d = [Resonator(), Resonator()]
         self.res_q = [Resonator(), Resonator()]
         self.res_speed = [Resonator(), Resonator()]
@@ -146,7 +171,7 @@ class Servo:
 
     def reset(self) -> None:
         for pi in (self.pi_d, self.pi_q, self.pi_speed):
-            pi.x = pi.x_prev = 0.0
+            pi.x = pi.x_prev = pi.e_prev = 0.0
         for r in self.res_d + self.res_q + self.res_speed:
             r.reset()
         self.rotor_speed_rad_s = 0.0
@@ -165,6 +190,8 @@ class Servo:
         self.pi_speed.x = self.pi_speed.x_prev = iq_A
         self.pi_d.x = self.pi_d.x_prev = ud_V
         self.pi_q.x = self.pi_q.x_prev = uq_V
+        for pi in (self.pi_d, self.pi_q, self.pi_speed):  # zero error holds the outputs in every form
+            pi.e_prev = 0.0
         self.iq_ref_A = iq_A
         return 0
 

@@ -71,6 +71,8 @@ typedef struct {
     mprc_real fade_high_rad_s;      /* |omega| above which they run fully [rad/s], > fade_low */
     mprc_real hold_decay_s;         /* time constant of the held 6p omega speed phasor below
                                        fade_low [s], > 0; +inf: no decay */
+    mprc_pi_form current_form;      /* discretization of the d/q current PIs (mprc/pi.h) */
+    mprc_pi_form speed_form;        /* discretization of the speed PI (mprc/pi.h) */
     uint32_t enable_mask;           /* bit MPRC_RES_* set: that resonator exists */
     bool current_q;                 /* current resonators on the q axis */
     bool current_d;                 /* current resonators on the d axis */
@@ -98,7 +100,8 @@ mprc_status mprc_servo_init(mprc_servo *s, const mprc_servo_params *p);
 void mprc_servo_reset(mprc_servo *s);
 
 /* Start from a steady state: the speed integrator holds iq_A, the current integrators
- * hold ud_V and uq_V (so that zero error gives those outputs). MPRC_ERR_PARAM, and nothing
+ * hold ud_V and uq_V and e[n-1] = 0 (so that zero error gives those outputs in every PI form:
+ * backward and Tustin x[n] = x[n-1] + 0, forward u[n] = x[n-1]). MPRC_ERR_PARAM, and nothing
  * changes, when a value is not finite, |iq_A| exceeds iq_max_A or |u| exceeds v_max_V. */
 mprc_status mprc_servo_preload(mprc_servo *s, mprc_real iq_A, mprc_real ud_V, mprc_real uq_V);
 
