@@ -39,7 +39,8 @@ FLOAT_TOL_RAD_S = 1e-5
 CHANNELS = ("t_s", "omega_rad_s", "theta_rad", "i_d_A", "i_q_A", "u_d_V", "u_q_V", "i_q_ref_A")
 SERVO_FIELDS = ("ts_current_s", "ts_speed_s", "kp_current_V_per_A", "ki_current_V_per_As",
                 "kp_speed_As_per_rad", "ki_speed_A_per_rad", "v_max_V", "iq_max_A", "pole_pairs", "eps_i",
-                "eps_v", "eps_rotor", "fade_low_rad_s", "fade_high_rad_s", "hold_decay_s", "enable_mask", "current_q",
+                "eps_v", "eps_rotor", "fade_low_rad_s", "fade_high_rad_s", "hold_decay_s", "current_form", "speed_form",
+                "enable_mask", "current_q",
                 "current_d", "schedule")
 
 
@@ -169,6 +170,23 @@ def test_exported_48_point_interpolated_schedules_reproduce_the_simulation(libra
     c, py = run_testbench(exe, cfg, scenario), mprc.simulate(cfg, scenario, schedules)
     for name in CHANNELS:
         assert np.array_equal(c[name], py[name]), name
+
+
+@pytest.mark.parametrize("current_form,speed_form", [("tustin", "forward"), ("forward", "tustin")])
+def test_exported_pi_forms_reproduce_the_simulation_to_the_bit(libraries, tmp_path, current_form, speed_form):
+    """The PI forms survive the export: the header names them and the run equals mprc.simulate."""
+    cfg = preset("corrected").replace({"current.form": current_form, "speed.form": speed_form})
+    scenario = Scenario(duration_s=0.3, speed_ref=Profile.ramps([(0, 0.5), (0.3, 1.5)]),
+                        rotor_speed=Profile.constant(ROTOR), speed_mprc_on_s=0.05, current_mprc_on_s=0.05)
+    exe = build_testbench(tmp_path, libraries["double"], "double", cfg, scenario)
+    header = (tmp_path / "mprc_design.h").read_text()
+    assert f".current_form = MPRC_PI_{current_form.upper()}," in header
+    assert f".speed_form = MPRC_PI_{speed_form.upper()}," in header
+    c, py = run_testbench(exe, cfg, scenario), mprc.simulate(cfg, scenario)
+    for name in CHANNELS:
+        assert np.array_equal(c[name], py[name]), name
+    default = mprc.simulate(preset("corrected"), scenario)
+    assert not np.array_equal(default["i_q_ref_A"], py["i_q_ref_A"])  # the forms did act
 
 
 # ---- the generated files ------------------------------------------------------------------------

@@ -54,6 +54,8 @@ PAPER_SCHEDULE_SOURCES = {
 }
 
 _C_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+#: the configuration's PI forms as the C enum mprc_pi_form (core/include/mprc/pi.h)
+_PI_FORM_ENUM = {"backward": "MPRC_PI_BACKWARD", "forward": "MPRC_PI_FORWARD", "tustin": "MPRC_PI_TUSTIN"}
 _RES_ENUM = {"current_6p": "MPRC_RES_CURRENT_6P", "current_12p": "MPRC_RES_CURRENT_12P",
              "speed_60": "MPRC_RES_SPEED_60", "speed_rotor": "MPRC_RES_SPEED_ROTOR"}
 
@@ -173,6 +175,8 @@ def design_header(cfg: Config, schedules: dict[str, Schedule] | None = None, *, 
         ("fade_low_rad_s", R(sp.fade_low_rad_s), _field(cfg, "mprc.fade_low_rad_s")),
         ("fade_high_rad_s", R(sp.fade_high_rad_s), _field(cfg, "mprc.fade_high_rad_s")),
         ("hold_decay_s", R(sp.hold_decay_s), _field(cfg, "mprc.hold_decay_s")),
+        ("current_form", _PI_FORM_ENUM[sp.current_form], _field(cfg, "current.form")),
+        ("speed_form", _PI_FORM_ENUM[sp.speed_form], _field(cfg, "speed.form")),
         ("enable_mask", f"{sp.enable_mask}u", f"resonators that exist, derived: {mask_text}"),
         ("current_q", "true" if sp.current_q else "false", _field(cfg, "mprc.current_q")),
         ("current_d", "true" if sp.current_d else "false", _field(cfg, "mprc.current_d")),

@@ -162,12 +162,16 @@ class DiscreteLoop:
         """The speed loop broken at the PI's output, ``Gv(z) P(z)``, with ``dt = Tv``, for margins.
 
         ``P``: iq_ref [A] -> omega_m [rad/s] with the speed PI out of the loop (all else as
-        in the closed loop); ``Gv(z) = Kvp + Kvi Tv z/(z - 1)`` (backward Euler). Negative
-        feedback: the closed loop is ``1 + Gv P = 0``, so `control.margin` applies.
+        in the closed loop); ``Gv(z)`` the speed PI in its form ``speed.form``:
+        ``Kvp + Kvi Tv z/(z - 1)`` (backward), ``Kvp + Kvi Tv /(z - 1)`` (forward) or
+        ``Kvp + (Kvi Tv / 2)(z + 1)/(z - 1)`` (Tustin), i.e. ``Kvp + c Kvi Tv + Kvi Tv /(z - 1)``
+        with ``c`` = 1, 0 and 1/2. Negative feedback: the closed loop is ``1 + Gv P = 0``, so
+        `control.margin` applies.
         """
         plant = PeriodicLoop(self.cfg, self.omega_rad_s, self.resonators, speed_pi=False)
         Tv, Kvi = self.T_speed_s, self.cfg["speed.K_i_A_per_rad"]
-        pi = ct.ss([[1.0]], [[1.0]], [[Kvi * Tv]], [[self.cfg["speed.K_p_As_per_rad"] + Kvi * Tv]], Tv)
+        c = {"backward": 1.0, "forward": 0.0, "tustin": 0.5}[self.cfg["speed.form"]]
+        pi = ct.ss([[1.0]], [[1.0]], [[Kvi * Tv]], [[self.cfg["speed.K_p_As_per_rad"] + c * Kvi * Tv]], Tv)
         return pi * _lifted_ss(plant, plant.monodromy())
 
     # --- periodic 20 kHz responses -----------------------------------------------------------

@@ -11,7 +11,7 @@ from scipy.linalg import expm
 from mprc.config import Config
 from mprc.kernel import steady_state
 
-__all__ = ["INPUTS", "PLANT_STATES", "TEMP_OUTPUTS", "FrozenResonator", "linear_plant", "PeriodicLoop"]
+__all__ = ["INPUTS", "PLANT_STATES", "TEMP_OUTPUTS", "FrozenResonator", "linear_plant", "pi_step", "PeriodicLoop"]
 
 #: plant states of the linear model, in order (theta is only integrated into the speed chain)
 PLANT_STATES = ("i_d", "i_q", "omega", "theta")
@@ -105,6 +105,36 @@ def linear_plant(cfg: Config, omega_rad_s: float):
     return A, B, E
 
 
+def pi_step(form: str, x: str, e: str, e_prev: str, kp: float, ki_ts: float):
+    """One step of the PI ``C(s) = Kp + Ki/s`` in ``form`` (core/include/mprc/pi.h) as linear assignments.
+
+    - ``backward``: x[n] = x[n-1] + Ki Ts e[n];  u[n] = Kp e[n] + x[n]
+    - ``forward``:  u[n] = Kp e[n] + x[n-1];  x[n] = x[n-1] + Ki Ts e[n],
+      i.e. u[n] = (Kp - Ki Ts) e[n] + x[n]
+    - ``tustin``:   x[n] = x[n-1] + Ki Ts (e[n] + e[n-1]) / 2;  u[n] = Kp e[n] + x[n]
+
+    Parameters
+    ----------
+    form : {"backward", "forward", "tustin"}
+    x, e, e_prev : str
+        Names of the integrator state, the error and (Tustin only, a state) e[n-1].
+    kp, ki_ts : float
+        Kp and Ki Ts.
+
+    Returns
+    -------
+    update : dict
+        Simultaneous assignments of x (and e_prev) for `_Program.let`.
+    kp_out : float
+        The proportional coefficient over the updated state: ``u[n] = kp_out e[n] + x[n]``.
+    """
+    if form == "tustin":
+        return {x: {x: 1.0, e: 0.5 * ki_ts, e_prev: 0.5 * ki_ts}, e_prev: {e: 1.0}}, kp
+    if form not in ("backward", "forward"):
+        raise ValueError(f"PI form {form!r} is invalid: expected backward, forward or tustin")
+    return {x: {x: 1.0, e: ki_ts}}, kp - ki_ts if form == "forward" else kp
+
+
 def _expm_block(A: np.ndarray, B: np.ndarray, F: np.ndarray, T: float) -> tuple[np.ndarray, np.ndarray]:
     """exp([[A, B], [0, F]] T) as (e^{A T}, its upper right block)."""
     n, m = A.shape[0], F.shape[0]
@@ -152,10 +182,12 @@ class PeriodicLoop:
         self.A_c, B_c, self.E_c = linear_plant(cfg, omega_rad_s)
         self.Phi, self.Gamma = _expm_block(self.A_c, B_c, np.zeros((2, 2)), self.T_current_s)
         self.chain = cfg["sensors.speed_chain"]
+        tustin_i, tustin_v = cfg["current.form"] == "tustin", cfg["speed.form"] == "tustin" and speed_pi
         self.states = ["i_d", "i_q", "omega", *_CHAINS[self.chain][0], "x_d", "x_q",
+                       *(["e_d_prev", "e_q_prev"] if tustin_i else []),
                        *[f"u_{ax}_{k}" for k in range(1, cfg["inverter.delay_periods"] + 1) for ax in "dq"],
                        "iq_ref", *(["iq_pending"] if cfg["sampling.speed_delay_ticks"] else []),
-                       *(["x_v"] if speed_pi else []),
+                       *(["x_v"] if speed_pi else []), *(["e_v_prev"] if tustin_v else []),
                        *[f"z{i}{c}" for i in range(len(resonators)) for c in "xy"]]
         self.resonators = tuple(resonators)
         self._cfg, self._speed_pi = cfg, speed_pi
@@ -198,9 +230,11 @@ class PeriodicLoop:
             prog.let({"omega_m": {s: c for s, c in zip(self.states, row) if c}})
             prog.let({"e_v": {"omega_m": -1.0}})
             iq_new = {"r_iq": 1.0}
-            if self._speed_pi:
-                prog.let({"x_v": {"x_v": 1.0, "e_v": cfg["speed.K_i_A_per_rad"] * Tv}})
-                iq_new |= {"x_v": 1.0, "e_v": cfg["speed.K_p_As_per_rad"]}
+            if self._speed_pi:  # the speed PI in its form (pi_step)
+                update, kp_v = pi_step(cfg["speed.form"], "x_v", "e_v", "e_v_prev", cfg["speed.K_p_As_per_rad"],
+                                       cfg["speed.K_i_A_per_rad"] * Tv)
+                prog.let(update)
+                iq_new |= {"x_v": 1.0, "e_v": kp_v}
             for k in self._resonators_at("speed"):
                 prog.let(self._resonator_step(k, "e_v", Tv))
                 iq_new[f"z{k}x"] = 1.0
@@ -217,8 +251,10 @@ class PeriodicLoop:
         kp, ki_ti = cfg["current.K_p_V_per_A"], cfg["current.K_i_V_per_As"] * Ti
         prog.let({"e_d": {"i_d": -1.0}, "e_q": {"iq_ref": 1.0, "i_q": -1.0}})
         error_q = prog.rows[prog.at["e_q"]].copy()
-        prog.let({"x_d": {"x_d": 1.0, "e_d": ki_ti}, "x_q": {"x_q": 1.0, "e_q": ki_ti}})
-        u = {"u_d": {"e_d": kp, "x_d": 1.0}, "u_q": {"e_q": kp, "x_q": 1.0, "v_uq": 1.0}}
+        for ax in "dq":  # the current PIs in their form (pi_step)
+            update, kp_i = pi_step(cfg["current.form"], f"x_{ax}", f"e_{ax}", f"e_{ax}_prev", kp, ki_ti)
+            prog.let(update)
+        u = {"u_d": {"e_d": kp_i, "x_d": 1.0}, "u_q": {"e_q": kp_i, "x_q": 1.0, "v_uq": 1.0}}
         for ax in "dq":
             for k in self._resonators_at(f"current_{ax}"):
                 prog.let(self._resonator_step(k, f"e_{ax}", Ti))

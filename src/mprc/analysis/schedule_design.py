@@ -241,10 +241,20 @@ class ResonatorLoop:
         Its resonant frequency [rad/s].
     omega_rad_s : float, optional
         Gimbal speed [rad/s]; default `operating_speed`.
+    others : sequence of str, optional
+        Speed resonators only: other resonators (names of ``mprc.twin.RESONATORS``) in the loop
+        besides PI, frozen by `frozen_resonators` at ``omega`` with ``w0`` as the rotor speed
+        (the complete loop for ``speed_rotor`` with the rest). Default none: the resonator alone.
+    schedules : dict of str -> Schedule, optional
+        The phases of ``others`` (default the paper's).
     """
 
-    def __init__(self, cfg: Config, name: str, w0_rad_s: float, omega_rad_s: float | None = None):
+    def __init__(self, cfg: Config, name: str, w0_rad_s: float, omega_rad_s: float | None = None,
+                 others=(), schedules: dict[str, Schedule] | None = None):
         _check_name(name)
+        if others and name.startswith("current"):
+            raise ValueError(f"others = {list(others)} is invalid for {name}: only a speed resonator's "
+                             "loop takes other resonators")
         self.cfg, self.name, self.w0_rad_s = cfg, name, float(w0_rad_s)
         self.omega_rad_s = float(operating_speed(cfg, name, w0_rad_s) if omega_rad_s is None else omega_rad_s)
         self.T_speed_s = cfg.T_speed_s
@@ -262,7 +272,9 @@ class ResonatorLoop:
             self._ticks = (A0, with_cos - A0, with_sin - A0)
             self._lifted = None
         else:
-            self._lifted = speed_resonator_closure(_baseline(cfg, self.omega_rad_s).speed_prime_ss(), self.w0_rad_s)
+            loop = DiscreteLoop(cfg, self.omega_rad_s, self.w0_rad_s, tuple(others), schedules) if others else \
+                _baseline(cfg, self.omega_rad_s)
+            self._lifted = speed_resonator_closure(loop.speed_prime_ss(), self.w0_rad_s)
             self._ticks = None
 
     def matrices(self, gain, theta_rad) -> np.ndarray:
