@@ -19,6 +19,7 @@ import pytest
 
 import mprc
 import mprc.analysis
+import mprc.errors
 from mprc.cli import main as cli
 from mprc.config import preset
 from mprc.export_c import design_header, export_c, write_testbench
@@ -178,7 +179,13 @@ def test_exported_pi_forms_reproduce_the_simulation_to_the_bit(libraries, tmp_pa
     cfg = preset("corrected").replace({"current.form": current_form, "speed.form": speed_form})
     scenario = Scenario(duration_s=0.3, speed_ref=Profile.ramps([(0, 0.5), (0.3, 1.5)]),
                         rotor_speed=Profile.constant(ROTOR), speed_mprc_on_s=0.05, current_mprc_on_s=0.05)
-    exe = build_testbench(tmp_path, libraries["double"], "double", cfg, scenario)
+    # the envelope guard follows the forms: forward Euler in either loop leaves eps_Omega = 0.2
+    # unstable somewhere in the envelope (tests/test_pi_forms.py), so the export must be forced
+    with pytest.raises(mprc.errors.InputError, match="unstable in its envelope"):
+        export_c(cfg, tmp_path / "refused", origin="tests/test_export_c.py")
+    export_c(cfg, tmp_path, origin="tests/test_export_c.py", allow_unstable=True)
+    write_testbench(cfg, scenario, tmp_path)
+    exe = build_testbench(tmp_path, libraries["double"], "double", cfg, scenario, export=False)
     header = (tmp_path / "mprc_design.h").read_text()
     assert f".current_form = MPRC_PI_{current_form.upper()}," in header
     assert f".speed_form = MPRC_PI_{speed_form.upper()}," in header

@@ -116,3 +116,18 @@ def test_an_unknown_form_is_one_line_and_exit_code_2(capsys, tmp_path):
     assert len(err.strip().splitlines()) == 1
     with pytest.raises(ConfigError, match="current.form"):
         PAPER.replace({"current.form": "Tustin"})
+
+
+def test_reproduce_report_table_shows_the_computed_numbers():
+    from types import SimpleNamespace
+
+    from mprc.report import _pi_forms_table
+
+    table = pi_form_table(scan_grid=(np.geomspace(0.1, 2.0, 2), np.linspace(0.0, 1100.0, 5)))
+    t = _pi_forms_table(SimpleNamespace(pi_forms=table))
+    assert "stable at both rotor speeds under backward" in t.title and "0.6" in t.title
+    assert [row[0] for row in t.rows] == list(PI_FORMS)
+    for row, r in zip(t.rows, table["forms"].values()):
+        for p in r["points"]:
+            assert f"{p['largest_stable_eps_Omega']:.3g} ({p['largest_stable_eps_Omega_alone']:.3g})" in row
+    assert "| backward |" in t.markdown()

@@ -69,6 +69,10 @@ def test_case_1_and_case_4(reproduction):
     assert s["case4"]["pi_max_error_rad_s"] > 2 * s["case4"]["mprc_max_error_rad_s"]
     g = s["paper_gains"]  # the paper's eps_Omega = 0.6 diverges somewhere in the envelope; the corrected one does not
     assert not g["stable"] and g["config_stable"] and g["simulated_pp_rad_s"] > 10 * g["config_pp_rad_s"]
+    # the paper's eps_Omega = 0.6 at 10000 rpm under each PI form: stable under backward Euler only
+    forms = s["pi_forms"]["forms"]
+    assert [p["stable"] for p in forms["backward"]["points"]] == [True, True]
+    assert not forms["tustin"]["points"][1]["stable"] and not forms["forward"]["points"][1]["stable"]
 
 
 def test_report_files(reproduction):
@@ -79,6 +83,7 @@ def test_report_files(reproduction):
     assert s["report"].endswith("report.html")
     md = (out / "summary.md").read_text()
     assert "Table 3" in md and "Table 4" in md and "Case 4" in md
+    assert "The PI discretization decides the verdict on the paper's eps_Omega = 0.6" in md
 
 
 @pytest.fixture(scope="module")

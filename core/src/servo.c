@@ -229,8 +229,16 @@ void mprc_servo_current_step(mprc_servo *s, mprc_real iq_ref_A, mprc_real id_A, 
     ed = -id_A; /* id_ref = 0 */
     eq = iq_ref_A - iq_A;
     /* u = (Kp + Ki/s) e + eps_i [R_6p(s) + R_12p(s)] e   (eq. 14), on each axis */
-    ud = mprc_pi_step_inline(&s->pi_d, ed) + res_step(&s->res_d[0], ed, hold) + res_step(&s->res_d[1], ed, hold);
-    uq = mprc_pi_step_inline(&s->pi_q, eq) + res_step(&s->res_q[0], eq, hold) + res_step(&s->res_q[1], eq, hold);
+    /* the PI terms first, with one test of the form for both axes (init gives both the same) */
+    if (s->pi_d.form == MPRC_PI_BACKWARD) {
+        ud = mprc_pi_step_backward_inline(&s->pi_d, ed);
+        uq = mprc_pi_step_backward_inline(&s->pi_q, eq);
+    } else {
+        ud = mprc_pi_step_inline(&s->pi_d, ed);
+        uq = mprc_pi_step_inline(&s->pi_q, eq);
+    }
+    ud = ud + res_step(&s->res_d[0], ed, hold) + res_step(&s->res_d[1], ed, hold);
+    uq = uq + res_step(&s->res_q[0], eq, hold) + res_step(&s->res_q[1], eq, hold);
     mag2 = ud * ud + uq * uq;
     s->current_saturated = vmax > MPRC_R(0.0) && mag2 > vmax * vmax;
     if (s->current_saturated) {

@@ -255,6 +255,41 @@ def _paper_gains_table(rep: Reproduction) -> Table:
                  f"envelope {'stable' if g['config_stable'] else 'UNSTABLE'}, as the automatic ones do.")
 
 
+def _pi_forms_table(rep: Reproduction) -> Table:
+    """The paper's gains under each PI discretization (`mprc.analysis.pi_forms.pi_form_table`)."""
+    t = rep.pi_forms
+    eps = t["eps_Omega"]
+    rows = []
+    for form, r in t["forms"].items():
+        cells = [form, f"{r['speed_pi_phase_margin_deg']:.1f}"]
+        cells += [f"{p['spectral_radius']:.4f}, {'stable' if p['stable'] else 'UNSTABLE'}" for p in r["points"]]
+        cells += [f"{p['largest_stable_eps_Omega']:.3g} ({p['largest_stable_eps_Omega_alone']:.3g})" for p in r["points"]]
+        w = r["envelope_worst"]
+        cells.append(("stable" if r["envelope_stable"] else "UNSTABLE") +
+                     f", worst {w['spectral_radius']:.4f} at omega = {w['omega_rad_s']:g}, Omega = {w['Omega_rad_s']:g} rad/s")
+        rows.append(cells)
+    speeds = [f"{p['Omega_rad_s']:.0f} rad/s ({p['Omega_rad_s'] / RPM:.0f} rpm)" for p in next(iter(t["forms"].values()))["points"]]
+    verdicts = {form: all(p["stable"] for p in r["points"]) for form, r in t["forms"].items()}
+    stable_in = [f for f, ok in verdicts.items() if ok] or ["none"]
+    return Table(f"The PI discretization decides the verdict on the paper's eps_Omega = {eps:g}: stable at both rotor "
+                 f"speeds under {', '.join(stable_in)}",
+                 ["PI form (current and speed)", "speed PI phase margin [deg]",
+                  *[f"eps_Omega = {eps:g} at {s}: spectral radius" for s in speeds],
+                  *[f"largest stable eps_Omega at {s} (rotor resonator alone)" for s in speeds],
+                  f"envelope with eps_Omega = {eps:g}"], rows,
+                 "The paper does not say how its DSP discretized the PIs C(s) = Kp + Ki/s; mprc simulates the form "
+                 "of current.form and speed.form (default backward: x[n] = x[n-1] + Ki Ts e[n], u[n] = Kp e[n] + "
+                 "x[n]; forward: u[n] = Kp e[n] + x[n-1], then the update; tustin: x[n] = x[n-1] + Ki Ts (e[n] + "
+                 f"e[n-1])/2). Computed on the discrete loop the simulator runs (mprc.analysis.pi_forms), paper "
+                 f"preset, omega = {t['omega_rad_s']:g} rad/s, every resonator on with the paper's schedules; the "
+                 "largest stable eps_Omega is the first crossing of the unit circle from 0 with the other "
+                 "resonators in the loop (in brackets: the rotor resonator alone beside PI, as in the design "
+                 "table). tests/test_pi_forms.py checks the limits in the simulator (0.9 times settles, 1.1 times "
+                 "does not). The envelope column is the frozen-frequency scan over omega 0.1-2 rad/s, Omega "
+                 "0-1100 rad/s: with schedule (36) the rotor resonator at 0.6 is unstable just above 910 rad/s "
+                 "whatever the form.")
+
+
 def _realistic_text(rep: Reproduction) -> str:
     run, ideal = rep.realistic["case2"][10000], rep.case2[10000]
     m = run.mprc.t_s >= run.mprc.steady_window_s[0]
@@ -275,7 +310,7 @@ def _realistic_text(rep: Reproduction) -> str:
 def tables(rep: Reproduction) -> list[Table]:
     return [_calibration_table(rep), _harmonic_table(rep, 3), _harmonic_table(rep, 4), _floor_table(rep),
             _ranges_table(rep),
-            _case1_table(rep), _case4_table(rep), _torque_table(rep), *_design_tables(rep)]
+            _case1_table(rep), _case4_table(rep), _torque_table(rep), *_design_tables(rep), _pi_forms_table(rep)]
 
 
 _CSS = """body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222}

@@ -12,6 +12,7 @@ import numpy as np
 from mprc import figures
 from mprc.figures import PlottedFigure
 from mprc.analysis.envelope import default_grid, stability_scan
+from mprc.analysis.pi_forms import pi_form_table
 from mprc.calibration import ROTOR_RPMS, Calibration, calibrate
 from mprc.cases import CaseRun, run_case1, run_case4, run_floor_check, run_steady_case
 from mprc.config import Config, preset
@@ -49,6 +50,7 @@ class Reproduction:
     figures: dict[str, Path] = field(default_factory=dict)
     spectra: dict[str, PlottedFigure] = field(default_factory=dict)  # what Figures 9-11 plot
     seconds: float = 0.0
+    pi_forms: dict = field(default_factory=dict)  # mprc.analysis.pi_forms.pi_form_table of the paper preset
 
     def table(self, number: int, runs: dict[int, CaseRun] | None = None) -> list[dict]:
         """Table 3 (case 2) or 4 (case 3) in the paper's layout, from ``runs`` (default: ideal)."""
@@ -79,6 +81,7 @@ class Reproduction:
             "calibration": {k: v.as_dict() for k, v in self.calibrations.items()},
             "design": self.design,
             "paper_gains": self.paper_gains,
+            "pi_forms": self.pi_forms,
             "quick": self.quick,
             "seconds": round(self.seconds, 2),
             "report": str(report_path) if report_path else None,
@@ -140,10 +143,12 @@ def reproduce(out_dir: str | Path = "mprc-out/reproduce", config: Config | None 
     realistic = {case: {rpm: run_steady_case(case, exp.config(real, rpm), speed, rpm, quick=quick)
                         for rpm in ROTOR_RPMS} for case, speed in (("case2", 1.0), ("case3", 0.01))}
     floor = {rpm: run_floor_check(exp.config(real, rpm), 0.01, rpm, quick=quick) for rpm in ROTOR_RPMS}
-    progress(7, total, "design and stability analysis (Figure 8, schedules, stability map)")
+    progress(7, total, "design and stability analysis (Figure 8, schedules, stability map, PI forms)")
     result = design(cfg, scan_grid=default_grid(5, 15) if quick else None)
     rep = Reproduction(cfg, real, quick, cal, case1, case2, case3, case4, realistic, result.summary(),
                        paper_gains(cfg), floor)
+    # the paper's gains under each PI discretization (the paper does not name its own)
+    rep.pi_forms = pi_form_table(preset("paper"), scan_grid=default_grid(5, 15) if quick else None)
     rep.figures.update(result.figures(out))
     progress(8, total, "figures 9-12")
     rep.spectra["fig9_case1"] = figures.fig9_case1(case1, out / "fig9_case1.png")

@@ -59,27 +59,40 @@ void mprc_pi_reset(mprc_pi *pi);
  * active and e pushed further into it, calls mprc_pi_undo to take the step back. */
 mprc_real mprc_pi_step(mprc_pi *pi, mprc_real e);
 
-/* The same, inline, for the controller's own sample loops (one body for both). Backward Euler
- * is tested first: the default form pays one load and one predictable branch. */
-static inline mprc_real mprc_pi_step_inline(mprc_pi *pi, mprc_real e)
+/* The same, inline, for the controller's own sample loops (one body for both): the step of
+ * each form, and the step in the PI's form. Backward Euler is tested first: the default form
+ * pays one load and one predictable branch (servo.c takes one branch for both current axes). */
+static inline mprc_real mprc_pi_step_backward_inline(mprc_pi *pi, mprc_real e)
 {
-    mprc_real u;
+    /* x[n] = x[n-1] + ki Ts e[n];  u[n] = kp e[n] + x[n] */
     pi->x_prev = pi->x;
-    if (pi->form == MPRC_PI_BACKWARD) {
-        /* x[n] = x[n-1] + ki Ts e[n];  u[n] = kp e[n] + x[n] */
-        pi->x += pi->ki_ts * e;
-        return pi->kp * e + pi->x;
-    }
-    if (pi->form == MPRC_PI_FORWARD) {
-        /* u[n] = kp e[n] + x[n-1];  x[n] = x[n-1] + ki Ts e[n] */
-        u = pi->kp * e + pi->x;
-        pi->x += pi->ki_ts * e;
-        return u;
-    }
-    /* Tustin: x[n] = x[n-1] + ki Ts (e[n] + e[n-1]) / 2;  u[n] = kp e[n] + x[n] */
+    pi->x += pi->ki_ts * e;
+    return pi->kp * e + pi->x;
+}
+
+static inline mprc_real mprc_pi_step_forward_inline(mprc_pi *pi, mprc_real e)
+{
+    /* u[n] = kp e[n] + x[n-1];  x[n] = x[n-1] + ki Ts e[n] */
+    const mprc_real u = pi->kp * e + pi->x;
+    pi->x_prev = pi->x;
+    pi->x += pi->ki_ts * e;
+    return u;
+}
+
+static inline mprc_real mprc_pi_step_tustin_inline(mprc_pi *pi, mprc_real e)
+{
+    /* x[n] = x[n-1] + ki Ts (e[n] + e[n-1]) / 2;  u[n] = kp e[n] + x[n] */
+    pi->x_prev = pi->x;
     pi->x += pi->ki_ts * (MPRC_R(0.5) * (e + pi->e_prev));
     pi->e_prev = e;
     return pi->kp * e + pi->x;
+}
+
+static inline mprc_real mprc_pi_step_inline(mprc_pi *pi, mprc_real e)
+{
+    if (pi->form == MPRC_PI_BACKWARD) return mprc_pi_step_backward_inline(pi, e);
+    if (pi->form == MPRC_PI_FORWARD) return mprc_pi_step_forward_inline(pi, e);
+    return mprc_pi_step_tustin_inline(pi, e);
 }
 
 /* Anti-windup (conditional integration): x[n] = x[n-1], the step's integration is dropped.
