@@ -19,6 +19,7 @@ import pytest
 
 import mprc
 import mprc.analysis
+import mprc.errors
 from mprc.cli import main as cli
 from mprc.config import preset
 from mprc.export_c import design_header, export_c, write_testbench
@@ -39,7 +40,8 @@ FLOAT_TOL_RAD_S = 1e-5
 CHANNELS = ("t_s", "omega_rad_s", "theta_rad", "i_d_A", "i_q_A", "u_d_V", "u_q_V", "i_q_ref_A")
 SERVO_FIELDS = ("ts_current_s", "ts_speed_s", "kp_current_V_per_A", "ki_current_V_per_As",
                 "kp_speed_As_per_rad", "ki_speed_A_per_rad", "v_max_V", "iq_max_A", "pole_pairs", "eps_i",
-                "eps_v", "eps_rotor", "fade_low_rad_s", "fade_high_rad_s", "hold_decay_s", "enable_mask", "current_q",
+                "eps_v", "eps_rotor", "fade_low_rad_s", "fade_high_rad_s", "hold_decay_s", "current_form", "speed_form",
+                "enable_mask", "current_q",
                 "current_d", "schedule")
 
 
@@ -169,6 +171,29 @@ def test_exported_48_point_interpolated_schedules_reproduce_the_simulation(libra
     c, py = run_testbench(exe, cfg, scenario), mprc.simulate(cfg, scenario, schedules)
     for name in CHANNELS:
         assert np.array_equal(c[name], py[name]), name
+
+
+@pytest.mark.parametrize("current_form,speed_form", [("tustin", "forward"), ("forward", "tustin")])
+def test_exported_pi_forms_reproduce_the_simulation_to_the_bit(libraries, tmp_path, current_form, speed_form):
+    """The PI forms survive the export: the header names them and the run equals mprc.simulate."""
+    cfg = preset("corrected").replace({"current.form": current_form, "speed.form": speed_form})
+    scenario = Scenario(duration_s=0.3, speed_ref=Profile.ramps([(0, 0.5), (0.3, 1.5)]),
+                        rotor_speed=Profile.constant(ROTOR), speed_mprc_on_s=0.05, current_mprc_on_s=0.05)
+    # the envelope guard follows the forms: forward Euler in either loop leaves eps_Omega = 0.2
+    # unstable somewhere in the envelope (tests/test_pi_forms.py), so the export must be forced
+    with pytest.raises(mprc.errors.InputError, match="unstable in its envelope"):
+        export_c(cfg, tmp_path / "refused", origin="tests/test_export_c.py")
+    export_c(cfg, tmp_path, origin="tests/test_export_c.py", allow_unstable=True)
+    write_testbench(cfg, scenario, tmp_path)
+    exe = build_testbench(tmp_path, libraries["double"], "double", cfg, scenario, export=False)
+    header = (tmp_path / "mprc_design.h").read_text()
+    assert f".current_form = MPRC_PI_{current_form.upper()}," in header
+    assert f".speed_form = MPRC_PI_{speed_form.upper()}," in header
+    c, py = run_testbench(exe, cfg, scenario), mprc.simulate(cfg, scenario)
+    for name in CHANNELS:
+        assert np.array_equal(c[name], py[name]), name
+    default = mprc.simulate(preset("corrected"), scenario)
+    assert not np.array_equal(default["i_q_ref_A"], py["i_q_ref_A"])  # the forms did act
 
 
 # ---- the generated files ------------------------------------------------------------------------
