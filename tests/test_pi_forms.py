@@ -18,7 +18,8 @@ from mprc.analysis import DiscreteLoop
 from mprc.analysis.lifted import pi_step
 from mprc.analysis.pi_forms import complete_loop_eps_omega_limit, pi_form_table
 from mprc.cli import main
-from mprc.config import PI_FORMS, ConfigError, preset
+from mprc.config import ConfigError, preset
+from mprc.twin import PI_FORMS
 from mprc.scenario import RPM, Profile, Scenario
 
 PAPER = preset("paper")

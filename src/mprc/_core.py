@@ -9,8 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mprc.config import PI_FORMS
-from mprc.twin import RESONATORS
+from mprc.twin import PI_FORMS, RESONATORS
 
 __all__ = ["Core", "core", "N_CH", "CHANNELS", "SPEED_CHAIN_CODES", "PI_FORM_CODES", "SCHEDULE_MAX", "COGGING_MAX",
            "FLUX_MAX", "LOAD_MAX", "ROTOR_TORQUE_MAX", "RESONATORS", "CONTROL_FUNCTIONS"]

@@ -20,6 +20,7 @@ from typing import Any
 import tomli_w
 
 from mprc._core import COGGING_MAX, FLUX_MAX, LOAD_MAX, ROTOR_TORQUE_MAX
+from mprc.twin import PI_FORMS
 from mprc.errors import InputError
 from mprc.outputs import write_text_atomic
 from mprc.toml_io import read_toml
@@ -205,8 +206,6 @@ def _l(name, default, doc, lo, hi, max_len):
 
 
 SPEED_CHAINS = ("sample", "position_difference", "tracking_observer")
-#: discretizations of the PIs C(s) = Kp + Ki/s (mprc.twin.PI_FORMS, the C enum mprc_pi_form)
-PI_FORMS = ("backward", "forward", "tustin")
 _PI_FORM_DOC = ("C(s) = Kp + Ki/s at its loop's period Ts, integrator x: backward "
                 "(backward Euler, integrator updated, then output: x[n] = x[n-1] + Ki Ts e[n], "
                 "u[n] = Kp e[n] + x[n]), forward (forward Euler, output, then update: u[n] = Kp e[n] + "
@@ -630,4 +629,4 @@ def parse_overrides(items: list[str]) -> dict[str, Any]:
     return out
 
 
-__all__ += ["save_config", "parse_overrides", "SPEED_CHAINS", "PI_FORMS", "DEFAULT_PRESET", "Row"]
+__all__ += ["save_config", "parse_overrides", "SPEED_CHAINS", "DEFAULT_PRESET", "Row"]

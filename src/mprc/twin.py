@@ -10,10 +10,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from mprc.config import PI_FORMS  # the discretizations, in the order of the C enum mprc_pi_form
 from mprc.schedules import Schedule
 
 __all__ = ["PI", "PI_FORMS", "Rotation", "Resonator", "schedule_eval", "Servo", "ServoParams", "RESONATORS"]
+
+#: discretizations of the PIs C(s) = Kp + Ki/s, in the order of the C enum mprc_pi_form (pi.h)
+PI_FORMS = ("backward", "forward", "tustin")
 
 #: resonator names in the order of the C enum MPRC_RES_* (and of ``enable_mask`` bits)
 RESONATORS = ("current_6p", "current_12p", "speed_60", "speed_rotor")

@@ -24,7 +24,8 @@ import numpy as np
 from mprc.analysis.discrete import DiscreteLoop
 from mprc.analysis.envelope import stability_scan
 from mprc.analysis.schedule_design import ResonatorLoop, largest_stable_eps
-from mprc.config import PI_FORMS, Config, preset
+from mprc.config import Config, preset
+from mprc.twin import PI_FORMS
 from mprc.kernel import paper_schedules
 from mprc.scenario import RPM
 from mprc.twin import RESONATORS
@@ -82,7 +83,7 @@ def pi_form_table(cfg: Config | None = None, rotor_speeds_rad_s: Sequence[float]
     omega_rad_s : float
         Gimbal speed of the points [rad/s] (the paper's cases 2: 1 rad/s).
     forms : sequence of str
-        PI forms (`mprc.config.PI_FORMS`).
+        PI forms (`mprc.twin.PI_FORMS`).
     scan_grid : (omegas, rotor_speeds), optional
         Grid of the envelope scan (default `mprc.analysis.envelope.default_grid`).
 
