@@ -199,28 +199,36 @@ class Result:
         return write_series(path, self.signals, self.metadata, "parquet")
 
     def plot(self, path: str | Path | None = None, title: str = ""):
-        """Speed (true, measured, reference) and currents; saved as PNG when ``path`` is given."""
+        """Speed (true, measured, reference), the speed error and the currents, with the resonators'
+        switch-on marked; saved as PNG when ``path`` is given. Returns the figure."""
         import matplotlib
 
         if path is not None:
             matplotlib.use("Agg")
         import matplotlib.pyplot as plt
 
-        fig, (ax_w, ax_i) = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+        fig, (ax_w, ax_e, ax_i) = plt.subplots(3, 1, figsize=(9, 7.5), sharex=True,
+                                               gridspec_kw={"height_ratios": [3, 2, 3]})
         t = self.t_s
         ax_w.plot(t, self["omega_rad_s"], lw=0.8, label="omega (true)")
         ax_w.plot(t, self["omega_meas_rad_s"], lw=0.6, alpha=0.7, label="omega (measured)")
         ax_w.plot(t, self["omega_ref_rad_s"], "k--", lw=0.8, label="omega_ref")
         ax_w.set_ylabel("speed [rad/s]")
-        ax_w.legend(loc="upper right", fontsize=8)
+        ax_e.plot(t, self["omega_rad_s"] - self["omega_ref_rad_s"], lw=0.6, color="tab:red")
+        ax_e.set_ylabel("omega - omega_ref\n[rad/s]")
         ax_i.plot(t, self["i_q_A"], lw=0.8, label="i_q")
         ax_i.plot(t, self["i_q_ref_A"], lw=0.6, alpha=0.8, label="i_q_ref")
         ax_i.plot(t, self["i_d_A"], lw=0.8, label="i_d")
         ax_i.set_ylabel("current [A]")
         ax_i.set_xlabel("t [s]")
-        ax_i.legend(loc="upper right", fontsize=8)
-        for ax in (ax_w, ax_i):
+        scenario = self.metadata.get("scenario", {})
+        on = min(scenario.get("current_mprc_on_s", math.inf), scenario.get("speed_mprc_on_s", math.inf))
+        for ax in (ax_w, ax_e, ax_i):
             ax.grid(alpha=0.3)
+            if t.size and on <= t[-1]:
+                ax.axvline(on, color="0.4", lw=0.8, ls=":", label="MPRC on" if ax is not ax_e else None)
+        ax_w.legend(loc="upper right", fontsize=8)
+        ax_i.legend(loc="upper right", fontsize=8)
         if title:
             fig.suptitle(title)
         fig.tight_layout()

@@ -192,8 +192,9 @@ def assess(windows: Windows, steady_from_s: float, completed: bool, stopped_at_s
         return Verdict("limit_cycle", f"limit cycle {late:.3g} rad/s p-p from t = {parts[2].t_start_s[0]:.4g} s, "
                        f"{late / _pp(baseline):.3g} times the error under PI alone before the resonators "
                        f"switched on", pp, sat)
+    varying = "" if growth == GROWTH else " (the speeds vary there: the error includes following them)"
     return Verdict("settled", f"settled: speed error {pp:.3g} rad/s p-p over t = {steady.t_start_s[0]:.4g}-"
-                   f"{stopped_at_s:.4g} s", pp, sat)
+                   f"{stopped_at_s:.4g} s{varying}", pp, sat)
 
 
 def _part(w: Windows, i: int, n: int) -> Windows:
