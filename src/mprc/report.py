@@ -321,8 +321,14 @@ figure{margin:1em 0}figcaption{font-size:0.9em;color:#444}"""
 _CAPTIONS = {
     "fig8_bode": "Figure 8: Bode plots of G'cq0 and G'cv0, continuous and discrete.",
     "schedules": "Phase schedules against the plant phase, with the +-90 degree admissible band.",
-    "stability_map": "Spectral radius of the complete discrete loop over (omega, Omega).",
-    "fig12_case4": "Figure 12: case 4, 3 Hz reference.",
+    "stability_map": "Stability of the complete discrete loop over (omega, Omega), each panel with one set of "
+                     "schedules: the colour is the slowest mode's time constant -T/ln(rho) (red where the "
+                     "spectral radius rho >= 1: unstable); circles on the automatic schedules' panel mark the "
+                     "points where MPRC+PI is predicted to need more voltage or current than the limits "
+                     "(mprc.analysis.limits).",
+    "root_locus": "Root loci of the resonant modes as eps grows, paper and automatic schedules (mprc design).",
+    "fig12_case4": "Figure 12: case 4, the 3 Hz sine reference of amplitude 1 rad/s, PI against MPRC+PI "
+                   "(resonators on at 0.5 s): speed and tracking error.",
     "realistic": "Case 2 at 10000 rpm with ideal and with realistic sensors.",
 }
 
