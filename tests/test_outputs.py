@@ -184,3 +184,12 @@ def test_saved_files_get_the_usual_permissions(tmp_path):
     finally:
         os.umask(old)
     assert (tmp_path / "p.toml").stat().st_mode & 0o777 == 0o644
+
+
+def test_saved_schedules_are_not_replaced_without_force(tmp_path, capsys):
+    (tmp_path / "s.toml").write_text("mine")
+    started = time.perf_counter()
+    assert main(["design", "--save-schedules", str(tmp_path / "s.toml"), "--out", str(tmp_path / "d")]) == 2
+    assert "exists: expected a new file (--force replaces it)" in capsys.readouterr().err
+    assert (tmp_path / "s.toml").read_text() == "mine" and not (tmp_path / "d").exists()
+    assert time.perf_counter() - started < 5  # refused before the design's work

@@ -40,6 +40,7 @@ def register(sub) -> None:
                    help="write the automatic schedules as TOML ([schedules.<name>] tables) for "
                         "`mprc simulate --schedule FILE`, with the [design] table: the envelope, the "
                         "stability verdict, the worst spectral radius and saturates")
+    p.add_argument("--force", action="store_true", help="with --save-schedules: replace an existing FILE")
     p.add_argument("--out", default="mprc-out/design", metavar="DIR", help="output folder (default mprc-out/design)")
     p.add_argument("--no-figures", action="store_true", help="skip the figures")
     p.add_argument("--json", action="store_true", help="print the JSON summary to stdout")
@@ -59,6 +60,8 @@ def run(args) -> int:
     if args.segments is not None and not 1 <= args.segments <= SCHEDULE_MAX:
         raise InputError(f"--segments = {args.segments} is invalid: expected an integer in [1, {SCHEDULE_MAX}]")
     ranges = _envelope(cfg, args)
+    if args.save_schedules and Path(args.save_schedules).exists() and not args.force:
+        raise InputError(f"--save-schedules {args.save_schedules!r} exists: expected a new file (--force replaces it)")
     with Staging(args.out, FILES) as stage:  # the folder is checked (and made) before the work
         bar = _progress_bar(args)
         try:
