@@ -153,9 +153,9 @@ def reproduce(out_dir: str | Path = "mprc-out/reproduce", config: Config | None 
     progress(8, total, "figures 9-12")
     rep.spectra["fig9_case1"] = figures.fig9_case1(case1, out / "fig9_case1.png")
     rep.spectra["fig10_case2"] = figures.fig_speed_cases(
-        [case2[10000], case2[6000]], out / "fig10_case2.png", "Case 2: 1 rad/s, PI against MPRC+PI (Table 3)", 10.0)
+        [case2[6000], case2[10000]], out / "fig10_case2.png", "Case 2: 1 rad/s, PI against MPRC+PI (Table 3)", 10.0)
     rep.spectra["fig11_case3"] = figures.fig_speed_cases(
-        [case3[10000], case3[6000]], out / "fig11_case3.png", "Case 3: 0.01 rad/s, PI against MPRC+PI (Table 4)", 5.0,
+        [case3[6000], case3[10000]], out / "fig11_case3.png", "Case 3: 0.01 rad/s, PI against MPRC+PI (Table 4)", 5.0,
         zoom_rad_s=15.0)
     rep.figures.update({name: f.path for name, f in rep.spectra.items()})
     rep.figures["fig12_case4"] = figures.fig12_case4(case4, out / "fig12_case4.png")
