@@ -28,9 +28,14 @@ def arg_deg(G, w_rad_s):
 
 # --- the speed loop against DOMAIN.md ------------------------------------------------------
 
-@pytest.mark.parametrize("w_rad_s, expected_deg", [(60, 85), (382, 50), (628, 2), (910, -43), (1047, -55)])
-def test_gcv0_prime_phase_matches_domain(w_rad_s, expected_deg):
-    assert arg_deg(speed_loop(PAPER).Gcv0_prime, w_rad_s) == pytest.approx(expected_deg, abs=5)
+@pytest.mark.parametrize("w_rad_s, domain_deg, computed_deg", [
+    (60, 85, 84.952), (382, 50, 50.235), (628, 2, 2.231), (910, -43, -45.441), (1047, -55, -57.959)])
+def test_gcv0_prime_phase_matches_domain(w_rad_s, domain_deg, computed_deg):
+    """DOMAIN.md's rounded phases within 3 degrees (its 910 and 1047 rad/s sit 2.4 and 3.0 off),
+    and this model's own to 0.01 degree: a current PI Kp 30 % low moves 628 rad/s by 1.1 degrees."""
+    phase = arg_deg(speed_loop(PAPER).Gcv0_prime, w_rad_s)
+    assert phase == pytest.approx(domain_deg, abs=3.05)
+    assert phase == pytest.approx(computed_deg, abs=0.01)
 
 
 @pytest.mark.parametrize("w_rad_s, expected_deg", [(60, 85), (382, 50), (628, 2), (910, -43), (1047, -55)])
@@ -108,8 +113,10 @@ def test_rotor_schedule_switches_near_the_45_degree_crossings():
     up = brentq(lambda w: arg_deg(G, w) - 45, 100, 700)    # 415.5 rad/s: arg G' is +50 deg at 382
     down = brentq(lambda w: arg_deg(G, w) + 45, 700, 1100)  # 906.1 rad/s
     _, first, second = paper_schedule("speed_rotor").frequency_rad_s
-    assert abs(up - first) < 35
-    assert abs(down - second) < 10
+    # the continuous model crosses +-45 degrees 33.5 rad/s above and 3.9 below the paper's
+    # breakpoints 382 and 910 (the discrete loop at 375 and 878, DOMAIN.md)
+    assert (up, down) == pytest.approx((415.5, 906.1), abs=0.1)
+    assert (first, second) == (382.0, 910.0)
 
 
 def test_paper_schedule_breakpoints_are_resonant_frequencies():

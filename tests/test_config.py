@@ -2,6 +2,7 @@
 
 import json
 import math
+import re
 
 import pytest
 
@@ -22,12 +23,35 @@ def test_paper_preset_holds_tables_1_and_2():
     assert cfg.T_speed_s == pytest.approx(1e-3) and cfg.speed_divider == 20
 
 
+#: unit suffix of a name -> the unit its doc must state in brackets (longest suffixes first)
+UNIT_OF_SUFFIX = {"_Nms_per_rad": "N m s/rad", "_Nm_per_A": "N m/A", "_V_per_As": "V/(A s)", "_V_per_A": "V/A",
+                  "_As_per_rad": "A s/rad", "_A_per_rad": "A/rad", "_rad_s": "rad/s", "_kgm2": "kg m^2",
+                  "_ohm": "ohm", "_rad": "rad", "_Nm": "N m", "_Wb": "Wb", "_Hz": "Hz", "_H": "H", "_V": "V",
+                  "_A": "A", "_s": "s"}
+
+
+def _unit_in_doc(doc):
+    m = re.search(r"\[([^\]]+)\]", doc)
+    return m.group(1) if m else None
+
+
 def test_every_field_has_unit_doc_and_a_valid_default():
+    """Every number says its unit: a unit suffix in its name that its doc states in brackets, or,
+    without one, the unit in brackets in its doc ([-] when it has none)."""
+    numbers = [(f.name.split(".")[-1], f.doc) for f in SCHEMA if f.kind in ("float", "floats")]
     for f in SCHEMA:
         assert f.doc and f.name.count(".") == (0 if f.kind == "table" else 1)
         assert f.check(f.default) == f.default
         for col in f.columns:
-            assert col.doc and col.name.count(".") == 0 and ("[" in col.doc or col.kind == "int")
+            assert col.doc and col.name.count(".") == 0
+            if col.kind == "float":
+                numbers.append((col.name, col.doc))
+    for name, doc in numbers:
+        suffix = next((sfx for sfx in UNIT_OF_SUFFIX if name.endswith(sfx)), None)
+        stated = _unit_in_doc(doc)
+        assert stated is not None, f"{name}: no [unit] in its doc"
+        if suffix is not None:
+            assert stated == UNIT_OF_SUFFIX[suffix], f"{name}: the name says {UNIT_OF_SUFFIX[suffix]}, the doc {stated}"
 
 
 @pytest.mark.parametrize("values, words", [

@@ -61,12 +61,8 @@ def test_continuous_phase_gives_the_papers_switching_points():
     assert levels.frequency_rad_s[2] == pytest.approx(910.0, rel=0.10)
 
 
-def test_discrete_phases_at_the_rotor_speeds():
-    # the same numbers as tests/test_analysis_discrete.py, through the design API
-    assert math.degrees(resonator_phases(PAPER, "speed_rotor", 1047.0)) == pytest.approx(-73.6, abs=0.3)
-    posdiff = PAPER.replace({"sensors.speed_chain": "position_difference"})
-    assert math.degrees(resonator_phases(posdiff, "speed_rotor", 1047.0)) == pytest.approx(-166.6, abs=0.3)
-    # the gimbal speed hardly matters for G'cv0: speed_60's points (at omega = w0/6p) and the rotor's (1 rad/s)
+def test_speed_resonators_see_the_same_loop_at_any_gimbal_speed():
+    # (the values at 1047 rad/s are tests/test_analysis_discrete.py's) the gimbal speed hardly matters for G'cv0: speed_60's points (at omega = w0/6p) and the rotor's (1 rad/s)
     w = np.geomspace(6.0, 120.0, 6)
     rotor_at_1 = np.angle(DiscreteLoop(PAPER, 1.0).speed_prime(w))
     assert np.degrees(np.abs(resonator_phases(PAPER, "speed_60", w) - rotor_at_1)).max() < 0.01
@@ -370,19 +366,3 @@ def test_cli_rejects_bad_segments(capsys):
     assert len(err) == 1 and "--segments" in err[0]
 
 
-def test_entry_points():
-    import mprc.analysis
-    import mprc.design
-
-    assert mprc.analysis.auto_schedules is auto_schedules  # what `mprc export-c --schedule auto` calls
-    assert mprc.design.auto_schedules is auto_schedules
-    assert callable(mprc.design.design) and mprc.design.DesignResult.figures
-
-
-def test_prediction_for_given_torques_is_the_torque_to_speed_response(auto):
-    pred = predict_harmonics(CORRECTED, 1.0, 0.0, auto, torques={60.0: 1.0, 300.0: 0.5j})
-    pi = DiscreteLoop(CORRECTED, 1.0)
-    mp = DiscreteLoop(CORRECTED, 1.0, 0.0, ["current_6p", "current_12p", "speed_60"], auto)
-    for w, T in ((60.0, 1.0), (300.0, 0.5)):
-        assert pred.amplitude("omega_rad_s", w) == pytest.approx(T * abs(pi.torque_to_speed(w)), rel=1e-9)
-        assert pred.amplitude("omega_rad_s", w, "mprc") == pytest.approx(T * abs(mp.torque_to_speed(w)), rel=1e-9)

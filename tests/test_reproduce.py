@@ -33,12 +33,13 @@ def test_pi_values_that_the_calibration_targets_come_out_within_10_percent(repro
     _, s = reproduction
     pi = rows(s, "table3", "PI")
     for rpm in (6000, 10000):
-        assert pi[rpm][0] == pytest.approx(PAPER_SIM[("case2", 60.0)], rel=0.10)
-        assert pi[rpm][1] == pytest.approx(PAPER_SIM[("case2", rpm)], rel=0.10)
+        # calibrated to these: 0.07 % (60 rad/s), 0.4 % (628) and 1.3 % (1047) apart
+        assert pi[rpm][0] == pytest.approx(PAPER_SIM[("case2", 60.0)], rel=0.02)
+        assert pi[rpm][1] == pytest.approx(PAPER_SIM[("case2", rpm)], rel=0.02)
     real = rows(s, "table3_realistic", "PI")
     exp = {rpm: list(a.values()) for m, rpm, a in TABLE3 if m == "PI"}
     for rpm in (6000, 10000):
-        assert real[rpm] == pytest.approx(exp[rpm], rel=0.10)
+        assert real[rpm] == pytest.approx(exp[rpm], rel=0.06)  # 0.3-0.8 %, 1047 rad/s 4.3 %
 
 
 def test_untargeted_values_are_predictions_close_to_the_paper(reproduction):
@@ -46,8 +47,8 @@ def test_untargeted_values_are_predictions_close_to_the_paper(reproduction):
     pi3 = rows(s, "table4", "PI")
     # Table 4's 0.6 rad/s harmonic (0.0001 in the paper) follows from the 60 omega torque alone
     for rpm in (6000, 10000):
-        assert 0.5e-4 < pi3[rpm][0] < 1.5e-4
-        assert pi3[rpm][1] == pytest.approx(PAPER_SIM[("case3", rpm)], rel=0.10)  # independent of omega
+        assert pi3[rpm][0] == pytest.approx(7.04e-5, rel=0.03)  # measured 7.02e-5 and 7.06e-5
+        assert pi3[rpm][1] == pytest.approx(PAPER_SIM[("case3", rpm)], rel=0.04)  # 1.1 and 2.2 %: independent of omega
 
 
 def test_mprc_lowers_every_targeted_harmonic_30_dB_in_the_ideal_run(reproduction):

@@ -69,27 +69,40 @@ def test_frequency_response_matches_the_impulse_invariant_transfer_function():
 
 
 def test_discrete_transfer_function_tends_to_eq_12_as_ts_shrinks():
-    theta, w0, w = -0.4, 628.0, 300.0
-    Hc = (1j * w * math.cos(theta) - w0 * math.sin(theta)) / (w0 ** 2 - w ** 2)
-    for ts, tol in ((1e-4, 0.1), (1e-6, 1e-3)):
-        zi = np.exp(-1j * w * ts)
-        H = ts * (math.cos(theta) - math.cos(theta - w0 * ts) * zi) / (1 - 2 * math.cos(w0 * ts) * zi + zi ** 2)
-        assert abs(H - Hc) / abs(Hc) < tol
+    """The C resonator's z-transform, summed from its impulse response at z = exp(s Ts) off the
+    unit circle (s = sigma + j w, where the sum converges), tends to eq. (12) at s as Ts shrinks."""
+    theta, w0, s = -0.4, 628.0, complex(400.0, 300.0)
+    Hc = (s * math.cos(theta) - w0 * math.sin(theta)) / (s ** 2 + w0 ** 2)
+    errors = []
+    for ts in (1e-4, 1e-5):
+        n = int(12 / (s.real * ts))  # the terms decay as exp(-sigma t): to 6e-6 of the first
+        out, _ = impulse_response("double", w0 * ts, theta, n, ts=ts)
+        H = np.sum(out * np.exp(-s * ts * np.arange(n)))  # (Ts is in the resonator's gain)
+        errors.append(abs(H - Hc) / abs(Hc))
+    # first order in Ts (the sample at t = 0 counts whole): measured 3.6e-2 and 3.6e-3
+    assert errors[1] == pytest.approx(0.1 * errors[0], rel=0.02) and errors[1] < 4e-3
 
 
 def test_bumpless_phase_and_frequency_changes():
-    """Retuning w0, theta or the gain leaves the output of the stored state unchanged."""
+    """Retuning w0, theta and the gain changes the rotation of the stored state and the weight of
+    new input, never the state itself: the first output after it is the old state turned by the
+    new rotation plus the new gain on the new input."""
     k = core("double")
     r = k.Resonator()
     k.lib.mprc_resonator_tune(C.byref(r), k.lib.mprc_rotation_of(0.06), -math.pi / 2, 100.0, 1e-3, 1.0)
     for i in range(500):
         k.lib.mprc_resonator_step(C.byref(r), math.sin(0.06 * i), False)
-    before = k.lib.mprc_resonator_step(C.byref(r), 0.0, False)
-    expected = r.x + (r.rot.cm1 * r.x - r.rot.sn * r.y)  # next output of a free rotation
-    k.lib.mprc_resonator_tune(C.byref(r), k.lib.mprc_rotation_of(0.06), 0.0, 5000.0, 1e-3, 1.0)
-    after = k.lib.mprc_resonator_step(C.byref(r), 0.0, False)
-    assert after == pytest.approx(expected, rel=1e-12)  # the new gain and phase act on new input only
-    assert before != after
+    x, y = r.x, r.y
+    phi, theta, eps, ts, e = 0.075, 0.3, 5000.0, 1e-3, 0.2
+    k.lib.mprc_resonator_tune(C.byref(r), k.lib.mprc_rotation_of(phi), theta, eps, ts, 1.0)
+    assert (r.x, r.y) == (x, y)  # tuning leaves the state alone
+    after = k.lib.mprc_resonator_step(C.byref(r), e, False)
+    expected = x * math.cos(phi) - y * math.sin(phi) + ts * eps * math.cos(theta) * e
+    assert after == pytest.approx(expected, rel=1e-12)
+    held = k.Resonator()
+    k.lib.mprc_resonator_tune(C.byref(held), k.lib.mprc_rotation_of(0.06), -math.pi / 2, 100.0, 1e-3, 1.0)
+    held.x, held.y = x, y  # the old tuning would give another output: the retune took effect
+    assert abs(k.lib.mprc_resonator_step(C.byref(held), e, False) - after) > 1e-3 * abs(after)
 
 
 def test_anti_windup_hold_stops_the_state_growing():

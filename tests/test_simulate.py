@@ -21,7 +21,8 @@ def test_pi_speed_ripple_from_1_Nm_at_60_omega_matches_gcv0():
     simulated = result.harmonics("omega_rad_s", [60.0])[0].amplitude
     predicted = abs(speed_loop(cfg).Gcv0(60j)) * 1.0
     assert predicted == pytest.approx(6.2e-3, rel=0.02)
-    assert simulated == pytest.approx(predicted, rel=0.10)
+    # the continuous model against the discrete simulation: 1.4 % apart (8 % more cogging fails)
+    assert simulated == pytest.approx(predicted, rel=0.03)
 
 
 @pytest.mark.parametrize("changes, w", [

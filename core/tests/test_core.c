@@ -43,9 +43,9 @@ static void test_pi(void)
     CHECK(mprc_pi_init(&pi, MPRC_R(2.0), MPRC_R(100.0), MPRC_R(1e-3), MPRC_PI_BACKWARD) == MPRC_OK, "init");
     /* constant error 1 for 10 samples: u[n] = 2 + 0.1 n (backward Euler includes sample n) */
     for (int n = 1; n <= 10; ++n) u = mprc_pi_step(&pi, MPRC_R(1.0));
-    CHECK(fabs((double)u - 3.0) < 1e-5, "PI ramp: u = %g, expected 3", (double)u);
+    CHECK(fabs((double)u - 3.0) < TOL, "PI ramp: u = %g, expected 3", (double)u);
     mprc_pi_undo(&pi);
-    CHECK(fabs((double)pi.x - 0.9) < 1e-5, "undo restores x[n-1] = 0.9, got %g", (double)pi.x);
+    CHECK(fabs((double)pi.x - 0.9) < TOL, "undo restores x[n-1] = 0.9, got %g", (double)pi.x);
 }
 
 /* The three forms on a unit step e[n] = 1 (n >= 1; e[0] = 0) with kp = 2, ki Ts = 0.1:
@@ -61,10 +61,10 @@ static void test_pi_forms(void)
         CHECK(mprc_pi_init(&pi, MPRC_R(2.0), MPRC_R(100.0), MPRC_R(1e-3), forms[f]) == MPRC_OK, "init form %d", f);
         (void)mprc_pi_step(&pi, MPRC_R(0.0));
         for (int n = 1; n <= 10; ++n) u = mprc_pi_step(&pi, MPRC_R(1.0));
-        CHECK(fabs((double)u - (2.0 + 0.1 * (10.0 - lag[f]))) < 1e-5, "form %d step: u[10] = %g", f, (double)u);
+        CHECK(fabs((double)u - (2.0 + 0.1 * (10.0 - lag[f]))) < TOL, "form %d step: u[10] = %g", f, (double)u);
         mprc_pi_undo(&pi);
         u = mprc_pi_step(&pi, MPRC_R(1.0)); /* the undone step again: the same output */
-        CHECK(fabs((double)u - (2.0 + 0.1 * (10.0 - lag[f]))) < 1e-5, "form %d after undo: u = %g", f, (double)u);
+        CHECK(fabs((double)u - (2.0 + 0.1 * (10.0 - lag[f]))) < TOL, "form %d after undo: u = %g", f, (double)u);
         mprc_pi_reset(&pi);
         CHECK(pi.x == MPRC_R(0.0) && pi.e_prev == MPRC_R(0.0), "form %d reset", f);
     }

@@ -315,7 +315,7 @@ SCHEMA: tuple[Field, ...] = (
     _f("mprc.eps_v", 8000.0, "eps_v, gain of the speed resonators [A/rad] (Table 2)", 0, 1e9),
     _f("mprc.eps_Omega", 0.6,
        "eps_Omega, relative gain of the rotor-speed resonator in eq. (24), which runs at "
-       "eps_v eps_Omega (Table 2)", 0, 1e3),
+       "eps_v eps_Omega [-] (Table 2)", 0, 1e3),
     _b("mprc.current_q", True, "current resonators on the q axis"),
     _b("mprc.current_d", True, "current resonators on the d axis"),
     _b("mprc.current_12p", True, "the 12p omega current resonator (else only 6p omega)"),

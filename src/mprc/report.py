@@ -100,7 +100,7 @@ def _floor_table(rep: Reproduction) -> Table:
     lo, hi = check["band_rad_s"]
     return Table(f"Table 4's {check['frequency_rad_s']:g} rad/s component with the paper's sensors: the fit and the "
                  f"noise under it [rad/s]", ["rotor rpm", "resolver quantization", "method",
-                 f"fit, table's window", f"mean +- sd of {check['window_s']:g} s windows (count)", "fit, whole run",
+                 "fit, table's window", f"mean +- sd of {check['window_s']:g} s windows (count)", "fit, whole run",
                  f"true speed wander rms, {lo:g}-{hi:g} rad/s", f"speed chain error rms, {lo:g}-{hi:g} rad/s",
                  "correlation"], rows,
                  "Case 3 with realistic sensors rerun longer (mprc.cases.run_floor_check); its first window is the "
