@@ -56,6 +56,7 @@ def fuzz(exe: Path, tmp: Path, seconds: int) -> subprocess.CompletedProcess:
 
 
 @pytest.mark.parametrize("use_float", [False, True], ids=["double", "float"])
+@pytest.mark.slow
 def test_fuzz_harness_runs_clean_with_asan_and_ubsan(tmp_path, use_float):
     r = fuzz(build(tmp_path, use_float), tmp_path, SECONDS)
     assert r.returncode == 0, r.stderr[-4000:]

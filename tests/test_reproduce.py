@@ -12,6 +12,8 @@ from mprc.cli import main
 from mprc.paper import TABLE3
 from mprc.reproduce import PAPER_SIM
 
+pytestmark = pytest.mark.slow  # one full `mprc reproduce` (about 30 s) feeds every test here
+
 
 @pytest.fixture(scope="module")
 def reproduction(tmp_path_factory):
