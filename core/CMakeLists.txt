@@ -24,10 +24,12 @@ set(MPRC_CORE_DIR ${CMAKE_CURRENT_LIST_DIR} CACHE INTERNAL "the core source fold
 set(MPRC_CONTROL_SOURCES ${MPRC_CORE_DIR}/src/pi.c ${MPRC_CORE_DIR}/src/resonator.c ${MPRC_CORE_DIR}/src/servo.c
     CACHE INTERNAL "controller sources (embeddable)")
 set(MPRC_SIM_SOURCES ${MPRC_CORE_DIR}/src/plant.c ${MPRC_CORE_DIR}/src/sim.c CACHE INTERNAL "plant and kernel sources")
+# the struct layout and constant tables a binding checks itself against (mprc/layout.h): host only
+set(MPRC_HOST_SOURCES ${MPRC_CORE_DIR}/src/layout.c CACHE INTERNAL "binding tables (host libraries only)")
 
-# mprc_add_core(<name> <float: ON/OFF>): the control + simulation library for one scalar type
+# mprc_add_core(<name> <float: ON/OFF>): the control + simulation library (and the binding tables) for one scalar type
 function(mprc_add_core name use_float type)
-  add_library(${name} ${type} ${MPRC_CONTROL_SOURCES} ${MPRC_SIM_SOURCES})
+  add_library(${name} ${type} ${MPRC_CONTROL_SOURCES} ${MPRC_SIM_SOURCES} ${MPRC_HOST_SOURCES})
   target_include_directories(${name} PUBLIC ${MPRC_CORE_DIR}/include)
   target_compile_options(${name} PRIVATE ${MPRC_C_FLAGS})
   if(use_float)

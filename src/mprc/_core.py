@@ -1,4 +1,4 @@
-"""ctypes binding of the C core: struct mirrors, library loading and size checks."""
+"""ctypes binding of the C core: struct mirrors, library loading and the layout check against the C tables."""
 
 from __future__ import annotations
 
@@ -12,7 +12,8 @@ import numpy as np
 from mprc.twin import PI_FORMS, RESONATORS
 
 __all__ = ["Core", "core", "N_CH", "CHANNELS", "SPEED_CHAIN_CODES", "PI_FORM_CODES", "SCHEDULE_MAX", "COGGING_MAX",
-           "FLUX_MAX", "LOAD_MAX", "ROTOR_TORQUE_MAX", "RESONATORS", "CONTROL_FUNCTIONS"]
+           "FLUX_MAX", "LOAD_MAX", "ROTOR_TORQUE_MAX", "RESONATORS", "CONTROL_FUNCTIONS", "STATUS", "FAULTS",
+           "LayoutError", "layout_problems"]
 
 #: row capacities of the plant's disturbance lists (MPRC_*_MAX in core/include/mprc/plant.h)
 COGGING_MAX = 8
@@ -38,6 +39,14 @@ CHANNELS = (
     ("rotor_angle_rad", "rad", "high-speed rotor angle phi_r"),
 )
 N_CH = len(CHANNELS)
+#: mprc_status (core/include/mprc/real.h) other than MPRC_OK: code -> (C name, what was rejected)
+STATUS = {1: ("MPRC_ERR_NULL", "a NULL pointer"), 2: ("MPRC_ERR_PERIOD", "a sampling period"),
+          3: ("MPRC_ERR_GAIN", "a gain"), 4: ("MPRC_ERR_LIMIT", "a limit"),
+          5: ("MPRC_ERR_SCHEDULE", "a phase schedule"), 6: ("MPRC_ERR_PARAM", "a parameter")}
+#: the fault bits MPRC_FAULT_* (core/include/mprc/servo.h): bit -> (C name, meaning)
+FAULTS = {1: ("MPRC_FAULT_CURRENT_INPUT", "non-finite current input"),
+          2: ("MPRC_FAULT_SPEED_INPUT", "non-finite speed input"),
+          4: ("MPRC_FAULT_ROTOR_INPUT", "non-finite rotor speed input")}
 SPEED_CHAIN_CODES = {"sample": 0, "position_difference": 1, "tracking_observer": 2}
 #: the PI forms of the configuration's current.form / speed.form as the C enum mprc_pi_form (pi.h)
 PI_FORM_CODES = {form: code for code, form in enumerate(PI_FORMS)}
@@ -128,7 +137,9 @@ class Core:
         self.real_dtype = np.float64 if precision == "double" else np.float32
         self.Rotation, self.Resonator, self.Schedule, self.ServoParams, self.SimConfig = _servo_structs(self.real)
         suffix = "f64" if precision == "double" else "f32"
-        self.lib = C.CDLL(str(_library_path(f"mprc_core_{suffix}")))
+        path = _library_path(f"mprc_core_{suffix}")
+        self._name = path.name
+        self.lib = C.CDLL(str(path))
         for name in CONTROL_FUNCTIONS:  # reachable by their source names, lib.mprc_servo_init
             setattr(self.lib, name, getattr(self.lib, f"{name}_{suffix}"))
         self._declare()
@@ -169,20 +180,128 @@ class Core:
         lib.mprc_servo_current_step.argtypes = [C.c_void_p, real, real, real, C.POINTER(real)]
 
     def _check_layout(self) -> None:
-        checks = {
-            "mprc_real_size": C.sizeof(self.real),
-            "mprc_sim_config_size": C.sizeof(self.SimConfig),
-        }
-        for fn, size in checks.items():
-            c_size = getattr(self.lib, fn)()
-            if c_size != size:
-                raise RuntimeError(f"mprc build mismatch: {fn}() = {c_size}, Python mirror {size}")
+        """Check every mirrored struct field by field and every shared constant against the C tables
+        (mprc/layout.h) of this build; LayoutError naming the struct and field on any difference."""
+        lib = self.lib
+        c_real = lib.mprc_real_size()
+        if c_real != C.sizeof(self.real):
+            raise LayoutError(f"mprc build mismatch in {self._name}: mprc_real is {c_real} bytes in C, "
+                              f"{C.sizeof(self.real)} in the Python mirror")
+        lib.mprc_layout_count.restype = lib.mprc_constant_count.restype = C.c_size_t
+        lib.mprc_layout.restype = C.POINTER(_FieldLayout)
+        lib.mprc_constant_at.restype = C.POINTER(_Constant)
+        lib.mprc_layout.argtypes = lib.mprc_constant_at.argtypes = [C.c_size_t]
+        self.layout = {}  # struct name -> {field (None: the struct itself): (offset, size) [bytes]}
+        for i in range(lib.mprc_layout_count()):
+            row = lib.mprc_layout(i).contents
+            field = row.field.decode() if row.field is not None else None
+            self.layout.setdefault(row.struct_name.decode(), {})[field] = (row.offset, row.size)
+        self.constants = {}  # group -> {name: value}
+        for i in range(lib.mprc_constant_count()):
+            row = lib.mprc_constant_at(i).contents
+            self.constants.setdefault(row.group.decode(), {})[row.name.decode()] = row.value
+        problems = layout_problems(self.layout, self.mirrors()) + _constant_problems(self.constants)
+        if problems:
+            raise LayoutError(f"mprc build mismatch in {self._name} ({self.precision}): the Python mirrors "
+                              f"differ from the C library: " + "; ".join(problems))
+
+    def mirrors(self) -> dict[str, type]:
+        """The ctypes mirrors of this build by C struct name."""
+        return {"mprc_plant_params": PlantParams, "mprc_plant_state": PlantState, "mprc_rotation": self.Rotation,
+                "mprc_resonator": self.Resonator, "mprc_schedule": self.Schedule,
+                "mprc_servo_params": self.ServoParams, "mprc_sim_config": self.SimConfig}
 
     def new_sim(self):
         return C.create_string_buffer(self.lib.mprc_sim_size())
 
     def new_servo(self):
         return C.create_string_buffer(self.lib.mprc_servo_size())
+
+
+class LayoutError(RuntimeError):
+    """The ctypes mirrors or constants differ from the loaded C library's tables (mprc/layout.h)."""
+
+
+class _FieldLayout(C.Structure):
+    """mprc_field_layout (core/include/mprc/layout.h)."""
+
+    _fields_ = [("struct_name", C.c_char_p), ("field", C.c_char_p), ("offset", C.c_size_t), ("size", C.c_size_t)]
+
+
+class _Constant(C.Structure):
+    """mprc_constant (core/include/mprc/layout.h)."""
+
+    _fields_ = [("group", C.c_char_p), ("name", C.c_char_p), ("value", C.c_long)]
+
+
+def layout_problems(layout: dict[str, dict], mirrors: dict[str, type]) -> list[str]:
+    """Every difference between C struct layouts and their ctypes mirrors, one text each.
+
+    Parameters
+    ----------
+    layout : dict
+        C struct name -> {field name: (offset, size) [bytes]}, with the key None for the struct's
+        own sizeof (``Core.layout``, read from ``mprc_layout``).
+    mirrors : dict
+        C struct name -> ctypes Structure mirroring it.
+
+    Returns
+    -------
+    problems : list of str - each names the struct and field (empty: the mirrors match)
+    """
+    problems = []
+    described = {name for name, rows in layout.items() if set(rows) - {None}}
+    for name in sorted(described - set(mirrors)):
+        problems.append(f"{name} has no Python mirror")
+    for name, mirror in mirrors.items():
+        if name not in layout:
+            problems.append(f"{name} is not in the C layout table")
+            continue
+        rows = layout[name]
+        py_fields = [f[0] for f in mirror._fields_]
+        for field in py_fields:
+            if field not in rows:
+                problems.append(f"{name}.{field} is in the Python mirror, not in C")
+                continue
+            desc = getattr(mirror, field)
+            c_off, c_size = rows[field]
+            if (desc.offset, desc.size) != (c_off, c_size):
+                problems.append(f"{name}.{field} is at offset {c_off} with size {c_size} in C, at offset "
+                                f"{desc.offset} with size {desc.size} in the Python mirror")
+        for field in rows:
+            if field is not None and field not in py_fields:
+                problems.append(f"{name}.{field} is in C, not in the Python mirror")
+        c_size = rows.get(None, (0, None))[1]
+        if c_size != C.sizeof(mirror):
+            problems.append(f"sizeof({name}) is {c_size} in C, {C.sizeof(mirror)} in the Python mirror")
+    return problems
+
+
+def _expected_constants() -> dict[str, dict[str, int]]:
+    """The constants Python relies on, by the C table's group and name."""
+    return {
+        "channel": {name: i for i, (name, _, _) in enumerate(CHANNELS)},
+        "status": {"MPRC_OK": 0, **{c_name: code for code, (c_name, _) in STATUS.items()}},
+        "fault": {c_name: bit for bit, (c_name, _) in FAULTS.items()},
+        "pi_form": {f"MPRC_PI_{form.upper()}": code for form, code in PI_FORM_CODES.items()},
+        "speed_chain": {f"MPRC_SPEED_{chain.upper()}": code for chain, code in SPEED_CHAIN_CODES.items()},
+        "resonator": {f"MPRC_RES_{name.upper()}": i for i, name in enumerate(RESONATORS)},
+        "capacity": {"MPRC_N_CH": N_CH, "MPRC_N_RES": len(RESONATORS), "MPRC_SCHEDULE_MAX": SCHEDULE_MAX,
+                     "MPRC_COGGING_MAX": COGGING_MAX, "MPRC_FLUX_MAX": FLUX_MAX, "MPRC_LOAD_MAX": LOAD_MAX,
+                     "MPRC_ROTOR_TORQUE_MAX": ROTOR_TORQUE_MAX},
+    }
+
+
+def _constant_problems(constants: dict[str, dict[str, int]]) -> list[str]:
+    problems = []
+    expected = _expected_constants()
+    for group in sorted(set(expected) | set(constants)):
+        want, have = expected.get(group, {}), constants.get(group, {})
+        for name in want.keys() | have.keys():
+            if want.get(name) != have.get(name):
+                problems.append(f"{group} {name} is {have.get(name, 'missing')} in C, "
+                                f"{want.get(name, 'missing')} in Python")
+    return sorted(problems)
 
 
 def _library_path(stem: str) -> Path:

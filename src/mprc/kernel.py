@@ -12,6 +12,7 @@ import numpy as np
 
 from mprc._core import (N_CH, PI_FORM_CODES, RESONATORS, SCHEDULE_MAX, SPEED_CHAIN_CODES, PlantParams,
                         PlantState, core)
+from mprc._core import STATUS as _C_STATUS
 from mprc.config import Config, ConfigError
 from mprc.errors import InputError
 from mprc.interrupts import deferred_interrupt
@@ -23,9 +24,8 @@ from mprc.verdict import WindowRecorder, Windows
 __all__ = ["plant_params", "controller_params", "c_servo_params", "sim_config", "steady_state", "run_kernel", "KernelRun",
            "paper_schedules", "Sink", "WINDOW_SPEED_PERIODS"]
 
-#: C status codes (mprc_status) and what they mean
-STATUS = {1: "a NULL pointer", 2: "a sampling period", 3: "a gain", 4: "a limit",
-          5: "a phase schedule", 6: "a parameter"}
+#: C status codes (mprc_status) and what they mean (declared in mprc._core, checked against C at load)
+STATUS = {code: text for code, (_, text) in _C_STATUS.items()}
 
 
 def paper_schedules(cfg: Config) -> dict[str, Schedule]:
@@ -106,11 +106,11 @@ def controller_params(cfg: Config, schedules: dict[str, Schedule] | None = None)
 def c_servo_params(p: ServoParams, precision: str = "double"):
     """The C struct ``mprc_servo_params`` holding ``p``."""
     s = core(precision).ServoParams()
-    for name in ("ts_current_s", "ts_speed_s", "kp_current_V_per_A", "ki_current_V_per_As",
-                 "kp_speed_As_per_rad", "ki_speed_A_per_rad", "v_max_V", "iq_max_A", "pole_pairs",
-                 "eps_i", "eps_v", "eps_rotor", "fade_low_rad_s", "fade_high_rad_s", "hold_decay_s", "enable_mask",
-                 "current_q", "current_d"):
-        setattr(s, name, getattr(p, name))
+    # every field of the mirror (checked against C at load) that the twin holds under the same name
+    # and type; the forms (names -> codes) and the schedules (a dict -> the array) are converted below
+    for name, _ in s._fields_:
+        if name not in ("current_form", "speed_form", "schedule"):
+            setattr(s, name, getattr(p, name))
     s.current_form, s.speed_form = PI_FORM_CODES[p.current_form], PI_FORM_CODES[p.speed_form]
     for i, name in enumerate(RESONATORS):
         sched, dst = p.schedules[name], s.schedule[i]

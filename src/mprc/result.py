@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from mprc._core import CHANNELS
+from mprc._core import CHANNELS, FAULTS
 from mprc.errors import InputError
 from mprc.recording import write_series
 from mprc.harmonics import Harmonic, fit_angle_harmonics, fit_harmonics
@@ -19,7 +19,7 @@ __all__ = ["Result", "UNITS", "disturbance_orders"]
 
 #: channel name -> unit
 UNITS = {name: unit for name, unit, _ in CHANNELS}
-_FAULTS = {1: "non-finite current input", 2: "non-finite speed input", 4: "non-finite rotor speed input"}
+_FAULTS = {bit: text for bit, (_, text) in FAULTS.items()}  # declared in mprc._core, checked against C at load
 
 
 def disturbance_orders(config: dict[str, Any]) -> tuple[list[int], list[int]]:

@@ -1,0 +1,101 @@
+/* The tables of mprc/layout.h: each mirrored field is named once here, its offset and size taken
+ * by the compiler (so the table always describes the build it is in: float or double). */
+#include "mprc/layout.h"
+
+#include "mprc/sim.h"
+
+/* F(type, field): one field's row;  S(type): the struct's own row (its sizeof) */
+#define F(type, field) {#type, #field, offsetof(type, field), sizeof(((type *)0)->field)}
+#define S(type) {#type, NULL, 0, sizeof(type)}
+
+static const mprc_field_layout layout[] = {
+    S(mprc_plant_params),
+    F(mprc_plant_params, pole_pairs), F(mprc_plant_params, R_s_ohm), F(mprc_plant_params, L_d_H),
+    F(mprc_plant_params, L_q_H), F(mprc_plant_params, psi_f_Wb), F(mprc_plant_params, n_flux),
+    F(mprc_plant_params, flux_order), F(mprc_plant_params, flux_d_Wb), F(mprc_plant_params, flux_q_Wb),
+    F(mprc_plant_params, J_kgm2), F(mprc_plant_params, B_Nms_per_rad), F(mprc_plant_params, T_coulomb_Nm),
+    F(mprc_plant_params, omega_coulomb_rad_s), F(mprc_plant_params, T_load_Nm), F(mprc_plant_params, n_cogging),
+    F(mprc_plant_params, n_cogging_harmonics), F(mprc_plant_params, cogging_n), F(mprc_plant_params, cogging_T_Nm),
+    F(mprc_plant_params, cogging_phase_rad), F(mprc_plant_params, n_load), F(mprc_plant_params, load_order),
+    F(mprc_plant_params, load_T_Nm), F(mprc_plant_params, load_phase_rad), F(mprc_plant_params, n_rotor_torque),
+    F(mprc_plant_params, rotor_torque_order), F(mprc_plant_params, rotor_torque_JrAr_kgm2),
+    F(mprc_plant_params, rotor_torque_T_Nm), F(mprc_plant_params, rotor_torque_phase_rad),
+
+    S(mprc_plant_state),
+    F(mprc_plant_state, i_d_A), F(mprc_plant_state, i_q_A), F(mprc_plant_state, omega_rad_s),
+    F(mprc_plant_state, theta_rad), F(mprc_plant_state, rotor_angle_rad),
+
+    S(mprc_rotation),
+    F(mprc_rotation, cm1), F(mprc_rotation, sn),
+
+    S(mprc_resonator),
+    F(mprc_resonator, rot), F(mprc_resonator, gc), F(mprc_resonator, gs), F(mprc_resonator, fade),
+    F(mprc_resonator, x), F(mprc_resonator, y),
+
+    S(mprc_schedule),
+    F(mprc_schedule, n), F(mprc_schedule, interpolate), F(mprc_schedule, w_rad_s), F(mprc_schedule, theta_rad),
+
+    S(mprc_servo_params),
+    F(mprc_servo_params, ts_current_s), F(mprc_servo_params, ts_speed_s),
+    F(mprc_servo_params, kp_current_V_per_A), F(mprc_servo_params, ki_current_V_per_As),
+    F(mprc_servo_params, kp_speed_As_per_rad), F(mprc_servo_params, ki_speed_A_per_rad),
+    F(mprc_servo_params, v_max_V), F(mprc_servo_params, iq_max_A), F(mprc_servo_params, pole_pairs),
+    F(mprc_servo_params, eps_i), F(mprc_servo_params, eps_v), F(mprc_servo_params, eps_rotor),
+    F(mprc_servo_params, fade_low_rad_s), F(mprc_servo_params, fade_high_rad_s),
+    F(mprc_servo_params, hold_decay_s), F(mprc_servo_params, current_form), F(mprc_servo_params, speed_form),
+    F(mprc_servo_params, enable_mask), F(mprc_servo_params, current_q), F(mprc_servo_params, current_d),
+    F(mprc_servo_params, schedule),
+
+    S(mprc_sim_config),
+    F(mprc_sim_config, plant), F(mprc_sim_config, servo), F(mprc_sim_config, ts_s),
+    F(mprc_sim_config, speed_divider), F(mprc_sim_config, speed_delay_ticks), F(mprc_sim_config, rk4_substeps),
+    F(mprc_sim_config, inverter_delay), F(mprc_sim_config, current_lsb_A), F(mprc_sim_config, current_range_A),
+    F(mprc_sim_config, resolver_lsb_rad), F(mprc_sim_config, speed_chain), F(mprc_sim_config, observer_bw_rad_s),
+    F(mprc_sim_config, current_mprc_on_s), F(mprc_sim_config, speed_mprc_on_s),
+
+    /* allocated as opaque buffers by the binding: only their sizes */
+    S(mprc_servo), S(mprc_sim),
+};
+
+#undef F
+#undef S
+
+/* K(group, NAME): a constant under its C name;  CH(index, "name"): a recorded channel */
+#define K(group, name) {#group, #name, (long)(name)}
+#define CH(index, name) {"channel", name, (long)(index)}
+
+static const mprc_constant constants[] = {
+    CH(MPRC_CH_T, "t_s"), CH(MPRC_CH_OMEGA, "omega_rad_s"), CH(MPRC_CH_THETA, "theta_rad"),
+    CH(MPRC_CH_ID, "i_d_A"), CH(MPRC_CH_IQ, "i_q_A"), CH(MPRC_CH_UD, "u_d_V"), CH(MPRC_CH_UQ, "u_q_V"),
+    CH(MPRC_CH_IQ_REF, "i_q_ref_A"), CH(MPRC_CH_OMEGA_MEAS, "omega_meas_rad_s"),
+    CH(MPRC_CH_OMEGA_REF, "omega_ref_rad_s"), CH(MPRC_CH_ROTOR_SPEED, "rotor_speed_rad_s"),
+    CH(MPRC_CH_TE, "T_e_Nm"), CH(MPRC_CH_TD, "T_d_Nm"), CH(MPRC_CH_ROTOR_ANGLE, "rotor_angle_rad"),
+
+    K(status, MPRC_OK), K(status, MPRC_ERR_NULL), K(status, MPRC_ERR_PERIOD), K(status, MPRC_ERR_GAIN),
+    K(status, MPRC_ERR_LIMIT), K(status, MPRC_ERR_SCHEDULE), K(status, MPRC_ERR_PARAM),
+
+    K(fault, MPRC_FAULT_CURRENT_INPUT), K(fault, MPRC_FAULT_SPEED_INPUT), K(fault, MPRC_FAULT_ROTOR_INPUT),
+
+    K(pi_form, MPRC_PI_BACKWARD), K(pi_form, MPRC_PI_FORWARD), K(pi_form, MPRC_PI_TUSTIN),
+
+    K(speed_chain, MPRC_SPEED_SAMPLE), K(speed_chain, MPRC_SPEED_POSITION_DIFFERENCE),
+    K(speed_chain, MPRC_SPEED_TRACKING_OBSERVER),
+
+    K(resonator, MPRC_RES_CURRENT_6P), K(resonator, MPRC_RES_CURRENT_12P), K(resonator, MPRC_RES_SPEED_60),
+    K(resonator, MPRC_RES_SPEED_ROTOR),
+
+    K(capacity, MPRC_N_CH), K(capacity, MPRC_N_RES), K(capacity, MPRC_SCHEDULE_MAX),
+    K(capacity, MPRC_COGGING_MAX), K(capacity, MPRC_FLUX_MAX), K(capacity, MPRC_LOAD_MAX),
+    K(capacity, MPRC_ROTOR_TORQUE_MAX),
+};
+
+#undef K
+#undef CH
+
+size_t mprc_layout_count(void) { return sizeof layout / sizeof layout[0]; }
+
+const mprc_field_layout *mprc_layout(size_t i) { return i < mprc_layout_count() ? &layout[i] : NULL; }
+
+size_t mprc_constant_count(void) { return sizeof constants / sizeof constants[0]; }
+
+const mprc_constant *mprc_constant_at(size_t i) { return i < mprc_constant_count() ? &constants[i] : NULL; }

@@ -1,0 +1,136 @@
+"""Issues 10 and 11: one declaration of the C and Python boundary.
+
+The C core describes the structs the binding mirrors (every field's offset and size) and the
+constants it shares (channels, status codes, fault bits, enums, capacities) in tables
+(core/include/mprc/layout.h); mprc._core checks its mirrors against them at every load, in both
+precisions. These tests show the check rejects a wrong mirror, and hold the other hand-kept copies
+of the servo parameter fields (the twin, the C export, the fuzz harness) to the C table.
+"""
+
+import ctypes as C
+import re
+from pathlib import Path
+
+import pytest
+
+from mprc import _core
+from mprc._core import CHANNELS, FAULTS, STATUS, Core, LayoutError, core, layout_problems
+from mprc.config import preset
+from mprc.export_c import design_header
+from mprc.kernel import STATUS as KERNEL_STATUS
+from mprc.result import _FAULTS
+from mprc.twin import ServoParams as TwinServoParams
+
+ROOT = Path(__file__).resolve().parents[1]
+PRECISIONS = ("double", "float")
+#: fields the twin holds in its own form: C name -> twin name
+TWIN_NAMES = {"schedule": "schedules"}
+
+
+def c_fields(k: Core, struct: str) -> list[str]:
+    """The C table's fields of ``struct`` in offset order."""
+    rows = k.layout[struct]
+    return sorted((f for f in rows if f is not None), key=lambda f: rows[f][0])
+
+
+@pytest.mark.parametrize("precision", PRECISIONS)
+def test_every_mirror_matches_the_c_table_field_by_field(precision):
+    k = core(precision)
+    assert layout_problems(k.layout, k.mirrors()) == []
+    for struct, mirror in k.mirrors().items():  # both ways: no field only in C or only in Python
+        assert [f[0] for f in mirror._fields_] == c_fields(k, struct), struct
+    # every C struct with fields in the table is mirrored; mprc_servo and mprc_sim are opaque buffers
+    assert {s for s, rows in k.layout.items() if set(rows) - {None}} == set(k.mirrors())
+    assert k.layout["mprc_servo"][None][1] == k.lib.mprc_servo_size()
+    assert k.layout["mprc_sim"][None][1] == k.lib.mprc_sim_size()
+
+
+def test_the_two_precisions_differ_where_mprc_real_is():
+    d, f = core("double").layout, core("float").layout
+    assert d["mprc_plant_params"] == f["mprc_plant_params"]  # the plant is double in both
+    assert d["mprc_servo_params"]["ts_speed_s"] == (8, 8) and f["mprc_servo_params"]["ts_speed_s"] == (4, 4)
+
+
+def _servo_params(real, swap=None, drop=None, extra=None, retype=None):
+    """ServoParams of ``core`` with two fields swapped, one dropped, one added or one retyped."""
+    fields = list(core("double" if real is C.c_double else "float").ServoParams._fields_)
+    names = [f[0] for f in fields]
+    if swap:
+        i, j = names.index(swap[0]), names.index(swap[1])
+        fields[i], fields[j] = fields[j], fields[i]
+    if drop:
+        del fields[names.index(drop)]
+    if extra:
+        fields.insert(names.index("current_form"), (extra, real))
+    if retype:
+        fields[names.index(retype[0])] = retype
+    return type("BadServoParams", (C.Structure,), {"_fields_": fields})
+
+
+@pytest.mark.parametrize("precision", PRECISIONS)
+@pytest.mark.parametrize("change, expected", [
+    (dict(swap=("kp_speed_As_per_rad", "ki_speed_A_per_rad")), "mprc_servo_params.kp_speed_As_per_rad is at offset"),
+    (dict(swap=("current_q", "current_d")), "mprc_servo_params.current_q is at offset"),
+    (dict(drop="hold_decay_s"), "mprc_servo_params.hold_decay_s is in C, not in the Python mirror"),
+    (dict(extra="eps_extra"), "mprc_servo_params.eps_extra is in the Python mirror, not in C"),
+    (dict(retype=("enable_mask", C.c_uint8)), "mprc_servo_params.enable_mask is at offset"),
+])
+def test_a_wrong_mirror_is_rejected_naming_struct_and_field(precision, change, expected):
+    k = core(precision)
+    bad = _servo_params(k.real, **change)
+    problems = layout_problems(k.layout, {**k.mirrors(), "mprc_servo_params": bad})
+    assert problems and any(p.startswith(expected) for p in problems), problems
+
+
+def test_the_load_check_raises_on_a_wrong_mirror(monkeypatch):
+    k = Core("double")
+    bad = _servo_params(C.c_double, swap=("eps_i", "eps_v"))
+    good = k.mirrors()
+    monkeypatch.setattr(Core, "mirrors", lambda self: {**good, "mprc_servo_params": bad})
+    with pytest.raises(LayoutError, match=r"libmprc_core_f64.*mprc_servo_params\.eps_i is at offset 72 with size 8 "
+                                          r"in C, at offset 80 with size 8 in the Python mirror"):
+        k._check_layout()
+    # a mirror the table does not describe, and a C struct left without a mirror
+    assert layout_problems(k.layout, {"mprc_other": bad})[0] == "mprc_plant_params has no Python mirror"
+    assert "mprc_other is not in the C layout table" in layout_problems(k.layout, {"mprc_other": bad})
+
+
+@pytest.mark.parametrize("precision", PRECISIONS)
+def test_channels_status_faults_and_enums_are_those_of_c(precision, monkeypatch):
+    k = core(precision)
+    assert k.constants["channel"] == {name: i for i, (name, _, _) in enumerate(CHANNELS)}
+    assert {v: n for n, v in k.constants["status"].items() if v} == {code: n for code, (n, _) in STATUS.items()}
+    assert {v: n for n, v in k.constants["fault"].items()} == {bit: n for bit, (n, _) in FAULTS.items()}
+    assert KERNEL_STATUS == {code: text for code, (_, text) in STATUS.items()}
+    assert _FAULTS == {bit: text for bit, (_, text) in FAULTS.items()}
+    assert _core._constant_problems(k.constants) == []
+    # a channel renamed, or two channels swapped, in Python is caught
+    swapped = list(CHANNELS)
+    swapped[1], swapped[2] = swapped[2], swapped[1]
+    monkeypatch.setattr(_core, "CHANNELS", tuple(swapped))
+    assert _core._constant_problems(k.constants) == [
+        "channel omega_rad_s is 1 in C, 2 in Python", "channel theta_rad is 2 in C, 1 in Python"]
+    monkeypatch.setattr(_core, "FAULTS", {**FAULTS, 8: ("MPRC_FAULT_NEW", "new")})
+    assert "fault MPRC_FAULT_NEW is missing in C, 8 in Python" in _core._constant_problems(k.constants)
+
+
+def test_twin_servo_params_has_every_c_field():
+    names = [TWIN_NAMES.get(f, f) for f in c_fields(core(), "mprc_servo_params")]
+    assert sorted(names) == sorted(TwinServoParams.__dataclass_fields__)
+
+
+def test_the_exported_header_sets_every_c_field():
+    header = design_header(preset("corrected"))
+    body = header[header.index("_params = {"):]
+    set_fields = set(re.findall(r"^    \.(\w+) =", body, re.M))
+    assert set_fields == set(c_fields(core(), "mprc_servo_params"))
+    schedule_fields = re.findall(r"^            \.(\w+) =", body, re.M)
+    assert schedule_fields == c_fields(core(), "mprc_schedule") * 4
+
+
+def test_the_fuzz_harness_draws_every_c_field():
+    src = (ROOT / "core" / "fuzz" / "fuzz_servo.c").read_text()
+    body = src[src.index("static void draw_params"):src.index("static void fail")]
+    drawn = set(re.findall(r"\bp->(\w+)\s*=", body))
+    assert drawn | {"schedule"} == set(c_fields(core(), "mprc_servo_params"))
+    assert set(re.findall(r"\bsc->(\w+)(?:\[\w+\])?\s*=", body)) == set(c_fields(core(), "mprc_schedule"))
