@@ -134,3 +134,32 @@ def test_the_fuzz_harness_draws_every_c_field():
     drawn = set(re.findall(r"\bp->(\w+)\s*=", body))
     assert drawn | {"schedule"} == set(c_fields(core(), "mprc_servo_params"))
     assert set(re.findall(r"\bsc->(\w+)(?:\[\w+\])?\s*=", body)) == set(c_fields(core(), "mprc_schedule"))
+
+
+def header_structs() -> dict[str, list[str]]:
+    """Every ``typedef struct {...} name;`` of core/include/mprc/*.h: name -> field names in order."""
+    structs = {}
+    for header in sorted((ROOT / "core" / "include" / "mprc").glob("*.h")):
+        text = re.sub(r"/\*.*?\*/", "", header.read_text(), flags=re.S)
+        for body, name in re.findall(r"typedef struct\s*\{(.*?)\}\s*(\w+)\s*;", text, re.S):
+            fields = []
+            for decl in body.split(";"):
+                decl = re.sub(r"\[[^\]]*\]", "", decl).strip()
+                if decl:
+                    first, *rest = decl.split(",")
+                    fields += [first.split()[-1]] + [r.strip() for r in rest]
+            structs[name] = fields
+    return structs
+
+
+@pytest.mark.parametrize("precision", PRECISIONS)
+def test_the_c_table_lists_every_field_the_headers_declare(precision):
+    # a field added to a header and not to core/src/layout.c (nor to the mirror) would otherwise
+    # pass the load check when it fits in padding: the struct's size would not change
+    structs, k = header_structs(), core(precision)
+    assert structs["mprc_servo_params"][:2] == ["ts_current_s", "ts_speed_s"]  # the parser reads them
+    assert structs["mprc_plant_params"][2:4] == ["L_d_H", "L_q_H"]
+    for name in k.layout:
+        if set(k.layout[name]) - {None}:
+            assert c_fields(k, name) == structs[name], name
+    assert {"mprc_plant_params", "mprc_servo_params", "mprc_sim_config"} <= set(structs)

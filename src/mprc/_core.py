@@ -12,7 +12,8 @@ import numpy as np
 from mprc.twin import PI_FORMS, RESONATORS
 
 __all__ = ["Core", "core", "N_CH", "CHANNELS", "SPEED_CHAIN_CODES", "PI_FORM_CODES", "SCHEDULE_MAX", "COGGING_MAX",
-           "FLUX_MAX", "LOAD_MAX", "ROTOR_TORQUE_MAX", "RESONATORS", "CONTROL_FUNCTIONS", "STATUS", "FAULTS",
+           "FLUX_MAX", "LOAD_MAX", "ROTOR_TORQUE_MAX", "RESONATORS", "CONTROL_FUNCTIONS", "STATUS", "FAULTS", "PI_FORM_ENUM",
+           "RESONATOR_ENUM",
            "LayoutError", "layout_problems"]
 
 #: row capacities of the plant's disturbance lists (MPRC_*_MAX in core/include/mprc/plant.h)
@@ -50,6 +51,10 @@ FAULTS = {1: ("MPRC_FAULT_CURRENT_INPUT", "non-finite current input"),
 SPEED_CHAIN_CODES = {"sample": 0, "position_difference": 1, "tracking_observer": 2}
 #: the PI forms of the configuration's current.form / speed.form as the C enum mprc_pi_form (pi.h)
 PI_FORM_CODES = {form: code for code, form in enumerate(PI_FORMS)}
+#: the C enum names of the PI forms (mprc_pi_form, pi.h) and of the resonators (MPRC_RES_*, servo.h),
+#: as the exported header writes them; checked with their values against the C table at load
+PI_FORM_ENUM = {form: f"MPRC_PI_{form.upper()}" for form in PI_FORMS}
+RESONATOR_ENUM = {name: f"MPRC_RES_{name.upper()}" for name in RESONATORS}
 #: the controller functions (pi.h, resonator.h, servo.h) whose link names carry the precision,
 #: ``<name>_f64`` or ``<name>_f32`` (MPRC_SYMBOL in core/include/mprc/real.h)
 CONTROL_FUNCTIONS = ("mprc_pi_init", "mprc_pi_reset", "mprc_pi_step", "mprc_pi_undo", "mprc_rotation_of",
@@ -283,9 +288,9 @@ def _expected_constants() -> dict[str, dict[str, int]]:
         "channel": {name: i for i, (name, _, _) in enumerate(CHANNELS)},
         "status": {"MPRC_OK": 0, **{c_name: code for code, (c_name, _) in STATUS.items()}},
         "fault": {c_name: bit for bit, (c_name, _) in FAULTS.items()},
-        "pi_form": {f"MPRC_PI_{form.upper()}": code for form, code in PI_FORM_CODES.items()},
+        "pi_form": {PI_FORM_ENUM[form]: code for form, code in PI_FORM_CODES.items()},
         "speed_chain": {f"MPRC_SPEED_{chain.upper()}": code for chain, code in SPEED_CHAIN_CODES.items()},
-        "resonator": {f"MPRC_RES_{name.upper()}": i for i, name in enumerate(RESONATORS)},
+        "resonator": {RESONATOR_ENUM[name]: i for i, name in enumerate(RESONATORS)},
         "capacity": {"MPRC_N_CH": N_CH, "MPRC_N_RES": len(RESONATORS), "MPRC_SCHEDULE_MAX": SCHEDULE_MAX,
                      "MPRC_COGGING_MAX": COGGING_MAX, "MPRC_FLUX_MAX": FLUX_MAX, "MPRC_LOAD_MAX": LOAD_MAX,
                      "MPRC_ROTOR_TORQUE_MAX": ROTOR_TORQUE_MAX},

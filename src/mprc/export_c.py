@@ -30,6 +30,7 @@ import re
 import textwrap
 from pathlib import Path
 
+from mprc._core import PI_FORM_ENUM, RESONATOR_ENUM
 from mprc.config import SCHEMA, Config
 from mprc.errors import InputError
 from mprc.schedules import Schedule, paper_schedule
@@ -55,9 +56,8 @@ PAPER_SCHEDULE_SOURCES = {
 
 _C_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 #: the configuration's PI forms as the C enum mprc_pi_form (core/include/mprc/pi.h)
-_PI_FORM_ENUM = {"backward": "MPRC_PI_BACKWARD", "forward": "MPRC_PI_FORWARD", "tustin": "MPRC_PI_TUSTIN"}
-_RES_ENUM = {"current_6p": "MPRC_RES_CURRENT_6P", "current_12p": "MPRC_RES_CURRENT_12P",
-             "speed_60": "MPRC_RES_SPEED_60", "speed_rotor": "MPRC_RES_SPEED_ROTOR"}
+_PI_FORM_ENUM = PI_FORM_ENUM  # form -> its C enum name (checked against the C table at load)
+_RES_ENUM = RESONATOR_ENUM
 
 
 def _num(x: float) -> str:
