@@ -43,6 +43,7 @@ def test_every_mirror_matches_the_c_table_field_by_field(precision):
     assert {s for s, rows in k.layout.items() if set(rows) - {None}} == set(k.mirrors())
     assert k.layout["mprc_servo"][None][1] == k.lib.mprc_servo_size()
     assert k.layout["mprc_sim"][None][1] == k.lib.mprc_sim_size()
+    assert not k.lib.mprc_layout(k.lib.mprc_layout_count()) and not k.lib.mprc_constant_at(k.lib.mprc_constant_count())
 
 
 def test_the_two_precisions_differ_where_mprc_real_is():

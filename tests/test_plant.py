@@ -94,9 +94,7 @@ def test_each_listed_disturbance_enters_the_torque_it_describes():
     from mprc._core import PlantState, core
     from mprc.kernel import plant_params
 
-    lib = core("double").lib
-    lib.mprc_plant_torques_at.restype = _Torques
-    lib.mprc_plant_torques_at.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_double]
+    lib = core("double").lib  # mprc_plant_torques_at returns the mirror PlantTorques (mprc._core)
     off = {"disturbance.flux": False, "disturbance.cogging": False, "disturbance.gyro": False}
     th, phi, W = 0.37, 2.1, 900.0
     x = PlantState(0.0, 0.0, 0.0, th, phi)
@@ -112,10 +110,6 @@ def test_each_listed_disturbance_enters_the_torque_it_describes():
         p = plant_params(preset("paper").replace(off | changes))
         got = lib.mprc_plant_torques_at(ctypes.byref(p), ctypes.byref(x), W).T_d_Nm
         assert got == pytest.approx(expected, rel=1e-12), changes
-
-
-class _Torques(ctypes.Structure):
-    _fields_ = [("T_e_Nm", ctypes.c_double), ("T_d_Nm", ctypes.c_double), ("T_f_Nm", ctypes.c_double)]
 
 
 def test_plant_state_carries_over_and_torque_balance_holds():

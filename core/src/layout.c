@@ -25,6 +25,9 @@ static const mprc_field_layout layout[] = {
     F(mprc_plant_state, i_d_A), F(mprc_plant_state, i_q_A), F(mprc_plant_state, omega_rad_s),
     F(mprc_plant_state, theta_rad), F(mprc_plant_state, rotor_angle_rad),
 
+    S(mprc_plant_torques),
+    F(mprc_plant_torques, T_e_Nm), F(mprc_plant_torques, T_d_Nm), F(mprc_plant_torques, T_f_Nm),
+
     S(mprc_rotation),
     F(mprc_rotation, cm1), F(mprc_rotation, sn),
 

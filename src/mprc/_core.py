@@ -94,6 +94,12 @@ class PlantState(C.Structure):
         "i_d_A", "i_q_A", "omega_rad_s", "theta_rad", "rotor_angle_rad")]
 
 
+class PlantTorques(C.Structure):
+    """Mirror of mprc_plant_torques (core/include/mprc/plant.h), returned by mprc_plant_torques_at."""
+
+    _fields_ = [(name, C.c_double) for name in ("T_e_Nm", "T_d_Nm", "T_f_Nm")]
+
+
 def _servo_structs(real):
     class Rotation(C.Structure):
         _fields_ = [("cm1", real), ("sn", real)]
@@ -143,7 +149,7 @@ class Core:
         self.Rotation, self.Resonator, self.Schedule, self.ServoParams, self.SimConfig = _servo_structs(self.real)
         suffix = "f64" if precision == "double" else "f32"
         path = _library_path(f"mprc_core_{suffix}")
-        self._name = path.name
+        self._name = str(path)
         self.lib = C.CDLL(str(path))
         for name in CONTROL_FUNCTIONS:  # reachable by their source names, lib.mprc_servo_init
             setattr(self.lib, name, getattr(self.lib, f"{name}_{suffix}"))
@@ -169,6 +175,8 @@ class Core:
         lib.mprc_plant_run.restype = None
         lib.mprc_plant_run.argtypes = [C.POINTER(PlantParams), C.POINTER(PlantState), _DP, _DP, _DP,
                                        C.c_long, C.c_double, C.c_int] + [_DP] * 5
+        lib.mprc_plant_torques_at.restype = PlantTorques
+        lib.mprc_plant_torques_at.argtypes = [C.POINTER(PlantParams), C.POINTER(PlantState), C.c_double]
         lib.mprc_rotation_of.restype = self.Rotation
         lib.mprc_rotation_of.argtypes = [real]
         lib.mprc_resonator_tune.argtypes = [C.POINTER(self.Resonator), self.Rotation, real, real, real, real]
@@ -212,7 +220,8 @@ class Core:
 
     def mirrors(self) -> dict[str, type]:
         """The ctypes mirrors of this build by C struct name."""
-        return {"mprc_plant_params": PlantParams, "mprc_plant_state": PlantState, "mprc_rotation": self.Rotation,
+        return {"mprc_plant_params": PlantParams, "mprc_plant_state": PlantState, "mprc_plant_torques": PlantTorques,
+                "mprc_rotation": self.Rotation,
                 "mprc_resonator": self.Resonator, "mprc_schedule": self.Schedule,
                 "mprc_servo_params": self.ServoParams, "mprc_sim_config": self.SimConfig}
 
