@@ -137,18 +137,21 @@ def test_the_fuzz_harness_draws_every_c_field():
     assert set(re.findall(r"\bsc->(\w+)(?:\[\w+\])?\s*=", body)) == set(c_fields(core(), "mprc_schedule"))
 
 
-def header_structs() -> dict[str, list[str]]:
-    """Every ``typedef struct {...} name;`` of core/include/mprc/*.h: name -> field names in order."""
+def header_structs() -> dict[str, list[tuple[str, str, tuple[str, ...]]]]:
+    """Every ``typedef struct {...} name;`` of core/include/mprc/*.h: name -> its fields in order,
+    each (field, C type, array dimensions as written)."""
     structs = {}
     for header in sorted((ROOT / "core" / "include" / "mprc").glob("*.h")):
         text = re.sub(r"/\*.*?\*/", "", header.read_text(), flags=re.S)
         for body, name in re.findall(r"typedef struct\s*\{(.*?)\}\s*(\w+)\s*;", text, re.S):
             fields = []
             for decl in body.split(";"):
-                decl = re.sub(r"\[[^\]]*\]", "", decl).strip()
-                if decl:
+                if decl.strip():
                     first, *rest = decl.split(",")
-                    fields += [first.split()[-1]] + [r.strip() for r in rest]
+                    ctype, first = first.strip().rsplit(None, 1)
+                    for d in [first, *rest]:  # pointers (layout.h's own tables) keep the * in the type
+                        stars, field = re.match(r"\s*(\**)\s*(\w+)", d).groups()
+                        fields.append((field, " ".join(ctype.split()) + stars, tuple(re.findall(r"\[(\w+)\]", d))))
             structs[name] = fields
     return structs
 
@@ -158,9 +161,36 @@ def test_the_c_table_lists_every_field_the_headers_declare(precision):
     # a field added to a header and not to core/src/layout.c (nor to the mirror) would otherwise
     # pass the load check when it fits in padding: the struct's size would not change
     structs, k = header_structs(), core(precision)
-    assert structs["mprc_servo_params"][:2] == ["ts_current_s", "ts_speed_s"]  # the parser reads them
-    assert structs["mprc_plant_params"][2:4] == ["L_d_H", "L_q_H"]
+    assert structs["mprc_servo_params"][:2] == [("ts_current_s", "mprc_real", ()), ("ts_speed_s", "mprc_real", ())]
+    assert structs["mprc_plant_params"][2:4] == [("L_d_H", "double", ()), ("L_q_H", "double", ())]
     for name in k.layout:
         if set(k.layout[name]) - {None}:
-            assert c_fields(k, name) == structs[name], name
+            assert c_fields(k, name) == [f for f, _, _ in structs[name]], name
     assert {"mprc_plant_params", "mprc_servo_params", "mprc_sim_config"} <= set(structs)
+
+
+@pytest.mark.parametrize("precision", PRECISIONS)
+def test_every_mirror_field_has_the_type_the_header_declares(precision):
+    # offsets and sizes depend on the compiler, its flags and the precision, so they are checked at
+    # load; the types are in the source, so this test reads them from the headers: an int where C
+    # has a float of the same size (the float build) would pass the offsets
+    k = core(precision)
+    mirrors = k.mirrors()
+    scalar = {"double": C.c_double, "mprc_real": k.real, "int": C.c_int, "uint32_t": C.c_uint32,
+              "bool": C.c_bool, "mprc_pi_form": C.c_int}  # an enum's type is int (mprc_pi_form: 0..2)
+    capacity = k.constants["capacity"]
+    for struct, fields in header_structs().items():
+        if struct not in mirrors:
+            continue
+        for field, ctype, dims in fields:
+            want = mirrors.get(ctype) or scalar[ctype]
+            for dim in reversed(dims):
+                want = want * (int(dim) if dim.isdigit() else capacity[dim])
+            got = dict(mirrors[struct]._fields_)[field]
+            assert _same_type(got, want), f"{struct}.{field}: {ctype}{''.join(f'[{d}]' for d in dims)} in C, {got}"
+
+
+def _same_type(a, b) -> bool:
+    if issubclass(a, C.Array) and issubclass(b, C.Array):
+        return a._length_ == b._length_ and _same_type(a._type_, b._type_)
+    return a is b
