@@ -190,6 +190,15 @@ def test_every_mirror_field_has_the_type_the_header_declares(precision):
             assert _same_type(got, want), f"{struct}.{field}: {ctype}{''.join(f'[{d}]' for d in dims)} in C, {got}"
 
 
+def test_the_binding_reads_the_tables_with_their_own_layout():
+    # mprc_field_layout and mprc_constant (layout.h) are read before anything can be checked:
+    # their mirrors are held to the header here
+    types = {"const char*": C.c_char_p, "size_t": C.c_size_t, "long": C.c_long}
+    structs = header_structs()
+    for struct, mirror in (("mprc_field_layout", _core._FieldLayout), ("mprc_constant", _core._Constant)):
+        assert [(f, types[t]) for f, t, _ in structs[struct]] == mirror._fields_, struct
+
+
 def _same_type(a, b) -> bool:
     if issubclass(a, C.Array) and issubclass(b, C.Array):
         return a._length_ == b._length_ and _same_type(a._type_, b._type_)

@@ -13,8 +13,7 @@ from mprc.twin import PI_FORMS, RESONATORS
 
 __all__ = ["Core", "core", "N_CH", "CHANNELS", "SPEED_CHAIN_CODES", "PI_FORM_CODES", "SCHEDULE_MAX", "COGGING_MAX",
            "FLUX_MAX", "LOAD_MAX", "ROTOR_TORQUE_MAX", "RESONATORS", "CONTROL_FUNCTIONS", "STATUS", "FAULTS", "PI_FORM_ENUM",
-           "RESONATOR_ENUM",
-           "LayoutError", "layout_problems"]
+           "RESONATOR_ENUM", "PlantParams", "PlantState", "PlantTorques", "LayoutError", "layout_problems"]
 
 #: row capacities of the plant's disturbance lists (MPRC_*_MAX in core/include/mprc/plant.h)
 COGGING_MAX = 8
@@ -158,6 +157,15 @@ class Core:
 
     def _declare(self) -> None:
         lib, real = self.lib, self.real
+        try:
+            lib.mprc_layout_count.restype = lib.mprc_constant_count.restype = C.c_size_t
+        except AttributeError:
+            raise LayoutError(f"{self._name} has no layout tables (mprc_layout): it was built from an older "
+                              f"source; reinstall mprc with `pip install .`") from None
+        lib.mprc_layout_count.argtypes = lib.mprc_constant_count.argtypes = []
+        lib.mprc_layout.restype = C.POINTER(_FieldLayout)
+        lib.mprc_constant_at.restype = C.POINTER(_Constant)
+        lib.mprc_layout.argtypes = lib.mprc_constant_at.argtypes = [C.c_size_t]
         for name in ("mprc_sim_size", "mprc_sim_config_size", "mprc_servo_size", "mprc_real_size"):
             getattr(lib, name).restype = C.c_size_t
             getattr(lib, name).argtypes = []
@@ -200,10 +208,6 @@ class Core:
         if c_real != C.sizeof(self.real):
             raise LayoutError(f"mprc build mismatch in {self._name}: mprc_real is {c_real} bytes in C, "
                               f"{C.sizeof(self.real)} in the Python mirror")
-        lib.mprc_layout_count.restype = lib.mprc_constant_count.restype = C.c_size_t
-        lib.mprc_layout.restype = C.POINTER(_FieldLayout)
-        lib.mprc_constant_at.restype = C.POINTER(_Constant)
-        lib.mprc_layout.argtypes = lib.mprc_constant_at.argtypes = [C.c_size_t]
         self.layout = {}  # struct name -> {field (None: the struct itself): (offset, size) [bytes]}
         for i in range(lib.mprc_layout_count()):
             row = lib.mprc_layout(i).contents
