@@ -30,9 +30,16 @@ def _read(path):
         with np.load(path) as z:
             assert json.loads(str(z["metadata"]))["ticks_run"] > 0
             return {name: z[name] for name in NAMES}
-    table = pq.read_table(path)
-    assert json.loads(table.schema.metadata[b"units"])["omega_rad_s"] == "rad/s"
+    table, meta = pq.read_table(path), pq.read_metadata(path).metadata  # the file's key-value metadata
+    assert json.loads(meta[b"units"])["omega_rad_s"] == "rad/s"
+    assert json.loads(meta[b"metadata"])["ticks_run"] > 0
     return {name: table.column(name).to_numpy() for name in NAMES}
+
+
+def test_a_long_parquet_file_keeps_its_metadata(tmp_path):
+    """The writer opens at the first batch (65536 rows); the run's metadata comes at its end."""
+    assert main(["simulate", "--duration", "3.5", "--format", "parquet", "--out", str(tmp_path)]) == 0
+    assert _read(tmp_path / "timeseries.parquet")["t_s"].size == 70000
 
 
 @pytest.mark.parametrize("fmt", ["csv", "npz", "parquet"])
@@ -193,3 +200,16 @@ def test_saved_schedules_are_not_replaced_without_force(tmp_path, capsys):
     assert "exists: expected a new file (--force replaces it)" in capsys.readouterr().err
     assert (tmp_path / "s.toml").read_text() == "mine" and not (tmp_path / "d").exists()
     assert time.perf_counter() - started < 5  # refused before the design's work
+
+
+def test_ctrl_c_in_a_script_raises_as_usual():
+    """Outside a command, mprc.simulate does not swallow Ctrl-C: a script or a sweep stops."""
+    import threading
+
+    timer = threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT))
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            mprc.simulate("corrected", Scenario(duration_s=600.0, record_every=1000))
+    finally:
+        timer.cancel()

@@ -38,6 +38,9 @@ def test_assess_on_windows_with_known_answers():
     # growing by 3 while the inputs vary is a ripple that follows the speeds, not a divergence
     assert assess(_windows(0.01 * np.exp(np.linspace(0, 1.1, 40)), span=0.1), 1.0, True, 2.0).verdict == "settled"
     held = _windows([0.3] * 40, current=0.05)
+    stops = _windows([0.3] * 40, current=0.05)
+    stops.current_limited[-1] = 0.0  # the last window unlimited: the run of limited windows still starts at 0
+    assert "p-p from t = 0 s" in assess(stops, 1.0, True, 2.0).message
     v = assess(held, 1.0, True, 2.0)
     assert v.verdict == "limit_cycle" and "current limit" in v.message and v.saturated_fraction["current"] == pytest.approx(0.05)
     # the voltage limit touched briefly (the 1 kHz steps of i_q_ref) is not a limit cycle; held is

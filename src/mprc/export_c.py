@@ -55,9 +55,6 @@ PAPER_SCHEDULE_SOURCES = {
 }
 
 _C_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
-#: the configuration's PI forms as the C enum mprc_pi_form (core/include/mprc/pi.h)
-_PI_FORM_ENUM = PI_FORM_ENUM  # form -> its C enum name (checked against the C table at load)
-_RES_ENUM = RESONATOR_ENUM
 
 
 def _num(x: float) -> str:
@@ -175,8 +172,8 @@ def design_header(cfg: Config, schedules: dict[str, Schedule] | None = None, *, 
         ("fade_low_rad_s", R(sp.fade_low_rad_s), _field(cfg, "mprc.fade_low_rad_s")),
         ("fade_high_rad_s", R(sp.fade_high_rad_s), _field(cfg, "mprc.fade_high_rad_s")),
         ("hold_decay_s", R(sp.hold_decay_s), _field(cfg, "mprc.hold_decay_s")),
-        ("current_form", _PI_FORM_ENUM[sp.current_form], _field(cfg, "current.form")),
-        ("speed_form", _PI_FORM_ENUM[sp.speed_form], _field(cfg, "speed.form")),
+        ("current_form", PI_FORM_ENUM[sp.current_form], _field(cfg, "current.form")),
+        ("speed_form", PI_FORM_ENUM[sp.speed_form], _field(cfg, "speed.form")),
         ("enable_mask", f"{sp.enable_mask}u", f"resonators that exist, derived: {mask_text}"),
         ("current_q", "true" if sp.current_q else "false", _field(cfg, "mprc.current_q")),
         ("current_d", "true" if sp.current_d else "false", _field(cfg, "mprc.current_d")),
@@ -231,7 +228,7 @@ def design_header(cfg: Config, schedules: dict[str, Schedule] | None = None, *, 
         kind = "linear between points, clamped" if s.interpolate else "piecewise constant"
         lines += _wrapped_comment(f"{r}: {src}; {kind}", "        ")
         lines += [
-            f"        [{_RES_ENUM[r]}] = {{",
+            f"        [{RESONATOR_ENUM[r]}] = {{",
             f"            .n = {len(s.frequency_rad_s)},",
             f"            .interpolate = {int(s.interpolate)},",
             *_table("w_rad_s", [R(w) for w in s.frequency_rad_s], "[rad/s]"),
@@ -306,7 +303,7 @@ def envelope_scan(cfg: Config, schedules: dict[str, Schedule] | None = None, ome
         On `mprc.analysis.envelope.default_grid` over the envelope.
     """
     from mprc.analysis.envelope import default_grid, stability_scan
-    from mprc.analysis.schedule_design import GIMBAL_RANGE_RAD_S, ROTOR_RANGE_RAD_S
+    from mprc.schedules import GIMBAL_RANGE_RAD_S, ROTOR_RANGE_RAD_S
 
     grid = default_grid(omega_range_rad_s=omega_range_rad_s or GIMBAL_RANGE_RAD_S,
                         rotor_range_rad_s=rotor_range_rad_s or ROTOR_RANGE_RAD_S)

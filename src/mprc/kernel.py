@@ -15,7 +15,8 @@ from mprc._core import (N_CH, PI_FORM_CODES, RESONATORS, SCHEDULE_MAX, SPEED_CHA
 from mprc._core import STATUS as _C_STATUS
 from mprc.config import Config, ConfigError
 from mprc.errors import InputError
-from mprc.interrupts import deferred_interrupt
+from mprc.interrupts import active_interrupt_flag
+from mprc.recording import decimate
 from mprc.scenario import Scenario
 from mprc.schedules import Schedule, paper_schedule
 from mprc.twin import ServoParams
@@ -204,7 +205,8 @@ MAX_RECORD_BYTES = 4 * 2 ** 30
 WINDOW_SPEED_PERIODS = 50
 
 #: a consumer of the run: called with the index of the block's first tick and the block of
-#: every tick's records, shape (N_CH, m)
+#: every tick's records, shape (N_CH, m); the block is a view of a buffer the next window
+#: overwrites, valid during the call only (copy what is kept)
 Sink = Callable[[int, np.ndarray], None]
 
 
@@ -216,8 +218,9 @@ def run_kernel(cfg: Config, scenario: Scenario, schedules=None, precision: str =
     records every tick into a buffer of that window: its statistics go to the verdict, every
     ``scenario.record_every``-th tick is kept in memory (``keep``), and the whole block goes
     to each of ``sinks`` (streaming to disk, say). The inputs are sampled window by window, so
-    memory grows only with what ``keep`` holds. Ctrl-C stops the run at the next window
-    boundary; what ran is returned with ``interrupted`` set.
+    memory grows only with what ``keep`` holds. Inside a command's
+    `mprc.interrupts.deferred_interrupt`, Ctrl-C stops the run at the next window boundary and
+    what ran is returned with ``interrupted`` set; elsewhere it raises KeyboardInterrupt.
     """
     k = core(precision)
     ti = cfg.T_current_s
@@ -251,7 +254,10 @@ def run_kernel(cfg: Config, scenario: Scenario, schedules=None, precision: str =
     counts = (C.c_long(), C.c_long())
     bar = _progress_bar(n, progress)
     done = 0
-    with deferred_interrupt() as interrupted:
+    # inside a command's deferred_interrupt, Ctrl-C stops the run at the next window and what ran
+    # is returned; called on its own (a script, a sweep), Ctrl-C raises KeyboardInterrupt as usual
+    interrupted = active_interrupt_flag()
+    try:
         while done < n and not interrupted:
             m = min(chunk, n - done)
             t = (done + np.arange(m + 1)) * ti
@@ -262,9 +268,8 @@ def run_kernel(cfg: Config, scenario: Scenario, schedules=None, precision: str =
             rows = block[:, :ran]
             windows.add(rows, counts[0].value, counts[1].value)
             if keep:
-                first = -done % every  # the first tick of this block that is recorded
-                kept = rows[:, first::every]
-                start = (done + every - 1) // every
+                kept = decimate(done, rows, every)
+                start = (done + every - 1) // every  # the index of its first record
                 out[:, start:start + kept.shape[1]] = kept
             for sink in sinks:
                 sink(done, rows)
@@ -273,8 +278,9 @@ def run_kernel(cfg: Config, scenario: Scenario, schedules=None, precision: str =
                 bar.update(ran)
             if ran < m:
                 break
-    if bar:
-        bar.close()
+    finally:
+        if bar:
+            bar.close()
     fault = k.lib.mprc_sim_fault(sim)
     kept = (done + every - 1) // every if keep else 0
     return KernelRun(out[:, :kept], done, n, fault, windows.result(), bool(interrupted))

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -92,7 +93,7 @@ class Result:
         """True when Ctrl-C stopped the run (the records are kept up to there)."""
         return bool(self.metadata.get("interrupted", False))
 
-    @property
+    @functools.cached_property
     def assessment(self) -> Verdict | None:
         """The verdict with its message and saturated fractions (None without ``windows``)."""
         if self.windows is None:
@@ -195,7 +196,8 @@ class Result:
 
     def to_parquet(self, path: str | Path) -> Path:
         """Write every signal as a Parquet column, with the units and the metadata (as JSON) in
-        the schema's metadata (keys ``units`` and ``metadata``)."""
+        the file's key-value metadata, keys ``units`` and ``metadata``
+        (``pyarrow.parquet.read_metadata(path).metadata``)."""
         return write_series(path, self.signals, self.metadata, "parquet")
 
     def plot(self, path: str | Path | None = None, title: str = ""):

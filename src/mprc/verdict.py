@@ -76,8 +76,11 @@ class Windows:
 
     def since(self, t_s: float) -> "Windows":
         """The windows that start at or after ``t_s``."""
-        m = self.t_start_s >= t_s - 1e-12
-        return Windows(*(getattr(self, f)[m] for f in self.__dataclass_fields__))
+        return self.take(self.t_start_s >= t_s - 1e-12)
+
+    def take(self, selection) -> "Windows":
+        """The windows a boolean mask or a slice selects."""
+        return Windows(*(getattr(self, f)[selection] for f in self.__dataclass_fields__))
 
     def __len__(self) -> int:
         return self.t_start_s.size
@@ -182,12 +185,14 @@ def assess(windows: Windows, steady_from_s: float, completed: bool, stopped_at_s
     if limits and late >= 0.5 * early:
         name, field = max(limits, key=lambda lf: _share(parts[2], lf[1]))
         on = getattr(windows, field) > SATURATION_SHARE[name]
-        start = len(on) - np.argmin(on[::-1]) if not on.all() else 0  # the last unbroken run of limited windows
-        t_from = windows.t_start_s[min(start, len(on) - 1)]
-        return Verdict("limit_cycle", f"limit cycle {_pp(parts[1]) if _pp(parts[1]) > late else late:.3g} rad/s "
+        last = np.flatnonzero(on)[-1]  # the last unbroken run of limited windows ends here
+        breaks = np.flatnonzero(~on[:last + 1])
+        start = breaks[-1] + 1 if breaks.size else 0
+        t_from = windows.t_start_s[start]
+        return Verdict("limit_cycle", f"limit cycle {max(middle, late):.3g} rad/s "
                        f"p-p from t = {t_from:.3g} s, the {name} limit acting {100 * _share(steady, field):.0f}% "
                        f"of the time", pp, sat)
-    baseline = Windows(*(getattr(windows, f)[windows.t_end_s < resonators_on_s] for f in windows.__dataclass_fields__))
+    baseline = windows.take(windows.t_end_s < resonators_on_s)
     if len(baseline) and resonators_on_s < steady_from_s and late > growth * _pp(baseline) > 0:
         return Verdict("limit_cycle", f"limit cycle {late:.3g} rad/s p-p from t = {parts[2].t_start_s[0]:.4g} s, "
                        f"{late / _pp(baseline):.3g} times the error under PI alone before the resonators "
@@ -200,5 +205,4 @@ def assess(windows: Windows, steady_from_s: float, completed: bool, stopped_at_s
 def _part(w: Windows, i: int, n: int) -> Windows:
     """The i-th of n equal parts of ``w``, by window count."""
     edges = np.linspace(0, len(w), n + 1).round().astype(int)
-    sel = slice(edges[i], edges[i + 1])
-    return Windows(*(getattr(w, f)[sel] for f in w.__dataclass_fields__))
+    return w.take(slice(edges[i], edges[i + 1]))

@@ -25,10 +25,9 @@ from mprc.analysis.discrete import DiscreteLoop
 from mprc.analysis.envelope import stability_scan
 from mprc.analysis.schedule_design import ResonatorLoop, largest_stable_eps
 from mprc.config import Config, preset
-from mprc.twin import PI_FORMS
 from mprc.kernel import paper_schedules
 from mprc.scenario import RPM
-from mprc.twin import RESONATORS
+from mprc.twin import PI_FORMS, RESONATORS
 
 __all__ = ["PAPER_ROTOR_SPEEDS_RAD_S", "complete_loop_eps_omega_limit", "pi_form_table"]
 

@@ -11,7 +11,7 @@ from mprc.errors import InputError
 from mprc.schedules import Schedule, load_schedules
 
 __all__ = ["add_config_args", "config_from_args", "parse_floats", "add_schedule_arg", "schedules_from_args",
-           "design_record"]
+           "design_record", "check_new_file"]
 
 
 def add_config_args(parser: argparse.ArgumentParser) -> None:
@@ -77,3 +77,14 @@ def design_record(args: argparse.Namespace):
     if choice in ("paper", "auto") or (choice is None and not args.config):
         return None
     return load_design_record(Path(choice if choice is not None else args.config))
+
+
+def check_new_file(option: str, path: str | Path, force: bool) -> Path:
+    """``path`` for ``option`` to write: refused (InputError) where it is a folder, or a file that
+    exists without ``force``; checked before any work."""
+    path = Path(path)
+    if path.is_dir():
+        raise InputError(f"{option} {str(path)!r} is a directory: expected a file name")
+    if path.exists() and not force:
+        raise InputError(f"{option} {str(path)!r} exists: expected a new file (--force replaces it)")
+    return path

@@ -7,7 +7,7 @@ import math
 import sys
 from pathlib import Path
 
-from mprc.commands._common import add_config_args, config_from_args
+from mprc.commands._common import add_config_args, check_new_file, config_from_args
 from mprc.errors import InputError
 from mprc.outputs import Staging
 from mprc.scenario import RPM
@@ -60,8 +60,7 @@ def run(args) -> int:
     if args.segments is not None and not 1 <= args.segments <= SCHEDULE_MAX:
         raise InputError(f"--segments = {args.segments} is invalid: expected an integer in [1, {SCHEDULE_MAX}]")
     ranges = _envelope(cfg, args)
-    if args.save_schedules and Path(args.save_schedules).exists() and not args.force:
-        raise InputError(f"--save-schedules {args.save_schedules!r} exists: expected a new file (--force replaces it)")
+    saved = check_new_file("--save-schedules", args.save_schedules, args.force) if args.save_schedules else None
     with Staging(args.out, FILES) as stage:  # the folder is checked (and made) before the work
         bar = _progress_bar(args)
         try:
@@ -73,16 +72,16 @@ def run(args) -> int:
         out = stage.out_dir
         summary = result.summary()
         files = {} if args.no_figures else {k: str(out / Path(v).name) for k, v in result.figures(stage.path).items()}
-        if args.save_schedules:
-            path = Path(args.save_schedules)
-            try:
-                save_schedules(result.schedules["auto"], path, result.record())
-            except OSError as exc:
-                raise InputError(f"--save-schedules {str(path)!r} cannot be written: {exc.strerror}") from None
-            files["saved_schedules"] = str(path)
+        if saved:
+            files["saved_schedules"] = str(saved)
         summary["files"] = {**files, "summary": str(out / "summary.json")}
         (stage.path / "summary.json").write_text(json.dumps(summary, indent=1))
         stage.commit()
+    if saved:  # after the folder's files: a run stopped before this leaves no schedules behind
+        try:
+            save_schedules(result.schedules["auto"], saved, result.record())
+        except OSError as exc:
+            raise InputError(f"--save-schedules {str(saved)!r} cannot be written: {exc.strerror}") from None
     if args.json:
         print(json.dumps(summary, indent=1))
         return 0

@@ -4,11 +4,8 @@ from __future__ import annotations
 
 import json
 
-from mprc.commands._common import add_config_args, config_from_args
-from pathlib import Path
-
+from mprc.commands._common import add_config_args, check_new_file, config_from_args
 from mprc.config import DEFAULT_PRESET, SCHEMA, preset, save_config
-from mprc.errors import InputError
 
 
 def register(sub) -> None:
@@ -26,12 +23,7 @@ def register(sub) -> None:
 def run(args) -> int:
     cfg = config_from_args(args)
     if args.save:
-        path = Path(args.save)
-        if path.is_dir():
-            raise InputError(f"--save {str(path)!r} is a directory: expected a file name")
-        if path.exists() and not args.force:
-            raise InputError(f"--save {str(path)!r} exists: expected a new file (--force replaces it)")
-        save_config(cfg, path)
+        save_config(cfg, check_new_file("--save", args.save, args.force))
         print(f"wrote {args.save}")
         return 0
     default = preset(DEFAULT_PRESET)
