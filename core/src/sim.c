@@ -6,7 +6,6 @@ static const double TWO_PI = 6.283185307179586;
 static const double SQRT3 = 1.7320508075688772;
 
 size_t mprc_sim_size(void) { return sizeof(mprc_sim); }
-size_t mprc_sim_config_size(void) { return sizeof(mprc_sim_config); }
 size_t mprc_servo_size(void) { return sizeof(mprc_servo); }
 size_t mprc_real_size(void) { return sizeof(mprc_real); }
 uint32_t mprc_sim_fault(const mprc_sim *sim) { return mprc_servo_fault(&sim->servo); }

@@ -166,7 +166,7 @@ class Core:
         lib.mprc_layout.restype = C.POINTER(_FieldLayout)
         lib.mprc_constant_at.restype = C.POINTER(_Constant)
         lib.mprc_layout.argtypes = lib.mprc_constant_at.argtypes = [C.c_size_t]
-        for name in ("mprc_sim_size", "mprc_sim_config_size", "mprc_servo_size", "mprc_real_size"):
+        for name in ("mprc_sim_size", "mprc_servo_size", "mprc_real_size"):
             getattr(lib, name).restype = C.c_size_t
             getattr(lib, name).argtypes = []
         lib.mprc_sim_init.restype = C.c_int

@@ -68,7 +68,6 @@ typedef struct {
 
 /* Sizes of the structs, so that bindings can allocate and check their mirrors. */
 size_t mprc_sim_size(void);
-size_t mprc_sim_config_size(void);
 size_t mprc_servo_size(void);
 size_t mprc_real_size(void);
 
