@@ -134,3 +134,13 @@ def test_simulate_reads_the_envelope_of_a_saved_design(tmp_path, capsys):
     assert main(["simulate", "--controller", "mprc", "--schedule", str(path), "--rotor-rpm", "6000",
                  "--duration", "0.6", "--mprc-on", "0.1", "--out", str(tmp_path / "run")]) == 0
     assert "outside the 0-500 rad/s the schedules were designed for" in capsys.readouterr().err
+
+
+def test_a_result_shows_itself_in_one_line_and_as_a_table():
+    """A bare `result` at the end of a notebook cell: what ran and the verdict, not the arrays."""
+    r = mprc.simulate("corrected", CASE2)
+    text = repr(r)
+    assert text.startswith("<Result 1 s (20000 ticks, 20000 recorded), MPRC+PI from 0.25 s, double: settled")
+    assert len(text) < 200 and "array" not in text
+    assert "<table>" in r._repr_html_() and "settled" in r._repr_html_()
+    assert mprc.RPM == pytest.approx(2 * 3.141592653589793 / 60) and mprc.Result is type(r)

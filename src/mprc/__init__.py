@@ -3,9 +3,10 @@
 from mprc.config import Config, ConfigError, load_config, preset
 from mprc.errors import InputError
 from mprc.plant import Plant
-from mprc.scenario import Profile, Scenario
+from mprc.result import Result
+from mprc.scenario import RPM, Profile, Scenario
 from mprc.simulation import simulate
 
-__all__ = ["Config", "ConfigError", "InputError", "Plant", "Profile", "Scenario", "load_config", "preset",
-           "simulate"]
+__all__ = ["Config", "ConfigError", "InputError", "Plant", "Profile", "RPM", "Result", "Scenario", "load_config",
+           "preset", "simulate"]
 __version__ = "0.1.0"

@@ -74,6 +74,32 @@ class Result:
     steady_window_s: tuple[float, float] = (0.0, math.inf)
     windows: Windows | None = None
 
+    def __repr__(self) -> str:
+        """One line: what ran and how it ended (not the arrays)."""
+        md, sc = self.metadata, self.metadata.get("scenario", {})
+        on = min(sc.get("current_mprc_on_s", math.inf), sc.get("speed_mprc_on_s", math.inf))
+        controller = "PI" if on == math.inf else f"MPRC+PI from {on:g} s"
+        ticks = md.get("ticks_run", self.t_s.size)
+        a = self.assessment
+        ended = a.message if a else ("completed" if self.completed else "stopped early")
+        return (f"<Result {ticks / md['config']['sampling.f_current_Hz']:g} s ({ticks} ticks, "
+                f"{self.t_s.size} recorded), {controller}, {md.get('precision', 'double')}: {ended}>"
+                if "config" in md else f"<Result {self.t_s.size} samples of {len(self.signals)} signals>")
+
+    def _repr_html_(self) -> str:
+        """For notebooks: the one-line summary and the verdict's numbers as a small table."""
+        import html
+
+        rows = [("run", repr(self)[1:-1])]
+        a = self.assessment
+        if a is not None:
+            rows += [("verdict", a.verdict), ("speed error p-p [rad/s]", f"{a.error_pp_rad_s:.3g}"),
+                     ("voltage limit acting", f"{100 * a.saturated_fraction['voltage']:.2g} % of the ticks"),
+                     ("current limit acting", f"{100 * a.saturated_fraction['current']:.2g} % of the speed samples")]
+        body = "".join(f"<tr><th style='text-align:left'>{html.escape(k)}</th><td>{html.escape(str(v))}</td></tr>"
+                       for k, v in rows)
+        return f"<table>{body}</table>"
+
     def __getitem__(self, name: str) -> np.ndarray:
         if name not in self.signals:
             raise KeyError(f"no signal {name!r}: expected one of {', '.join(self.signals)}")
