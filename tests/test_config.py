@@ -250,3 +250,15 @@ def test_params_lists_the_tables(capsys):
     assert main(["params"]) == 0
     text = capsys.readouterr().out
     assert "order=6 psi_d_Wb=0.00073 psi_q_Wb=0.00073" in text
+
+
+def test_a_configuration_copies_and_pickles():
+    """Rows are read-only, yet a Config (and a Result's metadata) can be copied and pickled, as
+    pandas' attrs and a process pool need."""
+    import copy
+    import pickle
+
+    cfg = preset("corrected")
+    assert pickle.loads(pickle.dumps(cfg)) == cfg
+    rows = cfg.as_dict()["cogging"]
+    assert copy.deepcopy(rows) == rows and type(copy.deepcopy(rows)[0]) is type(rows[0])

@@ -213,3 +213,28 @@ def test_ctrl_c_in_a_script_raises_as_usual():
             mprc.simulate("corrected", Scenario(duration_s=600.0, record_every=1000))
     finally:
         timer.cancel()
+
+
+def test_results_as_dataframes_and_datasets(monkeypatch):
+    r = mprc.simulate("corrected", Scenario(duration_s=0.05, record_every=10))
+    frame = r.to_pandas()
+    assert frame.index.name == "t_s" and list(frame.columns) == NAMES[1:]
+    np.testing.assert_array_equal(frame["omega_rad_s"].to_numpy(), r["omega_rad_s"])
+    assert frame.attrs["units"]["omega_rad_s"] == "rad/s" and frame.attrs["metadata"]["ticks_run"] == 1000
+    ds = r.to_xarray()
+    assert ds["i_q_A"].attrs["units"] == "A" and ds["t_s"].attrs["units"] == "s"
+    np.testing.assert_array_equal(ds["i_q_A"].values, r["i_q_A"])
+    assert json.loads(ds.attrs["metadata"])["precision"] == "double"
+    import builtins
+
+    real_import = builtins.__import__
+
+    def no_xarray(name, *args, **kwargs):
+        if name == "xarray":
+            raise ImportError(name)
+        return real_import(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "__import__", no_xarray)
+    monkeypatch.delitem(sys.modules, "xarray", raising=False)
+    with pytest.raises(mprc.InputError, match=r"^xarray is not installed: pip install 'mprc\[notebook\]' brings it$"):
+        r.to_xarray()

@@ -179,6 +179,9 @@ class Row(dict):
 
     __setitem__ = __delitem__ = update = pop = popitem = clear = setdefault = _readonly
 
+    def __reduce__(self):  # copy, deepcopy and pickle rebuild it from its items (not by setting them)
+        return (Row, (dict(self),))
+
 
 def _t(name, default, doc, columns, key, max_len):
     return Field(name, tuple(Row(r) for r in default), "table", doc, max_len=max_len, columns=tuple(columns),

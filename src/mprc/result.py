@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -49,6 +50,16 @@ def disturbance_orders(config: dict[str, Any]) -> tuple[list[int], list[int]]:
         rotor |= {1} if config["rotor.JrAr_kgm2"] else set()
         rotor |= {r["order"] for r in config["rotor_torque"] if r["JrAr_kgm2"] or r["T_Nm"]}
     return sorted(theta), sorted(rotor)
+
+
+def _optional(module: str):
+    """Import an optional dependency, or say in one line which extra brings it."""
+    import importlib
+
+    try:
+        return importlib.import_module(module)
+    except ImportError:
+        raise InputError(f"{module} is not installed: pip install 'mprc[notebook]' brings it") from None
 
 
 @dataclass
@@ -225,6 +236,27 @@ class Result:
         the file's key-value metadata, keys ``units`` and ``metadata``
         (``pyarrow.parquet.read_metadata(path).metadata``)."""
         return write_series(path, self.signals, self.metadata, "parquet")
+
+    def to_pandas(self):
+        """The signals as a pandas DataFrame: indexed by time ``t_s`` [s], one column per other
+        channel named with its unit (``omega_rad_s``), the metadata and the units in ``attrs``
+        (``attrs["units"]``: column -> unit). Needs pandas (``pip install 'mprc[notebook]'``)."""
+        pd = _optional("pandas")
+        frame = pd.DataFrame({k: v for k, v in self.signals.items() if k != "t_s"},
+                             index=pd.Index(self.t_s, name="t_s"))
+        frame.attrs = {"metadata": self.metadata, "units": {k: UNITS.get(k, "") for k in self.signals}}
+        return frame
+
+    def to_xarray(self):
+        """The signals as an xarray Dataset over the coordinate ``t_s`` [s], each variable with
+        its ``units`` and ``description`` attributes; the run's metadata (as JSON) in the
+        Dataset's ``attrs["metadata"]``. Needs xarray (``pip install 'mprc[notebook]'``)."""
+        xr = _optional("xarray")
+        meaning = {name: doc for name, _, doc in CHANNELS}
+        data = {k: ("t_s", v, {"units": UNITS.get(k, ""), "description": meaning.get(k, "")})
+                for k, v in self.signals.items() if k != "t_s"}
+        return xr.Dataset(data, coords={"t_s": ("t_s", self.t_s, {"units": "s", "description": meaning["t_s"]})},
+                          attrs={"metadata": json.dumps(self.metadata, default=str)})
 
     def plot(self, path: str | Path | None = None, title: str = ""):
         """Speed (true, measured, reference), the speed error and the currents, with the resonators'
