@@ -144,12 +144,11 @@ def test_result_summary_and_export(tmp_path):
 
 def test_default_harmonics_and_order_tracks_follow_the_configured_orders():
     from mprc.commands.simulate import default_harmonics
-    from mprc.result import disturbance_orders
 
     assert default_harmonics(preset("paper"), 1.0, 100.0) == [60.0, 100.0, 120.0, 180.0, 240.0]
     # 8 poles / 9 slots: Nco = 72, 6p = 24; a 2nd electrical flux harmonic (8 omega), a torque at 2 Omega
     cfg = preset("paper").replace({"motor.pole_pairs": 4, "motor.slots": 9,
                                    "flux": [{"order": 2, "psi_d_Wb": 1e-3}],
                                    "rotor_torque": [{"order": 2, "T_Nm": 0.01}]})
-    assert disturbance_orders(cfg.as_dict()) == ([8, 72], [1, 2])
+    assert cfg.disturbance_orders() == ([8, 72], [1, 2])
     assert default_harmonics(cfg, -1.0, 100.0) == [8.0, 24.0, 48.0, 72.0, 100.0, 144.0, 200.0, 216.0, 288.0]

@@ -413,6 +413,22 @@ class Config:
                      "phase_rad": self["rotor.phase_rad"]})
         return (first,) + tuple(self["rotor_torque"])
 
+    def disturbance_orders(self) -> tuple[list[int], list[int]]:
+        """The multiples of the gimbal angle theta and of the rotor angle phi_r at which the
+        configured disturbances are periodic: the enabled rows with a non-zero amplitude, cogging
+        ``n Nco``, flux ``k p`` (electrical order k), load ``m``; the rotor torques ``m`` (the
+        unbalance: 1); each sorted, without repeats."""
+        p, theta, rotor = self["motor.pole_pairs"], set(), set()
+        if self["disturbance.cogging"]:
+            theta |= {r["n"] * self.n_cogging for r in self["cogging"] if r["T_Nm"]}
+        if self["disturbance.flux"]:
+            theta |= {r["order"] * p for r in self["flux"] if r["psi_d_Wb"] or r["psi_q_Wb"]}
+        if self["disturbance.load"]:
+            theta |= {r["order"] for r in self["load"] if r["T_Nm"]}
+        if self["disturbance.gyro"]:
+            rotor |= {r["order"] for r in self.rotor_torques if r["JrAr_kgm2"] or r["T_Nm"]}
+        return sorted(theta), sorted(rotor)
+
     @property
     def T_current_s(self) -> float:
         """Current-loop sampling period [s]."""

@@ -12,44 +12,17 @@ from typing import Any
 import numpy as np
 
 from mprc._core import CHANNELS, FAULTS
+from mprc.config import Config
 from mprc.errors import InputError
 from mprc.recording import write_series
 from mprc.harmonics import Harmonic, fit_angle_harmonics, fit_harmonics
 from mprc.verdict import Verdict, Windows, assess
 
-__all__ = ["Result", "UNITS", "disturbance_orders"]
+__all__ = ["Result", "UNITS"]
 
 #: channel name -> unit
 UNITS = {name: unit for name, unit, _ in CHANNELS}
 _FAULTS = {bit: text for bit, (_, text) in FAULTS.items()}  # declared in mprc._core, checked against C at load
-
-
-def disturbance_orders(config: dict[str, Any]) -> tuple[list[int], list[int]]:
-    """The multiples of the gimbal angle theta and of the rotor angle phi_r at which the configured
-    disturbances are periodic: enabled rows with a non-zero amplitude, cogging ``n Nco``, flux
-    ``k p`` (electrical order k), load ``m``; rotor torques ``m`` (the unbalance: 1), each sorted,
-    without repeats.
-
-    Parameters
-    ----------
-    config : dict - ``Config.as_dict()`` or a Result's ``metadata["config"]`` (a configuration of
-        the version before the tables gives no orders)
-    """
-    if "cogging" not in config:
-        return [], []
-    p = config["motor.pole_pairs"]
-    nco = config["disturbance.cogging_order"] or math.lcm(2 * p, config["motor.slots"])
-    theta, rotor = set(), set()
-    if config["disturbance.cogging"]:
-        theta |= {r["n"] * nco for r in config["cogging"] if r["T_Nm"]}
-    if config["disturbance.flux"]:
-        theta |= {r["order"] * p for r in config["flux"] if r["psi_d_Wb"] or r["psi_q_Wb"]}
-    if config["disturbance.load"]:
-        theta |= {r["order"] for r in config["load"] if r["T_Nm"]}
-    if config["disturbance.gyro"]:
-        rotor |= {1} if config["rotor.JrAr_kgm2"] else set()
-        rotor |= {r["order"] for r in config["rotor_torque"] if r["JrAr_kgm2"] or r["T_Nm"]}
-    return sorted(theta), sorted(rotor)
 
 
 def _optional(module: str):
@@ -169,7 +142,7 @@ class Result:
     def orders(self, signal: str = "omega_rad_s", window_s=None) -> list[dict[str, Any]]:
         """Components of ``signal`` periodic in 6p theta, 12p theta and the rotor angle (the
         resonators' orders) and in the further orders of the configured disturbances
-        (`disturbance_orders`: ``"72 theta"``, ``"2 rotor angle"``), by order tracking: right when
+        (`Config.disturbance_orders`: ``"72 theta"``, ``"2 rotor angle"``), by order tracking: right when
         the speeds vary or reverse, as in case 4 or a sweep; tracks that cover less than a period
         in the window are left out."""
         t0, t1 = self.window(window_s)
@@ -178,7 +151,8 @@ class Result:
         p = config["motor.pole_pairs"]
         tracks = {"6p theta": 6 * p * self["theta_rad"], "12p theta": 12 * p * self["theta_rad"],
                   "rotor angle": self["rotor_angle_rad"]}
-        theta_orders, rotor_orders = disturbance_orders(config)
+        # a configuration of the version before the disturbance tables gives no further orders
+        theta_orders, rotor_orders = Config(config).disturbance_orders() if "cogging" in config else ([], [])
         tracks |= {f"{k} theta": k * self["theta_rad"] for k in theta_orders if k not in (6 * p, 12 * p)}
         tracks |= {f"{k} rotor angle": k * self["rotor_angle_rad"] for k in rotor_orders if k != 1}
         tracks = {k: v for k, v in tracks.items() if m.sum() > 1 and np.ptp(v[m]) >= 2 * np.pi}

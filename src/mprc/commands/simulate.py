@@ -15,7 +15,7 @@ from mprc.guards import scenario_warnings
 from mprc.interrupts import deferred_interrupt
 from mprc.outputs import Staging
 from mprc.recording import FORMATS, Recorder, SeriesWriter
-from mprc.result import Result, disturbance_orders
+from mprc.result import Result
 from mprc.scenario import RPM, Profile, Scenario
 
 #: runs longer than this [s] record every speed period by default instead of every tick
@@ -69,11 +69,11 @@ def register(sub) -> None:
 def default_harmonics(cfg, omega_rad_s: float, rotor_speed_rad_s: float) -> list[float]:
     """The frequencies the resonators target, 6p|omega|, 12p|omega| and |Omega|; the cogging's
     first four multiples n Nco |omega| (fitted too, so that they do not leak into the others);
-    and those of every configured disturbance row (`mprc.result.disturbance_orders`); the
+    and those of every configured disturbance row (`Config.disturbance_orders`); the
     non-zero ones, sorted, without repeats (for the paper's motor Nco = 6p: 60, 120, 180, 240
     times |omega| and |Omega|)."""
     p, w, W = cfg["motor.pole_pairs"], abs(omega_rad_s), abs(rotor_speed_rad_s)
-    theta_orders, rotor_orders = disturbance_orders(cfg.as_dict())
+    theta_orders, rotor_orders = cfg.disturbance_orders()
     freqs = ([6 * n * p * w for n in (1, 2)] + [n * cfg.n_cogging * w for n in (1, 2, 3, 4)]
              + [k * w for k in theta_orders] + [W] + [k * W for k in rotor_orders])
     out: list[float] = []
