@@ -16,7 +16,7 @@ from mprc._core import STATUS as _C_STATUS
 from mprc.config import Config, ConfigError
 from mprc.errors import InputError
 from mprc.interrupts import active_interrupt_flag
-from mprc.recording import decimate
+from mprc.recording import Recorder
 from mprc.scenario import Scenario
 from mprc.schedules import Schedule, paper_schedule
 from mprc.twin import ServoParams
@@ -247,7 +247,8 @@ def run_kernel(cfg: Config, scenario: Scenario, schedules=None, precision: str =
     status = k.lib.mprc_sim_init(sim, C.byref(config), C.byref(x0), ss.i_q_A, ss.u_d_V, ss.u_q_V)
     if status:
         raise ConfigError(f"the controller rejected {STATUS.get(status, 'its parameters')} (status {status})")
-    out = np.zeros((N_CH, n_rec))
+    kept = Recorder(n_rec, every)  # every ``every``-th tick, all channels (capacity 0 without keep)
+    sinks = (kept, *sinks) if keep else tuple(sinks)
     chunk = WINDOW_SPEED_PERIODS * cfg.speed_divider
     block = np.zeros((N_CH, chunk))
     windows = WindowRecorder(cfg.speed_divider)
@@ -267,10 +268,6 @@ def run_kernel(cfg: Config, scenario: Scenario, schedules=None, precision: str =
             k.lib.mprc_sim_saturation(sim, C.byref(counts[0]), C.byref(counts[1]))
             rows = block[:, :ran]
             windows.add(rows, counts[0].value, counts[1].value)
-            if keep:
-                kept = decimate(done, rows, every)
-                start = (done + every - 1) // every  # the index of its first record
-                out[:, start:start + kept.shape[1]] = kept
             for sink in sinks:
                 sink(done, rows)
             done += ran
@@ -282,8 +279,7 @@ def run_kernel(cfg: Config, scenario: Scenario, schedules=None, precision: str =
         if bar:
             bar.close()
     fault = k.lib.mprc_sim_fault(sim)
-    kept = (done + every - 1) // every if keep else 0
-    return KernelRun(out[:, :kept], done, n, fault, windows.result(), bool(interrupted))
+    return KernelRun(kept.data, done, n, fault, windows.result(), bool(interrupted))
 
 
 

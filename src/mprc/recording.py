@@ -19,7 +19,7 @@ import numpy as np
 from mprc._core import CHANNELS
 from mprc.errors import InputError
 
-__all__ = ["FORMATS", "Recorder", "SeriesWriter", "write_series", "decimate"]
+__all__ = ["FORMATS", "Recorder", "SeriesWriter", "write_series"]
 
 #: time-series file formats, by file suffix
 FORMATS = ("csv", "npz", "parquet")
@@ -28,7 +28,7 @@ _NAMES = [name for name, _, _ in CHANNELS]
 _BATCH_ROWS = 1 << 16
 
 
-def decimate(first_tick: int, block: np.ndarray, every: int) -> np.ndarray:
+def _decimate(first_tick: int, block: np.ndarray, every: int) -> np.ndarray:
     """The columns of ``block`` (first column = tick ``first_tick``) whose tick is a multiple of ``every``."""
     return block[:, -first_tick % every::every]
 
@@ -45,14 +45,19 @@ class Recorder:
         self._n = 0
 
     def __call__(self, first_tick: int, block: np.ndarray) -> None:
-        rows = decimate(first_tick, block, self.every)
+        rows = _decimate(first_tick, block, self.every)
         rows = rows[:, np.searchsorted(rows[0], self.t_from_s):]  # (times increase)
         m = min(rows.shape[1], self._data.shape[1] - self._n)
         self._data[:, self._n:self._n + m] = rows[self._rows, :m]
         self._n += m
 
+    @property
+    def data(self) -> np.ndarray:
+        """What was kept, shape (channels, records)."""
+        return self._data[:, :self._n]
+
     def signals(self) -> dict[str, np.ndarray]:
-        return dict(zip(self.channels, self._data[:, :self._n]))
+        return dict(zip(self.channels, self.data))
 
 
 class SeriesWriter:
@@ -81,7 +86,7 @@ class SeriesWriter:
             self._parts = [open(self._tmp / f"{name}.raw", "wb") for name in _NAMES]
 
     def __call__(self, first_tick: int, block: np.ndarray) -> None:
-        rows = decimate(first_tick, block, self.every)
+        rows = _decimate(first_tick, block, self.every)
         if rows.shape[1]:
             self._pending.append(rows.copy())
             self._pending_rows += rows.shape[1]
