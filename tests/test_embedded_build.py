@@ -8,12 +8,13 @@ at most 300 instructions per 20 kHz tick (benchmarks/controller_cost.py, callgri
 
 import os
 import re
-import shutil
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
+
+from systools import need
 
 ROOT = Path(__file__).resolve().parents[1]
 CORE = ROOT / "core"
@@ -34,53 +35,6 @@ def run(*cmd, **kw):
     return result
 
 
-_installed_tools = set()
-
-
-def need(tool: str, *packages: str) -> str:
-    """The path of ``tool``, installing the Debian ``packages`` once if it is missing (CI is root)."""
-    if shutil.which(tool) is None and tool not in _installed_tools:
-        _installed_tools.add(tool)
-        steps = (["apt-get", "update", "-qq"], ["apt-get", "install", "-y", "-qq", *packages])
-        for step in steps:
-            r = subprocess.run(step, capture_output=True, text=True,
-                               env={**os.environ, "DEBIAN_FRONTEND": "noninteractive"})
-            if r.returncode != 0:
-                pytest.fail(f"{tool} is needed and `{' '.join(step)}` failed (run as root with Debian's "
-                            f"package registry reachable):\n{r.stderr[-2000:]}")
-    path = shutil.which(tool)
-    if path is None:
-        pytest.fail(f"{tool} is needed: install the Debian packages {' '.join(packages)}")
-    return path
-
-
-def compiler(name: str) -> str:
-    return need("gcc", "gcc") if name == "gcc" else need("clang", "clang", "libclang-rt-dev")
-
-
-_builds: dict = {}
-
-
-def install_control(tmp_root: Path, cc: str, use_float: bool) -> Path:
-    """Configure, build (verbose) and install core/ with compiler ``cc``; returns the prefix."""
-    key = (cc, use_float)
-    if key not in _builds:
-        build = tmp_root / f"build-{cc}-{'float' if use_float else 'double'}"
-        prefix = tmp_root / f"prefix-{cc}-{'float' if use_float else 'double'}"
-        run("cmake", "-S", CORE, "-B", build, f"-DCMAKE_C_COMPILER={compiler(cc)}",
-            f"-DMPRC_USE_FLOAT={'ON' if use_float else 'OFF'}", "-DMPRC_BUILD_TESTS=OFF",
-            "-DCMAKE_BUILD_TYPE=Release")
-        log = run("cmake", "--build", build, "--target", "mprc_control", "--verbose").stdout
-        run("cmake", "--install", build, "--prefix", prefix)
-        _builds[key] = (prefix, log)
-    return _builds[key][0]
-
-
-@pytest.fixture(scope="module")
-def tmp_root(tmp_path_factory):
-    return tmp_path_factory.mktemp("embedded")
-
-
 def test_controller_sources_include_only_the_allowed_headers():
     for path in [CORE / "src" / s for s in SOURCES] + [CORE / "include" / "mprc" / h for h in HEADERS]:
         text = path.read_text()
@@ -92,9 +46,9 @@ def test_controller_sources_include_only_the_allowed_headers():
 
 @pytest.mark.parametrize("use_float", [False, True], ids=["double", "float"])
 @pytest.mark.parametrize("cc", ["gcc", "clang"])
-def test_mprc_control_builds_under_strict_warnings_and_installs(tmp_root, cc, use_float):
-    prefix = install_control(tmp_root, cc, use_float)
-    log = _builds[(cc, use_float)][1]
+def test_mprc_control_builds_under_strict_warnings_and_installs(core_build, cc, use_float):
+    built = core_build(cc, "float" if use_float else "double")  # tests/conftest.py, once per session
+    prefix, log = built.prefix, built.log
     compile_lines = [line for line in log.splitlines() if " -c " in line and "servo.c" in line]
     assert compile_lines and all(flag in compile_lines[0] for flag in STRICT + ("-std=c99",)), log
     assert ("-DMPRC_USE_FLOAT" in compile_lines[0]) == use_float
@@ -115,11 +69,11 @@ def test_mprc_control_builds_under_strict_warnings_and_installs(tmp_root, cc, us
 
 
 @pytest.mark.parametrize("use_float", [False, True], ids=["double", "float"])
-def test_installed_package_serves_cmake_and_pkg_config_consumers(tmp_root, tmp_path, use_float):
+def test_installed_package_serves_cmake_and_pkg_config_consumers(core_build, tmp_path, use_float):
     from mprc.config import preset
     from mprc.deploy.export_c import export_c
 
-    prefix = install_control(tmp_root, "gcc", use_float)
+    prefix = core_build("gcc", "float" if use_float else "double").prefix
     export_c(preset("corrected"), tmp_path / "design")
     consumer = tmp_path / "consumer"
     consumer.mkdir()

@@ -8,7 +8,6 @@ the bit against the simulator's float build and within FLOAT_TOL_RAD_S of the do
 with the targeted harmonics (60 and 1047 rad/s) suppressed within 3 dB of the double build.
 """
 
-import os
 import re
 import shutil
 import subprocess
@@ -28,6 +27,7 @@ from mprc.kernel import controller_params
 from mprc.scenario import RPM, Profile, Scenario
 from mprc.schedules import Schedule, paper_schedule, save_schedules
 from mprc.bank import names
+from systools import compiler
 
 RESONATORS = names(preset("paper"))
 
@@ -52,20 +52,9 @@ def run(*cmd, **kw):
 
 
 @pytest.fixture(scope="module")
-def libraries(tmp_path_factory):
-    """The standalone controller library, built and installed by CMake, for double and float."""
-    if shutil.which("cmake") is None:
-        pytest.fail("cmake is needed to build the C core on its own (pip install cmake)")
-    root = tmp_path_factory.mktemp("standalone")
-    prefixes = {}
-    for precision in ("double", "float"):
-        build, prefix = root / f"build-{precision}", root / f"prefix-{precision}"
-        run("cmake", "-S", CORE, "-B", build, f"-DMPRC_USE_FLOAT={'ON' if precision == 'float' else 'OFF'}",
-            "-DMPRC_BUILD_TESTS=OFF")
-        run("cmake", "--build", build, "--target", "mprc_control")
-        run("cmake", "--install", build, "--prefix", prefix)
-        prefixes[precision] = prefix
-    return prefixes
+def libraries(core_build):
+    """The standalone controller library, built and installed by CMake (tests/conftest.py), for double and float."""
+    return {precision: core_build("gcc", precision).prefix for precision in ("double", "float")}
 
 
 def build_testbench(folder: Path, prefix: Path, precision: str, cfg, scenario, export: bool = True) -> Path:
@@ -270,18 +259,6 @@ def test_the_readme_compile_line_builds_the_exported_main(libraries, tmp_path):
         command = line.replace("/opt/mprc", str(prefix))
         run("sh", "-c", command, cwd=folder.parent)
         assert "resonators on, faults 0" in run(folder / "example").stdout
-
-
-def compiler(cc: str) -> str:
-    """``cc``, installing clang from Debian's registry once if it is missing (CI runs as root)."""
-    if shutil.which(cc) is None and cc == "clang":
-        r = subprocess.run("apt-get update -qq && apt-get install -y -qq clang libclang-rt-dev", shell=True,
-                           capture_output=True, text=True, env={**os.environ, "DEBIAN_FRONTEND": "noninteractive"})
-        if r.returncode != 0:
-            pytest.fail(f"clang is needed and apt-get could not install it:\n{r.stderr[-2000:]}")
-    if shutil.which(cc) is None:
-        pytest.fail(f"the C compiler {cc} is needed")
-    return cc
 
 
 def test_schedule_file_and_its_sources(tmp_path):

@@ -10,31 +10,28 @@ from pathlib import Path
 
 import pytest
 
+from systools import need
+
 ROOT = Path(__file__).resolve().parents[1]
 CORE = ROOT / "core"
 SECONDS = 8  # per precision; the documented run is 10 minutes each
 FLAGS = ("-g", "-O1", "-fsanitize=fuzzer,address,undefined", "-fno-sanitize-recover=all")
 
 
+def _libfuzzer_links() -> bool:
+    if shutil.which("clang") is None:
+        return False
+    probe = subprocess.run(["clang", "-fsanitize=fuzzer", "-x", "c", "-", "-o", os.devnull],
+                           input="#include <stdint.h>\n#include <stddef.h>\n"
+                                 "int LLVMFuzzerTestOneInput(const uint8_t *d, size_t n) "
+                                 "{ (void)d; (void)n; return 0; }\n",
+                           capture_output=True, text=True)
+    return probe.returncode == 0
+
+
 def clang() -> str:
     """clang with libFuzzer, installed from Debian's registry once if missing (CI runs as root)."""
-    def works():
-        if shutil.which("clang") is None:
-            return False
-        probe = subprocess.run(["clang", "-fsanitize=fuzzer", "-x", "c", "-", "-o", os.devnull],
-                               input="#include <stdint.h>\n#include <stddef.h>\n"
-                                     "int LLVMFuzzerTestOneInput(const uint8_t *d, size_t n) "
-                                     "{ (void)d; (void)n; return 0; }\n",
-                               capture_output=True, text=True)
-        return probe.returncode == 0
-
-    if not works():
-        r = subprocess.run("apt-get update -qq && apt-get install -y -qq clang libclang-rt-dev", shell=True,
-                           capture_output=True, text=True, env={**os.environ, "DEBIAN_FRONTEND": "noninteractive"})
-        if r.returncode != 0 or not works():
-            pytest.fail("clang with libFuzzer is needed (Debian: apt-get install clang libclang-rt-dev) and "
-                        f"could not be installed:\n{r.stderr[-2000:]}")
-    return "clang"
+    return need("clang", "clang", "libclang-rt-dev", works=_libfuzzer_links)
 
 
 def build(tmp: Path, use_float: bool, servo_c: Path = CORE / "src" / "servo.c") -> Path:
@@ -65,6 +62,7 @@ def test_fuzz_harness_runs_clean_with_asan_and_ubsan(tmp_path, use_float):
     assert runs > 10000  # it did run
 
 
+@pytest.mark.slow  # a fuzz run: 48 s to find the mutant (wall, seed 1, measured on 2 busy cores)
 def test_fuzz_harness_catches_a_controller_without_its_voltage_limit(tmp_path):
     text = (CORE / "src" / "servo.c").read_text()
     limit = "s->current_saturated = vmax > MPRC_R(0.0) && mag2 > vmax * vmax;"

@@ -92,11 +92,8 @@ def test_report_files(reproduction):
 @pytest.fixture(scope="module")
 def chromium():
     """Debian's chromium and chromedriver, installed here when missing (the tests run as root)."""
-    if not (shutil.which("chromium") and shutil.which("chromedriver")):
-        env = {"DEBIAN_FRONTEND": "noninteractive", "PATH": "/usr/sbin:/usr/bin:/sbin:/bin"}
-        for cmd in (["apt-get", "update", "-qq"], ["apt-get", "install", "-y", "-qq", "chromium", "chromium-driver"]):
-            done = subprocess.run(cmd, capture_output=True, text=True, env=env)
-            assert done.returncode == 0, f"{' '.join(cmd)} failed: {done.stderr[-2000:]}"
+    need("chromium", "chromium", "chromium-driver")
+    need("chromedriver", "chromium", "chromium-driver")
     from selenium import webdriver
     from selenium.webdriver.chrome.service import Service
 
