@@ -1,5 +1,5 @@
 # Python package build (scikit-build-core): the C core as two shared libraries loaded by
-# mprc._core with ctypes, one computing the controllers in double and one in float.
+# mprc.sim.binding with ctypes, one computing the controllers in double and one in float.
 cmake_minimum_required(VERSION 3.17)
 project(mprc LANGUAGES C)
 set(MPRC_BUILD_TESTS OFF CACHE BOOL "" FORCE)

@@ -24,7 +24,7 @@
  *     each axis whose error pushes outward takes its integrator step back; one PWM period of
  *     voltage delay (the delay line of sim.c).
  * Not done here, and done by mprc: recording. mprc writes every channel of
- * mprc._core.CHANNELS (14 when this was written: t, the plant state, the applied voltages,
+ * mprc.sim.binding.CHANNELS (14 when this was written: t, the plant state, the applied voltages,
  * iq_ref, omega_m, omega_ref, Omega, T_e, T_d) per tick into its output array, T_e and T_d
  * from one more evaluation of the torques; this loop records nothing. mprc also runs the (switched-off) resonators' arithmetic, retunes
  * them at every speed sample, and checks its inputs for finiteness; this loop does not.
@@ -136,7 +136,7 @@ static double run(double *w_last)
     P.JrAr = p_JrAr; P.rph = p_rotor_phase; P.ncog = (int)p_n_cog_harm;
     for (i = 0; i < 4; ++i) { P.cogT[i] = p_cog_T[i]; P.cogph[i] = p_cog_phase[i]; }
 
-    /* initial state: the PI loop's steady state at omega_ref (mprc.kernel.steady_state) */
+    /* initial state: the PI loop's steady state at omega_ref (mprc.sim.kernel.steady_state) */
     iq0 = (p_T_load + (p_B * wref + p_T_c * tanh(wref / p_omega_c))) / p_K_T;
     we0 = p_pole_pairs * wref;
     ud0 = -we0 * p_L_q * iq0;

@@ -48,7 +48,7 @@ def main() -> None:
     import mprc
     from mprc.config import preset
     from mprc.deploy.fmu import export_fmu
-    from mprc.scenario import RPM, Profile, Scenario
+    from mprc.sim.scenario import RPM, Profile, Scenario
 
     cfg, rotor, step, dur = preset("corrected"), 10000 * RPM, 1e-3, args.duration
     with tempfile.TemporaryDirectory() as tmp:

@@ -18,8 +18,8 @@ import tempfile
 import time
 
 from mprc.config import preset
-from mprc.kernel import run_kernel
-from mprc.scenario import Scenario
+from mprc.sim.kernel import run_kernel
+from mprc.sim.scenario import Scenario
 
 
 def main() -> None:

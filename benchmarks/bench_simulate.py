@@ -39,9 +39,9 @@ from scipy.integrate import solve_ivp
 
 import mprc
 from mprc import Profile, Scenario, preset
-from mprc._core import N_CH
-from mprc.kernel import run_kernel
-from mprc.scenario import RPM
+from mprc.sim.binding import N_CH
+from mprc.sim.kernel import run_kernel
+from mprc.sim.scenario import RPM
 
 simulate = mprc.simulate
 if not callable(simulate):  # a tree where the submodule mprc/simulate.py shadows the function
@@ -76,7 +76,7 @@ def scipy_loop(cfg, scenario: Scenario, rtol: float = 1e-8, atol: float = 1e-10)
     if (cfg["sensors.current_quantization"] or cfg["sensors.resolver_quantization"]
             or cfg["sensors.speed_chain"] != "sample" or cfg["sampling.speed_delay_ticks"] != 0):
         raise ValueError("the SciPy loop implements the ideal sensors and no iq_ref delay only")
-    # plant parameters, the switched-off disturbances at zero (as mprc.kernel.plant_params)
+    # plant parameters, the switched-off disturbances at zero (as mprc.sim.kernel.plant_params)
     flux, fric = cfg["disturbance.flux"], cfg["disturbance.friction"]
     p = float(cfg["motor.pole_pairs"])
     R, Ld, Lq = cfg["motor.R_s_ohm"], cfg["motor.L_d_H"], cfg["motor.L_q_H"]

@@ -30,9 +30,9 @@ import time
 import numpy as np
 
 import mprc
-from mprc._core import N_CH, core
-from mprc.kernel import paper_schedules, sim_config, start_state
-from mprc.scenario import RPM, Profile, Scenario
+from mprc.sim.binding import N_CH, core
+from mprc.sim.kernel import paper_schedules, sim_config, start_state
+from mprc.sim.scenario import RPM, Profile, Scenario
 from mprc.sweeps.batch import Run, run_batch
 
 

@@ -6,7 +6,7 @@
 # durations, for MPRC, the angle-domain repetitive controller and the extended state observer.
 
 # %%
-from mprc.compare import compare_frame
+from mprc.alternatives.compare import compare_frame
 
 table = compare_frame("corrected", methods=("pi", "mprc", "rc", "eso"), quick=True)  # a DataFrame, one row per method
 print(table.filter(regex="method|dB|verdict|max_error").to_string())

@@ -13,10 +13,10 @@ import pytest
 
 import mprc
 from mprc import RPM, Profile, Scenario
-from mprc._core import core
+from mprc.sim.binding import core
 from mprc.config import preset
-from mprc.kernel import controller_params
-from mprc.twin import Eso, Rc, Servo
+from mprc.sim.kernel import controller_params
+from mprc.sim.twin import Eso, Rc, Servo
 
 from test_twin import CServo, drive, inputs, random_params
 
@@ -313,11 +313,11 @@ def test_design_reports_the_rc_condition_and_the_eso_loop_over_the_envelope(tmp_
     assert len(err) == 1 and "rc.q = 0.999 with rc.gain = 1.5 makes the" in err[0] and "expected below 1" in err[0]
 
 
-# --- ff: the calibrated anticogging feedforward (mprc_ff_def, mprc.anticogging) -----------------------
+# --- ff: the calibrated anticogging feedforward (mprc_ff_def, mprc.alternatives.anticogging) -----------------------
 
 @pytest.fixture(scope="module")
 def calibration():
-    from mprc.anticogging import calibrate
+    from mprc.alternatives.anticogging import calibrate
 
     return calibrate(preset("corrected"))  # 2 turns each way at 0.5 rad/s, 256 entries, 4 pairs
 
@@ -356,7 +356,7 @@ def test_ff_takes_20_db_off_60_omega_and_nothing_off_the_unbalance(calibration):
 
 
 def test_calibration_bad_input(tmp_path):
-    from mprc.anticogging import calibrate, fit_table
+    from mprc.alternatives.anticogging import calibrate, fit_table
     from mprc.config import ConfigError
 
     theta = np.linspace(0, 0.05, 50)  # less than one period of 60 theta (0.105 rad)

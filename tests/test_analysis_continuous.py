@@ -17,7 +17,7 @@ from mprc.analysis import (
     stability_margin,
 )
 from mprc.config import preset
-from mprc.schedules import Schedule, paper_schedule
+from mprc.config.schedules import Schedule, paper_schedule
 
 PAPER = preset("paper")
 

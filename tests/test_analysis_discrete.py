@@ -9,9 +9,9 @@ import pytest
 import mprc
 from mprc.analysis import DiscreteLoop, FrozenResonator, current_loop, frozen_resonators, speed_loop
 from mprc.config import preset
-from mprc.scenario import Profile, Scenario
-from mprc.schedules import Schedule, paper_schedule
-from mprc.bank import names
+from mprc.sim.scenario import Profile, Scenario
+from mprc.config.schedules import Schedule, paper_schedule
+from mprc.config.bank import names
 
 PAPER = preset("paper")
 LINEAR = {"disturbance.flux": False, "disturbance.friction": False}
@@ -22,7 +22,7 @@ CHAINS = {
     "position_difference": {"sensors.speed_chain": "position_difference"},
     "tracking_observer": {"sensors.speed_chain": "tracking_observer", "sensors.observer_bandwidth_rad_s": 10000.0},
 }
-W_ROTOR = 10000 * mprc.scenario.RPM  # 1047 rad/s
+W_ROTOR = 10000 * mprc.sim.scenario.RPM  # 1047 rad/s
 
 
 def simulate(cfg, duration_s=2.0, schedules=None, **scenario):

@@ -5,9 +5,9 @@ import pytest
 
 import mprc
 from mprc import RPM, Profile, Scenario
-from mprc.bank import bank, names, resolve_name
+from mprc.config.bank import bank, names, resolve_name
 from mprc.config import ConfigError, preset
-from mprc.kernel import resolve_schedules
+from mprc.sim.kernel import resolve_schedules
 
 W10000 = 10000 * RPM
 
@@ -115,8 +115,8 @@ def test_design_of_another_bank_reports_every_resonator_by_name():
 def test_a_held_phasor_decays_with_hold_decay_s_in_either_loop(loop):
     """Below its fade band a holding row keeps its phasor, decaying as exp(-t / mprc.hold_decay_s) at
     its own loop's rate (the twin; tests/test_twin.py holds C to it for random banks)."""
-    from mprc.kernel import controller_params
-    from mprc.twin import Servo
+    from mprc.sim.kernel import controller_params
+    from mprc.sim.twin import Servo
 
     row = {"loop": loop, "angle": "mechanical", "order": 60, "low_speed": "hold", "gain": 100.0}
     cfg = preset("corrected").replace({"resonator": [row], "mprc.hold_decay_s": 5.0})
@@ -139,7 +139,7 @@ def test_the_checks_the_export_and_the_metadata_see_each_rows_own_schedule(tmp_p
     and the run's metadata (they used to fall back to the paper's phase)."""
     from mprc.cli import main
     from mprc.deploy.export_c import design_header
-    from mprc.schedules import Schedule
+    from mprc.config.schedules import Schedule
 
     rows = "".join(f'[[resonator]]\nloop = "{loop}"\nangle = "{angle}"\norder = {order}\n' + extra
                    for loop, angle, order, extra in (("current", "electrical", 6, ""), ("current", "electrical", 12, ""),

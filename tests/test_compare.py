@@ -8,10 +8,10 @@ import pytest
 
 import mprc
 from mprc.cli import main as cli
-from mprc.compare import _scenario, compare
+from mprc.alternatives.compare import _scenario, compare
 from mprc.config import preset
-from mprc.commands.simulate import default_harmonics
-from mprc.scenario import RPM
+from mprc.cli.simulate import default_harmonics
+from mprc.sim.scenario import RPM
 
 
 @pytest.fixture(scope="module")
@@ -35,8 +35,8 @@ def test_the_table_equals_the_individual_runs(comparison):
     assert rows["mprc"]["10000rpm_60w_dB"] < -30 and rows["rc"]["10000rpm_60w_dB"] < -10
     assert rows["mprc"]["10000rpm_60w_dB"] < rows["eso"]["10000rpm_60w_dB"] < -3
     assert rows["eso"]["10000rpm_rotor_dB"] > -3 > rows["rc"]["10000rpm_rotor_dB"]
-    assert rows["rc"]["state_bytes"] == 2 * (mprc._core.core().layout["mprc_rc"][None][1]
-                                             + mprc._core.core().layout["mprc_rc_def"][None][1]) + (64 + 8) * 8
+    assert rows["rc"]["state_bytes"] == 2 * (mprc.sim.binding.core().layout["mprc_rc"][None][1]
+                                             + mprc.sim.binding.core().layout["mprc_rc_def"][None][1]) + (64 + 8) * 8
 
 
 def test_the_frame_has_an_html_repr_and_the_notes(comparison):

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import mprc
-from mprc._core import SCHEDULE_MAX
+from mprc.sim.binding import SCHEDULE_MAX
 from mprc.analysis import (
     DiscreteLoop,
     FrozenResonator,
@@ -25,10 +25,10 @@ from mprc.analysis.schedule_design import frequency_range, phase_margin_deg, tab
 from mprc.cli import main
 from mprc.config import preset
 from mprc.harmonics import fit_harmonics
-from mprc.kernel import paper_schedules
-from mprc.scenario import RPM, Profile, Scenario
-from mprc.schedules import Schedule, load_schedules
-from mprc.bank import names
+from mprc.sim.kernel import paper_schedules
+from mprc.sim.scenario import RPM, Profile, Scenario
+from mprc.config.schedules import Schedule, load_schedules
+from mprc.config.bank import names
 
 RESONATORS = names(preset("paper"))
 

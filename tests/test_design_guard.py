@@ -24,10 +24,10 @@ import mprc
 from mprc.analysis.limits import needed_peaks
 from mprc.cli import main as cli
 from mprc.config import load_config, preset
-from mprc.kernel import v_max_V
-from mprc.scenario import RPM, Profile, Scenario
-from mprc.schedules import DesignRecord, load_design_record, load_schedules, paper_schedule, save_schedules
-from mprc.bank import names
+from mprc.sim.kernel import v_max_V
+from mprc.sim.scenario import RPM, Profile, Scenario
+from mprc.config.schedules import DesignRecord, load_design_record, load_schedules, paper_schedule, save_schedules
+from mprc.config.bank import names
 
 RESONATORS = names(preset("paper"))
 
@@ -166,7 +166,7 @@ def _comment_text(header: str) -> str:
 
 def test_progress_bar_only_on_a_terminal_and_never_with_json(monkeypatch, capsys):
     from mprc.analysis.design import STAGES
-    from mprc.commands import design as command
+    from mprc.cli import design as command
 
     monkeypatch.setattr(sys.stderr, "isatty", lambda: True)
     bar = command._progress_bar(argparse.Namespace(json=False))

@@ -24,10 +24,10 @@ from mprc.cli import main as cli
 from mprc.config import preset
 from mprc.deploy.export_c import design_header, export_c, write_testbench
 from mprc.harmonics import fit_harmonics
-from mprc.kernel import controller_params
-from mprc.scenario import RPM, Profile, Scenario
-from mprc.schedules import Schedule, paper_schedule, save_schedules
-from mprc.bank import names
+from mprc.sim.kernel import controller_params
+from mprc.sim.scenario import RPM, Profile, Scenario
+from mprc.config.schedules import Schedule, paper_schedule, save_schedules
+from mprc.config.bank import names
 
 RESONATORS = names(preset("paper"))
 

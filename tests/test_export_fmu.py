@@ -29,8 +29,8 @@ import mprc
 from mprc.cli import main as cli
 from mprc.config import SCHEMA, preset
 from mprc.deploy.fmu import export_fmu
-from mprc.kernel import steady_state
-from mprc.scenario import RPM, Profile, Scenario
+from mprc.sim.kernel import steady_state
+from mprc.sim.scenario import RPM, Profile, Scenario
 
 CFG = preset("corrected")
 ROTOR = 10000 * RPM
@@ -258,8 +258,8 @@ def test_allow_unstable_exports_the_paper_preset_and_says_unstable(tmp_path, cap
 
 
 def test_a_plant_parameter_tuned_during_the_run_takes_effect_at_the_next_step(fmus):
-    """The plant FMU with gimbal.J_kgm2 doubled at 0.1 s against mprc.plant.Plant run in two stretches."""
-    from mprc.plant import Plant
+    """The plant FMU with gimbal.J_kgm2 doubled at 0.1 s against mprc.sim.plant.Plant run in two stretches."""
+    from mprc.sim.plant import Plant
 
     n, u = 2000, (-0.5, 8.0)
     changed = CFG.replace({"gimbal.J_kgm2": 2 * CFG["gimbal.J_kgm2"]})

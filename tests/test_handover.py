@@ -16,9 +16,9 @@ import pytest
 import mprc
 from mprc.reproduction.cases import run_case4
 from mprc.config import preset
-from mprc.kernel import controller_params, steady_state
-from mprc.scenario import RPM, Profile, Scenario
-from mprc.twin import Servo
+from mprc.sim.kernel import controller_params, steady_state
+from mprc.sim.scenario import RPM, Profile, Scenario
+from mprc.sim.twin import Servo
 
 CFG = preset("corrected")
 ON_S = 0.25

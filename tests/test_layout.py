@@ -2,7 +2,7 @@
 
 The C core describes the structs the binding mirrors (every field's offset and size) and the
 constants it shares (channels, status codes, fault bits, enums, capacities) in tables
-(core/include/mprc/layout.h); mprc._core checks its mirrors against them at every load, in both
+(core/include/mprc/layout.h); mprc.sim.binding checks its mirrors against them at every load, in both
 precisions. These tests show the check rejects a wrong mirror, and hold the other hand-kept copies
 of the servo parameter fields (the twin, the C export, the fuzz harness) to the C table.
 """
@@ -13,13 +13,13 @@ from pathlib import Path
 
 import pytest
 
-from mprc import _core
-from mprc._core import CHANNELS, FAULTS, STATUS, Core, LayoutError, core, layout_problems
+from mprc.sim import binding
+from mprc.sim.binding import CHANNELS, FAULTS, STATUS, Core, LayoutError, core, layout_problems
 from mprc.config import preset
 from mprc.deploy.export_c import design_header
-from mprc.kernel import STATUS as KERNEL_STATUS
-from mprc.result import _FAULTS
-from mprc.twin import ServoParams as TwinServoParams
+from mprc.sim.kernel import STATUS as KERNEL_STATUS
+from mprc.sim.result import _FAULTS
+from mprc.sim.twin import ServoParams as TwinServoParams
 
 ROOT = Path(__file__).resolve().parents[1]
 PRECISIONS = ("double", "float")
@@ -104,15 +104,15 @@ def test_channels_status_faults_and_enums_are_those_of_c(precision, monkeypatch)
     assert {v: n for n, v in k.constants["fault"].items()} == {bit: n for bit, (n, _) in FAULTS.items()}
     assert KERNEL_STATUS == {code: text for code, (_, text) in STATUS.items()}
     assert _FAULTS == {bit: text for bit, (_, text) in FAULTS.items()}
-    assert _core._constant_problems(k.constants) == []
+    assert binding._constant_problems(k.constants) == []
     # a channel renamed, or two channels swapped, in Python is caught
     swapped = list(CHANNELS)
     swapped[1], swapped[2] = swapped[2], swapped[1]
-    monkeypatch.setattr(_core, "CHANNELS", tuple(swapped))
-    assert _core._constant_problems(k.constants) == [
+    monkeypatch.setattr(binding, "CHANNELS", tuple(swapped))
+    assert binding._constant_problems(k.constants) == [
         "channel omega_rad_s is 1 in C, 2 in Python", "channel theta_rad is 2 in C, 1 in Python"]
-    monkeypatch.setattr(_core, "FAULTS", {**FAULTS, 8: ("MPRC_FAULT_NEW", "new")})
-    assert "fault MPRC_FAULT_NEW is missing in C, 8 in Python" in _core._constant_problems(k.constants)
+    monkeypatch.setattr(binding, "FAULTS", {**FAULTS, 8: ("MPRC_FAULT_NEW", "new")})
+    assert "fault MPRC_FAULT_NEW is missing in C, 8 in Python" in binding._constant_problems(k.constants)
 
 
 def test_twin_servo_params_has_every_c_field():
@@ -205,7 +205,7 @@ def test_the_binding_reads_the_tables_with_their_own_layout():
     # their mirrors are held to the header here
     types = {"const char*": C.c_char_p, "size_t": C.c_size_t, "long": C.c_long}
     structs = header_structs()
-    for struct, mirror in (("mprc_field_layout", _core._FieldLayout), ("mprc_constant", _core._Constant)):
+    for struct, mirror in (("mprc_field_layout", binding._FieldLayout), ("mprc_constant", binding._Constant)):
         assert [(f, types[t]) for f, t, _ in structs[struct]] == mirror._fields_, struct
 
 

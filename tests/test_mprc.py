@@ -8,7 +8,7 @@ import pytest
 import mprc
 from mprc.config import preset
 from mprc.harmonics import fit_angle_harmonics, fit_harmonics
-from mprc.scenario import RPM, Profile, Scenario
+from mprc.sim.scenario import RPM, Profile, Scenario
 
 
 def db(after, before):

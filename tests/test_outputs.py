@@ -13,9 +13,9 @@ import pyarrow.parquet as pq
 import pytest
 
 import mprc
-from mprc._core import CHANNELS
+from mprc.sim.binding import CHANNELS
 from mprc.cli import main
-from mprc.scenario import RPM, Profile, Scenario
+from mprc.sim.scenario import RPM, Profile, Scenario
 
 NAMES = [c[0] for c in CHANNELS]
 
@@ -148,15 +148,15 @@ def test_the_command_line_starts_without_the_analysis_stack():
 
 def test_ctrl_c_while_the_files_are_written_still_finishes_them(tmp_path, monkeypatch, capsys):
     """SIGINT after the simulation, in the figure: the files are finished all the same, exit 130."""
-    import mprc.result
+    import mprc.sim.result
 
-    plot = mprc.result.Result.plot
+    plot = mprc.sim.result.Result.plot
 
     def interrupted_plot(self, *args, **kwargs):
         os.kill(os.getpid(), signal.SIGINT)
         return plot(self, *args, **kwargs)
 
-    monkeypatch.setattr(mprc.result.Result, "plot", interrupted_plot)
+    monkeypatch.setattr(mprc.sim.result.Result, "plot", interrupted_plot)
     assert main(["simulate", "--duration", "0.3", "--out", str(tmp_path)]) == 130
     (line,) = capsys.readouterr().err.strip().splitlines()
     assert "the whole run (Ctrl-C came as its files were written)" in line and "completed: true" in line

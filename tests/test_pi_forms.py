@@ -19,8 +19,8 @@ from mprc.analysis.lifted import pi_step
 from mprc.analysis.pi_forms import complete_loop_eps_omega_limit, pi_form_table
 from mprc.cli import main
 from mprc.config import ConfigError, preset
-from mprc.twin import PI_FORMS
-from mprc.scenario import RPM, Profile, Scenario
+from mprc.config.capacities import PI_FORMS
+from mprc.sim.scenario import RPM, Profile, Scenario
 
 PAPER = preset("paper")
 W_ROTOR = 10000 * RPM
@@ -83,7 +83,7 @@ def test_largest_stable_eps_omega_per_form_holds_in_the_simulator(form):
     limit = complete_loop_eps_omega_limit(cfg, W_ROTOR)
     assert limit == pytest.approx(DOMAIN_LIMIT_1047[form], abs=0.01)
     # the eigenvalues of the complete loop at the limit, and the simulator on either side of it
-    rho = [DiscreteLoop(cfg.replace({"mprc.eps_Omega": limit * k}), 1.0, W_ROTOR, mprc.bank.names(cfg))
+    rho = [DiscreteLoop(cfg.replace({"mprc.eps_Omega": limit * k}), 1.0, W_ROTOR, mprc.config.bank.names(cfg))
            .spectral_radius() for k in (0.95, 1.05)]
     assert rho[0] < 1.0 < rho[1]
     scenario = Scenario(duration_s=3.0, speed_ref=Profile.constant(1.0), rotor_speed=Profile.constant(W_ROTOR),

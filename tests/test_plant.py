@@ -10,7 +10,7 @@ from scipy.integrate import solve_ivp
 from mprc import Plant
 from mprc.config import preset
 from mprc.errors import InputError
-from mprc.scenario import RPM
+from mprc.sim.scenario import RPM
 
 
 def reference_derivative(cfg, rotor_speed):
@@ -91,10 +91,10 @@ def test_plant_matches_solve_ivp_to_1e_6_over_1_s(changes):
 
 def test_each_listed_disturbance_enters_the_torque_it_describes():
     """One row at a time, T_d at a state is the row's formula (the C plant, not the reference above)."""
-    from mprc._core import PlantState, core
-    from mprc.kernel import plant_params
+    from mprc.sim.binding import PlantState, core
+    from mprc.sim.kernel import plant_params
 
-    lib = core("double").lib  # mprc_plant_torques_at returns the mirror PlantTorques (mprc._core)
+    lib = core("double").lib  # mprc_plant_torques_at returns the mirror PlantTorques (mprc.sim.binding)
     off = {"disturbance.flux": False, "disturbance.cogging": False, "disturbance.gyro": False}
     th, phi, W = 0.37, 2.1, 900.0
     x = PlantState(0.0, 0.0, 0.0, th, phi)

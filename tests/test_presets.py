@@ -7,7 +7,7 @@ import mprc
 from mprc.analysis.discrete import DiscreteLoop
 from mprc.analysis.envelope import stability_scan
 from mprc.config import DEFAULT_PRESET, SCHEMA
-from mprc.scenario import RPM, Profile, Scenario
+from mprc.sim.scenario import RPM, Profile, Scenario
 
 DOCS = {f.name: f.doc for f in SCHEMA}
 

@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from mprc._core import core
+from mprc.sim.binding import core
 
 PHIS = [1e-4, 3e-4, 2.4e-3, 0.05, 0.3, 1.05, 2.0]  # w0 Ts [rad]: 6p omega at 0.1 rad/s, 20 kHz ... 2
 

@@ -163,8 +163,8 @@ def test_mismatch_designs_on_the_nominal_plant(monkeypatch):
     without it each point gets its own design (and the rows differ); each row is the run of
     mprc.simulate with that design."""
     import mprc.analysis
-    from mprc.kernel import paper_schedules
-    from mprc.schedules import Schedule
+    from mprc.sim.kernel import paper_schedules
+    from mprc.config.schedules import Schedule
 
     designed, asked = {}, []
 

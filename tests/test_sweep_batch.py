@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 import mprc
-from mprc.kernel import run_kernel
-from mprc.recording import Recorder
+from mprc.sim.kernel import run_kernel
+from mprc.sim.recording import Recorder
 from mprc.sweeps.batch import Run, run_batch
 
 RPM = mprc.RPM

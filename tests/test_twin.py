@@ -7,11 +7,11 @@ import math
 import numpy as np
 import pytest
 
-from mprc._core import core
+from mprc.sim.binding import core
 from mprc.config import preset
-from mprc.kernel import c_servo_params, controller_params
-from mprc.schedules import Schedule
-from mprc.twin import PI, Rotation, Resonator, Servo, schedule_eval
+from mprc.sim.kernel import c_servo_params, controller_params
+from mprc.config.schedules import Schedule
+from mprc.sim.twin import PI, Rotation, Resonator, Servo, schedule_eval
 
 
 def random_bank(rng) -> list[dict]:

@@ -7,10 +7,10 @@ import pytest
 
 import mprc
 from mprc.cli import main
-from mprc.guards import scenario_warnings
-from mprc.scenario import RPM, Profile, Scenario
-from mprc.schedules import DesignRecord, save_schedules
-from mprc.verdict import GROWTH, Windows, assess
+from mprc.sim.guards import scenario_warnings
+from mprc.sim.scenario import RPM, Profile, Scenario
+from mprc.config.schedules import DesignRecord, save_schedules
+from mprc.sim.verdict import GROWTH, Windows, assess
 
 ON = dict(speed_mprc_on_s=0.25, current_mprc_on_s=0.25)
 CASE2 = Scenario(duration_s=1.0, rotor_speed=Profile.constant(10000 * RPM), **ON)

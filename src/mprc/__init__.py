@@ -2,10 +2,10 @@
 
 from mprc.config import DEFAULT_PRESET, Config, ConfigError, load_config, preset
 from mprc.errors import InputError
-from mprc.plant import Plant
-from mprc.result import Result
-from mprc.scenario import RPM, Profile, Scenario
-from mprc.simulation import simulate
+from mprc.sim.plant import Plant
+from mprc.sim.result import Result
+from mprc.sim.scenario import RPM, Profile, Scenario
+from mprc.sim.run import simulate
 from mprc.sweeps import SweepResult, sweep
 
 __all__ = ["Config", "ConfigError", "InputError", "Plant", "Profile", "RPM", "Result", "Scenario", "load_config",

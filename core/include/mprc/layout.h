@@ -1,7 +1,7 @@
 /* The layout of every struct a binding mirrors, and the named constants it relies on, as tables
  * read at run time (host libraries only: not part of the embeddable mprc_control).
  *
- * mprc._core reads them when it loads a library and checks each of its ctypes mirrors field by
+ * mprc.sim.binding reads them when it loads a library and checks each of its ctypes mirrors field by
  * field (offset and size), so a struct edited in C and not in Python (or the reverse) fails at
  * load with the struct and field named, not as a servo reading the wrong bytes. */
 #ifndef MPRC_LAYOUT_H

@@ -3,7 +3,7 @@
 #ifndef MPRC_PLANT_H
 #define MPRC_PLANT_H
 
-/* Row capacities of the disturbance lists (src/mprc/_core.py mirrors them). */
+/* Row capacities of the disturbance lists (src/mprc/sim/binding.py mirrors them). */
 #define MPRC_COGGING_MAX 8      /* cogging harmonics */
 #define MPRC_FLUX_MAX 8         /* flux-linkage harmonics */
 #define MPRC_LOAD_MAX 4         /* load-torque harmonics of the mechanical angle */

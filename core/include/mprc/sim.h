@@ -93,7 +93,7 @@ uint32_t mprc_sim_fault(const mprc_sim *sim);
 void mprc_sim_saturation(const mprc_sim *sim, long *voltage_limited_ticks, long *current_limited_samples);
 
 /* The statistics of each window of a batch run (mprc_sim_batch), in this order: what the
- * verdict reads (mprc.verdict.Windows). */
+ * verdict reads (mprc.sim.verdict.Windows). */
 enum {
     MPRC_WIN_T_START = 0,        /* first tick's time [s] */
     MPRC_WIN_T_END,              /* last tick's time [s] */

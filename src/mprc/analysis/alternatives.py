@@ -13,10 +13,10 @@ from dataclasses import dataclass
 import control as ct
 import numpy as np
 
-from mprc.analysis.discrete import _lifted_ss
+from mprc.analysis.discrete import lifted_state_space
 from mprc.analysis.lifted import PeriodicLoop
 from mprc.config import Config
-from mprc.kernel import rc_defs
+from mprc.sim.kernel import rc_defs
 
 __all__ = ["EsoLoop", "eso_loop", "RcCheck", "rc_check", "rc_checks"]
 
@@ -24,7 +24,7 @@ __all__ = ["EsoLoop", "eso_loop", "RcCheck", "rc_check", "rc_checks"]
 def _plant(cfg: Config, omega_rad_s: float) -> ct.StateSpace:
     """iq_ref at the speed instants [A] -> measured speed [rad/s], the speed PI out of the loop."""
     plant = PeriodicLoop(cfg, omega_rad_s, (), speed_pi=False)
-    return _lifted_ss(plant, plant.monodromy())
+    return lifted_state_space(plant, plant.monodromy())
 
 
 def _pi_c(cfg: Config) -> float:
@@ -64,7 +64,7 @@ class EsoLoop:
 
 def _eso_controller(cfg: Config, bandwidth_rad_s: float, b0: float) -> ct.StateSpace:
     """u = Gv(-y) - z2 / b0 (ref = 0) as a state space y [rad/s] -> u [A], states z1, z2, w, u[n-1]:
-    exactly the twin's arithmetic (mprc.twin.Eso, the PI in its form), linear once primed."""
+    exactly the twin's arithmetic (mprc.sim.twin.Eso, the PI in its form), linear once primed."""
     ts, kvi = cfg.T_speed_s, cfg["speed.K_i_A_per_rad"]
     beta = math.exp(-bandwidth_rad_s * ts)
     l1, l2 = 1.0 - beta * beta, (1.0 - beta) ** 2 / ts
@@ -156,7 +156,7 @@ class RcCheck:
 
 
 def rc_check(cfg: Config, omega_rad_s: float, rotor_speed_rad_s: float = 0.0, index: int = 0) -> RcCheck:
-    """The condition for table ``index`` of `mprc.kernel.rc_defs` at the given speeds."""
+    """The condition for table ``index`` of `mprc.sim.kernel.rc_defs` at the given speeds."""
     d = rc_defs(cfg)[index]
     ts = cfg.T_speed_s
     speed = abs(rotor_speed_rad_s if d.angle == "external" else omega_rad_s)

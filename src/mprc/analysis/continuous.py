@@ -9,7 +9,7 @@ import control as ct
 import numpy as np
 
 from mprc.config import Config
-from mprc.schedules import Schedule
+from mprc.config.schedules import Schedule
 
 __all__ = [
     "CURRENT_MODELS",

@@ -50,12 +50,12 @@ from mprc.analysis.schedule_design import (
     largest_stable_eps,
 )
 from mprc.config import SPEED_CHAINS, Config
-from mprc.errors import InputError
-from mprc.kernel import paper_schedules
-from mprc.scenario import RPM
-from mprc.schedules import DesignRecord, Schedule
+from mprc.errors import InputError, optional_import
+from mprc.sim.kernel import paper_schedules
+from mprc.sim.scenario import RPM
+from mprc.config.schedules import DesignRecord, Schedule
 from mprc.analysis.pi_forms import rotor_resonator
-from mprc.bank import bank, by_name
+from mprc.config.bank import bank, by_name
 
 __all__ = ["DesignResult", "design", "bank_warnings", "OPERATING_POINTS", "STAGES", "LIMIT_ROTOR_POINTS"]
 
@@ -207,10 +207,7 @@ class DesignResult:
         range, the least margins of the paper's and the automatic schedules and the largest stable gains
         (the resonator alone beside PI, in its configuration field), from `summary` (pandas: the
         ``notebook`` extra)."""
-        try:
-            import pandas as pd
-        except ImportError:
-            raise InputError("DesignResult.to_pandas needs pandas: pip install 'mprc[notebook]'") from None
+        pd = optional_import("pandas", "notebook", "DesignResult.to_pandas")
         rows = {}
         for name, r in self.resonators.items():
             rows[name] = {"loop": r["loop"], "angle": r["angle"], "order": r["order"], "gain": r["gain"],

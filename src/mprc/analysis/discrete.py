@@ -10,10 +10,10 @@ import numpy as np
 
 from mprc.analysis.lifted import INPUTS, FrozenResonator, PeriodicLoop
 from mprc.config import Config
-from mprc.bank import by_name
-from mprc.schedules import Schedule, paper_schedule
+from mprc.config.bank import by_name
+from mprc.config.schedules import Schedule, paper_schedule
 
-__all__ = ["DiscreteLoop", "FrozenResonator", "frozen_resonators"]
+__all__ = ["DiscreteLoop", "FrozenResonator", "frozen_resonators", "lifted_state_space"]
 
 
 def frozen_resonators(cfg: Config, omega_rad_s: float, rotor_speed_rad_s: float = 0.0,
@@ -21,7 +21,7 @@ def frozen_resonators(cfg: Config, omega_rad_s: float, rotor_speed_rad_s: float 
                       schedules: dict[str, Schedule] | None = None) -> list[FrozenResonator]:
     """The resonators ``names`` of the bank as the servo tunes them at constant speeds (core/src/servo.c).
 
-    Each at its frequency (`mprc.bank.ResonatorDef.frequency_rad_s`), on its sites (the current
+    Each at its frequency (`mprc.config.bank.ResonatorDef.frequency_rad_s`), on its sites (the current
     loop's axes, or the speed loop), with the phase of its schedule and its gain into the loop at
     |omega| (`ResonatorDef.effective_gain`: eps f^2 when it fades, eps f when it hands over, eps
     otherwise). Resonators with zero gain (faded out, or held below their band: no input, so their
@@ -127,7 +127,7 @@ class DiscreteLoop:
         Input: current added to iq_ref at the speed instants (the speed resonators' output)
         [A]; output: the measured speed omega_m at the speed instants [rad/s].
         """
-        return _lifted_ss(self.loop, self._monodromy)
+        return lifted_state_space(self.loop, self._monodromy)
 
     def speed_prime(self, w_rad_s) -> np.ndarray:
         """Discrete G'cv0(e^{j w Tv}): iq_ref injection [A] -> measured speed omega_m [rad/s].
@@ -163,7 +163,7 @@ class DiscreteLoop:
         Tv, Kvi = self.T_speed_s, self.cfg["speed.K_i_A_per_rad"]
         c = {"backward": 1.0, "forward": 0.0, "tustin": 0.5}[self.cfg["speed.form"]]
         pi = ct.ss([[1.0]], [[1.0]], [[Kvi * Tv]], [[self.cfg["speed.K_p_As_per_rad"] + c * Kvi * Tv]], Tv)
-        return pi * _lifted_ss(plant, plant.monodromy())
+        return pi * lifted_state_space(plant, plant.monodromy())
 
     # --- periodic 20 kHz responses -----------------------------------------------------------
     def current_prime(self, w_rad_s, output: str = "error") -> np.ndarray:
@@ -226,7 +226,7 @@ class DiscreteLoop:
         return _over(w_rad_s, one)
 
 
-def _lifted_ss(loop: PeriodicLoop, monodromy: np.ndarray) -> ct.StateSpace:
+def lifted_state_space(loop: PeriodicLoop, monodromy: np.ndarray) -> ct.StateSpace:
     """iq_ref injection at the speed instants -> omega_m, as a StateSpace with dt = Tv."""
     return ct.ss(monodromy, loop.lifted_input("r_iq")[:, None], loop.omega_m_row()[None, :], [[0.0]],
                  loop.T_speed_s)

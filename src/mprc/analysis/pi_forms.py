@@ -25,10 +25,10 @@ from mprc.analysis.discrete import DiscreteLoop
 from mprc.analysis.envelope import stability_scan
 from mprc.analysis.schedule_design import ResonatorLoop, largest_stable_eps
 from mprc.config import Config, preset
-from mprc.kernel import paper_schedules
-from mprc.scenario import RPM
-from mprc.bank import bank, names, resolve_name
-from mprc.twin import PI_FORMS
+from mprc.sim.kernel import paper_schedules
+from mprc.sim.scenario import RPM
+from mprc.config.bank import bank, names, resolve_name
+from mprc.config.capacities import PI_FORMS
 
 __all__ = ["PAPER_ROTOR_SPEEDS_RAD_S", "complete_loop_eps_omega_limit", "pi_form_table"]
 
@@ -93,7 +93,7 @@ def pi_form_table(cfg: Config | None = None, rotor_speeds_rad_s: Sequence[float]
     omega_rad_s : float
         Gimbal speed of the points [rad/s] (the paper's cases 2: 1 rad/s).
     forms : sequence of str
-        PI forms (`mprc.twin.PI_FORMS`).
+        PI forms (`mprc.config.capacities.PI_FORMS`).
     scan_grid : (omegas, rotor_speeds), optional
         Grid of the envelope scan (default `mprc.analysis.envelope.default_grid`).
 

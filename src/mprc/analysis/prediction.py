@@ -22,9 +22,9 @@ from mprc.analysis.envelope import CompleteLoop
 from mprc.analysis.lifted import INPUTS
 from mprc.analysis.schedule_design import ResonatorLoop, _g_prime
 from mprc.config import Config
-from mprc.kernel import steady_state
-from mprc.schedules import Schedule
-from mprc.bank import bank
+from mprc.sim.kernel import steady_state
+from mprc.config.schedules import Schedule
+from mprc.config.bank import bank
 
 __all__ = ["SIGNALS", "RIPPLE_SIGNALS", "Source", "disturbance_sources", "HarmonicPrediction", "predict_harmonics",
            "mprc_loop", "tick_responses", "time_constants"]

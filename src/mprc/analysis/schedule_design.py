@@ -21,13 +21,13 @@ import control as ct
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from mprc._core import SCHEDULE_MAX
+from mprc.sim.binding import SCHEDULE_MAX
 from mprc.analysis.continuous import current_loop, speed_loop
 from mprc.analysis.discrete import DiscreteLoop
 from mprc.analysis.lifted import FrozenResonator, PeriodicLoop
 from mprc.config import Config
-from mprc.bank import ResonatorDef, bank, by_name
-from mprc.schedules import GIMBAL_RANGE_RAD_S, ROTOR_RANGE_RAD_S, Schedule, paper_schedule
+from mprc.config.bank import ResonatorDef, bank, by_name
+from mprc.config.schedules import GIMBAL_RANGE_RAD_S, ROTOR_RANGE_RAD_S, Schedule, paper_schedule
 
 __all__ = [
     "GIMBAL_RANGE_RAD_S",
@@ -107,7 +107,7 @@ def frequency_range(cfg: Config, name: str, omega_range_rad_s=GIMBAL_RANGE_RAD_S
                     rotor_range_rad_s=ROTOR_RANGE_RAD_S) -> tuple[float, float]:
     """Resonant frequencies [rad/s] the resonator ``name`` covers over the operating ranges.
 
-    Its multiple (`mprc.bank.ResonatorDef.multiple`) of the gimbal speed range, or of the rotor's.
+    Its multiple (`mprc.config.bank.ResonatorDef.multiple`) of the gimbal speed range, or of the rotor's.
     """
     d = _def(cfg, name)
     k = d.multiple(cfg["motor.pole_pairs"])

@@ -30,10 +30,10 @@ import re
 import textwrap
 from pathlib import Path
 
-from mprc._core import BANK_ENUMS, PI_FORM_ENUM
+from mprc.sim.binding import BANK_ENUMS, PI_FORM_ENUM
 from mprc.config import SCHEMA, Config
 from mprc.errors import InputError
-from mprc.schedules import Schedule, paper_schedule
+from mprc.config.schedules import Schedule, paper_schedule
 
 __all__ = ["design_header", "envelope_scan", "checked_scan", "verdict_text", "example_main", "export_c",
            "write_testbench", "testbench_header", "TESTBENCH_MAIN"]
@@ -148,12 +148,12 @@ def design_header(cfg: Config, schedules: dict[str, Schedule] | None = None, *, 
         ``mprc design``'s saturation verdict over the envelope (a schedule file's ``[design]``),
         when known.
     method : {"mprc", "eso", "rc"}
-        The compensation exported (`mprc.kernel.controller_params`): the bank, or the disturbance
+        The compensation exported (`mprc.sim.kernel.controller_params`): the bank, or the disturbance
         observer or the repetitive controllers without it.
     analysis : list of str, optional
         The header's lines on the design's analysis, instead of the envelope scan's (eso, rc).
     """
-    from mprc.kernel import controller_params, resolve_schedules
+    from mprc.sim.kernel import controller_params, resolve_schedules
 
     name = _check_name(name)
     up = name.upper()
@@ -356,10 +356,10 @@ def envelope_scan(cfg: Config, schedules: dict[str, Schedule] | None = None, ome
     ----------
     cfg : Config
     schedules : dict of str -> Schedule, optional
-        The design's phases by name; a resonator without one has its row's (`mprc.kernel.resolve_schedules`:
+        The design's phases by name; a resonator without one has its row's (`mprc.sim.kernel.resolve_schedules`:
         what the controller runs).
     omega_range_rad_s, rotor_range_rad_s : (float, float), optional
-        The envelope (e.g. a schedule file's `mprc.schedules.DesignRecord`); default
+        The envelope (e.g. a schedule file's `mprc.config.schedules.DesignRecord`); default
         ``GIMBAL_RANGE_RAD_S`` and ``ROTOR_RANGE_RAD_S``.
 
     Returns
@@ -368,8 +368,8 @@ def envelope_scan(cfg: Config, schedules: dict[str, Schedule] | None = None, ome
         On `mprc.analysis.envelope.default_grid` over the envelope.
     """
     from mprc.analysis.envelope import default_grid, stability_scan
-    from mprc.kernel import resolve_schedules
-    from mprc.schedules import GIMBAL_RANGE_RAD_S, ROTOR_RANGE_RAD_S
+    from mprc.sim.kernel import resolve_schedules
+    from mprc.config.schedules import GIMBAL_RANGE_RAD_S, ROTOR_RANGE_RAD_S
 
     grid = default_grid(omega_range_rad_s=omega_range_rad_s or GIMBAL_RANGE_RAD_S,
                         rotor_range_rad_s=rotor_range_rad_s or ROTOR_RANGE_RAD_S)
@@ -413,7 +413,7 @@ def export_c(cfg: Config, out_dir, schedules: dict[str, Schedule] | None = None,
     ----------
     cfg, schedules, name, origin, schedule_sources
         As `design_header`.
-    record : mprc.schedules.DesignRecord, optional
+    record : mprc.config.schedules.DesignRecord, optional
         The ``[design]`` table the schedules came with: its envelope is scanned (default the
         design defaults') and its saturation verdict is written.
     allow_unstable : bool
@@ -448,7 +448,7 @@ def alternative_analysis(cfg: Config, method: str, allow_unstable: bool = False)
     (`mprc.analysis.alternatives`) at omega 1 rad/s (and, for rc, rotor 6000 and 10000 rpm);
     InputError when it is unstable there, unless ``allow_unstable``."""
     from mprc.analysis.alternatives import eso_loop, rc_checks
-    from mprc.scenario import RPM
+    from mprc.sim.scenario import RPM
 
     if method == "ff":
         return [" * The feedforward table is open loop: it leaves the PI loop's stability as it is (no analysis)."]
@@ -491,8 +491,8 @@ def _struct_init(obj, indent: str) -> list[str]:
 
 def testbench_header(cfg: Config, scenario, *, name: str = "mprc_design") -> str:
     """Plant, sensors, timing and initial state of a run, as ``<name>_testbench.h`` (test data)."""
-    from mprc._core import PlantState
-    from mprc.kernel import plant_params, sim_config, steady_state
+    from mprc.sim.binding import PlantState
+    from mprc.sim.kernel import plant_params, sim_config, steady_state
 
     name = _check_name(name)
     up = name.upper()

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 from mprc.analysis import DiscreteLoop, predict_harmonics
 from mprc.config import Config
 from mprc.reproduction.paper import SIMULATION, TABLE3
-from mprc.scenario import RPM
+from mprc.sim.scenario import RPM
 
 __all__ = ["Calibration", "calibrate", "ROTOR_RPMS"]
 

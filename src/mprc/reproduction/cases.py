@@ -21,9 +21,9 @@ import numpy as np
 
 from mprc.config import Config
 from mprc.harmonics import fit_harmonics
-from mprc.result import Result
-from mprc.scenario import RPM, Profile, Scenario
-from mprc.simulation import simulate
+from mprc.sim.result import Result
+from mprc.sim.scenario import RPM, Profile, Scenario
+from mprc.sim.run import simulate
 
 __all__ = ["CaseRun", "run_case1", "run_steady_case", "run_case4", "run_floor_check", "DURATIONS", "FLOOR_DURATIONS",
            "FLOOR_BAND_RAD_S"]
@@ -141,7 +141,7 @@ def run_floor_check(cfg: Config, omega_rad_s: float, rotor_rpm: float, schedules
     cfg : Config - the realistic-sensor configuration, disturbances calibrated
     omega_rad_s : float - gimbal speed [rad/s] (case 3: 0.01)
     rotor_rpm : float - rotor speed [rpm]
-    schedules, precision : as for ``mprc.simulation.simulate``
+    schedules, precision : as for ``mprc.sim.run.simulate``
     quick : bool - shorter runs
 
     Returns

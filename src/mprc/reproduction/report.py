@@ -13,7 +13,7 @@ import numpy as np
 from mprc.harmonics import fit_harmonics
 from mprc.reproduction.paper import CONTRADICTIONS, EXPERIMENT, SIMULATION, TABLE3, TABLE4
 from mprc.reproduction.reproduce import PAPER_SIM, Reproduction
-from mprc.scenario import RPM
+from mprc.sim.scenario import RPM
 
 __all__ = ["Table", "write_report", "tables"]
 

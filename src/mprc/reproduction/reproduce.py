@@ -16,10 +16,10 @@ from mprc.analysis.pi_forms import pi_form_table
 from mprc.reproduction.calibration import ROTOR_RPMS, Calibration, calibrate
 from mprc.reproduction.cases import CaseRun, run_case1, run_case4, run_floor_check, run_steady_case
 from mprc.config import Config, preset
-from mprc.kernel import paper_schedules
+from mprc.sim.kernel import paper_schedules
 from mprc.reproduction.paper import SIMULATION, TABLE3, TABLE4
-from mprc.scenario import Profile, Scenario
-from mprc.simulation import simulate
+from mprc.sim.scenario import Profile, Scenario
+from mprc.sim.run import simulate
 
 __all__ = ["Reproduction", "reproduce", "PAPER_SIM"]
 

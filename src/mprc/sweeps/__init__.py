@@ -120,13 +120,13 @@ def sweep(spec, workers: int | None = None, dask: str | None = None, out: str | 
         command) or a lost worker left points out; ``--resume`` runs them.
     """
     from mprc.interrupts import active_interrupt_flag
-    from mprc.result import _optional
+    from mprc.errors import optional_import
     from mprc.sweeps.execute import check_points, connect, default_workers, execute, plan
     from mprc.sweeps.metrics import harmonic_name, summarize
     from mprc.sweeps.sampling import check_size, design_points, run_count
     from mprc.sweeps.store import Store
 
-    pd = _optional("pandas", "sweep")
+    pd = optional_import("pandas", "sweep")
     spec = _as_spec(spec)
     points = design_points(spec)
     check_size(spec, points, yes)
@@ -189,7 +189,7 @@ def _nominal_schedules(spec: Spec, out):
 
 def _write_outputs(result: SweepResult, out: Path, names, nominal_schedules) -> dict[str, Path]:
     from mprc.outputs import Staging
-    from mprc.schedules import save_schedules
+    from mprc.config.schedules import save_schedules
     from mprc.sweeps.report import figures, report_html
 
     goal = result.spec.goal_dB

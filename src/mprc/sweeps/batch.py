@@ -1,5 +1,5 @@
 """Many runs in one call of the C kernel (``mprc_sim_batch``): a sweep's chunk with no Python per
-window, each run's verdict windows and steady-window speed as `mprc.kernel.run_kernel` gives them."""
+window, each run's verdict windows and steady-window speed as `mprc.sim.kernel.run_kernel` gives them."""
 
 from __future__ import annotations
 
@@ -8,13 +8,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mprc._core import N_CH, WINDOW_STATS, PlantState, core
+from mprc.sim.binding import N_CH, WINDOW_STATS, PlantState, core
 from mprc.config import Config
-from mprc.kernel import WINDOW_SPEED_PERIODS, KernelRun, rejected, sim_config, start_state
-from mprc.result import Result
-from mprc.scenario import Scenario
-from mprc.simulation import run_metadata
-from mprc.verdict import Windows
+from mprc.sim.kernel import WINDOW_SPEED_PERIODS, KernelRun, rejected, sim_config, start_state
+from mprc.sim.result import Result
+from mprc.sim.scenario import Scenario
+from mprc.sim.run import run_metadata
+from mprc.sim.verdict import Windows
 
 __all__ = ["Run", "run_batch"]
 
@@ -33,7 +33,7 @@ class Run:
 
 
 def _sampled(profile, n: int, ts_s: float, cache: dict) -> np.ndarray:
-    """``profile`` at the ticks 0..n-1 (as `mprc.kernel.run_kernel` samples it), shared by the runs
+    """``profile`` at the ticks 0..n-1 (as `mprc.sim.kernel.run_kernel` samples it), shared by the runs
     of a batch that have it (the inputs are read only)."""
     key = (profile, n, ts_s)
     if key not in cache:
@@ -49,7 +49,7 @@ def _sampled(profile, n: int, ts_s: float, cache: dict) -> np.ndarray:
 def run_batch(runs: list[Run], precision: str = "double") -> list[Result | Exception]:
     """Each run's Result over its steady window, at every tick, of ``t_s``, ``omega_rad_s`` and
     ``omega_ref_rad_s``, with its verdict windows (the same numbers, bit for bit, as
-    `mprc.kernel.run_kernel` with a `mprc.recording.Recorder` of those channels); or the
+    `mprc.sim.kernel.run_kernel` with a `mprc.sim.recording.Recorder` of those channels); or the
     exception that stopped a run before it started (bad input, a controller that rejects its
     parameters). All the runs go through the C kernel in one call."""
     k = core(precision)

@@ -13,14 +13,14 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 from typing import Any
 
-from mprc.errors import InputError
+from mprc.errors import InputError, optional_import
 from mprc.interrupts import active_interrupt_flag
-from mprc.kernel import paper_schedules, resolve_schedules
-from mprc.result import Result
-from mprc.schedules import load_schedules
+from mprc.sim.kernel import paper_schedules, resolve_schedules
+from mprc.sim.result import Result
+from mprc.config.schedules import load_schedules
 from mprc.sweeps.batch import Run, run_batch
 from mprc.sweeps.metrics import add_suppression, frequencies, harmonic_name, run_metrics
-from mprc.scenario import Scenario
+from mprc.sim.scenario import Scenario
 from mprc.sweeps.spec import Spec
 
 __all__ = ["Task", "plan", "run_chunk", "run_points", "run_point", "pi_scenario", "execute"]
@@ -75,7 +75,7 @@ _SCHEDULES: dict[str, Any] = {}
 def _schedules(spec: Spec, controller):
     """The schedules of ``spec.scenario.schedule`` for the controller's configuration (``auto``:
     designed on it, once per configuration in each process; left out: each row's own, as
-    `mprc.kernel.resolve_schedules` gives them to `mprc.simulate`)."""
+    `mprc.sim.kernel.resolve_schedules` gives them to `mprc.simulate`)."""
     choice = spec.scenario["schedule"]
     # the paper's depend on the pole pairs and the bank only (built once: a Python object per resonator)
     key = json.dumps(["paper", controller["motor.pole_pairs"], controller["resonator"]] if choice == "paper"
@@ -225,10 +225,8 @@ def _on_pool(tasks: list[Task], workers: int):
 def connect(dask: str, workers: int):
     """A Dask client: to a new LocalCluster (``"local"``) or to the scheduler at ``dask``;
     InputError when distributed is missing or the scheduler cannot be reached."""
-    try:
-        from distributed import Client, LocalCluster
-    except ImportError:
-        raise InputError("--dask needs distributed: pip install 'mprc[dask]' brings it") from None
+    distributed = optional_import("distributed", "dask", "--dask")
+    Client, LocalCluster = distributed.Client, distributed.LocalCluster
     import logging
 
     if dask == "local":

@@ -9,8 +9,8 @@ from typing import Any
 import numpy as np
 
 from mprc.errors import InputError
-from mprc.result import Result
-from mprc.scenario import Scenario
+from mprc.sim.result import Result
+from mprc.sim.scenario import Scenario
 from mprc.sweeps.spec import Spec
 
 __all__ = ["harmonic_name", "harmonic_label", "frequencies", "run_metrics", "add_suppression", "summarize", "command_line",

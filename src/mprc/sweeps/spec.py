@@ -10,10 +10,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from mprc.config import _BY_NAME, _CELL, DEFAULT_PRESET, Config, ConfigError, load_config, preset
+from mprc.config import BY_NAME, CELL, DEFAULT_PRESET, Config, ConfigError, load_config, preset
 from mprc.errors import InputError
-from mprc.scenario import Scenario, scenario_from_options
-from mprc.toml_io import read_toml
+from mprc.sim.scenario import Scenario, scenario_from_options
+from mprc.config.toml_io import read_toml
 
 __all__ = ["Spec", "Varied", "load_spec", "parse_spec", "SCENARIO_DEFAULTS", "DESIGN_DEFAULTS", "METHODS",
            "DISTRIBUTIONS"]
@@ -196,7 +196,7 @@ def _nominal(base: Config, scenario: dict, key: str):
     if key.startswith("scenario."):
         value = scenario.get(key.split(".", 1)[1])
         return value if isinstance(value, (int, float)) and not isinstance(value, bool) else None
-    cell = _CELL.fullmatch(key)
+    cell = CELL.fullmatch(key)
     if cell:
         rows = base[cell[1]]
         index = int(cell[2])
@@ -206,20 +206,20 @@ def _nominal(base: Config, scenario: dict, key: str):
 
 def _field(key: str):
     """The schema Field of a configuration key or table cell; InputError naming ``vary.KEY`` when unknown."""
-    cell = _CELL.fullmatch(key)
-    if cell and cell[1] in _BY_NAME and _BY_NAME[cell[1]].kind == "table":
-        table = _BY_NAME[cell[1]]
+    cell = CELL.fullmatch(key)
+    if cell and cell[1] in BY_NAME and BY_NAME[cell[1]].kind == "table":
+        table = BY_NAME[cell[1]]
         col = next((c for c in table.columns if c.name == cell[3]), None)
         if col is None:
             raise InputError(f"vary.{key!r} is unknown: {cell[1]} rows have the keys "
                              f"{', '.join(c.name for c in table.columns)}")
         return col
-    if key not in _BY_NAME:
+    if key not in BY_NAME:
         try:
             Config({key: None})
         except ConfigError as exc:
             raise InputError(f"vary.{key!r}: {exc}") from None
-    return _BY_NAME[key]
+    return BY_NAME[key]
 
 
 def _number(value, where: str) -> float:

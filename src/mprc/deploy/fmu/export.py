@@ -16,8 +16,8 @@ from mprc.deploy.fmu.parameters import flatten, tunables
 from mprc.deploy.fmu.sources import C_FILES, core_sources, model_header, wrapper_sources
 from mprc.deploy.fmu.variables import KINDS, clocks, variables
 from mprc.outputs import atomic_path
-from mprc.scenario import Profile, Scenario
-from mprc.schedules import Schedule
+from mprc.sim.scenario import Profile, Scenario
+from mprc.config.schedules import Schedule
 
 __all__ = ["export_fmu", "KINDS", "FMI_VERSIONS", "check_out_path"]
 
@@ -47,7 +47,7 @@ def check_out_path(out) -> Path:
 
 def _builders(kind: str, schedules, scenario: Scenario):
     """Config -> the unit's ctypes struct as the simulator builds it, in the given precision."""
-    from mprc.kernel import c_servo_params, controller_params, plant_params, sim_config
+    from mprc.sim.kernel import c_servo_params, controller_params, plant_params, sim_config
 
     if kind == "controller":
         return lambda cfg, precision="double": c_servo_params(controller_params(cfg, schedules), precision)
@@ -93,7 +93,7 @@ def export_fmu(cfg: Config, kind: str, fmi: int, out, schedules: dict[str, Sched
     InputError
         A bad kind, FMI version, precision, name or output path, an unstable design, no compiler.
     """
-    from mprc.kernel import steady_state
+    from mprc.sim.kernel import steady_state
 
     if kind not in KINDS:
         raise InputError(f"--what {kind!r} is invalid: expected one of {', '.join(KINDS)}")

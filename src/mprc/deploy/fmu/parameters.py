@@ -2,14 +2,14 @@
 
 Nothing here lists a struct field by hand. The mapping from a configuration key (``mprc.eps_i``,
 ``cogging[1].T_Nm``) to the fields of the unit's C struct (``mprc_servo_params``,
-``mprc_plant_params`` or ``mprc_sim_config``, as `mprc.kernel` fills them) is found by
+``mprc_plant_params`` or ``mprc_sim_config``, as `mprc.sim.kernel` fills them) is found by
 perturbation: each number of the schema (`mprc.config.SCHEMA`, table cells too) is set to two
 other valid values, the struct is rebuilt by the same code the simulator uses, and every field
 that moved must be a monomial of the keys that move it, ``field = c * key_1 * key_2 ...``
 (``eps_i`` -> ``eps_i``; ``V_dc`` -> ``v_max = V_dc / sqrt(3)``; ``K_T`` -> ``psi_f = K_T / (1.5 p)``;
 a resonator gain ``eps_v eps_Omega``). Such keys become tunable FMI parameters, and the FMU
 recomputes their fields from them; keys that move a field any other way (a sampling rate, an
-integer, a switch) stay as exported. So a change to the structs or to `mprc.kernel` flows through.
+integer, a switch) stay as exported. So a change to the structs or to `mprc.sim.kernel` flows through.
 """
 
 from __future__ import annotations
@@ -113,7 +113,7 @@ def tunables(cfg: Config, build: Callable[[Config], C.Structure]) -> tuple[list[
     cfg : Config
         The exported configuration.
     build : callable
-        Config -> the unit's ctypes struct, by the simulator's own code (e.g. `mprc.kernel.plant_params`).
+        Config -> the unit's ctypes struct, by the simulator's own code (e.g. `mprc.sim.kernel.plant_params`).
 
     Returns
     -------

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
-from mprc._core import PlantState
+from mprc.sim.binding import PlantState
 from mprc.deploy.export_c import _num
 from mprc.deploy.fmu.parameters import Assignment, Tunable
 from mprc.deploy.fmu.variables import Variable
@@ -129,7 +129,7 @@ def model_header(kind: str, variables: list[Variable], tunables: list[Tunable], 
     body += [f"    {_CAUSALITY[v.causality, v.variability]}, /* {v.name} */" for v in variables]
     body += ["};", "",
              f"/* the tunable parameters into the {STRUCT[kind]}: each field the configuration key moves, as",
-             " * mprc.kernel computes it (found by perturbation, mprc.deploy.fmu.parameters) */",
+             " * mprc.sim.kernel computes it (found by perturbation, mprc.deploy.fmu.parameters) */",
              f"static void mprc_fmu_apply({STRUCT[kind]} *c, const double *v)", "{"]
     if not assignments:
         body.append("    (void)c;\n    (void)v;")

@@ -1,7 +1,7 @@
 """The variables of each FMU: inputs, outputs and parameters, with their units, start values and meaning.
 
 Inputs and outputs take their units and meanings from the simulator's channels
-(`mprc._core.CHANNELS`); the tunable parameters theirs from the configuration schema (the unit in
+(`mprc.sim.binding.CHANNELS`); the tunable parameters theirs from the configuration schema (the unit in
 a field's doc, ``[V/(A s)]``, its range as min and max). The value reference of a variable is its
 index in the list; the C wrapper addresses the ones it reads by macros named after them
 (``MPRC_VR_OMEGA_REF_RAD_S``).
@@ -13,7 +13,7 @@ import math
 import re
 from dataclasses import dataclass
 
-from mprc._core import CHANNELS, PlantState
+from mprc.sim.binding import CHANNELS, PlantState
 from mprc.deploy.fmu.parameters import Tunable
 
 __all__ = ["KINDS", "Variable", "variables", "unit_of", "BASE_UNITS", "clocks"]
@@ -107,11 +107,11 @@ def variables(kind: str, tunables: list[Tunable], initial: dict[str, float], mpr
     kind : one of `KINDS`
     tunables : the configuration's tunable parameters for this unit (`mprc.deploy.fmu.parameters.tunables`)
     initial : the steady state the unit starts from: ``omega_rad_s``, ``i_q_A``, ``u_d_V``, ``u_q_V``
-        (`mprc.kernel.steady_state`)
+        (`mprc.sim.kernel.steady_state`)
     mprc_on_s : when the resonators switch on [s from the start]
     """
     w0, iq0, ud0, uq0 = (initial[k] for k in ("omega_rad_s", "i_q_A", "u_d_V", "u_q_V"))
-    note = " (set the initial.* parameters together: the PI loop's steady state, mprc.kernel.steady_state)"
+    note = " (set the initial.* parameters together: the PI loop's steady state, mprc.sim.kernel.steady_state)"
     preload = [
         _fixed("initial.i_q_A", "A", iq0, "q current reference the speed PI's integrator starts from [A]" + note),
         _fixed("initial.u_d_V", "V", ud0, "d voltage the d current PI's integrator starts from [V]"),

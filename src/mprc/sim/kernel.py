@@ -11,23 +11,23 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mprc._core import (BANK_CODES, N_CH, PI_FORM_CODES, SCHEDULE_MAX, SPEED_CHAIN_CODES, PlantParams,
+from mprc.sim.binding import (BANK_CODES, N_CH, PI_FORM_CODES, SCHEDULE_MAX, SPEED_CHAIN_CODES, PlantParams,
                         PlantState, core)
-from mprc.bank import AXES, bank, resolve_name
-from mprc._core import STATUS as _C_STATUS
+from mprc.config.bank import AXES, bank, resolve_name
+from mprc.sim.binding import STATUS as _C_STATUS
 from mprc.config import Config, ConfigError
 from mprc.errors import InputError
 from mprc.interrupts import active_interrupt_flag
-from mprc.recording import Recorder
-from mprc.scenario import Scenario
-from mprc.schedules import Schedule, paper_schedule
-from mprc.twin import EsoParams, FfDef, RcDef, ServoParams
-from mprc.verdict import WindowRecorder, Windows
+from mprc.sim.recording import Recorder
+from mprc.sim.scenario import Scenario
+from mprc.config.schedules import Schedule, paper_schedule
+from mprc.sim.twin import EsoParams, FfDef, RcDef, ServoParams
+from mprc.sim.verdict import WindowRecorder, Windows
 
 __all__ = ["plant_params", "controller_params", "c_servo_params", "sim_config", "steady_state", "start_state",
            "rejected", "run_kernel", "KernelRun", "paper_schedules", "resolve_schedules", "Sink", "WINDOW_SPEED_PERIODS"]
 
-#: C status codes (mprc_status) and what they mean (declared in mprc._core, checked against C at load)
+#: C status codes (mprc_status) and what they mean (declared in mprc.sim.binding, checked against C at load)
 STATUS = {code: text for code, (_, text) in _C_STATUS.items()}
 
 
@@ -142,7 +142,7 @@ def v_max_V(cfg: Config) -> float:
 
 def controller_params(cfg: Config, schedules: dict[str, Schedule] | None = None, method: str = "mprc") -> ServoParams:
     """The servo controller's parameters (gains, limits, the resonator bank and its schedules) from ``cfg``;
-    ``schedules`` as `resolve_schedules` takes them. ``method`` (`mprc.scenario.METHODS`): ``mprc``
+    ``schedules`` as `resolve_schedules` takes them. ``method`` (`mprc.sim.scenario.METHODS`): ``mprc``
     the bank; ``eso`` the disturbance observer (b0 = K_T / J of ``cfg``), ``rc`` the repetitive
     controllers (`rc_defs`), ``ff`` the calibrated feedforward table (`ff_def`), each without the
     bank; ``ff+mprc`` the bank and the table."""
@@ -256,13 +256,13 @@ class KernelRun:
     ----------
     data : ndarray, shape (N_CH, n)
         The records kept in memory (every ``record_every``-th tick), one row per channel of
-        ``mprc._core.CHANNELS``; empty when the records went to ``sinks`` only.
+        ``mprc.sim.binding.CHANNELS``; empty when the records went to ``sinks`` only.
     ticks_run, ticks_asked : int
         Current-loop ticks simulated, and asked for.
     fault : int
         The controller's fault bits.
     windows : Windows
-        Per-stretch statistics of every tick, for the verdict (`mprc.verdict`).
+        Per-stretch statistics of every tick, for the verdict (`mprc.sim.verdict`).
     interrupted : bool
         The run was stopped by Ctrl-C (SIGINT) after ``ticks_run`` ticks.
     """

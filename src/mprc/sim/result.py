@@ -11,28 +11,18 @@ from typing import Any
 
 import numpy as np
 
-from mprc._core import CHANNELS, FAULTS
+from mprc.sim.binding import CHANNELS, FAULTS
 from mprc.config import Config
-from mprc.errors import InputError
-from mprc.recording import write_series
+from mprc.errors import InputError, optional_import
+from mprc.sim.recording import write_series
 from mprc.harmonics import Harmonic, fit_angle_harmonics, fit_harmonics
-from mprc.verdict import Verdict, Windows, assess
+from mprc.sim.verdict import Verdict, Windows, assess
 
 __all__ = ["Result", "UNITS"]
 
 #: channel name -> unit
 UNITS = {name: unit for name, unit, _ in CHANNELS}
-_FAULTS = {bit: text for bit, (_, text) in FAULTS.items()}  # declared in mprc._core, checked against C at load
-
-
-def _optional(module: str, extra: str = "notebook"):
-    """Import an optional dependency, or say in one line which extra brings it."""
-    import importlib
-
-    try:
-        return importlib.import_module(module)
-    except ImportError:
-        raise InputError(f"{module} is not installed: pip install 'mprc[{extra}]' brings it") from None
+_FAULTS = {bit: text for bit, (_, text) in FAULTS.items()}  # declared in mprc.sim.binding, checked against C at load
 
 
 @dataclass
@@ -42,14 +32,14 @@ class Result:
     Attributes
     ----------
     signals : dict of str -> ndarray
-        One array per channel of ``mprc._core.CHANNELS`` (``t_s``, ``omega_rad_s``, ``i_q_A``...),
+        One array per channel of ``mprc.sim.binding.CHANNELS`` (``t_s``, ``omega_rad_s``, ``i_q_A``...),
         the unit in the name; sampled every ``record_every`` current-loop ticks.
     metadata : dict
         The configuration (flat dict), the scenario, the precision and the run status.
     steady_window_s : (float, float)
         Default window of summaries [s].
     windows : Windows, optional
-        The kernel's statistics of every tick, window by window (`mprc.verdict`), from which
+        The kernel's statistics of every tick, window by window (`mprc.sim.verdict`), from which
         `verdict` is decided whatever ``record_every`` was.
     """
 
@@ -115,7 +105,7 @@ class Result:
 
     @property
     def verdict(self) -> str | None:
-        """``settled``, ``limit_cycle``, ``diverging`` or ``diverged`` (`mprc.verdict`)."""
+        """``settled``, ``limit_cycle``, ``diverging`` or ``diverged`` (`mprc.sim.verdict`)."""
         a = self.assessment
         return a.verdict if a else None
 
@@ -226,7 +216,7 @@ class Result:
         """The signals as a pandas DataFrame: indexed by time ``t_s`` [s], one column per other
         channel named with its unit (``omega_rad_s``), the metadata and the units in ``attrs``
         (``attrs["units"]``: column -> unit). Needs pandas (``pip install 'mprc[notebook]'``)."""
-        pd = _optional("pandas")
+        pd = optional_import("pandas", "notebook")
         frame = pd.DataFrame({k: v for k, v in self.signals.items() if k != "t_s"},
                              index=pd.Index(self.t_s, name="t_s"))
         frame.attrs = {"metadata": self.metadata, "units": {k: UNITS.get(k, "") for k in self.signals}}
@@ -236,7 +226,7 @@ class Result:
         """The signals as an xarray Dataset over the coordinate ``t_s`` [s], each variable with
         its ``units`` and ``description`` attributes; the run's metadata (as JSON) in the
         Dataset's ``attrs["metadata"]``. Needs xarray (``pip install 'mprc[notebook]'``)."""
-        xr = _optional("xarray")
+        xr = optional_import("xarray", "notebook")
         meaning = {name: doc for name, _, doc in CHANNELS}
         data = {k: ("t_s", v, {"units": UNITS.get(k, ""), "description": meaning.get(k, "")})
                 for k, v in self.signals.items() if k != "t_s"}

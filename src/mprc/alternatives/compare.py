@@ -19,9 +19,9 @@ import numpy as np
 
 from mprc.config import Config
 from mprc.errors import InputError
-from mprc.result import Result
-from mprc.scenario import RPM, Profile, Scenario
-from mprc.simulation import simulate
+from mprc.sim.result import Result
+from mprc.sim.scenario import RPM, Profile, Scenario
+from mprc.sim.run import simulate
 
 __all__ = ["COMPARED", "SCENARIOS", "Comparison", "check_methods", "compare", "compare_frame", "check_rc_stable", "write_comparison"]
 
@@ -106,7 +106,7 @@ def _freqs(cfg: Config, name: str) -> list[float]:
 
 
 def _fit_all(cfg: Config, r: Result, name: str, window=None) -> dict[float, float]:
-    from mprc.commands.simulate import default_harmonics
+    from mprc.cli.simulate import default_harmonics
 
     rotor = _freqs(cfg, name)[1]
     freqs = default_harmonics(cfg, 1.0, rotor)
@@ -117,7 +117,7 @@ def _settling_s(cfg: Config, r: Result, freq: float, rotor: float, start_s: floa
     """Time from ``start_s`` until the ripple at ``freq`` stays within 10 % of its transient: its amplitude,
     fitted over windows of 0.15 s every 0.025 s (a window's start), below A_final + 0.1 (A_PI - A_final)
     from then on, A_PI fitted over the 0.15 s before ``start_s`` and A_final the median of the last fifth [s]."""
-    from mprc.commands.simulate import default_harmonics
+    from mprc.cli.simulate import default_harmonics
 
     freqs = default_harmonics(cfg, 1.0, rotor)
     t_end = float(r.t_s[-1])
@@ -168,9 +168,9 @@ def _bytes(cfg: Config, method: str, precision: str = "double") -> int:
     """The method's own controller state and tables in bytes (beyond the PI cascade's), from the C
     sizes: the bank's resonators (two per current row: d and q) and their rows; the RC's tables and
     structs; the ESO's struct and parameters."""
-    from mprc._core import core
-    from mprc.bank import bank
-    from mprc.kernel import rc_defs
+    from mprc.sim.binding import core
+    from mprc.config.bank import bank
+    from mprc.sim.kernel import rc_defs
 
     size = {name: rows[None][1] for name, rows in core(precision).layout.items() if None in rows}
     real = core(precision).lib.mprc_real_size()
@@ -260,7 +260,7 @@ def compare(cfg: Config, methods=tuple(COMPARED), quick: bool = False, progress=
     """
     methods = check_methods(methods)
     if {"ff", "ff+mprc"} & set(methods) and not cfg["ff.table_A"]:
-        from mprc.anticogging import calibrate
+        from mprc.alternatives.anticogging import calibrate
 
         cfg = calibrate(cfg).config(cfg)  # the default calibration move, on this plant
     if "rc" in methods:

@@ -8,10 +8,10 @@ from dataclasses import dataclass
 import numpy as np
 import tomli_w
 
-from mprc.bank import ResonatorDef, bank, parse_name, resolve_name
+from mprc.config.bank import ResonatorDef, bank, parse_name, resolve_name
 from mprc.errors import InputError
 from mprc.outputs import write_text_atomic
-from mprc.toml_io import read_toml
+from mprc.config.toml_io import read_toml
 
 __all__ = ["Schedule", "paper_schedule", "load_schedules", "save_schedules", "DesignRecord",
            "load_design_record", "GIMBAL_RANGE_RAD_S", "ROTOR_RANGE_RAD_S"]

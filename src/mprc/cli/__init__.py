@@ -1,4 +1,4 @@
-"""The ``mprc`` command line: one subcommand per module in ``mprc.commands``."""
+"""The ``mprc`` command line: one subcommand per module of this package (``mprc.cli.simulate``, ...)."""
 
 from __future__ import annotations
 
@@ -27,7 +27,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Gimbal servo speed control with multiple phase-shift resonant controllers.")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name in COMMANDS:
-        importlib.import_module(f"mprc.commands.{name.replace('-', '_')}").register(sub)
+        importlib.import_module(f"mprc.cli.{name.replace('-', '_')}").register(sub)
     return parser
 
 
@@ -53,6 +53,3 @@ def main(argv: list[str] | None = None) -> int:
         print(f"mprc {args.command}: error:{where} {exc.strerror or exc}", file=sys.stderr)
         return 2
 
-
-if __name__ == "__main__":
-    sys.exit(main())

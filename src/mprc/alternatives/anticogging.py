@@ -19,7 +19,7 @@ import numpy as np
 
 from mprc.config import Config
 from mprc.errors import InputError
-from mprc.scenario import Profile, Scenario
+from mprc.sim.scenario import Profile, Scenario
 
 __all__ = ["Calibration", "calibrate", "fit_table", "simulated_move"]
 
@@ -82,7 +82,7 @@ def simulated_move(cfg: Config, speed_rad_s: float = 0.5, turns: float = 2.0, se
     """The calibration move on the simulated plant under PI (rotor at rest): ``turns`` mechanical turns
     at +speed, then at -speed; returns (theta_m [rad], i_q_ref [A], direction) at the speed samples
     after each run's first ``settle_s``."""
-    from mprc.simulation import simulate
+    from mprc.sim.run import simulate
 
     if not (0 < speed_rad_s <= 5) or not (0 < turns <= 20):
         raise InputError(f"--speed {speed_rad_s:g} / --turns {turns:g} are invalid: expected a speed in (0, 5] rad/s "
@@ -106,8 +106,8 @@ def calibrate(cfg: Config, speed_rad_s: float = 0.5, turns: float = 2.0, bins: i
     if log is None:
         theta, iq, sign = simulated_move(cfg, speed_rad_s, turns)
     else:
-        from mprc.commands.analyze import _read_columns
+        from mprc.logs import read_columns
 
-        data = _read_columns(Path(log), list(columns))
+        data = read_columns(Path(log), list(columns))
         theta, iq, sign = data[columns[0]], data[columns[1]], np.sign(data[columns[2]])
     return fit_table(theta, iq, sign, order, bins, pairs, cfg["motor.K_T_Nm_per_A"])

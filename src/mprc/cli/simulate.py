@@ -6,15 +6,15 @@ import json
 import math
 import sys
 
-from mprc.commands._common import (add_config_args, add_schedule_arg, config_from_args, design_record, parse_floats,
+from mprc.cli._common import (add_config_args, add_schedule_arg, config_from_args, design_record, parse_floats,
                                    schedules_from_args)
 from mprc.errors import InputError
-from mprc.guards import scenario_warnings
+from mprc.sim.guards import scenario_warnings
 from mprc.interrupts import deferred_interrupt
 from mprc.outputs import Staging
-from mprc.recording import FORMATS, Recorder, SeriesWriter
-from mprc.result import Result
-from mprc.scenario import CONTROLLERS, scenario_from_options
+from mprc.sim.recording import FORMATS, Recorder, SeriesWriter
+from mprc.sim.result import Result
+from mprc.sim.scenario import CONTROLLERS, scenario_from_options
 
 #: runs longer than this [s] record every speed period by default instead of every tick
 LONG_RUN_S = 5.0
@@ -109,7 +109,7 @@ def run(args) -> int:
             print(f"note: {', '.join(f'{f:g}' for f in candidates if f not in freqs)} rad/s left out of the "
                   f"summary: longer in period than the {t1 - t0:g} s steady window", file=sys.stderr)
     if args.controller == "rc":
-        from mprc.compare import check_rc_stable
+        from mprc.alternatives.compare import check_rc_stable
 
         check_rc_stable(cfg, scenario)
     warnings = scenario_warnings(cfg, scenario, schedules, args.controller == "mprc", design_record(args))
@@ -159,8 +159,8 @@ def _run(cfg, scenario, schedules, args, stage, every):
     """Simulate, streaming every ``every``-th tick to the time-series file; returns the Result
     of the steady window (every tick) for the summary, one of the whole run with at most about
     ``PLOT_POINTS`` samples for the figure, and the file's path."""
-    from mprc.kernel import MAX_RECORD_BYTES, run_kernel
-    from mprc.simulation import run_metadata
+    from mprc.sim.kernel import MAX_RECORD_BYTES, run_kernel
+    from mprc.sim.run import run_metadata
 
     ticks = int(round(scenario.duration_s / cfg.T_current_s))
     t_from = scenario.steady_window_s[0] - 0.5 * cfg.T_current_s

@@ -1,6 +1,6 @@
 """Time series of a run, kept in memory or streamed to disk block by block (CSV, NPZ, Parquet).
 
-The kernel hands over blocks of every tick (`mprc.kernel.Sink`); a `Recorder` keeps every
+The kernel hands over blocks of every tick (`mprc.sim.kernel.Sink`); a `Recorder` keeps every
 n-th tick of a time range in memory, a `SeriesWriter` writes every n-th tick to a file as the
 run goes, so the memory of a long run does not grow with its duration.
 """
@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from mprc._core import CHANNELS
+from mprc.sim.binding import CHANNELS
 from mprc.errors import InputError
 
 __all__ = ["FORMATS", "Recorder", "SeriesWriter", "write_series"]
@@ -35,7 +35,7 @@ def _decimate(first_tick: int, block: np.ndarray, every: int) -> np.ndarray:
 
 class Recorder:
     """Keeps every ``every``-th tick from ``t_from_s`` on of the ``channels`` in memory (a
-    `mprc.kernel.Sink`), in one array of ``capacity`` columns allocated once."""
+    `mprc.sim.kernel.Sink`), in one array of ``capacity`` columns allocated once."""
 
     def __init__(self, capacity: int, every: int = 1, t_from_s: float = -np.inf, channels=tuple(_NAMES)):
         self.every, self.t_from_s = every, t_from_s
@@ -64,7 +64,7 @@ class SeriesWriter:
     """Streams every ``every``-th tick into ``path`` as ``fmt`` (default: from the suffix, one of
     ``FORMATS``).
 
-    Call it with blocks (a `mprc.kernel.Sink`), then `close` with the run's metadata: the file
+    Call it with blocks (a `mprc.sim.kernel.Sink`), then `close` with the run's metadata: the file
     is complete and valid after `close` whatever the run did, and exists only then (it is built
     under a temporary name in the same folder, and renamed).
     """

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from mprc.commands._common import add_config_args, add_schedule_arg, export_design
+from mprc.cli._common import add_config_args, add_schedule_arg, export_design
 from mprc.outputs import Staging
 
 

@@ -9,18 +9,13 @@ from pathlib import Path
 
 import numpy as np
 
-from mprc.bank import ANGLES, AXES, LOOPS, LOW_SPEED, RES_MAX
-from mprc.twin import PI_FORMS
+from mprc.config.bank import ANGLES, AXES, LOOPS, LOW_SPEED, RES_MAX
+from mprc.config.capacities import COGGING_MAX, FLUX_MAX, LOAD_MAX, PI_FORMS, ROTOR_TORQUE_MAX
 
 __all__ = ["Core", "core", "N_CH", "CHANNELS", "WINDOW_STATS", "SPEED_CHAIN_CODES", "PI_FORM_CODES", "SCHEDULE_MAX",
-           "COGGING_MAX", "FLUX_MAX", "RC_MAX", "RC_BINS_MAX", "FF_BINS_MAX", "LOAD_MAX", "ROTOR_TORQUE_MAX", "RES_MAX", "CONTROL_FUNCTIONS", "STATUS", "FAULTS",
+           "RC_MAX", "RC_BINS_MAX", "FF_BINS_MAX", "CONTROL_FUNCTIONS", "STATUS", "FAULTS",
            "PI_FORM_ENUM", "BANK_ENUMS", "PlantParams", "PlantState", "PlantTorques", "LayoutError", "layout_problems"]
 
-#: row capacities of the plant's disturbance lists (MPRC_*_MAX in core/include/mprc/plant.h)
-COGGING_MAX = 8
-FLUX_MAX = 8
-LOAD_MAX = 4
-ROTOR_TORQUE_MAX = 4
 SCHEDULE_MAX = 48
 #: the repetitive controllers' capacities (core/include/mprc/rc.h): tables per servo, bins per table
 RC_MAX = 2
@@ -45,7 +40,7 @@ CHANNELS = (
     ("rotor_angle_rad", "rad", "high-speed rotor angle phi_r"),
 )
 N_CH = len(CHANNELS)
-#: the statistics of each window of mprc_sim_batch, in its order (sim.h's MPRC_WIN_*): `mprc.verdict.Windows`' fields
+#: the statistics of each window of mprc_sim_batch, in its order (sim.h's MPRC_WIN_*): `mprc.sim.verdict.Windows`' fields
 WINDOW_STATS = ("t_start", "t_end", "error_min", "error_max", "voltage_limited", "current_limited", "inputs_span")
 #: mprc_status (core/include/mprc/real.h) other than MPRC_OK: code -> (C name, what was rejected)
 STATUS = {1: ("MPRC_ERR_NULL", "a NULL pointer"), 2: ("MPRC_ERR_PERIOD", "a sampling period"),
@@ -60,7 +55,7 @@ SPEED_CHAIN_CODES = {"sample": 0, "position_difference": 1, "tracking_observer":
 PI_FORM_CODES = {form: code for code, form in enumerate(PI_FORMS)}
 #: the C enum names of the PI forms (mprc_pi_form, pi.h) and of the bank's enums (servo.h): group ->
 #: {Python name: C name}, as the exported header writes them; checked with their values against the C
-#: table at load (the values: the position in mprc.bank's tuples, the axes their bits)
+#: table at load (the values: the position in mprc.config.bank's tuples, the axes their bits)
 PI_FORM_ENUM = {form: f"MPRC_PI_{form.upper()}" for form in PI_FORMS}
 BANK_ENUMS = {"loop": {v: f"MPRC_LOOP_{v.upper()}" for v in LOOPS},
               "angle": {v: f"MPRC_ANGLE_{v.upper()}" for v in ANGLES},
@@ -377,7 +372,7 @@ def _constant_problems(constants: dict[str, dict[str, int]]) -> list[str]:
 
 def _library_path(stem: str) -> Path:
     # beside this file in an installed wheel; in site-packages for an editable install
-    here = Path(__file__).parent
+    here = Path(__file__).parent.parent  # the package folder, where the build installs the libraries
     paths = sysconfig.get_paths()
     folders = [here] + [Path(paths[key]) / "mprc" for key in ("platlib", "purelib")]
     for folder in folders:

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import dataclasses
 
-from mprc._core import CHANNELS
+from mprc.sim.binding import CHANNELS
 from mprc.config import DEFAULT_PRESET, Config, preset
-from mprc.kernel import KernelRun, resolve_schedules, run_kernel
-from mprc.result import Result
-from mprc.scenario import Scenario
+from mprc.sim.kernel import KernelRun, resolve_schedules, run_kernel
+from mprc.sim.result import Result
+from mprc.sim.scenario import Scenario
 
 __all__ = ["simulate", "run_metadata"]
 
@@ -27,7 +27,7 @@ def simulate(config: Config | str = DEFAULT_PRESET, scenario: Scenario | None = 
     schedules : dict of str -> Schedule, optional
         Phase schedule by resonator name (``current_elec_6``, ...); a resonator without one runs its
         row's (``paper``: eqs. 34-36; ``auto``; or a table of this dict named by the row): see
-        `mprc.kernel.resolve_schedules`.
+        `mprc.sim.kernel.resolve_schedules`.
     precision : {"double", "float"}
         Scalar type of the controllers (the plant always integrates in double).
     progress : bool, optional

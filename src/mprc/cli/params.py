@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 
-from mprc.commands._common import add_config_args, check_new_file, config_from_args
+from mprc.cli._common import add_config_args, check_new_file, config_from_args
 from mprc.config import DEFAULT_PRESET, SCHEMA, preset, save_config
 
 

@@ -7,11 +7,11 @@ import math
 import sys
 from pathlib import Path
 
-from mprc.commands._common import add_config_args, check_new_file, config_from_args
+from mprc.cli._common import add_config_args, check_new_file, config_from_args
 from mprc.errors import InputError
 from mprc.outputs import Staging
-from mprc.scenario import RPM
-from mprc.schedules import GIMBAL_RANGE_RAD_S, ROTOR_RANGE_RAD_S
+from mprc.sim.scenario import RPM
+from mprc.config.schedules import GIMBAL_RANGE_RAD_S, ROTOR_RANGE_RAD_S
 
 
 def register(sub) -> None:
@@ -57,9 +57,9 @@ FILES = ("fig8_bode.png", "schedules.png", "stability_map.png", "root_locus.png"
 
 
 def run(args) -> int:
-    from mprc._core import SCHEDULE_MAX
+    from mprc.sim.binding import SCHEDULE_MAX
     from mprc.analysis.design import design
-    from mprc.schedules import save_schedules
+    from mprc.config.schedules import save_schedules
 
     cfg = config_from_args(args)
     if args.segments is not None and not 1 <= args.segments <= SCHEDULE_MAX:

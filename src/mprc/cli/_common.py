@@ -8,7 +8,7 @@ from pathlib import Path
 
 from mprc.config import DEFAULT_PRESET, PRESETS, Config, load_config, parse_overrides, preset
 from mprc.errors import InputError
-from mprc.schedules import Schedule, load_schedules
+from mprc.config.schedules import Schedule, load_schedules
 
 __all__ = ["add_config_args", "config_from_args", "parse_floats", "add_schedule_arg", "schedules_from_args",
            "design_record", "export_design", "check_new_file"]
@@ -54,11 +54,11 @@ def add_schedule_arg(parser: argparse.ArgumentParser) -> None:
 
 
 def schedules_from_args(args: argparse.Namespace, cfg: Config) -> tuple[dict[str, Schedule], str]:
-    """Every resonator's schedule (`mprc.kernel.resolve_schedules`: what the controller runs, and so
+    """Every resonator's schedule (`mprc.sim.kernel.resolve_schedules`: what the controller runs, and so
     what the checks, the exports and the metadata must see) from ``--schedule paper|auto|FILE``
     (default: the ``--config`` file's ``[schedules.*]`` tables, else each resonator row's own), and
     where they came from."""
-    from mprc.kernel import resolve_schedules
+    from mprc.sim.kernel import resolve_schedules
 
     given, text = _given_schedules(args, cfg)
     return resolve_schedules(cfg, given), text
@@ -69,7 +69,7 @@ def _given_schedules(args: argparse.Namespace, cfg: Config) -> tuple[dict[str, S
     if choice is None and not args.config:
         return None, "each row's schedule (paper unless it says)"
     if choice == "paper":
-        from mprc.kernel import paper_schedules
+        from mprc.sim.kernel import paper_schedules
 
         return paper_schedules(cfg), "the paper's schedules (34)-(36)"
     if choice == "auto":
@@ -99,8 +99,8 @@ def export_design(args: argparse.Namespace) -> dict:
 def design_record(args: argparse.Namespace):
     """The `DesignRecord` of the ``--schedule`` file (else of the ``--config`` file), if it has a
     ``[design]`` table; None otherwise (the paper's and the ``auto`` schedules are designed for
-    `mprc.schedules`' default envelope)."""
-    from mprc.schedules import load_design_record
+    `mprc.config.schedules`' default envelope)."""
+    from mprc.config.schedules import load_design_record
 
     choice = args.schedule
     if choice in ("paper", "auto") or (choice is None and not args.config):

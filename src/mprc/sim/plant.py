@@ -7,10 +7,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mprc._core import PlantState, core
+from mprc.sim.binding import PlantState, core
 from mprc.config import Config, DEFAULT_PRESET, preset
 from mprc.errors import InputError
-from mprc.kernel import plant_params
+from mprc.sim.kernel import plant_params
 
 __all__ = ["Plant", "PlantOutput"]
 

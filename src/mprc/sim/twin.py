@@ -10,15 +10,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from mprc.bank import ResonatorDef
-from mprc.schedules import Schedule
+from mprc.config.bank import ResonatorDef
+from mprc.config.capacities import PI_FORMS
+from mprc.config.schedules import Schedule
 
-__all__ = ["PI", "PI_FORMS", "Rotation", "Resonator", "schedule_eval", "schedule_eval_near", "Eso", "EsoParams", "Rc",
+__all__ = ["PI", "Rotation", "Resonator", "schedule_eval", "schedule_eval_near", "Eso", "EsoParams", "Rc",
            "RcDef", "FfDef", "table_read", "Servo", "ServoParams"]
-
-#: discretizations of the PIs C(s) = Kp + Ki/s, in the order of the C enum mprc_pi_form (pi.h)
-PI_FORMS = ("backward", "forward", "tustin")
-
 
 @dataclass
 class PI:

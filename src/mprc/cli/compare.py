@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 
-from mprc.commands._common import add_config_args, config_from_args
+from mprc.cli._common import add_config_args, config_from_args
 from mprc.outputs import Staging
 
 
@@ -26,7 +26,7 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from mprc.compare import check_methods, compare, write_comparison
+    from mprc.alternatives.compare import check_methods, compare, write_comparison
 
     cfg = config_from_args(args)
     methods = check_methods([m.strip() for m in args.methods.split(",") if m.strip()])  # before the folder

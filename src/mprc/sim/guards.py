@@ -7,8 +7,8 @@ import math
 import numpy as np
 
 from mprc.config import Config
-from mprc.scenario import Scenario
-from mprc.schedules import GIMBAL_RANGE_RAD_S, ROTOR_RANGE_RAD_S, DesignRecord
+from mprc.sim.scenario import Scenario
+from mprc.config.schedules import GIMBAL_RANGE_RAD_S, ROTOR_RANGE_RAD_S, DesignRecord
 
 __all__ = ["scenario_warnings"]
 
@@ -73,7 +73,7 @@ def scenario_warnings(cfg: Config, scenario: Scenario, schedules, mprc: bool,
                    f"{r_lo:g}-{r_hi:g} rad/s the schedules were designed for (a table holds its end value beyond)")
     from mprc.analysis.envelope import stability_scan
     from mprc.analysis.limits import needed_peaks
-    from mprc.kernel import v_max_V
+    from mprc.sim.kernel import v_max_V
 
     fade = cfg["mprc.fade_high_rad_s"]
     omegas = np.unique(np.linspace(max(omega.min(), fade), max(omega.max(), fade), _STABILITY_POINTS))

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from mprc.commands._common import add_config_args, check_new_file, config_from_args
+from mprc.cli._common import add_config_args, check_new_file, config_from_args
 
 
 def register(sub) -> None:
@@ -32,7 +32,7 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from mprc.anticogging import calibrate
+    from mprc.alternatives.anticogging import calibrate
     from mprc.config import save_config
     from mprc.errors import InputError
 

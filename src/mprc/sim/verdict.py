@@ -1,6 +1,6 @@
 """The verdict of a run: settled, limit cycle, diverging or diverged, decided from the run itself.
 
-The kernel runs in windows of 50 speed periods (`mprc.kernel.WINDOW_SPEED_PERIODS`) and keeps,
+The kernel runs in windows of 50 speed periods (`mprc.sim.kernel.WINDOW_SPEED_PERIODS`) and keeps,
 for each, the range of the speed error omega - omega_ref over every tick and the fractions of
 current-loop ticks and speed samples whose output a limit cut (V_dc/sqrt(3), i_q_max). The
 verdict looks at the steady window (by default the second half of the run) split into thirds,
@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mprc._core import CHANNELS
+from mprc.sim.binding import CHANNELS
 
 __all__ = ["VERDICTS", "GROWTH", "GROWTH_VARYING", "SATURATION_SHARE", "Windows", "WindowRecorder", "Verdict", "assess"]
 
@@ -87,7 +87,7 @@ class Windows:
 
 
 class WindowRecorder:
-    """Collects `Windows` from the kernel's blocks of every tick (``mprc.kernel.run_kernel``)."""
+    """Collects `Windows` from the kernel's blocks of every tick (``mprc.sim.kernel.run_kernel``)."""
 
     def __init__(self, speed_divider: int):
         names = [c[0] for c in CHANNELS]

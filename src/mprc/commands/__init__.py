@@ -1,1 +1,0 @@
-"""One module per CLI subcommand; each has ``register(subparsers)`` that adds its parser."""

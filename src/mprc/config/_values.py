@@ -1,0 +1,253 @@
+"""`Config`: a validated set of values of the schema's fields, with the previous version's keys and
+``name[i].column`` cells written into their tables."""
+
+from __future__ import annotations
+
+import math
+import re
+from typing import Any
+
+from mprc.config._field import ConfigError, Row
+from mprc.config._schema import BY_NAME, SCHEMA
+from mprc.config.bank import bank
+
+class Config:
+    """A validated set of parameter values, keyed by dotted field name.
+
+    ``cfg["motor.R_s_ohm"]`` reads a value; ``cfg.replace({...})`` returns a new Config.
+    Derived quantities (``psi_f_Wb``, ``n_cogging``, sampling periods) are properties.
+    """
+
+    def __init__(self, values: dict[str, Any] | None = None, _base: dict[str, Any] | None = None):
+        merged = dict(_base) if _base is not None else {f.name: f.default for f in SCHEMA}
+        legacy, cells = {}, {}
+        for key in values or {}:
+            if key in LEGACY and key.split(".")[0] in (values or {}):
+                table = key.split(".")[0]
+                raise ConfigError(f"{key} and {table} are both given: expected one of them (write [[{table}]] rows)")
+        for key, value in (values or {}).items():
+            if key in LEGACY:
+                legacy[key] = value
+                continue
+            cell = CELL.fullmatch(key)
+            if cell and cell[1] in BY_NAME and BY_NAME[cell[1]].kind == "table":
+                cells[key] = (cell[1], int(cell[2]), cell[3], value)
+                continue
+            if key in _REMOVED:
+                raise ConfigError(f"{key} is no longer a key: {_REMOVED[key]}")
+            if key not in BY_NAME:
+                raise ConfigError(f"unknown configuration key {key!r}{_suggest(key)}")
+            merged[key] = BY_NAME[key].check(value)
+        if legacy:
+            _apply_legacy(merged, legacy)
+        if cells:
+            _set_cells(merged, cells)
+        self._values = merged
+        self._check_consistency()
+
+    def __getitem__(self, key: str) -> Any:
+        if key not in self._values:
+            raise KeyError(f"unknown configuration key {key!r}{_suggest(key)}")
+        return self._values[key]
+
+    def as_dict(self) -> dict[str, Any]:
+        return dict(self._values)
+
+    def replace(self, values: dict[str, Any]) -> "Config":
+        """A new Config: ``values`` over these (a table given replaces its rows as a whole)."""
+        return Config(values, _base=self._values)
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Config) and other._values == self._values
+
+    def __repr__(self) -> str:
+        changed = {k: v for k, v in self._values.items() if v != BY_NAME[k].default}
+        return f"Config({changed})"
+
+    # --- derived quantities --------------------------------------------------------------------
+    @property
+    def psi_f_Wb(self) -> float:
+        """PM flux linkage psi_f = K_T / (1.5 p) [Wb]."""
+        return self["motor.K_T_Nm_per_A"] / (1.5 * self["motor.pole_pairs"])
+
+    @property
+    def n_cogging(self) -> int:
+        """Nco, cogging periods per mechanical turn: ``disturbance.cogging_order``, or when that is 0
+        lcm(2p, slots)."""
+        return self["disturbance.cogging_order"] or math.lcm(2 * self["motor.pole_pairs"], self["motor.slots"])
+
+    @property
+    def rotor_torques(self) -> tuple[Row, ...]:
+        """Every periodic torque at an order of the rotor angle, rows of ``order``, ``JrAr_kgm2``,
+        ``T_Nm``, ``phase_rad`` (the torque is ``-(JrAr Omega^2 + T) sin(order phi_r + phase)``): first
+        the unbalance of eq. (4) from ``rotor.JrAr_kgm2`` and ``rotor.phase_rad``, then the
+        ``rotor_torque`` rows. Switched off with ``disturbance.gyro`` this is still the list."""
+        first = Row({"order": 1, "JrAr_kgm2": self["rotor.JrAr_kgm2"], "T_Nm": 0.0,
+                     "phase_rad": self["rotor.phase_rad"]})
+        return (first,) + tuple(self["rotor_torque"])
+
+    def disturbance_orders(self) -> tuple[list[int], list[int]]:
+        """The multiples of the gimbal angle theta and of the rotor angle phi_r at which the
+        configured disturbances are periodic: the enabled rows with a non-zero amplitude, cogging
+        ``n Nco``, flux ``k p`` (electrical order k), load ``m``; the rotor torques ``m`` (the
+        unbalance: 1); each sorted, without repeats."""
+        p, theta, rotor = self["motor.pole_pairs"], set(), set()
+        if self["disturbance.cogging"]:
+            theta |= {r["n"] * self.n_cogging for r in self["cogging"] if r["T_Nm"]}
+        if self["disturbance.flux"]:
+            theta |= {r["order"] * p for r in self["flux"] if r["psi_d_Wb"] or r["psi_q_Wb"]}
+        if self["disturbance.load"]:
+            theta |= {r["order"] for r in self["load"] if r["T_Nm"]}
+        if self["disturbance.gyro"]:
+            rotor |= {r["order"] for r in self.rotor_torques if r["JrAr_kgm2"] or r["T_Nm"]}
+        return sorted(theta), sorted(rotor)
+
+    @property
+    def T_current_s(self) -> float:
+        """Current-loop sampling period [s]."""
+        return 1.0 / self["sampling.f_current_Hz"]
+
+    @property
+    def speed_divider(self) -> int:
+        """Current-loop ticks per speed-loop sample."""
+        return round(self["sampling.f_current_Hz"] / self["sampling.f_speed_Hz"])
+
+    @property
+    def T_speed_s(self) -> float:
+        """Speed-loop sampling period [s]."""
+        return self.speed_divider * self.T_current_s
+
+    def _check_consistency(self) -> None:
+        f_i, f_v = self["sampling.f_current_Hz"], self["sampling.f_speed_Hz"]
+        ratio = f_i / f_v
+        if abs(ratio - round(ratio)) > 1e-9 * ratio or round(ratio) < 1:
+            raise ConfigError(
+                f"sampling.f_speed_Hz = {f_v:g} is invalid: expected a number that divides "
+                f"sampling.f_current_Hz = {f_i:g} (e.g. {f_i / 20:g})")
+        tau_e = min(self["motor.L_d_H"], self["motor.L_q_H"]) / self["motor.R_s_ohm"]
+        step = self.T_current_s / self["sampling.rk4_substeps"]
+        if step > tau_e:  # RK4 is accurate for h/tau well below 1 and unstable above 2.8
+            raise ConfigError(
+                f"sampling.f_current_Hz = {f_i:g} with sampling.rk4_substeps = {self['sampling.rk4_substeps']} "
+                f"is invalid: the plant step {step:.3g} s must not exceed the electrical time constant "
+                f"L/R = {tau_e:.3g} s (raise sampling.rk4_substeps to at least {math.ceil(self.T_current_s / tau_e)})")
+        if self["sampling.speed_delay_ticks"] > self.speed_divider:
+            raise ConfigError(
+                f"sampling.speed_delay_ticks = {self['sampling.speed_delay_ticks']} is invalid: "
+                f"expected an integer in [0, {self.speed_divider}] (one speed period)")
+        n_ff = len(self["ff.table_A"])
+        if n_ff and (n_ff < 4 or n_ff & (n_ff - 1)):
+            raise ConfigError(f"ff.table_A has {n_ff} entries: expected a power of two in [4, 256] (or none)")
+        for key in ("rc.bins", "rc.rotor_bins"):
+            n = self[key]
+            if n & (n - 1):
+                raise ConfigError(f"{key} = {n} is invalid: expected a power of two in [4, 512] (4, 8, ..., 512)")
+        if self["mprc.fade_high_rad_s"] <= self["mprc.fade_low_rad_s"]:
+            raise ConfigError(
+                f"mprc.fade_high_rad_s = {self['mprc.fade_high_rad_s']:g} is invalid: expected a number "
+                f"above mprc.fade_low_rad_s = {self['mprc.fade_low_rad_s']:g}")
+        p = self["motor.pole_pairs"]
+        for i, d in enumerate(bank(self), start=1):
+            if d.low_speed != "none" and d.fade_high_rad_s <= d.fade_low_rad_s:
+                raise ConfigError(f"resonator[{i}].fade_high_rad_s = {d.fade_high_rad_s:g} is invalid: expected "
+                                  f"a number above its fade_low_rad_s = {d.fade_low_rad_s:g}")
+            if d.multiple(p) > 1_000_000:
+                raise ConfigError(f"resonator[{i}].order = {d.order} is invalid: with motor.pole_pairs = {p} its "
+                                  f"electrical order is {d.multiple(p)} times the gimbal speed, expected at most 1e6")
+
+
+_BANK_HINT = ("the resonators are the [[resonator]] rows (`mprc params` lists them; the paper's are "
+              "current_elec_6, current_elec_12, speed_mech_60, speed_ext_1)")
+#: keys of the previous version's fixed resonators, and what to write instead
+_REMOVED = {
+    "mprc.current_q": f"{_BANK_HINT}; give each current row its axes, e.g. --set resonator[1].axes=d",
+    "mprc.current_d": f"{_BANK_HINT}; give each current row its axes, e.g. --set resonator[1].axes=q",
+    "mprc.current_12p": f"{_BANK_HINT}; leave the row out, or silence it: --set resonator[2].gain=0",
+    "mprc.speed_60": f"{_BANK_HINT}; leave the row out, or silence it: --set resonator[3].gain=0",
+    "mprc.speed_rotor": f"{_BANK_HINT}; leave the row out, or silence it: --set resonator[4].gain=0",
+}
+
+#: ``name[i].column`` of a table cell (``--set flux[1].psi_d_Wb=1e-3``), rows counted from 1
+CELL = re.compile(r"([a-z_]+)\[(\d+)\]\.([A-Za-z_0-9]+)")
+
+#: keys of the previous version's disturbances (one scalar or list per key), which still load:
+#: `_apply_legacy` writes them into the tables
+LEGACY = ("cogging.T_Nm", "cogging.phase_rad", "flux.psi_d6_Wb", "flux.psi_q6_Wb", "flux.psi_d12_Wb",
+           "flux.psi_q12_Wb")
+
+
+def _apply_legacy(merged: dict[str, Any], legacy: dict[str, Any]) -> None:
+    """The previous version's keys onto the tables in ``merged``: ``cogging.T_Nm = [T1, T2, ...]``
+    (with ``cogging.phase_rad``) are the cogging rows n = 1, 2, ...; ``flux.psi_d6_Wb`` is the
+    ``psi_d_Wb`` of the flux row of order 6 (added when there is none), and so on."""
+    old = {r["n"]: r for r in merged["cogging"]}
+    amplitudes = legacy.get("cogging.T_Nm")
+    phases = legacy.get("cogging.phase_rad")
+    if amplitudes is not None or phases is not None:
+        lists = {}
+        for key, value in (("cogging.T_Nm", amplitudes), ("cogging.phase_rad", phases)):
+            if value is None:
+                continue
+            if isinstance(value, str):
+                value = [v for v in value.strip("[] ").split(",") if v.strip()]
+            if not isinstance(value, (list, tuple)):
+                raise ConfigError(f"{key} = {value!r} is invalid: expected a list of numbers (better: write "
+                                  f"[[cogging]] rows of n, T_Nm, phase_rad)")
+            lists[key] = list(value)
+        if amplitudes is None:
+            lists["cogging.T_Nm"] = [old[n]["T_Nm"] if n in old else 0.0 for n in range(1, len(phases) + 1)]
+        T = lists["cogging.T_Nm"]
+        ph = lists.get("cogging.phase_rad") or []
+        if ph and len(ph) != len(T):
+            raise ConfigError(f"cogging.phase_rad = {ph} is invalid: expected as many entries as cogging.T_Nm "
+                              f"({len(T)}) or none (better: write [[cogging]] rows of n, T_Nm, phase_rad)")
+        rows = [{"n": n, "T_Nm": t, "phase_rad": ph[n - 1] if ph else old[n]["phase_rad"] if n in old else 0.0}
+                for n, t in enumerate(T, start=1)]
+        merged["cogging"] = BY_NAME["cogging"].check(rows)
+    rows = [dict(r) for r in merged["flux"]]
+    changed = False
+    for k in (6, 12):
+        for axis in ("d", "q"):
+            key = f"flux.psi_{axis}{k}_Wb"
+            if key not in legacy:
+                continue
+            value = legacy[key]
+            try:
+                value = BY_NAME["flux"].columns[1].check(value)
+            except ConfigError:
+                raise ConfigError(f"{key} = {value!r} is invalid: expected a number in [-1, 1] (better: write "
+                                  f"a [[flux]] row with order = {k}, psi_{axis}_Wb = ...)") from None
+            row = next((r for r in rows if r["order"] == k), None)
+            if row is None:
+                row = {"order": k, "psi_d_Wb": 0.0, "psi_q_Wb": 0.0}
+                rows.append(row)
+            row[f"psi_{axis}_Wb"] = value
+            changed = True
+    if changed:
+        merged["flux"] = BY_NAME["flux"].check(rows)
+
+
+def _set_cells(merged: dict[str, Any], cells: dict[str, tuple[str, int, str, Any]]) -> None:
+    """``name[index].column = value`` cells into the tables of ``merged`` (rows counted from 1; an
+    index past the last row adds rows), each table checked once all its cells are in."""
+    tables: dict[str, list[dict[str, Any]]] = {}
+    for key, (name, index, column, value) in cells.items():
+        rows = tables.setdefault(name, [dict(r) for r in merged[name]])
+        field = BY_NAME[name]
+        if not 1 <= index <= field.max_len:
+            raise ConfigError(f"{key} is invalid: expected a row from 1 to {field.max_len} (rows are "
+                              f"counted from 1; {name} has {len(merged[name])})")
+        while len(rows) < index:
+            rows.append({})
+        rows[index - 1][column] = value
+    for name, rows in tables.items():
+        merged[name] = BY_NAME[name].check(rows)
+
+
+def _suggest(key: str) -> str:
+    import difflib
+
+    close = difflib.get_close_matches(key, BY_NAME, n=1)
+    return f" (did you mean {close[0]!r}? `mprc params` lists all keys)" if close else \
+        " (`mprc params` lists all keys)"
+

@@ -1,0 +1,16 @@
+"""The C core's capacities and the PI forms, declared here for the schema that bounds and offers
+them; `mprc.sim.binding` checks each against the C library's constant table when it loads.
+
+The bank's enums and its capacity (``RES_MAX``) are declared with the bank, `mprc.config.bank`.
+"""
+
+__all__ = ["COGGING_MAX", "FLUX_MAX", "LOAD_MAX", "ROTOR_TORQUE_MAX", "PI_FORMS"]
+
+#: row capacities of the plant's disturbance lists (MPRC_*_MAX in core/include/mprc/plant.h)
+COGGING_MAX = 8
+FLUX_MAX = 8
+LOAD_MAX = 4
+ROTOR_TORQUE_MAX = 4
+#: the forms of a PI ``C(s) = Kp + Ki/s`` (``current.form``, ``speed.form``) in the order of the
+#: C enum mprc_pi_form (core/include/mprc/pi.h)
+PI_FORMS = ("backward", "forward", "tustin")
