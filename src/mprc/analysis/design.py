@@ -49,7 +49,8 @@ from mprc.analysis.schedule_design import (
     table_frequencies,
     largest_stable_eps,
 )
-from mprc.config import SPEED_CHAINS, Config
+from mprc.config import Config
+from mprc.config.capacities import SPEED_CHAINS
 from mprc.errors import InputError, optional_import
 from mprc.sim.kernel import paper_schedules
 from mprc.sim.scenario import RPM

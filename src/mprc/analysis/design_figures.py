@@ -24,7 +24,7 @@ from mprc.analysis.schedule_design import (  # noqa: E402
     resonator_gain,
     resonator_phases,
 )
-from mprc.config import SPEED_CHAINS  # noqa: E402
+from mprc.config.capacities import SPEED_CHAINS  # noqa: E402
 from mprc.config.bank import bank  # noqa: E402
 
 __all__ = ["write_figures", "bode_figure", "schedules_figure", "stability_map_figure", "root_locus_figure"]

@@ -11,8 +11,8 @@ and the TOML reader (`mprc.config.toml_io`). The names below are this package's 
 from mprc.config._field import ConfigError, Field, Row
 from mprc.config._files import load_config, parse_overrides, save_config
 from mprc.config._presets import DEFAULT_PRESET, PRESETS, preset
-from mprc.config._schema import BY_NAME, SCHEMA, SPEED_CHAINS
+from mprc.config._schema import BY_NAME, SCHEMA
 from mprc.config._values import CELL, Config
 
-__all__ = ["ConfigError", "Field", "Row", "SCHEMA", "BY_NAME", "SPEED_CHAINS", "CELL", "Config", "PRESETS",
+__all__ = ["ConfigError", "Field", "Row", "SCHEMA", "BY_NAME", "CELL", "Config", "PRESETS",
            "DEFAULT_PRESET", "preset", "load_config", "save_config", "parse_overrides"]

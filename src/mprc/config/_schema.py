@@ -11,9 +11,8 @@ from __future__ import annotations
 
 from mprc.config._field import Field, _b, _c, _f, _i, _l, _opt, _t
 from mprc.config.bank import ANGLES, AXES, LOOPS, LOW_SPEED, PAPER_BANK, RES_MAX
-from mprc.config.capacities import COGGING_MAX, FLUX_MAX, LOAD_MAX, PI_FORMS, ROTOR_TORQUE_MAX
+from mprc.config.capacities import COGGING_MAX, FLUX_MAX, LOAD_MAX, PI_FORMS, ROTOR_TORQUE_MAX, SPEED_CHAINS
 
-SPEED_CHAINS = ("sample", "position_difference", "tracking_observer")
 _PI_FORM_DOC = ("C(s) = Kp + Ki/s at its loop's period Ts, integrator x: backward "
                 "(backward Euler, integrator updated, then output: x[n] = x[n-1] + Ki Ts e[n], "
                 "u[n] = Kp e[n] + x[n]), forward (forward Euler, output, then update: u[n] = Kp e[n] + "

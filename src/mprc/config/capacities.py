@@ -1,10 +1,10 @@
-"""The C core's capacities and the PI forms, declared here for the schema that bounds and offers
+"""The C core's capacities, the PI forms and the speed chains, declared here for the schema that bounds and offers
 them; `mprc.sim.binding` checks each against the C library's constant table when it loads.
 
 The bank's enums and its capacity (``RES_MAX``) are declared with the bank, `mprc.config.bank`.
 """
 
-__all__ = ["COGGING_MAX", "FLUX_MAX", "LOAD_MAX", "ROTOR_TORQUE_MAX", "PI_FORMS"]
+__all__ = ["COGGING_MAX", "FLUX_MAX", "LOAD_MAX", "ROTOR_TORQUE_MAX", "PI_FORMS", "SPEED_CHAINS"]
 
 #: row capacities of the plant's disturbance lists (MPRC_*_MAX in core/include/mprc/plant.h)
 COGGING_MAX = 8
@@ -14,3 +14,6 @@ ROTOR_TORQUE_MAX = 4
 #: the forms of a PI ``C(s) = Kp + Ki/s`` (``current.form``, ``speed.form``) in the order of the
 #: C enum mprc_pi_form (core/include/mprc/pi.h)
 PI_FORMS = ("backward", "forward", "tustin")
+#: the speed measurement chains (``sensors.speed_chain``) in the order of the C enum mprc_speed_chain
+#: (core/include/mprc/sim.h)
+SPEED_CHAINS = ("sample", "position_difference", "tracking_observer")

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from mprc.config.bank import ANGLES, AXES, LOOPS, LOW_SPEED, RES_MAX
-from mprc.config.capacities import COGGING_MAX, FLUX_MAX, LOAD_MAX, PI_FORMS, ROTOR_TORQUE_MAX
+from mprc.config.capacities import COGGING_MAX, FLUX_MAX, LOAD_MAX, PI_FORMS, ROTOR_TORQUE_MAX, SPEED_CHAINS
 
 __all__ = ["Core", "core", "N_CH", "CHANNELS", "WINDOW_STATS", "SPEED_CHAIN_CODES", "PI_FORM_CODES", "SCHEDULE_MAX",
            "RC_MAX", "RC_BINS_MAX", "FF_BINS_MAX", "CONTROL_FUNCTIONS", "STATUS", "FAULTS",
@@ -50,7 +50,7 @@ STATUS = {1: ("MPRC_ERR_NULL", "a NULL pointer"), 2: ("MPRC_ERR_PERIOD", "a samp
 FAULTS = {1: ("MPRC_FAULT_CURRENT_INPUT", "non-finite current input"),
           2: ("MPRC_FAULT_SPEED_INPUT", "non-finite speed input"),
           4: ("MPRC_FAULT_ROTOR_INPUT", "non-finite rotor speed input")}
-SPEED_CHAIN_CODES = {"sample": 0, "position_difference": 1, "tracking_observer": 2}
+SPEED_CHAIN_CODES = {chain: code for code, chain in enumerate(SPEED_CHAINS)}
 #: the PI forms of the configuration's current.form / speed.form as the C enum mprc_pi_form (pi.h)
 PI_FORM_CODES = {form: code for code, form in enumerate(PI_FORMS)}
 #: the C enum names of the PI forms (mprc_pi_form, pi.h) and of the bank's enums (servo.h): group ->
