@@ -3,7 +3,6 @@
 import json
 import math
 import shutil
-import subprocess
 
 import pytest
 
@@ -11,6 +10,7 @@ from mprc.reproduction.cases import DURATIONS
 from mprc.cli import main
 from mprc.reproduction.paper import TABLE3
 from mprc.reproduction.reproduce import PAPER_SIM
+from systools import need
 
 pytestmark = pytest.mark.slow  # one full `mprc reproduce` (about 30 s) feeds every test here
 
