@@ -141,6 +141,19 @@ mprc_status mprc_servo_init(mprc_servo *s, const mprc_servo_params *p)
     return MPRC_OK;
 }
 
+/* A current-loop lane takes the coefficients of c; faded out (f = 0) it is silent: every field 0
+ * (its state forgotten, and no coefficient left that could turn its zero state non-zero) */
+static void lane_set(mprc_resonator_dq *r, int lane, const mprc_resonator *c)
+{
+    const bool silent = c->fade == MPRC_R(0.0);
+    r->cm1[lane] = silent ? MPRC_R(0.0) : c->rot.cm1;
+    r->sn[lane] = silent ? MPRC_R(0.0) : c->rot.sn;
+    r->gc[lane] = silent ? MPRC_R(0.0) : c->gc;
+    r->gs[lane] = silent ? MPRC_R(0.0) : c->gs;
+    r->fade[lane] = c->fade;
+    if (silent) r->x[lane] = r->y[lane] = MPRC_R(0.0);
+}
+
 /* f in [0, 1]: the row's low-speed weight at |omega| */
 static mprc_real row_fade(const mprc_resonator_def *d, mprc_real omega_abs_rad_s)
 {
@@ -170,10 +183,10 @@ static void tune(mprc_servo *s, mprc_real omega_rad_s)
         const mprc_resonator_def *d = &p->resonator[i];
         mprc_servo_row *sr = &s->row[i];
         const mprc_servo_group *gr = &s->group[sr->group];
-        /* its resonators: current loop [0] d, [1] q; speed loop [0] */
+        /* its coefficients: current loop r0 d, r1 q; speed loop r0 (stored below) */
         const bool current = d->loop == MPRC_LOOP_CURRENT;
-        mprc_resonator *r0 = current ? &s->current_d[sr->slot] : &s->speed[sr->slot];
-        mprc_resonator *r1 = current ? &s->current_q[sr->slot] : (mprc_resonator *)0;
+        mprc_resonator coef0, coef1;
+        mprc_resonator *r0 = &coef0, *r1 = current ? &coef1 : (mprc_resonator *)0;
         const bool external = (sr->group & 1) != 0;
         const mprc_real w_rad_s = sr->multiple * (external ? s->rotor_speed_rad_s : omega_abs_rad_s);
         const bool loop_on = current ? s->current_on : s->speed_on;
@@ -238,8 +251,17 @@ static void tune(mprc_servo *s, mprc_real omega_rad_s)
         }
         /* a resonator faded out to zero (or off) forgets its state, so it restarts without a bump;
          * a held one keeps its output weight 1 and with it its state */
-        if (r0->fade == MPRC_R(0.0)) mprc_resonator_reset(r0);
-        if (r1 && r1->fade == MPRC_R(0.0)) mprc_resonator_reset(r1);
+        if (current) {
+            lane_set(&s->current[sr->slot], 0, r0);
+            lane_set(&s->current[sr->slot], 1, r1);
+        } else {
+            mprc_resonator *r = &s->speed[sr->slot];
+            r->rot = r0->rot;
+            r->gc = r0->gc;
+            r->gs = r0->gs;
+            r->fade = r0->fade;
+            if (r->fade == MPRC_R(0.0)) mprc_resonator_reset(r);
+        }
     }
 }
 
@@ -249,6 +271,14 @@ static void silence(mprc_resonator *r)
 {
     mprc_resonator_reset(r);
     r->gc = r->gs = r->fade = MPRC_R(0.0);
+}
+
+static void silence_dq(mprc_resonator_dq *r)
+{
+    int lane;
+    for (lane = 0; lane < 2; ++lane)
+        r->cm1[lane] = r->sn[lane] = r->gc[lane] = r->gs[lane] = r->fade[lane] = r->x[lane] = r->y[lane] =
+            MPRC_R(0.0);
 }
 
 void mprc_servo_reset(mprc_servo *s)
@@ -266,8 +296,7 @@ void mprc_servo_reset(mprc_servo *s)
     s->current_saturated = s->speed_saturated = false;
     s->fault = 0u;
     for (i = 0; i < MPRC_RES_MAX; ++i) {
-        silence(&s->current_d[i]);
-        silence(&s->current_q[i]);
+        silence_dq(&s->current[i]);
         silence(&s->speed[i]);
         s->row[i].theta_rad = (mprc_real)NAN; /* no phase yet: the first retune takes cos and sin */
     }
@@ -293,10 +322,7 @@ mprc_status mprc_servo_preload(mprc_servo *s, mprc_real iq_A, mprc_real ud_V, mp
 void mprc_servo_enable(mprc_servo *s, bool current_on, bool speed_on)
 {
     int i;
-    for (i = 0; i < s->n_current && current_on != s->current_on; ++i) {
-        silence(&s->current_d[i]);
-        silence(&s->current_q[i]);
-    }
+    for (i = 0; i < s->n_current && current_on != s->current_on; ++i) silence_dq(&s->current[i]);
     for (i = 0; i < s->n_speed && speed_on != s->speed_on; ++i) silence(&s->speed[i]);
     if (speed_on != s->speed_on) { /* the observer restarts from its next measurement, the tables empty */
         mprc_eso_reset(&s->eso);
@@ -373,13 +399,30 @@ mprc_real mprc_servo_speed_step(mprc_servo *s, mprc_real omega_ref_rad_s, mprc_r
     return out;
 }
 
+/* ud += sum_k R_k,d(ed), uq += sum_k R_k,q(eq) in bank order, both axes of a row in one lane-wise
+ * update; every lane is updated (a silent one stays zero and adds +0, as a skipped one would) */
+static inline void current_resonators(mprc_servo *s, mprc_real ed, mprc_real eq, mprc_real *ud, mprc_real *uq,
+                                      bool hold)
+{
+    mprc_real sd = *ud, sq = *uq;
+    int k;
+    for (k = 0; k < s->n_current; ++k) {
+        mprc_resonator_dq *r = &s->current[k];
+        mprc_resonator_advance(r->cm1[0], r->sn[0], r->gc[0], r->gs[0], &r->x[0], &r->y[0], ed, hold);
+        mprc_resonator_advance(r->cm1[1], r->sn[1], r->gc[1], r->gs[1], &r->x[1], &r->y[1], eq, hold);
+        sd = sd + r->fade[0] * r->x[0];
+        sq = sq + r->fade[1] * r->x[1];
+    }
+    *ud = sd;
+    *uq = sq;
+}
+
 void mprc_servo_current_step(mprc_servo *s, mprc_real iq_ref_A, mprc_real id_A, mprc_real iq_A,
                              mprc_real u_V[2])
 {
     const mprc_real vmax = s->par.v_max_V;
     const bool hold = s->current_saturated;
     mprc_real ed, eq, ud, uq, mag2;
-    int k;
     if (!isfinite(iq_ref_A) || !isfinite(id_A) || !isfinite(iq_A)) {
         s->fault |= MPRC_FAULT_CURRENT_INPUT;
         u_V[0] = u_V[1] = MPRC_R(0.0); /* safe output: no voltage */
@@ -396,10 +439,11 @@ void mprc_servo_current_step(mprc_servo *s, mprc_real iq_ref_A, mprc_real id_A, 
         ud = mprc_pi_step_inline(&s->pi_d, ed);
         uq = mprc_pi_step_inline(&s->pi_q, eq);
     }
-    for (k = 0; k < s->n_current; ++k) {
-        ud = ud + res_step(&s->current_d[k], ed, hold);
-        uq = uq + res_step(&s->current_q[k], eq, hold);
-    }
+    /* the resonators, hold a constant in each call (the anti-windup test only while saturated) */
+    if (hold)
+        current_resonators(s, ed, eq, &ud, &uq, true);
+    else
+        current_resonators(s, ed, eq, &ud, &uq, false);
     mag2 = ud * ud + uq * uq;
     s->current_saturated = vmax > MPRC_R(0.0) && mag2 > vmax * vmax;
     if (s->current_saturated) {

@@ -132,22 +132,33 @@ static inline void mprc_resonator_tune_cs_inline(mprc_resonator *r, mprc_rotatio
  * term is taken only if it does not grow |z| (anti-windup: the state stops growing). */
 mprc_real mprc_resonator_step(mprc_resonator *r, mprc_real e, bool hold);
 
-/* The same, inline, for the controller's own sample loops (one body for both). */
-static inline mprc_real mprc_resonator_step_inline(mprc_resonator *r, mprc_real e, bool hold)
+/* The state update of one sample, on the coefficients and state of a resonator wherever they are
+ * stored (an mprc_resonator, or one lane of the servo's structure-of-arrays bank, mprc/servo.h):
+ *   z[n] = e^{j w0 Ts} z[n-1] + (gc + j gs) e[n],  z = x + j y,  e^{j w0 Ts} = (1 + cm1) + j sn,
+ * the input term dropped when hold is set and it would grow |z| (anti-windup). One body for every
+ * resonator step; inlined with hold a constant, the test goes away. */
+static inline void mprc_resonator_advance(mprc_real cm1, mprc_real sn, mprc_real gc, mprc_real gs,
+                                          mprc_real *x, mprc_real *y, mprc_real e, bool hold)
 {
     /* rotated state: e^{j w0 Ts} z[n-1] = z + (cm1 z + j sn z) */
-    const mprc_real xr = r->x + (r->rot.cm1 * r->x - r->rot.sn * r->y);
-    const mprc_real yr = r->y + (r->rot.sn * r->x + r->rot.cm1 * r->y);
+    const mprc_real xr = *x + (cm1 * *x - sn * *y);
+    const mprc_real yr = *y + (sn * *x + cm1 * *y);
     /* input term: Ts eps f e^{j th} e[n] */
-    const mprc_real dx = r->gc * e;
-    const mprc_real dy = r->gs * e;
+    const mprc_real dx = gc * e;
+    const mprc_real dy = gs * e;
     if (hold && (xr * dx + yr * dy) > MPRC_R(0.0)) {
-        r->x = xr; /* saturated: do not let |z| grow */
-        r->y = yr;
+        *x = xr; /* saturated: do not let |z| grow */
+        *y = yr;
     } else {
-        r->x = xr + dx;
-        r->y = yr + dy;
+        *x = xr + dx;
+        *y = yr + dy;
     }
+}
+
+/* mprc_resonator_step, inline, for the controller's own sample loops (one body for both). */
+static inline mprc_real mprc_resonator_step_inline(mprc_resonator *r, mprc_real e, bool hold)
+{
+    mprc_resonator_advance(r->rot.cm1, r->rot.sn, r->gc, r->gs, &r->x, &r->y, e, hold);
     return r->fade * r->x;
 }
 

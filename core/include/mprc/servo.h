@@ -153,6 +153,19 @@ typedef struct {
     mprc_real cos_theta, sin_theta;    /* its cos and sin */
 } mprc_servo_row;
 
+/* The current loop's resonators of one row, structure of arrays: lane 0 its d axis, lane 1 its q
+ * axis (the fields of mprc_resonator, one element per lane), so that the d and q updates of a sample
+ * are the same operations on adjacent elements, which a compiler does as one vector operation
+ * (benchmarks/CONTROLLER_COST.md). A silent lane (absent axis, off, faded out) is all zeros: its
+ * update keeps it zero and its output is +0, as a skipped step's would be. */
+typedef struct {
+    mprc_real cm1[2];                  /* cos(w0 Ts) - 1 */
+    mprc_real sn[2];                   /* sin(w0 Ts) */
+    mprc_real gc[2], gs[2];            /* Ts eps f cos(th), Ts eps f sin(th) */
+    mprc_real fade[2];                 /* output weight f */
+    mprc_real x[2], y[2];              /* state z = x + j y [V] */
+} mprc_resonator_dq;
+
 typedef struct {
     mprc_servo_params par;
     mprc_pi pi_d, pi_q, pi_speed;
@@ -160,7 +173,8 @@ typedef struct {
     mprc_servo_row row[MPRC_RES_MAX];  /* row i of the bank */
     int n_current, n_speed;            /* rows in each loop */
     /* the resonators, contiguous per loop in bank order (the per-tick loops walk them) */
-    mprc_resonator current_d[MPRC_RES_MAX], current_q[MPRC_RES_MAX], speed[MPRC_RES_MAX];
+    mprc_resonator_dq current[MPRC_RES_MAX];
+    mprc_resonator speed[MPRC_RES_MAX];
     /* cos and sin of each schedule point's phase, from init (libm there, not in the retune) */
     mprc_real cos_point[MPRC_RES_MAX][MPRC_SCHEDULE_MAX], sin_point[MPRC_RES_MAX][MPRC_SCHEDULE_MAX];
     mprc_eso eso;                      /* the disturbance observer (par.eso.on) */
