@@ -141,16 +141,17 @@ mprc_status mprc_servo_init(mprc_servo *s, const mprc_servo_params *p)
     return MPRC_OK;
 }
 
-/* A current-loop lane takes the coefficients of c; faded out (f = 0) it is silent: every field 0
- * (its state forgotten, and no coefficient left that could turn its zero state non-zero) */
-static void lane_set(mprc_resonator_dq *r, int lane, const mprc_resonator *c)
+/* A current-loop lane takes the coefficients of c; absent (its axis not in the row) or faded out
+ * (f = 0) it is silent: every field 0 (its state forgotten, and no coefficient left that could turn
+ * its zero state non-zero) */
+static void lane_set(mprc_resonator_dq *r, int lane, const mprc_resonator *c, bool present)
 {
-    const bool silent = c->fade == MPRC_R(0.0);
+    const bool silent = !present || c->fade == MPRC_R(0.0);
     r->cm1[lane] = silent ? MPRC_R(0.0) : c->rot.cm1;
     r->sn[lane] = silent ? MPRC_R(0.0) : c->rot.sn;
     r->gc[lane] = silent ? MPRC_R(0.0) : c->gc;
     r->gs[lane] = silent ? MPRC_R(0.0) : c->gs;
-    r->fade[lane] = c->fade;
+    r->fade[lane] = silent ? MPRC_R(0.0) : c->fade;
     if (silent) r->x[lane] = r->y[lane] = MPRC_R(0.0);
 }
 
@@ -183,10 +184,7 @@ static void tune(mprc_servo *s, mprc_real omega_rad_s)
         const mprc_resonator_def *d = &p->resonator[i];
         mprc_servo_row *sr = &s->row[i];
         const mprc_servo_group *gr = &s->group[sr->group];
-        /* its coefficients: current loop r0 d, r1 q; speed loop r0 (stored below) */
         const bool current = d->loop == MPRC_LOOP_CURRENT;
-        mprc_resonator coef0, coef1;
-        mprc_resonator *r0 = &coef0, *r1 = current ? &coef1 : (mprc_resonator *)0;
         const bool external = (sr->group & 1) != 0;
         const mprc_real w_rad_s = sr->multiple * (external ? s->rotor_speed_rad_s : omega_abs_rad_s);
         const bool loop_on = current ? s->current_on : s->speed_on;
@@ -195,7 +193,10 @@ static void tune(mprc_servo *s, mprc_real omega_rad_s)
         int near;
         const mprc_real th = mprc_schedule_eval_near(&d->schedule, w_rad_s, &near);
         /* signed rotation (the source's sign: omega for gimbal angles, |Omega| external) */
-        mprc_rotation rot = sr->power == 1 ? base[sr->group] : mprc_rotation_power(base[sr->group], sr->power);
+        mprc_rotation rot = sr->power == 1   ? base[sr->group]
+                            : sr->power == 2 ? mprc_rotation_double(base[sr->group]) /* = power(., 2) */
+                                             : mprc_rotation_power(base[sr->group], sr->power);
+        mprc_resonator c; /* the row's coefficients, those of each of its axes (below) */
         if (th != sr->theta_rad) { /* a new phase (NaN after reset: always) */
             /* e^{j th} = e^{j th_near} e^{j (th - th_near)}: the point's cos/sin (init), turned by the
              * rest, |th - th_near| <= half the segment's change (exactly the point's at a point) */
@@ -223,43 +224,31 @@ static void tune(mprc_servo *s, mprc_real omega_rad_s)
              *           exp(-Ts/tau); (1 + rm1) e^{j phi} - 1 = cm1 + rm1 (1 + cm1) + j sn (1 + rm1). */
             const mprc_real sn_th = (!external && omega_rad_s < MPRC_R(0.0)) ? -sr->sin_theta : sr->sin_theta;
             if (!on) {
-                mprc_resonator_tune_cs_inline(r0, rot, sr->cos_theta, sr->sin_theta, d->gain, gr->ts_s, MPRC_R(0.0));
+                mprc_resonator_tune_cs_inline(&c, rot, sr->cos_theta, sr->sin_theta, d->gain, gr->ts_s, MPRC_R(0.0));
             } else {
                 if (fade == MPRC_R(0.0)) {
                     rot.cm1 = rot.cm1 + gr->hold_rm1 * (MPRC_R(1.0) + rot.cm1);
                     rot.sn = rot.sn * (MPRC_R(1.0) + gr->hold_rm1);
                 }
-                mprc_resonator_tune_cs_inline(r0, rot, sr->cos_theta, sn_th, d->gain * fade, gr->ts_s, MPRC_R(1.0));
-            }
-            if (current) { /* the q axis alike (coefficients only); an absent axis silent */
-                r1->rot = r0->rot;
-                r1->gc = r0->gc;
-                r1->gs = r0->gs;
-                r1->fade = r0->fade;
-                if (!(d->axes & MPRC_AXIS_D)) r0->gc = r0->gs = r0->fade = MPRC_R(0.0);
-                if (!(d->axes & MPRC_AXIS_Q)) r1->gc = r1->gs = r1->fade = MPRC_R(0.0);
+                mprc_resonator_tune_cs_inline(&c, rot, sr->cos_theta, sn_th, d->gain * fade, gr->ts_s, MPRC_R(1.0));
             }
         } else {
             /* z[n] = e^{j w0 Ts} z[n-1] + Ts eps f e^{j th} e[n],  u[n] = f Re z[n]  (f = 1: NONE) */
-            const mprc_real f = on ? fade : MPRC_R(0.0);
             if (!external && omega_rad_s < MPRC_R(0.0)) rot.sn = -rot.sn; /* |omega| */
-            mprc_resonator_tune_cs_inline(r0, rot, sr->cos_theta, sr->sin_theta, d->gain, gr->ts_s,
-                                   (!current || (d->axes & MPRC_AXIS_D)) ? f : MPRC_R(0.0));
-            if (current)
-                mprc_resonator_tune_cs_inline(r1, rot, sr->cos_theta, sr->sin_theta, d->gain, gr->ts_s,
-                                       (d->axes & MPRC_AXIS_Q) ? f : MPRC_R(0.0));
+            mprc_resonator_tune_cs_inline(&c, rot, sr->cos_theta, sr->sin_theta, d->gain, gr->ts_s,
+                                          on ? fade : MPRC_R(0.0));
         }
         /* a resonator faded out to zero (or off) forgets its state, so it restarts without a bump;
-         * a held one keeps its output weight 1 and with it its state */
+         * a held one keeps its output weight 1 and with it its state; an absent axis is silent */
         if (current) {
-            lane_set(&s->current[sr->slot], 0, r0);
-            lane_set(&s->current[sr->slot], 1, r1);
+            lane_set(&s->current[sr->slot], 0, &c, (d->axes & MPRC_AXIS_D) != 0u);
+            lane_set(&s->current[sr->slot], 1, &c, (d->axes & MPRC_AXIS_Q) != 0u);
         } else {
             mprc_resonator *r = &s->speed[sr->slot];
-            r->rot = r0->rot;
-            r->gc = r0->gc;
-            r->gs = r0->gs;
-            r->fade = r0->fade;
+            r->rot = c.rot;
+            r->gc = c.gc;
+            r->gs = c.gs;
+            r->fade = c.fade;
             if (r->fade == MPRC_R(0.0)) mprc_resonator_reset(r);
         }
     }
