@@ -10,37 +10,11 @@ mprc_rotation mprc_rotation_of(mprc_real phi_rad)
     return r;
 }
 
-mprc_rotation mprc_rotation_double(mprc_rotation r)
-{
-    mprc_rotation d;
-    d.cm1 = MPRC_R(2.0) * r.cm1 * (r.cm1 + MPRC_R(2.0));
-    d.sn = MPRC_R(2.0) * r.sn * (r.cm1 + MPRC_R(1.0));
-    return d;
-}
+mprc_rotation mprc_rotation_double(mprc_rotation r) { return mprc_rotation_double_inline(r); }
 
-mprc_rotation mprc_rotation_compose(mprc_rotation a, mprc_rotation b)
-{
-    mprc_rotation c;
-    c.cm1 = a.cm1 + b.cm1 + (a.cm1 * b.cm1 - a.sn * b.sn);
-    c.sn = a.sn + b.sn + (a.sn * b.cm1 + a.cm1 * b.sn);
-    return c;
-}
+mprc_rotation mprc_rotation_compose(mprc_rotation a, mprc_rotation b) { return mprc_rotation_compose_inline(a, b); }
 
-mprc_rotation mprc_rotation_power(mprc_rotation r, int n)
-{
-    /* binary powering: acc = r^(bits of n seen), sq = r^(2^k); n = 2 gives mprc_rotation_double(r) */
-    mprc_rotation acc = r, sq = r;
-    bool have = false;
-    while (n > 0) {
-        if (n & 1) {
-            acc = have ? mprc_rotation_compose(acc, sq) : sq;
-            have = true;
-        }
-        n >>= 1;
-        if (n > 0) sq = mprc_rotation_double(sq);
-    }
-    return acc;
-}
+mprc_rotation mprc_rotation_power(mprc_rotation r, int n) { return mprc_rotation_power_inline(r, n); }
 
 mprc_status mprc_schedule_check(const mprc_schedule *s)
 {
@@ -62,25 +36,7 @@ mprc_real mprc_schedule_eval(const mprc_schedule *s, mprc_real w)
 
 mprc_real mprc_schedule_eval_near(const mprc_schedule *s, mprc_real w, int *near)
 {
-    int i = 0;
-    const int last = s->n - 1;
-    mprc_real frac;
-    if (w < s->w_rad_s[0]) {
-        *near = 0;
-        return s->theta_rad[0];
-    }
-    if (w >= s->w_rad_s[last]) {
-        *near = last;
-        return s->theta_rad[last];
-    }
-    while (i + 1 < last && w >= s->w_rad_s[i + 1]) ++i; /* w[i] <= w < w[i+1] */
-    if (!s->interpolate) {
-        *near = i;
-        return s->theta_rad[i];
-    }
-    frac = (w - s->w_rad_s[i]) / (s->w_rad_s[i + 1] - s->w_rad_s[i]);
-    *near = frac < MPRC_R(0.5) ? i : i + 1;
-    return s->theta_rad[i] + (s->theta_rad[i + 1] - s->theta_rad[i]) * frac;
+    return mprc_schedule_eval_near_inline(s, w, near);
 }
 
 mprc_rotation mprc_rotation_of_series(mprc_real phi_rad)
@@ -97,7 +53,7 @@ mprc_rotation mprc_rotation_of_series(mprc_real phi_rad)
     r.sn = x * (MPRC_R(1.0) - x2 / MPRC_R(6.0) * (MPRC_R(1.0) - x2 / MPRC_R(20.0) * (MPRC_R(1.0) - x2 / MPRC_R(42.0))));
     r.cm1 = -x2 / MPRC_R(2.0) *
             (MPRC_R(1.0) - x2 / MPRC_R(12.0) * (MPRC_R(1.0) - x2 / MPRC_R(30.0) * (MPRC_R(1.0) - x2 / MPRC_R(56.0))));
-    while (k-- > 0) r = mprc_rotation_double(r);
+    while (k-- > 0) r = mprc_rotation_double_inline(r);
     return r;
 }
 

@@ -191,11 +191,9 @@ static void tune(mprc_servo *s, mprc_real omega_rad_s)
         const bool on = loop_on && w_rad_s * gr->ts_s < MPRC_PI_R; /* else off: above Nyquist */
         const mprc_real fade = d->low_speed == MPRC_LOW_SPEED_NONE ? MPRC_R(1.0) : row_fade(d, omega_abs_rad_s);
         int near;
-        const mprc_real th = mprc_schedule_eval_near(&d->schedule, w_rad_s, &near);
+        const mprc_real th = mprc_schedule_eval_near_inline(&d->schedule, w_rad_s, &near);
         /* signed rotation (the source's sign: omega for gimbal angles, |Omega| external) */
-        mprc_rotation rot = sr->power == 1   ? base[sr->group]
-                            : sr->power == 2 ? mprc_rotation_double(base[sr->group]) /* = power(., 2) */
-                                             : mprc_rotation_power(base[sr->group], sr->power);
+        mprc_rotation rot = mprc_rotation_power_inline(base[sr->group], sr->power);
         mprc_resonator c; /* the row's coefficients, those of each of its axes (below) */
         if (th != sr->theta_rad) { /* a new phase (NaN after reset: always) */
             /* e^{j th} = e^{j th_near} e^{j (th - th_near)}: the point's cos/sin (init), turned by the

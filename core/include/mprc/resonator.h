@@ -97,6 +97,64 @@ mprc_real mprc_schedule_eval(const mprc_schedule *s, mprc_real w_rad_s);
  * constant), so that theta - theta_rad[*near] is at most half a segment's change. */
 mprc_real mprc_schedule_eval_near(const mprc_schedule *s, mprc_real w_rad_s, int *near);
 
+/* The bodies of mprc_rotation_double, _compose, _power and mprc_schedule_eval_near, inline, for the
+ * servo's retune (one body each: those functions call them; inlined, the retune keeps its values in
+ * registers instead of spilling them around a call). */
+static inline mprc_rotation mprc_rotation_double_inline(mprc_rotation r)
+{
+    mprc_rotation d;
+    d.cm1 = MPRC_R(2.0) * r.cm1 * (r.cm1 + MPRC_R(2.0));
+    d.sn = MPRC_R(2.0) * r.sn * (r.cm1 + MPRC_R(1.0));
+    return d;
+}
+
+static inline mprc_rotation mprc_rotation_compose_inline(mprc_rotation a, mprc_rotation b)
+{
+    mprc_rotation c;
+    c.cm1 = a.cm1 + b.cm1 + (a.cm1 * b.cm1 - a.sn * b.sn);
+    c.sn = a.sn + b.sn + (a.sn * b.cm1 + a.cm1 * b.sn);
+    return c;
+}
+
+static inline mprc_rotation mprc_rotation_power_inline(mprc_rotation r, int n)
+{
+    /* binary powering: acc = r^(bits of n seen), sq = r^(2^k); n = 2 gives mprc_rotation_double(r) */
+    mprc_rotation acc = r, sq = r;
+    bool have = false;
+    while (n > 0) {
+        if (n & 1) {
+            acc = have ? mprc_rotation_compose_inline(acc, sq) : sq;
+            have = true;
+        }
+        n >>= 1;
+        if (n > 0) sq = mprc_rotation_double_inline(sq);
+    }
+    return acc;
+}
+
+static inline mprc_real mprc_schedule_eval_near_inline(const mprc_schedule *s, mprc_real w, int *near)
+{
+    int i = 0;
+    const int last = s->n - 1;
+    mprc_real frac;
+    if (w < s->w_rad_s[0]) {
+        *near = 0;
+        return s->theta_rad[0];
+    }
+    if (w >= s->w_rad_s[last]) {
+        *near = last;
+        return s->theta_rad[last];
+    }
+    while (i + 1 < last && w >= s->w_rad_s[i + 1]) ++i; /* w[i] <= w < w[i+1] */
+    if (!s->interpolate) {
+        *near = i;
+        return s->theta_rad[i];
+    }
+    frac = (w - s->w_rad_s[i]) / (s->w_rad_s[i + 1] - s->w_rad_s[i]);
+    *near = frac < MPRC_R(0.5) ? i : i + 1;
+    return s->theta_rad[i] + (s->theta_rad[i + 1] - s->theta_rad[i]) * frac;
+}
+
 /* Rotation for the angle phi [rad] without libm: the Taylor series of sin and cos - 1 to the 7th and
  * 8th order at phi / 2^k with |phi / 2^k| <= 1/16 (truncation below 5e-17 relative), doubled k times
  * (mprc_rotation_double). For the phase's change within a schedule segment at a retune. */
