@@ -27,7 +27,9 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 CORE = ROOT / "core"
-TARGET = 300  # instructions per tick (issue 6), all four current and both speed resonators active
+#: instructions per mean tick, every resonator active (issue 10; issue 6 had 300 for the paper's bank)
+TARGET = {"double": 250.0, "float": 230.0}  # the preset's bank
+TARGET_12 = 450.0  # the 12-resonator bank, either precision
 #: the 12-resonator bank
 BANK_12 = ([{"loop": "current", "angle": "electrical", "order": k} for k in (6, 12, 18, 24)]
            + [{"loop": "speed", "angle": "mechanical", "order": k} for k in (30, 60, 90, 120, 180)]
@@ -115,8 +117,8 @@ def main(argv=None) -> int:
     if not args.preset_only:
         banks["12 resonators"] = cfg.replace({"resonator": BANK_12})
     cc = subprocess.run([args.cc, "--version"], capture_output=True, text=True).stdout.splitlines()[0]
-    print(f"instructions per 20 kHz tick (callgrind, {cc}, -O2, N = {args.n1} and {args.n2}; target <= {TARGET} "
-          f"for the preset):")
+    print(f"instructions per 20 kHz tick (callgrind, {cc}, -O2, N = {args.n1} and {args.n2}; targets <= "
+          f"{TARGET['double']:g} double / {TARGET['float']:g} float for the preset, <= {TARGET_12:g} for 12 resonators):")
     print(f"  {'bank':26s} {'real':6s} {'mean tick':>10s} {'controller alone':>17s} {'worst tick (speed task)':>24s}")
     ok = True
     for label, c in banks.items():
@@ -128,7 +130,7 @@ def main(argv=None) -> int:
                 whole, api, worst = cost(use_float, args.n1, args.n2, args.cc, work, work, c.speed_divider,
                                          args.annotate)
                 print(f"  {label:26s} {name:6s} {whole:10.1f} {api:17.1f} {worst:24.1f}")
-                ok &= whole <= TARGET or label == "12 resonators"
+                ok &= whole <= (TARGET_12 if label == "12 resonators" else TARGET[name])
     return 0 if ok else 1
 
 

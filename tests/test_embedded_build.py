@@ -3,7 +3,8 @@
 C99, no allocation, no recursion, only <stdint.h> <stddef.h> <stdbool.h> <math.h>; clean under
 -Wall -Wextra -Wconversion -Wshadow -Werror with gcc and clang, in float and double; installed
 with its headers, a CMake package and a pkg-config file that consumers can use; and its cost:
-at most 300 instructions per 20 kHz tick (benchmarks/controller_cost.py, callgrind).
+at most 250 (double) and 230 (float) instructions per 20 kHz tick for the paper's bank (issue 10's
+goals; benchmarks/controller_cost.py, callgrind).
 """
 
 import os
@@ -188,7 +189,7 @@ def test_no_recursion_static_stack_and_worst_case_depth(tmp_path, use_float):
     assert deepest < 1024, worst_case
 
 
-def test_controller_cost_is_at_most_300_instructions_per_tick(capsys):
+def test_controller_cost_meets_the_goals_per_tick(capsys):
     need("valgrind", "valgrind")
     sys.path.insert(0, str(ROOT / "benchmarks"))
     try:
@@ -200,4 +201,4 @@ def test_controller_cost_is_at_most_300_instructions_per_tick(capsys):
     rows = dict(re.findall(r"^\s+corrected \(4 resonators\)\s+(double|float)\s+([\d.]+)", out, re.M))
     assert set(rows) == {"double", "float"}, out
     print(out)
-    assert status == 0 and all(float(v) <= controller_cost.TARGET for v in rows.values()), out
+    assert status == 0 and all(float(v) <= controller_cost.TARGET[real] for real, v in rows.items()), out

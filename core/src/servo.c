@@ -11,9 +11,10 @@ static mprc_real clamp01(mprc_real v)
 }
 
 /* The per-sample steps are the inline bodies of pi.h and resonator.h (benchmarks/controller_cost.py:
- * inlining saves about a third of a tick). A resonator whose fade is 0 has a zero state (tune
- * clears it) that its step keeps zero, and returns fade * x = +0: skipping it gives the same +0
- * without the arithmetic. */
+ * inlining saves about a third of a tick). A speed-loop resonator whose fade is 0 has a zero state
+ * (tune clears it) that its step keeps zero, and returns fade * x = +0: skipping it gives the same
+ * +0 without the arithmetic. (The current loop updates every lane instead, a silent one being all
+ * zeros: no test in the 20 kHz loop; current_resonators.) */
 static inline mprc_real res_step(mprc_resonator *r, mprc_real e, bool hold)
 {
     return r->fade == MPRC_R(0.0) ? MPRC_R(0.0) : mprc_resonator_step_inline(r, e, hold);
