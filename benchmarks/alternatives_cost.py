@@ -2,7 +2,7 @@
 
     python benchmarks/alternatives_cost.py [--cc cc]
 
-Compiles ``benchmarks/alternatives_ticks.c`` with core/src/rc.c and eso.c at ``-O2 -ffp-contract=off``
+Compiles ``benchmarks/alternatives_ticks.c`` with core/control/src/rc.c and eso.c at ``-O2 -ffp-contract=off``
 (the library's flags), in double and float, runs each step N1 and N2 times under
 ``valgrind --tool=callgrind`` and prints ``(Ir(N2) - Ir(N1)) / (N2 - N1)`` of the inclusive Ir of
 ``mprc_rc_step`` and ``mprc_eso_step`` (callgrind_annotate): one step's instructions, the call included
@@ -43,9 +43,9 @@ def main() -> int:
         work = Path(tmp)
         for precision, flags in (("double", []), ("float", ["-DMPRC_USE_FLOAT"])):
             exe = work / f"alt_{precision}"
-            subprocess.run([args.cc, "-std=c99", "-O2", "-ffp-contract=off", "-g", *flags, "-I", str(CORE / "include"),
-                            str(ROOT / "benchmarks" / "alternatives_ticks.c"), str(CORE / "src" / "rc.c"),
-                            str(CORE / "src" / "eso.c"), "-lm", "-o", str(exe)], check=True)
+            subprocess.run([args.cc, "-std=c99", "-O2", "-ffp-contract=off", "-g", *flags, "-I", str(CORE / "control" / "include"),
+                            str(ROOT / "benchmarks" / "alternatives_ticks.c"), str(CORE / "control" / "src" / "rc.c"),
+                            str(CORE / "control" / "src" / "eso.c"), "-lm", "-o", str(exe)], check=True)
             suffix = "f32" if precision == "float" else "f64"
             for method, fn in (("rc", f"mprc_rc_step_{suffix}"), ("eso", f"mprc_eso_step_{suffix}")):
                 irs = []

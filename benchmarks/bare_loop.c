@@ -11,7 +11,7 @@
  * cannot fold the parameters into constants (mprc cannot either: it reads them at run time),
  * and compares the final speed with mprc's.
  *
- * The same work per tick as mprc's kernel (core/src/sim.c, plant.c, servo.c, pi.c) for the
+ * The same work per tick as mprc's kernel (core/sim/src/sim.c, plant.c, servo.c, pi.c) for the
  * benchmark's configuration (PI only, ideal speed sample, no quantization):
  *   - plant: dq PMSM with 6th/12th flux harmonics, cogging (a loop over the harmonics, one
  *     sin each), gyro torque (one sin), viscous + tanh Coulomb friction; classic RK4, one step

@@ -8,7 +8,7 @@ current loop at electrical orders 6, 12, 18, 24, the speed loop at 30, 60, 90, 1
 (its own cost measured by running it twice as often: the difference over the extra calls).
 
 Exports the design (``mprc export-c``), compiles ``benchmarks/controller_ticks.c`` with the
-controller sources (core/src/pi.c, resonator.c, servo.c) at ``-O2 -ffp-contract=off`` (the
+controller sources (core/control/src/pi.c, resonator.c, servo.c) at ``-O2 -ffp-contract=off`` (the
 library's flags), once with ``mprc_real = double`` and once with ``-DMPRC_USE_FLOAT``, runs each
 under ``valgrind --tool=callgrind`` for N1 and N2 ticks and prints
 ``(Ir(N2) - Ir(N1)) / (N2 - N1)``: the instructions of one tick, the setup cancelled. With
@@ -45,8 +45,8 @@ def totals(path: Path) -> int:
 def build(work: Path, use_float: bool, cc: str, design_dir: Path) -> Path:
     exe = work / ("ticks_float" if use_float else "ticks_double")
     cmd = [cc, "-std=c99", "-O2", "-ffp-contract=off", "-g"] + (["-DMPRC_USE_FLOAT"] if use_float else []) + [
-        "-I", str(CORE / "include"), "-I", str(design_dir), str(ROOT / "benchmarks" / "controller_ticks.c"),
-        *(str(CORE / "src" / f) for f in ("pi.c", "eso.c", "rc.c", "resonator.c", "servo.c")), "-lm", "-o", str(exe)]
+        "-I", str(CORE / "control" / "include"), "-I", str(design_dir), str(ROOT / "benchmarks" / "controller_ticks.c"),
+        *(str(CORE / "control" / "src" / f) for f in ("pi.c", "eso.c", "rc.c", "resonator.c", "servo.c")), "-lm", "-o", str(exe)]
     subprocess.run(cmd, check=True)
     return exe
 

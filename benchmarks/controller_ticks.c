@@ -1,8 +1,8 @@
 /* controller_ticks.c: N complete 20 kHz controller ticks, for counting instructions per tick.
  *
  *   mprc export-c --preset corrected --out build        (writes build/mprc_design.h)
- *   cc -O2 -ffp-contract=off [-DMPRC_USE_FLOAT] -Icore/include -Ibuild benchmarks/controller_ticks.c \
- *      core/src/pi.c core/src/eso.c core/src/rc.c core/src/resonator.c core/src/servo.c -lm -o ticks
+ *   cc -O2 -ffp-contract=off [-DMPRC_USE_FLOAT] -Icore/control/include -Ibuild benchmarks/controller_ticks.c \
+ *      core/control/src/pi.c core/control/src/eso.c core/control/src/rc.c core/control/src/resonator.c core/control/src/servo.c -lm -o ticks
  *   valgrind --tool=callgrind --callgrind-out-file=cg.N1 ./ticks N1     (and again with N2)
  *   instructions per tick = (Ir(N2) - Ir(N1)) / (N2 - N1)
  * benchmarks/controller_cost.py does all of it for float and double.

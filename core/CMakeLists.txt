@@ -1,4 +1,5 @@
-# The portable C99 core of mprc: controllers (embeddable) and the plant/simulation kernel.
+# The portable C99 core of mprc: control/ the controllers (embeddable, deployed) and sim/ the plant,
+# the simulation kernel and the binding tables (host only).
 # Builds on its own:  cmake -S core -B build/core && cmake --build build/core && ctest --test-dir build/core
 cmake_minimum_required(VERSION 3.17)
 project(mprc_core VERSION 0.1.0 LANGUAGES C)
@@ -21,16 +22,18 @@ option(MPRC_BUILD_TESTS "build the C unit tests" ON)
 set(MPRC_C_FLAGS -Wall -Wextra -ffp-contract=off CACHE INTERNAL "")
 
 set(MPRC_CORE_DIR ${CMAKE_CURRENT_LIST_DIR} CACHE INTERNAL "the core source folder")
-set(MPRC_CONTROL_SOURCES ${MPRC_CORE_DIR}/src/pi.c ${MPRC_CORE_DIR}/src/eso.c ${MPRC_CORE_DIR}/src/rc.c ${MPRC_CORE_DIR}/src/resonator.c ${MPRC_CORE_DIR}/src/servo.c
-    CACHE INTERNAL "controller sources (embeddable)")
-set(MPRC_SIM_SOURCES ${MPRC_CORE_DIR}/src/plant.c ${MPRC_CORE_DIR}/src/sim.c CACHE INTERNAL "plant and kernel sources")
+set(MPRC_CONTROL_DIR ${MPRC_CORE_DIR}/control CACHE INTERNAL "the controllers (embeddable)")
+set(MPRC_SIM_DIR ${MPRC_CORE_DIR}/sim CACHE INTERNAL "the plant, the kernel and the binding tables (host only)")
+set(MPRC_CONTROL_SOURCES ${MPRC_CONTROL_DIR}/src/pi.c ${MPRC_CONTROL_DIR}/src/eso.c ${MPRC_CONTROL_DIR}/src/rc.c
+    ${MPRC_CONTROL_DIR}/src/resonator.c ${MPRC_CONTROL_DIR}/src/servo.c CACHE INTERNAL "controller sources (embeddable)")
+set(MPRC_SIM_SOURCES ${MPRC_SIM_DIR}/src/plant.c ${MPRC_SIM_DIR}/src/sim.c CACHE INTERNAL "plant and kernel sources")
 # the struct layout and constant tables a binding checks itself against (mprc/layout.h): host only
-set(MPRC_HOST_SOURCES ${MPRC_CORE_DIR}/src/layout.c CACHE INTERNAL "binding tables (host libraries only)")
+set(MPRC_HOST_SOURCES ${MPRC_SIM_DIR}/src/layout.c CACHE INTERNAL "binding tables (host libraries only)")
 
 # mprc_add_core(<name> <float: ON/OFF>): the control + simulation library (and the binding tables) for one scalar type
 function(mprc_add_core name use_float type)
   add_library(${name} ${type} ${MPRC_CONTROL_SOURCES} ${MPRC_SIM_SOURCES} ${MPRC_HOST_SOURCES})
-  target_include_directories(${name} PUBLIC ${MPRC_CORE_DIR}/include)
+  target_include_directories(${name} PUBLIC ${MPRC_CONTROL_DIR}/include ${MPRC_SIM_DIR}/include)
   target_compile_options(${name} PRIVATE ${MPRC_C_FLAGS})
   if(use_float)
     target_compile_definitions(${name} PUBLIC MPRC_USE_FLOAT)
@@ -77,13 +80,15 @@ if(MPRC_EMBEDDED)
       list(APPEND MPRC_STRICT_FLAGS -Werror)
     endif()
   endif()
-  set(MPRC_CONTROL_HEADERS ${MPRC_CORE_DIR}/include/mprc/real.h ${MPRC_CORE_DIR}/include/mprc/pi.h
-      ${MPRC_CORE_DIR}/include/mprc/eso.h ${MPRC_CORE_DIR}/include/mprc/rc.h ${MPRC_CORE_DIR}/include/mprc/resonator.h ${MPRC_CORE_DIR}/include/mprc/servo.h)
+  set(MPRC_CONTROL_HEADERS)
+  foreach(h real pi eso rc resonator servo)
+    list(APPEND MPRC_CONTROL_HEADERS ${MPRC_CONTROL_DIR}/include/mprc/${h}.h)
+  endforeach()
   add_library(mprc_control STATIC ${MPRC_CONTROL_SOURCES})
   add_library(mprc::control ALIAS mprc_control)
   set_target_properties(mprc_control PROPERTIES EXPORT_NAME control C_STANDARD 99 C_STANDARD_REQUIRED ON
                         C_EXTENSIONS OFF PUBLIC_HEADER "${MPRC_CONTROL_HEADERS}")
-  target_include_directories(mprc_control PUBLIC $<BUILD_INTERFACE:${MPRC_CORE_DIR}/include>
+  target_include_directories(mprc_control PUBLIC $<BUILD_INTERFACE:${MPRC_CONTROL_DIR}/include>
                              $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   target_compile_options(mprc_control PRIVATE ${MPRC_STRICT_FLAGS})
   set(MPRC_PC_CFLAGS "")
@@ -135,7 +140,7 @@ option(MPRC_FUZZ "build core/fuzz/fuzz_servo.c with libFuzzer, ASan and UBSan (n
 if(MPRC_FUZZ)
   set(MPRC_FUZZ_FLAGS -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all)
   add_executable(fuzz_servo ${MPRC_CORE_DIR}/fuzz/fuzz_servo.c ${MPRC_CONTROL_SOURCES})
-  target_include_directories(fuzz_servo PRIVATE ${MPRC_CORE_DIR}/include)
+  target_include_directories(fuzz_servo PRIVATE ${MPRC_CONTROL_DIR}/include)
   target_compile_options(fuzz_servo PRIVATE ${MPRC_FUZZ_FLAGS} -ffp-contract=off)
   target_link_options(fuzz_servo PRIVATE ${MPRC_FUZZ_FLAGS})
   if(MPRC_USE_FLOAT)

@@ -1,6 +1,6 @@
 """Issue 13: the alternatives to MPRC on the same plant, each a C controller with a Python twin.
 
-``eso``: the discrete extended state observer (core/include/mprc/eso.h), C against its twin bit for
+``eso``: the discrete extended state observer (core/control/include/mprc/eso.h), C against its twin bit for
 bit in double, alone and inside the servo; its estimation error has both poles at exp(-w_o Ts); the
 simulator runs it with no Python per tick."""
 
@@ -120,7 +120,7 @@ def test_an_unknown_method_is_refused_naming_the_allowed():
         Scenario(method="ilc")
 
 
-# --- rc: angle-domain plug-in repetitive control (core/include/mprc/rc.h) ---------------------------
+# --- rc: angle-domain plug-in repetitive control (core/control/include/mprc/rc.h) ---------------------------
 
 class CRc:
     """mprc_rc and its table through ctypes."""
@@ -280,7 +280,7 @@ def test_export_c_writes_the_alternative_and_the_c_init_accepts_it(tmp_path, met
     assert cli(["export-c", "--preset", "corrected", "--controller", method, "--out", str(tmp_path)]) == 0
     header = (tmp_path / "mprc_design.h").read_text()
     assert ("Repetitive controllers at omega 1 rad/s" if method == "rc" else "ESO loop at omega 1 rad/s") in header
-    core_dir = Path(__file__).resolve().parents[1] / "core"
+    core_dir = Path(__file__).resolve().parents[1] / "core" / "control"
     (tmp_path / "check.c").write_text(
         '#include <stdio.h>\n#include "mprc_design.h"\nstatic mprc_servo s;\n'
         'int main(void) { int st = mprc_servo_init(&s, &mprc_design_params);\n'

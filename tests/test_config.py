@@ -243,7 +243,7 @@ def test_new_tables_load_and_cells_set(tmp_path):
     ('[[resonator]]\nloop = "speed"\nangle = "mechanical"\norder = 60\n' * 2,
      "resonator[2] repeats resonator[1]: loop and angle and order = ('speed', 'mechanical', 60) is invalid"),
     ("".join(f'[[resonator]]\nloop = "speed"\nangle = "mechanical"\norder = {k}\n' for k in range(1, 18)),
-     "resonator has 17 rows: expected at most 16 (the C core's capacity, core/include/mprc/servo.h)"),
+     "resonator has 17 rows: expected at most 16 (the C core's capacity, core/control/include/mprc/servo.h)"),
     ('[[resonator]]\nloop = "speed"\nangle = "mechanical"\norder = 60\nschedule = "mine"\n',
      "resonator[1].schedule = 'mine' is invalid: expected paper, auto or the name of a [schedules.<name>] table"),
     ('[[resonator]]\nloop = "current"\nangle = "electrical"\norder = 6\naxes = "x"\n',

@@ -82,7 +82,7 @@ def tmp_root(tmp_path_factory):
 
 
 def test_controller_sources_include_only_the_allowed_headers():
-    for path in [CORE / "src" / s for s in SOURCES] + [CORE / "include" / "mprc" / h for h in HEADERS]:
+    for path in [CORE / "control" / "src" / s for s in SOURCES] + [CORE / "control" / "include" / "mprc" / h for h in HEADERS]:
         text = path.read_text()
         system = set(re.findall(r'#\s*include\s*<([^>]+)>', text))
         local = set(re.findall(r'#\s*include\s*"([^"]+)"', text))
@@ -156,7 +156,7 @@ def _call_graph(tmp: Path, use_float: bool):
     for src in SOURCES:
         obj = tmp / src.replace(".c", ".o")
         run("gcc", "-std=c99", "-O2", "-ffp-contract=off", *(["-DMPRC_USE_FLOAT"] if use_float else []),
-            "-fcallgraph-info=su", "-I", CORE / "include", "-c", CORE / "src" / src, "-o", obj, cwd=tmp)
+            "-fcallgraph-info=su", "-I", CORE / "control" / "include", "-c", CORE / "control" / "src" / src, "-o", obj, cwd=tmp)
         text = obj.with_suffix(".ci").read_text()
         for title, label in re.findall(r'node: \{ title: "([^"]+)" label: "([^"]*)"', text):
             m = re.search(r"(\d+) bytes \(([^)]*)\)", label)

@@ -76,12 +76,12 @@ def build_testbench(folder: Path, prefix: Path, precision: str, cfg, scenario, e
     bench_include = folder / "bench-include" / "mprc"  # the test bench's plant and kernel, not deployed
     bench_include.mkdir(parents=True)
     for h in ("sim.h", "plant.h"):
-        shutil.copy(CORE / "include" / "mprc" / h, bench_include / h)
+        shutil.copy(CORE / "sim" / "include" / "mprc" / h, bench_include / h)
     exe = folder / "testbench"
     run("cc", "-std=c99", "-O2", "-ffp-contract=off", "-Wall", "-Wextra",
         *(["-DMPRC_USE_FLOAT"] if precision == "float" else []),
         "-I", folder, "-I", folder / "bench-include", "-I", prefix / "include",
-        folder / "testbench.c", CORE / "src" / "plant.c", CORE / "src" / "sim.c",
+        folder / "testbench.c", CORE / "sim" / "src" / "plant.c", CORE / "sim" / "src" / "sim.c",
         "-L", prefix / "lib", "-lmprc_control", "-lm", "-o", exe)
     return exe
 
@@ -257,7 +257,7 @@ def test_the_exported_files_reference_only_files_that_exist(tmp_path):
         names = set(re.findall(r"(?<![<\w/.-])[\w/.-]+\.(?:c|h|md)\b", path.read_text()))  # not <stdint.h>
         assert names, path
         for name in names:
-            assert any((folder / name).is_file() for folder in (tmp_path, CORE / "include", ROOT)), (path.name, name)
+            assert any((folder / name).is_file() for folder in (tmp_path, CORE / "control" / "include", ROOT)), (path.name, name)
 
 
 def test_the_readme_compile_line_builds_the_exported_main(libraries, tmp_path):

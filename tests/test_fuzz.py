@@ -37,11 +37,11 @@ def clang() -> str:
     return "clang"
 
 
-def build(tmp: Path, use_float: bool, servo_c: Path = CORE / "src" / "servo.c") -> Path:
+def build(tmp: Path, use_float: bool, servo_c: Path = CORE / "control" / "src" / "servo.c") -> Path:
     exe = tmp / f"fuzz_servo_{'float' if use_float else 'double'}"
     r = subprocess.run([clang(), *FLAGS, "-Wall", "-Wextra", "-Werror", *(["-DMPRC_USE_FLOAT"] if use_float else []),
-                        "-I", str(CORE / "include"), str(CORE / "fuzz" / "fuzz_servo.c"),
-                        str(CORE / "src" / "pi.c"), str(CORE / "src" / "eso.c"), str(CORE / "src" / "rc.c"), str(CORE / "src" / "resonator.c"), str(servo_c),
+                        "-I", str(CORE / "control" / "include"), str(CORE / "fuzz" / "fuzz_servo.c"),
+                        str(CORE / "control" / "src" / "pi.c"), str(CORE / "control" / "src" / "eso.c"), str(CORE / "control" / "src" / "rc.c"), str(CORE / "control" / "src" / "resonator.c"), str(servo_c),
                         "-lm", "-o", str(exe)], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     return exe
@@ -66,7 +66,7 @@ def test_fuzz_harness_runs_clean_with_asan_and_ubsan(tmp_path, use_float):
 
 
 def test_fuzz_harness_catches_a_controller_without_its_voltage_limit(tmp_path):
-    text = (CORE / "src" / "servo.c").read_text()
+    text = (CORE / "control" / "src" / "servo.c").read_text()
     limit = "s->current_saturated = vmax > MPRC_R(0.0) && mag2 > vmax * vmax;"
     assert limit in text
     mutant = tmp_path / "servo_mutant.c"
@@ -104,8 +104,8 @@ def test_an_absurd_finite_speed_reading_leaves_the_outputs_finite(tmp_path, use_
     (tmp_path / "repro.c").write_text(REPRO)
     exe = tmp_path / "repro"
     r = subprocess.run(["cc", "-std=c99", "-O2", f"-DHUGE_SPEED={speed}", *(["-DMPRC_USE_FLOAT"] if use_float else []),
-                        "-I", str(tmp_path), "-I", str(CORE / "include"), str(tmp_path / "repro.c"),
-                        *(str(CORE / "src" / f) for f in ("pi.c", "eso.c", "rc.c", "resonator.c", "servo.c")), "-lm", "-o", str(exe)],
+                        "-I", str(tmp_path), "-I", str(CORE / "control" / "include"), str(tmp_path / "repro.c"),
+                        *(str(CORE / "control" / "src" / f) for f in ("pi.c", "eso.c", "rc.c", "resonator.c", "servo.c")), "-lm", "-o", str(exe)],
                        capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     r = subprocess.run([str(exe)], capture_output=True, text=True)

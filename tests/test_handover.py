@@ -1,4 +1,4 @@
-"""The low-speed handover of the 6p omega speed resonator (core/src/servo.c, ``tune``).
+"""The low-speed handover of the 6p omega speed resonator (core/control/src/servo.c, ``tune``).
 
 Slow reversal: omega_ref ramps -2 -> 2 rad/s over 20 s from t0, rotor 10000 rpm, both MPRC on at
 0.25 s. Before the handover (the output faded with the input, the state cleared at zero fade), the

@@ -2,7 +2,7 @@
 
 The C core describes the structs the binding mirrors (every field's offset and size) and the
 constants it shares (channels, status codes, fault bits, enums, capacities) in tables
-(core/include/mprc/layout.h); mprc.sim.binding checks its mirrors against them at every load, in both
+(core/sim/include/mprc/layout.h); mprc.sim.binding checks its mirrors against them at every load, in both
 precisions. These tests show the check rejects a wrong mirror, and hold the other hand-kept copies
 of the servo parameter fields (the twin, the C export, the fuzz harness) to the C table.
 """
@@ -147,10 +147,10 @@ def test_the_fuzz_harness_draws_every_c_field():
 
 
 def header_structs() -> dict[str, list[tuple[str, str, tuple[str, ...]]]]:
-    """Every ``typedef struct {...} name;`` of core/include/mprc/*.h: name -> its fields in order,
+    """Every ``typedef struct {...} name;`` of core/*/include/mprc/*.h: name -> its fields in order,
     each (field, C type, array dimensions as written)."""
     structs = {}
-    for header in sorted((ROOT / "core" / "include" / "mprc").glob("*.h")):
+    for header in sorted((ROOT / "core").glob("*/include/mprc/*.h")):
         text = re.sub(r"/\*.*?\*/", "", header.read_text(), flags=re.S)
         for body, name in re.findall(r"typedef struct\s*\{(.*?)\}\s*(\w+)\s*;", text, re.S):
             fields = []
@@ -167,7 +167,7 @@ def header_structs() -> dict[str, list[tuple[str, str, tuple[str, ...]]]]:
 
 @pytest.mark.parametrize("precision", PRECISIONS)
 def test_the_c_table_lists_every_field_the_headers_declare(precision):
-    # a field added to a header and not to core/src/layout.c (nor to the mirror) would otherwise
+    # a field added to a header and not to core/sim/src/layout.c (nor to the mirror) would otherwise
     # pass the load check when it fits in padding: the struct's size would not change
     structs, k = header_structs(), core(precision)
     assert structs["mprc_servo_params"][:2] == [("ts_current_s", "mprc_real", ()), ("ts_speed_s", "mprc_real", ())]

@@ -1,6 +1,6 @@
 """The PI discretization as a parameter (issue 10): the analysis follows the form the simulator runs.
 
-Each form (core/include/mprc/pi.h) is checked in the loop model against the C simulator: the
+Each form (core/control/include/mprc/pi.h) is checked in the loop model against the C simulator: the
 gyro ripple it predicts, and a gain just below / above its largest stable eps_Omega settling /
 not settling in simulation; and against DOMAIN.md's independent figures (speed-loop phase
 margins 29.8 / 21.8 / about 9 degrees; largest stable eps_Omega at 1047 rad/s about 0.89 /

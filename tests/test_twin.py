@@ -196,7 +196,7 @@ def test_preload_outside_the_limits_is_refused_and_changes_nothing(make):
     assert servo.current_step(0.3, 0.0, 0.2) == fresh.current_step(0.3, 0.0, 0.2)
 
 
-# --- the PI forms (core/include/mprc/pi.h): each one in C equals its twin ------------------------
+# --- the PI forms (core/control/include/mprc/pi.h): each one in C equals its twin ------------------------
 
 @pytest.mark.parametrize("current_form,speed_form,seed", [
     ("forward", "forward", 0), ("tustin", "tustin", 1), ("tustin", "forward", 2), ("backward", "tustin", 3)])

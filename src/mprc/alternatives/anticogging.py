@@ -6,7 +6,7 @@ angle phi = order theta_m (one period of the cogging, order Nco by default), is 
 pairs of phi in each direction; the two directions are averaged, which cancels friction (its sign
 follows the direction; its mean is the constant term, left to the PI's integrator). The table is the
 fitted series at the N bins phi_i = 2 pi i / N, the feedforward ``--controller ff`` adds to iq_ref
-(`mprc_ff_def`, core/include/mprc/servo.h).
+(`mprc_ff_def`, core/control/include/mprc/servo.h).
 """
 
 from __future__ import annotations

@@ -19,7 +19,7 @@ __all__ = ["DiscreteLoop", "FrozenResonator", "frozen_resonators", "lifted_state
 def frozen_resonators(cfg: Config, omega_rad_s: float, rotor_speed_rad_s: float = 0.0,
                       names: Sequence[str] | None = None,
                       schedules: dict[str, Schedule] | None = None) -> list[FrozenResonator]:
-    """The resonators ``names`` of the bank as the servo tunes them at constant speeds (core/src/servo.c).
+    """The resonators ``names`` of the bank as the servo tunes them at constant speeds (core/control/src/servo.c).
 
     Each at its frequency (`mprc.config.bank.ResonatorDef.frequency_rad_s`), on its sites (the current
     loop's axes, or the speed loop), with the phase of its schedule and its gain into the loop at

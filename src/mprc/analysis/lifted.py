@@ -31,7 +31,7 @@ TEMP_OUTPUTS = ("e_q", "u_d", "u_q")
 
 @dataclass(frozen=True)
 class FrozenResonator:
-    """One phase-shift resonator frozen at its resonant frequency (core/include/mprc/resonator.h).
+    """One phase-shift resonator frozen at its resonant frequency (core/control/include/mprc/resonator.h).
 
     ``z[n] = e^{j w0 T} z[n-1] + T gain e^{j theta} e[n]``, output ``Re z[n]``, with ``T`` the
     period of its loop.
@@ -106,7 +106,7 @@ def linear_plant(cfg: Config, omega_rad_s: float):
 
 
 def pi_step(form: str, x: str, e: str, e_prev: str, kp: float, ki_ts: float):
-    """One step of the PI ``C(s) = Kp + Ki/s`` in ``form`` (core/include/mprc/pi.h) as linear assignments.
+    """One step of the PI ``C(s) = Kp + Ki/s`` in ``form`` (core/control/include/mprc/pi.h) as linear assignments.
 
     - ``backward``: x[n] = x[n-1] + Ki Ts e[n];  u[n] = Kp e[n] + x[n]
     - ``forward``:  u[n] = Kp e[n] + x[n-1];  x[n] = x[n-1] + Ki Ts e[n],

@@ -1,7 +1,7 @@
 """The paper's gains under each PI discretization: their verdict and the largest stable eps_Omega.
 
 The paper does not say how its DSP discretized the PIs ``C(s) = Kp + Ki/s`` (``current.form``,
-``speed.form``: backward Euler, forward Euler or Tustin, core/include/mprc/pi.h), and the verdict
+``speed.form``: backward Euler, forward Euler or Tustin, core/control/include/mprc/pi.h), and the verdict
 on its eps_Omega = 0.6 depends on it. `pi_form_table` computes, for each form (both PIs in it),
 on the discrete loop the simulator runs (`DiscreteLoop`):
 

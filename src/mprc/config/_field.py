@@ -102,8 +102,9 @@ class Field:
             raise ConfigError(f"{self.name} = {value!r} is invalid: expected a list of rows ([[{self.name}]] "
                               f"tables) with keys {', '.join(c.name for c in self.columns)}")
         if len(value) > self.max_len:
+            header = "core/control/include/mprc/servo.h" if self.name == "resonator" else "core/sim/include/mprc/plant.h"
             raise ConfigError(f"{self.name} has {len(value)} rows: expected at most {self.max_len} (the C "
-                              f"core's capacity, core/include/mprc/{'servo' if self.name == 'resonator' else 'plant'}.h)")
+                              f"core's capacity, {header})")
         names = [col.name for col in self.columns]
         rows, seen = [], {}
         for i, row in enumerate(value, start=1):

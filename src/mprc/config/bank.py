@@ -4,7 +4,7 @@ A row of the configuration's ``[[resonator]]`` table becomes a `ResonatorDef`: i
 whose harmonic it follows, the order, the gain, the phase schedule, the current-loop axes and what
 it does at low gimbal speed. Its name is derived from the definition (``speed_mech_60``,
 ``current_elec_6``, ``speed_ext_1``) and names it everywhere: schedules, the design's JSON, the
-exported C. The C struct is ``mprc_resonator_def`` (core/include/mprc/servo.h); the enums below are
+exported C. The C struct is ``mprc_resonator_def`` (core/control/include/mprc/servo.h); the enums below are
 in the order of its C enums (checked against the C tables when the core loads).
 
 Resonant frequency of a row, from the measured gimbal speed omega and external speed Omega:
@@ -64,7 +64,7 @@ class ResonatorDef:
     gain : float - eps [V/(A s)] in the current loop, [A/rad] in the speed loop
     schedule : str - ``paper``, ``auto`` or the name of a schedule table
     axes : ``d``, ``q`` or ``dq`` - current loop only (the speed loop has one input)
-    low_speed : ``none``, ``fade`` or ``hold`` (core/include/mprc/servo.h)
+    low_speed : ``none``, ``fade`` or ``hold`` (core/control/include/mprc/servo.h)
     fade_low_rad_s, fade_high_rad_s : float - its fade band in |omega| [rad/s]
     """
 

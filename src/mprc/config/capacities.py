@@ -6,14 +6,14 @@ The bank's enums and its capacity (``RES_MAX``) are declared with the bank, `mpr
 
 __all__ = ["COGGING_MAX", "FLUX_MAX", "LOAD_MAX", "ROTOR_TORQUE_MAX", "PI_FORMS", "SPEED_CHAINS"]
 
-#: row capacities of the plant's disturbance lists (MPRC_*_MAX in core/include/mprc/plant.h)
+#: row capacities of the plant's disturbance lists (MPRC_*_MAX in core/sim/include/mprc/plant.h)
 COGGING_MAX = 8
 FLUX_MAX = 8
 LOAD_MAX = 4
 ROTOR_TORQUE_MAX = 4
 #: the forms of a PI ``C(s) = Kp + Ki/s`` (``current.form``, ``speed.form``) in the order of the
-#: C enum mprc_pi_form (core/include/mprc/pi.h)
+#: C enum mprc_pi_form (core/control/include/mprc/pi.h)
 PI_FORMS = ("backward", "forward", "tustin")
 #: the speed measurement chains (``sensors.speed_chain``) in the order of the C enum mprc_speed_chain
-#: (core/include/mprc/sim.h)
+#: (core/sim/include/mprc/sim.h)
 SPEED_CHAINS = ("sample", "position_difference", "tracking_observer")

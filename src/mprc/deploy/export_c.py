@@ -19,7 +19,7 @@ simulation uses and a float build rounds them exactly as the simulator's float b
 
 ``write_testbench(cfg, scenario, out_dir)`` writes a host test bench (``<name>_testbench.h``
 and ``testbench.c``) that runs the exported design in closed loop against the simulated plant
-of ``core/src/plant.c`` and ``sim.c``; ``tests/test_export_c.py`` compiles it against the
+of ``core/sim/src/plant.c`` and ``sim.c``; ``tests/test_export_c.py`` compiles it against the
 standalone library and compares it with ``mprc.simulate``.
 """
 
@@ -554,7 +554,7 @@ def _version() -> str:
 
 
 TESTBENCH_MAIN = r"""/* testbench.c: the exported design (@NAME@.h) in closed loop against the simulated plant
- * (core/src/plant.c, sim.c) on the host, with the controller from the standalone library.
+ * (core/sim/src/plant.c, sim.c) on the host, with the controller from the standalone library.
  *
  *   testbench INPUT OUTPUT
  * INPUT: int64 n, then n doubles omega_ref [rad/s] and n + 1 doubles rotor speed [rad/s].

@@ -17,10 +17,10 @@ __all__ = ["Core", "core", "N_CH", "CHANNELS", "WINDOW_STATS", "SPEED_CHAIN_CODE
            "PI_FORM_ENUM", "BANK_ENUMS", "PlantParams", "PlantState", "PlantTorques", "LayoutError", "layout_problems"]
 
 SCHEDULE_MAX = 48
-#: the repetitive controllers' capacities (core/include/mprc/rc.h): tables per servo, bins per table
+#: the repetitive controllers' capacities (core/control/include/mprc/rc.h): tables per servo, bins per table
 RC_MAX = 2
 RC_BINS_MAX = 512
-#: the feedforward table's capacity (MPRC_FF_BINS_MAX, core/include/mprc/servo.h)
+#: the feedforward table's capacity (MPRC_FF_BINS_MAX, core/control/include/mprc/servo.h)
 FF_BINS_MAX = 256
 #: recorded channels in the order of the C enum MPRC_CH_*: (name, unit, meaning)
 CHANNELS = (
@@ -42,11 +42,11 @@ CHANNELS = (
 N_CH = len(CHANNELS)
 #: the statistics of each window of mprc_sim_batch, in its order (sim.h's MPRC_WIN_*): `mprc.sim.verdict.Windows`' fields
 WINDOW_STATS = ("t_start", "t_end", "error_min", "error_max", "voltage_limited", "current_limited", "inputs_span")
-#: mprc_status (core/include/mprc/real.h) other than MPRC_OK: code -> (C name, what was rejected)
+#: mprc_status (core/control/include/mprc/real.h) other than MPRC_OK: code -> (C name, what was rejected)
 STATUS = {1: ("MPRC_ERR_NULL", "a NULL pointer"), 2: ("MPRC_ERR_PERIOD", "a sampling period"),
           3: ("MPRC_ERR_GAIN", "a gain"), 4: ("MPRC_ERR_LIMIT", "a limit"),
           5: ("MPRC_ERR_SCHEDULE", "a phase schedule"), 6: ("MPRC_ERR_PARAM", "a parameter")}
-#: the fault bits MPRC_FAULT_* (core/include/mprc/servo.h): bit -> (C name, meaning)
+#: the fault bits MPRC_FAULT_* (core/control/include/mprc/servo.h): bit -> (C name, meaning)
 FAULTS = {1: ("MPRC_FAULT_CURRENT_INPUT", "non-finite current input"),
           2: ("MPRC_FAULT_SPEED_INPUT", "non-finite speed input"),
           4: ("MPRC_FAULT_ROTOR_INPUT", "non-finite rotor speed input")}
@@ -65,7 +65,7 @@ BANK_ENUMS = {"loop": {v: f"MPRC_LOOP_{v.upper()}" for v in LOOPS},
 BANK_CODES = {"loop": {v: i for i, v in enumerate(LOOPS)}, "angle": {v: i for i, v in enumerate(ANGLES)},
               "low_speed": {v: i for i, v in enumerate(LOW_SPEED)}, "axis": {"d": AXES["d"], "q": AXES["q"]}}
 #: the controller functions (pi.h, resonator.h, servo.h) whose link names carry the precision,
-#: ``<name>_f64`` or ``<name>_f32`` (MPRC_SYMBOL in core/include/mprc/real.h)
+#: ``<name>_f64`` or ``<name>_f32`` (MPRC_SYMBOL in core/control/include/mprc/real.h)
 CONTROL_FUNCTIONS = ("mprc_pi_init", "mprc_pi_reset", "mprc_pi_step", "mprc_pi_undo", "mprc_rotation_of",
                      "mprc_rotation_double", "mprc_rotation_compose", "mprc_rotation_power", "mprc_schedule_check", "mprc_schedule_eval", "mprc_schedule_eval_near", "mprc_rotation_of_series", "mprc_resonator_reset",
                      "mprc_resonator_tune", "mprc_resonator_tune_cs", "mprc_resonator_step", "mprc_servo_init", "mprc_servo_reset",
@@ -76,7 +76,7 @@ CONTROL_FUNCTIONS = ("mprc_pi_init", "mprc_pi_reset", "mprc_pi_step", "mprc_pi_u
 
 
 class PlantParams(C.Structure):
-    """Mirror of mprc_plant_params (core/include/mprc/plant.h)."""
+    """Mirror of mprc_plant_params (core/sim/include/mprc/plant.h)."""
 
     _fields_ = [(name, C.c_double) for name in ("pole_pairs", "R_s_ohm", "L_d_H", "L_q_H", "psi_f_Wb")] + [
         ("n_flux", C.c_int),
@@ -106,7 +106,7 @@ class PlantState(C.Structure):
 
 
 class PlantTorques(C.Structure):
-    """Mirror of mprc_plant_torques (core/include/mprc/plant.h), returned by mprc_plant_torques_at."""
+    """Mirror of mprc_plant_torques (core/sim/include/mprc/plant.h), returned by mprc_plant_torques_at."""
 
     _fields_ = [(name, C.c_double) for name in ("T_e_Nm", "T_d_Nm", "T_f_Nm")]
 
@@ -286,13 +286,13 @@ class LayoutError(RuntimeError):
 
 
 class _FieldLayout(C.Structure):
-    """mprc_field_layout (core/include/mprc/layout.h)."""
+    """mprc_field_layout (core/sim/include/mprc/layout.h)."""
 
     _fields_ = [("struct_name", C.c_char_p), ("field", C.c_char_p), ("offset", C.c_size_t), ("size", C.c_size_t)]
 
 
 class _Constant(C.Structure):
-    """mprc_constant (core/include/mprc/layout.h)."""
+    """mprc_constant (core/sim/include/mprc/layout.h)."""
 
     _fields_ = [("group", C.c_char_p), ("name", C.c_char_p), ("value", C.c_long)]
 

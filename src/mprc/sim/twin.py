@@ -2,7 +2,7 @@
 
 Each class does the arithmetic of its C counterpart in the same order (in double), so the
 double build of the C core must agree with it to the last bit or nearly; see
-``core/include/mprc/*.h`` for the continuous forms and the difference equations.
+``core/control/include/mprc/*.h`` for the continuous forms and the difference equations.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ __all__ = ["PI", "Rotation", "Resonator", "schedule_eval", "schedule_eval_near",
 
 @dataclass
 class PI:
-    """The PI ``C(s) = Kp + Ki/s`` in one of `PI_FORMS`, with undo (core/include/mprc/pi.h).
+    """The PI ``C(s) = Kp + Ki/s`` in one of `PI_FORMS`, with undo (core/control/include/mprc/pi.h).
 
     - ``backward``: x[n] = x[n-1] + Ki Ts e[n];  u[n] = Kp e[n] + x[n]
     - ``forward``:  u[n] = Kp e[n] + x[n-1];  x[n] = x[n-1] + Ki Ts e[n]
@@ -163,7 +163,7 @@ def schedule_eval_near(s: Schedule, w: float) -> tuple[float, int]:
 
 @dataclass(frozen=True)
 class EsoParams:
-    """Mirror of ``mprc_eso_params`` (core/include/mprc/eso.h): ``on`` 0 or 1, the bandwidth w_o
+    """Mirror of ``mprc_eso_params`` (core/control/include/mprc/eso.h): ``on`` 0 or 1, the bandwidth w_o
     [rad/s] and b0 = K_T / J [rad/s^2 per A] of the controller's model."""
 
     on: int = 0
@@ -173,7 +173,7 @@ class EsoParams:
 
 @dataclass
 class Eso:
-    """The discrete extended state observer of ``mprc_eso`` (core/include/mprc/eso.h):
+    """The discrete extended state observer of ``mprc_eso`` (core/control/include/mprc/eso.h):
 
     - p[n] = z1[n-1] + Ts (z2[n-1] + b0 u[n-1]);  e[n] = y[n] - p[n]
     - z1[n] = p[n] + l1 e[n];  z2[n] = z2[n-1] + l2 e[n]
@@ -222,7 +222,7 @@ def mod_2pi(a: float) -> float:
 
 @dataclass(frozen=True)
 class RcDef:
-    """Mirror of ``mprc_rc_def`` (core/include/mprc/servo.h): the table's angle (``mechanical`` or
+    """Mirror of ``mprc_rc_def`` (core/control/include/mprc/servo.h): the table's angle (``mechanical`` or
     ``external``), its order, N bins, k_r, q and the lead m [speed samples]."""
 
     angle: str
@@ -235,7 +235,7 @@ class RcDef:
 
 @dataclass(frozen=True)
 class FfDef:
-    """Mirror of ``mprc_ff_def`` (core/include/mprc/servo.h): the feedforward table [A] over one period
+    """Mirror of ``mprc_ff_def`` (core/control/include/mprc/servo.h): the feedforward table [A] over one period
     of ``order`` theta_m (its length N, a power of two; empty: none)."""
 
     order: int = 1
@@ -251,7 +251,7 @@ def table_read(t, mask: int, x: float) -> float:
 
 
 class Rc:
-    """The angle-domain plug-in repetitive controller of ``mprc_rc`` (core/include/mprc/rc.h), with
+    """The angle-domain plug-in repetitive controller of ``mprc_rc`` (core/control/include/mprc/rc.h), with
     its table: read u = T[i] + f (T[i+1] - T[i]) at x = phi N / 2 pi; write at x - m dphi N / 2 pi
     with the weights s (1 - g), s g of k_r e - (1 - q) T, s = min(1, |dphi| N / 2 pi)."""
 
@@ -304,7 +304,7 @@ def _res_step(r: Resonator, e: float, hold: bool) -> float:
 
 @dataclass
 class ServoParams:
-    """Mirror of ``mprc_servo_params`` (units in core/include/mprc/servo.h); the bank as
+    """Mirror of ``mprc_servo_params`` (units in core/control/include/mprc/servo.h); the bank as
     `ResonatorDef` rows with their schedules by name."""
 
     ts_current_s: float

@@ -22,7 +22,7 @@ from mprc.deploy.fmu.variables import Variable
 
 __all__ = ["Sources", "core_sources", "model_header", "wrapper_sources", "C_FILES", "STRUCT"]
 
-#: the core's C files each unit compiles (core/src), and the wrapper's (mprc/deploy/fmu/c)
+#: the core's C files each unit compiles (core/control/src, core/sim/src), and the wrapper's (mprc/deploy/fmu/c)
 C_FILES = {
     "controller": (["pi.c", "eso.c", "rc.c", "resonator.c", "servo.c"], ["model_controller.c"]),
     "plant": (["plant.c"], ["model_plant.c"]),
@@ -44,19 +44,22 @@ class Sources:
     compile: list[str]
 
 
-def core_root() -> Path:
-    """The core's C sources: installed with the package (mprc/_csrc), else the repository's core/."""
+def core_roots() -> tuple[Path, ...]:
+    """The folders of the core's C sources, each with ``include/mprc/*.h`` and ``src/*.c``: the copy
+    installed with the package (mprc/_csrc), else the repository's core/control and core/sim."""
     installed = Path(str(resources.files("mprc"))) / "_csrc"
     if (installed / "src" / "servo.c").is_file():
-        return installed
-    return Path(__file__).resolve().parents[4] / "core"
+        return (installed,)
+    core = Path(__file__).resolve().parents[4] / "core"
+    return core / "control", core / "sim"
 
 
 def core_sources(kind: str) -> dict[str, str]:
     """The core files ``kind`` needs: every header (mprc/*.h) and its .c files."""
-    root = core_root()
-    files = {f"mprc/{h.name}": h.read_text() for h in sorted((root / "include" / "mprc").glob("*.h"))}
-    files.update({name: (root / "src" / name).read_text() for name in C_FILES[kind][0]})
+    roots = core_roots()
+    files = {f"mprc/{h.name}": h.read_text() for root in roots for h in sorted((root / "include" / "mprc").glob("*.h"))}
+    files.update({name: next(root / "src" / name for root in roots if (root / "src" / name).is_file()).read_text()
+                  for name in C_FILES[kind][0]})
     return files
 
 

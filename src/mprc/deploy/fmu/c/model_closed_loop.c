@@ -1,4 +1,4 @@
-/* model_closed_loop.c: the closed-loop FMU, the whole `mprc simulate` loop (core/src/sim.c: plant,
+/* model_closed_loop.c: the closed-loop FMU, the whole `mprc simulate` loop (core/sim/src/sim.c: plant,
  * sensors, inverter and the exported controller), one current period per kernel call with the
  * speed reference and the rotor speed held over the communication step. */
 #include <math.h>

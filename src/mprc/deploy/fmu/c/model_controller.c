@@ -2,7 +2,7 @@
  * two tasks, as main.c of `mprc export-c` does: at each current period the resonators are
  * switched on when their time has come, a delayed iq_ref comes into use, the speed task runs
  * (every MPRC_FMU_SPEED_DIVIDER-th period, or when the speed clock ticks) and then the current task.
- * The same sequence as the simulation kernel (core/src/sim.c), without its plant and sensors. */
+ * The same sequence as the simulation kernel (core/sim/src/sim.c), without its plant and sensors. */
 #include <math.h>
 #include <stdlib.h>
 

@@ -1,4 +1,4 @@
-/* model_plant.c: the plant FMU, the dq PMSM with its disturbances (core/src/plant.c) over whole
+/* model_plant.c: the plant FMU, the dq PMSM with its disturbances (core/sim/src/plant.c) over whole
  * current periods, the voltages and the rotor speed held over each; RK4 with the configuration's
  * substeps, as the simulation kernel integrates it. No inverter delay: a master that exchanges
  * values once per current period (a Jacobi step) puts one period between a controller's command
