@@ -8,7 +8,7 @@ current loop at electrical orders 6, 12, 18, 24, the speed loop at 30, 60, 90, 1
 (its own cost measured by running it twice as often: the difference over the extra calls).
 
 Exports the design (``mprc export-c``), compiles ``benchmarks/controller_ticks.c`` with the
-controller sources (core/src/pi.c, resonator.c, servo.c) at ``-O2 -ffp-contract=off`` (the
+controller sources (core/control/src/pi.c, resonator.c, servo.c) at ``-O2 -ffp-contract=off`` (the
 library's flags), once with ``mprc_real = double`` and once with ``-DMPRC_USE_FLOAT``, runs each
 under ``valgrind --tool=callgrind`` for N1 and N2 ticks and prints
 ``(Ir(N2) - Ir(N1)) / (N2 - N1)``: the instructions of one tick, the setup cancelled. With
@@ -27,7 +27,9 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 CORE = ROOT / "core"
-TARGET = 300  # instructions per tick (issue 6), all four current and both speed resonators active
+#: instructions per mean tick, every resonator active (issue 10; issue 6 had 300 for the paper's bank)
+TARGET = {"double": 250.0, "float": 230.0}  # the preset's bank
+TARGET_12 = 450.0  # the 12-resonator bank, either precision
 #: the 12-resonator bank
 BANK_12 = ([{"loop": "current", "angle": "electrical", "order": k} for k in (6, 12, 18, 24)]
            + [{"loop": "speed", "angle": "mechanical", "order": k} for k in (30, 60, 90, 120, 180)]
@@ -45,8 +47,8 @@ def totals(path: Path) -> int:
 def build(work: Path, use_float: bool, cc: str, design_dir: Path) -> Path:
     exe = work / ("ticks_float" if use_float else "ticks_double")
     cmd = [cc, "-std=c99", "-O2", "-ffp-contract=off", "-g"] + (["-DMPRC_USE_FLOAT"] if use_float else []) + [
-        "-I", str(CORE / "include"), "-I", str(design_dir), str(ROOT / "benchmarks" / "controller_ticks.c"),
-        *(str(CORE / "src" / f) for f in ("pi.c", "eso.c", "rc.c", "resonator.c", "servo.c")), "-lm", "-o", str(exe)]
+        "-I", str(CORE / "control" / "include"), "-I", str(design_dir), str(ROOT / "benchmarks" / "controller_ticks.c"),
+        *(str(CORE / "control" / "src" / f) for f in ("pi.c", "eso.c", "rc.c", "resonator.c", "servo.c")), "-lm", "-o", str(exe)]
     subprocess.run(cmd, check=True)
     return exe
 
@@ -115,8 +117,8 @@ def main(argv=None) -> int:
     if not args.preset_only:
         banks["12 resonators"] = cfg.replace({"resonator": BANK_12})
     cc = subprocess.run([args.cc, "--version"], capture_output=True, text=True).stdout.splitlines()[0]
-    print(f"instructions per 20 kHz tick (callgrind, {cc}, -O2, N = {args.n1} and {args.n2}; target <= {TARGET} "
-          f"for the preset):")
+    print(f"instructions per 20 kHz tick (callgrind, {cc}, -O2, N = {args.n1} and {args.n2}; targets <= "
+          f"{TARGET['double']:g} double / {TARGET['float']:g} float for the preset, <= {TARGET_12:g} for 12 resonators):")
     print(f"  {'bank':26s} {'real':6s} {'mean tick':>10s} {'controller alone':>17s} {'worst tick (speed task)':>24s}")
     ok = True
     for label, c in banks.items():
@@ -128,7 +130,7 @@ def main(argv=None) -> int:
                 whole, api, worst = cost(use_float, args.n1, args.n2, args.cc, work, work, c.speed_divider,
                                          args.annotate)
                 print(f"  {label:26s} {name:6s} {whole:10.1f} {api:17.1f} {worst:24.1f}")
-                ok &= whole <= TARGET or label == "12 resonators"
+                ok &= whole <= (TARGET_12 if label == "12 resonators" else TARGET[name])
     return 0 if ok else 1
 
 

@@ -3,7 +3,8 @@
 C99, no allocation, no recursion, only <stdint.h> <stddef.h> <stdbool.h> <math.h>; clean under
 -Wall -Wextra -Wconversion -Wshadow -Werror with gcc and clang, in float and double; installed
 with its headers, a CMake package and a pkg-config file that consumers can use; and its cost:
-at most 300 instructions per 20 kHz tick (benchmarks/controller_cost.py, callgrind).
+at most 250 (double) and 230 (float) instructions per 20 kHz tick for the paper's bank (issue 10's
+goals; benchmarks/controller_cost.py, callgrind).
 """
 
 import os
@@ -36,7 +37,7 @@ def run(*cmd, **kw):
 
 
 def test_controller_sources_include_only_the_allowed_headers():
-    for path in [CORE / "src" / s for s in SOURCES] + [CORE / "include" / "mprc" / h for h in HEADERS]:
+    for path in [CORE / "control" / "src" / s for s in SOURCES] + [CORE / "control" / "include" / "mprc" / h for h in HEADERS]:
         text = path.read_text()
         system = set(re.findall(r'#\s*include\s*<([^>]+)>', text))
         local = set(re.findall(r'#\s*include\s*"([^"]+)"', text))
@@ -110,7 +111,7 @@ def _call_graph(tmp: Path, use_float: bool):
     for src in SOURCES:
         obj = tmp / src.replace(".c", ".o")
         run("gcc", "-std=c99", "-O2", "-ffp-contract=off", *(["-DMPRC_USE_FLOAT"] if use_float else []),
-            "-fcallgraph-info=su", "-I", CORE / "include", "-c", CORE / "src" / src, "-o", obj, cwd=tmp)
+            "-fcallgraph-info=su", "-I", CORE / "control" / "include", "-c", CORE / "control" / "src" / src, "-o", obj, cwd=tmp)
         text = obj.with_suffix(".ci").read_text()
         for title, label in re.findall(r'node: \{ title: "([^"]+)" label: "([^"]*)"', text):
             m = re.search(r"(\d+) bytes \(([^)]*)\)", label)
@@ -142,7 +143,7 @@ def test_no_recursion_static_stack_and_worst_case_depth(tmp_path, use_float):
     assert deepest < 1024, worst_case
 
 
-def test_controller_cost_is_at_most_300_instructions_per_tick(capsys):
+def test_controller_cost_meets_the_goals_per_tick(capsys):
     need("valgrind", "valgrind")
     sys.path.insert(0, str(ROOT / "benchmarks"))
     try:
@@ -154,4 +155,4 @@ def test_controller_cost_is_at_most_300_instructions_per_tick(capsys):
     rows = dict(re.findall(r"^\s+corrected \(4 resonators\)\s+(double|float)\s+([\d.]+)", out, re.M))
     assert set(rows) == {"double", "float"}, out
     print(out)
-    assert status == 0 and all(float(v) <= controller_cost.TARGET for v in rows.values()), out
+    assert status == 0 and all(float(v) <= controller_cost.TARGET[real] for real, v in rows.items()), out

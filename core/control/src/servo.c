@@ -11,9 +11,10 @@ static mprc_real clamp01(mprc_real v)
 }
 
 /* The per-sample steps are the inline bodies of pi.h and resonator.h (benchmarks/controller_cost.py:
- * inlining saves about a third of a tick). A resonator whose fade is 0 has a zero state (tune
- * clears it) that its step keeps zero, and returns fade * x = +0: skipping it gives the same +0
- * without the arithmetic. */
+ * inlining saves about a third of a tick). A speed-loop resonator whose fade is 0 has a zero state
+ * (tune clears it) that its step keeps zero, and returns fade * x = +0: skipping it gives the same
+ * +0 without the arithmetic. (The current loop updates every lane instead, a silent one being all
+ * zeros: no test in the 20 kHz loop; current_resonators.) */
 static inline mprc_real res_step(mprc_resonator *r, mprc_real e, bool hold)
 {
     return r->fade == MPRC_R(0.0) ? MPRC_R(0.0) : mprc_resonator_step_inline(r, e, hold);
@@ -141,6 +142,20 @@ mprc_status mprc_servo_init(mprc_servo *s, const mprc_servo_params *p)
     return MPRC_OK;
 }
 
+/* A current-loop lane takes the coefficients of c; absent (its axis not in the row) or faded out
+ * (f = 0) it is silent: every field 0 (its state forgotten, and no coefficient left that could turn
+ * its zero state non-zero) */
+static void lane_set(mprc_resonator_dq *r, int lane, const mprc_resonator *c, bool present)
+{
+    const bool silent = !present || c->fade == MPRC_R(0.0);
+    r->cm1[lane] = silent ? MPRC_R(0.0) : c->rot.cm1;
+    r->sn[lane] = silent ? MPRC_R(0.0) : c->rot.sn;
+    r->gc[lane] = silent ? MPRC_R(0.0) : c->gc;
+    r->gs[lane] = silent ? MPRC_R(0.0) : c->gs;
+    r->fade[lane] = silent ? MPRC_R(0.0) : c->fade;
+    if (silent) r->x[lane] = r->y[lane] = MPRC_R(0.0);
+}
+
 /* f in [0, 1]: the row's low-speed weight at |omega| */
 static mprc_real row_fade(const mprc_resonator_def *d, mprc_real omega_abs_rad_s)
 {
@@ -170,19 +185,17 @@ static void tune(mprc_servo *s, mprc_real omega_rad_s)
         const mprc_resonator_def *d = &p->resonator[i];
         mprc_servo_row *sr = &s->row[i];
         const mprc_servo_group *gr = &s->group[sr->group];
-        /* its resonators: current loop [0] d, [1] q; speed loop [0] */
         const bool current = d->loop == MPRC_LOOP_CURRENT;
-        mprc_resonator *r0 = current ? &s->current_d[sr->slot] : &s->speed[sr->slot];
-        mprc_resonator *r1 = current ? &s->current_q[sr->slot] : (mprc_resonator *)0;
         const bool external = (sr->group & 1) != 0;
         const mprc_real w_rad_s = sr->multiple * (external ? s->rotor_speed_rad_s : omega_abs_rad_s);
         const bool loop_on = current ? s->current_on : s->speed_on;
         const bool on = loop_on && w_rad_s * gr->ts_s < MPRC_PI_R; /* else off: above Nyquist */
         const mprc_real fade = d->low_speed == MPRC_LOW_SPEED_NONE ? MPRC_R(1.0) : row_fade(d, omega_abs_rad_s);
         int near;
-        const mprc_real th = mprc_schedule_eval_near(&d->schedule, w_rad_s, &near);
+        const mprc_real th = mprc_schedule_eval_near_inline(&d->schedule, w_rad_s, &near);
         /* signed rotation (the source's sign: omega for gimbal angles, |Omega| external) */
-        mprc_rotation rot = sr->power == 1 ? base[sr->group] : mprc_rotation_power(base[sr->group], sr->power);
+        mprc_rotation rot = mprc_rotation_power_inline(base[sr->group], sr->power);
+        mprc_resonator c; /* the row's coefficients, those of each of its axes (below) */
         if (th != sr->theta_rad) { /* a new phase (NaN after reset: always) */
             /* e^{j th} = e^{j th_near} e^{j (th - th_near)}: the point's cos/sin (init), turned by the
              * rest, |th - th_near| <= half the segment's change (exactly the point's at a point) */
@@ -210,36 +223,33 @@ static void tune(mprc_servo *s, mprc_real omega_rad_s)
              *           exp(-Ts/tau); (1 + rm1) e^{j phi} - 1 = cm1 + rm1 (1 + cm1) + j sn (1 + rm1). */
             const mprc_real sn_th = (!external && omega_rad_s < MPRC_R(0.0)) ? -sr->sin_theta : sr->sin_theta;
             if (!on) {
-                mprc_resonator_tune_cs_inline(r0, rot, sr->cos_theta, sr->sin_theta, d->gain, gr->ts_s, MPRC_R(0.0));
+                mprc_resonator_tune_cs_inline(&c, rot, sr->cos_theta, sr->sin_theta, d->gain, gr->ts_s, MPRC_R(0.0));
             } else {
                 if (fade == MPRC_R(0.0)) {
                     rot.cm1 = rot.cm1 + gr->hold_rm1 * (MPRC_R(1.0) + rot.cm1);
                     rot.sn = rot.sn * (MPRC_R(1.0) + gr->hold_rm1);
                 }
-                mprc_resonator_tune_cs_inline(r0, rot, sr->cos_theta, sn_th, d->gain * fade, gr->ts_s, MPRC_R(1.0));
-            }
-            if (current) { /* the q axis alike (coefficients only); an absent axis silent */
-                r1->rot = r0->rot;
-                r1->gc = r0->gc;
-                r1->gs = r0->gs;
-                r1->fade = r0->fade;
-                if (!(d->axes & MPRC_AXIS_D)) r0->gc = r0->gs = r0->fade = MPRC_R(0.0);
-                if (!(d->axes & MPRC_AXIS_Q)) r1->gc = r1->gs = r1->fade = MPRC_R(0.0);
+                mprc_resonator_tune_cs_inline(&c, rot, sr->cos_theta, sn_th, d->gain * fade, gr->ts_s, MPRC_R(1.0));
             }
         } else {
             /* z[n] = e^{j w0 Ts} z[n-1] + Ts eps f e^{j th} e[n],  u[n] = f Re z[n]  (f = 1: NONE) */
-            const mprc_real f = on ? fade : MPRC_R(0.0);
             if (!external && omega_rad_s < MPRC_R(0.0)) rot.sn = -rot.sn; /* |omega| */
-            mprc_resonator_tune_cs_inline(r0, rot, sr->cos_theta, sr->sin_theta, d->gain, gr->ts_s,
-                                   (!current || (d->axes & MPRC_AXIS_D)) ? f : MPRC_R(0.0));
-            if (current)
-                mprc_resonator_tune_cs_inline(r1, rot, sr->cos_theta, sr->sin_theta, d->gain, gr->ts_s,
-                                       (d->axes & MPRC_AXIS_Q) ? f : MPRC_R(0.0));
+            mprc_resonator_tune_cs_inline(&c, rot, sr->cos_theta, sr->sin_theta, d->gain, gr->ts_s,
+                                          on ? fade : MPRC_R(0.0));
         }
         /* a resonator faded out to zero (or off) forgets its state, so it restarts without a bump;
-         * a held one keeps its output weight 1 and with it its state */
-        if (r0->fade == MPRC_R(0.0)) mprc_resonator_reset(r0);
-        if (r1 && r1->fade == MPRC_R(0.0)) mprc_resonator_reset(r1);
+         * a held one keeps its output weight 1 and with it its state; an absent axis is silent */
+        if (current) {
+            lane_set(&s->current[sr->slot], 0, &c, (d->axes & MPRC_AXIS_D) != 0u);
+            lane_set(&s->current[sr->slot], 1, &c, (d->axes & MPRC_AXIS_Q) != 0u);
+        } else {
+            mprc_resonator *r = &s->speed[sr->slot];
+            r->rot = c.rot;
+            r->gc = c.gc;
+            r->gs = c.gs;
+            r->fade = c.fade;
+            if (r->fade == MPRC_R(0.0)) mprc_resonator_reset(r);
+        }
     }
 }
 
@@ -249,6 +259,14 @@ static void silence(mprc_resonator *r)
 {
     mprc_resonator_reset(r);
     r->gc = r->gs = r->fade = MPRC_R(0.0);
+}
+
+static void silence_dq(mprc_resonator_dq *r)
+{
+    int lane;
+    for (lane = 0; lane < 2; ++lane)
+        r->cm1[lane] = r->sn[lane] = r->gc[lane] = r->gs[lane] = r->fade[lane] = r->x[lane] = r->y[lane] =
+            MPRC_R(0.0);
 }
 
 void mprc_servo_reset(mprc_servo *s)
@@ -266,8 +284,7 @@ void mprc_servo_reset(mprc_servo *s)
     s->current_saturated = s->speed_saturated = false;
     s->fault = 0u;
     for (i = 0; i < MPRC_RES_MAX; ++i) {
-        silence(&s->current_d[i]);
-        silence(&s->current_q[i]);
+        silence_dq(&s->current[i]);
         silence(&s->speed[i]);
         s->row[i].theta_rad = (mprc_real)NAN; /* no phase yet: the first retune takes cos and sin */
     }
@@ -293,10 +310,7 @@ mprc_status mprc_servo_preload(mprc_servo *s, mprc_real iq_A, mprc_real ud_V, mp
 void mprc_servo_enable(mprc_servo *s, bool current_on, bool speed_on)
 {
     int i;
-    for (i = 0; i < s->n_current && current_on != s->current_on; ++i) {
-        silence(&s->current_d[i]);
-        silence(&s->current_q[i]);
-    }
+    for (i = 0; i < s->n_current && current_on != s->current_on; ++i) silence_dq(&s->current[i]);
     for (i = 0; i < s->n_speed && speed_on != s->speed_on; ++i) silence(&s->speed[i]);
     if (speed_on != s->speed_on) { /* the observer restarts from its next measurement, the tables empty */
         mprc_eso_reset(&s->eso);
@@ -373,13 +387,30 @@ mprc_real mprc_servo_speed_step(mprc_servo *s, mprc_real omega_ref_rad_s, mprc_r
     return out;
 }
 
+/* ud += sum_k R_k,d(ed), uq += sum_k R_k,q(eq) in bank order, both axes of a row in one lane-wise
+ * update; every lane is updated (a silent one stays zero and adds +0, as a skipped one would) */
+static inline void current_resonators(mprc_servo *s, mprc_real ed, mprc_real eq, mprc_real *ud, mprc_real *uq,
+                                      bool hold)
+{
+    mprc_real sd = *ud, sq = *uq;
+    int k;
+    for (k = 0; k < s->n_current; ++k) {
+        mprc_resonator_dq *r = &s->current[k];
+        mprc_resonator_advance(r->cm1[0], r->sn[0], r->gc[0], r->gs[0], &r->x[0], &r->y[0], ed, hold);
+        mprc_resonator_advance(r->cm1[1], r->sn[1], r->gc[1], r->gs[1], &r->x[1], &r->y[1], eq, hold);
+        sd = sd + r->fade[0] * r->x[0];
+        sq = sq + r->fade[1] * r->x[1];
+    }
+    *ud = sd;
+    *uq = sq;
+}
+
 void mprc_servo_current_step(mprc_servo *s, mprc_real iq_ref_A, mprc_real id_A, mprc_real iq_A,
                              mprc_real u_V[2])
 {
     const mprc_real vmax = s->par.v_max_V;
     const bool hold = s->current_saturated;
     mprc_real ed, eq, ud, uq, mag2;
-    int k;
     if (!isfinite(iq_ref_A) || !isfinite(id_A) || !isfinite(iq_A)) {
         s->fault |= MPRC_FAULT_CURRENT_INPUT;
         u_V[0] = u_V[1] = MPRC_R(0.0); /* safe output: no voltage */
@@ -396,10 +427,11 @@ void mprc_servo_current_step(mprc_servo *s, mprc_real iq_ref_A, mprc_real id_A, 
         ud = mprc_pi_step_inline(&s->pi_d, ed);
         uq = mprc_pi_step_inline(&s->pi_q, eq);
     }
-    for (k = 0; k < s->n_current; ++k) {
-        ud = ud + res_step(&s->current_d[k], ed, hold);
-        uq = uq + res_step(&s->current_q[k], eq, hold);
-    }
+    /* the resonators, hold a constant in each call (the anti-windup test only while saturated) */
+    if (hold)
+        current_resonators(s, ed, eq, &ud, &uq, true);
+    else
+        current_resonators(s, ed, eq, &ud, &uq, false);
     mag2 = ud * ud + uq * uq;
     s->current_saturated = vmax > MPRC_R(0.0) && mag2 > vmax * vmax;
     if (s->current_saturated) {
