@@ -62,14 +62,19 @@ def test_fuzz_harness_runs_clean_with_asan_and_ubsan(tmp_path, use_float):
     assert runs > 10000  # it did run
 
 
-@pytest.mark.slow  # a fuzz run: 48 s to find the mutant (wall, seed 1, measured on 2 busy cores)
+#: the mutant's time budget [s]; the run stops at the first crash: 48 s to find it in a serial run on
+#: 2 busy cores, not found within 60 s beside another pytest-xdist worker at load average 10 (125391 runs)
+MUTANT_SECONDS = 300
+
+
+@pytest.mark.slow  # a fuzz run
 def test_fuzz_harness_catches_a_controller_without_its_voltage_limit(tmp_path):
     text = (CORE / "control" / "src" / "servo.c").read_text()
     limit = "s->current_saturated = vmax > MPRC_R(0.0) && mag2 > vmax * vmax;"
     assert limit in text
     mutant = tmp_path / "servo_mutant.c"
     mutant.write_text(text.replace(limit, "s->current_saturated = false; (void)mag2;"))
-    r = fuzz(build(tmp_path, False, mutant), tmp_path, 60)
+    r = fuzz(build(tmp_path, False, mutant), tmp_path, MUTANT_SECONDS)
     assert r.returncode != 0 and "check failed: mag <= (double)par.v_max_V" in r.stderr, r.stderr[-3000:]
 
 
