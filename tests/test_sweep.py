@@ -84,20 +84,78 @@ def test_a_row_is_the_run_of_mprc_simulate(serial):
     assert serial.table["pi_amplitude_rad_s_rotor"].nunique() == len(serial.table)
 
 
+def reproduce(command: str, out: Path) -> dict:
+    """Run a printed `mprc simulate` command line in this process; its summary.json."""
+    import json
+    import shlex
+
+    words = shlex.split(command)
+    assert words[:2] == ["mprc", "simulate"], command
+    code = main(words[1:] + ["--out", str(out)])
+    summary = json.loads((out / "summary.json").read_text())
+    assert code == (1 if summary["verdict"] == "diverged" else 0)  # (--allow-unsettled: 0 but diverged)
+    return summary
+
+
+def assert_row_is(row, summary: dict, names=("60rad_s", "rotor")) -> None:
+    """The metrics of a sweep's row are those of the summary of `mprc simulate`, bit for bit."""
+    assert row["status"] == "ok"
+    assert (row["verdict"], row["verdict_message"]) == (summary["verdict"], summary["verdict_message"])
+    assert [row["speed_min_rad_s"], row["speed_max_rad_s"]] == summary["speed_range_rad_s"]
+    assert row["max_tracking_error_rad_s"] == summary["max_tracking_error_rad_s"]
+    assert [row["saturated_voltage"], row["saturated_current"]] == [summary["saturated_fraction"]["voltage"],
+                                                                    summary["saturated_fraction"]["current"]]
+    assert [row[f"amplitude_rad_s_{n}"] for n in names] == [h["amplitude_rad_s"] for h in summary["speed_harmonics"]]
+
+
 def test_the_printed_command_line_reproduces_the_worst_point(serial, tmp_path):
     worst = serial.summary["worst_points"][0]
     row = serial.table.set_index("point").loc[worst["point"]]
-    cmd = worst["command"].split()
-    assert cmd[:2] == ["mprc", "simulate"]
-    import shlex
-    import json
+    assert "--plant-set gimbal.J_kgm2=" in worst["command"] and "--set mprc.eps_Omega=" in worst["command"]
+    assert_row_is(row, reproduce(worst["command"], tmp_path / "sim"))
 
-    out = tmp_path / "sim"
-    code = main(shlex.split(worst["command"])[1:] + ["--out", str(out), "--json"])
-    assert code == 0
-    summary = json.loads((out / "summary.json").read_text())
-    assert [h["amplitude_rad_s"] for h in summary["speed_harmonics"]] == [row["amplitude_rad_s_60rad_s"],
-                                                                          row["amplitude_rad_s_rotor"]]
+
+def test_the_command_lines_reproduce_a_mismatched_plant(tmp_path):
+    """mismatch = true with the pole pairs and J varied: the controller (its electrical angle, its
+    paper schedules) stays on the nominal 10 pole pairs while the plant has 11, which the printed
+    line says with --plant-set; every worst point's line gives its row's metrics bit for bit.
+    The same line with --set (the controller redesigned for 11 pole pairs) gives other numbers:
+    the comparison sees a line that lost the mismatch."""
+    data = spec() | {"vary": {"motor.pole_pairs": {"values": [10, 11]}, "gimbal.J_kgm2": {"values": [0.022, 0.026]},
+                              "mprc.eps_Omega": {"values": [0.3]}}, "design": {"method": "grid"}}
+    result = mprc.sweep(data, workers=1)
+    table = result.table.set_index("point")
+    assert set(table["verdict"]) == {"settled", "limit_cycle"}  # p = 11 under the design for 10 does not settle
+    assert len(result.summary["worst_points"]) == 4
+    for i, worst in enumerate(result.summary["worst_points"]):
+        assert f"--plant-set motor.pole_pairs={table.loc[worst['point'], 'motor.pole_pairs']}" in worst["command"]
+        assert_row_is(table.loc[worst["point"]], reproduce(worst["command"], tmp_path / f"sim{i}"))
+    worst = result.summary["worst_points"][0]
+    # mprc.simulate(plant, controller=nominal) alike
+    nominal = mprc.preset("corrected").replace({"mprc.eps_Omega": 0.3})
+    plant = nominal.replace({k: worst["values"][k] for k in ("motor.pole_pairs", "gimbal.J_kgm2")})
+    sc = mprc.Scenario(duration_s=0.4, rotor_speed=mprc.Profile.constant(10000 * RPM), current_mprc_on_s=0.1,
+                       speed_mprc_on_s=0.1)
+    direct = mprc.simulate(plant, sc, controller=nominal).harmonics("omega_rad_s", [60.0, 10000 * RPM])
+    assert [h.amplitude for h in direct] == [table.loc[worst["point"], f"amplitude_rad_s_{n}"] for n in ("60rad_s", "rotor")]
+    redesigned = reproduce(worst["command"].replace("--plant-set", "--set"), tmp_path / "redesigned")
+    with pytest.raises(AssertionError):
+        assert_row_is(table.loc[worst["point"]], redesigned)
+    # mismatch = false: the same points redesigned per point, their lines with --set only
+    data["design"] = data["design"] | {"mismatch": False}
+    result = mprc.sweep(data, workers=1)
+    worst = result.summary["worst_points"][0]
+    assert "--plant-set" not in worst["command"]
+    assert_row_is(result.table.set_index("point").loc[worst["point"]], reproduce(worst["command"], tmp_path / "own"))
+
+
+def test_plant_set_refuses_a_controller_key(tmp_path, capsys):
+    assert main(["simulate", "--plant-set", "mprc.eps_v=100", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--plant-set mprc.eps_v is a field of the controller" in err
+    assert main(["simulate", "--plant-set", "gimbal.J_kgm2", "--out", str(tmp_path)]) == 2
+    assert "--plant-set 'gimbal.J_kgm2' is invalid: expected KEY=VALUE" in capsys.readouterr().err
+    assert not any(tmp_path.iterdir())
 
 
 def test_process_pool_and_dask_local_cluster_give_the_same_table(serial):
@@ -158,7 +216,7 @@ def test_pi_references_run_once_per_plant_point(monkeypatch):
     assert result.table.groupby("gimbal.J_kgm2")["pi_amplitude_rad_s_rotor"].nunique().tolist() == [1, 1]
 
 
-def test_mismatch_designs_on_the_nominal_plant(monkeypatch):
+def test_mismatch_designs_on_the_nominal_plant(monkeypatch, tmp_path):
     """With automatic schedules, mismatch designs every point's controller on the nominal plant;
     without it each point gets its own design (and the rows differ); each row is the run of
     mprc.simulate with that design."""
@@ -181,11 +239,20 @@ def test_mismatch_designs_on_the_nominal_plant(monkeypatch):
     monkeypatch.setattr(execute, "_SCHEDULES", {})  # (designs are cached per process)
     data = spec() | {"vary": {"gimbal.J_kgm2": {"values": [0.03]}}, "design": {"method": "grid"}}
     data["scenario"] = data["scenario"] | {"schedule": "auto", "duration_s": 0.3}
-    nominal = mprc.sweep(data, workers=1).table.iloc[0]
+    swept = mprc.sweep(data, workers=1)
+    nominal = swept.table.iloc[0]
     assert asked == [0.024]
+    # its printed line: --schedule auto with --plant-set designs on the nominal plant, as the sweep did
+    line = swept.summary["worst_points"][0]["command"]
+    assert "--schedule auto" in line and "--plant-set gimbal.J_kgm2=0.03" in line
+    assert_row_is(nominal, reproduce(line, tmp_path / "nominal"))
+    assert asked == [0.024, 0.024]
     data["design"] = data["design"] | {"mismatch": False}
-    redesigned = mprc.sweep(data, workers=1).table.iloc[0]
-    assert asked == [0.024, 0.03]
+    swept = mprc.sweep(data, workers=1)
+    redesigned = swept.table.iloc[0]
+    assert asked == [0.024, 0.024, 0.03]
+    assert_row_is(redesigned, reproduce(swept.summary["worst_points"][0]["command"], tmp_path / "own"))
+    assert asked == [0.024, 0.024, 0.03, 0.03]
     cfg = mprc.preset("corrected").replace({"gimbal.J_kgm2": 0.03})
     sc = mprc.Scenario(duration_s=0.3, rotor_speed=mprc.Profile.constant(10000 * RPM), current_mprc_on_s=0.1,
                        speed_mprc_on_s=0.1)

@@ -744,13 +744,13 @@ def save_config(config: Config, path: str | Path) -> None:
     write_text_atomic(path, text)
 
 
-def parse_overrides(items: list[str]) -> dict[str, Any]:
-    """``["a.b=1", ...]`` from ``--set`` into a dict; values are checked by Config."""
+def parse_overrides(items: list[str], option: str = "--set") -> dict[str, Any]:
+    """``["a.b=1", ...]`` from ``--set`` (or ``option``) into a dict; values are checked by Config."""
     out: dict[str, Any] = {}
     for item in items:
         key, sep, value = item.partition("=")
         if not sep or not key.strip():
-            raise ConfigError(f"--set {item!r} is invalid: expected KEY=VALUE")
+            raise ConfigError(f"{option} {item!r} is invalid: expected KEY=VALUE")
         out[key.strip()] = value.strip()
     return out
 

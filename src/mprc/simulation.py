@@ -46,17 +46,23 @@ def simulate(config: Config | str = DEFAULT_PRESET, scenario: Scenario | None = 
     """
     cfg = preset(config) if isinstance(config, str) else config
     scenario = scenario or Scenario()
-    schedules = resolve_schedules(cfg, schedules)  # every row's, once: the run and its metadata alike
+    # every row's, once: the run and its metadata alike; on the controller's configuration (the
+    # paper's schedules follow its pole pairs, an auto row is designed on it)
+    schedules = resolve_schedules(controller or cfg, schedules)
     run = run_kernel(cfg, scenario, schedules, precision, progress, controller=controller)
     signals = {name: run.data[i] for i, (name, _, _) in enumerate(CHANNELS)}
-    return Result(signals, run_metadata(cfg, scenario, schedules, precision, run), scenario.steady_window_s,
-                  run.windows)
+    return Result(signals, run_metadata(cfg, scenario, schedules, precision, run, controller),
+                  scenario.steady_window_s, run.windows)
 
 
-def run_metadata(cfg: Config, scenario: Scenario, schedules, precision: str, run: KernelRun) -> dict:
-    """What was run and how it ended, for `Result.metadata` and the files' metadata."""
+def run_metadata(cfg: Config, scenario: Scenario, schedules, precision: str, run: KernelRun,
+                 controller: Config | None = None) -> dict:
+    """What was run and how it ended, for `Result.metadata` and the files' metadata: ``config`` the
+    simulated plant's configuration, and ``controller_config`` the one the controller was designed
+    from where that differs (a plant mismatch)."""
     return {
         "config": cfg.as_dict(),
+        **({"controller_config": controller.as_dict()} if controller is not None and controller is not cfg else {}),
         "scenario": dataclasses.asdict(scenario),
         "schedules": {k: dataclasses.asdict(v) for k, v in (schedules or {}).items()} or "paper",
         "precision": precision,

@@ -8,6 +8,7 @@ import sys
 
 from mprc.commands._common import (add_config_args, add_schedule_arg, config_from_args, design_record, parse_floats,
                                    schedules_from_args)
+from mprc.config import parse_overrides
 from mprc.errors import InputError
 from mprc.guards import scenario_warnings
 from mprc.interrupts import deferred_interrupt
@@ -33,6 +34,11 @@ def register(sub) -> None:
                     "verdict (settled, limit_cycle, diverging, diverged) decides the exit code: 0 settled, "
                     "1 otherwise (unless --allow-unsettled), 2 bad input.")
     add_config_args(p)
+    p.add_argument("--plant-set", metavar="KEY=VALUE", action="append", default=[],
+                   help="a plant mismatch: override one field of the simulated plant only (motor, gimbal, "
+                        "disturbances, sensors, delays), e.g. --plant-set gimbal.J_kgm2=0.0264; the controller, "
+                        "its gains and schedules (--schedule auto too) stay designed on the configuration "
+                        "without it (repeatable; as a sweep's mismatch = true)")
     p.add_argument("--speed", default="1", metavar="RAD_S|PROFILE",
                    help="gimbal speed reference [rad/s] (default 1), or a profile: sine:AMP,HZ[,OFFSET] "
                         "(case 4: sine:1,3), steps:T=V,T=V,... or ramps:T=V,T=V,... (T in s)")
@@ -84,8 +90,23 @@ def default_harmonics(cfg, omega_rad_s: float, rotor_speed_rad_s: float) -> list
     return out
 
 
+def plant_from_args(args, cfg):
+    """The simulated plant: ``cfg`` with the ``--plant-set`` fields (``cfg`` itself without them).
+    InputError for a key of the controller or the drive (`mprc.sweeps.spec.is_controller_key`),
+    which the plant does not read: it belongs in --set."""
+    from mprc.sweeps.spec import is_controller_key
+
+    overrides = parse_overrides(args.plant_set, "--plant-set")
+    for key in overrides:
+        if is_controller_key(key):
+            raise InputError(f"--plant-set {key} is a field of the controller or the drive, not of the plant: "
+                             f"expected --set {key}=...")
+    return cfg.replace(overrides) if overrides else cfg
+
+
 def run(args) -> int:
-    cfg = config_from_args(args)
+    cfg = config_from_args(args)  # the controller's design (and the plant's, but for --plant-set)
+    plant = plant_from_args(args, cfg)
     if args.record_every is not None and args.record_every < 1:
         raise InputError(f"--record-every = {args.record_every} is invalid: expected an integer >= 1")
     every = args.record_every or (1 if args.duration > 0 and args.duration <= LONG_RUN_S else cfg.speed_divider)
@@ -103,7 +124,7 @@ def run(args) -> int:
     elif not (speed.is_constant and rotor.is_constant):
         freqs = []  # the frequencies move: the summary's speed_orders track them instead
     else:
-        candidates = default_harmonics(cfg, speed.points[0][1], rotor.points[0][1])
+        candidates = default_harmonics(plant, speed.points[0][1], rotor.points[0][1])
         freqs = [f for f in candidates if 2 * math.pi / f <= t1 - t0]
         if len(freqs) < len(candidates):
             print(f"note: {', '.join(f'{f:g}' for f in candidates if f not in freqs)} rad/s left out of the "
@@ -118,7 +139,7 @@ def run(args) -> int:
     # Ctrl-C stops the simulation at its next window, and the files of what ran are finished
     with deferred_interrupt() as interrupted, \
             Staging(args.out, [f"timeseries.{f}" for f in FORMATS] + ["speed_currents.png", "summary.json"]) as stage:
-        result, trace, series = _run(cfg, scenario, schedules, args, stage, every)
+        result, trace, series = _run(plant, cfg, scenario, schedules, args, stage, every)
         figure = stage.path / "speed_currents.png"
         trace.plot(figure, title=f"{args.controller.upper()}: omega_ref {args.speed} rad/s, rotor {args.rotor_rpm} rpm")
         out = stage.out_dir
@@ -126,6 +147,7 @@ def run(args) -> int:
             span = result.t_s[-1] - t0 if result.t_s.size else 0.0
             freqs = [f for f in freqs if 2 * math.pi / f <= span]
         summary = {"controller": args.controller, "speed_ref": args.speed, "rotor_rpm": args.rotor_rpm,
+                   **({"plant_set": parse_overrides(args.plant_set, "--plant-set")} if args.plant_set else {}),
                    **result.summary(freqs), "warnings": warnings,
                    "record_every": every, "files": {"timeseries": str(out / series.name),
                                                     "figure": str(out / figure.name)}}
@@ -155,10 +177,11 @@ def run(args) -> int:
     return 0
 
 
-def _run(cfg, scenario, schedules, args, stage, every):
-    """Simulate, streaming every ``every``-th tick to the time-series file; returns the Result
-    of the steady window (every tick) for the summary, one of the whole run with at most about
-    ``PLOT_POINTS`` samples for the figure, and the file's path."""
+def _run(cfg, controller, scenario, schedules, args, stage, every):
+    """Simulate the plant ``cfg`` under the controller designed on ``controller`` (the same
+    Config without --plant-set), streaming every ``every``-th tick to the time-series file;
+    returns the Result of the steady window (every tick) for the summary, one of the whole run
+    with at most about ``PLOT_POINTS`` samples for the figure, and the file's path."""
     from mprc.kernel import MAX_RECORD_BYTES, run_kernel
     from mprc.simulation import run_metadata
 
@@ -174,8 +197,10 @@ def _run(cfg, scenario, schedules, args, stage, every):
     plot_every = max(every, ticks // PLOT_POINTS)
     trace = Recorder(ticks // plot_every + 1, plot_every)
     try:
-        run = run_kernel(cfg, scenario, schedules, args.precision, sinks=(writer, window, trace), keep=False)
-        metadata = run_metadata(cfg, scenario, schedules, args.precision, run)
+        mismatch = controller if controller is not cfg else None
+        run = run_kernel(cfg, scenario, schedules, args.precision, sinks=(writer, window, trace), keep=False,
+                         controller=mismatch)
+        metadata = run_metadata(cfg, scenario, schedules, args.precision, run, mismatch)
         series = writer.close(metadata)
     except BaseException:
         writer.discard()

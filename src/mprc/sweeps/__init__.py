@@ -27,7 +27,7 @@ __all__ = ["sweep", "SweepResult", "Spec", "load_spec", "parse_spec", "study", "
 
 #: the files a sweep writes beside its chunks, together at its end
 OUTPUTS = ("results.parquet", "summary.json", "report.html", "suppression_hist.png", "verdict_map.png",
-           "suppression_map.png", "schedules_nominal.toml")
+           "suppression_map.png")
 
 
 @dataclass
@@ -168,36 +168,23 @@ def sweep(spec, workers: int | None = None, dask: str | None = None, out: str | 
     table = store.read() if store is not None else (pd.DataFrame(rows).sort_values("point").reset_index(drop=True)
                                                      if rows else pd.DataFrame({"point": [], "status": []}))
     names = [harmonic_name(h) for h in spec.harmonics]
-    nominal_file = _nominal_schedules(spec, out)
-    summary = summarize(table, spec, names, len(points), str(Path(out) / "schedules_nominal.toml") if nominal_file else None)
+    summary = summarize(table, spec, names, len(points))
     flag = active_interrupt_flag()
     summary |= {"interrupted": bool(flag), "lost_chunks": lost, "fingerprint": spec.fingerprint()}
     result = SweepResult(table, summary, spec)
     if out is not None:
-        result.files = _write_outputs(result, Path(out), names, nominal_file)
+        result.files = _write_outputs(result, Path(out), names)
     return result
 
 
-def _nominal_schedules(spec: Spec, out):
-    """The schedules of a mismatched ``auto`` design (the nominal plant's), for the command lines."""
-    if out is None or not spec.mismatch or spec.scenario["schedule"] != "auto":
-        return None
-    from mprc.sweeps.execute import _schedules
-
-    return _schedules(spec, spec.base)
-
-
-def _write_outputs(result: SweepResult, out: Path, names, nominal_schedules) -> dict[str, Path]:
+def _write_outputs(result: SweepResult, out: Path, names) -> dict[str, Path]:
     from mprc.outputs import Staging
-    from mprc.schedules import save_schedules
     from mprc.sweeps.report import figures, report_html
 
     goal = result.spec.goal_dB
     with Staging(out, OUTPUTS) as stage:
         result.table.to_parquet(stage.path / "results.parquet", index=False)
         (stage.path / "summary.json").write_text(json.dumps(_finite(result.summary), indent=1, default=_json_default))
-        if nominal_schedules is not None:
-            save_schedules(nominal_schedules, stage.path / "schedules_nominal.toml")
         figs = figures(result.table, result.spec, names, stage.path)
         (stage.path / "report.html").write_text(report_html(result.summary, result.spec, figs, goal))
         files = stage.commit()

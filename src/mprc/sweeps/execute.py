@@ -74,9 +74,12 @@ _SCHEDULES: dict[str, Any] = {}
 
 def _schedules(spec: Spec, controller):
     """The schedules of ``spec.scenario.schedule`` for the controller's configuration (``auto``:
-    designed on it, once per configuration in each process; left out: each row's own, as
-    `mprc.kernel.resolve_schedules` gives them to `mprc.simulate`)."""
+    designed on it, once per configuration in each process; left out: the ``[base] config``
+    file's ``[schedules.*]`` tables and each other row's own, as `mprc simulate --config FILE`
+    without --schedule runs them)."""
     choice = spec.scenario["schedule"]
+    if choice is None and spec.base_file is not None:
+        choice = spec.base_file
     # the paper's depend on the pole pairs and the bank only (built once: a Python object per resonator)
     key = json.dumps(["paper", controller["motor.pole_pairs"], controller["resonator"]] if choice == "paper"
                      else [choice, controller.as_dict()], sort_keys=True, default=str)

@@ -11,7 +11,7 @@ import numpy as np
 from mprc.errors import InputError
 from mprc.result import Result
 from mprc.scenario import Scenario
-from mprc.sweeps.spec import Spec
+from mprc.sweeps.spec import Spec, is_controller_key
 
 __all__ = ["harmonic_name", "harmonic_label", "frequencies", "run_metrics", "add_suppression", "summarize", "command_line",
            "WORST_POINTS"]
@@ -83,9 +83,11 @@ def add_suppression(row: dict[str, Any], names: list[str]) -> None:
         row[f"suppression_dB_{name}"] = 20 * math.log10(ref / a) if a > 0 and ref > 0 else math.nan
 
 
-def command_line(spec: Spec, values: dict[str, Any], schedule_file: str | None = None) -> str:
-    """The `mprc simulate` command that runs the MPRC run of a point (``schedule_file``: the
-    nominal design's schedules of a mismatched ``auto`` design, written beside the results)."""
+def command_line(spec: Spec, values: dict[str, Any]) -> str:
+    """The `mprc simulate` command that runs the MPRC run of a point as the sweep ran it: the
+    point's controller keys (`mprc.sweeps.spec.is_controller_key`) as ``--set``; its plant keys
+    as ``--plant-set`` with ``mismatch`` (the controller and its schedules, ``--schedule auto``
+    too, stay designed on the nominal plant), else as ``--set`` (designed on the point's plant)."""
     sc = spec.point_scenario_table(values)
     base = spec.data["base"]
     words = ["mprc", "simulate"]
@@ -98,14 +100,14 @@ def command_line(spec: Spec, values: dict[str, Any], schedule_file: str | None =
     words += ["--speed", str(sc["speed"]), "--rotor-rpm", str(sc["rotor_rpm"]), "--duration", f"{sc['duration_s']!r}"]
     if sc["steady_from_s"] is not None:
         words += ["--steady-from", f"{sc['steady_from_s']!r}"]
-    schedule = schedule_file or sc["schedule"]
-    if schedule is not None:  # left out: each row's own, as mprc simulate without --schedule
-        words += ["--schedule", schedule]
+    if sc["schedule"] is not None:  # left out: each row's own (or the --config file's), as mprc simulate without it
+        words += ["--schedule", sc["schedule"]]
     if sc["precision"] != "double":
         words += ["--precision", sc["precision"]]
     for k, v in values.items():
         if not k.startswith("scenario."):
-            words += ["--set", f"{k}={_text(v)}"]
+            option = "--plant-set" if spec.mismatch and not is_controller_key(k) else "--set"
+            words += [option, f"{k}={_text(v)}"]
     try:
         freqs = frequencies(spec, spec.scenario_at(values))
     except InputError:
@@ -119,7 +121,7 @@ def _text(v) -> str:
     return str(v).lower() if isinstance(v, bool) else repr(v) if isinstance(v, float) else str(v)
 
 
-def summarize(table, spec: Spec, names: list[str], planned: int, schedule_file: str | None = None) -> dict[str, Any]:
+def summarize(table, spec: Spec, names: list[str], planned: int) -> dict[str, Any]:
     """The sweep's summary: how many points ran and settled, each suppression's 5th percentile,
     median and worst, and the worst points with the command line of each."""
     if "verdict" not in table:  # (no point ran to its end)
@@ -140,7 +142,7 @@ def summarize(table, spec: Spec, names: list[str], planned: int, schedule_file: 
             x = ok[col].dropna().to_numpy()
             out["suppression_dB"][name] = {"p5": float(np.percentile(x, 5)), "median": float(np.median(x)),
                                            "worst": float(x.min())}
-    out["worst_points"] = [_point(spec, row, names, schedule_file) for _, row in _worst(table, names).iterrows()]
+    out["worst_points"] = [_point(spec, row, names) for _, row in _worst(table, names).iterrows()]
     return out
 
 
@@ -156,14 +158,14 @@ def _worst(table, names: list[str]):
     return order.sort_values(["_rank", "_supp", "point"]).head(WORST_POINTS)
 
 
-def _point(spec: Spec, row, names: list[str], schedule_file) -> dict[str, Any]:
+def _point(spec: Spec, row, names: list[str]) -> dict[str, Any]:
     values = {k: _scalar(row[k]) for k in spec.keys}
     out = {"point": int(row["point"]), "values": values, "status": row["status"],
            "verdict": row.get("verdict"), "error": row.get("error")}
     for n in names:
         if f"suppression_dB_{n}" in row:
             out[f"suppression_dB_{n}"] = _scalar(row[f"suppression_dB_{n}"])
-    out["command"] = command_line(spec, values, schedule_file)
+    out["command"] = command_line(spec, values)
     return out
 
 

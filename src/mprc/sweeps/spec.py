@@ -16,7 +16,7 @@ from mprc.scenario import Scenario, scenario_from_options
 from mprc.toml_io import read_toml
 
 __all__ = ["Spec", "Varied", "load_spec", "parse_spec", "SCENARIO_DEFAULTS", "DESIGN_DEFAULTS", "METHODS",
-           "DISTRIBUTIONS"]
+           "DISTRIBUTIONS", "is_controller_key"]
 
 #: the ``[scenario]`` keys and their defaults (the options of `mprc simulate`)
 SCENARIO_DEFAULTS: dict[str, Any] = {"controller": "mprc", "speed": 1.0, "rotor_rpm": 0.0, "duration_s": 2.0,
@@ -32,12 +32,19 @@ METHODS = ("grid", "random", "sobol", "lhs")
 DISTRIBUTIONS = ("values", "range", "linspace", "uniform", "uniform_pct", "normal_pct", "normal_sigma", "loguniform")
 #: points of a ``range`` on a grid when its ``n`` is not given
 RANGE_GRID_POINTS = 5
-#: the configuration keys that are the controller's (its gains, its rates) or the drive's limits
-#: (the inverter's bus, which the controller's voltage limit is) and its resonator bank (the
-#: ``resonator`` rows and cells): a point's values of these hold
-#: for the controller too; the other keys are the simulated plant's, which with ``mismatch`` the
-#: controller does not know (it is designed on their nominal values)
-CONTROLLER_PREFIXES = ("current.", "speed.", "mprc.", "resonator", "sampling.f_", "inverter.")
+#: the configuration keys that are the controller's (its gains, its rates, the alternatives'
+#: ``eso.``, ``rc.`` and ``ff.`` settings) or the drive's limits (the inverter's bus, which the
+#: controller's voltage limit is) and its resonator bank (the ``resonator`` rows and cells): a
+#: point's values of these hold for the controller too; the other keys are the simulated plant's,
+#: which with ``mismatch`` the controller does not know (it is designed on their nominal values)
+CONTROLLER_PREFIXES = ("current.", "speed.", "mprc.", "resonator", "sampling.f_", "inverter.", "eso.", "rc.", "ff.")
+
+
+def is_controller_key(key: str) -> bool:
+    """Whether a configuration key is the controller's or the drive's (`CONTROLLER_PREFIXES`):
+    with a plant mismatch it holds for the controller and the plant alike; any other key is the
+    simulated plant's only (`mprc simulate --plant-set`)."""
+    return key.startswith(CONTROLLER_PREFIXES)
 
 
 @dataclass(frozen=True)
@@ -161,7 +168,7 @@ class Spec:
         point's plant keys back at their nominal values, else the point's own."""
         if not self.mismatch:
             return plant
-        back = {k: self.nominal(k) for k in values if not k.startswith(("scenario.",) + CONTROLLER_PREFIXES)}
+        back = {k: self.nominal(k) for k in values if not (k.startswith("scenario.") or is_controller_key(k))}
         return plant.replace(back) if back else plant
 
     def point_scenario_table(self, values: dict[str, Any]) -> dict:
