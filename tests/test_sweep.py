@@ -368,6 +368,87 @@ def test_bad_input_stops_with_one_line_naming_the_key(tmp_path, capsys, change, 
     assert not out.exists()  # before any simulation
 
 
+#: the issue's bad-input rules, each as a change of the finished sweep's spec or extra options, and the line it gives
+BAD_INPUT = {
+    "unknown field": ({"vary": {"gimbal.J_kg": {"values": [0.024]}}}, [], "vary.'gimbal.J_kg': unknown configuration key"),
+    "unknown scenario field": ({"vary": {"scenario.rotor": {"values": [1.0]}}}, [], "vary.'scenario.rotor' is unknown"),
+    "unknown table key": ({"design": {"method": "grid", "sample": 3}}, [], "design.sample is unknown"),
+    "negative normal_pct": ({"vary": {"motor.K_T_Nm_per_A": {"normal_pct": -3}}}, [],
+                            "vary.'motor.K_T_Nm_per_A'.normal_pct = -3 is invalid: expected a number >= 0"),
+    "negative normal_sigma": ({"vary": {"gimbal.J_kgm2": {"normal_sigma": -0.001}}}, [],
+                              "vary.'gimbal.J_kgm2'.normal_sigma = -0.001 is invalid: expected a number >= 0"),
+    "uniform lower above upper": ({"vary": {"gimbal.J_kgm2": {"uniform": [0.03, 0.02]}}}, [],
+                                  "the lower bound 0.03 is above the upper 0.02"),
+    "range lower above upper": ({"vary": {"scenario.rotor_rpm": {"range": [10000, 6000]}}, "design": {"method": "grid"}},
+                                [], "the lower bound 10000 is above the upper 6000"),
+    "loguniform lower above upper": ({"vary": {"mprc.eps_Omega": {"loguniform": [0.5, 0.05]}}}, [],
+                                     "the lower bound 0.5 is above the upper 0.05"),
+    "loguniform at 0": ({"vary": {"mprc.eps_Omega": {"loguniform": [0, 0.5]}}}, [], "expected bounds above 0"),
+    "linspace with 0 points": ({"vary": {"gimbal.J_kgm2": {"linspace": [0.02, 0.03, 0]}}, "design": {"method": "grid"}},
+                               [], "n = 0 is invalid: expected an integer >= 1"),
+    "a point outside the field's range": ({"vary": {"gimbal.J_kgm2": {"values": [-1.0]}}, "design": {"method": "grid"}},
+                                          [], "design point 0 (gimbal.J_kgm2 = -1.0): gimbal.J_kgm2 = -1.0"),
+    "a grid above max_runs without --yes": (
+        {"vary": {"gimbal.J_kgm2": {"linspace": [0.02, 0.03, 60]}, "mprc.eps_Omega": {"linspace": [0.1, 0.3, 100]}},
+         "design": {"method": "grid", "max_runs": 5000}}, [],
+        "takes 6060 runs (6000 points and their PI references): more than design.max_runs = 5000 (--yes"),
+    "--resume on a changed spec": ({"scenario": {"duration_s": 0.35}}, ["--resume"],
+                                   "the spec changed since the results in"),
+    "an unreachable Dask scheduler": ({}, ["--resume", "--dask", "tcp://127.0.0.1:9"], "cannot reach the Dask scheduler"),
+    "another sweep's folder without --resume": ({}, [], "holds the results of a sweep: --resume continues it"),
+    "no workers": ({}, ["--resume", "--workers", "0"], "--workers = 0 is invalid"),
+}
+
+
+@pytest.fixture(scope="module")
+def finished(tmp_path_factory):
+    """A finished sweep's spec file and results folder."""
+    folder = tmp_path_factory.mktemp("finished")
+    data = spec() | {"vary": {"gimbal.J_kgm2": {"values": [0.024]}}, "design": {"method": "grid"}}
+    data["scenario"] = data["scenario"] | {"duration_s": 0.3}
+    path = write_spec(folder / "s.toml", data)
+    assert main(["sweep", str(path), "--out", str(folder / "out"), "--workers", "1"]) == 0
+    return data, folder / "out"
+
+
+@pytest.mark.parametrize("rule", BAD_INPUT)
+def test_every_bad_input_rule_exits_2_with_one_line_before_any_simulation_and_loses_nothing(
+        rule, finished, tmp_path, capsys, monkeypatch):
+    """Each rule of the issue's "Bad input", on a folder that holds a finished sweep's results:
+    exit code 2, one line naming what is wrong, no simulation started (the C batch is replaced by
+    one that fails the test), every file of the folder as it was, byte for byte."""
+    from mprc.sweeps import execute
+
+    data, out = finished
+    change, options, message = BAD_INPUT[rule]
+    changed = copy.deepcopy(data)
+    for table, entries in change.items():
+        changed[table] = entries if table == "vary" else changed[table] | entries
+    path = write_spec(tmp_path / "s.toml", changed)
+    before = {p: p.read_bytes() for p in out.rglob("*") if p.is_file()}
+    monkeypatch.setattr(execute, "DASK_CONNECT_TIMEOUT_S", 0.5)
+
+    def no_simulation(*args, **kwargs):
+        raise AssertionError("a simulation started")
+
+    monkeypatch.setattr(execute, "run_batch", no_simulation)
+    capsys.readouterr()
+    assert main(["sweep", str(path), "--out", str(out), "--workers", "1", *options]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and message in err, err
+    assert {p: p.read_bytes() for p in out.rglob("*") if p.is_file()} == before
+
+
+def test_yes_runs_a_design_above_max_runs():
+    from mprc.sweeps.sampling import check_size
+
+    s = parse_spec(spec() | {"vary": {"gimbal.J_kgm2": {"values": [0.02, 0.03]}}, "design": {"method": "grid", "max_runs": 3}})
+    points = design_points(s)
+    with pytest.raises(mprc.InputError, match="takes 4 runs"):
+        check_size(s, points, yes=False)
+    check_size(s, points, yes=True)
+
+
 def test_existing_results_are_not_overwritten_and_resume_says_what_changed(tmp_path, capsys):
     data = spec() | {"vary": {"gimbal.J_kgm2": {"values": [0.024]}}, "design": {"method": "grid"}}
     data["scenario"] = data["scenario"] | {"duration_s": 0.3}
