@@ -90,6 +90,7 @@ def fit_harmonics(t_s: ArrayLike, x: ArrayLike, freqs_rad_s: ArrayLike,
         parameter or shorter than the period of a frequency; frequencies the samples cannot
         tell apart (aliases).
     """
+    global _LAST
     t, x, w = _vector("t_s", t_s), _vector("x", x), _vector("freqs_rad_s", freqs_rad_s)
     if t.size != x.size:
         raise InputError(f"t_s and x differ in length: {t.size} vs {x.size} samples")
@@ -106,6 +107,8 @@ def fit_harmonics(t_s: ArrayLike, x: ArrayLike, freqs_rad_s: ArrayLike,
         inside = (t >= t0) & (t <= t1)
         if not inside.all():  # (a window that holds every sample needs no copies)
             t, x = t[inside], x[inside]
+    if _LAST is not None and _LAST.same(t, w, detrend):  # another signal on the same samples and frequencies
+        return _solve(_LAST.design, _rhs(_LAST.design.block, x))
     n_params = 1 + bool(detrend) + 2 * w.size
     if t.size < SAMPLES_PER_PARAMETER * n_params:
         raise InputError(f"{t.size} samples in the window, need at least "
@@ -115,12 +118,14 @@ def fit_harmonics(t_s: ArrayLike, x: ArrayLike, freqs_rad_s: ArrayLike,
         raise InputError(f"harmonic {w.min():g} rad/s has period {2 * math.pi / w.min():.4g} s, "
                          f"longer than the {span_s:.4g} s window: it cannot be resolved")
 
-    nyquist = math.pi / float(np.median(np.diff(np.sort(t))))
+    nyquist = math.pi / float(np.median(np.diff(t if np.all(t[1:] >= t[:-1]) else np.sort(t))))
     if w.max() >= nyquist:
         raise InputError(f"harmonic {w.max():g} rad/s is at or above the Nyquist frequency {nyquist:.6g} rad/s "
                          "of these samples: it would alias")
     trend = (t - 0.5 * (t.min() + t.max())) / span_s if detrend else None
-    return _fit(x, lambda rows: np.outer(t[rows], w), w, trend)
+    design, rhs = _design(x, lambda rows: np.outer(t[rows], w), w, trend)
+    _LAST = _Reused(t.copy(), w.copy(), detrend, design) if design.block is not None else None
+    return _solve(design, rhs)
 
 
 def fit_angle_harmonics(t_s: ArrayLike, x: ArrayLike, angles_rad: Sequence[ArrayLike],
@@ -173,34 +178,91 @@ _BLOCK_ROWS = 1 << 16
 MAX_CONDITION = 1e6
 
 
-def _fit(x: np.ndarray, angles, freqs: np.ndarray, trend: np.ndarray | None) -> list[Harmonic]:
-    """Least squares of x on a constant, the optional trend and cos/sin of each angle column.
+@dataclass
+class _Design:
+    """The equilibrated normal matrix of a fit's design matrix ``D``, the column scale, and ``D``
+    itself when it is one block (``block``; None otherwise)."""
 
-    ``angles(rows)`` gives the angle columns of a slice of the samples. The normal equations
-    ``D^T D c = D^T x`` of the design matrix ``D = [1, trend, cos(angles), sin(angles)]`` are
-    summed block by block, so memory does not grow with the samples. Sinusoids over whole
-    periods are nearly orthogonal (cond(D) of a few); a condition number above
-    ``MAX_CONDITION`` (its square for D^T D) means components the samples cannot tell apart.
+    freqs: np.ndarray
+    scale: np.ndarray
+    normal: np.ndarray
+    block: np.ndarray | None
+
+
+@dataclass
+class _Reused:
+    """The last one-block design of `fit_harmonics`, with the samples and the frequencies it is of:
+    a sweep fits its PI reference and its MPRC run, whose sample times and frequencies are the
+    same, with one design (the same numbers, bit for bit, as forming it again)."""
+
+    t: np.ndarray
+    freqs: np.ndarray
+    detrend: bool
+    design: _Design
+
+    def same(self, t: np.ndarray, freqs: np.ndarray, detrend: bool) -> bool:
+        return (detrend == self.detrend and t.size == self.t.size and freqs.shape == self.freqs.shape
+                and np.array_equal(freqs, self.freqs) and np.array_equal(t, self.t))
+
+
+#: the last design `fit_harmonics` formed in one block (one per process; a fit on other samples replaces it)
+_LAST: _Reused | None = None
+
+
+def _fit(x: np.ndarray, angles, freqs: np.ndarray, trend: np.ndarray | None) -> list[Harmonic]:
+    """Least squares of x on a constant, the optional trend and cos/sin of each angle column
+    (`_design`, then `_solve`)."""
+    return _solve(*_design(x, angles, freqs, trend))
+
+
+def _design(x: np.ndarray, angles, freqs: np.ndarray, trend: np.ndarray | None) -> tuple[_Design, np.ndarray]:
+    """The normal equations ``D^T D c = D^T x`` of the design matrix ``D = [1, trend, cos(angles),
+    sin(angles)]``, checked, and their right-hand side.
+
+    ``angles(rows)`` gives the angle columns of a slice of the samples. The equations are summed
+    block by block, so memory does not grow with the samples; a window of one block keeps its
+    block (for another signal on it, `_rhs`). Sinusoids over whole periods are nearly
+    orthogonal (cond(D) of a few); a condition number above ``MAX_CONDITION`` (its square for
+    D^T D) means components the samples cannot tell apart.
     """
     m = len(freqs)
     n_cols = 1 + (trend is not None) + 2 * m
     gram, rhs = np.zeros((n_cols, n_cols)), np.zeros(n_cols)
+    block = None
     for start in range(0, x.size, _BLOCK_ROWS):
         rows = slice(start, start + _BLOCK_ROWS)
         a = angles(rows)
-        block = np.column_stack([np.ones(a.shape[0]), *([] if trend is None else [trend[rows]]),
-                                 np.cos(a), np.sin(a)])
+        block = np.empty((a.shape[0], n_cols))  # the columns written in place (no stacking copies)
+        block[:, 0] = 1.0
+        if trend is not None:
+            block[:, 1] = trend[rows]
+        np.cos(a, out=block[:, n_cols - 2 * m:n_cols - m])
+        np.sin(a, out=block[:, n_cols - m:])
         gram += block.T @ block
         rhs += block.T @ x[rows]
     scale = 1.0 / np.sqrt(np.diag(gram))  # equilibrate, so the condition is that of the columns' shapes
-    eig = np.linalg.eigvalsh(gram * np.outer(scale, scale))
+    normal = gram * np.outer(scale, scale)
+    eig = np.linalg.eigvalsh(normal)
     if not eig[0] > eig[-1] / MAX_CONDITION ** 2:
         raise InputError(f"harmonics {', '.join(f'{f:g}' for f in freqs)} rad/s cannot be told "
                          "apart on these samples (aliases of each other or of the constant)")
-    coef = scale * np.linalg.solve(gram * np.outer(scale, scale), rhs * scale)
+    return _Design(freqs, scale, normal, block if x.size <= _BLOCK_ROWS else None), rhs
+
+
+def _rhs(block: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """``D^T x`` of a one-block design, summed as `_design` sums it."""
+    rhs = np.zeros(block.shape[1])
+    rhs += block.T @ x
+    return rhs
+
+
+def _solve(design: _Design, rhs: np.ndarray) -> list[Harmonic]:
+    """The fitted components of the normal equations ``design`` with right-hand side ``rhs``."""
+    m = len(design.freqs)
+    coef = design.scale * np.linalg.solve(design.normal, rhs * design.scale)
     a, b = coef[-2 * m:-m], coef[-m:]
     return [Harmonic(float(f), float(math.hypot(ak, bk)), float(math.atan2(ak, bk)))
-            for f, ak, bk in zip(freqs, a, b)]
+            for f, ak, bk in zip(design.freqs, a, b)]
 
 
 def _vector(name: str, values: ArrayLike) -> np.ndarray:
