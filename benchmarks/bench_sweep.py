@@ -2,22 +2,28 @@
 
     python benchmarks/bench_sweep.py [--points 1000] [--overhead-runs 40] [--rounds 3] [--no-dask]
 
-1. Overhead: ``--overhead-runs`` runs of case 2 at 10000 rpm (2 s, MPRC on at 0.25 s, J varied
-   so that every run has its own plant) through `mprc.sweeps.batch.run_batch` (one call of
-   ``mprc_sim_batch``, with the Python that builds each run's C config and inputs and makes its
-   Result): the whole call, and the time inside the C call; their difference per run is the
-   Python, ctypes and setup overhead (goal: at most 0.3 ms). Beside it the bare kernel: the
-   same prebuilt configs, one ``mprc_sim_init`` and one ``mprc_sim_run`` over the whole run
-   recording nothing, timed around the C calls only. Alternating rounds, best of each, in CPU
-   time of this process (``time.process_time``: the machine is shared, and wall time would count
-   the other work's share of the core). The metrics
-   (`Result.speed_summary`: the verdict and the harmonic fit over the 1 s steady window at
-   every tick) are timed apart.
+1. Overhead: ``--overhead-runs`` runs of case 2 (2 s, MPRC on at 0.25 s): half as many points at
+   rotor speeds from 6000 to 10000 rpm, J varied, so that every point has its own plant, each
+   its PI reference and its MPRC run, as a sweep's chunk holds them, through
+   `mprc.sweeps.batch.run_batch` (one call of ``mprc_sim_batch``, with the Python that builds
+   each run's C config and inputs and makes its Result): the whole call, and the time inside
+   the C call; their difference per run is the Python, ctypes and setup overhead (goal: at most
+   0.3 ms). Beside it the bare kernel: the same prebuilt configs, one ``mprc_sim_init`` and one
+   ``mprc_sim_run`` over the whole run recording nothing, timed around the C calls only.
+   Alternating rounds, best of each, in CPU time of this process (``time.process_time``: the
+   machine is shared, and wall time would count the other work's share of the core). The
+   metrics (`mprc.sweeps.metrics.run_metrics`: the verdict and the harmonic fit over the 1 s
+   steady window at every tick, the PI reference then its MPRC run, as `run_chunk` takes them,
+   so the second reuses the first's design matrix) are timed apart, and without that reuse.
 2. The sweep: ``--points`` Sobol points of case 2 (J +-10 %, rotor 6000-10000 rpm), each an MPRC
    run and its PI reference (2 x points simulations), with 1 worker (in this process), 2 workers
-   (a local process pool) and, unless ``--no-dask``, a ``distributed.LocalCluster`` of 2 workers.
-   Goals: 1000 points under 15 s on 2 cores (stretch 8 s), parallel efficiency 1 -> 2 workers at
-   least 85 %, the LocalCluster within 20 % of the pool. The tables are checked to be identical.
+   (a local process pool) and, unless ``--no-dask``, a ``distributed.LocalCluster`` of 2 workers;
+   and half as many points on 2 workers. The issue's goal "1000 runs of case 2 (2 s each, MPRC
+   on at 0.25 s, PI reference runs included) on 2 cores: under 15 s (stretch 8 s)" is printed
+   under both readings: 1000 runs in all, their PI references among them (500 points), and 1000
+   points, each with its PI reference (2000 runs). Goals beside it: parallel efficiency 1 -> 2
+   workers at least 85 %, the LocalCluster within 20 % of the pool. The tables are checked to be
+   identical.
 """
 
 from __future__ import annotations
@@ -78,12 +84,21 @@ class _TimedLib:
 
 
 def overhead(n_runs: int, rounds: int) -> None:
+    import mprc.harmonics
+    from mprc.sweeps.execute import pi_scenario
+    from mprc.sweeps.metrics import run_metrics
+
     base = mprc.preset("corrected")
-    runs = [Run(base.replace({"gimbal.J_kgm2": 0.024 * (0.9 + 0.2 * i / n_runs)}), case2(), paper_schedules(base),
-                paper=True) for i in range(n_runs)]
+    points = max(1, n_runs // 2)
+    rpm = [6000.0 + 4000.0 * i / max(1, points - 1) for i in range(points)]
+    runs = []
+    for i in range(points):
+        plant = base.replace({"gimbal.J_kgm2": 0.024 * (0.9 + 0.2 * i / points)})
+        runs += [Run(plant, sc, paper_schedules(base), paper=True) for sc in (pi_scenario(case2(rpm[i])), case2(rpm[i]))]
+    n_runs = len(runs)
     k = core("double")
-    t_bare, t_batch, t_c, t_metrics = [], [], [], []
-    freqs = [60.0, 10000 * RPM]
+    t_bare, t_batch, t_c, t_metrics, t_alone = [], [], [], [], []
+    names = ["60rad_s", "rotor"]
     for _ in range(rounds):
         t_bare.append(bare(runs))
         k.lib = timed_lib = _TimedLib(k.lib)
@@ -92,14 +107,20 @@ def overhead(n_runs: int, rounds: int) -> None:
         t_batch.append(time.process_time() - t0)
         k.lib = timed_lib.lib
         t_c.append(timed_lib.seconds)
-        t0 = time.process_time()
-        for r in results:
-            r.speed_summary(freqs)
-        t_metrics.append(time.process_time() - t0)
+        order = ((True, t_metrics), (False, t_alone))
+        for reuse, times in order if len(t_bare) % 2 else order[::-1]:  # (alternating which goes first)
+            mprc.harmonics._LAST = None
+            t0 = time.process_time()
+            for i, r in enumerate(results):
+                if not reuse:
+                    mprc.harmonics._LAST = None  # (each fit forms its design matrix)
+                run_metrics(r, [60.0, rpm[i // 2] * RPM], names)
+            times.append(time.process_time() - t0)
     per = lambda xs: 1e3 * np.array(xs) / n_runs  # noqa: E731 (ms per run, each round)
     python = per(np.array(t_batch) - np.array(t_c))
-    b, a, c, m = (per(x).min() for x in (t_bare, t_batch, t_c, t_metrics))
-    print(f"per run of case 2 (2 s, 40000 ticks), best of {rounds} rounds of {n_runs} runs, CPU time:")
+    b, a, c, m, m1 = (per(x).min() for x in (t_bare, t_batch, t_c, t_metrics, t_alone))
+    print(f"per run of case 2 (2 s, 40000 ticks), best of {rounds} rounds of {n_runs} runs ({points} points, each its "
+          f"PI reference and its MPRC run), CPU time:")
     print(f"  bare kernel (init + one mprc_sim_run, nothing recorded)  {b:8.3f} ms   (rounds {_spread(per(t_bare))})")
     print(f"  run_batch, the whole call                                {a:8.3f} ms   (rounds {_spread(per(t_batch))})")
     print(f"    of which in mprc_sim_batch (C)                         {c:8.3f} ms   (rounds {_spread(per(t_c))})")
@@ -107,18 +128,20 @@ def overhead(n_runs: int, rounds: int) -> None:
           f"{_spread(python)})   goal <= 0.3 ms: {'met' if python.min() <= 0.3 else 'NOT met'}")
     print(f"  run_batch against the bare kernel: {a - b:+.3f} ms per run, ratio {a / b:.3f} (the C batch records "
           f"every tick for the verdict and the steady window; the bare kernel nothing)")
-    print(f"  metrics (Result.speed_summary: verdict, harmonic fit over 20000 samples)  {m:8.3f} ms")
+    print(f"  metrics (run_metrics: verdict, harmonic fit over 20000 samples)  {m:8.3f} ms   (rounds "
+          f"{_spread(per(t_metrics))}); each fit forming its own design matrix {m1:.3f} ms (rounds {_spread(per(t_alone))})")
 
 
 def _spread(x) -> str:
     return f"{np.min(x):.3f}-{np.max(x):.3f}"
 
 
-def sweep_spec(points: int) -> dict:
+def sweep_spec(points: int, chunk: int = 100) -> dict:
+    """``points`` Sobol points of case 2, ``chunk`` points (twice as many runs) a task."""
     return {"base": {"preset": "corrected"},
             "scenario": {"controller": "mprc", "speed": 1.0, "rotor_rpm": 10000, "duration_s": 2.0, "mprc_on_s": 0.25},
             "vary": {"gimbal.J_kgm2": {"uniform_pct": 10}, "scenario.rotor_rpm": {"range": [6000, 10000]}},
-            "design": {"method": "sobol", "n": points, "seed": 1, "chunk": 100},
+            "design": {"method": "sobol", "n": points, "seed": 1, "chunk": chunk},
             "metrics": {"harmonics_rad_s": [60, "rotor"]}}
 
 
@@ -127,9 +150,14 @@ def timed(label: str, **kwargs):
     result = mprc.sweep(kwargs.pop("spec"), **kwargs)
     seconds, cpu = time.perf_counter() - t0, time.process_time() - c0
     runs = 2 * result.summary["ran"]
-    print(f"  {label:38s} {seconds:7.2f} s   {runs / seconds:6.1f} runs/s   "
+    print(f"  {label:44s} {seconds:7.2f} s   {runs / seconds:6.1f} runs/s   "
           f"({100 * result.summary['fraction_settled']:.0f} % settled; this process's CPU {cpu:.2f} s)")
     return seconds, result
+
+
+def goal(label: str, seconds: float) -> str:
+    return (f"  {label}: {seconds:.1f} s   {'met' if seconds < 15 else 'NOT met'}"
+            f"{' (stretch met)' if seconds < 8 else ' (stretch not met)'}")
 
 
 def main() -> None:
@@ -147,9 +175,14 @@ def main() -> None:
     t2, pooled = timed("2 workers (local process pool)", spec=spec, workers=2)
     print(f"  parallel efficiency 1 -> 2 workers: {100 * t1 / (2 * t2):.0f} %   goal >= 85 %: "
           f"{'met' if t1 / (2 * t2) >= 0.85 else 'NOT met'}")
-    scale = 1000 / args.points
-    print(f"  1000 points on 2 workers: {t2 * scale:.1f} s (scaled)   goal < 15 s (stretch 8 s): "
-          f"{'met' if t2 * scale < 15 else 'NOT met'}{', stretch met' if t2 * scale < 8 else ''}")
+    half = max(1, args.points // 2)
+    # (tasks of 50 points, 100 runs: 10 tasks for 500 points, 5 a worker, as 1000 points in tasks of 100)
+    th, _ = timed(f"{half} points ({2 * half} runs), 2 workers", spec=sweep_spec(half, max(1, half // 10)), workers=2)
+    scaled = "" if args.points == 1000 else f" (scaled from {args.points} points)"
+    print('  goal "1000 runs of case 2 (2 s each, MPRC on at 0.25 s, PI reference runs included) on 2 cores: '
+          'under 15 s (stretch 8 s)":')
+    print(goal(f"read as 1000 runs in all, their PI references among them (500 points){scaled}", th * 500 / half))
+    print(goal(f"read as 1000 points, each with its PI reference (2000 runs){scaled}", t2 * 1000 / args.points))
     same = serial.table.equals(pooled.table)
     if not args.no_dask:
         td, dasked = timed("--dask local (LocalCluster, 2 workers)", spec=spec, workers=2, dask="local")
