@@ -130,6 +130,32 @@ def overhead(n_runs: int, rounds: int) -> None:
           f"every tick for the verdict and the steady window; the bare kernel nothing)")
     print(f"  metrics (run_metrics: verdict, harmonic fit over 20000 samples)  {m:8.3f} ms   (rounds "
           f"{_spread(per(t_metrics))}); each fit forming its own design matrix {m1:.3f} ms (rounds {_spread(per(t_alone))})")
+    chunk(points, rounds)
+
+
+def chunk(points: int, rounds: int) -> None:
+    """A worker's whole chunk (`mprc.sweeps.execute.run_chunk`: the points' configurations and
+    schedules, the C batch, the metrics, the rows) of ``points`` Sobol points of the sweep below."""
+    from mprc.sweeps import parse_spec
+    from mprc.sweeps.execute import plan, run_chunk
+    from mprc.sweeps.sampling import design_points
+
+    spec = parse_spec(sweep_spec(points, chunk=points))
+    (task,) = plan(spec, design_points(spec))
+    k = core("double")
+    whole, in_c = [], []
+    for _ in range(rounds):
+        k.lib = timed_lib = _TimedLib(k.lib)
+        t0 = time.process_time()
+        run_chunk(task)
+        whole.append(time.process_time() - t0)
+        k.lib = timed_lib.lib
+        in_c.append(timed_lib.seconds)
+    per = lambda xs: 1e3 * np.array(xs) / (2 * points)  # noqa: E731 (ms per run, each round)
+    rest = per(np.array(whole) - np.array(in_c))
+    print(f"  run_chunk, a worker's chunk of {points} points ({2 * points} runs)        {per(whole).min():8.3f} ms   "
+          f"(rounds {_spread(per(whole))}); in C {per(in_c).min():.3f} ms; the rest (configs, metrics, rows) "
+          f"{rest.min():.3f} ms (rounds {_spread(rest)})")
 
 
 def _spread(x) -> str:

@@ -368,6 +368,35 @@ def test_bad_input_stops_with_one_line_naming_the_key(tmp_path, capsys, change, 
     assert not out.exists()  # before any simulation
 
 
+def test_a_lost_dask_worker_s_chunks_run_elsewhere(tmp_path):
+    """kill -9 of a LocalCluster's worker process mid-sweep: the scheduler gives its chunks to the
+    other worker (or the restarted one), and the table is the serial one, bit for bit."""
+    pytest.importorskip("distributed")
+    import threading
+
+    from distributed import Client, LocalCluster
+
+    data = spec() | {"design": SPEC["design"] | {"n": 24, "chunk": 1}}
+    out = tmp_path / "out"
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
+            Client(cluster) as client:
+        pids = list(client.run(os.getpid).values())
+        got = {}
+        sweeping = threading.Thread(target=lambda: got.setdefault(
+            "result", mprc.sweep(data, workers=2, dask=cluster.scheduler_address, out=out)))
+        sweeping.start()
+        deadline = time.time() + 60
+        while not list((out / "chunks").glob("chunk-*.parquet")) and time.time() < deadline:
+            time.sleep(0.002)
+        assert sweeping.is_alive()  # mid-sweep
+        os.kill(pids[0], signal.SIGKILL)
+        sweeping.join(timeout=180)
+    result = got["result"]
+    assert result.summary["completed"] and not result.summary["lost_chunks"]
+    assert len(list((out / "chunks").glob("*.parquet"))) == 24
+    pd.testing.assert_frame_equal(result.table, mprc.sweep(data, workers=1).table, check_exact=True)
+
+
 #: the issue's bad-input rules, each as a change of the finished sweep's spec or extra options, and the line it gives
 BAD_INPUT = {
     "unknown field": ({"vary": {"gimbal.J_kg": {"values": [0.024]}}}, [], "vary.'gimbal.J_kg': unknown configuration key"),

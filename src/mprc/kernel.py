@@ -201,14 +201,16 @@ def c_servo_params(p: ServoParams, precision: str = "double"):
 
 
 def sim_config(cfg: Config, scenario: Scenario, schedules=None, precision: str = "double",
-               controller: Config | None = None):
+               controller: Config | None = None, servo=None):
     """The C simulation configuration for a run; the controller's parameters from ``controller``
     when given (a design on another plant than the one simulated: a sweep's mismatch), else
-    from ``cfg``."""
+    from ``cfg``; or ``servo``, when given: those parameters already built (`c_servo_params`
+    of the same design, schedules and method: the runs of a batch share them)."""
     k = core(precision)
     c = k.SimConfig()
     c.plant = plant_params(cfg)
-    c.servo = c_servo_params(controller_params(controller or cfg, schedules, scenario.method), precision)
+    c.servo = servo if servo is not None else c_servo_params(controller_params(controller or cfg, schedules,
+                                                                                 scenario.method), precision)
     c.ts_s = cfg.T_current_s
     c.speed_divider = cfg.speed_divider
     c.speed_delay_ticks = cfg["sampling.speed_delay_ticks"]

@@ -55,11 +55,14 @@ def run_batch(runs: list[Run], precision: str = "double") -> list[Result | Excep
     k = core(precision)
     out: list[Result | Exception | None] = [None] * len(runs)
     ready, configs, states, preload, inputs, shared = [], [], [], [], [], {}
+    servos = {}  # the controller's C parameters by its design, schedules and method (the same objects: built once)
     for i, run in enumerate(runs):
         try:
             plant = run.plant
             n, ss, x0 = start_state(plant, run.scenario)
-            config = sim_config(plant, run.scenario, run.schedules, precision, run.controller)
+            design = (id(run.controller or plant), id(run.schedules), run.scenario.method)
+            config = sim_config(plant, run.scenario, run.schedules, precision, run.controller, servos.get(design))
+            servos.setdefault(design, config.servo)
         except Exception as exc:  # the row records it
             out[i] = exc
             continue

@@ -21,7 +21,7 @@ from mprc.schedules import load_schedules
 from mprc.sweeps.batch import Run, run_batch
 from mprc.sweeps.metrics import add_suppression, frequencies, harmonic_name, run_metrics
 from mprc.scenario import Scenario
-from mprc.sweeps.spec import Spec
+from mprc.sweeps.spec import Spec, is_controller_key
 
 __all__ = ["Task", "plan", "run_chunk", "run_points", "run_point", "pi_scenario", "execute"]
 
@@ -105,11 +105,20 @@ def run_points(spec: Spec, jobs: list[tuple[dict, Scenario]]) -> list[Result | E
     `pi_scenario` for the PI reference), in one call of the C kernel (`mprc.sweeps.batch`): each
     a Result of its steady window at every tick, or the exception that stopped it."""
     runs: list[Run | Exception] = []
-    for values, scenario in jobs:
+    plants, designs, schedules = {}, {}, {}  # built once a call: by the values they depend on (the C batch
+    for values, scenario in jobs:            # then builds a design's C parameters once, `run_batch`)
         try:
-            plant = spec.point_config(values)
-            design = spec.controller_config(plant, values)
-            runs.append(Run(plant, scenario, _schedules(spec, design), design if design is not plant else None,
+            key = repr(tuple(values.items()))
+            if key not in plants:
+                plants[key] = spec.point_config(values)
+            plant = plants[key]
+            # with mismatch the design depends on the point's controller keys only, else it is the plant
+            design_key = repr(tuple((k, v) for k, v in values.items() if is_controller_key(k))) if spec.mismatch else key
+            if design_key not in designs:
+                designs[design_key] = spec.controller_config(plant, values)
+                schedules[design_key] = _schedules(spec, designs[design_key])
+            design = designs[design_key] if spec.mismatch else plant
+            runs.append(Run(plant, scenario, schedules[design_key], design if design is not plant else None,
                             spec.scenario["schedule"] == "paper"))
         except Exception as exc:
             runs.append(exc)
