@@ -13,10 +13,11 @@ Resonant frequency of a row, from the measured gimbal speed omega and external s
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 __all__ = ["LOOPS", "ANGLES", "LOW_SPEED", "AXES", "RES_MAX", "ResonatorDef", "PAPER_BANK", "bank", "LEGACY_NAMES",
-           "resolve_name", "parse_name", "names", "by_name", "default_low_speed"]
+           "resolve_name", "parse_name", "names", "by_name", "default_low_speed", "default_gain"]
 
 #: the C enums mprc_loop, mprc_angle and mprc_low_speed (servo.h), in their order
 LOOPS = ("current", "speed")
@@ -50,6 +51,22 @@ def default_low_speed(loop: str, angle: str) -> str:
     if angle == "external":
         return "none"
     return "fade" if loop == "current" else "hold"
+
+
+def default_gain(cfg, loop: str, angle: str) -> tuple[tuple[str, ...], float]:
+    """The gain of a row without one: the configuration fields whose product it is, and its value.
+
+    The current loop's ``mprc.eps_i`` [V/(A s)]; the speed loop's ``mprc.eps_v`` [A/rad], times
+    ``mprc.eps_Omega`` (dimensionless) on the external angle (eq. 24: eps_v eps_Omega). The last
+    field is the one that sets this row's gain alone (eps_Omega relative to eps_v).
+    """
+    if loop == "current":
+        fields = ("mprc.eps_i",)
+    elif angle == "external":
+        fields = ("mprc.eps_v", "mprc.eps_Omega")
+    else:
+        fields = ("mprc.eps_v",)
+    return fields, math.prod(cfg[f] for f in fields)
 
 
 @dataclass(frozen=True)
@@ -118,9 +135,8 @@ class ResonatorDef:
 
 
 def bank(cfg) -> tuple[ResonatorDef, ...]:
-    """The configuration's resonators, every default resolved: a row without ``gain`` takes its
-    loop's ``mprc.eps_i`` or ``mprc.eps_v`` (times ``mprc.eps_Omega`` on the external angle, as in
-    eq. 24), without fade band the ``mprc.fade_*`` one, without ``low_speed`` `default_low_speed`.
+    """The configuration's resonators, every default resolved: a row without ``gain`` takes
+    `default_gain`, without fade band the ``mprc.fade_*`` one, without ``low_speed`` `default_low_speed`.
     Computed once per configuration (a Config does not change)."""
     cached = getattr(cfg, "_bank", None)
     if cached is not None:
@@ -128,11 +144,7 @@ def bank(cfg) -> tuple[ResonatorDef, ...]:
     out = []
     for row in cfg["resonator"]:
         loop, angle = row["loop"], row["angle"]
-        gain = row["gain"]
-        if gain is None:
-            gain = cfg["mprc.eps_i"] if loop == "current" else cfg["mprc.eps_v"]
-            if loop == "speed" and angle == "external":
-                gain = cfg["mprc.eps_v"] * cfg["mprc.eps_Omega"]
+        gain = row["gain"] if row["gain"] is not None else default_gain(cfg, loop, angle)[1]
         low = row["low_speed"] if row["low_speed"] != "auto" else default_low_speed(loop, angle)
         lo = row["fade_low_rad_s"] if row["fade_low_rad_s"] is not None else cfg["mprc.fade_low_rad_s"]
         hi = row["fade_high_rad_s"] if row["fade_high_rad_s"] is not None else cfg["mprc.fade_high_rad_s"]
