@@ -21,7 +21,8 @@ from mprc.analysis import (
     stability_scan,
     time_constants,
 )
-from mprc.analysis.schedule_design import frequency_range, phase_margin_deg, table_frequencies
+from mprc.analysis.phases import phase_margin_deg
+from mprc.analysis.resonators import frequency_range, table_frequencies
 from mprc.cli import main
 from mprc.config import preset
 from mprc.harmonics import fit_harmonics

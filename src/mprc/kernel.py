@@ -54,7 +54,7 @@ def resolve_schedules(cfg: Config, schedules: dict[str, Schedule] | None = None)
             out[d.name] = paper_schedule(d, p)
         elif d.schedule == "auto":
             if auto is None:
-                from mprc.analysis.schedule_design import auto_schedules  # the synthesis: only when asked
+                from mprc.analysis.auto_schedule import auto_schedules  # the synthesis: only when asked
 
                 auto = auto_schedules(cfg)
             out[d.name] = auto[d.name]

@@ -16,14 +16,11 @@ from mprc.analysis.continuous import (
 from mprc.analysis.discrete import DiscreteLoop, FrozenResonator, frozen_resonators
 from mprc.analysis.envelope import CompleteLoop, StabilityScan, stability_scan
 from mprc.analysis.prediction import HarmonicPrediction, predict_harmonics, time_constants
-from mprc.analysis.schedule_design import (
-    ResonatorLoop,
-    auto_schedules,
-    largest_stable_eps,
-    piecewise_schedules,
-    resonator_phases,
-    root_locus_discrete,
-)
+from mprc.analysis.auto_schedule import auto_schedules
+from mprc.analysis.gain_limits import largest_stable_eps, root_locus_discrete
+from mprc.analysis.phases import resonator_phases
+from mprc.analysis.piecewise_schedule import piecewise_schedules
+from mprc.analysis.resonator_loop import ResonatorLoop
 
 # The design report: ``from mprc.analysis.design import design, DesignResult`` (not re-exported
 # here, so that ``mprc.analysis.design`` stays the module).

@@ -31,29 +31,17 @@ from mprc.analysis.discrete import DiscreteLoop
 from mprc.analysis.envelope import StabilityScan, default_grid, stability_scan
 from mprc.analysis.limits import LimitScan, limit_scan
 from mprc.analysis.prediction import HarmonicPrediction, predict_harmonics, time_constants
-from mprc.analysis.schedule_design import (
-    GIMBAL_RANGE_RAD_S,
-    MODELS,
-    ROTOR_RANGE_RAD_S,
-    _resonator_loop,
-    admissible_intervals,
-    auto_schedules,
-    frequency_range,
-    one_blas_thread,
-    gain_field,
-    operating_speed,
-    phase_margin_deg,
-    piecewise_schedules,
-    resonator_gain,
-    resonator_phases,
-    table_frequencies,
-    largest_stable_eps,
-)
+from mprc.analysis.auto_schedule import auto_schedules, one_blas_thread
+from mprc.analysis.gain_limits import largest_stable_eps
+from mprc.analysis.phases import MODELS, admissible_intervals, phase_margin_deg, resonator_phases
+from mprc.analysis.piecewise_schedule import piecewise_schedules
+from mprc.analysis.resonator_loop import resonator_loop
+from mprc.analysis.resonators import frequency_range, gain_field, operating_speed, resonator_gain, table_frequencies
 from mprc.config import SPEED_CHAINS, Config
 from mprc.errors import InputError
 from mprc.kernel import paper_schedules
 from mprc.scenario import RPM
-from mprc.schedules import DesignRecord, Schedule
+from mprc.schedules import GIMBAL_RANGE_RAD_S, ROTOR_RANGE_RAD_S, DesignRecord, Schedule
 from mprc.analysis.pi_forms import rotor_resonator
 from mprc.bank import bank, by_name
 
@@ -287,7 +275,7 @@ def _resonator_report(cfg: Config, name: str, model: str, schedules: dict[str, d
     if eps_freqs[0] <= 0:
         eps_freqs = eps_freqs[1:]
     gain = resonator_gain(cfg, name)
-    rho = np.array([float(_resonator_loop(cfg, name, float(w)).spectral_radius(gain, schedules["paper"][name].theta(w)))
+    rho = np.array([float(resonator_loop(cfg, name, float(w)).spectral_radius(gain, schedules["paper"][name].theta(w)))
                     for w in eps_freqs])
     report["paper_stable_at_eps_rad_s"] = admissible_intervals(eps_freqs, rho < 1.0)
     limits = {label: largest_stable_eps(cfg, name, eps_freqs, sched) for label, sched in schedules.items()}
@@ -388,7 +376,7 @@ def _chain_report(cfg: Config, chain: str, scan_grid, ranges: dict) -> dict:
         lim_paper = largest_stable_eps(c, name, eps_freqs, paper)
         lim_small = largest_stable_eps(c, name, eps_freqs, small_gain)
         gain = resonator_gain(c, name)
-        rho = np.array([float(_resonator_loop(c, name, float(w)).spectral_radius(gain, paper[name].theta(w)))
+        rho = np.array([float(resonator_loop(c, name, float(w)).spectral_radius(gain, paper[name].theta(w)))
                         for w in eps_freqs])
         out[name] = {"margin_paper_min_deg": _min_at(margin, freqs),
                      "paper_admissible_rad_s": admissible_intervals(freqs, margin > 0),

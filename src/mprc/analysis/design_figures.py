@@ -17,13 +17,9 @@ from matplotlib.ticker import NullFormatter, ScalarFormatter  # noqa: E402
 
 from mprc.analysis.continuous import current_loop, speed_loop  # noqa: E402
 from mprc.analysis.discrete import DiscreteLoop  # noqa: E402
-from mprc.analysis.schedule_design import (  # noqa: E402
-    gain_field,
-    ResonatorLoop,
-    frequency_range,
-    resonator_gain,
-    resonator_phases,
-)
+from mprc.analysis.phases import resonator_phases  # noqa: E402
+from mprc.analysis.resonator_loop import ResonatorLoop  # noqa: E402
+from mprc.analysis.resonators import frequency_range, gain_field, gain_per_field, resonator_gain  # noqa: E402
 from mprc.config import SPEED_CHAINS  # noqa: E402
 from mprc.bank import bank  # noqa: E402
 
@@ -245,7 +241,7 @@ def root_locus_figure(result):
         w0 = d.frequency_rad_s(p, 1.0, 1047.2)  # omega = 1 rad/s, Omega = 10000 rpm
         loop = ResonatorLoop(cfg, name, w0)
         g_cfg = resonator_gain(cfg, name)
-        scale = cfg["mprc.eps_v"] if gain_field(cfg, name) == "mprc.eps_Omega" else 1.0
+        scale = gain_per_field(cfg, name)
         for label in ("paper", "auto"):
             th = float(result.schedules[label][name].theta(w0))
             limit = loop.largest_stable_gain(th, g_cfg or 1.0)

@@ -18,10 +18,10 @@ import control as ct
 import numpy as np
 
 from mprc.analysis.discrete import DiscreteLoop, frozen_resonators
-from mprc.analysis.schedule_design import GIMBAL_RANGE_RAD_S, ROTOR_RANGE_RAD_S, speed_resonator_closure
+from mprc.analysis.resonator_loop import speed_resonator_closure
 from mprc.bank import bank
 from mprc.config import Config
-from mprc.schedules import Schedule
+from mprc.schedules import GIMBAL_RANGE_RAD_S, ROTOR_RANGE_RAD_S, Schedule
 
 __all__ = ["CompleteLoop", "StabilityScan", "default_grid", "stability_scan"]
 

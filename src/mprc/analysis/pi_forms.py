@@ -23,7 +23,8 @@ import numpy as np
 
 from mprc.analysis.discrete import DiscreteLoop
 from mprc.analysis.envelope import stability_scan
-from mprc.analysis.schedule_design import ResonatorLoop, largest_stable_eps
+from mprc.analysis.gain_limits import largest_stable_eps
+from mprc.analysis.resonator_loop import ResonatorLoop
 from mprc.config import Config, preset
 from mprc.kernel import paper_schedules
 from mprc.scenario import RPM

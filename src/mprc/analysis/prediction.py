@@ -20,7 +20,8 @@ from scipy.linalg import expm
 from mprc.analysis.discrete import DiscreteLoop, frozen_resonators
 from mprc.analysis.envelope import CompleteLoop
 from mprc.analysis.lifted import INPUTS
-from mprc.analysis.schedule_design import ResonatorLoop, _g_prime
+from mprc.analysis.loop_cache import g_prime
+from mprc.analysis.resonator_loop import ResonatorLoop
 from mprc.config import Config
 from mprc.kernel import steady_state
 from mprc.schedules import Schedule
@@ -393,12 +394,13 @@ def time_constants(cfg: Config, omega_rad_s: float, rotor_speed_rad_s: float,
     complete = CompleteLoop(cfg, schedules, omega)
     lam, shares = complete.modes(rotor)
     out = {}
-    for name in (d.name for d in bank(cfg)):
+    for d in bank(cfg):
+        name = d.name
         res = frozen_resonators(cfg, omega, rotor, [name], schedules)
         if not res or res[0].w0_rad_s <= 0:
             continue
         r = res[0]
-        G = _g_prime(cfg, name, omega, r.w0_rad_s)
+        G = g_prime(cfg, d.loop, omega, r.w0_rad_s)
         s = 1j * r.w0_rad_s - 0.5 * r.gain * np.exp(1j * r.theta_rad) * G
         alone = ResonatorLoop(cfg, name, r.w0_rad_s, omega).eigenvalues(r.gain, r.theta_rad)
         z_alone = alone[np.argmin(np.abs(alone - np.exp(s * T)))]
