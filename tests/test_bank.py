@@ -1,12 +1,16 @@
 """The resonator bank as data: names, defaults, another motor, and a second built-in servo."""
 
+import re
+
 import numpy as np
 import pytest
 
 import mprc
 from mprc import RPM, Profile, Scenario
-from mprc.bank import bank, names, resolve_name
+from mprc.analysis.resonators import gain_field, gain_per_field
+from mprc.bank import bank, default_gain, names, resolve_name
 from mprc.config import ConfigError, preset
+from mprc.deploy.export_c import design_header
 from mprc.kernel import resolve_schedules
 
 W10000 = 10000 * RPM
@@ -24,6 +28,29 @@ def test_the_paper_bank_and_its_derived_names_and_gains():
     assert resolve_name("speed_60", bank(cfg), 10) == "speed_mech_60"
     assert resolve_name("speed_60", bank(cfg), 5) is None  # 6 p omega = 30 omega: this bank has none
     assert resolve_name("current_12p", bank(cfg), 10) == "current_elec_12"
+
+
+def test_a_row_without_a_gain_takes_one_rule_in_the_bank_the_design_and_the_export():
+    """default_gain names the fields and gives the value; bank(), gain_field and gain_per_field follow it."""
+    cfg = preset("corrected").replace({"mprc.eps_i": 1200.0, "mprc.eps_v": 300.0, "mprc.eps_Omega": 0.3, "resonator": [
+        {"loop": "current", "angle": "external", "order": 2}, {"loop": "speed", "angle": "external", "order": 1},
+        {"loop": "speed", "angle": "mechanical", "order": 60}, {"loop": "speed", "angle": "mechanical", "order": 30,
+                                                                 "gain": 7.0}]})
+    expected = {  # name: (fields, gain, gain_field, gain per unit of that field)
+        "current_ext_2": (("mprc.eps_i",), 1200.0, "mprc.eps_i", 1.0),
+        "speed_ext_1": (("mprc.eps_v", "mprc.eps_Omega"), 300.0 * 0.3, "mprc.eps_Omega", 300.0),
+        "speed_mech_60": (("mprc.eps_v",), 300.0, "mprc.eps_v", 1.0),
+        "speed_mech_30": (None, 7.0, "resonator[4].gain", 1.0),
+    }
+    for d in bank(cfg):
+        fields, gain, field, per_field = expected[d.name]
+        if fields is not None:
+            assert default_gain(cfg, d.loop, d.angle) == (fields, gain)
+        assert (d.gain, gain_field(cfg, d.name), gain_per_field(cfg, d.name)) == (gain, field, per_field)
+    comments = re.sub(r"\s*\n\s*\* ", " ", design_header(cfg))  # the header's comments unwrapped
+    assert "speed_ext_1: speed loop, order 1 of the external angle; gain eps_v eps_Omega (eq. 24), mprc.eps_v = 300" \
+        in comments and "current_ext_2: current loop, order 2 of the external angle; gain mprc.eps_i = 1200" in comments
+    assert "gain resonator[4].gain = 7;" in comments
 
 
 def test_another_motor_gets_its_cogging_order_cancelled():
@@ -138,7 +165,6 @@ def test_the_checks_the_export_and_the_metadata_see_each_rows_own_schedule(tmp_p
     loop unstable, spectral radius 1.096 at omega 2, Omega 925: the export is refused), the header
     and the run's metadata (they used to fall back to the paper's phase)."""
     from mprc.cli import main
-    from mprc.deploy.export_c import design_header
     from mprc.schedules import Schedule
 
     rows = "".join(f'[[resonator]]\nloop = "{loop}"\nangle = "{angle}"\norder = {order}\n' + extra
