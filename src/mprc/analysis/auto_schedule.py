@@ -8,15 +8,15 @@ from dataclasses import dataclass
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from mprc._core import SCHEDULE_MAX
+from mprc.sim.binding import SCHEDULE_MAX
 from mprc.analysis.continuous import current_loop, speed_loop
 from mprc.analysis.phases import check_model
 from mprc.analysis.resonator_loop import resonator_loop
 from mprc.analysis.resonators import resonator_def, resonator_gain
 from mprc.analysis.schedule_tables import schedule_groups, table_phases, table_points
-from mprc.bank import bank, by_name
+from mprc.config.bank import bank, by_name
 from mprc.config import Config
-from mprc.schedules import GIMBAL_RANGE_RAD_S, ROTOR_RANGE_RAD_S, Schedule
+from mprc.config.schedules import GIMBAL_RANGE_RAD_S, ROTOR_RANGE_RAD_S, Schedule
 
 __all__ = ["auto_schedules", "one_blas_thread"]
 

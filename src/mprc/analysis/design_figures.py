@@ -20,8 +20,8 @@ from mprc.analysis.discrete import DiscreteLoop  # noqa: E402
 from mprc.analysis.phases import resonator_phases  # noqa: E402
 from mprc.analysis.resonator_loop import ResonatorLoop  # noqa: E402
 from mprc.analysis.resonators import frequency_range, gain_field, gain_per_field, resonator_gain  # noqa: E402
-from mprc.config import SPEED_CHAINS  # noqa: E402
-from mprc.bank import bank  # noqa: E402
+from mprc.config.capacities import SPEED_CHAINS  # noqa: E402
+from mprc.config.bank import bank  # noqa: E402
 
 __all__ = ["write_figures", "bode_figure", "schedules_figure", "stability_map_figure", "root_locus_figure"]
 

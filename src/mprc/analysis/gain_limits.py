@@ -7,7 +7,7 @@ import numpy as np
 from mprc.analysis.resonator_loop import resonator_loop
 from mprc.analysis.resonators import gain_field, gain_per_field, resonator_def, resonator_gain
 from mprc.config import Config
-from mprc.schedules import Schedule, paper_schedule
+from mprc.config.schedules import Schedule, paper_schedule
 
 __all__ = ["largest_stable_eps", "root_locus_discrete"]
 

@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from mprc._core import SCHEDULE_MAX
+from mprc.sim.binding import SCHEDULE_MAX
 from mprc.analysis.phases import check_model, wrap_angle
 from mprc.analysis.schedule_tables import schedule_groups, table_phases, table_points
-from mprc.bank import bank, by_name
+from mprc.config.bank import bank, by_name
 from mprc.config import Config
-from mprc.schedules import GIMBAL_RANGE_RAD_S, ROTOR_RANGE_RAD_S, Schedule
+from mprc.config.schedules import GIMBAL_RANGE_RAD_S, ROTOR_RANGE_RAD_S, Schedule
 
 __all__ = ["piecewise_schedules"]
 

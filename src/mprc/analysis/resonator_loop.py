@@ -14,7 +14,7 @@ from mprc.analysis.lifted import FrozenResonator, PeriodicLoop
 from mprc.analysis.loop_cache import ConfigKey, baseline, config_key
 from mprc.analysis.resonators import operating_speed, resonator_def
 from mprc.config import Config
-from mprc.schedules import Schedule
+from mprc.config.schedules import Schedule
 
 __all__ = ["ResonatorLoop", "speed_resonator_closure", "resonator_loop"]
 

@@ -13,10 +13,10 @@ import math
 
 import numpy as np
 
-from mprc._core import SCHEDULE_MAX
-from mprc.bank import ResonatorDef, bank, by_name, default_gain
+from mprc.sim.binding import SCHEDULE_MAX
+from mprc.config.bank import ResonatorDef, bank, by_name, default_gain
 from mprc.config import Config
-from mprc.schedules import GIMBAL_RANGE_RAD_S, ROTOR_RANGE_RAD_S
+from mprc.config.schedules import GIMBAL_RANGE_RAD_S, ROTOR_RANGE_RAD_S
 
 __all__ = ["NOMINAL_OMEGA_RAD_S", "resonator_def", "gain_field", "gain_per_field", "resonator_gain",
            "frequency_range", "table_frequencies", "operating_speed"]
@@ -35,7 +35,7 @@ def resonator_def(cfg: Config, name: str) -> ResonatorDef:
 
 def _gain_fields(cfg: Config, name: str) -> tuple[str, ...]:
     """The configuration fields whose product is resonator ``name``'s gain: its row's ``resonator[i].gain``,
-    or for a row without one `mprc.bank.default_gain`'s."""
+    or for a row without one `mprc.config.bank.default_gain`'s."""
     d = resonator_def(cfg, name)
     i = [e.name for e in bank(cfg)].index(name)
     if cfg["resonator"][i]["gain"] is not None:
@@ -46,7 +46,7 @@ def _gain_fields(cfg: Config, name: str) -> tuple[str, ...]:
 def gain_field(cfg: Config, name: str) -> str:
     """The configuration field that sets resonator ``name``'s gain: its row's ``resonator[i].gain``, or
     for a row without one ``mprc.eps_i``, ``mprc.eps_v`` or (external angle, speed loop, eq. 24)
-    ``mprc.eps_Omega``, relative to eps_v (the last of `mprc.bank.default_gain`'s fields)."""
+    ``mprc.eps_Omega``, relative to eps_v (the last of `mprc.config.bank.default_gain`'s fields)."""
     return _gain_fields(cfg, name)[-1]
 
 
@@ -65,7 +65,7 @@ def frequency_range(cfg: Config, name: str, omega_range_rad_s=GIMBAL_RANGE_RAD_S
                     rotor_range_rad_s=ROTOR_RANGE_RAD_S) -> tuple[float, float]:
     """Resonant frequencies [rad/s] the resonator ``name`` covers over the operating ranges.
 
-    Its multiple (`mprc.bank.ResonatorDef.multiple`) of the gimbal speed range, or of the rotor's.
+    Its multiple (`mprc.config.bank.ResonatorDef.multiple`) of the gimbal speed range, or of the rotor's.
     """
     d = resonator_def(cfg, name)
     k = d.multiple(cfg["motor.pole_pairs"])

@@ -7,7 +7,7 @@ import numpy as np
 
 from mprc.analysis.phases import resonator_phases
 from mprc.analysis.resonators import frequency_range, table_frequencies
-from mprc.bank import bank, by_name
+from mprc.config.bank import bank, by_name
 from mprc.config import Config
 
 __all__ = ["schedule_groups", "table_points", "table_phases"]
