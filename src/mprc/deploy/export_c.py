@@ -19,7 +19,7 @@ simulation uses and a float build rounds them exactly as the simulator's float b
 
 ``write_testbench(cfg, scenario, out_dir)`` writes a host test bench (``<name>_testbench.h``
 and ``testbench.c``) that runs the exported design in closed loop against the simulated plant
-of ``core/src/plant.c`` and ``sim.c``; ``tests/test_export_c.py`` compiles it against the
+of ``core/sim/src/plant.c`` and ``sim.c``; ``tests/test_export_c.py`` compiles it against the
 standalone library and compares it with ``mprc.simulate``.
 
 The C text of every file is a template of ``templates/`` (package data: ``design.h.in`` with
