@@ -123,6 +123,7 @@ def test_a_tunable_parameter_set_in_fmpy_is_the_simulators_change(fmus, key, fac
 
 def test_closed_loop_float_build_equals_the_simulators_float_build(tmp_path):
     path = export_fmu(CFG, "closed-loop", 2, tmp_path / "f.fmu", precision="float")
+    assert validate_fmu(str(path)) == []
     res, k = closed_loop_run(path, "case2")
     r = reference("case2", precision="float")
     assert rel(res["omega_rad_s"][:-1], r["omega_rad_s"][k[:-1]]) <= REL_TOL
@@ -331,6 +332,33 @@ def test_the_fmus_sources_build_on_their_own(fmus, tmp_path, fmi):
                                     speed_mprc_on_s=0.0))
     k = np.round(res["time"] / TI).astype(int)[:-1]
     assert rel(res["omega_rad_s"][:-1], r["omega_rad_s"][k]) <= REL_TOL
+
+
+def test_without_link_time_optimization_the_binary_computes_the_same(fmus, tmp_path, monkeypatch):
+    """A compiler that refuses -flto (as clang without its linker plugin does): the export falls back to
+    separate compilation, and that binary runs the closed loop bit for bit as the default (-flto) one."""
+    from mprc.deploy.fmu.build import compile_binary
+
+    cc = tmp_path / "cc-without-lto"
+    cc.write_text('#!/bin/sh\nfor a in "$@"; do [ "$a" = -flto ] && exit 1; done\nexec cc "$@"\n')
+    cc.chmod(0o755)
+    folder = tmp_path / "src"
+    zipfile.ZipFile(fmus("closed-loop", 2)).extractall(folder)
+    files = read_model_description(str(folder)).buildConfigurations[0].sourceFileSets[0].sourceFiles
+    binary = next((folder / "binaries").rglob("*.so"))
+
+    def run():
+        return simulate_fmu(str(folder), stop_time=0.1, output_interval=1e-3, start_values={"rotor_speed_rad_s": ROTOR})
+    monkeypatch.delenv("CC", raising=False)
+    assert "-flto" in compile_binary(folder / "sources", files, {}, binary)  # the host's cc has it (gcc)
+    lto_run = run()
+    monkeypatch.setenv("CC", str(cc))
+    cmd = compile_binary(folder / "sources", files, {}, binary)
+    assert "-flto" not in cmd and cmd[0] == str(cc)
+    plain_run = run()
+    for name in ("omega_rad_s", "i_q_A", "u_q_V"):
+        assert np.array_equal(plain_run[name], lto_run[name]), name
+    assert np.ptp(plain_run["omega_rad_s"]) > 0  # a run that moves
 
 
 def test_tunable_parameters_are_found_as_monomials_of_the_configuration():

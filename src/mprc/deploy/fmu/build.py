@@ -46,8 +46,10 @@ def compile_binary(source_dir: Path, files: list[str], defines: dict[str, str], 
     """Compile ``files`` (under ``source_dir``) into the shared library ``out``; returns the command.
 
     The compiler is ``$CC`` (default ``cc``), C99, ``-O3 -ffp-contract=off`` as the core's own (Release)
-    build, so the FMU computes bit for bit what the simulator does; only the FMI functions are
-    exported (``-fvisibility=hidden``).
+    build, so the FMU computes bit for bit what the simulator does (no contraction into fused
+    multiply-adds, no fast math), and ``-flto``: the plant, the kernel and the controller inlined
+    across their files, about 5 % fewer instructions per step (benchmarks/README.md); without it
+    when the compiler cannot. Only the FMI functions are exported (``-fvisibility=hidden``).
 
     Raises
     ------
@@ -58,11 +60,12 @@ def compile_binary(source_dir: Path, files: list[str], defines: dict[str, str], 
     if shutil.which(cc[0]) is None:
         raise InputError(f"no C compiler {cc[0]!r} on PATH: mprc export-fmu builds the FMU's binary with it "
                          "(install gcc or clang, or set CC)")
-    cmd = [*cc, "-std=c99", "-O3", "-ffp-contract=off", "-fPIC", "-shared", "-fvisibility=hidden",
-           *[f"-D{k}" + (f"={v}" if v else "") for k, v in defines.items()],
-           f"-I{source_dir}", f"-I{fmi_headers()}", *[str(source_dir / f) for f in files], "-o", str(out), "-lm"]
-    result = subprocess.run(cmd, capture_output=True, text=True)
-    if result.returncode != 0:
-        errors = [line for line in result.stderr.splitlines() if "error" in line] or result.stderr.splitlines()
-        raise InputError(f"compiling the FMU failed: {errors[0] if errors else 'exit ' + str(result.returncode)}")
-    return cmd
+    for lto in (["-flto"], []):  # without link-time optimization where the compiler or linker lacks it
+        cmd = [*cc, "-std=c99", "-O3", "-ffp-contract=off", *lto, "-fPIC", "-shared", "-fvisibility=hidden",
+               *[f"-D{k}" + (f"={v}" if v else "") for k, v in defines.items()],
+               f"-I{source_dir}", f"-I{fmi_headers()}", *[str(source_dir / f) for f in files], "-o", str(out), "-lm"]
+        result = subprocess.run(cmd, capture_output=True, text=True)
+        if result.returncode == 0:
+            return cmd
+    errors = [line for line in result.stderr.splitlines() if "error" in line] or result.stderr.splitlines()
+    raise InputError(f"compiling the FMU failed: {errors[0] if errors else 'exit ' + str(result.returncode)}")
