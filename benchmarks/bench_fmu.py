@@ -36,6 +36,11 @@ import numpy as np
 GOAL_X_REAL_TIME = 50.0  # the issue's: at least 50 times faster than real time, 1 ms communication step
 
 
+def reads(x_real_time: float) -> str:
+    """What the goal reads against a ratio to real time."""
+    return "met" if x_real_time >= GOAL_X_REAL_TIME else "NOT met"
+
+
 def best(fn, repeat: int) -> float:
     times = []
     for _ in range(repeat):
@@ -162,10 +167,9 @@ def main() -> None:
           f"{goal_us:g} us per step.")
     for fmi, rows in results.items():
         whole, load, extracted = rows[0][1], rows[1][1], next(t for label, t, _ in rows if "extracted), every" in label)
-        verdict = lambda x: "met" if x >= GOAL_X_REAL_TIME else "NOT met"  # noqa: E731
-        print(f"FMI {fmi}: from the file over {dur:g} s {dur / whole:.1f} x ({verdict(dur / whole)}); its loop "
-              f"without the {load * 1e3:.0f} ms load {dur / (whole - load):.1f} x ({verdict(dur / (whole - load))}); "
-              f"extracted, every output {dur / extracted:.1f} x ({verdict(dur / extracted)})")
+        print(f"FMI {fmi}: from the file over {dur:g} s {dur / whole:.1f} x ({reads(dur / whole)}); its loop "
+              f"without the {load * 1e3:.0f} ms load {dur / (whole - load):.1f} x ({reads(dur / (whole - load))}); "
+              f"extracted, every output {dur / extracted:.1f} x ({reads(dur / extracted)})")
 
 
 if __name__ == "__main__":
