@@ -5,9 +5,11 @@
 Compiles ``benchmarks/alternatives_ticks.c`` with core/src/rc.c and eso.c at ``-O2 -ffp-contract=off``
 (the library's flags), in double and float, runs each step N1 and N2 times under
 ``valgrind --tool=callgrind`` and prints ``(Ir(N2) - Ir(N1)) / (N2 - N1)`` of the inclusive Ir of
-``mprc_rc_step`` and ``mprc_eso_step`` (callgrind_annotate): one step's instructions, the call included
-and the driver's loop (the angle's advance, a sin for the error) left out. The RC's step is its read
-and its table update together (64 bins, learning, the angle moving 0.6 bins per sample).
+``mprc_rc_step``, of the RC's read and table update apart (``bench_rc_read``, ``bench_rc_update``: the
+header's inline parts, out of line in the driver, each with x = phi N / 2 pi) and of ``mprc_eso_step``
+(callgrind_annotate): one call's instructions, the call included and the driver's loop (the angle's
+advance, a sin for the error) left out. The RC runs 64 bins, learning, the angle moving 0.6 bins per
+sample.
 """
 
 from __future__ import annotations
@@ -47,7 +49,8 @@ def main() -> int:
                             str(ROOT / "benchmarks" / "alternatives_ticks.c"), str(CORE / "src" / "rc.c"),
                             str(CORE / "src" / "eso.c"), "-lm", "-o", str(exe)], check=True)
             suffix = "f32" if precision == "float" else "f64"
-            for method, fn in (("rc", f"mprc_rc_step_{suffix}"), ("eso", f"mprc_eso_step_{suffix}")):
+            for method, fn in (("rc", f"mprc_rc_step_{suffix}"), ("rc_read", "bench_rc_read"),
+                               ("rc_update", "bench_rc_update"), ("eso", f"mprc_eso_step_{suffix}")):
                 irs = []
                 for n in (args.n1, args.n2):
                     out = work / f"cg.{precision}.{method}.{n}"
@@ -55,7 +58,7 @@ def main() -> int:
                                     str(n)], check=True, capture_output=True)
                     irs.append(function_ir(out, fn))
                 per = (irs[1] - irs[0]) / (args.n2 - args.n1)
-                print(f"{method:4s} {precision:6s} {fn}: {per:.1f} instructions per speed sample (call included)")
+                print(f"{method:9s} {precision:6s} {fn}: {per:.1f} instructions per speed sample (call included)")
     return 0
 
 

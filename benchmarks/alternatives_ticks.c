@@ -1,7 +1,9 @@
 /* The alternatives' per-sample cost under callgrind (benchmarks/alternatives_cost.py):
- *   alternatives_ticks rc|eso N    runs N steps of mprc_rc_step (64 bins, learning, the angle
- *                                  advancing 0.06 rad per sample: case 2's 60 theta at 1 rad/s)
- *                                  or of mprc_eso_step, and prints a checksum. */
+ *   alternatives_ticks rc|rc_read|rc_update|eso N
+ *       runs N steps of mprc_rc_step (64 bins, learning, the angle advancing 0.06 rad per sample:
+ *       case 2's 60 theta at 1 rad/s), of its read alone (bench_rc_read), of its table update
+ *       alone (bench_rc_update: the same arithmetic as inside the step, x = phi N / 2 pi included)
+ *       or of mprc_eso_step, and prints a checksum. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -9,21 +11,38 @@
 #include "mprc/eso.h"
 #include "mprc/rc.h"
 
+/* Out of line so that callgrind counts each part apart (the step inlines both). */
+__attribute__((noinline)) mprc_real bench_rc_read(const mprc_rc *rc, const mprc_real *table, mprc_real phi)
+{
+    return mprc_table_read_inline(table, rc->mask, phi * rc->bins_per_rad);
+}
+
+__attribute__((noinline)) void bench_rc_update(mprc_rc *rc, mprc_real *table, mprc_real phi, mprc_real e)
+{
+    mprc_rc_update_inline(rc, table, phi, phi * rc->bins_per_rad, e, true);
+}
+
 int main(int argc, char **argv)
 {
     const long n = argc > 2 ? atol(argv[2]) : 1000;
     mprc_real table[MPRC_RC_BINS_MAX], sum = MPRC_R(0.0), phi = MPRC_R(0.0);
     long i;
     if (argc < 3) return 2;
-    if (strcmp(argv[1], "rc") == 0) {
+    if (strncmp(argv[1], "rc", 2) == 0) {
+        const int part = strcmp(argv[1], "rc_read") == 0 ? 1 : strcmp(argv[1], "rc_update") == 0 ? 2 : 0;
         mprc_rc rc;
         if (mprc_rc_init(&rc, 64, MPRC_R(0.3), MPRC_R(0.999), MPRC_R(1.0)) != MPRC_OK) return 1;
         mprc_rc_reset(&rc, table);
         for (i = 0; i < n; ++i) {
+            mprc_real e;
             phi = phi + MPRC_R(0.06);
             if (phi >= MPRC_R(6.283185307179586)) phi = phi - MPRC_R(6.283185307179586);
-            sum = sum + mprc_rc_step(&rc, table, phi, mprc_sin(phi) * MPRC_R(1e-3), true);
+            e = mprc_sin(phi) * MPRC_R(1e-3);
+            if (part == 0) sum = sum + mprc_rc_step(&rc, table, phi, e, true);
+            else if (part == 1) sum = sum + bench_rc_read(&rc, table, phi);
+            else bench_rc_update(&rc, table, phi, e);
         }
+        if (part == 2) sum = table[0] + table[17];
     } else {
         mprc_eso eso;
         if (mprc_eso_init(&eso, MPRC_R(250.0), MPRC_R(45.8), MPRC_R(1e-3)) != MPRC_OK) return 1;

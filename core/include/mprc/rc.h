@@ -71,17 +71,16 @@ static inline mprc_real mprc_table_read_inline(const mprc_real *table, unsigned 
     return table[i] + (x - (mprc_real)i0) * (table[i1] - table[i]);
 }
 
-static inline mprc_real mprc_rc_step_inline(mprc_rc *rc, mprc_real *table, mprc_real phi, mprc_real e, bool learn)
+/* The table update of one sample at x = phi N / 2 pi [bins] (the read's position), error e [rad/s]. */
+static inline void mprc_rc_update_inline(mprc_rc *rc, mprc_real *table, mprc_real phi, mprc_real x, mprc_real e,
+                                         bool learn)
 {
     const mprc_real two_pi = MPRC_R(6.283185307179586), pi = MPRC_R(3.141592653589793);
-    const mprc_real x = phi * rc->bins_per_rad;
-    /* u[n] = T[i] + f (T[i+1] - T[i]) */
-    const mprc_real u = mprc_table_read_inline(table, rc->mask, x);
     mprc_real d, s;
     if (!rc->primed) {
         rc->primed = true;
         rc->phi_prev = phi;
-        return u;
+        return;
     }
     /* dphi = wrap(phi[n] - phi[n-1]) into [-pi, pi];  s = min(1, |dphi| N / 2 pi) */
     d = phi - rc->phi_prev;
@@ -108,6 +107,14 @@ static inline mprc_real mprc_rc_step_inline(mprc_rc *rc, mprc_real *table, mprc_
         table[j] = table[j] + a * (ke - rc->forget * table[j]);
         table[j1] = table[j1] + b * (ke - rc->forget * table[j1]);
     }
+}
+
+/* One sample: u[n] = T[i] + f (T[i+1] - T[i]) at x = phi N / 2 pi, then the update. */
+static inline mprc_real mprc_rc_step_inline(mprc_rc *rc, mprc_real *table, mprc_real phi, mprc_real e, bool learn)
+{
+    const mprc_real x = phi * rc->bins_per_rad;
+    const mprc_real u = mprc_table_read_inline(table, rc->mask, x);
+    mprc_rc_update_inline(rc, table, phi, x, e, learn);
     return u;
 }
 
