@@ -6,7 +6,8 @@ Compiles ``benchmarks/alternatives_ticks.c`` with core/src/rc.c and eso.c at ``-
 (the library's flags), in double and float, runs each step N1 and N2 times under
 ``valgrind --tool=callgrind`` and prints ``(Ir(N2) - Ir(N1)) / (N2 - N1)`` of the inclusive Ir of
 ``mprc_rc_step``, of the RC's read and table update apart (``bench_rc_read``, ``bench_rc_update``: the
-header's inline parts, out of line in the driver, each with x = phi N / 2 pi) and of ``mprc_eso_step``
+header's inline parts, out of line in the driver; the read computes x = phi N / 2 pi, the update takes
+it, as inside the step) and of ``mprc_eso_step``
 (callgrind_annotate): one call's instructions, the call included and the driver's loop (the angle's
 advance, a sin for the error) left out. The RC runs 64 bins, learning, the angle moving 0.6 bins per
 sample.

@@ -2,7 +2,7 @@
  *   alternatives_ticks rc|rc_read|rc_update|eso N
  *       runs N steps of mprc_rc_step (64 bins, learning, the angle advancing 0.06 rad per sample:
  *       case 2's 60 theta at 1 rad/s), of its read alone (bench_rc_read), of its table update
- *       alone (bench_rc_update: the same arithmetic as inside the step, x = phi N / 2 pi included)
+ *       alone (bench_rc_update: the same arithmetic as inside the step, given the read's x = phi N / 2 pi)
  *       or of mprc_eso_step, and prints a checksum. */
 #include <stdio.h>
 #include <stdlib.h>
@@ -17,9 +17,9 @@ __attribute__((noinline)) mprc_real bench_rc_read(const mprc_rc *rc, const mprc_
     return mprc_table_read_inline(table, rc->mask, phi * rc->bins_per_rad);
 }
 
-__attribute__((noinline)) void bench_rc_update(mprc_rc *rc, mprc_real *table, mprc_real phi, mprc_real e)
+__attribute__((noinline)) void bench_rc_update(mprc_rc *rc, mprc_real *table, mprc_real x, mprc_real e)
 {
-    mprc_rc_update_inline(rc, table, phi, phi * rc->bins_per_rad, e, true);
+    mprc_rc_update_inline(rc, table, x, e, true);
 }
 
 int main(int argc, char **argv)
@@ -40,7 +40,7 @@ int main(int argc, char **argv)
             e = mprc_sin(phi) * MPRC_R(1e-3);
             if (part == 0) sum = sum + mprc_rc_step(&rc, table, phi, e, true);
             else if (part == 1) sum = sum + bench_rc_read(&rc, table, phi);
-            else bench_rc_update(&rc, table, phi, e);
+            else bench_rc_update(&rc, table, phi * rc.bins_per_rad, e);
         }
         if (part == 2) sum = table[0] + table[17];
     } else {

@@ -11,10 +11,12 @@ mprc_status mprc_rc_init(mprc_rc *rc, int n_bins, mprc_real gain, mprc_real q, m
     rc->n_bins = n_bins;
     rc->mask = (unsigned)(n_bins - 1);
     rc->bins_per_rad = (mprc_real)n_bins / MPRC_R(6.283185307179586);
+    rc->n_bins_r = (mprc_real)n_bins;
+    rc->half_bins = MPRC_R(0.5) * (mprc_real)n_bins;
     rc->gain = gain;
     rc->forget = MPRC_R(1.0) - q;
     rc->lead = lead_samples;
-    rc->phi_prev = MPRC_R(0.0);
+    rc->x_prev = MPRC_R(0.0);
     rc->primed = false;
     return MPRC_OK;
 }
@@ -23,7 +25,7 @@ void mprc_rc_reset(mprc_rc *rc, mprc_real *table)
 {
     int i;
     for (i = 0; i < rc->n_bins; ++i) table[i] = MPRC_R(0.0);
-    rc->phi_prev = MPRC_R(0.0);
+    rc->x_prev = MPRC_R(0.0);
     rc->primed = false;
 }
 

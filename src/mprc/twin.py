@@ -255,49 +255,54 @@ def table_read(t, mask: int, x: float) -> float:
 
 class Rc:
     """The angle-domain plug-in repetitive controller of ``mprc_rc`` (core/include/mprc/rc.h), with
-    its table: read u = T[i] + f (T[i+1] - T[i]) at x = phi N / 2 pi; write at x - m dphi N / 2 pi
-    with the weights s (1 - g), s g of k_r e - (1 - q) T, s = min(1, |dphi| N / 2 pi)."""
+    its table: read u = T[i] + f (T[i+1] - T[i]) at x = phi N / 2 pi; write at x - m dx [bins] with
+    the weights s - s g, s g of k_r e - (1 - q) T, s = min(1, |dx|), dx the wrapped x[n] - x[n-1]."""
 
     def __init__(self, n_bins: int, gain: float, q: float, lead: float):
         self.n_bins, self.mask = n_bins, n_bins - 1
         self.bins_per_rad = float(n_bins) / TWO_PI
+        self.n_bins_r, self.half_bins = float(n_bins), 0.5 * float(n_bins)
         self.gain, self.forget, self.lead = gain, 1.0 - q, lead
         self.table = [0.0] * n_bins
         self.reset()
 
     def reset(self) -> None:
         self.table = [0.0] * self.n_bins
-        self.phi_prev, self.primed = 0.0, False
+        self.x_prev, self.primed = 0.0, False
 
     def step(self, phi: float, e: float, learn: bool) -> float:
         t = self.table
         x = phi * self.bins_per_rad
         u = table_read(t, self.mask, x)
+        self.update(x, e, learn)
+        return u
+
+    def update(self, x: float, e: float, learn: bool) -> None:
+        """``mprc_rc_update_inline`` at the read's position x [bins]."""
+        t = self.table
+        dx = x - self.x_prev
+        s = abs(dx)
         if not self.primed:
-            self.primed, self.phi_prev = True, phi
-            return u
-        d = phi - self.phi_prev
-        if d > math.pi:
-            d = d - TWO_PI
-        elif d < -math.pi:
-            d = d + TWO_PI
-        self.phi_prev = phi
-        s = min(abs(d) * self.bins_per_rad, 1.0)
-        if learn and s > 0.0:
-            n, ke = float(self.n_bins), self.gain * e
-            xw = x - self.lead * d * self.bins_per_rad
-            while xw < 0.0:
-                xw = xw + n
-            while xw >= n:
-                xw = xw - n
+            self.primed, self.x_prev = True, x
+            return
+        self.x_prev = x
+        if s > self.half_bins:
+            dx = dx - self.n_bins_r if dx > 0.0 else dx + self.n_bins_r
+            s = self.n_bins_r - s
+        s = s if s < 1.0 else 1.0
+        if learn:
+            ke, xw = self.gain * e, x - self.lead * dx
             j0 = int(xw)
+            if xw < float(j0):
+                j0 = j0 - 1
             g = xw - float(j0)
             j = j0 & self.mask
             j1 = (j + 1) & self.mask
-            a, b = s * (1.0 - g), s * g
-            t[j] = t[j] + a * (ke - self.forget * t[j])
-            t[j1] = t[j1] + b * (ke - self.forget * t[j1])
-        return u
+            b = s * g
+            a = s - b
+            t0, t1 = t[j], t[j1]
+            t[j] = t0 + a * (ke - self.forget * t0)
+            t[j1] = t1 + b * (ke - self.forget * t1)
 
 
 def _res_step(r: Resonator, e: float, hold: bool) -> float:

@@ -14,16 +14,16 @@
  *   u[k] = Q (u[k - P] + k_r e[k - P + m])     P: samples per period, m: phase lead [samples]
  * Angle-domain form, per period: T_{j+1}(phi) = T_j(phi) + k_r e_j(phi + m dphi) - (1 - q) T_j(phi),
  * i.e. the forgetting factor q (a zero-phase Q of gain q) and the learning gain k_r per period.
- * Per sample n, with dphi[n] = wrap(phi[n] - phi[n-1]) and s = min(1, |dphi| N / 2 pi) the bins
- * swept (so that each bin gets the per-period update once, at any speed):
- *   read:   x = phi[n] N / 2 pi,  i = floor x,  f = x - i,  u[n] = T[i] + f (T[i+1] - T[i])
- *   write at xw = x - m dphi N / 2 pi (mod N, by adding or subtracting N),  j = floor xw,  g = xw - j:
- *           T[j]   += s (1 - g) (k_r e[n] - (1 - q) T[j])
- *           T[j+1] += s g       (k_r e[n] - (1 - q) T[j+1])      (indices mod N)
- * The update is exact while the angle moves less than one bin per sample (s < 1); beyond, bins are
- * skipped (mprc.analysis.rc reports it). Stability (small-gain, per harmonic h of the table at
- * w_h = h order |omega|, checked on the discrete loop by mprc.analysis.rc):
- *   | q (1 - k_r a_h T(e^{j w_h Ts}) e^{j w_h m Ts}) | < 1,   a_h = sinc^4(h / N) (read and write)
+ * Per sample n, in bins: x[n] = phi[n] N / 2 pi, dx[n] = wrap(x[n] - x[n-1]) into [-N/2, N/2] and
+ * s = min(1, |dx|) the bins swept (so that each bin gets the per-period update once, at any speed):
+ *   read:   i = floor x,  f = x - i,  u[n] = T[i] + f (T[i+1] - T[i])
+ *   write at xw = x - m dx,  j = floor xw,  g = xw - j,  b = s g,  a = s - b:
+ *           T[j]   += a (k_r e[n] - (1 - q) T[j])
+ *           T[j+1] += b (k_r e[n] - (1 - q) T[j+1])      (indices mod N: & (N - 1))
+ * The read's x serves the write; no division, floor call or modulo per sample. The update is exact
+ * while the angle moves less than one bin per sample (s < 1); beyond, bins are skipped
+ * (mprc.analysis.alternatives reports it). Stability: mprc.analysis.alternatives.rc_check, on the
+ * discrete loop (see there).
  * The table is caller-owned memory of N mprc_real; nothing allocates. */
 #ifndef MPRC_RC_H
 #define MPRC_RC_H
@@ -43,10 +43,12 @@ typedef struct {
     int n_bins;            /* N */
     unsigned mask;         /* N - 1 */
     mprc_real bins_per_rad; /* N / 2 pi */
+    mprc_real n_bins_r;    /* N as a mprc_real */
+    mprc_real half_bins;   /* N / 2 */
     mprc_real gain;        /* k_r, learning gain per period [-] */
     mprc_real forget;      /* 1 - q */
     mprc_real lead;        /* m [samples] */
-    mprc_real phi_prev;    /* angle of the last step [rad] */
+    mprc_real x_prev;      /* position of the last step, phi N / 2 pi [bins] */
     bool primed;           /* false after reset: the next step only reads */
 } mprc_rc;
 
@@ -71,41 +73,45 @@ static inline mprc_real mprc_table_read_inline(const mprc_real *table, unsigned 
     return table[i] + (x - (mprc_real)i0) * (table[i1] - table[i]);
 }
 
-/* The table update of one sample at x = phi N / 2 pi [bins] (the read's position), error e [rad/s]. */
-static inline void mprc_rc_update_inline(mprc_rc *rc, mprc_real *table, mprc_real phi, mprc_real x, mprc_real e,
-                                         bool learn)
+/* The table update of one sample at x = phi N / 2 pi [bins] (the read's position, computed once for
+ * both), error e [rad/s]. All in bins, so that nothing is multiplied by N / 2 pi again and no
+ * division or modulo is left:
+ *   dx = x[n] - x[n-1], wrapped into [-N/2, N/2] by adding or subtracting N,  s = min(1, |dx|)
+ *   xw = x - m dx,  j = floor xw,  g = xw - j  (floor by truncation, one less below zero)
+ *   b = s g,  a = s - b
+ *   T[j mod N]     += a (k_r e - (1 - q) T[j mod N])
+ *   T[j+1 mod N]   += b (k_r e - (1 - q) T[j+1 mod N])      (mod N: & (N - 1))
+ * At rest (dx = 0) a = b = 0 and the table keeps its values. */
+static inline void mprc_rc_update_inline(mprc_rc *rc, mprc_real *table, mprc_real x, mprc_real e, bool learn)
 {
-    const mprc_real two_pi = MPRC_R(6.283185307179586), pi = MPRC_R(3.141592653589793);
-    mprc_real d, s;
+    mprc_real dx = x - rc->x_prev, s = mprc_fabs(dx);
     if (!rc->primed) {
         rc->primed = true;
-        rc->phi_prev = phi;
+        rc->x_prev = x;
         return;
     }
-    /* dphi = wrap(phi[n] - phi[n-1]) into [-pi, pi];  s = min(1, |dphi| N / 2 pi) */
-    d = phi - rc->phi_prev;
-    if (d > pi) d = d - two_pi;
-    else if (d < -pi) d = d + two_pi;
-    rc->phi_prev = phi;
-    s = mprc_fabs(d) * rc->bins_per_rad;
-    if (s > MPRC_R(1.0)) s = MPRC_R(1.0);
-    if (learn && s > MPRC_R(0.0)) {
-        const mprc_real n = (mprc_real)rc->n_bins, ke = rc->gain * e;
-        mprc_real xw = x - rc->lead * d * rc->bins_per_rad, g, a, b;
-        int j0;
+    rc->x_prev = x;
+    if (s > rc->half_bins) { /* crossed the period's end: |dx - N sign dx| = N - |dx| */
+        dx = dx > MPRC_R(0.0) ? dx - rc->n_bins_r : dx + rc->n_bins_r;
+        s = rc->n_bins_r - s;
+    }
+    s = s < MPRC_R(1.0) ? s : MPRC_R(1.0);
+    if (learn) {
+        const mprc_real ke = rc->gain * e, forget = rc->forget, xw = x - rc->lead * dx;
+        const unsigned mask = rc->mask;
+        int j0 = (int)xw;
+        mprc_real g, a, b, t0, t1;
         unsigned j, j1;
-        /* xw mod N (by steps of N: the lead moves it by at most |m| / 2 tables, mostly by less than one),
-         * then T[j] += s (1 - g) (k_r e - (1 - q) T[j]), T[j+1] += s g (k_r e - (1 - q) T[j+1]) */
-        while (xw < MPRC_R(0.0)) xw = xw + n;
-        while (xw >= n) xw = xw - n;
-        j0 = (int)xw;
+        if (xw < (mprc_real)j0) j0 = j0 - 1;
         g = xw - (mprc_real)j0;
-        j = (unsigned)j0 & rc->mask;
-        j1 = (j + 1u) & rc->mask;
-        a = s * (MPRC_R(1.0) - g);
+        j = (unsigned)j0 & mask;
+        j1 = (j + 1u) & mask;
         b = s * g;
-        table[j] = table[j] + a * (ke - rc->forget * table[j]);
-        table[j1] = table[j1] + b * (ke - rc->forget * table[j1]);
+        a = s - b;
+        t0 = table[j];
+        t1 = table[j1];
+        table[j] = t0 + a * (ke - forget * t0);
+        table[j1] = t1 + b * (ke - forget * t1);
     }
 }
 
@@ -114,7 +120,7 @@ static inline mprc_real mprc_rc_step_inline(mprc_rc *rc, mprc_real *table, mprc_
 {
     const mprc_real x = phi * rc->bins_per_rad;
     const mprc_real u = mprc_table_read_inline(table, rc->mask, x);
-    mprc_rc_update_inline(rc, table, phi, x, e, learn);
+    mprc_rc_update_inline(rc, table, x, e, learn);
     return u;
 }
 
