@@ -240,16 +240,48 @@ def test_a_bin_count_not_a_power_of_two_is_bad_input():
 
 # --- the analysis of both on the discrete loop (mprc.analysis.alternatives) -------------------------
 
+def _largest_stable_gain(stable, lo, hi, steps):
+    """Bisection of rc.gain on a verdict: ``stable(lo)`` holds, ``stable(hi)`` not; returns (lo, hi)."""
+    assert stable(lo) and not stable(hi)
+    for _ in range(steps):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if stable(mid) else (lo, mid)
+    return lo, hi
+
+
 def test_the_rc_condition_on_the_discrete_loop_predicts_the_simulator():
-    from mprc.analysis.alternatives import rc_checks
+    from mprc.analysis.alternatives import rc_check
 
     cfg = preset("corrected")
-    bad = cfg.replace({"rc.rotor_lead_samples": 0.0})  # no lead for the rotor table: its harmonic 1 diverges
-    good_checks, bad_checks = rc_checks(cfg, 1.0, 10000 * RPM), rc_checks(bad, 1.0, 10000 * RPM)
-    assert all(c.stable for c in good_checks)
-    assert not bad_checks[1].stable and bad_checks[1].worst[0] == 1 and bad_checks[1].worst[2] > 1.05
+    bad = cfg.replace({"rc.rotor_lead_samples": 0.0})  # no lead for the rotor table: the pair diverges
+    assert rc_check(cfg, 1.0, 10000 * RPM).stable
+    assert not rc_check(bad, 1.0, 10000 * RPM).stable and rc_check(bad, 1.0, 10000 * RPM).worst[1] > 1.2
     assert mprc.simulate(cfg, _case2("rc", duration=3.0)).verdict == "settled"
     assert mprc.simulate(bad, _case2("rc", duration=3.0)).verdict != "settled"
+    # the per-harmonic small-gain test passed rc.gain = 0.8 (0.94), where the simulator finds a limit cycle
+    assert not rc_check(cfg.replace({"rc.gain": 0.8}), 1.0, 10000 * RPM).stable
+
+
+@pytest.mark.parametrize("rpm", [6000, 10000])
+def test_the_rc_condition_is_conservative_and_close_to_the_simulators_largest_stable_gain(rpm):
+    # Both tables (the default), case 2 at omega 1 rad/s: the largest rc.gain that the condition calls
+    # stable, and the simulator's (bisection on the verdict of 12 s runs, the steady window the second
+    # half). Measured: condition 0.6010 / 0.5678, simulator 0.6023-0.6031 / 0.6383-0.6391 at 6000 /
+    # 10000 rpm, a ratio of 0.997 / 0.889. The test: never stable by the condition where the
+    # simulator diverges, and at least 0.85 of the simulator's limit (a margin of 0.04 below 0.889).
+    from mprc.analysis.alternatives import rc_check
+
+    cfg = preset("corrected")
+
+    def sim_settles(gain):
+        sc = Scenario(duration_s=12.0, speed_ref=Profile.constant(1.0), rotor_speed=Profile.constant(rpm * RPM),
+                      speed_mprc_on_s=0.25, current_mprc_on_s=math.inf, method="rc")
+        return mprc.simulate(cfg.replace({"rc.gain": gain}), sc).verdict == "settled"
+
+    check_lo, _ = _largest_stable_gain(lambda g: rc_check(cfg.replace({"rc.gain": g}), 1.0, rpm * RPM).stable,
+                                       0.3, 0.8, 12)
+    sim_lo, sim_hi = _largest_stable_gain(sim_settles, check_lo, check_lo / 0.85, 5)
+    assert check_lo <= sim_lo and check_lo / sim_hi >= 0.85
 
 
 def test_eso_loop_keeps_the_pi_margin_as_its_bandwidth_goes_to_zero_and_loses_it_as_it_widens():
@@ -303,7 +335,7 @@ def test_design_reports_the_rc_condition_and_the_eso_loop_over_the_envelope(tmp_
 
     assert cli(["design", "--controller", "rc", "--out", str(tmp_path / "rc")]) == 0
     s = json.loads((tmp_path / "rc" / "summary.json").read_text())
-    assert s["stable"] and len(s["points"]) == 50 and max(p["worst_factor"] for p in s["points"]) < 1
+    assert s["stable"] and len(s["points"]) == 25 and max(p["worst_factor"] for p in s["points"]) < 1
     assert cli(["design", "--controller", "eso", "--out", str(tmp_path / "eso")]) == 0
     s = json.loads((tmp_path / "eso" / "summary.json").read_text())
     assert all(p["spectral_radius"] < 1 for p in s["points"])

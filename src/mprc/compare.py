@@ -81,21 +81,20 @@ def _plant(cfg: Config, name: str) -> Config:
 def check_rc_stable(cfg: Config, scenario: Scenario) -> None:
     """InputError (exit code 2) when the repetitive controller's condition (`mprc.analysis.alternatives.rc_check`)
     fails at a speed of ``scenario`` (its largest |omega_ref| and rotor speed, and half of them)."""
-    from mprc.analysis.alternatives import rc_checks
+    from mprc.analysis.alternatives import rc_check
 
     t = np.linspace(0.0, scenario.duration_s, 2001)
     w = float(np.max(np.abs(scenario.speed_ref(t))))
     rotor = float(np.max(np.abs(scenario.rotor_speed(t))))
     for frac in (1.0, 0.5):
-        for check in rc_checks(cfg, max(w * frac, 1e-3), rotor * frac):
-            if not check.stable:
-                h, wh, f = check.worst
-                raise InputError(
-                    f"rc.q = {cfg['rc.q']:g} with rc.gain = {cfg['rc.gain']:g} and the lead "
-                    f"{cfg['rc.lead_samples' if check.angle == 'mechanical' else 'rc.rotor_lead_samples']:g} makes the "
-                    f"{check.angle}-angle table unstable at harmonic {h} ({wh:.4g} rad/s, speed {check.speed_rad_s:.4g} rad/s): "
-                    f"|q (1 - k_r a_h T e^(j w m Ts))| = {f:.4f}; expected below 1 at every harmonic (lower rc.gain "
-                    f"or rc.q, or change the lead)")
+        check = rc_check(cfg, max(w * frac, 1e-3), rotor * frac)
+        if not check.stable:
+            wh, f = check.worst
+            raise InputError(
+                f"rc.q = {cfg['rc.q']:g} with rc.gain = {cfg['rc.gain']:g} makes the {' and '.join(check.angles)}-angle "
+                f"table{'s' if len(check.angles) > 1 else ''} unstable at omega {max(w * frac, 1e-3):.4g} rad/s, "
+                f"Omega {rotor * frac:.4g} rad/s: the plug-in condition is {f:.4f} at {wh:.4g} rad/s; expected below 1 "
+                f"at every frequency (lower rc.gain or rc.q, or change the lead)")
 
 
 def _freqs(cfg: Config, name: str) -> list[float]:
@@ -149,12 +148,12 @@ def _analysis(cfg: Config, method: str) -> tuple[float, float]:
     import control as ct
 
     from mprc.analysis import DiscreteLoop
-    from mprc.analysis.alternatives import eso_loop, rc_checks
+    from mprc.analysis.alternatives import eso_loop, rc_check
 
     if method == "eso":
         return eso_loop(cfg, 1.0).phase_margin_deg, math.nan
     if method == "rc":
-        return math.nan, max(c.worst[2] for rpm in (6000, 10000) for c in rc_checks(cfg, 1.0, rpm * RPM))
+        return math.nan, max(rc_check(cfg, 1.0, rpm * RPM).worst[1] for rpm in (6000, 10000))
     if method in ("ff", "ff+mprc"):  # open loop: the PI's (and, with the bank, mprc design's)
         pass
     return float(ct.margin(DiscreteLoop(cfg, 1.0).speed_open_loop_ss())[1]), math.nan

@@ -18,7 +18,7 @@ from mprc.analysis.lifted import PeriodicLoop
 from mprc.config import Config
 from mprc.kernel import rc_defs
 
-__all__ = ["EsoLoop", "eso_loop", "RcCheck", "rc_check", "rc_checks"]
+__all__ = ["EsoLoop", "eso_loop", "RcCheck", "rc_check", "RC_GRID_POINTS"]
 
 
 def _plant(cfg: Config, omega_rad_s: float) -> ct.StateSpace:
@@ -113,67 +113,116 @@ def eso_loop(cfg: Config, omega_rad_s: float = 1.0, bandwidth_rad_s: float | Non
                    20 * math.log10(gm) if np.isfinite(gm) and gm > 0 else math.inf)
 
 
+def _frequency_response(sys: ct.StateSpace, z: np.ndarray) -> np.ndarray:
+    """C (z I - A)^-1 B + D of a SISO state space at each z, vectorized."""
+    a, b, c, d = (np.asarray(m, dtype=float) for m in (sys.A, sys.B, sys.C, sys.D))
+    m = z[:, None, None] * np.eye(a.shape[0])[None] - a[None]
+    x = np.linalg.solve(m, np.broadcast_to(b, (z.size,) + b.shape).astype(complex))
+    return (c[None] @ x)[:, 0, 0] + d[0, 0]
+
+
+def _spectral_radius_2x2(m: np.ndarray) -> np.ndarray:
+    """Largest |eigenvalue| of each 2 x 2 complex matrix of ``m`` (shape (n, 2, 2)):
+    lambda = tr / 2 +- sqrt(tr^2 / 4 - det)."""
+    tr = m[:, 0, 0] + m[:, 1, 1]
+    det = m[:, 0, 0] * m[:, 1, 1] - m[:, 0, 1] * m[:, 1, 0]
+    root = np.sqrt(tr * tr / 4.0 - det)
+    return np.maximum(np.abs(tr / 2.0 + root), np.abs(tr / 2.0 - root))
+
+
 @dataclass(frozen=True)
 class RcCheck:
-    """The repetitive controller's stability condition on one table at one speed.
+    """The repetitive controllers' sufficient stability condition at one pair of constant speeds.
 
-    ``factor[h]`` = |q (1 - k_r a_h T(e^{j w_h Ts}) e^{j w_h m Ts})| for the table's harmonics
-    h = 1 .. N/2 below the speed loop's Nyquist frequency, a_h = sinc^4(h / N) (linear interpolation,
-    read and written), T the complementary sensitivity of the discrete loop (from the PI's error
-    input to the measured speed). Each harmonic's per-period update converges when its factor is
-    below 1 (the small-gain condition of plug-in RC, per harmonic; Tomizuka et al. 1989).
+    At constant speeds each table is a delay of one period of its angle, tau_i = 2 pi / (order_i
+    speed_i), plugged into the speed PI's error: table i learns u_i <- Q_i e^{-j w tau_i} (u_i + k_i
+    a_i e^{j w m_i Ts} e), with Q_i = q_i (zero phase), a_i(w) = sinc^4(w tau_i / (2 pi N_i)) the
+    linear interpolation's read and write, and e = -T (u_1 + u_2), T = Gv P / (1 + Gv P) the
+    discrete loop from the RC's output to the speed (the lifted 1 kHz model). With one table the
+    loop is stable for any period when (Tomizuka, Tsao and Chew, ASME JDSMC 111, 1989; Longman,
+    Int. J. Control 73(10), 2000)
+
+        |Q(e^{j w Ts}) (1 - k_r a(w) e^{j w m Ts} T(e^{j w Ts}))| < 1   for all 0 < w <= pi / Ts.
+
+    With two tables the loop is det(I - D(w) M(w)) = 0, D = diag(e^{-j w tau_1}, e^{-j w tau_2}),
+    M_ij = Q_i (delta_ij - k_i a_i e^{j w m_i Ts} T); it is stable when the spectral radius of D M is
+    below 1 at every w (scaled by eps in [0, 1] from the stable loop without the tables, no root
+    can cross the unit circle). ``factor`` is |M_11| (one table) or rho(D M) (two) over a grid
+    of w. The bound for two tables of independent periods (max over D, the structured singular
+    value) is far more conservative: it fails at the default gain that the simulator settles.
 
     Attributes
     ----------
-    angle : str - the table's angle (mechanical, external)
-    order : int - periods per turn of that angle
-    speed_rad_s : float - the angle source's speed (|omega| or |Omega|) [rad/s]
-    harmonics : ndarray of int - h
-    frequency_rad_s : ndarray - w_h = h order speed [rad/s]
-    factor : ndarray - the convergence factor per period [-]
-    bins_per_sample : float - |dphi| N / 2 pi; above 1 the update skips bins [-]
+    angles : tuple of str - the tables' angles (mechanical, external)
+    orders : tuple of int - periods per turn of each angle
+    speeds_rad_s : tuple of float - each angle source's speed (|omega| or |Omega|) [rad/s]
+    frequency_rad_s : ndarray - the grid of w, up to the speed loop's Nyquist frequency [rad/s]
+    factor : ndarray - the bound at each w; below 1 everywhere: stable [-]
+    bins_per_sample : tuple of float - |dphi| N / 2 pi per table; above 1 the update skips bins [-]
     """
 
-    angle: str
-    order: int
-    speed_rad_s: float
-    harmonics: np.ndarray
+    angles: tuple[str, ...]
+    orders: tuple[int, ...]
+    speeds_rad_s: tuple[float, ...]
     frequency_rad_s: np.ndarray
     factor: np.ndarray
-    bins_per_sample: float
+    bins_per_sample: tuple[float, ...]
 
     @property
-    def worst(self) -> tuple[int, float, float]:
-        """(h, w_h [rad/s], factor) of the largest factor."""
+    def worst(self) -> tuple[float, float]:
+        """(w [rad/s], factor) of the largest factor."""
         if not self.factor.size:
-            return (0, math.nan, 0.0)
+            return (math.nan, 0.0)
         i = int(np.argmax(self.factor))
-        return int(self.harmonics[i]), float(self.frequency_rad_s[i]), float(self.factor[i])
+        return float(self.frequency_rad_s[i]), float(self.factor[i])
 
     @property
     def stable(self) -> bool:
         return bool(np.all(self.factor < 1.0))
 
 
-def rc_check(cfg: Config, omega_rad_s: float, rotor_speed_rad_s: float = 0.0, index: int = 0) -> RcCheck:
-    """The condition for table ``index`` of `mprc.kernel.rc_defs` at the given speeds."""
-    d = rc_defs(cfg)[index]
+#: points of the frequency grid of `rc_check` (uniform in w up to Nyquist)
+RC_GRID_POINTS = 4000
+#: relative band of gimbal speeds about the checked one (9 points): with two tables the verdict
+#: turns on their delays' relative phase, which the measured speed's ripple moves. Measured
+#: (tests/test_alternatives.py): at 6000 rpm the simulator's largest stable rc.gain is 0.6023-0.6031,
+#: the condition at exactly 1 rad/s says 0.6042 (+0.2 %, not conservative), over +-1 % 0.6026, over
+#: +-2 % 0.6010.
+RC_SPEED_BAND = 0.02
+
+
+def rc_check(cfg: Config, omega_rad_s: float, rotor_speed_rad_s: float = 0.0) -> RcCheck:
+    """The plug-in RC condition of every table of `mprc.kernel.rc_defs` at constant gimbal speed
+    ``omega_rad_s`` (and over +-RC_SPEED_BAND of it: the factor is the largest) and rotor speed
+    ``rotor_speed_rad_s`` (see `RcCheck`)."""
+    defs = rc_defs(cfg)
     ts = cfg.T_speed_s
-    speed = abs(rotor_speed_rad_s if d.angle == "external" else omega_rad_s)
-    h = np.arange(1, d.n_bins // 2 + 1)
-    w = h * d.order * speed
-    keep = (w * ts < math.pi) & (w > 0)
-    h, w = h[keep], w[keep]
+    w = np.linspace(math.pi / ts / RC_GRID_POINTS, math.pi / ts, RC_GRID_POINTS)
     z = np.exp(1j * w * ts)
-    plant = _plant(cfg, omega_rad_s)
-    p = np.array([complex(plant(zz)) for zz in z])
+    p = _frequency_response(_plant(cfg, omega_rad_s), z)
     gv = _speed_pi_response(cfg, z)
     t = gv * p / (1.0 + gv * p)
-    a = np.sinc(h / d.n_bins) ** 4
-    factor = np.abs(d.q * (1.0 - d.gain * a * t * np.exp(1j * w * d.lead_samples * ts)))
-    return RcCheck(d.angle, d.order, speed, h, w, factor, d.order * speed * ts * d.n_bins / (2 * math.pi))
+    factor = np.zeros_like(w)
+    for scale in np.linspace(1.0 - RC_SPEED_BAND, 1.0 + RC_SPEED_BAND, 9) if len(defs) > 1 else (1.0,):
+        speeds = tuple(abs(rotor_speed_rad_s if d.angle == "external" else omega_rad_s * scale) for d in defs)
+        factor = np.maximum(factor, _rc_factor(defs, speeds, w, ts, t))
+    speeds = tuple(abs(rotor_speed_rad_s if d.angle == "external" else omega_rad_s) for d in defs)
+    return RcCheck(tuple(d.angle for d in defs), tuple(d.order for d in defs), speeds, w, factor,
+                   tuple(d.order * sp * ts * d.n_bins / (2 * math.pi) for d, sp in zip(defs, speeds)))
 
 
-def rc_checks(cfg: Config, omega_rad_s: float, rotor_speed_rad_s: float = 0.0) -> list[RcCheck]:
-    """`rc_check` of every table of ``cfg``."""
-    return [rc_check(cfg, omega_rad_s, rotor_speed_rad_s, i) for i in range(len(rc_defs(cfg)))]
+def _rc_factor(defs, speeds, w: np.ndarray, ts: float, t: np.ndarray) -> np.ndarray:
+    """|M_11| (one table) or rho(D M) (two) at each w, for the tables ``defs`` at ``speeds``."""
+    rows = []
+    for d, speed in zip(defs, speeds):
+        # a(w) = sinc^4(h / N), h = w / (order speed) the harmonic of the table's period; at rest: 0
+        a = np.sinc(w / (d.order * speed * d.n_bins)) ** 4 if speed > 0 else np.zeros_like(w)
+        rows.append(d.q * d.gain * a * np.exp(1j * w * d.lead_samples * ts) * t)
+    if len(defs) == 1:
+        return np.abs(defs[0].q - rows[0])
+    m = np.empty((w.size, 2, 2), dtype=complex)
+    for i, (d, speed) in enumerate(zip(defs, speeds)):
+        delay = np.exp(-1j * w * 2 * math.pi / (d.order * speed)) if speed > 0 else 1.0
+        m[:, i, :] = -(delay * rows[i])[:, None]
+        m[:, i, i] += delay * d.q
+    return _spectral_radius_2x2(m)

@@ -102,7 +102,7 @@ def _alternative(cfg, args, ranges: dict) -> int:
     the envelope (omega; for rc Omega too), written to summary.json and printed."""
     import numpy as np
 
-    from mprc.analysis.alternatives import eso_loop, rc_checks
+    from mprc.analysis.alternatives import eso_loop, rc_check
 
     omegas = np.linspace(*ranges["omega_range_rad_s"], 5)
     rotors = np.linspace(max(ranges["rotor_range_rad_s"][1] / 5, 1.0), ranges["rotor_range_rad_s"][1], 5)
@@ -118,15 +118,15 @@ def _alternative(cfg, args, ranges: dict) -> int:
     else:
         for w in omegas:
             for W in rotors:
-                for c in rc_checks(cfg, float(w), float(W)):
-                    h, wh, f = c.worst
-                    points.append({"omega_rad_s": float(w), "rotor_speed_rad_s": float(W), "table": c.angle,
-                                   "worst_harmonic": h, "worst_frequency_rad_s": wh, "worst_factor": f,
-                                   "bins_per_sample": c.bins_per_sample})
-                    if f >= 1.0 and bad is None:
-                        bad = (f"rc.q = {cfg['rc.q']:g} with rc.gain = {cfg['rc.gain']:g} makes the {c.angle}-angle table "
-                               f"unstable at omega {w:g} rad/s, Omega {W:.0f} rad/s, harmonic {h} ({wh:.4g} rad/s): factor "
-                               f"{f:.4f}; expected below 1 at every harmonic")
+                c = rc_check(cfg, float(w), float(W))
+                wh, f = c.worst
+                points.append({"omega_rad_s": float(w), "rotor_speed_rad_s": float(W), "tables": list(c.angles),
+                               "worst_frequency_rad_s": wh, "worst_factor": f,
+                               "bins_per_sample": list(c.bins_per_sample)})
+                if f >= 1.0 and bad is None:
+                    bad = (f"rc.q = {cfg['rc.q']:g} with rc.gain = {cfg['rc.gain']:g} makes the {' and '.join(c.angles)}-"
+                           f"angle table{'s' if len(c.angles) > 1 else ''} unstable at omega {w:g} rad/s, Omega {W:.0f} "
+                           f"rad/s: the plug-in condition is {f:.4f} at {wh:.4g} rad/s; expected below 1 at every frequency")
     summary = {"controller": args.controller, "envelope": {k: list(v) for k, v in ranges.items()}, "points": points,
                "stable": bad is None}
     with Staging(args.out, FILES) as stage:

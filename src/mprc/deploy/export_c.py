@@ -447,7 +447,7 @@ def alternative_analysis(cfg: Config, method: str, allow_unstable: bool = False)
     """The header's lines on an eso or rc design's analysis on the discrete loop
     (`mprc.analysis.alternatives`) at omega 1 rad/s (and, for rc, rotor 6000 and 10000 rpm);
     InputError when it is unstable there, unless ``allow_unstable``."""
-    from mprc.analysis.alternatives import eso_loop, rc_checks
+    from mprc.analysis.alternatives import eso_loop, rc_check
     from mprc.scenario import RPM
 
     if method == "ff":
@@ -461,13 +461,13 @@ def alternative_analysis(cfg: Config, method: str, allow_unstable: bool = False)
     else:
         parts, ok = [], True
         for rpm in (6000, 10000):
-            for c in rc_checks(cfg, 1.0, rpm * RPM):
-                h, w, f = c.worst
-                ok = ok and c.stable
-                parts.append(f"{c.angle} table at rotor {rpm} rpm: worst |q (1 - k_r a_h T e^(j w m Ts))| = {f:.4f} "
-                             f"at harmonic {h} ({w:.0f} rad/s)")
-        text = ("Repetitive controllers at omega 1 rad/s (per-harmonic condition on the lifted discrete loop, "
-                "below 1: each harmonic's update converges): " + "; ".join(parts) + ".")
+            c = rc_check(cfg, 1.0, rpm * RPM)
+            w, f = c.worst
+            ok = ok and c.stable
+            parts.append(f"{' and '.join(c.angles)} table{'s' if len(c.angles) > 1 else ''} at rotor {rpm} rpm: worst "
+                         f"{f:.4f} at {w:.0f} rad/s")
+        text = ("Repetitive controllers at omega 1 rad/s (plug-in condition on the lifted discrete loop, every "
+                "frequency to Nyquist, the tables as delays of one period; below 1: stable): " + "; ".join(parts) + ".")
     if not ok and not allow_unstable:
         raise InputError(f"the {method} design is unstable: {text} (--allow-unstable writes it anyway)")
     return [" * " + line for line in textwrap.wrap(_comment(text), 92)]
