@@ -104,7 +104,7 @@ def _case2(method, duration=1.5, on=0.25):
 
 
 def test_simulated_eso_reduces_the_60_omega_ripple_and_more_with_a_wider_bandwidth():
-    cfg = preset("corrected")
+    cfg = preset("corrected").replace({"eso.controller_bandwidth_rad_s": 0.0})  # beside the paper's PI
     pi = mprc.simulate(cfg, _case2("mprc", on=math.inf)).harmonics("omega_rad_s", [60.0])[0].amplitude
     amp = {}
     for w_o in (100.0, 400.0):
@@ -290,12 +290,54 @@ def test_eso_loop_keeps_the_pi_margin_as_its_bandwidth_goes_to_zero_and_loses_it
     from mprc.analysis import DiscreteLoop
     from mprc.analysis.alternatives import eso_loop
 
-    cfg = preset("corrected")
+    cfg = preset("corrected").replace({"eso.controller_bandwidth_rad_s": 0.0})  # beside the paper's PI
     pi_pm = ct.margin(DiscreteLoop(cfg, 1.0).speed_open_loop_ss())[1]
     loops = [eso_loop(cfg, 1.0, w) for w in (120.0, 250.0, 400.0)]
     assert all(e.stable for e in loops)
     assert abs(loops[0].phase_margin_deg - pi_pm) < 1.0
     assert loops[0].phase_margin_deg > loops[1].phase_margin_deg > loops[2].phase_margin_deg
+
+
+def _loop_gain_by_simulating_a_sine(cfg, f_hz):
+    """The ESO loop's gain L at f_hz from the simulator: a 0.01 rad/s sine on the speed reference
+    (1 s, no periodic disturbance), its closed loop H = omega_m / omega_ref fitted at the speed
+    instants of the second half, and L = -K_y P with P = H / (K_r + H K_y) (the controller's K_r,
+    K_y are its own arithmetic; the plant is what the simulator is)."""
+    from mprc.analysis.alternatives import eso_loop_parts
+
+    sc = Scenario(duration_s=1.0, speed_ref=Profile.sinusoid(0.01, f_hz, 1.0), rotor_speed=Profile.constant(0.0),
+                  speed_mprc_on_s=0.0, current_mprc_on_s=math.inf, method="eso")
+    r = mprc.simulate(cfg, sc)
+    idx = np.arange(len(r.t_s) // 2, len(r.t_s), round(cfg.T_speed_s / cfg.T_current_s))
+    tt = r.t_s[idx]
+    x = np.column_stack([np.sin(2 * np.pi * f_hz * tt), np.cos(2 * np.pi * f_hz * tt), np.ones_like(tt)])
+    cy, cr = (np.linalg.lstsq(x, r[ch][idx], rcond=None)[0] for ch in ("omega_meas_rad_s", "omega_ref_rad_s"))
+    h = (cy[0] + 1j * cy[1]) / (cr[0] + 1j * cr[1])
+    _, k_r, k_y = eso_loop_parts(cfg, 1.0, np.array([2 * np.pi * f_hz]))
+    return complex(-k_y[0] * h / (k_r[0] + h * k_y[0]))
+
+
+def test_the_default_eso_loop_has_30_degrees_of_phase_margin_on_the_discrete_loop_and_in_the_simulator():
+    # ADRC's bandwidth parameterization: w_c = 500 rad/s (the P gain w_c / b0 in place of the PI),
+    # w_o = 5 w_c. Measured: the discrete loop's margin 33.11 deg at 1143 rad/s; the simulator's loop
+    # gain (sines at 180 and 185 Hz, interpolated to |L| = 1) 33.07 deg at 1145 rad/s. Tolerances:
+    # the goal (30 deg) for both, 0.3 deg between them (0.04 measured) and 1 % on |L|.
+    from mprc.analysis.alternatives import eso_loop, eso_loop_parts
+
+    cfg = preset("corrected")
+    e = eso_loop(cfg, 1.0)
+    assert e.stable and e.controller_bandwidth_rad_s == 500.0 and e.bandwidth_rad_s == 2500.0
+    assert e.phase_margin_deg >= 30.0
+    clean = cfg.replace({"cogging": [], "flux": [], "load": [], "rotor.JrAr_kgm2": 0.0})
+    f = np.array([180.0, 185.0])
+    l_sim = np.array([_loop_gain_by_simulating_a_sine(clean, x) for x in f])
+    p, _, k_y = eso_loop_parts(clean, 1.0, 2 * np.pi * f)
+    np.testing.assert_allclose(np.abs(l_sim), np.abs(-k_y * p), rtol=0.01)
+    assert abs(l_sim[0]) > 1.0 > abs(l_sim[1])  # the crossover between them
+    frac = (1.0 - abs(l_sim[0])) / (abs(l_sim[1]) - abs(l_sim[0]))
+    phase = np.degrees(np.unwrap(np.angle(l_sim)))
+    pm_sim = 180.0 + phase[0] + frac * (phase[1] - phase[0])
+    assert pm_sim >= 30.0 and abs(pm_sim - e.phase_margin_deg) < 0.3
 
 
 @pytest.mark.parametrize("method", ["eso", "rc"])

@@ -381,10 +381,14 @@ SCHEMA: tuple[Field, ...] = (
        "giving (as a function of the gimbal angle) decays as exp(-t/tau), so that a phasor held for "
        "long is forgotten [s]", 0, 1e9, lo_open=True),
     # --- the alternatives to MPRC (issue 13): used by --controller eso / rc, mprc compare ---------
-    _f("eso.bandwidth_rad_s", 250.0,
+    _f("eso.bandwidth_rad_s", 2500.0,
        "w_o, bandwidth of the extended state observer of the lumped disturbance (both poles of its "
        "estimation error at exp(-w_o T_speed)); b0 = motor.K_T_Nm_per_A / gimbal.J_kgm2 [rad/s]", 0, 1e4,
        lo_open=True),
+    _f("eso.controller_bandwidth_rad_s", 500.0,
+       "w_c, the ESO loop's controller bandwidth (ADRC's bandwidth parameterization, Gao 2003): the "
+       "speed PI becomes the proportional gain w_c / b0, no integral (the observer's estimate takes "
+       "its place); 0: the ESO beside the speed PI as configured [rad/s]", 0, 1e4),
     _c("rc.angle", "both", "the repetitive controller's tables: one period of the mechanical angle's order "
        "rc.order (mechanical), one turn of the rotor angle (external), or both", ("mechanical", "external", "both")),
     _i("rc.order", 0, "periods per mechanical turn of the mechanical-angle table (0: the cogging order Nco)", 0, 10000),

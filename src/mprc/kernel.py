@@ -25,7 +25,8 @@ from mprc.twin import EsoParams, FfDef, RcDef, ServoParams
 from mprc.verdict import WindowRecorder, Windows
 
 __all__ = ["plant_params", "controller_params", "c_servo_params", "sim_config", "steady_state", "start_state",
-           "rejected", "run_kernel", "KernelRun", "paper_schedules", "resolve_schedules", "Sink", "WINDOW_SPEED_PERIODS"]
+           "rejected", "run_kernel", "KernelRun", "paper_schedules", "resolve_schedules", "Sink", "WINDOW_SPEED_PERIODS",
+           "eso_b0", "eso_speed_gains"]
 
 #: C status codes (mprc_status) and what they mean (declared in mprc._core, checked against C at load)
 STATUS = {code: text for code, (_, text) in _C_STATUS.items()}
@@ -140,6 +141,21 @@ def v_max_V(cfg: Config) -> float:
     return cfg["inverter.V_dc_V"] / math.sqrt(3.0) if cfg["inverter.limit"] else 0.0
 
 
+def eso_b0(cfg: Config) -> float:
+    """b0 = K_T / J of the ESO's model [rad/s^2 per A]."""
+    return cfg["motor.K_T_Nm_per_A"] / cfg["gimbal.J_kgm2"]
+
+
+def eso_speed_gains(cfg: Config) -> tuple[float, float]:
+    """(K_vp [A s/rad], K_vi [A/rad]) of the speed controller beside the ESO: with
+    ``eso.controller_bandwidth_rad_s`` = w_c > 0 the ADRC law u = (w_c e - z2) / b0 (Gao 2003, the
+    error e = omega_ref - omega_m), i.e. (w_c / b0, 0); with 0 the configured speed PI."""
+    w_c = cfg["eso.controller_bandwidth_rad_s"]
+    if w_c > 0.0:
+        return w_c / eso_b0(cfg), 0.0
+    return cfg["speed.K_p_As_per_rad"], cfg["speed.K_i_A_per_rad"]
+
+
 def controller_params(cfg: Config, schedules: dict[str, Schedule] | None = None, method: str = "mprc") -> ServoParams:
     """The servo controller's parameters (gains, limits, the resonator bank and its schedules) from ``cfg``;
     ``schedules`` as `resolve_schedules` takes them. ``method`` (`mprc.scenario.METHODS`): ``mprc``
@@ -153,8 +169,9 @@ def controller_params(cfg: Config, schedules: dict[str, Schedule] | None = None,
         if method == "ff":
             return dataclasses.replace(base, ff=ff_def(cfg))
         if method == "eso":
-            return dataclasses.replace(base, eso=EsoParams(1, cfg["eso.bandwidth_rad_s"],
-                                                           cfg["motor.K_T_Nm_per_A"] / cfg["gimbal.J_kgm2"]))
+            kp, ki = eso_speed_gains(cfg)
+            return dataclasses.replace(base, kp_speed_As_per_rad=kp, ki_speed_A_per_rad=ki,
+                                       eso=EsoParams(1, cfg["eso.bandwidth_rad_s"], eso_b0(cfg)))
         if method == "rc":
             return dataclasses.replace(base, rc=rc_defs(cfg))
         raise ConfigError(f"method = {method!r} is invalid: expected one of mprc, eso, rc, ff, ff+mprc")

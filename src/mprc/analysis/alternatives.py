@@ -16,9 +16,9 @@ import numpy as np
 from mprc.analysis.discrete import _lifted_ss
 from mprc.analysis.lifted import PeriodicLoop
 from mprc.config import Config
-from mprc.kernel import rc_defs
+from mprc.kernel import eso_b0, eso_speed_gains, rc_defs
 
-__all__ = ["EsoLoop", "eso_loop", "RcCheck", "rc_check", "RC_GRID_POINTS"]
+__all__ = ["EsoLoop", "eso_loop", "eso_loop_parts", "ESO_GRID_POINTS", "RcCheck", "rc_check", "RC_GRID_POINTS"]
 
 
 def _plant(cfg: Config, omega_rad_s: float) -> ct.StateSpace:
@@ -45,13 +45,15 @@ class EsoLoop:
     Attributes
     ----------
     bandwidth_rad_s : float - the observer's w_o [rad/s]
+    controller_bandwidth_rad_s : float - w_c of the ADRC law (0: the ESO beside the speed PI) [rad/s]
     spectral_radius : float - of the closed loop's eigenvalues; below 1: stable [-]
-    phase_margin_deg : float - at the gain crossover wcp (NaN: no crossover) [deg]
-    crossover_rad_s : float - wcp, where |L| = 1 [rad/s]
-    gain_margin_db : float - at the phase crossover (inf: none) [dB]
+    phase_margin_deg : float - the smallest over the gain crossovers (NaN: none) [deg]
+    crossover_rad_s : float - wcp, the crossover of that margin, where |L| = 1 [rad/s]
+    gain_margin_db : float - the smallest over the phase crossovers with |L| < 1 (inf: none) [dB]
     """
 
     bandwidth_rad_s: float
+    controller_bandwidth_rad_s: float
     spectral_radius: float
     phase_margin_deg: float
     crossover_rad_s: float
@@ -63,23 +65,48 @@ class EsoLoop:
 
 
 def _eso_controller(cfg: Config, bandwidth_rad_s: float, b0: float) -> ct.StateSpace:
-    """u = Gv(-y) - z2 / b0 (ref = 0) as a state space y [rad/s] -> u [A], states z1, z2, w, u[n-1]:
-    exactly the twin's arithmetic (mprc.twin.Eso, the PI in its form), linear once primed."""
-    ts, kvi = cfg.T_speed_s, cfg["speed.K_i_A_per_rad"]
+    """u = Gv(r - y) - z2 / b0 as a state space [r, y] [rad/s] -> u [A], states z1, z2, (w,) u[n-1]:
+    exactly the twin's arithmetic (mprc.twin.Eso, the controller `mprc.kernel.eso_speed_gains` in the
+    speed PI's form; w, the PI's integral, only when K_vi > 0), linear once primed."""
+    ts = cfg.T_speed_s
+    kvp, kvi = eso_speed_gains(cfg)
     beta = math.exp(-bandwidth_rad_s * ts)
     l1, l2 = 1.0 - beta * beta, (1.0 - beta) ** 2 / ts
-    kp = cfg["speed.K_p_As_per_rad"] + _pi_c(cfg) * kvi * ts
-    # p = z1 + Ts z2 + Ts b0 up; z1' = (1 - l1) p + l1 y; z2' = z2 + l2 (y - p); w' = w - Kvi Ts y;
-    # u = -kp y + w - z2' / b0; up' = u
+    kp = kvp + _pi_c(cfg) * kvi * ts
+    # p = z1 + Ts z2 + Ts b0 up; z1' = (1 - l1) p + l1 y; z2' = z2 + l2 (y - p); w' = w + Kvi Ts (r - y);
+    # u = kp (r - y) + w - z2' / b0; up' = u
     p_row = np.array([1.0, ts, 0.0, ts * b0])
     z1n = (1 - l1) * p_row
     z2n = np.array([0.0, 1.0, 0.0, 0.0]) - l2 * p_row
     u_row = np.array([0.0, 0.0, 1.0, 0.0]) - z2n / b0
     A = np.vstack([z1n, z2n, [0.0, 0.0, 1.0, 0.0], u_row])
-    B = np.array([[l1], [l2], [-kvi * ts], [-kp - l2 / b0]])
+    B = np.array([[0.0, l1], [0.0, l2], [kvi * ts, -kvi * ts], [kp, -kp - l2 / b0]])
     C = u_row[None, :]
-    D = np.array([[-kp - l2 / b0]])
-    return ct.ss(A, B, C, D, ts)
+    D = np.array([[kp, -kp - l2 / b0]])
+    keep = [0, 1, 2, 3] if kvi > 0.0 else [0, 1, 3]
+    return ct.ss(A[np.ix_(keep, keep)], B[keep], C[:, keep], D, ts)
+
+
+def _margins(loop: np.ndarray, w: np.ndarray) -> tuple[float, float, float]:
+    """(phase margin [deg], its crossover [rad/s], gain margin [dB]) of the loop gain L(e^{j w Ts})
+    on the grid ``w``: the smallest over every crossing of |L| = 1, and over the crossings of the phase
+    through -180 deg with |L| < 1."""
+    mag, phase = np.abs(loop), np.angle(loop)
+    cross = np.where(np.diff(np.sign(mag - 1.0)) != 0)[0]
+    pm, wcp = math.nan, math.nan
+    for i in cross:
+        m = 180.0 + math.degrees(float(np.angle(loop[i])))
+        if math.isnan(pm) or m < pm:
+            pm, wcp = m, float(w[i])
+    # the phase crosses -180 deg where Im L changes sign with Re L < 0; the margin to a gain increase
+    # is at the crossings with |L| < 1
+    flips = np.where((np.diff(np.sign(loop.imag)) != 0) & (loop.real[:-1] < 0) & (mag[:-1] < 1.0))[0]
+    gm = min((-20 * math.log10(float(mag[i])) for i in flips), default=math.inf)
+    return pm, wcp, gm
+
+
+#: the frequency grid of the ESO loop's margins: 4000 points, log-spaced from 1 rad/s to Nyquist
+ESO_GRID_POINTS = 4000
 
 
 def eso_loop(cfg: Config, omega_rad_s: float = 1.0, bandwidth_rad_s: float | None = None,
@@ -89,7 +116,7 @@ def eso_loop(cfg: Config, omega_rad_s: float = 1.0, bandwidth_rad_s: float | Non
     Parameters
     ----------
     cfg : Config
-        The plant (and, without ``model``, the controller's b0 = K_T / J).
+        The plant (and, without ``model``, the controller: b0 = K_T / J, `eso_speed_gains`).
     omega_rad_s : float
         Operating gimbal speed [rad/s].
     bandwidth_rad_s : float, optional
@@ -103,14 +130,28 @@ def eso_loop(cfg: Config, omega_rad_s: float = 1.0, bandwidth_rad_s: float | Non
     """
     ctrl = model or cfg
     w_o = float(bandwidth_rad_s if bandwidth_rad_s is not None else ctrl["eso.bandwidth_rad_s"])
-    b0 = ctrl["motor.K_T_Nm_per_A"] / ctrl["gimbal.J_kgm2"]
+    if bandwidth_rad_s is not None:
+        ctrl = ctrl.replace({"eso.bandwidth_rad_s": w_o})
     plant = _plant(cfg, omega_rad_s)
-    k = _eso_controller(ctrl, w_o, b0)
+    k = _eso_controller(ctrl, w_o, eso_b0(ctrl))[:, 1]
     closed = ct.feedback(plant, k, sign=1)  # u = K y: positive feedback of K
     rho = float(np.abs(np.linalg.eigvals(closed.A)).max())
-    gm, pm, wcg, wcp = ct.margin(-k * plant)
-    return EsoLoop(w_o, rho, float(pm) if np.isfinite(wcp) else math.nan, float(wcp),
-                   20 * math.log10(gm) if np.isfinite(gm) and gm > 0 else math.inf)
+    w = np.logspace(0.0, math.log10(math.pi / cfg.T_speed_s), ESO_GRID_POINTS)
+    p, _, k_y = eso_loop_parts(cfg, omega_rad_s, w, ctrl)
+    pm, wcp, gm = _margins(-k_y * p, w)
+    return EsoLoop(w_o, float(ctrl["eso.controller_bandwidth_rad_s"]), rho, pm, wcp, gm)
+
+
+def eso_loop_parts(cfg: Config, omega_rad_s: float, w_rad_s: np.ndarray,
+                   model: Config | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(P, K_r, K_y) at each frequency of ``w_rad_s``: the lifted plant iq_ref -> measured speed and
+    the ESO controller's two inputs (u = K_r r + K_y y). The loop gain is L = -K_y P, the reference's
+    closed loop H = P K_r / (1 - P K_y); from a simulated H, P = H / (K_r + H K_y)."""
+    ctrl = model or cfg
+    z = np.exp(1j * np.asarray(w_rad_s, dtype=float) * cfg.T_speed_s)
+    k = _eso_controller(ctrl, float(ctrl["eso.bandwidth_rad_s"]), eso_b0(ctrl))
+    return (_frequency_response(_plant(cfg, omega_rad_s), z), _frequency_response(k[:, 0], z),
+            _frequency_response(k[:, 1], z))
 
 
 def _frequency_response(sys: ct.StateSpace, z: np.ndarray) -> np.ndarray:
