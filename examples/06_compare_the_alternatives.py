@@ -14,6 +14,7 @@ print(table.filter(regex="method|dB|verdict|max_error").to_string())
 # %% [markdown]
 # With the quick durations the repetitive controller has not finished learning the 60 omega table
 # (it takes about 1.5 s; `mprc compare` without `--quick` runs 4 s and it reaches about 38-40 dB, as
-# MPRC does, which converges in 0.025 s). The observer alone takes little off: its bandwidth is held
-# down by the speed loop's phase margin. `mprc compare --out DIR` writes the table with spectra and
-# traces as HTML.
+# MPRC does, which converges in 0.025 s). The observer loop (ADRC at w_c = 500 rad/s, w_o = 2500 rad/s,
+# 33 degrees of phase margin) takes about as much off 60 omega as the paper's PI and a few dB off the
+# rotor frequency: at 30 degrees its bandwidth is the PI's. `mprc compare --out DIR` writes the table
+# with spectra and traces as HTML.

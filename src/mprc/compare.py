@@ -143,8 +143,8 @@ def _settling_s(cfg: Config, r: Result, freq: float, rotor: float, start_s: floa
 
 def _analysis(cfg: Config, method: str) -> tuple[float, float]:
     """(phase margin of the speed loop at omega 1 rad/s [deg]: PI alone for pi and mprc, the ESO loop's for
-    eso; the repetitive controller's largest convergence factor over its harmonics at 1 rad/s and rotor
-    6000 and 10000 rpm), on the lifted discrete loop; NaN where it does not apply."""
+    eso; the repetitive controllers' plug-in condition, its largest value over the frequencies at 1 rad/s
+    and rotor 6000 and 10000 rpm), on the lifted discrete loop; NaN where it does not apply."""
     import control as ct
 
     from mprc.analysis import DiscreteLoop
@@ -315,8 +315,10 @@ def compare(cfg: Config, methods=tuple(COMPARED), quick: bool = False, progress=
         "6 dB taken off).",
         "state_bytes: the method's own state, tables and parameters beyond the PI cascade's, from the C sizes (double).",
         "phase_margin_deg: the speed loop's at omega 1 rad/s on the lifted discrete loop (PI alone for pi and mprc, "
-        "whose resonators are judged by their spectral radius in mprc design); rc_worst_factor: the repetitive "
-        "controller's largest |q (1 - k_r a_h T e^(j w m Ts))| over its harmonics (below 1: converges).",
+        "whose resonators are judged by their spectral radius in mprc design; for eso the ESO loop with its own "
+        "controller, eso.controller_bandwidth_rad_s); rc_worst_factor: the repetitive controllers' plug-in "
+        "condition (|q (1 - k_r a T e^(j w m Ts))|, or with both tables the spectral radius of the loop of their "
+        "delays) at its largest over the frequencies to Nyquist (below 1: stable).",
         "Not computed here: instructions per tick (benchmarks/controller_cost.py measures the MPRC servo), the "
         "sweep's robustness fraction.",
         "ff: calibrated in this run by mprc calibrate's default move (2 turns each way at 0.5 rad/s, 256 entries, "

@@ -167,6 +167,7 @@ def design_header(cfg: Config, schedules: dict[str, Schedule] | None = None, *, 
     def R(x):
         return f"{up}_R({_num(x)})"
 
+    adrc = bool(sp.eso.on) and cfg["eso.controller_bandwidth_rad_s"] > 0.0
     rows = [
         ("ts_current_s", R(sp.ts_current_s),
          f"current-loop period [s]: 1 / sampling.f_current_Hz; {_field(cfg, 'sampling.f_current_Hz')}"),
@@ -175,8 +176,11 @@ def design_header(cfg: Config, schedules: dict[str, Schedule] | None = None, *, 
          f"{_field(cfg, 'sampling.f_speed_Hz')}"),
         ("kp_current_V_per_A", R(sp.kp_current_V_per_A), _field(cfg, "current.K_p_V_per_A")),
         ("ki_current_V_per_As", R(sp.ki_current_V_per_As), _field(cfg, "current.K_i_V_per_As")),
-        ("kp_speed_As_per_rad", R(sp.kp_speed_As_per_rad), _field(cfg, "speed.K_p_As_per_rad")),
-        ("ki_speed_A_per_rad", R(sp.ki_speed_A_per_rad), _field(cfg, "speed.K_i_A_per_rad")),
+        ("kp_speed_As_per_rad", R(sp.kp_speed_As_per_rad), _field(cfg, "speed.K_p_As_per_rad") if not adrc else
+         f"derived: the ESO loop's w_c / b0 (ADRC; b0 = motor.K_T_Nm_per_A / gimbal.J_kgm2); "
+         f"{_field(cfg, 'eso.controller_bandwidth_rad_s')}"),
+        ("ki_speed_A_per_rad", R(sp.ki_speed_A_per_rad), _field(cfg, "speed.K_i_A_per_rad") if not adrc else
+         "0: the ESO loop has no integral (its disturbance estimate takes its place)"),
         ("v_max_V", R(sp.v_max_V),
          (f"circular voltage limit [V], derived: inverter.V_dc_V / sqrt(3) = {cfg['inverter.V_dc_V']:g} V / sqrt(3) "
           f"(inverter.limit = true); {_field(cfg, 'inverter.V_dc_V')}") if limit else
@@ -457,7 +461,8 @@ def alternative_analysis(cfg: Config, method: str, allow_unstable: bool = False)
         ok = e.stable
         text = (f"ESO loop at omega 1 rad/s (lifted discrete model): spectral radius {e.spectral_radius:.4f} "
                 f"({'stable' if ok else 'UNSTABLE'}), phase margin {e.phase_margin_deg:.1f} deg at {e.crossover_rad_s:.0f} "
-                f"rad/s (the PI alone: about 29.8 deg).")
+                f"rad/s with w_c = {e.controller_bandwidth_rad_s:g} rad/s (0: beside the speed PI, whose margin alone is "
+                f"about 29.8 deg) and w_o = {e.bandwidth_rad_s:g} rad/s.")
     else:
         parts, ok = [], True
         for rpm in (6000, 10000):
