@@ -1,6 +1,6 @@
 """Issue 13: the alternatives to MPRC on the same plant, each a C controller with a Python twin.
 
-``eso``: the discrete extended state observer (core/include/mprc/eso.h), C against its twin bit for
+``eso``: the discrete extended state observer (core/control/include/mprc/eso.h), C against its twin bit for
 bit in double, alone and inside the servo; its estimation error has both poles at exp(-w_o Ts); the
 simulator runs it with no Python per tick."""
 
@@ -13,10 +13,10 @@ import pytest
 
 import mprc
 from mprc import RPM, Profile, Scenario
-from mprc._core import core
+from mprc.sim.binding import core
 from mprc.config import preset
-from mprc.kernel import controller_params
-from mprc.twin import Eso, Rc, Servo
+from mprc.sim.kernel import controller_params
+from mprc.sim.twin import Eso, Rc, Servo
 
 from test_twin import CServo, drive, inputs, random_params
 
@@ -120,7 +120,7 @@ def test_an_unknown_method_is_refused_naming_the_allowed():
         Scenario(method="ilc")
 
 
-# --- rc: angle-domain plug-in repetitive control (core/include/mprc/rc.h) ---------------------------
+# --- rc: angle-domain plug-in repetitive control (core/control/include/mprc/rc.h) ---------------------------
 
 class CRc:
     """mprc_rc and its table through ctypes."""
@@ -354,7 +354,7 @@ def test_export_c_writes_the_alternative_and_the_c_init_accepts_it(tmp_path, met
     assert cli(["export-c", "--preset", "corrected", "--controller", method, "--out", str(tmp_path)]) == 0
     header = (tmp_path / "mprc_design.h").read_text()
     assert ("Repetitive controllers at omega 1 rad/s" if method == "rc" else "ESO loop at omega 1 rad/s") in header
-    core_dir = Path(__file__).resolve().parents[1] / "core"
+    core_dir = Path(__file__).resolve().parents[1] / "core" / "control"
     (tmp_path / "check.c").write_text(
         '#include <stdio.h>\n#include "mprc_design.h"\nstatic mprc_servo s;\n'
         'int main(void) { int st = mprc_servo_init(&s, &mprc_design_params);\n'
@@ -387,11 +387,11 @@ def test_design_reports_the_rc_condition_and_the_eso_loop_over_the_envelope(tmp_
     assert len(err) == 1 and "rc.q = 0.999 with rc.gain = 1.5 makes the" in err[0] and "expected below 1" in err[0]
 
 
-# --- ff: the calibrated anticogging feedforward (mprc_ff_def, mprc.anticogging) -----------------------
+# --- ff: the calibrated anticogging feedforward (mprc_ff_def, mprc.alternatives.anticogging) -----------------------
 
 @pytest.fixture(scope="module")
 def calibration():
-    from mprc.anticogging import calibrate
+    from mprc.alternatives.anticogging import calibrate
 
     return calibrate(preset("corrected"))  # 2 turns each way at 0.5 rad/s, 256 entries, 4 pairs
 
@@ -430,7 +430,7 @@ def test_ff_takes_20_db_off_60_omega_and_nothing_off_the_unbalance(calibration):
 
 
 def test_calibration_bad_input(tmp_path):
-    from mprc.anticogging import calibrate, fit_table
+    from mprc.alternatives.anticogging import calibrate, fit_table
     from mprc.config import ConfigError
 
     theta = np.linspace(0, 0.05, 50)  # less than one period of 60 theta (0.105 rad)

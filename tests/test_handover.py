@@ -1,4 +1,4 @@
-"""The low-speed handover of the 6p omega speed resonator (core/src/servo.c, ``tune``).
+"""The low-speed handover of the 6p omega speed resonator (core/control/src/servo.c, ``tune``).
 
 Slow reversal: omega_ref ramps -2 -> 2 rad/s over 20 s from t0, rotor 10000 rpm, both MPRC on at
 0.25 s. Before the handover (the output faded with the input, the state cleared at zero fade), the
@@ -16,9 +16,9 @@ import pytest
 import mprc
 from mprc.reproduction.cases import run_case4
 from mprc.config import preset
-from mprc.kernel import controller_params, steady_state
-from mprc.scenario import RPM, Profile, Scenario
-from mprc.twin import Servo
+from mprc.sim.kernel import controller_params, steady_state
+from mprc.sim.scenario import RPM, Profile, Scenario
+from mprc.sim.twin import Servo
 
 CFG = preset("corrected")
 ON_S = 0.25

@@ -7,11 +7,11 @@ import math
 import numpy as np
 import pytest
 
-from mprc._core import core
+from mprc.sim.binding import core
 from mprc.config import preset
-from mprc.kernel import c_servo_params, controller_params
-from mprc.schedules import Schedule
-from mprc.twin import PI, Rotation, Resonator, Servo, schedule_eval
+from mprc.sim.kernel import c_servo_params, controller_params
+from mprc.config.schedules import Schedule
+from mprc.sim.twin import PI, Rotation, Resonator, Servo, schedule_eval
 
 
 def random_bank(rng) -> list[dict]:
@@ -196,7 +196,7 @@ def test_preload_outside_the_limits_is_refused_and_changes_nothing(make):
     assert servo.current_step(0.3, 0.0, 0.2) == fresh.current_step(0.3, 0.0, 0.2)
 
 
-# --- the PI forms (core/include/mprc/pi.h): each one in C equals its twin ------------------------
+# --- the PI forms (core/control/include/mprc/pi.h): each one in C equals its twin ------------------------
 
 @pytest.mark.parametrize("current_form,speed_form,seed", [
     ("forward", "forward", 0), ("tustin", "tustin", 1), ("tustin", "forward", 2), ("backward", "tustin", 3)])

@@ -13,10 +13,10 @@ from dataclasses import dataclass
 import control as ct
 import numpy as np
 
-from mprc.analysis.discrete import _lifted_ss
+from mprc.analysis.discrete import lifted_state_space
 from mprc.analysis.lifted import PeriodicLoop
 from mprc.config import Config
-from mprc.kernel import eso_b0, eso_speed_gains, rc_defs
+from mprc.sim.kernel import eso_b0, eso_speed_gains, rc_defs
 
 __all__ = ["EsoLoop", "eso_loop", "eso_loop_parts", "ESO_GRID_POINTS", "RcCheck", "rc_check", "RC_GRID_POINTS"]
 
@@ -24,7 +24,7 @@ __all__ = ["EsoLoop", "eso_loop", "eso_loop_parts", "ESO_GRID_POINTS", "RcCheck"
 def _plant(cfg: Config, omega_rad_s: float) -> ct.StateSpace:
     """iq_ref at the speed instants [A] -> measured speed [rad/s], the speed PI out of the loop."""
     plant = PeriodicLoop(cfg, omega_rad_s, (), speed_pi=False)
-    return _lifted_ss(plant, plant.monodromy())
+    return lifted_state_space(plant, plant.monodromy())
 
 
 def _pi_c(cfg: Config) -> float:
@@ -66,7 +66,7 @@ class EsoLoop:
 
 def _eso_controller(cfg: Config, bandwidth_rad_s: float, b0: float) -> ct.StateSpace:
     """u = Gv(r - y) - z2 / b0 as a state space [r, y] [rad/s] -> u [A], states z1, z2, (w,) u[n-1]:
-    exactly the twin's arithmetic (mprc.twin.Eso, the controller `mprc.kernel.eso_speed_gains` in the
+    exactly the twin's arithmetic (mprc.sim.twin.Eso, the controller `mprc.sim.kernel.eso_speed_gains` in the
     speed PI's form; w, the PI's integral, only when K_vi > 0), linear once primed."""
     ts = cfg.T_speed_s
     kvp, kvi = eso_speed_gains(cfg)
@@ -233,7 +233,7 @@ RC_SPEED_BAND = 0.02
 
 
 def rc_check(cfg: Config, omega_rad_s: float, rotor_speed_rad_s: float = 0.0) -> RcCheck:
-    """The plug-in RC condition of every table of `mprc.kernel.rc_defs` at constant gimbal speed
+    """The plug-in RC condition of every table of `mprc.sim.kernel.rc_defs` at constant gimbal speed
     ``omega_rad_s`` (and over +-RC_SPEED_BAND of it: the factor is the largest) and rotor speed
     ``rotor_speed_rad_s`` (see `RcCheck`)."""
     defs = rc_defs(cfg)

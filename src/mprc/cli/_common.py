@@ -1,0 +1,119 @@
+"""Options shared by the subcommands: choosing the configuration, parsing number lists."""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+
+from mprc.config import DEFAULT_PRESET, PRESETS, Config, load_config, parse_overrides, preset
+from mprc.errors import InputError
+from mprc.config.schedules import Schedule, load_schedules
+
+__all__ = ["add_config_args", "config_from_args", "parse_floats", "add_schedule_arg", "schedules_from_args",
+           "design_record", "export_design", "check_new_file"]
+
+
+def add_config_args(parser: argparse.ArgumentParser) -> None:
+    group = parser.add_argument_group("configuration")
+    choice = group.add_mutually_exclusive_group()
+    choice.add_argument("--preset", default=DEFAULT_PRESET, help=f"built-in configuration: {', '.join(PRESETS)} "
+                        f"(default: {DEFAULT_PRESET}, stable over the whole design envelope; paper: the "
+                        f"paper's own gains, for reproduction)")
+    choice.add_argument("--config", metavar="FILE", help=f"TOML file of [section] key = value over the "
+                        f"{DEFAULT_PRESET} preset")
+    group.add_argument("--set", metavar="KEY=VALUE", action="append", default=[],
+                       help="override one field, e.g. --set mprc.eps_Omega=0.05 (repeatable; "
+                            "`mprc params` lists the keys)")
+
+
+def config_from_args(args: argparse.Namespace) -> Config:
+    """The Config that --preset/--config and --set describe (raises ConfigError)."""
+    base = load_config(args.config) if args.config else preset(args.preset)
+    return base.replace(parse_overrides(args.set))
+
+
+def parse_floats(text: str, option: str, positive: bool = False) -> list[float]:
+    """``"60,120"`` -> [60.0, 120.0]; InputError naming ``option`` on bad input."""
+    try:
+        values = [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise InputError(f"{option} {text!r} is invalid: expected numbers separated by commas") from None
+    if not values or not all(math.isfinite(v) and (v > 0 or not positive) for v in values):
+        raise InputError(f"{option} {text!r} is invalid: expected {'positive ' if positive else ''}finite "
+                         f"numbers separated by commas")
+    return values
+
+
+def add_schedule_arg(parser: argparse.ArgumentParser) -> None:
+    """The ``--schedule paper|auto|FILE`` option that `schedules_from_args` resolves."""
+    parser.add_argument("--schedule", default=None, metavar="paper|auto|FILE",
+                        help="phase schedules: paper (eqs. 34-36), auto (computed on the discrete loop, as "
+                             "`mprc design`) or a TOML file with [schedules.<name>] tables (default: the "
+                             "--config file's, else paper)")
+
+
+def schedules_from_args(args: argparse.Namespace, cfg: Config) -> tuple[dict[str, Schedule], str]:
+    """Every resonator's schedule (`mprc.sim.kernel.resolve_schedules`: what the controller runs, and so
+    what the checks, the exports and the metadata must see) from ``--schedule paper|auto|FILE``
+    (default: the ``--config`` file's ``[schedules.*]`` tables, else each resonator row's own), and
+    where they came from."""
+    from mprc.sim.kernel import resolve_schedules
+
+    given, text = _given_schedules(args, cfg)
+    return resolve_schedules(cfg, given), text
+
+
+def _given_schedules(args: argparse.Namespace, cfg: Config) -> tuple[dict[str, Schedule] | None, str]:
+    choice = args.schedule
+    if choice is None and not args.config:
+        return None, "each row's schedule (paper unless it says)"
+    if choice == "paper":
+        from mprc.sim.kernel import paper_schedules
+
+        return paper_schedules(cfg), "the paper's schedules (34)-(36)"
+    if choice == "auto":
+        from mprc.analysis import auto_schedules
+
+        return auto_schedules(cfg), "automatic schedules (mprc design, on the discrete loop)"
+    path = Path(choice if choice is not None else args.config)
+    return load_schedules(path, cfg), f"schedule file {path.name}"
+
+
+def export_design(args: argparse.Namespace) -> dict:
+    """What ``export-c`` and ``export-fmu`` export, from ``--preset``/``--config``, ``--set`` and
+    ``--schedule``: the keywords ``cfg``, ``schedules``, ``origin`` (how it was chosen, for the
+    files' first comment: ``preset corrected with --set K=V, the paper's schedules (34)-(36)``),
+    ``schedule_sources`` and ``record`` (the schedule file's `DesignRecord`, whose envelope is
+    checked) of `mprc.deploy.export_c.export_c` and `mprc.deploy.fmu.export_fmu`."""
+    cfg = config_from_args(args)
+    schedules, schedule_text = schedules_from_args(args, cfg)
+    origin = f"preset {args.preset}" if not args.config else f"config file {Path(args.config).name}"
+    if args.set:
+        origin += " with " + ", ".join(f"--set {item}" for item in args.set)
+    return {"cfg": cfg, "schedules": schedules, "origin": f"{origin}, {schedule_text}",
+            "schedule_sources": {name: schedule_text for name in schedules or {}},  # tables equal to the paper's say so
+            "record": design_record(args)}
+
+
+def design_record(args: argparse.Namespace):
+    """The `DesignRecord` of the ``--schedule`` file (else of the ``--config`` file), if it has a
+    ``[design]`` table; None otherwise (the paper's and the ``auto`` schedules are designed for
+    `mprc.config.schedules`' default envelope)."""
+    from mprc.config.schedules import load_design_record
+
+    choice = args.schedule
+    if choice in ("paper", "auto") or (choice is None and not args.config):
+        return None
+    return load_design_record(Path(choice if choice is not None else args.config))
+
+
+def check_new_file(option: str, path: str | Path, force: bool) -> Path:
+    """``path`` for ``option`` to write: refused (InputError) where it is a folder, or a file that
+    exists without ``force``; checked before any work."""
+    path = Path(path)
+    if path.is_dir():
+        raise InputError(f"{option} {str(path)!r} is a directory: expected a file name")
+    if path.exists() and not force:
+        raise InputError(f"{option} {str(path)!r} exists: expected a new file (--force replaces it)")
+    return path

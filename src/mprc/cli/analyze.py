@@ -1,0 +1,121 @@
+"""``mprc analyze``: amplitude and phase of given harmonics in one column of a CSV file."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from mprc.errors import InputError
+from mprc.harmonics import fit_harmonics
+from mprc.logs import column_names, read_columns
+
+__all__ = ["register", "run"]
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``analyze`` parser to the CLI's subparsers.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        What ``ArgumentParser.add_subparsers`` returned.
+    """
+    parser = subparsers.add_parser(
+        "analyze", help="fit harmonics to a column of a CSV file (or an .npz or .parquet time series)",
+        description="Fit a constant plus one sinusoid A sin(w t + phase) per given frequency, "
+                    "jointly by least squares, to one column of a CSV file with a header row.")
+    parser.add_argument("file", type=Path, metavar="FILE", help="CSV file with a header row, or the .npz or "
+                        ".parquet time series of `mprc simulate --format`")
+    parser.add_argument("--column", required=True, metavar="NAME", help="column to analyze")
+    parser.add_argument("--time-column", metavar="NAME",
+                        help="column of sample times [s], any spacing (or give --rate; default t_s when the "
+                             "file has it, as mprc's own time series do)")
+    parser.add_argument("--rate", metavar="HZ",
+                        help="sample rate [Hz] of equally spaced rows, the first at t = 0 "
+                             "(or give --time-column)")
+    parser.add_argument("--harmonics", required=True, metavar="F1,F2,...",
+                        help="angular frequencies to fit [rad/s], comma-separated")
+    parser.add_argument("--window", metavar="T0,T1",
+                        help="fit only samples with T0 <= t <= T1 [s] "
+                             "(default: the second half of the record, the steady state)")
+    parser.add_argument("--json", action="store_true",
+                        help='print a JSON list of {"frequency_rad_s", "amplitude[_UNIT]", "phase_rad"}, as the '
+                             'simulation summary (UNIT from the column name, e.g. omega_rad_s -> amplitude_rad_s)')
+    parser.set_defaults(func=run)
+
+
+#: units that a column name may end in (mprc's own time series name every column so)
+UNITS = ("rad_s", "rad", "A", "V", "Nm", "s")
+
+
+def unit_of(column: str) -> str:
+    """The unit suffix of a column name (``omega_rad_s`` -> ``rad_s``), or "" when it has none."""
+    return next((u for u in UNITS if column.endswith("_" + u)), "")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Fit the harmonics and print a table, or JSON with ``--json``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed ``analyze`` arguments.
+
+    Returns
+    -------
+    int
+        Exit code 0.
+
+    Raises
+    ------
+    InputError
+        For an unreadable file, unknown column, non-numeric cell, bad option value, or any
+        input ``fit_harmonics`` rejects.
+    """
+    if args.time_column is not None and args.rate is not None:
+        raise InputError("give one of --time-column NAME and --rate HZ, not both")
+    if args.time_column is None and args.rate is None:
+        if "t_s" not in column_names(args.file):
+            raise InputError(f"{args.file} has no t_s column: give --time-column NAME or --rate HZ")
+        args.time_column = "t_s"  # mprc's own time series
+    freqs_rad_s = _numbers("--harmonics", args.harmonics)
+    names = [args.column] + ([args.time_column] if args.time_column else [])
+    columns = read_columns(args.file, names)
+    x = columns[args.column]
+    if args.time_column:
+        t_s = columns[args.time_column]
+    else:
+        (rate_hz,) = _numbers("--rate", args.rate, count=1)
+        if not (math.isfinite(rate_hz) and rate_hz > 0):
+            raise InputError(f"--rate must be a positive number of Hz, got {args.rate!r}")
+        t_s = np.arange(x.size) / rate_hz
+    if args.window:
+        window = tuple(_numbers("--window", args.window, count=2))
+    else:
+        window = (0.5 * (t_s.min() + t_s.max()), t_s.max())
+
+    fit = fit_harmonics(t_s, x, freqs_rad_s, window=window)
+    if args.json:
+        print(json.dumps([h.as_dict(unit_of(args.column)) for h in fit], indent=2))
+        return 0
+    print(f"column {args.column!r}, window {window[0]:g} s to {window[1]:g} s")
+    print(f"{'frequency_rad_s':>16} {'amplitude':>14} {'phase_deg':>10}")
+    for h in fit:
+        print(f"{h.frequency_rad_s:>16.6g} {h.amplitude:>14.6g} {math.degrees(h.phase_rad):>10.2f}")
+    return 0
+
+
+def _numbers(option: str, text: str, count: int | None = None) -> list[float]:
+    """Parse a comma-separated list of numbers given to ``option``."""
+    try:
+        values = [float(item) for item in text.split(",")]
+    except ValueError:
+        raise InputError(f"{option} {text!r} is not a comma-separated list of numbers") from None
+    if count is not None and len(values) != count:
+        raise InputError(f"{option} {text!r} needs {count} comma-separated number(s), "
+                         f"got {len(values)}")
+    return values

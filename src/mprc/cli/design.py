@@ -1,0 +1,237 @@
+"""``mprc design``: the paper's section 3 for a configuration: loop phases, schedules, margins, envelope, figures."""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from pathlib import Path
+
+from mprc.cli._common import add_config_args, check_new_file, config_from_args
+from mprc.errors import InputError
+from mprc.outputs import Staging
+from mprc.sim.scenario import RPM
+from mprc.config.schedules import GIMBAL_RANGE_RAD_S, ROTOR_RANGE_RAD_S
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "design", help="phase schedules, stability margins and envelope verdict of the MPRC design, with figures",
+        description="Compute arg G' of each resonator's loop (continuous or discrete), the paper's and the "
+                    "automatic phase schedules and their margins to +-90 degrees (eqs. 23, 33), the largest "
+                    "stable gains, the stability of the complete discrete loop over the envelope (default "
+                    "omega in [0.1, 2] and Omega in [0, 1100] rad/s), the predicted harmonics, and where "
+                    "the design needs more voltage or current than the inverter and speed.i_q_max_A give "
+                    "(saturates). Writes fig8_bode.png, schedules.png, stability_map.png, root_locus.png "
+                    "and summary.json to --out.")
+    add_config_args(p)
+    p.add_argument("--controller", choices=("mprc", "eso", "rc"), default="mprc",
+                   help="mprc: the resonator bank's design (default); eso: the disturbance observer's loop "
+                        "(stability and phase margin) and rc: the repetitive controller's per-harmonic "
+                        "condition, over the envelope's grid on the discrete loop (summary.json only; an "
+                        "unstable rc design is bad input, exit code 2)")
+    p.add_argument("--model", choices=("discrete", "continuous"), default="discrete",
+                   help="loop model of arg G' for the automatic schedules and the margins (default discrete: "
+                        "the simulator's sampling, holds and delays; the envelope scan is always discrete)")
+    p.add_argument("--segments", type=int, default=None, metavar="N",
+                   help="also design the best piecewise-constant schedules with N segments (the paper's style)")
+    p.add_argument("--omega-max", type=float, default=GIMBAL_RANGE_RAD_S[1], metavar="RAD_S",
+                   help=f"largest gimbal speed |omega| of the envelope [rad/s] (default {GIMBAL_RANGE_RAD_S[1]:g}; "
+                        f"it starts at {GIMBAL_RANGE_RAD_S[0]:g}, where the gimbal resonators fade out)")
+    p.add_argument("--rotor-rpm-max", type=float, default=ROTOR_RANGE_RAD_S[1] / RPM, metavar="RPM",
+                   help=f"largest rotor speed Omega of the envelope [rpm] (default {ROTOR_RANGE_RAD_S[1] / RPM:.0f}, "
+                        f"{ROTOR_RANGE_RAD_S[1]:g} rad/s; it starts at 0)")
+    p.add_argument("--save-schedules", metavar="FILE", default=None,
+                   help="write the automatic schedules as TOML ([schedules.<name>] tables) for "
+                        "`mprc simulate --schedule FILE`, with the [design] table: the envelope, the "
+                        "stability verdict, the worst spectral radius and saturates")
+    p.add_argument("--force", action="store_true", help="with --save-schedules: replace an existing FILE")
+    p.add_argument("--out", default="mprc-out/design", metavar="DIR", help="output folder (default mprc-out/design)")
+    p.add_argument("--no-figures", action="store_true", help="skip the figures")
+    p.add_argument("--json", action="store_true", help="print the JSON summary to stdout")
+    p.set_defaults(func=run)
+
+
+#: the files `mprc design` writes into --out (a run replaces all of them: figures it skips are removed)
+FILES = ("fig8_bode.png", "schedules.png", "stability_map.png", "root_locus.png", "summary.json")
+
+
+def run(args) -> int:
+    from mprc.sim.binding import SCHEDULE_MAX
+    from mprc.analysis.design import design
+    from mprc.config.schedules import save_schedules
+
+    cfg = config_from_args(args)
+    if args.segments is not None and not 1 <= args.segments <= SCHEDULE_MAX:
+        raise InputError(f"--segments = {args.segments} is invalid: expected an integer in [1, {SCHEDULE_MAX}]")
+    ranges = _envelope(cfg, args)
+    if args.controller != "mprc":
+        return _alternative(cfg, args, ranges)
+    saved = check_new_file("--save-schedules", args.save_schedules, args.force) if args.save_schedules else None
+    with Staging(args.out, FILES) as stage:  # the folder is checked (and made) before the work
+        bar = _progress_bar(args)
+        try:
+            result = design(cfg, args.model, args.segments, progress=bar and (lambda stage: bar.update()),
+                            **ranges)
+        finally:
+            if bar is not None:
+                bar.close()
+        out = stage.out_dir
+        summary = result.summary()
+        files = {} if args.no_figures else {k: str(out / Path(v).name) for k, v in result.figures(stage.path).items()}
+        if saved:
+            files["saved_schedules"] = str(saved)
+        summary["files"] = {**files, "summary": str(out / "summary.json")}
+        (stage.path / "summary.json").write_text(json.dumps(summary, indent=1))
+        stage.commit()
+    if saved:  # after the folder's files: a run stopped before this leaves no schedules behind
+        try:
+            save_schedules(result.schedules["auto"], saved, result.record())
+        except OSError as exc:
+            raise InputError(f"--save-schedules {str(saved)!r} cannot be written: {exc.strerror}") from None
+    if args.json:
+        print(json.dumps(summary, indent=1))
+        return 0
+    _print_table(summary)
+    print(f"wrote {', '.join(summary['files'].values())}")
+    return 0
+
+
+def _alternative(cfg, args, ranges: dict) -> int:
+    """``--controller eso`` or ``rc``: its analysis (`mprc.analysis.alternatives`) over a 5 x 5 grid of
+    the envelope (omega; for rc Omega too), written to summary.json and printed."""
+    import numpy as np
+
+    from mprc.analysis.alternatives import eso_loop, rc_check
+
+    omegas = np.linspace(*ranges["omega_range_rad_s"], 5)
+    rotors = np.linspace(max(ranges["rotor_range_rad_s"][1] / 5, 1.0), ranges["rotor_range_rad_s"][1], 5)
+    points, bad = [], None
+    if args.controller == "eso":
+        for w in omegas:
+            e = eso_loop(cfg, float(w))
+            points.append({"omega_rad_s": float(w), "spectral_radius": e.spectral_radius,
+                           "phase_margin_deg": e.phase_margin_deg, "crossover_rad_s": e.crossover_rad_s})
+            if not e.stable and bad is None:
+                bad = f"eso.bandwidth_rad_s = {cfg['eso.bandwidth_rad_s']:g} makes the loop unstable at omega {w:g} rad/s " \
+                      f"(spectral radius {e.spectral_radius:.4f}); expected below 1"
+    else:
+        for w in omegas:
+            for W in rotors:
+                c = rc_check(cfg, float(w), float(W))
+                wh, f = c.worst
+                points.append({"omega_rad_s": float(w), "rotor_speed_rad_s": float(W), "tables": list(c.angles),
+                               "worst_frequency_rad_s": wh, "worst_factor": f,
+                               "bins_per_sample": list(c.bins_per_sample)})
+                if f >= 1.0 and bad is None:
+                    bad = (f"rc.q = {cfg['rc.q']:g} with rc.gain = {cfg['rc.gain']:g} makes the {' and '.join(c.angles)}-"
+                           f"angle table{'s' if len(c.angles) > 1 else ''} unstable at omega {w:g} rad/s, Omega {W:.0f} "
+                           f"rad/s: the plug-in condition is {f:.4f} at {wh:.4g} rad/s; expected below 1 at every frequency")
+    summary = {"controller": args.controller, "envelope": {k: list(v) for k, v in ranges.items()}, "points": points,
+               "stable": bad is None}
+    with Staging(args.out, FILES) as stage:
+        (stage.path / "summary.json").write_text(json.dumps(summary, indent=1))
+        stage.commit()
+    if args.json:
+        print(json.dumps(summary, indent=1))
+    else:
+        key = "phase_margin_deg" if args.controller == "eso" else "worst_factor"
+        vals = [p[key] for p in points]
+        print(f"{args.controller} on the discrete loop over {len(points)} points: {key} from {min(vals):.4g} to "
+              f"{max(vals):.4g}; {'stable' if bad is None else 'UNSTABLE'}")
+    if bad is not None:
+        raise InputError(bad)
+    return 0
+
+
+def _envelope(cfg, args) -> dict:
+    """The envelope of --omega-max and --rotor-rpm-max, each checked against its loop's Nyquist frequency."""
+    lo = GIMBAL_RANGE_RAD_S[0]
+    nyquist = math.pi / cfg.T_speed_s  # the speed loop's; the 60 omega resonator runs at 6 p omega
+    omega_top = nyquist / (6 * cfg["motor.pole_pairs"])
+    if not (math.isfinite(args.omega_max) and lo < args.omega_max < omega_top):
+        raise InputError(f"--omega-max {args.omega_max:g} is invalid: expected a gimbal speed above {lo:g} and "
+                         f"below {omega_top:.3g} rad/s (where 6 p omega reaches the speed loop's Nyquist frequency)")
+    if not (math.isfinite(args.rotor_rpm_max) and 0 < args.rotor_rpm_max * RPM < nyquist):
+        raise InputError(f"--rotor-rpm-max {args.rotor_rpm_max:g} is invalid: expected a rotor speed above 0 and "
+                         f"below {nyquist / RPM:.0f} rpm (the speed loop's Nyquist frequency)")
+    return {"omega_range_rad_s": (lo, args.omega_max), "rotor_range_rad_s": (0.0, args.rotor_rpm_max * RPM)}
+
+
+def _progress_bar(args):
+    """A bar over the design's stages on stderr, when stderr is a terminal and the output is not --json."""
+    if args.json or not sys.stderr.isatty():
+        return None
+    from tqdm import tqdm
+
+    from mprc.analysis.design import STAGES
+
+    return tqdm(total=len(STAGES), desc="designing", unit="stage", file=sys.stderr, leave=False)
+
+
+def _fmt_interval(intervals) -> str:
+    return ", ".join(f"{a:.0f}-{b:.0f}" for a, b in intervals) or "nowhere"
+
+
+def _print_table(s: dict) -> None:
+    c = s["config"]
+    print(f"MPRC design, {s['model']} model: speed chain {c['sensors.speed_chain']}, {c['sampling.f_speed_Hz']:g} Hz "
+          f"speed loop, eps_i {c['mprc.eps_i']:g}, eps_v {c['mprc.eps_v']:g}, eps_Omega {c['mprc.eps_Omega']:g}")
+    phase = "arg G' [deg]"
+    print(f"{'resonator':16s} {'range [rad/s]':>14s} {phase:>16s} {'margin paper':>13s} {'margin auto':>12s} "
+          f"{'largest stable eps (paper / auto)':>36s}")
+    for name, r in s["resonators"].items():
+        f, ph = r["frequency_rad_s"], r["plant_phase_deg"]
+        lim = r["stable_eps"]
+        field = r["gain_field"].split(".")[-1]
+        print(f"{name:16s} {f[0]:6.0f}-{f[-1]:<7.0f} {min(ph):+7.1f}..{max(ph):+6.1f} "
+              f"{r['margin_paper_min_deg']['value']:12.1f}° {r['margin_auto_min_deg']['value']:11.1f}° "
+              f"{field} {_num(lim['paper_min']['value'])} / {_num(lim['auto_min']['value'])} "
+              f"(configured {lim['configured']:g})")
+        if "margin_auto_discrete_min_deg" in r:
+            print(f"{'':16s} in the discrete loop: margin paper {r['margin_paper_discrete_min_deg']['value']:.1f}°, "
+                  f"auto {r['margin_auto_discrete_min_deg']['value']:.1f}°")
+        if r["paper_admissible_rad_s"] != [[f[0], f[-1]]]:
+            print(f"{'':16s} paper schedule meets eq. 23/33 only at {_fmt_interval(r['paper_admissible_rad_s'])} rad/s")
+    for label in [k for k in ("paper", "auto", "piecewise") if k in s["scan"]]:
+        scan = s["scan"][label]
+        w = scan["worst"]
+        a = scan["worst_apart"]
+        print(f"envelope, {label} schedules: {'STABLE' if scan['stable'] else 'UNSTABLE'}; worst rho = "
+              f"{w['spectral_radius']:.5f} at omega {w['omega_rad_s']:.2f}, Omega {w['Omega_rad_s']:.0f} rad/s "
+              f"({w['mode']})" + (f"; away from the coincidences {a['spectral_radius']:.5f} ({a['mode']})" if a else ""))
+    for line in s["warnings"]:
+        print(f"warning: {line}")
+    print("speed chains (paper's gains and schedules):")
+    for chain, r in s["chains"].items():
+        pi = r["speed_pi"]
+        rot = r.get("speed_ext_1")
+        if rot is None:
+            print(f"  {chain:20s} PI: PM {pi['phase_margin_deg']:5.1f}°, GM {_num(pi['gain_margin'])}; envelope "
+                  f"{'stable' if r['envelope_paper']['stable'] else 'UNSTABLE'}")
+            continue
+        print(f"  {chain:20s} PI: PM {pi['phase_margin_deg']:5.1f}°, GM {_num(pi['gain_margin'])}; rotor margin "
+              f"{rot['margin_paper_min_deg']['value']:+6.1f}° (holds at {_fmt_interval(rot['paper_admissible_rad_s'])}"
+              f"), eps_Omega limit {_num(rot['largest_stable_eps_paper_min']['value'])}; envelope "
+              f"{'stable' if r['envelope_paper']['stable'] else 'UNSTABLE'}")
+    env, sat = s["envelope"], s["saturation"]
+    big = sat["largest_voltage"]
+    print(f"envelope omega {env['omega_range_rad_s'][0]:g}-{env['omega_range_rad_s'][1]:g} rad/s, Omega "
+          f"{env['rotor_range_rad_s'][0]:g}-{env['rotor_range_rad_s'][1]:.0f} rad/s: "
+          + (f"SATURATES at {sat['points_saturating']} of {sat['points']} points" if env["saturates"] else
+             "within the limits")
+          + f" (needs up to {_num(big['voltage_V'])} V of {_num(sat['voltage_limit_V'])} V and "
+          f"{_num(big['current_A'])} A of {sat['current_limit_A']:g} A, at omega {big['omega_rad_s']:.2f}, "
+          f"Omega {big['Omega_rad_s']:.0f} rad/s)")
+    print("predicted harmonics (auto schedules), amplitude PI -> MPRC+PI:")
+    for h in s["harmonics"]:
+        rows = [r for r in h["harmonics"] if r["signal"] == "omega_rad_s"
+                and any(src in ("cogging 1", "gyro") for src in r["sources"])]
+        parts = [f"{r['frequency_rad_s']:.0f} rad/s {r['pi']:.2e} -> {_num(r['mprc'])} "
+                 f"({_num(r['suppression_dB'], '.0f')} dB)" for r in rows]
+        print(f"  omega {h['omega_rad_s']:g}, Omega {h['Omega_rad_s']:.1f}: speed " + "; ".join(parts))
+    print(f"time: {s['timing_s']['total']:.1f} s")
+
+
+def _num(x, fmt: str = ".3g") -> str:
+    return "inf" if x is None else format(x, fmt)

@@ -1,0 +1,203 @@
+"""``mprc simulate``: one closed-loop run; writes the time series, a figure and a JSON summary."""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+
+from mprc.cli._common import (add_config_args, add_schedule_arg, config_from_args, design_record, parse_floats,
+                                   schedules_from_args)
+from mprc.errors import InputError
+from mprc.sim.guards import scenario_warnings
+from mprc.interrupts import deferred_interrupt
+from mprc.outputs import Staging
+from mprc.sim.recording import FORMATS, Recorder, SeriesWriter
+from mprc.sim.result import Result
+from mprc.sim.scenario import CONTROLLERS, scenario_from_options
+
+#: runs longer than this [s] record every speed period by default instead of every tick
+LONG_RUN_S = 5.0
+#: about the most points per line of the figure
+PLOT_POINTS = 100_000
+#: the channels the summary reads (`Result.summary`, `Result.orders`)
+SUMMARY_CHANNELS = ("t_s", "omega_rad_s", "omega_ref_rad_s", "theta_rad", "i_d_A", "i_q_A", "rotor_angle_rad")
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "simulate", help="simulate the servo at constant speed and write time series, figure, summary",
+        description="Simulate the gimbal servo in closed loop (C kernel). Writes timeseries.csv "
+                    "(or .npz, .parquet), speed_currents.png and summary.json to --out, each complete: they "
+                    "appear together when the run ends (Ctrl-C keeps what ran, exit code 130). The summary's "
+                    "verdict (settled, limit_cycle, diverging, diverged) decides the exit code: 0 settled, "
+                    "1 otherwise (unless --allow-unsettled), 2 bad input.")
+    add_config_args(p)
+    p.add_argument("--speed", default="1", metavar="RAD_S|PROFILE",
+                   help="gimbal speed reference [rad/s] (default 1), or a profile: sine:AMP,HZ[,OFFSET] "
+                        "(case 4: sine:1,3), steps:T=V,T=V,... or ramps:T=V,T=V,... (T in s)")
+    p.add_argument("--rotor-rpm", default="0", metavar="RPM|PROFILE",
+                   help="high-speed rotor speed [rpm] (default 0), or a profile as for --speed")
+    p.add_argument("--duration", type=float, default=1.0, metavar="S", help="simulated time [s] (default 1)")
+    p.add_argument("--controller", choices=CONTROLLERS, default="pi",
+                   help="pi: PI cascade only; mprc: resonators in both loops beside PI; eso: the extended state "
+                        "observer's compensation of iq_ref (eso.*); rc: angle-domain repetitive control in the speed loop "
+                        "(rc.*); ff: the calibrated feedforward table (ff.table_A, from mprc calibrate --save FILE and --config FILE); "
+                        "ff+mprc: the table and the resonators (default pi)")
+    p.add_argument("--mprc-on", type=float, default=0.0, metavar="SECONDS",
+                   help="with a controller other than pi: time its compensation switches on [s] (default 0)")
+    add_schedule_arg(p)
+    p.add_argument("--harmonics", metavar="F1,F2,...", help="frequencies to analyse [rad/s] "
+                   "(default at constant speeds: 6p omega and its multiples up to 24p omega, and Omega; "
+                   "with a profile: none, the summary's speed_orders track the ripple by angle)")
+    p.add_argument("--steady-from", type=float, metavar="S", help="start of the steady-state window [s] "
+                   "(default: half the duration)")
+    p.add_argument("--record-every", type=int, default=None, metavar="N",
+                   help=f"keep every N-th 20 kHz tick in the time-series file (default: every tick for runs up "
+                        f"to {LONG_RUN_S:g} s, every speed period (1 kHz) beyond; the summary and the verdict "
+                        f"use every tick whatever N is)")
+    p.add_argument("--precision", choices=("double", "float"), default="double",
+                   help="scalar type of the controllers (default double)")
+    p.add_argument("--format", choices=FORMATS, default="csv",
+                   help="time-series file format (default csv; parquet and npz keep the metadata too)")
+    p.add_argument("--allow-unsettled", action="store_true",
+                   help="exit 0 even when the run does not settle (a limit cycle or a growing error)")
+    p.add_argument("--out", default="mprc-out/simulate", metavar="DIR", help="output folder (default mprc-out/simulate)")
+    p.add_argument("--json", action="store_true", help="print the JSON summary to stdout")
+    p.set_defaults(func=run)
+
+
+def default_harmonics(cfg, omega_rad_s: float, rotor_speed_rad_s: float) -> list[float]:
+    """The frequencies the resonators target, 6p|omega|, 12p|omega| and |Omega|; the cogging's
+    first four multiples n Nco |omega| (fitted too, so that they do not leak into the others);
+    and those of every configured disturbance row (`Config.disturbance_orders`); the
+    non-zero ones, sorted, without repeats (for the paper's motor Nco = 6p: 60, 120, 180, 240
+    times |omega| and |Omega|)."""
+    p, w, W = cfg["motor.pole_pairs"], abs(omega_rad_s), abs(rotor_speed_rad_s)
+    theta_orders, rotor_orders = cfg.disturbance_orders()
+    freqs = ([6 * n * p * w for n in (1, 2)] + [n * cfg.n_cogging * w for n in (1, 2, 3, 4)]
+             + [k * w for k in theta_orders] + [W] + [k * W for k in rotor_orders])
+    out: list[float] = []
+    for f in sorted(f for f in freqs if f > 0):
+        if not out or f > out[-1] * (1 + 1e-9):
+            out.append(f)
+    return out
+
+
+def run(args) -> int:
+    cfg = config_from_args(args)
+    if args.record_every is not None and args.record_every < 1:
+        raise InputError(f"--record-every = {args.record_every} is invalid: expected an integer >= 1")
+    every = args.record_every or (1 if args.duration > 0 and args.duration <= LONG_RUN_S else cfg.speed_divider)
+    scenario = scenario_from_options(args.duration, args.speed, args.rotor_rpm, args.controller, args.mprc_on,
+                                     every, args.steady_from)
+    speed, rotor = scenario.speed_ref, scenario.rotor_speed
+    schedules, _ = schedules_from_args(args, cfg)
+    t0, t1 = scenario.steady_window_s
+    if args.harmonics:
+        freqs = parse_floats(args.harmonics, "--harmonics", positive=True)
+        short = [f for f in freqs if 2 * math.pi / f > t1 - t0]
+        if short:
+            raise InputError(f"--harmonics {short[0]:g} rad/s has a period longer than the {t1 - t0:g} s "
+                             f"steady window: lengthen --duration or move --steady-from")
+    elif not (speed.is_constant and rotor.is_constant):
+        freqs = []  # the frequencies move: the summary's speed_orders track them instead
+    else:
+        candidates = default_harmonics(cfg, speed.points[0][1], rotor.points[0][1])
+        freqs = [f for f in candidates if 2 * math.pi / f <= t1 - t0]
+        if len(freqs) < len(candidates):
+            print(f"note: {', '.join(f'{f:g}' for f in candidates if f not in freqs)} rad/s left out of the "
+                  f"summary: longer in period than the {t1 - t0:g} s steady window", file=sys.stderr)
+    if args.controller == "rc":
+        from mprc.alternatives.compare import check_rc_stable
+
+        check_rc_stable(cfg, scenario)
+    warnings = scenario_warnings(cfg, scenario, schedules, args.controller == "mprc", design_record(args))
+    for w in warnings:
+        print(f"mprc simulate: warning: {w}", file=sys.stderr)
+    # Ctrl-C stops the simulation at its next window, and the files of what ran are finished
+    with deferred_interrupt() as interrupted, \
+            Staging(args.out, [f"timeseries.{f}" for f in FORMATS] + ["speed_currents.png", "summary.json"]) as stage:
+        result, trace, series = _run(cfg, scenario, schedules, args, stage, every)
+        figure = stage.path / "speed_currents.png"
+        trace.plot(figure, title=f"{args.controller.upper()}: omega_ref {args.speed} rad/s, rotor {args.rotor_rpm} rpm")
+        out = stage.out_dir
+        if not result.completed:  # the frequencies that the part of the window that ran resolves
+            span = result.t_s[-1] - t0 if result.t_s.size else 0.0
+            freqs = [f for f in freqs if 2 * math.pi / f <= span]
+        summary = {"controller": args.controller, "speed_ref": args.speed, "rotor_rpm": args.rotor_rpm,
+                   **result.summary(freqs), "warnings": warnings,
+                   "record_every": every, "files": {"timeseries": str(out / series.name),
+                                                    "figure": str(out / figure.name)}}
+        if result.t_s.size > 1:
+            summary["speed_orders"] = result.orders()
+        (stage.path / "summary.json").write_text(json.dumps(summary, indent=1))
+        stage.commit()
+    if args.json:
+        print(json.dumps(summary, indent=1))
+    if interrupted:
+        stop_s = result.metadata["ticks_run"] * cfg.T_current_s
+        ran = "what ran" if result.interrupted else "the whole run (Ctrl-C came as its files were written)"
+        print(f"mprc simulate: interrupted at t = {stop_s:.4g} s; {ran} is in {out} "
+              f"(completed: {str(result.completed).lower()})", file=sys.stderr)
+        return 130
+    if summary["verdict"] == "diverged":
+        print(f"mprc simulate: the run {summary['verdict_message']}; the records up to there are in {out}",
+              file=sys.stderr)
+        return 1
+    if not args.json:
+        _print_summary(args, summary, result)
+        print(f"wrote {', '.join(summary['files'].values())}, {out / 'summary.json'}")
+    if summary["verdict"] != "settled" and not args.allow_unsettled:
+        print(f"mprc simulate: the run did not settle: {summary['verdict_message']} (--allow-unsettled to accept)",
+              file=sys.stderr)
+        return 1
+    return 0
+
+
+def _run(cfg, scenario, schedules, args, stage, every):
+    """Simulate, streaming every ``every``-th tick to the time-series file; returns the Result
+    of the steady window (every tick) for the summary, one of the whole run with at most about
+    ``PLOT_POINTS`` samples for the figure, and the file's path."""
+    from mprc.sim.kernel import MAX_RECORD_BYTES, run_kernel
+    from mprc.sim.run import run_metadata
+
+    ticks = int(round(scenario.duration_s / cfg.T_current_s))
+    t_from = scenario.steady_window_s[0] - 0.5 * cfg.T_current_s
+    window_ticks = ticks - int(t_from / cfg.T_current_s)
+    if len(SUMMARY_CHANNELS) * window_ticks * 8 > MAX_RECORD_BYTES:
+        raise InputError(f"the {scenario.duration_s - scenario.steady_window_s[0]:g} s steady window, which the "
+                         f"summary reads at every tick, would take {len(SUMMARY_CHANNELS) * window_ticks * 8 / 2 ** 30:.1f}"
+                         f" GiB: expected at most {MAX_RECORD_BYTES / 2 ** 30:g} GiB (shorten it with --steady-from)")
+    writer = SeriesWriter(stage.path / f"timeseries.{args.format}", every)
+    window = Recorder(window_ticks, 1, t_from, SUMMARY_CHANNELS)
+    plot_every = max(every, ticks // PLOT_POINTS)
+    trace = Recorder(ticks // plot_every + 1, plot_every)
+    try:
+        run = run_kernel(cfg, scenario, schedules, args.precision, sinks=(writer, window, trace), keep=False)
+        metadata = run_metadata(cfg, scenario, schedules, args.precision, run)
+        series = writer.close(metadata)
+    except BaseException:
+        writer.discard()
+        raise
+    return (Result(window.signals(), metadata, scenario.steady_window_s, run.windows),
+            Result(trace.signals(), metadata), series)
+
+
+def _print_summary(args, summary: dict, result) -> None:
+    print(f"{args.controller.upper()}: omega_ref {args.speed} rad/s, rotor {args.rotor_rpm} rpm, {args.duration:g} s: "
+          f"{summary['verdict_message']}")
+    sat = summary["saturated_fraction"]
+    if sat["voltage"] or sat["current"]:
+        print(f"  limits acting: voltage {100 * sat['voltage']:.2g}% of the ticks, current {100 * sat['current']:.2g}% "
+              f"of the speed samples")
+    lo, hi = summary["speed_range_rad_s"]
+    print(f"  mean speed {summary['mean_speed_rad_s']:.6f} rad/s, range [{lo:.6f}, {hi:.6f}] over "
+          f"{summary['window_s'][0]:g}-{summary['window_s'][1]:g} s")
+    for h in summary["speed_harmonics"]:
+        print(f"  speed harmonic {h['frequency_rad_s']:9.2f} rad/s: {h['amplitude_rad_s']:.3e} rad/s")
+    for o in summary["speed_orders"]:
+        print(f"  speed ripple in {o['order']:11s} (mean {o['mean_frequency_rad_s']:8.2f} rad/s): "
+              f"{o['amplitude_rad_s']:.3e} rad/s")
+    if result.faults:
+        print(f"  controller faults: {', '.join(result.faults)}")

@@ -1,0 +1,402 @@
+"""From a Config to the C kernel's structs, and a whole run of the kernel with no Python per tick."""
+
+from __future__ import annotations
+
+import ctypes as C
+import dataclasses
+import math
+import sys
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from mprc.sim.binding import (BANK_CODES, N_CH, PI_FORM_CODES, SCHEDULE_MAX, SPEED_CHAIN_CODES, PlantParams,
+                        PlantState, core)
+from mprc.config.bank import AXES, bank, resolve_name
+from mprc.sim.binding import STATUS as _C_STATUS
+from mprc.config import Config, ConfigError
+from mprc.errors import InputError
+from mprc.interrupts import active_interrupt_flag
+from mprc.sim.recording import Recorder
+from mprc.sim.scenario import Scenario
+from mprc.config.schedules import Schedule, paper_schedule
+from mprc.sim.twin import EsoParams, FfDef, RcDef, ServoParams
+from mprc.sim.verdict import WindowRecorder, Windows
+
+__all__ = ["plant_params", "controller_params", "c_servo_params", "sim_config", "steady_state", "start_state",
+           "rejected", "run_kernel", "KernelRun", "paper_schedules", "resolve_schedules", "Sink", "WINDOW_SPEED_PERIODS",
+           "eso_b0", "eso_speed_gains"]
+
+#: C status codes (mprc_status) and what they mean (declared in mprc.sim.binding, checked against C at load)
+STATUS = {code: text for code, (_, text) in _C_STATUS.items()}
+
+
+def paper_schedules(cfg: Config) -> dict[str, Schedule]:
+    """The paper's schedules (34)-(36) for every resonator of the bank, by name."""
+    return {d.name: paper_schedule(d, cfg["motor.pole_pairs"]) for d in bank(cfg)}
+
+
+def resolve_schedules(cfg: Config, schedules: dict[str, Schedule] | None = None) -> dict[str, Schedule]:
+    """Every resonator's schedule, by name: the one ``schedules`` gives for its name (or for the
+    previous version's name of it), else its row's: ``paper``, ``auto`` (`mprc.analysis.auto_schedules`,
+    computed once for all such rows) or the table of that name in ``schedules``."""
+    defs = bank(cfg)
+    p = cfg["motor.pole_pairs"]
+    given = {}
+    for name, sched in (schedules or {}).items():
+        given[resolve_name(name, defs, p) or name] = sched
+    auto = None
+    out = {}
+    for i, d in enumerate(defs, start=1):
+        if d.name in given:
+            out[d.name] = given[d.name]
+        elif d.schedule == "paper":
+            out[d.name] = paper_schedule(d, p)
+        elif d.schedule == "auto":
+            if auto is None:
+                from mprc.analysis.schedule_design import auto_schedules  # the synthesis: only when asked
+
+                auto = auto_schedules(cfg)
+            out[d.name] = auto[d.name]
+        elif d.schedule in given:
+            out[d.name] = given[d.schedule]
+        else:
+            have = sorted(set(given) - {e.name for e in defs})
+            raise ConfigError(f"resonator[{i}].schedule = {d.schedule!r} is invalid: expected paper, auto or the "
+                              f"name of a [schedules.<name>] table of the --schedule file"
+                              + (f" (it has {', '.join(have)})" if have else " (none given)"))
+        if len(out[d.name].frequency_rad_s) > SCHEDULE_MAX:
+            raise ConfigError(f"schedule {d.name} has {len(out[d.name].frequency_rad_s)} points: "
+                              f"expected at most {SCHEDULE_MAX}")
+    return out
+
+
+def plant_params(cfg: Config):
+    """The C plant parameters, with the disturbances that are switched off set to zero."""
+    p = PlantParams()
+    flux = cfg["disturbance.flux"]
+    friction = cfg["disturbance.friction"]
+    p.pole_pairs = cfg["motor.pole_pairs"]
+    p.R_s_ohm = cfg["motor.R_s_ohm"]
+    p.L_d_H, p.L_q_H = cfg["motor.L_d_H"], cfg["motor.L_q_H"]
+    p.psi_f_Wb = cfg.psi_f_Wb
+    rows = cfg["flux"]
+    p.n_flux = len(rows)
+    for i, row in enumerate(rows):  # switched off: the rows with zero amplitudes (as before the lists)
+        p.flux_order[i] = row["order"]
+        p.flux_d_Wb[i] = row["psi_d_Wb"] if flux else 0.0
+        p.flux_q_Wb[i] = row["psi_q_Wb"] if flux else 0.0
+    p.J_kgm2 = cfg["gimbal.J_kgm2"]
+    p.B_Nms_per_rad = cfg["gimbal.B_Nms_per_rad"] if friction else 0.0
+    p.T_coulomb_Nm = cfg["gimbal.T_coulomb_Nm"] if friction else 0.0
+    p.omega_coulomb_rad_s = cfg["gimbal.omega_coulomb_rad_s"]
+    p.T_load_Nm = cfg["gimbal.T_load_Nm"]
+    p.n_cogging = cfg.n_cogging
+    rows = cfg["cogging"] if cfg["disturbance.cogging"] else ()
+    p.n_cogging_harmonics = len(rows)
+    for i, row in enumerate(rows):
+        p.cogging_n[i], p.cogging_T_Nm[i], p.cogging_phase_rad[i] = row["n"], row["T_Nm"], row["phase_rad"]
+    rows = cfg["load"] if cfg["disturbance.load"] else ()
+    p.n_load = len(rows)
+    for i, row in enumerate(rows):
+        p.load_order[i], p.load_T_Nm[i], p.load_phase_rad[i] = row["order"], row["T_Nm"], row["phase_rad"]
+    gyro = cfg["disturbance.gyro"]
+    rows = cfg.rotor_torques  # the unbalance of eq. (4) first
+    p.n_rotor_torque = len(rows)
+    for i, row in enumerate(rows):
+        p.rotor_torque_order[i] = row["order"]
+        p.rotor_torque_JrAr_kgm2[i] = row["JrAr_kgm2"] if gyro else 0.0
+        p.rotor_torque_T_Nm[i] = row["T_Nm"] if gyro else 0.0
+        p.rotor_torque_phase_rad[i] = row["phase_rad"]
+    return p
+
+
+def rc_defs(cfg: Config) -> tuple[RcDef, ...]:
+    """The repetitive controllers of ``cfg``'s ``rc.*`` fields: on the mechanical angle at order
+    rc.order (0: the cogging order Nco) with rc.bins bins, and/or on the rotor angle (order 1)
+    with rc.rotor_bins, as rc.angle says."""
+    which = cfg["rc.angle"]
+    rows = []
+    if which in ("mechanical", "both"):
+        rows.append(RcDef("mechanical", cfg["rc.order"] or int(cfg.n_cogging), cfg["rc.bins"], cfg["rc.gain"],
+                          cfg["rc.q"], cfg["rc.lead_samples"]))
+    if which in ("external", "both"):
+        rows.append(RcDef("external", 1, cfg["rc.rotor_bins"], cfg["rc.gain"], cfg["rc.q"], cfg["rc.rotor_lead_samples"]))
+    return tuple(rows)
+
+
+def ff_def(cfg: Config) -> FfDef:
+    """The feedforward table of ``cfg``'s ``ff.table_A`` over one period of ``ff.order`` theta_m
+    (0: the cogging order Nco); ConfigError when it is empty (`mprc calibrate` writes it)."""
+    table = tuple(float(v) for v in cfg["ff.table_A"])
+    if not table:
+        raise ConfigError("ff.table_A = [] is invalid: expected the table of a calibration (mprc calibrate "
+                          "--save FILE, then --config FILE)")
+    return FfDef(cfg["ff.order"] or int(cfg.n_cogging), table)
+
+
+def v_max_V(cfg: Config) -> float:
+    """Largest |u_dq| of the average-value inverter, V_dc/sqrt(3) [V]; 0 when unlimited."""
+    return cfg["inverter.V_dc_V"] / math.sqrt(3.0) if cfg["inverter.limit"] else 0.0
+
+
+def eso_b0(cfg: Config) -> float:
+    """b0 = K_T / J of the ESO's model [rad/s^2 per A]."""
+    return cfg["motor.K_T_Nm_per_A"] / cfg["gimbal.J_kgm2"]
+
+
+def eso_speed_gains(cfg: Config) -> tuple[float, float]:
+    """(K_vp [A s/rad], K_vi [A/rad]) of the speed controller beside the ESO: with
+    ``eso.controller_bandwidth_rad_s`` = w_c > 0 the ADRC law u = (w_c e - z2) / b0 (Gao 2003, the
+    error e = omega_ref - omega_m), i.e. (w_c / b0, 0); with 0 the configured speed PI."""
+    w_c = cfg["eso.controller_bandwidth_rad_s"]
+    if w_c > 0.0:
+        return w_c / eso_b0(cfg), 0.0
+    return cfg["speed.K_p_As_per_rad"], cfg["speed.K_i_A_per_rad"]
+
+
+def controller_params(cfg: Config, schedules: dict[str, Schedule] | None = None, method: str = "mprc") -> ServoParams:
+    """The servo controller's parameters (gains, limits, the resonator bank and its schedules) from ``cfg``;
+    ``schedules`` as `resolve_schedules` takes them. ``method`` (`mprc.sim.scenario.METHODS`): ``mprc``
+    the bank; ``eso`` the disturbance observer (b0 = K_T / J of ``cfg``), ``rc`` the repetitive
+    controllers (`rc_defs`), ``ff`` the calibrated feedforward table (`ff_def`), each without the
+    bank; ``ff+mprc`` the bank and the table."""
+    if method == "ff+mprc":
+        return dataclasses.replace(controller_params(cfg, schedules), ff=ff_def(cfg))
+    if method != "mprc":
+        base = dataclasses.replace(controller_params(cfg, schedules), resonators=(), schedules={})
+        if method == "ff":
+            return dataclasses.replace(base, ff=ff_def(cfg))
+        if method == "eso":
+            kp, ki = eso_speed_gains(cfg)
+            return dataclasses.replace(base, kp_speed_As_per_rad=kp, ki_speed_A_per_rad=ki,
+                                       eso=EsoParams(1, cfg["eso.bandwidth_rad_s"], eso_b0(cfg)))
+        if method == "rc":
+            return dataclasses.replace(base, rc=rc_defs(cfg))
+        raise ConfigError(f"method = {method!r} is invalid: expected one of mprc, eso, rc, ff, ff+mprc")
+    return ServoParams(
+        ts_current_s=cfg.T_current_s, ts_speed_s=cfg.T_speed_s,
+        kp_current_V_per_A=cfg["current.K_p_V_per_A"], ki_current_V_per_As=cfg["current.K_i_V_per_As"],
+        kp_speed_As_per_rad=cfg["speed.K_p_As_per_rad"], ki_speed_A_per_rad=cfg["speed.K_i_A_per_rad"],
+        v_max_V=v_max_V(cfg), iq_max_A=cfg["speed.i_q_max_A"], pole_pairs=float(cfg["motor.pole_pairs"]),
+        hold_decay_s=cfg["mprc.hold_decay_s"], resonators=bank(cfg), schedules=resolve_schedules(cfg, schedules),
+        current_form=cfg["current.form"], speed_form=cfg["speed.form"])
+
+
+def c_servo_params(p: ServoParams, precision: str = "double"):
+    """The C struct ``mprc_servo_params`` holding ``p``."""
+    s = core(precision).ServoParams()
+    # every scalar field of the mirror (checked against C at load) that the twin holds under the same
+    # name; the forms (names -> codes) and the bank (rows -> the array) are converted below
+    for name, _ in s._fields_:
+        if name not in ("current_form", "speed_form", "n_resonators", "resonator", "eso", "n_rc", "rc", "ff"):
+            setattr(s, name, getattr(p, name))
+    s.current_form, s.speed_form = PI_FORM_CODES[p.current_form], PI_FORM_CODES[p.speed_form]
+    s.eso.on, s.eso.bandwidth_rad_s, s.eso.b0_rad_s2_per_A = p.eso.on, p.eso.bandwidth_rad_s, p.eso.b0_rad_s2_per_A
+    s.ff.n_bins, s.ff.order = len(p.ff.table_A), p.ff.order
+    for i, v in enumerate(p.ff.table_A):
+        s.ff.table_A[i] = v
+    s.n_rc = len(p.rc)
+    for i, d in enumerate(p.rc):
+        dst = s.rc[i]
+        dst.angle, dst.order, dst.n_bins = BANK_CODES["angle"][d.angle], d.order, d.n_bins
+        dst.gain, dst.q, dst.lead_samples = d.gain, d.q, d.lead_samples
+    s.n_resonators = len(p.resonators)
+    for i, d in enumerate(p.resonators):
+        dst = s.resonator[i]
+        dst.loop, dst.angle = BANK_CODES["loop"][d.loop], BANK_CODES["angle"][d.angle]
+        dst.low_speed = BANK_CODES["low_speed"][d.low_speed]
+        dst.order, dst.axes = d.order, AXES[d.axes] if d.loop == "current" else 0
+        dst.gain, dst.fade_low_rad_s, dst.fade_high_rad_s = d.gain, d.fade_low_rad_s, d.fade_high_rad_s
+        sched = p.schedules[d.name]
+        dst.schedule.n = len(sched.frequency_rad_s)
+        dst.schedule.interpolate = int(sched.interpolate)
+        for j, (w, th) in enumerate(zip(sched.frequency_rad_s, sched.theta_rad)):
+            dst.schedule.w_rad_s[j], dst.schedule.theta_rad[j] = w, th
+    return s
+
+
+def sim_config(cfg: Config, scenario: Scenario, schedules=None, precision: str = "double",
+               controller: Config | None = None):
+    """The C simulation configuration for a run; the controller's parameters from ``controller``
+    when given (a design on another plant than the one simulated: a sweep's mismatch), else
+    from ``cfg``."""
+    k = core(precision)
+    c = k.SimConfig()
+    c.plant = plant_params(cfg)
+    c.servo = c_servo_params(controller_params(controller or cfg, schedules, scenario.method), precision)
+    c.ts_s = cfg.T_current_s
+    c.speed_divider = cfg.speed_divider
+    c.speed_delay_ticks = cfg["sampling.speed_delay_ticks"]
+    c.rk4_substeps = cfg["sampling.rk4_substeps"]
+    c.inverter_delay = cfg["inverter.delay_periods"]
+    full_scale = cfg["sensors.current_range_A"]
+    c.current_lsb_A = 2 * full_scale / 2 ** cfg["sensors.current_adc_bits"] if cfg["sensors.current_quantization"] else 0.0
+    c.current_range_A = full_scale
+    c.resolver_lsb_rad = 2 * math.pi / 2 ** cfg["sensors.resolver_bits"] if cfg["sensors.resolver_quantization"] else 0.0
+    c.speed_chain = SPEED_CHAIN_CODES[cfg["sensors.speed_chain"]]
+    c.observer_bw_rad_s = cfg["sensors.observer_bandwidth_rad_s"]
+    c.current_mprc_on_s = scenario.current_mprc_on_s
+    c.speed_mprc_on_s = scenario.speed_mprc_on_s
+    return c
+
+
+@dataclass(frozen=True)
+class SteadyState:
+    """The PI loop's steady state at constant speed, used as the initial state of a run."""
+
+    omega_rad_s: float
+    i_q_A: float
+    u_d_V: float
+    u_q_V: float
+
+
+def steady_state(cfg: Config, omega_rad_s: float) -> SteadyState:
+    """Currents and voltages that hold ``omega_rad_s`` against friction and load (no ripple)."""
+    friction = cfg["disturbance.friction"]
+    torque = cfg["gimbal.T_load_Nm"]
+    if friction:
+        torque += cfg["gimbal.B_Nms_per_rad"] * omega_rad_s + cfg["gimbal.T_coulomb_Nm"] * math.tanh(
+            omega_rad_s / cfg["gimbal.omega_coulomb_rad_s"])
+    i_q = torque / cfg["motor.K_T_Nm_per_A"]
+    we = cfg["motor.pole_pairs"] * omega_rad_s
+    return SteadyState(omega_rad_s, i_q, -we * cfg["motor.L_q_H"] * i_q,
+                       cfg["motor.R_s_ohm"] * i_q + we * cfg.psi_f_Wb)
+
+
+@dataclass
+class KernelRun:
+    """Raw output of a kernel run.
+
+    Attributes
+    ----------
+    data : ndarray, shape (N_CH, n)
+        The records kept in memory (every ``record_every``-th tick), one row per channel of
+        ``mprc.sim.binding.CHANNELS``; empty when the records went to ``sinks`` only.
+    ticks_run, ticks_asked : int
+        Current-loop ticks simulated, and asked for.
+    fault : int
+        The controller's fault bits.
+    windows : Windows
+        Per-stretch statistics of every tick, for the verdict (`mprc.sim.verdict`).
+    interrupted : bool
+        The run was stopped by Ctrl-C (SIGINT) after ``ticks_run`` ticks.
+    """
+
+    data: np.ndarray
+    ticks_run: int
+    ticks_asked: int
+    fault: int
+    windows: Windows
+    interrupted: bool = False
+
+
+#: the most memory the recorded channels of one run may take [bytes]
+MAX_RECORD_BYTES = 4 * 2 ** 30
+#: speed periods per kernel call: the stretch of each verdict window (50 ms at 1 kHz)
+WINDOW_SPEED_PERIODS = 50
+
+#: a consumer of the run: called with the index of the block's first tick and the block of
+#: every tick's records, shape (N_CH, m); the block is a view of a buffer the next window
+#: overwrites, valid during the call only (copy what is kept)
+Sink = Callable[[int, np.ndarray], None]
+
+
+def start_state(cfg: Config, scenario: Scenario) -> tuple[int, SteadyState, PlantState]:
+    """The ticks of a run, and its initial state: the PI loop's steady state at omega_ref(0)
+    (`steady_state`), the plant state and the controller's preload; InputError for a run shorter
+    than a speed period or a speed the limits cannot hold."""
+    n = int(round(scenario.duration_s / cfg.T_current_s))
+    if n < cfg.speed_divider:
+        raise InputError(f"duration = {scenario.duration_s:g} s is invalid: expected at least one speed "
+                         f"period, {cfg.T_speed_s:g} s")
+    omega0 = float(scenario.speed_ref(np.array([0.0]))[0])
+    ss = steady_state(cfg, omega0)
+    vmax, u0 = v_max_V(cfg), math.hypot(ss.u_d_V, ss.u_q_V)
+    if abs(ss.i_q_A) > cfg["speed.i_q_max_A"] or (vmax and u0 > vmax):
+        raise InputError(f"holding omega_ref(0) = {omega0:g} rad/s takes i_q = {ss.i_q_A:.3g} A and "
+                         f"|u| = {u0:.3g} V: expected at most speed.i_q_max_A = "
+                         f"{cfg['speed.i_q_max_A']:g} A and V_dc/sqrt(3) = {vmax:.3g} V")
+    return n, ss, PlantState(0.0, ss.i_q_A, ss.omega_rad_s, 0.0, 0.0)
+
+
+def rejected(status: int) -> ConfigError:
+    """The error of a non-zero status of mprc_sim_init."""
+    return ConfigError(f"the controller rejected {STATUS.get(status, 'its parameters')} (status {status})")
+
+
+def run_kernel(cfg: Config, scenario: Scenario, schedules=None, precision: str = "double",
+               progress: bool | None = None, sinks: Sequence[Sink] = (), keep: bool = True,
+               controller: Config | None = None) -> KernelRun:
+    """Run the whole closed loop in C, a window at a time, and return the records.
+
+    Each call of the C kernel runs one window (``WINDOW_SPEED_PERIODS`` speed periods) and
+    records every tick into a buffer of that window: its statistics go to the verdict, every
+    ``scenario.record_every``-th tick is kept in memory (``keep``), and the whole block goes
+    to each of ``sinks`` (streaming to disk, say). The inputs are sampled window by window, so
+    memory grows only with what ``keep`` holds. Inside a command's
+    `mprc.interrupts.deferred_interrupt`, Ctrl-C stops the run at the next window boundary and
+    what ran is returned with ``interrupted`` set; elsewhere it raises KeyboardInterrupt.
+    ``controller``: the configuration the controller is designed from, when not ``cfg`` (`sim_config`).
+    """
+    k = core(precision)
+    ti = cfg.T_current_s
+    n, ss, x0 = start_state(cfg, scenario)
+    every = scenario.record_every
+    n_rec = (n + every - 1) // every if keep else 0
+    if N_CH * n_rec * 8 > MAX_RECORD_BYTES:
+        raise InputError(f"a {scenario.duration_s:g} s run recording every {every} tick(s) would take "
+                         f"{N_CH * n_rec * 8 / 2 ** 30:.1f} GiB: expected at most {MAX_RECORD_BYTES / 2 ** 30:g} GiB "
+                         f"(record fewer ticks with record_every / --record-every)")
+    sim = k.new_sim()
+    config = sim_config(cfg, scenario, schedules, precision, controller)
+    status = k.lib.mprc_sim_init(sim, C.byref(config), C.byref(x0), ss.i_q_A, ss.u_d_V, ss.u_q_V)
+    if status:
+        raise rejected(status)
+    kept = Recorder(n_rec, every)  # every ``every``-th tick, all channels (capacity 0 without keep)
+    sinks = (kept, *sinks) if keep else tuple(sinks)
+    chunk = WINDOW_SPEED_PERIODS * cfg.speed_divider
+    block = np.zeros((N_CH, chunk))
+    windows = WindowRecorder(cfg.speed_divider)
+    counts = (C.c_long(), C.c_long())
+    bar = _progress_bar(n, progress)
+    done = 0
+    # inside a command's deferred_interrupt, Ctrl-C stops the run at the next window and what ran
+    # is returned; called on its own (a script, a sweep), Ctrl-C raises KeyboardInterrupt as usual
+    interrupted = active_interrupt_flag()
+    try:
+        while done < n and not interrupted:
+            m = min(chunk, n - done)
+            t = (done + np.arange(m + 1)) * ti
+            omega_ref = np.ascontiguousarray(scenario.speed_ref(t[:m]), dtype=np.float64)
+            rotor = np.ascontiguousarray(scenario.rotor_speed(t), dtype=np.float64)
+            ran = k.lib.mprc_sim_run(sim, m, omega_ref.ctypes.data, rotor.ctypes.data, block.ctypes.data, chunk, 1)
+            k.lib.mprc_sim_saturation(sim, C.byref(counts[0]), C.byref(counts[1]))
+            rows = block[:, :ran]
+            windows.add(rows, counts[0].value, counts[1].value)
+            for sink in sinks:
+                sink(done, rows)
+            done += ran
+            if bar:
+                bar.update(ran)
+            if ran < m:
+                break
+    finally:
+        if bar:
+            bar.close()
+    fault = k.lib.mprc_sim_fault(sim)
+    return KernelRun(kept.data, done, n, fault, windows.result(), bool(interrupted))
+
+
+
+def _progress_bar(n_ticks: int, progress: bool | None):
+    """A tqdm bar on stderr that appears once the run has taken 2 s (None: when stderr is a terminal)."""
+    if progress is None:
+        progress = sys.stderr.isatty()
+    if not progress:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=n_ticks, unit="tick", unit_scale=True, desc="simulating", leave=False, delay=2.0,
+                file=sys.stderr)

@@ -1,0 +1,533 @@
+"""Pure-Python twin of the C controllers: the oracle the C core is tested against.
+
+Each class does the arithmetic of its C counterpart in the same order (in double), so the
+double build of the C core must agree with it to the last bit or nearly; see
+``core/control/include/mprc/*.h`` for the continuous forms and the difference equations.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from mprc.config.bank import ResonatorDef
+from mprc.config.capacities import PI_FORMS
+from mprc.config.schedules import Schedule
+
+__all__ = ["PI", "Rotation", "Resonator", "schedule_eval", "schedule_eval_near", "Eso", "EsoParams", "Rc",
+           "RcDef", "FfDef", "table_read", "Servo", "ServoParams"]
+
+@dataclass
+class PI:
+    """The PI ``C(s) = Kp + Ki/s`` in one of `PI_FORMS`, with undo (core/control/include/mprc/pi.h).
+
+    - ``backward``: x[n] = x[n-1] + Ki Ts e[n];  u[n] = Kp e[n] + x[n]
+    - ``forward``:  u[n] = Kp e[n] + x[n-1];  x[n] = x[n-1] + Ki Ts e[n]
+    - ``tustin``:   x[n] = x[n-1] + Ki Ts (e[n] + e[n-1]) / 2;  u[n] = Kp e[n] + x[n]
+    """
+
+    kp: float
+    ki: float
+    ts: float
+    form: str = "backward"
+    x: float = 0.0
+    x_prev: float = 0.0
+    e_prev: float = 0.0
+
+    def step(self, e: float) -> float:
+        ki_ts = self.ki * self.ts
+        self.x_prev = self.x
+        if self.form == "backward":
+            self.x = self.x + ki_ts * e
+            return self.kp * e + self.x
+        if self.form == "forward":
+            u = self.kp * e + self.x
+            self.x = self.x + ki_ts * e
+            return u
+        self.x = self.x + ki_ts * (0.5 * (e + self.e_prev))
+        self.e_prev = e
+        return self.kp * e + self.x
+
+    def undo(self) -> None:
+        """x[n] = x[n-1]; e[n-1] stays (the next trapezoid is the next interval's)."""
+        self.x = self.x_prev
+
+
+@dataclass(frozen=True)
+class Rotation:
+    """e^{j phi} as (cos phi - 1, sin phi)."""
+
+    cm1: float
+    sn: float
+
+    @classmethod
+    def of(cls, phi_rad: float) -> "Rotation":
+        if not math.isfinite(phi_rad):  # C's sin and cos give NaN here; Python's raise
+            return cls(math.nan, math.nan)
+        sh, ch = math.sin(0.5 * phi_rad), math.cos(0.5 * phi_rad)
+        return cls(-2.0 * sh * sh, 2.0 * sh * ch)
+
+    def doubled(self) -> "Rotation":
+        return Rotation(2.0 * self.cm1 * (self.cm1 + 2.0), 2.0 * self.sn * (self.cm1 + 1.0))
+
+    def composed(self, b: "Rotation") -> "Rotation":
+        """e^{j(a+b)}, as ``mprc_rotation_compose``."""
+        return Rotation(self.cm1 + b.cm1 + (self.cm1 * b.cm1 - self.sn * b.sn),
+                        self.sn + b.sn + (self.sn * b.cm1 + self.cm1 * b.sn))
+
+    def power(self, n: int) -> "Rotation":
+        """e^{j n a} by binary powering, as ``mprc_rotation_power``."""
+        acc, sq = None, self
+        while n > 0:
+            if n & 1:
+                acc = sq if acc is None else acc.composed(sq)
+            n >>= 1
+            if n > 0:
+                sq = sq.doubled()
+        return acc
+
+    @classmethod
+    def of_series(cls, phi_rad: float) -> "Rotation":
+        """e^{j phi} without libm, as ``mprc_rotation_of_series``: Taylor series at phi / 2^k, doubled k times."""
+        x, k = phi_rad, 0
+        while k < 64 and (x > 0.0625 or x < -0.0625):
+            x, k = 0.5 * x, k + 1
+        x2 = x * x
+        r = cls(-x2 / 2.0 * (1.0 - x2 / 12.0 * (1.0 - x2 / 30.0 * (1.0 - x2 / 56.0))),
+                x * (1.0 - x2 / 6.0 * (1.0 - x2 / 20.0 * (1.0 - x2 / 42.0))))
+        for _ in range(k):
+            r = r.doubled()
+        return r
+
+    def mirrored(self) -> "Rotation":
+        return Rotation(self.cm1, -self.sn)
+
+
+@dataclass
+class Resonator:
+    """z[n] = e^{j w0 Ts} z[n-1] + Ts eps f e^{j th} e[n];  u[n] = f Re z[n]."""
+
+    rot: Rotation = Rotation(0.0, 0.0)
+    gc: float = 0.0
+    gs: float = 0.0
+    fade: float = 0.0
+    x: float = 0.0
+    y: float = 0.0
+
+    def reset(self) -> None:
+        self.x = self.y = 0.0
+
+    def tune(self, rot: Rotation, theta_rad: float, eps: float, ts: float, fade: float) -> None:
+        self.tune_cs(rot, math.cos(theta_rad), math.sin(theta_rad), eps, ts, fade)
+
+    def tune_cs(self, rot: Rotation, cos_theta: float, sin_theta: float, eps: float, ts: float, fade: float) -> None:
+        g = ts * eps * fade
+        self.rot, self.gc, self.gs, self.fade = rot, g * cos_theta, g * sin_theta, fade
+
+    def silence(self) -> None:
+        self.reset()
+        self.gc = self.gs = self.fade = 0.0
+
+    def step(self, e: float, hold: bool) -> float:
+        xr = self.x + (self.rot.cm1 * self.x - self.rot.sn * self.y)
+        yr = self.y + (self.rot.sn * self.x + self.rot.cm1 * self.y)
+        dx, dy = self.gc * e, self.gs * e
+        if hold and (xr * dx + yr * dy) > 0.0:
+            self.x, self.y = xr, yr
+        else:
+            self.x, self.y = xr + dx, yr + dy
+        return self.fade * self.x
+
+
+def schedule_eval(s: Schedule, w: float) -> float:
+    """theta(w0) exactly as the C ``mprc_schedule_eval`` computes it."""
+    return schedule_eval_near(s, w)[0]
+
+
+def schedule_eval_near(s: Schedule, w: float) -> tuple[float, int]:
+    """theta(w0) and the index of the nearest table point, as ``mprc_schedule_eval_near``."""
+    f, th = s.frequency_rad_s, s.theta_rad
+    last = len(f) - 1
+    if w < f[0]:
+        return th[0], 0
+    if w >= f[last]:
+        return th[last], last
+    i = 0
+    while i + 1 < last and w >= f[i + 1]:
+        i += 1
+    if not s.interpolate:
+        return th[i], i
+    frac = (w - f[i]) / (f[i + 1] - f[i])
+    return th[i] + (th[i + 1] - th[i]) * frac, (i if frac < 0.5 else i + 1)
+
+
+@dataclass(frozen=True)
+class EsoParams:
+    """Mirror of ``mprc_eso_params`` (core/control/include/mprc/eso.h): ``on`` 0 or 1, the bandwidth w_o
+    [rad/s] and b0 = K_T / J [rad/s^2 per A] of the controller's model."""
+
+    on: int = 0
+    bandwidth_rad_s: float = 0.0
+    b0_rad_s2_per_A: float = 0.0
+
+
+@dataclass
+class Eso:
+    """The discrete extended state observer of ``mprc_eso`` (core/control/include/mprc/eso.h):
+
+    - p[n] = z1[n-1] + Ts (z2[n-1] + b0 u[n-1]);  e[n] = y[n] - p[n]
+    - z1[n] = p[n] + l1 e[n];  z2[n] = z2[n-1] + l2 e[n]
+    - l1 = 1 - beta^2, l2 = (1 - beta)^2 / Ts, beta = exp(-w_o Ts); the first step after a reset
+      starts at z1 = y, z2 = 0.
+    """
+
+    bandwidth_rad_s: float
+    b0: float
+    ts: float
+    z1: float = 0.0
+    z2: float = 0.0
+    primed: bool = False
+
+    def __post_init__(self) -> None:
+        beta = math.exp(-self.bandwidth_rad_s * self.ts)
+        self.l1 = 1.0 - beta * beta
+        self.l2 = (1.0 - beta) * (1.0 - beta) / self.ts
+        self.inv_b0 = 1.0 / self.b0 if self.b0 else 0.0
+
+    def reset(self) -> None:
+        self.z1 = self.z2 = 0.0
+        self.primed = False
+
+    def step(self, y: float, u_prev: float) -> float:
+        if not self.primed:
+            self.primed, self.z1, self.z2 = True, y, 0.0
+            return self.z2
+        p = self.z1 + self.ts * (self.z2 + self.b0 * u_prev)
+        e = y - p
+        self.z1 = p + self.l1 * e
+        self.z2 = self.z2 + self.l2 * e
+        return self.z2
+
+
+TWO_PI = 6.283185307179586
+
+
+def mod_2pi(a: float) -> float:
+    """a mod 2 pi in [0, 2 pi) as servo.c's ``mod_2pi`` (0 where that fails: a non-finite angle)."""
+    if not math.isfinite(a):
+        return 0.0
+    r = a - TWO_PI * math.floor(a / TWO_PI)
+    return r if 0.0 <= r < TWO_PI else 0.0
+
+
+@dataclass(frozen=True)
+class RcDef:
+    """Mirror of ``mprc_rc_def`` (core/control/include/mprc/servo.h): the table's angle (``mechanical`` or
+    ``external``), its order, N bins, k_r, q and the lead m [speed samples]."""
+
+    angle: str
+    order: int
+    n_bins: int
+    gain: float
+    q: float
+    lead_samples: float
+
+
+@dataclass(frozen=True)
+class FfDef:
+    """Mirror of ``mprc_ff_def`` (core/control/include/mprc/servo.h): the feedforward table [A] over one period
+    of ``order`` theta_m (its length N, a power of two; empty: none)."""
+
+    order: int = 1
+    table_A: tuple[float, ...] = ()
+
+
+def table_read(t, mask: int, x: float) -> float:
+    """``mprc_table_read_inline``: T[i] + (x - i) (T[i+1] - T[i]), i = floor x, indices mod N."""
+    i0 = int(x)
+    i = i0 & mask
+    i1 = (i + 1) & mask
+    return t[i] + (x - float(i0)) * (t[i1] - t[i])
+
+
+class Rc:
+    """The angle-domain plug-in repetitive controller of ``mprc_rc`` (core/control/include/mprc/rc.h), with
+    its table: read u = T[i] + f (T[i+1] - T[i]) at x = phi N / 2 pi; write at x - m dx [bins] with
+    the weights s - s g, s g of k_r e - (1 - q) T, s = min(1, |dx|), dx the wrapped x[n] - x[n-1]."""
+
+    def __init__(self, n_bins: int, gain: float, q: float, lead: float):
+        self.n_bins, self.mask = n_bins, n_bins - 1
+        self.bins_per_rad = float(n_bins) / TWO_PI
+        self.n_bins_r, self.half_bins = float(n_bins), 0.5 * float(n_bins)
+        self.gain, self.forget, self.lead = gain, 1.0 - q, lead
+        self.table = [0.0] * n_bins
+        self.reset()
+
+    def reset(self) -> None:
+        self.table = [0.0] * self.n_bins
+        self.x_prev, self.primed = 0.0, False
+
+    def step(self, phi: float, e: float, learn: bool) -> float:
+        t = self.table
+        x = phi * self.bins_per_rad
+        u = table_read(t, self.mask, x)
+        self.update(x, e, learn)
+        return u
+
+    def update(self, x: float, e: float, learn: bool) -> None:
+        """``mprc_rc_update_inline`` at the read's position x [bins]."""
+        t = self.table
+        dx = x - self.x_prev
+        s = abs(dx)
+        if not self.primed:
+            self.primed, self.x_prev = True, x
+            return
+        self.x_prev = x
+        if s > self.half_bins:
+            dx = dx - self.n_bins_r if dx > 0.0 else dx + self.n_bins_r
+            s = self.n_bins_r - s
+        s = s if s < 1.0 else 1.0
+        if learn:
+            ke, xw = self.gain * e, x - self.lead * dx
+            j0 = int(xw)
+            if xw < float(j0):
+                j0 = j0 - 1
+            g = xw - float(j0)
+            j = j0 & self.mask
+            j1 = (j + 1) & self.mask
+            b = s * g
+            a = s - b
+            t0, t1 = t[j], t[j1]
+            t[j] = t0 + a * (ke - self.forget * t0)
+            t[j1] = t1 + b * (ke - self.forget * t1)
+
+
+def _res_step(r: Resonator, e: float, hold: bool) -> float:
+    """As servo.c: a faded-out resonator (zero state and gains) is skipped and gives +0."""
+    return 0.0 if r.fade == 0.0 else r.step(e, hold)
+
+
+@dataclass
+class ServoParams:
+    """Mirror of ``mprc_servo_params`` (units in core/control/include/mprc/servo.h); the bank as
+    `ResonatorDef` rows with their schedules by name."""
+
+    ts_current_s: float
+    ts_speed_s: float
+    kp_current_V_per_A: float
+    ki_current_V_per_As: float
+    kp_speed_As_per_rad: float
+    ki_speed_A_per_rad: float
+    v_max_V: float
+    iq_max_A: float
+    pole_pairs: float
+    hold_decay_s: float
+    resonators: tuple[ResonatorDef, ...] = ()
+    schedules: dict[str, Schedule] = field(default_factory=dict)
+    current_form: str = "backward"  # one of PI_FORMS (mprc_pi_form in C)
+    speed_form: str = "backward"
+    eso: EsoParams = EsoParams()
+    rc: tuple[RcDef, ...] = ()  # the C n_rc and rc[]
+    ff: FfDef = FfDef()
+
+
+class _BankEntry:
+    """A row's derived data and state, as ``mprc_servo_resonator``."""
+
+    def __init__(self, d: ResonatorDef, schedule: Schedule, group: int, multiple: int):
+        self.d, self.schedule, self.group, self.multiple = d, schedule, group, multiple
+        self.power = 1
+        self.r = [Resonator(), Resonator()]  # current loop: d, q; speed loop: [0]
+        self.theta, self.cos_theta, self.sin_theta = math.nan, 0.0, 0.0
+        self.cos_point = [math.cos(t) for t in schedule.theta_rad]  # as mprc_servo_init
+        self.sin_point = [math.sin(t) for t in schedule.theta_rad]
+
+
+class Servo:
+    """Twin of ``mprc_servo``: speed PI + speed resonators over d/q current PI + current resonators."""
+
+    def __init__(self, p: ServoParams):
+        self.p = p
+        for form in (p.current_form, p.speed_form):
+            if form not in PI_FORMS:
+                raise ValueError(f"PI form {form!r} is invalid: expected one of {', '.join(PI_FORMS)}")
+        self.pi_d = PI(p.kp_current_V_per_A, p.ki_current_V_per_As, p.ts_current_s, p.current_form)
+        self.pi_q = PI(p.kp_current_V_per_A, p.ki_current_V_per_As, p.ts_current_s, p.current_form)
+        self.pi_speed = PI(p.kp_speed_As_per_rad, p.ki_speed_A_per_rad, p.ts_speed_s, p.speed_form)
+        # groups: loop x (gimbal, external), each row at a multiple of its group's base (their gcd)
+        self.base = [0, 0, 0, 0]
+        self.entries = []
+        for d in p.resonators:
+            g = 2 * (d.loop == "speed") + d.external
+            e = _BankEntry(d, p.schedules[d.name], g, d.multiple(int(p.pole_pairs)))
+            self.base[g] = math.gcd(self.base[g], e.multiple)
+            self.entries.append(e)
+        for e in self.entries:
+            e.power = e.multiple // self.base[e.group]
+        self.ts = [p.ts_current_s, p.ts_current_s, p.ts_speed_s, p.ts_speed_s]
+        # a held phasor's decay per sample of its loop: exp(-Ts/tau) - 1
+        self.hold_rm1 = [math.expm1(-ts / p.hold_decay_s) for ts in self.ts]
+        self.eso = Eso(p.eso.bandwidth_rad_s, p.eso.b0_rad_s2_per_A, p.ts_speed_s) if p.eso.on else None
+        self.rc = [Rc(d.n_bins, d.gain, d.q, d.lead_samples) for d in p.rc]
+        self.ff_bins_per_rad = float(len(p.ff.table_A)) / TWO_PI
+        self.reset()
+
+    def reset(self) -> None:
+        for pi in (self.pi_d, self.pi_q, self.pi_speed):
+            pi.x = pi.x_prev = pi.e_prev = 0.0
+        for e in self.entries:
+            for r in e.r:
+                r.silence()
+            e.theta = math.nan
+        if self.eso:
+            self.eso.reset()
+        for rc in self.rc:
+            rc.reset()
+        self.gimbal_angle_rad = self.rotor_angle_rad = 0.0
+        self.rotor_speed_rad_s = 0.0
+        self.iq_ref_A = 0.0
+        self.current_on = self.speed_on = False
+        self.current_saturated = self.speed_saturated = False
+        self.fault = 0
+        self._tune(0.0)
+
+    def preload(self, iq_A: float, ud_V: float, uq_V: float) -> int:
+        """0, or 6 (MPRC_ERR_PARAM) leaving everything as it was, as ``mprc_servo_preload``."""
+        vmax = self.p.v_max_V
+        if (not all(math.isfinite(v) for v in (iq_A, ud_V, uq_V)) or abs(iq_A) > self.p.iq_max_A
+                or (vmax > 0.0 and ud_V * ud_V + uq_V * uq_V > vmax * vmax)):
+            return 6
+        self.pi_speed.x = self.pi_speed.x_prev = iq_A
+        self.pi_d.x = self.pi_d.x_prev = ud_V
+        self.pi_q.x = self.pi_q.x_prev = uq_V
+        for pi in (self.pi_d, self.pi_q, self.pi_speed):  # zero error holds the outputs in every form
+            pi.e_prev = 0.0
+        self.iq_ref_A = iq_A
+        return 0
+
+    def enable(self, current_on: bool, speed_on: bool) -> None:
+        """A switched resonator starts silent: state and gains zero until the next retune."""
+        for e in self.entries:
+            if (current_on != self.current_on) if e.d.loop == "current" else (speed_on != self.speed_on):
+                for r in e.r:
+                    r.silence()
+        if speed_on != self.speed_on:
+            if self.eso:
+                self.eso.reset()
+            for rc in self.rc:
+                rc.reset()
+        self.current_on, self.speed_on = current_on, speed_on
+
+    def set_rotor_speed(self, w: float) -> None:
+        if not math.isfinite(w):
+            self.fault |= 4
+            return
+        self.rotor_speed_rad_s = abs(w)
+
+    def set_angle(self, theta_m: float) -> None:
+        if not math.isfinite(theta_m):
+            self.fault |= 2
+            return
+        self.gimbal_angle_rad = theta_m
+
+    def _tune(self, omega: float) -> None:
+        """As servo.c ``tune``: ``omega`` is the signed measured gimbal speed [rad/s]."""
+        omega_abs = abs(omega)
+        base = [Rotation.of(b * (self.rotor_speed_rad_s if g & 1 else omega) * self.ts[g]) if b else None
+                for g, b in enumerate(self.base)]
+        for e in self.entries:
+            d, ts, r = e.d, self.ts[e.group], e.r
+            w = e.multiple * (self.rotor_speed_rad_s if d.external else omega_abs)
+            loop_on = self.current_on if d.loop == "current" else self.speed_on
+            on = loop_on and w * ts < math.pi
+            fade = d.fade(omega_abs)
+            th, near = schedule_eval_near(e.schedule, w)
+            rot = base[e.group] if e.power == 1 else base[e.group].power(e.power)
+            if th != e.theta:  # the nearest point's cos/sin turned by the rest (no libm, as servo.c)
+                c0, s0, rest = e.cos_point[near], e.sin_point[near], th - e.schedule.theta_rad[near]
+                e.theta = th
+                if rest == 0.0:
+                    e.cos_theta, e.sin_theta = c0, s0
+                else:
+                    t = Rotation.of_series(rest)
+                    e.cos_theta, e.sin_theta = c0 + (t.cm1 * c0 - t.sn * s0), s0 + (t.sn * c0 + t.cm1 * s0)
+            negative = not d.external and omega < 0.0
+            if d.low_speed == "hold":  # the handover: signed angle; held and decaying below the band
+                if not on:
+                    r[0].tune_cs(rot, e.cos_theta, e.sin_theta, d.gain, ts, 0.0)
+                else:
+                    if fade == 0.0:
+                        rm1 = self.hold_rm1[e.group]
+                        rot = Rotation(rot.cm1 + rm1 * (1.0 + rot.cm1), rot.sn * (1.0 + rm1))
+                    r[0].tune_cs(rot, e.cos_theta, -e.sin_theta if negative else e.sin_theta, d.gain * fade, ts, 1.0)
+                if d.loop == "current":
+                    r[1].rot, r[1].gc, r[1].gs, r[1].fade = r[0].rot, r[0].gc, r[0].gs, r[0].fade
+                    for axis, res in (("d", r[0]), ("q", r[1])):
+                        if axis not in d.axes:
+                            res.gc = res.gs = res.fade = 0.0
+            else:
+                f = (fade if d.low_speed == "fade" else 1.0) if on else 0.0
+                if negative:
+                    rot = rot.mirrored()
+                if d.loop == "current":
+                    r[0].tune_cs(rot, e.cos_theta, e.sin_theta, d.gain, ts, f if "d" in d.axes else 0.0)
+                    r[1].tune_cs(rot, e.cos_theta, e.sin_theta, d.gain, ts, f if "q" in d.axes else 0.0)
+                else:
+                    r[0].tune_cs(rot, e.cos_theta, e.sin_theta, d.gain, ts, f)
+            for res in r:
+                if res.fade == 0.0:
+                    res.reset()
+
+    def speed_step(self, omega_ref: float, omega_meas: float) -> float:
+        lim = self.p.iq_max_A
+        hold = self.speed_saturated
+        if not (math.isfinite(omega_ref) and math.isfinite(omega_meas)):
+            self.fault |= 2
+            return self.iq_ref_A
+        self._tune(omega_meas)
+        e = omega_ref - omega_meas
+        self.rotor_angle_rad = mod_2pi(self.rotor_angle_rad + self.rotor_speed_rad_s * self.p.ts_speed_s)
+        e_pi = e
+        if self.speed_on:
+            for d, rc in zip(self.p.rc, self.rc):
+                base = self.rotor_angle_rad if d.angle == "external" else mod_2pi(self.gimbal_angle_rad)
+                e_pi = e_pi + rc.step(mod_2pi(float(d.order) * base), e, not hold)
+        u = self.pi_speed.step(e_pi)
+        for entry in self.entries:
+            if entry.d.loop == "speed":
+                u = u + _res_step(entry.r[0], e, hold)
+        ff = self.p.ff
+        if ff.table_A and self.speed_on:
+            u = u + table_read(ff.table_A, len(ff.table_A) - 1,
+                               mod_2pi(float(ff.order) * mod_2pi(self.gimbal_angle_rad)) * self.ff_bins_per_rad)
+        if self.eso and self.speed_on:
+            u = u - self.eso.inv_b0 * self.eso.step(omega_meas, self.iq_ref_A)
+        out = lim if u > lim else (-lim if u < -lim else u)
+        self.speed_saturated = out != u
+        if self.speed_saturated and e_pi * u > 0.0:
+            self.pi_speed.undo()
+        self.iq_ref_A = out
+        return out
+
+    def current_step(self, iq_ref: float, i_d: float, i_q: float) -> tuple[float, float]:
+        vmax = self.p.v_max_V
+        hold = self.current_saturated
+        if not (math.isfinite(iq_ref) and math.isfinite(i_d) and math.isfinite(i_q)):
+            self.fault |= 1
+            return 0.0, 0.0
+        ed, eq = -i_d, iq_ref - i_q
+        ud, uq = self.pi_d.step(ed), self.pi_q.step(eq)
+        for entry in self.entries:
+            if entry.d.loop == "current":
+                ud = ud + _res_step(entry.r[0], ed, hold)
+                uq = uq + _res_step(entry.r[1], eq, hold)
+        mag2 = ud * ud + uq * uq
+        self.current_saturated = vmax > 0.0 and mag2 > vmax * vmax
+        if self.current_saturated:
+            k = vmax / math.sqrt(mag2)
+            if ed * ud > 0.0:
+                self.pi_d.undo()
+            if eq * uq > 0.0:
+                self.pi_q.undo()
+            ud, uq = ud * k, uq * k
+        return ud, uq
