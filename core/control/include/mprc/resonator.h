@@ -97,6 +97,64 @@ mprc_real mprc_schedule_eval(const mprc_schedule *s, mprc_real w_rad_s);
  * constant), so that theta - theta_rad[*near] is at most half a segment's change. */
 mprc_real mprc_schedule_eval_near(const mprc_schedule *s, mprc_real w_rad_s, int *near);
 
+/* The bodies of mprc_rotation_double, _compose, _power and mprc_schedule_eval_near, inline, for the
+ * servo's retune (one body each: those functions call them; inlined, the retune keeps its values in
+ * registers instead of spilling them around a call). */
+static inline mprc_rotation mprc_rotation_double_inline(mprc_rotation r)
+{
+    mprc_rotation d;
+    d.cm1 = MPRC_R(2.0) * r.cm1 * (r.cm1 + MPRC_R(2.0));
+    d.sn = MPRC_R(2.0) * r.sn * (r.cm1 + MPRC_R(1.0));
+    return d;
+}
+
+static inline mprc_rotation mprc_rotation_compose_inline(mprc_rotation a, mprc_rotation b)
+{
+    mprc_rotation c;
+    c.cm1 = a.cm1 + b.cm1 + (a.cm1 * b.cm1 - a.sn * b.sn);
+    c.sn = a.sn + b.sn + (a.sn * b.cm1 + a.cm1 * b.sn);
+    return c;
+}
+
+static inline mprc_rotation mprc_rotation_power_inline(mprc_rotation r, int n)
+{
+    /* binary powering: acc = r^(bits of n seen), sq = r^(2^k); n = 2 gives mprc_rotation_double(r) */
+    mprc_rotation acc = r, sq = r;
+    bool have = false;
+    while (n > 0) {
+        if (n & 1) {
+            acc = have ? mprc_rotation_compose_inline(acc, sq) : sq;
+            have = true;
+        }
+        n >>= 1;
+        if (n > 0) sq = mprc_rotation_double_inline(sq);
+    }
+    return acc;
+}
+
+static inline mprc_real mprc_schedule_eval_near_inline(const mprc_schedule *s, mprc_real w, int *near)
+{
+    int i = 0;
+    const int last = s->n - 1;
+    mprc_real frac;
+    if (w < s->w_rad_s[0]) {
+        *near = 0;
+        return s->theta_rad[0];
+    }
+    if (w >= s->w_rad_s[last]) {
+        *near = last;
+        return s->theta_rad[last];
+    }
+    while (i + 1 < last && w >= s->w_rad_s[i + 1]) ++i; /* w[i] <= w < w[i+1] */
+    if (!s->interpolate) {
+        *near = i;
+        return s->theta_rad[i];
+    }
+    frac = (w - s->w_rad_s[i]) / (s->w_rad_s[i + 1] - s->w_rad_s[i]);
+    *near = frac < MPRC_R(0.5) ? i : i + 1;
+    return s->theta_rad[i] + (s->theta_rad[i + 1] - s->theta_rad[i]) * frac;
+}
+
 /* Rotation for the angle phi [rad] without libm: the Taylor series of sin and cos - 1 to the 7th and
  * 8th order at phi / 2^k with |phi / 2^k| <= 1/16 (truncation below 5e-17 relative), doubled k times
  * (mprc_rotation_double). For the phase's change within a schedule segment at a retune. */
@@ -132,22 +190,33 @@ static inline void mprc_resonator_tune_cs_inline(mprc_resonator *r, mprc_rotatio
  * term is taken only if it does not grow |z| (anti-windup: the state stops growing). */
 mprc_real mprc_resonator_step(mprc_resonator *r, mprc_real e, bool hold);
 
-/* The same, inline, for the controller's own sample loops (one body for both). */
-static inline mprc_real mprc_resonator_step_inline(mprc_resonator *r, mprc_real e, bool hold)
+/* The state update of one sample, on the coefficients and state of a resonator wherever they are
+ * stored (an mprc_resonator, or one lane of the servo's structure-of-arrays bank, mprc/servo.h):
+ *   z[n] = e^{j w0 Ts} z[n-1] + (gc + j gs) e[n],  z = x + j y,  e^{j w0 Ts} = (1 + cm1) + j sn,
+ * the input term dropped when hold is set and it would grow |z| (anti-windup). One body for every
+ * resonator step; inlined with hold a constant, the test goes away. */
+static inline void mprc_resonator_advance(mprc_real cm1, mprc_real sn, mprc_real gc, mprc_real gs,
+                                          mprc_real *x, mprc_real *y, mprc_real e, bool hold)
 {
     /* rotated state: e^{j w0 Ts} z[n-1] = z + (cm1 z + j sn z) */
-    const mprc_real xr = r->x + (r->rot.cm1 * r->x - r->rot.sn * r->y);
-    const mprc_real yr = r->y + (r->rot.sn * r->x + r->rot.cm1 * r->y);
+    const mprc_real xr = *x + (cm1 * *x - sn * *y);
+    const mprc_real yr = *y + (sn * *x + cm1 * *y);
     /* input term: Ts eps f e^{j th} e[n] */
-    const mprc_real dx = r->gc * e;
-    const mprc_real dy = r->gs * e;
+    const mprc_real dx = gc * e;
+    const mprc_real dy = gs * e;
     if (hold && (xr * dx + yr * dy) > MPRC_R(0.0)) {
-        r->x = xr; /* saturated: do not let |z| grow */
-        r->y = yr;
+        *x = xr; /* saturated: do not let |z| grow */
+        *y = yr;
     } else {
-        r->x = xr + dx;
-        r->y = yr + dy;
+        *x = xr + dx;
+        *y = yr + dy;
     }
+}
+
+/* mprc_resonator_step, inline, for the controller's own sample loops (one body for both). */
+static inline mprc_real mprc_resonator_step_inline(mprc_resonator *r, mprc_real e, bool hold)
+{
+    mprc_resonator_advance(r->rot.cm1, r->rot.sn, r->gc, r->gs, &r->x, &r->y, e, hold);
     return r->fade * r->x;
 }
 
