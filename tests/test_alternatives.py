@@ -104,7 +104,7 @@ def _case2(method, duration=1.5, on=0.25):
 
 
 def test_simulated_eso_reduces_the_60_omega_ripple_and_more_with_a_wider_bandwidth():
-    cfg = preset("corrected")
+    cfg = preset("corrected").replace({"eso.controller_bandwidth_rad_s": 0.0})  # beside the paper's PI
     pi = mprc.simulate(cfg, _case2("mprc", on=math.inf)).harmonics("omega_rad_s", [60.0])[0].amplitude
     amp = {}
     for w_o in (100.0, 400.0):
@@ -240,16 +240,48 @@ def test_a_bin_count_not_a_power_of_two_is_bad_input():
 
 # --- the analysis of both on the discrete loop (mprc.analysis.alternatives) -------------------------
 
+def _largest_stable_gain(stable, lo, hi, steps):
+    """Bisection of rc.gain on a verdict: ``stable(lo)`` holds, ``stable(hi)`` not; returns (lo, hi)."""
+    assert stable(lo) and not stable(hi)
+    for _ in range(steps):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if stable(mid) else (lo, mid)
+    return lo, hi
+
+
 def test_the_rc_condition_on_the_discrete_loop_predicts_the_simulator():
-    from mprc.analysis.alternatives import rc_checks
+    from mprc.analysis.alternatives import rc_check
 
     cfg = preset("corrected")
-    bad = cfg.replace({"rc.rotor_lead_samples": 0.0})  # no lead for the rotor table: its harmonic 1 diverges
-    good_checks, bad_checks = rc_checks(cfg, 1.0, 10000 * RPM), rc_checks(bad, 1.0, 10000 * RPM)
-    assert all(c.stable for c in good_checks)
-    assert not bad_checks[1].stable and bad_checks[1].worst[0] == 1 and bad_checks[1].worst[2] > 1.05
+    bad = cfg.replace({"rc.rotor_lead_samples": 0.0})  # no lead for the rotor table: the pair diverges
+    assert rc_check(cfg, 1.0, 10000 * RPM).stable
+    assert not rc_check(bad, 1.0, 10000 * RPM).stable and rc_check(bad, 1.0, 10000 * RPM).worst[1] > 1.2
     assert mprc.simulate(cfg, _case2("rc", duration=3.0)).verdict == "settled"
     assert mprc.simulate(bad, _case2("rc", duration=3.0)).verdict != "settled"
+    # the per-harmonic small-gain test passed rc.gain = 0.8 (0.94), where the simulator finds a limit cycle
+    assert not rc_check(cfg.replace({"rc.gain": 0.8}), 1.0, 10000 * RPM).stable
+
+
+@pytest.mark.parametrize("rpm", [6000, 10000])
+def test_the_rc_condition_is_conservative_and_close_to_the_simulators_largest_stable_gain(rpm):
+    # Both tables (the default), case 2 at omega 1 rad/s: the largest rc.gain that the condition calls
+    # stable, and the simulator's (bisection on the verdict of 12 s runs, the steady window the second
+    # half). Measured: condition 0.6010 / 0.5678, simulator 0.6023-0.6031 / 0.6383-0.6391 at 6000 /
+    # 10000 rpm, a ratio of 0.997 / 0.889. The test: never stable by the condition where the
+    # simulator diverges, and at least 0.85 of the simulator's limit (a margin of 0.04 below 0.889).
+    from mprc.analysis.alternatives import rc_check
+
+    cfg = preset("corrected")
+
+    def sim_settles(gain):
+        sc = Scenario(duration_s=12.0, speed_ref=Profile.constant(1.0), rotor_speed=Profile.constant(rpm * RPM),
+                      speed_mprc_on_s=0.25, current_mprc_on_s=math.inf, method="rc")
+        return mprc.simulate(cfg.replace({"rc.gain": gain}), sc).verdict == "settled"
+
+    check_lo, _ = _largest_stable_gain(lambda g: rc_check(cfg.replace({"rc.gain": g}), 1.0, rpm * RPM).stable,
+                                       0.3, 0.8, 12)
+    sim_lo, sim_hi = _largest_stable_gain(sim_settles, check_lo, check_lo / 0.85, 5)
+    assert check_lo <= sim_lo and check_lo / sim_hi >= 0.85
 
 
 def test_eso_loop_keeps_the_pi_margin_as_its_bandwidth_goes_to_zero_and_loses_it_as_it_widens():
@@ -258,12 +290,54 @@ def test_eso_loop_keeps_the_pi_margin_as_its_bandwidth_goes_to_zero_and_loses_it
     from mprc.analysis import DiscreteLoop
     from mprc.analysis.alternatives import eso_loop
 
-    cfg = preset("corrected")
+    cfg = preset("corrected").replace({"eso.controller_bandwidth_rad_s": 0.0})  # beside the paper's PI
     pi_pm = ct.margin(DiscreteLoop(cfg, 1.0).speed_open_loop_ss())[1]
     loops = [eso_loop(cfg, 1.0, w) for w in (120.0, 250.0, 400.0)]
     assert all(e.stable for e in loops)
     assert abs(loops[0].phase_margin_deg - pi_pm) < 1.0
     assert loops[0].phase_margin_deg > loops[1].phase_margin_deg > loops[2].phase_margin_deg
+
+
+def _loop_gain_by_simulating_a_sine(cfg, f_hz):
+    """The ESO loop's gain L at f_hz from the simulator: a 0.01 rad/s sine on the speed reference
+    (1 s, no periodic disturbance), its closed loop H = omega_m / omega_ref fitted at the speed
+    instants of the second half, and L = -K_y P with P = H / (K_r + H K_y) (the controller's K_r,
+    K_y are its own arithmetic; the plant is what the simulator is)."""
+    from mprc.analysis.alternatives import eso_loop_parts
+
+    sc = Scenario(duration_s=1.0, speed_ref=Profile.sinusoid(0.01, f_hz, 1.0), rotor_speed=Profile.constant(0.0),
+                  speed_mprc_on_s=0.0, current_mprc_on_s=math.inf, method="eso")
+    r = mprc.simulate(cfg, sc)
+    idx = np.arange(len(r.t_s) // 2, len(r.t_s), round(cfg.T_speed_s / cfg.T_current_s))
+    tt = r.t_s[idx]
+    x = np.column_stack([np.sin(2 * np.pi * f_hz * tt), np.cos(2 * np.pi * f_hz * tt), np.ones_like(tt)])
+    cy, cr = (np.linalg.lstsq(x, r[ch][idx], rcond=None)[0] for ch in ("omega_meas_rad_s", "omega_ref_rad_s"))
+    h = (cy[0] + 1j * cy[1]) / (cr[0] + 1j * cr[1])
+    _, k_r, k_y = eso_loop_parts(cfg, 1.0, np.array([2 * np.pi * f_hz]))
+    return complex(-k_y[0] * h / (k_r[0] + h * k_y[0]))
+
+
+def test_the_default_eso_loop_has_30_degrees_of_phase_margin_on_the_discrete_loop_and_in_the_simulator():
+    # ADRC's bandwidth parameterization: w_c = 500 rad/s (the P gain w_c / b0 in place of the PI),
+    # w_o = 5 w_c. Measured: the discrete loop's margin 33.11 deg at 1143 rad/s; the simulator's loop
+    # gain (sines at 180 and 185 Hz, interpolated to |L| = 1) 33.07 deg at 1145 rad/s. Tolerances:
+    # the goal (30 deg) for both, 0.3 deg between them (0.04 measured) and 1 % on |L|.
+    from mprc.analysis.alternatives import eso_loop, eso_loop_parts
+
+    cfg = preset("corrected")
+    e = eso_loop(cfg, 1.0)
+    assert e.stable and e.controller_bandwidth_rad_s == 500.0 and e.bandwidth_rad_s == 2500.0
+    assert e.phase_margin_deg >= 30.0
+    clean = cfg.replace({"cogging": [], "flux": [], "load": [], "rotor.JrAr_kgm2": 0.0})
+    f = np.array([180.0, 185.0])
+    l_sim = np.array([_loop_gain_by_simulating_a_sine(clean, x) for x in f])
+    p, _, k_y = eso_loop_parts(clean, 1.0, 2 * np.pi * f)
+    np.testing.assert_allclose(np.abs(l_sim), np.abs(-k_y * p), rtol=0.01)
+    assert abs(l_sim[0]) > 1.0 > abs(l_sim[1])  # the crossover between them
+    frac = (1.0 - abs(l_sim[0])) / (abs(l_sim[1]) - abs(l_sim[0]))
+    phase = np.degrees(np.unwrap(np.angle(l_sim)))
+    pm_sim = 180.0 + phase[0] + frac * (phase[1] - phase[0])
+    assert pm_sim >= 30.0 and abs(pm_sim - e.phase_margin_deg) < 0.3
 
 
 @pytest.mark.parametrize("method", ["eso", "rc"])
@@ -303,7 +377,7 @@ def test_design_reports_the_rc_condition_and_the_eso_loop_over_the_envelope(tmp_
 
     assert cli(["design", "--controller", "rc", "--out", str(tmp_path / "rc")]) == 0
     s = json.loads((tmp_path / "rc" / "summary.json").read_text())
-    assert s["stable"] and len(s["points"]) == 50 and max(p["worst_factor"] for p in s["points"]) < 1
+    assert s["stable"] and len(s["points"]) == 25 and max(p["worst_factor"] for p in s["points"]) < 1
     assert cli(["design", "--controller", "eso", "--out", str(tmp_path / "eso")]) == 0
     s = json.loads((tmp_path / "eso" / "summary.json").read_text())
     assert all(p["spectral_radius"] < 1 for p in s["points"])
