@@ -70,8 +70,8 @@ def main() -> None:
         driver = tmp / "fmu_dostep"
         subprocess.run(["cc", "-std=c99", "-O2", f"-I{fmi_headers()}", str(HERE / "fmu_dostep.c"), "-o", str(driver),
                         "-ldl"], check=True)
-        print(f"closed-loop FMU, corrected preset, rotor at 10000 rpm, 1 ms doStep (20 current periods); "
-              f"callgrind instructions")
+        print("closed-loop FMU, corrected preset, rotor at 10000 rpm, 1 ms doStep (20 current periods); "
+              "callgrind instructions")
         for fmi in (2, 3):
             path = export_fmu(preset("corrected"), "closed-loop", fmi, tmp / f"loop{fmi}.fmu")
             folder = extract(str(path), unzipdir=tmp / f"x{fmi}")

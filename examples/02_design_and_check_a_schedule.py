@@ -7,7 +7,8 @@
 # %%
 import mprc
 from mprc import RPM, Profile, Scenario
-from mprc.analysis import auto_schedules, stability_scan
+from mprc.analysis.auto_schedule import auto_schedules
+from mprc.analysis.envelope import stability_scan
 
 cfg = mprc.preset("corrected")
 auto = auto_schedules(cfg)

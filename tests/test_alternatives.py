@@ -287,7 +287,7 @@ def test_the_rc_condition_is_conservative_and_close_to_the_simulators_largest_st
 def test_eso_loop_keeps_the_pi_margin_as_its_bandwidth_goes_to_zero_and_loses_it_as_it_widens():
     import control as ct
 
-    from mprc.analysis import DiscreteLoop
+    from mprc.analysis.discrete import DiscreteLoop
     from mprc.analysis.alternatives import eso_loop
 
     cfg = preset("corrected").replace({"eso.controller_bandwidth_rad_s": 0.0})  # beside the paper's PI

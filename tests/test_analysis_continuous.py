@@ -7,15 +7,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from mprc.analysis import (
-    auto_schedule_continuous,
-    current_loop,
-    emergence_angle,
-    largest_stable_gain,
-    root_locus,
-    speed_loop,
-    stability_margin,
-)
+from mprc.analysis.continuous import auto_schedule_continuous, current_loop, emergence_angle, largest_stable_gain, root_locus, speed_loop, stability_margin
 from mprc.config import preset
 from mprc.config.schedules import Schedule, paper_schedule
 

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 import mprc
-from mprc.analysis import DiscreteLoop, FrozenResonator, current_loop, frozen_resonators, speed_loop
+from mprc.analysis.continuous import current_loop, speed_loop
+from mprc.analysis.discrete import DiscreteLoop, FrozenResonator, frozen_resonators
 from mprc.config import preset
 from mprc.sim.scenario import Profile, Scenario
 from mprc.config.schedules import Schedule, paper_schedule

@@ -9,18 +9,14 @@ import pytest
 
 import mprc
 from mprc.sim.binding import SCHEDULE_MAX
-from mprc.analysis import (
-    DiscreteLoop,
-    FrozenResonator,
-    ResonatorLoop,
-    auto_schedules,
-    largest_stable_eps,
-    piecewise_schedules,
-    predict_harmonics,
-    resonator_phases,
-    stability_scan,
-    time_constants,
-)
+from mprc.analysis.auto_schedule import auto_schedules
+from mprc.analysis.discrete import DiscreteLoop, FrozenResonator
+from mprc.analysis.envelope import stability_scan
+from mprc.analysis.gain_limits import largest_stable_eps
+from mprc.analysis.phases import resonator_phases
+from mprc.analysis.piecewise_schedule import piecewise_schedules
+from mprc.analysis.prediction import predict_harmonics, time_constants
+from mprc.analysis.resonator_loop import ResonatorLoop
 from mprc.analysis.phases import phase_margin_deg
 from mprc.analysis.resonators import frequency_range, table_frequencies
 from mprc.cli import main

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 import mprc
-import mprc.analysis
+import mprc.analysis.auto_schedule
 import mprc.errors
 from mprc.cli import main as cli
 from mprc.config import preset
@@ -276,7 +276,7 @@ def test_schedule_file_and_its_sources(tmp_path):
 
 
 def test_schedule_auto_exports_the_automatic_schedules(tmp_path, monkeypatch):
-    """--schedule auto calls mprc.analysis.auto_schedules(cfg) once (a stand-in here: the real one
+    """--schedule auto calls mprc.analysis.auto_schedule.auto_schedules(cfg) once (a stand-in here: the real one
     takes seconds and has tests of its own) and exports its tables with their source."""
     out = tmp_path / "out"
     calls = []
@@ -287,7 +287,7 @@ def test_schedule_auto_exports_the_automatic_schedules(tmp_path, monkeypatch):
         s["speed_mech_60"] = Schedule((0.0, 100.0), (-0.5, 0.125))
         return s
 
-    monkeypatch.setattr(mprc.analysis, "auto_schedules", fake)
+    monkeypatch.setattr(mprc.analysis.auto_schedule, "auto_schedules", fake)
     assert cli(["export-c", "--preset", "corrected", "--schedule", "auto", "--out", str(out),
                 "--allow-unstable"]) == 0  # the stand-in's speed_mech_60 phase is unstable
     header = (out / "mprc_design.h").read_text()

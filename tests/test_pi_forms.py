@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 import mprc
-from mprc.analysis import DiscreteLoop
+from mprc.analysis.discrete import DiscreteLoop
 from mprc.analysis.lifted import pi_step
 from mprc.analysis.pi_forms import complete_loop_eps_omega_limit, pi_form_table
 from mprc.cli import main

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import mprc
-from mprc.analysis import speed_loop
+from mprc.analysis.continuous import speed_loop
 from mprc.config import preset
 from mprc.sim.scenario import RPM, Profile, Scenario
 

@@ -220,7 +220,7 @@ def test_mismatch_designs_on_the_nominal_plant(monkeypatch, tmp_path):
     """With automatic schedules, mismatch designs every point's controller on the nominal plant;
     without it each point gets its own design (and the rows differ); each row is the run of
     mprc.simulate with that design."""
-    import mprc.analysis
+    import mprc.analysis.auto_schedule
     from mprc.sim.kernel import paper_schedules
     from mprc.config.schedules import Schedule
 
@@ -233,7 +233,7 @@ def test_mismatch_designs_on_the_nominal_plant(monkeypatch, tmp_path):
                          for name, sc in paper_schedules(cfg).items()}
         return designed[key]
 
-    monkeypatch.setattr(mprc.analysis, "auto_schedules", design)
+    monkeypatch.setattr(mprc.analysis.auto_schedule, "auto_schedules", design)
     from mprc.sweeps import execute
 
     monkeypatch.setattr(execute, "_SCHEDULES", {})  # (designs are cached per process)

@@ -147,7 +147,7 @@ def _analysis(cfg: Config, method: str) -> tuple[float, float]:
     and rotor 6000 and 10000 rpm), on the lifted discrete loop; NaN where it does not apply."""
     import control as ct
 
-    from mprc.analysis import DiscreteLoop
+    from mprc.analysis.discrete import DiscreteLoop
     from mprc.analysis.alternatives import eso_loop, rc_check
 
     if method == "eso":

@@ -1,55 +1,13 @@
-"""Design and stability analysis of the PI baseline loops and the phase-shift resonators."""
+"""Design and stability analysis of the PI baseline loops, the phase-shift resonators and the
+alternatives, one module per job (each name is imported from its module):
 
-from mprc.analysis.continuous import (
-    CURRENT_MODELS,
-    CurrentLoop,
-    SpeedLoop,
-    auto_schedule_continuous,
-    current_loop,
-    emergence_angle,
-    largest_stable_gain,
-    phase_shift_resonator,
-    root_locus,
-    speed_loop,
-    stability_margin,
-)
-from mprc.analysis.discrete import DiscreteLoop, FrozenResonator, frozen_resonators
-from mprc.analysis.envelope import CompleteLoop, StabilityScan, stability_scan
-from mprc.analysis.prediction import HarmonicPrediction, predict_harmonics, time_constants
-from mprc.analysis.auto_schedule import auto_schedules
-from mprc.analysis.gain_limits import largest_stable_eps, root_locus_discrete
-from mprc.analysis.phases import resonator_phases
-from mprc.analysis.piecewise_schedule import piecewise_schedules
-from mprc.analysis.resonator_loop import ResonatorLoop
-
-# The design report: ``from mprc.analysis.design import design, DesignResult`` (not re-exported
-# here, so that ``mprc.analysis.design`` stays the module).
-
-__all__ = [
-    "CURRENT_MODELS",
-    "CompleteLoop",
-    "CurrentLoop",
-    "DiscreteLoop",
-    "FrozenResonator",
-    "HarmonicPrediction",
-    "ResonatorLoop",
-    "SpeedLoop",
-    "StabilityScan",
-    "auto_schedule_continuous",
-    "auto_schedules",
-    "current_loop",
-    "emergence_angle",
-    "frozen_resonators",
-    "largest_stable_eps",
-    "largest_stable_gain",
-    "phase_shift_resonator",
-    "piecewise_schedules",
-    "predict_harmonics",
-    "resonator_phases",
-    "root_locus",
-    "root_locus_discrete",
-    "speed_loop",
-    "stability_margin",
-    "stability_scan",
-    "time_constants",
-]
+- `continuous` (the paper's continuous loop models) and `discrete` (the multirate loop lifted to the
+  1 kHz speed period, `DiscreteLoop`), `lifted` (its sample-exact building blocks), `pi_forms`;
+- the schedule design: `resonators` (each row's loop, gain field and frequency range), `phases`,
+  `resonator_loop`, `loop_cache`, `schedule_tables`, `auto_schedule` (`auto_schedules`),
+  `piecewise_schedule`, `gain_limits`;
+- `envelope` (the stability scan over the speed envelope), `limits` (the saturation prediction),
+  `prediction` (harmonic amplitudes and time constants), `alternatives` (the repetitive
+  controller's and the observer's loops);
+- `design` (the design report, `mprc.design(cfg)`) and `design_figures`.
+"""

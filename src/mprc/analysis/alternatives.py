@@ -1,7 +1,7 @@
 """The alternatives' loops on the discrete model: the ESO-compensated speed loop's margins and the
 repetitive controller's per-harmonic stability condition (issue 13).
 
-Both use the lifted 1 kHz plant of `mprc.analysis.DiscreteLoop` (the simulator's structure: the
+Both use the lifted 1 kHz plant of `mprc.analysis.discrete.DiscreteLoop` (the simulator's structure: the
 20 kHz current loop, delays and speed chain), so that they say what the simulator will do.
 """
 
@@ -91,7 +91,7 @@ def _margins(loop: np.ndarray, w: np.ndarray) -> tuple[float, float, float]:
     """(phase margin [deg], its crossover [rad/s], gain margin [dB]) of the loop gain L(e^{j w Ts})
     on the grid ``w``: the smallest over every crossing of |L| = 1, and over the crossings of the phase
     through -180 deg with |L| < 1."""
-    mag, phase = np.abs(loop), np.angle(loop)
+    mag = np.abs(loop)
     cross = np.where(np.diff(np.sign(mag - 1.0)) != 0)[0]
     pm, wcp = math.nan, math.nan
     for i in cross:

@@ -73,7 +73,7 @@ def _given_schedules(args: argparse.Namespace, cfg: Config) -> tuple[dict[str, S
 
         return paper_schedules(cfg), "the paper's schedules (34)-(36)"
     if choice == "auto":
-        from mprc.analysis import auto_schedules
+        from mprc.analysis.auto_schedule import auto_schedules
 
         return auto_schedules(cfg), "automatic schedules (mprc design, on the discrete loop)"
     path = Path(choice if choice is not None else args.config)

@@ -11,7 +11,7 @@ amplitudes; dividing by |G| gives the torques:
 
 The linear inversion leaves out what the flux harmonics add at 60 omega (their torque through the
 60 omega current the speed loop sets against the cogging, about 3%); two fixed-point passes with
-the full prediction (`mprc.analysis.predict_harmonics`, every configured disturbance and its
+the full prediction (`mprc.analysis.prediction.predict_harmonics`, every configured disturbance and its
 second-order products) take that out.
 
 One calibration targets the simulation section (4.2: peak-to-peak values, halved), the other
@@ -22,7 +22,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from mprc.analysis import DiscreteLoop, predict_harmonics
+from mprc.analysis.discrete import DiscreteLoop
+from mprc.analysis.prediction import predict_harmonics
 from mprc.config import Config
 from mprc.reproduction.paper import SIMULATION, TABLE3
 from mprc.sim.scenario import RPM

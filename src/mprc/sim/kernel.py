@@ -39,7 +39,7 @@ def paper_schedules(cfg: Config) -> dict[str, Schedule]:
 
 def resolve_schedules(cfg: Config, schedules: dict[str, Schedule] | None = None) -> dict[str, Schedule]:
     """Every resonator's schedule, by name: the one ``schedules`` gives for its name (or for the
-    previous version's name of it), else its row's: ``paper``, ``auto`` (`mprc.analysis.auto_schedules`,
+    previous version's name of it), else its row's: ``paper``, ``auto`` (`mprc.analysis.auto_schedule.auto_schedules`,
     computed once for all such rows) or the table of that name in ``schedules``."""
     defs = bank(cfg)
     p = cfg["motor.pole_pairs"]

@@ -87,7 +87,7 @@ def _schedules(spec: Spec, controller):
         if choice == "paper":
             _SCHEDULES[key] = paper_schedules(controller)
         elif choice == "auto":
-            from mprc.analysis import auto_schedules
+            from mprc.analysis.auto_schedule import auto_schedules
 
             _SCHEDULES[key] = auto_schedules(controller)
         else:
