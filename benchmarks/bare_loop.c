@@ -1,5 +1,7 @@
 /* bare_loop.c: the simulated gimbal servo loop of docs/loop-structure.md, hand-written in one
  * file with no library (libm only), as the floor that mprc's C kernel is measured against.
+ * It repeats the plant's equations of core/sim/src/plant.c on purpose (duplicates lists the pair):
+ * written apart from the kernel, it is an independent check of its results as well as its floor.
  *
  *   cc -O2 -ffp-contract=off bare_loop.c -lm -o bare_loop
  *   ./bare_loop [N] [name=value ...]
