@@ -22,8 +22,10 @@
    on at 0.25 s, PI reference runs included) on 2 cores: under 15 s (stretch 8 s)" is printed
    under both readings: 1000 runs in all, their PI references among them (500 points), and 1000
    points, each with its PI reference (2000 runs). Goals beside it: parallel efficiency 1 -> 2
-   workers at least 85 %, the LocalCluster within 20 % of the pool. The tables are checked to be
-   identical.
+   workers at least 85 %, the LocalCluster within 20 % of the pool: ``--cluster-rounds`` rounds
+   alternate the pool and a new LocalCluster (its start included), the best of each compared, as
+   the overhead's rounds are, so that the machine's drift is not charged to one side; each round's
+   pair is printed too. The tables are checked to be identical.
 """
 
 from __future__ import annotations
@@ -192,6 +194,8 @@ def main() -> None:
     ap.add_argument("--overhead-runs", type=int, default=40, help="runs per round of the overhead (default 40)")
     ap.add_argument("--rounds", type=int, default=3, help="alternating rounds of the overhead (default 3)")
     ap.add_argument("--no-dask", action="store_true", help="leave out the LocalCluster")
+    ap.add_argument("--cluster-rounds", type=int, default=3,
+                    help="alternating rounds of the pool and a new LocalCluster (default 3)")
     args = ap.parse_args()
     print(f"cores: {len(os.sched_getaffinity(0))}, load average before: {os.getloadavg()[0]:.2f}")
     overhead(args.overhead_runs, args.rounds)
@@ -211,16 +215,26 @@ def main() -> None:
     print(goal(f"read as 1000 points, each with its PI reference (2000 runs){scaled}", t2 * 1000 / args.points))
     same = serial.table.equals(pooled.table)
     if not args.no_dask:
-        td, dasked = timed("--dask local (LocalCluster, 2 workers)", spec=spec, workers=2, dask="local")
-        print(f"  LocalCluster / pool: {td / t2:.2f}   goal <= 1.20: {'met' if td / t2 <= 1.2 else 'NOT met'}  "
-              f"(the cluster's start included)")
+        # alternating rounds, as the overhead's: the machine's own speed drifts over a minute (the same
+        # pool run took 19.8 to 24.7 s in one session), which a single sequential pair charges to Dask
+        pools, clusters = [t2], []
+        for r in range(args.cluster_rounds):
+            if r:
+                pools.append(timed(f"round {r + 1}: 2 workers (local process pool)", spec=spec, workers=2)[0])
+            td, dasked = timed(f"round {r + 1}: --dask local (LocalCluster, 2 workers)", spec=spec, workers=2,
+                               dask="local")
+            clusters.append(td)
+        pairs = ", ".join(f"{c / q:.2f}" for c, q in zip(clusters, pools))
+        best = min(clusters) / min(pools)
+        print(f"  LocalCluster / pool, the cluster's start included: best of {len(clusters)} rounds {best:.2f}   "
+              f"goal <= 1.20: {'met' if best <= 1.2 else 'NOT met'}   (each round's pair: {pairs})")
         from distributed import LocalCluster
 
         t0 = time.perf_counter()
         with LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=None) as cluster:
             start = time.perf_counter() - t0
             tr, running = timed("a running LocalCluster's address", spec=spec, workers=2, dask=cluster.scheduler_address)
-        print(f"  running cluster / pool: {tr / t2:.2f} (its start, {start:.1f} s, apart)")
+        print(f"  running cluster / pool: {tr / min(pools):.2f} (its start, {start:.1f} s, apart)")
         same = same and serial.table.equals(dasked.table) and serial.table.equals(running.table)
     print(f"  tables identical across backends: {same}")
     print(f"load average after: {os.getloadavg()[0]:.2f} (above 0 + this benchmark's own: other work shared the cores)")
