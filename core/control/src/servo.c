@@ -55,7 +55,7 @@ static mprc_status check_row(const mprc_resonator_def *d, mprc_real pole_pairs)
 
 mprc_status mprc_servo_init(mprc_servo *s, const mprc_servo_params *p)
 {
-    mprc_eso eso;
+    mprc_eso eso = {0}; /* all zeros without the ESO */
     mprc_status st;
     int i, g;
     if (!s || !p) return MPRC_ERR_NULL;
@@ -78,8 +78,6 @@ mprc_status mprc_servo_init(mprc_servo *s, const mprc_servo_params *p)
     if (p->eso.on) { /* its checks, before any write */
         st = mprc_eso_init(&eso, p->eso.bandwidth_rad_s, p->eso.b0_rad_s2_per_A, p->ts_speed_s);
         if (st != MPRC_OK) return st;
-    } else {
-        eso.ts = eso.b0 = eso.l1 = eso.l2 = eso.inv_b0 = MPRC_R(0.0);
     }
     if (p->n_rc < 0 || p->n_rc > MPRC_RC_MAX) return MPRC_ERR_PARAM;
     for (i = 0; i < p->n_rc; ++i) {
@@ -102,7 +100,6 @@ mprc_status mprc_servo_init(mprc_servo *s, const mprc_servo_params *p)
     s->eso = eso;
     for (i = 0; i < p->n_rc; ++i)
         (void)mprc_rc_init(&s->rc[i], p->rc[i].n_bins, p->rc[i].gain, p->rc[i].q, p->rc[i].lead_samples);
-    for (i = p->n_rc; i < MPRC_RC_MAX; ++i) s->rc[i].n_bins = 0;
     (void)mprc_pi_init(&s->pi_d, p->kp_current_V_per_A, p->ki_current_V_per_As, p->ts_current_s,
                        p->current_form);
     (void)mprc_pi_init(&s->pi_q, p->kp_current_V_per_A, p->ki_current_V_per_As, p->ts_current_s,
@@ -338,7 +335,6 @@ void mprc_servo_set_angle(mprc_servo *s, mprc_real theta_m_rad)
     s->gimbal_angle_rad = theta_m_rad;
 }
 
-/* a mod 2 pi, in [0, 2 pi] (2 pi only by rounding: the table's index is masked) */
 /* a mod 2 pi in [0, 2 pi); 0 where that fails (a non-finite angle: a finite but absurd rotor speed
  * integrated to inf; the rounding of a huge a), so that a table index is never cast from NaN */
 static mprc_real mod_2pi(mprc_real a)
@@ -360,7 +356,7 @@ mprc_real mprc_servo_speed_step(mprc_servo *s, mprc_real omega_ref_rad_s, mprc_r
     }
     tune(s, omega_meas_rad_s);
     e = omega_ref_rad_s - omega_meas_rad_s;
-    /* phi_r[n] = phi_r[n-1] + |Omega| Ts (mod 2 pi) */
+    /* d phi_r/dt = |Omega|; forward Euler: phi_r[n] = phi_r[n-1] + |Omega| Ts (mod 2 pi) */
     s->rotor_angle_rad = mod_2pi(s->rotor_angle_rad + s->rotor_speed_rad_s * s->par.ts_speed_s);
     /* e_PI = e + sum_r RC_r(phi_r, e)  (plug-in repetitive control, mprc/rc.h) */
     e_pi = e;

@@ -49,7 +49,7 @@ static int mprc_fmu_servo_retune(mprc_fmu *f, mprc_servo *s, mprc_servo_params *
         ud *= p->v_max_V / mag;
         uq *= p->v_max_V / mag;
     }
-    (void)mprc_servo_init(s, p);
+    *s = scratch; /* initialized from p above */
     (void)mprc_servo_preload(s, iq, ud, uq);
     mprc_servo_set_rotor_speed(s, rotor);
     mprc_servo_enable(s, current_on, speed_on);
