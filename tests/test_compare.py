@@ -10,7 +10,7 @@ import mprc
 from mprc.cli import main as cli
 from mprc.alternatives.compare import _scenario, compare
 from mprc.config import preset
-from mprc.cli.simulate import default_harmonics
+from mprc.harmonics import default_harmonics
 from mprc.sim.scenario import RPM
 
 

@@ -143,7 +143,7 @@ def test_result_summary_and_export(tmp_path):
 
 
 def test_default_harmonics_and_order_tracks_follow_the_configured_orders():
-    from mprc.cli.simulate import default_harmonics
+    from mprc.harmonics import default_harmonics
 
     assert default_harmonics(preset("paper"), 1.0, 100.0) == [60.0, 100.0, 120.0, 180.0, 240.0]
     # 8 poles / 9 slots: Nco = 72, 6p = 24; a 2nd electrical flux harmonic (8 omega), a torque at 2 Omega

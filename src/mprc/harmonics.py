@@ -11,7 +11,7 @@ from numpy.typing import ArrayLike
 
 from mprc.errors import InputError
 
-__all__ = ["Harmonic", "fit_harmonics", "fit_angle_harmonics", "SAMPLES_PER_PARAMETER"]
+__all__ = ["Harmonic", "fit_harmonics", "fit_angle_harmonics", "SAMPLES_PER_PARAMETER", "default_harmonics"]
 
 SAMPLES_PER_PARAMETER = 3
 """Fewest samples in the window per fitted parameter."""
@@ -274,3 +274,20 @@ def _vector(name: str, values: ArrayLike) -> np.ndarray:
     if bad.size:
         raise InputError(f"{name}[{bad[0]}] is {array[bad[0]]}, not a finite number")
     return array
+
+
+def default_harmonics(cfg, omega_rad_s: float, rotor_speed_rad_s: float) -> list[float]:
+    """The frequencies the resonators target, 6p|omega|, 12p|omega| and |Omega|; the cogging's
+    first four multiples n Nco |omega| (fitted too, so that they do not leak into the others);
+    and those of every configured disturbance row (`Config.disturbance_orders`); the
+    non-zero ones, sorted, without repeats (for the paper's motor Nco = 6p: 60, 120, 180, 240
+    times |omega| and |Omega|)."""
+    p, w, W = cfg["motor.pole_pairs"], abs(omega_rad_s), abs(rotor_speed_rad_s)
+    theta_orders, rotor_orders = cfg.disturbance_orders()
+    freqs = ([6 * n * p * w for n in (1, 2)] + [n * cfg.n_cogging * w for n in (1, 2, 3, 4)]
+             + [k * w for k in theta_orders] + [W] + [k * W for k in rotor_orders])
+    out: list[float] = []
+    for f in sorted(f for f in freqs if f > 0):
+        if not out or f > out[-1] * (1 + 1e-9):
+            out.append(f)
+    return out

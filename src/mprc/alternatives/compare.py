@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from mprc.config import Config
-from mprc.errors import InputError
+from mprc.errors import InputError, optional_import
 from mprc.sim.result import Result
 from mprc.sim.scenario import RPM, Profile, Scenario
 from mprc.sim.run import simulate
@@ -105,7 +105,7 @@ def _freqs(cfg: Config, name: str) -> list[float]:
 
 
 def _fit_all(cfg: Config, r: Result, name: str, window=None) -> dict[float, float]:
-    from mprc.cli.simulate import default_harmonics
+    from mprc.harmonics import default_harmonics
 
     rotor = _freqs(cfg, name)[1]
     freqs = default_harmonics(cfg, 1.0, rotor)
@@ -116,7 +116,7 @@ def _settling_s(cfg: Config, r: Result, freq: float, rotor: float, start_s: floa
     """Time from ``start_s`` until the ripple at ``freq`` stays within 10 % of its transient: its amplitude,
     fitted over windows of 0.15 s every 0.025 s (a window's start), below A_final + 0.1 (A_PI - A_final)
     from then on, A_PI fitted over the 0.15 s before ``start_s`` and A_final the median of the last fifth [s]."""
-    from mprc.cli.simulate import default_harmonics
+    from mprc.harmonics import default_harmonics
 
     freqs = default_harmonics(cfg, 1.0, rotor)
     t_end = float(r.t_s[-1])
@@ -154,8 +154,7 @@ def _analysis(cfg: Config, method: str) -> tuple[float, float]:
         return eso_loop(cfg, 1.0).phase_margin_deg, math.nan
     if method == "rc":
         return math.nan, max(rc_check(cfg, 1.0, rpm * RPM).worst[1] for rpm in (6000, 10000))
-    if method in ("ff", "ff+mprc"):  # open loop: the PI's (and, with the bank, mprc design's)
-        pass
+    # pi, mprc, ff and ff+mprc: the PI loop's margin (the feedforward is open loop; the bank's is mprc design's)
     return float(ct.margin(DiscreteLoop(cfg, 1.0).speed_open_loop_ss())[1]), math.nan
 
 
@@ -201,8 +200,7 @@ class Comparison:
 
     def to_pandas(self):
         """The table as a DataFrame (index: method; ``attrs``: the notes and the scenarios)."""
-        import pandas as pd
-
+        pd = optional_import("pandas", "notebook", "Comparison.to_pandas")
         df = pd.DataFrame(self.rows).set_index("method")
         df.attrs["notes"] = list(self.notes)
         df.attrs["scenarios"] = dict(SCENARIOS)

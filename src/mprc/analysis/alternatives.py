@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import control as ct
 import numpy as np
 
-from mprc.analysis.discrete import lifted_state_space
+from mprc.analysis.discrete import lifted_state_space, speed_pi_c
 from mprc.analysis.lifted import PeriodicLoop
 from mprc.config import Config
 from mprc.sim.kernel import eso_b0, eso_speed_gains, rc_defs
@@ -27,15 +27,10 @@ def _plant(cfg: Config, omega_rad_s: float) -> ct.StateSpace:
     return lifted_state_space(plant, plant.monodromy())
 
 
-def _pi_c(cfg: Config) -> float:
-    """c of the speed PI's form: ``Gv(z) = Kvp + c Kvi Tv + Kvi Tv / (z - 1)`` (DiscreteLoop.speed_open_loop_ss)."""
-    return {"backward": 1.0, "forward": 0.0, "tustin": 0.5}[cfg["speed.form"]]
-
-
 def _speed_pi_response(cfg: Config, z: np.ndarray) -> np.ndarray:
     """Gv(z) of the speed PI [A per rad/s]."""
     tv, kvi = cfg.T_speed_s, cfg["speed.K_i_A_per_rad"]
-    return cfg["speed.K_p_As_per_rad"] + _pi_c(cfg) * kvi * tv + kvi * tv / (z - 1.0)
+    return cfg["speed.K_p_As_per_rad"] + speed_pi_c(cfg) * kvi * tv + kvi * tv / (z - 1.0)
 
 
 @dataclass(frozen=True)
@@ -72,7 +67,7 @@ def _eso_controller(cfg: Config, bandwidth_rad_s: float, b0: float) -> ct.StateS
     kvp, kvi = eso_speed_gains(cfg)
     beta = math.exp(-bandwidth_rad_s * ts)
     l1, l2 = 1.0 - beta * beta, (1.0 - beta) ** 2 / ts
-    kp = kvp + _pi_c(cfg) * kvi * ts
+    kp = kvp + speed_pi_c(cfg) * kvi * ts
     # p = z1 + Ts z2 + Ts b0 up; z1' = (1 - l1) p + l1 y; z2' = z2 + l2 (y - p); w' = w + Kvi Ts (r - y);
     # u = kp (r - y) + w - z2' / b0; up' = u
     p_row = np.array([1.0, ts, 0.0, ts * b0])

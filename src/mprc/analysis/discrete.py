@@ -13,7 +13,7 @@ from mprc.config import Config
 from mprc.config.bank import by_name
 from mprc.config.schedules import Schedule, paper_schedule
 
-__all__ = ["DiscreteLoop", "FrozenResonator", "frozen_resonators", "lifted_state_space"]
+__all__ = ["DiscreteLoop", "FrozenResonator", "frozen_resonators", "lifted_state_space", "speed_pi_c"]
 
 
 def frozen_resonators(cfg: Config, omega_rad_s: float, rotor_speed_rad_s: float = 0.0,
@@ -161,7 +161,7 @@ class DiscreteLoop:
         """
         plant = PeriodicLoop(self.cfg, self.omega_rad_s, self.resonators, speed_pi=False)
         Tv, Kvi = self.T_speed_s, self.cfg["speed.K_i_A_per_rad"]
-        c = {"backward": 1.0, "forward": 0.0, "tustin": 0.5}[self.cfg["speed.form"]]
+        c = speed_pi_c(self.cfg)
         pi = ct.ss([[1.0]], [[1.0]], [[Kvi * Tv]], [[self.cfg["speed.K_p_As_per_rad"] + c * Kvi * Tv]], Tv)
         return pi * lifted_state_space(plant, plant.monodromy())
 
@@ -224,6 +224,12 @@ class DiscreteLoop:
             inputs[:, INPUTS.index("d_i_d"):] = self.loop.disturbance_increment(w)
             return self.loop.fundamental(w, inputs, "omega")
         return _over(w_rad_s, one)
+
+
+def speed_pi_c(cfg: Config) -> float:
+    """c of the speed PI's form: ``Gv(z) = Kvp + c Kvi Tv + Kvi Tv / (z - 1)``, c = 1 (backward
+    Euler), 0 (forward) or 1/2 (Tustin): `DiscreteLoop.speed_open_loop_ss`."""
+    return {"backward": 1.0, "forward": 0.0, "tustin": 0.5}[cfg["speed.form"]]
 
 
 def lifted_state_space(loop: PeriodicLoop, monodromy: np.ndarray) -> ct.StateSpace:

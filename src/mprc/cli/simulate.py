@@ -10,6 +10,7 @@ from mprc.cli._common import (add_config_args, add_schedule_arg, config_from_arg
                                    schedules_from_args)
 from mprc.config import parse_overrides
 from mprc.errors import InputError
+from mprc.harmonics import default_harmonics
 from mprc.sim.guards import scenario_warnings
 from mprc.interrupts import deferred_interrupt
 from mprc.outputs import Staging
@@ -71,23 +72,6 @@ def register(sub) -> None:
     p.add_argument("--out", default="mprc-out/simulate", metavar="DIR", help="output folder (default mprc-out/simulate)")
     p.add_argument("--json", action="store_true", help="print the JSON summary to stdout")
     p.set_defaults(func=run)
-
-
-def default_harmonics(cfg, omega_rad_s: float, rotor_speed_rad_s: float) -> list[float]:
-    """The frequencies the resonators target, 6p|omega|, 12p|omega| and |Omega|; the cogging's
-    first four multiples n Nco |omega| (fitted too, so that they do not leak into the others);
-    and those of every configured disturbance row (`Config.disturbance_orders`); the
-    non-zero ones, sorted, without repeats (for the paper's motor Nco = 6p: 60, 120, 180, 240
-    times |omega| and |Omega|)."""
-    p, w, W = cfg["motor.pole_pairs"], abs(omega_rad_s), abs(rotor_speed_rad_s)
-    theta_orders, rotor_orders = cfg.disturbance_orders()
-    freqs = ([6 * n * p * w for n in (1, 2)] + [n * cfg.n_cogging * w for n in (1, 2, 3, 4)]
-             + [k * w for k in theta_orders] + [W] + [k * W for k in rotor_orders])
-    out: list[float] = []
-    for f in sorted(f for f in freqs if f > 0):
-        if not out or f > out[-1] * (1 + 1e-9):
-            out.append(f)
-    return out
 
 
 def plant_from_args(args, cfg):

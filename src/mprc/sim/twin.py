@@ -260,7 +260,6 @@ class Rc:
         self.bins_per_rad = float(n_bins) / TWO_PI
         self.n_bins_r, self.half_bins = float(n_bins), 0.5 * float(n_bins)
         self.gain, self.forget, self.lead = gain, 1.0 - q, lead
-        self.table = [0.0] * n_bins
         self.reset()
 
     def reset(self) -> None:

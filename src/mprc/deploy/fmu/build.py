@@ -9,17 +9,13 @@ import subprocess
 import sys
 from pathlib import Path
 
-from mprc.errors import InputError
+from mprc.errors import InputError, optional_import
 
 __all__ = ["fmi_headers", "platform_folder", "shared_library_suffix", "compile_binary"]
 
 
 def _fmpy():
-    try:
-        import fmpy
-    except ImportError:
-        raise InputError("mprc export-fmu needs FMPy for the FMI headers: pip install 'mprc[fmu]'") from None
-    return fmpy
+    return optional_import("fmpy", "fmu", "mprc export-fmu (FMPy's FMI headers)")
 
 
 def fmi_headers() -> Path:
