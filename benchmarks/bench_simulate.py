@@ -16,7 +16,9 @@ gyro torque at a rotor speed of 10000 rpm, friction), speed reference 1 rad/s.
    compared with mprc's over the common span, so that both are known to run the same loop.
 3. bare C: ``benchmarks/bare_loop.c``, compiled here with the system ``cc -O2`` (``--bare-opt``)
    in a temporary folder and run N times; its speed is compared with mprc's too.
-mprc and the bare loop are timed in ``--rounds`` alternating rounds of N runs each.
+mprc and the bare loop are timed in ``--rounds`` alternating rounds of N runs each, and in the same
+rounds ``run_kernel`` with one verdict window per call of the C kernel instead of
+``mprc.sim.kernel.WINDOWS_PER_CALL`` (the ratio of the two is printed).
 
 Prints the seconds of each and the ratios scipy/mprc (target >= 250) and mprc/bare_c
 (target <= 2). Timing claims live only here: no test asserts on time.
@@ -40,6 +42,7 @@ from scipy.integrate import solve_ivp
 import mprc
 from mprc import Profile, Scenario, preset
 from mprc.sim.binding import N_CH
+from mprc.sim import kernel
 from mprc.sim.kernel import run_kernel
 from mprc.sim.scenario import RPM
 
@@ -259,13 +262,17 @@ def main(argv=None) -> int:
     # speed drifts by tens of percent over seconds, and a ratio of two timings taken far
     # apart would show that drift
     simulate(cfg, scenario)  # warm up: load the core, first-touch pages
-    t_mprc = t_kernel = t_bare = math.inf
+    t_mprc = t_kernel = t_one = t_bare = math.inf
+    per_call = kernel.WINDOWS_PER_CALL
     with tempfile.TemporaryDirectory() as tmp:
         exe = compile_bare(tmp, "-" + args.bare_opt)
         for _ in range(args.rounds):
             t, res = best_of(lambda: simulate(cfg, scenario), args.repeat)
             t_mprc = min(t_mprc, t)
             t_kernel = min(t_kernel, best_of(lambda: run_kernel(cfg, scenario), args.repeat)[0])
+            kernel.WINDOWS_PER_CALL = 1  # the reference: one verdict window per call of the C kernel
+            t_one = min(t_one, best_of(lambda: run_kernel(cfg, scenario), args.repeat)[0])
+            kernel.WINDOWS_PER_CALL = per_call
             bare = run_bare(exe, cfg, scenario, args.repeat)
             t_bare = min(t_bare, bare["best_s"])
     omega_mprc = res["omega_rad_s"]
@@ -291,15 +298,17 @@ def main(argv=None) -> int:
     best = f"best of {args.rounds} x {args.repeat}"
     rows = [(f"mprc.simulate ({best})", t_mprc),
             (f"  of which run_kernel ({best})", t_kernel),
+            (f"  run_kernel, 1 window per call ({best})", t_one),
             (f"SciPy loop ({d:g} s scaled to 1 s)" if d != 1.0 else "SciPy loop (1 s)", t_sp),
             (f"bare C loop, cc -{args.bare_opt} ({best})", t_bare)]
-    print(f"{'1 s simulated':<40}{'seconds':>12}")
+    print(f"{'1 s simulated':<50}{'seconds':>12}")
     for name, sec in rows:
-        print(f"{name:<40}{sec:>12.6f}")
+        print(f"{name:<50}{sec:>12.6f}")
     r_sp, r_bare = t_sp / t_mprc, t_mprc / t_bare
     print()
     print(f"scipy/mprc  = {r_sp:8.1f}   target >= {TARGET_SCIPY:g}: {'met' if r_sp >= TARGET_SCIPY else 'NOT met'}")
     print(f"mprc/bare_c = {r_bare:8.2f}   target <= {TARGET_BARE:g}: {'met' if r_bare <= TARGET_BARE else 'NOT met'}")
+    print(f"run_kernel, 1 window per call / {per_call} (the default) = {t_one / t_kernel:.3f}")
     return 0
 
 

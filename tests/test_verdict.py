@@ -145,3 +145,44 @@ def test_a_result_shows_itself_in_one_line_and_as_a_table():
     assert len(text) < 200 and "array" not in text
     assert "<table>" in r._repr_html_() and "settled" in r._repr_html_()
     assert mprc.RPM == pytest.approx(2 * 3.141592653589793 / 60) and mprc.Result is type(r)
+
+
+def test_the_windows_are_the_statistics_of_the_recorded_ticks_whatever_the_windows_per_call(monkeypatch):
+    """Each window's statistics (computed in C, several windows per kernel call) are those of its
+    ticks in the records: the times, the error range, the inputs' span, and the limited shares
+    (a speed sample at i_q_max; a tick whose voltage, applied one PWM period later, is on the
+    circle V_dc/sqrt(3)); a run in calls of one window gives the same bits. The run saturates both
+    limits, varies its reference and ends inside a window."""
+    import math
+
+    import mprc.sim.kernel as kernel
+    from mprc.sim.binding import CHANNELS
+
+    cfg = mprc.preset("corrected").replace({"speed.i_q_max_A": 0.3})
+    sc = Scenario(duration_s=1.23, speed_ref=Profile.sinusoid(1.0, 3.0), rotor_speed=Profile.constant(10000 * RPM), **ON)
+    run = kernel.run_kernel(cfg, sc)
+    rec = dict(zip([c[0] for c in CHANNELS], run.data))
+    m, width = cfg.speed_divider, kernel.WINDOW_SPEED_PERIODS * cfg.speed_divider
+    assert cfg["inverter.delay_periods"] == 1 and run.ticks_run == 24600 and len(run.windows) == 25
+    w = run.windows
+    v_max = cfg["inverter.V_dc_V"] / math.sqrt(3)
+    on_circle = np.hypot(rec["u_d_V"], rec["u_q_V"]) >= v_max * (1 - 1e-12)  # applied at k: computed at k - 1
+    for i in range(len(w)):
+        a, b = i * width, min(run.ticks_run, (i + 1) * width)
+        err, ref, rotor = (rec["omega_rad_s"] - rec["omega_ref_rad_s"])[a:b], rec["omega_ref_rad_s"][a:b], \
+            rec["rotor_speed_rad_s"][a:b]
+        assert (w.t_start_s[i], w.t_end_s[i]) == (rec["t_s"][a], rec["t_s"][b - 1])
+        assert (w.error_min_rad_s[i], w.error_max_rad_s[i]) == (err.min(), err.max())
+        assert w.inputs_span[i] == np.ptp(ref) + np.ptp(rotor)
+        samples = np.arange(a, b, m)
+        assert w.current_limited[i] == np.count_nonzero(np.abs(rec["i_q_ref_A"][samples]) == 0.3) / len(samples)
+        if b < run.ticks_run:
+            assert w.voltage_limited[i] == np.count_nonzero(on_circle[a + 1:b + 1]) / (b - a)
+    assert 0 < w.current_limited.min() and w.current_limited.max() == 1.0 and w.voltage_limited.max() > 0
+    assert w.inputs_span.max() > 0.5
+    monkeypatch.setattr(kernel, "WINDOWS_PER_CALL", 1)
+    one = kernel.run_kernel(cfg, sc)
+    np.testing.assert_array_equal(one.data, run.data)
+    for field in ("t_start_s", "t_end_s", "error_min_rad_s", "error_max_rad_s", "voltage_limited", "current_limited",
+                  "inputs_span"):
+        np.testing.assert_array_equal(getattr(one.windows, field), getattr(w, field), err_msg=field)

@@ -10,12 +10,6 @@ size_t mprc_servo_size(void) { return sizeof(mprc_servo); }
 size_t mprc_real_size(void) { return sizeof(mprc_real); }
 uint32_t mprc_sim_fault(const mprc_sim *sim) { return mprc_servo_fault(&sim->servo); }
 
-void mprc_sim_saturation(const mprc_sim *sim, long *voltage_limited_ticks, long *current_limited_samples)
-{
-    *voltage_limited_ticks = sim->voltage_limited_ticks;
-    *current_limited_samples = sim->current_limited_samples;
-}
-
 static double wrap(double a) { return a - TWO_PI * nearbyint(a / TWO_PI); }
 
 static double quantize(double v, double lsb) { return lsb > 0.0 ? lsb * nearbyint(v / lsb) : v; }
@@ -218,6 +212,26 @@ static void window_stats(const double *block, long stride, long ran, long dv, lo
     w[MPRC_WIN_INPUTS_SPAN] = (ref_hi - ref_lo) + (rot_hi - rot_lo);
 }
 
+long mprc_sim_windows(mprc_sim *sim, long n, const double *omega_ref_rad_s, const double *rotor_speed_rad_s,
+                      long window_ticks, double *out, long stride, double *windows, long *windows_run)
+{
+    long done = 0, nw = 0;
+    while (done < n) {
+        const long m = n - done < window_ticks ? n - done : window_ticks;
+        const long v_prev = sim->voltage_limited_ticks, c_prev = sim->current_limited_samples;
+        const long ran = mprc_sim_run(sim, m, omega_ref_rad_s + done, rotor_speed_rad_s + done, out + done, stride, 1);
+        if (ran > 0) {
+            window_stats(out + done, stride, ran, sim->voltage_limited_ticks - v_prev,
+                         sim->current_limited_samples - c_prev, sim->cfg.speed_divider, windows + nw * MPRC_WIN_STATS);
+            ++nw;
+        }
+        done += ran;
+        if (ran < m) break;
+    }
+    *windows_run = nw;
+    return done;
+}
+
 long mprc_sim_batch(mprc_sim *sim, long n_runs, const mprc_sim_config *cfg, const mprc_plant_state *x0,
                     const double *preload, const long *n_ticks, const double *const *omega_ref_rad_s,
                     const double *const *rotor_speed_rad_s, long window_ticks, double *block,
@@ -228,31 +242,24 @@ long mprc_sim_batch(mprc_sim *sim, long n_runs, const mprc_sim_config *cfg, cons
     long r;
     for (r = 0; r < n_runs; ++r) {
         const long n = n_ticks[r], cap = record_capacity[r];
-        long done = 0, v_prev = 0, c_prev = 0, nw = 0, nrec = 0;
+        long done = 0, nw = 0, nrec = 0;
         ticks_run[r] = windows_run[r] = recorded[r] = 0;
         fault[r] = 0;
         status[r] = mprc_sim_init(sim, &cfg[r], &x0[r], preload[3 * r], preload[3 * r + 1], preload[3 * r + 2]);
         if (status[r] != MPRC_OK) continue;
-        while (done < n) {
+        while (done < n) { /* a window at a time through the block */
             const long m = n - done < window_ticks ? n - done : window_ticks;
-            const long ran = mprc_sim_run(sim, m, omega_ref_rad_s[r] + done, rotor_speed_rad_s[r] + done, block,
-                                          window_ticks, 1);
-            long j;
-            if (ran > 0) {
-                window_stats(block, window_ticks, ran, sim->voltage_limited_ticks - v_prev,
-                             sim->current_limited_samples - c_prev, sim->cfg.speed_divider,
-                             windows[r] + nw * MPRC_WIN_STATS);
-                ++nw;
-                for (j = 0; j < ran && nrec < cap; ++j) {
-                    if (block[MPRC_CH_T * window_ticks + j] < record_from_s[r]) continue;
-                    record[r][nrec] = block[MPRC_CH_T * window_ticks + j];
-                    record[r][cap + nrec] = block[MPRC_CH_OMEGA * window_ticks + j];
-                    record[r][2 * cap + nrec] = block[MPRC_CH_OMEGA_REF * window_ticks + j];
-                    ++nrec;
-                }
+            long w, j;
+            const long ran = mprc_sim_windows(sim, m, omega_ref_rad_s[r] + done, rotor_speed_rad_s[r] + done,
+                                              window_ticks, block, window_ticks, windows[r] + nw * MPRC_WIN_STATS, &w);
+            nw += w;
+            for (j = 0; j < ran && nrec < cap; ++j) {
+                if (block[MPRC_CH_T * window_ticks + j] < record_from_s[r]) continue;
+                record[r][nrec] = block[MPRC_CH_T * window_ticks + j];
+                record[r][cap + nrec] = block[MPRC_CH_OMEGA * window_ticks + j];
+                record[r][2 * cap + nrec] = block[MPRC_CH_OMEGA_REF * window_ticks + j];
+                ++nrec;
             }
-            v_prev = sim->voltage_limited_ticks;
-            c_prev = sim->current_limited_samples;
             done += ran;
             if (ran < m) break;
         }

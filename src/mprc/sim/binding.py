@@ -211,8 +211,9 @@ class Core:
         lib.mprc_sim_run.restype = C.c_long
         lib.mprc_sim_run.argtypes = [C.c_void_p, C.c_long, C.c_void_p, C.c_void_p, C.c_void_p,
                                      C.c_long, C.c_long]
-        lib.mprc_sim_saturation.restype = None
-        lib.mprc_sim_saturation.argtypes = [C.c_void_p, C.POINTER(C.c_long), C.POINTER(C.c_long)]
+        lib.mprc_sim_windows.restype = C.c_long
+        lib.mprc_sim_windows.argtypes = [C.c_void_p, C.c_long, C.c_void_p, C.c_void_p, C.c_long, C.c_void_p,
+                                         C.c_long, C.c_void_p, C.POINTER(C.c_long)]
         lib.mprc_sim_batch.restype = C.c_long
         lib.mprc_sim_batch.argtypes = [C.c_void_p, C.c_long, C.c_void_p, C.c_void_p] + [C.c_void_p] * 4 + \
             [C.c_long] + [C.c_void_p] * 10

@@ -11,8 +11,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mprc.sim.binding import (BANK_CODES, N_CH, PI_FORM_CODES, SCHEDULE_MAX, SPEED_CHAIN_CODES, PlantParams,
-                        PlantState, core)
+from mprc.sim.binding import (BANK_CODES, N_CH, PI_FORM_CODES, SCHEDULE_MAX, SPEED_CHAIN_CODES, WINDOW_STATS,
+                        PlantParams, PlantState, core)
 from mprc.config.bank import AXES, bank, resolve_name
 from mprc.sim.binding import STATUS as _C_STATUS
 from mprc.config import Config, ConfigError
@@ -23,10 +23,11 @@ from mprc.sim.recording import Recorder
 from mprc.sim.scenario import METHODS, Scenario
 from mprc.config.schedules import Schedule, paper_schedule
 from mprc.sim.twin import EsoParams, FfDef, RcDef, ServoParams
-from mprc.sim.verdict import WindowRecorder, Windows
+from mprc.sim.verdict import Windows
 
 __all__ = ["plant_params", "controller_params", "c_servo_params", "sim_config", "steady_state", "start_state",
            "rejected", "run_kernel", "KernelRun", "paper_schedules", "resolve_schedules", "Sink", "WINDOW_SPEED_PERIODS",
+           "WINDOWS_PER_CALL",
            "eso_b0", "eso_speed_gains", "eso_params", "eso_harmonics", "eso_harmonic_bandwidth"]
 
 #: C status codes (mprc_status) and what they mean (declared in mprc.sim.binding, checked against C at load)
@@ -345,11 +346,14 @@ class KernelRun:
 
 #: the most memory the recorded channels of one run may take [bytes]
 MAX_RECORD_BYTES = 4 * 2 ** 30
-#: speed periods per kernel call: the stretch of each verdict window (50 ms at 1 kHz)
+#: speed periods of each verdict window (50 ms at 1 kHz)
 WINDOW_SPEED_PERIODS = 50
+#: verdict windows per call of the C kernel from `run_kernel` (1 s at 1 kHz): each call costs about
+#: 40 us of NumPy and ctypes, about 15 % of a run in calls of one window; a Ctrl-C waits at most one call
+WINDOWS_PER_CALL = 4
 
 #: a consumer of the run: called with the index of the block's first tick and the block of
-#: every tick's records, shape (N_CH, m); the block is a view of a buffer the next window
+#: every tick's records, shape (N_CH, m); the block is a view of a buffer the next call
 #: overwrites, valid during the call only (copy what is kept)
 Sink = Callable[[int, np.ndarray], None]
 
@@ -382,13 +386,13 @@ def run_kernel(cfg: Config, scenario: Scenario, schedules=None, precision: str =
                controller: Config | None = None) -> KernelRun:
     """Run the whole closed loop in C, a window at a time, and return the records.
 
-    Each call of the C kernel runs one window (``WINDOW_SPEED_PERIODS`` speed periods) and
-    records every tick into a buffer of that window: its statistics go to the verdict, every
-    ``scenario.record_every``-th tick is kept in memory (``keep``), and the whole block goes
-    to each of ``sinks`` (streaming to disk, say). The inputs are sampled window by window, so
-    memory grows only with what ``keep`` holds. Inside a command's
-    `mprc.interrupts.deferred_interrupt`, Ctrl-C stops the run at the next window boundary and
-    what ran is returned with ``interrupted`` set; elsewhere it raises KeyboardInterrupt.
+    Each call of the C kernel (``mprc_sim_windows``) runs ``WINDOWS_PER_CALL`` windows of
+    ``WINDOW_SPEED_PERIODS`` speed periods and records every tick into a buffer of that call:
+    the windows' statistics go to the verdict, every ``scenario.record_every``-th tick is kept in
+    memory (``keep``), and the whole block goes to each of ``sinks`` (streaming to disk, say). The
+    inputs are sampled call by call, so memory grows only with what ``keep`` holds. Inside a
+    command's `mprc.interrupts.deferred_interrupt`, Ctrl-C stops the run at the end of the call
+    under way and what ran is returned with ``interrupted`` set; elsewhere it raises KeyboardInterrupt.
     ``controller``: the configuration the controller is designed from, when not ``cfg`` (`sim_config`).
     """
     k = core(precision)
@@ -407,25 +411,25 @@ def run_kernel(cfg: Config, scenario: Scenario, schedules=None, precision: str =
         raise rejected(status)
     kept = Recorder(n_rec, every)  # every ``every``-th tick, all channels (capacity 0 without keep)
     sinks = (kept, *sinks) if keep else tuple(sinks)
-    chunk = WINDOW_SPEED_PERIODS * cfg.speed_divider
-    block = np.zeros((N_CH, chunk))
-    windows = WindowRecorder(cfg.speed_divider)
-    counts = (C.c_long(), C.c_long())
+    window = WINDOW_SPEED_PERIODS * cfg.speed_divider
+    call = WINDOWS_PER_CALL * window
+    block = np.zeros((N_CH, call))
+    stats, n_windows, windows = np.empty((WINDOWS_PER_CALL, len(WINDOW_STATS))), C.c_long(), []
     bar = _progress_bar(n, progress)
     done = 0
-    # inside a command's deferred_interrupt, Ctrl-C stops the run at the next window and what ran
-    # is returned; called on its own (a script, a sweep), Ctrl-C raises KeyboardInterrupt as usual
+    # inside a command's deferred_interrupt, Ctrl-C stops the run after the call under way and what
+    # ran is returned; called on its own (a script, a sweep), Ctrl-C raises KeyboardInterrupt as usual
     interrupted = active_interrupt_flag()
     try:
         while done < n and not interrupted:
-            m = min(chunk, n - done)
+            m = min(call, n - done)
             t = (done + np.arange(m + 1)) * ti
             omega_ref = np.ascontiguousarray(scenario.speed_ref(t[:m]), dtype=np.float64)
             rotor = np.ascontiguousarray(scenario.rotor_speed(t), dtype=np.float64)
-            ran = k.lib.mprc_sim_run(sim, m, omega_ref.ctypes.data, rotor.ctypes.data, block.ctypes.data, chunk, 1)
-            k.lib.mprc_sim_saturation(sim, C.byref(counts[0]), C.byref(counts[1]))
+            ran = k.lib.mprc_sim_windows(sim, m, omega_ref.ctypes.data, rotor.ctypes.data, window, block.ctypes.data,
+                                         call, stats.ctypes.data, C.byref(n_windows))
+            windows.append(stats[:n_windows.value].copy())
             rows = block[:, :ran]
-            windows.add(rows, counts[0].value, counts[1].value)
             for sink in sinks:
                 sink(done, rows)
             done += ran
@@ -437,7 +441,8 @@ def run_kernel(cfg: Config, scenario: Scenario, schedules=None, precision: str =
         if bar:
             bar.close()
     fault = k.lib.mprc_sim_fault(sim)
-    return KernelRun(kept.data, done, n, fault, windows.result(), bool(interrupted))
+    stats = np.concatenate(windows) if windows else np.empty((0, len(WINDOW_STATS)))
+    return KernelRun(kept.data, done, n, fault, Windows(*np.ascontiguousarray(stats.T)), bool(interrupted))
 
 
 

@@ -40,7 +40,9 @@ class Recorder:
     def __init__(self, capacity: int, every: int = 1, t_from_s: float = -np.inf, channels=tuple(_NAMES)):
         self.every, self.t_from_s = every, t_from_s
         self.channels = tuple(channels)
-        self._rows = [_NAMES.index(name) for name in self.channels]
+        rows = [_NAMES.index(name) for name in self.channels]
+        # all channels in order: a slice, so that a block is copied once (fancy indexing copies it twice)
+        self._rows = slice(None) if rows == list(range(len(_NAMES))) else rows
         self._data = np.empty((len(self.channels), capacity))
         self._n = 0
 

@@ -30,9 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mprc.sim.binding import CHANNELS
-
-__all__ = ["VERDICTS", "GROWTH", "GROWTH_VARYING", "SATURATION_SHARE", "Windows", "WindowRecorder", "Verdict", "assess"]
+__all__ = ["VERDICTS", "GROWTH", "GROWTH_VARYING", "SATURATION_SHARE", "Windows", "Verdict", "assess"]
 
 VERDICTS = ("settled", "limit_cycle", "diverging", "diverged")
 #: late / early peak-to-peak error above which a growing error is ``diverging`` (and steady-window
@@ -84,36 +82,6 @@ class Windows:
 
     def __len__(self) -> int:
         return self.t_start_s.size
-
-
-class WindowRecorder:
-    """Collects `Windows` from the kernel's blocks of every tick (``mprc.sim.kernel.run_kernel``)."""
-
-    def __init__(self, speed_divider: int):
-        names = [c[0] for c in CHANNELS]
-        self._rows_of = [names.index(n) for n in ("t_s", "omega_rad_s", "omega_ref_rad_s", "rotor_speed_rad_s")]
-        self._divider = speed_divider
-        self._rows: list[tuple[float, ...]] = []
-        self._counts = (0, 0)
-
-    def add(self, block: np.ndarray, voltage_limited_ticks: int, current_limited_samples: int) -> None:
-        """One block of records (channel-major, every tick), with the kernel's running totals of
-        limited ticks and samples after it."""
-        if block.shape[1] == 0:
-            return
-        t, omega, ref, rotor = block[self._rows_of]
-        err = omega - ref
-        dv, dc = voltage_limited_ticks - self._counts[0], current_limited_samples - self._counts[1]
-        self._counts = (voltage_limited_ticks, current_limited_samples)
-        samples = max(1, math.ceil(block.shape[1] / self._divider))
-        finite = err[np.isfinite(err)]
-        lo, hi = (float(finite.min()), float(finite.max())) if finite.size else (math.nan, math.nan)
-        self._rows.append((float(t[0]), float(t[-1]), lo, hi, dv / block.shape[1], dc / samples,
-                           float(np.ptp(ref) + np.ptp(rotor))))
-
-    def result(self) -> Windows:
-        cols = np.array(self._rows, dtype=float).reshape(-1, 7).T
-        return Windows(*cols)
 
 
 @dataclass(frozen=True)

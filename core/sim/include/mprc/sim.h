@@ -88,10 +88,6 @@ long mprc_sim_run(mprc_sim *sim, long n, const double *omega_ref_rad_s,
 /* The controller's fault flags (MPRC_FAULT_* bits) after a run. */
 uint32_t mprc_sim_fault(const mprc_sim *sim);
 
-/* Since init: the current-loop ticks whose voltage was limited and the speed samples whose
- * iq_ref was limited (the saturated fractions of a run are their differences over ticks). */
-void mprc_sim_saturation(const mprc_sim *sim, long *voltage_limited_ticks, long *current_limited_samples);
-
 /* The statistics of each window of a batch run (mprc_sim_batch), in this order: what the
  * verdict reads (mprc.sim.verdict.Windows). */
 enum {
@@ -105,10 +101,19 @@ enum {
     MPRC_WIN_STATS
 };
 
+/* n ticks as mprc_sim_run from sim->tick, in windows of window_ticks ticks: every tick recorded at
+ * out[ch * stride + i] (stride >= n), and each window's MPRC_WIN_STATS statistics at
+ * windows[w * MPRC_WIN_STATS + ...] (room for ceil(n / window_ticks) windows). A window starts
+ * where the previous one ended, so a run in calls of whole windows has the windows of a run in
+ * one call. Returns the ticks run (fewer than n when the plant state stopped being finite); the
+ * windows written, the last one short if so, into *windows_run. */
+long mprc_sim_windows(mprc_sim *sim, long n, const double *omega_ref_rad_s, const double *rotor_speed_rad_s,
+                      long window_ticks, double *out, long stride, double *windows, long *windows_run);
+
 /* Many whole runs in one call, one after the other on one sim (a sweep's chunk): run r is
  * mprc_sim_init(sim, &cfg[r], &x0[r], preload[3r], preload[3r+1], preload[3r+2]) and then
  * n_ticks[r] ticks of omega_ref_rad_s[r] (n_ticks[r] entries) and rotor_speed_rad_s[r]
- * (n_ticks[r] + 1), as mprc_sim_run in windows of window_ticks ticks. Of each window it
+ * (n_ticks[r] + 1), as mprc_sim_windows in windows of window_ticks ticks. Of each window it
  * writes the MPRC_WIN_STATS statistics at windows[r][w * MPRC_WIN_STATS + ...] (room for
  * ceil(n_ticks[r] / window_ticks) windows), and of every tick from time record_from_s[r] on
  * t, omega, omega_ref at record[r][ch * record_capacity[r] + j], ch 0, 1, 2 (at most
