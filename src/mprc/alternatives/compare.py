@@ -20,6 +20,7 @@ import numpy as np
 
 from mprc.config import Config
 from mprc.errors import InputError, optional_import
+from mprc.plotting import save_png
 from mprc.sim.kernel import resolve_schedules
 from mprc.sim.result import Result
 from mprc.sim.scenario import RPM, Profile, Scenario, canonical_controller
@@ -523,8 +524,7 @@ def _figure(comp: Comparison, path: Path) -> None:
         ax.grid(True, alpha=0.3)
         ax.legend()
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_png(fig, path, 110)
 
 
 def write_comparison(comp: Comparison, out_dir: str | Path) -> dict[str, Path]:

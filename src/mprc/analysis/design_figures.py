@@ -13,7 +13,6 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.colors import LogNorm  # noqa: E402
-from matplotlib.layout_engine import PlaceHolderLayoutEngine  # noqa: E402
 from matplotlib.ticker import NullFormatter, ScalarFormatter  # noqa: E402
 
 from mprc.analysis.continuous import current_loop, speed_loop  # noqa: E402
@@ -22,6 +21,7 @@ from mprc.analysis.resonator_loop import ResonatorLoop, resonator_loop  # noqa: 
 from mprc.analysis.resonators import frequency_range, gain_field, gain_per_field, resonator_gain  # noqa: E402
 from mprc.config.capacities import SPEED_CHAINS  # noqa: E402
 from mprc.config.bank import bank  # noqa: E402
+from mprc.plotting import save_png  # noqa: E402
 
 __all__ = ["write_figures", "bode_figure", "schedules_figure", "stability_map_figure", "root_locus_figure"]
 
@@ -52,15 +52,7 @@ def write_figures(result, out_dir: Path) -> dict[str, Path]:
     out = {}
     for name, fn in (("fig8_bode", bode_figure), ("schedules", schedules_figure),
                      ("stability_map", stability_map_figure), ("root_locus", root_locus_figure)):
-        path = out_dir / f"{name}.png"
-        fig = fn(result)
-        if isinstance(fig.get_layout_engine(), PlaceHolderLayoutEngine):
-            # laid out by tight_layout, which leaves this placeholder: savefig would draw the figure once
-            # more before drawing it (the same pixels without, measured on the four figures)
-            fig.set_layout_engine(None)
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        out[name] = path
+        out[name] = save_png(fn(result), out_dir / f"{name}.png", 110)
     return out
 
 

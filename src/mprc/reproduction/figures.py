@@ -18,6 +18,7 @@ import numpy as np
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+from mprc.plotting import save_png  # noqa: E402
 from mprc.reproduction.cases import CaseRun  # noqa: E402
 
 __all__ = ["SpectrumPanel", "PlottedFigure", "amplitude_spectrum", "amplitude_at", "fig9_case1",
@@ -178,9 +179,7 @@ def _switch(ax, t_on: float) -> None:
 
 def _save(fig, path: Path) -> Path:
     fig.tight_layout()
-    fig.savefig(path, dpi=DPI)
-    plt.close(fig)
-    return path
+    return save_png(fig, path, DPI)
 
 
 def fig9_case1(run: CaseRun, path: Path) -> PlottedFigure:

@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 
+from mprc.plotting import save_png
 from mprc.sim.binding import CHANNELS, FAULTS
 from mprc.config import Config
 from mprc.errors import InputError, optional_import
@@ -268,6 +269,5 @@ class Result:
             fig.suptitle(title)
         fig.tight_layout()
         if path is not None:
-            fig.savefig(path, dpi=110)
-            plt.close(fig)
+            save_png(fig, path, 110)
         return fig

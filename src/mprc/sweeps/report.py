@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from mprc.plotting import save_png
 from mprc.sweeps.metrics import harmonic_label
 
 __all__ = ["figures", "report_html", "summary_tables"]
@@ -77,11 +78,7 @@ def figures(table, spec, names: list[str], folder: Path) -> dict[str, Path]:
 
 
 def _save(fig, path: Path) -> Path:
-    import matplotlib.pyplot as plt
-
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    return path
+    return save_png(fig, path, 100)
 
 
 def summary_tables(summary: dict, spec, goal_dB: float | None = None) -> list:
