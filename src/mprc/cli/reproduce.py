@@ -16,6 +16,9 @@ def register(sub) -> None:
     p.add_argument("--out", default="mprc-out/reproduce", metavar="DIR", help="output folder (default mprc-out/reproduce)")
     p.add_argument("--quick", action="store_true", help="shorter runs (a smoke test; the tables are less settled)")
     p.add_argument("--json", action="store_true", help="print the JSON summary to stdout")
+    p.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="processes: the two longest checks run in worker processes meanwhile (default: all "
+                        "cores; 1: all in this process; the results are the same)")
     p.set_defaults(func=run)
 
 
@@ -23,8 +26,13 @@ def run(args) -> int:
     from mprc.reproduction.report import write_report
     from mprc.reproduction.reproduce import reproduce
 
+    from mprc.errors import InputError
+    from mprc.workers import default_workers
+
+    if args.workers is not None and args.workers < 1:
+        raise InputError(f"--workers = {args.workers} is invalid: expected at least 1")
     with Staging(args.out) as stage:  # the folder is checked (and made) before the work
-        rep = reproduce(stage.path, quick=args.quick)
+        rep = reproduce(stage.path, quick=args.quick, workers=args.workers or default_workers())
         staged = write_report(rep, stage.path)
         paths = {key: stage.out_dir / p.name for key, p in staged.items()}
         summary = rep.summary(paths["html"].resolve())

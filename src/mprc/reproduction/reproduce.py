@@ -16,10 +16,12 @@ from mprc.analysis.pi_forms import pi_form_table
 from mprc.reproduction.calibration import ROTOR_RPMS, Calibration, calibrate
 from mprc.reproduction.cases import CaseRun, run_case1, run_case4, run_floor_check, run_steady_case
 from mprc.config import Config, preset
+from mprc.errors import InputError
 from mprc.sim.kernel import paper_schedules
 from mprc.reproduction.paper import SIMULATION, TABLE3, TABLE4
 from mprc.sim.scenario import Profile, Scenario
 from mprc.sim.run import simulate
+from mprc.workers import background
 
 __all__ = ["Reproduction", "reproduce", "PAPER_SIM"]
 
@@ -115,24 +117,47 @@ def _progress(step: int, total: int, text: str) -> None:
 
 
 def reproduce(out_dir: str | Path = "mprc-out/reproduce", config: Config | None = None,
-              realistic_config: Config | None = None, quick: bool = False, progress=_progress) -> Reproduction:
+              realistic_config: Config | None = None, quick: bool = False, progress=_progress,
+              workers: int = 1) -> Reproduction:
     """Run the whole of section 4 and write its figures into ``out_dir``.
 
     ``config`` (default: the ``corrected`` preset, the paper's parameters with eps_Omega made
     safe for the 1 kHz loop) runs with ideal sensors and the disturbances calibrated to the
     paper's simulation section; ``realistic_config`` (default: ``realistic``) with the paper's
-    sensors and the disturbances calibrated to its experiment.
+    sensors and the disturbances calibrated to its experiment. ``workers``: with more than one
+    (``mprc reproduce``'s default: all cores), the floor checks (`run_floor_check`, over half of
+    the work) run in ``workers - 1`` worker processes (one per rotor speed at most) while this
+    process runs the rest; a
+    script that does this calls `reproduce` under ``if __name__ == "__main__":``, as any use of
+    multiprocessing's workers needs. 1: all in this process. The results are the same either way.
     """
-    from mprc.analysis.design import design
-
     start = time.perf_counter()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     cfg = config or preset("corrected")
     real = realistic_config or preset("realistic")
+    if workers < 1:
+        raise InputError(f"workers = {workers} is invalid: expected at least 1")
     total = 8
     progress(1, total, "calibrating the disturbances to the paper's PI results")
     cal = {"simulation": calibrate(cfg, "simulation"), "experiment": calibrate(real, "experiment")}
+    # this process works too: the floor checks take the other workers, one per rotor speed at most
+    with background(min(workers - 1, len(ROTOR_RPMS)), ["mprc.reproduction.cases"]) as submit:
+        # the longest runs first, in the workers; the rest runs here meanwhile
+        floor = {rpm: submit(run_floor_check, cal["experiment"].config(real, rpm), 0.01, rpm, None, quick)
+                 for rpm in ROTOR_RPMS}
+        rep, result = _cases_and_analysis(cfg, real, cal, quick, progress, total)
+        _figures(rep, result, out, progress, total)
+        rep.floor = {rpm: f.result() for rpm, f in floor.items()}
+    rep.seconds = time.perf_counter() - start
+    return rep
+
+
+def _cases_and_analysis(cfg: Config, real: Config, cal: dict[str, Calibration], quick: bool, progress, total: int):
+    """Cases 1-4, the realistic cases 2 and 3, the design analysis and the PI forms (`reproduce`'s
+    steps 2-7; the floor checks are `reproduce`'s own): the `Reproduction` and the design's result."""
+    from mprc.analysis.design import design
+
     sim = cal["simulation"]
     progress(2, total, "case 1: current MPRC, rotor at rest")
     case1 = run_case1(sim.config(cfg, 0), quick=quick)
@@ -146,13 +171,18 @@ def reproduce(out_dir: str | Path = "mprc-out/reproduce", config: Config | None 
     exp = cal["experiment"]
     realistic = {case: {rpm: run_steady_case(case, exp.config(real, rpm), speed, rpm, quick=quick)
                         for rpm in ROTOR_RPMS} for case, speed in (("case2", 1.0), ("case3", 0.01))}
-    floor = {rpm: run_floor_check(exp.config(real, rpm), 0.01, rpm, quick=quick) for rpm in ROTOR_RPMS}
     progress(7, total, "design and stability analysis (Figure 8, schedules, stability map, PI forms)")
     result = design(cfg, scan_grid=default_grid(5, 15) if quick else None)
     rep = Reproduction(cfg, real, quick, cal, case1, case2, case3, case4, realistic, result.summary(),
-                       paper_gains(cfg), floor)
+                       paper_gains(cfg), {})
     # the paper's gains under each PI discretization (the paper does not name its own)
     rep.pi_forms = pi_form_table(preset("paper"), scan_grid=default_grid(5, 15) if quick else None)
+    return rep, result
+
+
+def _figures(rep: Reproduction, result, out: Path, progress, total: int) -> None:
+    """The design's figures (Figure 8, schedules, stability map, root loci: ``result``'s) and Figures 9-12."""
+    case1, case2, case3, case4, realistic = rep.case1, rep.case2, rep.case3, rep.case4, rep.realistic
     rep.figures.update(result.figures(out))
     progress(8, total, "figures 9-12")
     rep.spectra["fig9_case1"] = figures.fig9_case1(case1, out / "fig9_case1.png")
@@ -165,5 +195,3 @@ def reproduce(out_dir: str | Path = "mprc-out/reproduce", config: Config | None 
     rep.figures["fig12_case4"] = figures.fig12_case4(case4, out / "fig12_case4.png")
     rep.figures["realistic"] = figures.fig_realistic(case2[10000], realistic["case2"][10000],
                                                      out / "realistic_case2.png")
-    rep.seconds = time.perf_counter() - start
-    return rep

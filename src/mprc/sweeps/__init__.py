@@ -121,7 +121,8 @@ def sweep(spec, workers: int | None = None, dask: str | None = None, out: str | 
     """
     from mprc.interrupts import active_interrupt_flag
     from mprc.errors import optional_import
-    from mprc.sweeps.execute import check_points, connect, default_workers, execute, plan
+    from mprc.sweeps.execute import check_points, connect, execute, plan
+    from mprc.workers import default_workers
     from mprc.sweeps.metrics import harmonic_name, summarize
     from mprc.sweeps.sampling import check_size, design_points, run_count
     from mprc.sweeps.store import Store

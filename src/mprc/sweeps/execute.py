@@ -6,8 +6,6 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-import multiprocessing
-import signal
 from collections.abc import Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass
@@ -22,6 +20,7 @@ from mprc.sweeps.batch import Run, run_batch
 from mprc.sweeps.metrics import add_suppression, frequencies, harmonic_name, run_metrics
 from mprc.sim.scenario import Scenario
 from mprc.sweeps.spec import Spec, is_controller_key
+from mprc.workers import forkserver, quiet_worker
 
 __all__ = ["Task", "plan", "run_chunk", "run_points", "run_point", "pi_scenario", "execute"]
 
@@ -188,11 +187,6 @@ def _raised(result):
     return result
 
 
-def _quiet_worker() -> None:
-    """Workers leave Ctrl-C to the parent, which lets the running chunks finish and stops."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
 def execute(tasks: list[Task], workers: int = 1, dask: str | None = None) -> Iterator[tuple[Task, list[dict] | BaseException]]:
     """Run ``tasks``, yielding each with its rows (or the exception that lost it: a killed
     worker) as it finishes. ``workers`` 1 without ``dask``: in this process; more: a local process
@@ -215,13 +209,12 @@ def _on_pool(tasks: list[Task], workers: int):
     every chunk in it: a new pool runs them again, each at most ``POOL_RETRIES`` times."""
     from concurrent.futures.process import BrokenProcessPool
 
-    context = multiprocessing.get_context("forkserver")
-    context.set_forkserver_preload(["mprc.sweeps.execute"])
+    context = forkserver(["mprc.sweeps.execute"])
     flag = active_interrupt_flag()
     tries = {t.chunk: 0 for t in tasks}
     queue = list(tasks)
     while queue and not flag:
-        pool = ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=_quiet_worker)
+        pool = ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=quiet_worker)  # the running chunks finish on Ctrl-C
         try:
             pending = {pool.submit(run_chunk, t): t for t in queue}
             queue = []
@@ -288,14 +281,4 @@ def _on_dask(tasks: list[Task], workers: int, dask):
                 cluster.close()
 
 
-def default_workers() -> int:
-    """All the cores this process may use."""
-    import os
-
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:
-        return os.cpu_count() or 1
-
-
-__all__ += ["connect", "check_points", "default_workers"]
+__all__ += ["connect", "check_points"]
