@@ -161,10 +161,14 @@ def test_the_frame_has_an_html_repr_and_the_notes(comparison):
 
 
 def test_cli_writes_json_markdown_html_and_refuses_bad_input(tmp_path, capsys):
-    # two robustness points (the column's own test is the module's comparison's): --robustness reaches compare
-    assert cli(["compare", "--quick", "--methods", "eso", "--no-cost", "--robustness", "2", "--out", str(tmp_path)]) == 0
+    # two robustness points (the column's own test is the module's comparison's): --robustness reaches compare;
+    # the robustness study in two worker processes, then all in this process: the same table
+    argv = ["compare", "--quick", "--methods", "eso", "--no-cost", "--robustness", "2"]
+    assert cli([*argv, "--workers", "2", "--out", str(tmp_path)]) == 0
+    assert cli([*argv, "--workers", "1", "--out", str(tmp_path / "one")]) == 0
     written = json.loads((tmp_path / "comparison.json").read_text())
     table = written["table"]
+    assert json.loads((tmp_path / "one" / "comparison.json").read_text())["table"] == table
     assert [r["method"] for r in table] == ["pi", "eso"]
     assert any(n.startswith("robust_settled_fraction: the share of 2 Sobol points") for n in written["notes"])
     assert all(r["robust_settled_fraction"] in (0.0, 0.5, 1.0) for r in table)
@@ -176,7 +180,8 @@ def test_cli_writes_json_markdown_html_and_refuses_bad_input(tmp_path, capsys):
     for argv, message in ((["--methods", "pi,ilc"], "--methods 'ilc' is invalid: expected some of pi, mprc, rc, eso, eso+res, ff, ff+mprc"),
                           (["--set", "rc.gain=1.5"], "makes the mechanical and external-angle tables unstable at omega"),
                           (["--set", "rc.bins=100"], "rc.bins = 100 is invalid: expected a power of two"),
-                          (["--robustness", "-1"], "--robustness = -1 is invalid: expected an integer >= 0")):
+                          (["--robustness", "-1"], "--robustness = -1 is invalid: expected an integer >= 0"),
+                          (["--workers", "0"], "--workers = 0 is invalid: expected at least 1")):
         assert cli(["compare", "--quick", "--out", str(tmp_path / "x"), *argv]) == 2
         err = capsys.readouterr().err
         assert message in err and len(err.strip().splitlines()) == 1, err

@@ -21,6 +21,7 @@ import numpy as np
 from mprc.config import Config
 from mprc.errors import InputError, optional_import
 from mprc.plotting import save_png
+from mprc.workers import background
 from mprc.sim.kernel import resolve_schedules
 from mprc.sim.result import Result
 from mprc.sim.scenario import RPM, Profile, Scenario, canonical_controller
@@ -284,10 +285,10 @@ def robustness_spec(cfg_file: Path, method: str, points: int, reference: bool = 
     return spec
 
 
-def robustness(cfg: Config, methods, points: int) -> dict[str, float]:
+def robustness(cfg: Config, methods, points: int, progress: bool | None = None) -> dict[str, float]:
     """The fraction of the robustness study's ``points`` (`robustness_spec`, without PI references) that
     settled, per method (pi: its PI runs; every method's controller designed on ``cfg``'s nominal plant),
-    run in this process."""
+    run in this process (``progress``: the sweeps' bars, as `mprc.sweeps.sweep`'s)."""
     import tempfile
 
     from mprc.config import save_config
@@ -298,8 +299,8 @@ def robustness(cfg: Config, methods, points: int) -> dict[str, float]:
         for i, m in enumerate(methods):  # eso+res: the ESO on its configuration (method_config)
             path = Path(tmp) / f"nominal_{i}.toml"
             save_config(method_config(cfg, m), path)
-            out[m] = float(sweep(robustness_spec(path, _sim_method(m), points),
-                                 workers=1).summary["fraction_settled"])
+            out[m] = float(sweep(robustness_spec(path, _sim_method(m), points), workers=1,
+                                 progress=progress).summary["fraction_settled"])
     return out
 
 
@@ -324,11 +325,12 @@ def _uncounted(methods) -> dict[str, dict[str, float]]:
     return {m: dict.fromkeys(_PRECISIONS, math.nan) for m in methods}
 
 
-def instructions(cfg: Config, methods, schedules=None, quick: bool = False) -> tuple[dict[str, dict[str, float]], list[str]]:
+def instructions(cfg: Config, methods, schedules=None, quick: bool = False,
+                 precisions=_PRECISIONS) -> tuple[dict[str, dict[str, float]], list[str]]:
     """Instructions per 20 kHz tick of each method's exported C controller (`cost_controller`,
-    `mprc.deploy.cost.instructions_per_tick`) in double and float: ``{method: {"double": x, "float": y}}``
-    (NaN where not counted) and the notes on what was not: one line when valgrind or the C compiler is
-    missing, one per method whose count failed."""
+    `mprc.deploy.cost.instructions_per_tick`) in ``precisions`` (default double and float):
+    ``{method: {"double": x, "float": y}}`` (NaN where not counted) and the notes on what was not:
+    one line when valgrind or the C compiler is missing, one per method whose count failed."""
     import tempfile
 
     from mprc.deploy.cost import compile_controller, instructions_per_tick, missing_tools
@@ -344,7 +346,7 @@ def instructions(cfg: Config, methods, schedules=None, quick: bool = False) -> t
         return f"instructions_per_tick: n/a for {what}: {detail[0] if detail else (str(e).splitlines() or [repr(e)])[0]}"
 
     with tempfile.TemporaryDirectory(prefix="mprc-compare-cost-") as tmp:
-        for p in _PRECISIONS:
+        for p in precisions:
             try:  # the controller's sources once per precision, linked into every method's driver
                 objects = compile_controller(Path(tmp), p)
             except (OSError, subprocess.CalledProcessError) as e:
@@ -360,7 +362,7 @@ def instructions(cfg: Config, methods, schedules=None, quick: bool = False) -> t
 
 
 def compare(cfg: Config, methods=tuple(COMPARED), quick: bool = False, progress=None,
-            robustness_points: int | None = None, cost: bool = True) -> Comparison:
+            robustness_points: int | None = None, cost: bool = True, workers: int = 1) -> Comparison:
     """Run every method of ``methods`` on every scenario of `SCENARIOS` and tabulate them.
 
     Parameters
@@ -377,6 +379,12 @@ def compare(cfg: Config, methods=tuple(COMPARED), quick: bool = False, progress=
     cost : bool
         Count each method's instructions per 20 kHz tick under callgrind (`instructions`; 8.3 CPU-s, 12.8 s, for
         the seven methods on a busy 2-core machine, the drivers linked statically); False: the columns are n/a.
+    workers : int
+        With more than one (``mprc compare``'s default: all cores), the robustness study (one call per
+        method) and the instruction counts (one per precision) run in ``workers`` worker processes while
+        this process runs the scenarios; a script that does this calls `compare` under
+        ``if __name__ == "__main__":``.
+        1: all in this process. The table is the same either way.
 
     Returns
     -------
@@ -392,6 +400,8 @@ def compare(cfg: Config, methods=tuple(COMPARED), quick: bool = False, progress=
         20 kHz tick of the method's exported C controller, double and float (`instructions`).
     """
     methods = check_methods(methods)
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise InputError(f"--workers = {workers!r} is invalid: expected at least 1")
     if robustness_points is None:
         robustness_points = ROBUSTNESS_POINTS_QUICK if quick else ROBUSTNESS_POINTS
     if isinstance(robustness_points, bool) or not isinstance(robustness_points, int) or robustness_points < 0:
@@ -406,19 +416,29 @@ def compare(cfg: Config, methods=tuple(COMPARED), quick: bool = False, progress=
     # the bank's schedules once for every run (an auto row is a design): the controller is always cfg's
     schedules = resolve_schedules(cfg)
     runs: dict[tuple[str, str], Result] = {}
-    for m in methods:
-        mcfg = method_config(cfg, m)
-        for name in SCENARIOS:
-            plant = _plant(mcfg, name)
-            runs[(m, name)] = simulate(plant, _scenario(name, m, quick), schedules,
-                                       controller=mcfg if plant is not mcfg else None, progress=progress)
-        runs[(m, "case2_10000_float")] = simulate(mcfg, _scenario("case2_10000", m, quick), schedules,
-                                                  precision="float", progress=progress)
-    robust = robustness(cfg, methods, robustness_points) if robustness_points else {}
-    if cost:
-        ticks, cost_notes = instructions(cfg, methods, schedules, quick)
-    else:
-        ticks = _uncounted(methods)
+    # the robustness study (a call per method) and the counts (a call per precision) in the workers,
+    # without bars there, the scenarios here meanwhile: 2-3 times this process's share, hence as many
+    # workers as cores beside it
+    with background(workers if workers > 1 else 0, ["mprc.alternatives.compare"]) as submit:
+        bars = False if workers > 1 else None
+        robust_of = {m: submit(robustness, cfg, (m,), robustness_points, bars) for m in methods} if robustness_points else {}
+        counted = [submit(instructions, cfg, methods, schedules, quick, (p,)) for p in _PRECISIONS] if cost else []
+        for m in methods:
+            mcfg = method_config(cfg, m)
+            for name in SCENARIOS:
+                plant = _plant(mcfg, name)
+                runs[(m, name)] = simulate(plant, _scenario(name, m, quick), schedules,
+                                           controller=mcfg if plant is not mcfg else None, progress=progress)
+            runs[(m, "case2_10000_float")] = simulate(mcfg, _scenario("case2_10000", m, quick), schedules,
+                                                      precision="float", progress=progress)
+        robust = {m: f.result()[m] for m, f in robust_of.items()}
+        ticks, cost_notes = _uncounted(methods), []
+        for (p, f) in zip(_PRECISIONS, counted):
+            counts, notes = f.result()
+            for m in methods:
+                ticks[m][p] = counts[m][p]
+            cost_notes += [n for n in notes if n not in cost_notes]  # (a missing tool: the same line twice)
+    if not cost:
         cost_notes = ["instructions_per_tick: not counted (--no-cost)."]
     from mprc.deploy.cost import N1, N2
 

@@ -27,6 +27,9 @@ def register(sub) -> None:
                    help="leave out the instructions per 20 kHz tick of each method's exported C controller (callgrind: "
                         "8.3 CPU-s for all seven methods, measured on a busy 2-core machine; without valgrind or a C "
                         "compiler the columns are n/a)")
+    p.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="processes: the robustness study and the instruction counts run in N - 1 worker processes "
+                        "meanwhile (default: all cores; 1: all in this process; the table is the same)")
     p.add_argument("--out", default="mprc-out/compare", metavar="DIR", help="output folder (default mprc-out/compare)")
     p.add_argument("--json", action="store_true", help="print the JSON table to stdout")
     p.set_defaults(func=run)
@@ -34,13 +37,17 @@ def register(sub) -> None:
 
 def run(args) -> int:
     from mprc.alternatives.compare import check_methods, compare, write_comparison
+    from mprc.errors import InputError
+    from mprc.workers import default_workers
 
     cfg = config_from_args(args)
     methods = check_methods([m.strip() for m in args.methods.split(",") if m.strip()])  # before the folder
+    if args.workers is not None and args.workers < 1:
+        raise InputError(f"--workers = {args.workers} is invalid: expected at least 1")
     names = ["comparison.json", "comparison.md", "comparison.png", "comparison.html"]
     with Staging(args.out, names) as stage:
         comp = compare(cfg, methods, quick=args.quick, robustness_points=args.robustness,
-                       cost=not args.no_cost)
+                       cost=not args.no_cost, workers=args.workers or default_workers())
         staged = write_comparison(comp, stage.path)
         stage.commit()
     if args.json:
