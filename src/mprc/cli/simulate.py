@@ -121,7 +121,8 @@ def run(args) -> int:
     warnings = scenario_warnings(cfg, scenario, schedules, args.controller == "mprc", design_record(args))
     for w in warnings:
         print(f"mprc simulate: warning: {w}", file=sys.stderr)
-    # Ctrl-C stops the simulation at its next window, and the files of what ran are finished
+    # Ctrl-C stops the simulation after the kernel call under way (at most WINDOWS_PER_CALL windows), and the
+    # files of what ran are finished
     with deferred_interrupt() as interrupted, \
             Staging(args.out, [f"timeseries.{f}" for f in FORMATS] + ["speed_currents.png", "summary.json"]) as stage:
         result, trace, series = _run(plant, cfg, scenario, schedules, args, stage, every)
