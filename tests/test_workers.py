@@ -32,6 +32,10 @@ def _dies_in_a_worker(parent_pid):
 
 
 def _started_then_finishes(folder, sleep_s):
+    import tempfile
+
+    own = tempfile.mkdtemp()  # a worker's temporary folder (as the cost counts' builds make)
+    (folder / "temporary").write_text(own)
     (folder / "started").write_text(str(os.getpid()))
     time.sleep(sleep_s)
     (folder / "finished").write_text("")
@@ -63,7 +67,8 @@ def test_a_call_whose_worker_dies_runs_here_and_says_so(capsys):
 
 def test_ctrl_c_in_the_block_terminates_the_workers_at_once(tmp_path):
     """The call would write ``finished`` after 20 s: leaving the block by KeyboardInterrupt kills its
-    worker first (no wait for it), and the worker is gone when the block has been left."""
+    worker first (no wait for it), the worker is gone when the block has been left, and so is the
+    temporary folder it made (which its own clean-up, killed, could not remove)."""
     with pytest.raises(KeyboardInterrupt):
         with background(2, []) as submit:
             submit(_started_then_finishes, tmp_path, 20.0)
@@ -74,6 +79,8 @@ def test_ctrl_c_in_the_block_terminates_the_workers_at_once(tmp_path):
     with pytest.raises(ProcessLookupError):
         os.kill(pid, 0)
     assert not (tmp_path / "finished").exists()
+    own = (tmp_path / "temporary").read_text()
+    assert own and not os.path.exists(own)
 
 
 def test_reproduce_refuses_no_workers_in_one_line_before_any_work(tmp_path, capsys):

@@ -16,11 +16,14 @@ def save_png(fig, path: Path, dpi: int) -> Path:
     of `mprc reproduce`, `mprc design`, `mprc compare`, `mprc sweep` and `mprc simulate --plot`),
     one draw fewer. A real layout engine (``layout="constrained"``) is kept and runs as usual.
     """
+    import matplotlib
     import matplotlib.pyplot as plt
     from matplotlib.layout_engine import PlaceHolderLayoutEngine
 
     if isinstance(fig.get_layout_engine(), PlaceHolderLayoutEngine):
-        fig.set_layout_engine(None)
+        # (None means the rc's engine where figure.autolayout or constrained_layout.use is set)
+        with matplotlib.rc_context({"figure.autolayout": False, "figure.constrained_layout.use": False}):
+            fig.set_layout_engine(None)
     fig.savefig(path, dpi=dpi)
     plt.close(fig)
     return path

@@ -7,8 +7,10 @@ from __future__ import annotations
 import contextlib
 import multiprocessing
 import os
+import shutil
 import signal
 import sys
+import tempfile
 from collections.abc import Callable, Iterator
 
 __all__ = ["default_workers", "quiet_worker", "forkserver", "background", "Pending"]
@@ -26,6 +28,14 @@ def quiet_worker() -> None:
     """A worker's initializer: Ctrl-C, which the terminal sends to every process of the command, is
     left to the parent, which decides what stops."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _start_worker(folder: str) -> None:
+    """`background`'s initializer: `quiet_worker`, and the worker's temporary files in ``folder``, which
+    the parent removes whatever happens (a terminated worker cleans up nothing of its own)."""
+    quiet_worker()
+    tempfile.tempdir = folder
+    os.environ["TMPDIR"] = folder  # and its compilers' and valgrind's
 
 
 def forkserver(preload: list[str]):
@@ -78,14 +88,16 @@ def background(processes: int, preload: list[str]) -> Iterator[Callable[..., Pen
     it runs in this process when its result is asked for. A failed call raises
     in `Pending.result`; a call that its worker could not finish runs there again, in this process.
     Leaving the block by an exception (Ctrl-C included) terminates the workers at once; leaving it
-    normally waits for them."""
+    normally waits for them. The workers' temporary files go to one folder, removed either way."""
     main = getattr(sys.modules.get("__main__"), "__file__", None)
     if processes < 1 or (main is not None and not os.path.exists(main)):  # a worker starts by importing __main__ from its file
         yield lambda fn, *args: Pending(lambda: fn(*args))
         return
     from concurrent.futures import ProcessPoolExecutor
 
-    pool = ProcessPoolExecutor(max_workers=processes, mp_context=forkserver(preload), initializer=quiet_worker)
+    folder = tempfile.mkdtemp(prefix="mprc-workers-")
+    pool = ProcessPoolExecutor(max_workers=processes, mp_context=forkserver(preload), initializer=_start_worker,
+                               initargs=(folder,))
     try:
         yield lambda fn, *args: Pending(_in_worker(pool.submit(fn, *args), fn, args))
     except BaseException:
@@ -93,3 +105,4 @@ def background(processes: int, preload: list[str]) -> Iterator[Callable[..., Pen
         raise
     finally:
         pool.shutdown(wait=True)
+        shutil.rmtree(folder, ignore_errors=True)

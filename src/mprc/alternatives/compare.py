@@ -401,7 +401,7 @@ def compare(cfg: Config, methods=tuple(COMPARED), quick: bool = False, progress=
     """
     methods = check_methods(methods)
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        raise InputError(f"--workers = {workers!r} is invalid: expected at least 1")
+        raise InputError(f"workers = {workers!r} is invalid: expected an integer >= 1")
     if robustness_points is None:
         robustness_points = ROBUSTNESS_POINTS_QUICK if quick else ROBUSTNESS_POINTS
     if isinstance(robustness_points, bool) or not isinstance(robustness_points, int) or robustness_points < 0:

@@ -28,7 +28,7 @@ def register(sub) -> None:
                         "8.3 CPU-s for all seven methods, measured on a busy 2-core machine; without valgrind or a C "
                         "compiler the columns are n/a)")
     p.add_argument("--workers", type=int, default=None, metavar="N",
-                   help="processes: the robustness study and the instruction counts run in N - 1 worker processes "
+                   help="processes: the robustness study and the instruction counts run in N worker processes "
                         "meanwhile (default: all cores; 1: all in this process; the table is the same)")
     p.add_argument("--out", default="mprc-out/compare", metavar="DIR", help="output folder (default mprc-out/compare)")
     p.add_argument("--json", action="store_true", help="print the JSON table to stdout")

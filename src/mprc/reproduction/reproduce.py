@@ -14,7 +14,7 @@ from mprc.reproduction.figures import PlottedFigure
 from mprc.analysis.envelope import default_grid, stability_scan
 from mprc.analysis.pi_forms import pi_form_table
 from mprc.reproduction.calibration import ROTOR_RPMS, Calibration, calibrate
-from mprc.reproduction.cases import CaseRun, run_case1, run_case4, run_floor_check, run_steady_case
+from mprc.reproduction.cases import FLOOR_DURATIONS, CaseRun, run_case1, run_case4, run_floor_check, run_steady_case
 from mprc.config import Config, preset
 from mprc.errors import InputError
 from mprc.sim.kernel import paper_schedules
@@ -131,14 +131,14 @@ def reproduce(out_dir: str | Path = "mprc-out/reproduce", config: Config | None 
     script that does this calls `reproduce` under ``if __name__ == "__main__":``, as any use of
     multiprocessing's workers needs. 1: all in this process. The results are the same either way.
     """
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise InputError(f"workers = {workers!r} is invalid: expected an integer >= 1")
     start = time.perf_counter()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     cfg = config or preset("corrected")
     real = realistic_config or preset("realistic")
-    if workers < 1:
-        raise InputError(f"workers = {workers} is invalid: expected at least 1")
-    total = 8
+    total = 9
     progress(1, total, "calibrating the disturbances to the paper's PI results")
     cal = {"simulation": calibrate(cfg, "simulation"), "experiment": calibrate(real, "experiment")}
     # this process works too: the floor checks take the other workers, one per rotor speed at most
@@ -148,6 +148,8 @@ def reproduce(out_dir: str | Path = "mprc-out/reproduce", config: Config | None 
                  for rpm in ROTOR_RPMS}
         rep, result = _cases_and_analysis(cfg, real, cal, quick, progress, total)
         _figures(rep, result, out, progress, total)
+        progress(9, total, "the noise under case 3's 60 omega fit: realistic case 3 rerun for "
+                           f"{FLOOR_DURATIONS[quick][0]:g} s" + (" (in the workers)" if workers > 1 else ""))
         rep.floor = {rpm: f.result() for rpm, f in floor.items()}
     rep.seconds = time.perf_counter() - start
     return rep
@@ -167,7 +169,7 @@ def _cases_and_analysis(cfg: Config, real: Config, cal: dict[str, Calibration], 
     case3 = {rpm: run_steady_case("case3", sim.config(cfg, rpm), 0.01, rpm, quick=quick) for rpm in ROTOR_RPMS}
     progress(5, total, "case 4: 3 Hz, 1 rad/s reference at 10000 rpm")
     case4 = run_case4(sim.config(cfg, 10000), quick=quick)
-    progress(6, total, "cases 2 and 3 with realistic sensors, and the noise under case 3's 60 omega fit")
+    progress(6, total, "cases 2 and 3 with realistic sensors")
     exp = cal["experiment"]
     realistic = {case: {rpm: run_steady_case(case, exp.config(real, rpm), speed, rpm, quick=quick)
                         for rpm in ROTOR_RPMS} for case, speed in (("case2", 1.0), ("case3", 0.01))}

@@ -348,7 +348,7 @@ class KernelRun:
 MAX_RECORD_BYTES = 4 * 2 ** 30
 #: speed periods of each verdict window (50 ms at 1 kHz)
 WINDOW_SPEED_PERIODS = 50
-#: verdict windows per call of the C kernel from `run_kernel` (1 s at 1 kHz): each call costs about
+#: verdict windows per call of the C kernel from `run_kernel` (0.2 s at 1 kHz): each call costs about
 #: 40 us of NumPy and ctypes, about 15 % of a run in calls of one window; a Ctrl-C waits at most one call
 WINDOWS_PER_CALL = 4
 
@@ -384,7 +384,7 @@ def rejected(status: int) -> ConfigError:
 def run_kernel(cfg: Config, scenario: Scenario, schedules=None, precision: str = "double",
                progress: bool | None = None, sinks: Sequence[Sink] = (), keep: bool = True,
                controller: Config | None = None) -> KernelRun:
-    """Run the whole closed loop in C, a window at a time, and return the records.
+    """Run the whole closed loop in C, a few verdict windows at a time, and return the records.
 
     Each call of the C kernel (``mprc_sim_windows``) runs ``WINDOWS_PER_CALL`` windows of
     ``WINDOW_SPEED_PERIODS`` speed periods and records every tick into a buffer of that call:
