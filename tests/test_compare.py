@@ -162,13 +162,11 @@ def test_the_frame_has_an_html_repr_and_the_notes(comparison):
 
 def test_cli_writes_json_markdown_html_and_refuses_bad_input(tmp_path, capsys):
     # two robustness points (the column's own test is the module's comparison's): --robustness reaches compare;
-    # the robustness study in two worker processes, then all in this process: the same table
-    argv = ["compare", "--quick", "--methods", "eso", "--no-cost", "--robustness", "2"]
-    assert cli([*argv, "--workers", "2", "--out", str(tmp_path)]) == 0
-    assert cli([*argv, "--workers", "1", "--out", str(tmp_path / "one")]) == 0
+    # here the study runs in two worker processes (the module's comparison runs the same calls in this one)
+    argv = ["compare", "--quick", "--methods", "eso", "--no-cost", "--robustness", "2", "--workers", "2"]
+    assert cli([*argv, "--out", str(tmp_path)]) == 0
     written = json.loads((tmp_path / "comparison.json").read_text())
     table = written["table"]
-    assert json.loads((tmp_path / "one" / "comparison.json").read_text())["table"] == table
     assert [r["method"] for r in table] == ["pi", "eso"]
     assert any(n.startswith("robust_settled_fraction: the share of 2 Sobol points") for n in written["notes"])
     assert all(r["robust_settled_fraction"] in (0.0, 0.5, 1.0) for r in table)
