@@ -127,9 +127,9 @@ def reproduce(out_dir: str | Path = "mprc-out/reproduce", config: Config | None 
     sensors and the disturbances calibrated to its experiment. ``workers``: with more than one
     (``mprc reproduce``'s default: all cores), the floor checks (`run_floor_check`, over half of
     the work) run in ``workers - 1`` worker processes (one per rotor speed at most) while this
-    process runs the rest; a
-    script that does this calls `reproduce` under ``if __name__ == "__main__":``, as any use of
-    multiprocessing's workers needs. 1: all in this process. The results are the same either way.
+    process runs the rest; a script that does this calls `reproduce` under
+    ``if __name__ == "__main__":``, as any use of multiprocessing's workers needs. 1: all in this
+    process. The results are the same either way.
     """
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise InputError(f"workers = {workers!r} is invalid: expected an integer >= 1")
