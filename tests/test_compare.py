@@ -179,7 +179,7 @@ def test_cli_writes_json_markdown_html_and_refuses_bad_input(tmp_path, capsys):
                           (["--set", "rc.gain=1.5"], "makes the mechanical and external-angle tables unstable at omega"),
                           (["--set", "rc.bins=100"], "rc.bins = 100 is invalid: expected a power of two"),
                           (["--robustness", "-1"], "--robustness = -1 is invalid: expected an integer >= 0"),
-                          (["--workers", "0"], "--workers = 0 is invalid: expected at least 1")):
+                          (["--workers", "0"], "--workers = 0 is invalid: expected an integer >= 1")):
         assert cli(["compare", "--quick", "--out", str(tmp_path / "x"), *argv]) == 2
         err = capsys.readouterr().err
         assert message in err and len(err.strip().splitlines()) == 1, err

@@ -88,5 +88,5 @@ def test_reproduce_refuses_no_workers_in_one_line_before_any_work(tmp_path, caps
 
     assert main(["reproduce", "--workers", "0", "--out", str(tmp_path / "out")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert err == ["mprc reproduce: error: --workers = 0 is invalid: expected at least 1"]
+    assert err == ["mprc reproduce: error: --workers = 0 is invalid: expected an integer >= 1"]
     assert not (tmp_path / "out").exists()

@@ -14,7 +14,7 @@ import sys
 import tempfile
 from collections.abc import Callable, Iterator
 
-__all__ = ["default_workers", "quiet_worker", "forkserver", "background", "Pending"]
+__all__ = ["default_workers", "workers_count", "quiet_worker", "forkserver", "background", "Pending"]
 
 
 def default_workers() -> int:
@@ -23,6 +23,18 @@ def default_workers() -> int:
         return len(os.sched_getaffinity(0))
     except AttributeError:
         return os.cpu_count() or 1
+
+
+def workers_count(workers: int | None) -> int:
+    """``workers`` processes as a command's ``--workers`` takes them (None: `default_workers`);
+    InputError (exit code 2) for anything but an integer >= 1."""
+    from mprc.errors import InputError
+
+    if workers is None:
+        return default_workers()
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise InputError(f"--workers = {workers!r} is invalid: expected an integer >= 1")
+    return workers
 
 
 def quiet_worker() -> None:

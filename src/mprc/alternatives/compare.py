@@ -21,7 +21,7 @@ import numpy as np
 from mprc.config import Config
 from mprc.errors import InputError, optional_import
 from mprc.plotting import save_png
-from mprc.workers import background
+from mprc.workers import background, workers_count
 from mprc.sim.kernel import resolve_schedules
 from mprc.sim.result import Result
 from mprc.sim.scenario import RPM, Profile, Scenario, canonical_controller
@@ -400,8 +400,7 @@ def compare(cfg: Config, methods=tuple(COMPARED), quick: bool = False, progress=
         20 kHz tick of the method's exported C controller, double and float (`instructions`).
     """
     methods = check_methods(methods)
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        raise InputError(f"workers = {workers!r} is invalid: expected an integer >= 1")
+    workers = workers_count(workers)
     if robustness_points is None:
         robustness_points = ROBUSTNESS_POINTS_QUICK if quick else ROBUSTNESS_POINTS
     if isinstance(robustness_points, bool) or not isinstance(robustness_points, int) or robustness_points < 0:

@@ -37,17 +37,15 @@ def register(sub) -> None:
 
 def run(args) -> int:
     from mprc.alternatives.compare import check_methods, compare, write_comparison
-    from mprc.errors import InputError
-    from mprc.workers import default_workers
+    from mprc.workers import workers_count
 
     cfg = config_from_args(args)
     methods = check_methods([m.strip() for m in args.methods.split(",") if m.strip()])  # before the folder
-    if args.workers is not None and args.workers < 1:
-        raise InputError(f"--workers = {args.workers} is invalid: expected at least 1")
+    workers = workers_count(args.workers)
     names = ["comparison.json", "comparison.md", "comparison.png", "comparison.html"]
     with Staging(args.out, names) as stage:
         comp = compare(cfg, methods, quick=args.quick, robustness_points=args.robustness,
-                       cost=not args.no_cost, workers=args.workers or default_workers())
+                       cost=not args.no_cost, workers=workers)
         staged = write_comparison(comp, stage.path)
         stage.commit()
     if args.json:

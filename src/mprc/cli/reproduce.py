@@ -26,13 +26,11 @@ def run(args) -> int:
     from mprc.reproduction.report import write_report
     from mprc.reproduction.reproduce import reproduce
 
-    from mprc.errors import InputError
-    from mprc.workers import default_workers
+    from mprc.workers import workers_count
 
-    if args.workers is not None and args.workers < 1:
-        raise InputError(f"--workers = {args.workers} is invalid: expected at least 1")
+    workers = workers_count(args.workers)  # before the folder
     with Staging(args.out) as stage:  # the folder is checked (and made) before the work
-        rep = reproduce(stage.path, quick=args.quick, workers=args.workers or default_workers())
+        rep = reproduce(stage.path, quick=args.quick, workers=workers)
         staged = write_report(rep, stage.path)
         paths = {key: stage.out_dir / p.name for key, p in staged.items()}
         summary = rep.summary(paths["html"].resolve())

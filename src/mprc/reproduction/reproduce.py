@@ -16,12 +16,11 @@ from mprc.analysis.pi_forms import pi_form_table
 from mprc.reproduction.calibration import ROTOR_RPMS, Calibration, calibrate
 from mprc.reproduction.cases import FLOOR_DURATIONS, CaseRun, run_case1, run_case4, run_floor_check, run_steady_case
 from mprc.config import Config, preset
-from mprc.errors import InputError
 from mprc.sim.kernel import paper_schedules
 from mprc.reproduction.paper import SIMULATION, TABLE3, TABLE4
 from mprc.sim.scenario import Profile, Scenario
 from mprc.sim.run import simulate
-from mprc.workers import background
+from mprc.workers import background, workers_count
 
 __all__ = ["Reproduction", "reproduce", "PAPER_SIM"]
 
@@ -131,8 +130,7 @@ def reproduce(out_dir: str | Path = "mprc-out/reproduce", config: Config | None 
     ``if __name__ == "__main__":``, as any use of multiprocessing's workers needs. 1: all in this
     process. The results are the same either way.
     """
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        raise InputError(f"workers = {workers!r} is invalid: expected an integer >= 1")
+    workers = workers_count(workers)
     start = time.perf_counter()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

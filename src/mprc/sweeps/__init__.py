@@ -122,7 +122,7 @@ def sweep(spec, workers: int | None = None, dask: str | None = None, out: str | 
     from mprc.interrupts import active_interrupt_flag
     from mprc.errors import optional_import
     from mprc.sweeps.execute import check_points, connect, execute, plan
-    from mprc.workers import default_workers
+    from mprc.workers import workers_count
     from mprc.sweeps.metrics import harmonic_name, summarize
     from mprc.sweeps.sampling import check_size, design_points, run_count
     from mprc.sweeps.store import Store
@@ -134,9 +134,7 @@ def sweep(spec, workers: int | None = None, dask: str | None = None, out: str | 
     check_points(spec, points)
     tasks = plan(spec, points)
     store = Store(out, spec, len(tasks), resume, force) if out is not None else None
-    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
-        raise InputError(f"--workers = {workers!r} is invalid: expected an integer >= 1")
-    workers = workers or default_workers()
+    workers = workers_count(workers)
     client = connect(dask, workers) if dask else None  # an unreachable scheduler stops here
     try:
         done = set()
