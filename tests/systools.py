@@ -1,23 +1,20 @@
-"""Debian packages the tests need (compilers, valgrind, a browser), installed once when missing.
+"""The Debian tools some tests need (compilers, valgrind, a browser): found, never installed.
 
-CI runs as root on a fresh machine, so a test installs what it needs with apt-get the first
-time; the install takes a lock shared by every pytest process (pytest-xdist's workers and any
-other run on the machine), since two apt-gets at once fail on dpkg's own lock.
+`.ci/run` installs every package in `.ci/debian-packages` before the suite. A test whose tool is
+missing fails under CI (``CI=true``) and skips elsewhere, in both cases with the line that installs it.
 """
 
 import contextlib
 import fcntl
 import os
 import shutil
-import subprocess
-import tempfile
 from pathlib import Path
 from typing import Callable, Optional
 
 import pytest
 
-#: one lock for every apt-get that a test starts on this machine
-APT_LOCK = Path(tempfile.gettempdir()) / "mprc-tests-apt.lock"
+#: the packages' list that .ci/run installs
+DEBIAN_PACKAGES = Path(__file__).resolve().parents[1] / ".ci" / "debian-packages"
 
 
 @contextlib.contextmanager
@@ -31,24 +28,23 @@ def file_lock(path: Path):
             fcntl.flock(f, fcntl.LOCK_UN)
 
 
+def missing(tool: str, packages: tuple) -> None:
+    """Fail (under CI) or skip (elsewhere) the test, naming ``tool`` and the line that installs ``packages``."""
+    message = f"{tool} is needed: apt-get install -y {' '.join(packages)}"
+    if os.environ.get("CI", "").lower() in ("1", "true", "yes"):
+        pytest.fail(message, pytrace=False)
+    pytest.skip(message)
+
+
 def need(tool: str, *packages: str, works: Optional[Callable[[], bool]] = None) -> str:
-    """The path of ``tool``, installing the Debian ``packages`` (default: ``tool``) if it is missing
-    or ``works()`` says it does not work yet (clang without libFuzzer); fails the test if it cannot."""
+    """The path of ``tool`` from the Debian ``packages`` (default: ``tool``); ``works()``, where given,
+    must also hold (clang with libFuzzer). Fails under CI, skips elsewhere, where it is missing."""
     packages = packages or (tool,)
-    ok = works or (lambda: shutil.which(tool) is not None)
-    if not ok():
-        with file_lock(APT_LOCK):
-            if not ok():  # another process may have installed it while this one waited
-                env = {**os.environ, "DEBIAN_FRONTEND": "noninteractive",
-                       "PATH": os.environ.get("PATH", "") + ":/usr/sbin:/usr/bin:/sbin:/bin"}
-                for step in (["apt-get", "update", "-qq"], ["apt-get", "install", "-y", "-qq", *packages]):
-                    r = subprocess.run(step, capture_output=True, text=True, env=env)
-                    if r.returncode != 0:
-                        pytest.fail(f"{tool} is needed and `{' '.join(step)}` failed (run as root with Debian's "
-                                    f"package registry reachable):\n{r.stderr[-2000:]}")
+    listed = {line.strip() for line in DEBIAN_PACKAGES.read_text().splitlines() if not line.startswith("#")}
+    assert set(packages) <= listed, f"{sorted(set(packages) - listed)} are not in {DEBIAN_PACKAGES}"
     path = shutil.which(tool)
-    if path is None or not ok():
-        pytest.fail(f"{tool} is needed: install the Debian packages {' '.join(packages)}")
+    if path is None or (works is not None and not works()):
+        missing(tool, packages)
     return path
 
 

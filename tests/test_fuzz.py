@@ -50,7 +50,7 @@ def _libfuzzer_links() -> bool:
 
 @functools.cache  # its probe links a program with libFuzzer (0.3 s)
 def clang() -> str:
-    """clang with libFuzzer, installed from Debian's registry once if missing (CI runs as root)."""
+    """clang with libFuzzer (Debian's clang and libclang-rt-dev)."""
     return need("clang", "clang", "libclang-rt-dev", works=_libfuzzer_links)
 
 

@@ -93,7 +93,7 @@ def test_report_files(reproduction):
 
 @pytest.fixture(scope="module")
 def chromium():
-    """Debian's chromium and chromedriver, installed here when missing (the tests run as root)."""
+    """Debian's chromium and chromedriver (.ci/debian-packages)."""
     need("chromium", "chromium", "chromium-driver")
     need("chromedriver", "chromium", "chromium-driver")
     from selenium import webdriver
