@@ -20,7 +20,7 @@ import numpy as np
 
 from mprc.config import Config
 from mprc.errors import InputError, optional_import
-from mprc.plotting import save_png
+from mprc.plotting import save_png, subplots
 from mprc.workers import background, workers_count
 from mprc.sim.kernel import resolve_schedules
 from mprc.sim.result import Result
@@ -520,12 +520,7 @@ def compare_frame(cfg: Config | str = "corrected", methods=tuple(COMPARED), quic
 
 def _figure(comp: Comparison, path: Path) -> None:
     """Spectra of the speed in case 2 at 10000 rpm and time traces, side by side, one line per method."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(13, 4.5))
+    fig, (ax1, ax2) = subplots(1, 2, figsize=(13, 4.5))
     for k, row in enumerate(comp.rows):
         m = row["method"]
         r = comp.runs[(m, "case2_10000")]

@@ -7,21 +7,17 @@ import math
 from pathlib import Path
 
 import control as ct
-import matplotlib
+import numpy as np
+from matplotlib.colors import LogNorm
+from matplotlib.ticker import NullFormatter, ScalarFormatter
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.colors import LogNorm  # noqa: E402
-from matplotlib.ticker import NullFormatter, ScalarFormatter  # noqa: E402
-
-from mprc.analysis.continuous import current_loop, speed_loop  # noqa: E402
-from mprc.analysis.loop_cache import baseline, g_prime  # noqa: E402
-from mprc.analysis.resonator_loop import ResonatorLoop, resonator_loop  # noqa: E402
-from mprc.analysis.resonators import frequency_range, gain_field, gain_per_field, resonator_gain  # noqa: E402
-from mprc.config.capacities import SPEED_CHAINS  # noqa: E402
-from mprc.config.bank import bank  # noqa: E402
-from mprc.plotting import save_png  # noqa: E402
+from mprc.analysis.continuous import current_loop, speed_loop
+from mprc.analysis.loop_cache import baseline, g_prime
+from mprc.analysis.resonator_loop import ResonatorLoop, resonator_loop
+from mprc.analysis.resonators import frequency_range, gain_field, gain_per_field, resonator_gain
+from mprc.config.capacities import SPEED_CHAINS
+from mprc.config.bank import bank
+from mprc.plotting import save_png, subplots
 
 __all__ = ["write_figures", "bode_figure", "schedules_figure", "stability_map_figure", "root_locus_figure"]
 
@@ -36,7 +32,7 @@ def _title(d, pole_pairs: int) -> str:
 def _panels(n: int, height: float):
     """A 2-column grid with a panel per resonator (spare panels hidden)."""
     rows = max(1, math.ceil(n / 2))
-    fig, axes = plt.subplots(rows, 2, figsize=(12, height * rows), squeeze=False)
+    fig, axes = subplots(rows, 2, figsize=(12, height * rows), squeeze=False)
     for ax in axes.ravel()[n:]:
         ax.set_visible(False)
     return fig, axes
@@ -63,7 +59,7 @@ def _phase_deg(z):
 def bode_figure(result):
     """G'cq0 and G'cv0 (the paper's Figure 8): continuous eqs. (19), (29) and the discrete loops."""
     cfg = result.cfg
-    fig, axes = plt.subplots(2, 2, figsize=(12, 7.5), sharex="col")
+    fig, axes = subplots(2, 2, figsize=(12, 7.5), sharex="col")
     w_i = np.logspace(0, math.log10(0.9 * math.pi / cfg.T_current_s), 220)
     w_v = np.logspace(0, math.log10(0.98 * math.pi / cfg.T_speed_s), 220)
     Gq, Gv = current_loop(cfg).Gcq0_prime, speed_loop(cfg).Gcv0_prime
@@ -171,7 +167,7 @@ def stability_map_figure(result):
     """Slowest closed-loop mode of the complete frozen loop over (omega, Omega), paper vs automatic schedules."""
     cfg = result.cfg
     labels = [label for label in ("paper", "auto", "piecewise") if label in result.scans]
-    fig, axes = plt.subplots(1, len(labels), figsize=(5.0 * len(labels) + 1.5, 5.4), sharey=True, squeeze=False,
+    fig, axes = subplots(1, len(labels), figsize=(5.0 * len(labels) + 1.5, 5.4), sharey=True, squeeze=False,
                              layout="constrained")
     T = cfg.T_speed_s
     norm = LogNorm(vmin=1e-2, vmax=30.0)

@@ -12,14 +12,10 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-import matplotlib
 import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-
-from mprc.plotting import save_png  # noqa: E402
-from mprc.reproduction.cases import CaseRun  # noqa: E402
+from mprc.plotting import save_png, subplots
+from mprc.reproduction.cases import CaseRun
 
 __all__ = ["SpectrumPanel", "PlottedFigure", "amplitude_spectrum", "amplitude_at", "fig9_case1",
            "fig_speed_cases", "fig12_case4", "fig_realistic"]
@@ -195,7 +191,7 @@ def fig9_case1(run: CaseRun, path: Path) -> PlottedFigure:
     -------
     PlottedFigure - the file and the spectra at 6p omega and 12p omega beside the table's values
     """
-    fig, axes = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
+    fig, axes = subplots(2, 1, figsize=(8, 7), sharex=True)
     panels = []
     for ax, (signal, key, label) in zip(axes, (("i_d_A", "id_A", "i_d"), ("i_q_error_A", "iq_error_A", "i_q_ref - i_q"))):
         table = {m: run.extra[m][key] for m in METHODS}
@@ -225,7 +221,7 @@ def fig_speed_cases(runs: list[CaseRun], path: Path, title: str, min_rad_s: floa
     -------
     PlottedFigure - the file and the spectra at the drawn harmonics beside the tables' values
     """
-    fig, axes = plt.subplots(len(runs), 1, figsize=(8, 3.5 * len(runs)), squeeze=False)
+    fig, axes = subplots(len(runs), 1, figsize=(8, 3.5 * len(runs)), squeeze=False)
     panels = []
     for ax, run in zip(axes[:, 0], runs):
         top = max(run.freqs_rad_s)
@@ -248,7 +244,7 @@ def fig_speed_cases(runs: list[CaseRun], path: Path, title: str, min_rad_s: floa
 def fig12_case4(run: CaseRun, path: Path, t_on: float = 0.5) -> Path:
     """Figure 12: the 3 Hz reference and the speed, and the tracking error, MPRC+PI from t_on."""
     r = run.mprc
-    fig, (a, b) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    fig, (a, b) = subplots(2, 1, figsize=(8, 6), sharex=True)
     a.plot(r.t_s, r["omega_ref_rad_s"], "k--", lw=0.8, label="omega_ref")
     a.plot(r.t_s, r["omega_rad_s"], lw=0.7, label="omega (true)")
     a.set_ylabel("speed [rad/s]")
@@ -267,7 +263,7 @@ def fig12_case4(run: CaseRun, path: Path, t_on: float = 0.5) -> Path:
 
 def fig_realistic(ideal: CaseRun, realistic: CaseRun, path: Path, t_on: float = 0.25, span_s: float = 1.0) -> Path:
     """The case 2 run at 10000 rpm with ideal and with realistic sensors."""
-    fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True, sharey=True)
+    fig, axes = subplots(2, 1, figsize=(8, 6), sharex=True, sharey=True)
     for ax, run, label in zip(axes, (ideal, realistic), ("ideal sensors", "realistic sensors")):
         r = run.mprc
         m = r.t_s <= span_s

@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from mprc.plotting import save_png
+from mprc.plotting import save_png, subplots
 from mprc.sim.binding import CHANNELS, FAULTS
 from mprc.config import Config
 from mprc.errors import InputError, optional_import
@@ -236,15 +236,14 @@ class Result:
 
     def plot(self, path: str | Path | None = None, title: str = ""):
         """Speed (true, measured, reference), the speed error and the currents, with the resonators'
-        switch-on marked; saved as PNG when ``path`` is given. Returns the figure."""
-        import matplotlib
+        switch-on marked; written as a PNG file to ``path`` when it is given (110 dpi).
 
-        if path is not None:
-            matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
-        fig, (ax_w, ax_e, ax_i) = plt.subplots(3, 1, figsize=(9, 7.5), sharex=True,
-                                               gridspec_kw={"height_ratios": [3, 2, 3]})
+        Returns the `matplotlib.figure.Figure`, with or without ``path``. It is drawn on its own
+        canvas (`mprc.plotting.subplots`): matplotlib's backend is left as it is and pyplot does
+        not hold the figure, so in a notebook it is shown once, as the cell's value (``r.plot()``
+        last in the cell), and ``plt.show()`` does not show it (``fig.savefig`` writes it)."""
+        fig, (ax_w, ax_e, ax_i) = subplots(3, 1, figsize=(9, 7.5), sharex=True,
+                                           gridspec_kw={"height_ratios": [3, 2, 3]})
         t = self.t_s
         ax_w.plot(t, self["omega_rad_s"], lw=0.8, label="omega (true)")
         ax_w.plot(t, self["omega_meas_rad_s"], lw=0.6, alpha=0.7, label="omega (measured)")

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mprc.plotting import save_png
+from mprc.plotting import save_png, subplots
 from mprc.sweeps.metrics import harmonic_label
 
 __all__ = ["figures", "report_html", "summary_tables"]
@@ -27,16 +27,11 @@ def figures(table, spec, names: list[str], folder: Path) -> dict[str, Path]:
     """``suppression_hist.png`` (one panel per harmonic) and, over ``[metrics] map`` (default: the
     first two numeric varied fields), ``verdict_map.png`` and ``suppression_map.png`` (the least suppression of the
     harmonics at each point); returns name -> path of those drawn."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     out: dict[str, Path] = {}
     ok = table[table["status"] == "ok"] if len(table) else table
     cols = [f"suppression_dB_{n}" for n in names if f"suppression_dB_{n}" in ok and ok[f"suppression_dB_{n}"].notna().any()]
     if cols:
-        fig, axes = plt.subplots(1, len(cols), figsize=(4.5 * len(cols), 3.4), squeeze=False)
+        fig, axes = subplots(1, len(cols), figsize=(4.5 * len(cols), 3.4), squeeze=False)
         for ax, col in zip(axes[0], cols):
             x = ok[col].dropna().to_numpy()
             ax.hist(x, bins=min(40, max(5, int(math.sqrt(x.size)))), color="tab:blue", alpha=0.8)
@@ -51,7 +46,7 @@ def figures(table, spec, names: list[str], folder: Path) -> dict[str, Path]:
     if len(keys) == 2:
         x, y = keys
         status = np.where(table["status"] == "ok", table.get("verdict", "failed"), "failed")
-        fig, ax = plt.subplots(figsize=(6, 4.5))
+        fig, ax = subplots(figsize=(6, 4.5))
         for verdict, color in _VERDICT_COLORS.items():
             m = status == verdict
             if m.any():
@@ -65,7 +60,7 @@ def figures(table, spec, names: list[str], folder: Path) -> dict[str, Path]:
         out["verdict_map"] = _save(fig, folder / "verdict_map.png")
         if cols:
             worst = ok[cols].min(axis=1)
-            fig, ax = plt.subplots(figsize=(6, 4.5))
+            fig, ax = subplots(figsize=(6, 4.5))
             sc = ax.scatter(ok[x], ok[y], c=worst, s=14, cmap="viridis")
             fig.colorbar(sc, ax=ax, label="least suppression of the harmonics [dB]")
             ax.set_xlabel(x)
