@@ -78,6 +78,63 @@ def test_case_1_and_case_4(reproduction):
     assert not forms["tustin"]["points"][1]["stable"] and not forms["forward"]["points"][1]["stable"]
 
 
+def rendered_text(path) -> str:
+    """The report's text as a browser shows it, without a browser: tags stripped, entities decoded."""
+    import html
+    import re
+
+    return html.unescape(re.sub(r"<[^>]+>", " ", re.sub(r"<(style|title)>.*?</\1>", " ", path.read_text(), flags=re.S)))
+
+
+def test_report_opens_with_the_headline_beside_the_paper_in_one_format_per_quantity(reproduction):
+    """The first paragraph and table give MPRC+PI against PI on case 2 beside Table 3; dB to 0.1 and amplitudes in
+    engineering notation with units throughout; no backtick (code is set as <code>)."""
+    import re
+
+    out, s = reproduction
+    page = (out / "report.html").read_text()
+    body = page[page.index("</h1>"):]
+    assert body.startswith("</h1><p>On the paper&#x27;s case 2") and body.index("<table>") < body.index("<h2>")
+    first_table = body[body.index("<table>"):body.index("</table>")]
+    real, ideal = rows(s, "table3_realistic", "PI"), rows(s, "table3", "PI")
+    real_mp, ideal_mp = rows(s, "table3_realistic", "MPRC+PI"), rows(s, "table3", "MPRC+PI")
+    for rpm in (6000, 10000):
+        for i in (0, 1):
+            for pi, mp in ((ideal, ideal_mp), (real, real_mp)):
+                assert f"<td>{20 * math.log10(mp[rpm][i] / pi[rpm][i]):+.1f} dB</td>" in first_table
+    assert "<td>-16.3 dB</td>" in first_table and "<td>-13.5 dB</td>" in first_table  # Table 3's own changes
+    text = rendered_text(out / "report.html")
+    assert "`" not in text and "<code>mprc reproduce</code>" in page
+    assert all(int(e) % 3 == 0 for e in re.findall(r"\de([-+]?\d+)", text))  # engineering notation only
+    assert not re.search(r"\d dB", re.sub(r"[-+]?\d+\.\d dB", "", text))  # every dB to 0.1
+    amounts = re.findall(r"([\d.]+) [µm](?:rad/s|A)\b", text)  # every small amplitude: 3 significant digits
+    assert len(amounts) > 100 and all(len(a.replace(".", "").lstrip("0")) == 3 for a in amounts), amounts
+
+
+def test_the_gap_to_the_paper_s_experiment_is_measured_per_candidate(reproduction):
+    """Case 2 with the paper's sensors, once per candidate imperfection: the unchanged candidate is the realistic
+    Table 3's run, coarser sensors or delays reach the paper's level only with a speed error far above the paper's,
+    and the report's table and verdict carry those numbers."""
+    out, s = reproduction
+    gap = s["suppression_gap"]
+    modelled = gap["candidates"][0]["by_rpm"]
+    real_pi, real_mp = rows(s, "table3_realistic", "PI"), rows(s, "table3_realistic", "MPRC+PI")
+    for rpm in (6000, 10000):
+        assert modelled[str(rpm)]["pi_rad_s"] == real_pi[rpm] and modelled[str(rpm)]["mprc_rad_s"] == real_mp[rpm]
+    by_name = {c["name"]: c["by_rpm"] for c in gap["candidates"]}
+    coarse = by_name["resolver of 18 bits"]
+    for rpm in ("6000", "10000"):
+        assert max(coarse[rpm]["change_dB"]) > max(modelled[rpm]["change_dB"]) + 10  # measured: 17-26 dB shallower
+        assert coarse[rpm]["mprc_max_error_rad_s"] > 10 * 0.004  # measured 0.17 rad/s, 43 times the paper's
+    detuned = {d["error"]: d["by_rpm"]["10000"]["change_dB"][1] for d in gap["detuning"]}
+    assert detuned[0.001] < detuned[0.01] < detuned[0.03]  # measured -48.8, -21.5, -12.5 dB
+    page = (out / "report.html").read_text()
+    assert "<td>resolver of 18 bits</td>" in page and "<td>yes</td>" in page
+    text = rendered_text(out / "report.html")
+    assert "the reason cannot be known from the paper, and the candidates stay candidates" in text
+    assert f"{coarse['10000']['change_dB'][1]:+.1f} dB" in text
+
+
 def test_report_files(reproduction):
     out, s = reproduction
     for name in ("report.html", "summary.md", "summary.json", "fig9_case1.png", "fig10_case2.png",
@@ -118,6 +175,7 @@ def test_report_loads_in_a_real_browser_and_shows_every_figure_and_table(reprodu
     assert {"fig8_bode", "fig9_case1", "fig10_case2", "fig11_case3", "fig12_case4", "realistic"} <= names
     for alt, complete, width, height in images:
         assert complete and width > 300 and height > 100, alt
+    assert "`" not in chromium.execute_script("return document.body.innerText")
     tables = chromium.execute_script("return [...document.querySelectorAll('table')].map(t => t.rows.length)")
     assert len(tables) >= 7 and all(n >= 2 for n in tables)
     errors = [e for e in chromium.get_log("browser") if e["level"] == "SEVERE"]

@@ -50,10 +50,11 @@ class CaseRun:
         return [20 * math.log10(b / a) for a, b in zip(self.harmonics["PI"], self.harmonics["MPRC+PI"])]
 
 
-def _pair(cfg: Config, schedules, precision: str, on_s: float, mprc_loops: str, **scenario) -> tuple[Result, Result]:
+def _pair(cfg: Config, schedules, precision: str, on_s: float, mprc_loops: str, controller: Config | None = None,
+          **scenario) -> tuple[Result, Result]:
     on = {"current": {"current_mprc_on_s": on_s}, "both": {"current_mprc_on_s": on_s, "speed_mprc_on_s": on_s}}
-    pi = simulate(cfg, Scenario(**scenario), schedules, precision)
-    mp = simulate(cfg, Scenario(**scenario, **on[mprc_loops]), schedules, precision)
+    pi = simulate(cfg, Scenario(**scenario), schedules, precision, controller=controller)
+    mp = simulate(cfg, Scenario(**scenario, **on[mprc_loops]), schedules, precision, controller=controller)
     return pi, mp
 
 
@@ -78,12 +79,18 @@ def run_case1(cfg: Config, schedules=None, quick: bool = False, precision: str =
 
 
 def run_steady_case(name: str, cfg: Config, omega_rad_s: float, rotor_rpm: float, schedules=None,
-                    quick: bool = False, precision: str = "double") -> CaseRun:
-    """Cases 2 and 3: speed harmonics at 6p omega and Omega under PI and MPRC+PI."""
+                    quick: bool = False, precision: str = "double", controller: Config | None = None,
+                    rotor_speed: Profile | None = None) -> CaseRun:
+    """Cases 2 and 3: speed harmonics at 6p omega and Omega under PI and MPRC+PI.
+
+    ``controller``: the configuration the controller is designed from when the simulated plant
+    ``cfg`` differs from it (a plant mismatch, as `mprc.sim.run.simulate`'s). ``rotor_speed``: the
+    rotor's speed profile [rad/s] (default constant at ``rotor_rpm``, at which the harmonic is fitted).
+    """
     duration, steady = DURATIONS[quick][name]
     w_rotor = rotor_rpm * RPM
-    pi, mp = _pair(cfg, schedules, precision, 0.25, "both", duration_s=duration, steady_from_s=steady,
-                   speed_ref=Profile.constant(omega_rad_s), rotor_speed=Profile.constant(w_rotor),
+    pi, mp = _pair(cfg, schedules, precision, 0.25, "both", controller, duration_s=duration, steady_from_s=steady,
+                   speed_ref=Profile.constant(omega_rad_s), rotor_speed=rotor_speed or Profile.constant(w_rotor),
                    record_every=1 if duration <= 3 else 10)
     w60 = 6.0 * cfg["motor.pole_pairs"] * omega_rad_s
     fit = [w60, 2 * w60, 3 * w60, w_rotor] if name == "case2" else [w60, w_rotor]

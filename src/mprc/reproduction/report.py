@@ -13,19 +13,44 @@ from mprc.harmonics import fit_harmonics
 from mprc.reproduction.paper import CONTRADICTIONS, EXPERIMENT, SIMULATION, TABLE3, TABLE4
 from mprc.reproduction.reproduce import PAPER_SIM, Reproduction
 from mprc.sim.scenario import RPM
-from mprc.tables import CSS, Table
+from mprc.tables import CSS, Table, decibels, engineering, prose_html
 
 __all__ = ["write_report", "tables"]
 
 
-def _v(x: float | None, digits: int = 2) -> str:
-    if x is None or (isinstance(x, float) and math.isnan(x)):
-        return "-"
-    return f"{x:.{digits}e}" if abs(x) < 1e-2 or abs(x) >= 1e3 else f"{x:.{digits + 2}f}"
+def _speed(x: float | None) -> str:
+    """A speed or a speed amplitude [rad/s], as every one in the report."""
+    return engineering(x, "rad/s")
+
+
+def _current(x: float | None) -> str:
+    """A current amplitude [A]."""
+    return engineering(x, "A")
+
+
+def _torque(x: float | None) -> str:
+    """A torque [N m]."""
+    return engineering(x, "N m")
+
+
+def _frequency(w_rad_s: float) -> str:
+    """A frequency [rad/s], to 4 significant digits."""
+    return f"{w_rad_s:.4g} rad/s"
+
+
+def _speed_range(lo: float, hi: float) -> str:
+    """A range of speeds [rad/s], to 0.1 mrad/s."""
+    return f"{lo:.4f}-{hi:.4f} rad/s"
+
+
+def _gain(x: float) -> str:
+    """A resonator gain, in the unit of its field."""
+    return engineering(x, "", prefix=False)
 
 
 def _db(after: float, before: float) -> str:
-    return f"{20 * math.log10(after / before):+.1f} dB"
+    """The change from ``before`` to ``after``, in dB."""
+    return decibels(20 * math.log10(after / before))
 
 
 def _harmonic_table(rep: Reproduction, number: int) -> Table:
@@ -38,8 +63,8 @@ def _harmonic_table(rep: Reproduction, number: int) -> Table:
         for i, (w, a_exp) in enumerate(zip(ideal[rpm].freqs_rad_s, exp_amps.values())):
             a_ideal, a_real = ideal[rpm].harmonics[method][i], real[rpm].harmonics[method][i]
             paper_sim = PAPER_SIM[(case, (60.0 if case == "case2" else 0.6) if i == 0 else rpm)]
-            cells = [method, f"{rpm}", f"{w:.4g}", _v(a_ideal), _v(paper_sim) if method == "PI" else "~0",
-                     _v(a_real), _v(a_exp)]
+            cells = [method, f"{rpm}", _frequency(w), _speed(a_ideal), _speed(paper_sim) if method == "PI" else "~0",
+                     _speed(a_real), _speed(a_exp)]
             if method == "MPRC+PI":
                 real_db = _db(a_real, real[rpm].harmonics["PI"][i])
                 if case == "case3" and i == 0 and _within_noise(rep.floor[rpm]):
@@ -49,12 +74,12 @@ def _harmonic_table(rep: Reproduction, number: int) -> Table:
                 cells += ["", "", ""]
             rows.append(cells)
     title = (f"Table {number}: speed harmonics, case {2 if number == 3 else 3} "
-             f"(omega = {1.0 if number == 3 else 0.01:g} rad/s) [rad/s]")
-    return Table(title, ["method", "rotor rpm", "frequency rad/s", "mprc (ideal)", "paper sim.",
-                         "mprc (realistic)", "paper exp.", "mprc dB", "mprc realistic dB", "paper exp. dB"],
-                 rows, "Amplitudes of the plant's true speed. mprc (ideal): ideal sensors, disturbances "
-                       "calibrated to the paper's simulation; mprc (realistic): 16-bit ADC, 20-bit resolver, "
-                       "tracking observer, disturbances calibrated to Table 3. The paper's simulation gives "
+             f"(omega = {_speed(1.0 if number == 3 else 0.01)})")
+    return Table(title, ["method", "rotor rpm", "frequency", "mprc (ideal)", "paper sim.",
+                         "mprc (realistic)", "paper exp.", "mprc change", "mprc realistic change", "paper exp. change"],
+                 rows, f"Amplitudes of the plant's true speed; changes: MPRC+PI against PI. mprc (ideal): ideal sensors, "
+                       f"disturbances calibrated to the paper's simulation; mprc (realistic): {_sensors(rep)}, "
+                       f"disturbances calibrated to Table 3. The paper's simulation gives "
                        "peak-to-peak values (halved here) and says MPRC reduces them 'almost to zero'.")
 
 
@@ -71,15 +96,15 @@ def _floor_table(rep: Reproduction) -> Table:
     for rpm, check in sorted(rep.floor.items()):
         for state in ("on", "off"):
             for method, v in check["resolver_quantization"][state].items():
-                rows.append([f"{rpm}", state, method, _v(v["table_window"]),
-                             f"{_v(v['mean'])} +- {_v(v['sd'])} ({len(v['windows'])})", _v(v["whole"]),
-                             _v(v["lf_true_rms"]), _v(v["lf_sensor_error_rms"]), f"{v['lf_correlation']:+.2f}"])
+                rows.append([f"{rpm}", state, method, _speed(v["table_window"]),
+                             f"{_speed(v['mean'])} +- {_speed(v['sd'])} ({len(v['windows'])})", _speed(v["whole"]),
+                             _speed(v["lf_true_rms"]), _speed(v["lf_sensor_error_rms"]), f"{v['lf_correlation']:+.2f}"])
     check = next(iter(rep.floor.values()))
     lo, hi = check["band_rad_s"]
-    return Table(f"Table 4's {check['frequency_rad_s']:g} rad/s component with the paper's sensors: the fit and the "
-                 f"noise under it [rad/s]", ["rotor rpm", "resolver quantization", "method",
+    return Table(f"Table 4's {_frequency(check['frequency_rad_s'])} component with the paper's sensors: the fit and the "
+                 f"noise under it", ["rotor rpm", "resolver quantization", "method",
                  "fit, table's window", f"mean +- sd of {check['window_s']:g} s windows (count)", "fit, whole run",
-                 f"true speed wander rms, {lo:g}-{hi:g} rad/s", f"speed chain error rms, {lo:g}-{hi:g} rad/s",
+                 f"true speed wander rms, {lo:g}-{_frequency(hi)}", f"speed chain error rms, {lo:g}-{_frequency(hi)}",
                  "correlation"], rows,
                  "Case 3 with realistic sensors rerun longer (mprc.reproduction.cases.run_floor_check); its first window is the "
                  "table's. Wander: the true speed less its fitted components, band-passed; speed chain error: "
@@ -93,26 +118,26 @@ def _floor_text(rep: Reproduction) -> str:
         on, off = check["resolver_quantization"]["on"], check["resolver_quantization"]["off"]
         parts.append(
             f"at {rpm} rpm the table's change is {_db(on['MPRC+PI']['table_window'], on['PI']['table_window'])}; "
-            f"without the resolver quantization the component is {_v(off['PI']['mean'])} (PI) and "
-            f"{_v(off['MPRC+PI']['mean'])} (MPRC+PI), {_db(off['MPRC+PI']['mean'], off['PI']['mean'])}, its "
-            f"{check['window_s']:g} s estimate steady to {_v(max(off['PI']['sd'], off['MPRC+PI']['sd']))}; with it the "
-            f"estimate scatters with sd {_v(on['PI']['sd'])} and {_v(on['MPRC+PI']['sd'])} from window to window "
-            f"(from {_v(min(on['PI']['windows'] + on['MPRC+PI']['windows']))} to "
-            f"{_v(max(on['PI']['windows'] + on['MPRC+PI']['windows']))}), and the speed chain's error in "
-            f"{check['band_rad_s'][0]:g}-{check['band_rad_s'][1]:g} rad/s is {_v(on['PI']['lf_sensor_error_rms'])} and "
-            f"{_v(on['MPRC+PI']['lf_sensor_error_rms'])} rad/s rms "
+            f"without the resolver quantization the component is {_speed(off['PI']['mean'])} (PI) and "
+            f"{_speed(off['MPRC+PI']['mean'])} (MPRC+PI), {_db(off['MPRC+PI']['mean'], off['PI']['mean'])}, its "
+            f"{check['window_s']:g} s estimate steady to {_speed(max(off['PI']['sd'], off['MPRC+PI']['sd']))}; with it the "
+            f"estimate scatters with sd {_speed(on['PI']['sd'])} and {_speed(on['MPRC+PI']['sd'])} from window to window "
+            f"(from {_speed(min(on['PI']['windows'] + on['MPRC+PI']['windows']))} to "
+            f"{_speed(max(on['PI']['windows'] + on['MPRC+PI']['windows']))}), and the speed chain's error in "
+            f"{check['band_rad_s'][0]:g}-{_frequency(check['band_rad_s'][1])} is {_speed(on['PI']['lf_sensor_error_rms'])} and "
+            f"{_speed(on['MPRC+PI']['lf_sensor_error_rms'])} rms "
             f"({_db(on['MPRC+PI']['lf_sensor_error_rms'], on['PI']['lf_sensor_error_rms'])}; without the quantization: "
-            f"{_v(off['PI']['lf_sensor_error_rms'])}), "
+            f"{_speed(off['PI']['lf_sensor_error_rms'])}), "
             f"correlated {on['PI']['lf_correlation']:+.2f} and {on['MPRC+PI']['lf_correlation']:+.2f} with the true "
             f"speed's wander there")
     w = next(iter(rep.floor.values()))["frequency_rad_s"]
-    return (f"Table 4's {w:g} rad/s row with the paper's sensors: no resonator runs at {w:g} rad/s (at 0.01 rad/s the "
+    return (f"Table 4's {_frequency(w)} row with the paper's sensors: no resonator runs at {_frequency(w)} (at {_speed(0.01)} the "
             f"gimbal-speed resonators are faded out), and the MPRC+PI-against-PI change there is noise of the fit, "
             f"not a loop effect: " + "; ".join(parts) + ". So the 20-bit resolver's quantization, through the "
             f"tracking observer, puts a low-frequency error into the measured speed; the loop holds the measured speed "
             f"at its reference and so moves the true speed by minus that error. This wander is broadband, larger than "
             f"the component, and about the same under PI and MPRC+PI, so one window's fit is a draw from it. Without it the rotor resonator leaves the component unchanged: it "
-            f"converts nothing into {w:g} rad/s.")
+            f"converts nothing into {_frequency(w)}.")
 
 
 def _ranges_table(rep: Reproduction) -> Table:
@@ -123,9 +148,9 @@ def _ranges_table(rep: Reproduction) -> Table:
             lo, hi = runs[rpm].extra["PI"]["speed_range_rad_s"]
             rlo, rhi = real_runs[rpm].extra["PI"]["speed_range_rad_s"]
             exp = EXPERIMENT["case2_range"].get(rpm) if case == "case 2" else None
-            rows.append([case, f"{rpm}", "%.4f-%.4f" % SIMULATION[sim_key][rpm], f"{lo:.4f}-{hi:.4f}",
-                         "%.3f-%.3f" % exp if exp else "-", f"{rlo:.4f}-{rhi:.4f}"])
-    return Table("Speed ranges under PI [rad/s]", ["case", "rotor rpm", "paper sim.", "mprc (ideal)",
+            rows.append([case, f"{rpm}", _speed_range(*SIMULATION[sim_key][rpm]), _speed_range(lo, hi),
+                         _speed_range(*exp) if exp else "-", _speed_range(rlo, rhi)])
+    return Table("Speed ranges under PI", ["case", "rotor rpm", "paper sim.", "mprc (ideal)",
                                                    "paper exp.", "mprc (realistic)"], rows,
                  "The paper's case 3 ranges look like typos (see below): 0.0009-0.0191 and 0.0049-0.0151 "
                  "would match its own harmonic amplitudes.")
@@ -136,24 +161,25 @@ def _case1_table(rep: Reproduction) -> Table:
     rows = []
     for quantity, key in (("i_d", "id_A"), ("i_q_ref - i_q", "iq_error_A"), ("i_q", "iq_A")):
         for i, w in enumerate(rep.case1.freqs_rad_s):
-            rows.append([quantity, f"{w:g}", _v(e["PI"][key][i]), _v(e["MPRC+PI"][key][i]),
+            rows.append([quantity, _frequency(w), _current(e["PI"][key][i]), _current(e["MPRC+PI"][key][i]),
                          _db(e["MPRC+PI"][key][i], e["PI"][key][i])])
     pp_pi = 2 * e["PI"]["id_A"][0]
-    return Table("Case 1: current harmonics [A], current PI against current MPRC+PI", ["signal", "frequency rad/s",
+    return Table("Case 1: current harmonics, current PI against current MPRC+PI", ["signal", "frequency",
                  "current PI", "current MPRC+PI", "change"], rows,
                  f"i_q keeps the 60 omega current that the speed loop asks for against the cogging torque; "
                  f"the current MPRC removes the tracking error. The paper quotes an i_d ripple of "
-                 f"{SIMULATION['case1_id_pp_A']} A p-p (simulation) and {EXPERIMENT['case1_id_pp_A']} A p-p "
-                 f"(experiment); mprc's flux harmonics give {pp_pi:.1e} A p-p (see the contradictions). "
-                 f"Speed p-p: paper {SIMULATION['case1_speed_pp']['PI']} / {SIMULATION['case1_speed_pp']['MPRC+PI']}, "
-                 f"mprc {e['PI']['speed_pp_rad_s']:.4f} / {e['MPRC+PI']['speed_pp_rad_s']:.4f} rad/s.")
+                 f"{_current(SIMULATION['case1_id_pp_A'])} p-p (simulation) and {_current(EXPERIMENT['case1_id_pp_A'])} p-p "
+                 f"(experiment); mprc's flux harmonics give {_current(pp_pi)} p-p (see the contradictions). "
+                 f"Speed p-p: paper {_speed(SIMULATION['case1_speed_pp']['PI'])} / "
+                 f"{_speed(SIMULATION['case1_speed_pp']['MPRC+PI'])}, "
+                 f"mprc {_speed(e['PI']['speed_pp_rad_s'])} / {_speed(e['MPRC+PI']['speed_pp_rad_s'])}.")
 
 
 def _case4_table(rep: Reproduction) -> Table:
     e = rep.case4.extra
-    return Table("Case 4: maximum tracking error [rad/s]", ["controller", "mprc (ideal)", "paper exp."],
-                 [["PI", _v(e["PI"]["max_error_rad_s"]), _v(EXPERIMENT["case4_max_error"]["PI"])],
-                  ["MPRC+PI", _v(e["MPRC+PI"]["max_error_rad_s"]), _v(EXPERIMENT["case4_max_error"]["MPRC+PI"])]],
+    return Table("Case 4: maximum tracking error", ["controller", "mprc (ideal)", "paper exp."],
+                 [["PI", _speed(e["PI"]["max_error_rad_s"]), _speed(EXPERIMENT["case4_max_error"]["PI"])],
+                  ["MPRC+PI", _speed(e["MPRC+PI"]["max_error_rad_s"]), _speed(EXPERIMENT["case4_max_error"]["MPRC+PI"])]],
                  "Over the steady window after the MPRC has converged. The paper's experiment has the "
                  "larger, experiment-calibrated disturbances and real sensors.")
 
@@ -165,9 +191,9 @@ def _torque_table(rep: Reproduction) -> Table:
         h = jr * rpm * RPM
         for label in ("PI", "MPRC+PI"):
             amps = run.harmonics[label]
-            rows.append([f"{rpm}", label, f"{h:.1f}", _v(h * amps[0]), _v(h * amps[1]),
-                         _v(h * run.extra[label]["max_error_rad_s"])])
-    return Table("CMG output-torque error M = H x omega, case 2 [N m]", ["rotor rpm", "controller", "H [N m s]",
+            rows.append([f"{rpm}", label, f"{h:.1f}", _torque(h * amps[0]), _torque(h * amps[1]),
+                         _torque(h * run.extra[label]["max_error_rad_s"])])
+    return Table("CMG output-torque error M = H x omega, case 2", ["rotor rpm", "controller", "H [N m s]",
                  "at 60 omega", "at Omega", "max |H (omega - omega_ref)|"], rows,
                  f"H = J_r Omega with J_r = {jr} kg m^2 (assumed, rotor.J_r_kgm2).")
 
@@ -175,10 +201,11 @@ def _torque_table(rep: Reproduction) -> Table:
 def _calibration_table(rep: Reproduction) -> Table:
     rows = []
     for name, cal in rep.calibrations.items():
-        rows.append([name, f"{cal.cogging_T_Nm:.3f}", f"{cal.JrAr_kgm2[6000]:.3e}", f"{cal.JrAr_kgm2[10000]:.3e}",
-                     ", ".join(f"{k}: {v:g}" for k, v in cal.targets_rad_s.items())])
-    return Table("Calibrated disturbances", ["calibrated to", "60 omega torque [N m]", "J_r A_r at 6000 rpm [kg m^2]",
-                 "J_r A_r at 10000 rpm [kg m^2]", "PI speed amplitudes targeted [rad/s]"], rows,
+        rows.append([name, _torque(cal.cogging_T_Nm), engineering(cal.JrAr_kgm2[6000], "kg m^2", prefix=False),
+                     engineering(cal.JrAr_kgm2[10000], "kg m^2", prefix=False),
+                     ", ".join(f"{k}: {_speed(v)}" for k, v in cal.targets_rad_s.items())])
+    return Table("Calibrated disturbances", ["calibrated to", "60 omega torque", "J_r A_r at 6000 rpm",
+                 "J_r A_r at 10000 rpm", "PI speed amplitudes targeted"], rows,
                  "Each amplitude is a paper PI ripple divided by the discrete loop's |torque -> true speed| "
                  "(mprc.reproduction.calibration). The simulation calibration runs on ideal sensors, the experiment's on "
                  "the realistic ones.")
@@ -190,7 +217,7 @@ def _design_tables(rep: Reproduction) -> list[Table]:
     for name, r in d["resonators"].items():
         rows.append([name, f"{r['margin_paper_min_deg']['value']:.1f} at {r['margin_paper_min_deg']['at_rad_s']:.4g}",
                      f"{r['margin_auto_min_deg']['value']:.1f} at {r['margin_auto_min_deg']['at_rad_s']:.4g}",
-                     f"{r['largest_stable_eps_paper']:.3g}", f"{r['largest_stable_eps']:.3g}",
+                     _gain(r['largest_stable_eps_paper']), _gain(r['largest_stable_eps']),
                      r["stable_eps"]["field"]])
     worst = d["worst"]
     verdict = "stable" if d["stable"] else "UNSTABLE"
@@ -224,7 +251,7 @@ def _paper_gains_table(rep: Reproduction) -> Table:
                  ["worst point", "spectral radius", "dominant mode", "simulated speed p-p, paper gains [rad/s]",
                   f"simulated speed p-p, eps_Omega = {rep.config['mprc.eps_Omega']:g} [rad/s]"],
                  [[f"omega = {w['omega_rad_s']:g} rad/s, Omega = {w['Omega_rad_s']:g} rad/s",
-                   f"{w['spectral_radius']:.4f}", str(w["mode"]), _v(g["simulated_pp_rad_s"]), _v(g["config_pp_rad_s"])]],
+                   f"{w['spectral_radius']:.4f}", str(w["mode"]), _speed(g["simulated_pp_rad_s"]), _speed(g["config_pp_rad_s"])]],
                  "Frozen-frequency eigenvalues of the complete discrete loop with every resonator; the simulator "
                  "is run at the worst point (MPRC on at 0.25 s, p-p over 2-3 s). Just above the paper's switch "
                  "of theta_Omega to +pi/2 at 910 rad/s the gyro-torque resonator at 0.6 is too strong for the "
@@ -267,21 +294,142 @@ def _pi_forms_table(rep: Reproduction) -> Table:
                  "whatever the form.")
 
 
+def _sensors(rep: Reproduction) -> str:
+    """The realistic sensors, in words, from their configuration."""
+    c = rep.realistic_config
+    return (f"{c['sensors.current_adc_bits']}-bit current ADC, {c['sensors.resolver_bits']}-bit resolver, speed from a "
+            f"tracking observer at {_frequency(c['sensors.observer_bandwidth_rad_s'])}")
+
+
+def _candidate(rep: Reproduction, name_start: str) -> dict:
+    return next(c for c in rep.suppression_gap["candidates"] if c["name"].startswith(name_start))
+
+
 def _realistic_text(rep: Reproduction) -> str:
     run, ideal = rep.realistic["case2"][10000], rep.case2[10000]
     m = run.mprc.t_s >= run.mprc.steady_window_s[0]
     noise = float(np.std(run.mprc["omega_rad_s"][m] - 1.0))
     sup = run.suppression_db()
-    return (f"With the paper's sensors (16-bit current ADC, 20-bit resolver, speed from a tracking "
-            f"observer at {rep.realistic_config['sensors.observer_bandwidth_rad_s']:g} rad/s) the MPRC still "
-            f"lowers the 60 rad/s and 1047 rad/s harmonics by {-sup[0]:.0f} and {-sup[1]:.0f} dB (ideal sensors: "
-            f"{-ideal.suppression_db()[0]:.0f} and {-ideal.suppression_db()[1]:.0f} dB), but the speed keeps a "
-            f"broadband error of {noise:.1e} rad/s rms: the resolver's 6 urad steps, differentiated by the "
-            f"observer, enter the speed loop as noise that no resonator removes. The paper's experiment "
-            f"shows a smaller floor (+-{EXPERIMENT['case2_mprc_error']} rad/s under MPRC+PI): its "
-            f"twin-channel resolver's speed must be finer than 20 bits per turn differentiated at this "
-            f"bandwidth (with sensors.resolver_bits = 23, mprc's floor is about "
-            f"1.5e-03 rad/s rms, +-0.005 rad/s at most, as in the experiment).")
+    bits = rep.realistic_config["sensors.resolver_bits"]
+    finer = _candidate(rep, "resolver of 23 bits")["by_rpm"]
+    return (f"With the paper's sensors ({_sensors(rep)}) the MPRC changes the 60 rad/s and 1047 rad/s harmonics at "
+            f"10000 rpm by {decibels(sup[0])} and {decibels(sup[1])} (ideal sensors: "
+            f"{decibels(ideal.suppression_db()[0])} and {decibels(ideal.suppression_db()[1])}), but the speed keeps a "
+            f"broadband error of {_speed(noise)} rms: the resolver's {engineering(2 * math.pi / 2 ** bits, 'rad')} "
+            f"steps, differentiated by the observer, enter the speed loop as noise that no resonator removes. The "
+            f"paper's experiment shows a smaller floor (within +-{_speed(EXPERIMENT['case2_mprc_error'])} under "
+            f"MPRC+PI, section 4.3): its twin-channel resolver's speed must be finer than {bits} bits per turn "
+            f"differentiated at this bandwidth (with a 23-bit resolver mprc's largest MPRC+PI error is "
+            f"{_speed(finer['6000']['mprc_max_error_rad_s'])} at 6000 rpm and "
+            f"{_speed(finer['10000']['mprc_max_error_rad_s'])} at 10000 rpm).")
+
+
+def _paper_changes() -> dict[tuple[int, int], float]:
+    """Table 3's MPRC+PI-against-PI changes [dB], by (rotor rpm, harmonic index: 0 for 60 omega, 1 for Omega)."""
+    amps = {(method, rpm): list(a.values()) for method, rpm, a in TABLE3}
+    return {(rpm, i): 20 * math.log10(amps[("MPRC+PI", rpm)][i] / amps[("PI", rpm)][i])
+            for _, rpm, _ in TABLE3 for i in (0, 1)}
+
+
+def _harmonic_labels(rep: Reproduction) -> list[tuple[int, int, str]]:
+    """(rotor rpm, harmonic index, label) of Table 3's four changes."""
+    return [(rpm, i, f"{_frequency(rep.case2[rpm].freqs_rad_s[i])} at {rpm} rpm")
+            for rpm in sorted(rep.case2) for i in (0, 1)]
+
+
+def _headline(rep: Reproduction) -> tuple[str, Table]:
+    """The result first: what MPRC+PI achieves against PI on case 2, beside the paper's experiment."""
+    paper = _paper_changes()
+    rows, ideal, real = [], [], []
+    for rpm, i, label in _harmonic_labels(rep):
+        a, b = rep.case2[rpm].suppression_db()[i], rep.realistic["case2"][rpm].suppression_db()[i]
+        ideal.append(a)
+        real.append(b)
+        rows.append([label, decibels(a), decibels(b), decibels(paper[(rpm, i)])])
+    c4 = rep.case4.extra
+    span = lambda xs: f"{decibels(max(xs))} to {decibels(min(xs))}"  # noqa: E731
+    text = (f"On the paper's case 2 (omega = {_speed(1.0)}, rotor at 6000 and 10000 rpm) mprc's MPRC+PI changes the "
+            f"harmonics it targets by {span(ideal)} against PI with ideal sensors and by {span(real)} with the "
+            f"paper's sensors; the paper's experiment (Table 3) reports {span(list(paper.values()))}, and its "
+            f"simulation (section 4.2) that they fall almost to zero. In case 4 (a 3 Hz reference) the largest "
+            f"tracking error falls from {_speed(c4['PI']['max_error_rad_s'])} under PI to "
+            f"{_speed(c4['MPRC+PI']['max_error_rad_s'])} (paper's experiment, Figure 16: "
+            f"{_speed(EXPERIMENT['case4_max_error']['PI'])} to {_speed(EXPERIMENT['case4_max_error']['MPRC+PI'])}). "
+            f"Why the realistic-sensor suppression is deeper than the paper's: see the section below.")
+    return text, Table("MPRC+PI against PI, case 2 (Table 3): change of each targeted harmonic of the speed",
+                       ["harmonic", "mprc, ideal sensors", "mprc, paper's sensors", "paper's experiment (Table 3)"],
+                       rows, "Ideal sensors: disturbances calibrated to the paper's simulation; the paper's sensors: "
+                             f"{_sensors(rep)}, disturbances calibrated to Table 3's PI values.")
+
+
+#: how close to a paper's change a candidate's must come to reach the paper's level [dB]
+LEVEL_MARGIN_DB = 3.0
+#: how far above the paper's +-0.004 rad/s a candidate's largest speed error may be and still fit its experiment
+CONSISTENT_ERROR_FACTOR = 2.0
+
+
+def _reaches(changes: list[float], paper: list[float]) -> bool:
+    """Whether every change is no deeper than the paper's deepest by more than `LEVEL_MARGIN_DB`."""
+    return min(changes) >= min(paper) - LEVEL_MARGIN_DB
+
+
+def _gap(rep: Reproduction) -> tuple[Table, str]:
+    """The candidate imperfections' table and what it shows (`mprc.reproduction.suppression_gap`)."""
+    paper = _paper_changes()
+    labels = _harmonic_labels(rep)
+    bound = EXPERIMENT["case2_mprc_error"]
+    rows, reach, modelled = [], [], None
+    for c in rep.suppression_gap["candidates"]:
+        changes = [c["by_rpm"][str(rpm)]["change_dB"][i] for rpm, i, _ in labels]
+        errors = [c["by_rpm"][str(rpm)]["mprc_max_error_rad_s"] for rpm in sorted(rep.case2)]
+        modelled = modelled or changes
+        shift = sum(changes) / len(changes) - sum(modelled) / len(modelled)
+        ok = _reaches(changes, list(paper.values()))
+        if ok:
+            reach.append((c["name"], shift, max(errors)))
+        rows.append([c["name"], *map(decibels, changes), decibels(shift), " / ".join(map(_speed, errors)),
+                     "yes" if ok else "no"])
+    for d in rep.suppression_gap["detuning"]:
+        for i, what in ((0, "60 omega"), (1, "Omega")):
+            changes = [d["by_rpm"][str(rpm)]["change_dB"][i] if j == i else None for rpm, j, _ in labels]
+            rows.append([f"{what} resonator {100 * d['error']:g} % off its harmonic's frequency (linear model)",
+                         *("" if x is None else decibels(x) for x in changes), "", "-", ""])
+    table = Table("Case 2 with the paper's sensors and one candidate imperfection each: MPRC+PI against PI",
+                  ["candidate", *(label for *_, label in labels), "mean shift from as modelled",
+                   "largest MPRC+PI speed error, 6000 / 10000 rpm", "at the paper's level"],
+                  rows + [["paper's experiment (Table 3, section 4.3)", *(decibels(paper[(rpm, i)]) for rpm, i, _ in labels),
+                           "", f"+-{_speed(bound)}", ""]],
+                  f"Simulated runs of mprc.reproduction.suppression_gap, made by this command; at the paper's level: "
+                  f"none of the four changes deeper than the paper's deepest by more than {LEVEL_MARGIN_DB:.1f} dB. The "
+                  f"detuned rows come from the linear loop model with that speed resonator frozen off its "
+                  f"frequency (the simulator's resonators follow the exact speeds).")
+    consistent = [name for name, _, err in reach if err <= CONSISTENT_ERROR_FACTOR * bound]
+    if reach:
+        found = "; ".join(f"{name} (mean shift {decibels(shift)}, largest error {_speed(err)}, "
+                          f"{err / bound:.0f} times the paper's +-{_speed(bound)})" for name, shift, err in reach)
+        verdict = f"Of the imperfections simulated, these bring the suppression to the paper's level: {found}. "
+        verdict += (f"Of them, these keep the speed error within {CONSISTENT_ERROR_FACTOR:g} times the paper's: "
+                    f"{', '.join(consistent)}." if consistent else
+                    f"Each does so only by burying the harmonics under a broadband speed error more than "
+                    f"{CONSISTENT_ERROR_FACTOR:g} times the paper's, so none of them is the paper's reason: its residual "
+                    f"harmonics stand out of a far smaller error.")
+    else:
+        verdict = "None of the imperfections simulated brings the suppression to the paper's level."
+    detuned = {d["error"]: d["by_rpm"] for d in rep.suppression_gap["detuning"]}
+    largest = max(detuned)
+    omega = [detuned[largest][str(rpm)]["change_dB"][1] for rpm in sorted(rep.case2)]
+    text = (f"{verdict} A constant error of the resonant frequency leaves, in the linear model, "
+            + ", ".join(f"{decibels(detuned[e]['10000']['change_dB'][1])} at {100 * e:g} %" for e in sorted(detuned))
+            + f" of the 10000 rpm rotor harmonic: the paper's level of the rotor harmonics "
+            f"({', '.join(map(decibels, omega))} at {100 * largest:g} %) needs an error of a few per cent in the "
+            f"rotor speed the resonator is tuned by, and it would not explain the 60 omega harmonic, whose frequency "
+            f"comes from the gimbal speed the loop holds. So the reason cannot be known from the paper, and the "
+            f"candidates stay candidates: such a frequency error or a rippling rotor speed for the rotor harmonic; "
+            f"imperfections mprc does not model: sensor noise beyond quantization, the resolver's own errors, "
+            f"offset, gain error and noise of the current ADC, disturbances that are not periodic; the paper's "
+            f"gains, schedules and arithmetic as its DSP ran them, which it states only in part; and how its Table 3 "
+            f"was computed from the measured speed (window and method are not given).")
+    return table, text
 
 
 def tables(rep: Reproduction) -> list[Table]:
@@ -324,10 +472,10 @@ def _captions(rep: Reproduction) -> dict[str, str]:
                           f"i_q_ref - i_q over the table's window, current PI (grey) against current MPRC+PI (red); "
                           f"markers: the table's fitted amplitudes. Under MPRC+PI the table's rectangular-window fit "
                           f"reads the leakage of the 1 kHz staircase of i_q_ref, not the component: at {at} rad/s it "
-                          f"gives {_v(panel.table['MPRC+PI'][0])} and {_v(panel.table['MPRC+PI'][1])} A over "
-                          f"{t0:.2f}-{t1:.2f} s and {_v(refit[0])} and {_v(refit[1])} A over {short[0]:.2f}-{short[1]:.2f} s, "
-                          f"where the spectrum reads {_v(panel.plotted['MPRC+PI'][0])} and "
-                          f"{_v(panel.plotted['MPRC+PI'][1])} A: the suppression is at least the table's.",
+                          f"gives {_current(panel.table['MPRC+PI'][0])} and {_current(panel.table['MPRC+PI'][1])} A over "
+                          f"{t0:.2f}-{t1:.2f} s and {_current(refit[0])} and {_current(refit[1])} A over {short[0]:.2f}-{short[1]:.2f} s, "
+                          f"where the spectrum reads {_current(panel.plotted['MPRC+PI'][0])} and "
+                          f"{_current(panel.plotted['MPRC+PI'][1])} A: the suppression is at least the table's.",
             "fig10_case2": "Figure 10: case 2, the amplitude spectra of the true speed over Table 3's window, PI against "
                            "MPRC+PI, Table 3's amplitudes marked. What MPRC+PI leaves is at the further multiples of "
                            "60 omega, which no resonator targets, and beside the rotor frequency.",
@@ -344,26 +492,32 @@ def write_report(rep: Reproduction, out_dir: str | Path) -> dict[str, Path]:
     out = Path(out_dir)
     tabs = tables(rep)
     captions = _captions(rep)
+    headline, headline_table = _headline(rep)
+    gap_table, gap = _gap(rep)
     realistic = _realistic_text(rep)
     floor = _floor_text(rep)
     intro = (f"Generated by `mprc reproduce{' --quick' if rep.quick else ''}` in {rep.seconds:.1f} s. "
              f"Configuration: the paper's Tables 1-2 with eps_Omega = {rep.config['mprc.eps_Omega']:g} "
              f"(with the paper's 0.6 and its schedules the 1 kHz loop is unstable in a band above 910 rad/s: see the "
-             f"stability tables), ideal sensors.")
+             f"stability tables), ideal sensors; and the paper's sensors ({_sensors(rep)}).")
+    gap_title = "Why the suppression with the paper's sensors is deeper than the paper's experiment"
     figs = "".join(
         f"<figure><img alt='{html.escape(name)}' src='data:image/png;base64,"
-        f"{base64.b64encode(Path(path).read_bytes()).decode()}'><figcaption>{html.escape(captions.get(name, name))}"
+        f"{base64.b64encode(Path(path).read_bytes()).decode()}'><figcaption>{prose_html(captions.get(name, name))}"
         f"</figcaption></figure>" for name, path in rep.figures.items())
-    contradictions = "".join(f"<li>{html.escape(c)}</li>" for c in CONTRADICTIONS)
+    contradictions = "".join(f"<li>{prose_html(c)}</li>" for c in CONTRADICTIONS)
     page = (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>mprc: reproduction of Cui et al. 2018"
             f"</title><style>{CSS}</style></head><body><h1>mprc: the paper's section 4, reproduced</h1>"
-            f"<p>{html.escape(intro)}</p><h2>Tables</h2>{''.join(t.html() for t in tabs)}"
-            f"<h2>Realistic sensors</h2><p>{html.escape(realistic)}</p><p>{html.escape(floor)}</p>"
+            f"<p>{prose_html(headline)}</p>{headline_table.html()}<p>{prose_html(intro)}</p>"
+            f"<h2>{html.escape(gap_title)}</h2>{gap_table.html()}<p>{prose_html(gap)}</p>"
+            f"<h2>Tables</h2>{''.join(t.html() for t in tabs)}"
+            f"<h2>Realistic sensors</h2><p>{prose_html(realistic)}</p><p>{prose_html(floor)}</p>"
             f"<h2>Where the paper's numbers disagree</h2><ul>{contradictions}</ul>"
             f"<h2>Figures</h2>{figs}</body></html>")
     html_path = out / "report.html"
     html_path.write_text(page)
-    md = ["# mprc: the paper's section 4, reproduced", "", intro, ""] + [t.markdown() for t in tabs]
+    md = ["# mprc: the paper's section 4, reproduced", "", headline, "", headline_table.markdown(), intro, "",
+          f"## {gap_title}", "", gap_table.markdown(), gap, "", "## Tables", ""] + [t.markdown() for t in tabs]
     md += ["## Realistic sensors", "", realistic, "", floor, "", "## Where the paper's numbers disagree", ""]
     md += [f"- {c}" for c in CONTRADICTIONS] + ["", "## Figures", ""]
     md += [f"![{captions.get(name, name)}]({Path(path).name})" for name, path in rep.figures.items()]

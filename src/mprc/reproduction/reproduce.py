@@ -18,6 +18,7 @@ from mprc.reproduction.cases import FLOOR_DURATIONS, CaseRun, run_case1, run_cas
 from mprc.config import Config, preset
 from mprc.sim.kernel import paper_schedules
 from mprc.reproduction.paper import SIMULATION, TABLE3, TABLE4
+from mprc.reproduction.suppression_gap import suppression_gap
 from mprc.sim.scenario import Profile, Scenario
 from mprc.sim.run import simulate
 from mprc.workers import background, workers_count
@@ -52,6 +53,7 @@ class Reproduction:
     spectra: dict[str, PlottedFigure] = field(default_factory=dict)  # what Figures 9-11 plot
     seconds: float = 0.0
     pi_forms: dict = field(default_factory=dict)  # mprc.analysis.pi_forms.pi_form_table of the paper preset
+    suppression_gap: dict = field(default_factory=dict)  # mprc.reproduction.suppression_gap.suppression_gap
 
     def table(self, number: int, runs: dict[int, CaseRun] | None = None) -> list[dict]:
         """Table 3 (case 2) or 4 (case 3) in the paper's layout, from ``runs`` (default: ideal)."""
@@ -87,6 +89,7 @@ class Reproduction:
             "design": self.design,
             "paper_gains": self.paper_gains,
             "pi_forms": self.pi_forms,
+            "suppression_gap": self.suppression_gap,
             "quick": self.quick,
             "seconds": round(self.seconds, 2),
             "report": str(report_path) if report_path else None,
@@ -167,14 +170,15 @@ def _cases_and_analysis(cfg: Config, real: Config, cal: dict[str, Calibration], 
     case3 = {rpm: run_steady_case("case3", sim.config(cfg, rpm), 0.01, rpm, quick=quick) for rpm in ROTOR_RPMS}
     progress(5, total, "case 4: 3 Hz, 1 rad/s reference at 10000 rpm")
     case4 = run_case4(sim.config(cfg, 10000), quick=quick)
-    progress(6, total, "cases 2 and 3 with realistic sensors")
+    progress(6, total, "cases 2 and 3 with realistic sensors, case 2 with each candidate imperfection")
     exp = cal["experiment"]
     realistic = {case: {rpm: run_steady_case(case, exp.config(real, rpm), speed, rpm, quick=quick)
                         for rpm in ROTOR_RPMS} for case, speed in (("case2", 1.0), ("case3", 0.01))}
+    gap = suppression_gap(real, exp, quick)
     progress(7, total, "design and stability analysis (Figure 8, schedules, stability map, PI forms)")
     result = design(cfg, scan_grid=default_grid(5, 15) if quick else None)
     rep = Reproduction(cfg, real, quick, cal, case1, case2, case3, case4, realistic, result.summary(),
-                       paper_gains(cfg), {})
+                       paper_gains(cfg), {}, suppression_gap=gap)
     # the paper's gains under each PI discretization (the paper does not name its own)
     rep.pi_forms = pi_form_table(preset("paper"), scan_grid=default_grid(5, 15) if quick else None)
     return rep, result
