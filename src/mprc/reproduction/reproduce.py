@@ -126,7 +126,8 @@ def reproduce(out_dir: str | Path = "mprc-out/reproduce", config: Config | None 
     ``config`` (default: the ``corrected`` preset, the paper's parameters with eps_Omega made
     safe for the 1 kHz loop) runs with ideal sensors and the disturbances calibrated to the
     paper's simulation section; ``realistic_config`` (default: ``realistic``) with the paper's
-    sensors and the disturbances calibrated to its experiment. ``workers``: with more than one
+    sensors and the disturbances calibrated to its experiment, and reruns case 2 on it once per
+    candidate imperfection (`mprc.reproduction.suppression_gap`). ``workers``: with more than one
     (``mprc reproduce``'s default: all cores), the floor checks (`run_floor_check`, over half of
     the work) run in ``workers - 1`` worker processes (one per rotor speed at most) while this
     process runs the rest; a script that does this calls `reproduce` under
