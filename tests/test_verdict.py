@@ -186,3 +186,17 @@ def test_the_windows_are_the_statistics_of_the_recorded_ticks_whatever_the_windo
     for field in ("t_start_s", "t_end_s", "error_min_rad_s", "error_max_rad_s", "voltage_limited", "current_limited",
                   "inputs_span"):
         np.testing.assert_array_equal(getattr(one.windows, field), getattr(w, field), err_msg=field)
+
+
+@pytest.mark.parametrize("controller", ["mprc", "ff+mprc"])
+def test_every_method_that_runs_the_bank_gets_its_warnings(controller, tmp_path, capsys, no_figure):
+    """The paper's gains at 2 rad/s, 8900 rpm: the frozen-frequency analysis finds the loop unstable,
+    with the table beside the bank as without it (a table of zeros: the same loop)."""
+    assert main(["simulate", "--preset", "paper", "--controller", controller, "--set", "ff.table_A=[0,0,0,0]",
+                 "--speed", "2", "--rotor-rpm", "8900", "--duration", "0.2", "--allow-unsettled",
+                 "--out", str(tmp_path)]) == 0
+    (warning,) = [line for line in capsys.readouterr().err.splitlines() if "warning" in line]
+    assert "unstable at the scenario's speeds" in warning
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["warnings"] == [warning.removeprefix("mprc simulate: warning: ")]
+    assert summary["verdict"] == "limit_cycle"

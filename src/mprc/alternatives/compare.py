@@ -24,7 +24,7 @@ from mprc.plotting import save_png
 from mprc.workers import background, workers_count
 from mprc.sim.kernel import resolve_schedules
 from mprc.sim.result import Result
-from mprc.sim.scenario import RPM, Profile, Scenario, canonical_controller
+from mprc.sim.scenario import RPM, Profile, Scenario, canonical_controller, runs_bank
 from mprc.sim.run import simulate
 
 __all__ = ["COMPARED", "SCENARIOS", "Comparison", "check_methods", "method_config", "compare", "cost_controller",
@@ -80,7 +80,7 @@ def _scenario(name: str, method: str, quick: bool) -> Scenario:
         rotor, duration, steady = Profile.steps([(0.0, 6000 * RPM), (step, 10000 * RPM)]), 2 * step, 1.5 * step
     off = method == "pi"
     return Scenario(duration_s=duration, speed_ref=speed, rotor_speed=rotor,
-                    current_mprc_on_s=on if method in ("mprc", "ff+mprc") else math.inf,
+                    current_mprc_on_s=on if runs_bank(method) else math.inf,
                     speed_mprc_on_s=math.inf if off else on,
                     method="mprc" if off else _sim_method(method),
                     record_every=1 if duration <= 5.0 else 20, steady_from_s=steady)

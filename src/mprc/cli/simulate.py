@@ -16,7 +16,7 @@ from mprc.interrupts import deferred_interrupt
 from mprc.outputs import Staging
 from mprc.sim.recording import FORMATS, Recorder, SeriesWriter
 from mprc.sim.result import Result
-from mprc.sim.scenario import CONTROLLERS, canonical_controller, scenario_from_options
+from mprc.sim.scenario import CONTROLLERS, canonical_controller, runs_bank, scenario_from_options
 
 #: runs longer than this [s] record every speed period by default instead of every tick
 LONG_RUN_S = 5.0
@@ -118,7 +118,7 @@ def run(args) -> int:
         from mprc.alternatives.compare import check_rc_stable
 
         check_rc_stable(cfg, scenario)
-    warnings = scenario_warnings(cfg, scenario, schedules, args.controller == "mprc", design_record(args))
+    warnings = scenario_warnings(cfg, scenario, schedules, runs_bank(args.controller), design_record(args))
     for w in warnings:
         print(f"mprc simulate: warning: {w}", file=sys.stderr)
     # Ctrl-C stops the simulation after the kernel call under way (at most WINDOWS_PER_CALL windows), and the

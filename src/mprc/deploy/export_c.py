@@ -40,6 +40,7 @@ from mprc.config import SCHEMA, Config
 from mprc.deploy.c_template import fill, template
 from mprc.errors import InputError
 from mprc.config.schedules import Schedule, paper_schedule
+from mprc.sim.scenario import runs_bank
 
 __all__ = ["ANGLE_METHODS", "design_header", "envelope_scan", "checked_scan", "verdict_text", "example_main", "export_c",
            "write_testbench", "testbench_header", "testbench_main"]
@@ -213,7 +214,7 @@ def design_header(cfg: Config, schedules: dict[str, Schedule] | None = None, *, 
         VERDICT_MACROS=_verdict_macros(up, scan),
         PARAMS=[line for field, value, source in rows
                 for line in (*_wrapped_comment(source, "    "), f"    .{field} = {value},")],
-        BANK_NOTE="" if method in ("mprc", "ff+mprc") else f" (none: this design compensates with the "
+        BANK_NOTE="" if runs_bank(method) else f" (none: this design compensates with the "
                                                             f"{method_names[method]})",
         RESONATORS=[line for i, d in enumerate(sp.resonators)
                     for line in _resonator_row(cfg, i, d, sp.schedules[d.name], sources.get(d.name), R)],
@@ -394,7 +395,7 @@ def export_c(cfg: Config, out_dir, schedules: dict[str, Schedule] | None = None,
         nothing is written.
     """
     _check_name(name)
-    if method in ("mprc", "ff+mprc"):
+    if runs_bank(method):
         scan = checked_scan(cfg, schedules, record, allow_unstable)
         text = design_header(cfg, schedules, name=name, origin=origin, schedule_sources=schedule_sources, scan=scan,
                              saturates=None if record is None else record.saturates, method=method)

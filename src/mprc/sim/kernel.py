@@ -20,7 +20,7 @@ from mprc.config.capacities import ESO_HARMONICS_MAX
 from mprc.errors import InputError
 from mprc.interrupts import active_interrupt_flag
 from mprc.sim.recording import Recorder
-from mprc.sim.scenario import METHODS, Scenario
+from mprc.sim.scenario import METHODS, Scenario, runs_bank
 from mprc.config.schedules import Schedule, paper_schedule
 from mprc.sim.twin import EsoParams, FfDef, RcDef, ServoParams
 from mprc.sim.verdict import Windows
@@ -211,7 +211,7 @@ def controller_params(cfg: Config, schedules: dict[str, Schedule] | None = None,
     ``ff+mprc`` the bank and the table."""
     if method not in METHODS:
         raise ConfigError(f"method = {method!r} is invalid: expected one of {', '.join(METHODS)}")
-    with_bank = method in ("mprc", "ff+mprc")
+    with_bank = runs_bank(method)
     base = ServoParams(
         ts_current_s=cfg.T_current_s, ts_speed_s=cfg.T_speed_s,
         kp_current_V_per_A=cfg["current.K_p_V_per_A"], ki_current_V_per_As=cfg["current.K_i_V_per_As"],

@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from mprc.errors import InputError
 
-__all__ = ["Profile", "Scenario", "RPM", "METHODS", "CONTROLLERS", "ALIASES", "canonical_controller",
+__all__ = ["Profile", "Scenario", "RPM", "METHODS", "CONTROLLERS", "ALIASES", "canonical_controller", "runs_bank",
            "scenario_from_options", "SIMULATE_OPTIONS"]
 
 #: the compensations a Scenario switches on (`Scenario.method`); with PI alone, the controllers
@@ -24,6 +25,13 @@ ALIASES = {"ff+pi": "ff"}
 def canonical_controller(name: str) -> str:
     """``name`` with an alias (`ALIASES`) replaced by the controller it names."""
     return ALIASES.get(name, name)
+
+
+def runs_bank(method: str) -> bool:
+    """True when the controller or method ``method`` (one of `CONTROLLERS`, or an alias) runs the
+    resonator bank (``mprc``, ``ff+mprc``): what decides whether a run gets the bank, its schedules
+    and the bank's checks before the run."""
+    return canonical_controller(method) in ("mprc", "ff+mprc")
 
 
 #: rad/s per rpm
@@ -123,14 +131,18 @@ class Scenario:
     Attributes
     ----------
     duration_s : float - simulated time [s]
-    speed_ref : Profile - gimbal speed reference omega_ref(t) [rad/s], sampled at the speed loop
-    rotor_speed : Profile - high-speed rotor speed Omega(t) [rad/s]
+    speed_ref : Profile or float - gimbal speed reference omega_ref(t) [rad/s], sampled at the speed
+        loop; a number is a constant profile
+    rotor_speed : Profile or float - high-speed rotor speed Omega(t) [rad/s]; a number is a constant
+        profile
     current_mprc_on_s, speed_mprc_on_s : float - when the current and speed resonators switch
         on [s]; ``inf`` (the default) keeps them off, 0 runs them from the start
     record_every : int - keep every n-th current-loop tick in the result
     steady_from_s : float or None - start of the steady-state window for summaries [s]
         (None: the second half of the run)
-    method : str - the compensation that switches on at the switch-on times, one of `METHODS`:
+    method : str - the compensation that switches on at the switch-on times, one of `CONTROLLERS`:
+        ``pi`` (none: the PI cascade alone, as ``mprc simulate --controller pi``; stored as ``mprc``
+        with both switch-on times at ``inf``),
         ``mprc`` (the resonator bank, both loops), ``eso`` (the disturbance observer's
         compensation of iq_ref, at ``speed_mprc_on_s``), ``rc`` (the angle-domain repetitive
         controller in the speed loop, at ``speed_mprc_on_s``), ``ff`` (the calibrated feedforward table,
@@ -147,18 +159,30 @@ class Scenario:
     method: str = "mprc"
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "method", canonical_controller(self.method))
-        if self.method not in METHODS:
-            raise InputError(f"method = {self.method!r} is invalid: expected one of {', '.join(METHODS)}")
-        if not (math.isfinite(self.duration_s) and self.duration_s > 0):
+        for name in ("speed_ref", "rotor_speed"):
+            value = getattr(self, name)
+            if _is_number(value) and math.isfinite(value):
+                object.__setattr__(self, name, Profile.constant(float(value)))
+            elif not isinstance(value, Profile):
+                raise InputError(f"{name} = {value!r} is invalid: expected a finite number [rad/s] or a Profile")
+        method = canonical_controller(self.method) if isinstance(self.method, str) else self.method
+        if method not in CONTROLLERS:
+            raise InputError(f"method = {self.method!r} is invalid: expected one of {', '.join(CONTROLLERS)}")
+        if method == "pi":  # the bank never on: the run of --controller pi
+            for name in ("method", "current_mprc_on_s", "speed_mprc_on_s"):
+                object.__setattr__(self, name, {"method": "mprc"}.get(name, math.inf))
+        else:
+            object.__setattr__(self, "method", method)
+        if not (_is_number(self.duration_s) and math.isfinite(self.duration_s) and self.duration_s > 0):
             raise InputError(f"duration = {self.duration_s!r} s is invalid: expected a positive number")
         if not (isinstance(self.record_every, int) and self.record_every >= 1):
             raise InputError(f"record_every = {self.record_every!r} is invalid: expected an integer >= 1")
         for name in ("current_mprc_on_s", "speed_mprc_on_s"):
             value = getattr(self, name)
-            if math.isnan(value) or value < 0:
+            if not _is_number(value) or math.isnan(value) or value < 0:
                 raise InputError(f"{name} = {value!r} is invalid: expected a time >= 0 s (inf: never)")
-        if self.steady_from_s is not None and not (0 <= self.steady_from_s < self.duration_s):
+        if self.steady_from_s is not None and not (_is_number(self.steady_from_s)
+                                                   and 0 <= self.steady_from_s < self.duration_s):
             raise InputError(f"steady_from_s = {self.steady_from_s!r} is invalid: expected a time "
                              f"in [0, {self.duration_s:g}) s")
 
@@ -166,6 +190,11 @@ class Scenario:
     def steady_window_s(self) -> tuple[float, float]:
         start = self.duration_s / 2 if self.steady_from_s is None else self.steady_from_s
         return (start, self.duration_s)
+
+
+def _is_number(value) -> bool:
+    """A real number, not a bool."""
+    return isinstance(value, numbers.Real) and not isinstance(value, bool)
 
 
 #: the names `scenario_from_options` gives its arguments in its messages: `mprc simulate`'s options
@@ -198,8 +227,6 @@ def scenario_from_options(duration_s: float, speed, rotor_rpm, controller: str =
     controller = canonical_controller(controller)
     if controller not in CONTROLLERS:
         raise InputError(f"--controller = {controller!r} is invalid: expected one of {', '.join(CONTROLLERS)}")
-    on = mprc_on_s if controller != "pi" else math.inf
     return Scenario(duration_s=duration_s, speed_ref=profiles["speed"], rotor_speed=profiles["rotor_rpm"],
-                    current_mprc_on_s=on if controller in ("pi", "mprc", "ff+mprc") else math.inf, speed_mprc_on_s=on,
-                    record_every=record_every, steady_from_s=steady_from_s,
-                    method="mprc" if controller == "pi" else controller)
+                    current_mprc_on_s=mprc_on_s if runs_bank(controller) else math.inf, speed_mprc_on_s=mprc_on_s,
+                    record_every=record_every, steady_from_s=steady_from_s, method=controller)

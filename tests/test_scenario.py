@@ -1,0 +1,43 @@
+"""A Scenario from Python: numbers as constant profiles, the controllers of the command line, and
+one-line InputErrors for anything else, at construction."""
+
+import math
+
+import numpy as np
+import pytest
+
+import mprc
+from mprc.errors import InputError
+from mprc.sim.scenario import Profile, Scenario, scenario_from_options
+
+
+def test_numbers_are_constant_profiles_and_simulate_runs_them():
+    sc = Scenario(duration_s=0.05, speed_ref=1.0, rotor_speed=1047, record_every=10)
+    assert sc.speed_ref == Profile.constant(1.0) and sc.rotor_speed == Profile.constant(1047.0)
+    assert Scenario(speed_ref=np.float64(0.5)).speed_ref == Profile.constant(0.5)
+    r = mprc.simulate("corrected", sc)
+    assert r.completed and np.all(r["rotor_speed_rad_s"] == 1047.0) and np.all(r["omega_ref_rad_s"] == 1.0)
+
+
+def test_method_pi_is_the_run_of_controller_pi():
+    """As `--controller pi`: the bank never on, whatever switch-on times are given."""
+    sc = Scenario(duration_s=0.5, method="pi", speed_mprc_on_s=0.0, current_mprc_on_s=0.0)
+    assert sc == scenario_from_options(0.5, 1.0, 0, "pi")
+    assert (sc.method, sc.speed_mprc_on_s, sc.current_mprc_on_s) == ("mprc", math.inf, math.inf)
+
+
+@pytest.mark.parametrize("fields, words", [
+    ({"speed_ref": "1"}, "speed_ref = '1' is invalid: expected a finite number [rad/s] or a Profile"),
+    ({"rotor_speed": None}, "rotor_speed = None is invalid"),
+    ({"speed_ref": math.nan}, "speed_ref = nan is invalid"),
+    ({"speed_ref": True}, "speed_ref = True is invalid"),
+    ({"method": "ilc"}, "method = 'ilc' is invalid: expected one of pi, mprc, eso, rc, ff, ff+mprc"),
+    ({"method": 3}, "method = 3 is invalid"),
+    ({"duration_s": "1"}, "duration = '1' s is invalid"),
+    ({"speed_mprc_on_s": None}, "speed_mprc_on_s = None is invalid"),
+    ({"steady_from_s": "0.5"}, "steady_from_s = '0.5' is invalid"),
+])
+def test_anything_else_is_one_input_error_at_construction(fields, words):
+    with pytest.raises(InputError) as error:
+        Scenario(**fields)
+    assert words in str(error.value) and "\n" not in str(error.value)
