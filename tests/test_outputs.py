@@ -276,3 +276,33 @@ def test_results_as_dataframes_and_datasets(monkeypatch):
     monkeypatch.delitem(sys.modules, "xarray", raising=False)
     with pytest.raises(mprc.InputError, match=r"^xarray is not installed: pip install 'mprc\[notebook\]' brings it$"):
         r.to_xarray()
+
+
+@pytest.mark.parametrize("stop_s", [1.0, 2.5])
+def test_the_summary_of_an_interrupted_run_holds_what_ran(stop_s, tmp_path, monkeypatch, capsys, no_figure):
+    """A real SIGINT as the run reaches ``stop_s`` of 4 s (its steady window 2-4 s): the summary gives the
+    time the run reached, the part of the window that ran (none before it) and the verdict over that
+    part (none before it)."""
+    from mprc.sim.recording import SeriesWriter
+
+    write = SeriesWriter.__call__
+
+    def interrupting(self, first_tick, block):
+        if first_tick * 5e-5 >= stop_s and not getattr(self, "sent", False):
+            self.sent = True
+            os.kill(os.getpid(), signal.SIGINT)
+        return write(self, first_tick, block)
+
+    monkeypatch.setattr(SeriesWriter, "__call__", interrupting)
+    assert main(["simulate", "--duration", "4", "--out", str(tmp_path)]) == 130
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    last_t = _read(tmp_path / "timeseries.csv")["t_s"][-1]
+    assert stop_s < summary["stopped_at_s"] < 4.0 and summary["stopped_at_s"] == pytest.approx(last_t + 5e-5)
+    assert f"interrupted at t = {summary['stopped_at_s']:.4g} s" in capsys.readouterr().err
+    if stop_s < 2.0:
+        assert summary["window_s"] is None and summary["verdict"] is None and summary["saturated_fraction"] is None
+        assert summary["verdict_message"] == (f"interrupted at t = {summary['stopped_at_s'] - 5e-5:.4g} s, before "
+                                              f"the steady window from 2 s: no verdict")
+    else:
+        assert summary["window_s"] == [2.0, last_t] and summary["verdict"] == "settled"
+        assert f"over t = 2-{last_t:.4g} s" in summary["verdict_message"]

@@ -144,7 +144,7 @@ def run(args) -> int:
     if args.json:
         print(json.dumps(summary, indent=1))
     if interrupted:
-        stop_s = result.metadata["ticks_run"] * cfg.T_current_s
+        stop_s = result.stopped_at_s
         ran = "what ran" if result.interrupted else "the whole run (Ctrl-C came as its files were written)"
         print(f"mprc simulate: interrupted at t = {stop_s:.4g} s; {ran} is in {out} "
               f"(completed: {str(result.completed).lower()})", file=sys.stderr)

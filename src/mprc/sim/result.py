@@ -67,7 +67,7 @@ class Result:
 
         rows = [("run", repr(self)[1:-1])]
         a = self.assessment
-        if a is not None:
+        if a is not None and a.saturated_fraction is not None:
             rows += [("verdict", a.verdict), ("speed error p-p [rad/s]", f"{a.error_pp_rad_s:.3g}"),
                      ("voltage limit acting", f"{100 * a.saturated_fraction['voltage']:.2g} % of the ticks"),
                      ("current limit acting", f"{100 * a.saturated_fraction['current']:.2g} % of the speed samples")]
@@ -102,18 +102,29 @@ class Result:
         stopped = float(self.windows.t_end_s[-1]) if len(self.windows) else 0.0
         sc = self.metadata.get("scenario", {})
         on = min(sc.get("current_mprc_on_s", math.inf), sc.get("speed_mprc_on_s", math.inf))
-        return assess(self.windows, self.steady_window_s[0], self.completed or self.interrupted, stopped, on)
+        return assess(self.windows, self.steady_window_s[0], self.completed or self.interrupted, stopped, on,
+                      interrupted=self.interrupted and not self.completed)
+
+    @property
+    def stopped_at_s(self) -> float | None:
+        """The time the run reached [s]: its duration when it completed (None without the run's
+        configuration in ``metadata``)."""
+        config = self.metadata.get("config")
+        if config is None or "ticks_run" not in self.metadata:
+            return None
+        return self.metadata["ticks_run"] / config["sampling.f_current_Hz"]
 
     @property
     def verdict(self) -> str | None:
-        """``settled``, ``limit_cycle``, ``diverging`` or ``diverged`` (`mprc.sim.verdict`)."""
+        """``settled``, ``limit_cycle``, ``diverging`` or ``diverged`` (`mprc.sim.verdict`); None
+        without ``windows`` or for a run interrupted before its steady window."""
         a = self.assessment
         return a.verdict if a else None
 
     @property
     def saturated_fraction(self) -> dict[str, float] | None:
         """Shares of the steady window that the limits cut: ``voltage`` (current-loop ticks at
-        V_dc/sqrt(3)) and ``current`` (speed samples at i_q_max)."""
+        V_dc/sqrt(3)) and ``current`` (speed samples at i_q_max); None where none of it ran."""
         a = self.assessment
         return a.saturated_fraction if a else None
 
@@ -163,7 +174,10 @@ class Result:
         return status
 
     def summary(self, freqs_rad_s, window_s=None) -> dict[str, Any]:
-        """The JSON summary: the verdict, mean speed, speed range and the speed and current harmonics."""
+        """The JSON summary: the verdict, mean speed, speed range and the speed and current harmonics.
+        A run that stopped early (Ctrl-C, or a plant state no longer finite) gives ``stopped_at_s``,
+        the time it reached, and ``window_s`` the part of the steady window that ran (None where
+        none of it did: no means, no harmonics, and for Ctrl-C no verdict)."""
         out = self.speed_summary(freqs_rad_s, window_s)
         if out["mean_speed_rad_s"] is None:
             return out | {"id_harmonics": [], "iq_harmonics": []}
@@ -184,14 +198,14 @@ class Result:
             if self.completed:
                 raise InputError(f"window {t0:g}-{t1:g} s holds {omega.size} recorded sample(s): record more "
                                  f"often (record_every) or widen the window")
-            return {"window_s": [t0, t1], **self._status(),
-                    "stopped_at_s": float(self.t_s[-1]) if self.t_s.size else 0.0,
+            return {"window_s": None, **self._status(), "stopped_at_s": self.stopped_at_s,
                     "mean_speed_rad_s": None, "speed_range_rad_s": None, "max_tracking_error_rad_s": None,
                     "speed_harmonics": []}
         t1 = min(t1, float(self.t_s[-1]))
         return {
             "window_s": [t0, t1],
             **self._status(),
+            **({} if self.completed else {"stopped_at_s": self.stopped_at_s}),
             "mean_speed_rad_s": float(omega.mean()),
             "speed_range_rad_s": [float(omega.min()), float(omega.max())],
             "max_tracking_error_rad_s": float(np.max(np.abs(omega - self["omega_ref_rad_s"][mask]))),

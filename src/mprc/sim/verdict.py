@@ -19,6 +19,9 @@ early, middle and late:
   oscillation the resonators sustain (with the limits switched off nothing else bounds it);
 - ``settled``: anything else.
 
+A run interrupted (Ctrl-C) part-way through its steady window is judged over the part that ran; one
+interrupted before its steady window has no verdict (``None``): nothing of the window ran.
+
 A linear loop that is stable settles; one that is unstable grows until the limits bound it
 (a limit cycle) or the state overflows (diverged).
 """
@@ -90,17 +93,17 @@ class Verdict:
 
     Attributes
     ----------
-    verdict : str - one of ``VERDICTS``
+    verdict : str or None - one of ``VERDICTS``; None for a run interrupted before its steady window
     message : str - what was seen and where, e.g. ``limit cycle 0.35 rad/s p-p from t = 1.2 s``
-    error_pp_rad_s : float - peak-to-peak speed error over the steady window [rad/s]
-    saturated_fraction : dict - ``voltage`` (share of current-loop ticks) and ``current`` (share
-        of speed samples) that a limit cut over the steady window [-]
+    error_pp_rad_s : float - peak-to-peak speed error over the steady window [rad/s] (nan: none ran)
+    saturated_fraction : dict or None - ``voltage`` (share of current-loop ticks) and ``current``
+        (share of speed samples) that a limit cut over the steady window [-] (None: none ran)
     """
 
-    verdict: str
+    verdict: str | None
     message: str
     error_pp_rad_s: float
-    saturated_fraction: dict[str, float]
+    saturated_fraction: dict[str, float] | None
 
     @property
     def settled(self) -> bool:
@@ -116,7 +119,7 @@ def _share(w: Windows, field: str) -> float:
 
 
 def assess(windows: Windows, steady_from_s: float, completed: bool, stopped_at_s: float,
-           resonators_on_s: float = math.inf) -> Verdict:
+           resonators_on_s: float = math.inf, interrupted: bool = False) -> Verdict:
     """The verdict of a run from its windows.
 
     Parameters
@@ -133,8 +136,14 @@ def assess(windows: Windows, steady_from_s: float, completed: bool, stopped_at_s
     resonators_on_s : float
         When the first resonators switch on [s] (inf: never); the windows before it are the
         PI-alone baseline.
+    interrupted : bool
+        Ctrl-C stopped the run before its end: it is judged over the part of the steady window
+        that ran, and has no verdict (``None``) when none of it ran.
     """
     steady = windows.since(steady_from_s)
+    if len(steady) == 0 and interrupted:
+        return Verdict(None, f"interrupted at t = {stopped_at_s:.4g} s, before the steady window from "
+                       f"{steady_from_s:.4g} s: no verdict", math.nan, None)
     if len(steady) == 0:  # a run stopped before its steady window: judge its last windows
         steady = windows.since(windows.t_start_s[len(windows) // 2]) if len(windows) else windows
     sat = {"voltage": _share(steady, "voltage_limited"), "current": _share(steady, "current_limited")}
