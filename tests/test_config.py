@@ -220,6 +220,16 @@ def test_new_tables_load_and_cells_set(tmp_path):
     assert cfg.replace({"disturbance.cogging_order": 72}).n_cogging == 72
     cfg2 = cfg.replace({"flux[2].psi_d_Wb": "2e-4", "load[2].order": 2, "load[2].T_Nm": 0.01})
     assert cfg2["flux"][1]["psi_d_Wb"] == 2e-4 and len(cfg2["load"]) == 2
+    cfg3 = cfg.replace({"flux[4].order": 5, "flux[3].order": 4})  # new rows in any order, none left empty
+    assert [r["order"] for r in cfg3["flux"]] == [6, 2, 4, 5]
+
+
+def test_a_cell_past_the_next_new_row_is_refused_naming_it(capsys):
+    """Two flux rows: flux[5] would leave rows 3 and 4 empty; the error names the row that was given."""
+    assert main(["params", "--preset", "paper", "--set", "flux[5].order=6"]) == 2
+    assert capsys.readouterr().err.strip() == (
+        "mprc params: error: flux[5].order = '6' is invalid: flux has 2 rows, expected a row from 1 to 3 "
+        "(a new row comes right after the last; rows are counted from 1)")
 
 
 @pytest.mark.parametrize("rows, words", [

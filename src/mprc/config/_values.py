@@ -241,15 +241,19 @@ def _apply_legacy(merged: dict[str, Any], legacy: dict[str, Any]) -> None:
 
 def _set_cells(merged: dict[str, Any], cells: dict[str, tuple[str, int, str, Any]]) -> None:
     """``name[index].column = value`` cells into the tables of ``merged`` (rows counted from 1; an
-    index past the last row adds rows), each table checked once all its cells are in."""
+    index past the last row adds rows, each right after the last: no row between is left empty),
+    each table checked once all its cells are in."""
     tables: dict[str, list[dict[str, Any]]] = {}
-    for key, (name, index, column, value) in cells.items():
+    for key, (name, index, column, value) in sorted(cells.items(), key=lambda kv: kv[1][1]):
         rows = tables.setdefault(name, [dict(r) for r in merged[name]])
         field = BY_NAME[name]
         if not 1 <= index <= field.max_len:
             raise ConfigError(f"{key} is invalid: expected a row from 1 to {field.max_len} (rows are "
                               f"counted from 1; {name} has {len(merged[name])})")
-        while len(rows) < index:
+        if index > len(rows) + 1:
+            raise ConfigError(f"{key} = {value!r} is invalid: {name} has {len(rows)} rows, expected a row from 1 to "
+                              f"{len(rows) + 1} (a new row comes right after the last; rows are counted from 1)")
+        if index == len(rows) + 1:
             rows.append({})
         rows[index - 1][column] = value
     for name, rows in tables.items():
