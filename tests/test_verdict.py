@@ -200,3 +200,20 @@ def test_every_method_that_runs_the_bank_gets_its_warnings(controller, tmp_path,
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["warnings"] == [warning.removeprefix("mprc simulate: warning: ")]
     assert summary["verdict"] == "limit_cycle"
+
+
+def test_a_schedule_file_without_a_row_is_warned_about_and_each_rows_source_recorded(tmp_path, capsys, no_figure):
+    path = tmp_path / "s.toml"
+    save_schedules({"current_elec_6": mprc.config.schedules.paper_schedule("current_elec_6")}, path)
+    run = ["simulate", "--controller", "mprc", "--duration", "0.3", "--out", str(tmp_path / "run")]
+    assert main(run + ["--schedule", str(path)]) == 0
+    warning = (f"the schedule file {path} has no [schedules.<name>] table for current_elec_12, speed_mech_60, "
+               f"speed_ext_1: they run their rows' own (paper)")
+    assert f"warning: {warning}" in capsys.readouterr().err
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert summary["warnings"] == [warning]
+    assert summary["schedule_sources"] == {"current_elec_6": "schedule file s.toml", "current_elec_12": "paper (its row's)",
+                                           "speed_mech_60": "paper (its row's)", "speed_ext_1": "paper (its row's)"}
+    assert main(run + ["--schedule", "paper"]) == 0
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert summary["warnings"] == [] and set(summary["schedule_sources"].values()) == {"the paper's schedules (34)-(36)"}

@@ -11,6 +11,7 @@ from mprc.errors import InputError
 from mprc.config.schedules import Schedule, load_schedules
 
 __all__ = ["add_config_args", "config_from_args", "parse_floats", "add_schedule_arg", "schedules_from_args",
+           "schedules_with_sources",
            "design_record", "export_design", "check_new_file"]
 
 
@@ -62,6 +63,20 @@ def schedules_from_args(args: argparse.Namespace, cfg: Config) -> tuple[dict[str
 
     given, text = _given_schedules(args, cfg)
     return resolve_schedules(cfg, given), text
+
+
+def schedules_with_sources(args: argparse.Namespace, cfg: Config) -> tuple[dict[str, Schedule], dict[str, str],
+                                                                          list[str]]:
+    """`schedules_from_args`' schedules, where each resonator's comes from (`mprc.sim.kernel.schedule_sources`),
+    and the resonators that a schedule file (``--schedule FILE``, or the ``--config`` file's
+    ``[schedules.*]`` tables) has no table for, which run their row's own schedule."""
+    from mprc.sim.kernel import resolve_schedules, schedule_sources
+
+    given, text = _given_schedules(args, cfg)
+    sources = schedule_sources(cfg, given, text)
+    from_file = args.schedule not in (None, "paper", "auto") or (args.schedule is None and bool(given))
+    missing = [name for name, source in sources.items() if source.endswith("(its row's)")] if from_file else []
+    return resolve_schedules(cfg, given), sources, missing
 
 
 def _given_schedules(args: argparse.Namespace, cfg: Config) -> tuple[dict[str, Schedule] | None, str]:

@@ -7,7 +7,7 @@ import math
 import sys
 
 from mprc.cli._common import (add_config_args, add_schedule_arg, config_from_args, design_record, parse_floats,
-                                   schedules_from_args)
+                                   schedules_with_sources)
 from mprc.config import parse_overrides
 from mprc.errors import InputError
 from mprc.harmonics import default_harmonics
@@ -98,7 +98,7 @@ def run(args) -> int:
     scenario = scenario_from_options(args.duration, args.speed, args.rotor_rpm, args.controller, args.mprc_on,
                                      every, args.steady_from)
     speed, rotor = scenario.speed_ref, scenario.rotor_speed
-    schedules, _ = schedules_from_args(args, cfg)
+    schedules, sources, missing = schedules_with_sources(args, cfg)
     t0, t1 = scenario.steady_window_s
     if args.harmonics:
         freqs = parse_floats(args.harmonics, "--harmonics", positive=True)
@@ -118,7 +118,13 @@ def run(args) -> int:
         from mprc.alternatives.compare import check_rc_stable
 
         check_rc_stable(cfg, scenario)
-    warnings = scenario_warnings(cfg, scenario, schedules, runs_bank(args.controller), design_record(args))
+    bank = runs_bank(args.controller)
+    warnings = scenario_warnings(cfg, scenario, schedules, bank, design_record(args))
+    if bank and missing:
+        whose = "it runs its row's" if len(missing) == 1 else "they run their rows'"
+        kinds = sorted({sources[name].split()[0] for name in missing})
+        warnings.append(f"the schedule file {args.schedule or args.config} has no [schedules.<name>] table for "
+                        f"{', '.join(missing)}: {whose} own ({', '.join(kinds)})")
     for w in warnings:
         print(f"mprc simulate: warning: {w}", file=sys.stderr)
     # Ctrl-C stops the simulation after the kernel call under way (at most WINDOWS_PER_CALL windows), and the
@@ -135,6 +141,7 @@ def run(args) -> int:
         summary = {"controller": args.controller, "speed_ref": args.speed, "rotor_rpm": args.rotor_rpm,
                    **({"plant_set": parse_overrides(args.plant_set, "--plant-set")} if args.plant_set else {}),
                    **result.summary(freqs), "warnings": warnings,
+                   **({"schedule_sources": sources} if bank else {}),
                    "record_every": every, "files": {"timeseries": str(out / series.name),
                                                     "figure": str(out / figure.name)}}
         if result.t_s.size > 1:

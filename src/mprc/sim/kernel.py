@@ -25,7 +25,7 @@ from mprc.config.schedules import Schedule, paper_schedule
 from mprc.sim.twin import EsoParams, FfDef, RcDef, ServoParams
 from mprc.sim.verdict import Windows
 
-__all__ = ["plant_params", "controller_params", "c_servo_params", "sim_config", "steady_state", "start_state",
+__all__ = ["schedule_sources", "plant_params", "controller_params", "c_servo_params", "sim_config", "steady_state", "start_state",
            "rejected", "run_kernel", "KernelRun", "paper_schedules", "resolve_schedules", "Sink", "WINDOW_SPEED_PERIODS",
            "WINDOWS_PER_CALL",
            "eso_b0", "eso_speed_gains", "eso_params", "eso_harmonics", "eso_harmonic_bandwidth"]
@@ -43,19 +43,17 @@ def resolve_schedules(cfg: Config, schedules: dict[str, Schedule] | None = None)
     """Every resonator's schedule, by name: the one ``schedules`` gives for its name (or for the
     previous version's name of it), else its row's: ``paper``, ``auto`` (`mprc.analysis.auto_schedule.auto_schedules`,
     computed once for all such rows) or the table of that name in ``schedules``."""
-    defs = bank(cfg)
+    defs, given = _given_by_row(cfg, schedules)
     p = cfg["motor.pole_pairs"]
-    given = {}
-    for name, sched in (schedules or {}).items():
-        given[resolve_name(name, defs, p) or name] = sched
     auto = None
     out = {}
     for i, d in enumerate(defs, start=1):
-        if d.name in given:
+        choice = _choice(d, given)
+        if choice == "given":
             out[d.name] = given[d.name]
-        elif d.schedule == "paper":
+        elif choice == "paper":
             out[d.name] = paper_schedule(d, p)
-        elif d.schedule == "auto":
+        elif choice == "auto":
             if auto is None:
                 from mprc.analysis.auto_schedule import auto_schedules  # the synthesis: only when asked
 
@@ -72,6 +70,31 @@ def resolve_schedules(cfg: Config, schedules: dict[str, Schedule] | None = None)
             raise ConfigError(f"schedule {d.name} has {len(out[d.name].frequency_rad_s)} points: "
                               f"expected at most {SCHEDULE_MAX}")
     return out
+
+
+def schedule_sources(cfg: Config, schedules: dict[str, Schedule] | None, origin: str) -> dict[str, str]:
+    """Where each resonator's schedule comes from (`resolve_schedules`), by name, in words:
+    ``origin`` (what gave ``schedules``, e.g. ``schedule file s.toml``) for a table of ``schedules``
+    under its name, ``origin [schedules.<table>]`` for the table its row names there, else
+    ``paper (its row's)`` or ``auto (its row's)``."""
+    defs, given = _given_by_row(cfg, schedules)
+    words = {"given": origin, "paper": "paper (its row's)", "auto": "auto (its row's)"}
+    return {d.name: words.get(_choice(d, given), f"{origin} [schedules.{d.schedule}]") for d in defs}
+
+
+def _given_by_row(cfg: Config, schedules: dict[str, Schedule] | None):
+    """The bank of ``cfg``, and ``schedules`` with the previous version's names replaced by the rows' names."""
+    defs = bank(cfg)
+    p = cfg["motor.pole_pairs"]
+    return defs, {resolve_name(name, defs, p) or name: sched for name, sched in (schedules or {}).items()}
+
+
+def _choice(d, given: dict) -> str:
+    """Which schedule resonator ``d`` runs: ``given`` (the table of ``given`` under its name), its
+    row's ``paper`` or ``auto``, else ``table`` (the table of ``given`` its row names)."""
+    if d.name in given:
+        return "given"
+    return d.schedule if d.schedule in ("paper", "auto") else "table"
 
 
 def plant_params(cfg: Config):
