@@ -12,6 +12,7 @@ import pytest
 from mprc.cli import main
 from mprc.errors import InputError
 from mprc.harmonics import Harmonic, fit_angle_harmonics, fit_harmonics
+from figureless import no_figure  # noqa: F401  (a fixture)
 
 # (frequency rad/s, amplitude, phase rad): two close frequencies (3 rad/s apart over a 10 s
 # record, i.e. about 5 cycles of the beat) and a phase in every quadrant.
@@ -195,7 +196,7 @@ def test_cli_table(record, capsys):
                     "--harmonics", HARMONICS])
     lines = capsys.readouterr().out.splitlines()
     assert code == 0
-    assert lines[0] == "column 'speed_rad_s', window 4.999 s to 9.998 s"
+    assert lines[0] == "column 'speed_rad_s', window 4.999 s to 9.998 s, fitted together at 4 frequencies"
     assert lines[1].split() == ["frequency_rad_s", "amplitude", "phase_deg"]
     table = [[float(v) for v in line.split()] for line in lines[2:]]
     assert table == [pytest.approx([w, a, math.degrees(p)], abs=5e-3) for w, a, p in COMPONENTS]
@@ -233,6 +234,42 @@ def test_cli_errors_are_one_line_with_exit_code_2(record, capsys, argv, message)
     assert captured.err.count("\n") == 1
     assert captured.err.startswith("mprc analyze: error: ")
     assert re.search(message, captured.err)
+
+
+def test_analyze_fits_what_the_simulate_summary_fits_by_default(tmp_path, capsys, no_figure):
+    """On a run's own time series, analyze without --harmonics fits the frequencies of its summary
+    (the configured orders at the run's speeds, here with 4 pole pairs: 24, 48, 120, ... rad/s and Omega),
+    so that both give the same amplitudes; alone, 120 rad/s comes out otherwise."""
+    config = ["--set", "motor.pole_pairs=4"]
+    assert main(["simulate", *config, "--rotor-rpm", "10000", "--duration", "0.6", "--out", str(tmp_path)]) == 0
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    capsys.readouterr()
+    series = str(tmp_path / "timeseries.csv")
+    assert main(["analyze", series, "--column", "omega_rad_s", *config, "--json"]) == 0
+    fit = json.loads(capsys.readouterr().out)
+    assert [h["frequency_rad_s"] for h in fit] == [h["frequency_rad_s"] for h in summary["speed_harmonics"]]
+    assert len(fit) == 7 and fit[2]["frequency_rad_s"] == 120.0  # the cogging order Nco = 120 at 1 rad/s
+    for ours, theirs in zip(fit, summary["speed_harmonics"], strict=True):
+        assert ours == pytest.approx(theirs, rel=1e-12, abs=1e-15)
+    assert main(["analyze", series, "--column", "omega_rad_s", *config]) == 0
+    assert f"fitted together at {len(fit)} frequencies (the configured orders at omega_ref 1 rad/s, Omega 1047.2 rad/s)" \
+        in capsys.readouterr().out
+    assert main(["analyze", series, "--column", "omega_rad_s", "--harmonics", "120", "--json"]) == 0
+    (alone,) = json.loads(capsys.readouterr().out)
+    assert abs(alone["amplitude_rad_s"] / fit[2]["amplitude_rad_s"] - 1) > 1e-3
+
+
+@pytest.mark.parametrize("columns, words", [
+    ("t_s,omega_rad_s\n0,1\n1,1\n", "has no omega_ref_rad_s and rotor_speed_rad_s columns to take the configured "
+                                      "orders' frequencies from: give --harmonics F1,F2,..."),
+    ("t_s,omega_rad_s,omega_ref_rad_s,rotor_speed_rad_s\n0,1,1,0\n1,1,1,0\n2,1,2,0\n",
+     "omega_ref_rad_s varies from 1 to 2 rad/s over the window: the orders' frequencies move, give --harmonics"),
+])
+def test_analyze_without_harmonics_needs_constant_speed_columns(tmp_path, capsys, columns, words):
+    (tmp_path / "run.csv").write_text(columns)
+    assert main(["analyze", str(tmp_path / "run.csv"), "--column", "omega_rad_s"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and words in err
 
 
 def test_angle_fit_resolves_a_reversing_angle():

@@ -275,3 +275,12 @@ def default_harmonics(cfg, omega_rad_s: float, rotor_speed_rad_s: float) -> list
         if not out or f > out[-1] * (1 + 1e-9):
             out.append(f)
     return out
+
+
+def summary_harmonics(cfg, omega_rad_s: float, rotor_speed_rad_s: float, span_s: float) -> tuple[list[float], list[float]]:
+    """The frequencies `mprc simulate`'s summary and `mprc analyze` fit by default: `default_harmonics`
+    at constant speeds, split into those whose period fits in a window of ``span_s`` [s] and
+    those left out (longer in period)."""
+    candidates = default_harmonics(cfg, omega_rad_s, rotor_speed_rad_s)
+    kept = [f for f in candidates if 2 * math.pi / f <= span_s]
+    return kept, [f for f in candidates if f not in kept]

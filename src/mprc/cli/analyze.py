@@ -9,8 +9,9 @@ from pathlib import Path
 
 import numpy as np
 
+from mprc.cli._common import add_config_args, config_from_args
 from mprc.errors import InputError
-from mprc.harmonics import fit_harmonics
+from mprc.harmonics import fit_harmonics, summary_harmonics
 from mprc.logs import column_names, read_columns
 
 __all__ = ["register", "run"]
@@ -27,7 +28,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
         "analyze", help="fit harmonics to a column of a CSV file (or an .npz or .parquet time series)",
         description="Fit a constant plus one sinusoid A sin(w t + phase) per given frequency, "
-                    "jointly by least squares, to one column of a CSV file with a header row.")
+                    "jointly by least squares, to one column of a CSV file with a header row. The fit is "
+                    "joint: an amplitude depends on the other frequencies fitted with it; by default they are "
+                    "those of mprc simulate's summary, so that both give the same amplitudes.")
     parser.add_argument("file", type=Path, metavar="FILE", help="CSV file with a header row, or the .npz or "
                         ".parquet time series of `mprc simulate --format`")
     parser.add_argument("--column", required=True, metavar="NAME", help="column to analyze")
@@ -37,14 +40,18 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--rate", metavar="HZ",
                         help="sample rate [Hz] of equally spaced rows, the first at t = 0 "
                              "(or give --time-column)")
-    parser.add_argument("--harmonics", required=True, metavar="F1,F2,...",
-                        help="angular frequencies to fit [rad/s], comma-separated")
+    parser.add_argument("--harmonics", metavar="F1,F2,...",
+                        help="angular frequencies to fit [rad/s], comma-separated (default, for mprc's own time "
+                             "series at constant speeds: the configured orders at the speeds of its "
+                             "omega_ref_rad_s and rotor_speed_rad_s columns, as mprc simulate's summary fits; "
+                             "the configuration is --preset/--config/--set, give the run's)")
     parser.add_argument("--window", metavar="T0,T1",
                         help="fit only samples with T0 <= t <= T1 [s] "
                              "(default: the second half of the record, the steady state)")
     parser.add_argument("--json", action="store_true",
                         help='print a JSON list of {"frequency_rad_s", "amplitude[_UNIT]", "phase_rad"}, as the '
                              'simulation summary (UNIT from the column name, e.g. omega_rad_s -> amplitude_rad_s)')
+    add_config_args(parser)
     parser.set_defaults(func=run)
 
 
@@ -82,8 +89,12 @@ def run(args: argparse.Namespace) -> int:
         if "t_s" not in column_names(args.file):
             raise InputError(f"{args.file} has no t_s column: give --time-column NAME or --rate HZ")
         args.time_column = "t_s"  # mprc's own time series
-    freqs_rad_s = _numbers("--harmonics", args.harmonics)
-    names = [args.column] + ([args.time_column] if args.time_column else [])
+    freqs_rad_s = _numbers("--harmonics", args.harmonics) if args.harmonics is not None else None
+    speeds = [] if freqs_rad_s is not None else list(SPEED_COLUMNS)
+    if speeds and not set(speeds) <= set(column_names(args.file)):
+        raise InputError(f"{args.file} has no {' and '.join(SPEED_COLUMNS)} columns to take the configured "
+                         f"orders' frequencies from: give --harmonics F1,F2,...")
+    names = list(dict.fromkeys([args.column] + ([args.time_column] if args.time_column else []) + speeds))
     columns = read_columns(args.file, names)
     x = columns[args.column]
     if args.time_column:
@@ -97,16 +108,45 @@ def run(args: argparse.Namespace) -> int:
         window = tuple(_numbers("--window", args.window, count=2))
     else:
         window = (0.5 * (t_s.min() + t_s.max()), t_s.max())
+    chosen = ""
+    if freqs_rad_s is None:
+        freqs_rad_s, chosen = _configured_orders(args, t_s, columns, window)
 
     fit = fit_harmonics(t_s, x, freqs_rad_s, window=window)
     if args.json:
         print(json.dumps([h.as_dict(unit_of(args.column)) for h in fit], indent=2))
         return 0
-    print(f"column {args.column!r}, window {window[0]:g} s to {window[1]:g} s")
+    print(f"column {args.column!r}, window {window[0]:g} s to {window[1]:g} s, fitted together at "
+          f"{len(fit)} frequenc{'y' if len(fit) == 1 else 'ies'}{chosen}")
     print(f"{'frequency_rad_s':>16} {'amplitude':>14} {'phase_deg':>10}")
     for h in fit:
         print(f"{h.frequency_rad_s:>16.6g} {h.amplitude:>14.6g} {math.degrees(h.phase_rad):>10.2f}")
     return 0
+
+
+#: the columns of mprc's time series that give the run's speeds [rad/s]: gimbal reference, rotor
+SPEED_COLUMNS = ("omega_ref_rad_s", "rotor_speed_rad_s")
+
+
+def _configured_orders(args: argparse.Namespace, t_s: np.ndarray, columns: dict, window) -> tuple[list[float], str]:
+    """The frequencies `mprc simulate`'s summary fits (`summary_harmonics`) at the speeds of the
+    ``SPEED_COLUMNS`` over ``window``, on the configuration of --preset/--config/--set, and the
+    words that say so; InputError where the speeds vary there."""
+    inside = (t_s >= window[0]) & (t_s <= window[1])
+    if not inside.any():
+        raise InputError(f"--window {window[0]:g},{window[1]:g} holds no sample of {args.file}")
+    speeds = []
+    for name in SPEED_COLUMNS:
+        values = columns[name][inside]
+        if np.ptp(values) > 1e-9 * max(1.0, float(np.max(np.abs(values)))):
+            raise InputError(f"{name} varies from {values.min():g} to {values.max():g} rad/s over the window: "
+                             f"the orders' frequencies move, give --harmonics F1,F2,...")
+        speeds.append(float(values[0]))
+    freqs, _ = summary_harmonics(config_from_args(args), *speeds, window[1] - window[0])
+    if not freqs:
+        raise InputError(f"no configured order has a period within the {window[1] - window[0]:g} s window "
+                         f"at omega_ref {speeds[0]:g} rad/s, Omega {speeds[1]:g} rad/s: give --harmonics F1,F2,...")
+    return freqs, f" (the configured orders at omega_ref {speeds[0]:g} rad/s, Omega {speeds[1]:g} rad/s)"
 
 
 def _numbers(option: str, text: str, count: int | None = None) -> list[float]:
