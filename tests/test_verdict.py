@@ -186,3 +186,34 @@ def test_the_windows_are_the_statistics_of_the_recorded_ticks_whatever_the_windo
     for field in ("t_start_s", "t_end_s", "error_min_rad_s", "error_max_rad_s", "voltage_limited", "current_limited",
                   "inputs_span"):
         np.testing.assert_array_equal(getattr(one.windows, field), getattr(w, field), err_msg=field)
+
+
+@pytest.mark.parametrize("controller", ["mprc", "ff+mprc"])
+def test_every_method_that_runs_the_bank_gets_its_warnings(controller, tmp_path, capsys, no_figure):
+    """The paper's gains at 2 rad/s, 8900 rpm: the frozen-frequency analysis finds the loop unstable,
+    with the table beside the bank as without it (a table of zeros: the same loop)."""
+    assert main(["simulate", "--preset", "paper", "--controller", controller, "--set", "ff.table_A=[0,0,0,0]",
+                 "--speed", "2", "--rotor-rpm", "8900", "--duration", "0.2", "--allow-unsettled",
+                 "--out", str(tmp_path)]) == 0
+    (warning,) = [line for line in capsys.readouterr().err.splitlines() if "warning" in line]
+    assert "unstable at the scenario's speeds" in warning
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["warnings"] == [warning.removeprefix("mprc simulate: warning: ")]
+    assert summary["verdict"] == "limit_cycle"
+
+
+def test_a_schedule_file_without_a_row_is_warned_about_and_each_rows_source_recorded(tmp_path, capsys, no_figure):
+    path = tmp_path / "s.toml"
+    save_schedules({"current_elec_6": mprc.config.schedules.paper_schedule("current_elec_6")}, path)
+    run = ["simulate", "--controller", "mprc", "--duration", "0.3", "--out", str(tmp_path / "run")]
+    assert main(run + ["--schedule", str(path)]) == 0
+    warning = (f"the schedule file {path} has no [schedules.<name>] table for current_elec_12, speed_mech_60, "
+               f"speed_ext_1: they run their rows' own (paper)")
+    assert f"warning: {warning}" in capsys.readouterr().err
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert summary["warnings"] == [warning]
+    assert summary["schedule_sources"] == {"current_elec_6": "schedule file s.toml", "current_elec_12": "paper (its row's)",
+                                           "speed_mech_60": "paper (its row's)", "speed_ext_1": "paper (its row's)"}
+    assert main(run + ["--schedule", "paper"]) == 0
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert summary["warnings"] == [] and set(summary["schedule_sources"].values()) == {"the paper's schedules (34)-(36)"}

@@ -7,16 +7,16 @@ import math
 import sys
 
 from mprc.cli._common import (add_config_args, add_schedule_arg, config_from_args, design_record, parse_floats,
-                                   schedules_from_args)
+                                   schedules_with_sources)
 from mprc.config import parse_overrides
 from mprc.errors import InputError
-from mprc.harmonics import default_harmonics
+from mprc.harmonics import summary_harmonics
 from mprc.sim.guards import scenario_warnings
 from mprc.interrupts import deferred_interrupt
 from mprc.outputs import Staging
 from mprc.sim.recording import FORMATS, Recorder, SeriesWriter
 from mprc.sim.result import Result
-from mprc.sim.scenario import CONTROLLERS, canonical_controller, scenario_from_options
+from mprc.sim.scenario import CONTROLLERS, canonical_controller, runs_bank, scenario_from_options
 
 #: runs longer than this [s] record every speed period by default instead of every tick
 LONG_RUN_S = 5.0
@@ -98,7 +98,7 @@ def run(args) -> int:
     scenario = scenario_from_options(args.duration, args.speed, args.rotor_rpm, args.controller, args.mprc_on,
                                      every, args.steady_from)
     speed, rotor = scenario.speed_ref, scenario.rotor_speed
-    schedules, _ = schedules_from_args(args, cfg)
+    schedules, sources, missing = schedules_with_sources(args, cfg)
     t0, t1 = scenario.steady_window_s
     if args.harmonics:
         freqs = parse_floats(args.harmonics, "--harmonics", positive=True)
@@ -109,16 +109,21 @@ def run(args) -> int:
     elif not (speed.is_constant and rotor.is_constant):
         freqs = []  # the frequencies move: the summary's speed_orders track them instead
     else:
-        candidates = default_harmonics(plant, speed.points[0][1], rotor.points[0][1])
-        freqs = [f for f in candidates if 2 * math.pi / f <= t1 - t0]
-        if len(freqs) < len(candidates):
-            print(f"note: {', '.join(f'{f:g}' for f in candidates if f not in freqs)} rad/s left out of the "
+        freqs, left_out = summary_harmonics(plant, speed.points[0][1], rotor.points[0][1], t1 - t0)
+        if left_out:
+            print(f"note: {', '.join(f'{f:g}' for f in left_out)} rad/s left out of the "
                   f"summary: longer in period than the {t1 - t0:g} s steady window", file=sys.stderr)
     if args.controller == "rc":
         from mprc.alternatives.compare import check_rc_stable
 
         check_rc_stable(cfg, scenario)
-    warnings = scenario_warnings(cfg, scenario, schedules, args.controller == "mprc", design_record(args))
+    bank = runs_bank(args.controller)
+    warnings = scenario_warnings(cfg, scenario, schedules, bank, design_record(args))
+    if bank and missing:
+        whose = "it runs its row's" if len(missing) == 1 else "they run their rows'"
+        kinds = sorted({sources[name].split()[0] for name in missing})
+        warnings.append(f"the schedule file {args.schedule or args.config} has no [schedules.<name>] table for "
+                        f"{', '.join(missing)}: {whose} own ({', '.join(kinds)})")
     for w in warnings:
         print(f"mprc simulate: warning: {w}", file=sys.stderr)
     # Ctrl-C stops the simulation after the kernel call under way (at most WINDOWS_PER_CALL windows), and the
@@ -135,6 +140,7 @@ def run(args) -> int:
         summary = {"controller": args.controller, "speed_ref": args.speed, "rotor_rpm": args.rotor_rpm,
                    **({"plant_set": parse_overrides(args.plant_set, "--plant-set")} if args.plant_set else {}),
                    **result.summary(freqs), "warnings": warnings,
+                   **({"schedule_sources": sources} if bank else {}),
                    "record_every": every, "files": {"timeseries": str(out / series.name),
                                                     "figure": str(out / figure.name)}}
         if result.t_s.size > 1:
@@ -144,7 +150,7 @@ def run(args) -> int:
     if args.json:
         print(json.dumps(summary, indent=1))
     if interrupted:
-        stop_s = result.metadata["ticks_run"] * cfg.T_current_s
+        stop_s = result.stopped_at_s
         ran = "what ran" if result.interrupted else "the whole run (Ctrl-C came as its files were written)"
         print(f"mprc simulate: interrupted at t = {stop_s:.4g} s; {ran} is in {out} "
               f"(completed: {str(result.completed).lower()})", file=sys.stderr)
