@@ -486,7 +486,15 @@ BAD_INPUT = {
     "a grid above max_runs without --yes": (
         {"vary": {"gimbal.J_kgm2": {"linspace": [0.02, 0.03, 60]}, "mprc.eps_Omega": {"linspace": [0.1, 0.3, 100]}},
          "design": {"method": "grid", "max_runs": 5000}}, [],
-        "takes 6060 runs (6000 points and their PI references): more than design.max_runs = 5000 (--yes"),
+        "the grid of [vary] (60 x 100 values of gimbal.J_kgm2, mprc.eps_Omega) = 6000 points takes at least 6000 "
+        "runs (one per point): more than design.max_runs = 5000 (--yes"),
+    "a grid's points and PI references above max_runs without --yes": (
+        {"vary": {"gimbal.J_kgm2": {"linspace": [0.02, 0.03, 60]}, "mprc.eps_Omega": {"linspace": [0.1, 0.3, 100]}},
+         "design": {"method": "grid", "max_runs": 6050}}, [],
+        "takes 6060 runs (6000 points and their PI references): more than design.max_runs = 6050 (--yes"),
+    "a design of 10^9 points, even with --yes": ({"vary": {"gimbal.J_kgm2": {"uniform_pct": 10}},
+                                                 "design": {"method": "sobol", "n": 10**9}}, ["--yes"],
+                                                "design.n = 1000000000 points is invalid: expected at most 1000000"),
     "--resume on a changed spec": ({"scenario": {"duration_s": 0.35}}, ["--resume"],
                                    "the spec changed since the results in"),
     "an unreachable Dask scheduler": ({}, ["--resume", "--dask", "tcp://127.0.0.1:9"], "cannot reach the Dask scheduler"),
@@ -533,6 +541,56 @@ def test_every_bad_input_rule_exits_2_with_one_line_before_any_simulation_and_lo
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and message in err, err
     assert {p: p.read_bytes() for p in out.rglob("*") if p.is_file()} == before
+
+
+#: a child that sweeps with its address space bounded to 2 GB (a design that builds its points fails
+#: there at once with a MemoryError, not by filling the machine) and prints the peak of the memory it
+#: allocated [bytes] (tracemalloc, numpy's arrays included: ru_maxrss would count the parent's pages
+#: from before the exec)
+BOUNDED_SWEEP = """
+import resource, sys, tracemalloc
+resource.setrlimit(resource.RLIMIT_AS, (2 << 30, 2 << 30))
+tracemalloc.start()
+from mprc.cli import main
+code = main(sys.argv[1:])
+print(tracemalloc.get_traced_memory()[1], code)
+"""
+
+
+@pytest.mark.parametrize("change, message", [
+    ({"vary": {"gimbal.J_kgm2": {"uniform_pct": 10}, "motor.K_T_Nm_per_A": {"normal_pct": 3}},
+      "design": {"method": "sobol", "n": 10**9}}, "design.n = 1000000000 points is invalid: expected at most 1000000"),
+    ({"vary": {"gimbal.J_kgm2": {"linspace": [0.02, 0.03, 10**6]}, "mprc.eps_Omega": {"range": [0.1, 0.3], "n": 10**6}},
+      "design": {"method": "grid"}}, "(1000000 x 1000000 values of gimbal.J_kgm2, mprc.eps_Omega) = 1000000000000 "
+                                     "points is invalid: expected at most 1000000"),
+])
+@pytest.mark.parametrize("yes", [[], ["--yes"]])
+def test_a_huge_design_is_refused_from_its_numbers_before_any_point_is_built(tmp_path, change, message, yes):
+    """n = 10^9 or a 10^6 x 10^6 grid: exit code 2 and one line, in a process whose peak memory stays
+    below 200 MB (counting the points from the spec's numbers; building them took all the memory)."""
+    path = write_spec(tmp_path / "huge.toml", SPEC | change)
+    env = os.environ | {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
+    proc = subprocess.run([sys.executable, "-c", BOUNDED_SWEEP, "sweep", str(path), "--out", str(tmp_path / "out"),
+                           "--workers", "1", *yes], capture_output=True, text=True, env=env, timeout=300)
+    peak, code = proc.stdout.split()
+    assert code == "2" and proc.stderr.count("\n") == 1 and message in proc.stderr, proc.stderr
+    assert int(peak) < 200e6
+    assert not (tmp_path / "out").exists()
+
+
+def test_the_run_limit_is_checked_before_the_points_are_built(monkeypatch):
+    """design.n = 300 000 (sobol) against max_runs = 10 000: refused from the spec's numbers, without
+    building a point (3 000 000 points took 12 s and 1.35 GB to be refused)."""
+    from mprc.sweeps import sampling
+
+    def no_points(spec):
+        raise AssertionError("the design's points were built")
+
+    monkeypatch.setattr(sampling, "design_points", no_points)
+    data = spec() | {"vary": {"gimbal.J_kgm2": {"uniform_pct": 10}}, "design": {"method": "sobol", "n": 3 * 10**5}}
+    with pytest.raises(mprc.InputError, match=r"^design.n = 300000 points takes at least 300000 runs \(one per "
+                                              r"point\): more than design.max_runs = 10000 \(--yes runs it anyway\)$"):
+        mprc.sweep(data, workers=1)
 
 
 def test_yes_runs_a_design_above_max_runs():

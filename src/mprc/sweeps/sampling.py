@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import itertools
+import math
 import warnings
 
 import numpy as np
@@ -11,7 +12,36 @@ import numpy as np
 from mprc.errors import InputError
 from mprc.sweeps.spec import Spec
 
-__all__ = ["design_points", "run_count"]
+__all__ = ["design_points", "point_count", "run_count", "check_design_size", "check_size", "MAX_DESIGN_POINTS"]
+
+#: the most points a design may have, with or without --yes: the design's points are held in memory
+#: (several hundred bytes each) before its first run
+MAX_DESIGN_POINTS = 10**6
+
+
+def point_count(spec: Spec) -> int:
+    """The points of ``spec``'s design from its numbers alone (the grid's axis sizes multiplied, or
+    ``design.n``), as a Python int, without building any of them."""
+    if spec.method == "grid":
+        return math.prod(len(v.values) if v.kind == "values" else v.n for v in spec.vary)
+    return spec.n
+
+
+def check_design_size(spec: Spec, yes: bool) -> None:
+    """InputError, before any point is built, when the design has more points than `MAX_DESIGN_POINTS`,
+    or (without ``yes``) more points than ``design.max_runs``: each point takes at least one run."""
+    points = point_count(spec)
+    if spec.method == "grid":
+        sizes = " x ".join(str(len(v.values) if v.kind == "values" else v.n) for v in spec.vary)
+        where = f"the grid of [vary] ({sizes} values of {', '.join(spec.keys)}) = {points} points"
+    else:
+        where = f"design.n = {points} points"
+    if points > MAX_DESIGN_POINTS:
+        raise InputError(f"{where} is invalid: expected at most {MAX_DESIGN_POINTS} points (a design's points are "
+                         f"held in memory; --yes lifts design.max_runs only)")
+    if points > spec.max_runs and not yes:
+        raise InputError(f"{where} takes at least {points} runs (one per point): more than design.max_runs = "
+                         f"{spec.max_runs} (--yes runs it anyway)")
 
 
 def design_points(spec: Spec) -> list[dict]:
@@ -49,5 +79,3 @@ def check_size(spec: Spec, points: list[dict], yes: bool) -> None:
         raise InputError(f"the {spec.method} design takes {runs} runs ({len(points)} points and their PI references): "
                          f"more than design.max_runs = {spec.max_runs} (--yes runs it anyway)")
 
-
-__all__ += ["check_size"]
