@@ -502,7 +502,7 @@ def test_ff_takes_20_db_off_60_omega_and_nothing_off_the_unbalance(calibration):
 
 def test_the_direct_table_fit_finds_the_cogging_and_takes_20_db_off_60_omega(calibration):
     # K = 0: the N entries themselves, least squares of the servo's linear read (mprc calibrate --pairs 0).
-    # Measured: 1.174 N m against the plant's 1.13 (+3.9 %, as the harmonic fit), -28.2 dB at 60 omega
+    # Measured: 1.132 N m against the plant's 1.13 (+0.2 %, as the harmonic fit), -28.2 dB at 60 omega
     from mprc.alternatives.anticogging import calibrate
 
     cfg = preset("corrected")
@@ -516,6 +516,56 @@ def test_the_direct_table_fit_finds_the_cogging_and_takes_20_db_off_60_omega(cal
     pi = mprc.simulate(cfg, _case2("mprc", duration=2.0, on=math.inf)).harmonics("omega_rad_s", freqs)
     ff = mprc.simulate(direct.config(cfg), _case2("ff", duration=2.0)).harmonics("omega_rad_s", freqs)
     assert 20 * math.log10(ff[0].amplitude / pi[0].amplitude) < -20
+
+
+#: three cogging rows, with phases, on the paper's motor (its 6th and 12th flux harmonics at 60 and 120 theta)
+THREE_ROWS = [{"n": 1, "T_Nm": 1.13}, {"n": 2, "T_Nm": 0.3, "phase_rad": 1.0}, {"n": 3, "T_Nm": 0.2, "phase_rad": -2.0}]
+
+
+@pytest.fixture(scope="module")
+def three_row_move():
+    from mprc.alternatives.anticogging import simulated_move
+
+    cfg = preset("paper").replace({"cogging": THREE_ROWS})
+    return cfg, simulated_move(cfg)
+
+
+@pytest.mark.parametrize("pairs, bins", [(4, 256), (0, 64)])
+def test_the_cogging_rows_are_identified_apart_from_the_flux_torque(three_row_move, pairs, bins):
+    """The flux harmonics' torque i_q F(theta) (F = 1.5 p (k psi_q + psi_d) cos(k p theta), 60 and 120
+    theta here) scales with the current: fitted with the cogging as K_T i_q, rows 1-3 came out +3.6 %,
+    -3.0 % and +16.6 %; fitted as i_q (K_T + F), +0.2 %, +0.8 % and +2.1 % (with the flux off: +0.2 %,
+    +0.8 %, +1.8 %). The table stays the current the move needed."""
+    from mprc.alternatives.anticogging import fit_table, flux_torque_per_A
+
+    cfg, (theta, iq, sign) = three_row_move
+    flux = flux_torque_per_A(cfg)
+    p = cfg["motor.pole_pairs"]
+    assert flux == tuple((row["order"] * p, 1.5 * p * (row["order"] * row["psi_q_Wb"] + row["psi_d_Wb"]))
+                         for row in cfg["flux"]) and [m for m, _ in flux] == [60, 120]
+    cal = fit_table(theta, iq, sign, 60, bins, pairs, cfg["motor.K_T_Nm_per_A"], flux)
+    for row, torque in zip(THREE_ROWS, cal.torque_Nm):
+        assert abs(torque / row["T_Nm"] - 1) < 0.05, (row, cal.torque_Nm)
+    assert cal.torque_Nm[3] < 1e-3  # no fourth row
+    assert cal.load_dependent == flux and 0.015 < cal.load_current_A < 0.025  # the friction's 0.0205 N m / K_T
+    joint = fit_table(theta, iq, sign, 60, bins, pairs, cfg["motor.K_T_Nm_per_A"])
+    assert cal.table_A == joint.table_A and cal.harmonics == joint.harmonics
+
+
+def test_calibrate_prints_the_cogging_and_the_load_dependent_part_apart(tmp_path, capsys):
+    from mprc.cli import main
+
+    rows = ",".join(f"cogging[{i}].T_Nm={r['T_Nm']}" for i, r in enumerate(THREE_ROWS, 1))
+    args = ["calibrate", "--preset", "paper", "--set", "cogging[2].n=2", "--set", "cogging[3].n=3"]
+    args += [a for r in rows.split(",") for a in ("--set", r)]
+    assert main(args + ["--save", str(tmp_path / "ff.toml")]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert re.fullmatch(r"harmonic 3 x 60 theta: \S+ A in the table, cogging 0\.20\d+ N m \(the plant's cogging "
+                        r"row n = 3: 0\.2 N m\)", lines[2]), lines
+    assert lines[4].startswith("load-dependent, not in the cogging above: i_q times the flux harmonics' 0.07665 N m "
+                               "per A at 60 theta"), lines
+    assert main(args + ["--set", "disturbance.flux=false", "--save", str(tmp_path / "off.toml")]) == 0
+    assert "load-dependent: none (disturbance.flux off or no [[flux]] rows)" in capsys.readouterr().out
 
 
 def test_the_direct_fit_reports_only_orders_below_half_the_bins():

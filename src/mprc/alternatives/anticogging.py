@@ -1,4 +1,4 @@
-"""``mprc calibrate``: the anticogging feedforward table from a calibration move (issue 13).
+"""``mprc calibrate``: the anticogging feedforward table from a calibration move.
 
 A move at constant speed in both directions under PI alone (simulated, or a measured log with the
 angle and the current command): the current command needed to hold the speed, as a function of the
@@ -9,6 +9,13 @@ the table as the servo reads it, linear between the bins (each sample x = phi N 
 T[floor x] by 1 - f and T[floor x + 1] by f, f = x - floor x). The two directions are averaged, which
 cancels friction (its sign follows the direction); the mean is left to the PI's integrator. The table
 is the feedforward ``--controller ff`` adds to iq_ref (`mprc_ff_def`, core/control/include/mprc/servo.h).
+
+The torque the current holds, T = i_q (K_T + F(theta)), has a part that scales with the current:
+the flux harmonics' F(theta) = 1.5 p sum (k psi_q,k + psi_d,k) cos(k p theta) [N m/A] of the
+configuration's ``[[flux]]`` rows (`flux_torque_per_A`), whose orders k p theta can be multiples of
+the cogging order. The cogging, which does not depend on the current, is identified from the
+harmonic fit of i_q (K_T + F(theta)), not of K_T i_q (`Calibration.torque_Nm`); the table stays the
+current the move needed, which is what cancels the cogging through the same F.
 """
 
 from __future__ import annotations
@@ -24,7 +31,7 @@ from mprc.config.capacities import FF_BINS_MAX
 from mprc.errors import InputError
 from mprc.sim.scenario import Profile, Scenario
 
-__all__ = ["Calibration", "calibrate", "fit_table", "simulated_move"]
+__all__ = ["Calibration", "calibrate", "fit_table", "flux_torque_per_A", "simulated_move"]
 
 
 @dataclass(frozen=True)
@@ -37,8 +44,13 @@ class Calibration:
     table_A : tuple of float - the table [A], N entries at phi_i = 2 pi i / N
     harmonics : tuple of (k, amplitude [A], phase [rad]) - the averaged fit, i_q = A sin(k phi + phase)
         (K = 0: the first four orders below N / 2 of the table's discrete Fourier series)
-    torque_Nm : tuple of float - K_T times each amplitude: the identified torque at k * order theta [N m]
+    torque_Nm : tuple of float - the identified cogging torque at each k * order theta [N m]: the amplitudes
+        of the fit of i_q (K_T + F(theta)), the current-dependent flux torque i_q F(theta) taken out
     periods : float - the periods of phi each direction covered
+    load_dependent : tuple of (m, F [N m/A]) - the current-dependent part taken out of the fit: the flux
+        torque F cos(m theta) per ampere of i_q at each mechanical order m (`flux_torque_per_A`)
+    load_current_A : float - the mean current of the move, half the difference of the two directions'
+        means [A] (the friction's): the load at which the flux torque was separated
     """
 
     order: int
@@ -46,6 +58,8 @@ class Calibration:
     harmonics: tuple[tuple[int, float, float], ...]
     torque_Nm: tuple[float, ...]
     periods: float
+    load_dependent: tuple[tuple[int, float], ...] = ()
+    load_current_A: float = 0.0
 
     def config(self, cfg: Config) -> Config:
         """``cfg`` with this table as ``ff.order`` and ``ff.table_A``."""
@@ -67,9 +81,31 @@ def _interpolation_fit(phi, iq, bins: int):
     return np.linalg.lstsq(normal, rhs, rcond=None)[0]
 
 
-def fit_table(theta_rad, iq_A, direction, order: int, bins: int, pairs: int, K_T_Nm_per_A: float) -> Calibration:
+def flux_torque_per_A(cfg: Config) -> tuple[tuple[int, float], ...]:
+    """The flux harmonics' torque per ampere of i_q, T = i_q sum F cos(m theta) (i_d = 0), as
+    (mechanical order m = k p, F = 1.5 p (k psi_q,k + psi_d,k) [N m/A]) per ``[[flux]]`` row of
+    electrical order k with a non-zero F; none with ``disturbance.flux`` off (the plant's T_e,
+    core/sim/src/plant.c)."""
+    if not cfg["disturbance.flux"]:
+        return ()
+    p = cfg["motor.pole_pairs"]
+    rows = ((row["order"] * p, 1.5 * p * (row["order"] * row["psi_q_Wb"] + row["psi_d_Wb"])) for row in cfg["flux"])
+    return tuple((m, F) for m, F in rows if F)
+
+
+def _harmonic_fit(phi, y, pairs: int):
+    """Least squares of ``y`` by c_0 + sum c_s,k sin(k phi) + c_c,k cos(k phi), k = 1..``pairs``:
+    [c_0, c_s,1, c_c,1, ...]."""
+    cols = [np.ones(phi.size)] + [f(k * phi) for k in range(1, pairs + 1) for f in (np.sin, np.cos)]
+    return np.linalg.lstsq(np.column_stack(cols), y, rcond=None)[0]
+
+
+def fit_table(theta_rad, iq_A, direction, order: int, bins: int, pairs: int, K_T_Nm_per_A: float,
+              flux_Nm_per_A=()) -> Calibration:
     """Fit the table from samples of the mechanical angle, the current command and the direction (+1, -1):
-    K = ``pairs`` harmonic pairs of order theta, or with ``pairs`` 0 the N = ``bins`` entries themselves.
+    K = ``pairs`` harmonic pairs of order theta, or with ``pairs`` 0 the N = ``bins`` entries themselves;
+    and the cogging torque from i_q (K_T + F(theta)), F the current-dependent torque per ampere
+    ``flux_Nm_per_A`` ((m, F) pairs of F cos(m theta): `flux_torque_per_A`).
 
     InputError when a direction is missing or covers less than one period of phi, or when the bins or
     the pairs are out of range (N a power of two in [4, `FF_BINS_MAX`], 0 <= K < N / 2).
@@ -80,7 +116,9 @@ def fit_table(theta_rad, iq_A, direction, order: int, bins: int, pairs: int, K_T
         raise InputError(f"--pairs = {pairs} is invalid: expected 0 (the {bins} entries fitted directly) or an "
                          f"integer in [1, {bins // 2 - 1}] (below N / 2)")
     theta, iq, sign = (np.asarray(v, dtype=float) for v in (theta_rad, iq_A, direction))
-    coef, periods = [], math.inf
+    # the first 4 orders below N / 2 of a direct fit (above it its series repeats them: aliases)
+    pairs_reported = pairs or min(4, bins // 2 - 1)
+    coef, cogging, means, periods = [], [], [], math.inf
     for d in (1.0, -1.0):
         keep = sign == d
         span = (np.ptp(theta[keep]) * order / (2 * math.pi)) if keep.any() else 0.0
@@ -89,26 +127,25 @@ def fit_table(theta_rad, iq_A, direction, order: int, bins: int, pairs: int, K_T
                              f"{order} theta: expected at least one (a longer move)")
         periods = min(periods, span)
         phi = order * theta[keep]
-        if pairs == 0:
-            coef.append(_interpolation_fit(phi, iq[keep], bins))
-            continue
-        cols = [np.ones(phi.size)] + [f(k * phi) for k in range(1, pairs + 1) for f in (np.sin, np.cos)]
-        coef.append(np.linalg.lstsq(np.column_stack(cols), iq[keep], rcond=None)[0])
+        torque = iq[keep] * (K_T_Nm_per_A + sum(F * np.cos(m * theta[keep]) for m, F in flux_Nm_per_A))
+        cogging.append(_harmonic_fit(phi, torque, pairs_reported))
+        means.append(np.mean(iq[keep]))
+        coef.append(_interpolation_fit(phi, iq[keep], bins) if pairs == 0 else _harmonic_fit(phi, iq[keep], pairs))
     c = 0.5 * (coef[0] + coef[1])  # friction's sign follows the direction: it averages out
+    t = 0.5 * (cogging[0] + cogging[1])
     grid = 2 * np.pi * np.arange(bins) / bins
     if pairs == 0:
         table = c - np.mean(c)  # the mean is the PI's
-        # the table's discrete Fourier series: i_q = c_s sin(k phi) + c_c cos(k phi) at the bins, for the
-        # first 4 orders below N / 2 (above it the series repeats them: aliases; N / 2 has no sine)
-        pairs_reported = min(4, bins // 2 - 1)
+        # the table's discrete Fourier series: i_q = c_s sin(k phi) + c_c cos(k phi) at the bins
         c = np.concatenate([[0.0], *[(2 * np.mean(table * np.sin(k * grid)), 2 * np.mean(table * np.cos(k * grid)))
                                       for k in range(1, pairs_reported + 1)]])
     else:
         table = sum(c[2 * k - 1] * np.sin(k * grid) + c[2 * k] * np.cos(k * grid) for k in range(1, pairs + 1))
-        pairs_reported = pairs
     harm = tuple((k, float(math.hypot(c[2 * k - 1], c[2 * k])), float(math.atan2(c[2 * k], c[2 * k - 1])))
                  for k in range(1, pairs_reported + 1))
-    return Calibration(order, tuple(float(v) for v in table), harm, tuple(K_T_Nm_per_A * a for _, a, _ in harm), periods)
+    torque_Nm = tuple(float(math.hypot(t[2 * k - 1], t[2 * k])) for k in range(1, pairs_reported + 1))
+    return Calibration(order, tuple(float(v) for v in table), harm, torque_Nm, periods,
+                       tuple((int(m), float(F)) for m, F in flux_Nm_per_A), float(0.5 * (means[0] - means[1])))
 
 
 def simulated_move(cfg: Config, speed_rad_s: float = 0.5, turns: float = 2.0, settle_s: float = 0.5):
@@ -134,7 +171,8 @@ def calibrate(cfg: Config, speed_rad_s: float = 0.5, turns: float = 2.0, bins: i
               order: int = 0, log: Path | None = None, columns=("theta_rad", "i_q_ref_A", "omega_ref_rad_s")) -> Calibration:
     """The feedforward table of ``cfg``'s plant from a simulated move (or from ``log``: a CSV, .npz or
     .parquet time series with the columns ``columns``: mechanical angle [rad], current command [A], and
-    the speed (its sign gives the direction)). ``order`` 0: the cogging order Nco."""
+    the speed (its sign gives the direction)). ``order`` 0: the cogging order Nco. The cogging torque is
+    separated from the flux harmonics' current-dependent torque of ``cfg``'s ``[[flux]]`` rows."""
     order = order or int(cfg.n_cogging)
     if log is None:
         theta, iq, sign = simulated_move(cfg, speed_rad_s, turns)
@@ -143,4 +181,4 @@ def calibrate(cfg: Config, speed_rad_s: float = 0.5, turns: float = 2.0, bins: i
 
         data = read_columns(Path(log), list(columns))
         theta, iq, sign = data[columns[0]], data[columns[1]], np.sign(data[columns[2]])
-    return fit_table(theta, iq, sign, order, bins, pairs, cfg["motor.K_T_Nm_per_A"])
+    return fit_table(theta, iq, sign, order, bins, pairs, cfg["motor.K_T_Nm_per_A"], flux_torque_per_A(cfg))

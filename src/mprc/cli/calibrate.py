@@ -16,7 +16,11 @@ def register(sub) -> None:
                     "theta (default the cogging order) to the current command in each direction (or with --pairs 0 "
                     "the table's N entries themselves, linear between the bins as the servo reads them), average the "
                     "two (friction cancels) and write the configuration with ff.table_A (N bins) to --save, "
-                    "for `mprc simulate --config FILE --controller ff` (or ff+mprc) and `mprc export-c`. Exit "
+                    "for `mprc simulate --config FILE --controller ff` (or ff+mprc) and `mprc export-c`. It "
+                    "prints each harmonic of the table [A] and the cogging torque it identifies [N m], which "
+                    "does not depend on the current: the fit of i_q (K_T + F(theta)), where the load-dependent "
+                    "part i_q F(theta) is the torque of the configuration's flux harmonics ([[flux]] rows, "
+                    "F = 1.5 p (k psi_q + psi_d) N m/A at k p theta), printed apart. Exit "
                     "code 2 on bad input (bins, pairs, a log without its columns or shorter than a period).")
     add_config_args(p)
     p.add_argument("--speed", type=float, default=0.5, metavar="RAD_S", help="speed of the move [rad/s] (default 0.5)")
@@ -50,6 +54,10 @@ def run(args) -> int:
     rows = {row["n"]: row["T_Nm"] for row in cfg["cogging"]} if cal.order == cfg.n_cogging else {}
     for (k, amp, phase), torque in zip(cal.harmonics, cal.torque_Nm):
         plant = f" (the plant's cogging row n = {k}: {rows[k]:.4g} N m)" if k in rows else ""
-        print(f"harmonic {k} x {cal.order} theta: {amp:.4g} A, {torque:.4g} N m{plant}")
+        print(f"harmonic {k} x {cal.order} theta: {amp:.4g} A in the table, cogging {torque:.4g} N m{plant}")
+    current = cal.load_current_A
+    load = ", ".join(f"{F:.4g} N m per A at {m} theta ({F * current:.3g} N m)" for m, F in cal.load_dependent)
+    print(f"load-dependent, not in the cogging above: i_q times the flux harmonics' {load} at the move's mean "
+          f"{current:.3g} A" if load else "load-dependent: none (disturbance.flux off or no [[flux]] rows)")
     print(f"{cal.periods:.1f} periods each way; wrote {save} (ff.order = {cal.order}, {len(cal.table_A)} entries)")
     return 0
