@@ -568,6 +568,27 @@ def test_calibrate_prints_the_cogging_and_the_load_dependent_part_apart(tmp_path
     assert "load-dependent: none (disturbance.flux off or no [[flux]] rows)" in capsys.readouterr().out
 
 
+@pytest.mark.parametrize("options, message", [
+    (["--bins", "100"], "--bins = 100 is invalid: expected a power of two in [4, 256]"),
+    (["--bins", "8", "--pairs", "4"], "--pairs = 4 is invalid: expected 0 (the 8 entries fitted directly) or an "
+                                      "integer in [1, 3] (below N / 2)"),
+    (["--order", "-5"], "--order = -5 is invalid: expected an integer in [0, 10000] (0: the cogging order Nco)"),
+    (["--order", "100000"], "--order = 100000 is invalid: expected an integer in [0, 10000]"),
+])
+def test_calibrate_refuses_bad_sizes_before_the_move(tmp_path, capsys, monkeypatch, options, message):
+    from mprc.alternatives import anticogging
+    from mprc.cli import main
+
+    def no_move(*args, **kwargs):
+        raise AssertionError("the calibration move ran")
+
+    monkeypatch.setattr(anticogging, "simulated_move", no_move)
+    assert main(["calibrate", *options, "--save", str(tmp_path / "ff.toml")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and message in err, err
+    assert not (tmp_path / "ff.toml").exists()
+
+
 def test_the_direct_fit_reports_only_orders_below_half_the_bins():
     """With N bins the table's Fourier series holds the orders below N / 2 only (above: their aliases;
     review finding: N = 4 reported order 3 as large as order 1): a first harmonic alone, N = 4, 8, 16."""

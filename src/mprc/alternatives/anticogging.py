@@ -26,12 +26,12 @@ from pathlib import Path
 
 import numpy as np
 
-from mprc.config import Config
+from mprc.config import BY_NAME, Config
 from mprc.config.capacities import FF_BINS_MAX
 from mprc.errors import InputError
 from mprc.sim.scenario import Profile, Scenario
 
-__all__ = ["Calibration", "calibrate", "fit_table", "flux_torque_per_A", "simulated_move"]
+__all__ = ["Calibration", "calibrate", "check_fit", "fit_table", "flux_torque_per_A", "simulated_move"]
 
 
 @dataclass(frozen=True)
@@ -100,6 +100,20 @@ def _harmonic_fit(phi, y, pairs: int):
     return np.linalg.lstsq(np.column_stack(cols), y, rcond=None)[0]
 
 
+def check_fit(order: int, bins: int, pairs: int) -> None:
+    """InputError unless the order is one of ``ff.order`` (0 for the cogging order Nco), N = ``bins`` a
+    power of two in [4, `FF_BINS_MAX`] and 0 <= K = ``pairs`` < N / 2."""
+    field = BY_NAME["ff.order"]
+    if isinstance(order, bool) or not isinstance(order, int) or not field.lo <= order <= field.hi:
+        raise InputError(f"--order = {order!r} is invalid: expected an integer in [{field.lo}, {field.hi}] "
+                         f"(0: the cogging order Nco)")
+    if bins < 4 or bins > FF_BINS_MAX or bins & (bins - 1):
+        raise InputError(f"--bins = {bins} is invalid: expected a power of two in [4, {FF_BINS_MAX}]")
+    if not 0 <= pairs < bins // 2:
+        raise InputError(f"--pairs = {pairs} is invalid: expected 0 (the {bins} entries fitted directly) or an "
+                         f"integer in [1, {bins // 2 - 1}] (below N / 2)")
+
+
 def fit_table(theta_rad, iq_A, direction, order: int, bins: int, pairs: int, K_T_Nm_per_A: float,
               flux_Nm_per_A=()) -> Calibration:
     """Fit the table from samples of the mechanical angle, the current command and the direction (+1, -1):
@@ -107,14 +121,10 @@ def fit_table(theta_rad, iq_A, direction, order: int, bins: int, pairs: int, K_T
     and the cogging torque from i_q (K_T + F(theta)), F the current-dependent torque per ampere
     ``flux_Nm_per_A`` ((m, F) pairs of F cos(m theta): `flux_torque_per_A`).
 
-    InputError when a direction is missing or covers less than one period of phi, or when the bins or
-    the pairs are out of range (N a power of two in [4, `FF_BINS_MAX`], 0 <= K < N / 2).
+    InputError when a direction is missing or covers less than one period of phi, or when the order, the
+    bins or the pairs are out of range (`check_fit`).
     """
-    if bins < 4 or bins > FF_BINS_MAX or bins & (bins - 1):
-        raise InputError(f"--bins = {bins} is invalid: expected a power of two in [4, {FF_BINS_MAX}]")
-    if not 0 <= pairs < bins // 2:
-        raise InputError(f"--pairs = {pairs} is invalid: expected 0 (the {bins} entries fitted directly) or an "
-                         f"integer in [1, {bins // 2 - 1}] (below N / 2)")
+    check_fit(order, bins, pairs)
     theta, iq, sign = (np.asarray(v, dtype=float) for v in (theta_rad, iq_A, direction))
     # the first 4 orders below N / 2 of a direct fit (above it its series repeats them: aliases)
     pairs_reported = pairs or min(4, bins // 2 - 1)
@@ -173,6 +183,7 @@ def calibrate(cfg: Config, speed_rad_s: float = 0.5, turns: float = 2.0, bins: i
     .parquet time series with the columns ``columns``: mechanical angle [rad], current command [A], and
     the speed (its sign gives the direction)). ``order`` 0: the cogging order Nco. The cogging torque is
     separated from the flux harmonics' current-dependent torque of ``cfg``'s ``[[flux]]`` rows."""
+    check_fit(order, bins, pairs)  # before the move
     order = order or int(cfg.n_cogging)
     if log is None:
         theta, iq, sign = simulated_move(cfg, speed_rad_s, turns)
