@@ -495,6 +495,11 @@ BAD_INPUT = {
     "a design of 10^9 points, even with --yes": ({"vary": {"gimbal.J_kgm2": {"uniform_pct": 10}},
                                                  "design": {"method": "sobol", "n": 10**9}}, ["--yes"],
                                                 "design.n = 1000000000 points is invalid: expected at most 1000000"),
+    "a list among the values": ({"vary": {"gimbal.J_kgm2": {"values": [0.02, [0.02, 0.03]]}}}, [],
+                                "vary.'gimbal.J_kgm2'.values = [0.02, [0.02, 0.03]] is invalid: [0.02, 0.03] is not "
+                                "one value: expected a list of numbers, strings or booleans (one per point)"),
+    "a table among the values": ({"vary": {"sensors.speed_chain": {"values": [{"chain": "ideal"}]}}}, [],
+                                 "[{'chain': 'ideal'}] is invalid: {'chain': 'ideal'} is not one value"),
     "--resume on a changed spec": ({"scenario": {"duration_s": 0.35}}, ["--resume"],
                                    "the spec changed since the results in"),
     "an unreachable Dask scheduler": ({}, ["--resume", "--dask", "tcp://127.0.0.1:9"], "cannot reach the Dask scheduler"),

@@ -290,6 +290,10 @@ def _varied(key: str, entry, base: Config, scenario: dict) -> Varied:
     if kind == "values":
         if not isinstance(value, list) or not value:
             raise InputError(f"{sub} = {value!r} is invalid: expected a non-empty list")
+        table = next((v for v in value if isinstance(v, (list, dict))), None)
+        if table is not None:
+            raise InputError(f"{sub} = {value!r} is invalid: {table!r} is not one value: expected a list of numbers, "
+                             f"strings or booleans (one per point)")
         return Varied(key, "values", values=tuple(value), integer=integer)
     if kind in ("range", "linspace"):
         if kind == "linspace":
