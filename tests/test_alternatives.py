@@ -589,6 +589,24 @@ def test_calibrate_refuses_bad_sizes_before_the_move(tmp_path, capsys, monkeypat
     assert not (tmp_path / "ff.toml").exists()
 
 
+@pytest.mark.parametrize("columns, message", [
+    ({"theta_rad": np.array(["a", "b"]), "i_q_ref_A": np.zeros(2), "omega_ref_rad_s": np.ones(2)},
+     "column 'theta_rad' holds <U1 values: expected numbers"),
+    ({"theta_rad": np.zeros(4), "i_q_ref_A": np.zeros(2), "omega_ref_rad_s": np.ones(4)},
+     "columns have different lengths (theta_rad 4, i_q_ref_A 2, omega_ref_rad_s 4): expected one number per row"),
+    ({"theta_rad": np.zeros((2, 2)), "i_q_ref_A": np.zeros(2), "omega_ref_rad_s": np.ones(2)},
+     "column 'theta_rad' has the shape (2, 2): expected one number per row"),
+])
+def test_calibrate_refuses_a_log_whose_columns_are_not_numbers_of_one_length(tmp_path, capsys, columns, message):
+    from mprc.cli import main
+
+    np.savez(tmp_path / "move.npz", **columns)
+    assert main(["calibrate", "--log", str(tmp_path / "move.npz"), "--save", str(tmp_path / "ff.toml")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and message in err, err
+    assert not (tmp_path / "ff.toml").exists()
+
+
 def test_the_direct_fit_reports_only_orders_below_half_the_bins():
     """With N bins the table's Fourier series holds the orders below N / 2 only (above: their aliases;
     review finding: N = 4 reported order 3 as large as order 1): a first harmonic alone, N = 4, 8, 16."""

@@ -75,7 +75,19 @@ def _read_binary(path: Path, names: list[str]) -> dict[str, np.ndarray]:
     missing = [name for name in names if name not in available]
     if missing:
         raise InputError(f"{path} has no column {missing[0]!r}; available columns: {', '.join(available)}")
-    columns = {name: np.asarray(available[name], dtype=float) for name in names}
+    columns = {}
+    for name in names:
+        try:
+            columns[name] = np.asarray(available[name], dtype=float)
+        except (TypeError, ValueError):
+            raise InputError(f"{path} column {name!r} holds {np.asarray(available[name]).dtype} values: expected "
+                             f"numbers") from None
+        if columns[name].ndim != 1:
+            raise InputError(f"{path} column {name!r} has the shape {columns[name].shape}: expected one number per row")
+    lengths = {name: values.size for name, values in columns.items()}
+    if len(set(lengths.values())) > 1:
+        raise InputError(f"{path} columns have different lengths ({', '.join(f'{k} {n}' for k, n in lengths.items())}): "
+                         f"expected one number per row in each")
     for name, values in columns.items():
         bad = np.flatnonzero(~np.isfinite(values))
         if bad.size:
