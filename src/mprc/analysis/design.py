@@ -29,6 +29,7 @@ import numpy as np
 from mprc.analysis.continuous import speed_loop
 from mprc.analysis.discrete import DiscreteLoop
 from mprc.analysis.envelope import StabilityScan, default_grid, stability_scan
+from mprc.analysis.envelope_verdict import VERDICTS, EnvelopeVerdict, envelope_verdict
 from mprc.analysis.limits import LimitScan, limit_scan
 from mprc.analysis.prediction import HarmonicPrediction, predict_harmonics, time_constants
 from mprc.analysis.auto_schedule import auto_schedules, one_blas_thread
@@ -138,6 +139,21 @@ class DesignResult:
         """The complete loop with the automatic schedules is stable over the whole envelope grid."""
         return self.scans["auto"].stable
 
+    def verdicts(self) -> dict[str, EnvelopeVerdict]:
+        """Each scan's verdict (`envelope_verdict`: stable, marginal or unstable), by schedule label."""
+        return {label: envelope_verdict(self.cfg, scan) for label, scan in self.scans.items()}
+
+    def judged(self) -> list[str]:
+        """The schedules whose envelope verdicts are the design's: the automatic ones (the design's own),
+        the paper's when a row of the bank runs them, and the piecewise ones when asked for."""
+        paper = any(d.schedule == "paper" for d in bank(self.cfg))
+        return [label for label in self.scans if label != "paper" or paper]
+
+    def verdict(self) -> str:
+        """The worst of the `judged` schedules' verdicts: ``unstable`` fails `mprc design` (exit code 1)."""
+        verdicts = self.verdicts()
+        return max((verdicts[label].verdict for label in self.judged()), key=VERDICTS.index)
+
     def record(self) -> DesignRecord:
         """The envelope, the verdict and the saturation of the automatic schedules (a schedule file's ``[design]``)."""
         scan = self.scans["auto"]
@@ -164,7 +180,9 @@ class DesignResult:
         frequencies that pass their loop's Nyquist frequency, inside the envelope), ``scan``, ``chains``, ``harmonics``, ``time_constants``, ``switching_points_rad_s``
         and ``timing_s``; ``envelope`` (`record`: the envelope, the verdict, the worst spectral
         radius and ``saturates``), ``saturates`` (some envelope point is predicted to saturate)
-        and ``saturation`` (`LimitScan.as_dict`: the needed peak voltage and current per point).
+        and ``saturation`` (`LimitScan.as_dict`: the needed peak voltage and current per point);
+        ``verdict`` (`verdict`: stable, marginal or unstable) and ``verdicts`` (per schedule label,
+        `EnvelopeVerdict.as_dict` and ``judged``: whether it counts in ``verdict``).
         """
         cfg = self.cfg
         out = {
@@ -189,6 +207,9 @@ class DesignResult:
         out["saturates"] = out["envelope"]["saturates"]
         out["saturation"] = self.limits.as_dict()
         out["timing_s"] = self.timing_s
+        judged = self.judged()
+        out["verdict"] = self.verdict()
+        out["verdicts"] = {label: {**v.as_dict(), "judged": label in judged} for label, v in self.verdicts().items()}
         return _finite(out)
 
     def to_pandas(self):
@@ -214,7 +235,8 @@ class DesignResult:
 
     def _verdict_line(self) -> str:
         w = self.scans["auto"].worst
-        return (f"{'stable' if self.stable else 'UNSTABLE'} over |omega| {self.omega_range_rad_s[0]:g}-"
+        verdict = self.verdicts()["auto"].verdict
+        return (f"{verdict if verdict == 'stable' else verdict.upper()} over |omega| {self.omega_range_rad_s[0]:g}-"
                 f"{self.omega_range_rad_s[1]:g} rad/s x Omega {self.rotor_range_rad_s[0]:g}-{self.rotor_range_rad_s[1]:g}"
                 f" rad/s (worst spectral radius {w['spectral_radius']:.5f} at omega {w['omega_rad_s']:.3g}, "
                 f"Omega {w['Omega_rad_s']:.4g} rad/s)" + ("; SATURATES" if self.limits.saturates.any() else ""))

@@ -22,7 +22,7 @@ from mprc.config.bank import bank
 from mprc.config import Config
 from mprc.config.schedules import GIMBAL_RANGE_RAD_S, ROTOR_RANGE_RAD_S, Schedule
 
-__all__ = ["CompleteLoop", "StabilityScan", "default_grid", "stability_scan"]
+__all__ = ["CompleteLoop", "StabilityScan", "default_grid", "speed_coincidences", "stability_scan"]
 
 #: eigenvalues this close to 1 at Omega = 0 belong to the rotor resonator's zero-frequency states
 _AT_ONE = 1e-9
@@ -112,15 +112,20 @@ def stability_scan(cfg: Config, schedules: dict[str, Schedule] | None = None, om
     for i, omega in enumerate(omegas):
         rho[i] = CompleteLoop(cfg, schedules, abs(float(omega))).spectral_radii(rotors)
     p = cfg["motor.pole_pairs"]
-    speed = [d for d in bank(cfg) if d.loop == "speed"]
     away = np.ones((omegas.size, rotors.size), dtype=bool)
-    for g in (d for d in speed if not d.external):
+    for g, e in speed_coincidences(cfg):
         wg = g.multiple(p) * np.abs(omegas)[:, None]
-        for e in (d for d in speed if d.external):
-            away &= np.abs(e.multiple(p) * rotors[None, :] - wg) >= apart * wg
+        away &= np.abs(e.multiple(p) * rotors[None, :] - wg) >= apart * wg
     return StabilityScan(omegas, rotors, rho, bool(np.all(rho < 1.0)),
                          _worst(cfg, schedules, omegas, rotors, rho, np.ones_like(rho, dtype=bool)),
                          _worst(cfg, schedules, omegas, rotors, rho, away))
+
+
+def speed_coincidences(cfg: Config) -> list[tuple]:
+    """The pairs (gimbal-angle row, external-angle row) of the speed loop's bank, which meet where
+    m Omega = k omega (m, k: their `multiple`), in the bank's order."""
+    speed = [d for d in bank(cfg) if d.loop == "speed"]
+    return [(g, e) for g in speed if not g.external for e in speed if e.external]
 
 
 class CompleteLoop:

@@ -23,7 +23,11 @@ def register(sub) -> None:
                     "omega in [0.1, 2] and Omega in [0, 1100] rad/s), the predicted harmonics, and where "
                     "the design needs more voltage or current than the inverter and speed.i_q_max_A give "
                     "(saturates). Writes fig8_bode.png, schedules.png, stability_map.png, root_locus.png "
-                    "and summary.json to --out.")
+                    "and summary.json to --out. The envelope verdict (of the automatic schedules, of the "
+                    "paper's when a resonator row runs them, and of the piecewise ones with --segments) is "
+                    "stable, marginal (every point stable, but the slowest mode's time constant above "
+                    "mprc.marginal_time_constant_s) or unstable, and decides the exit code: 0 stable or "
+                    "marginal, 1 unstable (unless --allow-unstable), 2 bad input.")
     add_config_args(p)
     p.add_argument("--controller", choices=("mprc", "eso", "rc"), default="mprc",
                    help="mprc: the resonator bank's design (default); eso: the disturbance observer's loop "
@@ -49,6 +53,8 @@ def register(sub) -> None:
     p.add_argument("--out", default="mprc-out/design", metavar="DIR", help="output folder (default mprc-out/design)")
     p.add_argument("--no-figures", action="store_true", help="skip the figures")
     p.add_argument("--json", action="store_true", help="print the JSON summary to stdout")
+    p.add_argument("--allow-unstable", action="store_true",
+                   help="exit 0 even when the envelope verdict is unstable")
     p.set_defaults(func=run)
 
 
@@ -91,10 +97,21 @@ def run(args) -> int:
             raise InputError(f"--save-schedules {str(saved)!r} cannot be written: {exc.strerror}") from None
     if args.json:
         print(json.dumps(summary, indent=1))
+    else:
+        _print_table(summary)
+        print(f"wrote {', '.join(summary['files'].values())}")
+    return _exit_code(summary, args.allow_unstable)
+
+
+def _exit_code(summary: dict, allow_unstable: bool) -> int:
+    """1 (with a line on stderr) when a judged schedule's envelope verdict is unstable, unless ``allow_unstable``."""
+    bad = [label for label, v in summary["verdicts"].items() if v["judged"] and v["verdict"] == "unstable"]
+    if not bad or allow_unstable:
         return 0
-    _print_table(summary)
-    print(f"wrote {', '.join(summary['files'].values())}")
-    return 0
+    worst = [f"{label} (worst rho {summary['scan'][label]['worst']['spectral_radius']:.5f})" for label in bad]
+    print(f"mprc design: the envelope is unstable with the {', '.join(worst)} schedules (--allow-unstable to "
+          f"accept)", file=sys.stderr)
+    return 1
 
 
 def _alternative(cfg, args, ranges: dict) -> int:
@@ -211,10 +228,11 @@ def _print_table(s: dict) -> None:
         scan = s["scan"][label]
         w = scan["worst"]
         a = scan["worst_apart"]
-        print(f"envelope, {label} schedules: {'STABLE' if scan['stable'] else 'UNSTABLE'}; worst rho = "
+        print(f"envelope, {label} schedules: {s['verdicts'][label]['verdict'].upper()}; worst rho = "
               f"{w['spectral_radius']:.5f} at omega {w['omega_rad_s']:.2f}, Omega {w['Omega_rad_s']:.0f} rad/s "
               f"({w['mode']})" + (f"; away from the coincidences {a['spectral_radius']:.5f} ({a['mode']})" if a else ""))
-    for line in s["warnings"]:
+    for line in s["warnings"] + [f"{label} schedules {v['message']}" for label, v in s["verdicts"].items()
+                                 if v["verdict"] == "marginal"]:
         print(f"warning: {line}")
     print("speed chains (paper's gains and schedules):")
     for chain, r in s["chains"].items():

@@ -157,6 +157,10 @@ SCHEMA: tuple[Field, ...] = (
        "time constant tau of a held speed phasor below its fade band: the cancelling current it keeps "
        "giving (as a function of the gimbal angle) decays as exp(-t/tau), so that a phasor held for "
        "long is forgotten [s]", 0, 1e9, lo_open=True),
+    _f("mprc.marginal_time_constant_s", 60.0,
+       "largest time constant -T_speed/ln(rho) of the complete loop's slowest mode over the envelope for "
+       "a stable verdict: a design whose every point is stable but whose slowest mode decays more slowly "
+       "is marginal (mprc design, export-c, export-fmu and simulate's checks say so) [s]", 0, 1e9, lo_open=True),
     # --- the alternatives to MPRC (issue 13): used by --controller eso / rc, mprc compare ---------
     _f("eso.bandwidth_rad_s", 2500.0,
        "w_o, bandwidth of the extended state observer of the lumped disturbance (both poles of its "
