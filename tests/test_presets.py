@@ -6,10 +6,8 @@ import pytest
 import mprc
 from mprc.analysis.discrete import DiscreteLoop
 from mprc.analysis.envelope import stability_scan
-from mprc.config import DEFAULT_PRESET, SCHEMA
+from mprc.config import DEFAULT_PRESET, _schema
 from mprc.sim.scenario import RPM, Profile, Scenario
-
-DOCS = {f.name: f.doc for f in SCHEMA}
 
 
 def test_the_default_preset_is_stable_over_the_whole_envelope_and_the_papers_is_not():
@@ -27,9 +25,10 @@ def _pi_pp(rpm):
 
 def test_disturbance_amplitudes_give_the_ripple_their_docs_state():
     p6000, p10000 = _pi_pp(6000), _pi_pp(10000)
-    assert "p-p 0.014 rad/s at omega = 1 rad/s" in DOCS["cogging"]
+    origins = " ".join(_schema.__doc__.split())  # the defaults' origins: the schema's docstring, not the fields'
+    assert "p-p 0.014 rad/s at omega = 1 rad/s" in origins
     assert p6000[0] == pytest.approx(0.014, rel=0.02) and p10000[0] == pytest.approx(0.014, rel=0.02)
-    assert "p-p 0.0089 rad/s at 6000 rpm and 0.026 at 10000 rpm" in DOCS["rotor.JrAr_kgm2"]
+    assert "p-p 0.0089 rad/s at 6000 rpm and 0.026 at 10000 rpm" in origins
     assert p6000[1] == pytest.approx(0.0089, rel=0.01) and p10000[1] == pytest.approx(0.026, rel=0.02)
 
 

@@ -16,6 +16,7 @@ from matplotlib.colors import LogNorm  # noqa: E402
 from matplotlib.ticker import NullFormatter, ScalarFormatter  # noqa: E402
 
 from mprc.analysis.continuous import current_loop, speed_loop  # noqa: E402
+from mprc.analysis.envelope import speed_coincidences  # noqa: E402
 from mprc.analysis.loop_cache import baseline, g_prime  # noqa: E402
 from mprc.analysis.resonator_loop import ResonatorLoop, resonator_loop  # noqa: E402
 from mprc.analysis.resonators import frequency_range, gain_field, gain_per_field, resonator_gain  # noqa: E402
@@ -175,6 +176,8 @@ def stability_map_figure(result):
                              layout="constrained")
     T = cfg.T_speed_s
     norm = LogNorm(vmin=1e-2, vmax=30.0)
+    lines = _coincidence_lines(cfg)
+    verdicts = result.verdicts()
     for ax, label in zip(axes[0], labels):
         scan = result.scans[label]
         rho = scan.spectral_radius
@@ -185,7 +188,8 @@ def stability_map_figure(result):
         bad = np.where(rho >= 1, 1.0, np.nan)
         ax.pcolormesh(W, w, bad, cmap="Reds", vmin=0, vmax=1.2, shading="nearest")
         ax.contour(W, w, rho, levels=[1.0], colors="red", linewidths=1.2)
-        ax.plot(6 * cfg["motor.pole_pairs"] * w, w, "w--", lw=1.0, label="$\\Omega$ = 6p$\\omega$")
+        for (ratio, text), style in zip(lines, ("--", ":", "-.") * len(lines)):
+            ax.plot(ratio * w, w, color="w", ls=style, lw=1.0, label=text)
         ax.set_yscale("log")
         ax.set_xlim(W[0], W[-1])
         ax.set_ylim(w[0], w[-1])
@@ -197,12 +201,13 @@ def stability_map_figure(result):
             i, j = np.nonzero(lim.saturates)
             ax.plot(lim.rotor_speeds_rad_s[j], lim.omegas_rad_s[i], "o", mfc="none", mec="magenta", ms=7, mew=1.5,
                     label="predicted to saturate", clip_on=False)
-        verdict = "STABLE" if scan.stable else f"UNSTABLE at {np.count_nonzero(rho >= 1)} of {rho.size} points"
+        verdict = (verdicts[label].verdict.upper() if scan.stable else
+                   f"UNSTABLE at {np.count_nonzero(rho >= 1)} of {rho.size} points")
         ax.set_title(f"{label} schedules: {verdict}\nworst (x): $\\rho$ = {worst['spectral_radius']:.5f} at "
                      f"$\\omega$ = {worst['omega_rad_s']:.2f}, $\\Omega$ = {worst['Omega_rad_s']:.0f} ({worst['mode']})"
-                     + (f"\naway from $\\Omega$ = 6p$\\omega$: $\\rho$ = {apart['spectral_radius']:.5f} at "
+                     + (f"\naway from {', '.join(text for _, text in lines)}: $\\rho$ = {apart['spectral_radius']:.5f} at "
                         f"$\\omega$ = {apart['omega_rad_s']:.2f}, $\\Omega$ = {apart['Omega_rad_s']:.0f} "
-                        f"({apart['mode']})" if apart else ""), fontsize=8.5)
+                        f"({apart['mode']})" if apart and lines else ""), fontsize=8.5)
         ax.legend(fontsize=8, loc="lower right")
     axes[0, 0].set_ylabel("gimbal speed $\\omega$ [rad/s]")
     axes[0, 0].yaxis.set_major_formatter(ScalarFormatter())
@@ -214,6 +219,17 @@ def stability_map_figure(result):
                  f"eps_v {cfg['mprc.eps_v']:g}, eps_Omega {cfg['mprc.eps_Omega']:g}; {cfg['sensors.speed_chain']})",
                  fontsize=10)
     return fig
+
+
+def _coincidence_lines(cfg) -> list[tuple[float, str]]:
+    """Where the speed loop's external-angle rows meet its gimbal-angle rows (`speed_coincidences`):
+    Omega = (k / m) omega for m Omega = k omega, with its label, one per ratio, in the bank's order."""
+    p = cfg["motor.pole_pairs"]
+    out = {}
+    for g, e in speed_coincidences(cfg):
+        k, m = g.multiple(p), e.multiple(p)
+        out.setdefault(k / m, f"{'' if m == 1 else m}$\\Omega$ = {k}$\\omega$")
+    return list(out.items())
 
 
 def _branch(loop: ResonatorLoop, gains, theta, w0, T):

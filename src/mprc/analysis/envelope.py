@@ -98,8 +98,8 @@ def stability_scan(cfg: Config, schedules: dict[str, Schedule] | None = None, om
     -----
     Two resonators on one loop at one frequency leave one mode undriven and unseen on the unit
     circle (their difference), and near the coincidence that mode's damping falls with the
-    square of the distance: the largest spectral radius of a fine grid is always next to
-    Omega = 6 p omega. ``worst`` reports it; ``worst_apart`` the worst point at least ``apart``
+    square of the distance: the largest spectral radius of a fine grid is always next to a
+    coincidence (`speed_coincidences`; the paper's Omega = 6 p omega). ``worst`` reports it; ``worst_apart`` the worst point at least ``apart``
     away. Eigenvalues within 1e-9 of ``exp(+-j w0 T)`` are left out where the rotor resonator
     sits exactly on the 60 omega one, and within 1e-9 of 1 at Omega = 0, where the rotor
     resonator runs at w0 = 0 (as in the servo): its imaginary state integrates the error and is

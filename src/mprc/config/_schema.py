@@ -5,6 +5,15 @@ The ``paper`` preset holds Tables 1 and 2 of Cui et al., Energies 2018, 11, 32. 
 paper does not give are marked *assumed*; the disturbance amplitudes are *calibrated*: they
 are the torques that make the paper's PI-only simulation ripple come out of this model
 (see ``mprc.reproduction.calibration`` for the procedure, which inverts the predicted PI amplitudes).
+The field descriptions say what a value means for any motor; the defaults' origins are these:
+
+- ``cogging``: one row, n = 1, 1.13 N m: the 60 omega torque that gives the paper's PI-only
+  p-p 0.014 rad/s at omega = 1 rad/s;
+- ``flux``: the 6th and 12th electrical orders of a surface PMSM, assumed 1% and 0.5% of psi_f;
+- ``rotor.JrAr_kgm2``: 1.5e-7 kg m^2, estimated from the paper's PI-only ripple with the
+  continuous loop model; in the discrete loop it gives PI-only p-p 0.0089 rad/s at 6000 rpm and
+  0.026 at 10000 rpm against the paper's 0.010 and 0.018, which no single value fits
+  (`mprc reproduce` calibrates it per rotor speed).
 """
 
 from __future__ import annotations
@@ -41,17 +50,16 @@ SCHEMA: tuple[Field, ...] = (
     # --- periodic disturbances -------------------------------------------------------------
     # (tables: a list of rows, a TOML [[name]] array; the row capacities are the C plant's)
     _t("cogging", [{"n": 1, "T_Nm": 1.13, "phase_rad": 0.0}],
-       "cogging torque harmonics T sin(n Nco theta + phase) of the mechanical angle theta, Nco = "
-       "disturbance.cogging_order (row 1 is calibrated: the 60 omega torque that gives the paper's PI-only "
-       "p-p 0.014 rad/s at omega = 1 rad/s)",
+       "cogging torque harmonics: each row a torque T sin(n Nco theta + phase) of the mechanical angle "
+       "theta, at n Nco omega, Nco = disturbance.cogging_order (0: lcm(2 motor.pole_pairs, motor.slots))",
        (_i("n", None, "harmonic number: the torque is at n Nco times the mechanical angle", 1, 1000),
         _f("T_Nm", None, "amplitude T [N m]", 0, 1e3),
         _f("phase_rad", 0.0, "phase [rad]", -10, 10)), "n", COGGING_MAX),
     _t("flux", [{"order": 6, "psi_d_Wb": 7.3e-4, "psi_q_Wb": 7.3e-4},
                 {"order": 12, "psi_d_Wb": 3.7e-4, "psi_q_Wb": 3.7e-4}],
        "PM flux-linkage harmonics at an electrical order k: psi_d cos(k theta_e) on d, psi_q sin(k theta_e) "
-       "on q, in back-EMF and torque alike (6 and 12: 6th/12th of a surface PMSM, assumed 1% and 0.5% of "
-       "psi_f; 2, 4: an unbalanced machine)",
+       "on q, in back-EMF and torque alike, each row at k p omega (a surface PMSM's are at k = 6, 12, ...; "
+       "an unbalanced machine's at 2, 4)",
        (_i("order", None, "electrical order k (of theta_e = p theta)", 1, 1000),
         _f("psi_d_Wb", 0.0, "d-axis amplitude, cos(k theta_e) [Wb]", -1, 1),
         _f("psi_q_Wb", 0.0, "q-axis amplitude, sin(k theta_e) [Wb]", -1, 1)), "order", FLUX_MAX),
@@ -70,10 +78,8 @@ SCHEMA: tuple[Field, ...] = (
         _f("T_Nm", 0.0, "plain amplitude T [N m]", -1e3, 1e3),
         _f("phase_rad", 0.0, "phase [rad]", -10, 10)), "order", ROTOR_TORQUE_MAX - 1),
     _f("rotor.JrAr_kgm2", 1.5e-7,
-       "J_r A_r, high-speed rotor inertia times unbalance coefficient of eq. (4) [kg m^2] (estimated from "
-       "the paper's PI-only ripple with the continuous loop model; in the discrete loop it gives PI-only "
-       "p-p 0.0089 rad/s at 6000 rpm and 0.026 at 10000 rpm against the paper's 0.010 and 0.018, which "
-       "no single value fits: `mprc reproduce` calibrates it per rotor speed)", 0, 1),
+       "J_r A_r, high-speed rotor inertia times unbalance coefficient of eq. (4): the gyro torque "
+       "-J_r A_r Omega^2 sin(Omega t + rotor.phase_rad) at the rotor speed Omega [kg m^2]", 0, 1),
     _f("rotor.J_r_kgm2", 0.045,
        "J_r, high-speed rotor inertia about its spin axis [kg m^2] (assumed: not in the paper; "
        "H = J_r Omega is 47 N m s at 10000 rpm), for the CMG output torque M = H x omega", 0, 1e3,
