@@ -81,3 +81,33 @@ def test_the_paper_schedules_count_only_when_a_row_runs_them():
     for name, judged in (("gimbal-12s10p", ["auto"]), ("corrected", ["paper", "auto"])):
         result = SimpleNamespace(cfg=preset(name), scans=scans)
         assert DesignResult.judged(result) == judged
+
+
+def test_export_c_exports_a_marginal_design_and_says_so(tmp_path, capsys):
+    """corrected's slowest mode (tau 19.1 s at omega 2, Omega 125 rad/s) against a 10 s limit: exported
+    (exit 0) with a warning on stderr and MARGINAL in the header; with the default limit the header says STABLE."""
+    out = tmp_path / "c"
+    assert cli(["export-c", "--preset", "corrected", "--set", "mprc.marginal_time_constant_s=10",
+                "--out", str(out)]) == 0
+    err = capsys.readouterr().err
+    assert "mprc export-c: warning: the design is marginal in its envelope" in err
+    assert "speed_ext_1 (125 rad/s) and speed_mech_60 (120 rad/s) meet there" in err
+    header = " ".join(line.lstrip(" *") for line in (out / "mprc_design.h").read_text().splitlines())
+    assert "Envelope verdict: MARGINAL." in header and "has a time constant of 19.1 s, above" in header
+    assert cli(["export-c", "--preset", "corrected", "--out", str(tmp_path / "d")]) == 0
+    assert "warning" not in capsys.readouterr().err
+    assert "Envelope verdict: STABLE." in (tmp_path / "d" / "mprc_design.h").read_text()
+
+
+def test_simulate_warns_where_the_scenario_sits_near_a_coincidence():
+    """omega 1 rad/s and Omega 61 rad/s, 1.7% from Omega = 60 omega: tau 235 s, marginal; 63 rad/s: stable."""
+    from mprc.sim.guards import scenario_warnings
+    from mprc.sim.scenario import Profile, Scenario
+
+    cfg = preset("corrected")
+    near = Scenario(duration_s=1.0, rotor_speed=Profile.constant(61.0), speed_mprc_on_s=0.0, current_mprc_on_s=0.0)
+    (line,) = scenario_warnings(cfg, near, None, True)
+    assert line.startswith("the loop is marginal at the scenario's speeds") and "235 s" in line
+    assert "speed_ext_1 (61 rad/s) and speed_mech_60 (60 rad/s) meet there" in line
+    apart = Scenario(duration_s=1.0, rotor_speed=Profile.constant(63.0), speed_mprc_on_s=0.0, current_mprc_on_s=0.0)
+    assert scenario_warnings(cfg, apart, None, True) == []

@@ -62,13 +62,16 @@ class EnvelopeVerdict:
 
     def sentence(self) -> str:
         """The marginal verdict in words (empty unless marginal)."""
-        if self.verdict != "marginal":
-            return ""
+        return f"MARGINAL: {self.detail()}" if self.verdict == "marginal" else ""
+
+    def detail(self) -> str:
+        """The slowest mode: where, its frequency and time constant against the limit, which resonators meet there."""
         meet = (" and ".join(f"{name} ({w:.4g} rad/s)" for name, w in self.meeting) + " meet there"
                 if self.meeting else "no resonator runs near it")
-        return (f"MARGINAL: the slowest mode, at {self.frequency_rad_s:.4g} rad/s (omega {self.omega_rad_s:.3g} "
-                f"rad/s, Omega {self.Omega_rad_s:.4g} rad/s), has a time constant of {self.time_constant_s:.3g} s, "
-                f"above mprc.marginal_time_constant_s = {self.limit_s:g} s; {meet}")
+        return (f"the slowest mode, at {self.frequency_rad_s:.4g} rad/s (omega {self.omega_rad_s:.3g} rad/s, "
+                f"Omega {self.Omega_rad_s:.4g} rad/s), has a time constant of {self.time_constant_s:.3g} s, "
+                f"{'above' if self.time_constant_s > self.limit_s else 'within'} mprc.marginal_time_constant_s = "
+                f"{self.limit_s:g} s; {meet}")
 
 
 def envelope_verdict(cfg: Config, scan) -> EnvelopeVerdict:

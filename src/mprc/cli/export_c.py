@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import sys
+
 from mprc.cli._common import add_config_args, add_schedule_arg, export_design
 from mprc.outputs import Staging
 from mprc.sim.scenario import canonical_controller
@@ -16,7 +18,9 @@ def register(sub) -> None:
                     "source; main.c shows the 20 kHz interrupt and 1 kHz speed task around it. Refuses "
                     "(exit 2) a design that the envelope scan finds unstable anywhere in its envelope (the "
                     "[design] table of the schedule or config file, else omega 0.1-2 and Omega 0-1100 "
-                    "rad/s); the header records the verdict, the envelope and the worst point.")
+                    "rad/s); the header records the verdict, the envelope and the worst point. A marginal "
+                    "design (every point stable, the slowest mode's time constant above "
+                    "mprc.marginal_time_constant_s) is exported with a warning and MARGINAL in the header.")
     add_config_args(p)
     add_schedule_arg(p)
     p.add_argument("--name", default="mprc_design", help="file and symbol prefix: NAME.h, NAME_params "
@@ -38,6 +42,7 @@ def run(args) -> int:
     design = export_design(args)
     with Staging(args.out) as stage:  # both files appear together, or neither
         staged = export_c(out_dir=stage.path, name=args.name, allow_unstable=args.allow_unstable,
+                          warn=lambda line: print(f"mprc export-c: warning: {line}", file=sys.stderr),
                           method=args.controller, **design)
         stage.commit()
     print("wrote " + ", ".join(str(stage.out_dir / p.name) for p in staged))

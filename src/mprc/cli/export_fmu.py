@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import sys
+
 from mprc.cli._common import add_config_args, add_schedule_arg, export_design
 
 
@@ -44,6 +46,7 @@ def run(args) -> int:
     check_out_path(args.out)  # before any work
     out = export_fmu(kind=args.what, fmi=args.fmi, out=args.out, precision=args.precision, name=args.name,
                      allow_unstable=args.allow_unstable, initial_speed_rad_s=args.initial_speed,
-                     mprc_on_s=args.mprc_on, **export_design(args))
+                     mprc_on_s=args.mprc_on, warn=lambda line: print(f"mprc export-fmu: warning: {line}",
+                                                                      file=sys.stderr), **export_design(args))
     print(f"wrote {out}")
     return 0

@@ -38,8 +38,8 @@ def scenario_warnings(cfg: Config, scenario: Scenario, schedules, mprc: bool,
         Where the reference has content above the speed loop's Nyquist frequency; with the
         resonators: a recorded design that its analysis found unstable or saturating, where the
         speeds leave the envelope, where the frozen-frequency analysis
-        (`mprc.analysis.envelope.stability_scan`) finds the loop unstable at the scenario's
-        speeds, and where the MPRC will need more voltage or current than the limits
+        (`mprc.analysis.envelope.stability_scan`) finds the loop unstable or marginal
+        (`mprc.analysis.envelope_verdict`) at the scenario's speeds, and where the MPRC will need more voltage or current than the limits
         (`mprc.analysis.limits.needed_peaks`).
     """
     out = []
@@ -72,6 +72,7 @@ def scenario_warnings(cfg: Config, scenario: Scenario, schedules, mprc: bool,
         out.append(f"the rotor speed reaches {worst:g} rad/s ({worst * 30 / math.pi:.0f} rpm), outside the "
                    f"{r_lo:g}-{r_hi:g} rad/s the schedules were designed for (a table holds its end value beyond)")
     from mprc.analysis.envelope import stability_scan
+    from mprc.analysis.envelope_verdict import envelope_verdict
     from mprc.analysis.limits import needed_peaks
     from mprc.sim.kernel import v_max_V
 
@@ -85,6 +86,10 @@ def scenario_warnings(cfg: Config, scenario: Scenario, schedules, mprc: bool,
                    f"radius {w['spectral_radius']:.4f} at omega {w['omega_rad_s']:.3g} rad/s, Omega "
                    f"{w['Omega_rad_s']:.4g} rad/s (mprc design)")
         return out
+    verdict = envelope_verdict(cfg, scan)
+    if verdict.verdict == "marginal":
+        out.append(f"the loop is marginal at the scenario's speeds by the frozen-frequency analysis: "
+                   f"{verdict.detail()} (mprc design)")
     # the fastest speeds need the most: the gimbal's and the rotor's largest together
     u_V, i_A = needed_peaks(cfg, float(omegas[-1]), float(rotors[-1]), schedules)
     vmax, imax = v_max_V(cfg), cfg["speed.i_q_max_A"]

@@ -10,7 +10,8 @@ from pathlib import Path
 
 from mprc.config import Config
 from mprc.errors import InputError
-from mprc.deploy.export_c import _check_name, _version, checked_scan, design_header, testbench_header, verdict_text
+from mprc.deploy.export_c import (_check_name, _version, checked_scan, design_header, testbench_header, verdict_text,
+                                  warn_marginal)
 from mprc.deploy.fmu.build import compile_binary, platform_folder, shared_library_suffix
 from mprc.deploy.fmu.model_description import Description, build_description, model_description
 from mprc.deploy.fmu.parameters import flatten, tunables
@@ -71,7 +72,7 @@ def _builders(kind: str, schedules, scenario: Scenario):
 def export_fmu(cfg: Config, kind: str, fmi: int, out, schedules: dict[str, Schedule] | None = None, *,
                precision: str = "double", name: str | None = None, origin: str = "the corrected preset",
                schedule_sources: dict[str, str] | None = None, record=None, allow_unstable: bool = False,
-               initial_speed_rad_s: float = 1.0, mprc_on_s: float = 0.0) -> Path:
+               initial_speed_rad_s: float = 1.0, mprc_on_s: float = 0.0, warn=None) -> Path:
     """Write the ``kind`` unit of ``cfg`` as a co-simulation FMU to ``out`` (complete, or nothing).
 
     Parameters
@@ -94,6 +95,9 @@ def export_fmu(cfg: Config, kind: str, fmi: int, out, schedules: dict[str, Sched
         The start values of the initial state: the PI loop's steady state at this gimbal speed.
     mprc_on_s : float
         The start value of the times the resonators switch on [s from the start].
+    warn : callable, optional
+        Called with a line when the design is marginal (`mprc.deploy.export_c.warn_marginal`; the
+        description says so too).
 
     Returns
     -------
@@ -120,6 +124,8 @@ def export_fmu(cfg: Config, kind: str, fmi: int, out, schedules: dict[str, Sched
     identifier = _check_name(name or "mprc_" + kind.replace("-", "_"))
     out = check_out_path(out)
     scan = None if kind == "plant" else checked_scan(cfg, schedules, record, allow_unstable)
+    if scan is not None:
+        warn_marginal(cfg, scan, warn)
     scenario = Scenario(speed_ref=Profile.constant(initial_speed_rad_s), current_mprc_on_s=mprc_on_s,
                         speed_mprc_on_s=mprc_on_s)
     build = _builders(kind, schedules, scenario)
@@ -143,7 +149,7 @@ def export_fmu(cfg: Config, kind: str, fmi: int, out, schedules: dict[str, Sched
     if scan is None:
         verdict = "The plant holds no controller: no design to check."
     else:
-        verdict = " ".join(verdict_text(scan, None if record is None else record.saturates))
+        verdict = " ".join(verdict_text(cfg, scan, None if record is None else record.saturates))
     fixed = "integers and switches" if kind == "plant" else "integers, switches, sampling rates and the schedules"
     description = (f"mprc {kind}: {_WHAT[kind]}. From {origin}; FMI {fmi} co-simulation, "
                    f"{'' if kind == 'plant' else f'controller in {precision}, '}"
