@@ -180,9 +180,8 @@ class DesignResult:
         frequencies that pass their loop's Nyquist frequency, inside the envelope), ``scan``, ``chains``, ``harmonics``, ``time_constants``, ``switching_points_rad_s``
         and ``timing_s``; ``envelope`` (`record`: the envelope, the verdict, the worst spectral
         radius and ``saturates``), ``saturates`` (some envelope point is predicted to saturate)
-        and ``saturation`` (`LimitScan.as_dict`: the needed peak voltage and current per point);
-        ``verdict`` (`verdict`: stable, marginal or unstable) and ``verdicts`` (per schedule label,
-        `EnvelopeVerdict.as_dict` and ``judged``: whether it counts in ``verdict``).
+        and ``saturation`` (`LimitScan.as_dict`: the needed peak voltage and current per point).
+        ``mprc design`` adds `verdict_summary`'s keys.
         """
         cfg = self.cfg
         out = {
@@ -207,10 +206,16 @@ class DesignResult:
         out["saturates"] = out["envelope"]["saturates"]
         out["saturation"] = self.limits.as_dict()
         out["timing_s"] = self.timing_s
-        judged = self.judged()
-        out["verdict"] = self.verdict()
-        out["verdicts"] = {label: {**v.as_dict(), "judged": label in judged} for label, v in self.verdicts().items()}
         return _finite(out)
+
+    def verdict_summary(self) -> dict:
+        """The verdict keys that ``mprc design`` adds to `summary` in its JSON: ``verdict`` (`verdict`:
+        stable, marginal or unstable) and ``verdicts`` (per schedule label, `EnvelopeVerdict.as_dict`
+        and ``judged``: whether it counts in ``verdict``)."""
+        judged = self.judged()
+        return _finite({"verdict": self.verdict(),
+                        "verdicts": {label: {**v.as_dict(), "judged": label in judged}
+                                     for label, v in self.verdicts().items()}})
 
     def to_pandas(self):
         """One row per resonator of the bank (index: its name): loop, angle, order, gain, its frequency

@@ -88,6 +88,7 @@ def run(args) -> int:
         if saved:
             files["saved_schedules"] = str(saved)
         summary["files"] = {**files, "summary": str(out / "summary.json")}
+        summary.update(result.verdict_summary())  # appended: the keys before are as they were
         (stage.path / "summary.json").write_text(json.dumps(summary, indent=1))
         stage.commit()
     if saved:  # after the folder's files: a run stopped before this leaves no schedules behind
