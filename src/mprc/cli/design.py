@@ -105,10 +105,10 @@ def run(args) -> int:
 
 
 def _exit_code(summary: dict, allow_unstable: bool) -> int:
-    """1 (with a line on stderr) when a judged schedule's envelope verdict is unstable, unless ``allow_unstable``."""
-    bad = [label for label, v in summary["verdicts"].items() if v["judged"] and v["verdict"] == "unstable"]
-    if not bad or allow_unstable:
+    """1 (with a line on stderr) when the envelope verdict is unstable, unless ``allow_unstable``."""
+    if summary["verdict"] != "unstable" or allow_unstable:
         return 0
+    bad = [label for label, v in summary["verdicts"].items() if v["judged"] and v["verdict"] == "unstable"]
     worst = [f"{label} (worst rho {summary['scan'][label]['worst']['spectral_radius']:.5f})" for label in bad]
     print(f"mprc design: the envelope is unstable with the {', '.join(worst)} schedules (--allow-unstable to "
           f"accept)", file=sys.stderr)

@@ -41,8 +41,8 @@ from mprc.deploy.c_template import fill, template
 from mprc.errors import InputError
 from mprc.config.schedules import Schedule, paper_schedule
 
-__all__ = ["ANGLE_METHODS", "design_header", "envelope_scan", "checked_scan", "warn_marginal", "verdict_text", "example_main", "export_c",
-           "write_testbench", "testbench_header", "testbench_main"]
+__all__ = ["ANGLE_METHODS", "design_header", "envelope_scan", "checked_scan", "warn_marginal", "verdict_text",
+           "example_main", "export_c", "write_testbench", "testbench_header", "testbench_main"]
 
 _DEFAULTS = {f.name: f.default for f in SCHEMA}
 _DOCS = {f.name: f.doc for f in SCHEMA}
