@@ -201,7 +201,8 @@ def stability_map_figure(result):
                    f"UNSTABLE at {np.count_nonzero(rho >= 1)} of {rho.size} points")
         ax.set_title(f"{label} schedules: {verdict}\nworst (x): $\\rho$ = {worst['spectral_radius']:.5f} at "
                      f"$\\omega$ = {worst['omega_rad_s']:.2f}, $\\Omega$ = {worst['Omega_rad_s']:.0f} ({worst['mode']})"
-                     + (f"\naway from {', '.join(text for _, text in lines)}: $\\rho$ = {apart['spectral_radius']:.5f} at "
+                     + (f"\naway from {', '.join(text for _, text in lines)}:{' ' if len(lines) == 1 else chr(10)}"
+                        f"$\\rho$ = {apart['spectral_radius']:.5f} at "
                         f"$\\omega$ = {apart['omega_rad_s']:.2f}, $\\Omega$ = {apart['Omega_rad_s']:.0f} "
                         f"({apart['mode']})" if apart and lines else ""), fontsize=8.5)
         ax.legend(fontsize=8, loc="lower right")
