@@ -6,6 +6,8 @@
   mprc_control, the host library and the C unit tests (ctest); with clang mprc_control alone
   (``-DMPRC_BUILD_TESTS=OFF``, as a cross build; test_embedded_build.py compiles the host sources
   with clang on its own).
+- ``chromium``: Debian's headless chromium driven by selenium (the HTML reports of `mprc reproduce` and
+  `mprc compare` checked in a real browser), once per module.
 - ``exported_design``: ``mprc export-c``'s files of the corrected preset (``export_c(preset("corrected"),
   folder)``: mprc_design.h and main.c), exported once for the session. Read it, do not write into
   it: a test that needs the files in a folder of its own copies them.
@@ -21,7 +23,7 @@ from pathlib import Path
 
 import pytest
 
-from systools import compiler, file_lock
+from systools import compiler, file_lock, need
 
 CORE = Path(__file__).resolve().parents[1] / "core"
 
@@ -114,3 +116,21 @@ def pytest_collection_modifyitems(items):
     every file keeps its own order, and the others theirs)."""
     rank = {name: i for i, name in enumerate(LONGEST_FIRST)}
     items.sort(key=lambda item: rank.get(item.path.name, len(LONGEST_FIRST)))
+
+
+@pytest.fixture(scope="module")
+def chromium():
+    """Debian's chromium and chromedriver, installed here when missing (the tests run as root)."""
+    need("chromium", "chromium", "chromium-driver")
+    need("chromedriver", "chromium", "chromium-driver")
+    from selenium import webdriver
+    from selenium.webdriver.chrome.service import Service
+
+    options = webdriver.ChromeOptions()
+    options.binary_location = shutil.which("chromium")
+    for arg in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage"):
+        options.add_argument(arg)
+    options.set_capability("goog:loggingPrefs", {"browser": "ALL"})
+    driver = webdriver.Chrome(service=Service(shutil.which("chromedriver")), options=options)
+    yield driver
+    driver.quit()

@@ -1,6 +1,7 @@
 """Issue 13: `mprc compare`'s table is computed from its own runs, and each number equals the
 individual run's (the methods on the same plant and scenarios)."""
 
+import dataclasses
 import json
 import math
 
@@ -39,18 +40,26 @@ def comparison(counted):
     return counted[0]
 
 
+def _run_of(comparison, cfg, m, name="case2_10000"):
+    """The single run of ``m`` in ``name`` as long as compare's (it lengthens a run until it settles)."""
+    end = comparison.windows[(m, name)][1]
+    duration = next(d for d in (1.5, 3.0, 6.0) if d >= end)
+    return mprc.simulate(method_config(cfg, m), dataclasses.replace(_scenario(name, m, True), duration_s=duration))
+
+
 def test_the_table_equals_the_individual_runs(comparison):
     cfg = preset("corrected")
     rows = {r["method"]: r for r in comparison.rows}
     assert list(rows) == ["pi", "mprc", "rc", "eso", "eso+res"]
     freqs = default_harmonics(cfg, 1.0, 10000 * RPM)
-    pi = mprc.simulate(cfg, _scenario("case2_10000", "pi", True)).harmonics("omega_rad_s", freqs)
+    pi = _run_of(comparison, cfg, "pi").harmonics("omega_rad_s", freqs, comparison.windows[("pi", "case2_10000")])
     for m in ("mprc", "rc", "eso", "eso+res"):
-        own = mprc.simulate(method_config(cfg, m), _scenario("case2_10000", m, True)).harmonics("omega_rad_s", freqs)
+        own = _run_of(comparison, cfg, m).harmonics("omega_rad_s", freqs, comparison.windows[(m, "case2_10000")])
         assert rows[m]["10000rpm_cogging_dB"] == pytest.approx(20 * math.log10(own[0].amplitude / pi[0].amplitude), abs=1e-9)
         assert rows[m]["10000rpm_rotor_dB"] == pytest.approx(20 * math.log10(own[-1].amplitude / pi[-1].amplitude),
                                                              abs=1e-9)
-    assert all(rows["pi"][k] == 0.0 for k in rows["pi"] if k.endswith("_dB") and not k.startswith("float"))
+    assert all(rows["pi"][k] == 0.0 for k in rows["pi"] if k.endswith("_dB") and not k.startswith("float")
+               and "other_peak" not in k)
     # MPRC and RC take the 60 omega ripple down; the ESO loop (ADRC at 30 degrees of margin) about
     # as much as PI (-0.4 dB in a 4 s run) and a little of the rotor's (-2.1 dB), RC far more
     assert rows["mprc"]["10000rpm_cogging_dB"] < -30 and rows["rc"]["10000rpm_cogging_dB"] < -10
@@ -168,7 +177,7 @@ def test_cli_writes_json_markdown_html_and_refuses_bad_input(tmp_path, capsys):
     written = json.loads((tmp_path / "comparison.json").read_text())
     table = written["table"]
     assert [r["method"] for r in table] == ["pi", "eso"]
-    assert any(n.startswith("robust_settled_fraction: the share of 2 Sobol points") for n in written["notes"])
+    assert any(n.startswith("Robust fraction: the share of 2 Sobol points") for n in written["notes"])
     assert all(r["robust_settled_fraction"] in (0.0, 0.5, 1.0) for r in table)
     assert all(r["instructions_per_tick"] is None and r["instructions_per_tick_float"] is None for r in table)
     assert "instructions_per_tick: not counted (--no-cost)." in written["notes"]
@@ -183,6 +192,7 @@ def test_cli_writes_json_markdown_html_and_refuses_bad_input(tmp_path, capsys):
         assert cli(["compare", "--quick", "--out", str(tmp_path / "x"), *argv]) == 2
         err = capsys.readouterr().err
         assert message in err and len(err.strip().splitlines()) == 1, err
+        assert not (tmp_path / "x").exists()  # nothing written
 
 
 def test_settling_time_fits_windows_long_enough_for_the_lowest_harmonic():
@@ -209,7 +219,7 @@ def test_settling_time_fits_windows_long_enough_for_the_lowest_harmonic():
         def harmonics(self, name, fs, window):
             return fit_harmonics(t, x, fs, window=window)
 
-    settling = _settling_s(cfg, Run(), target, rotor, on)
+    settling = _settling_s(Run(), freqs, target, on)
     # the ripple is within 10 % of its drop after tau ln 10 = 0.23 s; a window's fit is its average
     # amplitude, which the window's start leads by up to the window (0.21 s): measured 0.15 s, to one
     # 25 ms step of the window's start
@@ -238,3 +248,99 @@ def test_the_tick_driver_links_statically_and_dynamically_where_there_is_no_stat
     assert "INTERP" in headers and cost.LINK_STATIC[(str(wrapper),)] is False  # dynamic, and remembered
     run = subprocess.run([str(exe), "100"], capture_output=True, text=True, check=True).stdout
     assert " saturated 0 0" in run  # it runs its ticks
+
+
+def test_each_methods_number_is_that_of_a_run_twice_as_long_and_settled(comparison):
+    """Each method's suppression in case 2 at 10000 rpm is measured over its own steady window: a run of 8 s
+    fitted over its last 2 s gives the same to within 1 dB (the rc row was 6.4 dB off with the quick runs'
+    second half, where its 60 omega ripple still falls: -34.2 against -40.6 dB)."""
+    cfg = preset("corrected")
+    freqs = default_harmonics(cfg, 1.0, 10000 * RPM)
+    long = {m: mprc.simulate(method_config(cfg, m), dataclasses.replace(_scenario("case2_10000", m, True), duration_s=8.0))
+            .harmonics("omega_rad_s", freqs, (6.0, 8.0)) for m in ("pi", "mprc", "rc", "eso", "eso+res")}
+    rows = {r["method"]: r for r in comparison.rows}
+    for m in ("mprc", "rc", "eso", "eso+res"):
+        for key, k in (("10000rpm_cogging_dB", 0), ("10000rpm_rotor_dB", -1)):
+            settled = 20 * math.log10(long[m][k].amplitude / long["pi"][k].amplitude)
+            assert rows[m][key] == pytest.approx(settled, abs=1.0), (m, key, settled)
+    starts = {m: comparison.windows[(m, "case2_10000")][0] for m in rows}
+    # measured: the resonators' steady from 0.5 s, the repetitive controller's after 2 s of learning
+    assert starts["mprc"] < 1.0 < 2.0 < starts["rc"], starts
+    scenario = {(r["method"], r["scenario"]): r for r in comparison.scenario_rows}
+    assert all(scenario[(m, "case2_10000")]["steady_from_s"] == starts[m] for m in rows)
+
+
+def test_a_method_that_moves_ripple_elsewhere_shows_in_the_table(comparison):
+    """eso+res takes its targets down as MPRC does but leaves the largest speed error (its RMS) and a
+    spectral peak far above PI's largest outside the targets (measured +21.6 dB, at 180 rad/s in the
+    quick runs); MPRC's largest other peak is within a few dB of PI's."""
+    rows = {r["method"]: r for r in comparison.rows}
+    rms = {m: r["10000rpm_error_rms_rad_s"] for m, r in rows.items()}
+    assert max(rms, key=rms.get) == "eso+res" and rms["mprc"] < 0.2 * rms["pi"], rms
+    assert rows["eso+res"]["10000rpm_other_peak_vs_pi_dB"] > 15 > 3 > rows["mprc"]["10000rpm_other_peak_vs_pi_dB"]
+    for r in comparison.scenario_rows:
+        assert r["error_rms_rad_s"] > 0 and r["error_peak_to_peak_rad_s"] > 2 * r["error_rms_rad_s"]
+        if r["scenario"] not in ("case4", "reversal"):
+            w = r["other_peak_rad_s"]
+            assert all(abs(w - f) > 1.0 for f in (60.0, 10000 * RPM if r["scenario"] != "case2_6000" else 6000 * RPM))
+
+
+def test_the_tables_read_in_words_with_units(comparison):
+    import re
+
+    headline, scenarios, details = comparison.tables()
+    assert len(headline.rows) == 5 and len(headline.header) <= 12
+    for table in (headline, scenarios, details):
+        assert not [h for h in table.header if "_" in h], table.header
+        for name, column in zip(table.header, zip(*table.rows)):
+            if "[dB]" in name and "minus" not in name:
+                assert all(re.fullmatch(r"-?\d+\.\d|n/a", c) for c in column), (name, column)
+            if "speed error" in name or name == "its amplitude":
+                assert all(re.fullmatch(r"\d+(\.\d+)? [µm]?rad/s|n/a", c) for c in column), (name, column)
+    assert "60 ω at 10000 rpm [dB]" in headline.header
+
+
+def test_the_page_fits_a_1400_px_window(comparison, chromium, tmp_path):
+    from mprc.alternatives.compare import write_comparison
+
+    write_comparison(comparison, tmp_path)
+    chromium.set_window_size(1400, 1000)
+    chromium.get((tmp_path / "comparison.html").resolve().as_uri())
+    inner, scroll = chromium.execute_script(
+        "return [document.documentElement.clientWidth, document.documentElement.scrollWidth]")
+    assert inner <= 1400 and scroll <= inner, (inner, scroll)
+    tables = chromium.execute_script("return [...document.querySelectorAll('table')].map(t => t.rows.length)")
+    assert tables == [6, 1 + 7 * 5, 6]
+    image = chromium.execute_script("const i = document.images[0]; return [i.complete, i.naturalWidth, "
+                                    "i.getBoundingClientRect().right]")
+    assert image[0] and image[1] > 1000 and image[2] <= inner
+
+
+def test_a_low_order_load_is_left_out_of_the_fits_with_a_note():
+    """The README's [[load]] order = 2 row (2 rad/s at omega 1 rad/s: a 3.1 s period) ran every method and
+    then stopped on the fit of the 0.75 s window; simulate leaves it out of its summary, as compare now does."""
+    cfg = preset("corrected").replace({"load": [{"order": 2, "T_Nm": 0.05}]})
+    comp = compare(cfg, ("mprc",), quick=True, robustness_points=0, cost=False)
+    assert "Harmonics 2 rad/s left out of every fit: longer in period than half the shortest steady window (0.5 s)." \
+        in comp.notes
+    assert comp.rows[1]["10000rpm_cogging_dB"] < -30
+
+
+def test_bad_input_is_refused_before_any_run(monkeypatch):
+    """An unstable repetitive controller beside the feedforward (whose calibration is a run) stops before it."""
+    import mprc.alternatives.anticogging as anticogging
+    import mprc.alternatives.compare as compare_module
+
+    def no_run(*a, **k):
+        raise AssertionError("a run before the input was checked")
+
+    monkeypatch.setattr(compare_module, "simulate", no_run)
+    monkeypatch.setattr(anticogging, "calibrate", no_run)
+    cfg = preset("corrected")
+    for kw, message in (({"methods": ("ff", "rc"), "cfg": cfg.replace({"rc.gain": 1.5})}, "makes the mechanical"),
+                        ({"methods": ("ff", "ilc")}, "--methods 'ilc' is invalid"),
+                        ({"methods": ("ff",), "robustness_points": -1}, "--robustness = -1 is invalid"),
+                        ({"methods": ("ff",), "workers": 0}, "--workers = 0 is invalid")):
+        kw = {"cfg": cfg, "quick": True, **kw}
+        with pytest.raises(mprc.errors.InputError, match=message):
+            compare(**kw)

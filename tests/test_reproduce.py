@@ -2,7 +2,6 @@
 
 import json
 import math
-import shutil
 
 import pytest
 
@@ -10,7 +9,6 @@ from mprc.reproduction.cases import DURATIONS
 from mprc.cli import main
 from mprc.reproduction.paper import TABLE3
 from mprc.reproduction.reproduce import PAPER_SIM
-from systools import need
 
 pytestmark = pytest.mark.slow  # one full `mprc reproduce` (about 30 s) feeds every test here
 
@@ -89,24 +87,6 @@ def test_report_files(reproduction):
     md = (out / "summary.md").read_text()
     assert "Table 3" in md and "Table 4" in md and "Case 4" in md
     assert "The PI discretization decides the verdict on the paper's eps_Omega = 0.6" in md
-
-
-@pytest.fixture(scope="module")
-def chromium():
-    """Debian's chromium and chromedriver, installed here when missing (the tests run as root)."""
-    need("chromium", "chromium", "chromium-driver")
-    need("chromedriver", "chromium", "chromium-driver")
-    from selenium import webdriver
-    from selenium.webdriver.chrome.service import Service
-
-    options = webdriver.ChromeOptions()
-    options.binary_location = shutil.which("chromium")
-    for arg in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage"):
-        options.add_argument(arg)
-    options.set_capability("goog:loggingPrefs", {"browser": "ALL"})
-    driver = webdriver.Chrome(service=Service(shutil.which("chromedriver")), options=options)
-    yield driver
-    driver.quit()
 
 
 def test_report_loads_in_a_real_browser_and_shows_every_figure_and_table(reproduction, chromium):

@@ -8,6 +8,7 @@ is one `mprc.simulate` run, and its suppression is its harmonic against PI's in 
 from __future__ import annotations
 
 import base64
+import dataclasses
 import html
 import json
 import math
@@ -26,6 +27,8 @@ from mprc.sim.kernel import resolve_schedules
 from mprc.sim.result import Result
 from mprc.sim.scenario import RPM, Profile, Scenario, canonical_controller
 from mprc.sim.run import simulate
+from mprc.alternatives.steady import (SETTLED_DB, STEADY_MIN_S, STEADY_STEP_S, error_stats, largest_other_peak,
+                                     nearest, resolvable, steady_from)
 
 __all__ = ["COMPARED", "SCENARIOS", "Comparison", "check_methods", "method_config", "compare", "cost_controller",
            "instructions", "compare_frame", "check_rc_stable", "write_comparison"]
@@ -86,6 +89,43 @@ def _scenario(name: str, method: str, quick: bool) -> Scenario:
                     record_every=1 if duration <= 5.0 else 20, steady_from_s=steady)
 
 
+#: the float build's run: case 2 at 10000 rpm in float32
+FLOAT_RUN = "case2_10000_float"
+#: the runs whose steady window is measured (`_settled_run`): the constant-speed ones
+CONSTANT_SPEED = ("case2_6000", "case2_10000", "mismatch", "rotor_step", FLOAT_RUN)
+#: the longest run of a constant-speed scenario that has not settled, as a multiple of its duration
+MAX_LENGTHENING = 4
+
+
+def _search_from(name: str, quick: bool) -> float:
+    """Where the search of a constant-speed run's steady window starts: the switch-on, or the rotor step [s]."""
+    return (1.0 if quick else 2.0) if name == "rotor_step" else ON_S
+
+
+def _settled_run(plant: Config, scenario: Scenario, schedules, controller, precision: str, progress, freqs,
+                 targets, search_from_s: float) -> tuple[Result, tuple[float, float], bool]:
+    """(the run, its steady window [s], whether it settled): ``scenario`` run, and run again twice as long
+    (up to `MAX_LENGTHENING` times its duration) while no window of it is steady at ``targets``
+    (`mprc.alternatives.steady.steady_from` from ``search_from_s``, fitting ``freqs``); one that never
+    is gets its last `STEADY_MIN_S`."""
+    duration = scenario.duration_s
+    while True:
+        r = simulate(plant, dataclasses.replace(scenario, duration_s=duration), schedules, precision=precision,
+                     controller=controller, progress=progress)
+        end = float(r.t_s[-1])
+        start = steady_from(r, freqs, targets, search_from_s)
+        if start is not None:
+            return r, (start, end), True
+        if 2 * duration > MAX_LENGTHENING * scenario.duration_s:
+            return r, (end - STEADY_MIN_S, end), False
+        duration *= 2
+
+
+def _top_rad_s(cfg: Config) -> float:
+    """The speed loop's Nyquist frequency [rad/s]: the top of the spectra searched for other peaks."""
+    return math.pi / cfg.T_speed_s
+
+
 def method_config(cfg: Config, method: str) -> Config:
     """The configuration ``method`` runs on: ``eso`` without resonant terms, ``eso+res`` with the configured
     ones (``eso.harmonics``) or, when none, the bank's; every other method ``cfg``."""
@@ -123,43 +163,36 @@ def _freqs(cfg: Config, name: str) -> list[float]:
     return [float(cfg.n_cogging) * 1.0, rotor]
 
 
-def _fit_all(cfg: Config, r: Result, name: str, window=None) -> dict[float, float]:
+def _fitted(cfg: Config, name: str) -> tuple[list[float], list[float]]:
+    """(the harmonics fitted in a constant-speed scenario, `mprc.harmonics.default_harmonics` at its
+    speeds; those left out, too long in period for the steady windows: `steady.resolvable`) [rad/s]."""
     from mprc.harmonics import default_harmonics
 
-    rotor = _freqs(cfg, name)[1]
-    freqs = default_harmonics(cfg, 1.0, rotor)
-    return {h.frequency_rad_s: h.amplitude for h in r.harmonics("omega_rad_s", freqs, window)}
+    return resolvable(default_harmonics(cfg, 1.0, _freqs(cfg, name)[1]))
 
 
 #: the window of the settling time's fits [s] (longer where a fitted harmonic's period is)
 SETTLING_WINDOW_S = 0.15
 
 
-def _settling_s(cfg: Config, r: Result, freq: float, rotor: float, start_s: float) -> float:
+def _settling_s(r: Result, freqs, freq: float, start_s: float) -> float:
     """Time from ``start_s`` until the ripple at ``freq`` stays within 10 % of its transient: its amplitude,
-    fitted over windows of 0.15 s (or one period of the lowest fitted harmonic, if longer) every 0.025 s
-    (a window's start), below A_final + 0.1 (A_PI - A_final) from then on, A_PI fitted over the window
-    before ``start_s`` and A_final the median of the last fifth [s]."""
-    from mprc.harmonics import default_harmonics
-
-    freqs = default_harmonics(cfg, 1.0, rotor)
+    fitted with ``freqs`` over windows of 0.15 s (or one period of the lowest fitted harmonic, if longer)
+    every 0.025 s (a window's start), below A_final + 0.1 (A_PI - A_final) from then on, A_PI fitted over
+    the window before ``start_s`` and A_final the median of the last fifth [s]."""
     width = max(SETTLING_WINDOW_S, 2 * math.pi / min(freqs) + 2 * float(r.t_s[1] - r.t_s[0]))  # its samples span it
     t_end = float(r.t_s[-1])
     if start_s - width < float(r.t_s[0]):  # PI's level before the switch-on cannot be fitted
         return math.nan
     starts = np.arange(start_s, t_end - width, 0.025)
-    amps = []
-    for t0 in starts:
-        fits = r.harmonics("omega_rad_s", freqs, (t0, t0 + width))
-        amps.append(min(fits, key=lambda h: abs(h.frequency_rad_s - freq)).amplitude)
-    amps = np.array(amps)
+    amps = np.array([nearest(r.harmonics("omega_rad_s", freqs, (t0, t0 + width)), freq) for t0 in starts])
     if amps.size < 4:
         return math.nan
-    before = min(r.harmonics("omega_rad_s", freqs, (start_s - width, start_s)), key=lambda h: abs(h.frequency_rad_s - freq))
+    before = nearest(r.harmonics("omega_rad_s", freqs, (start_s - width, start_s)), freq)
     final = float(np.median(amps[-max(2, amps.size // 5):]))
-    if final > 0.5 * before.amplitude:  # less than 6 dB taken off: no transient worth a settling time
+    if final > 0.5 * before:  # less than 6 dB taken off: no transient worth a settling time
         return math.nan
-    limit = final + 0.1 * (before.amplitude - final)
+    limit = final + 0.1 * (before - final)
     above = np.nonzero(amps > limit)[0]
     if not above.size:
         return 0.0
@@ -213,45 +246,52 @@ def _bytes(cfg: Config, method: str, precision: str = "double") -> int:
 
 @dataclass
 class Comparison:
-    """The table of `compare` (``rows``: one dict per method, the columns in `columns`) and the runs it
-    was computed from (``runs[(method, scenario)]``)."""
+    """The tables of `compare` (``rows``: one dict per method, its keys `mprc.alternatives.compare_table.COLUMNS`;
+    ``scenario_rows``: one per method and scenario, `compare_table.SCENARIO_COLUMNS`), the runs they were
+    computed from (``runs[(method, scenario)]``) and each run's steady window [s] (``windows``)."""
 
     rows: list[dict[str, Any]]
+    scenario_rows: list[dict[str, Any]]
     runs: dict[tuple[str, str], Result] = field(repr=False)
+    windows: dict[tuple[str, str], tuple[float, float]]
     notes: list[str]
     quick: bool
+    n_cogging: int
 
     @property
     def columns(self) -> list[str]:
         return list(self.rows[0]) if self.rows else []
 
     def to_pandas(self):
-        """The table as a DataFrame (index: method; ``attrs``: the notes and the scenarios)."""
+        """The table as a DataFrame (index: method; ``attrs``: the notes, the scenarios and the scenario table)."""
         pd = optional_import("pandas", "notebook", "Comparison.to_pandas")
         df = pd.DataFrame(self.rows).set_index("method")
         df.attrs["notes"] = list(self.notes)
         df.attrs["scenarios"] = dict(SCENARIOS)
+        df.attrs["scenario_table"] = pd.DataFrame(self.scenario_rows)
         return df
 
     def to_json(self) -> dict[str, Any]:
+        from mprc.alternatives.compare_table import COLUMNS, SCENARIO_COLUMNS
+
+        def plain(rows):
+            return [{k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in row.items()}
+                    for row in rows]
+
+        w = f"{self.n_cogging} omega"
         return {"quick": self.quick, "scenarios": SCENARIOS, "methods": {m: COMPARED[m] for m in (r["method"] for r in self.rows)},
-                "table": [{k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in row.items()}
-                          for row in self.rows], "notes": self.notes}
+                "columns": {k: name.format(w=w) for k, (name, _) in COLUMNS.items()},
+                "scenario_columns": {k: name.format(w=w) for k, (name, _) in SCENARIO_COLUMNS.items()},
+                "table": plain(self.rows), "scenario_table": plain(self.scenario_rows), "notes": self.notes}
 
-    def table(self):
-        """The table as a `mprc.tables.Table` (its cells as text, n/a where not finite)."""
-        from mprc.tables import Table
+    def tables(self):
+        """The headline table, the scenarios' and the methods' details, as `mprc.tables.Table`s."""
+        from mprc.alternatives.compare_table import tables
 
-        return Table("Every method on every scenario", self.columns, [[_cell(row[c]) for c in self.columns] for row in self.rows])
+        return tables(self.rows, self.scenario_rows, f"{self.n_cogging} ω")
 
     def to_markdown(self) -> str:
-        return self.table().markdown()
-
-
-def _cell(v) -> str:
-    if isinstance(v, float):
-        return "n/a" if not math.isfinite(v) else f"{v:.4g}"
-    return str(v)
+        return "\n".join(t.markdown() for t in self.tables())
 
 
 def check_methods(methods) -> list[str]:
@@ -389,15 +429,18 @@ def compare(cfg: Config, methods=tuple(COMPARED), quick: bool = False, progress=
     Returns
     -------
     Comparison
-        Columns per method: the suppression [dB] against PI of the cogging's Nco omega (60 omega for the
-        paper's motor; the ``*_cogging_*`` columns) and of the rotor frequency
-        in case 2 at 6000 and 10000 rpm, on the mismatched plant and after the rotor step; the
-        worst verdict over the runs; case 4's largest |omega - omega_ref| and the slow reversal's
-        (|omega_ref| < 0.2 rad/s); the settling time of the suppression at Nco omega and at the rotor
-        frequency in case 2 at 10000 rpm; the largest saturated fractions; the bytes of the
+        ``rows``, one per method: the suppression [dB] against PI of the cogging's Nco omega (60 omega
+        for the paper's motor; the ``*_cogging_*`` keys) and of the rotor frequency in case 2 at 6000 and
+        10000 rpm; the speed error's RMS and the largest spectral peak outside the targets against PI's in
+        case 2 at 10000 rpm; the worst verdict over the runs; case 4's largest |omega - omega_ref| and the
+        slow reversal's (|omega_ref| < 0.2 rad/s); the settling time of the suppression at Nco omega and
+        at the rotor frequency in case 2 at 10000 rpm; the largest saturated fractions; the bytes of the
         method's own state; the float32 build's suppression at Nco omega minus the double's; the
         fraction of the robustness study's points that settled (`robustness`); the instructions per
         20 kHz tick of the method's exported C controller, double and float (`instructions`).
+        ``scenario_rows``, one per method and scenario: the steady window (measured from the run,
+        `mprc.alternatives.steady.steady_from`), the suppressions there, the speed error's RMS and
+        peak-to-peak, the largest spectral peak outside the targets and the verdict.
     """
     methods = check_methods(methods)
     workers = workers_count(workers)
@@ -405,16 +448,18 @@ def compare(cfg: Config, methods=tuple(COMPARED), quick: bool = False, progress=
         robustness_points = ROBUSTNESS_POINTS_QUICK if quick else ROBUSTNESS_POINTS
     if isinstance(robustness_points, bool) or not isinstance(robustness_points, int) or robustness_points < 0:
         raise InputError(f"--robustness = {robustness_points!r} is invalid: expected an integer >= 0 (0: none)")
+    if "rc" in methods:  # before any run (the feedforward's calibration is one)
+        for name in ("case2_10000", "case2_6000"):
+            check_rc_stable(cfg, _scenario(name, "rc", quick))
     if {"ff", "ff+mprc"} & set(methods) and not cfg["ff.table_A"]:
         from mprc.alternatives.anticogging import calibrate
 
         cfg = calibrate(cfg).config(cfg)  # the default calibration move, on this plant
-    if "rc" in methods:
-        for name in ("case2_10000", "case2_6000"):
-            check_rc_stable(cfg, _scenario(name, "rc", quick))
     # the bank's schedules once for every run (an auto row is a design): the controller is always cfg's
     schedules = resolve_schedules(cfg)
     runs: dict[tuple[str, str], Result] = {}
+    windows: dict[tuple[str, str], tuple[float, float]] = {}
+    settled: dict[tuple[str, str], bool | None] = {}
     # the robustness study (a call per method) and the counts (a call per precision) in the workers,
     # without bars there, the scenarios here meanwhile: 2-3 times this process's share, hence as many
     # workers as cores beside it
@@ -424,12 +469,18 @@ def compare(cfg: Config, methods=tuple(COMPARED), quick: bool = False, progress=
         counted = [submit(instructions, cfg, methods, schedules, quick, (p,)) for p in _PRECISIONS] if cost else []
         for m in methods:
             mcfg = method_config(cfg, m)
-            for name in SCENARIOS:
+            for name in (*SCENARIOS, FLOAT_RUN):
                 plant = _plant(mcfg, name)
-                runs[(m, name)] = simulate(plant, _scenario(name, m, quick), schedules,
-                                           controller=mcfg if plant is not mcfg else None, progress=progress)
-            runs[(m, "case2_10000_float")] = simulate(mcfg, _scenario("case2_10000", m, quick), schedules,
-                                                      precision="float", progress=progress)
+                scenario = _scenario("case2_10000" if name == FLOAT_RUN else name, m, quick)
+                precision = "float" if name == FLOAT_RUN else "double"
+                controller = mcfg if plant is not mcfg else None
+                if name in CONSTANT_SPEED:
+                    runs[(m, name)], windows[(m, name)], settled[(m, name)] = _settled_run(
+                        plant, scenario, schedules, controller, precision, progress, _fitted(cfg, name)[0],
+                        _freqs(cfg, name), _search_from(name, quick))
+                else:
+                    runs[(m, name)] = simulate(plant, scenario, schedules, controller=controller, progress=progress)
+                    windows[(m, name)], settled[(m, name)] = scenario.steady_window_s, None
         robust = {m: f.result()[m] for m, f in robust_of.items()}
         ticks, cost_notes = _uncounted(methods), []
         for (p, f) in zip(_PRECISIONS, counted):
@@ -443,61 +494,96 @@ def compare(cfg: Config, methods=tuple(COMPARED), quick: bool = False, progress=
 
     cost_ticks = (N1, N2)
     w_cogging = float(cfg.n_cogging)
-    rows = []
-    fits = {key: _fit_all(cfg, r, key[1] if key[1] in ("case2_6000",) else "case2_10000") for key, r in runs.items()
-            if key[1] in ("case2_6000", "case2_10000", "mismatch", "rotor_step", "case2_10000_float")}
+    fits = {key: r.harmonics("omega_rad_s", _fitted(cfg, key[1])[0], windows[key]) for key, r in runs.items()
+            if key[1] in CONSTANT_SPEED}
+    peaks = {key: largest_other_peak(r, windows[key], _fitted(cfg, key[1])[0], _freqs(cfg, key[1]), _top_rad_s(cfg))
+             for key, r in runs.items() if key[1] in CONSTANT_SPEED}
 
     def amp(m, name, w):
-        return min(fits[(m, name)].items(), key=lambda kv: abs(kv[0] - w))[1]
+        return nearest(fits[(m, name)], w)
 
+    scenario_rows = []
+    for (m, name), r in runs.items():
+        rms, ptp = error_stats(r, windows[(m, name)])
+        row = {"method": m, "scenario": name, "steady_from_s": windows[(m, name)][0],
+               "steady_to_s": windows[(m, name)][1], "settled": settled[(m, name)],
+               "cogging_dB": math.nan, "rotor_dB": math.nan, "error_rms_rad_s": rms, "error_peak_to_peak_rad_s": ptp,
+               "other_peak_rad_s": math.nan, "other_peak_amplitude_rad_s": math.nan, "other_peak_vs_pi_dB": math.nan,
+               "verdict": r.verdict}
+        if name in CONSTANT_SPEED:
+            rotor = _freqs(cfg, name)[1]
+            peak, pi_peak = peaks[(m, name)], peaks[("pi", name)]
+            row.update(cogging_dB=_db(amp(m, name, w_cogging), amp("pi", name, w_cogging)),
+                       rotor_dB=_db(amp(m, name, rotor), amp("pi", name, rotor)),
+                       other_peak_rad_s=peak.frequency_rad_s, other_peak_amplitude_rad_s=peak.amplitude_rad_s,
+                       other_peak_vs_pi_dB=_db(peak.amplitude_rad_s, pi_peak.amplitude_rad_s))
+        scenario_rows.append(row)
+    of = {(s["method"], s["scenario"]): s for s in scenario_rows}
+    rows = []
     for m in methods:
         row: dict[str, Any] = {"method": m}
-        for name, label in (("case2_6000", "6000rpm"), ("case2_10000", "10000rpm"), ("mismatch", "mismatch"),
-                            ("rotor_step", "rotor_step")):
-            rotor = _freqs(cfg, name)[1]
-            row[f"{label}_cogging_dB"] = _db(amp(m, name, w_cogging), amp("pi", name, w_cogging))
-            row[f"{label}_rotor_dB"] = _db(amp(m, name, rotor), amp("pi", name, rotor))
+        for name, label in (("case2_6000", "6000rpm"), ("case2_10000", "10000rpm")):
+            row[f"{label}_cogging_dB"] = of[(m, name)]["cogging_dB"]
+            row[f"{label}_rotor_dB"] = of[(m, name)]["rotor_dB"]
+        row["10000rpm_error_rms_rad_s"] = of[(m, "case2_10000")]["error_rms_rad_s"]
+        row["10000rpm_other_peak_vs_pi_dB"] = of[(m, "case2_10000")]["other_peak_vs_pi_dB"]
         verdicts = [runs[(m, name)].verdict for name in SCENARIOS]
         row["verdict"] = next((v for v in ("diverged", "diverging", "limit_cycle") if v in verdicts), "settled")
         r4 = runs[(m, "case4")]
-        w4 = r4.t_s >= r4.steady_window_s[0]
+        w4 = r4.t_s >= windows[(m, "case4")][0]
         row["case4_max_error_rad_s"] = float(np.max(np.abs(r4["omega_rad_s"][w4] - r4["omega_ref_rad_s"][w4])))
         rr = runs[(m, "reversal")]
         band = (np.abs(rr["omega_ref_rad_s"]) < REVERSAL_BAND_RAD_S) & (rr.t_s > 1.0)
         row["reversal_max_error_rad_s"] = float(np.max(np.abs(rr["omega_rad_s"][band] - rr["omega_ref_rad_s"][band])))
-        r2 = runs[(m, "case2_10000")]
-        start = ON_S if m != "pi" else math.nan
-        row["settling_cogging_s"] = _settling_s(cfg, r2, w_cogging, 10000 * RPM, start) if m != "pi" else math.nan
-        row["settling_rotor_s"] = _settling_s(cfg, r2, 10000 * RPM, 10000 * RPM, start) if m != "pi" else math.nan
+        r2, fitted = runs[(m, "case2_10000")], _fitted(cfg, "case2_10000")[0]
+        row["settling_cogging_s"] = _settling_s(r2, fitted, w_cogging, ON_S) if m != "pi" else math.nan
+        row["settling_rotor_s"] = _settling_s(r2, fitted, 10000 * RPM, ON_S) if m != "pi" else math.nan
         sat = [runs[(m, name)].saturated_fraction for name in SCENARIOS]
         row["voltage_saturated"] = max(s["voltage"] for s in sat)
         row["current_saturated"] = max(s["current"] for s in sat)
         row["phase_margin_deg"], row["rc_worst_factor"] = _analysis(method_config(cfg, m), m)
         row["state_bytes"] = _bytes(cfg, m)
-        row["float_minus_double_cogging_dB"] = _db(amp(m, "case2_10000_float", w_cogging), amp(m, "case2_10000", w_cogging))
+        row["float_minus_double_cogging_dB"] = _db(amp(m, FLOAT_RUN, w_cogging), amp(m, "case2_10000", w_cogging))
         row["robust_settled_fraction"] = robust.get(m, math.nan)
         row["instructions_per_tick"] = ticks[m]["double"]
         row["instructions_per_tick_float"] = ticks[m]["float"]
         rows.append(row)
+    left_out = sorted({f for name in CONSTANT_SPEED for f in _fitted(cfg, name)[1]})
+    unsettled = [f"{m} in {name}" for (m, name), s in settled.items() if s is False]
     notes = [
-        "Suppression: the true speed's harmonic fitted over the second half of each run (4 s; 1.5 s with --quick; "
-        "the rotor step: its last quarter, after the step), against PI's in the same scenario [dB]; negative is better.",
+        "Steady windows: each method's own in each constant-speed scenario (case 2, the mismatch, the rotor step "
+        "and the float build), measured from its run: the first start, from the switch-on (the rotor step: the "
+        f"step) in steps of {STEADY_STEP_S:g} s, whose window to the run's end (at least {STEADY_MIN_S:g} s) has "
+        f"each target's amplitude over its first and its second half within {SETTLED_DB:g} dB of each other; a run "
+        f"with no such window is run again twice as long, up to {MAX_LENGTHENING} times its duration (4 s; 1.5 s "
+        "with --quick). Case 4 and the reversal: the second half of the run.",
+        *([f"Not settled in {MAX_LENGTHENING} times the duration (its last {STEADY_MIN_S:g} s used): "
+           + ", ".join(unsettled) + "."] if unsettled else []),
+        *([f"Harmonics {', '.join(f'{f:g}' for f in left_out)} rad/s left out of every fit: longer in period "
+           f"than half the shortest steady window ({STEADY_MIN_S / 2:g} s)."] if left_out else []),
+        "Suppression: the true speed's harmonic fitted over the steady window, against PI's in the same scenario "
+        "(over PI's own window) [dB]; negative is better.",
+        "Speed error: omega - omega_ref over the steady window, its RMS and peak-to-peak. Largest other peak: the "
+        "largest line of the speed's Hann-windowed spectrum over the steady window outside the two targets "
+        f"(three lines either side), from 5 rad/s to the speed loop's Nyquist frequency ({_top_rad_s(cfg):.0f} "
+        "rad/s), its amplitude fitted with the run's harmonics, against PI's largest such peak in the same scenario "
+        "[dB]: positive is ripple PI does not have.",
         "Settling: from the switch-on at 0.25 s (before it every method runs the PI cascade) until the ripple "
         "(fitted over 0.15 s windows every 25 ms, by the window's start; one period of the lowest fitted harmonic "
         "where that is longer) stays within 10 % of its transient from PI's level to its final one (n/a: less than "
         "6 dB taken off).",
-        "state_bytes: the method's own state, tables and parameters beyond the PI cascade's, from the C sizes (double).",
-        "phase_margin_deg: the speed loop's at omega 1 rad/s on the lifted discrete loop (PI alone for pi and mprc, "
+        "State bytes: the method's own state, tables and parameters beyond the PI cascade's, from the C sizes (double).",
+        "Phase margin: the speed loop's at omega 1 rad/s on the lifted discrete loop (PI alone for pi and mprc, "
         "whose resonators are judged by their spectral radius in mprc design; for eso the ESO loop with its own "
         "controller, eso.controller_bandwidth_rad_s; for eso+res with the resonant terms at 6000 and 10000 rpm, "
-        "the smaller); rc_worst_factor: the repetitive controllers' plug-in "
+        "the smaller); RC factor: the repetitive controllers' plug-in "
         "condition (|q (1 - k_r a T e^(j w m Ts))|, or with both tables the spectral radius of the loop of their "
         "delays) at its largest over the frequencies to Nyquist (below 1: stable).",
-        f"robust_settled_fraction: the share of {robustness_points} Sobol points of the robustness study "
+        f"Robust fraction: the share of {robustness_points} Sobol points of the robustness study "
         "(mprc sweep --study robustness: J +-10 %, K_T +-5 %, L and R_s +-20 %, the disturbances +-50 %, a tick "
         "of extra speed delay or none, the rotor at 6000-10000 rpm; each method designed on the nominal plant) "
         "whose run settled (n/a: not run).",
-        "instructions_per_tick (_float: the float build): the mean instructions per 20 kHz tick of the method's "
+        "Instructions per tick (double; and the float build): the mean instructions per 20 kHz tick of the method's "
         "controller exported as C (mprc.deploy.cost, the driver of benchmarks/controller_cost.py: callgrind, "
         f"cc -O2 -ffp-contract=off, (Ir(N2) - Ir(N1)) / (N2 - N1) with N1, N2 = {cost_ticks[0]}, {cost_ticks[1]}), the speed task every "
         f"{cfg.speed_divider}th tick included, at omega 1 rad/s and rotor 10000 rpm with the compensation on as in "
@@ -506,7 +592,7 @@ def compare(cfg: Config, methods=tuple(COMPARED), quick: bool = False, progress=
         "ff: calibrated in this run by mprc calibrate's default move (2 turns each way at 0.5 rad/s, 256 entries, "
         "4 harmonic pairs of Nco theta, rotor at rest) unless the configuration has a table.",
     ]
-    return Comparison(rows, runs, notes, quick)
+    return Comparison(rows, scenario_rows, runs, windows, notes, quick, int(cfg.n_cogging))
 
 
 def compare_frame(cfg: Config | str = "corrected", methods=tuple(COMPARED), quick: bool = False, cost: bool = True,
@@ -529,7 +615,8 @@ def _figure(comp: Comparison, path: Path) -> None:
     for k, row in enumerate(comp.rows):
         m = row["method"]
         r = comp.runs[(m, "case2_10000")]
-        keep = r.t_s >= r.steady_window_s[0]
+        t0, t1 = comp.windows[(m, "case2_10000")]
+        keep = (r.t_s >= t0) & (r.t_s <= t1)
         x = r["omega_rad_s"][keep] - np.mean(r["omega_rad_s"][keep])
         dt = float(r.t_s[1] - r.t_s[0])
         spec = np.abs(np.fft.rfft(x * np.hanning(x.size))) * 2 / (0.5 * x.size)
@@ -537,13 +624,17 @@ def _figure(comp: Comparison, path: Path) -> None:
         sel = (w > 5) & (w < 2500)
         ax1.semilogy(w[sel], spec[sel], label=m, lw=0.9)
         ax2.plot(r.t_s, r["omega_rad_s"] - r["omega_ref_rad_s"] - 0.05 * k, label=f"{m} (offset -{0.05 * k:.2f})", lw=0.6)
-    ax1.set(xlabel="frequency [rad/s]", ylabel="speed amplitude [rad/s]", title="case 2, 10000 rpm: spectrum (steady half)")
+    ax1.set(xlabel="frequency [rad/s]", ylabel="speed amplitude [rad/s]", title="case 2, 10000 rpm: spectrum (each steady window)")
     ax2.set(xlabel="t [s]", ylabel="omega - omega_ref [rad/s]", title="case 2, 10000 rpm: speed error (switch-on at 0.25 s)")
     for ax in (ax1, ax2):
         ax.grid(True, alpha=0.3)
         ax.legend()
     fig.tight_layout()
     save_png(fig, path, 110)
+
+
+#: the widest the HTML page's body gets [px]: it fits a 1400 px window
+HTML_WIDTH_PX = 1300
 
 
 def write_comparison(comp: Comparison, out_dir: str | Path) -> dict[str, Path]:
@@ -559,15 +650,19 @@ def write_comparison(comp: Comparison, out_dir: str | Path) -> dict[str, Path]:
     paths["markdown"].write_text("\n".join(md))
     _figure(comp, paths["figure"])
     img = base64.b64encode(paths["figure"].read_bytes()).decode()
+    from mprc.tables import CSS
+
+    headline, *details = comp.tables()
     paths["html"].write_text(
-        "<!DOCTYPE html><html><head><meta charset='utf-8'><title>mprc compare</title><style>"
-        "body{font-family:sans-serif;margin:2em;max-width:1400px}table{border-collapse:collapse;font-size:12px}"
-        "td,th{border:1px solid #bbb;padding:3px 6px;text-align:right}th{background:#eee}</style></head><body>"
+        f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>mprc compare</title><style>{CSS}"
+        f"body{{max-width:{HTML_WIDTH_PX}px}}table{{font-size:12px}}td{{text-align:right}}</style></head><body>"
         "<h1>The alternatives to MPRC on the same plant</h1><ul>"
         + "".join(f"<li><b>{m}</b>: {html.escape(COMPARED[m])}</li>" for m in (r["method"] for r in comp.rows))
         + "</ul><p>" + html.escape("; ".join(f"{k}: {v}" for k, v in SCENARIOS.items())) + "</p>"
-        + comp.table().html() + "<ul>" + "".join(f"<li>{html.escape(n)}</li>" for n in comp.notes)
-        + f"</ul><figure><img alt='spectra and time traces' src='data:image/png;base64,{img}'>"
-        "<figcaption>Left: the speed's spectrum over the steady half of case 2 at 10000 rpm; right: the speed "
-        "error over the run, one method under the other.</figcaption></figure></body></html>")
+        + headline.html()
+        + f"<figure><img alt='spectra and time traces' src='data:image/png;base64,{img}'>"
+        "<figcaption>Left: the speed's spectrum over each method's steady window of case 2 at 10000 rpm; right: "
+        "the speed error over the run, one method under the other.</figcaption></figure>"
+        + "".join(t.html() for t in details)
+        + "<ul>" + "".join(f"<li>{html.escape(n)}</li>" for n in comp.notes) + "</ul></body></html>")
     return paths
