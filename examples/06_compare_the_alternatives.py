@@ -15,9 +15,10 @@ table = compare_frame("corrected", methods=("pi", "mprc", "rc", "eso"), quick=Tr
 print(table.filter(regex="method|dB|verdict|max_error").to_string())
 
 # %% [markdown]
-# With the quick durations the repetitive controller has not finished learning the 60 omega table
-# (it takes about 1.5 s; `mprc compare` without `--quick` runs 4 s and it reaches about 38-40 dB, as
-# MPRC does, which converges in 0.025 s). The observer loop (ADRC at w_c = 500 rad/s, w_o = 2500 rad/s,
-# 33 degrees of phase margin) takes about as much off 60 omega as the paper's PI and a few dB off the
-# rotor frequency: at 30 degrees its bandwidth is the PI's. `mprc compare --out DIR` writes the table
+# Each method is measured over its own steady window, from its run: the repetitive controller learns
+# its 60 omega table for about 2.5 s, so its quick runs (1.5 s) are run again longer until a window
+# settles, and it reaches about 40-42 dB, as MPRC does, whose window starts at 0.5 s.
+# The observer loop (ADRC at w_c = 500 rad/s, w_o = 2500 rad/s, 33 degrees of phase margin) takes
+# about as much off 60 omega as the paper's PI and a few dB off the rotor frequency: at 30 degrees
+# its bandwidth is the PI's. `mprc compare --out DIR` writes the table
 # with spectra and traces as HTML.

@@ -252,8 +252,8 @@ def test_the_tick_driver_links_statically_and_dynamically_where_there_is_no_stat
 
 def test_each_methods_number_is_that_of_a_run_twice_as_long_and_settled(comparison):
     """Each method's suppression in case 2 at 10000 rpm is measured over its own steady window: a run of 8 s
-    fitted over its last 2 s gives the same to within 1 dB (the rc row was 6.4 dB off with the quick runs'
-    second half, where its 60 omega ripple still falls: -34.2 against -40.6 dB)."""
+    fitted over its last 2 s gives the same to within 1 dB (the rc row read -15.7 dB at 60 omega over the
+    quick runs' second half, where its ripple still falls; settled, about -41.5 dB)."""
     cfg = preset("corrected")
     freqs = default_harmonics(cfg, 1.0, 10000 * RPM)
     long = {m: mprc.simulate(method_config(cfg, m), dataclasses.replace(_scenario("case2_10000", m, True), duration_s=8.0))

@@ -67,8 +67,8 @@ def _sim_method(method: str) -> str:
 
 def _scenario(name: str, method: str, quick: bool) -> Scenario:
     """The Scenario of ``name`` for ``method`` (``pi``: the compensation never on). Constant-speed runs
-    last 4 s (1.5 s with ``quick``), the summaries over their second half: the repetitive controller
-    takes about 1.5 s to learn its tables."""
+    last 4 s (1.5 s with ``quick``; `_settled_run` runs them again longer while they have not settled), case 4
+    and the reversal are summarised over their second half."""
     rotor, speed, on, steady = Profile.constant(10000 * RPM), Profile.constant(1.0), ON_S, None
     duration = 1.5 if quick else 4.0
     if name == "case2_6000":
@@ -412,7 +412,8 @@ def compare(cfg: Config, methods=tuple(COMPARED), quick: bool = False, progress=
     methods : sequence of str
         Among `COMPARED`; PI is always run (the reference).
     quick : bool
-        Shorter runs (a smoke test: the suppressions are less settled).
+        Shorter runs (a smoke test: 1.5 s instead of 4; a constant-speed run with no steady window is run
+        again longer, as without ``quick``).
     robustness_points : int, optional
         Sobol points of the robustness study per method (default `ROBUSTNESS_POINTS`, with ``quick``
         `ROBUSTNESS_POINTS_QUICK`; 0: not run).

@@ -12,15 +12,18 @@ def register(sub) -> None:
     p = sub.add_parser(
         "compare", help="run PI, MPRC, repetitive control and the disturbance observer on the same scenarios",
         description="Run each method (pi, mprc, rc, eso, eso+res, ff, ff+mprc) on case 2 at 6000 and 10000 rpm, case 4, a slow "
-                    "reversal, a rotor speed step and a plant mismatch, and write one table (comparison.json, "
-                    "comparison.md, comparison.html with the figure comparison.png) to --out. Every number "
-                    "comes from the runs of this call. Exit code 2 on bad input (an unknown method, a "
-                    "repetitive controller that its stability condition finds unstable).")
+                    "reversal, a rotor speed step and a plant mismatch, and write the tables (comparison.json, "
+                    "comparison.md, comparison.html with the figure comparison.png) to --out: a headline table, "
+                    "each method in each scenario over its own steady window (measured from its run) and the "
+                    "methods' details. Every number comes from the runs of this call. Exit code 2 on bad input "
+                    "(an unknown method, a repetitive controller that its stability condition finds unstable), "
+                    "before any run.")
     add_config_args(p)
     p.add_argument("--methods", default="pi,mprc,rc,eso,eso+res,ff,ff+mprc", metavar="M1,M2,...",
                    help="the methods, among pi, mprc, rc, eso, eso+res, ff (or ff+pi), ff+mprc (default all; pi always "
                         "runs: the reference)")
-    p.add_argument("--quick", action="store_true", help="shorter runs (a smoke test; the suppressions are less settled)")
+    p.add_argument("--quick", action="store_true", help="shorter runs (a smoke test: 1.5 s; a run with no steady window is run again twice as "
+                        "long, up to 4 times)")
     p.add_argument("--robustness", type=int, default=None, metavar="N",
                    help="Sobol points of the robustness study per method (default 64, 16 with --quick; 0: none)")
     p.add_argument("--no-cost", action="store_true",
