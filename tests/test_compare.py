@@ -216,8 +216,8 @@ def test_settling_time_fits_windows_long_enough_for_the_lowest_harmonic():
     class Run:
         t_s = t
 
-        def harmonics(self, name, fs, window):
-            return fit_harmonics(t, x, fs, window=window)
+        def __getitem__(self, name):
+            return x
 
     settling = _settling_s(Run(), freqs, target, on)
     # the ripple is within 10 % of its drop after tau ln 10 = 0.23 s; a window's fit is its average

@@ -28,7 +28,8 @@ from mprc.sim.result import Result
 from mprc.sim.scenario import RPM, Profile, Scenario, canonical_controller
 from mprc.sim.run import simulate
 from mprc.alternatives.steady import (SETTLED_DB, STEADY_MIN_S, STEADY_STEP_S, error_stats, largest_other_peak,
-                                     nearest, resolvable, steady_from)
+                                     nearest, resolvable, steady_from, thinned)
+from mprc.harmonics import fit_harmonics
 
 __all__ = ["COMPARED", "SCENARIOS", "Comparison", "check_methods", "method_config", "compare", "cost_controller",
            "instructions", "compare_frame", "check_rc_stable", "write_comparison"]
@@ -177,7 +178,7 @@ SETTLING_WINDOW_S = 0.15
 
 def _settling_s(r: Result, freqs, freq: float, start_s: float) -> float:
     """Time from ``start_s`` until the ripple at ``freq`` stays within 10 % of its transient: its amplitude,
-    fitted with ``freqs`` over windows of 0.15 s (or one period of the lowest fitted harmonic, if longer)
+    fitted with ``freqs`` (on the `steady.thinned` samples) over windows of 0.15 s (or one period of the lowest fitted harmonic, if longer)
     every 0.025 s (a window's start), below A_final + 0.1 (A_PI - A_final) from then on, A_PI fitted over
     the window before ``start_s`` and A_final the median of the last fifth [s]."""
     width = max(SETTLING_WINDOW_S, 2 * math.pi / min(freqs) + 2 * float(r.t_s[1] - r.t_s[0]))  # its samples span it
@@ -185,10 +186,11 @@ def _settling_s(r: Result, freqs, freq: float, start_s: float) -> float:
     if start_s - width < float(r.t_s[0]):  # PI's level before the switch-on cannot be fitted
         return math.nan
     starts = np.arange(start_s, t_end - width, 0.025)
-    amps = np.array([nearest(r.harmonics("omega_rad_s", freqs, (t0, t0 + width)), freq) for t0 in starts])
+    t, x = thinned(r, freqs)
+    amps = np.array([nearest(fit_harmonics(t, x, freqs, window=(t0, t0 + width)), freq) for t0 in starts])
     if amps.size < 4:
         return math.nan
-    before = nearest(r.harmonics("omega_rad_s", freqs, (start_s - width, start_s)), freq)
+    before = nearest(fit_harmonics(t, x, freqs, window=(start_s - width, start_s)), freq)
     final = float(np.median(amps[-max(2, amps.size // 5):]))
     if final > 0.5 * before:  # less than 6 dB taken off: no transient worth a settling time
         return math.nan

@@ -13,7 +13,7 @@ from mprc.harmonics import fit_harmonics
 from mprc.sim.result import Result
 
 __all__ = ["STEADY_MIN_S", "SETTLED_DB", "STEADY_STEP_S", "resolvable", "steady_from", "error_stats", "Peak",
-           "largest_other_peak", "nearest"]
+           "largest_other_peak", "nearest", "thinned"]
 
 #: the shortest steady window [s]: its second half still holds every fitted harmonic's period
 STEADY_MIN_S = 1.0
@@ -40,15 +40,23 @@ def _db(after: float, before: float) -> float:
     return 20.0 * math.log10(after / before) if after > 0 and before > 0 else math.nan
 
 
+def thinned(r: Result, freqs_rad_s) -> tuple[np.ndarray, np.ndarray]:
+    """(t [s], omega [rad/s]) of ``r`` on every k-th sample, k the largest that keeps 8 samples a period of
+    the highest of ``freqs_rad_s``: the short windows' fits of a 20 kHz run 15 times cheaper at 1047 rad/s."""
+    stride = max(1, int(math.pi / (4 * max(freqs_rad_s) * float(r.t_s[1] - r.t_s[0]))))
+    return r.t_s[::stride], r["omega_rad_s"][::stride]
+
+
 def steady_from(r: Result, freqs_rad_s, targets_rad_s, t_from_s: float) -> float | None:
     """The first window start, from ``t_from_s`` in steps of `STEADY_STEP_S`, whose window to the run's
     end (at least `STEADY_MIN_S` long) is steady (`SETTLED_DB`: its halves agree) at every target,
     fitting ``freqs_rad_s`` jointly; None when no window of the run is [s]."""
     t_end = float(r.t_s[-1])
+    t, x = thinned(r, freqs_rad_s)
     for t0 in np.arange(t_from_s, t_end - STEADY_MIN_S + 1e-9, STEADY_STEP_S):
         middle = 0.5 * (t0 + t_end)
-        first = r.harmonics("omega_rad_s", freqs_rad_s, (float(t0), middle))
-        second = r.harmonics("omega_rad_s", freqs_rad_s, (middle, t_end))
+        first = fit_harmonics(t, x, freqs_rad_s, window=(float(t0), middle))
+        second = fit_harmonics(t, x, freqs_rad_s, window=(middle, t_end))
         if all(abs(_db(nearest(second, f), nearest(first, f))) <= SETTLED_DB for f in targets_rad_s):
             return float(t0)
     return None
