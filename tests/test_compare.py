@@ -294,7 +294,7 @@ def test_the_tables_read_in_words_with_units(comparison):
         assert not [h for h in table.header if "_" in h], table.header
         for name, column in zip(table.header, zip(*table.rows)):
             if "[dB]" in name and "minus" not in name:
-                assert all(re.fullmatch(r"-?\d+\.\d|n/a", c) for c in column), (name, column)
+                assert all(re.fullmatch(r"-?\d+\.\d|n/a", c) and c != "-0.0" for c in column), (name, column)
             if "speed error" in name or name == "its amplitude":
                 assert all(re.fullmatch(r"\d+(\.\d+)? [µm]?rad/s|n/a", c) for c in column), (name, column)
     assert "60 ω at 10000 rpm [dB]" in headline.header

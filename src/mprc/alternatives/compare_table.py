@@ -85,7 +85,8 @@ def cell(value, kind: str) -> str:
     formats = {"dB": "{:.1f}", "dB2": "{:.2g}", "s": "{:.3g}", "fraction": "{:.3g}", "count": "{:.1f}",
                "int": "{:.0f}", "deg": "{:.1f}", "factor": "{:.3f}", "freq": "{:.0f}"}
     if kind in formats:
-        return formats[kind].format(value)
+        text = formats[kind].format(value)
+        return text[1:] if text.startswith("-") and not text.strip("-0.") else text  # -0.0: 0.0
     return engineering(float(value), kind)
 
 
