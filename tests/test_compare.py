@@ -298,6 +298,9 @@ def test_the_tables_read_in_words_with_units(comparison):
             if "speed error" in name or name == "its amplitude":
                 assert all(re.fullmatch(r"\d+(\.\d+)? [µm]?rad/s|n/a", c) for c in column), (name, column)
     assert "60 ω at 10000 rpm [dB]" in headline.header
+    from mprc.alternatives.compare_table import cell
+
+    assert cell(-0.005, "dB") == "0.0" and cell(0.0218, "rad/s") == "21.8 mrad/s" and cell(math.nan, "dB") == "n/a"
 
 
 def test_the_page_fits_a_1400_px_window(comparison, chromium, tmp_path):
