@@ -71,8 +71,9 @@ def test_every_figure_mprc_writes_keeps_the_backend_and_stays_out_of_pyplot(tmp_
                 figures.fig12_case4(run, tmp_path / "fig12.png", 0.1),
                 figures.fig_realistic(run, run, tmp_path / "realistic.png", 0.1)]
 
-    comparison = Comparison([{"method": "pi"}, {"method": "mprc"}],
-                            {("pi", "case2_10000"): pi, ("mprc", "case2_10000"): mp}, [], True)
+    runs = {("pi", "case2_10000"): pi, ("mprc", "case2_10000"): mp}
+    comparison = Comparison([{"method": "pi"}, {"method": "mprc"}], [], runs,
+                            {key: run.steady_window_s for key, run in runs.items()}, [], True, 60)
     _figure(comparison, tmp_path / "comparison.png")
     written.append(tmp_path / "comparison.png")
 
