@@ -108,7 +108,8 @@ def exported_design(tmp_path_factory) -> Path:
 #: workers in this order (`--no-loadscope-reorder` in pyproject.toml), so that no long file starts
 #: last while the other worker idles. A wrong or stale list costs only time.
 LONGEST_FIRST = ("test_reproduce.py", "test_export_fmu.py", "test_design.py", "test_compare.py", "test_fuzz.py",
-                 "test_export_c.py", "test_alternatives.py", "test_embedded_build.py", "test_sweep.py")
+                 "test_export_c.py", "test_alternatives.py", "test_design_verdict.py", "test_embedded_build.py",
+                 "test_sweep.py", "test_figure_backend.py")
 
 
 def pytest_collection_modifyitems(items):

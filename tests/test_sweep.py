@@ -569,14 +569,14 @@ print(tracemalloc.get_traced_memory()[1], code)
       "design": {"method": "grid"}}, "(1000000 x 1000000 values of gimbal.J_kgm2, mprc.eps_Omega) = 1000000000000 "
                                      "points is invalid: expected at most 1000000"),
 ])
-@pytest.mark.parametrize("yes", [[], ["--yes"]])
-def test_a_huge_design_is_refused_from_its_numbers_before_any_point_is_built(tmp_path, change, message, yes):
-    """n = 10^9 or a 10^6 x 10^6 grid: exit code 2 and one line, in a process whose peak memory stays
-    below 200 MB (counting the points from the spec's numbers; building them took all the memory)."""
+def test_a_huge_design_is_refused_from_its_numbers_before_any_point_is_built(tmp_path, change, message):
+    """n = 10^9 or a 10^6 x 10^6 grid, even with --yes (which lifts design.max_runs, not the ceiling): exit
+    code 2 and one line, in a process whose peak memory stays below 200 MB (counting the points from the
+    spec's numbers; building them took all the memory)."""
     path = write_spec(tmp_path / "huge.toml", SPEC | change)
     env = os.environ | {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
     proc = subprocess.run([sys.executable, "-c", BOUNDED_SWEEP, "sweep", str(path), "--out", str(tmp_path / "out"),
-                           "--workers", "1", *yes], capture_output=True, text=True, env=env, timeout=300)
+                           "--workers", "1", "--yes"], capture_output=True, text=True, env=env, timeout=300)
     peak, code = proc.stdout.split()
     assert code == "2" and proc.stderr.count("\n") == 1 and message in proc.stderr, proc.stderr
     assert int(peak) < 200e6
