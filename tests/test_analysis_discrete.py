@@ -16,7 +16,7 @@ from mprc.config.bank import names
 
 PAPER = preset("paper")
 LINEAR = {"disturbance.flux": False, "disturbance.friction": False}
-COGGING = PAPER.replace(LINEAR | {"disturbance.gyro": False, "cogging.T_Nm": [1.0]})  # 1 N m at 60 omega
+COGGING = PAPER.replace(LINEAR | {"disturbance.gyro": False, "cogging[1].T_Nm": 1.0})  # 1 N m at 60 omega
 GYRO = PAPER.replace(LINEAR | {"disturbance.cogging": False})
 CHAINS = {
     "sample": {},
@@ -74,7 +74,7 @@ def test_discrete_model_explains_the_gyro_ripple_the_continuous_model_misses():
 
 def test_mprc_harmonics_match_simulator():
     # every resonator on (the paper's gains and schedules), cogging and gyro torque together
-    cfg = PAPER.replace(LINEAR | {"cogging.T_Nm": [1.0]})
+    cfg = PAPER.replace(LINEAR | {"cogging[1].T_Nm": 1.0})
     run = simulate(cfg, rotor_speed=Profile.constant(W_ROTOR), speed_mprc_on_s=0.0, current_mprc_on_s=0.0)
     loop = DiscreteLoop(cfg, 1.0, W_ROTOR, names(cfg))
     assert loop.is_stable()

@@ -8,7 +8,7 @@ import pytest
 import mprc
 from mprc import RPM, Profile, Scenario
 from mprc.analysis.resonators import gain_field, gain_per_field
-from mprc.config.bank import bank, default_gain, names, resolve_name
+from mprc.config.bank import bank, default_gain, names
 from mprc.config import ConfigError, preset
 from mprc.deploy.export_c import design_header
 from mprc.sim.kernel import resolve_schedules
@@ -24,10 +24,6 @@ def test_the_paper_bank_and_its_derived_names_and_gains():
     assert d["current_elec_6"].gain == cfg["mprc.eps_i"] and d["speed_mech_60"].gain == cfg["mprc.eps_v"]
     assert [r.low_speed for r in bank(cfg)] == ["fade", "fade", "hold", "none"]
     assert d["current_elec_12"].frequency_rad_s(10, -2.0, 0.0) == 240.0
-    # the previous version's names mean the rows they meant, for any motor
-    assert resolve_name("speed_60", bank(cfg), 10) == "speed_mech_60"
-    assert resolve_name("speed_60", bank(cfg), 5) is None  # 6 p omega = 30 omega: this bank has none
-    assert resolve_name("current_12p", bank(cfg), 10) == "current_elec_12"
 
 
 def test_a_row_without_a_gain_takes_one_rule_in_the_bank_the_design_and_the_export():
@@ -99,7 +95,7 @@ def test_a_bank_row_naming_a_missing_schedule_is_refused_before_anything_runs():
     cfg = preset("corrected").replace({"resonator[3].schedule": "mine"})
     with pytest.raises(ConfigError, match=r"resonator\[3\]\.schedule = 'mine' is invalid"):
         mprc.simulate(cfg)
-    with pytest.raises(ConfigError, match="mprc.speed_rotor is no longer a key"):
+    with pytest.raises(ConfigError, match="unknown configuration key 'mprc.speed_rotor': expected one of mprc.eps_i"):
         preset("corrected").replace({"mprc.speed_rotor": False})
 
 

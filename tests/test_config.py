@@ -63,7 +63,7 @@ def test_every_field_has_unit_doc_and_a_valid_default():
     ({"sensors.speed_chain": "magic"}, "one of sample, position_difference, tracking_observer"),
     ({"sampling.f_speed_Hz": 3000}, "divides sampling.f_current_Hz"),
     ({"inverter.limit": "maybe"}, "true or false"),
-    ({"cogging.T_Nm": list(range(1, 10))}, "cogging has 9 rows: expected at most 8"),
+    ({"cogging": [{"n": n, "T_Nm": 1.0} for n in range(1, 10)]}, "cogging has 9 rows: expected at most 8"),
     ({"mprc.fade_high_rad_s": 0.01}, "above mprc.fade_low_rad_s"),
     ({"sampling.f_current_Hz": 100, "sampling.f_speed_Hz": 100}, "electrical time constant"),
 ])
@@ -75,7 +75,7 @@ def test_invalid_values_name_field_value_and_range(values, words):
 
 def test_toml_round_trip(tmp_path):
     cfg = preset("paper").replace({"mprc.eps_Omega": 0.05, "sensors.speed_chain": "tracking_observer",
-                                   "cogging.T_Nm": [1.0, 0.2], "cogging.phase_rad": [0.0, 0.5],
+                                   "cogging": [{"n": 1, "T_Nm": 1.0}, {"n": 2, "T_Nm": 0.2, "phase_rad": 0.5}],
                                    "load": [{"order": 2, "T_Nm": 0.1}],
                                    "rotor_torque": [{"order": 2, "T_Nm": 0.01, "phase_rad": 1.0}]})
     assert cfg["cogging"] == ({"n": 1, "T_Nm": 1.0, "phase_rad": 0.0}, {"n": 2, "T_Nm": 0.2, "phase_rad": 0.5})
@@ -137,6 +137,8 @@ def test_cli_params_lists_and_saves(tmp_path, capsys):
     ('[schedules.speed_ext_1]\nfrequency_rad_s = [0, 382]\ntheta = [0, 1]\n', "has keys"),
     ('[schedules.speed_ext_1]\nfrequency_rad_s = [382, 0]\ntheta_rad = [0, 1]\n', "strictly increasing"),
     ('[schedules.rotor]\nfrequency_rad_s = [0]\ntheta_rad = [0]\n', "[schedules.rotor] is for no resonator: expected one of current_elec_6"),
+    ('[schedules.speed_60]\nfrequency_rad_s = [0]\ntheta_rad = [0]\n', "[schedules.speed_60] is for no resonator: "
+     "expected one of current_elec_6, current_elec_12, speed_mech_60, speed_ext_1"),
 ])
 def test_schedule_files_are_checked(table, words, tmp_path, capsys):
     (tmp_path / "s.toml").write_text(table)
@@ -175,36 +177,29 @@ def test_cli_speed_profiles_track_the_ripple_by_angle(tmp_path, capsys, no_figur
         assert words in capsys.readouterr().err
 
 
-#: the paper preset as the previous version's `mprc params --save` wrote its disturbances
-OLD_DISTURBANCES = """
-[cogging]
-T_Nm = [1.13]
-phase_rad = [0.0]
-
-[flux]
-psi_d6_Wb = 0.00073
-psi_q6_Wb = 0.00073
-psi_d12_Wb = 0.00037
-psi_q12_Wb = 0.00037
-
-[rotor]
-JrAr_kgm2 = 1.5e-07
-J_r_kgm2 = 0.045
-phase_rad = 0.0
-"""
-
-
-def test_previous_version_configs_load_to_the_same_config(tmp_path):
-    (tmp_path / "old.toml").write_text("[mprc]\neps_Omega = 0.6\n" + OLD_DISTURBANCES)
-    assert load_config(tmp_path / "old.toml") == preset("paper")
-    changed = OLD_DISTURBANCES.replace("psi_d12_Wb = 0.00037", "psi_d12_Wb = 0.002").replace(
-        "T_Nm = [1.13]\nphase_rad = [0.0]", "T_Nm = [1.0, 0.3]\nphase_rad = [0.1, 0.2]")
-    (tmp_path / "old2.toml").write_text(changed)
-    cfg = load_config(tmp_path / "old2.toml")
-    assert cfg["flux"][1] == {"order": 12, "psi_d_Wb": 0.002, "psi_q_Wb": 0.00037}
-    assert cfg["cogging"] == ({"n": 1, "T_Nm": 1.0, "phase_rad": 0.1}, {"n": 2, "T_Nm": 0.3, "phase_rad": 0.2})
-    # the scalar keys of the previous version still work with --set and Config.replace
-    assert preset("paper").replace({"flux.psi_q6_Wb": "0.001"})["flux"][0]["psi_q_Wb"] == 0.001
+@pytest.mark.parametrize("text, words", [
+    ("[cogging]\nT_Nm = [1.13]\n", "unknown configuration key 'cogging.T_Nm': cogging is a list of [[cogging]] "
+                                   "rows with keys n, T_Nm, phase_rad (one cell: cogging[1].T_Nm)"),
+    ("[flux]\npsi_d6_Wb = 7.3e-4\n", "unknown configuration key 'flux.psi_d6_Wb': flux is a list of [[flux]] rows "
+                                     "with keys order, psi_d_Wb, psi_q_Wb (one cell: flux[1].order)"),
+    ("[mprc]\ncurrent_q = true\n", "unknown configuration key 'mprc.current_q': expected one of mprc.eps_i, "
+                                   "mprc.eps_v, mprc.eps_Omega, mprc.fade_low_rad_s, mprc.fade_high_rad_s, "
+                                   "mprc.hold_decay_s, mprc.marginal_time_constant_s"),
+    ("[gimbal]\nJ_kg = 0.02\n", "unknown configuration key 'gimbal.J_kg' (did you mean 'gimbal.J_kgm2'?): "
+                                "expected one of gimbal.J_kgm2,"),
+    ("[motr]\nR_s_ohm = 1\n", "unknown configuration key 'motr.R_s_ohm' (did you mean 'motor.R_s_ohm'?): "
+                              "expected section.key of a section motor, gimbal, rotor,"),
+])
+def test_an_unknown_key_exits_2_naming_it_and_the_keys_allowed(text, words, tmp_path, capsys):
+    """A disturbance table written as a [section] of scalar keys, a key of no field: one line naming
+    the key and what may stand there, for a file and for --set alike, and nothing loads."""
+    (tmp_path / "c.toml").write_text(text)
+    assert main(["params", "--config", str(tmp_path / "c.toml")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert words in err and "\n" not in err
+    section, key = text.split("\n")[:2]
+    assert main(["params", "--set", f"{section.strip('[]')}.{key.replace(' ', '')}"]) == 2
+    assert words in capsys.readouterr().err
 
 
 def test_new_tables_load_and_cells_set(tmp_path):
@@ -242,7 +237,8 @@ def test_a_cell_past_the_next_new_row_is_refused_naming_it(capsys):
     ("[[load]]\nT_Nm = 1\n", "load[1].order is missing: expected an integer"),
     ("".join(f"[[rotor_torque]]\norder = {m}\nT_Nm = 1\n" for m in range(2, 6)),
      "rotor_torque has 4 rows: expected at most 3"),
-    ("[flux]\npsi_d18_Wb = 1e-3\n", "flux.psi_d18_Wb is unknown: flux is now a list of [[flux]] rows"),
+    ("[flux]\npsi_d18_Wb = 1e-3\n", "unknown configuration key 'flux.psi_d18_Wb': flux is a list of [[flux]] rows "
+                                    "with keys order, psi_d_Wb, psi_q_Wb (one cell: flux[1].order)"),
     ("[disturbance]\ncogging_order = -60\n", "disturbance.cogging_order = -60 is invalid"),
     # the resonator bank
     ('[[resonator]]\nloop = "speed"\norder = 60\nangle = "mech"\n',
@@ -259,7 +255,8 @@ def test_a_cell_past_the_next_new_row_is_refused_naming_it(capsys):
      "resonator[1].schedule = 'mine' is invalid: expected paper, auto or the name of a [schedules.<name>] table"),
     ('[[resonator]]\nloop = "current"\nangle = "electrical"\norder = 6\naxes = "x"\n',
      "resonator[1].axes = 'x' is invalid: expected one of d, q, dq"),
-    ("[mprc]\nspeed_60 = true\n", "mprc.speed_60 is no longer a key: the resonators are the [[resonator]] rows"),
+    ("[mprc]\nspeed_60 = true\n", "unknown configuration key 'mprc.speed_60': expected one of mprc.eps_i, "
+                                  "mprc.eps_v, mprc.eps_Omega, mprc.fade_low_rad_s,"),
 ])
 def test_bad_rows_exit_2_with_one_line_naming_the_row(rows, words, tmp_path, capsys):
     (tmp_path / "bad.toml").write_text(rows)

@@ -11,7 +11,7 @@ from mprc.config import preset
 from mprc.sim.scenario import RPM, Profile, Scenario
 
 ONLY_COGGING = {"disturbance.flux": False, "disturbance.gyro": False, "disturbance.friction": False,
-                "cogging.T_Nm": [1.0]}
+                "cogging[1].T_Nm": 1.0}
 
 
 def test_pi_speed_ripple_from_1_Nm_at_60_omega_matches_gcv0():

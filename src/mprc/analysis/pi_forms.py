@@ -28,7 +28,7 @@ from mprc.analysis.resonator_loop import ResonatorLoop
 from mprc.config import Config, preset
 from mprc.sim.kernel import paper_schedules
 from mprc.sim.scenario import RPM
-from mprc.config.bank import bank, names, resolve_name
+from mprc.config.bank import bank, names
 from mprc.config.capacities import PI_FORMS
 
 __all__ = ["PAPER_ROTOR_SPEEDS_RAD_S", "complete_loop_eps_omega_limit", "pi_form_table"]
@@ -39,7 +39,7 @@ PAPER_ROTOR_SPEEDS_RAD_S = (6000 * RPM, 10000 * RPM)
 
 def rotor_resonator(cfg: Config) -> str:
     """The name of the bank's rotor-speed resonator of eq. (24) (speed loop, external angle, order 1)."""
-    name = resolve_name("speed_rotor", bank(cfg), cfg["motor.pole_pairs"])
+    name = next((d.name for d in bank(cfg) if d.loop == "speed" and d.external and d.order == 1), None)
     if name is None:
         raise ValueError("the bank has no rotor-speed resonator (speed loop, external angle, order 1): "
                          "eps_Omega has nothing to scale")

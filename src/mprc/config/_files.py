@@ -11,15 +11,13 @@ import tomli_w
 from mprc.config._field import ConfigError
 from mprc.config._presets import DEFAULT_PRESET, preset
 from mprc.config._schema import BY_NAME
-from mprc.config._values import LEGACY, Config
+from mprc.config._values import Config
 from mprc.config.toml_io import read_toml
 from mprc.outputs import write_text_atomic
 
 def load_config(path: str | Path, base: Config | None = None) -> Config:
     """Read a TOML file of ``[section] symbol_unit = value`` tables and ``[[name]]`` rows over ``base``
-    (default: the ``DEFAULT_PRESET``). A table given replaces the base's rows as a whole. The
-    previous version's ``[cogging] T_Nm, phase_rad`` and ``[flux] psi_d6_Wb, ...`` still load (into
-    the rows: `_apply_legacy`)."""
+    (default: the ``DEFAULT_PRESET``). A table given replaces the base's rows as a whole."""
     data = read_toml(path, "config")
     flat: dict[str, Any] = {}
     data.pop("schedules", None)  # phase schedules: mprc.config.schedules.load_schedules reads them
@@ -31,13 +29,6 @@ def load_config(path: str | Path, base: Config | None = None) -> Config:
             continue
         if not isinstance(table, dict):
             raise ConfigError(f"config file {str(path)!r}: top-level key {section!r} must be a [table]")
-        if field is not None:  # [cogging] / [flux] of the previous version
-            for key in table:
-                if f"{section}.{key}" not in LEGACY:
-                    now = " now" if f"{section}.{key}".split(".")[0] in ("cogging", "flux") else ""
-                    raise ConfigError(f"config file {str(path)!r}: {section}.{key} is unknown: {section} is{now} "
-                                      f"a list of [[{section}]] rows with keys "
-                                      f"{', '.join(c.name for c in field.columns)}")
         for key, value in table.items():
             flat[f"{section}.{key}"] = value
     return (base or preset(DEFAULT_PRESET)).replace(flat)

@@ -1,8 +1,9 @@
-"""`Config`: a validated set of values of the schema's fields, with the previous version's keys and
-``name[i].column`` cells written into their tables."""
+"""`Config`: a validated set of values of the schema's fields, with ``name[i].column`` cells
+written into their tables."""
 
 from __future__ import annotations
 
+import difflib
 import math
 import re
 from typing import Any
@@ -21,26 +22,15 @@ class Config:
 
     def __init__(self, values: dict[str, Any] | None = None, _base: dict[str, Any] | None = None):
         merged = dict(_base) if _base is not None else {f.name: f.default for f in SCHEMA}
-        legacy, cells = {}, {}
-        for key in values or {}:
-            if key in LEGACY and key.split(".")[0] in (values or {}):
-                table = key.split(".")[0]
-                raise ConfigError(f"{key} and {table} are both given: expected one of them (write [[{table}]] rows)")
+        cells = {}
         for key, value in (values or {}).items():
-            if key in LEGACY:
-                legacy[key] = value
-                continue
             cell = CELL.fullmatch(key)
             if cell and cell[1] in BY_NAME and BY_NAME[cell[1]].kind == "table":
                 cells[key] = (cell[1], int(cell[2]), cell[3], value)
                 continue
-            if key in _REMOVED:
-                raise ConfigError(f"{key} is no longer a key: {_REMOVED[key]}")
             if key not in BY_NAME:
-                raise ConfigError(f"unknown configuration key {key!r}{_suggest(key)}")
+                raise ConfigError(_unknown(key))
             merged[key] = BY_NAME[key].check(value)
-        if legacy:
-            _apply_legacy(merged, legacy)
         if cells:
             _set_cells(merged, cells)
         self._values = merged
@@ -48,7 +38,7 @@ class Config:
 
     def __getitem__(self, key: str) -> Any:
         if key not in self._values:
-            raise KeyError(f"unknown configuration key {key!r}{_suggest(key)}")
+            raise KeyError(_unknown(key))
         return self._values[key]
 
     def as_dict(self) -> dict[str, Any]:
@@ -168,75 +158,8 @@ class Config:
                                   f"electrical order is {d.multiple(p)} times the gimbal speed, expected at most 1e6")
 
 
-_BANK_HINT = ("the resonators are the [[resonator]] rows (`mprc params` lists them; the paper's are "
-              "current_elec_6, current_elec_12, speed_mech_60, speed_ext_1)")
-#: keys of the previous version's fixed resonators, and what to write instead
-_REMOVED = {
-    "mprc.current_q": f"{_BANK_HINT}; give each current row its axes, e.g. --set resonator[1].axes=d",
-    "mprc.current_d": f"{_BANK_HINT}; give each current row its axes, e.g. --set resonator[1].axes=q",
-    "mprc.current_12p": f"{_BANK_HINT}; leave the row out, or silence it: --set resonator[2].gain=0",
-    "mprc.speed_60": f"{_BANK_HINT}; leave the row out, or silence it: --set resonator[3].gain=0",
-    "mprc.speed_rotor": f"{_BANK_HINT}; leave the row out, or silence it: --set resonator[4].gain=0",
-}
-
 #: ``name[i].column`` of a table cell (``--set flux[1].psi_d_Wb=1e-3``), rows counted from 1
 CELL = re.compile(r"([a-z_]+)\[(\d+)\]\.([A-Za-z_0-9]+)")
-
-#: keys of the previous version's disturbances (one scalar or list per key), which still load:
-#: `_apply_legacy` writes them into the tables
-LEGACY = ("cogging.T_Nm", "cogging.phase_rad", "flux.psi_d6_Wb", "flux.psi_q6_Wb", "flux.psi_d12_Wb",
-           "flux.psi_q12_Wb")
-
-
-def _apply_legacy(merged: dict[str, Any], legacy: dict[str, Any]) -> None:
-    """The previous version's keys onto the tables in ``merged``: ``cogging.T_Nm = [T1, T2, ...]``
-    (with ``cogging.phase_rad``) are the cogging rows n = 1, 2, ...; ``flux.psi_d6_Wb`` is the
-    ``psi_d_Wb`` of the flux row of order 6 (added when there is none), and so on."""
-    old = {r["n"]: r for r in merged["cogging"]}
-    amplitudes = legacy.get("cogging.T_Nm")
-    phases = legacy.get("cogging.phase_rad")
-    if amplitudes is not None or phases is not None:
-        lists = {}
-        for key, value in (("cogging.T_Nm", amplitudes), ("cogging.phase_rad", phases)):
-            if value is None:
-                continue
-            if isinstance(value, str):
-                value = [v for v in value.strip("[] ").split(",") if v.strip()]
-            if not isinstance(value, (list, tuple)):
-                raise ConfigError(f"{key} = {value!r} is invalid: expected a list of numbers (better: write "
-                                  f"[[cogging]] rows of n, T_Nm, phase_rad)")
-            lists[key] = list(value)
-        if amplitudes is None:
-            lists["cogging.T_Nm"] = [old[n]["T_Nm"] if n in old else 0.0 for n in range(1, len(phases) + 1)]
-        T = lists["cogging.T_Nm"]
-        ph = lists.get("cogging.phase_rad") or []
-        if ph and len(ph) != len(T):
-            raise ConfigError(f"cogging.phase_rad = {ph} is invalid: expected as many entries as cogging.T_Nm "
-                              f"({len(T)}) or none (better: write [[cogging]] rows of n, T_Nm, phase_rad)")
-        rows = [{"n": n, "T_Nm": t, "phase_rad": ph[n - 1] if ph else old[n]["phase_rad"] if n in old else 0.0}
-                for n, t in enumerate(T, start=1)]
-        merged["cogging"] = BY_NAME["cogging"].check(rows)
-    rows = [dict(r) for r in merged["flux"]]
-    changed = False
-    for k in (6, 12):
-        for axis in ("d", "q"):
-            key = f"flux.psi_{axis}{k}_Wb"
-            if key not in legacy:
-                continue
-            value = legacy[key]
-            try:
-                value = BY_NAME["flux"].columns[1].check(value)
-            except ConfigError:
-                raise ConfigError(f"{key} = {value!r} is invalid: expected a number in [-1, 1] (better: write "
-                                  f"a [[flux]] row with order = {k}, psi_{axis}_Wb = ...)") from None
-            row = next((r for r in rows if r["order"] == k), None)
-            if row is None:
-                row = {"order": k, "psi_d_Wb": 0.0, "psi_q_Wb": 0.0}
-                rows.append(row)
-            row[f"psi_{axis}_Wb"] = value
-            changed = True
-    if changed:
-        merged["flux"] = BY_NAME["flux"].check(rows)
 
 
 def _set_cells(merged: dict[str, Any], cells: dict[str, tuple[str, int, str, Any]]) -> None:
@@ -260,10 +183,24 @@ def _set_cells(merged: dict[str, Any], cells: dict[str, tuple[str, int, str, Any
         merged[name] = BY_NAME[name].check(rows)
 
 
-def _suggest(key: str) -> str:
-    import difflib
-
-    close = difflib.get_close_matches(key, BY_NAME, n=1)
-    return f" (did you mean {close[0]!r}? `mprc params` lists all keys)" if close else \
-        " (`mprc params` lists all keys)"
-
+def _unknown(key: str) -> str:
+    """Why ``key`` is refused, and the keys allowed in its place: a table's columns (its cells are
+    ``name[i].column``), the keys of its section, or the sections."""
+    section = key.split(".")[0]
+    field = BY_NAME.get(section)
+    if field is not None and field.kind == "table":
+        column = key.split(".", 1)[1] if "." in key else field.columns[0].name
+        if column not in (c.name for c in field.columns):
+            column = field.columns[0].name
+        return (f"unknown configuration key {key!r}: {section} is a list of [[{section}]] rows with keys "
+                f"{', '.join(c.name for c in field.columns)} (one cell: {section}[1].{column})")
+    keys = [f.name for f in SCHEMA if f.name.split(".")[0] == section and f.kind != "table"]
+    close = difflib.get_close_matches(key, keys or BY_NAME, n=1, cutoff=0.8)
+    guess = f" (did you mean {close[0]!r}?)" if close else ""
+    if keys:
+        return f"unknown configuration key {key!r}{guess}: expected one of {', '.join(keys)}"
+    sections = dict.fromkeys(f.name.split(".")[0] for f in SCHEMA if f.kind != "table")
+    tables = [f.name for f in SCHEMA if f.kind == "table"]
+    return (f"unknown configuration key {key!r}{guess}: expected section.key of a section "
+            f"{', '.join(sections)}, or a cell name[i].column of a table {', '.join(tables)} "
+            f"(`mprc params` lists every key)")

@@ -16,8 +16,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-__all__ = ["LOOPS", "ANGLES", "LOW_SPEED", "AXES", "RES_MAX", "ResonatorDef", "PAPER_BANK", "bank", "LEGACY_NAMES",
-           "resolve_name", "parse_name", "names", "by_name", "default_low_speed", "default_gain"]
+__all__ = ["LOOPS", "ANGLES", "LOW_SPEED", "AXES", "RES_MAX", "ResonatorDef", "PAPER_BANK", "bank",
+           "parse_name", "names", "by_name", "default_low_speed", "default_gain"]
 
 #: the C enums mprc_loop, mprc_angle and mprc_low_speed (servo.h), in their order
 LOOPS = ("current", "speed")
@@ -39,9 +39,6 @@ PAPER_BANK = (
     {"loop": "speed", "angle": "mechanical", "order": 60},
     {"loop": "speed", "angle": "external", "order": 1},
 )
-
-#: the previous version's fixed resonator names (schedule files and configurations written by it)
-LEGACY_NAMES = ("current_6p", "current_12p", "speed_60", "speed_rotor")
 
 
 def default_low_speed(loop: str, angle: str) -> str:
@@ -170,24 +167,3 @@ def parse_name(name: str) -> tuple[str, str, int] | None:
     if len(parts) != 3 or parts[0] not in LOOPS or parts[1] not in long or not parts[2].isdigit() or int(parts[2]) < 1:
         return None
     return parts[0], long[parts[1]], int(parts[2])
-
-
-def resolve_name(name: str, defs, pole_pairs: int) -> str | None:
-    """The bank's name for ``name``: itself, or for one of `LEGACY_NAMES` the row it meant (the
-    current loop at 6 p or 12 p omega, the speed loop at 6 p omega, the speed loop at Omega); None
-    when the bank has no such row."""
-    names = {d.name for d in defs}
-    if name in names:
-        return name
-    if name not in LEGACY_NAMES:
-        return None
-    loop = "current" if name.startswith("current") else "speed"
-    for d in defs:
-        if d.loop != loop:
-            continue
-        if name == "speed_rotor" and d.external and d.order == 1:
-            return d.name
-        multiple = {"current_6p": 6, "current_12p": 12, "speed_60": 6}.get(name)
-        if multiple is not None and not d.external and d.multiple(pole_pairs) == multiple * pole_pairs:
-            return d.name
-    return None

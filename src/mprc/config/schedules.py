@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 import tomli_w
 
-from mprc.config.bank import ResonatorDef, bank, parse_name, resolve_name
+from mprc.config.bank import ResonatorDef, bank, parse_name
 from mprc.errors import InputError
 from mprc.outputs import write_text_atomic
 from mprc.config.toml_io import read_toml
@@ -130,9 +130,8 @@ def paper_schedule(resonator: ResonatorDef | str, pole_pairs: int = 10) -> Sched
 def load_schedules(path, cfg) -> dict[str, Schedule]:
     """Schedules from the ``[schedules.<name>]`` tables of a TOML file (a config file may hold them).
 
-    Each table is named for a resonator of ``cfg``'s bank (the previous version's ``current_6p``,
-    ``current_12p``, ``speed_60``, ``speed_rotor`` name the rows they meant), or is a table that
-    a ``[[resonator]]`` row names as its ``schedule``. Other tables (the ``[design]`` record, a
+    Each table is named for a resonator of ``cfg``'s bank, or is a table that a ``[[resonator]]``
+    row names as its ``schedule``. Other tables (the ``[design]`` record, a
     configuration's sections) are not read. Each has ``frequency_rad_s`` and ``theta_rad`` (lists
     of one length) and optionally ``interpolate`` (default false). The result holds those tables
     only: the resonators without one keep their row's schedule.
@@ -146,8 +145,7 @@ def load_schedules(path, cfg) -> dict[str, Schedule]:
     out = {}
     keys = {"frequency_rad_s", "theta_rad", "interpolate"}
     for name, table in tables.items():
-        key = resolve_name(name, defs, cfg["motor.pole_pairs"]) or (name if name in named else None)
-        if key is None:
+        if name not in named and name not in {d.name for d in defs}:
             raise InputError(f"{where}: [schedules.{name}] is for no resonator: expected one of "
                              f"{', '.join(d.name for d in defs)}"
                              + (f" or a row's schedule name ({', '.join(sorted(named))})" if named else ""))
@@ -158,7 +156,7 @@ def load_schedules(path, cfg) -> dict[str, Schedule]:
         if not isinstance(table.get("interpolate", False), bool):
             raise InputError(f"{section}: interpolate = {table['interpolate']!r} is invalid: expected true or false")
         try:
-            out[key] = Schedule(table["frequency_rad_s"], table["theta_rad"], table.get("interpolate", False))
+            out[name] = Schedule(table["frequency_rad_s"], table["theta_rad"], table.get("interpolate", False))
         except (TypeError, ValueError) as exc:
             raise InputError(f"{section} is invalid: {exc}") from None
     return out

@@ -13,7 +13,7 @@ import numpy as np
 
 from mprc.sim.binding import (BANK_CODES, N_CH, PI_FORM_CODES, SCHEDULE_MAX, SPEED_CHAIN_CODES, WINDOW_STATS,
                         PlantParams, PlantState, core)
-from mprc.config.bank import AXES, bank, resolve_name
+from mprc.config.bank import AXES, bank
 from mprc.sim.binding import STATUS as _C_STATUS
 from mprc.config import Config, ConfigError
 from mprc.config.capacities import ESO_HARMONICS_MAX
@@ -40,10 +40,10 @@ def paper_schedules(cfg: Config) -> dict[str, Schedule]:
 
 
 def resolve_schedules(cfg: Config, schedules: dict[str, Schedule] | None = None) -> dict[str, Schedule]:
-    """Every resonator's schedule, by name: the one ``schedules`` gives for its name (or for the
-    previous version's name of it), else its row's: ``paper``, ``auto`` (`mprc.analysis.auto_schedule.auto_schedules`,
-    computed once for all such rows) or the table of that name in ``schedules``."""
-    defs, given = _given_by_row(cfg, schedules)
+    """Every resonator's schedule, by name: the one ``schedules`` gives for its name, else its row's:
+    ``paper``, ``auto`` (`mprc.analysis.auto_schedule.auto_schedules`, computed once for all such
+    rows) or the table of that name in ``schedules``."""
+    defs, given = bank(cfg), schedules or {}
     p = cfg["motor.pole_pairs"]
     auto = None
     out = {}
@@ -77,16 +77,9 @@ def schedule_sources(cfg: Config, schedules: dict[str, Schedule] | None, origin:
     ``origin`` (what gave ``schedules``, e.g. ``schedule file s.toml``) for a table of ``schedules``
     under its name, ``origin [schedules.<table>]`` for the table its row names there, else
     ``paper (its row's)`` or ``auto (its row's)``."""
-    defs, given = _given_by_row(cfg, schedules)
+    defs, given = bank(cfg), schedules or {}
     words = {"given": origin, "paper": "paper (its row's)", "auto": "auto (its row's)"}
     return {d.name: words.get(_choice(d, given), f"{origin} [schedules.{d.schedule}]") for d in defs}
-
-
-def _given_by_row(cfg: Config, schedules: dict[str, Schedule] | None):
-    """The bank of ``cfg``, and ``schedules`` with the previous version's names replaced by the rows' names."""
-    defs = bank(cfg)
-    p = cfg["motor.pole_pairs"]
-    return defs, {resolve_name(name, defs, p) or name: sched for name, sched in (schedules or {}).items()}
 
 
 def _choice(d, given: dict) -> str:
