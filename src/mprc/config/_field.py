@@ -23,11 +23,12 @@ class Field:
     ----------
     name : str - dotted key, ``section.symbol_unit``
     default : value of the ``paper`` preset
-    kind : one of ``float``, ``int``, ``bool``, ``choice``, ``floats`` (a list of floats),
-        ``table`` (a list of rows, each a dict of the ``columns``: a TOML ``[[name]]`` array)
+    kind : one of ``float``, ``int``, ``bool``, ``choice``, ``name`` (one of ``choices`` or any
+        identifier), ``floats`` (a list of floats), ``table`` (a list of rows, each a dict of the
+        ``columns``: a TOML ``[[name]]`` array)
     lo, hi : float - inclusive valid range for numbers (list entries too)
     doc : str - meaning, unit and source
-    choices : tuple of str - for ``choice`` fields
+    choices : tuple of str - for ``choice`` fields (and the keywords of a ``name`` field)
     max_len : int - for ``floats`` fields, and the most rows of a ``table`` (its C capacity)
     lo_open : bool - True when ``lo`` itself is not allowed (a strictly positive quantity)
     columns : tuple of Field - for ``table`` fields: one per column (its default is used when a
@@ -181,32 +182,43 @@ def _default_text(col: Field) -> str:
     return f" (default {col.default:g})" if isinstance(col.default, (int, float)) else f" (default {col.default})"
 
 
-def _t(name, default, doc, columns, key, max_len):
+def table_field(name, default, doc, columns, key, max_len):
+    """A ``table`` field: rows of ``columns`` (each a Field), no two sharing ``key``, at most
+    ``max_len``; ``default`` is its rows, stored with every column filled in."""
     field = Field(name, (), "table", doc, max_len=max_len, columns=tuple(columns), key=key)
-    return dataclasses.replace(field, default=field.check(list(default)))  # the rows with every column
+    return dataclasses.replace(field, default=field.check(list(default)))
 
 
-def _f(name, default, doc, lo=-math.inf, hi=math.inf, lo_open=False):
+def number_field(name, default, doc, lo=-math.inf, hi=math.inf, lo_open=False):
+    """A ``float`` field in [lo, hi] ((lo, hi] with ``lo_open``)."""
     return Field(name, default, "float", doc, lo, hi, lo_open=lo_open)
 
 
-def _i(name, default, doc, lo, hi):
+def integer_field(name, default, doc, lo, hi):
+    """An ``int`` field in [lo, hi]."""
     return Field(name, default, "int", doc, lo, hi)
 
 
-def _b(name, default, doc):
+def switch_field(name, default, doc):
+    """A ``bool`` field: on or off."""
     return Field(name, default, "bool", doc)
 
 
-def _c(name, default, doc, choices):
+def choice_field(name, default, doc, choices):
+    """A ``choice`` field: one of ``choices``."""
     return Field(name, default, "choice", doc, choices=tuple(choices))
 
 
-def _opt(name, doc, lo=-math.inf, hi=math.inf):
+def name_field(name, default, doc, keywords):
+    """A ``name`` field: one of ``keywords`` or any identifier (the name of a table elsewhere)."""
+    return Field(name, default, "name", doc, choices=tuple(keywords))
+
+
+def optional_number_field(name, doc, lo=-math.inf, hi=math.inf):
+    """A table's ``float`` column in [lo, hi] that a row may leave out (then None)."""
     return Field(name, None, "float", doc, lo, hi, optional=True)
 
 
-def _l(name, default, doc, lo, hi, max_len):
+def numbers_field(name, default, doc, lo, hi, max_len):
+    """A ``floats`` field: a list of at most ``max_len`` numbers, each in [lo, hi]."""
     return Field(name, list(default), "floats", doc, lo, hi, max_len=max_len)
-
-
