@@ -7,7 +7,7 @@ import pytest
 from mprc.deploy.c_template import fill, template
 
 TEMPLATES = ("design.h.in", "resonator_row.h.in", "rc_row.h.in", "main.c.in", "testbench.h.in", "testbench.c.in",
-             "ticks.c.in")
+             "ticks.c.in", "fmu_model.h.in", "fmu_model_body.h.in")
 
 
 def test_inline_and_block_placeholders_are_replaced_once():
