@@ -601,6 +601,24 @@ def test_tunable_parameters_are_found_as_monomials_of_the_configuration():
     assert product.coef == CFG["mprc.eps_v"] * CFG["mprc.eps_Omega"] and product.scaled
 
 
+@pytest.mark.parametrize("kind", ("controller", "closed-loop"))
+def test_the_tunable_assignments_come_in_the_structs_order_whatever_the_string_hashing(kind):
+    """Two exports of one design write the same mprc_fmu_model.h (and so the same token and binary): the
+    assignments of `tunables` are in the struct's order, in processes of different PYTHONHASHSEED."""
+    import os
+    import subprocess
+    import sys
+
+    code = ("from mprc.config import preset; from mprc.deploy.fmu.export import _builders; "
+            "from mprc.deploy.fmu.parameters import flatten, tunables; from mprc.sim.scenario import Scenario; "
+            f"build = _builders({kind!r}, None, Scenario()); cfg = preset('corrected'); "
+            "order = [p for p, _, _ in flatten(build(cfg))]; paths = [a.path for a in tunables(cfg, build)[1]]; "
+            "print(paths == sorted(paths, key=order.index), *paths)")
+    runs = [subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                           env={**os.environ, "PYTHONHASHSEED": str(seed)}).stdout for seed in range(4)]
+    assert runs[0].startswith("True ") and runs == runs[:1] * 4, runs
+
+
 def test_flatten_reads_every_scalar_as_getattr_does():
     """`parameters.flatten` (one struct.unpack_from over a layout made once per struct type) gives what
     walking the struct member by member gives: the units' structs in both precisions, a struct of every

@@ -177,7 +177,8 @@ def tunables(cfg: Config, build: Callable[[Config], C.Structure]) -> tuple[list[
     tunables : list of Tunable
         The keys that move some field of the struct, each as a monomial; in schema order.
     assignments : list of Assignment
-        For every field they move, how the FMU computes it from them.
+        For every field they move, how the FMU computes it from them; in the struct's order (the
+        same for every run, whatever Python's string hashing).
     """
     base = {path: (ctype, value) for path, ctype, value in flatten(build(cfg))}
     linear: dict[str, tuple[float, dict[str, float], float]] = {}  # key -> (x0, {path: slope}, trial x1)
@@ -193,7 +194,7 @@ def tunables(cfg: Config, build: Callable[[Config], C.Structure]) -> tuple[list[
                 break
         if len(seen) < 2 or not (seen[0][1] or seen[1][1]):
             continue  # no effect on this unit
-        paths = set(seen[0][1]) | set(seen[1][1])
+        paths = [p for p in base if p in seen[0][1] or p in seen[1][1]]  # in the struct's order
         slopes = {}
         for p in paths:
             ctype, f0 = base[p]
@@ -230,7 +231,8 @@ def tunables(cfg: Config, build: Callable[[Config], C.Structure]) -> tuple[list[
     index = {k: i for i, k in enumerate(chosen)}
     out = [Tunable(k, fields[k], linear[k][0]) for k in chosen]
     assignments = []
-    for p, keys in movers.items():
+    for p in (q for q in base if q in movers):  # in the struct's order
+        keys = movers[p]
         if any(k in dropped for k in keys):
             continue
         ctype, f0 = base[p]
