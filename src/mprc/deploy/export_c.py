@@ -23,8 +23,9 @@ of ``core/sim/src/plant.c`` and ``sim.c``; ``tests/test_export_c.py`` compiles i
 standalone library and compares it with ``mprc.simulate``.
 
 The C text of every file is a template of ``templates/`` (package data: ``design.h.in`` with
-``resonator_row.h.in`` and ``rc_row.h.in``, ``main.c.in``, ``testbench.h.in``, ``testbench.c.in``),
-filled by `mprc.deploy.c_template.fill`; this module computes the values and their comments.
+``resonator_row.h.in``, ``rc_row.h.in`` and ``verdict_macros.h.in``, ``main.c.in``, ``testbench.h.in``,
+``testbench.c.in``), filled by `mprc.deploy.c_template.fill`; this module computes the values and their
+comments.
 """
 
 from __future__ import annotations
@@ -302,18 +303,13 @@ def _envelope_text(scan) -> str:
 
 
 def _verdict_macros(up: str, scan) -> list[str]:
+    """The envelope scan's verdict, worst spectral radius and envelope as macros (``verdict_macros.h.in``)."""
     if scan is None:
         return []
     w, W = scan.omegas_rad_s, scan.rotor_speeds_rad_s
-    return [
-        f"#define {up}_ENVELOPE_STABLE {int(scan.stable)} /* 1: stable over the whole envelope scan; 0: UNSTABLE */",
-        f"#define {up}_WORST_SPECTRAL_RADIUS {_num(scan.worst['spectral_radius'])} /* largest closed-loop "
-        "|eigenvalue| per speed period over the envelope (below 1: stable) */",
-        f"#define {up}_ENVELOPE_OMEGA_MIN_RAD_S {_num(w.min())} /* the envelope: gimbal speed |omega| [rad/s] */",
-        f"#define {up}_ENVELOPE_OMEGA_MAX_RAD_S {_num(w.max())}",
-        f"#define {up}_ENVELOPE_ROTOR_MIN_RAD_S {_num(W.min())} /* rotor speed Omega [rad/s] */",
-        f"#define {up}_ENVELOPE_ROTOR_MAX_RAD_S {_num(W.max())}",
-    ]
+    return fill(template("verdict_macros.h.in"), NAME_UPPER=up, STABLE=str(int(scan.stable)),
+                WORST_SPECTRAL_RADIUS=_num(scan.worst["spectral_radius"]), OMEGA_MIN=_num(w.min()),
+                OMEGA_MAX=_num(w.max()), ROTOR_MIN=_num(W.min()), ROTOR_MAX=_num(W.max())).splitlines()
 
 
 def envelope_scan(cfg: Config, schedules: dict[str, Schedule] | None = None, omega_range_rad_s=None,
