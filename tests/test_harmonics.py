@@ -11,7 +11,7 @@ import pytest
 
 from mprc.cli import main
 from mprc.errors import InputError
-from mprc.harmonics import Harmonic, fit_angle_harmonics, fit_harmonics
+from mprc.harmonics import Harmonic, fit_angle_harmonics, fit_harmonics, left_out_note
 from figureless import no_figure  # noqa: F401  (a fixture)
 
 # (frequency rad/s, amplitude, phase rad): two close frequencies (3 rad/s apart over a 10 s
@@ -252,11 +252,68 @@ def test_analyze_fits_what_the_simulate_summary_fits_by_default(tmp_path, capsys
     for ours, theirs in zip(fit, summary["speed_harmonics"], strict=True):
         assert ours == pytest.approx(theirs, rel=1e-12, abs=1e-15)
     assert main(["analyze", series, "--column", "omega_rad_s", *config]) == 0
-    assert f"fitted together at {len(fit)} frequencies (the configured orders at omega_ref 1 rad/s, Omega 1047.2 rad/s)" \
-        in capsys.readouterr().out
+    assert f"fitted together at {len(fit)} frequencies (the configured orders of preset corrected with --set " \
+           f"motor.pole_pairs=4, at omega_ref 1 rad/s, Omega 1047.2 rad/s)" in capsys.readouterr().out
     assert main(["analyze", series, "--column", "omega_rad_s", "--harmonics", "120", "--json"]) == 0
     (alone,) = json.loads(capsys.readouterr().out)
     assert abs(alone["amplitude_rad_s"] / fit[2]["amplitude_rad_s"] - 1) > 1e-3
+
+
+#: a motor of 4 pole pairs and 9 slots (cogging order 72) with a load torque once per turn (1 rad/s at 1 rad/s)
+OTHER_MOTOR = ("[motor]\npole_pairs = 4\nslots = 9\n[[cogging]]\nn = 1\nT_Nm = 0.3\n"
+               "[[load]]\norder = 1\nT_Nm = 0.08\n")
+
+
+@pytest.mark.parametrize("fmt", ["npz", "parquet"])
+def test_analyze_fits_the_orders_of_the_run_in_the_file_s_metadata(tmp_path, capsys, no_figure, fmt):
+    """An .npz or .parquet time series carries its run's configuration: without --preset, --config or
+    --set, analyze fits that configuration's orders (24, 48, 72, ... rad/s here, as the summary), not the
+    default preset's (60, 120, ...), and says so; an explicit configuration wins. The 1 rad/s of the load
+    row is left out of both with the same note. (Before, analyze fitted the default preset's orders.)"""
+    (tmp_path / "m.toml").write_text(OTHER_MOTOR)
+    out = tmp_path / "run"
+    assert main(["simulate", "--config", str(tmp_path / "m.toml"), "--rotor-rpm", "10000", "--duration", "0.6",
+                 "--format", fmt, "--out", str(out)]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    simulate_note = capsys.readouterr().err
+    assert simulate_note == left_out_note([1.0], 0.3, "the summary", "steady window") + "\n"
+    series = str(out / f"timeseries.{fmt}")
+    assert main(["analyze", series, "--column", "omega_rad_s", "--json"]) == 0
+    captured = capsys.readouterr()
+    fit = json.loads(captured.out)
+    assert [h["frequency_rad_s"] for h in fit][:3] == [24.0, 48.0, 72.0]
+    for ours, theirs in zip(fit, summary["speed_harmonics"], strict=True):
+        assert ours == pytest.approx(theirs, rel=1e-12, abs=1e-15)
+    assert captured.err == left_out_note([1.0], 0.299975, "the fit", "window") + "\n"
+    assert main(["analyze", series, "--column", "omega_rad_s"]) == 0
+    assert "frequencies (the configured orders of the run's configuration in the file's metadata, at omega_ref " \
+           "1 rad/s" in capsys.readouterr().out
+    assert main(["analyze", series, "--column", "omega_rad_s", "--preset", "corrected", "--json"]) == 0
+    assert [h["frequency_rad_s"] for h in json.loads(capsys.readouterr().out)][:2] == [60.0, 120.0]
+
+
+def test_analyze_of_a_csv_file_fits_the_default_preset_s_orders_and_says_so(tmp_path, capsys, no_figure):
+    """A CSV file has no metadata: the default preset's orders are fitted and named as such."""
+    (tmp_path / "m.toml").write_text(OTHER_MOTOR)
+    assert main(["simulate", "--config", str(tmp_path / "m.toml"), "--rotor-rpm", "10000", "--duration", "0.6",
+                 "--out", str(tmp_path)]) == 0
+    capsys.readouterr()
+    assert main(["analyze", str(tmp_path / "timeseries.csv"), "--column", "omega_rad_s"]) == 0
+    out = capsys.readouterr().out
+    assert "(the configured orders of preset corrected, at omega_ref 1 rad/s" in out
+    assert [float(line.split()[0]) for line in out.splitlines()[2:4]] == [60.0, 120.0]
+
+
+def test_analyze_notes_the_orders_its_window_leaves_out(tmp_path, capsys, no_figure):
+    """A 0.1 s window cannot resolve 60 rad/s (period 0.105 s): it is left out of the fit with the note
+    that mprc simulate gives for its summary (`left_out_note`), on stderr. (Before, without a word.)"""
+    assert main(["simulate", "--rotor-rpm", "10000", "--duration", "0.6", "--out", str(tmp_path)]) == 0
+    capsys.readouterr()
+    assert main(["analyze", str(tmp_path / "timeseries.csv"), "--column", "omega_rad_s",
+                 "--window", "0.5,0.6", "--json"]) == 0
+    captured = capsys.readouterr()
+    assert [h["frequency_rad_s"] for h in json.loads(captured.out)][0] == 120.0
+    assert captured.err == "note: 60 rad/s left out of the fit: longer in period than the 0.1 s window\n"
 
 
 @pytest.mark.parametrize("columns, words", [

@@ -11,7 +11,8 @@ from numpy.typing import ArrayLike
 
 from mprc.errors import InputError
 
-__all__ = ["Harmonic", "fit_harmonics", "fit_angle_harmonics", "SAMPLES_PER_PARAMETER", "default_harmonics"]
+__all__ = ["Harmonic", "fit_harmonics", "fit_angle_harmonics", "SAMPLES_PER_PARAMETER", "default_harmonics",
+           "summary_harmonics", "left_out_note"]
 
 SAMPLES_PER_PARAMETER = 3
 """Fewest samples in the window per fitted parameter."""
@@ -284,3 +285,13 @@ def summary_harmonics(cfg, omega_rad_s: float, rotor_speed_rad_s: float, span_s:
     candidates = default_harmonics(cfg, omega_rad_s, rotor_speed_rad_s)
     kept = [f for f in candidates if 2 * math.pi / f <= span_s]
     return kept, [f for f in candidates if f not in kept]
+
+
+def left_out_note(left_out_rad_s: Sequence[float], span_s: float, fit: str, window: str) -> str:
+    """The note on the frequencies `summary_harmonics` left out (longer in period than the
+    ``span_s`` [s] window): ``fit`` names what they are left out of and ``window`` the window
+    (for `mprc simulate`: "the summary", "steady window"); "" when none is."""
+    if not left_out_rad_s:
+        return ""
+    return (f"note: {', '.join(f'{f:g}' for f in left_out_rad_s)} rad/s left out of {fit}: longer in period "
+            f"than the {span_s:g} s {window}")

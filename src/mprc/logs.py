@@ -1,10 +1,11 @@
 """Time-series logs read back: a CSV file with a header row (a rig's measurements, or `mprc simulate`'s
 own), or mprc's .npz and .parquet time series, as float arrays by column name (`mprc analyze`,
-`mprc calibrate --log`)."""
+`mprc calibrate --log`), and the run's metadata that those two formats carry."""
 
 from __future__ import annotations
 
 import csv
+import json
 import math
 from pathlib import Path
 
@@ -12,7 +13,7 @@ import numpy as np
 
 from mprc.errors import InputError
 
-__all__ = ["read_columns", "column_names"]
+__all__ = ["read_columns", "column_names", "read_metadata"]
 
 
 def read_columns(path: Path, names: list[str]) -> dict[str, np.ndarray]:
@@ -55,6 +56,35 @@ def column_names(path: Path) -> list[str]:
             return [name.strip() for name in next(csv.reader(file), [])]
     except Exception:  # noqa: BLE001 - reported by the read itself
         return []
+
+
+def read_metadata(path: Path) -> dict | None:
+    """The run's metadata in mprc's .npz or .parquet time series (`mprc.sim.run.run_metadata`:
+    ``config``, ``scenario``, ...); None for a CSV file, which has none, or a file without it.
+    InputError for metadata that is not a JSON object."""
+    try:
+        if path.suffix == ".npz":
+            with np.load(path) as archive:
+                text = str(archive["metadata"]) if "metadata" in archive.files else None
+        elif path.suffix == ".parquet":
+            import pyarrow.parquet as pq
+
+            raw = (pq.read_metadata(path).metadata or {}).get(b"metadata")
+            text = raw.decode() if raw is not None else None
+        else:
+            return None
+    except Exception:  # noqa: BLE001 - reported by the read of the columns
+        return None
+    if text is None:
+        return None
+    try:
+        metadata = json.loads(text)
+    except ValueError:
+        metadata = None
+    if not isinstance(metadata, dict):
+        raise InputError(f"{path} has metadata that is not a JSON object: expected the run's metadata, "
+                         f"as mprc simulate writes it")
+    return metadata
 
 
 def _read_binary(path: Path, names: list[str]) -> dict[str, np.ndarray]:

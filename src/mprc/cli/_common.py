@@ -10,17 +10,21 @@ from mprc.config import DEFAULT_PRESET, PRESETS, Config, load_config, parse_over
 from mprc.errors import InputError
 from mprc.config.schedules import Schedule, load_schedules
 
-__all__ = ["add_config_args", "config_from_args", "parse_floats", "add_schedule_arg", "schedules_from_args",
+__all__ = ["add_config_args", "config_from_args", "config_given", "config_origin", "parse_floats", "add_schedule_arg", "schedules_from_args",
            "schedules_with_sources",
            "design_record", "export_design", "check_new_file"]
 
 
-def add_config_args(parser: argparse.ArgumentParser) -> None:
+def add_config_args(parser: argparse.ArgumentParser, default: str = "") -> None:
+    """The --preset, --config and --set options; ``default`` says what stands when none is given
+    (empty: the default preset), and --preset is then None unless given (`config_given`)."""
     group = parser.add_argument_group("configuration")
     choice = group.add_mutually_exclusive_group()
-    choice.add_argument("--preset", default=DEFAULT_PRESET, help=f"built-in configuration: {', '.join(PRESETS)} "
-                        f"(default: {DEFAULT_PRESET}, stable over the whole design envelope; paper: the "
-                        f"paper's own gains, for reproduction)")
+    stable = f"{DEFAULT_PRESET}, stable over the whole design envelope"
+    choice.add_argument("--preset", default=None if default else DEFAULT_PRESET,
+                        help=f"built-in configuration: {', '.join(PRESETS)} (default: "
+                             f"{f'{default}; {stable}' if default else stable}; paper: the "
+                             f"paper's own gains, for reproduction)")
     choice.add_argument("--config", metavar="FILE", help=f"TOML file of [section] key = value over the "
                         f"{DEFAULT_PRESET} preset")
     group.add_argument("--set", metavar="KEY=VALUE", action="append", default=[],
@@ -30,8 +34,22 @@ def add_config_args(parser: argparse.ArgumentParser) -> None:
 
 def config_from_args(args: argparse.Namespace) -> Config:
     """The Config that --preset/--config and --set describe (raises ConfigError)."""
-    base = load_config(args.config) if args.config else preset(args.preset)
+    base = load_config(args.config) if args.config else preset(args.preset or DEFAULT_PRESET)
     return base.replace(parse_overrides(args.set))
+
+
+def config_given(args: argparse.Namespace) -> bool:
+    """Whether --preset, --config or --set was given (with `add_config_args`' ``default``)."""
+    return bool(args.preset or args.config or args.set)
+
+
+def config_origin(args: argparse.Namespace) -> str:
+    """Which configuration `config_from_args` chose, in words: ``preset corrected with --set K=V``,
+    ``config file m.toml``."""
+    origin = f"preset {args.preset or DEFAULT_PRESET}" if not args.config else f"config file {Path(args.config).name}"
+    if args.set:
+        origin += " with " + ", ".join(f"--set {item}" for item in args.set)
+    return origin
 
 
 def parse_floats(text: str, option: str, positive: bool = False) -> list[float]:
@@ -103,10 +121,7 @@ def export_design(args: argparse.Namespace) -> dict:
     checked) of `mprc.deploy.export_c.export_c` and `mprc.deploy.fmu.export_fmu`."""
     cfg = config_from_args(args)
     schedules, schedule_text = schedules_from_args(args, cfg)
-    origin = f"preset {args.preset}" if not args.config else f"config file {Path(args.config).name}"
-    if args.set:
-        origin += " with " + ", ".join(f"--set {item}" for item in args.set)
-    return {"cfg": cfg, "schedules": schedules, "origin": f"{origin}, {schedule_text}",
+    return {"cfg": cfg, "schedules": schedules, "origin": f"{config_origin(args)}, {schedule_text}",
             "schedule_sources": {name: schedule_text for name in schedules or {}},  # tables equal to the paper's say so
             "record": design_record(args)}
 

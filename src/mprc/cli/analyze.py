@@ -5,14 +5,16 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import sys
 from pathlib import Path
 
 import numpy as np
 
-from mprc.cli._common import add_config_args, config_from_args
+from mprc.cli._common import add_config_args, config_from_args, config_given, config_origin
+from mprc.config import Config, ConfigError
 from mprc.errors import InputError
-from mprc.harmonics import fit_harmonics, summary_harmonics
-from mprc.logs import column_names, read_columns
+from mprc.harmonics import fit_harmonics, left_out_note, summary_harmonics
+from mprc.logs import column_names, read_columns, read_metadata
 
 __all__ = ["register", "run"]
 
@@ -43,15 +45,18 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--harmonics", metavar="F1,F2,...",
                         help="angular frequencies to fit [rad/s], comma-separated (default, for mprc's own time "
                              "series at constant speeds: the configured orders at the speeds of its "
-                             "omega_ref_rad_s and rotor_speed_rad_s columns, as mprc simulate's summary fits; "
-                             "the configuration is --preset/--config/--set, give the run's)")
+                             "omega_ref_rad_s and rotor_speed_rad_s columns, as mprc simulate's summary fits, "
+                             "those longer in period than the window left out with a note; the configuration "
+                             "is the run's, which .npz and .parquet files carry, unless --preset, --config or "
+                             "--set is given; a CSV file carries none: give the run's)")
     parser.add_argument("--window", metavar="T0,T1",
                         help="fit only samples with T0 <= t <= T1 [s] "
                              "(default: the second half of the record, the steady state)")
     parser.add_argument("--json", action="store_true",
                         help='print a JSON list of {"frequency_rad_s", "amplitude[_UNIT]", "phase_rad"}, as the '
                              'simulation summary (UNIT from the column name, e.g. omega_rad_s -> amplitude_rad_s)')
-    add_config_args(parser)
+    add_config_args(parser, default="the run's, from the metadata of an .npz or .parquet file, else "
+                                    "the default preset")
     parser.set_defaults(func=run)
 
 
@@ -130,8 +135,8 @@ SPEED_COLUMNS = ("omega_ref_rad_s", "rotor_speed_rad_s")
 
 def _configured_orders(args: argparse.Namespace, t_s: np.ndarray, columns: dict, window) -> tuple[list[float], str]:
     """The frequencies `mprc simulate`'s summary fits (`summary_harmonics`) at the speeds of the
-    ``SPEED_COLUMNS`` over ``window``, on the configuration of --preset/--config/--set, and the
-    words that say so; InputError where the speeds vary there."""
+    ``SPEED_COLUMNS`` over ``window``, on `_run_config`'s configuration, and the words that say so
+    (the note on those left out goes to stderr, as simulate's); InputError where the speeds vary there."""
     inside = (t_s >= window[0]) & (t_s <= window[1])
     if not inside.any():
         raise InputError(f"--window {window[0]:g},{window[1]:g} holds no sample of {args.file}")
@@ -142,11 +147,29 @@ def _configured_orders(args: argparse.Namespace, t_s: np.ndarray, columns: dict,
             raise InputError(f"{name} varies from {values.min():g} to {values.max():g} rad/s over the window: "
                              f"the orders' frequencies move, give --harmonics F1,F2,...")
         speeds.append(float(values[0]))
-    freqs, _ = summary_harmonics(config_from_args(args), *speeds, window[1] - window[0])
+    cfg, origin = _run_config(args)
+    span_s = window[1] - window[0]
+    freqs, left_out = summary_harmonics(cfg, *speeds, span_s)
+    if left_out:
+        print(left_out_note(left_out, span_s, "the fit", "window"), file=sys.stderr)
     if not freqs:
         raise InputError(f"no configured order has a period within the {window[1] - window[0]:g} s window "
                          f"at omega_ref {speeds[0]:g} rad/s, Omega {speeds[1]:g} rad/s: give --harmonics F1,F2,...")
-    return freqs, f" (the configured orders at omega_ref {speeds[0]:g} rad/s, Omega {speeds[1]:g} rad/s)"
+    return freqs, f" (the configured orders of {origin}, at omega_ref {speeds[0]:g} rad/s, Omega {speeds[1]:g} rad/s)"
+
+
+def _run_config(args: argparse.Namespace) -> tuple[Config, str]:
+    """The configuration whose orders are fitted, and its name: the run's, from the metadata of
+    an .npz or .parquet time series (`read_metadata`), unless --preset, --config or --set is
+    given or the file carries none (a CSV file), then `config_from_args`'."""
+    metadata = None if config_given(args) else read_metadata(args.file)
+    if metadata is None or "config" not in metadata:
+        return config_from_args(args), config_origin(args)
+    try:
+        return Config(metadata["config"]), "the run's configuration in the file's metadata"
+    except ConfigError as exc:
+        raise InputError(f"{args.file}'s metadata holds a configuration that is refused ({exc}): give the "
+                         f"run's with --config FILE") from None
 
 
 def _numbers(option: str, text: str, count: int | None = None) -> list[float]:

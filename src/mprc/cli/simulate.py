@@ -10,7 +10,7 @@ from mprc.cli._common import (add_config_args, add_schedule_arg, config_from_arg
                                    schedules_with_sources)
 from mprc.config import parse_overrides
 from mprc.errors import InputError
-from mprc.harmonics import summary_harmonics
+from mprc.harmonics import left_out_note, summary_harmonics
 from mprc.sim.guards import scenario_warnings
 from mprc.interrupts import deferred_interrupt
 from mprc.outputs import Staging
@@ -111,8 +111,7 @@ def run(args) -> int:
     else:
         freqs, left_out = summary_harmonics(plant, speed.points[0][1], rotor.points[0][1], t1 - t0)
         if left_out:
-            print(f"note: {', '.join(f'{f:g}' for f in left_out)} rad/s left out of the "
-                  f"summary: longer in period than the {t1 - t0:g} s steady window", file=sys.stderr)
+            print(left_out_note(left_out, t1 - t0, "the summary", "steady window"), file=sys.stderr)
     if args.controller == "rc":
         from mprc.alternatives.compare import check_rc_stable
 
