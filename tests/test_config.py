@@ -224,12 +224,26 @@ def test_new_tables_load_and_cells_set(tmp_path):
     assert [r["order"] for r in cfg3["flux"]] == [6, 2, 4, 5]
 
 
-def test_a_cell_past_the_next_new_row_is_refused_naming_it(capsys):
-    """Two flux rows: flux[5] would leave rows 3 and 4 empty; the error names the row that was given."""
-    assert main(["params", "--preset", "paper", "--set", "flux[5].order=6"]) == 2
-    assert capsys.readouterr().err.strip() == (
-        "mprc params: error: flux[5].order = '6' is invalid: flux has 2 rows, expected a row from 1 to 3 "
-        "(a new row comes right after the last; rows are counted from 1)")
+@pytest.mark.parametrize("cells, message", [
+    (["flux[5].order=6"], "flux[5].order = '6' is invalid: flux has 2 rows, expected a row from 1 to 3 (the "
+                          "existing rows 1 to 2, or 3 for a new row at the end; rows are counted from 1, at most 8: "
+                          "the C core's capacity)"),
+    (["cogging[9].n=1"], "cogging[9].n = '1' is invalid: cogging has 1 row, expected a row from 1 to 2 (the "
+                         "existing row 1, or 2 for a new row at the end; rows are counted from 1, at most 8: the C "
+                         "core's capacity)"),
+    (["cogging[0].n=1"], "cogging[0].n = '1' is invalid: cogging has 1 row, expected a row from 1 to 2 (the "
+                         "existing row 1, or 2 for a new row at the end; rows are counted from 1, at most 8: the C "
+                         "core's capacity)"),
+    ([f"load[{i}].order={i}" for i in range(1, 6)],
+     "load[5].order = '5' is invalid: load has 4 rows, expected a row from 1 to 4 (the existing rows 1 to 4; rows "
+     "are counted from 1, at most 4: the C core's capacity)"),
+])
+def test_a_cell_past_the_next_new_row_is_refused_with_the_rows_there_are(capsys, cells, message):
+    """Every table refuses a row index by one rule, in one message: how many rows it has and which
+    indexes are allowed, the existing rows and the next new one within the C core's capacity (before,
+    cogging[9] of 1 row said "from 1 to 8", the capacity, and flux[5] of 2 rows "from 1 to 3")."""
+    assert main(["params", "--preset", "paper", *[a for cell in cells for a in ("--set", cell)]]) == 2
+    assert capsys.readouterr().err == f"mprc params: error: {message}\n"
 
 
 @pytest.mark.parametrize("rows, words", [

@@ -246,13 +246,14 @@ def _set_cells(merged: dict[str, Any], cells: dict[str, tuple[str, int, str, Any
     tables: dict[str, list[dict[str, Any]]] = {}
     for key, (name, index, column, value) in sorted(cells.items(), key=lambda kv: kv[1][1]):
         rows = tables.setdefault(name, [dict(r) for r in merged[name]])
-        field = BY_NAME[name]
-        if not 1 <= index <= field.max_len:
-            raise ConfigError(f"{key} is invalid: expected a row from 1 to {field.max_len} (rows are "
-                              f"counted from 1; {name} has {len(merged[name])})")
-        if index > len(rows) + 1:
-            raise ConfigError(f"{key} = {value!r} is invalid: {name} has {len(rows)} rows, expected a row from 1 to "
-                              f"{len(rows) + 1} (a new row comes right after the last; rows are counted from 1)")
+        n, capacity = len(rows), BY_NAME[name].max_len
+        last = min(n + 1, capacity)  # the rows there are, and a new one at the end within the capacity
+        if not 1 <= index <= last:
+            allowed = [f"the existing row{f's 1 to {n}' if n > 1 else ' 1'}"] if n else []
+            allowed += [f"{n + 1} for a new row at the end"] if n < capacity else []
+            raise ConfigError(f"{key} = {value!r} is invalid: {name} has {n} row{'s' * (n != 1)}, expected a row "
+                              f"from 1 to {last} ({', or '.join(allowed)}; rows are counted from 1, at most "
+                              f"{capacity}: the C core's capacity)")
         if index == len(rows) + 1:
             rows.append({})
         rows[index - 1][column] = value
