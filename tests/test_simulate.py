@@ -152,3 +152,26 @@ def test_default_harmonics_and_order_tracks_follow_the_configured_orders():
                                    "rotor_torque": [{"order": 2, "T_Nm": 0.01}]})
     assert cfg.disturbance_orders() == ([8, 72], [1, 2])
     assert default_harmonics(cfg, -1.0, 100.0) == [8.0, 24.0, 48.0, 72.0, 100.0, 144.0, 200.0, 216.0, 288.0]
+
+
+@pytest.mark.parametrize("controller", ["ff", "ff+mprc"])
+def test_a_refused_run_says_so_in_one_line_before_any_analysis(tmp_path, capsys, monkeypatch, controller):
+    """An empty feedforward table is refused alone on stderr (no "left out" note of the 1 rad/s load
+    order first), before the summary's frequencies and the pre-run checks (the stability scan of
+    ff+mprc, seconds) are analysed: here they fail if they run. (Before: the note came first, and
+    the refusal after the analysis.)"""
+    from mprc.cli import main, simulate
+
+    def analysis(*args, **kwargs):
+        raise AssertionError("the analysis ran before the refusal")
+
+    monkeypatch.setattr(simulate, "summary_harmonics", analysis)
+    monkeypatch.setattr(simulate, "scenario_warnings", analysis)
+    (tmp_path / "m.toml").write_text("[motor]\npole_pairs = 4\nslots = 9\n[[load]]\norder = 1\nT_Nm = 0.08\n")
+    out = tmp_path / "out"
+    assert main(["simulate", "--config", str(tmp_path / "m.toml"), "--controller", controller,
+                 "--out", str(out)]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == "" and not out.exists()
+    assert captured.err == ("mprc simulate: error: ff.table_A = [] is invalid: expected the table of a calibration "
+                            "(mprc calibrate --save FILE, then --config FILE)\n")

@@ -106,16 +106,18 @@ def run(args) -> int:
         if short:
             raise InputError(f"--harmonics {short[0]:g} rad/s has a period longer than the {t1 - t0:g} s "
                              f"steady window: lengthen --duration or move --steady-from")
-    elif not (speed.is_constant and rotor.is_constant):
-        freqs = []  # the frequencies move: the summary's speed_orders track them instead
-    else:
-        freqs, left_out = summary_harmonics(plant, speed.points[0][1], rotor.points[0][1], t1 - t0)
-        if left_out:
-            print(left_out_note(left_out, t1 - t0, "the summary", "steady window"), file=sys.stderr)
     if args.controller == "rc":
         from mprc.alternatives.compare import check_rc_stable
 
         check_rc_stable(cfg, scenario)
+    _check_run(plant, cfg, scenario, schedules, args.precision)
+    # every refusal is out: the analysis and its notes and warnings follow
+    if not args.harmonics and not (speed.is_constant and rotor.is_constant):
+        freqs = []  # the frequencies move: the summary's speed_orders track them instead
+    elif not args.harmonics:
+        freqs, left_out = summary_harmonics(plant, speed.points[0][1], rotor.points[0][1], t1 - t0)
+        if left_out:
+            print(left_out_note(left_out, t1 - t0, "the summary", "steady window"), file=sys.stderr)
     bank = runs_bank(args.controller)
     warnings = scenario_warnings(cfg, scenario, schedules, bank, design_record(args))
     if bank and missing:
@@ -173,16 +175,10 @@ def _run(cfg, controller, scenario, schedules, args, stage, every):
     Config without --plant-set), streaming every ``every``-th tick to the time-series file;
     returns the Result of the steady window (every tick) for the summary, one of the whole run
     with at most about ``PLOT_POINTS`` samples for the figure, and the file's path."""
-    from mprc.sim.kernel import MAX_RECORD_BYTES, run_kernel
+    from mprc.sim.kernel import run_kernel
     from mprc.sim.run import run_metadata
 
-    ticks = int(round(scenario.duration_s / cfg.T_current_s))
-    t_from = scenario.steady_window_s[0] - 0.5 * cfg.T_current_s
-    window_ticks = ticks - int(t_from / cfg.T_current_s)
-    if len(SUMMARY_CHANNELS) * window_ticks * 8 > MAX_RECORD_BYTES:
-        raise InputError(f"the {scenario.duration_s - scenario.steady_window_s[0]:g} s steady window, which the "
-                         f"summary reads at every tick, would take {len(SUMMARY_CHANNELS) * window_ticks * 8 / 2 ** 30:.1f}"
-                         f" GiB: expected at most {MAX_RECORD_BYTES / 2 ** 30:g} GiB (shorten it with --steady-from)")
+    ticks, t_from, window_ticks = _window_ticks(cfg, scenario)
     writer = SeriesWriter(stage.path / f"timeseries.{args.format}", every)
     window = Recorder(window_ticks, 1, t_from, SUMMARY_CHANNELS)
     plot_every = max(every, ticks // PLOT_POINTS)
@@ -198,6 +194,34 @@ def _run(cfg, controller, scenario, schedules, args, stage, every):
         raise
     return (Result(window.signals(), metadata, scenario.steady_window_s, run.windows),
             Result(trace.signals(), metadata), series)
+
+
+def _check_run(cfg, controller, scenario, schedules, precision: str) -> None:
+    """Refuse (InputError) before any analysis what the run of the plant ``cfg`` under the controller
+    designed on ``controller`` would refuse as it starts: its initial state (`mprc.sim.kernel.start_state`),
+    the controller's parameters (`mprc.sim.kernel.sim_config`: an empty ff table, say) and the steady
+    window's memory (`_window_ticks`)."""
+    from mprc.sim.kernel import sim_config, start_state
+
+    start_state(cfg, scenario)
+    sim_config(cfg, scenario, schedules, precision, controller if controller is not cfg else None)
+    _window_ticks(cfg, scenario)
+
+
+def _window_ticks(cfg, scenario) -> tuple[int, float, int]:
+    """The ticks of the run, the time [s] the summary's record starts from (half a tick before the
+    steady window) and the ticks it holds; InputError when it would take more than
+    `mprc.sim.kernel.MAX_RECORD_BYTES`."""
+    from mprc.sim.kernel import MAX_RECORD_BYTES
+
+    ticks = int(round(scenario.duration_s / cfg.T_current_s))
+    t_from = scenario.steady_window_s[0] - 0.5 * cfg.T_current_s
+    window_ticks = ticks - int(t_from / cfg.T_current_s)
+    if len(SUMMARY_CHANNELS) * window_ticks * 8 > MAX_RECORD_BYTES:
+        raise InputError(f"the {scenario.duration_s - scenario.steady_window_s[0]:g} s steady window, which the "
+                         f"summary reads at every tick, would take {len(SUMMARY_CHANNELS) * window_ticks * 8 / 2 ** 30:.1f}"
+                         f" GiB: expected at most {MAX_RECORD_BYTES / 2 ** 30:g} GiB (shorten it with --steady-from)")
+    return ticks, t_from, window_ticks
 
 
 def _print_summary(args, summary: dict, result) -> None:
