@@ -583,6 +583,19 @@ def test_a_huge_design_is_refused_from_its_numbers_before_any_point_is_built(tmp
     assert not (tmp_path / "out").exists()
 
 
+def test_a_huge_design_is_refused_before_the_heavy_modules_load(tmp_path):
+    """The refusal of design.n = 10^9 loads neither pandas (with pyarrow, 0.7 s of the 1.3 s it took),
+    nor scipy, python-control or matplotlib: it needs the spec's numbers only."""
+    path = write_spec(tmp_path / "huge.toml", SPEC | {"design": {"method": "sobol", "n": 10**9}})
+    script = ("import sys\nfrom mprc.cli import main\ncode = main(sys.argv[1:])\n"
+              "print(code, *sorted({m.split('.')[0] for m in sys.modules} & {'pandas', 'pyarrow', 'scipy', "
+              "'control', 'matplotlib'}))")
+    proc = subprocess.run([sys.executable, "-c", script, "sweep", str(path), "--out", str(tmp_path / "out")],
+                          capture_output=True, text=True, timeout=300)
+    assert proc.stdout.split() == ["2"], proc.stdout
+    assert proc.stderr.count("\n") == 1 and "design.n = 1000000000 points is invalid" in proc.stderr
+
+
 def test_the_run_limit_is_checked_before_the_points_are_built(monkeypatch):
     """design.n = 300 000 (sobol) against max_runs = 10 000: refused from the spec's numbers, without
     building a point (3 000 000 points took 12 s and 1.35 GB to be refused)."""

@@ -119,17 +119,18 @@ def sweep(spec, workers: int | None = None, dask: str | None = None, out: str | 
         The rows and the summary. ``summary["completed"]`` is False when Ctrl-C (inside a
         command) or a lost worker left points out; ``--resume`` runs them.
     """
+    from mprc.sweeps.sampling import check_design_size, check_size, design_points, run_count
+
+    spec = _as_spec(spec)
+    check_design_size(spec, yes)  # from the spec's numbers: before any point, and before pandas and the runners load
     from mprc.interrupts import active_interrupt_flag
     from mprc.errors import optional_import
     from mprc.sweeps.execute import check_points, connect, execute, plan
     from mprc.workers import workers_count
     from mprc.sweeps.metrics import harmonic_name, summarize
-    from mprc.sweeps.sampling import check_design_size, check_size, design_points, run_count
     from mprc.sweeps.store import Store
 
     pd = optional_import("pandas", "sweep")
-    spec = _as_spec(spec)
-    check_design_size(spec, yes)
     points = design_points(spec)
     check_size(spec, points, yes)
     check_points(spec, points)
