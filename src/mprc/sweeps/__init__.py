@@ -122,7 +122,7 @@ def sweep(spec, workers: int | None = None, dask: str | None = None, out: str | 
     from mprc.sweeps.sampling import check_design_size, check_size, design_points, run_count
 
     spec = _as_spec(spec)
-    check_design_size(spec, yes)  # from the spec's numbers: before any point, and before pandas and the runners load
+    check_design_size(spec, yes)  # from the spec's numbers: before any point is built or pandas loads
     from mprc.interrupts import active_interrupt_flag
     from mprc.errors import optional_import
     from mprc.sweeps.execute import check_points, connect, execute, plan
