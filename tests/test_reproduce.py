@@ -213,3 +213,35 @@ def test_realistic_table_4_change_at_60_omega_is_fit_noise_from_the_resolver(rep
             assert on[m]["lf_correlation"] < -0.9
             assert on[m]["lf_true_rms"] > on[m]["whole"]  # the wander exceeds the component's amplitude
         assert abs(20 * math.log10(off["MPRC+PI"]["mean"] / off["PI"]["mean"])) < 0.5
+
+
+def test_the_gap_verdict_judges_a_candidate_s_error_against_the_as_modelled_run_s():
+    """The verdict measures a candidate's speed error against the as-modelled run's own (23.5 mrad/s, itself
+    5.9 times the paper's +-4 mrad/s), not against the paper's alone: a candidate at 1.3 times the as-modelled
+    error is consistent, one at 6.2 times is not; and each number of the detuning sentence is attributed to
+    what computed it, mprc's linear model or the paper's Table 3. (Before: against 2 times the paper's, which
+    the as-modelled run already exceeds, and the model's -12.8 dB called "the paper's level".)"""
+    from types import SimpleNamespace
+
+    from mprc.reproduction.report import _gap, _paper_changes
+
+    def candidate(name, change_dB, error_rad_s):
+        return {"name": name, "by_rpm": {rpm: {"change_dB": [change_dB, change_dB], "mprc_max_error_rad_s": error_rad_s}
+                                         for rpm in ("6000", "10000")}}
+
+    detuning = [{"error": e, "by_rpm": {rpm: {"change_dB": [-20.0, x]} for rpm in ("6000", "10000")}}
+                for e, x in ((0.001, -48.8), (0.03, -12.5))]
+    rep = SimpleNamespace(case2={rpm: SimpleNamespace(freqs_rad_s=[60.0, rpm * math.pi / 30]) for rpm in (6000, 10000)},
+                          suppression_gap={"candidates": [candidate("as modelled", -30.0, 0.0235),
+                                                          candidate("mild", -14.0, 0.030),
+                                                          candidate("coarse", -11.0, 0.146)],
+                                           "detuning": detuning})
+    _, text = _gap(rep)
+    assert ("Of them, these keep the speed error within 2 times the as-modelled run's largest speed error, "
+            "23.5 mrad/s (itself 5.9 times the paper's +-4.00 mrad/s): mild.") in text
+    assert "coarse (mean shift +19.0 dB, largest error 146 mrad/s: 6.2 times the as-modelled run's, 36 times the " \
+           "paper's)" in text
+    paper = _paper_changes()
+    assert (f"in mprc's linear model, -48.8 dB at 0.1 %, -12.5 dB at 3 % of the 10000 rpm rotor harmonic, and at 3 % "
+            f"-12.5 dB, -12.5 dB of the rotor harmonics at 6000 and 10000 rpm, against the paper's experiment's "
+            f"{paper[(6000, 1)]:+.1f} dB, {paper[(10000, 1)]:+.1f} dB (Table 3)") in text

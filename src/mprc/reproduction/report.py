@@ -364,7 +364,8 @@ def _headline(rep: Reproduction) -> tuple[str, Table]:
 
 #: how close to a paper's change a candidate's must come to reach the paper's level [dB]
 LEVEL_MARGIN_DB = 3.0
-#: how far above the paper's +-0.004 rad/s a candidate's largest speed error may be and still fit its experiment
+#: how far above the as-modelled run's largest speed error a candidate's may be and still be the paper's reason
+#: (its harmonics then stand out of the speed error, not buried under a broadband one raised by the candidate)
 CONSISTENT_ERROR_FACTOR = 2.0
 
 
@@ -378,11 +379,12 @@ def _gap(rep: Reproduction) -> tuple[Table, str]:
     paper = _paper_changes()
     labels = _harmonic_labels(rep)
     bound = EXPERIMENT["case2_mprc_error"]
-    rows, reach, modelled = [], [], None
-    for c in rep.suppression_gap["candidates"]:
+    rows, reach, modelled, modelled_error = [], [], None, None
+    for c in rep.suppression_gap["candidates"]:  # the configuration as modelled first
         changes = [c["by_rpm"][str(rpm)]["change_dB"][i] for rpm, i, _ in labels]
         errors = [c["by_rpm"][str(rpm)]["mprc_max_error_rad_s"] for rpm in sorted(rep.case2)]
         modelled = modelled or changes
+        modelled_error = modelled_error or max(errors)
         shift = sum(changes) / len(changes) - sum(modelled) / len(modelled)
         ok = _reaches(changes, list(paper.values()))
         if ok:
@@ -403,26 +405,31 @@ def _gap(rep: Reproduction) -> tuple[Table, str]:
                   f"none of the four changes deeper than the paper's deepest by more than {LEVEL_MARGIN_DB:.1f} dB. The "
                   f"detuned rows come from the linear loop model with that speed resonator frozen off its "
                   f"frequency (the simulator's resonators follow the exact speeds).")
-    consistent = [name for name, _, err in reach if err <= CONSISTENT_ERROR_FACTOR * bound]
+    consistent = [name for name, _, err in reach if err <= CONSISTENT_ERROR_FACTOR * modelled_error]
     if reach:
-        found = "; ".join(f"{name} (mean shift {decibels(shift)}, largest error {_speed(err)}, "
-                          f"{err / bound:.0f} times the paper's +-{_speed(bound)})" for name, shift, err in reach)
+        found = "; ".join(f"{name} (mean shift {decibels(shift)}, largest error {_speed(err)}: "
+                          f"{err / modelled_error:.1f} times the as-modelled run's, {err / bound:.0f} times the paper's)"
+                          for name, shift, err in reach)
         verdict = f"Of the imperfections simulated, these bring the suppression to the paper's level: {found}. "
-        verdict += (f"Of them, these keep the speed error within {CONSISTENT_ERROR_FACTOR:g} times the paper's: "
+        modelled_text = (f"the as-modelled run's largest speed error, {_speed(modelled_error)} (itself "
+                         f"{modelled_error / bound:.1f} times the paper's +-{_speed(bound)})")
+        verdict += (f"Of them, these keep the speed error within {CONSISTENT_ERROR_FACTOR:g} times {modelled_text}: "
                     f"{', '.join(consistent)}." if consistent else
-                    f"Each does so only by burying the harmonics under a broadband speed error more than "
-                    f"{CONSISTENT_ERROR_FACTOR:g} times the paper's, so none of them is the paper's reason: its residual "
-                    f"harmonics stand out of a far smaller error.")
+                    f"Each does so only by raising the speed error to more than {CONSISTENT_ERROR_FACTOR:g} times "
+                    f"{modelled_text}, burying the harmonics under a broadband error, so none of them is the paper's "
+                    f"reason: its residual harmonics stand out of a speed error smaller than the as-modelled run's.")
     else:
         verdict = "None of the imperfections simulated brings the suppression to the paper's level."
     detuned = {d["error"]: d["by_rpm"] for d in rep.suppression_gap["detuning"]}
     largest = max(detuned)
     omega = [detuned[largest][str(rpm)]["change_dB"][1] for rpm in sorted(rep.case2)]
-    text = (f"{verdict} A constant error of the resonant frequency leaves, in the linear model, "
+    text = (f"{verdict} A constant error of the resonant frequency leaves, in mprc's linear model, "
             + ", ".join(f"{decibels(detuned[e]['10000']['change_dB'][1])} at {100 * e:g} %" for e in sorted(detuned))
-            + f" of the 10000 rpm rotor harmonic: the paper's level of the rotor harmonics "
-            f"({', '.join(map(decibels, omega))} at {100 * largest:g} %) needs an error of a few per cent in the "
-            f"rotor speed the resonator is tuned by, and it would not explain the 60 omega harmonic, whose frequency "
+            + f" of the 10000 rpm rotor harmonic, and at {100 * largest:g} % {', '.join(map(decibels, omega))} of the "
+            f"rotor harmonics at {' and '.join(map(str, sorted(rep.case2)))} rpm, against the paper's experiment's "
+            f"{', '.join(decibels(paper[(rpm, 1)]) for rpm in sorted(rep.case2))} (Table 3): the paper's level of the "
+            f"rotor harmonics needs an error of a few per cent in the rotor speed the resonator is tuned by, and "
+            f"it would not explain the 60 omega harmonic, whose frequency "
             f"comes from the gimbal speed the loop holds. So the reason cannot be known from the paper, and the "
             f"candidates stay candidates: such a frequency error or a rippling rotor speed for the rotor harmonic; "
             f"imperfections mprc does not model: sensor noise beyond quantization, the resolver's own errors, "

@@ -6,7 +6,7 @@ may have and the configuration idealizes: coarser or finer sensors, another spee
 a plant that differs from the model the controller is designed on, single-precision arithmetic,
 a rippling rotor speed. Each run gives the MPRC+PI-against-PI change of the 60 omega and Omega
 harmonics of the true speed (as Table 3) and the largest MPRC+PI speed error, to set beside the
-paper's "within +-0.004 rad/s". A constant error of the resonant frequency (from an estimated
+as-modelled run's (the first candidate) and the paper's "within +-0.004 rad/s". A constant error of the resonant frequency (from an estimated
 rotor or gimbal speed) cannot be given to the simulator, whose controller sees the plant's
 speeds; its effect comes from the linear loop model (`mprc.analysis.discrete.DiscreteLoop`) with
 the resonator frozen off its disturbance's frequency.
