@@ -284,7 +284,7 @@ def test_analyze_fits_the_orders_of_the_run_in_the_file_s_metadata(tmp_path, cap
     assert [h["frequency_rad_s"] for h in fit][:3] == [24.0, 48.0, 72.0]
     for ours, theirs in zip(fit, summary["speed_harmonics"], strict=True):
         assert ours == pytest.approx(theirs, rel=1e-12, abs=1e-15)
-    assert captured.err == left_out_note([1.0], 0.299975, "the fit", "window") + "\n"
+    assert captured.err == left_out_note([1.0], 0.29995, "the fit", "window") + "\n"
     assert main(["analyze", series, "--column", "omega_rad_s"]) == 0
     assert "frequencies (the configured orders of the run's configuration in the file's metadata, at omega_ref " \
            "1 rad/s" in capsys.readouterr().out
@@ -305,15 +305,19 @@ def test_analyze_of_a_csv_file_fits_the_default_preset_s_orders_and_says_so(tmp_
 
 
 def test_analyze_notes_the_orders_its_window_leaves_out(tmp_path, capsys, no_figure):
-    """A 0.1 s window cannot resolve 60 rad/s (period 0.105 s): it is left out of the fit with the note
-    that mprc simulate gives for its summary (`left_out_note`), on stderr. (Before, without a word.)"""
+    """A 0.1 s window (its samples 0.09995 s apart) cannot resolve 60 rad/s (period 0.105 s): it is left
+    out of the fit with the note that mprc simulate gives for its summary (`left_out_note`), on stderr; a
+    window that resolves no order is refused in one line, without the note. (Before, without a word.)"""
     assert main(["simulate", "--rotor-rpm", "10000", "--duration", "0.6", "--out", str(tmp_path)]) == 0
     capsys.readouterr()
     assert main(["analyze", str(tmp_path / "timeseries.csv"), "--column", "omega_rad_s",
                  "--window", "0.5,0.6", "--json"]) == 0
     captured = capsys.readouterr()
     assert [h["frequency_rad_s"] for h in json.loads(captured.out)][0] == 120.0
-    assert captured.err == "note: 60 rad/s left out of the fit: longer in period than the 0.1 s window\n"
+    assert captured.err == "note: 60 rad/s left out of the fit: longer in period than the 0.09995 s window\n"
+    assert main(["analyze", str(tmp_path / "timeseries.csv"), "--column", "omega_rad_s", "--window", "0.598,0.6"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("mprc analyze: error: ")
 
 
 @pytest.mark.parametrize("columns, words", [

@@ -10,8 +10,8 @@ from mprc.config import DEFAULT_PRESET, PRESETS, Config, load_config, parse_over
 from mprc.errors import InputError
 from mprc.config.schedules import Schedule, load_schedules
 
-__all__ = ["add_config_args", "config_from_args", "config_given", "config_origin", "parse_floats", "add_schedule_arg", "schedules_from_args",
-           "schedules_with_sources",
+__all__ = ["add_config_args", "config_from_args", "config_given", "config_origin", "parse_floats", "add_schedule_arg",
+           "schedules_from_args", "schedules_with_sources",
            "design_record", "export_design", "check_new_file"]
 
 

@@ -113,11 +113,13 @@ def run(args: argparse.Namespace) -> int:
         window = tuple(_numbers("--window", args.window, count=2))
     else:
         window = (0.5 * (t_s.min() + t_s.max()), t_s.max())
-    chosen = ""
+    chosen, note = "", ""
     if freqs_rad_s is None:
-        freqs_rad_s, chosen = _configured_orders(args, t_s, columns, window)
+        freqs_rad_s, chosen, note = _configured_orders(args, t_s, columns, window)
 
     fit = fit_harmonics(t_s, x, freqs_rad_s, window=window)
+    if note:  # after every refusal
+        print(note, file=sys.stderr)
     if args.json:
         print(json.dumps([h.as_dict(unit_of(args.column)) for h in fit], indent=2))
         return 0
@@ -133,10 +135,12 @@ def run(args: argparse.Namespace) -> int:
 SPEED_COLUMNS = ("omega_ref_rad_s", "rotor_speed_rad_s")
 
 
-def _configured_orders(args: argparse.Namespace, t_s: np.ndarray, columns: dict, window) -> tuple[list[float], str]:
+def _configured_orders(args: argparse.Namespace, t_s: np.ndarray, columns: dict,
+                       window) -> tuple[list[float], str, str]:
     """The frequencies `mprc simulate`'s summary fits (`summary_harmonics`) at the speeds of the
-    ``SPEED_COLUMNS`` over ``window``, on `_run_config`'s configuration, and the words that say so
-    (the note on those left out goes to stderr, as simulate's); InputError where the speeds vary there."""
+    ``SPEED_COLUMNS`` over ``window`` (those whose period fits in the span of its samples), on
+    `_run_config`'s configuration; the words that say so; and the note on those left out
+    (`left_out_note`, "" for none). InputError where the speeds vary there."""
     inside = (t_s >= window[0]) & (t_s <= window[1])
     if not inside.any():
         raise InputError(f"--window {window[0]:g},{window[1]:g} holds no sample of {args.file}")
@@ -148,14 +152,13 @@ def _configured_orders(args: argparse.Namespace, t_s: np.ndarray, columns: dict,
                              f"the orders' frequencies move, give --harmonics F1,F2,...")
         speeds.append(float(values[0]))
     cfg, origin = _run_config(args)
-    span_s = window[1] - window[0]
+    span_s = float(np.ptp(t_s[inside]))  # what `fit_harmonics` resolves
     freqs, left_out = summary_harmonics(cfg, *speeds, span_s)
-    if left_out:
-        print(left_out_note(left_out, span_s, "the fit", "window"), file=sys.stderr)
     if not freqs:
-        raise InputError(f"no configured order has a period within the {window[1] - window[0]:g} s window "
+        raise InputError(f"no configured order has a period within the {span_s:g} s window "
                          f"at omega_ref {speeds[0]:g} rad/s, Omega {speeds[1]:g} rad/s: give --harmonics F1,F2,...")
-    return freqs, f" (the configured orders of {origin}, at omega_ref {speeds[0]:g} rad/s, Omega {speeds[1]:g} rad/s)"
+    return (freqs, f" (the configured orders of {origin}, at omega_ref {speeds[0]:g} rad/s, Omega {speeds[1]:g} rad/s)",
+            left_out_note(left_out, span_s, "the fit", "window"))
 
 
 def _run_config(args: argparse.Namespace) -> tuple[Config, str]:
