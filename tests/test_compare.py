@@ -177,7 +177,7 @@ def test_cli_writes_json_markdown_html_and_refuses_bad_input(tmp_path, capsys):
     written = json.loads((tmp_path / "comparison.json").read_text())
     table = written["table"]
     assert [r["method"] for r in table] == ["pi", "eso"]
-    assert any(n.startswith("Robust fraction: the share of 2 Sobol points") for n in written["notes"])
+    assert any(n.startswith("Robust share settled: the share of 2 Sobol points") for n in written["notes"])
     assert all(r["robust_settled_fraction"] in (0.0, 0.5, 1.0) for r in table)
     assert all(r["instructions_per_tick"] is None and r["instructions_per_tick_float"] is None for r in table)
     assert "instructions_per_tick: not counted (--no-cost)." in written["notes"]
@@ -187,7 +187,9 @@ def test_cli_writes_json_markdown_html_and_refuses_bad_input(tmp_path, capsys):
     for argv, message in ((["--methods", "pi,ilc"], "--methods 'ilc' is invalid: expected some of pi, mprc, rc, eso, eso+res, ff, ff+mprc"),
                           (["--set", "rc.gain=1.5"], "makes the mechanical and external-angle tables unstable at omega"),
                           (["--set", "rc.bins=100"], "rc.bins = 100 is invalid: expected a power of two"),
-                          (["--robustness", "-1"], "--robustness = -1 is invalid: expected an integer >= 0"),
+                          (["--robustness", "-1"], "--robustness = -1 is invalid: expected an integer from 0 (none) to 10000"),
+                          (["--robustness", "1000000000"],
+                           "--robustness = 1000000000 is invalid: expected an integer from 0 (none) to 10000"),
                           (["--workers", "0"], "--workers = 0 is invalid: expected an integer >= 1")):
         assert cli(["compare", "--quick", "--out", str(tmp_path / "x"), *argv]) == 2
         err = capsys.readouterr().err
@@ -219,7 +221,8 @@ def test_settling_time_fits_windows_long_enough_for_the_lowest_harmonic():
         def __getitem__(self, name):
             return x
 
-    settling = _settling_s(Run(), freqs, target, on)
+    settling, why = _settling_s(Run(), freqs, target, on, 1e-2)
+    assert why == ""
     # the ripple is within 10 % of its drop after tau ln 10 = 0.23 s; a window's fit is its average
     # amplitude, which the window's start leads by up to the window (0.21 s): measured 0.15 s, to one
     # 25 ms step of the window's start
@@ -293,11 +296,17 @@ def test_the_tables_read_in_words_with_units(comparison):
     for table in (headline, scenarios, details):
         assert not [h for h in table.header if "_" in h], table.header
         for name, column in zip(table.header, zip(*table.rows)):
-            if "[dB]" in name and "minus" not in name:
-                assert all(re.fullmatch(r"-?\d+\.\d|n/a", c) and c != "-0.0" for c in column), (name, column)
+            if "[dB]" in name or "[%]" in name:  # every dB and percent to 0.1, the float's difference too
+                assert all(re.fullmatch(r"-?\d+\.\d|n/a|not settled", c) and c != "-0.0" for c in column), (name, column)
             if "speed error" in name or name == "its amplitude":
                 assert all(re.fullmatch(r"\d+(\.\d+)? [µm]?rad/s|n/a", c) for c in column), (name, column)
     assert "60 ω at 10000 rpm [dB]" in headline.header
+    assert "robust share settled [%]" in headline.header and "100.0" in dict(zip(headline.header, headline.rows[1])).values()
+    # a run settled over its steady window has the verdict settled there: the two columns agree
+    cols = {name: k for k, name in enumerate(scenarios.header)}
+    for row in scenarios.rows:
+        if row[cols["settled (ripple steady, verdict settled)"]] == "yes":
+            assert row[cols["verdict over the window"]] == "settled", row
     from mprc.alternatives.compare_table import cell
 
     assert cell(-0.005, "dB") == "0.0" and cell(0.0218, "rad/s") == "21.8 mrad/s" and cell(math.nan, "dB") == "n/a"
@@ -324,7 +333,7 @@ def test_a_low_order_load_is_left_out_of_the_fits_with_a_note():
     then stopped on the fit of the 0.75 s window; simulate leaves it out of its summary, as compare now does."""
     cfg = preset("corrected").replace({"load": [{"order": 2, "T_Nm": 0.05}]})
     comp = compare(cfg, ("mprc",), quick=True, robustness_points=0, cost=False)
-    assert "Harmonics 2 rad/s left out of every fit: longer in period than half the shortest steady window (0.5 s)." \
+    assert "Harmonics 2 rad/s left out of every fit: longer in period than a part of the shortest steady window (0.5 s)." \
         in comp.notes
     assert comp.rows[1]["10000rpm_cogging_dB"] < -30
 
@@ -343,7 +352,71 @@ def test_bad_input_is_refused_before_any_run(monkeypatch):
     for kw, message in (({"methods": ("ff", "rc"), "cfg": cfg.replace({"rc.gain": 1.5})}, "makes the mechanical"),
                         ({"methods": ("ff", "ilc")}, "--methods 'ilc' is invalid"),
                         ({"methods": ("ff",), "robustness_points": -1}, "--robustness = -1 is invalid"),
+                        ({"methods": ("ff",), "robustness_points": 10001}, r"--robustness = 10001 is invalid: "
+                                                                            r"expected an integer from 0 \(none\) to 10000"),
                         ({"methods": ("ff",), "workers": 0}, "--workers = 0 is invalid")):
         kw = {"cfg": cfg, "quick": True, **kw}
         with pytest.raises(mprc.errors.InputError, match=message):
             compare(**kw)
+
+
+def _four_pole_pairs():
+    """A 9-slot motor of 4 pole pairs: cogging at 72 omega (two rows), flux harmonics at the 6th and 12th
+    electrical (24 rad/s at omega 1 rad/s, a 0.262 s period: longer than the 0.25 s before the switch-on),
+    a load at the rotor's order 1 and a bank at the 6th electrical, 72 omega and the rotor frequency."""
+    return preset("corrected").replace({
+        "motor.pole_pairs": 4, "motor.slots": 9,
+        "cogging": [{"n": 1, "T_Nm": 0.3, "phase_rad": 0.5}, {"n": 2, "T_Nm": 0.12, "phase_rad": -1.0}],
+        "flux": [{"order": 6, "psi_d_Wb": 8e-4, "psi_q_Wb": 6e-4}, {"order": 12, "psi_d_Wb": 2e-4, "psi_q_Wb": 2e-4}],
+        "load": [{"order": 1, "T_Nm": 0.08, "phase_rad": 0.3}],
+        "resonator": [{"loop": "current", "angle": "electrical", "order": 6},
+                      {"loop": "speed", "angle": "mechanical", "order": 72},
+                      {"loop": "speed", "angle": "external", "order": 1}]})
+
+
+@pytest.fixture(scope="module")
+def four_pole_pairs():
+    return compare(_four_pole_pairs(), ("mprc", "eso+res"), quick=True, robustness_points=0, cost=False)
+
+
+def test_a_method_whose_ripple_beats_is_not_settled_and_a_settled_ones_number_is_a_long_runs(four_pole_pairs):
+    """eso+res on this motor: its 72 omega ripple wanders (2 s windows of a 12 s run: -22.4 to -32.9 dB
+    against PI) and the run's verdict is a limit cycle; the halves of a 1-6 s window agreed to 1 dB, and
+    the table read -40.0 dB. Now its row reads "not settled" where those numbers were; MPRC's numbers are
+    those of a 12 s run over its last 6 s to 1 dB."""
+    comp = four_pole_pairs
+    cfg = _four_pole_pairs()
+    scenario = {(r["method"], r["scenario"]): r for r in comp.scenario_rows}
+    rows = {r["method"]: r for r in comp.rows}
+    assert scenario[("eso+res", "case2_10000")]["settled"] is False
+    assert all(scenario[(m, "case2_10000")]["settled"] for m in ("pi", "mprc"))
+    headline = dict(zip(comp.tables()[0].header, comp.tables()[0].rows[2]))
+    assert headline["method"] == "eso+res" and headline["72 ω at 10000 rpm [dB]"] == "not settled"
+    assert math.isnan(rows["eso+res"]["10000rpm_cogging_dB"]) and comp.to_json()["table"][2]["10000rpm_cogging_dB"] is None
+    assert any(n.startswith("Not settled in 4 times the duration") and "eso+res in case2_10000" in n for n in comp.notes)
+    freqs = _fitted_harmonics(cfg)
+    long = {m: mprc.simulate(method_config(cfg, m), dataclasses.replace(_scenario("case2_10000", m, True), duration_s=12.0))
+            for m in ("pi", "mprc", "eso+res")}
+    fits = {m: r.harmonics("omega_rad_s", freqs, (6.0, 12.0)) for m, r in long.items()}
+    assert long["eso+res"].verdict == "limit_cycle"
+    for key, w in (("10000rpm_cogging_dB", 72.0), ("10000rpm_rotor_dB", 10000 * RPM)):
+        amp = {m: min(f, key=lambda h: abs(h.frequency_rad_s - w)).amplitude for m, f in fits.items()}
+        assert rows["mprc"][key] == pytest.approx(20 * math.log10(amp["mprc"] / amp["pi"]), abs=1.0), key
+
+
+def _fitted_harmonics(cfg):
+    from mprc.alternatives.steady import resolvable
+
+    return resolvable(default_harmonics(cfg, 1.0, 10000 * RPM))[0]
+
+
+def test_settling_is_measured_where_the_lowest_harmonic_outlasts_the_pi_stretch(four_pole_pairs, comparison):
+    """The 24 rad/s harmonic's period (0.262 s) is longer than the 0.25 s of PI before the switch-on: the
+    settling times were n/a for every method, the note saying less than 6 dB was taken off. They start
+    from PI's own run now; where one is n/a, the note says why, method by method."""
+    rows = {r["method"]: r for r in four_pole_pairs.rows}
+    assert 2 * math.pi / 24.0 > 0.25 and min(_fitted_harmonics(_four_pole_pairs())) == 24.0
+    for m in ("mprc", "eso+res"):
+        assert math.isfinite(rows[m]["settling_cogging_s"]) and math.isfinite(rows[m]["settling_rotor_s"]), rows[m]
+    # the corrected preset's plain ESO takes less than 6 dB off at either target
+    assert any("n/a for eso at 60 ω, eso at the rotor frequency: less than 6 dB taken off." in n for n in comparison.notes)

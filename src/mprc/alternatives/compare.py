@@ -27,12 +27,13 @@ from mprc.sim.kernel import resolve_schedules
 from mprc.sim.result import Result
 from mprc.sim.scenario import RPM, Profile, Scenario, canonical_controller, runs_bank
 from mprc.sim.run import simulate
-from mprc.alternatives.steady import (SETTLED_DB, STEADY_MIN_S, STEADY_STEP_S, error_stats, largest_other_peak,
-                                     nearest, resolvable, steady_from, thinned)
+from mprc.alternatives.steady import (SETTLED_DB, STEADY_MIN_S, STEADY_PARTS, STEADY_STEP_S, error_stats,
+                                     largest_other_peak, nearest, resolvable, steady_from, thinned)
 from mprc.harmonics import fit_harmonics
 
 __all__ = ["COMPARED", "SCENARIOS", "Comparison", "check_methods", "method_config", "compare", "cost_controller",
-           "instructions", "compare_frame", "check_rc_stable", "write_comparison"]
+           "instructions", "compare_frame", "check_rc_stable", "write_comparison", "not_settled",
+           "robustness_points_max"]
 
 #: the methods compared, in the table's order: (name, what it is)
 COMPARED = {
@@ -96,6 +97,22 @@ FLOAT_RUN = "case2_10000_float"
 CONSTANT_SPEED = ("case2_6000", "case2_10000", "mismatch", "rotor_step", FLOAT_RUN)
 #: the longest run of a constant-speed scenario that has not settled, as a multiple of its duration
 MAX_LENGTHENING = 4
+#: the keys of a method's row measured over the steady windows of constant-speed runs: (those scenarios,
+#: whether against PI's runs of them)
+MEASURED_IN = {**dict.fromkeys(("6000rpm_cogging_dB", "6000rpm_rotor_dB"), (("case2_6000",), True)),
+               **dict.fromkeys(("10000rpm_cogging_dB", "10000rpm_rotor_dB", "10000rpm_other_peak_vs_pi_dB"),
+                               (("case2_10000",), True)),
+               "10000rpm_error_rms_rad_s": (("case2_10000",), False),
+               "float_minus_double_cogging_dB": (("case2_10000", FLOAT_RUN), False)}
+
+
+def not_settled(scenario_rows) -> set[tuple[str, str]]:
+    """The (method, key) of the cells of the methods' rows (`MEASURED_IN`) whose run, or PI's run it is
+    measured against, did not settle (``settled`` false in ``scenario_rows``): no number, "not settled"."""
+    unsettled = {(s["method"], s["scenario"]) for s in scenario_rows if s["settled"] is False}
+    return {(m, key) for m in dict.fromkeys(s["method"] for s in scenario_rows)
+            for key, (names, against_pi) in MEASURED_IN.items()
+            if any((m, n) in unsettled or (against_pi and ("pi", n) in unsettled) for n in names)}
 
 
 def _search_from(name: str, quick: bool) -> float:
@@ -107,9 +124,12 @@ def _settled_run(plant: Config, scenario: Scenario, schedules, controller, preci
                  targets, search_from_s: float) -> tuple[Result, tuple[float, float], bool]:
     """(the run, its steady window [s], whether it settled): ``scenario`` run, and run again twice as long
     (up to `MAX_LENGTHENING` times its duration) while no window of it is steady at ``targets``
-    (`mprc.alternatives.steady.steady_from` from ``search_from_s``, fitting ``freqs``); one that never
-    is gets its last `STEADY_MIN_S`."""
+    (`mprc.alternatives.steady.steady_from` from ``search_from_s``, fitting ``freqs``; a duration too short
+    for a window of `STEADY_MIN_S` after ``search_from_s`` is not run); one that never is gets its last
+    `STEADY_MIN_S`."""
     duration = scenario.duration_s
+    while duration - search_from_s < STEADY_MIN_S and 2 * duration <= MAX_LENGTHENING * scenario.duration_s:
+        duration *= 2
     while True:
         r = simulate(plant, dataclasses.replace(scenario, duration_s=duration), schedules, precision=precision,
                      controller=controller, progress=progress)
@@ -174,33 +194,34 @@ def _fitted(cfg: Config, name: str) -> tuple[list[float], list[float]]:
 
 #: the window of the settling time's fits [s] (longer where a fitted harmonic's period is)
 SETTLING_WINDOW_S = 0.15
+#: why a settling time is n/a (`_settling_s`)
+NO_DROP, NOT_WITHIN, TOO_SHORT = ("less than 6 dB taken off", "not within 10 % of its drop by the run's end",
+                                  "the run too short for four fits")
 
 
-def _settling_s(r: Result, freqs, freq: float, start_s: float) -> float:
-    """Time from ``start_s`` until the ripple at ``freq`` stays within 10 % of its transient: its amplitude,
-    fitted with ``freqs`` (on the `steady.thinned` samples) over windows of 0.15 s (or one period of the lowest fitted harmonic, if longer)
-    every 0.025 s (a window's start), below A_final + 0.1 (A_PI - A_final) from then on, A_PI fitted over
-    the window before ``start_s`` and A_final the median of the last fifth [s]."""
-    width = max(SETTLING_WINDOW_S, 2 * math.pi / min(freqs) + 2 * float(r.t_s[1] - r.t_s[0]))  # its samples span it
-    t_end = float(r.t_s[-1])
-    if start_s - width < float(r.t_s[0]):  # PI's level before the switch-on cannot be fitted
-        return math.nan
-    starts = np.arange(start_s, t_end - width, 0.025)
+def _settling_s(r: Result, freqs, freq: float, start_s: float, before: float) -> tuple[float, str]:
+    """(the time from ``start_s`` until the ripple at ``freq`` stays within 10 % of its transient [s], or
+    NaN; why it is NaN: `NO_DROP`, `NOT_WITHIN`, `TOO_SHORT`, else ''): its amplitude, fitted with
+    ``freqs`` (on the `steady.thinned` samples) over windows of 0.15 s (or one period of the lowest fitted
+    harmonic, if longer) every 0.025 s (a window's start), below A_final + 0.1 (``before`` - A_final) from
+    then on, ``before`` the level it starts from (PI's amplitude in the same scenario) and A_final the
+    median of the last fifth."""
     t, x = thinned(r, freqs)
+    width = max(SETTLING_WINDOW_S, 2 * math.pi / min(freqs) + 2 * float(t[1] - t[0]))  # its samples span it
+    starts = np.arange(start_s, float(r.t_s[-1]) - width, 0.025)
+    if starts.size < 4:
+        return math.nan, TOO_SHORT
     amps = np.array([nearest(fit_harmonics(t, x, freqs, window=(t0, t0 + width)), freq) for t0 in starts])
-    if amps.size < 4:
-        return math.nan
-    before = nearest(fit_harmonics(t, x, freqs, window=(start_s - width, start_s)), freq)
     final = float(np.median(amps[-max(2, amps.size // 5):]))
-    if final > 0.5 * before:  # less than 6 dB taken off: no transient worth a settling time
-        return math.nan
+    if final > 0.5 * before:  # no transient worth a settling time
+        return math.nan, NO_DROP
     limit = final + 0.1 * (before - final)
     above = np.nonzero(amps > limit)[0]
     if not above.size:
-        return 0.0
+        return 0.0, ""
     if above[-1] == amps.size - 1:
-        return math.nan
-    return float(starts[above[-1] + 1] - start_s)
+        return math.nan, NOT_WITHIN
+    return float(starts[above[-1] + 1] - start_s), ""
 
 
 def _analysis(cfg: Config, method: str) -> tuple[float, float]:
@@ -290,7 +311,7 @@ class Comparison:
         """The headline table, the scenarios' and the methods' details, as `mprc.tables.Table`s."""
         from mprc.alternatives.compare_table import tables
 
-        return tables(self.rows, self.scenario_rows, f"{self.n_cogging} ω")
+        return tables(self.rows, self.scenario_rows, f"{self.n_cogging} ω", not_settled(self.scenario_rows))
 
     def to_markdown(self) -> str:
         return "\n".join(t.markdown() for t in self.tables())
@@ -308,6 +329,15 @@ def check_methods(methods) -> list[str]:
 
 #: Sobol points of the robustness study per method in `compare` (and with ``quick``)
 ROBUSTNESS_POINTS, ROBUSTNESS_POINTS_QUICK = 64, 16
+
+
+def robustness_points_max() -> int:
+    """The most Sobol points `compare` runs per method: the robustness study's ``design.max_runs``
+    (`robustness` runs one simulation a point)."""
+    from mprc.sweeps.spec import DESIGN_DEFAULTS
+    from mprc.sweeps.studies import STUDIES
+
+    return int(STUDIES["robustness"]["design"].get("max_runs", DESIGN_DEFAULTS["max_runs"]))
 
 
 def robustness_spec(cfg_file: Path, method: str, points: int, reference: bool = False) -> dict:
@@ -417,11 +447,11 @@ def compare(cfg: Config, methods=tuple(COMPARED), quick: bool = False, progress=
         Shorter runs (a smoke test: 1.5 s instead of 4; a constant-speed run with no steady window is run
         again longer, as without ``quick``).
     robustness_points : int, optional
-        Sobol points of the robustness study per method (default `ROBUSTNESS_POINTS`, with ``quick``
-        `ROBUSTNESS_POINTS_QUICK`; 0: not run).
+        Sobol points of the robustness study per method, 0 (not run) to `robustness_points_max` (default
+        `ROBUSTNESS_POINTS`, with ``quick`` `ROBUSTNESS_POINTS_QUICK`).
     cost : bool
-        Count each method's instructions per 20 kHz tick under callgrind (`instructions`; 8.3 CPU-s, 12.8 s, for
-        the seven methods on a busy 2-core machine, the drivers linked statically); False: the columns are n/a.
+        Count each method's instructions per 20 kHz tick under callgrind (`instructions`); False: the columns
+        are n/a.
     workers : int
         With more than one (``mprc compare``'s default: all cores), the robustness study (one call per
         method) and the instruction counts (one per precision) run in ``workers`` worker processes while
@@ -449,8 +479,9 @@ def compare(cfg: Config, methods=tuple(COMPARED), quick: bool = False, progress=
     workers = workers_count(workers)
     if robustness_points is None:
         robustness_points = ROBUSTNESS_POINTS_QUICK if quick else ROBUSTNESS_POINTS
-    if isinstance(robustness_points, bool) or not isinstance(robustness_points, int) or robustness_points < 0:
-        raise InputError(f"--robustness = {robustness_points!r} is invalid: expected an integer >= 0 (0: none)")
+    top = robustness_points_max()
+    if isinstance(robustness_points, bool) or not isinstance(robustness_points, int) or not 0 <= robustness_points <= top:
+        raise InputError(f"--robustness = {robustness_points!r} is invalid: expected an integer from 0 (none) to {top}")
     if "rc" in methods:  # before any run (the feedforward's calibration is one)
         for name in ("case2_10000", "case2_6000"):
             check_rc_stable(cfg, _scenario(name, "rc", quick))
@@ -512,7 +543,7 @@ def compare(cfg: Config, methods=tuple(COMPARED), quick: bool = False, progress=
                "steady_to_s": windows[(m, name)][1], "settled": settled[(m, name)],
                "cogging_dB": math.nan, "rotor_dB": math.nan, "error_rms_rad_s": rms, "error_peak_to_peak_rad_s": ptp,
                "other_peak_rad_s": math.nan, "other_peak_amplitude_rad_s": math.nan, "other_peak_vs_pi_dB": math.nan,
-               "verdict": r.verdict}
+               "verdict": r.assessment_from(windows[(m, name)][0]).verdict}
         if name in CONSTANT_SPEED:
             rotor = _freqs(cfg, name)[1]
             peak, pi_peak = peaks[(m, name)], peaks[("pi", name)]
@@ -522,7 +553,7 @@ def compare(cfg: Config, methods=tuple(COMPARED), quick: bool = False, progress=
                        other_peak_vs_pi_dB=_db(peak.amplitude_rad_s, pi_peak.amplitude_rad_s))
         scenario_rows.append(row)
     of = {(s["method"], s["scenario"]): s for s in scenario_rows}
-    rows = []
+    rows, settling_na = [], {}
     for m in methods:
         row: dict[str, Any] = {"method": m}
         for name, label in (("case2_6000", "6000rpm"), ("case2_10000", "10000rpm")):
@@ -530,7 +561,7 @@ def compare(cfg: Config, methods=tuple(COMPARED), quick: bool = False, progress=
             row[f"{label}_rotor_dB"] = of[(m, name)]["rotor_dB"]
         row["10000rpm_error_rms_rad_s"] = of[(m, "case2_10000")]["error_rms_rad_s"]
         row["10000rpm_other_peak_vs_pi_dB"] = of[(m, "case2_10000")]["other_peak_vs_pi_dB"]
-        verdicts = [runs[(m, name)].verdict for name in SCENARIOS]
+        verdicts = [of[(m, name)]["verdict"] for name in SCENARIOS]
         row["verdict"] = next((v for v in ("diverged", "diverging", "limit_cycle") if v in verdicts), "settled")
         r4 = runs[(m, "case4")]
         w4 = r4.t_s >= windows[(m, "case4")][0]
@@ -539,8 +570,11 @@ def compare(cfg: Config, methods=tuple(COMPARED), quick: bool = False, progress=
         band = (np.abs(rr["omega_ref_rad_s"]) < REVERSAL_BAND_RAD_S) & (rr.t_s > 1.0)
         row["reversal_max_error_rad_s"] = float(np.max(np.abs(rr["omega_rad_s"][band] - rr["omega_ref_rad_s"][band])))
         r2, fitted = runs[(m, "case2_10000")], _fitted(cfg, "case2_10000")[0]
-        row["settling_cogging_s"] = _settling_s(r2, fitted, w_cogging, ON_S) if m != "pi" else math.nan
-        row["settling_rotor_s"] = _settling_s(r2, fitted, 10000 * RPM, ON_S) if m != "pi" else math.nan
+        for key, w, what in (("settling_cogging_s", w_cogging, f"{cfg.n_cogging} ω"),
+                             ("settling_rotor_s", 10000 * RPM, "the rotor frequency")):
+            row[key], why = _settling_s(r2, fitted, w, ON_S, amp("pi", "case2_10000", w)) if m != "pi" else (math.nan, "")
+            if why:
+                settling_na.setdefault(why, []).append(f"{m} at {what}")
         sat = [runs[(m, name)].saturated_fraction for name in SCENARIOS]
         row["voltage_saturated"] = max(s["voltage"] for s in sat)
         row["current_saturated"] = max(s["current"] for s in sat)
@@ -551,19 +585,25 @@ def compare(cfg: Config, methods=tuple(COMPARED), quick: bool = False, progress=
         row["instructions_per_tick"] = ticks[m]["double"]
         row["instructions_per_tick_float"] = ticks[m]["float"]
         rows.append(row)
+    for m, key in not_settled(scenario_rows):  # no number from a run that never settled
+        next(row for row in rows if row["method"] == m)[key] = math.nan
     left_out = sorted({f for name in CONSTANT_SPEED for f in _fitted(cfg, name)[1]})
     unsettled = [f"{m} in {name}" for (m, name), s in settled.items() if s is False]
+    part_s = STEADY_MIN_S / STEADY_PARTS
     notes = [
         "Steady windows: each method's own in each constant-speed scenario (case 2, the mismatch, the rotor step "
         "and the float build), measured from its run: the first start, from the switch-on (the rotor step: the "
         f"step) in steps of {STEADY_STEP_S:g} s, whose window to the run's end (at least {STEADY_MIN_S:g} s) has "
-        f"each target's amplitude over its first and its second half within {SETTLED_DB:g} dB of each other; a run "
-        f"with no such window is run again twice as long, up to {MAX_LENGTHENING} times its duration (4 s; 1.5 s "
-        "with --quick). Case 4 and the reversal: the second half of the run.",
-        *([f"Not settled in {MAX_LENGTHENING} times the duration (its last {STEADY_MIN_S:g} s used): "
-           + ", ".join(unsettled) + "."] if unsettled else []),
+        f"each target's amplitude fitted over each of its {STEADY_PARTS} equal parts within {SETTLED_DB:g} dB of "
+        "the others and the run's verdict over it settled (the scenarios' settled column: both hold; their verdict "
+        "column: the verdict over the window); a run too short for such a window or with none is run again twice "
+        f"as long, up to {MAX_LENGTHENING} times its duration (4 s; 1.5 s with --quick). Case 4 and the reversal: "
+        "the second half of the run.",
+        *([f"Not settled in {MAX_LENGTHENING} times the duration (its last {STEADY_MIN_S:g} s shown in the "
+           "scenarios' table; in the method's row, and in every row against PI's, \"not settled\" where its "
+           "numbers would be): " + ", ".join(unsettled) + "."] if unsettled else []),
         *([f"Harmonics {', '.join(f'{f:g}' for f in left_out)} rad/s left out of every fit: longer in period "
-           f"than half the shortest steady window ({STEADY_MIN_S / 2:g} s)."] if left_out else []),
+           f"than a part of the shortest steady window ({part_s:g} s)."] if left_out else []),
         "Suppression: the true speed's harmonic fitted over the steady window, against PI's in the same scenario "
         "(over PI's own window) [dB]; negative is better.",
         "Speed error: omega - omega_ref over the steady window, its RMS and peak-to-peak. Largest other peak: the "
@@ -573,8 +613,9 @@ def compare(cfg: Config, methods=tuple(COMPARED), quick: bool = False, progress=
         "[dB]: positive is ripple PI does not have.",
         "Settling: from the switch-on at 0.25 s (before it every method runs the PI cascade) until the ripple "
         "(fitted over 0.15 s windows every 25 ms, by the window's start; one period of the lowest fitted harmonic "
-        "where that is longer) stays within 10 % of its transient from PI's level to its final one (n/a: less than "
-        "6 dB taken off).",
+        "where that is longer) stays within 10 % of its transient from PI's level (PI's amplitude over its steady "
+        "window) to its final one (the median of the last fifth of the fits); pi: nothing switches on."
+        + "".join(f" n/a for {', '.join(cells)}: {why}." for why, cells in settling_na.items()),
         "State bytes: the method's own state, tables and parameters beyond the PI cascade's, from the C sizes (double).",
         "Phase margin: the speed loop's at omega 1 rad/s on the lifted discrete loop (PI alone for pi and mprc, "
         "whose resonators are judged by their spectral radius in mprc design; for eso the ESO loop with its own "
@@ -582,7 +623,7 @@ def compare(cfg: Config, methods=tuple(COMPARED), quick: bool = False, progress=
         "the smaller); RC factor: the repetitive controllers' plug-in "
         "condition (|q (1 - k_r a T e^(j w m Ts))|, or with both tables the spectral radius of the loop of their "
         "delays) at its largest over the frequencies to Nyquist (below 1: stable).",
-        f"Robust fraction: the share of {robustness_points} Sobol points of the robustness study "
+        f"Robust share settled: the share of {robustness_points} Sobol points of the robustness study "
         "(mprc sweep --study robustness: J +-10 %, K_T +-5 %, L and R_s +-20 %, the disturbances +-50 %, a tick "
         "of extra speed delay or none, the rotor at 6000-10000 rpm; each method designed on the nominal plant) "
         "whose run settled (n/a: not run).",

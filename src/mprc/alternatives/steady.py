@@ -12,22 +12,25 @@ import numpy as np
 from mprc.harmonics import fit_harmonics
 from mprc.sim.result import Result
 
-__all__ = ["STEADY_MIN_S", "SETTLED_DB", "STEADY_STEP_S", "resolvable", "steady_from", "error_stats", "Peak",
-           "largest_other_peak", "nearest", "thinned"]
+__all__ = ["STEADY_MIN_S", "STEADY_PARTS", "SETTLED_DB", "STEADY_STEP_S", "resolvable", "steady_from", "error_stats",
+           "Peak", "largest_other_peak", "nearest", "thinned"]
 
-#: the shortest steady window [s]: its second half still holds every fitted harmonic's period
-STEADY_MIN_S = 1.0
-#: a window [t0, end] is steady when each target's amplitude fitted over its first half and over its
-#: second half differ by at most this [dB] (a ripple still falling, or rising, differs more)
+#: a window [t0, end] is split into this many equal parts, whose fits must agree (`steady_from`): a ripple
+#: whose amplitude beats or wanders makes some of them disagree even where two halves happen to match
+STEADY_PARTS = 3
+#: the shortest steady window [s]: each of its `STEADY_PARTS` parts still holds every fitted harmonic's period
+STEADY_MIN_S = 1.5
+#: a window [t0, end] is steady when each target's amplitudes fitted over its `STEADY_PARTS` parts lie
+#: within this of each other [dB] (a ripple still falling, rising or beating spreads more)
 SETTLED_DB = 1.0
 #: the step of the candidate window starts [s]
 STEADY_STEP_S = 0.25
 
 
 def resolvable(freqs_rad_s) -> tuple[list[float], list[float]]:
-    """(the frequencies whose period fits in half the shortest steady window, `STEADY_MIN_S` / 2; the
-    others, left out of every fit) [rad/s]."""
-    keep = [f for f in freqs_rad_s if 2 * math.pi / f <= STEADY_MIN_S / 2]
+    """(the frequencies whose period fits in a part of the shortest steady window, `STEADY_MIN_S` /
+    `STEADY_PARTS`; the others, left out of every fit) [rad/s]."""
+    keep = [f for f in freqs_rad_s if 2 * math.pi / f <= STEADY_MIN_S / STEADY_PARTS]
     return keep, [f for f in freqs_rad_s if f not in keep]
 
 
@@ -49,15 +52,17 @@ def thinned(r: Result, freqs_rad_s) -> tuple[np.ndarray, np.ndarray]:
 
 def steady_from(r: Result, freqs_rad_s, targets_rad_s, t_from_s: float) -> float | None:
     """The first window start, from ``t_from_s`` in steps of `STEADY_STEP_S`, whose window to the run's
-    end (at least `STEADY_MIN_S` long) is steady (`SETTLED_DB`: its halves agree) at every target,
-    fitting ``freqs_rad_s`` jointly; None when no window of the run is [s]."""
+    end (at least `STEADY_MIN_S` long) is steady: each target's amplitude, fitting ``freqs_rad_s``
+    jointly over each of the window's `STEADY_PARTS` parts, the same to `SETTLED_DB`, and the run's
+    verdict over the window (`mprc.sim.result.Result.assessment_from`) ``settled``; None when no window
+    of the run is [s]."""
     t_end = float(r.t_s[-1])
     t, x = thinned(r, freqs_rad_s)
     for t0 in np.arange(t_from_s, t_end - STEADY_MIN_S + 1e-9, STEADY_STEP_S):
-        middle = 0.5 * (t0 + t_end)
-        first = fit_harmonics(t, x, freqs_rad_s, window=(float(t0), middle))
-        second = fit_harmonics(t, x, freqs_rad_s, window=(middle, t_end))
-        if all(abs(_db(nearest(second, f), nearest(first, f))) <= SETTLED_DB for f in targets_rad_s):
+        edges = np.linspace(t0, t_end, STEADY_PARTS + 1)
+        parts = [fit_harmonics(t, x, freqs_rad_s, window=(float(a), float(b))) for a, b in zip(edges[:-1], edges[1:])]
+        spreads = [_db(max(amps), min(amps)) for amps in ([nearest(p, f) for p in parts] for f in targets_rad_s)]
+        if all(s <= SETTLED_DB for s in spreads) and r.assessment_from(float(t0)).settled:
             return float(t0)
     return None
 

@@ -16,20 +16,20 @@ def register(sub) -> None:
                     "comparison.md, comparison.html with the figure comparison.png) to --out: a headline table, "
                     "each method in each scenario over its own steady window (measured from its run) and the "
                     "methods' details. Every number comes from the runs of this call. Exit code 2 on bad input "
-                    "(an unknown method, a repetitive controller that its stability condition finds unstable), "
+                    "(an unknown method, a repetitive controller that its stability condition finds unstable, "
+                    "--robustness out of its range), "
                     "before any run.")
     add_config_args(p)
     p.add_argument("--methods", default="pi,mprc,rc,eso,eso+res,ff,ff+mprc", metavar="M1,M2,...",
                    help="the methods, among pi, mprc, rc, eso, eso+res, ff (or ff+pi), ff+mprc (default all; pi always "
                         "runs: the reference)")
-    p.add_argument("--quick", action="store_true", help="shorter runs (a smoke test: 1.5 s; a run with no steady window is run again twice as "
-                        "long, up to 4 times)")
+    p.add_argument("--quick", action="store_true", help="shorter runs (a smoke test: 1.5 s instead of 4, the reversal 6 s instead of 20; a run too short for a steady "
+                        "window, or with none, is run again twice as long, up to 4 times)")
     p.add_argument("--robustness", type=int, default=None, metavar="N",
                    help="Sobol points of the robustness study per method (default 64, 16 with --quick; 0: none)")
     p.add_argument("--no-cost", action="store_true",
-                   help="leave out the instructions per 20 kHz tick of each method's exported C controller (callgrind: "
-                        "8.3 CPU-s for all seven methods, measured on a busy 2-core machine; without valgrind or a C "
-                        "compiler the columns are n/a)")
+                   help="leave out the instructions per 20 kHz tick of each method's exported C controller, which "
+                        "are counted under callgrind (without valgrind or a C compiler the columns are n/a)")
     p.add_argument("--workers", type=int, default=None, metavar="N",
                    help="processes: the robustness study and the instruction counts run in N worker processes "
                         "meanwhile (default: all cores; 1: all in this process; the table is the same)")

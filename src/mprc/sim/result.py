@@ -97,12 +97,17 @@ class Result:
     @functools.cached_property
     def assessment(self) -> Verdict | None:
         """The verdict with its message and saturated fractions (None without ``windows``)."""
+        return self.assessment_from(self.steady_window_s[0])
+
+    def assessment_from(self, steady_from_s: float) -> Verdict | None:
+        """The verdict (`mprc.sim.verdict.assess`) of the run judged over ``steady_from_s`` [s] to its
+        end instead of its steady window (None without ``windows``)."""
         if self.windows is None:
             return None
         stopped = float(self.windows.t_end_s[-1]) if len(self.windows) else 0.0
         sc = self.metadata.get("scenario", {})
         on = min(sc.get("current_mprc_on_s", math.inf), sc.get("speed_mprc_on_s", math.inf))
-        return assess(self.windows, self.steady_window_s[0], self.completed or self.interrupted, stopped, on,
+        return assess(self.windows, steady_from_s, self.completed or self.interrupted, stopped, on,
                       interrupted=self.interrupted and not self.completed)
 
     @property
