@@ -69,8 +69,8 @@ def _sim_method(method: str) -> str:
 
 def _scenario(name: str, method: str, quick: bool) -> Scenario:
     """The Scenario of ``name`` for ``method`` (``pi``: the compensation never on). Constant-speed runs
-    last 4 s (1.5 s with ``quick``; `_settled_run` runs them again longer while they have not settled), case 4
-    and the reversal are summarised over their second half."""
+    last 4 s (1.5 s with ``quick``; `_settled_run` runs them again longer while too short for a steady window
+    or not settled), case 4 and the reversal are summarised over their second half."""
     rotor, speed, on, steady = Profile.constant(10000 * RPM), Profile.constant(1.0), ON_S, None
     duration = 1.5 if quick else 4.0
     if name == "case2_6000":
@@ -444,8 +444,8 @@ def compare(cfg: Config, methods=tuple(COMPARED), quick: bool = False, progress=
     methods : sequence of str
         Among `COMPARED`; PI is always run (the reference).
     quick : bool
-        Shorter runs (a smoke test: 1.5 s instead of 4; a constant-speed run with no steady window is run
-        again longer, as without ``quick``).
+        Shorter runs (a smoke test: 1.5 s instead of 4; a constant-speed run too short for a steady window,
+        or with none, is run again longer, as without ``quick``).
     robustness_points : int, optional
         Sobol points of the robustness study per method, 0 (not run) to `robustness_points_max` (default
         `ROBUSTNESS_POINTS`, with ``quick`` `ROBUSTNESS_POINTS_QUICK`).
@@ -599,9 +599,9 @@ def compare(cfg: Config, methods=tuple(COMPARED), quick: bool = False, progress=
         "column: the verdict over the window); a run too short for such a window or with none is run again twice "
         f"as long, up to {MAX_LENGTHENING} times its duration (4 s; 1.5 s with --quick). Case 4 and the reversal: "
         "the second half of the run.",
-        *([f"Not settled in {MAX_LENGTHENING} times the duration (its last {STEADY_MIN_S:g} s shown in the "
-           "scenarios' table; in the method's row, and in every row against PI's, \"not settled\" where its "
-           "numbers would be): " + ", ".join(unsettled) + "."] if unsettled else []),
+        *([f"Not settled in {MAX_LENGTHENING} times the duration (the scenarios' table shows its last "
+           f"{STEADY_MIN_S:g} s; a method's row reads \"not settled\" where a number would come from such a run, "
+           "its own or PI's it is measured against): " + ", ".join(unsettled) + "."] if unsettled else []),
         *([f"Harmonics {', '.join(f'{f:g}' for f in left_out)} rad/s left out of every fit: longer in period "
            f"than a part of the shortest steady window ({part_s:g} s)."] if left_out else []),
         "Suppression: the true speed's harmonic fitted over the steady window, against PI's in the same scenario "
