@@ -69,8 +69,8 @@ def _sim_method(method: str) -> str:
 
 def _scenario(name: str, method: str, quick: bool) -> Scenario:
     """The Scenario of ``name`` for ``method`` (``pi``: the compensation never on). Constant-speed runs
-    last 4 s (1.5 s with ``quick``; `_settled_run` runs them again longer while too short for a steady window
-    or not settled), case 4 and the reversal are summarised over their second half."""
+    last 4 s (1.5 s with ``quick``; `_settled_run` runs them longer where too short for a steady window, and
+    again longer while not settled), case 4 and the reversal are summarised over their second half."""
     rotor, speed, on, steady = Profile.constant(10000 * RPM), Profile.constant(1.0), ON_S, None
     duration = 1.5 if quick else 4.0
     if name == "case2_6000":
@@ -444,8 +444,8 @@ def compare(cfg: Config, methods=tuple(COMPARED), quick: bool = False, progress=
     methods : sequence of str
         Among `COMPARED`; PI is always run (the reference).
     quick : bool
-        Shorter runs (a smoke test: 1.5 s instead of 4; a constant-speed run too short for a steady window,
-        or with none, is run again longer, as without ``quick``).
+        Shorter runs (a smoke test: 1.5 s instead of 4; a constant-speed run lasts longer where too short
+        for a steady window, and is run again longer while it has none, as without ``quick``).
     robustness_points : int, optional
         Sobol points of the robustness study per method, 0 (not run) to `robustness_points_max` (default
         `ROBUSTNESS_POINTS`, with ``quick`` `ROBUSTNESS_POINTS_QUICK`).
@@ -596,8 +596,8 @@ def compare(cfg: Config, methods=tuple(COMPARED), quick: bool = False, progress=
         f"step) in steps of {STEADY_STEP_S:g} s, whose window to the run's end (at least {STEADY_MIN_S:g} s) has "
         f"each target's amplitude fitted over each of its {STEADY_PARTS} equal parts within {SETTLED_DB:g} dB of "
         "the others and the run's verdict over it settled (the scenarios' settled column: both hold; their verdict "
-        "column: the verdict over the window); a run too short for such a window or with none is run again twice "
-        f"as long, up to {MAX_LENGTHENING} times its duration (4 s; 1.5 s with --quick). Case 4 and the reversal: "
+        "column: the verdict over the window); a run too short for such a window lasts twice as long, and one "
+        f"with none is run again twice as long, up to {MAX_LENGTHENING} times its duration (4 s; 1.5 s with --quick). Case 4 and the reversal: "
         "the second half of the run.",
         *([f"Not settled in {MAX_LENGTHENING} times the duration (the scenarios' table shows its last "
            f"{STEADY_MIN_S:g} s; a method's row reads \"not settled\" where a number would come from such a run, "

@@ -23,8 +23,9 @@ def register(sub) -> None:
     p.add_argument("--methods", default="pi,mprc,rc,eso,eso+res,ff,ff+mprc", metavar="M1,M2,...",
                    help="the methods, among pi, mprc, rc, eso, eso+res, ff (or ff+pi), ff+mprc (default all; pi always "
                         "runs: the reference)")
-    p.add_argument("--quick", action="store_true", help="shorter runs (a smoke test: 1.5 s instead of 4, the reversal 6 s instead of 20; a run too short for a steady "
-                        "window, or with none, is run again twice as long, up to 4 times)")
+    p.add_argument("--quick", action="store_true", help="shorter runs (a smoke test: 1.5 s instead of 4, the reversal 6 s instead of 20; a constant-speed "
+                        "run lasts twice as long where that is too short for a steady window, and is run again twice "
+                        "as long while it has none, up to 4 times)")
     p.add_argument("--robustness", type=int, default=None, metavar="N",
                    help="Sobol points of the robustness study per method (default 64, 16 with --quick; 0: none)")
     p.add_argument("--no-cost", action="store_true",
