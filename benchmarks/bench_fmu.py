@@ -138,7 +138,8 @@ def main() -> None:
 
     import mprc
     from mprc.config import preset
-    from mprc.sim.scenario import RPM, Profile, Scenario
+    from mprc.units import RPM
+    from mprc.sim.scenario import Profile, Scenario
 
     cfg, rotor, step, dur = preset("corrected"), 10000 * RPM, 1e-3, args.duration
     n = int(round(dur / step))

@@ -44,7 +44,7 @@ from mprc import Profile, Scenario, preset
 from mprc.sim.binding import N_CH
 from mprc.sim import kernel
 from mprc.sim.kernel import run_kernel
-from mprc.sim.scenario import RPM
+from mprc.units import RPM
 
 simulate = mprc.simulate
 if not callable(simulate):  # a tree where the submodule mprc/simulate.py shadows the function

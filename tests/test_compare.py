@@ -12,7 +12,7 @@ from mprc.cli import main as cli
 from mprc.alternatives.compare import _scenario, compare, method_config
 from mprc.config import preset
 from mprc.harmonics import default_harmonics
-from mprc.sim.scenario import RPM
+from mprc.units import RPM
 from systools import need
 
 

@@ -23,7 +23,8 @@ from mprc.cli import main
 from mprc.config import preset
 from mprc.harmonics import fit_harmonics
 from mprc.sim.kernel import paper_schedules
-from mprc.sim.scenario import RPM, Profile, Scenario
+from mprc.units import RPM
+from mprc.sim.scenario import Profile, Scenario
 from mprc.config.schedules import Schedule, load_schedules
 from mprc.config.bank import names
 

@@ -25,7 +25,8 @@ from mprc.analysis.limits import needed_peaks
 from mprc.cli import main as cli
 from mprc.config import load_config, preset
 from mprc.sim.kernel import v_max_V
-from mprc.sim.scenario import RPM, Profile, Scenario
+from mprc.units import RPM
+from mprc.sim.scenario import Profile, Scenario
 from mprc.config.schedules import DesignRecord, load_design_record, load_schedules, paper_schedule, save_schedules
 from mprc.config.bank import names
 

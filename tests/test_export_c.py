@@ -27,7 +27,8 @@ from mprc.config import preset
 from mprc.deploy.export_c import design_header, export_c, write_testbench
 from mprc.harmonics import fit_harmonics
 from mprc.sim.kernel import controller_params
-from mprc.sim.scenario import RPM, Profile, Scenario
+from mprc.units import RPM
+from mprc.sim.scenario import Profile, Scenario
 from mprc.config.schedules import Schedule, paper_schedule, save_schedules
 from mprc.config.bank import names
 from systools import compiler

@@ -37,7 +37,8 @@ from mprc.cli import main as cli
 from mprc.config import SCHEMA, preset
 from mprc.deploy.fmu import export_fmu
 from mprc.sim.kernel import steady_state
-from mprc.sim.scenario import RPM, Profile, Scenario
+from mprc.units import RPM
+from mprc.sim.scenario import Profile, Scenario
 
 CFG = preset("corrected")
 ROTOR = 10000 * RPM

@@ -17,7 +17,8 @@ import mprc
 from mprc.reproduction.cases import run_case4
 from mprc.config import preset
 from mprc.sim.kernel import controller_params, steady_state
-from mprc.sim.scenario import RPM, Profile, Scenario
+from mprc.units import RPM
+from mprc.sim.scenario import Profile, Scenario
 from mprc.sim.twin import Servo
 
 CFG = preset("corrected")

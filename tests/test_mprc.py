@@ -8,7 +8,8 @@ import pytest
 import mprc
 from mprc.config import preset
 from mprc.harmonics import fit_angle_harmonics, fit_harmonics
-from mprc.sim.scenario import RPM, Profile, Scenario
+from mprc.units import RPM
+from mprc.sim.scenario import Profile, Scenario
 
 
 def db(after, before):

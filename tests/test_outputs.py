@@ -15,7 +15,8 @@ import pytest
 import mprc
 from mprc.sim.binding import CHANNELS
 from mprc.cli import main
-from mprc.sim.scenario import RPM, Profile, Scenario
+from mprc.units import RPM
+from mprc.sim.scenario import Profile, Scenario
 from figureless import figureless, no_figure  # noqa: F401  (a fixture)
 
 NAMES = [c[0] for c in CHANNELS]

@@ -20,7 +20,8 @@ from mprc.analysis.pi_forms import complete_loop_eps_omega_limit, pi_form_table
 from mprc.cli import main
 from mprc.config import ConfigError, preset
 from mprc.config.capacities import PI_FORMS
-from mprc.sim.scenario import RPM, Profile, Scenario
+from mprc.units import RPM
+from mprc.sim.scenario import Profile, Scenario
 
 PAPER = preset("paper")
 W_ROTOR = 10000 * RPM

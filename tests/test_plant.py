@@ -10,7 +10,7 @@ from scipy.integrate import solve_ivp
 from mprc import Plant
 from mprc.config import preset
 from mprc.errors import InputError
-from mprc.sim.scenario import RPM
+from mprc.units import RPM
 
 
 def reference_derivative(cfg, rotor_speed):

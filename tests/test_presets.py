@@ -7,7 +7,8 @@ import mprc
 from mprc.analysis.discrete import DiscreteLoop
 from mprc.analysis.envelope import stability_scan
 from mprc.config import DEFAULT_PRESET, _schema
-from mprc.sim.scenario import RPM, Profile, Scenario
+from mprc.units import RPM
+from mprc.sim.scenario import Profile, Scenario
 
 
 def test_the_default_preset_is_stable_over_the_whole_envelope_and_the_papers_is_not():

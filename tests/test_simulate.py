@@ -8,7 +8,8 @@ import pytest
 import mprc
 from mprc.analysis.continuous import speed_loop
 from mprc.config import preset
-from mprc.sim.scenario import RPM, Profile, Scenario
+from mprc.units import RPM
+from mprc.sim.scenario import Profile, Scenario
 
 ONLY_COGGING = {"disturbance.flux": False, "disturbance.gyro": False, "disturbance.friction": False,
                 "cogging.T_Nm": [1.0]}

@@ -8,7 +8,8 @@ import pytest
 import mprc
 from mprc.cli import main
 from mprc.sim.guards import scenario_warnings
-from mprc.sim.scenario import RPM, Profile, Scenario
+from mprc.units import RPM
+from mprc.sim.scenario import Profile, Scenario
 from mprc.config.schedules import DesignRecord, save_schedules
 from mprc.sim.verdict import GROWTH, Windows, assess
 from figureless import no_figure  # noqa: F401  (a fixture)

@@ -14,7 +14,8 @@ from mprc.workers import background
 def _run(duration_s):
     """A short run of the default preset's case 2, and the process it ran in."""
     import mprc
-    from mprc.sim.scenario import RPM, Profile, Scenario
+    from mprc.units import RPM
+    from mprc.sim.scenario import Profile, Scenario
 
     r = mprc.simulate(mprc.preset("corrected"), Scenario(duration_s=duration_s, rotor_speed=Profile.constant(10000 * RPM),
                                                          current_mprc_on_s=0.05, speed_mprc_on_s=0.05))

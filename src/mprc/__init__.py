@@ -4,7 +4,8 @@ from mprc.config import DEFAULT_PRESET, Config, ConfigError, load_config, preset
 from mprc.errors import InputError
 from mprc.sim.plant import Plant
 from mprc.sim.result import Result
-from mprc.sim.scenario import RPM, Profile, Scenario
+from mprc.units import RPM
+from mprc.sim.scenario import Profile, Scenario
 from mprc.sim.run import simulate
 from mprc.sweeps import SweepResult, sweep
 

@@ -25,7 +25,8 @@ from mprc.plotting import save_png, subplots
 from mprc.workers import background, workers_count
 from mprc.sim.kernel import resolve_schedules
 from mprc.sim.result import Result
-from mprc.sim.scenario import RPM, Profile, Scenario, canonical_controller, runs_bank
+from mprc.units import RPM
+from mprc.sim.scenario import Profile, Scenario, canonical_controller, runs_bank
 from mprc.sim.run import simulate
 from mprc.alternatives.steady import (SETTLED_DB, STEADY_MIN_S, STEADY_STEP_S, error_stats, largest_other_peak,
                                      nearest, resolvable, steady_from, thinned)

@@ -217,7 +217,7 @@ def eso_loops_at_case_2(cfg: Config) -> list[EsoLoop]:
     """`eso_loop` at omega 1 rad/s and the case 2 rotor speeds, 6000 and 10000 rpm, where the observer has
     resonant terms (``eso.harmonics``); without them the loop does not depend on the rotor: one loop."""
     from mprc.sim.kernel import eso_harmonics
-    from mprc.sim.scenario import RPM
+    from mprc.units import RPM
 
     return [eso_loop(cfg, 1.0, rotor_speed_rad_s=rpm * RPM) for rpm in ((6000, 10000) if eso_harmonics(cfg) else (0,))]
 

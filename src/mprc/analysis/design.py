@@ -42,7 +42,7 @@ from mprc.config import Config
 from mprc.config.capacities import SPEED_CHAINS
 from mprc.errors import InputError, optional_import
 from mprc.sim.kernel import paper_schedules
-from mprc.sim.scenario import RPM
+from mprc.units import RPM
 from mprc.config.schedules import GIMBAL_RANGE_RAD_S, ROTOR_RANGE_RAD_S, DesignRecord, Schedule
 from mprc.analysis.pi_forms import rotor_resonator
 from mprc.config.bank import bank, by_name

@@ -10,7 +10,7 @@ from pathlib import Path
 from mprc.cli._common import add_config_args, check_new_file, config_from_args
 from mprc.errors import InputError
 from mprc.outputs import Staging
-from mprc.sim.scenario import RPM
+from mprc.units import RPM
 from mprc.config.schedules import GIMBAL_RANGE_RAD_S, ROTOR_RANGE_RAD_S
 
 

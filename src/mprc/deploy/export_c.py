@@ -438,7 +438,7 @@ def alternative_analysis(cfg: Config, method: str, allow_unstable: bool = False)
     (`mprc.analysis.alternatives`) at omega 1 rad/s (and, for rc, rotor 6000 and 10000 rpm);
     InputError when it is unstable there, unless ``allow_unstable``."""
     from mprc.analysis.alternatives import eso_loops_at_case_2, rc_check
-    from mprc.sim.scenario import RPM
+    from mprc.units import RPM
 
     if method == "ff":
         return [" * The feedforward table is open loop: it leaves the PI loop's stability as it is (no analysis)."]

@@ -26,7 +26,7 @@ from mprc.analysis.discrete import DiscreteLoop
 from mprc.analysis.prediction import predict_harmonics
 from mprc.config import Config
 from mprc.reproduction.paper import SIMULATION, TABLE3
-from mprc.sim.scenario import RPM
+from mprc.units import RPM
 
 __all__ = ["Calibration", "calibrate", "ROTOR_RPMS"]
 

@@ -22,7 +22,8 @@ import numpy as np
 from mprc.config import Config
 from mprc.harmonics import fit_harmonics
 from mprc.sim.result import Result
-from mprc.sim.scenario import RPM, Profile, Scenario
+from mprc.units import RPM
+from mprc.sim.scenario import Profile, Scenario
 from mprc.sim.run import simulate
 
 __all__ = ["CaseRun", "run_case1", "run_steady_case", "run_case4", "run_floor_check", "DURATIONS", "FLOOR_DURATIONS",

@@ -12,7 +12,7 @@ import numpy as np
 from mprc.harmonics import fit_harmonics
 from mprc.reproduction.paper import CONTRADICTIONS, EXPERIMENT, SIMULATION, TABLE3, TABLE4
 from mprc.reproduction.reproduce import PAPER_SIM, Reproduction
-from mprc.sim.scenario import RPM
+from mprc.units import RPM
 from mprc.tables import CSS, Table, decibels, engineering, prose_html
 
 __all__ = ["write_report", "tables"]

@@ -23,7 +23,8 @@ from mprc.analysis.discrete import DiscreteLoop, frozen_resonators
 from mprc.config import Config
 from mprc.reproduction.calibration import ROTOR_RPMS, Calibration
 from mprc.reproduction.cases import run_steady_case
-from mprc.sim.scenario import RPM, Profile
+from mprc.units import RPM
+from mprc.sim.scenario import Profile
 
 __all__ = ["Candidate", "CANDIDATES", "DETUNINGS", "suppression_gap"]
 

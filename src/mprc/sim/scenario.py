@@ -9,8 +9,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from mprc.errors import InputError
+from mprc.units import RPM
 
-__all__ = ["Profile", "Scenario", "RPM", "METHODS", "CONTROLLERS", "ALIASES", "canonical_controller", "runs_bank",
+__all__ = ["Profile", "Scenario", "METHODS", "CONTROLLERS", "ALIASES", "canonical_controller", "runs_bank",
            "scenario_from_options", "SIMULATE_OPTIONS"]
 
 #: the compensations a Scenario switches on (`Scenario.method`); with PI alone, the controllers
@@ -32,10 +33,6 @@ def runs_bank(method: str) -> bool:
     resonator bank (``mprc``, ``ff+mprc``): what decides whether a run gets the bank, its schedules
     and the bank's checks before the run."""
     return canonical_controller(method) in ("mprc", "ff+mprc")
-
-
-#: rad/s per rpm
-RPM = 2.0 * math.pi / 60.0
 
 
 @dataclass(frozen=True)
