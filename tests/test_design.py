@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import mprc
-from mprc.sim.binding import SCHEDULE_MAX
+from mprc.config.capacities import SCHEDULE_MAX
 from mprc.analysis.auto_schedule import auto_schedules
 from mprc.analysis.discrete import DiscreteLoop, FrozenResonator
 from mprc.analysis.envelope import stability_scan

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from mprc.sim.binding import SCHEDULE_MAX
+from mprc.config.capacities import SCHEDULE_MAX
 from mprc.analysis.continuous import current_loop, speed_loop
 from mprc.analysis.phases import check_model
 from mprc.analysis.resonator_loop import resonator_loop

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from mprc.sim.binding import SCHEDULE_MAX
+from mprc.config.capacities import SCHEDULE_MAX
 from mprc.analysis.phases import check_model, wrap_angle
 from mprc.analysis.schedule_tables import schedule_groups, table_phases, table_points
 from mprc.config.bank import bank, by_name

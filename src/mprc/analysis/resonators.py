@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from mprc.sim.binding import SCHEDULE_MAX
+from mprc.config.capacities import SCHEDULE_MAX
 from mprc.config.bank import ResonatorDef, bank, by_name, default_gain
 from mprc.config import Config
 from mprc.config.schedules import GIMBAL_RANGE_RAD_S, ROTOR_RANGE_RAD_S

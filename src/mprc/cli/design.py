@@ -63,7 +63,7 @@ FILES = ("fig8_bode.png", "schedules.png", "stability_map.png", "root_locus.png"
 
 
 def run(args) -> int:
-    from mprc.sim.binding import SCHEDULE_MAX
+    from mprc.config.capacities import SCHEDULE_MAX
     from mprc.analysis.design import design
     from mprc.config.schedules import save_schedules
 

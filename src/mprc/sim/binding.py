@@ -11,13 +11,12 @@ import numpy as np
 
 from mprc.config.bank import ANGLES, AXES, LOOPS, LOW_SPEED, RES_MAX
 from mprc.config.capacities import (COGGING_MAX, ESO_HARMONICS_MAX, FF_BINS_MAX, FLUX_MAX, LOAD_MAX, PI_FORMS,
-                                    RC_BINS_MAX, RC_MAX, ROTOR_TORQUE_MAX, SPEED_CHAINS)
+                                    RC_BINS_MAX, RC_MAX, ROTOR_TORQUE_MAX, SCHEDULE_MAX, SPEED_CHAINS)
 
 __all__ = ["Core", "core", "N_CH", "CHANNELS", "WINDOW_STATS", "SPEED_CHAIN_CODES", "PI_FORM_CODES", "SCHEDULE_MAX",
            "RC_MAX", "RC_BINS_MAX", "FF_BINS_MAX", "CONTROL_FUNCTIONS", "STATUS", "FAULTS",
            "PI_FORM_ENUM", "BANK_ENUMS", "PlantParams", "PlantState", "PlantTorques", "LayoutError", "layout_problems"]
 
-SCHEDULE_MAX = 48
 #: recorded channels in the order of the C enum MPRC_CH_*: (name, unit, meaning)
 CHANNELS = (
     ("t_s", "s", "time t_k"),

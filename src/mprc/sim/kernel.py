@@ -11,8 +11,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mprc.sim.binding import (BANK_CODES, N_CH, PI_FORM_CODES, SCHEDULE_MAX, SPEED_CHAIN_CODES, WINDOW_STATS,
-                        PlantParams, PlantState, core)
+from mprc.sim.binding import (BANK_CODES, N_CH, PI_FORM_CODES, SPEED_CHAIN_CODES, WINDOW_STATS, PlantParams, PlantState, core)
+from mprc.config.capacities import SCHEDULE_MAX
 from mprc.config.bank import AXES, bank, resolve_name
 from mprc.sim.binding import STATUS as _C_STATUS
 from mprc.config import Config, ConfigError
