@@ -1,6 +1,6 @@
 """The guards at a design's edges: its envelope and verdict recorded, saturation predicted, export-c refusing.
 
-- `mprc.analysis.limits`: the voltage MPRC+PI needs at 10000 rpm (1 rad/s, corrected preset,
+- `mprc.analysis.saturation`: the voltage MPRC+PI needs at 10000 rpm (1 rad/s, corrected preset,
   28 V bus) is the simulator's peak |u_dq| within 1% (the speed-rate images of iq_ref's staircase
   are a third of it: the phasor means alone give 10 V against the simulated 14.9 V), below
   V_dc/sqrt(3); at 20000 rpm it is far above it, and the simulator does saturate there;
@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 
 import mprc
-from mprc.analysis.limits import needed_peaks
+from mprc.analysis.saturation import needed_peaks
 from mprc.cli import main as cli
 from mprc.config import load_config, preset
 from mprc.sim.kernel import v_max_V

@@ -6,8 +6,8 @@ alternatives, one module per job (each name is imported from its module):
 - the schedule design: `resonators` (each row's loop, gain field and frequency range), `phases`,
   `resonator_loop`, `loop_cache`, `schedule_tables`, `auto_schedule` (`auto_schedules`),
   `piecewise_schedule`, `gain_limits`;
-- `envelope` (the stability scan over the speed envelope), `limits` (the saturation prediction),
-  `prediction` (harmonic amplitudes and time constants), `alternatives` (the repetitive
-  controller's and the observer's loops);
+- `envelope` (the stability scan over the speed envelope), `saturation` (the voltage and current
+  the design needs against the drive's limits), `prediction` (harmonic amplitudes and time
+  constants), `alternatives` (the repetitive controller's and the observer's loops);
 - `design` (the design report, `mprc.design(cfg)`) and `design_figures`.
 """

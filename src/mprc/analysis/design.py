@@ -9,7 +9,7 @@
   the largest stable eps with the paper's and with the small-gain phases, and the envelope verdict;
 - the envelope scan of the complete loop with the paper's and the automatic schedules;
 - the voltage and current the automatic design needs over the envelope against the drive's
-  limits, and where it saturates (`mprc.analysis.limits`);
+  limits, and where it saturates (`mprc.analysis.saturation`);
 - the predicted harmonics under PI and MPRC+PI and the resonant modes' time constants.
 
 ``DesignResult.summary()`` is the JSON of ``mprc design``; ``DesignResult.figures(dir)`` writes
@@ -30,7 +30,7 @@ from mprc.analysis.continuous import speed_loop
 from mprc.analysis.discrete import DiscreteLoop
 from mprc.analysis.envelope import StabilityScan, default_grid, stability_scan
 from mprc.analysis.envelope_verdict import VERDICTS, EnvelopeVerdict, envelope_verdict
-from mprc.analysis.limits import LimitScan, limit_scan
+from mprc.analysis.saturation import LimitScan, limit_scan
 from mprc.analysis.prediction import HarmonicPrediction, predict_harmonics, time_constants
 from mprc.analysis.auto_schedule import auto_schedules, one_blas_thread
 from mprc.analysis.gain_limits import largest_stable_eps

@@ -180,7 +180,7 @@ class DesignRecord:
         Its largest closed-loop spectral radius over the envelope [-] (below 1: stable).
     saturates : bool
         Some envelope point is predicted to need more voltage or current than the drive's limits
-        (`mprc.analysis.limits`).
+        (`mprc.analysis.saturation`).
     """
 
     omega_range_rad_s: tuple[float, float]

@@ -445,7 +445,7 @@ _CAPTIONS = {
                      "schedules: the colour is the slowest mode's time constant -T/ln(rho) (red where the "
                      "spectral radius rho >= 1: unstable); circles on the automatic schedules' panel mark the "
                      "points where MPRC+PI is predicted to need more voltage or current than the limits "
-                     "(mprc.analysis.limits).",
+                     "(mprc.analysis.saturation).",
     "root_locus": "Root loci of the resonant modes as eps grows, paper and automatic schedules (mprc design).",
     "fig12_case4": "Figure 12: case 4, the 3 Hz sine reference of amplitude 1 rad/s, PI against MPRC+PI "
                    "(resonators on at 0.5 s): speed and tracking error.",

@@ -40,7 +40,7 @@ def scenario_warnings(cfg: Config, scenario: Scenario, schedules, mprc: bool,
         speeds leave the envelope, where the frozen-frequency analysis
         (`mprc.analysis.envelope.stability_scan`) finds the loop unstable or marginal
         (`mprc.analysis.envelope_verdict`) at the scenario's speeds, and where the MPRC will need more voltage or current than the limits
-        (`mprc.analysis.limits.needed_peaks`).
+        (`mprc.analysis.saturation.needed_peaks`).
     """
     out = []
     nyquist_hz = 0.5 / cfg.T_speed_s
@@ -73,7 +73,7 @@ def scenario_warnings(cfg: Config, scenario: Scenario, schedules, mprc: bool,
                    f"{r_lo:g}-{r_hi:g} rad/s the schedules were designed for (a table holds its end value beyond)")
     from mprc.analysis.envelope import stability_scan
     from mprc.analysis.envelope_verdict import envelope_verdict
-    from mprc.analysis.limits import needed_peaks
+    from mprc.analysis.saturation import needed_peaks
     from mprc.sim.kernel import v_max_V
 
     fade = cfg["mprc.fade_high_rad_s"]
