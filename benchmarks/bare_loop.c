@@ -138,7 +138,7 @@ static double run(double *w_last)
     P.JrAr = p_JrAr; P.rph = p_rotor_phase; P.ncog = (int)p_n_cog_harm;
     for (i = 0; i < 4; ++i) { P.cogT[i] = p_cog_T[i]; P.cogph[i] = p_cog_phase[i]; }
 
-    /* initial state: the PI loop's steady state at omega_ref (mprc.sim.kernel.steady_state) */
+    /* initial state: the PI loop's steady state at omega_ref (mprc.controllers.steady_state.steady_state) */
     iq0 = (p_T_load + (p_B * wref + p_T_c * tanh(wref / p_omega_c))) / p_K_T;
     we0 = p_pole_pairs * wref;
     ud0 = -we0 * p_L_q * iq0;

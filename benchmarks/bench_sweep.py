@@ -39,7 +39,8 @@ import numpy as np
 
 import mprc
 from mprc.sim.binding import N_CH, core
-from mprc.sim.kernel import paper_schedules, sim_config, start_state
+from mprc.controllers.schedule_choice import paper_schedules
+from mprc.sim.kernel import sim_config, start_state
 from mprc.units import RPM
 from mprc.sim.scenario import Profile, Scenario
 from mprc.sweeps.batch import Run, run_batch

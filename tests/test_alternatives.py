@@ -16,7 +16,7 @@ import mprc
 from mprc import RPM, Profile, Scenario
 from mprc.sim.binding import core
 from mprc.config import preset
-from mprc.sim.kernel import controller_params
+from mprc.controllers.from_config import controller_params
 from mprc.sim.twin import Eso, Rc, Servo
 
 from systools import compiler

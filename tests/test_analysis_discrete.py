@@ -23,7 +23,7 @@ CHAINS = {
     "position_difference": {"sensors.speed_chain": "position_difference"},
     "tracking_observer": {"sensors.speed_chain": "tracking_observer", "sensors.observer_bandwidth_rad_s": 10000.0},
 }
-W_ROTOR = 10000 * mprc.sim.scenario.RPM  # 1047 rad/s
+W_ROTOR = 10000 * mprc.units.RPM  # 1047 rad/s
 
 
 def simulate(cfg, duration_s=2.0, schedules=None, **scenario):

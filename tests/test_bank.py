@@ -11,7 +11,7 @@ from mprc.analysis.resonators import gain_field, gain_per_field
 from mprc.config.bank import bank, default_gain, names, resolve_name
 from mprc.config import ConfigError, preset
 from mprc.deploy.export_c import design_header
-from mprc.sim.kernel import resolve_schedules
+from mprc.analysis.schedule_resolution import resolve_schedules
 
 W10000 = 10000 * RPM
 
@@ -142,7 +142,7 @@ def test_design_of_another_bank_reports_every_resonator_by_name():
 def test_a_held_phasor_decays_with_hold_decay_s_in_either_loop(loop):
     """Below its fade band a holding row keeps its phasor, decaying as exp(-t / mprc.hold_decay_s) at
     its own loop's rate (the twin; tests/test_twin.py holds C to it for random banks)."""
-    from mprc.sim.kernel import controller_params
+    from mprc.controllers.from_config import controller_params
     from mprc.sim.twin import Servo
 
     row = {"loop": loop, "angle": "mechanical", "order": 60, "low_speed": "hold", "gain": 100.0}

@@ -110,7 +110,7 @@ def test_the_instructions_per_tick_are_the_cost_functions_and_follow_the_work(co
     and the methods rank as the C's work does."""
     from mprc.alternatives.compare import cost_controller
     from mprc.deploy.cost import instructions_per_tick
-    from mprc.sim.kernel import resolve_schedules
+    from mprc.analysis.schedule_resolution import resolve_schedules
 
     comparison, calls = counted
     cfg = preset("corrected")
@@ -337,7 +337,7 @@ def test_bad_input_is_refused_before_any_run(monkeypatch):
     def no_run(*a, **k):
         raise AssertionError("a run before the input was checked")
 
-    monkeypatch.setattr(compare_module, "simulate", no_run)
+    monkeypatch.setattr(compare_module, "run_scenario", no_run)
     monkeypatch.setattr(anticogging, "calibrate", no_run)
     cfg = preset("corrected")
     for kw, message in (({"methods": ("ff", "rc"), "cfg": cfg.replace({"rc.gain": 1.5})}, "makes the mechanical"),

@@ -22,7 +22,7 @@ from mprc.analysis.resonators import frequency_range, table_frequencies
 from mprc.cli import main
 from mprc.config import preset
 from mprc.harmonics import fit_harmonics
-from mprc.sim.kernel import paper_schedules
+from mprc.controllers.schedule_choice import paper_schedules
 from mprc.units import RPM
 from mprc.sim.scenario import Profile, Scenario
 from mprc.config.schedules import Schedule, load_schedules

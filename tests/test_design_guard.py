@@ -24,7 +24,7 @@ import mprc
 from mprc.analysis.saturation import needed_peaks
 from mprc.cli import main as cli
 from mprc.config import load_config, preset
-from mprc.sim.kernel import v_max_V
+from mprc.controllers.from_config import v_max_V
 from mprc.units import RPM
 from mprc.sim.scenario import Profile, Scenario
 from mprc.config.schedules import DesignRecord, load_design_record, load_schedules, paper_schedule, save_schedules

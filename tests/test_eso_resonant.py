@@ -17,7 +17,7 @@ import mprc
 from mprc import RPM, Profile, Scenario
 from mprc.config import ConfigError, preset
 from mprc.sim.binding import core
-from mprc.sim.kernel import controller_params, eso_harmonics
+from mprc.controllers.from_config import controller_params, eso_harmonics
 from mprc.analysis.alternatives import eso_error_matrix
 from mprc.sim.twin import Eso, Servo
 

@@ -26,7 +26,7 @@ from mprc.cli import main as cli
 from mprc.config import preset
 from mprc.deploy.export_c import design_header, export_c, write_testbench
 from mprc.harmonics import fit_harmonics
-from mprc.sim.kernel import controller_params
+from mprc.controllers.from_config import controller_params
 from mprc.units import RPM
 from mprc.sim.scenario import Profile, Scenario
 from mprc.config.schedules import Schedule, paper_schedule, save_schedules

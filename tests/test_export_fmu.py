@@ -36,7 +36,7 @@ import mprc
 from mprc.cli import main as cli
 from mprc.config import SCHEMA, preset
 from mprc.deploy.fmu import export_fmu
-from mprc.sim.kernel import steady_state
+from mprc.controllers.steady_state import steady_state
 from mprc.units import RPM
 from mprc.sim.scenario import Profile, Scenario
 

@@ -16,7 +16,8 @@ import pytest
 import mprc
 from mprc.reproduction.cases import run_case4
 from mprc.config import preset
-from mprc.sim.kernel import controller_params, steady_state
+from mprc.controllers.from_config import controller_params
+from mprc.controllers.steady_state import steady_state
 from mprc.units import RPM
 from mprc.sim.scenario import Profile, Scenario
 from mprc.sim.twin import Servo

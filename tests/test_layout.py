@@ -19,7 +19,7 @@ from mprc.config import preset
 from mprc.deploy.export_c import design_header
 from mprc.sim.kernel import STATUS as KERNEL_STATUS
 from mprc.sim.result import _FAULTS
-from mprc.sim.twin import ServoParams as TwinServoParams
+from mprc.controllers.params import ServoParams as TwinServoParams
 
 ROOT = Path(__file__).resolve().parents[1]
 PRECISIONS = ("double", "float")

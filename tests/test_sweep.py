@@ -247,7 +247,7 @@ def test_mismatch_designs_on_the_nominal_plant(monkeypatch, tmp_path):
     without it each point gets its own design (and the rows differ); each row is the run of
     mprc.simulate with that design."""
     import mprc.analysis.auto_schedule
-    from mprc.sim.kernel import paper_schedules
+    from mprc.controllers.schedule_choice import paper_schedules
     from mprc.config.schedules import Schedule
 
     designed, asked = {}, []

@@ -9,7 +9,8 @@ import pytest
 
 from mprc.sim.binding import core
 from mprc.config import preset
-from mprc.sim.kernel import c_servo_params, controller_params
+from mprc.sim.kernel import c_servo_params
+from mprc.controllers.from_config import controller_params
 from mprc.config.schedules import Schedule
 from mprc.sim.twin import PI, Rotation, Resonator, Servo, schedule_eval
 

@@ -4,13 +4,51 @@ from mprc.config import DEFAULT_PRESET, Config, ConfigError, load_config, preset
 from mprc.errors import InputError
 from mprc.sim.plant import Plant
 from mprc.sim.result import Result
-from mprc.units import RPM
+from mprc.sim.run import run_scenario
 from mprc.sim.scenario import Profile, Scenario
-from mprc.sim.run import simulate
 from mprc.sweeps import SweepResult, sweep
+from mprc.units import RPM
 
 __all__ = ["Config", "ConfigError", "InputError", "Plant", "Profile", "RPM", "Result", "Scenario", "load_config",
            "preset", "simulate", "design", "sweep", "SweepResult"]
+
+
+def simulate(config: Config | str = DEFAULT_PRESET, scenario: Scenario | None = None, schedules=None,
+             precision: str = "double", progress: bool | None = None, controller: Config | None = None) -> Result:
+    """Simulate ``scenario`` on the servo of ``config``.
+
+    Parameters
+    ----------
+    config : Config or str
+        The configuration, or the name of a preset (default ``"corrected"``, the paper's servo
+        with the gain that keeps the whole envelope stable; ``"paper"`` has the paper's own).
+    scenario : Scenario, optional
+        Inputs of the run; default: 1 s at 1 rad/s, rotor at rest, PI only.
+    schedules : dict of str -> Schedule, optional
+        Phase schedule by resonator name (``current_elec_6``, ...); a resonator without one runs its
+        row's (``paper``: eqs. 34-36; ``auto``; or a table of this dict named by the row): see
+        `mprc.analysis.schedule_resolution.resolve_schedules`.
+    precision : {"double", "float"}
+        Scalar type of the controllers (the plant always integrates in double).
+    progress : bool, optional
+        Show a progress bar on stderr once the run has taken 2 s; default: when stderr is a
+        terminal.
+    controller : Config, optional
+        The configuration the controller is designed from, when it is not ``config`` (a plant
+        mismatch: ``config`` is the plant simulated).
+
+    Returns
+    -------
+    Result
+        The recorded signals and the metadata of the run. ``Result.verdict`` says whether it
+        settled; ``Result.completed`` is False when the plant state stopped being finite or the
+        run was interrupted (Ctrl-C), and the run is kept up to there.
+    """
+    from mprc.analysis.schedule_resolution import resolve_schedules  # the analysis: only when a command runs
+
+    cfg = preset(config) if isinstance(config, str) else config
+    # every row's, once, on the controller's configuration (an auto row is designed on it)
+    return run_scenario(cfg, scenario, resolve_schedules(controller or cfg, schedules), precision, progress, controller)
 
 
 def design(config: Config | str = DEFAULT_PRESET, **options):

@@ -162,16 +162,17 @@ def simulated_move(cfg: Config, speed_rad_s: float = 0.5, turns: float = 2.0, se
     """The calibration move on the simulated plant under PI (rotor at rest): ``turns`` mechanical turns
     at +speed, then at -speed; returns (theta_m [rad], i_q_ref [A], direction) at the speed samples
     after each run's first ``settle_s``."""
-    from mprc.sim.run import simulate
+    from mprc.analysis.schedule_resolution import resolve_schedules
+    from mprc.sim.run import run_scenario
 
     if not (0 < speed_rad_s <= 5) or not (0 < turns <= 20):
         raise InputError(f"--speed {speed_rad_s:g} / --turns {turns:g} are invalid: expected a speed in (0, 5] rad/s "
                          f"and turns in (0, 20]")
-    out = []
+    out, schedules = [], resolve_schedules(cfg)
     for d in (1.0, -1.0):
         duration = settle_s + turns * 2 * math.pi / speed_rad_s
-        r = simulate(cfg, Scenario(duration_s=duration, speed_ref=Profile.constant(d * speed_rad_s),
-                                   record_every=cfg.speed_divider))
+        r = run_scenario(cfg, Scenario(duration_s=duration, speed_ref=Profile.constant(d * speed_rad_s),
+                                       record_every=cfg.speed_divider), schedules)
         keep = r.t_s >= settle_s
         out.append((r["theta_rad"][keep], r["i_q_ref_A"][keep], np.full(int(keep.sum()), d)))
     return tuple(np.concatenate(parts) for parts in zip(*out))

@@ -23,11 +23,12 @@ from mprc.config import Config
 from mprc.errors import InputError, optional_import
 from mprc.plotting import save_png, subplots
 from mprc.workers import background, workers_count
-from mprc.sim.kernel import resolve_schedules
+from mprc.analysis.schedule_resolution import resolve_schedules
 from mprc.sim.result import Result
 from mprc.units import RPM
-from mprc.sim.scenario import Profile, Scenario, canonical_controller, runs_bank
-from mprc.sim.run import simulate
+from mprc.sim.scenario import Profile, Scenario
+from mprc.controllers.methods import canonical_controller, runs_bank
+from mprc.sim.run import run_scenario
 from mprc.alternatives.steady import (SETTLED_DB, STEADY_MIN_S, STEADY_STEP_S, error_stats, largest_other_peak,
                                      nearest, resolvable, steady_from, thinned)
 from mprc.harmonics import fit_harmonics
@@ -112,7 +113,7 @@ def _settled_run(plant: Config, scenario: Scenario, schedules, controller, preci
     is gets its last `STEADY_MIN_S`."""
     duration = scenario.duration_s
     while True:
-        r = simulate(plant, dataclasses.replace(scenario, duration_s=duration), schedules, precision=precision,
+        r = run_scenario(plant, dataclasses.replace(scenario, duration_s=duration), schedules, precision=precision,
                      controller=controller, progress=progress)
         end = float(r.t_s[-1])
         start = steady_from(r, freqs, targets, search_from_s)
@@ -231,7 +232,7 @@ def _bytes(cfg: Config, method: str, precision: str = "double") -> int:
     structs; the ESO's struct and parameters."""
     from mprc.sim.binding import core
     from mprc.config.bank import bank
-    from mprc.sim.kernel import rc_defs
+    from mprc.controllers.from_config import rc_defs
 
     size = {name: rows[None][1] for name, rows in core(precision).layout.items() if None in rows}
     real = core(precision).lib.mprc_real_size()
@@ -298,7 +299,7 @@ class Comparison:
 
 
 def check_methods(methods) -> list[str]:
-    """``pi`` and ``methods`` without repeats, in order (an alias, `mprc.sim.scenario.ALIASES`, as the method it names);
+    """``pi`` and ``methods`` without repeats, in order (an alias, `mprc.controllers.methods.ALIASES`, as the method it names);
     InputError naming the first unknown one."""
     methods = [canonical_controller(m) for m in methods]
     for m in methods:
@@ -483,7 +484,7 @@ def compare(cfg: Config, methods=tuple(COMPARED), quick: bool = False, progress=
                         plant, scenario, schedules, controller, precision, progress, _fitted(cfg, name)[0],
                         _freqs(cfg, name), _search_from(name, quick))
                 else:
-                    runs[(m, name)] = simulate(plant, scenario, schedules, controller=controller, progress=progress)
+                    runs[(m, name)] = run_scenario(plant, scenario, schedules, controller=controller, progress=progress)
                     windows[(m, name)], settled[(m, name)] = scenario.steady_window_s, None
         robust = {m: f.result()[m] for m, f in robust_of.items()}
         ticks, cost_notes = _uncounted(methods), []

@@ -16,7 +16,7 @@ import numpy as np
 from mprc.analysis.discrete import lifted_state_space, speed_pi_c
 from mprc.analysis.lifted import PeriodicLoop
 from mprc.config import Config
-from mprc.sim.kernel import eso_params, eso_speed_gains, rc_defs
+from mprc.controllers.from_config import eso_params, eso_speed_gains, rc_defs
 from mprc.sim.twin import Eso, eso_frequencies
 
 __all__ = ["EsoLoop", "eso_loop", "eso_loops_at_case_2", "eso_loop_parts", "eso_observer", "eso_error_matrix", "OBSERVER_SLACK", "eso_grid",
@@ -101,7 +101,7 @@ def eso_error_matrix(o: Eso) -> np.ndarray:
 
 
 def eso_observer(cfg: Config, omega_rad_s: float, rotor_speed_rad_s: float = 0.0) -> Eso:
-    """The twin's observer of ``cfg`` (`mprc.sim.kernel.eso_params`), tuned to its harmonics' frequencies
+    """The twin's observer of ``cfg`` (`mprc.controllers.from_config.eso_params`), tuned to its harmonics' frequencies
     at gimbal speed |omega| and rotor speed |Omega| [rad/s] as the servo tunes it: its gains and active set."""
     p = eso_params(cfg)
     o = Eso.of(p, cfg.T_speed_s)
@@ -113,7 +113,7 @@ def eso_observer(cfg: Config, omega_rad_s: float, rotor_speed_rad_s: float = 0.0
 def _eso_controller(cfg: Config, o: Eso) -> ct.StateSpace:
     """u = Gv(r - y) - f^ / b0 as a state space [r, y] [rad/s] -> u [A], states z1, z2, the active harmonics'
     (x_k, y_k), (w,) u[n-1]: exactly the twin's arithmetic (`mprc.sim.twin.Eso` with the gains ``o`` holds,
-    the controller `mprc.sim.kernel.eso_speed_gains` in the speed PI's form; w, the PI's integral, only when
+    the controller `mprc.controllers.from_config.eso_speed_gains` in the speed PI's form; w, the PI's integral, only when
     K_vi > 0), linear once primed and switched on."""
     ts, b0 = cfg.T_speed_s, o.b0
     kvp, kvi = eso_speed_gains(cfg)
@@ -216,7 +216,7 @@ def eso_loop(cfg: Config, omega_rad_s: float = 1.0, bandwidth_rad_s: float | Non
 def eso_loops_at_case_2(cfg: Config) -> list[EsoLoop]:
     """`eso_loop` at omega 1 rad/s and the case 2 rotor speeds, 6000 and 10000 rpm, where the observer has
     resonant terms (``eso.harmonics``); without them the loop does not depend on the rotor: one loop."""
-    from mprc.sim.kernel import eso_harmonics
+    from mprc.controllers.from_config import eso_harmonics
     from mprc.units import RPM
 
     return [eso_loop(cfg, 1.0, rotor_speed_rad_s=rpm * RPM) for rpm in ((6000, 10000) if eso_harmonics(cfg) else (0,))]
@@ -327,7 +327,7 @@ RC_SPEED_BAND = 0.02
 
 
 def rc_check(cfg: Config, omega_rad_s: float, rotor_speed_rad_s: float = 0.0) -> RcCheck:
-    """The plug-in RC condition of every table of `mprc.sim.kernel.rc_defs` at constant gimbal speed
+    """The plug-in RC condition of every table of `mprc.controllers.from_config.rc_defs` at constant gimbal speed
     ``omega_rad_s`` (and over +-RC_SPEED_BAND of it: the factor is the largest) and rotor speed
     ``rotor_speed_rad_s`` (see `RcCheck`)."""
     defs = rc_defs(cfg)

@@ -41,7 +41,7 @@ from mprc.analysis.resonators import frequency_range, gain_field, operating_spee
 from mprc.config import Config
 from mprc.config.capacities import SPEED_CHAINS
 from mprc.errors import InputError, optional_import
-from mprc.sim.kernel import paper_schedules
+from mprc.controllers.schedule_choice import paper_schedules
 from mprc.units import RPM
 from mprc.config.schedules import GIMBAL_RANGE_RAD_S, ROTOR_RANGE_RAD_S, DesignRecord, Schedule
 from mprc.analysis.pi_forms import rotor_resonator

@@ -9,7 +9,7 @@ import numpy as np
 from scipy.linalg import expm
 
 from mprc.config import Config
-from mprc.sim.kernel import steady_state
+from mprc.controllers.steady_state import steady_state
 
 __all__ = ["INPUTS", "PLANT_STATES", "TEMP_OUTPUTS", "FrozenResonator", "linear_plant", "pi_step", "PeriodicLoop"]
 

@@ -26,7 +26,7 @@ from mprc.analysis.envelope import stability_scan
 from mprc.analysis.gain_limits import largest_stable_eps
 from mprc.analysis.resonator_loop import ResonatorLoop
 from mprc.config import Config, preset
-from mprc.sim.kernel import paper_schedules
+from mprc.controllers.schedule_choice import paper_schedules
 from mprc.units import RPM
 from mprc.config.bank import bank, names, resolve_name
 from mprc.config.capacities import PI_FORMS

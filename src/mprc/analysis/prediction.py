@@ -23,7 +23,7 @@ from mprc.analysis.lifted import INPUTS
 from mprc.analysis.loop_cache import g_prime
 from mprc.analysis.resonator_loop import ResonatorLoop
 from mprc.config import Config
-from mprc.sim.kernel import steady_state
+from mprc.controllers.steady_state import steady_state
 from mprc.config.schedules import Schedule
 from mprc.config.bank import bank
 

@@ -1,7 +1,7 @@
 """Where the MPRC design will saturate: the predicted voltage and current it needs against the drive's limits.
 
 The loop models (`DiscreteLoop`, the envelope scan) know no limits. At a constant operating
-point the steady state of MPRC+PI is the PI cascade's steady state (`mprc.sim.kernel.steady_state`)
+point the steady state of MPRC+PI is the PI cascade's steady state (`mprc.controllers.steady_state.steady_state`)
 plus its response to each disturbance (`tick_responses`, first order), periodic over a speed
 period: at tick ``j`` of the period the response at ``w`` has amplitude ``|Y_j|``, which holds
 the images at ``w + 2 pi m / Tv`` (iq_ref is a staircase at the speed rate, and the current
@@ -35,7 +35,8 @@ import numpy as np
 
 from mprc.analysis.prediction import tick_responses
 from mprc.config import Config
-from mprc.sim.kernel import steady_state, v_max_V
+from mprc.controllers.steady_state import steady_state
+from mprc.controllers.from_config import v_max_V
 from mprc.config.schedules import Schedule
 
 __all__ = ["LIMIT_SIGNALS", "LimitScan", "needed_peaks", "limit_scan"]

@@ -55,11 +55,11 @@ def add_schedule_arg(parser: argparse.ArgumentParser) -> None:
 
 
 def schedules_from_args(args: argparse.Namespace, cfg: Config) -> tuple[dict[str, Schedule], str]:
-    """Every resonator's schedule (`mprc.sim.kernel.resolve_schedules`: what the controller runs, and so
+    """Every resonator's schedule (`mprc.analysis.schedule_resolution.resolve_schedules`: what the controller runs, and so
     what the checks, the exports and the metadata must see) from ``--schedule paper|auto|FILE``
     (default: the ``--config`` file's ``[schedules.*]`` tables, else each resonator row's own), and
     where they came from."""
-    from mprc.sim.kernel import resolve_schedules
+    from mprc.analysis.schedule_resolution import resolve_schedules
 
     given, text = _given_schedules(args, cfg)
     return resolve_schedules(cfg, given), text
@@ -67,10 +67,11 @@ def schedules_from_args(args: argparse.Namespace, cfg: Config) -> tuple[dict[str
 
 def schedules_with_sources(args: argparse.Namespace, cfg: Config) -> tuple[dict[str, Schedule], dict[str, str],
                                                                           list[str]]:
-    """`schedules_from_args`' schedules, where each resonator's comes from (`mprc.sim.kernel.schedule_sources`),
+    """`schedules_from_args`' schedules, where each resonator's comes from (`mprc.controllers.schedule_choice.schedule_sources`),
     and the resonators that a schedule file (``--schedule FILE``, or the ``--config`` file's
     ``[schedules.*]`` tables) has no table for, which run their row's own schedule."""
-    from mprc.sim.kernel import resolve_schedules, schedule_sources
+    from mprc.analysis.schedule_resolution import resolve_schedules
+    from mprc.controllers.schedule_choice import schedule_sources
 
     given, text = _given_schedules(args, cfg)
     sources = schedule_sources(cfg, given, text)
@@ -84,7 +85,7 @@ def _given_schedules(args: argparse.Namespace, cfg: Config) -> tuple[dict[str, S
     if choice is None and not args.config:
         return None, "each row's schedule (paper unless it says)"
     if choice == "paper":
-        from mprc.sim.kernel import paper_schedules
+        from mprc.controllers.schedule_choice import paper_schedules
 
         return paper_schedules(cfg), "the paper's schedules (34)-(36)"
     if choice == "auto":

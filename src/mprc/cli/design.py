@@ -126,7 +126,7 @@ def _alternative(cfg, args, ranges: dict) -> int:
     rotors = np.linspace(max(ranges["rotor_range_rad_s"][1] / 5, 1.0), ranges["rotor_range_rad_s"][1], 5)
     points, bad = [], None
     if args.controller == "eso":
-        from mprc.sim.kernel import eso_harmonics
+        from mprc.controllers.from_config import eso_harmonics
 
         # the observer's resonant terms at the frequencies of each point (the rotor's only with an external one)
         external = any(angle == "external" for angle, _ in eso_harmonics(cfg))

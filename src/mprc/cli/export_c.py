@@ -6,7 +6,7 @@ import sys
 
 from mprc.cli._common import add_config_args, add_schedule_arg, export_design
 from mprc.outputs import Staging
-from mprc.sim.scenario import canonical_controller
+from mprc.controllers.methods import canonical_controller
 
 
 def register(sub) -> None:

@@ -16,7 +16,8 @@ from mprc.interrupts import deferred_interrupt
 from mprc.outputs import Staging
 from mprc.sim.recording import FORMATS, Recorder, SeriesWriter
 from mprc.sim.result import Result
-from mprc.sim.scenario import CONTROLLERS, canonical_controller, runs_bank, scenario_from_options
+from mprc.controllers.methods import CONTROLLERS, canonical_controller, runs_bank
+from mprc.sim.scenario import scenario_from_options
 
 #: runs longer than this [s] record every speed period by default instead of every tick
 LONG_RUN_S = 5.0

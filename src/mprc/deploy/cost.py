@@ -157,7 +157,7 @@ def build_ticks(cfg: Config, work: Path, method: str = "mprc", precision: str = 
     (`ticks_main`) to ``work`` and compile them with the controller (``objects`` of `compile_controller`
     in the same ``precision``, ``core`` and ``cc``, else its sources: ``core``'s control/src when given,
     else the package's) and the input tables (`compile_inputs`, in the folder of ``objects`` when given, else
-    in ``work``) into ``work/ticks_<precision>``; its path. ``method``: `mprc.sim.scenario.METHODS`;
+    in ``work``) into ``work/ticks_<precision>``; its path. ``method``: `mprc.controllers.methods.METHODS`;
     ``schedules`` as `design_header`."""
     from mprc.deploy.export_c import ANGLE_METHODS, design_header
 

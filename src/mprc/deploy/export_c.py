@@ -40,7 +40,7 @@ from mprc.config import SCHEMA, Config
 from mprc.deploy.c_template import fill, template
 from mprc.errors import InputError
 from mprc.config.schedules import Schedule, paper_schedule
-from mprc.sim.scenario import runs_bank
+from mprc.controllers.methods import runs_bank
 
 __all__ = ["ANGLE_METHODS", "design_header", "envelope_scan", "checked_scan", "warn_marginal", "verdict_text",
            "example_main", "export_c", "write_testbench", "testbench_header", "testbench_main"]
@@ -158,12 +158,13 @@ def design_header(cfg: Config, schedules: dict[str, Schedule] | None = None, *, 
         ``mprc design``'s saturation verdict over the envelope (a schedule file's ``[design]``),
         when known.
     method : {"mprc", "eso", "rc"}
-        The compensation exported (`mprc.sim.kernel.controller_params`): the bank, or the disturbance
+        The compensation exported (`mprc.controllers.from_config.controller_params`): the bank, or the disturbance
         observer or the repetitive controllers without it.
     analysis : list of str, optional
         The header's lines on the design's analysis, instead of the envelope scan's (eso, rc).
     """
-    from mprc.sim.kernel import controller_params, resolve_schedules
+    from mprc.controllers.from_config import controller_params
+    from mprc.analysis.schedule_resolution import resolve_schedules
 
     name = _check_name(name)
     up = name.upper()
@@ -324,7 +325,7 @@ def envelope_scan(cfg: Config, schedules: dict[str, Schedule] | None = None, ome
     ----------
     cfg : Config
     schedules : dict of str -> Schedule, optional
-        The design's phases by name; a resonator without one has its row's (`mprc.sim.kernel.resolve_schedules`:
+        The design's phases by name; a resonator without one has its row's (`mprc.analysis.schedule_resolution.resolve_schedules`:
         what the controller runs).
     omega_range_rad_s, rotor_range_rad_s : (float, float), optional
         The envelope (e.g. a schedule file's `mprc.config.schedules.DesignRecord`); default
@@ -336,7 +337,7 @@ def envelope_scan(cfg: Config, schedules: dict[str, Schedule] | None = None, ome
         On `mprc.analysis.envelope.default_grid` over the envelope.
     """
     from mprc.analysis.envelope import default_grid, stability_scan
-    from mprc.sim.kernel import resolve_schedules
+    from mprc.analysis.schedule_resolution import resolve_schedules
     from mprc.config.schedules import GIMBAL_RANGE_RAD_S, ROTOR_RANGE_RAD_S
 
     grid = default_grid(omega_range_rad_s=omega_range_rad_s or GIMBAL_RANGE_RAD_S,
@@ -443,7 +444,7 @@ def alternative_analysis(cfg: Config, method: str, allow_unstable: bool = False)
     if method == "ff":
         return [" * The feedforward table is open loop: it leaves the PI loop's stability as it is (no analysis)."]
     if method == "eso":
-        from mprc.sim.kernel import eso_harmonics
+        from mprc.controllers.from_config import eso_harmonics
 
         # with resonant terms at rotor 6000 and 10000 rpm (the smaller margin, the larger radius)
         loops = eso_loops_at_case_2(cfg)
@@ -496,10 +497,12 @@ def _c_value(value) -> str:
 def testbench_header(cfg: Config, scenario, *, name: str = "mprc_design") -> str:
     """Plant, sensors, timing and initial state of a run, as ``<name>_testbench.h`` (test data)."""
     from mprc.sim.binding import PlantState
-    from mprc.sim.kernel import plant_params, sim_config, steady_state
+    from mprc.analysis.schedule_resolution import resolve_schedules
+    from mprc.controllers.steady_state import steady_state
+    from mprc.sim.kernel import plant_params, sim_config
 
     name = _check_name(name)
-    c = sim_config(cfg, scenario, None, "double")
+    c = sim_config(cfg, scenario, resolve_schedules(cfg), "double")
     omega0 = float(scenario.speed_ref([0.0])[0])
     ss = steady_state(cfg, omega0)
     x0 = PlantState(0.0, ss.i_q_A, ss.omega_rad_s, 0.0, 0.0)

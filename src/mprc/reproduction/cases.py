@@ -24,7 +24,8 @@ from mprc.harmonics import fit_harmonics
 from mprc.sim.result import Result
 from mprc.units import RPM
 from mprc.sim.scenario import Profile, Scenario
-from mprc.sim.run import simulate
+from mprc.analysis.schedule_resolution import resolve_schedules
+from mprc.sim.run import run_scenario
 
 __all__ = ["CaseRun", "run_case1", "run_steady_case", "run_case4", "run_floor_check", "DURATIONS", "FLOOR_DURATIONS",
            "FLOOR_BAND_RAD_S"]
@@ -54,8 +55,9 @@ class CaseRun:
 def _pair(cfg: Config, schedules, precision: str, on_s: float, mprc_loops: str, controller: Config | None = None,
           **scenario) -> tuple[Result, Result]:
     on = {"current": {"current_mprc_on_s": on_s}, "both": {"current_mprc_on_s": on_s, "speed_mprc_on_s": on_s}}
-    pi = simulate(cfg, Scenario(**scenario), schedules, precision, controller=controller)
-    mp = simulate(cfg, Scenario(**scenario, **on[mprc_loops]), schedules, precision, controller=controller)
+    schedules = resolve_schedules(controller or cfg, schedules)
+    pi = run_scenario(cfg, Scenario(**scenario), schedules, precision, controller=controller)
+    mp = run_scenario(cfg, Scenario(**scenario, **on[mprc_loops]), schedules, precision, controller=controller)
     return pi, mp
 
 
@@ -85,7 +87,7 @@ def run_steady_case(name: str, cfg: Config, omega_rad_s: float, rotor_rpm: float
     """Cases 2 and 3: speed harmonics at 6p omega and Omega under PI and MPRC+PI.
 
     ``controller``: the configuration the controller is designed from when the simulated plant
-    ``cfg`` differs from it (a plant mismatch, as `mprc.sim.run.simulate`'s). ``rotor_speed``: the
+    ``cfg`` differs from it (a plant mismatch, as `mprc.simulate`'s). ``rotor_speed``: the
     rotor's speed profile [rad/s] (default constant at ``rotor_rpm``, at which the harmonic is fitted).
     """
     duration, steady = DURATIONS[quick][name]
@@ -149,7 +151,7 @@ def run_floor_check(cfg: Config, omega_rad_s: float, rotor_rpm: float, schedules
     cfg : Config - the realistic-sensor configuration, disturbances calibrated
     omega_rad_s : float - gimbal speed [rad/s] (case 3: 0.01)
     rotor_rpm : float - rotor speed [rpm]
-    schedules, precision : as for ``mprc.sim.run.simulate``
+    schedules, precision : as for ``mprc.simulate``
     quick : bool - shorter runs
 
     Returns

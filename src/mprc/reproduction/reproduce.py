@@ -12,15 +12,16 @@ import numpy as np
 from mprc.reproduction import figures
 from mprc.reproduction.figures import PlottedFigure
 from mprc.analysis.envelope import default_grid, stability_scan
+from mprc.analysis.schedule_resolution import resolve_schedules
 from mprc.analysis.pi_forms import pi_form_table
 from mprc.reproduction.calibration import ROTOR_RPMS, Calibration, calibrate
 from mprc.reproduction.cases import FLOOR_DURATIONS, CaseRun, run_case1, run_case4, run_floor_check, run_steady_case
 from mprc.config import Config, preset
-from mprc.sim.kernel import paper_schedules
+from mprc.controllers.schedule_choice import paper_schedules
 from mprc.reproduction.paper import SIMULATION, TABLE3, TABLE4
 from mprc.reproduction.suppression_gap import suppression_gap
 from mprc.sim.scenario import Profile, Scenario
-from mprc.sim.run import simulate
+from mprc.sim.run import run_scenario
 from mprc.workers import background, workers_count
 
 __all__ = ["Reproduction", "reproduce", "PAPER_SIM"]
@@ -107,7 +108,7 @@ def paper_gains(cfg: Config) -> dict:
                         current_mprc_on_s=0.25)
 
     def ripple(c: Config) -> float:
-        r = simulate(c, scenario)
+        r = run_scenario(c, scenario, resolve_schedules(c))
         return float(np.ptp(r["omega_rad_s"][r.t_s >= 2.0]))
 
     return {"stable": scan.stable, "worst": worst, "simulated_pp_rad_s": ripple(paper),

@@ -74,7 +74,7 @@ def scenario_warnings(cfg: Config, scenario: Scenario, schedules, mprc: bool,
     from mprc.analysis.envelope import stability_scan
     from mprc.analysis.envelope_verdict import envelope_verdict
     from mprc.analysis.saturation import needed_peaks
-    from mprc.sim.kernel import v_max_V
+    from mprc.controllers.from_config import v_max_V
 
     fade = cfg["mprc.fade_high_rad_s"]
     omegas = np.unique(np.linspace(max(omega.min(), fade), max(omega.max(), fade), _STABILITY_POINTS))

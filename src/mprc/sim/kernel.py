@@ -1,9 +1,9 @@
-"""From a Config to the C kernel's structs, and a whole run of the kernel with no Python per tick."""
+"""From a Config and the controller's parameters to the C kernel's structs, and a whole run of the
+kernel with no Python per tick."""
 
 from __future__ import annotations
 
 import ctypes as C
-import dataclasses
 import math
 import sys
 from collections.abc import Callable, Sequence
@@ -11,90 +11,25 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mprc.sim.binding import (BANK_CODES, N_CH, PI_FORM_CODES, SPEED_CHAIN_CODES, WINDOW_STATS, PlantParams, PlantState, core)
-from mprc.config.capacities import SCHEDULE_MAX
-from mprc.config.bank import AXES, bank, resolve_name
-from mprc.sim.binding import STATUS as _C_STATUS
 from mprc.config import Config, ConfigError
-from mprc.config.capacities import ESO_HARMONICS_MAX
+from mprc.config.bank import AXES
+from mprc.controllers.from_config import controller_params, v_max_V
+from mprc.controllers.params import ServoParams
+from mprc.controllers.steady_state import SteadyState, steady_state
 from mprc.errors import InputError
 from mprc.interrupts import active_interrupt_flag
+from mprc.sim.binding import (BANK_CODES, N_CH, PI_FORM_CODES, SPEED_CHAIN_CODES, WINDOW_STATS, PlantParams, PlantState,
+                              core)
+from mprc.sim.binding import STATUS as _C_STATUS
 from mprc.sim.recording import Recorder
-from mprc.sim.scenario import METHODS, Scenario, runs_bank
-from mprc.config.schedules import Schedule, paper_schedule
-from mprc.sim.twin import EsoParams, FfDef, RcDef, ServoParams
+from mprc.sim.scenario import Scenario
 from mprc.sim.verdict import Windows
 
-__all__ = ["schedule_sources", "plant_params", "controller_params", "c_servo_params", "sim_config", "steady_state", "start_state",
-           "rejected", "run_kernel", "KernelRun", "paper_schedules", "resolve_schedules", "Sink", "WINDOW_SPEED_PERIODS",
-           "WINDOWS_PER_CALL",
-           "eso_b0", "eso_speed_gains", "eso_params", "eso_harmonics", "eso_harmonic_bandwidth"]
+__all__ = ["plant_params", "c_servo_params", "sim_config", "start_state", "rejected", "run_kernel", "KernelRun", "Sink",
+           "STATUS", "MAX_RECORD_BYTES", "WINDOW_SPEED_PERIODS", "WINDOWS_PER_CALL"]
 
 #: C status codes (mprc_status) and what they mean (declared in mprc.sim.binding, checked against C at load)
 STATUS = {code: text for code, (_, text) in _C_STATUS.items()}
-
-
-def paper_schedules(cfg: Config) -> dict[str, Schedule]:
-    """The paper's schedules (34)-(36) for every resonator of the bank, by name."""
-    return {d.name: paper_schedule(d, cfg["motor.pole_pairs"]) for d in bank(cfg)}
-
-
-def resolve_schedules(cfg: Config, schedules: dict[str, Schedule] | None = None) -> dict[str, Schedule]:
-    """Every resonator's schedule, by name: the one ``schedules`` gives for its name (or for the
-    previous version's name of it), else its row's: ``paper``, ``auto`` (`mprc.analysis.auto_schedule.auto_schedules`,
-    computed once for all such rows) or the table of that name in ``schedules``."""
-    defs, given = _given_by_row(cfg, schedules)
-    p = cfg["motor.pole_pairs"]
-    auto = None
-    out = {}
-    for i, d in enumerate(defs, start=1):
-        choice = _choice(d, given)
-        if choice == "given":
-            out[d.name] = given[d.name]
-        elif choice == "paper":
-            out[d.name] = paper_schedule(d, p)
-        elif choice == "auto":
-            if auto is None:
-                from mprc.analysis.auto_schedule import auto_schedules  # the synthesis: only when asked
-
-                auto = auto_schedules(cfg)
-            out[d.name] = auto[d.name]
-        elif d.schedule in given:
-            out[d.name] = given[d.schedule]
-        else:
-            have = sorted(set(given) - {e.name for e in defs})
-            raise ConfigError(f"resonator[{i}].schedule = {d.schedule!r} is invalid: expected paper, auto or the "
-                              f"name of a [schedules.<name>] table of the --schedule file"
-                              + (f" (it has {', '.join(have)})" if have else " (none given)"))
-        if len(out[d.name].frequency_rad_s) > SCHEDULE_MAX:
-            raise ConfigError(f"schedule {d.name} has {len(out[d.name].frequency_rad_s)} points: "
-                              f"expected at most {SCHEDULE_MAX}")
-    return out
-
-
-def schedule_sources(cfg: Config, schedules: dict[str, Schedule] | None, origin: str) -> dict[str, str]:
-    """Where each resonator's schedule comes from (`resolve_schedules`), by name, in words:
-    ``origin`` (what gave ``schedules``, e.g. ``schedule file s.toml``) for a table of ``schedules``
-    under its name, ``origin [schedules.<table>]`` for the table its row names there, else
-    ``paper (its row's)`` or ``auto (its row's)``."""
-    defs, given = _given_by_row(cfg, schedules)
-    words = {"given": origin, "paper": "paper (its row's)", "auto": "auto (its row's)"}
-    return {d.name: words.get(_choice(d, given), f"{origin} [schedules.{d.schedule}]") for d in defs}
-
-
-def _given_by_row(cfg: Config, schedules: dict[str, Schedule] | None):
-    """The bank of ``cfg``, and ``schedules`` with the previous version's names replaced by the rows' names."""
-    defs = bank(cfg)
-    p = cfg["motor.pole_pairs"]
-    return defs, {resolve_name(name, defs, p) or name: sched for name, sched in (schedules or {}).items()}
-
-
-def _choice(d, given: dict) -> str:
-    """Which schedule resonator ``d`` runs: ``given`` (the table of ``given`` under its name), its
-    row's ``paper`` or ``auto``, else ``table`` (the table of ``given`` its row names)."""
-    if d.name in given:
-        return "given"
-    return d.schedule if d.schedule in ("paper", "auto") else "table"
 
 
 def plant_params(cfg: Config):
@@ -135,121 +70,6 @@ def plant_params(cfg: Config):
         p.rotor_torque_T_Nm[i] = row["T_Nm"] if gyro else 0.0
         p.rotor_torque_phase_rad[i] = row["phase_rad"]
     return p
-
-
-def rc_defs(cfg: Config) -> tuple[RcDef, ...]:
-    """The repetitive controllers of ``cfg``'s ``rc.*`` fields: on the mechanical angle at order
-    rc.order (0: the cogging order Nco) with rc.bins bins, and/or on the rotor angle (order 1)
-    with rc.rotor_bins, as rc.angle says."""
-    which = cfg["rc.angle"]
-    rows = []
-    if which in ("mechanical", "both"):
-        rows.append(RcDef("mechanical", cfg["rc.order"] or int(cfg.n_cogging), cfg["rc.bins"], cfg["rc.gain"],
-                          cfg["rc.q"], cfg["rc.lead_samples"]))
-    if which in ("external", "both"):
-        rows.append(RcDef("external", 1, cfg["rc.rotor_bins"], cfg["rc.gain"], cfg["rc.q"], cfg["rc.rotor_lead_samples"]))
-    return tuple(rows)
-
-
-def ff_def(cfg: Config) -> FfDef:
-    """The feedforward table of ``cfg``'s ``ff.table_A`` over one period of ``ff.order`` theta_m
-    (0: the cogging order Nco); ConfigError when it is empty (`mprc calibrate` writes it)."""
-    table = tuple(float(v) for v in cfg["ff.table_A"])
-    if not table:
-        raise ConfigError("ff.table_A = [] is invalid: expected the table of a calibration (mprc calibrate "
-                          "--save FILE, then --config FILE)")
-    return FfDef(cfg["ff.order"] or int(cfg.n_cogging), table)
-
-
-def v_max_V(cfg: Config) -> float:
-    """Largest |u_dq| of the average-value inverter, V_dc/sqrt(3) [V]; 0 when unlimited."""
-    return cfg["inverter.V_dc_V"] / math.sqrt(3.0) if cfg["inverter.limit"] else 0.0
-
-
-def eso_b0(cfg: Config) -> float:
-    """b0 = K_T / J of the ESO's model [rad/s^2 per A]."""
-    return cfg["motor.K_T_Nm_per_A"] / cfg["gimbal.J_kgm2"]
-
-
-def eso_harmonics(cfg: Config) -> tuple[tuple[str, int], ...]:
-    """The observer's harmonics as (angle, order) pairs (`mprc.sim.twin.EsoParams`): ``eso.harmonics`` none
-    (empty), bank (each distinct frequency of the bank's speed-loop rows: an electrical row at order p
-    mechanical) or orders (``eso.mechanical_orders``, then ``eso.external_orders``). ConfigError when the
-    bank gives more than the C capacity."""
-    which = cfg["eso.harmonics"]
-    if which == "none":
-        return ()
-    if which == "orders":
-        return (tuple(("mechanical", int(v)) for v in cfg["eso.mechanical_orders"])
-                + tuple(("external", int(v)) for v in cfg["eso.external_orders"]))
-    out = []
-    for d in bank(cfg):
-        if d.loop == "speed":
-            h = ("external", d.order) if d.external else ("mechanical", d.multiple(cfg["motor.pole_pairs"]))
-            if h not in out:
-                out.append(h)
-    if len(out) > ESO_HARMONICS_MAX:
-        raise ConfigError(f"eso.harmonics = 'bank' is invalid: the bank has {len(out)} speed-loop frequencies, "
-                          f"expected at most {ESO_HARMONICS_MAX} (the C core's capacity; eso.harmonics = orders "
-                          f"chooses them)")
-    return tuple(out)
-
-
-def eso_harmonic_bandwidth(cfg: Config) -> float:
-    """w_h [rad/s]: ``eso.harmonic_bandwidth_rad_s``, or w_o / 25 when it is 0 (100 rad/s by default).
-
-    The choice, with the bank's two terms at omega 1 rad/s on the discrete loop (phase margin at 6000 /
-    10000 rpm, gain margin at 10000) and case 4 in the simulator (largest error; PI 0.022 rad/s), measured:
-    w_h = 50: 36.1 / 38.8 deg, 6.2 dB, case 4 a limit cycle of 18 rad/s; 75: 32.9 / 34.8 deg, 6.7 dB, 0.43;
-    100: 29.9 / 33.7 deg, 7.4 dB, 0.11; 150: 24.9 / 33.7 deg, 9.4 dB, 0.078; 250: 17.4 / 29.7 deg, 22 dB,
-    0.058. The rotor term, near the ADRC loop's 1143 rad/s crossover, flattens the loop gain below it
-    (README, the alternatives); slower terms keep the phase margin but case 4 diverges."""
-    return cfg["eso.harmonic_bandwidth_rad_s"] or cfg["eso.bandwidth_rad_s"] / 25.0
-
-
-def eso_params(cfg: Config) -> EsoParams:
-    """The observer of ``cfg`` (`mprc.sim.twin.EsoParams`): w_o, b0 = K_T / J, the ADRC gain w_c / b0
-    (0 with ``eso.controller_bandwidth_rad_s`` = 0: beside the PI), the harmonics (`eso_harmonics`)."""
-    b0 = eso_b0(cfg)
-    return EsoParams(1, cfg["eso.bandwidth_rad_s"], b0, cfg["eso.controller_bandwidth_rad_s"] / b0, eso_harmonics(cfg),
-                     eso_harmonic_bandwidth(cfg), cfg["eso.harmonic_min_rad_s"])
-
-
-def eso_speed_gains(cfg: Config) -> tuple[float, float]:
-    """(K_vp [A s/rad], K_vi [A/rad]) of the speed controller beside the ESO: with
-    ``eso.controller_bandwidth_rad_s`` = w_c > 0 the ADRC law u = (w_c e - z2) / b0 (Gao 2003, the
-    error e = omega_ref - omega_m), i.e. (w_c / b0, 0); with 0 the configured speed PI."""
-    w_c = cfg["eso.controller_bandwidth_rad_s"]
-    if w_c > 0.0:
-        return w_c / eso_b0(cfg), 0.0
-    return cfg["speed.K_p_As_per_rad"], cfg["speed.K_i_A_per_rad"]
-
-
-def controller_params(cfg: Config, schedules: dict[str, Schedule] | None = None, method: str = "mprc") -> ServoParams:
-    """The servo controller's parameters (gains, limits, the resonator bank and its schedules) from ``cfg``;
-    ``schedules`` as `resolve_schedules` takes them. ``method`` (`mprc.sim.scenario.METHODS`): ``mprc``
-    the bank; ``eso`` the disturbance observer (b0 = K_T / J of ``cfg``), ``rc`` the repetitive
-    controllers (`rc_defs`), ``ff`` the calibrated feedforward table (`ff_def`), each without the
-    bank (its schedules are not resolved: no auto design for a method that does not run it);
-    ``ff+mprc`` the bank and the table."""
-    if method not in METHODS:
-        raise ConfigError(f"method = {method!r} is invalid: expected one of {', '.join(METHODS)}")
-    with_bank = runs_bank(method)
-    base = ServoParams(
-        ts_current_s=cfg.T_current_s, ts_speed_s=cfg.T_speed_s,
-        kp_current_V_per_A=cfg["current.K_p_V_per_A"], ki_current_V_per_As=cfg["current.K_i_V_per_As"],
-        kp_speed_As_per_rad=cfg["speed.K_p_As_per_rad"], ki_speed_A_per_rad=cfg["speed.K_i_A_per_rad"],
-        v_max_V=v_max_V(cfg), iq_max_A=cfg["speed.i_q_max_A"], pole_pairs=float(cfg["motor.pole_pairs"]),
-        hold_decay_s=cfg["mprc.hold_decay_s"], resonators=bank(cfg) if with_bank else (),
-        schedules=resolve_schedules(cfg, schedules) if with_bank else {},
-        current_form=cfg["current.form"], speed_form=cfg["speed.form"])
-    if method in ("ff", "ff+mprc"):
-        return dataclasses.replace(base, ff=ff_def(cfg))
-    if method == "eso":  # the PI as configured until the switch-on, then the ESO's law
-        return dataclasses.replace(base, eso=eso_params(cfg))
-    if method == "rc":
-        return dataclasses.replace(base, rc=rc_defs(cfg))
-    return base
 
 
 def c_servo_params(p: ServoParams, precision: str = "double"):
@@ -315,29 +135,6 @@ def sim_config(cfg: Config, scenario: Scenario, schedules=None, precision: str =
     c.current_mprc_on_s = scenario.current_mprc_on_s
     c.speed_mprc_on_s = scenario.speed_mprc_on_s
     return c
-
-
-@dataclass(frozen=True)
-class SteadyState:
-    """The PI loop's steady state at constant speed, used as the initial state of a run."""
-
-    omega_rad_s: float
-    i_q_A: float
-    u_d_V: float
-    u_q_V: float
-
-
-def steady_state(cfg: Config, omega_rad_s: float) -> SteadyState:
-    """Currents and voltages that hold ``omega_rad_s`` against friction and load (no ripple)."""
-    friction = cfg["disturbance.friction"]
-    torque = cfg["gimbal.T_load_Nm"]
-    if friction:
-        torque += cfg["gimbal.B_Nms_per_rad"] * omega_rad_s + cfg["gimbal.T_coulomb_Nm"] * math.tanh(
-            omega_rad_s / cfg["gimbal.omega_coulomb_rad_s"])
-    i_q = torque / cfg["motor.K_T_Nm_per_A"]
-    we = cfg["motor.pole_pairs"] * omega_rad_s
-    return SteadyState(omega_rad_s, i_q, -we * cfg["motor.L_q_H"] * i_q,
-                       cfg["motor.R_s_ohm"] * i_q + we * cfg.psi_f_Wb)
 
 
 @dataclass

@@ -1,53 +1,29 @@
-"""``mprc.simulate``: one closed-loop run of the gimbal servo, entirely in the C kernel."""
+"""One closed-loop run of the gimbal servo, entirely in the C kernel, on the schedules its caller resolved
+(`mprc.simulate` resolves them)."""
 
 from __future__ import annotations
 
 import dataclasses
 
+from mprc.config import Config
+from mprc.controllers.schedule_choice import resolve_schedules
 from mprc.sim.binding import CHANNELS
-from mprc.config import DEFAULT_PRESET, Config, preset
-from mprc.sim.kernel import KernelRun, resolve_schedules, run_kernel
+from mprc.sim.kernel import KernelRun, run_kernel
 from mprc.sim.result import Result
 from mprc.sim.scenario import Scenario
 
-__all__ = ["simulate", "run_metadata"]
+__all__ = ["run_scenario", "run_metadata"]
 
 
-def simulate(config: Config | str = DEFAULT_PRESET, scenario: Scenario | None = None, schedules=None,
-             precision: str = "double", progress: bool | None = None, controller: Config | None = None) -> Result:
-    """Simulate ``scenario`` on the servo of ``config``.
-
-    Parameters
-    ----------
-    config : Config or str
-        The configuration, or the name of a preset (default ``"corrected"``, the paper's servo
-        with the gain that keeps the whole envelope stable; ``"paper"`` has the paper's own).
-    scenario : Scenario, optional
-        Inputs of the run; default: 1 s at 1 rad/s, rotor at rest, PI only.
-    schedules : dict of str -> Schedule, optional
-        Phase schedule by resonator name (``current_elec_6``, ...); a resonator without one runs its
-        row's (``paper``: eqs. 34-36; ``auto``; or a table of this dict named by the row): see
-        `mprc.sim.kernel.resolve_schedules`.
-    precision : {"double", "float"}
-        Scalar type of the controllers (the plant always integrates in double).
-    progress : bool, optional
-        Show a progress bar on stderr once the run has taken 2 s; default: when stderr is a
-        terminal.
-    controller : Config, optional
-        The configuration the controller is designed from, when it is not ``config`` (a plant
-        mismatch: ``config`` is the plant simulated).
-
-    Returns
-    -------
-    Result
-        The recorded signals and the metadata of the run. ``Result.verdict`` says whether it
-        settled; ``Result.completed`` is False when the plant state stopped being finite or the
-        run was interrupted (Ctrl-C), and the run is kept up to there.
-    """
-    cfg = preset(config) if isinstance(config, str) else config
+def run_scenario(cfg: Config, scenario: Scenario | None = None, schedules=None, precision: str = "double",
+                 progress: bool | None = None, controller: Config | None = None) -> Result:
+    """Simulate ``scenario`` on the servo of ``cfg``, as `mprc.simulate` does (its parameters), with
+    ``schedules`` resolved by the caller: a row's ``auto`` schedule must be among them (the analysis
+    designs it, `mprc.analysis.schedule_resolution.resolve_schedules`); a row's ``paper`` or table one
+    is resolved here (`mprc.controllers.schedule_choice.resolve_schedules`)."""
     scenario = scenario or Scenario()
     # every row's, once: the run and its metadata alike; on the controller's configuration (the
-    # paper's schedules follow its pole pairs, an auto row is designed on it)
+    # paper's schedules follow its pole pairs)
     schedules = resolve_schedules(controller or cfg, schedules)
     run = run_kernel(cfg, scenario, schedules, precision, progress, controller=controller)
     signals = {name: run.data[i] for i, (name, _, _) in enumerate(CHANNELS)}

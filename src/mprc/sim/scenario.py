@@ -8,32 +8,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from mprc.controllers.methods import CONTROLLERS, canonical_controller, runs_bank
 from mprc.errors import InputError
 from mprc.units import RPM
 
-__all__ = ["Profile", "Scenario", "METHODS", "CONTROLLERS", "ALIASES", "canonical_controller", "runs_bank",
-           "scenario_from_options", "SIMULATE_OPTIONS"]
-
-#: the compensations a Scenario switches on (`Scenario.method`); with PI alone, the controllers
-#: `mprc simulate --controller` and `mprc compare` know
-METHODS = ("mprc", "eso", "rc", "ff", "ff+mprc")
-CONTROLLERS = ("pi",) + METHODS
-#: other names of a controller: ``ff+pi`` (the issue's name) is ``ff``, the table beside the PI cascade
-#: that every method keeps
-ALIASES = {"ff+pi": "ff"}
-
-
-def canonical_controller(name: str) -> str:
-    """``name`` with an alias (`ALIASES`) replaced by the controller it names."""
-    return ALIASES.get(name, name)
-
-
-def runs_bank(method: str) -> bool:
-    """True when the controller or method ``method`` (one of `CONTROLLERS`, or an alias) runs the
-    resonator bank (``mprc``, ``ff+mprc``): what decides whether a run gets the bank, its schedules
-    and the bank's checks before the run."""
-    return canonical_controller(method) in ("mprc", "ff+mprc")
-
+__all__ = ["Profile", "Scenario", "scenario_from_options", "SIMULATE_OPTIONS"]
 
 @dataclass(frozen=True)
 class Profile:
@@ -137,7 +116,7 @@ class Scenario:
     record_every : int - keep every n-th current-loop tick in the result
     steady_from_s : float or None - start of the steady-state window for summaries [s]
         (None: the second half of the run)
-    method : str - the compensation that switches on at the switch-on times, one of `CONTROLLERS`:
+    method : str - the compensation that switches on at the switch-on times, one of `mprc.controllers.methods.CONTROLLERS`:
         ``pi`` (none: the PI cascade alone, as ``mprc simulate --controller pi``; stored as ``mprc``
         with both switch-on times at ``inf``),
         ``mprc`` (the resonator bank, both loops), ``eso`` (the disturbance observer's
@@ -206,7 +185,7 @@ def scenario_from_options(duration_s: float, speed, rotor_rpm, controller: str =
                           names: dict[str, str] = SIMULATE_OPTIONS) -> Scenario:
     """The Scenario of `mprc simulate`'s options (and of a sweep's ``[scenario]`` table): the gimbal
     speed [rad/s] and the rotor speed [rpm] as numbers or profile strings (`Profile.parse`), the
-    compensation of ``controller`` (one of `CONTROLLERS`) switched on at ``mprc_on_s`` (``"pi"``: never).
+    compensation of ``controller`` (one of `mprc.controllers.methods.CONTROLLERS`) switched on at ``mprc_on_s`` (``"pi"``: never).
     InputError naming the option (``names``: argument -> option name) on bad input."""
     if not (isinstance(duration_s, (int, float)) and math.isfinite(duration_s) and duration_s > 0):
         raise InputError(f"{names['duration']} = {duration_s!r} is invalid: expected a finite number > 0")

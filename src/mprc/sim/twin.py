@@ -8,14 +8,15 @@ double build of the C core must agree with it to the last bit or nearly; see
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 from mprc.config.bank import ResonatorDef
 from mprc.config.capacities import PI_FORMS
 from mprc.config.schedules import Schedule
+from mprc.controllers.params import EsoParams, ServoParams
 
-__all__ = ["PI", "Rotation", "Resonator", "schedule_eval", "schedule_eval_near", "Eso", "EsoParams", "eso_frequencies", "Rc",
-           "RcDef", "FfDef", "table_read", "Servo", "ServoParams"]
+__all__ = ["PI", "Rotation", "Resonator", "schedule_eval", "schedule_eval_near", "Eso", "eso_frequencies", "Rc",
+           "table_read", "Servo"]
 
 @dataclass
 class PI:
@@ -159,22 +160,6 @@ def schedule_eval_near(s: Schedule, w: float) -> tuple[float, int]:
         return th[i], i
     frac = (w - f[i]) / (f[i + 1] - f[i])
     return th[i] + (th[i + 1] - th[i]) * frac, (i if frac < 0.5 else i + 1)
-
-
-@dataclass(frozen=True)
-class EsoParams:
-    """Mirror of ``mprc_eso_params`` (core/control/include/mprc/eso.h): ``on`` 0 or 1, the bandwidth w_o
-    [rad/s], b0 = K_T / J [rad/s^2 per A] of the controller's model, the ADRC gain k_c = w_c / b0
-    [A s/rad] (0: the ESO beside the PI), the harmonics as (angle, order) pairs (angle: ``electrical``,
-    ``mechanical`` or ``external``), their bandwidth w_h and w_min [rad/s]."""
-
-    on: int = 0
-    bandwidth_rad_s: float = 0.0
-    b0_rad_s2_per_A: float = 0.0
-    gain_As_per_rad: float = 0.0
-    harmonics: tuple[tuple[str, int], ...] = ()
-    harmonic_bandwidth_rad_s: float = 0.0
-    harmonic_min_rad_s: float = 0.0
 
 
 def eso_frequencies(p: EsoParams, pole_pairs: float, omega_abs_rad_s: float, rotor_speed_rad_s: float) -> list[float]:
@@ -365,28 +350,6 @@ def mod_2pi(a: float) -> float:
     return r if 0.0 <= r < TWO_PI else 0.0
 
 
-@dataclass(frozen=True)
-class RcDef:
-    """Mirror of ``mprc_rc_def`` (core/control/include/mprc/servo.h): the table's angle (``mechanical`` or
-    ``external``), its order, N bins, k_r, q and the lead m [speed samples]."""
-
-    angle: str
-    order: int
-    n_bins: int
-    gain: float
-    q: float
-    lead_samples: float
-
-
-@dataclass(frozen=True)
-class FfDef:
-    """Mirror of ``mprc_ff_def`` (core/control/include/mprc/servo.h): the feedforward table [A] over one period
-    of ``order`` theta_m (its length N, a power of two; empty: none)."""
-
-    order: int = 1
-    table_A: tuple[float, ...] = ()
-
-
 def table_read(t, mask: int, x: float) -> float:
     """``mprc_table_read_inline``: T[i] + (x - i) (T[i+1] - T[i]), i = floor x, indices mod N."""
     i0 = int(x)
@@ -448,30 +411,6 @@ class Rc:
 def _res_step(r: Resonator, e: float, hold: bool) -> float:
     """As servo.c: a faded-out resonator (zero state and gains) is skipped and gives +0."""
     return 0.0 if r.fade == 0.0 else r.step(e, hold)
-
-
-@dataclass
-class ServoParams:
-    """Mirror of ``mprc_servo_params`` (units in core/control/include/mprc/servo.h); the bank as
-    `ResonatorDef` rows with their schedules by name."""
-
-    ts_current_s: float
-    ts_speed_s: float
-    kp_current_V_per_A: float
-    ki_current_V_per_As: float
-    kp_speed_As_per_rad: float
-    ki_speed_A_per_rad: float
-    v_max_V: float
-    iq_max_A: float
-    pole_pairs: float
-    hold_decay_s: float
-    resonators: tuple[ResonatorDef, ...] = ()
-    schedules: dict[str, Schedule] = field(default_factory=dict)
-    current_form: str = "backward"  # one of PI_FORMS (mprc_pi_form in C)
-    speed_form: str = "backward"
-    eso: EsoParams = EsoParams()
-    rc: tuple[RcDef, ...] = ()  # the C n_rc and rc[]
-    ff: FfDef = FfDef()
 
 
 class _BankEntry:

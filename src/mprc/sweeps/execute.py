@@ -13,7 +13,8 @@ from typing import Any
 
 from mprc.errors import InputError, optional_import
 from mprc.interrupts import active_interrupt_flag
-from mprc.sim.kernel import paper_schedules, resolve_schedules
+from mprc.controllers.schedule_choice import paper_schedules
+from mprc.analysis.schedule_resolution import resolve_schedules
 from mprc.sim.result import Result
 from mprc.config.schedules import load_schedules
 from mprc.sweeps.batch import Run, run_batch

@@ -12,7 +12,8 @@ from typing import Any
 
 from mprc.config import BY_NAME, CELL, DEFAULT_PRESET, Config, ConfigError, load_config, preset
 from mprc.errors import InputError
-from mprc.sim.scenario import CONTROLLERS, Scenario, canonical_controller, scenario_from_options
+from mprc.controllers.methods import CONTROLLERS, canonical_controller
+from mprc.sim.scenario import Scenario, scenario_from_options
 from mprc.config.toml_io import read_toml
 
 __all__ = ["Spec", "Varied", "load_spec", "parse_spec", "SCENARIO_DEFAULTS", "DESIGN_DEFAULTS", "METHODS",

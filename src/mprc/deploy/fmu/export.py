@@ -59,8 +59,10 @@ def check_out_path(out) -> Path:
 
 
 def _builders(kind: str, schedules, scenario: Scenario):
-    """Config -> the unit's ctypes struct as the simulator builds it, in the given precision."""
-    from mprc.sim.kernel import c_servo_params, controller_params, plant_params, sim_config
+    """Config -> the unit's ctypes struct as the simulator builds it, in the given precision;
+    ``schedules`` resolved (`mprc.analysis.schedule_resolution.resolve_schedules`)."""
+    from mprc.sim.kernel import c_servo_params, plant_params, sim_config
+    from mprc.controllers.from_config import controller_params
 
     if kind == "controller":
         return lambda cfg, precision="double": c_servo_params(controller_params(cfg, schedules), precision)
@@ -109,7 +111,8 @@ def export_fmu(cfg: Config, kind: str, fmi: int, out, schedules: dict[str, Sched
     InputError
         A bad kind, FMI version, precision, name or output path, an unstable design, no compiler.
     """
-    from mprc.sim.kernel import steady_state
+    from mprc.analysis.schedule_resolution import resolve_schedules
+    from mprc.controllers.steady_state import steady_state
 
     if kind not in KINDS:
         raise InputError(f"--what {kind!r} is invalid: expected one of {', '.join(KINDS)}")
@@ -128,7 +131,7 @@ def export_fmu(cfg: Config, kind: str, fmi: int, out, schedules: dict[str, Sched
         warn_marginal(cfg, scan, warn)
     scenario = Scenario(speed_ref=Profile.constant(initial_speed_rad_s), current_mprc_on_s=mprc_on_s,
                         speed_mprc_on_s=mprc_on_s)
-    build = _builders(kind, schedules, scenario)
+    build = _builders(kind, schedules if kind == "plant" else resolve_schedules(cfg, schedules), scenario)
     params, assignments = tunables(cfg, build)
     ss = steady_state(cfg, initial_speed_rad_s)
     initial = {"omega_rad_s": ss.omega_rad_s, "i_q_A": ss.i_q_A, "u_d_V": ss.u_d_V, "u_q_V": ss.u_q_V}

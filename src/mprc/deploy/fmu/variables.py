@@ -107,7 +107,7 @@ def variables(kind: str, tunables: list[Tunable], initial: dict[str, float], mpr
     kind : one of `KINDS`
     tunables : the configuration's tunable parameters for this unit (`mprc.deploy.fmu.parameters.tunables`)
     initial : the steady state the unit starts from: ``omega_rad_s``, ``i_q_A``, ``u_d_V``, ``u_q_V``
-        (`mprc.sim.kernel.steady_state`)
+        (`mprc.controllers.steady_state.steady_state`)
     mprc_on_s : when the resonators switch on [s from the start]
     """
     w0, iq0, ud0, uq0 = (initial[k] for k in ("omega_rad_s", "i_q_A", "u_d_V", "u_q_V"))
