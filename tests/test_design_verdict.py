@@ -101,7 +101,7 @@ def test_export_c_exports_a_marginal_design_and_says_so(tmp_path, capsys):
 
 def test_simulate_warns_where_the_scenario_sits_near_a_coincidence():
     """omega 1 rad/s and Omega 61 rad/s, 1.7% from Omega = 60 omega: tau 235 s, marginal; 63 rad/s: stable."""
-    from mprc.sim.guards import scenario_warnings
+    from mprc.analysis.scenario_checks import scenario_warnings
     from mprc.sim.scenario import Profile, Scenario
 
     cfg = preset("corrected")

@@ -7,7 +7,7 @@ import pytest
 
 import mprc
 from mprc.cli import main
-from mprc.sim.guards import scenario_warnings
+from mprc.analysis.scenario_checks import scenario_warnings
 from mprc.units import RPM
 from mprc.sim.scenario import Profile, Scenario
 from mprc.config.schedules import DesignRecord, save_schedules

@@ -11,7 +11,6 @@ from mprc.cli._common import (add_config_args, add_schedule_arg, config_from_arg
 from mprc.config import parse_overrides
 from mprc.errors import InputError
 from mprc.harmonics import summary_harmonics
-from mprc.sim.guards import scenario_warnings
 from mprc.interrupts import deferred_interrupt
 from mprc.outputs import Staging
 from mprc.sim.recording import FORMATS, Recorder, SeriesWriter
@@ -91,6 +90,8 @@ def plant_from_args(args, cfg):
 
 
 def run(args) -> int:
+    from mprc.analysis.scenario_checks import scenario_warnings  # the analysis: only when a command runs
+
     cfg = config_from_args(args)  # the controller's design (and the plant's, but for --plant-set)
     plant = plant_from_args(args, cfg)
     if args.record_every is not None and args.record_every < 1:

@@ -1,14 +1,14 @@
-"""Where a scenario leaves what its design covers: warnings before a run is simulated."""
+"""Where a scenario leaves what its design covers: the analysis' warnings before a run is simulated."""
 
 from __future__ import annotations
-
-import math
 
 import numpy as np
 
 from mprc.config import Config
-from mprc.sim.scenario import Scenario
 from mprc.config.schedules import GIMBAL_RANGE_RAD_S, ROTOR_RANGE_RAD_S, DesignRecord
+from mprc.controllers.from_config import v_max_V
+from mprc.sim.scenario import Scenario
+from mprc.units import RPM
 
 __all__ = ["scenario_warnings"]
 
@@ -69,12 +69,11 @@ def scenario_warnings(cfg: Config, scenario: Scenario, schedules, mprc: bool,
                    f"schedules were designed for")
     if rotor.max() > r_hi * (1 + 1e-9) or rotor.min() < r_lo * (1 - 1e-9):
         worst = rotor.max() if rotor.max() > r_hi else rotor.min()
-        out.append(f"the rotor speed reaches {worst:g} rad/s ({worst * 30 / math.pi:.0f} rpm), outside the "
+        out.append(f"the rotor speed reaches {worst:g} rad/s ({worst / RPM:.0f} rpm), outside the "
                    f"{r_lo:g}-{r_hi:g} rad/s the schedules were designed for (a table holds its end value beyond)")
-    from mprc.analysis.envelope import stability_scan
+    from mprc.analysis.envelope import stability_scan  # the loop models: only for a run with the resonators
     from mprc.analysis.envelope_verdict import envelope_verdict
     from mprc.analysis.saturation import needed_peaks
-    from mprc.controllers.from_config import v_max_V
 
     fade = cfg["mprc.fade_high_rad_s"]
     omegas = np.unique(np.linspace(max(omega.min(), fade), max(omega.max(), fade), _STABILITY_POINTS))
