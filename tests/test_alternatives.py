@@ -17,7 +17,9 @@ from mprc import RPM, Profile, Scenario
 from mprc.sim.binding import core
 from mprc.config import preset
 from mprc.controllers.from_config import controller_params
-from mprc.sim.twin import Eso, Rc, Servo
+from mprc.reference.eso import Eso
+from mprc.reference.rc import Rc
+from mprc.reference.servo import Servo
 
 from systools import compiler
 from test_twin import CServo, drive, inputs, random_params

@@ -143,7 +143,7 @@ def test_a_held_phasor_decays_with_hold_decay_s_in_either_loop(loop):
     """Below its fade band a holding row keeps its phasor, decaying as exp(-t / mprc.hold_decay_s) at
     its own loop's rate (the twin; tests/test_twin.py holds C to it for random banks)."""
     from mprc.controllers.from_config import controller_params
-    from mprc.sim.twin import Servo
+    from mprc.reference.servo import Servo
 
     row = {"loop": loop, "angle": "mechanical", "order": 60, "low_speed": "hold", "gain": 100.0}
     cfg = preset("corrected").replace({"resonator": [row], "mprc.hold_decay_s": 5.0})

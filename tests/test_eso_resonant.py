@@ -19,7 +19,8 @@ from mprc.config import ConfigError, preset
 from mprc.sim.binding import core
 from mprc.controllers.from_config import controller_params, eso_harmonics
 from mprc.analysis.alternatives import eso_error_matrix
-from mprc.sim.twin import Eso, Servo
+from mprc.reference.eso import Eso
+from mprc.reference.servo import Servo
 
 from test_alternatives import loop_gain_by_simulating_a_sine
 from test_twin import CServo, drive, inputs

@@ -20,7 +20,7 @@ from mprc.controllers.from_config import controller_params
 from mprc.controllers.steady_state import steady_state
 from mprc.units import RPM
 from mprc.sim.scenario import Profile, Scenario
-from mprc.sim.twin import Servo
+from mprc.reference.servo import Servo
 
 CFG = preset("corrected")
 ON_S = 0.25

@@ -19,6 +19,7 @@ SHARED = {"errors", "outputs", "interrupts", "plotting", "tables", "logs", "work
 ALLOWED = {
     "config": set(),
     "controllers": {"config"},
+    "reference": {"config", "controllers"},
     "sim": {"config", "controllers"},
 }
 

@@ -12,7 +12,9 @@ from mprc.config import preset
 from mprc.sim.kernel import c_servo_params
 from mprc.controllers.from_config import controller_params
 from mprc.config.schedules import Schedule
-from mprc.sim.twin import PI, Rotation, Resonator, Servo, schedule_eval
+from mprc.reference.pi import PI
+from mprc.reference.resonator import Rotation, Resonator, schedule_eval
+from mprc.reference.servo import Servo
 
 
 def random_bank(rng) -> list[dict]:

@@ -17,7 +17,7 @@ from mprc.analysis.discrete import lifted_state_space, speed_pi_c
 from mprc.analysis.lifted import PeriodicLoop
 from mprc.config import Config
 from mprc.controllers.from_config import eso_params, eso_speed_gains, rc_defs
-from mprc.sim.twin import Eso, eso_frequencies
+from mprc.reference.eso import Eso, eso_frequencies
 
 __all__ = ["EsoLoop", "eso_loop", "eso_loops_at_case_2", "eso_loop_parts", "eso_observer", "eso_error_matrix", "OBSERVER_SLACK", "eso_grid",
            "ESO_GRID_POINTS", "RcCheck",
@@ -112,7 +112,7 @@ def eso_observer(cfg: Config, omega_rad_s: float, rotor_speed_rad_s: float = 0.0
 
 def _eso_controller(cfg: Config, o: Eso) -> ct.StateSpace:
     """u = Gv(r - y) - f^ / b0 as a state space [r, y] [rad/s] -> u [A], states z1, z2, the active harmonics'
-    (x_k, y_k), (w,) u[n-1]: exactly the twin's arithmetic (`mprc.sim.twin.Eso` with the gains ``o`` holds,
+    (x_k, y_k), (w,) u[n-1]: exactly the twin's arithmetic (`mprc.reference.eso.Eso` with the gains ``o`` holds,
     the controller `mprc.controllers.from_config.eso_speed_gains` in the speed PI's form; w, the PI's integral, only when
     K_vi > 0), linear once primed and switched on."""
     ts, b0 = cfg.T_speed_s, o.b0
