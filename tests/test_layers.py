@@ -14,7 +14,8 @@ from mprc.controllers.schedule_choice import resolve_schedules
 PACKAGE = Path(__file__).resolve().parents[1] / "src" / "mprc"
 
 #: the small utilities every layer may use
-SHARED = {"errors", "outputs", "interrupts", "plotting", "tables", "logs", "workers", "harmonics", "png_figure", "units"}
+SHARED = {"errors", "outputs", "interrupts", "plotting", "tables", "logs", "workers", "harmonics", "png_figure",
+          "units"}
 #: for each layer (a folder of the package), the layers it may import besides its own and `SHARED`
 ALLOWED = {
     "config": set(),

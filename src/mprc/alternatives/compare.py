@@ -299,8 +299,8 @@ class Comparison:
 
 
 def check_methods(methods) -> list[str]:
-    """``pi`` and ``methods`` without repeats, in order (an alias, `mprc.controllers.methods.ALIASES`, as the method it names);
-    InputError naming the first unknown one."""
+    """``pi`` and ``methods`` without repeats, in order (an alias, `mprc.controllers.methods.ALIASES`, as
+    the method it names); InputError naming the first unknown one."""
     methods = [canonical_controller(m) for m in methods]
     for m in methods:
         if m not in COMPARED:

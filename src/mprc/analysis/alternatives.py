@@ -101,8 +101,9 @@ def eso_error_matrix(o: Eso) -> np.ndarray:
 
 
 def eso_observer(cfg: Config, omega_rad_s: float, rotor_speed_rad_s: float = 0.0) -> Eso:
-    """The twin's observer of ``cfg`` (`mprc.controllers.from_config.eso_params`), tuned to its harmonics' frequencies
-    at gimbal speed |omega| and rotor speed |Omega| [rad/s] as the servo tunes it: its gains and active set."""
+    """The reference observer of ``cfg`` (`mprc.controllers.from_config.eso_params`), tuned to its harmonics'
+    frequencies at gimbal speed |omega| and rotor speed |Omega| [rad/s] as the servo tunes it: its gains and
+    active set."""
     p = eso_params(cfg)
     o = Eso.of(p, cfg.T_speed_s)
     if p.harmonics:
@@ -112,9 +113,9 @@ def eso_observer(cfg: Config, omega_rad_s: float, rotor_speed_rad_s: float = 0.0
 
 def _eso_controller(cfg: Config, o: Eso) -> ct.StateSpace:
     """u = Gv(r - y) - f^ / b0 as a state space [r, y] [rad/s] -> u [A], states z1, z2, the active harmonics'
-    (x_k, y_k), (w,) u[n-1]: exactly the twin's arithmetic (`mprc.reference.eso.Eso` with the gains ``o`` holds,
-    the controller `mprc.controllers.from_config.eso_speed_gains` in the speed PI's form; w, the PI's integral, only when
-    K_vi > 0), linear once primed and switched on."""
+    (x_k, y_k), (w,) u[n-1]: exactly the reference's arithmetic (`mprc.reference.eso.Eso` with the gains
+    ``o`` holds, the controller `mprc.controllers.from_config.eso_speed_gains` in the speed PI's form; w,
+    the PI's integral, only when K_vi > 0), linear once primed and switched on."""
     ts, b0 = cfg.T_speed_s, o.b0
     kvp, kvi = eso_speed_gains(cfg)
     kp = kvp + speed_pi_c(cfg) * kvi * ts

@@ -55,8 +55,8 @@ def add_schedule_arg(parser: argparse.ArgumentParser) -> None:
 
 
 def schedules_from_args(args: argparse.Namespace, cfg: Config) -> tuple[dict[str, Schedule], str]:
-    """Every resonator's schedule (`mprc.analysis.schedule_resolution.resolve_schedules`: what the controller runs, and so
-    what the checks, the exports and the metadata must see) from ``--schedule paper|auto|FILE``
+    """Every resonator's schedule (`mprc.analysis.schedule_resolution.resolve_schedules`: what the
+    controller runs, and so what the checks, the exports and the metadata must see) from ``--schedule paper|auto|FILE``
     (default: the ``--config`` file's ``[schedules.*]`` tables, else each resonator row's own), and
     where they came from."""
     from mprc.analysis.schedule_resolution import resolve_schedules
@@ -67,8 +67,8 @@ def schedules_from_args(args: argparse.Namespace, cfg: Config) -> tuple[dict[str
 
 def schedules_with_sources(args: argparse.Namespace, cfg: Config) -> tuple[dict[str, Schedule], dict[str, str],
                                                                           list[str]]:
-    """`schedules_from_args`' schedules, where each resonator's comes from (`mprc.controllers.schedule_choice.schedule_sources`),
-    and the resonators that a schedule file (``--schedule FILE``, or the ``--config`` file's
+    """`schedules_from_args`' schedules, where each resonator's comes from
+    (`mprc.controllers.schedule_choice.schedule_sources`), and the resonators that a schedule file (``--schedule FILE``, or the ``--config`` file's
     ``[schedules.*]`` tables) has no table for, which run their row's own schedule."""
     from mprc.analysis.schedule_resolution import resolve_schedules
     from mprc.controllers.schedule_choice import schedule_sources

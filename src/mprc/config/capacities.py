@@ -4,8 +4,8 @@ them; `mprc.sim.binding` checks each against the C library's constant table when
 The bank's enums and its capacity (``RES_MAX``) are declared with the bank, `mprc.config.bank`.
 """
 
-__all__ = ["SCHEDULE_MAX", "COGGING_MAX", "FLUX_MAX", "LOAD_MAX", "ROTOR_TORQUE_MAX", "RC_MAX", "RC_BINS_MAX", "FF_BINS_MAX",
-           "ESO_HARMONICS_MAX", "PI_FORMS", "SPEED_CHAINS"]
+__all__ = ["SCHEDULE_MAX", "COGGING_MAX", "FLUX_MAX", "LOAD_MAX", "ROTOR_TORQUE_MAX", "RC_MAX", "RC_BINS_MAX",
+           "FF_BINS_MAX", "ESO_HARMONICS_MAX", "PI_FORMS", "SPEED_CHAINS"]
 
 #: points of a resonator's phase schedule table (MPRC_SCHEDULE_MAX in core/control/include/mprc/resonator.h)
 SCHEDULE_MAX = 48

@@ -27,7 +27,8 @@ def rc_defs(cfg: Config) -> tuple[RcDef, ...]:
         rows.append(RcDef("mechanical", cfg["rc.order"] or int(cfg.n_cogging), cfg["rc.bins"], cfg["rc.gain"],
                           cfg["rc.q"], cfg["rc.lead_samples"]))
     if which in ("external", "both"):
-        rows.append(RcDef("external", 1, cfg["rc.rotor_bins"], cfg["rc.gain"], cfg["rc.q"], cfg["rc.rotor_lead_samples"]))
+        rows.append(RcDef("external", 1, cfg["rc.rotor_bins"], cfg["rc.gain"], cfg["rc.q"],
+                          cfg["rc.rotor_lead_samples"]))
     return tuple(rows)
 
 

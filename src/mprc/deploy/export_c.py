@@ -325,8 +325,8 @@ def envelope_scan(cfg: Config, schedules: dict[str, Schedule] | None = None, ome
     ----------
     cfg : Config
     schedules : dict of str -> Schedule, optional
-        The design's phases by name; a resonator without one has its row's (`mprc.analysis.schedule_resolution.resolve_schedules`:
-        what the controller runs).
+        The design's phases by name; a resonator without one has its row's
+        (`mprc.analysis.schedule_resolution.resolve_schedules`: what the controller runs).
     omega_range_rad_s, rotor_range_rad_s : (float, float), optional
         The envelope (e.g. a schedule file's `mprc.config.schedules.DesignRecord`); default
         ``GIMBAL_RANGE_RAD_S`` and ``ROTOR_RANGE_RAD_S``.

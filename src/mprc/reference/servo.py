@@ -49,7 +49,7 @@ class _BankEntry:
 
 
 class Servo:
-    """Twin of ``mprc_servo``: speed PI + speed resonators over d/q current PI + current resonators."""
+    """``mprc_servo`` in Python: speed PI + speed resonators over d/q current PI + current resonators."""
 
     def __init__(self, p: ServoParams):
         self.p = p

@@ -116,7 +116,8 @@ class Scenario:
     record_every : int - keep every n-th current-loop tick in the result
     steady_from_s : float or None - start of the steady-state window for summaries [s]
         (None: the second half of the run)
-    method : str - the compensation that switches on at the switch-on times, one of `mprc.controllers.methods.CONTROLLERS`:
+    method : str - the compensation that switches on at the switch-on times, one of
+        `mprc.controllers.methods.CONTROLLERS`:
         ``pi`` (none: the PI cascade alone, as ``mprc simulate --controller pi``; stored as ``mprc``
         with both switch-on times at ``inf``),
         ``mprc`` (the resonator bank, both loops), ``eso`` (the disturbance observer's
@@ -185,7 +186,8 @@ def scenario_from_options(duration_s: float, speed, rotor_rpm, controller: str =
                           names: dict[str, str] = SIMULATE_OPTIONS) -> Scenario:
     """The Scenario of `mprc simulate`'s options (and of a sweep's ``[scenario]`` table): the gimbal
     speed [rad/s] and the rotor speed [rpm] as numbers or profile strings (`Profile.parse`), the
-    compensation of ``controller`` (one of `mprc.controllers.methods.CONTROLLERS`) switched on at ``mprc_on_s`` (``"pi"``: never).
+    compensation of ``controller`` (one of `mprc.controllers.methods.CONTROLLERS`) switched on at
+    ``mprc_on_s`` (``"pi"``: never).
     InputError naming the option (``names``: argument -> option name) on bad input."""
     if not (isinstance(duration_s, (int, float)) and math.isfinite(duration_s) and duration_s > 0):
         raise InputError(f"{names['duration']} = {duration_s!r} is invalid: expected a finite number > 0")
