@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import mprc
-from mprc.sim.binding import SCHEDULE_MAX
+from mprc.config.capacities import SCHEDULE_MAX
 from mprc.analysis.auto_schedule import auto_schedules
 from mprc.analysis.discrete import DiscreteLoop, FrozenResonator
 from mprc.analysis.envelope import stability_scan
@@ -22,8 +22,9 @@ from mprc.analysis.resonators import frequency_range, table_frequencies
 from mprc.cli import main
 from mprc.config import preset
 from mprc.harmonics import fit_harmonics
-from mprc.sim.kernel import paper_schedules
-from mprc.sim.scenario import RPM, Profile, Scenario
+from mprc.controllers.schedule_choice import paper_schedules
+from mprc.units import RPM
+from mprc.sim.scenario import Profile, Scenario
 from mprc.config.schedules import Schedule, load_schedules
 from mprc.config.bank import names
 

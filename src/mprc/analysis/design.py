@@ -9,7 +9,7 @@
   the largest stable eps with the paper's and with the small-gain phases, and the envelope verdict;
 - the envelope scan of the complete loop with the paper's and the automatic schedules;
 - the voltage and current the automatic design needs over the envelope against the drive's
-  limits, and where it saturates (`mprc.analysis.limits`);
+  limits, and where it saturates (`mprc.analysis.saturation`);
 - the predicted harmonics under PI and MPRC+PI and the resonant modes' time constants.
 
 ``DesignResult.summary()`` is the JSON of ``mprc design``; ``DesignResult.figures(dir)`` writes
@@ -30,7 +30,7 @@ from mprc.analysis.continuous import speed_loop
 from mprc.analysis.discrete import DiscreteLoop
 from mprc.analysis.envelope import StabilityScan, default_grid, stability_scan
 from mprc.analysis.envelope_verdict import VERDICTS, EnvelopeVerdict, envelope_verdict
-from mprc.analysis.limits import LimitScan, limit_scan
+from mprc.analysis.saturation import LimitScan, limit_scan
 from mprc.analysis.prediction import HarmonicPrediction, predict_harmonics, time_constants
 from mprc.analysis.auto_schedule import auto_schedules, one_blas_thread
 from mprc.analysis.gain_limits import largest_stable_eps
@@ -41,8 +41,8 @@ from mprc.analysis.resonators import frequency_range, gain_field, operating_spee
 from mprc.config import Config
 from mprc.config.capacities import SPEED_CHAINS
 from mprc.errors import InputError, optional_import
-from mprc.sim.kernel import paper_schedules
-from mprc.sim.scenario import RPM
+from mprc.controllers.schedule_choice import paper_schedules
+from mprc.units import RPM
 from mprc.config.schedules import GIMBAL_RANGE_RAD_S, ROTOR_RANGE_RAD_S, DesignRecord, Schedule
 from mprc.analysis.pi_forms import rotor_resonator
 from mprc.config.bank import bank, by_name

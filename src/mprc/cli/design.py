@@ -10,7 +10,7 @@ from pathlib import Path
 from mprc.cli._common import add_config_args, check_new_file, config_from_args
 from mprc.errors import InputError
 from mprc.outputs import Staging
-from mprc.sim.scenario import RPM
+from mprc.units import RPM
 from mprc.config.schedules import GIMBAL_RANGE_RAD_S, ROTOR_RANGE_RAD_S
 
 
@@ -63,7 +63,7 @@ FILES = ("fig8_bode.png", "schedules.png", "stability_map.png", "root_locus.png"
 
 
 def run(args) -> int:
-    from mprc.sim.binding import SCHEDULE_MAX
+    from mprc.config.capacities import SCHEDULE_MAX
     from mprc.analysis.design import design
     from mprc.config.schedules import save_schedules
 
@@ -126,7 +126,7 @@ def _alternative(cfg, args, ranges: dict) -> int:
     rotors = np.linspace(max(ranges["rotor_range_rad_s"][1] / 5, 1.0), ranges["rotor_range_rad_s"][1], 5)
     points, bad = [], None
     if args.controller == "eso":
-        from mprc.sim.kernel import eso_harmonics
+        from mprc.controllers.from_config import eso_harmonics
 
         # the observer's resonant terms at the frequencies of each point (the rotor's only with an external one)
         external = any(angle == "external" for angle, _ in eso_harmonics(cfg))

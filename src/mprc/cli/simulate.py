@@ -11,12 +11,12 @@ from mprc.cli._common import (add_config_args, add_schedule_arg, config_from_arg
 from mprc.config import parse_overrides
 from mprc.errors import InputError
 from mprc.harmonics import left_out_note, summary_harmonics
-from mprc.sim.guards import scenario_warnings
 from mprc.interrupts import deferred_interrupt
 from mprc.outputs import Staging
 from mprc.sim.recording import FORMATS, Recorder, SeriesWriter
 from mprc.sim.result import Result
-from mprc.sim.scenario import CONTROLLERS, canonical_controller, runs_bank, scenario_from_options
+from mprc.controllers.methods import CONTROLLERS, canonical_controller, runs_bank
+from mprc.sim.scenario import scenario_from_options
 
 #: runs longer than this [s] record every speed period by default instead of every tick
 LONG_RUN_S = 5.0
@@ -90,6 +90,8 @@ def plant_from_args(args, cfg):
 
 
 def run(args) -> int:
+    from mprc.analysis.scenario_checks import scenario_warnings  # the analysis: only when a command runs
+
     cfg = config_from_args(args)  # the controller's design (and the plant's, but for --plant-set)
     plant = plant_from_args(args, cfg)
     if args.record_every is not None and args.record_every < 1:
