@@ -159,15 +159,15 @@ def test_default_harmonics_and_order_tracks_follow_the_configured_orders():
 def test_a_refused_run_says_so_in_one_line_before_any_analysis(tmp_path, capsys, monkeypatch, controller):
     """An empty feedforward table is refused alone on stderr (no "left out" note of the 1 rad/s load
     order first), before the summary's frequencies and the pre-run checks (the stability scan of
-    ff+mprc, seconds) are analysed: here they fail if they run. (Before: the note came first, and
-    the refusal after the analysis.)"""
+    ff+mprc, seconds) are analysed: here they fail if they run."""
+    from mprc.analysis import scenario_checks
     from mprc.cli import main, simulate
 
     def analysis(*args, **kwargs):
         raise AssertionError("the analysis ran before the refusal")
 
     monkeypatch.setattr(simulate, "summary_harmonics", analysis)
-    monkeypatch.setattr(simulate, "scenario_warnings", analysis)
+    monkeypatch.setattr(scenario_checks, "scenario_warnings", analysis)
     (tmp_path / "m.toml").write_text("[motor]\npole_pairs = 4\nslots = 9\n[[load]]\norder = 1\nT_Nm = 0.08\n")
     out = tmp_path / "out"
     assert main(["simulate", "--config", str(tmp_path / "m.toml"), "--controller", controller,
