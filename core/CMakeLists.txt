@@ -29,6 +29,9 @@ set(MPRC_CONTROL_SOURCES ${MPRC_CONTROL_DIR}/src/pi.c ${MPRC_CONTROL_DIR}/src/es
 set(MPRC_SIM_SOURCES ${MPRC_SIM_DIR}/src/plant.c ${MPRC_SIM_DIR}/src/sim.c CACHE INTERNAL "plant and kernel sources")
 # the struct layout and constant tables a binding checks itself against (mprc/layout.h): host only
 set(MPRC_HOST_SOURCES ${MPRC_SIM_DIR}/src/layout.c CACHE INTERNAL "binding tables (host libraries only)")
+# layout.c checks its rows' types against the headers by generic selections (_Generic): C11, that file alone
+set_source_files_properties(${MPRC_SIM_DIR}/src/layout.c DIRECTORY ${CMAKE_SOURCE_DIR} PROPERTIES COMPILE_OPTIONS
+                            "$<$<C_COMPILER_ID:GNU,Clang,AppleClang>:-std=c11>;$<$<C_COMPILER_ID:MSVC>:/std:c11>")
 
 # mprc_add_core(<name> <float: ON/OFF>): the control + simulation library (and the binding tables) for one scalar type
 function(mprc_add_core name use_float type)
@@ -71,7 +74,7 @@ if(MPRC_EMBEDDED)
     endif()
   endif()
   set(MPRC_CONTROL_HEADERS)
-  foreach(h real pi eso rc resonator servo)
+  foreach(h real enums pi eso rc ff resonator servo)
     list(APPEND MPRC_CONTROL_HEADERS ${MPRC_CONTROL_DIR}/include/mprc/${h}.h)
   endforeach()
   add_library(mprc_control STATIC ${MPRC_CONTROL_SOURCES})

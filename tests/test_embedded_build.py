@@ -21,7 +21,7 @@ from systools import compiler, need
 
 ROOT = Path(__file__).resolve().parents[1]
 CORE = ROOT / "core"
-HEADERS = ("real.h", "pi.h", "eso.h", "rc.h", "resonator.h", "servo.h")
+HEADERS = ("real.h", "enums.h", "pi.h", "eso.h", "rc.h", "ff.h", "resonator.h", "servo.h")
 ALLOWED_SYSTEM_HEADERS = {"stdint.h", "stddef.h", "stdbool.h", "math.h"}
 #: what the library may leave to the target's libraries: libm (gcc merges sin and cos of one
 #: angle into sincos; expm1, C99, once in mprc_servo_init for the held phasor's decay) and the

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from mprc.sim import binding
+from mprc.sim import binding, ctables
 from mprc.sim.binding import CHANNELS, FAULTS, STATUS, Core, LayoutError, core, layout_problems
 from mprc.config import preset
 from mprc.deploy.export_c import design_header
@@ -188,7 +188,7 @@ def test_every_mirror_field_has_the_type_the_header_declares(precision):
     mirrors = k.mirrors()
     scalar = {"double": C.c_double, "mprc_real": k.real, "int": C.c_int, "uint32_t": C.c_uint32,
               "bool": C.c_bool, "mprc_pi_form": C.c_int, "mprc_loop": C.c_int, "mprc_angle": C.c_int,
-              "mprc_low_speed": C.c_int, "unsigned": C.c_uint}  # an enum's type is int
+              "mprc_low_speed": C.c_int, "mprc_speed_chain": C.c_int, "unsigned": C.c_uint}  # an enum: int
     capacity = k.constants["capacity"]
     for struct, fields in header_structs().items():
         if struct not in mirrors:
@@ -202,11 +202,12 @@ def test_every_mirror_field_has_the_type_the_header_declares(precision):
 
 
 def test_the_binding_reads_the_tables_with_their_own_layout():
-    # mprc_field_layout and mprc_constant (layout.h) are read before anything can be checked:
-    # their mirrors are held to the header here
-    types = {"const char*": C.c_char_p, "size_t": C.c_size_t, "long": C.c_long}
+    # mprc_field_layout, mprc_constant and mprc_prototype (layout.h) are read before anything can be
+    # checked: their mirrors are held to the header here
+    types = {"const char*": C.c_char_p, "size_t": C.c_size_t, "long": C.c_long, "bool": C.c_bool}
     structs = header_structs()
-    for struct, mirror in (("mprc_field_layout", binding._FieldLayout), ("mprc_constant", binding._Constant)):
+    for struct, mirror in (("mprc_field_layout", ctables._FieldLayout), ("mprc_constant", ctables._Constant),
+                           ("mprc_prototype", ctables._Prototype)):
         assert [(f, types[t]) for f, t, _ in structs[struct]] == mirror._fields_, struct
 
 

@@ -148,7 +148,8 @@ static int params_valid(const mprc_servo_params *p)
         !finite_nonneg(p->kp_speed_As_per_rad) || !finite_nonneg(p->ki_speed_A_per_rad))
         return 0;
     if (!finite_pos(p->iq_max_A) || !isfinite(p->v_max_V)) return 0;
-    if (!finite_pos(p->pole_pairs) || p->pole_pairs > MPRC_R(1e4) || p->pole_pairs != (mprc_real)(int)p->pole_pairs ||
+    if (!finite_pos(p->pole_pairs) || p->pole_pairs > (mprc_real)MPRC_POLE_PAIRS_MAX ||
+        p->pole_pairs != (mprc_real)(int)p->pole_pairs ||
         !(p->hold_decay_s > MPRC_R(0.0)))
         return 0;
     if (!form_known((int)p->current_form) || !form_known((int)p->speed_form)) return 0;
@@ -156,7 +157,8 @@ static int params_valid(const mprc_servo_params *p)
     for (i = 0; i < p->n_resonators; ++i) {
         const mprc_resonator_def *d = &p->resonator[i];
         if ((int)d->loop < 0 || (int)d->loop > 1 || (int)d->angle < 0 || (int)d->angle > 2) return 0;
-        if (d->order < 1 || (d->angle == MPRC_ANGLE_ELECTRICAL && (mprc_real)d->order * p->pole_pairs > MPRC_R(1e6)))
+        if (d->order < 1 || (d->angle == MPRC_ANGLE_ELECTRICAL && (mprc_real)d->order * p->pole_pairs >
+                                                               (mprc_real)MPRC_ELECTRICAL_ORDER_MAX))
             return 0;
         if (d->loop == MPRC_LOOP_CURRENT ? (d->axes < 1u || d->axes > 3u) : d->axes != 0u) return 0;
         if ((int)d->low_speed < 0 || (int)d->low_speed > 2 || !finite_nonneg(d->gain)) return 0;
@@ -166,39 +168,43 @@ static int params_valid(const mprc_servo_params *p)
             return 0;
         if (!schedule_valid(&d->schedule)) return 0;
     }
-    if (p->eso.on != 0 && p->eso.on != 1) return 0; /* eso.h: w_o in (0, 20 / Ts), b0 > 0, finite */
     if (p->n_rc < 0 || p->n_rc > MPRC_RC_MAX) return 0;
     for (i = 0; i < p->n_rc; ++i) { /* rc.h and servo.h */
         const mprc_rc_def *r = &p->rc[i];
-        if ((r->angle != MPRC_ANGLE_MECHANICAL && r->angle != MPRC_ANGLE_EXTERNAL) || r->order < 1 || r->order > 10000)
+        if ((r->angle != MPRC_ANGLE_MECHANICAL && r->angle != MPRC_ANGLE_EXTERNAL) || r->order < 1 ||
+            r->order > MPRC_RC_ORDER_MAX)
             return 0;
-        if (r->n_bins < 4 || r->n_bins > MPRC_RC_BINS_MAX || (r->n_bins & (r->n_bins - 1)) != 0) return 0;
-        if (!isfinite(r->gain) || r->gain < MPRC_R(0.0) || r->gain > MPRC_R(2.0) || !isfinite(r->q) ||
+        if (r->n_bins < MPRC_RC_BINS_MIN || r->n_bins > MPRC_RC_BINS_MAX || (r->n_bins & (r->n_bins - 1)) != 0)
+            return 0;
+        if (!isfinite(r->gain) || r->gain < MPRC_R(0.0) || r->gain > (mprc_real)MPRC_RC_GAIN_MAX || !isfinite(r->q) ||
             !(r->q > MPRC_R(0.0)) || r->q > MPRC_R(1.0) || !isfinite(r->lead_samples) ||
-            mprc_fabs(r->lead_samples) > MPRC_R(64.0))
+            mprc_fabs(r->lead_samples) > (mprc_real)MPRC_RC_LEAD_MAX)
             return 0;
     }
-    if (p->ff.n_bins != 0) { /* servo.h mprc_ff_def */
-        if (p->ff.n_bins < 4 || p->ff.n_bins > MPRC_FF_BINS_MAX || (p->ff.n_bins & (p->ff.n_bins - 1)) != 0 ||
-            p->ff.order < 1 || p->ff.order > 10000)
+    if (p->ff.n_bins != 0) { /* ff.h mprc_ff_def */
+        if (p->ff.n_bins < MPRC_FF_BINS_MIN || p->ff.n_bins > MPRC_FF_BINS_MAX ||
+            (p->ff.n_bins & (p->ff.n_bins - 1)) != 0 ||
+            p->ff.order < 1 || p->ff.order > MPRC_FF_ORDER_MAX)
             return 0;
         for (i = 0; i < p->ff.n_bins; ++i)
             if (!isfinite(p->ff.table_A[i])) return 0;
     }
-    if (p->eso.on && (!finite_pos(p->eso.bandwidth_rad_s) || !(p->eso.bandwidth_rad_s * p->ts_speed_s < MPRC_R(20.0)) ||
+    if (p->eso.on && (!finite_pos(p->eso.bandwidth_rad_s) ||
+                      !(p->eso.bandwidth_rad_s * p->ts_speed_s < (mprc_real)MPRC_ESO_BANDWIDTH_TS_MAX) ||
                       !finite_pos(p->eso.b0_rad_s2_per_A)))
         return 0;
-    if (p->eso.on) { /* eso.h: k_c >= 0; 0..MPRC_ESO_HARMONICS_MAX harmonics, w_h in (0, 20 / Ts), w_min > 0 */
+    if (p->eso.on) { /* eso.h: k_c >= 0; 0..MPRC_ESO_HARMONICS_MAX harmonics, w_h Ts < MPRC_ESO_BANDWIDTH_TS_MAX */
         if (!isfinite(p->eso.gain_As_per_rad) || p->eso.gain_As_per_rad < MPRC_R(0.0)) return 0;
         if (p->eso.n_harmonics < 0 || p->eso.n_harmonics > MPRC_ESO_HARMONICS_MAX) return 0;
         if (p->eso.n_harmonics > 0 &&
             (!finite_pos(p->eso.harmonic_bandwidth_rad_s) ||
-             !(p->eso.harmonic_bandwidth_rad_s * p->ts_speed_s < MPRC_R(20.0)) || !finite_pos(p->eso.harmonic_min_rad_s)))
+             !(p->eso.harmonic_bandwidth_rad_s * p->ts_speed_s < (mprc_real)MPRC_ESO_BANDWIDTH_TS_MAX) ||
+             !finite_pos(p->eso.harmonic_min_rad_s)))
             return 0;
         for (i = 0; i < p->eso.n_harmonics; ++i) {
             const mprc_eso_harmonic *h = &p->eso.harmonic[i];
             if ((h->angle != MPRC_ANGLE_ELECTRICAL && h->angle != MPRC_ANGLE_MECHANICAL &&
-                 h->angle != MPRC_ANGLE_EXTERNAL) || h->order < 1 || h->order > 100000)
+                 h->angle != MPRC_ANGLE_EXTERNAL) || h->order < 1 || h->order > MPRC_ESO_ORDER_MAX)
                 return 0;
         }
     }
@@ -213,7 +219,7 @@ static void draw_schedule(stream *s, mprc_schedule *sc)
     sc->n = b & 0x80 ? (int)(b % (MPRC_SCHEDULE_MAX + 2)) : 1 + (int)(b % 4); /* 0..49, mostly 1..4 */
     if (!s->special && (sc->n < 1 || sc->n > MPRC_SCHEDULE_MAX)) sc->n = 1 + (int)(b % MPRC_SCHEDULE_MAX);
     if (sc->n < 1 || sc->n > MPRC_SCHEDULE_MAX) s->sane = 0;
-    sc->interpolate = (int)(u8(s) & 1);
+    sc->interpolate = (u8(s) & 1) != 0;
     for (j = 0; j < MPRC_SCHEDULE_MAX; ++j) {
         if (j < sc->n) {
             sc->w_rad_s[j] = w;
@@ -262,9 +268,8 @@ static void draw_params(stream *s, mprc_servo_params *p)
         draw_schedule(s, &d->schedule);
     }
     {
-        mprc_eso_params eo; /* the disturbance observer: mostly off, sometimes an invalid switch */
-        eo.on = (int)(u8(s) % 2);
-        if (s->special && u8(s) == 0) eo.on = 2 + (int)(u8(s) % 3);
+        mprc_eso_params eo; /* the disturbance observer: on or off */
+        eo.on = (u8(s) % 2) != 0;
         eo.bandwidth_rad_s = value(s, 0.0, 2e4);
         eo.b0_rad_s2_per_A = value(s, 0.0, 1e4);
         eo.gain_As_per_rad = (u8(s) & 1) ? value(s, 0.0, 100.0) : MPRC_R(0.0); /* ADRC, or beside the PI */
@@ -273,10 +278,10 @@ static void draw_params(stream *s, mprc_servo_params *p)
         eo.n_harmonics = (int)(u8(s) % (MPRC_ESO_HARMONICS_MAX + 1));
         if (s->special && u8(s) == 0) eo.n_harmonics = MPRC_ESO_HARMONICS_MAX + 1 + (int)(u8(s) % 3);
         for (i = 0; i < MPRC_ESO_HARMONICS_MAX; ++i) {
-            eo.harmonic[i].angle = (int)(u8(s) % 3);
+            eo.harmonic[i].angle = (mprc_angle)(u8(s) % 3);
             eo.harmonic[i].order = 1 + (int)(u8(s) % 120);
             if (s->special && u8(s) == 0) {
-                eo.harmonic[i].angle = 3 + (int)(u8(s) % 3);
+                eo.harmonic[i].angle = (mprc_angle)(3 + u8(s) % 3);
                 eo.harmonic[i].order = -(int)(u8(s) % 2);
             }
         }
@@ -296,9 +301,9 @@ static void draw_params(stream *s, mprc_servo_params *p)
             rd.n_bins = (int)(u8(s) % 700) - 10; /* not a power of two, or out of range */
             rd.angle = (mprc_angle)((b >> 1) % 4); /* electrical or unknown: refused */
         }
-        rd.gain = value(s, 0.0, 2.5);
+        rd.gain = value(s, 0.0, 1.25 * MPRC_RC_GAIN_MAX); /* beyond the limit too */
         rd.q = value(s, 0.0, 1.2);
-        rd.lead_samples = value(s, -70.0, 70.0);
+        rd.lead_samples = value(s, -(MPRC_RC_LEAD_MAX + 6.0), MPRC_RC_LEAD_MAX + 6.0);
         p->rc[i] = rd;
     }
     {

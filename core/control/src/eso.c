@@ -31,12 +31,13 @@ mprc_status mprc_eso_init(mprc_eso *o, mprc_real bandwidth_rad_s, mprc_real b0_r
     mprc_real beta;
     if (!o) return MPRC_ERR_NULL;
     if (!isfinite(ts_s) || !(ts_s > MPRC_R(0.0))) return MPRC_ERR_PERIOD;
-    if (!isfinite(bandwidth_rad_s) || !(bandwidth_rad_s > MPRC_R(0.0)) || !(bandwidth_rad_s * ts_s < MPRC_R(20.0)) ||
+    if (!isfinite(bandwidth_rad_s) || !(bandwidth_rad_s > MPRC_R(0.0)) ||
+        !(bandwidth_rad_s * ts_s < (mprc_real)MPRC_ESO_BANDWIDTH_TS_MAX) ||
         !isfinite(b0_rad_s2_per_A) || !(b0_rad_s2_per_A > MPRC_R(0.0)))
         return MPRC_ERR_GAIN;
     /* beta = exp(-w_o Ts); the reset gives Gao's gains (no harmonics yet) */
     beta = mprc_exp(-bandwidth_rad_s * ts_s);
-    o->ts = ts_s;
+    o->ts_s = ts_s;
     o->b0 = b0_rad_s2_per_A;
     o->beta = beta;
     o->beta_h = beta;
@@ -53,13 +54,14 @@ mprc_status mprc_eso_init_harmonics(mprc_eso *o, int n, mprc_real harmonic_bandw
     if (!o) return MPRC_ERR_NULL;
     if (n < 0 || n > MPRC_ESO_HARMONICS_MAX) return MPRC_ERR_PARAM;
     if (n > 0 && (!isfinite(harmonic_bandwidth_rad_s) || !(harmonic_bandwidth_rad_s > MPRC_R(0.0)) ||
-                  !(harmonic_bandwidth_rad_s * o->ts < MPRC_R(20.0)) || !isfinite(harmonic_min_rad_s) ||
+                  !(harmonic_bandwidth_rad_s * o->ts_s < (mprc_real)MPRC_ESO_BANDWIDTH_TS_MAX) ||
+                  !isfinite(harmonic_min_rad_s) ||
                   !(harmonic_min_rad_s > MPRC_R(0.0))))
         return MPRC_ERR_GAIN;
     o->n_harm = n;
     if (n > 0) {
-        o->beta_h = mprc_exp(-harmonic_bandwidth_rad_s * o->ts);
-        o->phi_min = harmonic_min_rad_s * o->ts;
+        o->beta_h = mprc_exp(-harmonic_bandwidth_rad_s * o->ts_s);
+        o->phi_min = harmonic_min_rad_s * o->ts_s;
     }
     mprc_eso_reset(o);
     return MPRC_OK;
@@ -79,7 +81,7 @@ static void gao_gains(mprc_eso *o)
 {
     const mprc_real omb = MPRC_R(1.0) - o->beta;
     o->l1 = MPRC_R(1.0) - o->beta * o->beta;
-    o->l2 = omb * omb / o->ts;
+    o->l2 = omb * omb / o->ts_s;
 }
 
 /* l1, l2 and each active harmonic's lx, ly (eso.h: the characteristic polynomial at the roots of a(z)) */
@@ -98,7 +100,7 @@ static void gains(mprc_eso *o)
         gao_gains(o);
         return;
     }
-    o->l2 = d1 / (o->ts * p1);
+    o->l2 = d1 / (o->ts_s * p1);
     for (k = 0; k < o->n_harm; ++k) {
         eso_cplx pk, num, b2, den, g;
         const mprc_real cm1 = o->cm1[k], sn = o->sn[k];
@@ -118,8 +120,8 @@ static void gains(mprc_eso *o)
         den.re = cm1;
         den.im = sn;
         den = cmul(pk, den);
-        den.re = den.re * (o->ts * sn);
-        den.im = den.im * (o->ts * sn);
+        den.re = den.re * (o->ts_s * sn);
+        den.im = den.im * (o->ts_s * sn);
         for (j = 0; j < o->n_harm; ++j) {
             eso_cplx u, v;
             if (j == k || !o->active[j]) continue;
@@ -137,7 +139,7 @@ static void gains(mprc_eso *o)
     /* l1 = (d'(1) - (1 + K) d(1)) / P(1) - (Ts/2) sum_k (lx_k - ly_k sin / (1 - cos)),
      * d'(1) = d(1) (2 / (1 - beta) + 2 K / (1 - beta_h)) */
     o->l1 = (d1 * (MPRC_R(2.0) / omb + MPRC_R(2.0) * n_act / omb_h) - (MPRC_R(1.0) + n_act) * d1) / p1 -
-            MPRC_R(0.5) * o->ts * sum;
+            MPRC_R(0.5) * o->ts_s * sum;
     if (!isfinite(o->l1) || !isfinite(o->l2) || !isfinite(sum)) { /* beyond the precision (modes too close
         * for it): no harmonic, their estimates handed to z2, and Gao's gains */
         for (k = 0; k < o->n_harm; ++k) drop(o, k);
@@ -153,10 +155,10 @@ void mprc_eso_tune(mprc_eso *o, const mprc_real *w_rad_s)
     if (!changed) return;
     for (k = 0; k < o->n_harm; ++k) {
         const mprc_real w = w_rad_s[k];
-        const mprc_real phi = w * o->ts;
+        const mprc_real phi = w * o->ts_s;
         bool act = isfinite(w) && phi >= o->phi_min && phi <= MPRC_ESO_PI - o->phi_min;
         for (j = 0; j < k && act; ++j)
-            if (o->active[j] && mprc_fabs(w - o->w[j]) * o->ts < o->phi_min) act = false;
+            if (o->active[j] && mprc_fabs(w - o->w[j]) * o->ts_s < o->phi_min) act = false;
         o->w[k] = w;
         if (act) {
             const mprc_rotation r = mprc_rotation_of(phi);
@@ -199,7 +201,7 @@ mprc_real mprc_eso_step(mprc_eso *o, mprc_real y_rad_s, mprc_real u_prev_A)
     }
     /* p[n] = z1[n-1] + Ts (z2[n-1] + sum_k x_k[n-1] + b0 u[n-1]);  e[n] = y[n] - p[n] */
     f = mprc_eso_estimate_inline(o);
-    p = o->z1 + o->ts * (f + o->b0 * u_prev_A);
+    p = o->z1 + o->ts_s * (f + o->b0 * u_prev_A);
     e = y_rad_s - p;
     /* x_k[n] = Re(e^{j w_k Ts} (x + j y)[n-1]) + lx_k e[n],  y_k[n] = Im(...) + ly_k e[n] */
     for (k = 0; k < o->n_harm; ++k) {

@@ -3,11 +3,11 @@
 mprc_status mprc_rc_init(mprc_rc *rc, int n_bins, mprc_real gain, mprc_real q, mprc_real lead_samples)
 {
     if (!rc) return MPRC_ERR_NULL;
-    if (n_bins < 4 || n_bins > MPRC_RC_BINS_MAX || (n_bins & (n_bins - 1)) != 0) return MPRC_ERR_PARAM;
-    if (!isfinite(gain) || gain < MPRC_R(0.0) || gain > MPRC_R(2.0) || !isfinite(q) || !(q > MPRC_R(0.0)) ||
-        q > MPRC_R(1.0))
+    if (n_bins < MPRC_RC_BINS_MIN || n_bins > MPRC_RC_BINS_MAX || (n_bins & (n_bins - 1)) != 0) return MPRC_ERR_PARAM;
+    if (!isfinite(gain) || gain < MPRC_R(0.0) || gain > (mprc_real)MPRC_RC_GAIN_MAX || !isfinite(q) ||
+        !(q > MPRC_R(0.0)) || q > MPRC_R(1.0))
         return MPRC_ERR_GAIN;
-    if (!isfinite(lead_samples) || mprc_fabs(lead_samples) > MPRC_R(64.0)) return MPRC_ERR_PARAM;
+    if (!isfinite(lead_samples) || mprc_fabs(lead_samples) > (mprc_real)MPRC_RC_LEAD_MAX) return MPRC_ERR_PARAM;
     rc->n_bins = n_bins;
     rc->mask = (unsigned)(n_bins - 1);
     rc->bins_per_rad = (mprc_real)n_bins / MPRC_R(6.283185307179586);

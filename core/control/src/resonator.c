@@ -60,15 +60,15 @@ mprc_rotation mprc_rotation_of_series(mprc_real phi_rad)
 void mprc_resonator_reset(mprc_resonator *r) { r->x = r->y = MPRC_R(0.0); }
 
 void mprc_resonator_tune(mprc_resonator *r, mprc_rotation rot, mprc_real theta_rad,
-                         mprc_real eps, mprc_real ts, mprc_real fade)
+                         mprc_real eps, mprc_real ts_s, mprc_real fade)
 {
-    mprc_resonator_tune_cs(r, rot, mprc_cos(theta_rad), mprc_sin(theta_rad), eps, ts, fade);
+    mprc_resonator_tune_cs(r, rot, mprc_cos(theta_rad), mprc_sin(theta_rad), eps, ts_s, fade);
 }
 
 void mprc_resonator_tune_cs(mprc_resonator *r, mprc_rotation rot, mprc_real cos_theta, mprc_real sin_theta,
-                            mprc_real eps, mprc_real ts, mprc_real fade)
+                            mprc_real eps, mprc_real ts_s, mprc_real fade)
 {
-    mprc_resonator_tune_cs_inline(r, rot, cos_theta, sin_theta, eps, ts, fade);
+    mprc_resonator_tune_cs_inline(r, rot, cos_theta, sin_theta, eps, ts_s, fade);
 }
 
 mprc_real mprc_resonator_step(mprc_resonator *r, mprc_real e, bool hold)

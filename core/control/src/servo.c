@@ -41,7 +41,8 @@ static mprc_status check_row(const mprc_resonator_def *d, mprc_real pole_pairs)
 {
     if (d->loop != MPRC_LOOP_CURRENT && d->loop != MPRC_LOOP_SPEED) return MPRC_ERR_PARAM;
     if (!valid_angle((int)d->angle)) return MPRC_ERR_PARAM;
-    if (d->order < 1 || (d->angle == MPRC_ANGLE_ELECTRICAL && (mprc_real)d->order * pole_pairs > MPRC_R(1e6)))
+    if (d->order < 1 ||
+        (d->angle == MPRC_ANGLE_ELECTRICAL && (mprc_real)d->order * pole_pairs > (mprc_real)MPRC_ELECTRICAL_ORDER_MAX))
         return MPRC_ERR_PARAM;
     if (d->loop == MPRC_LOOP_CURRENT ? (d->axes == 0u || (d->axes & ~(MPRC_AXIS_D | MPRC_AXIS_Q)) != 0u)
                                       : d->axes != 0u)
@@ -68,7 +69,7 @@ mprc_status mprc_servo_init(mprc_servo *s, const mprc_servo_params *p)
         !finite_nonneg(p->kp_speed_As_per_rad) || !finite_nonneg(p->ki_speed_A_per_rad))
         return MPRC_ERR_GAIN;
     if (!finite_pos(p->iq_max_A) || !isfinite(p->v_max_V)) return MPRC_ERR_LIMIT;
-    if (!finite_pos(p->pole_pairs) || p->pole_pairs > MPRC_R(1e4) ||
+    if (!finite_pos(p->pole_pairs) || p->pole_pairs > (mprc_real)MPRC_POLE_PAIRS_MAX ||
         p->pole_pairs != (mprc_real)(int)p->pole_pairs || !(p->hold_decay_s > MPRC_R(0.0)))
         return MPRC_ERR_PARAM; /* hold_decay_s > 0 or +inf; NaN fails */
     if (!mprc_pi_form_valid((int)p->current_form) || !mprc_pi_form_valid((int)p->speed_form))
@@ -78,7 +79,6 @@ mprc_status mprc_servo_init(mprc_servo *s, const mprc_servo_params *p)
         st = check_row(&p->resonator[i], p->pole_pairs);
         if (st != MPRC_OK) return st;
     }
-    if (p->eso.on != 0 && p->eso.on != 1) return MPRC_ERR_PARAM;
     if (p->eso.on) { /* its checks, before any write */
         st = mprc_eso_init(&eso, p->eso.bandwidth_rad_s, p->eso.b0_rad_s2_per_A, p->ts_speed_s);
         if (st == MPRC_OK && !finite_nonneg(p->eso.gain_As_per_rad)) st = MPRC_ERR_GAIN;
@@ -87,7 +87,7 @@ mprc_status mprc_servo_init(mprc_servo *s, const mprc_servo_params *p)
                                          p->eso.harmonic_min_rad_s);
         for (i = 0; st == MPRC_OK && i < p->eso.n_harmonics; ++i) {
             const mprc_eso_harmonic *h = &p->eso.harmonic[i];
-            if (!valid_angle((int)h->angle) || h->order < 1 || h->order > 100000)
+            if (!valid_angle((int)h->angle) || h->order < 1 || h->order > MPRC_ESO_ORDER_MAX)
                 st = MPRC_ERR_PARAM;
         }
         if (st != MPRC_OK) return st;
@@ -97,14 +97,15 @@ mprc_status mprc_servo_init(mprc_servo *s, const mprc_servo_params *p)
         const mprc_rc_def *d = &p->rc[i];
         mprc_rc probe;
         if ((d->angle != MPRC_ANGLE_MECHANICAL && d->angle != MPRC_ANGLE_EXTERNAL) || d->order < 1 ||
-            d->order > 10000)
+            d->order > MPRC_RC_ORDER_MAX)
             return MPRC_ERR_PARAM;
         st = mprc_rc_init(&probe, d->n_bins, d->gain, d->q, d->lead_samples);
         if (st != MPRC_OK) return st;
     }
     if (p->ff.n_bins != 0) {
-        if (p->ff.n_bins < 4 || p->ff.n_bins > MPRC_FF_BINS_MAX || (p->ff.n_bins & (p->ff.n_bins - 1)) != 0 ||
-            p->ff.order < 1 || p->ff.order > 10000)
+        if (p->ff.n_bins < MPRC_FF_BINS_MIN || p->ff.n_bins > MPRC_FF_BINS_MAX ||
+            (p->ff.n_bins & (p->ff.n_bins - 1)) != 0 ||
+            p->ff.order < 1 || p->ff.order > MPRC_FF_ORDER_MAX)
             return MPRC_ERR_PARAM;
         for (i = 0; i < p->ff.n_bins; ++i)
             if (!isfinite(p->ff.table_A[i])) return MPRC_ERR_PARAM;

@@ -20,8 +20,9 @@ from __future__ import annotations
 
 from mprc.config._field import Field, _b, _c, _f, _i, _l, _opt, _t
 from mprc.config.bank import ANGLES, AXES, LOOPS, LOW_SPEED, PAPER_BANK, RES_MAX
-from mprc.config.capacities import (COGGING_MAX, ESO_HARMONICS_MAX, FF_BINS_MAX, FLUX_MAX, LOAD_MAX, PI_FORMS,
-                                    RC_BINS_MAX, ROTOR_TORQUE_MAX, SPEED_CHAINS)
+from mprc.config.capacities import (COGGING_MAX, ESO_HARMONICS_MAX, ESO_ORDER_MAX, FF_BINS_MAX, FF_BINS_MIN,
+                                    FF_ORDER_MAX, FLUX_MAX, LOAD_MAX, PI_FORMS, RC_BINS_MAX, RC_BINS_MIN, RC_GAIN_MAX,
+                                    RC_LEAD_MAX, RC_ORDER_MAX, ROTOR_TORQUE_MAX, SPEED_CHAINS)
 
 _PI_FORM_DOC = ("C(s) = Kp + Ki/s at its loop's period Ts, integrator x: backward "
                 "(backward Euler, integrator updated, then output: x[n] = x[n-1] + Ki Ts e[n], "
@@ -183,9 +184,9 @@ SCHEMA: tuple[Field, ...] = (
        "resonator bank's speed-loop rows: 60 omega and Omega in the paper's) or orders "
        "(eso.mechanical_orders and eso.external_orders)", ("none", "bank", "orders")),
     _l("eso.mechanical_orders", [], "with eso.harmonics = orders: the observer's harmonics at order |omega|, "
-       "integers [-]", 1, 100000, ESO_HARMONICS_MAX),
+       "integers [-]", 1, ESO_ORDER_MAX, ESO_HARMONICS_MAX),
     _l("eso.external_orders", [], "with eso.harmonics = orders: the observer's harmonics at order |Omega|, "
-       "integers [-]", 1, 100000, ESO_HARMONICS_MAX),
+       "integers [-]", 1, ESO_ORDER_MAX, ESO_HARMONICS_MAX),
     _f("eso.harmonic_bandwidth_rad_s", 0.0,
        "w_h, the poles of each harmonic's estimation error at exp(-w_h T_speed) (those of z1, z2 at "
        "exp(-w_o T_speed)); 0: w_o / 25 [rad/s]", 0, 1e4),
@@ -195,17 +196,23 @@ SCHEMA: tuple[Field, ...] = (
        "below) [rad/s]", 0, 1e4, lo_open=True),
     _c("rc.angle", "both", "the repetitive controller's tables: one period of the mechanical angle's order "
        "rc.order (mechanical), one turn of the rotor angle (external), or both", ("mechanical", "external", "both")),
-    _i("rc.order", 0, "periods per mechanical turn of the mechanical-angle table (0: the cogging order Nco)", 0, 10000),
-    _i("rc.bins", 64, f"N, bins of the mechanical-angle table (a power of two, 4 to {RC_BINS_MAX}): at most the "
-       "speed samples per period at the fastest speed, or bins are skipped", 4, RC_BINS_MAX),
-    _i("rc.rotor_bins", 8, f"N, bins of the rotor-angle table (a power of two, 4 to {RC_BINS_MAX})", 4, RC_BINS_MAX),
-    _f("rc.gain", 0.3, "k_r, learning gain per period of the repetitive controller [-]", 0, 2),
+    _i("rc.order", 0, "periods per mechanical turn of the mechanical-angle table (0: the cogging order Nco)", 0,
+       RC_ORDER_MAX),
+    _i("rc.bins", 64, f"N, bins of the mechanical-angle table (a power of two, {RC_BINS_MIN} to {RC_BINS_MAX}): "
+       "at most the speed samples per period at the fastest speed, or bins are skipped", RC_BINS_MIN, RC_BINS_MAX),
+    _i("rc.rotor_bins", 8, f"N, bins of the rotor-angle table (a power of two, {RC_BINS_MIN} to {RC_BINS_MAX})",
+       RC_BINS_MIN, RC_BINS_MAX),
+    _f("rc.gain", 0.3, "k_r, learning gain per period of the repetitive controller [-]", 0, RC_GAIN_MAX),
     _f("rc.q", 0.999, "q, forgetting factor per period (a zero-phase Q filter of gain q) [-]", 0, 1, lo_open=True),
-    _f("rc.lead_samples", 1.0, "m, phase lead of the mechanical-angle table's learning [speed samples]", -64, 64),
-    _i("ff.order", 0, "periods per mechanical turn of the feedforward table (0: the cogging order Nco)", 0, 10000),
+    _f("rc.lead_samples", 1.0, "m, phase lead of the mechanical-angle table's learning [speed samples]",
+       -RC_LEAD_MAX, RC_LEAD_MAX),
+    _i("ff.order", 0, "periods per mechanical turn of the feedforward table (0: the cogging order Nco)", 0,
+       FF_ORDER_MAX),
     _l("ff.table_A", [], "the calibrated feedforward (anticogging) table over one period of ff.order theta_m "
-       f"[A]: N entries, a power of two from 4 to {FF_BINS_MAX} (mprc calibrate writes it)", -1e3, 1e3, FF_BINS_MAX),
-    _f("rc.rotor_lead_samples", 1.0, "m, phase lead of the rotor-angle table's learning [speed samples]", -64, 64),
+       f"[A]: N entries, a power of two from {FF_BINS_MIN} to {FF_BINS_MAX} (mprc calibrate writes it)", -1e3, 1e3,
+       FF_BINS_MAX),
+    _f("rc.rotor_lead_samples", 1.0, "m, phase lead of the rotor-angle table's learning [speed samples]",
+       -RC_LEAD_MAX, RC_LEAD_MAX),
 )
 
 BY_NAME = {f.name: f for f in SCHEMA}

@@ -10,7 +10,8 @@ from typing import Any
 from mprc.config._field import ConfigError, Row
 from mprc.config._schema import BY_NAME, SCHEMA
 from mprc.config.bank import bank
-from mprc.config.capacities import ESO_HARMONICS_MAX, FF_BINS_MAX, RC_BINS_MAX
+from mprc.config.capacities import (ESO_HARMONICS_MAX, ESO_ORDER_MAX, FF_BINS_MAX, FF_BINS_MIN, RC_BINS_MAX,
+                                    RC_BINS_MIN)
 
 class Config:
     """A validated set of parameter values, keyed by dotted field name.
@@ -137,12 +138,13 @@ class Config:
                 f"sampling.speed_delay_ticks = {self['sampling.speed_delay_ticks']} is invalid: "
                 f"expected an integer in [0, {self.speed_divider}] (one speed period)")
         n_ff = len(self["ff.table_A"])
-        if n_ff and (n_ff < 4 or n_ff & (n_ff - 1)):
-            raise ConfigError(f"ff.table_A has {n_ff} entries: expected a power of two in [4, {FF_BINS_MAX}] (or none)")
+        if n_ff and (n_ff < FF_BINS_MIN or n_ff & (n_ff - 1)):
+            raise ConfigError(f"ff.table_A has {n_ff} entries: expected a power of two in "
+                              f"[{FF_BINS_MIN}, {FF_BINS_MAX}] (or none)")
         orders = [(key, v) for key in ("eso.mechanical_orders", "eso.external_orders") for v in self[key]]
         for key, v in orders:
             if v != int(v):
-                raise ConfigError(f"{key} = {self[key]} is invalid: expected integer orders in [1, 100000]")
+                raise ConfigError(f"{key} = {self[key]} is invalid: expected integer orders in [1, {ESO_ORDER_MAX}]")
         if len(orders) > ESO_HARMONICS_MAX:
             raise ConfigError(f"eso.mechanical_orders and eso.external_orders hold {len(orders)} orders: expected at "
                               f"most {ESO_HARMONICS_MAX} in all (the C core's capacity, core/control/include/mprc/eso.h)")
@@ -152,8 +154,8 @@ class Config:
         for key in ("rc.bins", "rc.rotor_bins"):
             n = self[key]
             if n & (n - 1):
-                raise ConfigError(f"{key} = {n} is invalid: expected a power of two in [4, {RC_BINS_MAX}] "
-                                  f"(4, 8, ..., {RC_BINS_MAX})")
+                raise ConfigError(f"{key} = {n} is invalid: expected a power of two in [{RC_BINS_MIN}, {RC_BINS_MAX}] "
+                                  f"({RC_BINS_MIN}, {2 * RC_BINS_MIN}, ..., {RC_BINS_MAX})")
         if self["mprc.fade_high_rad_s"] <= self["mprc.fade_low_rad_s"]:
             raise ConfigError(
                 f"mprc.fade_high_rad_s = {self['mprc.fade_high_rad_s']:g} is invalid: expected a number "

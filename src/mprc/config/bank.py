@@ -16,17 +16,19 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from mprc.config.capacities import CAPACITIES
+
 __all__ = ["LOOPS", "ANGLES", "LOW_SPEED", "AXES", "RES_MAX", "ResonatorDef", "PAPER_BANK", "bank", "LEGACY_NAMES",
            "resolve_name", "parse_name", "names", "by_name", "default_low_speed", "default_gain"]
 
-#: the C enums mprc_loop, mprc_angle and mprc_low_speed (servo.h), in their order
+#: the C enums mprc_loop, mprc_angle and mprc_low_speed (mprc/enums.h), in their order
 LOOPS = ("current", "speed")
 ANGLES = ("electrical", "mechanical", "external")
 LOW_SPEED = ("none", "fade", "hold")
 #: current-loop axes as the C bits MPRC_AXIS_D = 1, MPRC_AXIS_Q = 2
 AXES = {"d": 1, "q": 2, "dq": 3}
-#: resonators a bank holds, in any split between the loops (MPRC_RES_MAX)
-RES_MAX = 16
+#: resonators a bank holds, in any split between the loops (MPRC_RES_MAX, as the library was built)
+RES_MAX = CAPACITIES["MPRC_RES_MAX"]
 
 _SHORT = {"electrical": "elec", "mechanical": "mech", "external": "ext"}
 

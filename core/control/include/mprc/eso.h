@@ -44,6 +44,7 @@
 #define MPRC_ESO_H
 
 #include <stdbool.h>
+#include "mprc/enums.h"
 #include "mprc/real.h"
 
 #define mprc_eso_init MPRC_SYMBOL(mprc_eso_init)
@@ -53,35 +54,45 @@
 #define mprc_eso_step MPRC_SYMBOL(mprc_eso_step)
 #define mprc_eso_estimate MPRC_SYMBOL(mprc_eso_estimate)
 
-/* Capacity: harmonics of one observer (states 2 + 2 MPRC_ESO_HARMONICS_MAX). */
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Capacity: harmonics of one observer (states 2 + 2 MPRC_ESO_HARMONICS_MAX; a build may set its own). */
+#ifndef MPRC_ESO_HARMONICS_MAX
 #define MPRC_ESO_HARMONICS_MAX 4
+#endif
+/* The limits of the observer's parameters: w Ts below MPRC_ESO_BANDWIDTH_TS_MAX for its bandwidths w
+ * (w_o and w_h), and a harmonic's order at most MPRC_ESO_ORDER_MAX. */
+#define MPRC_ESO_BANDWIDTH_TS_MAX 20
+#define MPRC_ESO_ORDER_MAX 100000
 
 /* One harmonic of the observer's disturbance model in mprc_eso_params: at order times the speed of
- * its angle (angle: an mprc_angle of mprc/servo.h: electrical order p |omega|, mechanical order |omega|,
- * external order |Omega|). */
+ * its angle (mprc/enums.h: electrical order p |omega|, mechanical order |omega|, external order |Omega|). */
 typedef struct {
-    int angle;                  /* MPRC_ANGLE_ELECTRICAL, _MECHANICAL or _EXTERNAL */
-    int order;                  /* >= 1 */
+    mprc_angle angle;           /* MPRC_ANGLE_ELECTRICAL, _MECHANICAL or _EXTERNAL */
+    int order;                  /* 1..MPRC_ESO_ORDER_MAX */
 } mprc_eso_harmonic;
 
 /* The observer's parameters in mprc_servo_params. */
 typedef struct {
-    int on;                     /* 1: the observer runs from init and compensates iq_ref while the speed
-                                   compensation is on (mprc_servo_enable); 0: none */
-    mprc_real bandwidth_rad_s;  /* w_o, the poles of z1, z2's estimation error [rad/s], > 0 and w_o Ts < 20 (on) */
+    bool on;                    /* true: the observer runs from init and compensates iq_ref while the speed
+                                   compensation is on (mprc_servo_enable); false: none */
+    mprc_real bandwidth_rad_s;  /* w_o, the poles of z1, z2's estimation error [rad/s], > 0 and
+                                   w_o Ts < MPRC_ESO_BANDWIDTH_TS_MAX (on) */
     mprc_real b0_rad_s2_per_A;  /* b0 = K_T / J of the controller's model [rad/s^2 per A], > 0 (on) */
     mprc_real gain_As_per_rad;  /* k_c = w_c / b0, the ADRC law's gain u = k_c e - f^/b0 in place of the
                                    speed PI once switched on [A s/rad], >= 0; 0: the ESO beside the PI */
     int n_harmonics;            /* harmonics used, 0..MPRC_ESO_HARMONICS_MAX */
     mprc_eso_harmonic harmonic[MPRC_ESO_HARMONICS_MAX];
     mprc_real harmonic_bandwidth_rad_s; /* w_h, the poles of each harmonic's estimation error [rad/s],
-                                           > 0 and w_h Ts < 20 (when n_harmonics > 0) */
+                                           > 0 and w_h Ts < MPRC_ESO_BANDWIDTH_TS_MAX (when n_harmonics > 0) */
     mprc_real harmonic_min_rad_s;       /* w_min, see above [rad/s], > 0 (when n_harmonics > 0) */
 } mprc_eso_params;
 
 typedef struct {
     /* user parameters */
-    mprc_real ts;      /* period [s] */
+    mprc_real ts_s;    /* period [s] */
     mprc_real b0;      /* b0 [rad/s^2 per A] */
     mprc_real beta;    /* exp(-w_o Ts) */
     mprc_real beta_h;  /* exp(-w_h Ts) */
@@ -103,12 +114,13 @@ typedef struct {
 } mprc_eso;
 
 /* Derive the gains from w_o [rad/s], b0 [rad/s^2 per A] and Ts [s], no harmonics, and reset.
- * MPRC_ERR_PERIOD (Ts), MPRC_ERR_GAIN (w_o not in (0, 20/Ts), b0 not > 0 or not finite); nothing
+ * MPRC_ERR_PERIOD (Ts), MPRC_ERR_GAIN (w_o not in (0, MPRC_ESO_BANDWIDTH_TS_MAX/Ts), b0 not > 0 or not finite); nothing
  * written then. */
 mprc_status mprc_eso_init(mprc_eso *o, mprc_real bandwidth_rad_s, mprc_real b0_rad_s2_per_A, mprc_real ts_s);
 
 /* After mprc_eso_init: n harmonics (0..MPRC_ESO_HARMONICS_MAX, else MPRC_ERR_PARAM), their bandwidth
- * w_h [rad/s] and w_min [rad/s] (MPRC_ERR_GAIN: w_h not in (0, 20/Ts), w_min not finite and > 0), all
+ * w_h [rad/s] and w_min [rad/s] (MPRC_ERR_GAIN: w_h not in (0, MPRC_ESO_BANDWIDTH_TS_MAX/Ts), w_min not finite
+ * and > 0), all
  * inactive until mprc_eso_tune gives their frequencies; resets. Nothing written on an error. */
 mprc_status mprc_eso_init_harmonics(mprc_eso *o, int n, mprc_real harmonic_bandwidth_rad_s,
                                     mprc_real harmonic_min_rad_s);
@@ -137,5 +149,9 @@ static inline mprc_real mprc_eso_estimate_inline(const mprc_eso *o)
         if (o->active[k]) f = f + o->x[k];
     return f;
 }
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

@@ -11,6 +11,10 @@
 #define mprc_pi_step MPRC_SYMBOL(mprc_pi_step)
 #define mprc_pi_undo MPRC_SYMBOL(mprc_pi_undo)
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /* Discretization of the continuous PI  C(s) = Kp + Ki/s, i.e. u(t) = Kp e(t) + Ki int e dt,
  * at period Ts, with x the integrator state [output unit]:
  *   MPRC_PI_BACKWARD  backward Euler (integrator updated, then output), C(z) = Kp + Ki Ts z/(z-1):
@@ -31,10 +35,10 @@ typedef struct {
     /* user parameters */
     mprc_real kp;      /* proportional gain [output unit / input unit] */
     mprc_real ki;      /* integral gain [output unit / (input unit s)] */
-    mprc_real ts;      /* sampling period [s] */
+    mprc_real ts_s;    /* sampling period [s] */
     mprc_pi_form form; /* discretization (see above) */
     /* derived */
-    mprc_real ki_ts;   /* ki * ts */
+    mprc_real ki_ts;   /* ki * ts_s */
     /* state */
     mprc_real x;       /* integrator state [output unit] */
     mprc_real x_prev;  /* x before the last step, for mprc_pi_undo */
@@ -43,7 +47,7 @@ typedef struct {
 
 /* Set gains, period and form, clear the state. MPRC_ERR_GAIN, MPRC_ERR_PERIOD or MPRC_ERR_PARAM
  * (an unknown form) on bad input, and nothing is written. */
-mprc_status mprc_pi_init(mprc_pi *pi, mprc_real kp, mprc_real ki, mprc_real ts, mprc_pi_form form);
+mprc_status mprc_pi_init(mprc_pi *pi, mprc_real kp, mprc_real ki, mprc_real ts_s, mprc_pi_form form);
 
 /* True for the three forms above. */
 static inline bool mprc_pi_form_valid(int form)
@@ -105,5 +109,9 @@ static inline void mprc_pi_undo_inline(mprc_pi *pi)
     /* x[n] = x[n-1] */
     pi->x = pi->x_prev;
 }
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

@@ -33,15 +33,41 @@
 #define MPRC_RC_H
 
 #include <stdbool.h>
+#include "mprc/enums.h"
 #include "mprc/real.h"
 
 #define mprc_rc_init MPRC_SYMBOL(mprc_rc_init)
 #define mprc_rc_reset MPRC_SYMBOL(mprc_rc_reset)
 #define mprc_rc_step MPRC_SYMBOL(mprc_rc_step)
 
-/* Largest table, and the most tables of a servo. */
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Largest table (a power of two), and the most tables of a servo (a build may set its own). */
+#ifndef MPRC_RC_BINS_MAX
 #define MPRC_RC_BINS_MAX 512
+#endif
+#ifndef MPRC_RC_MAX
 #define MPRC_RC_MAX 2
+#endif
+/* The limits mprc_rc_init and mprc_servo_init enforce: the smallest table, the largest learning gain
+ * k_r [-], the largest phase lead |m| [speed samples] and the most periods per turn of a table's angle. */
+#define MPRC_RC_BINS_MIN 4
+#define MPRC_RC_GAIN_MAX 2
+#define MPRC_RC_LEAD_MAX 64
+#define MPRC_RC_ORDER_MAX 10000
+
+/* One repetitive controller of the servo: its table's angle and period. */
+typedef struct {
+    mprc_angle angle;             /* MPRC_ANGLE_MECHANICAL (phi = order theta_m, mprc_servo_set_angle) or
+                                     MPRC_ANGLE_EXTERNAL (phi = order phi_r, phi_r integrated from Omega) */
+    int order;                    /* periods of the disturbance per turn of that angle, 1..MPRC_RC_ORDER_MAX */
+    int n_bins;                   /* N, a power of two in [MPRC_RC_BINS_MIN, MPRC_RC_BINS_MAX] */
+    mprc_real gain;               /* k_r, learning gain per period [-], in [0, MPRC_RC_GAIN_MAX] */
+    mprc_real q;                  /* forgetting factor per period [-], in (0, 1] */
+    mprc_real lead_samples;       /* m, phase lead [speed samples], in [-MPRC_RC_LEAD_MAX, MPRC_RC_LEAD_MAX] */
+} mprc_rc_def;
 
 typedef struct {
     int n_bins;            /* N */
@@ -56,8 +82,9 @@ typedef struct {
     bool primed;           /* false after reset: the next step only reads */
 } mprc_rc;
 
-/* N a power of two in [4, MPRC_RC_BINS_MAX] (MPRC_ERR_PARAM), k_r in [0, 2] and q in (0, 1]
- * (MPRC_ERR_GAIN), m in [-64, 64] samples (MPRC_ERR_PARAM); nothing written on an error. The
+/* N a power of two in [MPRC_RC_BINS_MIN, MPRC_RC_BINS_MAX] (MPRC_ERR_PARAM), k_r in [0, MPRC_RC_GAIN_MAX]
+ * and q in (0, 1] (MPRC_ERR_GAIN), m in [-MPRC_RC_LEAD_MAX, MPRC_RC_LEAD_MAX] samples (MPRC_ERR_PARAM);
+ * nothing written on an error. The
  * caller resets its table with mprc_rc_reset. */
 mprc_status mprc_rc_init(mprc_rc *rc, int n_bins, mprc_real gain, mprc_real q, mprc_real lead_samples);
 
@@ -124,5 +151,9 @@ static inline mprc_real mprc_rc_step_inline(mprc_rc *rc, mprc_real *table, mprc_
     if (learn) mprc_rc_update_inline(rc, table, x, dx, e);
     return u;
 }
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

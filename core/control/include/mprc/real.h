@@ -39,6 +39,10 @@ typedef double mprc_real;
 #define mprc_floor floor
 #endif
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /* Status codes returned by every init function. */
 typedef enum {
     MPRC_OK = 0,
@@ -49,5 +53,9 @@ typedef enum {
     MPRC_ERR_SCHEDULE = 5,    /* a phase schedule is empty, too long, unsorted or not finite */
     MPRC_ERR_PARAM = 6        /* another parameter is out of range (the doc of the field says which) */
 } mprc_status;
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

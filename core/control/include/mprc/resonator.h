@@ -41,7 +41,14 @@
 #define mprc_resonator_tune_cs MPRC_SYMBOL(mprc_resonator_tune_cs)
 #define mprc_resonator_step MPRC_SYMBOL(mprc_resonator_step)
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Capacity of a phase schedule (a build may set its own). */
+#ifndef MPRC_SCHEDULE_MAX
 #define MPRC_SCHEDULE_MAX 48
+#endif
 
 /* Rotation by one sample of the resonant frequency: e^{j w0 Ts} = (1 + cm1) + j sn. */
 typedef struct {
@@ -65,7 +72,7 @@ typedef struct {
  * Interpolated: linear between points, clamped at the ends. */
 typedef struct {
     int n;                                /* points used, 1..MPRC_SCHEDULE_MAX */
-    int interpolate;                      /* 0: piecewise constant, 1: linear */
+    bool interpolate;                     /* false: piecewise constant, true: linear */
     mprc_real w_rad_s[MPRC_SCHEDULE_MAX]; /* resonant frequencies, strictly increasing [rad/s] */
     mprc_real theta_rad[MPRC_SCHEDULE_MAX];
 } mprc_schedule;
@@ -163,22 +170,22 @@ mprc_rotation mprc_rotation_of_series(mprc_real phi_rad);
 /* Clear the state (coefficients stay). */
 void mprc_resonator_reset(mprc_resonator *r);
 
-/* Set the coefficients for rotation rot, phase theta [rad], gain eps, period ts [s] and
+/* Set the coefficients for rotation rot, phase theta [rad], gain eps, period ts_s [s] and
  * fade f in [0, 1]. Costs one sin/cos of theta: call it when the frequency or phase changes
  * (at the speed-loop rate), not necessarily every sample. */
 void mprc_resonator_tune(mprc_resonator *r, mprc_rotation rot, mprc_real theta_rad,
-                         mprc_real eps, mprc_real ts, mprc_real fade);
+                         mprc_real eps, mprc_real ts_s, mprc_real fade);
 
 /* The same with cos(theta) and sin(theta) given (no trigonometry: the servo keeps them with the
  * phase they belong to). */
 void mprc_resonator_tune_cs(mprc_resonator *r, mprc_rotation rot, mprc_real cos_theta, mprc_real sin_theta,
-                            mprc_real eps, mprc_real ts, mprc_real fade);
+                            mprc_real eps, mprc_real ts_s, mprc_real fade);
 
 /* mprc_resonator_tune_cs, inline, for the servo's retune (one body for both). */
 static inline void mprc_resonator_tune_cs_inline(mprc_resonator *r, mprc_rotation rot, mprc_real cos_theta,
-                                                 mprc_real sin_theta, mprc_real eps, mprc_real ts, mprc_real fade)
+                                                 mprc_real sin_theta, mprc_real eps, mprc_real ts_s, mprc_real fade)
 {
-    const mprc_real g = ts * eps * fade;
+    const mprc_real g = ts_s * eps * fade;
     r->rot = rot;
     r->gc = g * cos_theta;
     r->gs = g * sin_theta;
@@ -219,5 +226,9 @@ static inline mprc_real mprc_resonator_step_inline(mprc_resonator *r, mprc_real 
     mprc_resonator_advance(r->rot.cm1, r->rot.sn, r->gc, r->gs, &r->x, &r->y, e, hold);
     return r->fade * r->x;
 }
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

@@ -34,7 +34,9 @@
 
 #include <stdbool.h>
 #include <stdint.h>
+#include "mprc/enums.h"
 #include "mprc/eso.h"
+#include "mprc/ff.h"
 #include "mprc/pi.h"
 #include "mprc/rc.h"
 #include "mprc/resonator.h"
@@ -50,27 +52,24 @@
 #define mprc_servo_fault MPRC_SYMBOL(mprc_servo_fault)
 #define mprc_servo_set_angle MPRC_SYMBOL(mprc_servo_set_angle)
 
-/* Capacity of a bank: resonators in all, in any split between the two loops. */
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Capacity of a bank: resonators in all, in any split between the two loops (a build may set its own). */
+#ifndef MPRC_RES_MAX
 #define MPRC_RES_MAX 16
+#endif
 
-/* The loop a resonator acts in (its input is that loop's error, its output adds to that PI's). */
-typedef enum { MPRC_LOOP_CURRENT = 0, MPRC_LOOP_SPEED = 1 } mprc_loop;
-
-/* The angle whose harmonic a resonator follows (see the frequencies above). */
-typedef enum { MPRC_ANGLE_ELECTRICAL = 0, MPRC_ANGLE_MECHANICAL = 1, MPRC_ANGLE_EXTERNAL = 2 } mprc_angle;
-
-/* What a resonator does at low gimbal speed (see above). */
-typedef enum { MPRC_LOW_SPEED_NONE = 0, MPRC_LOW_SPEED_FADE = 1, MPRC_LOW_SPEED_HOLD = 2 } mprc_low_speed;
-
-/* Axes of a current-loop resonator (bits of mprc_resonator_def.axes). */
-#define MPRC_AXIS_D 1u
-#define MPRC_AXIS_Q 2u
+/* The largest pole-pair count, and the largest electrical order (order p) of a resonator. */
+#define MPRC_POLE_PAIRS_MAX 10000
+#define MPRC_ELECTRICAL_ORDER_MAX 1000000
 
 /* One resonator of the bank. */
 typedef struct {
     mprc_loop loop;               /* its loop */
     mprc_angle angle;             /* the angle it follows */
-    int order;                    /* harmonic of that angle, >= 1 */
+    int order;                    /* harmonic of that angle, >= 1 (electrical: order p <= MPRC_ELECTRICAL_ORDER_MAX) */
     uint32_t axes;                /* current loop: MPRC_AXIS_* bits, at least one; speed loop: 0 */
     mprc_low_speed low_speed;     /* low-gimbal-speed behaviour */
     mprc_real gain;               /* eps: [V/(A s)] in the current loop, [A/rad] in the speed loop, >= 0 */
@@ -78,30 +77,6 @@ typedef struct {
     mprc_real fade_high_rad_s;    /* |omega| above which f = 1 [rad/s], > fade_low (NONE: unused) */
     mprc_schedule schedule;       /* theta(w0) */
 } mprc_resonator_def;
-
-/* One repetitive controller of the servo (mprc/rc.h): its table's angle and period. */
-typedef struct {
-    mprc_angle angle;             /* MPRC_ANGLE_MECHANICAL (phi = order theta_m, mprc_servo_set_angle) or
-                                     MPRC_ANGLE_EXTERNAL (phi = order phi_r, phi_r integrated from Omega) */
-    int order;                    /* periods of the disturbance per turn of that angle, 1..10000 */
-    int n_bins;                   /* N, a power of two in [4, MPRC_RC_BINS_MAX] */
-    mprc_real gain;               /* k_r, learning gain per period [-], in [0, 2] */
-    mprc_real q;                  /* forgetting factor per period [-], in (0, 1] */
-    mprc_real lead_samples;       /* m, phase lead [speed samples], in [-64, 64] */
-} mprc_rc_def;
-
-/* Capacity of the feedforward table. */
-#define MPRC_FF_BINS_MAX 256
-
-/* A calibrated feedforward (anticogging) table: the current [A] that cancels a torque periodic in the
- * mechanical angle, over one period of phi = order theta_m (mod 2 pi), read with interpolation at the
- * measured angle (mprc_servo_set_angle) and added to iq_ref while the speed compensation is on. From
- * `mprc calibrate`. */
-typedef struct {
-    int n_bins;                   /* N, a power of two in [4, MPRC_FF_BINS_MAX]; 0: no feedforward */
-    int order;                    /* periods per mechanical turn, 1..10000 (the cogging's: Nco) */
-    mprc_real table_A[MPRC_FF_BINS_MAX]; /* the table [A], N entries used, finite */
-} mprc_ff_def;
 
 /* Fault flags (bits of mprc_servo.fault). */
 #define MPRC_FAULT_CURRENT_INPUT 1u /* a non-finite current or iq_ref was given */
@@ -119,7 +94,7 @@ typedef struct {
     mprc_real ki_speed_A_per_rad;   /* K_vi [A/rad] */
     mprc_real v_max_V;              /* circular voltage limit |u_dq| [V]; <= 0: none */
     mprc_real iq_max_A;             /* limit on |iq_ref| [A], > 0 */
-    mprc_real pole_pairs;           /* p, a positive integer */
+    mprc_real pole_pairs;           /* p, a positive integer, at most MPRC_POLE_PAIRS_MAX */
     mprc_real hold_decay_s;         /* time constant of a held (MPRC_LOW_SPEED_HOLD) phasor below
                                        its fade_low [s], > 0; +inf: no decay */
     mprc_pi_form current_form;      /* discretization of the d/q current PIs (mprc/pi.h) */
@@ -244,5 +219,9 @@ void mprc_servo_current_step(mprc_servo *s, mprc_real iq_ref_A, mprc_real id_A,
 
 /* Fault flags (MPRC_FAULT_* bits) raised since the last reset. */
 uint32_t mprc_servo_fault(const mprc_servo *s);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

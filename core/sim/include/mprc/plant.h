@@ -3,11 +3,24 @@
 #ifndef MPRC_PLANT_H
 #define MPRC_PLANT_H
 
-/* Row capacities of the disturbance lists (src/mprc/sim/binding.py mirrors them). */
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Row capacities of the disturbance lists (a build may set its own; mprc.sim.binding reads them from
+ * the library's constant table). */
+#ifndef MPRC_COGGING_MAX
 #define MPRC_COGGING_MAX 8      /* cogging harmonics */
+#endif
+#ifndef MPRC_FLUX_MAX
 #define MPRC_FLUX_MAX 8         /* flux-linkage harmonics */
+#endif
+#ifndef MPRC_LOAD_MAX
 #define MPRC_LOAD_MAX 4         /* load-torque harmonics of the mechanical angle */
+#endif
+#ifndef MPRC_ROTOR_TORQUE_MAX
 #define MPRC_ROTOR_TORQUE_MAX 4 /* periodic torques at orders of the high-speed rotor angle */
+#endif
 
 typedef struct {
     double pole_pairs;          /* p */
@@ -83,5 +96,9 @@ void mprc_plant_run(const mprc_plant_params *p, mprc_plant_state *x, const doubl
                     const double *u_q_V, const double *rotor_speed_rad_s, long n, double dt_s,
                     int substeps, double *i_d_A, double *i_q_A, double *omega_rad_s,
                     double *theta_rad, double *rotor_angle_rad);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

@@ -8,6 +8,10 @@
 #include "mprc/plant.h"
 #include "mprc/servo.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 typedef enum {
     MPRC_SPEED_SAMPLE = 0,              /* omega(t_k) itself */
     MPRC_SPEED_POSITION_DIFFERENCE = 1, /* (theta_m[k] - theta_m[k-M]) / Tv */
@@ -44,7 +48,7 @@ typedef struct {
     double current_lsb_A;        /* ADC step [A]; <= 0: no quantization */
     double current_range_A;      /* ADC full scale +-[A] */
     double resolver_lsb_rad;     /* resolver step [rad]; <= 0: no quantization */
-    int speed_chain;             /* mprc_speed_chain */
+    mprc_speed_chain speed_chain; /* how the speed is measured */
     double observer_bw_rad_s;    /* tracking observer bandwidth [rad/s] */
     double current_mprc_on_s;    /* time the current resonators switch on [s] (INFINITY: never) */
     double speed_mprc_on_s;      /* time the speed resonators switch on [s] */
@@ -127,5 +131,9 @@ long mprc_sim_batch(mprc_sim *sim, long n_runs, const mprc_sim_config *cfg, cons
                     double *const *windows, const double *record_from_s, const long *record_capacity,
                     double *const *record, int *status, long *ticks_run, long *windows_run, long *recorded,
                     uint32_t *fault);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif
