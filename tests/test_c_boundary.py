@@ -128,7 +128,7 @@ def test_the_capacities_are_those_the_library_was_built_with(tmp_path):
     t = build_core(tmp_path, defines=("-DMPRC_RES_MAX=20", "-DMPRC_FF_BINS_MAX=512", "-DMPRC_SCHEDULE_MAX=64"))
     assert {k: t.constants["capacity"][k] for k in ("MPRC_RES_MAX", "MPRC_FF_BINS_MAX", "MPRC_SCHEDULE_MAX")} == {
         "MPRC_RES_MAX": 20, "MPRC_FF_BINS_MAX": 512, "MPRC_SCHEDULE_MAX": 64}
-    mirrors = binding._Mirrors(t.fields, C.c_double, shared=binding._PLANT)
+    mirrors = binding._Mirrors(t.fields, C.c_double, shared=binding._SHARED)
     servo = mirrors.struct("mprc_servo_params")
     fields = dict(servo._fields_)
     assert fields["resonator"]._length_ == 20 and dict(fields["ff"]._fields_)["table_A"]._length_ == 512

@@ -127,8 +127,8 @@ class _Mirrors:
 
 def _pointer(target):
     """An argument type for a C pointer to ``target`` (a ctypes type; None: opaque or untyped): takes an
-    address (int), None, a NumPy array (C-contiguous, of ``target``'s dtype), a ctypes object (by
-    reference) or a reference (byref, pointer)."""
+    address (int), None, a NumPy array (C-contiguous, of ``target``'s dtype), a struct (by reference; of
+    ``target``'s type when that is a struct), a ctypes array or buffer, or a reference (byref, pointer)."""
     dtype = np.dtype(target) if target is not None and not issubclass(target, C.Structure) else None
 
     class Pointer:
@@ -144,7 +144,7 @@ def _pointer(target):
             if (target is not None and issubclass(target, C.Structure) and isinstance(referent, C.Structure)
                     and not isinstance(referent, target)):
                 raise TypeError(f"expected a {target.__name__}, got a {type(referent).__name__}")
-            if isinstance(obj, (C.Structure, C._SimpleCData)):
+            if isinstance(obj, C.Structure):
                 return C.byref(obj)
             return C.c_void_p.from_param(obj)
 
@@ -169,11 +169,12 @@ def _c_type(text: str, mirrors: _Mirrors):
 
 
 _T64 = tables("double")
-#: the plant's mirrors (the same in both precisions; mprc/plant.h), shared by both Cores
-_PLANT = _Mirrors(_T64.fields, None).all()
-PlantParams = _PLANT["mprc_plant_params"]
-PlantState = _PLANT["mprc_plant_state"]
-PlantTorques = _PLANT["mprc_plant_torques"]
+#: the mirrors without an mprc_real (the plant's, mprc/plant.h; mprc_eso_harmonic): the same in both
+#: precisions, shared by both Cores (a SimConfig takes the PlantParams that mprc.sim.kernel builds)
+_SHARED = _Mirrors(_T64.fields, None).all()
+PlantParams = _SHARED["mprc_plant_params"]
+PlantState = _SHARED["mprc_plant_state"]
+PlantTorques = _SHARED["mprc_plant_torques"]
 #: the controller functions (pi.h, resonator.h, eso.h, rc.h, servo.h) whose link names carry the precision,
 #: ``<name>_f64`` or ``<name>_f32`` (MPRC_SYMBOL in core/control/include/mprc/real.h)
 CONTROL_FUNCTIONS = tuple(name for name, p in _T64.prototypes.items() if p.symbol != name)
@@ -199,7 +200,7 @@ class Core:
         self._name = str(t.path)
         self.lib = C.CDLL(str(t.path))  # its own function objects: their types are this Core's mirrors
         self._tables = t
-        self._structs = _Mirrors(t.fields, self.real, shared=_PLANT)
+        self._structs = _Mirrors(t.fields, self.real, shared=_SHARED)
         for name, mirror in self._structs.all().items():
             setattr(self, _class_name(name), mirror)
         self._declare()
