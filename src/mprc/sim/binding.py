@@ -126,10 +126,10 @@ class _Mirrors:
 
 
 def _pointer(target):
-    """An argument type for a C pointer to ``target`` (a ctypes type; None: opaque or untyped): takes an
-    address (int), None, a NumPy array (C-contiguous, of ``target``'s dtype), a struct (by reference; of
-    ``target``'s type when that is a struct), a ctypes array or buffer, or a reference (byref, pointer)."""
-    dtype = np.dtype(target) if target is not None and not issubclass(target, C.Structure) else None
+    """An argument type for a C pointer to ``target`` (a ctypes scalar or mirror): takes an address (int),
+    None, a NumPy array (C-contiguous, of ``target``'s dtype), a struct (by reference; a ``target`` when
+    that is a struct), a ctypes array or buffer, or a reference (byref, pointer)."""
+    dtype = None if issubclass(target, C.Structure) else np.dtype(target)
 
     class Pointer:
         @classmethod
@@ -141,14 +141,13 @@ def _pointer(target):
                     raise TypeError(f"expected a C-contiguous array of {dtype}, got {obj.dtype}")
                 return C.c_void_p(obj.ctypes.data)
             referent = getattr(obj, "_obj", obj)  # byref's object
-            if (target is not None and issubclass(target, C.Structure) and isinstance(referent, C.Structure)
-                    and not isinstance(referent, target)):
+            if isinstance(referent, C.Structure) and dtype is None and not isinstance(referent, target):
                 raise TypeError(f"expected a {target.__name__}, got a {type(referent).__name__}")
             if isinstance(obj, C.Structure):
                 return C.byref(obj)
             return C.c_void_p.from_param(obj)
 
-    Pointer.__name__ = f"pointer_to_{getattr(target, '__name__', 'void')}"
+    Pointer.__name__ = f"pointer_to_{target.__name__}"
     return Pointer
 
 
@@ -159,7 +158,8 @@ def _c_type(text: str, mirrors: _Mirrors):
     stars = tokens.count("*")
     base = " ".join(t for t in tokens if t != "*")
     if stars:
-        return _pointer(mirrors.scalar(base) if stars == 1 else None)
+        target = mirrors.scalar(base) if stars == 1 else None
+        return C.c_void_p if target is None else _pointer(target)  # opaque (mprc_servo *, ...): any address
     if base == "void":
         return None
     t = mirrors.scalar(base)

@@ -58,9 +58,8 @@ class Prototype:
 @dataclass(frozen=True)
 class Tables:
     """A library's tables: ``fields`` in table order, ``constants`` group -> {name: value},
-    ``prototypes`` by source name; ``lib`` the loaded library and ``path`` its file."""
+    ``prototypes`` by source name; ``path`` the library's file."""
 
-    lib: C.CDLL
     path: Path
     fields: tuple[Field, ...]
     constants: dict[str, dict[str, int]]
@@ -116,7 +115,7 @@ def read_tables(lib: C.CDLL, path: Path) -> Tables:
         arguments = tuple(a.strip() for a in r.arguments.decode().split(","))
         prototypes[r.name.decode()] = Prototype(r.name.decode(), r.symbol.decode(), r.result.decode(),
                                                 () if arguments == ("void",) else arguments, bool(r.type_ok))
-    return Tables(lib, path, fields, constants, prototypes)
+    return Tables(path, fields, constants, prototypes)
 
 
 def library_path(stem: str) -> Path:
