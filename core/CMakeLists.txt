@@ -29,12 +29,16 @@ set(MPRC_CONTROL_SOURCES ${MPRC_CONTROL_DIR}/src/pi.c ${MPRC_CONTROL_DIR}/src/es
 set(MPRC_SIM_SOURCES ${MPRC_SIM_DIR}/src/plant.c ${MPRC_SIM_DIR}/src/sim.c CACHE INTERNAL "plant and kernel sources")
 # the struct layout and constant tables a binding checks itself against (mprc/layout.h): host only
 set(MPRC_HOST_SOURCES ${MPRC_SIM_DIR}/src/layout.c CACHE INTERNAL "binding tables (host libraries only)")
-# layout.c checks its rows' types against the headers by generic selections (_Generic): C11, that file alone
-set_source_files_properties(${MPRC_SIM_DIR}/src/layout.c DIRECTORY ${CMAKE_SOURCE_DIR} PROPERTIES COMPILE_OPTIONS
-                            "$<$<C_COMPILER_ID:GNU,Clang,AppleClang>:-std=c11>;$<$<C_COMPILER_ID:MSVC>:/std:c11>")
+# layout.c checks its rows' types against the headers by generic selections (_Generic): C11, that file alone,
+# for the targets of the directory this is called in
+function(mprc_layout_c11)
+  set_source_files_properties(${MPRC_SIM_DIR}/src/layout.c PROPERTIES COMPILE_OPTIONS
+                              "$<$<C_COMPILER_ID:GNU,Clang,AppleClang>:-std=c11>;$<$<C_COMPILER_ID:MSVC>:/std:c11>")
+endfunction()
 
 # mprc_add_core(<name> <float: ON/OFF>): the control + simulation library (and the binding tables) for one scalar type
 function(mprc_add_core name use_float type)
+  mprc_layout_c11()
   add_library(${name} ${type} ${MPRC_CONTROL_SOURCES} ${MPRC_SIM_SOURCES} ${MPRC_HOST_SOURCES})
   target_include_directories(${name} PUBLIC ${MPRC_CONTROL_DIR}/include ${MPRC_SIM_DIR}/include)
   target_compile_options(${name} PRIVATE ${MPRC_C_FLAGS})
@@ -131,6 +135,7 @@ endif()
 # ---- mprc_core: the host library (controllers, plant, kernel, binding tables) and the C unit tests ----
 if(MPRC_EMBEDDED)
   # the plant, the kernel and the tables over mprc_control: the controllers compiled once, not twice
+  mprc_layout_c11()
   add_library(mprc_core STATIC ${MPRC_SIM_SOURCES} ${MPRC_HOST_SOURCES})
   target_include_directories(mprc_core PUBLIC ${MPRC_SIM_DIR}/include)
   target_compile_options(mprc_core PRIVATE ${MPRC_C_FLAGS})

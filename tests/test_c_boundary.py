@@ -139,7 +139,8 @@ def test_the_capacities_are_those_the_library_was_built_with(tmp_path):
     assert layout_problems(layout, mirrors.all()) == []
     # the Python side reads the installed library's (the schema bounds with them): another build's differ,
     # and loading it next to them names each
-    with pytest.raises(LayoutError, match=r"capacity MPRC_RES_MAX is 20 in C, 16 in Python"):
+    installed = capacities.CAPACITIES["MPRC_RES_MAX"]
+    with pytest.raises(LayoutError, match=rf"capacity MPRC_RES_MAX is 20 in C, {installed} in Python"):
         Core("double", t)
 
 
