@@ -14,7 +14,7 @@ from mprc.controllers.schedule_choice import resolve_schedules
 PACKAGE = Path(__file__).resolve().parents[1] / "src" / "mprc"
 
 #: the small utilities every layer may use
-SHARED = {"errors", "outputs", "interrupts", "plotting", "tables", "logs", "workers", "harmonics", "png_figure",
+SHARED = {"errors", "outputs", "interrupts", "plotting", "tables", "logs", "workers", "harmonics", "png_figure", "core_tables",
           "units"}
 #: for each layer (a folder of the package), the layers it may import besides its own and `SHARED`
 ALLOWED = {

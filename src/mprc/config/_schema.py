@@ -21,8 +21,9 @@ from __future__ import annotations
 from mprc.config._field import (Field, choice_field, integer_field, name_field, number_field, numbers_field,
                                 optional_number_field, switch_field, table_field)
 from mprc.config.bank import ANGLES, AXES, LOOPS, LOW_SPEED, PAPER_BANK, RES_MAX
-from mprc.config.capacities import (COGGING_MAX, ESO_HARMONICS_MAX, FF_BINS_MAX, FLUX_MAX, LOAD_MAX, PI_FORMS,
-                                    RC_BINS_MAX, ROTOR_TORQUE_MAX, SPEED_CHAINS)
+from mprc.config.capacities import (COGGING_MAX, ESO_HARMONICS_MAX, ESO_ORDER_MAX, FF_BINS_MAX, FF_BINS_MIN,
+                                    FF_ORDER_MAX, FLUX_MAX, LOAD_MAX, PI_FORMS, RC_BINS_MAX, RC_BINS_MIN, RC_GAIN_MAX,
+                                    RC_LEAD_MAX, RC_ORDER_MAX, ROTOR_TORQUE_MAX, SPEED_CHAINS)
 
 _PI_FORM_DOC = ("C(s) = Kp + Ki/s at its loop's period Ts, integrator x: backward "
                 "(backward Euler, integrator updated, then output: x[n] = x[n-1] + Ki Ts e[n], "
@@ -200,9 +201,9 @@ SCHEMA: tuple[Field, ...] = (
                  "(eso.mechanical_orders and eso.external_orders)", ("none", "bank", "orders")),
     numbers_field("eso.mechanical_orders", [],
                   "with eso.harmonics = orders: the observer's harmonics at order |omega|, integers [-]",
-                  1, 100000, ESO_HARMONICS_MAX),
+                  1, ESO_ORDER_MAX, ESO_HARMONICS_MAX),
     numbers_field("eso.external_orders", [], "with eso.harmonics = orders: the observer's harmonics at order |Omega|, "
-                  "integers [-]", 1, 100000, ESO_HARMONICS_MAX),
+                  "integers [-]", 1, ESO_ORDER_MAX, ESO_HARMONICS_MAX),
     number_field("eso.harmonic_bandwidth_rad_s", 0.0,
                  "w_h, the poles of each harmonic's estimation error at exp(-w_h T_speed) (those of z1, z2 at "
                  "exp(-w_o T_speed)); 0: w_o / 25 [rad/s]", 0, 1e4),
@@ -214,25 +215,30 @@ SCHEMA: tuple[Field, ...] = (
                  "the repetitive controller's tables: one period of the mechanical angle's order rc.order "
                  "(mechanical), one turn of the rotor angle (external), or both", ("mechanical", "external", "both")),
     integer_field("rc.order", 0,
-                  "periods per mechanical turn of the mechanical-angle table (0: the cogging order Nco)", 0, 10000),
+                  "periods per mechanical turn of the mechanical-angle table (0: the cogging order Nco)", 0,
+                  RC_ORDER_MAX),
     integer_field("rc.bins", 64,
-                  f"N, bins of the mechanical-angle table (a power of two, 4 to {RC_BINS_MAX}): at most the speed "
-                  "samples per period at the fastest speed, or bins are skipped", 4, RC_BINS_MAX),
+                  f"N, bins of the mechanical-angle table (a power of two, {RC_BINS_MIN} to {RC_BINS_MAX}): at most the "
+                  "speed samples per period at the fastest speed, or bins are skipped", RC_BINS_MIN, RC_BINS_MAX),
     integer_field("rc.rotor_bins", 8,
-                  f"N, bins of the rotor-angle table (a power of two, 4 to {RC_BINS_MAX})", 4, RC_BINS_MAX),
-    number_field("rc.gain", 0.3, "k_r, learning gain per period of the repetitive controller [-]", 0, 2),
+                  f"N, bins of the rotor-angle table (a power of two, {RC_BINS_MIN} to {RC_BINS_MAX})",
+                  RC_BINS_MIN, RC_BINS_MAX),
+    number_field("rc.gain", 0.3, "k_r, learning gain per period of the repetitive controller [-]", 0, RC_GAIN_MAX),
     number_field("rc.q", 0.999,
                  "q, forgetting factor per period (a zero-phase Q filter of gain q) [-]", 0, 1, lo_open=True),
     number_field("rc.lead_samples", 1.0,
-                 "m, phase lead of the mechanical-angle table's learning [speed samples]", -64, 64),
+                 "m, phase lead of the mechanical-angle table's learning [speed samples]",
+                 -RC_LEAD_MAX, RC_LEAD_MAX),
     integer_field("ff.order", 0,
-                  "periods per mechanical turn of the feedforward table (0: the cogging order Nco)", 0, 10000),
+                  "periods per mechanical turn of the feedforward table (0: the cogging order Nco)", 0,
+                  FF_ORDER_MAX),
     numbers_field("ff.table_A", [],
                   "the calibrated feedforward (anticogging) table over one period of ff.order theta_m [A]: N "
-                  f"entries, a power of two from 4 to {FF_BINS_MAX} (mprc calibrate writes it)",
+                  f"entries, a power of two from {FF_BINS_MIN} to {FF_BINS_MAX} (mprc calibrate writes it)",
                   -1e3, 1e3, FF_BINS_MAX),
     number_field("rc.rotor_lead_samples", 1.0,
-                 "m, phase lead of the rotor-angle table's learning [speed samples]", -64, 64),
+                 "m, phase lead of the rotor-angle table's learning [speed samples]",
+                 -RC_LEAD_MAX, RC_LEAD_MAX),
 )
 
 BY_NAME = {f.name: f for f in SCHEMA}
