@@ -12,10 +12,21 @@
   folder)``: mprc_design.h and main.c), exported once for the session. Read it, do not write into
   it: a test that needs the files in a folder of its own copies them.
 
+- ``no_figure``: the test runs without `mprc simulate`'s and `mprc sweep`'s figures (tests/figureless.py).
+
 Under pytest-xdist the workers share each of them through a file lock (``shared_dir``).
+
+The markers (pyproject.toml, tests/README.md) are set here at collection: ``fast`` on the tests of
+`FAST_FILES` that need no system tool; ``compiler``, ``valgrind``, ``clang``, ``browser`` and
+``dask`` on every test whose code, fixtures or module helpers reach what needs the tool
+(`TOOL_MARKERS`), so that the marks follow the code.
 """
 
+import functools
+import inspect
+import itertools
 import os
+import re
 import shutil
 import subprocess
 from dataclasses import dataclass
@@ -23,6 +34,7 @@ from pathlib import Path
 
 import pytest
 
+from figureless import figureless
 from systools import compiler, file_lock, need
 
 CORE = Path(__file__).resolve().parents[1] / "core"
@@ -112,11 +124,108 @@ LONGEST_FIRST = ("test_reproduce.py", "test_export_fmu.py", "test_design.py", "t
                  "test_sweep.py", "test_figure_backend.py")
 
 
+#: the files of the ``fast`` tier (`python -m pytest -m fast`, the edit loop): each under 3 s in one
+#: process (`python -m pytest -n 0 --durations=0`); their tests that reach a system tool
+#: (`TOOL_MARKERS`) or are marked slow are left out of it
+FAST_FILES = ("test_analysis_continuous.py", "test_analysis_discrete.py", "test_analysis_batched.py",
+              "test_gain_limits.py", "test_loop_cache.py", "test_design_labels.py", "test_scenario.py",
+              "test_twin.py", "test_layout.py", "test_c_template.py", "test_systools.py",
+              "test_sweep_batch.py")
+
+#: marker -> what a test's code reaches when it needs the tool: a call of tests/systools.py's
+#: `need` or `compiler`, the fixtures that call them (``core_build``, ``chromium``), a C compiler
+#: found on PATH, mprc.deploy.cost's compiled tick driver, Dask's ``distributed``
+TOOL_MARKERS = {
+    "compiler": re.compile(r"\bcompiler\(|\bcore_build\b|which\(\"cc\"\)|\bcompile_inputs\("),
+    "valgrind": re.compile(r"need\(\"valgrind\""),
+    "clang": re.compile(r"compiler\(\"clang\"\)|need\(\"clang\""),
+    "browser": re.compile(r"need\(\"chromium\""),
+    "dask": re.compile(r"\bdistributed\b"),
+}
+
+
+@functools.lru_cache(maxsize=None)
+def _reached(fn) -> frozenset:
+    """The functions ``fn`` calls by name, transitively, among those defined in its own module (with
+    ``fn``): a test's helpers, a fixture's."""
+    out, todo = set(), [inspect.unwrap(fn)]
+    while todo:
+        f = todo.pop()
+        if f in out or not inspect.isfunction(f):
+            continue
+        out.add(f)
+        for name in set(re.findall(r"\b(\w+)\(", _source(f))):
+            g = f.__globals__.get(name)
+            g = inspect.unwrap(g) if callable(g) else None
+            if inspect.isfunction(g) and g.__module__ == f.__module__:
+                todo.append(g)
+    return frozenset(out)
+
+
+@functools.lru_cache(maxsize=None)
+def _source(fn) -> str:
+    try:
+        return inspect.getsource(fn)
+    except (OSError, TypeError):
+        return ""
+
+
+def tool_markers(item) -> set:
+    """The `TOOL_MARKERS` that ``item`` reaches through its function, its fixtures and their helpers;
+    ``clang`` also where a parameter is ``"clang"`` (a test run with each compiler); ``compiler``
+    with ``clang`` and ``valgrind``."""
+    roots = [item.function, *(d.func for defs in item._fixtureinfo.name2fixturedefs.values() for d in defs)]
+    text = "\n".join(_source(f) for root in roots for f in _reached(root))
+    marks = {name for name, pattern in TOOL_MARKERS.items() if pattern.search(text)}
+    if "compiler" in marks and "clang" in getattr(getattr(item, "callspec", None), "params", {}).values():
+        marks.add("clang")
+    if marks & {"clang", "valgrind"}:  # (clang compiles; valgrind counts a tick driver compiled for it)
+        marks.add("compiler")
+    return marks
+
+
+def pytest_itemcollected(item):
+    # (tests/test_systools.py's tests call `need` on tools they hide: they need none)
+    marks = tool_markers(item) if item.path.name != "test_systools.py" else set()
+    for name in sorted(marks):
+        item.add_marker(name)
+    if item.path.name in FAST_FILES and not marks and item.get_closest_marker("slow") is None:
+        item.add_marker("fast")
+
+
+def _selects_only_fast(config) -> bool:
+    """True where ``-m`` can select no test that is not marked fast (`python -m pytest -m fast`)."""
+    from _pytest.mark.expression import Expression
+
+    text = config.getoption("markexpr", "") or ""
+    if not text.strip():
+        return False
+    expr = Expression.compile(text)
+    others = sorted(set(re.findall(r"[\w-]+", text)) - {"and", "or", "not", "fast"})
+    return not any(expr.evaluate(lambda name, **kw: name in chosen)
+                   for n in range(len(others) + 1) for chosen in map(set, itertools.combinations(others, n)))
+
+
+def pytest_ignore_collect(collection_path, config):
+    """Under ``-m fast`` the files outside `FAST_FILES` are not even imported (a third of the time)."""
+    if collection_path.suffix == ".py" and collection_path.name.startswith("test_") \
+            and collection_path.name not in FAST_FILES and _selects_only_fast(config):
+        return True
+    return None
+
+
 def pytest_collection_modifyitems(items):
     """The collected tests, file by file, with the `LONGEST_FIRST` files at the front (a stable sort:
     every file keeps its own order, and the others theirs)."""
     rank = {name: i for i, name in enumerate(LONGEST_FIRST)}
     items.sort(key=lambda item: rank.get(item.path.name, len(LONGEST_FIRST)))
+
+
+@pytest.fixture
+def no_figure():
+    """The test runs without the figures of `mprc simulate` and `mprc sweep` (`figureless`)."""
+    with figureless():
+        yield
 
 
 @pytest.fixture(scope="module")

@@ -12,8 +12,6 @@ three figures).
 import contextlib
 from unittest import mock
 
-import pytest
-
 
 @contextlib.contextmanager
 def figureless():
@@ -24,11 +22,4 @@ def figureless():
 
     with mock.patch.object(Result, "plot", lambda self, path, *args, **kwargs: None), \
             mock.patch.object(report, "figures", lambda *args, **kwargs: {}):
-        yield
-
-
-@pytest.fixture
-def no_figure():
-    """The test runs `figureless`."""
-    with figureless():
         yield

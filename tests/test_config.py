@@ -7,7 +7,6 @@ import re
 import pytest
 
 from mprc.cli import main
-from figureless import no_figure  # noqa: F401  (a fixture)
 from mprc.config import DEFAULT_PRESET, SCHEMA, Config, ConfigError, load_config, preset, save_config
 
 

@@ -12,7 +12,6 @@ import pytest
 from mprc.cli import main
 from mprc.errors import InputError
 from mprc.harmonics import Harmonic, fit_angle_harmonics, fit_harmonics
-from figureless import no_figure  # noqa: F401  (a fixture)
 
 # (frequency rad/s, amplitude, phase rad): two close frequencies (3 rad/s apart over a 10 s
 # record, i.e. about 5 cycles of the beat) and a phase in every quadrant.

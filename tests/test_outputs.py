@@ -16,7 +16,7 @@ import mprc
 from mprc.sim.binding import CHANNELS
 from mprc.cli import main
 from mprc.sim.scenario import RPM, Profile, Scenario
-from figureless import figureless, no_figure  # noqa: F401  (a fixture)
+from figureless import figureless
 
 NAMES = [c[0] for c in CHANNELS]
 

@@ -19,7 +19,7 @@ import pytest
 
 import mprc
 import sweep_gate
-from figureless import figureless, no_figure  # noqa: F401  (a fixture)
+from figureless import figureless
 from mprc.cli import main
 from mprc.sweeps import parse_spec
 from mprc.sweeps.sampling import design_points

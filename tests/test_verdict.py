@@ -11,7 +11,6 @@ from mprc.sim.guards import scenario_warnings
 from mprc.sim.scenario import RPM, Profile, Scenario
 from mprc.config.schedules import DesignRecord, save_schedules
 from mprc.sim.verdict import GROWTH, Windows, assess
-from figureless import no_figure  # noqa: F401  (a fixture)
 
 ON = dict(speed_mprc_on_s=0.25, current_mprc_on_s=0.25)
 CASE2 = Scenario(duration_s=1.0, rotor_speed=Profile.constant(10000 * RPM), **ON)
