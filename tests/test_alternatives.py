@@ -1,8 +1,15 @@
-"""Issue 13: the alternatives to MPRC on the same plant, each a C controller with a Python twin.
+"""The alternatives to MPRC on the same plant, each a C controller with a Python twin.
 
-``eso``: the discrete extended state observer (core/control/include/mprc/eso.h), C against its twin bit for
-bit in double, alone and inside the servo; its estimation error has both poles at exp(-w_o Ts); the
-simulator runs it with no Python per tick."""
+- ``eso``: the discrete extended state observer (core/control/include/mprc/eso.h), C against its twin
+  bit for bit in double, alone and inside the servo; its estimation error has both poles at
+  exp(-w_o Ts); the simulator runs it with no Python per tick; its loop's phase margin on the
+  discrete loop and in the simulator.
+- ``rc``: the repetitive controller, C against its twin; what it learns; the stability condition on
+  the discrete loop against the simulator; its cost per speed sample.
+- ``ff``: the cogging feedforward table, its calibration from a move (`mprc calibrate`) and the ripple
+  it takes off.
+- Each one exported by `mprc export-c` and accepted by the C init; bad input refused in one line.
+"""
 
 import ctypes as C
 import dataclasses

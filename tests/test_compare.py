@@ -1,5 +1,6 @@
-"""Issue 13: `mprc compare`'s table is computed from its own runs, and each number equals the
-individual run's (the methods on the same plant and scenarios)."""
+"""`mprc compare`: its table is computed from its own runs, and each number equals the individual
+run's (the methods on the same plant and scenarios); its robustness column, its instruction counts,
+its files and its report in a browser."""
 
 import dataclasses
 import json

@@ -1,4 +1,4 @@
-"""Issue 4: the paper's section 3 as tools: phases, automatic schedules, envelope stability, harmonic
+"""The paper's section 3 as tools: phases, automatic schedules, envelope stability, harmonic
 prediction against the C simulator, and the ``mprc design`` command."""
 
 import json

@@ -1,10 +1,10 @@
-"""Issue 6, items 1 and 5: the controller library mprc_control on its own, for embedded targets.
+"""The controller library mprc_control on its own, for embedded targets.
 
 C99, no allocation, no recursion, only <stdint.h> <stddef.h> <stdbool.h> <math.h>; clean under
 -Wall -Wextra -Wconversion -Wshadow -Werror with gcc and clang, in float and double; installed
 with its headers, a CMake package and a pkg-config file that consumers can use; and its cost:
-at most 250 (double) and 230 (float) instructions per 20 kHz tick for the paper's bank (issue 10's
-goals; benchmarks/controller_cost.py, callgrind).
+at most 250 (double) and 230 (float) instructions per 20 kHz tick for the paper's bank
+(benchmarks/controller_cost.py, callgrind).
 """
 
 import inspect

@@ -1,6 +1,5 @@
-"""Issue 13's ESO, the two pieces built after the first: the observer's resonant terms (harmonic
-oscillator states at the known frequencies, an internal-model ESO: core/control/include/mprc/eso.h) and the
-bumpless switch from the PI to the ESO law at the switch-on.
+"""The ESO's resonant terms (harmonic oscillator states at the known frequencies, an internal-model ESO:
+core/control/include/mprc/eso.h) and the bumpless switch from the PI to the ESO law at the switch-on.
 
 C against its twin bit for bit in double (alone, and in the servo with the frequencies following the
 speeds); every pole of the estimation error where the bandwidths put it; the estimate of a sinusoidal

@@ -1,4 +1,4 @@
-"""Issue 6, items 3 and 4: `mprc export-c`, and what is deployed is what is tested.
+"""`mprc export-c`, and what is deployed is what is tested.
 
 The exported header is compiled with the standalone library (core/ built and installed by
 CMake, not the Python extension) and run in closed loop against the simulated plant for the

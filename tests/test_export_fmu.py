@@ -1,4 +1,4 @@
-"""Issue 14: `mprc export-fmu`, the controller, the plant and the closed loop as co-simulation FMUs.
+"""`mprc export-fmu`: the controller, the plant and the closed loop as co-simulation FMUs.
 
 Every FMU (3 units x FMI 2 and 3) is built once per session and checked by an independent
 importer, FMPy: `fmpy.validation.validate_fmu` finds no problem, and FMPy's simulations

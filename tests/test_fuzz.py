@@ -1,4 +1,4 @@
-"""Issue 6, item 6: the libFuzzer harness over the controller's API (core/fuzz/fuzz_servo.c),
+"""The libFuzzer harness over the controller's API (core/fuzz/fuzz_servo.c),
 built with ASan and UBSan, runs clean for 20000 executions in float and double, and does catch a
 broken controller (a mutant without the voltage limit). The longer run and its result:
 core/fuzz/README.md."""

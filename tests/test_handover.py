@@ -1,11 +1,13 @@
 """The low-speed handover of the 6p omega speed resonator (core/control/src/servo.c, ``tune``).
 
 Slow reversal: omega_ref ramps -2 -> 2 rad/s over 20 s from t0, rotor 10000 rpm, both MPRC on at
-0.25 s. Before the handover (the output faded with the input, the state cleared at zero fade), the
-dropped cancelling current pushed the measured speed further into the 0.08-0.1 rad/s band: the
-fade fell from 1 to 0 within 6 ms and the largest error of the run came from there
-(t0 = 1 s: 0.0327 rad/s, t0 = 3.3 s: 0.0431 rad/s, against 0.0280 under PI alone at 2 rad/s and
-0.0164 near the reversal; every test here failed on that code).
+0.25 s. Tested: the run's largest error under MPRC+PI stays below PI alone's (also with the
+realistic sensors); the C controller equals its twin through the reversal and the resonator's
+output is continuous across its 0.08-0.1 rad/s band; below the band the held phasor keeps
+cancelling the cogging; case 4 keeps its tracking. A handover that fades the output with the input
+(from 1 to 0 within 6 ms) and clears the state at zero fade drops the cancelling current and fails
+them (largest error t0 = 1 s: 0.0327 rad/s, t0 = 3.3 s: 0.0431 rad/s, against 0.0280 under PI
+alone at 2 rad/s and 0.0164 near the reversal).
 """
 
 import math

@@ -1,4 +1,4 @@
-"""Issues 10 and 11: one declaration of the C and Python boundary.
+"""One declaration of the C and Python boundary.
 
 The C core describes the structs the binding mirrors (every field's offset and size) and the
 constants it shares (channels, status codes, fault bits, enums, capacities) in tables

@@ -1,7 +1,10 @@
-"""The suite's markers (tests/conftest.py): each tool marker lands on the tests that reach the tool
-through their code, fixtures or helpers, and the fast tier holds none of them."""
+"""The suite's map: its markers (tests/conftest.py), each tool marker on the tests that reach the tool
+through their code, fixtures or helpers and none in the fast tier; every test file opening with a
+docstring that says what it tests, not which issue it came from."""
 
+import ast
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -44,3 +47,9 @@ def test_each_tool_marker_is_on_the_tests_that_reach_the_tool_and_never_beside_f
     assert all(m == {"fast"} for m in of("test_twin.py") + of("test_systools.py"))
     tools = {"compiler", "valgrind", "clang", "browser", "dask", "slow"}
     assert not [node for node, m in marks.items() if "fast" in m and m & tools]
+
+
+def test_every_test_file_says_what_it_tests_without_issue_numbers():
+    docs = {f.name: ast.get_docstring(ast.parse(f.read_text())) for f in sorted(TESTS.glob("test_*.py"))}
+    assert len(docs) > 40 and not [name for name, doc in docs.items() if not doc or len(doc) < 40]
+    assert not [name for name, doc in docs.items() if re.search(r"\b(issues?|items?) \d", doc, flags=re.I)]

@@ -1,4 +1,4 @@
-"""The PI discretization as a parameter (issue 10): the analysis follows the form the simulator runs.
+"""The PI discretization as a parameter: the analysis follows the form the simulator runs.
 
 Each form (core/control/include/mprc/pi.h) is checked in the loop model against the C simulator: the
 gyro ripple it predicts, and a gain just below / above its largest stable eps_Omega settling /
