@@ -53,14 +53,18 @@ def test_the_table_equals_the_individual_runs(comparison):
     rows = {r["method"]: r for r in comparison.rows}
     assert list(rows) == ["pi", "mprc", "rc", "eso", "eso+res"]
     freqs = default_harmonics(cfg, 1.0, 10000 * RPM)
-    pi = _run_of(comparison, cfg, "pi").harmonics("omega_rad_s", freqs, comparison.windows[("pi", "case2_10000")])
+    runs = {m: _run_of(comparison, cfg, m) for m in rows}
+    window = {m: comparison.windows[(m, "case2_10000")] for m in rows}
+    pi = runs["pi"].harmonics("omega_rad_s", freqs, window["pi"])
     for m in ("mprc", "rc", "eso", "eso+res"):
-        own = _run_of(comparison, cfg, m).harmonics("omega_rad_s", freqs, comparison.windows[(m, "case2_10000")])
+        own = runs[m].harmonics("omega_rad_s", freqs, window[m])
         assert rows[m]["10000rpm_cogging_dB"] == pytest.approx(20 * math.log10(own[0].amplitude / pi[0].amplitude), abs=1e-9)
         assert rows[m]["10000rpm_rotor_dB"] == pytest.approx(20 * math.log10(own[-1].amplitude / pi[-1].amplitude),
                                                              abs=1e-9)
-    assert all(rows["pi"][k] == 0.0 for k in rows["pi"] if k.endswith("_dB") and not k.startswith("float")
-               and "other_peak" not in k)
+    for m, r in runs.items():  # every method's error, PI's too, is its own run's in its own window
+        inside = (r.t_s >= window[m][0]) & (r.t_s <= window[m][1])
+        error = r["omega_rad_s"][inside] - r["omega_ref_rad_s"][inside]
+        assert rows[m]["10000rpm_error_rms_rad_s"] == pytest.approx(math.sqrt(float((error ** 2).mean())), rel=1e-12)
     # MPRC and RC take the 60 omega ripple down; the ESO loop (ADRC at 30 degrees of margin) about
     # as much as PI (-0.4 dB in a 4 s run) and a little of the rotor's (-2.1 dB), RC far more
     assert rows["mprc"]["10000rpm_cogging_dB"] < -30 and rows["rc"]["10000rpm_cogging_dB"] < -10
@@ -179,7 +183,8 @@ def test_cli_writes_json_markdown_html_and_refuses_bad_input(tmp_path, capsys):
     table = written["table"]
     assert [r["method"] for r in table] == ["pi", "eso"]
     assert any(n.startswith("Robust fraction: the share of 2 Sobol points") for n in written["notes"])
-    assert all(r["robust_settled_fraction"] in (0.0, 0.5, 1.0) for r in table)
+    # both points settle under PI and under the ESO (as in this process: mprc.alternatives.compare.robustness)
+    assert [r["robust_settled_fraction"] for r in table] == [1.0, 1.0]
     assert all(r["instructions_per_tick"] is None and r["instructions_per_tick_float"] is None for r in table)
     assert "instructions_per_tick: not counted (--no-cost)." in written["notes"]
     assert "<img" in (tmp_path / "comparison.html").read_text()
