@@ -248,15 +248,17 @@ def fitted(run, m, signal, freqs):
     return {f: h.amplitude for f, h in zip(freqs, fit_harmonics(run.t_s[m], x[m], freqs))}
 
 
-# Under PI every prediction below is within 10%. Under MPRC+PI the targeted components are
-# removed from the sampled errors; the true speed keeps the 1 kHz staircase's folded images
-# (about 40 dB down), which the model predicts within 30% (it finds 3-10%). The current
+# Under PI every prediction below is within PI_REL of the simulator (measured: at most 2.9 %, i_q_ref -
+# i_q at 120 rad/s in case 1). Under MPRC+PI the targeted components are removed from the sampled
+# errors; the true speed keeps the 1 kHz staircase's folded images (about 40 dB down), which the
+# model predicts within MPRC_REL (measured 0.3-10.2 %, the worst at 1047 rad/s, 10000 rpm). The current
 # harmonics the resonators act on vanish in the model (1e-15 of PI); in the simulator they fall
 # to a floor of -38 dB (i_q_ref - i_q at 120 rad/s, 1 s fit) to -90 dB (i_d): not the
 # resonators' residue (it is steady from 1 s to 4 s) but small mixing products at
 # k 6283 +- 60 n rad/s (the 1 kHz staircase's images beating with the 60 omega harmonics, each
 # about 4e-6 A), which lie 7-43 rad/s from the fitted harmonics and leak into a 1 s fit (a 2 s
 # fit gives -48 dB). Those are held to a floor of 3% (-30 dB) of the PI amplitude.
+PI_REL, MPRC_REL = 0.045, 0.15
 CASES = {
     "case 1, rotor at rest": (0.0, [("omega_rad_s", 60.0), ("omega_rad_s", 120.0), ("i_d_A", 60.0),
                                      ("i_d_A", 120.0), ("i_q_error_A", 60.0), ("i_q_error_A", 120.0)]),
@@ -275,9 +277,9 @@ def test_predicted_harmonics_match_the_simulator(case, auto):
     for signal, f in checks:
         sim = {ctl: fitted(*runs[ctl], signal, freqs)[f] for ctl in runs}
         p_pi, p_mp = pred.amplitude(signal, f, "pi"), pred.amplitude(signal, f, "mprc")
-        assert p_pi == pytest.approx(sim["pi"], rel=0.10), (signal, f, p_pi, sim)
+        assert p_pi == pytest.approx(sim["pi"], rel=PI_REL), (signal, f, p_pi, sim)
         if signal == "omega_rad_s" or p_mp > 0.03 * p_pi:
-            assert p_mp == pytest.approx(sim["mprc"], rel=0.30), (signal, f, p_mp, sim)
+            assert p_mp == pytest.approx(sim["mprc"], rel=MPRC_REL), (signal, f, p_mp, sim)
         else:
             assert p_mp < 0.03 * p_pi and sim["mprc"] < 0.03 * sim["pi"], (signal, f, p_mp, sim)
 
