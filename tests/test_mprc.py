@@ -15,10 +15,18 @@ def db(after, before):
     return 20 * math.log10(after / before)
 
 
+#: case 2's suppression of the true speed's 60 rad/s and rotor-frequency harmonics [dB], as run
+#: (1.0-1.5 s fits; double and float alike): the regression bounds, CASE_2_MARGIN_DB above them,
+#: beside the paper's 30 dB
+CASE_2_ACHIEVED_DB = {6000: (-40.7, -39.8), 10000: (-41.2, -34.8)}
+CASE_2_MARGIN_DB = 2.0
+
+
 @pytest.mark.parametrize("precision", ["double", "float"])
 @pytest.mark.parametrize("rpm", [6000, 10000])
 def test_case_2_speed_harmonics_fall_30_dB_on_the_true_speed(rpm, precision):
-    """Case 2: 1 rad/s, rotor at 6000 and 10000 rpm, ideal sensors, MPRC on at 0.25 s."""
+    """Case 2: 1 rad/s, rotor at 6000 and 10000 rpm, ideal sensors, MPRC on at 0.25 s: the paper's
+    30 dB, and within CASE_2_MARGIN_DB of what the controller achieves."""
     cfg = preset("corrected")
     w_rotor = rpm * RPM
     on = dict(speed_mprc_on_s=0.25, current_mprc_on_s=0.25)
@@ -29,8 +37,9 @@ def test_case_2_speed_harmonics_fall_30_dB_on_the_true_speed(rpm, precision):
     before = [h.amplitude for h in pi.harmonics("omega_rad_s", freqs)]
     after = [h.amplitude for h in mp.harmonics("omega_rad_s", freqs)]
     assert before[0] == pytest.approx(7.1e-3, rel=0.05)  # the calibrated PI ripple at 60 rad/s
-    assert db(after[0], before[0]) < -30, (before, after)
-    assert db(after[2], before[2]) < -30, (before, after)
+    achieved = (db(after[0], before[0]), db(after[2], before[2]))
+    assert max(achieved) < -30, achieved
+    assert all(a < bound + CASE_2_MARGIN_DB for a, bound in zip(achieved, CASE_2_ACHIEVED_DB[rpm])), achieved
 
 
 def test_case_2_with_the_papers_eps_omega_is_marginal_at_10000_rpm():
