@@ -4,8 +4,8 @@ The exported header is compiled with the standalone library (core/ built and ins
 CMake, not the Python extension) and run in closed loop against the simulated plant for the
 paper's case 2 (1 rad/s, rotor at 10000 rpm, MPRC on at 0.25 s, 1.5 s, preset corrected). The
 true speed must equal `mprc.simulate` of the same design: to the bit in double; in float, to
-the bit against the simulator's float build and within FLOAT_TOL_RAD_S of the double design,
-with the targeted harmonics (60 and 1047 rad/s) suppressed within 3 dB of the double build.
+the bit against the simulator's float build (whose suppression tests/test_mprc.py checks in both
+precisions) and within FLOAT_TOL_RAD_S of the double design.
 The test bench's plant and kernel are compiled once per precision (`bench`), the corrected preset
 exported once for the session (tests/conftest.py's `exported_design`).
 """
@@ -25,7 +25,6 @@ import mprc.errors
 from mprc.cli import main as cli
 from mprc.config import preset
 from mprc.deploy.export_c import design_header, export_c, write_testbench
-from mprc.harmonics import fit_harmonics
 from mprc.sim.kernel import controller_params
 from mprc.sim.scenario import RPM, Profile, Scenario
 from mprc.config.schedules import Schedule, paper_schedule, save_schedules
@@ -40,8 +39,8 @@ ROTOR = 10000 * RPM
 CASE_2 = Scenario(duration_s=1.5, rotor_speed=Profile.constant(ROTOR), speed_mprc_on_s=0.25,
                   current_mprc_on_s=0.25)
 #: float build against the double design, max |omega_float - omega_double| over the run [rad/s]
-#: (measured 1.1e-7: float32 round-off of the controller, held by the loop; the ripple is ~1e-4)
-FLOAT_TOL_RAD_S = 1e-5
+#: (measured 1.06e-7: float32 round-off of the controller, held by the loop; the ripple is ~1e-4)
+FLOAT_TOL_RAD_S = 3e-7
 CHANNELS = ("t_s", "omega_rad_s", "theta_rad", "i_d_A", "i_q_A", "u_d_V", "u_q_V", "i_q_ref_A")
 SERVO_FIELDS = ("ts_current_s", "ts_speed_s", "kp_current_V_per_A", "ki_current_V_per_As",
                 "kp_speed_As_per_rad", "ki_speed_A_per_rad", "v_max_V", "iq_max_A", "pole_pairs", "hold_decay_s",
@@ -151,22 +150,6 @@ def test_exported_float_build_matches_the_simulator_and_the_double_design(case_2
     diff = np.max(np.abs(c["omega_rad_s"] - py64["omega_rad_s"]))
     print(f"\nfloat build vs double design: max |d omega| = {diff:.3g} rad/s (tolerance {FLOAT_TOL_RAD_S:g})")
     assert 0 < diff < FLOAT_TOL_RAD_S
-
-
-def test_float_build_suppresses_the_targeted_harmonics_within_3_dB_of_double(case_2):
-    freqs = [60.0, ROTOR]
-
-    def amplitudes(r):
-        t, w = np.asarray(r["t_s"]), np.asarray(r["omega_rad_s"])
-        m = t >= 0.75  # the second half
-        return np.array([h.amplitude for h in fit_harmonics(t[m], w[m], freqs + [120.0, 180.0, 240.0])][:2])
-
-    before = amplitudes(case_2["pi"])
-    db = {p: 20 * np.log10(amplitudes(case_2[("c", p)]) / before) for p in ("double", "float")}
-    print(f"\nsuppression at 60 and {ROTOR:.0f} rad/s: double {np.round(db['double'], 2)} dB, "
-          f"float {np.round(db['float'], 2)} dB")
-    assert np.all(db["double"] < -30)
-    assert np.all(np.abs(db["float"] - db["double"]) < 3.0)
 
 
 def test_exported_48_point_interpolated_schedules_reproduce_the_simulation(libraries, bench, tmp_path):
