@@ -121,15 +121,35 @@ def test_twin_servo_params_has_every_c_field():
     assert sorted(names) == sorted(TwinServoParams.__dataclass_fields__)
 
 
+def designators(c_init: str) -> list[tuple[str, ...]]:
+    """The designators of the C initializer that ``c_init`` opens (its first ``{`` to the matching
+    ``}``, comments left out), in order, each as its path of enclosing designators:
+    ``{.a = 1, .b = {{.c = 2}, {.c = 3}}}`` -> a, b, (b, c), (b, c): an array element's braces add none."""
+    text = re.sub(r"/\*.*?\*/", "", c_init, flags=re.S)
+    stack, pending, out = [], None, []
+    for token in re.finditer(r"\.(\w+)\s*=(?!=)|[{}]", text):
+        if token[1]:
+            out.append((*filter(None, stack), token[1]))
+            pending = token[1]
+        elif token[0] == "{":
+            stack.append(pending)
+            pending = None
+        else:
+            stack.pop()
+            pending = None
+            if not stack:
+                break
+    return out
+
+
 def test_the_exported_header_sets_every_c_field():
     header = design_header(preset("corrected"))
-    body = header[header.index("_params = {"):]
-    set_fields = set(re.findall(r"^    \.(\w+) =", body, re.M))
-    assert set_fields == set(c_fields(core(), "mprc_servo_params"))
-    row_fields = re.findall(r"^            \.(\w+) =", body, re.M)
-    assert row_fields == c_fields(core(), "mprc_resonator_def") * 4
-    schedule_fields = re.findall(r"^                \.(\w+) =", body, re.M)
-    assert schedule_fields == c_fields(core(), "mprc_schedule") * 4
+    paths = designators(header[header.index("_params = {"):])
+    assert sorted(p[0] for p in paths if len(p) == 1) == sorted(c_fields(core(), "mprc_servo_params"))
+    rows = [p[1] for p in paths if len(p) == 2 and p[0] == "resonator"]
+    assert rows == c_fields(core(), "mprc_resonator_def") * 4
+    schedules = [p[2] for p in paths if len(p) == 3 and p[:2] == ("resonator", "schedule")]
+    assert schedules == c_fields(core(), "mprc_schedule") * 4
 
 
 def test_the_fuzz_harness_draws_every_c_field():
