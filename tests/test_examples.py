@@ -1,11 +1,42 @@
-"""Every example in examples/ runs as a script (the notebooks' cells, top to bottom)."""
+"""Every example in examples/ runs as a script (the notebooks' cells, top to bottom), prints the
+numbers the README quotes for it, and runs as a notebook."""
 
+import re
 import runpy
 from pathlib import Path
 
 import pytest
 
-EXAMPLES = sorted((Path(__file__).resolve().parents[1] / "examples").glob("*.py"))
+ROOT = Path(__file__).resolve().parents[1]
+EXAMPLES = sorted((ROOT / "examples").glob("*.py"))
+
+
+def readme_quotes(stem: str) -> list[str]:
+    """The decimal numbers of the README's bullet for examples/<stem>.py, in order."""
+    bullet = re.search(rf"^- `{re.escape(stem)}\.py`: (.*?)(?=^- `|^$)", (ROOT / "README.md").read_text(), re.M | re.S)
+    assert bullet, f"README.md has no bullet for examples/{stem}.py"
+    return re.findall(r"-?\d+\.\d+", bullet[1])
+
+
+def _ripple(out, ns):  # "   60.0 rad/s: PI ..., -38.6 dB", then the rotor frequency's line
+    return re.findall(r"^\s*[\d.]+ rad/s: PI .*, ([+-]\d+\.\d) dB$", out, re.M)
+
+
+def _eps_range(out, ns):  # the largest stable eps_Omega at the lowest and the highest rotor speed
+    limits = re.findall(r"rpm: largest stable eps_Omega (\S+), at half of it settled", out)
+    return [limits[0], limits[-1]]
+
+
+def _robustness(out, ns):  # "all settled", and the least suppression of either harmonic
+    table = ns["table"]
+    assert (table["verdict"] == "settled").all()
+    return [f"{min(table['suppression_dB_60rad_s'].min(), table['suppression_dB_rotor'].min()):.1f}"]
+
+
+#: example -> what it printed, as the README's bullet for it quotes it (the examples not listed
+#: here have no number in their bullet)
+PRINTED = {"01_ripple_pi_against_mprc": _ripple, "03_tune_eps_for_the_rotor_speed": _eps_range,
+           "05_robustness_sweep": _robustness}
 
 
 def test_there_are_examples():
@@ -21,6 +52,8 @@ def test_example_runs(path, tmp_path, monkeypatch, capsys):
     assert "UNSTABLE" not in out and "limit_cycle" not in out and "diverg" not in out
     if "runs" in namespace:
         assert all(r.verdict == "settled" for r in namespace["runs"].values())
+    printed = PRINTED[path.stem](out, namespace) if path.stem in PRINTED else []
+    assert printed == readme_quotes(path.stem), out
 
 
 def test_an_example_run_as_a_notebook_shows_its_figure(tmp_path):
