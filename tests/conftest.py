@@ -121,7 +121,7 @@ def exported_design(tmp_path_factory) -> Path:
 #: last while the other worker idles. A wrong or stale list costs only time.
 LONGEST_FIRST = ("test_reproduce.py", "test_export_fmu.py", "test_design.py", "test_compare.py", "test_fuzz.py",
                  "test_export_c.py", "test_alternatives.py", "test_design_verdict.py", "test_embedded_build.py",
-                 "test_sweep.py", "test_figure_backend.py")
+                 "test_sweep.py", "test_figure_backend.py", "test_markers.py")
 
 
 #: the files of the ``fast`` tier (`python -m pytest -m fast`, the edit loop): each under 3 s in one

@@ -16,7 +16,7 @@ def pytest_collection_finish(session):
     for item in session.items:
         print("MARKS", item.nodeid, *sorted({m.name for m in item.iter_markers() if m.name != "parametrize"}), sep="\\t")
 '''
-FILES = ("test_core_c.py", "test_reproduce.py", "test_sweep.py", "test_fuzz.py", "test_cost.py", "test_twin.py",
+FILES = ("test_core_c.py", "test_compare.py", "test_sweep.py", "test_fuzz.py", "test_cost.py", "test_twin.py",
          "test_systools.py")
 
 
@@ -30,9 +30,11 @@ def test_each_tool_marker_is_on_the_tests_that_reach_the_tool_and_never_beside_f
     marks = {line.split("\t")[1]: set(line.split("\t")[2:]) for line in r.stdout.splitlines()
              if line.startswith("MARKS\t")}
     of = lambda file, name="": [m for node, m in marks.items() if node.startswith(f"tests/{file}::{name}")]  # noqa: E731
-    # the core_build fixture (CMake and gcc) and the chromium fixture
+    # the core_build fixture (CMake and gcc); the chromium fixture, and a module fixture that calls
+    # need("valgrind") through another (test_compare's comparison -> counted)
     assert of("test_core_c.py") and all(m == {"compiler"} for m in of("test_core_c.py"))
-    assert of("test_reproduce.py", "test_report_loads_in_a_real_browser") == [{"browser", "slow"}]
+    assert of("test_compare.py", "test_the_page_fits") == [{"browser", "valgrind", "compiler"}]
+    assert of("test_compare.py", "test_a_sweep_takes_every_controller") == [set()]
     # a module fixture that imports distributed (Dask's LocalCluster)
     assert len(of("test_sweep.py", "test_process_pool_and_dask_local_cluster")) == 1
     assert all("dask" in m for m in of("test_sweep.py", "test_process_pool_and_dask_local_cluster"))
