@@ -29,6 +29,7 @@ import os
 import re
 import shutil
 import subprocess
+import tokenize
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -37,7 +38,8 @@ import pytest
 from figureless import figureless
 from systools import compiler, file_lock, need
 
-CORE = Path(__file__).resolve().parents[1] / "core"
+TESTS = Path(__file__).resolve().parent
+CORE = TESTS.parent / "core"
 
 
 def shared_dir(tmp_path_factory) -> Path:
@@ -162,19 +164,33 @@ def _reached(fn) -> frozenset:
     return frozenset(out)
 
 
+def _in_tests(fn) -> bool:
+    try:
+        return Path(inspect.getsourcefile(fn)).resolve().parent == TESTS
+    except TypeError:
+        return False
+
+
 @functools.lru_cache(maxsize=None)
 def _source(fn) -> str:
+    """The code of ``fn`` without its comments."""
     try:
-        return inspect.getsource(fn)
+        lines = inspect.getsource(fn).splitlines(keepends=True)
     except (OSError, TypeError):
         return ""
+    try:
+        tokens = list(tokenize.generate_tokens(iter(lines).__next__))
+    except (tokenize.TokenError, SyntaxError):  # (a method's indented source)
+        return "".join(lines)
+    return tokenize.untokenize(t for t in tokens if t.type != tokenize.COMMENT)
 
 
 def tool_markers(item) -> set:
     """The `TOOL_MARKERS` that ``item`` reaches through its function, its fixtures and their helpers;
     ``clang`` also where a parameter is ``"clang"`` (a test run with each compiler); ``compiler``
     with ``clang`` and ``valgrind``."""
-    roots = [item.function, *(d.func for defs in item._fixtureinfo.name2fixturedefs.values() for d in defs)]
+    fixtures = (d.func for defs in item._fixtureinfo.name2fixturedefs.values() for d in defs)
+    roots = [item.function, *(f for f in fixtures if _in_tests(f))]  # (pytest's own fixtures need no tool)
     text = "\n".join(_source(f) for root in roots for f in _reached(root))
     marks = {name for name, pattern in TOOL_MARKERS.items() if pattern.search(text)}
     if "compiler" in marks and "clang" in getattr(getattr(item, "callspec", None), "params", {}).values():
