@@ -211,12 +211,14 @@ def pytest_itemcollected(item):
 
 def _selects_only_fast(config) -> bool:
     """True where ``-m`` can select no test that is not marked fast (`python -m pytest -m fast`)."""
-    from _pytest.mark.expression import Expression
-
     text = config.getoption("markexpr", "") or ""
     if not text.strip():
         return False
-    expr = Expression.compile(text)
+    try:  # (pytest's own parser of -m; without it every file is collected, and -m deselects)
+        from _pytest.mark.expression import Expression
+        expr = Expression.compile(text)
+    except (ImportError, AttributeError, SyntaxError):
+        return False
     others = sorted(set(re.findall(r"[\w-]+", text)) - {"and", "or", "not", "fast"})
     return not any(expr.evaluate(lambda name, **kw: name in chosen)
                    for n in range(len(others) + 1) for chosen in map(set, itertools.combinations(others, n)))
