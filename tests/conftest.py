@@ -175,13 +175,15 @@ def _in_tests(fn) -> bool:
 def _source(fn) -> str:
     """The code of ``fn`` without its comments."""
     try:
-        lines = inspect.getsource(fn).splitlines(keepends=True)
+        text = inspect.getsource(fn)
     except (OSError, TypeError):
         return ""
+    if "#" not in text:
+        return text
     try:
-        tokens = list(tokenize.generate_tokens(iter(lines).__next__))
+        tokens = list(tokenize.generate_tokens(iter(text.splitlines(keepends=True)).__next__))
     except (tokenize.TokenError, SyntaxError):  # (a method's indented source)
-        return "".join(lines)
+        return text
     return tokenize.untokenize(t for t in tokens if t.type != tokenize.COMMENT)
 
 
