@@ -12,20 +12,34 @@
   folder)``: mprc_design.h and main.c), exported once for the session. Read it, do not write into
   it: a test that needs the files in a folder of its own copies them.
 
+- ``no_figure``: the test runs without `mprc simulate`'s and `mprc sweep`'s figures (tests/figureless.py).
+
 Under pytest-xdist the workers share each of them through a file lock (``shared_dir``).
+
+The markers (pyproject.toml, tests/README.md) are set here at collection: ``fast`` on the tests of
+`FAST_FILES` that need no system tool; ``compiler``, ``valgrind``, ``clang``, ``browser`` and
+``dask`` on every test whose code, fixtures or module helpers reach what needs the tool
+(`TOOL_MARKERS`), so that the marks follow the code.
 """
 
+import functools
+import inspect
+import itertools
 import os
+import re
 import shutil
 import subprocess
+import tokenize
 from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
 
+from figureless import figureless
 from systools import compiler, file_lock, need
 
-CORE = Path(__file__).resolve().parents[1] / "core"
+TESTS = Path(__file__).resolve().parent
+CORE = TESTS.parent / "core"
 
 
 def shared_dir(tmp_path_factory) -> Path:
@@ -109,7 +123,115 @@ def exported_design(tmp_path_factory) -> Path:
 #: last while the other worker idles. A wrong or stale list costs only time.
 LONGEST_FIRST = ("test_reproduce.py", "test_export_fmu.py", "test_design.py", "test_compare.py", "test_fuzz.py",
                  "test_export_c.py", "test_alternatives.py", "test_design_verdict.py", "test_embedded_build.py",
-                 "test_sweep.py", "test_figure_backend.py")
+                 "test_sweep.py", "test_figure_backend.py", "test_markers.py")
+
+
+#: the files of the ``fast`` tier (`python -m pytest -m fast`, the edit loop): each under 3 s in one
+#: process (`python -m pytest -n 0 --durations=0`); their tests that reach a system tool
+#: (`TOOL_MARKERS`) or are marked slow are left out of it
+FAST_FILES = ("test_analysis_continuous.py", "test_analysis_discrete.py", "test_analysis_batched.py",
+              "test_gain_limits.py", "test_loop_cache.py", "test_design_labels.py", "test_scenario.py",
+              "test_twin.py", "test_layout.py", "test_c_template.py", "test_systools.py",
+              "test_sweep_batch.py")
+
+#: marker -> what a test's code reaches when it needs the tool: a call of tests/systools.py's
+#: `need` or `compiler`, the fixtures that call them (``core_build``, ``chromium``), a C compiler
+#: found on PATH, mprc.deploy.cost's compiled tick driver, Dask's ``distributed``
+TOOL_MARKERS = {
+    "compiler": re.compile(r"\bcompiler\(|\bcore_build\b|which\(\"cc\"\)|\bcompile_inputs\("),
+    "valgrind": re.compile(r"need\(\"valgrind\""),
+    "clang": re.compile(r"compiler\(\"clang\"\)|need\(\"clang\""),
+    "browser": re.compile(r"need\(\"chromium\""),
+    "dask": re.compile(r"\bdistributed\b"),
+}
+
+
+@functools.lru_cache(maxsize=None)
+def _reached(fn) -> frozenset:
+    """The functions ``fn`` calls by name, transitively, among those defined in its own module (with
+    ``fn``): a test's helpers, a fixture's."""
+    out, todo = set(), [inspect.unwrap(fn)]
+    while todo:
+        f = todo.pop()
+        if f in out or not inspect.isfunction(f):
+            continue
+        out.add(f)
+        for name in set(re.findall(r"\b(\w+)\(", _source(f))):
+            g = f.__globals__.get(name)
+            g = inspect.unwrap(g) if callable(g) else None
+            if inspect.isfunction(g) and g.__module__ == f.__module__:
+                todo.append(g)
+    return frozenset(out)
+
+
+def _in_tests(fn) -> bool:
+    try:
+        return Path(inspect.getsourcefile(fn)).resolve().parent == TESTS
+    except TypeError:
+        return False
+
+
+@functools.lru_cache(maxsize=None)
+def _source(fn) -> str:
+    """The code of ``fn`` without its comments."""
+    try:
+        text = inspect.getsource(fn)
+    except (OSError, TypeError):
+        return ""
+    if "#" not in text:
+        return text
+    try:
+        tokens = list(tokenize.generate_tokens(iter(text.splitlines(keepends=True)).__next__))
+    except (tokenize.TokenError, SyntaxError):  # (a method's indented source)
+        return text
+    return tokenize.untokenize(t for t in tokens if t.type != tokenize.COMMENT)
+
+
+def tool_markers(item) -> set:
+    """The `TOOL_MARKERS` that ``item`` reaches through its function, its fixtures and their helpers;
+    ``clang`` also where a parameter is ``"clang"`` (a test run with each compiler); ``compiler``
+    with ``clang`` and ``valgrind``."""
+    fixtures = (d.func for defs in item._fixtureinfo.name2fixturedefs.values() for d in defs)
+    roots = [item.function, *(f for f in fixtures if _in_tests(f))]  # (pytest's own fixtures need no tool)
+    text = "\n".join(_source(f) for root in roots for f in _reached(root))
+    marks = {name for name, pattern in TOOL_MARKERS.items() if pattern.search(text)}
+    if "compiler" in marks and "clang" in getattr(getattr(item, "callspec", None), "params", {}).values():
+        marks.add("clang")
+    if marks & {"clang", "valgrind"}:  # (clang compiles; valgrind counts a tick driver compiled for it)
+        marks.add("compiler")
+    return marks
+
+
+def pytest_itemcollected(item):
+    # (tests/test_systools.py's tests call `need` on tools they hide: they need none)
+    marks = tool_markers(item) if item.path.name != "test_systools.py" else set()
+    for name in sorted(marks):
+        item.add_marker(name)
+    if item.path.name in FAST_FILES and not marks and item.get_closest_marker("slow") is None:
+        item.add_marker("fast")
+
+
+def _selects_only_fast(config) -> bool:
+    """True where ``-m`` can select no test that is not marked fast (`python -m pytest -m fast`)."""
+    text = config.getoption("markexpr", "") or ""
+    if not text.strip():
+        return False
+    try:  # (pytest's own parser of -m; without it every file is collected, and -m deselects)
+        from _pytest.mark.expression import Expression
+        expr = Expression.compile(text)
+    except (ImportError, AttributeError, SyntaxError):
+        return False
+    others = sorted(set(re.findall(r"[\w-]+", text)) - {"and", "or", "not", "fast"})
+    return not any(expr.evaluate(lambda name, **kw: name in chosen)
+                   for n in range(len(others) + 1) for chosen in map(set, itertools.combinations(others, n)))
+
+
+def pytest_ignore_collect(collection_path, config):
+    """Under ``-m fast`` the files outside `FAST_FILES` are not even imported (a third of the time)."""
+    if collection_path.suffix == ".py" and collection_path.name.startswith("test_") \
+            and collection_path.name not in FAST_FILES and _selects_only_fast(config):
+        return True
+    return None
 
 
 def pytest_collection_modifyitems(items):
@@ -117,6 +239,13 @@ def pytest_collection_modifyitems(items):
     every file keeps its own order, and the others theirs)."""
     rank = {name: i for i, name in enumerate(LONGEST_FIRST)}
     items.sort(key=lambda item: rank.get(item.path.name, len(LONGEST_FIRST)))
+
+
+@pytest.fixture
+def no_figure():
+    """The test runs without the figures of `mprc simulate` and `mprc sweep` (`figureless`)."""
+    with figureless():
+        yield
 
 
 @pytest.fixture(scope="module")

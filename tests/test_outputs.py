@@ -17,7 +17,7 @@ from mprc.sim.binding import CHANNELS
 from mprc.cli import main
 from mprc.units import RPM
 from mprc.sim.scenario import Profile, Scenario
-from figureless import figureless, no_figure  # noqa: F401  (a fixture)
+from figureless import figureless
 
 NAMES = [c[0] for c in CHANNELS]
 
