@@ -5,14 +5,14 @@
 1. Overhead: ``--overhead-runs`` runs of case 2 (2 s, MPRC on at 0.25 s): half as many points at
    rotor speeds from 6000 to 10000 rpm, J varied, so that every point has its own plant, each
    its PI reference and its MPRC run, as a sweep's chunk holds them, through
-   `mprc.sweeps.batch.run_batch` (one call of ``mprc_sim_batch``, with the Python that builds
+   `mprc.studies.sweeps.batch.run_batch` (one call of ``mprc_sim_batch``, with the Python that builds
    each run's C config and inputs and makes its Result): the whole call, and the time inside
    the C call; their difference per run is the Python, ctypes and setup overhead (goal: at most
    0.3 ms). Beside it the bare kernel: the same prebuilt configs, one ``mprc_sim_init`` and one
    ``mprc_sim_run`` over the whole run recording nothing, timed around the C calls only.
    Alternating rounds, best of each, in CPU time of this process (``time.process_time``: the
    machine is shared, and wall time would count the other work's share of the core). The
-   metrics (`mprc.sweeps.metrics.run_metrics`: the verdict and the harmonic fit over the 1 s
+   metrics (`mprc.studies.sweeps.metrics.run_metrics`: the verdict and the harmonic fit over the 1 s
    steady window at every tick, a point's PI reference and its MPRC run fitted together with one
    design matrix, as `run_chunk` takes them) are timed apart, and with each run fitted alone.
 2. The sweep: ``--points`` Sobol points of case 2 (J +-10 %, rotor 6000-10000 rpm), each an MPRC
@@ -43,7 +43,7 @@ from mprc.controllers.schedule_choice import paper_schedules
 from mprc.sim.kernel import sim_config, start_state
 from mprc.units import RPM
 from mprc.sim.scenario import Profile, Scenario
-from mprc.sweeps.batch import Run, run_batch
+from mprc.studies.sweeps.batch import Run, run_batch
 
 
 def case2(rotor_rpm: float = 10000.0) -> Scenario:
@@ -88,8 +88,8 @@ class _TimedLib:
 
 
 def overhead(n_runs: int, rounds: int) -> None:
-    from mprc.sweeps.execute import pi_scenario
-    from mprc.sweeps.metrics import run_metrics
+    from mprc.studies.sweeps.execute import pi_scenario
+    from mprc.studies.sweeps.metrics import run_metrics
 
     base = mprc.preset("corrected")
     points = max(1, n_runs // 2)
@@ -141,14 +141,14 @@ def overhead(n_runs: int, rounds: int) -> None:
 
 
 def chunk(points: int, rounds: int) -> None:
-    """A worker's whole chunk (`mprc.sweeps.execute.run_chunk`: the points' configurations and
+    """A worker's whole chunk (`mprc.studies.sweeps.execute.run_chunk`: the points' configurations and
     schedules, the C batch, the metrics, the rows) of ``points`` Sobol points of the sweep below."""
-    from mprc.sweeps import parse_spec
-    from mprc.sweeps.execute import plan, run_chunk
-    from mprc.sweeps.sampling import design_points
+    from mprc.studies.sweeps import parse_spec
+    from mprc.studies.sweeps.execute import chunk_tasks, run_chunk
+    from mprc.studies.sweeps.sampling import plan_points
 
     spec = parse_spec(sweep_spec(points, chunk=points))
-    (task,) = plan(spec, design_points(spec))
+    (task,) = chunk_tasks(spec, plan_points(spec))
     k = core("double")
     whole, in_c = [], []
     for _ in range(rounds):
@@ -174,7 +174,7 @@ def sweep_spec(points: int, chunk: int = 100) -> dict:
     return {"base": {"preset": "corrected"},
             "scenario": {"controller": "mprc", "speed": 1.0, "rotor_rpm": 10000, "duration_s": 2.0, "mprc_on_s": 0.25},
             "vary": {"gimbal.J_kgm2": {"uniform_pct": 10}, "scenario.rotor_rpm": {"range": [6000, 10000]}},
-            "design": {"method": "sobol", "n": points, "seed": 1, "chunk": chunk},
+            "plan": {"method": "sobol", "n": points, "seed": 1, "chunk": chunk},
             "metrics": {"harmonics_rad_s": [60, "rotor"]}}
 
 

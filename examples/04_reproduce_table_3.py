@@ -7,12 +7,12 @@
 
 # %%
 import mprc
-from mprc.reproduction.calibration import calibrate
-from mprc.reproduction.cases import run_steady_case
-from mprc.reproduction.paper import TABLE3
+from mprc.studies.reproduction.disturbance_calibration import calibrate_disturbances
+from mprc.studies.reproduction.cases import run_steady_case
+from mprc.studies.reproduction.paper import TABLE3
 
 base = mprc.preset("corrected")
-cal = calibrate(base, "simulation")  # the cogging torque and J_r A_r that give the paper's PI ripple
+cal = calibrate_disturbances(base, "simulation")  # the cogging torque and J_r A_r that give the paper's PI ripple
 print(f"calibrated: cogging {cal.cogging_T_Nm:.3f} N m; J_r A_r "
       + ", ".join(f"{v:.2e} kg m^2 at {rpm} rpm" for rpm, v in cal.JrAr_kgm2.items()))
 cases = {rpm: run_steady_case("case2", cal.config(base, rpm), 1.0, rpm, quick=True) for rpm in (6000, 10000)}
@@ -31,6 +31,6 @@ for method, rpm, paper_amplitudes in TABLE3:
 # ripple under PI is half of Table 3's: the calibration here targets the paper's *simulation*
 # (section 4.2: 0.014 rad/s peak to peak, an amplitude of 0.007), while Table 3 is its
 # *experiment*, 0.013. `mprc reproduce` also runs case 2 with the paper's sensors and the
-# disturbances calibrated to the experiment (`cal = calibrate(mprc.preset("realistic"),
+# disturbances calibrated to the experiment (`cal = calibrate_disturbances(mprc.preset("realistic"),
 # "experiment")`). Under MPRC+PI the simulation leaves far less than the experiment's 0.002: the
 # report (`mprc-out/reproduce/report.html`) shows what floor the realistic sensors leave.

@@ -6,7 +6,7 @@
 # durations, for MPRC, the angle-domain repetitive controller and the extended state observer.
 
 # %%
-from mprc.alternatives.compare import compare_frame
+from mprc.studies.comparison.compare import compare_frame
 
 # a DataFrame, one row per method (cost=True, the default, also counts each controller's instructions per
 # 20 kHz tick under callgrind, and the robustness column runs 16 points of `mprc sweep --study robustness`

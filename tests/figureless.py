@@ -20,7 +20,7 @@ def figureless():
     """Within the block `Result.plot` draws nothing and a sweep draws no figure (its report has
     its tables only)."""
     from mprc.sim.result import Result
-    from mprc.sweeps import report
+    from mprc.studies.sweeps import report
 
     with mock.patch.object(Result, "plot", lambda self, path, *args, **kwargs: None), \
             mock.patch.object(report, "figures", lambda *args, **kwargs: {}):

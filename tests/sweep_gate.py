@@ -2,7 +2,7 @@
 pool's, a Dask cluster's) kill one that holds a chunk, whatever the load of the machine: no
 sleep, no race.
 
-`install(folder, chunks_from)` wraps `mprc.sweeps.execute.run_chunk` in the calling process:
+`install(folder, chunks_from)` wraps `mprc.studies.sweeps.execute.run_chunk` in the calling process:
 a chunk numbered ``chunks_from`` or above first writes ``folder/waiting-CHUNK-PID``, then waits
 until ``folder/open`` exists (`open_gate`: the test opens it after killing a waiting worker),
 and runs as usual after that.
@@ -27,7 +27,7 @@ TIMEOUT_S = 300.0
 def install(folder: str, chunks_from: int) -> None:
     """Gate every chunk numbered ``chunks_from`` or above in this process. The wrapper keeps
     `run_chunk`'s module and name, so the pool and Dask still send it by reference."""
-    from mprc.sweeps import execute
+    from mprc.studies.sweeps import execute
 
     real = getattr(execute.run_chunk, "__wrapped__", execute.run_chunk)
     folder = Path(folder)
@@ -43,7 +43,7 @@ def install(folder: str, chunks_from: int) -> None:
 
 
 def uninstall() -> None:
-    from mprc.sweeps import execute
+    from mprc.studies.sweeps import execute
 
     execute.run_chunk = getattr(execute.run_chunk, "__wrapped__", execute.run_chunk)
 

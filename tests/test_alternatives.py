@@ -460,11 +460,11 @@ def test_design_reports_the_rc_condition_and_the_eso_loop_over_the_envelope(tmp_
     assert len(err) == 1 and "rc.q = 0.999 with rc.gain = 1.5 makes the" in err[0] and "expected below 1" in err[0]
 
 
-# --- ff: the calibrated anticogging feedforward (mprc_ff_def, mprc.alternatives.anticogging) -----------------------
+# --- ff: the calibrated anticogging feedforward (mprc_ff_def, mprc.analysis.feedforward_calibration) -----------------------
 
 @pytest.fixture(scope="module")
 def calibration():
-    from mprc.alternatives.anticogging import calibrate
+    from mprc.analysis.feedforward_calibration import calibrate
 
     return calibrate(preset("corrected"))  # 2 turns each way at 0.5 rad/s, 256 entries, 4 pairs
 
@@ -505,7 +505,7 @@ def test_ff_takes_20_db_off_60_omega_and_nothing_off_the_unbalance(calibration):
 def test_the_direct_table_fit_finds_the_cogging_and_takes_20_db_off_60_omega(calibration):
     # K = 0: the N entries themselves, least squares of the servo's linear read (mprc calibrate --pairs 0).
     # Measured: 1.132 N m against the plant's 1.13 (+0.2 %, as the harmonic fit), -28.2 dB at 60 omega
-    from mprc.alternatives.anticogging import calibrate
+    from mprc.analysis.feedforward_calibration import calibrate
 
     cfg = preset("corrected")
     direct = calibrate(cfg, bins=64, pairs=0)
@@ -526,7 +526,7 @@ THREE_ROWS = [{"n": 1, "T_Nm": 1.13}, {"n": 2, "T_Nm": 0.3, "phase_rad": 1.0}, {
 
 @pytest.fixture(scope="module")
 def three_row_move():
-    from mprc.alternatives.anticogging import simulated_move
+    from mprc.analysis.feedforward_calibration import simulated_move
 
     cfg = preset("paper").replace({"cogging": THREE_ROWS})
     return cfg, simulated_move(cfg)
@@ -538,7 +538,7 @@ def test_the_cogging_rows_are_identified_apart_from_the_flux_torque(three_row_mo
     theta here) scales with the current: fitted with the cogging as K_T i_q, rows 1-3 came out +3.6 %,
     -3.0 % and +16.6 %; fitted as i_q (K_T + F), +0.2 %, +0.8 % and +2.1 % (with the flux off: +0.2 %,
     +0.8 %, +1.8 %). The table stays the current the move needed."""
-    from mprc.alternatives.anticogging import fit_table, flux_torque_per_A
+    from mprc.analysis.feedforward_calibration import fit_table, flux_torque_per_A
 
     cfg, (theta, iq, sign) = three_row_move
     flux = flux_torque_per_A(cfg)
@@ -578,13 +578,13 @@ def test_calibrate_prints_the_cogging_and_the_load_dependent_part_apart(tmp_path
     (["--order", "100000"], "--order = 100000 is invalid: expected an integer in [0, 10000]"),
 ])
 def test_calibrate_refuses_bad_sizes_before_the_move(tmp_path, capsys, monkeypatch, options, message):
-    from mprc.alternatives import anticogging
+    from mprc.analysis import feedforward_calibration
     from mprc.cli import main
 
     def no_move(*args, **kwargs):
         raise AssertionError("the calibration move ran")
 
-    monkeypatch.setattr(anticogging, "simulated_move", no_move)
+    monkeypatch.setattr(feedforward_calibration, "simulated_move", no_move)
     assert main(["calibrate", *options, "--save", str(tmp_path / "ff.toml")]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and message in err, err
@@ -612,7 +612,7 @@ def test_calibrate_refuses_a_log_whose_columns_are_not_numbers_of_one_length(tmp
 def test_the_direct_fit_reports_only_orders_below_half_the_bins():
     """With N bins the table's Fourier series holds the orders below N / 2 only (above: their aliases;
     review finding: N = 4 reported order 3 as large as order 1): a first harmonic alone, N = 4, 8, 16."""
-    from mprc.alternatives.anticogging import fit_table
+    from mprc.analysis.feedforward_calibration import fit_table
 
     theta = np.linspace(0.0, 2 * np.pi / 60 * 3, 6000)  # three periods of 60 theta each way
     phi = 60 * theta
@@ -625,7 +625,7 @@ def test_the_direct_fit_reports_only_orders_below_half_the_bins():
 
 
 def test_ff_plus_pi_names_ff_in_the_scenario_the_cli_and_the_comparison():
-    from mprc.alternatives.compare import check_methods
+    from mprc.studies.comparison.compare import check_methods
     from mprc.cli import build_parser
 
     assert Scenario(method="ff+pi").method == "ff"
@@ -638,7 +638,7 @@ def test_ff_plus_pi_names_ff_in_the_scenario_the_cli_and_the_comparison():
 
 
 def test_calibration_bad_input(tmp_path):
-    from mprc.alternatives.anticogging import calibrate, fit_table
+    from mprc.analysis.feedforward_calibration import calibrate, fit_table
     from mprc.config import ConfigError
 
     theta = np.linspace(0, 0.05, 50)  # less than one period of 60 theta (0.105 rad)

@@ -9,7 +9,7 @@ import pytest
 
 import mprc
 from mprc.cli import main as cli
-from mprc.alternatives.compare import _scenario, compare, method_config
+from mprc.studies.comparison.compare import _scenario, compare, method_config
 from mprc.config import preset
 from mprc.harmonics import default_harmonics
 from mprc.units import RPM
@@ -76,11 +76,11 @@ def test_the_table_equals_the_individual_runs(comparison):
 
 def test_the_robustness_fraction_is_the_sweeps_over_the_robustness_study(comparison, tmp_path):
     # 16 Sobol points of `mprc sweep --study robustness` per method, each designed on the nominal plant;
-    # compare runs them without the PI references (design.reference = false), the sweep here with them
-    from mprc.alternatives.compare import ROBUSTNESS_POINTS_QUICK, robustness_spec
+    # compare runs them without the PI references (plan.reference = false), the sweep here with them
+    from mprc.studies.comparison.compare import ROBUSTNESS_POINTS_QUICK, robustness_spec
     from mprc.config import save_config
-    from mprc.sweeps.sampling import design_points, run_count
-    from mprc.sweeps.spec import parse_spec
+    from mprc.studies.sweeps.sampling import plan_points, run_count
+    from mprc.studies.sweeps.spec import parse_spec
 
     rows = {r["method"]: r for r in comparison.rows}
     path = tmp_path / "nominal.toml"
@@ -94,9 +94,9 @@ def test_the_robustness_fraction_is_the_sweeps_over_the_robustness_study(compari
     # without the references: half the runs, the same points' runs to the bit, no pi_ or suppression columns
     alone = robustness_spec(path, "eso", ROBUSTNESS_POINTS_QUICK)
     spec = parse_spec(alone)
-    assert run_count(spec, design_points(spec)) == ROBUSTNESS_POINTS_QUICK
+    assert run_count(spec, plan_points(spec)) == ROBUSTNESS_POINTS_QUICK
     assert run_count(parse_spec(robustness_spec(path, "eso", ROBUSTNESS_POINTS_QUICK, True)),
-                     design_points(spec)) == 2 * ROBUSTNESS_POINTS_QUICK
+                     plan_points(spec)) == 2 * ROBUSTNESS_POINTS_QUICK
     bare = mprc.sweep(alone, workers=1)
     assert not [c for c in bare.table if c.startswith(("pi_", "suppression_dB_"))] and not bare.summary["suppression_dB"]
     own = [c for c in bare.table if c not in ("chunk",)]
@@ -108,7 +108,7 @@ def test_the_instructions_per_tick_are_the_cost_functions_and_follow_the_work(co
     """The column is mprc.deploy.cost.instructions_per_tick of each method's controller (cost_controller),
     computed in the same run (the MPRC servo's is benchmarks/controller_cost.py's: test_embedded_build);
     and the methods rank as the C's work does."""
-    from mprc.alternatives.compare import cost_controller
+    from mprc.studies.comparison.compare import cost_controller
     from mprc.deploy.cost import instructions_per_tick
     from mprc.analysis.schedule_resolution import resolve_schedules
 
@@ -147,20 +147,20 @@ def test_the_instructions_per_tick_are_the_cost_functions_and_follow_the_work(co
 
 
 def test_a_sweep_takes_every_controller_and_refuses_an_unknown_one():
-    from mprc.sweeps.spec import parse_spec
+    from mprc.studies.sweeps.spec import parse_spec
 
     vary = {"gimbal.J_kgm2": {"uniform_pct": 10}}
     assert parse_spec({"scenario": {"controller": "ff+pi"}, "vary": vary}).scenario["controller"] == "ff"
     with pytest.raises(mprc.errors.InputError, match=r"scenario.controller = 'ilc' is invalid: expected one of pi, "
                                                      r"mprc, eso, rc, ff, ff\+mprc"):
         parse_spec({"scenario": {"controller": "ilc"}, "vary": vary})
-    # design.reference (compare's robustness runs leave the PI references out) is true or false
-    assert parse_spec({"vary": vary}).with_reference and not parse_spec({"vary": vary, "design": {"reference": False}}).with_reference
+    # plan.reference (compare's robustness runs leave the PI references out) is true or false
+    assert parse_spec({"vary": vary}).with_reference and not parse_spec({"vary": vary, "plan": {"reference": False}}).with_reference
     assert not parse_spec({"scenario": {"controller": "pi"}, "vary": vary}).with_reference
-    with pytest.raises(mprc.errors.InputError, match=r"design.reference = 'no' is invalid: expected true or false"):
-        parse_spec({"vary": vary, "design": {"reference": "no"}})
+    with pytest.raises(mprc.errors.InputError, match=r"plan.reference = 'no' is invalid: expected true or false"):
+        parse_spec({"vary": vary, "plan": {"reference": "no"}})
     # a sweep folder of the one is not resumed as the other (its fingerprint, which --resume compares)
-    assert parse_spec({"vary": vary}).fingerprint() != parse_spec({"vary": vary, "design": {"reference": False}}).fingerprint()
+    assert parse_spec({"vary": vary}).fingerprint() != parse_spec({"vary": vary, "plan": {"reference": False}}).fingerprint()
 
 
 def test_the_frame_has_an_html_repr_and_the_notes(comparison):
@@ -203,7 +203,7 @@ def test_settling_time_fits_windows_long_enough_for_the_lowest_harmonic():
     measured from 1e-2 down to 1e-4 with a 0.1 s time constant from the switch-on at 0.25 s."""
     import numpy as np
 
-    from mprc.alternatives.compare import SETTLING_WINDOW_S, _settling_s
+    from mprc.studies.comparison.compare import SETTLING_WINDOW_S, _settling_s
     from mprc.harmonics import fit_harmonics
 
     cfg = preset("gimbal-12s10p")
@@ -307,13 +307,13 @@ def test_the_tables_read_in_words_with_units(comparison):
     for row in scenarios.rows:
         if row[cols["settled (ripple steady, verdict settled)"]] == "yes":
             assert row[cols["verdict over the window"]] == "settled", row
-    from mprc.alternatives.compare_table import cell
+    from mprc.studies.comparison.compare_table import cell
 
     assert cell(-0.005, "dB") == "0.0" and cell(0.0218, "rad/s") == "21.8 mrad/s" and cell(math.nan, "dB") == "n/a"
 
 
 def test_the_page_fits_a_1400_px_window(comparison, chromium, tmp_path):
-    from mprc.alternatives.compare import write_comparison
+    from mprc.studies.comparison.compare import write_comparison
 
     write_comparison(comparison, tmp_path)
     chromium.set_window_size(1400, 1000)
@@ -340,14 +340,14 @@ def test_a_low_order_load_is_left_out_of_the_fits_with_a_note():
 
 def test_bad_input_is_refused_before_any_run(monkeypatch):
     """An unstable repetitive controller beside the feedforward (whose calibration is a run) stops before it."""
-    import mprc.alternatives.anticogging as anticogging
-    import mprc.alternatives.compare as compare_module
+    import mprc.analysis.feedforward_calibration as feedforward_calibration
+    import mprc.studies.comparison.compare as compare_module
 
     def no_run(*a, **k):
         raise AssertionError("a run before the input was checked")
 
     monkeypatch.setattr(compare_module, "run_scenario", no_run)
-    monkeypatch.setattr(anticogging, "calibrate", no_run)
+    monkeypatch.setattr(feedforward_calibration, "calibrate", no_run)
     cfg = preset("corrected")
     for kw, message in (({"methods": ("ff", "rc"), "cfg": cfg.replace({"rc.gain": 1.5})}, "makes the mechanical"),
                         ({"methods": ("ff", "ilc")}, "--methods 'ilc' is invalid"),
@@ -405,7 +405,7 @@ def test_a_method_whose_ripple_beats_is_not_settled_and_a_settled_ones_number_is
 
 
 def _fitted_harmonics(cfg):
-    from mprc.alternatives.steady import resolvable
+    from mprc.studies.comparison.steady import resolvable
 
     return resolvable(default_harmonics(cfg, 1.0, 10000 * RPM))[0]
 

@@ -7,7 +7,7 @@ import subprocess
 import pytest
 
 import mprc.deploy.cost as cost
-from mprc.alternatives.compare import cost_controller, instructions
+from mprc.studies.comparison.compare import cost_controller, instructions
 from mprc.config import preset
 
 

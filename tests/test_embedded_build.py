@@ -196,7 +196,7 @@ def test_controller_cost_meets_the_goals_per_tick(capsys, monkeypatch):
     assert set(rows) == {"double", "float"}, out
     print(out)
     assert status == 0 and all(float(v) <= controller_cost.TARGET[real] for real, v in rows.items()), out
-    from mprc.alternatives.compare import cost_controller
+    from mprc.studies.comparison.compare import cost_controller
     from mprc.config import preset
 
     mprc_row = cost_controller(preset("corrected"), "mprc")  # what mprc compare counts for its MPRC row

@@ -49,10 +49,10 @@ def _pair(rotor_rpm: float):
 def test_every_figure_mprc_writes_keeps_the_backend_and_stays_out_of_pyplot(tmp_path, chosen_backend):
     import matplotlib.pyplot as plt
 
-    from mprc.alternatives.compare import Comparison, _figure
+    from mprc.studies.comparison.compare import Comparison, _figure
     from mprc.analysis.envelope import default_grid
-    from mprc.reproduction import figures
-    from mprc.reproduction.cases import CaseRun
+    from mprc.studies.reproduction import figures
+    from mprc.studies.reproduction.cases import CaseRun
 
     open_before = plt.get_fignums()
     pi, mp = _pair(10000)
@@ -82,7 +82,7 @@ def test_every_figure_mprc_writes_keeps_the_backend_and_stays_out_of_pyplot(tmp_
     spec = {"base": {"preset": "corrected"},
             "scenario": {"controller": "mprc", "speed": 1.0, "duration_s": 0.3, "mprc_on_s": 0.1},
             "vary": {"gimbal.J_kgm2": {"uniform_pct": 10}, "scenario.rotor_rpm": {"range": [6000, 10000]}},
-            "design": {"method": "sobol", "n": 2, "seed": 1}, "metrics": {"harmonics_rad_s": [60]}}
+            "plan": {"method": "sobol", "n": 2, "seed": 1}, "metrics": {"harmonics_rad_s": [60]}}
     mprc.sweep(spec, workers=1, progress=False, out=tmp_path / "sweep")
     written += sorted((tmp_path / "sweep").glob("*.png"))
 

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 import mprc
-from mprc.reproduction.cases import run_case4
+from mprc.studies.reproduction.cases import run_case4
 from mprc.config import preset
 from mprc.controllers.from_config import controller_params
 from mprc.controllers.steady_state import steady_state

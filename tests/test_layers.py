@@ -1,7 +1,8 @@
 """The package's layers, read from the imports of its sources (every import, at the top of a module or
 inside a function): the configuration is data, the controllers' parameters and the reference
 implementation sit below both the simulator and the analysis, and the simulator reaches neither the
-analysis, the studies nor the export."""
+analysis, the studies nor the export. The studies (reproduction, sweeps, comparison) stand on all of them
+and nothing below the command line imports them."""
 
 import ast
 from pathlib import Path
@@ -15,13 +16,16 @@ PACKAGE = Path(__file__).resolve().parents[1] / "src" / "mprc"
 
 #: the small utilities every layer may use
 SHARED = {"errors", "outputs", "interrupts", "plotting", "tables", "logs", "workers", "harmonics", "png_figure", "core_tables",
-          "units"}
+          "units", "version"}
 #: for each layer (a folder of the package), the layers it may import besides its own and `SHARED`
 ALLOWED = {
     "config": set(),
     "controllers": {"config"},
     "reference": {"config", "controllers"},
     "sim": {"config", "controllers"},
+    "analysis": {"config", "controllers", "reference", "sim"},
+    "deploy": {"config", "controllers", "sim", "analysis"},
+    "studies": {"config", "controllers", "reference", "sim", "analysis", "deploy"},
 }
 
 

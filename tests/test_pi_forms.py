@@ -123,7 +123,7 @@ def test_an_unknown_form_is_one_line_and_exit_code_2(capsys, tmp_path):
 def test_reproduce_report_table_shows_the_computed_numbers():
     from types import SimpleNamespace
 
-    from mprc.reproduction.report import _pi_forms_table
+    from mprc.studies.reproduction.report import _pi_forms_table
 
     table = pi_form_table(scan_grid=(np.geomspace(0.1, 2.0, 2), np.linspace(0.0, 1100.0, 5)))
     t = _pi_forms_table(SimpleNamespace(pi_forms=table))

@@ -5,10 +5,10 @@ import math
 
 import pytest
 
-from mprc.reproduction.cases import DURATIONS
+from mprc.studies.reproduction.cases import DURATIONS
 from mprc.cli import main
-from mprc.reproduction.paper import TABLE3
-from mprc.reproduction.reproduce import PAPER_SIM
+from mprc.studies.reproduction.paper import TABLE3
+from mprc.studies.reproduction.reproduce import PAPER_SIM
 
 pytestmark = pytest.mark.slow  # one full `mprc reproduce` (about 30 s) feeds every test here
 
@@ -223,7 +223,7 @@ def test_the_gap_verdict_judges_a_candidate_s_error_against_the_as_modelled_run_
     the as-modelled run already exceeds, and the model's -12.8 dB called "the paper's level".)"""
     from types import SimpleNamespace
 
-    from mprc.reproduction.report import _gap, _paper_changes
+    from mprc.studies.reproduction.report import _gap, _paper_changes
 
     def candidate(name, change_dB, error_rad_s):
         return {"name": name, "by_rpm": {rpm: {"change_dB": [change_dB, change_dB], "mprc_max_error_rad_s": error_rad_s}

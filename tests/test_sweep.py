@@ -21,8 +21,8 @@ import mprc
 import sweep_gate
 from figureless import figureless, no_figure  # noqa: F401  (a fixture)
 from mprc.cli import main
-from mprc.sweeps import parse_spec
-from mprc.sweeps.sampling import design_points
+from mprc.studies.sweeps import parse_spec
+from mprc.studies.sweeps.sampling import plan_points
 from sweep_gate import gated_env, open_gate, wait_for, waiting
 
 RPM = mprc.RPM
@@ -32,7 +32,7 @@ SPEC = {
     "base": {"preset": "corrected"},
     "scenario": {"controller": "mprc", "speed": 1.0, "rotor_rpm": 10000, "duration_s": 0.4, "mprc_on_s": 0.1},
     "vary": {"gimbal.J_kgm2": {"uniform_pct": 10}, "mprc.eps_Omega": {"values": [0.1, 0.2]}},
-    "design": {"method": "sobol", "n": 6, "seed": 3, "chunk": 2},
+    "plan": {"method": "sobol", "n": 6, "seed": 3, "chunk": 2},
     "metrics": {"harmonics_rad_s": [60, "rotor"]},
 }
 
@@ -56,7 +56,7 @@ def write_spec(path: Path, data: dict) -> Path:
 
 
 #: the small sweep a point a chunk (for the tests that stop it part-way)
-BY_POINT = SPEC | {"design": SPEC["design"] | {"chunk": 1}}
+BY_POINT = SPEC | {"plan": SPEC["plan"] | {"chunk": 1}}
 
 
 @pytest.fixture(scope="module")
@@ -152,7 +152,7 @@ def test_the_command_lines_reproduce_a_mismatched_plant(tmp_path):
     The same line with --set (the controller redesigned for 11 pole pairs) gives other numbers:
     the comparison sees a line that lost the mismatch."""
     data = spec() | {"vary": {"motor.pole_pairs": {"values": [10, 11]}, "gimbal.J_kgm2": {"values": [0.022, 0.026]},
-                              "mprc.eps_Omega": {"values": [0.3]}}, "design": {"method": "grid"}}
+                              "mprc.eps_Omega": {"values": [0.3]}}, "plan": {"method": "grid"}}
     result = mprc.sweep(data, workers=1)
     table = result.table.set_index("point")
     assert set(table["verdict"]) == {"settled", "limit_cycle"}  # p = 11 under the design for 10 does not settle
@@ -172,7 +172,7 @@ def test_the_command_lines_reproduce_a_mismatched_plant(tmp_path):
     with pytest.raises(AssertionError):
         assert_row_is(table.loc[worst["point"]], redesigned)
     # mismatch = false: the same points redesigned per point, their lines with --set only
-    data["design"] = data["design"] | {"mismatch": False}
+    data["plan"] = data["plan"] | {"mismatch": False}
     result = mprc.sweep(data, workers=1)
     worst = result.summary["worst_points"][0]
     assert "--plant-set" not in worst["command"]
@@ -201,8 +201,8 @@ def test_designs_sample_what_the_spec_says():
     s = parse_spec(spec(vary__x=None) | {"vary": {
         "gimbal.J_kgm2": {"uniform_pct": 10}, "motor.K_T_Nm_per_A": {"normal_pct": 3},
         "scenario.rotor_rpm": {"range": [6000, 10000]}, "mprc.eps_Omega": {"loguniform": [0.05, 0.5]},
-        "sampling.speed_delay_ticks": {"values": [0, 1]}}} | {"design": {"method": "lhs", "n": 400, "seed": 1}})
-    pts = pd.DataFrame(design_points(s))
+        "sampling.speed_delay_ticks": {"values": [0, 1]}}} | {"plan": {"method": "lhs", "n": 400, "seed": 1}})
+    pts = pd.DataFrame(plan_points(s))
     assert pts["gimbal.J_kgm2"].between(0.024 * 0.9, 0.024 * 1.1).all()
     assert pts["gimbal.J_kgm2"].std() == pytest.approx(0.024 * 0.2 / math.sqrt(12), rel=0.05)
     assert pts["motor.K_T_Nm_per_A"].mean() == pytest.approx(1.1, rel=0.005)
@@ -212,19 +212,19 @@ def test_designs_sample_what_the_spec_says():
     assert set(pts["sampling.speed_delay_ticks"]) == {0, 1}
     assert all(isinstance(v, int) for v in pts["sampling.speed_delay_ticks"].tolist())
     # the seed decides the points: the same seed the same, another seed others
-    assert design_points(s) == design_points(s)
-    other = parse_spec(s.data | {"design": s.data["design"] | {"seed": 2}})
-    assert design_points(other) != design_points(s)
+    assert plan_points(s) == plan_points(s)
+    other = parse_spec(s.data | {"plan": s.data["plan"] | {"seed": 2}})
+    assert plan_points(other) != plan_points(s)
     grid = parse_spec(spec(vary__x=None) | {"vary": {"gimbal.J_kgm2": {"linspace": [0.02, 0.03, 3]},
                                                      "mprc.eps_Omega": {"values": [0.1, 0.2]}},
-                                            "design": {"method": "grid"}})
-    assert design_points(grid) == [{"gimbal.J_kgm2": j, "mprc.eps_Omega": e} for j in (0.02, 0.025, 0.03)
+                                            "plan": {"method": "grid"}})
+    assert plan_points(grid) == [{"gimbal.J_kgm2": j, "mprc.eps_Omega": e} for j in (0.02, 0.025, 0.03)
                                    for e in (0.1, 0.2)]
 
 
 def test_pi_references_run_once_per_plant_point(monkeypatch):
     """A grid of 2 inertias x 3 gains takes 2 PI runs, not 6."""
-    from mprc.sweeps import execute
+    from mprc.studies.sweeps import execute
 
     calls = []
     real = execute.run_points
@@ -235,7 +235,7 @@ def test_pi_references_run_once_per_plant_point(monkeypatch):
 
     monkeypatch.setattr(execute, "run_points", counting)
     data = spec() | {"vary": {"gimbal.J_kgm2": {"values": [0.022, 0.026]}, "mprc.eps_Omega": {"values": [0.1, 0.2, 0.3]}},
-                     "design": {"method": "grid", "chunk": 1}}
+                     "plan": {"method": "grid", "chunk": 1}}
     data["scenario"] = data["scenario"] | {"duration_s": 0.3}
     result = mprc.sweep(data, workers=1)
     assert calls.count("pi") == 2 and calls.count("mprc") == 6
@@ -260,10 +260,10 @@ def test_mismatch_designs_on_the_nominal_plant(monkeypatch, tmp_path):
         return designed[key]
 
     monkeypatch.setattr(mprc.analysis.auto_schedule, "auto_schedules", design)
-    from mprc.sweeps import execute
+    from mprc.studies.sweeps import execute
 
     monkeypatch.setattr(execute, "_SCHEDULES", {})  # (designs are cached per process)
-    data = spec() | {"vary": {"gimbal.J_kgm2": {"values": [0.03]}}, "design": {"method": "grid"}}
+    data = spec() | {"vary": {"gimbal.J_kgm2": {"values": [0.03]}}, "plan": {"method": "grid"}}
     data["scenario"] = data["scenario"] | {"schedule": "auto", "duration_s": 0.3}
     swept = mprc.sweep(data, workers=1)
     nominal = swept.table.iloc[0]
@@ -273,7 +273,7 @@ def test_mismatch_designs_on_the_nominal_plant(monkeypatch, tmp_path):
     assert "--schedule auto" in line and "--plant-set gimbal.J_kgm2=0.03" in line
     assert_row_is(nominal, reproduce(line, tmp_path / "nominal"))
     assert asked == [0.024, 0.024]
-    data["design"] = data["design"] | {"mismatch": False}
+    data["plan"] = data["plan"] | {"mismatch": False}
     swept = mprc.sweep(data, workers=1)
     redesigned = swept.table.iloc[0]
     assert asked == [0.024, 0.024, 0.03]
@@ -293,7 +293,7 @@ def test_metrics_fit_the_runs_on_the_same_samples_together_as_each_alone():
     with one design matrix: the amplitudes are those of each run's own summary, bit for bit; a
     run whose fit fails (a NaN speed) fails its point only, with its own error."""
     from mprc.sim.result import Result
-    from mprc.sweeps.metrics import run_metrics
+    from mprc.studies.sweeps.metrics import run_metrics
 
     sc = mprc.Scenario(duration_s=0.4, rotor_speed=mprc.Profile.constant(10000 * RPM), current_mprc_on_s=0.1,
                        speed_mprc_on_s=0.1)
@@ -314,7 +314,7 @@ def test_metrics_fit_the_runs_on_the_same_samples_together_as_each_alone():
 
 
 def test_a_point_that_raises_is_a_failed_row_and_the_sweep_goes_on():
-    data = spec() | {"vary": {"speed.i_q_max_A": {"values": [3.0, 0.001]}}, "design": {"method": "grid"}}
+    data = spec() | {"vary": {"speed.i_q_max_A": {"values": [3.0, 0.001]}}, "plan": {"method": "grid"}}
     data["scenario"] = data["scenario"] | {"duration_s": 0.3}
     table = mprc.sweep(data, workers=1).table
     assert table["status"].tolist() == ["ok", "failed"]
@@ -343,7 +343,7 @@ def test_results_are_written_chunk_by_chunk_and_resume_runs_what_is_missing(tmp_
 
 
 def test_progress_shows_runs_per_second_and_the_time_left(capsys):
-    data = spec() | {"vary": {"gimbal.J_kgm2": {"values": [0.024, 0.025]}}, "design": {"method": "grid", "chunk": 1}}
+    data = spec() | {"vary": {"gimbal.J_kgm2": {"values": [0.024, 0.025]}}, "plan": {"method": "grid", "chunk": 1}}
     data["scenario"] = data["scenario"] | {"duration_s": 0.3}
     mprc.sweep(data, workers=1, progress=True)
     err = capsys.readouterr().err
@@ -362,7 +362,7 @@ def test_ctrl_c_keeps_the_finished_chunks_and_resume_completes(tmp_path, by_poin
     """Ctrl-C on `mprc sweep`: exit 130 with one line, the finished chunks kept; --resume runs the rest.
     A real SIGINT to this process comes as the second chunk starts (sent from it: no race with
     the sweep): the chunk running then finishes and is kept, and the sweep stops there."""
-    from mprc.sweeps import execute
+    from mprc.studies.sweeps import execute
 
     path = write_spec(tmp_path / "s.toml", BY_POINT)
     out = tmp_path / "out"
@@ -391,7 +391,7 @@ def test_a_killed_worker_s_chunks_run_again_in_a_new_pool(tmp_path):
     (and those the broken pool held) runs again in a new pool, and the table is the serial one.
     (A grid of 6 inertias, a point a chunk: the command's process imports no scipy.stats.)"""
     data = spec() | {"vary": {"gimbal.J_kgm2": {"linspace": [0.021, 0.026, 6]}},
-                     "design": {"method": "grid", "chunk": 1}}
+                     "plan": {"method": "grid", "chunk": 1}}
     path = write_spec(tmp_path / "s.toml", data)
     out, gate = tmp_path / "out", tmp_path / "gate"
     proc = start_sweep(path, out, 2, gate)
@@ -418,11 +418,13 @@ def test_a_killed_worker_s_chunks_run_again_in_a_new_pool(tmp_path):
     ({"vary": {"gimbal.J_kg": {"uniform_pct": 10}}}, "vary.'gimbal.J_kg': unknown configuration key"),
     ({"vary": {"motor.K_T_Nm_per_A": {"normal_pct": -3}}}, "vary.'motor.K_T_Nm_per_A'.normal_pct = -3 is invalid"),
     ({"vary": {"scenario.rotor_rpm": {"range": [10000, 6000]}}}, "lower bound 10000 is above the upper 6000"),
-    ({"vary": {"gimbal.J_kgm2": {"uniform_pct": 10}}, "design": {"method": "grid"}}, "has no grid"),
-    ({"design": {"method": "halton"}}, "design.method = 'halton' is invalid"),
+    ({"vary": {"gimbal.J_kgm2": {"uniform_pct": 10}}, "plan": {"method": "grid"}}, "has no grid"),
+    ({"plan": {"method": "halton"}}, "plan.method = 'halton' is invalid"),
+    # the sampling plan is [plan]: [design] is the schedule files' record of mprc design
+    ({"design": {"method": "sobol"}}, "[design] is unknown: expected the tables base, scenario, vary, plan, metrics"),
     ({"vary": {"gimbal.J_kgm2": {"values": [0.01, 0.02]}, "mprc.eps_Omega": {"linspace": [0.1, 0.3, 6000]}},
-      "design": {"method": "grid"}}, "more than design.max_runs = 10000 (--yes"),
-    ({"vary": {"gimbal.J_kgm2": {"values": [-1.0]}}}, "design point 0 (gimbal.J_kgm2 = -1.0): gimbal.J_kgm2 = -1.0"),
+      "plan": {"method": "grid"}}, "more than plan.max_runs = 10000 (--yes"),
+    ({"vary": {"gimbal.J_kgm2": {"values": [-1.0]}}}, "point 0 (gimbal.J_kgm2 = -1.0): gimbal.J_kgm2 = -1.0"),
     ({"scenario": SPEC["scenario"] | {"durations": 1}}, "scenario.durations is unknown"),
     ({"scenario": SPEC["scenario"] | {"duration_s": -1}}, "scenario.duration_s = -1 is invalid"),
 ])
@@ -467,34 +469,34 @@ def test_a_lost_dask_worker_s_chunks_run_elsewhere(tmp_path, cluster, by_point, 
 BAD_INPUT = {
     "unknown field": ({"vary": {"gimbal.J_kg": {"values": [0.024]}}}, [], "vary.'gimbal.J_kg': unknown configuration key"),
     "unknown scenario field": ({"vary": {"scenario.rotor": {"values": [1.0]}}}, [], "vary.'scenario.rotor' is unknown"),
-    "unknown table key": ({"design": {"method": "grid", "sample": 3}}, [], "design.sample is unknown"),
+    "unknown table key": ({"plan": {"method": "grid", "sample": 3}}, [], "plan.sample is unknown"),
     "negative normal_pct": ({"vary": {"motor.K_T_Nm_per_A": {"normal_pct": -3}}}, [],
                             "vary.'motor.K_T_Nm_per_A'.normal_pct = -3 is invalid: expected a number >= 0"),
     "negative normal_sigma": ({"vary": {"gimbal.J_kgm2": {"normal_sigma": -0.001}}}, [],
                               "vary.'gimbal.J_kgm2'.normal_sigma = -0.001 is invalid: expected a number >= 0"),
     "uniform lower above upper": ({"vary": {"gimbal.J_kgm2": {"uniform": [0.03, 0.02]}}}, [],
                                   "the lower bound 0.03 is above the upper 0.02"),
-    "range lower above upper": ({"vary": {"scenario.rotor_rpm": {"range": [10000, 6000]}}, "design": {"method": "grid"}},
+    "range lower above upper": ({"vary": {"scenario.rotor_rpm": {"range": [10000, 6000]}}, "plan": {"method": "grid"}},
                                 [], "the lower bound 10000 is above the upper 6000"),
     "loguniform lower above upper": ({"vary": {"mprc.eps_Omega": {"loguniform": [0.5, 0.05]}}}, [],
                                      "the lower bound 0.5 is above the upper 0.05"),
     "loguniform at 0": ({"vary": {"mprc.eps_Omega": {"loguniform": [0, 0.5]}}}, [], "expected bounds above 0"),
-    "linspace with 0 points": ({"vary": {"gimbal.J_kgm2": {"linspace": [0.02, 0.03, 0]}}, "design": {"method": "grid"}},
+    "linspace with 0 points": ({"vary": {"gimbal.J_kgm2": {"linspace": [0.02, 0.03, 0]}}, "plan": {"method": "grid"}},
                                [], "n = 0 is invalid: expected an integer >= 1"),
-    "a point outside the field's range": ({"vary": {"gimbal.J_kgm2": {"values": [-1.0]}}, "design": {"method": "grid"}},
-                                          [], "design point 0 (gimbal.J_kgm2 = -1.0): gimbal.J_kgm2 = -1.0"),
+    "a point outside the field's range": ({"vary": {"gimbal.J_kgm2": {"values": [-1.0]}}, "plan": {"method": "grid"}},
+                                          [], "point 0 (gimbal.J_kgm2 = -1.0): gimbal.J_kgm2 = -1.0"),
     "a grid above max_runs without --yes": (
         {"vary": {"gimbal.J_kgm2": {"linspace": [0.02, 0.03, 60]}, "mprc.eps_Omega": {"linspace": [0.1, 0.3, 100]}},
-         "design": {"method": "grid", "max_runs": 5000}}, [],
+         "plan": {"method": "grid", "max_runs": 5000}}, [],
         "the grid of [vary] (60 x 100 values of gimbal.J_kgm2, mprc.eps_Omega) = 6000 points takes at least 6000 "
-        "runs (one per point): more than design.max_runs = 5000 (--yes"),
+        "runs (one per point): more than plan.max_runs = 5000 (--yes"),
     "a grid's points and PI references above max_runs without --yes": (
         {"vary": {"gimbal.J_kgm2": {"linspace": [0.02, 0.03, 60]}, "mprc.eps_Omega": {"linspace": [0.1, 0.3, 100]}},
-         "design": {"method": "grid", "max_runs": 6050}}, [],
-        "takes 6060 runs (6000 points and their PI references): more than design.max_runs = 6050 (--yes"),
-    "a design of 10^9 points, even with --yes": ({"vary": {"gimbal.J_kgm2": {"uniform_pct": 10}},
-                                                 "design": {"method": "sobol", "n": 10**9}}, ["--yes"],
-                                                "design.n = 1000000000 points is invalid: expected at most 1000000"),
+         "plan": {"method": "grid", "max_runs": 6050}}, [],
+        "takes 6060 runs (6000 points and their PI references): more than plan.max_runs = 6050 (--yes"),
+    "a plan of 10^9 points, even with --yes": ({"vary": {"gimbal.J_kgm2": {"uniform_pct": 10}},
+                                                 "plan": {"method": "sobol", "n": 10**9}}, ["--yes"],
+                                                "plan.n = 1000000000 points is invalid: expected at most 1000000"),
     "a list among the values": ({"vary": {"gimbal.J_kgm2": {"values": [0.02, [0.02, 0.03]]}}}, [],
                                 "vary.'gimbal.J_kgm2'.values = [0.02, [0.02, 0.03]] is invalid: [0.02, 0.03] is not "
                                 "one value: expected a list of numbers, strings or booleans (one per point)"),
@@ -512,7 +514,7 @@ BAD_INPUT = {
 def finished(tmp_path_factory):
     """A finished sweep's spec file and results folder."""
     folder = tmp_path_factory.mktemp("finished")
-    data = spec() | {"vary": {"gimbal.J_kgm2": {"values": [0.024]}}, "design": {"method": "grid"}}
+    data = spec() | {"vary": {"gimbal.J_kgm2": {"values": [0.024]}}, "plan": {"method": "grid"}}
     data["scenario"] = data["scenario"] | {"duration_s": 0.3}
     path = write_spec(folder / "s.toml", data)
     with figureless():
@@ -526,7 +528,7 @@ def test_every_bad_input_rule_exits_2_with_one_line_before_any_simulation_and_lo
     """Each rule of the issue's "Bad input", on a folder that holds a finished sweep's results:
     exit code 2, one line naming what is wrong, no simulation started (the C batch is replaced by
     one that fails the test), every file of the folder as it was, byte for byte."""
-    from mprc.sweeps import execute
+    from mprc.studies.sweeps import execute
 
     data, out = finished
     change, options, message = BAD_INPUT[rule]
@@ -548,7 +550,7 @@ def test_every_bad_input_rule_exits_2_with_one_line_before_any_simulation_and_lo
     assert {p: p.read_bytes() for p in out.rglob("*") if p.is_file()} == before
 
 
-#: a child that sweeps with its address space bounded to 2 GB (a design that builds its points fails
+#: a child that sweeps with its address space bounded to 2 GB (a plan that builds its points fails
 #: there at once with a MemoryError, not by filling the machine) and prints the peak of the memory it
 #: allocated [bytes] (tracemalloc, numpy's arrays included: ru_maxrss would count the parent's pages
 #: from before the exec)
@@ -564,13 +566,13 @@ print(tracemalloc.get_traced_memory()[1], code)
 
 @pytest.mark.parametrize("change, message", [
     ({"vary": {"gimbal.J_kgm2": {"uniform_pct": 10}, "motor.K_T_Nm_per_A": {"normal_pct": 3}},
-      "design": {"method": "sobol", "n": 10**9}}, "design.n = 1000000000 points is invalid: expected at most 1000000"),
+      "plan": {"method": "sobol", "n": 10**9}}, "plan.n = 1000000000 points is invalid: expected at most 1000000"),
     ({"vary": {"gimbal.J_kgm2": {"linspace": [0.02, 0.03, 10**6]}, "mprc.eps_Omega": {"range": [0.1, 0.3], "n": 10**6}},
-      "design": {"method": "grid"}}, "(1000000 x 1000000 values of gimbal.J_kgm2, mprc.eps_Omega) = 1000000000000 "
+      "plan": {"method": "grid"}}, "(1000000 x 1000000 values of gimbal.J_kgm2, mprc.eps_Omega) = 1000000000000 "
                                      "points is invalid: expected at most 1000000"),
 ])
-def test_a_huge_design_is_refused_from_its_numbers_before_any_point_is_built(tmp_path, change, message):
-    """n = 10^9 or a 10^6 x 10^6 grid, even with --yes (which lifts design.max_runs, not the ceiling): exit
+def test_a_huge_plan_is_refused_from_its_numbers_before_any_point_is_built(tmp_path, change, message):
+    """n = 10^9 or a 10^6 x 10^6 grid, even with --yes (which lifts plan.max_runs, not the ceiling): exit
     code 2 and one line, in a process whose peak memory stays below 200 MB (counting the points from the
     spec's numbers; building them took all the memory)."""
     path = write_spec(tmp_path / "huge.toml", SPEC | change)
@@ -583,46 +585,46 @@ def test_a_huge_design_is_refused_from_its_numbers_before_any_point_is_built(tmp
     assert not (tmp_path / "out").exists()
 
 
-def test_a_huge_design_is_refused_before_the_heavy_modules_load(tmp_path):
-    """The refusal of design.n = 10^9 loads neither pandas (with pyarrow, 0.7 s of the 1.3 s it took),
+def test_a_huge_plan_is_refused_before_the_heavy_modules_load(tmp_path):
+    """The refusal of plan.n = 10^9 loads neither pandas (with pyarrow, 0.7 s of the 1.3 s it took),
     nor scipy, python-control or matplotlib: it needs the spec's numbers only."""
-    path = write_spec(tmp_path / "huge.toml", SPEC | {"design": {"method": "sobol", "n": 10**9}})
+    path = write_spec(tmp_path / "huge.toml", SPEC | {"plan": {"method": "sobol", "n": 10**9}})
     script = ("import sys\nfrom mprc.cli import main\ncode = main(sys.argv[1:])\n"
               "print(code, *sorted({m.split('.')[0] for m in sys.modules} & {'pandas', 'pyarrow', 'scipy', "
               "'control', 'matplotlib'}))")
     proc = subprocess.run([sys.executable, "-c", script, "sweep", str(path), "--out", str(tmp_path / "out")],
                           capture_output=True, text=True, timeout=300)
     assert proc.stdout.split() == ["2"], proc.stdout
-    assert proc.stderr.count("\n") == 1 and "design.n = 1000000000 points is invalid" in proc.stderr
+    assert proc.stderr.count("\n") == 1 and "plan.n = 1000000000 points is invalid" in proc.stderr
 
 
 def test_the_run_limit_is_checked_before_the_points_are_built(monkeypatch):
-    """design.n = 300 000 (sobol) against max_runs = 10 000: refused from the spec's numbers, without
+    """plan.n = 300 000 (sobol) against max_runs = 10 000: refused from the spec's numbers, without
     building a point (3 000 000 points took 12 s and 1.35 GB to be refused)."""
-    from mprc.sweeps import sampling
+    from mprc.studies.sweeps import sampling
 
     def no_points(spec):
-        raise AssertionError("the design's points were built")
+        raise AssertionError("the plan's points were built")
 
-    monkeypatch.setattr(sampling, "design_points", no_points)
-    data = spec() | {"vary": {"gimbal.J_kgm2": {"uniform_pct": 10}}, "design": {"method": "sobol", "n": 3 * 10**5}}
-    with pytest.raises(mprc.InputError, match=r"^design.n = 300000 points takes at least 300000 runs \(one per "
-                                              r"point\): more than design.max_runs = 10000 \(--yes runs it anyway\)$"):
+    monkeypatch.setattr(sampling, "plan_points", no_points)
+    data = spec() | {"vary": {"gimbal.J_kgm2": {"uniform_pct": 10}}, "plan": {"method": "sobol", "n": 3 * 10**5}}
+    with pytest.raises(mprc.InputError, match=r"^plan.n = 300000 points takes at least 300000 runs \(one per "
+                                              r"point\): more than plan.max_runs = 10000 \(--yes runs it anyway\)$"):
         mprc.sweep(data, workers=1)
 
 
-def test_yes_runs_a_design_above_max_runs():
-    from mprc.sweeps.sampling import check_size
+def test_yes_runs_a_plan_above_max_runs():
+    from mprc.studies.sweeps.sampling import check_size
 
-    s = parse_spec(spec() | {"vary": {"gimbal.J_kgm2": {"values": [0.02, 0.03]}}, "design": {"method": "grid", "max_runs": 3}})
-    points = design_points(s)
+    s = parse_spec(spec() | {"vary": {"gimbal.J_kgm2": {"values": [0.02, 0.03]}}, "plan": {"method": "grid", "max_runs": 3}})
+    points = plan_points(s)
     with pytest.raises(mprc.InputError, match="takes 4 runs"):
         check_size(s, points, yes=False)
     check_size(s, points, yes=True)
 
 
 def test_existing_results_are_not_overwritten_and_resume_says_what_changed(tmp_path, capsys, no_figure):
-    data = spec() | {"vary": {"gimbal.J_kgm2": {"values": [0.024]}}, "design": {"method": "grid"}}
+    data = spec() | {"vary": {"gimbal.J_kgm2": {"values": [0.024]}}, "plan": {"method": "grid"}}
     data["scenario"] = data["scenario"] | {"duration_s": 0.3}
     path = write_spec(tmp_path / "s.toml", data)
     out = tmp_path / "out"
@@ -641,7 +643,7 @@ def test_existing_results_are_not_overwritten_and_resume_says_what_changed(tmp_p
 
 def test_an_unreachable_dask_scheduler_is_bad_input(tmp_path, capsys, monkeypatch):
     pytest.importorskip("distributed")
-    from mprc.sweeps import execute
+    from mprc.studies.sweeps import execute
 
     monkeypatch.setattr(execute, "DASK_CONNECT_TIMEOUT_S", 0.1)  # (refused at once: any bound gives it)
     path = write_spec(tmp_path / "s.toml", SPEC)
@@ -652,13 +654,13 @@ def test_an_unreachable_dask_scheduler_is_bad_input(tmp_path, capsys, monkeypatc
 
 
 def test_the_robustness_study_is_the_issue_s():
-    from mprc.sweeps import study
+    from mprc.studies.sweeps import study
 
     s = study("robustness")
-    assert (s.method, s.n, s.mismatch, s.goal_dB) == ("sobol", 1000, True, 30.0)
+    assert (s.sampling_method, s.n, s.mismatch, s.goal_dB) == ("sobol", 1000, True, 30.0)
     assert {"gimbal.J_kgm2", "motor.K_T_Nm_per_A", "motor.R_s_ohm", "sampling.speed_delay_ticks",
             "scenario.rotor_rpm"} <= set(s.keys)
-    pts = pd.DataFrame(design_points(s))
+    pts = pd.DataFrame(plan_points(s))
     assert pts["motor.R_s_ohm"].between(7.4 * 0.8, 7.4 * 1.2).all()
     assert pts["scenario.rotor_rpm"].between(6000, 10000).all()
 
@@ -671,17 +673,17 @@ def test_the_readme_s_spec_file_is_a_valid_spec():
     section = readme[readme.index("## Sweeps and Monte Carlo"):]
     block = re.search(r"```toml\n(.*?)```", section, flags=re.S)[1]
     s = parse_spec(tomllib.loads(block))
-    assert (s.method, s.n, s.mismatch, s.goal_dB, s.map) == ("sobol", 1000, True, 30.0,
+    assert (s.sampling_method, s.n, s.mismatch, s.goal_dB, s.map) == ("sobol", 1000, True, 30.0,
                                                              ("scenario.rotor_rpm", "gimbal.J_kgm2"))
-    assert s.base["mprc.eps_v"] == 8000 and len(design_points(s)) == 1000
+    assert s.base["mprc.eps_v"] == 8000 and len(plan_points(s)) == 1000
 
 
 def test_readme_documents_every_spec_key():
-    from mprc.sweeps.spec import DESIGN_DEFAULTS, DISTRIBUTIONS, SCENARIO_DEFAULTS
+    from mprc.studies.sweeps.spec import PLAN_DEFAULTS, DISTRIBUTIONS, SCENARIO_DEFAULTS
 
     readme = (Path(__file__).parents[1] / "README.md").read_text()
     section = readme[readme.index("## Sweeps and Monte Carlo"):]
     section = section[:section.index("\n## ", 4)]
-    for key in [*SCENARIO_DEFAULTS, *DESIGN_DEFAULTS, *DISTRIBUTIONS, "preset", "config", "set", "harmonics_rad_s",
+    for key in [*SCENARIO_DEFAULTS, *PLAN_DEFAULTS, *DISTRIBUTIONS, "preset", "config", "set", "harmonics_rad_s",
                 "goal_dB", "map", "mean", "--workers", "--dask", "--resume", "--force", "--yes", "--study"]:
         assert (key in section) if key.startswith("--") else (f"`{key}`" in section or f"{key} =" in section), key

@@ -10,7 +10,7 @@ import pytest
 import mprc
 from mprc.sim.kernel import run_kernel
 from mprc.sim.recording import Recorder
-from mprc.sweeps.batch import Run, run_batch
+from mprc.studies.sweeps.batch import Run, run_batch
 
 RPM = mprc.RPM
 

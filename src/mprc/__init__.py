@@ -6,11 +6,12 @@ from mprc.sim.plant import Plant
 from mprc.sim.result import Result
 from mprc.sim.run import run_scenario
 from mprc.sim.scenario import Profile, Scenario
-from mprc.sweeps import SweepResult, sweep
+from mprc.studies.sweeps import SweepResult, sweep
 from mprc.units import RPM
+from mprc.version import __version__
 
 __all__ = ["Config", "ConfigError", "InputError", "Plant", "Profile", "RPM", "Result", "Scenario", "load_config",
-           "preset", "simulate", "design", "sweep", "SweepResult"]
+           "preset", "simulate", "design", "sweep", "SweepResult", "__version__"]
 
 
 def simulate(config: Config | str = DEFAULT_PRESET, scenario: Scenario | None = None, schedules=None,
@@ -73,4 +74,3 @@ def design(config: Config | str = DEFAULT_PRESET, **options):
     from mprc.analysis.design import design as _design  # the loop models import python-control: only when asked
 
     return _design(preset(config) if isinstance(config, str) else config, **options)
-__version__ = "0.1.0"

@@ -125,8 +125,8 @@ def fit_harmonics(t_s: ArrayLike, x: ArrayLike, freqs_rad_s: ArrayLike,
         raise InputError(f"harmonic {w.max():g} rad/s is at or above the Nyquist frequency {nyquist:.6g} rad/s "
                          "of these samples: it would alias")
     trend = (t - 0.5 * (t.min() + t.max())) / span_s if detrend else None
-    design, rhs = _design(np.atleast_2d(x), lambda rows: np.outer(t[rows], w), w, trend)
-    fits = [_solve(design, r) for r in rhs]
+    equations, rhs = _normal_equations(np.atleast_2d(x), lambda rows: np.outer(t[rows], w), w, trend)
+    fits = [_solve(equations, r) for r in rhs]
     return fits if x.ndim == 2 else fits[0]
 
 
@@ -170,9 +170,9 @@ def fit_angle_harmonics(t_s: ArrayLike, x: ArrayLike, angles_rad: Sequence[Array
     if any(np.ptp(a) < 2 * math.pi for a in angles):
         raise InputError("an angle track covers less than one period in the window: it cannot be resolved")
     travel = np.array([np.abs(np.diff(a)).sum() for a in angles])  # = |net turn| while it never reverses
-    design, rhs = _design(x[np.newaxis], lambda rows: np.column_stack([a[rows] for a in angles]), travel / span_s,
-                          (t - 0.5 * (t.min() + t.max())) / span_s)
-    return _solve(design, rhs[0])
+    equations, rhs = _normal_equations(x[np.newaxis], lambda rows: np.column_stack([a[rows] for a in angles]),
+                                       travel / span_s, (t - 0.5 * (t.min() + t.max())) / span_s)
+    return _solve(equations, rhs[0])
 
 
 #: rows of the design matrix formed at once (the fit's memory does not grow with the samples)
@@ -182,7 +182,7 @@ MAX_CONDITION = 1e6
 
 
 @dataclass
-class _Design:
+class _NormalEquations:
     """The equilibrated normal matrix of a fit's design matrix ``D`` and the column scale."""
 
     freqs: np.ndarray
@@ -190,7 +190,8 @@ class _Design:
     normal: np.ndarray
 
 
-def _design(x: np.ndarray, angles, freqs: np.ndarray, trend: np.ndarray | None) -> tuple[_Design, np.ndarray]:
+def _normal_equations(x: np.ndarray, angles, freqs: np.ndarray,
+                      trend: np.ndarray | None) -> tuple[_NormalEquations, np.ndarray]:
     """The normal equations ``D^T D c = D^T x_i`` of the design matrix ``D = [1, trend, cos(angles),
     sin(angles)]``, checked, and their right-hand sides, one row per signal ``x_i`` of ``x``
     (shape (k, n): the signals on the same samples share ``D``).
@@ -222,16 +223,16 @@ def _design(x: np.ndarray, angles, freqs: np.ndarray, trend: np.ndarray | None) 
     if not eig[0] > eig[-1] / MAX_CONDITION ** 2:
         raise InputError(f"harmonics {', '.join(f'{f:g}' for f in freqs)} rad/s cannot be told "
                          "apart on these samples (aliases of each other or of the constant)")
-    return _Design(freqs, scale, normal), rhs
+    return _NormalEquations(freqs, scale, normal), rhs
 
 
-def _solve(design: _Design, rhs: np.ndarray) -> list[Harmonic]:
-    """The fitted components of the normal equations ``design`` with right-hand side ``rhs``."""
-    m = len(design.freqs)
-    coef = design.scale * np.linalg.solve(design.normal, rhs * design.scale)
+def _solve(equations: _NormalEquations, rhs: np.ndarray) -> list[Harmonic]:
+    """The fitted components of the normal equations ``equations`` with right-hand side ``rhs``."""
+    m = len(equations.freqs)
+    coef = equations.scale * np.linalg.solve(equations.normal, rhs * equations.scale)
     a, b = coef[-2 * m:-m], coef[-m:]
     return [Harmonic(float(f), float(math.hypot(ak, bk)), float(math.atan2(ak, bk)))
-            for f, ak, bk in zip(design.freqs, a, b)]
+            for f, ak, bk in zip(equations.freqs, a, b)]
 
 
 def _signals(name: str, values: ArrayLike) -> np.ndarray:

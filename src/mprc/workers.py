@@ -1,7 +1,7 @@
 """Worker processes on this machine's cores: how many there are, and calls run in the background while
 this process goes on (`mprc reproduce`'s floor checks, `mprc compare`'s robustness study and
 instruction counts). The sweeps' pool, which retries the chunks of a killed worker, is
-`mprc.sweeps.execute`."""
+`mprc.studies.sweeps.execute`."""
 
 from __future__ import annotations
 

@@ -8,6 +8,7 @@ alternatives, one module per job (each name is imported from its module):
   `piecewise_schedule`, `gain_limits`;
 - `envelope` (the stability scan over the speed envelope), `saturation` (the voltage and current
   the design needs against the drive's limits), `prediction` (harmonic amplitudes and time
-  constants), `alternatives` (the repetitive controller's and the observer's loops);
+  constants), `alternatives` (the repetitive controller's and the observer's loops),
+  `feedforward_calibration` (the feedforward table fitted to a calibration move, `mprc calibrate`);
 - `design` (the design report, `mprc.design(cfg)`) and `design_figures`.
 """

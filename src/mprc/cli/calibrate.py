@@ -39,7 +39,7 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from mprc.alternatives.anticogging import calibrate
+    from mprc.analysis.feedforward_calibration import calibrate
     from mprc.config import save_config
     from mprc.errors import InputError
 

@@ -40,7 +40,7 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from mprc.alternatives.compare import check_methods, compare, write_comparison
+    from mprc.studies.comparison.compare import check_methods, compare, write_comparison
     from mprc.workers import workers_count
 
     cfg = config_from_args(args)

@@ -23,8 +23,8 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from mprc.reproduction.report import write_report
-    from mprc.reproduction.reproduce import reproduce
+    from mprc.studies.reproduction.report import write_report
+    from mprc.studies.reproduction.reproduce import reproduce
 
     from mprc.workers import workers_count
 

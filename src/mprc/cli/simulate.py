@@ -77,9 +77,9 @@ def register(sub) -> None:
 
 def plant_from_args(args, cfg):
     """The simulated plant: ``cfg`` with the ``--plant-set`` fields (``cfg`` itself without them).
-    InputError for a key of the controller or the drive (`mprc.sweeps.spec.is_controller_key`),
+    InputError for a key of the controller or the drive (`mprc.studies.sweeps.spec.is_controller_key`),
     which the plant does not read: it belongs in --set."""
-    from mprc.sweeps.spec import is_controller_key
+    from mprc.studies.sweeps.spec import is_controller_key
 
     overrides = parse_overrides(args.plant_set, "--plant-set")
     for key in overrides:
@@ -109,7 +109,7 @@ def run(args) -> int:
             raise InputError(f"--harmonics {short[0]:g} rad/s has a period longer than the {t1 - t0:g} s "
                              f"steady window: lengthen --duration or move --steady-from")
     if args.controller == "rc":
-        from mprc.alternatives.compare import check_rc_stable
+        from mprc.studies.comparison.compare import check_rc_stable
 
         check_rc_stable(cfg, scenario)
     _check_run(plant, cfg, scenario, schedules, args.precision)

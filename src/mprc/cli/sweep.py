@@ -12,7 +12,7 @@ from mprc.interrupts import deferred_interrupt
 def register(sub) -> None:
     p = sub.add_parser(
         "sweep", help="sweeps and Monte Carlo: many runs over varied fields, the verdict and suppression of each",
-        description="Run the design of SPEC.toml ([base], [scenario], [vary], [design], [metrics]: README, "
+        description="Run the plan of SPEC.toml ([base], [scenario], [vary], [plan], [metrics]: README, "
                     "'Sweeps and Monte Carlo') on all local cores or a Dask cluster. Each finished chunk of runs "
                     "is written at once to --out/chunks/ (Parquet); at the end results.parquet, summary.json, "
                     "the figures and report.html appear together. Ctrl-C lets the running chunks finish and "
@@ -29,13 +29,13 @@ def register(sub) -> None:
     p.add_argument("--out", default="mprc-out/sweep", metavar="DIR", help="results folder (default mprc-out/sweep)")
     p.add_argument("--resume", action="store_true", help="continue the sweep in --out: run only what is missing")
     p.add_argument("--force", action="store_true", help="start again in an --out that holds a sweep's results")
-    p.add_argument("--yes", action="store_true", help="run a design of more than design.max_runs runs")
+    p.add_argument("--yes", action="store_true", help="run a plan of more than plan.max_runs runs")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
-    from mprc.sweeps import load_spec, study, sweep
+    from mprc.studies.sweeps import load_spec, study, sweep
 
     if (args.spec is None) == (args.study is None):
         raise InputError("expected SPEC.toml or --study NAME (one of them)")
@@ -67,11 +67,11 @@ def run(args) -> int:
 
 
 def _print_summary(result) -> None:
-    from mprc.sweeps.metrics import harmonic_label
+    from mprc.studies.sweeps.metrics import harmonic_label
 
     s, spec = result.summary, result.spec
     failed = f", {s['failed']} failed" if s["failed"] else ""
-    print(f"{spec.method} design, {s['ran']} of {s['points']} points: {100 * s['fraction_settled']:.1f} % settled"
+    print(f"{spec.sampling_method} plan, {s['ran']} of {s['points']} points: {100 * s['fraction_settled']:.1f} % settled"
           f" ({', '.join(f'{k} {v}' for k, v in s['verdicts'].items())}){failed}")
     for name, q in s["suppression_dB"].items():
         print(f"  suppression at {harmonic_label(name)}: 5th percentile {q['p5']:.1f} dB, median {q['median']:.1f} dB, "

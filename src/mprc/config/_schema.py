@@ -4,7 +4,7 @@ valid range and meaning. Names are ``section.symbol_unit`` and every value is SI
 The ``paper`` preset holds Tables 1 and 2 of Cui et al., Energies 2018, 11, 32. Values the
 paper does not give are marked *assumed*; the disturbance amplitudes are *calibrated*: they
 are the torques that make the paper's PI-only simulation ripple come out of this model
-(see ``mprc.reproduction.calibration`` for the procedure, which inverts the predicted PI amplitudes).
+(see ``mprc.studies.reproduction.disturbance_calibration`` for the procedure, which inverts the predicted PI amplitudes).
 The field descriptions say what a value means for any motor; the defaults' origins are these:
 
 - ``cogging``: one row, n = 1, 1.13 N m: the 60 omega torque that gives the paper's PI-only

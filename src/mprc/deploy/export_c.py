@@ -523,6 +523,6 @@ def write_testbench(cfg: Config, scenario, out_dir, *, name: str = "mprc_design"
 
 
 def _version() -> str:
-    from mprc import __version__
+    from mprc.version import __version__
 
     return __version__

@@ -14,7 +14,7 @@ The torque the current holds, T = i_q (K_T + F(theta)), has a part that scales w
 the flux harmonics' F(theta) = 1.5 p sum (k psi_q,k + psi_d,k) cos(k p theta) [N m/A] of the
 configuration's ``[[flux]]`` rows (`flux_torque_per_A`), whose orders k p theta can be multiples of
 the cogging order. The cogging, which does not depend on the current, is identified from the
-harmonic fit of i_q (K_T + F(theta)), not of K_T i_q (`Calibration.torque_Nm`); the table stays the
+harmonic fit of i_q (K_T + F(theta)), not of K_T i_q (`FeedforwardCalibration.torque_Nm`); the table stays the
 current the move needed, which is what cancels the cogging through the same F.
 """
 
@@ -31,11 +31,11 @@ from mprc.config.capacities import FF_BINS_MAX
 from mprc.errors import InputError
 from mprc.sim.scenario import Profile, Scenario
 
-__all__ = ["Calibration", "calibrate", "check_fit", "fit_table", "flux_torque_per_A", "simulated_move"]
+__all__ = ["FeedforwardCalibration", "calibrate", "check_fit", "fit_table", "flux_torque_per_A", "simulated_move"]
 
 
 @dataclass(frozen=True)
-class Calibration:
+class FeedforwardCalibration:
     """A fitted feedforward table.
 
     Attributes
@@ -115,7 +115,7 @@ def check_fit(order: int, bins: int, pairs: int) -> None:
 
 
 def fit_table(theta_rad, iq_A, direction, order: int, bins: int, pairs: int, K_T_Nm_per_A: float,
-              flux_Nm_per_A=()) -> Calibration:
+              flux_Nm_per_A=()) -> FeedforwardCalibration:
     """Fit the table from samples of the mechanical angle, the current command and the direction (+1, -1):
     K = ``pairs`` harmonic pairs of order theta, or with ``pairs`` 0 the N = ``bins`` entries themselves;
     and the cogging torque from i_q (K_T + F(theta)), F the current-dependent torque per ampere
@@ -154,7 +154,7 @@ def fit_table(theta_rad, iq_A, direction, order: int, bins: int, pairs: int, K_T
     harm = tuple((k, float(math.hypot(c[2 * k - 1], c[2 * k])), float(math.atan2(c[2 * k], c[2 * k - 1])))
                  for k in range(1, pairs_reported + 1))
     torque_Nm = tuple(float(math.hypot(t[2 * k - 1], t[2 * k])) for k in range(1, pairs_reported + 1))
-    return Calibration(order, tuple(float(v) for v in table), harm, torque_Nm, periods,
+    return FeedforwardCalibration(order, tuple(float(v) for v in table), harm, torque_Nm, periods,
                        tuple((int(m), float(F)) for m, F in flux_Nm_per_A), float(0.5 * (means[0] - means[1])))
 
 
@@ -179,7 +179,7 @@ def simulated_move(cfg: Config, speed_rad_s: float = 0.5, turns: float = 2.0, se
 
 
 def calibrate(cfg: Config, speed_rad_s: float = 0.5, turns: float = 2.0, bins: int = 256, pairs: int = 4,
-              order: int = 0, log: Path | None = None, columns=("theta_rad", "i_q_ref_A", "omega_ref_rad_s")) -> Calibration:
+              order: int = 0, log: Path | None = None, columns=("theta_rad", "i_q_ref_A", "omega_ref_rad_s")) -> FeedforwardCalibration:
     """The feedforward table of ``cfg``'s plant from a simulated move (or from ``log``: a CSV, .npz or
     .parquet time series with the columns ``columns``: mechanical angle [rad], current command [A], and
     the speed (its sign gives the direction)). ``order`` 0: the cogging order Nco. The cogging torque is

@@ -1,3 +1,3 @@
 """The paper's section 4 reproduced (`mprc reproduce`): its published values (`paper`), the disturbances
-calibrated to them (`calibration`), the four cases (`cases`), Figures 9-11 and 13-16 (`figures`), the
+calibrated to them (`disturbance_calibration`), the four cases (`cases`), Figures 9-11 and 13-16 (`figures`), the
 whole run (`reproduce`) and its HTML report (`report`)."""

@@ -11,7 +11,7 @@ from typing import Any
 
 from mprc.errors import InputError
 from mprc.outputs import write_text_atomic
-from mprc.sweeps.spec import Spec
+from mprc.studies.sweeps.spec import Spec
 
 __all__ = ["Store", "RECORD", "CHUNKS"]
 

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from mprc.plotting import save_png, subplots
-from mprc.sweeps.metrics import harmonic_label
+from mprc.studies.sweeps.metrics import harmonic_label
 
 __all__ = ["figures", "report_html", "summary_tables"]
 
@@ -81,7 +81,7 @@ def summary_tables(summary: dict, spec, goal_dB: float | None = None) -> list:
     from mprc.tables import Table
 
     verdicts = ", ".join(f"{k} {v}" for k, v in summary["verdicts"].items()) or "-"
-    rows = [["design", f"{spec.method}, {summary['points']} points, seed {spec.seed}, "
+    rows = [["plan", f"{spec.sampling_method}, {summary['points']} points, seed {spec.seed}, "
                        f"{'controller designed on the nominal plant' if spec.mismatch else 'controller redesigned per point'}"],
             ["varied", ", ".join(spec.keys)],
             ["ran", f"{summary['ran']} of {summary['points']} points"

@@ -12,7 +12,7 @@ from mprc.errors import InputError
 from mprc.harmonics import fit_harmonics
 from mprc.sim.result import Result
 from mprc.sim.scenario import Scenario
-from mprc.sweeps.spec import Spec, is_controller_key
+from mprc.studies.sweeps.spec import Spec, is_controller_key
 
 __all__ = ["harmonic_name", "harmonic_label", "frequencies", "run_metrics", "add_suppression", "summarize", "command_line",
            "WORST_POINTS"]
@@ -145,7 +145,7 @@ def add_suppression(row: dict[str, Any], names: list[str]) -> None:
 
 def command_line(spec: Spec, values: dict[str, Any]) -> str:
     """The `mprc simulate` command that runs the MPRC run of a point as the sweep ran it: the
-    point's controller keys (`mprc.sweeps.spec.is_controller_key`) as ``--set``; its plant keys
+    point's controller keys (`mprc.studies.sweeps.spec.is_controller_key`) as ``--set``; its plant keys
     as ``--plant-set`` with ``mismatch`` (the controller and its schedules, ``--schedule auto``
     too, stay designed on the nominal plant), else as ``--set`` (designed on the point's plant)."""
     sc = spec.point_scenario_table(values)

@@ -25,16 +25,16 @@ from dataclasses import dataclass
 from mprc.analysis.discrete import DiscreteLoop
 from mprc.analysis.prediction import predict_harmonics
 from mprc.config import Config
-from mprc.reproduction.paper import SIMULATION, TABLE3
+from mprc.studies.reproduction.paper import SIMULATION, TABLE3
 from mprc.units import RPM
 
-__all__ = ["Calibration", "calibrate", "ROTOR_RPMS"]
+__all__ = ["DisturbanceCalibration", "calibrate_disturbances", "ROTOR_RPMS"]
 
 ROTOR_RPMS = (6000, 10000)
 
 
 @dataclass(frozen=True)
-class Calibration:
+class DisturbanceCalibration:
     """Calibrated disturbance amplitudes and the paper values they reproduce.
 
     Attributes
@@ -73,7 +73,7 @@ def _targets(source: str) -> dict[str, float]:
     raise ValueError(f"source = {source!r} is invalid: expected 'simulation' or 'experiment'")
 
 
-def calibrate(cfg: Config, source: str, passes: int = 2) -> Calibration:
+def calibrate_disturbances(cfg: Config, source: str, passes: int = 2) -> DisturbanceCalibration:
     """Invert the predicted PI amplitudes of ``cfg``'s loop at omega = 1 rad/s onto ``source``'s values."""
     targets = _targets(source)
     gains: dict[str, float] = {}
@@ -84,7 +84,7 @@ def calibrate(cfg: Config, source: str, passes: int = 2) -> Calibration:
         gains["60"] = float(abs(loop.torque_to_speed(60.0)))
         gains[str(rpm)] = float(abs(loop.torque_to_speed(w_rotor)))
         jrar[rpm] = targets[str(rpm)] / (gains[str(rpm)] * w_rotor ** 2)
-    cal = Calibration(source, targets["60"] / gains["60"], jrar, targets, gains)
+    cal = DisturbanceCalibration(source, targets["60"] / gains["60"], jrar, targets, gains)
     w60 = 6.0 * cfg["motor.pole_pairs"]
     for _ in range(passes):
         scale60 = []
@@ -93,5 +93,5 @@ def calibrate(cfg: Config, source: str, passes: int = 2) -> Calibration:
             pred = predict_harmonics(cal.config(cfg, rpm), 1.0, w_rotor, signals=("omega_rad_s",))
             scale60.append(targets["60"] / pred.amplitude("omega_rad_s", w60))
             jrar[rpm] *= targets[str(rpm)] / pred.amplitude("omega_rad_s", w_rotor)
-        cal = Calibration(source, cal.cogging_T_Nm * sum(scale60) / len(scale60), jrar, targets, gains)
+        cal = DisturbanceCalibration(source, cal.cogging_T_Nm * sum(scale60) / len(scale60), jrar, targets, gains)
     return cal

@@ -15,13 +15,14 @@ from pathlib import Path
 import numpy as np
 
 from mprc.plotting import save_png, subplots
-from mprc.reproduction.cases import CaseRun
+from mprc.studies.reproduction.cases import CaseRun
 
 __all__ = ["SpectrumPanel", "PlottedFigure", "amplitude_spectrum", "amplitude_at", "fig9_case1",
            "fig_speed_cases", "fig12_case4", "fig_realistic"]
 
 DPI = 100
-METHODS = ("PI", "MPRC+PI")
+#: the two runs of a case by the paper's labels (the keys of `CaseRun.harmonics` and `CaseRun.extra`)
+CASE_RUNS = ("PI", "MPRC+PI")
 ZERO_PAD = 8
 """Zero padding of the plotted spectrum (points per FFT bin), so its peaks are drawn at their height."""
 
@@ -142,7 +143,7 @@ def _spectrum_panel(ax, run: CaseRun, signal: str, label: str, freqs: list[float
     over ``xlim_rad_s``, with ``log_x`` on a log frequency axis drawn by peak hold."""
     window = run.mprc.steady_window_s
     plotted = {}
-    for method, color in zip(METHODS, ("0.55", "C3")):
+    for method, color in zip(CASE_RUNS, ("0.55", "C3")):
         r = run.pi if method == "PI" else run.mprc
         x = _signal(r, signal)
         w, a = amplitude_spectrum(r.t_s, x, window, xlim_rad_s[1])
@@ -184,7 +185,7 @@ def fig9_case1(run: CaseRun, path: Path) -> PlottedFigure:
 
     Parameters
     ----------
-    run : CaseRun - case 1 (``mprc.reproduction.cases.run_case1``)
+    run : CaseRun - case 1 (``mprc.studies.reproduction.cases.run_case1``)
     path : Path - the PNG to write
 
     Returns
@@ -194,7 +195,7 @@ def fig9_case1(run: CaseRun, path: Path) -> PlottedFigure:
     fig, axes = subplots(2, 1, figsize=(8, 7), sharex=True)
     panels = []
     for ax, (signal, key, label) in zip(axes, (("i_d_A", "id_A", "i_d"), ("i_q_error_A", "iq_error_A", "i_q_ref - i_q"))):
-        table = {m: run.extra[m][key] for m in METHODS}
+        table = {m: run.extra[m][key] for m in CASE_RUNS}
         panels.append(_spectrum_panel(ax, run, signal, label, run.freqs_rad_s, table, (0.0, 400.0), "A"))
     axes[-1].set_xlabel("frequency [rad/s]")
     fig.suptitle("Case 1: 1 rad/s, rotor at rest; current PI against current MPRC+PI")
@@ -208,7 +209,7 @@ def fig_speed_cases(runs: list[CaseRun], path: Path, title: str, min_rad_s: floa
 
     Parameters
     ----------
-    runs : list of CaseRun - case 2 or case 3 runs (``mprc.reproduction.cases.run_steady_case``)
+    runs : list of CaseRun - case 2 or case 3 runs (``mprc.studies.reproduction.cases.run_steady_case``)
     path : Path - the PNG to write
     title : str - the figure's title
     min_rad_s : float - lowest plotted frequency [rad/s] (case 3's 0.6 rad/s, 1.1 periods in the
@@ -227,7 +228,7 @@ def fig_speed_cases(runs: list[CaseRun], path: Path, title: str, min_rad_s: floa
         top = max(run.freqs_rad_s)
         xlim = (top - zoom_rad_s, top + zoom_rad_s) if zoom_rad_s else (min_rad_s, 1.5 * top)
         drawn = [i for i, w in enumerate(run.freqs_rad_s) if xlim[0] <= w <= xlim[1]]
-        table = {m: [run.harmonics[m][i] for i in drawn] for m in METHODS}
+        table = {m: [run.harmonics[m][i] for i in drawn] for m in CASE_RUNS}
         label = f"true speed, rotor {run.extra['rotor_rpm']:g} rpm"
         panels.append(_spectrum_panel(ax, run, "omega_rad_s", label, [run.freqs_rad_s[i] for i in drawn], table,
                                       xlim, "rad/s", log_x=not zoom_rad_s))

@@ -63,7 +63,7 @@ METHOD_DETAILS = ("method", "verdict", "reversal_max_error_rad_s", "settling_cog
 
 #: what a ``percent`` column's name gets after it in the tables
 PERCENT = " [%]"
-#: the text of a cell whose run did not settle (`mprc.alternatives.compare.not_settled`)
+#: the text of a cell whose run did not settle (`mprc.studies.comparison.compare.not_settled`)
 NOT_SETTLED = "not settled"
 
 _PREFIXES = {-12: "p", -9: "n", -6: "µ", -3: "m", 0: "", 3: "k", 6: "M"}

@@ -17,13 +17,13 @@ from mprc.controllers.schedule_choice import paper_schedules
 from mprc.analysis.schedule_resolution import resolve_schedules
 from mprc.sim.result import Result
 from mprc.config.schedules import load_schedules
-from mprc.sweeps.batch import Run, run_batch
-from mprc.sweeps.metrics import add_suppression, frequencies, harmonic_name, run_metrics
+from mprc.studies.sweeps.batch import Run, run_batch
+from mprc.studies.sweeps.metrics import add_suppression, frequencies, harmonic_name, run_metrics
 from mprc.sim.scenario import Scenario
-from mprc.sweeps.spec import Spec, is_controller_key
+from mprc.studies.sweeps.spec import Spec, is_controller_key
 from mprc.workers import forkserver, quiet_worker
 
-__all__ = ["Task", "plan", "run_chunk", "run_points", "run_point", "pi_scenario", "execute"]
+__all__ = ["Task", "chunk_tasks", "run_chunk", "run_points", "run_point", "pi_scenario", "execute"]
 
 #: times a chunk runs again in a new local pool after its worker died
 POOL_RETRIES = 2
@@ -40,8 +40,8 @@ class Task:
     points: tuple[tuple[int, dict], ...]
 
 
-def plan(spec: Spec, points: list[dict]) -> list[Task]:
-    """The chunks of ``points``: at least ``design.chunk`` runs each, a point's PI reference in the
+def chunk_tasks(spec: Spec, points: list[dict]) -> list[Task]:
+    """The chunks of ``points``: at least ``plan.chunk`` runs each, a point's PI reference in the
     chunk of every point that shares it (so that it runs once: points are grouped by it)."""
     groups: dict[tuple, list[int]] = {}
     for i, p in enumerate(points):
@@ -66,7 +66,7 @@ def check_points(spec: Spec, points: list[dict]) -> None:
             spec.controller_config(plant, values)
             frequencies(spec, spec.scenario_at(values))
         except InputError as exc:
-            raise InputError(f"design point {i} ({', '.join(f'{k} = {v!r}' for k, v in values.items())}): {exc}") from None
+            raise InputError(f"point {i} ({', '.join(f'{k} = {v!r}' for k, v in values.items())}): {exc}") from None
 
 
 _SCHEDULES: dict[str, Any] = {}
@@ -103,7 +103,7 @@ def pi_scenario(scenario: Scenario) -> Scenario:
 
 def run_points(spec: Spec, jobs: list[tuple[dict, Scenario]]) -> list[Result | Exception]:
     """The runs of ``jobs``, ``(values, scenario)`` each (the point's scenario, or its
-    `pi_scenario` for the PI reference), in one call of the C kernel (`mprc.sweeps.batch`): each
+    `pi_scenario` for the PI reference), in one call of the C kernel (`mprc.studies.sweeps.batch`): each
     a Result of its steady window at every tick, or the exception that stopped it."""
     runs: list[Run | Exception] = []
     plants, designs, schedules = {}, {}, {}  # built once a call: by the values they depend on (the C batch
@@ -141,7 +141,7 @@ def run_chunk(task: Task) -> list[dict]:
     Every run of the chunk goes to the C kernel in one call."""
     spec = task.spec
     names = [harmonic_name(h) for h in spec.harmonics]
-    with_reference = spec.with_reference  # every compensation against its PI reference (unless design.reference = false)
+    with_reference = spec.with_reference  # every compensation against its PI reference (unless plan.reference = false)
     jobs, references, rows, points = [], {}, [], []
     for index, values in task.points:
         row = {"point": index, "seed": spec.seed, "chunk": task.chunk, **values, "status": "ok", "error": None}
@@ -210,7 +210,7 @@ def _on_pool(tasks: list[Task], workers: int):
     every chunk in it: a new pool runs them again, each at most ``POOL_RETRIES`` times."""
     from concurrent.futures.process import BrokenProcessPool
 
-    context = forkserver(["mprc.sweeps.execute"])
+    context = forkserver(["mprc.studies.sweeps.execute"])
     flag = active_interrupt_flag()
     tries = {t.chunk: 0 for t in tasks}
     queue = list(tasks)

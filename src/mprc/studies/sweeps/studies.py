@@ -6,7 +6,7 @@ import json
 
 from mprc.config import DEFAULT_PRESET
 from mprc.errors import InputError
-from mprc.sweeps.spec import Spec, parse_spec
+from mprc.studies.sweeps.spec import Spec, parse_spec
 
 __all__ = ["STUDIES", "ROBUSTNESS_GOAL_DB", "study"]
 
@@ -34,7 +34,7 @@ STUDIES: dict[str, dict] = {
             "sampling.speed_delay_ticks": {"values": [0, 1]},
             "scenario.rotor_rpm": {"range": [6000, 10000]},
         },
-        "design": {"method": "sobol", "n": 1000, "seed": 1, "mismatch": True},
+        "plan": {"method": "sobol", "n": 1000, "seed": 1, "mismatch": True},
         "metrics": {"harmonics_rad_s": [60, "rotor"], "goal_dB": ROBUSTNESS_GOAL_DB,
                     "map": ["scenario.rotor_rpm", "gimbal.J_kgm2"]},
     },

@@ -9,17 +9,17 @@ from pathlib import Path
 
 import numpy as np
 
-from mprc.reproduction import figures
-from mprc.reproduction.figures import PlottedFigure
+from mprc.studies.reproduction import figures
+from mprc.studies.reproduction.figures import PlottedFigure
 from mprc.analysis.envelope import default_grid, stability_scan
 from mprc.analysis.schedule_resolution import resolve_schedules
 from mprc.analysis.pi_forms import pi_form_table
-from mprc.reproduction.calibration import ROTOR_RPMS, Calibration, calibrate
-from mprc.reproduction.cases import FLOOR_DURATIONS, CaseRun, run_case1, run_case4, run_floor_check, run_steady_case
+from mprc.studies.reproduction.disturbance_calibration import ROTOR_RPMS, DisturbanceCalibration, calibrate_disturbances
+from mprc.studies.reproduction.cases import FLOOR_DURATIONS, CaseRun, run_case1, run_case4, run_floor_check, run_steady_case
 from mprc.config import Config, preset
 from mprc.controllers.schedule_choice import paper_schedules
-from mprc.reproduction.paper import SIMULATION, TABLE3, TABLE4
-from mprc.reproduction.suppression_gap import suppression_gap
+from mprc.studies.reproduction.paper import SIMULATION, TABLE3, TABLE4
+from mprc.studies.reproduction.suppression_gap import suppression_gap
 from mprc.sim.scenario import Profile, Scenario
 from mprc.sim.run import run_scenario
 from mprc.workers import background, workers_count
@@ -41,7 +41,7 @@ class Reproduction:
     config: Config
     realistic_config: Config
     quick: bool
-    calibrations: dict[str, Calibration]
+    calibrations: dict[str, DisturbanceCalibration]
     case1: CaseRun
     case2: dict[int, CaseRun]
     case3: dict[int, CaseRun]
@@ -54,7 +54,7 @@ class Reproduction:
     spectra: dict[str, PlottedFigure] = field(default_factory=dict)  # what Figures 9-11 plot
     seconds: float = 0.0
     pi_forms: dict = field(default_factory=dict)  # mprc.analysis.pi_forms.pi_form_table of the paper preset
-    suppression_gap: dict = field(default_factory=dict)  # mprc.reproduction.suppression_gap.suppression_gap
+    suppression_gap: dict = field(default_factory=dict)  # mprc.studies.reproduction.suppression_gap.suppression_gap
 
     def table(self, number: int, runs: dict[int, CaseRun] | None = None) -> list[dict]:
         """Table 3 (case 2) or 4 (case 3) in the paper's layout, from ``runs`` (default: ideal)."""
@@ -128,7 +128,7 @@ def reproduce(out_dir: str | Path = "mprc-out/reproduce", config: Config | None 
     safe for the 1 kHz loop) runs with ideal sensors and the disturbances calibrated to the
     paper's simulation section; ``realistic_config`` (default: ``realistic``) with the paper's
     sensors and the disturbances calibrated to its experiment, and reruns case 2 on it once per
-    candidate imperfection (`mprc.reproduction.suppression_gap`). ``workers``: with more than one
+    candidate imperfection (`mprc.studies.reproduction.suppression_gap`). ``workers``: with more than one
     (``mprc reproduce``'s default: all cores), the floor checks (`run_floor_check`, over half of
     the work) run in ``workers - 1`` worker processes (one per rotor speed at most) while this
     process runs the rest; a script that does this calls `reproduce` under
@@ -143,9 +143,9 @@ def reproduce(out_dir: str | Path = "mprc-out/reproduce", config: Config | None 
     real = realistic_config or preset("realistic")
     total = 9
     progress(1, total, "calibrating the disturbances to the paper's PI results")
-    cal = {"simulation": calibrate(cfg, "simulation"), "experiment": calibrate(real, "experiment")}
+    cal = {"simulation": calibrate_disturbances(cfg, "simulation"), "experiment": calibrate_disturbances(real, "experiment")}
     # this process works too: the floor checks take the other workers, one per rotor speed at most
-    with background(min(workers - 1, len(ROTOR_RPMS)), ["mprc.reproduction.cases"]) as submit:
+    with background(min(workers - 1, len(ROTOR_RPMS)), ["mprc.studies.reproduction.cases"]) as submit:
         # the longest runs first, in the workers; the rest runs here meanwhile
         floor = {rpm: submit(run_floor_check, cal["experiment"].config(real, rpm), 0.01, rpm, None, quick)
                  for rpm in ROTOR_RPMS}
@@ -158,7 +158,7 @@ def reproduce(out_dir: str | Path = "mprc-out/reproduce", config: Config | None 
     return rep
 
 
-def _cases_and_analysis(cfg: Config, real: Config, cal: dict[str, Calibration], quick: bool, progress, total: int):
+def _cases_and_analysis(cfg: Config, real: Config, cal: dict[str, DisturbanceCalibration], quick: bool, progress, total: int):
     """Cases 1-4, the realistic cases 2 and 3, the design analysis and the PI forms (`reproduce`'s
     steps 2-7; the floor checks are `reproduce`'s own): the `Reproduction` and the design's result."""
     from mprc.analysis.design import design

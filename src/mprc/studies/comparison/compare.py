@@ -29,7 +29,7 @@ from mprc.units import RPM
 from mprc.sim.scenario import Profile, Scenario
 from mprc.controllers.methods import canonical_controller, runs_bank
 from mprc.sim.run import run_scenario
-from mprc.alternatives.steady import (SETTLED_DB, STEADY_MIN_S, STEADY_PARTS, STEADY_STEP_S, error_stats,
+from mprc.studies.comparison.steady import (SETTLED_DB, STEADY_MIN_S, STEADY_PARTS, STEADY_STEP_S, error_stats,
                                      largest_other_peak, nearest, resolvable, steady_from, thinned)
 from mprc.harmonics import fit_harmonics
 
@@ -126,7 +126,7 @@ def _settled_run(plant: Config, scenario: Scenario, schedules, controller, preci
                  targets, search_from_s: float) -> tuple[Result, tuple[float, float], bool]:
     """(the run, its steady window [s], whether it settled): ``scenario`` run, and run again twice as long
     (up to `MAX_LENGTHENING` times its duration) while no window of it is steady at ``targets``
-    (`mprc.alternatives.steady.steady_from` from ``search_from_s``, fitting ``freqs``; a duration too short
+    (`mprc.studies.comparison.steady.steady_from` from ``search_from_s``, fitting ``freqs``; a duration too short
     for a window of `STEADY_MIN_S` after ``search_from_s`` is not run); one that never is gets its last
     `STEADY_MIN_S`."""
     duration = scenario.duration_s
@@ -271,7 +271,7 @@ def _bytes(cfg: Config, method: str, precision: str = "double") -> int:
 
 @dataclass
 class Comparison:
-    """The tables of `compare` (``rows``: one dict per method, its keys `mprc.alternatives.compare_table.COLUMNS`;
+    """The tables of `compare` (``rows``: one dict per method, its keys `mprc.studies.comparison.compare_table.COLUMNS`;
     ``scenario_rows``: one per method and scenario, `compare_table.SCENARIO_COLUMNS`), the runs they were
     computed from (``runs[(method, scenario)]``) and each run's steady window [s] (``windows``)."""
 
@@ -297,7 +297,7 @@ class Comparison:
         return df
 
     def to_json(self) -> dict[str, Any]:
-        from mprc.alternatives.compare_table import COLUMNS, SCENARIO_COLUMNS
+        from mprc.studies.comparison.compare_table import COLUMNS, SCENARIO_COLUMNS
 
         def plain(rows):
             return [{k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in row.items()}
@@ -311,7 +311,7 @@ class Comparison:
 
     def tables(self):
         """The headline table, the scenarios' and the methods' details, as `mprc.tables.Table`s."""
-        from mprc.alternatives.compare_table import tables
+        from mprc.studies.comparison.compare_table import tables
 
         return tables(self.rows, self.scenario_rows, f"{self.n_cogging} ω", not_settled(self.scenario_rows))
 
@@ -334,39 +334,39 @@ ROBUSTNESS_POINTS, ROBUSTNESS_POINTS_QUICK = 64, 16
 
 
 def robustness_points_max() -> int:
-    """The most Sobol points `compare` runs per method: the robustness study's ``design.max_runs``
+    """The most Sobol points `compare` runs per method: the robustness study's ``plan.max_runs``
     (`robustness` runs one simulation a point)."""
-    from mprc.sweeps.spec import DESIGN_DEFAULTS
-    from mprc.sweeps.studies import STUDIES
+    from mprc.studies.sweeps.spec import PLAN_DEFAULTS
+    from mprc.studies.sweeps.studies import STUDIES
 
-    return int(STUDIES["robustness"]["design"].get("max_runs", DESIGN_DEFAULTS["max_runs"]))
+    return int(STUDIES["robustness"]["plan"].get("max_runs", PLAN_DEFAULTS["max_runs"]))
 
 
 def robustness_spec(cfg_file: Path, method: str, points: int, reference: bool = False) -> dict:
-    """The tables of `mprc sweep --study robustness` (`mprc.sweeps.studies.STUDIES`) for ``method``
+    """The tables of `mprc sweep --study robustness` (`mprc.studies.sweeps.studies.STUDIES`) for ``method``
     over the configuration in ``cfg_file`` (the base every varied field's percentages refer to), with
-    ``points`` Sobol points; without ``reference`` no PI reference runs (``design.reference = false``:
+    ``points`` Sobol points; without ``reference`` no PI reference runs (``plan.reference = false``:
     `robustness` reads the verdicts only, and a point's run is the same without them)."""
     import copy
 
-    from mprc.sweeps.studies import STUDIES
+    from mprc.studies.sweeps.studies import STUDIES
 
     spec = copy.deepcopy(STUDIES["robustness"])
     spec["base"] = {"config": str(cfg_file)}
     spec["scenario"]["controller"] = method
-    spec["design"]["n"] = points
-    spec["design"]["reference"] = reference
+    spec["plan"]["n"] = points
+    spec["plan"]["reference"] = reference
     return spec
 
 
 def robustness(cfg: Config, methods, points: int, progress: bool | None = None) -> dict[str, float]:
     """The fraction of the robustness study's ``points`` (`robustness_spec`, without PI references) that
     settled, per method (pi: its PI runs; every method's controller designed on ``cfg``'s nominal plant),
-    run in this process (``progress``: the sweeps' bars, as `mprc.sweeps.sweep`'s)."""
+    run in this process (``progress``: the sweeps' bars, as `mprc.studies.sweeps.sweep`'s)."""
     import tempfile
 
     from mprc.config import save_config
-    from mprc.sweeps import sweep
+    from mprc.studies.sweeps import sweep
 
     out = {}
     with tempfile.TemporaryDirectory() as tmp:
@@ -474,7 +474,7 @@ def compare(cfg: Config, methods=tuple(COMPARED), quick: bool = False, progress=
         fraction of the robustness study's points that settled (`robustness`); the instructions per
         20 kHz tick of the method's exported C controller, double and float (`instructions`).
         ``scenario_rows``, one per method and scenario: the steady window (measured from the run,
-        `mprc.alternatives.steady.steady_from`), the suppressions there, the speed error's RMS and
+        `mprc.studies.comparison.steady.steady_from`), the suppressions there, the speed error's RMS and
         peak-to-peak, the largest spectral peak outside the targets and the verdict.
     """
     methods = check_methods(methods)
@@ -488,7 +488,7 @@ def compare(cfg: Config, methods=tuple(COMPARED), quick: bool = False, progress=
         for name in ("case2_10000", "case2_6000"):
             check_rc_stable(cfg, _scenario(name, "rc", quick))
     if {"ff", "ff+mprc"} & set(methods) and not cfg["ff.table_A"]:
-        from mprc.alternatives.anticogging import calibrate
+        from mprc.analysis.feedforward_calibration import calibrate
 
         cfg = calibrate(cfg).config(cfg)  # the default calibration move, on this plant
     # the bank's schedules once for every run (an auto row is a design): the controller is always cfg's
@@ -499,7 +499,7 @@ def compare(cfg: Config, methods=tuple(COMPARED), quick: bool = False, progress=
     # the robustness study (a call per method) and the counts (a call per precision) in the workers,
     # without bars there, the scenarios here meanwhile: 2-3 times this process's share, hence as many
     # workers as cores beside it
-    with background(workers if workers > 1 else 0, ["mprc.alternatives.compare"]) as submit:
+    with background(workers if workers > 1 else 0, ["mprc.studies.comparison.compare"]) as submit:
         bars = False if workers > 1 else None
         robust_of = {m: submit(robustness, cfg, (m,), robustness_points, bars) for m in methods} if robustness_points else {}
         counted = [submit(instructions, cfg, methods, schedules, quick, (p,)) for p in _PRECISIONS] if cost else []

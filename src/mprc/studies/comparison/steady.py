@@ -1,6 +1,6 @@
 """The steady state of a run, measured from the run itself: where the targeted harmonics stop falling
 (`steady_from`), the speed error over that window (`error_stats`) and the largest spectral peak
-outside the targets (`largest_other_peak`), for `mprc.alternatives.compare`."""
+outside the targets (`largest_other_peak`), for `mprc.studies.comparison.compare`."""
 
 from __future__ import annotations
 

@@ -21,8 +21,8 @@ from dataclasses import dataclass, field
 
 from mprc.analysis.discrete import DiscreteLoop, frozen_resonators
 from mprc.config import Config
-from mprc.reproduction.calibration import ROTOR_RPMS, Calibration
-from mprc.reproduction.cases import run_steady_case
+from mprc.studies.reproduction.disturbance_calibration import ROTOR_RPMS, DisturbanceCalibration
+from mprc.studies.reproduction.cases import run_steady_case
 from mprc.units import RPM
 from mprc.sim.scenario import Profile
 
@@ -100,13 +100,13 @@ def _detuned_change_db(cfg: Config, rpm: int, w_rad_s: float, error: float) -> f
     return float(20 * math.log10(mprc / pi))
 
 
-def suppression_gap(cfg: Config, calibration: Calibration, quick: bool = False) -> dict:
+def suppression_gap(cfg: Config, calibration: DisturbanceCalibration, quick: bool = False) -> dict:
     """Every candidate at both rotor speeds, and the detuned resonators of the linear model.
 
     Parameters
     ----------
     cfg : Config - the realistic-sensor configuration
-    calibration : Calibration - the disturbances calibrated to the experiment
+    calibration : DisturbanceCalibration - the disturbances calibrated to the experiment
     quick : bool - the shorter case 2 runs
 
     Returns

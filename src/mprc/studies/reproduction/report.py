@@ -10,8 +10,8 @@ from pathlib import Path
 import numpy as np
 
 from mprc.harmonics import fit_harmonics
-from mprc.reproduction.paper import CONTRADICTIONS, EXPERIMENT, SIMULATION, TABLE3, TABLE4
-from mprc.reproduction.reproduce import PAPER_SIM, Reproduction
+from mprc.studies.reproduction.paper import CONTRADICTIONS, EXPERIMENT, SIMULATION, TABLE3, TABLE4
+from mprc.studies.reproduction.reproduce import PAPER_SIM, Reproduction
 from mprc.units import RPM
 from mprc.tables import CSS, Table, decibels, engineering, prose_html
 
@@ -85,7 +85,7 @@ def _harmonic_table(rep: Reproduction, number: int) -> Table:
 
 def _within_noise(check: dict) -> bool:
     """Whether the realistic case 3's PI and MPRC+PI fits in the table's window differ by less than
-    twice the spread of that difference (``mprc.reproduction.cases.run_floor_check``, resolver quantization on)."""
+    twice the spread of that difference (``mprc.studies.reproduction.cases.run_floor_check``, resolver quantization on)."""
     on = check["resolver_quantization"]["on"]
     spread = math.hypot(on["PI"]["sd"], on["MPRC+PI"]["sd"])
     return abs(on["MPRC+PI"]["table_window"] - on["PI"]["table_window"]) < 2 * spread
@@ -106,7 +106,7 @@ def _floor_table(rep: Reproduction) -> Table:
                  "fit, table's window", f"mean +- sd of {check['window_s']:g} s windows (count)", "fit, whole run",
                  f"true speed wander rms, {lo:g}-{_frequency(hi)}", f"speed chain error rms, {lo:g}-{_frequency(hi)}",
                  "correlation"], rows,
-                 "Case 3 with realistic sensors rerun longer (mprc.reproduction.cases.run_floor_check); its first window is the "
+                 "Case 3 with realistic sensors rerun longer (mprc.studies.reproduction.cases.run_floor_check); its first window is the "
                  "table's. Wander: the true speed less its fitted components, band-passed; speed chain error: "
                  "the measured speed the loop uses less the true speed, band-passed.")
 
@@ -207,7 +207,7 @@ def _calibration_table(rep: Reproduction) -> Table:
     return Table("Calibrated disturbances", ["calibrated to", "60 omega torque", "J_r A_r at 6000 rpm",
                  "J_r A_r at 10000 rpm", "PI speed amplitudes targeted"], rows,
                  "Each amplitude is a paper PI ripple divided by the discrete loop's |torque -> true speed| "
-                 "(mprc.reproduction.calibration). The simulation calibration runs on ideal sensors, the experiment's on "
+                 "(mprc.studies.reproduction.disturbance_calibration). The simulation calibration runs on ideal sensors, the experiment's on "
                  "the realistic ones.")
 
 
@@ -375,7 +375,7 @@ def _reaches(changes: list[float], paper: list[float]) -> bool:
 
 
 def _gap(rep: Reproduction) -> tuple[Table, str]:
-    """The candidate imperfections' table and what it shows (`mprc.reproduction.suppression_gap`)."""
+    """The candidate imperfections' table and what it shows (`mprc.studies.reproduction.suppression_gap`)."""
     paper = _paper_changes()
     labels = _harmonic_labels(rep)
     bound = EXPERIMENT["case2_mprc_error"]
@@ -401,7 +401,7 @@ def _gap(rep: Reproduction) -> tuple[Table, str]:
                    "largest MPRC+PI speed error, 6000 / 10000 rpm", "at the paper's level"],
                   rows + [["paper's experiment (Table 3, section 4.3)", *(decibels(paper[(rpm, i)]) for rpm, i, _ in labels),
                            "", f"+-{_speed(bound)}", ""]],
-                  f"Simulated runs of mprc.reproduction.suppression_gap, made by this command; at the paper's level: "
+                  f"Simulated runs of mprc.studies.reproduction.suppression_gap, made by this command; at the paper's level: "
                   f"none of the four changes deeper than the paper's deepest by more than {LEVEL_MARGIN_DB:.1f} dB. The "
                   f"detuned rows come from the linear loop model with that speed resonator frozen off its "
                   f"frequency (the simulator's resonators follow the exact speeds).")

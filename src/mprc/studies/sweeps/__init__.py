@@ -5,10 +5,10 @@
     result.table                  # one row per run: the varied values, the metrics, the seed
     result.summary                # fraction settled, suppression percentiles, the worst points
 
-The spec (`mprc.sweeps.spec`) names a base configuration and scenario, the varied fields, the
-design (`mprc.sweeps.sampling`) and the metrics (`mprc.sweeps.metrics`); the runs go in chunks to
-this process, a local process pool or a Dask cluster (`mprc.sweeps.execute`), and each finished
-chunk is written at once (`mprc.sweeps.store`), so an interrupted sweep resumes.
+The spec (`mprc.studies.sweeps.spec`) names a base configuration and scenario, the varied fields, the
+plan (`mprc.studies.sweeps.sampling`) and the metrics (`mprc.studies.sweeps.metrics`); the runs go in chunks to
+this process, a local process pool or a Dask cluster (`mprc.studies.sweeps.execute`), and each finished
+chunk is written at once (`mprc.studies.sweeps.store`), so an interrupted sweep resumes.
 """
 
 from __future__ import annotations
@@ -20,8 +20,8 @@ from pathlib import Path
 from typing import Any
 
 from mprc.errors import InputError
-from mprc.sweeps.spec import Spec, load_spec, parse_spec
-from mprc.sweeps.studies import STUDIES, study
+from mprc.studies.sweeps.spec import Spec, load_spec, parse_spec
+from mprc.studies.sweeps.studies import STUDIES, study
 
 __all__ = ["sweep", "SweepResult", "Spec", "load_spec", "parse_spec", "study", "STUDIES", "OUTPUTS"]
 
@@ -37,14 +37,14 @@ class SweepResult:
     Attributes
     ----------
     table : pandas.DataFrame
-        One row per point: ``point`` (its index in the design), ``seed``, ``chunk``, one column
+        One row per point: ``point`` (its index in the plan), ``seed``, ``chunk``, one column
         per varied field (named by its key), ``status`` (``ok`` or ``failed``, with ``error``),
         the metrics (``verdict``, ``error_pp_rad_s``, ``speed_pp_rad_s``,
         ``max_tracking_error_rad_s``, ``saturated_voltage``, ``saturated_current``,
         ``amplitude_rad_s_NAME``), the same of the PI reference with ``pi_`` in front, and
         ``suppression_dB_NAME`` = 20 log10(PI / MPRC amplitude).
     summary : dict
-        `mprc.sweeps.metrics.summarize`: fraction settled, suppression percentiles, worst points.
+        `mprc.studies.sweeps.metrics.summarize`: fraction settled, suppression percentiles, worst points.
     spec : Spec
     files : dict of str -> Path
         What was written (empty without ``out``).
@@ -63,12 +63,12 @@ class SweepResult:
         s = self.summary
         supp = ", ".join(f"{k} p5 {v['p5']:.1f} dB" for k, v in s["suppression_dB"].items())
         settled = f"{100 * s['fraction_settled']:.1f} % settled" if s["ran"] else "nothing ran"
-        return (f"<SweepResult {s['ran']} of {s['points']} points ({self.spec.method}), {settled}"
+        return (f"<SweepResult {s['ran']} of {s['points']} points ({self.spec.sampling_method}), {settled}"
                 f"{', ' + supp if supp else ''}{', ' + str(s['failed']) + ' failed' if s['failed'] else ''}>")
 
     def _repr_html_(self) -> str:
         """For notebooks: the summary tables and the first rows of the table."""
-        from mprc.sweeps.report import summary_tables
+        from mprc.studies.sweeps.report import summary_tables
 
         head = self.table.head(10)._repr_html_() if hasattr(self.table, "_repr_html_") else ""
         return "".join(t.html() for t in summary_tables(self.summary, self.spec, self.spec.goal_dB)) + head
@@ -111,7 +111,7 @@ def sweep(spec, workers: int | None = None, dask: str | None = None, out: str | 
     progress : bool, optional
         A progress bar (runs per second, time left) on stderr; default when stderr is a terminal.
     yes : bool
-        Run even when the design takes more than ``design.max_runs`` simulations.
+        Run even when the plan takes more than ``plan.max_runs`` simulations.
 
     Returns
     -------
@@ -119,22 +119,22 @@ def sweep(spec, workers: int | None = None, dask: str | None = None, out: str | 
         The rows and the summary. ``summary["completed"]`` is False when Ctrl-C (inside a
         command) or a lost worker left points out; ``--resume`` runs them.
     """
-    from mprc.sweeps.sampling import check_design_size, check_size, design_points, run_count
+    from mprc.studies.sweeps.sampling import check_plan_size, check_size, plan_points, run_count
 
     spec = _as_spec(spec)
-    check_design_size(spec, yes)  # from the spec's numbers: before any point is built or pandas loads
+    check_plan_size(spec, yes)  # from the spec's numbers: before any point is built or pandas loads
     from mprc.interrupts import active_interrupt_flag
     from mprc.errors import optional_import
-    from mprc.sweeps.execute import check_points, connect, execute, plan
+    from mprc.studies.sweeps.execute import check_points, chunk_tasks, connect, execute
     from mprc.workers import workers_count
-    from mprc.sweeps.metrics import harmonic_name, summarize
-    from mprc.sweeps.store import Store
+    from mprc.studies.sweeps.metrics import harmonic_name, summarize
+    from mprc.studies.sweeps.store import Store
 
     pd = optional_import("pandas", "sweep")
-    points = design_points(spec)
+    points = plan_points(spec)
     check_size(spec, points, yes)
     check_points(spec, points)
-    tasks = plan(spec, points)
+    tasks = chunk_tasks(spec, points)
     store = Store(out, spec, len(tasks), resume, force) if out is not None else None
     workers = workers_count(workers)
     client = connect(dask, workers) if dask else None  # an unreachable scheduler stops here
@@ -180,7 +180,7 @@ def sweep(spec, workers: int | None = None, dask: str | None = None, out: str | 
 
 def _write_outputs(result: SweepResult, out: Path, names) -> dict[str, Path]:
     from mprc.outputs import Staging
-    from mprc.sweeps.report import figures, report_html
+    from mprc.studies.sweeps.report import figures, report_html
 
     goal = result.spec.goal_dB
     with Staging(out, OUTPUTS) as stage:

@@ -1,4 +1,4 @@
-"""A sweep's specification: base configuration, scenario, varied fields, design and metrics, from
+"""A sweep's specification: base configuration, scenario, varied fields, plan and metrics, from
 TOML or a dict, checked before any simulation (each error names its key)."""
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from mprc.controllers.methods import CONTROLLERS, canonical_controller
 from mprc.sim.scenario import Scenario, scenario_from_options
 from mprc.config.toml_io import read_toml
 
-__all__ = ["Spec", "Varied", "load_spec", "parse_spec", "SCENARIO_DEFAULTS", "DESIGN_DEFAULTS", "METHODS",
+__all__ = ["Spec", "Varied", "load_spec", "parse_spec", "SCENARIO_DEFAULTS", "PLAN_DEFAULTS", "SAMPLING_METHODS",
            "DISTRIBUTIONS", "is_controller_key"]
 
 #: the ``[scenario]`` keys and their defaults (the options of `mprc simulate`)
@@ -25,10 +25,11 @@ SCENARIO_DEFAULTS: dict[str, Any] = {"controller": "mprc", "speed": 1.0, "rotor_
                                      "precision": "double"}
 #: the scenario keys that may be varied (as ``scenario.NAME``): numbers
 SCENARIO_VARIED = ("speed", "rotor_rpm", "duration_s", "mprc_on_s", "steady_from_s")
-#: the ``[design]`` keys and their defaults
-DESIGN_DEFAULTS: dict[str, Any] = {"method": "grid", "n": 100, "seed": 0, "mismatch": True, "max_runs": 10000,
+#: the ``[plan]`` keys and their defaults
+PLAN_DEFAULTS: dict[str, Any] = {"method": "grid", "n": 100, "seed": 0, "mismatch": True, "max_runs": 10000,
                                    "chunk": 100, "reference": True}
-METHODS = ("grid", "random", "sobol", "lhs")
+#: the ways ``plan.method`` draws the points
+SAMPLING_METHODS = ("grid", "random", "sobol", "lhs")
 #: the keys of a ``[vary]`` entry: one of these says how the field varies
 DISTRIBUTIONS = ("values", "range", "linspace", "uniform", "uniform_pct", "normal_pct", "normal_sigma", "loguniform")
 #: points of a ``range`` on a grid when its ``n`` is not given
@@ -57,7 +58,7 @@ class Varied:
     key : str - a configuration key (``mprc params``, table cells as ``flux[1].psi_d_Wb``) or
         ``scenario.NAME``
     kind : str - ``values`` (a list), ``range`` (``lo`` to ``hi``: ``n`` points on a grid, uniform
-        in a random design), ``uniform``, ``normal`` (``mean``, ``sigma``) or ``loguniform``
+        in a random plan), ``uniform``, ``normal`` (``mean``, ``sigma``) or ``loguniform``
     values : tuple - the list of ``values``
     lo, hi : float - bounds of ``range``, ``uniform``, ``loguniform``
     mean, sigma : float - of ``normal``
@@ -85,12 +86,12 @@ class Varied:
             return list(self.values)
         if self.kind != "range":
             raise InputError(f"vary.{self.key!r}: a {self.kind} distribution has no grid: expected values, range "
-                             f"or linspace with design.method = \"grid\" (or a random, sobol or lhs design)")
+                             f"or linspace with plan.method = \"grid\" (or a random, sobol or lhs plan)")
         step = (self.hi - self.lo) / (self.n - 1) if self.n > 1 else 0.0
         return [self._cast(self.lo + i * step) for i in range(self.n)]
 
     def sample(self, u):
-        """The values at the unit-interval coordinates ``u`` (ndarray) of a random design."""
+        """The values at the unit-interval coordinates ``u`` (ndarray) of a random plan."""
         import numpy as np
         from scipy import stats
 
@@ -118,8 +119,8 @@ class Spec:
     base : Config - the nominal configuration
     scenario : dict - the ``[scenario]`` table with its defaults
     vary : tuple of Varied
-    method, n, seed, mismatch, max_runs, chunk : the ``[design]`` table
-    reference : bool - ``[design] reference``: each point's PI reference run and the suppressions against it
+    sampling_method, n, seed, mismatch, max_runs, chunk : the ``[plan]`` table (``sampling_method``: its ``method``)
+    reference : bool - ``[plan] reference``: each point's PI reference run and the suppressions against it
         (default true; false: the points' own runs only, no ``pi_`` and ``suppression_dB_`` columns, for a
         sweep that wants the verdicts: `mprc compare`'s robustness column)
     harmonics : tuple - ``[metrics] harmonics_rad_s``: numbers [rad/s], ``"rotor"`` (the run's
@@ -135,7 +136,7 @@ class Spec:
     base: Config
     scenario: dict
     vary: tuple[Varied, ...]
-    method: str
+    sampling_method: str
     n: int
     seed: int
     mismatch: bool
@@ -159,8 +160,8 @@ class Spec:
 
     def fingerprint(self) -> str:
         """A hash of everything that decides the results (not ``max_runs``)."""
-        data = {k: v for k, v in self.data.items() if k != "design"}
-        data["design"] = {k: v for k, v in self.data["design"].items()  # reference's default: the hash it had before
+        data = {k: v for k, v in self.data.items() if k != "plan"}
+        data["plan"] = {k: v for k, v in self.data["plan"].items()  # reference's default: the hash it had before
                           if k != "max_runs" and not (k == "reference" and v is True)}
         data["base_config"] = {k: list(v) if isinstance(v, tuple) else v for k, v in self.base.as_dict().items()}
         text = json.dumps(data, sort_keys=True, default=_plain)
@@ -359,9 +360,9 @@ def _positive_error(h, where: str):
 
 def parse_spec(data: dict, where: Path | None = None) -> Spec:
     """A checked `Spec` from the tables of a spec file (``where``: its path, for relative file names)."""
-    unknown = sorted(set(data) - {"base", "scenario", "vary", "design", "metrics"})
+    unknown = sorted(set(data) - {"base", "scenario", "vary", "plan", "metrics"})
     if unknown:
-        raise InputError(f"[{unknown[0]}] is unknown: expected the tables base, scenario, vary, design, metrics")
+        raise InputError(f"[{unknown[0]}] is unknown: expected the tables base, scenario, vary, plan, metrics")
     folder = where.parent if where is not None else Path(".")
     base_t = _table(data, "base", ("preset", "config", "set"))
     if "preset" in base_t and "config" in base_t:
@@ -399,16 +400,16 @@ def parse_spec(data: dict, where: Path | None = None) -> Spec:
         raise InputError("[vary] is missing or empty: expected at least one varied field, e.g. "
                          "\"gimbal.J_kgm2\" = { uniform_pct = 10 }")
     vary = tuple(_varied(k, v, base, scenario) for k, v in vary_t.items())
-    design = DESIGN_DEFAULTS | _table(data, "design", DESIGN_DEFAULTS)
-    if design["method"] not in METHODS:
-        raise InputError(f"design.method = {design['method']!r} is invalid: expected one of {', '.join(METHODS)}")
+    plan = PLAN_DEFAULTS | _table(data, "plan", PLAN_DEFAULTS)
+    if plan["method"] not in SAMPLING_METHODS:
+        raise InputError(f"plan.method = {plan['method']!r} is invalid: expected one of {', '.join(SAMPLING_METHODS)}")
     for key, lo in (("n", 1), ("seed", 0), ("max_runs", 1), ("chunk", 1)):
-        v = design[key]
+        v = plan[key]
         if isinstance(v, bool) or not isinstance(v, int) or v < lo:
-            raise InputError(f"design.{key} = {v!r} is invalid: expected an integer >= {lo}")
+            raise InputError(f"plan.{key} = {v!r} is invalid: expected an integer >= {lo}")
     for key in ("mismatch", "reference"):
-        if not isinstance(design[key], bool):
-            raise InputError(f"design.{key} = {design[key]!r} is invalid: expected true or false")
+        if not isinstance(plan[key], bool):
+            raise InputError(f"plan.{key} = {plan[key]!r} is invalid: expected true or false")
     metrics = _table(data, "metrics", ("harmonics_rad_s", "goal_dB", "map"))
     axes = metrics.get("map", [])
     if not (isinstance(axes, list) and len(axes) in (0, 2) and all(a in vary_t for a in axes) and len(set(axes)) == len(axes)):
@@ -423,11 +424,11 @@ def parse_spec(data: dict, where: Path | None = None) -> Spec:
     harmonics = tuple(_harmonic(h, "metrics.harmonics_rad_s") for h in harmonics)
     if len(set(harmonics)) < len(harmonics):
         raise InputError(f"metrics.harmonics_rad_s = {metrics['harmonics_rad_s']!r} lists a harmonic twice")
-    normalized = {"base": base_t, "scenario": scenario, "vary": vary_t, "design": design,
+    normalized = {"base": base_t, "scenario": scenario, "vary": vary_t, "plan": plan,
                   "metrics": {"harmonics_rad_s": list(harmonics), "goal_dB": goal, "map": list(axes)}}
-    return Spec(base, scenario, vary, design["method"], design["n"], design["seed"], design["mismatch"],
-                design["max_runs"], design["chunk"], harmonics, normalized, goal, base_file, tuple(axes),
-                design["reference"])
+    return Spec(base, scenario, vary, plan["method"], plan["n"], plan["seed"], plan["mismatch"],
+                plan["max_runs"], plan["chunk"], harmonics, normalized, goal, base_file, tuple(axes),
+                plan["reference"])
 
 
 def load_spec(path: str | Path) -> Spec:
