@@ -252,7 +252,7 @@ def test_rc_table_update_meets_the_goal_of_40_instructions_per_speed_sample(caps
         import alternatives_cost
     finally:
         sys.path.pop(0)
-    assert alternatives_cost.main(["--methods", "rc_update", "--n1", "10000", "--n2", "50000"]) == 0
+    assert alternatives_cost.main(["--parts", "rc_update", "--n1", "10000", "--n2", "50000"]) == 0
     out = capsys.readouterr().out
     per = dict(re.findall(r"^rc_update\s+(double|float)\s+\S+ ([\d.]+) instructions", out, re.M))
     assert set(per) == {"double", "float"} and all(float(v) <= 40.0 for v in per.values()), out
