@@ -183,7 +183,7 @@ def test_cli_writes_json_markdown_html_and_refuses_bad_input(tmp_path, capsys):
     table = written["table"]
     assert [r["method"] for r in table] == ["pi", "eso"]
     assert any(n.startswith("Robust share settled: the share of 2 Sobol points") for n in written["notes"])
-    # both points settle under PI and under the ESO (as in this process: mprc.alternatives.compare.robustness)
+    # both points settle under PI and under the ESO (as in this process: mprc.studies.comparison.compare.robustness)
     assert [r["robust_settled_fraction"] for r in table] == [1.0, 1.0]
     assert all(r["instructions_per_tick"] is None and r["instructions_per_tick_float"] is None for r in table)
     assert "instructions_per_tick: not counted (--no-cost)." in written["notes"]
