@@ -120,7 +120,7 @@ def test_simulated_eso_reduces_the_60_omega_ripple_and_more_with_a_wider_bandwid
 
 
 def test_an_unknown_method_is_refused_naming_the_allowed():
-    with pytest.raises(mprc.errors.InputError, match=r"method = .ilc. is invalid: expected one of pi, mprc, eso, rc, ff, ff\+mprc"):
+    with pytest.raises(mprc.errors.InputError, match=r"method = .ilc. is invalid: expected one of pi, mprc, rc, eso, ff, ff\+mprc"):
         Scenario(method="ilc")
 
 

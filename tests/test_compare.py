@@ -152,7 +152,7 @@ def test_a_sweep_takes_every_controller_and_refuses_an_unknown_one():
     vary = {"gimbal.J_kgm2": {"uniform_pct": 10}}
     assert parse_spec({"scenario": {"controller": "ff+pi"}, "vary": vary}).scenario["controller"] == "ff"
     with pytest.raises(mprc.errors.InputError, match=r"scenario.controller = 'ilc' is invalid: expected one of pi, "
-                                                     r"mprc, eso, rc, ff, ff\+mprc"):
+                                                     r"mprc, rc, eso, ff, ff\+mprc"):
         parse_spec({"scenario": {"controller": "ilc"}, "vary": vary})
     # design.reference (compare's robustness runs leave the PI references out) is true or false
     assert parse_spec({"vary": vary}).with_reference and not parse_spec({"vary": vary, "design": {"reference": False}}).with_reference
@@ -184,7 +184,7 @@ def test_cli_writes_json_markdown_html_and_refuses_bad_input(tmp_path, capsys):
     assert "<img" in (tmp_path / "comparison.html").read_text()
     assert "| eso |" in (tmp_path / "comparison.md").read_text()
     capsys.readouterr()
-    for argv, message in ((["--methods", "pi,ilc"], "--methods 'ilc' is invalid: expected some of pi, mprc, rc, eso, eso+res, ff, ff+mprc"),
+    for argv, message in ((["--methods", "pi,ilc"], "--methods = 'ilc' is invalid: expected one of pi, mprc, rc, eso, eso+res, ff, ff+mprc"),
                           (["--set", "rc.gain=1.5"], "makes the mechanical and external-angle tables unstable at omega"),
                           (["--set", "rc.bins=100"], "rc.bins = 100 is invalid: expected a power of two"),
                           (["--robustness", "-1"], "--robustness = -1 is invalid: expected an integer from 0 (none) to 10000"),
@@ -350,7 +350,7 @@ def test_bad_input_is_refused_before_any_run(monkeypatch):
     monkeypatch.setattr(anticogging, "calibrate", no_run)
     cfg = preset("corrected")
     for kw, message in (({"methods": ("ff", "rc"), "cfg": cfg.replace({"rc.gain": 1.5})}, "makes the mechanical"),
-                        ({"methods": ("ff", "ilc")}, "--methods 'ilc' is invalid"),
+                        ({"methods": ("ff", "ilc")}, "--methods = 'ilc' is invalid"),
                         ({"methods": ("ff",), "robustness_points": -1}, "--robustness = -1 is invalid"),
                         ({"methods": ("ff",), "robustness_points": 10001}, r"--robustness = 10001 is invalid: "
                                                                             r"expected an integer from 0 \(none\) to 10000"),

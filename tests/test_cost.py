@@ -9,6 +9,7 @@ import pytest
 import mprc.deploy.cost as cost
 from mprc.alternatives.compare import cost_controller, instructions
 from mprc.config import preset
+from mprc.controllers.from_config import controller_params
 
 
 def test_the_driver_gives_the_angle_only_to_the_methods_that_read_it_and_switches_as_told():
@@ -62,7 +63,8 @@ def test_the_drivers_input_tables_are_libms_sines_to_the_bit(tmp_path, f_current
 def test_compare_counts_the_controllers_its_runs_switch_on():
     cfg = preset("corrected")
     pi, mprc_, rc = (cost_controller(cfg, m) for m in ("pi", "mprc", "rc"))
-    assert (pi["method"], pi["current_on"], pi["speed_on"], len(pi["cfg"]["resonator"])) == ("mprc", False, False, 0)
+    assert (pi["method"], pi["current_on"], pi["speed_on"]) == ("pi", False, False) and pi["cfg"] is cfg
+    assert controller_params(cfg, method=pi["method"]).resonators == ()  # the PI cascade without the bank
     assert (mprc_["method"], mprc_["current_on"], mprc_["speed_on"]) == ("mprc", True, True) and mprc_["cfg"] is cfg
     assert (rc["method"], rc["current_on"], rc["speed_on"]) == ("rc", False, True)
 

@@ -27,27 +27,22 @@ from mprc.analysis.schedule_resolution import resolve_schedules
 from mprc.sim.result import Result
 from mprc.units import RPM
 from mprc.sim.scenario import Profile, Scenario
-from mprc.controllers.methods import canonical_controller, runs_bank
+from mprc.controllers.methods import REGISTRY, names
+from mprc.controllers.methods import method as registered
 from mprc.sim.run import run_scenario
 from mprc.alternatives.steady import (SETTLED_DB, STEADY_MIN_S, STEADY_PARTS, STEADY_STEP_S, error_stats,
                                      largest_other_peak, nearest, resolvable, steady_from, thinned)
 from mprc.harmonics import fit_harmonics
 
 __all__ = ["COMPARED", "SCENARIOS", "Comparison", "check_methods", "method_config", "compare", "cost_controller",
-           "instructions", "compare_frame", "check_rc_stable", "write_comparison", "not_settled",
+           "instructions", "compare_frame", "write_comparison", "not_settled",
            "robustness_points_max"]
 
-#: the methods compared, in the table's order: (name, what it is)
-COMPARED = {
-    "pi": "the PI cascade alone (the reference of every suppression)",
-    "mprc": "phase-shift resonators in both loops (the bank, eqs. 14 and 24)",
-    "rc": "angle-domain plug-in repetitive control in the speed loop (rc.*)",
-    "eso": "extended state observer of the lumped disturbance compensating iq_ref (eso.*, no resonant terms)",
-    "eso+res": "the ESO with resonant terms at the bank's speed-loop frequencies (60 omega and Omega for the "
-               "paper's bank; eso.harmonics = bank, or the configured harmonics)",
-    "ff": "calibrated anticogging feedforward table (mprc calibrate's default move, computed in this run)",
-    "ff+mprc": "the feedforward table and the resonators",
-}
+#: the methods compared, in the table's order: (name, what it is), from the registry (`mprc.controllers.methods`)
+COMPARED = {name: {"eso": "extended state observer of the lumped disturbance compensating iq_ref (eso.*, no resonant "
+                            "terms)",  # this comparison's runs of eso and ff (method_config, compare)
+                    "ff": "calibrated anticogging feedforward table (mprc calibrate's default move, computed in this "
+                          "run)"}.get(name, REGISTRY[name].description) for name in names("compare")}
 #: the scenarios: name -> what it is
 SCENARIOS = {
     "case2_6000": "case 2: omega_ref 1 rad/s, rotor 6000 rpm",
@@ -63,14 +58,9 @@ ON_S = 0.25
 REVERSAL_BAND_RAD_S = 0.2
 
 
-def _sim_method(method: str) -> str:
-    """The simulator's controller of a compared method: ``eso+res`` is ``eso`` with its configuration's
-    resonant terms (`method_config`), every other method its own name."""
-    return "eso" if method == "eso+res" else method
-
-
 def _scenario(name: str, method: str, quick: bool) -> Scenario:
-    """The Scenario of ``name`` for ``method`` (``pi``: the compensation never on). Constant-speed runs
+    """The Scenario of ``name`` for ``method`` (the simulator's method of its record, which switches on the loops it
+    compensates). Constant-speed runs
     last 4 s (1.5 s with ``quick``; `_settled_run` runs them longer where too short for a steady window, and
     again longer while not settled), case 4 and the reversal are summarised over their second half."""
     rotor, speed, on, steady = Profile.constant(10000 * RPM), Profile.constant(1.0), ON_S, None
@@ -85,11 +75,8 @@ def _scenario(name: str, method: str, quick: bool) -> Scenario:
     elif name == "rotor_step":
         step = 1.0 if quick else 2.0
         rotor, duration, steady = Profile.steps([(0.0, 6000 * RPM), (step, 10000 * RPM)]), 2 * step, 1.5 * step
-    off = method == "pi"
-    return Scenario(duration_s=duration, speed_ref=speed, rotor_speed=rotor,
-                    current_mprc_on_s=on if runs_bank(method) else math.inf,
-                    speed_mprc_on_s=math.inf if off else on,
-                    method="mprc" if off else _sim_method(method),
+    return Scenario(duration_s=duration, speed_ref=speed, rotor_speed=rotor, current_mprc_on_s=on, speed_mprc_on_s=on,
+                    method=registered(method).simulated,
                     record_every=1 if duration <= 5.0 else 20, steady_from_s=steady)
 
 
@@ -165,20 +152,6 @@ def _plant(cfg: Config, name: str) -> Config:
     return cfg
 
 
-def check_rc_stable(cfg: Config, scenario: Scenario) -> None:
-    """InputError (exit code 2) when the repetitive controller's condition (`mprc.analysis.alternatives.rc_check`)
-    fails at a speed of ``scenario`` (its largest |omega_ref| and rotor speed, and half of them)."""
-    from mprc.analysis.alternatives import rc_check, rc_unstable_message
-
-    t = np.linspace(0.0, scenario.duration_s, 2001)
-    w = float(np.max(np.abs(scenario.speed_ref(t))))
-    rotor = float(np.max(np.abs(scenario.rotor_speed(t))))
-    for frac in (1.0, 0.5):
-        check = rc_check(cfg, max(w * frac, 1e-3), rotor * frac)
-        if not check.stable:
-            raise InputError(rc_unstable_message(cfg, check, max(w * frac, 1e-3), rotor * frac))
-
-
 def _freqs(cfg: Config, name: str) -> list[float]:
     """The targeted harmonics of a constant-speed scenario: the cogging's Nco omega (60 omega for the
     paper's motor: the cogging and the 6th electrical) and the rotor frequency [rad/s]."""
@@ -235,11 +208,13 @@ def _analysis(cfg: Config, method: str) -> tuple[float, float]:
     from mprc.analysis.discrete import DiscreteLoop
     from mprc.analysis.alternatives import eso_loops_at_case_2, rc_check
 
-    if method in ("eso", "eso+res"):  # the resonant terms at the case 2 rotor speeds: the smaller margin
+    checks = registered(method).checks
+    if "eso_loop" in checks:  # the resonant terms at the case 2 rotor speeds: the smaller margin
         return min(e.phase_margin_deg for e in eso_loops_at_case_2(cfg)), math.nan
-    if method == "rc":
+    if "rc_condition" in checks:
         return math.nan, max(rc_check(cfg, 1.0, rpm * RPM).worst[1] for rpm in (6000, 10000))
-    # pi, mprc, ff and ff+mprc: the PI loop's margin (the feedforward is open loop; the bank's is mprc design's)
+    # the rest (the bank, the feedforward, none): the PI loop's margin (the feedforward is open loop; the bank's
+    # is mprc design's)
     return float(ct.margin(DiscreteLoop(cfg, 1.0).speed_open_loop_ss())[1]), math.nan
 
 
@@ -249,24 +224,22 @@ def _db(after: float, before: float) -> float:
 
 def _bytes(cfg: Config, method: str, precision: str = "double") -> int:
     """The method's own controller state and tables in bytes (beyond the PI cascade's), from the C
-    sizes: the bank's resonators (two per current row: d and q) and their rows; the RC's tables and
-    structs; the ESO's struct and parameters."""
+    sizes, the sum over its parts (`mprc.controllers.methods.Method.parts`): the bank's resonators (two per
+    current row: d and q) and their rows; the RC's tables and structs; the ESO's struct and parameters;
+    the feedforward table and its two ints."""
     from mprc.sim.binding import core
     from mprc.config.bank import bank
     from mprc.controllers.from_config import rc_defs
 
     size = {name: rows[None][1] for name, rows in core(precision).layout.items() if None in rows}
     real = core(precision).lib.mprc_real_size()
-    if method == "mprc":
-        rows = bank(cfg)
-        return sum((2 if d.loop == "current" else 1) * size["mprc_resonator"] + size["mprc_resonator_def"] for d in rows)
-    if method == "rc":
-        return sum(size["mprc_rc"] + size["mprc_rc_def"] + d.n_bins * real for d in rc_defs(cfg))
-    if method in ("eso", "eso+res"):  # the struct holds MPRC_ESO_HARMONICS_MAX harmonics whatever is used
-        return size["mprc_eso"] + size["mprc_eso_params"]
-    if method in ("ff", "ff+mprc"):
-        return len(cfg["ff.table_A"]) * real + 2 * 4 + (_bytes(cfg, "mprc", precision) if method == "ff+mprc" else 0)
-    return 0
+    parts = {"bank": lambda: sum((2 if d.loop == "current" else 1) * size["mprc_resonator"] + size["mprc_resonator_def"]
+                                 for d in bank(cfg)),
+             "rc": lambda: sum(size["mprc_rc"] + size["mprc_rc_def"] + d.n_bins * real for d in rc_defs(cfg)),
+             # the struct holds MPRC_ESO_HARMONICS_MAX harmonics whatever is used
+             "eso": lambda: size["mprc_eso"] + size["mprc_eso_params"],
+             "ff": lambda: len(cfg["ff.table_A"]) * real + 2 * 4}
+    return sum(parts[p]() for p in registered(method).parts)
 
 
 @dataclass
@@ -322,10 +295,7 @@ class Comparison:
 def check_methods(methods) -> list[str]:
     """``pi`` and ``methods`` without repeats, in order (an alias, `mprc.controllers.methods.ALIASES`, as
     the method it names); InputError naming the first unknown one."""
-    methods = [canonical_controller(m) for m in methods]
-    for m in methods:
-        if m not in COMPARED:
-            raise InputError(f"--methods {m!r} is invalid: expected some of {', '.join(COMPARED)}")
+    methods = [registered(m, "--methods", tuple(COMPARED)).name for m in methods]
     return list(dict.fromkeys(("pi", *methods)))
 
 
@@ -373,7 +343,7 @@ def robustness(cfg: Config, methods, points: int, progress: bool | None = None) 
         for i, m in enumerate(methods):  # eso+res: the ESO on its configuration (method_config)
             path = Path(tmp) / f"nominal_{i}.toml"
             save_config(method_config(cfg, m), path)
-            out[m] = float(sweep(robustness_spec(path, _sim_method(m), points), workers=1,
+            out[m] = float(sweep(robustness_spec(path, registered(m).simulated, points), workers=1,
                                  progress=progress).summary["fraction_settled"])
     return out
 
@@ -381,12 +351,9 @@ def robustness(cfg: Config, methods, points: int, progress: bool | None = None) 
 def cost_controller(cfg: Config, method: str, quick: bool = False) -> dict[str, Any]:
     """The controller whose instructions per tick `compare` counts for ``method``: the keyword arguments
     of `mprc.deploy.cost.instructions_per_tick` (the method's configuration, `method_config`; the
-    simulator's method and which loops' compensation is on, as in the method's case 2 run, `_scenario`).
-    pi: the PI cascade without the bank (its runs hold the bank switched off, which the servo would
-    still retune and advance)."""
+    simulator's method and which loops' compensation is on, as in the method's case 2 run, `_scenario`)."""
     sc = _scenario("case2_10000", method, quick)
-    mcfg = method_config(cfg, method)
-    return {"cfg": mcfg.replace({"resonator": []}) if method == "pi" else mcfg, "method": sc.method,
+    return {"cfg": method_config(cfg, method), "method": sc.method,
             "current_on": math.isfinite(sc.current_mprc_on_s), "speed_on": math.isfinite(sc.speed_mprc_on_s)}
 
 
@@ -484,10 +451,12 @@ def compare(cfg: Config, methods=tuple(COMPARED), quick: bool = False, progress=
     top = robustness_points_max()
     if isinstance(robustness_points, bool) or not isinstance(robustness_points, int) or not 0 <= robustness_points <= top:
         raise InputError(f"--robustness = {robustness_points!r} is invalid: expected an integer from 0 (none) to {top}")
-    if "rc" in methods:  # before any run (the feedforward's calibration is one)
+    from mprc.analysis.scenario_checks import check_before_run
+
+    for m in methods:  # before any run (the feedforward's calibration is one)
         for name in ("case2_10000", "case2_6000"):
-            check_rc_stable(cfg, _scenario(name, "rc", quick))
-    if {"ff", "ff+mprc"} & set(methods) and not cfg["ff.table_A"]:
+            check_before_run(cfg, _scenario(name, m, quick))
+    if any("ff" in registered(m).parts for m in methods) and not cfg["ff.table_A"]:
         from mprc.alternatives.anticogging import calibrate
 
         cfg = calibrate(cfg).config(cfg)  # the default calibration move, on this plant

@@ -7,10 +7,12 @@ import numpy as np
 from mprc.config import Config
 from mprc.config.schedules import GIMBAL_RANGE_RAD_S, ROTOR_RANGE_RAD_S, DesignRecord
 from mprc.controllers.from_config import v_max_V
+from mprc.controllers.methods import method as registered
+from mprc.errors import InputError
 from mprc.sim.scenario import Scenario
 from mprc.units import RPM
 
-__all__ = ["scenario_warnings"]
+__all__ = ["scenario_warnings", "check_before_run", "check_rc_stable"]
 
 #: speeds of a profile sampled for the checks
 _SAMPLES = 2001
@@ -102,3 +104,26 @@ def scenario_warnings(cfg: Config, scenario: Scenario, schedules, mprc: bool,
                    f"{' and '.join(need)}: it will saturate, and may leave more ripple than PI alone "
                    f"(mprc design --rotor-rpm-max shows where)")
     return out
+
+
+def check_before_run(cfg: Config, scenario: Scenario) -> None:
+    """Refuse (InputError, exit code 2) a run of ``scenario`` whose method's checks
+    (`mprc.controllers.methods.Method.checks`) rule it out before it starts: ``rc_condition``
+    (`check_rc_stable`). The bank's ``envelope`` scan warns instead (`scenario_warnings`); the observer's
+    loop (``eso_loop``) is judged by mprc design and mprc export-c."""
+    if "rc_condition" in registered(scenario.method).checks:
+        check_rc_stable(cfg, scenario)
+
+
+def check_rc_stable(cfg: Config, scenario: Scenario) -> None:
+    """InputError (exit code 2) when the repetitive controller's condition (`mprc.analysis.alternatives.rc_check`)
+    fails at a speed of ``scenario`` (its largest |omega_ref| and rotor speed, and half of them)."""
+    from mprc.analysis.alternatives import rc_check, rc_unstable_message
+
+    t = np.linspace(0.0, scenario.duration_s, 2001)
+    w = float(np.max(np.abs(scenario.speed_ref(t))))
+    rotor = float(np.max(np.abs(scenario.rotor_speed(t))))
+    for frac in (1.0, 0.5):
+        check = rc_check(cfg, max(w * frac, 1e-3), rotor * frac)
+        if not check.stable:
+            raise InputError(rc_unstable_message(cfg, check, max(w * frac, 1e-3), rotor * frac))

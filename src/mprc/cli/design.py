@@ -12,6 +12,7 @@ from mprc.errors import InputError
 from mprc.outputs import Staging
 from mprc.units import RPM
 from mprc.config.schedules import GIMBAL_RANGE_RAD_S, ROTOR_RANGE_RAD_S
+from mprc.controllers.methods import REGISTRY, canonical_controller, help_text, names
 
 
 def register(sub) -> None:
@@ -29,11 +30,14 @@ def register(sub) -> None:
                     "mprc.marginal_time_constant_s) or unstable, and decides the exit code: 0 stable or "
                     "marginal, 1 unstable (unless --allow-unstable), 2 bad input.")
     add_config_args(p)
-    p.add_argument("--controller", choices=("mprc", "eso", "rc"), default="mprc",
-                   help="mprc: the resonator bank's design (default); eso: the disturbance observer's loop "
-                        "(stability and phase margin) and rc: the repetitive controller's per-harmonic "
-                        "condition, over the envelope's grid on the discrete loop (summary.json only; an "
-                        "unstable rc design is bad input, exit code 2)")
+    p.add_argument("--controller", type=canonical_controller, choices=names("design"), default="mprc",
+                   help="the method whose design is analysed (default mprc): " + help_text("design") + ". mprc: "
+                        "the resonator bank's design; a bank without phase shift (theta = 0 at every speed): its "
+                        "envelope scan (summary.json only; exit code 1 where it is unstable, unless "
+                        "--allow-unstable); eso: the disturbance observer's loop (stability and phase margin) "
+                        "and rc: the repetitive controller's per-harmonic condition, over the envelope's grid on "
+                        "the discrete loop (summary.json only; an unstable eso or rc design is bad input, exit "
+                        "code 2)")
     p.add_argument("--model", choices=("discrete", "continuous"), default="discrete",
                    help="loop model of arg G' for the automatic schedules and the margins (default discrete: "
                         "the simulator's sampling, holds and delays; the envelope scan is always discrete)")
@@ -71,7 +75,10 @@ def run(args) -> int:
     if args.segments is not None and not 1 <= args.segments <= SCHEDULE_MAX:
         raise InputError(f"--segments = {args.segments} is invalid: expected an integer in [1, {SCHEDULE_MAX}]")
     ranges = _envelope(cfg, args)
-    if args.controller != "mprc":
+    method = REGISTRY[args.controller]
+    if method.phase == "zero":
+        return _zero_phase(cfg, args, ranges)
+    if "envelope" not in method.checks:
         return _alternative(cfg, args, ranges)
     saved = check_new_file("--save-schedules", args.save_schedules, args.force) if args.save_schedules else None
     with Staging(args.out, FILES) as stage:  # the folder is checked (and made) before the work
@@ -125,7 +132,7 @@ def _alternative(cfg, args, ranges: dict) -> int:
     omegas = np.linspace(*ranges["omega_range_rad_s"], 5)
     rotors = np.linspace(max(ranges["rotor_range_rad_s"][1] / 5, 1.0), ranges["rotor_range_rad_s"][1], 5)
     points, bad = [], None
-    if args.controller == "eso":
+    if "eso_loop" in REGISTRY[args.controller].checks:
         from mprc.controllers.from_config import eso_harmonics
 
         # the observer's resonant terms at the frequencies of each point (the rotor's only with an external one)
@@ -167,12 +174,51 @@ def _alternative(cfg, args, ranges: dict) -> int:
     if args.json:
         print(json.dumps(summary, indent=1))
     else:
-        key = "phase_margin_deg" if args.controller == "eso" else "worst_factor"
+        key = "phase_margin_deg" if "eso_loop" in REGISTRY[args.controller].checks else "worst_factor"
         vals = [p[key] for p in points]
         print(f"{args.controller} on the discrete loop over {len(points)} points: {key} from {min(vals):.4g} to "
               f"{max(vals):.4g}; {'stable' if bad is None else 'UNSTABLE'}")
     if bad is not None:
         raise InputError(bad)
+    return 0
+
+
+def _zero_phase(cfg, args, ranges: dict) -> int:
+    """A method whose bank runs theta = 0 at every speed (`mprc.controllers.methods.Method.phase`): the
+    frozen-frequency stability scan of its loop over the envelope (`mprc.analysis.envelope.stability_scan` on
+    `mprc.analysis.envelope.default_grid`) and its verdict, written to summary.json and printed, with where it
+    is unstable; exit code 1 when it is, unless --allow-unstable."""
+    import numpy as np
+
+    from mprc.analysis.envelope import default_grid, stability_scan
+    from mprc.analysis.envelope_verdict import envelope_verdict
+    from mprc.controllers.schedule_choice import method_schedules
+
+    method = REGISTRY[args.controller]
+    grid = default_grid(**ranges)
+    scan = stability_scan(cfg, method_schedules(cfg, method), *grid)
+    verdict = envelope_verdict(cfg, scan)
+    rho = np.asarray(scan.spectral_radius)
+    unstable = rho >= 1.0
+    rotors = np.asarray(scan.rotor_speeds_rad_s)[np.nonzero(unstable.any(axis=0))[0]]
+    w = scan.worst
+    summary = {"controller": method.name, "theta_rad": 0.0, "envelope": {k: list(v) for k, v in ranges.items()},
+               "verdict": verdict.verdict, "stable": scan.stable, "points": int(rho.size),
+               "points_unstable": int(unstable.sum()),
+               "unstable_rotor_speeds_rad_s": [float(rotors.min()), float(rotors.max())] if rotors.size else None,
+               "scan": scan.as_dict()}
+    with Staging(args.out, FILES) as stage:
+        (stage.path / "summary.json").write_text(json.dumps(summary, indent=1))
+        stage.commit()
+    where = (f"UNSTABLE at {summary['points_unstable']} of {rho.size} points (Omega {rotors.min():.0f} to "
+             f"{rotors.max():.0f} rad/s)" if rotors.size else verdict.verdict)
+    line = (f"{method.name} (theta = 0 at every speed) over the envelope's {rho.size} points: worst rho "
+            f"{w['spectral_radius']:.5f} at omega {w['omega_rad_s']:.2f}, Omega {w['Omega_rad_s']:.0f} rad/s; {where}")
+    print(json.dumps(summary, indent=1) if args.json else line)
+    if not scan.stable and not args.allow_unstable:
+        print(f"mprc design: the {method.name} loop is unstable in the envelope: {where} (--allow-unstable to "
+              f"accept)", file=sys.stderr)
+        return 1
     return 0
 
 

@@ -6,7 +6,7 @@ import sys
 
 from mprc.cli._common import add_config_args, add_schedule_arg, export_design
 from mprc.outputs import Staging
-from mprc.controllers.methods import canonical_controller
+from mprc.controllers.methods import canonical_controller, help_text, names
 
 
 def register(sub) -> None:
@@ -26,11 +26,9 @@ def register(sub) -> None:
     p.add_argument("--name", default="mprc_design", help="file and symbol prefix: NAME.h, NAME_params "
                    "(default mprc_design)")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (created)")
-    p.add_argument("--controller", type=canonical_controller, choices=("mprc", "eso", "rc", "ff", "ff+mprc"),
-                   default="mprc",
-                   help="the compensation exported: mprc (the resonator bank, default), eso (the disturbance "
-                        "observer), rc (the repetitive controllers), ff (or ff+pi) or ff+mprc (the calibrated "
-                        "feedforward table, beside the PI cascade alone or with the bank); rc and ff need mprc_servo_set_angle before each speed step")
+    p.add_argument("--controller", type=canonical_controller, choices=names("export-c"), default="mprc",
+                   help="the method exported (default mprc): " + help_text("export-c")
+                   + "; a method that reads the gimbal angle needs mprc_servo_set_angle before each speed step")
     p.add_argument("--allow-unstable", action="store_true",
                    help="export a design that is unstable somewhere in its envelope (the header says UNSTABLE)")
     p.set_defaults(func=run)

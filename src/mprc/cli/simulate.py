@@ -15,7 +15,8 @@ from mprc.interrupts import deferred_interrupt
 from mprc.outputs import Staging
 from mprc.sim.recording import FORMATS, Recorder, SeriesWriter
 from mprc.sim.result import Result
-from mprc.controllers.methods import CONTROLLERS, canonical_controller, runs_bank
+from mprc.controllers.methods import REGISTRY, canonical_controller, help_text, names
+from mprc.controllers.schedule_choice import method_schedules
 from mprc.sim.scenario import scenario_from_options
 
 #: runs longer than this [s] record every speed period by default instead of every tick
@@ -46,12 +47,9 @@ def register(sub) -> None:
     p.add_argument("--rotor-rpm", default="0", metavar="RPM|PROFILE",
                    help="high-speed rotor speed [rpm] (default 0), or a profile as for --speed")
     p.add_argument("--duration", type=float, default=1.0, metavar="S", help="simulated time [s] (default 1)")
-    p.add_argument("--controller", type=canonical_controller, choices=CONTROLLERS, default="pi",
-                   help="pi: PI cascade only; mprc: resonators in both loops beside PI; eso: the extended state "
-                        "observer's compensation of iq_ref (eso.*); rc: angle-domain repetitive control in the speed loop "
-                        "(rc.*); ff (or ff+pi): the calibrated feedforward table beside the PI cascade (ff.table_A, from mprc "
-                        "calibrate --save FILE and --config FILE); "
-                        "ff+mprc: the table and the resonators (default pi)")
+    p.add_argument("--controller", type=canonical_controller, choices=names("simulate"), default="pi",
+                   help="the method (default pi): " + help_text("simulate")
+                   + " (ff needs ff.table_A: mprc calibrate --save FILE, then --config FILE)")
     p.add_argument("--mprc-on", type=float, default=0.0, metavar="SECONDS",
                    help="with a controller other than pi: time its compensation switches on [s] (default 0)")
     add_schedule_arg(p)
@@ -90,7 +88,7 @@ def plant_from_args(args, cfg):
 
 
 def run(args) -> int:
-    from mprc.analysis.scenario_checks import scenario_warnings  # the analysis: only when a command runs
+    from mprc.analysis.scenario_checks import check_before_run, scenario_warnings  # the analysis: only when a command runs
 
     cfg = config_from_args(args)  # the controller's design (and the plant's, but for --plant-set)
     plant = plant_from_args(args, cfg)
@@ -108,10 +106,7 @@ def run(args) -> int:
         if short:
             raise InputError(f"--harmonics {short[0]:g} rad/s has a period longer than the {t1 - t0:g} s "
                              f"steady window: lengthen --duration or move --steady-from")
-    if args.controller == "rc":
-        from mprc.alternatives.compare import check_rc_stable
-
-        check_rc_stable(cfg, scenario)
+    check_before_run(cfg, scenario)  # the method's checks that refuse a run (mprc.controllers.methods)
     _check_run(plant, cfg, scenario, schedules, args.precision)
     # every refusal is out: the analysis and its notes and warnings follow
     if not args.harmonics and not (speed.is_constant and rotor.is_constant):
@@ -120,8 +115,11 @@ def run(args) -> int:
         freqs, left_out = summary_harmonics(plant, speed.points[0][1], rotor.points[0][1], t1 - t0)
         if left_out:
             print(left_out_note(left_out, t1 - t0, "the summary", "steady window"), file=sys.stderr)
-    bank = runs_bank(args.controller)
-    warnings = scenario_warnings(cfg, scenario, schedules, bank, design_record(args))
+    method = REGISTRY[scenario.method]
+    bank = method.uses_bank
+    if method.phase == "zero":  # its bank runs theta = 0, whatever the schedules given
+        sources, missing = dict.fromkeys(sources, f"theta = 0 at every speed ({method.name})"), []
+    warnings = scenario_warnings(cfg, scenario, method_schedules(cfg, method, schedules), bank, design_record(args))
     if bank and missing:
         whose = "it runs its row's" if len(missing) == 1 else "they run their rows'"
         kinds = sorted({sources[name].split()[0] for name in missing})

@@ -9,9 +9,9 @@ from mprc.config import Config, ConfigError
 from mprc.config.bank import bank
 from mprc.config.capacities import ESO_HARMONICS_MAX
 from mprc.config.schedules import Schedule
-from mprc.controllers.methods import METHODS, runs_bank
+from mprc.controllers.methods import method as registered
 from mprc.controllers.params import EsoParams, FfDef, RcDef, ServoParams
-from mprc.controllers.schedule_choice import resolve_schedules
+from mprc.controllers.schedule_choice import method_schedules, resolve_schedules
 
 __all__ = ["controller_params", "v_max_V", "rc_defs", "ff_def", "eso_b0", "eso_harmonics", "eso_harmonic_bandwidth",
            "eso_params", "eso_speed_gains"]
@@ -109,26 +109,26 @@ def eso_speed_gains(cfg: Config) -> tuple[float, float]:
 def controller_params(cfg: Config, schedules: dict[str, Schedule] | None = None, method: str = "mprc") -> ServoParams:
     """The servo controller's parameters (gains, limits, the resonator bank and its schedules) from ``cfg``;
     ``schedules`` as `mprc.controllers.schedule_choice.resolve_schedules` takes them (an ``auto`` row's
-    among them: `mprc.analysis.schedule_resolution.resolve_schedules`). ``method``
-    (`mprc.controllers.methods.METHODS`): ``mprc`` the bank; ``eso`` the disturbance observer
-    (b0 = K_T / J of ``cfg``), ``rc`` the repetitive controllers (`rc_defs`), ``ff`` the calibrated
-    feedforward table (`ff_def`), each without the bank (its schedules are not resolved);
-    ``ff+mprc`` the bank and the table."""
-    if method not in METHODS:
-        raise ConfigError(f"method = {method!r} is invalid: expected one of {', '.join(METHODS)}")
-    with_bank = runs_bank(method)
+    among them: `mprc.analysis.schedule_resolution.resolve_schedules`). ``method`` (a method of the registry,
+    `mprc.controllers.methods`): the parameters of each of its parts, the PI cascade's alone for none:
+    ``bank`` the resonator bank (its schedules resolved only then, and theta = 0 at every speed for a method
+    of ``phase`` zero: `method_schedules`), ``eso`` the disturbance observer (b0 = K_T / J of ``cfg``),
+    ``rc`` the repetitive controllers (`rc_defs`), ``ff`` the calibrated feedforward table (`ff_def`)."""
+    m = registered(method)
+    with_bank = m.uses_bank
     base = ServoParams(
         ts_current_s=cfg.T_current_s, ts_speed_s=cfg.T_speed_s,
         kp_current_V_per_A=cfg["current.K_p_V_per_A"], ki_current_V_per_As=cfg["current.K_i_V_per_As"],
         kp_speed_As_per_rad=cfg["speed.K_p_As_per_rad"], ki_speed_A_per_rad=cfg["speed.K_i_A_per_rad"],
         v_max_V=v_max_V(cfg), iq_max_A=cfg["speed.i_q_max_A"], pole_pairs=float(cfg["motor.pole_pairs"]),
         hold_decay_s=cfg["mprc.hold_decay_s"], resonators=bank(cfg) if with_bank else (),
-        schedules=resolve_schedules(cfg, schedules) if with_bank else {},
+        schedules=resolve_schedules(cfg, method_schedules(cfg, m, schedules)) if with_bank else {},
         current_form=cfg["current.form"], speed_form=cfg["speed.form"])
-    if method in ("ff", "ff+mprc"):
-        return dataclasses.replace(base, ff=ff_def(cfg))
-    if method == "eso":  # the PI as configured until the switch-on, then the ESO's law
-        return dataclasses.replace(base, eso=eso_params(cfg))
-    if method == "rc":
-        return dataclasses.replace(base, rc=rc_defs(cfg))
-    return base
+    parts = {}
+    if "ff" in m.parts:
+        parts["ff"] = ff_def(cfg)
+    if "eso" in m.parts:  # the PI as configured until the switch-on, then the ESO's law
+        parts["eso"] = eso_params(cfg)
+    if "rc" in m.parts:
+        parts["rc"] = rc_defs(cfg)
+    return dataclasses.replace(base, **parts) if parts else base

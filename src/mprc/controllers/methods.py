@@ -1,25 +1,135 @@
-"""The controllers a run can use: PI alone, or one of the compensations beside it."""
+"""The registry of the compensation methods: one `Method` record per method, which every command, the
+simulator, the comparison, the export and the cost read (`method`, `names`)."""
 
 from __future__ import annotations
 
-__all__ = ["METHODS", "CONTROLLERS", "ALIASES", "canonical_controller", "runs_bank"]
+from dataclasses import dataclass
 
-#: the compensations a Scenario switches on (`Scenario.method`); with PI alone, the controllers
-#: `mprc simulate --controller` and `mprc compare` know
-METHODS = ("mprc", "eso", "rc", "ff", "ff+mprc")
-CONTROLLERS = ("pi",) + METHODS
-#: other names of a controller: ``ff+pi`` (the issue's name) is ``ff``, the table beside the PI cascade
-#: that every method keeps
-ALIASES = {"ff+pi": "ff"}
+from mprc.errors import InputError
+
+__all__ = ["Method", "REGISTRY", "METHODS", "CONTROLLERS", "ALIASES", "PARTS", "CHECKS", "COMMANDS", "method", "names",
+           "help_text",
+           "canonical_controller", "runs_bank"]
+
+#: the compensations a method runs beside the PI cascade, and the loops each switches on:
+#: ``bank`` the resonator bank (both loops), ``eso`` the disturbance observer's compensation of iq_ref,
+#: ``rc`` the repetitive controllers and ``ff`` the feedforward table (the speed loop)
+PARTS = {"bank": ("current", "speed"), "eso": ("speed",), "rc": ("speed",), "ff": ("speed",)}
+#: the check before a run, a design or an export of each part (the analysis layer maps each key to its
+#: function): ``envelope`` the frozen-frequency stability scan of the bank's loop over the envelope,
+#: ``eso_loop`` the observer's loop (stability, its poles, the phase margin), ``rc_condition`` the
+#: repetitive controllers' plug-in condition; the feedforward table is open loop (none)
+CHECKS = {"bank": "envelope", "eso": "eso_loop", "rc": "rc_condition"}
+#: the commands a method can be offered by
+COMMANDS = ("simulate", "compare", "design", "export-c")
+
+
+@dataclass(frozen=True)
+class Method:
+    """One compensation method.
+
+    Attributes
+    ----------
+    name : str - its name (``--controller``, ``--methods``, ``Scenario.method``)
+    description : str - what it is, in a line (the help, `mprc compare`'s tables)
+    parts : tuple of str - the compensations it runs beside the PI cascade (`PARTS`): its parameters from
+        the configuration (`mprc.controllers.from_config.controller_params`) and its state (`mprc compare`'s
+        state bytes) are those of its parts; none: the PI cascade alone
+    commands : tuple of str - the commands that offer it (`COMMANDS`)
+    aliases : tuple of str - its other names
+    phase : str - the bank's phase-shift angles: ``scheduled`` (the bank's schedules) or ``zero`` (theta = 0
+        at every speed: resonators without phase shift)
+    runs_as : str or None - the method the simulator runs for it (on the configuration `mprc compare` gives
+        it), when not its own
+    compensates_with : str - what it compensates with, in words (the exported header's note without the bank)
+    """
+
+    name: str
+    description: str
+    parts: tuple[str, ...]
+    commands: tuple[str, ...] = COMMANDS
+    aliases: tuple[str, ...] = ()
+    phase: str = "scheduled"
+    runs_as: str | None = None
+    compensates_with: str = ""
+
+    @property
+    def uses_bank(self) -> bool:
+        """It runs the resonator bank: the bank's rows, their schedules and the envelope check."""
+        return "bank" in self.parts
+
+    @property
+    def loops(self) -> tuple[str, ...]:
+        """The loops whose compensation its switch-on times switch on (``current``, ``speed``)."""
+        return tuple(loop for loop in ("current", "speed") if any(loop in PARTS[p] for p in self.parts))
+
+    @property
+    def reads_angle(self) -> bool:
+        """Its servo reads the measured gimbal angle (``mprc_servo_set_angle`` every speed task): the
+        repetitive controllers' mechanical table and the feedforward table."""
+        return "rc" in self.parts or "ff" in self.parts
+
+    @property
+    def checks(self) -> tuple[str, ...]:
+        """The keys of its checks (`CHECKS`), one per part that has one."""
+        return tuple(CHECKS[p] for p in self.parts if p in CHECKS)
+
+    @property
+    def simulated(self) -> str:
+        """The simulator's method for it: `runs_as`, else its own name."""
+        return self.runs_as or self.name
+
+
+#: every method, in the order of the tables
+REGISTRY: dict[str, Method] = {m.name: m for m in (
+    Method("pi", "the PI cascade alone (the reference of every suppression)", (),
+           ("simulate", "compare")),
+    Method("mprc", "phase-shift resonators in both loops (the bank, eqs. 14 and 24)", ("bank",)),
+    Method("rc", "angle-domain plug-in repetitive control in the speed loop (rc.*)", ("rc",),
+           compensates_with="repetitive controllers"),
+    Method("eso", "extended state observer of the lumped disturbance compensating iq_ref (eso.*)",
+           ("eso",), compensates_with="disturbance observer"),
+    Method("eso+res", "the ESO with resonant terms at the bank's speed-loop frequencies (60 omega and Omega for the "
+                      "paper's bank; eso.harmonics = bank, or the configured harmonics)", ("eso",), ("compare",),
+           runs_as="eso", compensates_with="disturbance observer"),
+    Method("ff", "calibrated anticogging feedforward table beside the PI cascade (ff.table_A: mprc calibrate)",
+           ("ff",), ("simulate", "compare", "export-c"), aliases=("ff+pi",), compensates_with="feedforward table"),
+    Method("ff+mprc", "the feedforward table and the resonators", ("ff", "bank"), ("simulate", "compare", "export-c")),
+)}
+#: other names of a method: ``ff+pi`` is ``ff``, the table beside the PI cascade that every method keeps
+ALIASES = {alias: m.name for m in REGISTRY.values() for alias in m.aliases}
+#: the methods a Scenario runs (`mprc.sim.scenario.Scenario.method`), `mprc simulate --controller` offers
+CONTROLLERS = tuple(m.name for m in REGISTRY.values() if m.runs_as is None)
+#: the methods that compensate: every controller but the PI cascade alone
+METHODS = tuple(name for name in CONTROLLERS if REGISTRY[name].parts)
+
+
+def names(command: str) -> tuple[str, ...]:
+    """The methods ``command`` (one of `COMMANDS`) offers, in the registry's order."""
+    return tuple(m.name for m in REGISTRY.values() if command in m.commands)
+
+
+def help_text(command: str) -> str:
+    """The methods ``command`` offers, each with its aliases and its description, for its --help."""
+    return "; ".join(f"{m.name}{''.join(f' (or {a})' for a in m.aliases)}: {m.description}"
+                     for m in map(REGISTRY.get, names(command)))
 
 
 def canonical_controller(name: str) -> str:
-    """``name`` with an alias (`ALIASES`) replaced by the controller it names."""
+    """``name`` with an alias (`ALIASES`) replaced by the method it names."""
     return ALIASES.get(name, name)
 
 
-def runs_bank(method: str) -> bool:
-    """True when the controller or method ``method`` (one of `CONTROLLERS`, or an alias) runs the
-    resonator bank (``mprc``, ``ff+mprc``): what decides whether a run gets the bank, its schedules
-    and the bank's checks before the run."""
-    return canonical_controller(method) in ("mprc", "ff+mprc")
+def method(name, field: str = "method", allowed: tuple[str, ...] | None = None) -> Method:
+    """The record of the method ``name`` (or of its alias); InputError naming ``field`` and the methods
+    ``allowed`` (default every registered one) when it is none of them."""
+    allowed = tuple(REGISTRY) if allowed is None else allowed
+    key = canonical_controller(name) if isinstance(name, str) else name
+    if key not in allowed:
+        raise InputError(f"{field} = {name!r} is invalid: expected one of {', '.join(allowed)}")
+    return REGISTRY[key]
+
+
+def runs_bank(name: str) -> bool:
+    """True when the method ``name`` (or an alias) runs the resonator bank (`Method.uses_bank`)."""
+    return method(name).uses_bank

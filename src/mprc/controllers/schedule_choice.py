@@ -10,7 +10,11 @@ from mprc.config.bank import bank
 from mprc.config.capacities import SCHEDULE_MAX
 from mprc.config.schedules import Schedule, paper_schedule
 
-__all__ = ["paper_schedules", "resolve_schedules", "schedule_sources"]
+__all__ = ["paper_schedules", "resolve_schedules", "schedule_sources", "ZERO_PHASE", "method_schedules"]
+
+#: theta = 0 at every resonant frequency: the schedule of a method of ``phase`` zero
+#: (`mprc.controllers.methods.Method.phase`)
+ZERO_PHASE = Schedule((0.0,), (0.0,))
 
 
 def paper_schedules(cfg: Config) -> dict[str, Schedule]:
@@ -53,6 +57,14 @@ def resolve_schedules(cfg: Config, schedules: dict[str, Schedule] | None = None,
             raise ConfigError(f"schedule {d.name} has {len(out[d.name].frequency_rad_s)} points: "
                               f"expected at most {SCHEDULE_MAX}")
     return out
+
+
+def method_schedules(cfg: Config, method, schedules: dict[str, Schedule] | None = None) -> dict[str, Schedule] | None:
+    """The schedules the bank of ``method`` (a `mprc.controllers.methods.Method`) runs: ``schedules`` as
+    given, or for a method of ``phase`` zero `ZERO_PHASE` for every resonator of ``cfg``'s bank."""
+    if method.phase == "zero":
+        return {d.name: ZERO_PHASE for d in bank(cfg)}
+    return schedules
 
 
 def schedule_sources(cfg: Config, schedules: dict[str, Schedule] | None, origin: str) -> dict[str, str]:

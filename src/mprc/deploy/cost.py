@@ -153,15 +153,16 @@ def build_ticks(cfg: Config, work: Path, method: str = "mprc", precision: str = 
     (`ticks_main`) to ``work`` and compile them with the controller (``objects`` of `compile_controller`
     in the same ``precision``, ``core`` and ``cc``, else its sources: ``core``'s control/src when given,
     else the package's) and the input tables (`compile_inputs`, in the folder of ``objects`` when given, else
-    in ``work``) into ``work/ticks_<precision>``; its path. ``method``: `mprc.controllers.methods.METHODS`;
-    ``schedules`` as `design_header`."""
-    from mprc.deploy.export_c import ANGLE_METHODS, design_header
+    in ``work``) into ``work/ticks_<precision>``; its path. ``method``: a method of the registry
+    (`mprc.controllers.methods`); ``schedules`` as `design_header`."""
+    from mprc.controllers.methods import method as registered
+    from mprc.deploy.export_c import design_header
 
     flags = _flags(precision, core)
     work = Path(work)
     (work / f"{_NAME}.h").write_text(design_header(cfg, schedules, name=_NAME, origin=origin, method=method))
     src = work / "ticks.c"
-    src.write_text(ticks_main(current_on, speed_on, method in ANGLE_METHODS))
+    src.write_text(ticks_main(current_on, speed_on, registered(method).reads_angle))
     exe = work / f"ticks_{precision}"
     controller = objects if objects is not None else control_sources(core)
     # the input tables' object beside the controller's objects (shared by the drivers that link them), else in work

@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from mprc.controllers.methods import CONTROLLERS, canonical_controller, runs_bank
+from mprc.controllers.methods import CONTROLLERS, method as registered
 from mprc.errors import InputError
 from mprc.units import RPM
 
@@ -116,14 +116,12 @@ class Scenario:
     record_every : int - keep every n-th current-loop tick in the result
     steady_from_s : float or None - start of the steady-state window for summaries [s]
         (None: the second half of the run)
-    method : str - the compensation that switches on at the switch-on times, one of
-        `mprc.controllers.methods.CONTROLLERS`:
-        ``pi`` (none: the PI cascade alone, as ``mprc simulate --controller pi``; stored as ``mprc``
-        with both switch-on times at ``inf``),
-        ``mprc`` (the resonator bank, both loops), ``eso`` (the disturbance observer's
-        compensation of iq_ref, at ``speed_mprc_on_s``), ``rc`` (the angle-domain repetitive
-        controller in the speed loop, at ``speed_mprc_on_s``), ``ff`` (the calibrated feedforward table,
-        at ``speed_mprc_on_s``), ``ff+mprc`` (the table and the bank); eso, rc and ff run without the bank
+    method : str - the method of the registry (`mprc.controllers.methods`, one of its ``CONTROLLERS``, or an
+        alias) whose compensation switches on at the switch-on times: ``pi`` (none: the PI cascade alone),
+        ``mprc`` (the resonator bank, both loops), ``eso`` (the disturbance observer's compensation of
+        iq_ref), ``rc`` (the angle-domain repetitive controller), ``ff`` (the calibrated feedforward table),
+        ``ff+mprc`` (the table and the bank); eso, rc and ff run without the bank, in the speed loop. The
+        switch-on time of a loop the method does not switch (`Method.loops`) is stored as ``inf``
     """
 
     duration_s: float = 1.0
@@ -142,14 +140,8 @@ class Scenario:
                 object.__setattr__(self, name, Profile.constant(float(value)))
             elif not isinstance(value, Profile):
                 raise InputError(f"{name} = {value!r} is invalid: expected a finite number [rad/s] or a Profile")
-        method = canonical_controller(self.method) if isinstance(self.method, str) else self.method
-        if method not in CONTROLLERS:
-            raise InputError(f"method = {self.method!r} is invalid: expected one of {', '.join(CONTROLLERS)}")
-        if method == "pi":  # the bank never on: the run of --controller pi
-            for name in ("method", "current_mprc_on_s", "speed_mprc_on_s"):
-                object.__setattr__(self, name, {"method": "mprc"}.get(name, math.inf))
-        else:
-            object.__setattr__(self, "method", method)
+        m = registered(self.method, allowed=CONTROLLERS)
+        object.__setattr__(self, "method", m.name)
         if not (_is_number(self.duration_s) and math.isfinite(self.duration_s) and self.duration_s > 0):
             raise InputError(f"duration = {self.duration_s!r} s is invalid: expected a positive number")
         if not (isinstance(self.record_every, int) and self.record_every >= 1):
@@ -158,6 +150,9 @@ class Scenario:
             value = getattr(self, name)
             if not _is_number(value) or math.isnan(value) or value < 0:
                 raise InputError(f"{name} = {value!r} is invalid: expected a time >= 0 s (inf: never)")
+        for loop in ("current", "speed"):
+            if loop not in m.loops:
+                object.__setattr__(self, f"{loop}_mprc_on_s", math.inf)
         if self.steady_from_s is not None and not (_is_number(self.steady_from_s)
                                                    and 0 <= self.steady_from_s < self.duration_s):
             raise InputError(f"steady_from_s = {self.steady_from_s!r} is invalid: expected a time "
@@ -202,9 +197,7 @@ def scenario_from_options(duration_s: float, speed, rotor_rpm, controller: str =
         if values.min() < lo or values.max() > hi:
             raise InputError(f"{names[key]} {given!r} is invalid: it reaches "
                              f"{values.min() if values.min() < lo else values.max():g}, expected values in [{lo:g}, {hi:g}]")
-    controller = canonical_controller(controller)
-    if controller not in CONTROLLERS:
-        raise InputError(f"--controller = {controller!r} is invalid: expected one of {', '.join(CONTROLLERS)}")
+    controller = registered(controller, "--controller", CONTROLLERS).name
     return Scenario(duration_s=duration_s, speed_ref=profiles["speed"], rotor_speed=profiles["rotor_rpm"],
-                    current_mprc_on_s=mprc_on_s if runs_bank(controller) else math.inf, speed_mprc_on_s=mprc_on_s,
+                    current_mprc_on_s=mprc_on_s, speed_mprc_on_s=mprc_on_s,
                     record_every=record_every, steady_from_s=steady_from_s, method=controller)

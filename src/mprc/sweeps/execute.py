@@ -96,9 +96,9 @@ def _schedules(spec: Spec, controller):
 
 
 def pi_scenario(scenario: Scenario) -> Scenario:
-    """A point's scenario with the compensation never on: its PI reference (as controller = "pi": the PI
-    cascade's own gains, which the ESO's loop replaces by its own, ``eso.controller_bandwidth_rad_s``)."""
-    return dataclasses.replace(scenario, current_mprc_on_s=math.inf, speed_mprc_on_s=math.inf, method="mprc")
+    """A point's scenario run by the PI cascade alone (method ``pi``): its PI reference (the PI cascade's own
+    gains, which the ESO's loop replaces by its own, ``eso.controller_bandwidth_rad_s``)."""
+    return dataclasses.replace(scenario, method="pi")
 
 
 def run_points(spec: Spec, jobs: list[tuple[dict, Scenario]]) -> list[Result | Exception]:
