@@ -146,7 +146,7 @@ def main() -> None:
     load_before = os.getloadavg()[0]
     with tempfile.TemporaryDirectory() as tmp:
         results = {fmi: bench_version(fmi, cfg, rotor, step, dur, args.repeat, Path(tmp)) for fmi in args.fmi}
-    sc = Scenario(duration_s=dur, rotor_speed=Profile.constant(rotor), speed_mprc_on_s=0.0, current_mprc_on_s=0.0,
+    sc = Scenario(duration_s=dur, rotor_speed=Profile.constant(rotor), speed_compensation_on_s=0.0, current_compensation_on_s=0.0,
                   record_every=20)
     native = best(lambda: mprc.simulate(cfg, sc), args.repeat)
     print(f"closed-loop FMU, corrected preset, case 2 with MPRC from the start, {dur:g} s simulated, 1 ms "

@@ -47,8 +47,8 @@ from mprc.sweeps.batch import Run, run_batch
 
 
 def case2(rotor_rpm: float = 10000.0) -> Scenario:
-    return Scenario(duration_s=2.0, rotor_speed=Profile.constant(rotor_rpm * RPM), current_mprc_on_s=0.25,
-                    speed_mprc_on_s=0.25)
+    return Scenario(duration_s=2.0, rotor_speed=Profile.constant(rotor_rpm * RPM), current_compensation_on_s=0.25,
+                    speed_compensation_on_s=0.25)
 
 
 def bare(runs: list[Run]) -> float:
@@ -172,7 +172,7 @@ def _spread(x) -> str:
 def sweep_spec(points: int, chunk: int = 100) -> dict:
     """``points`` Sobol points of case 2, ``chunk`` points (twice as many runs) a task."""
     return {"base": {"preset": "corrected"},
-            "scenario": {"controller": "mprc", "speed": 1.0, "rotor_rpm": 10000, "duration_s": 2.0, "mprc_on_s": 0.25},
+            "scenario": {"controller": "mprc", "speed": 1.0, "rotor_rpm": 10000, "duration_s": 2.0, "compensation_on_s": 0.25},
             "vary": {"gimbal.J_kgm2": {"uniform_pct": 10}, "scenario.rotor_rpm": {"range": [6000, 10000]}},
             "design": {"method": "sobol", "n": points, "seed": 1, "chunk": chunk},
             "metrics": {"harmonics_rad_s": [60, "rotor"]}}

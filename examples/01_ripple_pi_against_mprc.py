@@ -16,7 +16,7 @@ rotor = 10000 * RPM
 runs = {
     "PI": mprc.simulate(cfg, Scenario(duration_s=2.0, rotor_speed=Profile.constant(rotor))),
     "MPRC+PI": mprc.simulate(cfg, Scenario(duration_s=2.0, rotor_speed=Profile.constant(rotor),
-                                          speed_mprc_on_s=0.25, current_mprc_on_s=0.25)),
+                                          speed_compensation_on_s=0.25, current_compensation_on_s=0.25)),
 }
 runs["MPRC+PI"]  # a one-line summary with the verdict
 

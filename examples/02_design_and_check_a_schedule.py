@@ -19,8 +19,8 @@ print(f"envelope {'stable' if scan.stable else 'UNSTABLE'}: worst spectral radiu
 
 # %%
 rotor = 6000 * RPM
-scenario = Scenario(duration_s=2.0, rotor_speed=Profile.constant(rotor), speed_mprc_on_s=0.25,
-                    current_mprc_on_s=0.25)
+scenario = Scenario(duration_s=2.0, rotor_speed=Profile.constant(rotor), speed_compensation_on_s=0.25,
+                    current_compensation_on_s=0.25)
 for label, schedules in (("paper", None), ("auto", auto)):
     r = mprc.simulate(cfg, scenario, schedules)
     h60, hr = r.harmonics("omega_rad_s", [60.0, rotor])

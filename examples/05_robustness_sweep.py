@@ -10,7 +10,7 @@ import mprc
 
 spec = {
     "base": {"preset": "corrected"},
-    "scenario": {"controller": "mprc", "speed": 1.0, "duration_s": 1.0, "mprc_on_s": 0.25},
+    "scenario": {"controller": "mprc", "speed": 1.0, "duration_s": 1.0, "compensation_on_s": 0.25},
     "vary": {"gimbal.J_kgm2": {"uniform_pct": 10}, "motor.K_T_Nm_per_A": {"normal_pct": 3},
              "scenario.rotor_rpm": {"range": [6000, 10000]}},
     "design": {"method": "sobol", "n": 16, "seed": 1, "mismatch": True},

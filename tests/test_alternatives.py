@@ -104,7 +104,7 @@ def test_c_servo_with_eso_equals_its_twin_bit_for_bit(seed):
 
 def _case2(method, duration=1.5, on=0.25):
     return Scenario(duration_s=duration, speed_ref=Profile.constant(1.0), rotor_speed=Profile.constant(10000 * RPM),
-                    speed_mprc_on_s=on, current_mprc_on_s=on if method == "mprc" else math.inf, method=method)
+                    speed_compensation_on_s=on, current_compensation_on_s=on if method == "mprc" else math.inf, method=method)
 
 
 def test_simulated_eso_reduces_the_60_omega_ripple_and_more_with_a_wider_bandwidth():
@@ -229,10 +229,10 @@ def test_simulated_rc_takes_30_db_off_the_60_omega_ripple_of_case_2_and_holds_th
     assert 20 * math.log10(r.harmonics("omega_rad_s", [60.0])[0].amplitude / pi) < -30
     # a table in angle: learnt at 1 rad/s, still right after a step to 1.5 rad/s (the ripple per
     # 60 theta stays far below PI's)
-    sc = Scenario(duration_s=4.0, speed_ref=Profile.steps([(0.0, 1.0), (3.0, 1.5)]), speed_mprc_on_s=0.25,
+    sc = Scenario(duration_s=4.0, speed_ref=Profile.steps([(0.0, 1.0), (3.0, 1.5)]), speed_compensation_on_s=0.25,
                   method="rc", steady_from_s=3.3)
     orders = {o["order"]: o["amplitude_rad_s"] for o in mprc.simulate(cfg, sc).orders()}
-    pi_sc = dataclasses.replace(sc, speed_mprc_on_s=math.inf)
+    pi_sc = dataclasses.replace(sc, speed_compensation_on_s=math.inf)
     pi_orders = {o["order"]: o["amplitude_rad_s"] for o in mprc.simulate(cfg, pi_sc).orders()}
     assert orders["6p theta"] < 0.05 * pi_orders["6p theta"]  # 6p = Nco = 60 here; -30 dB measured 0.3 s after
 
@@ -321,7 +321,7 @@ def test_the_rc_condition_is_conservative_and_close_to_the_simulators_largest_st
 
     def sim_settles(gain):
         sc = Scenario(duration_s=12.0, speed_ref=Profile.constant(1.0), rotor_speed=Profile.constant(rpm * RPM),
-                      speed_mprc_on_s=0.25, current_mprc_on_s=math.inf, method="rc")
+                      speed_compensation_on_s=0.25, current_compensation_on_s=math.inf, method="rc")
         return mprc.simulate(cfg.replace({"rc.gain": gain}), sc).verdict == "settled"
 
     check_lo, _ = _largest_stable_gain(lambda g: rc_check(cfg.replace({"rc.gain": g}), 1.0, rpm * RPM).stable,
@@ -352,7 +352,7 @@ def loop_gain_by_simulating_a_sine(cfg, f_hz, rotor_rad_s=0.0, duration_s=1.0, s
     from mprc.analysis.alternatives import eso_loop_parts
 
     sc = Scenario(duration_s=duration_s, speed_ref=Profile.sinusoid(0.01, f_hz, 1.0),
-                  rotor_speed=Profile.constant(rotor_rad_s), speed_mprc_on_s=0.0, current_mprc_on_s=math.inf,
+                  rotor_speed=Profile.constant(rotor_rad_s), speed_compensation_on_s=0.0, current_compensation_on_s=math.inf,
                   method="eso")
     r = mprc.simulate(cfg, sc)
     idx = np.arange(int(len(r.t_s) * skip), len(r.t_s), round(cfg.T_speed_s / cfg.T_current_s))

@@ -75,7 +75,7 @@ def test_discrete_model_explains_the_gyro_ripple_the_continuous_model_misses():
 def test_mprc_harmonics_match_simulator():
     # every resonator on (the paper's gains and schedules), cogging and gyro torque together
     cfg = PAPER.replace(LINEAR | {"cogging[1].T_Nm": 1.0})
-    run = simulate(cfg, rotor_speed=Profile.constant(W_ROTOR), speed_mprc_on_s=0.0, current_mprc_on_s=0.0)
+    run = simulate(cfg, rotor_speed=Profile.constant(W_ROTOR), speed_compensation_on_s=0.0, current_compensation_on_s=0.0)
     loop = DiscreteLoop(cfg, 1.0, W_ROTOR, names(cfg))
     assert loop.is_stable()
     assert len(loop.resonators) == 6  # 6p and 12p omega on both axes, 60 omega and Omega
@@ -108,7 +108,7 @@ def test_eigenvalues_predict_whether_the_simulator_oscillates(case):
     cfg, rotor_resonator, stable = STABILITY_CASES[case]
     if rotor_resonator:
         loop = DiscreteLoop(cfg, 1.0, W_ROTOR, ["speed_ext_1"], schedules=_ROTOR_AT_MINUS_90)
-        run = simulate(cfg, 1.0, _ROTOR_AT_MINUS_90, rotor_speed=Profile.constant(W_ROTOR), speed_mprc_on_s=0.0)
+        run = simulate(cfg, 1.0, _ROTOR_AT_MINUS_90, rotor_speed=Profile.constant(W_ROTOR), speed_compensation_on_s=0.0)
     else:
         loop, run = DiscreteLoop(cfg, 1.0), simulate(cfg, 1.0)
     late = run["omega_rad_s"][run.t_s > 0.75]

@@ -55,7 +55,7 @@ def test_another_motor_gets_its_cogging_order_cancelled():
     cfg = preset("corrected").replace({"motor.pole_pairs": 5, "motor.slots": 12})
     assert cfg.n_cogging == 60
     runs = {on: mprc.simulate(cfg, Scenario(duration_s=2.0, rotor_speed=Profile.constant(W10000),
-                                            speed_mprc_on_s=on, current_mprc_on_s=on)) for on in (np.inf, 0.25)}
+                                            speed_compensation_on_s=on, current_compensation_on_s=on)) for on in (np.inf, 0.25)}
     amp = {on: r.harmonics("omega_rad_s", [60.0])[0].amplitude for on, r in runs.items()}
     assert 20 * np.log10(amp[0.25] / amp[np.inf]) < -30
 
@@ -74,8 +74,8 @@ def test_gimbal_12s10p_case_2_lowers_each_harmonic_by_30_dB():
     assert all(s.interpolate for s in schedules.values())
     amp = {}
     for on in (np.inf, 0.25):
-        r = mprc.simulate(cfg, Scenario(duration_s=3.0, rotor_speed=Profile.constant(W10000), speed_mprc_on_s=on,
-                                        current_mprc_on_s=on, steady_from_s=2.0), schedules)
+        r = mprc.simulate(cfg, Scenario(duration_s=3.0, rotor_speed=Profile.constant(W10000), speed_compensation_on_s=on,
+                                        current_compensation_on_s=on, steady_from_s=2.0), schedules)
         assert r.verdict == "settled"
         amp[on] = np.array([h.amplitude for h in r.harmonics("omega_rad_s", [60.0, W10000, 30.0])]
                            + [r.harmonics("i_d_A", [30.0])[0].amplitude])
@@ -85,8 +85,8 @@ def test_gimbal_12s10p_case_2_lowers_each_harmonic_by_30_dB():
     # here it is smaller: 7.8e-5 rad/s under PI at 0.5 N m against 2.6e-4 at no load) the order-30
     # speed resonator still takes it down, 24.8 dB, with the same schedules
     loaded = cfg.replace({"gimbal.T_load_Nm": 0.5})
-    at30 = [mprc.simulate(loaded, Scenario(duration_s=3.0, rotor_speed=Profile.constant(W10000), speed_mprc_on_s=on,
-                                           current_mprc_on_s=on, steady_from_s=2.0), schedules)
+    at30 = [mprc.simulate(loaded, Scenario(duration_s=3.0, rotor_speed=Profile.constant(W10000), speed_compensation_on_s=on,
+                                           current_compensation_on_s=on, steady_from_s=2.0), schedules)
             .harmonics("omega_rad_s", [30.0])[0].amplitude for on in (np.inf, 0.25)]
     assert 20 * np.log10(at30[1] / at30[0]) < -20, at30
 

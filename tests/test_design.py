@@ -238,7 +238,7 @@ def test_largest_stable_eps_omega_at_10000_rpm_brackets_the_simulator():
 def simulated(cfg, rotor, schedules, mprc_on, duration=2.0):
     on = 0.0 if mprc_on else math.inf
     run = mprc.simulate(cfg, Scenario(duration_s=duration, rotor_speed=Profile.constant(rotor),
-                                      speed_mprc_on_s=on, current_mprc_on_s=on, steady_from_s=duration - 1.0),
+                                      speed_compensation_on_s=on, current_compensation_on_s=on, steady_from_s=duration - 1.0),
                         schedules=schedules)
     m = run.t_s >= duration - 1.0
     return run, m
@@ -289,7 +289,7 @@ def test_predicted_time_constant_matches_the_simulated_decay(auto):
     assert tau["tau_s"] == pytest.approx(tau["tau_first_order_s"], rel=0.1)
     on = 0.2
     run = mprc.simulate(CORRECTED, Scenario(duration_s=1.0, rotor_speed=Profile.constant(W10000),
-                                            current_mprc_on_s=on, speed_mprc_on_s=on), schedules=auto)
+                                            current_compensation_on_s=on, speed_compensation_on_s=on), schedules=auto)
     freqs, window = [60.0, 120.0, 180.0, 240.0, W10000], 1.2 * 2 * math.pi / 60
     starts = on + np.arange(0.0, 0.35, 0.05)
     amps = []
@@ -305,7 +305,7 @@ def test_simulator_running_the_auto_schedules_suppresses_case_2_by_30_dB(rpm, au
     w = rpm * RPM
     base = dict(duration_s=1.5, rotor_speed=Profile.constant(w), steady_from_s=1.0)
     pi = mprc.simulate(CORRECTED, Scenario(**base))
-    mp = mprc.simulate(CORRECTED, Scenario(**base, speed_mprc_on_s=0.25, current_mprc_on_s=0.25), schedules=auto)
+    mp = mprc.simulate(CORRECTED, Scenario(**base, speed_compensation_on_s=0.25, current_compensation_on_s=0.25), schedules=auto)
     freqs = [60.0, 120.0, 180.0, 240.0, w]
     before = [h.amplitude for h in pi.harmonics("omega_rad_s", freqs)]
     after = [h.amplitude for h in mp.harmonics("omega_rad_s", freqs)]

@@ -43,7 +43,7 @@ def corrected():
 
 def _peak_voltage_V(cfg, rotor_rpm: float) -> np.ndarray:
     run = mprc.simulate(cfg, Scenario(duration_s=1.5, rotor_speed=Profile.constant(rotor_rpm * RPM),
-                                      speed_mprc_on_s=0.25, current_mprc_on_s=0.25))
+                                      speed_compensation_on_s=0.25, current_compensation_on_s=0.25))
     steady = run["t_s"] >= 1.0
     return float(np.hypot(run["u_d_V"][steady], run["u_q_V"][steady]).max())
 

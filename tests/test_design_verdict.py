@@ -105,9 +105,9 @@ def test_simulate_warns_where_the_scenario_sits_near_a_coincidence():
     from mprc.sim.scenario import Profile, Scenario
 
     cfg = preset("corrected")
-    near = Scenario(duration_s=1.0, rotor_speed=Profile.constant(61.0), speed_mprc_on_s=0.0, current_mprc_on_s=0.0)
+    near = Scenario(duration_s=1.0, rotor_speed=Profile.constant(61.0), speed_compensation_on_s=0.0, current_compensation_on_s=0.0)
     (line,) = scenario_warnings(cfg, near, None, True)
     assert line.startswith("the loop is marginal at the scenario's speeds") and "235 s" in line
     assert "speed_ext_1 (61 rad/s) and speed_mech_60 (60 rad/s) meet there" in line
-    apart = Scenario(duration_s=1.0, rotor_speed=Profile.constant(63.0), speed_mprc_on_s=0.0, current_mprc_on_s=0.0)
+    apart = Scenario(duration_s=1.0, rotor_speed=Profile.constant(63.0), speed_compensation_on_s=0.0, current_compensation_on_s=0.0)
     assert scenario_warnings(cfg, apart, None, True) == []

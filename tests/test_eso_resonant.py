@@ -146,9 +146,9 @@ def test_the_switch_to_the_eso_law_is_bumpless():
     # over (up to 0.36 A from the PI's command over those 20 samples).
     cfg = preset("corrected").replace({"eso.harmonics": "bank"})
     base = dict(duration_s=0.4, speed_ref=Profile.constant(1.0), rotor_speed=Profile.constant(10000 * RPM),
-                current_mprc_on_s=math.inf)
-    r = mprc.simulate(cfg, Scenario(**base, speed_mprc_on_s=0.25, method="eso"))
-    p = mprc.simulate(cfg, Scenario(**base, speed_mprc_on_s=math.inf, method="mprc"))
+                current_compensation_on_s=math.inf)
+    r = mprc.simulate(cfg, Scenario(**base, speed_compensation_on_s=0.25, method="eso"))
+    p = mprc.simulate(cfg, Scenario(**base, speed_compensation_on_s=math.inf, method="mprc"))
     idx = np.arange(0, len(r.t_s), round(cfg.T_speed_s / cfg.T_current_s))
     iq, iq_pi = r["i_q_ref_A"][idx], p["i_q_ref_A"][idx]
     k = int(np.argmax(r.t_s[idx] >= 0.25))
@@ -187,7 +187,7 @@ def test_a_command_that_comes_out_non_finite_is_held_and_raises_the_fault():
     cfg = preset("corrected").replace({"eso.harmonics": "orders", "eso.mechanical_orders": [60, 120],
                                        "eso.external_orders": [1, 2]})
     sc = Scenario(duration_s=0.5, method="eso", speed_ref=Profile.constant(20.0),
-                  rotor_speed=Profile.constant(10000 * RPM), speed_mprc_on_s=0.25, current_mprc_on_s=0.25)
+                  rotor_speed=Profile.constant(10000 * RPM), speed_compensation_on_s=0.25, current_compensation_on_s=0.25)
     r = mprc.simulate(cfg, sc, precision="float")
     assert np.all(np.isfinite(r["i_q_ref_A"]))
     assert r.summary([60.0])["faults"] == ["non-finite speed command (a controller state overflowed)"]

@@ -38,8 +38,8 @@ RESONATORS = names(preset("paper"))
 ROOT = Path(__file__).resolve().parents[1]
 CORE = ROOT / "core"
 ROTOR = 10000 * RPM
-CASE_2 = Scenario(duration_s=1.5, rotor_speed=Profile.constant(ROTOR), speed_mprc_on_s=0.25,
-                  current_mprc_on_s=0.25)
+CASE_2 = Scenario(duration_s=1.5, rotor_speed=Profile.constant(ROTOR), speed_compensation_on_s=0.25,
+                  current_compensation_on_s=0.25)
 #: float build against the double design, max |omega_float - omega_double| over the run [rad/s]
 #: (measured 1.1e-7: float32 round-off of the controller, held by the loop; the ripple is ~1e-4)
 FLOAT_TOL_RAD_S = 1e-5
@@ -178,8 +178,8 @@ def test_exported_48_point_interpolated_schedules_reproduce_the_simulation(libra
                                 tuple(-1.5 + 1.4 * np.tanh(w / 400.0) + 0.01 * i), interpolate=True)
                  for i, name in enumerate(RESONATORS)}
     scenario = Scenario(duration_s=0.4, speed_ref=Profile.ramps([(0, 0.5), (0.4, 3.0)]),
-                        rotor_speed=Profile.ramps([(0, 300.0), (0.4, 1000.0)]), speed_mprc_on_s=0.05,
-                        current_mprc_on_s=0.05)
+                        rotor_speed=Profile.ramps([(0, 300.0), (0.4, 1000.0)]), speed_compensation_on_s=0.05,
+                        current_compensation_on_s=0.05)
     export_c(cfg, tmp_path, schedules, origin="tests/test_export_c.py")
     write_testbench(cfg, scenario, tmp_path)
     header = (tmp_path / "mprc_design.h").read_text()
@@ -196,7 +196,7 @@ def test_exported_pi_forms_reproduce_the_simulation_to_the_bit(libraries, bench,
     """The PI forms survive the export: the header names them and the run equals mprc.simulate."""
     cfg = preset("corrected").replace({"current.form": current_form, "speed.form": speed_form})
     scenario = Scenario(duration_s=0.3, speed_ref=Profile.ramps([(0, 0.5), (0.3, 1.5)]),
-                        rotor_speed=Profile.constant(ROTOR), speed_mprc_on_s=0.05, current_mprc_on_s=0.05)
+                        rotor_speed=Profile.constant(ROTOR), speed_compensation_on_s=0.05, current_compensation_on_s=0.05)
     # the envelope guard follows the forms: forward Euler in either loop leaves eps_Omega = 0.2
     # unstable somewhere in the envelope (tests/test_pi_forms.py), so the export must be forced. The two
     # exports of this one design make one envelope scan (0.46 CPU-s), which both see

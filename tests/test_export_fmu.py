@@ -103,7 +103,7 @@ def reference(case, cfg=CFG, precision="double", schedules=None):
     """mprc.simulate on ``case`` (a `CASES` or `MASTER_CASES` entry)."""
     ref, on, _, duration = case
     sc = Scenario(duration_s=duration, speed_ref=ref, rotor_speed=Profile.constant(ROTOR),
-                  speed_mprc_on_s=on, current_mprc_on_s=on)
+                  speed_compensation_on_s=on, current_compensation_on_s=on)
     return mprc.simulate(cfg, sc, precision=precision, schedules=schedules)
 
 
@@ -111,7 +111,7 @@ def start_values(case, cfg=CFG, **extra):
     _, on, w0, _ = case
     ss = steady_state(cfg, w0)
     return {"initial.i_q_A": ss.i_q_A, "initial.u_d_V": ss.u_d_V, "initial.u_q_V": ss.u_q_V,
-            "current_mprc_on_s": on, "speed_mprc_on_s": on, **extra}
+            "current_compensation_on_s": on, "speed_compensation_on_s": on, **extra}
 
 
 def closed_loop_run(path, case, cfg=CFG, **extra):
@@ -350,7 +350,7 @@ def test_the_model_description_holds_the_schema_and_the_design_verdict(fmus):
     (["--out", "{tmp}/x.zip"], "expected a file name ending in .fmu"),
     (["--set", "mprc.eps_i=-1"], "mprc.eps_i = '-1' is invalid"),
     (["--initial-speed", "nan"], "--initial-speed nan is invalid"),
-    (["--mprc-on", "-1"], "--mprc-on -1.0 is invalid"),
+    (["--on", "-1"], "--on -1.0 is invalid"),
 ])
 def test_bad_input_is_one_line_exit_code_2_and_leaves_no_fmu(tmp_path, capsys, argv, message):
     (tmp_path / "a-file").write_text("")
@@ -492,7 +492,7 @@ def test_a_controller_gain_tuned_during_the_run_retunes_it_without_a_bump(fmus, 
     present outputs (the resonators restart). Its present value changes nothing; another changes the run."""
     def run(value):
         cl = Unit(fmus("closed-loop", 2), "loop")
-        cl.init({**start_values(CASES["case2"]), "current_mprc_on_s": 0.0, "speed_mprc_on_s": 0.0,
+        cl.init({**start_values(CASES["case2"]), "current_compensation_on_s": 0.0, "speed_compensation_on_s": 0.0,
                  "initial.omega_rad_s": 1.0, "omega_ref_rad_s": 1.0, "rotor_speed_rad_s": ROTOR})
         omega, u = [], []
         for k in range(200):
@@ -570,8 +570,8 @@ def test_the_fmi2_sources_build_on_their_own_without_link_time_optimization_and_
     plain_run = run(folder)
     for name in ("omega_rad_s", "i_q_A", "u_q_V"):
         assert np.array_equal(plain_run[name], lto_run[name]), name
-    r = mprc.simulate(CFG, Scenario(duration_s=0.1, rotor_speed=Profile.constant(ROTOR), current_mprc_on_s=0.0,
-                                    speed_mprc_on_s=0.0))
+    r = mprc.simulate(CFG, Scenario(duration_s=0.1, rotor_speed=Profile.constant(ROTOR), current_compensation_on_s=0.0,
+                                    speed_compensation_on_s=0.0))
     k = np.round(plain_run["time"] / TI).astype(int)[:-1]
     assert rel(plain_run["omega_rad_s"][:-1], r["omega_rad_s"][k]) <= REL_TOL
     assert np.ptp(plain_run["omega_rad_s"]) > 0  # a run that moves
@@ -635,7 +635,7 @@ def test_flatten_reads_every_scalar_as_getattr_does():
         assert not values or (a == b and [type(v) for *_, v in a] == [type(v) for *_, v in b])
         return a
 
-    scenario = Scenario(speed_ref=Profile.constant(1.0), current_mprc_on_s=0.1, speed_mprc_on_s=0.1)
+    scenario = Scenario(speed_ref=Profile.constant(1.0), current_compensation_on_s=0.1, speed_compensation_on_s=0.1)
     for kind in ("controller", "plant", "closed-loop"):
         for precision in ("double", "float"):
             assert len(same(_builders(kind, None, scenario)(CFG, precision))) > 50

@@ -43,7 +43,7 @@ def _pair(rotor_rpm: float):
     scenario = dict(duration_s=0.4, steady_from_s=0.2, rotor_speed=Profile.constant(rotor_rpm * RPM))
     cfg = mprc.preset("corrected")
     return (mprc.simulate(cfg, Scenario(**scenario)),
-            mprc.simulate(cfg, Scenario(**scenario, speed_mprc_on_s=0.1, current_mprc_on_s=0.1)))
+            mprc.simulate(cfg, Scenario(**scenario, speed_compensation_on_s=0.1, current_compensation_on_s=0.1)))
 
 
 def test_every_figure_mprc_writes_keeps_the_backend_and_stays_out_of_pyplot(tmp_path, chosen_backend):
@@ -80,7 +80,7 @@ def test_every_figure_mprc_writes_keeps_the_backend_and_stays_out_of_pyplot(tmp_
     written += mprc.design("corrected", scan_grid=default_grid(2, 3)).figures(tmp_path / "design").values()
 
     spec = {"base": {"preset": "corrected"},
-            "scenario": {"controller": "mprc", "speed": 1.0, "duration_s": 0.3, "mprc_on_s": 0.1},
+            "scenario": {"controller": "mprc", "speed": 1.0, "duration_s": 0.3, "compensation_on_s": 0.1},
             "vary": {"gimbal.J_kgm2": {"uniform_pct": 10}, "scenario.rotor_rpm": {"range": [6000, 10000]}},
             "design": {"method": "sobol", "n": 2, "seed": 1}, "metrics": {"harmonics_rad_s": [60]}}
     mprc.sweep(spec, workers=1, progress=False, out=tmp_path / "sweep")

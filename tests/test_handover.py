@@ -33,7 +33,7 @@ def reversal(t0_s, on_s, cfg=CFG):
     each speed step, so that the speed task can be replayed sample for sample)."""
     return mprc.simulate(cfg, Scenario(
         duration_s=t0_s + 21.0, speed_ref=Profile.ramps([(t0_s, -2.0), (t0_s + 20.0, 2.0)]),
-        rotor_speed=Profile.constant(10000 * RPM), speed_mprc_on_s=on_s, current_mprc_on_s=on_s,
+        rotor_speed=Profile.constant(10000 * RPM), speed_compensation_on_s=on_s, current_compensation_on_s=on_s,
         record_every=cfg.speed_divider, steady_from_s=1.0))
 
 

@@ -22,7 +22,7 @@ def test_case_2_speed_harmonics_fall_30_dB_on_the_true_speed(rpm, precision):
     """Case 2: 1 rad/s, rotor at 6000 and 10000 rpm, ideal sensors, MPRC on at 0.25 s."""
     cfg = preset("corrected")
     w_rotor = rpm * RPM
-    on = dict(speed_mprc_on_s=0.25, current_mprc_on_s=0.25)
+    on = dict(speed_compensation_on_s=0.25, current_compensation_on_s=0.25)
     base = dict(duration_s=1.5, rotor_speed=Profile.constant(w_rotor), steady_from_s=1.0)
     pi = mprc.simulate(cfg, Scenario(**base), precision=precision)
     mp = mprc.simulate(cfg, Scenario(**base, **on), precision=precision)
@@ -41,7 +41,7 @@ def test_case_2_with_the_papers_eps_omega_is_marginal_at_10000_rpm():
     def ripple(eps, rpm):
         cfg = preset("paper").replace({"mprc.eps_Omega": eps, "resonator[3].gain": 0.0})
         r = mprc.simulate(cfg, Scenario(duration_s=2.0, rotor_speed=Profile.constant(rpm * RPM),
-                                        speed_mprc_on_s=0.25))
+                                        speed_compensation_on_s=0.25))
         return np.ptp(r["omega_rad_s"][r.t_s > 1.5])
     assert ripple(0.6, 10000) < 0.02
     assert ripple(1.2, 10000) > 0.1
@@ -56,7 +56,7 @@ def test_case_1_current_harmonics_fall_30_dB(precision):
     cfg = preset("corrected")
     base = dict(duration_s=2.5, steady_from_s=1.5)
     pi = mprc.simulate(cfg, Scenario(**base), precision=precision)
-    mp = mprc.simulate(cfg, Scenario(**base, current_mprc_on_s=0.25), precision=precision)
+    mp = mprc.simulate(cfg, Scenario(**base, current_compensation_on_s=0.25), precision=precision)
     freqs = [60.0, 120.0, 180.0, 240.0]  # fit the cogging's further multiples too, so they do not leak
 
     def amplitudes(r):
@@ -80,7 +80,7 @@ def test_sweep_with_reversals_and_a_rotor_step_stays_bounded_and_suppressed():
         return mprc.simulate(cfg, Scenario(
             duration_s=60.0, speed_ref=Profile.ramps([(0, -2.0), (30, 2.0), (60, -2.0)]),
             rotor_speed=Profile.steps([(0, 6000 * RPM), (30, 10000 * RPM)]),
-            speed_mprc_on_s=on, current_mprc_on_s=on, record_every=4))
+            speed_compensation_on_s=on, current_compensation_on_s=on, record_every=4))
 
     pi, mp = run(math.inf), run(0.0)
     assert mp.completed and not mp.faults

@@ -47,11 +47,11 @@ def test_a_long_parquet_file_keeps_its_metadata(tmp_path, no_figure):
 @pytest.mark.parametrize("fmt", ["csv", "npz", "parquet"])
 def test_streamed_file_equals_the_run_to_the_bit(tmp_path, fmt, no_figure):
     """The CLI streams the run window by window; the file holds exactly what mprc.simulate records."""
-    assert main(["simulate", "--controller", "mprc", "--mprc-on", "0.05", "--rotor-rpm", "10000", "--duration",
+    assert main(["simulate", "--controller", "mprc", "--on", "0.05", "--rotor-rpm", "10000", "--duration",
                  "0.13", "--record-every", "3", "--format", fmt, "--out", str(tmp_path)]) == 0
     got = _read(tmp_path / f"timeseries.{fmt}")
     ref = mprc.simulate("corrected", Scenario(duration_s=0.13, rotor_speed=Profile.constant(10000 * RPM),
-                                             speed_mprc_on_s=0.05, current_mprc_on_s=0.05, record_every=3))
+                                             speed_compensation_on_s=0.05, current_compensation_on_s=0.05, record_every=3))
     for name in NAMES:
         np.testing.assert_array_equal(got[name], ref[name], err_msg=name)
     assert getattr(ref, f"to_{fmt}")(tmp_path / f"api.{fmt}").exists()
@@ -192,7 +192,7 @@ def test_cli_usage_errors_are_one_line_and_a_closed_pipe_is_not_an_error(tmp_pat
         assert exit_.value.code == 2 and "\n" not in err and err.startswith("mprc ") and "--help" in err
     (tmp_path / "file").write_text("")
     for argv, words in ((["simulate", "--out", str(tmp_path / "file")], "is a file: expected a folder"),
-                        (["simulate", "--controller", "mprc", "--mprc-on", "5", "--duration", "1"], "within the run"),
+                        (["simulate", "--controller", "mprc", "--on", "5", "--duration", "1"], "within the run"),
                         (["simulate", "--duration", "0"], "expected a finite number > 0")):
         assert main(argv) == 2
         assert words in capsys.readouterr().err

@@ -88,7 +88,7 @@ def test_largest_stable_eps_omega_per_form_holds_in_the_simulator(form):
            .spectral_radius() for k in (0.95, 1.05)]
     assert rho[0] < 1.0 < rho[1]
     scenario = Scenario(duration_s=3.0, speed_ref=Profile.constant(1.0), rotor_speed=Profile.constant(W_ROTOR),
-                        speed_mprc_on_s=0.25, current_mprc_on_s=0.25)
+                        speed_compensation_on_s=0.25, current_compensation_on_s=0.25)
     below = mprc.simulate(cfg.replace({"mprc.eps_Omega": 0.9 * limit}), scenario)
     above = mprc.simulate(cfg.replace({"mprc.eps_Omega": 1.1 * limit}), scenario)
     assert below.verdict == "settled"

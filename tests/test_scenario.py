@@ -23,15 +23,15 @@ def test_numbers_are_constant_profiles_and_simulate_runs_them():
 def test_method_pi_is_the_run_of_controller_pi():
     """As `--controller pi`: a method of its own that switches nothing on, whatever switch-on times are given,
     and runs as the bank never switched on did, sample for sample."""
-    sc = Scenario(duration_s=0.5, method="pi", speed_mprc_on_s=0.0, current_mprc_on_s=0.0)
+    sc = Scenario(duration_s=0.5, method="pi", speed_compensation_on_s=0.0, current_compensation_on_s=0.0)
     assert sc == scenario_from_options(0.5, 1.0, 0, "pi")
-    assert (sc.method, sc.speed_mprc_on_s, sc.current_mprc_on_s) == ("pi", math.inf, math.inf)
+    assert (sc.method, sc.speed_compensation_on_s, sc.current_compensation_on_s) == ("pi", math.inf, math.inf)
     never = Scenario(duration_s=0.5, rotor_speed=1047.0, method="mprc")
     pi, off = (mprc.simulate("corrected", dataclasses.replace(never, method=m)) for m in ("pi", "mprc"))
     assert all(np.array_equal(pi[k], off[k]) for k in ("omega_rad_s", "i_q_A", "i_d_A", "u_q_V"))
     # the switch-on of a loop the method does not compensate is stored as never
-    eso = Scenario(method="eso", speed_mprc_on_s=0.25, current_mprc_on_s=0.25)
-    assert (eso.speed_mprc_on_s, eso.current_mprc_on_s) == (0.25, math.inf)
+    eso = Scenario(method="eso", speed_compensation_on_s=0.25, current_compensation_on_s=0.25)
+    assert (eso.speed_compensation_on_s, eso.current_compensation_on_s) == (0.25, math.inf)
 
 
 @pytest.mark.parametrize("fields, words", [
@@ -42,7 +42,7 @@ def test_method_pi_is_the_run_of_controller_pi():
     ({"method": "ilc"}, "method = 'ilc' is invalid: expected one of pi, mprc, rc, eso, ff, ff+mprc"),
     ({"method": 3}, "method = 3 is invalid"),
     ({"duration_s": "1"}, "duration = '1' s is invalid"),
-    ({"speed_mprc_on_s": None}, "speed_mprc_on_s = None is invalid"),
+    ({"speed_compensation_on_s": None}, "speed_compensation_on_s = None is invalid"),
     ({"steady_from_s": "0.5"}, "steady_from_s = '0.5' is invalid"),
 ])
 def test_anything_else_is_one_input_error_at_construction(fields, words):

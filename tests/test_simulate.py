@@ -81,8 +81,8 @@ def test_speed_step_response_is_bounded_by_the_current_limit():
 
 
 def test_runs_are_deterministic_to_the_bit():
-    scenario = Scenario(duration_s=0.3, rotor_speed=Profile.constant(10000 * RPM), speed_mprc_on_s=0.1,
-                        current_mprc_on_s=0.1)
+    scenario = Scenario(duration_s=0.3, rotor_speed=Profile.constant(10000 * RPM), speed_compensation_on_s=0.1,
+                        current_compensation_on_s=0.1)
     cfg = preset("realistic")
     a, b = mprc.simulate(cfg, scenario), mprc.simulate(cfg, scenario)
     for name in a.signals:
@@ -100,7 +100,7 @@ def test_float_controllers_follow_the_double_ones_in_closed_loop():
 def test_chunked_run_equals_record_every_subsampling():
     """1.1 s = 22000 ticks crosses the kernel's 20000-tick chunks; every record_every-th tick matches."""
     scenario = dict(duration_s=1.1, rotor_speed=Profile.ramps([(0, 6000 * RPM), (1.1, 7000 * RPM)]),
-                    speed_ref=Profile.sinusoid(0.5, 3.0, 1.0), speed_mprc_on_s=0.3)
+                    speed_ref=Profile.sinusoid(0.5, 3.0, 1.0), speed_compensation_on_s=0.3)
     full = mprc.simulate("corrected", Scenario(**scenario))
     every = mprc.simulate("corrected", Scenario(**scenario, record_every=7))
     assert full.t_s.size == 22000

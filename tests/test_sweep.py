@@ -30,7 +30,7 @@ RPM = mprc.RPM
 #: a small sweep: 6 points of 0.4 s, MPRC on at 0.1 s (each with its PI reference)
 SPEC = {
     "base": {"preset": "corrected"},
-    "scenario": {"controller": "mprc", "speed": 1.0, "rotor_rpm": 10000, "duration_s": 0.4, "mprc_on_s": 0.1},
+    "scenario": {"controller": "mprc", "speed": 1.0, "rotor_rpm": 10000, "duration_s": 0.4, "compensation_on_s": 0.1},
     "vary": {"gimbal.J_kgm2": {"uniform_pct": 10}, "mprc.eps_Omega": {"values": [0.1, 0.2]}},
     "design": {"method": "sobol", "n": 6, "seed": 3, "chunk": 2},
     "metrics": {"harmonics_rad_s": [60, "rotor"]},
@@ -95,7 +95,7 @@ def test_a_row_is_the_run_of_mprc_simulate(serial):
     runs = {}
     for name, on in (("mprc", 0.1), ("pi", math.inf)):
         sc = mprc.Scenario(duration_s=0.4, speed_ref=mprc.Profile.constant(1.0),
-                           rotor_speed=mprc.Profile.constant(10000 * RPM), current_mprc_on_s=on, speed_mprc_on_s=on)
+                           rotor_speed=mprc.Profile.constant(10000 * RPM), current_compensation_on_s=on, speed_compensation_on_s=on)
         runs[name] = mprc.simulate(cfg, sc)
     s = runs["mprc"].summary(freqs)
     amps = [h["amplitude_rad_s"] for h in s["speed_harmonics"]]
@@ -164,8 +164,8 @@ def test_the_command_lines_reproduce_a_mismatched_plant(tmp_path):
     # mprc.simulate(plant, controller=nominal) alike
     nominal = mprc.preset("corrected").replace({"mprc.eps_Omega": 0.3})
     plant = nominal.replace({k: worst["values"][k] for k in ("motor.pole_pairs", "gimbal.J_kgm2")})
-    sc = mprc.Scenario(duration_s=0.4, rotor_speed=mprc.Profile.constant(10000 * RPM), current_mprc_on_s=0.1,
-                       speed_mprc_on_s=0.1)
+    sc = mprc.Scenario(duration_s=0.4, rotor_speed=mprc.Profile.constant(10000 * RPM), current_compensation_on_s=0.1,
+                       speed_compensation_on_s=0.1)
     direct = mprc.simulate(plant, sc, controller=nominal).harmonics("omega_rad_s", [60.0, 10000 * RPM])
     assert [h.amplitude for h in direct] == [table.loc[worst["point"], f"amplitude_rad_s_{n}"] for n in ("60rad_s", "rotor")]
     redesigned = reproduce(worst["command"].replace("--plant-set", "--set"), tmp_path / "redesigned")
@@ -230,7 +230,7 @@ def test_pi_references_run_once_per_plant_point(monkeypatch):
     real = execute.run_points
 
     def counting(spec, jobs):
-        calls.extend("mprc" if math.isfinite(sc.speed_mprc_on_s) else "pi" for _, sc in jobs)
+        calls.extend("mprc" if math.isfinite(sc.speed_compensation_on_s) else "pi" for _, sc in jobs)
         return real(spec, jobs)
 
     monkeypatch.setattr(execute, "run_points", counting)
@@ -280,8 +280,8 @@ def test_mismatch_designs_on_the_nominal_plant(monkeypatch, tmp_path):
     assert_row_is(redesigned, reproduce(swept.summary["worst_points"][0]["command"], tmp_path / "own"))
     assert asked == [0.024, 0.024, 0.03, 0.03]
     cfg = mprc.preset("corrected").replace({"gimbal.J_kgm2": 0.03})
-    sc = mprc.Scenario(duration_s=0.3, rotor_speed=mprc.Profile.constant(10000 * RPM), current_mprc_on_s=0.1,
-                       speed_mprc_on_s=0.1)
+    sc = mprc.Scenario(duration_s=0.3, rotor_speed=mprc.Profile.constant(10000 * RPM), current_compensation_on_s=0.1,
+                       speed_compensation_on_s=0.1)
     for row, design_J in ((nominal, 0.024), (redesigned, 0.03)):
         direct = mprc.simulate(cfg, sc, schedules=designed[design_J])
         assert row["amplitude_rad_s_rotor"] == direct.harmonics("omega_rad_s", [60.0, 10000 * RPM])[1].amplitude
@@ -295,8 +295,8 @@ def test_metrics_fit_the_runs_on_the_same_samples_together_as_each_alone():
     from mprc.sim.result import Result
     from mprc.sweeps.metrics import run_metrics
 
-    sc = mprc.Scenario(duration_s=0.4, rotor_speed=mprc.Profile.constant(10000 * RPM), current_mprc_on_s=0.1,
-                       speed_mprc_on_s=0.1)
+    sc = mprc.Scenario(duration_s=0.4, rotor_speed=mprc.Profile.constant(10000 * RPM), current_compensation_on_s=0.1,
+                       speed_compensation_on_s=0.1)
     cfg = mprc.preset("corrected")
     runs = [mprc.simulate(cfg.replace({"gimbal.J_kgm2": J}), sc) for J in (0.022, 0.024, 0.026)]
     omega = runs[2]["omega_rad_s"].copy()

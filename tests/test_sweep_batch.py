@@ -30,7 +30,7 @@ def test_batch_runs_are_run_kernel_s_bit_for_bit():
     statistic), the same steady-window samples, ticks and faults as run_kernel; a run that
     diverges stops where run_kernel's does."""
     base = mprc.preset("corrected")
-    on = dict(current_mprc_on_s=0.1, speed_mprc_on_s=0.1)
+    on = dict(current_compensation_on_s=0.1, speed_compensation_on_s=0.1)
     runs = [
         Run(base, mprc.Scenario(duration_s=0.4, rotor_speed=mprc.Profile.constant(10000 * RPM), **on)),
         Run(base.replace({"gimbal.J_kgm2": 0.03}), mprc.Scenario(

@@ -14,11 +14,11 @@ from mprc.config.schedules import DesignRecord, save_schedules
 from mprc.sim.verdict import GROWTH, Windows, assess
 from figureless import no_figure  # noqa: F401  (a fixture)
 
-ON = dict(speed_mprc_on_s=0.25, current_mprc_on_s=0.25)
+ON = dict(speed_compensation_on_s=0.25, current_compensation_on_s=0.25)
 CASE2 = Scenario(duration_s=1.0, rotor_speed=Profile.constant(10000 * RPM), **ON)
 #: the paper's eps_Omega = 0.6 with schedule (36) just above its switch to +pi/2 at 910 rad/s
 PAPER_UNSTABLE = Scenario(duration_s=2.0, speed_ref=Profile.constant(2.0), rotor_speed=Profile.constant(8900 * RPM),
-                          speed_mprc_on_s=0.0, current_mprc_on_s=0.0)
+                          speed_compensation_on_s=0.0, current_compensation_on_s=0.0)
 NO_LIMITS = {"inverter.limit": False, "speed.i_q_max_A": 1e4}
 
 
@@ -134,7 +134,7 @@ def test_simulate_reads_the_envelope_of_a_saved_design(tmp_path, capsys, no_figu
     path = tmp_path / "s.toml"
     save_schedules({}, path, DesignRecord((0.1, 2.0), (0.0, 500.0), True, 0.99, False))
     assert main(["simulate", "--controller", "mprc", "--schedule", str(path), "--rotor-rpm", "6000",
-                 "--duration", "0.6", "--mprc-on", "0.1", "--out", str(tmp_path / "run")]) == 0
+                 "--duration", "0.6", "--on", "0.1", "--out", str(tmp_path / "run")]) == 0
     assert "outside the 0-500 rad/s the schedules were designed for" in capsys.readouterr().err
 
 

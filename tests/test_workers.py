@@ -18,7 +18,7 @@ def _run(duration_s):
     from mprc.sim.scenario import Profile, Scenario
 
     r = mprc.simulate(mprc.preset("corrected"), Scenario(duration_s=duration_s, rotor_speed=Profile.constant(10000 * RPM),
-                                                         current_mprc_on_s=0.05, speed_mprc_on_s=0.05))
+                                                         current_compensation_on_s=0.05, speed_compensation_on_s=0.05))
     return os.getpid(), r["omega_rad_s"]
 
 

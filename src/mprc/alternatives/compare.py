@@ -75,7 +75,8 @@ def _scenario(name: str, method: str, quick: bool) -> Scenario:
     elif name == "rotor_step":
         step = 1.0 if quick else 2.0
         rotor, duration, steady = Profile.steps([(0.0, 6000 * RPM), (step, 10000 * RPM)]), 2 * step, 1.5 * step
-    return Scenario(duration_s=duration, speed_ref=speed, rotor_speed=rotor, current_mprc_on_s=on, speed_mprc_on_s=on,
+    return Scenario(duration_s=duration, speed_ref=speed, rotor_speed=rotor, current_compensation_on_s=on,
+                    speed_compensation_on_s=on,
                     method=registered(method).simulated,
                     record_every=1 if duration <= 5.0 else 20, steady_from_s=steady)
 
@@ -354,7 +355,8 @@ def cost_controller(cfg: Config, method: str, quick: bool = False) -> dict[str, 
     simulator's method and which loops' compensation is on, as in the method's case 2 run, `_scenario`)."""
     sc = _scenario("case2_10000", method, quick)
     return {"cfg": method_config(cfg, method), "method": sc.method,
-            "current_on": math.isfinite(sc.current_mprc_on_s), "speed_on": math.isfinite(sc.speed_mprc_on_s)}
+            "current_on": math.isfinite(sc.current_compensation_on_s),
+            "speed_on": math.isfinite(sc.speed_compensation_on_s)}
 
 
 #: the precisions the instructions per tick are counted in

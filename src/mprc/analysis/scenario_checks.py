@@ -54,9 +54,10 @@ def scenario_warnings(cfg: Config, scenario: Scenario, schedules, mprc: bool,
     if not mprc:
         return out
     t = np.linspace(0.0, scenario.duration_s, _SAMPLES)
-    on = t >= min(scenario.speed_mprc_on_s, scenario.current_mprc_on_s)
+    on_s = min(scenario.speed_compensation_on_s, scenario.current_compensation_on_s)
+    on = t >= on_s
     if not on.any():
-        out.append(f"the resonators switch on at {min(scenario.speed_mprc_on_s, scenario.current_mprc_on_s):g} s, "
+        out.append(f"the resonators switch on at {on_s:g} s, "
                    f"after the run's {scenario.duration_s:g} s: the run is PI alone")
         return out
     omega = np.abs(scenario.speed_ref(t[on]))

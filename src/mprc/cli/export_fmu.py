@@ -32,9 +32,9 @@ def register(sub) -> None:
     p.add_argument("--initial-speed", type=float, default=1.0, metavar="RAD_S",
                    help="start values of the initial.* parameters: the PI loop's steady state at this gimbal "
                         "speed (default 1)")
-    p.add_argument("--mprc-on", type=float, default=0.0, metavar="SECONDS",
-                   help="start value of current_mprc_on_s and speed_mprc_on_s, when the resonators switch on "
-                        "(default 0: from the start)")
+    p.add_argument("--on", type=float, default=0.0, metavar="SECONDS",
+                   help="start value of current_compensation_on_s and speed_compensation_on_s, when the "
+                        "compensation switches on (default 0: from the start)")
     p.add_argument("--allow-unstable", action="store_true",
                    help="export a design that is unstable somewhere in its envelope (the description says UNSTABLE)")
     p.set_defaults(func=run)
@@ -46,7 +46,7 @@ def run(args) -> int:
     check_out_path(args.out)  # before any work
     out = export_fmu(kind=args.what, fmi=args.fmi, out=args.out, precision=args.precision, name=args.name,
                      allow_unstable=args.allow_unstable, initial_speed_rad_s=args.initial_speed,
-                     mprc_on_s=args.mprc_on, warn=lambda line: print(f"mprc export-fmu: warning: {line}",
+                     compensation_on_s=args.on, warn=lambda line: print(f"mprc export-fmu: warning: {line}",
                                                                       file=sys.stderr), **export_design(args))
     print(f"wrote {out}")
     return 0

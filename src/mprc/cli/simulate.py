@@ -50,8 +50,8 @@ def register(sub) -> None:
     p.add_argument("--controller", type=canonical_controller, choices=names("simulate"), default="pi",
                    help="the method (default pi): " + help_text("simulate")
                    + " (ff needs ff.table_A: mprc calibrate --save FILE, then --config FILE)")
-    p.add_argument("--mprc-on", type=float, default=0.0, metavar="SECONDS",
-                   help="with a controller other than pi: time its compensation switches on [s] (default 0)")
+    p.add_argument("--on", type=float, default=0.0, metavar="SECONDS",
+                   help="time the controller's compensation switches on [s] (default 0; pi switches nothing on)")
     add_schedule_arg(p)
     p.add_argument("--harmonics", metavar="F1,F2,...", help="frequencies to analyse [rad/s] "
                    "(default at constant speeds: 6p omega and its multiples up to 24p omega, and Omega; "
@@ -95,7 +95,7 @@ def run(args) -> int:
     if args.record_every is not None and args.record_every < 1:
         raise InputError(f"--record-every = {args.record_every} is invalid: expected an integer >= 1")
     every = args.record_every or (1 if args.duration > 0 and args.duration <= LONG_RUN_S else cfg.speed_divider)
-    scenario = scenario_from_options(args.duration, args.speed, args.rotor_rpm, args.controller, args.mprc_on,
+    scenario = scenario_from_options(args.duration, args.speed, args.rotor_rpm, args.controller, args.on,
                                      every, args.steady_from)
     speed, rotor = scenario.speed_ref, scenario.rotor_speed
     schedules, sources, missing = schedules_with_sources(args, cfg)

@@ -54,7 +54,8 @@ class CaseRun:
 
 def _pair(cfg: Config, schedules, precision: str, on_s: float, mprc_loops: str, controller: Config | None = None,
           **scenario) -> tuple[Result, Result]:
-    on = {"current": {"current_mprc_on_s": on_s}, "both": {"current_mprc_on_s": on_s, "speed_mprc_on_s": on_s}}
+    on = {"current": {"current_compensation_on_s": on_s},
+          "both": {"current_compensation_on_s": on_s, "speed_compensation_on_s": on_s}}
     schedules = resolve_schedules(controller or cfg, schedules)
     pi = run_scenario(cfg, Scenario(**scenario), schedules, precision, controller=controller)
     mp = run_scenario(cfg, Scenario(**scenario, **on[mprc_loops]), schedules, precision, controller=controller)

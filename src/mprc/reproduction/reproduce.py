@@ -104,8 +104,8 @@ def paper_gains(cfg: Config) -> dict:
     scan = stability_scan(paper, paper_schedules(paper))
     worst = scan.worst
     scenario = Scenario(duration_s=3.0, speed_ref=Profile.constant(worst["omega_rad_s"]),
-                        rotor_speed=Profile.constant(worst["Omega_rad_s"]), speed_mprc_on_s=0.25,
-                        current_mprc_on_s=0.25)
+                        rotor_speed=Profile.constant(worst["Omega_rad_s"]), speed_compensation_on_s=0.25,
+                        current_compensation_on_s=0.25)
 
     def ripple(c: Config) -> float:
         r = run_scenario(c, scenario, resolve_schedules(c))

@@ -132,8 +132,8 @@ def sim_config(cfg: Config, scenario: Scenario, schedules=None, precision: str =
     c.resolver_lsb_rad = 2 * math.pi / 2 ** cfg["sensors.resolver_bits"] if cfg["sensors.resolver_quantization"] else 0.0
     c.speed_chain = SPEED_CHAIN_CODES[cfg["sensors.speed_chain"]]
     c.observer_bw_rad_s = cfg["sensors.observer_bandwidth_rad_s"]
-    c.current_mprc_on_s = scenario.current_mprc_on_s
-    c.speed_mprc_on_s = scenario.speed_mprc_on_s
+    c.current_mprc_on_s = scenario.current_compensation_on_s
+    c.speed_mprc_on_s = scenario.speed_compensation_on_s
     return c
 
 

@@ -52,7 +52,7 @@ class Result:
     def __repr__(self) -> str:
         """One line: what ran and how it ended (not the arrays)."""
         md, sc = self.metadata, self.metadata.get("scenario", {})
-        on = min(sc.get("current_mprc_on_s", math.inf), sc.get("speed_mprc_on_s", math.inf))
+        on = min(sc.get("current_compensation_on_s", math.inf), sc.get("speed_compensation_on_s", math.inf))
         controller = "PI" if on == math.inf else f"MPRC+PI from {on:g} s"
         ticks = md.get("ticks_run", self.t_s.size)
         a = self.assessment
@@ -106,7 +106,7 @@ class Result:
             return None
         stopped = float(self.windows.t_end_s[-1]) if len(self.windows) else 0.0
         sc = self.metadata.get("scenario", {})
-        on = min(sc.get("current_mprc_on_s", math.inf), sc.get("speed_mprc_on_s", math.inf))
+        on = min(sc.get("current_compensation_on_s", math.inf), sc.get("speed_compensation_on_s", math.inf))
         return assess(self.windows, steady_from_s, self.completed or self.interrupted, stopped, on,
                       interrupted=self.interrupted and not self.completed)
 
@@ -276,7 +276,7 @@ class Result:
         ax_i.set_ylabel("current [A]")
         ax_i.set_xlabel("t [s]")
         scenario = self.metadata.get("scenario", {})
-        on = min(scenario.get("current_mprc_on_s", math.inf), scenario.get("speed_mprc_on_s", math.inf))
+        on = min(scenario.get("current_compensation_on_s", math.inf), scenario.get("speed_compensation_on_s", math.inf))
         for ax in (ax_w, ax_e, ax_i):
             ax.grid(alpha=0.3)
             if t.size and on <= t[-1]:

@@ -111,8 +111,8 @@ class Scenario:
         loop; a number is a constant profile
     rotor_speed : Profile or float - high-speed rotor speed Omega(t) [rad/s]; a number is a constant
         profile
-    current_mprc_on_s, speed_mprc_on_s : float - when the current and speed resonators switch
-        on [s]; ``inf`` (the default) keeps them off, 0 runs them from the start
+    current_compensation_on_s, speed_compensation_on_s : float - when the method's compensation of the current
+        and the speed loop switches on [s]; ``inf`` (the default) keeps it off, 0 runs it from the start
     record_every : int - keep every n-th current-loop tick in the result
     steady_from_s : float or None - start of the steady-state window for summaries [s]
         (None: the second half of the run)
@@ -127,8 +127,8 @@ class Scenario:
     duration_s: float = 1.0
     speed_ref: Profile = field(default_factory=lambda: Profile.constant(1.0))
     rotor_speed: Profile = field(default_factory=lambda: Profile.constant(0.0))
-    current_mprc_on_s: float = math.inf
-    speed_mprc_on_s: float = math.inf
+    current_compensation_on_s: float = math.inf
+    speed_compensation_on_s: float = math.inf
     record_every: int = 1
     steady_from_s: float | None = None
     method: str = "mprc"
@@ -146,13 +146,13 @@ class Scenario:
             raise InputError(f"duration = {self.duration_s!r} s is invalid: expected a positive number")
         if not (isinstance(self.record_every, int) and self.record_every >= 1):
             raise InputError(f"record_every = {self.record_every!r} is invalid: expected an integer >= 1")
-        for name in ("current_mprc_on_s", "speed_mprc_on_s"):
+        for name in ("current_compensation_on_s", "speed_compensation_on_s"):
             value = getattr(self, name)
             if not _is_number(value) or math.isnan(value) or value < 0:
                 raise InputError(f"{name} = {value!r} is invalid: expected a time >= 0 s (inf: never)")
         for loop in ("current", "speed"):
             if loop not in m.loops:
-                object.__setattr__(self, f"{loop}_mprc_on_s", math.inf)
+                object.__setattr__(self, f"{loop}_compensation_on_s", math.inf)
         if self.steady_from_s is not None and not (_is_number(self.steady_from_s)
                                                    and 0 <= self.steady_from_s < self.duration_s):
             raise InputError(f"steady_from_s = {self.steady_from_s!r} is invalid: expected a time "
@@ -170,24 +170,25 @@ def _is_number(value) -> bool:
 
 
 #: the names `scenario_from_options` gives its arguments in its messages: `mprc simulate`'s options
-SIMULATE_OPTIONS = {"duration": "--duration", "mprc_on": "--mprc-on", "speed": "--speed", "rotor_rpm": "--rotor-rpm"}
+SIMULATE_OPTIONS = {"duration": "--duration", "compensation_on": "--on", "speed": "--speed", "rotor_rpm": "--rotor-rpm"}
 #: the ranges a profile may reach: gimbal speed [rad/s], rotor speed [rpm]
 SPEED_RANGE_RAD_S = (-100.0, 100.0)
 ROTOR_RANGE_RPM = (0.0, 1e5)
 
 
-def scenario_from_options(duration_s: float, speed, rotor_rpm, controller: str = "pi", mprc_on_s: float = 0.0,
+def scenario_from_options(duration_s: float, speed, rotor_rpm, controller: str = "pi", compensation_on_s: float = 0.0,
                           record_every: int = 1, steady_from_s: float | None = None,
                           names: dict[str, str] = SIMULATE_OPTIONS) -> Scenario:
     """The Scenario of `mprc simulate`'s options (and of a sweep's ``[scenario]`` table): the gimbal
     speed [rad/s] and the rotor speed [rpm] as numbers or profile strings (`Profile.parse`), the
     compensation of ``controller`` (one of `mprc.controllers.methods.CONTROLLERS`) switched on at
-    ``mprc_on_s`` (``"pi"``: never).
+    ``compensation_on_s`` (``"pi"``: never).
     InputError naming the option (``names``: argument -> option name) on bad input."""
     if not (isinstance(duration_s, (int, float)) and math.isfinite(duration_s) and duration_s > 0):
         raise InputError(f"{names['duration']} = {duration_s!r} is invalid: expected a finite number > 0")
-    if not (isinstance(mprc_on_s, (int, float)) and math.isfinite(mprc_on_s) and 0 <= mprc_on_s < duration_s):
-        raise InputError(f"{names['mprc_on']} = {mprc_on_s!r} is invalid: expected a time in [0, {duration_s:g}) s, "
+    on_s = compensation_on_s
+    if not (isinstance(on_s, (int, float)) and math.isfinite(on_s) and 0 <= on_s < duration_s):
+        raise InputError(f"{names['compensation_on']} = {on_s!r} is invalid: expected a time in [0, {duration_s:g}) s, "
                          f"within the run")
     profiles = {"speed": Profile.parse(str(speed), names["speed"]),
                 "rotor_rpm": Profile.parse(str(rotor_rpm), names["rotor_rpm"], RPM)}
@@ -199,5 +200,5 @@ def scenario_from_options(duration_s: float, speed, rotor_rpm, controller: str =
                              f"{values.min() if values.min() < lo else values.max():g}, expected values in [{lo:g}, {hi:g}]")
     controller = registered(controller, "--controller", CONTROLLERS).name
     return Scenario(duration_s=duration_s, speed_ref=profiles["speed"], rotor_speed=profiles["rotor_rpm"],
-                    current_mprc_on_s=mprc_on_s, speed_mprc_on_s=mprc_on_s,
+                    current_compensation_on_s=compensation_on_s, speed_compensation_on_s=compensation_on_s,
                     record_every=record_every, steady_from_s=steady_from_s, method=controller)

@@ -156,7 +156,7 @@ def command_line(spec: Spec, values: dict[str, Any]) -> str:
         words += ["--set", f"{k}={_text(v)}"]
     words += ["--controller", sc["controller"]]
     if sc["controller"] != "pi":
-        words += ["--mprc-on", f"{sc['mprc_on_s']!r}"]
+        words += ["--on", f"{sc['compensation_on_s']!r}"]
     words += ["--speed", str(sc["speed"]), "--rotor-rpm", str(sc["rotor_rpm"]), "--duration", f"{sc['duration_s']!r}"]
     if sc["steady_from_s"] is not None:
         words += ["--steady-from", f"{sc['steady_from_s']!r}"]

@@ -21,10 +21,10 @@ __all__ = ["Spec", "Varied", "load_spec", "parse_spec", "SCENARIO_DEFAULTS", "DE
 
 #: the ``[scenario]`` keys and their defaults (the options of `mprc simulate`)
 SCENARIO_DEFAULTS: dict[str, Any] = {"controller": "mprc", "speed": 1.0, "rotor_rpm": 0.0, "duration_s": 2.0,
-                                     "mprc_on_s": 0.25, "schedule": None, "steady_from_s": None,
+                                     "compensation_on_s": 0.25, "schedule": None, "steady_from_s": None,
                                      "precision": "double"}
 #: the scenario keys that may be varied (as ``scenario.NAME``): numbers
-SCENARIO_VARIED = ("speed", "rotor_rpm", "duration_s", "mprc_on_s", "steady_from_s")
+SCENARIO_VARIED = ("speed", "rotor_rpm", "duration_s", "compensation_on_s", "steady_from_s")
 #: the ``[design]`` keys and their defaults
 DESIGN_DEFAULTS: dict[str, Any] = {"method": "grid", "n": 100, "seed": 0, "mismatch": True, "max_runs": 10000,
                                    "chunk": 100, "reference": True}
@@ -193,7 +193,7 @@ class Spec:
     def reference_key(self, values: dict[str, Any]) -> tuple:
         """What the PI reference run of a point depends on: its values but the resonators' keys."""
         return tuple((k, v) for k, v in values.items()
-                     if not (k.startswith(("mprc.", "resonator")) or k == "scenario.mprc_on_s"))
+                     if not (k.startswith(("mprc.", "resonator")) or k == "scenario.compensation_on_s"))
 
 
 def _plain(v):
@@ -204,10 +204,11 @@ def _plain(v):
 
 def build_scenario(table: dict, where: str = "scenario") -> Scenario:
     """The Scenario of a ``[scenario]`` table (as `mprc simulate`'s options)."""
-    names = {"duration": f"{where}.duration_s", "mprc_on": f"{where}.mprc_on_s", "speed": f"{where}.speed",
+    names = {"duration": f"{where}.duration_s", "compensation_on": f"{where}.compensation_on_s",
+             "speed": f"{where}.speed",
              "rotor_rpm": f"{where}.rotor_rpm"}
     return scenario_from_options(table["duration_s"], table["speed"], table["rotor_rpm"], table["controller"],
-                                 table["mprc_on_s"], 1, table["steady_from_s"], names)
+                                 table["compensation_on_s"], 1, table["steady_from_s"], names)
 
 
 def _nominal(base: Config, scenario: dict, key: str):

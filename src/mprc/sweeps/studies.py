@@ -19,7 +19,8 @@ STUDIES: dict[str, dict] = {
     # path or not, the rotor anywhere from 6000 to 10000 rpm; the controller designed on the nominal plant
     "robustness": {
         "base": {"preset": DEFAULT_PRESET},
-        "scenario": {"controller": "mprc", "speed": 1.0, "rotor_rpm": 10000, "duration_s": 2.0, "mprc_on_s": 0.25},
+        "scenario": {"controller": "mprc", "speed": 1.0, "rotor_rpm": 10000, "duration_s": 2.0,
+                     "compensation_on_s": 0.25},
         "vary": {
             "gimbal.J_kgm2": {"uniform_pct": 10},
             "motor.K_T_Nm_per_A": {"uniform_pct": 5},

@@ -74,7 +74,7 @@ def _builders(kind: str, schedules, scenario: Scenario):
 def export_fmu(cfg: Config, kind: str, fmi: int, out, schedules: dict[str, Schedule] | None = None, *,
                precision: str = "double", name: str | None = None, origin: str = "the corrected preset",
                schedule_sources: dict[str, str] | None = None, record=None, allow_unstable: bool = False,
-               initial_speed_rad_s: float = 1.0, mprc_on_s: float = 0.0, warn=None) -> Path:
+               initial_speed_rad_s: float = 1.0, compensation_on_s: float = 0.0, warn=None) -> Path:
     """Write the ``kind`` unit of ``cfg`` as a co-simulation FMU to ``out`` (complete, or nothing).
 
     Parameters
@@ -95,7 +95,7 @@ def export_fmu(cfg: Config, kind: str, fmi: int, out, schedules: dict[str, Sched
         The model identifier (the binary's name); default ``mprc_<kind>``.
     initial_speed_rad_s : float
         The start values of the initial state: the PI loop's steady state at this gimbal speed.
-    mprc_on_s : float
+    compensation_on_s : float
         The start value of the times the resonators switch on [s from the start].
     warn : callable, optional
         Called with a line when the design is marginal (`mprc.deploy.export_c.warn_marginal`; the
@@ -122,20 +122,20 @@ def export_fmu(cfg: Config, kind: str, fmi: int, out, schedules: dict[str, Sched
         raise InputError(f"--precision {precision!r} is invalid: expected double or float")
     if not math.isfinite(initial_speed_rad_s):
         raise InputError(f"--initial-speed {initial_speed_rad_s!r} is invalid: expected a finite speed [rad/s]")
-    if not mprc_on_s >= 0:  # inf: never
-        raise InputError(f"--mprc-on {mprc_on_s!r} is invalid: expected a time >= 0 s (inf: never)")
+    if not compensation_on_s >= 0:  # inf: never
+        raise InputError(f"--on {compensation_on_s!r} is invalid: expected a time >= 0 s (inf: never)")
     identifier = _check_name(name or "mprc_" + kind.replace("-", "_"))
     out = check_out_path(out)
     scan = None if kind == "plant" else checked_scan(cfg, schedules, record, allow_unstable)
     if scan is not None:
         warn_marginal(cfg, scan, warn)
-    scenario = Scenario(speed_ref=Profile.constant(initial_speed_rad_s), current_mprc_on_s=mprc_on_s,
-                        speed_mprc_on_s=mprc_on_s)
+    scenario = Scenario(speed_ref=Profile.constant(initial_speed_rad_s), current_compensation_on_s=compensation_on_s,
+                        speed_compensation_on_s=compensation_on_s)
     build = _builders(kind, schedules if kind == "plant" else resolve_schedules(cfg, schedules), scenario)
     params, assignments = tunables(cfg, build)
     ss = steady_state(cfg, initial_speed_rad_s)
     initial = {"omega_rad_s": ss.omega_rad_s, "i_q_A": ss.i_q_A, "u_d_V": ss.u_d_V, "u_q_V": ss.u_q_V}
-    vars_ = variables(kind, params, initial, mprc_on_s)
+    vars_ = variables(kind, params, initial, compensation_on_s)
     clock_list = clocks(kind, cfg["sampling.f_speed_Hz"], cfg["sampling.f_current_Hz"]) if fmi == 3 else []
     settings = {"TS_S": cfg.T_current_s, "SPEED_DIVIDER": cfg.speed_divider,
                 "SPEED_DELAY_TICKS": cfg["sampling.speed_delay_ticks"], "RK4_SUBSTEPS": cfg["sampling.rk4_substeps"]}

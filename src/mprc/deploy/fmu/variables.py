@@ -99,7 +99,8 @@ def _fixed(name: str, unit: str | None, start: float, doc: str) -> Variable:
     return Variable(name, "parameter", "fixed", doc, unit, start)
 
 
-def variables(kind: str, tunables: list[Tunable], initial: dict[str, float], mprc_on_s: float) -> list[Variable]:
+def variables(kind: str, tunables: list[Tunable], initial: dict[str, float],
+              compensation_on_s: float) -> list[Variable]:
     """Every variable of the ``kind`` FMU, in value-reference order.
 
     Parameters
@@ -108,7 +109,7 @@ def variables(kind: str, tunables: list[Tunable], initial: dict[str, float], mpr
     tunables : the configuration's tunable parameters for this unit (`mprc.deploy.fmu.parameters.tunables`)
     initial : the steady state the unit starts from: ``omega_rad_s``, ``i_q_A``, ``u_d_V``, ``u_q_V``
         (`mprc.controllers.steady_state.steady_state`)
-    mprc_on_s : when the resonators switch on [s from the start]
+    compensation_on_s : when the compensation switches on [s from the start]
     """
     w0, iq0, ud0, uq0 = (initial[k] for k in ("omega_rad_s", "i_q_A", "u_d_V", "u_q_V"))
     note = " (set the initial.* parameters together: the PI loop's steady state, mprc.sim.kernel.steady_state)"
@@ -118,9 +119,10 @@ def variables(kind: str, tunables: list[Tunable], initial: dict[str, float], mpr
         _fixed("initial.u_q_V", "V", uq0, "q voltage the q current PI's integrator starts from [V]"),
     ]
     switch = [
-        _fixed("current_mprc_on_s", "s", mprc_on_s, "time from the start at which the current resonators "
-               "switch on [s] (before it: PI alone)"),
-        _fixed("speed_mprc_on_s", "s", mprc_on_s, "time from the start at which the speed resonators switch on [s]"),
+        _fixed("current_compensation_on_s", "s", compensation_on_s,
+               "time from the start at which the current resonators switch on [s] (before it: PI alone)"),
+        _fixed("speed_compensation_on_s", "s", compensation_on_s,
+               "time from the start at which the speed resonators switch on [s]"),
     ]
     if kind == "controller":
         io = [

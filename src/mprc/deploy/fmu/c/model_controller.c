@@ -60,7 +60,8 @@ int mprc_model_tick(mprc_fmu *f, long k, int speed_task, int current_task)
 {
     controller *c = (controller *)f->model;
     const double t = (double)k * MPRC_FMU_TS_S;
-    mprc_servo_enable(&c->servo, t >= f->v[MPRC_VR_CURRENT_MPRC_ON_S], t >= f->v[MPRC_VR_SPEED_MPRC_ON_S]);
+    mprc_servo_enable(&c->servo, t >= f->v[MPRC_VR_CURRENT_COMPENSATION_ON_S],
+                      t >= f->v[MPRC_VR_SPEED_COMPENSATION_ON_S]);
     /* 1. a delayed iq_ref comes into use */
     if (current_task && c->pending_ticks > 0 && --c->pending_ticks == 0) c->iq_ref_A = c->iq_ref_pending_A;
     /* 2. speed task */
