@@ -609,6 +609,11 @@ def compare(cfg: Config, methods=tuple(COMPARED), quick: bool = False, progress=
         "ff: calibrated in this run by mprc calibrate's default move (2 turns each way at 0.5 rad/s, 256 entries, "
         "4 harmonic pairs of Nco theta, rotor at rest) unless the configuration has a table.",
     ]
+    from mprc.analysis.method_scan import method_scan, scan_line
+
+    notes += [f"{m}: the bank with theta = 0 at every speed (its phase margin: the PI loop's); its loop by the "
+              f"frozen-frequency scan (mprc design --controller {m}): {scan_line(method_scan(cfg, m))}."
+              for m in methods if registered(m).phase == "zero"]
     return Comparison(rows, scenario_rows, runs, windows, notes, quick, int(cfg.n_cogging))
 
 

@@ -5,13 +5,14 @@ from __future__ import annotations
 import json
 
 from mprc.cli._common import add_config_args, config_from_args
+from mprc.controllers.methods import help_text, names
 from mprc.outputs import Staging
 
 
 def register(sub) -> None:
     p = sub.add_parser(
         "compare", help="run PI, MPRC, repetitive control and the disturbance observer on the same scenarios",
-        description="Run each method (pi, mprc, rc, eso, eso+res, ff, ff+mprc) on case 2 at 6000 and 10000 rpm, case 4, a slow "
+        description=f"Run each method ({', '.join(names('compare'))}) on case 2 at 6000 and 10000 rpm, case 4, a slow "
                     "reversal, a rotor speed step and a plant mismatch, and write the tables (comparison.json, "
                     "comparison.md, comparison.html with the figure comparison.png) to --out: a headline table, "
                     "each method in each scenario over its own steady window (measured from its run) and the "
@@ -20,9 +21,8 @@ def register(sub) -> None:
                     "--robustness out of its range), "
                     "before any run.")
     add_config_args(p)
-    p.add_argument("--methods", default="pi,mprc,rc,eso,eso+res,ff,ff+mprc", metavar="M1,M2,...",
-                   help="the methods, among pi, mprc, rc, eso, eso+res, ff (or ff+pi), ff+mprc (default all; pi always "
-                        "runs: the reference)")
+    p.add_argument("--methods", default=",".join(names("compare")), metavar="M1,M2,...",
+                   help=f"the methods (default all; pi always runs: the reference): {help_text('compare')}")
     p.add_argument("--quick", action="store_true", help="shorter runs (a smoke test: 1.5 s instead of 4, the reversal 6 s instead of 20; a constant-speed "
                         "run lasts twice as long where that is too short for a steady window, and is run again twice "
                         "as long while it has none, up to 4 times)")

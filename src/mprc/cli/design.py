@@ -185,39 +185,19 @@ def _alternative(cfg, args, ranges: dict) -> int:
 
 def _zero_phase(cfg, args, ranges: dict) -> int:
     """A method whose bank runs theta = 0 at every speed (`mprc.controllers.methods.Method.phase`): the
-    frozen-frequency stability scan of its loop over the envelope (`mprc.analysis.envelope.stability_scan` on
-    `mprc.analysis.envelope.default_grid`) and its verdict, written to summary.json and printed, with where it
-    is unstable; exit code 1 when it is, unless --allow-unstable."""
-    import numpy as np
+    stability scan of its loop over the envelope (`mprc.analysis.method_scan`), written to summary.json and
+    printed with where it is unstable; exit code 1 when it is, unless --allow-unstable."""
+    from mprc.analysis.method_scan import method_scan, scan_line
 
-    from mprc.analysis.envelope import default_grid, stability_scan
-    from mprc.analysis.envelope_verdict import envelope_verdict
-    from mprc.controllers.schedule_choice import method_schedules
-
-    method = REGISTRY[args.controller]
-    grid = default_grid(**ranges)
-    scan = stability_scan(cfg, method_schedules(cfg, method), *grid)
-    verdict = envelope_verdict(cfg, scan)
-    rho = np.asarray(scan.spectral_radius)
-    unstable = rho >= 1.0
-    rotors = np.asarray(scan.rotor_speeds_rad_s)[np.nonzero(unstable.any(axis=0))[0]]
-    w = scan.worst
-    summary = {"controller": method.name, "theta_rad": 0.0, "envelope": {k: list(v) for k, v in ranges.items()},
-               "verdict": verdict.verdict, "stable": scan.stable, "points": int(rho.size),
-               "points_unstable": int(unstable.sum()),
-               "unstable_rotor_speeds_rad_s": [float(rotors.min()), float(rotors.max())] if rotors.size else None,
-               "scan": scan.as_dict()}
+    summary = {**method_scan(cfg, args.controller, **ranges), "theta_rad": 0.0}
     with Staging(args.out, FILES) as stage:
         (stage.path / "summary.json").write_text(json.dumps(summary, indent=1))
         stage.commit()
-    where = (f"UNSTABLE at {summary['points_unstable']} of {rho.size} points (Omega {rotors.min():.0f} to "
-             f"{rotors.max():.0f} rad/s)" if rotors.size else verdict.verdict)
-    line = (f"{method.name} (theta = 0 at every speed) over the envelope's {rho.size} points: worst rho "
-            f"{w['spectral_radius']:.5f} at omega {w['omega_rad_s']:.2f}, Omega {w['Omega_rad_s']:.0f} rad/s; {where}")
+    line = f"{scan_line(summary)} (theta = 0 at every speed)"
     print(json.dumps(summary, indent=1) if args.json else line)
-    if not scan.stable and not args.allow_unstable:
-        print(f"mprc design: the {method.name} loop is unstable in the envelope: {where} (--allow-unstable to "
-              f"accept)", file=sys.stderr)
+    if not summary["stable"] and not args.allow_unstable:
+        print(f"mprc design: the {args.controller} loop is unstable in the envelope (--allow-unstable to accept)",
+              file=sys.stderr)
         return 1
     return 0
 

@@ -413,7 +413,8 @@ def export_c(cfg: Config, out_dir, schedules: dict[str, Schedule] | None = None,
     m = registered(method)
     if m.phase == "zero":  # theta = 0 at every speed, scanned and written as it runs
         schedules = method_schedules(cfg, m, schedules)
-        schedule_sources = dict.fromkeys(schedules, f"theta = 0 at every speed: {m.name}, {m.description}")
+        schedule_sources = dict.fromkeys(schedules, f"theta = 0 at every speed ({m.name}: no phase shift)")
+        origin = f"{origin}, which {m.name} replaces by theta = 0 at every speed"
     if m.uses_bank:  # its check: the envelope scan
         scan = checked_scan(cfg, schedules, record, allow_unstable)
         warn_marginal(cfg, scan, warn)
