@@ -20,6 +20,7 @@ from mprc.controllers.from_config import controller_params
 from mprc.reference.eso import Eso
 from mprc.reference.rc import Rc
 from mprc.reference.servo import Servo
+from mprc.controllers.methods import CONTROLLERS
 
 from systools import compiler
 from test_twin import CServo, drive, inputs, random_params
@@ -120,7 +121,7 @@ def test_simulated_eso_reduces_the_60_omega_ripple_and_more_with_a_wider_bandwid
 
 
 def test_an_unknown_method_is_refused_naming_the_allowed():
-    with pytest.raises(mprc.errors.InputError, match=r"method = .ilc. is invalid: expected one of pi, mprc, rc, eso, ff, ff\+mprc"):
+    with pytest.raises(mprc.errors.InputError, match=r"method = .ilc. is invalid: expected one of " + re.escape(", ".join(CONTROLLERS))):
         Scenario(method="ilc")
 
 

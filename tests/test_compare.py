@@ -4,15 +4,17 @@ individual run's (the methods on the same plant and scenarios)."""
 import dataclasses
 import json
 import math
+import re
 
 import pytest
 
 import mprc
 from mprc.cli import main as cli
-from mprc.alternatives.compare import _scenario, compare, method_config
+from mprc.alternatives.compare import COMPARED, _scenario, compare, method_config
 from mprc.config import preset
 from mprc.harmonics import default_harmonics
 from mprc.units import RPM
+from mprc.controllers.methods import CONTROLLERS
 from systools import need
 
 
@@ -151,8 +153,8 @@ def test_a_sweep_takes_every_controller_and_refuses_an_unknown_one():
 
     vary = {"gimbal.J_kgm2": {"uniform_pct": 10}}
     assert parse_spec({"scenario": {"controller": "ff+pi"}, "vary": vary}).scenario["controller"] == "ff"
-    with pytest.raises(mprc.errors.InputError, match=r"scenario.controller = 'ilc' is invalid: expected one of pi, "
-                                                     r"mprc, rc, eso, ff, ff\+mprc"):
+    with pytest.raises(mprc.errors.InputError, match=r"scenario.controller = 'ilc' is invalid: expected one of "
+                                                     + re.escape(", ".join(CONTROLLERS))):
         parse_spec({"scenario": {"controller": "ilc"}, "vary": vary})
     # design.reference (compare's robustness runs leave the PI references out) is true or false
     assert parse_spec({"vary": vary}).with_reference and not parse_spec({"vary": vary, "design": {"reference": False}}).with_reference
@@ -184,7 +186,7 @@ def test_cli_writes_json_markdown_html_and_refuses_bad_input(tmp_path, capsys):
     assert "<img" in (tmp_path / "comparison.html").read_text()
     assert "| eso |" in (tmp_path / "comparison.md").read_text()
     capsys.readouterr()
-    for argv, message in ((["--methods", "pi,ilc"], "--methods = 'ilc' is invalid: expected one of pi, mprc, rc, eso, eso+res, ff, ff+mprc"),
+    for argv, message in ((["--methods", "pi,ilc"], f"--methods = 'ilc' is invalid: expected one of {', '.join(COMPARED)}"),
                           (["--set", "rc.gain=1.5"], "makes the mechanical and external-angle tables unstable at omega"),
                           (["--set", "rc.bins=100"], "rc.bins = 100 is invalid: expected a power of two"),
                           (["--robustness", "-1"], "--robustness = -1 is invalid: expected an integer from 0 (none) to 10000"),

@@ -10,6 +10,7 @@ import pytest
 import mprc
 from mprc.errors import InputError
 from mprc.sim.scenario import Profile, Scenario, scenario_from_options
+from mprc.controllers.methods import CONTROLLERS
 
 
 def test_numbers_are_constant_profiles_and_simulate_runs_them():
@@ -39,7 +40,7 @@ def test_method_pi_is_the_run_of_controller_pi():
     ({"rotor_speed": None}, "rotor_speed = None is invalid"),
     ({"speed_ref": math.nan}, "speed_ref = nan is invalid"),
     ({"speed_ref": True}, "speed_ref = True is invalid"),
-    ({"method": "ilc"}, "method = 'ilc' is invalid: expected one of pi, mprc, rc, eso, ff, ff+mprc"),
+    ({"method": "ilc"}, f"method = 'ilc' is invalid: expected one of {', '.join(CONTROLLERS)}"),
     ({"method": 3}, "method = 3 is invalid"),
     ({"duration_s": "1"}, "duration = '1' s is invalid"),
     ({"speed_compensation_on_s": None}, "speed_compensation_on_s = None is invalid"),
