@@ -11,6 +11,7 @@ from mprc.sim.scenario import Scenario
 @pytest.mark.parametrize("name, loops, bank, angle, checks", [
     ("pi", (), False, False, ()),
     ("mprc", ("current", "speed"), True, False, ("envelope",)),
+    ("pr", ("current", "speed"), True, False, ("envelope",)),
     ("rc", ("speed",), False, True, ("rc_condition",)),
     ("eso", ("speed",), False, False, ("eso_loop",)),
     ("eso+res", ("speed",), False, False, ("eso_loop",)),
@@ -23,7 +24,7 @@ def test_each_record_says_what_its_method_switches_reads_and_checks(name, loops,
 
 
 def test_the_lists_of_methods_come_from_the_registry():
-    assert CONTROLLERS == ("pi", "mprc", "rc", "eso", "ff", "ff+mprc") and METHODS == CONTROLLERS[1:]
+    assert CONTROLLERS == ("pi", "mprc", "pr", "rc", "eso", "ff", "ff+mprc") and METHODS == CONTROLLERS[1:]
     assert ALIASES == {"ff+pi": "ff"} and method("ff+pi") is REGISTRY["ff"]
     assert REGISTRY["eso+res"].simulated == "eso" and "eso+res" not in CONTROLLERS
     choices = {cmd: next(a for a in sub.choices[cmd]._actions if a.dest == "controller").choices
@@ -33,10 +34,10 @@ def test_the_lists_of_methods_come_from_the_registry():
 
 
 def test_an_unknown_method_is_refused_naming_the_registered_ones(capsys):
-    with pytest.raises(InputError, match=r"^method = 'ilc' is invalid: expected one of pi, mprc, rc, eso, eso\+res, "
+    with pytest.raises(InputError, match=r"^method = 'ilc' is invalid: expected one of pi, mprc, pr, rc, eso, eso\+res, "
                                          r"ff, ff\+mprc"):
         method("ilc")
-    with pytest.raises(InputError, match=r"^method = 'eso\+res' is invalid: expected one of pi, mprc, rc, eso, ff, "):
+    with pytest.raises(InputError, match=r"^method = 'eso\+res' is invalid: expected one of pi, mprc, pr, rc, eso, ff, "):
         Scenario(method="eso+res")  # compare's variant of eso, not a run of its own
     for cmd in ("simulate", "design", "export-c"):
         with pytest.raises(SystemExit) as stop:

@@ -85,6 +85,8 @@ REGISTRY: dict[str, Method] = {m.name: m for m in (
     Method("pi", "the PI cascade alone (the reference of every suppression)", (),
            ("simulate", "compare")),
     Method("mprc", "phase-shift resonators in both loops (the bank, eqs. 14 and 24)", ("bank",)),
+    Method("pr", "proportional-resonant control: the bank's resonators without phase shift (theta = 0 at every "
+                 "speed)", ("bank",), phase="zero"),
     Method("rc", "angle-domain plug-in repetitive control in the speed loop (rc.*)", ("rc",),
            compensates_with="repetitive controllers"),
     Method("eso", "extended state observer of the lumped disturbance compensating iq_ref (eso.*)",
