@@ -397,7 +397,8 @@ def instructions(cfg: Config, methods, schedules=None, quick: bool = False,
                 continue
             for m in methods:
                 try:
-                    out[m][p] = instructions_per_tick(precision=p, schedules=schedules if m != "pi" else None,
+                    bank_schedules = schedules if registered(m).uses_bank else None
+                    out[m][p] = instructions_per_tick(precision=p, schedules=bank_schedules,
                                                       objects=objects, **cost_controller(cfg, m, quick))
                 except (RuntimeError, OSError, subprocess.CalledProcessError, InputError) as e:
                     notes.append(failed(f"{m} ({p})", e))
@@ -545,7 +546,8 @@ def compare(cfg: Config, methods=tuple(COMPARED), quick: bool = False, progress=
         r2, fitted = runs[(m, "case2_10000")], _fitted(cfg, "case2_10000")[0]
         for key, w, what in (("settling_cogging_s", w_cogging, f"{cfg.n_cogging} ω"),
                              ("settling_rotor_s", 10000 * RPM, "the rotor frequency")):
-            row[key], why = _settling_s(r2, fitted, w, ON_S, amp("pi", "case2_10000", w)) if m != "pi" else (math.nan, "")
+            row[key], why = (_settling_s(r2, fitted, w, ON_S, amp("pi", "case2_10000", w)) if registered(m).loops
+                             else (math.nan, ""))  # nothing switches on
             if why:
                 settling_na.setdefault(why, []).append(f"{m} at {what}")
         sat = [runs[(m, name)].saturated_fraction for name in SCENARIOS]
