@@ -14,7 +14,7 @@ from mprc.alternatives.compare import COMPARED, _scenario, compare, method_confi
 from mprc.config import preset
 from mprc.harmonics import default_harmonics
 from mprc.units import RPM
-from mprc.controllers.methods import CONTROLLERS
+from mprc.controllers.methods import CONTROLLERS, REGISTRY
 from systools import need
 
 
@@ -126,7 +126,8 @@ def test_the_instructions_per_tick_are_the_cost_functions_and_follow_the_work(co
             want = {"precision": precision, **cost_controller(cfg, m, True)}
             (kw, n), = [(kw, n) for kw, n in calls if all(kw[k] == v for k, v in want.items())]
             assert set(kw) == {*want, "schedules", "objects"} and row[column] == n
-            assert (kw["schedules"] is None) if m == "pi" else (kw["schedules"] == resolve_schedules(cfg))
+            bank = REGISTRY[m].uses_bank  # the bank's schedules to a method that runs it
+            assert (kw["schedules"] == resolve_schedules(cfg)) if bank else (kw["schedules"] is None)
             # the controller's objects of this precision, one list for every method
             assert all(o.name.endswith(f"_{precision}.o") for o in kw["objects"])
             assert all(c["objects"] is kw["objects"] for c, _ in calls if c["precision"] == precision)
