@@ -5,15 +5,17 @@ its files and its report in a browser."""
 import dataclasses
 import json
 import math
+import re
 
 import pytest
 
 import mprc
 from mprc.cli import main as cli
-from mprc.studies.comparison.compare import _scenario, compare, method_config
+from mprc.studies.comparison.compare import COMPARED, _scenario, compare, method_config
 from mprc.config import preset
 from mprc.harmonics import default_harmonics
 from mprc.units import RPM
+from mprc.controllers.methods import CONTROLLERS, REGISTRY
 from systools import need
 
 
@@ -129,7 +131,8 @@ def test_the_instructions_per_tick_are_the_cost_functions_and_follow_the_work(co
             want = {"precision": precision, **cost_controller(cfg, m, True)}
             (kw, n), = [(kw, n) for kw, n in calls if all(kw[k] == v for k, v in want.items())]
             assert set(kw) == {*want, "schedules", "objects"} and row[column] == n
-            assert (kw["schedules"] is None) if m == "pi" else (kw["schedules"] == resolve_schedules(cfg))
+            bank = REGISTRY[m].uses_bank  # the bank's schedules to a method that runs it
+            assert (kw["schedules"] == resolve_schedules(cfg)) if bank else (kw["schedules"] is None)
             # the controller's objects of this precision, one list for every method
             assert all(o.name.endswith(f"_{precision}.o") for o in kw["objects"])
             assert all(c["objects"] is kw["objects"] for c, _ in calls if c["precision"] == precision)
@@ -156,8 +159,8 @@ def test_a_sweep_takes_every_controller_and_refuses_an_unknown_one():
 
     vary = {"gimbal.J_kgm2": {"uniform_pct": 10}}
     assert parse_spec({"scenario": {"controller": "ff+pi"}, "vary": vary}).scenario["controller"] == "ff"
-    with pytest.raises(mprc.errors.InputError, match=r"scenario.controller = 'ilc' is invalid: expected one of pi, "
-                                                     r"mprc, eso, rc, ff, ff\+mprc"):
+    with pytest.raises(mprc.errors.InputError, match=r"scenario.controller = 'ilc' is invalid: expected one of "
+                                                     + re.escape(", ".join(CONTROLLERS))):
         parse_spec({"scenario": {"controller": "ilc"}, "vary": vary})
     # plan.reference (compare's robustness runs leave the PI references out) is true or false
     assert parse_spec({"vary": vary}).with_reference and not parse_spec({"vary": vary, "plan": {"reference": False}}).with_reference
@@ -190,7 +193,7 @@ def test_cli_writes_json_markdown_html_and_refuses_bad_input(tmp_path, capsys):
     assert "<img" in (tmp_path / "comparison.html").read_text()
     assert "| eso |" in (tmp_path / "comparison.md").read_text()
     capsys.readouterr()
-    for argv, message in ((["--methods", "pi,ilc"], "--methods 'ilc' is invalid: expected some of pi, mprc, rc, eso, eso+res, ff, ff+mprc"),
+    for argv, message in ((["--methods", "pi,ilc"], f"--methods = 'ilc' is invalid: expected one of {', '.join(COMPARED)}"),
                           (["--set", "rc.gain=1.5"], "makes the mechanical and external-angle tables unstable at omega"),
                           (["--set", "rc.bins=100"], "rc.bins = 100 is invalid: expected a power of two"),
                           (["--robustness", "-1"], "--robustness = -1 is invalid: expected an integer from 0 (none) to 10000"),
@@ -355,7 +358,7 @@ def test_bad_input_is_refused_before_any_run(monkeypatch):
     monkeypatch.setattr(feedforward_calibration, "calibrate", no_run)
     cfg = preset("corrected")
     for kw, message in (({"methods": ("ff", "rc"), "cfg": cfg.replace({"rc.gain": 1.5})}, "makes the mechanical"),
-                        ({"methods": ("ff", "ilc")}, "--methods 'ilc' is invalid"),
+                        ({"methods": ("ff", "ilc")}, "--methods = 'ilc' is invalid"),
                         ({"methods": ("ff",), "robustness_points": -1}, "--robustness = -1 is invalid"),
                         ({"methods": ("ff",), "robustness_points": 10001}, r"--robustness = 10001 is invalid: "
                                                                             r"expected an integer from 0 \(none\) to 10000"),
