@@ -77,8 +77,13 @@ def bench_version(fmi: int, cfg, rotor: float, step: float, dur: float, repeat: 
     n = int(round(dur / step))
     path = str(export_fmu(cfg, "closed-loop", fmi, tmp / f"loop{fmi}.fmu"))
     start = {"rotor_speed_rad_s": rotor}
-    rows = [("simulate_fmu(file.fmu), every output",
-             best(lambda: simulate_fmu(path, stop_time=dur, output_interval=step, start_values=start), repeat), n)]
+    rows = [
+        (
+            "simulate_fmu(file.fmu), every output",
+            best(lambda: simulate_fmu(path, stop_time=dur, output_interval=step, start_values=start), repeat),
+            n,
+        )
+    ]
     load = best(lambda: simulate_fmu(path, stop_time=0.0, output_interval=step, start_values=start), repeat)
     rows.append(("  of which the load (stop_time = 0)", load, None))
     folder = extract(path, unzipdir=tmp / f"x{fmi}")
@@ -86,15 +91,36 @@ def bench_version(fmi: int, cfg, rotor: float, step: float, dur: float, repeat: 
     stages = [
         ("open the zip: platforms", lambda: supported_platforms(path)),
         ("read + validate modelDescription", lambda: read_model_description(path, validate=True)),
-        ("extract binaries/", lambda: extract(path, unzipdir=tempfile.mkdtemp(dir=tmp),
-                                              include=lambda name: name.startswith(("resources", "binaries/")))),
+        (
+            "extract binaries/",
+            lambda: extract(
+                path,
+                unzipdir=tempfile.mkdtemp(dir=tmp),
+                include=lambda name: name.startswith(("resources", "binaries/")),
+            ),
+        ),
         ("dlopen, instantiate, free", lambda: instantiate_fmu(folder, md).freeInstance()),
     ]
     rows += [(f"    {label}", best(fn, repeat), None) for label, fn in stages]
     for label, output in (("every output", None), ("omega only", ["omega_rad_s"])):
-        rows.append((f"simulate_fmu(extracted), {label}",
-                     best(lambda: simulate_fmu(folder, model_description=md, stop_time=dur, output_interval=step,
-                                               start_values=start, output=output, validate=False), repeat), n))
+        rows.append(
+            (
+                f"simulate_fmu(extracted), {label}",
+                best(
+                    lambda output=output: simulate_fmu(
+                        folder,
+                        model_description=md,
+                        stop_time=dur,
+                        output_interval=step,
+                        start_values=start,
+                        output=output,
+                        validate=False,
+                    ),
+                    repeat,
+                ),
+                n,
+            )
+        )
 
     def bare():
         fmu, vr = initialized(folder, md, fmi, rotor)
@@ -104,6 +130,7 @@ def bench_version(fmi: int, cfg, rotor: float, step: float, dur: float, repeat: 
             w[i] = get(out)[0]
         fmu.terminate()
         fmu.freeInstance()
+
     rows.append(("bare FMPy master: doStep + get", best(bare, repeat), n))
 
     def raw():  # the FMU's doStep through ctypes, none of FMPy's Python per step
@@ -117,12 +144,19 @@ def bench_version(fmi: int, cfg, rotor: float, step: float, dur: float, repeat: 
         else:
             do = fmu.dll["fmi3DoStep"]
             flag, last = ctypes.c_bool(), ctypes.c_double()
-            do.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_bool, *[ctypes.c_void_p] * 4]
+            do.argtypes = [
+                ctypes.c_void_p,
+                ctypes.c_double,
+                ctypes.c_double,
+                ctypes.c_bool,
+                *[ctypes.c_void_p] * 4,
+            ]
             f, t_last = ctypes.addressof(flag), ctypes.addressof(last)
             for i in range(n):
                 do(c, i * step, h, True, f, f, f, t_last)
         fmu.terminate()
         fmu.freeInstance()
+
     rows.append(("the FMU's doStep through ctypes alone", best(raw, repeat), n))
     return rows
 
@@ -146,12 +180,19 @@ def main() -> None:
     load_before = os.getloadavg()[0]
     with tempfile.TemporaryDirectory() as tmp:
         results = {fmi: bench_version(fmi, cfg, rotor, step, dur, args.repeat, Path(tmp)) for fmi in args.fmi}
-    sc = Scenario(duration_s=dur, rotor_speed=Profile.constant(rotor), speed_compensation_on_s=0.0, current_compensation_on_s=0.0,
-                  record_every=20)
+    sc = Scenario(
+        duration_s=dur,
+        rotor_speed=Profile.constant(rotor),
+        speed_compensation_on_s=0.0,
+        current_compensation_on_s=0.0,
+        record_every=20,
+    )
     native = best(lambda: mprc.simulate(cfg, sc), args.repeat)
-    print(f"closed-loop FMU, corrected preset, case 2 with MPRC from the start, {dur:g} s simulated, 1 ms "
-          f"communication step ({n} doStep calls of 20 current periods); FMPy {fmpy.__version__}; best of "
-          f"{args.repeat}; wall clock, load average {load_before:.2f} before, {os.getloadavg()[0]:.2f} after")
+    print(
+        f"closed-loop FMU, corrected preset, case 2 with MPRC from the start, {dur:g} s simulated, 1 ms "
+        f"communication step ({n} doStep calls of 20 current periods); FMPy {fmpy.__version__}; best of "
+        f"{args.repeat}; wall clock, load average {load_before:.2f} before, {os.getloadavg()[0]:.2f} after"
+    )
     goal_us = step / GOAL_X_REAL_TIME * 1e6
     for fmi, rows in results.items():
         print(f"\nFMI {fmi}{'':39}{'seconds':>10}{'x real time':>13}{'us/step':>10}")
@@ -161,16 +202,28 @@ def main() -> None:
             else:
                 print(f"{label:46}{t:10.4f}{dur / t:13.1f}{t / steps * 1e6:10.2f}")
         whole, load = rows[0][1], rows[1][1]
-        print(f"{'from the file, the loop alone (the call - load)':46}{whole - load:10.4f}{dur / (whole - load):13.1f}"
-              f"{(whole - load) / n * 1e6:10.2f}")
-    print(f"\n{'mprc.simulate (no FMU), every 20th tick':46}{native:10.4f}{dur / native:13.1f}{native / n * 1e6:10.2f}")
-    print(f"\nThe goal: at least {GOAL_X_REAL_TIME:g} x real time under FMPy with a 1 ms step, i.e. at most "
-          f"{goal_us:g} us per step.")
+        print(
+            f"{'from the file, the loop alone (the call - load)':46}{whole - load:10.4f}{dur / (whole - load):13.1f}"
+            f"{(whole - load) / n * 1e6:10.2f}"
+        )
+    print(
+        f"\n{'mprc.simulate (no FMU), every 20th tick':46}{native:10.4f}{dur / native:13.1f}{native / n * 1e6:10.2f}"
+    )
+    print(
+        f"\nThe goal: at least {GOAL_X_REAL_TIME:g} x real time under FMPy with a 1 ms step, i.e. at most "
+        f"{goal_us:g} us per step."
+    )
     for fmi, rows in results.items():
-        whole, load, extracted = rows[0][1], rows[1][1], next(t for label, t, _ in rows if "extracted), every" in label)
-        print(f"FMI {fmi}: from the file over {dur:g} s {dur / whole:.1f} x ({reads(dur / whole)}); its loop "
-              f"without the {load * 1e3:.0f} ms load {dur / (whole - load):.1f} x ({reads(dur / (whole - load))}); "
-              f"extracted, every output {dur / extracted:.1f} x ({reads(dur / extracted)})")
+        whole, load, extracted = (
+            rows[0][1],
+            rows[1][1],
+            next(t for label, t, _ in rows if "extracted), every" in label),
+        )
+        print(
+            f"FMI {fmi}: from the file over {dur:g} s {dur / whole:.1f} x ({reads(dur / whole)}); its loop "
+            f"without the {load * 1e3:.0f} ms load {dur / (whole - load):.1f} x ({reads(dur / (whole - load))}); "
+            f"extracted, every output {dur / extracted:.1f} x ({reads(dur / extracted)})"
+        )
 
 
 if __name__ == "__main__":

@@ -32,18 +32,34 @@ def main() -> None:
     for _ in range(args.rounds):
         with tempfile.TemporaryDirectory() as out:
             t0 = time.perf_counter()
-            subprocess.run([sys.executable, "-m", "mprc.cli", "simulate", "--duration", str(args.duration),
-                            "--out", out], check=True, stdout=subprocess.DEVNULL)
+            subprocess.run(
+                [
+                    sys.executable,
+                    "-m",
+                    "mprc.cli",
+                    "simulate",
+                    "--duration",
+                    str(args.duration),
+                    "--out",
+                    out,
+                ],
+                check=True,
+                stdout=subprocess.DEVNULL,
+            )
             command.append(time.perf_counter() - t0)
         peak_kB = max(peak_kB, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)
         t0 = time.perf_counter()
         run_kernel(cfg, scenario, keep=False)
         kernel.append(time.perf_counter() - t0)
-    print(f"mprc simulate --duration {args.duration:g} (best of {args.rounds}): {min(command):7.3f} s, "
-          f"peak memory {peak_kB / 1024:.0f} MiB")
+    print(
+        f"mprc simulate --duration {args.duration:g} (best of {args.rounds}): {min(command):7.3f} s, "
+        f"peak memory {peak_kB / 1024:.0f} MiB"
+    )
     print(f"  the C kernel alone, nothing recorded:      {min(kernel):7.3f} s")
-    print(f"  command / kernel = {min(command) / min(kernel):.1f} (the rest: start-up and imports, the "
-          f"CSV, the figure, the summary's fits)")
+    print(
+        f"  command / kernel = {min(command) / min(kernel):.1f} (the rest: start-up and imports, the "
+        f"CSV, the figure, the summary's fits)"
+    )
 
 
 if __name__ == "__main__":

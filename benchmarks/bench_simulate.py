@@ -72,12 +72,17 @@ def best_of(fn, repeat: int) -> tuple[float, object]:
 # The loop in plain Python + SciPy
 # --------------------------------------------------------------------------------------------
 
+
 def scipy_loop(cfg, scenario: Scenario, rtol: float = 1e-8, atol: float = 1e-10):
     """Run ``scenario`` with solve_ivp per current-loop sample.
 
     Returns the speed at every t_k, and the total right-hand-side evaluations and RK45 steps."""
-    if (cfg["sensors.current_quantization"] or cfg["sensors.resolver_quantization"]
-            or cfg["sensors.speed_chain"] != "sample" or cfg["sampling.speed_delay_ticks"] != 0):
+    if (
+        cfg["sensors.current_quantization"]
+        or cfg["sensors.resolver_quantization"]
+        or cfg["sensors.speed_chain"] != "sample"
+        or cfg["sampling.speed_delay_ticks"] != 0
+    ):
         raise ValueError("the SciPy loop implements the ideal sensors and no iq_ref delay only")
     # plant parameters, the switched-off disturbances at zero (as mprc.sim.kernel.plant_params)
     flux, fric = cfg["disturbance.flux"], cfg["disturbance.friction"]
@@ -90,29 +95,43 @@ def scipy_loop(cfg, scenario: Scenario, rtol: float = 1e-8, atol: float = 1e-10)
     Tc = cfg["gimbal.T_coulomb_Nm"] if fric else 0.0
     wc, TL = cfg["gimbal.omega_coulomb_rad_s"], cfg["gimbal.T_load_Nm"]
     nco = float(cfg.n_cogging)
-    cog = [(r["n"] * nco, r["T_Nm"], r["phase_rad"]) for r in cfg["cogging"]] if cfg["disturbance.cogging"] else []
-    cog += [(float(r["order"]), r["T_Nm"], r["phase_rad"]) for r in cfg["load"]] if cfg["disturbance.load"] else []
-    rotor_torques = [(float(r["order"]), r["JrAr_kgm2"], r["T_Nm"], r["phase_rad"])
-                     for r in cfg.rotor_torques] if cfg["disturbance.gyro"] else []
+    cog = (
+        [(r["n"] * nco, r["T_Nm"], r["phase_rad"]) for r in cfg["cogging"]]
+        if cfg["disturbance.cogging"]
+        else []
+    )
+    cog += (
+        [(float(r["order"]), r["T_Nm"], r["phase_rad"]) for r in cfg["load"]]
+        if cfg["disturbance.load"]
+        else []
+    )
+    rotor_torques = (
+        [(float(r["order"]), r["JrAr_kgm2"], r["T_Nm"], r["phase_rad"]) for r in cfg.rotor_torques]
+        if cfg["disturbance.gyro"]
+        else []
+    )
     sin, cos, tanh = math.sin, math.cos, math.tanh
 
     def rhs(t, y, ud, uq, W0, dWdt, t0):
         i_d, i_q, w, th, phr = y
-        W = W0 + dWdt * (t - t0)                       # Omega(t), linear over the tick
+        W = W0 + dWdt * (t - t0)  # Omega(t), linear over the tick
         we, the = p * w, p * th
         pd, pq, dpd, dpq = psi_f, 0.0, 0.0, 0.0
         for k, d, q in harmonics:
             ck, sk = cos(k * the), sin(k * the)
             pd, pq, dpd, dpq = pd + d * ck, pq + q * sk, dpd - k * d * sk, dpq + k * q * ck
         Te = 1.5 * p * ((dpd - pq) * i_d + (dpq + pd) * i_q + (Ld - Lq) * i_d * i_q)
-        Td = (sum(T * sin(k * th + ph) for k, T, ph in cog)
-              - sum((a * W * W + T) * sin(m * phr + ph) for m, a, T, ph in rotor_torques))
+        Td = sum(T * sin(k * th + ph) for k, T, ph in cog) - sum(
+            (a * W * W + T) * sin(m * phr + ph) for m, a, T, ph in rotor_torques
+        )
         Tf = B * w + Tc * tanh(w / wc)
-        return [(ud - R * i_d + we * Lq * i_q - we * (dpd - pq)) / Ld,
-                (uq - R * i_q - we * Ld * i_d - we * (dpq + pd)) / Lq,
-                (Te - TL - Td - Tf) / J,
-                w,
-                W]
+        return [
+            (ud - R * i_d + we * Lq * i_q - we * (dpd - pq)) / Ld,
+            (uq - R * i_q - we * Ld * i_d - we * (dpq + pd)) / Lq,
+            (Te - TL - Td - Tf) / J,
+            w,
+            W,
+        ]
 
     # controller
     ti, m = cfg.T_current_s, cfg.speed_divider
@@ -140,7 +159,7 @@ def scipy_loop(cfg, scenario: Scenario, rtol: float = 1e-8, atol: float = 1e-10)
     for k in range(n):
         i_d, i_q, w = y[0], y[1], y[2]
         omega[k] = w
-        if k % m == 0:                                  # speed task, ideal speed sample
+        if k % m == 0:  # speed task, ideal speed sample
             e = omega_ref[k] - w
             xv_prev, xv = xv, xv + ki_v * tv * e
             u = kp_v * e + xv
@@ -148,22 +167,29 @@ def scipy_loop(cfg, scenario: Scenario, rtol: float = 1e-8, atol: float = 1e-10)
             if out != u and e * u > 0:
                 xv = xv_prev
             iq_ref = out
-        ed, eq = -i_d, iq_ref - i_q                      # current task, id_ref = 0
+        ed, eq = -i_d, iq_ref - i_q  # current task, id_ref = 0
         xd_prev, xd = xd, xd + ki_i * ti * ed
         xq_prev, xq = xq, xq + ki_i * ti * eq
         ud, uq = kp_i * ed + xd, kp_i * eq + xq
         mag = math.hypot(ud, uq)
-        if vmax > 0 and mag > vmax:                      # circular limit, conditional integration
+        if vmax > 0 and mag > vmax:  # circular limit, conditional integration
             if ed * ud > 0:
                 xd = xd_prev
             if eq * uq > 0:
                 xq = xq_prev
             ud, uq = ud * vmax / mag, uq * vmax / mag
-        ucmd = [(ud, uq)] + ucmd[:2]                      # inverter: command of tick k - delay
+        ucmd = [(ud, uq)] + ucmd[:2]  # inverter: command of tick k - delay
         ua, ub = ucmd[delay]
         t0 = k * ti
-        sol = solve_ivp(rhs, (t0, t0 + ti), y, method="RK45", rtol=rtol, atol=atol,
-                        args=(ua, ub, rotor[k], (rotor[k + 1] - rotor[k]) / ti, t0))
+        sol = solve_ivp(
+            rhs,
+            (t0, t0 + ti),
+            y,
+            method="RK45",
+            rtol=rtol,
+            atol=atol,
+            args=(ua, ub, rotor[k], (rotor[k + 1] - rotor[k]) / ti, t0),
+        )
         y = sol.y[:, -1]
         nfev += sol.nfev
         nstep += len(sol.t) - 1
@@ -174,6 +200,7 @@ def scipy_loop(cfg, scenario: Scenario, rtol: float = 1e-8, atol: float = 1e-10)
 # The bare C loop
 # --------------------------------------------------------------------------------------------
 
+
 def bare_args(cfg, scenario: Scenario) -> list[str]:
     """The parameters of the run for bare_loop.c, as name=value (all passed: nothing folds).
 
@@ -183,32 +210,48 @@ def bare_args(cfg, scenario: Scenario) -> list[str]:
     flux, fric = cfg["disturbance.flux"], cfg["disturbance.friction"]
     orders = [r["order"] for r in cfg["flux"]]
     cog = cfg["cogging"] if cfg["disturbance.cogging"] else ()
-    if (orders not in ([], [6], [6, 12]) or [r["n"] for r in cog] != list(range(1, len(cog) + 1))
-            or (cfg["load"] and cfg["disturbance.load"]) or cfg["rotor_torque"]):
-        raise ValueError("bare_loop.c models the flux orders 6 and 12, cogging rows n = 1, 2, ... and the "
-                         "rotor unbalance only")
+    if (
+        orders not in ([], [6], [6, 12])
+        or [r["n"] for r in cog] != list(range(1, len(cog) + 1))
+        or (cfg["load"] and cfg["disturbance.load"])
+        or cfg["rotor_torque"]
+    ):
+        raise ValueError(
+            "bare_loop.c models the flux orders 6 and 12, cogging rows n = 1, 2, ... and the "
+            "rotor unbalance only"
+        )
     psi = {(axis, r["order"]): r[f"psi_{axis}_Wb"] for r in cfg["flux"] for axis in "dq"}
     cog_T = [r["T_Nm"] for r in cog]
     cog_ph = [r["phase_rad"] for r in cog]
     rotor = scenario.rotor_speed(np.array([0.0]))[0]
     v = {
-        "pole_pairs": cfg["motor.pole_pairs"], "R_s": cfg["motor.R_s_ohm"],
-        "L_d": cfg["motor.L_d_H"], "L_q": cfg["motor.L_q_H"], "psi_f": cfg.psi_f_Wb,
+        "pole_pairs": cfg["motor.pole_pairs"],
+        "R_s": cfg["motor.R_s_ohm"],
+        "L_d": cfg["motor.L_d_H"],
+        "L_q": cfg["motor.L_q_H"],
+        "psi_f": cfg.psi_f_Wb,
         "K_T": cfg["motor.K_T_Nm_per_A"],
-        "J": cfg["gimbal.J_kgm2"], "B": cfg["gimbal.B_Nms_per_rad"] if fric else 0.0,
+        "J": cfg["gimbal.J_kgm2"],
+        "B": cfg["gimbal.B_Nms_per_rad"] if fric else 0.0,
         "T_c": cfg["gimbal.T_coulomb_Nm"] if fric else 0.0,
-        "omega_c": cfg["gimbal.omega_coulomb_rad_s"], "T_load": cfg["gimbal.T_load_Nm"],
-        "n_cogging": cfg.n_cogging, "n_cog_harm": len(cog_T),
+        "omega_c": cfg["gimbal.omega_coulomb_rad_s"],
+        "T_load": cfg["gimbal.T_load_Nm"],
+        "n_cogging": cfg.n_cogging,
+        "n_cog_harm": len(cog_T),
         "JrAr": cfg["rotor.JrAr_kgm2"] if cfg["disturbance.gyro"] else 0.0,
         "rotor_phase": cfg["rotor.phase_rad"],
-        "ts": cfg.T_current_s, "speed_divider": cfg.speed_divider,
+        "ts": cfg.T_current_s,
+        "speed_divider": cfg.speed_divider,
         "inverter_delay": cfg["inverter.delay_periods"],
         "ticks": int(round(scenario.duration_s / cfg.T_current_s)),
-        "kp_i": cfg["current.K_p_V_per_A"], "ki_i": cfg["current.K_i_V_per_As"],
-        "kp_v": cfg["speed.K_p_As_per_rad"], "ki_v": cfg["speed.K_i_A_per_rad"],
+        "kp_i": cfg["current.K_p_V_per_A"],
+        "ki_i": cfg["current.K_i_V_per_As"],
+        "kp_v": cfg["speed.K_p_As_per_rad"],
+        "ki_v": cfg["speed.K_i_A_per_rad"],
         "iq_max": cfg["speed.i_q_max_A"],
         "v_max": cfg["inverter.V_dc_V"] / math.sqrt(3.0) if cfg["inverter.limit"] else 0.0,
-        "omega_ref": scenario.speed_ref(np.array([0.0]))[0], "rotor_speed": rotor,
+        "omega_ref": scenario.speed_ref(np.array([0.0]))[0],
+        "rotor_speed": rotor,
     }
     for axis in "dq":
         for k in (6, 12):
@@ -231,23 +274,39 @@ def compile_bare(folder: str, opt: str = "-O2") -> Path:
 
 
 def run_bare(exe: Path, cfg, scenario: Scenario, repeat: int) -> dict[str, float]:
-    out = subprocess.run([str(exe), str(repeat)] + bare_args(cfg, scenario), check=True,
-                         capture_output=True, text=True).stdout
+    out = subprocess.run(
+        [str(exe), str(repeat)] + bare_args(cfg, scenario), check=True, capture_output=True, text=True
+    ).stdout
     vals = dict(line.split() for line in out.splitlines() if line.strip())
     return {k: float(x) for k, x in vals.items()}
 
 
 # --------------------------------------------------------------------------------------------
 
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--repeat", type=int, default=10, help="runs of mprc and of the bare C loop (best is kept)")
-    ap.add_argument("--scipy-duration", type=float, default=0.05,
-                    help="simulated seconds of the SciPy loop (its time is scaled to 1 s)")
-    ap.add_argument("--bare-opt", default="O2", choices=("O2", "O3"),
-                    help="optimization of the bare C loop (mprc's own build is CMake Release, -O3)")
-    ap.add_argument("--rounds", type=int, default=10,
-                    help="alternating rounds of mprc and bare C timing (best of all is kept)")
+    ap.add_argument(
+        "--repeat", type=int, default=10, help="runs of mprc and of the bare C loop (best is kept)"
+    )
+    ap.add_argument(
+        "--scipy-duration",
+        type=float,
+        default=0.05,
+        help="simulated seconds of the SciPy loop (its time is scaled to 1 s)",
+    )
+    ap.add_argument(
+        "--bare-opt",
+        default="O2",
+        choices=("O2", "O3"),
+        help="optimization of the bare C loop (mprc's own build is CMake Release, -O3)",
+    )
+    ap.add_argument(
+        "--rounds",
+        type=int,
+        default=10,
+        help="alternating rounds of mprc and bare C timing (best of all is kept)",
+    )
     args = ap.parse_args(argv)
     if args.repeat < 1 or args.rounds < 1 or not 0 < args.scipy_duration <= 1.0:
         ap.error("expected --repeat >= 1, --rounds >= 1 and 0 < --scipy-duration <= 1")
@@ -255,8 +314,10 @@ def main(argv=None) -> int:
     cfg = preset("paper")
     scenario = bench_scenario(1.0)
     print(f"python {sys.version.split()[0]}, numpy {np.__version__}, {os.cpu_count()} CPUs")
-    print("run: preset 'paper', PI only, cogging + flux + gyro (10000 rpm) + friction, 1 s = "
-          f"{round(1.0 / cfg.T_current_s)} ticks\n")
+    print(
+        "run: preset 'paper', PI only, cogging + flux + gyro (10000 rpm) + friction, 1 s = "
+        f"{round(1.0 / cfg.T_current_s)} ticks\n"
+    )
 
     # mprc and the bare C loop are timed in alternating rounds (best of all): the machine's
     # speed drifts by tens of percent over seconds, and a ratio of two timings taken far
@@ -283,31 +344,43 @@ def main(argv=None) -> int:
     n_sp = min(3, args.repeat)
     t_sp_run, (omega_sp, nfev, nstep) = best_of(lambda: scipy_loop(cfg, bench_scenario(d)), n_sp)
     t_sp = t_sp_run * (1.0 / d)
-    dw_sp = float(np.max(np.abs(omega_sp - omega_mprc[:len(omega_sp)])))
+    dw_sp = float(np.max(np.abs(omega_sp - omega_mprc[: len(omega_sp)])))
 
-    print(f"SciPy loop: simulated {d:g} s ({len(omega_sp)} solve_ivp calls, RK45 rtol 1e-8: "
-          f"{nstep / len(omega_sp):.2f} steps, {nfev / len(omega_sp):.1f} evaluations per call) in "
-          f"{t_sp_run:.3f} s (best of {n_sp})" + (f", scaled linearly to 1 s: {t_sp:.2f} s" if d != 1.0 else ""))
-    print(f"  max |omega_scipy - omega_mprc| over the common {d:g} s: {dw_sp:.3e} rad/s "
-          f"(speed {omega_mprc[:len(omega_sp)].min():.6f}..{omega_mprc[:len(omega_sp)].max():.6f} rad/s)")
-    print(f"bare C: {exe.name} (cc -{args.bare_opt}), records nothing (mprc records {N_CH} channels "
-          f"per tick); "
-          f"|omega_bare - omega_mprc| at the last tick: "
-          f"{dw_bare:.3e} rad/s ({'bit-identical' if dw_bare == 0 else 'differs'})\n")
+    print(
+        f"SciPy loop: simulated {d:g} s ({len(omega_sp)} solve_ivp calls, RK45 rtol 1e-8: "
+        f"{nstep / len(omega_sp):.2f} steps, {nfev / len(omega_sp):.1f} evaluations per call) in "
+        f"{t_sp_run:.3f} s (best of {n_sp})" + (f", scaled linearly to 1 s: {t_sp:.2f} s" if d != 1.0 else "")
+    )
+    print(
+        f"  max |omega_scipy - omega_mprc| over the common {d:g} s: {dw_sp:.3e} rad/s "
+        f"(speed {omega_mprc[: len(omega_sp)].min():.6f}..{omega_mprc[: len(omega_sp)].max():.6f} rad/s)"
+    )
+    print(
+        f"bare C: {exe.name} (cc -{args.bare_opt}), records nothing (mprc records {N_CH} channels "
+        f"per tick); "
+        f"|omega_bare - omega_mprc| at the last tick: "
+        f"{dw_bare:.3e} rad/s ({'bit-identical' if dw_bare == 0 else 'differs'})\n"
+    )
 
     best = f"best of {args.rounds} x {args.repeat}"
-    rows = [(f"mprc.simulate ({best})", t_mprc),
-            (f"  of which run_kernel ({best})", t_kernel),
-            (f"  run_kernel, 1 window per call ({best})", t_one),
-            (f"SciPy loop ({d:g} s scaled to 1 s)" if d != 1.0 else "SciPy loop (1 s)", t_sp),
-            (f"bare C loop, cc -{args.bare_opt} ({best})", t_bare)]
+    rows = [
+        (f"mprc.simulate ({best})", t_mprc),
+        (f"  of which run_kernel ({best})", t_kernel),
+        (f"  run_kernel, 1 window per call ({best})", t_one),
+        (f"SciPy loop ({d:g} s scaled to 1 s)" if d != 1.0 else "SciPy loop (1 s)", t_sp),
+        (f"bare C loop, cc -{args.bare_opt} ({best})", t_bare),
+    ]
     print(f"{'1 s simulated':<50}{'seconds':>12}")
     for name, sec in rows:
         print(f"{name:<50}{sec:>12.6f}")
     r_sp, r_bare = t_sp / t_mprc, t_mprc / t_bare
     print()
-    print(f"scipy/mprc  = {r_sp:8.1f}   target >= {TARGET_SCIPY:g}: {'met' if r_sp >= TARGET_SCIPY else 'NOT met'}")
-    print(f"mprc/bare_c = {r_bare:8.2f}   target <= {TARGET_BARE:g}: {'met' if r_bare <= TARGET_BARE else 'NOT met'}")
+    print(
+        f"scipy/mprc  = {r_sp:8.1f}   target >= {TARGET_SCIPY:g}: {'met' if r_sp >= TARGET_SCIPY else 'NOT met'}"
+    )
+    print(
+        f"mprc/bare_c = {r_bare:8.2f}   target <= {TARGET_BARE:g}: {'met' if r_bare <= TARGET_BARE else 'NOT met'}"
+    )
     print(f"run_kernel, 1 window per call / {per_call} (the default) = {t_one / t_kernel:.3f}")
     return 0
 

@@ -38,8 +38,22 @@ def _stable(x):
 
 def run(command: str, workers: int, quick: bool, out: str) -> float:
     t0 = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "mprc.cli", command, "--workers", str(workers), "--out", out,
-                    *(["--quick"] if quick else [])], check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "mprc.cli",
+            command,
+            "--workers",
+            str(workers),
+            "--out",
+            out,
+            *(["--quick"] if quick else []),
+        ],
+        check=True,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     return time.perf_counter() - t0
 
 
@@ -47,13 +61,20 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--rounds", type=int, default=2, help="alternating rounds (default 2)")
     ap.add_argument("--quick", action="store_true", help="pass --quick to the commands")
-    ap.add_argument("--workers", type=int, default=default_workers(), help="the parallel runs' --workers (default: all cores)")
+    ap.add_argument(
+        "--workers",
+        type=int,
+        default=default_workers(),
+        help="the parallel runs' --workers (default: all cores)",
+    )
     ap.add_argument("--commands", nargs="+", default=list(OUTPUT), choices=list(OUTPUT))
     args = ap.parse_args()
     if args.rounds < 1 or args.workers < 2:
         ap.error("expected --rounds >= 1 and --workers >= 2")
-    print(f"{os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.2f}; --workers 1 against --workers {args.workers}"
-          + (", --quick" if args.quick else ""))
+    print(
+        f"{os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.2f}; --workers 1 against --workers {args.workers}"
+        + (", --quick" if args.quick else "")
+    )
     for command in args.commands:
         best = {1: float("inf"), args.workers: float("inf")}
         with tempfile.TemporaryDirectory() as tmp:
@@ -62,8 +83,10 @@ def main() -> None:
                     best[w] = min(best[w], run(command, w, args.quick, os.path.join(tmp, str(w))))
             same = [_stable(json.load(open(os.path.join(tmp, str(w), OUTPUT[command])))) for w in best]
         one, many = best[1], best[args.workers]
-        print(f"mprc {command:9s}  --workers 1: {one:6.2f} s   --workers {args.workers}: {many:6.2f} s   "
-              f"ratio {many / one:.2f}   {OUTPUT[command]} {'equal' if same[0] == same[1] else 'DIFFERS'}")
+        print(
+            f"mprc {command:9s}  --workers 1: {one:6.2f} s   --workers {args.workers}: {many:6.2f} s   "
+            f"ratio {many / one:.2f}   {OUTPUT[command]} {'equal' if same[0] == same[1] else 'DIFFERS'}"
+        )
 
 
 if __name__ == "__main__":

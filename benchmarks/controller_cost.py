@@ -36,17 +36,23 @@ CORE = ROOT / "core"
 TARGET = {"double": 250.0, "float": 230.0}  # the preset's bank
 TARGET_12 = 450.0  # the 12-resonator bank, either precision
 #: the 12-resonator bank
-BANK_12 = ([{"loop": "current", "angle": "electrical", "order": k} for k in (6, 12, 18, 24)]
-           + [{"loop": "speed", "angle": "mechanical", "order": k} for k in (30, 60, 90, 120, 180)]
-           + [{"loop": "speed", "angle": "external", "order": k} for k in (1, 2, 3)])
+BANK_12 = (
+    [{"loop": "current", "angle": "electrical", "order": k} for k in (6, 12, 18, 24)]
+    + [{"loop": "speed", "angle": "mechanical", "order": k} for k in (30, 60, 90, 120, 180)]
+    + [{"loop": "speed", "angle": "external", "order": k} for k in (1, 2, 3)]
+)
 
 
 def main_instructions(path: Path) -> int:
     """Ir of the benchmark's own loop: the exclusive cost of ``main`` (the rest of a tick is the
     controller's calls, libm included; code inlined from the headers is listed per header, so
     summing the controller's entries would be fragile)."""
-    text = subprocess.run(["callgrind_annotate", "--inclusive=no", "--auto=no", "--threshold=100", str(path)],
-                          check=True, capture_output=True, text=True).stdout
+    text = subprocess.run(
+        ["callgrind_annotate", "--inclusive=no", "--auto=no", "--threshold=100", str(path)],
+        check=True,
+        capture_output=True,
+        text=True,
+    ).stdout
     total = 0
     for line in text.splitlines():
         m = re.match(r"\s*([\d,]+)\s+\([^)]*\)\s+\S*?:(\w+)(?:\s|$)", line)
@@ -55,18 +61,33 @@ def main_instructions(path: Path) -> int:
     return total
 
 
-def cost(use_float: bool, n1: int, n2: int, cc: str, cfg, label: str, work: Path, divider: int,
-         annotate: bool = False) -> tuple[float, float, float]:
+def cost(
+    use_float: bool,
+    n1: int,
+    n2: int,
+    cc: str,
+    cfg,
+    label: str,
+    work: Path,
+    divider: int,
+    annotate: bool = False,
+) -> tuple[float, float, float]:
     """(instructions per tick of the whole program, of the controller's calls alone, of the worst tick:
     a current tick plus the speed task), of ``cfg``'s design with every resonator on, compiled against
     core/control/src."""
     precision = "float" if use_float else "double"
-    whole = instructions_per_tick(cfg, "mprc", precision, n1=n1, n2=n2, cc=cc, core=CORE, work=work, origin=label)
+    whole = instructions_per_tick(
+        cfg, "mprc", precision, n1=n1, n2=n2, cc=cc, core=CORE, work=work, origin=label
+    )
     exe = work / f"ticks_{precision}"  # and its callgrind outputs, which instructions_per_tick keeps in work
     f1, f2 = (work / f"cg.{exe.name}.{n}" for n in (n1, n2))
     if annotate:
-        text = subprocess.run(["callgrind_annotate", "--inclusive=no", "--auto=no", str(f2)],
-                              check=True, capture_output=True, text=True).stdout
+        text = subprocess.run(
+            ["callgrind_annotate", "--inclusive=no", "--auto=no", str(f2)],
+            check=True,
+            capture_output=True,
+            text=True,
+        ).stdout
         print(f"--- {exe.name}, {n2} ticks: instructions by function (exclusive) ---")
         print("\n".join(line for line in text.splitlines() if re.search(r"\d", line))[:4000])
     loop = (main_instructions(f2) - main_instructions(f1)) / (n2 - n1)
@@ -96,17 +117,22 @@ def main(argv=None) -> int:
     if not args.preset_only:
         banks["12 resonators"] = cfg.replace({"resonator": BANK_12})
     cc = subprocess.run([args.cc, "--version"], capture_output=True, text=True).stdout.splitlines()[0]
-    print(f"instructions per 20 kHz tick (callgrind, {cc}, -O2, N = {args.n1} and {args.n2}; targets <= "
-          f"{TARGET['double']:g} double / {TARGET['float']:g} float for the preset, <= {TARGET_12:g} for 12 resonators):")
-    print(f"  {'bank':26s} {'real':6s} {'mean tick':>10s} {'controller alone':>17s} {'worst tick (speed task)':>24s}")
+    print(
+        f"instructions per 20 kHz tick (callgrind, {cc}, -O2, N = {args.n1} and {args.n2}; targets <= "
+        f"{TARGET['double']:g} double / {TARGET['float']:g} float for the preset, <= {TARGET_12:g} for 12 resonators):"
+    )
+    print(
+        f"  {'bank':26s} {'real':6s} {'mean tick':>10s} {'controller alone':>17s} {'worst tick (speed task)':>24s}"
+    )
     ok = True
     for label, c in banks.items():
         with tempfile.TemporaryDirectory() as tmp:
             work = Path(tmp)
             for use_float in (False, True):  # the design's header is the data only: no envelope scan
                 name = "float" if use_float else "double"
-                whole, api, worst = cost(use_float, args.n1, args.n2, args.cc, c, label, work, c.speed_divider,
-                                         args.annotate)
+                whole, api, worst = cost(
+                    use_float, args.n1, args.n2, args.cc, c, label, work, c.speed_divider, args.annotate
+                )
                 print(f"  {label:26s} {name:6s} {whole:10.1f} {api:17.1f} {worst:24.1f}")
                 ok &= whole <= (TARGET_12 if label == "12 resonators" else TARGET[name])
     return 0 if ok else 1

@@ -30,7 +30,8 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 ROTOR = 1047.1975511965977  # 10000 rpm
-_PY = """
+_PY = (
+    """
 import sys, tempfile
 from fmpy import extract, read_model_description, simulate_fmu
 path, mode, T = sys.argv[1], sys.argv[2], float(sys.argv[3])
@@ -46,13 +47,19 @@ def run(T):
 run(0.01)
 if T > 0:
     run(T)
-""" % ROTOR
+"""
+    % ROTOR
+)
 
 
 def instructions(cmd: list[str]) -> int:
     """Instructions callgrind counts for ``cmd`` (the whole process)."""
-    r = subprocess.run(["valgrind", "--tool=callgrind", "--callgrind-out-file=/dev/null", *cmd],
-                       capture_output=True, text=True, check=True)
+    r = subprocess.run(
+        ["valgrind", "--tool=callgrind", "--callgrind-out-file=/dev/null", *cmd],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
     return int(re.search(r"refs:\s+([\d,]+)", r.stderr).group(1).replace(",", ""))
 
 
@@ -71,10 +78,26 @@ def plant_share(driver: Path, folder: Path, vr: int, n: int) -> tuple[float, flo
     totals, plant = [], []
     for k in (n, 2 * n):
         out = folder / f"cg{k}"
-        subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", str(driver), "2", str(binary),
-                        str(k), str(vr)], capture_output=True, check=True)
-        text = subprocess.run(["callgrind_annotate", "--inclusive=yes", "--threshold=100", str(out)],
-                              capture_output=True, text=True, check=True).stdout
+        subprocess.run(
+            [
+                "valgrind",
+                "--tool=callgrind",
+                f"--callgrind-out-file={out}",
+                str(driver),
+                "2",
+                str(binary),
+                str(k),
+                str(vr),
+            ],
+            capture_output=True,
+            check=True,
+        )
+        text = subprocess.run(
+            ["callgrind_annotate", "--inclusive=yes", "--threshold=100", str(out)],
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout
         totals.append(int(re.search(r"([\d,]+)\s.*PROGRAM TOTALS", text)[1].replace(",", "")))
         plant.append(int(re.search(r"([\d,]+)\s.*mprc_plant_step_torques", text)[1].replace(",", "")))
     return (totals[1] - totals[0]) / n, (plant[1] - plant[0]) / (20 * n)
@@ -95,10 +118,23 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         driver = tmp / "fmu_dostep"
-        subprocess.run(["cc", "-std=c99", "-O2", f"-I{fmi_headers()}", str(HERE / "fmu_dostep.c"), "-o", str(driver),
-                        "-ldl"], check=True)
-        print("closed-loop FMU, corrected preset, rotor at 10000 rpm, 1 ms doStep (20 current periods); "
-              "callgrind instructions")
+        subprocess.run(
+            [
+                "cc",
+                "-std=c99",
+                "-O2",
+                f"-I{fmi_headers()}",
+                str(HERE / "fmu_dostep.c"),
+                "-o",
+                str(driver),
+                "-ldl",
+            ],
+            check=True,
+        )
+        print(
+            "closed-loop FMU, corrected preset, rotor at 10000 rpm, 1 ms doStep (20 current periods); "
+            "callgrind instructions"
+        )
         for fmi in (2, 3):
             path = export_fmu(preset("corrected"), "closed-loop", fmi, tmp / f"loop{fmi}.fmu")
             folder = extract(str(path), unzipdir=tmp / f"x{fmi}")
@@ -110,14 +146,19 @@ def main() -> None:
             print(f"FMI {fmi}: the FMU's C, per step {(b - a) / n:,.0f}")
             if fmi == 2:
                 step, plant = plant_share(driver, Path(folder), vr, n)
-                print(f"FMI 2 without -flto: per step {step:,.0f}, of which the plant (mprc_plant_step_torques) "
-                      f"{plant:,.0f} per 50 us period")
+                print(
+                    f"FMI 2 without -flto: per step {step:,.0f}, of which the plant (mprc_plant_step_torques) "
+                    f"{plant:,.0f} per 50 us period"
+                )
             if args.python:
                 script = tmp / "run.py"
                 script.write_text(_PY)
                 base = instructions([sys.executable, str(script), str(path), "file", "0"])
                 for mode in ("file", "extracted", "omega"):
-                    half, one = (instructions([sys.executable, str(script), str(path), mode, t]) for t in ("0.5", "1.0"))
+                    half, one = (
+                        instructions([sys.executable, str(script), str(path), mode, t])
+                        for t in ("0.5", "1.0")
+                    )
                     per = (one - half) / 500
                     line = f"FMI {fmi}: simulate_fmu {mode:9} per step {per:,.0f}"
                     if mode == "file":

@@ -14,14 +14,22 @@ cfg = mprc.preset("corrected")
 auto = auto_schedules(cfg)
 scan = stability_scan(cfg, auto)  # 10 gimbal speeds x 45 rotor speeds
 w = scan.worst
-print(f"envelope {'stable' if scan.stable else 'UNSTABLE'}: worst spectral radius {w['spectral_radius']:.5f} "
-      f"at omega {w['omega_rad_s']:.2f}, Omega {w['Omega_rad_s']:.0f} rad/s")
+print(
+    f"envelope {'stable' if scan.stable else 'UNSTABLE'}: worst spectral radius {w['spectral_radius']:.5f} "
+    f"at omega {w['omega_rad_s']:.2f}, Omega {w['Omega_rad_s']:.0f} rad/s"
+)
 
 # %%
 rotor = 6000 * RPM
-scenario = Scenario(duration_s=2.0, rotor_speed=Profile.constant(rotor), speed_compensation_on_s=0.25,
-                    current_compensation_on_s=0.25)
+scenario = Scenario(
+    duration_s=2.0,
+    rotor_speed=Profile.constant(rotor),
+    speed_compensation_on_s=0.25,
+    current_compensation_on_s=0.25,
+)
 for label, schedules in (("paper", None), ("auto", auto)):
     r = mprc.simulate(cfg, scenario, schedules)
     h60, hr = r.harmonics("omega_rad_s", [60.0, rotor])
-    print(f"{label:5s} schedules: {r.verdict}, 60 rad/s {h60.amplitude:.2e}, {rotor:.0f} rad/s {hr.amplitude:.2e} rad/s")
+    print(
+        f"{label:5s} schedules: {r.verdict}, 60 rad/s {h60.amplitude:.2e}, {rotor:.0f} rad/s {hr.amplitude:.2e} rad/s"
+    )

@@ -13,8 +13,17 @@ cfg = mprc.preset("corrected")
 for rpm in (4000, 6000, 8000, 10000):
     limit = complete_loop_eps_omega_limit(cfg, rpm * RPM)
     chosen = cfg.replace({"mprc.eps_Omega": round(0.5 * limit, 3)})  # a gain margin of 2
-    r = mprc.simulate(chosen, Scenario(duration_s=2.0, rotor_speed=Profile.constant(rpm * RPM),
-                                       speed_compensation_on_s=0.25, current_compensation_on_s=0.25))
+    r = mprc.simulate(
+        chosen,
+        Scenario(
+            duration_s=2.0,
+            rotor_speed=Profile.constant(rpm * RPM),
+            speed_compensation_on_s=0.25,
+            current_compensation_on_s=0.25,
+        ),
+    )
     (h,) = r.harmonics("omega_rad_s", [rpm * RPM])
-    print(f"{rpm:5d} rpm: largest stable eps_Omega {limit:.3g}, at half of it {r.verdict} with "
-          f"{h.amplitude:.2e} rad/s left at the rotor frequency")
+    print(
+        f"{rpm:5d} rpm: largest stable eps_Omega {limit:.3g}, at half of it {r.verdict} with "
+        f"{h.amplitude:.2e} rad/s left at the rotor frequency"
+    )

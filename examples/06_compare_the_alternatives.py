@@ -11,7 +11,9 @@ from mprc.studies.comparison.compare import compare_frame
 # a DataFrame, one row per method (cost=True, the default, also counts each controller's instructions per
 # 20 kHz tick under callgrind, and the robustness column runs 16 points of `mprc sweep --study robustness`
 # per method with quick=True: both left out here, robustness_points=0)
-table = compare_frame("corrected", methods=("pi", "mprc", "rc", "eso"), quick=True, cost=False, robustness_points=0)
+table = compare_frame(
+    "corrected", methods=("pi", "mprc", "rc", "eso"), quick=True, cost=False, robustness_points=0
+)
 print(table.filter(regex="method|dB|verdict|max_error").to_string())
 
 # %% [markdown]

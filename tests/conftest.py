@@ -50,9 +50,9 @@ def shared_dir(tmp_path_factory) -> Path:
 
 @dataclass(frozen=True)
 class CoreBuild:
-    build: Path   # the CMake build folder (ctest runs here)
+    build: Path  # the CMake build folder (ctest runs here)
     prefix: Path  # `cmake --install` prefix: include/mprc, lib/libmprc_control.a, CMake package, pkg-config
-    log: str      # the verbose log of building the target mprc_control alone (its compile lines)
+    log: str  # the verbose log of building the target mprc_control alone (its compile lines)
 
 
 def _run(*cmd):
@@ -67,9 +67,17 @@ def _build(root: Path, cc: str, precision: str) -> CoreBuild:
     full = cc == "gcc"  # the host library and the C unit tests too (ctest: tests/test_core_c.py)
     with file_lock(root / f"{name}.lock"):
         if not log.exists():  # written last: a build another worker finished
-            _run("cmake", "-S", CORE, "-B", build, f"-DCMAKE_C_COMPILER={compiler(cc)}",
-                 f"-DMPRC_USE_FLOAT={'ON' if precision == 'float' else 'OFF'}", "-DCMAKE_BUILD_TYPE=Release",
-                 f"-DMPRC_BUILD_TESTS={'ON' if full else 'OFF'}")
+            _run(
+                "cmake",
+                "-S",
+                CORE,
+                "-B",
+                build,
+                f"-DCMAKE_C_COMPILER={compiler(cc)}",
+                f"-DMPRC_USE_FLOAT={'ON' if precision == 'float' else 'OFF'}",
+                "-DCMAKE_BUILD_TYPE=Release",
+                f"-DMPRC_BUILD_TESTS={'ON' if full else 'OFF'}",
+            )
             text = _run("cmake", "--build", build, "--target", "mprc_control", "--verbose")
             if full:
                 _run("cmake", "--build", build)  # the rest: mprc_core and the C unit tests
@@ -95,6 +103,7 @@ def core_build(tmp_path_factory):
         if (cc, precision) not in builds:
             builds[cc, precision] = _build(root, cc, precision)
         return builds[cc, precision]
+
     return get
 
 
@@ -121,18 +130,40 @@ def exported_design(tmp_path_factory) -> Path:
 #: 17, 14, 12, 11, 10, 9); the rest follow in their own order. pytest-xdist hands files to its
 #: workers in this order (`--no-loadscope-reorder` in pyproject.toml), so that no long file starts
 #: last while the other worker idles. A wrong or stale list costs only time.
-LONGEST_FIRST = ("test_reproduce.py", "test_export_fmu.py", "test_design.py", "test_compare.py", "test_fuzz.py",
-                 "test_export_c.py", "test_alternatives.py", "test_design_verdict.py", "test_embedded_build.py",
-                 "test_sweep.py", "test_figure_backend.py", "test_markers.py")
+LONGEST_FIRST = (
+    "test_reproduce.py",
+    "test_export_fmu.py",
+    "test_design.py",
+    "test_compare.py",
+    "test_fuzz.py",
+    "test_export_c.py",
+    "test_alternatives.py",
+    "test_design_verdict.py",
+    "test_embedded_build.py",
+    "test_sweep.py",
+    "test_figure_backend.py",
+    "test_markers.py",
+)
 
 
 #: the files of the ``fast`` tier (`python -m pytest -m fast`, the edit loop): each under 3 s in one
 #: process (`python -m pytest -n 0 --durations=0`); their tests that reach a system tool
 #: (`TOOL_MARKERS`) or are marked slow are left out of it
-FAST_FILES = ("test_analysis_continuous.py", "test_analysis_discrete.py", "test_analysis_batched.py",
-              "test_gain_limits.py", "test_loop_cache.py", "test_design_labels.py", "test_scenario.py",
-              "test_twin.py", "test_layout.py", "test_c_template.py", "test_systools.py",
-              "test_sweep_batch.py")
+FAST_FILES = (
+    "test_analysis_continuous.py",
+    "test_analysis_discrete.py",
+    "test_analysis_batched.py",
+    "test_gain_limits.py",
+    "test_loop_cache.py",
+    "test_design_labels.py",
+    "test_scenario.py",
+    "test_twin.py",
+    "test_layout.py",
+    "test_c_template.py",
+    "test_systools.py",
+    "test_sweep_batch.py",
+    "test_style.py",
+)
 
 #: marker -> what a test's code reaches when it needs the tool: a call of tests/systools.py's
 #: `need` or `compiler`, the fixtures that call them (``core_build``, ``chromium``), a C compiler
@@ -218,18 +249,26 @@ def _selects_only_fast(config) -> bool:
         return False
     try:  # (pytest's own parser of -m; without it every file is collected, and -m deselects)
         from _pytest.mark.expression import Expression
+
         expr = Expression.compile(text)
     except (ImportError, AttributeError, SyntaxError):
         return False
     others = sorted(set(re.findall(r"[\w-]+", text)) - {"and", "or", "not", "fast"})
-    return not any(expr.evaluate(lambda name, **kw: name in chosen)
-                   for n in range(len(others) + 1) for chosen in map(set, itertools.combinations(others, n)))
+    return not any(
+        expr.evaluate(lambda name, chosen=chosen, **kw: name in chosen)
+        for n in range(len(others) + 1)
+        for chosen in map(set, itertools.combinations(others, n))
+    )
 
 
 def pytest_ignore_collect(collection_path, config):
     """Under ``-m fast`` the files outside `FAST_FILES` are not even imported (a third of the time)."""
-    if collection_path.suffix == ".py" and collection_path.name.startswith("test_") \
-            and collection_path.name not in FAST_FILES and _selects_only_fast(config):
+    if (
+        collection_path.suffix == ".py"
+        and collection_path.name.startswith("test_")
+        and collection_path.name not in FAST_FILES
+        and _selects_only_fast(config)
+    ):
         return True
     return None
 

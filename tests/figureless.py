@@ -20,6 +20,8 @@ def figureless():
     from mprc.sim.result import Result
     from mprc.studies.sweeps import report
 
-    with mock.patch.object(Result, "plot", lambda self, path, *args, **kwargs: None), \
-            mock.patch.object(report, "figures", lambda *args, **kwargs: {}):
+    with (
+        mock.patch.object(Result, "plot", lambda self, path, *args, **kwargs: None),
+        mock.patch.object(report, "figures", lambda *args, **kwargs: {}),
+    ):
         yield

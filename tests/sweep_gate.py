@@ -77,7 +77,13 @@ def gated_env(folder: Path, chunks_from: int) -> dict:
         "import os\n"
         "if os.environ.get('MPRC_TEST_GATE'):\n"
         "    import sweep_gate\n"
-        "    sweep_gate.install(os.environ['MPRC_TEST_GATE'], int(os.environ['MPRC_TEST_GATE_FROM']))\n")
+        "    sweep_gate.install(os.environ['MPRC_TEST_GATE'], int(os.environ['MPRC_TEST_GATE_FROM']))\n"
+    )
     tests = str(Path(__file__).resolve().parent)
     path = os.pathsep.join(p for p in (str(site), tests, os.environ.get("PYTHONPATH", "")) if p)
-    return {**os.environ, "PYTHONPATH": path, "MPRC_TEST_GATE": str(folder), "MPRC_TEST_GATE_FROM": str(chunks_from)}
+    return {
+        **os.environ,
+        "PYTHONPATH": path,
+        "MPRC_TEST_GATE": str(folder),
+        "MPRC_TEST_GATE_FROM": str(chunks_from),
+    }

@@ -81,7 +81,7 @@ def test_eso_estimation_error_has_both_poles_at_exp_minus_w_o_ts(w_o):
         eso.step(y, u[n])
         err.append(eso.z2 - f)
     e = np.array(err[1:])
-    residual = e[2:] - 2 * beta * e[1:-1] + beta ** 2 * e[:-2]
+    residual = e[2:] - 2 * beta * e[1:-1] + beta**2 * e[:-2]
     assert np.max(np.abs(residual)) < 1e-9 * f0
     assert abs(e[0]) > 0.01 * f0  # it did have an error to remove
     wrong = e[2:] - 2 * (beta + 0.01) * e[1:-1] + (beta + 0.01) ** 2 * e[:-2]
@@ -89,8 +89,14 @@ def test_eso_estimation_error_has_both_poles_at_exp_minus_w_o_ts(w_o):
 
 
 def test_eso_init_refuses_a_bandwidth_or_b0_that_is_not_positive():
-    for w_o, b0, ts, status in ((0.0, 1.0, 1e-3, 3), (-5.0, 1.0, 1e-3, 3), (math.nan, 1.0, 1e-3, 3),
-                                (30000.0, 1.0, 1e-3, 3), (100.0, 0.0, 1e-3, 3), (100.0, 1.0, 0.0, 2)):
+    for w_o, b0, ts, status in (
+        (0.0, 1.0, 1e-3, 3),
+        (-5.0, 1.0, 1e-3, 3),
+        (math.nan, 1.0, 1e-3, 3),
+        (30000.0, 1.0, 1e-3, 3),
+        (100.0, 0.0, 1e-3, 3),
+        (100.0, 1.0, 0.0, 2),
+    ):
         assert CEso(w_o, b0, ts).status == status
 
 
@@ -98,9 +104,14 @@ def test_eso_init_refuses_a_bandwidth_or_b0_that_is_not_positive():
 def test_c_servo_with_eso_equals_its_twin_bit_for_bit(seed):
     rng = np.random.default_rng(100 + seed)
     base = random_params(rng)
-    params = dataclasses.replace(controller_params(preset("corrected"), method="eso"),
-                                 kp_speed_As_per_rad=base.kp_speed_As_per_rad, iq_max_A=base.iq_max_A)
-    params = dataclasses.replace(params, eso=dataclasses.replace(params.eso, bandwidth_rad_s=float(rng.uniform(20, 900))))
+    params = dataclasses.replace(
+        controller_params(preset("corrected"), method="eso"),
+        kp_speed_As_per_rad=base.kp_speed_As_per_rad,
+        iq_max_A=base.iq_max_A,
+    )
+    params = dataclasses.replace(
+        params, eso=dataclasses.replace(params.eso, bandwidth_rad_s=float(rng.uniform(20, 900)))
+    )
     assert params.eso.on == 1 and not params.resonators
     u = inputs(rng)
     c_out, py_out = drive(CServo(params), u), drive(Servo(params), u)
@@ -111,8 +122,14 @@ def test_c_servo_with_eso_equals_its_twin_bit_for_bit(seed):
 
 
 def _case2(method, duration=1.5, on=0.25):
-    return Scenario(duration_s=duration, speed_ref=Profile.constant(1.0), rotor_speed=Profile.constant(10000 * RPM),
-                    speed_compensation_on_s=on, current_compensation_on_s=on if method == "mprc" else math.inf, method=method)
+    return Scenario(
+        duration_s=duration,
+        speed_ref=Profile.constant(1.0),
+        rotor_speed=Profile.constant(10000 * RPM),
+        speed_compensation_on_s=on,
+        current_compensation_on_s=on if method == "mprc" else math.inf,
+        method=method,
+    )
 
 
 def test_simulated_eso_reduces_the_60_omega_ripple_and_more_with_a_wider_bandwidth():
@@ -128,11 +145,15 @@ def test_simulated_eso_reduces_the_60_omega_ripple_and_more_with_a_wider_bandwid
 
 
 def test_an_unknown_method_is_refused_naming_the_allowed():
-    with pytest.raises(mprc.errors.InputError, match=r"method = .ilc. is invalid: expected one of " + re.escape(", ".join(CONTROLLERS))):
+    with pytest.raises(
+        mprc.errors.InputError,
+        match=r"method = .ilc. is invalid: expected one of " + re.escape(", ".join(CONTROLLERS)),
+    ):
         Scenario(method="ilc")
 
 
 # --- rc: angle-domain plug-in repetitive control (core/control/include/mprc/rc.h) ---------------------------
+
 
 class CRc:
     """mprc_rc and its table through ctypes."""
@@ -152,7 +173,7 @@ class CRc:
 def _angles(rng, n):
     """Angles of one disturbance period in [0, 2 pi): a speed that varies, reverses and stops."""
     speed = 0.3 * np.sin(np.linspace(0, 5 * np.pi, n)) + rng.normal(0, 0.05, n)
-    speed[n // 3:n // 3 + 20] = 0.0
+    speed[n // 3 : n // 3 + 20] = 0.0
     return np.mod(np.cumsum(speed), 2 * np.pi)
 
 
@@ -184,9 +205,17 @@ def test_rc_learns_a_periodic_error_at_any_speed_to_k_r_over_one_minus_q():
 
 
 def test_rc_init_refuses_bins_gain_q_and_lead_out_of_range():
-    for args, status in (((48, 0.3, 0.99, 1.0), 6), ((2, 0.3, 0.99, 1.0), 6), ((1024, 0.3, 0.99, 1.0), 6),
-                         ((64, -0.1, 0.99, 1.0), 3), ((64, 2.5, 0.99, 1.0), 3), ((64, 0.3, 0.0, 1.0), 3),
-                         ((64, 0.3, 1.01, 1.0), 3), ((64, 0.3, 0.99, 65.0), 6), ((64, 0.3, 0.99, math.nan), 6)):
+    for args, status in (
+        ((48, 0.3, 0.99, 1.0), 6),
+        ((2, 0.3, 0.99, 1.0), 6),
+        ((1024, 0.3, 0.99, 1.0), 6),
+        ((64, -0.1, 0.99, 1.0), 3),
+        ((64, 2.5, 0.99, 1.0), 3),
+        ((64, 0.3, 0.0, 1.0), 3),
+        ((64, 0.3, 1.01, 1.0), 3),
+        ((64, 0.3, 0.99, 65.0), 6),
+        ((64, 0.3, 0.99, math.nan), 6),
+    ):
         assert CRc(*args).status == status, args
 
 
@@ -231,18 +260,29 @@ def test_c_servo_with_rc_equals_its_twin_bit_for_bit(which):
 
 def test_simulated_rc_takes_30_db_off_the_60_omega_ripple_of_case_2_and_holds_through_a_speed_change():
     cfg = preset("corrected")
-    pi = mprc.simulate(cfg, _case2("mprc", duration=4.0, on=math.inf)).harmonics("omega_rad_s", [60.0])[0].amplitude
+    pi = (
+        mprc.simulate(cfg, _case2("mprc", duration=4.0, on=math.inf))
+        .harmonics("omega_rad_s", [60.0])[0]
+        .amplitude
+    )
     r = mprc.simulate(cfg, _case2("rc", duration=4.0))  # both tables (the default) learn in about 1.5 s
     assert r.verdict == "settled"
     assert 20 * math.log10(r.harmonics("omega_rad_s", [60.0])[0].amplitude / pi) < -30
     # a table in angle: learnt at 1 rad/s, still right after a step to 1.5 rad/s (the ripple per
     # 60 theta stays far below PI's)
-    sc = Scenario(duration_s=4.0, speed_ref=Profile.steps([(0.0, 1.0), (3.0, 1.5)]), speed_compensation_on_s=0.25,
-                  method="rc", steady_from_s=3.3)
+    sc = Scenario(
+        duration_s=4.0,
+        speed_ref=Profile.steps([(0.0, 1.0), (3.0, 1.5)]),
+        speed_compensation_on_s=0.25,
+        method="rc",
+        steady_from_s=3.3,
+    )
     orders = {o["order"]: o["amplitude_rad_s"] for o in mprc.simulate(cfg, sc).orders()}
     pi_sc = dataclasses.replace(sc, speed_compensation_on_s=math.inf)
     pi_orders = {o["order"]: o["amplitude_rad_s"] for o in mprc.simulate(cfg, pi_sc).orders()}
-    assert orders["6p theta"] < 0.05 * pi_orders["6p theta"]  # 6p = Nco = 60 here; -30 dB measured 0.3 s after
+    assert (
+        orders["6p theta"] < 0.05 * pi_orders["6p theta"]
+    )  # 6p = Nco = 60 here; -30 dB measured 0.3 s after
 
 
 def test_rc_table_update_meets_the_goal_of_40_instructions_per_speed_sample(capsys):
@@ -281,7 +321,9 @@ def test_a_float_servo_gets_the_gimbal_angle_reduced_in_double_at_thousands_of_r
     monkeypatch.setattr(kernel, "start_state", far)
     cfg = calibration.config(preset("corrected"))
     runs = {p: mprc.simulate(cfg, _case2("ff", duration=1.0), precision=p) for p in ("double", "float")}
-    assert np.max(np.abs(runs["float"]["omega_rad_s"] - runs["double"]["omega_rad_s"])) < 1e-5  # 7.8x measured
+    assert (
+        np.max(np.abs(runs["float"]["omega_rad_s"] - runs["double"]["omega_rad_s"])) < 1e-5
+    )  # 7.8x measured
     assert runs["float"]["theta_rad"][0] > 2999.0  # the far angle is what ran
 
 
@@ -291,6 +333,7 @@ def test_a_bin_count_not_a_power_of_two_is_bad_input():
 
 
 # --- the analysis of both on the discrete loop (mprc.analysis.alternatives) -------------------------
+
 
 def _largest_stable_gain(stable, lo, hi, steps):
     """Bisection of rc.gain on a verdict: ``stable(lo)`` holds, ``stable(hi)`` not; returns (lo, hi)."""
@@ -328,12 +371,19 @@ def test_the_rc_condition_is_conservative_and_close_to_the_simulators_largest_st
     cfg = preset("corrected")
 
     def sim_settles(gain):
-        sc = Scenario(duration_s=12.0, speed_ref=Profile.constant(1.0), rotor_speed=Profile.constant(rpm * RPM),
-                      speed_compensation_on_s=0.25, current_compensation_on_s=math.inf, method="rc")
+        sc = Scenario(
+            duration_s=12.0,
+            speed_ref=Profile.constant(1.0),
+            rotor_speed=Profile.constant(rpm * RPM),
+            speed_compensation_on_s=0.25,
+            current_compensation_on_s=math.inf,
+            method="rc",
+        )
         return mprc.simulate(cfg.replace({"rc.gain": gain}), sc).verdict == "settled"
 
-    check_lo, _ = _largest_stable_gain(lambda g: rc_check(cfg.replace({"rc.gain": g}), 1.0, rpm * RPM).stable,
-                                       0.3, 0.8, 12)
+    check_lo, _ = _largest_stable_gain(
+        lambda g: rc_check(cfg.replace({"rc.gain": g}), 1.0, rpm * RPM).stable, 0.3, 0.8, 12
+    )
     assert sim_settles(check_lo) and not sim_settles(check_lo / 0.85)
 
 
@@ -359,9 +409,14 @@ def loop_gain_by_simulating_a_sine(cfg, f_hz, rotor_rad_s=0.0, duration_s=1.0, s
     simulator is)."""
     from mprc.analysis.alternatives import eso_loop_parts
 
-    sc = Scenario(duration_s=duration_s, speed_ref=Profile.sinusoid(0.01, f_hz, 1.0),
-                  rotor_speed=Profile.constant(rotor_rad_s), speed_compensation_on_s=0.0, current_compensation_on_s=math.inf,
-                  method="eso")
+    sc = Scenario(
+        duration_s=duration_s,
+        speed_ref=Profile.sinusoid(0.01, f_hz, 1.0),
+        rotor_speed=Profile.constant(rotor_rad_s),
+        speed_compensation_on_s=0.0,
+        current_compensation_on_s=math.inf,
+        method="eso",
+    )
     r = mprc.simulate(cfg, sc)
     idx = np.arange(int(len(r.t_s) * skip), len(r.t_s), round(cfg.T_speed_s / cfg.T_current_s))
     tt = r.t_s[idx]
@@ -406,9 +461,25 @@ def run_against_export(folder, main_c: str) -> list[str]:
     core = Path(__file__).resolve().parents[1] / "core"
     (folder / "check.c").write_text(main_c)
     exe = folder / "check"
-    subprocess.run([compiler("cc"), "-std=c99", "-Wall", "-Wextra", "-Werror", "-I", str(core / "control" / "include"),
-                    "-I", str(folder), str(folder / "check.c"), *map(str, control_sources(core)), "-lm", "-o", str(exe)],
-                   check=True)
+    subprocess.run(
+        [
+            compiler("cc"),
+            "-std=c99",
+            "-Wall",
+            "-Wextra",
+            "-Werror",
+            "-I",
+            str(core / "control" / "include"),
+            "-I",
+            str(folder),
+            str(folder / "check.c"),
+            *map(str, control_sources(core)),
+            "-lm",
+            "-o",
+            str(exe),
+        ],
+        check=True,
+    )
     return subprocess.run([str(exe)], capture_output=True, text=True, check=True).stdout.split()
 
 
@@ -418,33 +489,54 @@ def test_export_c_writes_the_alternative_and_the_c_init_accepts_it(tmp_path, met
 
     assert cli(["export-c", "--preset", "corrected", "--controller", method, "--out", str(tmp_path)]) == 0
     header = (tmp_path / "mprc_design.h").read_text()
-    assert ("Repetitive controllers at omega 1 rad/s" if method == "rc" else "ESO loop at omega 1 rad/s") in header
-    out = run_against_export(tmp_path,
+    assert (
+        "Repetitive controllers at omega 1 rad/s" if method == "rc" else "ESO loop at omega 1 rad/s"
+    ) in header
+    out = run_against_export(
+        tmp_path,
         '#include <stdio.h>\n#include "mprc_design.h"\nstatic mprc_servo s;\n'
-        'int main(void) { int st = mprc_servo_init(&s, &mprc_design_params);\n'
+        "int main(void) { int st = mprc_servo_init(&s, &mprc_design_params);\n"
         '  printf("%d %d %d %d %g\\n", st, mprc_design_params.eso.on, mprc_design_params.n_rc,\n'
-        '         mprc_design_params.n_resonators, (double)mprc_design_params.eso.bandwidth_rad_s); return st; }\n')
+        "         mprc_design_params.n_resonators, (double)mprc_design_params.eso.bandwidth_rad_s); return st; }\n",
+    )
     p = controller_params(preset("corrected"), method=method)
     assert out[:4] == ["0", str(p.eso.on), str(len(p.rc)), "0"] and float(out[4]) == p.eso.bandwidth_rad_s
 
 
 @pytest.mark.parametrize("method", ["ff", "ff+pi", "ff+mprc"])
-def test_export_c_writes_the_feedforward_table_as_const_data_that_the_c_init_accepts(calibration, tmp_path, method):
+def test_export_c_writes_the_feedforward_table_as_const_data_that_the_c_init_accepts(
+    calibration, tmp_path, method
+):
     from mprc.cli import main as cli
     from mprc.config import save_config
 
     cfg = calibration.config(preset("corrected"))
     save_config(cfg, tmp_path / "ff.toml")
-    assert cli(["export-c", "--config", str(tmp_path / "ff.toml"), "--controller", method, "--out", str(tmp_path)]) == 0
+    assert (
+        cli(
+            [
+                "export-c",
+                "--config",
+                str(tmp_path / "ff.toml"),
+                "--controller",
+                method,
+                "--out",
+                str(tmp_path),
+            ]
+        )
+        == 0
+    )
     header = (tmp_path / "mprc_design.h").read_text()
     assert "mprc_servo_set_angle(&servo, theta_m_rad)" in header and "static const" in header
-    out = run_against_export(tmp_path,
+    out = run_against_export(
+        tmp_path,
         '#include <stdio.h>\n#include "mprc_design.h"\nstatic mprc_servo s;\n'
-        'int main(void) { int i, st = mprc_servo_init(&s, &mprc_design_params);\n'
+        "int main(void) { int i, st = mprc_servo_init(&s, &mprc_design_params);\n"
         '  printf("%d %d %d %d", st, mprc_design_params.ff.n_bins, mprc_design_params.ff.order,\n'
-        '         mprc_design_params.n_resonators);\n'
+        "         mprc_design_params.n_resonators);\n"
         '  for (i = 0; i < mprc_design_params.ff.n_bins; ++i) printf(" %.17g", (double)mprc_design_params.ff.table_A[i]);\n'
-        '  return st; }\n')
+        "  return st; }\n",
+    )
     p = controller_params(cfg, method="ff+mprc" if method == "ff+mprc" else "ff")
     assert out[:4] == ["0", str(len(p.ff.table_A)), str(p.ff.order), str(len(p.resonators))]
     assert [float(v) for v in out[4:]] == list(p.ff.table_A)  # every entry to the bit
@@ -465,10 +557,15 @@ def test_design_reports_the_rc_condition_and_the_eso_loop_over_the_envelope(tmp_
     capsys.readouterr()
     assert cli(["design", "--controller", "rc", "--set", "rc.gain=1.5", "--out", str(tmp_path / "bad")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "rc.q = 0.999 with rc.gain = 1.5 makes the" in err[0] and "expected below 1" in err[0]
+    assert (
+        len(err) == 1
+        and "rc.q = 0.999 with rc.gain = 1.5 makes the" in err[0]
+        and "expected below 1" in err[0]
+    )
 
 
 # --- ff: the calibrated anticogging feedforward (mprc_ff_def, mprc.analysis.feedforward_calibration) -----------------------
+
 
 @pytest.fixture(scope="module")
 def calibration():
@@ -487,7 +584,8 @@ def test_the_calibration_finds_the_plants_cogging_within_5_percent(calibration):
     table = np.array(calibration.table_A)
     phi = 2 * np.pi * np.arange(256) / 256
     assert np.hypot(2 * np.mean(table * np.sin(phi)), 2 * np.mean(table * np.cos(phi))) == pytest.approx(
-        calibration.harmonics[0][1], rel=1e-9)
+        calibration.harmonics[0][1], rel=1e-9
+    )
 
 
 @pytest.mark.parametrize("method", ["ff", "ff+mprc"])
@@ -497,7 +595,9 @@ def test_c_servo_with_ff_equals_its_twin_bit_for_bit(calibration, method):
     u = inputs(np.random.default_rng(9), 400)
     c_out, py_out = _drive_with_angle(CServoAngle(params), u), _drive_with_angle(ServoAngle(params), u)
     assert np.array_equal(c_out, py_out)
-    off = _drive_with_angle(ServoAngle(dataclasses.replace(params, ff=dataclasses.replace(params.ff, table_A=()))), u)
+    off = _drive_with_angle(
+        ServoAngle(dataclasses.replace(params, ff=dataclasses.replace(params.ff, table_A=()))), u
+    )
     assert np.max(np.abs(off - py_out)) > 1e-2
 
 
@@ -529,7 +629,11 @@ def test_the_direct_table_fit_finds_the_cogging_and_takes_20_db_off_60_omega(cal
 
 
 #: three cogging rows, with phases, on the paper's motor (its 6th and 12th flux harmonics at 60 and 120 theta)
-THREE_ROWS = [{"n": 1, "T_Nm": 1.13}, {"n": 2, "T_Nm": 0.3, "phase_rad": 1.0}, {"n": 3, "T_Nm": 0.2, "phase_rad": -2.0}]
+THREE_ROWS = [
+    {"n": 1, "T_Nm": 1.13},
+    {"n": 2, "T_Nm": 0.3, "phase_rad": 1.0},
+    {"n": 3, "T_Nm": 0.2, "phase_rad": -2.0},
+]
 
 
 @pytest.fixture(scope="module")
@@ -551,13 +655,17 @@ def test_the_cogging_rows_are_identified_apart_from_the_flux_torque(three_row_mo
     cfg, (theta, iq, sign) = three_row_move
     flux = flux_torque_per_A(cfg)
     p = cfg["motor.pole_pairs"]
-    assert flux == tuple((row["order"] * p, 1.5 * p * (row["order"] * row["psi_q_Wb"] + row["psi_d_Wb"]))
-                         for row in cfg["flux"]) and [m for m, _ in flux] == [60, 120]
+    assert flux == tuple(
+        (row["order"] * p, 1.5 * p * (row["order"] * row["psi_q_Wb"] + row["psi_d_Wb"]))
+        for row in cfg["flux"]
+    ) and [m for m, _ in flux] == [60, 120]
     cal = fit_table(theta, iq, sign, 60, bins, pairs, cfg["motor.K_T_Nm_per_A"], flux)
     for row, torque in zip(THREE_ROWS, cal.torque_Nm):
         assert abs(torque / row["T_Nm"] - 1) < 0.05, (row, cal.torque_Nm)
     assert cal.torque_Nm[3] < 1e-3  # no fourth row
-    assert cal.load_dependent == flux and 0.015 < cal.load_current_A < 0.025  # the friction's 0.0205 N m / K_T
+    assert (
+        cal.load_dependent == flux and 0.015 < cal.load_current_A < 0.025
+    )  # the friction's 0.0205 N m / K_T
     joint = fit_table(theta, iq, sign, 60, bins, pairs, cfg["motor.K_T_Nm_per_A"])
     assert cal.table_A == joint.table_A and cal.harmonics == joint.harmonics
 
@@ -570,21 +678,35 @@ def test_calibrate_prints_the_cogging_and_the_load_dependent_part_apart(tmp_path
     args += [a for r in rows.split(",") for a in ("--set", r)]
     assert main(args + ["--save", str(tmp_path / "ff.toml")]) == 0
     lines = capsys.readouterr().out.splitlines()
-    assert re.fullmatch(r"harmonic 3 x 60 theta: \S+ A in the table, cogging 0\.20\d+ N m \(the plant's cogging "
-                        r"row n = 3: 0\.2 N m\)", lines[2]), lines
-    assert lines[4].startswith("load-dependent, not in the cogging above: i_q times the flux harmonics' 0.07665 N m "
-                               "per A at 60 theta"), lines
+    assert re.fullmatch(
+        r"harmonic 3 x 60 theta: \S+ A in the table, cogging 0\.20\d+ N m \(the plant's cogging "
+        r"row n = 3: 0\.2 N m\)",
+        lines[2],
+    ), lines
+    assert lines[4].startswith(
+        "load-dependent, not in the cogging above: i_q times the flux harmonics' 0.07665 N m "
+        "per A at 60 theta"
+    ), lines
     assert main(args + ["--set", "disturbance.flux=false", "--save", str(tmp_path / "off.toml")]) == 0
     assert "load-dependent: none (disturbance.flux off or no [[flux]] rows)" in capsys.readouterr().out
 
 
-@pytest.mark.parametrize("options, message", [
-    (["--bins", "100"], "--bins = 100 is invalid: expected a power of two in [4, 256]"),
-    (["--bins", "8", "--pairs", "4"], "--pairs = 4 is invalid: expected 0 (the 8 entries fitted directly) or an "
-                                      "integer in [1, 3] (below N / 2)"),
-    (["--order", "-5"], "--order = -5 is invalid: expected an integer in [0, 10000] (0: the cogging order Nco)"),
-    (["--order", "100000"], "--order = 100000 is invalid: expected an integer in [0, 10000]"),
-])
+@pytest.mark.parametrize(
+    "options, message",
+    [
+        (["--bins", "100"], "--bins = 100 is invalid: expected a power of two in [4, 256]"),
+        (
+            ["--bins", "8", "--pairs", "4"],
+            "--pairs = 4 is invalid: expected 0 (the 8 entries fitted directly) or an "
+            "integer in [1, 3] (below N / 2)",
+        ),
+        (
+            ["--order", "-5"],
+            "--order = -5 is invalid: expected an integer in [0, 10000] (0: the cogging order Nco)",
+        ),
+        (["--order", "100000"], "--order = 100000 is invalid: expected an integer in [0, 10000]"),
+    ],
+)
 def test_calibrate_refuses_bad_sizes_before_the_move(tmp_path, capsys, monkeypatch, options, message):
     from mprc.analysis import feedforward_calibration
     from mprc.cli import main
@@ -599,15 +721,26 @@ def test_calibrate_refuses_bad_sizes_before_the_move(tmp_path, capsys, monkeypat
     assert not (tmp_path / "ff.toml").exists()
 
 
-@pytest.mark.parametrize("columns, message", [
-    ({"theta_rad": np.array(["a", "b"]), "i_q_ref_A": np.zeros(2), "omega_ref_rad_s": np.ones(2)},
-     "column 'theta_rad' holds <U1 values: expected numbers"),
-    ({"theta_rad": np.zeros(4), "i_q_ref_A": np.zeros(2), "omega_ref_rad_s": np.ones(4)},
-     "columns have different lengths (theta_rad 4, i_q_ref_A 2, omega_ref_rad_s 4): expected one number per row"),
-    ({"theta_rad": np.zeros((2, 2)), "i_q_ref_A": np.zeros(2), "omega_ref_rad_s": np.ones(2)},
-     "column 'theta_rad' has the shape (2, 2): expected one number per row"),
-])
-def test_calibrate_refuses_a_log_whose_columns_are_not_numbers_of_one_length(tmp_path, capsys, columns, message):
+@pytest.mark.parametrize(
+    "columns, message",
+    [
+        (
+            {"theta_rad": np.array(["a", "b"]), "i_q_ref_A": np.zeros(2), "omega_ref_rad_s": np.ones(2)},
+            "column 'theta_rad' holds <U1 values: expected numbers",
+        ),
+        (
+            {"theta_rad": np.zeros(4), "i_q_ref_A": np.zeros(2), "omega_ref_rad_s": np.ones(4)},
+            "columns have different lengths (theta_rad 4, i_q_ref_A 2, omega_ref_rad_s 4): expected one number per row",
+        ),
+        (
+            {"theta_rad": np.zeros((2, 2)), "i_q_ref_A": np.zeros(2), "omega_ref_rad_s": np.ones(2)},
+            "column 'theta_rad' has the shape (2, 2): expected one number per row",
+        ),
+    ],
+)
+def test_calibrate_refuses_a_log_whose_columns_are_not_numbers_of_one_length(
+    tmp_path, capsys, columns, message
+):
     from mprc.cli import main
 
     np.savez(tmp_path / "move.npz", **columns)
@@ -624,7 +757,10 @@ def test_the_direct_fit_reports_only_orders_below_half_the_bins():
 
     theta = np.linspace(0.0, 2 * np.pi / 60 * 3, 6000)  # three periods of 60 theta each way
     phi = 60 * theta
-    iq, sign = np.concatenate([0.5 * np.sin(phi)] * 2), np.concatenate([np.ones(phi.size), -np.ones(phi.size)])
+    iq, sign = (
+        np.concatenate([0.5 * np.sin(phi)] * 2),
+        np.concatenate([np.ones(phi.size), -np.ones(phi.size)]),
+    )
     for bins, orders in ((4, [1]), (8, [1, 2, 3]), (16, [1, 2, 3, 4])):
         cal = fit_table(np.concatenate([theta, theta]), iq, sign, 60, bins, 0, 1.0)
         assert [k for k, _, _ in cal.harmonics] == orders, (bins, cal.harmonics)
@@ -650,20 +786,33 @@ def test_calibration_bad_input(tmp_path):
     from mprc.config import ConfigError
 
     theta = np.linspace(0, 0.05, 50)  # less than one period of 60 theta (0.105 rad)
-    with pytest.raises(mprc.errors.InputError, match=r"covers 0.477 periods of 60 theta: expected at least one"):
+    with pytest.raises(
+        mprc.errors.InputError, match=r"covers 0.477 periods of 60 theta: expected at least one"
+    ):
         fit_table(np.r_[theta, theta], np.zeros(100), np.r_[np.ones(50), -np.ones(50)], 60, 256, 4, 1.1)
-    with pytest.raises(mprc.errors.InputError, match=r"--bins = 100 is invalid: expected a power of two in \[4, 256\]"):
+    with pytest.raises(
+        mprc.errors.InputError, match=r"--bins = 100 is invalid: expected a power of two in \[4, 256\]"
+    ):
         fit_table(theta, theta, theta, 60, 100, 4, 1.1)
-    with pytest.raises(mprc.errors.InputError, match=r"--pairs = -1 is invalid: expected 0 \(the 64 entries fitted "
-                                                     r"directly\) or an integer in \[1, 31\]"):
+    with pytest.raises(
+        mprc.errors.InputError,
+        match=r"--pairs = -1 is invalid: expected 0 \(the 64 entries fitted "
+        r"directly\) or an integer in \[1, 31\]",
+    ):
         fit_table(theta, theta, theta, 60, 64, -1, 1.1)
     log = tmp_path / "log.csv"
     log.write_text("t_s,i_q_ref_A,omega_ref_rad_s\n0,0,1\n1,0,1\n")
-    with pytest.raises(mprc.errors.InputError, match=r"has no column 'theta_rad'; available columns: t_s, i_q_ref_A"):
+    with pytest.raises(
+        mprc.errors.InputError, match=r"has no column 'theta_rad'; available columns: t_s, i_q_ref_A"
+    ):
         calibrate(preset("corrected"), log=log)
-    with pytest.raises(ConfigError, match=r"ff.table_A has 48 entries: expected a power of two in \[4, 256\]"):
+    with pytest.raises(
+        ConfigError, match=r"ff.table_A has 48 entries: expected a power of two in \[4, 256\]"
+    ):
         preset("corrected").replace({"ff.table_A": [0.0] * 48})
-    with pytest.raises(ConfigError, match=r"ff.table_A = \[\] is invalid: expected the table of a calibration"):
+    with pytest.raises(
+        ConfigError, match=r"ff.table_A = \[\] is invalid: expected the table of a calibration"
+    ):
         controller_params(preset("corrected"), method="ff")
 
 

@@ -34,10 +34,14 @@ def _plain_largest_stable_gain(loop, theta_rad, gain_ref, decades=4.0):
     return float(lo)
 
 
-@pytest.mark.parametrize("name, freqs, ref", [
-    ("speed_ext_1", [300.0, 600.0, 1047.2], 1e3),
-    ("speed_mech_60", [6.0, 60.0, 120.0], 1e3),
-    ("current_elec_6", [60.0, 600.0], 1e4)])
+@pytest.mark.parametrize(
+    "name, freqs, ref",
+    [
+        ("speed_ext_1", [300.0, 600.0, 1047.2], 1e3),
+        ("speed_mech_60", [6.0, 60.0, 120.0], 1e3),
+        ("current_elec_6", [60.0, 600.0], 1e4),
+    ],
+)
 def test_lockstep_largest_stable_gains_equal_the_plain_search(name, freqs, ref):
     """Each loop's phase varied over the circle (the emergence condition failing at some: 0.0) and
     a loop twice, with a small reference gain (inf: stable over the whole scan). Equal exactly."""

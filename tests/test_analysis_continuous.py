@@ -7,7 +7,15 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from mprc.analysis.continuous import auto_schedule_continuous, current_loop, emergence_angle, largest_stable_gain, root_locus, speed_loop, stability_margin
+from mprc.analysis.continuous import (
+    auto_schedule_continuous,
+    current_loop,
+    emergence_angle,
+    largest_stable_gain,
+    root_locus,
+    speed_loop,
+    stability_margin,
+)
 from mprc.config import preset
 from mprc.config.schedules import Schedule, paper_schedule
 
@@ -20,8 +28,11 @@ def arg_deg(G, w_rad_s):
 
 # --- the speed loop against DOMAIN.md ------------------------------------------------------
 
-@pytest.mark.parametrize("w_rad_s, domain_deg, computed_deg", [
-    (60, 85, 84.952), (382, 50, 50.235), (628, 2, 2.231), (910, -43, -45.441), (1047, -55, -57.959)])
+
+@pytest.mark.parametrize(
+    "w_rad_s, domain_deg, computed_deg",
+    [(60, 85, 84.952), (382, 50, 50.235), (628, 2, 2.231), (910, -43, -45.441), (1047, -55, -57.959)],
+)
 def test_gcv0_prime_phase_matches_domain(w_rad_s, domain_deg, computed_deg):
     """DOMAIN.md's rounded phases within 3 degrees (its 910 and 1047 rad/s sit 2.4 and 3.0 off),
     and this model's own to 0.01 degree: a current PI Kp 30 % low moves 628 rad/s by 1.1 degrees."""
@@ -70,6 +81,7 @@ def test_unknown_current_model_is_rejected():
 
 # --- the current loop against an independent formula ---------------------------------------
 
+
 def test_current_loop_matches_numpy_formula():
     w = np.array([6.0, 60.0, 390.0, 780.0, 3000.0, 12000.0])
     s = 1j * w
@@ -79,11 +91,13 @@ def test_current_loop_matches_numpy_formula():
     loop = current_loop(PAPER)
     np.testing.assert_allclose(ct.evalfr(loop.Gcq0_prime, s), Gp * Pe / (1 + Pe * Giq * Gp), rtol=1e-9)
     np.testing.assert_allclose(ct.evalfr(loop.Gcq0, s), -Pe / (1 + Pe * Giq * Gp), rtol=1e-9)
-    np.testing.assert_allclose(np.angle(ct.evalfr(loop.Gcq0_prime, s)), np.angle(Gp * Pe / (1 + Pe * Giq * Gp)),
-                               atol=1e-9)
+    np.testing.assert_allclose(
+        np.angle(ct.evalfr(loop.Gcq0_prime, s)), np.angle(Gp * Pe / (1 + Pe * Giq * Gp)), atol=1e-9
+    )
 
 
 # --- the paper's schedules -----------------------------------------------------------------
+
 
 def test_paper_rotor_schedule_keeps_the_emergence_condition():
     w = np.linspace(1.0, 1100.0, 11000)
@@ -91,7 +105,9 @@ def test_paper_rotor_schedule_keeps_the_emergence_condition():
     assert np.all(margin > 0)
 
 
-@pytest.mark.parametrize("name, loop", [("current_elec_6", "current"), ("current_elec_12", "current"), ("speed_mech_60", "speed")])
+@pytest.mark.parametrize(
+    "name, loop", [("current_elec_6", "current"), ("current_elec_12", "current"), ("speed_mech_60", "speed")]
+)
 def test_paper_gimbal_schedules_keep_the_emergence_condition(name, loop):
     G = current_loop(PAPER).Gcq0_prime if loop == "current" else speed_loop(PAPER).Gcv0_prime
     schedule = paper_schedule(name)
@@ -102,7 +118,7 @@ def test_paper_gimbal_schedules_keep_the_emergence_condition(name, loop):
 
 def test_rotor_schedule_switches_near_the_45_degree_crossings():
     G = speed_loop(PAPER).Gcv0_prime
-    up = brentq(lambda w: arg_deg(G, w) - 45, 100, 700)    # 415.5 rad/s: arg G' is +50 deg at 382
+    up = brentq(lambda w: arg_deg(G, w) - 45, 100, 700)  # 415.5 rad/s: arg G' is +50 deg at 382
     down = brentq(lambda w: arg_deg(G, w) + 45, 700, 1100)  # 906.1 rad/s
     _, first, second = paper_schedule("speed_ext_1").frequency_rad_s
     # the continuous model crosses +-45 degrees 33.5 rad/s above and 3.9 below the paper's
@@ -118,15 +134,18 @@ def test_paper_schedule_breakpoints_are_resonant_frequencies():
     assert paper_schedule("speed_ext_1").frequency_rad_s == (0.0, 382.0, 910.0)
     assert paper_schedule("current_elec_6", pole_pairs=4).frequency_rad_s == (0.0, 156.0)
     assert paper_schedule("speed_ext_2").frequency_rad_s == (0.0, 382.0, 910.0)  # eq. (36): in w0 already
-    assert paper_schedule("speed_mech_30").frequency_rad_s == pytest.approx((0.0, 189.0))  # eq. (35) at 30 omega
+    assert paper_schedule("speed_mech_30").frequency_rad_s == pytest.approx(
+        (0.0, 189.0)
+    )  # eq. (35) at 30 omega
     with pytest.raises(ValueError, match="unknown"):
         paper_schedule("speed_120")
 
 
 def test_schedule_piecewise_constant_and_interpolated():
     steps = Schedule((10.0, 20.0, 30.0), (1.0, 2.0, 3.0))
-    np.testing.assert_array_equal(steps.theta([0.0, 10.0, 19.9, 20.0, 29.0, 30.0, 99.0]),
-                                  [1.0, 1.0, 1.0, 2.0, 2.0, 3.0, 3.0])
+    np.testing.assert_array_equal(
+        steps.theta([0.0, 10.0, 19.9, 20.0, 29.0, 30.0, 99.0]), [1.0, 1.0, 1.0, 2.0, 2.0, 3.0, 3.0]
+    )
     assert steps.theta(25.0) == 2.0 and isinstance(steps.theta(25.0), float)
     ramp = Schedule((10.0, 20.0), (0.0, 1.0), interpolate=True)
     np.testing.assert_allclose(ramp.theta([0.0, 15.0, 25.0]), [0.0, 0.5, 1.0])
@@ -148,6 +167,7 @@ def test_auto_schedule_cancels_the_phase():
 
 
 # --- the stability criterion, two ways -----------------------------------------------------
+
 
 def test_margin_is_periodic_in_theta_and_wrapped():
     G = speed_loop(PAPER).Gcv0_prime
@@ -188,7 +208,9 @@ def max_real(G, w0_rad_s, theta_rad, eps):
     return root_locus(G, w0_rad_s, theta_rad, [eps])[0].real.max()
 
 
-@pytest.mark.parametrize("w0_rad_s, theta_rad", [(60.0, 0.0), (628.0, -math.pi / 2), (628.0, 0.0), (1047.0, math.pi / 2)])
+@pytest.mark.parametrize(
+    "w0_rad_s, theta_rad", [(60.0, 0.0), (628.0, -math.pi / 2), (628.0, 0.0), (1047.0, math.pi / 2)]
+)
 def test_largest_stable_gain_is_the_stability_boundary(w0_rad_s, theta_rad):
     G = speed_loop(PAPER).Gcv0_prime
     eps = largest_stable_gain(G, w0_rad_s, theta_rad)

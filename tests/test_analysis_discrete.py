@@ -21,7 +21,10 @@ GYRO = PAPER.replace(LINEAR | {"disturbance.cogging": False})
 CHAINS = {
     "sample": {},
     "position_difference": {"sensors.speed_chain": "position_difference"},
-    "tracking_observer": {"sensors.speed_chain": "tracking_observer", "sensors.observer_bandwidth_rad_s": 10000.0},
+    "tracking_observer": {
+        "sensors.speed_chain": "tracking_observer",
+        "sensors.observer_bandwidth_rad_s": 10000.0,
+    },
 }
 W_ROTOR = 10000 * mprc.units.RPM  # 1047 rad/s
 
@@ -41,6 +44,7 @@ def arg_deg(z):
 
 # --- the model against the simulator (the real C kernel) ---------------------------------------
 
+
 @pytest.mark.parametrize("chain", CHAINS)
 def test_cogging_ripple_matches_simulator(chain):
     cfg = COGGING.replace(CHAINS[chain])
@@ -57,7 +61,9 @@ def test_gyro_ripple_matches_simulator(chain):
     cfg = GYRO.replace(CHAINS[chain] | ({"inverter.limit": False} if chain == "position_difference" else {}))
     simulated = harmonic(simulate(cfg, rotor_speed=Profile.constant(W_ROTOR)), W_ROTOR)
     # T_d = -JrAr Omega^2 sin(Omega t)
-    predicted = -cfg["rotor.JrAr_kgm2"] * W_ROTOR**2 * DiscreteLoop(cfg, 1.0, W_ROTOR).torque_to_speed(W_ROTOR)
+    predicted = (
+        -cfg["rotor.JrAr_kgm2"] * W_ROTOR**2 * DiscreteLoop(cfg, 1.0, W_ROTOR).torque_to_speed(W_ROTOR)
+    )
     assert abs(predicted) == pytest.approx(abs(simulated), rel=0.01)
     assert arg_deg(predicted / simulated) == pytest.approx(0, abs=1)
 
@@ -75,31 +81,50 @@ def test_discrete_model_explains_the_gyro_ripple_the_continuous_model_misses():
 def test_mprc_harmonics_match_simulator():
     # every resonator on (the paper's gains and schedules), cogging and gyro torque together
     cfg = PAPER.replace(LINEAR | {"cogging[1].T_Nm": 1.0})
-    run = simulate(cfg, rotor_speed=Profile.constant(W_ROTOR), speed_compensation_on_s=0.0, current_compensation_on_s=0.0)
+    run = simulate(
+        cfg, rotor_speed=Profile.constant(W_ROTOR), speed_compensation_on_s=0.0, current_compensation_on_s=0.0
+    )
     loop = DiscreteLoop(cfg, 1.0, W_ROTOR, names(cfg))
     assert loop.is_stable()
     assert len(loop.resonators) == 6  # 6p and 12p omega on both axes, 60 omega and Omega
     g60, gW = loop.torque_to_speed([60.0, W_ROTOR])
     assert abs(g60) == pytest.approx(abs(harmonic(run, 60.0)), rel=0.02)
-    assert abs(gW) * cfg["rotor.JrAr_kgm2"] * W_ROTOR**2 == pytest.approx(abs(harmonic(run, W_ROTOR)), rel=0.02)
+    assert abs(gW) * cfg["rotor.JrAr_kgm2"] * W_ROTOR**2 == pytest.approx(
+        abs(harmonic(run, W_ROTOR)), rel=0.02
+    )
     # the floor of the folded images: about 40 dB below PI at 60 rad/s
     assert abs(g60) < 0.02 * abs(DiscreteLoop(cfg, 1.0).torque_to_speed(60.0))
 
 
 _ROTOR_AT_MINUS_90 = {name: paper_schedule(name) for name in names(GYRO)} | {
-    "speed_ext_1": Schedule((0.0,), (-math.pi / 2,))}
+    "speed_ext_1": Schedule((0.0,), (-math.pi / 2,))
+}
 STABILITY_CASES = {
     # DOMAIN.md says unstable; this loop (and the simulator) is stable with PM 4.7 deg
     "position difference, paper gains": (COGGING.replace(CHAINS["position_difference"]), False, True),
     "position difference, Kvi = 3000": (
-        COGGING.replace(CHAINS["position_difference"] | {"speed.K_i_A_per_rad": 3000.0}), False, True),
+        COGGING.replace(CHAINS["position_difference"] | {"speed.K_i_A_per_rad": 3000.0}),
+        False,
+        True,
+    ),
     "iq_ref one speed period late": (COGGING.replace({"sampling.speed_delay_ticks": 20}), False, False),
     "position difference, iq_ref 2 ticks late": (
-        COGGING.replace(CHAINS["position_difference"] | {"sampling.speed_delay_ticks": 2}), False, False),
+        COGGING.replace(CHAINS["position_difference"] | {"sampling.speed_delay_ticks": 2}),
+        False,
+        False,
+    ),
     "tracking observer at 3000 rad/s": (
-        COGGING.replace({"sensors.speed_chain": "tracking_observer", "sensors.observer_bandwidth_rad_s": 3000.0}),
-        False, False),
-    "rotor resonator with theta = -pi/2 at 1047 rad/s": (GYRO.replace({"resonator[3].gain": 0.0}), True, False),
+        COGGING.replace(
+            {"sensors.speed_chain": "tracking_observer", "sensors.observer_bandwidth_rad_s": 3000.0}
+        ),
+        False,
+        False,
+    ),
+    "rotor resonator with theta = -pi/2 at 1047 rad/s": (
+        GYRO.replace({"resonator[3].gain": 0.0}),
+        True,
+        False,
+    ),
 }
 
 
@@ -108,7 +133,9 @@ def test_eigenvalues_predict_whether_the_simulator_oscillates(case):
     cfg, rotor_resonator, stable = STABILITY_CASES[case]
     if rotor_resonator:
         loop = DiscreteLoop(cfg, 1.0, W_ROTOR, ["speed_ext_1"], schedules=_ROTOR_AT_MINUS_90)
-        run = simulate(cfg, 1.0, _ROTOR_AT_MINUS_90, rotor_speed=Profile.constant(W_ROTOR), speed_compensation_on_s=0.0)
+        run = simulate(
+            cfg, 1.0, _ROTOR_AT_MINUS_90, rotor_speed=Profile.constant(W_ROTOR), speed_compensation_on_s=0.0
+        )
     else:
         loop, run = DiscreteLoop(cfg, 1.0), simulate(cfg, 1.0)
     late = run["omega_rad_s"][run.t_s > 0.75]
@@ -117,6 +144,7 @@ def test_eigenvalues_predict_whether_the_simulator_oscillates(case):
 
 
 # --- DOMAIN.md's discrete-time figures --------------------------------------------------------
+
 
 def phase_margin_deg(cfg):
     _, pm, _, _ = ct.margin(DiscreteLoop(cfg, 1.0).speed_open_loop_ss())
@@ -152,7 +180,9 @@ def hybrid_reference(cfg, chain):
     return ct.margin(Gv * P)[1], arg_deg(ct.evalfr(ct.feedback(P, Gv), np.exp(1j * 1047.0 * Tv)))
 
 
-@pytest.mark.parametrize("chain, pm_deg, arg_1047_deg", [("sample", 28, -77), ("position_difference", 3, -173)])
+@pytest.mark.parametrize(
+    "chain, pm_deg, arg_1047_deg", [("sample", 28, -77), ("position_difference", 3, -173)]
+)
 def test_domain_figures_are_those_of_a_continuous_current_loop_under_a_hold(chain, pm_deg, arg_1047_deg):
     # The difference to the exact 20 kHz loop (1.3-1.8 deg of margin, 3-6 deg of phase) is in
     # the current loop's response to the 1 kHz staircase, not in back-EMF or PWM delay.
@@ -162,6 +192,7 @@ def test_domain_figures_are_those_of_a_continuous_current_loop_under_a_hold(chai
 
 
 # --- agreement with the continuous model at low frequency -------------------------------------
+
 
 def test_speed_prime_converges_to_continuous():
     loop, G = DiscreteLoop(COGGING, 1.0), speed_loop(COGGING).Gcv0_prime
@@ -188,6 +219,7 @@ def test_current_prime_error_converges_to_eq_19_and_i_q_does_not():
 
 # --- the G' are those of the resonators' loops ------------------------------------------------
 
+
 @pytest.mark.parametrize("site, eps", [("speed", 10.0), ("current_q", 10.0)])
 @pytest.mark.parametrize("w0_rad_s", [60.0, 600.0])
 @pytest.mark.parametrize("theta_rad", [-math.pi / 2, 0.0, math.pi / 2])
@@ -203,6 +235,7 @@ def test_small_gain_root_moves_as_minus_half_eps_exp_j_theta_g_prime(site, eps, 
 
 # --- API ---------------------------------------------------------------------------------------
 
+
 def test_speed_prime_ss_is_a_python_control_model_at_the_speed_rate():
     loop = DiscreteLoop(COGGING, 1.0)
     sys = loop.speed_prime_ss()
@@ -216,18 +249,27 @@ def test_speed_prime_ss_is_a_python_control_model_at_the_speed_rate():
 def test_frozen_resonators_are_tuned_like_the_servo():
     res = frozen_resonators(PAPER, 1.0, W_ROTOR)
     by_site = {(r.site, r.w0_rad_s): r for r in res}
-    assert set(by_site) == {("current_q", 60.0), ("current_d", 60.0), ("current_q", 120.0),
-                            ("current_d", 120.0), ("speed", 60.0), ("speed", W_ROTOR)}
+    assert set(by_site) == {
+        ("current_q", 60.0),
+        ("current_d", 60.0),
+        ("current_q", 120.0),
+        ("current_d", 120.0),
+        ("speed", 60.0),
+        ("speed", W_ROTOR),
+    }
     assert by_site["speed", 60.0].theta_rad == pytest.approx(-math.pi / 2)
     assert by_site["speed", 60.0].gain == 8000.0
     assert by_site["speed", W_ROTOR].theta_rad == pytest.approx(math.pi / 2)  # eq. (36) above 910
     assert by_site["speed", W_ROTOR].gain == pytest.approx(4800.0)
-    half = frozen_resonators(PAPER, 0.09, 0.0, ["speed_mech_60", "current_elec_6"])  # halfway through the fade
+    half = frozen_resonators(
+        PAPER, 0.09, 0.0, ["speed_mech_60", "current_elec_6"]
+    )  # halfway through the fade
     # the speed handover weighs only the input (eps_v f); the current fade input and output (eps_i f^2)
     assert [r.gain for r in half] == pytest.approx([4000.0, 2500.0, 2500.0])
     q_only = PAPER.replace({"resonator[1].axes": "q", "resonator[2].axes": "q", "resonator[3].gain": 0.0})
     assert frozen_resonators(q_only, 1.0, 0.0, ["current_elec_6", "speed_mech_60"]) == [
-        FrozenResonator("current_q", 60.0, -math.pi / 2, 10000.0)]
+        FrozenResonator("current_q", 60.0, -math.pi / 2, 10000.0)
+    ]
     # at rest the gimbal resonators fade out; the rotor one runs at w0 = 0, as in the servo
     assert frozen_resonators(PAPER, 0.0, 0.0) == [FrozenResonator("speed", 0.0, -math.pi / 2, 4800.0)]
 

@@ -32,16 +32,25 @@ def build_core(folder: Path, *, layout_includes=INCLUDES, defines=(), use_float=
     its layout.c compiled against the headers in ``layout_includes``; loaded, with its tables."""
     gcc = compiler("gcc")
     flags = ["-O1", "-fPIC", "-ffp-contract=off", *defines, *(["-DMPRC_USE_FLOAT"] if use_float else [])]
-    sources = [CORE / "control" / "src" / n for n in CONTROL_SOURCES] + [CORE / "sim" / "src" / n for n in SIM_SOURCES]
+    sources = [CORE / "control" / "src" / n for n in CONTROL_SOURCES] + [
+        CORE / "sim" / "src" / n for n in SIM_SOURCES
+    ]
     objects = []
     for src, std, includes in [(s, "-std=c99", INCLUDES) for s in sources] + [
-            (CORE / "sim" / "src" / "layout.c", "-std=c11", layout_includes)]:
+        (CORE / "sim" / "src" / "layout.c", "-std=c11", layout_includes)
+    ]:
         obj = folder / f"{src.stem}.o"
-        subprocess.run([gcc, std, *flags, *(f"-I{i}" for i in includes), "-c", str(src), "-o", str(obj)],
-                       check=True, capture_output=True, text=True)
+        subprocess.run(
+            [gcc, std, *flags, *(f"-I{i}" for i in includes), "-c", str(src), "-o", str(obj)],
+            check=True,
+            capture_output=True,
+            text=True,
+        )
         objects.append(str(obj))
     lib = folder / "libmprc_test.so"
-    subprocess.run([gcc, "-shared", "-o", str(lib), *objects, "-lm"], check=True, capture_output=True, text=True)
+    subprocess.run(
+        [gcc, "-shared", "-o", str(lib), *objects, "-lm"], check=True, capture_output=True, text=True
+    )
     return ctables.read_tables(C.CDLL(str(lib)), lib)
 
 
@@ -107,10 +116,16 @@ def test_a_pointer_argument_takes_arrays_addresses_and_references_of_its_type():
 def test_a_retyped_field_or_prototype_in_a_header_fails_the_load_naming_each(tmp_path):
     # an int swapped for a float of the same size: the offsets and sizes alone agree (the check before
     # the type codes let it pass); and one argument of a prototype changed
-    headers = perturbed_headers(tmp_path, {
-        "ff.h": ("    int order;", "    float order;"),
-        "servo.h": ("void mprc_servo_enable(mprc_servo *s, bool current_on, bool speed_on);",
-                    "void mprc_servo_enable(mprc_servo *s, bool current_on, int speed_on);")})
+    headers = perturbed_headers(
+        tmp_path,
+        {
+            "ff.h": ("    int order;", "    float order;"),
+            "servo.h": (
+                "void mprc_servo_enable(mprc_servo *s, bool current_on, bool speed_on);",
+                "void mprc_servo_enable(mprc_servo *s, bool current_on, int speed_on);",
+            ),
+        },
+    )
     t = build_core(tmp_path, layout_includes=headers)
     layout = {}
     for row in t.fields:
@@ -119,16 +134,23 @@ def test_a_retyped_field_or_prototype_in_a_header_fails_the_load_naming_each(tmp
     with pytest.raises(LayoutError) as caught:
         Core("double", t)
     message = str(caught.value)
-    assert "mprc_ff_def.order is not of type int in its header, as core/sim/src/layout.c declares it" in message
-    assert ("mprc_servo_enable is not void mprc_servo_enable(mprc_servo *, bool, bool) in its header, as "
-            "core/sim/src/layout.c declares it") in message
+    assert (
+        "mprc_ff_def.order is not of type int in its header, as core/sim/src/layout.c declares it" in message
+    )
+    assert (
+        "mprc_servo_enable is not void mprc_servo_enable(mprc_servo *, bool, bool) in its header, as "
+        "core/sim/src/layout.c declares it"
+    ) in message
     assert message.count(" is not ") == 2, message
 
 
 def test_the_capacities_are_those_the_library_was_built_with(tmp_path):
-    t = build_core(tmp_path, defines=("-DMPRC_RES_MAX=20", "-DMPRC_FF_BINS_MAX=512", "-DMPRC_SCHEDULE_MAX=64"))
-    assert {k: t.constants["capacity"][k] for k in ("MPRC_RES_MAX", "MPRC_FF_BINS_MAX", "MPRC_SCHEDULE_MAX")} == {
-        "MPRC_RES_MAX": 20, "MPRC_FF_BINS_MAX": 512, "MPRC_SCHEDULE_MAX": 64}
+    t = build_core(
+        tmp_path, defines=("-DMPRC_RES_MAX=20", "-DMPRC_FF_BINS_MAX=512", "-DMPRC_SCHEDULE_MAX=64")
+    )
+    assert {
+        k: t.constants["capacity"][k] for k in ("MPRC_RES_MAX", "MPRC_FF_BINS_MAX", "MPRC_SCHEDULE_MAX")
+    } == {"MPRC_RES_MAX": 20, "MPRC_FF_BINS_MAX": 512, "MPRC_SCHEDULE_MAX": 64}
     mirrors = binding._Mirrors(t.fields, C.c_double, shared=binding._SHARED)
     servo = mirrors.struct("mprc_servo_params")
     fields = dict(servo._fields_)
@@ -154,19 +176,31 @@ def test_every_capacity_can_be_set_by_the_build():
 def test_the_schema_and_the_fuzz_harness_take_the_limits_from_c():
     limits = core().constants["limit"]
     assert limits == core("float").constants["limit"] == capacities.LIMITS
-    assert (BY_NAME["rc.lead_samples"].lo, BY_NAME["rc.lead_samples"].hi) == (-limits["MPRC_RC_LEAD_MAX"],
-                                                                              limits["MPRC_RC_LEAD_MAX"])
+    assert (BY_NAME["rc.lead_samples"].lo, BY_NAME["rc.lead_samples"].hi) == (
+        -limits["MPRC_RC_LEAD_MAX"],
+        limits["MPRC_RC_LEAD_MAX"],
+    )
     assert BY_NAME["rc.rotor_lead_samples"].hi == limits["MPRC_RC_LEAD_MAX"]
     assert BY_NAME["rc.gain"].hi == limits["MPRC_RC_GAIN_MAX"]
     assert BY_NAME["rc.order"].hi == limits["MPRC_RC_ORDER_MAX"]
     assert BY_NAME["ff.order"].hi == limits["MPRC_FF_ORDER_MAX"]
-    assert BY_NAME["rc.bins"].lo == limits["MPRC_RC_BINS_MIN"] and BY_NAME["rc.bins"].hi == capacities.RC_BINS_MAX
+    assert (
+        BY_NAME["rc.bins"].lo == limits["MPRC_RC_BINS_MIN"]
+        and BY_NAME["rc.bins"].hi == capacities.RC_BINS_MAX
+    )
     assert BY_NAME["eso.mechanical_orders"].hi == limits["MPRC_ESO_ORDER_MAX"]
     # the harness's check of init's rules names them, with no number of its own
     src = (CORE / "fuzz" / "fuzz_servo.c").read_text()
-    body = src[src.index("static int params_valid"):src.index("static void draw_schedule")]
-    for name in ("MPRC_RC_LEAD_MAX", "MPRC_RC_GAIN_MAX", "MPRC_RC_ORDER_MAX", "MPRC_FF_ORDER_MAX",
-                 "MPRC_ESO_ORDER_MAX", "MPRC_ESO_BANDWIDTH_TS_MAX", "MPRC_POLE_PAIRS_MAX"):
+    body = src[src.index("static int params_valid") : src.index("static void draw_schedule")]
+    for name in (
+        "MPRC_RC_LEAD_MAX",
+        "MPRC_RC_GAIN_MAX",
+        "MPRC_RC_ORDER_MAX",
+        "MPRC_FF_ORDER_MAX",
+        "MPRC_ESO_ORDER_MAX",
+        "MPRC_ESO_BANDWIDTH_TS_MAX",
+        "MPRC_POLE_PAIRS_MAX",
+    ):
         assert name in body, name
     assert not re.findall(r"\b(?:64|10000|100000|1e4|1e6|20\.0|2\.0)\b", body)
 
@@ -178,10 +212,25 @@ def _gxx() -> str:
 @pytest.mark.parametrize("precision", PRECISIONS)
 def test_every_public_header_compiles_as_cxx(precision, tmp_path):
     for header in HEADERS:
-        r = subprocess.run([_gxx(), "-x", "c++", "-std=c++11", "-fsyntax-only", "-Wall", "-Wextra", "-Werror",
-                            "-pedantic", *(["-DMPRC_USE_FLOAT"] if precision == "float" else []),
-                            *(f"-I{i}" for i in INCLUDES), "-"],
-                           input=f'#include "mprc/{header.name}"\n', capture_output=True, text=True)
+        r = subprocess.run(
+            [
+                _gxx(),
+                "-x",
+                "c++",
+                "-std=c++11",
+                "-fsyntax-only",
+                "-Wall",
+                "-Wextra",
+                "-Werror",
+                "-pedantic",
+                *(["-DMPRC_USE_FLOAT"] if precision == "float" else []),
+                *(f"-I{i}" for i in INCLUDES),
+                "-",
+            ],
+            input=f'#include "mprc/{header.name}"\n',
+            capture_output=True,
+            text=True,
+        )
         assert r.returncode == 0, (header.name, r.stderr)
 
 
@@ -190,7 +239,7 @@ def test_a_cxx_program_links_against_the_c_library(precision, tmp_path):
     # without the extern "C" guards, C++ would look for mangled names and the link would fail
     lib = ctables.tables(precision).path
     main = tmp_path / "main.cpp"
-    main.write_text('''#include "mprc/layout.h"
+    main.write_text("""#include "mprc/layout.h"
 #include "mprc/sim.h"
 #include <cstdio>
 int main() {
@@ -209,11 +258,24 @@ int main() {
     std::printf("%d\\n", ok);
     return ok ? 0 : 1;
 }
-''')
+""")
     exe = tmp_path / "main"
-    r = subprocess.run([_gxx(), "-std=c++11", "-Wall", "-Werror",
-                        *(["-DMPRC_USE_FLOAT"] if precision == "float" else []),
-                        *(f"-I{i}" for i in INCLUDES), str(main), str(lib), f"-Wl,-rpath,{lib.parent}", "-o", str(exe)],
-                       capture_output=True, text=True)
+    r = subprocess.run(
+        [
+            _gxx(),
+            "-std=c++11",
+            "-Wall",
+            "-Werror",
+            *(["-DMPRC_USE_FLOAT"] if precision == "float" else []),
+            *(f"-I{i}" for i in INCLUDES),
+            str(main),
+            str(lib),
+            f"-Wl,-rpath,{lib.parent}",
+            "-o",
+            str(exe),
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert r.returncode == 0, r.stderr
     assert subprocess.run([str(exe)], capture_output=True, text=True).stdout == "1\n"

@@ -6,9 +6,22 @@ import pytest
 
 from mprc.deploy.c_template import fill, template
 
-TEMPLATES = ("design.h.in", "resonator_row.h.in", "rc_row.h.in", "main.c.in", "testbench.h.in", "testbench.c.in",
-             "ticks.c.in", "ticks_angle_state.c.in", "ticks_set_angle.c.in", "ticks_inputs.c.in",
-             "ticks_input_table.c.in", "verdict_macros.h.in", "fmu_model.h.in", "fmu_model_body.h.in")
+TEMPLATES = (
+    "design.h.in",
+    "resonator_row.h.in",
+    "rc_row.h.in",
+    "main.c.in",
+    "testbench.h.in",
+    "testbench.c.in",
+    "ticks.c.in",
+    "ticks_angle_state.c.in",
+    "ticks_set_angle.c.in",
+    "ticks_inputs.c.in",
+    "ticks_input_table.c.in",
+    "verdict_macros.h.in",
+    "fmu_model.h.in",
+    "fmu_model_body.h.in",
+)
 
 
 def test_inline_and_block_placeholders_are_replaced_once():
@@ -18,12 +31,15 @@ def test_inline_and_block_placeholders_are_replaced_once():
     assert out == "a @ROWS@ b\n  1\n  2\nend @ROWS@\n"
 
 
-@pytest.mark.parametrize("values, error", [
-    ({"X": "1"}, KeyError),                          # @ROWS@ has no value
-    ({"X": "1", "ROWS": [], "Y": "2"}, ValueError),  # Y has no placeholder
-    ({"X": "1", "ROWS": "a line"}, ValueError),      # a block takes a list
-    ({"X": ["1"], "ROWS": []}, ValueError),          # an inline placeholder takes a str
-])
+@pytest.mark.parametrize(
+    "values, error",
+    [
+        ({"X": "1"}, KeyError),  # @ROWS@ has no value
+        ({"X": "1", "ROWS": [], "Y": "2"}, ValueError),  # Y has no placeholder
+        ({"X": "1", "ROWS": "a line"}, ValueError),  # a block takes a list
+        ({"X": ["1"], "ROWS": []}, ValueError),  # an inline placeholder takes a str
+    ],
+)
 def test_a_template_and_its_values_must_match(values, error):
     with pytest.raises(error):
         fill("x = @X@;\n@ROWS@\n", **values)
@@ -33,4 +49,6 @@ def test_the_templates_are_installed_package_data():
     folder = resources.files("mprc.deploy") / "templates"
     assert sorted(p.name for p in folder.iterdir() if p.name.endswith(".in")) == sorted(TEMPLATES)
     for name in TEMPLATES:  # ticks_set_angle.c.in is fixed C, put in or left out as a whole
-        assert ("@" in template(name) or name == "ticks_set_angle.c.in") and template(name).endswith("\n"), name
+        assert ("@" in template(name) or name == "ticks_set_angle.c.in") and template(name).endswith("\n"), (
+            name
+        )

@@ -47,7 +47,9 @@ def _run_of(comparison, cfg, m, name="case2_10000"):
     """The single run of ``m`` in ``name`` as long as compare's (it lengthens a run until it settles)."""
     end = comparison.windows[(m, name)][1]
     duration = next(d for d in (1.5, 3.0, 6.0) if d >= end)
-    return mprc.simulate(method_config(cfg, m), dataclasses.replace(_scenario(name, m, True), duration_s=duration))
+    return mprc.simulate(
+        method_config(cfg, m), dataclasses.replace(_scenario(name, m, True), duration_s=duration)
+    )
 
 
 def test_the_table_equals_the_individual_runs(comparison):
@@ -60,13 +62,18 @@ def test_the_table_equals_the_individual_runs(comparison):
     pi = runs["pi"].harmonics("omega_rad_s", freqs, window["pi"])
     for m in ("mprc", "rc", "eso", "eso+res"):
         own = runs[m].harmonics("omega_rad_s", freqs, window[m])
-        assert rows[m]["10000rpm_cogging_dB"] == pytest.approx(20 * math.log10(own[0].amplitude / pi[0].amplitude), abs=1e-9)
-        assert rows[m]["10000rpm_rotor_dB"] == pytest.approx(20 * math.log10(own[-1].amplitude / pi[-1].amplitude),
-                                                             abs=1e-9)
+        assert rows[m]["10000rpm_cogging_dB"] == pytest.approx(
+            20 * math.log10(own[0].amplitude / pi[0].amplitude), abs=1e-9
+        )
+        assert rows[m]["10000rpm_rotor_dB"] == pytest.approx(
+            20 * math.log10(own[-1].amplitude / pi[-1].amplitude), abs=1e-9
+        )
     for m, r in runs.items():  # every method's error, PI's too, is its own run's in its own window
         inside = (r.t_s >= window[m][0]) & (r.t_s <= window[m][1])
         error = r["omega_rad_s"][inside] - r["omega_ref_rad_s"][inside]
-        assert rows[m]["10000rpm_error_rms_rad_s"] == pytest.approx(math.sqrt(float((error ** 2).mean())), rel=1e-12)
+        assert rows[m]["10000rpm_error_rms_rad_s"] == pytest.approx(
+            math.sqrt(float((error**2).mean())), rel=1e-12
+        )
     # MPRC and RC take the 60 omega ripple down; the ESO loop (ADRC at 30 degrees of margin) about
     # as much as PI (-0.4 dB in a 4 s run) and a little of the rotor's (-2.1 dB), RC far more
     assert rows["mprc"]["10000rpm_cogging_dB"] < -30 and rows["rc"]["10000rpm_cogging_dB"] < -10
@@ -76,9 +83,18 @@ def test_the_table_equals_the_individual_runs(comparison):
     # -34.7 in these 1.5 s ones) and far below the plain ESO at 60 omega (-31.5 / -31.6 dB): measured;
     # the bounds leave 4 dB. Their suppression settles (the plain ESO's has no settling: < 6 dB off)
     assert rows["eso+res"]["10000rpm_rotor_dB"] < -30 and rows["eso+res"]["10000rpm_cogging_dB"] < -27
-    assert math.isfinite(rows["eso+res"]["settling_cogging_s"]) and not math.isfinite(rows["eso"]["settling_cogging_s"])
-    assert rows["rc"]["state_bytes"] == 2 * (mprc.sim.binding.core().layout["mprc_rc"][None][1]
-                                             + mprc.sim.binding.core().layout["mprc_rc_def"][None][1]) + (64 + 8) * 8
+    assert math.isfinite(rows["eso+res"]["settling_cogging_s"]) and not math.isfinite(
+        rows["eso"]["settling_cogging_s"]
+    )
+    assert (
+        rows["rc"]["state_bytes"]
+        == 2
+        * (
+            mprc.sim.binding.core().layout["mprc_rc"][None][1]
+            + mprc.sim.binding.core().layout["mprc_rc_def"][None][1]
+        )
+        + (64 + 8) * 8
+    )
 
 
 def test_the_robustness_fraction_is_the_sweeps_over_the_robustness_study(comparison, tmp_path):
@@ -102,12 +118,19 @@ def test_the_robustness_fraction_is_the_sweeps_over_the_robustness_study(compari
     alone = robustness_spec(path, "eso", ROBUSTNESS_POINTS_QUICK)
     spec = parse_spec(alone)
     assert run_count(spec, plan_points(spec)) == ROBUSTNESS_POINTS_QUICK
-    assert run_count(parse_spec(robustness_spec(path, "eso", ROBUSTNESS_POINTS_QUICK, True)),
-                     plan_points(spec)) == 2 * ROBUSTNESS_POINTS_QUICK
+    assert (
+        run_count(parse_spec(robustness_spec(path, "eso", ROBUSTNESS_POINTS_QUICK, True)), plan_points(spec))
+        == 2 * ROBUSTNESS_POINTS_QUICK
+    )
     bare = mprc.sweep(alone, workers=1)
-    assert not [c for c in bare.table if c.startswith(("pi_", "suppression_dB_"))] and not bare.summary["suppression_dB"]
+    assert (
+        not [c for c in bare.table if c.startswith(("pi_", "suppression_dB_"))]
+        and not bare.summary["suppression_dB"]
+    )
     own = [c for c in bare.table if c not in ("chunk",)]
-    assert own == [c for c in sweep.table if c in own] and "verdict" in own and "amplitude_rad_s_60rad_s" in own
+    assert (
+        own == [c for c in sweep.table if c in own] and "verdict" in own and "amplitude_rad_s_60rad_s" in own
+    )
     assert bare.table[own].equals(sweep.table[own])
 
 
@@ -129,19 +152,23 @@ def test_the_instructions_per_tick_are_the_cost_functions_and_follow_the_work(co
     for m, row in rows.items():
         for precision, column in columns.items():
             want = {"precision": precision, **cost_controller(cfg, m, True)}
-            (kw, n), = [(kw, n) for kw, n in calls if all(kw[k] == v for k, v in want.items())]
+            ((kw, n),) = [(kw, n) for kw, n in calls if all(kw[k] == v for k, v in want.items())]
             assert set(kw) == {*want, "schedules", "objects"} and row[column] == n
             bank = REGISTRY[m].uses_bank  # the bank's schedules to a method that runs it
             assert (kw["schedules"] == resolve_schedules(cfg)) if bank else (kw["schedules"] is None)
             # the controller's objects of this precision, one list for every method
             assert all(o.name.endswith(f"_{precision}.o") for o in kw["objects"])
             assert all(c["objects"] is kw["objects"] for c, _ in calls if c["precision"] == precision)
-    for m, precision, column in (("mprc", "float", "instructions_per_tick_float"), ("eso+res", "double", "instructions_per_tick")):
+    for m, precision, column in (
+        ("mprc", "float", "instructions_per_tick_float"),
+        ("eso+res", "double", "instructions_per_tick"),
+    ):
         # and counted again here from the sources with the default schedules: the same count to a few
         # instructions: measured 215.25975 to 215.26325 for mprc double over processes (the program's
         # start, whose stack moves with the environment and argv, not the ticks)
-        assert rows[m][column] == pytest.approx(instructions_per_tick(precision=precision, **cost_controller(cfg, m, True)),
-                                                abs=0.01)
+        assert rows[m][column] == pytest.approx(
+            instructions_per_tick(precision=precision, **cost_controller(cfg, m, True)), abs=0.01
+        )
     for column in ("instructions_per_tick", "instructions_per_tick_float"):
         n = {m: rows[m][column] for m in rows}
         # measured (double / float): pi 102.2 / 105.2, eso 105.0 / 108.0, rc 113.4 / 116.2, eso+res 147.3 / 142.8,
@@ -159,16 +186,26 @@ def test_a_sweep_takes_every_controller_and_refuses_an_unknown_one():
 
     vary = {"gimbal.J_kgm2": {"uniform_pct": 10}}
     assert parse_spec({"scenario": {"controller": "ff+pi"}, "vary": vary}).scenario["controller"] == "ff"
-    with pytest.raises(mprc.errors.InputError, match=r"scenario.controller = 'ilc' is invalid: expected one of "
-                                                     + re.escape(", ".join(CONTROLLERS))):
+    with pytest.raises(
+        mprc.errors.InputError,
+        match=r"scenario.controller = 'ilc' is invalid: expected one of " + re.escape(", ".join(CONTROLLERS)),
+    ):
         parse_spec({"scenario": {"controller": "ilc"}, "vary": vary})
     # plan.reference (compare's robustness runs leave the PI references out) is true or false
-    assert parse_spec({"vary": vary}).with_reference and not parse_spec({"vary": vary, "plan": {"reference": False}}).with_reference
+    assert (
+        parse_spec({"vary": vary}).with_reference
+        and not parse_spec({"vary": vary, "plan": {"reference": False}}).with_reference
+    )
     assert not parse_spec({"scenario": {"controller": "pi"}, "vary": vary}).with_reference
-    with pytest.raises(mprc.errors.InputError, match=r"plan.reference = 'no' is invalid: expected true or false"):
+    with pytest.raises(
+        mprc.errors.InputError, match=r"plan.reference = 'no' is invalid: expected true or false"
+    ):
         parse_spec({"vary": vary, "plan": {"reference": "no"}})
     # a sweep folder of the one is not resumed as the other (its fingerprint, which --resume compares)
-    assert parse_spec({"vary": vary}).fingerprint() != parse_spec({"vary": vary, "plan": {"reference": False}}).fingerprint()
+    assert (
+        parse_spec({"vary": vary}).fingerprint()
+        != parse_spec({"vary": vary, "plan": {"reference": False}}).fingerprint()
+    )
 
 
 def test_the_frame_has_an_html_repr_and_the_notes(comparison):
@@ -193,13 +230,17 @@ def test_cli_writes_json_markdown_html_and_refuses_bad_input(tmp_path, capsys):
     assert "<img" in (tmp_path / "comparison.html").read_text()
     assert "| eso |" in (tmp_path / "comparison.md").read_text()
     capsys.readouterr()
-    for argv, message in ((["--methods", "pi,ilc"], f"--methods = 'ilc' is invalid: expected one of {', '.join(COMPARED)}"),
-                          (["--set", "rc.gain=1.5"], "makes the mechanical and external-angle tables unstable at omega"),
-                          (["--set", "rc.bins=100"], "rc.bins = 100 is invalid: expected a power of two"),
-                          (["--robustness", "-1"], "--robustness = -1 is invalid: expected an integer from 0 (none) to 10000"),
-                          (["--robustness", "1000000000"],
-                           "--robustness = 1000000000 is invalid: expected an integer from 0 (none) to 10000"),
-                          (["--workers", "0"], "--workers = 0 is invalid: expected an integer >= 1")):
+    for argv, message in (
+        (["--methods", "pi,ilc"], f"--methods = 'ilc' is invalid: expected one of {', '.join(COMPARED)}"),
+        (["--set", "rc.gain=1.5"], "makes the mechanical and external-angle tables unstable at omega"),
+        (["--set", "rc.bins=100"], "rc.bins = 100 is invalid: expected a power of two"),
+        (["--robustness", "-1"], "--robustness = -1 is invalid: expected an integer from 0 (none) to 10000"),
+        (
+            ["--robustness", "1000000000"],
+            "--robustness = 1000000000 is invalid: expected an integer from 0 (none) to 10000",
+        ),
+        (["--workers", "0"], "--workers = 0 is invalid: expected an integer >= 1"),
+    ):
         assert cli(["compare", "--quick", "--out", str(tmp_path / "x"), *argv]) == 2
         err = capsys.readouterr().err
         assert message in err and len(err.strip().splitlines()) == 1, err
@@ -238,7 +279,9 @@ def test_settling_time_fits_windows_long_enough_for_the_lowest_harmonic():
     assert settling == pytest.approx(0.15, abs=0.025), settling
 
 
-def test_the_tick_driver_links_statically_and_dynamically_where_there_is_no_static_c_library(counted, tmp_path):
+def test_the_tick_driver_links_statically_and_dynamically_where_there_is_no_static_c_library(
+    counted, tmp_path
+):
     """callgrind starts a static driver 6 times cheaper (mprc.deploy.cost's docstring): the comparison's
     drivers were linked so; a compiler whose static link fails (no libc.a) gets the dynamic one, and
     is remembered."""
@@ -267,8 +310,12 @@ def test_each_methods_number_is_that_of_a_run_twice_as_long_and_settled(comparis
     quick runs' second half, where its ripple still falls; settled, about -41.5 dB)."""
     cfg = preset("corrected")
     freqs = default_harmonics(cfg, 1.0, 10000 * RPM)
-    long = {m: mprc.simulate(method_config(cfg, m), dataclasses.replace(_scenario("case2_10000", m, True), duration_s=8.0))
-            .harmonics("omega_rad_s", freqs, (6.0, 8.0)) for m in ("pi", "mprc", "rc", "eso", "eso+res")}
+    long = {
+        m: mprc.simulate(
+            method_config(cfg, m), dataclasses.replace(_scenario("case2_10000", m, True), duration_s=8.0)
+        ).harmonics("omega_rad_s", freqs, (6.0, 8.0))
+        for m in ("pi", "mprc", "rc", "eso", "eso+res")
+    }
     rows = {r["method"]: r for r in comparison.rows}
     for m in ("mprc", "rc", "eso", "eso+res"):
         for key, k in (("10000rpm_cogging_dB", 0), ("10000rpm_rotor_dB", -1)):
@@ -288,12 +335,19 @@ def test_a_method_that_moves_ripple_elsewhere_shows_in_the_table(comparison):
     rows = {r["method"]: r for r in comparison.rows}
     rms = {m: r["10000rpm_error_rms_rad_s"] for m, r in rows.items()}
     assert max(rms, key=rms.get) == "eso+res" and rms["mprc"] < 0.2 * rms["pi"], rms
-    assert rows["eso+res"]["10000rpm_other_peak_vs_pi_dB"] > 15 > 3 > rows["mprc"]["10000rpm_other_peak_vs_pi_dB"]
+    assert (
+        rows["eso+res"]["10000rpm_other_peak_vs_pi_dB"]
+        > 15
+        > 3
+        > rows["mprc"]["10000rpm_other_peak_vs_pi_dB"]
+    )
     for r in comparison.scenario_rows:
         assert r["error_rms_rad_s"] > 0 and r["error_peak_to_peak_rad_s"] > 2 * r["error_rms_rad_s"]
         if r["scenario"] not in ("case4", "reversal"):
             w = r["other_peak_rad_s"]
-            assert all(abs(w - f) > 1.0 for f in (60.0, 10000 * RPM if r["scenario"] != "case2_6000" else 6000 * RPM))
+            assert all(
+                abs(w - f) > 1.0 for f in (60.0, 10000 * RPM if r["scenario"] != "case2_6000" else 6000 * RPM)
+            )
 
 
 def test_the_tables_read_in_words_with_units(comparison):
@@ -305,11 +359,17 @@ def test_the_tables_read_in_words_with_units(comparison):
         assert not [h for h in table.header if "_" in h], table.header
         for name, column in zip(table.header, zip(*table.rows)):
             if "[dB]" in name or "[%]" in name:  # every dB and percent to 0.1, the float's difference too
-                assert all(re.fullmatch(r"-?\d+\.\d|n/a|not settled", c) and c != "-0.0" for c in column), (name, column)
+                assert all(re.fullmatch(r"-?\d+\.\d|n/a|not settled", c) and c != "-0.0" for c in column), (
+                    name,
+                    column,
+                )
             if "speed error" in name or name == "its amplitude":
                 assert all(re.fullmatch(r"\d+(\.\d+)? [µm]?rad/s|n/a", c) for c in column), (name, column)
     assert "60 ω at 10000 rpm [dB]" in headline.header
-    assert "robust share settled [%]" in headline.header and "100.0" in dict(zip(headline.header, headline.rows[1])).values()
+    assert (
+        "robust share settled [%]" in headline.header
+        and "100.0" in dict(zip(headline.header, headline.rows[1])).values()
+    )
     # a run settled over its steady window has the verdict settled there: the two columns agree
     cols = {name: k for k, name in enumerate(scenarios.header)}
     for row in scenarios.rows:
@@ -317,7 +377,11 @@ def test_the_tables_read_in_words_with_units(comparison):
             assert row[cols["verdict over the window"]] == "settled", row
     from mprc.studies.comparison.compare_table import cell
 
-    assert cell(-0.005, "dB") == "0.0" and cell(0.0218, "rad/s") == "21.8 mrad/s" and cell(math.nan, "dB") == "n/a"
+    assert (
+        cell(-0.005, "dB") == "0.0"
+        and cell(0.0218, "rad/s") == "21.8 mrad/s"
+        and cell(math.nan, "dB") == "n/a"
+    )
 
 
 def test_the_page_fits_a_1400_px_window(comparison, chromium, tmp_path):
@@ -327,12 +391,14 @@ def test_the_page_fits_a_1400_px_window(comparison, chromium, tmp_path):
     chromium.set_window_size(1400, 1000)
     chromium.get((tmp_path / "comparison.html").resolve().as_uri())
     inner, scroll = chromium.execute_script(
-        "return [document.documentElement.clientWidth, document.documentElement.scrollWidth]")
+        "return [document.documentElement.clientWidth, document.documentElement.scrollWidth]"
+    )
     assert inner <= 1400 and scroll <= inner, (inner, scroll)
     tables = chromium.execute_script("return [...document.querySelectorAll('table')].map(t => t.rows.length)")
     assert tables == [6, 1 + 7 * 5, 6]
-    image = chromium.execute_script("const i = document.images[0]; return [i.complete, i.naturalWidth, "
-                                    "i.getBoundingClientRect().right]")
+    image = chromium.execute_script(
+        "const i = document.images[0]; return [i.complete, i.naturalWidth, i.getBoundingClientRect().right]"
+    )
     assert image[0] and image[1] > 1000 and image[2] <= inner
 
 
@@ -341,8 +407,10 @@ def test_a_low_order_load_is_left_out_of_the_fits_with_a_note():
     then stopped on the fit of the 0.75 s window; simulate leaves it out of its summary, as compare now does."""
     cfg = preset("corrected").replace({"load": [{"order": 2, "T_Nm": 0.05}]})
     comp = compare(cfg, ("mprc",), quick=True, robustness_points=0, cost=False)
-    assert "Harmonics 2 rad/s left out of every fit: longer in period than a part of the shortest steady window (0.5 s)." \
+    assert (
+        "Harmonics 2 rad/s left out of every fit: longer in period than a part of the shortest steady window (0.5 s)."
         in comp.notes
+    )
     assert comp.rows[1]["10000rpm_cogging_dB"] < -30
 
 
@@ -357,12 +425,17 @@ def test_bad_input_is_refused_before_any_run(monkeypatch):
     monkeypatch.setattr(compare_module, "run_scenario", no_run)
     monkeypatch.setattr(feedforward_calibration, "calibrate", no_run)
     cfg = preset("corrected")
-    for kw, message in (({"methods": ("ff", "rc"), "cfg": cfg.replace({"rc.gain": 1.5})}, "makes the mechanical"),
-                        ({"methods": ("ff", "ilc")}, "--methods = 'ilc' is invalid"),
-                        ({"methods": ("ff",), "robustness_points": -1}, "--robustness = -1 is invalid"),
-                        ({"methods": ("ff",), "robustness_points": 10001}, r"--robustness = 10001 is invalid: "
-                                                                            r"expected an integer from 0 \(none\) to 10000"),
-                        ({"methods": ("ff",), "workers": 0}, "--workers = 0 is invalid")):
+    for kw, message in (
+        ({"methods": ("ff", "rc"), "cfg": cfg.replace({"rc.gain": 1.5})}, "makes the mechanical"),
+        ({"methods": ("ff", "ilc")}, "--methods = 'ilc' is invalid"),
+        ({"methods": ("ff",), "robustness_points": -1}, "--robustness = -1 is invalid"),
+        (
+            {"methods": ("ff",), "robustness_points": 10001},
+            r"--robustness = 10001 is invalid: "
+            r"expected an integer from 0 \(none\) to 10000",
+        ),
+        ({"methods": ("ff",), "workers": 0}, "--workers = 0 is invalid"),
+    ):
         kw = {"cfg": cfg, "quick": True, **kw}
         with pytest.raises(mprc.errors.InputError, match=message):
             compare(**kw)
@@ -372,14 +445,23 @@ def _four_pole_pairs():
     """A 9-slot motor of 4 pole pairs: cogging at 72 omega (two rows), flux harmonics at the 6th and 12th
     electrical (24 rad/s at omega 1 rad/s, a 0.262 s period: longer than the 0.25 s before the switch-on),
     a load at the rotor's order 1 and a bank at the 6th electrical, 72 omega and the rotor frequency."""
-    return preset("corrected").replace({
-        "motor.pole_pairs": 4, "motor.slots": 9,
-        "cogging": [{"n": 1, "T_Nm": 0.3, "phase_rad": 0.5}, {"n": 2, "T_Nm": 0.12, "phase_rad": -1.0}],
-        "flux": [{"order": 6, "psi_d_Wb": 8e-4, "psi_q_Wb": 6e-4}, {"order": 12, "psi_d_Wb": 2e-4, "psi_q_Wb": 2e-4}],
-        "load": [{"order": 1, "T_Nm": 0.08, "phase_rad": 0.3}],
-        "resonator": [{"loop": "current", "angle": "electrical", "order": 6},
-                      {"loop": "speed", "angle": "mechanical", "order": 72},
-                      {"loop": "speed", "angle": "external", "order": 1}]})
+    return preset("corrected").replace(
+        {
+            "motor.pole_pairs": 4,
+            "motor.slots": 9,
+            "cogging": [{"n": 1, "T_Nm": 0.3, "phase_rad": 0.5}, {"n": 2, "T_Nm": 0.12, "phase_rad": -1.0}],
+            "flux": [
+                {"order": 6, "psi_d_Wb": 8e-4, "psi_q_Wb": 6e-4},
+                {"order": 12, "psi_d_Wb": 2e-4, "psi_q_Wb": 2e-4},
+            ],
+            "load": [{"order": 1, "T_Nm": 0.08, "phase_rad": 0.3}],
+            "resonator": [
+                {"loop": "current", "angle": "electrical", "order": 6},
+                {"loop": "speed", "angle": "mechanical", "order": 72},
+                {"loop": "speed", "angle": "external", "order": 1},
+            ],
+        }
+    )
 
 
 @pytest.fixture(scope="module")
@@ -400,11 +482,21 @@ def test_a_method_whose_ripple_beats_is_not_settled_and_a_settled_ones_number_is
     assert all(scenario[(m, "case2_10000")]["settled"] for m in ("pi", "mprc"))
     headline = dict(zip(comp.tables()[0].header, comp.tables()[0].rows[2]))
     assert headline["method"] == "eso+res" and headline["72 ω at 10000 rpm [dB]"] == "not settled"
-    assert math.isnan(rows["eso+res"]["10000rpm_cogging_dB"]) and comp.to_json()["table"][2]["10000rpm_cogging_dB"] is None
-    assert any(n.startswith("Not settled in 4 times the duration") and "eso+res in case2_10000" in n for n in comp.notes)
+    assert (
+        math.isnan(rows["eso+res"]["10000rpm_cogging_dB"])
+        and comp.to_json()["table"][2]["10000rpm_cogging_dB"] is None
+    )
+    assert any(
+        n.startswith("Not settled in 4 times the duration") and "eso+res in case2_10000" in n
+        for n in comp.notes
+    )
     freqs = _fitted_harmonics(cfg)
-    long = {m: mprc.simulate(method_config(cfg, m), dataclasses.replace(_scenario("case2_10000", m, True), duration_s=12.0))
-            for m in ("pi", "mprc", "eso+res")}
+    long = {
+        m: mprc.simulate(
+            method_config(cfg, m), dataclasses.replace(_scenario("case2_10000", m, True), duration_s=12.0)
+        )
+        for m in ("pi", "mprc", "eso+res")
+    }
     fits = {m: r.harmonics("omega_rad_s", freqs, (6.0, 12.0)) for m, r in long.items()}
     assert long["eso+res"].verdict == "limit_cycle"
     for key, w in (("10000rpm_cogging_dB", 72.0), ("10000rpm_rotor_dB", 10000 * RPM)):
@@ -425,6 +517,11 @@ def test_settling_is_measured_where_the_lowest_harmonic_outlasts_the_pi_stretch(
     rows = {r["method"]: r for r in four_pole_pairs.rows}
     assert 2 * math.pi / 24.0 > 0.25 and min(_fitted_harmonics(_four_pole_pairs())) == 24.0
     for m in ("mprc", "eso+res"):
-        assert math.isfinite(rows[m]["settling_cogging_s"]) and math.isfinite(rows[m]["settling_rotor_s"]), rows[m]
+        assert math.isfinite(rows[m]["settling_cogging_s"]) and math.isfinite(rows[m]["settling_rotor_s"]), (
+            rows[m]
+        )
     # the corrected preset's plain ESO takes less than 6 dB off at either target
-    assert any("n/a for eso at 60 ω, eso at the rotor frequency: less than 6 dB taken off." in n for n in comparison.notes)
+    assert any(
+        "n/a for eso at 60 ω, eso at the rotor frequency: less than 6 dB taken off." in n
+        for n in comparison.notes
+    )

@@ -17,7 +17,10 @@ def test_the_driver_gives_the_angle_only_to_the_methods_that_read_it_and_switche
     without = cost.ticks_main(True, True, False)
     assert "mprc_servo_set_angle(&servo, (mprc_real)theta_rad);" in with_angle
     assert "mprc_servo_set_angle" not in without and "theta_rad" not in without
-    assert "mprc_servo_enable(&servo, false, true);" in with_angle and "mprc_servo_enable(&servo, true, true);" in without
+    assert (
+        "mprc_servo_enable(&servo, false, true);" in with_angle
+        and "mprc_servo_enable(&servo, true, true);" in without
+    )
     assert "@" not in with_angle and "@" not in without
 
 
@@ -55,8 +58,20 @@ def test_the_drivers_input_tables_are_libms_sines_to_the_bit(tmp_path, f_current
     src = tmp_path / "sines.c"
     src.write_text(_SINES_IN_C)
     exe = tmp_path / "sines"
-    subprocess.run(["cc", *cost.FLAGS, f"-DF_CURRENT={f_current_hz!r}", f"-DDIV={divider}", str(src), str(obj), "-lm",
-                    "-o", str(exe)], check=True)
+    subprocess.run(
+        [
+            "cc",
+            *cost.FLAGS,
+            f"-DF_CURRENT={f_current_hz!r}",
+            f"-DDIV={divider}",
+            str(src),
+            str(obj),
+            "-lm",
+            "-o",
+            str(exe),
+        ],
+        check=True,
+    )
     assert subprocess.run([str(exe)], check=True, capture_output=True, text=True).stdout.split() == ["0"]
 
 
@@ -65,7 +80,9 @@ def test_compare_counts_the_controllers_its_runs_switch_on():
     pi, mprc_, rc = (cost_controller(cfg, m) for m in ("pi", "mprc", "rc"))
     assert (pi["method"], pi["current_on"], pi["speed_on"]) == ("pi", False, False) and pi["cfg"] is cfg
     assert controller_params(cfg, method=pi["method"]).resonators == ()  # the PI cascade without the bank
-    assert (mprc_["method"], mprc_["current_on"], mprc_["speed_on"]) == ("mprc", True, True) and mprc_["cfg"] is cfg
+    assert (mprc_["method"], mprc_["current_on"], mprc_["speed_on"]) == ("mprc", True, True) and mprc_[
+        "cfg"
+    ] is cfg
     assert (rc["method"], rc["current_on"], rc["speed_on"]) == ("rc", False, True)
 
 
@@ -75,10 +92,14 @@ def test_without_valgrind_or_a_compiler_the_column_is_na_and_one_note_says_why(m
     monkeypatch.setattr(cost.shutil, "which", lambda tool: None if tool == "valgrind" else real(tool))
     counts, notes = instructions(preset("corrected"), ["pi", "mprc"])
     assert all(math.isnan(v) for c in counts.values() for v in c.values()) and set(counts) == {"pi", "mprc"}
-    assert notes == ["instructions_per_tick: n/a: valgrind not found on PATH (needs valgrind and a C compiler)."]
+    assert notes == [
+        "instructions_per_tick: n/a: valgrind not found on PATH (needs valgrind and a C compiler)."
+    ]
 
 
-@pytest.mark.parametrize("kw, message", [({"precision": "half"}, "precision"), ({"n1": 12000, "n2": 4000}, "0 < n1 < n2")])
+@pytest.mark.parametrize(
+    "kw, message", [({"precision": "half"}, "precision"), ({"n1": 12000, "n2": 4000}, "0 < n1 < n2")]
+)
 def test_bad_arguments_are_refused_before_any_build(kw, message):
     with pytest.raises(ValueError, match=message):
         cost.instructions_per_tick(preset("corrected"), **kw)

@@ -54,13 +54,16 @@ def dense(cfg, name):
 
 # --- arg G' and the paper's switching points ---------------------------------------------------
 
+
 def test_continuous_phase_gives_the_papers_switching_points():
     """DOMAIN.md: arg G'cv0 about +50 deg at 382 and -43 at 910 rad/s: (36) switches near +-45 deg."""
     phase = np.degrees(resonator_phases(PAPER, "speed_ext_1", [382.0, 910.0], model="continuous"))
     assert phase[0] == pytest.approx(50.0, abs=5)
     assert phase[1] == pytest.approx(-43.0, abs=5)
     # restricted to the paper's levels, the best schedule switches within 10% of 382 and 910 rad/s
-    levels = piecewise_schedules(PAPER, 3, "continuous", levels=(-math.pi / 2, 0.0, math.pi / 2))["speed_ext_1"]
+    levels = piecewise_schedules(PAPER, 3, "continuous", levels=(-math.pi / 2, 0.0, math.pi / 2))[
+        "speed_ext_1"
+    ]
     assert levels.theta_rad == pytest.approx((-math.pi / 2, 0.0, math.pi / 2))
     assert levels.frequency_rad_s[1] == pytest.approx(382.0, rel=0.10)
     assert levels.frequency_rad_s[2] == pytest.approx(910.0, rel=0.10)
@@ -75,18 +78,24 @@ def test_speed_resonators_see_the_same_loop_at_any_gimbal_speed():
 
 # --- the frozen loops used by the design are the discrete model --------------------------------
 
+
 @pytest.mark.parametrize("chain", ["sample", "position_difference"])
-@pytest.mark.parametrize("name, w0", [("current_elec_6", 60.0), ("current_elec_12", 240.0), ("speed_mech_60", 60.0),
-                                      ("speed_ext_1", 1047.0)])
+@pytest.mark.parametrize(
+    "name, w0",
+    [("current_elec_6", 60.0), ("current_elec_12", 240.0), ("speed_mech_60", 60.0), ("speed_ext_1", 1047.0)],
+)
 def test_resonator_loop_equals_the_discrete_loop(name, w0, chain):
     cfg = CORRECTED.replace({"sensors.speed_chain": chain})
     loop = ResonatorLoop(cfg, name, w0)
     sites = ["current_q", "current_d"] if name.startswith("current") else ["speed"]
     for gain, theta in ((3000.0, 0.4), (800.0, -2.0)):
-        ref = DiscreteLoop(cfg, loop.omega_rad_s, resonators=[FrozenResonator(s, w0, theta, gain) for s in sites])
+        ref = DiscreteLoop(
+            cfg, loop.omega_rad_s, resonators=[FrozenResonator(s, w0, theta, gain) for s in sites]
+        )
         assert loop.spectral_radius(gain, theta) == pytest.approx(ref.spectral_radius(), rel=1e-10)
-        np.testing.assert_allclose(np.sort_complex(loop.eigenvalues(gain, theta)), np.sort_complex(ref.eigenvalues()),
-                                   atol=1e-9)
+        np.testing.assert_allclose(
+            np.sort_complex(loop.eigenvalues(gain, theta)), np.sort_complex(ref.eigenvalues()), atol=1e-9
+        )
 
 
 def test_envelope_scan_equals_the_complete_discrete_loop(auto):
@@ -97,12 +106,15 @@ def test_envelope_scan_equals_the_complete_discrete_loop(auto):
             assert scan.spectral_radius[i, j] == pytest.approx(ref, rel=1e-10)
     # at rest the rotor resonator's states sit at exactly 1, undriven and unseen: left out
     at_rest = stability_scan(CORRECTED, auto, [1.0], [0.0])
-    assert DiscreteLoop(CORRECTED, 1.0, 0.0, RESONATORS, auto).spectral_radius() == pytest.approx(1.0, abs=1e-12)
+    assert DiscreteLoop(CORRECTED, 1.0, 0.0, RESONATORS, auto).spectral_radius() == pytest.approx(
+        1.0, abs=1e-12
+    )
     without = DiscreteLoop(CORRECTED, 1.0, 0.0, [n for n in RESONATORS if n != "speed_ext_1"], auto)
     assert at_rest.spectral_radius[0, 0] == pytest.approx(without.spectral_radius(), rel=1e-9)
 
 
 # --- automatic schedules -------------------------------------------------------------------------
+
 
 def test_auto_schedules_are_C_sized_lookup_tables(auto):
     for name, s in auto.items():
@@ -132,8 +144,11 @@ def test_auto_schedule_corrects_only_where_it_pays(auto):
         phase = resonator_phases(CORRECTED, name, f)
         correction = np.asarray(s.theta(f)) + phase
         assert np.degrees(np.abs(correction)).max() <= 25.0 + 1e-9
-        gain = (CORRECTED["mprc.eps_i"] if name == "current_elec_6"
-                else CORRECTED["mprc.eps_v"] * CORRECTED["mprc.eps_Omega"])
+        gain = (
+            CORRECTED["mprc.eps_i"]
+            if name == "current_elec_6"
+            else CORRECTED["mprc.eps_v"] * CORRECTED["mprc.eps_Omega"]
+        )
         for w0, d, ph in zip(f[::6], correction[::6], phase[::6]):
             if abs(d) > 0:
                 loop = ResonatorLoop(CORRECTED, name, w0)
@@ -173,12 +188,18 @@ def test_piecewise_schedules_are_minimax():
                 assert margin.min() == pytest.approx(90 - np.degrees(np.ptp(phase)) / 2, abs=0.5)
             assert margin.min() > 0
         assert pw["speed_mech_60"] == pw["speed_ext_1"]
-    worst = [phase_margin_deg(resonator_phases(CORRECTED, "speed_ext_1", w := dense(CORRECTED, "speed_ext_1")),
-                              piecewise_schedules(CORRECTED, n)["speed_ext_1"].theta(w)).min() for n in (1, 3, 6)]
+    worst = [
+        phase_margin_deg(
+            resonator_phases(CORRECTED, "speed_ext_1", w := dense(CORRECTED, "speed_ext_1")),
+            piecewise_schedules(CORRECTED, n)["speed_ext_1"].theta(w),
+        ).min()
+        for n in (1, 3, 6)
+    ]
     assert worst[0] < worst[1] < worst[2]
     # three pieces beat the paper's three levels on the discrete loop
-    paper = phase_margin_deg(resonator_phases(CORRECTED, "speed_ext_1", w),
-                             paper_schedules(CORRECTED)["speed_ext_1"].theta(w))
+    paper = phase_margin_deg(
+        resonator_phases(CORRECTED, "speed_ext_1", w), paper_schedules(CORRECTED)["speed_ext_1"].theta(w)
+    )
     assert worst[1] > paper.min() + 15
 
 
@@ -194,6 +215,7 @@ def test_continuous_model_schedules_on_request():
 
 
 # --- stability over the envelope and gain limits -------------------------------------------------
+
 
 def test_envelope_stable_with_the_auto_schedules_and_the_corrected_preset(auto):
     scan = stability_scan(CORRECTED, auto, *ENVELOPE)
@@ -219,7 +241,9 @@ def test_papers_schedule_with_its_eps_omega_is_unstable_just_above_910_rad_s(aut
     assert bad_rotor.min() > 910 and bad_rotor.max() < 960
     # the rotor resonator alone beside PI at 6000 and 10000 rpm: spectral radius 0.88 and 0.93
     theta = paper_schedules(PAPER)["speed_ext_1"].theta
-    rotor = [ResonatorLoop(PAPER, "speed_ext_1", w).spectral_radius(4800.0, theta(w)) for w in (W6000, W10000)]
+    rotor = [
+        ResonatorLoop(PAPER, "speed_ext_1", w).spectral_radius(4800.0, theta(w)) for w in (W6000, W10000)
+    ]
     assert rotor == pytest.approx([0.880, 0.932], abs=0.002)
     assert stability_scan(PAPER, auto_paper, *ENVELOPE).stable
 
@@ -235,11 +259,20 @@ def test_largest_stable_eps_omega_at_10000_rpm_brackets_the_simulator():
 
 # --- harmonic prediction against the C simulator -------------------------------------------------
 
+
 def simulated(cfg, rotor, schedules, mprc_on, duration=2.0):
     on = 0.0 if mprc_on else math.inf
-    run = mprc.simulate(cfg, Scenario(duration_s=duration, rotor_speed=Profile.constant(rotor),
-                                      speed_compensation_on_s=on, current_compensation_on_s=on, steady_from_s=duration - 1.0),
-                        schedules=schedules)
+    run = mprc.simulate(
+        cfg,
+        Scenario(
+            duration_s=duration,
+            rotor_speed=Profile.constant(rotor),
+            speed_compensation_on_s=on,
+            current_compensation_on_s=on,
+            steady_from_s=duration - 1.0,
+        ),
+        schedules=schedules,
+    )
     m = run.t_s >= duration - 1.0
     return run, m
 
@@ -261,8 +294,17 @@ def fitted(run, m, signal, freqs):
 # fit gives -48 dB). Those are held to a floor of 3% (-30 dB) of the PI amplitude.
 PI_REL, MPRC_REL = 0.045, 0.15
 CASES = {
-    "case 1, rotor at rest": (0.0, [("omega_rad_s", 60.0), ("omega_rad_s", 120.0), ("i_d_A", 60.0),
-                                     ("i_d_A", 120.0), ("i_q_error_A", 60.0), ("i_q_error_A", 120.0)]),
+    "case 1, rotor at rest": (
+        0.0,
+        [
+            ("omega_rad_s", 60.0),
+            ("omega_rad_s", 120.0),
+            ("i_d_A", 60.0),
+            ("i_d_A", 120.0),
+            ("i_q_error_A", 60.0),
+            ("i_q_error_A", 120.0),
+        ],
+    ),
     "case 2, 6000 rpm": (W6000, [("omega_rad_s", 60.0), ("omega_rad_s", W6000), ("i_d_A", W6000)]),
     "case 2, 10000 rpm": (W10000, [("omega_rad_s", 60.0), ("omega_rad_s", W10000), ("i_d_A", W10000)]),
 }
@@ -290,8 +332,16 @@ def test_predicted_time_constant_matches_the_simulated_decay(auto):
     tau = time_constants(CORRECTED, 1.0, W10000, auto)["current_elec_6"]
     assert tau["tau_s"] == pytest.approx(tau["tau_first_order_s"], rel=0.1)
     on = 0.2
-    run = mprc.simulate(CORRECTED, Scenario(duration_s=1.0, rotor_speed=Profile.constant(W10000),
-                                            current_compensation_on_s=on, speed_compensation_on_s=on), schedules=auto)
+    run = mprc.simulate(
+        CORRECTED,
+        Scenario(
+            duration_s=1.0,
+            rotor_speed=Profile.constant(W10000),
+            current_compensation_on_s=on,
+            speed_compensation_on_s=on,
+        ),
+        schedules=auto,
+    )
     freqs, window = [60.0, 120.0, 180.0, 240.0, W10000], 1.2 * 2 * math.pi / 60
     starts = on + np.arange(0.0, 0.35, 0.05)
     amps = []
@@ -307,7 +357,11 @@ def test_simulator_running_the_auto_schedules_suppresses_case_2_by_30_dB(rpm, au
     w = rpm * RPM
     base = dict(duration_s=1.5, rotor_speed=Profile.constant(w), steady_from_s=1.0)
     pi = mprc.simulate(CORRECTED, Scenario(**base))
-    mp = mprc.simulate(CORRECTED, Scenario(**base, speed_compensation_on_s=0.25, current_compensation_on_s=0.25), schedules=auto)
+    mp = mprc.simulate(
+        CORRECTED,
+        Scenario(**base, speed_compensation_on_s=0.25, current_compensation_on_s=0.25),
+        schedules=auto,
+    )
     freqs = [60.0, 120.0, 180.0, 240.0, w]
     before = [h.amplitude for h in pi.harmonics("omega_rad_s", freqs)]
     after = [h.amplitude for h in mp.harmonics("omega_rad_s", freqs)]
@@ -316,6 +370,7 @@ def test_simulator_running_the_auto_schedules_suppresses_case_2_by_30_dB(rpm, au
 
 
 # --- the command line -----------------------------------------------------------------------------
+
 
 @pytest.fixture(scope="module")
 def cli_run(tmp_path_factory):
@@ -326,7 +381,9 @@ def cli_run(tmp_path_factory):
 
     buf = io.StringIO()
     with contextlib.redirect_stdout(buf):
-        code = main(["design", "--preset", "corrected", "--out", str(out), "--json", "--save-schedules", str(saved)])
+        code = main(
+            ["design", "--preset", "corrected", "--out", str(out), "--json", "--save-schedules", str(saved)]
+        )
     return code, json.loads(buf.getvalue()), out, saved
 
 
@@ -342,15 +399,26 @@ def test_cli_writes_figures_and_the_json_keys(cli_run):
     # the default envelope, recorded and stable; 2 of its 120 saturation points saturate, at Omega 1100 rad/s and
     # the two largest gimbal speeds (1.43 and 2 rad/s: README, 17.7 V needed of 16.2 V at 2 rad/s) (a wider
     # envelope: tests/test_design_guard.py)
-    assert summary["envelope"] == {"omega_range_rad_s": [0.1, 2.0], "rotor_range_rad_s": [0.0, 1100.0], "stable": True,
-                                   "worst_spectral_radius": summary["worst"]["spectral_radius"], "saturates": True}
+    assert summary["envelope"] == {
+        "omega_range_rad_s": [0.1, 2.0],
+        "rotor_range_rad_s": [0.0, 1100.0],
+        "stable": True,
+        "worst_spectral_radius": summary["worst"]["spectral_radius"],
+        "saturates": True,
+    }
     sat = summary["saturation"]
     at = np.array(sat["saturates_at"])
     assert summary["saturates"] is True and sat["points"] == at.size == 120 and sat["points_saturating"] == 2
     assert np.array_equal(np.argwhere(at), [[8, 11], [9, 11]]) and sat["Omega_rad_s"][11] == 1100.0
     assert {"omega_rad_s", "Omega_rad_s", "spectral_radius", "margin", "mode"} <= set(summary["worst"])
-    keys = {"frequency_rad_s", "plant_phase_deg", "theta_paper_deg", "theta_auto_deg", "margin_paper_deg",
-            "margin_auto_deg"}
+    keys = {
+        "frequency_rad_s",
+        "plant_phase_deg",
+        "theta_paper_deg",
+        "theta_auto_deg",
+        "margin_paper_deg",
+        "margin_auto_deg",
+    }
     assert list(summary["resonators"]) == list(RESONATORS)
     assert any("speed_mech_60 and speed_ext_1 meet at one frequency" in w for w in summary["warnings"])
     for name in RESONATORS:
@@ -370,8 +438,24 @@ def test_cli_saved_schedules_load_and_run_in_mprc_simulate(cli_run, auto, tmp_pa
     _, _, _, saved = cli_run
     loaded = load_schedules(saved, preset("corrected"))
     assert loaded == auto  # auto_schedules(CORRECTED)
-    code = main(["simulate", "--preset", "corrected", "--controller", "mprc", "--rotor-rpm", "10000",
-                 "--duration", "1.5", "--schedule", str(saved), "--out", str(tmp_path), "--json"])
+    code = main(
+        [
+            "simulate",
+            "--preset",
+            "corrected",
+            "--controller",
+            "mprc",
+            "--rotor-rpm",
+            "10000",
+            "--duration",
+            "1.5",
+            "--schedule",
+            str(saved),
+            "--out",
+            str(tmp_path),
+            "--json",
+        ]
+    )
     assert code == 0
     summary = json.loads(capsys.readouterr().out)
     harmonics = {round(h["frequency_rad_s"]): h["amplitude_rad_s"] for h in summary["speed_harmonics"]}
@@ -382,5 +466,3 @@ def test_cli_rejects_bad_segments(capsys):
     assert main(["design", "--segments", "0"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--segments" in err[0]
-
-

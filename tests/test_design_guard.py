@@ -27,7 +27,13 @@ from mprc.config import load_config, preset
 from mprc.controllers.from_config import v_max_V
 from mprc.units import RPM
 from mprc.sim.scenario import Profile, Scenario
-from mprc.config.schedules import DesignRecord, load_design_record, load_schedules, paper_schedule, save_schedules
+from mprc.config.schedules import (
+    DesignRecord,
+    load_design_record,
+    load_schedules,
+    paper_schedule,
+    save_schedules,
+)
 from mprc.config.bank import names
 
 RESONATORS = names(preset("paper"))
@@ -42,8 +48,15 @@ def corrected():
 
 
 def _peak_voltage_V(cfg, rotor_rpm: float) -> np.ndarray:
-    run = mprc.simulate(cfg, Scenario(duration_s=1.5, rotor_speed=Profile.constant(rotor_rpm * RPM),
-                                      speed_compensation_on_s=0.25, current_compensation_on_s=0.25))
+    run = mprc.simulate(
+        cfg,
+        Scenario(
+            duration_s=1.5,
+            rotor_speed=Profile.constant(rotor_rpm * RPM),
+            speed_compensation_on_s=0.25,
+            current_compensation_on_s=0.25,
+        ),
+    )
     steady = run["t_s"] >= 1.0
     return float(np.hypot(run["u_d_V"][steady], run["u_q_V"][steady]).max())
 
@@ -58,9 +71,13 @@ def test_voltage_need_at_10000_rpm_is_the_simulated_peak_and_fits(corrected):
 def test_20000_rpm_on_the_28_V_bus_saturates_in_the_prediction_and_in_the_simulator(corrected):
     voltage, _ = needed_peaks(corrected, 1.0, 20000 * RPM)
     assert voltage > 2 * v_max_V(corrected)
-    assert _peak_voltage_V(corrected, 20000) == pytest.approx(v_max_V(corrected), rel=1e-9)  # held at the limit
+    assert _peak_voltage_V(corrected, 20000) == pytest.approx(
+        v_max_V(corrected), rel=1e-9
+    )  # held at the limit
     # a 100 V bus holds it
-    assert needed_peaks(corrected.replace({"inverter.V_dc_V": 100.0}), 1.0, 20000 * RPM)[0] < 100.0 / math.sqrt(3)
+    assert needed_peaks(corrected.replace({"inverter.V_dc_V": 100.0}), 1.0, 20000 * RPM)[
+        0
+    ] < 100.0 / math.sqrt(3)
 
 
 def test_design_records_envelope_verdict_and_saturation(tmp_path, capsys, monkeypatch):
@@ -74,8 +91,26 @@ def test_design_records_envelope_verdict_and_saturation(tmp_path, capsys, monkey
 
     monkeypatch.setattr(analysis, "design", recorded)
     saved = tmp_path / "auto.toml"
-    assert cli(["design", "--preset", "corrected", "--omega-max", "1", "--rotor-rpm-max", "20000", "--no-figures",
-                "--json", "--out", str(tmp_path / "out"), "--save-schedules", str(saved)]) == 0
+    assert (
+        cli(
+            [
+                "design",
+                "--preset",
+                "corrected",
+                "--omega-max",
+                "1",
+                "--rotor-rpm-max",
+                "20000",
+                "--no-figures",
+                "--json",
+                "--out",
+                str(tmp_path / "out"),
+                "--save-schedules",
+                str(saved),
+            ]
+        )
+        == 0
+    )
     assert seen == list(STAGES)
     captured = capsys.readouterr()
     summary = json.loads(captured.out)  # nothing but the JSON on stdout
@@ -87,19 +122,25 @@ def test_design_records_envelope_verdict_and_saturation(tmp_path, capsys, monkey
     assert summary["resonators"]["speed_ext_1"]["frequency_rad_s"][-1] == pytest.approx(20000 * RPM)
     assert summary["resonators"]["speed_mech_60"]["frequency_rad_s"][-1] == pytest.approx(60 * 1.0)
     assert summary["scan"]["omega_rad_s"][-1] == pytest.approx(1.0)
-    assert env["stable"] == summary["stable"] and env["worst_spectral_radius"] == summary["worst"]["spectral_radius"]
+    assert (
+        env["stable"] == summary["stable"]
+        and env["worst_spectral_radius"] == summary["worst"]["spectral_radius"]
+    )
     sat = summary["saturation"]
     assert summary["saturates"] is True and env["saturates"] is True
     at = np.array(sat["saturates_at"])
     Omega = np.array(sat["Omega_rad_s"])
     assert Omega[-1] == pytest.approx(20000 * RPM) and at[:, -1].all()  # 20000 rpm saturates at every omega
     assert not at[:, Omega < 9000 * RPM].any()  # up to 9000 rpm nowhere
-    assert sat["points_saturating"] == np.count_nonzero(at) and sat["saturates"] == env["saturates"] == bool(at.any())
+    assert sat["points_saturating"] == np.count_nonzero(at) and sat["saturates"] == env["saturates"] == bool(
+        at.any()
+    )
     assert np.array(summary["scan"]["Omega_rad_s"])[-1] == pytest.approx(20000 * RPM)
     # the schedule file carries the same record, and every reader of the file accepts it
     record = load_design_record(saved)
-    assert record == DesignRecord((0.1, 1.0), tuple(env["rotor_range_rad_s"]), env["stable"],
-                                  env["worst_spectral_radius"], True)
+    assert record == DesignRecord(
+        (0.1, 1.0), tuple(env["rotor_range_rad_s"]), env["stable"], env["worst_spectral_radius"], True
+    )
     assert set(load_schedules(saved, preset("corrected"))) == set(RESONATORS)
     config = tmp_path / "with_design.toml"
     config.write_text(saved.read_text() + "\n[mprc]\neps_Omega = 0.2\n")
@@ -107,12 +148,15 @@ def test_design_records_envelope_verdict_and_saturation(tmp_path, capsys, monkey
     assert load_design_record(config) == record
 
 
-@pytest.mark.parametrize("argv, message", [
-    (["--omega-max", "0.05"], "--omega-max 0.05 is invalid"),
-    (["--omega-max", "60"], "--omega-max 60 is invalid"),
-    (["--rotor-rpm-max", "40000"], "--rotor-rpm-max 40000 is invalid"),
-    (["--rotor-rpm-max", "nan"], "--rotor-rpm-max nan is invalid"),
-])
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--omega-max", "0.05"], "--omega-max 0.05 is invalid"),
+        (["--omega-max", "60"], "--omega-max 60 is invalid"),
+        (["--rotor-rpm-max", "40000"], "--rotor-rpm-max 40000 is invalid"),
+        (["--rotor-rpm-max", "nan"], "--rotor-rpm-max nan is invalid"),
+    ],
+)
 def test_design_bad_envelope_is_one_line_and_exit_code_2(tmp_path, capsys, argv, message):
     assert cli(["design", "--preset", "corrected", "--out", str(tmp_path / "out"), *argv]) == 2
     err = capsys.readouterr().err
@@ -126,9 +170,14 @@ def test_design_record_absent_or_malformed(tmp_path, capsys, omega_range):
     save_schedules({"speed_mech_60": paper_schedule("speed_mech_60")}, plain)
     assert load_design_record(plain) is None
     bad = tmp_path / "bad.toml"
-    bad.write_text(plain.read_text() + f'\n[design]\nomega_range_rad_s = {omega_range}\nrotor_range_rad_s = [0.0, 1.0]\n'
-                   'stable = true\nworst_spectral_radius = 0.9\nsaturates = false\n')
-    assert cli(["export-c", "--preset", "corrected", "--schedule", str(bad), "--out", str(tmp_path / "out")]) == 2
+    bad.write_text(
+        plain.read_text() + f"\n[design]\nomega_range_rad_s = {omega_range}\nrotor_range_rad_s = [0.0, 1.0]\n"
+        "stable = true\nworst_spectral_radius = 0.9\nsaturates = false\n"
+    )
+    assert (
+        cli(["export-c", "--preset", "corrected", "--schedule", str(bad), "--out", str(tmp_path / "out")])
+        == 2
+    )
     err = capsys.readouterr().err
     assert f"omega_range_rad_s = {omega_range} is invalid" in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "out").exists()

@@ -35,9 +35,15 @@ psi_q_Wb = 1e-3
 [[load]]
 order = 2
 T_Nm = 0.05
-""" + "".join(f'\n[[resonator]]\nloop = "{loop}"\nangle = "{angle}"\norder = {order}\n'
-              for loop, angle, order in (("speed", "electrical", 6), ("speed", "mechanical", 72),
-                                         ("speed", "external", 1), ("current", "electrical", 6)))
+""" + "".join(
+    f'\n[[resonator]]\nloop = "{loop}"\nangle = "{angle}"\norder = {order}\n'
+    for loop, angle, order in (
+        ("speed", "electrical", 6),
+        ("speed", "mechanical", 72),
+        ("speed", "external", 1),
+        ("current", "electrical", 6),
+    )
+)
 
 
 def _config(tmp_path):
@@ -49,13 +55,29 @@ def _config(tmp_path):
 def test_the_stability_map_draws_the_configured_coincidences(tmp_path):
     cfg = load_config(_config(tmp_path))
     assert cfg.n_cogging == 72
-    assert [text for _, text in _coincidence_lines(cfg)] == ["$\\Omega$ = 24$\\omega$", "$\\Omega$ = 72$\\omega$"]
+    assert [text for _, text in _coincidence_lines(cfg)] == [
+        "$\\Omega$ = 24$\\omega$",
+        "$\\Omega$ = 72$\\omega$",
+    ]
     assert [text for _, text in _coincidence_lines(preset("paper"))] == ["$\\Omega$ = 60$\\omega$"]
-    worst = {"omega_rad_s": 1.0, "Omega_rad_s": 500.0, "spectral_radius": 0.99, "time_constant_s": 0.1,
-             "frequency_rad_s": 500.0, "mode": "PI", "margin": 0.01}
-    scan = StabilityScan(np.geomspace(0.1, 2, 3), np.linspace(0, 1100, 4), np.full((3, 4), 0.99), True, worst, worst)
-    result = SimpleNamespace(cfg=cfg, scans={"paper": scan}, limits=SimpleNamespace(saturates=np.zeros((1, 1), bool)),
-                             verdicts=lambda: {"paper": envelope_verdict(cfg, scan)})
+    worst = {
+        "omega_rad_s": 1.0,
+        "Omega_rad_s": 500.0,
+        "spectral_radius": 0.99,
+        "time_constant_s": 0.1,
+        "frequency_rad_s": 500.0,
+        "mode": "PI",
+        "margin": 0.01,
+    }
+    scan = StabilityScan(
+        np.geomspace(0.1, 2, 3), np.linspace(0, 1100, 4), np.full((3, 4), 0.99), True, worst, worst
+    )
+    result = SimpleNamespace(
+        cfg=cfg,
+        scans={"paper": scan},
+        limits=SimpleNamespace(saturates=np.zeros((1, 1), bool)),
+        verdicts=lambda: {"paper": envelope_verdict(cfg, scan)},
+    )
     ax = stability_map_figure(result).axes[0]
     legend = [t.get_text() for t in ax.get_legend().get_texts()]
     assert legend == ["$\\Omega$ = 24$\\omega$", "$\\Omega$ = 72$\\omega$"]
@@ -65,8 +87,11 @@ def test_the_stability_map_draws_the_configured_coincidences(tmp_path):
 
 def test_params_describes_the_users_disturbance_rows(tmp_path, capsys):
     assert cli(["params", "--config", str(_config(tmp_path))]) == 0
-    lines = [line for line in capsys.readouterr().out.splitlines()
-             if line.split()[0] in ("cogging", "flux", "load", "rotor_torque", "rotor.JrAr_kgm2")]
+    lines = [
+        line
+        for line in capsys.readouterr().out.splitlines()
+        if line.split()[0] in ("cogging", "flux", "load", "rotor_torque", "rotor.JrAr_kgm2")
+    ]
     assert len(lines) == 5
     for line in lines:
         for paper in ("calibrat", "paper", "Table", "60 omega", "assumed 1%"):

@@ -30,7 +30,10 @@ def test_an_unstable_envelope_exits_1_unless_allowed(tmp_path, capsys):
     assert summary["verdicts"]["paper"]["verdict"] == "unstable" and summary["verdicts"]["paper"]["judged"]
     assert summary["verdicts"]["auto"]["verdict"] == "stable"
     assert (tmp_path / "out" / "summary.json").exists()  # written before the verdict fails the command
-    assert cli(["design", "--preset", "paper", "--no-figures", "--allow-unstable", "--out", str(tmp_path / "b")]) == 0
+    assert (
+        cli(["design", "--preset", "paper", "--no-figures", "--allow-unstable", "--out", str(tmp_path / "b")])
+        == 0
+    )
     assert "envelope, paper schedules: UNSTABLE" in capsys.readouterr().out
 
 
@@ -47,20 +50,50 @@ def test_the_corrected_preset_is_stable_and_a_grid_point_near_the_coincidence_ma
     assert v["time_constant_s"] == pytest.approx(5170, rel=0.01)
     assert v["frequency_rad_s"] == pytest.approx(24.98, abs=0.01)
     assert [m["resonator"] for m in v["meeting"]] == ["speed_ext_1", "speed_mech_60"]
-    assert "MARGINAL" in v["message"] and "speed_ext_1 (25 rad/s) and speed_mech_60 (24.86 rad/s) meet" in v["message"]
-    assert cli(["design", "--preset", "corrected", "--omega-max", "2.45", "--no-figures",
-                "--out", str(tmp_path / "t")]) == 0
+    assert (
+        "MARGINAL" in v["message"]
+        and "speed_ext_1 (25 rad/s) and speed_mech_60 (24.86 rad/s) meet" in v["message"]
+    )
+    assert (
+        cli(
+            [
+                "design",
+                "--preset",
+                "corrected",
+                "--omega-max",
+                "2.45",
+                "--no-figures",
+                "--out",
+                str(tmp_path / "t"),
+            ]
+        )
+        == 0
+    )
     out = capsys.readouterr().out
     assert "envelope, auto schedules: MARGINAL" in out and "warning: auto schedules MARGINAL" in out
-    code, summary, _ = _design_json(capsys, tmp_path, "--preset", "corrected", "--omega-max", "2.45",
-                                    "--set", "mprc.marginal_time_constant_s=1e4")
+    code, summary, _ = _design_json(
+        capsys,
+        tmp_path,
+        "--preset",
+        "corrected",
+        "--omega-max",
+        "2.45",
+        "--set",
+        "mprc.marginal_time_constant_s=1e4",
+    )
     assert summary["verdict"] == "stable"
 
 
 def _scan(rho: float, mode: str = "speed_ext_1") -> StabilityScan:
     T = 1e-3
-    worst = {"omega_rad_s": 1.0, "Omega_rad_s": 61.0, "spectral_radius": rho,
-             "time_constant_s": -T / np.log(rho), "frequency_rad_s": 60.6, "mode": mode}
+    worst = {
+        "omega_rad_s": 1.0,
+        "Omega_rad_s": 61.0,
+        "spectral_radius": rho,
+        "time_constant_s": -T / np.log(rho),
+        "frequency_rad_s": 60.6,
+        "mode": mode,
+    }
     return StabilityScan(np.ones(1), np.ones(1), np.full((1, 1), rho), bool(rho < 1), worst, {})
 
 
@@ -87,8 +120,20 @@ def test_export_c_exports_a_marginal_design_and_says_so(tmp_path, capsys):
     """corrected's slowest mode (tau 19.1 s at omega 2, Omega 125 rad/s) against a 10 s limit: exported
     (exit 0) with a warning on stderr and MARGINAL in the header; with the default limit the header says STABLE."""
     out = tmp_path / "c"
-    assert cli(["export-c", "--preset", "corrected", "--set", "mprc.marginal_time_constant_s=10",
-                "--out", str(out)]) == 0
+    assert (
+        cli(
+            [
+                "export-c",
+                "--preset",
+                "corrected",
+                "--set",
+                "mprc.marginal_time_constant_s=10",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     err = capsys.readouterr().err
     assert "mprc export-c: warning: the design is marginal in its envelope" in err
     assert "speed_ext_1 (125 rad/s) and speed_mech_60 (120 rad/s) meet there" in err
@@ -105,9 +150,19 @@ def test_simulate_warns_where_the_scenario_sits_near_a_coincidence():
     from mprc.sim.scenario import Profile, Scenario
 
     cfg = preset("corrected")
-    near = Scenario(duration_s=1.0, rotor_speed=Profile.constant(61.0), speed_compensation_on_s=0.0, current_compensation_on_s=0.0)
+    near = Scenario(
+        duration_s=1.0,
+        rotor_speed=Profile.constant(61.0),
+        speed_compensation_on_s=0.0,
+        current_compensation_on_s=0.0,
+    )
     (line,) = scenario_warnings(cfg, near, None, True)
     assert line.startswith("the loop is marginal at the scenario's speeds") and "235 s" in line
     assert "speed_ext_1 (61 rad/s) and speed_mech_60 (60 rad/s) meet there" in line
-    apart = Scenario(duration_s=1.0, rotor_speed=Profile.constant(63.0), speed_compensation_on_s=0.0, current_compensation_on_s=0.0)
+    apart = Scenario(
+        duration_s=1.0,
+        rotor_speed=Profile.constant(63.0),
+        speed_compensation_on_s=0.0,
+        current_compensation_on_s=0.0,
+    )
     assert scenario_warnings(cfg, apart, None, True) == []

@@ -26,8 +26,27 @@ ALLOWED_SYSTEM_HEADERS = {"stdint.h", "stddef.h", "stdbool.h", "math.h"}
 #: what the library may leave to the target's libraries: libm (gcc merges sin and cos of one
 #: angle into sincos; expm1, C99, once in mprc_servo_init for the held phasor's decay) and the
 #: copies a compiler may emit for a struct assignment
-ALLOWED_UNDEFINED = {"sin", "cos", "sincos", "sqrt", "sinf", "cosf", "sincosf", "sqrtf", "fabs", "fabsf",
-                     "expm1", "expm1f", "exp", "expf", "floor", "floorf", "memcpy", "memset", "memmove"}
+ALLOWED_UNDEFINED = {
+    "sin",
+    "cos",
+    "sincos",
+    "sqrt",
+    "sinf",
+    "cosf",
+    "sincosf",
+    "sqrtf",
+    "fabs",
+    "fabsf",
+    "expm1",
+    "expm1f",
+    "exp",
+    "expf",
+    "floor",
+    "floorf",
+    "memcpy",
+    "memset",
+    "memmove",
+}
 STRICT = ("-Wall", "-Wextra", "-Wconversion", "-Wshadow", "-Werror")
 
 
@@ -49,7 +68,9 @@ def test_the_source_lists_are_the_folders_and_cmakes():
     """mprc.deploy.c_sources declares the controller's and the simulator's C files once for Python:
     every .c file of core/control/src, of core/sim/src but the host-only layout.c, and CMake's lists."""
     assert sorted(CONTROL_SOURCES) == sorted(p.name for p in (CORE / "control" / "src").glob("*.c"))
-    assert sorted(SIM_SOURCES) == sorted(p.name for p in (CORE / "sim" / "src").glob("*.c") if p.name != "layout.c")
+    assert sorted(SIM_SOURCES) == sorted(
+        p.name for p in (CORE / "sim" / "src").glob("*.c") if p.name != "layout.c"
+    )
     assert _cmake_sources("MPRC_CONTROL_SOURCES", "MPRC_CONTROL_DIR") == list(CONTROL_SOURCES)
     assert _cmake_sources("MPRC_SIM_SOURCES", "MPRC_SIM_DIR") == list(SIM_SOURCES)
     assert control_sources(CORE) == [CORE / "control" / "src" / f for f in CONTROL_SOURCES]
@@ -60,7 +81,7 @@ def test_the_source_lists_are_the_folders_and_cmakes():
 def test_controller_sources_include_only_the_allowed_headers():
     for path in control_sources(CORE) + [CORE / "control" / "include" / "mprc" / h for h in HEADERS]:
         text = path.read_text()
-        system = set(re.findall(r'#\s*include\s*<([^>]+)>', text))
+        system = set(re.findall(r"#\s*include\s*<([^>]+)>", text))
         local = set(re.findall(r'#\s*include\s*"([^"]+)"', text))
         assert system <= ALLOWED_SYSTEM_HEADERS, (path.name, system)
         assert local <= {f"mprc/{h}" for h in HEADERS}, (path.name, local)  # nothing of plant/sim
@@ -85,8 +106,11 @@ def test_mprc_control_builds_under_strict_warnings_and_installs(core_build, cc, 
     # no allocation, no I/O, no clock: the only external symbols are libm's (and memcpy's kin)
     nm = run("nm", "-u", lib).stdout
     undefined = {line.split()[-1] for line in nm.splitlines() if line.strip() and not line.endswith(":")}
-    defined = {line.split()[-1] for line in run("nm", "--defined-only", lib).stdout.splitlines()
-               if re.match(r"^[0-9a-f]+ [TDRB] ", line)}
+    defined = {
+        line.split()[-1]
+        for line in run("nm", "--defined-only", lib).stdout.splitlines()
+        if re.match(r"^[0-9a-f]+ [TDRB] ", line)
+    }
     assert undefined - defined <= ALLOWED_UNDEFINED, undefined - defined
 
 
@@ -95,14 +119,29 @@ def test_the_host_sources_compile_with_clang(use_float):
     """The simulator, the binding tables and the C unit tests (core/sim, core/tests) compile with clang
     at CMake's flags for them: the session's clang builds (tests/conftest.py) build mprc_control alone;
     the gcc builds build and run these."""
-    sources = [CORE / "sim" / "src" / f for f in (*SIM_SOURCES, "layout.c")] + [CORE / "tests" / "test_core.c"]
-    run(compiler("clang"), "-std=c99", "-fsyntax-only", "-Wall", "-Wextra", "-ffp-contract=off",
-        *(["-DMPRC_USE_FLOAT"] if use_float else []), "-I", CORE / "control" / "include",
-        "-I", CORE / "sim" / "include", *sources)
+    sources = [CORE / "sim" / "src" / f for f in (*SIM_SOURCES, "layout.c")] + [
+        CORE / "tests" / "test_core.c"
+    ]
+    run(
+        compiler("clang"),
+        "-std=c99",
+        "-fsyntax-only",
+        "-Wall",
+        "-Wextra",
+        "-ffp-contract=off",
+        *(["-DMPRC_USE_FLOAT"] if use_float else []),
+        "-I",
+        CORE / "control" / "include",
+        "-I",
+        CORE / "sim" / "include",
+        *sources,
+    )
 
 
 @pytest.mark.parametrize("use_float", [False, True], ids=["double", "float"])
-def test_installed_package_serves_cmake_and_pkg_config_consumers(core_build, exported_design, tmp_path, use_float):
+def test_installed_package_serves_cmake_and_pkg_config_consumers(
+    core_build, exported_design, tmp_path, use_float
+):
     prefix = core_build("gcc", "float" if use_float else "double").prefix
     design = exported_design  # export_c(preset("corrected"), ...), once for the session (tests/conftest.py)
     consumer = tmp_path / "consumer"
@@ -110,7 +149,8 @@ def test_installed_package_serves_cmake_and_pkg_config_consumers(core_build, exp
     (consumer / "check.c").write_text(
         '#include <stdio.h>\n#include "mprc_design.h"\nstatic mprc_servo servo;\n'
         'int main(void) { printf("%u %d\\n", (unsigned)sizeof(mprc_real), '
-        '(int)mprc_servo_init(&servo, &mprc_design_params)); return 0; }\n')
+        "(int)mprc_servo_init(&servo, &mprc_design_params)); return 0; }\n"
+    )
     (consumer / "CMakeLists.txt").write_text(
         "cmake_minimum_required(VERSION 3.17)\nproject(consumer C)\n"
         "find_package(mprc 0.1 CONFIG REQUIRED)\n"
@@ -120,7 +160,8 @@ def test_installed_package_serves_cmake_and_pkg_config_consumers(core_build, exp
         f"target_include_directories(example PRIVATE {design})\n"
         "target_compile_definitions(example PRIVATE MPRC_EXAMPLE_HOST)\n"
         "target_compile_options(example PRIVATE -Wall -Wextra -Wconversion -Wshadow -Werror)\n"
-        "target_link_libraries(example PRIVATE mprc::control)\n")
+        "target_link_libraries(example PRIVATE mprc::control)\n"
+    )
     build = tmp_path / "consumer-build"
     run("cmake", "-S", consumer, "-B", build, f"-DCMAKE_PREFIX_PATH={prefix}")
     run("cmake", "--build", build)
@@ -129,7 +170,13 @@ def test_installed_package_serves_cmake_and_pkg_config_consumers(core_build, exp
     assert "resonators on, faults 0" in run(build / "example").stdout
     # pkg-config, relocatable: the prefix is found from the .pc file's folder
     pkg = need("pkg-config", "pkgconf")
-    flags = run(pkg, "--cflags", "--libs", "mprc", env={**os.environ, "PKG_CONFIG_PATH": str(prefix / "lib" / "pkgconfig")}).stdout.split()
+    flags = run(
+        pkg,
+        "--cflags",
+        "--libs",
+        "mprc",
+        env={**os.environ, "PKG_CONFIG_PATH": str(prefix / "lib" / "pkgconfig")},
+    ).stdout.split()
     run("gcc", "-std=c99", *STRICT, "-I", design, consumer / "check.c", *flags, "-o", tmp_path / "check_pc")
     assert run(tmp_path / "check_pc").stdout.split() == [size, "0"]
 
@@ -139,8 +186,21 @@ def _call_graph(tmp: Path, use_float: bool):
     nodes, edges = {}, {}
     for src in control_sources(CORE):
         obj = tmp / src.with_suffix(".o").name
-        run("gcc", "-std=c99", "-O2", "-ffp-contract=off", *(["-DMPRC_USE_FLOAT"] if use_float else []),
-            "-fcallgraph-info=su", "-I", CORE / "control" / "include", "-c", src, "-o", obj, cwd=tmp)
+        run(
+            "gcc",
+            "-std=c99",
+            "-O2",
+            "-ffp-contract=off",
+            *(["-DMPRC_USE_FLOAT"] if use_float else []),
+            "-fcallgraph-info=su",
+            "-I",
+            CORE / "control" / "include",
+            "-c",
+            src,
+            "-o",
+            obj,
+            cwd=tmp,
+        )
         text = obj.with_suffix(".ci").read_text()
         for title, label in re.findall(r'node: \{ title: "([^"]+)" label: "([^"]*)"', text):
             m = re.search(r"(\d+) bytes \(([^)]*)\)", label)
@@ -167,8 +227,10 @@ def test_no_recursion_static_stack_and_worst_case_depth(tmp_path, use_float):
     public = [f for f in nodes if f.startswith("mprc_")]
     worst_case = {f: worst(f) for f in public}
     deepest = max(worst_case.values())
-    print(f"\nworst-case stack ({'float' if use_float else 'double'}, gcc -O2 x86-64, without libm): "
-          + ", ".join(f"{f} {b} B" for f, b in sorted(worst_case.items(), key=lambda kv: -kv[1])[:4]))
+    print(
+        f"\nworst-case stack ({'float' if use_float else 'double'}, gcc -O2 x86-64, without libm): "
+        + ", ".join(f"{f} {b} B" for f, b in sorted(worst_case.items(), key=lambda kv: -kv[1])[:4])
+    )
     assert deepest < 1024, worst_case
 
 
@@ -189,6 +251,7 @@ def test_controller_cost_meets_the_goals_per_tick(capsys, monkeypatch):
         bound.apply_defaults()
         calls.append((bound.arguments, count(*args, **kwargs)))
         return calls[-1][1]
+
     monkeypatch.setattr(controller_cost, "instructions_per_tick", recorded)
     status = controller_cost.main(["--n1", "4000", "--n2", "12000", "--preset-only"])  # as 20000/60000 to 0.1
     out = capsys.readouterr().out

@@ -47,7 +47,7 @@ def _frequencies(rng, n, steps):
     """Frequencies [rad/s] that wander, cross each other, pass w_min and Nyquist and go non-finite."""
     w = np.cumsum(rng.normal(0, 3.0, (steps, n)), axis=0) + rng.uniform(10, 900, n)
     w[steps // 3, 0] = math.nan
-    w[steps // 2:steps // 2 + 10, 1 % n] = w[steps // 2:steps // 2 + 10, 0] + 1.0  # two modes meet
+    w[steps // 2 : steps // 2 + 10, 1 % n] = w[steps // 2 : steps // 2 + 10, 0] + 1.0  # two modes meet
     w[-20:, -1] = 3200.0  # past Nyquist (1 kHz)
     return w
 
@@ -69,8 +69,15 @@ def test_c_eso_with_harmonics_equals_its_twin_bit_for_bit():
 
 
 def test_eso_init_harmonics_refuses_a_count_bandwidth_or_minimum_out_of_range():
-    for n, w_h, w_min, status in ((5, 50.0, 20.0, 6), (-1, 50.0, 20.0, 6), (2, 0.0, 20.0, 3), (2, 50.0, 0.0, 3),
-                                  (2, 3e4, 20.0, 3), (2, math.nan, 20.0, 3), (0, 0.0, 0.0, 0)):
+    for n, w_h, w_min, status in (
+        (5, 50.0, 20.0, 6),
+        (-1, 50.0, 20.0, 6),
+        (2, 0.0, 20.0, 3),
+        (2, 50.0, 0.0, 3),
+        (2, 3e4, 20.0, 3),
+        (2, math.nan, 20.0, 3),
+        (0, 0.0, 0.0, 0),
+    ):
         assert CEso(2500.0, 45.8, 1e-3, n, w_h, w_min).status == status, (n, w_h, w_min)
 
 
@@ -103,7 +110,9 @@ def test_the_estimate_tracks_a_sinusoidal_disturbance_without_lag_and_gao_s_eso_
             u = float(rng.normal(0, 0.1))
             f = 2.0 + amp * math.sin(w * k * ts)
             y = y + ts * (f + b0 * u)
-            f_next = 2.0 + amp * math.sin(w * (k + 1) * ts)  # the model's f at t_{n+1}, which z2 + x estimates
+            f_next = 2.0 + amp * math.sin(
+                w * (k + 1) * ts
+            )  # the model's f at t_{n+1}, which z2 + x estimates
             err.append(o.step(y, u) - f_next)
         errors[n] = np.max(np.abs(err[-500:]))
     assert errors[1] < 1e-10 * amp  # measured 9.5e-13 rad/s^2 (rounding), 500 times below
@@ -112,8 +121,9 @@ def test_the_estimate_tracks_a_sinusoidal_disturbance_without_lag_and_gao_s_eso_
 
 @pytest.mark.parametrize("which", ["bank", "orders"])
 def test_c_servo_with_resonant_terms_equals_its_twin_bit_for_bit(which):
-    cfg = preset("corrected").replace({"eso.harmonics": which, "eso.mechanical_orders": [60, 120],
-                                       "eso.external_orders": [1]})
+    cfg = preset("corrected").replace(
+        {"eso.harmonics": which, "eso.mechanical_orders": [60, 120], "eso.external_orders": [1]}
+    )
     params = controller_params(cfg, method="eso")
     assert len(params.eso.harmonics) == (2 if which == "bank" else 3)
     u = inputs(np.random.default_rng(21), 600)
@@ -126,14 +136,21 @@ def test_c_servo_with_resonant_terms_equals_its_twin_bit_for_bit(which):
 
 
 def test_the_harmonics_field_bad_input():
-    with pytest.raises(ConfigError, match=r"eso.harmonics = 'orders' is invalid with eso.mechanical_orders = \[\]"):
+    with pytest.raises(
+        ConfigError, match=r"eso.harmonics = 'orders' is invalid with eso.mechanical_orders = \[\]"
+    ):
         preset("corrected").replace({"eso.harmonics": "orders"})
-    with pytest.raises(ConfigError, match=r"eso.mechanical_orders = \[60.5\] is invalid: expected integer orders"):
+    with pytest.raises(
+        ConfigError, match=r"eso.mechanical_orders = \[60.5\] is invalid: expected integer orders"
+    ):
         preset("corrected").replace({"eso.mechanical_orders": [60.5]})
     with pytest.raises(ConfigError, match=r"hold 5 orders: expected at most 4"):
         preset("corrected").replace({"eso.mechanical_orders": [1, 2, 3], "eso.external_orders": [1, 2]})
     assert eso_harmonics(preset("corrected")) == ()  # none by default: every earlier result unchanged
-    assert eso_harmonics(preset("corrected").replace({"eso.harmonics": "bank"})) == (("mechanical", 60), ("external", 1))
+    assert eso_harmonics(preset("corrected").replace({"eso.harmonics": "bank"})) == (
+        ("mechanical", 60),
+        ("external", 1),
+    )
 
 
 def test_the_switch_to_the_eso_law_is_bumpless():
@@ -144,17 +161,21 @@ def test_the_switch_to_the_eso_law_is_bumpless():
     # with the estimate's constant part shifted instead, as first built, 0.425 A), and the law does take
     # over (up to 0.36 A from the PI's command over those 20 samples).
     cfg = preset("corrected").replace({"eso.harmonics": "bank"})
-    base = dict(duration_s=0.4, speed_ref=Profile.constant(1.0), rotor_speed=Profile.constant(10000 * RPM),
-                current_compensation_on_s=math.inf)
+    base = dict(
+        duration_s=0.4,
+        speed_ref=Profile.constant(1.0),
+        rotor_speed=Profile.constant(10000 * RPM),
+        current_compensation_on_s=math.inf,
+    )
     r = mprc.simulate(cfg, Scenario(**base, speed_compensation_on_s=0.25, method="eso"))
     p = mprc.simulate(cfg, Scenario(**base, speed_compensation_on_s=math.inf, method="mprc"))
     idx = np.arange(0, len(r.t_s), round(cfg.T_speed_s / cfg.T_current_s))
     iq, iq_pi = r["i_q_ref_A"][idx], p["i_q_ref_A"][idx]
     k = int(np.argmax(r.t_s[idx] >= 0.25))
-    assert np.array_equal(iq[:k + 1], iq_pi[:k + 1])
-    before = np.max(np.abs(np.diff(iq[k - 100:k])))
-    assert np.max(np.abs(np.diff(iq[k:k + 20]))) <= before
-    assert np.max(np.abs(iq[k + 1:k + 21] - iq_pi[k + 1:k + 21])) > 0.1
+    assert np.array_equal(iq[: k + 1], iq_pi[: k + 1])
+    before = np.max(np.abs(np.diff(iq[k - 100 : k])))
+    assert np.max(np.abs(np.diff(iq[k : k + 20]))) <= before
+    assert np.max(np.abs(iq[k + 1 : k + 21] - iq_pi[k + 1 : k + 21])) > 0.1
 
 
 def test_the_margin_with_the_resonant_terms_holds_on_the_discrete_loop_and_in_the_simulator():
@@ -165,8 +186,9 @@ def test_the_margin_with_the_resonant_terms_holds_on_the_discrete_loop_and_in_th
     # (measured); tolerances 1e-4 and 1e-3 deg. The crossover lies between the two sines.
     from mprc.analysis.alternatives import eso_loop, eso_loop_parts
 
-    cfg = preset("corrected").replace({"eso.harmonics": "bank", "cogging": [], "flux": [], "load": [],
-                                       "rotor.JrAr_kgm2": 0.0})
+    cfg = preset("corrected").replace(
+        {"eso.harmonics": "bank", "cogging": [], "flux": [], "load": [], "rotor.JrAr_kgm2": 0.0}
+    )
     rotor = 10000 * RPM
     e = eso_loop(cfg, 1.0, rotor_speed_rad_s=rotor)
     assert e.stable and e.phase_margin_deg >= 30.0 and e.harmonics_rad_s == pytest.approx((60.0, rotor))
@@ -183,10 +205,17 @@ def test_a_command_that_comes_out_non_finite_is_held_and_raises_the_fault():
     """Review finding: four terms crowded near Nyquist (orders 60, 120 and Omega, 2 Omega at 20 rad/s and
     10000 rpm) overflow the float observer; its NaN passed the speed task's clamp into iq_ref. Now the
     command is held and MPRC_FAULT_SPEED_STATE raised (sticky), in C as in the twin."""
-    cfg = preset("corrected").replace({"eso.harmonics": "orders", "eso.mechanical_orders": [60, 120],
-                                       "eso.external_orders": [1, 2]})
-    sc = Scenario(duration_s=0.5, method="eso", speed_ref=Profile.constant(20.0),
-                  rotor_speed=Profile.constant(10000 * RPM), speed_compensation_on_s=0.25, current_compensation_on_s=0.25)
+    cfg = preset("corrected").replace(
+        {"eso.harmonics": "orders", "eso.mechanical_orders": [60, 120], "eso.external_orders": [1, 2]}
+    )
+    sc = Scenario(
+        duration_s=0.5,
+        method="eso",
+        speed_ref=Profile.constant(20.0),
+        rotor_speed=Profile.constant(10000 * RPM),
+        speed_compensation_on_s=0.25,
+        current_compensation_on_s=0.25,
+    )
     r = mprc.simulate(cfg, sc, precision="float")
     assert np.all(np.isfinite(r["i_q_ref_A"]))
     assert r.summary([60.0])["faults"] == ["non-finite speed command (a controller state overflowed)"]
@@ -209,7 +238,10 @@ def test_switching_the_eso_off_and_on_again_equals_the_twin_bit_for_bit(w_c, har
     cfg = preset("corrected").replace({"eso.controller_bandwidth_rad_s": w_c, "eso.harmonics": harmonics})
     params = controller_params(cfg, method="eso")
     u = inputs(np.random.default_rng(5), 600)
-    toggled = lambda k: (k >= 20, k >= 40 and (k // 37) % 2 == 0)
+
+    def toggled(k):
+        return k >= 20, k >= 40 and (k // 37) % 2 == 0
+
     c_out, py_out = drive(CServo(params), u, 600, toggled), drive(Servo(params), u, 600, toggled)
     assert np.all(np.isfinite(c_out)) and np.array_equal(c_out, py_out)
     always = drive(Servo(params), u, 600)
@@ -229,8 +261,19 @@ def test_design_refuses_resonant_terms_so_crowded_that_the_observer_s_poles_move
         moved = (e.observer_radius - e.observer_placed_radius) / (1 - e.observer_placed_radius)
         assert e.stable and e.observer_well_placed == placed, (changes, moved)
         assert (moved < OBSERVER_SLACK / 10) if placed else (moved > 3 * OBSERVER_SLACK), moved
-    argv = ["design", "--controller", "eso", "--set", "eso.harmonics=orders", "--set", "eso.mechanical_orders=[60,120]",
-            "--set", "eso.external_orders=[1,2]", "--out", str(tmp_path)]
+    argv = [
+        "design",
+        "--controller",
+        "eso",
+        "--set",
+        "eso.harmonics=orders",
+        "--set",
+        "eso.mechanical_orders=[60,120]",
+        "--set",
+        "eso.external_orders=[1,2]",
+        "--out",
+        str(tmp_path),
+    ]
     assert cli(argv) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "eso.harmonics = 'orders' crowds the observer's resonant terms" in err[0], err

@@ -13,7 +13,9 @@ EXAMPLES = sorted((ROOT / "examples").glob("*.py"))
 
 def readme_quotes(stem: str) -> list[str]:
     """The decimal numbers of the README's bullet for examples/<stem>.py, in order."""
-    bullet = re.search(rf"^- `{re.escape(stem)}\.py`: (.*?)(?=^- `|^$)", (ROOT / "README.md").read_text(), re.M | re.S)
+    bullet = re.search(
+        rf"^- `{re.escape(stem)}\.py`: (.*?)(?=^- `|^$)", (ROOT / "README.md").read_text(), re.M | re.S
+    )
     assert bullet, f"README.md has no bullet for examples/{stem}.py"
     return re.findall(r"-?\d+\.\d+", bullet[1])
 
@@ -35,8 +37,11 @@ def _robustness(out, ns):  # "all settled", and the least suppression of either 
 
 #: example -> what it printed, as the README's bullet for it quotes it (the examples not listed
 #: here have no number in their bullet)
-PRINTED = {"01_ripple_pi_against_mprc": _ripple, "03_tune_eps_for_the_rotor_speed": _eps_range,
-           "05_robustness_sweep": _robustness}
+PRINTED = {
+    "01_ripple_pi_against_mprc": _ripple,
+    "03_tune_eps_for_the_rotor_speed": _eps_range,
+    "05_robustness_sweep": _robustness,
+}
 
 
 def test_there_are_examples():
@@ -63,8 +68,9 @@ def test_an_example_run_as_a_notebook_shows_its_figure(tmp_path):
     import nbclient
 
     notebook = jupytext.read(EXAMPLES[0].with_name("01_ripple_pi_against_mprc.py"))
-    nbclient.NotebookClient(notebook, timeout=120, kernel_name="python3",
-                            resources={"metadata": {"path": str(tmp_path)}}).execute()  # raises on an error
+    nbclient.NotebookClient(
+        notebook, timeout=120, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}}
+    ).execute()  # raises on an error
     outputs = [o for cell in notebook.cells if cell.cell_type == "code" for o in cell.outputs]
     assert not [o for o in outputs if o.output_type == "error"]
     images = [o for o in outputs if "image/png" in o.get("data", {})]

@@ -37,15 +37,32 @@ RESONATORS = names(preset("paper"))
 ROOT = Path(__file__).resolve().parents[1]
 CORE = ROOT / "core"
 ROTOR = 10000 * RPM
-CASE_2 = Scenario(duration_s=1.5, rotor_speed=Profile.constant(ROTOR), speed_compensation_on_s=0.25,
-                  current_compensation_on_s=0.25)
+CASE_2 = Scenario(
+    duration_s=1.5,
+    rotor_speed=Profile.constant(ROTOR),
+    speed_compensation_on_s=0.25,
+    current_compensation_on_s=0.25,
+)
 #: float build against the double design, max |omega_float - omega_double| over the run [rad/s]
 #: (measured 1.06e-7: float32 round-off of the controller, held by the loop; the ripple is ~1e-4)
 FLOAT_TOL_RAD_S = 3e-7
 CHANNELS = ("t_s", "omega_rad_s", "theta_rad", "i_d_A", "i_q_A", "u_d_V", "u_q_V", "i_q_ref_A")
-SERVO_FIELDS = ("ts_current_s", "ts_speed_s", "kp_current_V_per_A", "ki_current_V_per_As",
-                "kp_speed_As_per_rad", "ki_speed_A_per_rad", "v_max_V", "iq_max_A", "pole_pairs", "hold_decay_s",
-                "current_form", "speed_form", "n_resonators", "resonator")
+SERVO_FIELDS = (
+    "ts_current_s",
+    "ts_speed_s",
+    "kp_current_V_per_A",
+    "ki_current_V_per_As",
+    "kp_speed_As_per_rad",
+    "ki_speed_A_per_rad",
+    "v_max_V",
+    "iq_max_A",
+    "pole_pairs",
+    "hold_decay_s",
+    "current_form",
+    "speed_form",
+    "n_resonators",
+    "resonator",
+)
 
 
 def run(*cmd, **kw):
@@ -81,10 +98,22 @@ def bench(libraries, tmp_path_factory):
             objects[precision] = []
             for src in ("plant.c", "sim.c"):
                 obj = folder / f"{Path(src).stem}_{precision}.o"
-                run("cc", *BENCH_FLAGS, *(["-DMPRC_USE_FLOAT"] if precision == "float" else []), "-I", include,
-                    "-I", libraries[precision] / "include", "-c", CORE / "sim" / "src" / src, "-o", obj)
+                run(
+                    "cc",
+                    *BENCH_FLAGS,
+                    *(["-DMPRC_USE_FLOAT"] if precision == "float" else []),
+                    "-I",
+                    include,
+                    "-I",
+                    libraries[precision] / "include",
+                    "-c",
+                    CORE / "sim" / "src" / src,
+                    "-o",
+                    obj,
+                )
                 objects[precision].append(obj)
         return include, objects[precision]
+
     return get
 
 
@@ -93,9 +122,25 @@ def build_testbench(folder: Path, prefix: Path, precision: str, bench) -> Path:
     against ``prefix``'s library, with the plant and the kernel of ``bench(precision)``."""
     include, objects = bench(precision)
     exe = folder / "testbench"
-    run("cc", *BENCH_FLAGS, *(["-DMPRC_USE_FLOAT"] if precision == "float" else []),
-        "-I", folder, "-I", include, "-I", prefix / "include", folder / "testbench.c", *objects,
-        "-L", prefix / "lib", "-lmprc_control", "-lm", "-o", exe)
+    run(
+        "cc",
+        *BENCH_FLAGS,
+        *(["-DMPRC_USE_FLOAT"] if precision == "float" else []),
+        "-I",
+        folder,
+        "-I",
+        include,
+        "-I",
+        prefix / "include",
+        folder / "testbench.c",
+        *objects,
+        "-L",
+        prefix / "lib",
+        "-lmprc_control",
+        "-lm",
+        "-o",
+        exe,
+    )
     return exe
 
 
@@ -157,12 +202,21 @@ def test_exported_48_point_interpolated_schedules_reproduce_the_simulation(libra
     """Full-size interpolated tables (the form automatic schedules take) survive the export."""
     cfg = preset("corrected")
     w = np.concatenate([[0.0], np.geomspace(5.0, 1500.0, 47)])
-    schedules = {name: Schedule(tuple(w * (2 if name == "current_elec_12" else 1)),
-                                tuple(-1.5 + 1.4 * np.tanh(w / 400.0) + 0.01 * i), interpolate=True)
-                 for i, name in enumerate(RESONATORS)}
-    scenario = Scenario(duration_s=0.4, speed_ref=Profile.ramps([(0, 0.5), (0.4, 3.0)]),
-                        rotor_speed=Profile.ramps([(0, 300.0), (0.4, 1000.0)]), speed_compensation_on_s=0.05,
-                        current_compensation_on_s=0.05)
+    schedules = {
+        name: Schedule(
+            tuple(w * (2 if name == "current_elec_12" else 1)),
+            tuple(-1.5 + 1.4 * np.tanh(w / 400.0) + 0.01 * i),
+            interpolate=True,
+        )
+        for i, name in enumerate(RESONATORS)
+    }
+    scenario = Scenario(
+        duration_s=0.4,
+        speed_ref=Profile.ramps([(0, 0.5), (0.4, 3.0)]),
+        rotor_speed=Profile.ramps([(0, 300.0), (0.4, 1000.0)]),
+        speed_compensation_on_s=0.05,
+        current_compensation_on_s=0.05,
+    )
     export_c(cfg, tmp_path, schedules, origin="tests/test_export_c.py")
     write_testbench(cfg, scenario, tmp_path)
     header = (tmp_path / "mprc_design.h").read_text()
@@ -174,12 +228,18 @@ def test_exported_48_point_interpolated_schedules_reproduce_the_simulation(libra
 
 
 @pytest.mark.parametrize("current_form,speed_form", [("tustin", "forward"), ("forward", "tustin")])
-def test_exported_pi_forms_reproduce_the_simulation_to_the_bit(libraries, bench, tmp_path, monkeypatch, current_form,
-                                                               speed_form):
+def test_exported_pi_forms_reproduce_the_simulation_to_the_bit(
+    libraries, bench, tmp_path, monkeypatch, current_form, speed_form
+):
     """The PI forms survive the export: the header names them and the run equals mprc.simulate."""
     cfg = preset("corrected").replace({"current.form": current_form, "speed.form": speed_form})
-    scenario = Scenario(duration_s=0.3, speed_ref=Profile.ramps([(0, 0.5), (0.3, 1.5)]),
-                        rotor_speed=Profile.constant(ROTOR), speed_compensation_on_s=0.05, current_compensation_on_s=0.05)
+    scenario = Scenario(
+        duration_s=0.3,
+        speed_ref=Profile.ramps([(0, 0.5), (0.3, 1.5)]),
+        rotor_speed=Profile.constant(ROTOR),
+        speed_compensation_on_s=0.05,
+        current_compensation_on_s=0.05,
+    )
     # the envelope guard follows the forms: forward Euler in either loop leaves eps_Omega = 0.2
     # unstable somewhere in the envelope (tests/test_pi_forms.py), so the export must be forced. The two
     # exports of this one design make one envelope scan (0.46 CPU-s), which both see
@@ -190,11 +250,16 @@ def test_exported_pi_forms_reproduce_the_simulation_to_the_bit(libraries, bench,
         if not scans:
             scans.append(scan(*args, **kwargs))
         return scans[0]
+
     monkeypatch.setattr(mprc.deploy.export_c, "envelope_scan", scan_once)
     with pytest.raises(mprc.errors.InputError, match="unstable in its envelope"):
         export_c(cfg, tmp_path / "refused", origin="tests/test_export_c.py")
     export_c(cfg, tmp_path, origin="tests/test_export_c.py", allow_unstable=True)
-    assert len(scans) == 1 and not scans[0].stable and "_ENVELOPE_STABLE 0 " in (tmp_path / "mprc_design.h").read_text()
+    assert (
+        len(scans) == 1
+        and not scans[0].stable
+        and "_ENVELOPE_STABLE 0 " in (tmp_path / "mprc_design.h").read_text()
+    )
     write_testbench(cfg, scenario, tmp_path)
     exe = build_testbench(tmp_path, libraries["double"], "double", bench)
     header = (tmp_path / "mprc_design.h").read_text()
@@ -209,6 +274,7 @@ def test_exported_pi_forms_reproduce_the_simulation_to_the_bit(libraries, bench,
 
 # ---- the generated files ------------------------------------------------------------------------
 
+
 def test_cli_writes_the_header_and_main_with_every_value_and_its_source(tmp_path):
     assert cli(["export-c", "--preset", "corrected", "--out", str(tmp_path)]) == 0
     header = (tmp_path / "mprc_design.h").read_text()
@@ -222,7 +288,8 @@ def test_cli_writes_the_header_and_main_with_every_value_and_its_source(tmp_path
             assert lines[i - 1].rstrip().endswith("*/"), line
     assert "current.K_p_V_per_A = 38: K_qp = K_dp, current PI proportional gain [V/A] (Table 2)" in header
     assert "mprc.eps_Omega = 0.2 [set by this design; the paper preset has 0.6]" in " ".join(
-        line.strip(" /*") for line in header.splitlines())  # the comments' text, unwrapped
+        line.strip(" /*") for line in header.splitlines()
+    )  # the comments' text, unwrapped
     assert "derived: inverter.V_dc_V / sqrt(3)" in header
     assert "paper eq. (36)" in header and "paper eq. (34)" in header
     assert "preset corrected" in header
@@ -238,33 +305,80 @@ def example_designs(exported_design, tmp_path_factory):
     (tests/conftest.py's session export), gimbal_b the paper's gains (unstable at 910-955 rad/s, exported
     with allow_unstable) with a 3-tick speed delay, for the example's delayed branch too."""
     gimbal_b = tmp_path_factory.mktemp("gimbal_b")
-    export_c(preset("paper").replace({"sampling.speed_delay_ticks": 3}), gimbal_b, name="gimbal_b", allow_unstable=True)
+    export_c(
+        preset("paper").replace({"sampling.speed_delay_ticks": 3}),
+        gimbal_b,
+        name="gimbal_b",
+        allow_unstable=True,
+    )
     return {"mprc_design": exported_design, "gimbal_b": gimbal_b}
 
 
 @pytest.mark.parametrize("cc", ["gcc", "clang"])
 @pytest.mark.parametrize("use_float", [False, True], ids=["double", "float"])
-def test_exported_files_compile_cleanly_and_the_example_runs(libraries, example_designs, tmp_path, cc, use_float):
+def test_exported_files_compile_cleanly_and_the_example_runs(
+    libraries, example_designs, tmp_path, cc, use_float
+):
     cc = compiler(cc)
     prefix = libraries["float" if use_float else "double"]
     for name, out in example_designs.items():
         exe = tmp_path / f"example_{name}"
-        run(cc, "-std=c99", "-Wall", "-Wextra", "-Wconversion", "-Wshadow", "-Wpedantic", "-Wdouble-promotion",
-            "-Werror", "-O2", *(["-DMPRC_USE_FLOAT"] if use_float else []), "-DMPRC_EXAMPLE_HOST",
-            "-I", out, "-I", prefix / "include", out / "main.c", "-L", prefix / "lib", "-lmprc_control", "-lm",
-            "-o", exe)
+        run(
+            cc,
+            "-std=c99",
+            "-Wall",
+            "-Wextra",
+            "-Wconversion",
+            "-Wshadow",
+            "-Wpedantic",
+            "-Wdouble-promotion",
+            "-Werror",
+            "-O2",
+            *(["-DMPRC_USE_FLOAT"] if use_float else []),
+            "-DMPRC_EXAMPLE_HOST",
+            "-I",
+            out,
+            "-I",
+            prefix / "include",
+            out / "main.c",
+            "-L",
+            prefix / "lib",
+            "-lmprc_control",
+            "-lm",
+            "-o",
+            exe,
+        )
         assert "resonators on, faults 0" in run(exe).stdout
 
 
 @pytest.mark.parametrize("design_float", [False, True], ids=["double-design", "float-design"])
-def test_a_design_built_for_the_other_precision_fails_to_link(libraries, exported_design, tmp_path, design_float):
+def test_a_design_built_for_the_other_precision_fails_to_link(
+    libraries, exported_design, tmp_path, design_float
+):
     """main.c compiled in one precision against the library of the other: an undefined reference to
     the precision's link names (MPRC_SYMBOL), never a binary that reads doubles as floats."""
     prefix = libraries["double" if design_float else "float"]
-    result = subprocess.run(["cc", "-std=c99", *(["-DMPRC_USE_FLOAT"] if design_float else []), "-DMPRC_EXAMPLE_HOST",
-                             "-I", str(exported_design), "-I", str(prefix / "include"), str(exported_design / "main.c"),
-                             "-L", str(prefix / "lib"), "-lmprc_control", "-lm", "-o", str(tmp_path / "example")],
-                            capture_output=True, text=True)
+    result = subprocess.run(
+        [
+            "cc",
+            "-std=c99",
+            *(["-DMPRC_USE_FLOAT"] if design_float else []),
+            "-DMPRC_EXAMPLE_HOST",
+            "-I",
+            str(exported_design),
+            "-I",
+            str(prefix / "include"),
+            str(exported_design / "main.c"),
+            "-L",
+            str(prefix / "lib"),
+            "-lmprc_control",
+            "-lm",
+            "-o",
+            str(tmp_path / "example"),
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert result.returncode != 0 and not (tmp_path / "example").exists()
     assert f"mprc_servo_init_{'f32' if design_float else 'f64'}" in result.stderr, result.stderr
 
@@ -274,15 +388,18 @@ def test_the_exported_files_reference_only_files_that_exist(exported_design):
         names = set(re.findall(r"(?<![<\w/.-])[\w/.-]+\.(?:c|h|md)\b", path.read_text()))  # not <stdint.h>
         assert names, path
         for name in names:
-            assert any((folder / name).is_file() for folder in (exported_design, CORE / "control" / "include", ROOT)), (
-                path.name, name)
+            assert any(
+                (folder / name).is_file() for folder in (exported_design, CORE / "control" / "include", ROOT)
+            ), (path.name, name)
 
 
 def test_the_readme_compile_line_builds_the_exported_main(libraries, exported_design, tmp_path):
     """The README's line that builds firmware/main.c, run as written against the installed library
     (its /opt/mprc and firmware/ replaced by this test's folders, a copy of the session's export of the
     corrected preset), in both precisions."""
-    line = next(x for x in (ROOT / "README.md").read_text().splitlines() if x.startswith("cc ") and "main.c" in x)
+    line = next(
+        x for x in (ROOT / "README.md").read_text().splitlines() if x.startswith("cc ") and "main.c" in x
+    )
     for precision, prefix in libraries.items():
         folder = tmp_path / precision / "firmware"
         shutil.copytree(exported_design, folder)
@@ -297,8 +414,21 @@ def test_schedule_file_and_its_sources(tmp_path):
     save_schedules(custom, path)
     out = tmp_path / "out"
     # this made-up rotor schedule is unstable at 925 rad/s: the guard is tested in test_design_guard.py
-    assert cli(["export-c", "--preset", "corrected", "--schedule", str(path), "--out", str(out),
-                "--allow-unstable"]) == 0
+    assert (
+        cli(
+            [
+                "export-c",
+                "--preset",
+                "corrected",
+                "--schedule",
+                str(path),
+                "--out",
+                str(out),
+                "--allow-unstable",
+            ]
+        )
+        == 0
+    )
     header = (out / "mprc_design.h").read_text()
     assert "speed_ext_1: schedule file sched.toml; linear between points" in header
     assert "MPRC_DESIGN_R(0.25)" in header and "paper eq. (34)" in header  # the others stay the paper's
@@ -318,18 +448,25 @@ def test_schedule_auto_exports_the_automatic_schedules(tmp_path, monkeypatch):
         return s
 
     monkeypatch.setattr(mprc.analysis.auto_schedule, "auto_schedules", fake)
-    assert cli(["export-c", "--preset", "corrected", "--schedule", "auto", "--out", str(out),
-                "--allow-unstable"]) == 0  # the stand-in's speed_mech_60 phase is unstable
+    assert (
+        cli(
+            ["export-c", "--preset", "corrected", "--schedule", "auto", "--out", str(out), "--allow-unstable"]
+        )
+        == 0
+    )  # the stand-in's speed_mech_60 phase is unstable
     header = (out / "mprc_design.h").read_text()
     assert len(calls) == 1 and calls[0] == preset("corrected")
     assert "speed_mech_60: automatic schedules" in header and "MPRC_DESIGN_R(0.125)" in header
 
 
-@pytest.mark.parametrize("argv, message", [
-    (["--name", "1bad"], "--name '1bad' is invalid"),
-    (["--schedule", "missing.toml"], "does not exist"),
-    (["--set", "mprc.eps_i=-1"], "mprc.eps_i"),
-])
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--name", "1bad"], "--name '1bad' is invalid"),
+        (["--schedule", "missing.toml"], "does not exist"),
+        (["--set", "mprc.eps_i=-1"], "mprc.eps_i"),
+    ],
+)
 def test_bad_input_is_one_line_and_exit_code_2(tmp_path, capsys, argv, message):
     assert cli(["export-c", "--out", str(tmp_path / "out"), *argv]) == 2
     err = capsys.readouterr().err
@@ -337,8 +474,14 @@ def test_bad_input_is_one_line_and_exit_code_2(tmp_path, capsys, argv, message):
 
 
 def test_header_of_a_config_without_limit_or_d_axis():
-    cfg = preset("paper").replace({"inverter.limit": False, "resonator[1].axes": "q", "resonator[2].axes": "q",
-                                   "resonator": [r for r in preset("paper")["resonator"] if r["order"] != 60]})
+    cfg = preset("paper").replace(
+        {
+            "inverter.limit": False,
+            "resonator[1].axes": "q",
+            "resonator[2].axes": "q",
+            "resonator": [r for r in preset("paper")["resonator"] if r["order"] != 60],
+        }
+    )
     header = design_header(cfg)
     assert ".v_max_V = MPRC_DESIGN_R(0.0)," in header and "no voltage limit" in header
     assert ".n_resonators = 3," in header and header.count(".axes = MPRC_AXIS_Q,") == 2

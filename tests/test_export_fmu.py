@@ -47,14 +47,20 @@ TI = CFG.T_current_s
 REL_TOL = 1e-12
 #: case -> (speed reference, MPRC on [s], initial speed [rad/s], duration [s]): the paper's switch-on
 #: times, run 50 ms past them
-CASES = {"case2": (Profile.constant(1.0), 0.25, 1.0, 0.30), "case4": (Profile.sinusoid(1.0, 3.0), 0.5, 0.0, 0.55)}
+CASES = {
+    "case2": (Profile.constant(1.0), 0.25, 1.0, 0.30),
+    "case4": (Profile.sinusoid(1.0, 3.0), 0.5, 0.0, 0.55),
+}
 #: the same cases for the controller-plant master (20 Python steps a millisecond), switched on earlier. Each
 #: still runs every code path of the full case: the speed task (100 and 200 speed periods), the voltage limit
 #: (case 2: 11 ticks at V_dc/sqrt(3) from 16 ms on, all under PI alone as the full case's 46; case 4: 30 ticks,
 #: 2 of them after the switch-on), the resonators' switch-on and 50 and 100 ms with all of them on, and in
 #: case 4 the speed through zero (at 0.17 s, the friction's sign) with the resonators on; the speed PI's
 #: current limit (3 A) is reached in no case (1.38 and 1.62 A at most), full or short
-MASTER_CASES = {"case2": (Profile.constant(1.0), 0.05, 1.0, 0.10), "case4": (Profile.sinusoid(1.0, 3.0), 0.10, 0.0, 0.20)}
+MASTER_CASES = {
+    "case2": (Profile.constant(1.0), 0.05, 1.0, 0.10),
+    "case4": (Profile.sinusoid(1.0, 3.0), 0.10, 0.0, 0.20),
+}
 STATES = ("omega_rad_s", "theta_rad", "i_d_A", "i_q_A", "rotor_angle_rad")
 
 
@@ -72,6 +78,7 @@ class SharedFMUs:
 
         key = kind, fmi, precision
         if key not in self.built:
+
             def scan_once(cfg, schedules, record, allow_unstable):
                 assert cfg is CFG and schedules is None and record is None
                 if self._scan is None:
@@ -81,12 +88,19 @@ class SharedFMUs:
             def recorded_compile(*args, **kwargs):
                 self.commands[key] = compile_binary(*args, **kwargs)
                 return self.commands[key]
+
             checked_scan, compile_binary = export.checked_scan, export.compile_binary
             with pytest.MonkeyPatch.context() as mp:
                 mp.setattr(export, "checked_scan", scan_once)
                 mp.setattr(export, "compile_binary", recorded_compile)
-                self.built[key] = export_fmu(CFG, kind, fmi, self.root / f"{kind}-{fmi}-{precision}.fmu",
-                                             precision=precision, origin="tests/test_export_fmu.py")
+                self.built[key] = export_fmu(
+                    CFG,
+                    kind,
+                    fmi,
+                    self.root / f"{kind}-{fmi}-{precision}.fmu",
+                    precision=precision,
+                    origin="tests/test_export_fmu.py",
+                )
         return self.built[key]
 
 
@@ -102,27 +116,45 @@ def rel(a, b) -> float:
 def reference(case, cfg=CFG, precision="double", schedules=None):
     """mprc.simulate on ``case`` (a `CASES` or `MASTER_CASES` entry)."""
     ref, on, _, duration = case
-    sc = Scenario(duration_s=duration, speed_ref=ref, rotor_speed=Profile.constant(ROTOR),
-                  speed_compensation_on_s=on, current_compensation_on_s=on)
+    sc = Scenario(
+        duration_s=duration,
+        speed_ref=ref,
+        rotor_speed=Profile.constant(ROTOR),
+        speed_compensation_on_s=on,
+        current_compensation_on_s=on,
+    )
     return mprc.simulate(cfg, sc, precision=precision, schedules=schedules)
 
 
 def start_values(case, cfg=CFG, **extra):
     _, on, w0, _ = case
     ss = steady_state(cfg, w0)
-    return {"initial.i_q_A": ss.i_q_A, "initial.u_d_V": ss.u_d_V, "initial.u_q_V": ss.u_q_V,
-            "current_compensation_on_s": on, "speed_compensation_on_s": on, **extra}
+    return {
+        "initial.i_q_A": ss.i_q_A,
+        "initial.u_d_V": ss.u_d_V,
+        "initial.u_q_V": ss.u_q_V,
+        "current_compensation_on_s": on,
+        "speed_compensation_on_s": on,
+        **extra,
+    }
 
 
 def closed_loop_run(path, case, cfg=CFG, **extra):
     """The closed-loop FMU under fmpy.simulate_fmu, 1 ms communication step; -> (result, ticks)."""
     ref, on, w0, duration = case
     t = np.arange(int(round(duration / 1e-3)) + 1) * (CFG.speed_divider * TI)
-    signals = np.zeros(t.size, dtype=[("time", float), ("omega_ref_rad_s", float), ("rotor_speed_rad_s", float)])
+    signals = np.zeros(
+        t.size, dtype=[("time", float), ("omega_ref_rad_s", float), ("rotor_speed_rad_s", float)]
+    )
     signals["time"], signals["omega_ref_rad_s"], signals["rotor_speed_rad_s"] = t, ref(t), ROTOR
-    res = simulate_fmu(str(path), stop_time=duration, output_interval=1e-3, input=signals,
-                       start_values={"initial.omega_rad_s": w0, **start_values(case, cfg, **extra)},
-                       output=[*STATES, "u_d_V", "u_q_V", "i_q_ref_A"])
+    res = simulate_fmu(
+        str(path),
+        stop_time=duration,
+        output_interval=1e-3,
+        input=signals,
+        start_values={"initial.omega_rad_s": w0, **start_values(case, cfg, **extra)},
+        output=[*STATES, "u_d_V", "u_q_V", "i_q_ref_A"],
+    )
     return res, np.round(res["time"] / TI).astype(int)
 
 
@@ -133,7 +165,12 @@ def test_every_fmu_validates_with_fmpy_and_carries_sources_and_a_binary(fmus, ki
     assert validate_fmu(str(path)) == []
     names = zipfile.ZipFile(path).namelist()
     assert any(n.startswith("binaries/") and n.endswith(".so") for n in names)
-    for f in ("sources/mprc/servo.h", "sources/mprc_fmu.c", f"sources/fmi{fmi}.c", "sources/mprc_fmu_model.h"):
+    for f in (
+        "sources/mprc/servo.h",
+        "sources/mprc_fmu.c",
+        f"sources/fmi{fmi}.c",
+        "sources/mprc_fmu_model.h",
+    ):
         assert f in names
     md = read_model_description(str(path))
     assert (md.coSimulation is not None) and md.modelExchange is None
@@ -151,7 +188,9 @@ def test_closed_loop_fmu_reproduces_mprc_simulate(fmus, fmi, case):
         assert rel(res[ch][1:], r[ch][k[1:] - 1]) <= REL_TOL, ch
 
 
-@pytest.mark.parametrize("key, factor", [("mprc.eps_i", 1.5), ("cogging[1].T_Nm", 0.5), ("motor.K_T_Nm_per_A", 1.1)])
+@pytest.mark.parametrize(
+    "key, factor", [("mprc.eps_i", 1.5), ("cogging[1].T_Nm", 0.5), ("motor.K_T_Nm_per_A", 1.1)]
+)
 def test_a_tunable_parameter_set_in_fmpy_is_the_simulators_change(fmus, key, factor):
     cell = key.split("[")
     base = CFG[key] if len(cell) == 1 else CFG[cell[0]][int(cell[1][0]) - 1][key.split(".")[-1]]
@@ -159,7 +198,9 @@ def test_a_tunable_parameter_set_in_fmpy_is_the_simulators_change(fmus, key, fac
     res, k = closed_loop_run(fmus("closed-loop", 2), CASES["case2"], changed, **{key: base * factor})
     same, other = reference(CASES["case2"], changed), reference(CASES["case2"])
     assert rel(res["omega_rad_s"][:-1], same["omega_rad_s"][k[:-1]]) <= REL_TOL
-    assert rel(res["omega_rad_s"][:-1], other["omega_rad_s"][k[:-1]]) > 1e6 * REL_TOL  # the comparison can fail
+    assert (
+        rel(res["omega_rad_s"][:-1], other["omega_rad_s"][k[:-1]]) > 1e6 * REL_TOL
+    )  # the comparison can fail
 
 
 def test_closed_loop_float_build_equals_the_simulators_float_build(fmus):
@@ -169,7 +210,9 @@ def test_closed_loop_float_build_equals_the_simulators_float_build(fmus):
     res, k = closed_loop_run(path, CASES["case2"])
     r = reference(CASES["case2"], precision="float")
     assert rel(res["omega_rad_s"][:-1], r["omega_rad_s"][k[:-1]]) <= REL_TOL
-    assert rel(res["omega_rad_s"][:-1], reference(CASES["case2"])["omega_rad_s"][k[:-1]]) > 1e3 * REL_TOL  # not double
+    assert (
+        rel(res["omega_rad_s"][:-1], reference(CASES["case2"])["omega_rad_s"][k[:-1]]) > 1e3 * REL_TOL
+    )  # not double
 
 
 @pytest.fixture(scope="module")
@@ -185,8 +228,28 @@ def cli_fmu(tmp_path_factory):
     cfg_file, out = folder / "servo.toml", folder / "auto.fmu"
     assert cli(["params", "--save", str(cfg_file)]) == 0
     with contextlib.redirect_stdout(io.StringIO()) as stdout:
-        assert cli(["export-fmu", "--what", "closed-loop", "--fmi", "3", "--config", str(cfg_file), "--set",
-                    "mprc.eps_Omega=0.15", "--schedule", "auto", "--precision", "float", "--out", str(out)]) == 0
+        assert (
+            cli(
+                [
+                    "export-fmu",
+                    "--what",
+                    "closed-loop",
+                    "--fmi",
+                    "3",
+                    "--config",
+                    str(cfg_file),
+                    "--set",
+                    "mprc.eps_Omega=0.15",
+                    "--schedule",
+                    "auto",
+                    "--precision",
+                    "float",
+                    "--out",
+                    str(out),
+                ]
+            )
+            == 0
+        )
     changed = CFG.replace({"mprc.eps_Omega": 0.15})
     return out, stdout.getvalue(), changed, auto_schedules(changed)
 
@@ -202,12 +265,16 @@ def test_the_clis_config_set_schedule_and_precision_options_reach_the_fmu(cli_fm
     md = read_model_description(str(out))
     assert "config file servo.toml with --set mprc.eps_Omega=0.15, automatic schedules" in md.description
     assert "controller in float" in md.description
-    assert [d.name for d in md.buildConfigurations[0].sourceFileSets[0].preprocessorDefinitions] == ["MPRC_USE_FLOAT"]
+    assert [d.name for d in md.buildConfigurations[0].sourceFileSets[0].preprocessorDefinitions] == [
+        "MPRC_USE_FLOAT"
+    ]
     res, k = closed_loop_run(out, CASES["case2"], changed)
     r = reference(CASES["case2"], changed, "float", schedules)
     default = reference(CASES["case2"], precision="float")
     assert rel(res["omega_rad_s"][:-1], r["omega_rad_s"][k[:-1]]) <= REL_TOL
-    assert rel(res["omega_rad_s"][:-1], default["omega_rad_s"][k[:-1]]) > 1e6 * REL_TOL  # the options changed the run
+    assert (
+        rel(res["omega_rad_s"][:-1], default["omega_rad_s"][k[:-1]]) > 1e6 * REL_TOL
+    )  # the options changed the run
 
 
 class Unit:
@@ -258,8 +325,13 @@ def master_run(controller_path, plant_path, case, clocks=False, cfg=CFG):
     for k in range(n):
         t = k * TI
         i_d, i_q, omega[k] = plant.get("i_d_A", "i_q_A", "omega_rad_s")
-        inputs = {"omega_ref_rad_s": float(ref(np.array([t]))[0]), "omega_meas_rad_s": omega[k], "i_d_meas_A": i_d,
-                  "i_q_meas_A": i_q, "rotor_speed_rad_s": ROTOR}
+        inputs = {
+            "omega_ref_rad_s": float(ref(np.array([t]))[0]),
+            "omega_meas_rad_s": omega[k],
+            "i_d_meas_A": i_d,
+            "i_q_meas_A": i_q,
+            "rotor_speed_rad_s": ROTOR,
+        }
         if clocks:  # event mode: the master activates the clocks of this instant and holds u one period
             if k > 0:
                 ctrl.fmu.enterEventMode()
@@ -311,16 +383,38 @@ def test_allow_unstable_exports_the_paper_preset_says_unstable_and_runs_it_in_fl
     from mprc.sim.kernel import plant_params
 
     paper, out = preset("paper"), tmp_path / "paper.fmu"
-    assert cli(["export-fmu", "--what", "controller", "--fmi", "2", "--preset", "paper", "--allow-unstable",
-                "--precision", "float", "--out", str(out)]) == 0
+    assert (
+        cli(
+            [
+                "export-fmu",
+                "--what",
+                "controller",
+                "--fmi",
+                "2",
+                "--preset",
+                "paper",
+                "--allow-unstable",
+                "--precision",
+                "float",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     assert capsys.readouterr().out.strip() == f"wrote {out}"
     assert "UNSTABLE DESIGN" in read_model_description(str(out)).description
     assert validate_fmu(str(out)) == []
-    assert bytes(plant_params(paper)) == bytes(plant_params(CFG)) and paper["mprc.eps_Omega"] != CFG["mprc.eps_Omega"]
+    assert (
+        bytes(plant_params(paper)) == bytes(plant_params(CFG))
+        and paper["mprc.eps_Omega"] != CFG["mprc.eps_Omega"]
+    )
     omega = master_run(out, fmus("plant", 2), MASTER_CASES["case2"], cfg=paper)
     assert rel(omega, reference(MASTER_CASES["case2"], paper, "float")["omega_rad_s"]) <= REL_TOL
     assert rel(omega, reference(MASTER_CASES["case2"], paper)["omega_rad_s"]) > 1e3 * REL_TOL
-    assert rel(omega, reference(MASTER_CASES["case2"], CFG, "float")["omega_rad_s"]) > 1e3 * REL_TOL  # not corrected
+    assert (
+        rel(omega, reference(MASTER_CASES["case2"], CFG, "float")["omega_rad_s"]) > 1e3 * REL_TOL
+    )  # not corrected
 
 
 def test_the_model_description_holds_the_schema_and_the_design_verdict(fmus):
@@ -333,25 +427,36 @@ def test_the_model_description_holds_the_schema_and_the_design_verdict(fmus):
     assert (kp.get("causality"), kp.get("variability"), kp.get("unit")) == ("parameter", "tunable", "V/A")
     assert float(kp.get("start")) == CFG["current.K_p_V_per_A"] and field.doc in kp.get("description")
     assert var["mprc.eps_i"].get("unit") == "V/(A s)" and float(var["mprc.eps_Omega"].get("start")) == 0.2
-    clocks = {v.get("name"): float(v.get("intervalDecimal")) for v in root.find("ModelVariables") if v.tag == "Clock"}
+    clocks = {
+        v.get("name"): float(v.get("intervalDecimal"))
+        for v in root.find("ModelVariables")
+        if v.tag == "Clock"
+    }
     assert clocks == {"speed_task": 1e-3, "current_task": 5e-5}
     # the plant's disturbance amplitudes, and nothing of the controller
-    plant = {v.get("name") for v in ET.fromstring(zipfile.ZipFile(fmus("plant", 3)).read("modelDescription.xml"))
-             .find("ModelVariables")}
+    plant = {
+        v.get("name")
+        for v in ET.fromstring(zipfile.ZipFile(fmus("plant", 3)).read("modelDescription.xml")).find(
+            "ModelVariables"
+        )
+    }
     assert {"cogging[1].T_Nm", "flux[1].psi_d_Wb", "rotor.JrAr_kgm2", "gimbal.J_kgm2"} <= plant
     assert "mprc.eps_i" not in plant and "sampling.f_current_Hz" not in plant
 
 
-@pytest.mark.parametrize("argv, message", [
-    (["--what", "observer"], "invalid choice: 'observer'"),
-    (["--fmi", "4"], "invalid choice: 4"),
-    (["--preset", "paper"], "the design is unstable in its envelope"),
-    (["--out", "{tmp}/a-file/x.fmu"], "is not a writable folder"),
-    (["--out", "{tmp}/x.zip"], "expected a file name ending in .fmu"),
-    (["--set", "mprc.eps_i=-1"], "mprc.eps_i = '-1' is invalid"),
-    (["--initial-speed", "nan"], "--initial-speed nan is invalid"),
-    (["--on", "-1"], "--on -1.0 is invalid"),
-])
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--what", "observer"], "invalid choice: 'observer'"),
+        (["--fmi", "4"], "invalid choice: 4"),
+        (["--preset", "paper"], "the design is unstable in its envelope"),
+        (["--out", "{tmp}/a-file/x.fmu"], "is not a writable folder"),
+        (["--out", "{tmp}/x.zip"], "expected a file name ending in .fmu"),
+        (["--set", "mprc.eps_i=-1"], "mprc.eps_i = '-1' is invalid"),
+        (["--initial-speed", "nan"], "--initial-speed nan is invalid"),
+        (["--on", "-1"], "--on -1.0 is invalid"),
+    ],
+)
 def test_bad_input_is_one_line_exit_code_2_and_leaves_no_fmu(tmp_path, capsys, argv, message):
     (tmp_path / "a-file").write_text("")
     args = {"--what": "closed-loop", "--out": str(tmp_path / "x.fmu")}
@@ -406,8 +511,12 @@ def test_an_unwritable_folder_is_refused_before_any_work(tmp_path, capsys, monke
     assert after == before
 
 
-@pytest.mark.parametrize("cc, message", [("false", "compiling the FMU failed"), ("no-such-cc", "no C compiler")])
-def test_a_compiler_that_fails_or_is_missing_is_one_line_and_leaves_no_fmu(tmp_path, capsys, monkeypatch, cc, message):
+@pytest.mark.parametrize(
+    "cc, message", [("false", "compiling the FMU failed"), ("no-such-cc", "no C compiler")]
+)
+def test_a_compiler_that_fails_or_is_missing_is_one_line_and_leaves_no_fmu(
+    tmp_path, capsys, monkeypatch, cc, message
+):
     monkeypatch.setenv("CC", cc)
     code = cli(["export-fmu", "--what", "plant", "--out", str(tmp_path / "x.fmu")])
     err = capsys.readouterr().err
@@ -432,12 +541,19 @@ def test_an_interrupt_during_the_build_leaves_the_previous_fmu_and_nothing_else(
     (out / "x.fmu").write_bytes(b"the previous FMU")
     # SIGINT's default disposition in the child, so that Python turns it into KeyboardInterrupt as in a
     # terminal (a shell that starts pytest in the background, `pytest &`, hands it SIGINT ignored)
-    proc = subprocess.run([sys.executable, "-m", "mprc.cli", "export-fmu", "--what", "plant", "--out", str(out / "x.fmu")],
-                          env={**os.environ, "CC": str(cc), "TMPDIR": str(tmp)}, capture_output=True, text=True,
-                          timeout=120, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    proc = subprocess.run(
+        [sys.executable, "-m", "mprc.cli", "export-fmu", "--what", "plant", "--out", str(out / "x.fmu")],
+        env={**os.environ, "CC": str(cc), "TMPDIR": str(tmp)},
+        capture_output=True,
+        text=True,
+        timeout=120,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
     assert proc.returncode == 130, proc.stderr
     assert proc.stderr.strip().splitlines() == ["mprc export-fmu: interrupted"]
-    assert [p.name for p in out.iterdir()] == ["x.fmu"] and (out / "x.fmu").read_bytes() == b"the previous FMU"
+    assert [p.name for p in out.iterdir()] == ["x.fmu"] and (
+        out / "x.fmu"
+    ).read_bytes() == b"the previous FMU"
     assert list(tmp.iterdir()) == []
 
 
@@ -473,8 +589,15 @@ def test_a_plant_parameter_tuned_during_the_run_takes_effect_at_the_next_step(fm
     b = Plant(changed, **state).run(np.full(n, u[0]), np.full(n, u[1]), TI, ROTOR)
     unchanged = Plant(CFG, **state).run(np.full(n, u[0]), np.full(n, u[1]), TI, ROTOR)
     plant = Unit(fmus("plant", 2), "plant")
-    plant.init({"initial.omega_rad_s": 1.0, "initial.i_q_A": 0.0, "u_d_V": u[0], "u_q_V": u[1],
-                "rotor_speed_rad_s": ROTOR})
+    plant.init(
+        {
+            "initial.omega_rad_s": 1.0,
+            "initial.i_q_A": 0.0,
+            "u_d_V": u[0],
+            "u_q_V": u[1],
+            "rotor_speed_rad_s": ROTOR,
+        }
+    )
     omega = []
     for k in range(2 * n):
         if k == n:
@@ -486,14 +609,25 @@ def test_a_plant_parameter_tuned_during_the_run_takes_effect_at_the_next_step(fm
     assert rel(omega[n:], unchanged.omega_rad_s) > 1e6 * REL_TOL  # the change shows
 
 
-@pytest.mark.parametrize("value, same", [(None, True), (CFG["mprc.eps_i"], True), (2 * CFG["mprc.eps_i"], False)])
+@pytest.mark.parametrize(
+    "value, same", [(None, True), (CFG["mprc.eps_i"], True), (2 * CFG["mprc.eps_i"], False)]
+)
 def test_a_controller_gain_tuned_during_the_run_retunes_it_without_a_bump(fmus, value, same):
     """Set in step mode, mprc.eps_i is applied at the next step: re-initialized and preloaded with the
     present outputs (the resonators restart). Its present value changes nothing; another changes the run."""
+
     def run(value):
         cl = Unit(fmus("closed-loop", 2), "loop")
-        cl.init({**start_values(CASES["case2"]), "current_compensation_on_s": 0.0, "speed_compensation_on_s": 0.0,
-                 "initial.omega_rad_s": 1.0, "omega_ref_rad_s": 1.0, "rotor_speed_rad_s": ROTOR})
+        cl.init(
+            {
+                **start_values(CASES["case2"]),
+                "current_compensation_on_s": 0.0,
+                "speed_compensation_on_s": 0.0,
+                "initial.omega_rad_s": 1.0,
+                "omega_ref_rad_s": 1.0,
+                "rotor_speed_rad_s": ROTOR,
+            }
+        )
         omega, u = [], []
         for k in range(200):
             if k == 100 and value is not None:
@@ -502,6 +636,7 @@ def test_a_controller_gain_tuned_during_the_run_retunes_it_without_a_bump(fmus, 
             omega.append(cl.get("omega_rad_s")[0])
             u.append(cl.get("u_q_V")[0])
         return np.array(omega), np.array(u)
+
     base, (omega, u) = run(None)[0], run(value)
     assert np.all(np.isfinite(omega)) and np.array_equal(omega[:100], base[:100])
     assert np.array_equal(omega, base) == same
@@ -516,7 +651,12 @@ def _unzipped_without_binary(path, folder):
     zipfile.ZipFile(path).extractall(folder)
     md = read_model_description(str(folder))
     fmi = int(md.fmiVersion[0])
-    binary = folder / "binaries" / platform_folder(fmi) / f"{md.coSimulation.modelIdentifier}{shared_library_suffix()}"
+    binary = (
+        folder
+        / "binaries"
+        / platform_folder(fmi)
+        / f"{md.coSimulation.modelIdentifier}{shared_library_suffix()}"
+    )
     binary.unlink()
     return md, binary
 
@@ -536,17 +676,35 @@ def test_the_fmi3_sources_build_on_their_own_with_the_build_description(cli_fmu,
     (files,) = md.buildConfigurations[0].sourceFileSets
     defines = [f"-D{d.name}" + (f"={d.value}" if d.value else "") for d in files.preprocessorDefinitions]
     includes = [f"-I{folder / 'sources' / d}" for d in files.includeDirectories]
-    subprocess.run([shutil.which("cc"), "-std=c99", "-O2", "-ffp-contract=off", "-shared", "-fPIC", "-fvisibility=hidden",
-                    *defines, *includes, f"-I{fmi_headers()}", *[str(folder / "sources" / f) for f in files.sourceFiles],
-                    "-o", str(binary), "-lm"], check=True, capture_output=True)
+    subprocess.run(
+        [
+            shutil.which("cc"),
+            "-std=c99",
+            "-O2",
+            "-ffp-contract=off",
+            "-shared",
+            "-fPIC",
+            "-fvisibility=hidden",
+            *defines,
+            *includes,
+            f"-I{fmi_headers()}",
+            *[str(folder / "sources" / f) for f in files.sourceFiles],
+            "-o",
+            str(binary),
+            "-lm",
+        ],
+        check=True,
+        capture_output=True,
+    )
     assert binary.is_file() and defines == ["-DMPRC_USE_FLOAT"]
     res, k = closed_loop_run(folder, CASES["case2"], changed)
     r = reference(CASES["case2"], changed, "float", schedules)
     assert rel(res["omega_rad_s"][:-1], r["omega_rad_s"][k[:-1]]) <= REL_TOL
 
 
-def test_the_fmi2_sources_build_on_their_own_without_link_time_optimization_and_compute_the_same(fmus, tmp_path,
-                                                                                                 monkeypatch):
+def test_the_fmi2_sources_build_on_their_own_without_link_time_optimization_and_compute_the_same(
+    fmus, tmp_path, monkeypatch
+):
     """The files FMI 2's description lists (SourceFiles), compiled from the FMU's sources/ alone with the FMI
     headers by a compiler that refuses -flto (as clang without its linker plugin does): the export's build
     falls back to separate compilation, and that binary runs the closed loop as mprc.simulate does, and bit
@@ -562,16 +720,28 @@ def test_the_fmi2_sources_build_on_their_own_without_link_time_optimization_and_
     md, binary = _unzipped_without_binary(path, folder)
 
     def run(fmu):
-        return simulate_fmu(str(fmu), stop_time=0.1, output_interval=1e-3, start_values={"rotor_speed_rad_s": ROTOR})
+        return simulate_fmu(
+            str(fmu), stop_time=0.1, output_interval=1e-3, start_values={"rotor_speed_rad_s": ROTOR}
+        )
+
     lto_run = run(path)
     monkeypatch.setenv("CC", str(cc))
-    cmd = compile_binary(folder / "sources", md.buildConfigurations[0].sourceFileSets[0].sourceFiles, {}, binary)
+    cmd = compile_binary(
+        folder / "sources", md.buildConfigurations[0].sourceFileSets[0].sourceFiles, {}, binary
+    )
     assert "-flto" not in cmd and cmd[0] == str(cc)
     plain_run = run(folder)
     for name in ("omega_rad_s", "i_q_A", "u_q_V"):
         assert np.array_equal(plain_run[name], lto_run[name]), name
-    r = mprc.simulate(CFG, Scenario(duration_s=0.1, rotor_speed=Profile.constant(ROTOR), current_compensation_on_s=0.0,
-                                    speed_compensation_on_s=0.0))
+    r = mprc.simulate(
+        CFG,
+        Scenario(
+            duration_s=0.1,
+            rotor_speed=Profile.constant(ROTOR),
+            current_compensation_on_s=0.0,
+            speed_compensation_on_s=0.0,
+        ),
+    )
     k = np.round(plain_run["time"] / TI).astype(int)[:-1]
     assert rel(plain_run["omega_rad_s"][:-1], r["omega_rad_s"][k]) <= REL_TOL
     assert np.ptp(plain_run["omega_rad_s"]) > 0  # a run that moves
@@ -585,16 +755,31 @@ def test_tunable_parameters_are_found_as_monomials_of_the_configuration():
     from mprc.deploy.fmu.parameters import tunables
 
     class S(C.Structure):
-        _fields_ = [("gain", C.c_double), ("v_max", C.c_double), ("rotor_gain", C.c_double), ("ts", C.c_double),
-                    ("rows", C.c_double * 2)]
+        _fields_ = [
+            ("gain", C.c_double),
+            ("v_max", C.c_double),
+            ("rotor_gain", C.c_double),
+            ("ts", C.c_double),
+            ("rows", C.c_double * 2),
+        ]
 
     def build(cfg):
-        return S(cfg["mprc.eps_i"], cfg["inverter.V_dc_V"] / 3 ** 0.5, cfg["mprc.eps_v"] * cfg["mprc.eps_Omega"],
-                 1 / cfg["sampling.f_current_Hz"], (cfg["cogging"][0]["T_Nm"], 0.0))
+        return S(
+            cfg["mprc.eps_i"],
+            cfg["inverter.V_dc_V"] / 3**0.5,
+            cfg["mprc.eps_v"] * cfg["mprc.eps_Omega"],
+            1 / cfg["sampling.f_current_Hz"],
+            (cfg["cogging"][0]["T_Nm"], 0.0),
+        )
 
     params, assignments = tunables(CFG, build)
-    assert [p.key for p in params] == ["cogging[1].T_Nm", "inverter.V_dc_V", "mprc.eps_i", "mprc.eps_v",
-                                       "mprc.eps_Omega"]
+    assert [p.key for p in params] == [
+        "cogging[1].T_Nm",
+        "inverter.V_dc_V",
+        "mprc.eps_i",
+        "mprc.eps_v",
+        "mprc.eps_Omega",
+    ]
     by_path = {a.path: a for a in assignments}
     assert set(by_path) == {"gain", "v_max", "rotor_gain", "rows[0]"}  # not ts: 1/f is no monomial
     product = by_path["rotor_gain"]
@@ -610,13 +795,23 @@ def test_the_tunable_assignments_come_in_the_structs_order_whatever_the_string_h
     import subprocess
     import sys
 
-    code = ("from mprc.config import preset; from mprc.deploy.fmu.export import _builders; "
-            "from mprc.deploy.fmu.parameters import flatten, tunables; from mprc.sim.scenario import Scenario; "
-            f"build = _builders({kind!r}, None, Scenario()); cfg = preset('corrected'); "
-            "order = [p for p, _, _ in flatten(build(cfg))]; paths = [a.path for a in tunables(cfg, build)[1]]; "
-            "print(paths == sorted(paths, key=order.index), *paths)")
-    runs = [subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
-                           env={**os.environ, "PYTHONHASHSEED": str(seed)}).stdout for seed in range(4)]
+    code = (
+        "from mprc.config import preset; from mprc.deploy.fmu.export import _builders; "
+        "from mprc.deploy.fmu.parameters import flatten, tunables; from mprc.sim.scenario import Scenario; "
+        f"build = _builders({kind!r}, None, Scenario()); cfg = preset('corrected'); "
+        "order = [p for p, _, _ in flatten(build(cfg))]; paths = [a.path for a in tunables(cfg, build)[1]]; "
+        "print(paths == sorted(paths, key=order.index), *paths)"
+    )
+    runs = [
+        subprocess.run(
+            [sys.executable, "-c", code],
+            capture_output=True,
+            text=True,
+            check=True,
+            env={**os.environ, "PYTHONHASHSEED": str(seed)},
+        ).stdout
+        for seed in range(4)
+    ]
     assert runs[0].startswith("True ") and runs == runs[:1] * 4, runs
 
 
@@ -635,7 +830,9 @@ def test_flatten_reads_every_scalar_as_getattr_does():
         assert not values or (a == b and [type(v) for *_, v in a] == [type(v) for *_, v in b])
         return a
 
-    scenario = Scenario(speed_ref=Profile.constant(1.0), current_compensation_on_s=0.1, speed_compensation_on_s=0.1)
+    scenario = Scenario(
+        speed_ref=Profile.constant(1.0), current_compensation_on_s=0.1, speed_compensation_on_s=0.1
+    )
     for kind in ("controller", "plant", "closed-loop"):
         for precision in ("double", "float"):
             assert len(same(_builders(kind, None, scenario)(CFG, precision))) > 50
@@ -644,15 +841,42 @@ def test_flatten_reads_every_scalar_as_getattr_does():
         _fields_ = [("b", C.c_bool), ("x", C.c_float)]
 
     class Plain(C.Structure):
-        _fields_ = [("d", C.c_double), ("c", C.c_char), ("u8", C.c_uint8), ("i16", C.c_int16), ("u", C.c_uint),
-                    ("l", C.c_long), ("ul", C.c_ulonglong), ("rows", Row * 2), ("f", C.c_float * 3)]
+        _fields_ = [
+            ("d", C.c_double),
+            ("c", C.c_char),
+            ("u8", C.c_uint8),
+            ("i16", C.c_int16),
+            ("u", C.c_uint),
+            ("l", C.c_long),
+            ("ul", C.c_ulonglong),
+            ("rows", Row * 2),
+            ("f", C.c_float * 3),
+        ]
 
     class Mixed(C.Structure):
-        _fields_ = [("d", C.c_double), ("u", type("U", (C.Union,), {"_fields_": [("i", C.c_int), ("f", C.c_float)]})),
-                    ("m", (C.c_double * 2) * 2)]
+        _fields_ = [
+            ("d", C.c_double),
+            ("u", type("U", (C.Union,), {"_fields_": [("i", C.c_int), ("f", C.c_float)]})),
+            ("m", (C.c_double * 2) * 2),
+        ]
 
-    plain = Plain(-0.0, b"z", 255, -7, 4000000000, -(2 ** 40), 2 ** 63, (Row(True, 0.1), Row(False, -1e30)),
-                  (1.5, float("inf"), float("-inf")))
+    plain = Plain(
+        -0.0,
+        b"z",
+        255,
+        -7,
+        4000000000,
+        -(2**40),
+        2**63,
+        (Row(True, 0.1), Row(False, -1e30)),
+        (1.5, float("inf"), float("-inf")),
+    )
     assert same(plain)[0] == ("d", C.c_double, -0.0) and _layout(Plain)[1] is not None
-    mixed = same(Mixed(2.5), values=False)  # the union and the inner arrays are objects (compared by identity)
-    assert [p for p, *_ in mixed] == ["d", "u", "m[0]", "m[1]"] and mixed[0][2] == 2.5 and _layout(Mixed)[1] is None
+    mixed = same(
+        Mixed(2.5), values=False
+    )  # the union and the inner arrays are objects (compared by identity)
+    assert (
+        [p for p, *_ in mixed] == ["d", "u", "m[0]", "m[1]"]
+        and mixed[0][2] == 2.5
+        and _layout(Mixed)[1] is None
+    )

@@ -15,14 +15,16 @@ CHOSEN = "svg"  # a backend no module of mprc would pick
 
 
 def test_importing_any_module_of_mprc_keeps_the_backend():
-    code = ("import importlib, pathlib, matplotlib, mprc\n"
-            f"matplotlib.use({CHOSEN!r})\n"
-            "root = pathlib.Path(mprc.__file__).parent\n"
-            "names = ['.'.join(('mprc', *p.relative_to(root).with_suffix('').parts)).removesuffix('.__init__')\n"
-            "         for p in sorted(root.rglob('*.py')) if p.name != '__main__.py']\n"
-            "for name in names:\n"
-            "    importlib.import_module(name)\n"
-            "print(len(names), matplotlib.get_backend())\n")
+    code = (
+        "import importlib, pathlib, matplotlib, mprc\n"
+        f"matplotlib.use({CHOSEN!r})\n"
+        "root = pathlib.Path(mprc.__file__).parent\n"
+        "names = ['.'.join(('mprc', *p.relative_to(root).with_suffix('').parts)).removesuffix('.__init__')\n"
+        "         for p in sorted(root.rglob('*.py')) if p.name != '__main__.py']\n"
+        "for name in names:\n"
+        "    importlib.import_module(name)\n"
+        "print(len(names), matplotlib.get_backend())\n"
+    )
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     count, backend = r.stdout.split()
@@ -42,8 +44,10 @@ def _pair(rotor_rpm: float):
     """A short PI-only run and the run with the resonators on from 0.1 s, steady from 0.2 s."""
     scenario = dict(duration_s=0.4, steady_from_s=0.2, rotor_speed=Profile.constant(rotor_rpm * RPM))
     cfg = mprc.preset("corrected")
-    return (mprc.simulate(cfg, Scenario(**scenario)),
-            mprc.simulate(cfg, Scenario(**scenario, speed_compensation_on_s=0.1, current_compensation_on_s=0.1)))
+    return (
+        mprc.simulate(cfg, Scenario(**scenario)),
+        mprc.simulate(cfg, Scenario(**scenario, speed_compensation_on_s=0.1, current_compensation_on_s=0.1)),
+    )
 
 
 def test_every_figure_mprc_writes_keeps_the_backend_and_stays_out_of_pyplot(tmp_path, chosen_backend):
@@ -62,27 +66,41 @@ def test_every_figure_mprc_writes_keeps_the_backend_and_stays_out_of_pyplot(tmp_
     assert shown.axes and not (tmp_path / "shown.png").exists()
 
     freqs = [60.0, 120.0]
-    measured = {m: figures.amplitude_at(r.t_s, r["omega_rad_s"], r.steady_window_s, freqs)
-                for m, r in (("PI", pi), ("MPRC+PI", mp))}
+    measured = {
+        m: figures.amplitude_at(r.t_s, r["omega_rad_s"], r.steady_window_s, freqs)
+        for m, r in (("PI", pi), ("MPRC+PI", mp))
+    }
     extra = {m: {"id_A": v, "iq_error_A": v} for m, v in measured.items()} | {"rotor_rpm": 10000}
     run = CaseRun("case", pi, mp, freqs, measured, extra)
-    written += [figures.fig9_case1(run, tmp_path / "fig9.png").path,
-                figures.fig_speed_cases([run], tmp_path / "fig10.png", "speed", 10.0).path,
-                figures.fig12_case4(run, tmp_path / "fig12.png", 0.1),
-                figures.fig_realistic(run, run, tmp_path / "realistic.png", 0.1)]
+    written += [
+        figures.fig9_case1(run, tmp_path / "fig9.png").path,
+        figures.fig_speed_cases([run], tmp_path / "fig10.png", "speed", 10.0).path,
+        figures.fig12_case4(run, tmp_path / "fig12.png", 0.1),
+        figures.fig_realistic(run, run, tmp_path / "realistic.png", 0.1),
+    ]
 
     runs = {("pi", "case2_10000"): pi, ("mprc", "case2_10000"): mp}
-    comparison = Comparison([{"method": "pi"}, {"method": "mprc"}], [], runs,
-                            {key: run.steady_window_s for key, run in runs.items()}, [], True, 60)
+    comparison = Comparison(
+        [{"method": "pi"}, {"method": "mprc"}],
+        [],
+        runs,
+        {key: run.steady_window_s for key, run in runs.items()},
+        [],
+        True,
+        60,
+    )
     _figure(comparison, tmp_path / "comparison.png")
     written.append(tmp_path / "comparison.png")
 
     written += mprc.design("corrected", scan_grid=default_grid(2, 3)).figures(tmp_path / "design").values()
 
-    spec = {"base": {"preset": "corrected"},
-            "scenario": {"controller": "mprc", "speed": 1.0, "duration_s": 0.3, "compensation_on_s": 0.1},
-            "vary": {"gimbal.J_kgm2": {"uniform_pct": 10}, "scenario.rotor_rpm": {"range": [6000, 10000]}},
-            "plan": {"method": "sobol", "n": 2, "seed": 1}, "metrics": {"harmonics_rad_s": [60]}}
+    spec = {
+        "base": {"preset": "corrected"},
+        "scenario": {"controller": "mprc", "speed": 1.0, "duration_s": 0.3, "compensation_on_s": 0.1},
+        "vary": {"gimbal.J_kgm2": {"uniform_pct": 10}, "scenario.rotor_rpm": {"range": [6000, 10000]}},
+        "plan": {"method": "sobol", "n": 2, "seed": 1},
+        "metrics": {"harmonics_rad_s": [60]},
+    }
     mprc.sweep(spec, workers=1, progress=False, out=tmp_path / "sweep")
     written += sorted((tmp_path / "sweep").glob("*.png"))
 

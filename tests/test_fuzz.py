@@ -40,11 +40,14 @@ HANG_GUARD_S = 1800
 def _libfuzzer_links() -> bool:
     if shutil.which("clang") is None:
         return False
-    probe = subprocess.run(["clang", "-fsanitize=fuzzer", "-x", "c", "-", "-o", os.devnull],
-                           input="#include <stdint.h>\n#include <stddef.h>\n"
-                                 "int LLVMFuzzerTestOneInput(const uint8_t *d, size_t n) "
-                                 "{ (void)d; (void)n; return 0; }\n",
-                           capture_output=True, text=True)
+    probe = subprocess.run(
+        ["clang", "-fsanitize=fuzzer", "-x", "c", "-", "-o", os.devnull],
+        input="#include <stdint.h>\n#include <stddef.h>\n"
+        "int LLVMFuzzerTestOneInput(const uint8_t *d, size_t n) "
+        "{ (void)d; (void)n; return 0; }\n",
+        capture_output=True,
+        text=True,
+    )
     return probe.returncode == 0
 
 
@@ -57,9 +60,24 @@ def clang() -> str:
 def compile_object(folder: Path, src: Path, use_float: bool) -> Path:
     """``src`` compiled with the sanitizers and libFuzzer's instrumentation, warnings as errors."""
     obj = folder / f"{src.stem}_{'float' if use_float else 'double'}.o"
-    r = subprocess.run([clang(), *FLAGS, "-Wall", "-Wextra", "-Werror", *(["-DMPRC_USE_FLOAT"] if use_float else []),
-                        "-I", str(CORE / "control" / "include"), "-c", str(src), "-o", str(obj)],
-                       capture_output=True, text=True)
+    r = subprocess.run(
+        [
+            clang(),
+            *FLAGS,
+            "-Wall",
+            "-Wextra",
+            "-Werror",
+            *(["-DMPRC_USE_FLOAT"] if use_float else []),
+            "-I",
+            str(CORE / "control" / "include"),
+            "-c",
+            str(src),
+            "-o",
+            str(obj),
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert r.returncode == 0, r.stderr
     return obj
 
@@ -73,15 +91,19 @@ def harness_objects(tmp_path_factory):
 
     def get(use_float: bool) -> dict:
         if use_float not in objects:
-            objects[use_float] = {src.name: compile_object(folder, src, use_float)
-                                  for src in [CORE / "fuzz" / "fuzz_servo.c", *control_sources(CORE)]}
+            objects[use_float] = {
+                src.name: compile_object(folder, src, use_float)
+                for src in [CORE / "fuzz" / "fuzz_servo.c", *control_sources(CORE)]
+            }
         return objects[use_float]
+
     return get
 
 
 def link(objects: dict, exe: Path) -> Path:
-    r = subprocess.run([clang(), *FLAGS, *map(str, objects.values()), "-lm", "-o", str(exe)],
-                       capture_output=True, text=True)
+    r = subprocess.run(
+        [clang(), *FLAGS, *map(str, objects.values()), "-lm", "-o", str(exe)], capture_output=True, text=True
+    )
     assert r.returncode == 0, r.stderr
     return exe
 
@@ -90,9 +112,20 @@ def fuzz(exe: Path, tmp: Path, runs: int) -> subprocess.CompletedProcess:
     """``runs`` executions of the harness from an empty corpus (seed 1; stops at the first crash)."""
     corpus = tmp / f"corpus-{exe.name}"
     corpus.mkdir(exist_ok=True)
-    return subprocess.run([str(exe), f"-runs={runs}", "-seed=1", "-max_len=4096", "-len_control=0",
-                           f"-artifact_prefix={tmp}/", str(corpus)], capture_output=True, text=True,
-                          timeout=HANG_GUARD_S)
+    return subprocess.run(
+        [
+            str(exe),
+            f"-runs={runs}",
+            "-seed=1",
+            "-max_len=4096",
+            "-len_control=0",
+            f"-artifact_prefix={tmp}/",
+            str(corpus),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=HANG_GUARD_S,
+    )
 
 
 @pytest.mark.parametrize("use_float", [False, True], ids=["double", "float"])
@@ -142,17 +175,36 @@ int main(void)
 
 
 @pytest.mark.parametrize("use_float, speed", [(False, "1e307"), (True, "1e37")], ids=["double", "float"])
-def test_an_absurd_finite_speed_reading_leaves_the_outputs_finite(core_build, exported_design, tmp_path, use_float,
-                                                                  speed):
+def test_an_absurd_finite_speed_reading_leaves_the_outputs_finite(
+    core_build, exported_design, tmp_path, use_float, speed
+):
     """core/fuzz/README.md, finding 1: the faded-out resonators once returned 0 * NaN. The exported design
     (tests/conftest.py) against the controller library as CMake builds and installs it."""
     prefix = core_build("gcc", "float" if use_float else "double").prefix
     (tmp_path / "repro.c").write_text(REPRO)
     exe = tmp_path / "repro"
-    r = subprocess.run(["cc", "-std=c99", "-O2", f"-DHUGE_SPEED={speed}", *(["-DMPRC_USE_FLOAT"] if use_float else []),
-                        "-I", str(exported_design), "-I", str(prefix / "include"), str(tmp_path / "repro.c"),
-                        "-L", str(prefix / "lib"), "-lmprc_control", "-lm", "-o", str(exe)],
-                       capture_output=True, text=True)
+    r = subprocess.run(
+        [
+            "cc",
+            "-std=c99",
+            "-O2",
+            f"-DHUGE_SPEED={speed}",
+            *(["-DMPRC_USE_FLOAT"] if use_float else []),
+            "-I",
+            str(exported_design),
+            "-I",
+            str(prefix / "include"),
+            str(tmp_path / "repro.c"),
+            "-L",
+            str(prefix / "lib"),
+            "-lmprc_control",
+            "-lm",
+            "-o",
+            str(exe),
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert r.returncode == 0, r.stderr
     r = subprocess.run([str(exe)], capture_output=True, text=True)
     assert r.returncode == 0, r.stdout

@@ -16,8 +16,15 @@ from mprc.config import preset
 CORRECTED = preset("corrected")
 
 
-@pytest.mark.parametrize("name, w0, theta", [("speed_ext_1", 1047.2, 0.0), ("speed_ext_1", 600.0, math.pi / 2),
-                                             ("speed_mech_60", 60.0, 0.3), ("current_elec_6", 60.0, -math.pi / 2)])
+@pytest.mark.parametrize(
+    "name, w0, theta",
+    [
+        ("speed_ext_1", 1047.2, 0.0),
+        ("speed_ext_1", 600.0, math.pi / 2),
+        ("speed_mech_60", 60.0, 0.3),
+        ("current_elec_6", 60.0, -math.pi / 2),
+    ],
+)
 def test_the_locus_is_the_discrete_loops_closed_loop_poles(name, w0, theta):
     """At 0.05, 0.2 and 1 times the configured field the locus is the eigenvalues of `DiscreteLoop`
     with that resonator frozen at the gain the field makes (speed_ext_1's eps_Omega times eps_v =
@@ -31,12 +38,23 @@ def test_the_locus_is_the_discrete_loops_closed_loop_poles(name, w0, theta):
     sites = ["current_q", "current_d"] if name.startswith("current") else ["speed"]
     for eps, row in zip(fields, z):
         gain = eps * gain_per_field(CORRECTED, name)
-        ref = DiscreteLoop(CORRECTED, loop.omega_rad_s, resonators=[FrozenResonator(s, w0, theta, gain) for s in sites])
-        np.testing.assert_allclose(np.sort_complex(row), np.sort_complex(ref.eigenvalues()), rtol=0, atol=1e-12)
+        ref = DiscreteLoop(
+            CORRECTED, loop.omega_rad_s, resonators=[FrozenResonator(s, w0, theta, gain) for s in sites]
+        )
+        np.testing.assert_allclose(
+            np.sort_complex(row), np.sort_complex(ref.eigenvalues()), rtol=0, atol=1e-12
+        )
 
 
-@pytest.mark.parametrize("name, w0, theta", [("speed_ext_1", 1047.2, 0.0), ("speed_ext_1", 600.0, math.pi / 2),
-                                             ("speed_mech_60", 60.0, 0.3), ("speed_mech_60", 60.0, -2.0)])
+@pytest.mark.parametrize(
+    "name, w0, theta",
+    [
+        ("speed_ext_1", 1047.2, 0.0),
+        ("speed_ext_1", 600.0, math.pi / 2),
+        ("speed_mech_60", 60.0, 0.3),
+        ("speed_mech_60", 60.0, -2.0),
+    ],
+)
 def test_the_root_leaves_exp_j_w0_t_along_the_emergence_direction(name, w0, theta):
     """At 1e-4 of the configured field the root nearest exp(j w0 Tv) has moved, in the s plane
     (log(z) / Tv), by -(g / 2) e^{j theta} G'cv0(e^{j w0 Tv}) per unit of the gain g (eqs. 22, 32;

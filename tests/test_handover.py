@@ -33,10 +33,18 @@ LOW_RAD_S = 0.25
 def reversal(t0_s, on_s, cfg=CFG):
     """The slow reversal, recorded at the speed-loop rate (every 20th current tick, the tick of
     each speed step, so that the speed task can be replayed sample for sample)."""
-    return mprc.simulate(cfg, Scenario(
-        duration_s=t0_s + 21.0, speed_ref=Profile.ramps([(t0_s, -2.0), (t0_s + 20.0, 2.0)]),
-        rotor_speed=Profile.constant(10000 * RPM), speed_compensation_on_s=on_s, current_compensation_on_s=on_s,
-        record_every=cfg.speed_divider, steady_from_s=1.0))
+    return mprc.simulate(
+        cfg,
+        Scenario(
+            duration_s=t0_s + 21.0,
+            speed_ref=Profile.ramps([(t0_s, -2.0), (t0_s + 20.0, 2.0)]),
+            rotor_speed=Profile.constant(10000 * RPM),
+            speed_compensation_on_s=on_s,
+            current_compensation_on_s=on_s,
+            record_every=cfg.speed_divider,
+            steady_from_s=1.0,
+        ),
+    )
 
 
 @pytest.fixture(scope="module", params=[1.0, 3.3], ids=["t0=1s", "t0=3.3s"])
@@ -86,7 +94,9 @@ def replay(r):
     ss = steady_state(CFG, float(r["omega_ref_rad_s"][0]))
     assert tw.preload(ss.i_q_A, ss.u_d_V, ss.u_q_V) == 0  # as mprc_sim_init
     iq, u60 = [], []
-    for t, ref, meas, rotor in zip(r.t_s, r["omega_ref_rad_s"], r["omega_meas_rad_s"], r["rotor_speed_rad_s"]):
+    for t, ref, meas, rotor in zip(
+        r.t_s, r["omega_ref_rad_s"], r["omega_meas_rad_s"], r["rotor_speed_rad_s"]
+    ):
         tw.enable(t >= ON_S, t >= ON_S)
         tw.set_rotor_speed(rotor)
         iq.append(tw.speed_step(ref, meas))

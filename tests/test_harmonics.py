@@ -48,7 +48,8 @@ def test_noise_free_fit_is_exact(times):
 def test_phase_convention_is_sine_referenced_to_t_zero():
     t = uniform_times()
     sine, cosine, minus_sine = fit_harmonics(
-        t, np.sin(5 * t) + 2 * np.cos(7 * t) - 3 * np.sin(11 * t), [5, 7, 11])
+        t, np.sin(5 * t) + 2 * np.cos(7 * t) - 3 * np.sin(11 * t), [5, 7, 11]
+    )
     assert (sine.amplitude, sine.phase_rad) == pytest.approx((1, 0), abs=1e-10)
     assert (cosine.amplitude, cosine.phase_rad) == pytest.approx((2, math.pi / 2), abs=1e-10)
     assert minus_sine.amplitude == pytest.approx(3, abs=1e-10)
@@ -92,8 +93,13 @@ def test_several_signals_fit_as_each_alone_to_the_bit(window, detrend, n):
     matrix; each row's fit is the 1-D fit of that row exactly, in one block of the normal
     equations and in several (70000 samples)."""
     t = random_times(n=n)
-    rows = np.vstack([signal(t), signal(t, [(w, 0.3 * a, -p) for w, a, p in COMPONENTS], -1.0) + 0.2 * t,
-                      np.random.default_rng(3).normal(0.0, 1.0, t.size)])
+    rows = np.vstack(
+        [
+            signal(t),
+            signal(t, [(w, 0.3 * a, -p) for w, a, p in COMPONENTS], -1.0) + 0.2 * t,
+            np.random.default_rng(3).normal(0.0, 1.0, t.size),
+        ]
+    )
     freqs = [w for w, _, _ in COMPONENTS]
     together = fit_harmonics(t, rows, freqs, window=window, detrend=detrend)
     assert len(together) == 3
@@ -106,28 +112,34 @@ def test_several_signals_fit_as_each_alone_to_the_bit(window, detrend, n):
 def test_as_dict_names_the_amplitude_unit():
     h = Harmonic(10.0, 2.0, 0.5)
     assert h.as_dict() == {"frequency_rad_s": 10.0, "amplitude": 2.0, "phase_rad": 0.5}
-    assert h.as_dict("rad_s") == {"frequency_rad_s": 10.0, "amplitude_rad_s": 2.0,
-                                  "phase_rad": 0.5}
+    assert h.as_dict("rad_s") == {"frequency_rad_s": 10.0, "amplitude_rad_s": 2.0, "phase_rad": 0.5}
 
 
 T = uniform_times(n=1000)
 X = signal(T)
 
 
-@pytest.mark.parametrize("args, kwargs, message", [
-    (([], [], [100.0]), {}, r"t_s must be a non-empty.*shape \(0,\)"),
-    ((T, X[:-1], [100.0]), {}, r"differ in length: 1000 vs 999"),
-    ((T, np.where(T == T[17], np.nan, X), [100.0]), {}, r"x\[17\] is nan"),
-    ((np.where(T == T[3], np.inf, T), X, [100.0]), {}, r"t_s\[3\] is inf"),
-    ((T, X, [100.0, 0.0]), {}, r"frequency 0 rad/s is not positive"),
-    ((T, X, [-5.0]), {}, r"frequency -5 rad/s is not positive"),
-    ((T, X, [math.nan]), {}, r"freqs_rad_s\[0\] is nan"),
-    ((T, X, []), {}, r"freqs_rad_s must be a non-empty"),
-    ((T, X, [100.0, 40.0, 100.0]), {}, r"frequency 100 rad/s is listed twice"),
-    ((T, X, [100.0]), {"window": (5.0, 5.0)}, r"window \(5, 5\) s is empty"),
-    ((T, X, [0.5]), {}, r"harmonic 0.5 rad/s has period 12.57 s, longer than the 9.99 s window"),
-    ((T, X, [1.0, 1.0 + 2 * math.pi / (T[1] - T[0])]), {}, r"harmonic 629.319 rad/s is at or above the Nyquist"),
-])
+@pytest.mark.parametrize(
+    "args, kwargs, message",
+    [
+        (([], [], [100.0]), {}, r"t_s must be a non-empty.*shape \(0,\)"),
+        ((T, X[:-1], [100.0]), {}, r"differ in length: 1000 vs 999"),
+        ((T, np.where(T == T[17], np.nan, X), [100.0]), {}, r"x\[17\] is nan"),
+        ((np.where(T == T[3], np.inf, T), X, [100.0]), {}, r"t_s\[3\] is inf"),
+        ((T, X, [100.0, 0.0]), {}, r"frequency 0 rad/s is not positive"),
+        ((T, X, [-5.0]), {}, r"frequency -5 rad/s is not positive"),
+        ((T, X, [math.nan]), {}, r"freqs_rad_s\[0\] is nan"),
+        ((T, X, []), {}, r"freqs_rad_s must be a non-empty"),
+        ((T, X, [100.0, 40.0, 100.0]), {}, r"frequency 100 rad/s is listed twice"),
+        ((T, X, [100.0]), {"window": (5.0, 5.0)}, r"window \(5, 5\) s is empty"),
+        ((T, X, [0.5]), {}, r"harmonic 0.5 rad/s has period 12.57 s, longer than the 9.99 s window"),
+        (
+            (T, X, [1.0, 1.0 + 2 * math.pi / (T[1] - T[0])]),
+            {},
+            r"harmonic 629.319 rad/s is at or above the Nyquist",
+        ),
+    ],
+)
 def test_bad_input_raises_input_error_naming_the_value(args, kwargs, message):
     with pytest.raises(InputError, match=message):
         fit_harmonics(*args, **kwargs)
@@ -138,15 +150,21 @@ def test_too_few_samples_names_count_and_need():
         fit_harmonics(T, X, [1000.0, 1030.0], window=(0.0, 0.135))
 
 
-@pytest.mark.parametrize("x, message", [(np.vstack([X, np.where(T == T[5], np.nan, X)]), r"x\[1, 5\] is nan"),
-                                        (np.vstack([X, X])[:, :-1], r"differ in length: 1000 vs 999"),
-                                        (np.zeros((2, 1, 1000)), r"x must be a non-empty 1-D array or a 2-D array")])
+@pytest.mark.parametrize(
+    "x, message",
+    [
+        (np.vstack([X, np.where(T == T[5], np.nan, X)]), r"x\[1, 5\] is nan"),
+        (np.vstack([X, X])[:, :-1], r"differ in length: 1000 vs 999"),
+        (np.zeros((2, 1, 1000)), r"x must be a non-empty 1-D array or a 2-D array"),
+    ],
+)
 def test_several_signals_bad_input(x, message):
     with pytest.raises(InputError, match=message):
         fit_harmonics(T, x, [100.0])
 
 
 # --- CLI -----------------------------------------------------------------------------------
+
 
 def run_cli(argv):
     return main(argv)
@@ -158,8 +176,14 @@ def record(tmp_path):
     t = np.arange(5000) / 500.0
     speed = np.where(t >= 5.0, signal(t), signal(t, [(100.0, 8.0, 0.0)], -1.0))
     path = tmp_path / "run.csv"
-    np.savetxt(path, np.column_stack([t, speed, 2 * speed]), delimiter=",",
-               header="t_s,speed_rad_s,other", comments="", fmt="%.17g")
+    np.savetxt(
+        path,
+        np.column_stack([t, speed, 2 * speed]),
+        delimiter=",",
+        header="t_s,speed_rad_s,other",
+        comments="",
+        fmt="%.17g",
+    )
     return path
 
 
@@ -168,8 +192,9 @@ HARMONICS = ",".join(f"{w:g}" for w, _, _ in COMPONENTS)
 
 @pytest.mark.parametrize("timing", [["--rate", "500"], ["--time-column", "t_s"]])
 def test_cli_json_default_window_is_second_half(record, capsys, timing):
-    code = run_cli(["analyze", str(record), "--column", "speed_rad_s", *timing,
-                    "--harmonics", HARMONICS, "--json"])
+    code = run_cli(
+        ["analyze", str(record), "--column", "speed_rad_s", *timing, "--harmonics", HARMONICS, "--json"]
+    )
     out = capsys.readouterr().out
     assert code == 0
     rows = json.loads(out)
@@ -183,16 +208,29 @@ def test_cli_non_uniform_time_column_and_window(tmp_path, capsys):
     t = random_times()
     path = tmp_path / "irregular.csv"
     path.write_text("time, x\n" + "".join(f"{a:.17g},{b:.17g}\n" for a, b in zip(t, signal(t))))
-    code = run_cli(["analyze", str(path), "--column", "x", "--time-column", "time",
-                    "--harmonics", HARMONICS, "--window", "0,10", "--json"])
+    code = run_cli(
+        [
+            "analyze",
+            str(path),
+            "--column",
+            "x",
+            "--time-column",
+            "time",
+            "--harmonics",
+            HARMONICS,
+            "--window",
+            "0,10",
+            "--json",
+        ]
+    )
     assert code == 0
-    assert_fit([Harmonic(**r) for r in json.loads(capsys.readouterr().out)],
-               COMPONENTS, 1e-9, 1e-9)
+    assert_fit([Harmonic(**r) for r in json.loads(capsys.readouterr().out)], COMPONENTS, 1e-9, 1e-9)
 
 
 def test_cli_table(record, capsys):
-    code = run_cli(["analyze", str(record), "--column", "speed_rad_s", "--rate", "500",
-                    "--harmonics", HARMONICS])
+    code = run_cli(
+        ["analyze", str(record), "--column", "speed_rad_s", "--rate", "500", "--harmonics", HARMONICS]
+    )
     lines = capsys.readouterr().out.splitlines()
     assert code == 0
     assert lines[0] == "column 'speed_rad_s', window 4.999 s to 9.998 s, fitted together at 4 frequencies"
@@ -202,23 +240,39 @@ def test_cli_table(record, capsys):
     assert len({len(line) for line in lines[1:]}) == 1
 
 
-@pytest.mark.parametrize("argv, message", [
-    (["--column", "speed_rad_s", "--rate", "500", "FILE=missing.csv"], "cannot read .*missing.csv"),
-    (["--column", "speed", "--rate", "500"],
-     r"no column 'speed'; available columns: t_s, speed_rad_s, other"),
-    (["--column", "speed_rad_s", "--time-column", "t", "--rate", "500"], "not both"),
-    (["--column", "speed_rad_s", "FILE=notime.csv"], "has no t_s column: give --time-column NAME or --rate HZ"),
-    (["--column", "speed_rad_s", "--rate", "fast"], r"--rate 'fast' is not"),
-    (["--column", "speed_rad_s", "--rate", "-3"], r"--rate must be a positive .* '-3'"),
-    (["--column", "speed_rad_s", "--rate", "500", "--harmonics=100,,3"],
-     r"--harmonics '100,,3' is not a comma-separated list"),
-    (["--column", "speed_rad_s", "--rate", "500", "--harmonics=100,0"],
-     r"frequency 0 rad/s is not positive"),
-    (["--column", "speed_rad_s", "--rate", "500", "--window", "1"],
-     r"--window '1' needs 2 comma-separated"),
-    (["--column", "speed_rad_s", "--rate", "500", "FILE=bad.csv"],
-     r"bad.csv line 3, column 'speed_rad_s': 'oops' is not a finite number"),
-])
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--column", "speed_rad_s", "--rate", "500", "FILE=missing.csv"], "cannot read .*missing.csv"),
+        (
+            ["--column", "speed", "--rate", "500"],
+            r"no column 'speed'; available columns: t_s, speed_rad_s, other",
+        ),
+        (["--column", "speed_rad_s", "--time-column", "t", "--rate", "500"], "not both"),
+        (
+            ["--column", "speed_rad_s", "FILE=notime.csv"],
+            "has no t_s column: give --time-column NAME or --rate HZ",
+        ),
+        (["--column", "speed_rad_s", "--rate", "fast"], r"--rate 'fast' is not"),
+        (["--column", "speed_rad_s", "--rate", "-3"], r"--rate must be a positive .* '-3'"),
+        (
+            ["--column", "speed_rad_s", "--rate", "500", "--harmonics=100,,3"],
+            r"--harmonics '100,,3' is not a comma-separated list",
+        ),
+        (
+            ["--column", "speed_rad_s", "--rate", "500", "--harmonics=100,0"],
+            r"frequency 0 rad/s is not positive",
+        ),
+        (
+            ["--column", "speed_rad_s", "--rate", "500", "--window", "1"],
+            r"--window '1' needs 2 comma-separated",
+        ),
+        (
+            ["--column", "speed_rad_s", "--rate", "500", "FILE=bad.csv"],
+            r"bad.csv line 3, column 'speed_rad_s': 'oops' is not a finite number",
+        ),
+    ],
+)
 def test_cli_errors_are_one_line_with_exit_code_2(record, capsys, argv, message):
     (record.parent / "bad.csv").write_text("t_s,speed_rad_s\n0,1\n0.1,oops\n")
     (record.parent / "notime.csv").write_text("time,speed_rad_s\n0,1\n0.1,2\n")
@@ -240,7 +294,9 @@ def test_analyze_fits_what_the_simulate_summary_fits_by_default(tmp_path, capsys
     (the configured orders at the run's speeds, here with 4 pole pairs: 24, 48, 120, ... rad/s and Omega),
     so that both give the same amplitudes; alone, 120 rad/s comes out otherwise."""
     config = ["--set", "motor.pole_pairs=4"]
-    assert main(["simulate", *config, "--rotor-rpm", "10000", "--duration", "0.6", "--out", str(tmp_path)]) == 0
+    assert (
+        main(["simulate", *config, "--rotor-rpm", "10000", "--duration", "0.6", "--out", str(tmp_path)]) == 0
+    )
     summary = json.loads((tmp_path / "summary.json").read_text())
     capsys.readouterr()
     series = str(tmp_path / "timeseries.csv")
@@ -251,16 +307,19 @@ def test_analyze_fits_what_the_simulate_summary_fits_by_default(tmp_path, capsys
     for ours, theirs in zip(fit, summary["speed_harmonics"], strict=True):
         assert ours == pytest.approx(theirs, rel=1e-12, abs=1e-15)
     assert main(["analyze", series, "--column", "omega_rad_s", *config]) == 0
-    assert f"fitted together at {len(fit)} frequencies (the configured orders of preset corrected with --set " \
-           f"motor.pole_pairs=4, at omega_ref 1 rad/s, Omega 1047.2 rad/s)" in capsys.readouterr().out
+    assert (
+        f"fitted together at {len(fit)} frequencies (the configured orders of preset corrected with --set "
+        f"motor.pole_pairs=4, at omega_ref 1 rad/s, Omega 1047.2 rad/s)" in capsys.readouterr().out
+    )
     assert main(["analyze", series, "--column", "omega_rad_s", "--harmonics", "120", "--json"]) == 0
     (alone,) = json.loads(capsys.readouterr().out)
     assert abs(alone["amplitude_rad_s"] / fit[2]["amplitude_rad_s"] - 1) > 1e-3
 
 
 #: a motor of 4 pole pairs and 9 slots (cogging order 72) with a load torque once per turn (1 rad/s at 1 rad/s)
-OTHER_MOTOR = ("[motor]\npole_pairs = 4\nslots = 9\n[[cogging]]\nn = 1\nT_Nm = 0.3\n"
-               "[[load]]\norder = 1\nT_Nm = 0.08\n")
+OTHER_MOTOR = (
+    "[motor]\npole_pairs = 4\nslots = 9\n[[cogging]]\nn = 1\nT_Nm = 0.3\n[[load]]\norder = 1\nT_Nm = 0.08\n"
+)
 
 
 @pytest.mark.parametrize("fmt", ["npz", "parquet"])
@@ -271,8 +330,24 @@ def test_analyze_fits_the_orders_of_the_run_in_the_file_s_metadata(tmp_path, cap
     row is left out of both with the same note. (Before, analyze fitted the default preset's orders.)"""
     (tmp_path / "m.toml").write_text(OTHER_MOTOR)
     out = tmp_path / "run"
-    assert main(["simulate", "--config", str(tmp_path / "m.toml"), "--rotor-rpm", "10000", "--duration", "0.6",
-                 "--format", fmt, "--out", str(out)]) == 0
+    assert (
+        main(
+            [
+                "simulate",
+                "--config",
+                str(tmp_path / "m.toml"),
+                "--rotor-rpm",
+                "10000",
+                "--duration",
+                "0.6",
+                "--format",
+                fmt,
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     summary = json.loads((out / "summary.json").read_text())
     simulate_note = capsys.readouterr().err
     assert simulate_note == left_out_note([1.0], 0.3, "the summary", "steady window") + "\n"
@@ -285,8 +360,10 @@ def test_analyze_fits_the_orders_of_the_run_in_the_file_s_metadata(tmp_path, cap
         assert ours == pytest.approx(theirs, rel=1e-12, abs=1e-15)
     assert captured.err == left_out_note([1.0], 0.29995, "the fit", "window") + "\n"
     assert main(["analyze", series, "--column", "omega_rad_s"]) == 0
-    assert "frequencies (the configured orders of the run's configuration in the file's metadata, at omega_ref " \
-           "1 rad/s" in capsys.readouterr().out
+    assert (
+        "frequencies (the configured orders of the run's configuration in the file's metadata, at omega_ref "
+        "1 rad/s" in capsys.readouterr().out
+    )
     assert main(["analyze", series, "--column", "omega_rad_s", "--preset", "corrected", "--json"]) == 0
     assert [h["frequency_rad_s"] for h in json.loads(capsys.readouterr().out)][:2] == [60.0, 120.0]
 
@@ -294,8 +371,22 @@ def test_analyze_fits_the_orders_of_the_run_in_the_file_s_metadata(tmp_path, cap
 def test_analyze_of_a_csv_file_fits_the_default_preset_s_orders_and_says_so(tmp_path, capsys, no_figure):
     """A CSV file has no metadata: the default preset's orders are fitted and named as such."""
     (tmp_path / "m.toml").write_text(OTHER_MOTOR)
-    assert main(["simulate", "--config", str(tmp_path / "m.toml"), "--rotor-rpm", "10000", "--duration", "0.6",
-                 "--out", str(tmp_path)]) == 0
+    assert (
+        main(
+            [
+                "simulate",
+                "--config",
+                str(tmp_path / "m.toml"),
+                "--rotor-rpm",
+                "10000",
+                "--duration",
+                "0.6",
+                "--out",
+                str(tmp_path),
+            ]
+        )
+        == 0
+    )
     capsys.readouterr()
     assert main(["analyze", str(tmp_path / "timeseries.csv"), "--column", "omega_rad_s"]) == 0
     out = capsys.readouterr().out
@@ -309,22 +400,47 @@ def test_analyze_notes_the_orders_its_window_leaves_out(tmp_path, capsys, no_fig
     window that resolves no order is refused in one line, without the note. (Before, without a word.)"""
     assert main(["simulate", "--rotor-rpm", "10000", "--duration", "0.6", "--out", str(tmp_path)]) == 0
     capsys.readouterr()
-    assert main(["analyze", str(tmp_path / "timeseries.csv"), "--column", "omega_rad_s",
-                 "--window", "0.5,0.6", "--json"]) == 0
+    assert (
+        main(
+            [
+                "analyze",
+                str(tmp_path / "timeseries.csv"),
+                "--column",
+                "omega_rad_s",
+                "--window",
+                "0.5,0.6",
+                "--json",
+            ]
+        )
+        == 0
+    )
     captured = capsys.readouterr()
     assert [h["frequency_rad_s"] for h in json.loads(captured.out)][0] == 120.0
     assert captured.err == "note: 60 rad/s left out of the fit: longer in period than the 0.09995 s window\n"
-    assert main(["analyze", str(tmp_path / "timeseries.csv"), "--column", "omega_rad_s", "--window", "0.598,0.6"]) == 2
+    assert (
+        main(
+            ["analyze", str(tmp_path / "timeseries.csv"), "--column", "omega_rad_s", "--window", "0.598,0.6"]
+        )
+        == 2
+    )
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith("mprc analyze: error: ")
 
 
-@pytest.mark.parametrize("columns, words", [
-    ("t_s,omega_rad_s\n0,1\n1,1\n", "has no omega_ref_rad_s and rotor_speed_rad_s columns to take the configured "
-                                      "orders' frequencies from: give --harmonics F1,F2,..."),
-    ("t_s,omega_rad_s,omega_ref_rad_s,rotor_speed_rad_s\n0,1,1,0\n1,1,1,0\n2,1,2,0\n",
-     "omega_ref_rad_s varies from 1 to 2 rad/s over the window: the orders' frequencies move, give --harmonics"),
-])
+@pytest.mark.parametrize(
+    "columns, words",
+    [
+        (
+            "t_s,omega_rad_s\n0,1\n1,1\n",
+            "has no omega_ref_rad_s and rotor_speed_rad_s columns to take the configured "
+            "orders' frequencies from: give --harmonics F1,F2,...",
+        ),
+        (
+            "t_s,omega_rad_s,omega_ref_rad_s,rotor_speed_rad_s\n0,1,1,0\n1,1,1,0\n2,1,2,0\n",
+            "omega_ref_rad_s varies from 1 to 2 rad/s over the window: the orders' frequencies move, give --harmonics",
+        ),
+    ],
+)
 def test_analyze_without_harmonics_needs_constant_speed_columns(tmp_path, capsys, columns, words):
     (tmp_path / "run.csv").write_text(columns)
     assert main(["analyze", str(tmp_path / "run.csv"), "--column", "omega_rad_s"]) == 2
@@ -336,7 +452,7 @@ def test_angle_fit_resolves_a_reversing_angle():
     """Case 4's gimbal angle swings back and forth: a track that covers a whole period is fitted,
     its rate reported as the mean absolute rate; one that covers less is refused."""
     t = np.linspace(0.0, 2.0, 20001)
-    theta = 0.06 * np.sin(2 * np.pi * 3 * t)            # +-0.06 rad: 60 theta covers +-3.6 rad
+    theta = 0.06 * np.sin(2 * np.pi * 3 * t)  # +-0.06 rad: 60 theta covers +-3.6 rad
     x = 1e-3 * np.sin(60 * theta + 0.4) + 0.5
     (h,) = fit_angle_harmonics(t, x, [60 * theta])
     assert h.amplitude == pytest.approx(1e-3, rel=1e-9) and h.phase_rad == pytest.approx(0.4, abs=1e-9)

@@ -25,7 +25,10 @@ from mprc.controllers.params import ServoParams as TwinServoParams
 ROOT = Path(__file__).resolve().parents[1]
 PRECISIONS = ("double", "float")
 #: fields the twin holds in its own form: C name -> twin name
-TWIN_NAMES = {"resonator": "resonators", "n_resonators": "schedules"}  # the bank's rows, and their schedules by name
+TWIN_NAMES = {
+    "resonator": "resonators",
+    "n_resonators": "schedules",
+}  # the bank's rows, and their schedules by name
 
 
 def c_fields(k: Core, struct: str) -> list[str]:
@@ -44,7 +47,9 @@ def test_every_mirror_matches_the_c_table_field_by_field(precision):
     assert {s for s, rows in k.layout.items() if set(rows) - {None}} == set(k.mirrors())
     assert k.layout["mprc_servo"][None][1] == k.lib.mprc_servo_size()
     assert k.layout["mprc_sim"][None][1] == k.lib.mprc_sim_size()
-    assert not k.lib.mprc_layout(k.lib.mprc_layout_count()) and not k.lib.mprc_constant_at(k.lib.mprc_constant_count())
+    assert not k.lib.mprc_layout(k.lib.mprc_layout_count()) and not k.lib.mprc_constant_at(
+        k.lib.mprc_constant_count()
+    )
 
 
 def test_the_two_precisions_differ_where_mprc_real_is():
@@ -70,13 +75,19 @@ def _servo_params(real, swap=None, drop=None, extra=None, retype=None):
 
 
 @pytest.mark.parametrize("precision", PRECISIONS)
-@pytest.mark.parametrize("change, expected", [
-    (dict(swap=("kp_speed_As_per_rad", "ki_speed_A_per_rad")), "mprc_servo_params.kp_speed_As_per_rad is at offset"),
-    (dict(swap=("current_form", "speed_form")), "mprc_servo_params.current_form is at offset"),
-    (dict(drop="hold_decay_s"), "mprc_servo_params.hold_decay_s is in C, not in the Python mirror"),
-    (dict(extra="eps_extra"), "mprc_servo_params.eps_extra is in the Python mirror, not in C"),
-    (dict(retype=("n_resonators", C.c_uint8)), "mprc_servo_params.n_resonators is at offset"),
-])
+@pytest.mark.parametrize(
+    "change, expected",
+    [
+        (
+            dict(swap=("kp_speed_As_per_rad", "ki_speed_A_per_rad")),
+            "mprc_servo_params.kp_speed_As_per_rad is at offset",
+        ),
+        (dict(swap=("current_form", "speed_form")), "mprc_servo_params.current_form is at offset"),
+        (dict(drop="hold_decay_s"), "mprc_servo_params.hold_decay_s is in C, not in the Python mirror"),
+        (dict(extra="eps_extra"), "mprc_servo_params.eps_extra is in the Python mirror, not in C"),
+        (dict(retype=("n_resonators", C.c_uint8)), "mprc_servo_params.n_resonators is at offset"),
+    ],
+)
 def test_a_wrong_mirror_is_rejected_naming_struct_and_field(precision, change, expected):
     k = core(precision)
     bad = _servo_params(k.real, **change)
@@ -89,8 +100,11 @@ def test_the_load_check_raises_on_a_wrong_mirror(monkeypatch):
     bad = _servo_params(C.c_double, swap=("pole_pairs", "hold_decay_s"))
     good = k.mirrors()
     monkeypatch.setattr(Core, "mirrors", lambda self: {**good, "mprc_servo_params": bad})
-    with pytest.raises(LayoutError, match=r"libmprc_core_f64.*mprc_servo_params\.pole_pairs is at offset 64 with size "
-                                          r"8 in C, at offset 72 with size 8 in the Python mirror"):
+    with pytest.raises(
+        LayoutError,
+        match=r"libmprc_core_f64.*mprc_servo_params\.pole_pairs is at offset 64 with size "
+        r"8 in C, at offset 72 with size 8 in the Python mirror",
+    ):
         k._check_layout()
     # a mirror the table does not describe, and a C struct left without a mirror
     assert "mprc_plant_params has no Python mirror" in layout_problems(k.layout, {"mprc_other": bad})
@@ -101,7 +115,9 @@ def test_the_load_check_raises_on_a_wrong_mirror(monkeypatch):
 def test_channels_status_faults_and_enums_are_those_of_c(precision, monkeypatch):
     k = core(precision)
     assert k.constants["channel"] == {name: i for i, (name, _, _) in enumerate(CHANNELS)}
-    assert {v: n for n, v in k.constants["status"].items() if v} == {code: n for code, (n, _) in STATUS.items()}
+    assert {v: n for n, v in k.constants["status"].items() if v} == {
+        code: n for code, (n, _) in STATUS.items()
+    }
     assert {v: n for n, v in k.constants["fault"].items()} == {bit: n for bit, (n, _) in FAULTS.items()}
     assert KERNEL_STATUS == {code: text for code, (_, text) in STATUS.items()}
     assert _FAULTS == {bit: text for bit, (_, text) in FAULTS.items()}
@@ -111,7 +127,9 @@ def test_channels_status_faults_and_enums_are_those_of_c(precision, monkeypatch)
     swapped[1], swapped[2] = swapped[2], swapped[1]
     monkeypatch.setattr(binding, "CHANNELS", tuple(swapped))
     assert binding._constant_problems(k.constants) == [
-        "channel omega_rad_s is 1 in C, 2 in Python", "channel theta_rad is 2 in C, 1 in Python"]
+        "channel omega_rad_s is 1 in C, 2 in Python",
+        "channel theta_rad is 2 in C, 1 in Python",
+    ]
     monkeypatch.setattr(binding, "FAULTS", {**FAULTS, 8: ("MPRC_FAULT_NEW", "new")})
     assert "fault MPRC_FAULT_NEW is missing in C, 8 in Python" in binding._constant_problems(k.constants)
 
@@ -145,7 +163,7 @@ def designators(c_init: str) -> list[tuple[str, ...]]:
 
 def test_the_exported_header_sets_every_c_field():
     header = design_header(preset("corrected"))
-    paths = designators(header[header.index("_params = {"):])
+    paths = designators(header[header.index("_params = {") :])
     assert sorted(p[0] for p in paths if len(p) == 1) == sorted(c_fields(core(), "mprc_servo_params"))
     rows = [p[1] for p in paths if len(p) == 2 and p[0] == "resonator"]
     assert rows == c_fields(core(), "mprc_resonator_def") * 4
@@ -155,16 +173,22 @@ def test_the_exported_header_sets_every_c_field():
 
 def test_the_fuzz_harness_draws_every_c_field():
     src = (ROOT / "core" / "fuzz" / "fuzz_servo.c").read_text()
-    body = src[src.index("static void draw_params"):src.index("static void fail")]
+    body = src[src.index("static void draw_params") : src.index("static void fail")]
     drawn = set(re.findall(r"\bp->(\w+)\s*=", body))
     assert drawn | {"resonator", "rc"} == set(c_fields(core(), "mprc_servo_params"))
     assert "p->rc[i] = rd;" in body
-    assert set(re.findall(r"\beo\.(\w+)(?:\[\w+\]\.\w+)?\s*=", body)) == set(c_fields(core(), "mprc_eso_params"))
-    assert set(re.findall(r"\beo\.harmonic\[\w+\]\.(\w+)\s*=", body)) == set(c_fields(core(), "mprc_eso_harmonic"))
+    assert set(re.findall(r"\beo\.(\w+)(?:\[\w+\]\.\w+)?\s*=", body)) == set(
+        c_fields(core(), "mprc_eso_params")
+    )
+    assert set(re.findall(r"\beo\.harmonic\[\w+\]\.(\w+)\s*=", body)) == set(
+        c_fields(core(), "mprc_eso_harmonic")
+    )
     assert set(re.findall(r"\brd\.(\w+)\s*=", body)) == set(c_fields(core(), "mprc_rc_def"))
     assert set(re.findall(r"\bfd\.(\w+)(?:\[\w+\])?\s*=", body)) == set(c_fields(core(), "mprc_ff_def"))
-    assert set(re.findall(r"\bd->(\w+)\s*=", body)) | {"schedule"} == set(c_fields(core(), "mprc_resonator_def"))
-    sched = src[src.index("static void draw_schedule"):src.index("static void draw_params")]
+    assert set(re.findall(r"\bd->(\w+)\s*=", body)) | {"schedule"} == set(
+        c_fields(core(), "mprc_resonator_def")
+    )
+    sched = src[src.index("static void draw_schedule") : src.index("static void draw_params")]
     assert set(re.findall(r"\bsc->(\w+)(?:\[\w+\])?\s*=", sched)) == set(c_fields(core(), "mprc_schedule"))
 
 
@@ -182,7 +206,9 @@ def header_structs() -> dict[str, list[tuple[str, str, tuple[str, ...]]]]:
                     ctype, first = first.strip().rsplit(None, 1)
                     for d in [first, *rest]:  # pointers (layout.h's own tables) keep the * in the type
                         stars, field = re.match(r"\s*(\**)\s*(\w+)", d).groups()
-                        fields.append((field, " ".join(ctype.split()) + stars, tuple(re.findall(r"\[(\w+)\]", d))))
+                        fields.append(
+                            (field, " ".join(ctype.split()) + stars, tuple(re.findall(r"\[(\w+)\]", d)))
+                        )
             structs[name] = fields
     return structs
 
@@ -192,7 +218,10 @@ def test_the_c_table_lists_every_field_the_headers_declare(precision):
     # a field added to a header and not to core/sim/src/layout.c (nor to the mirror) would otherwise
     # pass the load check when it fits in padding: the struct's size would not change
     structs, k = header_structs(), core(precision)
-    assert structs["mprc_servo_params"][:2] == [("ts_current_s", "mprc_real", ()), ("ts_speed_s", "mprc_real", ())]
+    assert structs["mprc_servo_params"][:2] == [
+        ("ts_current_s", "mprc_real", ()),
+        ("ts_speed_s", "mprc_real", ()),
+    ]
     assert structs["mprc_plant_params"][2:4] == [("L_d_H", "double", ()), ("L_q_H", "double", ())]
     for name in k.layout:
         if set(k.layout[name]) - {None}:
@@ -207,9 +236,19 @@ def test_every_mirror_field_has_the_type_the_header_declares(precision):
     # has a float of the same size (the float build) would pass the offsets
     k = core(precision)
     mirrors = k.mirrors()
-    scalar = {"double": C.c_double, "mprc_real": k.real, "int": C.c_int, "uint32_t": C.c_uint32,
-              "bool": C.c_bool, "mprc_pi_form": C.c_int, "mprc_loop": C.c_int, "mprc_angle": C.c_int,
-              "mprc_low_speed": C.c_int, "mprc_speed_chain": C.c_int, "unsigned": C.c_uint}  # an enum: int
+    scalar = {
+        "double": C.c_double,
+        "mprc_real": k.real,
+        "int": C.c_int,
+        "uint32_t": C.c_uint32,
+        "bool": C.c_bool,
+        "mprc_pi_form": C.c_int,
+        "mprc_loop": C.c_int,
+        "mprc_angle": C.c_int,
+        "mprc_low_speed": C.c_int,
+        "mprc_speed_chain": C.c_int,
+        "unsigned": C.c_uint,
+    }  # an enum: int
     capacity = k.constants["capacity"]
     for struct, fields in header_structs().items():
         if struct not in mirrors:
@@ -219,7 +258,9 @@ def test_every_mirror_field_has_the_type_the_header_declares(precision):
             for dim in reversed(dims):
                 want = want * (int(dim) if dim.isdigit() else capacity[dim])
             got = dict(mirrors[struct]._fields_)[field]
-            assert _same_type(got, want), f"{struct}.{field}: {ctype}{''.join(f'[{d}]' for d in dims)} in C, {got}"
+            assert _same_type(got, want), (
+                f"{struct}.{field}: {ctype}{''.join(f'[{d}]' for d in dims)} in C, {got}"
+            )
 
 
 def test_the_binding_reads_the_tables_with_their_own_layout():
@@ -227,8 +268,11 @@ def test_the_binding_reads_the_tables_with_their_own_layout():
     # checked: their mirrors are held to the header here
     types = {"const char*": C.c_char_p, "size_t": C.c_size_t, "long": C.c_long, "bool": C.c_bool}
     structs = header_structs()
-    for struct, mirror in (("mprc_field_layout", ctables._FieldLayout), ("mprc_constant", ctables._Constant),
-                           ("mprc_prototype", ctables._Prototype)):
+    for struct, mirror in (
+        ("mprc_field_layout", ctables._FieldLayout),
+        ("mprc_constant", ctables._Constant),
+        ("mprc_prototype", ctables._Prototype),
+    ):
         assert [(f, types[t]) for f, t, _ in structs[struct]] == mirror._fields_, struct
 
 

@@ -11,24 +11,54 @@ from pathlib import Path
 
 TESTS = Path(__file__).resolve().parent
 #: a pytest plugin that prints every collected test's markers, one line each: MARKS, the node id, the marks
-DUMP = '''
+DUMP = """
 def pytest_collection_finish(session):
     for item in session.items:
         print("MARKS", item.nodeid, *sorted({m.name for m in item.iter_markers() if m.name != "parametrize"}), sep="\\t")
-'''
-FILES = ("test_core_c.py", "test_compare.py", "test_sweep.py", "test_fuzz.py", "test_cost.py", "test_twin.py",
-         "test_systools.py")
+"""
+FILES = (
+    "test_core_c.py",
+    "test_compare.py",
+    "test_sweep.py",
+    "test_fuzz.py",
+    "test_cost.py",
+    "test_twin.py",
+    "test_systools.py",
+)
 
 
 def test_each_tool_marker_is_on_the_tests_that_reach_the_tool_and_never_beside_fast(tmp_path):
     (tmp_path / "markdump.py").write_text(DUMP)
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, (str(tmp_path), os.environ.get("PYTHONPATH"))))}
-    r = subprocess.run([sys.executable, "-m", "pytest", "--collect-only", "-q", "-n", "0", "-p", "markdump",
-                        "-p", "no:cacheprovider", *(str(TESTS / f) for f in FILES)],
-                       capture_output=True, text=True, env=env, cwd=TESTS.parent)
+    env = {
+        **os.environ,
+        "PYTHONPATH": os.pathsep.join(filter(None, (str(tmp_path), os.environ.get("PYTHONPATH")))),
+    }
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pytest",
+            "--collect-only",
+            "-q",
+            "-n",
+            "0",
+            "-p",
+            "markdump",
+            "-p",
+            "no:cacheprovider",
+            *(str(TESTS / f) for f in FILES),
+        ],
+        capture_output=True,
+        text=True,
+        env=env,
+        cwd=TESTS.parent,
+    )
     assert r.returncode == 0, r.stdout + r.stderr
-    marks = {line.split("\t")[1]: set(line.split("\t")[2:]) for line in r.stdout.splitlines()
-             if line.startswith("MARKS\t")}
+    marks = {
+        line.split("\t")[1]: set(line.split("\t")[2:])
+        for line in r.stdout.splitlines()
+        if line.startswith("MARKS\t")
+    }
     of = lambda file, name="": [m for node, m in marks.items() if node.startswith(f"tests/{file}::{name}")]  # noqa: E731
     # the core_build fixture (CMake and gcc); the chromium fixture, and a module fixture that calls
     # need("valgrind") through another (test_compare's comparison -> counted)
@@ -40,8 +70,9 @@ def test_each_tool_marker_is_on_the_tests_that_reach_the_tool_and_never_beside_f
     assert all("dask" in m for m in of("test_sweep.py", "test_process_pool_and_dask_local_cluster"))
     assert not any("dask" in m for m in of("test_sweep.py", "test_a_row_is_the_run_of_mprc_simulate"))
     # a module helper (fuzz's clang(), which calls need("clang", ...)) called by another helper
-    assert of("test_fuzz.py", "test_fuzz_harness_runs_clean") and \
-        all({"clang", "compiler"} <= m for m in of("test_fuzz.py", "test_fuzz_harness_runs_clean"))
+    assert of("test_fuzz.py", "test_fuzz_harness_runs_clean") and all(
+        {"clang", "compiler"} <= m for m in of("test_fuzz.py", "test_fuzz_harness_runs_clean")
+    )
     # mprc.deploy.cost's compiled tick-driver inputs; the tests that compile nothing stay unmarked
     assert all("compiler" in m for m in of("test_cost.py", "test_the_drivers_input_tables"))
     assert of("test_cost.py", "test_bad_arguments") and not any(of("test_cost.py", "test_bad_arguments"))

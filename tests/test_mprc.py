@@ -47,11 +47,15 @@ def test_case_2_with_the_papers_eps_omega_is_marginal_at_10000_rpm():
     """The paper's eps_Omega = 0.6 still converges here, but twice that diverges at 10000 rpm
     (a linear instability held by the limits), while 6000 rpm tolerates it: the corrected
     preset keeps a gain margin."""
+
     def ripple(eps, rpm):
         cfg = preset("paper").replace({"mprc.eps_Omega": eps, "resonator[3].gain": 0.0})
-        r = mprc.simulate(cfg, Scenario(duration_s=2.0, rotor_speed=Profile.constant(rpm * RPM),
-                                        speed_compensation_on_s=0.25))
+        r = mprc.simulate(
+            cfg,
+            Scenario(duration_s=2.0, rotor_speed=Profile.constant(rpm * RPM), speed_compensation_on_s=0.25),
+        )
         return np.ptp(r["omega_rad_s"][r.t_s > 1.5])
+
     assert ripple(0.6, 10000) < 0.02
     assert ripple(1.2, 10000) > 0.1
     assert ripple(1.2, 6000) < 0.02
@@ -71,8 +75,10 @@ def test_case_1_current_harmonics_fall_30_dB(precision):
     def amplitudes(r):
         m = r.t_s >= 1.5
         e = r["i_q_ref_A"] - r["i_q_A"]
-        return ([h.amplitude for h in r.harmonics("i_d_A", freqs)][:2],
-                [h.amplitude for h in fit_harmonics(r.t_s[m], e[m], freqs)][:2])
+        return (
+            [h.amplitude for h in r.harmonics("i_d_A", freqs)][:2],
+            [h.amplitude for h in fit_harmonics(r.t_s[m], e[m], freqs)][:2],
+        )
 
     (d0, q0), (d1, q1) = amplitudes(pi), amplitudes(mp)
     for before, after in zip(d0 + q0, d1 + q1):
@@ -86,10 +92,17 @@ def test_sweep_with_reversals_and_a_rotor_step_stays_bounded_and_suppressed():
     cfg = preset("corrected")
 
     def run(on):
-        return mprc.simulate(cfg, Scenario(
-            duration_s=60.0, speed_ref=Profile.ramps([(0, -2.0), (30, 2.0), (60, -2.0)]),
-            rotor_speed=Profile.steps([(0, 6000 * RPM), (30, 10000 * RPM)]),
-            speed_compensation_on_s=on, current_compensation_on_s=on, record_every=4))
+        return mprc.simulate(
+            cfg,
+            Scenario(
+                duration_s=60.0,
+                speed_ref=Profile.ramps([(0, -2.0), (30, 2.0), (60, -2.0)]),
+                rotor_speed=Profile.steps([(0, 6000 * RPM), (30, 10000 * RPM)]),
+                speed_compensation_on_s=on,
+                current_compensation_on_s=on,
+                record_every=4,
+            ),
+        )
 
     pi, mp = run(math.inf), run(0.0)
     assert mp.completed and not mp.faults
@@ -100,9 +113,13 @@ def test_sweep_with_reversals_and_a_rotor_step_stays_bounded_and_suppressed():
             continue  # the window holds a transient or starts less than 2 s after one
         window = (start, start + 1.0)
 
-        def fit(r):
-            return [h.amplitude for h in fit_angle_harmonics(
-                r.t_s, r["omega_rad_s"], [60 * r["theta_rad"], r["rotor_angle_rad"]], window)]
+        def fit(r, window=window):
+            return [
+                h.amplitude
+                for h in fit_angle_harmonics(
+                    r.t_s, r["omega_rad_s"], [60 * r["theta_rad"], r["rotor_angle_rad"]], window
+                )
+            ]
 
         (a60, arot), (b60, brot) = fit(pi), fit(mp)
         assert db(b60, a60) < -30 and db(brot, arot) < -30, (window, a60, b60, arot, brot)

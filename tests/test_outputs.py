@@ -47,11 +47,39 @@ def test_a_long_parquet_file_keeps_its_metadata(tmp_path, no_figure):
 @pytest.mark.parametrize("fmt", ["csv", "npz", "parquet"])
 def test_streamed_file_equals_the_run_to_the_bit(tmp_path, fmt, no_figure):
     """The CLI streams the run window by window; the file holds exactly what mprc.simulate records."""
-    assert main(["simulate", "--controller", "mprc", "--on", "0.05", "--rotor-rpm", "10000", "--duration",
-                 "0.13", "--record-every", "3", "--format", fmt, "--out", str(tmp_path)]) == 0
+    assert (
+        main(
+            [
+                "simulate",
+                "--controller",
+                "mprc",
+                "--on",
+                "0.05",
+                "--rotor-rpm",
+                "10000",
+                "--duration",
+                "0.13",
+                "--record-every",
+                "3",
+                "--format",
+                fmt,
+                "--out",
+                str(tmp_path),
+            ]
+        )
+        == 0
+    )
     got = _read(tmp_path / f"timeseries.{fmt}")
-    ref = mprc.simulate("corrected", Scenario(duration_s=0.13, rotor_speed=Profile.constant(10000 * RPM),
-                                             speed_compensation_on_s=0.05, current_compensation_on_s=0.05, record_every=3))
+    ref = mprc.simulate(
+        "corrected",
+        Scenario(
+            duration_s=0.13,
+            rotor_speed=Profile.constant(10000 * RPM),
+            speed_compensation_on_s=0.05,
+            current_compensation_on_s=0.05,
+            record_every=3,
+        ),
+    )
     for name in NAMES:
         np.testing.assert_array_equal(got[name], ref[name], err_msg=name)
     assert getattr(ref, f"to_{fmt}")(tmp_path / f"api.{fmt}").exists()
@@ -63,7 +91,10 @@ def test_default_recording_and_a_summary_that_ignores_it(tmp_path, no_figure):
     s20 = _summary(tmp_path / "a", base)
     s1 = _summary(tmp_path / "b", base + ["--record-every", "1"])
     assert s20["record_every"] == 20 and s1["record_every"] == 1  # beyond 5 s: the speed-loop rate
-    assert _rows(tmp_path / "a" / "timeseries.csv") == 5500 and _rows(tmp_path / "b" / "timeseries.csv") == 110000
+    assert (
+        _rows(tmp_path / "a" / "timeseries.csv") == 5500
+        and _rows(tmp_path / "b" / "timeseries.csv") == 110000
+    )
     for key in ("speed_harmonics", "id_harmonics", "verdict_message", "speed_range_rad_s", "speed_orders"):
         assert s20[key] == s1[key], key
     assert _summary(tmp_path / "c", ["simulate", "--duration", "0.2", "--json"])["record_every"] == 1
@@ -85,8 +116,12 @@ def test_a_new_run_replaces_the_old_runs_files(tmp_path):
     assert (tmp_path / "timeseries.npz").exists()
     (tmp_path / "mine.txt").write_text("a user's file")
     assert main(["simulate", "--duration", "0.1", "--out", str(tmp_path)]) == 0
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["mine.txt", "speed_currents.png", "summary.json",
-                                                         "timeseries.csv"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "mine.txt",
+        "speed_currents.png",
+        "summary.json",
+        "timeseries.csv",
+    ]
 
 
 def _never_called(*args, **kwargs):
@@ -117,9 +152,25 @@ def test_ctrl_c_keeps_what_ran_as_complete_files(tmp_path):
     out = tmp_path / "run"
     out.mkdir()
     (out / "timeseries.csv").write_text("an old run's")
-    proc = subprocess.Popen([sys.executable, "-m", "mprc.cli", "simulate", "--duration", "2000", "--record-every", "1",
-                             "--format", "npz", "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True)
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "mprc.cli",
+            "simulate",
+            "--duration",
+            "2000",
+            "--record-every",
+            "1",
+            "--format",
+            "npz",
+            "--out",
+            str(out),
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     deadline = time.monotonic() + 300  # against a hang only
     while not _has_rows(out):
         assert time.monotonic() < deadline and proc.poll() is None, "the run wrote no rows"
@@ -159,8 +210,10 @@ def test_staging_leaves_the_folder_as_it_was_when_the_work_fails(tmp_path):
 
 def test_the_command_line_starts_without_the_analysis_stack():
     """Every `mprc` call parses all subcommands; none may import python-control (2 s) to do so."""
-    code = ("import sys, mprc.cli; mprc.cli.build_parser(); "
-            "print(sorted(m for m in ('control', 'scipy.signal', 'mprc.analysis') if m in sys.modules))")
+    code = (
+        "import sys, mprc.cli; mprc.cli.build_parser(); "
+        "print(sorted(m for m in ('control', 'scipy.signal', 'mprc.analysis') if m in sys.modules))"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]"
 
@@ -191,13 +244,19 @@ def test_cli_usage_errors_are_one_line_and_a_closed_pipe_is_not_an_error(tmp_pat
         err = capsys.readouterr().err.strip()
         assert exit_.value.code == 2 and "\n" not in err and err.startswith("mprc ") and "--help" in err
     (tmp_path / "file").write_text("")
-    for argv, words in ((["simulate", "--out", str(tmp_path / "file")], "is a file: expected a folder"),
-                        (["simulate", "--controller", "mprc", "--on", "5", "--duration", "1"], "within the run"),
-                        (["simulate", "--duration", "0"], "expected a finite number > 0")):
+    for argv, words in (
+        (["simulate", "--out", str(tmp_path / "file")], "is a file: expected a folder"),
+        (["simulate", "--controller", "mprc", "--on", "5", "--duration", "1"], "within the run"),
+        (["simulate", "--duration", "0"], "expected a finite number > 0"),
+    ):
         assert main(argv) == 2
         assert words in capsys.readouterr().err
-    proc = subprocess.Popen([sys.executable, "-m", "mprc.cli", "params"], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "mprc.cli", "params"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     proc.stdout.readline()
     proc.stdout.close()  # as `mprc params | head -1` does
     assert proc.wait(timeout=60) == 0 and proc.stderr.read() == ""
@@ -275,7 +334,9 @@ def test_results_as_dataframes_and_datasets(monkeypatch):
 
     monkeypatch.setattr(builtins, "__import__", no_xarray)
     monkeypatch.delitem(sys.modules, "xarray", raising=False)
-    with pytest.raises(mprc.InputError, match=r"^xarray is not installed: pip install 'mprc\[notebook\]' brings it$"):
+    with pytest.raises(
+        mprc.InputError, match=r"^xarray is not installed: pip install 'mprc\[notebook\]' brings it$"
+    ):
         r.to_xarray()
 
 
@@ -301,9 +362,15 @@ def test_the_summary_of_an_interrupted_run_holds_what_ran(stop_s, tmp_path, monk
     assert stop_s < summary["stopped_at_s"] < 4.0 and summary["stopped_at_s"] == pytest.approx(last_t + 5e-5)
     assert f"interrupted at t = {summary['stopped_at_s']:.4g} s" in capsys.readouterr().err
     if stop_s < 2.0:
-        assert summary["window_s"] is None and summary["verdict"] is None and summary["saturated_fraction"] is None
-        assert summary["verdict_message"] == (f"interrupted at t = {summary['stopped_at_s'] - 5e-5:.4g} s, before "
-                                              f"the steady window from 2 s: no verdict")
+        assert (
+            summary["window_s"] is None
+            and summary["verdict"] is None
+            and summary["saturated_fraction"] is None
+        )
+        assert summary["verdict_message"] == (
+            f"interrupted at t = {summary['stopped_at_s'] - 5e-5:.4g} s, before "
+            f"the steady window from 2 s: no verdict"
+        )
     else:
         assert summary["window_s"] == [2.0, last_t] and summary["verdict"] == "settled"
         assert f"over t = 2-{last_t:.4g} s" in summary["verdict_message"]

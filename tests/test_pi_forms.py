@@ -25,8 +25,14 @@ from mprc.sim.scenario import Profile, Scenario
 
 PAPER = preset("paper")
 W_ROTOR = 10000 * RPM
-LINEAR_GYRO = PAPER.replace({"disturbance.flux": False, "disturbance.friction": False, "disturbance.cogging": False,
-                             "inverter.limit": False})
+LINEAR_GYRO = PAPER.replace(
+    {
+        "disturbance.flux": False,
+        "disturbance.friction": False,
+        "disturbance.cogging": False,
+        "inverter.limit": False,
+    }
+)
 
 
 def in_form(cfg, form):
@@ -50,11 +56,20 @@ def test_open_loop_pi_closes_to_the_lifted_models_eigenvalues(form):
 
 def test_forward_pi_is_backward_with_kp_minus_ki_ts_in_the_loop_model():
     cfg = in_form(PAPER, "forward")
-    moved = PAPER.replace({
-        "speed.K_p_As_per_rad": PAPER["speed.K_p_As_per_rad"] - PAPER["speed.K_i_A_per_rad"] * PAPER.T_speed_s,
-        "current.K_p_V_per_A": PAPER["current.K_p_V_per_A"] - PAPER["current.K_i_V_per_As"] * PAPER.T_current_s})
-    np.testing.assert_allclose(np.sort_complex(DiscreteLoop(cfg, 1.0).eigenvalues()),
-                               np.sort_complex(DiscreteLoop(moved, 1.0).eigenvalues()), rtol=0, atol=1e-9)
+    moved = PAPER.replace(
+        {
+            "speed.K_p_As_per_rad": PAPER["speed.K_p_As_per_rad"]
+            - PAPER["speed.K_i_A_per_rad"] * PAPER.T_speed_s,
+            "current.K_p_V_per_A": PAPER["current.K_p_V_per_A"]
+            - PAPER["current.K_i_V_per_As"] * PAPER.T_current_s,
+        }
+    )
+    np.testing.assert_allclose(
+        np.sort_complex(DiscreteLoop(cfg, 1.0).eigenvalues()),
+        np.sort_complex(DiscreteLoop(moved, 1.0).eigenvalues()),
+        rtol=0,
+        atol=1e-9,
+    )
     with pytest.raises(ValueError, match="PI form 'euler' is invalid"):
         pi_step("euler", "x", "e", "e_prev", 1.0, 1.0)
 
@@ -65,11 +80,17 @@ def test_gyro_ripple_matches_simulator_per_form(form):
     run = mprc.simulate(cfg, Scenario(duration_s=2.0, rotor_speed=Profile.constant(W_ROTOR)))
     h = run.harmonics("omega_rad_s", [W_ROTOR])[0]
     simulated = h.amplitude * np.exp(1j * h.phase_rad)
-    predicted = -cfg["rotor.JrAr_kgm2"] * W_ROTOR**2 * DiscreteLoop(cfg, 1.0, W_ROTOR).torque_to_speed(W_ROTOR)
+    predicted = (
+        -cfg["rotor.JrAr_kgm2"] * W_ROTOR**2 * DiscreteLoop(cfg, 1.0, W_ROTOR).torque_to_speed(W_ROTOR)
+    )
     assert abs(predicted) == pytest.approx(abs(simulated), rel=0.01)
     assert abs(math.degrees(np.angle(predicted / simulated))) < 1.0
     # and the form matters: the backward loop's ripple is another (Tustin: 4 % in size, 19 deg in phase)
-    backward = -cfg["rotor.JrAr_kgm2"] * W_ROTOR**2 * DiscreteLoop(LINEAR_GYRO, 1.0, W_ROTOR).torque_to_speed(W_ROTOR)
+    backward = (
+        -cfg["rotor.JrAr_kgm2"]
+        * W_ROTOR**2
+        * DiscreteLoop(LINEAR_GYRO, 1.0, W_ROTOR).torque_to_speed(W_ROTOR)
+    )
     assert abs(backward - predicted) > 0.2 * abs(predicted)
 
 
@@ -84,11 +105,20 @@ def test_largest_stable_eps_omega_per_form_holds_in_the_simulator(form):
     limit = complete_loop_eps_omega_limit(cfg, W_ROTOR)
     assert limit == pytest.approx(DOMAIN_LIMIT_1047[form], abs=0.01)
     # the eigenvalues of the complete loop at the limit, and the simulator on either side of it
-    rho = [DiscreteLoop(cfg.replace({"mprc.eps_Omega": limit * k}), 1.0, W_ROTOR, mprc.config.bank.names(cfg))
-           .spectral_radius() for k in (0.95, 1.05)]
+    rho = [
+        DiscreteLoop(
+            cfg.replace({"mprc.eps_Omega": limit * k}), 1.0, W_ROTOR, mprc.config.bank.names(cfg)
+        ).spectral_radius()
+        for k in (0.95, 1.05)
+    ]
     assert rho[0] < 1.0 < rho[1]
-    scenario = Scenario(duration_s=3.0, speed_ref=Profile.constant(1.0), rotor_speed=Profile.constant(W_ROTOR),
-                        speed_compensation_on_s=0.25, current_compensation_on_s=0.25)
+    scenario = Scenario(
+        duration_s=3.0,
+        speed_ref=Profile.constant(1.0),
+        rotor_speed=Profile.constant(W_ROTOR),
+        speed_compensation_on_s=0.25,
+        current_compensation_on_s=0.25,
+    )
     below = mprc.simulate(cfg.replace({"mprc.eps_Omega": 0.9 * limit}), scenario)
     above = mprc.simulate(cfg.replace({"mprc.eps_Omega": 1.1 * limit}), scenario)
     assert below.verdict == "settled"
@@ -100,7 +130,11 @@ def test_pi_form_table_gives_the_paper_gains_verdict_per_form():
     assert table["eps_Omega"] == 0.6 and list(table["forms"]) == list(PI_FORMS)
     at = {form: {round(p["Omega_rad_s"]): p for p in r["points"]} for form, r in table["forms"].items()}
     # eps_Omega = 0.6 at 10000 rpm: stable under backward Euler only
-    assert at["backward"][1047]["stable"] and not at["tustin"][1047]["stable"] and not at["forward"][1047]["stable"]
+    assert (
+        at["backward"][1047]["stable"]
+        and not at["tustin"][1047]["stable"]
+        and not at["forward"][1047]["stable"]
+    )
     assert at["backward"][628]["largest_stable_eps_Omega"] == pytest.approx(4.1, abs=0.1)  # DOMAIN: 4.19
     for form, points in at.items():
         for p in points.values():

@@ -19,8 +19,15 @@ def reference_derivative(cfg, rotor_speed):
     p = cfg["motor.pole_pairs"]
     R, Ld, Lq, psi_f = cfg["motor.R_s_ohm"], cfg["motor.L_d_H"], cfg["motor.L_q_H"], cfg.psi_f_Wb
     flux = [(r["order"], r["psi_d_Wb"], r["psi_q_Wb"]) for r in cfg["flux"]]
-    J, B, Tc, wc = (cfg[k] for k in ("gimbal.J_kgm2", "gimbal.B_Nms_per_rad", "gimbal.T_coulomb_Nm",
-                                     "gimbal.omega_coulomb_rad_s"))
+    J, B, Tc, wc = (
+        cfg[k]
+        for k in (
+            "gimbal.J_kgm2",
+            "gimbal.B_Nms_per_rad",
+            "gimbal.T_coulomb_Nm",
+            "gimbal.omega_coulomb_rad_s",
+        )
+    )
     Nco = cfg.n_cogging
     cogging = [(r["n"] * Nco, r["T_Nm"], r["phase_rad"]) for r in cfg["cogging"]]
     load = [(r["order"], r["T_Nm"], r["phase_rad"]) for r in cfg["load"]]
@@ -43,11 +50,15 @@ def reference_derivative(cfg, rotor_speed):
         for m, T, ph in torques:
             Td += T * math.sin(m * th + ph)
         for m, a, T, ph in rotor_torques:
-            Td -= (a * W ** 2 + T) * math.sin(m * phi + ph)
+            Td -= (a * W**2 + T) * math.sin(m * phi + ph)
         we = p * w
-        return [(ud - R * i_d + we * Lq * i_q - we * (dpsi_d - psi_q)) / Ld,
-                (uq - R * i_q - we * Ld * i_d - we * (dpsi_q + psi_d)) / Lq,
-                (Te - Td - B * w - Tc * math.tanh(w / wc)) / J, w, W]
+        return [
+            (ud - R * i_d + we * Lq * i_q - we * (dpsi_d - psi_q)) / Ld,
+            (uq - R * i_q - we * Ld * i_d - we * (dpsi_q + psi_d)) / Lq,
+            (Te - Td - B * w - Tc * math.tanh(w / wc)) / J,
+            w,
+            W,
+        ]
 
     return f
 
@@ -56,8 +67,12 @@ def reference_derivative(cfg, rotor_speed):
 #: machine, and 18 twice no other row's order: cos/sin evaluated directly), a second cogging
 #: harmonic, load harmonics at mechanical orders 1 and 2, a torque at twice the rotor angle
 GENERAL = {
-    "flux": [{"order": 6, "psi_d_Wb": 7.3e-4, "psi_q_Wb": 7.3e-4}, {"order": 12, "psi_d_Wb": 3.7e-4, "psi_q_Wb": 3.7e-4},
-             {"order": 2, "psi_d_Wb": 1.5e-3, "psi_q_Wb": -8e-4}, {"order": 18, "psi_d_Wb": 2e-4, "psi_q_Wb": 3e-4}],
+    "flux": [
+        {"order": 6, "psi_d_Wb": 7.3e-4, "psi_q_Wb": 7.3e-4},
+        {"order": 12, "psi_d_Wb": 3.7e-4, "psi_q_Wb": 3.7e-4},
+        {"order": 2, "psi_d_Wb": 1.5e-3, "psi_q_Wb": -8e-4},
+        {"order": 18, "psi_d_Wb": 2e-4, "psi_q_Wb": 3e-4},
+    ],
     "cogging": [{"n": 1, "T_Nm": 1.13}, {"n": 2, "T_Nm": 0.3, "phase_rad": 0.4}],
     "load": [{"order": 1, "T_Nm": 0.2, "phase_rad": 0.3}, {"order": 2, "T_Nm": 0.1, "phase_rad": -1.0}],
     "rotor_torque": [{"order": 2, "JrAr_kgm2": 4e-8, "T_Nm": 0.05, "phase_rad": 0.7}],
@@ -73,7 +88,10 @@ def test_plant_matches_solve_ivp_to_1e_6_over_1_s(changes):
     t_hold = k * hold * dt
     uq = 12.0 + 4.0 * np.sin(2 * np.pi * 3 * t_hold)  # enough torque to pull through the cogging
     ud = 0.3 * np.sin(2 * np.pi * 5 * t_hold)
-    rotor = lambda t: (10000 - 4000 * min(max(t, 0.0), 1.0)) * RPM  # ramp 10000 -> 6000 rpm
+
+    def rotor(t):  # ramp 10000 -> 6000 rpm
+        return (10000 - 4000 * min(max(t, 0.0), 1.0)) * RPM
+
     t_grid = np.arange(n + 1) * dt
 
     plant = Plant(cfg, omega_rad_s=0.2)
@@ -86,8 +104,16 @@ def test_plant_matches_solve_ivp_to_1e_6_over_1_s(changes):
     for seg in range(n // hold):
         t0, t1 = seg * hold * dt, (seg + 1) * hold * dt
         # at 1e-10 the reference moves the errors below by at most 1e-8 of their scale (against 1e-12)
-        sol = solve_ivp(f, (t0, t1), x, method="DOP853", rtol=1e-10, atol=1e-10,
-                        t_eval=np.linspace(t0 + dt, t1, hold), args=(ud[seg * hold], uq[seg * hold]))
+        sol = solve_ivp(
+            f,
+            (t0, t1),
+            x,
+            method="DOP853",
+            rtol=1e-10,
+            atol=1e-10,
+            t_eval=np.linspace(t0 + dt, t1, hold),
+            args=(ud[seg * hold], uq[seg * hold]),
+        )
         ref.append(sol.y.T)
         x = sol.y[:, -1]
     ref = np.vstack(ref)
@@ -109,12 +135,23 @@ def test_each_listed_disturbance_enters_the_torque_it_describes():
     th, phi, W = 0.37, 2.1, 900.0
     x = PlantState(0.0, 0.0, 0.0, th, phi)
     cases = [
-        ({"disturbance.cogging": True, "cogging": [{"n": 3, "T_Nm": 0.4, "phase_rad": 0.2}],
-          "disturbance.cogging_order": 72}, 0.4 * math.sin(3 * 72 * th + 0.2)),
+        (
+            {
+                "disturbance.cogging": True,
+                "cogging": [{"n": 3, "T_Nm": 0.4, "phase_rad": 0.2}],
+                "disturbance.cogging_order": 72,
+            },
+            0.4 * math.sin(3 * 72 * th + 0.2),
+        ),
         ({"load": [{"order": 2, "T_Nm": 0.1, "phase_rad": -0.5}]}, 0.1 * math.sin(2 * th - 0.5)),
-        ({"disturbance.gyro": True, "rotor.JrAr_kgm2": 0.0,
-          "rotor_torque": [{"order": 2, "JrAr_kgm2": 1e-8, "T_Nm": 0.02, "phase_rad": 0.1}]},
-         -(1e-8 * W**2 + 0.02) * math.sin(2 * phi + 0.1)),
+        (
+            {
+                "disturbance.gyro": True,
+                "rotor.JrAr_kgm2": 0.0,
+                "rotor_torque": [{"order": 2, "JrAr_kgm2": 1e-8, "T_Nm": 0.02, "phase_rad": 0.1}],
+            },
+            -(1e-8 * W**2 + 0.02) * math.sin(2 * phi + 0.1),
+        ),
     ]
     for changes, expected in cases:
         p = plant_params(preset("paper").replace(off | changes))
@@ -124,8 +161,14 @@ def test_each_listed_disturbance_enters_the_torque_it_describes():
 
 def test_plant_state_carries_over_and_torque_balance_holds():
     # no disturbance, no friction: u_q = R i_q keeps i_q constant at rest... and torque accelerates
-    cfg = preset("paper").replace({"disturbance.cogging": False, "disturbance.flux": False,
-                                   "disturbance.gyro": False, "disturbance.friction": False})
+    cfg = preset("paper").replace(
+        {
+            "disturbance.cogging": False,
+            "disturbance.flux": False,
+            "disturbance.gyro": False,
+            "disturbance.friction": False,
+        }
+    )
     plant = Plant(cfg, i_q_A=0.5)
     a = plant.run(np.zeros(10), np.full(10, 7.4 * 0.5), 5e-5)
     b = plant.run(np.zeros(10), np.full(10, 7.4 * 0.5), 5e-5)

@@ -5,7 +5,6 @@ import json
 import math
 
 import numpy as np
-import pytest
 
 import mprc
 from mprc.studies.comparison.compare import compare
@@ -25,13 +24,20 @@ CFG = preset("corrected")
 
 def test_pr_runs_the_bank_with_theta_zero_at_every_speed_whatever_the_schedules_given():
     pr = REGISTRY["pr"]
-    assert (pr.uses_bank, pr.loops, pr.checks, pr.phase) == (True, ("current", "speed"), ("envelope",), "zero")
+    assert (pr.uses_bank, pr.loops, pr.checks, pr.phase) == (
+        True,
+        ("current", "speed"),
+        ("envelope",),
+        "zero",
+    )
     assert all("pr" in names(cmd) for cmd in ("simulate", "compare", "design", "export-c"))
     for given in (None, paper_schedules(CFG)):
         p = controller_params(CFG, given, "pr")
         assert p.resonators == bank(CFG) and set(p.schedules) == {d.name for d in bank(CFG)}
         assert all(s == Schedule((0.0,), (0.0,)) for s in p.schedules.values())
-    assert any(any(t != 0.0 for t in s.theta_rad) for s in controller_params(CFG, method="mprc").schedules.values())
+    assert any(
+        any(t != 0.0 for t in s.theta_rad) for s in controller_params(CFG, method="mprc").schedules.values()
+    )
 
 
 def test_pr_suppresses_at_the_banks_frequencies_where_its_loop_is_stable():
@@ -39,10 +45,16 @@ def test_pr_suppresses_at_the_banks_frequencies_where_its_loop_is_stable():
     assert scan["points_unstable"] == 0 and scan["verdict"] in ("stable", "marginal")
     rotor = 10000 * RPM
     base = dict(duration_s=1.5, rotor_speed=Profile.constant(rotor), steady_from_s=1.0)
-    runs = {m: mprc.simulate(CFG, Scenario(**base, method=m, speed_compensation_on_s=0.25,
-                                           current_compensation_on_s=0.25)) for m in ("pi", "pr", "mprc")}
-    amps = {m: [h.amplitude for h in r.harmonics("omega_rad_s", [float(CFG.n_cogging), rotor])]
-            for m, r in runs.items()}
+    runs = {
+        m: mprc.simulate(
+            CFG, Scenario(**base, method=m, speed_compensation_on_s=0.25, current_compensation_on_s=0.25)
+        )
+        for m in ("pi", "pr", "mprc")
+    }
+    amps = {
+        m: [h.amplitude for h in r.harmonics("omega_rad_s", [float(CFG.n_cogging), rotor])]
+        for m, r in runs.items()
+    }
     assert all(r.assessment.verdict == "settled" for r in runs.values())
     for m in ("pr", "mprc"):
         db = [20 * math.log10(a / b) for a, b in zip(amps[m], amps["pi"])]
@@ -55,8 +67,10 @@ def test_pr_has_a_row_in_compare_and_a_note_on_its_loop():
     rows = {r["method"]: r for r in comp.rows}
     assert list(rows) == ["pi", "pr"]
     assert rows["pr"]["10000rpm_cogging_dB"] < -20 and rows["pr"]["state_bytes"] == comp_bytes_of_mprc()
-    assert any(n.startswith("pr: the bank with theta = 0 at every speed") and "frozen-frequency scan" in n
-               for n in comp.notes)
+    assert any(
+        n.startswith("pr: the bank with theta = 0 at every speed") and "frozen-frequency scan" in n
+        for n in comp.notes
+    )
 
 
 def comp_bytes_of_mprc() -> int:
@@ -79,8 +93,14 @@ def test_pr_design_scans_its_loop_with_theta_zero(tmp_path, capsys):
     assert (s["controller"], s["theta_rad"], s["points"], s["points_unstable"]) == ("pr", 0.0, 450, 0)
     assert "pr over the envelope's 450 points" in capsys.readouterr().out
     # where it is unstable, design says so: exit code 1 and the rotor speeds (the gyro gain ten times larger)
-    assert main(["design", "--controller", "pr", "--set", "mprc.eps_Omega=2", "--out", str(tmp_path / "u")]) == 1
+    assert (
+        main(["design", "--controller", "pr", "--set", "mprc.eps_Omega=2", "--out", str(tmp_path / "u")]) == 1
+    )
     out = capsys.readouterr()
     s = json.loads((tmp_path / "u" / "summary.json").read_text())
-    assert s["verdict"] == "unstable" and s["points_unstable"] > 0 and s["unstable_rotor_speeds_rad_s"][1] == 1100.0
+    assert (
+        s["verdict"] == "unstable"
+        and s["points_unstable"] > 0
+        and s["unstable_rotor_speeds_rad_s"][1] == 1100.0
+    )
     assert "UNSTABLE at" in out.out and "the pr loop is unstable in the envelope" in out.err

@@ -26,7 +26,9 @@ def _pi_pp(rpm):
 
 def test_disturbance_amplitudes_give_the_ripple_their_docs_state():
     p6000, p10000 = _pi_pp(6000), _pi_pp(10000)
-    origins = " ".join(_schema.__doc__.split())  # the defaults' origins: the schema's docstring, not the fields'
+    origins = " ".join(
+        _schema.__doc__.split()
+    )  # the defaults' origins: the schema's docstring, not the fields'
     assert "p-p 0.014 rad/s at omega = 1 rad/s" in origins
     assert p6000[0] == pytest.approx(0.014, rel=0.02) and p10000[0] == pytest.approx(0.014, rel=0.02)
     assert "p-p 0.0089 rad/s at 6000 rpm and 0.026 at 10000 rpm" in origins

@@ -48,7 +48,9 @@ def test_untargeted_values_are_predictions_close_to_the_paper(reproduction):
     # Table 4's 0.6 rad/s harmonic (0.0001 in the paper) follows from the 60 omega torque alone
     for rpm in (6000, 10000):
         assert pi3[rpm][0] == pytest.approx(7.04e-5, rel=0.03)  # measured 7.02e-5 and 7.06e-5
-        assert pi3[rpm][1] == pytest.approx(PAPER_SIM[("case3", rpm)], rel=0.04)  # 1.1 and 2.2 %: independent of omega
+        assert pi3[rpm][1] == pytest.approx(
+            PAPER_SIM[("case3", rpm)], rel=0.04
+        )  # 1.1 and 2.2 %: independent of omega
 
 
 def test_mprc_lowers_every_targeted_harmonic_30_dB_in_the_ideal_run(reproduction):
@@ -57,7 +59,7 @@ def test_mprc_lowers_every_targeted_harmonic_30_dB_in_the_ideal_run(reproduction
         pi, mp = rows(s, table, "PI"), rows(s, table, "MPRC+PI")
         for rpm in (6000, 10000):
             for i in targeted:
-                assert mp[rpm][i] < pi[rpm][i] / 10 ** 1.5, (table, rpm, i, pi[rpm][i], mp[rpm][i])
+                assert mp[rpm][i] < pi[rpm][i] / 10**1.5, (table, rpm, i, pi[rpm][i], mp[rpm][i])
 
 
 def test_case_1_and_case_4(reproduction):
@@ -65,10 +67,12 @@ def test_case_1_and_case_4(reproduction):
     c1 = s["case1"]
     for key in ("id_A", "iq_error_A"):
         for before, after in zip(c1["PI"][key], c1["MPRC+PI"][key]):
-            assert after < before / 10 ** 1.5
+            assert after < before / 10**1.5
     assert s["case4"]["mprc_max_error_rad_s"] < 0.007
     assert s["case4"]["pi_max_error_rad_s"] > 2 * s["case4"]["mprc_max_error_rad_s"]
-    g = s["paper_gains"]  # the paper's eps_Omega = 0.6 diverges somewhere in the envelope; the corrected one does not
+    g = s[
+        "paper_gains"
+    ]  # the paper's eps_Omega = 0.6 diverges somewhere in the envelope; the corrected one does not
     assert not g["stable"] and g["config_stable"] and g["simulated_pp_rad_s"] > 10 * g["config_pp_rad_s"]
     # the paper's eps_Omega = 0.6 at 10000 rpm under each PI form: stable under backward Euler only
     forms = s["pi_forms"]["forms"]
@@ -81,7 +85,9 @@ def rendered_text(path) -> str:
     import html
     import re
 
-    return html.unescape(re.sub(r"<[^>]+>", " ", re.sub(r"<(style|title)>.*?</\1>", " ", path.read_text(), flags=re.S)))
+    return html.unescape(
+        re.sub(r"<[^>]+>", " ", re.sub(r"<(style|title)>.*?</\1>", " ", path.read_text(), flags=re.S))
+    )
 
 
 def test_report_opens_with_the_headline_beside_the_paper_in_one_format_per_quantity(reproduction):
@@ -91,9 +97,11 @@ def test_report_opens_with_the_headline_beside_the_paper_in_one_format_per_quant
 
     out, s = reproduction
     page = (out / "report.html").read_text()
-    body = page[page.index("</h1>"):]
-    assert body.startswith("</h1><p>On the paper&#x27;s case 2") and body.index("<table>") < body.index("<h2>")
-    first_table = body[body.index("<table>"):body.index("</table>")]
+    body = page[page.index("</h1>") :]
+    assert body.startswith("</h1><p>On the paper&#x27;s case 2") and body.index("<table>") < body.index(
+        "<h2>"
+    )
+    first_table = body[body.index("<table>") : body.index("</table>")]
     real, ideal = rows(s, "table3_realistic", "PI"), rows(s, "table3", "PI")
     real_mp, ideal_mp = rows(s, "table3_realistic", "MPRC+PI"), rows(s, "table3", "MPRC+PI")
     for rpm in (6000, 10000):
@@ -118,11 +126,16 @@ def test_the_gap_to_the_paper_s_experiment_is_measured_per_candidate(reproductio
     modelled = gap["candidates"][0]["by_rpm"]
     real_pi, real_mp = rows(s, "table3_realistic", "PI"), rows(s, "table3_realistic", "MPRC+PI")
     for rpm in (6000, 10000):
-        assert modelled[str(rpm)]["pi_rad_s"] == real_pi[rpm] and modelled[str(rpm)]["mprc_rad_s"] == real_mp[rpm]
+        assert (
+            modelled[str(rpm)]["pi_rad_s"] == real_pi[rpm]
+            and modelled[str(rpm)]["mprc_rad_s"] == real_mp[rpm]
+        )
     by_name = {c["name"]: c["by_rpm"] for c in gap["candidates"]}
     coarse = by_name["resolver of 18 bits"]
     for rpm in ("6000", "10000"):
-        assert max(coarse[rpm]["change_dB"]) > max(modelled[rpm]["change_dB"]) + 10  # measured: 17-26 dB shallower
+        assert (
+            max(coarse[rpm]["change_dB"]) > max(modelled[rpm]["change_dB"]) + 10
+        )  # measured: 17-26 dB shallower
         assert coarse[rpm]["mprc_max_error_rad_s"] > 10 * 0.004  # measured 0.17 rad/s, 43 times the paper's
     detuned = {d["error"]: d["by_rpm"]["10000"]["change_dB"][1] for d in gap["detuning"]}
     assert detuned[0.001] < detuned[0.01] < detuned[0.03]  # measured -48.8, -21.5, -12.5 dB
@@ -135,8 +148,17 @@ def test_the_gap_to_the_paper_s_experiment_is_measured_per_candidate(reproductio
 
 def test_report_files(reproduction):
     out, s = reproduction
-    for name in ("report.html", "summary.md", "summary.json", "fig9_case1.png", "fig10_case2.png",
-                 "fig11_case3.png", "fig12_case4.png", "realistic_case2.png", "fig8_bode.png"):
+    for name in (
+        "report.html",
+        "summary.md",
+        "summary.json",
+        "fig9_case1.png",
+        "fig10_case2.png",
+        "fig11_case3.png",
+        "fig12_case4.png",
+        "realistic_case2.png",
+        "fig8_bode.png",
+    ):
         assert (out / name).stat().st_size > 1000, name
     assert s["report"].endswith("report.html")
     for name, figure in s["figures"].items():  # where the files are once the command has finished
@@ -150,7 +172,8 @@ def test_report_loads_in_a_real_browser_and_shows_every_figure_and_table(reprodu
     out, s = reproduction
     chromium.get((out / "report.html").resolve().as_uri())
     images = chromium.execute_script(
-        "return [...document.images].map(i => [i.alt, i.complete, i.naturalWidth, i.getBoundingClientRect().height])")
+        "return [...document.images].map(i => [i.alt, i.complete, i.naturalWidth, i.getBoundingClientRect().height])"
+    )
     names = {alt for alt, *_ in images}
     assert {"fig8_bode", "fig9_case1", "fig10_case2", "fig11_case3", "fig12_case4", "realistic"} <= names
     for alt, complete, width, height in images:
@@ -169,8 +192,12 @@ def test_figures_9_to_11_plot_what_the_tables_measure(reproduction):
     _, s = reproduction
     methods = ("PI", "MPRC+PI")
     c1, freqs1 = s["case1"], [f"{w:.4g}" for w in s["case1"]["PI"]["frequency_rad_s"]]
-    tables = {"fig9_case1": {"i_d": {m: dict(zip(freqs1, c1[m]["id_A"])) for m in methods},
-                             "i_q_ref - i_q": {m: dict(zip(freqs1, c1[m]["iq_error_A"])) for m in methods}}}
+    tables = {
+        "fig9_case1": {
+            "i_d": {m: dict(zip(freqs1, c1[m]["id_A"])) for m in methods},
+            "i_q_ref - i_q": {m: dict(zip(freqs1, c1[m]["iq_error_A"])) for m in methods},
+        }
+    }
     for fig, table in (("fig10_case2", "table3"), ("fig11_case3", "table4")):
         tables[fig] = {f"true speed, rotor {r['rotor_rpm']} rpm": {} for r in s[table]}
         for r in s[table]:
@@ -226,22 +253,41 @@ def test_the_gap_verdict_judges_a_candidate_s_error_against_the_as_modelled_run_
     from mprc.studies.reproduction.report import _gap, _paper_changes
 
     def candidate(name, change_dB, error_rad_s):
-        return {"name": name, "by_rpm": {rpm: {"change_dB": [change_dB, change_dB], "mprc_max_error_rad_s": error_rad_s}
-                                         for rpm in ("6000", "10000")}}
+        return {
+            "name": name,
+            "by_rpm": {
+                rpm: {"change_dB": [change_dB, change_dB], "mprc_max_error_rad_s": error_rad_s}
+                for rpm in ("6000", "10000")
+            },
+        }
 
-    detuning = [{"error": e, "by_rpm": {rpm: {"change_dB": [-20.0, x]} for rpm in ("6000", "10000")}}
-                for e, x in ((0.001, -48.8), (0.03, -12.5))]
-    rep = SimpleNamespace(case2={rpm: SimpleNamespace(freqs_rad_s=[60.0, rpm * math.pi / 30]) for rpm in (6000, 10000)},
-                          suppression_gap={"candidates": [candidate("as modelled", -30.0, 0.0235),
-                                                          candidate("mild", -14.0, 0.030),
-                                                          candidate("coarse", -11.0, 0.146)],
-                                           "detuning": detuning})
+    detuning = [
+        {"error": e, "by_rpm": {rpm: {"change_dB": [-20.0, x]} for rpm in ("6000", "10000")}}
+        for e, x in ((0.001, -48.8), (0.03, -12.5))
+    ]
+    rep = SimpleNamespace(
+        case2={rpm: SimpleNamespace(freqs_rad_s=[60.0, rpm * math.pi / 30]) for rpm in (6000, 10000)},
+        suppression_gap={
+            "candidates": [
+                candidate("as modelled", -30.0, 0.0235),
+                candidate("mild", -14.0, 0.030),
+                candidate("coarse", -11.0, 0.146),
+            ],
+            "detuning": detuning,
+        },
+    )
     _, text = _gap(rep)
-    assert ("Of them, these keep the speed error within 2 times the as-modelled run's largest speed error, "
-            "23.5 mrad/s (itself 5.9 times the paper's +-4.00 mrad/s): mild.") in text
-    assert "coarse (mean shift +19.0 dB, largest error 146 mrad/s: 6.2 times the as-modelled run's, 36 times the " \
-           "paper's)" in text
+    assert (
+        "Of them, these keep the speed error within 2 times the as-modelled run's largest speed error, "
+        "23.5 mrad/s (itself 5.9 times the paper's +-4.00 mrad/s): mild."
+    ) in text
+    assert (
+        "coarse (mean shift +19.0 dB, largest error 146 mrad/s: 6.2 times the as-modelled run's, 36 times the "
+        "paper's)" in text
+    )
     paper = _paper_changes()
-    assert (f"in mprc's linear model, -48.8 dB at 0.1 %, -12.5 dB at 3 % of the 10000 rpm rotor harmonic, and at 3 % "
-            f"-12.5 dB, -12.5 dB of the rotor harmonics at 6000 and 10000 rpm, against the paper's experiment's "
-            f"{paper[(6000, 1)]:+.1f} dB, {paper[(10000, 1)]:+.1f} dB (Table 3)") in text
+    assert (
+        f"in mprc's linear model, -48.8 dB at 0.1 %, -12.5 dB at 3 % of the 10000 rpm rotor harmonic, and at 3 % "
+        f"-12.5 dB, -12.5 dB of the rotor harmonics at 6000 and 10000 rpm, against the paper's experiment's "
+        f"{paper[(6000, 1)]:+.1f} dB, {paper[(10000, 1)]:+.1f} dB (Table 3)"
+    ) in text

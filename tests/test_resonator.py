@@ -60,10 +60,12 @@ def test_frequency_response_matches_the_impulse_invariant_transfer_function():
     x = np.sin(w * ts * np.arange(n))
     y = np.array([k.lib.mprc_resonator_step(C.byref(r), xi, False) for xi in x])
     t = np.arange(n)
-    basis = np.column_stack([np.cos(w * ts * t), np.sin(w * ts * t), np.cos(w0 * ts * t), np.sin(w0 * ts * t)])
+    basis = np.column_stack(
+        [np.cos(w * ts * t), np.sin(w * ts * t), np.cos(w0 * ts * t), np.sin(w0 * ts * t)]
+    )
     a, b, _, _ = np.linalg.lstsq(basis, y, rcond=None)[0]
     zi = np.exp(-1j * w * ts)
-    H = ts * (math.cos(theta) - math.cos(theta - w0 * ts) * zi) / (1 - 2 * math.cos(w0 * ts) * zi + zi ** 2)
+    H = ts * (math.cos(theta) - math.cos(theta - w0 * ts) * zi) / (1 - 2 * math.cos(w0 * ts) * zi + zi**2)
     # x = Im e^{j w t}: the response is Im(H e^{j w t}) = Re(H) sin + Im(H) cos
     assert b == pytest.approx(H.real, rel=1e-9) and a == pytest.approx(H.imag, rel=1e-9)
 
@@ -72,7 +74,7 @@ def test_discrete_transfer_function_tends_to_eq_12_as_ts_shrinks():
     """The C resonator's z-transform, summed from its impulse response at z = exp(s Ts) off the
     unit circle (s = sigma + j w, where the sum converges), tends to eq. (12) at s as Ts shrinks."""
     theta, w0, s = -0.4, 628.0, complex(400.0, 300.0)
-    Hc = (s * math.cos(theta) - w0 * math.sin(theta)) / (s ** 2 + w0 ** 2)
+    Hc = (s * math.cos(theta) - w0 * math.sin(theta)) / (s**2 + w0**2)
     errors = []
     for ts in (1e-4, 1e-5):
         n = int(12 / (s.real * ts))  # the terms decay as exp(-sigma t): to 6e-6 of the first

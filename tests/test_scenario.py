@@ -35,17 +35,20 @@ def test_method_pi_is_the_run_of_controller_pi():
     assert (eso.speed_compensation_on_s, eso.current_compensation_on_s) == (0.25, math.inf)
 
 
-@pytest.mark.parametrize("fields, words", [
-    ({"speed_ref": "1"}, "speed_ref = '1' is invalid: expected a finite number [rad/s] or a Profile"),
-    ({"rotor_speed": None}, "rotor_speed = None is invalid"),
-    ({"speed_ref": math.nan}, "speed_ref = nan is invalid"),
-    ({"speed_ref": True}, "speed_ref = True is invalid"),
-    ({"method": "ilc"}, f"method = 'ilc' is invalid: expected one of {', '.join(CONTROLLERS)}"),
-    ({"method": 3}, "method = 3 is invalid"),
-    ({"duration_s": "1"}, "duration = '1' s is invalid"),
-    ({"speed_compensation_on_s": None}, "speed_compensation_on_s = None is invalid"),
-    ({"steady_from_s": "0.5"}, "steady_from_s = '0.5' is invalid"),
-])
+@pytest.mark.parametrize(
+    "fields, words",
+    [
+        ({"speed_ref": "1"}, "speed_ref = '1' is invalid: expected a finite number [rad/s] or a Profile"),
+        ({"rotor_speed": None}, "rotor_speed = None is invalid"),
+        ({"speed_ref": math.nan}, "speed_ref = nan is invalid"),
+        ({"speed_ref": True}, "speed_ref = True is invalid"),
+        ({"method": "ilc"}, f"method = 'ilc' is invalid: expected one of {', '.join(CONTROLLERS)}"),
+        ({"method": 3}, "method = 3 is invalid"),
+        ({"duration_s": "1"}, "duration = '1' s is invalid"),
+        ({"speed_compensation_on_s": None}, "speed_compensation_on_s = None is invalid"),
+        ({"steady_from_s": "0.5"}, "steady_from_s = '0.5' is invalid"),
+    ],
+)
 def test_anything_else_is_one_input_error_at_construction(fields, words):
     with pytest.raises(InputError) as error:
         Scenario(**fields)

@@ -11,8 +11,12 @@ from mprc.config import preset
 from mprc.units import RPM
 from mprc.sim.scenario import Profile, Scenario
 
-ONLY_COGGING = {"disturbance.flux": False, "disturbance.gyro": False, "disturbance.friction": False,
-                "cogging[1].T_Nm": 1.0}
+ONLY_COGGING = {
+    "disturbance.flux": False,
+    "disturbance.gyro": False,
+    "disturbance.friction": False,
+    "cogging[1].T_Nm": 1.0,
+}
 
 
 def test_pi_speed_ripple_from_1_Nm_at_60_omega_matches_gcv0():
@@ -26,18 +30,22 @@ def test_pi_speed_ripple_from_1_Nm_at_60_omega_matches_gcv0():
     assert simulated == pytest.approx(predicted, rel=0.03)
 
 
-@pytest.mark.parametrize("changes, w", [
-    ({"cogging": [{"n": 2, "T_Nm": 0.5, "phase_rad": 0.3}]}, 120.0),               # 2 Nco omega
-    ({"cogging": [{"n": 1, "T_Nm": 0.5}], "disturbance.cogging_order": 72}, 72.0),  # Nco overridden
-    ({"cogging": [], "load": [{"order": 90, "T_Nm": 0.5, "phase_rad": -1.0}]}, 90.0),  # a load harmonic
-])
+@pytest.mark.parametrize(
+    "changes, w",
+    [
+        ({"cogging": [{"n": 2, "T_Nm": 0.5, "phase_rad": 0.3}]}, 120.0),  # 2 Nco omega
+        ({"cogging": [{"n": 1, "T_Nm": 0.5}], "disturbance.cogging_order": 72}, 72.0),  # Nco overridden
+        ({"cogging": [], "load": [{"order": 90, "T_Nm": 0.5, "phase_rad": -1.0}]}, 90.0),  # a load harmonic
+    ],
+)
 def test_listed_torque_rows_ripple_at_their_frequency_as_predicted(changes, w):
     """PI only, 1 rad/s: one torque row of 0.5 N m gives |omega(w)| = |Gcv0(jw)| x 0.5 N m at its
     frequency, nothing at 60 omega, and the harmonic prediction (disturbance_sources) agrees."""
     from mprc.analysis.prediction import disturbance_sources, predict_harmonics
 
-    cfg = preset("paper").replace({"disturbance.flux": False, "disturbance.gyro": False,
-                                   "disturbance.friction": False} | changes)
+    cfg = preset("paper").replace(
+        {"disturbance.flux": False, "disturbance.gyro": False, "disturbance.friction": False} | changes
+    )
     result = mprc.simulate(cfg, Scenario(duration_s=1.0))
     at_w, at_60 = (h.amplitude for h in result.harmonics("omega_rad_s", [w, 60.0]))
     assert at_w == pytest.approx(abs(speed_loop(cfg).Gcv0(1j * w)) * 0.5, rel=0.10)
@@ -51,20 +59,34 @@ def test_a_torque_at_twice_the_rotor_angle_ripples_at_2_omega_as_predicted():
     from mprc.analysis.prediction import predict_harmonics
 
     W = 3000 * RPM
-    cfg = preset("paper").replace({"disturbance.flux": False, "disturbance.cogging": False,
-                                   "disturbance.friction": False, "rotor.JrAr_kgm2": 0.0,
-                                   "rotor_torque": [{"order": 2, "JrAr_kgm2": 2e-8, "T_Nm": 0.01}]})
+    cfg = preset("paper").replace(
+        {
+            "disturbance.flux": False,
+            "disturbance.cogging": False,
+            "disturbance.friction": False,
+            "rotor.JrAr_kgm2": 0.0,
+            "rotor_torque": [{"order": 2, "JrAr_kgm2": 2e-8, "T_Nm": 0.01}],
+        }
+    )
     result = mprc.simulate(cfg, Scenario(duration_s=1.0, rotor_speed=Profile.constant(W)))
     amplitude = 2e-8 * W**2 + 0.01
     simulated = result.harmonics("omega_rad_s", [2 * W])[0].amplitude
     assert simulated == pytest.approx(abs(speed_loop(cfg).Gcv0(2j * W)) * amplitude, rel=0.10)
-    assert predict_harmonics(cfg, 1.0, W).amplitude("omega_rad_s", 2 * W) == pytest.approx(simulated, rel=0.03)
+    assert predict_harmonics(cfg, 1.0, W).amplitude("omega_rad_s", 2 * W) == pytest.approx(
+        simulated, rel=0.03
+    )
 
 
 def test_steady_state_speed_and_torque_balance():
     """No ripple: the speed settles on the reference and T_e balances the friction."""
-    cfg = preset("paper").replace({"disturbance.cogging": False, "disturbance.flux": False,
-                                   "disturbance.gyro": False, "gimbal.T_load_Nm": 0.3})
+    cfg = preset("paper").replace(
+        {
+            "disturbance.cogging": False,
+            "disturbance.flux": False,
+            "disturbance.gyro": False,
+            "gimbal.T_load_Nm": 0.3,
+        }
+    )
     r = mprc.simulate(cfg, Scenario(duration_s=0.5, speed_ref=Profile.constant(1.5)))
     last = slice(-2000, None)
     assert np.max(np.abs(r["omega_rad_s"][last] - 1.5)) < 1e-6
@@ -81,8 +103,12 @@ def test_speed_step_response_is_bounded_by_the_current_limit():
 
 
 def test_runs_are_deterministic_to_the_bit():
-    scenario = Scenario(duration_s=0.3, rotor_speed=Profile.constant(10000 * RPM), speed_compensation_on_s=0.1,
-                        current_compensation_on_s=0.1)
+    scenario = Scenario(
+        duration_s=0.3,
+        rotor_speed=Profile.constant(10000 * RPM),
+        speed_compensation_on_s=0.1,
+        current_compensation_on_s=0.1,
+    )
     cfg = preset("realistic")
     a, b = mprc.simulate(cfg, scenario), mprc.simulate(cfg, scenario)
     for name in a.signals:
@@ -99,8 +125,12 @@ def test_float_controllers_follow_the_double_ones_in_closed_loop():
 
 def test_chunked_run_equals_record_every_subsampling():
     """1.1 s = 22000 ticks crosses the kernel's 20000-tick chunks; every record_every-th tick matches."""
-    scenario = dict(duration_s=1.1, rotor_speed=Profile.ramps([(0, 6000 * RPM), (1.1, 7000 * RPM)]),
-                    speed_ref=Profile.sinusoid(0.5, 3.0, 1.0), speed_compensation_on_s=0.3)
+    scenario = dict(
+        duration_s=1.1,
+        rotor_speed=Profile.ramps([(0, 6000 * RPM), (1.1, 7000 * RPM)]),
+        speed_ref=Profile.sinusoid(0.5, 3.0, 1.0),
+        speed_compensation_on_s=0.3,
+    )
     full = mprc.simulate("corrected", Scenario(**scenario))
     every = mprc.simulate("corrected", Scenario(**scenario, record_every=7))
     assert full.t_s.size == 22000
@@ -148,9 +178,14 @@ def test_default_harmonics_and_order_tracks_follow_the_configured_orders():
 
     assert default_harmonics(preset("paper"), 1.0, 100.0) == [60.0, 100.0, 120.0, 180.0, 240.0]
     # 8 poles / 9 slots: Nco = 72, 6p = 24; a 2nd electrical flux harmonic (8 omega), a torque at 2 Omega
-    cfg = preset("paper").replace({"motor.pole_pairs": 4, "motor.slots": 9,
-                                   "flux": [{"order": 2, "psi_d_Wb": 1e-3}],
-                                   "rotor_torque": [{"order": 2, "T_Nm": 0.01}]})
+    cfg = preset("paper").replace(
+        {
+            "motor.pole_pairs": 4,
+            "motor.slots": 9,
+            "flux": [{"order": 2, "psi_d_Wb": 1e-3}],
+            "rotor_torque": [{"order": 2, "T_Nm": 0.01}],
+        }
+    )
     assert cfg.disturbance_orders() == ([8, 72], [1, 2])
     assert default_harmonics(cfg, -1.0, 100.0) == [8.0, 24.0, 48.0, 72.0, 100.0, 144.0, 200.0, 216.0, 288.0]
 
@@ -170,9 +205,15 @@ def test_a_refused_run_says_so_in_one_line_before_any_analysis(tmp_path, capsys,
     monkeypatch.setattr(scenario_checks, "scenario_warnings", analysis)
     (tmp_path / "m.toml").write_text("[motor]\npole_pairs = 4\nslots = 9\n[[load]]\norder = 1\nT_Nm = 0.08\n")
     out = tmp_path / "out"
-    assert main(["simulate", "--config", str(tmp_path / "m.toml"), "--controller", controller,
-                 "--out", str(out)]) == 2
+    assert (
+        main(
+            ["simulate", "--config", str(tmp_path / "m.toml"), "--controller", controller, "--out", str(out)]
+        )
+        == 2
+    )
     captured = capsys.readouterr()
     assert captured.out == "" and not out.exists()
-    assert captured.err == ("mprc simulate: error: ff.table_A = [] is invalid: expected the table of a calibration "
-                            "(mprc calibrate --save FILE, then --config FILE)\n")
+    assert captured.err == (
+        "mprc simulate: error: ff.table_A = [] is invalid: expected the table of a calibration "
+        "(mprc calibrate --save FILE, then --config FILE)\n"
+    )

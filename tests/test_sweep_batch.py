@@ -21,7 +21,9 @@ def _reference(run: Run):
     t_from = sc.steady_window_s[0] - 0.5 * cfg.T_current_s
     n = int(round(sc.duration_s / cfg.T_current_s))
     rec = Recorder(n, 1, t_from, ("t_s", "omega_rad_s", "omega_ref_rad_s"))
-    k = run_kernel(cfg, sc, run.schedules, progress=False, sinks=(rec,), keep=False, controller=run.controller)
+    k = run_kernel(
+        cfg, sc, run.schedules, progress=False, sinks=(rec,), keep=False, controller=run.controller
+    )
     return k, rec.signals()
 
 
@@ -33,12 +35,23 @@ def test_batch_runs_are_run_kernel_s_bit_for_bit():
     on = dict(current_compensation_on_s=0.1, speed_compensation_on_s=0.1)
     runs = [
         Run(base, mprc.Scenario(duration_s=0.4, rotor_speed=mprc.Profile.constant(10000 * RPM), **on)),
-        Run(base.replace({"gimbal.J_kgm2": 0.03}), mprc.Scenario(
-            duration_s=0.33, speed_ref=mprc.Profile.sinusoid(1.0, 3.0), rotor_speed=mprc.Profile.ramps(
-                [(0, 6000 * RPM), (0.3, 9000 * RPM)]), steady_from_s=0.05, **on),
-            controller=base),
-        Run(base.replace({"mprc.eps_Omega": 1000.0, "inverter.limit": False, "speed.i_q_max_A": 1e4}),  # overflows
-            mprc.Scenario(duration_s=0.5, rotor_speed=mprc.Profile.constant(10000 * RPM), **on)),
+        Run(
+            base.replace({"gimbal.J_kgm2": 0.03}),
+            mprc.Scenario(
+                duration_s=0.33,
+                speed_ref=mprc.Profile.sinusoid(1.0, 3.0),
+                rotor_speed=mprc.Profile.ramps([(0, 6000 * RPM), (0.3, 9000 * RPM)]),
+                steady_from_s=0.05,
+                **on,
+            ),
+            controller=base,
+        ),
+        Run(
+            base.replace(
+                {"mprc.eps_Omega": 1000.0, "inverter.limit": False, "speed.i_q_max_A": 1e4}
+            ),  # overflows
+            mprc.Scenario(duration_s=0.5, rotor_speed=mprc.Profile.constant(10000 * RPM), **on),
+        ),
     ]
     batch = run_batch(runs)
     diverged = 0
@@ -46,9 +59,18 @@ def test_batch_runs_are_run_kernel_s_bit_for_bit():
         k, signals = _reference(run)
         for name, a in signals.items():
             np.testing.assert_array_equal(got[name], a)
-        for field in ("t_start_s", "t_end_s", "error_min_rad_s", "error_max_rad_s", "voltage_limited",
-                      "current_limited", "inputs_span"):
-            np.testing.assert_array_equal(getattr(got.windows, field), getattr(k.windows, field), err_msg=field)
+        for field in (
+            "t_start_s",
+            "t_end_s",
+            "error_min_rad_s",
+            "error_max_rad_s",
+            "voltage_limited",
+            "current_limited",
+            "inputs_span",
+        ):
+            np.testing.assert_array_equal(
+                getattr(got.windows, field), getattr(k.windows, field), err_msg=field
+            )
         assert (got.metadata["ticks_run"], got.metadata["fault"]) == (k.ticks_run, k.fault)
         diverged += k.ticks_run < k.ticks_asked
     assert diverged == 1 and batch[2].verdict == "diverged"

@@ -27,9 +27,16 @@ def random_bank(rng) -> list[dict]:
         if (loop, angle, order) in seen:
             continue
         seen.add((loop, angle, order))
-        rows.append({"loop": loop, "angle": angle, "order": order, "axes": str(rng.choice(["d", "q", "dq"])),
-                     "low_speed": str(rng.choice(["auto", "none", "fade", "hold"])),
-                     "gain": float(rng.uniform(0, 2e4 if loop == "current" else 1e4))})
+        rows.append(
+            {
+                "loop": loop,
+                "angle": angle,
+                "order": order,
+                "axes": str(rng.choice(["d", "q", "dq"])),
+                "low_speed": str(rng.choice(["auto", "none", "fade", "hold"])),
+                "gain": float(rng.uniform(0, 2e4 if loop == "current" else 1e4)),
+            }
+        )
     return rows
 
 
@@ -37,20 +44,28 @@ def random_params(rng, paper_bank: bool = False):
     """Random loop gains and limits; the paper's bank (its eps and axes random) or a random bank, with
     random schedules (interpolated or not)."""
     values = {
-        "current.K_p_V_per_A": rng.uniform(5, 60), "current.K_i_V_per_As": rng.uniform(1e3, 8e4),
-        "speed.K_p_As_per_rad": rng.uniform(1, 20), "speed.K_i_A_per_rad": rng.uniform(100, 9000),
-        "speed.i_q_max_A": rng.uniform(0.5, 3), "inverter.V_dc_V": rng.uniform(5, 40),
-        "mprc.eps_i": rng.uniform(0, 2e4), "mprc.eps_v": rng.uniform(0, 1e4), "mprc.eps_Omega": rng.uniform(0, 1),
+        "current.K_p_V_per_A": rng.uniform(5, 60),
+        "current.K_i_V_per_As": rng.uniform(1e3, 8e4),
+        "speed.K_p_As_per_rad": rng.uniform(1, 20),
+        "speed.K_i_A_per_rad": rng.uniform(100, 9000),
+        "speed.i_q_max_A": rng.uniform(0.5, 3),
+        "inverter.V_dc_V": rng.uniform(5, 40),
+        "mprc.eps_i": rng.uniform(0, 2e4),
+        "mprc.eps_v": rng.uniform(0, 1e4),
+        "mprc.eps_Omega": rng.uniform(0, 1),
         "motor.pole_pairs": int(rng.choice([10, 10, 4, 5])),
     }
     if paper_bank:
-        values |= {"resonator[1].axes": str(rng.choice(["d", "q", "dq"])), "resonator[2].gain": float(rng.uniform(0, 2e4))}
+        values |= {
+            "resonator[1].axes": str(rng.choice(["d", "q", "dq"])),
+            "resonator[2].gain": float(rng.uniform(0, 2e4)),
+        }
     else:
         values["resonator"] = random_bank(rng)
     cfg = preset("paper").replace(values)
     schedules = {}
     for row in cfg["resonator"]:
-        name = f"{row['loop']}_{ {'electrical': 'elec', 'mechanical': 'mech', 'external': 'ext'}[row['angle']]}_{row['order']}"
+        name = f"{row['loop']}_{ {'electrical': 'elec', 'mechanical': 'mech', 'external': 'ext'}[row['angle']] }_{row['order']}"
         w = np.sort(rng.uniform(0, 2000, 5))
         schedules[name] = Schedule(tuple(w), tuple(rng.uniform(-3, 3, 5)), interpolate=bool(rng.integers(2)))
     return controller_params(cfg, schedules)
@@ -105,8 +120,11 @@ def drive(servo, rng_inputs, n_speed=300, enabled=lambda k: (k >= 20, k >= 40)):
 
 def inputs(rng, n_speed=300):
     omega = 2.0 * np.sin(np.linspace(0, 6 * np.pi, n_speed))  # reversals, through the fade band
-    cols = [rng.choice([0.0, 628.3, 1047.2, 5000.0], n_speed),
-            omega + rng.normal(0, 0.3, n_speed), omega + rng.normal(0, 0.01, n_speed)]
+    cols = [
+        rng.choice([0.0, 628.3, 1047.2, 5000.0], n_speed),
+        omega + rng.normal(0, 0.3, n_speed),
+        omega + rng.normal(0, 0.01, n_speed),
+    ]
     cols += [rng.normal(0, 2.0, n_speed) for _ in range(5)]
     return np.column_stack(cols)
 
@@ -184,8 +202,14 @@ def test_an_absurd_finite_speed_reading_gives_the_same_finite_outputs_in_c_and_t
     for servo in (CServo(params), Servo(params)):
         servo.enable(True, True)
         servo.set_rotor_speed(1047.0)
-        outs.append([servo.speed_step(1.0, 1e307), *servo.current_step(0.5, 0.0, 0.1),
-                     servo.speed_step(1.0, 0.99), *servo.current_step(0.5, 0.0, 0.1)])
+        outs.append(
+            [
+                servo.speed_step(1.0, 1e307),
+                *servo.current_step(0.5, 0.0, 0.1),
+                servo.speed_step(1.0, 0.99),
+                *servo.current_step(0.5, 0.0, 0.1),
+            ]
+        )
     assert all(math.isfinite(v) for v in outs[0]) and outs[0] == outs[1]
 
 
@@ -202,8 +226,11 @@ def test_preload_outside_the_limits_is_refused_and_changes_nothing(make):
 
 # --- the PI forms (core/control/include/mprc/pi.h): each one in C equals its twin ------------------------
 
-@pytest.mark.parametrize("current_form,speed_form,seed", [
-    ("forward", "forward", 0), ("tustin", "tustin", 1), ("tustin", "forward", 2), ("backward", "tustin", 3)])
+
+@pytest.mark.parametrize(
+    "current_form,speed_form,seed",
+    [("forward", "forward", 0), ("tustin", "tustin", 1), ("tustin", "forward", 2), ("backward", "tustin", 3)],
+)
 def test_c_servo_equals_python_twin_in_each_pi_form(current_form, speed_form, seed):
     rng = np.random.default_rng(seed)
     params = dataclasses.replace(random_params(rng), current_form=current_form, speed_form=speed_form)
@@ -240,8 +267,9 @@ def test_pi_forms_difference_equations():
 @pytest.mark.parametrize("form", ["backward", "forward", "tustin"])
 @pytest.mark.parametrize("make", [CServo, Servo])
 def test_preload_holds_its_outputs_in_each_pi_form(make, form):
-    params = dataclasses.replace(random_params(np.random.default_rng(4)), current_form=form, speed_form=form,
-                                 resonators=())
+    params = dataclasses.replace(
+        random_params(np.random.default_rng(4)), current_form=form, speed_form=form, resonators=()
+    )
     servo = make(params)
     servo.speed_step(0.7, 0.2)  # leaves an e[n-1] that the preload must clear (Tustin)
     servo.current_step(0.3, 0.1, 0.0)

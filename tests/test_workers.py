@@ -17,8 +17,15 @@ def _run(duration_s):
     from mprc.units import RPM
     from mprc.sim.scenario import Profile, Scenario
 
-    r = mprc.simulate(mprc.preset("corrected"), Scenario(duration_s=duration_s, rotor_speed=Profile.constant(10000 * RPM),
-                                                         current_compensation_on_s=0.05, speed_compensation_on_s=0.05))
+    r = mprc.simulate(
+        mprc.preset("corrected"),
+        Scenario(
+            duration_s=duration_s,
+            rotor_speed=Profile.constant(10000 * RPM),
+            current_compensation_on_s=0.05,
+            speed_compensation_on_s=0.05,
+        ),
+    )
     return os.getpid(), r["omega_rad_s"]
 
 

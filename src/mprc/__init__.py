@@ -10,12 +10,33 @@ from mprc.studies.sweeps import SweepResult, sweep
 from mprc.units import RPM
 from mprc.version import __version__
 
-__all__ = ["Config", "ConfigError", "InputError", "Plant", "Profile", "RPM", "Result", "Scenario", "load_config",
-           "preset", "simulate", "design", "sweep", "SweepResult", "__version__"]
+__all__ = [
+    "Config",
+    "ConfigError",
+    "InputError",
+    "Plant",
+    "Profile",
+    "RPM",
+    "Result",
+    "Scenario",
+    "load_config",
+    "preset",
+    "simulate",
+    "design",
+    "sweep",
+    "SweepResult",
+    "__version__",
+]
 
 
-def simulate(config: Config | str = DEFAULT_PRESET, scenario: Scenario | None = None, schedules=None,
-             precision: str = "double", progress: bool | None = None, controller: Config | None = None) -> Result:
+def simulate(
+    config: Config | str = DEFAULT_PRESET,
+    scenario: Scenario | None = None,
+    schedules=None,
+    precision: str = "double",
+    progress: bool | None = None,
+    controller: Config | None = None,
+) -> Result:
     """Simulate ``scenario`` on the servo of ``config``.
 
     Parameters
@@ -49,7 +70,9 @@ def simulate(config: Config | str = DEFAULT_PRESET, scenario: Scenario | None = 
 
     cfg = preset(config) if isinstance(config, str) else config
     # every row's, once, on the controller's configuration (an auto row is designed on it)
-    return run_scenario(cfg, scenario, resolve_schedules(controller or cfg, schedules), precision, progress, controller)
+    return run_scenario(
+        cfg, scenario, resolve_schedules(controller or cfg, schedules), precision, progress, controller
+    )
 
 
 def design(config: Config | str = DEFAULT_PRESET, **options):
@@ -71,6 +94,8 @@ def design(config: Config | str = DEFAULT_PRESET, **options):
         ``.summary()`` is `mprc design`'s JSON, ``.to_pandas()`` a table by resonator, ``.figures(dir)``
         the PNGs; in a notebook it shows as a table.
     """
-    from mprc.analysis.design import design as _design  # the loop models import python-control: only when asked
+    from mprc.analysis.design import (
+        design as _design,
+    )  # the loop models import python-control: only when asked
 
     return _design(preset(config) if isinstance(config, str) else config, **options)

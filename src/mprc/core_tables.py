@@ -69,8 +69,15 @@ class Tables:
 class _FieldLayout(C.Structure):
     """mprc_field_layout (core/sim/include/mprc/layout.h)."""
 
-    _fields_ = [("struct_name", C.c_char_p), ("field", C.c_char_p), ("type", C.c_char_p), ("offset", C.c_size_t),
-                ("size", C.c_size_t), ("count", C.c_size_t), ("type_ok", C.c_bool)]
+    _fields_ = [
+        ("struct_name", C.c_char_p),
+        ("field", C.c_char_p),
+        ("type", C.c_char_p),
+        ("offset", C.c_size_t),
+        ("size", C.c_size_t),
+        ("count", C.c_size_t),
+        ("type_ok", C.c_bool),
+    ]
 
 
 class _Constant(C.Structure):
@@ -82,8 +89,13 @@ class _Constant(C.Structure):
 class _Prototype(C.Structure):
     """mprc_prototype (core/sim/include/mprc/layout.h)."""
 
-    _fields_ = [("name", C.c_char_p), ("symbol", C.c_char_p), ("result", C.c_char_p), ("arguments", C.c_char_p),
-                ("type_ok", C.c_bool)]
+    _fields_ = [
+        ("name", C.c_char_p),
+        ("symbol", C.c_char_p),
+        ("result", C.c_char_p),
+        ("arguments", C.c_char_p),
+        ("type_ok", C.c_bool),
+    ]
 
 
 def _rows(lib: C.CDLL, count: str, at: str, row: type) -> list:
@@ -103,18 +115,35 @@ def read_tables(lib: C.CDLL, path: Path) -> Tables:
         constant_rows = _rows(lib, "mprc_constant_count", "mprc_constant_at", _Constant)
         prototype_rows = _rows(lib, "mprc_prototype_count", "mprc_prototype_at", _Prototype)
     except AttributeError:
-        raise TableError(f"{path} has no binding tables (mprc/layout.h): it was built from an older source; "
-                         f"reinstall mprc with `pip install .`") from None
-    fields = tuple(Field(r.struct_name.decode(), _text(r.field), r.type.decode(), r.offset, r.size, r.count,
-                         bool(r.type_ok)) for r in layout)
+        raise TableError(
+            f"{path} has no binding tables (mprc/layout.h): it was built from an older source; "
+            f"reinstall mprc with `pip install .`"
+        ) from None
+    fields = tuple(
+        Field(
+            r.struct_name.decode(),
+            _text(r.field),
+            r.type.decode(),
+            r.offset,
+            r.size,
+            r.count,
+            bool(r.type_ok),
+        )
+        for r in layout
+    )
     constants: dict[str, dict[str, int]] = {}
     for r in constant_rows:
         constants.setdefault(r.group.decode(), {})[r.name.decode()] = r.value
     prototypes = {}
     for r in prototype_rows:
         arguments = tuple(a.strip() for a in r.arguments.decode().split(","))
-        prototypes[r.name.decode()] = Prototype(r.name.decode(), r.symbol.decode(), r.result.decode(),
-                                                () if arguments == ("void",) else arguments, bool(r.type_ok))
+        prototypes[r.name.decode()] = Prototype(
+            r.name.decode(),
+            r.symbol.decode(),
+            r.result.decode(),
+            () if arguments == ("void",) else arguments,
+            bool(r.type_ok),
+        )
     return Tables(path, fields, constants, prototypes)
 
 
@@ -128,8 +157,10 @@ def library_path(stem: str) -> Path:
         for pattern in (f"lib{stem}.so", f"lib{stem}.dylib", f"{stem}.dll"):
             if (folder / pattern).is_file():
                 return folder / pattern
-    raise TableError(f"the compiled mprc core {stem} is missing from {here}: install mprc with "
-                     f"`pip install .` so that its build compiles the C core")
+    raise TableError(
+        f"the compiled mprc core {stem} is missing from {here}: install mprc with "
+        f"`pip install .` so that its build compiles the C core"
+    )
 
 
 @cache

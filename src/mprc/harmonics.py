@@ -11,8 +11,15 @@ from numpy.typing import ArrayLike
 
 from mprc.errors import InputError
 
-__all__ = ["Harmonic", "fit_harmonics", "fit_angle_harmonics", "SAMPLES_PER_PARAMETER", "default_harmonics",
-           "summary_harmonics", "left_out_note"]
+__all__ = [
+    "Harmonic",
+    "fit_harmonics",
+    "fit_angle_harmonics",
+    "SAMPLES_PER_PARAMETER",
+    "default_harmonics",
+    "summary_harmonics",
+    "left_out_note",
+]
 
 SAMPLES_PER_PARAMETER = 3
 """Fewest samples in the window per fitted parameter."""
@@ -51,13 +58,16 @@ class Harmonic:
             ``{"frequency_rad_s": ..., "amplitude[_unit]": ..., "phase_rad": ...}``
         """
         key = f"amplitude_{unit}" if unit else "amplitude"
-        return {"frequency_rad_s": self.frequency_rad_s, key: self.amplitude,
-                "phase_rad": self.phase_rad}
+        return {"frequency_rad_s": self.frequency_rad_s, key: self.amplitude, "phase_rad": self.phase_rad}
 
 
-def fit_harmonics(t_s: ArrayLike, x: ArrayLike, freqs_rad_s: ArrayLike,
-                  window: Sequence[float] | None = None,
-                  detrend: bool = False) -> list[Harmonic] | list[list[Harmonic]]:
+def fit_harmonics(
+    t_s: ArrayLike,
+    x: ArrayLike,
+    freqs_rad_s: ArrayLike,
+    window: Sequence[float] | None = None,
+    detrend: bool = False,
+) -> list[Harmonic] | list[list[Harmonic]]:
     """Fit sinusoids of known frequencies to samples, jointly, by linear least squares.
 
     The model is ``x(t) = c [+ d t] + sum_k a_k cos(w_k t) + b_k sin(w_k t)``; each pair is
@@ -99,8 +109,9 @@ def fit_harmonics(t_s: ArrayLike, x: ArrayLike, freqs_rad_s: ArrayLike,
     if t.size != x.shape[-1]:
         raise InputError(f"t_s and x differ in length: {t.size} vs {x.shape[-1]} samples")
     if np.any(w <= 0):
-        raise InputError(f"harmonic frequency {w[w <= 0][0]:g} rad/s is not positive "
-                         "(the constant is always fitted)")
+        raise InputError(
+            f"harmonic frequency {w[w <= 0][0]:g} rad/s is not positive (the constant is always fitted)"
+        )
     values, counts = np.unique(w, return_counts=True)
     if np.any(counts > 1):
         raise InputError(f"harmonic frequency {values[counts > 1][0]:g} rad/s is listed twice")
@@ -113,25 +124,32 @@ def fit_harmonics(t_s: ArrayLike, x: ArrayLike, freqs_rad_s: ArrayLike,
             t, x = t[inside], np.ascontiguousarray(x[..., inside])  # (a mask on the last axis gives F order)
     n_params = 1 + bool(detrend) + 2 * w.size
     if t.size < SAMPLES_PER_PARAMETER * n_params:
-        raise InputError(f"{t.size} samples in the window, need at least "
-                         f"{SAMPLES_PER_PARAMETER * n_params} to fit {n_params} parameters")
+        raise InputError(
+            f"{t.size} samples in the window, need at least "
+            f"{SAMPLES_PER_PARAMETER * n_params} to fit {n_params} parameters"
+        )
     span_s = float(t.max() - t.min())
     if 2 * math.pi / w.min() > span_s:
-        raise InputError(f"harmonic {w.min():g} rad/s has period {2 * math.pi / w.min():.4g} s, "
-                         f"longer than the {span_s:.4g} s window: it cannot be resolved")
+        raise InputError(
+            f"harmonic {w.min():g} rad/s has period {2 * math.pi / w.min():.4g} s, "
+            f"longer than the {span_s:.4g} s window: it cannot be resolved"
+        )
 
     nyquist = math.pi / float(np.median(np.diff(t if np.all(t[1:] >= t[:-1]) else np.sort(t))))
     if w.max() >= nyquist:
-        raise InputError(f"harmonic {w.max():g} rad/s is at or above the Nyquist frequency {nyquist:.6g} rad/s "
-                         "of these samples: it would alias")
+        raise InputError(
+            f"harmonic {w.max():g} rad/s is at or above the Nyquist frequency {nyquist:.6g} rad/s "
+            "of these samples: it would alias"
+        )
     trend = (t - 0.5 * (t.min() + t.max())) / span_s if detrend else None
     equations, rhs = _normal_equations(np.atleast_2d(x), lambda rows: np.outer(t[rows], w), w, trend)
     fits = [_solve(equations, r) for r in rhs]
     return fits if x.ndim == 2 else fits[0]
 
 
-def fit_angle_harmonics(t_s: ArrayLike, x: ArrayLike, angles_rad: Sequence[ArrayLike],
-                        window: Sequence[float] | None = None) -> list[Harmonic]:
+def fit_angle_harmonics(
+    t_s: ArrayLike, x: ArrayLike, angles_rad: Sequence[ArrayLike], window: Sequence[float] | None = None
+) -> list[Harmonic]:
     """Fit components periodic in given angles (order tracking), jointly, by least squares.
 
     For ripple periodic in a rotating angle whose speed varies (cogging in 60 theta, the gyro
@@ -158,8 +176,10 @@ def fit_angle_harmonics(t_s: ArrayLike, x: ArrayLike, angles_rad: Sequence[Array
     t, x = _vector("t_s", t_s), _vector("x", x)
     angles = [_vector(f"angles_rad[{i}]", a) for i, a in enumerate(angles_rad)]
     if any(a.size != t.size for a in angles) or x.size != t.size:
-        raise InputError(f"t_s, x and the angle tracks differ in length: {t.size}, {x.size}, "
-                         f"{', '.join(str(a.size) for a in angles)}")
+        raise InputError(
+            f"t_s, x and the angle tracks differ in length: {t.size}, {x.size}, "
+            f"{', '.join(str(a.size) for a in angles)}"
+        )
     if window is not None:
         inside = (t >= window[0]) & (t <= window[1])
         if not inside.all():  # (a window that holds every sample needs no copies)
@@ -170,8 +190,12 @@ def fit_angle_harmonics(t_s: ArrayLike, x: ArrayLike, angles_rad: Sequence[Array
     if any(np.ptp(a) < 2 * math.pi for a in angles):
         raise InputError("an angle track covers less than one period in the window: it cannot be resolved")
     travel = np.array([np.abs(np.diff(a)).sum() for a in angles])  # = |net turn| while it never reverses
-    equations, rhs = _normal_equations(x[np.newaxis], lambda rows: np.column_stack([a[rows] for a in angles]),
-                                       travel / span_s, (t - 0.5 * (t.min() + t.max())) / span_s)
+    equations, rhs = _normal_equations(
+        x[np.newaxis],
+        lambda rows: np.column_stack([a[rows] for a in angles]),
+        travel / span_s,
+        (t - 0.5 * (t.min() + t.max())) / span_s,
+    )
     return _solve(equations, rhs[0])
 
 
@@ -190,8 +214,9 @@ class _NormalEquations:
     normal: np.ndarray
 
 
-def _normal_equations(x: np.ndarray, angles, freqs: np.ndarray,
-                      trend: np.ndarray | None) -> tuple[_NormalEquations, np.ndarray]:
+def _normal_equations(
+    x: np.ndarray, angles, freqs: np.ndarray, trend: np.ndarray | None
+) -> tuple[_NormalEquations, np.ndarray]:
     """The normal equations ``D^T D c = D^T x_i`` of the design matrix ``D = [1, trend, cos(angles),
     sin(angles)]``, checked, and their right-hand sides, one row per signal ``x_i`` of ``x``
     (shape (k, n): the signals on the same samples share ``D``).
@@ -212,17 +237,19 @@ def _normal_equations(x: np.ndarray, angles, freqs: np.ndarray,
         block[:, 0] = 1.0
         if trend is not None:
             block[:, 1] = trend[rows]
-        np.cos(a, out=block[:, n_cols - 2 * m:n_cols - m])
-        np.sin(a, out=block[:, n_cols - m:])
+        np.cos(a, out=block[:, n_cols - 2 * m : n_cols - m])
+        np.sin(a, out=block[:, n_cols - m :])
         gram += block.T @ block
         for i, signal in enumerate(x):
             rhs[i] += block.T @ signal[rows]
     scale = 1.0 / np.sqrt(np.diag(gram))  # equilibrate, so the condition is that of the columns' shapes
     normal = gram * np.outer(scale, scale)
     eig = np.linalg.eigvalsh(normal)
-    if not eig[0] > eig[-1] / MAX_CONDITION ** 2:
-        raise InputError(f"harmonics {', '.join(f'{f:g}' for f in freqs)} rad/s cannot be told "
-                         "apart on these samples (aliases of each other or of the constant)")
+    if not eig[0] > eig[-1] / MAX_CONDITION**2:
+        raise InputError(
+            f"harmonics {', '.join(f'{f:g}' for f in freqs)} rad/s cannot be told "
+            "apart on these samples (aliases of each other or of the constant)"
+        )
     return _NormalEquations(freqs, scale, normal), rhs
 
 
@@ -230,9 +257,11 @@ def _solve(equations: _NormalEquations, rhs: np.ndarray) -> list[Harmonic]:
     """The fitted components of the normal equations ``equations`` with right-hand side ``rhs``."""
     m = len(equations.freqs)
     coef = equations.scale * np.linalg.solve(equations.normal, rhs * equations.scale)
-    a, b = coef[-2 * m:-m], coef[-m:]
-    return [Harmonic(float(f), float(math.hypot(ak, bk)), float(math.atan2(ak, bk)))
-            for f, ak, bk in zip(equations.freqs, a, b)]
+    a, b = coef[-2 * m : -m], coef[-m:]
+    return [
+        Harmonic(float(f), float(math.hypot(ak, bk)), float(math.atan2(ak, bk)))
+        for f, ak, bk in zip(equations.freqs, a, b)
+    ]
 
 
 def _signals(name: str, values: ArrayLike) -> np.ndarray:
@@ -243,7 +272,9 @@ def _signals(name: str, values: ArrayLike) -> np.ndarray:
     if array.ndim == 1:
         return _vector(name, array)
     if array.ndim != 2 or array.size == 0:
-        raise InputError(f"{name} must be a non-empty 1-D array or a 2-D array of signals, got shape {array.shape}")
+        raise InputError(
+            f"{name} must be a non-empty 1-D array or a 2-D array of signals, got shape {array.shape}"
+        )
     bad = np.argwhere(~np.isfinite(array))
     if bad.size:
         i, j = bad[0]
@@ -270,8 +301,13 @@ def default_harmonics(cfg, omega_rad_s: float, rotor_speed_rad_s: float) -> list
     times |omega| and |Omega|)."""
     p, w, W = cfg["motor.pole_pairs"], abs(omega_rad_s), abs(rotor_speed_rad_s)
     theta_orders, rotor_orders = cfg.disturbance_orders()
-    freqs = ([6 * n * p * w for n in (1, 2)] + [n * cfg.n_cogging * w for n in (1, 2, 3, 4)]
-             + [k * w for k in theta_orders] + [W] + [k * W for k in rotor_orders])
+    freqs = (
+        [6 * n * p * w for n in (1, 2)]
+        + [n * cfg.n_cogging * w for n in (1, 2, 3, 4)]
+        + [k * w for k in theta_orders]
+        + [W]
+        + [k * W for k in rotor_orders]
+    )
     out: list[float] = []
     for f in sorted(f for f in freqs if f > 0):
         if not out or f > out[-1] * (1 + 1e-9):
@@ -279,7 +315,9 @@ def default_harmonics(cfg, omega_rad_s: float, rotor_speed_rad_s: float) -> list
     return out
 
 
-def summary_harmonics(cfg, omega_rad_s: float, rotor_speed_rad_s: float, span_s: float) -> tuple[list[float], list[float]]:
+def summary_harmonics(
+    cfg, omega_rad_s: float, rotor_speed_rad_s: float, span_s: float
+) -> tuple[list[float], list[float]]:
     """The frequencies `mprc simulate`'s summary and `mprc analyze` fit by default: `default_harmonics`
     at constant speeds, split into those whose period fits in a window of ``span_s`` [s] and
     those left out (longer in period)."""
@@ -294,5 +332,7 @@ def left_out_note(left_out_rad_s: Sequence[float], span_s: float, fit: str, wind
     (for `mprc simulate`: "the summary", "steady window"); "" when none is."""
     if not left_out_rad_s:
         return ""
-    return (f"note: {', '.join(f'{f:g}' for f in left_out_rad_s)} rad/s left out of {fit}: longer in period "
-            f"than the {span_s:g} s {window}")
+    return (
+        f"note: {', '.join(f'{f:g}' for f in left_out_rad_s)} rad/s left out of {fit}: longer in period "
+        f"than the {span_s:g} s {window}"
+    )

@@ -37,6 +37,7 @@ def deferred_interrupt():
     if threading.current_thread() is not threading.main_thread():
         yield flag
         return
+
     def handler(signum, frame):
         if flag.set:  # a second Ctrl-C: stop now, whatever is being finished
             raise KeyboardInterrupt

@@ -34,8 +34,7 @@ def read_columns(path: Path, names: list[str]) -> dict[str, np.ndarray]:
     columns = {}
     for name in names:
         if name not in header:
-            raise InputError(f"{path} has no column {name!r}; available columns: "
-                             f"{', '.join(header)}")
+            raise InputError(f"{path} has no column {name!r}; available columns: {', '.join(header)}")
         j = header.index(name)
         columns[name] = np.array([_cell(path, line, row, j, name) for line, row in rows[1:]])
     return columns
@@ -82,8 +81,10 @@ def read_metadata(path: Path) -> dict | None:
     except ValueError:
         metadata = None
     if not isinstance(metadata, dict):
-        raise InputError(f"{path} has metadata that is not a JSON object: expected the run's metadata, "
-                         f"as mprc simulate writes it")
+        raise InputError(
+            f"{path} has metadata that is not a JSON object: expected the run's metadata, "
+            f"as mprc simulate writes it"
+        )
     return metadata
 
 
@@ -110,14 +111,19 @@ def _read_binary(path: Path, names: list[str]) -> dict[str, np.ndarray]:
         try:
             columns[name] = np.asarray(available[name], dtype=float)
         except (TypeError, ValueError):
-            raise InputError(f"{path} column {name!r} holds {np.asarray(available[name]).dtype} values: expected "
-                             f"numbers") from None
+            raise InputError(
+                f"{path} column {name!r} holds {np.asarray(available[name]).dtype} values: expected numbers"
+            ) from None
         if columns[name].ndim != 1:
-            raise InputError(f"{path} column {name!r} has the shape {columns[name].shape}: expected one number per row")
+            raise InputError(
+                f"{path} column {name!r} has the shape {columns[name].shape}: expected one number per row"
+            )
     lengths = {name: values.size for name, values in columns.items()}
     if len(set(lengths.values())) > 1:
-        raise InputError(f"{path} columns have different lengths ({', '.join(f'{k} {n}' for k, n in lengths.items())}): "
-                         f"expected one number per row in each")
+        raise InputError(
+            f"{path} columns have different lengths ({', '.join(f'{k} {n}' for k, n in lengths.items())}): "
+            f"expected one number per row in each"
+        )
     for name, values in columns.items():
         bad = np.flatnonzero(~np.isfinite(values))
         if bad.size:

@@ -13,7 +13,9 @@ from pathlib import Path
 __all__ = ["subplots", "save_png"]
 
 
-def subplots(nrows: int = 1, ncols: int = 1, *, figsize: tuple[float, float], layout: str | None = None, **kwargs):
+def subplots(
+    nrows: int = 1, ncols: int = 1, *, figsize: tuple[float, float], layout: str | None = None, **kwargs
+):
     """A new figure and its axes, as ``matplotlib.pyplot.subplots(nrows, ncols, figsize=figsize,
     layout=layout, **kwargs)`` returns them, but drawn on the figure's own Agg canvas: pyplot does
     not hold it (nothing to close; it goes when the last reference goes) and the backend is left as

@@ -23,13 +23,19 @@ class Table:
 
     def html(self) -> str:
         head = "".join(f"<th>{html.escape(h)}</th>" for h in self.header)
-        body = "".join("<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in row) + "</tr>" for row in self.rows)
+        body = "".join(
+            "<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in row) + "</tr>" for row in self.rows
+        )
         note = f"<p class='note'>{html.escape(self.note)}</p>" if self.note else ""
         return f"<h3>{html.escape(self.title)}</h3><table><tr>{head}</tr>{body}</table>{note}"
 
     def markdown(self) -> str:
-        lines = [f"### {self.title}", "", "| " + " | ".join(self.header) + " |",
-                 "|" + "---|" * len(self.header)]
+        lines = [
+            f"### {self.title}",
+            "",
+            "| " + " | ".join(self.header) + " |",
+            "|" + "---|" * len(self.header),
+        ]
         lines += ["| " + " | ".join(row) + " |" for row in self.rows]
         return "\n".join(lines + ([""] + [self.note] if self.note else []) + [""])
 
@@ -58,12 +64,14 @@ def engineering(x: float | None, unit: str, digits: int = 3, prefix: bool = True
     if x == 0:
         return f"0 {unit}"
     exponent = min(max(3 * math.floor(math.log10(abs(x)) / 3), -18), 9)
-    mantissa = x / 10 ** exponent
+    mantissa = x / 10**exponent
     if abs(float(f"{mantissa:.{digits}g}")) >= 1000 and exponent < 9:  # rounded up into the next prefix
         exponent, mantissa = exponent + 3, mantissa / 1000
     decimals = max(digits - 1 - math.floor(math.log10(abs(float(f"{mantissa:.{digits}g}")))), 0)
     if not prefix:
-        return f"{mantissa:.{decimals}f}" + (f"e{exponent}" if exponent else "") + (f" {unit}" if unit else "")
+        return (
+            f"{mantissa:.{decimals}f}" + (f"e{exponent}" if exponent else "") + (f" {unit}" if unit else "")
+        )
     return f"{mantissa:.{decimals}f} {_PREFIXES[exponent]}{unit}"
 
 

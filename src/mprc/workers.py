@@ -78,8 +78,12 @@ def _in_worker(future, fn, args) -> Callable[[], object]:
         try:
             return future.result()
         except BrokenProcessPool as exc:
-            print(f"mprc: a worker process stopped ({exc}): running {fn.__name__} in this process", file=sys.stderr)
+            print(
+                f"mprc: a worker process stopped ({exc}): running {fn.__name__} in this process",
+                file=sys.stderr,
+            )
             return fn(*args)
+
     return get
 
 
@@ -103,14 +107,17 @@ def background(processes: int, preload: list[str]) -> Iterator[Callable[..., Pen
     Leaving the block by an exception (Ctrl-C included) terminates the workers at once; leaving it
     normally waits for them. The workers' temporary files go to one folder, removed either way."""
     main = getattr(sys.modules.get("__main__"), "__file__", None)
-    if processes < 1 or (main is not None and not os.path.exists(main)):  # a worker starts by importing __main__ from its file
+    if processes < 1 or (
+        main is not None and not os.path.exists(main)
+    ):  # a worker starts by importing __main__ from its file
         yield lambda fn, *args: Pending(lambda: fn(*args))
         return
     from concurrent.futures import ProcessPoolExecutor
 
     folder = tempfile.mkdtemp(prefix="mprc-workers-")
-    pool = ProcessPoolExecutor(max_workers=processes, mp_context=forkserver(preload), initializer=_start_worker,
-                               initargs=(folder,))
+    pool = ProcessPoolExecutor(
+        max_workers=processes, mp_context=forkserver(preload), initializer=_start_worker, initargs=(folder,)
+    )
     try:
         yield lambda fn, *args: Pending(_in_worker(pool.submit(fn, *args), fn, args))
     except BaseException:

@@ -19,9 +19,21 @@ from mprc.config import Config
 from mprc.controllers.from_config import eso_params, eso_speed_gains, rc_defs
 from mprc.reference.eso import Eso, eso_frequencies
 
-__all__ = ["EsoLoop", "eso_loop", "eso_loops_at_case_2", "eso_loop_parts", "eso_observer", "eso_error_matrix", "OBSERVER_SLACK", "eso_grid",
-           "ESO_GRID_POINTS", "RcCheck",
-           "rc_check", "rc_unstable_message", "RC_GRID_POINTS"]
+__all__ = [
+    "EsoLoop",
+    "eso_loop",
+    "eso_loops_at_case_2",
+    "eso_loop_parts",
+    "eso_observer",
+    "eso_error_matrix",
+    "OBSERVER_SLACK",
+    "eso_grid",
+    "ESO_GRID_POINTS",
+    "RcCheck",
+    "rc_check",
+    "rc_unstable_message",
+    "RC_GRID_POINTS",
+]
 
 
 def _plant(cfg: Config, omega_rad_s: float) -> ct.StateSpace:
@@ -95,7 +107,7 @@ def eso_error_matrix(o: Eso) -> np.ndarray:
         j = 2 + 2 * i
         a[0, j] = ts
         c, s = 1.0 + o.cm1[k], o.sn[k]
-        a[j:j + 2, j:j + 2] = [[c, -s], [s, c]]
+        a[j : j + 2, j : j + 2] = [[c, -s], [s, c]]
     gain = np.array([o.l1, o.l2] + [g for k in act for g in (o.lx[k], o.ly[k])])
     return (np.eye(n) - np.outer(gain, np.eye(n)[0])) @ a
 
@@ -173,8 +185,13 @@ def _margins(loop: np.ndarray, w: np.ndarray) -> tuple[float, float, float]:
 ESO_GRID_POINTS = 4000
 
 
-def eso_loop(cfg: Config, omega_rad_s: float = 1.0, bandwidth_rad_s: float | None = None,
-             model: Config | None = None, rotor_speed_rad_s: float = 0.0) -> EsoLoop:
+def eso_loop(
+    cfg: Config,
+    omega_rad_s: float = 1.0,
+    bandwidth_rad_s: float | None = None,
+    model: Config | None = None,
+    rotor_speed_rad_s: float = 0.0,
+) -> EsoLoop:
     """Stability and margins of the ESO-compensated speed loop at gimbal speed ``omega_rad_s`` and rotor
     speed ``rotor_speed_rad_s``, with the observer's resonant terms (``eso.harmonics``) at the frequencies
     those speeds give them.
@@ -211,7 +228,9 @@ def eso_loop(cfg: Config, omega_rad_s: float = 1.0, bandwidth_rad_s: float | Non
     active = tuple(float(o.w[k]) for k in range(o.n_harm) if o.active[k])
     placed = max(o.beta, o.beta_h) if active else o.beta
     radius = float(np.abs(np.linalg.eigvals(eso_error_matrix(o))).max())
-    return EsoLoop(w_o, float(ctrl["eso.controller_bandwidth_rad_s"]), rho, pm, wcp, gm, active, radius, placed)
+    return EsoLoop(
+        w_o, float(ctrl["eso.controller_bandwidth_rad_s"]), rho, pm, wcp, gm, active, radius, placed
+    )
 
 
 def eso_loops_at_case_2(cfg: Config) -> list[EsoLoop]:
@@ -220,7 +239,10 @@ def eso_loops_at_case_2(cfg: Config) -> list[EsoLoop]:
     from mprc.controllers.from_config import eso_harmonics
     from mprc.units import RPM
 
-    return [eso_loop(cfg, 1.0, rotor_speed_rad_s=rpm * RPM) for rpm in ((6000, 10000) if eso_harmonics(cfg) else (0,))]
+    return [
+        eso_loop(cfg, 1.0, rotor_speed_rad_s=rpm * RPM)
+        for rpm in ((6000, 10000) if eso_harmonics(cfg) else (0,))
+    ]
 
 
 def eso_grid(cfg: Config, o: Eso) -> np.ndarray:
@@ -235,9 +257,13 @@ def eso_grid(cfg: Config, o: Eso) -> np.ndarray:
     return np.unique(np.concatenate(parts))
 
 
-def eso_loop_parts(cfg: Config, omega_rad_s: float, w_rad_s: np.ndarray,
-                   model: Config | None = None, rotor_speed_rad_s: float = 0.0
-                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def eso_loop_parts(
+    cfg: Config,
+    omega_rad_s: float,
+    w_rad_s: np.ndarray,
+    model: Config | None = None,
+    rotor_speed_rad_s: float = 0.0,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(P, K_r, K_y) at each frequency of ``w_rad_s``: the lifted plant iq_ref -> measured speed and
     the ESO controller's two inputs (u = K_r r + K_y y), its harmonics tuned at |omega| and |Omega|. The
     loop gain is L = -K_y P, the reference's closed loop H = P K_r / (1 - P K_y); from a simulated H,
@@ -245,8 +271,11 @@ def eso_loop_parts(cfg: Config, omega_rad_s: float, w_rad_s: np.ndarray,
     ctrl = model or cfg
     z = np.exp(1j * np.asarray(w_rad_s, dtype=float) * cfg.T_speed_s)
     k = _eso_controller(ctrl, eso_observer(ctrl, omega_rad_s, rotor_speed_rad_s))
-    return (_frequency_response(_plant(cfg, omega_rad_s), z), _frequency_response(k[:, 0], z),
-            _frequency_response(k[:, 1], z))
+    return (
+        _frequency_response(_plant(cfg, omega_rad_s), z),
+        _frequency_response(k[:, 0], z),
+        _frequency_response(k[:, 1], z),
+    )
 
 
 def _frequency_response(sys: ct.StateSpace, z: np.ndarray) -> np.ndarray:
@@ -343,8 +372,14 @@ def rc_check(cfg: Config, omega_rad_s: float, rotor_speed_rad_s: float = 0.0) ->
         speeds = tuple(abs(rotor_speed_rad_s if d.angle == "external" else omega_rad_s * scale) for d in defs)
         factor = np.maximum(factor, _rc_factor(defs, speeds, w, ts, t))
     speeds = tuple(abs(rotor_speed_rad_s if d.angle == "external" else omega_rad_s) for d in defs)
-    return RcCheck(tuple(d.angle for d in defs), tuple(d.order for d in defs), speeds, w, factor,
-                   tuple(d.order * sp * ts * d.n_bins / (2 * math.pi) for d, sp in zip(defs, speeds)))
+    return RcCheck(
+        tuple(d.angle for d in defs),
+        tuple(d.order for d in defs),
+        speeds,
+        w,
+        factor,
+        tuple(d.order * sp * ts * d.n_bins / (2 * math.pi) for d, sp in zip(defs, speeds)),
+    )
 
 
 def rc_unstable_message(cfg: Config, check: RcCheck, omega_rad_s: float, rotor_speed_rad_s: float) -> str:
@@ -353,10 +388,12 @@ def rc_unstable_message(cfg: Config, check: RcCheck, omega_rad_s: float, rotor_s
     tables, the speeds and the worst factor."""
     w, f = check.worst
     n = len(check.angles)
-    return (f"rc.q = {cfg['rc.q']:g} with rc.gain = {cfg['rc.gain']:g} makes the {' and '.join(check.angles)}-angle "
-            f"table{'s' if n > 1 else ''} unstable at omega {omega_rad_s:.4g} rad/s, Omega {rotor_speed_rad_s:.4g} "
-            f"rad/s: the plug-in condition is {f:.4f} at {w:.4g} rad/s; expected below 1 at every frequency "
-            f"(lower rc.gain or rc.q, or change the lead)")
+    return (
+        f"rc.q = {cfg['rc.q']:g} with rc.gain = {cfg['rc.gain']:g} makes the {' and '.join(check.angles)}-angle "
+        f"table{'s' if n > 1 else ''} unstable at omega {omega_rad_s:.4g} rad/s, Omega {rotor_speed_rad_s:.4g} "
+        f"rad/s: the plug-in condition is {f:.4f} at {w:.4g} rad/s; expected below 1 at every frequency "
+        f"(lower rc.gain or rc.q, or change the lead)"
+    )
 
 
 def _rc_factor(defs, speeds, w: np.ndarray, ts: float, t: np.ndarray) -> np.ndarray:

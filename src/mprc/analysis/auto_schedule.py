@@ -23,7 +23,11 @@ __all__ = ["auto_schedules", "one_blas_thread"]
 
 def _continuous_max_real(cfg: Config, name: str, w0_rad_s: float, gain: float, thetas) -> np.ndarray:
     """Largest real part of the roots of (s^2 + w0^2) D + eps (s cos th - w0 sin th) N = 0 (eq. 20/30)."""
-    G = current_loop(cfg).Gcq0_prime if resonator_def(cfg, name).loop == "current" else speed_loop(cfg).Gcv0_prime
+    G = (
+        current_loop(cfg).Gcq0_prime
+        if resonator_def(cfg, name).loop == "current"
+        else speed_loop(cfg).Gcv0_prime
+    )
     num, den = np.asarray(G.num[0][0], dtype=float), np.asarray(G.den[0][0], dtype=float)
     left = np.polymul([1.0, 0.0, w0_rad_s**2], den)
     out = []
@@ -36,14 +40,22 @@ def _continuous_max_real(cfg: Config, name: str, w0_rad_s: float, gain: float, t
 @dataclass(frozen=True)
 class _Table:
     freqs: np.ndarray
-    owners: tuple[str, ...]   # the resonator whose loop and gain set each point
-    phase: np.ndarray         # arg G' [rad]
-    theta: np.ndarray         # chosen theta [rad]
-    correction: np.ndarray    # theta - (-phase) [rad]
+    owners: tuple[str, ...]  # the resonator whose loop and gain set each point
+    phase: np.ndarray  # arg G' [rad]
+    theta: np.ndarray  # chosen theta [rad]
+    correction: np.ndarray  # theta - (-phase) [rad]
 
 
-def _auto_table(cfg: Config, group: tuple[str, ...], model: str, corrected: bool, max_correction_deg: float,
-                min_improvement: float, points: int, ranges: dict) -> _Table:
+def _auto_table(
+    cfg: Config,
+    group: tuple[str, ...],
+    model: str,
+    corrected: bool,
+    max_correction_deg: float,
+    min_improvement: float,
+    points: int,
+    ranges: dict,
+) -> _Table:
     freqs, owners = table_points(cfg, group, points, ranges)
     phase = table_phases(cfg, freqs, owners, model)
     theta0 = -phase
@@ -59,11 +71,13 @@ def _auto_table(cfg: Config, group: tuple[str, ...], model: str, corrected: bool
             if model == "discrete":
                 loop = resonator_loop(cfg, name, float(w0))
 
-                def rate(d):  # decay rate of the slowest mode [1/s]
+                def rate(d, loop=loop, gain=gain, th0=th0):  # decay rate of the slowest mode [1/s]
                     return -np.log(loop.spectral_radius(gain, th0 + d)) / loop.T_speed_s
             else:
-                def rate(d):
+
+                def rate(d, name=name, w0=w0, gain=gain, th0=th0):
                     return -_continuous_max_real(cfg, name, float(w0), gain, th0 + np.atleast_1d(d))
+
             r = rate(coarse)
             k = int(np.argmax(r))
             fine = np.clip(coarse[k] + np.linspace(-step, step, 17), coarse[0], coarse[-1])
@@ -75,10 +89,17 @@ def _auto_table(cfg: Config, group: tuple[str, ...], model: str, corrected: bool
     return _Table(freqs, owners, phase, theta0 + correction, correction)
 
 
-def auto_schedules(cfg: Config, model: str = "discrete", corrected: bool = True, *,
-                   max_correction_deg: float = 25.0, min_improvement: float = 0.02,
-                   points: int = SCHEDULE_MAX, omega_range_rad_s=GIMBAL_RANGE_RAD_S,
-                   rotor_range_rad_s=ROTOR_RANGE_RAD_S) -> dict[str, Schedule]:
+def auto_schedules(
+    cfg: Config,
+    model: str = "discrete",
+    corrected: bool = True,
+    *,
+    max_correction_deg: float = 25.0,
+    min_improvement: float = 0.02,
+    points: int = SCHEDULE_MAX,
+    omega_range_rad_s=GIMBAL_RANGE_RAD_S,
+    rotor_range_rad_s=ROTOR_RANGE_RAD_S,
+) -> dict[str, Schedule]:
     """Phase schedules theta(w0) = -arg G'(w0) as interpolated lookup tables, one per resonator.
 
     The small-gain choice ``-arg G'`` damps each resonant mode most for small eps (eqs. 22, 32).
@@ -130,8 +151,10 @@ def auto_schedules(cfg: Config, model: str = "discrete", corrected: bool = True,
     ranges = {"omega_range_rad_s": omega_range_rad_s, "rotor_range_rad_s": rotor_range_rad_s}
     out = {}
     with one_blas_thread():  # the same schedules whatever the machine's load (see one_blas_thread)
-        groups = [(g, _auto_table(cfg, g, model, corrected, max_correction_deg, min_improvement, points, ranges))
-                  for g in schedule_groups(cfg, ranges)]
+        groups = [
+            (g, _auto_table(cfg, g, model, corrected, max_correction_deg, min_improvement, points, ranges))
+            for g in schedule_groups(cfg, ranges)
+        ]
     for group, table in groups:
         schedule = Schedule(tuple(table.freqs), tuple(table.theta), interpolate=True)
         out |= {name: schedule for name in group}

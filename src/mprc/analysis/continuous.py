@@ -120,7 +120,9 @@ def speed_loop(cfg: Config, current_model: str = "full") -> SpeedLoop:
     SpeedLoop
     """
     if current_model not in CURRENT_MODELS:
-        raise ValueError(f"current_model = {current_model!r} is invalid: expected one of {', '.join(CURRENT_MODELS)}")
+        raise ValueError(
+            f"current_model = {current_model!r} is invalid: expected one of {', '.join(CURRENT_MODELS)}"
+        )
     Gi = current_loop(cfg).Gi
     if current_model == "first_order":
         Gi = 1 / (_S / float(ct.bandwidth(Gi)) + 1)
@@ -243,8 +245,9 @@ def root_locus(G_prime: ct.TransferFunction, w0_rad_s: float, theta_rad: float, 
     return ct.root_locus_map(_resonator_loop(G_prime, w0_rad_s, theta_rad), gains=gains).loci
 
 
-def largest_stable_gain(G_prime: ct.TransferFunction, w0_rad_s: float, theta_rad: float,
-                        eps_max: float = 1e9, rtol: float = 1e-6) -> float:
+def largest_stable_gain(
+    G_prime: ct.TransferFunction, w0_rad_s: float, theta_rad: float, eps_max: float = 1e9, rtol: float = 1e-6
+) -> float:
     """Largest eps for which one resonator keeps all closed-loop roots in the left half-plane.
 
     Scans gains from ``eps_max * 1e-12`` to ``eps_max`` (20 per decade) for the first one with

@@ -37,7 +37,13 @@ from mprc.analysis.gain_limits import largest_stable_eps
 from mprc.analysis.phases import MODELS, admissible_intervals, phase_margin_deg, resonator_phases
 from mprc.analysis.piecewise_schedule import piecewise_schedules
 from mprc.analysis.resonator_loop import resonator_loop
-from mprc.analysis.resonators import frequency_range, gain_field, operating_speed, resonator_gain, table_frequencies
+from mprc.analysis.resonators import (
+    frequency_range,
+    gain_field,
+    operating_speed,
+    resonator_gain,
+    table_frequencies,
+)
 from mprc.config import Config
 from mprc.config.capacities import SPEED_CHAINS
 from mprc.errors import InputError, optional_import
@@ -57,8 +63,15 @@ _EPS_POINTS = 16
 #: its rotor speeds, evenly spread, ends included (every 4th of the default 45): 0.03 s a point
 LIMIT_ROTOR_POINTS = 12
 #: the stages of `design`, in order, each reported to ``progress`` when done
-STAGES = ("schedules", "resonators", "envelope_scans", "chains", "harmonics_and_time_constants",
-          "switching_points", "saturation")
+STAGES = (
+    "schedules",
+    "resonators",
+    "envelope_scans",
+    "chains",
+    "harmonics_and_time_constants",
+    "switching_points",
+    "saturation",
+)
 
 
 def _deg(x):
@@ -157,8 +170,13 @@ class DesignResult:
     def record(self) -> DesignRecord:
         """The envelope, the verdict and the saturation of the automatic schedules (a schedule file's ``[design]``)."""
         scan = self.scans["auto"]
-        return DesignRecord(tuple(map(float, self.omega_range_rad_s)), tuple(map(float, self.rotor_range_rad_s)),
-                            scan.stable, float(scan.worst["spectral_radius"]), bool(self.limits.saturates.any()))
+        return DesignRecord(
+            tuple(map(float, self.omega_range_rad_s)),
+            tuple(map(float, self.rotor_range_rad_s)),
+            scan.stable,
+            float(scan.worst["spectral_radius"]),
+            bool(self.limits.saturates.any()),
+        )
 
     def summary(self) -> dict:
         """The JSON summary of ``mprc design``.
@@ -186,18 +204,36 @@ class DesignResult:
         cfg = self.cfg
         out = {
             "model": self.model,
-            "config": {k: cfg[k] for k in ("sensors.speed_chain", "sampling.f_current_Hz", "sampling.f_speed_Hz",
-                                           "sampling.speed_delay_ticks", "mprc.eps_i", "mprc.eps_v",
-                                           "mprc.eps_Omega")},
+            "config": {
+                k: cfg[k]
+                for k in (
+                    "sensors.speed_chain",
+                    "sampling.f_current_Hz",
+                    "sampling.f_speed_Hz",
+                    "sampling.speed_delay_ticks",
+                    "mprc.eps_i",
+                    "mprc.eps_v",
+                    "mprc.eps_Omega",
+                )
+            },
             "stable": self.stable,
             "worst": self.scans["auto"].worst,
         }
         out["warnings"] = bank_warnings(cfg, self.omega_range_rad_s, self.rotor_range_rad_s)
         out["resonators"] = self.resonators
-        out["scan"] = {"omega_rad_s": self.scans["auto"].omegas_rad_s.tolist(),
-                       "Omega_rad_s": self.scans["auto"].rotor_speeds_rad_s.tolist(),
-                       **{label: {"stable": s.stable, "worst": s.worst, "worst_apart": s.worst_apart,
-                                  "spectral_radius": s.spectral_radius.tolist()} for label, s in self.scans.items()}}
+        out["scan"] = {
+            "omega_rad_s": self.scans["auto"].omegas_rad_s.tolist(),
+            "Omega_rad_s": self.scans["auto"].rotor_speeds_rad_s.tolist(),
+            **{
+                label: {
+                    "stable": s.stable,
+                    "worst": s.worst,
+                    "worst_apart": s.worst_apart,
+                    "spectral_radius": s.spectral_radius.tolist(),
+                }
+                for label, s in self.scans.items()
+            },
+        }
         out["chains"] = self.chains
         out["switching_points_rad_s"] = self.switching_points
         out["harmonics"] = [h.as_dict() for h in self.harmonics]
@@ -213,9 +249,14 @@ class DesignResult:
         stable, marginal or unstable) and ``verdicts`` (per schedule label, `EnvelopeVerdict.as_dict`
         and ``judged``: whether it counts in ``verdict``)."""
         judged = self.judged()
-        return _finite({"verdict": self.verdict(),
-                        "verdicts": {label: {**v.as_dict(), "judged": label in judged}
-                                     for label, v in self.verdicts().items()}})
+        return _finite(
+            {
+                "verdict": self.verdict(),
+                "verdicts": {
+                    label: {**v.as_dict(), "judged": label in judged} for label, v in self.verdicts().items()
+                },
+            }
+        )
 
     def to_pandas(self):
         """One row per resonator of the bank (index: its name): loop, angle, order, gain, its frequency
@@ -225,42 +266,59 @@ class DesignResult:
         pd = optional_import("pandas", "notebook", "DesignResult.to_pandas")
         rows = {}
         for name, r in self.resonators.items():
-            rows[name] = {"loop": r["loop"], "angle": r["angle"], "order": r["order"], "gain": r["gain"],
-                          "gain_field": r["gain_field"], "frequency_min_rad_s": min(r["frequency_rad_s"]),
-                          "frequency_max_rad_s": max(r["frequency_rad_s"]),
-                          "margin_paper_min_deg": r["margin_paper_min_deg"]["value"],
-                          "margin_auto_min_deg": r["margin_auto_min_deg"]["value"],
-                          "largest_stable_gain_paper": r["largest_stable_eps_paper"],
-                          "largest_stable_gain_auto": r["largest_stable_eps"]}
+            rows[name] = {
+                "loop": r["loop"],
+                "angle": r["angle"],
+                "order": r["order"],
+                "gain": r["gain"],
+                "gain_field": r["gain_field"],
+                "frequency_min_rad_s": min(r["frequency_rad_s"]),
+                "frequency_max_rad_s": max(r["frequency_rad_s"]),
+                "margin_paper_min_deg": r["margin_paper_min_deg"]["value"],
+                "margin_auto_min_deg": r["margin_auto_min_deg"]["value"],
+                "largest_stable_gain_paper": r["largest_stable_eps_paper"],
+                "largest_stable_gain_auto": r["largest_stable_eps"],
+            }
         table = pd.DataFrame.from_dict(rows, orient="index")
         table.index.name = "resonator"
-        table.attrs = {"stable": self.stable, "worst": self.scans["auto"].worst, "model": self.model,
-                       "envelope": self.record().as_dict()}
+        table.attrs = {
+            "stable": self.stable,
+            "worst": self.scans["auto"].worst,
+            "model": self.model,
+            "envelope": self.record().as_dict(),
+        }
         return table
 
     def _verdict_line(self) -> str:
         w = self.scans["auto"].worst
         verdict = self.verdicts()["auto"].verdict
-        return (f"{verdict if verdict == 'stable' else verdict.upper()} over |omega| {self.omega_range_rad_s[0]:g}-"
-                f"{self.omega_range_rad_s[1]:g} rad/s x Omega {self.rotor_range_rad_s[0]:g}-{self.rotor_range_rad_s[1]:g}"
-                f" rad/s (worst spectral radius {w['spectral_radius']:.5f} at omega {w['omega_rad_s']:.3g}, "
-                f"Omega {w['Omega_rad_s']:.4g} rad/s)" + ("; SATURATES" if self.limits.saturates.any() else ""))
+        return (
+            f"{verdict if verdict == 'stable' else verdict.upper()} over |omega| {self.omega_range_rad_s[0]:g}-"
+            f"{self.omega_range_rad_s[1]:g} rad/s x Omega {self.rotor_range_rad_s[0]:g}-{self.rotor_range_rad_s[1]:g}"
+            f" rad/s (worst spectral radius {w['spectral_radius']:.5f} at omega {w['omega_rad_s']:.3g}, "
+            f"Omega {w['Omega_rad_s']:.4g} rad/s)" + ("; SATURATES" if self.limits.saturates.any() else "")
+        )
 
     def __repr__(self) -> str:
-        return (f"<DesignResult {self.model}, {len(self.resonators)} resonators "
-                f"({', '.join(self.resonators)}): {self._verdict_line()}>")
+        return (
+            f"<DesignResult {self.model}, {len(self.resonators)} resonators "
+            f"({', '.join(self.resonators)}): {self._verdict_line()}>"
+        )
 
     def _repr_html_(self) -> str:
         import html
 
-        lines = "".join(f"<li>{html.escape(w)}</li>" for w in bank_warnings(self.cfg, self.omega_range_rad_s,
-                                                                             self.rotor_range_rad_s))
+        lines = "".join(
+            f"<li>{html.escape(w)}</li>"
+            for w in bank_warnings(self.cfg, self.omega_range_rad_s, self.rotor_range_rad_s)
+        )
         try:
             table = self.to_pandas().to_html(float_format=lambda x: f"{x:.4g}")
         except InputError:
             table = "<pre>" + html.escape(repr(self.summary()["resonators"]))[:4000] + "</pre>"
-        return (f"<p><b>mprc design</b>: {html.escape(self._verdict_line())}</p>{table}"
-                + (f"<p>warnings:</p><ul>{lines}</ul>" if lines else ""))
+        return f"<p><b>mprc design</b>: {html.escape(self._verdict_line())}</p>{table}" + (
+            f"<p>warnings:</p><ul>{lines}</ul>" if lines else ""
+        )
 
     def figures(self, out_dir) -> dict[str, Path]:
         """Write ``fig8_bode.png``, ``schedules.png``, ``stability_map.png`` and ``root_locus.png``."""
@@ -271,18 +329,27 @@ class DesignResult:
 
 # --- the parts -----------------------------------------------------------------------------------
 
-def _resonator_report(cfg: Config, name: str, model: str, schedules: dict[str, dict[str, Schedule]],
-                      ranges: dict) -> dict:
+
+def _resonator_report(
+    cfg: Config, name: str, model: str, schedules: dict[str, dict[str, Schedule]], ranges: dict
+) -> dict:
     d = by_name(cfg)[name]
     freqs = _below_nyquist(cfg, name, table_frequencies(cfg, name, **ranges))
     phase_d = np.atleast_1d(resonator_phases(cfg, name, freqs, "discrete"))
     phase_c = np.atleast_1d(resonator_phases(cfg, name, freqs, "continuous"))
     phase = phase_d if model == "discrete" else phase_c
-    report = {"loop": d.loop, "angle": d.angle, "order": d.order, "gain": d.gain, "gain_field": gain_field(cfg, name),
-              "frequency_rad_s": freqs.tolist(),
-              "omega_rad_s": np.atleast_1d(operating_speed(cfg, name, freqs)).tolist(),
-              "plant_phase_deg": _deg(phase).tolist(), "plant_phase_discrete_deg": _deg(phase_d).tolist(),
-              "plant_phase_continuous_deg": _deg(phase_c).tolist()}
+    report = {
+        "loop": d.loop,
+        "angle": d.angle,
+        "order": d.order,
+        "gain": d.gain,
+        "gain_field": gain_field(cfg, name),
+        "frequency_rad_s": freqs.tolist(),
+        "omega_rad_s": np.atleast_1d(operating_speed(cfg, name, freqs)).tolist(),
+        "plant_phase_deg": _deg(phase).tolist(),
+        "plant_phase_discrete_deg": _deg(phase_d).tolist(),
+        "plant_phase_continuous_deg": _deg(phase_c).tolist(),
+    }
     for label, sched in schedules.items():
         theta = np.asarray(sched[name].theta(freqs), dtype=float)
         margin = phase_margin_deg(phase, theta)
@@ -291,7 +358,9 @@ def _resonator_report(cfg: Config, name: str, model: str, schedules: dict[str, d
         report[f"margin_{label}_min_deg"] = _min_at(margin, freqs)
         if model != "discrete":
             report[f"margin_{label}_discrete_deg"] = phase_margin_deg(phase_d, theta).tolist()
-            report[f"margin_{label}_discrete_min_deg"] = _min_at(report[f"margin_{label}_discrete_deg"], freqs)
+            report[f"margin_{label}_discrete_min_deg"] = _min_at(
+                report[f"margin_{label}_discrete_deg"], freqs
+            )
     report["correction_deg"] = _deg(np.asarray(schedules["auto"][name].theta(freqs)) + phase).tolist()
     # where the paper's schedule holds (small gain, the model's phase) and at the configured eps (discrete)
     margin_paper = np.asarray(report["margin_paper_deg"])
@@ -302,7 +371,8 @@ def _resonator_report(cfg: Config, name: str, model: str, schedules: dict[str, d
     for label, v in limits.items():
         report["largest_stable_eps" if label == "auto" else f"largest_stable_eps_{label}"] = float(np.min(v))
     report["stable_eps"] = {
-        "field": gain_field(cfg, name), "configured": _field_value(cfg, gain_field(cfg, name)),
+        "field": gain_field(cfg, name),
+        "configured": _field_value(cfg, gain_field(cfg, name)),
         "frequency_rad_s": eps_freqs.tolist(),
         **{label: v.tolist() for label, v in limits.items()},
         **{f"{label}_min": _min_at(v, eps_freqs) for label, v in limits.items()},
@@ -321,15 +391,19 @@ def _stable_at_eps(cfg: Config, name: str, freqs: np.ndarray, schedules: dict[st
     """Where the resonator alone beside PI at its configured gain, with ``schedules``' phase, is stable:
     the intervals of ``freqs`` (`admissible_intervals`) whose spectral radius is below 1."""
     gain = resonator_gain(cfg, name)
-    rho = np.array([float(resonator_loop(cfg, name, float(w)).spectral_radius(gain, schedules[name].theta(w)))
-                    for w in freqs])
+    rho = np.array(
+        [
+            float(resonator_loop(cfg, name, float(w)).spectral_radius(gain, schedules[name].theta(w)))
+            for w in freqs
+        ]
+    )
     return admissible_intervals(freqs, rho < 1.0)
 
 
 def _field_value(cfg: Config, key: str) -> float:
     """The value of a `gain_field`: a configuration key, or a row's ``resonator[i].gain``."""
     if key.startswith("resonator["):
-        return cfg["resonator"][int(key[len("resonator["):key.index("]")]) - 1]["gain"]
+        return cfg["resonator"][int(key[len("resonator[") : key.index("]")]) - 1]["gain"]
     return cfg[key]
 
 
@@ -342,7 +416,9 @@ def _below_nyquist(cfg: Config, name: str, freqs: np.ndarray) -> np.ndarray:
     return freqs[keep] if keep.any() else freqs[:1]
 
 
-def bank_warnings(cfg: Config, omega_range_rad_s=GIMBAL_RANGE_RAD_S, rotor_range_rad_s=ROTOR_RANGE_RAD_S) -> list[str]:
+def bank_warnings(
+    cfg: Config, omega_range_rad_s=GIMBAL_RANGE_RAD_S, rotor_range_rad_s=ROTOR_RANGE_RAD_S
+) -> list[str]:
     """One line per hazard of the bank inside the envelope:
 
     - two resonators of one loop that reach the same frequency at one operating point (a gimbal-angle
@@ -364,16 +440,22 @@ def bank_warnings(cfg: Config, omega_range_rad_s=GIMBAL_RANGE_RAD_S, rotor_range
             lo_b, hi_b = frequency_range(cfg, b.name, **ranges)
             if a.external != b.external and lo_a <= hi_b and lo_b <= hi_a:
                 g, e = (b, a) if a.external else (a, b)
-                out.append(f"{b.name} and {a.name} meet at one frequency inside the envelope, where {e.multiple(p)} "
-                           f"Omega = {g.multiple(p)} omega (from {max(lo_a, lo_b):.4g} to {min(hi_a, hi_b):.4g} "
-                           f"rad/s): there the {a.loop} loop has a mode on the unit circle (spectral radius 1)")
+                out.append(
+                    f"{b.name} and {a.name} meet at one frequency inside the envelope, where {e.multiple(p)} "
+                    f"Omega = {g.multiple(p)} omega (from {max(lo_a, lo_b):.4g} to {min(hi_a, hi_b):.4g} "
+                    f"rad/s): there the {a.loop} loop has a mode on the unit circle (spectral radius 1)"
+                )
             elif a.external == b.external and a.multiple(p) == b.multiple(p):
-                out.append(f"{b.name} and {a.name} run at one frequency at every speed ({a.multiple(p)} times "
-                           f"{'Omega' if a.external else 'omega'}): the {a.loop} loop has a mode on the unit circle")
+                out.append(
+                    f"{b.name} and {a.name} run at one frequency at every speed ({a.multiple(p)} times "
+                    f"{'Omega' if a.external else 'omega'}): the {a.loop} loop has a mode on the unit circle"
+                )
         T = cfg.T_current_s if a.loop == "current" else cfg.T_speed_s
         if hi_a * T >= math.pi:
-            out.append(f"{a.name} passes the {a.loop} loop's Nyquist frequency pi/T = {math.pi / T:.4g} rad/s "
-                       f"inside the envelope (up to {hi_a:.4g} rad/s): above it the servo switches it off")
+            out.append(
+                f"{a.name} passes the {a.loop} loop's Nyquist frequency pi/T = {math.pi / T:.4g} rad/s "
+                f"inside the envelope (up to {hi_a:.4g} rad/s): above it the servo switches it off"
+            )
     return out
 
 
@@ -392,9 +474,18 @@ def _speed_pi_margins(cfg: Config) -> dict:
     if abs(nyquist.imag) < 1e-12 and nyquist.real < 0:
         upper.append((-1.0 / nyquist.real, math.pi / loop.T_speed_s))
     gm, w_gm = min(upper) if upper else (math.inf, math.nan)
-    pm, w_pm = (float(np.atleast_1d(pms)[0]), float(np.atleast_1d(wgcs)[0])) if np.size(pms) else (math.inf, math.nan)
-    return {"gain_margin": gm, "gain_margin_at_rad_s": w_gm, "phase_margin_deg": pm, "crossover_rad_s": w_pm,
-            "stable": loop.is_stable()}
+    pm, w_pm = (
+        (float(np.atleast_1d(pms)[0]), float(np.atleast_1d(wgcs)[0]))
+        if np.size(pms)
+        else (math.inf, math.nan)
+    )
+    return {
+        "gain_margin": gm,
+        "gain_margin_at_rad_s": w_gm,
+        "phase_margin_deg": pm,
+        "crossover_rad_s": w_pm,
+        "stable": loop.is_stable(),
+    }
 
 
 def _chain_report(cfg: Config, chain: str, scan_grid, ranges: dict, configured=None) -> dict:
@@ -420,14 +511,20 @@ def _chain_report(cfg: Config, chain: str, scan_grid, ranges: dict, configured=N
             lim_paper = largest_stable_eps(c, name, eps_freqs, paper)
             stable_at_eps = _stable_at_eps(c, name, eps_freqs, paper)
         lim_small = largest_stable_eps(c, name, eps_freqs, small_gain)
-        out[name] = {"margin_paper_min_deg": _min_at(margin, freqs),
-                     "paper_admissible_rad_s": admissible_intervals(freqs, margin > 0),
-                     "paper_stable_at_eps_rad_s": stable_at_eps,
-                     "largest_stable_eps_paper_min": _min_at(lim_paper, eps_freqs),
-                     "largest_stable_eps_small_gain_min": _min_at(lim_small, eps_freqs),
-                     "field": gain_field(c, name)}
+        out[name] = {
+            "margin_paper_min_deg": _min_at(margin, freqs),
+            "paper_admissible_rad_s": admissible_intervals(freqs, margin > 0),
+            "paper_stable_at_eps_rad_s": stable_at_eps,
+            "largest_stable_eps_paper_min": _min_at(lim_paper, eps_freqs),
+            "largest_stable_eps_small_gain_min": _min_at(lim_small, eps_freqs),
+            "field": gain_field(c, name),
+        }
     for label, sched in (("paper", paper), ("small_gain", small_gain)):
-        scan = configured[1] if configured is not None and label == "paper" else stability_scan(c, sched, *scan_grid)
+        scan = (
+            configured[1]
+            if configured is not None and label == "paper"
+            else stability_scan(c, sched, *scan_grid)
+        )
         out[f"envelope_{label}"] = {"stable": scan.stable, "worst": scan.worst}
     return out
 
@@ -448,13 +545,22 @@ def _switching_points(cfg: Config) -> dict:
         s = piecewise_schedules(cfg, 3, model, levels=levels)[rotor]
         out[model] = list(s.frequency_rad_s[1:])
     G = speed_loop(cfg).Gcv0_prime
-    out["continuous_phase_at_paper_deg"] = [float(np.degrees(np.angle(ct.evalfr(G, 1j * w)))) for w in (382.0, 910.0)]
+    out["continuous_phase_at_paper_deg"] = [
+        float(np.degrees(np.angle(ct.evalfr(G, 1j * w)))) for w in (382.0, 910.0)
+    ]
     return out
 
 
-def design(cfg: Config, model: str = "discrete", segments: int | None = None, *, scan_grid=None,
-           omega_range_rad_s=GIMBAL_RANGE_RAD_S, rotor_range_rad_s=ROTOR_RANGE_RAD_S,
-           progress=None) -> DesignResult:
+def design(
+    cfg: Config,
+    model: str = "discrete",
+    segments: int | None = None,
+    *,
+    scan_grid=None,
+    omega_range_rad_s=GIMBAL_RANGE_RAD_S,
+    rotor_range_rad_s=ROTOR_RANGE_RAD_S,
+    progress=None,
+) -> DesignResult:
     """Design report of the configuration's loop: see the module docstring.
 
     Parameters
@@ -504,19 +610,45 @@ def _design(cfg: Config, model: str, segments: int | None, scan_grid, ranges: di
     t = lap("resonators", t)
     scans = {label: stability_scan(cfg, sched, *grid) for label, sched in schedules.items()}
     t = lap("envelope_scans", t)
-    chains = {chain: _chain_report(cfg, chain, grid, ranges, (resonators, scans["paper"])
-                                   if chain == cfg["sensors.speed_chain"] else None) for chain in SPEED_CHAINS}
+    chains = {
+        chain: _chain_report(
+            cfg,
+            chain,
+            grid,
+            ranges,
+            (resonators, scans["paper"]) if chain == cfg["sensors.speed_chain"] else None,
+        )
+        for chain in SPEED_CHAINS
+    }
     t = lap("chains", t)
     harmonics = [predict_harmonics(cfg, w, W, schedules["auto"]) for w, W in OPERATING_POINTS]
-    taus = {f"{w:g},{W:.1f}": {label: time_constants(cfg, w, W, schedules[label]) for label in ("paper", "auto")}
-            for w, W in OPERATING_POINTS[1:]}
+    taus = {
+        f"{w:g},{W:.1f}": {label: time_constants(cfg, w, W, schedules[label]) for label in ("paper", "auto")}
+        for w, W in OPERATING_POINTS[1:]
+    }
     t = lap("harmonics_and_time_constants", t)
     switching = _switching_points(cfg)
     t = lap("switching_points", t)
     rotors = np.asarray(grid[1])
-    pick = np.unique(np.round(np.linspace(0, rotors.size - 1, min(rotors.size, LIMIT_ROTOR_POINTS))).astype(int))
+    pick = np.unique(
+        np.round(np.linspace(0, rotors.size - 1, min(rotors.size, LIMIT_ROTOR_POINTS))).astype(int)
+    )
     limits = limit_scan(cfg, schedules["auto"], grid[0], rotors[pick])
     lap("saturation", t)
     timing["total"] = round(time.perf_counter() - t0, 3)
-    return DesignResult(cfg, model, segments, schedules, resonators, chains, scans, harmonics, taus, switching,
-                        limits, ranges["omega_range_rad_s"], ranges["rotor_range_rad_s"], timing)
+    return DesignResult(
+        cfg,
+        model,
+        segments,
+        schedules,
+        resonators,
+        chains,
+        scans,
+        harmonics,
+        taus,
+        switching,
+        limits,
+        ranges["omega_range_rad_s"],
+        ranges["rotor_range_rad_s"],
+        timing,
+    )

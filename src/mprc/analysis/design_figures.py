@@ -37,18 +37,26 @@ def _panels(n: int, height: float):
     for ax in axes.ravel()[n:]:
         ax.set_visible(False)
     return fig, axes
+
+
 _CHAIN_STYLE = {"sample": "-", "position_difference": "--", "tracking_observer": ":"}
-_SCHEDULE_STYLE = {"paper": dict(color="tab:red", lw=2.0, label="paper (34)-(36)"),
-                   "auto": dict(color="tab:blue", lw=1.6, marker=".", ms=5, label="auto"),
-                   "piecewise": dict(color="tab:orange", lw=1.6, label="piecewise")}
+_SCHEDULE_STYLE = {
+    "paper": dict(color="tab:red", lw=2.0, label="paper (34)-(36)"),
+    "auto": dict(color="tab:blue", lw=1.6, marker=".", ms=5, label="auto"),
+    "piecewise": dict(color="tab:orange", lw=1.6, label="piecewise"),
+}
 
 
 def write_figures(result, out_dir: Path) -> dict[str, Path]:
     """All figures of ``result`` (a `DesignResult`) into ``out_dir``; name -> path."""
     out_dir.mkdir(parents=True, exist_ok=True)
     out = {}
-    for name, fn in (("fig8_bode", bode_figure), ("schedules", schedules_figure),
-                     ("stability_map", stability_map_figure), ("root_locus", root_locus_figure)):
+    for name, fn in (
+        ("fig8_bode", bode_figure),
+        ("schedules", schedules_figure),
+        ("stability_map", stability_map_figure),
+        ("root_locus", root_locus_figure),
+    ):
         out[name] = save_png(fn(result), out_dir / f"{name}.png", 110)
     return out
 
@@ -70,15 +78,26 @@ def bode_figure(result):
     (m_i, p_i), (m_v, p_v) = axes[:, 0], axes[:, 1]
     m_i.semilogx(w_i, 20 * np.log10(np.abs(cq)), "k--", lw=1.4, label="continuous, eq. (19)")
     p_i.semilogx(w_i, np.degrees(np.angle(cq)), "k--", lw=1.4)
-    m_i.semilogx(w_i, 20 * np.log10(np.abs(dq)), "tab:blue", lw=1.6,
-                 label=f"discrete, {cfg['sensors.speed_chain']} (to $i_q - i_{{q,ref}}$)")
+    m_i.semilogx(
+        w_i,
+        20 * np.log10(np.abs(dq)),
+        "tab:blue",
+        lw=1.6,
+        label=f"discrete, {cfg['sensors.speed_chain']} (to $i_q - i_{{q,ref}}$)",
+    )
     p_i.semilogx(w_i, _phase_deg(dq), "tab:blue", lw=1.6)
     m_v.semilogx(w_v, 20 * np.log10(np.abs(cv)), "k--", lw=1.4, label="continuous, eq. (29)")
     p_v.semilogx(w_v, np.degrees(np.angle(cv)), "k--", lw=1.4)
     for chain in SPEED_CHAINS:
         dv = baseline(cfg.replace({"sensors.speed_chain": chain}), 1.0).speed_prime(w_v)
-        m_v.semilogx(w_v, 20 * np.log10(np.abs(dv)), color="tab:blue", ls=_CHAIN_STYLE[chain], lw=1.6,
-                     label=f"discrete, {chain}")
+        m_v.semilogx(
+            w_v,
+            20 * np.log10(np.abs(dv)),
+            color="tab:blue",
+            ls=_CHAIN_STYLE[chain],
+            lw=1.6,
+            label=f"discrete, {chain}",
+        )
         p_v.semilogx(w_v, _phase_deg(dv), color="tab:blue", ls=_CHAIN_STYLE[chain], lw=1.6)
     for ax in (p_i, p_v):
         for y in (-90, 90):
@@ -86,14 +105,22 @@ def bode_figure(result):
         ax.set_ylabel("phase [deg]")
         ax.set_xlabel("frequency [rad/s]")
     for k, d in enumerate(bank(cfg)):
-        name, ax_pair, color = d.name, ((m_i, p_i) if d.loop == "current" else (m_v, p_v)), _RANGE_COLORS[k % 7]
+        name, ax_pair, color = (
+            d.name,
+            ((m_i, p_i) if d.loop == "current" else (m_v, p_v)),
+            _RANGE_COLORS[k % 7],
+        )
         lo, hi = frequency_range(cfg, name)
         for ax in ax_pair:
-            ax.axvspan(max(lo, 1.0), hi, color=color, alpha=0.12, label=f"{name} range" if ax in (m_i, m_v) else None)
+            ax.axvspan(
+                max(lo, 1.0), hi, color=color, alpha=0.12, label=f"{name} range" if ax in (m_i, m_v) else None
+            )
     m_i.set_ylabel("|G'cq0| [dB, A/V]")
     m_v.set_ylabel("|G'cv0| [dB, rad/s per A]")
     m_i.set_title("current loop: G'cq0, $u_q$ injection to the q current")
-    m_v.set_title(f"speed loop: G'cv0, $i_{{q,ref}}$ injection to the measured speed ({cfg.T_speed_s * 1e3:g} ms)")
+    m_v.set_title(
+        f"speed loop: G'cv0, $i_{{q,ref}}$ injection to the measured speed ({cfg.T_speed_s * 1e3:g} ms)"
+    )
     for ax in (m_i, m_v):
         ax.legend(fontsize=8, loc="lower left" if ax is m_v else "lower center")
     for ax in axes.ravel():
@@ -119,10 +146,17 @@ def schedules_figure(result):
         m = result.resonators[name]
         f_ph = np.asarray(m["frequency_rad_s"])
         ph_d, ph_c = np.asarray(m["plant_phase_discrete_deg"]), np.asarray(m["plant_phase_continuous_deg"])
-        ax.fill_between(f_ph, -ph_d - 90, -ph_d + 90, color="tab:green", alpha=0.12,
-                        label="admissible: |arg G' + $\\theta$| < 90° (discrete)")
-        ax.fill_between(f_ph, -ph_d - 30, -ph_d + 30, color="tab:green", alpha=0.15,
-                        label="60° inside the bound")
+        ax.fill_between(
+            f_ph,
+            -ph_d - 90,
+            -ph_d + 90,
+            color="tab:green",
+            alpha=0.12,
+            label="admissible: |arg G' + $\\theta$| < 90° (discrete)",
+        )
+        ax.fill_between(
+            f_ph, -ph_d - 30, -ph_d + 30, color="tab:green", alpha=0.15, label="60° inside the bound"
+        )
         ax.plot(f_ph, -ph_d, "k", lw=1.4, label="-arg G' discrete")
         ax.plot(f_ph, -ph_c, "k--", lw=1.0, label="-arg G' continuous")
         for label, sched in result.schedules.items():
@@ -133,7 +167,13 @@ def schedules_figure(result):
                 ax.plot(w, th, **style)
                 f = np.asarray(sched[name].frequency_rad_s)
                 keep = (f >= lo) & (f <= hi)
-                ax.plot(f[keep], np.degrees(np.asarray(sched[name].theta_rad))[keep], ".", color=style["color"], ms=4)
+                ax.plot(
+                    f[keep],
+                    np.degrees(np.asarray(sched[name].theta_rad))[keep],
+                    ".",
+                    color=style["color"],
+                    ms=4,
+                )
             else:
                 ax.plot(w, th, drawstyle="steps-post", **style)
         ax.set_xscale("linear" if rotor else "log")
@@ -154,12 +194,20 @@ def schedules_figure(result):
             top.xaxis.set_minor_formatter(NullFormatter())
             top.set_xticks([0.1, 0.2, 0.5, 1.0, 2.0])
             top.set_xlabel("gimbal speed $\\omega$ [rad/s]", fontsize=8)
-        ax.text(0.02, 0.03, f"min margin: paper {m['margin_paper_min_deg']['value']:.0f}°, "
-                            f"auto {m['margin_auto_min_deg']['value']:.0f}° ({result.model})",
-                transform=ax.transAxes, fontsize=8, bbox=dict(fc="white", ec="0.7", alpha=0.9))
+        ax.text(
+            0.02,
+            0.03,
+            f"min margin: paper {m['margin_paper_min_deg']['value']:.0f}°, "
+            f"auto {m['margin_auto_min_deg']['value']:.0f}° ({result.model})",
+            transform=ax.transAxes,
+            fontsize=8,
+            bbox=dict(fc="white", ec="0.7", alpha=0.9),
+        )
     axes[0, 0].legend(fontsize=7, loc="upper right", ncol=2)
-    fig.suptitle(f"Phase schedules against the plant phase ({result.cfg['sensors.speed_chain']} speed chain, "
-                 f"{1e-3 / result.cfg.T_speed_s:g} kHz speed loop)")
+    fig.suptitle(
+        f"Phase schedules against the plant phase ({result.cfg['sensors.speed_chain']} speed chain, "
+        f"{1e-3 / result.cfg.T_speed_s:g} kHz speed loop)"
+    )
     fig.tight_layout()
     return fig
 
@@ -168,8 +216,14 @@ def stability_map_figure(result):
     """Slowest closed-loop mode of the complete frozen loop over (omega, Omega), paper vs automatic schedules."""
     cfg = result.cfg
     labels = [label for label in ("paper", "auto", "piecewise") if label in result.scans]
-    fig, axes = subplots(1, len(labels), figsize=(5.0 * len(labels) + 1.5, 5.4), sharey=True, squeeze=False,
-                             layout="constrained")
+    fig, axes = subplots(
+        1,
+        len(labels),
+        figsize=(5.0 * len(labels) + 1.5, 5.4),
+        sharey=True,
+        squeeze=False,
+        layout="constrained",
+    )
     T = cfg.T_speed_s
     norm = LogNorm(vmin=1e-2, vmax=30.0)
     lines = _coincidence_lines(cfg)
@@ -192,19 +246,40 @@ def stability_map_figure(result):
         ax.set_xlabel("rotor speed $\\Omega$ [rad/s]")
         worst, apart = scan.worst, scan.worst_apart
         ax.plot(worst["Omega_rad_s"], worst["omega_rad_s"], "wx", ms=10, mew=2, clip_on=False)
-        if label == "auto" and result.limits.saturates.any():  # the saturation prediction is the auto design's
+        if (
+            label == "auto" and result.limits.saturates.any()
+        ):  # the saturation prediction is the auto design's
             lim = result.limits
             i, j = np.nonzero(lim.saturates)
-            ax.plot(lim.rotor_speeds_rad_s[j], lim.omegas_rad_s[i], "o", mfc="none", mec="magenta", ms=7, mew=1.5,
-                    label="predicted to saturate", clip_on=False)
-        verdict = (verdicts[label].verdict.upper() if scan.stable else
-                   f"UNSTABLE at {np.count_nonzero(rho >= 1)} of {rho.size} points")
-        ax.set_title(f"{label} schedules: {verdict}\nworst (x): $\\rho$ = {worst['spectral_radius']:.5f} at "
-                     f"$\\omega$ = {worst['omega_rad_s']:.2f}, $\\Omega$ = {worst['Omega_rad_s']:.0f} ({worst['mode']})"
-                     + (f"\naway from {', '.join(text for _, text in lines)}:{' ' if len(lines) == 1 else chr(10)}"
-                        f"$\\rho$ = {apart['spectral_radius']:.5f} at "
-                        f"$\\omega$ = {apart['omega_rad_s']:.2f}, $\\Omega$ = {apart['Omega_rad_s']:.0f} "
-                        f"({apart['mode']})" if apart and lines else ""), fontsize=8.5)
+            ax.plot(
+                lim.rotor_speeds_rad_s[j],
+                lim.omegas_rad_s[i],
+                "o",
+                mfc="none",
+                mec="magenta",
+                ms=7,
+                mew=1.5,
+                label="predicted to saturate",
+                clip_on=False,
+            )
+        verdict = (
+            verdicts[label].verdict.upper()
+            if scan.stable
+            else f"UNSTABLE at {np.count_nonzero(rho >= 1)} of {rho.size} points"
+        )
+        ax.set_title(
+            f"{label} schedules: {verdict}\nworst (x): $\\rho$ = {worst['spectral_radius']:.5f} at "
+            f"$\\omega$ = {worst['omega_rad_s']:.2f}, $\\Omega$ = {worst['Omega_rad_s']:.0f} ({worst['mode']})"
+            + (
+                f"\naway from {', '.join(text for _, text in lines)}:{' ' if len(lines) == 1 else chr(10)}"
+                f"$\\rho$ = {apart['spectral_radius']:.5f} at "
+                f"$\\omega$ = {apart['omega_rad_s']:.2f}, $\\Omega$ = {apart['Omega_rad_s']:.0f} "
+                f"({apart['mode']})"
+                if apart and lines
+                else ""
+            ),
+            fontsize=8.5,
+        )
         ax.legend(fontsize=8, loc="lower right")
     axes[0, 0].set_ylabel("gimbal speed $\\omega$ [rad/s]")
     axes[0, 0].yaxis.set_major_formatter(ScalarFormatter())
@@ -212,9 +287,11 @@ def stability_map_figure(result):
     axes[0, 0].set_yticks([0.1, 0.2, 0.5, 1.0, 2.0])
     cb = fig.colorbar(mesh, ax=axes[0].tolist(), shrink=0.9)
     cb.set_label("slowest mode's time constant $-T/\\ln\\rho$ [s] (red: $\\rho \\geq 1$, unstable)")
-    fig.suptitle(f"Complete discrete loop (PI + all resonators, frozen; eps_i {cfg['mprc.eps_i']:g}, "
-                 f"eps_v {cfg['mprc.eps_v']:g}, eps_Omega {cfg['mprc.eps_Omega']:g}; {cfg['sensors.speed_chain']})",
-                 fontsize=10)
+    fig.suptitle(
+        f"Complete discrete loop (PI + all resonators, frozen; eps_i {cfg['mprc.eps_i']:g}, "
+        f"eps_v {cfg['mprc.eps_v']:g}, eps_Omega {cfg['mprc.eps_Omega']:g}; {cfg['sensors.speed_chain']})",
+        fontsize=10,
+    )
     return fig
 
 
@@ -269,25 +346,38 @@ def root_locus_figure(result):
                 where = f", crossing at {abs(s_bad.imag):.0f} rad/s"
                 if abs(abs(s_bad.imag) - w0) < 0.2 * w0 + 20:
                     ax.plot(s_bad.real, abs(s_bad.imag), "X", color=color, ms=9, mec="k", mew=0.6)
-            ax.plot(s.real, s.imag, color=color, lw=1.6,
-                    label=f"{label}: $\\theta$ = {math.degrees(th):.0f}°; limit "
-                          f"{gain_field(cfg, name).split('.')[-1]} = {limit / scale:.3g}{where}")
+            ax.plot(
+                s.real,
+                s.imag,
+                color=color,
+                lw=1.6,
+                label=f"{label}: $\\theta$ = {math.degrees(th):.0f}°; limit "
+                f"{gain_field(cfg, name).split('.')[-1]} = {limit / scale:.3g}{where}",
+            )
             sc = _branch(loop, np.array([0.0, g_cfg]), th, w0, T)[-1]
             ax.plot(sc.real, sc.imag, "o", color=color, ms=6)
             ds = -0.5 * np.exp(1j * th) * g_prime(cfg, d.loop, 1.0, w0)  # eqs. (22), (32): ds/deps at eps = 0
             L = 0.25 * max(abs(s - 1j * w0).max(), 1.0)
-            ax.annotate("", xy=(L * ds.real / abs(ds), w0 + L * ds.imag / abs(ds)), xytext=(0, w0),
-                        arrowprops=dict(arrowstyle="->", color=color, lw=1.2))
+            ax.annotate(
+                "",
+                xy=(L * ds.real / abs(ds), w0 + L * ds.imag / abs(ds)),
+                xytext=(0, w0),
+                arrowprops=dict(arrowstyle="->", color=color, lw=1.2),
+            )
         ax.axvline(0, color="k", lw=0.8)
         ax.plot([0], [w0], "kx", ms=8)
-        ax.set_title(f"{name} at $\\omega_0$ = {w0:g} rad/s (dot: configured eps "
-                     f"{g_cfg / scale:g})", fontsize=9)
+        ax.set_title(
+            f"{name} at $\\omega_0$ = {w0:g} rad/s (dot: configured eps {g_cfg / scale:g})", fontsize=9
+        )
         ax.set_xlabel("Re s [1/s]")
         ax.set_ylabel("Im s [rad/s]")
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=7, loc="best")
-    fig.suptitle("Root loci in eps of one resonator beside PI, discrete (s = ln z / T), up to 1.5 x the stability "
-                 "limit\narrows: emergence direction $-\\frac{1}{2} e^{j\\theta} G'$ (eqs. 22, 32); dots: configured "
-                 "eps; X: the root that crosses at the limit, when on this branch", fontsize=10)
+    fig.suptitle(
+        "Root loci in eps of one resonator beside PI, discrete (s = ln z / T), up to 1.5 x the stability "
+        "limit\narrows: emergence direction $-\\frac{1}{2} e^{j\\theta} G'$ (eqs. 22, 32); dots: configured "
+        "eps; X: the root that crosses at the limit, when on this branch",
+        fontsize=10,
+    )
     fig.tight_layout()
     return fig

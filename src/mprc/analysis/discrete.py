@@ -16,9 +16,13 @@ from mprc.config.schedules import Schedule, paper_schedule
 __all__ = ["DiscreteLoop", "FrozenResonator", "frozen_resonators", "lifted_state_space", "speed_pi_c"]
 
 
-def frozen_resonators(cfg: Config, omega_rad_s: float, rotor_speed_rad_s: float = 0.0,
-                      names: Sequence[str] | None = None,
-                      schedules: dict[str, Schedule] | None = None) -> list[FrozenResonator]:
+def frozen_resonators(
+    cfg: Config,
+    omega_rad_s: float,
+    rotor_speed_rad_s: float = 0.0,
+    names: Sequence[str] | None = None,
+    schedules: dict[str, Schedule] | None = None,
+) -> list[FrozenResonator]:
     """The resonators ``names`` of the bank as the servo tunes them at constant speeds (core/control/src/servo.c).
 
     Each at its frequency (`mprc.config.bank.ResonatorDef.frequency_rad_s`), on its sites (the current
@@ -93,13 +97,20 @@ class DiscreteLoop:
         Phase schedules for named resonators (default the paper's).
     """
 
-    def __init__(self, cfg: Config, omega_rad_s: float, rotor_speed_rad_s: float = 0.0,
-                 resonators: Sequence[str | FrozenResonator] = (), schedules: dict[str, Schedule] | None = None):
+    def __init__(
+        self,
+        cfg: Config,
+        omega_rad_s: float,
+        rotor_speed_rad_s: float = 0.0,
+        resonators: Sequence[str | FrozenResonator] = (),
+        schedules: dict[str, Schedule] | None = None,
+    ):
         names = [r for r in resonators if isinstance(r, str)]
         self.cfg = cfg
         self.omega_rad_s = float(omega_rad_s)
         self.resonators = tuple(r for r in resonators if isinstance(r, FrozenResonator)) + tuple(
-            frozen_resonators(cfg, omega_rad_s, rotor_speed_rad_s, names, schedules))
+            frozen_resonators(cfg, omega_rad_s, rotor_speed_rad_s, names, schedules)
+        )
         self.loop = PeriodicLoop(cfg, omega_rad_s, self.resonators)
         self._monodromy = self.loop.monodromy()
 
@@ -219,10 +230,12 @@ class DiscreteLoop:
         complex ndarray, the shape of ``w_rad_s``
             [rad/s per N m].
         """
+
         def one(w):
             inputs = np.zeros((self.loop.M, len(INPUTS)), dtype=complex)
-            inputs[:, INPUTS.index("d_i_d"):] = self.loop.disturbance_increment(w)
+            inputs[:, INPUTS.index("d_i_d") :] = self.loop.disturbance_increment(w)
             return self.loop.fundamental(w, inputs, "omega")
+
         return _over(w_rad_s, one)
 
 
@@ -234,8 +247,9 @@ def speed_pi_c(cfg: Config) -> float:
 
 def lifted_state_space(loop: PeriodicLoop, monodromy: np.ndarray) -> ct.StateSpace:
     """iq_ref injection at the speed instants -> omega_m, as a StateSpace with dt = Tv."""
-    return ct.ss(monodromy, loop.lifted_input("r_iq")[:, None], loop.omega_m_row()[None, :], [[0.0]],
-                 loop.T_speed_s)
+    return ct.ss(
+        monodromy, loop.lifted_input("r_iq")[:, None], loop.omega_m_row()[None, :], [[0.0]], loop.T_speed_s
+    )
 
 
 def _over(w_rad_s, fn) -> np.ndarray:

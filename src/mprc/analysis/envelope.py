@@ -61,19 +61,33 @@ class StabilityScan:
     worst_apart: dict = field(default_factory=dict)
 
     def as_dict(self) -> dict:
-        return {"omega_rad_s": self.omegas_rad_s.tolist(), "Omega_rad_s": self.rotor_speeds_rad_s.tolist(),
-                "spectral_radius": self.spectral_radius.tolist(), "stable": self.stable, "worst": self.worst,
-                "worst_apart": self.worst_apart}
+        return {
+            "omega_rad_s": self.omegas_rad_s.tolist(),
+            "Omega_rad_s": self.rotor_speeds_rad_s.tolist(),
+            "spectral_radius": self.spectral_radius.tolist(),
+            "stable": self.stable,
+            "worst": self.worst,
+            "worst_apart": self.worst_apart,
+        }
 
 
-def default_grid(omega_points: int = 10, rotor_points: int = 45, omega_range_rad_s=GIMBAL_RANGE_RAD_S,
-                 rotor_range_rad_s=ROTOR_RANGE_RAD_S) -> tuple[np.ndarray, np.ndarray]:
+def default_grid(
+    omega_points: int = 10,
+    rotor_points: int = 45,
+    omega_range_rad_s=GIMBAL_RANGE_RAD_S,
+    rotor_range_rad_s=ROTOR_RANGE_RAD_S,
+) -> tuple[np.ndarray, np.ndarray]:
     """Geometric gimbal speeds and linear rotor speeds covering the envelope, ends included [rad/s]."""
     return (np.geomspace(*omega_range_rad_s, omega_points), np.linspace(*rotor_range_rad_s, rotor_points))
 
 
-def stability_scan(cfg: Config, schedules: dict[str, Schedule] | None = None, omegas_rad_s=None,
-                   rotor_speeds_rad_s=None, apart: float = 0.5) -> StabilityScan:
+def stability_scan(
+    cfg: Config,
+    schedules: dict[str, Schedule] | None = None,
+    omegas_rad_s=None,
+    rotor_speeds_rad_s=None,
+    apart: float = 0.5,
+) -> StabilityScan:
     """Closed-loop spectral radius of PI with every resonator, frozen, over the (omega, Omega) grid.
 
     Parameters
@@ -105,9 +119,12 @@ def stability_scan(cfg: Config, schedules: dict[str, Schedule] | None = None, om
     resonator runs at w0 = 0 (as in the servo): its imaginary state integrates the error and is
     never read, and with theta = -pi/2 its real state is never driven.
     """
-    omegas = np.atleast_1d(np.asarray(omegas_rad_s if omegas_rad_s is not None else default_grid()[0], dtype=float))
-    rotors = np.atleast_1d(np.asarray(rotor_speeds_rad_s if rotor_speeds_rad_s is not None else default_grid()[1],
-                                      dtype=float))
+    omegas = np.atleast_1d(
+        np.asarray(omegas_rad_s if omegas_rad_s is not None else default_grid()[0], dtype=float)
+    )
+    rotors = np.atleast_1d(
+        np.asarray(rotor_speeds_rad_s if rotor_speeds_rad_s is not None else default_grid()[1], dtype=float)
+    )
     rho = np.zeros((omegas.size, rotors.size))
     for i, omega in enumerate(omegas):
         rho[i] = CompleteLoop(cfg, schedules, abs(float(omega))).spectral_radii(rotors)
@@ -116,9 +133,14 @@ def stability_scan(cfg: Config, schedules: dict[str, Schedule] | None = None, om
     for g, e in speed_coincidences(cfg):
         wg = g.multiple(p) * np.abs(omegas)[:, None]
         away &= np.abs(e.multiple(p) * rotors[None, :] - wg) >= apart * wg
-    return StabilityScan(omegas, rotors, rho, bool(np.all(rho < 1.0)),
-                         _worst(cfg, schedules, omegas, rotors, rho, np.ones_like(rho, dtype=bool)),
-                         _worst(cfg, schedules, omegas, rotors, rho, away))
+    return StabilityScan(
+        omegas,
+        rotors,
+        rho,
+        bool(np.all(rho < 1.0)),
+        _worst(cfg, schedules, omegas, rotors, rho, np.ones_like(rho, dtype=bool)),
+        _worst(cfg, schedules, omegas, rotors, rho, away),
+    )
 
 
 def speed_coincidences(cfg: Config) -> list[tuple]:
@@ -176,9 +198,14 @@ class CompleteLoop:
         `frozen_resonators` keeps closed around it in turn (`closure_matrices`)."""
         sys, labels, w_speed = loop
         A, B, C = np.asarray(sys.A), np.asarray(sys.B)[:, 0], np.asarray(sys.C)[0]
-        frozen = [[(name, res[0]) for name in self.external
-                   if (res := frozen_resonators(self.cfg, self.omega, rotor, [name], self.schedules))]
-                  for rotor in rotors]
+        frozen = [
+            [
+                (name, res[0])
+                for name in self.external
+                if (res := frozen_resonators(self.cfg, self.omega, rotor, [name], self.schedules))
+            ]
+            for rotor in rotors
+        ]
         groups: dict[tuple, list[int]] = {}
         for i, present in enumerate(frozen):
             groups.setdefault(tuple(name for name, _ in present), []).append(i)
@@ -190,8 +217,10 @@ class CompleteLoop:
                 rs = [frozen[i][k][1] for i in at]
                 base, d_cos, d_sin = closure_matrices(As, Bk, Ck, T, np.array([r.w0_rad_s for r in rs]))
                 # per rotor speed: base + eps (cos theta d_cos + sin theta d_sin)
-                gain, cos, sin = (np.array(v)[:, None, None] for v in
-                                  zip(*((r.gain, math.cos(r.theta_rad), math.sin(r.theta_rad)) for r in rs)))
+                gain, cos, sin = (
+                    np.array(v)[:, None, None]
+                    for v in zip(*((r.gain, math.cos(r.theta_rad), math.sin(r.theta_rad)) for r in rs))
+                )
                 As = base + gain * (cos * d_cos + sin * d_sin)
                 Bk, Ck = np.concatenate([Bk, np.zeros(2)]), np.concatenate([Ck, np.zeros(2)])
             for j, i in enumerate(at):
@@ -269,7 +298,13 @@ def _worst(cfg: Config, schedules, omegas, rotors, rho, mask) -> dict:
     i, j = np.unravel_index(int(np.argmax(masked)), rho.shape)
     r, T = float(rho[i, j]), cfg.T_speed_s
     lam, share = CompleteLoop(cfg, schedules, abs(float(omegas[i]))).participation(float(rotors[j]))
-    return {"omega_rad_s": float(omegas[i]), "Omega_rad_s": float(rotors[j]), "spectral_radius": r,
-            "margin": 1.0 - r, "time_constant_s": (-T / math.log(r)) if r != 1.0 else math.inf,
-            "frequency_rad_s": abs(float(np.angle(lam))) / T,
-            "mode": next(iter(share)), "participation": {k: round(v, 3) for k, v in share.items() if v >= 0.05}}
+    return {
+        "omega_rad_s": float(omegas[i]),
+        "Omega_rad_s": float(rotors[j]),
+        "spectral_radius": r,
+        "margin": 1.0 - r,
+        "time_constant_s": (-T / math.log(r)) if r != 1.0 else math.inf,
+        "frequency_rad_s": abs(float(np.angle(lam))) / T,
+        "mode": next(iter(share)),
+        "participation": {k: round(v, 3) for k, v in share.items() if v >= 0.05},
+    }

@@ -54,11 +54,16 @@ class EnvelopeVerdict:
 
     def as_dict(self) -> dict:
         tau = self.time_constant_s
-        return {"verdict": self.verdict, "time_constant_s": tau if math.isfinite(tau) else None,
-                "time_constant_limit_s": self.limit_s, "frequency_rad_s": self.frequency_rad_s,
-                "omega_rad_s": self.omega_rad_s, "Omega_rad_s": self.Omega_rad_s,
-                "meeting": [{"resonator": name, "frequency_rad_s": w} for name, w in self.meeting],
-                "message": self.sentence()}
+        return {
+            "verdict": self.verdict,
+            "time_constant_s": tau if math.isfinite(tau) else None,
+            "time_constant_limit_s": self.limit_s,
+            "frequency_rad_s": self.frequency_rad_s,
+            "omega_rad_s": self.omega_rad_s,
+            "Omega_rad_s": self.Omega_rad_s,
+            "meeting": [{"resonator": name, "frequency_rad_s": w} for name, w in self.meeting],
+            "message": self.sentence(),
+        }
 
     def sentence(self) -> str:
         """The marginal verdict in words (empty unless marginal)."""
@@ -66,12 +71,17 @@ class EnvelopeVerdict:
 
     def detail(self) -> str:
         """The slowest mode: where, its frequency and time constant against the limit, which resonators meet there."""
-        meet = (" and ".join(f"{name} ({w:.4g} rad/s)" for name, w in self.meeting) + " meet there"
-                if self.meeting else "no resonator runs near it")
-        return (f"the slowest mode, at {self.frequency_rad_s:.4g} rad/s (omega {self.omega_rad_s:.3g} rad/s, "
-                f"Omega {self.Omega_rad_s:.4g} rad/s), has a time constant of {self.time_constant_s:.3g} s, "
-                f"{'above' if self.time_constant_s > self.limit_s else 'within'} mprc.marginal_time_constant_s = "
-                f"{self.limit_s:g} s; {meet}")
+        meet = (
+            " and ".join(f"{name} ({w:.4g} rad/s)" for name, w in self.meeting) + " meet there"
+            if self.meeting
+            else "no resonator runs near it"
+        )
+        return (
+            f"the slowest mode, at {self.frequency_rad_s:.4g} rad/s (omega {self.omega_rad_s:.3g} rad/s, "
+            f"Omega {self.Omega_rad_s:.4g} rad/s), has a time constant of {self.time_constant_s:.3g} s, "
+            f"{'above' if self.time_constant_s > self.limit_s else 'within'} mprc.marginal_time_constant_s = "
+            f"{self.limit_s:g} s; {meet}"
+        )
 
 
 def envelope_verdict(cfg: Config, scan) -> EnvelopeVerdict:
@@ -80,8 +90,9 @@ def envelope_verdict(cfg: Config, scan) -> EnvelopeVerdict:
     limit = cfg["mprc.marginal_time_constant_s"]
     tau = w["time_constant_s"]
     verdict = "unstable" if not scan.stable else ("marginal" if tau > limit else "stable")
-    return EnvelopeVerdict(verdict, tau, limit, w["frequency_rad_s"], w["omega_rad_s"], w["Omega_rad_s"],
-                           _meeting(cfg, w))
+    return EnvelopeVerdict(
+        verdict, tau, limit, w["frequency_rad_s"], w["omega_rad_s"], w["Omega_rad_s"], _meeting(cfg, w)
+    )
 
 
 def _meeting(cfg: Config, worst: dict) -> tuple[tuple[str, float], ...]:
@@ -90,7 +101,10 @@ def _meeting(cfg: Config, worst: dict) -> tuple[tuple[str, float], ...]:
     p = cfg["motor.pole_pairs"]
     loops = {d.loop for d in defs if d.name == worst["mode"]} or {d.loop for d in defs}
     wm = worst["frequency_rad_s"]
-    near = [(d.name, float(d.frequency_rad_s(p, worst["omega_rad_s"], worst["Omega_rad_s"]))) for d in defs
-            if d.loop in loops]
+    near = [
+        (d.name, float(d.frequency_rad_s(p, worst["omega_rad_s"], worst["Omega_rad_s"])))
+        for d in defs
+        if d.loop in loops
+    ]
     near = [(name, w0) for name, w0 in near if abs(w0 - wm) <= MEET * wm]
     return tuple(sorted(near, key=lambda item: abs(item[1] - wm)))

@@ -31,7 +31,14 @@ from mprc.config.capacities import FF_BINS_MAX
 from mprc.errors import InputError
 from mprc.sim.scenario import Profile, Scenario
 
-__all__ = ["FeedforwardCalibration", "calibrate", "check_fit", "fit_table", "flux_torque_per_A", "simulated_move"]
+__all__ = [
+    "FeedforwardCalibration",
+    "calibrate",
+    "check_fit",
+    "fit_table",
+    "flux_torque_per_A",
+    "simulated_move",
+]
 
 
 @dataclass(frozen=True)
@@ -89,7 +96,10 @@ def flux_torque_per_A(cfg: Config) -> tuple[tuple[int, float], ...]:
     if not cfg["disturbance.flux"]:
         return ()
     p = cfg["motor.pole_pairs"]
-    rows = ((row["order"] * p, 1.5 * p * (row["order"] * row["psi_q_Wb"] + row["psi_d_Wb"])) for row in cfg["flux"])
+    rows = (
+        (row["order"] * p, 1.5 * p * (row["order"] * row["psi_q_Wb"] + row["psi_d_Wb"]))
+        for row in cfg["flux"]
+    )
     return tuple((m, F) for m, F in rows if F)
 
 
@@ -105,17 +115,22 @@ def check_fit(order: int, bins: int, pairs: int) -> None:
     power of two in [4, `FF_BINS_MAX`] and 0 <= K = ``pairs`` < N / 2."""
     field = BY_NAME["ff.order"]
     if isinstance(order, bool) or not isinstance(order, int) or not field.lo <= order <= field.hi:
-        raise InputError(f"--order = {order!r} is invalid: expected an integer in [{field.lo}, {field.hi}] "
-                         f"(0: the cogging order Nco)")
+        raise InputError(
+            f"--order = {order!r} is invalid: expected an integer in [{field.lo}, {field.hi}] "
+            f"(0: the cogging order Nco)"
+        )
     if bins < 4 or bins > FF_BINS_MAX or bins & (bins - 1):
         raise InputError(f"--bins = {bins} is invalid: expected a power of two in [4, {FF_BINS_MAX}]")
     if not 0 <= pairs < bins // 2:
-        raise InputError(f"--pairs = {pairs} is invalid: expected 0 (the {bins} entries fitted directly) or an "
-                         f"integer in [1, {bins // 2 - 1}] (below N / 2)")
+        raise InputError(
+            f"--pairs = {pairs} is invalid: expected 0 (the {bins} entries fitted directly) or an "
+            f"integer in [1, {bins // 2 - 1}] (below N / 2)"
+        )
 
 
-def fit_table(theta_rad, iq_A, direction, order: int, bins: int, pairs: int, K_T_Nm_per_A: float,
-              flux_Nm_per_A=()) -> FeedforwardCalibration:
+def fit_table(
+    theta_rad, iq_A, direction, order: int, bins: int, pairs: int, K_T_Nm_per_A: float, flux_Nm_per_A=()
+) -> FeedforwardCalibration:
     """Fit the table from samples of the mechanical angle, the current command and the direction (+1, -1):
     K = ``pairs`` harmonic pairs of order theta, or with ``pairs`` 0 the N = ``bins`` entries themselves;
     and the cogging torque from i_q (K_T + F(theta)), F the current-dependent torque per ampere
@@ -133,29 +148,51 @@ def fit_table(theta_rad, iq_A, direction, order: int, bins: int, pairs: int, K_T
         keep = sign == d
         span = (np.ptp(theta[keep]) * order / (2 * math.pi)) if keep.any() else 0.0
         if span < 1.0:
-            raise InputError(f"the calibration move {'forward' if d > 0 else 'backward'} covers {span:.3g} periods of "
-                             f"{order} theta: expected at least one (a longer move)")
+            raise InputError(
+                f"the calibration move {'forward' if d > 0 else 'backward'} covers {span:.3g} periods of "
+                f"{order} theta: expected at least one (a longer move)"
+            )
         periods = min(periods, span)
         phi = order * theta[keep]
         torque = iq[keep] * (K_T_Nm_per_A + sum(F * np.cos(m * theta[keep]) for m, F in flux_Nm_per_A))
         cogging.append(_harmonic_fit(phi, torque, pairs_reported))
         means.append(np.mean(iq[keep]))
-        coef.append(_interpolation_fit(phi, iq[keep], bins) if pairs == 0 else _harmonic_fit(phi, iq[keep], pairs))
+        coef.append(
+            _interpolation_fit(phi, iq[keep], bins) if pairs == 0 else _harmonic_fit(phi, iq[keep], pairs)
+        )
     c = 0.5 * (coef[0] + coef[1])  # friction's sign follows the direction: it averages out
     t = 0.5 * (cogging[0] + cogging[1])
     grid = 2 * np.pi * np.arange(bins) / bins
     if pairs == 0:
         table = c - np.mean(c)  # the mean is the PI's
         # the table's discrete Fourier series: i_q = c_s sin(k phi) + c_c cos(k phi) at the bins
-        c = np.concatenate([[0.0], *[(2 * np.mean(table * np.sin(k * grid)), 2 * np.mean(table * np.cos(k * grid)))
-                                      for k in range(1, pairs_reported + 1)]])
+        c = np.concatenate(
+            [
+                [0.0],
+                *[
+                    (2 * np.mean(table * np.sin(k * grid)), 2 * np.mean(table * np.cos(k * grid)))
+                    for k in range(1, pairs_reported + 1)
+                ],
+            ]
+        )
     else:
-        table = sum(c[2 * k - 1] * np.sin(k * grid) + c[2 * k] * np.cos(k * grid) for k in range(1, pairs + 1))
-    harm = tuple((k, float(math.hypot(c[2 * k - 1], c[2 * k])), float(math.atan2(c[2 * k], c[2 * k - 1])))
-                 for k in range(1, pairs_reported + 1))
+        table = sum(
+            c[2 * k - 1] * np.sin(k * grid) + c[2 * k] * np.cos(k * grid) for k in range(1, pairs + 1)
+        )
+    harm = tuple(
+        (k, float(math.hypot(c[2 * k - 1], c[2 * k])), float(math.atan2(c[2 * k], c[2 * k - 1])))
+        for k in range(1, pairs_reported + 1)
+    )
     torque_Nm = tuple(float(math.hypot(t[2 * k - 1], t[2 * k])) for k in range(1, pairs_reported + 1))
-    return FeedforwardCalibration(order, tuple(float(v) for v in table), harm, torque_Nm, periods,
-                       tuple((int(m), float(F)) for m, F in flux_Nm_per_A), float(0.5 * (means[0] - means[1])))
+    return FeedforwardCalibration(
+        order,
+        tuple(float(v) for v in table),
+        harm,
+        torque_Nm,
+        periods,
+        tuple((int(m), float(F)) for m, F in flux_Nm_per_A),
+        float(0.5 * (means[0] - means[1])),
+    )
 
 
 def simulated_move(cfg: Config, speed_rad_s: float = 0.5, turns: float = 2.0, settle_s: float = 0.5):
@@ -166,20 +203,37 @@ def simulated_move(cfg: Config, speed_rad_s: float = 0.5, turns: float = 2.0, se
     from mprc.sim.run import run_scenario
 
     if not (0 < speed_rad_s <= 5) or not (0 < turns <= 20):
-        raise InputError(f"--speed {speed_rad_s:g} / --turns {turns:g} are invalid: expected a speed in (0, 5] rad/s "
-                         f"and turns in (0, 20]")
+        raise InputError(
+            f"--speed {speed_rad_s:g} / --turns {turns:g} are invalid: expected a speed in (0, 5] rad/s "
+            f"and turns in (0, 20]"
+        )
     out, schedules = [], resolve_schedules(cfg)
     for d in (1.0, -1.0):
         duration = settle_s + turns * 2 * math.pi / speed_rad_s
-        r = run_scenario(cfg, Scenario(duration_s=duration, speed_ref=Profile.constant(d * speed_rad_s),
-                                       record_every=cfg.speed_divider), schedules)
+        r = run_scenario(
+            cfg,
+            Scenario(
+                duration_s=duration,
+                speed_ref=Profile.constant(d * speed_rad_s),
+                record_every=cfg.speed_divider,
+            ),
+            schedules,
+        )
         keep = r.t_s >= settle_s
         out.append((r["theta_rad"][keep], r["i_q_ref_A"][keep], np.full(int(keep.sum()), d)))
     return tuple(np.concatenate(parts) for parts in zip(*out))
 
 
-def calibrate(cfg: Config, speed_rad_s: float = 0.5, turns: float = 2.0, bins: int = 256, pairs: int = 4,
-              order: int = 0, log: Path | None = None, columns=("theta_rad", "i_q_ref_A", "omega_ref_rad_s")) -> FeedforwardCalibration:
+def calibrate(
+    cfg: Config,
+    speed_rad_s: float = 0.5,
+    turns: float = 2.0,
+    bins: int = 256,
+    pairs: int = 4,
+    order: int = 0,
+    log: Path | None = None,
+    columns=("theta_rad", "i_q_ref_A", "omega_ref_rad_s"),
+) -> FeedforwardCalibration:
     """The feedforward table of ``cfg``'s plant from a simulated move (or from ``log``: a CSV, .npz or
     .parquet time series with the columns ``columns``: mechanical angle [rad], current command [A], and
     the speed (its sign gives the direction)). ``order`` 0: the cogging order Nco. The cogging torque is

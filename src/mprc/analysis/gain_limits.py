@@ -16,12 +16,16 @@ def _gain_to_field(cfg: Config, name: str, gain):
     """A gain eps as the value of the resonator's configuration field (`gain_field`: eps_Omega = gain / eps_v)."""
     scale = gain_per_field(cfg, name)
     if scale == 0:
-        raise ValueError(f"the gain per {gain_field(cfg, name)} of {name} is 0: its limit cannot be given as "
-                         f"{gain_field(cfg, name)}")
+        raise ValueError(
+            f"the gain per {gain_field(cfg, name)} of {name} is 0: its limit cannot be given as "
+            f"{gain_field(cfg, name)}"
+        )
     return np.asarray(gain) / scale
 
 
-def largest_stable_eps(cfg: Config, name: str, freqs_rad_s, schedules: dict[str, Schedule] | None = None) -> np.ndarray:
+def largest_stable_eps(
+    cfg: Config, name: str, freqs_rad_s, schedules: dict[str, Schedule] | None = None
+) -> np.ndarray:
     """Largest stable gain of resonator ``name`` alone beside PI, at each resonant frequency, in the discrete loop.
 
     Parameters
@@ -46,8 +50,11 @@ def largest_stable_eps(cfg: Config, name: str, freqs_rad_s, schedules: dict[str,
     schedule = (schedules or {}).get(name) or paper_schedule(d, cfg["motor.pole_pairs"])
     w = np.atleast_1d(np.asarray(freqs_rad_s, dtype=float))
     ref = resonator_gain(cfg, name) or (1e4 if d.loop == "current" else 1e3)
-    limits = largest_stable_gains([resonator_loop(cfg, name, float(x)) for x in w],
-                                  [float(schedule.theta(x)) for x in w], [ref] * w.size)
+    limits = largest_stable_gains(
+        [resonator_loop(cfg, name, float(x)) for x in w],
+        [float(schedule.theta(x)) for x in w],
+        [ref] * w.size,
+    )
     return np.asarray(_gain_to_field(cfg, name, limits)).reshape(np.shape(freqs_rad_s))
 
 

@@ -11,7 +11,15 @@ from scipy.linalg import expm
 from mprc.config import Config
 from mprc.controllers.steady_state import steady_state
 
-__all__ = ["INPUTS", "PLANT_STATES", "TEMP_OUTPUTS", "FrozenResonator", "linear_plant", "pi_step", "PeriodicLoop"]
+__all__ = [
+    "INPUTS",
+    "PLANT_STATES",
+    "TEMP_OUTPUTS",
+    "FrozenResonator",
+    "linear_plant",
+    "pi_step",
+    "PeriodicLoop",
+]
 
 #: plant states of the linear model, in order (theta is only integrated into the speed chain)
 PLANT_STATES = ("i_d", "i_q", "omega", "theta")
@@ -20,8 +28,11 @@ PLANT_STATES = ("i_d", "i_q", "omega", "theta")
 INPUTS = ("r_iq", "v_uq", "d_i_d", "d_i_q", "d_omega", "d_theta")
 #: per speed chain: its states (the first one integrates theta) and the state it reads as omega_m
 #: (phi, the angle since the last speed sample, is read as phi / Tv; eps = theta - theta_hat)
-_CHAINS = {"sample": ((), "omega"), "position_difference": (("phi",), "phi"),
-           "tracking_observer": (("eps", "omega_hat"), "omega_hat")}
+_CHAINS = {
+    "sample": ((), "omega"),
+    "position_difference": (("phi",), "phi"),
+    "tracking_observer": (("eps", "omega_hat"), "omega_hat"),
+}
 _TEMPS = ("omega_m", "e_v", "iq_new", "e_d", "e_q", "u_d", "u_q", "ua_d", "ua_q")
 #: temporaries of the current task that `PeriodicLoop.fundamental` can give besides the states:
 #: the q current error ``iq_ref - i_q`` and the voltage commands (before the inverter's delay
@@ -59,8 +70,9 @@ class FrozenResonator:
 
     def __post_init__(self) -> None:
         if self.site not in ("speed", "current_q", "current_d"):
-            raise ValueError(f"FrozenResonator site = {self.site!r} is invalid: "
-                             "expected speed, current_q or current_d")
+            raise ValueError(
+                f"FrozenResonator site = {self.site!r} is invalid: expected speed, current_q or current_d"
+            )
 
 
 def linear_plant(cfg: Config, omega_rad_s: float):
@@ -94,12 +106,14 @@ def linear_plant(cfg: Config, omega_rad_s: float):
         slope = (1 - math.tanh(omega_rad_s / w_c) ** 2) / w_c
         B_eff = cfg["gimbal.B_Nms_per_rad"] + cfg["gimbal.T_coulomb_Nm"] * slope
     w_e = p * omega_rad_s
-    A = np.array([
-        [-R / L_d, w_e * L_q / L_d, p * L_q * i_q0 / L_d, 0.0],
-        [-w_e * L_d / L_q, -R / L_q, -p * psi / L_q, 0.0],
-        [1.5 * p * (L_d - L_q) * i_q0 / J, KT / J, -B_eff / J, 0.0],
-        [0.0, 0.0, 1.0, 0.0],
-    ])
+    A = np.array(
+        [
+            [-R / L_d, w_e * L_q / L_d, p * L_q * i_q0 / L_d, 0.0],
+            [-w_e * L_d / L_q, -R / L_q, -p * psi / L_q, 0.0],
+            [1.5 * p * (L_d - L_q) * i_q0 / J, KT / J, -B_eff / J, 0.0],
+            [0.0, 0.0, 1.0, 0.0],
+        ]
+    )
     B = np.array([[1 / L_d, 0.0], [0.0, 1 / L_q], [0.0, 0.0], [0.0, 0.0]])
     E = np.array([0.0, 0.0, -1 / J, 0.0])
     return A, B, E
@@ -153,7 +167,9 @@ class _Program:
 
     def let(self, assignments: dict[str, dict[str, float]]) -> None:
         """Simultaneous ``target <- sum(coef * source)`` for each ``target: {source: coef}``."""
-        new = {t: sum(c * self.rows[self.at[s]] for s, c in terms.items()) for t, terms in assignments.items()}
+        new = {
+            t: sum(c * self.rows[self.at[s]] for s, c in terms.items()) for t, terms in assignments.items()
+        }
         for target, row in new.items():
             self.rows[self.at[target]] = row
 
@@ -183,12 +199,21 @@ class PeriodicLoop:
         self.Phi, self.Gamma = _expm_block(self.A_c, B_c, np.zeros((2, 2)), self.T_current_s)
         self.chain = cfg["sensors.speed_chain"]
         tustin_i, tustin_v = cfg["current.form"] == "tustin", cfg["speed.form"] == "tustin" and speed_pi
-        self.states = ["i_d", "i_q", "omega", *_CHAINS[self.chain][0], "x_d", "x_q",
-                       *(["e_d_prev", "e_q_prev"] if tustin_i else []),
-                       *[f"u_{ax}_{k}" for k in range(1, cfg["inverter.delay_periods"] + 1) for ax in "dq"],
-                       "iq_ref", *(["iq_pending"] if cfg["sampling.speed_delay_ticks"] else []),
-                       *(["x_v"] if speed_pi else []), *(["e_v_prev"] if tustin_v else []),
-                       *[f"z{i}{c}" for i in range(len(resonators)) for c in "xy"]]
+        self.states = [
+            "i_d",
+            "i_q",
+            "omega",
+            *_CHAINS[self.chain][0],
+            "x_d",
+            "x_q",
+            *(["e_d_prev", "e_q_prev"] if tustin_i else []),
+            *[f"u_{ax}_{k}" for k in range(1, cfg["inverter.delay_periods"] + 1) for ax in "dq"],
+            "iq_ref",
+            *(["iq_pending"] if cfg["sampling.speed_delay_ticks"] else []),
+            *(["x_v"] if speed_pi else []),
+            *(["e_v_prev"] if tustin_v else []),
+            *[f"z{i}{c}" for i in range(len(resonators)) for c in "xy"],
+        ]
         self.resonators = tuple(resonators)
         self._cfg, self._speed_pi = cfg, speed_pi
         # a tick depends on its index j only through the speed task (j = 0) and the arrival of a
@@ -215,8 +240,10 @@ class PeriodicLoop:
         c, s = math.cos(r.w0_rad_s * T), math.sin(r.w0_rad_s * T)
         g = T * r.gain
         x, y = f"z{k}x", f"z{k}y"
-        return {x: {x: c, y: -s, error: g * math.cos(r.theta_rad)},
-                y: {x: s, y: c, error: g * math.sin(r.theta_rad)}}
+        return {
+            x: {x: c, y: -s, error: g * math.cos(r.theta_rad)},
+            y: {x: s, y: c, error: g * math.sin(r.theta_rad)},
+        }
 
     def _resonators_at(self, site: str) -> list[int]:
         return [k for k, r in enumerate(self.resonators) if r.site == site]
@@ -237,8 +264,14 @@ class PeriodicLoop:
             prog.let({"e_v": {"omega_m": -1.0}})
             iq_new = {"r_iq": 1.0}
             if self._speed_pi:  # the speed PI in its form (pi_step)
-                update, kp_v = pi_step(cfg["speed.form"], "x_v", "e_v", "e_v_prev", cfg["speed.K_p_As_per_rad"],
-                                       cfg["speed.K_i_A_per_rad"] * Tv)
+                update, kp_v = pi_step(
+                    cfg["speed.form"],
+                    "x_v",
+                    "e_v",
+                    "e_v_prev",
+                    cfg["speed.K_p_As_per_rad"],
+                    cfg["speed.K_i_A_per_rad"] * Tv,
+                )
                 prog.let(update)
                 iq_new |= {"x_v": 1.0, "e_v": kp_v}
             for k in self._resonators_at("speed"):
@@ -251,8 +284,12 @@ class PeriodicLoop:
         # tracking observer, on theta - theta_hat: th^ += Ti (w^ + 2 b e), w^ += Ti b^2 e
         if self.chain == "tracking_observer":
             b = cfg["sensors.observer_bandwidth_rad_s"]
-            prog.let({"eps": {"eps": 1 - 2 * b * Ti, "omega_hat": -Ti},
-                      "omega_hat": {"omega_hat": 1.0, "eps": Ti * b * b}})
+            prog.let(
+                {
+                    "eps": {"eps": 1 - 2 * b * Ti, "omega_hat": -Ti},
+                    "omega_hat": {"omega_hat": 1.0, "eps": Ti * b * b},
+                }
+            )
         # 3. current task, PI plus resonators on each axis (id_ref = 0), u_q injection
         kp, ki_ti = cfg["current.K_p_V_per_A"], cfg["current.K_i_V_per_As"] * Ti
         prog.let({"e_d": {"i_d": -1.0}, "e_q": {"iq_ref": 1.0, "i_q": -1.0}})
@@ -308,8 +345,12 @@ class PeriodicLoop:
         ``int_0^Ti e^{A (Ti - s)} E e^{j w s} ds``; the tick at ``t_n`` gets it times
         ``exp(j w t_n)`` [state unit per N m].
         """
-        _, g = _expm_block(self.A_c.astype(complex), self.E_c[:, None].astype(complex),
-                           np.array([[1j * w_rad_s]]), self.T_current_s)
+        _, g = _expm_block(
+            self.A_c.astype(complex),
+            self.E_c[:, None].astype(complex),
+            np.array([[1j * w_rad_s]]),
+            self.T_current_s,
+        )
         return g[:, 0]
 
     def fundamental(self, w_rad_s: float, inputs: np.ndarray, output: str) -> complex:
@@ -362,7 +403,10 @@ class PeriodicLoop:
         X = [np.concatenate([Pj @ x0 + qj, u]) for (Pj, qj), u in zip(phases, inputs)]
         out = {}
         for output in outputs:
-            rows = self._temp_rows[output] if output in TEMP_OUTPUTS else \
-                [np.eye(n + len(INPUTS))[self.index(output)]] * self.M
+            rows = (
+                self._temp_rows[output]
+                if output in TEMP_OUTPUTS
+                else [np.eye(n + len(INPUTS))[self.index(output)]] * self.M
+            )
             out[output] = np.array([row @ x for row, x in zip(rows, X)])
         return out

@@ -28,7 +28,9 @@ class ConfigKey:
 
 def config_key(cfg: Config) -> ConfigKey:
     """The cache key of ``cfg``: equal for configurations with the same value in every field."""
-    return ConfigKey(tuple(sorted((k, tuple(v) if isinstance(v, list) else v) for k, v in cfg.as_dict().items())), cfg)
+    return ConfigKey(
+        tuple(sorted((k, tuple(v) if isinstance(v, list) else v) for k, v in cfg.as_dict().items())), cfg
+    )
 
 
 def baseline(cfg: Config, omega_rad_s: float) -> DiscreteLoop:

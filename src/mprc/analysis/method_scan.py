@@ -14,8 +14,9 @@ from mprc.controllers.schedule_choice import method_schedules
 __all__ = ["method_scan", "scan_line"]
 
 
-def method_scan(cfg: Config, method: str, omega_range_rad_s=GIMBAL_RANGE_RAD_S,
-                rotor_range_rad_s=ROTOR_RANGE_RAD_S) -> dict:
+def method_scan(
+    cfg: Config, method: str, omega_range_rad_s=GIMBAL_RANGE_RAD_S, rotor_range_rad_s=ROTOR_RANGE_RAD_S
+) -> dict:
     """The frozen-frequency stability scan (`mprc.analysis.envelope.stability_scan` on
     `mprc.analysis.envelope.default_grid` over the envelope) of ``method``'s loop with the schedules its bank
     runs (`mprc.controllers.schedule_choice.method_schedules`; the rows' own for a scheduled method), as a
@@ -32,20 +33,36 @@ def method_scan(cfg: Config, method: str, omega_range_rad_s=GIMBAL_RANGE_RAD_S,
     rho = np.asarray(scan.spectral_radius)
     unstable = rho >= 1.0
     rotors = np.asarray(scan.rotor_speeds_rad_s)[np.nonzero(unstable.any(axis=0))[0]]
-    return {"controller": m.name, "envelope": {"omega_range_rad_s": list(omega_range_rad_s),
-                                               "rotor_range_rad_s": list(rotor_range_rad_s)},
-            "verdict": envelope_verdict(cfg, scan).verdict, "stable": scan.stable, "points": int(rho.size),
-            "points_unstable": int(unstable.sum()),
-            "unstable_rotor_speeds_rad_s": [float(rotors.min()), float(rotors.max())] if rotors.size else None,
-            "scan": scan.as_dict()}
+    return {
+        "controller": m.name,
+        "envelope": {
+            "omega_range_rad_s": list(omega_range_rad_s),
+            "rotor_range_rad_s": list(rotor_range_rad_s),
+        },
+        "verdict": envelope_verdict(cfg, scan).verdict,
+        "stable": scan.stable,
+        "points": int(rho.size),
+        "points_unstable": int(unstable.sum()),
+        "unstable_rotor_speeds_rad_s": [float(rotors.min()), float(rotors.max())] if rotors.size else None,
+        "scan": scan.as_dict(),
+    }
 
 
 def scan_line(summary: dict) -> str:
     """One line on a `method_scan`: the worst point and where the loop is unstable."""
     w, bad = summary["scan"]["worst"], summary["unstable_rotor_speeds_rad_s"]
-    (w_lo, w_hi), (r_lo, r_hi) = summary["envelope"]["omega_range_rad_s"], summary["envelope"]["rotor_range_rad_s"]
-    where = (f"UNSTABLE at {summary['points_unstable']} of {summary['points']} points (Omega {bad[0]:.0f} to "
-             f"{bad[1]:.0f} rad/s)" if bad else summary["verdict"])
-    return (f"{summary['controller']} over the envelope's {summary['points']} points (omega {w_lo:g}-{w_hi:g}, "
-            f"Omega {r_lo:g}-{r_hi:.0f} rad/s): worst spectral radius {w['spectral_radius']:.5f} at omega "
-            f"{w['omega_rad_s']:.2f}, Omega {w['Omega_rad_s']:.0f} rad/s; {where}")
+    (w_lo, w_hi), (r_lo, r_hi) = (
+        summary["envelope"]["omega_range_rad_s"],
+        summary["envelope"]["rotor_range_rad_s"],
+    )
+    where = (
+        f"UNSTABLE at {summary['points_unstable']} of {summary['points']} points (Omega {bad[0]:.0f} to "
+        f"{bad[1]:.0f} rad/s)"
+        if bad
+        else summary["verdict"]
+    )
+    return (
+        f"{summary['controller']} over the envelope's {summary['points']} points (omega {w_lo:g}-{w_hi:g}, "
+        f"Omega {r_lo:g}-{r_hi:.0f} rad/s): worst spectral radius {w['spectral_radius']:.5f} at omega "
+        f"{w['omega_rad_s']:.2f}, Omega {w['Omega_rad_s']:.0f} rad/s; {where}"
+    )

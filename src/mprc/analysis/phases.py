@@ -19,7 +19,14 @@ from mprc.analysis.loop_cache import baseline, g_prime
 from mprc.analysis.resonators import NOMINAL_OMEGA_RAD_S, operating_speed, resonator_def
 from mprc.config import Config
 
-__all__ = ["MODELS", "check_model", "resonator_phases", "wrap_angle", "phase_margin_deg", "admissible_intervals"]
+__all__ = [
+    "MODELS",
+    "check_model",
+    "resonator_phases",
+    "wrap_angle",
+    "phase_margin_deg",
+    "admissible_intervals",
+]
 
 #: the loop models a design can use
 MODELS = ("discrete", "continuous")
@@ -31,8 +38,13 @@ def check_model(model: str) -> None:
         raise ValueError(f"model = {model!r} is invalid: expected one of {', '.join(MODELS)}")
 
 
-def resonator_phases(cfg: Config, name: str, freqs_rad_s, model: str = "discrete",
-                     nominal_omega_rad_s: float = NOMINAL_OMEGA_RAD_S) -> np.ndarray:
+def resonator_phases(
+    cfg: Config,
+    name: str,
+    freqs_rad_s,
+    model: str = "discrete",
+    nominal_omega_rad_s: float = NOMINAL_OMEGA_RAD_S,
+) -> np.ndarray:
     """arg G'(w0) [rad] that resonator ``name`` sees at each resonant frequency, unwrapped along ``freqs_rad_s``.
 
     Discrete (default): `DiscreteLoop.current_prime` (to ``i_q - iq_ref``) or `DiscreteLoop.speed_prime`

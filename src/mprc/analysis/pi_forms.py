@@ -41,13 +41,16 @@ def rotor_resonator(cfg: Config) -> str:
     """The name of the bank's rotor-speed resonator of eq. (24) (speed loop, external angle, order 1)."""
     name = next((d.name for d in bank(cfg) if d.loop == "speed" and d.external and d.order == 1), None)
     if name is None:
-        raise ValueError("the bank has no rotor-speed resonator (speed loop, external angle, order 1): "
-                         "eps_Omega has nothing to scale")
+        raise ValueError(
+            "the bank has no rotor-speed resonator (speed loop, external angle, order 1): "
+            "eps_Omega has nothing to scale"
+        )
     return name
 
 
-def complete_loop_eps_omega_limit(cfg: Config, rotor_speed_rad_s: float, omega_rad_s: float = 1.0,
-                                  schedules=None) -> float:
+def complete_loop_eps_omega_limit(
+    cfg: Config, rotor_speed_rad_s: float, omega_rad_s: float = 1.0, schedules=None
+) -> float:
     """Largest stable eps_Omega at rotor speed Omega with every other resonator of ``cfg`` in the loop.
 
     The rotor resonator at Omega with the paper's phase (or ``schedules``), closed around the
@@ -80,8 +83,13 @@ def complete_loop_eps_omega_limit(cfg: Config, rotor_speed_rad_s: float, omega_r
     return loop.largest_stable_gain(theta, ref) / cfg["mprc.eps_v"]
 
 
-def pi_form_table(cfg: Config | None = None, rotor_speeds_rad_s: Sequence[float] = PAPER_ROTOR_SPEEDS_RAD_S,
-                  omega_rad_s: float = 1.0, forms: Sequence[str] = PI_FORMS, scan_grid=None) -> dict:
+def pi_form_table(
+    cfg: Config | None = None,
+    rotor_speeds_rad_s: Sequence[float] = PAPER_ROTOR_SPEEDS_RAD_S,
+    omega_rad_s: float = 1.0,
+    forms: Sequence[str] = PI_FORMS,
+    scan_grid=None,
+) -> dict:
     """The paper's gains under each PI form: verdicts and largest stable eps_Omega, computed.
 
     Parameters
@@ -119,11 +127,23 @@ def pi_form_table(cfg: Config | None = None, rotor_speeds_rad_s: Sequence[float]
         points = []
         for W, lim_alone in zip(rotor_speeds_rad_s, np.atleast_1d(alone)):
             rho = DiscreteLoop(c, omega_rad_s, W, names(c), schedules).spectral_radius()
-            points.append({"Omega_rad_s": float(W), "spectral_radius": float(rho), "stable": bool(rho < 1.0),
-                           "largest_stable_eps_Omega": float(complete_loop_eps_omega_limit(c, W, omega_rad_s, schedules)),
-                           "largest_stable_eps_Omega_alone": float(lim_alone)})
+            points.append(
+                {
+                    "Omega_rad_s": float(W),
+                    "spectral_radius": float(rho),
+                    "stable": bool(rho < 1.0),
+                    "largest_stable_eps_Omega": float(
+                        complete_loop_eps_omega_limit(c, W, omega_rad_s, schedules)
+                    ),
+                    "largest_stable_eps_Omega_alone": float(lim_alone),
+                }
+            )
         scan = stability_scan(c, schedules, *(scan_grid or ()))
-        out["forms"][form] = {"speed_pi_phase_margin_deg": float(pm_deg), "points": points,
-                              "stable_at_points": all(p["stable"] for p in points),
-                              "envelope_stable": bool(scan.stable), "envelope_worst": scan.worst}
+        out["forms"][form] = {
+            "speed_pi_phase_margin_deg": float(pm_deg),
+            "points": points,
+            "stable_at_points": all(p["stable"] for p in points),
+            "envelope_stable": bool(scan.stable),
+            "envelope_worst": scan.worst,
+        }
     return out

@@ -16,6 +16,7 @@ __all__ = ["piecewise_schedules"]
 
 def _min_spread_partition(phase: np.ndarray, segments: int) -> list[tuple[int, int]]:
     """Split ``phase`` into at most ``segments`` runs minimizing the largest (max - min) of a run."""
+
     def greedy(limit):
         runs, start, lo, hi = [], 0, phase[0], phase[0]
         for i in range(1, len(phase)):
@@ -34,9 +35,16 @@ def _min_spread_partition(phase: np.ndarray, segments: int) -> list[tuple[int, i
     return greedy(hi)
 
 
-def piecewise_schedules(cfg: Config, segments: int, model: str = "discrete", *, levels=None,
-                        omega_range_rad_s=GIMBAL_RANGE_RAD_S, rotor_range_rad_s=ROTOR_RANGE_RAD_S,
-                        dense: int = 400) -> dict[str, Schedule]:
+def piecewise_schedules(
+    cfg: Config,
+    segments: int,
+    model: str = "discrete",
+    *,
+    levels=None,
+    omega_range_rad_s=GIMBAL_RANGE_RAD_S,
+    rotor_range_rad_s=ROTOR_RANGE_RAD_S,
+    dense: int = 400,
+) -> dict[str, Schedule]:
     """The best piecewise-constant schedules with ``segments`` pieces (the paper's style).
 
     Minimax: the breakpoints minimize the largest ``|arg G' + theta|`` over the range. A piece
@@ -66,7 +74,11 @@ def piecewise_schedules(cfg: Config, segments: int, model: str = "discrete", *, 
         coarse, owners = table_points(cfg, group, SCHEDULE_MAX, ranges)
         phase_coarse = table_phases(cfg, coarse, owners, model)
         linear = coarse[0] <= 0 or any(by_name(cfg)[n].external for n in group)
-        w = np.linspace(coarse[0], coarse[-1], dense) if linear else np.geomspace(coarse[0], coarse[-1], dense)
+        w = (
+            np.linspace(coarse[0], coarse[-1], dense)
+            if linear
+            else np.geomspace(coarse[0], coarse[-1], dense)
+        )
         w = np.union1d(w, coarse)
         phase = np.interp(w, coarse, phase_coarse)
         if levels is not None:
@@ -77,11 +89,13 @@ def piecewise_schedules(cfg: Config, segments: int, model: str = "discrete", *, 
         else:
             runs = _min_spread_partition(phase, int(segments))
             starts = [a for a, _ in runs]
-            thetas = [-0.5 * float(phase[a:b + 1].max() + phase[a:b + 1].min()) for a, b in runs]
+            thetas = [-0.5 * float(phase[a : b + 1].max() + phase[a : b + 1].min()) for a, b in runs]
         breaks = [float(w[0])] + [0.5 * float(w[i - 1] + w[i]) for i in starts[1:]]
         if len(breaks) > SCHEDULE_MAX:
-            raise ValueError(f"the schedule of {', '.join(group)} needs {len(breaks)} pieces: "
-                             f"expected at most {SCHEDULE_MAX}")
+            raise ValueError(
+                f"the schedule of {', '.join(group)} needs {len(breaks)} pieces: "
+                f"expected at most {SCHEDULE_MAX}"
+            )
         schedule = Schedule(tuple(breaks), tuple(thetas), interpolate=False)
         out |= {name: schedule for name in group}
     return {d.name: out[d.name] for d in bank(cfg)}

@@ -27,14 +27,30 @@ from mprc.controllers.steady_state import steady_state
 from mprc.config.schedules import Schedule
 from mprc.config.bank import bank
 
-__all__ = ["SIGNALS", "RIPPLE_SIGNALS", "Source", "disturbance_sources", "HarmonicPrediction", "predict_harmonics",
-           "mprc_loop", "tick_responses", "time_constants"]
+__all__ = [
+    "SIGNALS",
+    "RIPPLE_SIGNALS",
+    "Source",
+    "disturbance_sources",
+    "HarmonicPrediction",
+    "predict_harmonics",
+    "mprc_loop",
+    "tick_responses",
+    "time_constants",
+]
 
 #: predicted signals: Result channel name -> output of the periodic loop
 #: (``i_q_error_A`` is ``i_q_ref_A - i_q_A``, the q current tracking error; ``u_d_V``, ``u_q_V``
 #: the voltage commands before the inverter's limit, ``i_q_ref_A`` the speed loop's output)
-SIGNALS = {"omega_rad_s": "omega", "i_d_A": "i_d", "i_q_A": "i_q", "i_q_error_A": "e_q",
-           "u_d_V": "u_d", "u_q_V": "u_q", "i_q_ref_A": "iq_ref"}
+SIGNALS = {
+    "omega_rad_s": "omega",
+    "i_d_A": "i_d",
+    "i_q_A": "i_q",
+    "i_q_error_A": "e_q",
+    "u_d_V": "u_d",
+    "u_q_V": "u_q",
+    "i_q_ref_A": "iq_ref",
+}
 #: the signals `predict_harmonics` gives by default (those of ``mprc design``'s harmonics)
 RIPPLE_SIGNALS = ("omega_rad_s", "i_d_A", "i_q_A", "i_q_error_A")
 
@@ -77,8 +93,9 @@ def disturbance_sources(cfg: Config, omega_rad_s: float, rotor_speed_rad_s: floa
         for row in cfg["cogging"]:
             n, T, ph = row["n"], row["T_Nm"], row["phase_rad"]
             if T:
-                out.append(Source(f"cogging {n}", abs(n * cfg.n_cogging * omega),
-                                  _sin_phasor(T, ph, n * omega)))
+                out.append(
+                    Source(f"cogging {n}", abs(n * cfg.n_cogging * omega), _sin_phasor(T, ph, n * omega))
+                )
     if cfg["disturbance.load"] and omega != 0:
         for row in cfg["load"]:
             m, T, ph = row["order"], row["T_Nm"], row["phase_rad"]
@@ -98,9 +115,9 @@ def disturbance_sources(cfg: Config, omega_rad_s: float, rotor_speed_rad_s: floa
             if not (d or q):
                 continue
             # sin(k theta_e) -> phasor 1, cos(k theta_e) -> phasor j (for omega > 0)
-            v_d = we * (k * d + q)                  # -e_d = we (k psi_dk + psi_qk) sin(k theta_e)
-            v_q = -1j * we * (k * q + d)            # -e_q = -we (k psi_qk + psi_dk) cos(k theta_e)
-            torque_e = 1j * 1.5 * p * i_q0 * (k * q + d)   # motor torque, enters as -T_d
+            v_d = we * (k * d + q)  # -e_d = we (k psi_dk + psi_qk) sin(k theta_e)
+            v_q = -1j * we * (k * q + d)  # -e_q = -we (k psi_qk + psi_dk) cos(k theta_e)
+            torque_e = 1j * 1.5 * p * i_q0 * (k * q + d)  # motor torque, enters as -T_d
             src = Source(f"flux {k}", abs(k * p * omega), -torque_e, v_d, v_q)
             out.append(src if omega > 0 else _mirror(src))
     return out
@@ -114,8 +131,10 @@ def _sin_phasor(amplitude: float, phase: float, w_signed: float) -> complex:
 
 def _mirror(src: Source) -> Source:
     """A source written for ``w < 0`` at ``|w|``: sin(-x) = -sin x, cos(-x) = cos x."""
+
     def flip(z):
         return -np.conj(z)
+
     return Source(src.name, src.frequency_rad_s, flip(src.torque_Nm), flip(src.v_d_V), flip(src.v_q_V))
 
 
@@ -143,13 +162,19 @@ class HarmonicPrediction:
     def amplitude(self, signal: str, frequency_rad_s: float, controller: str = "pi") -> float:
         """Predicted amplitude of ``signal`` at ``frequency_rad_s`` under ``pi`` or ``mprc``."""
         for row in self.rows:
-            if row["signal"] == signal and math.isclose(row["frequency_rad_s"], frequency_rad_s, rel_tol=1e-9):
+            if row["signal"] == signal and math.isclose(
+                row["frequency_rad_s"], frequency_rad_s, rel_tol=1e-9
+            ):
                 return row[controller]
         raise KeyError(f"no prediction of {signal} at {frequency_rad_s} rad/s")
 
     def as_dict(self) -> dict:
-        return {"omega_rad_s": self.omega_rad_s, "Omega_rad_s": self.Omega_rad_s, "mprc_stable": self.mprc_stable,
-                "harmonics": self.rows}
+        return {
+            "omega_rad_s": self.omega_rad_s,
+            "Omega_rad_s": self.Omega_rad_s,
+            "mprc_stable": self.mprc_stable,
+            "harmonics": self.rows,
+        }
 
 
 def _increment(loop: DiscreteLoop, w: float, forcing: np.ndarray) -> np.ndarray:
@@ -163,13 +188,15 @@ def _increment(loop: DiscreteLoop, w: float, forcing: np.ndarray) -> np.ndarray:
 
 def _forcing(cfg: Config, src_sum: tuple[complex, complex, complex]) -> np.ndarray:
     T, vd, vq = src_sum
-    return np.array([vd / cfg["motor.L_d_H"], vq / cfg["motor.L_q_H"], -T / cfg["gimbal.J_kgm2"], 0.0], dtype=complex)
+    return np.array(
+        [vd / cfg["motor.L_d_H"], vq / cfg["motor.L_q_H"], -T / cfg["gimbal.J_kgm2"], 0.0], dtype=complex
+    )
 
 
 def _responses(loop: DiscreteLoop, w: float, forcing: np.ndarray, signals) -> dict[str, np.ndarray]:
     """``Y_j`` (`PeriodicLoop.periodic_responses`) of each of ``signals`` (keys of `SIGNALS`) at ``w``."""
     inputs = np.zeros((loop.loop.M, len(INPUTS)), dtype=complex)
-    inputs[:, INPUTS.index("d_i_d"):] = _increment(loop, w, forcing)
+    inputs[:, INPUTS.index("d_i_d") :] = _increment(loop, w, forcing)
     out = loop.loop.periodic_responses(w, inputs, {SIGNALS[s] for s in signals})
     return {s: out[SIGNALS[s]] for s in signals}
 
@@ -178,19 +205,24 @@ def _by_frequency(sources: list[Source]) -> dict[float, list[Source]]:
     """``sources`` grouped by frequency (equal to 1e-9)."""
     groups: dict[float, list[Source]] = {}
     for src in sources:
-        key = next((w for w in groups if math.isclose(w, src.frequency_rad_s, rel_tol=1e-9)), src.frequency_rad_s)
+        key = next(
+            (w for w in groups if math.isclose(w, src.frequency_rad_s, rel_tol=1e-9)), src.frequency_rad_s
+        )
         groups.setdefault(key, []).append(src)
     return groups
 
 
 def _sums(groups: dict[float, list[Source]]) -> dict[float, tuple[complex, complex, complex]]:
     """Per frequency, the sum of the sources' torques and voltages."""
-    return {w: tuple(sum((getattr(s, a) for s in groups[w]), 0j) for a in ("torque_Nm", "v_d_V", "v_q_V"))
-            for w in sorted(groups)}
+    return {
+        w: tuple(sum((getattr(s, a) for s in groups[w]), 0j) for a in ("torque_Nm", "v_d_V", "v_q_V"))
+        for w in sorted(groups)
+    }
 
 
-def mprc_loop(cfg: Config, omega_rad_s: float, rotor_speed_rad_s: float,
-              schedules: dict[str, Schedule] | None = None) -> DiscreteLoop:
+def mprc_loop(
+    cfg: Config, omega_rad_s: float, rotor_speed_rad_s: float, schedules: dict[str, Schedule] | None = None
+) -> DiscreteLoop:
     """The MPRC+PI loop at constant speeds, every resonator frozen, as `predict_harmonics` solves it.
 
     At rest (Omega = 0) the external-angle resonators run at w0 = 0 (with theta = -pi/2 in both the
@@ -201,8 +233,13 @@ def mprc_loop(cfg: Config, omega_rad_s: float, rotor_speed_rad_s: float,
     return DiscreteLoop(cfg, omega_rad_s, rotor_speed_rad_s, running, schedules)
 
 
-def tick_responses(cfg: Config, omega_rad_s: float, rotor_speed_rad_s: float,
-                   schedules: dict[str, Schedule] | None = None, signals=RIPPLE_SIGNALS):
+def tick_responses(
+    cfg: Config,
+    omega_rad_s: float,
+    rotor_speed_rad_s: float,
+    schedules: dict[str, Schedule] | None = None,
+    signals=RIPPLE_SIGNALS,
+):
     """The configured disturbances' steady-state response of MPRC+PI at every tick of a speed period.
 
     First order (`disturbance_sources`, sources at one frequency added).
@@ -270,10 +307,16 @@ def _product(a: float, A: complex, b: float, B: complex) -> list[tuple[float, co
     return out
 
 
-def predict_harmonics(cfg: Config, omega_rad_s: float, rotor_speed_rad_s: float,
-                      schedules: dict[str, Schedule] | None = None, torques: dict[float, complex] | None = None,
-                      sources: list[Source] | None = None, signals=RIPPLE_SIGNALS,
-                      second_order: bool = True) -> HarmonicPrediction:
+def predict_harmonics(
+    cfg: Config,
+    omega_rad_s: float,
+    rotor_speed_rad_s: float,
+    schedules: dict[str, Schedule] | None = None,
+    torques: dict[float, complex] | None = None,
+    sources: list[Source] | None = None,
+    signals=RIPPLE_SIGNALS,
+    second_order: bool = True,
+) -> HarmonicPrediction:
     """Steady-state harmonic amplitudes of speed and currents under PI and under MPRC+PI.
 
     Parameters
@@ -307,8 +350,11 @@ def predict_harmonics(cfg: Config, omega_rad_s: float, rotor_speed_rad_s: float,
     """
     configured = sources is None and torques is None
     if sources is None:
-        sources = ([Source(f"torque {w:g}", float(w), complex(T)) for w, T in torques.items()] if torques is not None
-                   else disturbance_sources(cfg, omega_rad_s, rotor_speed_rad_s))
+        sources = (
+            [Source(f"torque {w:g}", float(w), complex(T)) for w, T in torques.items()]
+            if torques is not None
+            else disturbance_sources(cfg, omega_rad_s, rotor_speed_rad_s)
+        )
     unknown = [s for s in signals if s not in SIGNALS]
     if unknown:
         raise ValueError(f"signal {unknown[0]!r} is unknown: expected one of {', '.join(SIGNALS)}")
@@ -331,20 +377,25 @@ def predict_harmonics(cfg: Config, omega_rad_s: float, rotor_speed_rad_s: float,
             for w in freqs:
                 T, vd, vq = first[w]
                 forcing = _forcing(cfg, (T + extra[w], vd, vq))
-                out[w] = {sig: complex(np.mean(y)) for sig, y in
-                          _responses(loop, w, forcing, set(signals) | {"i_d_A", "i_q_A", "omega_rad_s"}).items()}
+                out[w] = {
+                    sig: complex(np.mean(y))
+                    for sig, y in _responses(
+                        loop, w, forcing, set(signals) | {"i_d_A", "i_q_A", "omega_rad_s"}
+                    ).items()
+                }
             if not (factors or cogging):
                 break
             extra = {w: 0j for w in freqs}
 
-            def add(w, Z):
+            def add(w, Z, extra=extra):
                 key = next((x for x in freqs if math.isclose(x, w, rel_tol=1e-9)), None)
                 if key is not None:
                     extra[key] += Z
+
             for wm in freqs:
                 for wf, fd, fq in factors:
-                    for F, I in ((fd, out[wm]["i_d_A"]), (fq, out[wm]["i_q_A"])):
-                        for w, Z in _product(wf, F, wm, I):
+                    for F, current in ((fd, out[wm]["i_d_A"]), (fq, out[wm]["i_q_A"])):
+                        for w, Z in _product(wf, F, wm, current):
                             add(w, -1.5 * p * Z)  # a motor torque enters as -T_d
                 angle = out[wm]["omega_rad_s"] / (1j * wm)  # the angle ripple
                 for wc, dT in cogging:
@@ -362,17 +413,26 @@ def predict_harmonics(cfg: Config, omega_rad_s: float, rotor_speed_rad_s: float,
         for signal in signals:
             a = res_pi[w][signal]
             b = res_mp[w][signal] if stable else complex(math.nan, math.nan)
-            rows.append({"signal": signal, "frequency_rad_s": w,
-                         "sources": [s.name for s in groups[w]] + (["flux x current"] if factors else []),
-                         "pi": abs(a), "pi_phase_rad": float(np.angle(a)), "mprc": abs(b),
-                         "mprc_phase_rad": float(np.angle(b)),
-                         "suppression_dB": 20 * math.log10(abs(b) / abs(a)) if abs(a) > 0 and stable and abs(b) > 0
-                         else math.nan})
+            rows.append(
+                {
+                    "signal": signal,
+                    "frequency_rad_s": w,
+                    "sources": [s.name for s in groups[w]] + (["flux x current"] if factors else []),
+                    "pi": abs(a),
+                    "pi_phase_rad": float(np.angle(a)),
+                    "mprc": abs(b),
+                    "mprc_phase_rad": float(np.angle(b)),
+                    "suppression_dB": 20 * math.log10(abs(b) / abs(a))
+                    if abs(a) > 0 and stable and abs(b) > 0
+                    else math.nan,
+                }
+            )
     return HarmonicPrediction(float(omega_rad_s), float(rotor_speed_rad_s), rows, stable)
 
 
-def time_constants(cfg: Config, omega_rad_s: float, rotor_speed_rad_s: float,
-                   schedules: dict[str, Schedule] | None = None) -> dict[str, dict]:
+def time_constants(
+    cfg: Config, omega_rad_s: float, rotor_speed_rad_s: float, schedules: dict[str, Schedule] | None = None
+) -> dict[str, dict]:
     """Convergence time constant of each resonant mode at an operating point, three ways.
 
     - ``tau_first_order_s``: from eqs. (22)/(32), the root moves from j w0 by
@@ -407,9 +467,15 @@ def time_constants(cfg: Config, omega_rad_s: float, rotor_speed_rad_s: float,
         share = shares.get(name, np.zeros(lam.size))
         mine = np.flatnonzero(share >= 0.3) if np.any(share >= 0.3) else np.array([int(np.argmax(share))])
         k = int(mine[np.argmax(np.abs(lam[mine]))])
-        out[name] = {"w0_rad_s": r.w0_rad_s, "theta_rad": r.theta_rad, "eps": r.gain,
-                     "tau_first_order_s": _tau_s(s), "tau_alone_s": _tau_z(z_alone, T), "tau_s": _tau_z(lam[k], T),
-                     "share": float(share[k])}
+        out[name] = {
+            "w0_rad_s": r.w0_rad_s,
+            "theta_rad": r.theta_rad,
+            "eps": r.gain,
+            "tau_first_order_s": _tau_s(s),
+            "tau_alone_s": _tau_z(z_alone, T),
+            "tau_s": _tau_z(lam[k], T),
+            "share": float(share[k]),
+        }
     return out
 
 

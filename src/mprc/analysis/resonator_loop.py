@@ -16,8 +16,13 @@ from mprc.analysis.resonators import operating_speed, resonator_def
 from mprc.config import Config
 from mprc.config.schedules import Schedule
 
-__all__ = ["ResonatorLoop", "largest_stable_gains", "speed_resonator_closure", "closure_matrices",
-           "resonator_loop"]
+__all__ = [
+    "ResonatorLoop",
+    "largest_stable_gains",
+    "speed_resonator_closure",
+    "closure_matrices",
+    "resonator_loop",
+]
 
 
 class ResonatorLoop:
@@ -47,20 +52,30 @@ class ResonatorLoop:
         The phases of ``others`` (default the paper's).
     """
 
-    def __init__(self, cfg: Config, name: str, w0_rad_s: float, omega_rad_s: float | None = None,
-                 others=(), schedules: dict[str, Schedule] | None = None):
+    def __init__(
+        self,
+        cfg: Config,
+        name: str,
+        w0_rad_s: float,
+        omega_rad_s: float | None = None,
+        others=(),
+        schedules: dict[str, Schedule] | None = None,
+    ):
         d = resonator_def(cfg, name)
         if others and d.loop == "current":
-            raise ValueError(f"others = {list(others)} is invalid for {name}: only a speed resonator's "
-                             "loop takes other resonators")
+            raise ValueError(
+                f"others = {list(others)} is invalid for {name}: only a speed resonator's "
+                "loop takes other resonators"
+            )
         self.cfg, self.name, self.w0_rad_s = cfg, name, float(w0_rad_s)
         self.omega_rad_s = float(operating_speed(cfg, name, w0_rad_s) if omega_rad_s is None else omega_rad_s)
         self.T_speed_s = cfg.T_speed_s
         if d.loop == "current":
             res = [FrozenResonator(s, self.w0_rad_s, 0.0, 1.0) for s in d.sites]
             loop_cos = PeriodicLoop(cfg, self.omega_rad_s, res)  # eps e^{j theta} = 1
-            loop_sin = PeriodicLoop(cfg, self.omega_rad_s, [FrozenResonator(r.site, r.w0_rad_s, math.pi / 2, 1.0)
-                                                            for r in res])  # = j
+            loop_sin = PeriodicLoop(
+                cfg, self.omega_rad_s, [FrozenResonator(r.site, r.w0_rad_s, math.pi / 2, 1.0) for r in res]
+            )  # = j
             with_cos, with_sin = np.array(loop_cos.A), np.array(loop_sin.A)
             # eps sin(theta) only drives the imaginary parts z_y, eps cos(theta) the real parts and
             # everything they feed: A0 is loop_sin's matrix with loop_cos's z_y rows
@@ -72,8 +87,10 @@ class ResonatorLoop:
             # rest) have one matrix (bit for bit): each kind kept once, ``_order`` the kind of every tick
             kinds, order = [], []
             for j in range(A0.shape[0]):
-                same = next((k for k, i in enumerate(kinds) if all(m[i].tobytes() == m[j].tobytes() for m in ticks)),
-                            None)
+                same = next(
+                    (k for k, i in enumerate(kinds) if all(m[i].tobytes() == m[j].tobytes() for m in ticks)),
+                    None,
+                )
                 if same is None:
                     kinds.append(j)
                     same = len(kinds) - 1
@@ -81,8 +98,11 @@ class ResonatorLoop:
             self._ticks, self._order = tuple(m[kinds] for m in ticks), tuple(order)
             self._lifted = None
         else:
-            loop = DiscreteLoop(cfg, self.omega_rad_s, self.w0_rad_s, tuple(others), schedules) if others else \
-                baseline(cfg, self.omega_rad_s)
+            loop = (
+                DiscreteLoop(cfg, self.omega_rad_s, self.w0_rad_s, tuple(others), schedules)
+                if others
+                else baseline(cfg, self.omega_rad_s)
+            )
             self._lifted = speed_resonator_closure(loop.speed_prime_ss(), self.w0_rad_s)
             self._ticks = self._order = None
 
@@ -112,8 +132,11 @@ class ResonatorLoop:
 
     def _kind(self) -> tuple:
         """Loops of one kind and size stack into one family (`_stacked`)."""
-        return ("lifted", self._lifted[0].shape) if self._lifted is not None else \
-            ("ticks", self._ticks[0].shape, self._order)
+        return (
+            ("lifted", self._lifted[0].shape)
+            if self._lifted is not None
+            else ("ticks", self._ticks[0].shape, self._order)
+        )
 
 
 def largest_stable_gains(loops, thetas_rad, gain_refs, decades: float = 4.0) -> np.ndarray:
@@ -145,7 +168,7 @@ def _lockstep(loops, thetas, refs, decades: float) -> np.ndarray:
             todo = np.flatnonzero(first < 0)
             if todo.size == 0:
                 break
-            r, g = rows[todo], gains[todo, start:start + chunk]
+            r, g = rows[todo], gains[todo, start : start + chunk]
             mats = _family_matrices(_taken(family, r), g * cos[r, None], g * sin[r, None])
             bad = np.abs(np.linalg.eigvals(mats)).max(axis=-1) >= 1.0
             hit = bad.any(axis=1)
@@ -173,11 +196,17 @@ def _stacked(loops) -> tuple:
     base, d_cos, d_sin, None)`` each (L, n, n), or ``("ticks", A0, A_cos, A_sin, order)`` each (K, L, n, n)
     over the K kinds of tick, ``order`` the kind of each of the M ticks."""
     if loops[0]._lifted is not None:
-        parts = [np.stack(m) for m in zip(*(loop._lifted for loop in loops))] if len(loops) > 1 else \
-            [m[None] for m in loops[0]._lifted]
+        parts = (
+            [np.stack(m) for m in zip(*(loop._lifted for loop in loops))]
+            if len(loops) > 1
+            else [m[None] for m in loops[0]._lifted]
+        )
         return ("lifted", *parts, None)
-    parts = [np.stack(m, axis=1) for m in zip(*(loop._ticks for loop in loops))] if len(loops) > 1 else \
-        [m[:, None] for m in loops[0]._ticks]
+    parts = (
+        [np.stack(m, axis=1) for m in zip(*(loop._ticks for loop in loops))]
+        if len(loops) > 1
+        else [m[:, None] for m in loops[0]._ticks]
+    )
     return ("ticks", *parts, loops[0]._order)
 
 
@@ -217,8 +246,9 @@ def speed_resonator_closure(sys: ct.StateSpace, w0_rad_s: float):
     -------
     (base, d_cos, d_sin) : ndarrays, shape (n + 2, n + 2)
     """
-    return closure_matrices(np.asarray(sys.A), np.asarray(sys.B)[:, 0], np.asarray(sys.C)[0], float(sys.dt),
-                            w0_rad_s)
+    return closure_matrices(
+        np.asarray(sys.A), np.asarray(sys.B)[:, 0], np.asarray(sys.C)[0], float(sys.dt), w0_rad_s
+    )
 
 
 def closure_matrices(A: np.ndarray, B: np.ndarray, C: np.ndarray, T_s: float, w0_rad_s):
@@ -235,7 +265,12 @@ def closure_matrices(A: np.ndarray, B: np.ndarray, C: np.ndarray, T_s: float, w0
     base = np.zeros((w0.size, n + 2, n + 2))
     base[:, :n, :n] = A
     base[:, :n, n], base[:, :n, n + 1] = B * c, B * -s  # B [cos, -sin]: the resonator's Re z[k] into x[k+1]
-    base[:, n, n], base[:, n, n + 1], base[:, n + 1, n], base[:, n + 1, n + 1] = c[:, 0], -s[:, 0], s[:, 0], c[:, 0]
+    base[:, n, n], base[:, n, n + 1], base[:, n + 1, n], base[:, n + 1, n + 1] = (
+        c[:, 0],
+        -s[:, 0],
+        s[:, 0],
+        c[:, 0],
+    )
     d_cos = np.zeros((n + 2, n + 2))
     d_cos[:n, :n] = -T * np.outer(B, C)
     d_cos[n, :n] = -T * C
@@ -249,6 +284,8 @@ def resonator_loop(cfg: Config, name: str, w0_rad_s: float) -> ResonatorLoop:
     return _resonator_loop(config_key(cfg), name, float(w0_rad_s))
 
 
-@lru_cache(maxsize=512)  # a current-loop family holds about 10 kB (two kinds of tick); a design builds about 310
+@lru_cache(
+    maxsize=512
+)  # a current-loop family holds about 10 kB (two kinds of tick); a design builds about 310
 def _resonator_loop(key: ConfigKey, name: str, w0_rad_s: float) -> ResonatorLoop:
     return ResonatorLoop(key.cfg, name, w0_rad_s)

@@ -18,8 +18,16 @@ from mprc.config.bank import ResonatorDef, bank, by_name, default_gain
 from mprc.config import Config
 from mprc.config.schedules import GIMBAL_RANGE_RAD_S, ROTOR_RANGE_RAD_S
 
-__all__ = ["NOMINAL_OMEGA_RAD_S", "resonator_def", "gain_field", "gain_per_field", "resonator_gain",
-           "frequency_range", "table_frequencies", "operating_speed"]
+__all__ = [
+    "NOMINAL_OMEGA_RAD_S",
+    "resonator_def",
+    "gain_field",
+    "gain_per_field",
+    "resonator_gain",
+    "frequency_range",
+    "table_frequencies",
+    "operating_speed",
+]
 
 #: gimbal speed at which the rotor resonator's G' is evaluated [rad/s]
 NOMINAL_OMEGA_RAD_S = 1.0
@@ -61,8 +69,9 @@ def resonator_gain(cfg: Config, name: str) -> float:
     return resonator_def(cfg, name).gain
 
 
-def frequency_range(cfg: Config, name: str, omega_range_rad_s=GIMBAL_RANGE_RAD_S,
-                    rotor_range_rad_s=ROTOR_RANGE_RAD_S) -> tuple[float, float]:
+def frequency_range(
+    cfg: Config, name: str, omega_range_rad_s=GIMBAL_RANGE_RAD_S, rotor_range_rad_s=ROTOR_RANGE_RAD_S
+) -> tuple[float, float]:
     """Resonant frequencies [rad/s] the resonator ``name`` covers over the operating ranges.
 
     Its multiple (`mprc.config.bank.ResonatorDef.multiple`) of the gimbal speed range, or of the rotor's.
@@ -78,7 +87,11 @@ def table_frequencies(cfg: Config, name: str, points: int = SCHEDULE_MAX, **rang
     if not 2 <= points <= SCHEDULE_MAX:
         raise ValueError(f"points = {points!r} is invalid: expected an integer in [2, {SCHEDULE_MAX}]")
     lo, hi = frequency_range(cfg, name, **ranges)
-    return np.linspace(lo, hi, points) if resonator_def(cfg, name).external or lo <= 0 else np.geomspace(lo, hi, points)
+    return (
+        np.linspace(lo, hi, points)
+        if resonator_def(cfg, name).external or lo <= 0
+        else np.geomspace(lo, hi, points)
+    )
 
 
 def operating_speed(cfg: Config, name: str, w0_rad_s, nominal_omega_rad_s: float = NOMINAL_OMEGA_RAD_S):

@@ -45,8 +45,9 @@ __all__ = ["LIMIT_SIGNALS", "LimitScan", "needed_peaks", "limit_scan"]
 LIMIT_SIGNALS = ("u_d_V", "u_q_V", "i_q_ref_A")
 
 
-def needed_peaks(cfg: Config, omega_rad_s: float, rotor_speed_rad_s: float,
-                 schedules: dict[str, Schedule] | None = None) -> tuple[float, float]:
+def needed_peaks(
+    cfg: Config, omega_rad_s: float, rotor_speed_rad_s: float, schedules: dict[str, Schedule] | None = None
+) -> tuple[float, float]:
     """Peak ``|u_dq|`` [V] and peak ``|i_q_ref|`` [A] MPRC+PI needs in steady state at one point.
 
     Parameters
@@ -67,8 +68,9 @@ def needed_peaks(cfg: Config, omega_rad_s: float, rotor_speed_rad_s: float,
     responses = tick_responses(cfg, omega_rad_s, rotor_speed_rad_s, schedules, LIMIT_SIGNALS)
     if responses is None:
         return math.nan, math.nan
-    voltage = math.hypot(ss.u_d_V, ss.u_q_V) + sum(float(np.max(np.hypot(np.abs(y["u_d_V"]), np.abs(y["u_q_V"]))))
-                                                   for y in responses.values())
+    voltage = math.hypot(ss.u_d_V, ss.u_q_V) + sum(
+        float(np.max(np.hypot(np.abs(y["u_d_V"]), np.abs(y["u_q_V"])))) for y in responses.values()
+    )
     current = abs(ss.i_q_A) + sum(float(np.max(np.abs(y["i_q_ref_A"]))) for y in responses.values())
     return voltage, current
 
@@ -114,18 +116,29 @@ class LimitScan:
         sat = self.saturates
         worst = int(np.nanargmax(self.voltage_V)) if np.isfinite(self.voltage_V).any() else 0
         i, j = np.unravel_index(worst, sat.shape)
-        return {"saturates": bool(sat.any()), "points_saturating": int(sat.sum()), "points": int(sat.size),
-                "voltage_limit_V": self.voltage_limit_V, "current_limit_A": self.current_limit_A,
-                "omega_rad_s": self.omegas_rad_s.tolist(), "Omega_rad_s": self.rotor_speeds_rad_s.tolist(),
-                "voltage_V": self.voltage_V.tolist(), "current_A": self.current_A.tolist(),
-                "saturates_at": sat.tolist(),
-                "largest_voltage": {"omega_rad_s": float(self.omegas_rad_s[i]),
-                                    "Omega_rad_s": float(self.rotor_speeds_rad_s[j]),
-                                    "voltage_V": float(self.voltage_V[i, j]), "current_A": float(self.current_A[i, j])}}
+        return {
+            "saturates": bool(sat.any()),
+            "points_saturating": int(sat.sum()),
+            "points": int(sat.size),
+            "voltage_limit_V": self.voltage_limit_V,
+            "current_limit_A": self.current_limit_A,
+            "omega_rad_s": self.omegas_rad_s.tolist(),
+            "Omega_rad_s": self.rotor_speeds_rad_s.tolist(),
+            "voltage_V": self.voltage_V.tolist(),
+            "current_A": self.current_A.tolist(),
+            "saturates_at": sat.tolist(),
+            "largest_voltage": {
+                "omega_rad_s": float(self.omegas_rad_s[i]),
+                "Omega_rad_s": float(self.rotor_speeds_rad_s[j]),
+                "voltage_V": float(self.voltage_V[i, j]),
+                "current_A": float(self.current_A[i, j]),
+            },
+        }
 
 
-def limit_scan(cfg: Config, schedules: dict[str, Schedule] | None, omegas_rad_s, rotor_speeds_rad_s,
-               progress=None) -> LimitScan:
+def limit_scan(
+    cfg: Config, schedules: dict[str, Schedule] | None, omegas_rad_s, rotor_speeds_rad_s, progress=None
+) -> LimitScan:
     """`needed_peaks` at every point of the grid.
 
     Parameters

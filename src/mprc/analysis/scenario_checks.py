@@ -20,8 +20,9 @@ _SAMPLES = 2001
 _STABILITY_POINTS = 6
 
 
-def scenario_warnings(cfg: Config, scenario: Scenario, schedules, mprc: bool,
-                      record: DesignRecord | None = None) -> list[str]:
+def scenario_warnings(
+    cfg: Config, scenario: Scenario, schedules, mprc: bool, record: DesignRecord | None = None
+) -> list[str]:
     """One line for each way ``scenario`` leaves what the design of ``cfg`` covers.
 
     Parameters
@@ -49,31 +50,44 @@ def scenario_warnings(cfg: Config, scenario: Scenario, schedules, mprc: bool,
     if scenario.speed_ref.sine_frequency_Hz > nyquist_hz:
         f = scenario.speed_ref.sine_frequency_Hz
         alias = abs(f - round(f / (2 * nyquist_hz)) * 2 * nyquist_hz)
-        out.append(f"the speed reference's {f:g} Hz sine is above the speed loop's Nyquist frequency "
-                   f"{nyquist_hz:g} Hz: the loop samples it as {alias:g} Hz")
+        out.append(
+            f"the speed reference's {f:g} Hz sine is above the speed loop's Nyquist frequency "
+            f"{nyquist_hz:g} Hz: the loop samples it as {alias:g} Hz"
+        )
     if not mprc:
         return out
     t = np.linspace(0.0, scenario.duration_s, _SAMPLES)
     on_s = min(scenario.speed_compensation_on_s, scenario.current_compensation_on_s)
     on = t >= on_s
     if not on.any():
-        out.append(f"the resonators switch on at {on_s:g} s, "
-                   f"after the run's {scenario.duration_s:g} s: the run is PI alone")
+        out.append(
+            f"the resonators switch on at {on_s:g} s, "
+            f"after the run's {scenario.duration_s:g} s: the run is PI alone"
+        )
         return out
     omega = np.abs(scenario.speed_ref(t[on]))
     rotor = np.abs(scenario.rotor_speed(t[on]))
     if record is not None and not record.stable:
-        out.append(f"the design was found unstable in its own envelope (spectral radius "
-                   f"{record.worst_spectral_radius:.4f})")
-    (w_lo, w_hi), (r_lo, r_hi) = ((record.omega_range_rad_s, record.rotor_range_rad_s) if record
-                                  else (GIMBAL_RANGE_RAD_S, ROTOR_RANGE_RAD_S))
+        out.append(
+            f"the design was found unstable in its own envelope (spectral radius "
+            f"{record.worst_spectral_radius:.4f})"
+        )
+    (w_lo, w_hi), (r_lo, r_hi) = (
+        (record.omega_range_rad_s, record.rotor_range_rad_s)
+        if record
+        else (GIMBAL_RANGE_RAD_S, ROTOR_RANGE_RAD_S)
+    )
     if omega.max() > w_hi * (1 + 1e-9):
-        out.append(f"the gimbal speed reaches {omega.max():g} rad/s, above the {w_lo:g}-{w_hi:g} rad/s the "
-                   f"schedules were designed for")
+        out.append(
+            f"the gimbal speed reaches {omega.max():g} rad/s, above the {w_lo:g}-{w_hi:g} rad/s the "
+            f"schedules were designed for"
+        )
     if rotor.max() > r_hi * (1 + 1e-9) or rotor.min() < r_lo * (1 - 1e-9):
         worst = rotor.max() if rotor.max() > r_hi else rotor.min()
-        out.append(f"the rotor speed reaches {worst:g} rad/s ({worst / RPM:.0f} rpm), outside the "
-                   f"{r_lo:g}-{r_hi:g} rad/s the schedules were designed for (a table holds its end value beyond)")
+        out.append(
+            f"the rotor speed reaches {worst:g} rad/s ({worst / RPM:.0f} rpm), outside the "
+            f"{r_lo:g}-{r_hi:g} rad/s the schedules were designed for (a table holds its end value beyond)"
+        )
     from mprc.analysis.envelope import stability_scan  # the loop models: only for a run with the resonators
     from mprc.analysis.envelope_verdict import envelope_verdict
     from mprc.analysis.saturation import needed_peaks
@@ -84,14 +98,18 @@ def scenario_warnings(cfg: Config, scenario: Scenario, schedules, mprc: bool,
     scan = stability_scan(cfg, schedules, omegas, rotors)
     if not scan.stable:
         w = scan.worst
-        out.append(f"the loop is unstable at the scenario's speeds by the frozen-frequency analysis: spectral "
-                   f"radius {w['spectral_radius']:.4f} at omega {w['omega_rad_s']:.3g} rad/s, Omega "
-                   f"{w['Omega_rad_s']:.4g} rad/s (mprc design)")
+        out.append(
+            f"the loop is unstable at the scenario's speeds by the frozen-frequency analysis: spectral "
+            f"radius {w['spectral_radius']:.4f} at omega {w['omega_rad_s']:.3g} rad/s, Omega "
+            f"{w['Omega_rad_s']:.4g} rad/s (mprc design)"
+        )
         return out
     verdict = envelope_verdict(cfg, scan)
     if verdict.verdict == "marginal":
-        out.append(f"the loop is marginal at the scenario's speeds by the frozen-frequency analysis: "
-                   f"{verdict.detail()} (mprc design)")
+        out.append(
+            f"the loop is marginal at the scenario's speeds by the frozen-frequency analysis: "
+            f"{verdict.detail()} (mprc design)"
+        )
     # the fastest speeds need the most: the gimbal's and the rotor's largest together
     u_V, i_A = needed_peaks(cfg, float(omegas[-1]), float(rotors[-1]), schedules)
     vmax, imax = v_max_V(cfg), cfg["speed.i_q_max_A"]
@@ -101,9 +119,11 @@ def scenario_warnings(cfg: Config, scenario: Scenario, schedules, mprc: bool,
     if i_A > imax:
         need.append(f"|i_q_ref| = {i_A:.3g} A against i_q_max = {imax:.3g} A")
     if need:
-        out.append(f"at omega {omegas[-1]:.3g} rad/s and Omega {rotors[-1]:.4g} rad/s the MPRC needs "
-                   f"{' and '.join(need)}: it will saturate, and may leave more ripple than PI alone "
-                   f"(mprc design --rotor-rpm-max shows where)")
+        out.append(
+            f"at omega {omegas[-1]:.3g} rad/s and Omega {rotors[-1]:.4g} rad/s the MPRC needs "
+            f"{' and '.join(need)}: it will saturate, and may leave more ripple than PI alone "
+            f"(mprc design --rotor-rpm-max shows where)"
+        )
     return out
 
 

@@ -29,7 +29,12 @@ def schedule_groups(cfg: Config, ranges: dict) -> list[tuple[str, ...]]:
     spans = [frequency_range(cfg, d.name, **ranges) for d in defs]
     for i, a in enumerate(defs):
         for j, b in enumerate(defs[:i]):
-            if a.loop == b.loop and a.external != b.external and spans[i][0] <= spans[j][1] and spans[j][0] <= spans[i][1]:
+            if (
+                a.loop == b.loop
+                and a.external != b.external
+                and spans[i][0] <= spans[j][1]
+                and spans[j][0] <= spans[i][1]
+            ):
                 parent[root(i)] = root(j)
     groups: dict[int, list[str]] = {}
     for i, d in enumerate(defs):
@@ -37,7 +42,9 @@ def schedule_groups(cfg: Config, ranges: dict) -> list[tuple[str, ...]]:
     return [tuple(g) for g in groups.values()]
 
 
-def table_points(cfg: Config, group: tuple[str, ...], points: int, ranges: dict) -> tuple[np.ndarray, tuple[str, ...]]:
+def table_points(
+    cfg: Config, group: tuple[str, ...], points: int, ranges: dict
+) -> tuple[np.ndarray, tuple[str, ...]]:
     """Breakpoints of one table and the resonator that owns each.
 
     One resonator: `table_frequencies`. A shared table (gimbal-angle and external-angle resonators

@@ -17,7 +17,18 @@ from mprc.errors import InputError
 
 __all__ = ["main"]
 
-COMMANDS = ("reproduce", "simulate", "compare", "calibrate", "sweep", "analyze", "params", "design", "export-c", "export-fmu")
+COMMANDS = (
+    "reproduce",
+    "simulate",
+    "compare",
+    "calibrate",
+    "sweep",
+    "analyze",
+    "params",
+    "design",
+    "export-c",
+    "export-fmu",
+)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -29,8 +40,8 @@ class _Parser(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
-        prog="mprc",
-        description="Gimbal servo speed control with multiple phase-shift resonant controllers.")
+        prog="mprc", description="Gimbal servo speed control with multiple phase-shift resonant controllers."
+    )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name in COMMANDS:
         importlib.import_module(f"mprc.cli.{name.replace('-', '_')}").register(sub)
@@ -58,4 +69,3 @@ def main(argv: list[str] | None = None) -> int:
         where = f" {exc.filename!r}" if exc.filename else ""
         print(f"mprc {args.command}: error:{where} {exc.strerror or exc}", file=sys.stderr)
         return 2
-

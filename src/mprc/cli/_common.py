@@ -10,9 +10,19 @@ from mprc.config import DEFAULT_PRESET, PRESETS, Config, load_config, parse_over
 from mprc.errors import InputError
 from mprc.config.schedules import Schedule, load_schedules
 
-__all__ = ["add_config_args", "config_from_args", "config_given", "config_origin", "parse_floats", "add_schedule_arg",
-           "schedules_from_args", "schedules_with_sources",
-           "design_record", "export_design", "check_new_file"]
+__all__ = [
+    "add_config_args",
+    "config_from_args",
+    "config_given",
+    "config_origin",
+    "parse_floats",
+    "add_schedule_arg",
+    "schedules_from_args",
+    "schedules_with_sources",
+    "design_record",
+    "export_design",
+    "check_new_file",
+]
 
 
 def add_config_args(parser: argparse.ArgumentParser, default: str = "") -> None:
@@ -21,15 +31,25 @@ def add_config_args(parser: argparse.ArgumentParser, default: str = "") -> None:
     group = parser.add_argument_group("configuration")
     choice = group.add_mutually_exclusive_group()
     stable = f"{DEFAULT_PRESET}, stable over the whole design envelope"
-    choice.add_argument("--preset", default=None if default else DEFAULT_PRESET,
-                        help=f"built-in configuration: {', '.join(PRESETS)} (default: "
-                             f"{f'{default}; {stable}' if default else stable}; paper: the "
-                             f"paper's own gains, for reproduction)")
-    choice.add_argument("--config", metavar="FILE", help=f"TOML file of [section] key = value over the "
-                        f"{DEFAULT_PRESET} preset")
-    group.add_argument("--set", metavar="KEY=VALUE", action="append", default=[],
-                       help="override one field, e.g. --set mprc.eps_Omega=0.05 (repeatable; "
-                            "`mprc params` lists the keys)")
+    choice.add_argument(
+        "--preset",
+        default=None if default else DEFAULT_PRESET,
+        help=f"built-in configuration: {', '.join(PRESETS)} (default: "
+        f"{f'{default}; {stable}' if default else stable}; paper: the "
+        f"paper's own gains, for reproduction)",
+    )
+    choice.add_argument(
+        "--config",
+        metavar="FILE",
+        help=f"TOML file of [section] key = value over the {DEFAULT_PRESET} preset",
+    )
+    group.add_argument(
+        "--set",
+        metavar="KEY=VALUE",
+        action="append",
+        default=[],
+        help="override one field, e.g. --set mprc.eps_Omega=0.05 (repeatable; `mprc params` lists the keys)",
+    )
 
 
 def config_from_args(args: argparse.Namespace) -> Config:
@@ -46,7 +66,11 @@ def config_given(args: argparse.Namespace) -> bool:
 def config_origin(args: argparse.Namespace) -> str:
     """Which configuration `config_from_args` chose, in words: ``preset corrected with --set K=V``,
     ``config file m.toml``."""
-    origin = f"preset {args.preset or DEFAULT_PRESET}" if not args.config else f"config file {Path(args.config).name}"
+    origin = (
+        f"preset {args.preset or DEFAULT_PRESET}"
+        if not args.config
+        else f"config file {Path(args.config).name}"
+    )
     if args.set:
         origin += " with " + ", ".join(f"--set {item}" for item in args.set)
     return origin
@@ -59,17 +83,23 @@ def parse_floats(text: str, option: str, positive: bool = False) -> list[float]:
     except ValueError:
         raise InputError(f"{option} {text!r} is invalid: expected numbers separated by commas") from None
     if not values or not all(math.isfinite(v) and (v > 0 or not positive) for v in values):
-        raise InputError(f"{option} {text!r} is invalid: expected {'positive ' if positive else ''}finite "
-                         f"numbers separated by commas")
+        raise InputError(
+            f"{option} {text!r} is invalid: expected {'positive ' if positive else ''}finite "
+            f"numbers separated by commas"
+        )
     return values
 
 
 def add_schedule_arg(parser: argparse.ArgumentParser) -> None:
     """The ``--schedule paper|auto|FILE`` option that `schedules_from_args` resolves."""
-    parser.add_argument("--schedule", default=None, metavar="paper|auto|FILE",
-                        help="phase schedules: paper (eqs. 34-36), auto (computed on the discrete loop, as "
-                             "`mprc design`) or a TOML file with [schedules.<name>] tables (default: the "
-                             "--config file's, else paper)")
+    parser.add_argument(
+        "--schedule",
+        default=None,
+        metavar="paper|auto|FILE",
+        help="phase schedules: paper (eqs. 34-36), auto (computed on the discrete loop, as "
+        "`mprc design`) or a TOML file with [schedules.<name>] tables (default: the "
+        "--config file's, else paper)",
+    )
 
 
 def schedules_from_args(args: argparse.Namespace, cfg: Config) -> tuple[dict[str, Schedule], str]:
@@ -83,8 +113,9 @@ def schedules_from_args(args: argparse.Namespace, cfg: Config) -> tuple[dict[str
     return resolve_schedules(cfg, given), text
 
 
-def schedules_with_sources(args: argparse.Namespace, cfg: Config) -> tuple[dict[str, Schedule], dict[str, str],
-                                                                          list[str]]:
+def schedules_with_sources(
+    args: argparse.Namespace, cfg: Config
+) -> tuple[dict[str, Schedule], dict[str, str], list[str]]:
     """`schedules_from_args`' schedules, where each resonator's comes from
     (`mprc.controllers.schedule_choice.schedule_sources`), and the resonators that a schedule file (``--schedule FILE``, or the ``--config`` file's
     ``[schedules.*]`` tables) has no table for, which run their row's own schedule."""
@@ -94,7 +125,9 @@ def schedules_with_sources(args: argparse.Namespace, cfg: Config) -> tuple[dict[
     given, text = _given_schedules(args, cfg)
     sources = schedule_sources(cfg, given, text)
     from_file = args.schedule not in (None, "paper", "auto") or (args.schedule is None and bool(given))
-    missing = [name for name, source in sources.items() if source.endswith("(its row's)")] if from_file else []
+    missing = (
+        [name for name, source in sources.items() if source.endswith("(its row's)")] if from_file else []
+    )
     return resolve_schedules(cfg, given), sources, missing
 
 
@@ -122,9 +155,15 @@ def export_design(args: argparse.Namespace) -> dict:
     checked) of `mprc.deploy.export_c.export_c` and `mprc.deploy.fmu.export_fmu`."""
     cfg = config_from_args(args)
     schedules, schedule_text = schedules_from_args(args, cfg)
-    return {"cfg": cfg, "schedules": schedules, "origin": f"{config_origin(args)}, {schedule_text}",
-            "schedule_sources": {name: schedule_text for name in schedules or {}},  # tables equal to the paper's say so
-            "record": design_record(args)}
+    return {
+        "cfg": cfg,
+        "schedules": schedules,
+        "origin": f"{config_origin(args)}, {schedule_text}",
+        "schedule_sources": {
+            name: schedule_text for name in schedules or {}
+        },  # tables equal to the paper's say so
+        "record": design_record(args),
+    }
 
 
 def design_record(args: argparse.Namespace):

@@ -28,35 +28,56 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         What ``ArgumentParser.add_subparsers`` returned.
     """
     parser = subparsers.add_parser(
-        "analyze", help="fit harmonics to a column of a CSV file (or an .npz or .parquet time series)",
+        "analyze",
+        help="fit harmonics to a column of a CSV file (or an .npz or .parquet time series)",
         description="Fit a constant plus one sinusoid A sin(w t + phase) per given frequency, "
-                    "jointly by least squares, to one column of a CSV file with a header row. The fit is "
-                    "joint: an amplitude depends on the other frequencies fitted with it; by default they are "
-                    "those of mprc simulate's summary, so that both give the same amplitudes.")
-    parser.add_argument("file", type=Path, metavar="FILE", help="CSV file with a header row, or the .npz or "
-                        ".parquet time series of `mprc simulate --format`")
+        "jointly by least squares, to one column of a CSV file with a header row. The fit is "
+        "joint: an amplitude depends on the other frequencies fitted with it; by default they are "
+        "those of mprc simulate's summary, so that both give the same amplitudes.",
+    )
+    parser.add_argument(
+        "file",
+        type=Path,
+        metavar="FILE",
+        help="CSV file with a header row, or the .npz or .parquet time series of `mprc simulate --format`",
+    )
     parser.add_argument("--column", required=True, metavar="NAME", help="column to analyze")
-    parser.add_argument("--time-column", metavar="NAME",
-                        help="column of sample times [s], any spacing (or give --rate; default t_s when the "
-                             "file has it, as mprc's own time series do)")
-    parser.add_argument("--rate", metavar="HZ",
-                        help="sample rate [Hz] of equally spaced rows, the first at t = 0 "
-                             "(or give --time-column)")
-    parser.add_argument("--harmonics", metavar="F1,F2,...",
-                        help="angular frequencies to fit [rad/s], comma-separated (default, for mprc's own time "
-                             "series at constant speeds: the configured orders at the speeds of its "
-                             "omega_ref_rad_s and rotor_speed_rad_s columns, as mprc simulate's summary fits, "
-                             "those longer in period than the window left out with a note; the configuration "
-                             "is the run's, which .npz and .parquet files carry, unless --preset, --config or "
-                             "--set is given; a CSV file carries none: give the run's)")
-    parser.add_argument("--window", metavar="T0,T1",
-                        help="fit only samples with T0 <= t <= T1 [s] "
-                             "(default: the second half of the record, the steady state)")
-    parser.add_argument("--json", action="store_true",
-                        help='print a JSON list of {"frequency_rad_s", "amplitude[_UNIT]", "phase_rad"}, as the '
-                             'simulation summary (UNIT from the column name, e.g. omega_rad_s -> amplitude_rad_s)')
-    add_config_args(parser, default="the run's, from the metadata of an .npz or .parquet file, else "
-                                    "the default preset")
+    parser.add_argument(
+        "--time-column",
+        metavar="NAME",
+        help="column of sample times [s], any spacing (or give --rate; default t_s when the "
+        "file has it, as mprc's own time series do)",
+    )
+    parser.add_argument(
+        "--rate",
+        metavar="HZ",
+        help="sample rate [Hz] of equally spaced rows, the first at t = 0 (or give --time-column)",
+    )
+    parser.add_argument(
+        "--harmonics",
+        metavar="F1,F2,...",
+        help="angular frequencies to fit [rad/s], comma-separated (default, for mprc's own time "
+        "series at constant speeds: the configured orders at the speeds of its "
+        "omega_ref_rad_s and rotor_speed_rad_s columns, as mprc simulate's summary fits, "
+        "those longer in period than the window left out with a note; the configuration "
+        "is the run's, which .npz and .parquet files carry, unless --preset, --config or "
+        "--set is given; a CSV file carries none: give the run's)",
+    )
+    parser.add_argument(
+        "--window",
+        metavar="T0,T1",
+        help="fit only samples with T0 <= t <= T1 [s] "
+        "(default: the second half of the record, the steady state)",
+    )
+    parser.add_argument(
+        "--json",
+        action="store_true",
+        help='print a JSON list of {"frequency_rad_s", "amplitude[_UNIT]", "phase_rad"}, as the '
+        "simulation summary (UNIT from the column name, e.g. omega_rad_s -> amplitude_rad_s)",
+    )
+    add_config_args(
+        parser, default="the run's, from the metadata of an .npz or .parquet file, else the default preset"
+    )
     parser.set_defaults(func=run)
 
 
@@ -97,8 +118,10 @@ def run(args: argparse.Namespace) -> int:
     freqs_rad_s = _numbers("--harmonics", args.harmonics) if args.harmonics is not None else None
     speeds = [] if freqs_rad_s is not None else list(SPEED_COLUMNS)
     if speeds and not set(speeds) <= set(column_names(args.file)):
-        raise InputError(f"{args.file} has no {' and '.join(SPEED_COLUMNS)} columns to take the configured "
-                         f"orders' frequencies from: give --harmonics F1,F2,...")
+        raise InputError(
+            f"{args.file} has no {' and '.join(SPEED_COLUMNS)} columns to take the configured "
+            f"orders' frequencies from: give --harmonics F1,F2,..."
+        )
     names = list(dict.fromkeys([args.column] + ([args.time_column] if args.time_column else []) + speeds))
     columns = read_columns(args.file, names)
     x = columns[args.column]
@@ -123,8 +146,10 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps([h.as_dict(unit_of(args.column)) for h in fit], indent=2))
         return 0
-    print(f"column {args.column!r}, window {window[0]:g} s to {window[1]:g} s, fitted together at "
-          f"{len(fit)} frequenc{'y' if len(fit) == 1 else 'ies'}{chosen}")
+    print(
+        f"column {args.column!r}, window {window[0]:g} s to {window[1]:g} s, fitted together at "
+        f"{len(fit)} frequenc{'y' if len(fit) == 1 else 'ies'}{chosen}"
+    )
     print(f"{'frequency_rad_s':>16} {'amplitude':>14} {'phase_deg':>10}")
     for h in fit:
         print(f"{h.frequency_rad_s:>16.6g} {h.amplitude:>14.6g} {math.degrees(h.phase_rad):>10.2f}")
@@ -135,8 +160,9 @@ def run(args: argparse.Namespace) -> int:
 SPEED_COLUMNS = ("omega_ref_rad_s", "rotor_speed_rad_s")
 
 
-def _configured_orders(args: argparse.Namespace, t_s: np.ndarray, columns: dict,
-                       window) -> tuple[list[float], str, str]:
+def _configured_orders(
+    args: argparse.Namespace, t_s: np.ndarray, columns: dict, window
+) -> tuple[list[float], str, str]:
     """The frequencies `mprc simulate`'s summary fits (`summary_harmonics`) at the speeds of the
     ``SPEED_COLUMNS`` over ``window`` (those whose period fits in the span of its samples), on
     `_run_config`'s configuration; the words that say so; and the note on those left out
@@ -148,17 +174,24 @@ def _configured_orders(args: argparse.Namespace, t_s: np.ndarray, columns: dict,
     for name in SPEED_COLUMNS:
         values = columns[name][inside]
         if np.ptp(values) > 1e-9 * max(1.0, float(np.max(np.abs(values)))):
-            raise InputError(f"{name} varies from {values.min():g} to {values.max():g} rad/s over the window: "
-                             f"the orders' frequencies move, give --harmonics F1,F2,...")
+            raise InputError(
+                f"{name} varies from {values.min():g} to {values.max():g} rad/s over the window: "
+                f"the orders' frequencies move, give --harmonics F1,F2,..."
+            )
         speeds.append(float(values[0]))
     cfg, origin = _run_config(args)
     span_s = float(np.ptp(t_s[inside]))  # what `fit_harmonics` resolves
     freqs, left_out = summary_harmonics(cfg, *speeds, span_s)
     if not freqs:
-        raise InputError(f"no configured order has a period within the {span_s:g} s window "
-                         f"at omega_ref {speeds[0]:g} rad/s, Omega {speeds[1]:g} rad/s: give --harmonics F1,F2,...")
-    return (freqs, f" (the configured orders of {origin}, at omega_ref {speeds[0]:g} rad/s, Omega {speeds[1]:g} rad/s)",
-            left_out_note(left_out, span_s, "the fit", "window"))
+        raise InputError(
+            f"no configured order has a period within the {span_s:g} s window "
+            f"at omega_ref {speeds[0]:g} rad/s, Omega {speeds[1]:g} rad/s: give --harmonics F1,F2,..."
+        )
+    return (
+        freqs,
+        f" (the configured orders of {origin}, at omega_ref {speeds[0]:g} rad/s, Omega {speeds[1]:g} rad/s)",
+        left_out_note(left_out, span_s, "the fit", "window"),
+    )
 
 
 def _run_config(args: argparse.Namespace) -> tuple[Config, str]:
@@ -171,8 +204,10 @@ def _run_config(args: argparse.Namespace) -> tuple[Config, str]:
     try:
         return Config(metadata["config"]), "the run's configuration in the file's metadata"
     except ConfigError as exc:
-        raise InputError(f"{args.file}'s metadata holds a configuration that is refused ({exc}): give the "
-                         f"run's with --config FILE") from None
+        raise InputError(
+            f"{args.file}'s metadata holds a configuration that is refused ({exc}): give the "
+            f"run's with --config FILE"
+        ) from None
 
 
 def _numbers(option: str, text: str, count: int | None = None) -> list[float]:
@@ -182,6 +217,5 @@ def _numbers(option: str, text: str, count: int | None = None) -> list[float]:
     except ValueError:
         raise InputError(f"{option} {text!r} is not a comma-separated list of numbers") from None
     if count is not None and len(values) != count:
-        raise InputError(f"{option} {text!r} needs {count} comma-separated number(s), "
-                         f"got {len(values)}")
+        raise InputError(f"{option} {text!r} needs {count} comma-separated number(s), got {len(values)}")
     return values

@@ -17,48 +17,81 @@ from mprc.controllers.methods import REGISTRY, canonical_controller, help_text, 
 
 def register(sub) -> None:
     p = sub.add_parser(
-        "design", help="phase schedules, stability margins and envelope verdict of the MPRC design, with figures",
+        "design",
+        help="phase schedules, stability margins and envelope verdict of the MPRC design, with figures",
         description="Compute arg G' of each resonator's loop (continuous or discrete), the paper's and the "
-                    "automatic phase schedules and their margins to +-90 degrees (eqs. 23, 33), the largest "
-                    "stable gains, the stability of the complete discrete loop over the envelope (default "
-                    "omega in [0.1, 2] and Omega in [0, 1100] rad/s), the predicted harmonics, and where "
-                    "the design needs more voltage or current than the inverter and speed.i_q_max_A give "
-                    "(saturates). Writes fig8_bode.png, schedules.png, stability_map.png, root_locus.png "
-                    "and summary.json to --out. The envelope verdict (of the automatic schedules, of the "
-                    "paper's when a resonator row runs them, and of the piecewise ones with --segments) is "
-                    "stable, marginal (every point stable, but the slowest mode's time constant above "
-                    "mprc.marginal_time_constant_s) or unstable, and decides the exit code: 0 stable or "
-                    "marginal, 1 unstable (unless --allow-unstable), 2 bad input.")
+        "automatic phase schedules and their margins to +-90 degrees (eqs. 23, 33), the largest "
+        "stable gains, the stability of the complete discrete loop over the envelope (default "
+        "omega in [0.1, 2] and Omega in [0, 1100] rad/s), the predicted harmonics, and where "
+        "the design needs more voltage or current than the inverter and speed.i_q_max_A give "
+        "(saturates). Writes fig8_bode.png, schedules.png, stability_map.png, root_locus.png "
+        "and summary.json to --out. The envelope verdict (of the automatic schedules, of the "
+        "paper's when a resonator row runs them, and of the piecewise ones with --segments) is "
+        "stable, marginal (every point stable, but the slowest mode's time constant above "
+        "mprc.marginal_time_constant_s) or unstable, and decides the exit code: 0 stable or "
+        "marginal, 1 unstable (unless --allow-unstable), 2 bad input.",
+    )
     add_config_args(p)
-    p.add_argument("--controller", type=canonical_controller, choices=names("design"), default="mprc",
-                   help="the method whose design is analysed (default mprc): " + help_text("design") + ". mprc: "
-                        "the resonator bank's design; a bank without phase shift (theta = 0 at every speed): its "
-                        "envelope scan (summary.json only; exit code 1 where it is unstable, unless "
-                        "--allow-unstable); eso: the disturbance observer's loop (stability and phase margin) "
-                        "and rc: the repetitive controller's per-harmonic condition, over the envelope's grid on "
-                        "the discrete loop (summary.json only; an unstable eso or rc design is bad input, exit "
-                        "code 2)")
-    p.add_argument("--model", choices=("discrete", "continuous"), default="discrete",
-                   help="loop model of arg G' for the automatic schedules and the margins (default discrete: "
-                        "the simulator's sampling, holds and delays; the envelope scan is always discrete)")
-    p.add_argument("--segments", type=int, default=None, metavar="N",
-                   help="also design the best piecewise-constant schedules with N segments (the paper's style)")
-    p.add_argument("--omega-max", type=float, default=GIMBAL_RANGE_RAD_S[1], metavar="RAD_S",
-                   help=f"largest gimbal speed |omega| of the envelope [rad/s] (default {GIMBAL_RANGE_RAD_S[1]:g}; "
-                        f"it starts at {GIMBAL_RANGE_RAD_S[0]:g}, where the gimbal resonators fade out)")
-    p.add_argument("--rotor-rpm-max", type=float, default=ROTOR_RANGE_RAD_S[1] / RPM, metavar="RPM",
-                   help=f"largest rotor speed Omega of the envelope [rpm] (default {ROTOR_RANGE_RAD_S[1] / RPM:.0f}, "
-                        f"{ROTOR_RANGE_RAD_S[1]:g} rad/s; it starts at 0)")
-    p.add_argument("--save-schedules", metavar="FILE", default=None,
-                   help="write the automatic schedules as TOML ([schedules.<name>] tables) for "
-                        "`mprc simulate --schedule FILE`, with the [design] table: the envelope, the "
-                        "stability verdict, the worst spectral radius and saturates")
+    p.add_argument(
+        "--controller",
+        type=canonical_controller,
+        choices=names("design"),
+        default="mprc",
+        help="the method whose design is analysed (default mprc): " + help_text("design") + ". mprc: "
+        "the resonator bank's design; a bank without phase shift (theta = 0 at every speed): its "
+        "envelope scan (summary.json only; exit code 1 where it is unstable, unless "
+        "--allow-unstable); eso: the disturbance observer's loop (stability and phase margin) "
+        "and rc: the repetitive controller's per-harmonic condition, over the envelope's grid on "
+        "the discrete loop (summary.json only; an unstable eso or rc design is bad input, exit "
+        "code 2)",
+    )
+    p.add_argument(
+        "--model",
+        choices=("discrete", "continuous"),
+        default="discrete",
+        help="loop model of arg G' for the automatic schedules and the margins (default discrete: "
+        "the simulator's sampling, holds and delays; the envelope scan is always discrete)",
+    )
+    p.add_argument(
+        "--segments",
+        type=int,
+        default=None,
+        metavar="N",
+        help="also design the best piecewise-constant schedules with N segments (the paper's style)",
+    )
+    p.add_argument(
+        "--omega-max",
+        type=float,
+        default=GIMBAL_RANGE_RAD_S[1],
+        metavar="RAD_S",
+        help=f"largest gimbal speed |omega| of the envelope [rad/s] (default {GIMBAL_RANGE_RAD_S[1]:g}; "
+        f"it starts at {GIMBAL_RANGE_RAD_S[0]:g}, where the gimbal resonators fade out)",
+    )
+    p.add_argument(
+        "--rotor-rpm-max",
+        type=float,
+        default=ROTOR_RANGE_RAD_S[1] / RPM,
+        metavar="RPM",
+        help=f"largest rotor speed Omega of the envelope [rpm] (default {ROTOR_RANGE_RAD_S[1] / RPM:.0f}, "
+        f"{ROTOR_RANGE_RAD_S[1]:g} rad/s; it starts at 0)",
+    )
+    p.add_argument(
+        "--save-schedules",
+        metavar="FILE",
+        default=None,
+        help="write the automatic schedules as TOML ([schedules.<name>] tables) for "
+        "`mprc simulate --schedule FILE`, with the [design] table: the envelope, the "
+        "stability verdict, the worst spectral radius and saturates",
+    )
     p.add_argument("--force", action="store_true", help="with --save-schedules: replace an existing FILE")
-    p.add_argument("--out", default="mprc-out/design", metavar="DIR", help="output folder (default mprc-out/design)")
+    p.add_argument(
+        "--out", default="mprc-out/design", metavar="DIR", help="output folder (default mprc-out/design)"
+    )
     p.add_argument("--no-figures", action="store_true", help="skip the figures")
     p.add_argument("--json", action="store_true", help="print the JSON summary to stdout")
-    p.add_argument("--allow-unstable", action="store_true",
-                   help="exit 0 even when the envelope verdict is unstable")
+    p.add_argument(
+        "--allow-unstable", action="store_true", help="exit 0 even when the envelope verdict is unstable"
+    )
     p.set_defaults(func=run)
 
 
@@ -73,25 +106,34 @@ def run(args) -> int:
 
     cfg = config_from_args(args)
     if args.segments is not None and not 1 <= args.segments <= SCHEDULE_MAX:
-        raise InputError(f"--segments = {args.segments} is invalid: expected an integer in [1, {SCHEDULE_MAX}]")
+        raise InputError(
+            f"--segments = {args.segments} is invalid: expected an integer in [1, {SCHEDULE_MAX}]"
+        )
     ranges = _envelope(cfg, args)
     method = REGISTRY[args.controller]
     if method.phase == "zero":
         return _zero_phase(cfg, args, ranges)
     if "envelope" not in method.checks:
         return _alternative(cfg, args, ranges)
-    saved = check_new_file("--save-schedules", args.save_schedules, args.force) if args.save_schedules else None
+    saved = (
+        check_new_file("--save-schedules", args.save_schedules, args.force) if args.save_schedules else None
+    )
     with Staging(args.out, FILES) as stage:  # the folder is checked (and made) before the work
         bar = _progress_bar(args)
         try:
-            result = design(cfg, args.model, args.segments, progress=bar and (lambda stage: bar.update()),
-                            **ranges)
+            result = design(
+                cfg, args.model, args.segments, progress=bar and (lambda stage: bar.update()), **ranges
+            )
         finally:
             if bar is not None:
                 bar.close()
         out = stage.out_dir
         summary = result.summary()
-        files = {} if args.no_figures else {k: str(out / Path(v).name) for k, v in result.figures(stage.path).items()}
+        files = (
+            {}
+            if args.no_figures
+            else {k: str(out / Path(v).name) for k, v in result.figures(stage.path).items()}
+        )
         if saved:
             files["saved_schedules"] = str(saved)
         summary["files"] = {**files, "summary": str(out / "summary.json")}
@@ -117,8 +159,11 @@ def _exit_code(summary: dict, allow_unstable: bool) -> int:
         return 0
     bad = [label for label, v in summary["verdicts"].items() if v["judged"] and v["verdict"] == "unstable"]
     worst = [f"{label} (worst rho {summary['scan'][label]['worst']['spectral_radius']:.5f})" for label in bad]
-    print(f"mprc design: the envelope is unstable with the {', '.join(worst)} schedules (--allow-unstable to "
-          f"accept)", file=sys.stderr)
+    print(
+        f"mprc design: the envelope is unstable with the {', '.join(worst)} schedules (--allow-unstable to "
+        f"accept)",
+        file=sys.stderr,
+    )
     return 1
 
 
@@ -138,36 +183,58 @@ def _alternative(cfg, args, ranges: dict) -> int:
         # the observer's resonant terms at the frequencies of each point (the rotor's only with an external one)
         external = any(angle == "external" for angle, _ in eso_harmonics(cfg))
         for w in omegas:
-            for W in (rotors if external else (0.0,)):
+            for W in rotors if external else (0.0,):
                 e = eso_loop(cfg, float(w), rotor_speed_rad_s=float(W))
-                points.append({"omega_rad_s": float(w), **({"rotor_speed_rad_s": float(W)} if external else {}),
-                               "spectral_radius": e.spectral_radius, "phase_margin_deg": e.phase_margin_deg,
-                               "crossover_rad_s": e.crossover_rad_s,
-                               "gain_margin_db": e.gain_margin_db if math.isfinite(e.gain_margin_db) else None,
-                               "harmonics_rad_s": list(e.harmonics_rad_s), "observer_radius": e.observer_radius,
-                               "observer_placed_radius": e.observer_placed_radius})
+                points.append(
+                    {
+                        "omega_rad_s": float(w),
+                        **({"rotor_speed_rad_s": float(W)} if external else {}),
+                        "spectral_radius": e.spectral_radius,
+                        "phase_margin_deg": e.phase_margin_deg,
+                        "crossover_rad_s": e.crossover_rad_s,
+                        "gain_margin_db": e.gain_margin_db if math.isfinite(e.gain_margin_db) else None,
+                        "harmonics_rad_s": list(e.harmonics_rad_s),
+                        "observer_radius": e.observer_radius,
+                        "observer_placed_radius": e.observer_placed_radius,
+                    }
+                )
                 at = f"omega {w:g} rad/s" + (f", Omega {W:.0f} rad/s" if external else "")
                 if not e.stable and bad is None:
-                    bad = (f"eso.bandwidth_rad_s = {cfg['eso.bandwidth_rad_s']:g} with eso.harmonics = "
-                           f"{cfg['eso.harmonics']!r} makes the loop unstable at {at} (spectral radius "
-                           f"{e.spectral_radius:.4f}); expected below 1")
+                    bad = (
+                        f"eso.bandwidth_rad_s = {cfg['eso.bandwidth_rad_s']:g} with eso.harmonics = "
+                        f"{cfg['eso.harmonics']!r} makes the loop unstable at {at} (spectral radius "
+                        f"{e.spectral_radius:.4f}); expected below 1"
+                    )
                 elif not e.observer_well_placed and bad is None:
-                    bad = (f"eso.harmonics = {cfg['eso.harmonics']!r} crowds the observer's resonant terms at {at} "
-                           f"({', '.join(f'{h:.0f}' for h in e.harmonics_rad_s)} rad/s): its largest pole is at "
-                           f"{e.observer_radius:.4f} where the gains place {e.observer_placed_radius:.4f}; expected "
-                           f"terms farther apart and from Nyquist (fewer orders or a larger eso.harmonic_min_rad_s)")
+                    bad = (
+                        f"eso.harmonics = {cfg['eso.harmonics']!r} crowds the observer's resonant terms at {at} "
+                        f"({', '.join(f'{h:.0f}' for h in e.harmonics_rad_s)} rad/s): its largest pole is at "
+                        f"{e.observer_radius:.4f} where the gains place {e.observer_placed_radius:.4f}; expected "
+                        f"terms farther apart and from Nyquist (fewer orders or a larger eso.harmonic_min_rad_s)"
+                    )
     else:
         for w in omegas:
             for W in rotors:
                 c = rc_check(cfg, float(w), float(W))
                 wh, f = c.worst
-                points.append({"omega_rad_s": float(w), "rotor_speed_rad_s": float(W), "tables": list(c.angles),
-                               "worst_frequency_rad_s": wh, "worst_factor": f,
-                               "bins_per_sample": list(c.bins_per_sample)})
+                points.append(
+                    {
+                        "omega_rad_s": float(w),
+                        "rotor_speed_rad_s": float(W),
+                        "tables": list(c.angles),
+                        "worst_frequency_rad_s": wh,
+                        "worst_factor": f,
+                        "bins_per_sample": list(c.bins_per_sample),
+                    }
+                )
                 if not c.stable and bad is None:
                     bad = rc_unstable_message(cfg, c, float(w), float(W))
-    summary = {"controller": args.controller, "envelope": {k: list(v) for k, v in ranges.items()}, "points": points,
-               "stable": bad is None}
+    summary = {
+        "controller": args.controller,
+        "envelope": {k: list(v) for k, v in ranges.items()},
+        "points": points,
+        "stable": bad is None,
+    }
     with Staging(args.out, FILES) as stage:
         (stage.path / "summary.json").write_text(json.dumps(summary, indent=1))
         stage.commit()
@@ -176,8 +243,10 @@ def _alternative(cfg, args, ranges: dict) -> int:
     else:
         key = "phase_margin_deg" if "eso_loop" in REGISTRY[args.controller].checks else "worst_factor"
         vals = [p[key] for p in points]
-        print(f"{args.controller} on the discrete loop over {len(points)} points: {key} from {min(vals):.4g} to "
-              f"{max(vals):.4g}; {'stable' if bad is None else 'UNSTABLE'}")
+        print(
+            f"{args.controller} on the discrete loop over {len(points)} points: {key} from {min(vals):.4g} to "
+            f"{max(vals):.4g}; {'stable' if bad is None else 'UNSTABLE'}"
+        )
     if bad is not None:
         raise InputError(bad)
     return 0
@@ -196,8 +265,10 @@ def _zero_phase(cfg, args, ranges: dict) -> int:
     line = f"{scan_line(summary)} (theta = 0 at every speed)"
     print(json.dumps(summary, indent=1) if args.json else line)
     if not summary["stable"] and not args.allow_unstable:
-        print(f"mprc design: the {args.controller} loop is unstable in the envelope (--allow-unstable to accept)",
-              file=sys.stderr)
+        print(
+            f"mprc design: the {args.controller} loop is unstable in the envelope (--allow-unstable to accept)",
+            file=sys.stderr,
+        )
         return 1
     return 0
 
@@ -208,11 +279,15 @@ def _envelope(cfg, args) -> dict:
     nyquist = math.pi / cfg.T_speed_s  # the speed loop's; the 60 omega resonator runs at 6 p omega
     omega_top = nyquist / (6 * cfg["motor.pole_pairs"])
     if not (math.isfinite(args.omega_max) and lo < args.omega_max < omega_top):
-        raise InputError(f"--omega-max {args.omega_max:g} is invalid: expected a gimbal speed above {lo:g} and "
-                         f"below {omega_top:.3g} rad/s (where 6 p omega reaches the speed loop's Nyquist frequency)")
+        raise InputError(
+            f"--omega-max {args.omega_max:g} is invalid: expected a gimbal speed above {lo:g} and "
+            f"below {omega_top:.3g} rad/s (where 6 p omega reaches the speed loop's Nyquist frequency)"
+        )
     if not (math.isfinite(args.rotor_rpm_max) and 0 < args.rotor_rpm_max * RPM < nyquist):
-        raise InputError(f"--rotor-rpm-max {args.rotor_rpm_max:g} is invalid: expected a rotor speed above 0 and "
-                         f"below {nyquist / RPM:.0f} rpm (the speed loop's Nyquist frequency)")
+        raise InputError(
+            f"--rotor-rpm-max {args.rotor_rpm_max:g} is invalid: expected a rotor speed above 0 and "
+            f"below {nyquist / RPM:.0f} rpm (the speed loop's Nyquist frequency)"
+        )
     return {"omega_range_rad_s": (lo, args.omega_max), "rotor_range_rad_s": (0.0, args.rotor_rpm_max * RPM)}
 
 
@@ -233,61 +308,92 @@ def _fmt_interval(intervals) -> str:
 
 def _print_table(s: dict) -> None:
     c = s["config"]
-    print(f"MPRC design, {s['model']} model: speed chain {c['sensors.speed_chain']}, {c['sampling.f_speed_Hz']:g} Hz "
-          f"speed loop, eps_i {c['mprc.eps_i']:g}, eps_v {c['mprc.eps_v']:g}, eps_Omega {c['mprc.eps_Omega']:g}")
+    print(
+        f"MPRC design, {s['model']} model: speed chain {c['sensors.speed_chain']}, {c['sampling.f_speed_Hz']:g} Hz "
+        f"speed loop, eps_i {c['mprc.eps_i']:g}, eps_v {c['mprc.eps_v']:g}, eps_Omega {c['mprc.eps_Omega']:g}"
+    )
     phase = "arg G' [deg]"
-    print(f"{'resonator':16s} {'range [rad/s]':>14s} {phase:>16s} {'margin paper':>13s} {'margin auto':>12s} "
-          f"{'largest stable eps (paper / auto)':>36s}")
+    print(
+        f"{'resonator':16s} {'range [rad/s]':>14s} {phase:>16s} {'margin paper':>13s} {'margin auto':>12s} "
+        f"{'largest stable eps (paper / auto)':>36s}"
+    )
     for name, r in s["resonators"].items():
         f, ph = r["frequency_rad_s"], r["plant_phase_deg"]
         lim = r["stable_eps"]
         field = r["gain_field"].split(".")[-1]
-        print(f"{name:16s} {f[0]:6.0f}-{f[-1]:<7.0f} {min(ph):+7.1f}..{max(ph):+6.1f} "
-              f"{r['margin_paper_min_deg']['value']:12.1f}° {r['margin_auto_min_deg']['value']:11.1f}° "
-              f"{field} {_num(lim['paper_min']['value'])} / {_num(lim['auto_min']['value'])} "
-              f"(configured {lim['configured']:g})")
+        print(
+            f"{name:16s} {f[0]:6.0f}-{f[-1]:<7.0f} {min(ph):+7.1f}..{max(ph):+6.1f} "
+            f"{r['margin_paper_min_deg']['value']:12.1f}° {r['margin_auto_min_deg']['value']:11.1f}° "
+            f"{field} {_num(lim['paper_min']['value'])} / {_num(lim['auto_min']['value'])} "
+            f"(configured {lim['configured']:g})"
+        )
         if "margin_auto_discrete_min_deg" in r:
-            print(f"{'':16s} in the discrete loop: margin paper {r['margin_paper_discrete_min_deg']['value']:.1f}°, "
-                  f"auto {r['margin_auto_discrete_min_deg']['value']:.1f}°")
+            print(
+                f"{'':16s} in the discrete loop: margin paper {r['margin_paper_discrete_min_deg']['value']:.1f}°, "
+                f"auto {r['margin_auto_discrete_min_deg']['value']:.1f}°"
+            )
         if r["paper_admissible_rad_s"] != [[f[0], f[-1]]]:
-            print(f"{'':16s} paper schedule meets eq. 23/33 only at {_fmt_interval(r['paper_admissible_rad_s'])} rad/s")
+            print(
+                f"{'':16s} paper schedule meets eq. 23/33 only at {_fmt_interval(r['paper_admissible_rad_s'])} rad/s"
+            )
     for label in [k for k in ("paper", "auto", "piecewise") if k in s["scan"]]:
         scan = s["scan"][label]
         w = scan["worst"]
         a = scan["worst_apart"]
-        print(f"envelope, {label} schedules: {s['verdicts'][label]['verdict'].upper()}; worst rho = "
-              f"{w['spectral_radius']:.5f} at omega {w['omega_rad_s']:.2f}, Omega {w['Omega_rad_s']:.0f} rad/s "
-              f"({w['mode']})" + (f"; away from the coincidences {a['spectral_radius']:.5f} ({a['mode']})" if a else ""))
-    for line in s["warnings"] + [f"{label} schedules {v['message']}" for label, v in s["verdicts"].items()
-                                 if v["verdict"] == "marginal"]:
+        print(
+            f"envelope, {label} schedules: {s['verdicts'][label]['verdict'].upper()}; worst rho = "
+            f"{w['spectral_radius']:.5f} at omega {w['omega_rad_s']:.2f}, Omega {w['Omega_rad_s']:.0f} rad/s "
+            f"({w['mode']})"
+            + (f"; away from the coincidences {a['spectral_radius']:.5f} ({a['mode']})" if a else "")
+        )
+    for line in s["warnings"] + [
+        f"{label} schedules {v['message']}"
+        for label, v in s["verdicts"].items()
+        if v["verdict"] == "marginal"
+    ]:
         print(f"warning: {line}")
     print("speed chains (paper's gains and schedules):")
     for chain, r in s["chains"].items():
         pi = r["speed_pi"]
         rot = r.get("speed_ext_1")
         if rot is None:
-            print(f"  {chain:20s} PI: PM {pi['phase_margin_deg']:5.1f}°, GM {_num(pi['gain_margin'])}; envelope "
-                  f"{'stable' if r['envelope_paper']['stable'] else 'UNSTABLE'}")
+            print(
+                f"  {chain:20s} PI: PM {pi['phase_margin_deg']:5.1f}°, GM {_num(pi['gain_margin'])}; envelope "
+                f"{'stable' if r['envelope_paper']['stable'] else 'UNSTABLE'}"
+            )
             continue
-        print(f"  {chain:20s} PI: PM {pi['phase_margin_deg']:5.1f}°, GM {_num(pi['gain_margin'])}; rotor margin "
-              f"{rot['margin_paper_min_deg']['value']:+6.1f}° (holds at {_fmt_interval(rot['paper_admissible_rad_s'])}"
-              f"), eps_Omega limit {_num(rot['largest_stable_eps_paper_min']['value'])}; envelope "
-              f"{'stable' if r['envelope_paper']['stable'] else 'UNSTABLE'}")
+        print(
+            f"  {chain:20s} PI: PM {pi['phase_margin_deg']:5.1f}°, GM {_num(pi['gain_margin'])}; rotor margin "
+            f"{rot['margin_paper_min_deg']['value']:+6.1f}° (holds at {_fmt_interval(rot['paper_admissible_rad_s'])}"
+            f"), eps_Omega limit {_num(rot['largest_stable_eps_paper_min']['value'])}; envelope "
+            f"{'stable' if r['envelope_paper']['stable'] else 'UNSTABLE'}"
+        )
     env, sat = s["envelope"], s["saturation"]
     big = sat["largest_voltage"]
-    print(f"envelope omega {env['omega_range_rad_s'][0]:g}-{env['omega_range_rad_s'][1]:g} rad/s, Omega "
-          f"{env['rotor_range_rad_s'][0]:g}-{env['rotor_range_rad_s'][1]:.0f} rad/s: "
-          + (f"SATURATES at {sat['points_saturating']} of {sat['points']} points" if env["saturates"] else
-             "within the limits")
-          + f" (needs up to {_num(big['voltage_V'])} V of {_num(sat['voltage_limit_V'])} V and "
-          f"{_num(big['current_A'])} A of {sat['current_limit_A']:g} A, at omega {big['omega_rad_s']:.2f}, "
-          f"Omega {big['Omega_rad_s']:.0f} rad/s)")
+    print(
+        f"envelope omega {env['omega_range_rad_s'][0]:g}-{env['omega_range_rad_s'][1]:g} rad/s, Omega "
+        f"{env['rotor_range_rad_s'][0]:g}-{env['rotor_range_rad_s'][1]:.0f} rad/s: "
+        + (
+            f"SATURATES at {sat['points_saturating']} of {sat['points']} points"
+            if env["saturates"]
+            else "within the limits"
+        )
+        + f" (needs up to {_num(big['voltage_V'])} V of {_num(sat['voltage_limit_V'])} V and "
+        f"{_num(big['current_A'])} A of {sat['current_limit_A']:g} A, at omega {big['omega_rad_s']:.2f}, "
+        f"Omega {big['Omega_rad_s']:.0f} rad/s)"
+    )
     print("predicted harmonics (auto schedules), amplitude PI -> MPRC+PI:")
     for h in s["harmonics"]:
-        rows = [r for r in h["harmonics"] if r["signal"] == "omega_rad_s"
-                and any(src in ("cogging 1", "gyro") for src in r["sources"])]
-        parts = [f"{r['frequency_rad_s']:.0f} rad/s {r['pi']:.2e} -> {_num(r['mprc'])} "
-                 f"({_num(r['suppression_dB'], '.0f')} dB)" for r in rows]
+        rows = [
+            r
+            for r in h["harmonics"]
+            if r["signal"] == "omega_rad_s" and any(src in ("cogging 1", "gyro") for src in r["sources"])
+        ]
+        parts = [
+            f"{r['frequency_rad_s']:.0f} rad/s {r['pi']:.2e} -> {_num(r['mprc'])} "
+            f"({_num(r['suppression_dB'], '.0f')} dB)"
+            for r in rows
+        ]
         print(f"  omega {h['omega_rad_s']:g}, Omega {h['Omega_rad_s']:.1f}: speed " + "; ".join(parts))
     print(f"time: {s['timing_s']['total']:.1f} s")
 

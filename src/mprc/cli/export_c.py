@@ -11,26 +11,40 @@ from mprc.controllers.methods import canonical_controller, help_text, names
 
 def register(sub) -> None:
     p = sub.add_parser(
-        "export-c", help="write the controller design as a C header and an example main.c",
+        "export-c",
+        help="write the controller design as a C header and an example main.c",
         description="Write the design of the chosen configuration as constant data for the embeddable "
-                    "C library mprc_control (core/): NAME.h holds mprc_servo_params (gains, sampling "
-                    "periods, limits, MPRC gains, phase-schedule tables), each value commented with its "
-                    "source; main.c shows the 20 kHz interrupt and 1 kHz speed task around it. Refuses "
-                    "(exit 2) a design that the envelope scan finds unstable anywhere in its envelope (the "
-                    "[design] table of the schedule or config file, else omega 0.1-2 and Omega 0-1100 "
-                    "rad/s); the header records the verdict, the envelope and the worst point. A marginal "
-                    "design (every point stable, the slowest mode's time constant above "
-                    "mprc.marginal_time_constant_s) is exported with a warning and MARGINAL in the header.")
+        "C library mprc_control (core/): NAME.h holds mprc_servo_params (gains, sampling "
+        "periods, limits, MPRC gains, phase-schedule tables), each value commented with its "
+        "source; main.c shows the 20 kHz interrupt and 1 kHz speed task around it. Refuses "
+        "(exit 2) a design that the envelope scan finds unstable anywhere in its envelope (the "
+        "[design] table of the schedule or config file, else omega 0.1-2 and Omega 0-1100 "
+        "rad/s); the header records the verdict, the envelope and the worst point. A marginal "
+        "design (every point stable, the slowest mode's time constant above "
+        "mprc.marginal_time_constant_s) is exported with a warning and MARGINAL in the header.",
+    )
     add_config_args(p)
     add_schedule_arg(p)
-    p.add_argument("--name", default="mprc_design", help="file and symbol prefix: NAME.h, NAME_params "
-                   "(default mprc_design)")
+    p.add_argument(
+        "--name",
+        default="mprc_design",
+        help="file and symbol prefix: NAME.h, NAME_params (default mprc_design)",
+    )
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (created)")
-    p.add_argument("--controller", type=canonical_controller, choices=names("export-c"), default="mprc",
-                   help="the method exported (default mprc): " + help_text("export-c")
-                   + "; a method that reads the gimbal angle needs mprc_servo_set_angle before each speed step")
-    p.add_argument("--allow-unstable", action="store_true",
-                   help="export a design that is unstable somewhere in its envelope (the header says UNSTABLE)")
+    p.add_argument(
+        "--controller",
+        type=canonical_controller,
+        choices=names("export-c"),
+        default="mprc",
+        help="the method exported (default mprc): "
+        + help_text("export-c")
+        + "; a method that reads the gimbal angle needs mprc_servo_set_angle before each speed step",
+    )
+    p.add_argument(
+        "--allow-unstable",
+        action="store_true",
+        help="export a design that is unstable somewhere in its envelope (the header says UNSTABLE)",
+    )
     p.set_defaults(func=run)
 
 
@@ -39,9 +53,14 @@ def run(args) -> int:
 
     design = export_design(args)
     with Staging(args.out) as stage:  # both files appear together, or neither
-        staged = export_c(out_dir=stage.path, name=args.name, allow_unstable=args.allow_unstable,
-                          warn=lambda line: print(f"mprc export-c: warning: {line}", file=sys.stderr),
-                          method=args.controller, **design)
+        staged = export_c(
+            out_dir=stage.path,
+            name=args.name,
+            allow_unstable=args.allow_unstable,
+            warn=lambda line: print(f"mprc export-c: warning: {line}", file=sys.stderr),
+            method=args.controller,
+            **design,
+        )
         stage.commit()
     print("wrote " + ", ".join(str(stage.out_dir / p.name) for p in staged))
     return 0

@@ -9,16 +9,30 @@ from mprc.outputs import Staging
 
 def register(sub) -> None:
     p = sub.add_parser(
-        "reproduce", help="reproduce the paper's section 4 and write the report (the main job)",
+        "reproduce",
+        help="reproduce the paper's section 4 and write the report (the main job)",
         description="Run the paper's four cases on the built-in configuration (the paper's parameters, "
-                    "eps_Omega made safe for the 1 kHz loop, disturbances calibrated to the paper's PI "
-                    "results), the design analysis, and write report.html, summary.md and the figures.")
-    p.add_argument("--out", default="mprc-out/reproduce", metavar="DIR", help="output folder (default mprc-out/reproduce)")
-    p.add_argument("--quick", action="store_true", help="shorter runs (a smoke test; the tables are less settled)")
+        "eps_Omega made safe for the 1 kHz loop, disturbances calibrated to the paper's PI "
+        "results), the design analysis, and write report.html, summary.md and the figures.",
+    )
+    p.add_argument(
+        "--out",
+        default="mprc-out/reproduce",
+        metavar="DIR",
+        help="output folder (default mprc-out/reproduce)",
+    )
+    p.add_argument(
+        "--quick", action="store_true", help="shorter runs (a smoke test; the tables are less settled)"
+    )
     p.add_argument("--json", action="store_true", help="print the JSON summary to stdout")
-    p.add_argument("--workers", type=int, default=None, metavar="N",
-                   help="processes: the two longest checks run in worker processes meanwhile (default: all "
-                        "cores; 1: all in this process; the results are the same)")
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        metavar="N",
+        help="processes: the two longest checks run in worker processes meanwhile (default: all "
+        "cores; 1: all in this process; the results are the same)",
+    )
     p.set_defaults(func=run)
 
 
@@ -43,8 +57,12 @@ def run(args) -> int:
             amps = ", ".join(f"{w} rad/s: {a:.2e}" for w, a in row["harmonics"].items())
             print(f"case 2  {row['method']:8s} {row['rotor_rpm']:5d} rpm  {amps}")
         c4 = summary["case4"]
-        print(f"case 4  max tracking error: PI {c4['pi_max_error_rad_s']:.4f}, "
-              f"MPRC+PI {c4['mprc_max_error_rad_s']:.4f} rad/s (paper's experiment: 0.036, 0.007)")
-        print(f"report: {paths['html'].resolve()}  (and {paths['markdown']}, figures, summary.json) "
-              f"in {rep.seconds:.1f} s")
+        print(
+            f"case 4  max tracking error: PI {c4['pi_max_error_rad_s']:.4f}, "
+            f"MPRC+PI {c4['mprc_max_error_rad_s']:.4f} rad/s (paper's experiment: 0.036, 0.007)"
+        )
+        print(
+            f"report: {paths['html'].resolve()}  (and {paths['markdown']}, figures, summary.json) "
+            f"in {rep.seconds:.1f} s"
+        )
     return 0

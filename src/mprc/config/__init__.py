@@ -14,5 +14,18 @@ from mprc.config._presets import DEFAULT_PRESET, PRESETS, preset
 from mprc.config._schema import BY_NAME, SCHEMA
 from mprc.config._values import CELL, Config
 
-__all__ = ["ConfigError", "Field", "Row", "SCHEMA", "BY_NAME", "CELL", "Config", "PRESETS",
-           "DEFAULT_PRESET", "preset", "load_config", "save_config", "parse_overrides"]
+__all__ = [
+    "ConfigError",
+    "Field",
+    "Row",
+    "SCHEMA",
+    "BY_NAME",
+    "CELL",
+    "Config",
+    "PRESETS",
+    "DEFAULT_PRESET",
+    "preset",
+    "load_config",
+    "save_config",
+    "parse_overrides",
+]

@@ -11,6 +11,7 @@ from typing import Any
 
 from mprc.errors import InputError
 
+
 class ConfigError(InputError):
     """Invalid configuration: the message names the field, the value and the valid range."""
 
@@ -97,21 +98,33 @@ class Field:
     def _rows(self, value: Any) -> tuple["Row", ...]:
         """A table's rows, checked: each names its row as ``name[i]`` (counted from 1, as in the file)."""
         if isinstance(value, str):
-            raise ConfigError(f"{self.name} = {value!r} is invalid: expected [[{self.name}]] rows in a "
-                              f"config file, or one cell as --set '{self.name}[1].{self.columns[0].name}=...'")
+            raise ConfigError(
+                f"{self.name} = {value!r} is invalid: expected [[{self.name}]] rows in a "
+                f"config file, or one cell as --set '{self.name}[1].{self.columns[0].name}=...'"
+            )
         if isinstance(value, dict) or not isinstance(value, (list, tuple)):
-            raise ConfigError(f"{self.name} = {value!r} is invalid: expected a list of rows ([[{self.name}]] "
-                              f"tables) with keys {', '.join(c.name for c in self.columns)}")
+            raise ConfigError(
+                f"{self.name} = {value!r} is invalid: expected a list of rows ([[{self.name}]] "
+                f"tables) with keys {', '.join(c.name for c in self.columns)}"
+            )
         if len(value) > self.max_len:
-            header = "core/control/include/mprc/servo.h" if self.name == "resonator" else "core/sim/include/mprc/plant.h"
-            raise ConfigError(f"{self.name} has {len(value)} rows: expected at most {self.max_len} (the C "
-                              f"core's capacity, {header})")
+            header = (
+                "core/control/include/mprc/servo.h"
+                if self.name == "resonator"
+                else "core/sim/include/mprc/plant.h"
+            )
+            raise ConfigError(
+                f"{self.name} has {len(value)} rows: expected at most {self.max_len} (the C "
+                f"core's capacity, {header})"
+            )
         names = [col.name for col in self.columns]
         rows, seen = [], {}
         for i, row in enumerate(value, start=1):
             where = f"{self.name}[{i}]"
             if not isinstance(row, dict):
-                raise ConfigError(f"{where} = {row!r} is invalid: expected a row with keys {', '.join(names)}")
+                raise ConfigError(
+                    f"{where} = {row!r} is invalid: expected a row with keys {', '.join(names)}"
+                )
             for k in row:
                 if k not in names:
                     raise ConfigError(f"{where}.{k} is unknown: expected keys {', '.join(names)}")
@@ -128,15 +141,18 @@ class Field:
                 try:
                     checked[col.name] = col.check(row[col.name])
                 except ConfigError:
-                    raise ConfigError(f"{where}.{col.name} = {row[col.name]!r} is invalid: expected "
-                                      f"{col.range_text()}") from None
+                    raise ConfigError(
+                        f"{where}.{col.name} = {row[col.name]!r} is invalid: expected {col.range_text()}"
+                    ) from None
             keys = (self.key,) if isinstance(self.key, str) else self.key
             k = tuple(checked[c] for c in keys) if len(keys) > 1 else checked[keys[0]]
             if k in seen:
                 what = " and ".join(keys)
                 hint = "add the amplitudes" if len(keys) == 1 else "one resonator per loop, angle and order"
-                raise ConfigError(f"{where} repeats {self.name}[{seen[k]}]: {what} = {k!r} is invalid "
-                                  f"(expected one row per {what}; {hint})")
+                raise ConfigError(
+                    f"{where} repeats {self.name}[{seen[k]}]: {what} = {k!r} is invalid "
+                    f"(expected one row per {what}; {hint})"
+                )
             seen[k] = i
             rows.append(Row(checked))
         return tuple(rows)
@@ -179,7 +195,11 @@ def _default_text(col: Field) -> str:
         return " (optional)"
     if col.default is None:
         return ""
-    return f" (default {col.default:g})" if isinstance(col.default, (int, float)) else f" (default {col.default})"
+    return (
+        f" (default {col.default:g})"
+        if isinstance(col.default, (int, float))
+        else f" (default {col.default})"
+    )
 
 
 def table_field(name, default, doc, columns, key, max_len):

@@ -15,6 +15,7 @@ from mprc.config._values import Config
 from mprc.config.toml_io import read_toml
 from mprc.outputs import write_text_atomic
 
+
 def load_config(path: str | Path, base: Config | None = None) -> Config:
     """Read a TOML file of ``[section] symbol_unit = value`` tables and ``[[name]]`` rows over ``base``
     (default: the ``DEFAULT_PRESET``). A table given replaces the base's rows as a whole."""
@@ -42,8 +43,10 @@ def save_config(config: Config, path: str | Path) -> None:
     for key, value in config.as_dict().items():
         if BY_NAME[key].kind == "table":  # [[key]] rows at the end; `key = []` at the top when none
             if value:
-                rows += [f"\n[[{key}]]\n" + tomli_w.dumps({k: v for k, v in row.items() if v is not None})
-                         for row in value]  # an optional column left out is left out
+                rows += [
+                    f"\n[[{key}]]\n" + tomli_w.dumps({k: v for k, v in row.items() if v is not None})
+                    for row in value
+                ]  # an optional column left out is left out
             else:
                 empty[key] = []
             continue
@@ -62,5 +65,3 @@ def parse_overrides(items: list[str], option: str = "--set") -> dict[str, Any]:
             raise ConfigError(f"{option} {item!r} is invalid: expected KEY=VALUE")
         out[key.strip()] = value.strip()
     return out
-
-

@@ -36,7 +36,9 @@ PRESETS: dict[str, dict[str, Any]] = {
     # 60 omega), and a bank for them: speed resonators at 30 and 60 omega and at Omega, current
     # resonators at the 6th and 12th electrical orders, every phase from the automatic synthesis
     "gimbal-12s10p": {
-        "motor.pole_pairs": 5, "motor.slots": 12, "mprc.eps_Omega": 0.2,
+        "motor.pole_pairs": 5,
+        "motor.slots": 12,
+        "mprc.eps_Omega": 0.2,
         "resonator": [
             {"loop": "current", "angle": "electrical", "order": 6, "schedule": "auto"},
             {"loop": "current", "angle": "electrical", "order": 12, "schedule": "auto"},

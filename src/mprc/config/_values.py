@@ -11,8 +11,15 @@ from typing import Any
 from mprc.config._field import ConfigError, Row
 from mprc.config._schema import BY_NAME, SCHEMA
 from mprc.config.bank import bank
-from mprc.config.capacities import (ESO_HARMONICS_MAX, ESO_ORDER_MAX, FF_BINS_MAX, FF_BINS_MIN, RC_BINS_MAX,
-                                    RC_BINS_MIN)
+from mprc.config.capacities import (
+    ESO_HARMONICS_MAX,
+    ESO_ORDER_MAX,
+    FF_BINS_MAX,
+    FF_BINS_MIN,
+    RC_BINS_MAX,
+    RC_BINS_MIN,
+)
+
 
 class Config:
     """A validated set of parameter values, keyed by dotted field name.
@@ -66,7 +73,9 @@ class Config:
     def n_cogging(self) -> int:
         """Nco, cogging periods per mechanical turn: ``disturbance.cogging_order``, or when that is 0
         lcm(2p, slots)."""
-        return self["disturbance.cogging_order"] or math.lcm(2 * self["motor.pole_pairs"], self["motor.slots"])
+        return self["disturbance.cogging_order"] or math.lcm(
+            2 * self["motor.pole_pairs"], self["motor.slots"]
+        )
 
     @property
     def rotor_torques(self) -> tuple[Row, ...]:
@@ -74,8 +83,14 @@ class Config:
         ``T_Nm``, ``phase_rad`` (the torque is ``-(JrAr Omega^2 + T) sin(order phi_r + phase)``): first
         the unbalance of eq. (4) from ``rotor.JrAr_kgm2`` and ``rotor.phase_rad``, then the
         ``rotor_torque`` rows. Switched off with ``disturbance.gyro`` this is still the list."""
-        first = Row({"order": 1, "JrAr_kgm2": self["rotor.JrAr_kgm2"], "T_Nm": 0.0,
-                     "phase_rad": self["rotor.phase_rad"]})
+        first = Row(
+            {
+                "order": 1,
+                "JrAr_kgm2": self["rotor.JrAr_kgm2"],
+                "T_Nm": 0.0,
+                "phase_rad": self["rotor.phase_rad"],
+            }
+        )
         return (first,) + tuple(self["rotor_torque"])
 
     def disturbance_orders(self) -> tuple[list[int], list[int]]:
@@ -115,49 +130,67 @@ class Config:
         if abs(ratio - round(ratio)) > 1e-9 * ratio or round(ratio) < 1:
             raise ConfigError(
                 f"sampling.f_speed_Hz = {f_v:g} is invalid: expected a number that divides "
-                f"sampling.f_current_Hz = {f_i:g} (e.g. {f_i / 20:g})")
+                f"sampling.f_current_Hz = {f_i:g} (e.g. {f_i / 20:g})"
+            )
         tau_e = min(self["motor.L_d_H"], self["motor.L_q_H"]) / self["motor.R_s_ohm"]
         step = self.T_current_s / self["sampling.rk4_substeps"]
         if step > tau_e:  # RK4 is accurate for h/tau well below 1 and unstable above 2.8
             raise ConfigError(
                 f"sampling.f_current_Hz = {f_i:g} with sampling.rk4_substeps = {self['sampling.rk4_substeps']} "
                 f"is invalid: the plant step {step:.3g} s must not exceed the electrical time constant "
-                f"L/R = {tau_e:.3g} s (raise sampling.rk4_substeps to at least {math.ceil(self.T_current_s / tau_e)})")
+                f"L/R = {tau_e:.3g} s (raise sampling.rk4_substeps to at least {math.ceil(self.T_current_s / tau_e)})"
+            )
         if self["sampling.speed_delay_ticks"] > self.speed_divider:
             raise ConfigError(
                 f"sampling.speed_delay_ticks = {self['sampling.speed_delay_ticks']} is invalid: "
-                f"expected an integer in [0, {self.speed_divider}] (one speed period)")
+                f"expected an integer in [0, {self.speed_divider}] (one speed period)"
+            )
         n_ff = len(self["ff.table_A"])
         if n_ff and (n_ff < FF_BINS_MIN or n_ff & (n_ff - 1)):
-            raise ConfigError(f"ff.table_A has {n_ff} entries: expected a power of two in "
-                              f"[{FF_BINS_MIN}, {FF_BINS_MAX}] (or none)")
+            raise ConfigError(
+                f"ff.table_A has {n_ff} entries: expected a power of two in "
+                f"[{FF_BINS_MIN}, {FF_BINS_MAX}] (or none)"
+            )
         orders = [(key, v) for key in ("eso.mechanical_orders", "eso.external_orders") for v in self[key]]
         for key, v in orders:
             if v != int(v):
-                raise ConfigError(f"{key} = {self[key]} is invalid: expected integer orders in [1, {ESO_ORDER_MAX}]")
+                raise ConfigError(
+                    f"{key} = {self[key]} is invalid: expected integer orders in [1, {ESO_ORDER_MAX}]"
+                )
         if len(orders) > ESO_HARMONICS_MAX:
-            raise ConfigError(f"eso.mechanical_orders and eso.external_orders hold {len(orders)} orders: expected at "
-                              f"most {ESO_HARMONICS_MAX} in all (the C core's capacity, core/control/include/mprc/eso.h)")
+            raise ConfigError(
+                f"eso.mechanical_orders and eso.external_orders hold {len(orders)} orders: expected at "
+                f"most {ESO_HARMONICS_MAX} in all (the C core's capacity, core/control/include/mprc/eso.h)"
+            )
         if self["eso.harmonics"] == "orders" and not orders:
-            raise ConfigError("eso.harmonics = 'orders' is invalid with eso.mechanical_orders = [] and "
-                              "eso.external_orders = []: expected at least one order (or eso.harmonics = none)")
+            raise ConfigError(
+                "eso.harmonics = 'orders' is invalid with eso.mechanical_orders = [] and "
+                "eso.external_orders = []: expected at least one order (or eso.harmonics = none)"
+            )
         for key in ("rc.bins", "rc.rotor_bins"):
             n = self[key]
             if n & (n - 1):
-                raise ConfigError(f"{key} = {n} is invalid: expected a power of two in [{RC_BINS_MIN}, {RC_BINS_MAX}] "
-                                  f"({RC_BINS_MIN}, {2 * RC_BINS_MIN}, ..., {RC_BINS_MAX})")
+                raise ConfigError(
+                    f"{key} = {n} is invalid: expected a power of two in [{RC_BINS_MIN}, {RC_BINS_MAX}] "
+                    f"({RC_BINS_MIN}, {2 * RC_BINS_MIN}, ..., {RC_BINS_MAX})"
+                )
         if self["mprc.fade_high_rad_s"] <= self["mprc.fade_low_rad_s"]:
             raise ConfigError(
                 f"mprc.fade_high_rad_s = {self['mprc.fade_high_rad_s']:g} is invalid: expected a number "
-                f"above mprc.fade_low_rad_s = {self['mprc.fade_low_rad_s']:g}")
+                f"above mprc.fade_low_rad_s = {self['mprc.fade_low_rad_s']:g}"
+            )
         p = self["motor.pole_pairs"]
         for i, d in enumerate(bank(self), start=1):
             if d.low_speed != "none" and d.fade_high_rad_s <= d.fade_low_rad_s:
-                raise ConfigError(f"resonator[{i}].fade_high_rad_s = {d.fade_high_rad_s:g} is invalid: expected "
-                                  f"a number above its fade_low_rad_s = {d.fade_low_rad_s:g}")
+                raise ConfigError(
+                    f"resonator[{i}].fade_high_rad_s = {d.fade_high_rad_s:g} is invalid: expected "
+                    f"a number above its fade_low_rad_s = {d.fade_low_rad_s:g}"
+                )
             if d.multiple(p) > 1_000_000:
-                raise ConfigError(f"resonator[{i}].order = {d.order} is invalid: with motor.pole_pairs = {p} its "
-                                  f"electrical order is {d.multiple(p)} times the gimbal speed, expected at most 1e6")
+                raise ConfigError(
+                    f"resonator[{i}].order = {d.order} is invalid: with motor.pole_pairs = {p} its "
+                    f"electrical order is {d.multiple(p)} times the gimbal speed, expected at most 1e6"
+                )
 
 
 #: ``name[i].column`` of a table cell (``--set flux[1].psi_d_Wb=1e-3``), rows counted from 1
@@ -176,9 +209,11 @@ def _set_cells(merged: dict[str, Any], cells: dict[str, tuple[str, int, str, Any
         if not 1 <= index <= last:
             allowed = [f"the existing row{f's 1 to {n}' if n > 1 else ' 1'}"] if n else []
             allowed += [f"{n + 1} for a new row at the end"] if n < capacity else []
-            raise ConfigError(f"{key} = {value!r} is invalid: {name} has {n} row{'s' * (n != 1)}, expected a row "
-                              f"from 1 to {last} ({', or '.join(allowed)}; rows are counted from 1, at most "
-                              f"{capacity}: the C core's capacity)")
+            raise ConfigError(
+                f"{key} = {value!r} is invalid: {name} has {n} row{'s' * (n != 1)}, expected a row "
+                f"from 1 to {last} ({', or '.join(allowed)}; rows are counted from 1, at most "
+                f"{capacity}: the C core's capacity)"
+            )
         if index == len(rows) + 1:
             rows.append({})
         rows[index - 1][column] = value
@@ -195,8 +230,10 @@ def _unknown(key: str) -> str:
         column = key.split(".", 1)[1] if "." in key else field.columns[0].name
         if column not in (c.name for c in field.columns):
             column = field.columns[0].name
-        return (f"unknown configuration key {key!r}: {section} is a list of [[{section}]] rows with keys "
-                f"{', '.join(c.name for c in field.columns)} (one cell: {section}[1].{column})")
+        return (
+            f"unknown configuration key {key!r}: {section} is a list of [[{section}]] rows with keys "
+            f"{', '.join(c.name for c in field.columns)} (one cell: {section}[1].{column})"
+        )
     keys = [f.name for f in SCHEMA if f.name.split(".")[0] == section and f.kind != "table"]
     close = difflib.get_close_matches(key, keys or BY_NAME, n=1, cutoff=0.8)
     guess = f" (did you mean {close[0]!r}?)" if close else ""
@@ -204,6 +241,8 @@ def _unknown(key: str) -> str:
         return f"unknown configuration key {key!r}{guess}: expected one of {', '.join(keys)}"
     sections = dict.fromkeys(f.name.split(".")[0] for f in SCHEMA if f.kind != "table")
     tables = [f.name for f in SCHEMA if f.kind == "table"]
-    return (f"unknown configuration key {key!r}{guess}: expected section.key of a section "
-            f"{', '.join(sections)}, or a cell name[i].column of a table {', '.join(tables)} "
-            f"(`mprc params` lists every key)")
+    return (
+        f"unknown configuration key {key!r}{guess}: expected section.key of a section "
+        f"{', '.join(sections)}, or a cell name[i].column of a table {', '.join(tables)} "
+        f"(`mprc params` lists every key)"
+    )

@@ -18,8 +18,21 @@ from dataclasses import dataclass
 
 from mprc.config.capacities import CAPACITIES
 
-__all__ = ["LOOPS", "ANGLES", "LOW_SPEED", "AXES", "RES_MAX", "ResonatorDef", "PAPER_BANK", "bank",
-           "parse_name", "names", "by_name", "default_low_speed", "default_gain"]
+__all__ = [
+    "LOOPS",
+    "ANGLES",
+    "LOW_SPEED",
+    "AXES",
+    "RES_MAX",
+    "ResonatorDef",
+    "PAPER_BANK",
+    "bank",
+    "parse_name",
+    "names",
+    "by_name",
+    "default_low_speed",
+    "default_gain",
+]
 
 #: the C enums mprc_loop, mprc_angle and mprc_low_speed (mprc/enums.h), in their order
 LOOPS = ("current", "speed")
@@ -147,7 +160,9 @@ def bank(cfg) -> tuple[ResonatorDef, ...]:
         low = row["low_speed"] if row["low_speed"] != "auto" else default_low_speed(loop, angle)
         lo = row["fade_low_rad_s"] if row["fade_low_rad_s"] is not None else cfg["mprc.fade_low_rad_s"]
         hi = row["fade_high_rad_s"] if row["fade_high_rad_s"] is not None else cfg["mprc.fade_high_rad_s"]
-        out.append(ResonatorDef(loop, angle, row["order"], float(gain), row["schedule"], row["axes"], low, lo, hi))
+        out.append(
+            ResonatorDef(loop, angle, row["order"], float(gain), row["schedule"], row["axes"], low, lo, hi)
+        )
     cfg._bank = tuple(out)
     return cfg._bank
 
@@ -166,6 +181,12 @@ def parse_name(name: str) -> tuple[str, str, int] | None:
     """(loop, angle, order) of a derived name such as ``speed_mech_60``; None if it is not one."""
     parts = name.split("_")
     long = {v: k for k, v in _SHORT.items()}
-    if len(parts) != 3 or parts[0] not in LOOPS or parts[1] not in long or not parts[2].isdigit() or int(parts[2]) < 1:
+    if (
+        len(parts) != 3
+        or parts[0] not in LOOPS
+        or parts[1] not in long
+        or not parts[2].isdigit()
+        or int(parts[2]) < 1
+    ):
         return None
     return parts[0], long[parts[1]], int(parts[2])

@@ -8,12 +8,33 @@ The bank's enums and its capacity (``RES_MAX``) are declared with the bank, `mpr
 
 from mprc.core_tables import tables
 
-__all__ = ["COGGING_MAX", "FLUX_MAX", "LOAD_MAX", "ROTOR_TORQUE_MAX", "RC_MAX", "RC_BINS_MAX", "FF_BINS_MAX",
-           "ESO_HARMONICS_MAX", "SCHEDULE_MAX", "RC_BINS_MIN", "RC_GAIN_MAX", "RC_LEAD_MAX", "RC_ORDER_MAX",
-           "FF_BINS_MIN", "FF_ORDER_MAX", "ESO_ORDER_MAX", "PI_FORMS", "SPEED_CHAINS", "CAPACITIES", "LIMITS"]
+__all__ = [
+    "COGGING_MAX",
+    "FLUX_MAX",
+    "LOAD_MAX",
+    "ROTOR_TORQUE_MAX",
+    "RC_MAX",
+    "RC_BINS_MAX",
+    "FF_BINS_MAX",
+    "ESO_HARMONICS_MAX",
+    "SCHEDULE_MAX",
+    "RC_BINS_MIN",
+    "RC_GAIN_MAX",
+    "RC_LEAD_MAX",
+    "RC_ORDER_MAX",
+    "FF_BINS_MIN",
+    "FF_ORDER_MAX",
+    "ESO_ORDER_MAX",
+    "PI_FORMS",
+    "SPEED_CHAINS",
+    "CAPACITIES",
+    "LIMITS",
+]
 
 #: MPRC_*_MAX (the headers' capacities, a build may set its own) by C name
-CAPACITIES = {name: value for name, value in tables("double").constants["capacity"].items() if name != "MPRC_N_CH"}
+CAPACITIES = {
+    name: value for name, value in tables("double").constants["capacity"].items() if name != "MPRC_N_CH"
+}
 #: the limits of parameters the controllers refuse beyond (MPRC_RC_LEAD_MAX, ...) by C name
 LIMITS = dict(tables("double").constants["limit"])
 

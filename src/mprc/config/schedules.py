@@ -13,8 +13,16 @@ from mprc.errors import InputError
 from mprc.outputs import write_text_atomic
 from mprc.config.toml_io import read_toml
 
-__all__ = ["Schedule", "paper_schedule", "load_schedules", "save_schedules", "DesignRecord",
-           "load_design_record", "GIMBAL_RANGE_RAD_S", "ROTOR_RANGE_RAD_S"]
+__all__ = [
+    "Schedule",
+    "paper_schedule",
+    "load_schedules",
+    "save_schedules",
+    "DesignRecord",
+    "load_design_record",
+    "GIMBAL_RANGE_RAD_S",
+    "ROTOR_RANGE_RAD_S",
+]
 
 #: gimbal speed range |omega| of a design [rad/s]: the gimbal resonators fade out below 0.1 rad/s
 GIMBAL_RANGE_RAD_S = (0.1, 2.0)
@@ -50,9 +58,12 @@ class Schedule:
         if f.ndim != 1 or f.size == 0 or f.size != len(self.theta_rad):
             raise ValueError(
                 f"Schedule needs as many frequencies as angles, at least one: got "
-                f"{f.size} frequencies and {len(self.theta_rad)} angles")
+                f"{f.size} frequencies and {len(self.theta_rad)} angles"
+            )
         if np.any(np.diff(f) <= 0) or not np.all(np.isfinite(f)):
-            raise ValueError(f"Schedule frequencies must be finite and strictly increasing: {self.frequency_rad_s}")
+            raise ValueError(
+                f"Schedule frequencies must be finite and strictly increasing: {self.frequency_rad_s}"
+            )
 
     def theta(self, w_rad_s):
         """Phase-shift angle at resonant frequency ``w_rad_s``.
@@ -84,9 +95,9 @@ _HALF_PI = math.pi / 2
 # the speed loop in gimbal speed omega, eq. (36) in rotor speed Omega. Below 0.1 rad/s the paper
 # switches the gimbal-speed resonators off; a Schedule only gives their phase, so the tables start
 # at 0 and the switch-off is the simulator's fade.
-_PAPER_CURRENT = ((0.0, 6.5), (-_HALF_PI, 0.0))                        # eq. (34), in omega
-_PAPER_SPEED = ((0.0, 6.3), (-_HALF_PI, 0.0))                          # eq. (35), in omega
-_PAPER_EXTERNAL = ((0.0, 382.0, 910.0), (-_HALF_PI, 0.0, _HALF_PI))    # eq. (36), in Omega
+_PAPER_CURRENT = ((0.0, 6.5), (-_HALF_PI, 0.0))  # eq. (34), in omega
+_PAPER_SPEED = ((0.0, 6.3), (-_HALF_PI, 0.0))  # eq. (35), in omega
+_PAPER_EXTERNAL = ((0.0, 382.0, 910.0), (-_HALF_PI, 0.0, _HALF_PI))  # eq. (36), in Omega
 
 
 def paper_schedule(resonator: ResonatorDef | str, pole_pairs: int = 10) -> Schedule:
@@ -116,8 +127,10 @@ def paper_schedule(resonator: ResonatorDef | str, pole_pairs: int = 10) -> Sched
     if isinstance(resonator, str):
         parsed = parse_name(resonator)
         if parsed is None:
-            raise ValueError(f"resonator {resonator!r} is unknown: expected a name <loop>_<elec|mech|ext>_<order> "
-                             f"such as current_elec_6 or speed_ext_1")
+            raise ValueError(
+                f"resonator {resonator!r} is unknown: expected a name <loop>_<elec|mech|ext>_<order> "
+                f"such as current_elec_6 or speed_ext_1"
+            )
         resonator = ResonatorDef(*parsed, gain=0.0)
     if resonator.external:
         speeds, angles = _PAPER_EXTERNAL
@@ -146,17 +159,25 @@ def load_schedules(path, cfg) -> dict[str, Schedule]:
     keys = {"frequency_rad_s", "theta_rad", "interpolate"}
     for name, table in tables.items():
         if name not in named and name not in {d.name for d in defs}:
-            raise InputError(f"{where}: [schedules.{name}] is for no resonator: expected one of "
-                             f"{', '.join(d.name for d in defs)}"
-                             + (f" or a row's schedule name ({', '.join(sorted(named))})" if named else ""))
+            raise InputError(
+                f"{where}: [schedules.{name}] is for no resonator: expected one of "
+                f"{', '.join(d.name for d in defs)}"
+                + (f" or a row's schedule name ({', '.join(sorted(named))})" if named else "")
+            )
         section = f"{where}: [schedules.{name}]"
         if set(table) - keys or not {"frequency_rad_s", "theta_rad"} <= set(table):
-            raise InputError(f"{section} has keys {sorted(table)}: expected frequency_rad_s, theta_rad and "
-                             f"optionally interpolate")
+            raise InputError(
+                f"{section} has keys {sorted(table)}: expected frequency_rad_s, theta_rad and "
+                f"optionally interpolate"
+            )
         if not isinstance(table.get("interpolate", False), bool):
-            raise InputError(f"{section}: interpolate = {table['interpolate']!r} is invalid: expected true or false")
+            raise InputError(
+                f"{section}: interpolate = {table['interpolate']!r} is invalid: expected true or false"
+            )
         try:
-            out[name] = Schedule(table["frequency_rad_s"], table["theta_rad"], table.get("interpolate", False))
+            out[name] = Schedule(
+                table["frequency_rad_s"], table["theta_rad"], table.get("interpolate", False)
+            )
         except (TypeError, ValueError) as exc:
             raise InputError(f"{section} is invalid: {exc}") from None
     return out
@@ -189,9 +210,13 @@ class DesignRecord:
 
     def as_dict(self) -> dict:
         """The ``[design]`` table (and ``mprc design --json``'s ``envelope``)."""
-        return {"omega_range_rad_s": list(self.omega_range_rad_s), "rotor_range_rad_s": list(self.rotor_range_rad_s),
-                "stable": self.stable, "worst_spectral_radius": self.worst_spectral_radius,
-                "saturates": self.saturates}
+        return {
+            "omega_range_rad_s": list(self.omega_range_rad_s),
+            "rotor_range_rad_s": list(self.rotor_range_rad_s),
+            "stable": self.stable,
+            "worst_spectral_radius": self.worst_spectral_radius,
+            "saturates": self.saturates,
+        }
 
 
 def load_design_record(path) -> DesignRecord | None:
@@ -200,27 +225,45 @@ def load_design_record(path) -> DesignRecord | None:
     table = read_toml(path, "schedule").get("design")
     if table is None:
         return None
-    kinds = {"omega_range_rad_s": "positive range", "rotor_range_rad_s": "range", "stable": bool,
-             "worst_spectral_radius": float, "saturates": bool}
+    kinds = {
+        "omega_range_rad_s": "positive range",
+        "rotor_range_rad_s": "range",
+        "stable": bool,
+        "worst_spectral_radius": float,
+        "saturates": bool,
+    }
     if not isinstance(table, dict) or set(table) != set(kinds):
         keys = sorted(table) if isinstance(table, dict) else table
         raise InputError(f"{where} has keys {keys}: expected {', '.join(kinds)}")
     for key, kind in kinds.items():
         value = table[key]
         if kind in ("range", "positive range"):  # the gimbal speeds are spaced geometrically: above 0
-            ok = (isinstance(value, list) and len(value) == 2 and all(_is_number(v) for v in value)
-                  and 0 <= value[0] <= value[1] and (value[0] > 0 or kind == "range"))
+            ok = (
+                isinstance(value, list)
+                and len(value) == 2
+                and all(_is_number(v) for v in value)
+                and 0 <= value[0] <= value[1]
+                and (value[0] > 0 or kind == "range")
+            )
         elif kind is float:
             ok = _is_number(value) and value >= 0
         else:
             ok = isinstance(value, bool)
         if not ok:
-            expected = {"range": "[low, high] with 0 <= low <= high", "positive range": "[low, high] with "
-                        "0 < low <= high", float: "a finite number >= 0", bool: "true or false"}[kind]
+            expected = {
+                "range": "[low, high] with 0 <= low <= high",
+                "positive range": "[low, high] with 0 < low <= high",
+                float: "a finite number >= 0",
+                bool: "true or false",
+            }[kind]
             raise InputError(f"{where}: {key} = {value!r} is invalid: expected {expected}")
-    return DesignRecord((float(table["omega_range_rad_s"][0]), float(table["omega_range_rad_s"][1])),
-                        (float(table["rotor_range_rad_s"][0]), float(table["rotor_range_rad_s"][1])),
-                        table["stable"], float(table["worst_spectral_radius"]), table["saturates"])
+    return DesignRecord(
+        (float(table["omega_range_rad_s"][0]), float(table["omega_range_rad_s"][1])),
+        (float(table["rotor_range_rad_s"][0]), float(table["rotor_range_rad_s"][1])),
+        table["stable"],
+        float(table["worst_spectral_radius"]),
+        table["saturates"],
+    )
 
 
 def _is_number(value) -> bool:
@@ -230,7 +273,13 @@ def _is_number(value) -> bool:
 def save_schedules(schedules: dict[str, Schedule], path, record: DesignRecord | None = None) -> None:
     """Write ``schedules`` as ``[schedules.<name>]`` tables (the format of ``load_schedules``) and,
     given, the ``record`` of their design as the ``[design]`` table (`load_design_record`)."""
-    tables = {name: {"frequency_rad_s": list(s.frequency_rad_s), "theta_rad": list(s.theta_rad),
-                     "interpolate": s.interpolate} for name, s in schedules.items()}
+    tables = {
+        name: {
+            "frequency_rad_s": list(s.frequency_rad_s),
+            "theta_rad": list(s.theta_rad),
+            "interpolate": s.interpolate,
+        }
+        for name, s in schedules.items()
+    }
     data = {"schedules": tables} | ({"design": record.as_dict()} if record is not None else {})
     write_text_atomic(path, tomli_w.dumps(data))

@@ -13,8 +13,17 @@ from mprc.controllers.methods import method as registered
 from mprc.controllers.params import EsoParams, FfDef, RcDef, ServoParams
 from mprc.controllers.schedule_choice import method_schedules, resolve_schedules
 
-__all__ = ["controller_params", "v_max_V", "rc_defs", "ff_def", "eso_b0", "eso_harmonics", "eso_harmonic_bandwidth",
-           "eso_params", "eso_speed_gains"]
+__all__ = [
+    "controller_params",
+    "v_max_V",
+    "rc_defs",
+    "ff_def",
+    "eso_b0",
+    "eso_harmonics",
+    "eso_harmonic_bandwidth",
+    "eso_params",
+    "eso_speed_gains",
+]
 
 
 def rc_defs(cfg: Config) -> tuple[RcDef, ...]:
@@ -24,11 +33,22 @@ def rc_defs(cfg: Config) -> tuple[RcDef, ...]:
     which = cfg["rc.angle"]
     rows = []
     if which in ("mechanical", "both"):
-        rows.append(RcDef("mechanical", cfg["rc.order"] or int(cfg.n_cogging), cfg["rc.bins"], cfg["rc.gain"],
-                          cfg["rc.q"], cfg["rc.lead_samples"]))
+        rows.append(
+            RcDef(
+                "mechanical",
+                cfg["rc.order"] or int(cfg.n_cogging),
+                cfg["rc.bins"],
+                cfg["rc.gain"],
+                cfg["rc.q"],
+                cfg["rc.lead_samples"],
+            )
+        )
     if which in ("external", "both"):
-        rows.append(RcDef("external", 1, cfg["rc.rotor_bins"], cfg["rc.gain"], cfg["rc.q"],
-                          cfg["rc.rotor_lead_samples"]))
+        rows.append(
+            RcDef(
+                "external", 1, cfg["rc.rotor_bins"], cfg["rc.gain"], cfg["rc.q"], cfg["rc.rotor_lead_samples"]
+            )
+        )
     return tuple(rows)
 
 
@@ -37,8 +57,10 @@ def ff_def(cfg: Config) -> FfDef:
     (0: the cogging order Nco); ConfigError when it is empty (`mprc calibrate` writes it)."""
     table = tuple(float(v) for v in cfg["ff.table_A"])
     if not table:
-        raise ConfigError("ff.table_A = [] is invalid: expected the table of a calibration (mprc calibrate "
-                          "--save FILE, then --config FILE)")
+        raise ConfigError(
+            "ff.table_A = [] is invalid: expected the table of a calibration (mprc calibrate "
+            "--save FILE, then --config FILE)"
+        )
     return FfDef(cfg["ff.order"] or int(cfg.n_cogging), table)
 
 
@@ -61,8 +83,9 @@ def eso_harmonics(cfg: Config) -> tuple[tuple[str, int], ...]:
     if which == "none":
         return ()
     if which == "orders":
-        return (tuple(("mechanical", int(v)) for v in cfg["eso.mechanical_orders"])
-                + tuple(("external", int(v)) for v in cfg["eso.external_orders"]))
+        return tuple(("mechanical", int(v)) for v in cfg["eso.mechanical_orders"]) + tuple(
+            ("external", int(v)) for v in cfg["eso.external_orders"]
+        )
     out = []
     for d in bank(cfg):
         if d.loop == "speed":
@@ -70,9 +93,11 @@ def eso_harmonics(cfg: Config) -> tuple[tuple[str, int], ...]:
             if h not in out:
                 out.append(h)
     if len(out) > ESO_HARMONICS_MAX:
-        raise ConfigError(f"eso.harmonics = 'bank' is invalid: the bank has {len(out)} speed-loop frequencies, "
-                          f"expected at most {ESO_HARMONICS_MAX} (the C core's capacity; eso.harmonics = orders "
-                          f"chooses them)")
+        raise ConfigError(
+            f"eso.harmonics = 'bank' is invalid: the bank has {len(out)} speed-loop frequencies, "
+            f"expected at most {ESO_HARMONICS_MAX} (the C core's capacity; eso.harmonics = orders "
+            f"chooses them)"
+        )
     return tuple(out)
 
 
@@ -92,8 +117,15 @@ def eso_params(cfg: Config) -> EsoParams:
     """The observer of ``cfg`` (`mprc.controllers.params.EsoParams`): w_o, b0 = K_T / J, the ADRC gain w_c / b0
     (0 with ``eso.controller_bandwidth_rad_s`` = 0: beside the PI), the harmonics (`eso_harmonics`)."""
     b0 = eso_b0(cfg)
-    return EsoParams(1, cfg["eso.bandwidth_rad_s"], b0, cfg["eso.controller_bandwidth_rad_s"] / b0, eso_harmonics(cfg),
-                     eso_harmonic_bandwidth(cfg), cfg["eso.harmonic_min_rad_s"])
+    return EsoParams(
+        1,
+        cfg["eso.bandwidth_rad_s"],
+        b0,
+        cfg["eso.controller_bandwidth_rad_s"] / b0,
+        eso_harmonics(cfg),
+        eso_harmonic_bandwidth(cfg),
+        cfg["eso.harmonic_min_rad_s"],
+    )
 
 
 def eso_speed_gains(cfg: Config) -> tuple[float, float]:
@@ -106,7 +138,9 @@ def eso_speed_gains(cfg: Config) -> tuple[float, float]:
     return cfg["speed.K_p_As_per_rad"], cfg["speed.K_i_A_per_rad"]
 
 
-def controller_params(cfg: Config, schedules: dict[str, Schedule] | None = None, method: str = "mprc") -> ServoParams:
+def controller_params(
+    cfg: Config, schedules: dict[str, Schedule] | None = None, method: str = "mprc"
+) -> ServoParams:
     """The servo controller's parameters (gains, limits, the resonator bank and its schedules) from ``cfg``;
     ``schedules`` as `mprc.controllers.schedule_choice.resolve_schedules` takes them (an ``auto`` row's
     among them: `mprc.analysis.schedule_resolution.resolve_schedules`). ``method`` (a method of the registry,
@@ -117,13 +151,21 @@ def controller_params(cfg: Config, schedules: dict[str, Schedule] | None = None,
     m = registered(method)
     with_bank = m.uses_bank
     base = ServoParams(
-        ts_current_s=cfg.T_current_s, ts_speed_s=cfg.T_speed_s,
-        kp_current_V_per_A=cfg["current.K_p_V_per_A"], ki_current_V_per_As=cfg["current.K_i_V_per_As"],
-        kp_speed_As_per_rad=cfg["speed.K_p_As_per_rad"], ki_speed_A_per_rad=cfg["speed.K_i_A_per_rad"],
-        v_max_V=v_max_V(cfg), iq_max_A=cfg["speed.i_q_max_A"], pole_pairs=float(cfg["motor.pole_pairs"]),
-        hold_decay_s=cfg["mprc.hold_decay_s"], resonators=bank(cfg) if with_bank else (),
+        ts_current_s=cfg.T_current_s,
+        ts_speed_s=cfg.T_speed_s,
+        kp_current_V_per_A=cfg["current.K_p_V_per_A"],
+        ki_current_V_per_As=cfg["current.K_i_V_per_As"],
+        kp_speed_As_per_rad=cfg["speed.K_p_As_per_rad"],
+        ki_speed_A_per_rad=cfg["speed.K_i_A_per_rad"],
+        v_max_V=v_max_V(cfg),
+        iq_max_A=cfg["speed.i_q_max_A"],
+        pole_pairs=float(cfg["motor.pole_pairs"]),
+        hold_decay_s=cfg["mprc.hold_decay_s"],
+        resonators=bank(cfg) if with_bank else (),
         schedules=resolve_schedules(cfg, method_schedules(cfg, m, schedules)) if with_bank else {},
-        current_form=cfg["current.form"], speed_form=cfg["speed.form"])
+        current_form=cfg["current.form"],
+        speed_form=cfg["speed.form"],
+    )
     parts = {}
     if "ff" in m.parts:
         parts["ff"] = ff_def(cfg)

@@ -7,9 +7,21 @@ from dataclasses import dataclass
 
 from mprc.errors import InputError
 
-__all__ = ["Method", "REGISTRY", "METHODS", "CONTROLLERS", "ALIASES", "PARTS", "CHECKS", "COMMANDS", "method", "names",
-           "help_text",
-           "canonical_controller", "runs_bank"]
+__all__ = [
+    "Method",
+    "REGISTRY",
+    "METHODS",
+    "CONTROLLERS",
+    "ALIASES",
+    "PARTS",
+    "CHECKS",
+    "COMMANDS",
+    "method",
+    "names",
+    "help_text",
+    "canonical_controller",
+    "runs_bank",
+]
 
 #: the compensations a method runs beside the PI cascade, and the loops each switches on:
 #: ``bank`` the resonator bank (both loops), ``eso`` the disturbance observer's compensation of iq_ref,
@@ -81,23 +93,57 @@ class Method:
 
 
 #: every method, in the order of the tables
-REGISTRY: dict[str, Method] = {m.name: m for m in (
-    Method("pi", "the PI cascade alone (the reference of every suppression)", (),
-           ("simulate", "compare")),
-    Method("mprc", "phase-shift resonators in both loops (the bank, eqs. 14 and 24)", ("bank",)),
-    Method("pr", "proportional-resonant control: the bank's resonators without phase shift (theta = 0 at every "
-                 "speed)", ("bank",), phase="zero"),
-    Method("rc", "angle-domain plug-in repetitive control in the speed loop (rc.*)", ("rc",),
-           compensates_with="repetitive controllers"),
-    Method("eso", "extended state observer of the lumped disturbance compensating iq_ref (eso.*)",
-           ("eso",), compensates_with="disturbance observer"),
-    Method("eso+res", "the ESO with resonant terms at the bank's speed-loop frequencies (60 omega and Omega for the "
-                      "paper's bank; eso.harmonics = bank, or the configured harmonics)", ("eso",), ("compare",),
-           runs_as="eso", compensates_with="disturbance observer"),
-    Method("ff", "calibrated anticogging feedforward table beside the PI cascade (ff.table_A: mprc calibrate)",
-           ("ff",), ("simulate", "compare", "export-c"), aliases=("ff+pi",), compensates_with="feedforward table"),
-    Method("ff+mprc", "the feedforward table and the resonators", ("ff", "bank"), ("simulate", "compare", "export-c")),
-)}
+REGISTRY: dict[str, Method] = {
+    m.name: m
+    for m in (
+        Method(
+            "pi", "the PI cascade alone (the reference of every suppression)", (), ("simulate", "compare")
+        ),
+        Method("mprc", "phase-shift resonators in both loops (the bank, eqs. 14 and 24)", ("bank",)),
+        Method(
+            "pr",
+            "proportional-resonant control: the bank's resonators without phase shift (theta = 0 at every "
+            "speed)",
+            ("bank",),
+            phase="zero",
+        ),
+        Method(
+            "rc",
+            "angle-domain plug-in repetitive control in the speed loop (rc.*)",
+            ("rc",),
+            compensates_with="repetitive controllers",
+        ),
+        Method(
+            "eso",
+            "extended state observer of the lumped disturbance compensating iq_ref (eso.*)",
+            ("eso",),
+            compensates_with="disturbance observer",
+        ),
+        Method(
+            "eso+res",
+            "the ESO with resonant terms at the bank's speed-loop frequencies (60 omega and Omega for the "
+            "paper's bank; eso.harmonics = bank, or the configured harmonics)",
+            ("eso",),
+            ("compare",),
+            runs_as="eso",
+            compensates_with="disturbance observer",
+        ),
+        Method(
+            "ff",
+            "calibrated anticogging feedforward table beside the PI cascade (ff.table_A: mprc calibrate)",
+            ("ff",),
+            ("simulate", "compare", "export-c"),
+            aliases=("ff+pi",),
+            compensates_with="feedforward table",
+        ),
+        Method(
+            "ff+mprc",
+            "the feedforward table and the resonators",
+            ("ff", "bank"),
+            ("simulate", "compare", "export-c"),
+        ),
+    )
+}
 #: other names of a method: ``ff+pi`` is ``ff``, the table beside the PI cascade that every method keeps
 ALIASES = {alias: m.name for m in REGISTRY.values() for alias in m.aliases}
 #: the methods a Scenario runs (`mprc.sim.scenario.Scenario.method`), `mprc simulate --controller` offers
@@ -113,8 +159,10 @@ def names(command: str) -> tuple[str, ...]:
 
 def help_text(command: str) -> str:
     """The methods ``command`` offers, each with its aliases and its description, for its --help."""
-    return "; ".join(f"{m.name}{''.join(f' (or {a})' for a in m.aliases)}: {m.description}"
-                     for m in map(REGISTRY.get, names(command)))
+    return "; ".join(
+        f"{m.name}{''.join(f' (or {a})' for a in m.aliases)}: {m.description}"
+        for m in map(REGISTRY.get, names(command))
+    )
 
 
 def canonical_controller(name: str) -> str:

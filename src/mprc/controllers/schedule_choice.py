@@ -22,8 +22,11 @@ def paper_schedules(cfg: Config) -> dict[str, Schedule]:
     return {d.name: paper_schedule(d, cfg["motor.pole_pairs"]) for d in bank(cfg)}
 
 
-def resolve_schedules(cfg: Config, schedules: dict[str, Schedule] | None = None,
-                      auto: Callable[[Config], dict[str, Schedule]] | None = None) -> dict[str, Schedule]:
+def resolve_schedules(
+    cfg: Config,
+    schedules: dict[str, Schedule] | None = None,
+    auto: Callable[[Config], dict[str, Schedule]] | None = None,
+) -> dict[str, Schedule]:
     """Every resonator's schedule, by name: the one ``schedules`` gives for its name, else its
     row's: ``paper``, ``auto`` (``auto(cfg)``, the automatic
     schedules by name, called once for all such rows: the analysis designs them, and
@@ -41,8 +44,10 @@ def resolve_schedules(cfg: Config, schedules: dict[str, Schedule] | None = None,
             out[d.name] = paper_schedule(d, p)
         elif choice == "auto":
             if auto is None:
-                raise ConfigError(f"resonator[{i}].schedule = 'auto' is not resolved: expected its schedule given "
-                                  f"(mprc.analysis.schedule_resolution.resolve_schedules designs it)")
+                raise ConfigError(
+                    f"resonator[{i}].schedule = 'auto' is not resolved: expected its schedule given "
+                    f"(mprc.analysis.schedule_resolution.resolve_schedules designs it)"
+                )
             if designed is None:
                 designed = auto(cfg)
             out[d.name] = designed[d.name]
@@ -50,16 +55,22 @@ def resolve_schedules(cfg: Config, schedules: dict[str, Schedule] | None = None,
             out[d.name] = given[d.schedule]
         else:
             have = sorted(set(given) - {e.name for e in defs})
-            raise ConfigError(f"resonator[{i}].schedule = {d.schedule!r} is invalid: expected paper, auto or the "
-                              f"name of a [schedules.<name>] table of the --schedule file"
-                              + (f" (it has {', '.join(have)})" if have else " (none given)"))
+            raise ConfigError(
+                f"resonator[{i}].schedule = {d.schedule!r} is invalid: expected paper, auto or the "
+                f"name of a [schedules.<name>] table of the --schedule file"
+                + (f" (it has {', '.join(have)})" if have else " (none given)")
+            )
         if len(out[d.name].frequency_rad_s) > SCHEDULE_MAX:
-            raise ConfigError(f"schedule {d.name} has {len(out[d.name].frequency_rad_s)} points: "
-                              f"expected at most {SCHEDULE_MAX}")
+            raise ConfigError(
+                f"schedule {d.name} has {len(out[d.name].frequency_rad_s)} points: "
+                f"expected at most {SCHEDULE_MAX}"
+            )
     return out
 
 
-def method_schedules(cfg: Config, method, schedules: dict[str, Schedule] | None = None) -> dict[str, Schedule] | None:
+def method_schedules(
+    cfg: Config, method, schedules: dict[str, Schedule] | None = None
+) -> dict[str, Schedule] | None:
     """The schedules the bank of ``method`` (a `mprc.controllers.methods.Method`) runs: ``schedules`` as
     given, or for a method of ``phase`` zero `ZERO_PHASE` for every resonator of ``cfg``'s bank."""
     if method.phase == "zero":

@@ -27,8 +27,10 @@ def steady_state(cfg: Config, omega_rad_s: float) -> SteadyState:
     torque = cfg["gimbal.T_load_Nm"]
     if friction:
         torque += cfg["gimbal.B_Nms_per_rad"] * omega_rad_s + cfg["gimbal.T_coulomb_Nm"] * math.tanh(
-            omega_rad_s / cfg["gimbal.omega_coulomb_rad_s"])
+            omega_rad_s / cfg["gimbal.omega_coulomb_rad_s"]
+        )
     i_q = torque / cfg["motor.K_T_Nm_per_A"]
     we = cfg["motor.pole_pairs"] * omega_rad_s
-    return SteadyState(omega_rad_s, i_q, -we * cfg["motor.L_q_H"] * i_q,
-                       cfg["motor.R_s_ohm"] * i_q + we * cfg.psi_f_Wb)
+    return SteadyState(
+        omega_rad_s, i_q, -we * cfg["motor.L_q_H"] * i_q, cfg["motor.R_s_ohm"] * i_q + we * cfg.psi_f_Wb
+    )

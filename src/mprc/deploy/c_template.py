@@ -47,8 +47,10 @@ def fill(text: str, **values: str | list[str]) -> str:
             raise KeyError(f"template placeholder @{key}@ has no value")
         v = values[key]
         if isinstance(v, str) == block:
-            raise ValueError(f"template placeholder @{key}@ takes {'a list of lines' if block else 'a str'}, "
-                             f"not {type(v).__name__}")
+            raise ValueError(
+                f"template placeholder @{key}@ takes {'a list of lines' if block else 'a str'}, "
+                f"not {type(v).__name__}"
+            )
         used.add(key)
         return v
 

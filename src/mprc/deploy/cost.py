@@ -39,8 +39,21 @@ from mprc.config import Config
 from mprc.deploy.c_sources import c_compiler, control_sources, core_roots
 from mprc.deploy.c_template import fill, template
 
-__all__ = ["N1", "N2", "FLAGS", "TABLE_TICKS", "missing_tools", "inputs_source", "compile_inputs", "ticks_main", "compile_controller", "build_ticks", "callgrind_ir",
-           "callgrind_total", "instructions_per_tick"]
+__all__ = [
+    "N1",
+    "N2",
+    "FLAGS",
+    "TABLE_TICKS",
+    "missing_tools",
+    "inputs_source",
+    "compile_inputs",
+    "ticks_main",
+    "compile_controller",
+    "build_ticks",
+    "callgrind_ir",
+    "callgrind_total",
+    "instructions_per_tick",
+]
 
 #: the tick counts of `instructions_per_tick` (the same per-tick numbers as 20000 / 60000 to 0.1)
 N1, N2 = 4000, 12000
@@ -55,8 +68,14 @@ LINK_STATIC: dict[tuple[str, ...], bool] = {}
 def missing_tools(cc: str | None = None) -> str | None:
     """None when valgrind and the C compiler (``cc``, default ``$CC`` or ``cc``) are on PATH; else one
     line saying which is missing."""
-    missing = [what for what, tool in (("valgrind", "valgrind"), (f"a C compiler ({c_compiler(cc)[0]})", c_compiler(cc)[0]))
-               if shutil.which(tool) is None]
+    missing = [
+        what
+        for what, tool in (
+            ("valgrind", "valgrind"),
+            (f"a C compiler ({c_compiler(cc)[0]})", c_compiler(cc)[0]),
+        )
+        if shutil.which(tool) is None
+    ]
     return None if not missing else f"{' and '.join(missing)} not found on PATH"
 
 
@@ -67,13 +86,24 @@ def ticks_main(current_on: bool, speed_on: bool, uses_angle: bool, name: str = _
     ``ticks_set_angle.c.in``)."""
     c = {True: "true", False: "false"}
     return fill(
-        template("ticks.c.in"), NAME=name, NAME_UPPER=name.upper(), CURRENT_ON=c[current_on], SPEED_ON=c[speed_on],
+        template("ticks.c.in"),
+        NAME=name,
+        NAME_UPPER=name.upper(),
+        CURRENT_ON=c[current_on],
+        SPEED_ON=c[speed_on],
         TABLE_TICKS=str(TABLE_TICKS),
         ANGLE_NOTE=", mprc_servo_set_angle" if uses_angle else "",
-        ANGLE_INPUT_NOTE=(" The gimbal angle is the measured speed integrated in double, reduced mod 2 pi as the "
-                          "simulator does." if uses_angle else ""),
-        ANGLE_STATE=(fill(template("ticks_angle_state.c.in"), NAME_UPPER=name.upper()).splitlines()
-                     if uses_angle else []),
+        ANGLE_INPUT_NOTE=(
+            " The gimbal angle is the measured speed integrated in double, reduced mod 2 pi as the "
+            "simulator does."
+            if uses_angle
+            else ""
+        ),
+        ANGLE_STATE=(
+            fill(template("ticks_angle_state.c.in"), NAME_UPPER=name.upper()).splitlines()
+            if uses_angle
+            else []
+        ),
         SET_ANGLE=template("ticks_set_angle.c.in").splitlines() if uses_angle else [],
     )
 
@@ -83,7 +113,11 @@ TABLE_TICKS = 20000
 _TWO_PI = 6.28318530717958647692  # ticks.c.in's TWO_PI: the double nearest 2 pi
 #: the input sinusoids' frequencies [Hz] and whether they are sampled at every current tick (else at
 #: every speed sample): ticks.c.in's i_d, i_q - iq_ref and omega
-_INPUT_SINES = (("ticks_sin_230hz", 230.0, True), ("ticks_sin_170hz", 170.0, True), ("ticks_sin_3hz", 3.0, False))
+_INPUT_SINES = (
+    ("ticks_sin_230hz", 230.0, True),
+    ("ticks_sin_170hz", 170.0, True),
+    ("ticks_sin_3hz", 3.0, False),
+)
 
 
 def inputs_source(f_current_hz: float, speed_divider: int) -> str:
@@ -101,10 +135,13 @@ def inputs_source(f_current_hz: float, speed_divider: int) -> str:
     tables = []
     for name, f_hz, every_tick in _INPUT_SINES:
         values = [math.sin(_TWO_PI * f_hz * x) for x in (t if every_tick else t[::speed_divider])]
-        tables += fill(template("ticks_input_table.c.in"), STEP="1" if every_tick else str(speed_divider),
-                       NAME=name, N=str(len(values)),
-                       VALUES=[f"    {', '.join(map(float.hex, values[i:i + 6]))}," for i in range(0, len(values), 6)],
-                       ).splitlines()
+        tables += fill(
+            template("ticks_input_table.c.in"),
+            STEP="1" if every_tick else str(speed_divider),
+            NAME=name,
+            N=str(len(values)),
+            VALUES=[f"    {', '.join(map(float.hex, values[i : i + 6]))}," for i in range(0, len(values), 6)],
+        ).splitlines()
     return fill(template("ticks_inputs.c.in"), F_CURRENT_HZ=repr(f_current_hz), TABLES=tables)
 
 
@@ -119,7 +156,9 @@ def compile_inputs(folder: Path, f_current_hz: float, speed_divider: int, cc: st
         src = obj.with_suffix(".c")
         src.write_text(inputs_source(f_current_hz, speed_divider))
         part = obj.with_suffix(".o.part")
-        subprocess.run([*compiler, *FLAGS, "-c", str(src), "-o", str(part)], check=True, capture_output=True, text=True)
+        subprocess.run(
+            [*compiler, *FLAGS, "-c", str(src), "-o", str(part)], check=True, capture_output=True, text=True
+        )
         part.replace(obj)
     return obj
 
@@ -128,27 +167,50 @@ def _flags(precision: str, core: Path | None) -> list[str]:
     """The compile flags of a ``precision`` build against ``core``'s headers (default the package's)."""
     if precision not in ("double", "float"):
         raise ValueError(f"precision = {precision!r}: expected 'double' or 'float'")
-    includes = [core / "control" / "include"] if core is not None else [root / "include" for root in core_roots()]
-    return [*FLAGS, "-g", *(["-DMPRC_USE_FLOAT"] if precision == "float" else []), *[f"-I{d}" for d in includes]]
+    includes = (
+        [core / "control" / "include"] if core is not None else [root / "include" for root in core_roots()]
+    )
+    return [
+        *FLAGS,
+        "-g",
+        *(["-DMPRC_USE_FLOAT"] if precision == "float" else []),
+        *[f"-I{d}" for d in includes],
+    ]
 
 
-def compile_controller(work: Path, precision: str = "double", cc: str | None = None,
-                       core: Path | None = None) -> list[Path]:
+def compile_controller(
+    work: Path, precision: str = "double", cc: str | None = None, core: Path | None = None
+) -> list[Path]:
     """The controller's C sources (``core``'s control/src when given, a checkout's core/; else the
     package's) compiled in ``precision`` into object files in ``work``: the part of every tick driver
     that does not depend on the design (`build_ticks` links them)."""
     objects = []
     for src in control_sources(core):
         obj = Path(work) / f"{src.stem}_{precision}.o"
-        subprocess.run([*c_compiler(cc), *_flags(precision, core), "-c", str(src), "-o", str(obj)],
-                       check=True, capture_output=True, text=True)
+        subprocess.run(
+            [*c_compiler(cc), *_flags(precision, core), "-c", str(src), "-o", str(obj)],
+            check=True,
+            capture_output=True,
+            text=True,
+        )
         objects.append(obj)
     return objects
 
 
-def build_ticks(cfg: Config, work: Path, method: str = "mprc", precision: str = "double", *,
-                current_on: bool = True, speed_on: bool = True, schedules=None, cc: str | None = None,
-                core: Path | None = None, objects: list[Path] | None = None, origin: str = "mprc.deploy.cost") -> Path:
+def build_ticks(
+    cfg: Config,
+    work: Path,
+    method: str = "mprc",
+    precision: str = "double",
+    *,
+    current_on: bool = True,
+    speed_on: bool = True,
+    schedules=None,
+    cc: str | None = None,
+    core: Path | None = None,
+    objects: list[Path] | None = None,
+    origin: str = "mprc.deploy.cost",
+) -> Path:
     """Write ``mprc_design.h`` (``method``'s controller of ``cfg``, `design_header`) and ``ticks.c``
     (`ticks_main`) to ``work`` and compile them with the controller (``objects`` of `compile_controller`
     in the same ``precision``, ``core`` and ``cc``, else its sources: ``core``'s control/src when given,
@@ -166,10 +228,21 @@ def build_ticks(cfg: Config, work: Path, method: str = "mprc", precision: str = 
     exe = work / f"ticks_{precision}"
     controller = objects if objects is not None else control_sources(core)
     # the input tables' object beside the controller's objects (shared by the drivers that link them), else in work
-    inputs = compile_inputs(Path(objects[0]).parent if objects else work, cfg["sampling.f_current_Hz"],
-                            cfg.speed_divider, cc)
+    inputs = compile_inputs(
+        Path(objects[0]).parent if objects else work, cfg["sampling.f_current_Hz"], cfg.speed_divider, cc
+    )
     compiler = tuple(c_compiler(cc))
-    cmd = [*compiler, *flags, f"-I{work}", str(src), str(inputs), *map(str, controller), "-lm", "-o", str(exe)]
+    cmd = [
+        *compiler,
+        *flags,
+        f"-I{work}",
+        str(src),
+        str(inputs),
+        *map(str, controller),
+        "-lm",
+        "-o",
+        str(exe),
+    ]
     if LINK_STATIC.get(compiler, True):
         try:
             subprocess.run([*cmd, "-static"], check=True, capture_output=True, text=True)
@@ -197,17 +270,42 @@ def callgrind_ir(exe: Path, n: int, divider: int | None = None, out: Path | None
     limit was active (the driver's saturation flags not 0 0: not the settled loop's work)."""
     exe = Path(exe)
     out = out or exe.parent / (f"cg.{exe.name}.{n}" + ("" if divider is None else f".d{divider}"))
-    run = subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", str(exe), str(n),
-                          *([] if divider is None else [str(divider)])], check=True, capture_output=True, text=True)
+    run = subprocess.run(
+        [
+            "valgrind",
+            "--tool=callgrind",
+            f"--callgrind-out-file={out}",
+            str(exe),
+            str(n),
+            *([] if divider is None else [str(divider)]),
+        ],
+        check=True,
+        capture_output=True,
+        text=True,
+    )
     if " saturated 0 0" not in run.stdout or " faults 0," not in run.stdout:
-        raise RuntimeError(f"{exe.name} {n}: a limit or a fault was active, the run is not the settled loop: {run.stdout}")
+        raise RuntimeError(
+            f"{exe.name} {n}: a limit or a fault was active, the run is not the settled loop: {run.stdout}"
+        )
     return callgrind_total(out)
 
 
-def instructions_per_tick(cfg: Config, method: str = "mprc", precision: str = "double", *, current_on: bool = True,
-                          speed_on: bool = True, schedules=None, n1: int = N1, n2: int = N2,
-                          cc: str | None = None, objects: list[Path] | None = None, core: Path | None = None,
-                          work: Path | None = None, origin: str = "mprc.deploy.cost") -> float:
+def instructions_per_tick(
+    cfg: Config,
+    method: str = "mprc",
+    precision: str = "double",
+    *,
+    current_on: bool = True,
+    speed_on: bool = True,
+    schedules=None,
+    n1: int = N1,
+    n2: int = N2,
+    cc: str | None = None,
+    objects: list[Path] | None = None,
+    core: Path | None = None,
+    work: Path | None = None,
+    origin: str = "mprc.deploy.cost",
+) -> float:
     """Mean instructions per 20 kHz tick of ``method``'s controller of ``cfg`` in ``precision``
     (``double`` or ``float``), the speed task included: ``(Ir(n2) - Ir(n1)) / (n2 - n1)`` of the tick
     driver under callgrind (module docstring), with the current-loop and speed-loop compensation
@@ -219,8 +317,22 @@ def instructions_per_tick(cfg: Config, method: str = "mprc", precision: str = "d
     if not 0 < n1 < n2:
         raise ValueError(f"n1 = {n1}, n2 = {n2}: expected 0 < n1 < n2")
     with contextlib.ExitStack() as stack:
-        folder = Path(work) if work is not None else Path(stack.enter_context(
-            tempfile.TemporaryDirectory(prefix="mprc-cost-")))
-        exe = build_ticks(cfg, folder, method, precision, current_on=current_on, speed_on=speed_on,
-                          schedules=schedules, cc=cc, core=core, objects=objects, origin=origin)
+        folder = (
+            Path(work)
+            if work is not None
+            else Path(stack.enter_context(tempfile.TemporaryDirectory(prefix="mprc-cost-")))
+        )
+        exe = build_ticks(
+            cfg,
+            folder,
+            method,
+            precision,
+            current_on=current_on,
+            speed_on=speed_on,
+            schedules=schedules,
+            cc=cc,
+            core=core,
+            objects=objects,
+            origin=origin,
+        )
         return (callgrind_ir(exe, n2) - callgrind_ir(exe, n1)) / (n2 - n1)

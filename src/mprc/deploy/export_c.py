@@ -44,8 +44,18 @@ from mprc.config.schedules import Schedule, paper_schedule
 from mprc.controllers.schedule_choice import method_schedules
 from mprc.controllers.methods import method as registered
 
-__all__ = ["design_header", "envelope_scan", "checked_scan", "warn_marginal", "verdict_text",
-           "example_main", "export_c", "write_testbench", "testbench_header", "testbench_main"]
+__all__ = [
+    "design_header",
+    "envelope_scan",
+    "checked_scan",
+    "warn_marginal",
+    "verdict_text",
+    "example_main",
+    "export_c",
+    "write_testbench",
+    "testbench_header",
+    "testbench_main",
+]
 
 _DEFAULTS = {f.name: f.default for f in SCHEMA}
 _DOCS = {f.name: f.doc for f in SCHEMA}
@@ -53,11 +63,11 @@ _DOCS = {f.name: f.doc for f in SCHEMA}
 #: where the paper's schedules come from, for the comments of the tables: by loop and angle source
 _PAPER_SOURCES = {
     "current": "paper eq. (34): theta = -pi/2 below omega = 6.5 rad/s, 0 above; breakpoints scaled to the "
-               "resonant frequency",
+    "resonant frequency",
     "speed": "paper eq. (35): theta = -pi/2 below omega = 6.3 rad/s, 0 above; breakpoints scaled to the "
-             "resonant frequency",
+    "resonant frequency",
     "external": "paper eq. (36): theta = -pi/2 below Omega = 382 rad/s, 0 up to 910 rad/s, pi/2 above "
-                "(in rotor speed: the resonant frequency, for any order)",
+    "(in rotor speed: the resonant frequency, for any order)",
 }
 
 _C_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
@@ -87,17 +97,31 @@ def _table(field: str, items: list[str], unit: str, per_line: int = 4) -> list[s
     indent = "            "
     if len(items) <= per_line:
         return [f"{indent}.{field} = {{" + ", ".join(items) + f"}}, /* {unit} */"]
-    rows = [", ".join(items[i:i + per_line]) for i in range(0, len(items), per_line)]
-    return [f"{indent}.{field} = {{ /* {unit} */"] + [f"{indent}    {row}," for row in rows] + [f"{indent}}},"]
+    rows = [", ".join(items[i : i + per_line]) for i in range(0, len(items), per_line)]
+    return (
+        [f"{indent}.{field} = {{ /* {unit} */"] + [f"{indent}    {row}," for row in rows] + [f"{indent}}},"]
+    )
 
 
 def _field(cfg: Config, key: str) -> str:
     """'key = value: doc' and, when the value is not the paper preset's, what the paper has."""
     value, default = cfg[key], _DEFAULTS[key]
-    shown = str(value).lower() if isinstance(value, bool) else f"{value:g}" if isinstance(value, float) else str(value)
+    shown = (
+        str(value).lower()
+        if isinstance(value, bool)
+        else f"{value:g}"
+        if isinstance(value, float)
+        else str(value)
+    )
     note = ""
     if value != default:
-        d = str(default).lower() if isinstance(default, bool) else f"{default:g}" if isinstance(default, float) else str(default)
+        d = (
+            str(default).lower()
+            if isinstance(default, bool)
+            else f"{default:g}"
+            if isinstance(default, float)
+            else str(default)
+        )
         note = f" [set by this design; the paper preset has {d}]"
     return f"{key} = {shown}{note}: {_DOCS[key]}"
 
@@ -124,17 +148,31 @@ def _row_source(cfg: Config, i: int, d) -> str:
         gain = "; ".join(_field(cfg, f) for f in fields)
         if len(fields) > 1:  # the product of eq. 24
             gain = f"{' '.join(f.split('.')[-1] for f in fields)} (eq. 24), {gain}"
-    band = ("" if d.low_speed == "none" else
-            f"; fade band {d.fade_low_rad_s:g} to {d.fade_high_rad_s:g} rad/s"
-            + ("" if row["fade_low_rad_s"] is not None or row["fade_high_rad_s"] is not None else
-               " (mprc.fade_low_rad_s, mprc.fade_high_rad_s)"))
+    band = (
+        ""
+        if d.low_speed == "none"
+        else f"; fade band {d.fade_low_rad_s:g} to {d.fade_high_rad_s:g} rad/s"
+        + (
+            ""
+            if row["fade_low_rad_s"] is not None or row["fade_high_rad_s"] is not None
+            else " (mprc.fade_low_rad_s, mprc.fade_high_rad_s)"
+        )
+    )
     return f"resonator[{i + 1}] {d.name}: {d.loop} loop, order {d.order} of the {d.angle} angle; gain {gain}{band}"
 
 
-def design_header(cfg: Config, schedules: dict[str, Schedule] | None = None, *, name: str = "mprc_design",
-                  origin: str = "the paper preset", schedule_sources: dict[str, str] | None = None,
-                  scan=None, saturates: bool | None = None, method: str = "mprc",
-                  analysis: list[str] | None = None) -> str:
+def design_header(
+    cfg: Config,
+    schedules: dict[str, Schedule] | None = None,
+    *,
+    name: str = "mprc_design",
+    origin: str = "the paper preset",
+    schedule_sources: dict[str, str] | None = None,
+    scan=None,
+    saturates: bool | None = None,
+    method: str = "mprc",
+    analysis: list[str] | None = None,
+) -> str:
     """The C header holding the design of ``cfg`` (and ``schedules``; default the paper's).
 
     Parameters
@@ -177,67 +215,132 @@ def design_header(cfg: Config, schedules: dict[str, Schedule] | None = None, *, 
         return f"{up}_R({_num(x)})"
 
     rows = [
-        ("ts_current_s", R(sp.ts_current_s),
-         f"current-loop period [s]: 1 / sampling.f_current_Hz; {_field(cfg, 'sampling.f_current_Hz')}"),
-        ("ts_speed_s", R(sp.ts_speed_s),
-         f"speed-loop period [s]: {cfg.speed_divider} current periods = 1 / sampling.f_speed_Hz; "
-         f"{_field(cfg, 'sampling.f_speed_Hz')}"),
+        (
+            "ts_current_s",
+            R(sp.ts_current_s),
+            f"current-loop period [s]: 1 / sampling.f_current_Hz; {_field(cfg, 'sampling.f_current_Hz')}",
+        ),
+        (
+            "ts_speed_s",
+            R(sp.ts_speed_s),
+            f"speed-loop period [s]: {cfg.speed_divider} current periods = 1 / sampling.f_speed_Hz; "
+            f"{_field(cfg, 'sampling.f_speed_Hz')}",
+        ),
         ("kp_current_V_per_A", R(sp.kp_current_V_per_A), _field(cfg, "current.K_p_V_per_A")),
         ("ki_current_V_per_As", R(sp.ki_current_V_per_As), _field(cfg, "current.K_i_V_per_As")),
         ("kp_speed_As_per_rad", R(sp.kp_speed_As_per_rad), _field(cfg, "speed.K_p_As_per_rad")),
         ("ki_speed_A_per_rad", R(sp.ki_speed_A_per_rad), _field(cfg, "speed.K_i_A_per_rad")),
-        ("v_max_V", R(sp.v_max_V),
-         (f"circular voltage limit [V], derived: inverter.V_dc_V / sqrt(3) = {cfg['inverter.V_dc_V']:g} V / sqrt(3) "
-          f"(inverter.limit = true); {_field(cfg, 'inverter.V_dc_V')}") if limit else
-         "0: no voltage limit (inverter.limit = false)"),
+        (
+            "v_max_V",
+            R(sp.v_max_V),
+            (
+                f"circular voltage limit [V], derived: inverter.V_dc_V / sqrt(3) = {cfg['inverter.V_dc_V']:g} V / sqrt(3) "
+                f"(inverter.limit = true); {_field(cfg, 'inverter.V_dc_V')}"
+            )
+            if limit
+            else "0: no voltage limit (inverter.limit = false)",
+        ),
         ("iq_max_A", R(sp.iq_max_A), _field(cfg, "speed.i_q_max_A")),
         ("pole_pairs", R(sp.pole_pairs), _field(cfg, "motor.pole_pairs")),
         ("hold_decay_s", R(sp.hold_decay_s), _field(cfg, "mprc.hold_decay_s")),
         ("current_form", PI_FORM_ENUM[sp.current_form], _field(cfg, "current.form")),
         ("speed_form", PI_FORM_ENUM[sp.speed_form], _field(cfg, "speed.form")),
-        ("n_resonators", str(len(sp.resonators)), "rows of the bank: the [[resonator]] rows of the configuration"),
+        (
+            "n_resonators",
+            str(len(sp.resonators)),
+            "rows of the bank: the [[resonator]] rows of the configuration",
+        ),
     ]
     return fill(
         template("design.h.in"),
-        NAME=name, NAME_UPPER=up,
-        GENERATED=[" * " + line for line in
-                   textwrap.wrap(_comment(f"Generated by `mprc export-c` (mprc {_version()}) from {origin}."), 92)],
-        SET_ANGLE=([" *       mprc_servo_set_angle(&servo, theta_m_rad);   (the repetitive controllers' gimbal angle)"]
-                   if m.reads_angle else []),
+        NAME=name,
+        NAME_UPPER=up,
+        GENERATED=[
+            " * " + line
+            for line in textwrap.wrap(
+                _comment(f"Generated by `mprc export-c` (mprc {_version()}) from {origin}."), 92
+            )
+        ],
+        SET_ANGLE=(
+            [
+                " *       mprc_servo_set_angle(&servo, theta_m_rad);   (the repetitive controllers' gimbal angle)"
+            ]
+            if m.reads_angle
+            else []
+        ),
         ANALYSIS=analysis if analysis is not None else _verdict_comment(cfg, scan, saturates),
-        ASSUMPTIONS=[f" *   {line}" for key in ("sensors.speed_chain", "sampling.speed_delay_ticks",
-                                                 "inverter.delay_periods")
-                     for line in textwrap.wrap(_comment(_field(cfg, key)), 92, subsequent_indent="  ")],
-        F_CURRENT_HZ=_num(f_i), F_SPEED_HZ=_num(f_v), SPEED_DIVIDER=str(cfg.speed_divider),
+        ASSUMPTIONS=[
+            f" *   {line}"
+            for key in ("sensors.speed_chain", "sampling.speed_delay_ticks", "inverter.delay_periods")
+            for line in textwrap.wrap(_comment(_field(cfg, key)), 92, subsequent_indent="  ")
+        ],
+        F_CURRENT_HZ=_num(f_i),
+        F_SPEED_HZ=_num(f_v),
+        SPEED_DIVIDER=str(cfg.speed_divider),
         SPEED_DELAY_TICKS=str(cfg["sampling.speed_delay_ticks"]),
         VERDICT_MACROS=_verdict_macros(up, scan),
-        PARAMS=[line for field, value, source in rows
-                for line in (*_wrapped_comment(source, "    "), f"    .{field} = {value},")],
-        BANK_NOTE="" if m.uses_bank or not m.compensates_with else f" (none: this design compensates with the "
-                                                                     f"{m.compensates_with})",
-        RESONATORS=[line for i, d in enumerate(sp.resonators)
-                    for line in _resonator_row(cfg, i, d, sp.schedules[d.name], sources.get(d.name), R)],
-        ESO_NOTE=(": eso.bandwidth_rad_s, b0 = motor.K_T_Nm_per_A / gimbal.J_kgm2" if sp.eso.on else
-                  ": not part of this design"),
-        ESO_ON=str(sp.eso.on), ESO_BANDWIDTH=R(sp.eso.bandwidth_rad_s), ESO_B0=R(sp.eso.b0_rad_s2_per_A),
+        PARAMS=[
+            line
+            for field, value, source in rows
+            for line in (*_wrapped_comment(source, "    "), f"    .{field} = {value},")
+        ],
+        BANK_NOTE=""
+        if m.uses_bank or not m.compensates_with
+        else f" (none: this design compensates with the {m.compensates_with})",
+        RESONATORS=[
+            line
+            for i, d in enumerate(sp.resonators)
+            for line in _resonator_row(cfg, i, d, sp.schedules[d.name], sources.get(d.name), R)
+        ],
+        ESO_NOTE=(
+            ": eso.bandwidth_rad_s, b0 = motor.K_T_Nm_per_A / gimbal.J_kgm2"
+            if sp.eso.on
+            else ": not part of this design"
+        ),
+        ESO_ON=str(sp.eso.on),
+        ESO_BANDWIDTH=R(sp.eso.bandwidth_rad_s),
+        ESO_B0=R(sp.eso.b0_rad_s2_per_A),
         ESO_GAIN=R(sp.eso.gain_As_per_rad),
-        ESO_GAIN_NOTE=(f": eso.controller_bandwidth_rad_s = {cfg['eso.controller_bandwidth_rad_s']:g} rad/s over b0"
-                       if sp.eso.on else ""),
+        ESO_GAIN_NOTE=(
+            f": eso.controller_bandwidth_rad_s = {cfg['eso.controller_bandwidth_rad_s']:g} rad/s over b0"
+            if sp.eso.on
+            else ""
+        ),
         ESO_N_HARMONICS=str(len(sp.eso.harmonics)),
         ESO_HARMONICS=", ".join(f"{{{BANK_ENUMS['angle'][a]}, {o}}}" for a, o in sp.eso.harmonics) or "{0}",
-        ESO_HARMONICS_NOTE=(f": eso.harmonics = {cfg['eso.harmonics']}; w_h = eso.harmonic_bandwidth_rad_s "
-                            f"(0: w_o / 25)" if sp.eso.harmonics else ": none"),
-        ESO_HARMONIC_BANDWIDTH=R(sp.eso.harmonic_bandwidth_rad_s), ESO_HARMONIC_MIN=R(sp.eso.harmonic_min_rad_s),
+        ESO_HARMONICS_NOTE=(
+            f": eso.harmonics = {cfg['eso.harmonics']}; w_h = eso.harmonic_bandwidth_rad_s (0: w_o / 25)"
+            if sp.eso.harmonics
+            else ": none"
+        ),
+        ESO_HARMONIC_BANDWIDTH=R(sp.eso.harmonic_bandwidth_rad_s),
+        ESO_HARMONIC_MIN=R(sp.eso.harmonic_min_rad_s),
         RC_NOTE=": rc.* of the configuration" if sp.rc else ": not part of this design",
         N_RC=str(len(sp.rc)),
         RC_EMPTY="" if sp.rc else "{0}",
-        RC_ROWS=[line for d in sp.rc for line in fill(
-            template("rc_row.h.in"), ANGLE=BANK_ENUMS["angle"][d.angle], ORDER=str(d.order), N_BINS=str(d.n_bins),
-            GAIN=R(d.gain), Q=R(d.q), LEAD_SAMPLES=R(d.lead_samples)).splitlines()],
-        FF_NOTE=": ff.table_A of the configuration (mprc calibrate)" if sp.ff.table_A else ": not part of this design",
-        FF_N_BINS=str(len(sp.ff.table_A)), FF_ORDER=str(sp.ff.order),
-        FF_TABLE=([line[4:] for line in _table("table_A", [R(v) for v in sp.ff.table_A], "[A]")] if sp.ff.table_A
-                  else ["        .table_A = {0},"]),
+        RC_ROWS=[
+            line
+            for d in sp.rc
+            for line in fill(
+                template("rc_row.h.in"),
+                ANGLE=BANK_ENUMS["angle"][d.angle],
+                ORDER=str(d.order),
+                N_BINS=str(d.n_bins),
+                GAIN=R(d.gain),
+                Q=R(d.q),
+                LEAD_SAMPLES=R(d.lead_samples),
+            ).splitlines()
+        ],
+        FF_NOTE=": ff.table_A of the configuration (mprc calibrate)"
+        if sp.ff.table_A
+        else ": not part of this design",
+        FF_N_BINS=str(len(sp.ff.table_A)),
+        FF_ORDER=str(sp.ff.order),
+        FF_TABLE=(
+            [line[4:] for line in _table("table_A", [R(v) for v in sp.ff.table_A], "[A]")]
+            if sp.ff.table_A
+            else ["        .table_A = {0},"]
+        ),
     )
 
 
@@ -245,16 +348,28 @@ def _resonator_row(cfg: Config, i: int, d, sched: Schedule, given_source: str | 
     """The initializer of bank row ``i`` (definition ``d``, schedule ``sched``), with its comments."""
     src = _schedule_source(d, sched, cfg["motor.pole_pairs"], given_source)
     kind = "linear between points, clamped" if sched.interpolate else "piecewise constant"
-    axes = " | ".join(f"MPRC_AXIS_{a.upper()}" for a in ("d", "q") if a in d.axes) if d.loop == "current" else "0u"
+    axes = (
+        " | ".join(f"MPRC_AXIS_{a.upper()}" for a in ("d", "q") if a in d.axes)
+        if d.loop == "current"
+        else "0u"
+    )
     return fill(
         template("resonator_row.h.in"),
         SOURCE=_wrapped_comment(_row_source(cfg, i, d), "        "),
-        LOOP=BANK_ENUMS["loop"][d.loop], ANGLE=BANK_ENUMS["angle"][d.angle], ORDER=str(d.order), AXES=axes,
-        LOW_SPEED=BANK_ENUMS["low_speed"][d.low_speed], GAIN=R(d.gain),
-        FADE_LOW=R(d.fade_low_rad_s), FADE_HIGH=R(d.fade_high_rad_s),
+        LOOP=BANK_ENUMS["loop"][d.loop],
+        ANGLE=BANK_ENUMS["angle"][d.angle],
+        ORDER=str(d.order),
+        AXES=axes,
+        LOW_SPEED=BANK_ENUMS["low_speed"][d.low_speed],
+        GAIN=R(d.gain),
+        FADE_LOW=R(d.fade_low_rad_s),
+        FADE_HIGH=R(d.fade_high_rad_s),
         SCHEDULE_SOURCE=_wrapped_comment(f"{d.name}: {src}; {kind}", "            "),
-        N_POINTS=str(len(sched.frequency_rad_s)), INTERPOLATE=str(int(sched.interpolate)),
-        W_TABLE=["    " + line for line in _table("w_rad_s", [R(w) for w in sched.frequency_rad_s], "[rad/s]")],
+        N_POINTS=str(len(sched.frequency_rad_s)),
+        INTERPOLATE=str(int(sched.interpolate)),
+        W_TABLE=[
+            "    " + line for line in _table("w_rad_s", [R(w) for w in sched.frequency_rad_s], "[rad/s]")
+        ],
         THETA_TABLE=["    " + line for line in _table("theta_rad", [R(t) for t in sched.theta_rad], "[rad]")],
     ).splitlines()
 
@@ -266,21 +381,32 @@ def verdict_text(cfg: Config, scan, saturates: bool | None) -> tuple[str, str]:
 
     w, env = scan.worst, _envelope_text(scan)
     verdict = envelope_verdict(cfg, scan)
-    where = (f"worst spectral radius {w['spectral_radius']:.6f} (margin 1 - rho = {w['margin']:.2e}) at "
-             f"omega {w['omega_rad_s']:.3g} rad/s, Omega {w['Omega_rad_s']:.0f} rad/s ({w['mode']})")
-    sat = {None: "not predicted here (mprc design predicts it)", True: "PREDICTED by mprc design at some "
-           "envelope points: the inverter or the current limit clips the MPRC there", False: "none predicted by "
-           "mprc design"}[saturates]
+    where = (
+        f"worst spectral radius {w['spectral_radius']:.6f} (margin 1 - rho = {w['margin']:.2e}) at "
+        f"omega {w['omega_rad_s']:.3g} rad/s, Omega {w['Omega_rad_s']:.0f} rad/s ({w['mode']})"
+    )
+    sat = {
+        None: "not predicted here (mprc design predicts it)",
+        True: "PREDICTED by mprc design at some "
+        "envelope points: the inverter or the current limit clips the MPRC there",
+        False: "none predicted by mprc design",
+    }[saturates]
     if verdict.verdict == "marginal":
-        body = (f"Envelope verdict: MARGINAL. The complete discrete loop (PI and every resonator, frozen) is stable "
-                f"at all {scan.spectral_radius.size} points of {env}, but slowly; {where}: {verdict.detail()}.")
+        body = (
+            f"Envelope verdict: MARGINAL. The complete discrete loop (PI and every resonator, frozen) is stable "
+            f"at all {scan.spectral_radius.size} points of {env}, but slowly; {where}: {verdict.detail()}."
+        )
     elif scan.stable:
-        body = (f"Envelope verdict: STABLE. The complete discrete loop (PI and every resonator, frozen) is stable "
-                f"at all {scan.spectral_radius.size} points of {env}; {where}.")
+        body = (
+            f"Envelope verdict: STABLE. The complete discrete loop (PI and every resonator, frozen) is stable "
+            f"at all {scan.spectral_radius.size} points of {env}; {where}."
+        )
     else:
-        body = (f"UNSTABLE DESIGN, exported with --allow-unstable: the complete discrete loop is UNSTABLE at "
-                f"{int((scan.spectral_radius >= 1.0).sum())} of {scan.spectral_radius.size} points of {env}; "
-                f"{where}. Do not fly this design: its resonators diverge where it is unstable.")
+        body = (
+            f"UNSTABLE DESIGN, exported with --allow-unstable: the complete discrete loop is UNSTABLE at "
+            f"{int((scan.spectral_radius >= 1.0).sum())} of {scan.spectral_radius.size} points of {env}; "
+            f"{where}. Do not fly this design: its resonators diverge where it is unstable."
+        )
     return body, f"Saturation: {sat}."
 
 
@@ -305,13 +431,21 @@ def _verdict_macros(up: str, scan) -> list[str]:
     if scan is None:
         return []
     w, W = scan.omegas_rad_s, scan.rotor_speeds_rad_s
-    return fill(template("verdict_macros.h.in"), NAME_UPPER=up, STABLE=str(int(scan.stable)),
-                WORST_SPECTRAL_RADIUS=_num(scan.worst["spectral_radius"]), OMEGA_MIN=_num(w.min()),
-                OMEGA_MAX=_num(w.max()), ROTOR_MIN=_num(W.min()), ROTOR_MAX=_num(W.max())).splitlines()
+    return fill(
+        template("verdict_macros.h.in"),
+        NAME_UPPER=up,
+        STABLE=str(int(scan.stable)),
+        WORST_SPECTRAL_RADIUS=_num(scan.worst["spectral_radius"]),
+        OMEGA_MIN=_num(w.min()),
+        OMEGA_MAX=_num(w.max()),
+        ROTOR_MIN=_num(W.min()),
+        ROTOR_MAX=_num(W.max()),
+    ).splitlines()
 
 
-def envelope_scan(cfg: Config, schedules: dict[str, Schedule] | None = None, omega_range_rad_s=None,
-                  rotor_range_rad_s=None):
+def envelope_scan(
+    cfg: Config, schedules: dict[str, Schedule] | None = None, omega_range_rad_s=None, rotor_range_rad_s=None
+):
     """The stability scan `export_c` makes of a design over its envelope (default the design defaults').
 
     Parameters
@@ -333,13 +467,16 @@ def envelope_scan(cfg: Config, schedules: dict[str, Schedule] | None = None, ome
     from mprc.analysis.schedule_resolution import resolve_schedules
     from mprc.config.schedules import GIMBAL_RANGE_RAD_S, ROTOR_RANGE_RAD_S
 
-    grid = default_grid(omega_range_rad_s=omega_range_rad_s or GIMBAL_RANGE_RAD_S,
-                        rotor_range_rad_s=rotor_range_rad_s or ROTOR_RANGE_RAD_S)
+    grid = default_grid(
+        omega_range_rad_s=omega_range_rad_s or GIMBAL_RANGE_RAD_S,
+        rotor_range_rad_s=rotor_range_rad_s or ROTOR_RANGE_RAD_S,
+    )
     return stability_scan(cfg, resolve_schedules(cfg, schedules), *grid)
 
 
-def checked_scan(cfg: Config, schedules: dict[str, Schedule] | None = None, record=None,
-                 allow_unstable: bool = False):
+def checked_scan(
+    cfg: Config, schedules: dict[str, Schedule] | None = None, record=None, allow_unstable: bool = False
+):
     """The envelope scan of the design (`envelope_scan` over the ``record``'s envelope, default the
     design defaults'), refused when unstable anywhere in it unless ``allow_unstable`` (a marginal
     design is exported: `warn_marginal`).
@@ -349,15 +486,20 @@ def checked_scan(cfg: Config, schedules: dict[str, Schedule] | None = None, reco
     InputError
         The design is unstable in its envelope (naming the worst point), and not ``allow_unstable``.
     """
-    envelope = {} if record is None else {"omega_range_rad_s": record.omega_range_rad_s,
-                                          "rotor_range_rad_s": record.rotor_range_rad_s}
+    envelope = (
+        {}
+        if record is None
+        else {"omega_range_rad_s": record.omega_range_rad_s, "rotor_range_rad_s": record.rotor_range_rad_s}
+    )
     scan = envelope_scan(cfg, schedules, **envelope)
     if not scan.stable and not allow_unstable:
         w = scan.worst
-        raise InputError(f"the design is unstable in its envelope: spectral radius {w['spectral_radius']:.6f} at "
-                         f"omega {w['omega_rad_s']:.3g} rad/s, Omega {w['Omega_rad_s']:.0f} rad/s (the worst of "
-                         f"{int((scan.spectral_radius >= 1).sum())} unstable points of {scan.spectral_radius.size}); "
-                         "--allow-unstable exports it anyway")
+        raise InputError(
+            f"the design is unstable in its envelope: spectral radius {w['spectral_radius']:.6f} at "
+            f"omega {w['omega_rad_s']:.3g} rad/s, Omega {w['Omega_rad_s']:.0f} rad/s (the worst of "
+            f"{int((scan.spectral_radius >= 1).sum())} unstable points of {scan.spectral_radius.size}); "
+            "--allow-unstable exports it anyway"
+        )
     return scan
 
 
@@ -385,9 +527,19 @@ def testbench_main(name: str = "mprc_design") -> str:
     return fill(template("testbench.c.in"), NAME=name, NAME_UPPER=name.upper())
 
 
-def export_c(cfg: Config, out_dir, schedules: dict[str, Schedule] | None = None, *, name: str = "mprc_design",
-             origin: str = "the paper preset", schedule_sources: dict[str, str] | None = None,
-             record=None, allow_unstable: bool = False, method: str = "mprc", warn=None) -> list[Path]:
+def export_c(
+    cfg: Config,
+    out_dir,
+    schedules: dict[str, Schedule] | None = None,
+    *,
+    name: str = "mprc_design",
+    origin: str = "the paper preset",
+    schedule_sources: dict[str, str] | None = None,
+    record=None,
+    allow_unstable: bool = False,
+    method: str = "mprc",
+    warn=None,
+) -> list[Path]:
     """Write ``<name>.h`` and ``main.c`` to ``out_dir`` (created) if the design is stable; returns the paths.
 
     Parameters
@@ -418,11 +570,26 @@ def export_c(cfg: Config, out_dir, schedules: dict[str, Schedule] | None = None,
     if m.uses_bank:  # its check: the envelope scan
         scan = checked_scan(cfg, schedules, record, allow_unstable)
         warn_marginal(cfg, scan, warn)
-        text = design_header(cfg, schedules, name=name, origin=origin, schedule_sources=schedule_sources, scan=scan,
-                             saturates=None if record is None else record.saturates, method=method)
+        text = design_header(
+            cfg,
+            schedules,
+            name=name,
+            origin=origin,
+            schedule_sources=schedule_sources,
+            scan=scan,
+            saturates=None if record is None else record.saturates,
+            method=method,
+        )
     else:
-        text = design_header(cfg, schedules, name=name, origin=origin, schedule_sources=schedule_sources,
-                             method=method, analysis=alternative_analysis(cfg, method, allow_unstable))
+        text = design_header(
+            cfg,
+            schedules,
+            name=name,
+            origin=origin,
+            schedule_sources=schedule_sources,
+            method=method,
+            analysis=alternative_analysis(cfg, method, allow_unstable),
+        )
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     header = out / f"{name}.h"
@@ -442,7 +609,9 @@ def alternative_analysis(cfg: Config, method: str, allow_unstable: bool = False)
 
     checks = registered(method).checks
     if not checks:
-        return [" * The feedforward table is open loop: it leaves the PI loop's stability as it is (no analysis)."]
+        return [
+            " * The feedforward table is open loop: it leaves the PI loop's stability as it is (no analysis)."
+        ]
     if "eso_loop" in checks:
         from mprc.controllers.from_config import eso_harmonics
 
@@ -453,27 +622,40 @@ def alternative_analysis(cfg: Config, method: str, allow_unstable: bool = False)
         placed = all(x.observer_well_placed for x in loops)
         ok = all(x.stable for x in loops) and placed
         where = " and rotor 6000 and 10000 rpm (the smaller margin)" if eso_harmonics(cfg) else ""
-        text = (f"ESO loop at omega 1 rad/s{where} (lifted discrete model): spectral radius {rho:.4f} "
-                f"({'stable' if ok else 'UNSTABLE' if placed else 'the resonant terms crowd: observer poles moved'}), phase margin {e.phase_margin_deg:.1f} deg at {e.crossover_rad_s:.0f} "
-                f"rad/s with w_c = {e.controller_bandwidth_rad_s:g} rad/s (0: beside the speed PI, whose margin alone is "
-                f"about 29.8 deg) and w_o = {e.bandwidth_rad_s:g} rad/s"
-                + (f", resonant terms at {', '.join(f'{w:.0f}' for w in e.harmonics_rad_s)} rad/s." if where else "."))
+        text = (
+            f"ESO loop at omega 1 rad/s{where} (lifted discrete model): spectral radius {rho:.4f} "
+            f"({'stable' if ok else 'UNSTABLE' if placed else 'the resonant terms crowd: observer poles moved'}), phase margin {e.phase_margin_deg:.1f} deg at {e.crossover_rad_s:.0f} "
+            f"rad/s with w_c = {e.controller_bandwidth_rad_s:g} rad/s (0: beside the speed PI, whose margin alone is "
+            f"about 29.8 deg) and w_o = {e.bandwidth_rad_s:g} rad/s"
+            + (
+                f", resonant terms at {', '.join(f'{w:.0f}' for w in e.harmonics_rad_s)} rad/s."
+                if where
+                else "."
+            )
+        )
     else:
         parts, ok = [], True
         for rpm in (6000, 10000):
             c = rc_check(cfg, 1.0, rpm * RPM)
             w, f = c.worst
             ok = ok and c.stable
-            parts.append(f"{' and '.join(c.angles)} table{'s' if len(c.angles) > 1 else ''} at rotor {rpm} rpm: worst "
-                         f"{f:.4f} at {w:.0f} rad/s")
-        text = ("Repetitive controllers at omega 1 rad/s (plug-in condition on the lifted discrete loop, every "
-                "frequency to Nyquist, the tables as delays of one period; below 1: stable): " + "; ".join(parts) + ".")
+            parts.append(
+                f"{' and '.join(c.angles)} table{'s' if len(c.angles) > 1 else ''} at rotor {rpm} rpm: worst "
+                f"{f:.4f} at {w:.0f} rad/s"
+            )
+        text = (
+            "Repetitive controllers at omega 1 rad/s (plug-in condition on the lifted discrete loop, every "
+            "frequency to Nyquist, the tables as delays of one period; below 1: stable): "
+            + "; ".join(parts)
+            + "."
+        )
     if not ok and not allow_unstable:
         raise InputError(f"the {method} design is unstable: {text} (--allow-unstable writes it anyway)")
     return [" * " + line for line in textwrap.wrap(_comment(text), 92)]
 
 
 # ---- host test bench: the exported design in closed loop against the simulated plant -------------
+
 
 def _struct_init(obj, indent: str) -> list[str]:
     """Designated initializers for a ctypes struct of numbers and number arrays."""
@@ -507,11 +689,20 @@ def testbench_header(cfg: Config, scenario, *, name: str = "mprc_design") -> str
     ss = steady_state(cfg, omega0)
     x0 = PlantState(0.0, ss.i_q_A, ss.omega_rad_s, 0.0, 0.0)
     return fill(
-        template("testbench.h.in"), NAME=name, NAME_UPPER=name.upper(), VERSION=_version(),
-        PLANT=_struct_init(plant_params(cfg), "    "), X0=_struct_init(x0, "    "),
-        IQ0_A=_num(ss.i_q_A), UD0_V=_num(ss.u_d_V), UQ0_V=_num(ss.u_q_V),
-        SIM_SETTINGS=[f"    c->{field} = {_c_value(getattr(c, field))};" for field, _ in c._fields_
-                      if field not in ("plant", "servo")],
+        template("testbench.h.in"),
+        NAME=name,
+        NAME_UPPER=name.upper(),
+        VERSION=_version(),
+        PLANT=_struct_init(plant_params(cfg), "    "),
+        X0=_struct_init(x0, "    "),
+        IQ0_A=_num(ss.i_q_A),
+        UD0_V=_num(ss.u_d_V),
+        UQ0_V=_num(ss.u_q_V),
+        SIM_SETTINGS=[
+            f"    c->{field} = {_c_value(getattr(c, field))};"
+            for field, _ in c._fields_
+            if field not in ("plant", "servo")
+        ],
     )
 
 

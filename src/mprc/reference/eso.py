@@ -11,14 +11,21 @@ from mprc.reference.resonator import Rotation
 __all__ = ["Eso", "eso_frequencies"]
 
 
-def eso_frequencies(p: EsoParams, pole_pairs: float, omega_abs_rad_s: float, rotor_speed_rad_s: float) -> list[float]:
+def eso_frequencies(
+    p: EsoParams, pole_pairs: float, omega_abs_rad_s: float, rotor_speed_rad_s: float
+) -> list[float]:
     """The ESO's harmonics' frequencies [rad/s] at |omega| and |Omega|, as servo.c's ``eso_tune``: order p
     |omega| (electrical), order |omega| (mechanical), order |Omega| (external)."""
     w = []
     for angle, order in p.harmonics:
         o = float(order)
-        w.append(o * rotor_speed_rad_s if angle == "external" else
-                 (o * pole_pairs) * omega_abs_rad_s if angle == "electrical" else o * omega_abs_rad_s)
+        w.append(
+            o * rotor_speed_rad_s
+            if angle == "external"
+            else (o * pole_pairs) * omega_abs_rad_s
+            if angle == "electrical"
+            else o * omega_abs_rad_s
+        )
     return w
 
 
@@ -43,8 +50,15 @@ class Eso:
       at z1 = y, z2 = 0, x = y = 0.
     """
 
-    def __init__(self, bandwidth_rad_s: float, b0: float, ts: float, n_harmonics: int = 0,
-                 harmonic_bandwidth_rad_s: float = 0.0, harmonic_min_rad_s: float = 0.0):
+    def __init__(
+        self,
+        bandwidth_rad_s: float,
+        b0: float,
+        ts: float,
+        n_harmonics: int = 0,
+        harmonic_bandwidth_rad_s: float = 0.0,
+        harmonic_min_rad_s: float = 0.0,
+    ):
         self.ts, self.b0 = ts, b0
         self.beta = math.exp(-bandwidth_rad_s * ts)
         self.beta_h, self.phi_min = self.beta, 0.0
@@ -58,8 +72,14 @@ class Eso:
     @classmethod
     def of(cls, p: EsoParams, ts: float) -> "Eso":
         """The observer of ``p`` (mprc_eso_params) at the speed period ``ts`` [s], as the servo's init makes it."""
-        return cls(p.bandwidth_rad_s, p.b0_rad_s2_per_A, ts, len(p.harmonics), p.harmonic_bandwidth_rad_s,
-                   p.harmonic_min_rad_s)
+        return cls(
+            p.bandwidth_rad_s,
+            p.b0_rad_s2_per_A,
+            ts,
+            len(p.harmonics),
+            p.harmonic_bandwidth_rad_s,
+            p.harmonic_min_rad_s,
+        )
 
     def reset(self) -> None:
         n = self.n_harm

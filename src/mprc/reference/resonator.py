@@ -30,8 +30,10 @@ class Rotation:
 
     def composed(self, b: "Rotation") -> "Rotation":
         """e^{j(a+b)}, as ``mprc_rotation_compose``."""
-        return Rotation(self.cm1 + b.cm1 + (self.cm1 * b.cm1 - self.sn * b.sn),
-                        self.sn + b.sn + (self.sn * b.cm1 + self.cm1 * b.sn))
+        return Rotation(
+            self.cm1 + b.cm1 + (self.cm1 * b.cm1 - self.sn * b.sn),
+            self.sn + b.sn + (self.sn * b.cm1 + self.cm1 * b.sn),
+        )
 
     def power(self, n: int) -> "Rotation":
         """e^{j n a} by binary powering, as ``mprc_rotation_power``."""
@@ -51,8 +53,10 @@ class Rotation:
         while k < 64 and (x > 0.0625 or x < -0.0625):
             x, k = 0.5 * x, k + 1
         x2 = x * x
-        r = cls(-x2 / 2.0 * (1.0 - x2 / 12.0 * (1.0 - x2 / 30.0 * (1.0 - x2 / 56.0))),
-                x * (1.0 - x2 / 6.0 * (1.0 - x2 / 20.0 * (1.0 - x2 / 42.0))))
+        r = cls(
+            -x2 / 2.0 * (1.0 - x2 / 12.0 * (1.0 - x2 / 30.0 * (1.0 - x2 / 56.0))),
+            x * (1.0 - x2 / 6.0 * (1.0 - x2 / 20.0 * (1.0 - x2 / 42.0))),
+        )
         for _ in range(k):
             r = r.doubled()
         return r
@@ -78,7 +82,9 @@ class Resonator:
     def tune(self, rot: Rotation, theta_rad: float, eps: float, ts: float, fade: float) -> None:
         self.tune_cs(rot, math.cos(theta_rad), math.sin(theta_rad), eps, ts, fade)
 
-    def tune_cs(self, rot: Rotation, cos_theta: float, sin_theta: float, eps: float, ts: float, fade: float) -> None:
+    def tune_cs(
+        self, rot: Rotation, cos_theta: float, sin_theta: float, eps: float, ts: float, fade: float
+    ) -> None:
         g = ts * eps * fade
         self.rot, self.gc, self.gs, self.fade = rot, g * cos_theta, g * sin_theta, fade
 

@@ -74,8 +74,9 @@ class Servo:
         self.hold_rm1 = [math.expm1(-ts / p.hold_decay_s) for ts in self.ts]
         self.eso = Eso.of(p.eso, p.ts_speed_s) if p.eso.on else None
         self.adrc = bool(p.eso.on) and p.eso.gain_As_per_rad > 0.0
-        self.eso_bump_decay = (math.exp(-p.eso.gain_As_per_rad * p.eso.b0_rad_s2_per_A * p.ts_speed_s)
-                               if p.eso.on else 0.0)
+        self.eso_bump_decay = (
+            math.exp(-p.eso.gain_As_per_rad * p.eso.b0_rad_s2_per_A * p.ts_speed_s) if p.eso.on else 0.0
+        )
         self.rc = [Rc(d.n_bins, d.gain, d.q, d.lead_samples) for d in p.rc]
         # c = order N / 2 pi [bins/rad of the table's angle], as mprc_servo_init
         self.rc_bins_per_rad = [float(d.order * d.n_bins) / TWO_PI for d in p.rc]
@@ -107,8 +108,11 @@ class Servo:
     def preload(self, iq_A: float, ud_V: float, uq_V: float) -> int:
         """0, or 6 (MPRC_ERR_PARAM) leaving everything as it was, as ``mprc_servo_preload``."""
         vmax = self.p.v_max_V
-        if (not all(math.isfinite(v) for v in (iq_A, ud_V, uq_V)) or abs(iq_A) > self.p.iq_max_A
-                or (vmax > 0.0 and ud_V * ud_V + uq_V * uq_V > vmax * vmax)):
+        if (
+            not all(math.isfinite(v) for v in (iq_A, ud_V, uq_V))
+            or abs(iq_A) > self.p.iq_max_A
+            or (vmax > 0.0 and ud_V * ud_V + uq_V * uq_V > vmax * vmax)
+        ):
             return 6
         self.pi_speed.x = self.pi_speed.x_prev = iq_A
         self.pi_d.x = self.pi_d.x_prev = ud_V
@@ -156,8 +160,10 @@ class Servo:
     def _tune(self, omega: float) -> None:
         """As servo.c ``tune``: ``omega`` is the signed measured gimbal speed [rad/s]."""
         omega_abs = abs(omega)
-        base = [Rotation.of(b * (self.rotor_speed_rad_s if g & 1 else omega) * self.ts[g]) if b else None
-                for g, b in enumerate(self.base)]
+        base = [
+            Rotation.of(b * (self.rotor_speed_rad_s if g & 1 else omega) * self.ts[g]) if b else None
+            for g, b in enumerate(self.base)
+        ]
         for e in self.entries:
             d, ts, r = e.d, self.ts[e.group], e.r
             w = e.multiple * (self.rotor_speed_rad_s if d.external else omega_abs)
@@ -182,7 +188,9 @@ class Servo:
                     if fade == 0.0:
                         rm1 = self.hold_rm1[e.group]
                         rot = Rotation(rot.cm1 + rm1 * (1.0 + rot.cm1), rot.sn * (1.0 + rm1))
-                    r[0].tune_cs(rot, e.cos_theta, -e.sin_theta if negative else e.sin_theta, d.gain * fade, ts, 1.0)
+                    r[0].tune_cs(
+                        rot, e.cos_theta, -e.sin_theta if negative else e.sin_theta, d.gain * fade, ts, 1.0
+                    )
                 if d.loop == "current":
                     r[1].rot, r[1].gc, r[1].gs, r[1].fade = r[0].rot, r[0].gc, r[0].gs, r[0].fade
                     for axis, res in (("d", r[0]), ("q", r[1])):
@@ -253,7 +261,10 @@ class Servo:
                 if self.adrc:
                     self.eso_bump_A = -delta
                 else:
-                    self.pi_speed.x, self.pi_speed.x_prev = self.pi_speed.x - delta, self.pi_speed.x_prev - delta
+                    self.pi_speed.x, self.pi_speed.x_prev = (
+                        self.pi_speed.x - delta,
+                        self.pi_speed.x_prev - delta,
+                    )
             else:  # ADRC: the switch's difference decays, b[n] = exp(-w_c Ts) b[n-1]
                 u = u - self.eso.inv_b0 * f
                 if self.adrc:

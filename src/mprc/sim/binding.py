@@ -11,14 +11,42 @@ from functools import cache
 import numpy as np
 
 from mprc.config.bank import ANGLES, AXES, LOOPS, LOW_SPEED
-from mprc.config.capacities import (CAPACITIES, FF_BINS_MAX, LIMITS, PI_FORMS, RC_BINS_MAX, RC_MAX, SCHEDULE_MAX,
-                                    SPEED_CHAINS)
+from mprc.config.capacities import (
+    CAPACITIES,
+    FF_BINS_MAX,
+    LIMITS,
+    PI_FORMS,
+    RC_BINS_MAX,
+    RC_MAX,
+    SCHEDULE_MAX,
+    SPEED_CHAINS,
+)
 from mprc.core_tables import Tables, tables
 
-__all__ = ["Core", "core", "N_CH", "CHANNELS", "WINDOW_STATS", "SPEED_CHAIN_CODES", "PI_FORM_CODES", "SCHEDULE_MAX",
-           "RC_MAX", "RC_BINS_MAX", "FF_BINS_MAX", "CONTROL_FUNCTIONS", "STATUS", "FAULTS",
-           "PI_FORM_ENUM", "BANK_ENUMS", "PlantParams", "PlantState", "PlantTorques", "LayoutError", "layout_problems",
-           "type_problems"]
+__all__ = [
+    "Core",
+    "core",
+    "N_CH",
+    "CHANNELS",
+    "WINDOW_STATS",
+    "SPEED_CHAIN_CODES",
+    "PI_FORM_CODES",
+    "SCHEDULE_MAX",
+    "RC_MAX",
+    "RC_BINS_MAX",
+    "FF_BINS_MAX",
+    "CONTROL_FUNCTIONS",
+    "STATUS",
+    "FAULTS",
+    "PI_FORM_ENUM",
+    "BANK_ENUMS",
+    "PlantParams",
+    "PlantState",
+    "PlantTorques",
+    "LayoutError",
+    "layout_problems",
+    "type_problems",
+]
 
 #: recorded channels in the order of the C enum MPRC_CH_*: (name, unit, meaning)
 CHANNELS = (
@@ -39,16 +67,31 @@ CHANNELS = (
 )
 N_CH = len(CHANNELS)
 #: the statistics of each window of mprc_sim_batch, in its order (sim.h's MPRC_WIN_*): `mprc.sim.verdict.Windows`' fields
-WINDOW_STATS = ("t_start", "t_end", "error_min", "error_max", "voltage_limited", "current_limited", "inputs_span")
+WINDOW_STATS = (
+    "t_start",
+    "t_end",
+    "error_min",
+    "error_max",
+    "voltage_limited",
+    "current_limited",
+    "inputs_span",
+)
 #: mprc_status (core/control/include/mprc/real.h) other than MPRC_OK: code -> (C name, what was rejected)
-STATUS = {1: ("MPRC_ERR_NULL", "a NULL pointer"), 2: ("MPRC_ERR_PERIOD", "a sampling period"),
-          3: ("MPRC_ERR_GAIN", "a gain"), 4: ("MPRC_ERR_LIMIT", "a limit"),
-          5: ("MPRC_ERR_SCHEDULE", "a phase schedule"), 6: ("MPRC_ERR_PARAM", "a parameter")}
+STATUS = {
+    1: ("MPRC_ERR_NULL", "a NULL pointer"),
+    2: ("MPRC_ERR_PERIOD", "a sampling period"),
+    3: ("MPRC_ERR_GAIN", "a gain"),
+    4: ("MPRC_ERR_LIMIT", "a limit"),
+    5: ("MPRC_ERR_SCHEDULE", "a phase schedule"),
+    6: ("MPRC_ERR_PARAM", "a parameter"),
+}
 #: the fault bits MPRC_FAULT_* (core/control/include/mprc/servo.h): bit -> (C name, meaning)
-FAULTS = {1: ("MPRC_FAULT_CURRENT_INPUT", "non-finite current input"),
-          2: ("MPRC_FAULT_SPEED_INPUT", "non-finite speed input"),
-          4: ("MPRC_FAULT_ROTOR_INPUT", "non-finite rotor speed input"),
-          8: ("MPRC_FAULT_SPEED_STATE", "non-finite speed command (a controller state overflowed)")}
+FAULTS = {
+    1: ("MPRC_FAULT_CURRENT_INPUT", "non-finite current input"),
+    2: ("MPRC_FAULT_SPEED_INPUT", "non-finite speed input"),
+    4: ("MPRC_FAULT_ROTOR_INPUT", "non-finite rotor speed input"),
+    8: ("MPRC_FAULT_SPEED_STATE", "non-finite speed command (a controller state overflowed)"),
+}
 SPEED_CHAIN_CODES = {chain: code for code, chain in enumerate(SPEED_CHAINS)}
 #: the PI forms of the configuration's current.form / speed.form as the C enum mprc_pi_form (pi.h)
 PI_FORM_CODES = {form: code for code, form in enumerate(PI_FORMS)}
@@ -56,13 +99,19 @@ PI_FORM_CODES = {form: code for code, form in enumerate(PI_FORMS)}
 #: {Python name: C name}, as the exported header writes them; checked with their values against the C
 #: table at load (the values: the position in mprc.config.bank's tuples, the axes their bits)
 PI_FORM_ENUM = {form: f"MPRC_PI_{form.upper()}" for form in PI_FORMS}
-BANK_ENUMS = {"loop": {v: f"MPRC_LOOP_{v.upper()}" for v in LOOPS},
-              "angle": {v: f"MPRC_ANGLE_{v.upper()}" for v in ANGLES},
-              "low_speed": {v: f"MPRC_LOW_SPEED_{v.upper()}" for v in LOW_SPEED},
-              "axis": {"d": "MPRC_AXIS_D", "q": "MPRC_AXIS_Q"}}
+BANK_ENUMS = {
+    "loop": {v: f"MPRC_LOOP_{v.upper()}" for v in LOOPS},
+    "angle": {v: f"MPRC_ANGLE_{v.upper()}" for v in ANGLES},
+    "low_speed": {v: f"MPRC_LOW_SPEED_{v.upper()}" for v in LOW_SPEED},
+    "axis": {"d": "MPRC_AXIS_D", "q": "MPRC_AXIS_Q"},
+}
 #: their values
-BANK_CODES = {"loop": {v: i for i, v in enumerate(LOOPS)}, "angle": {v: i for i, v in enumerate(ANGLES)},
-              "low_speed": {v: i for i, v in enumerate(LOW_SPEED)}, "axis": {"d": AXES["d"], "q": AXES["q"]}}
+BANK_CODES = {
+    "loop": {v: i for i, v in enumerate(LOOPS)},
+    "angle": {v: i for i, v in enumerate(ANGLES)},
+    "low_speed": {v: i for i, v in enumerate(LOW_SPEED)},
+    "axis": {"d": AXES["d"], "q": AXES["q"]},
+}
 
 
 class LayoutError(RuntimeError):
@@ -71,8 +120,16 @@ class LayoutError(RuntimeError):
 
 
 #: ctypes types of the C scalar types the tables name (mprc_real: the build's, per Core; an enum: int)
-_SCALARS = {"double": C.c_double, "float": C.c_float, "int": C.c_int, "unsigned": C.c_uint, "long": C.c_long,
-            "size_t": C.c_size_t, "uint32_t": C.c_uint32, "bool": C.c_bool}
+_SCALARS = {
+    "double": C.c_double,
+    "float": C.c_float,
+    "int": C.c_int,
+    "unsigned": C.c_uint,
+    "long": C.c_long,
+    "size_t": C.c_size_t,
+    "uint32_t": C.c_uint32,
+    "bool": C.c_bool,
+}
 
 
 def _class_name(struct: str) -> str:
@@ -115,8 +172,14 @@ class _Mirrors:
                 if t is None:
                     return None
                 fields.append((row.field, t * row.count if row.count else t))
-            self.built[name] = type(_class_name(name), (C.Structure,), {
-                "_fields_": fields, "__doc__": f"Mirror of {name}, built from the C library's layout table."})
+            self.built[name] = type(
+                _class_name(name),
+                (C.Structure,),
+                {
+                    "_fields_": fields,
+                    "__doc__": f"Mirror of {name}, built from the C library's layout table.",
+                },
+            )
         return self.built[name]
 
     def all(self) -> dict[str, type]:
@@ -213,8 +276,9 @@ class Core:
             try:
                 fn = getattr(self.lib, proto.symbol)
             except AttributeError:
-                raise LayoutError(f"{self._name} has no function {proto.symbol} (its prototype table names "
-                                  f"it)") from None
+                raise LayoutError(
+                    f"{self._name} has no function {proto.symbol} (its prototype table names it)"
+                ) from None
             fn.restype = _c_type(proto.result, self._structs)
             fn.argtypes = [_c_type(a, self._structs) for a in proto.arguments]
             setattr(self.lib, proto.name, fn)
@@ -226,17 +290,24 @@ class Core:
         t, lib = self._tables, self.lib
         c_real = lib.mprc_real_size()
         if c_real != C.sizeof(self.real):
-            raise LayoutError(f"mprc build mismatch in {self._name}: mprc_real is {c_real} bytes in C, "
-                              f"{C.sizeof(self.real)} in the Python mirror")
+            raise LayoutError(
+                f"mprc build mismatch in {self._name}: mprc_real is {c_real} bytes in C, "
+                f"{C.sizeof(self.real)} in the Python mirror"
+            )
         self.layout = {}  # struct name -> {field (None: the struct itself): (offset, size) [bytes]}
         for row in t.fields:
             self.layout.setdefault(row.struct, {})[row.field] = (row.offset, row.size)
         self.constants = t.constants  # group -> {name: value}
-        problems = (type_problems(t) + layout_problems(self.layout, self.mirrors())
-                    + _constant_problems(self.constants))
+        problems = (
+            type_problems(t)
+            + layout_problems(self.layout, self.mirrors())
+            + _constant_problems(self.constants)
+        )
         if problems:
-            raise LayoutError(f"mprc build mismatch in {self._name} ({self.precision}): the C library's "
-                              f"tables differ from its headers or from Python: " + "; ".join(problems))
+            raise LayoutError(
+                f"mprc build mismatch in {self._name} ({self.precision}): the C library's "
+                f"tables differ from its headers or from Python: " + "; ".join(problems)
+            )
 
     def mirrors(self) -> dict[str, type]:
         """The ctypes mirrors of this build by C struct name."""
@@ -252,10 +323,18 @@ class Core:
 def type_problems(t) -> list[str]:
     """Every row of the tables ``t`` (`mprc.core_tables.Tables`) whose declared type the compiler
     found to differ from its header's, one text each naming the struct field or function."""
-    problems = [f"{r.struct}.{r.field} is not of type {r.type}{'[]' if r.count else ''} in its header, as "
-                f"core/sim/src/layout.c declares it" for r in t.fields if r.field is not None and not r.type_ok]
-    problems += [f"{p.name} is not {p.result} {p.name}({', '.join(p.arguments) or 'void'}) in its header, as "
-                 f"core/sim/src/layout.c declares it" for p in t.prototypes.values() if not p.type_ok]
+    problems = [
+        f"{r.struct}.{r.field} is not of type {r.type}{'[]' if r.count else ''} in its header, as "
+        f"core/sim/src/layout.c declares it"
+        for r in t.fields
+        if r.field is not None and not r.type_ok
+    ]
+    problems += [
+        f"{p.name} is not {p.result} {p.name}({', '.join(p.arguments) or 'void'}) in its header, as "
+        f"core/sim/src/layout.c declares it"
+        for p in t.prototypes.values()
+        if not p.type_ok
+    ]
     return problems
 
 
@@ -291,8 +370,10 @@ def layout_problems(layout: dict[str, dict], mirrors: dict[str, type]) -> list[s
             desc = getattr(mirror, field)
             c_off, c_size = rows[field]
             if (desc.offset, desc.size) != (c_off, c_size):
-                problems.append(f"{name}.{field} is at offset {c_off} with size {c_size} in C, at offset "
-                                f"{desc.offset} with size {desc.size} in the Python mirror")
+                problems.append(
+                    f"{name}.{field} is at offset {c_off} with size {c_size} in C, at offset "
+                    f"{desc.offset} with size {desc.size} in the Python mirror"
+                )
         for field in rows:
             if field is not None and field not in py_fields:
                 problems.append(f"{name}.{field} is in C, not in the Python mirror")
@@ -310,11 +391,19 @@ def _expected_constants() -> dict[str, dict[str, int]]:
         "fault": {c_name: bit for bit, (c_name, _) in FAULTS.items()},
         "pi_form": {PI_FORM_ENUM[form]: code for form, code in PI_FORM_CODES.items()},
         "speed_chain": {f"MPRC_SPEED_{chain.upper()}": code for chain, code in SPEED_CHAIN_CODES.items()},
-        **{group: {BANK_ENUMS[group][v]: code for v, code in codes.items()} for group, codes in BANK_CODES.items()},
-        "capacity": {"MPRC_N_CH": N_CH, **CAPACITIES},  # those of the double build: the float one's must agree
+        **{
+            group: {BANK_ENUMS[group][v]: code for v, code in codes.items()}
+            for group, codes in BANK_CODES.items()
+        },
+        "capacity": {
+            "MPRC_N_CH": N_CH,
+            **CAPACITIES,
+        },  # those of the double build: the float one's must agree
         "limit": LIMITS,
-        "window": {**{f"MPRC_WIN_{name.upper()}": i for i, name in enumerate(WINDOW_STATS)},
-                   "MPRC_WIN_STATS": len(WINDOW_STATS)},
+        "window": {
+            **{f"MPRC_WIN_{name.upper()}": i for i, name in enumerate(WINDOW_STATS)},
+            "MPRC_WIN_STATS": len(WINDOW_STATS),
+        },
     }
 
 
@@ -325,8 +414,10 @@ def _constant_problems(constants: dict[str, dict[str, int]]) -> list[str]:
         want, have = expected.get(group, {}), constants.get(group, {})
         for name in want.keys() | have.keys():
             if want.get(name) != have.get(name):
-                problems.append(f"{group} {name} is {have.get(name, 'missing')} in C, "
-                                f"{want.get(name, 'missing')} in Python")
+                problems.append(
+                    f"{group} {name} is {have.get(name, 'missing')} in C, "
+                    f"{want.get(name, 'missing')} in Python"
+                )
     return sorted(problems)
 
 

@@ -18,15 +18,35 @@ from mprc.controllers.params import ServoParams
 from mprc.controllers.steady_state import SteadyState, steady_state
 from mprc.errors import InputError
 from mprc.interrupts import active_interrupt_flag
-from mprc.sim.binding import (BANK_CODES, N_CH, PI_FORM_CODES, SPEED_CHAIN_CODES, WINDOW_STATS, PlantParams, PlantState,
-                              core)
+from mprc.sim.binding import (
+    BANK_CODES,
+    N_CH,
+    PI_FORM_CODES,
+    SPEED_CHAIN_CODES,
+    WINDOW_STATS,
+    PlantParams,
+    PlantState,
+    core,
+)
 from mprc.sim.binding import STATUS as _C_STATUS
 from mprc.sim.recording import Recorder
 from mprc.sim.scenario import Scenario
 from mprc.sim.verdict import Windows
 
-__all__ = ["plant_params", "c_servo_params", "sim_config", "start_state", "rejected", "run_kernel", "KernelRun", "Sink",
-           "STATUS", "MAX_RECORD_BYTES", "WINDOW_SPEED_PERIODS", "WINDOWS_PER_CALL"]
+__all__ = [
+    "plant_params",
+    "c_servo_params",
+    "sim_config",
+    "start_state",
+    "rejected",
+    "run_kernel",
+    "KernelRun",
+    "Sink",
+    "STATUS",
+    "MAX_RECORD_BYTES",
+    "WINDOW_SPEED_PERIODS",
+    "WINDOWS_PER_CALL",
+]
 
 #: C status codes (mprc_status) and what they mean (declared in mprc.sim.binding, checked against C at load)
 STATUS = {code: text for code, (_, text) in _C_STATUS.items()}
@@ -84,7 +104,10 @@ def c_servo_params(p: ServoParams, precision: str = "double"):
     e = p.eso
     s.eso.on, s.eso.bandwidth_rad_s, s.eso.b0_rad_s2_per_A = e.on, e.bandwidth_rad_s, e.b0_rad_s2_per_A
     s.eso.gain_As_per_rad, s.eso.n_harmonics = e.gain_As_per_rad, len(e.harmonics)
-    s.eso.harmonic_bandwidth_rad_s, s.eso.harmonic_min_rad_s = e.harmonic_bandwidth_rad_s, e.harmonic_min_rad_s
+    s.eso.harmonic_bandwidth_rad_s, s.eso.harmonic_min_rad_s = (
+        e.harmonic_bandwidth_rad_s,
+        e.harmonic_min_rad_s,
+    )
     for i, (angle, order) in enumerate(e.harmonics):
         s.eso.harmonic[i].angle, s.eso.harmonic[i].order = BANK_CODES["angle"][angle], order
     s.ff.n_bins, s.ff.order = len(p.ff.table_A), p.ff.order
@@ -110,8 +133,14 @@ def c_servo_params(p: ServoParams, precision: str = "double"):
     return s
 
 
-def sim_config(cfg: Config, scenario: Scenario, schedules=None, precision: str = "double",
-               controller: Config | None = None, servo=None):
+def sim_config(
+    cfg: Config,
+    scenario: Scenario,
+    schedules=None,
+    precision: str = "double",
+    controller: Config | None = None,
+    servo=None,
+):
     """The C simulation configuration for a run; the controller's parameters from ``controller``
     when given (a design on another plant than the one simulated: a sweep's mismatch), else
     from ``cfg``; or ``servo``, when given: those parameters already built (`c_servo_params`
@@ -119,17 +148,24 @@ def sim_config(cfg: Config, scenario: Scenario, schedules=None, precision: str =
     k = core(precision)
     c = k.SimConfig()
     c.plant = plant_params(cfg)
-    c.servo = servo if servo is not None else c_servo_params(controller_params(controller or cfg, schedules,
-                                                                                 scenario.method), precision)
+    c.servo = (
+        servo
+        if servo is not None
+        else c_servo_params(controller_params(controller or cfg, schedules, scenario.method), precision)
+    )
     c.ts_s = cfg.T_current_s
     c.speed_divider = cfg.speed_divider
     c.speed_delay_ticks = cfg["sampling.speed_delay_ticks"]
     c.rk4_substeps = cfg["sampling.rk4_substeps"]
     c.inverter_delay = cfg["inverter.delay_periods"]
     full_scale = cfg["sensors.current_range_A"]
-    c.current_lsb_A = 2 * full_scale / 2 ** cfg["sensors.current_adc_bits"] if cfg["sensors.current_quantization"] else 0.0
+    c.current_lsb_A = (
+        2 * full_scale / 2 ** cfg["sensors.current_adc_bits"] if cfg["sensors.current_quantization"] else 0.0
+    )
     c.current_range_A = full_scale
-    c.resolver_lsb_rad = 2 * math.pi / 2 ** cfg["sensors.resolver_bits"] if cfg["sensors.resolver_quantization"] else 0.0
+    c.resolver_lsb_rad = (
+        2 * math.pi / 2 ** cfg["sensors.resolver_bits"] if cfg["sensors.resolver_quantization"] else 0.0
+    )
     c.speed_chain = SPEED_CHAIN_CODES[cfg["sensors.speed_chain"]]
     c.observer_bw_rad_s = cfg["sensors.observer_bandwidth_rad_s"]
     c.current_mprc_on_s = scenario.current_compensation_on_s
@@ -165,7 +201,7 @@ class KernelRun:
 
 
 #: the most memory the recorded channels of one run may take [bytes]
-MAX_RECORD_BYTES = 4 * 2 ** 30
+MAX_RECORD_BYTES = 4 * 2**30
 #: speed periods of each verdict window (50 ms at 1 kHz)
 WINDOW_SPEED_PERIODS = 50
 #: verdict windows per call of the C kernel from `run_kernel` (0.2 s at 1 kHz): each call costs about
@@ -184,15 +220,19 @@ def start_state(cfg: Config, scenario: Scenario) -> tuple[int, SteadyState, Plan
     than a speed period or a speed the limits cannot hold."""
     n = int(round(scenario.duration_s / cfg.T_current_s))
     if n < cfg.speed_divider:
-        raise InputError(f"duration = {scenario.duration_s:g} s is invalid: expected at least one speed "
-                         f"period, {cfg.T_speed_s:g} s")
+        raise InputError(
+            f"duration = {scenario.duration_s:g} s is invalid: expected at least one speed "
+            f"period, {cfg.T_speed_s:g} s"
+        )
     omega0 = float(scenario.speed_ref(np.array([0.0]))[0])
     ss = steady_state(cfg, omega0)
     vmax, u0 = v_max_V(cfg), math.hypot(ss.u_d_V, ss.u_q_V)
     if abs(ss.i_q_A) > cfg["speed.i_q_max_A"] or (vmax and u0 > vmax):
-        raise InputError(f"holding omega_ref(0) = {omega0:g} rad/s takes i_q = {ss.i_q_A:.3g} A and "
-                         f"|u| = {u0:.3g} V: expected at most speed.i_q_max_A = "
-                         f"{cfg['speed.i_q_max_A']:g} A and V_dc/sqrt(3) = {vmax:.3g} V")
+        raise InputError(
+            f"holding omega_ref(0) = {omega0:g} rad/s takes i_q = {ss.i_q_A:.3g} A and "
+            f"|u| = {u0:.3g} V: expected at most speed.i_q_max_A = "
+            f"{cfg['speed.i_q_max_A']:g} A and V_dc/sqrt(3) = {vmax:.3g} V"
+        )
     return n, ss, PlantState(0.0, ss.i_q_A, ss.omega_rad_s, 0.0, 0.0)
 
 
@@ -201,9 +241,16 @@ def rejected(status: int) -> ConfigError:
     return ConfigError(f"the controller rejected {STATUS.get(status, 'its parameters')} (status {status})")
 
 
-def run_kernel(cfg: Config, scenario: Scenario, schedules=None, precision: str = "double",
-               progress: bool | None = None, sinks: Sequence[Sink] = (), keep: bool = True,
-               controller: Config | None = None) -> KernelRun:
+def run_kernel(
+    cfg: Config,
+    scenario: Scenario,
+    schedules=None,
+    precision: str = "double",
+    progress: bool | None = None,
+    sinks: Sequence[Sink] = (),
+    keep: bool = True,
+    controller: Config | None = None,
+) -> KernelRun:
     """Run the whole closed loop in C, a few verdict windows at a time, and return the records.
 
     Each call of the C kernel (``mprc_sim_windows``) runs ``WINDOWS_PER_CALL`` windows of
@@ -221,9 +268,11 @@ def run_kernel(cfg: Config, scenario: Scenario, schedules=None, precision: str =
     every = scenario.record_every
     n_rec = (n + every - 1) // every if keep else 0
     if N_CH * n_rec * 8 > MAX_RECORD_BYTES:
-        raise InputError(f"a {scenario.duration_s:g} s run recording every {every} tick(s) would take "
-                         f"{N_CH * n_rec * 8 / 2 ** 30:.1f} GiB: expected at most {MAX_RECORD_BYTES / 2 ** 30:g} GiB "
-                         f"(record fewer ticks with record_every / --record-every)")
+        raise InputError(
+            f"a {scenario.duration_s:g} s run recording every {every} tick(s) would take "
+            f"{N_CH * n_rec * 8 / 2**30:.1f} GiB: expected at most {MAX_RECORD_BYTES / 2**30:g} GiB "
+            f"(record fewer ticks with record_every / --record-every)"
+        )
     sim = k.new_sim()
     config = sim_config(cfg, scenario, schedules, precision, controller)
     status = k.lib.mprc_sim_init(sim, C.byref(config), C.byref(x0), ss.i_q_A, ss.u_d_V, ss.u_q_V)
@@ -246,9 +295,18 @@ def run_kernel(cfg: Config, scenario: Scenario, schedules=None, precision: str =
             t = (done + np.arange(m + 1)) * ti
             omega_ref = np.ascontiguousarray(scenario.speed_ref(t[:m]), dtype=np.float64)
             rotor = np.ascontiguousarray(scenario.rotor_speed(t), dtype=np.float64)
-            ran = k.lib.mprc_sim_windows(sim, m, omega_ref.ctypes.data, rotor.ctypes.data, window, block.ctypes.data,
-                                         call, stats.ctypes.data, C.byref(n_windows))
-            windows.append(stats[:n_windows.value].copy())
+            ran = k.lib.mprc_sim_windows(
+                sim,
+                m,
+                omega_ref.ctypes.data,
+                rotor.ctypes.data,
+                window,
+                block.ctypes.data,
+                call,
+                stats.ctypes.data,
+                C.byref(n_windows),
+            )
+            windows.append(stats[: n_windows.value].copy())
             rows = block[:, :ran]
             for sink in sinks:
                 sink(done, rows)
@@ -265,7 +323,6 @@ def run_kernel(cfg: Config, scenario: Scenario, schedules=None, precision: str =
     return KernelRun(kept.data, done, n, fault, Windows(*np.ascontiguousarray(stats.T)), bool(interrupted))
 
 
-
 def _progress_bar(n_ticks: int, progress: bool | None):
     """A tqdm bar on stderr that appears once the run has taken 2 s (None: when stderr is a terminal)."""
     if progress is None:
@@ -274,5 +331,12 @@ def _progress_bar(n_ticks: int, progress: bool | None):
         return None
     from tqdm import tqdm
 
-    return tqdm(total=n_ticks, unit="tick", unit_scale=True, desc="simulating", leave=False, delay=2.0,
-                file=sys.stderr)
+    return tqdm(
+        total=n_ticks,
+        unit="tick",
+        unit_scale=True,
+        desc="simulating",
+        leave=False,
+        delay=2.0,
+        file=sys.stderr,
+    )

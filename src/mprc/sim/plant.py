@@ -36,8 +36,15 @@ class Plant:
     i_d_A, i_q_A, omega_rad_s, theta_rad, rotor_angle_rad : float - initial state
     """
 
-    def __init__(self, config: Config | str = DEFAULT_PRESET, i_d_A=0.0, i_q_A=0.0, omega_rad_s=0.0,
-                 theta_rad=0.0, rotor_angle_rad=0.0):
+    def __init__(
+        self,
+        config: Config | str = DEFAULT_PRESET,
+        i_d_A=0.0,
+        i_q_A=0.0,
+        omega_rad_s=0.0,
+        theta_rad=0.0,
+        rotor_angle_rad=0.0,
+    ):
         self.config = preset(config) if isinstance(config, str) else config
         self._params = plant_params(self.config)
         self._state = PlantState(i_d_A, i_q_A, omega_rad_s, theta_rad, rotor_angle_rad)
@@ -55,16 +62,21 @@ class Plant:
         ud = np.ascontiguousarray(u_d_V, dtype=np.float64)
         uq = np.ascontiguousarray(u_q_V, dtype=np.float64)
         if ud.ndim != 1 or ud.shape != uq.shape:
-            raise InputError(f"u_d_V and u_q_V must be 1-D arrays of one length: got {ud.shape} and {uq.shape}")
+            raise InputError(
+                f"u_d_V and u_q_V must be 1-D arrays of one length: got {ud.shape} and {uq.shape}"
+            )
         if not (np.all(np.isfinite(ud)) and np.all(np.isfinite(uq))):
             raise InputError("u_d_V and u_q_V must be finite")
         if not (np.isfinite(dt_s) and dt_s > 0) or substeps < 1:
-            raise InputError(f"dt_s = {dt_s!r}, substeps = {substeps!r} are invalid: expected dt_s > 0, substeps >= 1")
+            raise InputError(
+                f"dt_s = {dt_s!r}, substeps = {substeps!r} are invalid: expected dt_s > 0, substeps >= 1"
+            )
         n = ud.size
         rotor = np.ascontiguousarray(np.broadcast_to(rotor_speed_rad_s, (n + 1,)), dtype=np.float64)
         out = [np.empty(n) for _ in range(5)]
-        self._lib.mprc_plant_run(C.byref(self._params), C.byref(self._state), ud, uq, rotor, n, dt_s,
-                                 substeps, *out)
+        self._lib.mprc_plant_run(
+            C.byref(self._params), C.byref(self._state), ud, uq, rotor, n, dt_s, substeps, *out
+        )
         t = self.t_s + dt_s * np.arange(1, n + 1)
         self.t_s = float(t[-1]) if n else self.t_s
         return PlantOutput(t, *out)

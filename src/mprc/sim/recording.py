@@ -30,7 +30,7 @@ _BATCH_ROWS = 1 << 16
 
 def _decimate(first_tick: int, block: np.ndarray, every: int) -> np.ndarray:
     """The columns of ``block`` (first column = tick ``first_tick``) whose tick is a multiple of ``every``."""
-    return block[:, -first_tick % every::every]
+    return block[:, -first_tick % every :: every]
 
 
 class Recorder:
@@ -48,15 +48,15 @@ class Recorder:
 
     def __call__(self, first_tick: int, block: np.ndarray) -> None:
         rows = _decimate(first_tick, block, self.every)
-        rows = rows[:, np.searchsorted(rows[0], self.t_from_s):]  # (times increase)
+        rows = rows[:, np.searchsorted(rows[0], self.t_from_s) :]  # (times increase)
         m = min(rows.shape[1], self._data.shape[1] - self._n)
-        self._data[:, self._n:self._n + m] = rows[self._rows, :m]
+        self._data[:, self._n : self._n + m] = rows[self._rows, :m]
         self._n += m
 
     @property
     def data(self) -> np.ndarray:
         """What was kept, shape (channels, records)."""
-        return self._data[:, :self._n]
+        return self._data[:, : self._n]
 
     def signals(self) -> dict[str, np.ndarray]:
         return dict(zip(self.channels, self.data))
@@ -75,8 +75,10 @@ class SeriesWriter:
         self.path = Path(path)
         self.format = fmt or self.path.suffix.lstrip(".")
         if self.format not in FORMATS:
-            raise InputError(f"time-series file {str(self.path)!r} is invalid: expected a suffix "
-                             f"{', '.join('.' + f for f in FORMATS)}")
+            raise InputError(
+                f"time-series file {str(self.path)!r} is invalid: expected a suffix "
+                f"{', '.join('.' + f for f in FORMATS)}"
+            )
         self.every = every
         self.rows = 0
         self._pending: list[np.ndarray] = []
@@ -138,7 +140,8 @@ class SeriesWriter:
                     with zf.open(f"{name}.npy", "w", force_zip64=True) as member:
                         n = raw.stat().st_size // 8
                         np.lib.format.write_array_header_1_0(
-                            member, {"descr": "<f8", "fortran_order": False, "shape": (n,)})
+                            member, {"descr": "<f8", "fortran_order": False, "shape": (n,)}
+                        )
                         with raw.open("rb") as src:
                             shutil.copyfileobj(src, member, 1 << 20)
                 with zf.open("metadata.npy", "w") as member:
@@ -167,8 +170,9 @@ class SeriesWriter:
         shutil.rmtree(self._tmp, ignore_errors=True)
 
 
-def write_series(path: str | Path, signals: dict[str, np.ndarray], metadata: dict[str, Any],
-                 fmt: str | None = None) -> Path:
+def write_series(
+    path: str | Path, signals: dict[str, np.ndarray], metadata: dict[str, Any], fmt: str | None = None
+) -> Path:
     """Write the recorded ``signals`` of a run (one column per channel, the unit in its name) as
     ``fmt`` (default: from the suffix)."""
     writer = SeriesWriter(path, fmt=fmt)

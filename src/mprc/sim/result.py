@@ -23,7 +23,9 @@ __all__ = ["Result", "UNITS"]
 
 #: channel name -> unit
 UNITS = {name: unit for name, unit, _ in CHANNELS}
-_FAULTS = {bit: text for bit, (_, text) in FAULTS.items()}  # declared in mprc.sim.binding, checked against C at load
+_FAULTS = {
+    bit: text for bit, (_, text) in FAULTS.items()
+}  # declared in mprc.sim.binding, checked against C at load
 
 
 @dataclass
@@ -57,9 +59,12 @@ class Result:
         ticks = md.get("ticks_run", self.t_s.size)
         a = self.assessment
         ended = a.message if a else ("completed" if self.completed else "stopped early")
-        return (f"<Result {ticks / md['config']['sampling.f_current_Hz']:g} s ({ticks} ticks, "
-                f"{self.t_s.size} recorded), {controller}, {md.get('precision', 'double')}: {ended}>"
-                if "config" in md else f"<Result {self.t_s.size} samples of {len(self.signals)} signals>")
+        return (
+            f"<Result {ticks / md['config']['sampling.f_current_Hz']:g} s ({ticks} ticks, "
+            f"{self.t_s.size} recorded), {controller}, {md.get('precision', 'double')}: {ended}>"
+            if "config" in md
+            else f"<Result {self.t_s.size} samples of {len(self.signals)} signals>"
+        )
 
     def _repr_html_(self) -> str:
         """For notebooks: the one-line summary and the verdict's numbers as a small table."""
@@ -68,11 +73,19 @@ class Result:
         rows = [("run", repr(self)[1:-1])]
         a = self.assessment
         if a is not None and a.saturated_fraction is not None:
-            rows += [("verdict", a.verdict), ("speed error p-p [rad/s]", f"{a.error_pp_rad_s:.3g}"),
-                     ("voltage limit acting", f"{100 * a.saturated_fraction['voltage']:.2g} % of the ticks"),
-                     ("current limit acting", f"{100 * a.saturated_fraction['current']:.2g} % of the speed samples")]
-        body = "".join(f"<tr><th style='text-align:left'>{html.escape(k)}</th><td>{html.escape(str(v))}</td></tr>"
-                       for k, v in rows)
+            rows += [
+                ("verdict", a.verdict),
+                ("speed error p-p [rad/s]", f"{a.error_pp_rad_s:.3g}"),
+                ("voltage limit acting", f"{100 * a.saturated_fraction['voltage']:.2g} % of the ticks"),
+                (
+                    "current limit acting",
+                    f"{100 * a.saturated_fraction['current']:.2g} % of the speed samples",
+                ),
+            ]
+        body = "".join(
+            f"<tr><th style='text-align:left'>{html.escape(k)}</th><td>{html.escape(str(v))}</td></tr>"
+            for k, v in rows
+        )
         return f"<table>{body}</table>"
 
     def __getitem__(self, name: str) -> np.ndarray:
@@ -107,8 +120,14 @@ class Result:
         stopped = float(self.windows.t_end_s[-1]) if len(self.windows) else 0.0
         sc = self.metadata.get("scenario", {})
         on = min(sc.get("current_compensation_on_s", math.inf), sc.get("speed_compensation_on_s", math.inf))
-        return assess(self.windows, steady_from_s, self.completed or self.interrupted, stopped, on,
-                      interrupted=self.interrupted and not self.completed)
+        return assess(
+            self.windows,
+            steady_from_s,
+            self.completed or self.interrupted,
+            stopped,
+            on,
+            interrupted=self.interrupted and not self.completed,
+        )
 
     @property
     def stopped_at_s(self) -> float | None:
@@ -156,8 +175,11 @@ class Result:
         m = (self.t_s >= t0) & (self.t_s <= t1)
         config = self.metadata["config"]
         p = config["motor.pole_pairs"]
-        tracks = {"6p theta": 6 * p * self["theta_rad"], "12p theta": 12 * p * self["theta_rad"],
-                  "rotor angle": self["rotor_angle_rad"]}
+        tracks = {
+            "6p theta": 6 * p * self["theta_rad"],
+            "12p theta": 12 * p * self["theta_rad"],
+            "rotor angle": self["rotor_angle_rad"],
+        }
         # a configuration of the version before the disturbance tables gives no further orders
         theta_orders, rotor_orders = Config(config).disturbance_orders() if "cogging" in config else ([], [])
         tracks |= {f"{k} theta": k * self["theta_rad"] for k in theta_orders if k not in (6 * p, 12 * p)}
@@ -167,15 +189,18 @@ class Result:
             return []
         fit = fit_angle_harmonics(self.t_s, self[signal], list(tracks.values()), (t0, t1))
         unit = UNITS[signal].replace("/", "_").replace(" ", "")
-        return [{"order": name, "mean_frequency_rad_s": abs(h.frequency_rad_s), f"amplitude_{unit}": h.amplitude}
-                for name, h in zip(tracks, fit)]
+        return [
+            {"order": name, "mean_frequency_rad_s": abs(h.frequency_rad_s), f"amplitude_{unit}": h.amplitude}
+            for name, h in zip(tracks, fit)
+        ]
 
     def _status(self) -> dict[str, Any]:
         a = self.assessment
         status = {"completed": self.completed, "interrupted": self.interrupted, "faults": self.faults}
         if a is not None:
-            status.update(verdict=a.verdict, verdict_message=a.message,
-                          saturated_fraction=a.saturated_fraction)
+            status.update(
+                verdict=a.verdict, verdict_message=a.message, saturated_fraction=a.saturated_fraction
+            )
         return status
 
     def summary(self, freqs_rad_s, window_s=None) -> dict[str, Any]:
@@ -188,7 +213,11 @@ class Result:
             return out | {"id_harmonics": [], "iq_harmonics": []}
         freqs = list(freqs_rad_s)
         for key, signal, unit in (("id_harmonics", "i_d_A", "A"), ("iq_harmonics", "i_q_A", "A")):
-            out[key] = [h.as_dict(unit) for h in self.harmonics(signal, freqs, tuple(out["window_s"]))] if freqs else []
+            out[key] = (
+                [h.as_dict(unit) for h in self.harmonics(signal, freqs, tuple(out["window_s"]))]
+                if freqs
+                else []
+            )
         return out
 
     def speed_summary(self, freqs_rad_s, window_s=None) -> dict[str, Any]:
@@ -201,11 +230,19 @@ class Result:
         freqs = list(freqs_rad_s)
         if omega.size < 2:
             if self.completed:
-                raise InputError(f"window {t0:g}-{t1:g} s holds {omega.size} recorded sample(s): record more "
-                                 f"often (record_every) or widen the window")
-            return {"window_s": None, **self._status(), "stopped_at_s": self.stopped_at_s,
-                    "mean_speed_rad_s": None, "speed_range_rad_s": None, "max_tracking_error_rad_s": None,
-                    "speed_harmonics": []}
+                raise InputError(
+                    f"window {t0:g}-{t1:g} s holds {omega.size} recorded sample(s): record more "
+                    f"often (record_every) or widen the window"
+                )
+            return {
+                "window_s": None,
+                **self._status(),
+                "stopped_at_s": self.stopped_at_s,
+                "mean_speed_rad_s": None,
+                "speed_range_rad_s": None,
+                "max_tracking_error_rad_s": None,
+                "speed_harmonics": [],
+            }
         t1 = min(t1, float(self.t_s[-1]))
         return {
             "window_s": [t0, t1],
@@ -215,7 +252,8 @@ class Result:
             "speed_range_rad_s": [float(omega.min()), float(omega.max())],
             "max_tracking_error_rad_s": float(np.max(np.abs(omega - self["omega_ref_rad_s"][mask]))),
             "speed_harmonics": [h.as_dict("rad_s") for h in self.harmonics("omega_rad_s", freqs, (t0, t1))]
-            if freqs else [],
+            if freqs
+            else [],
         }
 
     def to_csv(self, path: str | Path) -> Path:
@@ -237,8 +275,9 @@ class Result:
         channel named with its unit (``omega_rad_s``), the metadata and the units in ``attrs``
         (``attrs["units"]``: column -> unit). Needs pandas (``pip install 'mprc[notebook]'``)."""
         pd = optional_import("pandas", "notebook")
-        frame = pd.DataFrame({k: v for k, v in self.signals.items() if k != "t_s"},
-                             index=pd.Index(self.t_s, name="t_s"))
+        frame = pd.DataFrame(
+            {k: v for k, v in self.signals.items() if k != "t_s"}, index=pd.Index(self.t_s, name="t_s")
+        )
         frame.attrs = {"metadata": self.metadata, "units": {k: UNITS.get(k, "") for k in self.signals}}
         return frame
 
@@ -248,10 +287,16 @@ class Result:
         Dataset's ``attrs["metadata"]``. Needs xarray (``pip install 'mprc[notebook]'``)."""
         xr = optional_import("xarray", "notebook")
         meaning = {name: doc for name, _, doc in CHANNELS}
-        data = {k: ("t_s", v, {"units": UNITS.get(k, ""), "description": meaning.get(k, "")})
-                for k, v in self.signals.items() if k != "t_s"}
-        return xr.Dataset(data, coords={"t_s": ("t_s", self.t_s, {"units": "s", "description": meaning["t_s"]})},
-                          attrs={"metadata": json.dumps(self.metadata, default=str)})
+        data = {
+            k: ("t_s", v, {"units": UNITS.get(k, ""), "description": meaning.get(k, "")})
+            for k, v in self.signals.items()
+            if k != "t_s"
+        }
+        return xr.Dataset(
+            data,
+            coords={"t_s": ("t_s", self.t_s, {"units": "s", "description": meaning["t_s"]})},
+            attrs={"metadata": json.dumps(self.metadata, default=str)},
+        )
 
     def plot(self, path: str | Path | None = None, title: str = ""):
         """Speed (true, measured, reference), the speed error and the currents, with the resonators'
@@ -261,8 +306,9 @@ class Result:
         canvas (`mprc.plotting.subplots`): matplotlib's backend is left as it is and pyplot does
         not hold the figure, so in a notebook it is shown once, as the cell's value (``r.plot()``
         last in the cell), and ``plt.show()`` does not show it (``fig.savefig`` writes it)."""
-        fig, (ax_w, ax_e, ax_i) = subplots(3, 1, figsize=(9, 7.5), sharex=True,
-                                           gridspec_kw={"height_ratios": [3, 2, 3]})
+        fig, (ax_w, ax_e, ax_i) = subplots(
+            3, 1, figsize=(9, 7.5), sharex=True, gridspec_kw={"height_ratios": [3, 2, 3]}
+        )
         t = self.t_s
         ax_w.plot(t, self["omega_rad_s"], lw=0.8, label="omega (true)")
         ax_w.plot(t, self["omega_meas_rad_s"], lw=0.6, alpha=0.7, label="omega (measured)")
@@ -276,7 +322,10 @@ class Result:
         ax_i.set_ylabel("current [A]")
         ax_i.set_xlabel("t [s]")
         scenario = self.metadata.get("scenario", {})
-        on = min(scenario.get("current_compensation_on_s", math.inf), scenario.get("speed_compensation_on_s", math.inf))
+        on = min(
+            scenario.get("current_compensation_on_s", math.inf),
+            scenario.get("speed_compensation_on_s", math.inf),
+        )
         for ax in (ax_w, ax_e, ax_i):
             ax.grid(alpha=0.3)
             if t.size and on <= t[-1]:

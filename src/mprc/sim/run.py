@@ -15,8 +15,14 @@ from mprc.sim.scenario import Scenario
 __all__ = ["run_scenario", "run_metadata"]
 
 
-def run_scenario(cfg: Config, scenario: Scenario | None = None, schedules=None, precision: str = "double",
-                 progress: bool | None = None, controller: Config | None = None) -> Result:
+def run_scenario(
+    cfg: Config,
+    scenario: Scenario | None = None,
+    schedules=None,
+    precision: str = "double",
+    progress: bool | None = None,
+    controller: Config | None = None,
+) -> Result:
     """Simulate ``scenario`` on the servo of ``cfg``, as `mprc.simulate` does (its parameters), with
     ``schedules`` resolved by the caller: a row's ``auto`` schedule must be among them (the analysis
     designs it, `mprc.analysis.schedule_resolution.resolve_schedules`); a row's ``paper`` or table one
@@ -27,18 +33,32 @@ def run_scenario(cfg: Config, scenario: Scenario | None = None, schedules=None, 
     schedules = resolve_schedules(controller or cfg, schedules)
     run = run_kernel(cfg, scenario, schedules, precision, progress, controller=controller)
     signals = {name: run.data[i] for i, (name, _, _) in enumerate(CHANNELS)}
-    return Result(signals, run_metadata(cfg, scenario, schedules, precision, run, controller),
-                  scenario.steady_window_s, run.windows)
+    return Result(
+        signals,
+        run_metadata(cfg, scenario, schedules, precision, run, controller),
+        scenario.steady_window_s,
+        run.windows,
+    )
 
 
-def run_metadata(cfg: Config, scenario: Scenario, schedules, precision: str, run: KernelRun,
-                 controller: Config | None = None) -> dict:
+def run_metadata(
+    cfg: Config,
+    scenario: Scenario,
+    schedules,
+    precision: str,
+    run: KernelRun,
+    controller: Config | None = None,
+) -> dict:
     """What was run and how it ended, for `Result.metadata` and the files' metadata: ``config`` the
     simulated plant's configuration, and ``controller_config`` the one the controller was designed
     from where that differs (a plant mismatch)."""
     return {
         "config": cfg.as_dict(),
-        **({"controller_config": controller.as_dict()} if controller is not None and controller is not cfg else {}),
+        **(
+            {"controller_config": controller.as_dict()}
+            if controller is not None and controller is not cfg
+            else {}
+        ),
         "scenario": dataclasses.asdict(scenario),
         "schedules": {k: dataclasses.asdict(v) for k, v in (schedules or {}).items()} or "paper",
         "precision": precision,

@@ -14,6 +14,7 @@ from mprc.units import RPM
 
 __all__ = ["Profile", "Scenario", "scenario_from_options", "SIMULATE_OPTIONS"]
 
+
 @dataclass(frozen=True)
 class Profile:
     """A signal of time: through ``points`` (t [s], value), plus an optional sinusoid.
@@ -33,7 +34,11 @@ class Profile:
     def __post_init__(self) -> None:
         pts = tuple((float(t), float(v)) for t, v in self.points)
         object.__setattr__(self, "points", pts)
-        values = [x for p in pts for x in p] + [self.sine_amplitude, self.sine_frequency_Hz, self.sine_phase_rad]
+        values = [x for p in pts for x in p] + [
+            self.sine_amplitude,
+            self.sine_frequency_Hz,
+            self.sine_phase_rad,
+        ]
         if not pts or not all(math.isfinite(x) for x in values):
             raise InputError(f"profile {self} is invalid: expected at least one point and finite numbers")
         times = [t for t, _ in pts]
@@ -55,8 +60,9 @@ class Profile:
         return cls(tuple(points), hold=False)
 
     @classmethod
-    def sinusoid(cls, amplitude: float, frequency_Hz: float, offset: float = 0.0,
-                 phase_rad: float = 0.0) -> "Profile":
+    def sinusoid(
+        cls, amplitude: float, frequency_Hz: float, offset: float = 0.0, phase_rad: float = 0.0
+    ) -> "Profile":
         return cls(((0.0, offset),), True, amplitude, frequency_Hz, phase_rad)
 
     @classmethod
@@ -64,8 +70,10 @@ class Profile:
         """A profile from text: ``V`` (constant), ``sine:AMP,HZ[,OFFSET]``, ``steps:T=V,T=V,...``
         (V from time T on) or ``ramps:T=V,T=V,...`` (linear between), values times ``scale``."""
         kind, sep, rest = spec.partition(":")
-        bad = InputError(f"{option} {spec!r} is invalid: expected a number, sine:AMP,HZ[,OFFSET], "
-                         f"steps:T=V,T=V,... or ramps:T=V,T=V,...")
+        bad = InputError(
+            f"{option} {spec!r} is invalid: expected a number, sine:AMP,HZ[,OFFSET], "
+            f"steps:T=V,T=V,... or ramps:T=V,T=V,..."
+        )
         try:
             if not sep:
                 return cls.constant(float(spec) * scale)
@@ -75,7 +83,9 @@ class Profile:
                     raise ValueError
                 return cls.sinusoid(amp * scale, hz, (offset[0] if offset else 0.0) * scale)
             if kind in ("steps", "ramps"):
-                points = [(float(t), float(v) * scale) for t, v in (item.split("=") for item in rest.split(","))]
+                points = [
+                    (float(t), float(v) * scale) for t, v in (item.split("=") for item in rest.split(","))
+                ]
                 return cls(tuple(points), hold=kind == "steps")
         except ValueError:
             raise bad from None
@@ -96,7 +106,9 @@ class Profile:
         else:
             out = np.interp(t, times, values)
         if self.sine_amplitude:
-            out = out + self.sine_amplitude * np.sin(2 * np.pi * self.sine_frequency_Hz * t + self.sine_phase_rad)
+            out = out + self.sine_amplitude * np.sin(
+                2 * np.pi * self.sine_frequency_Hz * t + self.sine_phase_rad
+            )
         return out
 
 
@@ -139,7 +151,9 @@ class Scenario:
             if _is_number(value) and math.isfinite(value):
                 object.__setattr__(self, name, Profile.constant(float(value)))
             elif not isinstance(value, Profile):
-                raise InputError(f"{name} = {value!r} is invalid: expected a finite number [rad/s] or a Profile")
+                raise InputError(
+                    f"{name} = {value!r} is invalid: expected a finite number [rad/s] or a Profile"
+                )
         m = registered(self.method, allowed=CONTROLLERS)
         object.__setattr__(self, "method", m.name)
         if not (_is_number(self.duration_s) and math.isfinite(self.duration_s) and self.duration_s > 0):
@@ -153,10 +167,13 @@ class Scenario:
         for loop in ("current", "speed"):
             if loop not in m.loops:
                 object.__setattr__(self, f"{loop}_compensation_on_s", math.inf)
-        if self.steady_from_s is not None and not (_is_number(self.steady_from_s)
-                                                   and 0 <= self.steady_from_s < self.duration_s):
-            raise InputError(f"steady_from_s = {self.steady_from_s!r} is invalid: expected a time "
-                             f"in [0, {self.duration_s:g}) s")
+        if self.steady_from_s is not None and not (
+            _is_number(self.steady_from_s) and 0 <= self.steady_from_s < self.duration_s
+        ):
+            raise InputError(
+                f"steady_from_s = {self.steady_from_s!r} is invalid: expected a time "
+                f"in [0, {self.duration_s:g}) s"
+            )
 
     @property
     def steady_window_s(self) -> tuple[float, float]:
@@ -170,15 +187,27 @@ def _is_number(value) -> bool:
 
 
 #: the names `scenario_from_options` gives its arguments in its messages: `mprc simulate`'s options
-SIMULATE_OPTIONS = {"duration": "--duration", "compensation_on": "--on", "speed": "--speed", "rotor_rpm": "--rotor-rpm"}
+SIMULATE_OPTIONS = {
+    "duration": "--duration",
+    "compensation_on": "--on",
+    "speed": "--speed",
+    "rotor_rpm": "--rotor-rpm",
+}
 #: the ranges a profile may reach: gimbal speed [rad/s], rotor speed [rpm]
 SPEED_RANGE_RAD_S = (-100.0, 100.0)
 ROTOR_RANGE_RPM = (0.0, 1e5)
 
 
-def scenario_from_options(duration_s: float, speed, rotor_rpm, controller: str = "pi", compensation_on_s: float = 0.0,
-                          record_every: int = 1, steady_from_s: float | None = None,
-                          names: dict[str, str] = SIMULATE_OPTIONS) -> Scenario:
+def scenario_from_options(
+    duration_s: float,
+    speed,
+    rotor_rpm,
+    controller: str = "pi",
+    compensation_on_s: float = 0.0,
+    record_every: int = 1,
+    steady_from_s: float | None = None,
+    names: dict[str, str] = SIMULATE_OPTIONS,
+) -> Scenario:
     """The Scenario of `mprc simulate`'s options (and of a sweep's ``[scenario]`` table): the gimbal
     speed [rad/s] and the rotor speed [rpm] as numbers or profile strings (`Profile.parse`), the
     compensation of ``controller`` (one of `mprc.controllers.methods.CONTROLLERS`) switched on at
@@ -188,17 +217,33 @@ def scenario_from_options(duration_s: float, speed, rotor_rpm, controller: str =
         raise InputError(f"{names['duration']} = {duration_s!r} is invalid: expected a finite number > 0")
     on_s = compensation_on_s
     if not (isinstance(on_s, (int, float)) and math.isfinite(on_s) and 0 <= on_s < duration_s):
-        raise InputError(f"{names['compensation_on']} = {on_s!r} is invalid: expected a time in [0, {duration_s:g}) s, "
-                         f"within the run")
-    profiles = {"speed": Profile.parse(str(speed), names["speed"]),
-                "rotor_rpm": Profile.parse(str(rotor_rpm), names["rotor_rpm"], RPM)}
+        raise InputError(
+            f"{names['compensation_on']} = {on_s!r} is invalid: expected a time in [0, {duration_s:g}) s, "
+            f"within the run"
+        )
+    profiles = {
+        "speed": Profile.parse(str(speed), names["speed"]),
+        "rotor_rpm": Profile.parse(str(rotor_rpm), names["rotor_rpm"], RPM),
+    }
     grid = np.linspace(0.0, duration_s, 10001)
-    for key, (lo, hi), unit, given in (("speed", SPEED_RANGE_RAD_S, 1.0, speed), ("rotor_rpm", ROTOR_RANGE_RPM, RPM, rotor_rpm)):
+    for key, (lo, hi), unit, given in (
+        ("speed", SPEED_RANGE_RAD_S, 1.0, speed),
+        ("rotor_rpm", ROTOR_RANGE_RPM, RPM, rotor_rpm),
+    ):
         values = profiles[key](grid) / unit
         if values.min() < lo or values.max() > hi:
-            raise InputError(f"{names[key]} {given!r} is invalid: it reaches "
-                             f"{values.min() if values.min() < lo else values.max():g}, expected values in [{lo:g}, {hi:g}]")
+            raise InputError(
+                f"{names[key]} {given!r} is invalid: it reaches "
+                f"{values.min() if values.min() < lo else values.max():g}, expected values in [{lo:g}, {hi:g}]"
+            )
     controller = registered(controller, "--controller", CONTROLLERS).name
-    return Scenario(duration_s=duration_s, speed_ref=profiles["speed"], rotor_speed=profiles["rotor_rpm"],
-                    current_compensation_on_s=compensation_on_s, speed_compensation_on_s=compensation_on_s,
-                    record_every=record_every, steady_from_s=steady_from_s, method=controller)
+    return Scenario(
+        duration_s=duration_s,
+        speed_ref=profiles["speed"],
+        rotor_speed=profiles["rotor_rpm"],
+        current_compensation_on_s=compensation_on_s,
+        speed_compensation_on_s=compensation_on_s,
+        record_every=record_every,
+        steady_from_s=steady_from_s,
+        method=controller,
+    )

@@ -118,8 +118,14 @@ def _share(w: Windows, field: str) -> float:
     return float(np.mean(getattr(w, field))) if len(w) else 0.0
 
 
-def assess(windows: Windows, steady_from_s: float, completed: bool, stopped_at_s: float,
-           resonators_on_s: float = math.inf, interrupted: bool = False) -> Verdict:
+def assess(
+    windows: Windows,
+    steady_from_s: float,
+    completed: bool,
+    stopped_at_s: float,
+    resonators_on_s: float = math.inf,
+    interrupted: bool = False,
+) -> Verdict:
     """The verdict of a run from its windows.
 
     Parameters
@@ -142,41 +148,73 @@ def assess(windows: Windows, steady_from_s: float, completed: bool, stopped_at_s
     """
     steady = windows.since(steady_from_s)
     if len(steady) == 0 and interrupted:
-        return Verdict(None, f"interrupted at t = {stopped_at_s:.4g} s, before the steady window from "
-                       f"{steady_from_s:.4g} s: no verdict", math.nan, None)
+        return Verdict(
+            None,
+            f"interrupted at t = {stopped_at_s:.4g} s, before the steady window from "
+            f"{steady_from_s:.4g} s: no verdict",
+            math.nan,
+            None,
+        )
     if len(steady) == 0:  # a run stopped before its steady window: judge its last windows
         steady = windows.since(windows.t_start_s[len(windows) // 2]) if len(windows) else windows
     sat = {"voltage": _share(steady, "voltage_limited"), "current": _share(steady, "current_limited")}
     pp = _pp(steady)
     if not completed:
-        return Verdict("diverged", f"diverged: the plant state stopped being finite at t = {stopped_at_s:.4g} s",
-                       math.inf, sat)
+        return Verdict(
+            "diverged",
+            f"diverged: the plant state stopped being finite at t = {stopped_at_s:.4g} s",
+            math.inf,
+            sat,
+        )
     parts = [_part(steady, i, 3) for i in range(3)] if len(steady) >= 3 else [steady] * 3
     early, middle, late = (_pp(p) for p in parts)
     growth = GROWTH if np.all(steady.inputs_span < 1e-9) else GROWTH_VARYING
     if late > growth * early and late > middle > early and late > ERROR_FLOOR_RAD_S:
-        return Verdict("diverging", f"diverging: the speed error grew from {early:.3g} to {late:.3g} rad/s p-p "
-                       f"over t = {steady.t_start_s[0]:.4g}-{stopped_at_s:.4g} s", pp, sat)
-    limits = [(name, field) for name, field in (("current", "current_limited"), ("voltage", "voltage_limited"))
-              if all(_share(p, field) > SATURATION_SHARE[name] for p in parts[1:])]
+        return Verdict(
+            "diverging",
+            f"diverging: the speed error grew from {early:.3g} to {late:.3g} rad/s p-p "
+            f"over t = {steady.t_start_s[0]:.4g}-{stopped_at_s:.4g} s",
+            pp,
+            sat,
+        )
+    limits = [
+        (name, field)
+        for name, field in (("current", "current_limited"), ("voltage", "voltage_limited"))
+        if all(_share(p, field) > SATURATION_SHARE[name] for p in parts[1:])
+    ]
     if limits and late >= 0.5 * early:
         name, field = max(limits, key=lambda lf: _share(parts[2], lf[1]))
         on = getattr(windows, field) > SATURATION_SHARE[name]
         last = np.flatnonzero(on)[-1]  # the last unbroken run of limited windows ends here
-        breaks = np.flatnonzero(~on[:last + 1])
+        breaks = np.flatnonzero(~on[: last + 1])
         start = breaks[-1] + 1 if breaks.size else 0
         t_from = windows.t_start_s[start]
-        return Verdict("limit_cycle", f"limit cycle {max(middle, late):.3g} rad/s "
-                       f"p-p from t = {t_from:.3g} s, the {name} limit acting {100 * _share(steady, field):.0f}% "
-                       f"of the time", pp, sat)
+        return Verdict(
+            "limit_cycle",
+            f"limit cycle {max(middle, late):.3g} rad/s "
+            f"p-p from t = {t_from:.3g} s, the {name} limit acting {100 * _share(steady, field):.0f}% "
+            f"of the time",
+            pp,
+            sat,
+        )
     baseline = windows.take(windows.t_end_s < resonators_on_s)
     if len(baseline) and resonators_on_s < steady_from_s and late > growth * _pp(baseline) > 0:
-        return Verdict("limit_cycle", f"limit cycle {late:.3g} rad/s p-p from t = {parts[2].t_start_s[0]:.4g} s, "
-                       f"{late / _pp(baseline):.3g} times the error under PI alone before the resonators "
-                       f"switched on", pp, sat)
+        return Verdict(
+            "limit_cycle",
+            f"limit cycle {late:.3g} rad/s p-p from t = {parts[2].t_start_s[0]:.4g} s, "
+            f"{late / _pp(baseline):.3g} times the error under PI alone before the resonators "
+            f"switched on",
+            pp,
+            sat,
+        )
     varying = "" if growth == GROWTH else " (the speeds vary there: the error includes following them)"
-    return Verdict("settled", f"settled: speed error {pp:.3g} rad/s p-p over t = {steady.t_start_s[0]:.4g}-"
-                   f"{stopped_at_s:.4g} s{varying}", pp, sat)
+    return Verdict(
+        "settled",
+        f"settled: speed error {pp:.3g} rad/s p-p over t = {steady.t_start_s[0]:.4g}-"
+        f"{stopped_at_s:.4g} s{varying}",
+        pp,
+        sat,
+    )
 
 
 def _part(w: Windows, i: int, n: int) -> Windows:

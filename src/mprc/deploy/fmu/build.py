@@ -53,12 +53,28 @@ def compile_binary(source_dir: Path, files: list[str], defines: dict[str, str], 
     """
     cc = c_compiler()
     if shutil.which(cc[0]) is None:
-        raise InputError(f"no C compiler {cc[0]!r} on PATH: mprc export-fmu builds the FMU's binary with it "
-                         "(install gcc or clang, or set CC)")
+        raise InputError(
+            f"no C compiler {cc[0]!r} on PATH: mprc export-fmu builds the FMU's binary with it "
+            "(install gcc or clang, or set CC)"
+        )
     for lto in (["-flto"], []):  # without link-time optimization where the compiler or linker lacks it
-        cmd = [*cc, "-std=c99", "-O3", "-ffp-contract=off", *lto, "-fPIC", "-shared", "-fvisibility=hidden",
-               *[f"-D{k}" + (f"={v}" if v else "") for k, v in defines.items()],
-               f"-I{source_dir}", f"-I{fmi_headers()}", *[str(source_dir / f) for f in files], "-o", str(out), "-lm"]
+        cmd = [
+            *cc,
+            "-std=c99",
+            "-O3",
+            "-ffp-contract=off",
+            *lto,
+            "-fPIC",
+            "-shared",
+            "-fvisibility=hidden",
+            *[f"-D{k}" + (f"={v}" if v else "") for k, v in defines.items()],
+            f"-I{source_dir}",
+            f"-I{fmi_headers()}",
+            *[str(source_dir / f) for f in files],
+            "-o",
+            str(out),
+            "-lm",
+        ]
         result = subprocess.run(cmd, capture_output=True, text=True)
         if result.returncode == 0:
             return cmd

@@ -10,8 +10,15 @@ from pathlib import Path
 
 from mprc.config import Config
 from mprc.errors import InputError
-from mprc.deploy.export_c import (_check_name, _version, checked_scan, design_header, testbench_header, verdict_text,
-                                  warn_marginal)
+from mprc.deploy.export_c import (
+    _check_name,
+    _version,
+    checked_scan,
+    design_header,
+    testbench_header,
+    verdict_text,
+    warn_marginal,
+)
 from mprc.deploy.fmu.build import compile_binary, platform_folder, shared_library_suffix
 from mprc.deploy.fmu.model_description import Description, build_description, model_description
 from mprc.deploy.fmu.parameters import flatten, tunables
@@ -26,11 +33,11 @@ __all__ = ["export_fmu", "KINDS", "FMI_VERSIONS", "check_out_path"]
 FMI_VERSIONS = (2, 3)
 _WHAT = {
     "controller": "the gimbal servo controller (speed PI at the speed rate over d/q current PIs at the current rate, "
-                  "with the phase-shift resonators): speeds and currents in, voltages and iq_ref out",
+    "with the phase-shift resonators): speeds and currents in, voltages and iq_ref out",
     "plant": "the gimbal PMSM with its periodic disturbances (cogging, flux harmonics, load and rotor torques, "
-             "friction): voltages and rotor speed in, currents, speed and angles out",
+    "friction): voltages and rotor speed in, currents, speed and angles out",
     "closed-loop": "the whole mprc simulate loop (plant, sensors, inverter, controller): speed reference and "
-                   "rotor speed in, the loop's signals out",
+    "rotor speed in, the loop's signals out",
 }
 
 
@@ -71,10 +78,23 @@ def _builders(kind: str, schedules, scenario: Scenario):
     return lambda cfg, precision="double": sim_config(cfg, scenario, schedules, precision)
 
 
-def export_fmu(cfg: Config, kind: str, fmi: int, out, schedules: dict[str, Schedule] | None = None, *,
-               precision: str = "double", name: str | None = None, origin: str = "the corrected preset",
-               schedule_sources: dict[str, str] | None = None, record=None, allow_unstable: bool = False,
-               initial_speed_rad_s: float = 1.0, compensation_on_s: float = 0.0, warn=None) -> Path:
+def export_fmu(
+    cfg: Config,
+    kind: str,
+    fmi: int,
+    out,
+    schedules: dict[str, Schedule] | None = None,
+    *,
+    precision: str = "double",
+    name: str | None = None,
+    origin: str = "the corrected preset",
+    schedule_sources: dict[str, str] | None = None,
+    record=None,
+    allow_unstable: bool = False,
+    initial_speed_rad_s: float = 1.0,
+    compensation_on_s: float = 0.0,
+    warn=None,
+) -> Path:
     """Write the ``kind`` unit of ``cfg`` as a co-simulation FMU to ``out`` (complete, or nothing).
 
     Parameters
@@ -121,7 +141,9 @@ def export_fmu(cfg: Config, kind: str, fmi: int, out, schedules: dict[str, Sched
     if precision not in ("double", "float"):
         raise InputError(f"--precision {precision!r} is invalid: expected double or float")
     if not math.isfinite(initial_speed_rad_s):
-        raise InputError(f"--initial-speed {initial_speed_rad_s!r} is invalid: expected a finite speed [rad/s]")
+        raise InputError(
+            f"--initial-speed {initial_speed_rad_s!r} is invalid: expected a finite speed [rad/s]"
+        )
     if not compensation_on_s >= 0:  # inf: never
         raise InputError(f"--on {compensation_on_s!r} is invalid: expected a time >= 0 s (inf: never)")
     identifier = _check_name(name or "mprc_" + kind.replace("-", "_"))
@@ -129,39 +151,57 @@ def export_fmu(cfg: Config, kind: str, fmi: int, out, schedules: dict[str, Sched
     scan = None if kind == "plant" else checked_scan(cfg, schedules, record, allow_unstable)
     if scan is not None:
         warn_marginal(cfg, scan, warn)
-    scenario = Scenario(speed_ref=Profile.constant(initial_speed_rad_s), current_compensation_on_s=compensation_on_s,
-                        speed_compensation_on_s=compensation_on_s)
+    scenario = Scenario(
+        speed_ref=Profile.constant(initial_speed_rad_s),
+        current_compensation_on_s=compensation_on_s,
+        speed_compensation_on_s=compensation_on_s,
+    )
     build = _builders(kind, schedules if kind == "plant" else resolve_schedules(cfg, schedules), scenario)
     params, assignments = tunables(cfg, build)
     ss = steady_state(cfg, initial_speed_rad_s)
     initial = {"omega_rad_s": ss.omega_rad_s, "i_q_A": ss.i_q_A, "u_d_V": ss.u_d_V, "u_q_V": ss.u_q_V}
     vars_ = variables(kind, params, initial, compensation_on_s)
     clock_list = clocks(kind, cfg["sampling.f_speed_Hz"], cfg["sampling.f_current_Hz"]) if fmi == 3 else []
-    settings = {"TS_S": cfg.T_current_s, "SPEED_DIVIDER": cfg.speed_divider,
-                "SPEED_DELAY_TICKS": cfg["sampling.speed_delay_ticks"], "RK4_SUBSTEPS": cfg["sampling.rk4_substeps"]}
+    settings = {
+        "TS_S": cfg.T_current_s,
+        "SPEED_DIVIDER": cfg.speed_divider,
+        "SPEED_DELAY_TICKS": cfg["sampling.speed_delay_ticks"],
+        "RK4_SUBSTEPS": cfg["sampling.rk4_substeps"],
+    }
     ctypes_of = {p: t.__name__ for p, t, _ in flatten(build(cfg, precision))}
     header, token = model_header(kind, vars_, params, assignments, ctypes_of, settings, bool(clock_list))
     files = {**core_sources(kind), **wrapper_sources(kind, fmi), "mprc_fmu_model.h": header}
     if kind != "controller":
         files["mprc_design_testbench.h"] = testbench_header(cfg, scenario)
     if kind != "plant":
-        files["mprc_design.h"] = design_header(cfg, schedules, origin=origin, schedule_sources=schedule_sources,
-                                               scan=scan, saturates=None if record is None else record.saturates)
+        files["mprc_design.h"] = design_header(
+            cfg,
+            schedules,
+            origin=origin,
+            schedule_sources=schedule_sources,
+            scan=scan,
+            saturates=None if record is None else record.saturates,
+        )
     compile_list = [*C_FILES[kind][0], "mprc_fmu.c", *C_FILES[kind][1], f"fmi{fmi}.c"]
     defines = {"MPRC_USE_FLOAT": ""} if precision == "float" else {}
     if scan is None:
         verdict = "The plant holds no controller: no design to check."
     else:
         verdict = " ".join(verdict_text(cfg, scan, None if record is None else record.saturates))
-    fixed = "integers and switches" if kind == "plant" else "integers, switches, sampling rates and the schedules"
-    description = (f"mprc {kind}: {_WHAT[kind]}. From {origin}; FMI {fmi} co-simulation, "
-                   f"{'' if kind == 'plant' else f'controller in {precision}, '}"
-                   f"advancing in whole current periods of {cfg.T_current_s:g} s. {len(params)} configuration fields "
-                   f"are tunable parameters (the others, {fixed}, are as exported). {verdict}")
+    fixed = (
+        "integers and switches" if kind == "plant" else "integers, switches, sampling rates and the schedules"
+    )
+    description = (
+        f"mprc {kind}: {_WHAT[kind]}. From {origin}; FMI {fmi} co-simulation, "
+        f"{'' if kind == 'plant' else f'controller in {precision}, '}"
+        f"advancing in whole current periods of {cfg.T_current_s:g} s. {len(params)} configuration fields "
+        f"are tunable parameters (the others, {fixed}, are as exported). {verdict}"
+    )
     # the closed loop is exact at any step (1 ms: one speed period); the others exchange every current period
     default_step = cfg.T_speed_s if kind == "closed-loop" else cfg.T_current_s
-    d = Description(identifier, token, description, _version(), cfg.T_current_s, default_step, compile_list,
-                    clock_list)
+    d = Description(
+        identifier, token, description, _version(), cfg.T_current_s, default_step, compile_list, clock_list
+    )
     xml = model_description(vars_, d, fmi)
     if fmi == 3:
         files["buildDescription.xml"] = build_description(d, defines).decode()

@@ -73,27 +73,50 @@ def _real_attributes(v: Variable) -> dict[str, str]:
 
 def model_description(variables: list[Variable], d: Description, fmi: int) -> bytes:
     """The modelDescription.xml of an FMU with ``variables`` (value reference = index), FMI ``fmi`` (2 or 3)."""
-    common = {"modelName": d.model_identifier, "description": d.description, "generationTool": f"mprc {d.version}",
-              "variableNamingConvention": "structured"}
+    common = {
+        "modelName": d.model_identifier,
+        "description": d.description,
+        "generationTool": f"mprc {d.version}",
+        "variableNamingConvention": "structured",
+    }
     if fmi == 2:
-        root = ET.Element("fmiModelDescription", fmiVersion="2.0", guid=d.token, numberOfEventIndicators="0",
-                          **common)
-        cs = ET.SubElement(root, "CoSimulation", modelIdentifier=d.model_identifier,
-                           canHandleVariableCommunicationStepSize="true", canNotUseMemoryManagementFunctions="true")
+        root = ET.Element(
+            "fmiModelDescription", fmiVersion="2.0", guid=d.token, numberOfEventIndicators="0", **common
+        )
+        cs = ET.SubElement(
+            root,
+            "CoSimulation",
+            modelIdentifier=d.model_identifier,
+            canHandleVariableCommunicationStepSize="true",
+            canNotUseMemoryManagementFunctions="true",
+        )
         files = ET.SubElement(cs, "SourceFiles")
         for name in d.sources:
             ET.SubElement(files, "File", name=name)
     else:
         root = ET.Element("fmiModelDescription", fmiVersion="3.0", instantiationToken=d.token, **common)
-        ET.SubElement(root, "CoSimulation", modelIdentifier=d.model_identifier,
-                      canHandleVariableCommunicationStepSize="true", fixedInternalStepSize=_num(d.step_s),
-                      hasEventMode="true" if d.clocks else "false")
+        ET.SubElement(
+            root,
+            "CoSimulation",
+            modelIdentifier=d.model_identifier,
+            canHandleVariableCommunicationStepSize="true",
+            fixedInternalStepSize=_num(d.step_s),
+            hasEventMode="true" if d.clocks else "false",
+        )
     root.append(_units(variables))
     ET.SubElement(root, "DefaultExperiment", startTime="0.0", stopTime="1.0", stepSize=_num(d.default_step_s))
     mv = ET.SubElement(root, "ModelVariables")
     if fmi == 3:  # after the variables and the two clock references (MPRC_FMU_VR_TIME)
-        ET.SubElement(mv, "Float64", name="time", valueReference=str(len(variables) + 2), causality="independent",
-                      variability="continuous", description="simulation time", unit="s")
+        ET.SubElement(
+            mv,
+            "Float64",
+            name="time",
+            valueReference=str(len(variables) + 2),
+            causality="independent",
+            variability="continuous",
+            description="simulation time",
+            unit="s",
+        )
     for vr, v in enumerate(variables):
         if fmi == 2:
             sv = ET.SubElement(mv, "ScalarVariable", valueReference=str(vr), **_attributes(v, 2))
@@ -105,9 +128,17 @@ def model_description(variables: list[Variable], d: Description, fmi: int) -> by
             ET.SubElement(mv, "Float64", valueReference=str(vr), **_attributes(v, 3), **_real_attributes(v))
     if fmi == 3:
         for i, (name, interval, meaning) in enumerate(d.clocks):
-            ET.SubElement(mv, "Clock", name=name, valueReference=str(len(variables) + i), causality="input",
-                          variability="discrete", intervalVariability="constant", intervalDecimal=_num(interval),
-                          description=meaning)
+            ET.SubElement(
+                mv,
+                "Clock",
+                name=name,
+                valueReference=str(len(variables) + i),
+                causality="input",
+                variability="discrete",
+                intervalVariability="constant",
+                intervalDecimal=_num(interval),
+                description=meaning,
+            )
     ms = ET.SubElement(root, "ModelStructure")
     outputs = [vr for vr, v in enumerate(variables) if v.causality == "output"]
     if fmi == 2:
@@ -130,7 +161,9 @@ def build_description(d: Description, defines: dict[str, str]) -> bytes:
     """FMI 3's sources/buildDescription.xml: the C files, the include folder and the definitions."""
     root = ET.Element("fmiBuildDescription", fmiVersion="3.0")
     conf = ET.SubElement(root, "BuildConfiguration", modelIdentifier=d.model_identifier)
-    files = ET.SubElement(conf, "SourceFileSet", language="C99")  # the schema's order: files, definitions, folders
+    files = ET.SubElement(
+        conf, "SourceFileSet", language="C99"
+    )  # the schema's order: files, definitions, folders
     for name in d.sources:
         ET.SubElement(files, "SourceFile", name=name)
     for name, value in defines.items():
@@ -139,4 +172,3 @@ def build_description(d: Description, defines: dict[str, str]) -> bytes:
     ET.SubElement(conf, "Library", name="m")
     ET.indent(root)
     return ET.tostring(root, encoding="UTF-8", xml_declaration=True) + b"\n"
-

@@ -124,8 +124,10 @@ def _layout(struct_type) -> tuple[list[tuple[str, type]], Callable | None]:
                 for i in range(ctype._length_):
                     add(ctype._type_, f"{path}[{i}].", offset + i * C.sizeof(ctype._type_))
             elif issubclass(ctype, C.Array):
-                fields.extend((f"{path}[{i}]", ctype._type_, offset + i * C.sizeof(ctype._type_))
-                              for i in range(ctype._length_))
+                fields.extend(
+                    (f"{path}[{i}]", ctype._type_, offset + i * C.sizeof(ctype._type_))
+                    for i in range(ctype._length_)
+                )
             else:
                 fields.append((path, ctype, offset))
 
@@ -219,11 +221,15 @@ def tunables(cfg: Config, build: Callable[[Config], C.Structure]) -> tuple[list[
         ok = all(linear[k][0] != 0 for k in keys)
         if ok:
             try:
-                joint = dict((q, v) for q, _, v in flatten(build(cfg.replace({k: linear[k][2] for k in keys}))))
+                joint = dict(
+                    (q, v) for q, _, v in flatten(build(cfg.replace({k: linear[k][2] for k in keys})))
+                )
             except InputError:
                 joint = None
             f0 = base[p][1]
-            ok = joint is not None and _close(joint[p], f0 * math.prod(linear[k][2] / linear[k][0] for k in keys))
+            ok = joint is not None and _close(
+                joint[p], f0 * math.prod(linear[k][2] / linear[k][0] for k in keys)
+            )
         if not ok:
             dropped |= set(keys)
     fields = {key: field for key, field, _ in schema_numbers(cfg)}

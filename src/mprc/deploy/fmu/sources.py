@@ -32,9 +32,13 @@ C_FILES = {
 }
 #: the C struct the tunable parameters are written into, per unit
 STRUCT = {"controller": "mprc_servo_params", "plant": "mprc_plant_params", "closed-loop": "mprc_sim_config"}
-_CAUSALITY = {("input", "continuous"): "MPRC_FMU_INPUT", ("output", "continuous"): "MPRC_FMU_OUTPUT",
-              ("output", "discrete"): "MPRC_FMU_OUTPUT", ("parameter", "tunable"): "MPRC_FMU_TUNABLE",
-              ("parameter", "fixed"): "MPRC_FMU_FIXED"}
+_CAUSALITY = {
+    ("input", "continuous"): "MPRC_FMU_INPUT",
+    ("output", "continuous"): "MPRC_FMU_OUTPUT",
+    ("output", "discrete"): "MPRC_FMU_OUTPUT",
+    ("parameter", "tunable"): "MPRC_FMU_TUNABLE",
+    ("parameter", "fixed"): "MPRC_FMU_FIXED",
+}
 _CTYPE = {"c_double": "double", "c_float": "float"}
 
 
@@ -49,7 +53,11 @@ class Sources:
 def core_sources(kind: str) -> dict[str, str]:
     """The core files ``kind`` needs: every header (mprc/*.h) and its .c files."""
     roots = core_roots()
-    files = {f"mprc/{h.name}": h.read_text() for root in roots for h in sorted((root / "include" / "mprc").glob("*.h"))}
+    files = {
+        f"mprc/{h.name}": h.read_text()
+        for root in roots
+        for h in sorted((root / "include" / "mprc").glob("*.h"))
+    }
     files.update({name: source_file(name, roots).read_text() for name in C_FILES[kind][0]})
     return files
 
@@ -73,9 +81,16 @@ def _expr(a: Assignment, tunables: list[Tunable], vrs: list[int]) -> str:
     return _num(a.coef) + "".join(f" * ({r} / {_num(tunables[k].value)})" for r, k in zip(refs, a.keys))
 
 
-def model_header(kind: str, variables: list[Variable], tunables: list[Tunable], assignments: list[Assignment],
-                 ctypes_of: dict[str, str], settings: dict[str, float | int], has_clocks: bool,
-                 design: str = "mprc_design") -> tuple[str, str]:
+def model_header(
+    kind: str,
+    variables: list[Variable],
+    tunables: list[Tunable],
+    assignments: list[Assignment],
+    ctypes_of: dict[str, str],
+    settings: dict[str, float | int],
+    has_clocks: bool,
+    design: str = "mprc_design",
+) -> tuple[str, str]:
     """``mprc_fmu_model.h`` and the instantiation token it holds: ``fmu_model_body.h.in`` filled (the
     variables, the settings and ``mprc_fmu_apply``), whose SHA-256 makes the token, inside
     ``fmu_model.h.in`` (the include guard, the design headers and the token).
@@ -98,28 +113,47 @@ def model_header(kind: str, variables: list[Variable], tunables: list[Tunable], 
     states = [name for name, _ in PlantState._fields_]
     state_macros = []
     if f"initial.{states[0]}" in vr_of:
-        state_macros.append("#define MPRC_FMU_INITIAL_STATE(x, v) do { " + " ".join(
-            f"(x).{s} = (v)[{vr_of['initial.' + s]}];" for s in states) + " } while (0)")
+        state_macros.append(
+            "#define MPRC_FMU_INITIAL_STATE(x, v) do { "
+            + " ".join(f"(x).{s} = (v)[{vr_of['initial.' + s]}];" for s in states)
+            + " } while (0)"
+        )
     if states[0] in vr_of:
-        state_macros.append("#define MPRC_FMU_STATE_OUTPUTS(x, v) do { " + " ".join(
-            f"(v)[{vr_of[s]}] = (x).{s};" for s in states) + " } while (0)")
-    assignments_c = [f"    c->{a.path} = ({_CTYPE[ctypes_of[a.path]]})({_expr(a, tunables, vrs)}); "
-                     f"/* {', '.join(tunables[k].key for k in a.keys)} */" for a in assignments]
+        state_macros.append(
+            "#define MPRC_FMU_STATE_OUTPUTS(x, v) do { "
+            + " ".join(f"(v)[{vr_of[s]}] = (x).{s};" for s in states)
+            + " } while (0)"
+        )
+    assignments_c = [
+        f"    c->{a.path} = ({_CTYPE[ctypes_of[a.path]]})({_expr(a, tunables, vrs)}); "
+        f"/* {', '.join(tunables[k].key for k in a.keys)} */"
+        for a in assignments
+    ]
     model = fill(
-        template("fmu_model_body.h.in"), N_VARS=str(len(variables)), HAS_CLOCKS=str(int(has_clocks)),
+        template("fmu_model_body.h.in"),
+        N_VARS=str(len(variables)),
+        HAS_CLOCKS=str(int(has_clocks)),
         **{key: _num(v) if isinstance(v, float) else str(v) for key, v in settings.items()},
-        DESIGN=design, STRUCT=STRUCT[kind],
+        DESIGN=design,
+        STRUCT=STRUCT[kind],
         VALUE_REFERENCES=[f"#define {v.macro} {i} /* {v.name} */" for i, v in enumerate(variables)],
         STATE_MACROS=state_macros,
-        START_VALUES=[f"    {_num(v.start if v.start is not None else 0.0)}, /* {v.name} */" for v in variables],
+        START_VALUES=[
+            f"    {_num(v.start if v.start is not None else 0.0)}, /* {v.name} */" for v in variables
+        ],
         CAUSALITIES=[f"    {_CAUSALITY[v.causality, v.variability]}, /* {v.name} */" for v in variables],
         ASSIGNMENTS=assignments_c or ["    (void)c;", "    (void)v;"],
     )
-    token = "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, "mprc-fmu:" + hashlib.sha256(model.encode()).hexdigest())) + "}"
+    token = (
+        "{"
+        + str(uuid.uuid5(uuid.NAMESPACE_URL, "mprc-fmu:" + hashlib.sha256(model.encode()).hexdigest()))
+        + "}"
+    )
     includes = []
     if kind != "plant":  # the controller's design, as export-c writes it
         includes.append(f'#include "{design}.h"')
     if kind != "controller":  # the plant and the kernel's settings
         includes.append(f'#include "{design}_testbench.h"')
-    return fill(template("fmu_model.h.in"), KIND=kind, INCLUDES=includes, TOKEN=token,
-                MODEL=model.splitlines()), token
+    return fill(
+        template("fmu_model.h.in"), KIND=kind, INCLUDES=includes, TOKEN=token, MODEL=model.splitlines()
+    ), token

@@ -20,9 +20,19 @@ __all__ = ["KINDS", "Variable", "variables", "unit_of", "BASE_UNITS", "clocks"]
 
 #: the units an FMU can export, as exponents of the SI base units and the radian
 BASE_UNITS = ("kg", "m", "s", "A", "rad")
-_ATOMS = {"kg": (1, 0, 0, 0, 0), "m": (0, 1, 0, 0, 0), "s": (0, 0, 1, 0, 0), "A": (0, 0, 0, 1, 0),
-          "rad": (0, 0, 0, 0, 1), "V": (1, 2, -3, -1, 0), "N": (1, 1, -2, 0, 0), "ohm": (1, 2, -3, -2, 0),
-          "H": (1, 2, -2, -2, 0), "Wb": (1, 2, -2, -1, 0), "Hz": (0, 0, -1, 0, 0)}
+_ATOMS = {
+    "kg": (1, 0, 0, 0, 0),
+    "m": (0, 1, 0, 0, 0),
+    "s": (0, 0, 1, 0, 0),
+    "A": (0, 0, 0, 1, 0),
+    "rad": (0, 0, 0, 0, 1),
+    "V": (1, 2, -3, -1, 0),
+    "N": (1, 1, -2, 0, 0),
+    "ohm": (1, 2, -3, -2, 0),
+    "H": (1, 2, -2, -2, 0),
+    "Wb": (1, 2, -2, -1, 0),
+    "Hz": (0, 0, -1, 0, 0),
+}
 _UNIT = re.compile(r"\[([^\]]+)\]")
 
 #: the FMUs `mprc export-fmu --what` builds
@@ -81,8 +91,14 @@ def exponents(unit: str) -> tuple[int, ...] | None:
     return tuple(total) if num.strip() and num.strip() != "-" else None
 
 
-def _channel(name: str, causality: str, variability: str, start: float | None = None, alias: str | None = None,
-             meaning: str | None = None) -> Variable:
+def _channel(
+    name: str,
+    causality: str,
+    variability: str,
+    start: float | None = None,
+    alias: str | None = None,
+    meaning: str | None = None,
+) -> Variable:
     """A variable named after the simulator's channel ``alias or name``, with its unit and meaning."""
     _, unit, doc = next(c for c in CHANNELS if c[0] == (alias or name))
     return Variable(name, causality, variability, meaning or doc, unit, start)
@@ -90,17 +106,25 @@ def _channel(name: str, causality: str, variability: str, start: float | None = 
 
 def _tunable(t: Tunable) -> Variable:
     f = t.field
-    return Variable(t.key, "parameter", "tunable", f"{f.doc} (configuration key {t.key}; range {f.range_text()})",
-                    unit_of(f.doc), t.value, f.lo if math.isfinite(f.lo) else None,
-                    f.hi if math.isfinite(f.hi) else None)
+    return Variable(
+        t.key,
+        "parameter",
+        "tunable",
+        f"{f.doc} (configuration key {t.key}; range {f.range_text()})",
+        unit_of(f.doc),
+        t.value,
+        f.lo if math.isfinite(f.lo) else None,
+        f.hi if math.isfinite(f.hi) else None,
+    )
 
 
 def _fixed(name: str, unit: str | None, start: float, doc: str) -> Variable:
     return Variable(name, "parameter", "fixed", doc, unit, start)
 
 
-def variables(kind: str, tunables: list[Tunable], initial: dict[str, float],
-              compensation_on_s: float) -> list[Variable]:
+def variables(
+    kind: str, tunables: list[Tunable], initial: dict[str, float], compensation_on_s: float
+) -> list[Variable]:
     """Every variable of the ``kind`` FMU, in value-reference order.
 
     Parameters
@@ -112,51 +136,105 @@ def variables(kind: str, tunables: list[Tunable], initial: dict[str, float],
     compensation_on_s : when the compensation switches on [s from the start]
     """
     w0, iq0, ud0, uq0 = (initial[k] for k in ("omega_rad_s", "i_q_A", "u_d_V", "u_q_V"))
-    note = " (set the initial.* parameters together: the PI loop's steady state, mprc.sim.kernel.steady_state)"
+    note = (
+        " (set the initial.* parameters together: the PI loop's steady state, mprc.sim.kernel.steady_state)"
+    )
     preload = [
-        _fixed("initial.i_q_A", "A", iq0, "q current reference the speed PI's integrator starts from [A]" + note),
+        _fixed(
+            "initial.i_q_A", "A", iq0, "q current reference the speed PI's integrator starts from [A]" + note
+        ),
         _fixed("initial.u_d_V", "V", ud0, "d voltage the d current PI's integrator starts from [V]"),
         _fixed("initial.u_q_V", "V", uq0, "q voltage the q current PI's integrator starts from [V]"),
     ]
     switch = [
-        _fixed("current_compensation_on_s", "s", compensation_on_s,
-               "time from the start at which the current resonators switch on [s] (before it: PI alone)"),
-        _fixed("speed_compensation_on_s", "s", compensation_on_s,
-               "time from the start at which the speed resonators switch on [s]"),
+        _fixed(
+            "current_compensation_on_s",
+            "s",
+            compensation_on_s,
+            "time from the start at which the current resonators switch on [s] (before it: PI alone)",
+        ),
+        _fixed(
+            "speed_compensation_on_s",
+            "s",
+            compensation_on_s,
+            "time from the start at which the speed resonators switch on [s]",
+        ),
     ]
     if kind == "controller":
         io = [
             _channel("omega_ref_rad_s", "input", "continuous", w0),
-            Variable("omega_meas_rad_s", "input", "continuous", "measured gimbal speed, read by the speed task",
-                     "rad/s", w0),
-            Variable("i_d_meas_A", "input", "continuous", "measured d-axis current, read by the current task", "A", 0.0),
-            Variable("i_q_meas_A", "input", "continuous", "measured q-axis current, read by the current task", "A", iq0),
+            Variable(
+                "omega_meas_rad_s",
+                "input",
+                "continuous",
+                "measured gimbal speed, read by the speed task",
+                "rad/s",
+                w0,
+            ),
+            Variable(
+                "i_d_meas_A",
+                "input",
+                "continuous",
+                "measured d-axis current, read by the current task",
+                "A",
+                0.0,
+            ),
+            Variable(
+                "i_q_meas_A",
+                "input",
+                "continuous",
+                "measured q-axis current, read by the current task",
+                "A",
+                iq0,
+            ),
             _channel("rotor_speed_rad_s", "input", "continuous", 0.0),
-            _channel("u_d_V", "output", "discrete", meaning="d-axis voltage command of the last current task"),
-            _channel("u_q_V", "output", "discrete", meaning="q-axis voltage command of the last current task"),
-            _channel("i_q_ref_A", "output", "discrete", meaning="q current reference used by the last current task"),
+            _channel(
+                "u_d_V", "output", "discrete", meaning="d-axis voltage command of the last current task"
+            ),
+            _channel(
+                "u_q_V", "output", "discrete", meaning="q-axis voltage command of the last current task"
+            ),
+            _channel(
+                "i_q_ref_A", "output", "discrete", meaning="q current reference used by the last current task"
+            ),
         ]
         return io + preload + switch + [_tunable(t) for t in tunables]
     states = [_channel(name, "output", "continuous", alias=name) for name, _ in PlantState._fields_]
-    torques = [_channel(name, "output", "continuous", meaning=f"{doc} at the communication point")
-               for name, _, doc in CHANNELS if name in ("T_e_Nm", "T_d_Nm")]
+    torques = [
+        _channel(name, "output", "continuous", meaning=f"{doc} at the communication point")
+        for name, _, doc in CHANNELS
+        if name in ("T_e_Nm", "T_d_Nm")
+    ]
     if kind == "plant":
         io = [
-            _channel("u_d_V", "input", "continuous", ud0, meaning="d-axis voltage, held over each current period"),
-            _channel("u_q_V", "input", "continuous", uq0, meaning="q-axis voltage, held over each current period"),
+            _channel(
+                "u_d_V", "input", "continuous", ud0, meaning="d-axis voltage, held over each current period"
+            ),
+            _channel(
+                "u_q_V", "input", "continuous", uq0, meaning="q-axis voltage, held over each current period"
+            ),
             _channel("rotor_speed_rad_s", "input", "continuous", 0.0),
         ]
         x0 = {"i_d_A": 0.0, "i_q_A": iq0, "omega_rad_s": w0, "theta_rad": 0.0, "rotor_angle_rad": 0.0}
-        start = [_fixed(f"initial.{name}", v.unit, x0[name], f"initial {v.description} [{v.unit}]")
-                 for v, (name, _) in zip(states, PlantState._fields_)]
+        start = [
+            _fixed(f"initial.{name}", v.unit, x0[name], f"initial {v.description} [{v.unit}]")
+            for v, (name, _) in zip(states, PlantState._fields_)
+        ]
         return io + states + torques + start + [_tunable(t) for t in tunables]
     io = [
         _channel("omega_ref_rad_s", "input", "continuous", w0),
         _channel("rotor_speed_rad_s", "input", "continuous", 0.0),
-        *states, *torques,
-        _channel("u_d_V", "output", "discrete", meaning="d-axis voltage applied over the last current period"),
-        _channel("u_q_V", "output", "discrete", meaning="q-axis voltage applied over the last current period"),
-        _channel("i_q_ref_A", "output", "discrete", meaning="q current reference used in the last current period"),
+        *states,
+        *torques,
+        _channel(
+            "u_d_V", "output", "discrete", meaning="d-axis voltage applied over the last current period"
+        ),
+        _channel(
+            "u_q_V", "output", "discrete", meaning="q-axis voltage applied over the last current period"
+        ),
+        _channel(
+            "i_q_ref_A", "output", "discrete", meaning="q current reference used in the last current period"
+        ),
         _channel("omega_meas_rad_s", "output", "discrete"),
     ]
     start = [_fixed("initial.omega_rad_s", "rad/s", w0, "gimbal speed at the start [rad/s]" + note)]
@@ -167,6 +245,12 @@ def clocks(kind: str, f_speed_Hz: float, f_current_Hz: float) -> list[tuple[str,
     """The FMI 3 periodic input clocks of ``kind``: (name, interval [s], meaning); the controller's two tasks."""
     if kind != "controller":
         return []
-    return [("speed_task", 1.0 / f_speed_Hz, "the speed task (speed PI and speed resonators), periodic"),
-            ("current_task", 1.0 / f_current_Hz, "the current task (current PIs and current resonators), periodic; "
-             "when both tick at one instant the speed task runs first")]
+    return [
+        ("speed_task", 1.0 / f_speed_Hz, "the speed task (speed PI and speed resonators), periodic"),
+        (
+            "current_task",
+            1.0 / f_current_Hz,
+            "the current task (current PIs and current resonators), periodic; "
+            "when both tick at one instant the speed task runs first",
+        ),
+    ]

@@ -30,19 +30,45 @@ from mprc.sim.scenario import Profile, Scenario
 from mprc.controllers.methods import REGISTRY, names
 from mprc.controllers.methods import method as registered
 from mprc.sim.run import run_scenario
-from mprc.studies.comparison.steady import (SETTLED_DB, STEADY_MIN_S, STEADY_PARTS, STEADY_STEP_S, error_stats,
-                                     largest_other_peak, nearest, resolvable, steady_from, thinned)
+from mprc.studies.comparison.steady import (
+    SETTLED_DB,
+    STEADY_MIN_S,
+    STEADY_PARTS,
+    STEADY_STEP_S,
+    error_stats,
+    largest_other_peak,
+    nearest,
+    resolvable,
+    steady_from,
+    thinned,
+)
 from mprc.harmonics import fit_harmonics
 
-__all__ = ["COMPARED", "SCENARIOS", "Comparison", "check_methods", "method_config", "compare", "cost_controller",
-           "instructions", "compare_frame", "write_comparison", "not_settled",
-           "robustness_points_max"]
+__all__ = [
+    "COMPARED",
+    "SCENARIOS",
+    "Comparison",
+    "check_methods",
+    "method_config",
+    "compare",
+    "cost_controller",
+    "instructions",
+    "compare_frame",
+    "write_comparison",
+    "not_settled",
+    "robustness_points_max",
+]
 
 #: the methods compared, in the table's order: (name, what it is), from the registry (`mprc.controllers.methods`)
-COMPARED = {name: {"eso": "extended state observer of the lumped disturbance compensating iq_ref (eso.*, no resonant "
-                            "terms)",  # this comparison's runs of eso and ff (method_config, compare)
-                    "ff": "calibrated anticogging feedforward table (mprc calibrate's default move, computed in this "
-                          "run)"}.get(name, REGISTRY[name].description) for name in names("compare")}
+COMPARED = {
+    name: {
+        "eso": "extended state observer of the lumped disturbance compensating iq_ref (eso.*, no resonant "
+        "terms)",  # this comparison's runs of eso and ff (method_config, compare)
+        "ff": "calibrated anticogging feedforward table (mprc calibrate's default move, computed in this "
+        "run)",
+    }.get(name, REGISTRY[name].description)
+    for name in names("compare")
+}
 #: the scenarios: name -> what it is
 SCENARIOS = {
     "case2_6000": "case 2: omega_ref 1 rad/s, rotor 6000 rpm",
@@ -74,11 +100,21 @@ def _scenario(name: str, method: str, quick: bool) -> Scenario:
         speed = Profile.ramps([(0.0, -2.0), (duration, 2.0)])
     elif name == "rotor_step":
         step = 1.0 if quick else 2.0
-        rotor, duration, steady = Profile.steps([(0.0, 6000 * RPM), (step, 10000 * RPM)]), 2 * step, 1.5 * step
-    return Scenario(duration_s=duration, speed_ref=speed, rotor_speed=rotor, current_compensation_on_s=on,
-                    speed_compensation_on_s=on,
-                    method=registered(method).simulated,
-                    record_every=1 if duration <= 5.0 else 20, steady_from_s=steady)
+        rotor, duration, steady = (
+            Profile.steps([(0.0, 6000 * RPM), (step, 10000 * RPM)]),
+            2 * step,
+            1.5 * step,
+        )
+    return Scenario(
+        duration_s=duration,
+        speed_ref=speed,
+        rotor_speed=rotor,
+        current_compensation_on_s=on,
+        speed_compensation_on_s=on,
+        method=registered(method).simulated,
+        record_every=1 if duration <= 5.0 else 20,
+        steady_from_s=steady,
+    )
 
 
 #: the float build's run: case 2 at 10000 rpm in float32
@@ -89,20 +125,26 @@ CONSTANT_SPEED = ("case2_6000", "case2_10000", "mismatch", "rotor_step", FLOAT_R
 MAX_LENGTHENING = 4
 #: the keys of a method's row measured over the steady windows of constant-speed runs: (those scenarios,
 #: whether against PI's runs of them)
-MEASURED_IN = {**dict.fromkeys(("6000rpm_cogging_dB", "6000rpm_rotor_dB"), (("case2_6000",), True)),
-               **dict.fromkeys(("10000rpm_cogging_dB", "10000rpm_rotor_dB", "10000rpm_other_peak_vs_pi_dB"),
-                               (("case2_10000",), True)),
-               "10000rpm_error_rms_rad_s": (("case2_10000",), False),
-               "float_minus_double_cogging_dB": (("case2_10000", FLOAT_RUN), False)}
+MEASURED_IN = {
+    **dict.fromkeys(("6000rpm_cogging_dB", "6000rpm_rotor_dB"), (("case2_6000",), True)),
+    **dict.fromkeys(
+        ("10000rpm_cogging_dB", "10000rpm_rotor_dB", "10000rpm_other_peak_vs_pi_dB"), (("case2_10000",), True)
+    ),
+    "10000rpm_error_rms_rad_s": (("case2_10000",), False),
+    "float_minus_double_cogging_dB": (("case2_10000", FLOAT_RUN), False),
+}
 
 
 def not_settled(scenario_rows) -> set[tuple[str, str]]:
     """The (method, key) of the cells of the methods' rows (`MEASURED_IN`) whose run, or PI's run it is
     measured against, did not settle (``settled`` false in ``scenario_rows``): no number, "not settled"."""
     unsettled = {(s["method"], s["scenario"]) for s in scenario_rows if s["settled"] is False}
-    return {(m, key) for m in dict.fromkeys(s["method"] for s in scenario_rows)
-            for key, (names, against_pi) in MEASURED_IN.items()
-            if any((m, n) in unsettled or (against_pi and ("pi", n) in unsettled) for n in names)}
+    return {
+        (m, key)
+        for m in dict.fromkeys(s["method"] for s in scenario_rows)
+        for key, (names, against_pi) in MEASURED_IN.items()
+        if any((m, n) in unsettled or (against_pi and ("pi", n) in unsettled) for n in names)
+    }
 
 
 def _search_from(name: str, quick: bool) -> float:
@@ -110,8 +152,17 @@ def _search_from(name: str, quick: bool) -> float:
     return (1.0 if quick else 2.0) if name == "rotor_step" else ON_S
 
 
-def _settled_run(plant: Config, scenario: Scenario, schedules, controller, precision: str, progress, freqs,
-                 targets, search_from_s: float) -> tuple[Result, tuple[float, float], bool]:
+def _settled_run(
+    plant: Config,
+    scenario: Scenario,
+    schedules,
+    controller,
+    precision: str,
+    progress,
+    freqs,
+    targets,
+    search_from_s: float,
+) -> tuple[Result, tuple[float, float], bool]:
     """(the run, its steady window [s], whether it settled): ``scenario`` run, and run again twice as long
     (up to `MAX_LENGTHENING` times its duration) while no window of it is steady at ``targets``
     (`mprc.studies.comparison.steady.steady_from` from ``search_from_s``, fitting ``freqs``; a duration too short
@@ -121,8 +172,14 @@ def _settled_run(plant: Config, scenario: Scenario, schedules, controller, preci
     while duration - search_from_s < STEADY_MIN_S and 2 * duration <= MAX_LENGTHENING * scenario.duration_s:
         duration *= 2
     while True:
-        r = run_scenario(plant, dataclasses.replace(scenario, duration_s=duration), schedules, precision=precision,
-                     controller=controller, progress=progress)
+        r = run_scenario(
+            plant,
+            dataclasses.replace(scenario, duration_s=duration),
+            schedules,
+            precision=precision,
+            controller=controller,
+            progress=progress,
+        )
         end = float(r.t_s[-1])
         start = steady_from(r, freqs, targets, search_from_s)
         if start is not None:
@@ -149,7 +206,12 @@ def method_config(cfg: Config, method: str) -> Config:
 
 def _plant(cfg: Config, name: str) -> Config:
     if name == "mismatch":
-        return cfg.replace({"gimbal.J_kgm2": cfg["gimbal.J_kgm2"] * 1.10, "motor.K_T_Nm_per_A": cfg["motor.K_T_Nm_per_A"] * 0.95})
+        return cfg.replace(
+            {
+                "gimbal.J_kgm2": cfg["gimbal.J_kgm2"] * 1.10,
+                "motor.K_T_Nm_per_A": cfg["motor.K_T_Nm_per_A"] * 0.95,
+            }
+        )
     return cfg
 
 
@@ -171,8 +233,11 @@ def _fitted(cfg: Config, name: str) -> tuple[list[float], list[float]]:
 #: the window of the settling time's fits [s] (longer where a fitted harmonic's period is)
 SETTLING_WINDOW_S = 0.15
 #: why a settling time is n/a (`_settling_s`)
-NO_DROP, NOT_WITHIN, TOO_SHORT = ("less than 6 dB taken off", "not within 10 % of its drop by the run's end",
-                                  "the run too short for four fits")
+NO_DROP, NOT_WITHIN, TOO_SHORT = (
+    "less than 6 dB taken off",
+    "not within 10 % of its drop by the run's end",
+    "the run too short for four fits",
+)
 
 
 def _settling_s(r: Result, freqs, freq: float, start_s: float, before: float) -> tuple[float, str]:
@@ -188,7 +253,7 @@ def _settling_s(r: Result, freqs, freq: float, start_s: float, before: float) ->
     if starts.size < 4:
         return math.nan, TOO_SHORT
     amps = np.array([nearest(fit_harmonics(t, x, freqs, window=(t0, t0 + width)), freq) for t0 in starts])
-    final = float(np.median(amps[-max(2, amps.size // 5):]))
+    final = float(np.median(amps[-max(2, amps.size // 5) :]))
     if final > 0.5 * before:  # no transient worth a settling time
         return math.nan, NO_DROP
     limit = final + 0.1 * (before - final)
@@ -234,12 +299,16 @@ def _bytes(cfg: Config, method: str, precision: str = "double") -> int:
 
     size = {name: rows[None][1] for name, rows in core(precision).layout.items() if None in rows}
     real = core(precision).lib.mprc_real_size()
-    parts = {"bank": lambda: sum((2 if d.loop == "current" else 1) * size["mprc_resonator"] + size["mprc_resonator_def"]
-                                 for d in bank(cfg)),
-             "rc": lambda: sum(size["mprc_rc"] + size["mprc_rc_def"] + d.n_bins * real for d in rc_defs(cfg)),
-             # the struct holds MPRC_ESO_HARMONICS_MAX harmonics whatever is used
-             "eso": lambda: size["mprc_eso"] + size["mprc_eso_params"],
-             "ff": lambda: len(cfg["ff.table_A"]) * real + 2 * 4}
+    parts = {
+        "bank": lambda: sum(
+            (2 if d.loop == "current" else 1) * size["mprc_resonator"] + size["mprc_resonator_def"]
+            for d in bank(cfg)
+        ),
+        "rc": lambda: sum(size["mprc_rc"] + size["mprc_rc_def"] + d.n_bins * real for d in rc_defs(cfg)),
+        # the struct holds MPRC_ESO_HARMONICS_MAX harmonics whatever is used
+        "eso": lambda: size["mprc_eso"] + size["mprc_eso_params"],
+        "ff": lambda: len(cfg["ff.table_A"]) * real + 2 * 4,
+    }
     return sum(parts[p]() for p in registered(method).parts)
 
 
@@ -274,14 +343,22 @@ class Comparison:
         from mprc.studies.comparison.compare_table import COLUMNS, SCENARIO_COLUMNS
 
         def plain(rows):
-            return [{k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in row.items()}
-                    for row in rows]
+            return [
+                {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in row.items()}
+                for row in rows
+            ]
 
         w = f"{self.n_cogging} omega"
-        return {"quick": self.quick, "scenarios": SCENARIOS, "methods": {m: COMPARED[m] for m in (r["method"] for r in self.rows)},
-                "columns": {k: name.format(w=w) for k, (name, _) in COLUMNS.items()},
-                "scenario_columns": {k: name.format(w=w) for k, (name, _) in SCENARIO_COLUMNS.items()},
-                "table": plain(self.rows), "scenario_table": plain(self.scenario_rows), "notes": self.notes}
+        return {
+            "quick": self.quick,
+            "scenarios": SCENARIOS,
+            "methods": {m: COMPARED[m] for m in (r["method"] for r in self.rows)},
+            "columns": {k: name.format(w=w) for k, (name, _) in COLUMNS.items()},
+            "scenario_columns": {k: name.format(w=w) for k, (name, _) in SCENARIO_COLUMNS.items()},
+            "table": plain(self.rows),
+            "scenario_table": plain(self.scenario_rows),
+            "notes": self.notes,
+        }
 
     def tables(self):
         """The headline table, the scenarios' and the methods' details, as `mprc.tables.Table`s."""
@@ -344,8 +421,11 @@ def robustness(cfg: Config, methods, points: int, progress: bool | None = None) 
         for i, m in enumerate(methods):  # eso+res: the ESO on its configuration (method_config)
             path = Path(tmp) / f"nominal_{i}.toml"
             save_config(method_config(cfg, m), path)
-            out[m] = float(sweep(robustness_spec(path, registered(m).simulated, points), workers=1,
-                                 progress=progress).summary["fraction_settled"])
+            out[m] = float(
+                sweep(
+                    robustness_spec(path, registered(m).simulated, points), workers=1, progress=progress
+                ).summary["fraction_settled"]
+            )
     return out
 
 
@@ -354,9 +434,12 @@ def cost_controller(cfg: Config, method: str, quick: bool = False) -> dict[str, 
     of `mprc.deploy.cost.instructions_per_tick` (the method's configuration, `method_config`; the
     simulator's method and which loops' compensation is on, as in the method's case 2 run, `_scenario`)."""
     sc = _scenario("case2_10000", method, quick)
-    return {"cfg": method_config(cfg, method), "method": sc.method,
-            "current_on": math.isfinite(sc.current_compensation_on_s),
-            "speed_on": math.isfinite(sc.speed_compensation_on_s)}
+    return {
+        "cfg": method_config(cfg, method),
+        "method": sc.method,
+        "current_on": math.isfinite(sc.current_compensation_on_s),
+        "speed_on": math.isfinite(sc.speed_compensation_on_s),
+    }
 
 
 #: the precisions the instructions per tick are counted in
@@ -368,8 +451,9 @@ def _uncounted(methods) -> dict[str, dict[str, float]]:
     return {m: dict.fromkeys(_PRECISIONS, math.nan) for m in methods}
 
 
-def instructions(cfg: Config, methods, schedules=None, quick: bool = False,
-                 precisions=_PRECISIONS) -> tuple[dict[str, dict[str, float]], list[str]]:
+def instructions(
+    cfg: Config, methods, schedules=None, quick: bool = False, precisions=_PRECISIONS
+) -> tuple[dict[str, dict[str, float]], list[str]]:
     """Instructions per 20 kHz tick of each method's exported C controller (`cost_controller`,
     `mprc.deploy.cost.instructions_per_tick`) in ``precisions`` (default double and float):
     ``{method: {"double": x, "float": y}}`` (NaN where not counted) and the notes on what was not:
@@ -398,15 +482,26 @@ def instructions(cfg: Config, methods, schedules=None, quick: bool = False,
             for m in methods:
                 try:
                     bank_schedules = schedules if registered(m).uses_bank else None
-                    out[m][p] = instructions_per_tick(precision=p, schedules=bank_schedules,
-                                                      objects=objects, **cost_controller(cfg, m, quick))
+                    out[m][p] = instructions_per_tick(
+                        precision=p,
+                        schedules=bank_schedules,
+                        objects=objects,
+                        **cost_controller(cfg, m, quick),
+                    )
                 except (RuntimeError, OSError, subprocess.CalledProcessError, InputError) as e:
                     notes.append(failed(f"{m} ({p})", e))
     return out, notes
 
 
-def compare(cfg: Config, methods=tuple(COMPARED), quick: bool = False, progress=None,
-            robustness_points: int | None = None, cost: bool = True, workers: int = 1) -> Comparison:
+def compare(
+    cfg: Config,
+    methods=tuple(COMPARED),
+    quick: bool = False,
+    progress=None,
+    robustness_points: int | None = None,
+    cost: bool = True,
+    workers: int = 1,
+) -> Comparison:
     """Run every method of ``methods`` on every scenario of `SCENARIOS` and tabulate them.
 
     Parameters
@@ -452,8 +547,14 @@ def compare(cfg: Config, methods=tuple(COMPARED), quick: bool = False, progress=
     if robustness_points is None:
         robustness_points = ROBUSTNESS_POINTS_QUICK if quick else ROBUSTNESS_POINTS
     top = robustness_points_max()
-    if isinstance(robustness_points, bool) or not isinstance(robustness_points, int) or not 0 <= robustness_points <= top:
-        raise InputError(f"--robustness = {robustness_points!r} is invalid: expected an integer from 0 (none) to {top}")
+    if (
+        isinstance(robustness_points, bool)
+        or not isinstance(robustness_points, int)
+        or not 0 <= robustness_points <= top
+    ):
+        raise InputError(
+            f"--robustness = {robustness_points!r} is invalid: expected an integer from 0 (none) to {top}"
+        )
     from mprc.analysis.scenario_checks import check_before_run
 
     for m in methods:  # before any run (the feedforward's calibration is one)
@@ -473,8 +574,14 @@ def compare(cfg: Config, methods=tuple(COMPARED), quick: bool = False, progress=
     # workers as cores beside it
     with background(workers if workers > 1 else 0, ["mprc.studies.comparison.compare"]) as submit:
         bars = False if workers > 1 else None
-        robust_of = {m: submit(robustness, cfg, (m,), robustness_points, bars) for m in methods} if robustness_points else {}
-        counted = [submit(instructions, cfg, methods, schedules, quick, (p,)) for p in _PRECISIONS] if cost else []
+        robust_of = (
+            {m: submit(robustness, cfg, (m,), robustness_points, bars) for m in methods}
+            if robustness_points
+            else {}
+        )
+        counted = (
+            [submit(instructions, cfg, methods, schedules, quick, (p,)) for p in _PRECISIONS] if cost else []
+        )
         for m in methods:
             mcfg = method_config(cfg, m)
             for name in (*SCENARIOS, FLOAT_RUN):
@@ -484,14 +591,24 @@ def compare(cfg: Config, methods=tuple(COMPARED), quick: bool = False, progress=
                 controller = mcfg if plant is not mcfg else None
                 if name in CONSTANT_SPEED:
                     runs[(m, name)], windows[(m, name)], settled[(m, name)] = _settled_run(
-                        plant, scenario, schedules, controller, precision, progress, _fitted(cfg, name)[0],
-                        _freqs(cfg, name), _search_from(name, quick))
+                        plant,
+                        scenario,
+                        schedules,
+                        controller,
+                        precision,
+                        progress,
+                        _fitted(cfg, name)[0],
+                        _freqs(cfg, name),
+                        _search_from(name, quick),
+                    )
                 else:
-                    runs[(m, name)] = run_scenario(plant, scenario, schedules, controller=controller, progress=progress)
+                    runs[(m, name)] = run_scenario(
+                        plant, scenario, schedules, controller=controller, progress=progress
+                    )
                     windows[(m, name)], settled[(m, name)] = scenario.steady_window_s, None
         robust = {m: f.result()[m] for m, f in robust_of.items()}
         ticks, cost_notes = _uncounted(methods), []
-        for (p, f) in zip(_PRECISIONS, counted):
+        for p, f in zip(_PRECISIONS, counted):
             counts, notes = f.result()
             for m in methods:
                 ticks[m][p] = counts[m][p]
@@ -502,10 +619,18 @@ def compare(cfg: Config, methods=tuple(COMPARED), quick: bool = False, progress=
 
     cost_ticks = (N1, N2)
     w_cogging = float(cfg.n_cogging)
-    fits = {key: r.harmonics("omega_rad_s", _fitted(cfg, key[1])[0], windows[key]) for key, r in runs.items()
-            if key[1] in CONSTANT_SPEED}
-    peaks = {key: largest_other_peak(r, windows[key], _fitted(cfg, key[1])[0], _freqs(cfg, key[1]), _top_rad_s(cfg))
-             for key, r in runs.items() if key[1] in CONSTANT_SPEED}
+    fits = {
+        key: r.harmonics("omega_rad_s", _fitted(cfg, key[1])[0], windows[key])
+        for key, r in runs.items()
+        if key[1] in CONSTANT_SPEED
+    }
+    peaks = {
+        key: largest_other_peak(
+            r, windows[key], _fitted(cfg, key[1])[0], _freqs(cfg, key[1]), _top_rad_s(cfg)
+        )
+        for key, r in runs.items()
+        if key[1] in CONSTANT_SPEED
+    }
 
     def amp(m, name, w):
         return nearest(fits[(m, name)], w)
@@ -513,18 +638,31 @@ def compare(cfg: Config, methods=tuple(COMPARED), quick: bool = False, progress=
     scenario_rows = []
     for (m, name), r in runs.items():
         rms, ptp = error_stats(r, windows[(m, name)])
-        row = {"method": m, "scenario": name, "steady_from_s": windows[(m, name)][0],
-               "steady_to_s": windows[(m, name)][1], "settled": settled[(m, name)],
-               "cogging_dB": math.nan, "rotor_dB": math.nan, "error_rms_rad_s": rms, "error_peak_to_peak_rad_s": ptp,
-               "other_peak_rad_s": math.nan, "other_peak_amplitude_rad_s": math.nan, "other_peak_vs_pi_dB": math.nan,
-               "verdict": r.assessment_from(windows[(m, name)][0]).verdict}
+        row = {
+            "method": m,
+            "scenario": name,
+            "steady_from_s": windows[(m, name)][0],
+            "steady_to_s": windows[(m, name)][1],
+            "settled": settled[(m, name)],
+            "cogging_dB": math.nan,
+            "rotor_dB": math.nan,
+            "error_rms_rad_s": rms,
+            "error_peak_to_peak_rad_s": ptp,
+            "other_peak_rad_s": math.nan,
+            "other_peak_amplitude_rad_s": math.nan,
+            "other_peak_vs_pi_dB": math.nan,
+            "verdict": r.assessment_from(windows[(m, name)][0]).verdict,
+        }
         if name in CONSTANT_SPEED:
             rotor = _freqs(cfg, name)[1]
             peak, pi_peak = peaks[(m, name)], peaks[("pi", name)]
-            row.update(cogging_dB=_db(amp(m, name, w_cogging), amp("pi", name, w_cogging)),
-                       rotor_dB=_db(amp(m, name, rotor), amp("pi", name, rotor)),
-                       other_peak_rad_s=peak.frequency_rad_s, other_peak_amplitude_rad_s=peak.amplitude_rad_s,
-                       other_peak_vs_pi_dB=_db(peak.amplitude_rad_s, pi_peak.amplitude_rad_s))
+            row.update(
+                cogging_dB=_db(amp(m, name, w_cogging), amp("pi", name, w_cogging)),
+                rotor_dB=_db(amp(m, name, rotor), amp("pi", name, rotor)),
+                other_peak_rad_s=peak.frequency_rad_s,
+                other_peak_amplitude_rad_s=peak.amplitude_rad_s,
+                other_peak_vs_pi_dB=_db(peak.amplitude_rad_s, pi_peak.amplitude_rad_s),
+            )
         scenario_rows.append(row)
     of = {(s["method"], s["scenario"]): s for s in scenario_rows}
     rows, settling_na = [], {}
@@ -536,18 +674,29 @@ def compare(cfg: Config, methods=tuple(COMPARED), quick: bool = False, progress=
         row["10000rpm_error_rms_rad_s"] = of[(m, "case2_10000")]["error_rms_rad_s"]
         row["10000rpm_other_peak_vs_pi_dB"] = of[(m, "case2_10000")]["other_peak_vs_pi_dB"]
         verdicts = [of[(m, name)]["verdict"] for name in SCENARIOS]
-        row["verdict"] = next((v for v in ("diverged", "diverging", "limit_cycle") if v in verdicts), "settled")
+        row["verdict"] = next(
+            (v for v in ("diverged", "diverging", "limit_cycle") if v in verdicts), "settled"
+        )
         r4 = runs[(m, "case4")]
         w4 = r4.t_s >= windows[(m, "case4")][0]
-        row["case4_max_error_rad_s"] = float(np.max(np.abs(r4["omega_rad_s"][w4] - r4["omega_ref_rad_s"][w4])))
+        row["case4_max_error_rad_s"] = float(
+            np.max(np.abs(r4["omega_rad_s"][w4] - r4["omega_ref_rad_s"][w4]))
+        )
         rr = runs[(m, "reversal")]
         band = (np.abs(rr["omega_ref_rad_s"]) < REVERSAL_BAND_RAD_S) & (rr.t_s > 1.0)
-        row["reversal_max_error_rad_s"] = float(np.max(np.abs(rr["omega_rad_s"][band] - rr["omega_ref_rad_s"][band])))
+        row["reversal_max_error_rad_s"] = float(
+            np.max(np.abs(rr["omega_rad_s"][band] - rr["omega_ref_rad_s"][band]))
+        )
         r2, fitted = runs[(m, "case2_10000")], _fitted(cfg, "case2_10000")[0]
-        for key, w, what in (("settling_cogging_s", w_cogging, f"{cfg.n_cogging} ω"),
-                             ("settling_rotor_s", 10000 * RPM, "the rotor frequency")):
-            row[key], why = (_settling_s(r2, fitted, w, ON_S, amp("pi", "case2_10000", w)) if registered(m).loops
-                             else (math.nan, ""))  # nothing switches on
+        for key, w, what in (
+            ("settling_cogging_s", w_cogging, f"{cfg.n_cogging} ω"),
+            ("settling_rotor_s", 10000 * RPM, "the rotor frequency"),
+        ):
+            row[key], why = (
+                _settling_s(r2, fitted, w, ON_S, amp("pi", "case2_10000", w))
+                if registered(m).loops
+                else (math.nan, "")
+            )  # nothing switches on
             if why:
                 settling_na.setdefault(why, []).append(f"{m} at {what}")
         sat = [runs[(m, name)].saturated_fraction for name in SCENARIOS]
@@ -555,7 +704,9 @@ def compare(cfg: Config, methods=tuple(COMPARED), quick: bool = False, progress=
         row["current_saturated"] = max(s["current"] for s in sat)
         row["phase_margin_deg"], row["rc_worst_factor"] = _analysis(method_config(cfg, m), m)
         row["state_bytes"] = _bytes(cfg, m)
-        row["float_minus_double_cogging_dB"] = _db(amp(m, FLOAT_RUN, w_cogging), amp(m, "case2_10000", w_cogging))
+        row["float_minus_double_cogging_dB"] = _db(
+            amp(m, FLOAT_RUN, w_cogging), amp(m, "case2_10000", w_cogging)
+        )
         row["robust_settled_fraction"] = robust.get(m, math.nan)
         row["instructions_per_tick"] = ticks[m]["double"]
         row["instructions_per_tick_float"] = ticks[m]["float"]
@@ -574,11 +725,23 @@ def compare(cfg: Config, methods=tuple(COMPARED), quick: bool = False, progress=
         "column: the verdict over the window); a run too short for such a window lasts twice as long, and one "
         f"with none is run again twice as long, up to {MAX_LENGTHENING} times its duration (4 s; 1.5 s with --quick). Case 4 and the reversal: "
         "the second half of the run.",
-        *([f"Not settled in {MAX_LENGTHENING} times the duration (the scenarios' table shows its last "
-           f"{STEADY_MIN_S:g} s; a method's row reads \"not settled\" where a number would come from such a run, "
-           "its own or PI's it is measured against): " + ", ".join(unsettled) + "."] if unsettled else []),
-        *([f"Harmonics {', '.join(f'{f:g}' for f in left_out)} rad/s left out of every fit: longer in period "
-           f"than a part of the shortest steady window ({part_s:g} s)."] if left_out else []),
+        *(
+            [
+                f"Not settled in {MAX_LENGTHENING} times the duration (the scenarios' table shows its last "
+                f'{STEADY_MIN_S:g} s; a method\'s row reads "not settled" where a number would come from such a run, '
+                "its own or PI's it is measured against): " + ", ".join(unsettled) + "."
+            ]
+            if unsettled
+            else []
+        ),
+        *(
+            [
+                f"Harmonics {', '.join(f'{f:g}' for f in left_out)} rad/s left out of every fit: longer in period "
+                f"than a part of the shortest steady window ({part_s:g} s)."
+            ]
+            if left_out
+            else []
+        ),
         "Suppression: the true speed's harmonic fitted over the steady window, against PI's in the same scenario "
         "(over PI's own window) [dB]; negative is better.",
         "Speed error: omega - omega_ref over the steady window, its RMS and peak-to-peak. Largest other peak: the "
@@ -613,19 +776,32 @@ def compare(cfg: Config, methods=tuple(COMPARED), quick: bool = False, progress=
     ]
     from mprc.analysis.method_scan import method_scan, scan_line
 
-    notes += [f"{m}: the bank with theta = 0 at every speed (its phase margin: the PI loop's); its loop by the "
-              f"frozen-frequency scan (mprc design --controller {m}): {scan_line(method_scan(cfg, m))}."
-              for m in methods if registered(m).phase == "zero"]
+    notes += [
+        f"{m}: the bank with theta = 0 at every speed (its phase margin: the PI loop's); its loop by the "
+        f"frozen-frequency scan (mprc design --controller {m}): {scan_line(method_scan(cfg, m))}."
+        for m in methods
+        if registered(m).phase == "zero"
+    ]
     return Comparison(rows, scenario_rows, runs, windows, notes, quick, int(cfg.n_cogging))
 
 
-def compare_frame(cfg: Config | str = "corrected", methods=tuple(COMPARED), quick: bool = False, cost: bool = True,
-                  robustness_points: int | None = None):
+def compare_frame(
+    cfg: Config | str = "corrected",
+    methods=tuple(COMPARED),
+    quick: bool = False,
+    cost: bool = True,
+    robustness_points: int | None = None,
+):
     """`compare` as a pandas DataFrame (one row per method; its HTML repr shows in a notebook)."""
     from mprc.config import preset
 
-    return compare(preset(cfg) if isinstance(cfg, str) else cfg, methods, quick, robustness_points=robustness_points,
-                   cost=cost).to_pandas()
+    return compare(
+        preset(cfg) if isinstance(cfg, str) else cfg,
+        methods,
+        quick,
+        robustness_points=robustness_points,
+        cost=cost,
+    ).to_pandas()
 
 
 def _figure(comp: Comparison, path: Path) -> None:
@@ -642,9 +818,22 @@ def _figure(comp: Comparison, path: Path) -> None:
         w = 2 * np.pi * np.fft.rfftfreq(x.size, dt)
         sel = (w > 5) & (w < 2500)
         ax1.semilogy(w[sel], spec[sel], label=m, lw=0.9)
-        ax2.plot(r.t_s, r["omega_rad_s"] - r["omega_ref_rad_s"] - 0.05 * k, label=f"{m} (offset -{0.05 * k:.2f})", lw=0.6)
-    ax1.set(xlabel="frequency [rad/s]", ylabel="speed amplitude [rad/s]", title="case 2, 10000 rpm: spectrum (each steady window)")
-    ax2.set(xlabel="t [s]", ylabel="omega - omega_ref [rad/s]", title="case 2, 10000 rpm: speed error (switch-on at 0.25 s)")
+        ax2.plot(
+            r.t_s,
+            r["omega_rad_s"] - r["omega_ref_rad_s"] - 0.05 * k,
+            label=f"{m} (offset -{0.05 * k:.2f})",
+            lw=0.6,
+        )
+    ax1.set(
+        xlabel="frequency [rad/s]",
+        ylabel="speed amplitude [rad/s]",
+        title="case 2, 10000 rpm: spectrum (each steady window)",
+    )
+    ax2.set(
+        xlabel="t [s]",
+        ylabel="omega - omega_ref [rad/s]",
+        title="case 2, 10000 rpm: speed error (switch-on at 0.25 s)",
+    )
     for ax in (ax1, ax2):
         ax.grid(True, alpha=0.3)
         ax.legend()
@@ -659,13 +848,25 @@ HTML_WIDTH_PX = 1300
 def write_comparison(comp: Comparison, out_dir: str | Path) -> dict[str, Path]:
     """comparison.json, comparison.md, comparison.png and a self-contained comparison.html in ``out_dir``."""
     out = Path(out_dir)
-    paths = {"json": out / "comparison.json", "markdown": out / "comparison.md", "figure": out / "comparison.png",
-             "html": out / "comparison.html"}
+    paths = {
+        "json": out / "comparison.json",
+        "markdown": out / "comparison.md",
+        "figure": out / "comparison.png",
+        "html": out / "comparison.html",
+    }
     paths["json"].write_text(json.dumps(comp.to_json(), indent=1))
-    md = ["# mprc compare: the alternatives on the same plant", "",
-          *[f"- **{m}**: {COMPARED[m]}" for m in (r["method"] for r in comp.rows)], "",
-          "Scenarios: " + "; ".join(f"`{k}` {v}" for k, v in SCENARIOS.items()) + ".", "", comp.to_markdown(), "",
-          *[f"- {n}" for n in comp.notes], ""]
+    md = [
+        "# mprc compare: the alternatives on the same plant",
+        "",
+        *[f"- **{m}**: {COMPARED[m]}" for m in (r["method"] for r in comp.rows)],
+        "",
+        "Scenarios: " + "; ".join(f"`{k}` {v}" for k, v in SCENARIOS.items()) + ".",
+        "",
+        comp.to_markdown(),
+        "",
+        *[f"- {n}" for n in comp.notes],
+        "",
+    ]
     paths["markdown"].write_text("\n".join(md))
     _figure(comp, paths["figure"])
     img = base64.b64encode(paths["figure"].read_bytes()).decode()
@@ -676,12 +877,19 @@ def write_comparison(comp: Comparison, out_dir: str | Path) -> dict[str, Path]:
         f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>mprc compare</title><style>{CSS}"
         f"body{{max-width:{HTML_WIDTH_PX}px}}table{{font-size:12px}}td{{text-align:right}}</style></head><body>"
         "<h1>The alternatives to MPRC on the same plant</h1><ul>"
-        + "".join(f"<li><b>{m}</b>: {html.escape(COMPARED[m])}</li>" for m in (r["method"] for r in comp.rows))
-        + "</ul><p>" + html.escape("; ".join(f"{k}: {v}" for k, v in SCENARIOS.items())) + "</p>"
+        + "".join(
+            f"<li><b>{m}</b>: {html.escape(COMPARED[m])}</li>" for m in (r["method"] for r in comp.rows)
+        )
+        + "</ul><p>"
+        + html.escape("; ".join(f"{k}: {v}" for k, v in SCENARIOS.items()))
+        + "</p>"
         + headline.html()
         + f"<figure><img alt='spectra and time traces' src='data:image/png;base64,{img}'>"
         "<figcaption>Left: the speed's spectrum over each method's steady window of case 2 at 10000 rpm; right: "
         "the speed error over the run, one method under the other.</figcaption></figure>"
         + "".join(t.html() for t in details)
-        + "<ul>" + "".join(f"<li>{html.escape(n)}</li>" for n in comp.notes) + "</ul></body></html>")
+        + "<ul>"
+        + "".join(f"<li>{html.escape(n)}</li>" for n in comp.notes)
+        + "</ul></body></html>"
+    )
     return paths

@@ -53,13 +53,33 @@ SCENARIO_COLUMNS = {
     "verdict": ("verdict over the window", "text"),
 }
 #: the headline table's keys: one row per method
-HEADLINE = ("method", "6000rpm_cogging_dB", "6000rpm_rotor_dB", "10000rpm_cogging_dB", "10000rpm_rotor_dB",
-            "10000rpm_error_rms_rad_s", "10000rpm_other_peak_vs_pi_dB", "case4_max_error_rad_s",
-            "instructions_per_tick", "state_bytes", "robust_settled_fraction")
+HEADLINE = (
+    "method",
+    "6000rpm_cogging_dB",
+    "6000rpm_rotor_dB",
+    "10000rpm_cogging_dB",
+    "10000rpm_rotor_dB",
+    "10000rpm_error_rms_rad_s",
+    "10000rpm_other_peak_vs_pi_dB",
+    "case4_max_error_rad_s",
+    "instructions_per_tick",
+    "state_bytes",
+    "robust_settled_fraction",
+)
 #: the details of each method below the scenarios' table
-METHOD_DETAILS = ("method", "verdict", "reversal_max_error_rad_s", "settling_cogging_s", "settling_rotor_s",
-                  "voltage_saturated", "current_saturated", "phase_margin_deg", "rc_worst_factor",
-                  "float_minus_double_cogging_dB", "instructions_per_tick_float")
+METHOD_DETAILS = (
+    "method",
+    "verdict",
+    "reversal_max_error_rad_s",
+    "settling_cogging_s",
+    "settling_rotor_s",
+    "voltage_saturated",
+    "current_saturated",
+    "phase_margin_deg",
+    "rc_worst_factor",
+    "float_minus_double_cogging_dB",
+    "instructions_per_tick_float",
+)
 
 #: what a ``percent`` column's name gets after it in the tables
 PERCENT = " [%]"
@@ -74,7 +94,7 @@ def engineering(value: float, unit: str) -> str:
     if value == 0:
         return f"0 {unit}"
     exp = max(-12, min(6, 3 * math.floor(math.log10(abs(value)) / 3)))
-    mantissa = value / 10.0 ** exp
+    mantissa = value / 10.0**exp
     if abs(float(f"{mantissa:.3g}")) >= 1000 and exp < 6:  # 999.95 m rounds to 1.00
         exp, mantissa = exp + 3, mantissa / 1000
     return f"{mantissa:.3g} {_PREFIXES[exp]}{unit}"
@@ -88,8 +108,16 @@ def cell(value, kind: str) -> str:
         return "yes" if value else "no"
     if kind == "text":
         return str(value)
-    formats = {"dB": "{:.1f}", "s": "{:.3g}", "percent": "{:.1f}", "count": "{:.1f}", "int": "{:.0f}", "deg": "{:.1f}",
-               "factor": "{:.3f}", "freq": "{:.0f}"}
+    formats = {
+        "dB": "{:.1f}",
+        "s": "{:.3g}",
+        "percent": "{:.1f}",
+        "count": "{:.1f}",
+        "int": "{:.0f}",
+        "deg": "{:.1f}",
+        "factor": "{:.3f}",
+        "freq": "{:.0f}",
+    }
     if kind == "percent":
         value = 100 * value
     if kind in formats:
@@ -102,15 +130,31 @@ def _table(title: str, rows, keys, columns, cogging: str, unsettled=frozenset())
     def text(row, k):
         return NOT_SETTLED if (row["method"], k) in unsettled else cell(row[k], columns[k][1])
 
-    return Table(title, [columns[k][0].format(w=cogging) + (PERCENT if columns[k][1] == "percent" else "") for k in keys],
-                 [[text(row, k) for k in keys] for row in rows])
+    return Table(
+        title,
+        [columns[k][0].format(w=cogging) + (PERCENT if columns[k][1] == "percent" else "") for k in keys],
+        [[text(row, k) for k in keys] for row in rows],
+    )
 
 
 def tables(rows, scenario_rows, cogging: str, unsettled=frozenset()) -> list[Table]:
     """The headline table (one row per method), the runs of every scenario and the methods' details;
     ``unsettled``: the (method, key) cells that read `NOT_SETTLED`."""
-    return [_table("Every method on the same plant: case 2 (suppression against PI), case 4 and the cost", rows,
-                   HEADLINE, COLUMNS, cogging, unsettled),
-            _table("Each method in each scenario, over its own steady window", scenario_rows, tuple(SCENARIO_COLUMNS),
-                   SCENARIO_COLUMNS, cogging),
-            _table("Each method's details", rows, METHOD_DETAILS, COLUMNS, cogging, unsettled)]
+    return [
+        _table(
+            "Every method on the same plant: case 2 (suppression against PI), case 4 and the cost",
+            rows,
+            HEADLINE,
+            COLUMNS,
+            cogging,
+            unsettled,
+        ),
+        _table(
+            "Each method in each scenario, over its own steady window",
+            scenario_rows,
+            tuple(SCENARIO_COLUMNS),
+            SCENARIO_COLUMNS,
+            cogging,
+        ),
+        _table("Each method's details", rows, METHOD_DETAILS, COLUMNS, cogging, unsettled),
+    ]

@@ -12,8 +12,19 @@ import numpy as np
 from mprc.harmonics import fit_harmonics
 from mprc.sim.result import Result
 
-__all__ = ["STEADY_MIN_S", "STEADY_PARTS", "SETTLED_DB", "STEADY_STEP_S", "resolvable", "steady_from", "error_stats",
-           "Peak", "largest_other_peak", "nearest", "thinned"]
+__all__ = [
+    "STEADY_MIN_S",
+    "STEADY_PARTS",
+    "SETTLED_DB",
+    "STEADY_STEP_S",
+    "resolvable",
+    "steady_from",
+    "error_stats",
+    "Peak",
+    "largest_other_peak",
+    "nearest",
+    "thinned",
+]
 
 #: a window [t0, end] is split into this many equal parts, whose fits must agree (`steady_from`): a ripple
 #: whose amplitude beats or wanders makes some of them disagree even where two halves happen to match
@@ -60,8 +71,13 @@ def steady_from(r: Result, freqs_rad_s, targets_rad_s, t_from_s: float) -> float
     t, x = thinned(r, freqs_rad_s)
     for t0 in np.arange(t_from_s, t_end - STEADY_MIN_S + 1e-9, STEADY_STEP_S):
         edges = np.linspace(t0, t_end, STEADY_PARTS + 1)
-        parts = [fit_harmonics(t, x, freqs_rad_s, window=(float(a), float(b))) for a, b in zip(edges[:-1], edges[1:])]
-        spreads = [_db(max(amps), min(amps)) for amps in ([nearest(p, f) for p in parts] for f in targets_rad_s)]
+        parts = [
+            fit_harmonics(t, x, freqs_rad_s, window=(float(a), float(b)))
+            for a, b in zip(edges[:-1], edges[1:])
+        ]
+        spreads = [
+            _db(max(amps), min(amps)) for amps in ([nearest(p, f) for p in parts] for f in targets_rad_s)
+        ]
         if all(s <= SETTLED_DB for s in spreads) and r.assessment_from(float(t0)).settled:
             return float(t0)
     return None
@@ -75,7 +91,7 @@ def error_stats(r: Result, window_s) -> tuple[float, float]:
     """(RMS, peak-to-peak) of omega - omega_ref over ``window_s`` [rad/s]."""
     m = _inside(r, window_s)
     e = r["omega_rad_s"][m] - r["omega_ref_rad_s"][m]
-    return float(np.sqrt(np.mean(e ** 2))), float(np.ptp(e))
+    return float(np.sqrt(np.mean(e**2))), float(np.ptp(e))
 
 
 @dataclass(frozen=True)
@@ -103,7 +119,7 @@ def largest_other_peak(r: Result, window_s, freqs_rad_s, targets_rad_s, top_rad_
         keep &= np.abs(w - f) > 3 * line
     k = int(np.flatnonzero(keep)[np.argmax(spec[keep])])
     if 0 < k < spec.size - 1:  # the parabola through the log amplitudes of the three lines
-        a, b, c = np.log(spec[k - 1:k + 2] + 1e-300)
+        a, b, c = np.log(spec[k - 1 : k + 2] + 1e-300)
         peak = float(w[k] + 0.5 * line * (a - c) / (a - 2 * b + c)) if a - 2 * b + c < 0 else float(w[k])
     else:
         peak = float(w[k])

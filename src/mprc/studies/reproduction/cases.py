@@ -27,8 +27,16 @@ from mprc.sim.scenario import Profile, Scenario
 from mprc.analysis.schedule_resolution import resolve_schedules
 from mprc.sim.run import run_scenario
 
-__all__ = ["CaseRun", "run_case1", "run_steady_case", "run_case4", "run_floor_check", "DURATIONS", "FLOOR_DURATIONS",
-           "FLOOR_BAND_RAD_S"]
+__all__ = [
+    "CaseRun",
+    "run_case1",
+    "run_steady_case",
+    "run_case4",
+    "run_floor_check",
+    "DURATIONS",
+    "FLOOR_DURATIONS",
+    "FLOOR_BAND_RAD_S",
+]
 
 #: run lengths [s] and steady windows: (duration, steady from) per case, full and --quick
 DURATIONS = {
@@ -52,13 +60,24 @@ class CaseRun:
         return [20 * math.log10(b / a) for a, b in zip(self.harmonics["PI"], self.harmonics["MPRC+PI"])]
 
 
-def _pair(cfg: Config, schedules, precision: str, on_s: float, mprc_loops: str, controller: Config | None = None,
-          **scenario) -> tuple[Result, Result]:
-    on = {"current": {"current_compensation_on_s": on_s},
-          "both": {"current_compensation_on_s": on_s, "speed_compensation_on_s": on_s}}
+def _pair(
+    cfg: Config,
+    schedules,
+    precision: str,
+    on_s: float,
+    mprc_loops: str,
+    controller: Config | None = None,
+    **scenario,
+) -> tuple[Result, Result]:
+    on = {
+        "current": {"current_compensation_on_s": on_s},
+        "both": {"current_compensation_on_s": on_s, "speed_compensation_on_s": on_s},
+    }
     schedules = resolve_schedules(controller or cfg, schedules)
     pi = run_scenario(cfg, Scenario(**scenario), schedules, precision, controller=controller)
-    mp = run_scenario(cfg, Scenario(**scenario, **on[mprc_loops]), schedules, precision, controller=controller)
+    mp = run_scenario(
+        cfg, Scenario(**scenario, **on[mprc_loops]), schedules, precision, controller=controller
+    )
     return pi, mp
 
 
@@ -82,9 +101,17 @@ def run_case1(cfg: Config, schedules=None, quick: bool = False, precision: str =
     return run
 
 
-def run_steady_case(name: str, cfg: Config, omega_rad_s: float, rotor_rpm: float, schedules=None,
-                    quick: bool = False, precision: str = "double", controller: Config | None = None,
-                    rotor_speed: Profile | None = None) -> CaseRun:
+def run_steady_case(
+    name: str,
+    cfg: Config,
+    omega_rad_s: float,
+    rotor_rpm: float,
+    schedules=None,
+    quick: bool = False,
+    precision: str = "double",
+    controller: Config | None = None,
+    rotor_speed: Profile | None = None,
+) -> CaseRun:
     """Cases 2 and 3: speed harmonics at 6p omega and Omega under PI and MPRC+PI.
 
     ``controller``: the configuration the controller is designed from when the simulated plant
@@ -93,9 +120,19 @@ def run_steady_case(name: str, cfg: Config, omega_rad_s: float, rotor_rpm: float
     """
     duration, steady = DURATIONS[quick][name]
     w_rotor = rotor_rpm * RPM
-    pi, mp = _pair(cfg, schedules, precision, 0.25, "both", controller, duration_s=duration, steady_from_s=steady,
-                   speed_ref=Profile.constant(omega_rad_s), rotor_speed=rotor_speed or Profile.constant(w_rotor),
-                   record_every=1 if duration <= 3 else 10)
+    pi, mp = _pair(
+        cfg,
+        schedules,
+        precision,
+        0.25,
+        "both",
+        controller,
+        duration_s=duration,
+        steady_from_s=steady,
+        speed_ref=Profile.constant(omega_rad_s),
+        rotor_speed=rotor_speed or Profile.constant(w_rotor),
+        record_every=1 if duration <= 3 else 10,
+    )
     w60 = 6.0 * cfg["motor.pole_pairs"] * omega_rad_s
     fit = [w60, 2 * w60, 3 * w60, w_rotor] if name == "case2" else [w60, w_rotor]
     run = CaseRun(name, pi, mp, [w60, w_rotor], extra={"omega_rad_s": omega_rad_s, "rotor_rpm": rotor_rpm})
@@ -103,8 +140,10 @@ def run_steady_case(name: str, cfg: Config, omega_rad_s: float, rotor_rpm: float
         amps = [h.amplitude for h in r.harmonics("omega_rad_s", fit)]
         run.harmonics[label] = [amps[0], amps[-1]]
         m = r.t_s >= steady
-        run.extra[label] = {"speed_range_rad_s": [float(r["omega_rad_s"][m].min()), float(r["omega_rad_s"][m].max())],
-                            "max_error_rad_s": float(np.max(np.abs(r["omega_rad_s"][m] - omega_rad_s)))}
+        run.extra[label] = {
+            "speed_range_rad_s": [float(r["omega_rad_s"][m].min()), float(r["omega_rad_s"][m].max())],
+            "max_error_rad_s": float(np.max(np.abs(r["omega_rad_s"][m] - omega_rad_s))),
+        }
     return run
 
 
@@ -112,12 +151,23 @@ def run_case4(cfg: Config, schedules=None, quick: bool = False, precision: str =
     """Case 4: 3 Hz, 1 rad/s sinusoidal reference at 10000 rpm; the maximum tracking error."""
     duration, steady = DURATIONS[quick]["case4"]
     w_rotor = 10000 * RPM
-    pi, mp = _pair(cfg, schedules, precision, 0.5, "both", duration_s=duration, steady_from_s=steady,
-                   speed_ref=Profile.sinusoid(1.0, 3.0), rotor_speed=Profile.constant(w_rotor))
+    pi, mp = _pair(
+        cfg,
+        schedules,
+        precision,
+        0.5,
+        "both",
+        duration_s=duration,
+        steady_from_s=steady,
+        speed_ref=Profile.sinusoid(1.0, 3.0),
+        rotor_speed=Profile.constant(w_rotor),
+    )
     run = CaseRun("case4", pi, mp, [w_rotor])
     for label, r in (("PI", pi), ("MPRC+PI", mp)):
         m = r.t_s >= steady
-        run.extra[label] = {"max_error_rad_s": float(np.max(np.abs(r["omega_rad_s"][m] - r["omega_ref_rad_s"][m])))}
+        run.extra[label] = {
+            "max_error_rad_s": float(np.max(np.abs(r["omega_rad_s"][m] - r["omega_ref_rad_s"][m])))
+        }
         run.harmonics[label] = [h.amplitude for h in r.harmonics("omega_rad_s", [w_rotor])]
     return run
 
@@ -135,8 +185,14 @@ def _band(t_s: np.ndarray, x: np.ndarray, band_rad_s: tuple[float, float]) -> np
     return np.fft.irfft(np.where((w > band_rad_s[0]) & (w < band_rad_s[1]), spectrum, 0), x.size)
 
 
-def run_floor_check(cfg: Config, omega_rad_s: float, rotor_rpm: float, schedules=None, quick: bool = False,
-                    precision: str = "double") -> dict:
+def run_floor_check(
+    cfg: Config,
+    omega_rad_s: float,
+    rotor_rpm: float,
+    schedules=None,
+    quick: bool = False,
+    precision: str = "double",
+) -> dict:
     """Case 3's 60 omega component with the configured sensors: how much of its fit is noise.
 
     The case 3 runs are repeated, longer, with the resolver quantization as configured and
@@ -170,27 +226,53 @@ def run_floor_check(cfg: Config, omega_rad_s: float, rotor_rpm: float, schedules
     length = duration - steady
     w_rotor = rotor_rpm * RPM
     w60 = 6.0 * cfg["motor.pole_pairs"] * omega_rad_s
-    out = {"frequency_rad_s": w60, "window_s": length, "band_rad_s": list(FLOOR_BAND_RAD_S), "resolver_quantization": {}}
+    out = {
+        "frequency_rad_s": w60,
+        "window_s": length,
+        "band_rad_s": list(FLOOR_BAND_RAD_S),
+        "resolver_quantization": {},
+    }
     for state, run_s in zip(("on", "off"), FLOOR_DURATIONS[quick]):
-        c = cfg.replace({"sensors.resolver_quantization": state == "on" and cfg["sensors.resolver_quantization"]})
-        pi, mp = _pair(c, schedules, precision, 0.25, "both", duration_s=run_s, steady_from_s=steady,
-                       speed_ref=Profile.constant(omega_rad_s), rotor_speed=Profile.constant(w_rotor), record_every=10)
+        c = cfg.replace(
+            {"sensors.resolver_quantization": state == "on" and cfg["sensors.resolver_quantization"]}
+        )
+        pi, mp = _pair(
+            c,
+            schedules,
+            precision,
+            0.25,
+            "both",
+            duration_s=run_s,
+            steady_from_s=steady,
+            speed_ref=Profile.constant(omega_rad_s),
+            rotor_speed=Profile.constant(w_rotor),
+            record_every=10,
+        )
         by_method = {}
         for label, r in (("PI", pi), ("MPRC+PI", mp)):
             t, w = r.t_s, r["omega_rad_s"]
             starts = np.arange(steady, run_s - length + 1e-9, length)
-            half_step = 0.5 * float(t[1] - t[0])  # windows [a, a + length): the samples a run of the table's length has
-            windows = [fit_harmonics(t, w, [w60, w_rotor], window=(a, a + length - half_step))[0].amplitude
-                       for a in starts]
+            half_step = 0.5 * float(
+                t[1] - t[0]
+            )  # windows [a, a + length): the samples a run of the table's length has
+            windows = [
+                fit_harmonics(t, w, [w60, w_rotor], window=(a, a + length - half_step))[0].amplitude
+                for a in starts
+            ]
             m = t >= steady
             whole = fit_harmonics(t, w, [w60, w_rotor], window=(steady, run_s))
             residual = w[m] - sum(h.amplitude * np.sin(h.frequency_rad_s * t[m] + h.phase_rad) for h in whole)
             lf_true = _band(t[m], residual, FLOOR_BAND_RAD_S)
             lf_err = _band(t[m], r["omega_meas_rad_s"][m] - w[m], FLOOR_BAND_RAD_S)
             by_method[label] = {
-                "table_window": windows[0], "windows": windows, "mean": float(np.mean(windows)),
-                "sd": float(np.std(windows, ddof=1)), "whole": whole[0].amplitude,
-                "lf_true_rms": float(np.std(lf_true)), "lf_sensor_error_rms": float(np.std(lf_err)),
-                "lf_correlation": float(np.corrcoef(lf_true, lf_err)[0, 1])}
+                "table_window": windows[0],
+                "windows": windows,
+                "mean": float(np.mean(windows)),
+                "sd": float(np.std(windows, ddof=1)),
+                "whole": whole[0].amplitude,
+                "lf_true_rms": float(np.std(lf_true)),
+                "lf_sensor_error_rms": float(np.std(lf_err)),
+                "lf_correlation": float(np.corrcoef(lf_true, lf_err)[0, 1]),
+            }
         out["resolver_quantization"][state] = by_method
     return out

@@ -58,15 +58,21 @@ class DisturbanceCalibration:
         return cfg.replace({"cogging[1].T_Nm": self.cogging_T_Nm, "rotor.JrAr_kgm2": self.JrAr_kgm2[rpm]})
 
     def as_dict(self) -> dict:
-        return {"source": self.source, "cogging_T_Nm": self.cogging_T_Nm,
-                "JrAr_kgm2": {str(k): v for k, v in self.JrAr_kgm2.items()},
-                "targets_rad_s": self.targets_rad_s, "gains_rad_s_per_Nm": self.gains_rad_s_per_Nm}
+        return {
+            "source": self.source,
+            "cogging_T_Nm": self.cogging_T_Nm,
+            "JrAr_kgm2": {str(k): v for k, v in self.JrAr_kgm2.items()},
+            "targets_rad_s": self.targets_rad_s,
+            "gains_rad_s_per_Nm": self.gains_rad_s_per_Nm,
+        }
 
 
 def _targets(source: str) -> dict[str, float]:
     if source == "simulation":
-        return {"60": SIMULATION["pp_60_at_1"] / 2,
-                **{str(rpm): SIMULATION["pp_rotor"][rpm] / 2 for rpm in ROTOR_RPMS}}
+        return {
+            "60": SIMULATION["pp_60_at_1"] / 2,
+            **{str(rpm): SIMULATION["pp_rotor"][rpm] / 2 for rpm in ROTOR_RPMS},
+        }
     if source == "experiment":
         pi = {rpm: amps for method, rpm, amps in TABLE3 if method == "PI"}
         return {"60": pi[10000][60.0], "6000": pi[6000][628.0], "10000": pi[10000][1047.0]}
@@ -83,7 +89,7 @@ def calibrate_disturbances(cfg: Config, source: str, passes: int = 2) -> Disturb
         loop = DiscreteLoop(cfg, 1.0, w_rotor)
         gains["60"] = float(abs(loop.torque_to_speed(60.0)))
         gains[str(rpm)] = float(abs(loop.torque_to_speed(w_rotor)))
-        jrar[rpm] = targets[str(rpm)] / (gains[str(rpm)] * w_rotor ** 2)
+        jrar[rpm] = targets[str(rpm)] / (gains[str(rpm)] * w_rotor**2)
     cal = DisturbanceCalibration(source, targets["60"] / gains["60"], jrar, targets, gains)
     w60 = 6.0 * cfg["motor.pole_pairs"]
     for _ in range(passes):
@@ -93,5 +99,7 @@ def calibrate_disturbances(cfg: Config, source: str, passes: int = 2) -> Disturb
             pred = predict_harmonics(cal.config(cfg, rpm), 1.0, w_rotor, signals=("omega_rad_s",))
             scale60.append(targets["60"] / pred.amplitude("omega_rad_s", w60))
             jrar[rpm] *= targets[str(rpm)] / pred.amplitude("omega_rad_s", w_rotor)
-        cal = DisturbanceCalibration(source, cal.cogging_T_Nm * sum(scale60) / len(scale60), jrar, targets, gains)
+        cal = DisturbanceCalibration(
+            source, cal.cogging_T_Nm * sum(scale60) / len(scale60), jrar, targets, gains
+        )
     return cal

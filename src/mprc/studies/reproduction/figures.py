@@ -17,8 +17,16 @@ import numpy as np
 from mprc.plotting import save_png, subplots
 from mprc.studies.reproduction.cases import CaseRun
 
-__all__ = ["SpectrumPanel", "PlottedFigure", "amplitude_spectrum", "amplitude_at", "fig9_case1",
-           "fig_speed_cases", "fig12_case4", "fig_realistic"]
+__all__ = [
+    "SpectrumPanel",
+    "PlottedFigure",
+    "amplitude_spectrum",
+    "amplitude_at",
+    "fig9_case1",
+    "fig_speed_cases",
+    "fig12_case4",
+    "fig_realistic",
+]
 
 DPI = 100
 #: the two runs of a case by the paper's labels (the keys of `CaseRun.harmonics` and `CaseRun.extra`)
@@ -50,8 +58,14 @@ class SpectrumPanel:
 
     def as_dict(self) -> dict:
         """The fields as a JSON-ready dict (the window as a list)."""
-        return {"label": self.label, "signal": self.signal, "window_s": list(self.window_s),
-                "frequency_rad_s": self.freqs_rad_s, "plotted": self.plotted, "table": self.table}
+        return {
+            "label": self.label,
+            "signal": self.signal,
+            "window_s": list(self.window_s),
+            "frequency_rad_s": self.freqs_rad_s,
+            "plotted": self.plotted,
+            "table": self.table,
+        }
 
 
 @dataclass
@@ -72,7 +86,9 @@ class PlottedFigure:
         return {"path": str(self.path), "panels": [p.as_dict() for p in self.panels]}
 
 
-def _windowed(t_s: np.ndarray, x: np.ndarray, window_s: tuple[float, float]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _windowed(
+    t_s: np.ndarray, x: np.ndarray, window_s: tuple[float, float]
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Samples in ``window_s`` with their linear trend removed, and the Hann window over them."""
     m = (t_s >= window_s[0]) & (t_s <= window_s[1])
     t, x = t_s[m], x[m]
@@ -80,8 +96,9 @@ def _windowed(t_s: np.ndarray, x: np.ndarray, window_s: tuple[float, float]) -> 
     return t, x, np.hanning(t.size)
 
 
-def amplitude_spectrum(t_s: np.ndarray, x: np.ndarray, window_s: tuple[float, float],
-                       max_rad_s: float) -> tuple[np.ndarray, np.ndarray]:
+def amplitude_spectrum(
+    t_s: np.ndarray, x: np.ndarray, window_s: tuple[float, float], max_rad_s: float
+) -> tuple[np.ndarray, np.ndarray]:
     """Hann-windowed amplitude spectrum of uniformly sampled ``x`` over ``window_s``.
 
     Parameters
@@ -123,7 +140,9 @@ def amplitude_at(t_s: np.ndarray, x: np.ndarray, window_s: tuple[float, float], 
     return [float(2 * abs(np.sum(h * x * np.exp(-1j * w * t))) / h.sum()) for w in freqs_rad_s]
 
 
-def _peak_hold(w: np.ndarray, a: np.ndarray, lo_rad_s: float, cells: int = 600) -> tuple[np.ndarray, np.ndarray]:
+def _peak_hold(
+    w: np.ndarray, a: np.ndarray, lo_rad_s: float, cells: int = 600
+) -> tuple[np.ndarray, np.ndarray]:
     """The largest amplitude in each of ``cells`` log-spaced frequency cells from ``lo_rad_s`` up
     (a spectrum analyser's peak detector: on a log axis the sidelobes would fill the plot)."""
     edges = np.unique(np.searchsorted(w, np.geomspace(lo_rad_s, w[-1], cells + 1)))
@@ -136,8 +155,17 @@ def _signal(r, signal: str) -> np.ndarray:
     return r["i_q_ref_A"] - r["i_q_A"] if signal == "i_q_error_A" else r[signal]
 
 
-def _spectrum_panel(ax, run: CaseRun, signal: str, label: str, freqs: list[float], table: dict[str, list[float]],
-                    xlim_rad_s: tuple[float, float], unit: str, log_x: bool = False) -> SpectrumPanel:
+def _spectrum_panel(
+    ax,
+    run: CaseRun,
+    signal: str,
+    label: str,
+    freqs: list[float],
+    table: dict[str, list[float]],
+    xlim_rad_s: tuple[float, float],
+    unit: str,
+    log_x: bool = False,
+) -> SpectrumPanel:
     """Draw the PI and MPRC+PI spectra of ``signal`` over the run's steady window, the table's
     amplitudes at ``freqs`` as markers, and the change in dB by the spectrum and by the table;
     over ``xlim_rad_s``, with ``log_x`` on a log frequency axis drawn by peak hold."""
@@ -150,13 +178,25 @@ def _spectrum_panel(ax, run: CaseRun, signal: str, label: str, freqs: list[float
         w, a = _peak_hold(w, a, xlim_rad_s[0]) if log_x else (w[w >= xlim_rad_s[0]], a[w >= xlim_rad_s[0]])
         ax.semilogy(w, a, lw=0.7, color=color, label=f"{method} (spectrum)")
         plotted[method] = amplitude_at(r.t_s, x, window, freqs)
-        ax.plot(freqs, table[method], "o" if method == "PI" else "x", color="k" if method == "PI" else "C3",
-                ms=6, mfc="none", label=f"{method} (table: fitted)")
+        ax.plot(
+            freqs,
+            table[method],
+            "o" if method == "PI" else "x",
+            color="k" if method == "PI" else "C3",
+            ms=6,
+            mfc="none",
+            label=f"{method} (table: fitted)",
+        )
     for i, w0 in enumerate(freqs):
         by_spectrum = 20 * math.log10(plotted["MPRC+PI"][i] / plotted["PI"][i])
         by_table = 20 * math.log10(table["MPRC+PI"][i] / table["PI"][i])
-        ax.annotate(f"{w0:.4g} rad/s\ntable {by_table:+.1f} dB\nspectrum {by_spectrum:+.1f} dB", (w0, table["PI"][i]),
-                    xytext=(-70 if log_x else 6, -34), textcoords="offset points", fontsize=7)
+        ax.annotate(
+            f"{w0:.4g} rad/s\ntable {by_table:+.1f} dB\nspectrum {by_spectrum:+.1f} dB",
+            (w0, table["PI"][i]),
+            xytext=(-70 if log_x else 6, -34),
+            textcoords="offset points",
+            fontsize=7,
+        )
     if log_x:
         ax.set_xscale("log")
     ax.set_xlim(*xlim_rad_s)
@@ -165,13 +205,21 @@ def _spectrum_panel(ax, run: CaseRun, signal: str, label: str, freqs: list[float
     ax.set_title(f"{label}, {window[0]:g}-{window[1]:g} s", fontsize=9)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, loc="lower left", ncol=2)
-    return SpectrumPanel(label, signal, tuple(window), list(freqs), plotted, {k: list(v) for k, v in table.items()})
+    return SpectrumPanel(
+        label, signal, tuple(window), list(freqs), plotted, {k: list(v) for k, v in table.items()}
+    )
 
 
 def _switch(ax, t_on: float) -> None:
     ax.axvline(t_on, color="k", lw=0.8, ls=":")
-    ax.annotate("MPRC on", (t_on, 1.0), xycoords=("data", "axes fraction"), xytext=(3, -12),
-                textcoords="offset points", fontsize=8)
+    ax.annotate(
+        "MPRC on",
+        (t_on, 1.0),
+        xycoords=("data", "axes fraction"),
+        xytext=(3, -12),
+        textcoords="offset points",
+        fontsize=8,
+    )
 
 
 def _save(fig, path: Path) -> Path:
@@ -194,7 +242,9 @@ def fig9_case1(run: CaseRun, path: Path) -> PlottedFigure:
     """
     fig, axes = subplots(2, 1, figsize=(8, 7), sharex=True)
     panels = []
-    for ax, (signal, key, label) in zip(axes, (("i_d_A", "id_A", "i_d"), ("i_q_error_A", "iq_error_A", "i_q_ref - i_q"))):
+    for ax, (signal, key, label) in zip(
+        axes, (("i_d_A", "id_A", "i_d"), ("i_q_error_A", "iq_error_A", "i_q_ref - i_q"))
+    ):
         table = {m: run.extra[m][key] for m in CASE_RUNS}
         panels.append(_spectrum_panel(ax, run, signal, label, run.freqs_rad_s, table, (0.0, 400.0), "A"))
     axes[-1].set_xlabel("frequency [rad/s]")
@@ -202,8 +252,9 @@ def fig9_case1(run: CaseRun, path: Path) -> PlottedFigure:
     return PlottedFigure(_save(fig, path), panels)
 
 
-def fig_speed_cases(runs: list[CaseRun], path: Path, title: str, min_rad_s: float,
-                    zoom_rad_s: float | None = None) -> PlottedFigure:
+def fig_speed_cases(
+    runs: list[CaseRun], path: Path, title: str, min_rad_s: float, zoom_rad_s: float | None = None
+) -> PlottedFigure:
     """Figures 10 and 11: the spectrum of the true speed at each rotor speed, PI against
     MPRC+PI, over the steady window of Tables 3 and 4, the tables' harmonics marked.
 
@@ -230,13 +281,30 @@ def fig_speed_cases(runs: list[CaseRun], path: Path, title: str, min_rad_s: floa
         drawn = [i for i, w in enumerate(run.freqs_rad_s) if xlim[0] <= w <= xlim[1]]
         table = {m: [run.harmonics[m][i] for i in drawn] for m in CASE_RUNS}
         label = f"true speed, rotor {run.extra['rotor_rpm']:g} rpm"
-        panels.append(_spectrum_panel(ax, run, "omega_rad_s", label, [run.freqs_rad_s[i] for i in drawn], table,
-                                      xlim, "rad/s", log_x=not zoom_rad_s))
+        panels.append(
+            _spectrum_panel(
+                ax,
+                run,
+                "omega_rad_s",
+                label,
+                [run.freqs_rad_s[i] for i in drawn],
+                table,
+                xlim,
+                "rad/s",
+                log_x=not zoom_rad_s,
+            )
+        )
         below = [i for i in range(len(run.freqs_rad_s)) if i not in drawn]
         if below:
-            ax.set_title(ax.get_title() + "; fitted, not drawn: " + ", ".join(
-                f"{run.freqs_rad_s[i]:.4g} rad/s PI {run.harmonics['PI'][i]:.2e}, MPRC+PI {run.harmonics['MPRC+PI'][i]:.2e}"
-                for i in below), fontsize=8)
+            ax.set_title(
+                ax.get_title()
+                + "; fitted, not drawn: "
+                + ", ".join(
+                    f"{run.freqs_rad_s[i]:.4g} rad/s PI {run.harmonics['PI'][i]:.2e}, MPRC+PI {run.harmonics['MPRC+PI'][i]:.2e}"
+                    for i in below
+                ),
+                fontsize=8,
+            )
         ax.set_xlabel("frequency [rad/s]")
     fig.suptitle(title)
     return PlottedFigure(_save(fig, path), panels)
@@ -262,7 +330,9 @@ def fig12_case4(run: CaseRun, path: Path, t_on: float = 0.5) -> Path:
     return _save(fig, path)
 
 
-def fig_realistic(ideal: CaseRun, realistic: CaseRun, path: Path, t_on: float = 0.25, span_s: float = 1.0) -> Path:
+def fig_realistic(
+    ideal: CaseRun, realistic: CaseRun, path: Path, t_on: float = 0.25, span_s: float = 1.0
+) -> Path:
     """The case 2 run at 10000 rpm with ideal and with realistic sensors."""
     fig, axes = subplots(2, 1, figsize=(8, 6), sharex=True, sharey=True)
     for ax, run, label in zip(axes, (ideal, realistic), ("ideal sensors", "realistic sensors")):

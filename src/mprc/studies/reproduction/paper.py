@@ -11,12 +11,12 @@ __all__ = ["SIMULATION", "EXPERIMENT", "TABLE3", "TABLE4", "CONTRADICTIONS"]
 
 #: Section 4.2, simulation: peak-to-peak speed ripple [rad/s] by source and the quoted ranges.
 SIMULATION = {
-    "case1_id_pp_A": 0.01,                 # 4.2.1: id ripple at 60 rad/s, p-p, current PI
+    "case1_id_pp_A": 0.01,  # 4.2.1: id ripple at 60 rad/s, p-p, current PI
     "case1_speed_pp": {"PI": 0.014, "MPRC+PI": 0.012},  # 4.2.1: speed p-p, current PI / current MPRC
-    "pp_60_at_1": 0.014,                   # 4.2.2: 60th harmonic p-p at omega = 1 rad/s
-    "pp_60_at_0.01": 0.0002,               # 4.2.2: at omega = 0.01 rad/s
+    "pp_60_at_1": 0.014,  # 4.2.2: 60th harmonic p-p at omega = 1 rad/s
+    "pp_60_at_0.01": 0.0002,  # 4.2.2: at omega = 0.01 rad/s
     "pp_rotor": {10000: 0.018, 6000: 0.01},  # 4.2.2: gyro-torque harmonic p-p, either gimbal speed
-    "case2_range": {10000: (0.984, 1.016), 6000: (0.988, 1.012)},     # Figure 10, PI
+    "case2_range": {10000: (0.984, 1.016), 6000: (0.988, 1.012)},  # Figure 10, PI
     "case3_range": {10000: (0.0089, 0.0191), 6000: (0.0049, 0.0051)},  # Figure 11, PI
 }
 
@@ -24,8 +24,8 @@ SIMULATION = {
 EXPERIMENT = {
     "case1_id_pp_A": 0.02,
     "case1_speed_range": (0.986, 1.012),
-    "case2_range": {10000: (0.974, 1.025), 6000: (0.985, 1.016)},   # Figure 14, PI
-    "case2_mprc_error": 0.004,             # "within +-0.004 rad/s" under MPRC+PI
+    "case2_range": {10000: (0.974, 1.025), 6000: (0.985, 1.016)},  # Figure 14, PI
+    "case2_mprc_error": 0.004,  # "within +-0.004 rad/s" under MPRC+PI
     "case3_amplitude": {6000: 0.005, 10000: 0.0095},  # Figure 15, PI
     "case3_mprc_error": 0.003,
     "case4_max_error": {"PI": 0.036, "MPRC+PI": 0.007},  # Figure 16

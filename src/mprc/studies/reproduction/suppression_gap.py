@@ -55,15 +55,31 @@ class Candidate:
         the largest MPRC+PI speed error [rad/s]."""
         fields = self.fields(cfg) if callable(self.fields) else self.fields
         model = cfg.replace(fields) if fields else cfg
-        plant = model.replace({k: model[k] * f for k, f in self.plant_scale.items()}) if self.plant_scale else model
+        plant = (
+            model.replace({k: model[k] * f for k, f in self.plant_scale.items()})
+            if self.plant_scale
+            else model
+        )
         rotor = None
         if self.rotor_ripple:
             relative, hz = self.rotor_ripple
             rotor = Profile.sinusoid(relative * rpm * RPM, hz, rpm * RPM)
-        run = run_steady_case("case2", plant, 1.0, rpm, quick=quick, precision=self.precision,
-                              controller=model if self.plant_scale else None, rotor_speed=rotor)
-        return {"change_dB": run.suppression_db(), "pi_rad_s": run.harmonics["PI"],
-                "mprc_rad_s": run.harmonics["MPRC+PI"], "mprc_max_error_rad_s": run.extra["MPRC+PI"]["max_error_rad_s"]}
+        run = run_steady_case(
+            "case2",
+            plant,
+            1.0,
+            rpm,
+            quick=quick,
+            precision=self.precision,
+            controller=model if self.plant_scale else None,
+            rotor_speed=rotor,
+        )
+        return {
+            "change_dB": run.suppression_db(),
+            "pi_rad_s": run.harmonics["PI"],
+            "mprc_rad_s": run.harmonics["MPRC+PI"],
+            "mprc_max_error_rad_s": run.extra["MPRC+PI"]["max_error_rad_s"],
+        }
 
 
 #: the candidates, the configuration as it is first
@@ -72,9 +88,14 @@ CANDIDATES = (
     Candidate("resolver of 18 bits", {"sensors.resolver_bits": 18}),
     Candidate("resolver of 23 bits", {"sensors.resolver_bits": 23}),
     Candidate("current ADC of 12 bits", {"sensors.current_adc_bits": 12}),
-    Candidate("speed as the resolver angle's difference over a speed period",
-              {"sensors.speed_chain": "position_difference"}),
-    Candidate("iq_ref applied one speed period after its speed sample", lambda cfg: {"sampling.speed_delay_ticks": cfg.speed_divider}),
+    Candidate(
+        "speed as the resolver angle's difference over a speed period",
+        {"sensors.speed_chain": "position_difference"},
+    ),
+    Candidate(
+        "iq_ref applied one speed period after its speed sample",
+        lambda cfg: {"sampling.speed_delay_ticks": cfg.speed_divider},
+    ),
     Candidate("two PWM periods of inverter delay", {"inverter.delay_periods": 2}),
     Candidate("gimbal inertia 20 % above the model", plant_scale={"gimbal.J_kgm2": 1.2}),
     Candidate("torque constant 10 % below the model", plant_scale={"motor.K_T_Nm_per_A": 0.9}),
@@ -92,9 +113,12 @@ def _detuned_change_db(cfg: Config, rpm: int, w_rad_s: float, error: float) -> f
     """The MPRC+PI-against-PI change [dB] of a torque harmonic at ``w_rad_s`` when the speed resonator
     at ``w_rad_s`` runs at ``w_rad_s (1 + error)`` (linear loop model at omega = 1 rad/s)."""
     w_rotor = rpm * RPM
-    running = [dataclasses.replace(r, w0_rad_s=r.w0_rad_s * (1 + error))
-               if r.site == "speed" and math.isclose(r.w0_rad_s, w_rad_s) else r
-               for r in frozen_resonators(cfg, 1.0, w_rotor)]
+    running = [
+        dataclasses.replace(r, w0_rad_s=r.w0_rad_s * (1 + error))
+        if r.site == "speed" and math.isclose(r.w0_rad_s, w_rad_s)
+        else r
+        for r in frozen_resonators(cfg, 1.0, w_rotor)
+    ]
     pi = abs(DiscreteLoop(cfg, 1.0, w_rotor).torque_to_speed(w_rad_s))
     mprc = abs(DiscreteLoop(cfg, 1.0, w_rotor, running).torque_to_speed(w_rad_s))
     return float(20 * math.log10(mprc / pi))
@@ -117,9 +141,21 @@ def suppression_gap(cfg: Config, calibration: DisturbanceCalibration, quick: boo
         {"change_dB": [60 omega, Omega]}}}]}``, rpm as text.
     """
     w60 = 6.0 * cfg["motor.pole_pairs"]  # at omega = 1 rad/s
-    candidates = [{"name": c.name, "by_rpm": {str(rpm): c.run(calibration.config(cfg, rpm), rpm, quick)
-                                              for rpm in ROTOR_RPMS}} for c in CANDIDATES]
-    detuning = [{"error": e, "by_rpm": {str(rpm): {"change_dB": [_detuned_change_db(cfg, rpm, w, e)
-                                                                  for w in (w60, rpm * RPM)]}
-                                        for rpm in ROTOR_RPMS}} for e in DETUNINGS]
+    candidates = [
+        {
+            "name": c.name,
+            "by_rpm": {str(rpm): c.run(calibration.config(cfg, rpm), rpm, quick) for rpm in ROTOR_RPMS},
+        }
+        for c in CANDIDATES
+    ]
+    detuning = [
+        {
+            "error": e,
+            "by_rpm": {
+                str(rpm): {"change_dB": [_detuned_change_db(cfg, rpm, w, e) for w in (w60, rpm * RPM)]}
+                for rpm in ROTOR_RPMS
+            },
+        }
+        for e in DETUNINGS
+    ]
     return {"candidates": candidates, "detuning": detuning}

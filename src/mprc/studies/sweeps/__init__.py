@@ -26,8 +26,14 @@ from mprc.studies.sweeps.studies import STUDIES, study
 __all__ = ["sweep", "SweepResult", "Spec", "load_spec", "parse_spec", "study", "STUDIES", "OUTPUTS"]
 
 #: the files a sweep writes beside its chunks, together at its end
-OUTPUTS = ("results.parquet", "summary.json", "report.html", "suppression_hist.png", "verdict_map.png",
-           "suppression_map.png")
+OUTPUTS = (
+    "results.parquet",
+    "summary.json",
+    "report.html",
+    "suppression_hist.png",
+    "verdict_map.png",
+    "suppression_map.png",
+)
 
 
 @dataclass
@@ -63,8 +69,10 @@ class SweepResult:
         s = self.summary
         supp = ", ".join(f"{k} p5 {v['p5']:.1f} dB" for k, v in s["suppression_dB"].items())
         settled = f"{100 * s['fraction_settled']:.1f} % settled" if s["ran"] else "nothing ran"
-        return (f"<SweepResult {s['ran']} of {s['points']} points ({self.spec.sampling_method}), {settled}"
-                f"{', ' + supp if supp else ''}{', ' + str(s['failed']) + ' failed' if s['failed'] else ''}>")
+        return (
+            f"<SweepResult {s['ran']} of {s['points']} points ({self.spec.sampling_method}), {settled}"
+            f"{', ' + supp if supp else ''}{', ' + str(s['failed']) + ' failed' if s['failed'] else ''}>"
+        )
 
     def _repr_html_(self) -> str:
         """For notebooks: the summary tables and the first rows of the table."""
@@ -83,11 +91,21 @@ def _as_spec(spec) -> Spec:
         if str(spec) in STUDIES:
             return study(str(spec))
         return load_spec(spec)
-    raise InputError(f"spec = {spec!r} is invalid: expected a Spec, a dict of spec tables, a TOML file or a study name")
+    raise InputError(
+        f"spec = {spec!r} is invalid: expected a Spec, a dict of spec tables, a TOML file or a study name"
+    )
 
 
-def sweep(spec, workers: int | None = None, dask: str | None = None, out: str | Path | None = None,
-          resume: bool = False, force: bool = False, progress: bool | None = None, yes: bool = False) -> SweepResult:
+def sweep(
+    spec,
+    workers: int | None = None,
+    dask: str | None = None,
+    out: str | Path | None = None,
+    resume: bool = False,
+    force: bool = False,
+    progress: bool | None = None,
+    yes: bool = False,
+) -> SweepResult:
     """Run a sweep.
 
     Parameters
@@ -166,8 +184,15 @@ def sweep(spec, workers: int | None = None, dask: str | None = None, out: str | 
             client[0].close()
             if client[1] is not None:
                 client[1].close()
-    table = store.read() if store is not None else (pd.DataFrame(rows).sort_values("point").reset_index(drop=True)
-                                                     if rows else pd.DataFrame({"point": [], "status": []}))
+    table = (
+        store.read()
+        if store is not None
+        else (
+            pd.DataFrame(rows).sort_values("point").reset_index(drop=True)
+            if rows
+            else pd.DataFrame({"point": [], "status": []})
+        )
+    )
     names = [harmonic_name(h) for h in spec.harmonics]
     summary = summarize(table, spec, names, len(points))
     flag = active_interrupt_flag()
@@ -185,7 +210,9 @@ def _write_outputs(result: SweepResult, out: Path, names) -> dict[str, Path]:
     goal = result.spec.goal_dB
     with Staging(out, OUTPUTS) as stage:
         result.table.to_parquet(stage.path / "results.parquet", index=False)
-        (stage.path / "summary.json").write_text(json.dumps(_finite(result.summary), indent=1, default=_json_default))
+        (stage.path / "summary.json").write_text(
+            json.dumps(_finite(result.summary), indent=1, default=_json_default)
+        )
         figs = figures(result.table, result.spec, names, stage.path)
         (stage.path / "report.html").write_text(report_html(result.summary, result.spec, figs, goal))
         files = stage.commit()

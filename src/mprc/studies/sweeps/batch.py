@@ -61,7 +61,9 @@ def run_batch(runs: list[Run], precision: str = "double") -> list[Result | Excep
             plant = run.plant
             n, ss, x0 = start_state(plant, run.scenario)
             design = (id(run.controller or plant), id(run.schedules), run.scenario.method)
-            config = sim_config(plant, run.scenario, run.schedules, precision, run.controller, servos.get(design))
+            config = sim_config(
+                plant, run.scenario, run.schedules, precision, run.controller, servos.get(design)
+            )
             servos.setdefault(design, config.servo)
         except Exception as exc:  # the row records it
             out[i] = exc
@@ -70,9 +72,18 @@ def run_batch(runs: list[Run], precision: str = "double") -> list[Result | Excep
         window = WINDOW_SPEED_PERIODS * plant.speed_divider
         t_from = run.scenario.steady_window_s[0] - 0.5 * plant.T_current_s
         capacity = n - int(t_from / plant.T_current_s)
-        inputs.append((_sampled(run.scenario.speed_ref, n, ts, shared), _sampled(run.scenario.rotor_speed, n + 1, ts, shared),
-                       np.empty(((n + window - 1) // window, len(WINDOW_STATS))), np.empty((3, capacity)),
-                       n, window, t_from, capacity))
+        inputs.append(
+            (
+                _sampled(run.scenario.speed_ref, n, ts, shared),
+                _sampled(run.scenario.rotor_speed, n + 1, ts, shared),
+                np.empty(((n + window - 1) // window, len(WINDOW_STATS))),
+                np.empty((3, capacity)),
+                n,
+                window,
+                t_from,
+                capacity,
+            )
+        )
         ready.append(i)
         configs.append(config)
         states.append(x0)
@@ -96,21 +107,40 @@ def run_batch(runs: list[Run], precision: str = "double") -> list[Result | Excep
     ticks_run, windows_run, recorded = longs([0] * m), longs([0] * m), longs([0] * m)
     fault = np.zeros(m, dtype=np.uint32)
     block = np.empty((N_CH, window))
-    k.lib.mprc_sim_batch(k.new_sim(), m, C.addressof(cfg_arr), C.addressof(x0_arr), pre.ctypes.data,
-                         n_ticks.ctypes.data, pointers([x[0] for x in inputs]), pointers([x[1] for x in inputs]),
-                         window, block.ctypes.data, pointers([x[2] for x in inputs]), record_from.ctypes.data,
-                         capacity.ctypes.data, pointers([x[3] for x in inputs]), status.ctypes.data,
-                         ticks_run.ctypes.data, windows_run.ctypes.data, recorded.ctypes.data, fault.ctypes.data)
+    k.lib.mprc_sim_batch(
+        k.new_sim(),
+        m,
+        C.addressof(cfg_arr),
+        C.addressof(x0_arr),
+        pre.ctypes.data,
+        n_ticks.ctypes.data,
+        pointers([x[0] for x in inputs]),
+        pointers([x[1] for x in inputs]),
+        window,
+        block.ctypes.data,
+        pointers([x[2] for x in inputs]),
+        record_from.ctypes.data,
+        capacity.ctypes.data,
+        pointers([x[3] for x in inputs]),
+        status.ctypes.data,
+        ticks_run.ctypes.data,
+        windows_run.ctypes.data,
+        recorded.ctypes.data,
+        fault.ctypes.data,
+    )
     for j, i in enumerate(ready):
         if status[j]:
             out[i] = rejected(int(status[j]))
             continue
         run, (_, _, stats, record, n, *_) = runs[i], inputs[j]
-        w = Windows(*np.ascontiguousarray(stats[:windows_run[j]].T))
+        w = Windows(*np.ascontiguousarray(stats[: windows_run[j]].T))
         kernel = KernelRun(np.empty((N_CH, 0)), int(ticks_run[j]), n, int(fault[j]), w, False)
         r = int(recorded[j])
         signals = {"t_s": record[0, :r], "omega_rad_s": record[1, :r], "omega_ref_rad_s": record[2, :r]}
-        out[i] = Result(signals, run_metadata(run.plant, run.scenario, None if run.paper else run.schedules, precision,
-                                              kernel),
-                        run.scenario.steady_window_s, w)
+        out[i] = Result(
+            signals,
+            run_metadata(run.plant, run.scenario, None if run.paper else run.schedules, precision, kernel),
+            run.scenario.steady_window_s,
+            w,
+        )
     return out

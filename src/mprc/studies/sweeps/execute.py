@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import math
 from collections.abc import Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass
@@ -66,7 +65,9 @@ def check_points(spec: Spec, points: list[dict]) -> None:
             spec.controller_config(plant, values)
             frequencies(spec, spec.scenario_at(values))
         except InputError as exc:
-            raise InputError(f"point {i} ({', '.join(f'{k} = {v!r}' for k, v in values.items())}): {exc}") from None
+            raise InputError(
+                f"point {i} ({', '.join(f'{k} = {v!r}' for k, v in values.items())}): {exc}"
+            ) from None
 
 
 _SCHEDULES: dict[str, Any] = {}
@@ -81,8 +82,13 @@ def _schedules(spec: Spec, controller):
     if choice is None and spec.base_file is not None:
         choice = spec.base_file
     # the paper's depend on the pole pairs and the bank only (built once: a Python object per resonator)
-    key = json.dumps(["paper", controller["motor.pole_pairs"], controller["resonator"]] if choice == "paper"
-                     else [choice, controller.as_dict()], sort_keys=True, default=str)
+    key = json.dumps(
+        ["paper", controller["motor.pole_pairs"], controller["resonator"]]
+        if choice == "paper"
+        else [choice, controller.as_dict()],
+        sort_keys=True,
+        default=str,
+    )
     if key not in _SCHEDULES:
         if choice == "paper":
             _SCHEDULES[key] = paper_schedules(controller)
@@ -91,7 +97,9 @@ def _schedules(spec: Spec, controller):
 
             _SCHEDULES[key] = auto_schedules(controller)
         else:
-            _SCHEDULES[key] = resolve_schedules(controller, load_schedules(choice, controller) if choice else None)
+            _SCHEDULES[key] = resolve_schedules(
+                controller, load_schedules(choice, controller) if choice else None
+            )
     return _SCHEDULES[key]
 
 
@@ -107,20 +115,31 @@ def run_points(spec: Spec, jobs: list[tuple[dict, Scenario]]) -> list[Result | E
     a Result of its steady window at every tick, or the exception that stopped it."""
     runs: list[Run | Exception] = []
     plants, designs, schedules = {}, {}, {}  # built once a call: by the values they depend on (the C batch
-    for values, scenario in jobs:            # then builds a design's C parameters once, `run_batch`)
+    for values, scenario in jobs:  # then builds a design's C parameters once, `run_batch`)
         try:
             key = repr(tuple(values.items()))
             if key not in plants:
                 plants[key] = spec.point_config(values)
             plant = plants[key]
             # with mismatch the design depends on the point's controller keys only, else it is the plant
-            design_key = repr(tuple((k, v) for k, v in values.items() if is_controller_key(k))) if spec.mismatch else key
+            design_key = (
+                repr(tuple((k, v) for k, v in values.items() if is_controller_key(k)))
+                if spec.mismatch
+                else key
+            )
             if design_key not in designs:
                 designs[design_key] = spec.controller_config(plant, values)
                 schedules[design_key] = _schedules(spec, designs[design_key])
             design = designs[design_key] if spec.mismatch else plant
-            runs.append(Run(plant, scenario, schedules[design_key], design if design is not plant else None,
-                            spec.scenario["schedule"] == "paper"))
+            runs.append(
+                Run(
+                    plant,
+                    scenario,
+                    schedules[design_key],
+                    design if design is not plant else None,
+                    spec.scenario["schedule"] == "paper",
+                )
+            )
         except Exception as exc:
             runs.append(exc)
     ready = [r for r in runs if isinstance(r, Run)]
@@ -141,10 +160,19 @@ def run_chunk(task: Task) -> list[dict]:
     Every run of the chunk goes to the C kernel in one call."""
     spec = task.spec
     names = [harmonic_name(h) for h in spec.harmonics]
-    with_reference = spec.with_reference  # every compensation against its PI reference (unless plan.reference = false)
+    with_reference = (
+        spec.with_reference
+    )  # every compensation against its PI reference (unless plan.reference = false)
     jobs, references, rows, points = [], {}, [], []
     for index, values in task.points:
-        row = {"point": index, "seed": spec.seed, "chunk": task.chunk, **values, "status": "ok", "error": None}
+        row = {
+            "point": index,
+            "seed": spec.seed,
+            "chunk": task.chunk,
+            **values,
+            "status": "ok",
+            "error": None,
+        }
         try:
             scenario = spec.scenario_at(values)
             freqs = frequencies(spec, scenario)
@@ -188,7 +216,9 @@ def _raised(result):
     return result
 
 
-def execute(tasks: list[Task], workers: int = 1, dask: str | None = None) -> Iterator[tuple[Task, list[dict] | BaseException]]:
+def execute(
+    tasks: list[Task], workers: int = 1, dask: str | None = None
+) -> Iterator[tuple[Task, list[dict] | BaseException]]:
     """Run ``tasks``, yielding each with its rows (or the exception that lost it: a killed
     worker) as it finishes. ``workers`` 1 without ``dask``: in this process; more: a local process
     pool; ``dask``: ``"local"`` (a LocalCluster of ``workers`` processes) or a scheduler address.
@@ -215,7 +245,9 @@ def _on_pool(tasks: list[Task], workers: int):
     tries = {t.chunk: 0 for t in tasks}
     queue = list(tasks)
     while queue and not flag:
-        pool = ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=quiet_worker)  # the running chunks finish on Ctrl-C
+        pool = ProcessPoolExecutor(
+            max_workers=workers, mp_context=context, initializer=quiet_worker
+        )  # the running chunks finish on Ctrl-C
         try:
             pending = {pool.submit(run_chunk, t): t for t in queue}
             queue = []
@@ -247,8 +279,13 @@ def connect(dask: str, workers: int):
     import logging
 
     if dask == "local":
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
-                               silence_logs=logging.ERROR)
+        cluster = LocalCluster(
+            n_workers=workers,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            silence_logs=logging.ERROR,
+        )
         return Client(cluster), cluster
     try:
         return Client(dask, timeout=DASK_CONNECT_TIMEOUT_S), None

@@ -37,11 +37,15 @@ def check_plan_size(spec: Spec, yes: bool) -> None:
     else:
         where = f"plan.n = {points} points"
     if points > MAX_PLAN_POINTS:
-        raise InputError(f"{where} is invalid: expected at most {MAX_PLAN_POINTS} points (a plan's points are "
-                         f"held in memory; --yes lifts plan.max_runs only)")
+        raise InputError(
+            f"{where} is invalid: expected at most {MAX_PLAN_POINTS} points (a plan's points are "
+            f"held in memory; --yes lifts plan.max_runs only)"
+        )
     if points > spec.max_runs and not yes:
-        raise InputError(f"{where} takes at least {points} runs (one per point): more than plan.max_runs = "
-                         f"{spec.max_runs} (--yes runs it anyway)")
+        raise InputError(
+            f"{where} takes at least {points} runs (one per point): more than plan.max_runs = "
+            f"{spec.max_runs} (--yes runs it anyway)"
+        )
 
 
 def plan_points(spec: Spec) -> list[dict]:
@@ -56,8 +60,11 @@ def plan_points(spec: Spec) -> list[dict]:
     else:
         from scipy.stats import qmc
 
-        engine = qmc.Sobol(d, scramble=True, seed=spec.seed) if spec.sampling_method == "sobol" else \
-            qmc.LatinHypercube(d, seed=spec.seed)
+        engine = (
+            qmc.Sobol(d, scramble=True, seed=spec.seed)
+            if spec.sampling_method == "sobol"
+            else qmc.LatinHypercube(d, seed=spec.seed)
+        )
         with warnings.catch_warnings():  # Sobol's balance wants a power of two: any n is still a fine sample
             warnings.simplefilter("ignore", UserWarning)
             u = engine.random(spec.n)
@@ -76,6 +83,7 @@ def check_size(spec: Spec, points: list[dict], yes: bool) -> None:
     """InputError when the sweep takes more than ``plan.max_runs`` simulations and ``yes`` is not given."""
     runs = run_count(spec, points)
     if runs > spec.max_runs and not yes:
-        raise InputError(f"the {spec.sampling_method} plan takes {runs} runs ({len(points)} points and their PI references): "
-                         f"more than plan.max_runs = {spec.max_runs} (--yes runs it anyway)")
-
+        raise InputError(
+            f"the {spec.sampling_method} plan takes {runs} runs ({len(points)} points and their PI references): "
+            f"more than plan.max_runs = {spec.max_runs} (--yes runs it anyway)"
+        )

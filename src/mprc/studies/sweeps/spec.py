@@ -16,22 +16,54 @@ from mprc.controllers.methods import CONTROLLERS, canonical_controller
 from mprc.sim.scenario import Scenario, scenario_from_options
 from mprc.config.toml_io import read_toml
 
-__all__ = ["Spec", "Varied", "load_spec", "parse_spec", "SCENARIO_DEFAULTS", "PLAN_DEFAULTS", "SAMPLING_METHODS",
-           "DISTRIBUTIONS", "is_controller_key"]
+__all__ = [
+    "Spec",
+    "Varied",
+    "load_spec",
+    "parse_spec",
+    "SCENARIO_DEFAULTS",
+    "PLAN_DEFAULTS",
+    "SAMPLING_METHODS",
+    "DISTRIBUTIONS",
+    "is_controller_key",
+]
 
 #: the ``[scenario]`` keys and their defaults (the options of `mprc simulate`)
-SCENARIO_DEFAULTS: dict[str, Any] = {"controller": "mprc", "speed": 1.0, "rotor_rpm": 0.0, "duration_s": 2.0,
-                                     "compensation_on_s": 0.25, "schedule": None, "steady_from_s": None,
-                                     "precision": "double"}
+SCENARIO_DEFAULTS: dict[str, Any] = {
+    "controller": "mprc",
+    "speed": 1.0,
+    "rotor_rpm": 0.0,
+    "duration_s": 2.0,
+    "compensation_on_s": 0.25,
+    "schedule": None,
+    "steady_from_s": None,
+    "precision": "double",
+}
 #: the scenario keys that may be varied (as ``scenario.NAME``): numbers
 SCENARIO_VARIED = ("speed", "rotor_rpm", "duration_s", "compensation_on_s", "steady_from_s")
 #: the ``[plan]`` keys and their defaults
-PLAN_DEFAULTS: dict[str, Any] = {"method": "grid", "n": 100, "seed": 0, "mismatch": True, "max_runs": 10000,
-                                   "chunk": 100, "reference": True}
+PLAN_DEFAULTS: dict[str, Any] = {
+    "method": "grid",
+    "n": 100,
+    "seed": 0,
+    "mismatch": True,
+    "max_runs": 10000,
+    "chunk": 100,
+    "reference": True,
+}
 #: the ways ``plan.method`` draws the points
 SAMPLING_METHODS = ("grid", "random", "sobol", "lhs")
 #: the keys of a ``[vary]`` entry: one of these says how the field varies
-DISTRIBUTIONS = ("values", "range", "linspace", "uniform", "uniform_pct", "normal_pct", "normal_sigma", "loguniform")
+DISTRIBUTIONS = (
+    "values",
+    "range",
+    "linspace",
+    "uniform",
+    "uniform_pct",
+    "normal_pct",
+    "normal_sigma",
+    "loguniform",
+)
 #: points of a ``range`` on a grid when its ``n`` is not given
 RANGE_GRID_POINTS = 5
 #: the configuration keys that are the controller's (its gains, its rates, the alternatives'
@@ -39,7 +71,17 @@ RANGE_GRID_POINTS = 5
 #: controller's voltage limit is) and its resonator bank (the ``resonator`` rows and cells): a
 #: point's values of these hold for the controller too; the other keys are the simulated plant's,
 #: which with ``mismatch`` the controller does not know (it is designed on their nominal values)
-CONTROLLER_PREFIXES = ("current.", "speed.", "mprc.", "resonator", "sampling.f_", "inverter.", "eso.", "rc.", "ff.")
+CONTROLLER_PREFIXES = (
+    "current.",
+    "speed.",
+    "mprc.",
+    "resonator",
+    "sampling.f_",
+    "inverter.",
+    "eso.",
+    "rc.",
+    "ff.",
+)
 
 
 def is_controller_key(key: str) -> bool:
@@ -85,8 +127,10 @@ class Varied:
         if self.kind == "values":
             return list(self.values)
         if self.kind != "range":
-            raise InputError(f"vary.{self.key!r}: a {self.kind} distribution has no grid: expected values, range "
-                             f"or linspace with plan.method = \"grid\" (or a random, sobol or lhs plan)")
+            raise InputError(
+                f"vary.{self.key!r}: a {self.kind} distribution has no grid: expected values, range "
+                f'or linspace with plan.method = "grid" (or a random, sobol or lhs plan)'
+            )
         step = (self.hi - self.lo) / (self.n - 1) if self.n > 1 else 0.0
         return [self._cast(self.lo + i * step) for i in range(self.n)]
 
@@ -97,7 +141,9 @@ class Varied:
 
         u = np.clip(np.asarray(u, dtype=float), 1e-12, 1 - 1e-12)
         if self.kind == "values":
-            return [self.values[i] for i in np.minimum((u * len(self.values)).astype(int), len(self.values) - 1)]
+            return [
+                self.values[i] for i in np.minimum((u * len(self.values)).astype(int), len(self.values) - 1)
+            ]
         if self.kind in ("range", "uniform"):
             x = self.lo + u * (self.hi - self.lo)
         elif self.kind == "loguniform":
@@ -161,9 +207,14 @@ class Spec:
     def fingerprint(self) -> str:
         """A hash of everything that decides the results (not ``max_runs``)."""
         data = {k: v for k, v in self.data.items() if k != "plan"}
-        data["plan"] = {k: v for k, v in self.data["plan"].items()  # reference's default: the hash it had before
-                          if k != "max_runs" and not (k == "reference" and v is True)}
-        data["base_config"] = {k: list(v) if isinstance(v, tuple) else v for k, v in self.base.as_dict().items()}
+        data["plan"] = {
+            k: v
+            for k, v in self.data["plan"].items()  # reference's default: the hash it had before
+            if k != "max_runs" and not (k == "reference" and v is True)
+        }
+        data["base_config"] = {
+            k: list(v) if isinstance(v, tuple) else v for k, v in self.base.as_dict().items()
+        }
         text = json.dumps(data, sort_keys=True, default=_plain)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
@@ -193,8 +244,11 @@ class Spec:
 
     def reference_key(self, values: dict[str, Any]) -> tuple:
         """What the PI reference run of a point depends on: its values but the resonators' keys."""
-        return tuple((k, v) for k, v in values.items()
-                     if not (k.startswith(("mprc.", "resonator")) or k == "scenario.compensation_on_s"))
+        return tuple(
+            (k, v)
+            for k, v in values.items()
+            if not (k.startswith(("mprc.", "resonator")) or k == "scenario.compensation_on_s")
+        )
 
 
 def _plain(v):
@@ -205,11 +259,22 @@ def _plain(v):
 
 def build_scenario(table: dict, where: str = "scenario") -> Scenario:
     """The Scenario of a ``[scenario]`` table (as `mprc simulate`'s options)."""
-    names = {"duration": f"{where}.duration_s", "compensation_on": f"{where}.compensation_on_s",
-             "speed": f"{where}.speed",
-             "rotor_rpm": f"{where}.rotor_rpm"}
-    return scenario_from_options(table["duration_s"], table["speed"], table["rotor_rpm"], table["controller"],
-                                 table["compensation_on_s"], 1, table["steady_from_s"], names)
+    names = {
+        "duration": f"{where}.duration_s",
+        "compensation_on": f"{where}.compensation_on_s",
+        "speed": f"{where}.speed",
+        "rotor_rpm": f"{where}.rotor_rpm",
+    }
+    return scenario_from_options(
+        table["duration_s"],
+        table["speed"],
+        table["rotor_rpm"],
+        table["controller"],
+        table["compensation_on_s"],
+        1,
+        table["steady_from_s"],
+        names,
+    )
 
 
 def _nominal(base: Config, scenario: dict, key: str):
@@ -231,8 +296,10 @@ def _field(key: str):
         table = BY_NAME[cell[1]]
         col = next((c for c in table.columns if c.name == cell[3]), None)
         if col is None:
-            raise InputError(f"vary.{key!r} is unknown: {cell[1]} rows have the keys "
-                             f"{', '.join(c.name for c in table.columns)}")
+            raise InputError(
+                f"vary.{key!r} is unknown: {cell[1]} rows have the keys "
+                f"{', '.join(c.name for c in table.columns)}"
+            )
         return col
     if key not in BY_NAME:
         try:
@@ -264,8 +331,10 @@ def _varied(key: str, entry, base: Config, scenario: dict) -> Varied:
     if key.startswith("scenario."):
         name = key.split(".", 1)[1]
         if name not in SCENARIO_VARIED:
-            raise InputError(f"{where} is unknown: expected a configuration key (mprc params) or one of "
-                             f"{', '.join('scenario.' + k for k in SCENARIO_VARIED)}")
+            raise InputError(
+                f"{where} is unknown: expected a configuration key (mprc params) or one of "
+                f"{', '.join('scenario.' + k for k in SCENARIO_VARIED)}"
+            )
         integer = False
     else:
         f = _field(key)
@@ -275,19 +344,25 @@ def _varied(key: str, entry, base: Config, scenario: dict) -> Varied:
     if not isinstance(entry, dict):
         entry = {"values": entry} if isinstance(entry, list) else entry
     if not isinstance(entry, dict):
-        raise InputError(f"{where} = {entry!r} is invalid: expected a table such as {{ values = [...] }}, "
-                         f"{{ range = [low, high] }} or {{ uniform_pct = 10 }}")
+        raise InputError(
+            f"{where} = {entry!r} is invalid: expected a table such as {{ values = [...] }}, "
+            f"{{ range = [low, high] }} or {{ uniform_pct = 10 }}"
+        )
     kinds = [k for k in entry if k in DISTRIBUTIONS]
     extra = [k for k in entry if k not in DISTRIBUTIONS + ("n", "mean")]
     if extra or len(kinds) != 1:
-        raise InputError(f"{where} has keys {sorted(entry)}: expected one of {', '.join(DISTRIBUTIONS)} "
-                         f"(range with an optional n, normal_sigma with an optional mean)")
+        raise InputError(
+            f"{where} has keys {sorted(entry)}: expected one of {', '.join(DISTRIBUTIONS)} "
+            f"(range with an optional n, normal_sigma with an optional mean)"
+        )
     kind = kinds[0]
     value = entry[kind]
     sub = f"{where}.{kind}"
     nominal = _nominal(base, scenario, key)
     if "n" in entry and kind != "range":
-        raise InputError(f"{where}.n is only for a range: expected linspace = [low, high, n] or range = [low, high], n = N")
+        raise InputError(
+            f"{where}.n is only for a range: expected linspace = [low, high, n] or range = [low, high], n = N"
+        )
     if "mean" in entry and kind != "normal_sigma":
         raise InputError(f"{where}.mean is only for normal_sigma")
     if kind == "values":
@@ -295,8 +370,10 @@ def _varied(key: str, entry, base: Config, scenario: dict) -> Varied:
             raise InputError(f"{sub} = {value!r} is invalid: expected a non-empty list")
         table = next((v for v in value if isinstance(v, (list, dict))), None)
         if table is not None:
-            raise InputError(f"{sub} = {value!r} is invalid: {table!r} is not one value: expected a list of numbers, "
-                             f"strings or booleans (one per point)")
+            raise InputError(
+                f"{sub} = {value!r} is invalid: {table!r} is not one value: expected a list of numbers, "
+                f"strings or booleans (one per point)"
+            )
         return Varied(key, "values", values=tuple(value), integer=integer)
     if kind in ("range", "linspace"):
         if kind == "linspace":
@@ -321,8 +398,10 @@ def _varied(key: str, entry, base: Config, scenario: dict) -> Varied:
         raise InputError(f"{sub} = {value!r} is invalid: expected a number >= 0 (a spread, not a sign)")
     mean = _number(entry["mean"], f"{where}.mean") if "mean" in entry else nominal
     if not isinstance(mean, (int, float)) or isinstance(mean, bool):
-        raise InputError(f"{sub}: {key} has no numeric nominal value to vary about ({mean!r}): expected "
-                         f"uniform = [low, high] or values = [...]")
+        raise InputError(
+            f"{sub}: {key} has no numeric nominal value to vary about ({mean!r}): expected "
+            f"uniform = [low, high] or values = [...]"
+        )
     if kind == "uniform_pct":
         a, b = mean * (1 - spread / 100), mean * (1 + spread / 100)
         return Varied(key, "uniform", lo=min(a, b), hi=max(a, b), integer=integer)
@@ -351,7 +430,7 @@ def _harmonic(h, where: str):
                 return f"{float(k):g} omega"
         except ValueError:
             pass
-        raise InputError(f"{where} {h!r} is invalid: expected a frequency [rad/s], \"rotor\" or \"K omega\"")
+        raise InputError(f'{where} {h!r} is invalid: expected a frequency [rad/s], "rotor" or "K omega"')
     return _number(h, where) if _number(h, where) > 0 else _positive_error(h, where)
 
 
@@ -363,14 +442,18 @@ def parse_spec(data: dict, where: Path | None = None) -> Spec:
     """A checked `Spec` from the tables of a spec file (``where``: its path, for relative file names)."""
     unknown = sorted(set(data) - {"base", "scenario", "vary", "plan", "metrics"})
     if unknown:
-        raise InputError(f"[{unknown[0]}] is unknown: expected the tables base, scenario, vary, plan, metrics")
+        raise InputError(
+            f"[{unknown[0]}] is unknown: expected the tables base, scenario, vary, plan, metrics"
+        )
     folder = where.parent if where is not None else Path(".")
     base_t = _table(data, "base", ("preset", "config", "set"))
     if "preset" in base_t and "config" in base_t:
         raise InputError("base: preset and config are both given: expected one of them")
     base_file = None
     if "config" in base_t:
-        base_file = str((folder / base_t["config"]) if not Path(base_t["config"]).is_absolute() else base_t["config"])
+        base_file = str(
+            (folder / base_t["config"]) if not Path(base_t["config"]).is_absolute() else base_t["config"]
+        )
         base = load_config(base_file)
     else:
         base = preset(base_t.get("preset", DEFAULT_PRESET))
@@ -381,29 +464,41 @@ def parse_spec(data: dict, where: Path | None = None) -> Spec:
     scenario = SCENARIO_DEFAULTS | _table(data, "scenario", SCENARIO_DEFAULTS)
     scenario["controller"] = canonical_controller(scenario["controller"])
     if scenario["controller"] not in CONTROLLERS:
-        raise InputError(f"scenario.controller = {scenario['controller']!r} is invalid: expected one of "
-                         f"{', '.join(CONTROLLERS)}")
+        raise InputError(
+            f"scenario.controller = {scenario['controller']!r} is invalid: expected one of "
+            f"{', '.join(CONTROLLERS)}"
+        )
     if scenario["precision"] not in ("double", "float"):
-        raise InputError(f"scenario.precision = {scenario['precision']!r} is invalid: expected \"double\" or \"float\"")
+        raise InputError(
+            f'scenario.precision = {scenario["precision"]!r} is invalid: expected "double" or "float"'
+        )
     schedule = scenario["schedule"]
     if schedule is not None and not isinstance(schedule, str):
-        raise InputError(f"scenario.schedule = {schedule!r} is invalid: expected paper, auto or a file name "
-                         f"(left out: each resonator row's own)")
+        raise InputError(
+            f"scenario.schedule = {schedule!r} is invalid: expected paper, auto or a file name "
+            f"(left out: each resonator row's own)"
+        )
     if schedule not in (None, "paper", "auto"):
         path = folder / schedule if not Path(schedule).is_absolute() else Path(schedule)
         if not path.is_file():
-            raise InputError(f"scenario.schedule = {schedule!r} is invalid: no such file (expected paper, auto or "
-                             f"a schedule file)")
+            raise InputError(
+                f"scenario.schedule = {schedule!r} is invalid: no such file (expected paper, auto or "
+                f"a schedule file)"
+            )
         scenario["schedule"] = str(path)
     build_scenario(scenario)  # the nominal scenario is valid
     vary_t = data.get("vary", {})
     if not isinstance(vary_t, dict) or not vary_t:
-        raise InputError("[vary] is missing or empty: expected at least one varied field, e.g. "
-                         "\"gimbal.J_kgm2\" = { uniform_pct = 10 }")
+        raise InputError(
+            "[vary] is missing or empty: expected at least one varied field, e.g. "
+            '"gimbal.J_kgm2" = { uniform_pct = 10 }'
+        )
     vary = tuple(_varied(k, v, base, scenario) for k, v in vary_t.items())
     plan = PLAN_DEFAULTS | _table(data, "plan", PLAN_DEFAULTS)
     if plan["method"] not in SAMPLING_METHODS:
-        raise InputError(f"plan.method = {plan['method']!r} is invalid: expected one of {', '.join(SAMPLING_METHODS)}")
+        raise InputError(
+            f"plan.method = {plan['method']!r} is invalid: expected one of {', '.join(SAMPLING_METHODS)}"
+        )
     for key, lo in (("n", 1), ("seed", 0), ("max_runs", 1), ("chunk", 1)):
         v = plan[key]
         if isinstance(v, bool) or not isinstance(v, int) or v < lo:
@@ -413,9 +508,16 @@ def parse_spec(data: dict, where: Path | None = None) -> Spec:
             raise InputError(f"plan.{key} = {plan[key]!r} is invalid: expected true or false")
     metrics = _table(data, "metrics", ("harmonics_rad_s", "goal_dB", "map"))
     axes = metrics.get("map", [])
-    if not (isinstance(axes, list) and len(axes) in (0, 2) and all(a in vary_t for a in axes) and len(set(axes)) == len(axes)):
-        raise InputError(f"metrics.map = {axes!r} is invalid: expected two of the varied keys, "
-                         f"{', '.join(repr(k) for k in vary_t)}")
+    if not (
+        isinstance(axes, list)
+        and len(axes) in (0, 2)
+        and all(a in vary_t for a in axes)
+        and len(set(axes)) == len(axes)
+    ):
+        raise InputError(
+            f"metrics.map = {axes!r} is invalid: expected two of the varied keys, "
+            f"{', '.join(repr(k) for k in vary_t)}"
+        )
     goal = metrics.get("goal_dB")
     if goal is not None:
         goal = _number(goal, "metrics.goal_dB")
@@ -425,11 +527,30 @@ def parse_spec(data: dict, where: Path | None = None) -> Spec:
     harmonics = tuple(_harmonic(h, "metrics.harmonics_rad_s") for h in harmonics)
     if len(set(harmonics)) < len(harmonics):
         raise InputError(f"metrics.harmonics_rad_s = {metrics['harmonics_rad_s']!r} lists a harmonic twice")
-    normalized = {"base": base_t, "scenario": scenario, "vary": vary_t, "plan": plan,
-                  "metrics": {"harmonics_rad_s": list(harmonics), "goal_dB": goal, "map": list(axes)}}
-    return Spec(base, scenario, vary, plan["method"], plan["n"], plan["seed"], plan["mismatch"],
-                plan["max_runs"], plan["chunk"], harmonics, normalized, goal, base_file, tuple(axes),
-                plan["reference"])
+    normalized = {
+        "base": base_t,
+        "scenario": scenario,
+        "vary": vary_t,
+        "plan": plan,
+        "metrics": {"harmonics_rad_s": list(harmonics), "goal_dB": goal, "map": list(axes)},
+    }
+    return Spec(
+        base,
+        scenario,
+        vary,
+        plan["method"],
+        plan["n"],
+        plan["seed"],
+        plan["mismatch"],
+        plan["max_runs"],
+        plan["chunk"],
+        harmonics,
+        normalized,
+        goal,
+        base_file,
+        tuple(axes),
+        plan["reference"],
+    )
 
 
 def load_spec(path: str | Path) -> Spec:

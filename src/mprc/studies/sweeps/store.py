@@ -29,12 +29,18 @@ class Store:
     InputError naming what changed otherwise. Nothing is removed unless ``force``.
     """
 
-    def __init__(self, out_dir: str | Path, spec: Spec, tasks: int, resume: bool = False, force: bool = False):
+    def __init__(
+        self, out_dir: str | Path, spec: Spec, tasks: int, resume: bool = False, force: bool = False
+    ):
         self.out_dir = Path(out_dir)
         self.chunks = self.out_dir / CHUNKS
         record_path = self.out_dir / RECORD
-        self.record = {"fingerprint": spec.fingerprint(), "spec": _jsonable(spec.data), "chunks": tasks,
-                       "base_config": _jsonable(spec.base.as_dict())}
+        self.record = {
+            "fingerprint": spec.fingerprint(),
+            "spec": _jsonable(spec.data),
+            "chunks": tasks,
+            "base_config": _jsonable(spec.base.as_dict()),
+        }
         if self.out_dir.exists() and not self.out_dir.is_dir():
             raise InputError(f"output folder {str(self.out_dir)!r} is a file: expected a folder")
         old = _read(record_path) if record_path.exists() else None
@@ -42,13 +48,17 @@ class Store:
             if old is None:
                 raise InputError(f"--resume: {str(self.out_dir)!r} holds no sweep to continue (no {RECORD})")
             if old.get("fingerprint") != self.record["fingerprint"]:
-                raise InputError(f"--resume: the spec changed since the results in {str(self.out_dir)!r} were "
-                                 f"written: {_changed(old, self.record)} (run it into a new --out, or --force "
-                                 f"to start again)")
+                raise InputError(
+                    f"--resume: the spec changed since the results in {str(self.out_dir)!r} were "
+                    f"written: {_changed(old, self.record)} (run it into a new --out, or --force "
+                    f"to start again)"
+                )
         elif old is not None or (self.chunks.exists() and any(self.chunks.iterdir())):
             if not force:
-                raise InputError(f"{str(self.out_dir)!r} holds the results of a sweep: --resume continues it, "
-                                 f"--force starts again (its results go), or choose another --out")
+                raise InputError(
+                    f"{str(self.out_dir)!r} holds the results of a sweep: --resume continues it, "
+                    f"--force starts again (its results go), or choose another --out"
+                )
         self._fresh = force and not resume
 
     def open(self) -> None:

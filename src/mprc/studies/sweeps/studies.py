@@ -19,8 +19,13 @@ STUDIES: dict[str, dict] = {
     # path or not, the rotor anywhere from 6000 to 10000 rpm; the controller designed on the nominal plant
     "robustness": {
         "base": {"preset": DEFAULT_PRESET},
-        "scenario": {"controller": "mprc", "speed": 1.0, "rotor_rpm": 10000, "duration_s": 2.0,
-                     "compensation_on_s": 0.25},
+        "scenario": {
+            "controller": "mprc",
+            "speed": 1.0,
+            "rotor_rpm": 10000,
+            "duration_s": 2.0,
+            "compensation_on_s": 0.25,
+        },
         "vary": {
             "gimbal.J_kgm2": {"uniform_pct": 10},
             "motor.K_T_Nm_per_A": {"uniform_pct": 5},
@@ -36,8 +41,11 @@ STUDIES: dict[str, dict] = {
             "scenario.rotor_rpm": {"range": [6000, 10000]},
         },
         "plan": {"method": "sobol", "n": 1000, "seed": 1, "mismatch": True},
-        "metrics": {"harmonics_rad_s": [60, "rotor"], "goal_dB": ROBUSTNESS_GOAL_DB,
-                    "map": ["scenario.rotor_rpm", "gimbal.J_kgm2"]},
+        "metrics": {
+            "harmonics_rad_s": [60, "rotor"],
+            "goal_dB": ROBUSTNESS_GOAL_DB,
+            "map": ["scenario.rotor_rpm", "gimbal.J_kgm2"],
+        },
     },
 }
 
