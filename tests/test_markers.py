@@ -86,3 +86,9 @@ def test_every_test_file_says_what_it_tests_without_issue_numbers():
     docs = {f.name: ast.get_docstring(ast.parse(f.read_text())) for f in sorted(TESTS.glob("test_*.py"))}
     assert len(docs) > 40 and not [name for name, doc in docs.items() if not doc or len(doc) < 40]
     assert not [name for name, doc in docs.items() if re.search(r"\b(issues?|items?) \d", doc, flags=re.I)]
+
+
+def test_every_test_file_is_on_the_map():
+    """tests/README.md's areas name every test file, so that a newcomer finds each one."""
+    readme = (TESTS / "README.md").read_text()
+    assert not [f.name for f in sorted(TESTS.glob("test_*.py")) if f"`{f.name}`" not in readme]
