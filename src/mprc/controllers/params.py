@@ -13,7 +13,7 @@ __all__ = ["EsoParams", "RcDef", "FfDef", "ServoParams"]
 
 @dataclass(frozen=True)
 class EsoParams:
-    """Mirror of ``mprc_eso_params`` (core/control/include/mprc/eso.h): ``on`` 0 or 1, the bandwidth w_o
+    """Mirror of ``mprc_eso_params`` (core/control/include/mprc/eso.h): ``on`` (a C bool), the bandwidth w_o
     [rad/s], b0 = K_T / J [rad/s^2 per A] of the controller's model, the ADRC gain k_c = w_c / b0
     [A s/rad] (0: the ESO beside the PI), the harmonics as (angle, order) pairs (angle: ``electrical``,
     ``mechanical`` or ``external``), their bandwidth w_h and w_min [rad/s]."""
@@ -29,7 +29,7 @@ class EsoParams:
 
 @dataclass(frozen=True)
 class RcDef:
-    """Mirror of ``mprc_rc_def`` (core/control/include/mprc/servo.h): the table's angle (``mechanical`` or
+    """Mirror of ``mprc_rc_def`` (core/control/include/mprc/rc.h): the table's angle (``mechanical`` or
     ``external``), its order, N bins, k_r, q and the lead m [speed samples]."""
 
     angle: str
@@ -42,7 +42,7 @@ class RcDef:
 
 @dataclass(frozen=True)
 class FfDef:
-    """Mirror of ``mprc_ff_def`` (core/control/include/mprc/servo.h): the feedforward table [A] over one period
+    """Mirror of ``mprc_ff_def`` (core/control/include/mprc/ff.h): the feedforward table [A] over one period
     of ``order`` theta_m (its length N, a power of two; empty: none)."""
 
     order: int = 1

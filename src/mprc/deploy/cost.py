@@ -18,11 +18,8 @@ callgrind run of 12000 ticks takes about 0.6 s (measured on a busy 2-core machin
 (0.39 CPU-s of a 1-tick run; 0.06 static, glibc 2.36, valgrind 3.19). The per-tick counts are the same
 either way (measured for pi, mprc, rc and eso+res in double and float: float identical, double within
 0.002 instruction, the spread between processes of one build). The driver's input sines are constant data
-(`inputs_source`, compiled once per folder and rates by `compile_inputs`) instead of 41000 calls of libm's
-``sin`` at its start: a 12000-tick run 0.16 -> 0.09 CPU-s (busy 2-core machine), its set-up 4.5M -> 0.5M
-instructions, the per-tick counts of all seven compared methods the same in double and float (the
-controller's calls to the instruction, the tick loop the same machine code; float within 0.005 between
-processes, the start's spread).
+(`inputs_source`, compiled once per folder and rates by `compile_inputs`), so that the driver's start
+computes no sine.
 """
 
 from __future__ import annotations

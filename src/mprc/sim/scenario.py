@@ -130,7 +130,8 @@ class Scenario:
         (None: the second half of the run)
     method : str - the method of the registry (`mprc.controllers.methods`, one of its ``CONTROLLERS``, or an
         alias) whose compensation switches on at the switch-on times: ``pi`` (none: the PI cascade alone),
-        ``mprc`` (the resonator bank, both loops), ``eso`` (the disturbance observer's compensation of
+        ``mprc`` (the resonator bank, both loops), ``pr`` (the bank without phase shift: the
+        classical proportional-resonant controller), ``eso`` (the disturbance observer's compensation of
         iq_ref), ``rc`` (the angle-domain repetitive controller), ``ff`` (the calibrated feedforward table),
         ``ff+mprc`` (the table and the bank); eso, rc and ff run without the bank, in the speed loop. The
         switch-on time of a loop the method does not switch (`Method.loops`) is stored as ``inf``
