@@ -28,6 +28,7 @@ COMMANDS = (
     "design",
     "export-c",
     "export-fmu",
+    "target-check",
 )
 
 

@@ -5,6 +5,8 @@ from __future__ import annotations
 import sys
 
 from mprc.cli._common import add_config_args, add_schedule_arg, export_design
+from mprc.deploy.target import TARGETS
+from mprc.errors import InputError
 from mprc.outputs import Staging
 from mprc.controllers.methods import canonical_controller, help_text, names
 
@@ -45,12 +47,42 @@ def register(sub) -> None:
         action="store_true",
         help="export a design that is unstable somewhere in its envelope (the header says UNSTABLE)",
     )
+    p.add_argument(
+        "--target",
+        choices=("host", *TARGETS),
+        default="host",
+        help="host (default): NAME.h and main.c; cortex-m4f, cortex-m7, cortex-m33: also a bare-metal "
+        "firmware folder for QEMU's MPS2 board of that core (mps2-an386, mps2-an500, mps2-an505): the "
+        "controller's sources, startup.c, link.ld, the replay driver of case 2's recorded inputs and a "
+        "Makefile for arm-none-eabi-gcc; check it with mprc target-check DIR",
+    )
+    p.add_argument(
+        "--precision",
+        choices=("float", "double"),
+        default=None,
+        help="mprc_real of a --target firmware (default float on a single-precision FPU: cortex-m4f, "
+        "cortex-m33; double on cortex-m7)",
+    )
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
     from mprc.deploy.export_c import export_c
+    from mprc.deploy.target import arm_toolchain_missing, copy_headers, write_firmware
 
+    target = TARGETS.get(args.target)
+    if target is None and args.precision is not None:
+        raise InputError(f"--precision {args.precision} is invalid with --target host: expected a Cortex-M --target")
+    if target is not None and arm_toolchain_missing():
+        raise InputError(f"--target {args.target}: {arm_toolchain_missing()}")
+    precision = args.precision or (target.default_precision if target else None)
+    if target is not None and target.single_precision_fpu and precision == "double":
+        print(
+            f"mprc export-c: warning: --precision double on {target.name}: its FPU ({target.fpu}) computes "
+            "in single precision only, every double operation is a call of libgcc's software routine "
+            "(mprc target-check DIR counts the instructions per tick)",
+            file=sys.stderr,
+        )
     design = export_design(args)
     with Staging(args.out) as stage:  # both files appear together, or neither
         staged = export_c(
@@ -61,6 +93,21 @@ def run(args) -> int:
             method=args.controller,
             **design,
         )
+        if target is not None:
+            staged += write_firmware(
+                stage.path,
+                design["cfg"],
+                target=target.name,
+                precision=precision,
+                method=args.controller,
+                name=args.name,
+                schedules=design["schedules"],
+            )
         stage.commit()
-    print("wrote " + ", ".join(str(stage.out_dir / p.name) for p in staged))
+    if target is not None:
+        staged += copy_headers(stage.out_dir)
+    if target is None:
+        print("wrote " + ", ".join(str(stage.out_dir / p.name) for p in staged))
+    else:
+        print(f"wrote {len(staged)} files of the {target.name} firmware ({precision}) to {stage.out_dir}")
     return 0

@@ -11,12 +11,11 @@ same driver build on the host (`mprc.deploy.target_check`).
 
 from __future__ import annotations
 
+import json
 import math
 import shutil
 from dataclasses import dataclass
 from pathlib import Path
-
-import numpy as np
 
 from mprc.config import Config
 from mprc.deploy.c_sources import CONTROL_SOURCES, control_sources, core_roots
@@ -25,8 +24,8 @@ from mprc.deploy.cost import FLAGS
 from mprc.errors import InputError
 from mprc.units import RPM
 
-__all__ = ["Target", "TARGETS", "REPLAY", "DRIVER_SOURCES", "OUTPUT", "arm_toolchain_missing",
-           "replay_scenario", "replay_inputs", "write_firmware", "target_flags"]
+__all__ = ["Target", "TARGETS", "REPLAY", "DRIVER_SOURCES", "OUTPUT", "MANIFEST", "arm_toolchain_missing",
+           "replay_scenario", "replay_inputs", "copy_headers", "write_firmware", "target_flags"]
 
 
 @dataclass(frozen=True)
@@ -78,6 +77,8 @@ REPLAY = {"omega_rad_s": 1.0, "rotor_rpm": 10000.0, "compensation_on_s": 0.25, "
 DRIVER_SOURCES = ("replay.c", "replay_inputs.c", "startup.c", "semihost.c")
 #: the file of the outputs the firmware writes
 OUTPUT = "replay_outputs.bin"
+#: the folder's record of what it was exported for (read by mprc target-check)
+MANIFEST = "mprc_target.json"
 _DEBIAN = "apt-get install gcc-arm-none-eabi libnewlib-arm-none-eabi"
 
 
@@ -90,7 +91,8 @@ def arm_toolchain_missing() -> str | None:
 
 def target_flags(target: Target, precision: str) -> list[str]:
     """The firmware's compile flags: the core, its FPU and the hard-float ABI, Thumb, the library's
-    flags (`mprc.deploy.cost.FLAGS`), -fstack-usage, and -DMPRC_USE_FLOAT for float."""
+    flags (`mprc.deploy.cost.FLAGS`), -fstack-usage and -fcallgraph-info=su (each function's
+    frame and calls, for `mprc.deploy.target_check`), and -DMPRC_USE_FLOAT for float."""
     return [
         f"-mcpu={target.cpu}",
         f"-mfpu={target.fpu}",
@@ -98,6 +100,7 @@ def target_flags(target: Target, precision: str) -> list[str]:
         "-mthumb",
         *FLAGS,
         "-fstack-usage",
+        "-fcallgraph-info=su",
         *(["-DMPRC_USE_FLOAT"] if precision == "float" else []),
         "-I.",
     ]
@@ -117,7 +120,7 @@ def replay_scenario(method: str):
     )
 
 
-def _table(name: str, values: np.ndarray) -> list[str]:
+def _table(name: str, values) -> list[str]:
     hexes = [float(v).hex() for v in values]
     return [f"const double {name}[{len(hexes)}] = {{"] + [
         f"    {', '.join(hexes[i : i + 6])}," for i in range(0, len(hexes), 6)
@@ -137,6 +140,8 @@ def replay_inputs(cfg: Config, method: str, precision: str, schedules=None) -> t
     hexadecimal doubles: the currents i_d, i_q of every tick and, at every speed task, the measured and
     reference speeds, the rotor speed and the angle; with the run's preload (its PI steady state,
     `mprc.sim.kernel.start_state`) and the ticks at which the compensation switched on."""
+    import numpy as np
+
     from mprc import simulate
     from mprc.sim.kernel import start_state
 
@@ -179,19 +184,23 @@ def replay_inputs(cfg: Config, method: str, precision: str, schedules=None) -> t
     return header, "\n".join(lines) + "\n"
 
 
+def copy_headers(out: Path) -> list[Path]:
+    """Copy the controller's headers (include/mprc/*.h) into ``out/mprc``: their paths. Apart from
+    `write_firmware`, whose flat files a `mprc.outputs.Staging` folder moves into place."""
+    include = next(root / "include" / "mprc" for root in core_roots() if (root / "include" / "mprc").is_dir())
+    (Path(out) / "mprc").mkdir(exist_ok=True)
+    return [Path(shutil.copy(h, Path(out) / "mprc" / h.name)) for h in sorted(include.glob("*.h"))]
+
+
 def write_firmware(out: Path, cfg: Config, *, target: str, precision: str, method: str, name: str,
                    schedules=None) -> list[Path]:
     """Write the firmware files of ``target`` (a key of `TARGETS`) to ``out``, which holds ``<name>.h``
-    already: their paths."""
+    already: their paths (all in ``out`` itself; the headers come with `copy_headers`)."""
     from mprc.controllers.methods import method as registered
 
     t = TARGETS[target]
     out = Path(out)
     written = []
-    (out / "mprc").mkdir(exist_ok=True)
-    include = next(root / "include" / "mprc" for root in core_roots() if (root / "include" / "mprc").is_dir())
-    for h in sorted(include.glob("*.h")):
-        written.append(Path(shutil.copy(h, out / "mprc" / h.name)))
     for src in control_sources():
         written.append(Path(shutil.copy(src, out / src.name)))
     header, inputs = replay_inputs(cfg, method, precision, schedules)
@@ -241,6 +250,9 @@ def write_firmware(out: Path, cfg: Config, *, target: str, precision: str, metho
             CONTROLLER_SOURCES=" ".join(CONTROL_SOURCES),
         ),
     }
+    files[MANIFEST] = json.dumps(
+        {"target": t.name, "precision": precision, "method": method, "name": name, "cflags": flags}, indent=2
+    )
     for fname, text in files.items():
         path = out / fname
         path.write_text(text if text.endswith("\n") else text + "\n")

@@ -1,0 +1,248 @@
+"""``mprc target-check DIR``: build a firmware folder of ``mprc export-c --target``, run it under QEMU,
+compare every output of every tick with the host build, and count its instructions, sizes and stack.
+
+- Build: ``make`` in DIR (its Makefile: arm-none-eabi-gcc, the target's flags).
+- Run: ``qemu-system-arm -M <board>`` with semihosting, a time limit (`TIME_LIMIT_S`), and the TCG
+  plugin ``templates/target_insn_plugin.c.in`` (built with the host cc), which counts the instructions
+  executed outside the driver's code (link.ld's ``__driver_start`` .. ``__driver_end``) and records the
+  count at every ``replay_mark`` of the driver: exact counts of executed instructions, the same on every
+  run (no cycles: QEMU does not model them).
+- Compare: the same replay.c, replay_inputs.c and controller sources built with the host cc
+  (`mprc.deploy.cost.FLAGS`: ``-std=c99 -O2 -ffp-contract=off``, and ``-DMPRC_USE_FLOAT`` for float) with
+  host_io.c, run, and its outputs compared bit for bit with the target's.
+- Sizes: ``arm-none-eabi-size`` of the controller's objects (not the driver's): flash = text + data,
+  RAM = data + bss. Stack: the worst path of -fstack-usage frames along the -fcallgraph-info call graph
+  from the functions the driver calls each tick; the C library functions on the path (sinf, ...) have no
+  frame record and are listed apart.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import shutil
+import subprocess
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from mprc.deploy.c_sources import CONTROL_SOURCES, c_compiler
+from mprc.deploy.c_template import template
+from mprc.deploy.cost import FLAGS
+from mprc.deploy.target import MANIFEST, OUTPUT, REPLAY, TARGETS, arm_toolchain_missing
+from mprc.errors import InputError
+
+__all__ = ["TIME_LIMIT_S", "OUTPUTS", "TICK_FUNCTIONS", "CheckFailed", "check", "markdown"]
+
+#: QEMU's wall-clock limit for one run [s] (a hang fails the check)
+TIME_LIMIT_S = 120.0
+#: the outputs of every tick, in the driver's order
+OUTPUTS = ("u_d_V", "u_q_V", "i_q_ref_A")
+#: the controller's functions the driver calls every tick or speed task (the stack's entry points)
+TICK_FUNCTIONS = (
+    "mprc_servo_enable",
+    "mprc_servo_set_rotor_speed",
+    "mprc_servo_set_angle",
+    "mprc_servo_speed_step",
+    "mprc_servo_current_step",
+)
+
+
+class CheckFailed(RuntimeError):
+    """The firmware did not build, crashed, hung, or wrote fewer outputs than expected."""
+
+
+def _run(cmd, cwd, timeout=None) -> subprocess.CompletedProcess:
+    try:
+        run = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, timeout=timeout)
+    except subprocess.TimeoutExpired as e:
+        raise CheckFailed(f"{cmd[0]} did not finish within {timeout:g} s (a hang)") from e
+    if run.returncode != 0:
+        tail = (run.stderr or run.stdout).strip().splitlines()[-3:]
+        raise CheckFailed(f"{' '.join(map(str, cmd[:2]))} failed (exit {run.returncode}): {' | '.join(tail)}")
+    return run
+
+
+def _manifest(folder: Path) -> dict:
+    path = folder / MANIFEST
+    if not path.is_file():
+        raise InputError(f"DIR {str(folder)!r} is invalid: expected a folder of mprc export-c --target (no {MANIFEST})")
+    m = json.loads(path.read_text())
+    if m.get("target") not in TARGETS or m.get("precision") not in ("float", "double"):
+        raise InputError(f"{path}: target {m.get('target')!r}, precision {m.get('precision')!r}: expected one of "
+                         f"{', '.join(TARGETS)} and float or double")
+    return m
+
+
+def _symbols(elf: Path) -> dict[str, int]:
+    out = _run(["arm-none-eabi-nm", str(elf)], elf.parent).stdout
+    return {parts[2]: int(parts[0], 16) for parts in (line.split() for line in out.splitlines()) if len(parts) == 3}
+
+
+def _plugin(work: Path, cc: str | None) -> Path:
+    src = work / "insn_plugin.c"
+    src.write_text(template("target_insn_plugin.c.in"))
+    lib = work / "insn_plugin.so"
+    _run([*c_compiler(cc), "-shared", "-fPIC", "-O2", str(src), "-o", str(lib)], work)
+    return lib
+
+
+def _outputs(path: Path, precision: str) -> np.ndarray:
+    dtype = np.float32 if precision == "float" else np.float64
+    data = np.fromfile(path, dtype=dtype) if path.is_file() else np.zeros(0, dtype)
+    want = REPLAY["ticks"] * len(OUTPUTS)
+    if data.size != want:
+        raise CheckFailed(f"{path.name} holds {data.size} values: expected {want} (the run did not reach its end)")
+    return data.reshape(REPLAY["ticks"], len(OUTPUTS))
+
+
+def _sizes(folder: Path, elf: Path) -> tuple[int, int]:
+    """Flash (text + data of the controller's objects) and RAM (their data + bss, and the controller's
+    state mprc_servo, the driver's ``servo``, from the ELF's symbol sizes) [bytes]."""
+    objs = [str(folder / Path(s).with_suffix(".o").name) for s in CONTROL_SOURCES]
+    out = _run(["arm-none-eabi-size", "-t", *objs], folder).stdout.splitlines()[-1].split()
+    text, data, bss = (int(x) for x in out[:3])
+    sizes = _run(["arm-none-eabi-nm", "-S", str(elf)], folder).stdout.splitlines()
+    state = next(int(p[1], 16) for p in (line.split() for line in sizes) if len(p) == 4 and p[3] == "servo")
+    return text + data, data + bss + state
+
+
+_NODE = re.compile(r'node: \{ title: "([^"]+)" label: "[^"]*?\\n[^"]*?(?:\\n(\d+) bytes \((\w+)[^)]*\))?"')
+_EDGE = re.compile(r'edge: \{ sourcename: "([^"]+)" targetname: "([^"]+)"')
+
+
+def _stack(folder: Path, suffix: str) -> tuple[int, list[str], str]:
+    """The worst stack depth [bytes] from the tick functions, the library functions on the graph without a
+    frame record, and the worst path."""
+    frames: dict[str, int] = {}
+    calls: dict[str, set[str]] = {}
+    for src in CONTROL_SOURCES:
+        ci = folder / Path(src).with_suffix(".ci").name
+        if not ci.is_file():
+            raise CheckFailed(f"{ci.name} is missing: the Makefile's CFLAGS need -fcallgraph-info=su")
+        text = ci.read_text()
+        for title, size, kind in _NODE.findall(text):
+            if size:
+                frames[title] = int(size)
+        for a, b in _EDGE.findall(text):
+            calls.setdefault(a, set()).add(b)
+    unknown: set[str] = set()
+
+    def depth(fn: str, seen: tuple[str, ...]) -> tuple[int, tuple[str, ...]]:
+        if fn not in frames:
+            unknown.add(fn)
+            return 0, (fn,)
+        best = (0, ())
+        for callee in calls.get(fn, ()):
+            if callee not in seen:
+                best = max(best, depth(callee, seen + (fn,)))
+        return frames[fn] + best[0], (fn, *best[1])
+
+    worst = max(depth(f + suffix, ()) for f in TICK_FUNCTIONS if f + suffix in frames)
+    return worst[0], sorted(unknown), " -> ".join(worst[1])
+
+
+def check(folder, *, cc: str | None = None, qemu: str = "qemu-system-arm") -> dict:
+    """Build, run and compare the firmware folder (module docstring): the report's dict. InputError for a
+    folder that is not a firmware folder or a missing tool; CheckFailed for a build, a crash or a hang."""
+    folder = Path(folder).resolve()
+    if not folder.is_dir():
+        raise InputError(f"DIR {str(folder)!r} is invalid: expected a folder of mprc export-c --target")
+    m = _manifest(folder)
+    t = TARGETS[m["target"]]
+    for line in (arm_toolchain_missing(),
+                 None if shutil.which(qemu) else f"{qemu} not found on PATH: expected the Debian package qemu-system-arm"):
+        if line:
+            raise InputError(line)
+    _run(["make", "-s", "firmware.elf"], folder)
+    elf = folder / "firmware.elf"
+    sym = _symbols(elf)
+    with tempfile.TemporaryDirectory(prefix="mprc-target-") as tmp:
+        work = Path(tmp)
+        plugin = _plugin(work, cc)
+        marks = work / "marks.bin"
+        (folder / OUTPUT).unlink(missing_ok=True)
+        _run([qemu, "-M", t.machine, "-nographic", "-monitor", "none", "-serial", "none",
+              "-semihosting-config", "enable=on,target=native",
+              "-plugin", f"{plugin},lo={sym['__driver_start']:#x},hi={sym['__driver_end']:#x},"
+              f"mark={sym['replay_mark'] & ~1:#x},out={marks}",
+              "-kernel", str(elf)], folder, timeout=TIME_LIMIT_S)
+        target_out = _outputs(folder / OUTPUT, m["precision"])
+        counts = np.fromfile(marks, dtype=np.uint64).astype(np.int64)
+        if counts.size != 3 * REPLAY["ticks"]:
+            raise CheckFailed(f"{counts.size} marks: expected {3 * REPLAY['ticks']}")
+        counts = counts.reshape(-1, 3)
+        host_flags = [*FLAGS, *(["-DMPRC_USE_FLOAT"] if m["precision"] == "float" else []), f"-I{folder}"]
+        sources = [str(folder / s) for s in ("replay.c", "replay_inputs.c", "host_io.c", *CONTROL_SOURCES)]
+        host = work / "host_replay"
+        _run([*c_compiler(cc), *host_flags, *sources, "-lm", "-o", str(host)], work)
+        _run([str(host)], work, timeout=TIME_LIMIT_S)
+        host_out = _outputs(work / OUTPUT, m["precision"])
+    bits = np.uint32 if m["precision"] == "float" else np.uint64
+    differ = np.argwhere(target_out.view(bits) != host_out.view(bits))
+    speed = counts[:, 1] - counts[:, 0]
+    current = counts[:, 2] - counts[:, 1]
+    tick = counts[:, 2] - counts[:, 0]
+    speed_ticks = speed[:: _divider(folder, m["name"])]
+    flash, ram = _sizes(folder, elf)
+    stack, unknown, path = _stack(folder, "_f32" if m["precision"] == "float" else "")
+    report = {
+        "target": t.name,
+        "cpu": t.cpu,
+        "qemu_machine": t.machine,
+        "precision": m["precision"],
+        "method": m["method"],
+        "ticks": REPLAY["ticks"],
+        "toolchain": _run(["arm-none-eabi-gcc", "--version"], folder).stdout.splitlines()[0],
+        "cflags": m["cflags"],
+        "host_cc": " ".join(c_compiler(cc)),
+        "host_cflags": host_flags[:-1],
+        "bit_identical": bool(differ.size == 0),
+        "first_difference": None,
+        "instructions_per_tick_mean": float(tick.mean()),
+        "instructions_worst_tick": int(tick.max()),
+        "instructions_current_step": int(current.max()),
+        "instructions_speed_task": int(speed_ticks.max()),
+        "flash_bytes": flash,
+        "ram_bytes": ram,
+        "stack_bytes": stack,
+        "stack_path": path,
+        "stack_without_frames": unknown,
+    }
+    if differ.size:
+        k, j = (int(x) for x in differ[0])
+        report["first_difference"] = {"tick": k, "output": OUTPUTS[j], "target": float(target_out[k, j]),
+                                      "host": float(host_out[k, j]), "values_differing": int(differ.shape[0])}
+    return report
+
+
+def _divider(folder: Path, name: str) -> int:
+    text = (folder / f"{name}.h").read_text()
+    found = re.search(rf"#define {name.upper()}_SPEED_DIVIDER (\d+)", text)
+    if not found:
+        raise CheckFailed(f"{name}.h has no {name.upper()}_SPEED_DIVIDER")
+    return int(found[1])
+
+
+def markdown(r: dict) -> str:
+    """The report as a Markdown table."""
+    diff = r["first_difference"]
+    rows = [
+        ("target", f"{r['target']} ({r['cpu']}) on qemu-system-arm -M {r['qemu_machine']}"),
+        ("toolchain", r["toolchain"]),
+        ("flags", " ".join(r["cflags"])),
+        ("precision, method", f"{r['precision']}, {r['method']}"),
+        ("outputs vs host", "bit identical" if r["bit_identical"] else
+         f"differ from tick {diff['tick']} ({diff['output']}: target {diff['target']!r}, host {diff['host']!r}; "
+         f"{diff['values_differing']} values differ)"),
+        ("instructions per tick, mean", f"{r['instructions_per_tick_mean']:.1f}"),
+        ("instructions, worst tick", str(r["instructions_worst_tick"])),
+        ("instructions, current step (worst)", str(r["instructions_current_step"])),
+        ("instructions, speed task (worst)", str(r["instructions_speed_task"])),
+        ("flash [bytes]", str(r["flash_bytes"])),
+        ("RAM [bytes]", str(r["ram_bytes"])),
+        ("stack [bytes]", f"{r['stack_bytes']} ({r['stack_path']}; without frame records: "
+         f"{', '.join(r['stack_without_frames']) or 'none'})"),
+    ]
+    return "\n".join(["| quantity | value |", "|---|---|", *(f"| {a} | {b} |" for a, b in rows)])
