@@ -72,7 +72,9 @@ def run(args) -> int:
 
     target = TARGETS.get(args.target)
     if target is None and args.precision is not None:
-        raise InputError(f"--precision {args.precision} is invalid with --target host: expected a Cortex-M --target")
+        raise InputError(
+            f"--precision {args.precision} is invalid with --target host: expected a Cortex-M --target"
+        )
     if target is not None and arm_toolchain_missing():
         raise InputError(f"--target {args.target}: {arm_toolchain_missing()}")
     precision = args.precision or (target.default_precision if target else None)

@@ -24,8 +24,20 @@ from mprc.deploy.cost import FLAGS
 from mprc.errors import InputError
 from mprc.units import RPM
 
-__all__ = ["Target", "TARGETS", "REPLAY", "DRIVER_SOURCES", "OUTPUT", "MANIFEST", "arm_toolchain_missing",
-           "replay_scenario", "replay_inputs", "copy_headers", "write_firmware", "target_flags"]
+__all__ = [
+    "Target",
+    "TARGETS",
+    "REPLAY",
+    "DRIVER_SOURCES",
+    "OUTPUT",
+    "MANIFEST",
+    "arm_toolchain_missing",
+    "replay_scenario",
+    "replay_inputs",
+    "copy_headers",
+    "write_firmware",
+    "target_flags",
+]
 
 
 @dataclass(frozen=True)
@@ -60,13 +72,48 @@ _MIB = 1 << 20
 TARGETS = {
     t.name: t
     for t in (
-        Target("cortex-m4f", "cortex-m4", "fpv4-sp-d16", "mps2-an386", 0x0, 4 * _MIB, 0x20000000, 4 * _MIB,
-               "ZBT SSRAM1", "SSRAM2/3", "QEMU hw/arm/mps2.c, AN386", True),
-        Target("cortex-m7", "cortex-m7", "fpv5-d16", "mps2-an500", 0x0, 4 * _MIB, 0x20000000, 4 * _MIB,
-               "ZBT SSRAM1", "SSRAM2/3", "QEMU hw/arm/mps2.c, AN500", False),
-        Target("cortex-m33", "cortex-m33", "fpv5-sp-d16", "mps2-an505", 0x10000000, 4 * _MIB, 0x38000000,
-               2 * _MIB, "SSRAM1 (secure alias)", "SSRAM2 (secure alias)", "QEMU hw/arm/mps2-tz.c, AN505",
-               True),
+        Target(
+            "cortex-m4f",
+            "cortex-m4",
+            "fpv4-sp-d16",
+            "mps2-an386",
+            0x0,
+            4 * _MIB,
+            0x20000000,
+            4 * _MIB,
+            "ZBT SSRAM1",
+            "SSRAM2/3",
+            "QEMU hw/arm/mps2.c, AN386",
+            True,
+        ),
+        Target(
+            "cortex-m7",
+            "cortex-m7",
+            "fpv5-d16",
+            "mps2-an500",
+            0x0,
+            4 * _MIB,
+            0x20000000,
+            4 * _MIB,
+            "ZBT SSRAM1",
+            "SSRAM2/3",
+            "QEMU hw/arm/mps2.c, AN500",
+            False,
+        ),
+        Target(
+            "cortex-m33",
+            "cortex-m33",
+            "fpv5-sp-d16",
+            "mps2-an505",
+            0x10000000,
+            4 * _MIB,
+            0x38000000,
+            2 * _MIB,
+            "SSRAM1 (secure alias)",
+            "SSRAM2 (secure alias)",
+            "QEMU hw/arm/mps2-tz.c, AN505",
+            True,
+        ),
     )
 }
 
@@ -122,9 +169,11 @@ def replay_scenario(method: str):
 
 def _table(name: str, values) -> list[str]:
     hexes = [float(v).hex() for v in values]
-    return [f"const double {name}[{len(hexes)}] = {{"] + [
-        f"    {', '.join(hexes[i : i + 6])}," for i in range(0, len(hexes), 6)
-    ] + ["};"]
+    return (
+        [f"const double {name}[{len(hexes)}] = {{"]
+        + [f"    {', '.join(hexes[i : i + 6])}," for i in range(0, len(hexes), 6)]
+        + ["};"]
+    )
 
 
 def _describe(method: str, precision: str) -> str:
@@ -171,7 +220,11 @@ def replay_inputs(cfg: Config, method: str, precision: str, schedules=None) -> t
         PRELOAD_UD_V=float(ss.u_d_V).hex(),
         PRELOAD_UQ_V=float(ss.u_q_V).hex(),
     )
-    lines = [f"/* replay_inputs.c: {text} (mprc.deploy.target.replay_inputs) */", '#include "replay_inputs.h"', ""]
+    lines = [
+        f"/* replay_inputs.c: {text} (mprc.deploy.target.replay_inputs) */",
+        '#include "replay_inputs.h"',
+        "",
+    ]
     for name, values in (
         ("replay_i_d_A", run["i_d_A"][:ticks]),
         ("replay_i_q_A", run["i_q_A"][:ticks]),
@@ -192,8 +245,9 @@ def copy_headers(out: Path) -> list[Path]:
     return [Path(shutil.copy(h, Path(out) / "mprc" / h.name)) for h in sorted(include.glob("*.h"))]
 
 
-def write_firmware(out: Path, cfg: Config, *, target: str, precision: str, method: str, name: str,
-                   schedules=None) -> list[Path]:
+def write_firmware(
+    out: Path, cfg: Config, *, target: str, precision: str, method: str, name: str, schedules=None
+) -> list[Path]:
     """Write the firmware files of ``target`` (a key of `TARGETS`) to ``out``, which holds ``<name>.h``
     already: their paths (all in ``out`` itself; the headers come with `copy_headers`)."""
     from mprc.controllers.methods import method as registered

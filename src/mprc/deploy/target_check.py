@@ -67,17 +67,25 @@ def _run(cmd, cwd, timeout=None) -> subprocess.CompletedProcess:
 def _manifest(folder: Path) -> dict:
     path = folder / MANIFEST
     if not path.is_file():
-        raise InputError(f"DIR {str(folder)!r} is invalid: expected a folder of mprc export-c --target (no {MANIFEST})")
+        raise InputError(
+            f"DIR {str(folder)!r} is invalid: expected a folder of mprc export-c --target (no {MANIFEST})"
+        )
     m = json.loads(path.read_text())
     if m.get("target") not in TARGETS or m.get("precision") not in ("float", "double"):
-        raise InputError(f"{path}: target {m.get('target')!r}, precision {m.get('precision')!r}: expected one of "
-                         f"{', '.join(TARGETS)} and float or double")
+        raise InputError(
+            f"{path}: target {m.get('target')!r}, precision {m.get('precision')!r}: expected one of "
+            f"{', '.join(TARGETS)} and float or double"
+        )
     return m
 
 
 def _symbols(elf: Path) -> dict[str, int]:
     out = _run(["arm-none-eabi-nm", str(elf)], elf.parent).stdout
-    return {parts[2]: int(parts[0], 16) for parts in (line.split() for line in out.splitlines()) if len(parts) == 3}
+    return {
+        parts[2]: int(parts[0], 16)
+        for parts in (line.split() for line in out.splitlines())
+        if len(parts) == 3
+    }
 
 
 def _plugin(work: Path, cc: str | None) -> Path:
@@ -93,7 +101,9 @@ def _outputs(path: Path, precision: str) -> np.ndarray:
     data = np.fromfile(path, dtype=dtype) if path.is_file() else np.zeros(0, dtype)
     want = REPLAY["ticks"] * len(OUTPUTS)
     if data.size != want:
-        raise CheckFailed(f"{path.name} holds {data.size} values: expected {want} (the run did not reach its end)")
+        raise CheckFailed(
+            f"{path.name} holds {data.size} values: expected {want} (the run did not reach its end)"
+        )
     return data.reshape(REPLAY["ticks"], len(OUTPUTS))
 
 
@@ -108,7 +118,7 @@ def _sizes(folder: Path, elf: Path) -> tuple[int, int]:
     return text + data, data + bss + state
 
 
-_NODE = re.compile(r'node: \{ title: "([^"]+)" label: "[^"]*?\\n[^"]*?(?:\\n(\d+) bytes \((\w+)[^)]*\))?"')
+_NODE = re.compile(r'node: \{ title: "([^"]+)" label: "[^"]*?\\n[^"]*?(?:\\n(\d+) bytes \([^)]*\))?"')
 _EDGE = re.compile(r'edge: \{ sourcename: "([^"]+)" targetname: "([^"]+)"')
 
 
@@ -122,7 +132,7 @@ def _stack(folder: Path, suffix: str) -> tuple[int, list[str], str]:
         if not ci.is_file():
             raise CheckFailed(f"{ci.name} is missing: the Makefile's CFLAGS need -fcallgraph-info=su")
         text = ci.read_text()
-        for title, size, kind in _NODE.findall(text):
+        for title, size in _NODE.findall(text):
             if size:
                 frames[title] = int(size)
         for a, b in _EDGE.findall(text):
@@ -139,7 +149,10 @@ def _stack(folder: Path, suffix: str) -> tuple[int, list[str], str]:
                 best = max(best, depth(callee, seen + (fn,)))
         return frames[fn] + best[0], (fn, *best[1])
 
-    worst = max(depth(f + suffix, ()) for f in TICK_FUNCTIONS if f + suffix in frames)
+    entries = [f + suffix for f in TICK_FUNCTIONS if f + suffix in frames]
+    if not entries:
+        raise CheckFailed(f"the call graph has none of the tick functions ({', '.join(TICK_FUNCTIONS)})")
+    worst = max(depth(f, ()) for f in entries)
     return worst[0], sorted(unknown), " -> ".join(worst[1])
 
 
@@ -151,8 +164,12 @@ def check(folder, *, cc: str | None = None, qemu: str = "qemu-system-arm") -> di
         raise InputError(f"DIR {str(folder)!r} is invalid: expected a folder of mprc export-c --target")
     m = _manifest(folder)
     t = TARGETS[m["target"]]
-    for line in (arm_toolchain_missing(),
-                 None if shutil.which(qemu) else f"{qemu} not found on PATH: expected the Debian package qemu-system-arm"):
+    for line in (
+        arm_toolchain_missing(),
+        None
+        if shutil.which(qemu)
+        else f"{qemu} not found on PATH: expected the Debian package qemu-system-arm",
+    ):
         if line:
             raise InputError(line)
     _run(["make", "-s", "firmware.elf"], folder)
@@ -163,11 +180,27 @@ def check(folder, *, cc: str | None = None, qemu: str = "qemu-system-arm") -> di
         plugin = _plugin(work, cc)
         marks = work / "marks.bin"
         (folder / OUTPUT).unlink(missing_ok=True)
-        _run([qemu, "-M", t.machine, "-nographic", "-monitor", "none", "-serial", "none",
-              "-semihosting-config", "enable=on,target=native",
-              "-plugin", f"{plugin},lo={sym['__driver_start']:#x},hi={sym['__driver_end']:#x},"
-              f"mark={sym['replay_mark'] & ~1:#x},out={marks}",
-              "-kernel", str(elf)], folder, timeout=TIME_LIMIT_S)
+        _run(
+            [
+                qemu,
+                "-M",
+                t.machine,
+                "-nographic",
+                "-monitor",
+                "none",
+                "-serial",
+                "none",
+                "-semihosting-config",
+                "enable=on,target=native",
+                "-plugin",
+                f"{plugin},lo={sym['__driver_start']:#x},hi={sym['__driver_end']:#x},"
+                f"mark={sym['replay_mark'] & ~1:#x},out={marks}",
+                "-kernel",
+                str(elf),
+            ],
+            folder,
+            timeout=TIME_LIMIT_S,
+        )
         target_out = _outputs(folder / OUTPUT, m["precision"])
         counts = np.fromfile(marks, dtype=np.uint64).astype(np.int64)
         if counts.size != 3 * REPLAY["ticks"]:
@@ -186,7 +219,7 @@ def check(folder, *, cc: str | None = None, qemu: str = "qemu-system-arm") -> di
     tick = counts[:, 2] - counts[:, 0]
     speed_ticks = speed[:: _divider(folder, m["name"])]
     flash, ram = _sizes(folder, elf)
-    stack, unknown, path = _stack(folder, "_f32" if m["precision"] == "float" else "")
+    stack, unknown, path = _stack(folder, "_f32" if m["precision"] == "float" else "_f64")
     report = {
         "target": t.name,
         "cpu": t.cpu,
@@ -212,8 +245,13 @@ def check(folder, *, cc: str | None = None, qemu: str = "qemu-system-arm") -> di
     }
     if differ.size:
         k, j = (int(x) for x in differ[0])
-        report["first_difference"] = {"tick": k, "output": OUTPUTS[j], "target": float(target_out[k, j]),
-                                      "host": float(host_out[k, j]), "values_differing": int(differ.shape[0])}
+        report["first_difference"] = {
+            "tick": k,
+            "output": OUTPUTS[j],
+            "target": float(target_out[k, j]),
+            "host": float(host_out[k, j]),
+            "values_differing": int(differ.shape[0]),
+        }
     return report
 
 
@@ -233,16 +271,23 @@ def markdown(r: dict) -> str:
         ("toolchain", r["toolchain"]),
         ("flags", " ".join(r["cflags"])),
         ("precision, method", f"{r['precision']}, {r['method']}"),
-        ("outputs vs host", "bit identical" if r["bit_identical"] else
-         f"differ from tick {diff['tick']} ({diff['output']}: target {diff['target']!r}, host {diff['host']!r}; "
-         f"{diff['values_differing']} values differ)"),
+        (
+            "outputs vs host",
+            "bit identical"
+            if r["bit_identical"]
+            else f"differ from tick {diff['tick']} ({diff['output']}: target {diff['target']!r}, host {diff['host']!r}; "
+            f"{diff['values_differing']} values differ)",
+        ),
         ("instructions per tick, mean", f"{r['instructions_per_tick_mean']:.1f}"),
         ("instructions, worst tick", str(r["instructions_worst_tick"])),
         ("instructions, current step (worst)", str(r["instructions_current_step"])),
         ("instructions, speed task (worst)", str(r["instructions_speed_task"])),
         ("flash [bytes]", str(r["flash_bytes"])),
         ("RAM [bytes]", str(r["ram_bytes"])),
-        ("stack [bytes]", f"{r['stack_bytes']} ({r['stack_path']}; without frame records: "
-         f"{', '.join(r['stack_without_frames']) or 'none'})"),
+        (
+            "stack [bytes]",
+            f"{r['stack_bytes']} ({r['stack_path']}; without frame records: "
+            f"{', '.join(r['stack_without_frames']) or 'none'})",
+        ),
     ]
     return "\n".join(["| quantity | value |", "|---|---|", *(f"| {a} | {b} |" for a, b in rows)])
