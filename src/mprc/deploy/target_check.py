@@ -70,7 +70,12 @@ def _manifest(folder: Path) -> dict:
         raise InputError(
             f"DIR {str(folder)!r} is invalid: expected a folder of mprc export-c --target (no {MANIFEST})"
         )
-    m = json.loads(path.read_text())
+    try:
+        m = json.loads(path.read_text())
+    except json.JSONDecodeError as e:
+        raise InputError(
+            f"{path} is invalid: expected the JSON that mprc export-c --target writes ({e})"
+        ) from e
     if m.get("target") not in TARGETS or m.get("precision") not in ("float", "double"):
         raise InputError(
             f"{path}: target {m.get('target')!r}, precision {m.get('precision')!r}: expected one of "
