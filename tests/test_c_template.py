@@ -6,6 +6,15 @@ import pytest
 
 from mprc.deploy.c_template import fill, template
 
+#: the templates without a placeholder
+FIXED_C = {
+    "ticks_set_angle.c.in",
+    "target_host_io.c.in",
+    "target_insn_plugin.c.in",
+    "target_semihost.c.in",
+    "target_semihost.h.in",
+    "target_set_angle.c.in",
+}
 TEMPLATES = (
     "design.h.in",
     "resonator_row.h.in",
@@ -19,6 +28,16 @@ TEMPLATES = (
     "ticks_inputs.c.in",
     "ticks_input_table.c.in",
     "verdict_macros.h.in",
+    "target_Makefile.in",
+    "target_host_io.c.in",
+    "target_insn_plugin.c.in",
+    "target_link.ld.in",
+    "target_replay.c.in",
+    "target_replay_inputs.h.in",
+    "target_semihost.c.in",
+    "target_semihost.h.in",
+    "target_set_angle.c.in",
+    "target_startup.c.in",
     "fmu_model.h.in",
     "fmu_model_body.h.in",
 )
@@ -48,7 +67,5 @@ def test_a_template_and_its_values_must_match(values, error):
 def test_the_templates_are_installed_package_data():
     folder = resources.files("mprc.deploy") / "templates"
     assert sorted(p.name for p in folder.iterdir() if p.name.endswith(".in")) == sorted(TEMPLATES)
-    for name in TEMPLATES:  # ticks_set_angle.c.in is fixed C, put in or left out as a whole
-        assert ("@" in template(name) or name == "ticks_set_angle.c.in") and template(name).endswith("\n"), (
-            name
-        )
+    for name in TEMPLATES:  # FIXED_C: C put in or left out as a whole, or copied as it is
+        assert ("@" in template(name)) != (name in FIXED_C) and template(name).endswith("\n"), name
