@@ -433,6 +433,10 @@ def test_the_model_description_holds_the_schema_and_the_design_verdict(fmus):
         if v.tag == "Clock"
     }
     assert clocks == {"speed_task": 1e-3, "current_task": 5e-5}
+    # the switch times name what they switch: every method's compensation, not only resonators
+    for loop in ("current", "speed"):
+        switch = var[f"{loop}_compensation_on_s"].get("description")
+        assert f"{loop} loop's compensation" in switch and "resonators switch on" not in switch
     # the plant's disturbance amplitudes, and nothing of the controller
     plant = {
         v.get("name")

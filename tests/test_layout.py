@@ -52,6 +52,15 @@ def test_every_mirror_matches_the_c_table_field_by_field(precision):
     )
 
 
+def test_the_simulation_switches_are_named_for_the_compensation_they_switch():
+    """The C config's switch times hold for every method's compensation (resonators, repetitive
+    controllers, feedforward, ESO), as the scenario's fields they come from."""
+    fields = c_fields(core("double"), "mprc_sim_config")
+    assert fields[-2:] == ["current_compensation_on_s", "speed_compensation_on_s"]
+    header = (ROOT / "core/sim/include/mprc/sim.h").read_text()
+    assert "resonators switch on" not in header
+
+
 def test_the_two_precisions_differ_where_mprc_real_is():
     d, f = core("double").layout, core("float").layout
     assert d["mprc_plant_params"] == f["mprc_plant_params"]  # the plant is double in both

@@ -101,7 +101,8 @@ static const mprc_field_layout layout[] = {
     F(mprc_sim_config, inverter_delay, int), F(mprc_sim_config, current_lsb_A, double),
     F(mprc_sim_config, current_range_A, double), F(mprc_sim_config, resolver_lsb_rad, double),
     F(mprc_sim_config, speed_chain, mprc_speed_chain), F(mprc_sim_config, observer_bw_rad_s, double),
-    F(mprc_sim_config, current_mprc_on_s, double), F(mprc_sim_config, speed_mprc_on_s, double),
+    F(mprc_sim_config, current_compensation_on_s, double),
+    F(mprc_sim_config, speed_compensation_on_s, double),
 
     /* allocated as opaque buffers by the binding: only their sizes */
     S(mprc_servo), S(mprc_sim), S(mprc_eso), S(mprc_rc), S(mprc_pi),

@@ -109,7 +109,8 @@ long mprc_sim_run(mprc_sim *sim, long n, const double *omega_ref_rad_s,
 
         if (!isfinite(sim->x.omega_rad_s) || !isfinite(sim->x.i_q_A) || !isfinite(sim->x.i_d_A))
             return i;
-        mprc_servo_enable(&sim->servo, t >= c->current_mprc_on_s, t >= c->speed_mprc_on_s);
+        mprc_servo_enable(&sim->servo, t >= c->current_compensation_on_s,
+                          t >= c->speed_compensation_on_s);
         if (quantized) {
             th_err = wrap(pp->pole_pairs * (theta_m - sim->x.theta_rad));
             measure_currents(sim, pp->pole_pairs * sim->x.theta_rad, pp->pole_pairs * theta_m, i_m);

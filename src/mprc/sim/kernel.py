@@ -168,8 +168,8 @@ def sim_config(
     )
     c.speed_chain = SPEED_CHAIN_CODES[cfg["sensors.speed_chain"]]
     c.observer_bw_rad_s = cfg["sensors.observer_bandwidth_rad_s"]
-    c.current_mprc_on_s = scenario.current_compensation_on_s
-    c.speed_mprc_on_s = scenario.speed_compensation_on_s
+    c.current_compensation_on_s = scenario.current_compensation_on_s
+    c.speed_compensation_on_s = scenario.speed_compensation_on_s
     return c
 
 

@@ -50,8 +50,11 @@ typedef struct {
     double resolver_lsb_rad;     /* resolver step [rad]; <= 0: no quantization */
     mprc_speed_chain speed_chain; /* how the speed is measured */
     double observer_bw_rad_s;    /* tracking observer bandwidth [rad/s] */
-    double current_mprc_on_s;    /* time the current resonators switch on [s] (INFINITY: never) */
-    double speed_mprc_on_s;      /* time the speed resonators switch on [s] */
+    double current_compensation_on_s; /* time the current loop's compensation (its resonators) switches
+                                         on [s] (INFINITY: never; before it: PI alone) */
+    double speed_compensation_on_s;   /* time the speed loop's compensation (its resonators, repetitive
+                                         controllers, feedforward and the ESO's compensation) switches
+                                         on [s] (INFINITY: never; mprc_servo_enable) */
 } mprc_sim_config;
 
 typedef struct {

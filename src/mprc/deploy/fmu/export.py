@@ -116,7 +116,8 @@ def export_fmu(
     initial_speed_rad_s : float
         The start values of the initial state: the PI loop's steady state at this gimbal speed.
     compensation_on_s : float
-        The start value of the times the resonators switch on [s from the start].
+        The start value of the times the method's compensation of the current and the speed loop
+        switches on [s from the start].
     warn : callable, optional
         Called with a line when the design is marginal (`mprc.deploy.export_c.warn_marginal`; the
         description says so too).

@@ -151,13 +151,14 @@ def variables(
             "current_compensation_on_s",
             "s",
             compensation_on_s,
-            "time from the start at which the current resonators switch on [s] (before it: PI alone)",
+            "time from the start at which the current loop's compensation switches on [s] (before it: PI alone)",
         ),
         _fixed(
             "speed_compensation_on_s",
             "s",
             compensation_on_s,
-            "time from the start at which the speed resonators switch on [s]",
+            "time from the start at which the speed loop's compensation (resonators, repetitive controllers, "
+            "feedforward, the ESO's compensation) switches on [s]",
         ),
     ]
     if kind == "controller":

@@ -18,8 +18,8 @@ static void config_of(const mprc_fmu *f, mprc_sim_config *c)
     c->plant = MPRC_FMU_PLANT_PARAMS;
     c->servo = MPRC_FMU_SERVO_PARAMS;
     MPRC_FMU_SIM_SETTINGS(c);
-    c->current_mprc_on_s = f->v[MPRC_VR_CURRENT_COMPENSATION_ON_S];
-    c->speed_mprc_on_s = f->v[MPRC_VR_SPEED_COMPENSATION_ON_S];
+    c->current_compensation_on_s = f->v[MPRC_VR_CURRENT_COMPENSATION_ON_S];
+    c->speed_compensation_on_s = f->v[MPRC_VR_SPEED_COMPENSATION_ON_S];
     mprc_fmu_apply(c, f->v);
 }
 
