@@ -59,3 +59,52 @@ def test_an_unknown_method_is_refused_naming_the_registered_ones(capsys):
             and "invalid choice: 'ilc'" in err
             and all(f"'{n}'" in err for n in names(cmd))
         )
+
+
+def test_no_module_but_the_registry_compares_method_names():
+    """What a method does is a property of its record: no module tells the methods apart by name."""
+    import re
+    from pathlib import Path
+
+    src = Path(__file__).resolve().parents[1] / "src"
+    by_name = re.compile(r'[!=]= "(pi|mprc|pr|rc|eso|eso\+res|ff|ff\+mprc)"|"eso\+res"')
+    hits = [
+        f"{path.relative_to(src)}:{n}"
+        for path in sorted(src.rglob("*.py"))
+        if path.name != "methods.py"
+        for n, line in enumerate(path.read_text().splitlines(), 1)
+        if by_name.search(line)
+    ]
+    assert hits == []
+
+
+def test_the_comparison_and_the_sweep_read_the_records(monkeypatch):
+    """The comparison's descriptions and observer terms, and a sweep's PI reference, follow the
+    records (`Method.description`, `.eso_harmonics`, `.compensates`): a record changed changes them."""
+    import dataclasses
+
+    from mprc.config import preset
+    from mprc.studies.comparison.compare import COMPARED, method_config
+    from mprc.studies.sweeps import parse_spec
+
+    assert COMPARED == {m: REGISTRY[m].description for m in names("compare")}
+    assert [m for m in REGISTRY if not REGISTRY[m].compensates] == ["pi"]
+    cfg = preset("corrected")
+    assert cfg["eso.harmonics"] == "none"
+    assert method_config(cfg, "eso") is cfg and method_config(cfg, "mprc") is cfg
+    assert method_config(cfg, "eso+res")["eso.harmonics"] == "bank"
+    orders = cfg.replace({"eso.harmonics": "bank"})
+    assert (
+        method_config(orders, "eso")["eso.harmonics"] == "none" and method_config(orders, "eso+res") is orders
+    )
+    monkeypatch.setitem(REGISTRY, "mprc", dataclasses.replace(REGISTRY["mprc"], eso_harmonics="bank"))
+    assert method_config(cfg, "mprc")["eso.harmonics"] == "bank"
+    data = {
+        "base": {"preset": "corrected"},
+        "scenario": {"controller": "mprc", "duration_s": 0.4, "compensation_on_s": 0.1},
+        "vary": {"mprc.eps_Omega": {"values": [0.1, 0.2]}},
+        "metrics": {"harmonics_rad_s": [60]},
+    }
+    assert parse_spec(data).with_reference
+    monkeypatch.setitem(REGISTRY, "mprc", dataclasses.replace(REGISTRY["mprc"], parts=()))
+    assert not parse_spec(data).with_reference

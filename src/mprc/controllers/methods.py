@@ -20,7 +20,6 @@ __all__ = [
     "names",
     "help_text",
     "canonical_controller",
-    "runs_bank",
 ]
 
 #: the compensations a method runs beside the PI cascade, and the loops each switches on:
@@ -54,6 +53,9 @@ class Method:
     runs_as : str or None - the method the simulator runs for it (on the configuration `mprc compare` gives
         it), when not its own
     compensates_with : str - what it compensates with, in words (the exported header's note without the bank)
+    eso_harmonics : str or None - the observer's resonant terms (``eso.harmonics``) on the configuration
+        `mprc compare` gives it: ``none`` without any, ``bank`` the configured ones or, when none are, the
+        bank's; None: as configured
     """
 
     name: str
@@ -64,6 +66,12 @@ class Method:
     phase: str = "scheduled"
     runs_as: str | None = None
     compensates_with: str = ""
+    eso_harmonics: str | None = None
+
+    @property
+    def compensates(self) -> bool:
+        """It runs a compensation beside the PI cascade (any `parts`); the PI cascade alone runs none."""
+        return bool(self.parts)
 
     @property
     def uses_bank(self) -> bool:
@@ -115,9 +123,11 @@ REGISTRY: dict[str, Method] = {
         ),
         Method(
             "eso",
-            "extended state observer of the lumped disturbance compensating iq_ref (eso.*)",
+            "extended state observer of the lumped disturbance compensating iq_ref (eso.*; mprc compare "
+            "runs it without resonant terms)",
             ("eso",),
             compensates_with="disturbance observer",
+            eso_harmonics="none",
         ),
         Method(
             "eso+res",
@@ -127,10 +137,12 @@ REGISTRY: dict[str, Method] = {
             ("compare",),
             runs_as="eso",
             compensates_with="disturbance observer",
+            eso_harmonics="bank",
         ),
         Method(
             "ff",
-            "calibrated anticogging feedforward table beside the PI cascade (ff.table_A: mprc calibrate)",
+            "calibrated anticogging feedforward table beside the PI cascade (ff.table_A: mprc calibrate; "
+            "mprc compare calibrates one by its default move when the configuration has none)",
             ("ff",),
             ("simulate", "compare", "export-c"),
             aliases=("ff+pi",),
@@ -149,7 +161,7 @@ ALIASES = {alias: m.name for m in REGISTRY.values() for alias in m.aliases}
 #: the methods a Scenario runs (`mprc.sim.scenario.Scenario.method`), `mprc simulate --controller` offers
 CONTROLLERS = tuple(m.name for m in REGISTRY.values() if m.runs_as is None)
 #: the methods that compensate: every controller but the PI cascade alone
-METHODS = tuple(name for name in CONTROLLERS if REGISTRY[name].parts)
+METHODS = tuple(name for name in CONTROLLERS if REGISTRY[name].compensates)
 
 
 def names(command: str) -> tuple[str, ...]:
@@ -178,8 +190,3 @@ def method(name, field: str = "method", allowed: tuple[str, ...] | None = None) 
     if key not in allowed:
         raise InputError(f"{field} = {name!r} is invalid: expected one of {', '.join(allowed)}")
     return REGISTRY[key]
-
-
-def runs_bank(name: str) -> bool:
-    """True when the method ``name`` (or an alias) runs the resonator bank (`Method.uses_bank`)."""
-    return method(name).uses_bank

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import hashlib
 import uuid
-from dataclasses import dataclass
 from importlib import resources
 
 from mprc.sim.binding import PlantState
@@ -22,7 +21,7 @@ from mprc.deploy.export_c import _num
 from mprc.deploy.fmu.parameters import Assignment, Tunable
 from mprc.deploy.fmu.variables import Variable
 
-__all__ = ["Sources", "core_sources", "model_header", "wrapper_sources", "C_FILES", "STRUCT"]
+__all__ = ["core_sources", "model_header", "wrapper_sources", "C_FILES", "STRUCT"]
 
 #: the core's C files each unit compiles (core/control/src, core/sim/src), and the wrapper's (mprc/deploy/fmu/c)
 C_FILES = {
@@ -40,14 +39,6 @@ _CAUSALITY = {
     ("parameter", "fixed"): "MPRC_FMU_FIXED",
 }
 _CTYPE = {"c_double": "double", "c_float": "float"}
-
-
-@dataclass
-class Sources:
-    """An FMU's C sources: ``files`` maps a path under sources/ to its text; ``compile`` lists the .c files."""
-
-    files: dict[str, str]
-    compile: list[str]
 
 
 def core_sources(kind: str) -> dict[str, str]:

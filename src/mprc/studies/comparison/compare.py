@@ -60,15 +60,7 @@ __all__ = [
 ]
 
 #: the methods compared, in the table's order: (name, what it is), from the registry (`mprc.controllers.methods`)
-COMPARED = {
-    name: {
-        "eso": "extended state observer of the lumped disturbance compensating iq_ref (eso.*, no resonant "
-        "terms)",  # this comparison's runs of eso and ff (method_config, compare)
-        "ff": "calibrated anticogging feedforward table (mprc calibrate's default move, computed in this "
-        "run)",
-    }.get(name, REGISTRY[name].description)
-    for name in names("compare")
-}
+COMPARED = {name: REGISTRY[name].description for name in names("compare")}
 #: the scenarios: name -> what it is
 SCENARIOS = {
     "case2_6000": "case 2: omega_ref 1 rad/s, rotor 6000 rpm",
@@ -195,11 +187,12 @@ def _top_rad_s(cfg: Config) -> float:
 
 
 def method_config(cfg: Config, method: str) -> Config:
-    """The configuration ``method`` runs on: ``eso`` without resonant terms, ``eso+res`` with the configured
-    ones (``eso.harmonics``) or, when none, the bank's; every other method ``cfg``."""
-    if method == "eso":
-        return cfg.replace({"eso.harmonics": "none"}) if cfg["eso.harmonics"] != "none" else cfg
-    if method == "eso+res" and cfg["eso.harmonics"] == "none":
+    """The configuration ``method`` runs on: its record's observer terms (`Method.eso_harmonics`: ``eso``
+    without resonant terms, ``eso+res`` with the configured ones or, when none, the bank's); else ``cfg``."""
+    terms, configured = registered(method).eso_harmonics, cfg["eso.harmonics"]
+    if terms == "none" and configured != "none":
+        return cfg.replace({"eso.harmonics": "none"})
+    if terms == "bank" and configured == "none":
         return cfg.replace({"eso.harmonics": "bank"})
     return cfg
 

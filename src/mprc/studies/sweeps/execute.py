@@ -22,7 +22,7 @@ from mprc.sim.scenario import Scenario
 from mprc.studies.sweeps.spec import Spec, is_controller_key
 from mprc.workers import forkserver, quiet_worker
 
-__all__ = ["Task", "chunk_tasks", "run_chunk", "run_points", "run_point", "pi_scenario", "execute"]
+__all__ = ["Task", "chunk_tasks", "run_chunk", "run_points", "pi_scenario", "execute"]
 
 #: times a chunk runs again in a new local pool after its worker died
 POOL_RETRIES = 2
@@ -145,13 +145,6 @@ def run_points(spec: Spec, jobs: list[tuple[dict, Scenario]]) -> list[Result | E
     ready = [r for r in runs if isinstance(r, Run)]
     done = iter(run_batch(ready, spec.scenario["precision"]))
     return [next(done) if isinstance(r, Run) else r for r in runs]
-
-
-def run_point(spec: Spec, values: dict, controller: str | None = None) -> Result:
-    """One run of a point (``controller`` ``"pi"``: its PI reference); raises what stopped it."""
-    scenario = spec.scenario_at(values)
-    result = run_points(spec, [(values, pi_scenario(scenario) if controller == "pi" else scenario)])[0]
-    return _raised(result)
 
 
 def run_chunk(task: Task) -> list[dict]:

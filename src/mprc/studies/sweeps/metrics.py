@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from mprc.controllers.methods import method as registered
 from mprc.errors import InputError
 from mprc.harmonics import fit_harmonics
 from mprc.sim.result import Result
@@ -194,7 +195,7 @@ def command_line(spec: Spec, values: dict[str, Any]) -> str:
     for k, v in base.get("set", {}).items():
         words += ["--set", f"{k}={_text(v)}"]
     words += ["--controller", sc["controller"]]
-    if sc["controller"] != "pi":
+    if registered(sc["controller"]).compensates:
         words += ["--on", f"{sc['compensation_on_s']!r}"]
     words += [
         "--speed",

@@ -13,6 +13,7 @@ from typing import Any
 from mprc.config import BY_NAME, CELL, DEFAULT_PRESET, Config, ConfigError, load_config, preset
 from mprc.errors import InputError
 from mprc.controllers.methods import CONTROLLERS, canonical_controller
+from mprc.controllers.methods import method as registered
 from mprc.sim.scenario import Scenario, scenario_from_options
 from mprc.config.toml_io import read_toml
 
@@ -197,8 +198,9 @@ class Spec:
 
     @property
     def with_reference(self) -> bool:
-        """Whether each point runs its PI reference: with ``reference`` and a compensation to compare (not ``pi``)."""
-        return self.reference and self.scenario["controller"] != "pi"
+        """Whether each point runs its PI reference: with ``reference`` and a compensation to compare (a
+        method that compensates, `Method.compensates`)."""
+        return self.reference and registered(self.scenario["controller"]).compensates
 
     @property
     def keys(self) -> list[str]:
