@@ -164,6 +164,32 @@ def test_design_bad_envelope_is_one_line_and_exit_code_2(tmp_path, capsys, argv,
     assert not (tmp_path / "out").exists()
 
 
+@pytest.mark.parametrize("controller", ["pr", "rc"])
+@pytest.mark.parametrize(
+    "option, value",
+    [
+        ("--save-schedules", "pr.toml"),
+        ("--segments", "3"),
+        ("--model", "continuous"),
+        ("--model", "discrete"),
+    ],
+)
+def test_design_refuses_the_schedule_options_for_a_method_without_designed_schedules(
+    tmp_path, capsys, controller, option, value
+):
+    """pr (theta = 0) and rc (no bank) have no phase schedules to design: --save-schedules, --segments
+    and --model would be ignored, so they are refused before any work, nothing written."""
+    if option == "--save-schedules":
+        value = str(tmp_path / value)
+    argv = ["design", "--preset", "corrected", "--controller", controller, option, value]
+    assert cli([*argv, "--no-figures", "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1
+    assert f"{option} = " in err and f"with --controller {controller}:" in err
+    assert "expected only with --controller mprc" in err
+    assert list(tmp_path.iterdir()) == []
+
+
 @pytest.mark.parametrize("omega_range", ["[2.0, 0.1]", "[0.0, 2.0]"])
 def test_design_record_absent_or_malformed(tmp_path, capsys, omega_range):
     plain = tmp_path / "plain.toml"

@@ -14,6 +14,9 @@ from mprc.units import RPM
 from mprc.config.schedules import GIMBAL_RANGE_RAD_S, ROTOR_RANGE_RAD_S
 from mprc.controllers.methods import REGISTRY, canonical_controller, help_text, names
 
+#: the methods `mprc design` designs phase schedules for (`Method.designs_schedules`)
+SCHEDULED = tuple(n for n in names("design") if REGISTRY[n].designs_schedules)
+
 
 def register(sub) -> None:
     p = sub.add_parser(
@@ -48,16 +51,18 @@ def register(sub) -> None:
     p.add_argument(
         "--model",
         choices=("discrete", "continuous"),
-        default="discrete",
+        default=None,
         help="loop model of arg G' for the automatic schedules and the margins (default discrete: "
-        "the simulator's sampling, holds and delays; the envelope scan is always discrete)",
+        "the simulator's sampling, holds and delays; the envelope scan is always discrete); with a "
+        "method whose bank runs designed phase schedules (" + ", ".join(SCHEDULED) + ")",
     )
     p.add_argument(
         "--segments",
         type=int,
         default=None,
         metavar="N",
-        help="also design the best piecewise-constant schedules with N segments (the paper's style)",
+        help="also design the best piecewise-constant schedules with N segments (the paper's style; "
+        "with " + ", ".join(SCHEDULED) + ")",
     )
     p.add_argument(
         "--omega-max",
@@ -81,7 +86,7 @@ def register(sub) -> None:
         default=None,
         help="write the automatic schedules as TOML ([schedules.<name>] tables) for "
         "`mprc simulate --schedule FILE`, with the [design] table: the envelope, the "
-        "stability verdict, the worst spectral radius and saturates",
+        "stability verdict, the worst spectral radius and saturates (with " + ", ".join(SCHEDULED) + ")",
     )
     p.add_argument("--force", action="store_true", help="with --save-schedules: replace an existing FILE")
     p.add_argument(
@@ -95,6 +100,24 @@ def register(sub) -> None:
     p.set_defaults(func=run)
 
 
+#: the options that design a bank's phase schedules (`Method.designs_schedules`): argument name -> option
+SCHEDULE_OPTIONS = {"model": "--model", "segments": "--segments", "save_schedules": "--save-schedules"}
+
+
+def _check_schedule_options(args) -> None:
+    """InputError naming the first of `SCHEDULE_OPTIONS` given with a method whose bank runs no designed
+    phase schedules (`Method.designs_schedules`), which would ignore it."""
+    if REGISTRY[args.controller].designs_schedules:
+        return
+    for dest, option in SCHEDULE_OPTIONS.items():
+        value = getattr(args, dest)
+        if value is not None:
+            raise InputError(
+                f"{option} = {value!r} is invalid with --controller {args.controller}: it applies to a bank's "
+                f"designed phase schedules, expected only with --controller {' or '.join(SCHEDULED)}"
+            )
+
+
 #: the files `mprc design` writes into --out (a run replaces all of them: figures it skips are removed)
 FILES = ("fig8_bode.png", "schedules.png", "stability_map.png", "root_locus.png", "summary.json")
 
@@ -104,6 +127,7 @@ def run(args) -> int:
     from mprc.analysis.design import design
     from mprc.config.schedules import save_schedules
 
+    _check_schedule_options(args)
     cfg = config_from_args(args)
     if args.segments is not None and not 1 <= args.segments <= SCHEDULE_MAX:
         raise InputError(
@@ -122,7 +146,11 @@ def run(args) -> int:
         bar = _progress_bar(args)
         try:
             result = design(
-                cfg, args.model, args.segments, progress=bar and (lambda stage: bar.update()), **ranges
+                cfg,
+                args.model or "discrete",
+                args.segments,
+                progress=bar and (lambda stage: bar.update()),
+                **ranges,
             )
         finally:
             if bar is not None:

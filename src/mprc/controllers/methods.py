@@ -79,6 +79,12 @@ class Method:
         return "bank" in self.parts
 
     @property
+    def designs_schedules(self) -> bool:
+        """Its bank runs designed phase schedules (`phase` ``scheduled``): what `mprc design`'s
+        --model, --segments and --save-schedules design and write."""
+        return self.uses_bank and self.phase == "scheduled"
+
+    @property
     def loops(self) -> tuple[str, ...]:
         """The loops whose compensation its switch-on times switch on (``current``, ``speed``)."""
         return tuple(loop for loop in ("current", "speed") if any(loop in PARTS[p] for p in self.parts))
