@@ -17,6 +17,7 @@ __all__ = [
     "config_origin",
     "parse_floats",
     "add_schedule_arg",
+    "add_controller_arg",
     "schedules_from_args",
     "schedules_with_sources",
     "design_record",
@@ -88,6 +89,22 @@ def parse_floats(text: str, option: str, positive: bool = False) -> list[float]:
             f"numbers separated by commas"
         )
     return values
+
+
+def add_controller_arg(
+    parser: argparse.ArgumentParser, command: str, default: str, what: str, note: str = ""
+) -> None:
+    """The ``--controller`` option of ``command``: the registry's methods it offers (aliases too) with their
+    descriptions (`mprc.controllers.methods.help_text`); ``what`` leads the help, ``note`` follows it."""
+    from mprc.controllers.methods import canonical_controller, help_text, names
+
+    parser.add_argument(
+        "--controller",
+        type=canonical_controller,
+        choices=names(command),
+        default=default,
+        help=f"{what} (default {default}): " + help_text(command) + note,
+    )
 
 
 def add_schedule_arg(parser: argparse.ArgumentParser) -> None:

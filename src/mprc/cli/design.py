@@ -7,12 +7,12 @@ import math
 import sys
 from pathlib import Path
 
-from mprc.cli._common import add_config_args, check_new_file, config_from_args
+from mprc.cli._common import add_config_args, add_controller_arg, check_new_file, config_from_args
 from mprc.errors import InputError
 from mprc.outputs import Staging
 from mprc.units import RPM
 from mprc.config.schedules import GIMBAL_RANGE_RAD_S, ROTOR_RANGE_RAD_S
-from mprc.controllers.methods import REGISTRY, canonical_controller, help_text, names
+from mprc.controllers.methods import REGISTRY, names
 
 #: the methods `mprc design` designs phase schedules for (`Method.designs_schedules`)
 SCHEDULED = tuple(n for n in names("design") if REGISTRY[n].designs_schedules)
@@ -35,12 +35,12 @@ def register(sub) -> None:
         "marginal, 1 unstable (unless --allow-unstable), 2 bad input.",
     )
     add_config_args(p)
-    p.add_argument(
-        "--controller",
-        type=canonical_controller,
-        choices=names("design"),
-        default="mprc",
-        help="the method whose design is analysed (default mprc): " + help_text("design") + ". mprc: "
+    add_controller_arg(
+        p,
+        "design",
+        "mprc",
+        "the method whose design is analysed",
+        ". mprc: "
         "the resonator bank's design; a bank without phase shift (theta = 0 at every speed): its "
         "envelope scan (summary.json only; exit code 1 where it is unstable, unless "
         "--allow-unstable); eso: the disturbance observer's loop (stability and phase margin) "

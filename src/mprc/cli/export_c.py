@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import sys
 
-from mprc.cli._common import add_config_args, add_schedule_arg, export_design
+from mprc.cli._common import add_config_args, add_controller_arg, add_schedule_arg, export_design
 from mprc.outputs import Staging
-from mprc.controllers.methods import canonical_controller, help_text, names
 
 
 def register(sub) -> None:
@@ -31,14 +30,12 @@ def register(sub) -> None:
         help="file and symbol prefix: NAME.h, NAME_params (default mprc_design)",
     )
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (created)")
-    p.add_argument(
-        "--controller",
-        type=canonical_controller,
-        choices=names("export-c"),
-        default="mprc",
-        help="the method exported (default mprc): "
-        + help_text("export-c")
-        + "; a method that reads the gimbal angle needs mprc_servo_set_angle before each speed step",
+    add_controller_arg(
+        p,
+        "export-c",
+        "mprc",
+        "the method exported",
+        "; a method that reads the gimbal angle needs mprc_servo_set_angle before each speed step",
     )
     p.add_argument(
         "--allow-unstable",

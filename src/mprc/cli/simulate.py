@@ -8,6 +8,7 @@ import sys
 
 from mprc.cli._common import (
     add_config_args,
+    add_controller_arg,
     add_schedule_arg,
     config_from_args,
     design_record,
@@ -21,7 +22,7 @@ from mprc.interrupts import deferred_interrupt
 from mprc.outputs import Staging
 from mprc.sim.recording import FORMATS, Recorder, SeriesWriter
 from mprc.sim.result import Result
-from mprc.controllers.methods import REGISTRY, canonical_controller, help_text, names
+from mprc.controllers.methods import REGISTRY
 from mprc.controllers.schedule_choice import method_schedules
 from mprc.sim.scenario import scenario_from_options
 
@@ -68,14 +69,12 @@ def register(sub) -> None:
         help="high-speed rotor speed [rpm] (default 0), or a profile as for --speed",
     )
     p.add_argument("--duration", type=float, default=1.0, metavar="S", help="simulated time [s] (default 1)")
-    p.add_argument(
-        "--controller",
-        type=canonical_controller,
-        choices=names("simulate"),
-        default="pi",
-        help="the method (default pi): "
-        + help_text("simulate")
-        + " (ff needs ff.table_A: mprc calibrate --save FILE, then --config FILE)",
+    add_controller_arg(
+        p,
+        "simulate",
+        "pi",
+        "the method",
+        " (ff needs ff.table_A: mprc calibrate --save FILE, then --config FILE)",
     )
     p.add_argument(
         "--on",

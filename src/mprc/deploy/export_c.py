@@ -103,27 +103,18 @@ def _table(field: str, items: list[str], unit: str, per_line: int = 4) -> list[s
     )
 
 
+def _shown(value) -> str:
+    """A configuration value as the header's comments write it: true/false, %g for a float."""
+    if isinstance(value, bool):
+        return str(value).lower()
+    return f"{value:g}" if isinstance(value, float) else str(value)
+
+
 def _field(cfg: Config, key: str) -> str:
     """'key = value: doc' and, when the value is not the paper preset's, what the paper has."""
     value, default = cfg[key], _DEFAULTS[key]
-    shown = (
-        str(value).lower()
-        if isinstance(value, bool)
-        else f"{value:g}"
-        if isinstance(value, float)
-        else str(value)
-    )
-    note = ""
-    if value != default:
-        d = (
-            str(default).lower()
-            if isinstance(default, bool)
-            else f"{default:g}"
-            if isinstance(default, float)
-            else str(default)
-        )
-        note = f" [set by this design; the paper preset has {d}]"
-    return f"{key} = {shown}{note}: {_DOCS[key]}"
+    note = f" [set by this design; the paper preset has {_shown(default)}]" if value != default else ""
+    return f"{key} = {_shown(value)}{note}: {_DOCS[key]}"
 
 
 def _check_name(name: str) -> str:
