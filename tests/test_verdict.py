@@ -61,7 +61,7 @@ def test_assess_on_windows_with_known_answers():
     assert assess(_windows([0.04] * 40, voltage=0.3), 1.0, True, 2.0).verdict == "limit_cycle"
     # larger than under PI alone, before the resonators switched on at 0.25 s
     worse = _windows([0.01] * 5 + [GROWTH * 0.011] * 35)
-    assert assess(worse, 1.0, True, 2.0, resonators_on_s=0.25).verdict == "limit_cycle"
+    assert assess(worse, 1.0, True, 2.0, compensation_on_s=0.25).verdict == "limit_cycle"
     assert assess(worse, 1.0, True, 2.0).verdict == "settled"
     assert assess(flat, 1.0, False, 1.3).verdict == "diverged"
 

@@ -61,7 +61,7 @@ def scenario_warnings(
     on = t >= on_s
     if not on.any():
         out.append(
-            f"the resonators switch on at {on_s:g} s, "
+            f"the compensation switches on at {on_s:g} s, "
             f"after the run's {scenario.duration_s:g} s: the run is PI alone"
         )
         return out

@@ -14,9 +14,9 @@ early, middle and late:
   the voltage, which the steps of the 1 kHz i_q_ref touch briefly even under a settled PI, 0.8 %
   of the time at 1 rad/s and 10000 rpm on the 28 V bus) and the error does not die away (late
   p-p at least half the early one): an oscillation that the limits, not the linear loop, hold
-  bounded; or, with a stretch of PI alone before the resonators switch on, the error in the
+  bounded; or, with a stretch of PI alone before the compensation switches on, the error in the
   late third more than ``GROWTH`` (``GROWTH_VARYING``) times its p-p under PI alone there: an
-  oscillation the resonators sustain (with the limits switched off nothing else bounds it);
+  oscillation the compensation sustains (with the limits switched off nothing else bounds it);
 - ``settled``: anything else.
 
 A run interrupted (Ctrl-C) part-way through its steady window is judged over the part that ran; one
@@ -123,7 +123,7 @@ def assess(
     steady_from_s: float,
     completed: bool,
     stopped_at_s: float,
-    resonators_on_s: float = math.inf,
+    compensation_on_s: float = math.inf,
     interrupted: bool = False,
 ) -> Verdict:
     """The verdict of a run from its windows.
@@ -139,8 +139,8 @@ def assess(
         True for an interrupted run and judge what ran).
     stopped_at_s : float
         Time of the last tick run [s].
-    resonators_on_s : float
-        When the first resonators switch on [s] (inf: never); the windows before it are the
+    compensation_on_s : float
+        When the compensation first switches on [s] (inf: never); the windows before it are the
         PI-alone baseline.
     interrupted : bool
         Ctrl-C stopped the run before its end: it is judged over the part of the steady window
@@ -197,8 +197,8 @@ def assess(
             pp,
             sat,
         )
-    baseline = windows.take(windows.t_end_s < resonators_on_s)
-    if len(baseline) and resonators_on_s < steady_from_s and late > growth * _pp(baseline) > 0:
+    baseline = windows.take(windows.t_end_s < compensation_on_s)
+    if len(baseline) and compensation_on_s < steady_from_s and late > growth * _pp(baseline) > 0:
         return Verdict(
             "limit_cycle",
             f"limit cycle {late:.3g} rad/s p-p from t = {parts[2].t_start_s[0]:.4g} s, "
