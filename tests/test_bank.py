@@ -11,7 +11,7 @@ from mprc.analysis.resonators import gain_field, gain_per_field
 from mprc.config.bank import bank, default_gain, names
 from mprc.config import ConfigError, preset
 from mprc.deploy.export_c import design_header
-from mprc.analysis.schedule_resolution import resolve_schedules
+from mprc.analysis.schedule_resolution import choose_schedules
 
 W10000 = 10000 * RPM
 
@@ -98,7 +98,7 @@ def test_gimbal_12s10p_case_2_lowers_each_harmonic_by_30_dB():
         "speed_mech_60",
         "speed_ext_1",
     )
-    schedules = resolve_schedules(cfg)  # every row "auto": the synthesis, once
+    schedules = choose_schedules(cfg)  # every row "auto": the synthesis, once
     assert all(s.interpolate for s in schedules.values())
     amp = {}
     for on in (np.inf, 0.25):

@@ -140,7 +140,7 @@ def test_the_instructions_per_tick_are_the_cost_functions_and_follow_the_work(co
     and the methods rank as the C's work does."""
     from mprc.studies.comparison.compare import cost_controller
     from mprc.deploy.cost import instructions_per_tick
-    from mprc.analysis.schedule_resolution import resolve_schedules
+    from mprc.analysis.schedule_resolution import choose_schedules
 
     comparison, calls = counted
     cfg = preset("corrected")
@@ -155,7 +155,7 @@ def test_the_instructions_per_tick_are_the_cost_functions_and_follow_the_work(co
             ((kw, n),) = [(kw, n) for kw, n in calls if all(kw[k] == v for k, v in want.items())]
             assert set(kw) == {*want, "schedules", "objects"} and row[column] == n
             bank = REGISTRY[m].uses_bank  # the bank's schedules to a method that runs it
-            assert (kw["schedules"] == resolve_schedules(cfg)) if bank else (kw["schedules"] is None)
+            assert (kw["schedules"] == choose_schedules(cfg)) if bank else (kw["schedules"] is None)
             # the controller's objects of this precision, one list for every method
             assert all(o.name.endswith(f"_{precision}.o") for o in kw["objects"])
             assert all(c["objects"] is kw["objects"] for c, _ in calls if c["precision"] == precision)

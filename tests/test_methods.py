@@ -61,6 +61,23 @@ def test_an_unknown_method_is_refused_naming_the_registered_ones(capsys):
         )
 
 
+@pytest.mark.parametrize(
+    "precision, expected",
+    [
+        ("double", {"pi": 0, "mprc": 3632, "pr": 3632, "rc": 800, "eso": 416, "ff": 2056, "ff+mprc": 5688}),
+        ("float", {"pi": 0, "mprc": 1864, "pr": 1864, "rc": 416, "eso": 224, "ff": 1032, "ff+mprc": 2896}),
+    ],
+)
+def test_each_record_gives_its_state_bytes_from_the_c_sizes(precision, expected):
+    """`mprc compare`'s state bytes on the corrected preset with a 256-entry feedforward table: the sum
+    over the method's parts of the installed core's struct sizes and mprc_real's."""
+    from mprc.config import preset
+
+    cfg = preset("corrected").replace({"ff.table_A": [0.0] * 256})
+    got = {m: REGISTRY[m].state_bytes(cfg, precision) for m in expected}
+    assert got == expected and REGISTRY["eso+res"].state_bytes(cfg, precision) == expected["eso"]
+
+
 def test_no_module_but_the_registry_compares_method_names():
     """What a method does is a property of its record: no module tells the methods apart by name."""
     import re

@@ -66,17 +66,13 @@ def test_pr_has_a_row_in_compare_and_a_note_on_its_loop():
     comp = compare(CFG, ("pr",), quick=True, cost=False, robustness_points=0)
     rows = {r["method"]: r for r in comp.rows}
     assert list(rows) == ["pi", "pr"]
-    assert rows["pr"]["10000rpm_cogging_dB"] < -20 and rows["pr"]["state_bytes"] == comp_bytes_of_mprc()
+    assert rows["pr"]["10000rpm_cogging_dB"] < -20 and rows["pr"]["state_bytes"] == REGISTRY[
+        "mprc"
+    ].state_bytes(CFG)
     assert any(
         n.startswith("pr: the bank with theta = 0 at every speed") and "frozen-frequency scan" in n
         for n in comp.notes
     )
-
-
-def comp_bytes_of_mprc() -> int:
-    from mprc.studies.comparison.compare import _bytes
-
-    return _bytes(CFG, "mprc")
 
 
 def test_pr_is_exported_with_zero_phase_tables(tmp_path, capsys):

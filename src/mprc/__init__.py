@@ -49,7 +49,7 @@ def simulate(
     schedules : dict of str -> Schedule, optional
         Phase schedule by resonator name (``current_elec_6``, ...); a resonator without one runs its
         row's (``paper``: eqs. 34-36; ``auto``; or a table of this dict named by the row): see
-        `mprc.analysis.schedule_resolution.resolve_schedules`.
+        `mprc.analysis.schedule_resolution.choose_schedules`.
     precision : {"double", "float"}
         Scalar type of the controllers (the plant always integrates in double).
     progress : bool, optional
@@ -66,12 +66,12 @@ def simulate(
         settled; ``Result.completed`` is False when the plant state stopped being finite or the
         run was interrupted (Ctrl-C), and the run is kept up to there.
     """
-    from mprc.analysis.schedule_resolution import resolve_schedules  # the analysis: only when a command runs
+    from mprc.analysis.schedule_resolution import choose_schedules  # the analysis: only when a command runs
 
     cfg = preset(config) if isinstance(config, str) else config
     # every row's, once, on the controller's configuration (an auto row is designed on it)
     return run_scenario(
-        cfg, scenario, resolve_schedules(controller or cfg, schedules), precision, progress, controller
+        cfg, scenario, choose_schedules(controller or cfg, schedules), precision, progress, controller
     )
 
 

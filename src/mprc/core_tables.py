@@ -58,12 +58,21 @@ class Prototype:
 @dataclass(frozen=True)
 class Tables:
     """A library's tables: ``fields`` in table order, ``constants`` group -> {name: value},
-    ``prototypes`` by source name; ``path`` the library's file."""
+    ``prototypes`` by source name; ``path`` the library's file; ``real_size`` sizeof(mprc_real) [bytes]
+    (``mprc_real_size``)."""
 
     path: Path
     fields: tuple[Field, ...]
     constants: dict[str, dict[str, int]]
     prototypes: dict[str, Prototype]
+    real_size: int
+
+    def size(self, struct: str) -> int:
+        """sizeof(``struct``) [bytes], from its own row; KeyError when the table has none."""
+        for f in self.fields:
+            if f.struct == struct and f.field is None:
+                return f.size
+        raise KeyError(f"{struct} is not in the layout table of {self.path}")
 
 
 class _FieldLayout(C.Structure):
@@ -114,6 +123,7 @@ def read_tables(lib: C.CDLL, path: Path) -> Tables:
         layout = _rows(lib, "mprc_layout_count", "mprc_layout", _FieldLayout)
         constant_rows = _rows(lib, "mprc_constant_count", "mprc_constant_at", _Constant)
         prototype_rows = _rows(lib, "mprc_prototype_count", "mprc_prototype_at", _Prototype)
+        lib.mprc_real_size.restype, lib.mprc_real_size.argtypes = C.c_size_t, []
     except AttributeError:
         raise TableError(
             f"{path} has no binding tables (mprc/layout.h): it was built from an older source; "
@@ -144,7 +154,7 @@ def read_tables(lib: C.CDLL, path: Path) -> Tables:
             () if arguments == ("void",) else arguments,
             bool(r.type_ok),
         )
-    return Tables(path, fields, constants, prototypes)
+    return Tables(path, fields, constants, prototypes, lib.mprc_real_size())
 
 
 def library_path(stem: str) -> Path:

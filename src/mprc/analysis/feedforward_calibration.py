@@ -199,7 +199,7 @@ def simulated_move(cfg: Config, speed_rad_s: float = 0.5, turns: float = 2.0, se
     """The calibration move on the simulated plant under PI (rotor at rest): ``turns`` mechanical turns
     at +speed, then at -speed; returns (theta_m [rad], i_q_ref [A], direction) at the speed samples
     after each run's first ``settle_s``."""
-    from mprc.analysis.schedule_resolution import resolve_schedules
+    from mprc.analysis.schedule_resolution import choose_schedules
     from mprc.sim.run import run_scenario
 
     if not (0 < speed_rad_s <= 5) or not (0 < turns <= 20):
@@ -207,7 +207,7 @@ def simulated_move(cfg: Config, speed_rad_s: float = 0.5, turns: float = 2.0, se
             f"--speed {speed_rad_s:g} / --turns {turns:g} are invalid: expected a speed in (0, 5] rad/s "
             f"and turns in (0, 20]"
         )
-    out, schedules = [], resolve_schedules(cfg)
+    out, schedules = [], choose_schedules(cfg)
     for d in (1.0, -1.0):
         duration = settle_s + turns * 2 * math.pi / speed_rad_s
         r = run_scenario(

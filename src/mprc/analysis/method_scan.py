@@ -25,11 +25,11 @@ def method_scan(
     [rad/s] with a point of spectral radius >= 1, None when none) and ``scan`` (its ``as_dict``)."""
     from mprc.analysis.envelope import default_grid, stability_scan
     from mprc.analysis.envelope_verdict import envelope_verdict
-    from mprc.analysis.schedule_resolution import resolve_schedules
+    from mprc.analysis.schedule_resolution import choose_schedules
 
     m = registered(method)
     grid = default_grid(omega_range_rad_s=omega_range_rad_s, rotor_range_rad_s=rotor_range_rad_s)
-    scan = stability_scan(cfg, resolve_schedules(cfg, method_schedules(cfg, m)), *grid)
+    scan = stability_scan(cfg, choose_schedules(cfg, method_schedules(cfg, m)), *grid)
     rho = np.asarray(scan.spectral_radius)
     unstable = rho >= 1.0
     rotors = np.asarray(scan.rotor_speeds_rad_s)[np.nonzero(unstable.any(axis=0))[0]]

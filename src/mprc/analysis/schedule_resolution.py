@@ -7,10 +7,10 @@ from mprc.config import Config
 from mprc.config.schedules import Schedule
 from mprc.controllers import schedule_choice
 
-__all__ = ["resolve_schedules"]
+__all__ = ["choose_schedules"]
 
 
-def resolve_schedules(cfg: Config, schedules: dict[str, Schedule] | None = None) -> dict[str, Schedule]:
+def choose_schedules(cfg: Config, schedules: dict[str, Schedule] | None = None) -> dict[str, Schedule]:
     """Every resonator's schedule, by name (`mprc.controllers.schedule_choice.resolve_schedules`), a row's
     ``auto`` designed by `mprc.analysis.auto_schedule.auto_schedules` (once for all such rows, and only
     when a row asks for it)."""

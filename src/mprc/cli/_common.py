@@ -120,14 +120,14 @@ def add_schedule_arg(parser: argparse.ArgumentParser) -> None:
 
 
 def schedules_from_args(args: argparse.Namespace, cfg: Config) -> tuple[dict[str, Schedule], str]:
-    """Every resonator's schedule (`mprc.analysis.schedule_resolution.resolve_schedules`: what the
+    """Every resonator's schedule (`mprc.analysis.schedule_resolution.choose_schedules`: what the
     controller runs, and so what the checks, the exports and the metadata must see) from ``--schedule paper|auto|FILE``
     (default: the ``--config`` file's ``[schedules.*]`` tables, else each resonator row's own), and
     where they came from."""
-    from mprc.analysis.schedule_resolution import resolve_schedules
+    from mprc.analysis.schedule_resolution import choose_schedules
 
     given, text = _given_schedules(args, cfg)
-    return resolve_schedules(cfg, given), text
+    return choose_schedules(cfg, given), text
 
 
 def schedules_with_sources(
@@ -136,7 +136,7 @@ def schedules_with_sources(
     """`schedules_from_args`' schedules, where each resonator's comes from
     (`mprc.controllers.schedule_choice.schedule_sources`), and the resonators that a schedule file (``--schedule FILE``, or the ``--config`` file's
     ``[schedules.*]`` tables) has no table for, which run their row's own schedule."""
-    from mprc.analysis.schedule_resolution import resolve_schedules
+    from mprc.analysis.schedule_resolution import choose_schedules
     from mprc.controllers.schedule_choice import schedule_sources
 
     given, text = _given_schedules(args, cfg)
@@ -145,7 +145,7 @@ def schedules_with_sources(
     missing = (
         [name for name, source in sources.items() if source.endswith("(its row's)")] if from_file else []
     )
-    return resolve_schedules(cfg, given), sources, missing
+    return choose_schedules(cfg, given), sources, missing
 
 
 def _given_schedules(args: argparse.Namespace, cfg: Config) -> tuple[dict[str, Schedule] | None, str]:

@@ -143,7 +143,7 @@ def controller_params(
 ) -> ServoParams:
     """The servo controller's parameters (gains, limits, the resonator bank and its schedules) from ``cfg``;
     ``schedules`` as `mprc.controllers.schedule_choice.resolve_schedules` takes them (an ``auto`` row's
-    among them: `mprc.analysis.schedule_resolution.resolve_schedules`). ``method`` (a method of the registry,
+    among them: `mprc.analysis.schedule_resolution.choose_schedules`). ``method`` (a method of the registry,
     `mprc.controllers.methods`): the parameters of each of its parts, the PI cascade's alone for none:
     ``bank`` the resonator bank (its schedules resolved only then, and theta = 0 at every speed for a method
     of ``phase`` zero: `method_schedules`), ``eso`` the disturbance observer (b0 = K_T / J of ``cfg``),

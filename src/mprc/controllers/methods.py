@@ -44,8 +44,8 @@ class Method:
     name : str - its name (``--controller``, ``--methods``, ``Scenario.method``)
     description : str - what it is, in a line (the help, `mprc compare`'s tables)
     parts : tuple of str - the compensations it runs beside the PI cascade (`PARTS`): its parameters from
-        the configuration (`mprc.controllers.from_config.controller_params`) and its state (`mprc compare`'s
-        state bytes) are those of its parts; none: the PI cascade alone
+        the configuration (`mprc.controllers.from_config.controller_params`) and its state (`state_bytes`)
+        are those of its parts; none: the PI cascade alone
     commands : tuple of str - the commands that offer it (`COMMANDS`)
     aliases : tuple of str - its other names
     phase : str - the bank's phase-shift angles: ``scheduled`` (the bank's schedules) or ``zero`` (theta = 0
@@ -104,6 +104,30 @@ class Method:
     def simulated(self) -> str:
         """The simulator's method for it: `runs_as`, else its own name."""
         return self.runs_as or self.name
+
+    def state_bytes(self, cfg, precision: str = "double") -> int:
+        """Its own controller state and tables on ``cfg`` in bytes (beyond the PI cascade's), from the
+        C sizes of the installed core of ``precision`` (`mprc.core_tables`), the sum over its `parts`:
+        the bank's resonators (two per current row: d and q) and their rows; the RC's tables and
+        structs; the ESO's struct and parameters; the feedforward table and its two ints."""
+        from mprc.config.bank import bank
+        from mprc.controllers.from_config import rc_defs
+        from mprc.core_tables import tables
+
+        t = tables(precision)
+        parts = {
+            "bank": lambda: sum(
+                (2 if d.loop == "current" else 1) * t.size("mprc_resonator") + t.size("mprc_resonator_def")
+                for d in bank(cfg)
+            ),
+            "rc": lambda: sum(
+                t.size("mprc_rc") + t.size("mprc_rc_def") + d.n_bins * t.real_size for d in rc_defs(cfg)
+            ),
+            # the struct holds MPRC_ESO_HARMONICS_MAX harmonics whatever is used
+            "eso": lambda: t.size("mprc_eso") + t.size("mprc_eso_params"),
+            "ff": lambda: len(cfg["ff.table_A"]) * t.real_size + 2 * 4,
+        }
+        return sum(parts[p]() for p in self.parts)
 
 
 #: every method, in the order of the tables

@@ -30,7 +30,7 @@ def resolve_schedules(
     """Every resonator's schedule, by name: the one ``schedules`` gives for its name, else its
     row's: ``paper``, ``auto`` (``auto(cfg)``, the automatic
     schedules by name, called once for all such rows: the analysis designs them, and
-    `mprc.analysis.schedule_resolution.resolve_schedules` passes its design here) or the table of that
+    `mprc.analysis.schedule_resolution.choose_schedules` passes its design here) or the table of that
     name in ``schedules``. ConfigError for an ``auto`` row that neither ``schedules`` nor ``auto`` gives."""
     defs, given = bank(cfg), schedules or {}
     p = cfg["motor.pole_pairs"]
@@ -46,7 +46,7 @@ def resolve_schedules(
             if auto is None:
                 raise ConfigError(
                     f"resonator[{i}].schedule = 'auto' is not resolved: expected its schedule given "
-                    f"(mprc.analysis.schedule_resolution.resolve_schedules designs it)"
+                    f"(mprc.analysis.schedule_resolution.choose_schedules designs it)"
                 )
             if designed is None:
                 designed = auto(cfg)

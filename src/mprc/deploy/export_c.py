@@ -191,11 +191,11 @@ def design_header(
         The header's lines on the design's analysis, instead of the envelope scan's (eso, rc).
     """
     from mprc.controllers.from_config import controller_params
-    from mprc.analysis.schedule_resolution import resolve_schedules
+    from mprc.analysis.schedule_resolution import choose_schedules
 
     name = _check_name(name)
     up = name.upper()
-    schedules = resolve_schedules(cfg, schedules)  # every row's, as the controller runs them
+    schedules = choose_schedules(cfg, schedules)  # every row's, as the controller runs them
     m = registered(method)
     sp = controller_params(cfg, schedules, m.name)
     sources = schedule_sources or {}
@@ -444,7 +444,7 @@ def envelope_scan(
     cfg : Config
     schedules : dict of str -> Schedule, optional
         The design's phases by name; a resonator without one has its row's
-        (`mprc.analysis.schedule_resolution.resolve_schedules`: what the controller runs).
+        (`mprc.analysis.schedule_resolution.choose_schedules`: what the controller runs).
     omega_range_rad_s, rotor_range_rad_s : (float, float), optional
         The envelope (e.g. a schedule file's `mprc.config.schedules.DesignRecord`); default
         ``GIMBAL_RANGE_RAD_S`` and ``ROTOR_RANGE_RAD_S``.
@@ -455,14 +455,14 @@ def envelope_scan(
         On `mprc.analysis.envelope.default_grid` over the envelope.
     """
     from mprc.analysis.envelope import default_grid, stability_scan
-    from mprc.analysis.schedule_resolution import resolve_schedules
+    from mprc.analysis.schedule_resolution import choose_schedules
     from mprc.config.schedules import GIMBAL_RANGE_RAD_S, ROTOR_RANGE_RAD_S
 
     grid = default_grid(
         omega_range_rad_s=omega_range_rad_s or GIMBAL_RANGE_RAD_S,
         rotor_range_rad_s=rotor_range_rad_s or ROTOR_RANGE_RAD_S,
     )
-    return stability_scan(cfg, resolve_schedules(cfg, schedules), *grid)
+    return stability_scan(cfg, choose_schedules(cfg, schedules), *grid)
 
 
 def checked_scan(
@@ -670,12 +670,12 @@ def _c_value(value) -> str:
 def testbench_header(cfg: Config, scenario, *, name: str = "mprc_design") -> str:
     """Plant, sensors, timing and initial state of a run, as ``<name>_testbench.h`` (test data)."""
     from mprc.sim.binding import PlantState
-    from mprc.analysis.schedule_resolution import resolve_schedules
+    from mprc.analysis.schedule_resolution import choose_schedules
     from mprc.controllers.steady_state import steady_state
     from mprc.sim.kernel import plant_params, sim_config
 
     name = _check_name(name)
-    c = sim_config(cfg, scenario, resolve_schedules(cfg), "double")
+    c = sim_config(cfg, scenario, choose_schedules(cfg), "double")
     omega0 = float(scenario.speed_ref([0.0])[0])
     ss = steady_state(cfg, omega0)
     x0 = PlantState(0.0, ss.i_q_A, ss.omega_rad_s, 0.0, 0.0)

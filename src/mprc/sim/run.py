@@ -25,7 +25,7 @@ def run_scenario(
 ) -> Result:
     """Simulate ``scenario`` on the servo of ``cfg``, as `mprc.simulate` does (its parameters), with
     ``schedules`` resolved by the caller: a row's ``auto`` schedule must be among them (the analysis
-    designs it, `mprc.analysis.schedule_resolution.resolve_schedules`); a row's ``paper`` or table one
+    designs it, `mprc.analysis.schedule_resolution.choose_schedules`); a row's ``paper`` or table one
     is resolved here (`mprc.controllers.schedule_choice.resolve_schedules`)."""
     scenario = scenario or Scenario()
     # every row's, once: the run and its metadata alike; on the controller's configuration (the

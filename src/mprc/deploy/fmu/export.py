@@ -67,7 +67,7 @@ def check_out_path(out) -> Path:
 
 def _builders(kind: str, schedules, scenario: Scenario):
     """Config -> the unit's ctypes struct as the simulator builds it, in the given precision;
-    ``schedules`` resolved (`mprc.analysis.schedule_resolution.resolve_schedules`)."""
+    ``schedules`` resolved (`mprc.analysis.schedule_resolution.choose_schedules`)."""
     from mprc.sim.kernel import c_servo_params, plant_params, sim_config
     from mprc.controllers.from_config import controller_params
 
@@ -132,7 +132,7 @@ def export_fmu(
     InputError
         A bad kind, FMI version, precision, name or output path, an unstable design, no compiler.
     """
-    from mprc.analysis.schedule_resolution import resolve_schedules
+    from mprc.analysis.schedule_resolution import choose_schedules
     from mprc.controllers.steady_state import steady_state
 
     if kind not in KINDS:
@@ -157,7 +157,7 @@ def export_fmu(
         current_compensation_on_s=compensation_on_s,
         speed_compensation_on_s=compensation_on_s,
     )
-    build = _builders(kind, schedules if kind == "plant" else resolve_schedules(cfg, schedules), scenario)
+    build = _builders(kind, schedules if kind == "plant" else choose_schedules(cfg, schedules), scenario)
     params, assignments = tunables(cfg, build)
     ss = steady_state(cfg, initial_speed_rad_s)
     initial = {"omega_rad_s": ss.omega_rad_s, "i_q_A": ss.i_q_A, "u_d_V": ss.u_d_V, "u_q_V": ss.u_q_V}

@@ -23,7 +23,7 @@ from mprc.config import Config
 from mprc.errors import InputError, optional_import
 from mprc.plotting import save_png, subplots
 from mprc.workers import background, workers_count
-from mprc.analysis.schedule_resolution import resolve_schedules
+from mprc.analysis.schedule_resolution import choose_schedules
 from mprc.sim.result import Result
 from mprc.units import RPM
 from mprc.sim.scenario import Profile, Scenario
@@ -281,30 +281,6 @@ def _db(after: float, before: float) -> float:
     return 20.0 * math.log10(after / before) if after > 0 and before > 0 else math.nan
 
 
-def _bytes(cfg: Config, method: str, precision: str = "double") -> int:
-    """The method's own controller state and tables in bytes (beyond the PI cascade's), from the C
-    sizes, the sum over its parts (`mprc.controllers.methods.Method.parts`): the bank's resonators (two per
-    current row: d and q) and their rows; the RC's tables and structs; the ESO's struct and parameters;
-    the feedforward table and its two ints."""
-    from mprc.sim.binding import core
-    from mprc.config.bank import bank
-    from mprc.controllers.from_config import rc_defs
-
-    size = {name: rows[None][1] for name, rows in core(precision).layout.items() if None in rows}
-    real = core(precision).lib.mprc_real_size()
-    parts = {
-        "bank": lambda: sum(
-            (2 if d.loop == "current" else 1) * size["mprc_resonator"] + size["mprc_resonator_def"]
-            for d in bank(cfg)
-        ),
-        "rc": lambda: sum(size["mprc_rc"] + size["mprc_rc_def"] + d.n_bins * real for d in rc_defs(cfg)),
-        # the struct holds MPRC_ESO_HARMONICS_MAX harmonics whatever is used
-        "eso": lambda: size["mprc_eso"] + size["mprc_eso_params"],
-        "ff": lambda: len(cfg["ff.table_A"]) * real + 2 * 4,
-    }
-    return sum(parts[p]() for p in registered(method).parts)
-
-
 @dataclass
 class Comparison:
     """The tables of `compare` (``rows``: one dict per method, its keys `mprc.studies.comparison.compare_table.COLUMNS`;
@@ -558,7 +534,7 @@ def compare(
 
         cfg = calibrate(cfg).config(cfg)  # the default calibration move, on this plant
     # the bank's schedules once for every run (an auto row is a design): the controller is always cfg's
-    schedules = resolve_schedules(cfg)
+    schedules = choose_schedules(cfg)
     runs: dict[tuple[str, str], Result] = {}
     windows: dict[tuple[str, str], tuple[float, float]] = {}
     settled: dict[tuple[str, str], bool | None] = {}
@@ -696,7 +672,7 @@ def compare(
         row["voltage_saturated"] = max(s["voltage"] for s in sat)
         row["current_saturated"] = max(s["current"] for s in sat)
         row["phase_margin_deg"], row["rc_worst_factor"] = _analysis(method_config(cfg, m), m)
-        row["state_bytes"] = _bytes(cfg, m)
+        row["state_bytes"] = registered(m).state_bytes(cfg)
         row["float_minus_double_cogging_dB"] = _db(
             amp(m, FLOAT_RUN, w_cogging), amp(m, "case2_10000", w_cogging)
         )

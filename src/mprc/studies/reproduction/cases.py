@@ -24,7 +24,7 @@ from mprc.harmonics import fit_harmonics
 from mprc.sim.result import Result
 from mprc.units import RPM
 from mprc.sim.scenario import Profile, Scenario
-from mprc.analysis.schedule_resolution import resolve_schedules
+from mprc.analysis.schedule_resolution import choose_schedules
 from mprc.sim.run import run_scenario
 
 __all__ = [
@@ -73,7 +73,7 @@ def _pair(
         "current": {"current_compensation_on_s": on_s},
         "both": {"current_compensation_on_s": on_s, "speed_compensation_on_s": on_s},
     }
-    schedules = resolve_schedules(controller or cfg, schedules)
+    schedules = choose_schedules(controller or cfg, schedules)
     pi = run_scenario(cfg, Scenario(**scenario), schedules, precision, controller=controller)
     mp = run_scenario(
         cfg, Scenario(**scenario, **on[mprc_loops]), schedules, precision, controller=controller

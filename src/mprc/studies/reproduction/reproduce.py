@@ -12,7 +12,7 @@ import numpy as np
 from mprc.studies.reproduction import figures
 from mprc.studies.reproduction.figures import PlottedFigure
 from mprc.analysis.envelope import default_grid, stability_scan
-from mprc.analysis.schedule_resolution import resolve_schedules
+from mprc.analysis.schedule_resolution import choose_schedules
 from mprc.analysis.pi_forms import pi_form_table
 from mprc.studies.reproduction.disturbance_calibration import (
     ROTOR_RPMS,
@@ -142,7 +142,7 @@ def paper_gains(cfg: Config) -> dict:
     )
 
     def ripple(c: Config) -> float:
-        r = run_scenario(c, scenario, resolve_schedules(c))
+        r = run_scenario(c, scenario, choose_schedules(c))
         return float(np.ptp(r["omega_rad_s"][r.t_s >= 2.0]))
 
     return {

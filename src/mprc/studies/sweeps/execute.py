@@ -13,7 +13,7 @@ from typing import Any
 from mprc.errors import InputError, optional_import
 from mprc.interrupts import active_interrupt_flag
 from mprc.controllers.schedule_choice import paper_schedules
-from mprc.analysis.schedule_resolution import resolve_schedules
+from mprc.analysis.schedule_resolution import choose_schedules
 from mprc.sim.result import Result
 from mprc.config.schedules import load_schedules
 from mprc.studies.sweeps.batch import Run, run_batch
@@ -97,7 +97,7 @@ def _schedules(spec: Spec, controller):
 
             _SCHEDULES[key] = auto_schedules(controller)
         else:
-            _SCHEDULES[key] = resolve_schedules(
+            _SCHEDULES[key] = choose_schedules(
                 controller, load_schedules(choice, controller) if choice else None
             )
     return _SCHEDULES[key]
