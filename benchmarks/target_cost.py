@@ -1,0 +1,133 @@
+"""The controller on Cortex-M targets under QEMU: exact instructions per tick, flash, RAM, stack, and
+bit-identity with the host build, against the goals for the Cortex-M4F.
+
+    python benchmarks/target_cost.py [--preset corrected]
+
+Each firmware folder is what ``mprc export-c --target T --out DIR`` writes (`mprc.deploy.export_c.export_c`,
+`mprc.deploy.target.write_firmware` and `copy_headers`, the preset's schedules as the command chooses
+them), checked as ``mprc target-check DIR`` checks it (`mprc.deploy.target_check.check`: built with
+arm-none-eabi-gcc at ``-O2 -ffp-contract=off``, so no fused multiply-add, run under qemu-system-arm on the
+target's MPS2 board, 20000 ticks of case 2's recorded inputs, compared bit for bit with the host's build).
+
+Runs: the preset's bank in float on the Cortex-M4F (the goals), the 12-resonator bank of
+``controller_cost.py`` in float on the Cortex-M4F (its mean tick has a goal; the envelope scan finds this
+bank unstable with the preset's schedules, so it is exported as ``--allow-unstable`` does: the count is of
+the instructions, not of the design), and the preset's bank on the Cortex-M7 and the Cortex-M33 in
+their default precisions (double and float; no goals). Needs arm-none-eabi-gcc, libnewlib-arm-none-eabi,
+qemu-system-arm and a host C compiler; takes about 15 s. Exit 1 when a goal is not met.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+from controller_cost import BANK_12
+
+from mprc.analysis.schedule_resolution import choose_schedules
+from mprc.config import preset
+from mprc.deploy.export_c import export_c
+from mprc.deploy.target import TARGETS, copy_headers, write_firmware
+from mprc.deploy.target_check import check
+
+ROOT = Path(__file__).resolve().parents[1]
+#: (what, the report's key, the bound, the run it applies to)
+GOALS = (
+    ("mean tick [instructions]", "instructions_per_tick_mean", 200, "preset"),
+    ("worst tick [instructions]", "instructions_worst_tick", 840, "preset"),
+    ("mean tick, 12 resonators [instructions]", "instructions_per_tick_mean", 350, "12"),
+    ("controller RAM [bytes]", "ram_bytes", 2048, "preset"),
+    ("flash [bytes]", "flash_bytes", 16384, "preset"),
+    ("stack [bytes]", "stack_bytes", 512, "preset"),
+)
+
+
+def firmware_report(cfg, target: str, work: Path, *, allow_unstable: bool = False) -> dict:
+    """Export ``cfg``'s firmware for ``target`` in its default precision into ``work`` and check it."""
+    schedules = choose_schedules(cfg)
+    export_c(cfg, work, schedules, origin="benchmarks/target_cost.py", allow_unstable=allow_unstable)
+    t = TARGETS[target]
+    write_firmware(
+        work,
+        cfg,
+        target=t.name,
+        precision=t.default_precision,
+        method="mprc",
+        name="mprc_design",
+        schedules=schedules,
+    )
+    copy_headers(work)
+    return check(work)
+
+
+def stamp() -> str:
+    commit = subprocess.run(
+        ["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True
+    ).stdout.strip()
+    return (
+        f"commit {commit or 'unknown'}, {datetime.datetime.now().astimezone():%Y-%m-%d %H:%M %Z}, "
+        f"machine {platform.node()} ({platform.processor() or platform.machine()}, {os.cpu_count()} CPUs)"
+    )
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--preset", default="corrected")
+    args = ap.parse_args(argv)
+    cfg = preset(args.preset)
+    n = len(cfg["resonator"])
+    runs = {
+        "preset": (f"{args.preset} ({n} resonators)", cfg, "cortex-m4f", False),
+        "12": ("12 resonators", cfg.replace({"resonator": BANK_12}), "cortex-m4f", True),
+        "m7": (f"{args.preset} ({n} resonators)", cfg, "cortex-m7", False),
+        "m33": (f"{args.preset} ({n} resonators)", cfg, "cortex-m33", False),
+    }
+    reports = {}
+    for key, (_, c, target, unstable) in runs.items():
+        with tempfile.TemporaryDirectory(prefix="mprc-target-cost-") as tmp:
+            reports[key] = firmware_report(c, target, Path(tmp), allow_unstable=unstable)
+    print(f"mprc on Cortex-M under QEMU ({stamp()})")
+    print(f"{reports['preset']['toolchain']}; {' '.join(reports['preset']['cflags'])}")
+    print()
+    print(
+        "| bank | target | real | mean tick | worst tick | current step | speed task | flash [B] | RAM [B] "
+        "| stack [B] | vs host |"
+    )
+    print("|---|---|---|---:|---:|---:|---:|---:|---:|---:|---|")
+    for key, (label, _, target, _) in runs.items():
+        r = reports[key]
+        diff = r["first_difference"]
+        same = (
+            "bit identical" if r["bit_identical"] else f"differs from tick {diff['tick']} ({diff['output']})"
+        )
+        print(
+            f"| {label} | {target} | {r['precision']} | {r['instructions_per_tick_mean']:.1f} "
+            f"| {r['instructions_worst_tick']} | {r['instructions_current_step']} | {r['instructions_speed_task']} "
+            f"| {r['flash_bytes']} | {r['ram_bytes']} | {r['stack_bytes']} | {same} |"
+        )
+    print()
+    print(f"Goals: Cortex-M4F, float, no FMA, the {args.preset} bank unless it says")
+    print()
+    print("| goal | measured | bound | result |")
+    print("|---|---:|---:|---|")
+    ok = True
+    for what, field, bound, run in GOALS:
+        value = reports[run][field]
+        met = value <= bound
+        ok &= met
+        shown = f"{value:.1f}" if isinstance(value, float) else str(value)
+        print(f"| {what} | {shown} | <= {bound} | {'pass' if met else 'FAIL'} |")
+    same = reports["preset"]["bit_identical"]
+    ok &= same
+    print(f"| bit-identical to the host's float build | {same} | True | {'pass' if same else 'FAIL'} |")
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
