@@ -17,7 +17,7 @@
 Under pytest-xdist the workers share each of them through a file lock (``shared_dir``).
 
 The markers (pyproject.toml, tests/README.md) are set here at collection: ``fast`` on the tests of
-`FAST_FILES` that need no system tool; ``compiler``, ``valgrind``, ``clang``, ``browser`` and
+`FAST_FILES` that need no system tool; ``compiler``, ``valgrind``, ``clang``, ``browser``, ``arm`` and
 ``dask`` on every test whose code, fixtures or module helpers reach what needs the tool
 (`TOOL_MARKERS`), so that the marks follow the code.
 """
@@ -167,13 +167,14 @@ FAST_FILES = (
 
 #: marker -> what a test's code reaches when it needs the tool: a call of tests/systools.py's
 #: `need` or `compiler`, the fixtures that call them (``core_build``, ``chromium``), a C compiler
-#: found on PATH, mprc.deploy.cost's compiled tick driver, Dask's ``distributed``
+#: found on PATH, mprc.deploy.cost's compiled tick driver, Dask's ``distributed``, the arm toolchain and QEMU
 TOOL_MARKERS = {
     "compiler": re.compile(r"\bcompiler\(|\bcore_build\b|which\(\"cc\"\)|\bcompile_inputs\("),
     "valgrind": re.compile(r"need\(\"valgrind\""),
     "clang": re.compile(r"compiler\(\"clang\"\)|need\(\"clang\""),
     "browser": re.compile(r"need\(\"chromium\""),
     "dask": re.compile(r"\bdistributed\b"),
+    "arm": re.compile(r"need\(\"(arm-none-eabi-gcc|qemu-system-arm)\""),
 }
 
 

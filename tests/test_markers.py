@@ -24,6 +24,7 @@ FILES = (
     "test_cost.py",
     "test_twin.py",
     "test_systools.py",
+    "test_target.py",
 )
 
 
@@ -76,9 +77,15 @@ def test_each_tool_marker_is_on_the_tests_that_reach_the_tool_and_never_beside_f
     # mprc.deploy.cost's compiled tick-driver inputs; the tests that compile nothing stay unmarked
     assert all("compiler" in m for m in of("test_cost.py", "test_the_drivers_input_tables"))
     assert of("test_cost.py", "test_bad_arguments") and not any(of("test_cost.py", "test_bad_arguments"))
+    # the arm toolchain and QEMU through a module fixture (test_target's firmware, which also compiles
+    # the host build); the tests without the fixture stay unmarked
+    assert of("test_target.py", "test_m4f") and all(
+        {"arm", "compiler"} <= m for m in of("test_target.py", "test_m4f")
+    )
+    assert of("test_target.py", "test_bad_target") == [set()]
     # the fast tier: every twin and systools test, and no test beside a tool marker or slow
     assert all(m == {"fast"} for m in of("test_twin.py") + of("test_systools.py"))
-    tools = {"compiler", "valgrind", "clang", "browser", "dask", "slow"}
+    tools = {"compiler", "valgrind", "clang", "browser", "dask", "arm", "slow"}
     assert not [node for node, m in marks.items() if "fast" in m and m & tools]
 
 
