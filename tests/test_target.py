@@ -3,6 +3,8 @@ arm-none-eabi-gcc, runs to its end under qemu-system-arm, and its counts, sizes 
 host build are reported (needs the arm toolchain, QEMU and a host C compiler)."""
 
 import json
+import sys
+from pathlib import Path
 
 import pytest
 
@@ -11,13 +13,25 @@ from mprc.deploy.target import OUTPUT, REPLAY
 from systools import compiler, need
 
 
-@pytest.fixture(scope="module")
-def firmware(tmp_path_factory):
+@pytest.fixture(scope="module", params=["paper bank", "12 resonators"])
+def firmware(request, tmp_path_factory):
+    """The M4F firmware of the corrected preset's bank, and of benchmarks/controller_cost.py's
+    12-resonator bank (unstable in the envelope with these schedules: exported as --allow-unstable)."""
     need("arm-none-eabi-gcc", "gcc-arm-none-eabi", "libnewlib-arm-none-eabi")
     need("qemu-system-arm", "qemu-system-arm")
     compiler("cc")
-    out = tmp_path_factory.mktemp("fw") / "m4f"
-    assert main(["export-c", "--preset", "corrected", "--target", "cortex-m4f", "--out", str(out)]) == 0
+    work = tmp_path_factory.mktemp("fw")
+    design = ["--preset", "corrected"]
+    if request.param == "12 resonators":
+        from mprc.config import preset, save_config
+
+        sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+        from controller_cost import BANK_12
+
+        save_config(preset("corrected").replace({"resonator": BANK_12}), work / "bank12.toml")
+        design = ["--config", str(work / "bank12.toml"), "--allow-unstable"]
+    out = work / "m4f"
+    assert main(["export-c", *design, "--target", "cortex-m4f", "--out", str(out)]) == 0
     return out
 
 
