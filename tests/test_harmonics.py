@@ -322,32 +322,21 @@ OTHER_MOTOR = (
 )
 
 
+def _simulate_other_motor(tmp_path, out, *options):
+    """`mprc simulate` of OTHER_MOTOR (written to tmp_path/m.toml) at 10000 rpm for 0.6 s into ``out``."""
+    (tmp_path / "m.toml").write_text(OTHER_MOTOR)
+    args = ["--config", str(tmp_path / "m.toml"), "--rotor-rpm", "10000", "--duration", "0.6"]
+    assert main(["simulate", *args, *options, "--out", str(out)]) == 0
+
+
 @pytest.mark.parametrize("fmt", ["npz", "parquet"])
 def test_analyze_fits_the_orders_of_the_run_in_the_file_s_metadata(tmp_path, capsys, no_figure, fmt):
     """An .npz or .parquet time series carries its run's configuration: without --preset, --config or
     --set, analyze fits that configuration's orders (24, 48, 72, ... rad/s here, as the summary), not the
     default preset's (60, 120, ...), and says so; an explicit configuration wins. The 1 rad/s of the load
-    row is left out of both with the same note. (Before, analyze fitted the default preset's orders.)"""
-    (tmp_path / "m.toml").write_text(OTHER_MOTOR)
+    row is left out of both with the same note."""
     out = tmp_path / "run"
-    assert (
-        main(
-            [
-                "simulate",
-                "--config",
-                str(tmp_path / "m.toml"),
-                "--rotor-rpm",
-                "10000",
-                "--duration",
-                "0.6",
-                "--format",
-                fmt,
-                "--out",
-                str(out),
-            ]
-        )
-        == 0
-    )
+    _simulate_other_motor(tmp_path, out, "--format", fmt)
     summary = json.loads((out / "summary.json").read_text())
     simulate_note = capsys.readouterr().err
     assert simulate_note == left_out_note([1.0], 0.3, "the summary", "steady window") + "\n"
@@ -370,23 +359,7 @@ def test_analyze_fits_the_orders_of_the_run_in_the_file_s_metadata(tmp_path, cap
 
 def test_analyze_of_a_csv_file_fits_the_default_preset_s_orders_and_says_so(tmp_path, capsys, no_figure):
     """A CSV file has no metadata: the default preset's orders are fitted and named as such."""
-    (tmp_path / "m.toml").write_text(OTHER_MOTOR)
-    assert (
-        main(
-            [
-                "simulate",
-                "--config",
-                str(tmp_path / "m.toml"),
-                "--rotor-rpm",
-                "10000",
-                "--duration",
-                "0.6",
-                "--out",
-                str(tmp_path),
-            ]
-        )
-        == 0
-    )
+    _simulate_other_motor(tmp_path, tmp_path)
     capsys.readouterr()
     assert main(["analyze", str(tmp_path / "timeseries.csv"), "--column", "omega_rad_s"]) == 0
     out = capsys.readouterr().out

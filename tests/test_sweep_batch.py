@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -10,7 +11,11 @@ import pytest
 import mprc
 from mprc.sim.kernel import run_kernel
 from mprc.sim.recording import Recorder
+from mprc.sim.verdict import Windows
 from mprc.studies.sweeps.batch import Run, run_batch
+
+#: every statistic of a verdict window
+WINDOW_FIELDS = [f.name for f in dataclasses.fields(Windows)]
 
 RPM = mprc.RPM
 
@@ -59,15 +64,7 @@ def test_batch_runs_are_run_kernel_s_bit_for_bit():
         k, signals = _reference(run)
         for name, a in signals.items():
             np.testing.assert_array_equal(got[name], a)
-        for field in (
-            "t_start_s",
-            "t_end_s",
-            "error_min_rad_s",
-            "error_max_rad_s",
-            "voltage_limited",
-            "current_limited",
-            "inputs_span",
-        ):
+        for field in WINDOW_FIELDS:
             np.testing.assert_array_equal(
                 getattr(got.windows, field), getattr(k.windows, field), err_msg=field
             )

@@ -1,5 +1,6 @@
 """The verdict of a run: settled, limit cycle, diverging, diverged; from the run, whatever is recorded."""
 
+import dataclasses
 import json
 
 import numpy as np
@@ -243,15 +244,7 @@ def test_the_windows_are_the_statistics_of_the_recorded_ticks_whatever_the_windo
     monkeypatch.setattr(kernel, "WINDOWS_PER_CALL", 1)
     one = kernel.run_kernel(cfg, sc)
     np.testing.assert_array_equal(one.data, run.data)
-    for field in (
-        "t_start_s",
-        "t_end_s",
-        "error_min_rad_s",
-        "error_max_rad_s",
-        "voltage_limited",
-        "current_limited",
-        "inputs_span",
-    ):
+    for field in (f.name for f in dataclasses.fields(Windows)):
         np.testing.assert_array_equal(getattr(one.windows, field), getattr(w, field), err_msg=field)
 
 
