@@ -212,13 +212,18 @@ def test_a_held_phasor_decays_with_hold_decay_s_in_either_loop(loop):
     cfg = preset("corrected").replace({"resonator": [row], "mprc.hold_decay_s": 5.0})
     servo = Servo(controller_params(cfg))
     servo.enable(True, True)
-    servo.speed_step(0.5, 0.5)  # tuned at full weight
+
+    def speed_period(omega_rad_s):  # the speed step and its period's current steps, which retune the row
+        servo.speed_step(omega_rad_s, omega_rad_s)
+        for _ in range(20):
+            servo.current_step(0.0, 0.0, 0.0)
+
+    speed_period(0.5)  # tuned at full weight
+    speed_period(0.01)  # tuned below the band: held
     entry = servo.entries[0]
     entry.r[0].x, entry.r[0].y = 1.0, 0.0
     for _ in range(1000):  # 1 s below the band, zero error
-        servo.speed_step(0.01, 0.01)
-        for _ in range(20 if loop == "current" else 0):
-            servo.current_step(0.0, 0.0, 0.0)
+        speed_period(0.01)
     assert np.hypot(entry.r[0].x, entry.r[0].y) == pytest.approx(np.exp(-1.0 / 5.0), rel=1e-6)
 
 

@@ -142,6 +142,52 @@ def test_c_servo_equals_python_twin_in_double(seed):
     assert np.ptp(c_out) > 0.1  # the sequence did exercise the controller
 
 
+@pytest.mark.parametrize("divider", [1, 2, 3, 7])
+def test_the_spread_retune_equals_the_twin_for_any_divider_and_call_pattern(divider):
+    """The retune spread over the current steps (mprc/servo.h) for speed periods of 1 to 7 current
+    periods, 1 to 10 rows (several rows a step when rows > M - 1), and after each speed step a random
+    number of current steps, fewer than M (the next speed step finishes the retune) or more."""
+    rng = np.random.default_rng(100 + divider)
+    params = random_params(rng)
+    params = dataclasses.replace(params, ts_speed_s=divider * params.ts_current_s)
+    u = inputs(rng, 150)
+    steps = rng.integers(0, divider + 3, 150)
+    outs = []
+    for servo in (CServo(params), Servo(params)):
+        servo.preload(0.1, -0.2, 1.0)
+        out = []
+        for k, (r, n) in enumerate(zip(u, steps)):
+            servo.enable(k >= 10, k >= 20)
+            servo.set_rotor_speed(r[0])
+            out.append(servo.speed_step(r[1], r[2]))
+            for j in range(n):
+                out.extend(servo.current_step(out[-1] if j == 0 else 0.5, r[3 + j % 3] * 0.1, r[4 + j % 3]))
+        outs.append(np.array(out))
+    assert np.all(np.isfinite(outs[0])) and np.ptp(outs[0]) > 0.1
+    np.testing.assert_allclose(outs[0], outs[1], rtol=1e-12, atol=1e-12)
+
+
+def test_a_row_takes_its_new_tune_two_ticks_after_the_speed_step_plus_its_place():
+    """Paper bank (4 rows), M = 20: row r is retuned in the current step r + 1 ticks after the speed
+    step's own (whose current step retunes none), so its coefficients change in that step and no other."""
+    servo = Servo(controller_params(preset("paper")))
+    servo.enable(True, True)
+    servo.set_rotor_speed(1000.0)
+    servo.speed_step(1.0, 1.0)
+    for _ in range(20):
+        servo.current_step(0.0, 0.0, 0.0)
+    servo.set_rotor_speed(1001.0)
+    servo.speed_step(1.5, 1.5)  # new speeds: new rotations for every row
+    changed_at = {}
+    for j in range(1, 21):
+        before = [(e.r[0].rot.cm1, e.r[0].rot.sn) for e in servo.entries]
+        servo.current_step(0.0, 0.0, 0.0)
+        for i, e in enumerate(servo.entries):
+            if (e.r[0].rot.cm1, e.r[0].rot.sn) != before[i]:
+                changed_at.setdefault(i, []).append(j)
+    assert changed_at == {i: [i + 2] for i in range(len(servo.entries))}
+
+
 def test_non_finite_inputs_raise_fault_and_keep_states_finite():
     params = random_params(np.random.default_rng(3))
     for servo in (CServo(params), Servo(params)):

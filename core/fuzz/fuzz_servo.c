@@ -463,7 +463,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             st = mprc_servo_init(&servo, &p2);
             CHECK((st == MPRC_OK) == (params_valid(&p2) != 0));
             if (st != MPRC_OK) return 0;
-            par = p2;
+            par = p2; /* the servo reads its parameters in place: from par, which outlives p2 */
+            CHECK(mprc_servo_init(&servo, &par) == MPRC_OK);
             iq_ref = MPRC_R(0.0);
             break;
         }

@@ -319,6 +319,15 @@ static void test_servo_faults(void)
     CHECK(sqrt((double)(u[0] * u[0] + u[1] * u[1])) <= 16.0 * (1 + 1e-6), "voltage limit");
 }
 
+/* A speed period: the speed step and the current steps of its period (which retune the bank, mprc/servo.h). */
+static void speed_tick(mprc_servo *s, mprc_real omega_ref_rad_s, mprc_real omega_rad_s)
+{
+    mprc_real u[2];
+    const mprc_real iq = mprc_servo_speed_step(s, omega_ref_rad_s, omega_rad_s);
+    const int m = (int)(s->par->ts_speed_s / s->par->ts_current_s + MPRC_R(0.5));
+    for (int k = 0; k < m; ++k) mprc_servo_current_step(s, iq, MPRC_R(0.0), iq, u);
+}
+
 /* The 6p omega speed resonator's low-speed handover: below fade_low its phasor is held (no
  * input), turns with the signed angle and decays by exp(-Ts/tau) per sample; its output is
  * never weighted, so nothing is dumped when the speed enters the band. */
@@ -335,14 +344,16 @@ static void test_speed_handover(void)
     par.resonator[0].schedule.theta_rad[0] = MPRC_R(-1.5707963267948966);
     CHECK(mprc_servo_init(&s, &par) == MPRC_OK, "handover parameters");
     mprc_servo_enable(&s, false, true);
-    (void)mprc_servo_speed_step(&s, MPRC_R(0.5), MPRC_R(0.5)); /* tune at full weight */
+    speed_tick(&s, MPRC_R(0.5), MPRC_R(0.5)); /* tuned at full weight */
     s.speed[0].x = MPRC_R(1.0);
     s.speed[0].y = MPRC_R(0.0);
-    (void)mprc_servo_speed_step(&s, MPRC_R(0.09), MPRC_R(0.09)); /* in the band: e = 0 */
+    speed_tick(&s, MPRC_R(0.09), MPRC_R(0.09)); /* in the band: e = 0 */
     CHECK(s.speed[0].fade == MPRC_R(1.0), "output weight 1 in the band");
     mag0 = hypot((double)s.speed[0].x, (double)s.speed[0].y);
     CHECK(fabs(mag0 - 1.0) < 1e-6, "the band does not shrink the phasor");
-    for (k = 0; k < 500; ++k) (void)mprc_servo_speed_step(&s, MPRC_R(0.05), MPRC_R(-0.01)); /* held */
+    speed_tick(&s, MPRC_R(0.05), MPRC_R(-0.01)); /* below the band: held from the next step */
+    mag0 = hypot((double)s.speed[0].x, (double)s.speed[0].y);
+    for (k = 0; k < 500; ++k) speed_tick(&s, MPRC_R(0.05), MPRC_R(-0.01)); /* held */
     mag1 = hypot((double)s.speed[0].x, (double)s.speed[0].y);
     CHECK(s.speed[0].gc == MPRC_R(0.0) && s.speed[0].gs == MPRC_R(0.0), "held: no input");
     CHECK(fabs(mag1 / mag0 - exp(-1.0)) < 1e-4, "held: decays with tau (500 samples of 1 ms, tau 0.5 s)");

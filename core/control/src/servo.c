@@ -124,7 +124,7 @@ mprc_status mprc_servo_init(mprc_servo *s, const mprc_servo_params *p)
     (void)mprc_pi_init(&s->pi_q, p->kp_current_V_per_A, p->ki_current_V_per_As, p->ts_current_s,
                        p->current_form);
     (void)mprc_pi_init(&s->pi_speed, p->kp_speed_As_per_rad, p->ki_speed_A_per_rad, p->ts_speed_s, p->speed_form);
-    s->par = *p;
+    s->par = p;
     /* the groups: loop x (gimbal, external); each row at an integer multiple m of its source
      * speed (electrical: order p), the group's base the gcd of its rows' multiples */
     {
@@ -146,6 +146,14 @@ mprc_status mprc_servo_init(mprc_servo *s, const mprc_servo_params *p)
             s->group[g].hold_rm1 = mprc_expm1(-s->group[g].ts_s / p->hold_decay_s);
         }
         for (i = 0; i < p->n_resonators; ++i) s->row[i].power = mult[i] / base[s->row[i].group];
+    }
+    { /* rows a current step retunes: ceil(rows / (M - 1)), M = ts_speed / ts_current rounded: every
+       * current step of the speed period but the speed step's own (M = 1: all rows in that one) */
+        const mprc_real m = p->ts_speed_s / p->ts_current_s + MPRC_R(0.5);
+        const int steps = m < MPRC_R(2.0) ? 1 : (m > (mprc_real)(MPRC_RES_MAX + 1) ? MPRC_RES_MAX : (int)m - 1);
+        s->retune_per_step = (p->n_resonators + steps - 1) / steps;
+        s->retune_start = m < MPRC_R(2.0) ? 0 : -s->retune_per_step;
+        s->n_rows = p->n_resonators;
     }
     for (i = 0; i < p->n_resonators; ++i) { /* the phases' cos and sin at the schedule points */
         int j;
@@ -178,16 +186,14 @@ static mprc_real row_fade(const mprc_resonator_def *d, mprc_real omega_abs_rad_s
     return clamp01((omega_abs_rad_s - d->fade_low_rad_s) / (d->fade_high_rad_s - d->fade_low_rad_s));
 }
 
-/* Retune every resonator to the measured gimbal speed omega [rad/s] (signed) and the external
- * speed. Per group one sin/cos: the base rotation e^{j b omega Ts} for the signed speed (its
- * mirror, sn -> -sn, for |omega|: sin is odd and cos even, and powers keep the mirror); per row
- * its power; the phase's cos/sin only when the schedule gives another phase. */
-static void tune(mprc_servo *s, mprc_real omega_rad_s)
+/* The speed step's part of the retune: each angle source's rotation for the measured gimbal speed
+ * omega [rad/s] (signed) and the external speed |Omega|, kept with those speeds for the rows' retune
+ * (tune_row), which the current steps that follow make (mprc_servo.retune_next). Per group one sin/cos:
+ * the base rotation e^{j b omega Ts} for the signed speed (its mirror, sn -> -sn, for |omega|: sin is
+ * odd and cos even, and powers keep the mirror). */
+static void tune_groups(mprc_servo *s, mprc_real omega_rad_s)
 {
-    const mprc_servo_params *p = &s->par;
-    const mprc_real omega_abs_rad_s = mprc_fabs(omega_rad_s);
-    mprc_rotation base[4];
-    int i, g;
+    int g;
     for (g = 0; g < 4; ++g) { /* a new speed: a new base rotation (the rotor's seldom changes) */
         mprc_servo_group *gr = &s->group[g];
         const mprc_real speed = (g & 1) ? s->rotor_speed_rad_s : omega_rad_s;
@@ -195,82 +201,107 @@ static void tune(mprc_servo *s, mprc_real omega_rad_s)
             gr->speed_rad_s = speed;
             gr->rot = mprc_rotation_of(gr->base * speed * gr->ts_s);
         }
-        base[g] = gr->rot;
     }
-    for (i = 0; i < p->n_resonators; ++i) {
-        const mprc_resonator_def *d = &p->resonator[i];
-        mprc_servo_row *sr = &s->row[i];
-        const mprc_servo_group *gr = &s->group[sr->group];
-        const bool current = d->loop == MPRC_LOOP_CURRENT;
-        const bool external = (sr->group & 1) != 0;
-        const mprc_real w_rad_s = sr->multiple * (external ? s->rotor_speed_rad_s : omega_abs_rad_s);
-        const bool loop_on = current ? s->current_on : s->speed_on;
-        const bool on = loop_on && w_rad_s * gr->ts_s < MPRC_PI_R; /* else off: above Nyquist */
-        const mprc_real fade = d->low_speed == MPRC_LOW_SPEED_NONE ? MPRC_R(1.0) : row_fade(d, omega_abs_rad_s);
-        int near;
-        const mprc_real th = mprc_schedule_eval_near_inline(&d->schedule, w_rad_s, &near);
-        /* signed rotation (the source's sign: omega for gimbal angles, |Omega| external) */
-        mprc_rotation rot = mprc_rotation_power_inline(base[sr->group], sr->power);
-        mprc_resonator c; /* the row's coefficients, those of each of its axes (below) */
-        if (th != sr->theta_rad) { /* a new phase (NaN after reset: always) */
-            /* e^{j th} = e^{j th_near} e^{j (th - th_near)}: the point's cos/sin (init), turned by the
-             * rest, |th - th_near| <= half the segment's change (exactly the point's at a point) */
-            const mprc_real c0 = s->cos_point[i][near], s0 = s->sin_point[i][near];
-            const mprc_real rest = th - d->schedule.theta_rad[near];
-            sr->theta_rad = th;
-            if (rest == MPRC_R(0.0)) {
-                sr->cos_theta = c0;
-                sr->sin_theta = s0;
-            } else {
-                const mprc_rotation t = mprc_rotation_of_series(rest);
-                sr->cos_theta = c0 + (t.cm1 * c0 - t.sn * s0);
-                sr->sin_theta = s0 + (t.sn * c0 + t.cm1 * s0);
-            }
-        }
-        if (d->low_speed == MPRC_LOW_SPEED_HOLD) {
-            /* the handover. z is the phasor of the cancelling output in the angle: it turns by
-             * the signed angle, phi = w0 Ts sign(omega). Re z is unchanged by the sign convention:
-             * for omega < 0 the phase enters conjugated (e^{-j th}), which gives sample for sample
-             * the real part of the |omega| form, z mirrored (y -> -y).
-             *   f > 0:  z[n] = e^{j phi} z[n-1] + Ts eps f e^{+-j th} e[n],  u[n] = Re z[n]
-             *           (the input fades, the output never: no cancelling output is dumped)
-             *   f = 0:  z[n] = (1 + rm1) e^{j phi} z[n-1],  u[n] = Re z[n]   (held in angle)
-             *           continuous form dz/dt = (j w0 sign(omega) - 1/tau) z, exact: 1 + rm1 =
-             *           exp(-Ts/tau); (1 + rm1) e^{j phi} - 1 = cm1 + rm1 (1 + cm1) + j sn (1 + rm1). */
-            const mprc_real sn_th = (!external && omega_rad_s < MPRC_R(0.0)) ? -sr->sin_theta : sr->sin_theta;
-            if (!on) {
-                mprc_resonator_tune_cs_inline(&c, rot, sr->cos_theta, sr->sin_theta, d->gain, gr->ts_s, MPRC_R(0.0));
-            } else {
-                if (fade == MPRC_R(0.0)) {
-                    rot.cm1 = rot.cm1 + gr->hold_rm1 * (MPRC_R(1.0) + rot.cm1);
-                    rot.sn = rot.sn * (MPRC_R(1.0) + gr->hold_rm1);
-                }
-                mprc_resonator_tune_cs_inline(&c, rot, sr->cos_theta, sn_th, d->gain * fade, gr->ts_s, MPRC_R(1.0));
-            }
+    s->retune_omega_rad_s = omega_rad_s;
+    s->retune_rotor_rad_s = s->rotor_speed_rad_s;
+    s->retune_next = s->retune_start; /* negative: the speed step's own tick retunes no row */
+}
+
+/* Retune row i to the speeds of the last tune_groups: its rotation a power of its group's, the phase's
+ * cos/sin only when the schedule gives another phase. */
+static void tune_row(mprc_servo *s, int i)
+{
+    const mprc_real omega_rad_s = s->retune_omega_rad_s;
+    const mprc_real omega_abs_rad_s = mprc_fabs(omega_rad_s);
+    const mprc_resonator_def *d = &s->par->resonator[i];
+    mprc_servo_row *sr = &s->row[i];
+    const mprc_servo_group *gr = &s->group[sr->group];
+    const bool current = d->loop == MPRC_LOOP_CURRENT;
+    const bool external = (sr->group & 1) != 0;
+    const mprc_real w_rad_s = sr->multiple * (external ? s->retune_rotor_rad_s : omega_abs_rad_s);
+    const bool loop_on = current ? s->current_on : s->speed_on;
+    const bool on = loop_on && w_rad_s * gr->ts_s < MPRC_PI_R; /* else off: above Nyquist */
+    const mprc_real fade = d->low_speed == MPRC_LOW_SPEED_NONE ? MPRC_R(1.0) : row_fade(d, omega_abs_rad_s);
+    int near;
+    const mprc_real th = mprc_schedule_eval_near_inline(&d->schedule, w_rad_s, &near);
+    /* signed rotation (the source's sign: omega for gimbal angles, |Omega| external) */
+    mprc_rotation rot = mprc_rotation_power_inline(gr->rot, sr->power);
+    mprc_resonator c; /* the row's coefficients, those of each of its axes (below) */
+    if (th != sr->theta_rad) { /* a new phase (NaN after reset: always) */
+        /* e^{j th} = e^{j th_near} e^{j (th - th_near)}: the point's cos/sin (init), turned by the
+         * rest, |th - th_near| <= half the segment's change (exactly the point's at a point) */
+        const mprc_real c0 = s->cos_point[i][near], s0 = s->sin_point[i][near];
+        const mprc_real rest = th - d->schedule.theta_rad[near];
+        sr->theta_rad = th;
+        if (rest == MPRC_R(0.0)) {
+            sr->cos_theta = c0;
+            sr->sin_theta = s0;
         } else {
-            /* z[n] = e^{j w0 Ts} z[n-1] + Ts eps f e^{j th} e[n],  u[n] = f Re z[n]  (f = 1: NONE) */
-            if (!external && omega_rad_s < MPRC_R(0.0)) rot.sn = -rot.sn; /* |omega| */
-            mprc_resonator_tune_cs_inline(&c, rot, sr->cos_theta, sr->sin_theta, d->gain, gr->ts_s,
-                                          on ? fade : MPRC_R(0.0));
+            const mprc_rotation t = mprc_rotation_of_series(rest);
+            sr->cos_theta = c0 + (t.cm1 * c0 - t.sn * s0);
+            sr->sin_theta = s0 + (t.sn * c0 + t.cm1 * s0);
         }
-        /* a resonator faded out to zero (or off) forgets its state, so it restarts without a bump;
-         * a held one keeps its output weight 1 and with it its state; an absent axis is silent */
-        if (current) {
-            lane_set(&s->current[sr->slot], 0, &c, (d->axes & MPRC_AXIS_D) != 0u);
-            lane_set(&s->current[sr->slot], 1, &c, (d->axes & MPRC_AXIS_Q) != 0u);
+    }
+    if (d->low_speed == MPRC_LOW_SPEED_HOLD) {
+        /* the handover. z is the phasor of the cancelling output in the angle: it turns by
+         * the signed angle, phi = w0 Ts sign(omega). Re z is unchanged by the sign convention:
+         * for omega < 0 the phase enters conjugated (e^{-j th}), which gives sample for sample
+         * the real part of the |omega| form, z mirrored (y -> -y).
+         *   f > 0:  z[n] = e^{j phi} z[n-1] + Ts eps f e^{+-j th} e[n],  u[n] = Re z[n]
+         *           (the input fades, the output never: no cancelling output is dumped)
+         *   f = 0:  z[n] = (1 + rm1) e^{j phi} z[n-1],  u[n] = Re z[n]   (held in angle)
+         *           continuous form dz/dt = (j w0 sign(omega) - 1/tau) z, exact: 1 + rm1 =
+         *           exp(-Ts/tau); (1 + rm1) e^{j phi} - 1 = cm1 + rm1 (1 + cm1) + j sn (1 + rm1). */
+        const mprc_real sn_th = (!external && omega_rad_s < MPRC_R(0.0)) ? -sr->sin_theta : sr->sin_theta;
+        if (!on) {
+            mprc_resonator_tune_cs_inline(&c, rot, sr->cos_theta, sr->sin_theta, d->gain, gr->ts_s, MPRC_R(0.0));
         } else {
-            mprc_resonator *r = &s->speed[sr->slot];
-            r->rot = c.rot;
-            r->gc = c.gc;
-            r->gs = c.gs;
-            r->fade = c.fade;
-            if (r->fade == MPRC_R(0.0)) mprc_resonator_reset(r);
+            if (fade == MPRC_R(0.0)) {
+                rot.cm1 = rot.cm1 + gr->hold_rm1 * (MPRC_R(1.0) + rot.cm1);
+                rot.sn = rot.sn * (MPRC_R(1.0) + gr->hold_rm1);
+            }
+            mprc_resonator_tune_cs_inline(&c, rot, sr->cos_theta, sn_th, d->gain * fade, gr->ts_s, MPRC_R(1.0));
         }
+    } else {
+        /* z[n] = e^{j w0 Ts} z[n-1] + Ts eps f e^{j th} e[n],  u[n] = f Re z[n]  (f = 1: NONE) */
+        if (!external && omega_rad_s < MPRC_R(0.0)) rot.sn = -rot.sn; /* |omega| */
+        mprc_resonator_tune_cs_inline(&c, rot, sr->cos_theta, sr->sin_theta, d->gain, gr->ts_s,
+                                      on ? fade : MPRC_R(0.0));
+    }
+    /* a resonator faded out to zero (or off) forgets its state, so it restarts without a bump;
+     * a held one keeps its output weight 1 and with it its state; an absent axis is silent */
+    if (current) {
+        lane_set(&s->current[sr->slot], 0, &c, (d->axes & MPRC_AXIS_D) != 0u);
+        lane_set(&s->current[sr->slot], 1, &c, (d->axes & MPRC_AXIS_Q) != 0u);
+    } else {
+        mprc_resonator *r = &s->speed[sr->slot];
+        r->rot = c.rot;
+        r->gc = c.gc;
+        r->gs = c.gs;
+        r->fade = c.fade;
+        if (r->fade == MPRC_R(0.0)) mprc_resonator_reset(r);
     }
 }
 
+/* Out of line where the compiler allows saying so: the current step calls it last, as a jump, and keeps
+ * no register for it (inlined, its loop made every current step save and restore registers: 17 of the
+ * x86-64 tick's 206 instructions, benchmarks/controller_cost.py). */
+#if defined(__GNUC__)
+#define MPRC_OUT_OF_LINE __attribute__((noinline))
+#else
+#define MPRC_OUT_OF_LINE
+#endif
+
+/* n steps of the pending retune, in bank order: a row each, none while retune_next is negative (the
+ * speed step's own tick). */
+MPRC_OUT_OF_LINE static void tune_rows(mprc_servo *s, int n)
+{
+    for (; n > 0 && s->retune_next < s->n_rows; --n, ++s->retune_next)
+        if (s->retune_next >= 0) tune_row(s, s->retune_next);
+}
+
 /* Switched off at once: state and gains to zero, so that it stays silent until it is switched
- * on again and the next speed step retunes it. */
+ * on again and retuned (after the next speed step). */
 static void silence(mprc_resonator *r)
 {
     mprc_resonator_reset(r);
@@ -294,7 +325,7 @@ void mprc_servo_reset(mprc_servo *s)
     mprc_eso_reset(&s->eso);
     s->eso_engage = false;
     s->eso_bump_A = MPRC_R(0.0);
-    for (i = 0; i < s->par.n_rc; ++i) mprc_rc_reset(&s->rc[i], s->rc_table[i]);
+    for (i = 0; i < s->par->n_rc; ++i) mprc_rc_reset(&s->rc[i], s->rc_table[i]);
     s->rc_primed = false;
     s->gimbal_angle_rad = s->rotor_angle_rad = s->rc_gimbal_prev_rad = MPRC_R(0.0);
     s->rotor_speed_rad_s = MPRC_R(0.0);
@@ -308,13 +339,14 @@ void mprc_servo_reset(mprc_servo *s)
         s->row[i].theta_rad = (mprc_real)NAN; /* no phase yet: the first retune takes cos and sin */
     }
     for (i = 0; i < 4; ++i) s->group[i].speed_rad_s = (mprc_real)NAN; /* no rotation yet */
-    tune(s, MPRC_R(0.0));
+    tune_groups(s, MPRC_R(0.0)); /* every row at once */
+    tune_rows(s, s->n_rows - s->retune_next);
 }
 
 mprc_status mprc_servo_preload(mprc_servo *s, mprc_real iq_A, mprc_real ud_V, mprc_real uq_V)
 {
-    const mprc_real vmax = s->par.v_max_V;
-    if (!isfinite(iq_A) || !isfinite(ud_V) || !isfinite(uq_V) || mprc_fabs(iq_A) > s->par.iq_max_A ||
+    const mprc_real vmax = s->par->v_max_V;
+    if (!isfinite(iq_A) || !isfinite(ud_V) || !isfinite(uq_V) || mprc_fabs(iq_A) > s->par->iq_max_A ||
         (vmax > MPRC_R(0.0) && ud_V * ud_V + uq_V * uq_V > vmax * vmax))
         return MPRC_ERR_PARAM; /* outside the limits the controller could hold: nothing changes */
     /* zero error then holds the outputs in every form (servo.h) */
@@ -332,10 +364,10 @@ void mprc_servo_enable(mprc_servo *s, bool current_on, bool speed_on)
     for (i = 0; i < s->n_current && current_on != s->current_on; ++i) silence_dq(&s->current[i]);
     for (i = 0; i < s->n_speed && speed_on != s->speed_on; ++i) silence(&s->speed[i]);
     if (speed_on != s->speed_on) { /* the tables restart empty */
-        for (i = 0; i < s->par.n_rc; ++i) mprc_rc_reset(&s->rc[i], s->rc_table[i]);
+        for (i = 0; i < s->par->n_rc; ++i) mprc_rc_reset(&s->rc[i], s->rc_table[i]);
         s->rc_primed = false;
     }
-    if (s->par.eso.on && speed_on != s->speed_on) {
+    if (s->par->eso.on && speed_on != s->speed_on) {
         /* the observer runs on (from init); the switch to its law is bumpless: on, the next speed step
          * makes it (eso_engage); off, the PI's integrator takes the command the ESO law gave, so that
          * the PI goes on from it: the ADRC law's last command (as mprc_servo_preload), or beside the PI
@@ -344,7 +376,7 @@ void mprc_servo_enable(mprc_servo *s, bool current_on, bool speed_on)
         s->eso_bump_A = MPRC_R(0.0);
         if (!speed_on) {
             mprc_pi *pi = &s->pi_speed;
-            if (s->par.eso.gain_As_per_rad > MPRC_R(0.0)) {
+            if (s->par->eso.gain_As_per_rad > MPRC_R(0.0)) {
                 pi->x = pi->x_prev = s->iq_ref_A;
                 pi->e_prev = MPRC_R(0.0);
             } else {
@@ -391,11 +423,11 @@ static void eso_tune(mprc_servo *s, mprc_real omega_abs_rad_s)
 {
     mprc_real w[MPRC_ESO_HARMONICS_MAX];
     int k;
-    for (k = 0; k < s->par.eso.n_harmonics; ++k) {
-        const mprc_eso_harmonic *h = &s->par.eso.harmonic[k];
+    for (k = 0; k < s->par->eso.n_harmonics; ++k) {
+        const mprc_eso_harmonic *h = &s->par->eso.harmonic[k];
         const mprc_real order = (mprc_real)h->order;
         w[k] = h->angle == MPRC_ANGLE_EXTERNAL ? order * s->rotor_speed_rad_s
-               : h->angle == MPRC_ANGLE_ELECTRICAL ? (order * s->par.pole_pairs) * omega_abs_rad_s
+               : h->angle == MPRC_ANGLE_ELECTRICAL ? (order * s->par->pole_pairs) * omega_abs_rad_s
                                                     : order * omega_abs_rad_s;
     }
     mprc_eso_tune(&s->eso, w);
@@ -422,8 +454,8 @@ static mprc_real rc_tables(mprc_servo *s, mprc_real theta, mprc_real e, bool hol
     const mprc_real d_angle[2] = {wrap_pi(theta - s->rc_gimbal_prev_rad), wrap_pi(s->rotor_angle_rad - rotor_prev)};
     mprc_real e_pi = e;
     int k;
-    for (k = 0; k < s->par.n_rc; ++k) {
-        const int src = s->par.rc[k].angle == MPRC_ANGLE_EXTERNAL;
+    for (k = 0; k < s->par->n_rc; ++k) {
+        const int src = s->par->rc[k].angle == MPRC_ANGLE_EXTERNAL;
         const mprc_real c = s->rc_bins_per_rad[k], x = c * angle[src];
         e_pi = e_pi + mprc_table_read_inline(s->rc_table[k], s->rc[k].mask, x);
         if (learn) mprc_rc_update_inline(&s->rc[k], s->rc_table[k], x, c * d_angle[src], e);
@@ -435,10 +467,10 @@ static mprc_real rc_tables(mprc_servo *s, mprc_real theta, mprc_real e, bool hol
 
 mprc_real mprc_servo_speed_step(mprc_servo *s, mprc_real omega_ref_rad_s, mprc_real omega_meas_rad_s)
 {
-    const mprc_real lim = s->par.iq_max_A;
+    const mprc_real lim = s->par->iq_max_A;
     const bool hold = s->speed_saturated;
-    const bool eso = s->par.eso.on != 0;
-    const bool adrc = eso && s->par.eso.gain_As_per_rad > MPRC_R(0.0);
+    const bool eso = s->par->eso.on != 0;
+    const bool adrc = eso && s->par->eso.gain_As_per_rad > MPRC_R(0.0);
     bool pi_stepped = true;
     mprc_real e, e_pi, u, u_pi = MPRC_R(0.0), f = MPRC_R(0.0), out, rotor_prev, ff = MPRC_R(0.0);
     int k;
@@ -446,34 +478,36 @@ mprc_real mprc_servo_speed_step(mprc_servo *s, mprc_real omega_ref_rad_s, mprc_r
         s->fault |= MPRC_FAULT_SPEED_INPUT;
         return s->iq_ref_A; /* hold the last command */
     }
-    tune(s, omega_meas_rad_s);
+    if (s->retune_next < s->n_rows) /* the last period's rows not yet retuned */
+        tune_rows(s, s->n_rows - s->retune_next);
+    tune_groups(s, omega_meas_rad_s); /* the rows follow in the current steps */
     e = omega_ref_rad_s - omega_meas_rad_s;
     e_pi = e;
     /* d phi_r/dt = |Omega|; forward Euler: phi_r[n] = phi_r[n-1] + |Omega| Ts (mod 2 pi) */
     rotor_prev = s->rotor_angle_rad;
-    s->rotor_angle_rad = mod_2pi(rotor_prev + s->rotor_speed_rad_s * s->par.ts_speed_s);
-    if ((s->par.n_rc != 0 || s->par.ff.n_bins != 0) && s->speed_on) {
+    s->rotor_angle_rad = mod_2pi(rotor_prev + s->rotor_speed_rad_s * s->par->ts_speed_s);
+    if ((s->par->n_rc != 0 || s->par->ff.n_bins != 0) && s->speed_on) {
         const mprc_real theta = mod_2pi(s->gimbal_angle_rad); /* once per sample for every table */
-        if (s->par.n_rc != 0) e_pi = rc_tables(s, theta, e, hold, rotor_prev);
+        if (s->par->n_rc != 0) e_pi = rc_tables(s, theta, e, hold, rotor_prev);
         /* FF(x), x = c theta (c = order N / 2 pi): the calibrated feedforward [A] */
-        if (s->par.ff.n_bins != 0)
-            ff = mprc_table_read_inline(s->par.ff.table_A, (unsigned)(s->par.ff.n_bins - 1), s->ff_bins_per_rad * theta);
+        if (s->par->ff.n_bins != 0)
+            ff = mprc_table_read_inline(s->par->ff.table_A, (unsigned)(s->par->ff.n_bins - 1), s->ff_bins_per_rad * theta);
     }
     /* the observer runs at every step from init, its input the last command: f^[n] (mprc/eso.h) */
     if (eso) {
-        if (s->par.eso.n_harmonics > 0) eso_tune(s, mprc_fabs(omega_meas_rad_s));
+        if (s->par->eso.n_harmonics > 0) eso_tune(s, mprc_fabs(omega_meas_rad_s));
         f = mprc_eso_step(&s->eso, omega_meas_rad_s, s->iq_ref_A);
     }
     /* iq_ref = (Kvp + Kvi/s) e_PI + sum_k eps_k R_k(s) e   (eq. 24: eps_v [R_60(s) + eps_Omega R_Omega(s)]);
      * the ADRC law k_c e_PI in place of the PI once the ESO is on (the PI stepped once more at the switch) */
     if (adrc && s->speed_on && !s->eso_engage) {
-        u = s->par.eso.gain_As_per_rad * e_pi;
+        u = s->par->eso.gain_As_per_rad * e_pi;
         pi_stepped = false;
     } else {
         u = u_pi = mprc_pi_step_inline(&s->pi_speed, e_pi);
     }
     for (k = 0; k < s->n_speed; ++k) u = u + res_step(&s->speed[k], e, hold);
-    if (s->par.ff.n_bins != 0 && s->speed_on) u = u + ff; /* u = u + FF(x) */
+    if (s->par->ff.n_bins != 0 && s->speed_on) u = u + ff; /* u = u + FF(x) */
     /* u = u - f^[n] / b0 while the ESO is on */
     if (eso && s->speed_on) {
         if (s->eso_engage) {
@@ -482,7 +516,7 @@ mprc_real mprc_servo_speed_step(mprc_servo *s, mprc_real omega_ref_rad_s, mprc_r
              * with the ADRC law, to a term b = -delta added to its command that decays at the loop's
              * bandwidth (below; shifting the estimate instead excites the observer's slow harmonic
              * modes), beside the PI to its integrator (x -= delta, for good) */
-            const mprc_real delta = (adrc ? s->par.eso.gain_As_per_rad * e_pi - u_pi : MPRC_R(0.0)) -
+            const mprc_real delta = (adrc ? s->par->eso.gain_As_per_rad * e_pi - u_pi : MPRC_R(0.0)) -
                                     s->eso.inv_b0 * f;
             s->eso_engage = false;
             if (adrc) {
@@ -530,10 +564,11 @@ static inline void current_resonators(mprc_servo *s, mprc_real ed, mprc_real eq,
     *uq = sq;
 }
 
-void mprc_servo_current_step(mprc_servo *s, mprc_real iq_ref_A, mprc_real id_A, mprc_real iq_A,
-                             mprc_real u_V[2])
+/* The current step's control law (mprc_servo_current_step without the retune) */
+static inline void current_control(mprc_servo *s, mprc_real iq_ref_A, mprc_real id_A, mprc_real iq_A,
+                                   mprc_real u_V[2])
 {
-    const mprc_real vmax = s->par.v_max_V;
+    const mprc_real vmax = s->par->v_max_V;
     const bool hold = s->current_saturated;
     mprc_real ed, eq, ud, uq, mag2;
     if (!isfinite(iq_ref_A) || !isfinite(id_A) || !isfinite(iq_A)) {
@@ -568,6 +603,16 @@ void mprc_servo_current_step(mprc_servo *s, mprc_real iq_ref_A, mprc_real id_A, 
     }
     u_V[0] = ud;
     u_V[1] = uq;
+}
+
+void mprc_servo_current_step(mprc_servo *s, mprc_real iq_ref_A, mprc_real id_A, mprc_real iq_A,
+                             mprc_real u_V[2])
+{
+    current_control(s, iq_ref_A, id_A, iq_A, u_V);
+    /* after the outputs, the speed step's retune, spread (servo.h): none in the speed step's own tick,
+     * then retune_per_step rows a tick; nothing of the control law is kept across the call, and a tick
+     * with no row pending pays one comparison */
+    if (s->retune_next < s->n_rows) tune_rows(s, s->retune_per_step);
 }
 
 uint32_t mprc_servo_fault(const mprc_servo *s) { return s->fault; }

@@ -31,11 +31,12 @@ mprc_status mprc_sim_init(mprc_sim *sim, const mprc_sim_config *cfg, const mprc_
                           double iq0_A, double ud0_V, double uq0_V)
 {
     const double tv = cfg->ts_s * cfg->speed_divider;
-    mprc_status st = mprc_servo_init(&sim->servo, &cfg->servo);
+    mprc_status st;
     int i;
+    sim->cfg = *cfg; /* the servo reads its parameters in place: the sim's own copy */
+    st = mprc_servo_init(&sim->servo, &sim->cfg.servo);
     if (st == MPRC_OK) st = mprc_servo_preload(&sim->servo, (mprc_real)iq0_A, (mprc_real)ud0_V, (mprc_real)uq0_V);
     if (st != MPRC_OK) return st;
-    sim->cfg = *cfg;
     sim->x = *x0;
     sim->tick = 0;
     for (i = 0; i < 3; ++i) {

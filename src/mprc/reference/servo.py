@@ -81,6 +81,11 @@ class Servo:
         # c = order N / 2 pi [bins/rad of the table's angle], as mprc_servo_init
         self.rc_bins_per_rad = [float(d.order * d.n_bins) / TWO_PI for d in p.rc]
         self.ff_bins_per_rad = float(p.ff.order * len(p.ff.table_A)) / TWO_PI
+        # rows a current step retunes: ceil(rows / (M - 1)), M = ts_speed / ts_current rounded, none in the
+        # speed step's own tick (M = 1: all rows in it)
+        m = p.ts_speed_s / p.ts_current_s + 0.5
+        self.retune_per_step = -(-len(self.entries) // (1 if m < 2.0 else int(m) - 1))
+        self.retune_start = 0 if m < 2.0 else -self.retune_per_step
         self.reset()
 
     def reset(self) -> None:
@@ -103,7 +108,8 @@ class Servo:
         self.current_on = self.speed_on = False
         self.current_saturated = self.speed_saturated = False
         self.fault = 0
-        self._tune(0.0)
+        self._tune_groups(0.0)  # every row at once
+        self._tune_rows(len(self.entries) - self.retune_next)
 
     def preload(self, iq_A: float, ud_V: float, uq_V: float) -> int:
         """0, or 6 (MPRC_ERR_PARAM) leaving everything as it was, as ``mprc_servo_preload``."""
@@ -157,57 +163,73 @@ class Servo:
             return
         self.gimbal_angle_rad = theta_m
 
-    def _tune(self, omega: float) -> None:
-        """As servo.c ``tune``: ``omega`` is the signed measured gimbal speed [rad/s]."""
-        omega_abs = abs(omega)
-        base = [
+    def _tune_groups(self, omega: float) -> None:
+        """As servo.c ``tune_groups``: each group's rotation for the signed measured gimbal speed
+        ``omega`` [rad/s] and |Omega|, kept for the rows' retune that the current steps make."""
+        self.base_rot = [
             Rotation.of(b * (self.rotor_speed_rad_s if g & 1 else omega) * self.ts[g]) if b else None
             for g, b in enumerate(self.base)
         ]
-        for e in self.entries:
-            d, ts, r = e.d, self.ts[e.group], e.r
-            w = e.multiple * (self.rotor_speed_rad_s if d.external else omega_abs)
-            loop_on = self.current_on if d.loop == "current" else self.speed_on
-            on = loop_on and w * ts < math.pi
-            fade = d.fade(omega_abs)
-            th, near = schedule_eval_near(e.schedule, w)
-            rot = base[e.group] if e.power == 1 else base[e.group].power(e.power)
-            if th != e.theta:  # the nearest point's cos/sin turned by the rest (no libm, as servo.c)
-                c0, s0, rest = e.cos_point[near], e.sin_point[near], th - e.schedule.theta_rad[near]
-                e.theta = th
-                if rest == 0.0:
-                    e.cos_theta, e.sin_theta = c0, s0
-                else:
-                    t = Rotation.of_series(rest)
-                    e.cos_theta, e.sin_theta = c0 + (t.cm1 * c0 - t.sn * s0), s0 + (t.sn * c0 + t.cm1 * s0)
-            negative = not d.external and omega < 0.0
-            if d.low_speed == "hold":  # the handover: signed angle; held and decaying below the band
-                if not on:
-                    r[0].tune_cs(rot, e.cos_theta, e.sin_theta, d.gain, ts, 0.0)
-                else:
-                    if fade == 0.0:
-                        rm1 = self.hold_rm1[e.group]
-                        rot = Rotation(rot.cm1 + rm1 * (1.0 + rot.cm1), rot.sn * (1.0 + rm1))
-                    r[0].tune_cs(
-                        rot, e.cos_theta, -e.sin_theta if negative else e.sin_theta, d.gain * fade, ts, 1.0
-                    )
-                if d.loop == "current":
-                    r[1].rot, r[1].gc, r[1].gs, r[1].fade = r[0].rot, r[0].gc, r[0].gs, r[0].fade
-                    for axis, res in (("d", r[0]), ("q", r[1])):
-                        if axis not in d.axes:
-                            res.gc = res.gs = res.fade = 0.0
+        self.retune_omega, self.retune_rotor = omega, self.rotor_speed_rad_s
+        self.retune_next = self.retune_start  # negative: the speed step's own tick retunes no row
+
+    def _tune_rows(self, n: int) -> None:
+        """As servo.c ``tune_rows``: ``n`` steps of the pending retune, a row each, none while
+        ``retune_next`` is negative (the speed step's own tick)."""
+        while n > 0 and self.retune_next < len(self.entries):
+            if self.retune_next >= 0:
+                self._tune_row(self.entries[self.retune_next])
+            self.retune_next += 1
+            n -= 1
+
+    def _tune_row(self, e: _BankEntry) -> None:
+        """As servo.c ``tune_row``, at the speeds of the last `_tune_groups`."""
+        omega = self.retune_omega
+        omega_abs = abs(omega)
+        base = self.base_rot
+        d, ts, r = e.d, self.ts[e.group], e.r
+        w = e.multiple * (self.retune_rotor if d.external else omega_abs)
+        loop_on = self.current_on if d.loop == "current" else self.speed_on
+        on = loop_on and w * ts < math.pi
+        fade = d.fade(omega_abs)
+        th, near = schedule_eval_near(e.schedule, w)
+        rot = base[e.group] if e.power == 1 else base[e.group].power(e.power)
+        if th != e.theta:  # the nearest point's cos/sin turned by the rest (no libm, as servo.c)
+            c0, s0, rest = e.cos_point[near], e.sin_point[near], th - e.schedule.theta_rad[near]
+            e.theta = th
+            if rest == 0.0:
+                e.cos_theta, e.sin_theta = c0, s0
             else:
-                f = (fade if d.low_speed == "fade" else 1.0) if on else 0.0
-                if negative:
-                    rot = rot.mirrored()
-                if d.loop == "current":
-                    r[0].tune_cs(rot, e.cos_theta, e.sin_theta, d.gain, ts, f if "d" in d.axes else 0.0)
-                    r[1].tune_cs(rot, e.cos_theta, e.sin_theta, d.gain, ts, f if "q" in d.axes else 0.0)
-                else:
-                    r[0].tune_cs(rot, e.cos_theta, e.sin_theta, d.gain, ts, f)
-            for res in r:
-                if res.fade == 0.0:
-                    res.reset()
+                t = Rotation.of_series(rest)
+                e.cos_theta, e.sin_theta = c0 + (t.cm1 * c0 - t.sn * s0), s0 + (t.sn * c0 + t.cm1 * s0)
+        negative = not d.external and omega < 0.0
+        if d.low_speed == "hold":  # the handover: signed angle; held and decaying below the band
+            if not on:
+                r[0].tune_cs(rot, e.cos_theta, e.sin_theta, d.gain, ts, 0.0)
+            else:
+                if fade == 0.0:
+                    rm1 = self.hold_rm1[e.group]
+                    rot = Rotation(rot.cm1 + rm1 * (1.0 + rot.cm1), rot.sn * (1.0 + rm1))
+                r[0].tune_cs(
+                    rot, e.cos_theta, -e.sin_theta if negative else e.sin_theta, d.gain * fade, ts, 1.0
+                )
+            if d.loop == "current":
+                r[1].rot, r[1].gc, r[1].gs, r[1].fade = r[0].rot, r[0].gc, r[0].gs, r[0].fade
+                for axis, res in (("d", r[0]), ("q", r[1])):
+                    if axis not in d.axes:
+                        res.gc = res.gs = res.fade = 0.0
+        else:
+            f = (fade if d.low_speed == "fade" else 1.0) if on else 0.0
+            if negative:
+                rot = rot.mirrored()
+            if d.loop == "current":
+                r[0].tune_cs(rot, e.cos_theta, e.sin_theta, d.gain, ts, f if "d" in d.axes else 0.0)
+                r[1].tune_cs(rot, e.cos_theta, e.sin_theta, d.gain, ts, f if "q" in d.axes else 0.0)
+            else:
+                r[0].tune_cs(rot, e.cos_theta, e.sin_theta, d.gain, ts, f)
+        for res in r:
+            if res.fade == 0.0:
+                res.reset()
 
     def _eso_tune(self, omega_abs: float) -> None:
         self.eso.tune(eso_frequencies(self.p.eso, self.p.pole_pairs, omega_abs, self.rotor_speed_rad_s))
@@ -218,7 +240,8 @@ class Servo:
         if not (math.isfinite(omega_ref) and math.isfinite(omega_meas)):
             self.fault |= 2
             return self.iq_ref_A
-        self._tune(omega_meas)
+        self._tune_rows(len(self.entries) - self.retune_next)  # the last period's rows not yet retuned
+        self._tune_groups(omega_meas)  # the rows follow in the current steps
         e = omega_ref - omega_meas
         rotor_prev = self.rotor_angle_rad
         self.rotor_angle_rad = mod_2pi(rotor_prev + self.rotor_speed_rad_s * self.p.ts_speed_s)
@@ -281,6 +304,11 @@ class Servo:
         return out
 
     def current_step(self, iq_ref: float, i_d: float, i_q: float) -> tuple[float, float]:
+        u = self._current_control(iq_ref, i_d, i_q)
+        self._tune_rows(self.retune_per_step)  # after the outputs, the speed step's retune, spread
+        return u
+
+    def _current_control(self, iq_ref: float, i_d: float, i_q: float) -> tuple[float, float]:
         vmax = self.p.v_max_V
         hold = self.current_saturated
         if not (math.isfinite(iq_ref) and math.isfinite(i_d) and math.isfinite(i_q)):

@@ -12,8 +12,16 @@
  * The bank: rows mprc_resonator_def, each a resonator of one loop at an order of one angle:
  *   electrical  w0 = order p |omega|      mechanical  w0 = order |omega|
  *   external    w0 = order |Omega|        (omega: measured gimbal speed, Omega: set_rotor_speed)
- * retuned to the measured speeds at every speed step. A resonator whose w0 Ts reaches pi (its
+ * retuned to the measured speeds of every speed step. A resonator whose w0 Ts reaches pi (its
  * loop's Nyquist frequency) is switched off and cleared until it comes back below.
+ * The retune is spread over the speed period, so that no interrupt carries all of it: the speed step
+ * computes each angle source's rotation from the measured speeds, and the current steps of the next
+ * ticks retune the rows from it in bank order after their outputs, k = ceil(rows / (M - 1)) a step
+ * (M = ts_speed_s / ts_current_s, rounded; M = 1: all of them in the speed step's own tick). Row r's
+ * new coefficients (r from 0) thus take effect floor(r / k) + 2 current ticks after the speed step: a
+ * speed-loop row's at the next speed step (its frequency follows the speed one speed period late). A
+ * speed step that finds rows not yet retuned (fewer current steps than M since the last) retunes them
+ * first.
  * Cost of a retune: one sin/cos pair per angle source and loop (each row's rotation is a power of
  * its group's base rotation, the base order being the gcd of the group's orders), and the
  * phase's cos/sin only when its schedule gives a new phase (never, between breakpoints, for a
@@ -144,11 +152,18 @@ typedef struct {
 } mprc_resonator_dq;
 
 typedef struct {
-    mprc_servo_params par;
+    const mprc_servo_params *par;      /* the parameters (mprc_servo_init's p, read in place) */
     mprc_pi pi_d, pi_q, pi_speed;
     mprc_servo_group group[4];         /* [loop * 2 + (angle == external)] */
     mprc_servo_row row[MPRC_RES_MAX];  /* row i of the bank */
     int n_current, n_speed;            /* rows in each loop */
+    int n_rows;                        /* rows of the bank, par->n_resonators */
+    int retune_next;                   /* the next row to retune (negative: the speed step's own tick, none;
+                                          n_rows: none pending) */
+    int retune_start;                  /* retune_next after a speed step: -retune_per_step, or 0 when M = 1 */
+    int retune_per_step;               /* rows retuned per current step, ceil(rows / (M - 1)), from init */
+    mprc_real retune_omega_rad_s;      /* the measured gimbal speed of the rows' retune (signed) [rad/s] */
+    mprc_real retune_rotor_rad_s;      /* |Omega| of the rows' retune [rad/s] */
     /* the resonators, contiguous per loop in bank order (the per-tick loops walk them) */
     mprc_resonator_dq current[MPRC_RES_MAX];
     mprc_resonator speed[MPRC_RES_MAX];
@@ -174,7 +189,9 @@ typedef struct {
     uint32_t fault;                    /* MPRC_FAULT_* bits, sticky until reset */
 } mprc_servo;
 
-/* Check p, copy it and reset. MPRC_OK or the first error found. */
+/* Check p, keep a pointer to it and reset. MPRC_OK or the first error found (and s unchanged).
+ * *p is read in place at every step, not copied (on a microcontroller, const data in flash): it must
+ * stay valid and unchanged while s is in use; to change parameters, init again. */
 mprc_status mprc_servo_init(mprc_servo *s, const mprc_servo_params *p);
 
 /* Clear every state, the fault flags and the saturation flags; parameters stay. */
@@ -202,7 +219,8 @@ void mprc_servo_set_rotor_speed(mprc_servo *s, mprc_real rotor_speed_rad_s);
 void mprc_servo_set_angle(mprc_servo *s, mprc_real theta_m_rad);
 
 /* Speed task: returns iq_ref [A] from the reference and measured gimbal speeds [rad/s],
- * and retunes every resonator to the measured speeds:
+ * and starts the retune of every resonator to the measured speeds (the current steps that follow
+ * make it, a few rows each: the header's comment):
  *   iq_ref = clamp(PI(e + sum_r RC_r(e)) + sum_k R_k(e) - [eso on] f^ / b0 + FF(phi), +-iq_max)
  *   (f^: mprc/eso.h, its input the measured speed and the last iq_ref output, running from init; with
  *   eso.gain_As_per_rad = k_c > 0 the PI term is k_c (e + sum_r RC_r(e)) while the ESO is on (ADRC);

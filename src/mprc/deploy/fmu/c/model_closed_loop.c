@@ -9,8 +9,7 @@
 #include "mprc/sim.h"
 
 typedef struct {
-    mprc_sim sim;
-    mprc_servo_params par; /* the controller's parameters in use */
+    mprc_sim sim; /* its controller reads its parameters in sim.cfg.servo */
 } closed_loop;
 
 static void config_of(const mprc_fmu *f, mprc_sim_config *c)
@@ -42,7 +41,6 @@ int mprc_model_init(mprc_fmu *f)
                        mprc_fmu_status_text(st), (int)st);
         return 1;
     }
-    m->par = c.servo;
     return 0;
 }
 
@@ -54,7 +52,7 @@ int mprc_model_retune(mprc_fmu *f)
     config_of(f, &c);
     u[0] = (mprc_real)m->sim.u_cmd[0][0];
     u[1] = (mprc_real)m->sim.u_cmd[0][1];
-    if (mprc_fmu_servo_retune(f, &m->sim.servo, &m->par, &c.servo, u) != 0) return 1;
+    if (mprc_fmu_servo_retune(f, &m->sim.servo, &m->sim.cfg.servo, &c.servo, u) != 0) return 1;
     m->sim.cfg = c; /* plant, sensors: read at every tick */
     return 0;
 }

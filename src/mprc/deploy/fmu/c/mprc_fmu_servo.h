@@ -5,7 +5,8 @@
  * servo, then initializing the running one with them and preloading its PIs with the outputs it
  * gives now (iq_ref, u_d, u_q, clipped to the new limits), so that the PI outputs go on without a
  * bump; the resonators restart from a cleared state (as mprc_servo_enable starts them), which
- * takes their share of the output into the integrators, and converge again. */
+ * takes their share of the output into the integrators, and converge again. in_use is the
+ * parameters the running servo reads (mprc_servo_init keeps a pointer to them): p is copied there. */
 #ifndef MPRC_FMU_SERVO_H
 #define MPRC_FMU_SERVO_H
 
@@ -49,11 +50,11 @@ static int mprc_fmu_servo_retune(mprc_fmu *f, mprc_servo *s, mprc_servo_params *
         ud *= p->v_max_V / mag;
         uq *= p->v_max_V / mag;
     }
-    *s = scratch; /* initialized from p above */
+    *in_use = *p;                     /* the servo reads its parameters in place */
+    (void)mprc_servo_init(s, in_use); /* accepted above */
     (void)mprc_servo_preload(s, iq, ud, uq);
     mprc_servo_set_rotor_speed(s, rotor);
     mprc_servo_enable(s, current_on, speed_on);
-    *in_use = *p;
     return 0;
 }
 
