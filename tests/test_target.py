@@ -2,7 +2,10 @@
 arm-none-eabi-gcc, runs to its end under qemu-system-arm, and its counts, sizes and comparison with the
 host build are reported (needs the arm toolchain, QEMU and a host C compiler)."""
 
+import contextlib
+import io
 import json
+import subprocess
 import sys
 from pathlib import Path
 
@@ -40,9 +43,23 @@ def _check(folder, capsys) -> tuple[int, dict]:
     return code, json.loads(capsys.readouterr().out)
 
 
-def test_m4f_float_builds_runs_and_counts_repeat(firmware, capsys):
+@pytest.fixture(scope="module")
+def checked(firmware):
+    """The exit code and the JSON report of mprc target-check of the firmware (built in its folder)."""
+    return _check_quietly(firmware)
+
+
+def _check_quietly(folder, *args) -> tuple[int, dict]:
+    """mprc target-check --json of folder outside a test function (no capsys): the exit code and the report."""
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        code = main(["target-check", str(folder), "--json", *args])
+    return code, json.loads(out.getvalue())
+
+
+def test_m4f_float_builds_runs_and_counts_repeat(firmware, checked, capsys):
     assert json.loads((firmware / "mprc_target.json").read_text())["precision"] == "float"
-    code, first = _check(firmware, capsys)
+    code, first = checked
     assert (firmware / "firmware.elf").is_file()
     # QEMU ran the replay to its end: every tick's three float outputs were written
     assert (firmware / OUTPUT).stat().st_size == REPLAY["ticks"] * 3 * 4
@@ -72,6 +89,18 @@ def test_m4f_float_builds_runs_and_counts_repeat(firmware, capsys):
         assert diff["target"] != diff["host"]
     # the counts are exact: a second run gives the same report
     assert _check(firmware, capsys) == (code, first)
+
+
+def test_float_inputs_are_float_literals_and_the_target_converts_none(firmware, checked):
+    """The replay tables hold mprc_real (the float-rounded values as exact hex literals), so no
+    __aeabi_d2f runs between the marks (before: 5 calls in the driver, 30 instructions per tick)."""
+    src = (firmware / "replay_inputs.c").read_text()
+    assert "const mprc_real replay_i_d_A[20000] = {" in src and "double" not in src
+    assert "REPLAY_PRELOAD_IQ_A 0x" in (firmware / "replay_inputs.h").read_text()
+    disassembly = subprocess.run(
+        ["arm-none-eabi-objdump", "-d", str(firmware / "firmware.elf")], capture_output=True, text=True, check=True
+    ).stdout
+    assert "<replay_mark>" in disassembly and "__aeabi_d2f" not in disassembly
 
 
 def test_bad_target_exits_2_and_writes_nothing(tmp_path, capsys):

@@ -34,6 +34,7 @@ __all__ = [
     "arm_toolchain_missing",
     "replay_scenario",
     "replay_inputs",
+    "real_literal",
     "copy_headers",
     "write_firmware",
     "target_flags",
@@ -167,10 +168,23 @@ def replay_scenario(method: str):
     )
 
 
-def _table(name: str, values) -> list[str]:
-    hexes = [float(v).hex() for v in values]
+def real_literal(value: float, precision: str) -> str:
+    """``value`` as an exact C literal of mprc_real in ``precision``: for float, the float nearest it
+    (round to nearest, as a C cast from double and numpy's float32 conversion round) in hexadecimal with
+    an ``f`` suffix and without the trailing zeros of its 24-bit significand, so that the target
+    converts nothing at run time; for double, its hexadecimal."""
+    import numpy as np
+
+    if precision != "float":
+        return float(value).hex()
+    significand, exponent = float(np.float32(value)).hex().split("p")
+    return f"{significand.rstrip('0').rstrip('.')}p{exponent}f"
+
+
+def _table(name: str, values, precision: str) -> list[str]:
+    hexes = [real_literal(v, precision) for v in values]
     return (
-        [f"const double {name}[{len(hexes)}] = {{"]
+        [f"const mprc_real {name}[{len(hexes)}] = {{"]
         + [f"    {', '.join(hexes[i : i + 6])}," for i in range(0, len(hexes), 6)]
         + ["};"]
     )
@@ -186,7 +200,8 @@ def _describe(method: str, precision: str) -> str:
 def replay_inputs(cfg: Config, method: str, precision: str, schedules=None) -> tuple[str, str]:
     """``replay_inputs.h`` and ``replay_inputs.c``: the sensor inputs of `mprc.simulate` of the replayed
     run (`replay_scenario`, ``REPLAY['ticks']`` ticks at cfg's current rate) in ``precision``, as exact
-    hexadecimal doubles: the currents i_d, i_q of every tick and, at every speed task, the measured and
+    literals of mprc_real (`real_literal`: the values the simulator's controller received, which casts
+    them from double the same way): the currents i_d, i_q of every tick and, at every speed task, the measured and
     reference speeds, the rotor speed and the angle; with the run's preload (its PI steady state,
     `mprc.sim.kernel.start_state`) and the ticks at which the compensation switched on."""
     import numpy as np
@@ -216,9 +231,9 @@ def replay_inputs(cfg: Config, method: str, precision: str, schedules=None) -> t
         SPEED_TICKS=str(k.size),
         CURRENT_ON_TICK=str(on["current"]),
         SPEED_ON_TICK=str(on["speed"]),
-        PRELOAD_IQ_A=float(ss.i_q_A).hex(),
-        PRELOAD_UD_V=float(ss.u_d_V).hex(),
-        PRELOAD_UQ_V=float(ss.u_q_V).hex(),
+        PRELOAD_IQ_A=real_literal(ss.i_q_A, precision),
+        PRELOAD_UD_V=real_literal(ss.u_d_V, precision),
+        PRELOAD_UQ_V=real_literal(ss.u_q_V, precision),
     )
     lines = [
         f"/* replay_inputs.c: {text} (mprc.deploy.target.replay_inputs) */",
@@ -233,7 +248,7 @@ def replay_inputs(cfg: Config, method: str, precision: str, schedules=None) -> t
         ("replay_rotor_speed_rad_s", run["rotor_speed_rad_s"][k]),
         ("replay_theta_rad", np.mod(run["theta_rad"][k], 2 * math.pi)),
     ):
-        lines += _table(name, values)
+        lines += _table(name, values, precision)
     return header, "\n".join(lines) + "\n"
 
 
