@@ -5,6 +5,7 @@ host build are reported (needs the arm toolchain, QEMU and a host C compiler).""
 import contextlib
 import io
 import json
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -12,20 +13,23 @@ from pathlib import Path
 import pytest
 
 from mprc.cli import main
-from mprc.deploy.target import OUTPUT, REPLAY
+from mprc.deploy.target import DOUBLE_COST_FACTORS, OUTPUT, REPLAY
+from mprc.deploy.target_check import FMA_TOLERANCE, OUTPUTS
 from systools import compiler, need
 
 
-@pytest.fixture(scope="module", params=["paper bank", "12 resonators"])
-def firmware(request, tmp_path_factory):
-    """The M4F firmware of the corrected preset's bank, and of benchmarks/controller_cost.py's
-    12-resonator bank (unstable in the envelope with these schedules: exported as --allow-unstable)."""
+def _need_tools():
     need("arm-none-eabi-gcc", "gcc-arm-none-eabi", "libnewlib-arm-none-eabi")
     need("qemu-system-arm", "qemu-system-arm")
     compiler("cc")
-    work = tmp_path_factory.mktemp("fw")
+
+
+def _export(bank: str, work: Path, *args: str) -> Path:
+    """export-c --target cortex-m4f (and args) of the corrected preset's bank or of
+    benchmarks/controller_cost.py's 12-resonator bank (unstable in the envelope with these schedules:
+    exported as --allow-unstable) into work/m4f."""
     design = ["--preset", "corrected"]
-    if request.param == "12 resonators":
+    if bank == "12 resonators":
         from mprc.config import preset, save_config
 
         sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
@@ -34,8 +38,16 @@ def firmware(request, tmp_path_factory):
         save_config(preset("corrected").replace({"resonator": BANK_12}), work / "bank12.toml")
         design = ["--config", str(work / "bank12.toml"), "--allow-unstable"]
     out = work / "m4f"
-    assert main(["export-c", *design, "--target", "cortex-m4f", "--out", str(out)]) == 0
+    with contextlib.redirect_stdout(io.StringIO()):
+        assert main(["export-c", *design, "--target", "cortex-m4f", "--out", str(out), *args]) == 0
     return out
+
+
+@pytest.fixture(scope="module", params=["paper bank", "12 resonators"])
+def firmware(request, tmp_path_factory):
+    """The M4F firmware of the corrected preset's bank, and of the 12-resonator bank."""
+    _need_tools()
+    return _export(request.param, tmp_path_factory.mktemp("fw"))
 
 
 def _check(folder, capsys) -> tuple[int, dict]:
@@ -77,6 +89,8 @@ def test_m4f_float_builds_runs_and_counts_repeat(firmware, checked, capsys):
     assert 0 < first["instructions_per_tick_mean"] < first["instructions_worst_tick"]
     assert first["qemu_machine"] == "mps2-an386" and "-mfpu=fpv4-sp-d16" in first["cflags"]
     # the comparison says identical, or names the first differing tick and output; exit 1 then
+    assert first["fma"] is False and first["tolerance_relative_to_rms"] is None
+    assert first["passed"] == first["bit_identical"]
     if first["bit_identical"]:
         assert code == 0 and first["first_difference"] is None
     else:
@@ -98,7 +112,10 @@ def test_float_inputs_are_float_literals_and_the_target_converts_none(firmware, 
     assert "const mprc_real replay_i_d_A[20000] = {" in src and "double" not in src
     assert "REPLAY_PRELOAD_IQ_A 0x" in (firmware / "replay_inputs.h").read_text()
     disassembly = subprocess.run(
-        ["arm-none-eabi-objdump", "-d", str(firmware / "firmware.elf")], capture_output=True, text=True, check=True
+        ["arm-none-eabi-objdump", "-d", str(firmware / "firmware.elf")],
+        capture_output=True,
+        text=True,
+        check=True,
     ).stdout
     assert "<replay_mark>" in disassembly and "__aeabi_d2f" not in disassembly
 
@@ -125,3 +142,132 @@ def test_missing_arm_toolchain_exits_2_naming_packages(tmp_path, capsys, monkeyp
 def test_target_check_of_a_folder_without_firmware_exits_2(tmp_path, capsys):
     assert main(["target-check", str(tmp_path)]) == 2
     assert len(capsys.readouterr().err.strip().splitlines()) == 1
+
+
+@pytest.fixture(scope="module", params=["paper bank", "12 resonators"])
+def fma_firmware(request, tmp_path_factory):
+    """The --fma firmware of each bank and its check's exit code and report."""
+    _need_tools()
+    out = _export(request.param, tmp_path_factory.mktemp("fma"), "--fma")
+    return out, _check_quietly(out)
+
+
+def test_fma_firmware_passes_within_the_tolerance_of_the_host(fma_firmware):
+    folder, (code, r) = fma_firmware
+    assert json.loads((folder / "mprc_target.json").read_text())["fma"] is True
+    assert "-ffp-contract=fast" in r["cflags"] and "-ffp-contract=off" not in r["cflags"]
+    assert "-ffp-contract=off" in r["host_cflags"]  # the host build fuses nothing
+    assert r["fma"] is True and r["tolerance_relative_to_rms"] == FMA_TOLERANCE["float"]
+    assert set(r["max_difference"]) == set(OUTPUTS)
+    for d in r["max_difference"].values():
+        assert set(d) == {"absolute", "relative_to_rms", "tick"} and 0 <= d["tick"] < REPLAY["ticks"]
+        assert 0 <= d["relative_to_rms"] <= FMA_TOLERANCE["float"]
+    # the fused multiply-adds round differently: the outputs are not the host's bit for bit
+    assert r["bit_identical"] is False and r["first_difference"] is not None
+    assert max(d["absolute"] for d in r["max_difference"].values()) > 0
+    assert r["passed"] is True and code == 0
+
+
+def test_fma_firmware_under_the_bit_identical_rule_fails_naming_the_tick(fma_firmware, tmp_path, capsys):
+    """The --fma build checked as a build without FMA (its manifest says fma false): the target really
+    computes otherwise than the host, and exact comparison fails with the first differing tick."""
+    folder, (_, r) = fma_firmware
+    copy = Path(shutil.copytree(folder, tmp_path / "fw"))
+    manifest = json.loads((copy / "mprc_target.json").read_text())
+    (copy / "mprc_target.json").write_text(json.dumps({**manifest, "fma": False}))
+    assert main(["target-check", str(copy), "--json"]) == 1
+    captured = capsys.readouterr()
+    assert json.loads(captured.out)["passed"] is False
+    err = captured.err.strip().splitlines()
+    diff = r["first_difference"]
+    assert len(err) == 1 and f"tick {diff['tick']} ({diff['output']}" in err[0]
+
+
+@pytest.mark.parametrize("firmware", ["paper bank"], indirect=True)
+@pytest.mark.parametrize(
+    "failure, body, message",
+    [
+        ("hang", 'for (;;) __asm volatile("");', "did not finish within 1 s (a hang)"),
+        ("crash", '__asm volatile("udf #0");', "qemu-system-arm (a fault"),
+    ],
+)
+def test_firmware_that_hangs_or_faults_fails_with_one_line(
+    firmware, checked, tmp_path, capsys, failure, body, message
+):
+    """main's first statement loops forever (with a 1 s limit) or executes an undefined instruction."""
+    copy = Path(shutil.copytree(firmware, tmp_path / "fw"))
+    replay = copy / "replay.c"
+    replay.write_text(
+        replay.read_text().replace("int main(void)\n{\n", "int main(void)\n{\n    " + body + "\n", 1)
+    )
+    assert body in replay.read_text()
+    assert main(["target-check", str(copy), "--time-limit-s", "1"]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and message in err[0], err
+
+
+@pytest.mark.parametrize("host", [[], ["--target", "host"]])
+def test_fma_without_a_cortex_m_target_exits_2(tmp_path, capsys, host):
+    out = tmp_path / "none"
+    assert main(["export-c", "--preset", "corrected", *host, "--fma", "--out", str(out)]) == 2
+    assert not out.exists()
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--fma" in err[0] and "cortex-m4f" in err[0]
+
+
+def test_double_on_a_single_precision_fpu_warns_with_the_cost_factor(tmp_path, capsys):
+    need("arm-none-eabi-gcc", "gcc-arm-none-eabi", "libnewlib-arm-none-eabi")
+    out = tmp_path / "m33"
+    args = ["export-c", "--preset", "corrected", "--target", "cortex-m33", "--precision", "double"]
+    assert main([*args, "--out", str(out)]) == 0
+    assert json.loads((out / "mprc_target.json").read_text())["precision"] == "double"
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("mprc export-c: warning: --precision double on cortex-m33")
+    assert (
+        f"the mean tick costs {DOUBLE_COST_FACTORS['cortex-m33']:.1f} times the instructions of float"
+        in err[0]
+    )
+
+
+def _line(path: Path, prefix: str) -> str:
+    """The rest of path's line that starts with prefix."""
+    return next(line[len(prefix) :] for line in path.read_text().splitlines() if line.startswith(prefix))
+
+
+@pytest.mark.parametrize("firmware", ["paper bank"], indirect=True)
+def test_cmake_builds_the_firmware_that_make_builds(firmware, checked, tmp_path):
+    """CMakeLists.txt with toolchain-cortex-m4f.cmake: the same sections' sizes and symbols as make's."""
+    cmake = shutil.which("cmake")
+    if cmake is None:
+        pytest.skip("cmake is needed: pip install cmake")
+    build = tmp_path / "build"
+    toolchain = firmware / "toolchain-cortex-m4f.cmake"
+    for line in (
+        "CMAKE_SYSTEM_NAME Generic",
+        "CMAKE_SYSTEM_PROCESSOR arm",
+        "CMAKE_TRY_COMPILE_TARGET_TYPE STATIC_LIBRARY",
+    ):
+        assert line in toolchain.read_text()
+    make_cflags = _line(firmware / "Makefile", "CFLAGS = ")
+    cmake_cflags = _line(firmware / "CMakeLists.txt", "set(FIRMWARE_CFLAGS ")
+    # one compile line, written out in both (CMake compiles in its build folder: -I names the folder)
+    assert cmake_cflags == make_cflags.replace("-I.", "-I${CMAKE_CURRENT_SOURCE_DIR}") + ")"
+    for cmd in (
+        [cmake, "-S", str(firmware), "-B", str(build), f"-DCMAKE_TOOLCHAIN_FILE={toolchain}"],
+        [cmake, "--build", str(build)],
+    ):
+        subprocess.run(cmd, check=True, capture_output=True, text=True)
+
+    def layout(elf: Path) -> tuple[dict, str]:
+        sizes = subprocess.run(
+            ["arm-none-eabi-size", "-A", str(elf)], check=True, capture_output=True, text=True
+        )
+        sections = {p[0]: p[1] for p in (line.split() for line in sizes.stdout.splitlines()) if len(p) == 3}
+        symbols = subprocess.run(
+            ["arm-none-eabi-nm", str(elf)], check=True, capture_output=True, text=True
+        ).stdout
+        return sections, symbols
+
+    made, built = layout(firmware / "firmware.elf"), layout(build / "firmware.elf")
+    assert made[0][".text"] == built[0][".text"] and made[0][".data"] == built[0][".data"]
+    assert made == built  # every section and every symbol's address: the driver apart as link.ld places it

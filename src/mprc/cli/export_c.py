@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 
 from mprc.cli._common import add_config_args, add_controller_arg, add_schedule_arg, export_design
-from mprc.deploy.target import TARGETS
+from mprc.deploy.target import DOUBLE_COST_FACTORS, TARGETS
 from mprc.errors import InputError
 from mprc.outputs import Staging
 
@@ -60,6 +60,13 @@ def register(sub) -> None:
         help="mprc_real of a --target firmware (default float on a single-precision FPU: cortex-m4f, "
         "cortex-m33; double on cortex-m7)",
     )
+    p.add_argument(
+        "--fma",
+        action="store_true",
+        help="compile a --target firmware with -ffp-contract=fast, so that multiply-adds become the "
+        "FPU's fused VFMA (default -ffp-contract=off, each product rounded); mprc target-check DIR then "
+        "compares with the host build within a tolerance, as the host's x86-64 build has no FMA",
+    )
     p.set_defaults(func=run)
 
 
@@ -68,18 +75,20 @@ def run(args) -> int:
     from mprc.deploy.target import arm_toolchain_missing, copy_headers, write_firmware
 
     target = TARGETS.get(args.target)
-    if target is None and args.precision is not None:
-        raise InputError(
-            f"--precision {args.precision} is invalid with --target host: expected a Cortex-M --target"
-        )
+    for given, option in ((args.precision is not None, f"--precision {args.precision}"), (args.fma, "--fma")):
+        if target is None and given:
+            raise InputError(
+                f"{option} is invalid with --target host: expected a Cortex-M --target ({', '.join(TARGETS)})"
+            )
     if target is not None and arm_toolchain_missing():
         raise InputError(f"--target {args.target}: {arm_toolchain_missing()}")
     precision = args.precision or (target.default_precision if target else None)
     if target is not None and target.single_precision_fpu and precision == "double":
         print(
             f"mprc export-c: warning: --precision double on {target.name}: its FPU ({target.fpu}) computes "
-            "in single precision only, every double operation is a call of libgcc's software routine "
-            "(mprc target-check DIR counts the instructions per tick)",
+            "in single precision only, every double operation is a call of libgcc's software routine: "
+            f"the mean tick costs {DOUBLE_COST_FACTORS[target.name]:.1f} times the instructions of float "
+            "(measured with mprc target-check for the corrected preset)",
             file=sys.stderr,
         )
     design = export_design(args)
@@ -101,6 +110,7 @@ def run(args) -> int:
                 method=args.controller,
                 name=args.name,
                 schedules=design["schedules"],
+                fma=args.fma,
             )
         stage.commit()
     if target is not None:
@@ -108,5 +118,6 @@ def run(args) -> int:
     if target is None:
         print("wrote " + ", ".join(str(stage.out_dir / p.name) for p in staged))
     else:
-        print(f"wrote {len(staged)} files of the {target.name} firmware ({precision}) to {stage.out_dir}")
+        variant = f"{precision}, -ffp-contract=fast" if args.fma else precision
+        print(f"wrote {len(staged)} files of the {target.name} firmware ({variant}) to {stage.out_dir}")
     return 0

@@ -5,8 +5,9 @@ bare-metal build needs for QEMU's MPS2 board of the target (`TARGETS`): the cont
 headers, ``startup.c`` (vector table; reset handler: .data copied, .bss zeroed, FPU enabled through
 CPACR), ``semihost.c``, ``link.ld`` (the board's memory map), the tick driver ``replay.c`` with the
 recorded inputs ``replay_inputs.c`` (`replay_inputs`: case 2's sensor inputs from a `mprc.simulate`
-run, as constant data) and a ``Makefile`` with the compile line written out. ``host_io.c`` lets the
-same driver build on the host (`mprc.deploy.target_check`).
+run, as constant mprc_real data), a ``Makefile``, and ``CMakeLists.txt`` with
+``toolchain-<target>.cmake`` for CMake: both with the compile line (`target_flags`) written out.
+``host_io.c`` lets the same driver build on the host (`mprc.deploy.target_check`).
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ from mprc.units import RPM
 __all__ = [
     "Target",
     "TARGETS",
+    "DOUBLE_COST_FACTORS",
     "REPLAY",
     "DRIVER_SOURCES",
     "OUTPUT",
@@ -118,6 +120,13 @@ TARGETS = {
     )
 }
 
+#: the mean tick of ``--precision double`` over that of float on the targets whose FPU computes in single
+#: precision only (double arithmetic in libgcc's software routines), measured with mprc target-check
+#: for the corrected preset (arm-none-eabi-gcc 12.2.1, -O2 -ffp-contract=off, QEMU 7.2): Cortex-M4F
+#: 4675.7 / 225.4 instructions, Cortex-M33 4679.1 / 223.9 (benchmarks/target_cost.py measures them again;
+#: the 12-resonator bank of benchmarks/controller_cost.py: 23.3 and 23.2)
+DOUBLE_COST_FACTORS = {"cortex-m4f": 20.7, "cortex-m33": 20.9}
+
 #: the replayed run: case 2 of the paper (omega 1 rad/s, the rotor at 10000 rpm, the compensation on
 #: from 0.25 s), 20000 ticks
 REPLAY = {"omega_rad_s": 1.0, "rotor_rpm": 10000.0, "compensation_on_s": 0.25, "ticks": 20000}
@@ -127,6 +136,7 @@ DRIVER_SOURCES = ("replay.c", "replay_inputs.c", "startup.c", "semihost.c")
 OUTPUT = "replay_outputs.bin"
 #: the folder's record of what it was exported for (read by mprc target-check)
 MANIFEST = "mprc_target.json"
+_FMA_OFF, _FMA_ON = "-ffp-contract=off", "-ffp-contract=fast"
 _DEBIAN = "apt-get install gcc-arm-none-eabi libnewlib-arm-none-eabi"
 
 
@@ -137,16 +147,18 @@ def arm_toolchain_missing() -> str | None:
     return None
 
 
-def target_flags(target: Target, precision: str) -> list[str]:
+def target_flags(target: Target, precision: str, fma: bool = False) -> list[str]:
     """The firmware's compile flags: the core, its FPU and the hard-float ABI, Thumb, the library's
-    flags (`mprc.deploy.cost.FLAGS`), -fstack-usage and -fcallgraph-info=su (each function's
-    frame and calls, for `mprc.deploy.target_check`), and -DMPRC_USE_FLOAT for float."""
+    flags (`mprc.deploy.cost.FLAGS`; with ``fma``, -ffp-contract=fast in place of its
+    -ffp-contract=off, so that the compiler fuses multiply-adds into the FPU's VFMA), -fstack-usage and
+    -fcallgraph-info=su (each function's frame and calls, for `mprc.deploy.target_check`), and
+    -DMPRC_USE_FLOAT for float."""
     return [
         f"-mcpu={target.cpu}",
         f"-mfpu={target.fpu}",
         "-mfloat-abi=hard",
         "-mthumb",
-        *FLAGS,
+        *(_FMA_ON if fma and flag == _FMA_OFF else flag for flag in FLAGS),
         "-fstack-usage",
         "-fcallgraph-info=su",
         *(["-DMPRC_USE_FLOAT"] if precision == "float" else []),
@@ -252,6 +264,13 @@ def replay_inputs(cfg: Config, method: str, precision: str, schedules=None) -> t
     return header, "\n".join(lines) + "\n"
 
 
+def _in_source_folder(flag: str) -> str:
+    """A Makefile flag that names the firmware folder (-I., link.ld) as CMakeLists.txt writes it."""
+    return {"-I.": "-I${CMAKE_CURRENT_SOURCE_DIR}", "link.ld": "${CMAKE_CURRENT_SOURCE_DIR}/link.ld"}.get(
+        flag, flag
+    )
+
+
 def copy_headers(out: Path) -> list[Path]:
     """Copy the controller's headers (include/mprc/*.h) into ``out/mprc``: their paths. Apart from
     `write_firmware`, whose flat files a `mprc.outputs.Staging` folder moves into place."""
@@ -261,10 +280,19 @@ def copy_headers(out: Path) -> list[Path]:
 
 
 def write_firmware(
-    out: Path, cfg: Config, *, target: str, precision: str, method: str, name: str, schedules=None
+    out: Path,
+    cfg: Config,
+    *,
+    target: str,
+    precision: str,
+    method: str,
+    name: str,
+    schedules=None,
+    fma: bool = False,
 ) -> list[Path]:
     """Write the firmware files of ``target`` (a key of `TARGETS`) to ``out``, which holds ``<name>.h``
-    already: their paths (all in ``out`` itself; the headers come with `copy_headers`)."""
+    already: their paths (all in ``out`` itself; the headers come with `copy_headers`). ``fma``
+    compiles with -ffp-contract=fast (`target_flags`)."""
     from mprc.controllers.methods import method as registered
 
     t = TARGETS[target]
@@ -274,7 +302,15 @@ def write_firmware(
         written.append(Path(shutil.copy(src, out / src.name)))
     header, inputs = replay_inputs(cfg, method, precision, schedules)
     angle = registered(method).reads_angle
-    flags = target_flags(t, precision)
+    flags = target_flags(t, precision, fma)
+    variant = f"{precision}, -ffp-contract=fast" if fma else precision
+    ldflags = ["-nostartfiles", "-T", "link.ld"]
+    build = {
+        "CPU": t.cpu,
+        "TARGET": t.name,
+        "PRECISION": variant,
+        "MACHINE": t.machine,
+    }
     files = {
         "replay_inputs.h": header,
         "replay_inputs.c": inputs,
@@ -309,18 +345,37 @@ def write_firmware(
         ),
         "Makefile": fill(
             template("target_Makefile.in"),
-            CPU=t.cpu,
-            TARGET=t.name,
-            PRECISION=precision,
-            MACHINE=t.machine,
+            **build,
             OUTPUT=OUTPUT,
             CFLAGS=" ".join(flags),
-            LDFLAGS="-nostartfiles -T link.ld",
+            LDFLAGS=" ".join(ldflags),
             CONTROLLER_SOURCES=" ".join(CONTROL_SOURCES),
+        ),
+        f"toolchain-{t.name}.cmake": fill(
+            template("target_toolchain.cmake.in"),
+            **build,
+            CORE_FLAGS=" ".join(f for f in flags if f.startswith("-m")),
+        ),
+        "CMakeLists.txt": fill(
+            template("target_CMakeLists.txt.in"),
+            **build,
+            # the Makefile's -I. and link.ld are the folder's, and CMake compiles in its build folder
+            CFLAGS=" ".join(_in_source_folder(f) for f in flags),
+            LDFLAGS=" ".join(_in_source_folder(f) for f in ldflags),
+            CONTROLLER_SOURCES=" ".join(CONTROL_SOURCES),
+            DRIVER_SOURCES=" ".join(DRIVER_SOURCES),
         ),
     }
     files[MANIFEST] = json.dumps(
-        {"target": t.name, "precision": precision, "method": method, "name": name, "cflags": flags}, indent=2
+        {
+            "target": t.name,
+            "precision": precision,
+            "fma": fma,
+            "method": method,
+            "name": name,
+            "cflags": flags,
+        },
+        indent=2,
     )
     for fname, text in files.items():
         path = out / fname

@@ -9,7 +9,10 @@ compare every output of every tick with the host build, and count its instructio
   run (no cycles: QEMU does not model them).
 - Compare: the same replay.c, replay_inputs.c and controller sources built with the host cc
   (`mprc.deploy.cost.FLAGS`: ``-std=c99 -O2 -ffp-contract=off``, and ``-DMPRC_USE_FLOAT`` for float) with
-  host_io.c, run, and its outputs compared bit for bit with the target's.
+  host_io.c, run, and its outputs compared with the target's: bit for bit, or, for a firmware exported
+  with ``--fma`` (-ffp-contract=fast: the target fuses multiply-adds, which the host's x86-64 build
+  cannot without -mfma, so its products stay rounded), within `FMA_TOLERANCE` (of the precision) of each
+  output's RMS over the run.
 - Sizes: ``arm-none-eabi-size`` of the controller's objects (not the driver's): flash = text + data,
   RAM = data + bss. Stack: the worst path of -fstack-usage frames along the -fcallgraph-info call graph
   from the functions the driver calls each tick; the C library functions on the path (sinf, ...) have no
@@ -33,10 +36,27 @@ from mprc.deploy.cost import FLAGS
 from mprc.deploy.target import MANIFEST, OUTPUT, REPLAY, TARGETS, arm_toolchain_missing
 from mprc.errors import InputError
 
-__all__ = ["TIME_LIMIT_S", "OUTPUTS", "TICK_FUNCTIONS", "CheckFailed", "check", "markdown"]
+__all__ = [
+    "TIME_LIMIT_S",
+    "FMA_TOLERANCE",
+    "OUTPUTS",
+    "TICK_FUNCTIONS",
+    "CheckFailed",
+    "check",
+    "max_differences",
+    "verdict",
+    "markdown",
+]
 
 #: QEMU's wall-clock limit for one run [s] (a hang fails the check)
 TIME_LIMIT_S = 120.0
+#: per precision, the largest difference between an --fma firmware's outputs and the host build's that
+#: passes, relative to that output's RMS over the run. Measured (arm-none-eabi-gcc 12.2.1, QEMU 7.2, the
+#: corrected preset's bank and benchmarks/controller_cost.py's BANK_12, on the Cortex-M4F, -M7 and -M33):
+#: float at most 0.0837 (BANK_12's u_d_V at tick 18484, the same on all three cores; the preset's bank
+#: 0.00134, u_q_V), double at most 2.73e-12 (Cortex-M7, the preset's u_q_V; the single-precision FPUs
+#: fuse no double operation: bit identical). The bounds are three and about forty times those.
+FMA_TOLERANCE = {"float": 0.25, "double": 1e-10}
 #: the outputs of every tick, in the driver's order
 OUTPUTS = ("u_d_V", "u_q_V", "i_q_ref_A")
 #: the controller's functions the driver calls every tick or speed task (the stack's entry points)
@@ -53,14 +73,16 @@ class CheckFailed(RuntimeError):
     """The firmware did not build, crashed, hung, or wrote fewer outputs than expected."""
 
 
-def _run(cmd, cwd, timeout=None) -> subprocess.CompletedProcess:
+def _run(cmd, cwd, timeout=None, what: str | None = None) -> subprocess.CompletedProcess:
+    """Run cmd; CheckFailed naming ``what`` (else the command) when it fails or outlasts timeout [s]."""
+    what = what or " ".join(map(str, cmd[:2]))
     try:
         run = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, timeout=timeout)
     except subprocess.TimeoutExpired as e:
-        raise CheckFailed(f"{cmd[0]} did not finish within {timeout:g} s (a hang)") from e
+        raise CheckFailed(f"{what} did not finish within {timeout:g} s (a hang)") from e
     if run.returncode != 0:
         tail = (run.stderr or run.stdout).strip().splitlines()[-3:]
-        raise CheckFailed(f"{' '.join(map(str, cmd[:2]))} failed (exit {run.returncode}): {' | '.join(tail)}")
+        raise CheckFailed(f"{what} failed (exit {run.returncode}){': ' if tail else ''}{' | '.join(tail)}")
     return run
 
 
@@ -76,6 +98,8 @@ def _manifest(folder: Path) -> dict:
         raise InputError(
             f"{path} is invalid: expected the JSON that mprc export-c --target writes ({e})"
         ) from e
+    if not isinstance(m.get("fma", False), bool):
+        raise InputError(f"{path}: fma {m['fma']!r} is invalid: expected true or false")
     if m.get("target") not in TARGETS or m.get("precision") not in ("float", "double"):
         raise InputError(
             f"{path}: target {m.get('target')!r}, precision {m.get('precision')!r}: expected one of "
@@ -161,9 +185,13 @@ def _stack(folder: Path, suffix: str) -> tuple[int, list[str], str]:
     return worst[0], sorted(unknown), " -> ".join(worst[1])
 
 
-def check(folder, *, cc: str | None = None, qemu: str = "qemu-system-arm") -> dict:
-    """Build, run and compare the firmware folder (module docstring): the report's dict. InputError for a
-    folder that is not a firmware folder or a missing tool; CheckFailed for a build, a crash or a hang."""
+def check(
+    folder, *, cc: str | None = None, qemu: str = "qemu-system-arm", time_limit_s: float = TIME_LIMIT_S
+) -> dict:
+    """Build, run and compare the firmware folder (module docstring): the report's dict, whose
+    ``passed`` says whether the outputs agree with the host's (bit for bit, or within `FMA_TOLERANCE`
+    for an --fma firmware). InputError for a folder that is not a firmware folder or a missing tool;
+    CheckFailed for a build, a crash, or a run (QEMU's or the host's) longer than ``time_limit_s``."""
     folder = Path(folder).resolve()
     if not folder.is_dir():
         raise InputError(f"DIR {str(folder)!r} is invalid: expected a folder of mprc export-c --target")
@@ -204,7 +232,8 @@ def check(folder, *, cc: str | None = None, qemu: str = "qemu-system-arm") -> di
                 str(elf),
             ],
             folder,
-            timeout=TIME_LIMIT_S,
+            timeout=time_limit_s,
+            what="the firmware under qemu-system-arm (a fault or a failed call ends it with exit 1)",
         )
         target_out = _outputs(folder / OUTPUT, m["precision"])
         counts = np.fromfile(marks, dtype=np.uint64).astype(np.int64)
@@ -215,10 +244,12 @@ def check(folder, *, cc: str | None = None, qemu: str = "qemu-system-arm") -> di
         sources = [str(folder / s) for s in ("replay.c", "replay_inputs.c", "host_io.c", *CONTROL_SOURCES)]
         host = work / "host_replay"
         _run([*c_compiler(cc), *host_flags, *sources, "-lm", "-o", str(host)], work)
-        _run([str(host)], work, timeout=TIME_LIMIT_S)
+        _run([str(host)], work, timeout=time_limit_s, what="the host build of the driver")
         host_out = _outputs(work / OUTPUT, m["precision"])
     bits = np.uint32 if m["precision"] == "float" else np.uint64
     differ = np.argwhere(target_out.view(bits) != host_out.view(bits))
+    fma = bool(m.get("fma", False))
+    largest = max_differences(target_out, host_out)
     speed = counts[:, 1] - counts[:, 0]
     current = counts[:, 2] - counts[:, 1]
     tick = counts[:, 2] - counts[:, 0]
@@ -236,8 +267,16 @@ def check(folder, *, cc: str | None = None, qemu: str = "qemu-system-arm") -> di
         "cflags": m["cflags"],
         "host_cc": " ".join(c_compiler(cc)),
         "host_cflags": host_flags[:-1],
+        "fma": fma,
         "bit_identical": bool(differ.size == 0),
         "first_difference": None,
+        "max_difference": largest,
+        "tolerance_relative_to_rms": FMA_TOLERANCE[m["precision"]] if fma else None,
+        "passed": bool(
+            differ.size == 0
+            or fma
+            and max(d["relative_to_rms"] for d in largest.values()) <= FMA_TOLERANCE[m["precision"]]
+        ),
         "instructions_per_tick_mean": float(tick.mean()),
         "instructions_worst_tick": int(tick.max()),
         "instructions_current_step": int(current.max()),
@@ -260,6 +299,43 @@ def check(folder, *, cc: str | None = None, qemu: str = "qemu-system-arm") -> di
     return report
 
 
+def max_differences(target_out: np.ndarray, host_out: np.ndarray) -> dict[str, dict]:
+    """Per output (`OUTPUTS`): the largest absolute difference over the run (in the output's unit), the
+    same relative to the host's RMS of that output over the run, and the tick where it occurs."""
+    t, h = target_out.astype(np.float64), host_out.astype(np.float64)
+    diff = np.abs(t - h)
+    rms = np.sqrt(np.mean(h**2, axis=0))
+    out = {}
+    for j, name in enumerate(OUTPUTS):
+        k = int(np.argmax(diff[:, j]))
+        worst = float(diff[k, j])
+        out[name] = {
+            "absolute": worst,
+            "relative_to_rms": worst / float(rms[j]) if rms[j] > 0 else (0.0 if worst == 0 else float("inf")),
+            "tick": k,
+        }
+    return out
+
+
+def verdict(r: dict) -> str:
+    """One line: why the report did not pass (the first differing tick and output, or the largest
+    difference over the tolerance); empty when it passed."""
+    if r["passed"]:
+        return ""
+    diff = r["first_difference"]
+    first = (
+        f"first at tick {diff['tick']} ({diff['output']}: target {diff['target']!r}, host {diff['host']!r}; "
+        f"{diff['values_differing']} values differ)"
+    )
+    if not r["fma"]:
+        return f"the outputs differ from the host build's, {first}"
+    name, worst = max(r["max_difference"].items(), key=lambda kv: kv[1]["relative_to_rms"])
+    return (
+        f"the largest difference from the host build, {worst['relative_to_rms']:.3g} of {name}'s RMS at tick "
+        f"{worst['tick']}, exceeds the --fma tolerance {r['tolerance_relative_to_rms']:g}; {first}"
+    )
+
+
 def _divider(folder: Path, name: str) -> int:
     text = (folder / f"{name}.h").read_text()
     found = re.search(rf"#define {name.upper()}_SPEED_DIVIDER (\d+)", text)
@@ -275,7 +351,7 @@ def markdown(r: dict) -> str:
         ("target", f"{r['target']} ({r['cpu']}) on qemu-system-arm -M {r['qemu_machine']}"),
         ("toolchain", r["toolchain"]),
         ("flags", " ".join(r["cflags"])),
-        ("precision, method", f"{r['precision']}, {r['method']}"),
+        ("precision, method", f"{r['precision']}, {r['method']}{', fused multiply-add' if r['fma'] else ''}"),
         (
             "outputs vs host",
             "bit identical"
@@ -283,6 +359,20 @@ def markdown(r: dict) -> str:
             else f"differ from tick {diff['tick']} ({diff['output']}: target {diff['target']!r}, host {diff['host']!r}; "
             f"{diff['values_differing']} values differ)",
         ),
+        (
+            "largest difference vs host (relative to the output's RMS)",
+            "; ".join(
+                f"{name} {d['absolute']:.3g} ({d['relative_to_rms']:.3g})"
+                for name, d in r["max_difference"].items()
+            )
+            + (
+                f"; tolerance {r['tolerance_relative_to_rms']:g} (--fma: the host's x86-64 build, without "
+                "-mfma, fuses nothing)"
+                if r["fma"]
+                else "; bit identical required"
+            ),
+        ),
+        ("result", "pass" if r["passed"] else "FAIL"),
         ("instructions per tick, mean", f"{r['instructions_per_tick_mean']:.1f}"),
         ("instructions, worst tick", str(r["instructions_worst_tick"])),
         ("instructions, current step (worst)", str(r["instructions_current_step"])),
