@@ -13,8 +13,12 @@ Runs: the preset's bank in float on the Cortex-M4F (the goals), the 12-resonator
 ``controller_cost.py`` in float on the Cortex-M4F (its mean tick has a goal; the envelope scan finds this
 bank unstable with the preset's schedules, so it is exported as ``--allow-unstable`` does: the count is of
 the instructions, not of the design), and the preset's bank on the Cortex-M7 and the Cortex-M33 in
-their default precisions (double and float; no goals). Needs arm-none-eabi-gcc, libnewlib-arm-none-eabi,
-qemu-system-arm and a host C compiler; takes about 15 s. Exit 1 when a goal is not met.
+their default precisions (double and float; no goals). Then the preset's bank in double on the two
+single-precision FPUs, whose mean tick over float's is printed beside `mprc.deploy.target.DOUBLE_COST_FACTORS`
+(the factor export-c's warning states), and both banks with ``--fma`` on the Cortex-M4F, whose largest
+difference from the host build is printed beside `mprc.deploy.target_check.FMA_TOLERANCE`. Needs
+arm-none-eabi-gcc, libnewlib-arm-none-eabi, qemu-system-arm and a host C compiler; takes about 25 s.
+Exit 1 when a goal is not met.
 """
 
 from __future__ import annotations
@@ -33,8 +37,8 @@ from controller_cost import BANK_12
 from mprc.analysis.schedule_resolution import choose_schedules
 from mprc.config import preset
 from mprc.deploy.export_c import export_c
-from mprc.deploy.target import TARGETS, copy_headers, write_firmware
-from mprc.deploy.target_check import check
+from mprc.deploy.target import DOUBLE_COST_FACTORS, TARGETS, copy_headers, write_firmware
+from mprc.deploy.target_check import FMA_TOLERANCE, check
 
 ROOT = Path(__file__).resolve().parents[1]
 #: (what, the report's key, the bound, the run it applies to)
@@ -48,8 +52,17 @@ GOALS = (
 )
 
 
-def firmware_report(cfg, target: str, work: Path, *, allow_unstable: bool = False) -> dict:
-    """Export ``cfg``'s firmware for ``target`` in its default precision into ``work`` and check it."""
+def firmware_report(
+    cfg,
+    target: str,
+    work: Path,
+    *,
+    allow_unstable: bool = False,
+    precision: str | None = None,
+    fma: bool = False,
+) -> dict:
+    """Export ``cfg``'s firmware for ``target`` in ``precision`` (default: the target's) into ``work``,
+    with -ffp-contract=fast for ``fma``, and check it."""
     schedules = choose_schedules(cfg)
     export_c(cfg, work, schedules, origin="benchmarks/target_cost.py", allow_unstable=allow_unstable)
     t = TARGETS[target]
@@ -57,10 +70,11 @@ def firmware_report(cfg, target: str, work: Path, *, allow_unstable: bool = Fals
         work,
         cfg,
         target=t.name,
-        precision=t.default_precision,
+        precision=precision or t.default_precision,
         method="mprc",
         name="mprc_design",
         schedules=schedules,
+        fma=fma,
     )
     copy_headers(work)
     return check(work)
@@ -82,32 +96,42 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     cfg = preset(args.preset)
     n = len(cfg["resonator"])
+    bank12 = cfg.replace({"resonator": BANK_12})
+    preset_bank = f"{args.preset} ({n} resonators)"
+    #: key: (bank, config, target, --allow-unstable, precision (None: the target's), --fma)
     runs = {
-        "preset": (f"{args.preset} ({n} resonators)", cfg, "cortex-m4f", False),
-        "12": ("12 resonators", cfg.replace({"resonator": BANK_12}), "cortex-m4f", True),
-        "m7": (f"{args.preset} ({n} resonators)", cfg, "cortex-m7", False),
-        "m33": (f"{args.preset} ({n} resonators)", cfg, "cortex-m33", False),
+        "preset": (preset_bank, cfg, "cortex-m4f", False, None, False),
+        "12": ("12 resonators", bank12, "cortex-m4f", True, None, False),
+        "m7": (preset_bank, cfg, "cortex-m7", False, None, False),
+        "m33": (preset_bank, cfg, "cortex-m33", False, None, False),
+        "m4f double": (preset_bank, cfg, "cortex-m4f", False, "double", False),
+        "m33 double": (preset_bank, cfg, "cortex-m33", False, "double", False),
+        "fma": (preset_bank, cfg, "cortex-m4f", False, None, True),
+        "12 fma": ("12 resonators", bank12, "cortex-m4f", True, None, True),
     }
     reports = {}
-    for key, (_, c, target, unstable) in runs.items():
+    for key, (_, c, target, unstable, precision, fma) in runs.items():
         with tempfile.TemporaryDirectory(prefix="mprc-target-cost-") as tmp:
-            reports[key] = firmware_report(c, target, Path(tmp), allow_unstable=unstable)
+            reports[key] = firmware_report(
+                c, target, Path(tmp), allow_unstable=unstable, precision=precision, fma=fma
+            )
     print(f"mprc on Cortex-M under QEMU ({stamp()})")
     print(f"{reports['preset']['toolchain']}; {' '.join(reports['preset']['cflags'])}")
     print()
     print(
-        "| bank | target | real | mean tick | worst tick | current step | speed task | flash [B] | RAM [B] "
+        "| bank | target | real, FMA | mean tick | worst tick | current step | speed task | flash [B] | RAM [B] "
         "| stack [B] | vs host |"
     )
     print("|---|---|---|---:|---:|---:|---:|---:|---:|---:|---|")
-    for key, (label, _, target, _) in runs.items():
+    for key, (label, _, target, *_) in runs.items():
         r = reports[key]
         diff = r["first_difference"]
         same = (
             "bit identical" if r["bit_identical"] else f"differs from tick {diff['tick']} ({diff['output']})"
         )
+        real = f"{r['precision']}{', fma' if r['fma'] else ''}"
         print(
-            f"| {label} | {target} | {r['precision']} | {r['instructions_per_tick_mean']:.1f} "
+            f"| {label} | {target} | {real} | {r['instructions_per_tick_mean']:.1f} "
             f"| {r['instructions_worst_tick']} | {r['instructions_current_step']} | {r['instructions_speed_task']} "
             f"| {r['flash_bytes']} | {r['ram_bytes']} | {r['stack_bytes']} | {same} |"
         )
@@ -126,6 +150,29 @@ def main(argv=None) -> int:
     same = reports["preset"]["bit_identical"]
     ok &= same
     print(f"| bit-identical to the host's float build | {same} | True | {'pass' if same else 'FAIL'} |")
+    print()
+    print("Double on a single-precision FPU: the mean tick over float's (the preset's bank)")
+    print()
+    print("| target | double | float | factor | DOUBLE_COST_FACTORS |")
+    print("|---|---:|---:|---:|---:|")
+    for target, double, single in (
+        ("cortex-m4f", "m4f double", "preset"),
+        ("cortex-m33", "m33 double", "m33"),
+    ):
+        d, f = (reports[k]["instructions_per_tick_mean"] for k in (double, single))
+        print(f"| {target} | {d:.1f} | {f:.1f} | {d / f:.1f} | {DOUBLE_COST_FACTORS[target]:.1f} |")
+    print()
+    print("--fma on the Cortex-M4F: the largest difference from the host build, relative to the output's RMS")
+    print()
+    print("| bank | output | absolute | relative | FMA_TOLERANCE | check |")
+    print("|---|---|---:|---:|---:|---|")
+    for key in ("fma", "12 fma"):
+        r = reports[key]
+        name, worst = max(r["max_difference"].items(), key=lambda kv: kv[1]["relative_to_rms"])
+        print(
+            f"| {runs[key][0]} | {name} | {worst['absolute']:.3g} | {worst['relative_to_rms']:.3g} "
+            f"| {FMA_TOLERANCE['float']:g} | {'pass' if r['passed'] else 'FAIL'} |"
+        )
     return 0 if ok else 1
 
 
