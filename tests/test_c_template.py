@@ -29,6 +29,8 @@ TEMPLATES = (
     "ticks_input_table.c.in",
     "verdict_macros.h.in",
     "target_Makefile.in",
+    "target_CMakeLists.txt.in",
+    "target_toolchain.cmake.in",
     "target_host_io.c.in",
     "target_insn_plugin.c.in",
     "target_link.ld.in",

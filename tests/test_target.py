@@ -139,9 +139,35 @@ def test_missing_arm_toolchain_exits_2_naming_packages(tmp_path, capsys, monkeyp
     assert len(err) == 1 and "gcc-arm-none-eabi" in err[0] and "libnewlib-arm-none-eabi" in err[0]
 
 
-def test_target_check_of_a_folder_without_firmware_exits_2(tmp_path, capsys):
-    assert main(["target-check", str(tmp_path)]) == 2
-    assert len(capsys.readouterr().err.strip().splitlines()) == 1
+@pytest.mark.parametrize(
+    "case, named",
+    [
+        ("no firmware", "mprc_target.json"),
+        ("no QEMU", "qemu-system-arm not found on PATH"),
+        ("bad time limit", "--time-limit-s 0 is invalid"),
+        ("bad fma", "fma 'yes' is invalid"),
+    ],
+)
+def test_target_check_bad_input_exits_2_with_one_line(tmp_path, capsys, monkeypatch, case, named):
+    folder = tmp_path / "fw"
+    folder.mkdir()
+    if case != "no firmware":
+        manifest = {
+            "target": "cortex-m4f",
+            "precision": "float",
+            "fma": "yes" if case == "bad fma" else False,
+        }
+        (folder / "mprc_target.json").write_text(json.dumps(manifest))
+    if case == "no QEMU":  # the arm toolchain alone on PATH
+        gcc = need("arm-none-eabi-gcc", "gcc-arm-none-eabi", "libnewlib-arm-none-eabi")
+        (tmp_path / "bin").mkdir()
+        (tmp_path / "bin" / "arm-none-eabi-gcc").symlink_to(gcc)
+        monkeypatch.setenv("PATH", str(tmp_path / "bin"))
+    limit = ["--time-limit-s", "0"] if case == "bad time limit" else []
+    assert main(["target-check", str(folder), *limit]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and named in err[0], err
+    assert sorted(p.name for p in folder.iterdir()) == (["mprc_target.json"] if case != "no firmware" else [])
 
 
 @pytest.fixture(scope="module", params=["paper bank", "12 resonators"])
@@ -181,6 +207,19 @@ def test_fma_firmware_under_the_bit_identical_rule_fails_naming_the_tick(fma_fir
     err = captured.err.strip().splitlines()
     diff = r["first_difference"]
     assert len(err) == 1 and f"tick {diff['tick']} ({diff['output']}" in err[0]
+
+
+@pytest.mark.parametrize("fma_firmware", ["paper bank"], indirect=True)
+def test_fma_firmware_beyond_a_tighter_tolerance_fails_naming_the_output(fma_firmware, monkeypatch, capsys):
+    """With the float tolerance at 1e-6 of the RMS (below the 0.00134 measured), the check fails."""
+    from mprc.deploy import target_check
+
+    folder, (_, r) = fma_firmware
+    monkeypatch.setitem(target_check.FMA_TOLERANCE, "float", 1e-6)
+    assert main(["target-check", str(folder)]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "exceeds the --fma tolerance 1e-06" in err[0]
+    assert "of u_d_V's RMS" in err[0]  # the first output beyond it
 
 
 @pytest.mark.parametrize("firmware", ["paper bank"], indirect=True)

@@ -50,15 +50,16 @@ def register(sub) -> None:
         default="host",
         help="host (default): NAME.h and main.c; cortex-m4f, cortex-m7, cortex-m33: also a bare-metal "
         "firmware folder for QEMU's MPS2 board of that core (mps2-an386, mps2-an500, mps2-an505): the "
-        "controller's sources, startup.c, link.ld, the replay driver of case 2's recorded inputs and a "
-        "Makefile for arm-none-eabi-gcc; check it with mprc target-check DIR",
+        "controller's sources, startup.c, link.ld, the replay driver of case 2's recorded inputs, a "
+        "Makefile for arm-none-eabi-gcc and the same build for CMake (CMakeLists.txt, "
+        "toolchain-TARGET.cmake); check it with mprc target-check DIR",
     )
     p.add_argument(
         "--precision",
         choices=("float", "double"),
         default=None,
         help="mprc_real of a --target firmware (default float on a single-precision FPU: cortex-m4f, "
-        "cortex-m33; double on cortex-m7)",
+        "cortex-m33, where double warns with its measured cost; double on cortex-m7)",
     )
     p.add_argument(
         "--fma",

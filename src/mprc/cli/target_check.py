@@ -4,6 +4,7 @@ compare it with the host build (`mprc.deploy.target_check`)."""
 from __future__ import annotations
 
 import json
+import math
 import sys
 
 
@@ -41,8 +42,8 @@ def run(args) -> int:
     from mprc.errors import InputError
 
     limit = TIME_LIMIT_S if args.time_limit_s is None else args.time_limit_s
-    if not limit > 0:
-        raise InputError(f"--time-limit-s {args.time_limit_s:g} is invalid: expected a time above 0 s")
+    if not (math.isfinite(limit) and limit > 0):
+        raise InputError(f"--time-limit-s {args.time_limit_s:g} is invalid: expected a finite time above 0 s")
     try:
         report = check(args.dir, time_limit_s=limit)
     except CheckFailed as exc:

@@ -44,6 +44,7 @@ __all__ = [
     "CheckFailed",
     "check",
     "max_differences",
+    "within",
     "verdict",
     "markdown",
 ]
@@ -272,11 +273,7 @@ def check(
         "first_difference": None,
         "max_difference": largest,
         "tolerance_relative_to_rms": FMA_TOLERANCE[m["precision"]] if fma else None,
-        "passed": bool(
-            differ.size == 0
-            or fma
-            and max(d["relative_to_rms"] for d in largest.values()) <= FMA_TOLERANCE[m["precision"]]
-        ),
+        "passed": bool(differ.size == 0 or fma and within(largest, FMA_TOLERANCE[m["precision"]])),
         "instructions_per_tick_mean": float(tick.mean()),
         "instructions_worst_tick": int(tick.max()),
         "instructions_current_step": int(current.max()),
@@ -317,6 +314,11 @@ def max_differences(target_out: np.ndarray, host_out: np.ndarray) -> dict[str, d
     return out
 
 
+def within(largest: dict[str, dict], tolerance: float) -> bool:
+    """Every output's largest difference (`max_differences`) at most ``tolerance`` of its RMS (NaN is not)."""
+    return all(d["relative_to_rms"] <= tolerance for d in largest.values())
+
+
 def verdict(r: dict) -> str:
     """One line: why the report did not pass (the first differing tick and output, or the largest
     difference over the tolerance); empty when it passed."""
@@ -329,7 +331,11 @@ def verdict(r: dict) -> str:
     )
     if not r["fma"]:
         return f"the outputs differ from the host build's, {first}"
-    name, worst = max(r["max_difference"].items(), key=lambda kv: kv[1]["relative_to_rms"])
+    name, worst = next(
+        (name, d)
+        for name, d in r["max_difference"].items()
+        if not within({name: d}, r["tolerance_relative_to_rms"])
+    )
     return (
         f"the largest difference from the host build, {worst['relative_to_rms']:.3g} of {name}'s RMS at tick "
         f"{worst['tick']}, exceeds the --fma tolerance {r['tolerance_relative_to_rms']:g}; {first}"
