@@ -212,9 +212,9 @@ def _describe(method: str, precision: str) -> str:
 def replay_inputs(cfg: Config, method: str, precision: str, schedules=None) -> tuple[str, str]:
     """``replay_inputs.h`` and ``replay_inputs.c``: the sensor inputs of `mprc.simulate` of the replayed
     run (`replay_scenario`, ``REPLAY['ticks']`` ticks at cfg's current rate) in ``precision``, as exact
-    literals of mprc_real (`real_literal`: the values the simulator's controller received, which casts
-    them from double the same way): the currents i_d, i_q of every tick and, at every speed task, the measured and
-    reference speeds, the rotor speed and the angle; with the run's preload (its PI steady state,
+    literals of mprc_real (`real_literal`: rounded as the simulator's cast from double rounds its
+    controller's inputs): the currents i_d, i_q of every tick and, at every speed task, the measured
+    and reference speeds, the rotor speed and the angle; with the run's preload (its PI steady state,
     `mprc.sim.kernel.start_state`) and the ticks at which the compensation switched on."""
     import numpy as np
 
