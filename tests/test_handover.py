@@ -100,7 +100,9 @@ def replay(r):
         tw.enable(t >= ON_S, t >= ON_S)
         tw.set_rotor_speed(rotor)
         iq.append(tw.speed_step(ref, meas))
-        tw._tune_rows(len(tw.entries) - tw.retune_next)  # the rows' retune the period's current steps make (none here)
+        tw._tune_rows(
+            len(tw.entries) - tw.retune_next
+        )  # the rows' retune the period's current steps make (none here)
         r60 = next(e for e in tw.entries if e.d.name == "speed_mech_60").r[0]
         u60.append(r60.fade * r60.x)
     return np.array(iq), np.array(u60)

@@ -120,6 +120,53 @@ def test_float_inputs_are_float_literals_and_the_target_converts_none(firmware, 
     assert "<replay_mark>" in disassembly and "__aeabi_d2f" not in disassembly
 
 
+def test_memory_is_sized_by_the_design_and_the_parameters_stay_in_flash(firmware, checked):
+    """The controller's capacities are the design's (-D flags in the Makefile and the manifest), its state
+    is the size arm-none-eabi-gcc gives mprc_servo at them, and its parameters are const data read in place
+    (flash), not a copy in RAM. Measured, M4F float: the paper bank's state 948 B (the library's
+    capacities: 12560 B; with a copy of the parameters 20444 B), its parameters 364 B; the 12-resonator
+    bank's state 2036 B."""
+    from mprc.deploy.firmware_memory import controller_sizes
+
+    manifest = json.loads((firmware / "mprc_target.json").read_text())
+    rows = 12 if "bank12.toml" in {p.name for p in firmware.parent.iterdir()} else 4
+    assert f"-DMPRC_RES_MAX={rows}" in manifest["cflags"]
+    assert f"-DMPRC_RES_MAX={rows}" in (firmware / "Makefile").read_text()
+    _, r = checked
+    sizes = controller_sizes([f for f in manifest["cflags"] if f != "-I."])
+    assert r["state_bytes"] == sizes["state_bytes"] and r["params_bytes"] == sizes["params_bytes"]
+    assert r["ram_bytes"] == r["state_bytes"]  # the controller's objects have no data or bss of their own
+    library = controller_sizes([f for f in manifest["cflags"] if not f.startswith("-DMPRC_") or "FLOAT" in f])
+    assert library["state_bytes"] > 5 * r["state_bytes"]  # measured 13.2x (4 rows) and 6.2x (12 rows)
+    if rows == 4:  # the goals
+        assert r["ram_bytes"] <= 2048 and r["flash_bytes"] <= 16384 and r["stack_bytes"] <= 512
+
+
+@pytest.mark.parametrize("ram", ["512", "0"])
+def test_a_design_over_the_ram_given_exits_2_saying_by_how_much(tmp_path, capsys, ram):
+    _need_tools()
+    out = tmp_path / "none"
+    args = [
+        "export-c",
+        "--preset",
+        "corrected",
+        "--target",
+        "cortex-m4f",
+        "--out",
+        str(out),
+        "--ram-bytes",
+        ram,
+    ]
+    assert main(args) == 2
+    assert not out.exists()
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1
+    if ram == "512":
+        assert "948 B of RAM, 436 B more than the 512 B of --ram-bytes" in err[0]
+    else:
+        assert "--ram-bytes 0" in err[0]
+
+
 def test_bad_target_exits_2_and_writes_nothing(tmp_path, capsys):
     out = tmp_path / "none"
     with pytest.raises(SystemExit) as exit_:  # argparse's choice

@@ -68,6 +68,14 @@ def register(sub) -> None:
         "FPU's fused VFMA (default -ffp-contract=off, each product rounded); mprc target-check DIR then "
         "compares with the host build within a tolerance, as the host's x86-64 build has no FMA",
     )
+    p.add_argument(
+        "--ram-bytes",
+        type=int,
+        default=None,
+        metavar="N",
+        help="the RAM the controller's state (mprc_servo, sized to the design) may take on your part [bytes]; "
+        "a --target design that needs more is refused (default: the QEMU board's RAM)",
+    )
     p.set_defaults(func=run)
 
 
@@ -76,7 +84,13 @@ def run(args) -> int:
     from mprc.deploy.target import arm_toolchain_missing, copy_headers, write_firmware
 
     target = TARGETS.get(args.target)
-    for given, option in ((args.precision is not None, f"--precision {args.precision}"), (args.fma, "--fma")):
+    if args.ram_bytes is not None and args.ram_bytes <= 0:
+        raise InputError(f"--ram-bytes {args.ram_bytes} is invalid: expected a positive number of bytes")
+    for given, option in (
+        (args.precision is not None, f"--precision {args.precision}"),
+        (args.fma, "--fma"),
+        (args.ram_bytes is not None, f"--ram-bytes {args.ram_bytes}"),
+    ):
         if target is None and given:
             raise InputError(
                 f"{option} is invalid with --target host: expected a Cortex-M --target ({', '.join(TARGETS)})"
@@ -93,6 +107,8 @@ def run(args) -> int:
             file=sys.stderr,
         )
     design = export_design(args)
+    if target is not None:  # before anything is written
+        _check_memory(args, target, precision, design)
     with Staging(args.out) as stage:  # both files appear together, or neither
         staged = export_c(
             out_dir=stage.path,
@@ -122,3 +138,18 @@ def run(args) -> int:
         variant = f"{precision}, -ffp-contract=fast" if args.fma else precision
         print(f"wrote {len(staged)} files of the {target.name} firmware ({variant}) to {stage.out_dir}")
     return 0
+
+
+def _check_memory(args, target, precision: str, design: dict) -> None:
+    """Refuse a design whose controller state, sized to it and laid out by the target's compiler, exceeds
+    --ram-bytes or the board's RAM."""
+    from mprc.controllers.from_config import controller_params
+    from mprc.deploy.firmware_memory import check_fits, controller_sizes
+    from mprc.deploy.target import target_flags
+
+    params = controller_params(design["cfg"], design["schedules"], args.controller)
+    sizes = controller_sizes(target_flags(target, precision, args.fma, params))
+    if args.ram_bytes is not None:
+        check_fits(sizes["state_bytes"], args.ram_bytes, "--ram-bytes")
+    else:
+        check_fits(sizes["state_bytes"], target.ram_bytes, f"the {target.machine} board's {target.ram_name}")

@@ -147,12 +147,15 @@ def arm_toolchain_missing() -> str | None:
     return None
 
 
-def target_flags(target: Target, precision: str, fma: bool = False) -> list[str]:
+def target_flags(target: Target, precision: str, fma: bool = False, params=None) -> list[str]:
     """The firmware's compile flags: the core, its FPU and the hard-float ABI, Thumb, the library's
     flags (`mprc.deploy.cost.FLAGS`; with ``fma``, -ffp-contract=fast in place of its
     -ffp-contract=off, so that the compiler fuses multiply-adds into the FPU's VFMA), -fstack-usage and
-    -fcallgraph-info=su (each function's frame and calls, for `mprc.deploy.target_check`), and
-    -DMPRC_USE_FLOAT for float."""
+    -fcallgraph-info=su (each function's frame and calls, for `mprc.deploy.target_check`),
+    -DMPRC_USE_FLOAT for float, and with ``params`` (`mprc.controllers.params.ServoParams`) the
+    controller's capacities sized to that design (`mprc.deploy.design_capacities.capacity_flags`)."""
+    from mprc.deploy.design_capacities import capacity_flags
+
     return [
         f"-mcpu={target.cpu}",
         f"-mfpu={target.fpu}",
@@ -162,6 +165,7 @@ def target_flags(target: Target, precision: str, fma: bool = False) -> list[str]
         "-fstack-usage",
         "-fcallgraph-info=su",
         *(["-DMPRC_USE_FLOAT"] if precision == "float" else []),
+        *(capacity_flags(params) if params is not None else []),
         "-I.",
     ]
 
@@ -292,7 +296,9 @@ def write_firmware(
 ) -> list[Path]:
     """Write the firmware files of ``target`` (a key of `TARGETS`) to ``out``, which holds ``<name>.h``
     already: their paths (all in ``out`` itself; the headers come with `copy_headers`). ``fma``
-    compiles with -ffp-contract=fast (`target_flags`)."""
+    compiles with -ffp-contract=fast (`target_flags`). The controller's capacities are the design's
+    (`mprc.deploy.design_capacities`)."""
+    from mprc.controllers.from_config import controller_params
     from mprc.controllers.methods import method as registered
 
     t = TARGETS[target]
@@ -302,7 +308,7 @@ def write_firmware(
         written.append(Path(shutil.copy(src, out / src.name)))
     header, inputs = replay_inputs(cfg, method, precision, schedules)
     angle = registered(method).reads_angle
-    flags = target_flags(t, precision, fma)
+    flags = target_flags(t, precision, fma, controller_params(cfg, schedules, method))
     variant = f"{precision}, -ffp-contract=fast" if fma else precision
     ldflags = ["-nostartfiles", "-T", "link.ld"]
     build = {

@@ -13,8 +13,8 @@ compare every output of every tick with the host build, and count its instructio
   with ``--fma`` (-ffp-contract=fast: the target fuses multiply-adds, which the host's x86-64 build
   cannot without -mfma, so its products stay rounded), within `FMA_TOLERANCE` (of the precision) of each
   output's RMS over the run.
-- Sizes: ``arm-none-eabi-size`` of the controller's objects (not the driver's): flash = text + data,
-  RAM = data + bss. Stack: the worst path of -fstack-usage frames along the -fcallgraph-info call graph
+- Sizes: ``arm-none-eabi-size`` of the controller's objects (not the driver's): flash = text + data and
+  the design's parameters (const data), RAM = data + bss and the state. Stack: the worst path of -fstack-usage frames along the -fcallgraph-info call graph
   from the functions the driver calls each tick; the C library functions on the path (sinf, ...) have no
   frame record and are listed apart.
 """
@@ -137,15 +137,23 @@ def _outputs(path: Path, precision: str) -> np.ndarray:
     return data.reshape(REPLAY["ticks"], len(OUTPUTS))
 
 
-def _sizes(folder: Path, elf: Path) -> tuple[int, int]:
-    """Flash (text + data of the controller's objects) and RAM (their data + bss, and the controller's
-    state mprc_servo, the driver's ``servo``, from the ELF's symbol sizes) [bytes]."""
+def _sizes(folder: Path, elf: Path, name: str) -> dict[str, int]:
+    """The controller's memory [bytes]: flash (text + data of its objects, and the design's parameters
+    ``<name>_params``, const data in the driver's object) and RAM (its objects' data + bss, and its
+    state mprc_servo, the driver's ``servo``), with the state and the parameters apart, from
+    arm-none-eabi-size and the ELF's symbol sizes."""
     objs = [str(folder / Path(s).with_suffix(".o").name) for s in CONTROL_SOURCES]
     out = _run(["arm-none-eabi-size", "-t", *objs], folder).stdout.splitlines()[-1].split()
     text, data, bss = (int(x) for x in out[:3])
-    sizes = _run(["arm-none-eabi-nm", "-S", str(elf)], folder).stdout.splitlines()
-    state = next(int(p[1], 16) for p in (line.split() for line in sizes) if len(p) == 4 and p[3] == "servo")
-    return text + data, data + bss + state
+    lines = _run(["arm-none-eabi-nm", "-S", str(elf)], folder).stdout.splitlines()
+    symbols = {p[3]: int(p[1], 16) for p in (line.split() for line in lines) if len(p) == 4}
+    state, params = symbols["servo"], symbols[f"{name}_params"]
+    return {
+        "flash_bytes": text + data + params,
+        "ram_bytes": data + bss + state,
+        "state_bytes": state,
+        "params_bytes": params,
+    }
 
 
 _NODE = re.compile(r'node: \{ title: "([^"]+)" label: "[^"]*?\\n[^"]*?(?:\\n(\d+) bytes \([^)]*\))?"')
@@ -241,7 +249,8 @@ def check(
         if counts.size != 3 * REPLAY["ticks"]:
             raise CheckFailed(f"{counts.size} marks: expected {3 * REPLAY['ticks']}")
         counts = counts.reshape(-1, 3)
-        host_flags = [*FLAGS, *(["-DMPRC_USE_FLOAT"] if m["precision"] == "float" else []), f"-I{folder}"]
+        # the library's flags and the firmware's defines (precision, the design's capacities)
+        host_flags = [*FLAGS, *(f for f in m["cflags"] if f.startswith("-D")), f"-I{folder}"]
         sources = [str(folder / s) for s in ("replay.c", "replay_inputs.c", "host_io.c", *CONTROL_SOURCES)]
         host = work / "host_replay"
         _run([*c_compiler(cc), *host_flags, *sources, "-lm", "-o", str(host)], work)
@@ -255,7 +264,7 @@ def check(
     current = counts[:, 2] - counts[:, 1]
     tick = counts[:, 2] - counts[:, 0]
     speed_ticks = speed[:: _divider(folder, m["name"])]
-    flash, ram = _sizes(folder, elf)
+    sizes = _sizes(folder, elf, m["name"])
     stack, unknown, path = _stack(folder, "_f32" if m["precision"] == "float" else "_f64")
     report = {
         "target": t.name,
@@ -278,8 +287,7 @@ def check(
         "instructions_worst_tick": int(tick.max()),
         "instructions_current_step": int(current.max()),
         "instructions_speed_task": int(speed_ticks.max()),
-        "flash_bytes": flash,
-        "ram_bytes": ram,
+        **sizes,
         "stack_bytes": stack,
         "stack_path": path,
         "stack_without_frames": unknown,
@@ -383,8 +391,8 @@ def markdown(r: dict) -> str:
         ("instructions, worst tick", str(r["instructions_worst_tick"])),
         ("instructions, current step (worst)", str(r["instructions_current_step"])),
         ("instructions, speed task (worst)", str(r["instructions_speed_task"])),
-        ("flash [bytes]", str(r["flash_bytes"])),
-        ("RAM [bytes]", str(r["ram_bytes"])),
+        ("flash [bytes]", f"{r['flash_bytes']} (of it the design's parameters {r['params_bytes']})"),
+        ("RAM [bytes]", f"{r['ram_bytes']} (of it the state mprc_servo {r['state_bytes']})"),
         (
             "stack [bytes]",
             f"{r['stack_bytes']} ({r['stack_path']}; without frame records: "
