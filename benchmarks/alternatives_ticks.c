@@ -22,6 +22,13 @@
 #include "mprc/rc.h"
 #include "mprc/servo.h"
 
+/* the test signals' sine: the C library's (a driver's input, not the controller's arithmetic) */
+#ifdef MPRC_USE_FLOAT
+#define signal_sin sinf
+#else
+#define signal_sin sin
+#endif
+
 /* Out of line so that callgrind counts each part apart (the step inlines both). */
 __attribute__((noinline)) mprc_real bench_rc_read(const mprc_rc *rc, const mprc_real *table, mprc_real phi)
 {
@@ -60,7 +67,7 @@ static int run_servo(long n, int n_rc)
     mprc_servo_enable(&servo, true, true);
     mprc_servo_set_rotor_speed(&servo, MPRC_R(1047.2));
     for (i = 0; i < n; ++i) {
-        const mprc_real omega = MPRC_R(1.0) + MPRC_R(1e-3) * mprc_sin(MPRC_R(60.0) * theta);
+        const mprc_real omega = MPRC_R(1.0) + MPRC_R(1e-3) * signal_sin(MPRC_R(60.0) * theta);
         theta = theta + MPRC_R(1e-3);
         mprc_servo_set_angle(&servo, theta);
         sum = sum + mprc_servo_speed_step(&servo, MPRC_R(1.0), omega);
@@ -87,7 +94,7 @@ int main(int argc, char **argv)
             mprc_real e;
             phi = phi + step;
             if (phi >= MPRC_R(6.283185307179586)) phi = phi - MPRC_R(6.283185307179586);
-            e = mprc_sin(phi) * MPRC_R(1e-3);
+            e = signal_sin(phi) * MPRC_R(1e-3);
             if (part == 0) sum = sum + mprc_rc_step(&rc, table, phi, e, true);
             else if (part == 1) sum = sum + bench_rc_read(&rc, table, phi);
             else bench_rc_update(&rc, table, phi * rc.bins_per_rad, step * rc.bins_per_rad, e);

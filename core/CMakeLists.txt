@@ -25,7 +25,8 @@ set(MPRC_CORE_DIR ${CMAKE_CURRENT_LIST_DIR} CACHE INTERNAL "the core source fold
 set(MPRC_CONTROL_DIR ${MPRC_CORE_DIR}/control CACHE INTERNAL "the controllers (embeddable)")
 set(MPRC_SIM_DIR ${MPRC_CORE_DIR}/sim CACHE INTERNAL "the plant, the kernel and the binding tables (host only)")
 set(MPRC_CONTROL_SOURCES ${MPRC_CONTROL_DIR}/src/pi.c ${MPRC_CONTROL_DIR}/src/eso.c ${MPRC_CONTROL_DIR}/src/rc.c
-    ${MPRC_CONTROL_DIR}/src/resonator.c ${MPRC_CONTROL_DIR}/src/servo.c CACHE INTERNAL "controller sources (embeddable)")
+    ${MPRC_CONTROL_DIR}/src/resonator.c ${MPRC_CONTROL_DIR}/src/servo.c ${MPRC_CONTROL_DIR}/src/trig.c
+    CACHE INTERNAL "controller sources (embeddable)")
 set(MPRC_SIM_SOURCES ${MPRC_SIM_DIR}/src/plant.c ${MPRC_SIM_DIR}/src/sim.c CACHE INTERNAL "plant and kernel sources")
 # the struct layout and constant tables a binding checks itself against (mprc/layout.h): host only
 set(MPRC_HOST_SOURCES ${MPRC_SIM_DIR}/src/layout.c CACHE INTERNAL "binding tables (host libraries only)")
@@ -78,7 +79,7 @@ if(MPRC_EMBEDDED)
     endif()
   endif()
   set(MPRC_CONTROL_HEADERS)
-  foreach(h real enums pi eso rc ff resonator servo)
+  foreach(h real enums pi eso rc ff resonator servo trig)
     list(APPEND MPRC_CONTROL_HEADERS ${MPRC_CONTROL_DIR}/include/mprc/${h}.h)
   endforeach()
   add_library(mprc_control STATIC ${MPRC_CONTROL_SOURCES})

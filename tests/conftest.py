@@ -158,6 +158,7 @@ FAST_FILES = (
     "test_design_labels.py",
     "test_scenario.py",
     "test_twin.py",
+    "test_trig.py",
     "test_layout.py",
     "test_c_template.py",
     "test_systools.py",

@@ -21,28 +21,21 @@ from systools import compiler, need
 
 ROOT = Path(__file__).resolve().parents[1]
 CORE = ROOT / "core"
-HEADERS = ("real.h", "enums.h", "pi.h", "eso.h", "rc.h", "ff.h", "resonator.h", "servo.h")
+HEADERS = ("real.h", "enums.h", "pi.h", "eso.h", "rc.h", "ff.h", "resonator.h", "servo.h", "trig.h")
 ALLOWED_SYSTEM_HEADERS = {"stdint.h", "stddef.h", "stdbool.h", "math.h"}
-#: what the library may leave to the target's libraries: libm (gcc merges sin and cos of one
-#: angle into sincos; expm1, C99, once in mprc_servo_init for the held phasor's decay) and the
-#: copies a compiler may emit for a struct assignment
+#: what the library may leave to the target's libraries: the libm functions IEEE 754 rounds
+#: correctly (exact) on every target, so they give the same bits everywhere (the controller computes
+#: its own sin, cos, exp and expm1: mprc/trig.h), and the copies a compiler may emit for a struct
+#: assignment
 ALLOWED_UNDEFINED = {
-    "sin",
-    "cos",
-    "sincos",
     "sqrt",
-    "sinf",
-    "cosf",
-    "sincosf",
     "sqrtf",
     "fabs",
     "fabsf",
-    "expm1",
-    "expm1f",
-    "exp",
-    "expf",
     "floor",
     "floorf",
+    "fmod",
+    "fmodf",
     "memcpy",
     "memset",
     "memmove",

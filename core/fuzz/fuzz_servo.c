@@ -1,7 +1,7 @@
 /* libFuzzer harness over the controller's API (mprc_servo_*), for ASan + UBSan builds.
  *
  *   clang -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all [-DMPRC_USE_FLOAT] \
- *       -Icore/control/include core/fuzz/fuzz_servo.c core/control/src/pi.c core/control/src/eso.c core/control/src/rc.c core/control/src/resonator.c core/control/src/servo.c -lm \
+ *       -Icore/control/include core/fuzz/fuzz_servo.c core/control/src/pi.c core/control/src/eso.c core/control/src/rc.c core/control/src/resonator.c core/control/src/servo.c core/control/src/trig.c -lm \
  *       -o fuzz_servo
  *   ./fuzz_servo -max_total_time=600 corpus/          (see core/fuzz/README.md)
  *

@@ -1,6 +1,7 @@
 #include "mprc/eso.h"
 
 #include "mprc/resonator.h"
+#include "mprc/trig.h"
 
 #define MPRC_ESO_PI MPRC_R(3.14159265358979323846)
 

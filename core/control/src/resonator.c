@@ -1,10 +1,12 @@
 #include "mprc/resonator.h"
 
+#include "mprc/trig.h"
+
 mprc_rotation mprc_rotation_of(mprc_real phi_rad)
 {
-    const mprc_real sh = mprc_sin(MPRC_R(0.5) * phi_rad);
-    const mprc_real ch = mprc_cos(MPRC_R(0.5) * phi_rad);
+    mprc_real sh, ch;
     mprc_rotation r;
+    mprc_sincos(MPRC_R(0.5) * phi_rad, &sh, &ch);
     r.cm1 = MPRC_R(-2.0) * sh * sh; /* cos phi - 1 = -2 sin^2(phi/2) */
     r.sn = MPRC_R(2.0) * sh * ch;   /* sin phi = 2 sin(phi/2) cos(phi/2) */
     return r;
@@ -62,7 +64,9 @@ void mprc_resonator_reset(mprc_resonator *r) { r->x = r->y = MPRC_R(0.0); }
 void mprc_resonator_tune(mprc_resonator *r, mprc_rotation rot, mprc_real theta_rad,
                          mprc_real eps, mprc_real ts_s, mprc_real fade)
 {
-    mprc_resonator_tune_cs(r, rot, mprc_cos(theta_rad), mprc_sin(theta_rad), eps, ts_s, fade);
+    mprc_real sin_theta, cos_theta;
+    mprc_sincos(theta_rad, &sin_theta, &cos_theta);
+    mprc_resonator_tune_cs(r, rot, cos_theta, sin_theta, eps, ts_s, fade);
 }
 
 void mprc_resonator_tune_cs(mprc_resonator *r, mprc_rotation rot, mprc_real cos_theta, mprc_real sin_theta,

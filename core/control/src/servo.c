@@ -1,4 +1,5 @@
 #include "mprc/servo.h"
+#include "mprc/trig.h"
 
 #define MPRC_PI_R MPRC_R(3.14159265358979323846)
 
@@ -149,10 +150,8 @@ mprc_status mprc_servo_init(mprc_servo *s, const mprc_servo_params *p)
     }
     for (i = 0; i < p->n_resonators; ++i) { /* the phases' cos and sin at the schedule points */
         int j;
-        for (j = 0; j < p->resonator[i].schedule.n; ++j) {
-            s->cos_point[i][j] = mprc_cos(p->resonator[i].schedule.theta_rad[j]);
-            s->sin_point[i][j] = mprc_sin(p->resonator[i].schedule.theta_rad[j]);
-        }
+        for (j = 0; j < p->resonator[i].schedule.n; ++j)
+            mprc_sincos(p->resonator[i].schedule.theta_rad[j], &s->sin_point[i][j], &s->cos_point[i][j]);
     }
     mprc_servo_reset(s);
     return MPRC_OK;

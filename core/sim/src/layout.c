@@ -6,6 +6,7 @@
 #include "mprc/layout.h"
 
 #include "mprc/sim.h"
+#include "mprc/trig.h"
 
 #define MPRC_STR_(x) #x
 #define MPRC_STR(x) MPRC_STR_(x) /* the macro-expanded name: a controller's link name */
@@ -113,6 +114,10 @@ static const mprc_field_layout layout[] = {
                         _Generic(&fn, res (*)(__VA_ARGS__): true, default: false)}
 
 static const mprc_prototype prototypes[] = {
+    P(void, mprc_sincos, mprc_real, mprc_real *, mprc_real *),
+    P(mprc_real, mprc_exp, mprc_real),
+    P(mprc_real, mprc_expm1, mprc_real),
+
     P(mprc_status, mprc_pi_init, mprc_pi *, mprc_real, mprc_real, mprc_real, mprc_pi_form),
     P(void, mprc_pi_reset, mprc_pi *),
     P(mprc_real, mprc_pi_step, mprc_pi *, mprc_real),

@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 
 from mprc.controllers.params import EsoParams
+from mprc.reference import trig
 from mprc.reference.resonator import Rotation
 
 __all__ = ["Eso", "eso_frequencies"]
@@ -60,12 +61,12 @@ class Eso:
         harmonic_min_rad_s: float = 0.0,
     ):
         self.ts, self.b0 = ts, b0
-        self.beta = math.exp(-bandwidth_rad_s * ts)
+        self.beta = trig.exp(-bandwidth_rad_s * ts)
         self.beta_h, self.phi_min = self.beta, 0.0
         self.inv_b0 = 1.0 / b0 if b0 else 0.0
         self.n_harm = n_harmonics
         if n_harmonics:
-            self.beta_h = math.exp(-harmonic_bandwidth_rad_s * ts)
+            self.beta_h = trig.exp(-harmonic_bandwidth_rad_s * ts)
             self.phi_min = harmonic_min_rad_s * ts
         self.reset()
 

@@ -3,10 +3,10 @@ in pure Python: the rotation e^{j phi}, the resonator's step and theta(w0) read 
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 from mprc.config.schedules import Schedule
+from mprc.reference import trig
 
 __all__ = ["Rotation", "Resonator", "schedule_eval", "schedule_eval_near"]
 
@@ -20,9 +20,7 @@ class Rotation:
 
     @classmethod
     def of(cls, phi_rad: float) -> "Rotation":
-        if not math.isfinite(phi_rad):  # C's sin and cos give NaN here; Python's raise
-            return cls(math.nan, math.nan)
-        sh, ch = math.sin(0.5 * phi_rad), math.cos(0.5 * phi_rad)
+        sh, ch = trig.sincos(0.5 * phi_rad)
         return cls(-2.0 * sh * sh, 2.0 * sh * ch)
 
     def doubled(self) -> "Rotation":
@@ -80,7 +78,8 @@ class Resonator:
         self.x = self.y = 0.0
 
     def tune(self, rot: Rotation, theta_rad: float, eps: float, ts: float, fade: float) -> None:
-        self.tune_cs(rot, math.cos(theta_rad), math.sin(theta_rad), eps, ts, fade)
+        sin_theta, cos_theta = trig.sincos(theta_rad)
+        self.tune_cs(rot, cos_theta, sin_theta, eps, ts, fade)
 
     def tune_cs(
         self, rot: Rotation, cos_theta: float, sin_theta: float, eps: float, ts: float, fade: float

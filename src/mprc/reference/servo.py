@@ -12,6 +12,7 @@ from mprc.config.schedules import Schedule
 from mprc.controllers.params import ServoParams
 from mprc.reference.eso import Eso, eso_frequencies
 from mprc.reference.pi import PI
+from mprc.reference import trig
 from mprc.reference.rc import TWO_PI, Rc, table_read
 from mprc.reference.resonator import Resonator, Rotation, schedule_eval_near
 
@@ -44,8 +45,9 @@ class _BankEntry:
         self.power = 1
         self.r = [Resonator(), Resonator()]  # current loop: d, q; speed loop: [0]
         self.theta, self.cos_theta, self.sin_theta = math.nan, 0.0, 0.0
-        self.cos_point = [math.cos(t) for t in schedule.theta_rad]  # as mprc_servo_init
-        self.sin_point = [math.sin(t) for t in schedule.theta_rad]
+        points = [trig.sincos(t) for t in schedule.theta_rad]  # as mprc_servo_init
+        self.cos_point = [c for _, c in points]
+        self.sin_point = [s for s, _ in points]
 
 
 class Servo:
@@ -71,11 +73,11 @@ class Servo:
             e.power = e.multiple // self.base[e.group]
         self.ts = [p.ts_current_s, p.ts_current_s, p.ts_speed_s, p.ts_speed_s]
         # a held phasor's decay per sample of its loop: exp(-Ts/tau) - 1
-        self.hold_rm1 = [math.expm1(-ts / p.hold_decay_s) for ts in self.ts]
+        self.hold_rm1 = [trig.expm1(-ts / p.hold_decay_s) for ts in self.ts]
         self.eso = Eso.of(p.eso, p.ts_speed_s) if p.eso.on else None
         self.adrc = bool(p.eso.on) and p.eso.gain_As_per_rad > 0.0
         self.eso_bump_decay = (
-            math.exp(-p.eso.gain_As_per_rad * p.eso.b0_rad_s2_per_A * p.ts_speed_s) if p.eso.on else 0.0
+            trig.exp(-p.eso.gain_As_per_rad * p.eso.b0_rad_s2_per_A * p.ts_speed_s) if p.eso.on else 0.0
         )
         self.rc = [Rc(d.n_bins, d.gain, d.q, d.lead_samples) for d in p.rc]
         # c = order N / 2 pi [bins/rad of the table's angle], as mprc_servo_init

@@ -19,24 +19,18 @@
 typedef float mprc_real;
 #define MPRC_SYMBOL(name) name##_f32
 #define MPRC_R(x) x##f
-#define mprc_sin sinf
-#define mprc_cos cosf
 #define mprc_fabs fabsf
 #define mprc_sqrt sqrtf
-#define mprc_expm1 expm1f
-#define mprc_exp expf
 #define mprc_floor floorf
+#define mprc_fmod fmodf
 #else
 typedef double mprc_real;
 #define MPRC_SYMBOL(name) name##_f64
 #define MPRC_R(x) x
-#define mprc_sin sin
-#define mprc_cos cos
 #define mprc_fabs fabs
 #define mprc_sqrt sqrt
-#define mprc_expm1 expm1
-#define mprc_exp exp
 #define mprc_floor floor
+#define mprc_fmod fmod
 #endif
 
 #ifdef __cplusplus
