@@ -74,6 +74,13 @@ def test_m4f_float_builds_runs_and_counts_repeat(firmware, capsys):
     assert _check(firmware, capsys) == (code, first)
 
 
+def test_m4f_float_equals_the_host_bit_for_bit(firmware, capsys):
+    """newlib's and glibc's sinf and cosf differ in the last bit; the controller computes its own
+    (mprc/trig.h), so the M4F firmware's every output equals the host's float build."""
+    code, report = _check(firmware, capsys)
+    assert code == 0 and report["bit_identical"], report["first_difference"]
+
+
 def test_bad_target_exits_2_and_writes_nothing(tmp_path, capsys):
     out = tmp_path / "none"
     with pytest.raises(SystemExit) as exit_:  # argparse's choice
