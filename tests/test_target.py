@@ -167,6 +167,24 @@ def test_a_design_over_the_ram_given_exits_2_saying_by_how_much(tmp_path, capsys
         assert "--ram-bytes 0" in err[0]
 
 
+def test_m4f_float_equals_the_host_bit_for_bit_at_either_capacities(firmware, checked, tmp_path):
+    """newlib's and glibc's sinf and cosf differ in the last bit; the controller computes its own
+    (mprc/trig.h), so the M4F firmware's every output equals the host's float build (with main's
+    sources: "differ from tick 5100 (u_q_V ...; 29595 values differ)"). The host build with the
+    library's capacities gives the same bits as the firmware sized to the design."""
+    from mprc.deploy.c_sources import CONTROL_SOURCES, c_compiler
+    from mprc.deploy.cost import FLAGS
+
+    code, report = checked
+    assert code == 0 and report["bit_identical"], report["first_difference"]
+    sources = [str(firmware / f) for f in ("replay.c", "replay_inputs.c", "host_io.c", *CONTROL_SOURCES)]
+    exe = tmp_path / "host_replay"
+    build = [*c_compiler(), *FLAGS, "-DMPRC_USE_FLOAT", f"-I{firmware}", *sources, "-lm", "-o", str(exe)]
+    subprocess.run(build, check=True, cwd=tmp_path)
+    subprocess.run([str(exe)], check=True, cwd=tmp_path)
+    assert (tmp_path / OUTPUT).read_bytes() == (firmware / OUTPUT).read_bytes()
+
+
 def test_bad_target_exits_2_and_writes_nothing(tmp_path, capsys):
     out = tmp_path / "none"
     with pytest.raises(SystemExit) as exit_:  # argparse's choice
