@@ -144,7 +144,7 @@ def test_fuzz_harness_runs_clean_with_asan_and_ubsan(harness_objects, tmp_path, 
 @pytest.mark.slow  # a fuzz run
 def test_fuzz_harness_catches_a_controller_without_its_voltage_limit(harness_objects, tmp_path):
     text = (CORE / "control" / "src" / "servo.c").read_text()
-    limit = "s->current_saturated = vmax > MPRC_R(0.0) && mag2 > vmax * vmax;"
+    limit = "s->current_saturated = mag2 > s->v_max2_V2;"
     assert limit in text
     mutant = tmp_path / "servo.c"
     mutant.write_text(text.replace(limit, "s->current_saturated = false; (void)mag2;"))

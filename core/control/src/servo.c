@@ -126,6 +126,8 @@ mprc_status mprc_servo_init(mprc_servo *s, const mprc_servo_params *p)
                        p->current_form);
     (void)mprc_pi_init(&s->pi_speed, p->kp_speed_As_per_rad, p->ki_speed_A_per_rad, p->ts_speed_s, p->speed_form);
     s->par = p;
+    /* the voltage limit's square, +inf without a limit (v_max_V <= 0) */
+    s->v_max2_V2 = p->v_max_V > MPRC_R(0.0) ? p->v_max_V * p->v_max_V : (mprc_real)INFINITY;
     /* the groups: loop x (gimbal, external); each row at an integer multiple m of its source
      * speed (electrical: order p), the group's base the gcd of its rows' multiples */
     {
@@ -170,13 +172,16 @@ mprc_status mprc_servo_init(mprc_servo *s, const mprc_servo_params *p)
  * its zero state non-zero) */
 static void lane_set(mprc_resonator_dq *r, int lane, const mprc_resonator *c, bool present)
 {
-    const bool silent = !present || c->fade == MPRC_R(0.0);
-    r->cm1[lane] = silent ? MPRC_R(0.0) : c->rot.cm1;
-    r->sn[lane] = silent ? MPRC_R(0.0) : c->rot.sn;
-    r->gc[lane] = silent ? MPRC_R(0.0) : c->gc;
-    r->gs[lane] = silent ? MPRC_R(0.0) : c->gs;
-    r->fade[lane] = silent ? MPRC_R(0.0) : c->fade;
-    if (silent) r->x[lane] = r->y[lane] = MPRC_R(0.0);
+    if (present && c->fade != MPRC_R(0.0)) {
+        r->cm1[lane] = c->rot.cm1;
+        r->sn[lane] = c->rot.sn;
+        r->gc[lane] = c->gc;
+        r->gs[lane] = c->gs;
+        r->fade[lane] = c->fade;
+    } else {
+        r->cm1[lane] = r->sn[lane] = r->gc[lane] = r->gs[lane] = r->fade[lane] = MPRC_R(0.0);
+        r->x[lane] = r->y[lane] = MPRC_R(0.0);
+    }
 }
 
 /* f in [0, 1]: the row's low-speed weight at |omega| */
@@ -224,7 +229,7 @@ static void tune_row(mprc_servo *s, int i)
     int near;
     const mprc_real th = mprc_schedule_eval_near_inline(&d->schedule, w_rad_s, &near);
     /* signed rotation (the source's sign: omega for gimbal angles, |Omega| external) */
-    mprc_rotation rot = mprc_rotation_power_inline(gr->rot, sr->power);
+    mprc_rotation rot = sr->power == 1 ? gr->rot : mprc_rotation_power_inline(gr->rot, sr->power);
     mprc_resonator c; /* the row's coefficients, those of each of its axes (below) */
     if (th != sr->theta_rad) { /* a new phase (NaN after reset: always) */
         /* e^{j th} = e^{j th_near} e^{j (th - th_near)}: the point's cos/sin (init), turned by the
@@ -482,9 +487,10 @@ mprc_real mprc_servo_speed_step(mprc_servo *s, mprc_real omega_ref_rad_s, mprc_r
     tune_groups(s, omega_meas_rad_s); /* the rows follow in the current steps */
     e = omega_ref_rad_s - omega_meas_rad_s;
     e_pi = e;
-    /* d phi_r/dt = |Omega|; forward Euler: phi_r[n] = phi_r[n-1] + |Omega| Ts (mod 2 pi) */
+    /* d phi_r/dt = |Omega|; forward Euler: phi_r[n] = phi_r[n-1] + |Omega| Ts (mod 2 pi), for the
+     * repetitive controllers only (without them it stays 0) */
     rotor_prev = s->rotor_angle_rad;
-    s->rotor_angle_rad = mod_2pi(rotor_prev + s->rotor_speed_rad_s * s->par->ts_speed_s);
+    if (s->par->n_rc != 0) s->rotor_angle_rad = mod_2pi(rotor_prev + s->rotor_speed_rad_s * s->par->ts_speed_s);
     if ((s->par->n_rc != 0 || s->par->ff.n_bins != 0) && s->speed_on) {
         const mprc_real theta = mod_2pi(s->gimbal_angle_rad); /* once per sample for every table */
         if (s->par->n_rc != 0) e_pi = rc_tables(s, theta, e, hold, rotor_prev);
@@ -569,8 +575,10 @@ static inline void current_control(mprc_servo *s, mprc_real iq_ref_A, mprc_real 
 {
     const mprc_real vmax = s->par->v_max_V;
     const bool hold = s->current_saturated;
+    /* a non-finite input: x - x is NaN for x = +-inf or NaN and +0 else (one test for the three) */
+    const mprc_real probe = (iq_ref_A - iq_ref_A) + (id_A - id_A) + (iq_A - iq_A);
     mprc_real ed, eq, ud, uq, mag2;
-    if (!isfinite(iq_ref_A) || !isfinite(id_A) || !isfinite(iq_A)) {
+    if (probe != probe) {
         s->fault |= MPRC_FAULT_CURRENT_INPUT;
         u_V[0] = u_V[1] = MPRC_R(0.0); /* safe output: no voltage */
         return;
@@ -592,7 +600,7 @@ static inline void current_control(mprc_servo *s, mprc_real iq_ref_A, mprc_real 
     else
         current_resonators(s, ed, eq, &ud, &uq, false);
     mag2 = ud * ud + uq * uq;
-    s->current_saturated = vmax > MPRC_R(0.0) && mag2 > vmax * vmax;
+    s->current_saturated = mag2 > s->v_max2_V2;
     if (s->current_saturated) {
         const mprc_real k2 = vmax / mprc_sqrt(mag2);
         if (ed * ud > MPRC_R(0.0)) mprc_pi_undo_inline(&s->pi_d);

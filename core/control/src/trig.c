@@ -98,13 +98,23 @@ void mprc_sincos(mprc_real x_rad, mprc_real *sin_x, mprc_real *cos_x)
         *cos_x = MPRC_R(1.0);
         return;
     }
-    k = mprc_floor(x * TWO_OVER_PI + MPRC_R(0.5));
-    t = x - k * PIO2_1; /* exact */
-    r2 = t - k * PIO2_2;
-    e2 = (t - r2) - k * PIO2_2; /* the rounding of r2 */
-    w3 = k * PIO2_3 - e2;
-    r = r2 - w3;
-    rl = (r2 - r) - w3; /* x - k pi/2 = r + rl to about 2^-53 |r| + |k P3| 2^-53 */
+    if (mprc_fabs(x) < MPRC_R(0.75)) {
+        /* k = 0 (|x 2/pi| < 0.48): the reduction below would give r = x, rl = +0 exactly (the retune's
+         * half angles are all here: w0 Ts / 2 < pi / 2 below Nyquist) */
+        r = x;
+        rl = MPRC_R(0.0);
+        q = 0;
+    } else {
+        k = mprc_floor(x * TWO_OVER_PI + MPRC_R(0.5));
+        t = x - k * PIO2_1; /* exact */
+        r2 = t - k * PIO2_2;
+        e2 = (t - r2) - k * PIO2_2; /* the rounding of r2 */
+        w3 = k * PIO2_3 - e2;
+        r = r2 - w3;
+        rl = (r2 - r) - w3; /* x - k pi/2 = r + rl to about 2^-53 |r| + |k P3| 2^-53 */
+        q = (long)k % 4;
+        if (q < 0) q += 4;
+    }
     z = r * r;
     hz = MPRC_R(0.5) * z;
     w = MPRC_R(1.0) - hz;
@@ -118,8 +128,6 @@ void mprc_sincos(mprc_real x_rad, mprc_real *sin_x, mprc_real *cos_x)
     /* sin(r + rl) = sin r + rl cos r, cos(r + rl) = cos r - rl sin r (to rl^2); 1 - z/2 + c with the
      * rounding of 1 - z/2 added back */
     c = w + (((MPRC_R(1.0) - w) - hz) + (c - r * rl));
-    q = (long)k % 4;
-    if (q < 0) q += 4;
     switch (q) {
     case 0: *sin_x = s; *cos_x = c; break;
     case 1: *sin_x = c; *cos_x = -s; break;

@@ -246,7 +246,8 @@ class Servo:
         self._tune_groups(omega_meas)  # the rows follow in the current steps
         e = omega_ref - omega_meas
         rotor_prev = self.rotor_angle_rad
-        self.rotor_angle_rad = mod_2pi(rotor_prev + self.rotor_speed_rad_s * self.p.ts_speed_s)
+        if self.rc:  # for the repetitive controllers only
+            self.rotor_angle_rad = mod_2pi(rotor_prev + self.rotor_speed_rad_s * self.p.ts_speed_s)
         e_pi, ff = e, 0.0
         ff_def = self.p.ff
         if self.speed_on and (self.rc or ff_def.table_A):

@@ -84,20 +84,24 @@ def sincos(x_rad: float) -> tuple[float, float]:
         x = math.fmod(x, TWO_PI)
     if x == 0.0:
         return x, 1.0
-    k = float(math.floor(x * TWO_OVER_PI + 0.5))
-    t = x - k * PIO2_1
-    r2 = t - k * PIO2_2
-    e2 = (t - r2) - k * PIO2_2
-    w3 = k * PIO2_3 - e2
-    r = r2 - w3
-    rl = (r2 - r) - w3
+    if abs(x) < 0.75:  # k = 0: the reduction would give r = x, rl = +0 exactly
+        r, rl, q = x, 0.0, 0
+    else:
+        k = float(math.floor(x * TWO_OVER_PI + 0.5))
+        t = x - k * PIO2_1
+        r2 = t - k * PIO2_2
+        e2 = (t - r2) - k * PIO2_2
+        w3 = k * PIO2_3 - e2
+        r = r2 - w3
+        rl = (r2 - r) - w3
+        q = int(k) % 4
     z = r * r
     hz = 0.5 * z
     w = 1.0 - hz
     s = r + (r * z * _horner(z, S) + rl * w)
     c = z * z * _horner(z, C)
     c = w + (((1.0 - w) - hz) + (c - r * rl))
-    return {0: (s, c), 1: (c, -s), 2: (-s, -c), 3: (-c, s)}[int(k) % 4]
+    return {0: (s, c), 1: (c, -s), 2: (-s, -c), 3: (-c, s)}[q]
 
 
 def _expm1_reduced(x: float) -> tuple[float, float, int]:

@@ -153,6 +153,7 @@ typedef struct {
 
 typedef struct {
     const mprc_servo_params *par;      /* the parameters (mprc_servo_init's p, read in place) */
+    mprc_real v_max2_V2;               /* v_max_V^2 [V^2], +inf without a voltage limit (from init) */
     mprc_pi pi_d, pi_q, pi_speed;
     mprc_servo_group group[4];         /* [loop * 2 + (angle == external)] */
     mprc_servo_row row[MPRC_RES_MAX];  /* row i of the bank */
@@ -180,7 +181,8 @@ typedef struct {
     bool rc_primed;                    /* false after reset and switching: the tables' next step only reads */
     mprc_real ff_bins_per_rad;         /* par.ff.order par.ff.n_bins / 2 pi [bins/rad of theta_m], from init */
     mprc_real gimbal_angle_rad;        /* last measured gimbal angle theta_m (mprc_servo_set_angle) */
-    mprc_real rotor_angle_rad;         /* phi_r in [0, 2 pi), integrated from |Omega| at each speed step */
+    mprc_real rotor_angle_rad;         /* phi_r in [0, 2 pi), integrated from |Omega| at each speed step
+                                          (with repetitive controllers; else 0) */
     mprc_real rotor_speed_rad_s;       /* last |Omega| set */
     mprc_real iq_ref_A;                /* last iq_ref output */
     bool current_on, speed_on;         /* resonators switched on (runtime) */

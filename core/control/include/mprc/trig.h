@@ -46,6 +46,7 @@ extern "C" {
  *   the largest |k P3| / |r| below LIMIT (k = 204551, 409102, 554999; 29: |r| = 6.2e-19) at most
  *   0.65 ulp; at the floats nearest 161 2^j pi/2 (|r| = 4.2e-9 2^j) 2.2 ulp.
  * sin x = x exactly for |x| < 2^-27 (double), 2^-12 (float); sin(+-0) = +-0. NaN and +-inf give NaN.
+ * |x| < 0.75 (k = 0) skips the reduction: r = x, rl = 0, as the reduction would give them.
  * Cost: a floor, 5 multiplications and 9 additions for the reduction; 27 multiplications and
  *   30 additions in all in double, 20 and 23 in float; an fmod beyond LIMIT. */
 void mprc_sincos(mprc_real x_rad, mprc_real *sin_x, mprc_real *cos_x);
