@@ -4,8 +4,10 @@
 
 For the preset's bank (the paper's four resonators by default) and for a 12-resonator bank (the
 current loop at electrical orders 6, 12, 18, 24, the speed loop at 30, 60, 90, 120, 180 omega and at
-1, 2, 3 Omega): the mean instructions per tick and the worst tick, the one that runs the speed task
-(its own cost measured by running it twice as often: the difference over the extra calls).
+1, 2, 3 Omega): the mean instructions per tick, and a tick with the whole speed-period work in it: the
+speed task and the retune it leaves to the current steps (measured by running the speed task twice as
+often: the difference over the extra calls). The servo spreads that retune over the speed period, so no
+tick carries all of it: ``mprc target-check`` counts the worst tick itself, on the target.
 
 The mean tick is ``mprc compare``'s instructions_per_tick column's count,
 `mprc.deploy.cost.instructions_per_tick`: it exports the design (``mprc export-c``'s header), compiles
@@ -14,7 +16,7 @@ the tick driver (``src/mprc/deploy/templates/ticks.c.in``) with the repository's
 and once with ``-DMPRC_USE_FLOAT``, runs each under ``valgrind --tool=callgrind`` for N1 and N2 ticks
 and gives ``(Ir(N2) - Ir(N1)) / (N2 - N1)``: the instructions of one tick, the setup cancelled. The
 other columns read the same two callgrind outputs (the controller alone) and run the driver once more
-(the worst tick). With ``--annotate`` it also prints callgrind_annotate's per-function split of the
+(the speed-period work). With ``--annotate`` it also prints callgrind_annotate's per-function split of the
 N2 run.
 """
 
@@ -35,11 +37,14 @@ CORE = ROOT / "core"
 #: instructions per mean tick, every resonator active (issue 10; issue 6 had 300 for the paper's bank)
 TARGET = {"double": 250.0, "float": 230.0}  # the preset's bank
 TARGET_12 = 450.0  # the 12-resonator bank, either precision
-#: the 12-resonator bank
+#: the 12-resonator bank, each row at 0.3 of the preset's gain for its loop (eps_i, eps_v, eps_v eps_Omega
+#: of the corrected preset): case 2 settles with it, no limit reached (at full gain it runs into a limit
+#: cycle, every limit active, and a count is of the saturated controller); the envelope scan still finds
+#: 13 unstable points of 450 near omega 2 rad/s, Omega 225 rad/s: exported as --allow-unstable
 BANK_12 = (
-    [{"loop": "current", "angle": "electrical", "order": k} for k in (6, 12, 18, 24)]
-    + [{"loop": "speed", "angle": "mechanical", "order": k} for k in (30, 60, 90, 120, 180)]
-    + [{"loop": "speed", "angle": "external", "order": k} for k in (1, 2, 3)]
+    [{"loop": "current", "angle": "electrical", "order": k, "gain": 3000.0} for k in (6, 12, 18, 24)]
+    + [{"loop": "speed", "angle": "mechanical", "order": k, "gain": 2400.0} for k in (30, 60, 90, 120, 180)]
+    + [{"loop": "speed", "angle": "external", "order": k, "gain": 480.0} for k in (1, 2, 3)]
 )
 
 
@@ -72,8 +77,8 @@ def cost(
     divider: int,
     annotate: bool = False,
 ) -> tuple[float, float, float]:
-    """(instructions per tick of the whole program, of the controller's calls alone, of the worst tick:
-    a current tick plus the speed task), of ``cfg``'s design with every resonator on, compiled against
+    """(instructions per tick of the whole program, of the controller's calls alone, of a current tick
+    plus the speed period's work: the speed task and the retune it spreads), of ``cfg``'s design with every resonator on, compiled against
     core/control/src."""
     precision = "float" if use_float else "double"
     whole = instructions_per_tick(
@@ -122,7 +127,7 @@ def main(argv=None) -> int:
         f"{TARGET['double']:g} double / {TARGET['float']:g} float for the preset, <= {TARGET_12:g} for 12 resonators):"
     )
     print(
-        f"  {'bank':26s} {'real':6s} {'mean tick':>10s} {'controller alone':>17s} {'worst tick (speed task)':>24s}"
+        f"  {'bank':26s} {'real':6s} {'mean tick':>10s} {'controller alone':>17s} {'tick + speed-period work':>24s}"
     )
     ok = True
     for label, c in banks.items():
@@ -130,10 +135,10 @@ def main(argv=None) -> int:
             work = Path(tmp)
             for use_float in (False, True):  # the design's header is the data only: no envelope scan
                 name = "float" if use_float else "double"
-                whole, api, worst = cost(
+                whole, api, period = cost(
                     use_float, args.n1, args.n2, args.cc, c, label, work, c.speed_divider, args.annotate
                 )
-                print(f"  {label:26s} {name:6s} {whole:10.1f} {api:17.1f} {worst:24.1f}")
+                print(f"  {label:26s} {name:6s} {whole:10.1f} {api:17.1f} {period:24.1f}")
                 ok &= whole <= (TARGET_12 if label == "12 resonators" else TARGET[name])
     return 0 if ok else 1
 

@@ -123,9 +123,9 @@ def test_float_inputs_are_float_literals_and_the_target_converts_none(firmware, 
 def test_memory_is_sized_by_the_design_and_the_parameters_stay_in_flash(firmware, checked):
     """The controller's capacities are the design's (-D flags in the Makefile and the manifest), its state
     is the size arm-none-eabi-gcc gives mprc_servo at them, and its parameters are const data read in place
-    (flash), not a copy in RAM. Measured, M4F float: the paper bank's state 948 B (the library's
-    capacities: 12560 B; with a copy of the parameters 20444 B), its parameters 364 B; the 12-resonator
-    bank's state 2036 B."""
+    (flash), not a copy in RAM. Measured, M4F float: the paper bank's state 952 B (the library's
+    capacities: 12564 B; with a copy of the parameters 20444 B), its parameters 364 B; the 12-resonator
+    bank's state 2040 B."""
     from mprc.deploy.firmware_memory import controller_sizes
 
     manifest = json.loads((firmware / "mprc_target.json").read_text())
@@ -144,6 +144,8 @@ def test_memory_is_sized_by_the_design_and_the_parameters_stay_in_flash(firmware
 
 @pytest.mark.parametrize("ram", ["512", "0"])
 def test_a_design_over_the_ram_given_exits_2_saying_by_how_much(tmp_path, capsys, ram):
+    from mprc.deploy.firmware_memory import controller_sizes
+
     _need_tools()
     out = tmp_path / "none"
     args = [
@@ -162,7 +164,9 @@ def test_a_design_over_the_ram_given_exits_2_saying_by_how_much(tmp_path, capsys
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1
     if ram == "512":
-        assert "948 B of RAM, 436 B more than the 512 B of --ram-bytes" in err[0]
+        need = json.loads((_export("paper bank", tmp_path) / "mprc_target.json").read_text())
+        state = controller_sizes([f for f in need["cflags"] if f != "-I."])["state_bytes"]
+        assert f"{state} B of RAM, {state - 512} B more than the 512 B of --ram-bytes" in err[0]
     else:
         assert "--ram-bytes 0" in err[0]
 

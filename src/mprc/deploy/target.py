@@ -123,9 +123,8 @@ TARGETS = {
 #: the mean tick of ``--precision double`` over that of float on the targets whose FPU computes in single
 #: precision only (double arithmetic in libgcc's software routines), measured with mprc target-check
 #: for the corrected preset (arm-none-eabi-gcc 12.2.1, -O2 -ffp-contract=off, QEMU 7.2): Cortex-M4F
-#: 4675.7 / 225.4 instructions, Cortex-M33 4679.1 / 223.9 (benchmarks/target_cost.py measures them again;
-#: the 12-resonator bank of benchmarks/controller_cost.py: 23.3 and 23.2)
-DOUBLE_COST_FACTORS = {"cortex-m4f": 20.7, "cortex-m33": 20.9}
+#: 4636.7 / 220.4 instructions, Cortex-M33 4640.1 / 219.7 (benchmarks/target_cost.py measures them again)
+DOUBLE_COST_FACTORS = {"cortex-m4f": 21.0, "cortex-m33": 21.1}
 
 #: the replayed run: case 2 of the paper (omega 1 rad/s, the rotor at 10000 rpm, the compensation on
 #: from 0.25 s), 20000 ticks

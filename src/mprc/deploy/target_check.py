@@ -53,11 +53,11 @@ __all__ = [
 TIME_LIMIT_S = 120.0
 #: per precision, the largest difference between an --fma firmware's outputs and the host build's that
 #: passes, relative to that output's RMS over the run. Measured (arm-none-eabi-gcc 12.2.1, QEMU 7.2, the
-#: corrected preset's bank and benchmarks/controller_cost.py's BANK_12, on the Cortex-M4F, -M7 and -M33):
-#: float at most 0.0837 (BANK_12's u_d_V at tick 18484, the same on all three cores; the preset's bank
-#: 0.00134, u_q_V), double at most 2.73e-12 (Cortex-M7, the preset's u_q_V; the single-precision FPUs
-#: fuse no double operation: bit identical). The bounds are three and about forty times those.
-FMA_TOLERANCE = {"float": 0.25, "double": 1e-10}
+#: corrected preset's bank and benchmarks/controller_cost.py's BANK_12, on the Cortex-M4F; the M7 and M33
+#: gave the same in float): float at most 0.00182 (the preset's u_q_V; BANK_12's u_q_V 0.00145), double
+#: at most 2.73e-12 (Cortex-M7, the preset's u_q_V; the single-precision FPUs fuse no double operation:
+#: bit identical). The bounds are about five and forty times those.
+FMA_TOLERANCE = {"float": 0.01, "double": 1e-10}
 #: the outputs of every tick, in the driver's order
 OUTPUTS = ("u_d_V", "u_q_V", "i_q_ref_A")
 #: the controller's functions the driver calls every tick or speed task (the stack's entry points)
