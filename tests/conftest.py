@@ -133,6 +133,7 @@ def exported_design(tmp_path_factory) -> Path:
 LONGEST_FIRST = (
     "test_reproduce.py",
     "test_export_fmu.py",
+    "test_target.py",
     "test_design.py",
     "test_compare.py",
     "test_fuzz.py",
