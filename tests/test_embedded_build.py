@@ -34,8 +34,6 @@ ALLOWED_UNDEFINED = {
     "fabsf",
     "floor",
     "floorf",
-    "fmod",
-    "fmodf",
     "memcpy",
     "memset",
     "memmove",

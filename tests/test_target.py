@@ -142,7 +142,7 @@ def test_memory_is_sized_by_the_design_and_the_parameters_stay_in_flash(firmware
         assert r["ram_bytes"] <= 2048 and r["flash_bytes"] <= 16384 and r["stack_bytes"] <= 512
 
 
-@pytest.mark.parametrize("ram", ["512", "0"])
+@pytest.mark.parametrize("ram", ["512", "0", "99999999999"])
 def test_a_design_over_the_ram_given_exits_2_saying_by_how_much(tmp_path, capsys, ram):
     from mprc.deploy.firmware_memory import controller_sizes
 
@@ -168,7 +168,7 @@ def test_a_design_over_the_ram_given_exits_2_saying_by_how_much(tmp_path, capsys
         state = controller_sizes([f for f in need["cflags"] if f != "-I."])["state_bytes"]
         assert f"{state} B of RAM, {state - 512} B more than the 512 B of --ram-bytes" in err[0]
     else:
-        assert "--ram-bytes 0" in err[0]
+        assert f"--ram-bytes {ram} is invalid" in err[0]
 
 
 def test_m4f_float_equals_the_host_bit_for_bit_at_either_capacities(firmware, checked, tmp_path):
@@ -215,6 +215,10 @@ def test_missing_arm_toolchain_exits_2_naming_packages(tmp_path, capsys, monkeyp
         ("no QEMU", "qemu-system-arm not found on PATH"),
         ("bad time limit", "--time-limit-s 0 is invalid"),
         ("bad fma", "fma 'yes' is invalid"),
+        ("huge time limit", "--time-limit-s 1e+09 is invalid"),
+        ("not an object", "expected the JSON object"),
+        ("cflags not a list", "cflags '-O2' is invalid: expected a list of strings"),
+        ("no make", "make not found on PATH: expected the Debian package make"),
     ],
 )
 def test_target_check_bad_input_exits_2_with_one_line(tmp_path, capsys, monkeypatch, case, named):
@@ -225,14 +229,20 @@ def test_target_check_bad_input_exits_2_with_one_line(tmp_path, capsys, monkeypa
             "target": "cortex-m4f",
             "precision": "float",
             "fma": "yes" if case == "bad fma" else False,
+            "method": "mprc",
+            "name": "mprc_design",
+            "cflags": "-O2" if case == "cflags not a list" else ["-O2"],
         }
-        (folder / "mprc_target.json").write_text(json.dumps(manifest))
-    if case == "no QEMU":  # the arm toolchain alone on PATH
-        gcc = need("arm-none-eabi-gcc", "gcc-arm-none-eabi", "libnewlib-arm-none-eabi")
+        (folder / "mprc_target.json").write_text(json.dumps([1, 2] if case == "not an object" else manifest))
+    if case in ("no QEMU", "no make"):  # the arm toolchain alone on PATH, or with QEMU but no make
+        tools = ["arm-none-eabi-gcc"] + (["qemu-system-arm"] if case == "no make" else [])
         (tmp_path / "bin").mkdir()
-        (tmp_path / "bin" / "arm-none-eabi-gcc").symlink_to(gcc)
+        for tool in tools:
+            (tmp_path / "bin" / tool).symlink_to(need(tool, "gcc-arm-none-eabi", "qemu-system-arm"))
         monkeypatch.setenv("PATH", str(tmp_path / "bin"))
-    limit = ["--time-limit-s", "0"] if case == "bad time limit" else []
+    limit = {"bad time limit": ["--time-limit-s", "0"], "huge time limit": ["--time-limit-s", "1e9"]}.get(
+        case, []
+    )
     assert main(["target-check", str(folder), *limit]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and named in err[0], err

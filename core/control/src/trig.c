@@ -82,6 +82,18 @@
 #define E13 0x1.6124613a86d09p-33
 #endif
 
+/* fmod(x, y) for finite x and y > 0, exactly (as C's fmod, without the C library, whose fmod sets errno
+ * and so brings its reentrancy data, 1 KB of RAM with newlib): binary long division by y 2^k, largest
+ * first. Each a - b with b <= a < 2 b is exact (Sterbenz), and so is halving b = y 2^k. */
+static mprc_real fmod_exact(mprc_real x, mprc_real y)
+{
+    mprc_real a = mprc_fabs(x), b = y;
+    while (b <= MPRC_R(0.5) * a) b = MPRC_R(2.0) * b; /* the largest y 2^k <= a: a < 2 b */
+    for (; b >= y; b = MPRC_R(0.5) * b)
+        if (a >= b) a = a - b;
+    return x < MPRC_R(0.0) ? -a : a;
+}
+
 void mprc_sincos(mprc_real x_rad, mprc_real *sin_x, mprc_real *cos_x)
 {
     mprc_real x = x_rad, k, t, r2, e2, w3, r, rl, z, s, c, hz, w;
@@ -91,7 +103,7 @@ void mprc_sincos(mprc_real x_rad, mprc_real *sin_x, mprc_real *cos_x)
             *sin_x = *cos_x = x - x;
             return;
         }
-        x = mprc_fmod(x, TWO_PI); /* exact: |x| < 2 pi, the same angle up to |x_rad| ulp(2 pi) */
+        x = fmod_exact(x, TWO_PI); /* exact: |x| < 2 pi, the same angle up to |x_rad| ulp(2 pi) */
     }
     if (x == MPRC_R(0.0)) { /* +-0: sin keeps the sign, which the sums below would not */
         *sin_x = x;

@@ -149,7 +149,12 @@ def _check_memory(args, target, precision: str, design: dict) -> None:
 
     params = controller_params(design["cfg"], design["schedules"], args.controller)
     sizes = controller_sizes(target_flags(target, precision, args.fma, params))
-    if args.ram_bytes is not None:
-        check_fits(sizes["state_bytes"], args.ram_bytes, "--ram-bytes")
-    else:
-        check_fits(sizes["state_bytes"], target.ram_bytes, f"the {target.machine} board's {target.ram_name}")
+    board = f"the {target.machine} board's {target.ram_name}"
+    if args.ram_bytes is not None and args.ram_bytes > target.ram_bytes:
+        raise InputError(
+            f"--ram-bytes {args.ram_bytes} is invalid: expected at most the {target.ram_bytes} B of {board}, "
+            "where the firmware runs"
+        )
+    check_fits(
+        sizes["state_bytes"], args.ram_bytes or target.ram_bytes, "--ram-bytes" if args.ram_bytes else board
+    )

@@ -38,12 +38,15 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from mprc.deploy.target_check import TIME_LIMIT_S, CheckFailed, check, markdown, verdict
+    from mprc.deploy.target_check import TIME_LIMIT_MAX_S, TIME_LIMIT_S, CheckFailed, check, markdown, verdict
     from mprc.errors import InputError
 
     limit = TIME_LIMIT_S if args.time_limit_s is None else args.time_limit_s
-    if not (math.isfinite(limit) and limit > 0):
-        raise InputError(f"--time-limit-s {args.time_limit_s:g} is invalid: expected a finite time above 0 s")
+    if not (math.isfinite(limit) and 0 < limit <= TIME_LIMIT_MAX_S):
+        raise InputError(
+            f"--time-limit-s {args.time_limit_s:g} is invalid: expected a time above 0 s, at most "
+            f"{TIME_LIMIT_MAX_S:g} s"
+        )
     try:
         report = check(args.dir, time_limit_s=limit)
     except CheckFailed as exc:

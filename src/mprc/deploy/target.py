@@ -149,8 +149,10 @@ def arm_toolchain_missing() -> str | None:
 def target_flags(target: Target, precision: str, fma: bool = False, params=None) -> list[str]:
     """The firmware's compile flags: the core, its FPU and the hard-float ABI, Thumb, the library's
     flags (`mprc.deploy.cost.FLAGS`; with ``fma``, -ffp-contract=fast in place of its
-    -ffp-contract=off, so that the compiler fuses multiply-adds into the FPU's VFMA), -fstack-usage and
-    -fcallgraph-info=su (each function's frame and calls, for `mprc.deploy.target_check`),
+    -ffp-contract=off, so that the compiler fuses multiply-adds into the FPU's VFMA), -fno-math-errno
+    (sqrt as the FPU's instruction: IEEE 754 rounds it correctly, the host's call gives the same bits),
+    -fstack-usage and -fcallgraph-info=su (each function's frame and calls, for
+    `mprc.deploy.target_check`),
     -DMPRC_USE_FLOAT for float, and with ``params`` (`mprc.controllers.params.ServoParams`) the
     controller's capacities sized to that design (`mprc.deploy.design_capacities.capacity_flags`)."""
     from mprc.deploy.design_capacities import capacity_flags
@@ -161,6 +163,8 @@ def target_flags(target: Target, precision: str, fma: bool = False, params=None)
         "-mfloat-abi=hard",
         "-mthumb",
         *(_FMA_ON if fma and flag == _FMA_OFF else flag for flag in FLAGS),
+        # sqrt as the FPU's instruction, without the C library's errno (and its 1 KB of reentrancy data)
+        "-fno-math-errno",
         "-fstack-usage",
         "-fcallgraph-info=su",
         *(["-DMPRC_USE_FLOAT"] if precision == "float" else []),
@@ -309,7 +313,7 @@ def write_firmware(
     angle = registered(method).reads_angle
     flags = target_flags(t, precision, fma, controller_params(cfg, schedules, method))
     variant = f"{precision}, -ffp-contract=fast" if fma else precision
-    ldflags = ["-nostartfiles", "-T", "link.ld"]
+    ldflags = ["-nostartfiles", "-T", "link.ld", "-Wl,-Map=firmware.map"]
     build = {
         "CPU": t.cpu,
         "TARGET": t.name,

@@ -13,8 +13,9 @@ compare every output of every tick with the host build, and count its instructio
   with ``--fma`` (-ffp-contract=fast: the target fuses multiply-adds, which the host's x86-64 build
   cannot without -mfma, so its products stay rounded), within `FMA_TOLERANCE` (of the precision) of each
   output's RMS over the run.
-- Sizes: ``arm-none-eabi-size`` of the controller's objects (not the driver's): flash = text + data and
-  the design's parameters (const data), RAM = data + bss and the state. Stack: the worst path of -fstack-usage frames along the -fcallgraph-info call graph
+- Sizes: ``arm-none-eabi-size`` of the controller's objects (not the driver's): flash = text + data, the
+  design's parameters (const data) and the C library's and libgcc's members the controller pulls in (the
+  linker map), RAM = data + bss, the state and those members' data. Stack: the worst path of -fstack-usage frames along the -fcallgraph-info call graph
   from the functions the driver calls each tick; the C library functions on the path (sinf, ...) have no
   frame record and are listed apart.
 """
@@ -38,6 +39,7 @@ from mprc.errors import InputError
 
 __all__ = [
     "TIME_LIMIT_S",
+    "TIME_LIMIT_MAX_S",
     "FMA_TOLERANCE",
     "OUTPUTS",
     "TICK_FUNCTIONS",
@@ -51,6 +53,8 @@ __all__ = [
 
 #: QEMU's wall-clock limit for one run [s] (a hang fails the check)
 TIME_LIMIT_S = 120.0
+#: the longest time limit a run may be given [s] (a day)
+TIME_LIMIT_MAX_S = 86400.0
 #: per precision, the largest difference between an --fma firmware's outputs and the host build's that
 #: passes, relative to that output's RMS over the run. Measured (arm-none-eabi-gcc 12.2.1, QEMU 7.2, the
 #: corrected preset's bank and benchmarks/controller_cost.py's BANK_12, on the Cortex-M4F; the M7 and M33
@@ -99,6 +103,16 @@ def _manifest(folder: Path) -> dict:
         raise InputError(
             f"{path} is invalid: expected the JSON that mprc export-c --target writes ({e})"
         ) from e
+    if not isinstance(m, dict):
+        raise InputError(f"{path} is invalid: expected the JSON object that mprc export-c --target writes")
+    for key, kind, what in (("name", str, "a name"), ("method", str, "a method"), ("cflags", list, "a list")):
+        if not isinstance(m.get(key), kind) or (
+            key == "cflags" and not all(isinstance(f, str) for f in m[key])
+        ):
+            raise InputError(
+                f"{path}: {key} {m.get(key)!r} is invalid: expected {what}"
+                + (" of strings" if key == "cflags" else "")
+            )
     if not isinstance(m.get("fma", False), bool):
         raise InputError(f"{path}: fma {m['fma']!r} is invalid: expected true or false")
     if m.get("target") not in TARGETS or m.get("precision") not in ("float", "double"):
@@ -137,22 +151,54 @@ def _outputs(path: Path, precision: str) -> np.ndarray:
     return data.reshape(REPLAY["ticks"], len(OUTPUTS))
 
 
-def _sizes(folder: Path, elf: Path, name: str) -> dict[str, int]:
-    """The controller's memory [bytes]: flash (text + data of its objects, and the design's parameters
-    ``<name>_params``, const data in the driver's object) and RAM (its objects' data + bss, and its
-    state mprc_servo, the driver's ``servo``), with the state and the parameters apart, from
-    arm-none-eabi-size and the ELF's symbol sizes."""
+_MEMBER = re.compile(r"^(\S+\.a\(\S+\))\n\s+(\S+) \(\S+\)$", re.M)
+_SECTION = re.compile(r"^ (\.(?:text|rodata|data|bss)\S*)\s+0x[0-9a-f]+\s+0x([0-9a-f]+) (\S+)$", re.M)
+
+
+def _library_sizes(folder: Path) -> tuple[int, int, list[str]]:
+    """The C library's and libgcc's code and data linked for the controller [bytes]: flash (text, rodata,
+    data) and RAM (data, bss) of the archive members that the controller's objects pull in, directly or
+    through other members (the linker map's "Archive member included" list), and their names."""
+    text = (folder / "firmware.map").read_text()
+    controller = {Path(s).with_suffix(".o").name for s in CONTROL_SOURCES}
+    wanted_by: dict[str, str] = {m[1]: m[2] for m in _MEMBER.finditer(text)}
+    pulled: set[str] = set()
+    grew = True
+    while grew:
+        grew = False
+        for member, by in wanted_by.items():
+            if member not in pulled and (by in controller or by in pulled):
+                pulled.add(member)
+                grew = True
+    flash = ram = 0
+    for section, size, member in _SECTION.findall(text.split("Linker script and memory map", 1)[-1]):
+        if member in pulled:
+            flash += int(size, 16) if not section.startswith(".bss") else 0
+            ram += int(size, 16) if section.startswith((".data", ".bss")) else 0
+    return flash, ram, sorted(m.split("(")[-1].rstrip(")") for m in pulled)
+
+
+def _sizes(folder: Path, elf: Path, name: str) -> dict:
+    """The controller's memory [bytes]: flash (text + data of its objects, the design's parameters
+    ``<name>_params``, const data in the driver's object, and the library code it pulls in) and RAM (its
+    objects' data + bss, its state mprc_servo, the driver's ``servo``, and the library data it pulls in),
+    with the state, the parameters and the library apart, from arm-none-eabi-size, the ELF's symbol sizes
+    and the linker map."""
     objs = [str(folder / Path(s).with_suffix(".o").name) for s in CONTROL_SOURCES]
     out = _run(["arm-none-eabi-size", "-t", *objs], folder).stdout.splitlines()[-1].split()
     text, data, bss = (int(x) for x in out[:3])
     lines = _run(["arm-none-eabi-nm", "-S", str(elf)], folder).stdout.splitlines()
     symbols = {p[3]: int(p[1], 16) for p in (line.split() for line in lines) if len(p) == 4}
     state, params = symbols["servo"], symbols[f"{name}_params"]
+    lib_flash, lib_ram, members = _library_sizes(folder)
     return {
-        "flash_bytes": text + data + params,
-        "ram_bytes": data + bss + state,
+        "flash_bytes": text + data + params + lib_flash,
+        "ram_bytes": data + bss + state + lib_ram,
         "state_bytes": state,
         "params_bytes": params,
+        "library_flash_bytes": lib_flash,
+        "library_ram_bytes": lib_ram,
+        "library_members": members,
     }
 
 
@@ -206,11 +252,16 @@ def check(
         raise InputError(f"DIR {str(folder)!r} is invalid: expected a folder of mprc export-c --target")
     m = _manifest(folder)
     t = TARGETS[m["target"]]
+    host_cc = c_compiler(cc)[0]
     for line in (
         arm_toolchain_missing(),
         None
         if shutil.which(qemu)
         else f"{qemu} not found on PATH: expected the Debian package qemu-system-arm",
+        None if shutil.which("make") else "make not found on PATH: expected the Debian package make",
+        None
+        if shutil.which(host_cc)
+        else f"{host_cc} (the host C compiler) not found on PATH: expected the Debian package gcc",
     ):
         if line:
             raise InputError(line)
@@ -391,8 +442,17 @@ def markdown(r: dict) -> str:
         ("instructions, worst tick", str(r["instructions_worst_tick"])),
         ("instructions, current step (worst)", str(r["instructions_current_step"])),
         ("instructions, speed task (worst)", str(r["instructions_speed_task"])),
-        ("flash [bytes]", f"{r['flash_bytes']} (of it the design's parameters {r['params_bytes']})"),
-        ("RAM [bytes]", f"{r['ram_bytes']} (of it the state mprc_servo {r['state_bytes']})"),
+        ("ticks replayed", str(r["ticks"])),
+        (
+            "flash [bytes]",
+            f"{r['flash_bytes']} (of it the design's parameters {r['params_bytes']}, the C library's code "
+            f"{r['library_flash_bytes']}: {', '.join(r['library_members']) or 'none'})",
+        ),
+        (
+            "RAM [bytes]",
+            f"{r['ram_bytes']} (of it the state mprc_servo {r['state_bytes']}, the C library's data "
+            f"{r['library_ram_bytes']})",
+        ),
         (
             "stack [bytes]",
             f"{r['stack_bytes']} ({r['stack_path']}; without frame records: "

@@ -22,7 +22,6 @@ typedef float mprc_real;
 #define mprc_fabs fabsf
 #define mprc_sqrt sqrtf
 #define mprc_floor floorf
-#define mprc_fmod fmodf
 #else
 typedef double mprc_real;
 #define MPRC_SYMBOL(name) name##_f64
@@ -30,7 +29,6 @@ typedef double mprc_real;
 #define mprc_fabs fabs
 #define mprc_sqrt sqrt
 #define mprc_floor floor
-#define mprc_fmod fmod
 #endif
 
 #ifdef __cplusplus

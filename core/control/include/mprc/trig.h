@@ -1,5 +1,5 @@
 /* sin, cos, exp and expm1 of the controllers, computed with mprc_real's own arithmetic: products,
- * sums and the operations that IEEE 754 rounds correctly on every target (fabs, floor, fmod). The C
+ * sums and the operations that IEEE 754 rounds correctly on every target (fabs, floor). The C
  * library's sin, cos and exp differ between libraries in the last bit (newlib's cosf(0.52359879f) is
  * one ulp above glibc's), so a controller calling them would not compute the same bits on a target
  * as on the host; with these it does, in float and in double, at -ffp-contract=off. The double build
@@ -29,7 +29,8 @@ extern "C" {
  *   t = x - k P1, r2 = t - k P2, w = k P3 - ((t - r2) - k P2), r = r2 - w, rl = (r2 - r) - w
  *   (rl: the rounding of r, carried into the polynomials). |r| <= pi/4 up to rounding. This holds
  *   for |x| <= LIMIT: 2^20 rad in double (|k| <= 667544), 2^11 rad in float (|k| <= 1304).
- *   Beyond LIMIT x is first replaced by fmod(x, 2 pi rounded to mprc_real): exact and the same on
+ *   Beyond LIMIT x is first replaced by fmod(x, 2 pi rounded to mprc_real), computed exactly by
+ *   trig.c itself (binary long division): the same on
  *   every target, but the angle it stands for is off by up to |x| 2^-52 (double) / 2^-23 (float)
  *   relative to pi: deterministic there, not accurate.
  * Polynomials (Taylor, coefficients 1/n! rounded), z = r^2:
