@@ -123,8 +123,8 @@ TARGETS = {
 #: the mean tick of ``--precision double`` over that of float on the targets whose FPU computes in single
 #: precision only (double arithmetic in libgcc's software routines), measured with mprc target-check
 #: for the corrected preset (arm-none-eabi-gcc 12.2.1, -O2 -ffp-contract=off, QEMU 7.2): Cortex-M4F
-#: 4636.7 / 220.4 instructions, Cortex-M33 4640.1 / 219.7 (benchmarks/target_cost.py measures them again)
-DOUBLE_COST_FACTORS = {"cortex-m4f": 21.0, "cortex-m33": 21.1}
+#: 4639.1 / 217.2 instructions, Cortex-M33 4642.5 / 216.0 (benchmarks/target_cost.py measures them again)
+DOUBLE_COST_FACTORS = {"cortex-m4f": 21.4, "cortex-m33": 21.5}
 
 #: the replayed run: case 2 of the paper (omega 1 rad/s, the rotor at 10000 rpm, the compensation on
 #: from 0.25 s), 20000 ticks
