@@ -26,7 +26,7 @@ def arg_deg(G, w_rad_s):
     return float(np.degrees(np.angle(ct.evalfr(G, 1j * w_rad_s))))
 
 
-# --- the speed loop against DOMAIN.md ------------------------------------------------------
+# --- the speed loop against docs/model.md's reference figures ---------------------------------------
 
 
 @pytest.mark.parametrize(
@@ -34,7 +34,7 @@ def arg_deg(G, w_rad_s):
     [(60, 85, 84.952), (382, 50, 50.235), (628, 2, 2.231), (910, -43, -45.441), (1047, -55, -57.959)],
 )
 def test_gcv0_prime_phase_matches_domain(w_rad_s, domain_deg, computed_deg):
-    """DOMAIN.md's rounded phases within 3 degrees (its 910 and 1047 rad/s sit 2.4 and 3.0 off),
+    """docs/model.md's rounded phases within 3 degrees (its 910 and 1047 rad/s sit 2.4 and 3.0 off),
     and this model's own to 0.01 degree: a current PI Kp 30 % low moves 628 rad/s by 1.1 degrees."""
     phase = arg_deg(speed_loop(PAPER).Gcv0_prime, w_rad_s)
     assert phase == pytest.approx(domain_deg, abs=3.05)
@@ -43,7 +43,7 @@ def test_gcv0_prime_phase_matches_domain(w_rad_s, domain_deg, computed_deg):
 
 @pytest.mark.parametrize("w_rad_s, expected_deg", [(60, 85), (382, 50), (628, 2), (910, -43), (1047, -55)])
 def test_domain_phases_are_those_of_a_first_order_current_loop(w_rad_s, expected_deg):
-    # The full PI current loop gives -45.4 and -58.0 deg at 910 and 1047 rad/s; DOMAIN.md's
+    # The full PI current loop gives -45.4 and -58.0 deg at 910 and 1047 rad/s; docs/model.md's
     # phases are those of Gi = 1/(s/w_b + 1) with the full loop's bandwidth w_b.
     G = speed_loop(PAPER, current_model="first_order").Gcv0_prime
     assert arg_deg(G, w_rad_s) == pytest.approx(expected_deg, abs=0.5)
@@ -54,7 +54,7 @@ def test_speed_loop_crossover_and_phase_margin():
     _, pm_first, _, wc_first = ct.margin(speed_loop(PAPER, current_model="first_order").open_loop)
     assert wc_full == pytest.approx(790, rel=0.02)
     assert wc_first == pytest.approx(790, rel=0.02)
-    # DOMAIN.md's 44 deg is the first-order current model's; the full PI loop gives 41.3 deg.
+    # docs/model.md's 44 deg is the first-order current model's; the full PI loop gives 41.3 deg.
     assert pm_first == pytest.approx(44, abs=0.5)
     assert 40.5 < pm_full < 42.0
 
@@ -122,7 +122,7 @@ def test_rotor_schedule_switches_near_the_45_degree_crossings():
     down = brentq(lambda w: arg_deg(G, w) + 45, 700, 1100)  # 906.1 rad/s
     _, first, second = paper_schedule("speed_ext_1").frequency_rad_s
     # the continuous model crosses +-45 degrees 33.5 rad/s above and 3.9 below the paper's
-    # breakpoints 382 and 910 (the discrete loop at 375 and 878, DOMAIN.md)
+    # breakpoints 382 and 910 (the discrete loop at 375 and 878, docs/model.md)
     assert (up, down) == pytest.approx((415.5, 906.1), abs=0.1)
     assert (first, second) == (382.0, 910.0)
 

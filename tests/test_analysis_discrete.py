@@ -1,4 +1,4 @@
-"""Tests of the discrete-time loop model against the C simulator, DOMAIN.md and the continuous model."""
+"""Tests of the discrete-time loop model against the C simulator, docs/model.md and the continuous model."""
 
 import math
 
@@ -100,7 +100,7 @@ _ROTOR_AT_MINUS_90 = {name: paper_schedule(name) for name in names(GYRO)} | {
     "speed_ext_1": Schedule((0.0,), (-math.pi / 2,))
 }
 STABILITY_CASES = {
-    # DOMAIN.md says unstable; this loop (and the simulator) is stable with PM 4.7 deg
+    # docs/model.md says unstable; this loop (and the simulator) is stable with PM 4.7 deg
     "position difference, paper gains": (COGGING.replace(CHAINS["position_difference"]), False, True),
     "position difference, Kvi = 3000": (
         COGGING.replace(CHAINS["position_difference"] | {"speed.K_i_A_per_rad": 3000.0}),
@@ -143,7 +143,7 @@ def test_eigenvalues_predict_whether_the_simulator_oscillates(case):
     assert (np.ptp(late) < 0.1) == stable  # PI ripple: 0.012-0.04 p-p; the limit cycles reach 0.3
 
 
-# --- DOMAIN.md's discrete-time figures --------------------------------------------------------
+# --- docs/model.md's discrete-time reference figures ----------------------------------------------
 
 
 def phase_margin_deg(cfg):
@@ -152,7 +152,7 @@ def phase_margin_deg(cfg):
 
 
 def test_speed_loop_phase_margins():
-    # DOMAIN.md: about 28 deg (sample), about 3 deg (position difference), unstable one sample later
+    # docs/model.md: about 28 deg (sample), about 3 deg (position difference), unstable one sample later
     assert phase_margin_deg(COGGING) == pytest.approx(29.8, abs=0.3)
     assert phase_margin_deg(COGGING.replace(CHAINS["position_difference"])) == pytest.approx(4.7, abs=0.3)
     late = COGGING.replace({"sampling.speed_delay_ticks": 20})
@@ -161,14 +161,14 @@ def test_speed_loop_phase_margins():
 
 
 def test_speed_prime_phase_at_the_rotor_speed():
-    # DOMAIN.md: about -77 deg (sample) and -173 deg (position difference) against -55 continuous
+    # docs/model.md: about -77 deg (sample) and -173 deg (position difference) against -55 continuous
     assert arg_deg(DiscreteLoop(COGGING, 1.0).speed_prime(1047.0)) == pytest.approx(-73.6, abs=0.3)
     posdiff = COGGING.replace(CHAINS["position_difference"])
     assert arg_deg(DiscreteLoop(posdiff, 1.0).speed_prime(1047.0)) == pytest.approx(-166.6, abs=0.3)
 
 
 def hybrid_reference(cfg, chain):
-    """A model like DOMAIN.md's reference: the continuous current loop under a 1 kHz hold."""
+    """A model like docs/model.md's reference: the continuous current loop under a 1 kHz hold."""
     Tv, s = cfg.T_speed_s, ct.tf("s")
     z = ct.tf([1, 0], [1], Tv)
     mech = cfg["motor.K_T_Nm_per_A"] * current_loop(cfg).Gi / (cfg["gimbal.J_kgm2"] * s)

@@ -56,7 +56,7 @@ def dense(cfg, name):
 
 
 def test_continuous_phase_gives_the_papers_switching_points():
-    """DOMAIN.md: arg G'cv0 about +50 deg at 382 and -43 at 910 rad/s: (36) switches near +-45 deg."""
+    """docs/model.md: arg G'cv0 about +50 deg at 382 and -43 at 910 rad/s: (36) switches near +-45 deg."""
     phase = np.degrees(resonator_phases(PAPER, "speed_ext_1", [382.0, 910.0], model="continuous"))
     assert phase[0] == pytest.approx(50.0, abs=5)
     assert phase[1] == pytest.approx(-43.0, abs=5)
@@ -231,7 +231,7 @@ def test_envelope_stable_with_the_auto_schedules_and_the_corrected_preset(auto):
 
 
 def test_papers_schedule_with_its_eps_omega_is_unstable_just_above_910_rad_s(auto_paper):
-    """The model's finding (DOMAIN.md expects divergence at 628 and 1047 rad/s instead): with the
+    """The model's finding (docs/model.md expects divergence at 628 and 1047 rad/s instead): with the
     paper's eps_Omega = 0.6 the loop is stable at 628 and 1047 rad/s but not at Omega = 925-950
     rad/s for omega >= 1.3 rad/s, where theta_Omega has just switched to +pi/2; the automatic
     schedule is stable there."""

@@ -2,7 +2,7 @@
 
 Each form (core/control/include/mprc/pi.h) is checked in the loop model against the C simulator: the
 gyro ripple it predicts, and a gain just below / above its largest stable eps_Omega settling /
-not settling in simulation; and against DOMAIN.md's independent figures (speed-loop phase
+not settling in simulation; and against docs/model.md's independent figures (speed-loop phase
 margins 29.8 / 21.8 / about 9 degrees; largest stable eps_Omega at 1047 rad/s about 0.89 /
 0.51 / 0.13).
 """
@@ -41,7 +41,7 @@ def in_form(cfg, form):
 
 @pytest.mark.parametrize("form, pm_deg", [("backward", 29.8), ("tustin", 21.8), ("forward", 9.3)])
 def test_speed_loop_phase_margin_per_form(form, pm_deg):
-    # DOMAIN.md: backward 29.8, Tustin 21.8, forward "about 9" degrees
+    # docs/model.md: backward 29.8, Tustin 21.8, forward "about 9" degrees
     _, pm, _, _ = ct.margin(DiscreteLoop(in_form(PAPER, form), 1.0).speed_open_loop_ss())
     assert pm == pytest.approx(pm_deg, abs=0.3)
 
@@ -94,16 +94,16 @@ def test_gyro_ripple_matches_simulator_per_form(form):
     assert abs(backward - predicted) > 0.2 * abs(predicted)
 
 
-#: largest stable eps_Omega at 1047 rad/s, DOMAIN.md (speed resonators only: 0.891, 0.510, 0.130);
+#: largest stable eps_Omega at 1047 rad/s, docs/model.md (speed resonators only: 0.891, 0.510, 0.130);
 #: measured here with every resonator on (the current ones lower it a little): 0.883, 0.504, 0.126
-DOMAIN_LIMIT_1047 = {"backward": 0.89, "tustin": 0.51, "forward": 0.13}
+REFERENCE_LIMIT_1047 = {"backward": 0.89, "tustin": 0.51, "forward": 0.13}
 
 
 @pytest.mark.parametrize("form", PI_FORMS)
 def test_largest_stable_eps_omega_per_form_holds_in_the_simulator(form):
     cfg = in_form(PAPER, form)
     limit = complete_loop_eps_omega_limit(cfg, W_ROTOR)
-    assert limit == pytest.approx(DOMAIN_LIMIT_1047[form], abs=0.01)
+    assert limit == pytest.approx(REFERENCE_LIMIT_1047[form], abs=0.01)
     # the eigenvalues of the complete loop at the limit, and the simulator on either side of it
     rho = [
         DiscreteLoop(
@@ -135,7 +135,7 @@ def test_pi_form_table_gives_the_paper_gains_verdict_per_form():
         and not at["tustin"][1047]["stable"]
         and not at["forward"][1047]["stable"]
     )
-    assert at["backward"][628]["largest_stable_eps_Omega"] == pytest.approx(4.1, abs=0.1)  # DOMAIN: 4.19
+    assert at["backward"][628]["largest_stable_eps_Omega"] == pytest.approx(4.1, abs=0.1)  # reference: 4.19
     for form, points in at.items():
         for p in points.values():
             assert p["stable"] == (p["largest_stable_eps_Omega"] > 0.6), (form, p)

@@ -139,7 +139,7 @@ def test_chunked_run_equals_record_every_subsampling():
 
 
 def test_speed_measurement_chain_and_delay_decide_stability():
-    """DOMAIN.md: the paper's speed gains hold at 1 kHz with the speed sampled and used at once;
+    """docs/model.md: the paper's speed gains hold at 1 kHz with the speed sampled and used at once;
     one more speed period of computation delay makes the loop unstable (here: a limit cycle
     held by the current limit). A fast tracking observer changes little."""
     scenario = Scenario(duration_s=1.0)

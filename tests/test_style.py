@@ -1,4 +1,4 @@
-"""The Python of src, tests, benchmarks and examples passes ruff's lint and is ruff-formatted
+"""The Python of src, tests, benchmarks, examples and docs passes ruff's lint and is ruff-formatted
 (the rules and the line length in pyproject.toml's [tool.ruff])."""
 
 import subprocess
@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-PATHS = ["src", "tests", "benchmarks", "examples"]
+PATHS = ["src", "tests", "benchmarks", "examples", "docs"]
 
 
 @pytest.mark.parametrize("command", [["check"], ["format", "--check"]], ids=["lint", "format"])

@@ -84,7 +84,7 @@ def test_paper_gains_limit_cycle_above_910_rad_s():
 
 
 def test_unstable_pi_loop_is_a_limit_cycle():
-    """One whole speed period of delay makes the paper's PI loop unstable (DOMAIN.md)."""
+    """One whole speed period of delay makes the paper's PI loop unstable (docs/model.md)."""
     cfg = mprc.preset("corrected")
     assert (
         mprc.simulate(cfg.replace({"sampling.speed_delay_ticks": 20}), Scenario(duration_s=1.0)).verdict

@@ -36,7 +36,7 @@ class Harmonic:
     amplitude : float
         Peak amplitude, in the unit of the fitted signal.
     phase_rad : float
-        Phase in [-pi, pi] [rad], referred to t = 0 (not to the start of the window).
+        Phase [rad], in [-pi, pi], referred to t = 0 (not to the start of the window).
     """
 
     frequency_rad_s: float

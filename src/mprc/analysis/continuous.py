@@ -288,7 +288,7 @@ def largest_stable_gain(
 
 
 def auto_schedule_continuous(G_prime: ct.TransferFunction, freqs_rad_s) -> Schedule:
-    """Phase schedule theta(w0) = -arg G'(j w0), the most damped resonant mode (DOMAIN.md).
+    """Phase schedule theta(w0) = -arg G'(j w0), the most damped resonant mode (docs/model.md).
 
     Parameters
     ----------
