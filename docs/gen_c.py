@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import sys
 import re
+import textwrap
 from pathlib import Path
 
 import mkdocs_gen_files
@@ -58,7 +59,8 @@ def items(text: str) -> list[tuple[str, str]]:
 
 
 def comment_markdown(comment: str) -> str:
-    """A C comment as Markdown: prose joined into paragraphs, indented lines (equations) kept as text."""
+    """A C comment as Markdown: prose joined into paragraphs; indented or column-aligned lines (equations,
+    tables) kept as text."""
     body = re.sub(r"^\s*/\*+ ?|\s*\*+/\s*$", "", comment.strip())
     lines = [re.sub(r"^\s*\* ?", "", line) for line in body.splitlines()]
     out, prose, pre = [], [], []
@@ -68,14 +70,22 @@ def comment_markdown(comment: str) -> str:
             out.append(inline(" ".join(prose)))
             prose.clear()
         if pre:
-            out.append("```text\n" + "\n".join(pre) + "\n```")
+            out.append("```text\n" + textwrap.dedent("\n".join(pre)) + "\n```")
             pre.clear()
 
-    for line in lines:
-        if line.startswith("    ") and line.strip():
+    following = [*lines[1:], ""]
+    for line, after in zip(lines, following):
+        aligned = (
+            line.startswith("    ")
+            or re.search(r"\S {3,}\S", line)
+            or (re.search(r"\S {2}\S", line) and re.search(r"^    |\S {2,}\S", after))  # a list of terms
+            or (re.search(r"\S {2}\S", line) and " = " in line)  # a label and its equation
+            or (pre and line.startswith(" "))
+        )
+        if aligned and line.strip():
             if prose:
                 flush()
-            pre.append(line[4:])
+            pre.append(line)
         elif not line.strip():
             flush()
         else:

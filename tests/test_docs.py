@@ -83,7 +83,7 @@ def test_the_site_builds_strict_with_every_page(site):
         "reference/cli/index",
         "reference/config/index",
         "reference/c/servo/index",
-        "reference/api/mprc.simulate/index",
+        "reference/api/mprc.sim.run/index",
         "examples/01_ripple_pi_against_mprc/index",
         "model/index",
         "loop-structure/index",
@@ -96,18 +96,21 @@ def test_the_site_builds_strict_with_every_page(site):
 
 @pytest.mark.slow
 def test_the_cli_reference_has_every_command_and_option(site):
+    """Each command has its section, and each of its options a row of that section's tables (not only
+    a mention in the usage line)."""
     import argparse
 
     from mprc.cli import build_parser
 
-    text = text_of(site / "reference" / "cli" / "index.html")
+    page = (site / "reference" / "cli" / "index.html").read_text()
     sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    sections = dict(re.findall(r'<h2 id="mprc-([\w-]+)">(.*?)(?=<h2 |\Z)', page, flags=re.S))
+    assert list(sections) == list(sub.choices)
     missing = []
     for name, parser in sub.choices.items():
-        if f"mprc {name}¶" not in text:
-            missing.append(name)
-        section = re.split(r"mprc [\w-]+¶", text.split(f"mprc {name}¶", 1)[-1])[0]  # to the next command
-        missing += [f"{name} {o}" for a in parser._actions for o in a.option_strings if o not in section]
+        first_cells = " ".join(re.findall(r"<tr>\s*<td>(.*?)</td>", sections[name], flags=re.S))
+        listed = set(re.findall(r"<code>(-[^\s<]+)", first_cells))
+        missing += [f"{name} {o}" for a in parser._actions for o in a.option_strings if o not in listed]
     assert not missing
 
 
