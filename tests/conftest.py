@@ -131,7 +131,7 @@ def exported_design(tmp_path_factory) -> Path:
 #: workers in this order (`--no-loadscope-reorder` in pyproject.toml), so that no long file starts
 #: last while the other worker idles. A wrong or stale list costs only time.
 LONGEST_FIRST = (
-    "test_docs.py",  # the site's build and its walk-through's commands: about 245 s in one process, loaded
+    "test_docs.py",  # the site's two builds and the docs' commands: 103 s wall in one process (load 2-4)
     "test_reproduce.py",
     "test_export_fmu.py",
     "test_target.py",
