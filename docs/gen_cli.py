@@ -53,7 +53,7 @@ def options_table(parser: argparse.ArgumentParser) -> list[str]:
         ]
         for a in actions:
             choices = ", ".join(code(c) for c in a.choices) if a.choices else ""
-            help_text = (a.help or "") % {"default": a.default, "prog": parser.prog} if a.help else ""
+            help_text = parser._get_formatter()._expand_help(a) if a.help else ""  # as --help expands it
             lines.append(f"| {option_names(a)} | {default_text(a)} | {choices} | {cell(help_text)} |")
         lines.append("")
     return lines
