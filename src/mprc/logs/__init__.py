@@ -247,13 +247,17 @@ def _finite(path: Path, raw: Raw, t: np.ndarray, drop: bool) -> tuple[np.ndarray
     first = int(np.flatnonzero(rows)[0])
     finite_t = t[np.isfinite(t)]
     when = f", t = {t[first] - finite_t[0]:.6g} s" if np.isfinite(t[first]) and finite_t.size else ""
-    counts = ", ".join(f"{int(b.sum())} in {n if n.startswith('time') else repr(n)}" for n, b in bad.items() if b.any())
+    counts = ", ".join(
+        f"{int(b.sum())} in {n if n.startswith('time') else repr(n)}" for n, b in bad.items() if b.any()
+    )
     if not drop:
         raise InputError(
             f"{path} has non-finite samples ({counts}), the first at index {first}{when}: "
             f"drop them (drop_nonfinite, --drop-nonfinite) or mend the file"
         )
-    return ~rows, [f"dropped {int(rows.sum())} samples with non-finite values ({counts}), the first at index {first}{when}"]
+    return ~rows, [
+        f"dropped {int(rows.sum())} samples with non-finite values ({counts}), the first at index {first}{when}"
+    ]
 
 
 def _to_si(raw: Raw, given: dict[str, str]) -> tuple[dict[str, np.ndarray], dict[str, tuple[str, str]]]:

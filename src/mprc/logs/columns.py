@@ -24,7 +24,9 @@ def read_columns(path: Path, names: list[str]) -> dict[str, np.ndarray]:
         for name, values in columns.items():
             bad = np.flatnonzero(~np.isfinite(values))
             if bad.size:
-                raise InputError(f"{path} row {bad[0]}, column {name!r}: {values[bad[0]]} is not a finite number")
+                raise InputError(
+                    f"{path} row {bad[0]}, column {name!r}: {values[bad[0]]} is not a finite number"
+                )
         return columns
     header, rows = csv_log.read_table(path)
     columns = {}

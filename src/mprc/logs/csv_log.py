@@ -57,7 +57,9 @@ def column_floats(path: Path, rows: list[tuple[int, list[str]]], j: int, name: s
         try:
             values[k] = float(text) if text.strip() else np.nan
         except ValueError:
-            raise InputError(f"{path} line {rows[k][0]}, column {name!r}: {text.strip()!r} is not a number") from None
+            raise InputError(
+                f"{path} line {rows[k][0]}, column {name!r}: {text.strip()!r} is not a number"
+            ) from None
     return values
 
 

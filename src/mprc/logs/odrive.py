@@ -63,4 +63,6 @@ def read(path: Path, fmt: str, channels, time_column, want_time: bool, progress:
             raise InputError(
                 f"{path} line {n}: {line[:40]!r} is not {width} comma-separated number{'s' if width > 1 else ''}"
             ) from None
-    return Raw(channels={name: values[:, available.index(name)] for name in asked}, units=dict.fromkeys(asked))
+    return Raw(
+        channels={name: values[:, available.index(name)] for name in asked}, units=dict.fromkeys(asked)
+    )

@@ -57,6 +57,11 @@ def bar(path: Path, progress: bool, total: int, unit: str = "B") -> tqdm:
     size = os.path.getsize(path) if os.path.exists(path) else 0
     shown = progress or (sys.stderr.isatty() and size > PROGRESS_BYTES)
     return tqdm(
-        total=total, unit=unit, unit_scale=unit == "B", desc=f"reading {Path(path).name}",
-        file=sys.stderr, disable=not shown, leave=False,
+        total=total,
+        unit=unit,
+        unit_scale=unit == "B",
+        desc=f"reading {Path(path).name}",
+        file=sys.stderr,
+        disable=not shown,
+        leave=False,
     )

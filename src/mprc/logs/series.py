@@ -29,7 +29,9 @@ def names(path: Path) -> list[str]:
     except OSError as exc:
         raise InputError(f"cannot read {path}: {exc.strerror or exc}") from None
     except Exception as exc:  # noqa: BLE001 - a damaged or foreign file: say so in one line
-        raise InputError(f"{path} is not a readable {path.suffix[1:] or 'npz or parquet'} file: {exc}") from None
+        raise InputError(
+            f"{path} is not a readable {path.suffix[1:] or 'npz or parquet'} file: {exc}"
+        ) from None
 
 
 def channels_of(path: Path, fmt: str) -> list[str]:
@@ -73,7 +75,9 @@ def floats(path: Path, columns: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
                 f"{path} column {name!r} holds {np.asarray(values).dtype} values: expected numbers"
             ) from None
         if out[name].ndim != 1:
-            raise InputError(f"{path} column {name!r} has the shape {out[name].shape}: expected one number per row")
+            raise InputError(
+                f"{path} column {name!r} has the shape {out[name].shape}: expected one number per row"
+            )
     lengths = {name: values.size for name, values in out.items()}
     if len(set(lengths.values())) > 1:
         raise InputError(

@@ -21,29 +21,55 @@ _DEG = math.pi / 180.0
 #: unit as written -> (SI unit as mprc names it, factor to it)
 UNITS: dict[str, tuple[str, float]] = {
     # speeds
-    "rad/s": ("rad_s", 1.0), "rad_s": ("rad_s", 1.0), "rad/sec": ("rad_s", 1.0),
-    "rev/s": ("rad_s", _REV), "rev_s": ("rad_s", _REV), "rps": ("rad_s", _REV),
-    "turn/s": ("rad_s", _REV), "turns/s": ("rad_s", _REV),
-    "rpm": ("rad_s", RPM), "rev/min": ("rad_s", RPM), "r/min": ("rad_s", RPM),
-    "deg/s": ("rad_s", _DEG), "deg_s": ("rad_s", _DEG), "°/s": ("rad_s", _DEG),
+    "rad/s": ("rad_s", 1.0),
+    "rad_s": ("rad_s", 1.0),
+    "rad/sec": ("rad_s", 1.0),
+    "rev/s": ("rad_s", _REV),
+    "rev_s": ("rad_s", _REV),
+    "rps": ("rad_s", _REV),
+    "turn/s": ("rad_s", _REV),
+    "turns/s": ("rad_s", _REV),
+    "rpm": ("rad_s", RPM),
+    "rev/min": ("rad_s", RPM),
+    "r/min": ("rad_s", RPM),
+    "deg/s": ("rad_s", _DEG),
+    "deg_s": ("rad_s", _DEG),
+    "°/s": ("rad_s", _DEG),
     # angles
-    "rad": ("rad", 1.0), "deg": ("rad", _DEG), "°": ("rad", _DEG), "degree": ("rad", _DEG),
-    "rev": ("rad", _REV), "turn": ("rad", _REV), "turns": ("rad", _REV),
+    "rad": ("rad", 1.0),
+    "deg": ("rad", _DEG),
+    "°": ("rad", _DEG),
+    "degree": ("rad", _DEG),
+    "rev": ("rad", _REV),
+    "turn": ("rad", _REV),
+    "turns": ("rad", _REV),
     # currents, voltages, torques
-    "A": ("A", 1.0), "mA": ("A", 1e-3),
-    "V": ("V", 1.0), "mV": ("V", 1e-3),
-    "Nm": ("Nm", 1.0), "N m": ("Nm", 1.0), "N.m": ("Nm", 1.0), "N*m": ("Nm", 1.0), "N·m": ("Nm", 1.0),
-    "mNm": ("Nm", 1e-3), "mN m": ("Nm", 1e-3), "mN.m": ("Nm", 1e-3),
+    "A": ("A", 1.0),
+    "mA": ("A", 1e-3),
+    "V": ("V", 1.0),
+    "mV": ("V", 1e-3),
+    "Nm": ("Nm", 1.0),
+    "N m": ("Nm", 1.0),
+    "N.m": ("Nm", 1.0),
+    "N*m": ("Nm", 1.0),
+    "N·m": ("Nm", 1.0),
+    "mNm": ("Nm", 1e-3),
+    "mN m": ("Nm", 1e-3),
+    "mN.m": ("Nm", 1e-3),
     # times
-    "s": ("s", 1.0), "ms": ("s", 1e-3), "us": ("s", 1e-6), "µs": ("s", 1e-6),
+    "s": ("s", 1.0),
+    "ms": ("s", 1e-3),
+    "us": ("s", 1e-6),
+    "µs": ("s", 1e-6),
     # none: dimensionless, or kept as read
     "": ("", 1.0),
 }
 
 #: the units written without spaces or signs, as a channel name may end in (``_rad_s``, ``_rpm``),
 #: the longest first so that ``_rad_s`` wins over ``_s``
-_SUFFIXES = sorted((u for u in UNITS if u and u.replace("_", "").isalpha() and u.isascii()), key=len,
-                   reverse=True)
+_SUFFIXES = sorted(
+    (u for u in UNITS if u and u.replace("_", "").isalpha() and u.isascii()), key=len, reverse=True
+)
 
 
 def to_si(unit: str, channel: str) -> tuple[str, float]:
@@ -58,7 +84,7 @@ def to_si(unit: str, channel: str) -> tuple[str, float]:
     why = "is ambiguous for a speed (give rev/s or rad/s)" if text.lower() == "hz" else "is not a known unit"
     raise InputError(
         f"unit {unit!r} of channel {channel!r} {why}; known units: {', '.join(u for u in UNITS if u)} "
-        f"(or \"\" to keep the values as read)"
+        f'(or "" to keep the values as read)'
     )
 
 
