@@ -1,0 +1,197 @@
+"""The likely cause of a spectral line, from the configuration's disturbance rows and the angle orders.
+
+A servo's periodic ripple comes at orders of two angles: the gimbal's mechanical angle theta (the
+cogging at multiples n Nco, the flux harmonics at electrical orders k, i.e. k p mechanical, the load
+rows at their orders m, and the position sensor's errors at 1x and 2x electrical, p and 2p) and the
+high-speed rotor's angle (its unbalance at Omega, and the rotor_torque rows). `candidate_causes` lists
+them, each with the configuration row that models it; `attribute_frequency` and `attribute_order`
+name the cause of a line.
+
+A candidate is *configured* when a row of the configuration models it: a ``cogging`` row of its n, a
+``flux`` row of its k, a ``load`` row, ``rotor.JrAr_kgm2`` above 0 (Omega) or a ``rotor_torque`` row.
+Besides the rows, the usual causes are always candidates, unconfigured, so that a line they explain
+says which row would model it: cogging at the first four multiples of Nco (those `mprc simulate`'s
+summary fits), the flux harmonics at 6 and 12 electrical (a surface PMSM's), the rotor at Omega and
+2 Omega, and the sensor at 1x and 2x electrical (which no row models).
+
+Where candidates coincide (a motor with Nco = 6p has its cogging's first harmonic and its 6th
+electrical flux harmonic both at 6p omega) the label names them all, the configured ones first, and
+the cause's kind and row are those of the first.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+__all__ = ["Cause", "candidate_causes", "attribute_frequency", "attribute_order"]
+
+#: the cogging multiples n of Nco and the flux harmonics' electrical orders that are candidates
+#: without a row (those `mprc.harmonics.default_harmonics` fits), the rotor orders, the sensor's
+#: electrical orders
+COGGING_MULTIPLES = (1, 2, 3, 4)
+FLUX_ORDERS = (6, 12)
+ROTOR_ORDERS = (1, 2)
+SENSOR_ORDERS = (1, 2)
+
+
+@dataclass(frozen=True)
+class Cause:
+    """The likely cause of a line.
+
+    Attributes
+    ----------
+    kind : str
+        ``sensor``, ``flux``, ``cogging``, ``rotor``, ``load`` or ``unknown``.
+    label : str
+        In words with the order: ``"cogging, 2 Nco (120 omega)"``, ``"flux, 6p (60 omega)"``,
+        ``"rotor, Omega"``, ``"load[1], order 2 (2 omega)"``; an unconfigured one adds which row would
+        model it (``"..., not modelled: add a [[cogging]] row with n = 2"``); coincident causes are named
+        together (``"cogging, 1 Nco, and flux, 6p (60 omega)"``); ``"unknown: no configured row at
+        37.2 omega"``.
+    row : str or None
+        The configuration row that models it, rows counted from 1 as ``--set`` counts them
+        (``"cogging[1]"``, ``"flux[2]"``, ``"load[1]"``, ``"rotor_torque[1]"``, ``"rotor.JrAr_kgm2"``);
+        None when no row does (the sensor, an unconfigured candidate, unknown).
+    order : float or None
+        The order of its angle: of the mechanical angle theta (cycles per gimbal revolution), or for
+        ``rotor`` of the rotor angle; for ``unknown`` the line's measured order of theta (None at
+        zero gimbal speed).
+    configured : bool
+        A configuration row models it.
+    """
+
+    kind: str
+    label: str
+    row: str | None
+    order: float | None
+    configured: bool
+
+
+def candidate_causes(cfg) -> list[tuple[str, float, Cause]]:
+    """Every candidate cause of ``cfg``'s servo as ``(angle, order, cause)``, the angle
+    ``"mechanical"`` (theta) or ``"external"`` (the rotor angle): the configured rows first (cogging,
+    flux, load, rotor), then the unconfigured candidates (see the module's notes)."""
+    return [(c.angle, float(c.order), c.cause()) for c in _candidates(cfg)]
+
+
+def attribute_frequency(
+    frequency_rad_s: float, omega_rad_s: float, rotor_speed_rad_s: float, cfg, rel_tol: float = 0.02
+) -> Cause:
+    """The likely cause of a line at ``frequency_rad_s`` [rad/s] while the gimbal turns at
+    ``omega_rad_s`` and the rotor at ``rotor_speed_rad_s`` [rad/s] (their magnitudes count): the
+    candidates whose order times their angle's speed is within ``rel_tol`` of it, relative. At zero
+    gimbal speed only the rotor's orders are candidates, and at zero rotor speed only the gimbal's."""
+    f, speeds = abs(frequency_rad_s), {"mechanical": abs(omega_rad_s), "external": abs(rotor_speed_rad_s)}
+    matches = [
+        c
+        for c in _candidates(cfg)
+        if speeds[c.angle] > 0 and abs(f - c.order * speeds[c.angle]) <= rel_tol * c.order * speeds[c.angle]
+    ]
+    if matches:
+        return _joined(matches)
+    if speeds["mechanical"] > 0:
+        order = f / speeds["mechanical"]
+        return Cause("unknown", f"unknown: no configured row at {order:.1f} omega", None, order, False)
+    return Cause("unknown", f"unknown: no configured row at {f:g} rad/s", None, None, False)
+
+
+def attribute_order(order: float, cfg, rel_tol: float = 0.02) -> Cause:
+    """The likely cause of a line at ``order`` of the mechanical angle theta [cycles per revolution]
+    (an order spectrum's): the mechanical candidates within ``rel_tol`` of it, relative."""
+    return attribute_frequency(order, 1.0, 0.0, cfg, rel_tol)
+
+
+@dataclass(frozen=True)
+class _Candidate:
+    """A candidate cause: ``name`` says which within its kind (``cogging, 2 Nco``); ``missing`` says
+    what would model an unconfigured one."""
+
+    angle: str
+    order: float
+    kind: str
+    name: str
+    row: str | None
+    missing: str = ""
+
+    @property
+    def at(self) -> str:
+        return f" ({self.order:g} omega)" if self.angle == "mechanical" else ""
+
+    def cause(self) -> Cause:
+        hint = f", not modelled: {self.missing}" if self.row is None else ""
+        return Cause(
+            self.kind, f"{self.name}{self.at}{hint}", self.row, float(self.order), self.row is not None
+        )
+
+
+def _candidates(cfg) -> list[_Candidate]:
+    """The candidates of `candidate_causes`, in its order."""
+    p, nco = cfg["motor.pole_pairs"], cfg.n_cogging
+    mech, ext = "mechanical", "external"
+    rows = [
+        _Candidate(mech, r["n"] * nco, "cogging", f"cogging, {r['n']} Nco", f"cogging[{i}]")
+        for i, r in enumerate(cfg["cogging"], start=1)
+    ]
+    rows += [
+        _Candidate(mech, r["order"] * p, "flux", f"flux, {r['order']}p", f"flux[{i}]")
+        for i, r in enumerate(cfg["flux"], start=1)
+    ]
+    rows += [
+        _Candidate(mech, r["order"], "load", f"load[{i}], order {r['order']}", f"load[{i}]")
+        for i, r in enumerate(cfg["load"], start=1)
+    ]
+    if cfg["rotor.JrAr_kgm2"] > 0:
+        rows.append(_Candidate(ext, 1, "rotor", "rotor, Omega", "rotor.JrAr_kgm2"))
+    rows += [
+        _Candidate(ext, r["order"], "rotor", f"rotor, {_rotor(r['order'])}", f"rotor_torque[{i}]")
+        for i, r in enumerate(cfg["rotor_torque"], start=1)
+    ]
+    usual = [
+        _Candidate(mech, n * nco, "cogging", f"cogging, {n} Nco", None, f"add a [[cogging]] row with n = {n}")
+        for n in COGGING_MULTIPLES
+    ]
+    usual += [
+        _Candidate(mech, k * p, "flux", f"flux, {k}p", None, f"add a [[flux]] row of order {k}")
+        for k in FLUX_ORDERS
+    ]
+    usual += [
+        _Candidate(
+            ext,
+            m,
+            "rotor",
+            f"rotor, {_rotor(m)}",
+            None,
+            "set rotor.JrAr_kgm2" if m == 1 else f"add a [[rotor_torque]] row of order {m}",
+        )
+        for m in ROTOR_ORDERS
+    ]
+    modelled = {(c.angle, c.kind, c.order) for c in rows}
+    usual = [c for c in usual if (c.angle, c.kind, c.order) not in modelled]
+    usual += [
+        _Candidate(
+            mech,
+            k * p,
+            "sensor",
+            f"sensor, {k}x electrical",
+            None,
+            "no configuration row models sensor errors",
+        )
+        for k in SENSOR_ORDERS
+    ]
+    return rows + usual
+
+
+def _rotor(order: int) -> str:
+    return "Omega" if order == 1 else f"{order} Omega"
+
+
+def _joined(candidates: list[_Candidate]) -> Cause:
+    """The cause of a line that ``candidates`` explain (coincident ones named together, the
+    configured ones first: the kind, row and order are the first's)."""
+    candidates = sorted(candidates, key=lambda c: c.row is None)
+    first = candidates[0]
+    if len(candidates) == 1:
+        return first.cause()
+    hint = f", not modelled: {first.missing}" if first.row is None else ""
+    label = ", and ".join(c.name for c in candidates) + first.at + hint
+    return Cause(first.kind, label, first.row, float(first.order), first.row is not None)
