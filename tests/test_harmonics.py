@@ -205,6 +205,7 @@ def test_cli_json_default_window_is_second_half(record, capsys, timing):
 
 
 def test_cli_non_uniform_time_column_and_window(tmp_path, capsys):
+    """Times and phases count from the log's first sample (a rig's epoch times start anywhere)."""
     t = random_times()
     path = tmp_path / "irregular.csv"
     path.write_text("time, x\n" + "".join(f"{a:.17g},{b:.17g}\n" for a, b in zip(t, signal(t))))
@@ -224,7 +225,8 @@ def test_cli_non_uniform_time_column_and_window(tmp_path, capsys):
         ]
     )
     assert code == 0
-    assert_fit([Harmonic(**r) for r in json.loads(capsys.readouterr().out)], COMPONENTS, 1e-9, 1e-9)
+    from_first = [(w, a, p + w * t[0]) for w, a, p in COMPONENTS]
+    assert_fit([Harmonic(**r) for r in json.loads(capsys.readouterr().out)], from_first, 1e-9, 1e-9)
 
 
 def test_cli_table(record, capsys):
@@ -246,12 +248,12 @@ def test_cli_table(record, capsys):
         (["--column", "speed_rad_s", "--rate", "500", "FILE=missing.csv"], "cannot read .*missing.csv"),
         (
             ["--column", "speed", "--rate", "500"],
-            r"no column 'speed'; available columns: t_s, speed_rad_s, other",
+            r"has no channel 'speed'; available channels: speed_rad_s, other",
         ),
         (["--column", "speed_rad_s", "--time-column", "t", "--rate", "500"], "not both"),
         (
             ["--column", "speed_rad_s", "FILE=notime.csv"],
-            "has no t_s column: give --time-column NAME or --rate HZ",
+            r"has no time column: give a rate \(--rate HZ\) or a time column \(--time-column NAME\)",
         ),
         (["--column", "speed_rad_s", "--rate", "fast"], r"--rate 'fast' is not"),
         (["--column", "speed_rad_s", "--rate", "-3"], r"--rate must be a positive .* '-3'"),
@@ -269,13 +271,13 @@ def test_cli_table(record, capsys):
         ),
         (
             ["--column", "speed_rad_s", "--rate", "500", "FILE=bad.csv"],
-            r"bad.csv line 3, column 'speed_rad_s': 'oops' is not a finite number",
+            r"bad.csv line 3, column 'speed_rad_s': 'oops' is not a number",
         ),
     ],
 )
 def test_cli_errors_are_one_line_with_exit_code_2(record, capsys, argv, message):
     (record.parent / "bad.csv").write_text("t_s,speed_rad_s\n0,1\n0.1,oops\n")
-    (record.parent / "notime.csv").write_text("time,speed_rad_s\n0,1\n0.1,2\n")
+    (record.parent / "notime.csv").write_text("x,speed_rad_s\n0,1\n0.1,2\n")
     file = next((a[5:] for a in argv if a.startswith("FILE=")), record.name)
     options = [a for a in argv if not a.startswith("FILE=")]
     if not any(a.startswith("--harmonics") for a in options):

@@ -9,11 +9,13 @@ import pytest
 
 from mprc import simulate
 from mprc.analysis.log_comparison import suppression_dB, suppressions
+from mprc.analysis.spectrum_peaks import significant_peaks
 from mprc.analysis.order_tracking import (
     angle_from_speed,
     check_monotonic,
     check_span,
     configured_orders,
+    order_spectrum,
     track_orders,
     unwrapped_angle,
 )
@@ -105,6 +107,24 @@ def test_the_configured_orders_of_each_angle():
     assert configured_orders(cfg, "mechanical") == [60, 120, 180, 240]
     assert configured_orders(cfg, "electrical") == [6, 12, 18, 24]
     assert configured_orders(cfg, "external") == [1]
+
+
+def test_the_order_spectrum_has_the_ripple_at_its_orders_while_the_speed_varies():
+    """Resampled in the angle over whole turns (6 of the 6.4), the spectrum's largest peaks are the ripple's
+    orders 60 and 120, with their amplitudes within 1 % (measured 0.14 % and 0.46 %); backwards, the same spectrum. Over
+    less than a turn, whole periods of the lowest order are taken."""
+    t, _, angle, x = varying_speed_log(seconds=4.0)
+    orders, amps = order_spectrum(angle, x)
+    assert orders[1] == pytest.approx(1 / 6 / 4, rel=1e-3)  # 6 turns, padded 4 times
+    peaks = significant_peaks(orders, amps, min_position=1.0)
+    for p, (k, a, _) in zip(peaks, RIPPLE):
+        assert p.position == pytest.approx(k, abs=0.01) and p.amplitude == pytest.approx(a, rel=0.01)
+    assert np.allclose(order_spectrum(-angle, x)[1], amps)
+    short = angle < 0.5  # a twelfth of a turn: 4 whole periods of order 60 (4.77 in it)
+    orders_s, _ = order_spectrum(angle[short], x[short], lowest_order=60)
+    assert orders_s[1] == pytest.approx(60 / 4 / 4, rel=0.01)  # 4 periods (to a sample), padded 4 times
+    with pytest.raises(InputError, match="less than one period of order 60"):
+        order_spectrum(angle[angle < 0.1], x[angle < 0.1], lowest_order=60)
 
 
 def test_suppression_is_after_over_before_in_dB():

@@ -158,19 +158,16 @@ def track_orders(
 
 
 def order_spectrum(angle_rad: np.ndarray, x: np.ndarray, lowest_order: float = 1.0):
-    """The amplitude spectrum of ``x`` against the order of ``angle_rad``.
-
-    ``x`` is resampled uniformly in the angle (linearly between samples, as many points as samples)
-    over whole turns from the first sample, or, when the angle turns less than once, over whole periods
-    of ``lowest_order``; a reversal within tolerance is taken out by the angle's running maximum.
-    Returns ``(orders, amplitudes)``: the amplitude of a sinusoid at an order the resampled span holds
-    a whole number of times is its peak amplitude.
+    """The amplitude spectrum of ``x`` against the order of ``angle_rad``
+    (`mprc.analysis.spectrum_peaks.order_spectrum`: resampled uniformly in the angle), over whole turns
+    from the first sample, or, when the angle turns less than once, over whole periods of
+    ``lowest_order``. A step back within the reversal tolerance is taken out (only the samples where the angle
+    goes beyond the furthest it has reached are kept). Returns ``(orders, amplitudes)``.
     """
-    from mprc.analysis.spectrum_peaks import amplitude_spectrum
+    from mprc.analysis.spectrum_peaks import order_spectrum as resampled_spectrum
 
     angle = np.asarray(angle_rad, dtype=float)
-    along = angle if angle[-1] >= angle[0] else -angle
-    along = np.maximum.accumulate(along) - along[0]
+    along = angle - angle[0] if angle[-1] >= angle[0] else angle[0] - angle
     period = 2 * math.pi if along[-1] >= 2 * math.pi else 2 * math.pi / lowest_order
     periods = math.floor(along[-1] / period)
     if periods < 1:
@@ -178,7 +175,6 @@ def order_spectrum(angle_rad: np.ndarray, x: np.ndarray, lowest_order: float = 1
             f"the angle turns {along[-1]:.4g} rad, less than one period of order {lowest_order:g}: "
             f"no order spectrum"
         )
-    grid = np.arange(along.size) * (periods * period / along.size)
-    # (np.interp needs increasing sample points: a step the running maximum holds is dropped)
-    keep = np.concatenate(([True], np.diff(along) > 0))
-    return amplitude_spectrum(grid, np.interp(grid, along[keep], np.asarray(x, dtype=float)[keep]))
+    furthest_before = np.concatenate(([-math.inf], np.maximum.accumulate(along)[:-1]))
+    keep = (along > furthest_before) & (along <= periods * period)
+    return resampled_spectrum(along[keep], np.asarray(x, dtype=float)[keep])
