@@ -75,6 +75,7 @@ def test_a_wrapped_angle_column_and_a_speed_column_give_the_same_orders():
     t, speed, angle, x = varying_speed_log(seconds=2.0)
     truth = track_orders(t, x, angle, [60, 120])
     for track in (unwrapped_angle(np.mod(angle + 1.0, 2 * np.pi)), angle_from_speed(t, speed)):
+        check_monotonic(t, track, 1e-3, "theta")  # (the wrapped column falls by 2 pi every turn)
         for a, b in zip(track_orders(t, x, track, [60, 120]), truth):
             assert a.amplitude == pytest.approx(b.amplitude, rel=1e-9)
     # (the phase refers to the angle's zero: the wrapped column's starts 1 rad on)

@@ -54,9 +54,12 @@ def report_tables(log: LogAnalysis, against: LogAnalysis | None, rows: list[Supp
     return tables
 
 
-def report_markdown(log: LogAnalysis, against: LogAnalysis | None, rows: list[Suppression]) -> str:
-    """All `report_tables` as Markdown."""
-    return "\n".join(t.markdown() for t in report_tables(log, against, rows))
+def report_markdown(
+    log: LogAnalysis, against: LogAnalysis | None, rows: list[Suppression], notes: list[str] = ()
+) -> str:
+    """All `report_tables` as Markdown, then the ``notes`` (the readers') as a list."""
+    text = "\n".join(t.markdown() for t in report_tables(log, against, rows))
+    return text + ("\n### Notes\n\n" + "".join(f"- {n}\n" for n in notes) if notes else "")
 
 
 def report_json(

@@ -17,6 +17,7 @@ from mprc.cli.analyze_input import (
     rate_of,
     read_input,
     units_of,
+    warnings_of,
     window_of,
 )
 from mprc.errors import InputError
@@ -205,7 +206,9 @@ def _plain(args: argparse.Namespace, freqs_rad_s: list[float] | None) -> int:
     if freqs_rad_s is None:
         freqs_rad_s, chosen, note = configured_frequencies(args, given, window)
     fit = fit_harmonics(t_s, x, freqs_rad_s, window=window)
-    if note:  # after every refusal
+    for line in warnings_of(given.log):  # after every refusal
+        print(f"note: {args.file}: {line}", file=sys.stderr)
+    if note:
         print(note, file=sys.stderr)
     if args.json:
         print(json.dumps([h.as_dict(given.log.units[given.column]) for h in fit], indent=2))

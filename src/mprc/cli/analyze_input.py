@@ -30,6 +30,7 @@ __all__ = [
     "window_of",
     "rate_of",
     "units_of",
+    "warnings_of",
 ]
 
 #: the columns of mprc's time series that give the run's speeds [rad/s]: gimbal reference, rotor
@@ -73,6 +74,12 @@ def read_input(args: argparse.Namespace, path, *, speeds_wanted: bool) -> Input:
         drop_nonfinite=args.drop_nonfinite,
     )  # (the readers show a progress bar on a large file when stderr is a terminal)
     return Input(log, column, angle_column)
+
+
+def warnings_of(log: Log) -> list[str]:
+    """The readers' notes worth a line on stderr: all but the description of the time base (which the
+    JSON and Markdown outputs keep): gaps, unit conversions, channels resampled, samples dropped."""
+    return [n for n in log.notes if not n.startswith("time base:")]
 
 
 def numbers(option: str, text: str, count: int | None = None) -> list[float]:

@@ -19,6 +19,7 @@ from mprc.cli.analyze_input import (
     read_input,
     run_config,
     speeds,
+    warnings_of,
     window_of,
 )
 from mprc.errors import InputError
@@ -69,12 +70,14 @@ def analyze_logs(
         with Staging(args.out, OUTPUTS) as stage:
             _write(stage.path, log, against, rows, notes)
             written = stage.commit()
-    for n in notes:
-        print(f"note: {n}" if not n.startswith("note: ") else n, file=sys.stderr)
+    warnings = [f"{args.file}: {n}" for n in warnings_of(given.log)]
+    warnings += [f"{args.against}: {n}" for n in warnings_of(after.log)] if args.against is not None else []
+    for line in warnings + ([note] if note else []):
+        print(line if line.startswith("note: ") else f"note: {line}", file=sys.stderr)
     if args.json:
         print(json.dumps(report_json(log, against, rows, notes), indent=1))
     else:
-        print(report_markdown(log, against, rows))
+        print(report_markdown(log, against, rows, notes))
         if args.out:
             print("wrote " + ", ".join(str(p) for p in written))
     return 0
@@ -100,5 +103,5 @@ def _analysis(args, given, window, angle, freqs_rad_s, orders, cfg, attributed) 
 def _write(folder, log: LogAnalysis, against: LogAnalysis | None, rows, notes: list[str]) -> None:
     """analysis.json, analysis.md and analysis.png into ``folder``."""
     (folder / "analysis.json").write_text(json.dumps(report_json(log, against, rows, notes), indent=1))
-    (folder / "analysis.md").write_text(report_markdown(log, against, rows))
+    (folder / "analysis.md").write_text(report_markdown(log, against, rows, notes))
     write_log_figure(folder / "analysis.png", log, against, rows)
