@@ -189,7 +189,7 @@ def read_log(
         time_unit, factor = to_si(raw.time_unit or "s", raw.time_name)
         if time_unit != "s":
             raise InputError(f"time column {raw.time_name!r} is in {raw.time_unit!r}: expected a time unit")
-        t, origin = raw.time * factor, f"time column {raw.time_name!r}"
+        t, origin = raw.time * factor, raw.time_origin or f"time column {raw.time_name!r}"
     else:
         raise InputError(
             f"{path} has no time column: give a rate (--rate HZ) or a time column (--time-column NAME)"

@@ -22,15 +22,17 @@ PROGRESS_BYTES = 20_000_000
 @dataclass
 class Raw:
     """A reader's result: ``channels`` (asked name -> values as read, each of one length), their
-    ``units`` as the file gives them (None where it gives none), the ``time`` [in ``time_unit``] of
-    the samples from its column ``time_name`` (None: the file has none, or a rate was given), the
-    absolute ``start`` where the file gives one apart from its times, ``notes`` and ``metadata``."""
+        ``units`` as the file gives them (None where it gives none), the ``time`` [in ``time_unit``] of
+        the samples from its column ``time_name`` (None: the file has none, or a rate was given; where
+    they come from in ``time_origin``, when not a column), the
+        absolute ``start`` where the file gives one apart from its times, ``notes`` and ``metadata``."""
 
     channels: dict[str, np.ndarray]
     units: dict[str, str | None]
     time: np.ndarray | None = None
     time_name: str | None = None
     time_unit: str | None = None
+    time_origin: str | None = None
     start: str | None = None
     notes: list[str] = field(default_factory=list)
     metadata: dict | None = None
@@ -65,3 +67,52 @@ def bar(path: Path, progress: bool, total: int, unit: str = "B") -> tqdm:
         disable=not shown,
         leave=False,
     )
+
+
+def onto_first(path: Path, series: dict[str, tuple[np.ndarray, np.ndarray]], rate_given: bool) -> Raw:
+    """Channels at their own times (name -> (times [s], values)) on the first one's: the others
+    interpolated linearly where their times differ, the first's samples outside the span all cover
+    left out, with a note each. With ``rate_given`` the times are not used: every channel must
+    then have as many samples."""
+    names = list(series)
+    first_t = series[names[0]][0]
+    if rate_given:
+        lengths = {name: values.size for name, (_, values) in series.items()}
+        if len(set(lengths.values())) > 1:
+            raise InputError(
+                f"{path} channels have different numbers of samples "
+                f"({', '.join(f'{k} {n}' for k, n in lengths.items())}): read them at their own times, "
+                f"without a rate, or one at a time"
+            )
+        return Raw(channels={name: values for name, (_, values) in series.items()}, units={})
+    for name, (t, _) in series.items():
+        steps = np.diff(t)
+        if (steps <= 0).any():
+            k = int(np.flatnonzero(steps <= 0)[0]) + 1
+            raise InputError(
+                f"{path} times of channel {name!r} go backwards or repeat at sample {k}: "
+                f"{t[k]!r} s after {t[k - 1]!r} s; expected increasing times"
+            )
+    others = [name for name in names[1:] if not np.array_equal(series[name][0], first_t)]
+    lo = max(series[name][0][0] for name in names)
+    hi = min(series[name][0][-1] for name in names)
+    keep = (first_t >= lo) & (first_t <= hi)
+    if not keep.any():
+        raise InputError(
+            f"{path} channels {', '.join(names)} have no time in common: read them one at a time"
+        )
+    t = first_t[keep]
+    channels = {
+        name: (np.interp(t, *series[name]) if name in others else series[name][1][keep]) for name in names
+    }
+    raw = Raw(channels=channels, units={}, time=t)
+    if others:
+        raw.notes.append(
+            f"{', '.join(others)} resampled onto the times of {names[0]!r} (linear interpolation)"
+        )
+    if not keep.all():
+        raw.notes.append(
+            f"{int((~keep).sum())} samples of {names[0]!r} outside the span all channels cover "
+            f"({lo - first_t[0]:.6g} s to {hi - first_t[0]:.6g} s from its first sample) left out"
+        )
+    return raw
