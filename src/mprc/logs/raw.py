@@ -91,7 +91,7 @@ def onto_first(path: Path, series: dict[str, tuple[np.ndarray, np.ndarray]], rat
             k = int(np.flatnonzero(steps <= 0)[0]) + 1
             raise InputError(
                 f"{path} times of channel {name!r} go backwards or repeat at sample {k}: "
-                f"{t[k]!r} s after {t[k - 1]!r} s; expected increasing times"
+                f"{float(t[k])!r} s after {float(t[k - 1])!r} s; expected increasing times"
             )
     others = [name for name in names[1:] if not np.array_equal(series[name][0], first_t)]
     lo = max(series[name][0][0] for name in names)

@@ -36,7 +36,7 @@ def relative(path, name: str, t: np.ndarray) -> tuple[np.ndarray, str | None]:
         k = int(bad[0]) + 1
         how = "goes backwards" if steps[bad[0]] < 0 else "repeats a time"
         raise InputError(
-            f"{path} time column {name!r} {how} at sample {k}: {t[k]!r} s after {t[k - 1]!r} s "
+            f"{path} time column {name!r} {how} at sample {k}: {float(t[k])!r} s after {float(t[k - 1])!r} s "
             f"({bad.size} such step{'s' if bad.size > 1 else ''}); expected increasing times"
         )
     start = None
