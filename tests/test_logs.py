@@ -189,6 +189,7 @@ def bad_csv(tmp_path, text, name="bad.csv"):
         ("t_s,speed\n0,1\n1,oops\n", {}, r"bad.csv line 3, column 'speed': 'oops' is not a number"),
         ("t_s,speed\n0,1\n", {"format": "xls"}, "format 'xls' is not one of csv, tview-csv, "),
         ("1.0\n2.0\n", {}, "has no time column: give a rate"),
+        ("t_s,speed\n0,1\n", {"channels": []}, "no channel asked of .*bad.csv; available channels: speed"),
     ],
 )  # fmt: skip
 def test_bad_input_is_one_input_error(tmp_path, text, options, message):

@@ -28,21 +28,23 @@ def read_columns(path: Path, names: list[str]) -> dict[str, np.ndarray]:
                     f"{path} row {bad[0]}, column {name!r}: {values[bad[0]]} is not a finite number"
                 )
         return columns
-    header, rows = csv_log.read_table(path)
-    columns = {}
+    header = csv_log.header_of(path)
     for name in names:
         if name not in header:
             raise InputError(f"{path} has no column {name!r}; available columns: {', '.join(header)}")
-        j = header.index(name)
+    numbers, cells = csv_log.read_cells(path, [header.index(name) for name in names])
+    columns = {}
+    for name in names:
+        column = cells[header.index(name)]
         try:
-            values = csv_log.column_floats(path, rows, j, name)
+            values = csv_log.column_floats(path, numbers, column, name)
         except InputError:
             values = None  # reported below, in this function's words
-        bad = np.flatnonzero(~np.isfinite(values)) if values is not None else None
-        if values is None or bad.size:
-            line, row = rows[_first_bad(rows, j)]
-            text = row[j].strip() if j < len(row) else ""
-            raise InputError(f"{path} line {line}, column {name!r}: {text!r} is not a finite number")
+        if values is None or not np.isfinite(values).all():
+            k = _first_bad(column)
+            raise InputError(
+                f"{path} line {numbers[k]}, column {name!r}: {column[k].strip()!r} is not a finite number"
+            )
         columns[name] = values
     return columns
 
@@ -58,11 +60,11 @@ def column_names(path: Path) -> list[str]:
         return []
 
 
-def _first_bad(rows: list[tuple[int, list[str]]], j: int) -> int:
-    """The index of the first row whose cell ``j`` is not a finite number."""
-    for k, (_, row) in enumerate(rows):
+def _first_bad(cells: list[str]) -> int:
+    """The index of the first of ``cells`` that is not a finite number."""
+    for k, text in enumerate(cells):
         try:
-            if not math.isfinite(float(row[j] if j < len(row) else "")):
+            if not math.isfinite(float(text)):
                 return k
         except ValueError:
             return k

@@ -14,7 +14,7 @@ from mprc.errors import InputError
 from mprc.logs.raw import Raw, bar, select
 from mprc.logs.units import split_header
 
-__all__ = ["TIME_NAMES", "read_table", "header_of", "channels_of", "read", "column_floats"]
+__all__ = ["TIME_NAMES", "read_cells", "header_of", "channels_of", "read", "column_floats"]
 
 #: first-column names that a generic CSV's time column has (compared case-insensitively)
 TIME_NAMES = ("time", "t", "t_s", "timestamp", "time_s")
@@ -23,8 +23,12 @@ TIME_NAMES = ("time", "t", "t_s", "timestamp", "time_s")
 TVIEW_TIME = "timestamp"
 
 
-def read_table(path: Path, progress: bool = False) -> tuple[list[str], list[tuple[int, list[str]]]]:
-    """The header row (cells stripped) and the data rows (each with its line number) of a CSV file."""
+def read_cells(
+    path: Path, columns: list[int], progress: bool = False
+) -> tuple[list[int], dict[int, list[str]]]:
+    """The line numbers of a CSV file's data rows and the cells of its ``columns`` (by index; ""
+    for a row that is shorter), the header row skipped; only those cells are kept."""
+    numbers, cells = [], {j: [] for j in columns}
     try:
         size = Path(path).stat().st_size
         with open(path, "rb") as raw, bar(path, progress, size) as shown:
@@ -34,20 +38,24 @@ def read_table(path: Path, progress: bool = False) -> tuple[list[str], list[tupl
                     shown.update(len(line))
                     yield line.decode()
 
-            rows = [(n, row) for n, row in enumerate(csv.reader(lines()), start=1) if row]
+            rows = ((n, row) for n, row in enumerate(csv.reader(lines()), start=1) if row)
+            next(rows, None)  # the header
+            for n, row in rows:
+                numbers.append(n)
+                for j, column in cells.items():
+                    column.append(row[j] if j < len(row) else "")
     except OSError as exc:
         raise InputError(f"cannot read {path}: {exc.strerror}") from None
     except (csv.Error, UnicodeDecodeError) as exc:
         raise InputError(f"{path} is not a readable CSV file: {exc}") from None
-    if len(rows) < 2:
+    if not numbers:
         raise InputError(f"{path} has no data rows: expected a header row, then data rows")
-    return [cell.strip() for cell in rows[0][1]], rows[1:]
+    return numbers, cells
 
 
-def column_floats(path: Path, rows: list[tuple[int, list[str]]], j: int, name: str) -> np.ndarray:
-    """Column ``j`` of ``rows`` as floats, NaN for an empty or missing cell; InputError naming the
-    line of a cell that is not a number."""
-    cells = [row[j] if j < len(row) else "" for _, row in rows]
+def column_floats(path: Path, numbers: list[int], cells: list[str], name: str) -> np.ndarray:
+    """The ``cells`` of column ``name`` (on the lines ``numbers``) as floats, NaN for an empty
+    one; InputError naming the line of a cell that is not a number."""
     try:
         return np.array(cells, dtype=float)
     except ValueError:
@@ -58,7 +66,7 @@ def column_floats(path: Path, rows: list[tuple[int, list[str]]], j: int, name: s
             values[k] = float(text) if text.strip() else np.nan
         except ValueError:
             raise InputError(
-                f"{path} line {rows[k][0]}, column {name!r}: {text.strip()!r} is not a number"
+                f"{path} line {numbers[k]}, column {name!r}: {text.strip()!r} is not a number"
             ) from None
     return values
 
@@ -68,8 +76,10 @@ def header_of(path: Path) -> list[str]:
     try:
         with open(path, newline="") as file:
             return [cell.strip() for cell in next(csv.reader(file), [])]
-    except (OSError, csv.Error, UnicodeDecodeError) as exc:
-        raise InputError(f"cannot read {path}: {exc}") from None
+    except OSError as exc:
+        raise InputError(f"cannot read {path}: {exc.strerror}") from None
+    except (csv.Error, UnicodeDecodeError) as exc:
+        raise InputError(f"{path} is not a readable CSV file: {exc}") from None
 
 
 def _time_name(header: list[str], fmt: str, time_column: str | None) -> str | None:
@@ -104,14 +114,16 @@ def read(path: Path, fmt: str, channels, time_column, want_time: bool, progress:
     asked = select(path, bare, channels) if channels is None else _asked(path, cells, bare, channels)
     if want_time and time is not None and time not in header:
         raise InputError(f"{path} has no time column {time!r}; available columns: {', '.join(header)}")
-    _, rows = read_table(path, progress)
+    timed = want_time and time is not None
+    indices = [cells[name] for name in asked] + ([header.index(time)] if timed else [])
+    numbers, values = read_cells(path, indices, progress)
     raw = Raw(
-        channels={name: column_floats(path, rows, cells[name], name) for name in asked},
+        channels={name: column_floats(path, numbers, values[cells[name]], name) for name in asked},
         units={name: split_header(header[cells[name]])[1] for name in asked},
     )
-    if want_time and time is not None:
+    if timed:
         j = header.index(time)
-        raw.time, raw.time_name = column_floats(path, rows, j, time), split_header(time)[0]
+        raw.time, raw.time_name = column_floats(path, numbers, values[j], time), split_header(time)[0]
         raw.time_unit = split_header(time)[1]
     return raw
 
@@ -119,6 +131,8 @@ def read(path: Path, fmt: str, channels, time_column, want_time: bool, progress:
 def _asked(path: Path, cells: dict[str, int], bare: list[str], channels) -> list[str]:
     """The asked channel names, each a header cell or its name without the unit."""
     asked = [channels] if isinstance(channels, str) else list(channels)
+    if not asked:
+        raise InputError(f"no channel asked of {path}; available channels: {', '.join(bare)}")
     for name in asked:
         if name not in cells:
             raise InputError(f"{path} has no channel {name!r}; available channels: {', '.join(bare)}")

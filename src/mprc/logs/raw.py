@@ -47,6 +47,8 @@ def select(path: Path, available: list[str], asked: list[str] | None) -> list[st
         return list(available)
     if isinstance(asked, str):
         asked = [asked]
+    if not asked:
+        raise InputError(f"no channel asked of {path}; available channels: {', '.join(available)}")
     for name in asked:
         if name not in available:
             raise InputError(f"{path} has no channel {name!r}; available channels: {', '.join(available)}")
