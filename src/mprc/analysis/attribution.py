@@ -10,8 +10,8 @@ name the cause of a line.
 A candidate is *configured* when a row of the configuration models it: a ``cogging`` row of its n, a
 ``flux`` row of its k, a ``load`` row, ``rotor.JrAr_kgm2`` above 0 (Omega) or a ``rotor_torque`` row.
 Besides the rows, the usual causes are always candidates, unconfigured, so that a line they explain
-says which row would model it: cogging at the first four multiples of Nco (those `mprc simulate`'s
-summary fits), the flux harmonics at 6 and 12 electrical (a surface PMSM's), the rotor at Omega and
+says which row would model it: cogging at the multiples of Nco that the tolerance tells apart
+(`cogging_multiples`), the flux harmonics at 6 and 12 electrical (a surface PMSM's), the rotor at Omega and
 2 Omega, and the sensor at 1x and 2x electrical (which no row models).
 
 Where candidates coincide (a motor with Nco = 6p has its cogging's first harmonic and its 6th
@@ -21,14 +21,13 @@ the cause's kind and row are those of the first.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
-__all__ = ["Cause", "candidate_causes", "attribute_frequency", "attribute_order"]
+__all__ = ["Cause", "candidate_causes", "cogging_multiples", "attribute_frequency", "attribute_order"]
 
-#: the cogging multiples n of Nco and the flux harmonics' electrical orders that are candidates
-#: without a row (those `mprc.harmonics.default_harmonics` fits), the rotor orders, the sensor's
-#: electrical orders
-COGGING_MULTIPLES = (1, 2, 3, 4)
+#: the flux harmonics' electrical orders that are candidates without a row (those the resonators and
+#: `mprc.harmonics.default_harmonics` target), the rotor orders, the sensor's electrical orders
 FLUX_ORDERS = (6, 12)
 ROTOR_ORDERS = (1, 2)
 SENSOR_ORDERS = (1, 2)
@@ -67,32 +66,90 @@ class Cause:
     configured: bool
 
 
-def candidate_causes(cfg) -> list[tuple[str, float, Cause]]:
+def candidate_causes(cfg, rel_tol: float = 0.02) -> list[tuple[str, float, Cause]]:
     """Every candidate cause of ``cfg``'s servo as ``(angle, order, cause)``, the angle
     ``"mechanical"`` (theta) or ``"external"`` (the rotor angle): the configured rows first (cogging,
-    flux, load, rotor), then the unconfigured candidates (see the module's notes)."""
-    return [(c.angle, float(c.order), c.cause()) for c in _candidates(cfg)]
+    flux, load, rotor), then the unconfigured candidates (see the module's notes), with the cogging's
+    multiples n Nco up to 1/(4 rel_tol) (`cogging_multiples`)."""
+    return [(c.angle, float(c.order), c.cause()) for c in _candidates(cfg, rel_tol)]
+
+
+def cogging_multiples(rel_tol: float) -> int:
+    """The most multiples n of Nco that are cogging candidates: those whose window of +-rel_tol
+    covers at most half the spacing Nco between two multiples, n <= 1/(4 rel_tol) (12 at 2 %), and at
+    least the four that `mprc.harmonics.default_harmonics` fits."""
+    return max(4, math.floor(1 / (4 * rel_tol)))
 
 
 def attribute_frequency(
     frequency_rad_s: float, omega_rad_s: float, rotor_speed_rad_s: float, cfg, rel_tol: float = 0.02
 ) -> Cause:
     """The likely cause of a line at ``frequency_rad_s`` [rad/s] while the gimbal turns at
-    ``omega_rad_s`` and the rotor at ``rotor_speed_rad_s`` [rad/s] (their magnitudes count): the
-    candidates whose order times their angle's speed is within ``rel_tol`` of it, relative. At zero
-    gimbal speed only the rotor's orders are candidates, and at zero rotor speed only the gimbal's."""
+    ``omega_rad_s`` and the rotor at ``rotor_speed_rad_s`` [rad/s] (their magnitudes count).
+
+    The candidates whose order times their angle's speed is within ``rel_tol`` of it, relative; or,
+    when none is, a sideband ``a Omega +- b omega`` of a rotor candidate ``a`` modulated by a
+    mechanical one ``b`` (the flux harmonics' torque constant modulates the current that answers the
+    rotor's torque), its offset ``b omega`` within ``rel_tol`` of the line's distance from ``a Omega``;
+    or else an image ``k w_s +- f0`` of such a line at ``f0`` about a multiple of the speed loop's rate
+    ``w_s = 2 pi sampling.f_speed_Hz`` (its hold's images, in a record sampled faster than the speed
+    loop); or else ``unknown``. At zero gimbal speed only the rotor's orders are candidates, and at zero
+    rotor speed only the gimbal's."""
     f, speeds = abs(frequency_rad_s), {"mechanical": abs(omega_rad_s), "external": abs(rotor_speed_rad_s)}
-    matches = [
-        c
-        for c in _candidates(cfg)
-        if speeds[c.angle] > 0 and abs(f - c.order * speeds[c.angle]) <= rel_tol * c.order * speeds[c.angle]
-    ]
-    if matches:
-        return _joined(matches)
+    candidates = [c for c in _candidates(cfg, rel_tol) if speeds[c.angle] > 0]
+    cause = _explained(f, candidates, speeds, rel_tol)
+    rate_rad_s = 2 * math.pi * cfg["sampling.f_speed_Hz"]
+    k = round(f / rate_rad_s)
+    if cause is None and k >= 1:
+        inner = _explained(abs(f - k * rate_rad_s), candidates, speeds, rel_tol)
+        if inner is not None:
+            sign = "+" if f > k * rate_rad_s else "-"
+            where = f"{k} x " if k > 1 else ""
+            label = f"image at {where}the speed loop's {cfg['sampling.f_speed_Hz']:g} Hz {sign} {inner.label}"
+            cause = Cause(inner.kind, label, inner.row, inner.order, inner.configured)
+    if cause is not None:
+        return cause
     if speeds["mechanical"] > 0:
         order = f / speeds["mechanical"]
         return Cause("unknown", f"unknown: no configured row at {order:.1f} omega", None, order, False)
     return Cause("unknown", f"unknown: no configured row at {f:g} rad/s", None, None, False)
+
+
+def _explained(
+    f: float, candidates: list[_Candidate], speeds: dict[str, float], rel_tol: float
+) -> Cause | None:
+    """The cause of a line at ``f`` [rad/s] that the candidates explain directly or as a sideband."""
+    direct = [
+        c for c in candidates if abs(f - c.order * speeds[c.angle]) <= rel_tol * c.order * speeds[c.angle]
+    ]
+    return _joined(direct) if direct else _sideband(f, candidates, speeds, rel_tol)
+
+
+def _sideband(
+    f: float, candidates: list[_Candidate], speeds: dict[str, float], rel_tol: float
+) -> Cause | None:
+    """The sideband of `attribute_frequency` at ``f`` [rad/s], the configured carriers first; None
+    when no pair explains it."""
+    carriers = sorted((c for c in candidates if c.angle == "external"), key=lambda c: c.row is None)
+    modulators = [c for c in candidates if c.angle == "mechanical"]
+    for carrier in carriers:
+        offset = f - carrier.order * speeds["external"]  # the line's distance from the carrier [rad/s]
+        matches = [
+            m
+            for m in modulators
+            if abs(abs(offset) - m.order * speeds["mechanical"]) <= rel_tol * m.order * speeds["mechanical"]
+        ]
+        if matches:
+            matches = sorted(matches, key=lambda c: c.row is None)
+            first = next((c for c in (carrier, matches[0]) if c.row is not None), carrier)
+            sign = "+" if offset > 0 else "-"
+            label = (
+                f"sideband {_rotor(carrier.order)} {sign} {matches[0].order:g} omega: {carrier.name}, with "
+                + ", and ".join(m.name for m in matches)
+            )
+            hint = f", not modelled: {first.missing}" if first.row is None else ""
+            return Cause(first.kind, label + hint, first.row, float(first.order), first.row is not None)
+    return None
 
 
 def attribute_order(order: float, cfg, rel_tol: float = 0.02) -> Cause:
@@ -124,7 +181,7 @@ class _Candidate:
         )
 
 
-def _candidates(cfg) -> list[_Candidate]:
+def _candidates(cfg, rel_tol: float) -> list[_Candidate]:
     """The candidates of `candidate_causes`, in its order."""
     p, nco = cfg["motor.pole_pairs"], cfg.n_cogging
     mech, ext = "mechanical", "external"
@@ -148,7 +205,7 @@ def _candidates(cfg) -> list[_Candidate]:
     ]
     usual = [
         _Candidate(mech, n * nco, "cogging", f"cogging, {n} Nco", None, f"add a [[cogging]] row with n = {n}")
-        for n in COGGING_MULTIPLES
+        for n in range(1, cogging_multiples(rel_tol) + 1)
     ]
     usual += [
         _Candidate(mech, k * p, "flux", f"flux, {k}p", None, f"add a [[flux]] row of order {k}")
