@@ -164,6 +164,7 @@ FAST_FILES = (
     "test_systools.py",
     "test_sweep_batch.py",
     "test_style.py",
+    "test_attribution.py",
 )
 
 #: marker -> what a test's code reaches when it needs the tool: a call of tests/systools.py's

@@ -10,5 +10,7 @@ alternatives, one module per job (each name is imported from its module):
   the design needs against the drive's limits), `prediction` (harmonic amplitudes and time
   constants), `alternatives` (the repetitive controller's and the observer's loops),
   `feedforward_calibration` (the feedforward table fitted to a calibration move, `mprc calibrate`);
-- `design` (the design report, `mprc.design(cfg)`) and `design_figures`.
+- `design` (the design report, `mprc.design(cfg)`) and `design_figures`;
+- `spectrum_peaks` (amplitude and order spectra, their significant lines) and `attribution` (each
+  line's likely cause from the configuration's rows and the angle orders).
 """

@@ -31,6 +31,9 @@ MAX_SPACING_JITTER = 1e-6
 #: points of the running median that is the spectrum's noise floor (64 FFT lines at the default padding;
 #: odd, so that it is centred)
 FLOOR_POINTS = 257
+#: lines this far below the strongest are left out: the default window's sidelobes (92 dB down) could
+#: make them [dB]
+DYNAMIC_RANGE_dB = 90.0
 
 
 @dataclass(frozen=True)
@@ -120,13 +123,15 @@ def significant_peaks(
     max_peaks: int = 20,
     min_position: float | None = None,
     floor_points: int = FLOOR_POINTS,
+    dynamic_range_dB: float = DYNAMIC_RANGE_dB,
 ) -> list[Peak]:
     """The lines of a spectrum that stand ``min_prominence_dB`` out of its noise, strongest first.
 
     A line is a local maximum that stands ``min_prominence_dB`` above the spectrum's noise floor, the
     running median over ``floor_points`` points, and as far above the valleys that part it from any
     stronger line (`scipy.signal.find_peaks`' prominence, in dB), so that a strong line's skirt is not
-    taken for lines of its own. Its position and amplitude are interpolated by the parabola through the
+    taken for lines of its own, and no more than ``dynamic_range_dB`` below the strongest line (beyond
+    the window's sidelobes a strong line's leakage shows lines of its own). Its position and amplitude are interpolated by the parabola through the
     logarithms of the three points around the maximum.
 
     The default of 15 dB: white noise's amplitude spectrum (Rayleigh distributed) exceeds its median
@@ -145,6 +150,8 @@ def significant_peaks(
         Lines below this position are left out (e.g. the slow drift near 0); default: none.
     floor_points : int
         Points of the running median that is the noise floor (wide against a line's width).
+    dynamic_range_dB : float
+        How far below the strongest line a line may be [dB] (the default is the default window's).
 
     Returns
     -------
@@ -158,9 +165,12 @@ def significant_peaks(
         raise InputError(f"max_peaks = {max_peaks} is invalid: expected an integer of at least 1")
     tiny = max(float(a.max()), math.ulp(1.0)) * 1e-15  # (an exact zero would take the logarithm to -inf)
     level_dB = 20 * np.log10(np.maximum(a, tiny))
-    floor_dB = 20 * np.log10(np.maximum(median_filter(a, size=floor_points, mode="nearest"), tiny))
+    floor_dB = 20 * np.log10(np.maximum(median_filter(a, size=floor_points, mode="reflect"), tiny))
     above_dB = level_dB - floor_dB
     index, props = find_peaks(above_dB, height=min_prominence_dB, prominence=min_prominence_dB)
+    if index.size:
+        strong = level_dB[index] >= level_dB[index].max() - dynamic_range_dB
+        index, props = index[strong], {k: v[strong] for k, v in props.items()}
     prominence_dB = np.minimum(props["peak_heights"], props["prominences"])
     peaks = [_interpolated(w, level_dB, k, float(s)) for k, s in zip(index, prominence_dB)]
     if min_position is not None:
