@@ -274,3 +274,16 @@ def test_a_simulated_runs_lines_are_its_cogging_flux_and_rotor(corrected_run):
         unmodelled.label
         == "cogging, 1 Nco, and flux, 6p (60 omega), not modelled: add a [[cogging]] row with n = 1"
     )
+
+
+def test_order_lines_have_no_speed_loop_images_and_bad_input_is_refused():
+    """6223.2 rad/s at 1 rad/s is the speed loop's image 2 pi 1000 - 60 of the cogging; order 6223.2
+    of an order spectrum is no image (the angle has no sampling rate)."""
+    image = attribute_frequency(2 * math.pi * 1000 - 60, 1.0, 0.0, CORRECTED)
+    assert (image.kind, image.row) == ("cogging", "cogging[1]")
+    assert image.label == "image at the speed loop's 1000 Hz - cogging, 1 Nco, and flux, 6p (60 omega)"
+    assert attribute_order(2 * math.pi * 1000 - 60, CORRECTED).kind == "unknown"
+    with pytest.raises(InputError, match=r"rel_tol = 0 is invalid: expected a number in \(0, 0.25\]"):
+        attribute_frequency(60.0, 1.0, 0.0, CORRECTED, rel_tol=0)
+    with pytest.raises(InputError, match="omega_rad_s = nan is invalid"):
+        attribute_frequency(60.0, math.nan, 0.0, CORRECTED)

@@ -14,15 +14,22 @@ says which row would model it: cogging at the multiples of Nco that the toleranc
 (`cogging_multiples`), the flux harmonics at 6 and 12 electrical (a surface PMSM's), the rotor at Omega and
 2 Omega, and the sensor at 1x and 2x electrical (which no row models).
 
+A row counts as configured whatever its amplitude and its ``disturbance.*`` switch: it says the motor
+has that harmonic.
+
 Where candidates coincide (a motor with Nco = 6p has its cogging's first harmonic and its 6th
 electrical flux harmonic both at 6p omega) the label names them all, the configured ones first, and
-the cause's kind and row are those of the first.
+the cause's kind, row and order are those of the first. A sideband of the rotor's line (``Omega - 60
+omega``) and an image about the speed loop's rate are named with the causes they come from, and take
+the kind, row and order of the first configured of them.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+
+from mprc.errors import InputError
 
 __all__ = ["Cause", "candidate_causes", "cogging_multiples", "attribute_frequency", "attribute_order"]
 
@@ -31,6 +38,8 @@ __all__ = ["Cause", "candidate_causes", "cogging_multiples", "attribute_frequenc
 FLUX_ORDERS = (6, 12)
 ROTOR_ORDERS = (1, 2)
 SENSOR_ORDERS = (1, 2)
+#: the widest relative tolerance: at 1/4, the windows of two cogging multiples n Nco (n <= 4) touch
+MAX_REL_TOL = 0.25
 
 
 @dataclass(frozen=True)
@@ -45,8 +54,9 @@ class Cause:
         In words with the order: ``"cogging, 2 Nco (120 omega)"``, ``"flux, 6p (60 omega)"``,
         ``"rotor, Omega"``, ``"load[1], order 2 (2 omega)"``; an unconfigured one adds which row would
         model it (``"..., not modelled: add a [[cogging]] row with n = 2"``); coincident causes are named
-        together (``"cogging, 1 Nco, and flux, 6p (60 omega)"``); ``"unknown: no configured row at
-        37.2 omega"``.
+        together (``"cogging, 1 Nco, and flux, 6p (60 omega)"``); a sideband ``"sideband Omega - 60
+        omega: rotor, Omega, with cogging, 1 Nco, and flux, 6p"``; an image ``"image at the speed loop's
+        1000 Hz - rotor, Omega"``; ``"unknown: no configured row at 37.2 omega"``.
     row : str or None
         The configuration row that models it, rows counted from 1 as ``--set`` counts them
         (``"cogging[1]"``, ``"flux[2]"``, ``"load[1]"``, ``"rotor_torque[1]"``, ``"rotor.JrAr_kgm2"``);
@@ -78,6 +88,8 @@ def cogging_multiples(rel_tol: float) -> int:
     """The most multiples n of Nco that are cogging candidates: those whose window of +-rel_tol
     covers at most half the spacing Nco between two multiples, n <= 1/(4 rel_tol) (12 at 2 %), and at
     least the four that `mprc.harmonics.default_harmonics` fits."""
+    if not 0 < rel_tol <= MAX_REL_TOL:
+        raise InputError(f"rel_tol = {rel_tol} is invalid: expected a number in (0, {MAX_REL_TOL}]")
     return max(4, math.floor(1 / (4 * rel_tol)))
 
 
@@ -95,12 +107,32 @@ def attribute_frequency(
     ``w_s = 2 pi sampling.f_speed_Hz`` (its hold's images, in a record sampled faster than the speed
     loop); or else ``unknown``. At zero gimbal speed only the rotor's orders are candidates, and at zero
     rotor speed only the gimbal's."""
+    return _attribute(frequency_rad_s, omega_rad_s, rotor_speed_rad_s, cfg, rel_tol, images=True)
+
+
+def attribute_order(order: float, cfg, rel_tol: float = 0.02) -> Cause:
+    """The likely cause of a line at ``order`` of the mechanical angle theta [cycles per revolution]
+    (an order spectrum's): the mechanical candidates within ``rel_tol`` of it, relative."""
+    return _attribute(order, 1.0, 0.0, cfg, rel_tol, images=False)
+
+
+def _attribute(
+    frequency_rad_s: float, omega_rad_s: float, rotor_speed_rad_s: float, cfg, rel_tol: float, images: bool
+) -> Cause:
+    """`attribute_frequency`, with the speed loop's ``images`` or without."""
+    for name, value in (
+        ("frequency_rad_s", frequency_rad_s),
+        ("omega_rad_s", omega_rad_s),
+        ("rotor_speed_rad_s", rotor_speed_rad_s),
+    ):
+        if not math.isfinite(value):
+            raise InputError(f"{name} = {value} is invalid: expected a finite number")
     f, speeds = abs(frequency_rad_s), {"mechanical": abs(omega_rad_s), "external": abs(rotor_speed_rad_s)}
     candidates = [c for c in _candidates(cfg, rel_tol) if speeds[c.angle] > 0]
     cause = _explained(f, candidates, speeds, rel_tol)
     rate_rad_s = 2 * math.pi * cfg["sampling.f_speed_Hz"]
     k = round(f / rate_rad_s)
-    if cause is None and k >= 1:
+    if cause is None and images and k >= 1:
         inner = _explained(abs(f - k * rate_rad_s), candidates, speeds, rel_tol)
         if inner is not None:
             sign = "+" if f > k * rate_rad_s else "-"
@@ -150,12 +182,6 @@ def _sideband(
             hint = f", not modelled: {first.missing}" if first.row is None else ""
             return Cause(first.kind, label + hint, first.row, float(first.order), first.row is not None)
     return None
-
-
-def attribute_order(order: float, cfg, rel_tol: float = 0.02) -> Cause:
-    """The likely cause of a line at ``order`` of the mechanical angle theta [cycles per revolution]
-    (an order spectrum's): the mechanical candidates within ``rel_tol`` of it, relative."""
-    return attribute_frequency(order, 1.0, 0.0, cfg, rel_tol)
 
 
 @dataclass(frozen=True)

@@ -163,6 +163,13 @@ def significant_peaks(
         raise InputError(f"positions and amplitudes differ in length: {w.size} vs {a.size} points")
     if not max_peaks >= 1:
         raise InputError(f"max_peaks = {max_peaks} is invalid: expected an integer of at least 1")
+    if not (isinstance(floor_points, int) and floor_points >= 3):
+        raise InputError(f"floor_points = {floor_points!r} is invalid: expected an integer of at least 3")
+    if not (math.isfinite(min_prominence_dB) and math.isfinite(dynamic_range_dB)):
+        raise InputError(
+            f"min_prominence_dB = {min_prominence_dB} and dynamic_range_dB = {dynamic_range_dB} are "
+            "invalid: expected finite numbers [dB]"
+        )
     tiny = max(float(a.max()), math.ulp(1.0)) * 1e-15  # (an exact zero would take the logarithm to -inf)
     level_dB = 20 * np.log10(np.maximum(a, tiny))
     floor_dB = 20 * np.log10(np.maximum(median_filter(a, size=floor_points, mode="reflect"), tiny))
@@ -215,6 +222,8 @@ def _spectrum(name: str, abscissa, x, window, zero_pad: int) -> tuple[np.ndarray
         raise InputError(f"window = {window!r} is invalid: {exc}") from None
     spectrum = np.abs(np.fft.rfft(h * (x - x.mean()), zero_pad * x.size)) * (2 / h.sum())
     spectrum[0] /= 2  # (the constant has no mirror line; the mean is removed, so it reads about 0)
+    if zero_pad * x.size % 2 == 0:
+        spectrum[-1] /= 2  # (nor has the Nyquist frequency's)
     return 2 * math.pi * np.fft.rfftfreq(zero_pad * x.size, du), spectrum
 
 
