@@ -166,6 +166,7 @@ FAST_FILES = (
     "test_style.py",
     "test_logs.py",
     "test_order_tracking.py",
+    "test_attribution.py",
 )
 
 #: marker -> what a test's code reaches when it needs the tool: a call of tests/systools.py's
