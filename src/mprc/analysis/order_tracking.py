@@ -37,7 +37,7 @@ __all__ = [
 ANGLE_KINDS = ("mechanical", "electrical", "external")
 #: how far the angle of the highest order tracked may step back [rad of that order's angle]
 #: before the angle counts as reversing (an encoder's quantization and noise stay below it)
-REVERSAL_TOLERANCE_RAD = 0.05
+REVERSAL_TOLERANCE_RAD = 0.05  # (quoted in `mprc analyze --help`)
 
 
 @dataclass(frozen=True)

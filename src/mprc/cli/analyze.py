@@ -104,7 +104,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--angle-column",
         metavar="NAME",
         help="track the ripple by order of this angle column [rad, or its --unit] (wrapped angles "
-        "are unwrapped; it must turn one way within a tolerance)",
+        "are unwrapped; it must turn one way: a step back of more than 0.05 rad of the highest "
+        "order's angle is refused, naming where)",
     )
     parser.add_argument(
         "--speed-column",
