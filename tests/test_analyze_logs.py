@@ -277,3 +277,25 @@ def test_the_plain_fit_keeps_its_json_list_and_the_new_modes_give_an_object(runs
         "gimbal": pytest.approx(1.0, rel=1e-3),
         "rotor": pytest.approx(1047.2),
     }
+
+
+def test_an_electrical_angle_tracks_the_same_ripple_at_its_orders(runs, capsys, tmp_path):
+    """The varying run's electrical angle (10 pole pairs times theta), wrapped into [0, 2 pi) as a drive
+    logs it: the configuration's electrical orders 6, 12, 18, 24, the 6th the cogging's 1.13 Nm (within
+    1e-9); the gimbal's mean speed is the angle's rate over the pole pairs."""
+    _, results = runs
+    r = results["varying"]
+    path = tmp_path / "drive.csv"
+    electrical = np.mod(10 * r["theta_rad"], 2 * np.pi)
+    rows = zip(r.t_s, r["T_d_Nm"], electrical)
+    path.write_text("t_s,T_d_Nm,theta_e_rad\n" + "".join(f"{t:.17g},{x:.17g},{a:.17g}\n" for t, x, a in rows))
+    code, out, _ = analyze(
+        capsys, path, "--column", "T_d_Nm", "--angle-column", "theta_e_rad", "--angle", "electrical", "--json"
+    )
+    assert code == 0
+    log = json.loads(out)["log"]
+    assert [c["order"] for c in log["components"]] == [6, 12, 18, 24]
+    assert log["components"][0]["amplitude_Nm"] == pytest.approx(1.13, rel=1e-9)
+    assert log["speeds_rad_s"]["gimbal"] == pytest.approx(
+        np.ptp(r["theta_rad"][r.t_s >= 1.0]) / 1.0, rel=1e-3
+    )

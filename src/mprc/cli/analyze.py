@@ -9,19 +9,8 @@ import math
 import sys
 from pathlib import Path
 
-from mprc.analysis.order_tracking import ANGLE_KINDS
 from mprc.cli._common import add_config_args
-from mprc.cli.analyze_input import (
-    configured_frequencies,
-    numbers,
-    rate_of,
-    read_input,
-    units_of,
-    warnings_of,
-    window_of,
-)
 from mprc.errors import InputError
-from mprc.harmonics import fit_harmonics
 from mprc.logs import FORMATS
 
 __all__ = ["register", "run"]
@@ -114,8 +103,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument(
         "--angle",
-        choices=ANGLE_KINDS,
         default="mechanical",
+        metavar="{mechanical,electrical,external}",
         help="what the angle is the angle of (default mechanical): the gimbal's, its electrical angle "
         "(pole pairs times it), or an external one's such as the high-speed rotor",
     )
@@ -183,6 +172,11 @@ def run(args: argparse.Namespace) -> int:
     if args.angle_column and args.speed_column:
         raise InputError("give one of --angle-column NAME and --speed-column NAME, not both")
     tracked = bool(args.angle_column or args.speed_column)
+    from mprc.analysis.order_tracking import ANGLE_KINDS  # (here: parsing the options needs no analysis)
+    from mprc.cli.analyze_input import numbers, rate_of, units_of
+
+    if args.angle not in ANGLE_KINDS:
+        raise InputError(f"--angle {args.angle!r} is not one of {', '.join(ANGLE_KINDS)}")
     if args.orders is not None and not tracked:
         raise InputError("--orders needs the angle they are orders of: give --angle-column or --speed-column")
     args.rate_hz, args.units = rate_of(args.rate), units_of(args.unit)
@@ -200,6 +194,9 @@ def run(args: argparse.Namespace) -> int:
 
 def _plain(args: argparse.Namespace, freqs_rad_s: list[float] | None) -> int:
     """The fixed-frequency fit of one channel: a table, or with --json a list of harmonics."""
+    from mprc.cli.analyze_input import configured_frequencies, read_input, warnings_of, window_of
+    from mprc.harmonics import fit_harmonics
+
     given = read_input(args, args.file, speeds_wanted=freqs_rad_s is None)
     t_s, x = given.log.t_s, given.log.channels[given.column]
     window = window_of(args, t_s)
