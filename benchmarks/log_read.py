@@ -1,5 +1,6 @@
-"""Reading a ~100 MB MF4 log: `mprc.logs.read_log` of one channel against `numpy.load` of the same
-samples, wall time and peak memory.
+"""A ~100 MB MF4 log read and analysed: `mprc.logs.read_log` of one channel against `numpy.load` of the
+same samples, and `mprc analyze` of it (order tracking, both spectra, their peaks, the report and the
+figure), wall time and peak memory.
 
     python benchmarks/log_read.py [--duration 300] [--rounds 3]
 
@@ -8,8 +9,9 @@ Writes an MF4 file (asammdf) in a temporary folder, two float64 channels at 20 k
 fresh process then reads the 20 kHz channel with `read_log` (its peak resident memory measured
 after that first read), and times it against `numpy.load` of the .npy file, alternating, best of
 R each; it prints the seconds, the ratio and the peak memory, stamped with the commit, the date
-and the machine. Goal (issue "logs"): a 100 MB MF4 file analysed in <= 15 s and <= 2 GB of
-memory; this measures the read. Needs asammdf (``pip install 'mprc[mdf]'``).
+and the machine. Then ``mprc analyze run.mf4 --column speed --speed-column speed --orders 376.99
+--out DIR`` runs in its own process, its wall time and peak memory printed against the goal: a 100 MB
+MF4 file analysed in <= 15 s and <= 2 GB of memory. Needs asammdf (``pip install 'mprc[mdf]'``).
 """
 
 from __future__ import annotations
@@ -108,6 +110,27 @@ def main() -> None:
             [sys.executable, __file__, "--rounds", str(args.rounds), "--measure", str(mf4), str(npy)],
             check=True,
         )
+        analyze(mf4, Path(folder) / "analysis")
+
+
+#: the goal: a 100 MB MF4 file analysed within these [s] and [bytes]
+GOAL_S, GOAL_BYTES = 15.0, 2 * 1024**3
+
+
+def analyze(mf4: Path, out: Path) -> None:
+    """``mprc analyze`` of the 20 kHz channel at its 60 Hz ripple's order (376.99 of the angle the
+    speed integrates to at 1 rad/s) in a fresh process: wall time and peak memory against the goal."""
+    command = [sys.executable, "-m", "mprc.cli", "analyze", str(mf4), "--column", "speed"]
+    command += ["--speed-column", "speed", "--orders", "376.99112", "--out", str(out)]
+    before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+    t0 = time.perf_counter()
+    subprocess.run(command, check=True, capture_output=True)
+    wall = time.perf_counter() - t0
+    peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss * 1024
+    shown = f"{peak / 2**20:.0f} MiB" if peak > before * 1024 else "at most the read's"
+    print(f"mprc analyze (order tracking, spectra, peaks, report, figure): {wall:.2f} s, peak memory {shown}")
+    ok = wall <= GOAL_S and peak <= GOAL_BYTES
+    print(f"goal <= {GOAL_S:g} s and <= {GOAL_BYTES / 2**30:g} GiB: {'met' if ok else 'NOT met'}")
 
 
 if __name__ == "__main__":

@@ -803,7 +803,8 @@ def test_calibration_bad_input(tmp_path):
     log = tmp_path / "log.csv"
     log.write_text("t_s,i_q_ref_A,omega_ref_rad_s\n0,0,1\n1,0,1\n")
     with pytest.raises(
-        mprc.errors.InputError, match=r"has no column 'theta_rad'; available columns: t_s, i_q_ref_A"
+        mprc.errors.InputError,
+        match=r"has no channel 'theta_rad'; available channels: i_q_ref_A, omega_ref_rad_s",
     ):
         calibrate(preset("corrected"), log=log)
     with pytest.raises(

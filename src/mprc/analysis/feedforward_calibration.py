@@ -234,8 +234,8 @@ def calibrate(
     log: Path | None = None,
     columns=("theta_rad", "i_q_ref_A", "omega_ref_rad_s"),
 ) -> FeedforwardCalibration:
-    """The feedforward table of ``cfg``'s plant from a simulated move (or from ``log``: a CSV, .npz or
-    .parquet time series with the columns ``columns``: mechanical angle [rad], current command [A], and
+    """The feedforward table of ``cfg``'s plant from a simulated move (or from ``log``: any log
+    `mprc.logs.read_log` reads, with the columns ``columns``: mechanical angle [rad], current command [A], and
     the speed (its sign gives the direction)). ``order`` 0: the cogging order Nco. The cogging torque is
     separated from the flux harmonics' current-dependent torque of ``cfg``'s ``[[flux]]`` rows."""
     check_fit(order, bins, pairs)  # before the move
@@ -243,8 +243,10 @@ def calibrate(
     if log is None:
         theta, iq, sign = simulated_move(cfg, speed_rad_s, turns)
     else:
-        from mprc.logs import read_columns
+        from mprc.logs import read_log
 
-        data = read_columns(Path(log), list(columns))
+        # any format mprc.logs reads, units converted to SI; the fit is over the angle, so any uniform
+        # time base serves
+        data = read_log(Path(log), list(columns), rate_hz=1.0).channels
         theta, iq, sign = data[columns[0]], data[columns[1]], np.sign(data[columns[2]])
     return fit_table(theta, iq, sign, order, bins, pairs, cfg["motor.K_T_Nm_per_A"], flux_torque_per_A(cfg))

@@ -23,7 +23,12 @@ from mprc.analysis.order_tracking import (
 from mprc.analysis.spectrum_peaks import DEFAULT_ZERO_PAD, Peak, amplitude_spectrum, significant_peaks
 from mprc.harmonics import fit_harmonics
 
-__all__ = ["AngleTrack", "LabelledPeak", "LogAnalysis", "analyze_signal"]
+__all__ = ["AngleTrack", "LabelledPeak", "LogAnalysis", "analyze_signal", "SPECTRUM_SAMPLES_MAX"]
+
+#: the most samples a spectrum is taken over (the window's last ones): its lines are then at most
+#: 2 pi / (2^20 dt) apart, and a 100 MB log's two spectra and their peak search stay within seconds and
+#: a few hundred MB
+SPECTRUM_SAMPLES_MAX = 1 << 20
 
 
 @dataclass(frozen=True)
@@ -154,7 +159,9 @@ def analyze_signal(
     ``angle``, at its ``orders`` (`track_orders`, after the reversal and span checks); both spectra and
     their significant peaks; with ``cfg``, each peak's cause (`attribute_frequency` at the mean
     ``speeds_rad_s`` (gimbal, rotor) [rad/s], `attribute_order` for a mechanical or electrical angle).
-    InputError for an angle that reverses or turns less than one period of the lowest order."""
+    The fits take every sample of the window; the spectra, which find the peaks, its last
+    `SPECTRUM_SAMPLES_MAX` (52 s at 20 kHz: lines 0.02 Hz apart). InputError for an angle that reverses
+    or turns less than one period of the lowest order."""
     inside = (t_s >= window[0]) & (t_s <= window[1])
     t_w, x_w = t_s[inside], x[inside]
     span_s = float(np.ptp(t_w)) if t_w.size else 0.0
@@ -164,7 +171,7 @@ def analyze_signal(
         check_monotonic(t_w, track, REVERSAL_TOLERANCE_RAD / max(orders), angle.name)
         check_span(track, orders, angle.name)
         components: list = track_orders(t_w, x_w, track, orders)
-        order_spec = order_spectrum(track, x_w, min(orders))
+        order_spec = order_spectrum(track[-SPECTRUM_SAMPLES_MAX:], x_w[-SPECTRUM_SAMPLES_MAX:], min(orders))
         turns = float(np.ptp(track)) / (2 * math.pi)
         order_peaks = [
             LabelledPeak(p, _order_cause(p.position, angle, cfg, span_s, turns, speeds_rad_s))
@@ -172,7 +179,7 @@ def analyze_signal(
         ]
     else:
         components = fit_harmonics(t_w, x_w, list(freqs_rad_s))
-    spectrum = amplitude_spectrum(t_w, x_w)
+    spectrum = amplitude_spectrum(t_w[-SPECTRUM_SAMPLES_MAX:], x_w[-SPECTRUM_SAMPLES_MAX:])
     omega, rotor = speeds_rad_s
     peaks = [
         LabelledPeak(

@@ -6,6 +6,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+
 from mprc.analysis.log_analysis import LabelledPeak, LogAnalysis
 from mprc.analysis.log_comparison import Suppression
 from mprc.plotting import save_png, subplots
@@ -79,11 +81,22 @@ def _limits(ax, positions, shown: list[float]) -> None:
     ax.set_xlim(low, min(max(high, 10 * low), float(positions[-1])))
 
 
+#: the most points a spectrum's line is drawn with (a longer one is drawn by its blocks' maxima)
+DRAWN_POINTS = 4000
+
+
 def _positive(spectrum):
-    """The points of a spectrum above 0 (a log axis drops the rest)."""
+    """The points of a spectrum above 0 (a log axis drops the rest), at most `DRAWN_POINTS` of them: of a
+    longer spectrum each block's largest, so that every peak is drawn at its height."""
     positions, amplitudes = spectrum
     keep = amplitudes > 0
-    return positions[keep], amplitudes[keep]
+    positions, amplitudes = positions[keep], amplitudes[keep]
+    block = -(-positions.size // DRAWN_POINTS)
+    if block > 1:
+        n = positions.size // block * block
+        top = amplitudes[:n].reshape(-1, block).argmax(axis=1) + np.arange(0, n, block)
+        positions, amplitudes = positions[top], amplitudes[top]
+    return positions, amplitudes
 
 
 def _label(ax, peaks: list[LabelledPeak], unit: str) -> None:

@@ -16,8 +16,7 @@ Formats (`FORMATS`), told from the file's suffix and first bytes (`detect_format
 - ``npz``, ``parquet``: mprc's own time series (`mprc simulate --format`), with the run's metadata.
 
 Channels at other times than the first asked one (MF4's rate groups, tview's channels) are
-interpolated linearly onto its times, with a note. `read_columns`, `column_names` and
-`read_metadata` read mprc's own columns strictly, by name.
+interpolated linearly onto its times, with a note.
 """
 
 from __future__ import annotations
@@ -30,9 +29,7 @@ import numpy as np
 
 from mprc.errors import InputError
 from mprc.logs import csv_log, odrive, series, timebase
-from mprc.logs.columns import column_names, read_columns
 from mprc.logs.raw import Raw
-from mprc.logs.series import read_metadata
 from mprc.logs.units import to_si, unit_from_name
 
 __all__ = [
@@ -41,9 +38,6 @@ __all__ = [
     "read_log",
     "log_channels",
     "detect_format",
-    "read_columns",
-    "column_names",
-    "read_metadata",
 ]
 
 FORMATS = ("csv", "tview-csv", "tview-jsonl", "odrive-dump", "mf4", "npz", "parquet")
