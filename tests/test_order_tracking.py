@@ -53,6 +53,22 @@ def test_tracking_recovers_the_ripple_that_a_fixed_frequency_fit_smears():
         assert h.amplitude / a < 0.8  # off by more than 20 % (measured: 0.12 and 0.09)
 
 
+def test_tracking_the_speed_itself_with_its_slow_swing():
+    """The analysed signal is the speed: 2 rev/s +-20 % at 0.5 Hz over 7.3 s (no whole number of swings),
+    ripple 0.3 at order 6 and 0.1 at order 12, the angle integrated from that speed. Amplitudes within
+    1 % and phases within 1 deg (measured 0.1 % and 0.2 deg); without the slow terms the swing projects
+    onto the orders (0.311 and 27.8 deg for order 6)."""
+    t = np.arange(0.0, 7.3, 1.0 / 2000.0)
+    mean = 2 * 2 * math.pi
+    base = mean * (1 + 0.2 * np.cos(2 * np.pi * 0.5 * t))
+    theta = angle_from_speed(t, base)
+    ripple = ((6.0, 0.3, 0.5), (12.0, 0.1, -1.0))
+    speed = base + sum(a * np.sin(k * theta + p) for k, a, p in ripple)
+    for c, (k, a, p) in zip(track_orders(t, speed, theta, [6, 12]), ripple):
+        assert c.amplitude == pytest.approx(a, rel=0.01)
+        assert math.degrees(c.phase_rad - p) == pytest.approx(0, abs=1.0)
+
+
 def test_tracking_a_simulated_run_whose_speed_reference_varies():
     """mprc.simulate, PI, omega_ref = 1 + 0.2 sin(2 pi t) rad/s: the disturbance torque T_d_Nm is the
     preset's cogging, 1.13 Nm at order Nco = 60 of theta. Tracked by order: within 1 % (measured 1e-12);

@@ -3,7 +3,9 @@
 The angle comes from a column of a log (unwrapped when it is wrapped into one turn) or is integrated
 from a speed column. Each order k is fitted as ``A sin(k angle + phase)`` (`fit_angle_harmonics`):
 right while the speed varies, where a fit at a fixed frequency smears the same ripple over the
-frequencies the speed sweeps. The order spectrum is the amplitude spectrum of the signal resampled
+frequencies the speed sweeps. The slow content of the signal (a speed's own swing, when the signal
+is the speed) is fitted with them, as a Fourier series in time (`slow_terms`): left out, it projects
+onto ``sin(k angle)`` wherever the angle turns non-uniformly. The order spectrum is the amplitude spectrum of the signal resampled
 uniformly in the angle.
 """
 
@@ -28,6 +30,7 @@ __all__ = [
     "check_span",
     "configured_orders",
     "mechanical_order",
+    "slow_terms",
     "track_orders",
     "order_spectrum",
 ]
@@ -35,6 +38,11 @@ __all__ = [
 #: what an angle is the angle of: the gimbal's (mechanical), its electrical angle (pole pairs times
 #: the mechanical), or another rotating part's, e.g. the high-speed rotor (external)
 ANGLE_KINDS = ("mechanical", "electrical", "external")
+#: the slow terms' highest frequency stays below this fraction of the lowest tracked order's lowest
+#: frequency (its order times the angle's lowest rate)
+SLOW_FRACTION = 0.25
+#: the most slow terms fitted (each adds a sine and a cosine column to the fit)
+SLOW_TERMS_MAX = 128
 #: how far the angle of the highest order tracked may step back [rad of that order's angle]
 #: before the angle counts as reversing (an encoder's quantization and noise stay below it)
 REVERSAL_TOLERANCE_RAD = 0.05  # (quoted in `mprc analyze --help`)
@@ -142,6 +150,24 @@ def mechanical_order(order: float, kind: str, pole_pairs: int) -> float:
     return order * pole_pairs if kind == "electrical" else order
 
 
+def slow_terms(t_s: np.ndarray, angle_rad: np.ndarray, lowest_order: float) -> int:
+    """How many slow terms ``sin, cos(2 pi m (t - t0) / T)``, m = 1..M, `track_orders` fits over samples
+    at ``t_s`` spanning T [s]: the most whose highest frequency M / T stays below `SLOW_FRACTION` of
+    ``lowest_order`` times the angle's lowest rate, at most `SLOW_TERMS_MAX`. The lowest rate is the
+    least of the angle's mean rates over stretches of one period of that order at the mean rate."""
+    t, angle = np.asarray(t_s, dtype=float), np.asarray(angle_rad, dtype=float)
+    span = float(t[-1] - t[0])
+    mean_rate = abs(float(angle[-1] - angle[0])) / span
+    stretch = 2 * math.pi / (lowest_order * mean_rate)  # [s]
+    edges = np.searchsorted(t, np.arange(t[0], t[-1], stretch))
+    edges = np.unique(np.append(edges, t.size - 1))
+    dt = np.diff(t[edges])
+    rates = np.abs(np.diff(angle[edges]))[dt > 0] / dt[dt > 0]
+    lowest_rate = float(rates.min()) if rates.size > 1 else mean_rate
+    lowest_hz = lowest_order * lowest_rate / (2 * math.pi)
+    return max(0, min(SLOW_TERMS_MAX, math.ceil(SLOW_FRACTION * lowest_hz * span) - 1))
+
+
 def track_orders(
     t_s: np.ndarray,
     x: np.ndarray,
@@ -150,8 +176,15 @@ def track_orders(
     window: Sequence[float] | None = None,
 ) -> list[OrderComponent]:
     """Amplitude and phase of ``x`` at each of ``orders`` of ``angle_rad``, fitted jointly with a
-    constant and a linear trend over ``window`` [s] (`fit_angle_harmonics`), in the order given."""
-    fits = fit_angle_harmonics(t_s, x, [k * np.asarray(angle_rad) for k in orders], window)
+    constant, a linear trend and the `slow_terms` over ``window`` [s] (`fit_angle_harmonics`, the slow
+    terms as angle tracks ``2 pi m (t - t0) / T``), in the order given."""
+    t, angle = np.asarray(t_s, dtype=float), np.asarray(angle_rad, dtype=float)
+    inside = slice(None) if window is None else (t >= window[0]) & (t <= window[1])
+    t_in = t[inside]
+    t0, span = float(t_in.min()), float(np.ptp(t_in))
+    slow = slow_terms(t_in, angle[inside], min(orders)) if span > 0 else 0
+    tracks = [k * angle for k in orders] + [2 * math.pi * m * (t - t0) / span for m in range(1, slow + 1)]
+    fits = fit_angle_harmonics(t, x, tracks, window)[: len(orders)]
     return [
         OrderComponent(float(k), h.amplitude, h.phase_rad, h.frequency_rad_s) for k, h in zip(orders, fits)
     ]
