@@ -18,8 +18,6 @@ from mprc.harmonics import fit_harmonics
 from mprc.logs import FORMATS, detect_format, log_channels, read_log
 from mprc.logs.units import UNITS, to_si, unit_from_name
 
-REV_S = {"servo_stats.velocity": "rev/s"}
-
 #: format -> (writer, file name, read_log keywords, speed channel, current channel, the first
 #: sample's time in the run [s] from the log's start (None: 0))
 CASES = {
@@ -27,7 +25,7 @@ CASES = {
     "tview-csv": (
         log_files.tview_csv,
         "tview.csv",
-        {"units": REV_S},
+        {},
         "servo_stats.velocity",
         "servo_stats.q_A",
         True,
@@ -35,7 +33,7 @@ CASES = {
     "tview-jsonl": (
         log_files.tview_jsonl,
         "tview.jsonl",
-        {"units": REV_S},
+        {},
         "servo_stats.velocity",
         "servo_stats.q_A",
         True,
@@ -124,10 +122,34 @@ def test_tview_jsonl_channels_at_their_own_times_are_resampled(tmp_path):
     log = read_log(
         log_files.tview_jsonl(tmp_path / "t.jsonl"), ["servo_stats.velocity", "servo_cmd.velocity"]
     )
-    assert log.channels["servo_cmd.velocity"] == pytest.approx(1 / (2 * math.pi))
+    assert log.channels["servo_cmd.velocity"] == pytest.approx(1.0)  # 1/(2 pi) rev/s
     assert any(
         "servo_cmd.velocity resampled onto the times of 'servo_stats.velocity'" in n for n in log.notes
     )
+
+
+@pytest.mark.parametrize("writer", [log_files.tview_csv, log_files.tview_jsonl])
+def test_tview_channels_are_read_in_moteus_units(tmp_path, writer):
+    """moteus' velocity is in rev/s, its position in rev: converted to rad/s and rad with a note; a
+    field of unknown unit is kept as read with a note naming it, which --unit replaces."""
+    path = writer(tmp_path / ("t.csv" if writer is log_files.tview_csv else "t.jsonl"))
+    log = read_log(path, ["servo_stats.velocity", "servo_stats.q_A", "servo_stats.mode"])
+    assert log.units == {"servo_stats.velocity": "rad_s", "servo_stats.q_A": "A", "servo_stats.mode": ""}
+    assert np.mean(log.channels["servo_stats.velocity"]) == pytest.approx(
+        log_files.SPEED_MEAN_RAD_S, rel=1e-3
+    )
+    assert "servo_stats.velocity: rev/s converted to rad_s (x 6.28318531)" in log.notes
+    text = path.read_text().replace("velocity", "position").replace("q_A", "foo")
+    other = tmp_path / ("p" + path.suffix)
+    other.write_text(text)
+    log = read_log(other, ["servo_stats.position", "servo_stats.foo"])
+    assert log.units == {"servo_stats.position": "rad", "servo_stats.foo": ""}
+    assert np.mean(log.channels["servo_stats.position"]) == pytest.approx(
+        log_files.SPEED_MEAN_RAD_S, rel=1e-3
+    )
+    assert "servo_stats.foo: unit not known, kept as read (give it: --unit servo_stats.foo=UNIT)" in log.notes
+    given = read_log(other, ["servo_stats.foo"], units={"servo_stats.foo": "mA"})
+    assert given.units == {"servo_stats.foo": "A"} and not any("not known" in n for n in given.notes)
 
 
 def test_a_file_of_one_channel_needs_no_name_and_a_rate_ignores_the_time_column(tmp_path):

@@ -64,8 +64,8 @@ def test_tracking_the_speed_itself_with_its_slow_swing():
     theta = angle_from_speed(t, base)
     ripple = ((6.0, 0.3, 0.5), (12.0, 0.1, -1.0))
     speed = base + sum(a * np.sin(k * theta + p) for k, a, p in ripple)
-    for c, (k, a, p) in zip(track_orders(t, speed, theta, [6, 12]), ripple):
-        assert c.amplitude == pytest.approx(a, rel=0.01)
+    for c, (k, a, p) in zip(track_orders(t, speed, theta, [k for k, _, _ in ripple]), ripple):
+        assert c.order == k and c.amplitude == pytest.approx(a, rel=0.01)
         assert math.degrees(c.phase_rad - p) == pytest.approx(0, abs=1.0)
 
 

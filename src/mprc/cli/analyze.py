@@ -72,7 +72,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         action="append",
         metavar="NAME=UNIT",
         help="a channel's unit where the file gives none (repeatable): rpm, rev/s, deg/s, deg, rev, mA, "
-        "mNm, ... (converted to SI)",
+        "mNm, ... (converted to SI); moteus tview's channels are read in moteus' units by field name "
+        "(position rev, velocity rev/s, q_A A, torque_Nm, bus_V), a field of unknown unit as read, "
+        "with a note naming it",
     )
     parser.add_argument(
         "--drop-nonfinite",

@@ -7,9 +7,11 @@ Formats (`FORMATS`), told from the file's suffix and first bytes (`detect_format
   time_s is the time (any spacing, epoch or relative), else give a rate or a time column. ODrive's
   liveplotter and BulkCapture samples, saved with their times, are such a file.
 - ``tview-csv``: moteus tview's CSV: a Unix ``timestamp`` column, then dotted names
-  (``servo_stats.velocity``).
+  (``servo_stats.velocity``). moteus' channels are read in its units by field name (positions in
+  rev, velocities in rev/s, ``q_A`` in A, ``torque_Nm``, ``bus_V``; `mprc.logs.moteus_units`) and
+  converted to SI; a field of unknown unit is kept as read, with a note naming it.
 - ``tview-jsonl``: moteus tview's JSON lines, one record per line with a ``channel`` and its
-  ``data`` fields (named ``channel.field``), each channel at its own times.
+  ``data`` fields (named ``channel.field``), each channel at its own times; units as tview-csv's.
 - ``odrive-dump``: ODrive's ``oscilloscope_dump``, one float per line, no time: give a rate.
 - ``mf4``: ASAM MDF 4 (data loggers), with its units and channels at different rates (asammdf:
   ``pip install 'mprc[mdf]'``).
@@ -192,8 +194,9 @@ def read_log(
     t_s, start = timebase.relative(path, raw.time_name or "t", t[keep])
     if start is not None:
         origin += f", epoch times from {start}"
-    notes = timebase.describe(t_s, origin) + raw.notes
     si, conversions = _to_si(raw, units or {})
+    unit_notes = [note for name, note in raw.unit_notes.items() if name not in (units or {})]
+    notes = timebase.describe(t_s, origin) + raw.notes + unit_notes
     return Log(
         path=path,
         format=fmt,

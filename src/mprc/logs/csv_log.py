@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from mprc.errors import InputError
+from mprc.logs.moteus_units import field_units
 from mprc.logs.raw import Raw, bar, select
 from mprc.logs.units import split_header
 
@@ -105,7 +106,8 @@ def channels_of(path: Path, fmt: str, time_column: str | None = None) -> list[st
 
 def read(path: Path, fmt: str, channels, time_column, want_time: bool, progress: bool) -> Raw:
     """The asked ``channels`` of a CSV file (``fmt`` "csv" or "tview-csv"), with its time column
-    when ``want_time`` (left out of the channels either way)."""
+    when ``want_time`` (left out of the channels either way); tview's channels without a unit in
+    the header in moteus' units (`field_units`)."""
     header = header_of(path)
     time = _time_name(header, fmt, time_column)
     cells = {split_header(cell)[0]: j for j, cell in enumerate(header) if cell != time}
@@ -121,6 +123,10 @@ def read(path: Path, fmt: str, channels, time_column, want_time: bool, progress:
         channels={name: column_floats(path, numbers, values[cells[name]], name) for name in asked},
         units={name: split_header(header[cells[name]])[1] for name in asked},
     )
+    if fmt == "tview-csv":
+        units, notes = field_units(name for name in asked if raw.units[name] is None)
+        raw.units.update(units)
+        raw.unit_notes = notes
     if timed:
         j = header.index(time)
         raw.time, raw.time_name = column_floats(path, numbers, values[j], time), split_header(time)[0]

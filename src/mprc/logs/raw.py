@@ -25,7 +25,8 @@ class Raw:
         ``units`` as the file gives them (None where it gives none), the ``time`` [in ``time_unit``] of
         the samples from its column ``time_name`` (None: the file has none, or a rate was given; where
     they come from in ``time_origin``, when not a column), the
-        absolute ``start`` where the file gives one apart from its times, ``notes`` and ``metadata``."""
+        absolute ``start`` where the file gives one apart from its times, ``notes``, ``unit_notes`` (a
+    channel's note on the unit taken for it, left out when the caller gives its unit) and ``metadata``."""
 
     channels: dict[str, np.ndarray]
     units: dict[str, str | None]
@@ -35,6 +36,7 @@ class Raw:
     time_origin: str | None = None
     start: str | None = None
     notes: list[str] = field(default_factory=list)
+    unit_notes: dict[str, str] = field(default_factory=dict)
     metadata: dict | None = None
 
 

@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from mprc.errors import InputError
+from mprc.logs.moteus_units import field_units
 from mprc.logs.raw import Raw, bar, onto_first, select
 
 __all__ = ["channels_of", "read"]
@@ -77,7 +78,8 @@ def channels_of(path: Path, fmt: str = "tview-jsonl") -> list[str]:
 
 
 def read(path: Path, fmt: str, channels, time_column, want_time: bool, progress: bool) -> Raw:
-    """The asked ``channels`` of a tview JSON-lines log, on the first one's times."""
+    """The asked ``channels`` of a tview JSON-lines log, on the first one's times, in moteus' units
+    (`field_units`)."""
     if time_column is not None:
         raise InputError(
             f"{path} is a tview JSON-lines log, whose times are each record's timestamp: "
@@ -86,7 +88,7 @@ def read(path: Path, fmt: str, channels, time_column, want_time: bool, progress:
     series = _series(_records(path, progress))
     asked = select(path, list(series), channels)
     raw = onto_first(path, {name: series[name] for name in asked}, not want_time)
-    raw.units = dict.fromkeys(asked)
+    raw.units, raw.unit_notes = field_units(asked)
     if want_time:
         raw.time_name = "timestamp"
     return raw
