@@ -138,6 +138,23 @@ def test_the_peaks_are_labelled_with_their_causes(runs, capsys):
     assert "### Peaks of omega_rad_s that no configured row explains" in out and "rotor, Omega" in out
 
 
+def test_order_peaks_not_locked_to_the_angle_get_their_frequency_cause(runs, capsys):
+    """The mechanical angle's order spectrum at 1 rad/s with the rotor at 1047.2 rad/s: the orders 1047.2,
+    987.2 and 1107.2 are the rotor and its sidebands at their frequencies, not unknown."""
+    folder, _ = runs
+    code, out, _ = analyze(
+        capsys, folder / "pi.parquet", "--column", "omega_rad_s", "--angle-column", "theta_rad",
+        "--config", folder / "corrected.toml", "--json",
+    )  # fmt: skip
+    assert code == 0
+    causes = {round(p["order"], 1): p["cause"] for p in json.loads(out)["log"]["order_peaks"]}
+    assert causes[1047.2]["label"] == "not locked to the angle: at 1047 rad/s, rotor, Omega"
+    assert causes[1047.2]["kind"] == "rotor" and causes[1047.2]["configured"]
+    for order in (987.2, 1107.2):
+        assert causes[order]["kind"] == "rotor" and "sideband Omega" in causes[order]["label"]
+    assert causes[60.0]["label"] == "cogging, 1 Nco, and flux, 6p (60 omega)"  # locked: as it was
+
+
 def test_out_writes_the_json_the_markdown_tables_and_the_figure(runs, capsys, tmp_path):
     folder, _ = runs
     out_dir = tmp_path / "analysis"

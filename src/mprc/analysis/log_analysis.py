@@ -203,10 +203,24 @@ def _above_drift(positions: np.ndarray) -> float:
 def _order_cause(order, angle: AngleTrack, cfg, span_s, turns, speeds_rad_s) -> Cause | None:
     """The cause of a peak at ``order`` of ``angle``: of the mechanical angle (`attribute_order`), or,
     for an external angle, at the frequency it has at the angle's mean rate (``turns`` over ``span_s``)
-    as the rotor's (`attribute_frequency`)."""
+    as the rotor's (`attribute_frequency`). A mechanical order that no candidate explains is taken at
+    the frequency it has at the mean gimbal speed (order times it) and given the cause
+    `attribute_frequency` finds there (a line not locked to the angle: the rotor's, a sideband), the
+    label saying so; only what neither explains is unknown."""
     if cfg is None:
         return None
+    rate = 2 * math.pi * turns / span_s
     if angle.kind == "external":
-        rate = 2 * math.pi * turns / span_s
         return attribute_frequency(order * rate, speeds_rad_s[0] or 0.0, rate, cfg)
-    return attribute_order(mechanical_order(order, angle.kind, cfg["motor.pole_pairs"]), cfg)
+    p = cfg["motor.pole_pairs"]
+    mechanical = mechanical_order(order, angle.kind, p)
+    cause = attribute_order(mechanical, cfg)
+    omega = speeds_rad_s[0] or (rate / p if angle.kind == "electrical" else rate)
+    if cause.kind != "unknown" or not omega > 0:
+        return cause
+    frequency = mechanical * omega
+    unlocked = attribute_frequency(frequency, omega, speeds_rad_s[1] or 0.0, cfg)
+    if unlocked.kind == "unknown":
+        return cause
+    label = f"not locked to the angle: at {frequency:.4g} rad/s, {unlocked.label}"
+    return Cause(unlocked.kind, label, unlocked.row, unlocked.order, unlocked.configured)
