@@ -155,6 +155,33 @@ def test_order_peaks_not_locked_to_the_angle_get_their_frequency_cause(runs, cap
     assert causes[60.0]["label"] == "cogging, 1 Nco, and flux, 6p (60 omega)"  # locked: as it was
 
 
+def test_frequency_lines_of_an_order_smeared_by_the_speed_are_labelled_so(runs, capsys, tmp_path):
+    """Speed 1 rad/s +-20 % at 0.5 Hz over 8 s, ripple 0.3 at order 60 and 0.05 at order 120 of the angle:
+    the frequency line at 50.8 rad/s, within 48..72 rad/s, is order 60 smeared, not unexplained."""
+    from mprc.analysis.order_tracking import angle_from_speed
+
+    t = np.arange(0, 8, 1 / 5000.0)
+    theta = angle_from_speed(t, 1 + 0.2 * np.sin(2 * np.pi * 0.5 * t))
+    x = 0.3 * np.sin(60 * theta + 0.7) + 0.05 * np.sin(120 * theta - 0.3)
+    x += 0.003 * np.random.default_rng(1).standard_normal(t.size)
+    log = tmp_path / "smeared.csv"
+    np.savetxt(log, np.column_stack([t, theta, x]), delimiter=",", header="t_s,theta_rad,x", comments="")
+    folder, _ = runs
+    code, out, _ = analyze(
+        capsys, log, "--column", "x", "--angle-column", "theta_rad", "--orders", "60",
+        "--config", folder / "corrected.toml", "--json",
+    )  # fmt: skip
+    assert code == 0
+    report = json.loads(out)
+    smeared = [p for p in report["log"]["peaks"] if 48 <= p["frequency_rad_s"] <= 72]
+    assert smeared and all(
+        p["cause"] == {"kind": "smeared", "label": "order 60 smeared by the speed's variation", "row": None,
+                       "configured": False}
+        for p in smeared
+    )  # fmt: skip
+    assert report["unexplained"] == []
+
+
 def test_out_writes_the_json_the_markdown_tables_and_the_figure(runs, capsys, tmp_path):
     folder, _ = runs
     out_dir = tmp_path / "analysis"

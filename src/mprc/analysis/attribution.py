@@ -49,7 +49,8 @@ class Cause:
     Attributes
     ----------
     kind : str
-        ``sensor``, ``flux``, ``cogging``, ``rotor``, ``load`` or ``unknown``.
+        ``sensor``, ``flux``, ``cogging``, ``rotor``, ``load`` or ``unknown`` (`mprc analyze` adds
+        ``smeared``: a frequency line that is a tracked order smeared by the speed's variation).
     label : str
         In words with the order: ``"cogging, 2 Nco (120 omega)"``, ``"flux, 6p (60 omega)"``,
         ``"rotor, Omega"``, ``"load[1], order 2 (2 omega)"``; an unconfigured one adds which row would

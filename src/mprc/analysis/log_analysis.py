@@ -18,6 +18,7 @@ from mprc.analysis.order_tracking import (
     check_span,
     mechanical_order,
     order_spectrum,
+    rate_range,
     track_orders,
 )
 from mprc.analysis.spectrum_peaks import DEFAULT_ZERO_PAD, Peak, amplitude_spectrum, significant_peaks
@@ -29,6 +30,13 @@ __all__ = ["AngleTrack", "LabelledPeak", "LogAnalysis", "analyze_signal", "SPECT
 #: 2 pi / (2^20 dt) apart, and a 100 MB log's two spectra and their peak search stay within seconds and
 #: a few hundred MB
 SPECTRUM_SAMPLES_MAX = 1 << 20
+#: how an order peak's label starts when its cause is a line at a frequency, not locked to the angle
+NOT_LOCKED = "not locked to the angle"
+#: the cause's kind of a frequency line that is an order smeared by the speed's variation
+SMEARED = "smeared"
+#: the margin [relative] about an order's frequencies over the speed's range within which a line counts
+#: as that order smeared
+SMEAR_MARGIN = 0.02
 
 
 @dataclass(frozen=True)
@@ -62,6 +70,11 @@ class LabelledPeak:
 
     peak: Peak
     cause: Cause | None
+
+    @property
+    def unexplained(self) -> bool:
+        """Whether its cause is one that no configured row models (not a smeared order's line)."""
+        return self.cause is not None and not self.cause.configured and self.cause.kind != SMEARED
 
     def as_dict(self, key: str, unit: str) -> dict:
         """JSON-ready: the position under ``key`` (``"frequency_rad_s"``, ``"order"``), the amplitude
@@ -123,8 +136,9 @@ class LogAnalysis:
         return [c.order if isinstance(c, OrderComponent) else c.frequency_rad_s for c in self.components]
 
     def unexplained(self) -> list[LabelledPeak]:
-        """The peaks that no configured row explains (all of them without a configuration)."""
-        return [p for p in self.peaks + self.order_peaks if p.cause is None or not p.cause.configured]
+        """The peaks that no configured row explains (all of them without a configuration), but for
+        the frequency lines that are an order smeared by the speed's variation."""
+        return [p for p in self.peaks + self.order_peaks if p.cause is None or p.unexplained]
 
     def as_dict(self) -> dict:
         """The JSON object of `mprc analyze`'s new modes (see its --help)."""
@@ -158,7 +172,9 @@ def analyze_signal(
     """Analyse ``x`` over ``window`` [s]: at ``freqs_rad_s`` [rad/s] (`fit_harmonics`), or, with an
     ``angle``, at its ``orders`` (`track_orders`, after the reversal and span checks); both spectra and
     their significant peaks; with ``cfg``, each peak's cause (`attribute_frequency` at the mean
-    ``speeds_rad_s`` (gimbal, rotor) [rad/s], `attribute_order` for a mechanical or electrical angle).
+    ``speeds_rad_s`` (gimbal, rotor) [rad/s], `attribute_order` for a mechanical or electrical angle;
+    with an angle, a frequency line that no row models but that lies within the frequencies a tracked
+    or explained order k sweeps, k times the angle's lowest to highest rate, is that order smeared).
     The fits take every sample of the window; the spectra, which find the peaks, its last
     `SPECTRUM_SAMPLES_MAX` (52 s at 20 kHz: lines 0.02 Hz apart). InputError for an angle that reverses
     or turns less than one period of the lowest order."""
@@ -188,6 +204,10 @@ def analyze_signal(
         )
         for p in significant_peaks(*spectrum, min_position=_above_drift(spectrum[0]))
     ]
+    if angle is not None and cfg is not None:
+        locked = list(orders) + [p.peak.position for p in order_peaks if _locked(p.cause, angle.kind)]
+        rates = rate_range(t_w, angle.angle_rad[inside], min(orders))
+        peaks = [_smeared(p, locked, rates) for p in peaks]
     return LogAnalysis(
         file, column, unit, (float(window[0]), float(window[1])), angle, components, spectrum, order_spec,
         peaks, order_peaks, speeds_rad_s,
@@ -222,5 +242,27 @@ def _order_cause(order, angle: AngleTrack, cfg, span_s, turns, speeds_rad_s) -> 
     unlocked = attribute_frequency(frequency, omega, speeds_rad_s[1] or 0.0, cfg)
     if unlocked.kind == "unknown":
         return cause
-    label = f"not locked to the angle: at {frequency:.4g} rad/s, {unlocked.label}"
+    label = f"{NOT_LOCKED}: at {frequency:.4g} rad/s, {unlocked.label}"
     return Cause(unlocked.kind, label, unlocked.row, unlocked.order, unlocked.configured)
+
+
+def _locked(cause: Cause | None, kind: str) -> bool:
+    """Whether an order peak's ``cause`` is periodic in the angle (of ``kind``) it is an order of."""
+    if cause is None or cause.kind == "unknown":
+        return False
+    return cause.kind == "rotor" if kind == "external" else not cause.label.startswith(NOT_LOCKED)
+
+
+def _smeared(peak: LabelledPeak, orders: Sequence[float], rates: tuple[float, float]) -> LabelledPeak:
+    """A frequency ``peak`` with a cause that no configured row models, labelled as the order (of ``orders``)
+    whose frequencies over the angle's ``rates`` (lowest, highest) [rad/s] hold it, within
+    `SMEAR_MARGIN`: the closest to its frequency at the mean rate; else the peak as it is."""
+    if peak.cause is None or peak.cause.configured:
+        return peak
+    f, (low, high) = peak.peak.position, rates
+    holding = [k for k in orders if k * low * (1 - SMEAR_MARGIN) <= f <= k * high * (1 + SMEAR_MARGIN)]
+    if not holding:
+        return peak
+    k = min(holding, key=lambda k: abs(f - k * 0.5 * (low + high)))
+    label = f"order {k:.4g} smeared by the speed's variation"
+    return LabelledPeak(peak.peak, Cause(SMEARED, label, None, float(k), False))

@@ -20,7 +20,7 @@ def report_tables(log: LogAnalysis, against: LogAnalysis | None, rows: list[Supp
         tables += [_components(a), _peaks(a, a.peaks, "frequency spectrum")]
         if a.angle is not None:
             tables.append(_peaks(a, a.order_peaks, "order spectrum"))
-        unexplained = [p for p in a.peaks if _unexplained(p)] + [p for p in a.order_peaks if _unexplained(p)]
+        unexplained = [p for p in a.peaks + a.order_peaks if p.unexplained]
         if any(p.cause is not None for p in a.peaks + a.order_peaks):
             tables.append(
                 Table(
@@ -68,8 +68,8 @@ def report_json(
     """The JSON object: ``log`` and ``against`` (`LogAnalysis.as_dict`, None without a second log),
     ``suppression`` (`Suppression.as_dict`, [] without one), ``unexplained`` (the peaks no configured
     row explains, of both logs) and ``notes`` (the readers' sentences)."""
-    unexplained = [p.as_dict("frequency_rad_s", log.unit) for p in log.peaks if _unexplained(p)]
-    unexplained += [p.as_dict("order", log.unit) for p in log.order_peaks if _unexplained(p)]
+    unexplained = [p.as_dict("frequency_rad_s", log.unit) for p in log.peaks if p.unexplained]
+    unexplained += [p.as_dict("order", log.unit) for p in log.order_peaks if p.unexplained]
     return {
         "log": log.as_dict(),
         "against": None if against is None else against.as_dict(),
@@ -77,10 +77,6 @@ def report_json(
         "unexplained": unexplained,
         "notes": notes,
     }
-
-
-def _unexplained(p: LabelledPeak) -> bool:
-    return p.cause is not None and not p.cause.configured
 
 
 def _position(a: LogAnalysis) -> str:

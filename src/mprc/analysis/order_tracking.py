@@ -30,6 +30,7 @@ __all__ = [
     "check_span",
     "configured_orders",
     "mechanical_order",
+    "rate_range",
     "slow_terms",
     "track_orders",
     "order_spectrum",
@@ -150,21 +151,24 @@ def mechanical_order(order: float, kind: str, pole_pairs: int) -> float:
     return order * pole_pairs if kind == "electrical" else order
 
 
+def rate_range(t_s: np.ndarray, angle_rad: np.ndarray, lowest_order: float) -> tuple[float, float]:
+    """The lowest and highest rate of ``angle_rad`` [rad/s]: of its mean rates over stretches of one
+    period of ``lowest_order`` at the mean rate (the angle's mean rate for a shorter record)."""
+    t, angle = np.asarray(t_s, dtype=float), np.asarray(angle_rad, dtype=float)
+    mean_rate = abs(float(angle[-1] - angle[0])) / float(t[-1] - t[0])
+    stretch = 2 * math.pi / (lowest_order * mean_rate)  # [s]
+    edges = np.unique(np.append(np.searchsorted(t, np.arange(t[0], t[-1], stretch)), t.size - 1))
+    dt = np.diff(t[edges])
+    rates = np.abs(np.diff(angle[edges]))[dt > 0] / dt[dt > 0]
+    return (float(rates.min()), float(rates.max())) if rates.size > 1 else (mean_rate, mean_rate)
+
+
 def slow_terms(t_s: np.ndarray, angle_rad: np.ndarray, lowest_order: float) -> int:
     """How many slow terms ``sin, cos(2 pi m (t - t0) / T)``, m = 1..M, `track_orders` fits over samples
     at ``t_s`` spanning T [s]: the most whose highest frequency M / T stays below `SLOW_FRACTION` of
-    ``lowest_order`` times the angle's lowest rate, at most `SLOW_TERMS_MAX`. The lowest rate is the
-    least of the angle's mean rates over stretches of one period of that order at the mean rate."""
-    t, angle = np.asarray(t_s, dtype=float), np.asarray(angle_rad, dtype=float)
-    span = float(t[-1] - t[0])
-    mean_rate = abs(float(angle[-1] - angle[0])) / span
-    stretch = 2 * math.pi / (lowest_order * mean_rate)  # [s]
-    edges = np.searchsorted(t, np.arange(t[0], t[-1], stretch))
-    edges = np.unique(np.append(edges, t.size - 1))
-    dt = np.diff(t[edges])
-    rates = np.abs(np.diff(angle[edges]))[dt > 0] / dt[dt > 0]
-    lowest_rate = float(rates.min()) if rates.size > 1 else mean_rate
-    lowest_hz = lowest_order * lowest_rate / (2 * math.pi)
+    ``lowest_order`` times the angle's lowest rate (`rate_range`), at most `SLOW_TERMS_MAX`."""
+    span = float(t_s[-1] - t_s[0])
+    lowest_hz = lowest_order * rate_range(t_s, angle_rad, lowest_order)[0] / (2 * math.pi)
     return max(0, min(SLOW_TERMS_MAX, math.ceil(SLOW_FRACTION * lowest_hz * span) - 1))
 
 
