@@ -202,6 +202,19 @@ def test_out_writes_the_json_the_markdown_tables_and_the_figure(runs, capsys, tm
     assert markdown in out and f"wrote {out_dir / 'analysis.json'}" in out
 
 
+def test_a_file_of_one_channel_needs_no_column_even_when_it_is_the_speed(tmp_path, capsys):
+    """A one-channel ODrive dump with --speed-column value and no --column analyses that channel."""
+    t = np.arange(0, 2, 1e-3)
+    dump = _write(tmp_path, "odrive.txt", "".join(f"{10 + 0.1 * math.sin(60 * w):.9g}\n" for w in 10 * t))
+    code, out, err = analyze(
+        capsys, dump, "--rate", "1000", "--unit", "value=rad/s", "--speed-column", "value", "--orders", "6",
+        "--json",
+    )  # fmt: skip
+    assert code == 0, err
+    report = json.loads(out)["log"]
+    assert report["column"] == "value" and report["angle"]["column"] == "value"
+
+
 def _write(folder, name, text):
     (folder / name).write_text(text) if isinstance(text, str) else (folder / name).write_bytes(text)
     return folder / name
@@ -210,6 +223,11 @@ def _write(folder, name, text):
 @pytest.mark.parametrize(
     "make, argv, words",
     [
+        (
+            lambda d: _write(d, "script.py", "import numpy as np, json\nprint(np.pi)\n"),
+            ["--harmonics", "100"],
+            "is none of the formats read",
+        ),
         (
             lambda d: _write(
                 d, "two.csv", "t_s,a_rad_s,b_A\n" + "".join(f"{i * 1e-3},{i},{i}\n" for i in range(50))
@@ -266,6 +284,7 @@ def _write(folder, name, text):
         ),
     ],
     ids=[
+        "python-file",
         "missing-channel",
         "no-column",
         "reversing-angle",

@@ -49,13 +49,13 @@ class Input:
 def read_input(args: argparse.Namespace, path, *, speeds_wanted: bool) -> Input:
     """Read ``path`` with ``args``' input options (--format, --rate, --time-column, --unit,
     --drop-nonfinite): the signal's column (--column, or the file's only channel besides the angle or
-    speed column), the --angle-column or --speed-column, and the `SPEED_COLUMNS` where the file has
+    speed column, or its only channel, which may be that column too), the --angle-column or --speed-column, and the `SPEED_COLUMNS` where the file has
     them and ``speeds_wanted``. InputError (listing the channels present) where one is missing."""
     present = log_channels(path, args.format)
     angle_column = args.angle_column or args.speed_column
     column = args.column
     if column is None:
-        signals = [name for name in present if name != angle_column]
+        signals = present if len(present) == 1 else [name for name in present if name != angle_column]
         if len(signals) != 1:
             raise InputError(
                 f"{path} has {len(signals)} channels ({', '.join(signals)}): give the one to analyze, --column NAME"

@@ -23,6 +23,7 @@ interpolated linearly onto its times, with a note.
 
 from __future__ import annotations
 
+import csv
 import json
 from dataclasses import dataclass
 from pathlib import Path
@@ -114,7 +115,7 @@ def detect_format(path) -> str:
                 return "odrive-dump"
             if cells[0] == csv_log.TVIEW_TIME and any("." in cell for cell in cells[1:]):
                 return "tview-csv"
-            if len(cells) >= 1 and cells[0]:
+            if cells[0] and _numeric_row(_second_line(head)):
                 return "csv"
     raise InputError(
         f"{path} is none of the formats read: {', '.join(FORMATS)} (expected a CSV header row, "
@@ -287,6 +288,21 @@ def _first_line(head: bytes) -> str | None:
     if text is None:
         return None
     return next((line.strip() for line in text.splitlines() if line.strip()), None)
+
+
+def _second_line(head: bytes) -> str | None:
+    """The second non-empty line of a text file's first bytes (None for none, or a file that is not
+    text)."""
+    lines = [line.strip() for line in head.decode(errors="replace").splitlines() if line.strip()]
+    return lines[1] if len(lines) > 1 else None
+
+
+def _numeric_row(line: str | None) -> bool:
+    """Whether ``line`` is a CSV row of numbers or empty cells (a data row), or there is none yet."""
+    if line is None:
+        return True
+    cells = next(csv.reader([line]), [])
+    return all(not cell.strip() or _is_number(cell) for cell in cells)
 
 
 def _utf8_cut(head: bytes) -> bool:
