@@ -153,6 +153,9 @@ def test_order_peaks_not_locked_to_the_angle_get_their_frequency_cause(runs, cap
     for order in (987.2, 1107.2):
         assert causes[order]["kind"] == "rotor" and "sideband Omega" in causes[order]["label"]
     assert causes[60.0]["label"] == "cogging, 1 Nco, and flux, 6p (60 omega)"  # locked: as it was
+    unexplained = {round(p["frequency_rad_s"]): p["cause"]["label"] for p in json.loads(out)["unexplained"]
+                   if "frequency_rad_s" in p}  # fmt: skip
+    assert "add a [[cogging]] row with n = 3" in unexplained[180]  # a candidate's line is not "smeared"
 
 
 def test_frequency_lines_of_an_order_smeared_by_the_speed_are_labelled_so(runs, capsys, tmp_path):

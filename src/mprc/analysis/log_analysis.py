@@ -173,7 +173,7 @@ def analyze_signal(
     ``angle``, at its ``orders`` (`track_orders`, after the reversal and span checks); both spectra and
     their significant peaks; with ``cfg``, each peak's cause (`attribute_frequency` at the mean
     ``speeds_rad_s`` (gimbal, rotor) [rad/s], `attribute_order` for a mechanical or electrical angle;
-    with an angle, a frequency line that no row models but that lies within the frequencies a tracked
+    with an angle, a frequency line that no candidate explains but that lies within the frequencies a tracked
     or explained order k sweeps, k times the angle's lowest to highest rate, is that order smeared).
     The fits take every sample of the window; the spectra, which find the peaks, its last
     `SPECTRUM_SAMPLES_MAX` (52 s at 20 kHz: lines 0.02 Hz apart). InputError for an angle that reverses
@@ -254,10 +254,10 @@ def _locked(cause: Cause | None, kind: str) -> bool:
 
 
 def _smeared(peak: LabelledPeak, orders: Sequence[float], rates: tuple[float, float]) -> LabelledPeak:
-    """A frequency ``peak`` with a cause that no configured row models, labelled as the order (of ``orders``)
+    """A frequency ``peak`` that no candidate explains (unknown), labelled as the order (of ``orders``)
     whose frequencies over the angle's ``rates`` (lowest, highest) [rad/s] hold it, within
     `SMEAR_MARGIN`: the closest to its frequency at the mean rate; else the peak as it is."""
-    if peak.cause is None or peak.cause.configured:
+    if peak.cause is None or peak.cause.kind != "unknown":
         return peak
     f, (low, high) = peak.peak.position, rates
     holding = [k for k in orders if k * low * (1 - SMEAR_MARGIN) <= f <= k * high * (1 + SMEAR_MARGIN)]
