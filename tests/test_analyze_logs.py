@@ -218,6 +218,37 @@ def test_a_file_of_one_channel_needs_no_column_even_when_it_is_the_speed(tmp_pat
     assert report["column"] == "value" and report["angle"]["column"] == "value"
 
 
+def test_the_figure_labels_spare_each_other_show_each_bar_and_reach_every_listed_peak(
+    runs, capsys, tmp_path, monkeypatch
+):
+    """analysis.png of the PI run against the MPRC run: no two labels within 8 % of each other, each label
+    the cause's (shortened), each suppression bar's value written on it, and the frequency axis reaching
+    the largest listed peak."""
+    import mprc.analysis.log_figure as log_figure
+
+    drawn = {}
+    monkeypatch.setattr(log_figure, "save_png", lambda fig, path, dpi: drawn.setdefault("fig", fig) and path)
+    folder, _ = runs
+    code, out, _ = analyze(
+        capsys, folder / "pi.parquet", "--column", "omega_rad_s", "--angle-column", "theta_rad",
+        "--against", folder / "mprc.csv", "--config", folder / "corrected.toml", "--json",
+        "--out", tmp_path / "a",
+    )  # fmt: skip
+    assert code == 0
+    report = json.loads(out)
+    spectrum, orders, bars = drawn["fig"].axes
+    for ax in (spectrum, orders):
+        xs = sorted(t.xy[0] for t in ax.texts)
+        assert xs and all(b / a >= 1.08 for a, b in zip(xs, xs[1:]))
+    texts = [t.get_text() for t in spectrum.texts]
+    assert "60 rad/s cogging, 1 Nco, and flux, 6p (60 omega)" in texts
+    assert all(len(t) <= 60 for t in texts)
+    assert "1047 unlocked, at 1047 rad/s, rotor, Omega" in [t.get_text() for t in orders.texts]
+    values = [t.get_text() for t in bars.texts]
+    assert values == [f"{s['suppression_dB']:.1f} dB" for s in report["suppression"]]
+    assert spectrum.get_xlim()[1] >= max(p["frequency_rad_s"] for p in report["log"]["peaks"])
+
+
 def _write(folder, name, text):
     (folder / name).write_text(text) if isinstance(text, str) else (folder / name).write_bytes(text)
     return folder / name
