@@ -43,7 +43,7 @@ ANGLE_KINDS = ("mechanical", "electrical", "external")
 #: frequency (its order times the angle's lowest rate)
 SLOW_FRACTION = 0.25
 #: the most slow terms fitted (each adds a sine and a cosine column to the fit)
-SLOW_TERMS_MAX = 128
+SLOW_TERMS_MAX = 64
 #: how far the angle of the highest order tracked may step back [rad of that order's angle]
 #: before the angle counts as reversing (an encoder's quantization and noise stay below it)
 REVERSAL_TOLERANCE_RAD = 0.05  # (quoted in `mprc analyze --help`)
