@@ -42,8 +42,9 @@ ANGLE_KINDS = ("mechanical", "electrical", "external")
 #: the slow terms' highest frequency stays below this fraction of the lowest tracked order's lowest
 #: frequency (its order times the angle's lowest rate)
 SLOW_FRACTION = 0.25
-#: the most slow terms fitted (each adds a sine and a cosine column to the fit)
-SLOW_TERMS_MAX = 64
+#: the most slow terms fitted in one stretch (each adds a sine and a cosine column to the fit): a window
+#: that needs more is fitted in stretches that need at most this many, their components averaged
+SLOW_TERMS_MAX = 8
 #: how far the angle of the highest order tracked may step back [rad of that order's angle]
 #: before the angle counts as reversing (an encoder's quantization and noise stay below it)
 REVERSAL_TOLERANCE_RAD = 0.05  # (quoted in `mprc analyze --help`)
@@ -164,12 +165,12 @@ def rate_range(t_s: np.ndarray, angle_rad: np.ndarray, lowest_order: float) -> t
 
 
 def slow_terms(t_s: np.ndarray, angle_rad: np.ndarray, lowest_order: float) -> int:
-    """How many slow terms ``sin, cos(2 pi m (t - t0) / T)``, m = 1..M, `track_orders` fits over samples
-    at ``t_s`` spanning T [s]: the most whose highest frequency M / T stays below `SLOW_FRACTION` of
-    ``lowest_order`` times the angle's lowest rate (`rate_range`), at most `SLOW_TERMS_MAX`."""
+    """How many slow terms ``sin, cos(2 pi m (t - t0) / T)``, m = 1..M, samples at ``t_s`` spanning T [s]
+    take: the most whose highest frequency M / T stays below `SLOW_FRACTION` of ``lowest_order`` times
+    the angle's lowest rate (`rate_range`)."""
     span = float(t_s[-1] - t_s[0])
     lowest_hz = lowest_order * rate_range(t_s, angle_rad, lowest_order)[0] / (2 * math.pi)
-    return max(0, min(SLOW_TERMS_MAX, math.ceil(SLOW_FRACTION * lowest_hz * span) - 1))
+    return max(0, math.ceil(SLOW_FRACTION * lowest_hz * span) - 1)
 
 
 def track_orders(
@@ -181,16 +182,33 @@ def track_orders(
 ) -> list[OrderComponent]:
     """Amplitude and phase of ``x`` at each of ``orders`` of ``angle_rad``, fitted jointly with a
     constant, a linear trend and the `slow_terms` over ``window`` [s] (`fit_angle_harmonics`, the slow
-    terms as angle tracks ``2 pi m (t - t0) / T``), in the order given."""
-    t, angle = np.asarray(t_s, dtype=float), np.asarray(angle_rad, dtype=float)
-    inside = slice(None) if window is None else (t >= window[0]) & (t <= window[1])
-    t_in = t[inside]
-    t0, span = float(t_in.min()), float(np.ptp(t_in))
-    slow = slow_terms(t_in, angle[inside], min(orders)) if span > 0 else 0
-    tracks = [k * angle for k in orders] + [2 * math.pi * m * (t - t0) / span for m in range(1, slow + 1)]
-    fits = fit_angle_harmonics(t, x, tracks, window)[: len(orders)]
+    terms as angle tracks ``2 pi m (t - t0) / T``), in the order given. A window that takes more than
+    `SLOW_TERMS_MAX` slow terms is fitted in that many equal stretches more (each of at most
+    `SLOW_TERMS_MAX`, so the fit's cost stays linear in the samples), and each order's complex amplitude
+    ``A e^{j phase}`` (its phase referred to the angle, so the same in every stretch) is the mean over
+    the stretches weighted by their samples."""
+    t, angle, x = (np.asarray(v, dtype=float) for v in (t_s, angle_rad, x))
+    if window is not None:
+        inside = (t >= window[0]) & (t <= window[1])
+        t, angle, x = t[inside], angle[inside], x[inside]
+    if t.size == 0:
+        raise InputError("the window holds no sample: no order can be fitted")
+    wanted = slow_terms(t, angle, min(orders)) if np.ptp(t) > 0 else 0
+    stretches = max(1, math.ceil(wanted / SLOW_TERMS_MAX))
+    phasors, rates = np.zeros(len(orders), complex), np.zeros(len(orders))
+    for rows in np.array_split(np.arange(t.size), stretches):
+        ts, span = t[rows], float(np.ptp(t[rows]))
+        slow = min(SLOW_TERMS_MAX, slow_terms(ts, angle[rows], min(orders))) if span > 0 else 0
+        tracks = [k * angle[rows] for k in orders]
+        # (over a hair less than the stretch, so that the first turns a whole period despite rounding)
+        tracks += [2 * math.pi * m * (ts - ts[0]) / (span * (1 - 1e-9)) for m in range(1, slow + 1)]
+        fits = fit_angle_harmonics(ts, x[rows], tracks)[: len(orders)]
+        phasors += rows.size * np.array([h.amplitude * np.exp(1j * h.phase_rad) for h in fits])
+        rates += rows.size * np.array([h.frequency_rad_s for h in fits])
+    phasors, rates = phasors / t.size, rates / t.size
     return [
-        OrderComponent(float(k), h.amplitude, h.phase_rad, h.frequency_rad_s) for k, h in zip(orders, fits)
+        OrderComponent(float(k), float(abs(p)), float(np.angle(p)), float(w))
+        for k, p, w in zip(orders, phasors, rates)
     ]
 
 
