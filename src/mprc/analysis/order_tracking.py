@@ -61,7 +61,7 @@ class OrderComponent:
     amplitude : float
         Peak amplitude, in the unit of the signal.
     phase_rad : float
-        Phase in [-pi, pi] [rad], referred to angle = 0.
+        Phase [rad], within [-pi, pi], referred to angle = 0.
     mean_frequency_rad_s : float
         The order's mean angular frequency over the window [rad/s]: order times the angle's mean rate.
     """
