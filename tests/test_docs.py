@@ -5,7 +5,6 @@ carries the stamp of the run that wrote it, and the docs' own shell and Python b
 import html
 import os
 import re
-import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -133,28 +132,23 @@ def test_the_c_reference_has_every_header_and_function(site):
         assert not [name for name in declared if name not in text], header.name
 
 
-@pytest.mark.slow
 def test_a_broken_link_fails_the_build(tmp_path):
-    """The perturbation the strict build is for: a link to a page that does not exist."""
-    copy = tmp_path / "repo"
-    shutil.copytree(DOCS, copy / "docs", ignore=shutil.ignore_patterns("results", "outputs"))
-    shutil.copy(ROOT / "mkdocs.yml", copy)
-    (copy / "docs" / "results").mkdir()
-    for result in RESULTS:
-        (copy / "docs" / "results" / f"{result}.md").write_text(f"# {result}\n")
-    (copy / "core").symlink_to(ROOT / "core")
-    (copy / "src").symlink_to(ROOT / "src")
-    (copy / "examples").symlink_to(ROOT / "examples")
-    page = copy / "docs" / "guide" / "simulate.md"
-    page.write_text(page.read_text() + "\nSee [the missing page](no-such-page.md).\n")
-    r = subprocess.run(
-        [sys.executable, "-m", "mkdocs", "build", "--strict", "--site-dir", str(tmp_path / "site")],
-        cwd=copy,
-        env=ENV,
-        capture_output=True,
-        text=True,
-    )
+    """The perturbation the strict build is for: a link to a page that does not exist, on a two-page
+    site built with the site's own strictness (its ``strict`` and ``validation`` settings)."""
+    import yaml
+
+    config = yaml.safe_load((ROOT / "mkdocs.yml").read_text())
+    tiny = {"site_name": "tiny", "strict": config["strict"], "validation": config["validation"]}
+    (tmp_path / "mkdocs.yml").write_text(yaml.safe_dump(tiny))
+    (tmp_path / "docs").mkdir()
+    (tmp_path / "docs" / "index.md").write_text("# Home\n\nSee [the other page](other.md).\n")
+    (tmp_path / "docs" / "other.md").write_text("# Other\n\nSee [the missing page](no-such-page.md).\n")
+    command = [sys.executable, "-m", "mkdocs", "build", "--site-dir", str(tmp_path / "site")]
+    r = subprocess.run(command, cwd=tmp_path, env=ENV, capture_output=True, text=True)
     assert r.returncode != 0 and "no-such-page.md" in r.stdout + r.stderr
+    (tmp_path / "docs" / "other.md").write_text("# Other\n\nSee [the home page](index.md).\n")
+    r = subprocess.run(command, cwd=tmp_path, env=ENV, capture_output=True, text=True)
+    assert r.returncode == 0, r.stdout + r.stderr
 
 
 @pytest.mark.parametrize("result", RESULTS)
