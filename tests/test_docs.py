@@ -5,6 +5,7 @@ carries the stamp of the run that wrote it, and the docs' own shell and Python b
 import html
 import os
 import re
+import shlex
 import subprocess
 import sys
 from pathlib import Path
@@ -181,7 +182,33 @@ def test_docs_python_block_runs(page, code, tmp_path, monkeypatch):
     exec(compile(code, str(page), "exec"), {})  # noqa: S102 - the page's own example
 
 
+def mprc_commands(code: str) -> list[list[str]] | None:
+    """The argument lists of a block whose every command is a plain ``mprc ...`` line (continuations
+    joined, comments dropped; no pipe, redirection, variable or command list), else None."""
+    lines = [line for line in code.replace("\\\n", " ").splitlines() if shlex.split(line, comments=True)]
+    commands = [shlex.split(line, comments=True) for line in lines]
+    plain = all(
+        c[0] == "mprc" and not re.search(r"[|&;<>$`]", line.split("#")[0]) for c, line in zip(commands, lines)
+    )
+    return [c[1:] for c in commands] if commands and plain else None
+
+
 def run_block(code: str, cwd: Path) -> None:
+    """Run a block as written: a block of plain ``mprc`` commands through `mprc.cli.main` in this
+    process, in ``cwd`` (the same entry point and arguments as the console script, without a Python
+    start and its imports per command), any other block with bash."""
+    commands = mprc_commands(code)
+    if commands is not None:
+        from mprc.cli import main
+
+        here = os.getcwd()
+        os.chdir(cwd)
+        try:
+            for argv in commands:
+                assert main(argv) == 0, f"mprc {' '.join(argv)}"
+        finally:
+            os.chdir(here)
+        return
     r = subprocess.run(["bash", "-e", "-c", code], cwd=cwd, env=ENV, capture_output=True, text=True)
     assert r.returncode == 0, f"{code}\n{r.stdout[-2000:]}\n{r.stderr[-2000:]}"
 
