@@ -26,6 +26,7 @@ set(MPRC_CONTROL_DIR ${MPRC_CORE_DIR}/control CACHE INTERNAL "the controllers (e
 set(MPRC_SIM_DIR ${MPRC_CORE_DIR}/sim CACHE INTERNAL "the plant, the kernel and the binding tables (host only)")
 set(MPRC_CONTROL_SOURCES ${MPRC_CONTROL_DIR}/src/pi.c ${MPRC_CONTROL_DIR}/src/eso.c ${MPRC_CONTROL_DIR}/src/rc.c
     ${MPRC_CONTROL_DIR}/src/resonator.c ${MPRC_CONTROL_DIR}/src/servo.c ${MPRC_CONTROL_DIR}/src/trig.c
+    ${MPRC_CONTROL_DIR}/src/excitation.c
     CACHE INTERNAL "controller sources (embeddable)")
 set(MPRC_SIM_SOURCES ${MPRC_SIM_DIR}/src/plant.c ${MPRC_SIM_DIR}/src/sim.c CACHE INTERNAL "plant and kernel sources")
 # the struct layout and constant tables a binding checks itself against (mprc/layout.h): host only

@@ -56,7 +56,8 @@ def test_the_simulation_switches_are_named_for_the_compensation_they_switch():
     """The C config's switch times hold for every method's compensation (resonators, repetitive
     controllers, feedforward, ESO), as the scenario's fields they come from."""
     fields = c_fields(core("double"), "mprc_sim_config")
-    assert fields[-2:] == ["current_compensation_on_s", "speed_compensation_on_s"]
+    switches = fields.index("current_compensation_on_s")
+    assert fields[switches : switches + 2] == ["current_compensation_on_s", "speed_compensation_on_s"]
     header = (ROOT / "core/sim/include/mprc/sim.h").read_text()
     assert "resonators switch on" not in header
 
@@ -256,6 +257,8 @@ def test_every_mirror_field_has_the_type_the_header_declares(precision):
         "mprc_angle": C.c_int,
         "mprc_low_speed": C.c_int,
         "mprc_speed_chain": C.c_int,
+        "mprc_excitation_kind": C.c_int,
+        "mprc_injection": C.c_int,
         "unsigned": C.c_uint,
     }  # an enum: int
     capacity = k.constants["capacity"]

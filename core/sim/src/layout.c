@@ -24,6 +24,7 @@
 
 static const mprc_field_layout layout[] = {
     E(mprc_status), E(mprc_pi_form), E(mprc_loop), E(mprc_angle), E(mprc_low_speed), E(mprc_speed_chain),
+    E(mprc_excitation_kind), E(mprc_injection),
 
     S(mprc_plant_params),
     F(mprc_plant_params, pole_pairs, double), F(mprc_plant_params, R_s_ohm, double),
@@ -95,6 +96,14 @@ static const mprc_field_layout layout[] = {
     F(mprc_servo_params, eso, mprc_eso_params), F(mprc_servo_params, n_rc, int),
     A(mprc_servo_params, rc, mprc_rc_def), F(mprc_servo_params, ff, mprc_ff_def),
 
+    S(mprc_excitation_params),
+    F(mprc_excitation_params, kind, mprc_excitation_kind), F(mprc_excitation_params, amplitude, mprc_real),
+    F(mprc_excitation_params, f_low_rad_s, mprc_real), F(mprc_excitation_params, f_high_rad_s, mprc_real),
+    F(mprc_excitation_params, duration_s, mprc_real), F(mprc_excitation_params, ts_s, mprc_real),
+    F(mprc_excitation_params, points_per_decade, int), F(mprc_excitation_params, settle_periods, int),
+    F(mprc_excitation_params, dwell_periods, int), F(mprc_excitation_params, prbs_order, int),
+    F(mprc_excitation_params, prbs_divider, int), F(mprc_excitation_params, n_lines, int),
+
     S(mprc_sim_config),
     F(mprc_sim_config, plant, mprc_plant_params), F(mprc_sim_config, servo, mprc_servo_params),
     F(mprc_sim_config, ts_s, double), F(mprc_sim_config, speed_divider, int),
@@ -104,9 +113,11 @@ static const mprc_field_layout layout[] = {
     F(mprc_sim_config, speed_chain, mprc_speed_chain), F(mprc_sim_config, observer_bw_rad_s, double),
     F(mprc_sim_config, current_compensation_on_s, double),
     F(mprc_sim_config, speed_compensation_on_s, double),
+    F(mprc_sim_config, excitation, mprc_excitation_params), F(mprc_sim_config, excitation_at, mprc_injection),
+    F(mprc_sim_config, excitation_start_s, double),
 
     /* allocated as opaque buffers by the binding: only their sizes */
-    S(mprc_servo), S(mprc_sim), S(mprc_eso), S(mprc_rc), S(mprc_pi),
+    S(mprc_servo), S(mprc_sim), S(mprc_eso), S(mprc_rc), S(mprc_pi), S(mprc_excitation),
 };
 
 /* P(result, name, argument types...): a function's row */
@@ -136,6 +147,10 @@ static const mprc_prototype prototypes[] = {
     P(void, mprc_resonator_tune_cs, mprc_resonator *, mprc_rotation, mprc_real, mprc_real, mprc_real, mprc_real,
       mprc_real),
     P(mprc_real, mprc_resonator_step, mprc_resonator *, mprc_real, bool),
+
+    P(mprc_status, mprc_excitation_init, mprc_excitation *, const mprc_excitation_params *),
+    P(void, mprc_excitation_reset, mprc_excitation *),
+    P(mprc_real, mprc_excitation_step, mprc_excitation *),
 
     P(mprc_status, mprc_eso_init, mprc_eso *, mprc_real, mprc_real, mprc_real),
     P(mprc_status, mprc_eso_init_harmonics, mprc_eso *, int, mprc_real, mprc_real),
@@ -198,6 +213,7 @@ static const mprc_constant constants[] = {
     CH(MPRC_CH_IQ_REF, "i_q_ref_A"), CH(MPRC_CH_OMEGA_MEAS, "omega_meas_rad_s"),
     CH(MPRC_CH_OMEGA_REF, "omega_ref_rad_s"), CH(MPRC_CH_ROTOR_SPEED, "rotor_speed_rad_s"),
     CH(MPRC_CH_TE, "T_e_Nm"), CH(MPRC_CH_TD, "T_d_Nm"), CH(MPRC_CH_ROTOR_ANGLE, "rotor_angle_rad"),
+    CH(MPRC_CH_EXCITATION, "excitation"),
 
     K(status, MPRC_OK), K(status, MPRC_ERR_NULL), K(status, MPRC_ERR_PERIOD), K(status, MPRC_ERR_GAIN),
     K(status, MPRC_ERR_LIMIT), K(status, MPRC_ERR_SCHEDULE), K(status, MPRC_ERR_PARAM),

@@ -36,7 +36,13 @@ mprc_status mprc_sim_init(mprc_sim *sim, const mprc_sim_config *cfg, const mprc_
     sim->cfg = *cfg; /* the servo reads its parameters in place: the sim's own copy */
     st = mprc_servo_init(&sim->servo, &sim->cfg.servo);
     if (st == MPRC_OK) st = mprc_servo_preload(&sim->servo, (mprc_real)iq0_A, (mprc_real)ud0_V, (mprc_real)uq0_V);
+    if (st == MPRC_OK) st = mprc_excitation_init(&sim->excitation, &cfg->excitation);
+    if (st == MPRC_OK && (cfg->excitation_at < MPRC_INJECT_SPEED_REF || cfg->excitation_at > MPRC_INJECT_TORQUE ||
+                          !(cfg->excitation_start_s >= 0.0)))
+        st = MPRC_ERR_PARAM;
     if (st != MPRC_OK) return st;
+    sim->excitation_value = 0.0;
+    sim->load_torque_Nm = cfg->plant.T_load_Nm;
     sim->x = *x0;
     sim->tick = 0;
     for (i = 0; i < 3; ++i) {
@@ -96,13 +102,14 @@ long mprc_sim_run(mprc_sim *sim, long n, const double *omega_ref_rad_s,
     const mprc_plant_params *pp = &c->plant;
     const int quantized = c->current_lsb_A > 0.0 || c->resolver_lsb_rad > 0.0;
     const long first_record = (sim->tick + record_every - 1) / record_every; /* r = 0 of this call */
+    const int excite = c->excitation.kind != MPRC_EXCITE_OFF;
     long i;
     for (i = 0; i < n; ++i) {
         const long k = sim->tick;
         const double t = (double)k * c->ts_s;
         const double theta_m = resolver(c, sim->x.theta_rad);
         double i_m[2] = {sim->x.i_d_A, sim->x.i_q_A};
-        double th_err = 0.0;
+        double th_err = 0.0, iq_ref;
         mprc_real u[2];
         const double *u_app;
         mprc_plant_torques tq;
@@ -119,14 +126,21 @@ long mprc_sim_run(mprc_sim *sim, long n, const double *omega_ref_rad_s,
         /* 1. a delayed iq_ref comes into use */
         if (sim->pending_ticks > 0 && --sim->pending_ticks == 0) sim->iq_ref_A = sim->iq_ref_pending_A;
         /* 2. speed task */
+        if (excite && c->excitation_at != MPRC_INJECT_SPEED_REF)
+            sim->excitation_value = t >= c->excitation_start_s ? (double)mprc_excitation_step(&sim->excitation) : 0.0;
         if (k % c->speed_divider == 0) {
-            double iq_new;
+            double iq_new, omega_ref = omega_ref_rad_s[i];
+            if (excite && c->excitation_at == MPRC_INJECT_SPEED_REF) {
+                sim->excitation_value =
+                    t >= c->excitation_start_s ? (double)mprc_excitation_step(&sim->excitation) : 0.0;
+                omega_ref += sim->excitation_value;
+            }
             sim->omega_meas_rad_s = measure_speed(sim, theta_m);
             mprc_servo_set_rotor_speed(&sim->servo, (mprc_real)rotor_speed_rad_s[i]);
             /* reduced here in double: a float servo would lose the angle's low bits at thousands of
              * rad (2.4e-4 rad at 3000 rad) before its own reduction (which then leaves it as it is) */
             mprc_servo_set_angle(&sim->servo, (mprc_real)(theta_m - TWO_PI * floor(theta_m / TWO_PI)));
-            iq_new = (double)mprc_servo_speed_step(&sim->servo, (mprc_real)omega_ref_rad_s[i],
+            iq_new = (double)mprc_servo_speed_step(&sim->servo, (mprc_real)omega_ref,
                                                    (mprc_real)sim->omega_meas_rad_s);
             sim->current_limited_samples += sim->servo.speed_saturated;
             if (c->speed_delay_ticks == 0) {
@@ -137,8 +151,12 @@ long mprc_sim_run(mprc_sim *sim, long n, const double *omega_ref_rad_s,
             }
         }
         if (c->speed_chain == MPRC_SPEED_TRACKING_OBSERVER) observe(sim, theta_m);
+        iq_ref = sim->iq_ref_A;
         /* 3. current task, the command rotated from the measured into the true frame */
-        mprc_servo_current_step(&sim->servo, (mprc_real)sim->iq_ref_A, (mprc_real)i_m[0],
+        if (excite && c->excitation_at == MPRC_INJECT_CURRENT_REF) iq_ref += sim->excitation_value;
+        if (excite && c->excitation_at == MPRC_INJECT_TORQUE)
+            sim->cfg.plant.T_load_Nm = sim->load_torque_Nm + sim->excitation_value;
+        mprc_servo_current_step(&sim->servo, (mprc_real)iq_ref, (mprc_real)i_m[0],
                                 (mprc_real)i_m[1], u);
         sim->voltage_limited_ticks += sim->servo.current_saturated;
         sim->u_cmd[2][0] = sim->u_cmd[1][0];
@@ -166,11 +184,12 @@ long mprc_sim_run(mprc_sim *sim, long n, const double *omega_ref_rad_s,
             out[MPRC_CH_IQ * stride + j] = sim->x.i_q_A;
             out[MPRC_CH_UD * stride + j] = u_app[0];
             out[MPRC_CH_UQ * stride + j] = u_app[1];
-            out[MPRC_CH_IQ_REF * stride + j] = sim->iq_ref_A;
+            out[MPRC_CH_IQ_REF * stride + j] = iq_ref;
             out[MPRC_CH_OMEGA_MEAS * stride + j] = sim->omega_meas_rad_s;
             out[MPRC_CH_OMEGA_REF * stride + j] = omega_ref_rad_s[i];
             out[MPRC_CH_ROTOR_SPEED * stride + j] = rotor_speed_rad_s[i];
             out[MPRC_CH_ROTOR_ANGLE * stride + j] = sim->x.rotor_angle_rad;
+            out[MPRC_CH_EXCITATION * stride + j] = excite ? sim->excitation_value : 0.0;
         }
         /* 5. plant over [t_k, t_k+1) */
         mprc_plant_step_torques(pp, &sim->x, u_app[0], u_app[1], rotor_speed_rad_s[i],

@@ -20,7 +20,8 @@ from mprc.errors import InputError
 from mprc.harmonics import left_out_note, summary_harmonics
 from mprc.interrupts import deferred_interrupt
 from mprc.outputs import Staging
-from mprc.sim.recording import FORMATS, Recorder, SeriesWriter
+from mprc.excitation import Excitation
+from mprc.sim.recording import FORMATS, Recorder, SeriesWriter, recorded_channels
 from mprc.sim.result import Result
 from mprc.controllers.methods import REGISTRY
 from mprc.controllers.schedule_choice import method_schedules
@@ -126,6 +127,14 @@ def register(sub) -> None:
     p.add_argument(
         "--out", default="mprc-out/simulate", metavar="DIR", help="output folder (default mprc-out/simulate)"
     )
+    p.add_argument(
+        "--excite",
+        metavar="SPEC",
+        help="inject an excitation to measure a frequency response, recorded as the time series' "
+        "excitation column: KIND:at=AT,amplitude=A,band=LO-HI,duration=S[,start=S,...] with KIND stepped-sine, "
+        "chirp, prbs or multisine, AT speed_ref [rad/s], current_ref [A] or torque [N m], the band in rad/s; "
+        "per kind ppd=, settle=, dwell= (stepped sine), order=, divider= (prbs), lines= (multisine)",
+    )
     p.add_argument("--json", action="store_true", help="print the JSON summary to stdout")
     p.set_defaults(func=run)
 
@@ -160,7 +169,14 @@ def run(args) -> int:
         1 if args.duration > 0 and args.duration <= LONG_RUN_S else cfg.speed_divider
     )
     scenario = scenario_from_options(
-        args.duration, args.speed, args.rotor_rpm, args.controller, args.on, every, args.steady_from
+        args.duration,
+        args.speed,
+        args.rotor_rpm,
+        args.controller,
+        args.on,
+        every,
+        args.steady_from,
+        excitation=Excitation.parse(args.excite) if args.excite else None,
     )
     speed, rotor = scenario.speed_ref, scenario.rotor_speed
     schedules, sources, missing = schedules_with_sources(args, cfg)
@@ -269,10 +285,11 @@ def _run(cfg, controller, scenario, schedules, args, stage, every):
     from mprc.sim.run import run_metadata
 
     ticks, t_from, window_ticks = _window_ticks(cfg, scenario)
-    writer = SeriesWriter(stage.path / f"timeseries.{args.format}", every)
+    channels = recorded_channels(scenario.excitation is not None)
+    writer = SeriesWriter(stage.path / f"timeseries.{args.format}", every, channels=channels)
     window = Recorder(window_ticks, 1, t_from, SUMMARY_CHANNELS)
     plot_every = max(every, ticks // PLOT_POINTS)
-    trace = Recorder(ticks // plot_every + 1, plot_every)
+    trace = Recorder(ticks // plot_every + 1, plot_every, channels=channels)
     try:
         mismatch = controller if controller is not cfg else None
         run = run_kernel(

@@ -16,7 +16,7 @@ from pathlib import Path
 __all__ = ["CONTROL_SOURCES", "SIM_SOURCES", "core_roots", "source_file", "control_sources", "c_compiler"]
 
 #: the controller's C files (core/control/src), in link order
-CONTROL_SOURCES = ("pi.c", "eso.c", "rc.c", "resonator.c", "servo.c", "trig.c")
+CONTROL_SOURCES = ("pi.c", "eso.c", "rc.c", "resonator.c", "servo.c", "trig.c", "excitation.c")
 #: the plant's and the simulation kernel's C files (core/sim/src; layout.c, the binding's tables, is
 #: host-library only)
 SIM_SOURCES = ("plant.c", "sim.c")

@@ -64,6 +64,7 @@ CHANNELS = (
     ("T_e_Nm", "N m", "electromagnetic torque"),
     ("T_d_Nm", "N m", "periodic disturbance torque (cogging, load harmonics, rotor torques)"),
     ("rotor_angle_rad", "rad", "high-speed rotor angle phi_r"),
+    ("excitation", "SI", "excitation injected (rad/s, A or N m: the run's metadata excitation.at)"),
 )
 N_CH = len(CHANNELS)
 #: the statistics of each window of mprc_sim_batch, in its order (sim.h's MPRC_WIN_*): `mprc.sim.verdict.Windows`' fields

@@ -29,7 +29,9 @@ from mprc.sim.binding import (
     core,
 )
 from mprc.sim.binding import STATUS as _C_STATUS
-from mprc.sim.recording import Recorder
+from mprc.excitation import INJECTION_CODES, Excitation
+from mprc.reference.excitation import status as excitation_status
+from mprc.sim.recording import Recorder, recorded_channels
 from mprc.sim.scenario import Scenario
 from mprc.sim.verdict import Windows
 
@@ -170,7 +172,33 @@ def sim_config(
     c.observer_bw_rad_s = cfg["sensors.observer_bandwidth_rad_s"]
     c.current_compensation_on_s = scenario.current_compensation_on_s
     c.speed_compensation_on_s = scenario.speed_compensation_on_s
+    if scenario.excitation is not None:
+        c.excitation_at, c.excitation_start_s = INJECTION_CODES[scenario.excitation.at], scenario.excitation.start_s
+        for name, value in excitation_params(cfg, scenario.excitation).items():
+            setattr(c.excitation, name, value)
     return c
+
+
+def excitation_params(cfg: Config, excitation: Excitation) -> dict:
+    """The C generator's parameters of ``excitation`` in the loop of ``cfg`` it enters (the speed loop's
+    period at the speed reference, the current loop's elsewhere); InputError when the generator refuses
+    them (a band at or above that loop's Nyquist frequency, a stepped sine longer than its duration, ...)."""
+    ts = cfg.T_speed_s if excitation.at == "speed_ref" else cfg.T_current_s
+    params = excitation.c_params(ts)
+    code = excitation_status(params)
+    if code:
+        nyquist = math.pi / ts
+        if excitation.kind != "prbs" and excitation.band_rad_s[1] >= nyquist:
+            why = f"band top {excitation.band_rad_s[1]:g} rad/s: expected below the Nyquist frequency {nyquist:g} rad/s"
+        elif excitation.kind == "stepped-sine":
+            why = (
+                f"its steps (settle + dwell periods of each) do not fit in duration = {excitation.duration_s:g} s "
+                f"or number more than 400: expected a longer duration or fewer periods or points per decade"
+            )
+        else:
+            why = f"the generator refused {STATUS.get(code, 'its parameters')} (status {code})"
+        raise InputError(f"excitation {excitation.kind} at {excitation.at} is invalid: {why}")
+    return params
 
 
 @dataclass
@@ -278,7 +306,8 @@ def run_kernel(
     status = k.lib.mprc_sim_init(sim, C.byref(config), C.byref(x0), ss.i_q_A, ss.u_d_V, ss.u_q_V)
     if status:
         raise rejected(status)
-    kept = Recorder(n_rec, every)  # every ``every``-th tick, all channels (capacity 0 without keep)
+    # every ``every``-th tick, all channels (capacity 0 without keep)
+    kept = Recorder(n_rec, every, channels=recorded_channels(scenario.excitation is not None))
     sinks = (kept, *sinks) if keep else tuple(sinks)
     window = WINDOW_SPEED_PERIODS * cfg.speed_divider
     call = WINDOWS_PER_CALL * window

@@ -19,13 +19,25 @@ import numpy as np
 from mprc.sim.binding import CHANNELS
 from mprc.errors import InputError
 
-__all__ = ["FORMATS", "Recorder", "SeriesWriter", "write_series"]
+__all__ = ["FORMATS", "Recorder", "SeriesWriter", "write_series", "recorded_channels"]
 
 #: time-series file formats, by file suffix
 FORMATS = ("csv", "npz", "parquet")
 _NAMES = [name for name, _, _ in CHANNELS]
 #: rows a writer gathers before it writes them (a Parquet row group, a CSV batch)
 _BATCH_ROWS = 1 << 16
+
+
+def recorded_channels(excited: bool) -> tuple[str, ...]:
+    """The channels a run records: every one, the ``excitation`` (the last) only when the run has one."""
+    return tuple(name for name in _NAMES if excited or name != "excitation")
+
+
+def _rows(channels) -> slice | list[int]:
+    """The block's rows of ``channels``: a slice when they are its first rows in order, so that a block
+    is copied once (fancy indexing copies it twice)."""
+    rows = [_NAMES.index(name) for name in channels]
+    return slice(0, len(rows)) if rows == list(range(len(rows))) else rows
 
 
 def _decimate(first_tick: int, block: np.ndarray, every: int) -> np.ndarray:
@@ -40,9 +52,7 @@ class Recorder:
     def __init__(self, capacity: int, every: int = 1, t_from_s: float = -np.inf, channels=tuple(_NAMES)):
         self.every, self.t_from_s = every, t_from_s
         self.channels = tuple(channels)
-        rows = [_NAMES.index(name) for name in self.channels]
-        # all channels in order: a slice, so that a block is copied once (fancy indexing copies it twice)
-        self._rows = slice(None) if rows == list(range(len(_NAMES))) else rows
+        self._rows = _rows(self.channels)
         self._data = np.empty((len(self.channels), capacity))
         self._n = 0
 
@@ -71,8 +81,12 @@ class SeriesWriter:
     under a temporary name in the same folder, and renamed).
     """
 
-    def __init__(self, path: str | Path, every: int = 1, fmt: str | None = None):
+    def __init__(
+        self, path: str | Path, every: int = 1, fmt: str | None = None, channels=recorded_channels(False)
+    ):
         self.path = Path(path)
+        self.channels = tuple(channels)
+        self._rows = _rows(self.channels)
         self.format = fmt or self.path.suffix.lstrip(".")
         if self.format not in FORMATS:
             raise InputError(
@@ -87,12 +101,12 @@ class SeriesWriter:
         self._writer = None
         self._parts: list[Any] = []
         if self.format == "npz":
-            self._parts = [open(self._tmp / f"{name}.raw", "wb") for name in _NAMES]
+            self._parts = [open(self._tmp / f"{name}.raw", "wb") for name in self.channels]
 
     def __call__(self, first_tick: int, block: np.ndarray) -> None:
         rows = _decimate(first_tick, block, self.every)
         if rows.shape[1]:
-            self._pending.append(rows.copy())
+            self._pending.append(rows[self._rows].copy())
             self._pending_rows += rows.shape[1]
             if self._pending_rows >= _BATCH_ROWS:
                 self._flush()
@@ -109,7 +123,7 @@ class SeriesWriter:
             return
         import pyarrow as pa
 
-        table = pa.table(dict(zip(_NAMES, data)))
+        table = pa.table(dict(zip(self.channels, data)))
         if self._writer is None:
             self._writer = self._open(table.schema, metadata)
         self._writer.write_table(table) if self.format == "parquet" else self._writer.write(table)
@@ -118,7 +132,7 @@ class SeriesWriter:
         if self.format == "parquet":
             import pyarrow.parquet as pq
 
-            units = {name: unit for name, unit, _ in CHANNELS}
+            units = {name: unit for name, unit, _ in CHANNELS if name in self.channels}
             meta = {"units": json.dumps(units)}
             if metadata is not None:
                 meta["metadata"] = json.dumps(metadata, default=str)
@@ -135,7 +149,7 @@ class SeriesWriter:
             for fh in self._parts:
                 fh.close()
             with zipfile.ZipFile(self._tmp / "part", "w", zipfile.ZIP_STORED, allowZip64=True) as zf:
-                for name in _NAMES:
+                for name in self.channels:
                     raw = self._tmp / f"{name}.raw"
                     with zf.open(f"{name}.npy", "w", force_zip64=True) as member:
                         n = raw.stat().st_size // 8
@@ -150,7 +164,7 @@ class SeriesWriter:
             if self._writer is None:  # nothing recorded: a file with the header alone
                 import pyarrow as pa
 
-                self._writer = self._open(pa.table({n: np.zeros(0) for n in _NAMES}).schema, metadata)
+                self._writer = self._open(pa.table({n: np.zeros(0) for n in self.channels}).schema, metadata)
             elif self.format == "parquet":  # opened at an earlier batch, before the run's end was known
                 self._writer.add_key_value_metadata({"metadata": json.dumps(metadata, default=str)})
             self._writer.close()
@@ -175,9 +189,11 @@ def write_series(
 ) -> Path:
     """Write the recorded ``signals`` of a run (one column per channel, the unit in its name) as
     ``fmt`` (default: from the suffix)."""
-    writer = SeriesWriter(path, fmt=fmt)
+    channels = recorded_channels("excitation" in signals)
+    writer = SeriesWriter(path, fmt=fmt, channels=channels)
     try:
-        writer(0, np.vstack([signals[name] for name in _NAMES]))
+        zeros = np.zeros_like(signals["t_s"])  # (the rows of channels not written)
+        writer(0, np.vstack([signals[name] if name in channels else zeros for name in _NAMES]))
         return writer.close(metadata)
     except BaseException:
         writer.discard()

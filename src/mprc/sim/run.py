@@ -7,7 +7,7 @@ import dataclasses
 
 from mprc.config import Config
 from mprc.controllers.schedule_choice import resolve_schedules
-from mprc.sim.binding import CHANNELS
+from mprc.sim.recording import recorded_channels
 from mprc.sim.kernel import KernelRun, run_kernel
 from mprc.sim.result import Result
 from mprc.sim.scenario import Scenario
@@ -32,7 +32,8 @@ def run_scenario(
     # paper's schedules follow its pole pairs)
     schedules = resolve_schedules(controller or cfg, schedules)
     run = run_kernel(cfg, scenario, schedules, precision, progress, controller=controller)
-    signals = {name: run.data[i] for i, (name, _, _) in enumerate(CHANNELS)}
+    names = recorded_channels(scenario.excitation is not None)
+    signals = {name: run.data[i] for i, name in enumerate(names)}
     return Result(
         signals,
         run_metadata(cfg, scenario, schedules, precision, run, controller),
@@ -59,7 +60,8 @@ def run_metadata(
             if controller is not None and controller is not cfg
             else {}
         ),
-        "scenario": dataclasses.asdict(scenario),
+        "scenario": {k: v for k, v in dataclasses.asdict(scenario).items() if k != "excitation"},
+        **({"excitation": scenario.excitation.as_dict()} if scenario.excitation is not None else {}),
         "schedules": {k: dataclasses.asdict(v) for k, v in (schedules or {}).items()} or "paper",
         "precision": precision,
         "ticks_run": run.ticks_run,

@@ -10,6 +10,7 @@ import numpy as np
 
 from mprc.controllers.methods import CONTROLLERS, method as registered
 from mprc.errors import InputError
+from mprc.excitation import Excitation
 from mprc.units import RPM
 
 __all__ = ["Profile", "Scenario", "scenario_from_options", "SIMULATE_OPTIONS"]
@@ -135,6 +136,8 @@ class Scenario:
         iq_ref), ``rc`` (the angle-domain repetitive controller), ``ff`` (the calibrated feedforward table),
         ``ff+mprc`` (the table and the bank); eso, rc and ff run without the bank, in the speed loop. The
         switch-on time of a loop the method does not switch (`Method.loops`) is stored as ``inf``
+    excitation : Excitation or None - a signal injected into the loop (`mprc.excitation`), recorded as the
+        ``excitation`` channel; it must end within the run
     """
 
     duration_s: float = 1.0
@@ -145,6 +148,7 @@ class Scenario:
     record_every: int = 1
     steady_from_s: float | None = None
     method: str = "mprc"
+    excitation: Excitation | None = None
 
     def __post_init__(self) -> None:
         for name in ("speed_ref", "rotor_speed"):
@@ -175,6 +179,16 @@ class Scenario:
                 f"steady_from_s = {self.steady_from_s!r} is invalid: expected a time "
                 f"in [0, {self.duration_s:g}) s"
             )
+
+        exc = self.excitation
+        if exc is not None:
+            if not isinstance(exc, Excitation):
+                raise InputError(f"excitation = {exc!r} is invalid: expected an Excitation or None")
+            if exc.start_s + exc.duration_s > self.duration_s * (1 + 1e-12):
+                raise InputError(
+                    f"excitation start + duration = {exc.start_s + exc.duration_s:g} s is invalid: expected "
+                    f"the excitation to end within the {self.duration_s:g} s run (it would be cut)"
+                )
 
     @property
     def steady_window_s(self) -> tuple[float, float]:
@@ -208,6 +222,7 @@ def scenario_from_options(
     record_every: int = 1,
     steady_from_s: float | None = None,
     names: dict[str, str] = SIMULATE_OPTIONS,
+    excitation: Excitation | None = None,
 ) -> Scenario:
     """The Scenario of `mprc simulate`'s options (and of a sweep's ``[scenario]`` table): the gimbal
     speed [rad/s] and the rotor speed [rpm] as numbers or profile strings (`Profile.parse`), the
@@ -247,4 +262,5 @@ def scenario_from_options(
         record_every=record_every,
         steady_from_s=steady_from_s,
         method=controller,
+        excitation=excitation,
     )

@@ -7,6 +7,7 @@
 #include <stddef.h>
 #include "mprc/plant.h"
 #include "mprc/servo.h"
+#include "mprc/excitation.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -34,8 +35,18 @@ enum {
     MPRC_CH_TE,             /* electromagnetic torque [N m] */
     MPRC_CH_TD,             /* periodic disturbance torque [N m] */
     MPRC_CH_ROTOR_ANGLE,    /* high-speed rotor angle phi_r [rad] */
+    MPRC_CH_EXCITATION,     /* excitation injected at tick k [rad/s, A or N m: mprc_sim_config's excitation_at] */
     MPRC_N_CH
 };
+
+/* Where the excitation (mprc/excitation.h) enters the loop. */
+typedef enum {
+    MPRC_INJECT_SPEED_REF = 0,   /* added to the speed reference at each speed sample [rad/s] (the
+                                    generator steps at the speed-loop period, its value held between) */
+    MPRC_INJECT_CURRENT_REF = 1, /* added to iq_ref, after the speed loop, each current tick [A] */
+    MPRC_INJECT_TORQUE = 2       /* added to the plant's load torque each current tick, held over the
+                                    tick [N m] (it opposes T_e, as T_load and T_d do) */
+} mprc_injection;
 
 typedef struct {
     mprc_plant_params plant;
@@ -55,6 +66,10 @@ typedef struct {
     double speed_compensation_on_s;   /* time the speed loop's compensation (its resonators, repetitive
                                          controllers, feedforward and the ESO's compensation) switches
                                          on [s] (INFINITY: never; mprc_servo_enable) */
+    mprc_excitation_params excitation; /* MPRC_EXCITE_OFF (all zero): none; its ts_s that of the loop it
+                                          enters (the speed period at MPRC_INJECT_SPEED_REF, else ts_s) */
+    mprc_injection excitation_at;     /* where it is added */
+    double excitation_start_s;        /* its sample 0 is the first tick (speed sample) at or after this [s] */
 } mprc_sim_config;
 
 typedef struct {
@@ -71,6 +86,9 @@ typedef struct {
     double omega_meas_rad_s;     /* last speed measurement */
     long voltage_limited_ticks;  /* current-loop ticks whose voltage command the limit V_dc/sqrt(3) cut */
     long current_limited_samples; /* speed samples whose iq_ref the limit iq_max cut */
+    mprc_excitation excitation;  /* the generator of cfg.excitation */
+    double excitation_value;     /* its value in use (held between speed samples at the speed reference) */
+    double load_torque_Nm;       /* cfg.plant.T_load_Nm, to which a torque excitation is added */
 } mprc_sim;
 
 /* Sizes of the structs, so that bindings can allocate and check their mirrors. */
@@ -79,7 +97,8 @@ size_t mprc_servo_size(void);
 size_t mprc_real_size(void);
 
 /* Set up a run from the plant state x0 with the controller preloaded to iq0_A, ud0_V, uq0_V
- * (the voltage delay line holds ud0, uq0). Returns the servo's init status. */
+ * (the voltage delay line holds ud0, uq0). Returns the servo's init status, then the excitation's
+ * (mprc_excitation_init; MPRC_ERR_PARAM for an unknown excitation_at). */
 mprc_status mprc_sim_init(mprc_sim *sim, const mprc_sim_config *cfg, const mprc_plant_state *x0,
                           double iq0_A, double ud0_V, double uq0_V);
 
