@@ -152,6 +152,7 @@ LONGEST_FIRST = (
 #: (`TOOL_MARKERS`) or are marked slow are left out of it
 FAST_FILES = (
     "test_analysis_continuous.py",
+    "test_excitation.py",
     "test_analysis_discrete.py",
     "test_analysis_batched.py",
     "test_gain_limits.py",

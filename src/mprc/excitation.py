@@ -166,7 +166,7 @@ class Excitation:
                 raise InputError(f"{option} {key} = {value!r} is invalid: expected {allowed}") from None
         for key in ("at", "amplitude", "band", "duration"):
             if _KEYS[key] not in fields:
-                raise InputError(f"{option} {spec!r} is invalid: it needs {key}=...")
+                raise InputError(f"{option} {spec!r} is invalid: expected {key}=... among its fields")
         return cls(**fields)
 
     def as_dict(self) -> dict:

@@ -37,7 +37,7 @@ mprc_status mprc_sim_init(mprc_sim *sim, const mprc_sim_config *cfg, const mprc_
     st = mprc_servo_init(&sim->servo, &sim->cfg.servo);
     if (st == MPRC_OK) st = mprc_servo_preload(&sim->servo, (mprc_real)iq0_A, (mprc_real)ud0_V, (mprc_real)uq0_V);
     if (st == MPRC_OK) st = mprc_excitation_init(&sim->excitation, &cfg->excitation);
-    if (st == MPRC_OK && (cfg->excitation_at < MPRC_INJECT_SPEED_REF || cfg->excitation_at > MPRC_INJECT_TORQUE ||
+    if (st == MPRC_OK && cfg->excitation.kind != MPRC_EXCITE_OFF && (cfg->excitation_at < MPRC_INJECT_SPEED_REF || cfg->excitation_at > MPRC_INJECT_TORQUE ||
                           !(cfg->excitation_start_s >= 0.0)))
         st = MPRC_ERR_PARAM;
     if (st != MPRC_OK) return st;

@@ -692,8 +692,9 @@ def testbench_header(cfg: Config, scenario, *, name: str = "mprc_design") -> str
         SIM_SETTINGS=[
             f"    c->{field} = {_c_value(getattr(c, field))};"
             for field, _ in c._fields_
-            if field not in ("plant", "servo")
-        ],
+            if field not in ("plant", "servo", "excitation", "excitation_at", "excitation_start_s")
+        ]
+        + ["    c->excitation.kind = MPRC_EXCITE_OFF; /* no excitation (mprc/excitation.h) */"],
     )
 
 

@@ -68,7 +68,7 @@ typedef struct {
                                          on [s] (INFINITY: never; mprc_servo_enable) */
     mprc_excitation_params excitation; /* MPRC_EXCITE_OFF (all zero): none; its ts_s that of the loop it
                                           enters (the speed period at MPRC_INJECT_SPEED_REF, else ts_s) */
-    mprc_injection excitation_at;     /* where it is added */
+    mprc_injection excitation_at;     /* where it is added (with excitation_start_s: not read when it is off) */
     double excitation_start_s;        /* its sample 0 is the first tick (speed sample) at or after this [s] */
 } mprc_sim_config;
 
