@@ -84,18 +84,19 @@ def compile_object(folder: Path, src: Path, use_float: bool) -> Path:
 
 @pytest.fixture(scope="module")
 def harness_objects(tmp_path_factory):
-    """``harness_objects(use_float)`` -> {source file name: object} of core/fuzz/fuzz_servo.c and the
-    controller's sources, compiled once per precision for this module's fuzz builds."""
+    """``harness_objects(use_float, harness="fuzz_servo")`` -> {source file name: object} of
+    core/fuzz/<harness>.c and the controller's sources, compiled once per precision for this module's
+    fuzz builds."""
     folder = tmp_path_factory.mktemp("fuzz-objects")
     objects = {}
 
-    def get(use_float: bool) -> dict:
+    def get(use_float: bool, harness: str = "fuzz_servo") -> dict:
         if use_float not in objects:
-            objects[use_float] = {
-                src.name: compile_object(folder, src, use_float)
-                for src in [CORE / "fuzz" / "fuzz_servo.c", *control_sources(CORE)]
-            }
-        return objects[use_float]
+            objects[use_float] = {src.name: compile_object(folder, src, use_float) for src in control_sources(CORE)}
+        key = (use_float, harness)
+        if key not in objects:
+            objects[key] = compile_object(folder, CORE / "fuzz" / f"{harness}.c", use_float)
+        return {f"{harness}.c": objects[key], **objects[use_float]}
 
     return get
 
@@ -153,6 +154,35 @@ def test_fuzz_harness_catches_a_controller_without_its_voltage_limit(harness_obj
     assert r.returncode != 0 and "check failed: mag <= (double)par.v_max_V" in r.stderr, r.stderr[-3000:]
     reports = re.findall(r"^#(\d+)", r.stderr, re.M)  # libFuzzer's progress lines: executions so far
     print(f"\nthe mutant: caught after {reports[-1] if reports else 0}+ executions (budget {MUTANT_RUNS})")
+
+
+#: the excitation harness's executions and edges: 20000 executions (seeds 1-3, clang 14) reach 220-222
+#: edges in 2.6-5.8 CPU-s, clean in float and double
+EXCITATION_MIN_EDGES = 180
+
+
+@pytest.mark.parametrize("use_float", [False, True], ids=["double", "float"])
+@pytest.mark.slow
+def test_the_excitation_fuzz_harness_runs_clean(harness_objects, tmp_path, use_float):
+    exe = link(harness_objects(use_float, "fuzz_excitation"), tmp_path / f"fuzz_excitation_{use_float}")
+    r = fuzz(exe, tmp_path, RUNS)
+    assert r.returncode == 0, r.stderr[-4000:]
+    assert "ERROR" not in r.stderr and "runtime error" not in r.stderr
+    assert f"Done {RUNS} runs" in r.stderr, r.stderr[-2000:]
+    edges = int(re.search(r"DONE\s+cov: (\d+)", r.stderr).group(1))
+    assert edges >= EXCITATION_MIN_EDGES, r.stderr[-2000:]
+
+
+@pytest.mark.slow  # a fuzz run
+def test_the_excitation_fuzz_harness_catches_a_signal_one_sample_too_long(harness_objects, tmp_path):
+    text = (CORE / "control" / "src" / "excitation.c").read_text()
+    end = "if (p->kind == MPRC_EXCITE_OFF || n >= e->n_samples) return MPRC_R(0.0);"
+    assert end in text
+    mutant = tmp_path / "excitation.c"
+    mutant.write_text(text.replace(end, end.replace(">=", ">")))
+    objects = {**harness_objects(False, "fuzz_excitation"), "excitation.c": compile_object(tmp_path, mutant, False)}
+    r = fuzz(link(objects, tmp_path / "fuzz_excitation_mutant"), tmp_path, MUTANT_RUNS)
+    assert r.returncode != 0 and "check failed: y == MPRC_R(0.0)" in r.stderr, r.stderr[-3000:]
 
 
 REPRO = r"""

@@ -183,7 +183,7 @@ def test_the_exported_header_sets_every_c_field():
 
 def test_the_fuzz_harness_draws_every_c_field():
     src = (ROOT / "core" / "fuzz" / "fuzz_servo.c").read_text()
-    body = src[src.index("static void draw_params") : src.index("static void fail")]
+    body = src[src.index("static void draw_params") : src.index("int LLVMFuzzerTestOneInput")]
     drawn = set(re.findall(r"\bp->(\w+)\s*=", body))
     assert drawn | {"resonator", "rc"} == set(c_fields(core(), "mprc_servo_params"))
     assert "p->rc[i] = rd;" in body

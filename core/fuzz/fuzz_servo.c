@@ -35,6 +35,7 @@
 #include <string.h>
 
 #include "mprc/servo.h"
+#include "fuzz_stream.h"
 
 #define MAX_OPS 4000
 
@@ -44,78 +45,6 @@
 #define VMAX_MIN ((mprc_real)(16.0 * sqrt((double)REAL_MIN)))
 #define VMAX_MAX ((mprc_real)(sqrt((double)REAL_MAX) / 16.0))
 
-#ifdef MPRC_USE_FLOAT
-#define REAL_MAX FLT_MAX
-#define REAL_MIN FLT_MIN
-#define REAL_TRUE_MIN 1e-45f
-#else
-#define REAL_MAX DBL_MAX
-#define REAL_MIN DBL_MIN
-#define REAL_TRUE_MIN 4.9406564584124654e-324
-#endif
-
-typedef struct {
-    const uint8_t *p;
-    size_t n;
-    int sane;    /* every value so far came from its plausible range */
-    int special; /* special values may be drawn (the first input byte chooses) */
-} stream;
-
-static uint8_t u8(stream *s)
-{
-    uint8_t v = 0;
-    if (s->n > 0) {
-        v = *s->p++;
-        s->n--;
-    }
-    return v;
-}
-
-static uint32_t u32(stream *s)
-{
-    uint32_t v = 0;
-    int i;
-    for (i = 0; i < 4; ++i) v = (v << 8) | u8(s);
-    return v;
-}
-
-static mprc_real special(stream *s)
-{
-    switch (u8(s) % 10) {
-    case 0: return (mprc_real)NAN;
-    case 1: return (mprc_real)INFINITY;
-    case 2: return -(mprc_real)INFINITY;
-    case 3: return MPRC_R(0.0);
-    case 4: return -MPRC_R(0.0);
-    case 5: return REAL_MAX;
-    case 6: return -REAL_MAX;
-    case 7: return REAL_MIN;
-    case 8: return (mprc_real)REAL_TRUE_MIN;
-    default: {
-        mprc_real v;
-        unsigned char b[sizeof(mprc_real)];
-        size_t i;
-        for (i = 0; i < sizeof b; ++i) b[i] = u8(s);
-        memcpy(&v, b, sizeof v);
-        return v;
-    }
-    }
-}
-
-/* A value in [lo, hi] (3 in 4) or a special one (1 in 4). */
-static mprc_real value(stream *s, double lo, double hi)
-{
-    const uint8_t sel = u8(s);
-    if (s->special && sel % 4 == 3) {
-        const mprc_real v = special(s);
-        s->sane = 0;
-        return v;
-    }
-    return (mprc_real)(lo + (hi - lo) * ((double)u32(s) / 4294967295.0));
-}
-
-static int finite_pos(mprc_real v) { return isfinite(v) && v > MPRC_R(0.0); }
-static int finite_nonneg(mprc_real v) { return isfinite(v) && v >= MPRC_R(0.0); }
 
 /* The PI forms pi.h documents (written out here, not mprc_pi_form_valid: the check is the test). */
 static int form_known(int f) { return f == MPRC_PI_BACKWARD || f == MPRC_PI_FORWARD || f == MPRC_PI_TUSTIN; }
@@ -318,16 +247,6 @@ static void draw_params(stream *s, mprc_servo_params *p)
     }
 }
 
-static void fail(int line, const char *what)
-{
-    fprintf(stderr, "fuzz_servo.c:%d: check failed: %s\n", line, what);
-    abort();
-}
-
-#define CHECK(c)                                                                                  \
-    do {                                                                                          \
-        if (!(c)) fail(__LINE__, #c);                                                             \
-    } while (0)
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 

@@ -56,13 +56,14 @@ static mprc_real sin_turn(uint32_t phase)
     return s;
 }
 
-/* samples of stepped-sine step i, and its frequency *w_rad_s */
-static long step_samples(const mprc_excitation_params *p, mprc_real ratio, int i, mprc_real *w_rad_s)
+/* samples of stepped-sine step i (a whole number, possibly huge or infinite: init casts it only once it
+ * fits in the duration), and its frequency *w_rad_s */
+static mprc_real step_samples(const mprc_excitation_params *p, mprc_real ratio, int i, mprc_real *w_rad_s)
 {
     const mprc_real w = p->f_low_rad_s * mprc_exp((mprc_real)i * ratio);
     const mprc_real x = (mprc_real)(p->settle_periods + p->dwell_periods) * TWO_PI / (w * p->ts_s);
     *w_rad_s = w;
-    return (long)-mprc_floor(-x); /* ceil */
+    return -mprc_floor(-x); /* ceil */
 }
 
 static int finite_positive(mprc_real x) { return isfinite(x) && x > MPRC_R(0.0); }
@@ -91,7 +92,7 @@ mprc_status mprc_excitation_init(mprc_excitation *e, const mprc_excitation_param
     if (!(samples >= MPRC_R(1.0) && samples <= (mprc_real)MPRC_EXCITATION_SAMPLES_MAX)) return MPRC_ERR_PARAM;
     if (p->kind != MPRC_EXCITE_PRBS && p->kind != MPRC_EXCITE_OFF &&
         !(finite_positive(p->f_low_rad_s) && isfinite(p->f_high_rad_s) && p->f_low_rad_s <= p->f_high_rad_s &&
-          p->f_high_rad_s * p->ts_s < PI_R))
+          p->f_high_rad_s * p->ts_s < PI_R && isfinite(p->f_high_rad_s / p->f_low_rad_s)))
         return MPRC_ERR_PARAM;
     t.n_samples = (long)samples;
     if (p->kind == MPRC_EXCITE_STEPPED_SINE) {
@@ -102,11 +103,11 @@ mprc_status mprc_excitation_init(mprc_excitation *e, const mprc_excitation_param
             return MPRC_ERR_PARAM;
         t.step_ratio = LN10 / (mprc_real)p->points_per_decade;
         for (i = 0;; ++i) {
-            const long m = step_samples(p, t.step_ratio, i, &w);
+            const mprc_real m = step_samples(p, t.step_ratio, i, &w);
             if (w > p->f_high_rad_s * (MPRC_R(1.0) + BAND_TOLERANCE)) break;
             if (i >= MPRC_EXCITATION_STEPS_MAX || !(w * p->ts_s < PI_R)) return MPRC_ERR_PARAM;
-            total += m;
-            if (total > t.n_samples) return MPRC_ERR_PARAM;
+            if (!(m <= (mprc_real)(t.n_samples - total))) return MPRC_ERR_PARAM; /* does not fit */
+            total += (long)m;
         }
     } else if (p->kind == MPRC_EXCITE_CHIRP) {
         if (!(p->f_low_rad_s < p->f_high_rad_s)) return MPRC_ERR_PARAM;
@@ -169,7 +170,7 @@ mprc_real mprc_excitation_step(mprc_excitation *e)
     case MPRC_EXCITE_STEPPED_SINE:
         if (e->step_left == 0) { /* the next step, from phase 0; none left: 0 */
             mprc_real w;
-            const long m = step_samples(p, e->step_ratio, e->step + 1, &w);
+            const long m = (long)step_samples(p, e->step_ratio, e->step + 1, &w); /* fits: init */
             if (w > p->f_high_rad_s * (MPRC_R(1.0) + BAND_TOLERANCE)) {
                 e->n = e->n_samples;
                 return MPRC_R(0.0);

@@ -57,8 +57,9 @@ def _sin_turn(phase: int) -> float:
 
 def _step_samples(p: dict, ratio: float, i: int) -> tuple[int, float]:
     w = p["f_low_rad_s"] * exp(float(i) * ratio)
-    x = float(p["settle_periods"] + p["dwell_periods"]) * TWO_PI / (w * p["ts_s"])
-    return int(-math.floor(-x)), w
+    wts = w * p["ts_s"]
+    x = float(p["settle_periods"] + p["dwell_periods"]) * TWO_PI / wts if wts > 0.0 else math.inf
+    return -math.floor(-x) if math.isfinite(x) else x, w
 
 
 def _finite_positive(x: float) -> bool:
@@ -81,7 +82,7 @@ def _setup(p: dict) -> tuple[int, dict]:
         return ERR_PARAM, {}
     lo, hi, ts = p["f_low_rad_s"], p["f_high_rad_s"], p["ts_s"]
     if kind not in (PRBS, OFF) and not (
-        _finite_positive(lo) and math.isfinite(hi) and lo <= hi and hi * ts < PI
+        _finite_positive(lo) and math.isfinite(hi) and lo <= hi and hi * ts < PI and math.isfinite(hi / lo)
     ):
         return ERR_PARAM, {}
     d = {"n_samples": int(samples), "chirp_rate": 0.0, "step_ratio": 0.0, "taps": 0, "inc": [], "start": []}
@@ -96,9 +97,9 @@ def _setup(p: dict) -> tuple[int, dict]:
                 break
             if i >= STEPS_MAX or not (w * ts < PI):
                 return ERR_PARAM, {}
-            total += m
-            if total > d["n_samples"]:
+            if not m <= d["n_samples"] - total:  # does not fit
                 return ERR_PARAM, {}
+            total += int(m)
             i += 1
     elif kind == CHIRP:
         if not lo < hi:
@@ -174,7 +175,7 @@ class Generator:
                     self.n = d["n_samples"]
                     return 0.0
                 self.step_index += 1
-                self.step_left, self.inc, self.phase = m, _increment(w * p["ts_s"]), 0
+                self.step_left, self.inc, self.phase = int(m), _increment(w * p["ts_s"]), 0
             self.step_left -= 1
             y = p["amplitude"] * _sin_turn(self.phase)
             self.phase = (self.phase + self.inc) & MASK

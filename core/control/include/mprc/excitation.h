@@ -3,7 +3,7 @@
  *
  * Signals (A = amplitude, w1, w2 = f_low_rad_s, f_high_rad_s, T = duration_s, Ts = ts_s, n = sample):
  *   STEPPED_SINE  A sin(w_i (n - n_i) Ts) on step i, w_i = w1 10^(i / points_per_decade) for every
- *                 w_i <= w2 (1 + 1e-9), each step settle_periods + dwell_periods periods of w_i long
+ *                 w_i <= w2 (1 + 1e-6), each step settle_periods + dwell_periods periods of w_i long
  *                 (rounded up to whole samples), starting at phase 0; after the last step: 0 (the steps
  *                 must fit in T). The settle periods let the loop reach its steady state (the form of
  *                 ODrive's tuning mode); a reader uses the dwell periods.
@@ -16,7 +16,7 @@
  *   MULTISINE     (A / n_lines) sum_k sin(w_k n Ts + phi_k), k = 0..n_lines-1, w_k = w1 (w2 / w1)^(k / (n_lines - 1))
  *                 (w1 alone for one line), Schroeder phases phi_k = -pi k (k + 1) / n_lines: the peak is
  *                 at most A (each line A / n_lines).
- * Every kind is 0 outside 0 <= n Ts < T.
+ * Every kind lasts round(T / Ts) samples and is 0 after them (so 0 outside 0 <= n Ts < T).
  *
  * Phase: an unsigned 32-bit accumulator in units of 2^-32 turn, its increment round(w Ts 2^32 / 2 pi)
  * (a resolution of 2^-32 turn per sample: 4.7e-6 Hz at 20 kHz). It wraps at a turn by itself, so the
@@ -72,8 +72,8 @@ typedef struct {
     mprc_real duration_s;     /* T [s], > 0, at most MPRC_EXCITATION_SAMPLES_MAX samples */
     mprc_real ts_s;           /* period of the calls [s], > 0 */
     int points_per_decade;    /* stepped sine: steps per decade, 1..1000 */
-    int settle_periods;       /* stepped sine: periods of each step before its dwell, >= 0 */
-    int dwell_periods;        /* stepped sine: periods of each step to measure, >= 1 */
+    int settle_periods;       /* stepped sine: periods of each step before its dwell, 0..1000000 */
+    int dwell_periods;        /* stepped sine: periods of each step to measure, 1..1000000 */
     int prbs_order;           /* PRBS: register bits, MPRC_EXCITATION_PRBS_ORDER_MIN..MAX */
     int prbs_divider;         /* PRBS: samples per clock, >= 1 */
     int n_lines;              /* multisine: lines, 1..MPRC_EXCITATION_LINES_MAX */
@@ -102,9 +102,9 @@ typedef struct {
 
 /* Check p and set up e at sample 0 (MPRC_EXCITE_OFF: no other field is read). MPRC_ERR_NULL, MPRC_ERR_PERIOD (ts_s), MPRC_ERR_GAIN (amplitude)
  * or MPRC_ERR_PARAM (another field: an unknown kind, a band edge not finite, not positive, not in
- * order or at or above the Nyquist frequency pi / ts_s, a duration out of range, a stepped sine whose
+ * order or at or above the Nyquist frequency pi / ts_s, a ratio w2 / w1 that overflows, a duration out of range, a stepped sine whose
  * steps do not fit in it or number more than MPRC_EXCITATION_STEPS_MAX, a PRBS order or divider, a
- * line count out of range); on an error nothing is written. */
+ * line count out of range), checked in that order; on an error nothing is written. */
 mprc_status mprc_excitation_init(mprc_excitation *e, const mprc_excitation_params *p);
 
 /* Back to sample 0 (the parameters stay). */
