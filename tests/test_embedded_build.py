@@ -21,7 +21,18 @@ from systools import compiler, need
 
 ROOT = Path(__file__).resolve().parents[1]
 CORE = ROOT / "core"
-HEADERS = ("real.h", "enums.h", "pi.h", "eso.h", "rc.h", "ff.h", "resonator.h", "servo.h", "trig.h", "excitation.h")
+HEADERS = (
+    "real.h",
+    "enums.h",
+    "pi.h",
+    "eso.h",
+    "rc.h",
+    "ff.h",
+    "resonator.h",
+    "servo.h",
+    "trig.h",
+    "excitation.h",
+)
 ALLOWED_SYSTEM_HEADERS = {"stdint.h", "stddef.h", "stdbool.h", "math.h"}
 #: what the library may leave to the target's libraries: the libm functions IEEE 754 rounds
 #: correctly (exact) on every target, so they give the same bits everywhere (the controller computes

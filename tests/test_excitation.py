@@ -37,7 +37,9 @@ def c_status(p: dict) -> int:
     params = k.ExcitationParams()
     for name, value in p.items():
         setattr(params, name, value)
-    return k.lib.mprc_excitation_init(C.create_string_buffer(k.layout["mprc_excitation"][None][1]), C.byref(params))
+    return k.lib.mprc_excitation_init(
+        C.create_string_buffer(k.layout["mprc_excitation"][None][1]), C.byref(params)
+    )
 
 
 def params(kind: str, **kw) -> dict:
@@ -119,7 +121,9 @@ def test_the_chirp_frequency_is_log_linear_and_its_float_phase_holds_over_60_s()
 
 
 def test_a_constant_sine_keeps_its_phase_in_float_over_60_s_at_20_kHz():
-    p = params("multisine", n_lines=1, f_low_rad_s=1000.0, f_high_rad_s=1000.0, duration_s=60.0, amplitude=1.0)
+    p = params(
+        "multisine", n_lines=1, f_low_rad_s=1000.0, f_high_rad_s=1000.0, duration_s=60.0, amplitude=1.0
+    )
     n = int(round(60.0 / TS))
     x = c_samples(p, n, "float")[-2000:]
     f = np.float32  # the float build's increment (its frequency, 2^-24 relative), then summed exactly
@@ -208,14 +212,19 @@ def test_a_run_injects_and_records_the_excitation(cfg, at):
     assert "excitation" not in base.signals and "excitation" not in base.metadata
     assert not np.array_equal(run.signals["omega_rad_s"], base.signals["omega_rad_s"])
     if at == "current_ref":  # the reference in use carries it
-        assert np.array_equal(run.signals["i_q_ref_A"][t < 0.05 - 1e-9], base.signals["i_q_ref_A"][t < 0.05 - 1e-9])
+        assert np.array_equal(
+            run.signals["i_q_ref_A"][t < 0.05 - 1e-9], base.signals["i_q_ref_A"][t < 0.05 - 1e-9]
+        )
 
 
 @pytest.mark.parametrize("at", ["speed_ref", "current_ref", "torque"])
 def test_a_zero_amplitude_excitation_gives_the_run_without_one(cfg, at):
     base = run_scenario(cfg, Scenario(duration_s=0.1, method="pi"))
     run = run_scenario(
-        cfg, Scenario(duration_s=0.1, method="pi", excitation=Excitation("multisine", at, 0.0, (10.0, 900.0), 0.1))
+        cfg,
+        Scenario(
+            duration_s=0.1, method="pi", excitation=Excitation("multisine", at, 0.0, (10.0, 900.0), 0.1)
+        ),
     )
     for name, values in base.signals.items():
         assert np.array_equal(values, run.signals[name]), name

@@ -92,7 +92,9 @@ def harness_objects(tmp_path_factory):
 
     def get(use_float: bool, harness: str = "fuzz_servo") -> dict:
         if use_float not in objects:
-            objects[use_float] = {src.name: compile_object(folder, src, use_float) for src in control_sources(CORE)}
+            objects[use_float] = {
+                src.name: compile_object(folder, src, use_float) for src in control_sources(CORE)
+            }
         key = (use_float, harness)
         if key not in objects:
             objects[key] = compile_object(folder, CORE / "fuzz" / f"{harness}.c", use_float)
@@ -180,7 +182,10 @@ def test_the_excitation_fuzz_harness_catches_a_signal_one_sample_too_long(harnes
     assert end in text
     mutant = tmp_path / "excitation.c"
     mutant.write_text(text.replace(end, end.replace(">=", ">")))
-    objects = {**harness_objects(False, "fuzz_excitation"), "excitation.c": compile_object(tmp_path, mutant, False)}
+    objects = {
+        **harness_objects(False, "fuzz_excitation"),
+        "excitation.c": compile_object(tmp_path, mutant, False),
+    }
     r = fuzz(link(objects, tmp_path / "fuzz_excitation_mutant"), tmp_path, MUTANT_RUNS)
     assert r.returncode != 0 and "check failed: y == MPRC_R(0.0)" in r.stderr, r.stderr[-3000:]
 

@@ -111,7 +111,9 @@ class Excitation:
             and 0 < band[0] <= band[1]
             and (self.kind != "chirp" or band[0] < band[1])
         ):
-            raise bad("band", band, "LO-HI [rad/s] with 0 < LO " + ("< HI" if self.kind == "chirp" else "<= HI"))
+            raise bad(
+                "band", band, "LO-HI [rad/s] with 0 < LO " + ("< HI" if self.kind == "chirp" else "<= HI")
+            )
         object.__setattr__(self, "band_rad_s", (float(band[0]), float(band[1])))
         if not (_number(self.duration_s) and self.duration_s > 0):
             raise bad("duration", self.duration_s, "a time > 0 s")
@@ -126,8 +128,15 @@ class Excitation:
             value = getattr(self, name)
             if not (_int(value) and lo <= value <= hi):
                 raise bad(key, value, f"an integer in {lo}..{hi}")
-        if not (_int(self.prbs_order) and (self.prbs_order == 0 or PRBS_ORDERS[0] <= self.prbs_order <= PRBS_ORDERS[1])):
-            raise bad("order", self.prbs_order, f"an integer in {PRBS_ORDERS[0]}..{PRBS_ORDERS[1]} (0: from the band)")
+        if not (
+            _int(self.prbs_order)
+            and (self.prbs_order == 0 or PRBS_ORDERS[0] <= self.prbs_order <= PRBS_ORDERS[1])
+        ):
+            raise bad(
+                "order",
+                self.prbs_order,
+                f"an integer in {PRBS_ORDERS[0]}..{PRBS_ORDERS[1]} (0: from the band)",
+            )
         if not (_int(self.prbs_divider) and self.prbs_divider >= 0):
             raise bad("divider", self.prbs_divider, "an integer >= 1 (0: from the band)")
 
@@ -162,7 +171,11 @@ class Excitation:
                 else:
                     fields[name] = float(value)
             except ValueError:
-                allowed = "LO-HI [rad/s]" if name == "band_rad_s" else ("an integer" if name in ints else "a number")
+                allowed = (
+                    "LO-HI [rad/s]"
+                    if name == "band_rad_s"
+                    else ("an integer" if name in ints else "a number")
+                )
                 raise InputError(f"{option} {key} = {value!r} is invalid: expected {allowed}") from None
         for key in ("at", "amplitude", "band", "duration"):
             if _KEYS[key] not in fields:
@@ -187,7 +200,9 @@ class Excitation:
         """(order, divider) of the PRBS at sample period ``ts_s``: the divider the largest with the
         half-power point, 0.443 of the clock, at or above the band's top; the order the least whose
         period, (2^order - 1) clocks, is at least one period of the band's bottom."""
-        divider = self.prbs_divider or max(1, int(PRBS_HALF_POWER * 2 * math.pi / (self.band_rad_s[1] * ts_s)))
+        divider = self.prbs_divider or max(
+            1, int(PRBS_HALF_POWER * 2 * math.pi / (self.band_rad_s[1] * ts_s))
+        )
         clocks = 2 * math.pi / (self.band_rad_s[0] * divider * ts_s)
         order = self.prbs_order or min(PRBS_ORDERS[1], max(PRBS_ORDERS[0], math.ceil(math.log2(clocks + 1))))
         return order, divider

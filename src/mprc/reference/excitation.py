@@ -87,7 +87,11 @@ def _setup(p: dict) -> tuple[int, dict]:
         return ERR_PARAM, {}
     d = {"n_samples": int(samples), "chirp_rate": 0.0, "step_ratio": 0.0, "taps": 0, "inc": [], "start": []}
     if kind == STEPPED_SINE:
-        if not (1 <= p["points_per_decade"] <= 1000 and 0 <= p["settle_periods"] <= 10**6 and 1 <= p["dwell_periods"] <= 10**6):
+        if not (
+            1 <= p["points_per_decade"] <= 1000
+            and 0 <= p["settle_periods"] <= 10**6
+            and 1 <= p["dwell_periods"] <= 10**6
+        ):
             return ERR_PARAM, {}
         d["step_ratio"] = LN10 / float(p["points_per_decade"])
         total, i = 0, 0

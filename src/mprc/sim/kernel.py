@@ -173,7 +173,10 @@ def sim_config(
     c.current_compensation_on_s = scenario.current_compensation_on_s
     c.speed_compensation_on_s = scenario.speed_compensation_on_s
     if scenario.excitation is not None:
-        c.excitation_at, c.excitation_start_s = INJECTION_CODES[scenario.excitation.at], scenario.excitation.start_s
+        c.excitation_at, c.excitation_start_s = (
+            INJECTION_CODES[scenario.excitation.at],
+            scenario.excitation.start_s,
+        )
         for name, value in excitation_params(cfg, scenario.excitation).items():
             setattr(c.excitation, name, value)
     return c

@@ -81,11 +81,10 @@ class SeriesWriter:
     under a temporary name in the same folder, and renamed).
     """
 
-    def __init__(
-        self, path: str | Path, every: int = 1, fmt: str | None = None, channels=recorded_channels(False)
-    ):
+    def __init__(self, path: str | Path, every: int = 1, fmt: str | None = None, channels=None):
         self.path = Path(path)
-        self.channels = tuple(channels)
+        # default: the channels of a run without an excitation
+        self.channels = tuple(recorded_channels(False) if channels is None else channels)
         self._rows = _rows(self.channels)
         self.format = fmt or self.path.suffix.lstrip(".")
         if self.format not in FORMATS:
