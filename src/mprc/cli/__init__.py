@@ -24,6 +24,7 @@ COMMANDS = (
     "calibrate",
     "sweep",
     "analyze",
+    "identify",
     "params",
     "design",
     "export-c",
