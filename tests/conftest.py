@@ -166,6 +166,8 @@ FAST_FILES = (
     "test_sweep_batch.py",
     "test_style.py",
     "test_logs.py",
+    "test_order_tracking.py",
+    "test_identify.py",
     "test_attribution.py",
 )
 
