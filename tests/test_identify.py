@@ -54,7 +54,7 @@ def synthetic(path, seconds=30.0, amplitude_A=0.3, snr_db=20.0, seed=0, columns=
     t = np.arange(n) * T
     data = {
         "t_s": t,
-        "excitation_A": r,
+        "excitation": r,
         "omega_meas_rad_s": w_meas + noise,
         "i_q_A": iq,
         "i_q_ref_A": iq_ref,
@@ -124,10 +124,10 @@ def test_frf_csv_columns_and_loops(identified):
         (
             dict(columns=["t_s", "omega_meas_rad_s", "i_q_A", "i_q_ref_A"]),
             [],
-            r"no 'excitation_A' channel \(the excitation\)",
+            r"no 'excitation' channel \(the excitation\)",
         ),
         (
-            dict(columns=["t_s", "excitation_A", "i_q_A", "i_q_ref_A"]),
+            dict(columns=["t_s", "excitation", "i_q_A", "i_q_ref_A"]),
             [],
             r"no 'omega_meas_rad_s' channel \(the response\)",
         ),
@@ -146,3 +146,30 @@ def test_bad_input_exit_2_one_line_nothing_written(tmp_path, capsys, kwargs, arg
 
     assert re.search(message, err), err
     assert not out.exists()
+
+
+@pytest.fixture(scope="module")
+def simulated_run(tmp_path_factory):
+    """A 3 s run of the corrected preset with a chirp added at current_ref, recorded every tick (20 kHz)."""
+    folder = tmp_path_factory.mktemp("simulated")
+    spec = "chirp:at=current_ref,amplitude=0.3,band=30-600,duration=2.5,start=0.5"
+    args = ["simulate", "--duration", "3", "--excite", spec, "--format", "parquet", "--allow-unsettled", "--out", str(folder)]
+    assert main(args) == 0
+    return folder / "timeseries.parquet"
+
+
+def test_simulated_run_g_prime_against_the_model(simulated_run, tmp_path, capsys):
+    """The recorded excitation channel, the metadata's window and band, the speed instants: G' at the
+    resonators within 0.5 dB and 3 deg of the simulator's own plant (2.5 s of chirp, 1 s segments;
+    measured 0.06 dB and 1.7 deg)."""
+    out = tmp_path / "out"
+    assert main(["identify", str(simulated_run), "--segment-s", "1", "--out", str(out)]) == 0
+    notes = capsys.readouterr().out
+    assert "window 0.5 to 3 s" in notes and "speed instants" in notes
+    result = json.loads((out / "identify.json").read_text())
+    assert {p["frequency_rad_s"] for p in result["resonators"].values()} == {60.0, 120.0}
+    for name, p in result["resonators"].items():
+        gain_db = 20 * math.log10(p["gain"] / p["model_gain"])
+        phase_deg = math.degrees(math.remainder(p["phase_rad"] - p["model_phase_rad"], 2 * math.pi))
+        assert abs(gain_db) < 0.5 and abs(phase_deg) < 3.0, (name, gain_db, phase_deg)
+        assert p["coherence"] > 0.95

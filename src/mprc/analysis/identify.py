@@ -25,11 +25,13 @@ import numpy as np
 
 from mprc.analysis.continuous import current_loop
 from mprc.analysis.discrete import DiscreteLoop
+from mprc.analysis.excitation_log import speed_samples
 from mprc.analysis.frf_estimate import Frf, cross_spectra, estimate_frf
 from mprc.analysis.plant_fit import coulomb_from_balance, fit_current_loop, fit_mechanics
 from mprc.config import Config, save_config
 from mprc.config.bank import by_name
 from mprc.errors import InputError
+from mprc.excitation import Excitation
 from mprc.harmonics import fit_angle_harmonics
 from mprc.plotting import save_png, subplots
 
@@ -86,19 +88,27 @@ def identify(
     current: str,
     current_ref: str,
     angle: str | None,
+    rotor_angle: str | None = None,
+    excitation_def: Excitation | None = None,
     min_coherence: float,
     max_saturated: float,
     segment_s: float,
 ) -> Identified:
     """Estimate, fit and check; InputError for the bad inputs of the module's command."""
     t = log.t_s
-    rate_hz = (t.size - 1) / (t[-1] - t[0])
     ch = log.channels
-    r, w_m, iq, iq_ref = (ch[n] for n in (excitation, speed, current, current_ref))
-    if not np.any(r != 0):
+    window = np.ones(t.size, bool)
+    if excitation_def is not None:
+        if excitation_def.at != "current_ref":
+            raise InputError(
+                f"{log.path}: the run's excitation is added at {excitation_def.at}: mprc identify measures "
+                f"G' from one added at current_ref (mprc simulate --excite KIND:at=current_ref,...)"
+            )
+        window = (t >= excitation_def.start_s - 1e-9) & (t < excitation_def.start_s + excitation_def.duration_s - 1e-9)
+    if not np.any(ch[excitation][window] != 0):
         raise InputError(f"{log.path}: the excitation channel {excitation!r} is zero throughout")
     limit = cfg["speed.i_q_max_A"]
-    saturated = float(np.mean(np.abs(iq_ref) >= limit * (1 - 1e-6)))
+    saturated = float(np.mean(np.abs(ch[current_ref][window]) >= limit * (1 - 1e-6)))
     if saturated > max_saturated:
         raise InputError(
             f"{log.path}: {current_ref} is at the current limit speed.i_q_max_A = {limit:g} A for "
@@ -106,7 +116,7 @@ def identify(
             f"lower the excitation's amplitude"
         )
     if "u_q_V" in ch:
-        u = np.hypot(ch["u_q_V"], ch.get("u_d_V", 0.0))
+        u = np.hypot(ch["u_q_V"], ch.get("u_d_V", 0.0))[window]
         v_limit = cfg["inverter.V_dc_V"] / math.sqrt(3)
         share = float(np.mean(u >= v_limit * (1 - 1e-3)))
         if cfg["inverter.limit"] and share > max_saturated:
@@ -114,14 +124,18 @@ def identify(
                 f"{log.path}: the voltage |u_dq| is at its limit {v_limit:.4g} V for {100 * share:.1f} % "
                 f"of the run, more than --max-saturated {100 * max_saturated:g} %: lower the excitation's amplitude"
             )
-    omega0 = float(np.mean(ch["omega_ref_rad_s"])) if "omega_ref_rad_s" in ch else float(np.mean(w_m))
-    rotor0 = float(np.mean(ch["rotor_speed_rad_s"])) if "rotor_speed_rad_s" in ch else 0.0
+    names = {"excitation": excitation, "speed": speed, "current": current, "current_ref": current_ref}
+    samples = speed_samples(log, cfg, excitation_def, names, angle, rotor_angle)
+    rate_hz = samples.rate_hz
+    r, w_m, iq, iq_ref = (samples.signals[n] for n in (excitation, speed, current, current_ref))
+    omega0 = float(np.mean(ch["omega_ref_rad_s"][window])) if "omega_ref_rad_s" in ch else float(np.mean(w_m))
+    rotor0 = float(np.mean(ch["rotor_speed_rad_s"][window])) if "rotor_speed_rad_s" in ch else 0.0
     nperseg = int(round(segment_s * rate_hz))
     nyquist = math.pi * rate_hz
     p = cfg["motor.pole_pairs"]
     resonators = {name: float(d.frequency_rad_s(p, omega0, rotor0)) for name, d in by_name(cfg).items()}
     resonators = {n: w for n, w in resonators.items() if 0 < w < nyquist}
-    lo, hi = _band(r, rate_hz, nperseg)
+    lo, hi = _band(r, rate_hz, nperseg) if excitation_def is None else _defined_band(excitation_def, cfg)
     outside = {n: w for n, w in resonators.items() if not lo <= w <= hi}
     if outside:
         raise InputError(
@@ -148,14 +162,14 @@ def identify(
     wb0 = float(current_loop_bandwidth(cfg))
     current_fit = fit_current_loop(closed, wb0, closed.coherence >= min_coherence)
     coulomb = coulomb_from_balance(w_m, iq, K_T, mechanics["B_Nms_per_rad"])
-    ripple = _ripple(cfg, t, w_m, ch[angle], omega0) if angle else []
+    ripple = _ripple(cfg, t[window], ch[speed][window], ch[angle][window], omega0) if angle else []
     loop = DiscreteLoop(cfg, omega0, rotor0)
     speed_nyquist = math.pi / loop.T_speed_s
     model_g = np.where(
         grid < speed_nyquist, loop.speed_prime(np.minimum(grid, 0.999 * speed_nyquist)), np.nan
     )
     model_i = np.asarray([complex(current_loop(cfg).Gi(1j * w)) for w in grid])
-    notes = [] if angle else ["no angle channel: the ripple is not identified"]
+    notes = samples.notes + ([] if angle else ["no angle channel: the ripple is not identified"])
     return Identified(
         resonators, g_prime, closed, mechanics, current_fit, coulomb, ripple,
         {"omega_rad_s": omega0, "rotor_speed_rad_s": rotor0, "rate_hz": rate_hz, "duration_s": float(t[-1] - t[0])},
@@ -168,6 +182,12 @@ def current_loop_bandwidth(cfg: Config) -> float:
     import control as ct
 
     return float(ct.bandwidth(current_loop(cfg).Gi))
+
+
+def _defined_band(excitation: Excitation, cfg: Config) -> tuple[float, float]:
+    """The band [rad/s] the run's excitation covers (its metadata's definition)."""
+    lines = excitation.lines_rad_s(cfg.T_current_s)
+    return (min(lines), max(lines)) if lines else excitation.band_rad_s
 
 
 def _band(r, rate_hz: float, nperseg: int) -> tuple[float, float]:

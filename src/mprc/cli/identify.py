@@ -6,6 +6,7 @@ import argparse
 import math
 from pathlib import Path
 
+from mprc.analysis.excitation_log import excitation_of
 from mprc.analysis.identify import IDENTIFY_FILES, identify, write_outputs
 from mprc.cli._common import add_config_args, config_from_args, config_given
 from mprc.config import Config, ConfigError
@@ -39,9 +40,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
     parser.add_argument(
         "--excitation-column",
-        default="excitation_A",
+        default="excitation",
         metavar="NAME",
-        help="the excitation added to iq_ref [A] (default excitation_A)",
+        help="the excitation added to iq_ref [A] (default excitation, as mprc simulate --excite records it; "
+        "its definition, window and band are read from the log's metadata where it has them)",
     )
     parser.add_argument(
         "--speed-column", default="omega_meas_rad_s", metavar="NAME", help="measured speed [rad/s]"
@@ -52,6 +54,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument(
         "--angle-column", default="theta_rad", metavar="NAME", help="mechanical angle [rad], for the ripple"
+    )
+    parser.add_argument(
+        "--rotor-angle-column",
+        default="rotor_angle_rad",
+        metavar="NAME",
+        help="the high-speed rotor's angle [rad], for its ripple (default rotor_angle_rad)",
     )
     parser.add_argument(
         "--min-coherence",
@@ -102,8 +110,11 @@ def run(args: argparse.Namespace) -> int:
             f"channels present: {', '.join(present)}"
         )
     angle = args.angle_column if args.angle_column in present else None
-    log = read_log(args.log, columns + ([angle] if angle else []) + _optional(present))
+    rotor_angle = args.rotor_angle_column if args.rotor_angle_column in present else None
+    extra = [c for c in (angle, rotor_angle) if c]
+    log = read_log(args.log, columns + extra + _optional(present))
     cfg = _config(args, log.metadata)
+    excitation = excitation_of(log.metadata)
     result = identify(
         log,
         cfg,
@@ -112,6 +123,8 @@ def run(args: argparse.Namespace) -> int:
         current=args.current_column,
         current_ref=args.current_ref_column,
         angle=angle,
+        rotor_angle=rotor_angle,
+        excitation_def=excitation,
         min_coherence=args.min_coherence,
         max_saturated=args.max_saturated,
         segment_s=args.segment_s,

@@ -1,0 +1,151 @@
+"""An excitation run's log reduced to the speed loop's samples, the disturbances' ripple taken out.
+
+The speed loop's G' (`DiscreteLoop.speed_prime`) relates a current held over each speed period to
+the speed measured at the speed instants. A log recorded faster than the speed loop (mprc simulate
+records every 20 kHz tick for runs up to 5 s) is reduced to it: the speed at each speed instant
+(the instants where the held measurement changes), the excitation and the currents averaged over
+the period that starts there. A log at the speed rate of a run whose excitation is generated
+faster (``mprc simulate --excite ...,at=current_ref``: every current tick) holds only one
+sample of it per period; the excitation is then generated again from the run's metadata
+(`mprc.reference.excitation.Generator`, the C generator's twin) and averaged over each period.
+
+Only the excitation's window, ``start_s`` to ``start_s + duration_s`` of the metadata, is used.
+The ripple periodic in the gimbal angle and in the rotor angle at the configured disturbance
+orders (`Config.disturbance_orders`) is fitted (`order_tracking.track_orders`) and subtracted from
+each signal: it sits at the resonators' own frequencies and would otherwise bias G' there.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from mprc.analysis.order_tracking import track_orders
+from mprc.config import Config
+from mprc.errors import InputError
+from mprc.excitation import Excitation
+
+__all__ = ["SpeedSamples", "speed_samples", "excitation_of"]
+
+#: largest relative difference between the recorded excitation and the one generated again
+_REGENERATED_TOLERANCE = 1e-6
+
+
+@dataclass(frozen=True)
+class SpeedSamples:
+    """Signals at the speed instants (see the module docstring).
+
+    Attributes
+    ----------
+    t_s : numpy.ndarray - the speed instants [s]
+    rate_hz : float - their rate [Hz]
+    signals : dict[str, numpy.ndarray] - the excitation, speed and currents by their log names, ripple out
+    angles : dict[str, numpy.ndarray] - the gimbal angle and the rotor angle [rad], where logged
+    notes : list[str] - how the log was reduced, one sentence each
+    """
+
+    t_s: np.ndarray
+    rate_hz: float
+    signals: dict[str, np.ndarray]
+    angles: dict[str, np.ndarray]
+    notes: list[str]
+
+
+def excitation_of(metadata) -> Excitation | None:
+    """The run's excitation from a log's metadata (mprc simulate's ``excitation``), else None."""
+    if not metadata or "excitation" not in metadata:
+        return None
+    try:
+        return Excitation.from_dict(metadata["excitation"])
+    except (TypeError, KeyError, InputError) as exc:
+        raise InputError(f"the log's metadata excitation = {metadata['excitation']!r} is refused ({exc})") from None
+
+
+def speed_samples(
+    log, cfg: Config, excitation: Excitation | None, names: dict[str, str], angle: str | None, rotor_angle: str | None
+) -> SpeedSamples:
+    """Reduce ``log`` to the speed instants (the module docstring).
+
+    ``names`` maps ``excitation``, ``speed``, ``current`` and ``current_ref`` to the log's channels.
+    """
+    t, ch = log.t_s, log.channels
+    notes = []
+    keep = np.ones(t.size, bool)
+    if excitation is not None:
+        t1 = excitation.start_s + excitation.duration_s
+        keep = (t >= excitation.start_s - 1e-9) & (t < t1 - 1e-9)
+        notes.append(f"the excitation's window {excitation.start_s:g} to {t1:g} s of the run is used")
+    index = np.flatnonzero(keep)
+    if index.size < 2:
+        raise InputError(f"{log.path}: fewer than 2 samples in the excitation's window")
+    dt = float(np.median(np.diff(t[index])))
+    divider = int(round(cfg.T_speed_s / dt))
+    speed = ch[names["speed"]]
+    if divider >= 2 and abs(divider * dt - cfg.T_speed_s) < 1e-3 * cfg.T_speed_s:
+        changes = np.flatnonzero(np.diff(speed[index]) != 0) + 1
+        phase = int(np.bincount(changes % divider, minlength=divider).argmax()) if changes.size else 0
+        first, n = index[0] + phase, (index.size - phase) // divider
+        ticks = slice(first, first + n * divider, divider)
+
+        def held(x):
+            return x[first : first + n * divider].reshape(n, divider).mean(axis=1)
+
+        signals = {k: held(ch[names[k]]) for k in ("excitation", "current", "current_ref")}
+        notes.append(f"reduced to the speed instants: 1 sample in {divider}, the excitation and currents averaged")
+    else:
+        ticks = index
+        signals = {k: ch[names[k]][index] for k in ("excitation", "current", "current_ref")}
+        generated = _generated(excitation, cfg, t[index], signals["excitation"])
+        if generated is not None:
+            signals["excitation"] = generated
+            notes.append(
+                "the excitation generated again from the run's metadata and averaged over each speed period "
+                "(the log holds one sample of it per period)"
+            )
+    signals["speed"] = speed[ticks]
+    t_speed = t[ticks]
+    angles = {k: ch[v][ticks] for k, v in (("theta", angle), ("rotor", rotor_angle)) if v}
+    signals = _without_ripple(cfg, t_speed, signals, angles, notes)
+    rate = (t_speed.size - 1) / (t_speed[-1] - t_speed[0])
+    return SpeedSamples(t_speed, float(rate), {names[k]: v for k, v in signals.items()}, angles, notes)
+
+
+def _generated(excitation: Excitation | None, cfg: Config, t_s, recorded) -> np.ndarray | None:
+    """The excitation averaged over each sample's period, generated again at the current rate, when
+    the log samples it slower than it is generated and it is what the log recorded; else None."""
+    if excitation is None or excitation.at == "speed_ref":
+        return None
+    from mprc.reference.excitation import Generator
+    from mprc.sim.kernel import excitation_params
+
+    ts = cfg.T_current_s
+    per = int(round((t_s[1] - t_s[0]) / ts))
+    if per < 2:
+        return None
+    first = int(round((t_s[0] - excitation.start_s) / ts))
+    n = t_s.size * per
+    values = np.asarray(Generator(excitation_params(cfg, excitation)).samples(first + n))[first:]
+    if np.max(np.abs(values[::per] - recorded)) > _REGENERATED_TOLERANCE * max(excitation.amplitude, 1e-300):
+        return None
+    return values.reshape(-1, per).mean(axis=1)
+
+
+def _without_ripple(cfg: Config, t_s, signals: dict, angles: dict, notes: list) -> dict:
+    """``signals`` less their fitted ripple at the configured disturbance orders of the angles logged."""
+    theta_orders, rotor_orders = cfg.disturbance_orders()
+    tracks = [(angles[k], orders) for k, orders in (("theta", theta_orders), ("rotor", rotor_orders)) if k in angles]
+    tracks = [(a, [k for k in orders if np.ptp(k * a) >= 2 * math.pi]) for a, orders in tracks]
+    tracks = [(a, orders) for a, orders in tracks if orders]
+    if not tracks:
+        return signals
+    out = {}
+    for name, x in signals.items():
+        x = np.asarray(x, float).copy()
+        for a, orders in tracks:
+            for c in track_orders(t_s, x, a, orders):
+                x -= c.amplitude * np.sin(c.order * a + c.phase_rad)
+        out[name] = x
+    notes.append("the ripple at the configured disturbance orders subtracted before the frequency responses")
+    return out
