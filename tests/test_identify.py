@@ -153,7 +153,18 @@ def simulated_run(tmp_path_factory):
     """A 3 s run of the corrected preset with a chirp added at current_ref, recorded every tick (20 kHz)."""
     folder = tmp_path_factory.mktemp("simulated")
     spec = "chirp:at=current_ref,amplitude=0.3,band=30-600,duration=2.5,start=0.5"
-    args = ["simulate", "--duration", "3", "--excite", spec, "--format", "parquet", "--allow-unsettled", "--out", str(folder)]
+    args = [
+        "simulate",
+        "--duration",
+        "3",
+        "--excite",
+        spec,
+        "--format",
+        "parquet",
+        "--allow-unsettled",
+        "--out",
+        str(folder),
+    ]
     assert main(args) == 0
     return folder / "timeseries.parquet"
 

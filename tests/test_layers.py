@@ -24,6 +24,7 @@ SHARED = {
     "logs",
     "workers",
     "harmonics",
+    "excitation",
     "png_figure",
     "core_tables",
     "units",

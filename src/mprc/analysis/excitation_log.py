@@ -60,11 +60,18 @@ def excitation_of(metadata) -> Excitation | None:
     try:
         return Excitation.from_dict(metadata["excitation"])
     except (TypeError, KeyError, InputError) as exc:
-        raise InputError(f"the log's metadata excitation = {metadata['excitation']!r} is refused ({exc})") from None
+        raise InputError(
+            f"the log's metadata excitation = {metadata['excitation']!r} is refused ({exc})"
+        ) from None
 
 
 def speed_samples(
-    log, cfg: Config, excitation: Excitation | None, names: dict[str, str], angle: str | None, rotor_angle: str | None
+    log,
+    cfg: Config,
+    excitation: Excitation | None,
+    names: dict[str, str],
+    angle: str | None,
+    rotor_angle: str | None,
 ) -> SpeedSamples:
     """Reduce ``log`` to the speed instants (the module docstring).
 
@@ -93,7 +100,9 @@ def speed_samples(
             return x[first : first + n * divider].reshape(n, divider).mean(axis=1)
 
         signals = {k: held(ch[names[k]]) for k in ("excitation", "current", "current_ref")}
-        notes.append(f"reduced to the speed instants: 1 sample in {divider}, the excitation and currents averaged")
+        notes.append(
+            f"reduced to the speed instants: 1 sample in {divider}, the excitation and currents averaged"
+        )
     else:
         ticks = index
         signals = {k: ch[names[k]][index] for k in ("excitation", "current", "current_ref")}
@@ -135,7 +144,9 @@ def _generated(excitation: Excitation | None, cfg: Config, t_s, recorded) -> np.
 def _without_ripple(cfg: Config, t_s, signals: dict, angles: dict, notes: list) -> dict:
     """``signals`` less their fitted ripple at the configured disturbance orders of the angles logged."""
     theta_orders, rotor_orders = cfg.disturbance_orders()
-    tracks = [(angles[k], orders) for k, orders in (("theta", theta_orders), ("rotor", rotor_orders)) if k in angles]
+    tracks = [
+        (angles[k], orders) for k, orders in (("theta", theta_orders), ("rotor", rotor_orders)) if k in angles
+    ]
     tracks = [(a, [k for k in orders if np.ptp(k * a) >= 2 * math.pi]) for a, orders in tracks]
     tracks = [(a, orders) for a, orders in tracks if orders]
     if not tracks:

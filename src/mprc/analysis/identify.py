@@ -104,7 +104,9 @@ def identify(
                 f"{log.path}: the run's excitation is added at {excitation_def.at}: mprc identify measures "
                 f"G' from one added at current_ref (mprc simulate --excite KIND:at=current_ref,...)"
             )
-        window = (t >= excitation_def.start_s - 1e-9) & (t < excitation_def.start_s + excitation_def.duration_s - 1e-9)
+        window = (t >= excitation_def.start_s - 1e-9) & (
+            t < excitation_def.start_s + excitation_def.duration_s - 1e-9
+        )
     if not np.any(ch[excitation][window] != 0):
         raise InputError(f"{log.path}: the excitation channel {excitation!r} is zero throughout")
     limit = cfg["speed.i_q_max_A"]
