@@ -5,8 +5,8 @@ The excitation r [A] is added to the speed PI's output, so ``i_q_ref = PI + r``.
 - ``speed_plant``: G'cv0 = S_r,omega / S_r,r, the design's G' (`DiscreteLoop.speed_prime`:
   current added to iq_ref -> measured speed, the speed loop closed);
 - ``current_closed``: iq / iq_ref = S_r,iq / S_r,iqref;
-- the mechanics omega / iq = S_r,omega / S_r,iq, to which `plant_fit.fit_mechanics` fits J, B
-  and the delay.
+- the mechanics omega / iq = S_r,omega / S_r,iq, to which `plant_fit.fit_mechanics` fits J and
+  the delay (B from `plant_fit.static_friction`, else the configuration's).
 
 The points are the resonators' frequencies at the run's operating point (the bank's, at the mean
 speed reference and rotor speed) and a logarithmic grid over the band the excitation covers
@@ -27,7 +27,7 @@ from mprc.analysis.continuous import current_loop
 from mprc.analysis.discrete import DiscreteLoop
 from mprc.analysis.excitation_log import speed_samples
 from mprc.analysis.frf_estimate import Frf, cross_spectra, estimate_frf
-from mprc.analysis.plant_fit import coulomb_from_balance, fit_current_loop, fit_mechanics
+from mprc.analysis.plant_fit import Estimate, fit_current_loop, fit_mechanics, static_friction
 from mprc.config import Config, save_config
 from mprc.config.bank import by_name
 from mprc.errors import InputError
@@ -62,7 +62,7 @@ class Identified:
     current_closed: Frf
     mechanics: dict
     current_fit: dict
-    coulomb: object
+    friction: dict
     ripple: list[dict]
     operating_point: dict
     model_speed_plant: np.ndarray
@@ -160,10 +160,11 @@ def identify(
         )
     good = g_prime.coherence >= min_coherence
     K_T = cfg["motor.K_T_Nm_per_A"]
-    mechanics = fit_mechanics(mech, K_T, cfg["gimbal.J_kgm2"], cfg["gimbal.B_Nms_per_rad"], 1 / rate_hz, good)
+    friction = _friction(cfg, ch, speed, current)
+    B = friction["gimbal.B_Nms_per_rad"].value
+    mechanics = fit_mechanics(mech, K_T, cfg["gimbal.J_kgm2"], B, 1 / rate_hz, good)
     wb0 = float(current_loop_bandwidth(cfg))
     current_fit = fit_current_loop(closed, wb0, closed.coherence >= min_coherence)
-    coulomb = coulomb_from_balance(w_m, iq, K_T, mechanics["B_Nms_per_rad"])
     ripple = _ripple(cfg, t[window], ch[speed][window], ch[angle][window], omega0) if angle else []
     loop = DiscreteLoop(cfg, omega0, rotor0)
     speed_nyquist = math.pi / loop.T_speed_s
@@ -173,10 +174,36 @@ def identify(
     model_i = np.asarray([complex(current_loop(cfg).Gi(1j * w)) for w in grid])
     notes = samples.notes + ([] if angle else ["no angle channel: the ripple is not identified"])
     return Identified(
-        resonators, g_prime, closed, mechanics, current_fit, coulomb, ripple,
+        resonators, g_prime, closed, mechanics, current_fit, friction, ripple,
         {"omega_rad_s": omega0, "rotor_speed_rad_s": rotor0, "rate_hz": rate_hz, "duration_s": float(t[-1] - t[0])},
         model_g, model_i, notes,
     )  # fmt: skip
+
+
+#: why the friction is the configuration's when the log has no speed plateaus
+FRICTION_NOT_IDENTIFIED = (
+    "from the configuration: B and the Coulomb friction are not identified from a dynamic excitation "
+    "(B / J lies far below its band); a log with two speed plateaus or more (mprc simulate --speed "
+    "steps:...) identifies them by the static balance"
+)
+
+
+def _friction(cfg: Config, ch: dict, speed: str, current: str) -> dict:
+    """B and T_c by `static_friction` over the log's speed plateaus, else the configuration's."""
+    fit = None
+    if "omega_ref_rad_s" in ch:
+        fit = static_friction(ch["omega_ref_rad_s"], ch[speed], ch[current], cfg["motor.K_T_Nm_per_A"])
+    if fit is None:
+        return {
+            "gimbal.B_Nms_per_rad": Estimate(cfg["gimbal.B_Nms_per_rad"], math.nan),
+            "gimbal.T_coulomb_Nm": Estimate(cfg["gimbal.T_coulomb_Nm"], math.nan),
+            "source": FRICTION_NOT_IDENTIFIED,
+        }
+    return {
+        "gimbal.B_Nms_per_rad": fit["B_Nms_per_rad"],
+        "gimbal.T_coulomb_Nm": fit["T_coulomb_Nm"],
+        "source": f"static balance over {fit['plateaus']} speed plateaus",
+    }
 
 
 def current_loop_bandwidth(cfg: Config) -> float:
@@ -235,16 +262,18 @@ def write_outputs(result: Identified, cfg: Config, folder: Path) -> None:
         writer.writerows(_frf_rows("speed_plant", result.speed_plant))
         writer.writerows(_frf_rows("current_closed", result.current_closed))
     m = result.mechanics
-    identified = {
-        "gimbal.J_kgm2": m["J_kgm2"],
-        "gimbal.B_Nms_per_rad": m["B_Nms_per_rad"],
-        "gimbal.T_coulomb_Nm": result.coulomb,
-    }
+    fr = result.friction
+    friction = {k: fr[k] for k in ("gimbal.B_Nms_per_rad", "gimbal.T_coulomb_Nm")}
+    identified = {"gimbal.J_kgm2": m["J_kgm2"]} | (
+        friction if math.isfinite(fr["gimbal.B_Nms_per_rad"].std) else {}
+    )
     new = cfg.replace(
         {k: max(v.value, 0.0) if k != "gimbal.J_kgm2" else v.value for k, v in identified.items()}
     )
     save_config(new, folder / "identified.toml")
-    _comment_uncertainties(folder / "identified.toml", identified)
+    comments = {k: f"identified, +- {v.std:.3g} (1 sigma)" for k, v in identified.items()}
+    comments |= {k: "not identified: " + fr["source"] for k in friction if k not in identified}
+    _comment(folder / "identified.toml", comments)
     at = {
         n: int(np.flatnonzero(result.speed_plant.frequency_rad_s == w)[0])
         for n, w in result.resonator_rad_s.items()
@@ -253,6 +282,7 @@ def write_outputs(result: Identified, cfg: Config, folder: Path) -> None:
     summary = {
         "operating_point": result.operating_point,
         "parameters": {k: v.as_dict() for k, v in identified.items()}
+        | {k: v.as_dict() | {"note": fr["source"]} for k, v in friction.items() if k not in identified}
         | {
             "delay_s": m["delay_s"].as_dict(),
             "current_bandwidth_rad_s": result.current_fit["bandwidth_rad_s"].as_dict(),
@@ -283,15 +313,15 @@ def write_outputs(result: Identified, cfg: Config, folder: Path) -> None:
     _report(result, folder)
 
 
-def _comment_uncertainties(path: Path, identified: dict) -> None:
-    """Append ``# +- STD (1 sigma, identified)`` to each identified field's line of ``path``."""
+def _comment(path: Path, comments: dict[str, str]) -> None:
+    """Append ``  # COMMENT`` to the line of each field of ``comments`` in ``path``."""
     lines, section = path.read_text().splitlines(), ""
     for i, line in enumerate(lines):
         if line.startswith("[") and not line.startswith("[["):
             section = line.strip("[] ")
         key = f"{section}.{line.split('=')[0].strip()}" if "=" in line else ""
-        if key in identified:
-            lines[i] = f"{line}  # identified, +- {identified[key].std:.3g} (1 sigma)"
+        if key in comments:
+            lines[i] = f"{line}  # {comments[key]}"
     path.write_text("\n".join(lines) + "\n")
 
 
@@ -318,6 +348,7 @@ def _report(result: Identified, folder: Path) -> None:
     fig.tight_layout()
     save_png(fig, folder / "identify.png", 100)
     m = result.mechanics
+    fr_b, fr_c = result.friction["gimbal.B_Nms_per_rad"], result.friction["gimbal.T_coulomb_Nm"]
     lines = [
         "# Identification",
         "",
@@ -326,11 +357,13 @@ def _report(result: Identified, folder: Path) -> None:
         "| parameter | value | std |",
         "|---|---|---|",
         f"| J [kg m^2] | {m['J_kgm2'].value:.6g} | {m['J_kgm2'].std:.3g} |",
-        f"| B [N m s/rad] | {m['B_Nms_per_rad'].value:.6g} | {m['B_Nms_per_rad'].std:.3g} |",
-        f"| T_coulomb [N m] | {result.coulomb.value:.6g} | {result.coulomb.std:.3g} |",
+        f"| B [N m s/rad] | {fr_b.value:.6g} | {fr_b.std:.3g} |",
+        f"| T_coulomb [N m] | {fr_c.value:.6g} | {fr_c.std:.3g} |",
         f"| loop delay [s] | {m['delay_s'].value:.6g} | {m['delay_s'].std:.3g} |",
         f"| current bandwidth [rad/s] | {result.current_fit['bandwidth_rad_s'].value:.6g} | "
         f"{result.current_fit['bandwidth_rad_s'].std:.3g} |",
+        "",
+        f"B and T_coulomb: {result.friction['source']}.",
         "",
         "| resonator | w [rad/s] | gain | phase [deg] | coherence | phase 95 % [deg] |",
         "|---|---|---|---|---|---|",

@@ -2,12 +2,12 @@
 
 - The mechanics from the response of the measured speed to the measured q current,
   ``K_T e^{-s tau} / (J s + B)`` with the current held over each sample of the log (period T:
-  the zero-order-hold form ``K_T (1 - c) / (B (e^{sT} - c)) e^{-s tau}``, c = e^{-B T / J}): the gain sets ``J / K_T`` and ``B / K_T`` (K_T is taken from the
-  configuration: a speed log alone cannot tell it from J), the phase the loop's delay tau
+  the zero-order-hold form ``K_T (1 - c) / (B (e^{sT} - c)) e^{-s tau}``, c = e^{-B T / J}): the gain sets ``J / K_T`` (K_T is taken from the
+  configuration: a speed log alone cannot tell it from J; B given), the phase the loop's delay tau
   (sensor chain, sample and hold, speed-command delay).
 - The closed current loop ``iq / iq_ref`` as ``e^{-s tau_i} / (s / w_b + 1)``, its bandwidth w_b.
-- Coulomb friction from the static balance over the run, ``K_T mean(iq) = B mean(omega) + T_c``
-  (the excitation has zero mean; cogging and the other ripple average out over whole periods).
+- Viscous and Coulomb friction from the static balance over speed plateaus, ``K_T mean(iq) =
+  B mean(omega) + T_c sign(omega)`` (`static_friction`: two speeds at least).
 
 Each fit is ``scipy.optimize.least_squares`` of the log-ratio of model to measurement, its real
 part the gain's relative error and its imaginary part the phase error, each point weighted by
@@ -25,7 +25,7 @@ from scipy.optimize import least_squares
 
 from mprc.analysis.frf_estimate import Frf
 
-__all__ = ["Estimate", "fit_mechanics", "fit_current_loop", "coulomb_from_balance"]
+__all__ = ["Estimate", "fit_mechanics", "fit_current_loop", "static_friction"]
 
 
 @dataclass(frozen=True)
@@ -64,29 +64,29 @@ def _fit(model, frf: Frf, mask, x0, lower, upper) -> tuple[list[Estimate], float
 
 
 def fit_mechanics(
-    frf: Frf, K_T_Nm_per_A: float, J0_kgm2: float, B0_Nms_per_rad: float, hold_s: float, mask=None
+    frf: Frf, K_T_Nm_per_A: float, J0_kgm2: float, B_Nms_per_rad: float, hold_s: float, mask=None
 ) -> dict:
-    """J [kg m^2], B [N m s/rad] and tau [s] of ``K_T e^{-s tau} / (J s + B)``, the current held
-    over ``hold_s`` [s] (the log's period), fitted to ``frf`` (measured speed per measured q
-    current), starting from the configuration's J0 and B0.
+    """J [kg m^2] and tau [s] of ``K_T e^{-s tau} / (J s + B)``, the current held over ``hold_s`` [s]
+    (the log's period), fitted to ``frf`` (measured speed per measured q current), starting from the
+    configuration's J0, with B given (`static_friction`'s, or the configuration's: above B / J the
+    response does not show it, and a free B trades against tau and J).
 
     Returns
     -------
     dict
-        ``J_kgm2``, ``B_Nms_per_rad``, ``delay_s`` (each an `Estimate`) and ``residual_rms``.
+        ``J_kgm2``, ``delay_s`` (each an `Estimate`) and ``residual_rms``.
     """
     mask = np.ones(frf.frequency_rad_s.size, bool) if mask is None else mask
+    B = max(B_Nms_per_rad, 1e-12)
 
     def model(p, s):
-        J, B, tau = p
+        J, tau = p
         a = B * hold_s / J
         step = -np.expm1(-a) / B if a > 1e-9 else hold_s / J * (1 - a / 2)  # (1 - c) / B
         return K_T_Nm_per_A * step * np.exp(-s * tau) / (np.exp(s * hold_s) - np.exp(-a))
 
-    (J, B, tau), rms = _fit(
-        model, frf, mask, [J0_kgm2, max(B0_Nms_per_rad, 1e-9), 1e-3], [0, 0, 0], [np.inf, np.inf, 1.0]
-    )
-    return {"J_kgm2": J, "B_Nms_per_rad": B, "delay_s": tau, "residual_rms": rms}
+    (J, tau), rms = _fit(model, frf, mask, [J0_kgm2, 1e-3], [0, 0], [np.inf, 1.0])
+    return {"J_kgm2": J, "delay_s": tau, "residual_rms": rms}
 
 
 def fit_current_loop(frf: Frf, bandwidth0_rad_s: float, mask=None) -> dict:
@@ -107,11 +107,41 @@ def fit_current_loop(frf: Frf, bandwidth0_rad_s: float, mask=None) -> dict:
     return {"bandwidth_rad_s": wb, "delay_s": tau, "residual_rms": rms}
 
 
-def coulomb_from_balance(omega_rad_s, iq_A, K_T_Nm_per_A: float, B: Estimate) -> Estimate:
-    """T_c [N m] from ``K_T mean(iq) = B mean(omega) + T_c sign(mean(omega))``, its std from B's
-    and from the means' standard errors (the samples taken as independent)."""
-    w, i = np.asarray(omega_rad_s, float), np.asarray(iq_A, float)
-    sign = 1.0 if w.mean() >= 0 else -1.0
-    value = sign * (K_T_Nm_per_A * i.mean() - B.value * w.mean())
-    var = (K_T_Nm_per_A * i.std() / np.sqrt(i.size)) ** 2 + (B.std * w.mean()) ** 2
-    return Estimate(float(value), float(np.sqrt(var)))
+def static_friction(
+    omega_ref_rad_s, omega_rad_s, iq_A, K_T_Nm_per_A: float, min_samples: int = 100
+) -> dict | None:
+    """B [N m s/rad] and T_c [N m] of ``K_T mean(iq) = B mean(omega) + T_c sign(mean(omega))`` over the
+    speed plateaus of a log: the runs of a constant speed reference of at least ``min_samples``
+    samples, each its second half (the step's transient out; the excitation, zero-mean, and the
+    ripple average out). Weighted least squares, each plateau's weight the inverse variance of its
+    mean torque (its samples taken as independent). None with fewer than two plateaus whose mean
+    speeds differ by 10 % or more: a dynamic excitation at one speed does not show B (B / J is far
+    below the band) nor tell T_c from B omega.
+
+    Returns
+    -------
+    dict or None
+        ``B_Nms_per_rad``, ``T_coulomb_Nm`` (each an `Estimate`) and ``plateaus`` (how many).
+    """
+    ref = np.asarray(omega_ref_rad_s, float)
+    w, torque = np.asarray(omega_rad_s, float), K_T_Nm_per_A * np.asarray(iq_A, float)
+    edges = np.concatenate(([0], np.flatnonzero(np.diff(ref) != 0) + 1, [ref.size]))
+    rows = []
+    for a, b in zip(edges[:-1], edges[1:]):
+        if b - a >= min_samples and ref[a] != 0:
+            half = slice((a + b) // 2, b)
+            n = b - (a + b) // 2
+            rows.append((w[half].mean(), torque[half].mean(), torque[half].std() / np.sqrt(n)))
+    speeds = sorted(abs(r[0]) for r in rows)
+    if len(rows) < 2 or speeds[-1] < 1.1 * speeds[0]:
+        return None
+    w_mean, t_mean, se = (np.array(c) for c in zip(*rows))
+    A = np.column_stack([w_mean, np.sign(w_mean)]) / np.maximum(se, 1e-300)[:, None]
+    x, *_ = np.linalg.lstsq(A, t_mean / np.maximum(se, 1e-300), rcond=None)
+    cov = np.linalg.pinv(A.T @ A)
+    std = np.sqrt(np.maximum(np.diag(cov), 0.0))
+    return {
+        "B_Nms_per_rad": Estimate(float(x[0]), float(std[0])),
+        "T_coulomb_Nm": Estimate(float(x[1]), float(std[1])),
+        "plateaus": len(rows),
+    }

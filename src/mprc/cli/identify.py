@@ -32,8 +32,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "format mprc analyze reads), estimate the speed loop's G' (current added to iq_ref -> "
         "measured speed, the speed loop closed) and the closed current loop iq/iq_ref, each with "
         "its coherence and 95 % interval, at the resonators' frequencies and over the band; fit J, "
-        "the viscous and Coulomb friction, the loop delay and the current loop's bandwidth with "
-        "their uncertainty; fit the configured ripple orders of the speed; write identified.toml, "
+        "the loop delay and the current loop's bandwidth with their uncertainty; B and the Coulomb "
+        "friction are not identified from a dynamic excitation (B / J lies far below its band): they "
+        "are fitted by the static balance K_T mean(iq) = B omega + T_c over the log's speed plateaus "
+        "when it has two or more (mprc simulate --speed steps:...), else kept at the configuration's "
+        "values and marked so; fit the configured ripple orders of the speed; write identified.toml, "
         "frf.csv, identify.json, identify.md and identify.png into --out.",
     )
     parser.add_argument("log", type=Path, metavar="LOG", help="the excitation run's log")
