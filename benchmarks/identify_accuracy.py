@@ -61,7 +61,10 @@ def run(seconds: float, rotor_rpm: float, band: str, out: Path) -> int:
     spec = f"chirp:at=current_ref,amplitude=0.3,band={band},duration={seconds:g},start=0.5"
     sim = out / "run"
     args = ["simulate", "--duration", f"{seconds + 0.5:g}", "--rotor-rpm", f"{rotor_rpm:g}", "--excite", spec]
-    if main([*args, "--record-every", "1", "--format", "parquet", "--allow-unsettled", "--out", str(sim)]) != 0:
+    if (
+        main([*args, "--record-every", "1", "--format", "parquet", "--allow-unsettled", "--out", str(sim)])
+        != 0
+    ):
         return 1
     log = sim / "timeseries.parquet"
     add_noise(log)

@@ -7,6 +7,8 @@ import math
 import numpy as np
 import pytest
 
+from mprc.analysis.identify import IDENTIFY_FILES
+from mprc.analysis.plant_fit import static_friction
 from mprc.cli import main
 from mprc.config import preset
 
@@ -184,3 +186,38 @@ def test_simulated_run_g_prime_against_the_model(simulated_run, tmp_path, capsys
         phase_deg = math.degrees(math.remainder(p["phase_rad"] - p["model_phase_rad"], 2 * math.pi))
         assert abs(gain_db) < 0.5 and abs(phase_deg) < 3.0, (name, gain_db, phase_deg)
         assert p["coherence"] > 0.95
+    assert (
+        abs(result["parameters"]["gimbal.J_kgm2"]["value"] / CFG["gimbal.J_kgm2"] - 1) < 0.03
+    )  # measured 2.0 %
+    assert "not identified from a dynamic excitation" in result["parameters"]["gimbal.B_Nms_per_rad"]["note"]
+    (cogging,) = [r for r in result["ripple"] if r["table"] == "cogging n = 1"]
+    # the preset's cogging row: 1.13 N m at phase 0; measured 1.133 N m at 0.047 rad
+    assert abs(cogging["torque_Nm"] / 1.13 - 1) < 0.05 and abs(cogging["torque_phase_rad"]) < 0.2
+    toml = (out / "identified.toml").read_text()
+    assert f"T_Nm = {cogging['torque_Nm']!r}  # identified from the speed's ripple, +- " in toml
+    assert "B_Nms_per_rad = 0.001  # not identified: " in toml
+
+
+def test_a_phase_interval_wider_than_the_margin_writes_and_exits_1(tmp_path, capsys):
+    log = synthetic(tmp_path / "run.csv", seconds=4.0)
+    out = tmp_path / "out"
+    assert (
+        main(["identify", str(log), "--preset", "corrected", "--out", str(out), "--phase-margin-deg", "0.5"])
+        == 1
+    )
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[-1].startswith("mprc identify: warning: the phase interval exceeds 0.5 deg at 60 rad/s (+-")
+    assert sorted(p.name for p in out.iterdir()) == sorted(IDENTIFY_FILES)
+
+
+def test_static_friction_from_speed_plateaus():
+    rng = np.random.default_rng(1)
+    ref = np.repeat([1.0, 2.0, 4.0], 4000)
+    omega = ref + 0.01 * rng.standard_normal(ref.size)
+    iq = (1e-3 * omega + 0.02) / K_T + 0.01 * rng.standard_normal(ref.size)
+    fit = static_friction(ref, omega, iq, K_T)
+    assert fit["plateaus"] == 3
+    for key, true in (("B_Nms_per_rad", 1e-3), ("T_coulomb_Nm", 0.02)):
+        e = fit[key]
+        assert abs(e.value - true) < 3 * e.std and e.std < 0.3 * true, key
+    assert static_friction(np.ones(12000), omega, iq, K_T) is None  # one speed: B and T_c unknown

@@ -44,6 +44,10 @@ class SpeedSamples:
     signals : dict[str, numpy.ndarray] - the excitation, speed and currents by their log names, ripple out
     angles : dict[str, numpy.ndarray] - the gimbal angle and the rotor angle [rad], where logged
     notes : list[str] - how the log was reduced, one sentence each
+    ripple : list[dict] - the speed's ripple fitted at each order: ``angle`` (theta or rotor), ``order``,
+        ``frequency_rad_s``, ``amplitude_rad_s``, ``phase_rad`` (of ``amplitude sin(order angle + phase)``)
+        and their standard deviations ``amplitude_std_rad_s``, ``phase_std_rad`` (least squares: the
+        residual's rms times sqrt(2 / samples))
     """
 
     t_s: np.ndarray
@@ -51,6 +55,7 @@ class SpeedSamples:
     signals: dict[str, np.ndarray]
     angles: dict[str, np.ndarray]
     notes: list[str]
+    ripple: list[dict]
 
 
 def excitation_of(metadata) -> Excitation | None:
@@ -72,10 +77,13 @@ def speed_samples(
     names: dict[str, str],
     angle: str | None,
     rotor_angle: str | None,
+    orders: dict[str, list[float]] | None = None,
 ) -> SpeedSamples:
     """Reduce ``log`` to the speed instants (the module docstring).
 
-    ``names`` maps ``excitation``, ``speed``, ``current`` and ``current_ref`` to the log's channels.
+    ``names`` maps ``excitation``, ``speed``, ``current`` and ``current_ref`` to the log's channels;
+    ``orders`` the ``theta`` and ``rotor`` angles to the orders tracked and subtracted (default: the
+    configured disturbance orders).
     """
     t, ch = log.t_s, log.channels
     notes = []
@@ -111,14 +119,20 @@ def speed_samples(
             signals["excitation"] = generated
             notes.append(
                 "the excitation generated again from the run's metadata and averaged over each speed period "
-                "(the log holds one sample of it per period)"
+                "(the log holds one sample of it per period); the currents are one sample per period, so J, "
+                "the delay and the current loop are biased: record every tick (mprc simulate --record-every 1)"
             )
     signals["speed"] = speed[ticks]
     t_speed = t[ticks]
     angles = {k: ch[v][ticks] for k, v in (("theta", angle), ("rotor", rotor_angle)) if v}
-    signals = _without_ripple(cfg, t_speed, signals, angles, notes)
+    if orders is None:
+        theta_orders, rotor_orders = cfg.disturbance_orders()
+        orders = {"theta": theta_orders, "rotor": rotor_orders}
+    signals, ripple = _without_ripple(t_speed, signals, angles, orders, notes)
     rate = (t_speed.size - 1) / (t_speed[-1] - t_speed[0])
-    return SpeedSamples(t_speed, float(rate), {names[k]: v for k, v in signals.items()}, angles, notes)
+    return SpeedSamples(
+        t_speed, float(rate), {names[k]: v for k, v in signals.items()}, angles, notes, ripple
+    )
 
 
 def _generated(excitation: Excitation | None, cfg: Config, t_s, recorded) -> np.ndarray | None:
@@ -141,22 +155,35 @@ def _generated(excitation: Excitation | None, cfg: Config, t_s, recorded) -> np.
     return values.reshape(-1, per).mean(axis=1)
 
 
-def _without_ripple(cfg: Config, t_s, signals: dict, angles: dict, notes: list) -> dict:
-    """``signals`` less their fitted ripple at the configured disturbance orders of the angles logged."""
-    theta_orders, rotor_orders = cfg.disturbance_orders()
+def _without_ripple(t_s, signals: dict, angles: dict, orders: dict, notes: list) -> tuple[dict, list[dict]]:
+    """``signals`` less their fitted ripple at ``orders`` of the angles logged, and the speed's."""
     tracks = [
-        (angles[k], orders) for k, orders in (("theta", theta_orders), ("rotor", rotor_orders)) if k in angles
+        (k, angles[k], [o for o in orders.get(k, []) if np.ptp(o * angles[k]) >= 2 * math.pi]) for k in angles
     ]
-    tracks = [(a, [k for k in orders if np.ptp(k * a) >= 2 * math.pi]) for a, orders in tracks]
-    tracks = [(a, orders) for a, orders in tracks if orders]
+    tracks = [(k, a, o) for k, a, o in tracks if o]
     if not tracks:
-        return signals
-    out = {}
+        return signals, []
+    out, fitted = {}, []
     for name, x in signals.items():
         x = np.asarray(x, float).copy()
-        for a, orders in tracks:
-            for c in track_orders(t_s, x, a, orders):
+        for track, a, track_orders_ in tracks:
+            for c in track_orders(t_s, x, a, track_orders_):
                 x -= c.amplitude * np.sin(c.order * a + c.phase_rad)
+                if name == "speed":
+                    fitted.append((track, c))
         out[name] = x
-    notes.append("the ripple at the configured disturbance orders subtracted before the frequency responses")
-    return out
+    std = float(np.std(out["speed"])) * math.sqrt(2 / t_s.size)
+    ripple = [
+        {
+            "angle": track,
+            "order": c.order,
+            "frequency_rad_s": c.mean_frequency_rad_s,
+            "amplitude_rad_s": c.amplitude,
+            "amplitude_std_rad_s": std,
+            "phase_rad": c.phase_rad,
+            "phase_std_rad": std / max(c.amplitude, 1e-300),
+        }
+        for track, c in fitted
+    ]
+    notes.append("the ripple at the tracked orders subtracted before the frequency responses")
+    return out, ripple

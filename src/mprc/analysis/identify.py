@@ -26,13 +26,13 @@ import numpy as np
 from mprc.analysis.continuous import current_loop
 from mprc.analysis.discrete import DiscreteLoop
 from mprc.analysis.excitation_log import speed_samples
+from mprc.analysis.order_tracking import configured_orders
 from mprc.analysis.frf_estimate import Frf, cross_spectra, estimate_frf
 from mprc.analysis.plant_fit import Estimate, fit_current_loop, fit_mechanics, static_friction
 from mprc.config import Config, save_config
 from mprc.config.bank import by_name
 from mprc.errors import InputError
 from mprc.excitation import Excitation
-from mprc.harmonics import fit_angle_harmonics
 from mprc.plotting import save_png, subplots
 
 __all__ = ["IDENTIFY_FILES", "FRF_COLUMNS", "Identified", "identify", "write_outputs"]
@@ -51,6 +51,8 @@ FRF_COLUMNS = (
 )
 #: the grid's points over the band
 _GRID_POINTS = 80
+#: the rotor-angle orders tracked besides the configured ones: the unbalance (1) and a misalignment (2)
+CANDIDATE_ROTOR_ORDERS = (1, 2)
 
 
 @dataclass
@@ -127,7 +129,11 @@ def identify(
                 f"of the run, more than --max-saturated {100 * max_saturated:g} %: lower the excitation's amplitude"
             )
     names = {"excitation": excitation, "speed": speed, "current": current, "current_ref": current_ref}
-    samples = speed_samples(log, cfg, excitation_def, names, angle, rotor_angle)
+    orders = {
+        "theta": configured_orders(cfg, "mechanical"),
+        "rotor": sorted(set(configured_orders(cfg, "external")) | set(CANDIDATE_ROTOR_ORDERS)),
+    }
+    samples = speed_samples(log, cfg, excitation_def, names, angle, rotor_angle, orders)
     rate_hz = samples.rate_hz
     r, w_m, iq, iq_ref = (samples.signals[n] for n in (excitation, speed, current, current_ref))
     omega0 = float(np.mean(ch["omega_ref_rad_s"][window])) if "omega_ref_rad_s" in ch else float(np.mean(w_m))
@@ -165,8 +171,8 @@ def identify(
     mechanics = fit_mechanics(mech, K_T, cfg["gimbal.J_kgm2"], B, 1 / rate_hz, good)
     wb0 = float(current_loop_bandwidth(cfg))
     current_fit = fit_current_loop(closed, wb0, closed.coherence >= min_coherence)
-    ripple = _ripple(cfg, t[window], ch[speed][window], ch[angle][window], omega0) if angle else []
     loop = DiscreteLoop(cfg, omega0, rotor0)
+    ripple = _ripple_rows(cfg, samples, (r, iq_ref, iq, w_m), rate_hz, nperseg, (lo, hi), loop)
     speed_nyquist = math.pi / loop.T_speed_s
     model_g = np.where(
         grid < speed_nyquist, loop.speed_prime(np.minimum(grid, 0.999 * speed_nyquist)), np.nan
@@ -228,23 +234,47 @@ def _band(r, rate_hz: float, nperseg: int) -> tuple[float, float]:
     return float(inside.min()), float(inside.max())
 
 
-def _ripple(cfg: Config, t, omega, theta, omega0: float) -> list[dict]:
-    """The speed's ripple at the configured cogging orders (n Nco theta) and the electrical orders
-    of the flux rows (k p theta), fitted jointly by order tracking; an order both give is fitted
-    once, under the cogging row."""
-    nco = cfg.n_cogging
-    p = cfg["motor.pole_pairs"]
-    orders = [("cogging", row["n"], row["n"] * nco) for row in cfg["cogging"]]
-    orders += [("flux", row["order"], row["order"] * p) for row in cfg["flux"]]
-    orders = list({k: (table, n, k) for table, n, k in reversed(orders)}.values())[::-1]  # one per order
-    if not orders:
-        return []
-    fit = fit_angle_harmonics(t, omega, [k * theta for _, _, k in orders])
-    return [
-        {"table": table, "row": n, "order": k, "frequency_rad_s": h.frequency_rad_s,
-         "amplitude_rad_s": h.amplitude, "phase_rad": h.phase_rad}
-        for (table, n, k), h in zip(orders, fit)
-    ]  # fmt: skip
+def _ripple_rows(cfg: Config, samples, signals, rate_hz: float, nperseg: int, band, loop) -> list[dict]:
+    """The speed's ripple rows (`excitation_log.SpeedSamples.ripple`), each with its table row (a
+    cogging ``n`` with n Nco the order, a flux ``order`` with k p the order) and, inside the band,
+    the disturbance torque that gives it, ``T_d = -omega_ripple K_T Gi / G'`` (T_d enters against the
+    motor's torque), from the measured G' and iq / iq_ref at its frequency, and its std."""
+    r, iq_ref, iq, w_m = signals
+    nco, p, K_T = cfg.n_cogging, cfg["motor.pole_pairs"], cfg["motor.K_T_Nm_per_A"]
+    rows = []
+    for row in samples.ripple:
+        out = dict(row)
+        k, w = row["order"], row["frequency_rad_s"]
+        if row["angle"] == "theta":
+            cogging = [c["n"] for c in cfg["cogging"] if c["n"] * nco == k]
+            flux = [f["order"] for f in cfg["flux"] if f["order"] * p == k]
+            out["table"] = f"cogging n = {cogging[0]}" if cogging else f"flux order {flux[0]}" if flux else ""
+        else:
+            out["table"] = ""
+        if band[0] <= w <= band[1] and w < math.pi * rate_hz:
+            g = estimate_frf(r, r, w_m, rate_hz, [w], nperseg)
+            gi = estimate_frf(r, iq_ref, iq, rate_hz, [w], nperseg)
+            T = -row["amplitude_rad_s"] * np.exp(1j * row["phase_rad"]) * K_T * gi.response[0] / g.response[0]
+            rel = math.hypot(
+                row["amplitude_std_rad_s"] / max(row["amplitude_rad_s"], 1e-300),
+                float(g.relative_error[0]),
+                float(gi.relative_error[0]),
+            )
+            model = complex(loop.speed_prime(w)) if w < math.pi / loop.T_speed_s else math.nan
+            out |= {
+                "torque_Nm": float(abs(T)),
+                "torque_std_Nm": float(abs(T)) * rel,
+                "torque_phase_rad": float(np.angle(T)),
+                "torque_phase_std_rad": rel,
+                "speed_plant_gain": float(g.gain[0]),
+                "speed_plant_phase_rad": float(np.angle(g.response[0])),
+                "speed_plant_coherence": float(g.coherence[0]),
+                "speed_plant_phase_ci_rad": float(g.phase_ci_rad[0]),
+                "model_gain": abs(model),
+                "model_phase_rad": float(np.angle(model)),
+            }
+        rows.append(out)
+    return rows
 
 
 def _frf_rows(loop: str, f: Frf):
@@ -267,13 +297,19 @@ def write_outputs(result: Identified, cfg: Config, folder: Path) -> None:
     identified = {"gimbal.J_kgm2": m["J_kgm2"]} | (
         friction if math.isfinite(fr["gimbal.B_Nms_per_rad"].std) else {}
     )
-    new = cfg.replace(
-        {k: max(v.value, 0.0) if k != "gimbal.J_kgm2" else v.value for k, v in identified.items()}
-    )
-    save_config(new, folder / "identified.toml")
+    values = {k: max(v.value, 0.0) if k != "gimbal.J_kgm2" else v.value for k, v in identified.items()}
+    cogging = {
+        row["table"]: row
+        for row in result.ripple
+        if row["table"].startswith("cogging") and "torque_Nm" in row
+    }
+    if cogging:
+        values["cogging"] = [_cogging_row(c, cogging.get(f"cogging n = {c['n']}")) for c in cfg["cogging"]]
+    save_config(cfg.replace(values), folder / "identified.toml")
     comments = {k: f"identified, +- {v.std:.3g} (1 sigma)" for k, v in identified.items()}
     comments |= {k: "not identified: " + fr["source"] for k in friction if k not in identified}
     _comment(folder / "identified.toml", comments)
+    _comment_ripple(folder / "identified.toml", result.ripple)
     at = {
         n: int(np.flatnonzero(result.speed_plant.frequency_rad_s == w)[0])
         for n, w in result.resonator_rad_s.items()
@@ -311,6 +347,44 @@ def write_outputs(result: Identified, cfg: Config, folder: Path) -> None:
     }
     (folder / "identify.json").write_text(json.dumps(summary, indent=2) + "\n")
     _report(result, folder)
+
+
+def _cogging_row(row: dict, ripple: dict | None) -> dict:
+    """A [[cogging]] row with the torque identified from its ripple, where there is one."""
+    if ripple is None:
+        return row
+    phase = math.remainder(ripple["torque_phase_rad"], 2 * math.pi)
+    return {**row, "T_Nm": ripple["torque_Nm"], "phase_rad": phase}
+
+
+def _comment_ripple(path: Path, ripple: list[dict]) -> None:
+    """Comment each [[cogging]] row's identified torque with its std, and list every ripple row
+    tracked, as comments at the end of ``path``."""
+    lines, row = path.read_text().splitlines(), None
+    by_n = {r["table"]: r for r in ripple if r["table"].startswith("cogging") and "torque_Nm" in r}
+    for i, line in enumerate(lines):
+        if line.startswith("["):
+            row = "cogging" if line.strip() == "[[cogging]]" else None
+        elif row == "cogging" and line.startswith("n = "):
+            row = by_n.get(f"cogging n = {line.split('=')[1].strip()}") or "cogging"
+        elif isinstance(row, dict) and line.startswith(("T_Nm", "phase_rad")):
+            std = row["torque_std_Nm"] if line.startswith("T_Nm") else row["torque_phase_std_rad"]
+            lines[i] = f"{line}  # identified from the speed's ripple, +- {std:.3g} (1 sigma)"
+    if ripple:
+        lines += ["", "# the speed's ripple by order tracking (disturbance torque T_d = -omega K_T Gi / G'):"]
+    for r in ripple:
+        torque = (
+            f"; T_d {r['torque_Nm']:.4g} +- {r['torque_std_Nm']:.2g} N m at {r['torque_phase_rad']:.4g} "
+            f"+- {r['torque_phase_std_rad']:.2g} rad"
+            if "torque_Nm" in r
+            else "; outside the excitation's band: no torque"
+        )
+        lines.append(
+            f"# order {r['order']:g} of the {'gimbal' if r['angle'] == 'theta' else 'rotor'} angle "
+            f"({r['frequency_rad_s']:.5g} rad/s{', ' + r['table'] if r['table'] else ''}): speed "
+            f"{r['amplitude_rad_s']:.4g} +- {r['amplitude_std_rad_s']:.2g} rad/s at {r['phase_rad']:.4g} rad{torque}"
+        )
+    path.write_text("\n".join(lines) + "\n")
 
 
 def _comment(path: Path, comments: dict[str, str]) -> None:
