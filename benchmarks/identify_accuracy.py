@@ -7,9 +7,10 @@ of 0.3 A over ``--band`` (30-300 rad/s: the resonators' frequencies), added at c
 adds white noise to the logged measured speed at 20 dB SNR (its standard deviation a tenth of the
 speed's, ripple and response to the excitation included; the noise is added to the log, the run's
 sensors are as configured), then `mprc identify` with 2 s segments. Prints, per resonator of the
-bank at that operating point (6p omega, 12p omega, 60 omega, Omega), the gain and phase error of
+bank at that operating point (6p omega, 12p omega, 60 omega, Omega) and at the rotor's
+orders 1 and 2 (Omega, 2 Omega: the ripple rows), the gain and phase error of
 G' against `DiscreteLoop.speed_prime` (the model the simulator's plant is), the coherence and the
-95 % phase interval, and J against the configured value, each against the goal (0.5 dB, 2 deg,
+95 % phase interval, the cogging torque identified from the ripple, and J against the configured value, each against the goal (0.5 dB, 2 deg,
 3 %), stamped with the commit, the date and the machine.
 """
 
@@ -79,14 +80,32 @@ def run(seconds: float, rotor_rpm: float, band: str, out: Path) -> int:
         f"{'resonator':<16} {'w rad/s':>9} {'gain dB':>8} {'phase deg':>9} {'coh':>7} {'phase 95%':>9}  goal"
     )
     ok = True
-    for name, p in result["resonators"].items():
-        gain_db = 20 * math.log10(p["gain"] / p["model_gain"])
-        phase_deg = math.degrees(math.remainder(p["phase_rad"] - p["model_phase_rad"], 2 * math.pi))
+    rows = list(result["resonators"].items())
+    rows += [
+        (f"rotor order {r['order']:g}", r)
+        for r in result["ripple"]
+        if r["angle"] == "rotor" and "model_gain" in r
+    ]
+    for name, p in rows:
+        w = p["frequency_rad_s"]
+        coherence = p.get("coherence", p.get("speed_plant_coherence"))
+        phase_ci = p.get("phase_ci_rad", p.get("speed_plant_phase_ci_rad"))
+        gain = p.get("gain", p.get("speed_plant_gain"))
+        phase = p.get("phase_rad") if "gain" in p else p["speed_plant_phase_rad"]
+        gain_db = 20 * math.log10(gain / p["model_gain"])
+        phase_deg = math.degrees(math.remainder(phase - p["model_phase_rad"], 2 * math.pi))
         met = abs(gain_db) <= GOALS["gain_db"] and abs(phase_deg) <= GOALS["phase_deg"]
         ok &= met
         print(
-            f"{name:<16} {p['frequency_rad_s']:9.4g} {gain_db:+8.3f} {phase_deg:+9.3f} {p['coherence']:7.4f} "
-            f"{math.degrees(p['phase_ci_rad']):+9.3f}  {'met' if met else 'MISSED'} (0.5 dB, 2 deg)"
+            f"{name:<16} {w:9.4g} {gain_db:+8.3f} {phase_deg:+9.3f} {coherence:7.4f} "
+            f"{math.degrees(phase_ci):+9.3f}  {'met' if met else 'MISSED'} (0.5 dB, 2 deg)"
+        )
+    cogging = [r for r in result["ripple"] if r["table"].startswith("cogging") and "torque_Nm" in r]
+    for r in cogging:
+        print(
+            f"{r['table']}: T_d {r['torque_Nm']:.4g} +- {r['torque_std_Nm']:.2g} N m at "
+            f"{r['torque_phase_rad']:+.3f} +- {r['torque_phase_std_rad']:.2g} rad (configured: "
+            f"{preset('corrected')['cogging'][0]['T_Nm']:g} N m at 0 rad)"
         )
     J = result["parameters"]["gimbal.J_kgm2"]
     J0 = preset("corrected")["gimbal.J_kgm2"]
