@@ -20,6 +20,7 @@ import argparse
 import datetime as dt
 import json
 import math
+import os
 import platform
 import subprocess
 import sys
@@ -35,13 +36,18 @@ SNR_DB = 20.0
 
 
 def stamp() -> str:
+    """The commit, the date and the machine."""
     try:
         commit = subprocess.run(
             ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True
         ).stdout.strip()
     except OSError:
-        commit = "?"
-    return f"commit {commit or '?'}, {dt.datetime.now(dt.timezone.utc):%Y-%m-%d %H:%M} UTC, {platform.node()} ({platform.machine()}, {platform.python_version()})"
+        commit = ""
+    return (
+        f"commit {commit or '?'}, {dt.datetime.now(dt.timezone.utc):%Y-%m-%d %H:%M} UTC, {platform.machine()} "
+        f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f}, Python {platform.python_version()}, "
+        f"numpy {np.__version__}"
+    )
 
 
 def add_noise(path: Path, seed: int = 0) -> None:
