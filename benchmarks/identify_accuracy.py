@@ -1,17 +1,18 @@
 """`mprc identify` on the simulator against its own plant: G' at the resonators and J, at 20 dB SNR.
 
-    python benchmarks/identify_accuracy.py [--seconds 30] [--rotor-rpm 1000] [--out DIR]
+    python benchmarks/identify_accuracy.py [--seconds 30] [--rotor-rpm 1000] [--band 30-300] [--out DIR]
 
 Runs `mprc simulate` of the corrected preset at 1 rad/s with the rotor at ``--rotor-rpm`` and a chirp
-of 0.3 A over ``--band`` (30-300 rad/s: the resonators' frequencies), added at current_ref for ``--seconds`` s (recorded every 20 kHz tick: the currents averaged over each speed period),
-adds white noise to the logged measured speed at 20 dB SNR (its standard deviation a tenth of the
-speed's, ripple and response to the excitation included; the noise is added to the log, the run's
-sensors are as configured), then `mprc identify` with 2 s segments. Prints, per resonator of the
-bank at that operating point (6p omega, 12p omega, 60 omega, Omega) and at the rotor's
-orders 1 and 2 (Omega, 2 Omega: the ripple rows), the gain and phase error of
-G' against `DiscreteLoop.speed_prime` (the model the simulator's plant is), the coherence and the
-95 % phase interval, the cogging torque identified from the ripple, and J against the configured value, each against the goal (0.5 dB, 2 deg,
-3 %), stamped with the commit, the date and the machine.
+of 0.3 A over ``--band`` (rad/s, the resonators' frequencies) added at current_ref for ``--seconds``
+s, recorded every 20 kHz tick (so that the currents are averaged over each speed period); adds white
+noise to the logged measured speed at 20 dB SNR (its standard deviation a tenth of the speed's,
+ripple and response to the excitation included: the noise is added to the log, the run's sensors
+are as configured); then `mprc identify` with 2 s segments. Prints, at each resonator of the bank
+at that operating point (6p omega, 12p omega, 60 omega, Omega) and at the rotor's orders 1 and 2
+(Omega, 2 Omega: the ripple rows), the gain and phase error of G' against
+`DiscreteLoop.speed_prime` (the model the simulator's plant is), the coherence and the 95 % phase
+interval; the cogging torque identified from the ripple; J against the configured value; each
+against the goal (0.5 dB, 2 deg, 3 %), stamped with the commit, the date and the machine.
 """
 
 from __future__ import annotations

@@ -344,6 +344,7 @@ def write_outputs(result: Identified, cfg: Config, folder: Path) -> None:
         },
         "ripple": result.ripple,
         "averages": sp.averages,
+        "notes": result.notes,
     }
     (folder / "identify.json").write_text(json.dumps(summary, indent=2) + "\n")
     _report(result, folder)
