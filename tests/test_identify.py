@@ -150,25 +150,58 @@ def test_bad_input_exit_2_one_line_nothing_written(tmp_path, capsys, kwargs, arg
     assert not out.exists()
 
 
+SPEC = "chirp:at=current_ref,amplitude=0.3,band=30-600,duration=2.5,start=0.5"
+
+
+def simulate(folder, fmt, spec=SPEC):
+    """A 3 s run of the corrected preset with ``spec`` added, recorded every tick (20 kHz)."""
+    args = ["simulate", "--duration", "3", "--excite", spec, "--format", fmt, "--allow-unsettled"]
+    assert main([*args, "--out", str(folder)]) == 0
+    return folder / f"timeseries.{fmt}"
+
+
 @pytest.fixture(scope="module")
 def simulated_run(tmp_path_factory):
-    """A 3 s run of the corrected preset with a chirp added at current_ref, recorded every tick (20 kHz)."""
-    folder = tmp_path_factory.mktemp("simulated")
-    spec = "chirp:at=current_ref,amplitude=0.3,band=30-600,duration=2.5,start=0.5"
-    args = [
-        "simulate",
-        "--duration",
-        "3",
-        "--excite",
-        spec,
-        "--format",
-        "parquet",
-        "--allow-unsettled",
-        "--out",
-        str(folder),
-    ]
-    assert main(args) == 0
-    return folder / "timeseries.parquet"
+    return simulate(tmp_path_factory.mktemp("simulated"), "parquet")
+
+
+def test_simulated_csv_log_without_metadata(tmp_path, capsys):
+    """The same run as CSV (no metadata: the window where the excitation is not zero, the band from its
+    power, --preset): G' within 0.5 dB and 3 deg (measured 0.05 dB and 2.0 deg)."""
+    log = simulate(tmp_path / "run", "csv")
+    assert (
+        main(
+            [
+                "identify",
+                str(log),
+                "--preset",
+                "corrected",
+                "--segment-s",
+                "1",
+                "--out",
+                str(tmp_path / "out"),
+            ]
+        )
+        == 0
+    )
+    assert "(where it is not zero) is used" in capsys.readouterr().out
+    result = json.loads((tmp_path / "out" / "identify.json").read_text())
+    assert {p["frequency_rad_s"] for p in result["resonators"].values()} == {60.0, 120.0}
+    for name, p in result["resonators"].items():
+        gain_db = 20 * math.log10(p["gain"] / p["model_gain"])
+        phase_deg = math.degrees(math.remainder(p["phase_rad"] - p["model_phase_rad"], 2 * math.pi))
+        assert abs(gain_db) < 0.5 and abs(phase_deg) < 3.0, (name, gain_db, phase_deg)
+
+
+def test_an_excitation_at_the_speed_reference_is_refused(tmp_path, capsys):
+    log = simulate(
+        tmp_path / "run", "parquet", SPEC.replace("current_ref", "speed_ref").replace("0.3", "0.05")
+    )
+    out = tmp_path / "out"
+    assert main(["identify", str(log), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "excitation is added at speed_ref" in err
+    assert not out.exists()
 
 
 def test_simulated_run_g_prime_against_the_model(simulated_run, tmp_path, capsys):

@@ -9,7 +9,8 @@ faster (``mprc simulate --excite ...,at=current_ref``: every current tick) holds
 sample of it per period; the excitation is then generated again from the run's metadata
 (`mprc.reference.excitation.Generator`, the C generator's twin) and averaged over each period.
 
-Only the excitation's window, ``start_s`` to ``start_s + duration_s`` of the metadata, is used.
+Only the excitation's window is used: ``start_s`` to ``start_s + duration_s`` of the metadata, or,
+in a log without them, from its first non-zero sample to its last.
 The ripple periodic in the gimbal angle and in the rotor angle at the configured disturbance
 orders (`Config.disturbance_orders`) is fitted (`order_tracking.track_orders`) and subtracted from
 each signal: it sits at the resonators' own frequencies and would otherwise bias G' there.
@@ -27,7 +28,7 @@ from mprc.config import Config
 from mprc.errors import InputError
 from mprc.excitation import Excitation
 
-__all__ = ["SpeedSamples", "speed_samples", "excitation_of"]
+__all__ = ["SpeedSamples", "speed_samples", "excitation_of", "excitation_window"]
 
 #: largest relative difference between the recorded excitation and the one generated again
 _REGENERATED_TOLERANCE = 1e-6
@@ -70,6 +71,19 @@ def excitation_of(metadata) -> Excitation | None:
         ) from None
 
 
+def excitation_window(t_s, r, excitation: Excitation | None) -> np.ndarray:
+    """The samples of the excitation's window: ``start_s`` to ``start_s + duration_s`` of its
+    definition, else from its first non-zero sample to its last."""
+    if excitation is not None:
+        t1 = excitation.start_s + excitation.duration_s
+        return (t_s >= excitation.start_s - 1e-9) & (t_s < t1 - 1e-9)
+    nonzero = np.flatnonzero(np.asarray(r) != 0)
+    keep = np.zeros(np.size(t_s), bool)
+    if nonzero.size:
+        keep[nonzero[0] : nonzero[-1] + 1] = True
+    return keep
+
+
 def speed_samples(
     log,
     cfg: Config,
@@ -87,12 +101,15 @@ def speed_samples(
     """
     t, ch = log.t_s, log.channels
     notes = []
-    keep = np.ones(t.size, bool)
+    keep = excitation_window(t, ch[names["excitation"]], excitation)
+    index = np.flatnonzero(keep)
     if excitation is not None:
         t1 = excitation.start_s + excitation.duration_s
-        keep = (t >= excitation.start_s - 1e-9) & (t < t1 - 1e-9)
         notes.append(f"the excitation's window {excitation.start_s:g} to {t1:g} s of the run is used")
-    index = np.flatnonzero(keep)
+    elif index.size and index.size < t.size:
+        notes.append(
+            f"the excitation's window {t[index[0]]:g} to {t[index[-1]]:g} s (where it is not zero) is used"
+        )
     if index.size < 2:
         raise InputError(f"{log.path}: fewer than 2 samples in the excitation's window")
     dt = float(np.median(np.diff(t[index])))

@@ -25,7 +25,7 @@ import numpy as np
 
 from mprc.analysis.continuous import current_loop
 from mprc.analysis.discrete import DiscreteLoop
-from mprc.analysis.excitation_log import speed_samples
+from mprc.analysis.excitation_log import excitation_window, speed_samples
 from mprc.analysis.order_tracking import configured_orders
 from mprc.analysis.frf_estimate import Frf, cross_spectra, estimate_frf
 from mprc.analysis.plant_fit import Estimate, fit_current_loop, fit_mechanics, static_friction
@@ -99,16 +99,13 @@ def identify(
     """Estimate, fit and check; InputError for the bad inputs of the module's command."""
     t = log.t_s
     ch = log.channels
-    window = np.ones(t.size, bool)
     if excitation_def is not None:
         if excitation_def.at != "current_ref":
             raise InputError(
                 f"{log.path}: the run's excitation is added at {excitation_def.at}: mprc identify measures "
                 f"G' from one added at current_ref (mprc simulate --excite KIND:at=current_ref,...)"
             )
-        window = (t >= excitation_def.start_s - 1e-9) & (
-            t < excitation_def.start_s + excitation_def.duration_s - 1e-9
-        )
+    window = excitation_window(t, ch[excitation], excitation_def)
     if not np.any(ch[excitation][window] != 0):
         raise InputError(f"{log.path}: the excitation channel {excitation!r} is zero throughout")
     limit = cfg["speed.i_q_max_A"]
