@@ -29,15 +29,23 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "identify",
         help="measure the plant's frequency responses and fit its parameters from an excitation log",
         description="From a log of a run with an excitation added to the current reference (any "
-        "format mprc analyze reads), estimate the speed loop's G' (current added to iq_ref -> "
-        "measured speed, the speed loop closed) and the closed current loop iq/iq_ref, each with "
-        "its coherence and 95 % interval, at the resonators' frequencies and over the band; fit J, "
-        "the loop delay and the current loop's bandwidth with their uncertainty; B and the Coulomb "
-        "friction are not identified from a dynamic excitation (B / J lies far below its band): they "
-        "are fitted by the static balance K_T mean(iq) = B omega + T_c over the log's speed plateaus "
-        "when it has two or more (mprc simulate --speed steps:...), else kept at the configuration's "
-        "values and marked so; fit the configured ripple orders of the speed; write identified.toml, "
-        "frf.csv, identify.json, identify.md and identify.png into --out.",
+        "format mprc analyze reads; mprc simulate --excite KIND:at=current_ref,... records one, its "
+        "definition in the .parquet and .npz metadata), estimate the speed loop's G' (current added to "
+        "iq_ref -> measured speed, the speed loop closed) and the closed current loop iq/iq_ref, each "
+        "with its coherence and 95 % interval, at the resonators' frequencies and over the band. Only "
+        "the excitation's window is used (the metadata's, else where the excitation is not zero); a "
+        "log faster than the speed loop is reduced to the speed instants (the excitation and the "
+        "currents averaged over each period: record every tick, --record-every 1, for J and the "
+        "current loop); the ripple periodic in the gimbal and rotor angles is tracked and taken out "
+        "first. Fit J, the loop delay and the current loop's bandwidth with their uncertainty. B and "
+        "the Coulomb friction are not identified from a dynamic excitation (B / J lies far below its "
+        "band): they are fitted by the static balance K_T mean(iq) = B omega + T_c over the log's "
+        "speed plateaus when it has two or more (mprc simulate --speed steps:...), else kept at the "
+        "configuration's values and marked so. The speed's ripple at the configured orders and the "
+        "rotor's orders 1 and 2 is converted into the disturbance torque (T_d = -omega K_T Gi / G') "
+        "and the [[cogging]] rows are written with it. Writes identified.toml (each identified value "
+        "with its 1 sigma in a comment), frf.csv, identify.json, identify.md and identify.png into "
+        "--out.",
     )
     parser.add_argument("log", type=Path, metavar="LOG", help="the excitation run's log")
     parser.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
