@@ -254,3 +254,41 @@ def test_static_friction_from_speed_plateaus():
         e = fit[key]
         assert abs(e.value - true) < 3 * e.std and e.std < 0.3 * true, key
     assert static_friction(np.ones(12000), omega, iq, K_T) is None  # one speed: B and T_c unknown
+
+
+def test_friction_from_the_speed_plateaus_of_a_simulated_run(tmp_path):
+    """Speed steps 1 then 2 rad/s, the chirp during the first: B and T_c by the static balance over the
+    plateaus outside the excitation, the cogging tracked out (preset 1e-3 N m s/rad and 0.02 N m;
+    measured 1.12e-3 +- 0.29e-3 and 0.0200 +- 0.0005)."""
+    args = [
+        "simulate",
+        "--duration",
+        "4",
+        "--speed",
+        "steps:0=1,2=2",
+        "--allow-unsettled",
+        "--format",
+        "parquet",
+    ]
+    spec = "chirp:at=current_ref,amplitude=0.3,band=30-600,duration=1.5,start=0.3"
+    assert main([*args, "--excite", spec, "--out", str(tmp_path / "run")]) == 0
+    out = tmp_path / "out"
+    assert (
+        main(
+            [
+                "identify",
+                str(tmp_path / "run" / "timeseries.parquet"),
+                "--segment-s",
+                "0.5",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
+    p = json.loads((out / "identify.json").read_text())["parameters"]
+    B, T_c = p["gimbal.B_Nms_per_rad"], p["gimbal.T_coulomb_Nm"]
+    assert abs(B["value"] / 1e-3 - 1) < 0.3 and B["std"] < 0.5e-3
+    assert abs(T_c["value"] / 0.02 - 1) < 0.05 and T_c["std"] < 1e-3
+    assert "T_coulomb_Nm = " in (out / "identified.toml").read_text()
+    assert "note" not in B

@@ -163,7 +163,7 @@ def identify(
         )
     good = g_prime.coherence >= min_coherence
     K_T = cfg["motor.K_T_Nm_per_A"]
-    friction = _friction(cfg, ch, speed, current)
+    friction = _friction(cfg, t, ch, window, speed, current, angle)
     B = friction["gimbal.B_Nms_per_rad"].value
     mechanics = fit_mechanics(mech, K_T, cfg["gimbal.J_kgm2"], B, 1 / rate_hz, good)
     wb0 = float(current_loop_bandwidth(cfg))
@@ -191,11 +191,20 @@ FRICTION_NOT_IDENTIFIED = (
 )
 
 
-def _friction(cfg: Config, ch: dict, speed: str, current: str) -> dict:
-    """B and T_c by `static_friction` over the log's speed plateaus, else the configuration's."""
+def _friction(cfg: Config, t, ch: dict, excited, speed: str, current: str, angle: str | None) -> dict:
+    """B and T_c by `static_friction` over the log's speed plateaus outside the excitation's window
+    ``excited``, the ripple at the configured orders of the gimbal angle out; else the configuration's."""
     fit = None
     if "omega_ref_rad_s" in ch:
-        fit = static_friction(ch["omega_ref_rad_s"], ch[speed], ch[current], cfg["motor.K_T_Nm_per_A"])
+        fit = static_friction(
+            np.where(excited, np.nan, ch["omega_ref_rad_s"]),  # the window breaks the plateaus
+            ch[speed],
+            ch[current],
+            cfg["motor.K_T_Nm_per_A"],
+            t_s=t,
+            angle_rad=ch[angle] if angle else None,
+            orders=configured_orders(cfg, "mechanical"),
+        )
     if fit is None:
         return {
             "gimbal.B_Nms_per_rad": Estimate(cfg["gimbal.B_Nms_per_rad"], math.nan),

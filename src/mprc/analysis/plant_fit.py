@@ -24,6 +24,7 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from mprc.analysis.frf_estimate import Frf
+from mprc.analysis.order_tracking import track_orders
 
 __all__ = ["Estimate", "fit_mechanics", "fit_current_loop", "static_friction"]
 
@@ -108,12 +109,20 @@ def fit_current_loop(frf: Frf, bandwidth0_rad_s: float, mask=None) -> dict:
 
 
 def static_friction(
-    omega_ref_rad_s, omega_rad_s, iq_A, K_T_Nm_per_A: float, min_samples: int = 100
+    omega_ref_rad_s,
+    omega_rad_s,
+    iq_A,
+    K_T_Nm_per_A: float,
+    min_samples: int = 100,
+    t_s=None,
+    angle_rad=None,
+    orders=(),
 ) -> dict | None:
     """B [N m s/rad] and T_c [N m] of ``K_T mean(iq) = B mean(omega) + T_c sign(mean(omega))`` over the
     speed plateaus of a log: the runs of a constant speed reference of at least ``min_samples``
-    samples, each its second half (the step's transient out; the excitation, zero-mean, and the
-    ripple average out). Weighted least squares, each plateau's weight the inverse variance of its
+    samples (NaN: none), each its second half (the step's transient out), the torque's ripple at ``orders`` of
+    ``angle_rad`` (at the times ``t_s``) fitted and taken out of each (a mean over a part of a
+    period of the cogging would not be its mean). Weighted least squares, each plateau's weight the inverse variance of its
     mean torque (its samples taken as independent). None with fewer than two plateaus whose mean
     speeds differ by 10 % or more: a dynamic excitation at one speed does not show B (B / J is far
     below the band) nor tell T_c from B omega.
@@ -128,10 +137,16 @@ def static_friction(
     edges = np.concatenate(([0], np.flatnonzero(np.diff(ref) != 0) + 1, [ref.size]))
     rows = []
     for a, b in zip(edges[:-1], edges[1:]):
-        if b - a >= min_samples and ref[a] != 0:
+        if b - a >= min_samples and np.isfinite(ref[a]) and ref[a] != 0:
             half = slice((a + b) // 2, b)
             n = b - (a + b) // 2
-            rows.append((w[half].mean(), torque[half].mean(), torque[half].std() / np.sqrt(n)))
+            x = torque[half]
+            if angle_rad is not None and len(orders):
+                angle = np.asarray(angle_rad, float)[half]
+                tracked = [k for k in orders if np.ptp(k * angle) >= 2 * np.pi]
+                for c in track_orders(np.asarray(t_s, float)[half], x, angle, tracked) if tracked else []:
+                    x = x - c.amplitude * np.sin(c.order * angle + c.phase_rad)
+            rows.append((w[half].mean(), x.mean(), x.std() / np.sqrt(n)))
     speeds = sorted(abs(r[0]) for r in rows)
     if len(rows) < 2 or speeds[-1] < 1.1 * speeds[0]:
         return None
