@@ -56,13 +56,14 @@ def add_noise(path: Path, seed: int = 0) -> None:
     import pyarrow.parquet as pq
 
     table = pq.read_table(path)
+    metadata = table.schema.metadata  # the run's, kept
     w = table.column("omega_meas_rad_s").to_numpy()
     noise = np.random.default_rng(seed).standard_normal(w.size) * np.std(w - w.mean()) * 10 ** (-SNR_DB / 20)
     i = table.schema.get_field_index("omega_meas_rad_s")
     import pyarrow as pa
 
     table = table.set_column(i, table.schema.field(i), pa.array(w + noise))
-    pq.write_table(table.replace_schema_metadata(table.schema.metadata), path)
+    pq.write_table(table.replace_schema_metadata(metadata), path)
 
 
 def run(seconds: float, rotor_rpm: float, band: str, out: Path) -> int:
