@@ -56,7 +56,8 @@ def add_noise(path: Path, seed: int = 0) -> None:
     import pyarrow.parquet as pq
 
     table = pq.read_table(path)
-    metadata = table.schema.metadata  # the run's, kept
+    # the run's metadata: the file's key-value metadata (a long run's is added there after its schema)
+    metadata = {k: v for k, v in (pq.read_metadata(path).metadata or {}).items() if k != b"ARROW:schema"}
     w = table.column("omega_meas_rad_s").to_numpy()
     noise = np.random.default_rng(seed).standard_normal(w.size) * np.std(w - w.mean()) * 10 ** (-SNR_DB / 20)
     i = table.schema.get_field_index("omega_meas_rad_s")
