@@ -168,6 +168,7 @@ FAST_FILES = (
     "test_style.py",
     "test_logs.py",
     "test_order_tracking.py",
+    "test_identify.py",
     "test_attribution.py",
 )
 
