@@ -10,15 +10,17 @@ from threadpoolctl import threadpool_limits
 
 from mprc.config.capacities import SCHEDULE_MAX
 from mprc.analysis.continuous import current_loop, speed_loop
-from mprc.analysis.phases import check_model
+from mprc.analysis.measured_phase import measured_phases
+from mprc.analysis.phases import check_model, wrap_angle
 from mprc.analysis.resonator_loop import resonator_loop
 from mprc.analysis.resonators import resonator_def, resonator_gain
 from mprc.analysis.schedule_tables import schedule_groups, table_phases, table_points
 from mprc.config.bank import bank, by_name
 from mprc.config import Config
+from mprc.config.frf_file import MeasuredResponse
 from mprc.config.schedules import GIMBAL_RANGE_RAD_S, ROTOR_RANGE_RAD_S, Schedule
 
-__all__ = ["auto_schedules", "one_blas_thread"]
+__all__ = ["auto_schedules", "check_measured_band", "measured_table_phases", "one_blas_thread"]
 
 
 def _continuous_max_real(cfg: Config, name: str, w0_rad_s: float, gain: float, thetas) -> np.ndarray:
@@ -37,6 +39,19 @@ def _continuous_max_real(cfg: Config, name: str, w0_rad_s: float, gain: float, t
     return np.array(out)
 
 
+def check_measured_band(
+    cfg: Config, measured: dict[str, MeasuredResponse], ranges: dict, points: int = SCHEDULE_MAX
+) -> None:
+    """InputError (before any loop model is built) unless ``measured`` covers every positive
+    breakpoint of every table `auto_schedules` fills (a current resonator needs both loops)."""
+    for group in schedule_groups(cfg, ranges):
+        freqs, owners = table_points(cfg, group, points, ranges)
+        for name in dict.fromkeys(owners):
+            w = freqs[(np.array(owners) == name) & (freqs > 0)]
+            if w.size:
+                measured_phases(cfg, name, w[[0, -1]], measured)
+
+
 @dataclass(frozen=True)
 class _Table:
     freqs: np.ndarray
@@ -44,6 +59,27 @@ class _Table:
     phase: np.ndarray  # arg G' [rad]
     theta: np.ndarray  # chosen theta [rad]
     correction: np.ndarray  # theta - (-phase) [rad]
+
+
+def measured_table_phases(
+    cfg: Config,
+    freqs: np.ndarray,
+    owners: tuple[str, ...],
+    measured: dict[str, MeasuredResponse],
+    model_phase,
+) -> tuple[np.ndarray, np.ndarray]:
+    """arg G' at each breakpoint from ``measured`` (`measured_phases`, in its owner's loop), and the
+    half-width of its interval [rad]; at w0 = 0 (the rotor at rest, where G' vanishes and nothing can be
+    measured) the model's phase with a zero half-width. The measured phase is unwrapped onto the
+    model's branch (within pi of it)."""
+    phase, ci = np.array(model_phase, dtype=float), np.zeros(len(freqs))
+    owners_arr = np.array(owners)
+    for name in dict.fromkeys(owners):
+        mask = (owners_arr == name) & (freqs > 0)
+        if mask.any():
+            phase[mask], ci[mask] = measured_phases(cfg, name, freqs[mask], measured)
+    phase = model_phase + wrap_angle(phase - model_phase)
+    return phase, ci
 
 
 def _auto_table(
@@ -55,10 +91,15 @@ def _auto_table(
     min_improvement: float,
     points: int,
     ranges: dict,
+    measured: dict[str, MeasuredResponse] | None,
 ) -> _Table:
     freqs, owners = table_points(cfg, group, points, ranges)
     phase = table_phases(cfg, freqs, owners, model)
-    theta0 = -phase
+    theta0 = -phase  # the model's small-gain phase: the correction is the model's departure from it
+    table_phase, bound = phase, None
+    if measured is not None:
+        table_phase, ci = measured_table_phases(cfg, freqs, owners, measured, phase)
+        bound = np.maximum(math.radians(max_correction_deg) - ci, 0.0)
     correction = np.zeros_like(theta0)
     if corrected and max_correction_deg > 0:
         coarse = np.radians(np.linspace(-max_correction_deg, max_correction_deg, 31))
@@ -85,8 +126,8 @@ def _auto_table(
             best, best_rate = float(fine[np.argmax(rf)]), float(rf.max())
             small_gain = float(rate(np.array([0.0]))[0])
             if best_rate > small_gain + min_improvement * abs(small_gain):
-                correction[i] = best
-    return _Table(freqs, owners, phase, theta0 + correction, correction)
+                correction[i] = best if bound is None else np.clip(best, -bound[i], bound[i])
+    return _Table(freqs, owners, table_phase, -table_phase + correction, correction)
 
 
 def auto_schedules(
@@ -99,6 +140,7 @@ def auto_schedules(
     points: int = SCHEDULE_MAX,
     omega_range_rad_s=GIMBAL_RANGE_RAD_S,
     rotor_range_rad_s=ROTOR_RANGE_RAD_S,
+    measured: dict[str, MeasuredResponse] | None = None,
 ) -> dict[str, Schedule]:
     """Phase schedules theta(w0) = -arg G'(w0) as interpolated lookup tables, one per resonator.
 
@@ -138,6 +180,11 @@ def auto_schedules(
         Table points per table, at most ``SCHEDULE_MAX`` (48, the C limit).
     omega_range_rad_s, rotor_range_rad_s : (float, float)
         Operating ranges of the gimbal and of the rotor [rad/s].
+    measured : dict of str -> MeasuredResponse, optional
+        Measured responses (`mprc.config.frf_file.read_frf`): arg G' at each table point is then the
+        measured one (`measured_table_phases`), ``theta = -arg G'measured + correction`` with the
+        correction found on the model as above, bounded by ``max_correction_deg`` less the measured
+        phase's half-width (so the margin kept at the table points holds over the whole interval).
 
     Returns
     -------
@@ -152,7 +199,12 @@ def auto_schedules(
     out = {}
     with one_blas_thread():  # the same schedules whatever the machine's load (see one_blas_thread)
         groups = [
-            (g, _auto_table(cfg, g, model, corrected, max_correction_deg, min_improvement, points, ranges))
+            (
+                g,
+                _auto_table(
+                    cfg, g, model, corrected, max_correction_deg, min_improvement, points, ranges, measured
+                ),
+            )
             for g in schedule_groups(cfg, ranges)
         ]
     for group, table in groups:

@@ -32,9 +32,9 @@ from mprc.analysis.envelope import StabilityScan, default_grid, stability_scan
 from mprc.analysis.envelope_verdict import VERDICTS, EnvelopeVerdict, envelope_verdict
 from mprc.analysis.saturation import LimitScan, limit_scan
 from mprc.analysis.prediction import HarmonicPrediction, predict_harmonics, time_constants
-from mprc.analysis.auto_schedule import auto_schedules, one_blas_thread
+from mprc.analysis.auto_schedule import auto_schedules, measured_table_phases, one_blas_thread
 from mprc.analysis.gain_limits import largest_stable_eps
-from mprc.analysis.phases import MODELS, admissible_intervals, phase_margin_deg, resonator_phases
+from mprc.analysis.phases import MODELS, admissible_intervals, phase_margin_deg, resonator_phases, wrap_angle
 from mprc.analysis.piecewise_schedule import piecewise_schedules
 from mprc.analysis.resonator_loop import resonator_loop
 from mprc.analysis.resonators import (
@@ -146,6 +146,7 @@ class DesignResult:
     omega_range_rad_s: tuple[float, float] = GIMBAL_RANGE_RAD_S
     rotor_range_rad_s: tuple[float, float] = ROTOR_RANGE_RAD_S
     timing_s: dict = field(default_factory=dict)
+    measured: dict | None = None
 
     @property
     def stable(self) -> bool:
@@ -257,6 +258,50 @@ class DesignResult:
                 },
             }
         )
+
+    def frf_summary(self) -> dict:
+        """With measured responses: ``frf``, the key ``mprc design --frf`` adds to its JSON. Per resonator
+        over its report frequencies: ``plant_phase_measured_deg``, ``phase_ci_deg`` (the 95 % half-width),
+        ``margin_auto_measured_deg`` (90 - |measured arg G' + theta_auto| less the half-width) and its
+        minimum; ``disagreements``: every resonator and frequency where the modelled arg G' lies outside
+        the measured one's interval, with the difference, the half-width, the margin and
+        ``exceeds_margin`` (the difference is larger than that margin: the model's phase there would
+        leave the +-90 degree condition with the design's theta); ``verdict``: ``agrees``, ``disagrees``
+        or ``disagrees beyond the margin``."""
+        out, bad = {}, []
+        for name, r in self.resonators.items():
+            freqs = np.asarray(r["frequency_rad_s"])
+            model_phase = np.radians(r["plant_phase_deg"])
+            phase, ci = measured_table_phases(
+                self.cfg, freqs, (name,) * len(freqs), self.measured, model_phase
+            )
+            margin = phase_margin_deg(phase, np.radians(r["theta_auto_deg"])) - np.degrees(ci)
+            diff = np.degrees(wrap_angle(phase - model_phase))
+            out[name] = {
+                "frequency_rad_s": freqs.tolist(),
+                "plant_phase_measured_deg": _deg(phase).tolist(),
+                "phase_ci_deg": _deg(ci).tolist(),
+                "margin_auto_measured_deg": margin.tolist(),
+                "margin_auto_measured_min_deg": _min_at(margin, freqs),
+            }
+            bad += [
+                {
+                    "resonator": name,
+                    "frequency_rad_s": float(f),
+                    "measured_deg": float(np.degrees(p)),
+                    "modelled_deg": float(np.degrees(m)),
+                    "difference_deg": float(d),
+                    "phase_ci_deg": float(np.degrees(c)),
+                    "margin_deg": float(g),
+                    "exceeds_margin": bool(abs(d) > g),
+                }
+                for f, p, m, d, c, g in zip(freqs, phase, model_phase, diff, ci, margin)
+                if abs(d) > np.degrees(c)
+            ]
+        verdict = "agrees" if not bad else "disagrees"
+        if any(b["exceeds_margin"] for b in bad):
+            verdict = "disagrees beyond the margin"
+        return _finite({"resonators": out, "disagreements": bad, "verdict": verdict})
 
     def to_pandas(self):
         """One row per resonator of the bank (index: its name): loop, angle, order, gain, its frequency
@@ -560,6 +605,7 @@ def design(
     omega_range_rad_s=GIMBAL_RANGE_RAD_S,
     rotor_range_rad_s=ROTOR_RANGE_RAD_S,
     progress=None,
+    measured=None,
 ) -> DesignResult:
     """Design report of the configuration's loop: see the module docstring.
 
@@ -579,6 +625,9 @@ def design(
         Rotor-speed envelope Omega [rad/s] (default 0 to 1100).
     progress : callable, optional
         Called with the name of each of `STAGES` when it is done (a progress bar).
+    measured : dict of str -> MeasuredResponse, optional
+        Measured responses (`mprc.config.frf_file.read_frf`): the automatic schedules follow the
+        measured phase (`auto_schedules`), and `DesignResult.frf_summary` compares it with the model's.
 
     Returns
     -------
@@ -588,10 +637,12 @@ def design(
         raise ValueError(f"model = {model!r} is invalid: expected one of {', '.join(MODELS)}")
     ranges = {"omega_range_rad_s": tuple(omega_range_rad_s), "rotor_range_rad_s": tuple(rotor_range_rad_s)}
     with one_blas_thread():
-        return _design(cfg, model, segments, scan_grid, ranges, progress or (lambda stage: None))
+        return _design(cfg, model, segments, scan_grid, ranges, progress or (lambda stage: None), measured)
 
 
-def _design(cfg: Config, model: str, segments: int | None, scan_grid, ranges: dict, progress) -> DesignResult:
+def _design(
+    cfg: Config, model: str, segments: int | None, scan_grid, ranges: dict, progress, measured=None
+) -> DesignResult:
     timing = {}
     t0 = time.perf_counter()
     grid = scan_grid or default_grid(**ranges)
@@ -602,7 +653,10 @@ def _design(cfg: Config, model: str, segments: int | None, scan_grid, ranges: di
         return time.perf_counter()
 
     t = time.perf_counter()
-    schedules = {"paper": paper_schedules(cfg), "auto": auto_schedules(cfg, model, **ranges)}
+    schedules = {
+        "paper": paper_schedules(cfg),
+        "auto": auto_schedules(cfg, model, **ranges, measured=measured),
+    }
     if segments is not None:
         schedules["piecewise"] = piecewise_schedules(cfg, segments, model, **ranges)
     t = lap("schedules", t)
@@ -651,4 +705,5 @@ def _design(cfg: Config, model: str, segments: int | None, scan_grid, ranges: di
         ranges["omega_range_rad_s"],
         ranges["rotor_range_rad_s"],
         timing,
+        measured,
     )

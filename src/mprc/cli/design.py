@@ -88,6 +88,24 @@ def register(sub) -> None:
         "`mprc simulate --schedule FILE`, with the [design] table: the envelope, the "
         "stability verdict, the worst spectral radius and saturates (with " + ", ".join(SCHEDULED) + ")",
     )
+    p.add_argument(
+        "--frf",
+        metavar="FILE",
+        default=None,
+        help="design the automatic schedules from measured frequency responses (frf.csv of `mprc identify`: "
+        "columns loop,frequency_rad_s,gain,phase_rad,coherence,gain_ci_low,gain_ci_high,phase_ci_rad; loops "
+        "speed_plant, current injected at the current reference -> speed with the speed loop closed, and "
+        "current_closed, the closed current loop): arg G' of "
+        "each resonator's loop at each table point is computed from them and the configured PIs, "
+        "interpolated in log frequency, and theta = -arg G' plus the model's large-gain correction, whose "
+        "bound shrinks by the phase's 95 %% half-width. summary.json gets the key frf: per resonator "
+        "plant_phase_measured_deg, phase_ci_deg and margin_auto_measured_deg (90 - |arg G' + theta| less "
+        "the half-width), disagreements (each resonator and frequency where the modelled arg G' lies outside "
+        "the measured one's interval, with exceeds_margin: the difference is larger than that margin) and "
+        "verdict (agrees, disagrees, or disagrees beyond the margin). A file with a missing "
+        "column or loop, a frequency that does not increase, or a band that misses a resonator frequency "
+        "is bad input (with " + ", ".join(SCHEDULED) + ")",
+    )
     p.add_argument("--force", action="store_true", help="with --save-schedules: replace an existing FILE")
     p.add_argument(
         "--out", default="mprc-out/design", metavar="DIR", help="output folder (default mprc-out/design)"
@@ -101,7 +119,12 @@ def register(sub) -> None:
 
 
 #: the options that design a bank's phase schedules (`Method.designs_schedules`): argument name -> option
-SCHEDULE_OPTIONS = {"model": "--model", "segments": "--segments", "save_schedules": "--save-schedules"}
+SCHEDULE_OPTIONS = {
+    "model": "--model",
+    "segments": "--segments",
+    "save_schedules": "--save-schedules",
+    "frf": "--frf",
+}
 
 
 def _check_schedule_options(args) -> None:
@@ -139,6 +162,7 @@ def run(args) -> int:
         return _zero_phase(cfg, args, ranges)
     if "envelope" not in method.checks:
         return _alternative(cfg, args, ranges)
+    measured = _measured(cfg, args.frf, ranges) if args.frf else None
     saved = (
         check_new_file("--save-schedules", args.save_schedules, args.force) if args.save_schedules else None
     )
@@ -150,6 +174,7 @@ def run(args) -> int:
                 args.model or "discrete",
                 args.segments,
                 progress=bar and (lambda stage: bar.update()),
+                measured=measured,
                 **ranges,
             )
         finally:
@@ -166,6 +191,8 @@ def run(args) -> int:
             files["saved_schedules"] = str(saved)
         summary["files"] = {**files, "summary": str(out / "summary.json")}
         summary.update(result.verdict_summary())  # appended: the keys before are as they were
+        if measured is not None:
+            summary["frf"] = {"file": str(args.frf), **result.frf_summary()}
         (stage.path / "summary.json").write_text(json.dumps(summary, indent=1))
         stage.commit()
     if saved:  # after the folder's files: a run stopped before this leaves no schedules behind
@@ -177,8 +204,39 @@ def run(args) -> int:
         print(json.dumps(summary, indent=1))
     else:
         _print_table(summary)
+        if measured is not None:
+            _print_frf(summary["frf"])
         print(f"wrote {', '.join(summary['files'].values())}")
     return _exit_code(summary, args.allow_unstable)
+
+
+def _measured(cfg, path: str, ranges: dict) -> dict:
+    """The responses of ``--frf`` (`read_frf`), checked to cover every automatic table's frequencies."""
+    from mprc.analysis.auto_schedule import check_measured_band
+    from mprc.config.frf_file import read_frf
+
+    measured = read_frf(path)
+    check_measured_band(cfg, measured, ranges)
+    return measured
+
+
+def _print_frf(frf: dict) -> None:
+    print(f"measured response {frf['file']}: {frf['verdict']} with the model")
+    for name, r in frf["resonators"].items():
+        m = r["margin_auto_measured_min_deg"]
+        print(f"  {name:16s} margin with the measured phase {m['value']:5.1f}° at {m['at_rad_s']:.0f} rad/s")
+    by_name: dict[str, list] = {}
+    for d in frf["disagreements"]:
+        by_name.setdefault(d["resonator"], []).append(d)
+    for name, rows in by_name.items():
+        worst = max(rows, key=lambda d: abs(d["difference_deg"]))
+        print(
+            f"  {name}: measured and modelled arg G' disagree at {len(rows)} points, "
+            f"{rows[0]['frequency_rad_s']:.1f}-{rows[-1]['frequency_rad_s']:.1f} rad/s; the most at "
+            f"{worst['frequency_rad_s']:.1f} rad/s: {worst['measured_deg']:+.1f}° vs {worst['modelled_deg']:+.1f}° "
+            f"(interval +-{worst['phase_ci_deg']:.1f}°, margin {worst['margin_deg']:.1f}°"
+            + (", EXCEEDS IT)" if any(d["exceeds_margin"] for d in rows) else ")")
+        )
 
 
 def _exit_code(summary: dict, allow_unstable: bool) -> int:
