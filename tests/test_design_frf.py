@@ -114,6 +114,21 @@ def test_the_models_own_response_agrees(tmp_path, capsys):
     assert "agrees with the model" in capsys.readouterr().out
 
 
+def test_points_of_low_coherence_are_interpolated_across(today, tmp_path):
+    lines = model_frf(CFG, tmp_path / "frf.csv").read_text().splitlines()
+    for k, line in enumerate(lines[1:], start=1):  # a ripple swamps the excitation from 50 to 70 rad/s
+        cells = line.split(",")
+        if cells[0] == "speed_plant" and 50 < float(cells[1]) < 70:
+            cells[3], cells[4] = repr(float(cells[3]) + math.pi / 2), "0.03"
+            lines[k] = ",".join(cells)
+    path = tmp_path / "ripple.csv"
+    path.write_text("\n".join(lines) + "\n")
+    assert _max_diff_deg(auto_schedules(CFG, measured=read_frf(path, 0.9)), today) < 0.3  # measured 0.10
+    assert (
+        _max_diff_deg(auto_schedules(CFG, measured=read_frf(path)), today) > 45.0
+    )  # kept, it misleads (measured 90.0)
+
+
 def _write(tmp_path, text):
     p = tmp_path / "frf.csv"
     p.write_text(text)

@@ -106,6 +106,14 @@ def register(sub) -> None:
         "column or loop, a frequency that does not increase, or a band that misses a resonator frequency "
         "is bad input (with " + ", ".join(SCHEDULED) + ")",
     )
+    p.add_argument(
+        "--frf-min-coherence",
+        type=float,
+        default=0.9,
+        metavar="G2",
+        help="with --frf: the points of FILE whose coherence is below G2 are left out and the phase is "
+        "interpolated across them (default 0.9; a ripple at a measured frequency swamps the excitation there)",
+    )
     p.add_argument("--force", action="store_true", help="with --save-schedules: replace an existing FILE")
     p.add_argument(
         "--out", default="mprc-out/design", metavar="DIR", help="output folder (default mprc-out/design)"
@@ -162,7 +170,7 @@ def run(args) -> int:
         return _zero_phase(cfg, args, ranges)
     if "envelope" not in method.checks:
         return _alternative(cfg, args, ranges)
-    measured = _measured(cfg, args.frf, ranges) if args.frf else None
+    measured = _measured(cfg, args.frf, args.frf_min_coherence, ranges) if args.frf else None
     saved = (
         check_new_file("--save-schedules", args.save_schedules, args.force) if args.save_schedules else None
     )
@@ -210,12 +218,14 @@ def run(args) -> int:
     return _exit_code(summary, args.allow_unstable)
 
 
-def _measured(cfg, path: str, ranges: dict) -> dict:
+def _measured(cfg, path: str, min_coherence: float, ranges: dict) -> dict:
     """The responses of ``--frf`` (`read_frf`), checked to cover every automatic table's frequencies."""
     from mprc.analysis.auto_schedule import check_measured_band
     from mprc.config.frf_file import read_frf
 
-    measured = read_frf(path)
+    if not (math.isfinite(min_coherence) and 0 <= min_coherence <= 1):
+        raise InputError(f"--frf-min-coherence = {min_coherence:g} is invalid: expected a number in [0, 1]")
+    measured = read_frf(path, min_coherence)
     check_measured_band(cfg, measured, ranges)
     return measured
 

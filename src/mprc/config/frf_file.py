@@ -69,16 +69,19 @@ class MeasuredResponse:
         gain = np.exp(np.interp(xi, x, np.log(self.gain)))
         phase = np.interp(xi, x, self.phase_rad)
         ci = np.interp(xi, x, self.phase_ci_rad)
-        rel = np.interp(
-            xi, x, np.maximum(np.log(self.gain_ci_high / self.gain), np.log(self.gain / self.gain_ci_low))
-        )
+        with np.errstate(divide="ignore"):  # a lower bound of 0: an unbounded relative interval
+            spread = np.maximum(np.log(self.gain_ci_high / self.gain), np.log(self.gain / self.gain_ci_low))
+        rel = np.interp(xi, x, np.minimum(spread, 10.0))
         return gain * np.exp(1j * phase), ci, rel
 
 
-def read_frf(path) -> dict[str, MeasuredResponse]:
-    """The loops of ``frf.csv`` at ``path``, by name; InputError (one line) for a missing file or
-    column, an unknown loop, a value that is not a finite number, a gain or interval out of order, a
-    coherence outside [0, 1] or a frequency that does not increase within a loop."""
+def read_frf(path, min_coherence: float = 0.0) -> dict[str, MeasuredResponse]:
+    """The loops of ``frf.csv`` at ``path``, by name, keeping the points whose coherence is at least
+    ``min_coherence`` (the others, e.g. at a ripple's frequency where the disturbance swamps the
+    excitation, are left to the interpolation between their neighbours); InputError (one line) for a
+    missing file or column, an unknown loop, a value that is not a finite number, a gain or interval out
+    of order, a coherence outside [0, 1], a frequency that does not increase within a loop, or a loop
+    with fewer than two points kept."""
     p = Path(path)
     try:
         text = p.read_text()
@@ -114,9 +117,9 @@ def read_frf(path) -> dict[str, MeasuredResponse]:
             ("frequency_rad_s", f, f > 0, "above 0"),
             ("gain", g, g > 0, "above 0"),
             ("coherence", coh, 0 <= coh <= 1, "in [0, 1]"),
-            ("gain_ci_low", lo, 0 < lo <= g, "in (0, gain]"),
+            ("gain_ci_low", lo, 0 <= lo <= g, "in [0, gain]"),
             ("gain_ci_high", hi, hi >= g, "at least gain"),
-            ("phase_ci_rad", ci, 0 <= ci < math.pi, "in [0, pi)"),
+            ("phase_ci_rad", ci, ci >= 0, "at least 0"),
         )
         for name, v, ok, expected in checks:
             if not ok:
@@ -132,5 +135,11 @@ def read_frf(path) -> dict[str, MeasuredResponse]:
     out = {}
     for loop, vals in data.items():
         a = np.array(vals).T
-        out[loop] = MeasuredResponse(loop, *a)
+        keep = a[3] >= min_coherence
+        if keep.sum() < 2:
+            raise InputError(
+                f"--frf {str(p)!r}: loop {loop} has {int(keep.sum())} points with coherence >= {min_coherence:g}; "
+                f"expected at least 2"
+            )
+        out[loop] = MeasuredResponse(loop, *a[:, keep])
     return out
