@@ -37,9 +37,11 @@ FRF_LOOPS = ("speed_plant", "current_closed")
 
 @dataclass(frozen=True)
 class MeasuredResponse:
-    """One loop's measured response: arrays over strictly increasing ``frequency_rad_s``."""
+    """One loop's measured response: arrays over strictly increasing ``frequency_rad_s`` (the points
+    kept), and ``band_rad_s``, the lowest and the highest frequency of the file's rows [rad/s]."""
 
     loop: str
+    band_rad_s: tuple[float, float]
     frequency_rad_s: np.ndarray
     gain: np.ndarray
     phase_rad: np.ndarray
@@ -48,15 +50,11 @@ class MeasuredResponse:
     gain_ci_high: np.ndarray
     phase_ci_rad: np.ndarray
 
-    @property
-    def band_rad_s(self) -> tuple[float, float]:
-        """The lowest and the highest measured frequency [rad/s]."""
-        return float(self.frequency_rad_s[0]), float(self.frequency_rad_s[-1])
-
     def at(self, w_rad_s) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Response (complex), phase half-width [rad] and relative gain half-width at ``w_rad_s``,
-        interpolated linearly in log frequency (gain in log, phase unwrapped); InputError for a
-        frequency outside the measured band."""
+        interpolated linearly in log frequency between the points kept (gain in log, phase unwrapped;
+        the nearest kept point's beyond the outermost ones); InputError for a frequency outside the
+        measured band."""
         w = np.atleast_1d(np.asarray(w_rad_s, dtype=float))
         lo, hi = self.band_rad_s
         out = w[(w < lo * (1 - 1e-9)) | (w > hi * (1 + 1e-9))]
@@ -65,7 +63,7 @@ class MeasuredResponse:
                 f"--frf loop {self.loop}: frequency {out[0]:.6g} rad/s is outside the measured band "
                 f"[{lo:.6g}, {hi:.6g}] rad/s; expected a measurement covering every resonator frequency"
             )
-        x, xi = np.log(self.frequency_rad_s), np.log(np.clip(w, lo, hi))
+        x, xi = np.log(self.frequency_rad_s), np.log(w)
         gain = np.exp(np.interp(xi, x, np.log(self.gain)))
         phase = np.interp(xi, x, self.phase_rad)
         ci = np.interp(xi, x, self.phase_ci_rad)
@@ -141,5 +139,5 @@ def read_frf(path, min_coherence: float = 0.0) -> dict[str, MeasuredResponse]:
                 f"--frf {str(p)!r}: loop {loop} has {int(keep.sum())} points with coherence >= {min_coherence:g}; "
                 f"expected at least 2"
             )
-        out[loop] = MeasuredResponse(loop, *a[:, keep])
+        out[loop] = MeasuredResponse(loop, (float(a[0, 0]), float(a[0, -1])), *a[:, keep])
     return out
