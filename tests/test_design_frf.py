@@ -13,6 +13,7 @@ from mprc.analysis.measured_phase import _FORM_C, pi_response
 from mprc.cli import main
 from mprc.config import preset
 from mprc.config.frf_file import FRF_COLUMNS, read_frf
+from mprc.errors import InputError
 
 CFG = preset("corrected")
 W = np.geomspace(1.0, 1200.0, 160)  # the measured band covers every table point of the default envelope
@@ -165,3 +166,21 @@ def test_a_band_that_misses_a_resonator_frequency_exits_2(tmp_path, capsys):
     err = capsys.readouterr().err
     assert code == 2 and "outside the measured band [1, 500] rad/s" in err
     assert not out.exists()
+
+
+def test_low_coherence_at_the_band_edge_takes_the_nearest_kept_point(tmp_path):
+    lines = model_frf(CFG, tmp_path / "frf.csv").read_text().splitlines()
+    for k, line in enumerate(lines[1:], start=1):  # the closed current loop is poorly measured below 10 rad/s
+        cells = line.split(",")
+        if cells[0] == "current_closed" and float(cells[1]) < 10:
+            cells[4] = "0.1"
+            lines[k] = ",".join(cells)
+    path = tmp_path / "edge.csv"
+    path.write_text("\n".join(lines) + "\n")
+    measured = read_frf(path, 0.9)
+    assert measured["current_closed"].band_rad_s == (1.0, 1200.0)  # the file's band, not the kept points'
+    assert measured["current_closed"].frequency_rad_s[0] > 10
+    # the current rows' G' tends to 1/C there: 0.050 degree, the interpolation's own (measured)
+    assert _max_diff_deg(auto_schedules(CFG, measured=measured), auto_schedules(CFG)) < 0.2
+    with pytest.raises(InputError, match="loop speed_plant has 0 points with coherence >= 0.95"):
+        read_frf(path.write_text(path.read_text().replace(",0.99,", ",0.1,")) and path, 0.95)
