@@ -320,6 +320,10 @@ class Core:
     def new_servo(self):
         return C.create_string_buffer(self.lib.mprc_servo_size())
 
+    def new_buffer(self, struct: str):
+        """A zeroed buffer of sizeof(``struct``), from the library's own table row (an opaque state)."""
+        return C.create_string_buffer(self._tables.size(struct))
+
 
 def type_problems(t) -> list[str]:
     """Every row of the tables ``t`` (`mprc.core_tables.Tables`) whose declared type the compiler

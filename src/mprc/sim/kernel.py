@@ -30,7 +30,6 @@ from mprc.sim.binding import (
 )
 from mprc.sim.binding import STATUS as _C_STATUS
 from mprc.excitation import INJECTION_CODES, Excitation
-from mprc.reference.excitation import status as excitation_status
 from mprc.sim.recording import Recorder, recorded_channels
 from mprc.sim.scenario import Scenario
 from mprc.sim.verdict import Windows
@@ -188,7 +187,7 @@ def excitation_params(cfg: Config, excitation: Excitation) -> dict:
     them (a band at or above that loop's Nyquist frequency, a stepped sine longer than its duration, ...)."""
     ts = cfg.T_speed_s if excitation.at == "speed_ref" else cfg.T_current_s
     params = excitation.c_params(ts)
-    code = excitation_status(params)
+    code = _excitation_status(params)
     if code:
         nyquist = math.pi / ts
         if excitation.kind != "prbs" and excitation.band_rad_s[1] >= nyquist:
@@ -372,3 +371,13 @@ def _progress_bar(n_ticks: int, progress: bool | None):
         delay=2.0,
         file=sys.stderr,
     )
+
+
+def _excitation_status(params: dict) -> int:
+    """The status the C library's mprc_excitation_init gives ``params`` (mprc_excitation_params' fields)."""
+    k = core("double")
+    c = k.mirrors()["mprc_excitation_params"]()
+    for name, value in params.items():
+        setattr(c, name, value)
+    state = k.new_buffer("mprc_excitation")
+    return int(k.lib.mprc_excitation_init(state, C.byref(c)))
