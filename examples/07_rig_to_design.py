@@ -36,7 +36,7 @@ TRUE = {
 }
 true_plant = datasheet.replace(TRUE)
 plant_args = [a for k, v in TRUE.items() for a in ("--plant-set", f"{k}={str(v).lower()}")]
-ROTOR_RPM_MAX = 9900  # the design envelope's top, inside the band the chirp measures
+ROTOR_RPM_MAX = 6000  # the design envelope's top: the rotor resonator inside the band measured with coherence
 
 
 def run(*argv) -> int:
