@@ -13,13 +13,13 @@ import pyarrow.parquet as pq
 import pytest
 
 import mprc
-from mprc.sim.binding import CHANNELS
+from mprc.sim.recording import recorded_channels
 from mprc.cli import main
 from mprc.units import RPM
 from mprc.sim.scenario import Profile, Scenario
 from figureless import figureless
 
-NAMES = [c[0] for c in CHANNELS]
+NAMES = list(recorded_channels(False))  # a run without an excitation: every channel but that one
 
 
 def _read(path):

@@ -6,12 +6,9 @@ import argparse
 import math
 from pathlib import Path
 
-from mprc.analysis.excitation_log import excitation_of
-from mprc.analysis.identify import IDENTIFY_FILES, identify, write_outputs
 from mprc.cli._common import add_config_args, config_from_args, config_given
 from mprc.config import Config, ConfigError
 from mprc.errors import InputError
-from mprc.logs import log_channels, read_log
 from mprc.outputs import Staging
 
 __all__ = ["register", "run"]
@@ -103,6 +100,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Identify and write the outputs; 0, or 1 when an interval is wider than the margin."""
+    from mprc.analysis.excitation_log import excitation_of  # (the analysis only when the command runs)
+    from mprc.analysis.identify import IDENTIFY_FILES, identify, write_outputs
+    from mprc.logs import log_channels, read_log
+
     for name, value, lo, hi in (
         ("--min-coherence", args.min_coherence, 0.0, 1.0),
         ("--max-saturated", args.max_saturated, 0.0, 1.0),
