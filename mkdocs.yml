@@ -71,6 +71,7 @@ nav:
       - Export an FMU: guide/export-fmu.md
       - Check on a target: guide/target.md
       - Analyze measurements: guide/analyze.md
+      - Identify a rig, design from it: guide/identify.md
       - Calibrate a feedforward table: guide/calibrate.md
   - The model and the loop:
       - The model and what it relies on: model.md

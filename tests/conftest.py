@@ -153,6 +153,7 @@ LONGEST_FIRST = (
 #: (`TOOL_MARKERS`) or are marked slow are left out of it
 FAST_FILES = (
     "test_analysis_continuous.py",
+    "test_excitation.py",
     "test_analysis_discrete.py",
     "test_analysis_batched.py",
     "test_gain_limits.py",
@@ -168,6 +169,7 @@ FAST_FILES = (
     "test_style.py",
     "test_logs.py",
     "test_order_tracking.py",
+    "test_identify.py",
     "test_attribution.py",
 )
 

@@ -64,6 +64,7 @@ CHANNELS = (
     ("T_e_Nm", "N m", "electromagnetic torque"),
     ("T_d_Nm", "N m", "periodic disturbance torque (cogging, load harmonics, rotor torques)"),
     ("rotor_angle_rad", "rad", "high-speed rotor angle phi_r"),
+    ("excitation", "SI", "excitation injected (rad/s, A or N m: the run's metadata excitation.at)"),
 )
 N_CH = len(CHANNELS)
 #: the statistics of each window of mprc_sim_batch, in its order (sim.h's MPRC_WIN_*): `mprc.sim.verdict.Windows`' fields
@@ -318,6 +319,10 @@ class Core:
 
     def new_servo(self):
         return C.create_string_buffer(self.lib.mprc_servo_size())
+
+    def new_buffer(self, struct: str):
+        """A zeroed buffer of sizeof(``struct``), from the library's own table row (an opaque state)."""
+        return C.create_string_buffer(self._tables.size(struct))
 
 
 def type_problems(t) -> list[str]:
