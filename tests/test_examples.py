@@ -1,5 +1,5 @@
 """Every example in examples/ runs as a script (the notebooks' cells, top to bottom), prints the
-numbers the README quotes for it, and runs as a notebook."""
+numbers the documentation's home page (docs/index.md) quotes for it, and runs as a notebook."""
 
 import re
 import runpy
@@ -11,12 +11,14 @@ ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = sorted((ROOT / "examples").glob("*.py"))
 
 
-def readme_quotes(stem: str) -> list[str]:
-    """The decimal numbers of the README's bullet for examples/<stem>.py, in order."""
+def quoted_numbers(stem: str) -> list[str]:
+    """The decimal numbers of docs/index.md's bullet for examples/<stem>.py, in order."""
     bullet = re.search(
-        rf"^- `{re.escape(stem)}\.py`: (.*?)(?=^- `|^$)", (ROOT / "README.md").read_text(), re.M | re.S
+        rf"^- \[`{re.escape(stem)}\.py`\]\([^)]*\): (.*?)(?=^- \[|^$)",
+        (ROOT / "docs" / "index.md").read_text(),
+        re.M | re.S,
     )
-    assert bullet, f"README.md has no bullet for examples/{stem}.py"
+    assert bullet, f"docs/index.md has no bullet for examples/{stem}.py"
     return re.findall(r"-?\d+\.\d+", bullet[1])
 
 
@@ -35,7 +37,7 @@ def _robustness(out, ns):  # "all settled", and the least suppression of either 
     return [f"{min(table['suppression_dB_60rad_s'].min(), table['suppression_dB_rotor'].min()):.1f}"]
 
 
-#: example -> what it printed, as the README's bullet for it quotes it (the examples not listed
+#: example -> what it printed, as docs/index.md's bullet for it quotes it (the examples not listed
 #: here have no number in their bullet)
 PRINTED = {
     "01_ripple_pi_against_mprc": _ripple,
@@ -58,7 +60,7 @@ def test_example_runs(path, tmp_path, monkeypatch, capsys):
     if "runs" in namespace:
         assert all(r.verdict == "settled" for r in namespace["runs"].values())
     printed = PRINTED[path.stem](out, namespace) if path.stem in PRINTED else []
-    assert printed == readme_quotes(path.stem), out
+    assert printed == quoted_numbers(path.stem), out
 
 
 def test_an_example_run_as_a_notebook_shows_its_figure(tmp_path):
