@@ -1,4 +1,4 @@
-"""Instructions per speed sample of the alternatives' steps, counted by callgrind (issue 13).
+"""Instructions per speed sample of the alternatives' steps, counted by callgrind.
 
     python benchmarks/alternatives_cost.py [--cc cc]
 

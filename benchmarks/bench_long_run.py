@@ -5,7 +5,7 @@
 Runs `mprc simulate --duration D` (PI, 1 rad/s, every disturbance; the default recording, CSV,
 figure and summary) in a fresh process R times, and the C kernel alone over the same scenario
 (`run_kernel` with nothing recorded) in this process, alternating; prints the best of each, the
-ratio, and the command's peak resident memory. Goal (issue "trust"): 100 s under 5 s and 300 MB.
+ratio, and the command's peak resident memory. Goal: 100 s under 5 s and 300 MB.
 """
 
 from __future__ import annotations

@@ -34,7 +34,7 @@ from mprc.deploy.cost import callgrind_ir, callgrind_total, instructions_per_tic
 
 ROOT = Path(__file__).resolve().parents[1]
 CORE = ROOT / "core"
-#: instructions per mean tick, every resonator active (issue 10; issue 6 had 300 for the paper's bank)
+#: instructions per mean tick, every resonator active
 TARGET = {"double": 250.0, "float": 230.0}  # the preset's bank
 TARGET_12 = 450.0  # the 12-resonator bank, either precision
 #: the 12-resonator bank, each row at 0.3 of the preset's gain for its loop (eps_i, eps_v, eps_v eps_Omega

@@ -286,7 +286,7 @@ def test_simulated_rc_takes_30_db_off_the_60_omega_ripple_of_case_2_and_holds_th
 
 
 def test_rc_table_update_meets_the_goal_of_40_instructions_per_speed_sample(capsys):
-    # issue 13: "at most 40 instructions per speed-loop sample for the table update" (callgrind,
+    # the goal: "at most 40 instructions per speed-loop sample for the table update" (callgrind,
     # benchmarks/alternatives_cost.py: 37.0 in double and in float, gcc 12 -O2 x86-64; 46.1 before the
     # update took the bins moved from the servo's angle increment)
     import sys

@@ -1,5 +1,5 @@
 """The alternatives' loops on the discrete model: the ESO-compensated speed loop's margins and the
-repetitive controller's per-harmonic stability condition (issue 13).
+repetitive controller's per-harmonic stability condition.
 
 Both use the lifted 1 kHz plant of `mprc.analysis.discrete.DiscreteLoop` (the simulator's structure: the
 20 kHz current loop, delays and speed chain), so that they say what the simulator will do.

@@ -377,7 +377,7 @@ SCHEMA: tuple[Field, ...] = (
         1e9,
         lo_open=True,
     ),
-    # --- the alternatives to MPRC (issue 13): used by --controller eso / rc, mprc compare ---------
+    # --- the alternatives to MPRC: used by --controller eso / rc, mprc compare ---------------------
     number_field(
         "eso.bandwidth_rad_s",
         2500.0,

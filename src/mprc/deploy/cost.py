@@ -1,4 +1,4 @@
-"""Instructions per 20 kHz controller tick of an exported design, counted by callgrind (issue 13).
+"""Instructions per 20 kHz controller tick of an exported design, counted by callgrind.
 
 `instructions_per_tick(cfg, method, precision)` exports the method's controller as ``mprc export-c``
 does (`mprc.deploy.export_c.design_header`: the data only, without the envelope scan), fills the tick

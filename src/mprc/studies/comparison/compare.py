@@ -1,5 +1,5 @@
 """``mprc compare``: PI, MPRC, angle-domain repetitive control and the disturbance observer on the
-same plant, sensors and scenarios, in one table (issue 13).
+same plant, sensors and scenarios, in one table.
 
 Every number of the table comes from the runs of one call (`compare`): each method on each scenario
 is one `mprc.simulate` run, and its suppression is its harmonic against PI's in the same scenario.
