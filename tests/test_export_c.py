@@ -393,12 +393,14 @@ def test_the_exported_files_reference_only_files_that_exist(exported_design):
             ), (path.name, name)
 
 
-def test_the_readme_compile_line_builds_the_exported_main(libraries, exported_design, tmp_path):
-    """The README's line that builds firmware/main.c, run as written against the installed library
+def test_the_docs_compile_line_builds_the_exported_main(libraries, exported_design, tmp_path):
+    """docs/guide/export-c.md's line that builds firmware/main.c, run as written against the installed library
     (its /opt/mprc and firmware/ replaced by this test's folders, a copy of the session's export of the
     corrected preset), in both precisions."""
     line = next(
-        x for x in (ROOT / "README.md").read_text().splitlines() if x.startswith("cc ") and "main.c" in x
+        x
+        for x in (ROOT / "docs" / "guide" / "export-c.md").read_text().splitlines()
+        if x.startswith("cc ") and "main.c" in x
     )
     for precision, prefix in libraries.items():
         folder = tmp_path / precision / "firmware"

@@ -899,13 +899,12 @@ def test_the_robustness_study_is_the_issue_s():
     assert pts["scenario.rotor_rpm"].between(6000, 10000).all()
 
 
-def test_the_readme_s_spec_file_is_a_valid_spec():
+def test_the_sweeps_page_s_spec_file_is_a_valid_spec():
     import re
     import tomllib
 
-    readme = (Path(__file__).parents[1] / "README.md").read_text()
-    section = readme[readme.index("## Sweeps and Monte Carlo") :]
-    block = re.search(r"```toml\n(.*?)```", section, flags=re.S)[1]
+    section = (Path(__file__).parents[1] / "docs" / "guide" / "sweeps.md").read_text()
+    block = re.search(r"```toml[^\n]*\n(.*?)```", section, flags=re.S)[1]
     s = parse_spec(tomllib.loads(block))
     assert (s.sampling_method, s.n, s.mismatch, s.goal_dB, s.map) == (
         "sobol",
@@ -917,12 +916,10 @@ def test_the_readme_s_spec_file_is_a_valid_spec():
     assert s.base["mprc.eps_v"] == 8000 and len(plan_points(s)) == 1000
 
 
-def test_readme_documents_every_spec_key():
+def test_the_sweeps_page_documents_every_spec_key():
     from mprc.studies.sweeps.spec import PLAN_DEFAULTS, DISTRIBUTIONS, SCENARIO_DEFAULTS
 
-    readme = (Path(__file__).parents[1] / "README.md").read_text()
-    section = readme[readme.index("## Sweeps and Monte Carlo") :]
-    section = section[: section.index("\n## ", 4)]
+    section = (Path(__file__).parents[1] / "docs" / "guide" / "sweeps.md").read_text()
     for key in [
         *SCENARIO_DEFAULTS,
         *PLAN_DEFAULTS,
