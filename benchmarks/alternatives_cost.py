@@ -22,6 +22,8 @@ import argparse
 import re
 import subprocess
 import tempfile
+
+from run_stamp import stamp
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -54,6 +56,7 @@ def main(argv=None) -> int:
         help="comma-separated parts to count (default: all)",
     )
     args = ap.parse_args(argv)
+    print(stamp())
     wanted = args.parts.split(",")
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)

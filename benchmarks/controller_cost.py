@@ -30,6 +30,8 @@ import sys
 import tempfile
 from pathlib import Path
 
+from run_stamp import stamp
+
 from mprc.deploy.cost import callgrind_ir, callgrind_total, instructions_per_tick
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -122,6 +124,7 @@ def main(argv=None) -> int:
     if not args.preset_only:
         banks["12 resonators"] = cfg.replace({"resonator": BANK_12})
     cc = subprocess.run([args.cc, "--version"], capture_output=True, text=True).stdout.splitlines()[0]
+    print(stamp())
     print(
         f"instructions per 20 kHz tick (callgrind, {cc}, -O2, N = {args.n1} and {args.n2}; targets <= "
         f"{TARGET['double']:g} double / {TARGET['float']:g} float for the preset, <= {TARGET_12:g} for 12 resonators):"

@@ -18,37 +18,19 @@ against the goal (0.5 dB, 2 deg, 3 %), stamped with the commit, the date and the
 from __future__ import annotations
 
 import argparse
-import datetime as dt
 import json
 import math
-import os
-import platform
-import subprocess
 import sys
 from pathlib import Path
 
 import numpy as np
+from run_stamp import stamp
 
 from mprc.cli import main
 from mprc.config import preset
 
 GOALS = {"gain_db": 0.5, "phase_deg": 2.0, "J_percent": 3.0}
 SNR_DB = 20.0
-
-
-def stamp() -> str:
-    """The commit, the date and the machine."""
-    try:
-        commit = subprocess.run(
-            ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True
-        ).stdout.strip()
-    except OSError:
-        commit = ""
-    return (
-        f"commit {commit or '?'}, {dt.datetime.now(dt.timezone.utc):%Y-%m-%d %H:%M} UTC, {platform.machine()} "
-        f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f}, Python {platform.python_version()}, "
-        f"numpy {np.__version__}"
-    )
 
 
 def add_noise(path: Path, seed: int = 0) -> None:
@@ -84,7 +66,7 @@ def run(seconds: float, rotor_rpm: float, band: str, out: Path) -> int:
     print(
         f"identify_accuracy: {seconds:g} s chirp 0.3 A {band} rad/s at current_ref, {SNR_DB:g} dB SNR on the speed"
     )
-    print(f"operating point: omega 1 rad/s, rotor {rotor_rpm:g} rpm; {stamp()}")
+    print(f"operating point: omega 1 rad/s, rotor {rotor_rpm:g} rpm; {stamp('numpy ' + np.__version__)}")
     print(
         f"{'resonator':<16} {'w rad/s':>9} {'gain dB':>8} {'phase deg':>9} {'coh':>7} {'phase 95%':>9}  goal"
     )

@@ -17,9 +17,6 @@ MF4 file analysed in <= 15 s and <= 2 GB of memory. Needs asammdf (``pip install
 from __future__ import annotations
 
 import argparse
-import datetime as dt
-import os
-import platform
 import resource
 import subprocess
 import sys
@@ -28,6 +25,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from run_stamp import stamp
 
 RATES_HZ = (20000.0, 1000.0)
 
@@ -72,23 +70,6 @@ def measure(mf4: Path, npy: Path, rounds: int) -> None:
     print(f"read_log / numpy.load = {min(reads) / min(loads):.1f}")
 
 
-def stamp() -> str:
-    """The commit, the date and the machine."""
-    try:
-        commit = subprocess.run(
-            ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, cwd=Path(__file__).parent
-        ).stdout.strip()
-    except OSError:
-        commit = "?"
-    import asammdf
-
-    return (
-        f"commit {commit or '?'}, {dt.datetime.now(dt.timezone.utc):%Y-%m-%d %H:%M} UTC, "
-        f"{platform.machine()} {os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f}, "
-        f"Python {platform.python_version()}, numpy {np.__version__}, asammdf {asammdf.__version__}"
-    )
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--duration", type=float, default=300.0, help="logged time [s] (default 300: 100 MB)")
@@ -98,7 +79,9 @@ def main() -> None:
     if args.measure:
         measure(*args.measure, args.rounds)
         return
-    print(stamp())
+    import asammdf
+
+    print(stamp(f"numpy {np.__version__}", f"asammdf {asammdf.__version__}"))
     with tempfile.TemporaryDirectory() as folder:
         t0 = time.perf_counter()
         mf4, npy = write(Path(folder), args.duration)

@@ -24,15 +24,12 @@ Exit 1 when a goal is not met.
 from __future__ import annotations
 
 import argparse
-import datetime
-import os
-import platform
-import subprocess
 import sys
 import tempfile
 from pathlib import Path
 
 from controller_cost import BANK_12
+from run_stamp import stamp
 
 from mprc.analysis.schedule_resolution import choose_schedules
 from mprc.config import preset
@@ -78,16 +75,6 @@ def firmware_report(
     )
     copy_headers(work)
     return check(work)
-
-
-def stamp() -> str:
-    commit = subprocess.run(
-        ["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True
-    ).stdout.strip()
-    return (
-        f"commit {commit or 'unknown'}, {datetime.datetime.now().astimezone():%Y-%m-%d %H:%M %Z}, "
-        f"machine {platform.node()} ({platform.processor() or platform.machine()}, {os.cpu_count()} CPUs)"
-    )
 
 
 def main(argv=None) -> int:
