@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from mprc.analysis.discrete import DiscreteLoop
 from mprc.analysis.identify import IDENTIFY_FILES
 from mprc.analysis.plant_fit import static_friction
 from mprc.cli import main
@@ -84,8 +85,9 @@ def true_g_prime(w):
 @pytest.fixture(scope="module")
 def identified(tmp_path_factory):
     folder = tmp_path_factory.mktemp("identify")
-    log = synthetic(folder / "run.csv")
-    assert main(["identify", str(log), "--preset", "corrected", "--out", str(folder / "out")]) == 0
+    log = synthetic(folder / "run.csv")  # the excitation held over each 1 kHz sample
+    args = ["identify", str(log), "--preset", "corrected", "--excitation-hold", "log-sample"]
+    assert main([*args, "--out", str(folder / "out")]) == 0
     return folder / "out"
 
 
@@ -191,6 +193,28 @@ def test_simulated_csv_log_without_metadata(tmp_path, capsys):
         gain_db = 20 * math.log10(p["gain"] / p["model_gain"])
         phase_deg = math.degrees(math.remainder(p["phase_rad"] - p["model_phase_rad"], 2 * math.pi))
         assert abs(gain_db) < 0.5 and abs(phase_deg) < 3.0, (name, gain_db, phase_deg)
+
+
+def test_a_speed_rate_csv_log_g_prime_within_two_degrees_to_600_rad_s(tmp_path, capsys):
+    """A 1 kHz CSV log (no metadata) holds one sample per speed period of an excitation generated every
+    20 kHz tick: each is replaced by the excitation's mean over its ticks, so G' has no lead of half a
+    speed period. 4 s chirp 30-1000 rad/s, 0.5 s segments: arg G' within 2 deg of the model from 100
+    to 600 rad/s (measured 1.9 deg; taken as held, as --excitation-hold log-sample does: 16.7 deg)."""
+    spec = "chirp:at=current_ref,amplitude=0.45,band=30-1000,duration=4,start=0.5"
+    args = ["simulate", "--speed", "1", "--duration", "4.5", "--excite", spec, "--record-every", "20"]
+    assert main([*args, "--allow-unsettled", "--out", str(tmp_path / "run")]) == 0
+    log = str(tmp_path / "run" / "timeseries.csv")
+    args = ["identify", log, "--preset", "corrected", "--min-coherence", "0.01", "--segment-s", "0.5"]
+    assert main([*args, "--phase-margin-deg", "90", "--out", str(tmp_path / "out")]) == 0
+    assert "each sample replaced by its mean over its 20 ticks" in capsys.readouterr().out
+    with open(tmp_path / "out" / "frf.csv", newline="") as f:
+        rows = [r for r in csv.DictReader(f) if r["loop"] == "speed_plant"]
+    w = np.array([float(r["frequency_rad_s"]) for r in rows])
+    phase = np.array([float(r["phase_rad"]) for r in rows])
+    inside = (w >= 100) & (w <= 600)
+    model = DiscreteLoop(CFG, 1.0, 0.0).speed_prime(w[inside])
+    error_deg = np.degrees(np.angle(np.exp(1j * phase[inside]) / model))
+    assert np.max(np.abs(error_deg)) < 2.0, dict(zip(w[inside].round(), error_deg.round(1)))
 
 
 def test_an_excitation_at_the_speed_reference_is_refused(tmp_path, capsys):

@@ -7,7 +7,10 @@ records every 20 kHz tick for runs up to 5 s) is reduced to it: the speed at eac
 the period that starts there. A log at the speed rate of a run whose excitation is generated
 faster (``mprc simulate --excite ...,at=current_ref``: every current tick) holds only one
 sample of it per period; the excitation is then generated again from the run's metadata
-(`mprc.reference.excitation.Generator`, the C generator's twin) and averaged over each period.
+(`mprc.reference.excitation.Generator`, the C generator's twin) and averaged over each period;
+without the metadata each logged sample is replaced by the excitation's mean over its ticks, by
+band-limited interpolation (`_tick_means`): a sample alone lags that mean by nearly half a period
+and would lead G' by it (identify's ``--excitation-hold log-sample`` takes the samples as held).
 
 Only the excitation's window is used: ``start_s`` to ``start_s + duration_s`` of the metadata, or,
 in a log without them, from its first non-zero sample to its last.
@@ -92,12 +95,14 @@ def speed_samples(
     angle: str | None,
     rotor_angle: str | None,
     orders: dict[str, list[float]] | None = None,
+    every_tick: bool = True,
 ) -> SpeedSamples:
     """Reduce ``log`` to the speed instants (the module docstring).
 
     ``names`` maps ``excitation``, ``speed``, ``current`` and ``current_ref`` to the log's channels;
     ``orders`` the ``theta`` and ``rotor`` angles to the orders tracked and subtracted (default: the
-    configured disturbance orders).
+    configured disturbance orders); ``every_tick``: the excitation was generated every current tick
+    (else held from each logged sample to the next, and taken as it is logged).
     """
     t, ch = log.t_s, log.channels
     notes = []
@@ -115,6 +120,24 @@ def speed_samples(
     dt = float(np.median(np.diff(t[index])))
     divider = int(round(cfg.T_speed_s / dt))
     speed = ch[names["speed"]]
+    every = int(round(dt / cfg.T_current_s))
+    channels = dict(ch)
+    recorded = ch[names["excitation"]][index]
+    generated = _generated(excitation, cfg, t[index], recorded) if every >= 2 else None
+    if generated is not None or (every >= 2 and every_tick):  # the means over each sample's ticks
+        channels[names["excitation"]] = ch[names["excitation"]].astype(float)
+        channels[names["excitation"]][index] = (
+            _tick_means(recorded, dt, cfg.T_current_s) if generated is None else generated
+        )
+        notes.append(
+            "the excitation generated again from the run's metadata and averaged over each speed period "
+            "(the log holds one sample of it per period); the currents are one sample per period, so J, "
+            "the delay and the current loop are biased: record every tick (mprc simulate --record-every 1)"
+            if generated is not None
+            else f"the excitation, logged once every {every} current ticks, taken as generated every tick: "
+            f"each sample replaced by its mean over its {every} ticks (band-limited interpolation; "
+            f"--excitation-hold log-sample takes it as held)"
+        )
     if divider >= 2 and abs(divider * dt - cfg.T_speed_s) < 1e-3 * cfg.T_speed_s:
         changes = np.flatnonzero(np.diff(speed[index]) != 0) + 1
         phase = int(np.bincount(changes % divider, minlength=divider).argmax()) if changes.size else 0
@@ -124,21 +147,13 @@ def speed_samples(
         def held(x):
             return x[first : first + n * divider].reshape(n, divider).mean(axis=1)
 
-        signals = {k: held(ch[names[k]]) for k in ("excitation", "current", "current_ref")}
+        signals = {k: held(channels[names[k]]) for k in ("excitation", "current", "current_ref")}
         notes.append(
             f"reduced to the speed instants: 1 sample in {divider}, the excitation and currents averaged"
         )
     else:
         ticks = index
-        signals = {k: ch[names[k]][index] for k in ("excitation", "current", "current_ref")}
-        generated = _generated(excitation, cfg, t[index], signals["excitation"])
-        if generated is not None:
-            signals["excitation"] = generated
-            notes.append(
-                "the excitation generated again from the run's metadata and averaged over each speed period "
-                "(the log holds one sample of it per period); the currents are one sample per period, so J, "
-                "the delay and the current loop are biased: record every tick (mprc simulate --record-every 1)"
-            )
+        signals = {k: channels[names[k]][index] for k in ("excitation", "current", "current_ref")}
     signals["speed"] = speed[ticks]
     t_speed = t[ticks]
     angles = {k: ch[v][ticks] for k, v in (("theta", angle), ("rotor", rotor_angle)) if v}
@@ -170,6 +185,19 @@ def _generated(excitation: Excitation | None, cfg: Config, t_s, recorded) -> np.
     if np.max(np.abs(values[::per] - recorded)) > _REGENERATED_TOLERANCE * max(excitation.amplitude, 1e-300):
         return None
     return values.reshape(-1, per).mean(axis=1)
+
+
+def _tick_means(x, dt_s: float, T_current_s: float) -> np.ndarray:
+    """Samples ``x``, every ``dt_s``, of a signal generated every current tick ``T_current_s``, each
+    replaced by the signal's mean over the ticks from it to the next sample: the spectrum times
+    ``(1/m) sum_{i<m} exp(j w i T_current_s)``, ``m = dt_s / T_current_s`` (the signal taken
+    band-limited below the log's Nyquist frequency). A sample alone lags that mean by
+    ``(m - 1) T_current_s / 2``, which would lead G' by that time."""
+    m = int(round(dt_s / T_current_s))
+    x = np.asarray(x, float)
+    w = 2 * math.pi * np.fft.rfftfreq(x.size, dt_s)
+    mean = np.exp(1j * np.outer(w, np.arange(m) * T_current_s)).mean(axis=1)
+    return np.fft.irfft(np.fft.rfft(x) * mean, x.size)
 
 
 def _without_ripple(t_s, signals: dict, angles: dict, orders: dict, notes: list) -> tuple[dict, list[dict]]:

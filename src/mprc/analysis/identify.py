@@ -92,11 +92,16 @@ def identify(
     angle: str | None,
     rotor_angle: str | None = None,
     excitation_def: Excitation | None = None,
+    excitation_every_tick: bool = True,
     min_coherence: float,
     max_saturated: float,
     segment_s: float,
 ) -> Identified:
-    """Estimate, fit and check; InputError for the bad inputs of the module's command."""
+    """Estimate, fit and check; InputError for the bad inputs of the module's command.
+
+    ``excitation_every_tick``: the excitation was generated every current tick (else held from each
+    logged sample to the next), `excitation_log.speed_samples`.
+    """
     t = log.t_s
     ch = log.channels
     if excitation_def is not None:
@@ -130,7 +135,9 @@ def identify(
         "theta": configured_orders(cfg, "mechanical"),
         "rotor": sorted(set(configured_orders(cfg, "external")) | set(CANDIDATE_ROTOR_ORDERS)),
     }
-    samples = speed_samples(log, cfg, excitation_def, names, angle, rotor_angle, orders)
+    samples = speed_samples(
+        log, cfg, excitation_def, names, angle, rotor_angle, orders, excitation_every_tick
+    )
     rate_hz = samples.rate_hz
     r, w_m, iq, iq_ref = (samples.signals[n] for n in (excitation, speed, current, current_ref))
     omega0 = float(np.mean(ch["omega_ref_rad_s"][window])) if "omega_ref_rad_s" in ch else float(np.mean(w_m))

@@ -11,6 +11,9 @@ from mprc.config import Config, ConfigError
 from mprc.errors import InputError
 from mprc.outputs import Staging
 
+#: --excitation-hold's choices
+EXCITATION_HOLDS = ("current-tick", "log-sample")
+
 __all__ = ["register", "run"]
 
 
@@ -52,6 +55,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         metavar="NAME",
         help="the excitation added to iq_ref [A] (default excitation, as mprc simulate --excite records it; "
         "its definition, window and band are read from the log's metadata where it has them)",
+    )
+    parser.add_argument(
+        "--excitation-hold",
+        choices=EXCITATION_HOLDS,
+        default="current-tick",
+        help="how the excitation was held between the log's samples: current-tick (default: generated every "
+        "current tick, as mprc simulate --excite at=current_ref does; in a log sampled slower each sample is "
+        "replaced by the excitation's mean over its ticks) or log-sample (held from each sample to the next)",
     )
     parser.add_argument(
         "--speed-column", default="omega_meas_rad_s", metavar="NAME", help="measured speed [rad/s]"
@@ -137,6 +148,7 @@ def run(args: argparse.Namespace) -> int:
         angle=angle,
         rotor_angle=rotor_angle,
         excitation_def=excitation,
+        excitation_every_tick=args.excitation_hold == "current-tick",
         min_coherence=args.min_coherence,
         max_saturated=args.max_saturated,
         segment_s=args.segment_s,
