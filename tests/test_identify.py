@@ -283,7 +283,8 @@ def test_static_friction_from_speed_plateaus():
 def test_friction_from_the_speed_plateaus_of_a_simulated_run(tmp_path):
     """Speed steps 1 then 2 rad/s, the chirp during the first: B and T_c by the static balance over the
     plateaus outside the excitation, the cogging tracked out (preset 1e-3 N m s/rad and 0.02 N m;
-    measured 1.12e-3 +- 0.29e-3 and 0.0200 +- 0.0005)."""
+    measured 1.019e-3 +- 0.29e-3 and 0.0200 +- 0.0005: B within 3 % with the flux harmonics' torque on
+    the current's ripple counted; K_T i_q alone gives 1.12e-3, 12 % high)."""
     args = [
         "simulate",
         "--duration",
@@ -312,7 +313,7 @@ def test_friction_from_the_speed_plateaus_of_a_simulated_run(tmp_path):
     )
     p = json.loads((out / "identify.json").read_text())["parameters"]
     B, T_c = p["gimbal.B_Nms_per_rad"], p["gimbal.T_coulomb_Nm"]
-    assert abs(B["value"] / 1e-3 - 1) < 0.3 and B["std"] < 0.5e-3
+    assert abs(B["value"] / 1e-3 - 1) < 0.03 and B["std"] < 0.5e-3
     assert abs(T_c["value"] / 0.02 - 1) < 0.05 and T_c["std"] < 1e-3
     assert "T_coulomb_Nm = " in (out / "identified.toml").read_text()
     assert "note" not in B

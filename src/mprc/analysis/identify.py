@@ -27,6 +27,7 @@ from mprc.analysis.continuous import current_loop
 from mprc.analysis.discrete import DiscreteLoop
 from mprc.analysis.excitation_log import excitation_window, speed_samples
 from mprc.analysis.order_tracking import configured_orders
+from mprc.analysis.feedforward_calibration import flux_torque_per_A
 from mprc.analysis.frf_estimate import Frf, cross_spectra, estimate_frf
 from mprc.analysis.plant_fit import Estimate, fit_current_loop, fit_mechanics, static_friction
 from mprc.config import Config, save_config
@@ -200,14 +201,20 @@ FRICTION_NOT_IDENTIFIED = (
 
 def _friction(cfg: Config, t, ch: dict, excited, speed: str, current: str, angle: str | None) -> dict:
     """B and T_c by `static_friction` over the log's speed plateaus outside the excitation's window
-    ``excited``, the ripple at the configured orders of the gimbal angle out; else the configuration's."""
+    ``excited``, the ripple at the configured orders of the gimbal angle out; else the configuration's.
+    With the angle logged, the torque per ampere is ``K_T + sum F cos(m theta)`` (`flux_torque_per_A`):
+    the flux harmonics' torque on the current's ripple (the cancelling of the cogging) has a mean that
+    grows with the speed, which K_T i_q alone would put into B."""
     fit = None
     if "omega_ref_rad_s" in ch:
+        K_T = cfg["motor.K_T_Nm_per_A"]
+        if angle:
+            K_T = K_T + sum(F * np.cos(m * ch[angle]) for m, F in flux_torque_per_A(cfg))
         fit = static_friction(
             np.where(excited, np.nan, ch["omega_ref_rad_s"]),  # the window breaks the plateaus
             ch[speed],
             ch[current],
-            cfg["motor.K_T_Nm_per_A"],
+            K_T,
             t_s=t,
             angle_rad=ch[angle] if angle else None,
             orders=configured_orders(cfg, "mechanical"),

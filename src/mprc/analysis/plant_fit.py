@@ -112,7 +112,7 @@ def static_friction(
     omega_ref_rad_s,
     omega_rad_s,
     iq_A,
-    K_T_Nm_per_A: float,
+    K_T_Nm_per_A,
     min_samples: int = 100,
     t_s=None,
     angle_rad=None,
@@ -125,7 +125,8 @@ def static_friction(
     period of the cogging would not be its mean). Weighted least squares, each plateau's weight the inverse variance of its
     mean torque (its samples taken as independent). None with fewer than two plateaus whose mean
     speeds differ by 10 % or more: a dynamic excitation at one speed does not show B (B / J is far
-    below the band) nor tell T_c from B omega.
+    below the band) nor tell T_c from B omega. ``K_T_Nm_per_A``: the torque per ampere [N m/A], a
+    number or one per sample (where it varies with the angle).
 
     Returns
     -------
