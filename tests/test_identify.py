@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from mprc.analysis.discrete import DiscreteLoop
 from mprc.analysis.identify import IDENTIFY_FILES
 from mprc.analysis.plant_fit import static_friction
 from mprc.cli import main
@@ -84,8 +85,9 @@ def true_g_prime(w):
 @pytest.fixture(scope="module")
 def identified(tmp_path_factory):
     folder = tmp_path_factory.mktemp("identify")
-    log = synthetic(folder / "run.csv")
-    assert main(["identify", str(log), "--preset", "corrected", "--out", str(folder / "out")]) == 0
+    log = synthetic(folder / "run.csv")  # the excitation held over each 1 kHz sample
+    args = ["identify", str(log), "--preset", "corrected", "--excitation-hold", "log-sample"]
+    assert main([*args, "--out", str(folder / "out")]) == 0
     return folder / "out"
 
 
@@ -193,6 +195,28 @@ def test_simulated_csv_log_without_metadata(tmp_path, capsys):
         assert abs(gain_db) < 0.5 and abs(phase_deg) < 3.0, (name, gain_db, phase_deg)
 
 
+def test_a_speed_rate_csv_log_g_prime_within_two_degrees_to_600_rad_s(tmp_path, capsys):
+    """A 1 kHz CSV log (no metadata) holds one sample per speed period of an excitation generated every
+    20 kHz tick: each is replaced by the excitation's mean over its ticks, so G' has no lead of half a
+    speed period. 4 s chirp 30-1000 rad/s, 0.5 s segments: arg G' within 2 deg of the model from 100
+    to 600 rad/s (measured 1.9 deg; taken as held, as --excitation-hold log-sample does: 16.7 deg)."""
+    spec = "chirp:at=current_ref,amplitude=0.45,band=30-1000,duration=4,start=0.5"
+    args = ["simulate", "--speed", "1", "--duration", "4.5", "--excite", spec, "--record-every", "20"]
+    assert main([*args, "--allow-unsettled", "--out", str(tmp_path / "run")]) == 0
+    log = str(tmp_path / "run" / "timeseries.csv")
+    args = ["identify", log, "--preset", "corrected", "--min-coherence", "0.01", "--segment-s", "0.5"]
+    assert main([*args, "--phase-margin-deg", "90", "--out", str(tmp_path / "out")]) == 0
+    assert "each sample replaced by its mean over its 20 ticks" in capsys.readouterr().out
+    with open(tmp_path / "out" / "frf.csv", newline="") as f:
+        rows = [r for r in csv.DictReader(f) if r["loop"] == "speed_plant"]
+    w = np.array([float(r["frequency_rad_s"]) for r in rows])
+    phase = np.array([float(r["phase_rad"]) for r in rows])
+    inside = (w >= 100) & (w <= 600)
+    model = DiscreteLoop(CFG, 1.0, 0.0).speed_prime(w[inside])
+    error_deg = np.degrees(np.angle(np.exp(1j * phase[inside]) / model))
+    assert np.max(np.abs(error_deg)) < 2.0, dict(zip(w[inside].round(), error_deg.round(1)))
+
+
 def test_an_excitation_at_the_speed_reference_is_refused(tmp_path, capsys):
     log = simulate(
         tmp_path / "run", "parquet", SPEC.replace("current_ref", "speed_ref").replace("0.3", "0.05")
@@ -259,7 +283,8 @@ def test_static_friction_from_speed_plateaus():
 def test_friction_from_the_speed_plateaus_of_a_simulated_run(tmp_path):
     """Speed steps 1 then 2 rad/s, the chirp during the first: B and T_c by the static balance over the
     plateaus outside the excitation, the cogging tracked out (preset 1e-3 N m s/rad and 0.02 N m;
-    measured 1.12e-3 +- 0.29e-3 and 0.0200 +- 0.0005)."""
+    measured 1.019e-3 +- 0.29e-3 and 0.0200 +- 0.0005: B within 3 % with the flux harmonics' torque on
+    the current's ripple counted; K_T i_q alone gives 1.12e-3, 12 % high)."""
     args = [
         "simulate",
         "--duration",
@@ -288,7 +313,7 @@ def test_friction_from_the_speed_plateaus_of_a_simulated_run(tmp_path):
     )
     p = json.loads((out / "identify.json").read_text())["parameters"]
     B, T_c = p["gimbal.B_Nms_per_rad"], p["gimbal.T_coulomb_Nm"]
-    assert abs(B["value"] / 1e-3 - 1) < 0.3 and B["std"] < 0.5e-3
+    assert abs(B["value"] / 1e-3 - 1) < 0.03 and B["std"] < 0.5e-3
     assert abs(T_c["value"] / 0.02 - 1) < 0.05 and T_c["std"] < 1e-3
     assert "T_coulomb_Nm = " in (out / "identified.toml").read_text()
     assert "note" not in B

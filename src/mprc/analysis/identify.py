@@ -27,6 +27,7 @@ from mprc.analysis.continuous import current_loop
 from mprc.analysis.discrete import DiscreteLoop
 from mprc.analysis.excitation_log import excitation_window, speed_samples
 from mprc.analysis.order_tracking import configured_orders
+from mprc.analysis.feedforward_calibration import flux_torque_per_A
 from mprc.analysis.frf_estimate import Frf, cross_spectra, estimate_frf
 from mprc.analysis.plant_fit import Estimate, fit_current_loop, fit_mechanics, static_friction
 from mprc.config import Config, save_config
@@ -92,11 +93,16 @@ def identify(
     angle: str | None,
     rotor_angle: str | None = None,
     excitation_def: Excitation | None = None,
+    excitation_every_tick: bool = True,
     min_coherence: float,
     max_saturated: float,
     segment_s: float,
 ) -> Identified:
-    """Estimate, fit and check; InputError for the bad inputs of the module's command."""
+    """Estimate, fit and check; InputError for the bad inputs of the module's command.
+
+    ``excitation_every_tick``: the excitation was generated every current tick (else held from each
+    logged sample to the next), `excitation_log.speed_samples`.
+    """
     t = log.t_s
     ch = log.channels
     if excitation_def is not None:
@@ -130,7 +136,9 @@ def identify(
         "theta": configured_orders(cfg, "mechanical"),
         "rotor": sorted(set(configured_orders(cfg, "external")) | set(CANDIDATE_ROTOR_ORDERS)),
     }
-    samples = speed_samples(log, cfg, excitation_def, names, angle, rotor_angle, orders)
+    samples = speed_samples(
+        log, cfg, excitation_def, names, angle, rotor_angle, orders, excitation_every_tick
+    )
     rate_hz = samples.rate_hz
     r, w_m, iq, iq_ref = (samples.signals[n] for n in (excitation, speed, current, current_ref))
     omega0 = float(np.mean(ch["omega_ref_rad_s"][window])) if "omega_ref_rad_s" in ch else float(np.mean(w_m))
@@ -193,14 +201,20 @@ FRICTION_NOT_IDENTIFIED = (
 
 def _friction(cfg: Config, t, ch: dict, excited, speed: str, current: str, angle: str | None) -> dict:
     """B and T_c by `static_friction` over the log's speed plateaus outside the excitation's window
-    ``excited``, the ripple at the configured orders of the gimbal angle out; else the configuration's."""
+    ``excited``, the ripple at the configured orders of the gimbal angle out; else the configuration's.
+    With the angle logged, the torque per ampere is ``K_T + sum F cos(m theta)`` (`flux_torque_per_A`):
+    the flux harmonics' torque on the current's ripple (the cancelling of the cogging) has a mean that
+    grows with the speed, which K_T i_q alone would put into B."""
     fit = None
     if "omega_ref_rad_s" in ch:
+        K_T = cfg["motor.K_T_Nm_per_A"]
+        if angle:
+            K_T = K_T + sum(F * np.cos(m * ch[angle]) for m, F in flux_torque_per_A(cfg))
         fit = static_friction(
             np.where(excited, np.nan, ch["omega_ref_rad_s"]),  # the window breaks the plateaus
             ch[speed],
             ch[current],
-            cfg["motor.K_T_Nm_per_A"],
+            K_T,
             t_s=t,
             angle_rad=ch[angle] if angle else None,
             orders=configured_orders(cfg, "mechanical"),
