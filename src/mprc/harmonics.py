@@ -19,6 +19,7 @@ __all__ = [
     "default_harmonics",
     "summary_harmonics",
     "left_out_note",
+    "finite_vector",
 ]
 
 SAMPLES_PER_PARAMETER = 3
@@ -104,7 +105,7 @@ def fit_harmonics(
         parameter or shorter than the period of a frequency; frequencies the samples cannot
         tell apart (aliases).
     """
-    t, w = _vector("t_s", t_s), _vector("freqs_rad_s", freqs_rad_s)
+    t, w = finite_vector("t_s", t_s), finite_vector("freqs_rad_s", freqs_rad_s)
     x = _signals("x", x)
     if t.size != x.shape[-1]:
         raise InputError(f"t_s and x differ in length: {t.size} vs {x.shape[-1]} samples")
@@ -173,8 +174,8 @@ def fit_angle_harmonics(
         angle it travels, back and forth, per second). An angle that reverses (case 4's sine) is
         resolved as long as it covers a whole period.
     """
-    t, x = _vector("t_s", t_s), _vector("x", x)
-    angles = [_vector(f"angles_rad[{i}]", a) for i, a in enumerate(angles_rad)]
+    t, x = finite_vector("t_s", t_s), finite_vector("x", x)
+    angles = [finite_vector(f"angles_rad[{i}]", a) for i, a in enumerate(angles_rad)]
     if any(a.size != t.size for a in angles) or x.size != t.size:
         raise InputError(
             f"t_s, x and the angle tracks differ in length: {t.size}, {x.size}, "
@@ -270,7 +271,7 @@ def _signals(name: str, values: ArrayLike) -> np.ndarray:
     sums a strided vector in another order.)"""
     array = np.ascontiguousarray(values, dtype=float)
     if array.ndim == 1:
-        return _vector(name, array)
+        return finite_vector(name, array)
     if array.ndim != 2 or array.size == 0:
         raise InputError(
             f"{name} must be a non-empty 1-D array or a 2-D array of signals, got shape {array.shape}"
@@ -282,8 +283,8 @@ def _signals(name: str, values: ArrayLike) -> np.ndarray:
     return array
 
 
-def _vector(name: str, values: ArrayLike) -> np.ndarray:
-    """Return ``values`` as a non-empty, finite 1-D float array, or raise InputError."""
+def finite_vector(name: str, values: ArrayLike) -> np.ndarray:
+    """``values`` as a non-empty, finite 1-D float array, or an InputError naming ``name``."""
     array = np.asarray(values, dtype=float)
     if array.ndim != 1 or array.size == 0:
         raise InputError(f"{name} must be a non-empty 1-D array, got shape {array.shape}")

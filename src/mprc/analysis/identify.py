@@ -32,24 +32,14 @@ from mprc.analysis.frf_estimate import Frf, cross_spectra, estimate_frf
 from mprc.analysis.plant_fit import Estimate, fit_current_loop, fit_mechanics, static_friction
 from mprc.config import Config, save_config
 from mprc.config.bank import by_name
+from mprc.config.frf_file import FRF_COLUMNS
 from mprc.errors import InputError
 from mprc.excitation import Excitation
 from mprc.plotting import save_png, subplots
 
-__all__ = ["IDENTIFY_FILES", "FRF_COLUMNS", "Identified", "identify", "write_outputs"]
+__all__ = ["IDENTIFY_FILES", "Identified", "identify", "write_outputs"]
 
 IDENTIFY_FILES = ("identified.toml", "frf.csv", "identify.json", "identify.md", "identify.png")
-#: frf.csv's columns, in this order
-FRF_COLUMNS = (
-    "loop",
-    "frequency_rad_s",
-    "gain",
-    "phase_rad",
-    "coherence",
-    "gain_ci_low",
-    "gain_ci_high",
-    "phase_ci_rad",
-)
 #: the grid's points over the band
 _GRID_POINTS = 80
 #: the rotor-angle orders tracked besides the configured ones: the unbalance (1) and a misalignment (2)

@@ -19,6 +19,7 @@ from scipy.ndimage import median_filter
 from scipy.signal import find_peaks, get_window
 
 from mprc.errors import InputError
+from mprc.harmonics import finite_vector
 
 __all__ = ["Peak", "amplitude_spectrum", "order_spectrum", "significant_peaks"]
 
@@ -109,7 +110,7 @@ def order_spectrum(
     amplitudes : ndarray
         As for `amplitude_spectrum`.
     """
-    theta = _vector("theta_rad", theta_rad)
+    theta = finite_vector("theta_rad", theta_rad)
     if theta.size > 1 and theta[-1] < theta[0]:
         theta = -theta
     return _spectrum("theta_rad", theta, x, window, zero_pad)
@@ -158,7 +159,7 @@ def significant_peaks(
     list of Peak
         By amplitude, largest first.
     """
-    w, a = _vector("positions", positions), _vector("amplitudes", amplitudes)
+    w, a = finite_vector("positions", positions), finite_vector("amplitudes", amplitudes)
     if w.size != a.size:
         raise InputError(f"positions and amplitudes differ in length: {w.size} vs {a.size} points")
     if not max_peaks >= 1:
@@ -198,7 +199,7 @@ def _interpolated(w: np.ndarray, level_dB: np.ndarray, k: int, prominence_dB: fl
 def _spectrum(name: str, abscissa, x, window, zero_pad: int) -> tuple[np.ndarray, np.ndarray]:
     """The amplitude spectrum of ``x`` over an increasing ``abscissa`` (time or angle), named ``name``
     in the messages; positions in radians per unit of the abscissa."""
-    u, x = _vector(name, abscissa), _vector("x", x)
+    u, x = finite_vector(name, abscissa), finite_vector("x", x)
     if u.size != x.size:
         raise InputError(f"{name} and x differ in length: {u.size} vs {x.size} samples")
     if u.size < 8:
@@ -225,14 +226,3 @@ def _spectrum(name: str, abscissa, x, window, zero_pad: int) -> tuple[np.ndarray
     if zero_pad * x.size % 2 == 0:
         spectrum[-1] /= 2  # (nor has the Nyquist frequency's)
     return 2 * math.pi * np.fft.rfftfreq(zero_pad * x.size, du), spectrum
-
-
-def _vector(name: str, values: ArrayLike) -> np.ndarray:
-    """``values`` as a non-empty, finite 1-D float array, or an InputError naming ``name``."""
-    array = np.asarray(values, dtype=float)
-    if array.ndim != 1 or array.size == 0:
-        raise InputError(f"{name} must be a non-empty 1-D array, got shape {array.shape}")
-    bad = np.flatnonzero(~np.isfinite(array))
-    if bad.size:
-        raise InputError(f"{name}[{bad[0]}] is {array[bad[0]]}, not a finite number")
-    return array
